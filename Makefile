@@ -1,0 +1,59 @@
+# mrnav: one-command setup, run and test on a machine with Python 3.11 and no ROS installed.
+#   make run    set up (if needed) and run the main job: python -m mrnav_sim.bringup
+#   make test   set up (if needed) and run the whole test suite
+#   make setup  the shared, idempotent first step (venv, pinned ROS 2 Jazzy wheels, mrnav_msgs, packages)
+
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+PIP := $(PY) -m pip --disable-pip-version-check -q
+ROOT := $(CURDIR)
+MSG_SRC := $(wildcard src/mrnav_msgs/msg/*.msg) src/mrnav_msgs/CMakeLists.txt src/mrnav_msgs/package.xml
+PY_PKGS := src/mrnav_sim src/mrnav_planner src/mrnav_controller
+RUN_ARGS ?=
+TEST_ARGS ?=
+
+.PHONY: setup run test bench lock clean
+
+setup: $(VENV)/.stamp-packages
+
+$(PY):
+	$(PYTHON) -m venv $(VENV)
+
+$(VENV)/.stamp-deps: requirements.lock | $(PY)
+	$(PIP) install -r requirements.lock
+	touch $@
+
+$(VENV)/.stamp-msgs: $(VENV)/.stamp-deps $(MSG_SRC)
+	rm -rf build/mrnav_msgs
+	AMENT_PREFIX_PATH=$(ROOT)/$(VENV) PATH=$(ROOT)/$(VENV)/bin:$$PATH cmake -S src/mrnav_msgs -B build/mrnav_msgs \
+	  -DCMAKE_PREFIX_PATH=$(ROOT)/$(VENV) -DCMAKE_INSTALL_PREFIX=$(ROOT)/$(VENV) \
+	  -DPython3_EXECUTABLE=$(ROOT)/$(PY) -DBUILD_TESTING=OFF > build-mrnav_msgs.log 2>&1 \
+	  || { tail -30 build-mrnav_msgs.log; exit 1; }
+	AMENT_PREFIX_PATH=$(ROOT)/$(VENV) PATH=$(ROOT)/$(VENV)/bin:$$PATH cmake --build build/mrnav_msgs -j2 >> build-mrnav_msgs.log 2>&1 \
+	  || { tail -30 build-mrnav_msgs.log; exit 1; }
+	cmake --install build/mrnav_msgs >> build-mrnav_msgs.log 2>&1 || { tail -30 build-mrnav_msgs.log; exit 1; }
+	$(PY) -c "import mrnav_msgs.msg"
+	@echo "mrnav_msgs built and installed into $(VENV)"
+	touch $@
+
+$(VENV)/.stamp-packages: $(VENV)/.stamp-msgs $(foreach p,$(PY_PKGS),$(p)/setup.py)
+	$(PIP) install --no-deps --no-build-isolation $(foreach p,$(PY_PKGS),-e $(p))
+	touch $@
+
+run: setup
+	$(PY) -m mrnav_sim.bringup $(RUN_ARGS)
+
+test: setup
+	$(PY) -m pytest tests $(TEST_ARGS)
+
+bench: setup
+	$(PY) bench/sim_step.py
+
+lock:
+	rm -rf /tmp/mrnav-lock-venv && $(PYTHON) -m venv /tmp/mrnav-lock-venv
+	/tmp/mrnav-lock-venv/bin/pip install -q -r requirements/runtime.in -r requirements/build.in
+	/tmp/mrnav-lock-venv/bin/python tools/freeze_lock.py > requirements.lock
+
+clean:
+	rm -rf $(VENV) build build-mrnav_msgs.log

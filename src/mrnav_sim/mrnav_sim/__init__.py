@@ -1,0 +1,1 @@
+"""mrnav_sim: differential-drive robot model, kinematic fleet simulator, scenario schema and bringup."""

@@ -1,0 +1,42 @@
+"""Declare a config dataclass (see :mod:`mrnav_sim.config_schema`) as ROS 2 parameters of a node."""
+from __future__ import annotations
+
+import dataclasses
+from typing import Any, TypeVar
+
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.node import Node
+
+T = TypeVar("T")
+
+
+def declare_config(node: Node, cls: type[T]) -> T:
+    """Declare every field of ``cls`` as a parameter of ``node`` and return the validated config.
+
+    The parameter's type is the type of the field's default; its descriptor
+    carries the field's description and unit. ``use_sim_time`` is declared by
+    rclpy itself and is not part of the schema.
+
+    Raises
+    ------
+    ValueError
+        When a value is of the wrong type or fails the dataclass validation.
+    """
+    values: dict[str, Any] = {}
+    for f in dataclasses.fields(cls):
+        meta = f.metadata or {}
+        default = f.default if f.default is not dataclasses.MISSING else f.default_factory()  # type: ignore[misc]
+        unit = meta.get("unit", "")
+        text = meta.get("description", "") + (f" [{unit}]" if unit else "")
+        choices = meta.get("choices", ())
+        if choices:
+            text += f" (one of: {', '.join(choices)})"
+        descriptor = ParameterDescriptor(description=text)
+        declared = node.declare_parameter(f.name, default, descriptor)
+        value = declared.value
+        if isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)
+        if type(value) is not type(default):
+            raise ValueError(f"parameter {f.name!r} must be {type(default).__name__}, got {value!r}")
+        values[f.name] = value
+    return cls(**values)

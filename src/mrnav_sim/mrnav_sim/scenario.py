@@ -1,0 +1,375 @@
+"""The scenario file: the one input format of mrnav (schema, loading and validation).
+
+A scenario is a YAML file in SI units and the REP 103 ``map`` frame
+(x right/east, y up/north, yaw counter-clockwise from +x)::
+
+    name: paper-three-robots
+    workspace: {xmin: 0.0, ymin: 0.0, xmax: 7.0, ymax: 7.0}      # [m]
+    sample_time: 0.1                                             # T [s]
+    robot: {radius: 0.15, wheel_radius: 0.075, wheel_base: 0.2, max_wheel_speed: 1.0}
+    clearance: 0.05       # path keeps radius + clearance from obstacles and walls [m]
+    nominal_speed: 0.15   # optional, speed along the path [m/s]
+    obstacles:
+      - {type: circle, center: [3.2, 2.85], radius: 0.55}
+      - {type: rectangle, min: [2.0, 3.9], max: [2.5, 4.9]}
+      - {type: polygon, vertices: [[4.0, 1.0], [4.6, 1.2], [4.3, 1.9]]}
+    robots:
+      - {name: robot1, start: [0.5, 4.6], goal: [5.9, 1.1]}
+
+Required keys: ``name``, ``workspace``, ``robots``. Defaults: ``sample_time``
+0.1 s, ``robot`` as in the paper (radius 0.15 m, wheel radius 0.075 m, wheel
+base 0.2 m, 1 m/s), ``clearance`` 0.05 m, ``nominal_speed`` 0.15 m/s, no
+obstacles. A robot's ``start`` may carry a third element, the initial yaw
+[rad]; without it the robot is placed facing along its planned path.
+
+This module is the only owner of the schema: the planner, simulator,
+controller and launcher all read scenarios through :func:`load_scenario`.
+Validation collects *every* problem, one clear message each, and raises a
+single :class:`ScenarioError` listing them.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import math
+from pathlib import Path
+import re
+from typing import Any, Optional
+
+import numpy as np
+import yaml
+
+from .geometry import Circle, Obstacle, Polygon, Rectangle, min_signed_distance, wall_distance
+from .kinematics import RobotParams
+
+ROBOT_NAME_RE = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
+
+TOP_KEYS = {"name", "workspace", "sample_time", "robot", "clearance", "nominal_speed", "obstacles", "robots"}
+REQUIRED_TOP_KEYS = {"name", "workspace", "robots"}
+WORKSPACE_KEYS = ("xmin", "ymin", "xmax", "ymax")
+ROBOT_PARAM_KEYS = ("radius", "wheel_radius", "wheel_base", "max_wheel_speed")
+OBSTACLE_KEYS = {"circle": {"type", "center", "radius"}, "rectangle": {"type", "min", "max"},
+                 "polygon": {"type", "vertices"}}
+ROBOT_KEYS = {"name", "start", "goal"}
+
+
+class ScenarioError(ValueError):
+    """A scenario file that cannot be used; ``problems`` lists one message per problem."""
+
+    def __init__(self, source: str, problems: list[str]):
+        self.source = source
+        self.problems = list(problems)
+        lines = "\n".join(f"  - {p}" for p in self.problems)
+        super().__init__(f"invalid scenario {source}:\n{lines}")
+
+
+@dataclass(frozen=True)
+class Workspace:
+    """Axis-aligned rectangular workspace in the map frame [m]."""
+
+    xmin: float
+    ymin: float
+    xmax: float
+    ymax: float
+
+    @property
+    def bounds(self) -> tuple[float, float, float, float]:
+        return (self.xmin, self.ymin, self.xmax, self.ymax)
+
+    @property
+    def size(self) -> tuple[float, float]:
+        return (self.xmax - self.xmin, self.ymax - self.ymin)
+
+
+@dataclass(frozen=True)
+class RobotTask:
+    """One robot's mission: ``start`` and ``goal`` positions [m]; ``start_yaw`` [rad] or None."""
+
+    name: str
+    start: tuple[float, float]
+    goal: tuple[float, float]
+    start_yaw: Optional[float] = None
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario. All lengths in metres, times in seconds, speeds in m/s."""
+
+    name: str
+    workspace: Workspace
+    sample_time: float
+    robot: RobotParams
+    clearance: float
+    nominal_speed: float
+    obstacles: tuple[Obstacle, ...]
+    robots: tuple[RobotTask, ...]
+    source: str = "<memory>"
+    raw: dict = field(default_factory=dict, compare=False, repr=False)
+
+    @property
+    def robot_names(self) -> list[str]:
+        return [r.name for r in self.robots]
+
+    @property
+    def safety_radius(self) -> float:
+        """Distance [m] the robot centre keeps from obstacles and walls: radius + clearance."""
+        return self.robot.radius + self.clearance
+
+    def task(self, name: str) -> RobotTask:
+        for r in self.robots:
+            if r.name == name:
+                return r
+        raise KeyError(f"scenario {self.name!r} has no robot {name!r} (robots: {', '.join(self.robot_names)})")
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(float(value))
+
+
+class _Checker:
+    """Collects problems while reading a parsed YAML document."""
+
+    def __init__(self) -> None:
+        self.problems: list[str] = []
+
+    def add(self, message: str) -> None:
+        self.problems.append(message)
+
+    def mapping(self, value: Any, where: str, allowed: set[str], required: set[str] = frozenset()) -> Optional[dict]:
+        if not isinstance(value, dict):
+            self.add(f"{where}: must be a mapping, got {type(value).__name__}")
+            return None
+        for key in value:
+            if key not in allowed:
+                self.add(f"{where}: unknown key {key!r} (allowed: {', '.join(sorted(allowed))})")
+        for key in sorted(required):
+            if key not in value:
+                self.add(f"{where}: missing required key {key!r}")
+        return value
+
+    def number(self, value: Any, where: str, positive: bool = False, non_negative: bool = False) -> Optional[float]:
+        if not _is_number(value):
+            self.add(f"{where}: must be a finite number, got {value!r}")
+            return None
+        x = float(value)
+        if positive and x <= 0.0:
+            self.add(f"{where}: must be > 0, got {x:g}")
+            return None
+        if non_negative and x < 0.0:
+            self.add(f"{where}: must be >= 0, got {x:g}")
+            return None
+        return x
+
+    def point(self, value: Any, where: str, allow_yaw: bool = False) -> Optional[tuple[float, ...]]:
+        sizes = (2, 3) if allow_yaw else (2,)
+        if not isinstance(value, (list, tuple)) or len(value) not in sizes or not all(_is_number(v) for v in value):
+            shape = "[x, y] or [x, y, yaw]" if allow_yaw else "[x, y]"
+            self.add(f"{where}: must be a list {shape} of finite numbers, got {value!r}")
+            return None
+        return tuple(float(v) for v in value)
+
+
+def _parse_obstacle(chk: _Checker, item: Any, where: str) -> Optional[Obstacle]:
+    if not isinstance(item, dict):
+        chk.add(f"{where}: must be a mapping with a 'type', got {type(item).__name__}")
+        return None
+    kind = item.get("type")
+    if kind not in OBSTACLE_KEYS:
+        chk.add(f"{where}: 'type' must be one of circle, rectangle, polygon, got {kind!r}")
+        return None
+    chk.mapping(item, where, OBSTACLE_KEYS[kind], OBSTACLE_KEYS[kind])
+    if kind == "circle":
+        center = chk.point(item.get("center"), f"{where}.center") if "center" in item else None
+        radius = chk.number(item.get("radius"), f"{where}.radius", positive=True) if "radius" in item else None
+        if center is None or radius is None:
+            return None
+        return Circle(center=(center[0], center[1]), radius=radius)
+    if kind == "rectangle":
+        lo = chk.point(item.get("min"), f"{where}.min") if "min" in item else None
+        hi = chk.point(item.get("max"), f"{where}.max") if "max" in item else None
+        if lo is None or hi is None:
+            return None
+        if not (hi[0] > lo[0] and hi[1] > lo[1]):
+            chk.add(f"{where}: 'max' {list(hi)} must exceed 'min' {list(lo)} in x and y (non-positive size)")
+            return None
+        return Rectangle.from_corners((lo[0], lo[1]), (hi[0], hi[1]))
+    verts_raw = item.get("vertices")
+    if not isinstance(verts_raw, list) or len(verts_raw) < 3:
+        chk.add(f"{where}.vertices: must be a list of at least 3 [x, y] points, got {verts_raw!r}")
+        return None
+    verts = [chk.point(v, f"{where}.vertices[{i}]") for i, v in enumerate(verts_raw)]
+    if any(v is None for v in verts):
+        return None
+    poly = Polygon(vertices=tuple((v[0], v[1]) for v in verts))
+    if abs(poly.area()) <= 1e-12:
+        chk.add(f"{where}: polygon has zero area (collinear or repeated vertices)")
+        return None
+    if _self_intersecting(poly):
+        chk.add(f"{where}: polygon edges cross each other (vertices must trace a simple polygon)")
+        return None
+    return poly
+
+
+def _self_intersecting(poly: Polygon) -> bool:
+    from .geometry import segments_intersect
+
+    v0, v1 = poly.edges()
+    k = len(v0)
+    for i in range(k):
+        for j in range(i + 1, k):
+            if j == i + 1 or (i == 0 and j == k - 1):
+                continue  # neighbouring edges share a vertex
+            if segments_intersect(v0[i], v1[i], v0[j], v1[j]):
+                return True
+    return False
+
+
+def parse_scenario(doc: Any, source: str = "<memory>") -> Scenario:
+    """Validate a parsed YAML document and return a :class:`Scenario`.
+
+    Raises
+    ------
+    ScenarioError
+        Listing every problem found.
+    """
+    chk = _Checker()
+    if doc is None:
+        raise ScenarioError(source, ["the file is empty"])
+    top = chk.mapping(doc, "scenario", TOP_KEYS, REQUIRED_TOP_KEYS)
+    if top is None:
+        raise ScenarioError(source, chk.problems)
+
+    name = top.get("name")
+    if "name" in top and (not isinstance(name, str) or not name.strip()):
+        chk.add(f"name: must be a non-empty string, got {name!r}")
+
+    ws = None
+    ws_raw = chk.mapping(top.get("workspace"), "workspace", set(WORKSPACE_KEYS), set(WORKSPACE_KEYS)) \
+        if "workspace" in top else None
+    if ws_raw is not None and all(k in ws_raw for k in WORKSPACE_KEYS):
+        vals = [chk.number(ws_raw[k], f"workspace.{k}") for k in WORKSPACE_KEYS]
+        if all(v is not None for v in vals):
+            xmin, ymin, xmax, ymax = vals
+            if xmax <= xmin or ymax <= ymin:
+                chk.add(f"workspace: xmax > xmin and ymax > ymin required (non-positive size), got {ws_raw}")
+            else:
+                ws = Workspace(xmin, ymin, xmax, ymax)
+
+    sample_time = chk.number(top.get("sample_time", 0.1), "sample_time", positive=True)
+    clearance = chk.number(top.get("clearance", 0.05), "clearance", non_negative=True)
+    nominal_speed = chk.number(top.get("nominal_speed", 0.15), "nominal_speed", positive=True)
+
+    robot = RobotParams()
+    if "robot" in top:
+        rp = chk.mapping(top["robot"], "robot", set(ROBOT_PARAM_KEYS))
+        if rp is not None:
+            values = {}
+            for key in ROBOT_PARAM_KEYS:
+                if key in rp:
+                    v = chk.number(rp[key], f"robot.{key}", positive=True)
+                    if v is not None:
+                        values[key] = v
+            robot = RobotParams(**{**robot.__dict__, **values})
+    if nominal_speed is not None and nominal_speed > robot.max_wheel_speed:
+        chk.add(f"nominal_speed: {nominal_speed:g} m/s exceeds robot.max_wheel_speed {robot.max_wheel_speed:g} m/s")
+
+    obstacles: list[Obstacle] = []
+    obs_raw = top.get("obstacles", [])
+    if obs_raw is None:
+        obs_raw = []
+    if not isinstance(obs_raw, list):
+        chk.add(f"obstacles: must be a list, got {type(obs_raw).__name__}")
+    else:
+        for i, item in enumerate(obs_raw):
+            ob = _parse_obstacle(chk, item, f"obstacles[{i}]")
+            if ob is not None:
+                obstacles.append(ob)
+
+    robots: list[RobotTask] = []
+    robots_raw = top.get("robots")
+    if "robots" in top:
+        if not isinstance(robots_raw, list) or not robots_raw:
+            chk.add(f"robots: must be a non-empty list, got {robots_raw!r}")
+        else:
+            seen: set[str] = set()
+            for i, item in enumerate(robots_raw):
+                where = f"robots[{i}]"
+                r = chk.mapping(item, where, ROBOT_KEYS, ROBOT_KEYS)
+                if r is None:
+                    continue
+                rname = r.get("name")
+                if "name" in r:
+                    if not isinstance(rname, str) or not ROBOT_NAME_RE.match(rname):
+                        chk.add(f"{where}.name: must be a ROS name (letter, then letters, digits, '_'), "
+                                f"got {rname!r}")
+                        rname = None
+                    elif rname in seen:
+                        chk.add(f"{where}.name: duplicate robot name {rname!r}")
+                    else:
+                        seen.add(rname)
+                label = f"{where} ({rname})" if rname else where
+                start = chk.point(r["start"], f"{label}.start", allow_yaw=True) if "start" in r else None
+                goal = chk.point(r["goal"], f"{label}.goal") if "goal" in r else None
+                if rname and start is not None and goal is not None:
+                    robots.append(RobotTask(name=rname, start=(start[0], start[1]), goal=(goal[0], goal[1]),
+                                            start_yaw=start[2] if len(start) == 3 else None))
+
+    if ws is not None and clearance is not None:
+        margin = robot.radius + clearance
+        for r in robots:
+            for label, p in (("start", r.start), ("goal", r.goal)):
+                pt = np.asarray([p])
+                wall = float(wall_distance(ws.bounds, pt)[0])
+                if wall < 0.0:
+                    chk.add(f"robot {r.name}: {label} {list(p)} is outside the workspace {list(ws.bounds)}")
+                elif wall < margin:
+                    chk.add(f"robot {r.name}: {label} {list(p)} is {wall:.3f} m from a wall, closer than "
+                            f"radius + clearance = {margin:.3f} m")
+                if obstacles:
+                    d = float(min_signed_distance(obstacles, pt)[0])
+                    if d < margin:
+                        where = "inside an obstacle" if d < 0 else f"{d:.3f} m from an obstacle"
+                        chk.add(f"robot {r.name}: {label} {list(p)} is {where}, closer than radius + clearance "
+                                f"= {margin:.3f} m")
+        for i in range(len(robots)):
+            for j in range(i + 1, len(robots)):
+                a, b = robots[i], robots[j]
+                for label in ("start", "goal"):
+                    pa, pb = getattr(a, label), getattr(b, label)
+                    dist = math.dist(pa, pb)
+                    if dist < 2.0 * robot.radius:
+                        chk.add(f"robots {a.name} and {b.name}: {label}s are {dist:.3f} m apart, closer than "
+                                f"two radii = {2 * robot.radius:.3f} m")
+
+    if chk.problems:
+        raise ScenarioError(source, chk.problems)
+    return Scenario(name=name.strip(), workspace=ws, sample_time=sample_time, robot=robot, clearance=clearance,
+                    nominal_speed=nominal_speed, obstacles=tuple(obstacles), robots=tuple(robots), source=source,
+                    raw=doc)
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario YAML file.
+
+    Raises
+    ------
+    ScenarioError
+        For a missing, unreadable, empty or malformed file, or any schema problem.
+    """
+    p = Path(path)
+    source = str(p)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ScenarioError(source, ["file not found"]) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError(source, [f"cannot read file: {exc}"]) from None
+    if not text.strip():
+        raise ScenarioError(source, ["the file is empty"])
+    try:
+        doc = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(exc, "problem", None) or str(exc)
+        raise ScenarioError(source, [f"malformed YAML{where}: {problem}"]) from None
+    return parse_scenario(doc, source)

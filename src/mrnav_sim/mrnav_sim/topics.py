@@ -1,0 +1,53 @@
+"""Topic names and QoS profiles of the mrnav graph, in one place for every node.
+
+Per-robot topics are *relative* names resolved in the robot's namespace
+(``/<robot>/odom``...), so the same controller runs N times by namespace only.
+
+=========================  ==============================  ===========================  ==================
+topic                      type                            QoS                          frame / units
+=========================  ==============================  ===========================  ==================
+/<robot>/plan              nav_msgs/Path                   reliable, transient local, 1 map; stamps = sim time to be there
+/<robot>/odom              nav_msgs/Odometry               reliable, volatile, 10       map -> <robot>/base_link; m, rad, m/s, rad/s
+/<robot>/wheel_cmd         mrnav_msgs/WheelVelocities      reliable, volatile, 10       <robot>/base_link; m/s
+/<robot>/tracking_error    mrnav_msgs/TrackingError        reliable, volatile, 10       robot and map frame; m, rad
+/<robot>/controller_status mrnav_msgs/ControllerStatus     reliable, transient local, 1 -
+/mrnav/obstacles           visualization_msgs/MarkerArray  reliable, transient local, 1 map; m
+/mrnav/sim_status          mrnav_msgs/SimStatus            reliable, volatile, 10       -
+/clock                     rosgraph_msgs/Clock             best effort (rclpy default)  sim time
+=========================  ==============================  ===========================  ==================
+"""
+from __future__ import annotations
+
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+PLAN = "plan"
+ODOM = "odom"
+WHEEL_CMD = "wheel_cmd"
+TRACKING_ERROR = "tracking_error"
+CONTROLLER_STATUS = "controller_status"
+OBSTACLES = "/mrnav/obstacles"
+SIM_STATUS = "/mrnav/sim_status"
+SIM_START_SERVICE = "/mrnav/sim/start"
+MAP_FRAME = "map"
+
+
+def base_frame(robot: str) -> str:
+    """The robot's body frame id, ``<robot>/base_link``."""
+    return f"{robot}/base_link"
+
+
+LATCHED = QoSProfile(
+    depth=1,
+    history=HistoryPolicy.KEEP_LAST,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+"""Reliable + transient local, depth 1: late joiners get the last message (plans, obstacles, status)."""
+
+STREAM = QoSProfile(
+    depth=10,
+    history=HistoryPolicy.KEEP_LAST,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+"""Reliable + volatile, depth 10: per-step data (odometry, commands, errors)."""
