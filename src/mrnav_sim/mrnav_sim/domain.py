@@ -1,0 +1,72 @@
+"""Pick a ROS_DOMAIN_ID that no other mrnav run on this machine is using.
+
+DDS discovers every participant on the same domain, so two test runs, or a
+test and a demo, on one machine would see each other's topics. Each run takes
+an exclusive ``flock`` on ``<tmp>/mrnav-ros-domain-<N>.lock`` for a domain N in
+1..101 (the safe range on Linux) and keeps it while it lives; the lock is
+released by the kernel when the process exits, even on ``kill -9``.
+"""
+from __future__ import annotations
+
+import fcntl
+import os
+import random
+import tempfile
+from typing import IO, Optional
+
+_held: dict[int, IO] = {}
+
+DOMAIN_MIN = 1
+DOMAIN_MAX = 101
+
+
+def _lock_path(domain_id: int) -> str:
+    return os.path.join(tempfile.gettempdir(), f"mrnav-ros-domain-{domain_id}.lock")
+
+
+def claim_domain_id(domain_id: int) -> bool:
+    """Try to hold domain ``domain_id`` for this process; True if it is now ours."""
+    if domain_id in _held:
+        return True
+    handle = open(_lock_path(domain_id), "a+")
+    try:
+        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        handle.close()
+        return False
+    _held[domain_id] = handle
+    return True
+
+
+def pick_domain_id(seed: Optional[int] = None) -> int:
+    """Claim and return a free ROS domain id in [1, 101].
+
+    Raises
+    ------
+    RuntimeError
+        When every domain id in the range is held by another mrnav process.
+    """
+    ids = list(range(DOMAIN_MIN, DOMAIN_MAX + 1))
+    random.Random(seed if seed is not None else os.getpid()).shuffle(ids)
+    for domain_id in ids:
+        if claim_domain_id(domain_id):
+            return domain_id
+    raise RuntimeError(f"no free ROS_DOMAIN_ID in {DOMAIN_MIN}..{DOMAIN_MAX}: all are held by other mrnav runs")
+
+
+def release_domain_id(domain_id: int) -> None:
+    """Give a claimed domain id back (also happens automatically when the process exits)."""
+    handle = _held.pop(domain_id, None)
+    if handle is not None:
+        fcntl.flock(handle, fcntl.LOCK_UN)
+        handle.close()
+
+
+def ros_environment(domain_id: int, base: Optional[dict] = None) -> dict:
+    """Environment for a child ROS process on ``domain_id`` with discovery kept on this host."""
+    env = dict(os.environ if base is None else base)
+    env["ROS_DOMAIN_ID"] = str(domain_id)
+    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    env["PYTHONUNBUFFERED"] = "1"
+    env.setdefault("RCUTILS_COLORIZED_OUTPUT", "0")
+    return env

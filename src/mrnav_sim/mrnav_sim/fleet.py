@@ -1,0 +1,130 @@
+"""Kinematic fleet simulator core: N robots, Eqs. 1 to 3, saturation, watchdog and counters.
+
+Pure numpy, no ROS. Time enters as ``dt`` and as step indices; the
+lockstep / realtime pacing and the messaging live in :mod:`mrnav_sim.sim_node`.
+
+Semantics
+---------
+The fleet is at step ``k`` (simulated time ``k * dt``). :meth:`FleetSimulator.advance`
+takes one wheel command per robot (a NaN row means "no command for this
+step"), saturates, applies Eqs. 1 to 3 and moves to step ``k + 1``. A robot
+without a command for the step, or held by the watchdog, drives at zero speed.
+
+Watchdog: a robot whose most recent accepted command is older than
+``watchdog_timeout`` seconds of simulated time is *stale*: it is stopped and
+counted, and it becomes live again as soon as a command arrives.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+import math
+from typing import Optional, Sequence
+
+import numpy as np
+
+from .kinematics import RobotParams, body_velocity, saturate, step
+
+
+@dataclass
+class StepReport:
+    """What happened in one :meth:`FleetSimulator.advance` call (arrays of shape (N,))."""
+
+    applied: np.ndarray        # (N, 2) wheel speeds actually applied [m/s]
+    saturated: np.ndarray      # (N,) bool
+    missing: np.ndarray        # (N,) bool: no command for this step
+    watchdog_stopped: np.ndarray  # (N,) bool: stale robots held at zero
+
+
+class FleetSimulator:
+    """State and bookkeeping of N differential-drive robots simulated together.
+
+    Parameters
+    ----------
+    names : sequence of str
+        Robot names, in the order of the state rows.
+    poses : (N, 3) array [m, m, rad]
+        Initial poses.
+    params : RobotParams
+        Shared robot parameters.
+    dt : float
+        Sample time T [s].
+    watchdog_timeout : float
+        Simulated seconds without a command after which a robot is stopped [s].
+    """
+
+    def __init__(self, names: Sequence[str], poses: np.ndarray, params: RobotParams, dt: float,
+                 watchdog_timeout: float = 0.5) -> None:
+        poses = np.asarray(poses, dtype=float).reshape(len(names), 3)
+        if not math.isfinite(dt) or dt <= 0:
+            raise ValueError(f"dt must be > 0 s, got {dt!r}")
+        if not math.isfinite(watchdog_timeout) or watchdog_timeout <= 0:
+            raise ValueError(f"watchdog_timeout must be > 0 s, got {watchdog_timeout!r}")
+        self.names = list(names)
+        self.index = {n: i for i, n in enumerate(self.names)}
+        self.params = params
+        self.dt = float(dt)
+        self.watchdog_timeout = float(watchdog_timeout)
+        self.state = poses.copy()
+        self.k = 0
+        n = len(self.names)
+        self.last_applied = np.zeros((n, 2))
+        self.last_command_time = np.zeros(n)  # grace: every robot counts as live at t = 0
+        self.missed = np.zeros(n, dtype=np.int64)
+        self.saturated = np.zeros(n, dtype=np.int64)
+        self.rejected = np.zeros(n, dtype=np.int64)
+        self.stopped = np.zeros(n, dtype=bool)
+
+    @property
+    def time(self) -> float:
+        """Simulated time of the current step [s]."""
+        return self.k * self.dt
+
+    def step_of(self, stamp_s: float) -> int:
+        """Step index whose time is nearest ``stamp_s`` [s]."""
+        return int(round(stamp_s / self.dt))
+
+    @staticmethod
+    def command_problem(left: float, right: float) -> Optional[str]:
+        """Reason a command is unusable (non-finite values), or None if it is fine."""
+        if not (math.isfinite(left) and math.isfinite(right)):
+            return f"non-finite wheel speeds (left={left}, right={right})"
+        return None
+
+    def note_command(self, i: int, stamp_s: float) -> bool:
+        """Record a valid command of robot ``i`` answering time ``stamp_s``; True if it revived a stale robot."""
+        self.last_command_time[i] = max(self.last_command_time[i], stamp_s)
+        was_stopped = bool(self.stopped[i])
+        self.stopped[i] = self.is_stale(i)
+        return was_stopped and not self.stopped[i]
+
+    def is_stale(self, i: int) -> bool:
+        """True if robot ``i`` has had no command for longer than the watchdog timeout."""
+        return (self.time - self.last_command_time[i]) > self.watchdog_timeout + 1e-9
+
+    def live(self) -> np.ndarray:
+        """(N,) bool: robots the lockstep waits for (not stopped by the watchdog)."""
+        return np.array([not self.is_stale(i) for i in range(len(self.names))], dtype=bool)
+
+    def advance(self, commands: np.ndarray) -> StepReport:
+        """Apply one command per robot for the current step and move to the next step.
+
+        Parameters
+        ----------
+        commands : (N, 2) array [m/s]
+            ``[v_left, v_right]`` per robot; a row of NaN means no command.
+        """
+        cmds = np.asarray(commands, dtype=float).reshape(len(self.names), 2)
+        missing = ~np.all(np.isfinite(cmds), axis=1)
+        stale = ~self.live()
+        applied = np.where((missing | stale)[:, np.newaxis], 0.0, np.nan_to_num(cmds))
+        applied, sat = saturate(applied, self.params.max_wheel_speed)
+        self.saturated += sat
+        self.state = step(self.state, applied, self.dt, self.params)
+        self.last_applied = applied
+        self.k += 1
+        self.stopped = ~self.live()
+        return StepReport(applied=applied, saturated=sat, missing=missing, watchdog_stopped=stale)
+
+    def velocities(self) -> tuple[np.ndarray, np.ndarray]:
+        """Linear [m/s] and yaw rate [rad/s] of the last applied commands, (N,) each."""
+        return body_velocity(self.last_applied, self.params)

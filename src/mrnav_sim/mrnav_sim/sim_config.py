@@ -1,0 +1,43 @@
+"""Parameters of the simulator node, declared once (see :mod:`mrnav_sim.config_schema`)."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import math
+
+from .config_schema import check_choices, param
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """Configuration of ``sim_node``; robot names, initial poses and robot parameters come from the scenario."""
+
+    scenario: str = field(default="", metadata=param("Path to the scenario YAML file (mrnav_sim.scenario schema)"))
+    mode: str = field(default="lockstep", metadata=param(
+        "lockstep: advance when every live robot answered step k (or its deadline passed); "
+        "realtime: step on a wall-clock timer with each robot's latest command", choices=("lockstep", "realtime")))
+    autostart: bool = field(default=True, metadata=param(
+        "Start simulated time at once; if false wait for a call of the /mrnav/sim/start service (std_srvs/Trigger)"))
+    command_deadline: float = field(default=0.5, metadata=param(
+        "Lockstep: wall-clock time to wait for a robot's command before counting the step as missed", "s"))
+    watchdog_timeout: float = field(default=0.5, metadata=param(
+        "Simulated time without commands after which a robot is stopped (it restarts when commands resume)", "s"))
+    realtime_factor: float = field(default=1.0, metadata=param(
+        "Realtime mode: simulated seconds per wall-clock second", ""))
+    max_sim_time: float = field(default=0.0, metadata=param(
+        "Stop stepping (keep publishing) at this simulated time; 0 = no limit", "s"))
+    idle_period: float = field(default=0.2, metadata=param(
+        "Wall-clock period of odometry and /clock republishing while time is not running", "s"))
+    initial_yaw_from_plan: bool = field(default=True, metadata=param(
+        "Before the start, face each robot whose scenario start has no yaw along its plan's first pose"))
+    status_every: int = field(default=10, metadata=param("Publish /mrnav/sim_status every this many steps", ""))
+
+    def __post_init__(self) -> None:
+        check_choices(self)
+        for name in ("command_deadline", "watchdog_timeout", "realtime_factor", "idle_period"):
+            value = getattr(self, name)
+            if not math.isfinite(value) or value <= 0:
+                raise ValueError(f"parameter {name!r} must be > 0, got {value!r}")
+        if not math.isfinite(self.max_sim_time) or self.max_sim_time < 0:
+            raise ValueError(f"parameter 'max_sim_time' must be >= 0, got {self.max_sim_time!r}")
+        if self.status_every < 1:
+            raise ValueError(f"parameter 'status_every' must be >= 1, got {self.status_every!r}")

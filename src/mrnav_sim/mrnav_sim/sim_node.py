@@ -1,0 +1,285 @@
+"""``sim_node``: the kinematic simulator of all robots of a scenario, and the graph's clock.
+
+Per robot ``<r>`` it subscribes ``/<r>/wheel_cmd`` (mrnav_msgs/WheelVelocities)
+and publishes ``/<r>/odom`` (nav_msgs/Odometry, frame ``map``, child
+``<r>/base_link``, pose and twist filled). It publishes ``/clock``
+(rosgraph_msgs/Clock) so every other node runs on simulated time
+(``use_sim_time``), and ``/mrnav/sim_status`` (mrnav_msgs/SimStatus).
+
+Modes
+-----
+lockstep (default)
+    At step k the node publishes every robot's odometry stamped ``k*T`` and
+    advances once every live robot has answered with a command stamped
+    ``k*T``, or when ``command_deadline`` of wall-clock time has passed; a
+    robot that did not answer in time drives at zero speed for that step and
+    the miss is logged and counted. Results are identical run to run
+    whatever the machine load, and the graph runs as fast as it answers.
+realtime
+    Steps on a wall-clock timer at ``realtime_factor / T`` with each robot's
+    latest command.
+
+Watchdog: a robot without commands for ``watchdog_timeout`` simulated
+seconds is stopped (and no longer awaited in lockstep); it restarts when its
+commands resume. Commands with NaN/inf values or another robot's frame are
+rejected with a logged reason and the robot stops for that step.
+
+Services: ``/mrnav/sim/start`` (std_srvs/Trigger) starts simulated time when
+``autostart`` is false, once every robot's ``wheel_cmd`` has a publisher
+(otherwise it answers ``success: false`` naming the robots still missing); ``/mrnav/sim/set_realtime`` (std_srvs/SetBool)
+switches between realtime (true) and lockstep (false) pacing while running.
+
+Run: ``python -m mrnav_sim.sim_node --ros-args -p scenario:=config/paper_three_robots.yaml``
+"""
+from __future__ import annotations
+
+import sys
+import time
+from typing import Optional
+
+import numpy as np
+import rclpy
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from geometry_msgs.msg import Pose, Twist
+from mrnav_msgs.msg import SimStatus, WheelVelocities
+from nav_msgs.msg import Odometry, Path
+from rosgraph_msgs.msg import Clock as ClockMsg
+from std_srvs.srv import SetBool, Trigger
+
+from . import topics
+from .fleet import FleetSimulator
+from .node_main import spin_node
+from .ros_conversions import quaternion_yaw, time_msg, time_seconds, yaw_quaternion
+from .ros_params import declare_config
+from .scenario import Scenario, ScenarioError, load_scenario
+from .sim_config import SimConfig
+
+
+class SimNode(Node):
+    """Thin ROS adapter around :class:`mrnav_sim.fleet.FleetSimulator` (see module docstring)."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__("sim_node", **kwargs)
+        if self.get_parameter("use_sim_time").value:
+            # The simulator is the clock source; it must pace itself on the wall clock.
+            self.get_logger().warn("use_sim_time is ignored by sim_node: it publishes /clock itself")
+            self.set_parameters([Parameter("use_sim_time", Parameter.Type.BOOL, False)])
+        self.config = declare_config(self, SimConfig)
+        if not self.config.scenario:
+            raise ScenarioError("<parameter scenario>", ["parameter 'scenario' (path to the scenario YAML) is required"])
+        self.scenario: Scenario = load_scenario(self.config.scenario)
+        sc = self.scenario
+        poses = np.array([[r.start[0], r.start[1], r.start_yaw or 0.0] for r in sc.robots])
+        self.fleet = FleetSimulator(sc.robot_names, poses, sc.robot, sc.sample_time, self.config.watchdog_timeout)
+        self.yaw_fixed = [r.start_yaw is not None for r in sc.robots]
+        n = len(sc.robots)
+        self.pending = np.full((n, 2), np.nan)       # lockstep: commands for the current step
+        self.latest = np.full((n, 2), np.nan)        # realtime: latest command per robot
+        self.running = False
+        self.realtime = self.config.mode == "realtime"
+        self.wait_started = time.monotonic()
+        self.finished = False
+        self._wall = Clock(clock_type=ClockType.STEADY_TIME)
+        self._last_warn: dict[tuple, float] = {}
+
+        self.clock_pub = self.create_publisher(ClockMsg, "/clock", 10)
+        self.status_pub = self.create_publisher(SimStatus, topics.SIM_STATUS, topics.STREAM)
+        self.odom_pubs = []
+        for i, name in enumerate(sc.robot_names):
+            self.odom_pubs.append(self.create_publisher(Odometry, f"/{name}/{topics.ODOM}", topics.STREAM))
+            self.create_subscription(WheelVelocities, f"/{name}/{topics.WHEEL_CMD}",
+                                     lambda msg, i=i: self._on_command(i, msg), topics.STREAM)
+            if not self.yaw_fixed[i] and self.config.initial_yaw_from_plan:
+                self.create_subscription(Path, f"/{name}/{topics.PLAN}",
+                                         lambda msg, i=i: self._on_plan(i, msg), topics.LATCHED)
+        self.create_service(Trigger, topics.SIM_START_SERVICE, self._on_start)
+        self.create_service(SetBool, "/mrnav/sim/set_realtime", self._on_set_realtime)
+        self.idle_timer = self.create_timer(self.config.idle_period, self._on_idle, clock=self._wall)
+        self.deadline_timer = self.create_timer(min(0.01, self.config.command_deadline / 5), self._on_deadline_check,
+                                                clock=self._wall)
+        self.realtime_timer = self.create_timer(sc.sample_time / self.config.realtime_factor, self._on_realtime_tick,
+                                                clock=self._wall)
+        self.get_logger().info(
+            f"simulating {n} robot(s) of scenario '{sc.name}' ({', '.join(sc.robot_names)}), T = {sc.sample_time} s, "
+            f"mode {self.config.mode}, {'autostart' if self.config.autostart else 'waiting for /mrnav/sim/start'}")
+        self._publish_state()
+        if self.config.autostart:
+            self._start()
+
+    # ------------------------------------------------------------------ inputs
+    def _on_plan(self, i: int, msg: Path) -> None:
+        if self.running or self.yaw_fixed[i] or not msg.poses:
+            return
+        yaw = quaternion_yaw(msg.poses[0].pose.orientation)
+        if np.isfinite(yaw):
+            self.fleet.state[i, 2] = yaw
+            self.get_logger().info(f"{self.fleet.names[i]}: initial yaw {yaw:+.3f} rad taken from its plan")
+            self._publish_state()
+
+    def _warn_limited(self, key: tuple, text: str, period: float = 1.0) -> None:
+        """Log ``text`` at most once per ``period`` wall seconds for each ``key`` (robot, kind)."""
+        now = time.monotonic()
+        if now - self._last_warn.get(key, -np.inf) >= period:
+            self._last_warn[key] = now
+            self.get_logger().warn(text)
+
+    def _reject(self, i: int, kind: str, reason: str) -> None:
+        self.fleet.rejected[i] += 1
+        self._warn_limited((i, kind), f"{self.fleet.names[i]}: command rejected: {reason}; robot stops "
+                                      f"(rejected {self.fleet.rejected[i]})")
+
+    def _on_command(self, i: int, msg: WheelVelocities) -> None:
+        name = self.fleet.names[i]
+        frame = msg.header.frame_id
+        if frame and frame != topics.base_frame(name):
+            self._reject(i, "frame", f"frame_id '{frame}' is not {topics.base_frame(name)} (command of another robot?)")
+            cmd = np.zeros(2)
+        elif self.fleet.command_problem(msg.left, msg.right):
+            self._reject(i, "value", self.fleet.command_problem(msg.left, msg.right))
+            cmd = np.zeros(2)
+        else:
+            cmd = np.array([msg.left, msg.right])
+        stamp = time_seconds(msg.header.stamp)
+        if self.fleet.note_command(i, stamp):
+            self.get_logger().info(f"{name}: commands resumed, watchdog released the robot")
+        self.latest[i] = cmd
+        if not self.running or self.realtime:
+            return
+        step = self.fleet.step_of(stamp)
+        if step == self.fleet.k:
+            self.pending[i] = cmd
+            self._maybe_advance()
+        elif step > self.fleet.k:
+            self._warn_limited((i, "ahead"), f"{name}: command stamped {stamp:.3f} s is ahead of step "
+                                             f"{self.fleet.k}; ignored")
+
+    def _on_start(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        missing = [n for n in self.fleet.names if self.count_publishers(f"/{n}/{topics.WHEEL_CMD}") == 0]
+        if self.running:
+            response.success, response.message = True, f"already running at t = {self.fleet.time:.1f} s"
+        elif missing:
+            response.success = False
+            response.message = f"no wheel command publisher discovered yet for: {', '.join(missing)}"
+        else:
+            self._start()
+            response.success, response.message = True, "simulation started"
+        return response
+
+    def _on_set_realtime(self, request: SetBool.Request, response: SetBool.Response) -> SetBool.Response:
+        self.realtime = bool(request.data)
+        self.pending[:] = np.nan
+        response.success = True
+        response.message = "realtime" if self.realtime else "lockstep"
+        self.get_logger().info(f"pacing switched to {response.message}")
+        if not self.realtime and self.running:
+            self._publish_state()
+        return response
+
+    # ------------------------------------------------------------------ stepping
+    def _start(self) -> None:
+        self.running = True
+        self.pending[:] = np.nan
+        self.fleet.last_command_time[:] = self.fleet.time
+        self.get_logger().info("simulated time started")
+        self._publish_state()
+
+    def _limit_reached(self) -> bool:
+        limit = self.config.max_sim_time
+        if limit > 0 and self.fleet.time >= limit - 1e-9:
+            if not self.finished:
+                self.finished = True
+                self.get_logger().info(f"max_sim_time {limit} s reached; holding")
+            return True
+        return False
+
+    def _maybe_advance(self) -> None:
+        live = self.fleet.live()
+        if np.all(np.isfinite(self.pending[live])) and np.any(live):
+            self._advance()
+
+    def _advance(self) -> None:
+        if self._limit_reached():
+            return
+        missing = ~np.all(np.isfinite(self.pending), axis=1) & self.fleet.live()
+        for i in np.flatnonzero(missing):
+            self.fleet.missed[i] += 1
+            self._warn_limited((i, "missed"), f"{self.fleet.names[i]}: no command for step {self.fleet.k} "
+                                              f"(t = {self.fleet.time:.1f} s) within {self.config.command_deadline} s;"
+                                              f" zero speed (missed {self.fleet.missed[i]})")
+        was_live = self.fleet.live()
+        self.fleet.advance(self.pending)
+        now_live = self.fleet.live()
+        for i in np.flatnonzero(was_live & ~now_live):
+            self.get_logger().warn(f"{self.fleet.names[i]}: no command for {self.config.watchdog_timeout} s of "
+                                   f"simulated time; watchdog stopped the robot")
+        self.pending[:] = np.nan
+        self._publish_state()
+
+    def _on_deadline_check(self) -> None:
+        if self.running and not self.realtime:
+            if time.monotonic() - self.wait_started > self.config.command_deadline:
+                self._advance()
+
+    def _on_realtime_tick(self) -> None:
+        if not (self.running and self.realtime) or self._limit_reached():
+            return
+        cmds = np.where(self.fleet.live()[:, np.newaxis], self.latest, 0.0)
+        self.fleet.advance(np.nan_to_num(cmds))
+        self._publish_state()
+
+    def _on_idle(self) -> None:
+        if not self.running or self.finished:
+            self._publish_state(republish=True)
+
+    # ------------------------------------------------------------------ outputs
+    def _publish_state(self, republish: bool = False) -> None:
+        fleet = self.fleet
+        stamp = time_msg(fleet.time)
+        self.clock_pub.publish(ClockMsg(clock=stamp))
+        v, omega = fleet.velocities()
+        for i, name in enumerate(fleet.names):
+            odom = Odometry()
+            odom.header.stamp = stamp
+            odom.header.frame_id = topics.MAP_FRAME
+            odom.child_frame_id = topics.base_frame(name)
+            x, y, yaw = fleet.state[i]
+            odom.pose.pose = Pose()
+            odom.pose.pose.position.x = float(x)
+            odom.pose.pose.position.y = float(y)
+            odom.pose.pose.orientation = yaw_quaternion(float(yaw))
+            odom.twist.twist = Twist()
+            odom.twist.twist.linear.x = float(v[i])
+            odom.twist.twist.angular.z = float(omega[i])
+            self.odom_pubs[i].publish(odom)
+        if not republish:
+            self.wait_started = time.monotonic()
+        if republish or fleet.k % self.config.status_every == 0:
+            self._publish_status()
+
+    def _publish_status(self) -> None:
+        fleet = self.fleet
+        msg = SimStatus()
+        msg.header.stamp = time_msg(fleet.time)
+        msg.step = fleet.k
+        msg.sample_time = fleet.dt
+        msg.mode = "realtime" if self.realtime else "lockstep"
+        msg.running = self.running and not self.finished
+        msg.robot_names = list(fleet.names)
+        msg.missed_deadlines = [int(x) for x in fleet.missed]
+        msg.saturated_steps = [int(x) for x in fleet.saturated]
+        msg.rejected_commands = [int(x) for x in fleet.rejected]
+        msg.watchdog_stopped = [bool(x) for x in ~fleet.live()]
+        self.status_pub.publish(msg)
+
+
+def main(args: Optional[list[str]] = None) -> int:
+    """Console entry point; returns the process exit code (0 on SIGINT/SIGTERM, 2 for a bad scenario)."""
+    return spin_node(SimNode, "sim_node", args, fatal=(ScenarioError, ValueError),
+                     on_exit=lambda node: node._publish_status())
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,228 @@
+"""The simulator node as a real process on a private ROS domain: odometry, lockstep, deadlines, watchdog."""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import pytest
+import yaml
+
+from mrnav_msgs.msg import SimStatus, WheelVelocities
+from nav_msgs.msg import Odometry
+from rosgraph_msgs.msg import Clock
+from rclpy.node import Node
+
+from mrnav_sim import topics
+from mrnav_sim.kinematics import RobotParams, step
+from mrnav_sim.ros_conversions import quaternion_yaw, time_msg, time_seconds
+from rosutil import NodeProcess, make_executor, params, spin_until
+
+T = 0.1
+
+
+@pytest.fixture
+def scenario_file(tmp_path):
+    doc = {"name": "one-robot", "workspace": {"xmin": 0.0, "ymin": 0.0, "xmax": 10.0, "ymax": 10.0},
+           "sample_time": T, "robots": [{"name": "rover", "start": [2.0, 3.0, 0.5], "goal": [8.0, 8.0]}]}
+    path = tmp_path / "one.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    return path
+
+
+class Driver(Node):
+    """Test node: records odometry and status, answers each odometry sample with ``self.command``."""
+
+    def __init__(self, context):
+        super().__init__("sim_test_driver", context=context)
+        self.odom: list[tuple[float, float, np.ndarray, float]] = []  # (stamp, wall, pose, v)
+        self.status: list[SimStatus] = []
+        self.clock: list[float] = []
+        self.command: tuple[float, float] | None = None
+        self.answer_until = math.inf  # stop answering once the odometry stamp reaches this [s]
+        self.frame_id = topics.base_frame("rover")
+        self.pub = self.create_publisher(WheelVelocities, "/rover/wheel_cmd", topics.STREAM)
+        self.create_subscription(Odometry, "/rover/odom", self._on_odom, topics.STREAM)
+        self.create_subscription(SimStatus, topics.SIM_STATUS, self.status.append, topics.STREAM)
+        self.create_subscription(Clock, "/clock", lambda m: self.clock.append(time_seconds(m.clock)), 10)
+
+    def _on_odom(self, msg: Odometry) -> None:
+        stamp = time_seconds(msg.header.stamp)
+        p = msg.pose.pose
+        pose = np.array([p.position.x, p.position.y, quaternion_yaw(p.orientation)])
+        self.odom.append((stamp, time.monotonic(), pose, msg.twist.twist.linear.x))
+        assert msg.header.frame_id == "map" and msg.child_frame_id == "rover/base_link"
+        if self.command is not None and stamp < self.answer_until - 1e-9:
+            cmd = WheelVelocities(left=self.command[0], right=self.command[1])
+            cmd.header.stamp = msg.header.stamp
+            cmd.header.frame_id = self.frame_id
+            self.pub.publish(cmd)
+
+    def last_stamp(self) -> float:
+        return self.odom[-1][0] if self.odom else -1.0
+
+
+def start_sim(python_exe, ros_env, scenario_file, tmp_path, driver=None, ex=None, **extra):
+    """Start sim_node; with a driver, wait until both sides are discovered and trigger the start service."""
+    from std_srvs.srv import Trigger
+
+    sim = NodeProcess(python_exe, "mrnav_sim.sim_node",
+                      params(**{"scenario": scenario_file, "autostart": driver is None, "idle_period": 0.05, **extra}), ros_env,
+                      tmp_path / "sim.log")
+    if driver is None:
+        return sim
+    try:
+        client = driver.create_client(Trigger, topics.SIM_START_SERVICE)
+        spin_until(ex, lambda: driver.odom and driver.pub.get_subscription_count() >= 1, 30, "discovery")
+        spin_until(ex, client.service_is_ready, 30, "the start service")
+        started = []
+
+        def try_start():
+            future = client.call_async(Trigger.Request())
+            spin_until(ex, future.done, 10, "the start service answer")
+            started.append(future.result().success)
+            return started[-1]
+
+        spin_until(ex, try_start, 30, "a successful start")
+        driver.odom.clear()
+        driver.status.clear()
+    except BaseException:
+        sim.stop()
+        raise
+    return sim
+
+
+def test_constant_wheels_follow_closed_form_arc(rclpy_context, python_exe, ros_env, scenario_file, tmp_path):
+    driver = Driver(rclpy_context)
+    driver.command = (0.25, 0.35)  # v = 0.3 m/s, omega = 0.5 rad/s
+    ex = make_executor(rclpy_context, driver)
+    sim = start_sim(python_exe, ros_env, scenario_file, tmp_path, driver, ex, max_sim_time=6.0)
+    try:
+        spin_until(ex, lambda: driver.last_stamp() >= 6.0 - 1e-9, 60, "60 steps of odometry")
+    finally:
+        code = sim.stop()
+    assert code == 0, sim.output()
+    # Discrete circle of Eqs. 1-3: radius v T / (2 sin(omega T / 2)) around the closed-form centre.
+    v, omega, theta0 = 0.3, 0.5, 0.5
+    radius = v * T / (2 * math.sin(omega * T / 2))
+    center = np.array([2.0, 3.0]) + radius * np.array([-math.sin(theta0 + omega * T / 2),
+                                                        math.cos(theta0 + omega * T / 2)])
+    stamps = [s for s, _, _, _ in driver.odom]
+    moved = [(s, pose) for s, _, pose, _ in driver.odom if s > 0]
+    assert len(moved) >= 50
+    for s, pose in moved:
+        k = round(s / T)
+        assert np.hypot(*(pose[:2] - center)) == pytest.approx(radius, abs=1e-6)
+        assert math.remainder(pose[2] - (theta0 + k * omega * T), 2 * math.pi) == pytest.approx(0.0, abs=1e-6)
+    # Lockstep: stamps advance by exactly T, none skipped, none repeated.
+    steps = [round(s / T) for s in stamps]
+    assert steps == list(range(steps[0], steps[0] + len(steps)))
+    # /clock carries the same simulated time.
+    assert driver.clock and max(driver.clock) == pytest.approx(6.0)
+    # No deadline was missed while the driver answered every step.
+    assert list(driver.status[-1].missed_deadlines) == [0]
+
+
+def test_lockstep_waits_for_commands_and_counts_missed_deadline(rclpy_context, python_exe, ros_env, scenario_file,
+                                                                tmp_path):
+    driver = Driver(rclpy_context)
+    ex = make_executor(rclpy_context, driver)
+    deadline = 1.5
+    sim = start_sim(python_exe, ros_env, scenario_file, tmp_path, driver, ex, command_deadline=deadline, watchdog_timeout=5.0,
+                    status_every=1)
+    try:
+        # Nobody answers: the simulator must not advance before the deadline, then count one miss per step.
+        spin_until(ex, lambda: driver.last_stamp() >= 0.3 - 1e-9, 30, "three missed steps")
+        first = {round(s / T): wall for s, wall, _, _ in reversed(driver.odom)}
+        assert first[2] - first[1] >= deadline * 0.9
+        assert first[3] - first[2] >= deadline * 0.9
+        spin_until(ex, lambda: driver.status and driver.status[-1].missed_deadlines[0] >= 2, 10, "missed count")
+        # The robot held zero speed through the missed steps.
+        np.testing.assert_allclose(driver.odom[-1][2], [2.0, 3.0, 0.5], atol=1e-12)
+        # Once commands flow, it moves again at lockstep pace.
+        driver.command = (0.2, 0.2)
+        target = driver.last_stamp() + 1.0
+        spin_until(ex, lambda: driver.last_stamp() >= target, 30, "steps answered by the driver")
+        assert driver.odom[-1][2][0] > 2.0
+    finally:
+        code = sim.stop()
+    assert code == 0, sim.output()
+    assert "no command for step 0" in sim.output()
+
+
+def test_watchdog_stops_robot_and_restarts_on_commands(rclpy_context, python_exe, ros_env, scenario_file, tmp_path):
+    driver = Driver(rclpy_context)
+    driver.command = (0.5, 0.5)
+    driver.answer_until = 1.0  # answer steps 0..9, then fall silent
+    ex = make_executor(rclpy_context, driver)
+    sim = start_sim(python_exe, ros_env, scenario_file, tmp_path, driver, ex, command_deadline=0.2, watchdog_timeout=0.3,
+                    status_every=1)
+    try:
+        spin_until(ex, lambda: driver.status and list(driver.status[-1].watchdog_stopped) == [True], 30,
+                   "the watchdog to stop the robot")
+        stopped_at = driver.odom[-1][2].copy()
+        stopped_stamp = driver.last_stamp()
+        spin_until(ex, lambda: driver.last_stamp() >= stopped_stamp + 0.5, 30, "steps while stopped")
+        np.testing.assert_allclose(driver.odom[-1][2], stopped_at, atol=1e-12)
+        assert driver.odom[-1][3] == 0.0
+        # Commands resume: the watchdog releases the robot and it drives on.
+        driver.answer_until = math.inf
+        spin_until(ex, lambda: list(driver.status[-1].watchdog_stopped) == [False] and driver.odom[-1][2][0]
+                   > stopped_at[0] + 0.1, 30, "the robot to restart")
+    finally:
+        code = sim.stop()
+    assert code == 0
+    out = sim.output()
+    assert "watchdog stopped the robot" in out and "commands resumed" in out
+
+
+def test_non_finite_and_foreign_commands_are_rejected(rclpy_context, python_exe, ros_env, scenario_file, tmp_path):
+    driver = Driver(rclpy_context)
+    driver.command = (float("nan"), 0.3)
+    ex = make_executor(rclpy_context, driver)
+    sim = start_sim(python_exe, ros_env, scenario_file, tmp_path, driver, ex, status_every=1)
+    try:
+        spin_until(ex, lambda: driver.status and driver.status[-1].rejected_commands[0] >= 3, 30, "rejections")
+        np.testing.assert_allclose(driver.odom[-1][2], [2.0, 3.0, 0.5], atol=1e-12)
+        driver.command = (0.3, 0.3)
+        driver.frame_id = "other/base_link"
+        n = driver.status[-1].rejected_commands[0]
+        spin_until(ex, lambda: driver.status[-1].rejected_commands[0] >= n + 3, 30, "foreign-frame rejections")
+        np.testing.assert_allclose(driver.odom[-1][2], [2.0, 3.0, 0.5], atol=1e-12)
+        assert sim.alive()
+    finally:
+        code = sim.stop()
+    assert code == 0
+    out = sim.output()
+    assert "non-finite wheel speeds" in out and "command of another robot" in out
+
+
+def test_autostart_false_waits_for_start_service(rclpy_context, python_exe, ros_env, scenario_file, tmp_path):
+    from std_srvs.srv import Trigger
+
+    driver = Driver(rclpy_context)
+    driver.command = (0.2, 0.2)
+    client = driver.create_client(Trigger, topics.SIM_START_SERVICE)
+    ex = make_executor(rclpy_context, driver)
+    sim = start_sim(python_exe, ros_env, scenario_file, tmp_path, autostart=False)
+    try:
+        spin_until(ex, lambda: len(driver.odom) >= 10, 30, "idle odometry before the start")
+        assert {s for s, _, _, _ in driver.odom} == {0.0}
+        assert client.wait_for_service(timeout_sec=10)
+        future = client.call_async(Trigger.Request())
+        spin_until(ex, future.done, 10, "the start service")
+        assert future.result().success
+        spin_until(ex, lambda: driver.last_stamp() >= 1.0, 30, "simulated time after the start")
+    finally:
+        code = sim.stop()
+    assert code == 0
+
+
+def test_invalid_scenario_exits_2_with_message(python_exe, ros_env, tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: x\nworkspace: {xmin: 0, ymin: 0, xmax: -1, ymax: 5}\nrobots: []\n")
+    sim = NodeProcess(python_exe, "mrnav_sim.sim_node", params(scenario=bad), ros_env, tmp_path / "bad.log")
+    sim.proc.wait(timeout=30)
+    assert sim.stop() == 2
+    out = sim.output()
+    assert "non-positive size" in out and "robots: must be a non-empty list" in out
