@@ -1,0 +1,276 @@
+"""Collision model of the planner and the exact clearance check of its output.
+
+Two different things live here, on purpose side by side:
+
+* :class:`SafeModel`, the planner's *own* obstacle model: every obstacle is
+  inflated by ``R = radius + clearance + margin`` and replaced by convex
+  polygons that **contain** the inflated obstacle (a circle becomes a
+  circumscribed regular polygon; a polygon is split into convex pieces, each
+  replaced by its Minkowski sum with a circumscribed regular polygon). A path
+  that does not enter these polygons and stays inside the workspace shrunk by
+  ``R`` therefore keeps ``radius + clearance`` from every obstacle and wall.
+  Segment tests are exact separating-axis tests on these convex polygons,
+  vectorised over many segments.
+* :func:`exact_clearance`, the final word: the distance of a dense polyline
+  to the *original* obstacles and walls, computed exactly with
+  :mod:`mrnav_sim.geometry` (circles, rectangles, polygons). The planner never
+  returns a reference that fails it.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+import math
+from typing import Sequence
+
+import numpy as np
+
+from mrnav_sim.geometry import Circle, Obstacle, Polygon, min_segment_distance, min_signed_distance, wall_distance
+
+_TOL = 1e-9
+
+
+def convex_hull(points: np.ndarray) -> np.ndarray:
+    """Counter-clockwise convex hull (Andrew's monotone chain) of points (M, 2) [m]; returns (H, 2)."""
+    pts = np.unique(np.round(np.asarray(points, dtype=float), 12), axis=0)
+    if len(pts) <= 2:
+        return pts
+
+    def half(seq):
+        out: list = []
+        for p in seq:
+            while len(out) >= 2 and ((out[-1][0] - out[-2][0]) * (p[1] - out[-2][1])
+                                     - (out[-1][1] - out[-2][1]) * (p[0] - out[-2][0])) <= 0.0:
+                out.pop()
+            out.append(tuple(p))
+        return out
+
+    lower = half(pts)
+    upper = half(pts[::-1])
+    return np.asarray(lower[:-1] + upper[:-1])
+
+
+def _is_convex(v: np.ndarray) -> bool:
+    d1 = np.roll(v, -1, axis=0) - v
+    d2 = np.roll(v, -2, axis=0) - np.roll(v, -1, axis=0)
+    cross = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
+    return bool(np.all(cross >= -1e-12) or np.all(cross <= 1e-12))
+
+
+def triangulate(vertices: np.ndarray) -> list[np.ndarray]:
+    """Split a simple polygon (K, 2) into convex pieces (itself if convex, else ear-clipped triangles)."""
+    v = np.asarray(vertices, dtype=float)
+    if _is_convex(v):
+        return [v]
+    area = 0.5 * np.sum(v[:, 0] * np.roll(v[:, 1], -1) - np.roll(v[:, 0], -1) * v[:, 1])
+    if area < 0:
+        v = v[::-1]
+    idx = list(range(len(v)))
+    tris = []
+    guard = 0
+    while len(idx) > 3 and guard < 10 * len(v) ** 2:
+        guard += 1
+        for k in range(len(idx)):
+            i0, i1, i2 = idx[k - 1], idx[k], idx[(k + 1) % len(idx)]
+            a, b, c = v[i0], v[i1], v[i2]
+            if (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]) <= 1e-15:
+                continue  # reflex or degenerate corner, not an ear
+            others = [v[j] for j in idx if j not in (i0, i1, i2)]
+            inside = False
+            for p in others:
+                d1 = (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0])
+                d2 = (c[0] - b[0]) * (p[1] - b[1]) - (c[1] - b[1]) * (p[0] - b[0])
+                d3 = (a[0] - c[0]) * (p[1] - c[1]) - (a[1] - c[1]) * (p[0] - c[0])
+                if d1 >= 0 and d2 >= 0 and d3 >= 0:
+                    inside = True
+                    break
+            if not inside:
+                tris.append(np.array([a, b, c]))
+                idx.pop(k)
+                break
+    tris.append(v[idx])
+    return tris
+
+
+@dataclass
+class SafeModel:
+    """Convex polygons containing the obstacles inflated by ``inflation`` [m], plus the shrunk workspace.
+
+    Attributes
+    ----------
+    box : (4,) array
+        ``(xmin, ymin, xmax, ymax)`` of the workspace shrunk by ``inflation`` [m].
+    polygons : list of (K_i, 2) arrays
+        Counter-clockwise convex polygons [m].
+    normals, offsets, verts : arrays (P, E, 2), (P, E), (P, E, 2)
+        Padded half-plane form: inside polygon i iff ``normals[i] @ x <= offsets[i]`` for all edges.
+    corners : (S, 2) array
+        Polygon vertices inside the box and outside every other polygon: the only points where a
+        shortest path can bend (used by the tightening).
+    inflation : float
+        ``radius + clearance + margin`` [m].
+    """
+
+    box: np.ndarray
+    polygons: list
+    normals: np.ndarray
+    offsets: np.ndarray
+    verts: np.ndarray
+    corners: np.ndarray
+    inflation: float
+
+    @classmethod
+    def build(cls, bounds: Sequence[float], obstacles: Sequence[Obstacle], inflation: float,
+              sides: int = 32) -> "SafeModel":
+        """Build the model for workspace ``bounds`` and ``obstacles`` inflated by ``inflation`` [m]."""
+        xmin, ymin, xmax, ymax = bounds
+        box = np.array([xmin + inflation, ymin + inflation, xmax - inflation, ymax - inflation])
+        ang = (np.arange(sides) + 0.5) * 2.0 * math.pi / sides
+        unit = np.column_stack([np.cos(ang), np.sin(ang)]) / math.cos(math.pi / sides)
+        polys = []
+        for ob in obstacles:
+            if isinstance(ob, Circle):
+                polys.append(np.asarray(ob.center) + (ob.radius + inflation) * unit)
+            else:
+                for piece in triangulate(np.asarray(ob.vertices, dtype=float)):
+                    pts = (piece[:, None, :] + inflation * unit[None]).reshape(-1, 2)
+                    polys.append(convex_hull(pts))
+        return cls._from_polygons(box, polys, inflation)
+
+    @classmethod
+    def _from_polygons(cls, box: np.ndarray, polys: list, inflation: float) -> "SafeModel":
+        emax = max((len(p) for p in polys), default=3)
+        n_p = len(polys)
+        normals = np.zeros((n_p, emax, 2))
+        offsets = np.zeros((n_p, emax))
+        verts = np.zeros((n_p, emax, 2))
+        for i, p in enumerate(polys):
+            e = np.roll(p, -1, axis=0) - p
+            n = np.column_stack([e[:, 1], -e[:, 0]])
+            n /= np.linalg.norm(n, axis=1, keepdims=True)
+            k = len(p)
+            pad = np.arange(emax) % k
+            normals[i] = n[pad]
+            offsets[i] = np.sum(n * p, axis=1)[pad]
+            verts[i] = p[pad]
+        model = cls(box=box, polygons=polys, normals=normals, offsets=offsets, verts=verts,
+                    corners=np.zeros((0, 2)), inflation=inflation)
+        model._centres = np.array([p.mean(axis=0) for p in polys]).reshape(-1, 2)
+        model._radii = np.array([np.max(np.hypot(*(p - p.mean(axis=0)).T)) for p in polys])
+        if polys:
+            allv = np.concatenate(polys)
+            owner = np.concatenate([np.full(len(p), i) for i, p in enumerate(polys)])
+            keep = model.in_box(allv)
+            depth = model.penetration(allv)  # (M, P)
+            depth[np.arange(len(allv)), owner] = -np.inf
+            keep &= np.all(depth <= _TOL, axis=1)
+            model.corners = allv[keep]
+        return model
+
+    def with_discs(self, centers: np.ndarray, radius: float, sides: int = 32) -> "SafeModel":
+        """A copy with extra disc obstacles of ``radius`` [m] (already inflated by the caller)."""
+        ang = (np.arange(sides) + 0.5) * 2.0 * math.pi / sides
+        unit = np.column_stack([np.cos(ang), np.sin(ang)]) / math.cos(math.pi / sides)
+        polys = list(self.polygons) + [np.asarray(c) + radius * unit for c in np.atleast_2d(centers)]
+        return SafeModel._from_polygons(self.box, polys, self.inflation)
+
+    # ----------------------------------------------------------------- points
+    def clearance_bound(self, points: np.ndarray, reach: float) -> np.ndarray:
+        """Lower bound [m] on the distance of points (M, 2) to every polygon (negative: inside one).
+
+        Exact support-function bound ``max_e (n_e.x - offset_e)`` for points within ``reach`` of a
+        polygon's bounding circle; for the others the bounding-circle distance (>= reach) is returned.
+        """
+        p = np.atleast_2d(points)
+        out = np.full(len(p), np.inf)
+        for i, poly in enumerate(self.polygons):
+            c = self._centres[i]
+            d = np.hypot(p[:, 0] - c[0], p[:, 1] - c[1]) - self._radii[i]
+            near = d < reach
+            out = np.minimum(out, np.where(near, np.inf, d))
+            if near.any():
+                q = p[near]
+                depth = np.min(self.offsets[i][None] - q @ self.normals[i].T, axis=1)
+                out[near] = np.minimum(out[near], -depth)
+        return out
+
+    def in_box(self, points: np.ndarray) -> np.ndarray:
+        """True for points (M, 2) inside the shrunk workspace (touching allowed)."""
+        p = np.atleast_2d(points)
+        b = self.box
+        return (p[:, 0] >= b[0] - _TOL) & (p[:, 0] <= b[2] + _TOL) & (p[:, 1] >= b[1] - _TOL) & \
+               (p[:, 1] <= b[3] + _TOL)
+
+    def penetration(self, points: np.ndarray) -> np.ndarray:
+        """(M, P) depth of each point inside each polygon: min over edges of ``offset - n.x`` (> 0 inside)."""
+        p = np.atleast_2d(points)
+        if not self.polygons:
+            return np.full((len(p), 0), -np.inf)
+        proj = np.einsum("mk,pek->mpe", p, self.normals)
+        return np.min(self.offsets[None] - proj, axis=2)
+
+    def points_free(self, points: np.ndarray) -> np.ndarray:
+        """True for points (M, 2) inside the box and not strictly inside any polygon."""
+        p = np.atleast_2d(points)
+        ok = self.in_box(p)
+        if self.polygons:
+            ok &= np.all(self.penetration(p) <= _TOL, axis=1)
+        return ok
+
+    # --------------------------------------------------------------- segments
+    def segments_free(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """True for segments a-b ((M, 2) each) that stay in the box and do not cross into any polygon.
+
+        Exact separating-axis test (polygon edge normals and the segment normal) with a 1e-9 m
+        tolerance, so a segment may touch or slide along a polygon's boundary.
+        """
+        a = np.atleast_2d(np.asarray(a, dtype=float))
+        b = np.atleast_2d(np.asarray(b, dtype=float))
+        ok = self.in_box(a) & self.in_box(b)
+        if not self.polygons or not len(a):
+            return ok
+        pa = np.einsum("mk,pek->mpe", a, self.normals)
+        pb = np.einsum("mk,pek->mpe", b, self.normals)
+        sep_edge = np.any(np.minimum(pa, pb) >= self.offsets[None] - _TOL, axis=2)  # (M, P)
+        d = b - a
+        length = np.hypot(d[:, 0], d[:, 1])
+        m = np.column_stack([-d[:, 1], d[:, 0]]) / np.where(length > 0, length, 1.0)[:, None]
+        pv = np.einsum("mk,pek->mpe", m, self.verts)
+        base = np.sum(m * a, axis=1)[:, None, None]
+        sep_seg = np.all(pv >= base - _TOL, axis=2) | np.all(pv <= base + _TOL, axis=2)
+        sep_seg &= (length > 0)[:, None]
+        return ok & np.all(sep_edge | sep_seg, axis=1)
+
+    def path_free(self, path: np.ndarray) -> bool:
+        """True if every segment of the polyline (N, 2) is free."""
+        p = np.asarray(path, dtype=float)
+        if len(p) < 2:
+            return bool(self.points_free(p).all())
+        return bool(np.all(self.segments_free(p[:-1], p[1:])))
+
+
+def exact_clearance(path: np.ndarray, bounds: Sequence[float], obstacles: Sequence[Obstacle]) -> float:
+    """Smallest exact distance [m] from the polyline (N, 2) to any obstacle or wall.
+
+    Segment-to-obstacle distances are exact for circles, rectangles and polygons
+    (:func:`mrnav_sim.geometry.min_segment_distance`); a segment inside an
+    obstacle counts as 0 and a vertex inside an obstacle as its (negative)
+    signed distance. The wall distance is exact from the vertices because the
+    workspace is convex.
+    """
+    p = np.asarray(path, dtype=float)
+    walls = float(np.min(wall_distance(tuple(bounds), p)))
+    if not obstacles:
+        return walls
+    obs = list(obstacles)
+    vert = float(np.min(min_signed_distance(obs, p)))
+    seg = float(np.min(min_segment_distance(obs, p[:-1], p[1:]))) if len(p) > 1 else vert
+    return min(walls, vert, seg)
+
+
+def polyline_length(path: np.ndarray) -> float:
+    """Length [m] of a polyline (N, 2)."""
+    d = np.diff(np.asarray(path, dtype=float), axis=0)
+    return float(np.sum(np.hypot(d[:, 0], d[:, 1])))
+
+
+__all__ = ["SafeModel", "exact_clearance", "polyline_length", "convex_hull", "triangulate", "Polygon"]

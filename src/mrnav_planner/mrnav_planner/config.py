@@ -1,0 +1,74 @@
+"""The planner's parameters, declared once (see :mod:`mrnav_sim.config_schema`).
+
+One frozen dataclass, validated in ``__post_init__``, used by the library
+(:func:`mrnav_planner.planner.plan`), the ``plan`` command and the node
+(through :func:`mrnav_sim.ros_params.declare_config`).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import math
+
+from mrnav_sim.config_schema import check_choices, param
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """QOPSO planner parameters. Lengths in metres, times in seconds."""
+
+    # Quarter orbits (the cell decomposition, see quarter_orbits.py)
+    qo_radius_step: float = field(default=0.1, metadata=param(
+        "radial step between two quarter orbits around the goal; arc length of one quarter-orbit cell", "m"))
+    qo_refinements: int = field(default=1, metadata=param(
+        "how many times the quarter-orbit search is retried with the radius step halved when it finds no path"))
+    # PSO (Eqs. 4 and 5, Table 2 of the paper)
+    pso_inertia: float = field(default=0.751, metadata=param("inertia weight w of Eq. 4 (paper Table 2: 0.751)"))
+    pso_c1: float = field(default=1.75, metadata=param("cognitive acceleration c1 of Eq. 4 (paper: 1.75)"))
+    pso_c2: float = field(default=1.75, metadata=param("social acceleration c2 of Eq. 4 (paper: 1.75)"))
+    pso_particles: int = field(default=30, metadata=param("number of particles in the swarm"))
+    pso_max_iterations: int = field(default=50, metadata=param("maximum PSO iterations (paper: 50)"))
+    pso_patience: int = field(default=8, metadata=param(
+        "stop when the best cost improved by less than pso_tolerance for this many iterations"))
+    pso_tolerance: float = field(default=1e-4, metadata=param("relative improvement counted as progress"))
+    pso_bound: float = field(default=0.3, metadata=param(
+        "half width of the square around each quarter-orbit waypoint within which PSO moves it", "m"))
+    pso_penalty: float = field(default=100.0, metadata=param(
+        "collision penalty weight of the fitness, per metre of clearance deficit summed over samples", "1"))
+    # Inflated-obstacle model used for the search, PSO check and tightening
+    polygon_sides: int = field(default=32, metadata=param(
+        "sides of the circumscribed polygon that approximates a circle of radius + clearance (from outside)"))
+    margin: float = field(default=0.002, metadata=param(
+        "extra distance kept beyond radius + clearance by the planner's own obstacle model", "m"))
+    # Reference curve and timing
+    smoothing: str = field(default="spline", metadata=param(
+        "reference curve: arc-length spline or polynomial y(x) (Eqs. 14-18; falls back to spline)", "",
+        ("spline", "polynomial")))
+    polynomial_degree: int = field(default=6, metadata=param("maximum degree of the polynomial y(x) option"))
+    ramp_time: float = field(default=1.0, metadata=param(
+        "duration of the smooth (raised-cosine) speed ramps at start and stop", "s"))
+    # Several robots
+    delay_step: float = field(default=0.5, metadata=param(
+        "increment of a robot's start delay when its timed path conflicts with an earlier robot", "s"))
+    max_delay: float = field(default=120.0, metadata=param("largest start delay tried before re-planning", "s"))
+
+    def __post_init__(self) -> None:
+        check_choices(self)
+        positive = ("qo_radius_step", "pso_particles", "pso_max_iterations", "pso_bound", "polygon_sides",
+                    "margin", "ramp_time", "delay_step", "polynomial_degree")
+        for name in positive:
+            value = getattr(self, name)
+            if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value) \
+                    or value <= 0:
+                raise ValueError(f"parameter {name!r} must be > 0, got {value!r}")
+        for name in ("pso_inertia", "pso_c1", "pso_c2", "pso_tolerance", "pso_penalty", "max_delay"):
+            value = getattr(self, name)
+            if not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
+                raise ValueError(f"parameter {name!r} must be >= 0, got {value!r}")
+        if self.qo_refinements < 0 or self.pso_patience < 1:
+            raise ValueError("qo_refinements must be >= 0 and pso_patience >= 1")
+        if self.polygon_sides < 8:
+            raise ValueError(f"polygon_sides must be >= 8, got {self.polygon_sides}")
+        for name in ("pso_particles", "pso_max_iterations", "polygon_sides", "qo_refinements", "pso_patience",
+                     "polynomial_degree"):
+            if not isinstance(getattr(self, name), int) or isinstance(getattr(self, name), bool):
+                raise ValueError(f"parameter {name!r} must be an integer, got {getattr(self, name)!r}")

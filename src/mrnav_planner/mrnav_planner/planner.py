@@ -1,0 +1,340 @@
+"""QOPSO planning of a whole scenario: ``plan(scenario, seed) -> Plan``.
+
+Pipeline for one robot (each step keeps the path collision-free; the checks
+named are exact):
+
+1. **Quarter orbits** (:mod:`.quarter_orbits`): a collision-free cell path in
+   the inflated-obstacle model (:class:`.clearance.SafeModel`); its
+   simplified version gives the waypoints and the PSO bounds.
+2. **PSO** (:mod:`.pso`, Eqs. 4-5): moves the interior waypoints, each within
+   a square of half width ``pso_bound`` around its QO position, minimising
+   length + ``pso_penalty`` x clearance deficit sampled along the path. The QO
+   waypoints are particle 0, so the best cost never exceeds the QO path's. The
+   result is checked with the exact segment test; if it fails, the QO path is
+   kept.
+3. **Tightening** (:mod:`.tighten`): convex-hull string pulling within the
+   corridor, so the path bends only at the inflated obstacles' corners.
+4. **Reference** (:mod:`.smoothing`, :mod:`.timing`): an arc-length cubic
+   spline (or the polynomial y(x) option) through the taut path, sampled
+   every T at the nominal speed with raised-cosine start and stop. The dense
+   timed polyline is checked *exactly* against the original obstacles and
+   walls (:func:`.clearance.exact_clearance` >= radius + clearance); when it
+   fails, a spline with denser knots and finally the taut polyline itself are
+   tried. A reference that fails the check is never returned.
+
+Several robots (:mod:`.multirobot`): prioritised start delays; a robot that no
+delay can separate is re-planned with the other robots' starts and goals as
+extra disc obstacles; if that fails too the priority order is changed; if
+nothing works a :class:`PlanningError` names the robots.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import itertools
+import math
+import time
+from typing import Optional, Sequence
+
+import numpy as np
+
+from mrnav_sim.geometry import Circle
+from mrnav_sim.scenario import RobotTask, Scenario
+
+from . import multirobot, pso, quarter_orbits, smoothing, timing
+from .clearance import SafeModel, exact_clearance, polyline_length
+from .config import PlannerConfig
+from .tighten import tighten
+
+
+class PlanningError(RuntimeError):
+    """A robot has no acceptable path; ``robot`` names it, ``reason`` says why."""
+
+    def __init__(self, robot: str, reason: str):
+        self.robot = robot
+        self.reason = reason
+        super().__init__(f"robot {robot}: {reason}")
+
+
+@dataclass(frozen=True)
+class Reference:
+    """Timed reference, one sample every T: ``t`` [s] (start delay + k T), ``x``, ``y`` [m], ``yaw`` [rad]."""
+
+    t: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    yaw: np.ndarray
+
+    @property
+    def xy(self) -> np.ndarray:
+        return np.column_stack([self.x, self.y])
+
+
+@dataclass(frozen=True)
+class RobotPlan:
+    """One robot's plan.
+
+    Attributes
+    ----------
+    name : str
+    qo_waypoints : (N, 2) array [m]
+        The quarter-orbit cell path (start, cell nodes, goal).
+    waypoints : (M, 2) array [m]
+        The final (tightened) polyline the reference is built through.
+    reference : Reference
+    length_m : float
+        Length of the timed reference polyline [m].
+    planning_time_s : float
+        Wall-clock time spent planning this robot [s].
+    iterations : int
+        PSO iterations used.
+    cost_history : tuple of float
+        Best PSO cost after each iteration (index 0: initial swarm) [m + penalty].
+    start_delay_s : float
+        Time the robot waits at its start [s].
+    curve : str
+        Reference kind actually used (spline, polynomial, polyline).
+    clearance_m : float
+        Smallest exact distance of the reference polyline to obstacles and walls [m].
+    peak_wheel_speed : float
+        Largest wheel rim speed needed to follow the reference [m/s].
+    notes : tuple of str
+        What was done beyond the plain pipeline (fall-backs, re-planning).
+    """
+
+    name: str
+    qo_waypoints: np.ndarray
+    waypoints: np.ndarray
+    reference: Reference
+    length_m: float
+    planning_time_s: float
+    iterations: int
+    cost_history: tuple
+    start_delay_s: float
+    curve: str
+    clearance_m: float
+    peak_wheel_speed: float
+    notes: tuple = ()
+
+
+@dataclass(frozen=True)
+class Plan:
+    """The plan of a scenario: one :class:`RobotPlan` per robot in scenario order."""
+
+    scenario: str
+    seed: int
+    robots: tuple
+    notes: tuple = field(default=())
+
+    def robot(self, name: str) -> RobotPlan:
+        for r in self.robots:
+            if r.name == name:
+                return r
+        raise KeyError(name)
+
+
+@dataclass
+class _Single:
+    name: str
+    qo: np.ndarray
+    waypoints: np.ndarray
+    timed: timing.Timed
+    curve: str
+    clearance: float
+    iterations: int
+    history: tuple
+    seconds: float
+    notes: list
+
+
+def _fitness(start: np.ndarray, goal: np.ndarray, model: SafeModel, penalty: float, samples: int = 8):
+    """Vectorised PSO cost: path length + penalty x summed clearance deficit at sampled points."""
+    t = (np.arange(samples) + 0.5)[:, None] / samples
+
+    def cost(x: np.ndarray) -> np.ndarray:
+        n_p = x.shape[0]
+        w = x.reshape(n_p, -1, 2)
+        pts = np.concatenate([np.broadcast_to(start, (n_p, 1, 2)), w, np.broadcast_to(goal, (n_p, 1, 2))], axis=1)
+        seg = np.diff(pts, axis=1)
+        length = np.sum(np.hypot(seg[..., 0], seg[..., 1]), axis=1)
+        probe = (pts[:, :-1, None, :] + t[None, None] * seg[:, :, None, :]).reshape(-1, 2)
+        probe = np.vstack([probe, w.reshape(-1, 2)])
+        deficit = np.zeros(len(probe))
+        if model.polygons:
+            deficit += np.maximum(-model.clearance_bound(probe, 0.0), 0.0)
+        b = model.box
+        deficit += np.maximum(b[0] - probe[:, 0], 0) + np.maximum(probe[:, 0] - b[2], 0) + \
+            np.maximum(b[1] - probe[:, 1], 0) + np.maximum(probe[:, 1] - b[3], 0)
+        n_probe_each = (pts.shape[1] - 1) * samples
+        d1 = deficit[: n_p * n_probe_each].reshape(n_p, -1).sum(axis=1)
+        d2 = deficit[n_p * n_probe_each:].reshape(n_p, -1).sum(axis=1)
+        return length + penalty * (d1 + d2)
+
+    return cost
+
+
+def _reference(scn: Scenario, cfg: PlannerConfig, path: np.ndarray, obstacles, notes: list):
+    """Smooth, time and exactly check a reference through ``path``; the first safe candidate wins."""
+    r_safe = scn.safety_radius
+    bounds = scn.workspace.bounds
+    candidates = []
+    if cfg.smoothing == "polynomial":
+        poly = smoothing.polynomial_curve(path, cfg.polynomial_degree)
+        if poly is not None:
+            candidates.append(poly)
+        else:
+            notes.append("polynomial y(x) not possible (x not monotone along the path): spline used")
+    candidates += [smoothing.spline_curve(path, 0.25), smoothing.spline_curve(path, 0.05),
+                   smoothing.polyline_curve(path)]
+    last_reason = ""
+    for k, curve in enumerate(candidates):
+        try:
+            timed = timing.time_curve(curve, scn.sample_time, scn.nominal_speed, scn.robot, cfg.ramp_time)
+        except timing.TimingError as exc:
+            last_reason = str(exc)
+            continue
+        clear = exact_clearance(timed.xy, bounds, obstacles)
+        if clear >= r_safe - 1e-9:
+            if k > 0 and curve.kind != candidates[0].kind:
+                notes.append(f"{candidates[0].kind} reference would violate clearance: {curve.kind} used")
+            elif k > 0:
+                notes.append("spline with denser knots used to keep clearance")
+            return timed, curve.kind, clear
+        last_reason = f"{curve.kind} reference comes {clear:.4f} m from an obstacle or wall (< {r_safe:.3f} m)"
+    raise ValueError(last_reason or "no reference candidate")
+
+
+def _plan_single(scn: Scenario, cfg: PlannerConfig, task: RobotTask, model: SafeModel, obstacles,
+                 rng: np.random.Generator) -> _Single:
+    t0 = time.perf_counter()
+    notes: list = []
+    start = np.asarray(task.start, dtype=float)
+    goal = np.asarray(task.goal, dtype=float)
+    try:
+        qo = quarter_orbits.search(model, start, goal, cfg.qo_radius_step, cfg.qo_refinements)
+    except quarter_orbits.NoPathError as exc:
+        raise PlanningError(task.name, f"no collision-free path: {exc}") from None
+    simple = quarter_orbits.simplify(model, qo.path)
+    inner = simple[1:-1]
+    iterations, history = 0, (polyline_length(simple),)
+    path = simple
+    if len(inner):
+        lo = np.maximum((inner - cfg.pso_bound).ravel(), np.tile(model.box[:2], len(inner)))
+        hi = np.minimum((inner + cfg.pso_bound).ravel(), np.tile(model.box[2:], len(inner)))
+        res = pso.minimise(_fitness(start, goal, model, cfg.pso_penalty), lo, hi, rng, x0=inner.ravel(),
+                           particles=cfg.pso_particles, max_iterations=cfg.pso_max_iterations,
+                           inertia=cfg.pso_inertia, c1=cfg.pso_c1, c2=cfg.pso_c2, tolerance=cfg.pso_tolerance,
+                           patience=cfg.pso_patience)
+        iterations, history = res.iterations, res.history
+        # the best personal best that passes the exact segment test (sampled penalties can miss a corner)
+        for k in np.argsort(res.personal_cost, kind="stable"):
+            candidate = np.vstack([start, res.personal[k].reshape(-1, 2), goal])
+            if res.personal_cost[k] <= history[0] and model.path_free(candidate):
+                if k != int(np.argmin(res.personal_cost)):
+                    notes.append("PSO global best cuts an obstacle corner: best collision-free particle used")
+                path = candidate
+                break
+        else:
+            notes.append("no PSO particle is collision-free: quarter-orbit waypoints kept")
+    taut = tighten(model, path)
+    if model.path_free(taut):
+        path = taut
+    try:
+        timed, kind, clear = _reference(scn, cfg, path, obstacles, notes)
+    except ValueError as exc:
+        raise PlanningError(task.name, f"no safe reference: {exc}") from None
+    return _Single(task.name, qo.path, path, timed, kind, clear, iterations, tuple(float(h) for h in history),
+                   time.perf_counter() - t0, notes)
+
+
+def _replan_around(scn: Scenario, cfg: PlannerConfig, index: int, base: SafeModel, rng: np.random.Generator,
+                   previous: _Single) -> Optional[_Single]:
+    """Re-plan robot ``index`` with the other robots' starts and goals as disc obstacles (None if impossible)."""
+    task = scn.robots[index]
+    r = scn.robot.radius
+    need = 2.0 * r + scn.clearance
+    centres = []
+    for j, other in enumerate(scn.robots):
+        if j == index:
+            continue
+        for c in (other.start, other.goal):
+            if math.dist(c, task.start) >= need and math.dist(c, task.goal) >= need:
+                centres.append(c)
+    if not centres:
+        return None
+    model = base.with_discs(np.asarray(centres), r + base.inflation, cfg.polygon_sides)
+    obstacles = list(scn.obstacles) + [Circle(center=tuple(c), radius=r) for c in centres]
+    try:
+        single = _plan_single(scn, cfg, task, model, obstacles, rng)
+    except PlanningError:
+        return None
+    single.seconds += previous.seconds
+    single.notes.append("re-planned around the other robots' starts and goals")
+    return single
+
+
+def plan(scenario: Scenario, seed: int = 0, config: Optional[PlannerConfig] = None) -> Plan:
+    """Plan every robot of ``scenario`` with QOPSO; same scenario, seed and config give the same plan.
+
+    Raises
+    ------
+    PlanningError
+        Naming the robot (or robots) and the reason when some robot has no acceptable path.
+    """
+    cfg = config or PlannerConfig()
+    scn = scenario
+    model = SafeModel.build(scn.workspace.bounds, scn.obstacles, scn.safety_radius + cfg.margin, cfg.polygon_sides)
+    rng = np.random.default_rng(seed)
+    singles = [_plan_single(scn, cfg, t, model, scn.obstacles, np.random.default_rng(rng.integers(2 ** 63)))
+               for t in scn.robots]
+    dt = scn.sample_time
+    step = max(1, int(round(cfg.delay_step / dt)))
+    max_delay = int(round(cfg.max_delay / dt))
+    need = 2.0 * scn.robot.radius + scn.clearance
+    notes: list = []
+    n = len(singles)
+    orders = [list(range(n))]
+    if n > 1:
+        orders += [list(reversed(range(n)))]
+        orders += [list(p) for p in itertools.islice(itertools.permutations(range(n)), 0, 24)
+                   if list(p) not in orders]
+    delays = [0] * n
+    solved = n <= 1
+    replanned: set = set()
+    for order in orders if n > 1 else []:
+        for _ in range(n + 1):
+            delays, failures = multirobot.assign_delays([s.timed.xy for s in singles], order, need, step,
+                                                        max_delay)
+            if not failures:
+                solved = True
+                break
+            i, j, _sep = failures[0]
+            if i in replanned:
+                break
+            replanned.add(i)
+            new = _replan_around(scn, cfg, i, model, np.random.default_rng(seed + 7919 * (i + 1)), singles[i])
+            if new is None:
+                break
+            singles[i] = new
+        if solved:
+            if order != orders[0]:
+                notes.append(f"priority order changed to {[scn.robots[i].name for i in order]}")
+            break
+    if not solved:
+        i, j, sep = failures[0]
+        raise PlanningError(scn.robots[i].name, f"cannot be kept {need:.3f} m from robot {scn.robots[j].name} "
+                                                f"by start delays up to {cfg.max_delay:g} s nor by re-planning "
+                                                f"(closest {sep:.3f} m)")
+    for i in range(n):
+        if delays[i]:
+            singles[i].notes.append(f"start delayed by {delays[i] * dt:.1f} s to keep clear of earlier robots")
+    robots = []
+    for s, d in zip(singles, delays):
+        k = np.arange(len(s.timed.s))
+        ref = Reference(t=d * dt + k * dt, x=s.timed.xy[:, 0].copy(), y=s.timed.xy[:, 1].copy(),
+                        yaw=s.timed.yaw.copy())
+        robots.append(RobotPlan(name=s.name, qo_waypoints=s.qo, waypoints=s.waypoints, reference=ref,
+                                length_m=polyline_length(s.timed.xy), planning_time_s=s.seconds,
+                                iterations=s.iterations, cost_history=s.history, start_delay_s=d * dt,
+                                curve=s.curve, clearance_m=s.clearance, peak_wheel_speed=s.timed.peak_wheel_speed,
+                                notes=tuple(s.notes)))
+    return Plan(scenario=scn.name, seed=int(seed), robots=tuple(robots), notes=tuple(notes))

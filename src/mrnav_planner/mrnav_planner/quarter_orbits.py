@@ -1,0 +1,245 @@
+"""Quarter-orbit (QO) cell decomposition and search: the first, collision-free path of QOPSO.
+
+This is a **reconstruction**. The original QO paper (ref. [16] of Kanoon et
+al.) is not available to us; Section 3.1 of our reference paper only says
+that QO is a cell decomposition with "quarter orbits cells instead of grid
+cells and vertical lines cells", that it drives the robot toward the goal
+"from orbit to orbit with obstacle avoidance", that it finds a path whenever a
+collision-free one exists, and that the path is not the shortest.
+
+Our reading
+-----------
+* **Orbits.** Concentric circles around the *goal* with radii
+  ``r_k = k * dr`` (``dr`` = ``qo_radius_step``), ``k = 1..K`` so that the
+  outermost orbit covers the whole workspace.
+* **Quarter-orbit cells.** Each orbit is cut into its four quarters
+  (quadrants about the goal) and each quarter into ``ceil((pi/2) r_k / dr)``
+  equal arcs, so a cell is an annular sector about ``dr`` by ``dr`` whose
+  node is the centre of the arc. Cells stay aligned with the quarters, so
+  the cell count per quarter grows with the orbit index.
+* **Free cells and moves.** A node is free when it lies outside every
+  inflated obstacle (see :class:`mrnav_planner.clearance.SafeModel`) and
+  inside the workspace shrunk by radius + clearance. The robot may move
+  along its orbit to the neighbouring cell, or inward/outward to the cells of
+  the next orbit whose arcs overlap its own (and their immediate
+  neighbours). A move is allowed only when the straight segment between the
+  two nodes is collision-free (exact test against the inflated model). The
+  innermost orbit connects to the goal and the start connects to the nodes
+  around it, both by collision-free segments.
+* **Search.** "Drive toward the goal orbit to orbit, backing out of dead
+  ends" is implemented as a best-first (Dijkstra) search over this cell
+  graph with the Euclidean move length as cost. The frontier keeps every
+  untried alternative, so dead ends are left automatically (that is the
+  backtracking) and a path is found whenever one exists at this resolution;
+  among the cell paths it returns the shortest one. When there is none the
+  search is repeated with ``dr`` halved (``qo_refinements`` times) before
+  the request is declared impossible.
+
+The cell sequence, prefixed with the start and suffixed with the goal, is the
+QO path (Fig. 7a). :func:`simplify` then drops the nodes that a collision-free
+straight segment can skip; the remaining waypoints are what PSO optimises.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+import math
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from .clearance import SafeModel
+
+
+class NoPathError(RuntimeError):
+    """The quarter-orbit search found no collision-free cell path."""
+
+
+@dataclass(frozen=True)
+class QOResult:
+    """Result of the quarter-orbit search.
+
+    Attributes
+    ----------
+    path : (N, 2) array [m]
+        Start, cell nodes, goal.
+    radius_step : float
+        Orbit step that found it [m].
+    cells : int
+        Number of free cells in the decomposition.
+    """
+
+    path: np.ndarray
+    radius_step: float
+    cells: int
+
+
+def _orbit_nodes(goal: np.ndarray, dr: float, rmax: float):
+    """Node positions (M, 2), orbit index (M,), index within orbit (M,), cells per orbit (K+1,)."""
+    ks = np.arange(1, int(math.ceil(rmax / dr)) + 1)
+    per_quarter = np.maximum(1, np.ceil(0.5 * math.pi * ks)).astype(int)  # r_k / dr = k
+    counts = 4 * per_quarter
+    orbit = np.repeat(ks, counts)
+    within = np.concatenate([np.arange(c) for c in counts])
+    theta = (within + 0.5) * (2.0 * math.pi / np.repeat(counts, counts))
+    r = orbit * dr
+    pos = goal + np.column_stack([r * np.cos(theta), r * np.sin(theta)])
+    return pos, orbit, within, np.concatenate([[1], counts])
+
+
+def _edges(orbit: np.ndarray, within: np.ndarray, counts: np.ndarray) -> np.ndarray:
+    """Candidate moves (E, 2) as node-index pairs: along each orbit and between neighbouring orbits."""
+    first = np.concatenate([[0], np.cumsum(counts[1:])])  # first node index of orbit k (k >= 1)
+    idx = np.arange(len(orbit))
+    k = orbit
+    n_k = counts[k]
+    along = np.column_stack([idx, first[k - 1] + (within + 1) % n_k])
+    pairs = [along]
+    has_next = k < len(counts) - 1
+    src = idx[has_next]
+    kk = k[has_next]
+    n_in = counts[kk]
+    n_out = counts[kk + 1]
+    lo = np.floor(within[has_next] * n_out / n_in).astype(int) - 1
+    hi = np.floor(((within[has_next] + 1) * n_out - 1e-9) / n_in).astype(int) + 1
+    for off in range(int((hi - lo).max()) + 1):
+        j = lo + off
+        ok = j <= hi
+        pairs.append(np.column_stack([src[ok], first[kk[ok]] + j[ok] % n_out[ok]]))
+    return np.concatenate(pairs)
+
+
+def _shift_blocked(model: SafeModel, goal, pos, orbit, counts, lb, dr):
+    """Move the node of a cell whose centre is blocked to its freest free point, if it has one.
+
+    A cell is "free" in our decomposition when any of 3 x 3 points spread over its annular sector
+    is free (a mixed cell, partly covered by an obstacle, is still usable); its node is then the
+    point with the largest clearance bound. This keeps narrow corridors that miss the cell centres.
+    """
+    blocked = np.flatnonzero(lb < -1e-9)
+    if not len(blocked):
+        return pos, lb
+    rel = pos[blocked] - goal
+    r = np.hypot(rel[:, 0], rel[:, 1])
+    th = np.arctan2(rel[:, 1], rel[:, 0])
+    dth = 2.0 * math.pi / counts[orbit[blocked]]
+    best_pos = pos[blocked].copy()
+    best_lb = lb[blocked].copy()
+    for a in (-1, 0, 1):
+        for b in (-1, 0, 1):
+            if a == 0 and b == 0:
+                continue
+            rr = r + a * dr / 3.0
+            tt = th + b * dth / 3.0
+            cand = goal + np.column_stack([rr * np.cos(tt), rr * np.sin(tt)])
+            cl = model.clearance_bound(cand, 2.0 * dr)
+            cl = np.where(model.in_box(cand), cl, -np.inf)
+            better = cl > best_lb
+            best_pos[better] = cand[better]
+            best_lb[better] = cl[better]
+    pos = pos.copy()
+    lb = lb.copy()
+    pos[blocked] = best_pos
+    lb[blocked] = best_lb
+    return pos, lb
+
+
+def _free_edges(model: SafeModel, pos: np.ndarray, clear_lb: np.ndarray, e: np.ndarray,
+                chunk: int = 4000) -> np.ndarray:
+    a = pos[e[:, 0]]
+    b = pos[e[:, 1]]
+    half = 0.5 * np.hypot(*(b - a).T)
+    sure = np.minimum(clear_lb[e[:, 0]], clear_lb[e[:, 1]]) >= half + 1e-9
+    ok = sure.copy()
+    todo = np.flatnonzero(~sure)
+    for s in range(0, len(todo), chunk):
+        part = todo[s:s + chunk]
+        ok[part] = model.segments_free(a[part], b[part])
+    return ok
+
+
+def search(model: SafeModel, start: np.ndarray, goal: np.ndarray, radius_step: float,
+           refinements: int = 1) -> QOResult:
+    """Quarter-orbit path from ``start`` to ``goal`` (both (2,) [m]).
+
+    Raises
+    ------
+    NoPathError
+        When no cell path exists at ``radius_step`` nor at any of the ``refinements`` halvings.
+    """
+    start = np.asarray(start, dtype=float)
+    goal = np.asarray(goal, dtype=float)
+    if model.segments_free(start[None], goal[None])[0]:
+        return QOResult(np.array([start, goal]), radius_step, 0)
+    dr = radius_step
+    last = None
+    for _ in range(refinements + 1):
+        try:
+            return _search_once(model, start, goal, dr)
+        except NoPathError as exc:
+            last = exc
+            dr *= 0.5
+    raise last  # type: ignore[misc]
+
+
+def _search_once(model: SafeModel, start: np.ndarray, goal: np.ndarray, dr: float) -> QOResult:
+    box = model.box
+    corners = np.array([[box[0], box[1]], [box[2], box[1]], [box[0], box[3]], [box[2], box[3]]])
+    rmax = float(np.max(np.hypot(*(corners - goal).T))) + dr
+    pos, orbit, within, counts = _orbit_nodes(goal, dr, rmax)
+    e = _edges(orbit, within, counts)
+    inbox = model.in_box(pos)
+    pos, orbit, within = pos[inbox], orbit[inbox], within[inbox]
+    remap = np.full(len(inbox), -1)
+    remap[inbox] = np.arange(len(pos))
+    e = remap[e]
+    e = e[(e[:, 0] >= 0) & (e[:, 1] >= 0)]
+    lb = model.clearance_bound(pos, 2.0 * dr)
+    pos, lb = _shift_blocked(model, goal, pos, orbit, counts, lb, dr)
+    free = lb >= -1e-9
+    e = e[free[e[:, 0]] & free[e[:, 1]]]
+    e = e[_free_edges(model, pos, lb, e)]
+    n = len(pos)
+    i_goal, i_start = n, n + 1
+    # goal <-> innermost orbit; start <-> nearby free nodes
+    inner = np.flatnonzero((orbit == 1) & free)
+    inner = inner[model.segments_free(np.repeat(goal[None], len(inner), 0), pos[inner])]
+    near = np.flatnonzero(free & (np.hypot(*(pos - start).T) <= 2.0 * dr))
+    near = near[model.segments_free(np.repeat(start[None], len(near), 0), pos[near])]
+    all_pos = np.vstack([pos, goal, start])
+    extra = np.vstack([np.column_stack([np.full(len(inner), i_goal), inner]),
+                       np.column_stack([np.full(len(near), i_start), near])]).astype(int)
+    e = np.vstack([e, extra]) if len(extra) else e
+    if len(near) == 0 or len(inner) == 0:
+        raise NoPathError(_reason(len(near) == 0, len(inner) == 0, dr))
+    w = np.hypot(*(all_pos[e[:, 0]] - all_pos[e[:, 1]]).T) + 1e-12
+    graph = coo_matrix((w, (e[:, 0], e[:, 1])), shape=(n + 2, n + 2)).tocsr()
+    dist, pred = dijkstra(graph, directed=False, indices=i_start, return_predecessors=True)
+    if not np.isfinite(dist[i_goal]):
+        raise NoPathError(f"the goal is not reachable from the start through free quarter-orbit cells "
+                          f"(orbit step {dr:g} m): it is enclosed or no corridor is wide enough")
+    chain = [i_goal]
+    while chain[-1] != i_start:
+        chain.append(pred[chain[-1]])
+    path = all_pos[chain[::-1]]
+    return QOResult(path, dr, int(free.sum()))
+
+
+def _reason(no_start: bool, no_goal: bool, dr: float) -> str:
+    if no_goal:
+        return f"the goal is enclosed: no free quarter-orbit cell around it reaches it (orbit step {dr:g} m)"
+    return f"the start is enclosed: no free quarter-orbit cell near it (orbit step {dr:g} m)"
+
+
+def simplify(model: SafeModel, path: np.ndarray) -> np.ndarray:
+    """Drop waypoints that a collision-free segment can skip (greedy farthest-visible shortcut)."""
+    p = np.asarray(path, dtype=float)
+    out = [p[0]]
+    i = 0
+    while i < len(p) - 1:
+        cand = np.arange(i + 1, len(p))
+        ok = model.segments_free(np.repeat(p[i][None], len(cand), 0), p[cand])
+        j = int(cand[ok].max()) if ok.any() else i + 1
+        out.append(p[j])
+        i = j
+    return np.asarray(out)
