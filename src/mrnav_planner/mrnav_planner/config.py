@@ -72,3 +72,25 @@ class PlannerConfig:
                      "polynomial_degree"):
             if not isinstance(getattr(self, name), int) or isinstance(getattr(self, name), bool):
                 raise ValueError(f"parameter {name!r} must be an integer, got {getattr(self, name)!r}")
+
+
+@dataclass(frozen=True)
+class PlannerNodeConfig(PlannerConfig):
+    """Parameters of ``planner_node``: what to plan and where to report, plus every planner parameter."""
+
+    scenario: str = field(default="", metadata=param("scenario YAML file to plan (required)"))
+    seed: int = field(default=0, metadata=param("random seed of PSO; same scenario and seed give the same plan"))
+    report_file: str = field(default="", metadata=param(
+        "when non-empty, write the plan JSON (same layout as the plan command) to this file"))
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if not isinstance(self.scenario, str) or not self.scenario.strip():
+            raise ValueError("parameter 'scenario' is required: the path of a scenario YAML file")
+
+    def planner_config(self) -> PlannerConfig:
+        """The planner's own part of this configuration."""
+        import dataclasses
+
+        names = {f.name for f in dataclasses.fields(PlannerConfig)}
+        return PlannerConfig(**{k: v for k, v in dataclasses.asdict(self).items() if k in names})

@@ -1,0 +1,51 @@
+"""Command: ``python -m mrnav_planner.plan --scenario FILE --out paths.json [--seed N] [--plot FIG.png]``.
+
+Exit codes: 0 success; 2 invalid scenario (every problem printed); 3 some robot
+has no path (the message names it and says why). The JSON layout is in
+:mod:`mrnav_planner.report`.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+
+from mrnav_sim.scenario import ScenarioError, load_scenario
+
+from .planner import PlanningError, plan
+from .report import write_plan
+
+EXIT_OK, EXIT_INVALID, EXIT_NO_PATH = 0, 2, 3
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m mrnav_planner.plan",
+                                     description="Plan every robot of a scenario with QOPSO.")
+    parser.add_argument("--scenario", required=True, help="scenario YAML file")
+    parser.add_argument("--out", required=True, help="output JSON file")
+    parser.add_argument("--seed", type=int, default=0, help="random seed of PSO (default 0)")
+    parser.add_argument("--plot", default=None, help="write Fig. 7a/7b style figure (PNG) here")
+    args = parser.parse_args(argv)
+    try:
+        scenario = load_scenario(args.scenario)
+    except ScenarioError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_INVALID
+    try:
+        result = plan(scenario, seed=args.seed)
+    except PlanningError as exc:
+        print(f"error: no path for robot {exc.robot}: {exc.reason}", file=sys.stderr)
+        return EXIT_NO_PATH
+    write_plan(result, args.out)
+    for r in result.robots:
+        extra = f"; {'; '.join(r.notes)}" if r.notes else ""
+        print(f"{r.name}: {r.length_m:.3f} m, {len(r.reference.t)} samples, start delay {r.start_delay_s:.1f} s, "
+              f"{r.iterations} PSO iterations, {1000 * r.planning_time_s:.0f} ms{extra}")
+    if args.plot:
+        from .plot import plot_plan
+
+        plot_plan(scenario, result, args.plot)
+    return EXIT_OK
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,170 @@
+"""planner_node: plans a scenario with QOPSO and publishes each robot's timed reference.
+
+Parameters: :class:`mrnav_planner.config.PlannerNodeConfig` (``scenario`` file,
+``seed``, ``report_file``, and every planner parameter).
+
+Publishes (all latched: reliable + transient local, depth 1, so late joiners get them):
+
+* ``/<robot>/plan`` nav_msgs/Path, frame ``map``; ``poses[k].header.stamp`` is
+  the simulated time at which the robot should be there (``start_delay + k T``);
+  orientation is the yaw quaternion about z; first pose = start, last = goal.
+* ``/mrnav/obstacles`` visualization_msgs/MarkerArray, frame ``map``, for RViz.
+
+Planning runs in a one-shot timer, so the constructor never blocks. On an
+invalid scenario (exit code 2) or a failed plan (exit code 3) the node logs the
+reason, publishes nothing and exits. After publishing it stays alive (latched
+topics need a live publisher) until SIGINT/SIGTERM, then exits 0.
+"""
+from __future__ import annotations
+
+import math
+import sys
+from typing import Optional
+
+import rclpy
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import Point, PoseStamped
+from nav_msgs.msg import Path
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from visualization_msgs.msg import Marker, MarkerArray
+
+from mrnav_sim import topics
+from mrnav_sim.geometry import Circle, Rectangle
+from mrnav_sim.ros_params import declare_config
+from mrnav_sim.scenario import Scenario, ScenarioError, load_scenario
+
+from .clearance import triangulate
+from .config import PlannerNodeConfig
+from .planner import Plan, PlanningError, plan
+from .report import write_plan
+
+EXIT_INVALID, EXIT_NO_PATH = 2, 3
+
+
+def _stamp(t: float) -> Time:
+    sec = int(math.floor(t))
+    return Time(sec=sec, nanosec=int(round((t - sec) * 1e9)) % 1_000_000_000)
+
+
+def path_message(robot_plan, frame: str = topics.MAP_FRAME) -> Path:
+    """nav_msgs/Path of one robot's timed reference (stamps = simulated times)."""
+    msg = Path()
+    msg.header.frame_id = frame
+    ref = robot_plan.reference
+    msg.header.stamp = _stamp(float(ref.t[0]))
+    for t, x, y, yaw in zip(ref.t, ref.x, ref.y, ref.yaw):
+        ps = PoseStamped()
+        ps.header.frame_id = frame
+        ps.header.stamp = _stamp(float(t))
+        ps.pose.position.x = float(x)
+        ps.pose.position.y = float(y)
+        ps.pose.orientation.z = math.sin(0.5 * float(yaw))
+        ps.pose.orientation.w = math.cos(0.5 * float(yaw))
+        msg.poses.append(ps)
+    return msg
+
+
+def obstacle_markers(scenario: Scenario, frame: str = topics.MAP_FRAME) -> MarkerArray:
+    """One marker per obstacle (cylinder, cube or filled polygon), 0.3 m tall, grey."""
+    out = MarkerArray()
+    for i, ob in enumerate(scenario.obstacles):
+        m = Marker()
+        m.header.frame_id = frame
+        m.ns = "obstacles"
+        m.id = i
+        m.action = Marker.ADD
+        m.color.r = m.color.g = m.color.b = 0.45
+        m.color.a = 1.0
+        m.pose.orientation.w = 1.0
+        if isinstance(ob, Circle):
+            m.type = Marker.CYLINDER
+            m.pose.position.x, m.pose.position.y, m.pose.position.z = float(ob.center[0]), float(ob.center[1]), 0.15
+            m.scale.x = m.scale.y = 2.0 * ob.radius
+            m.scale.z = 0.3
+        elif isinstance(ob, Rectangle):
+            (x0, y0), (x1, y1) = ob.lo, ob.hi
+            m.type = Marker.CUBE
+            m.pose.position.x, m.pose.position.y, m.pose.position.z = (x0 + x1) / 2, (y0 + y1) / 2, 0.15
+            m.scale.x, m.scale.y, m.scale.z = x1 - x0, y1 - y0, 0.3
+        else:
+            m.type = Marker.TRIANGLE_LIST
+            m.scale.x = m.scale.y = m.scale.z = 1.0
+            for tri in triangulate(ob.array):
+                for k in range(1, len(tri) - 1):  # fan of each convex piece
+                    for v in (tri[0], tri[k], tri[k + 1]):
+                        m.points.append(Point(x=float(v[0]), y=float(v[1]), z=0.0))
+        out.markers.append(m)
+    return out
+
+
+class PlannerNode(Node):
+    """Plans once (one-shot timer), publishes the latched plans and obstacles, then idles."""
+
+    def __init__(self) -> None:
+        super().__init__("planner_node")
+        self.failure: Optional[int] = None
+        self.plan: Optional[Plan] = None
+        self._latched: list = []
+        try:
+            self.config = declare_config(self, PlannerNodeConfig)
+        except ValueError as exc:
+            self.get_logger().error(f"invalid parameters: {exc}")
+            self.failure = EXIT_INVALID
+            return
+        self._timer = self.create_timer(0.0, self._plan_once)
+
+    def _plan_once(self) -> None:
+        self._timer.cancel()
+        cfg = self.config
+        try:
+            scenario = load_scenario(cfg.scenario)
+        except ScenarioError as exc:
+            self.get_logger().error(str(exc))
+            self.failure = EXIT_INVALID
+            return
+        try:
+            result = plan(scenario, seed=cfg.seed, config=cfg.planner_config())
+        except PlanningError as exc:
+            self.get_logger().error(f"no path for robot {exc.robot}: {exc.reason}")
+            self.failure = EXIT_NO_PATH
+            return
+        self.plan = result
+        if cfg.report_file:
+            write_plan(result, cfg.report_file)
+        obstacles_pub = self.create_publisher(MarkerArray, topics.OBSTACLES, topics.LATCHED)
+        obstacles_pub.publish(obstacle_markers(scenario))
+        self._latched.append(obstacles_pub)
+        for r in result.robots:
+            pub = self.create_publisher(Path, f"/{r.name}/{topics.PLAN}", topics.LATCHED)
+            pub.publish(path_message(r))
+            self._latched.append(pub)
+            self.get_logger().info(
+                f"{r.name}: {r.length_m:.3f} m, {len(r.reference.t)} poses every {scenario.sample_time:g} s, "
+                f"start delay {r.start_delay_s:.1f} s, {r.iterations} PSO iterations, "
+                f"{1000 * r.planning_time_s:.0f} ms" + (f" ({'; '.join(r.notes)})" if r.notes else ""))
+        self.get_logger().info(f"published {len(result.robots)} plan(s) for scenario {scenario.name!r} "
+                               f"(seed {cfg.seed})" + (f", report {cfg.report_file}" if cfg.report_file else ""))
+
+
+def main(args: Optional[list] = None) -> None:
+    rclpy.init(args=args)
+    code = 0
+    node: Optional[PlannerNode] = None
+    try:
+        node = PlannerNode()
+        while rclpy.ok() and node.failure is None:
+            rclpy.spin_once(node, timeout_sec=0.2)
+        if node.failure is not None:
+            code = node.failure
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    sys.exit(code)
+
+
+if __name__ == "__main__":
+    main()
