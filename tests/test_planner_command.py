@@ -1,0 +1,109 @@
+"""The plan command: exit codes 0 / 2 / 3, messages, and the JSON layout."""
+from __future__ import annotations
+
+import copy
+import json
+import subprocess
+from pathlib import Path
+
+import pytest
+import yaml
+
+from mrnav_planner.plan import main
+
+DATA = Path(__file__).parent / "data" / "planner"
+CONFIG = Path(__file__).resolve().parents[1] / "config"
+
+BASE = {
+    "name": "cmd-test",
+    "workspace": {"xmin": 0.0, "ymin": 0.0, "xmax": 5.0, "ymax": 5.0},
+    "sample_time": 0.1,
+    "robot": {"radius": 0.15, "wheel_radius": 0.075, "wheel_base": 0.2, "max_wheel_speed": 1.0},
+    "clearance": 0.05,
+    "nominal_speed": 0.15,
+    "obstacles": [{"type": "circle", "center": [2.5, 2.5], "radius": 0.5}],
+    "robots": [{"name": "robot1", "start": [0.5, 0.5], "goal": [4.5, 4.5]},
+               {"name": "robot2", "start": [0.5, 4.5], "goal": [4.5, 0.5]}],
+}
+
+
+def _edit(fn):
+    doc = copy.deepcopy(BASE)
+    fn(doc)
+    return yaml.safe_dump(doc)
+
+
+INVALID = {
+    "unknown key": (_edit(lambda d: d.update(colour="red")), "unknown key 'colour'"),
+    "wrong type": (_edit(lambda d: d.update(sample_time="fast")), "sample_time: must be a finite number"),
+    "non-positive size": (_edit(lambda d: d["obstacles"].append({"type": "circle", "center": [1, 3], "radius": 0})),
+                          "radius: must be > 0"),
+    "non-positive workspace": (_edit(lambda d: d["workspace"].update(xmax=0.0)), "non-positive size"),
+    "non-positive sample time": (_edit(lambda d: d.update(sample_time=0.0)), "sample_time: must be > 0"),
+    "start outside": (_edit(lambda d: d["robots"][0].update(start=[-1.0, 0.5])), "outside the workspace"),
+    "goal in obstacle": (_edit(lambda d: d["robots"][0].update(goal=[2.5, 2.5])), "inside an obstacle"),
+    "start too close to obstacle": (_edit(lambda d: d["robots"][0].update(start=[2.5, 1.85])),
+                                    "from an obstacle, closer than radius + clearance"),
+    "start too close to wall": (_edit(lambda d: d["robots"][0].update(start=[0.1, 0.5])), "from a wall"),
+    "robots too close": (_edit(lambda d: d["robots"][1].update(start=[0.6, 0.6])), "closer than two radii"),
+    "duplicate names": (_edit(lambda d: d["robots"][1].update(name="robot1")), "duplicate robot name 'robot1'"),
+    "malformed YAML": ("name: [unclosed\nworkspace: {", "malformed YAML"),
+    "empty file": ("", "the file is empty"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(INVALID))
+def test_invalid_scenario_exits_2_with_its_message(case, tmp_path, capsys):
+    text, message = INVALID[case]
+    path = tmp_path / "scenario.yaml"
+    path.write_text(text)
+    out = tmp_path / "paths.json"
+    assert main(["--scenario", str(path), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert message in err, err
+    assert not out.exists(), "nothing is written for an invalid scenario"
+
+
+def test_missing_file_exits_2(tmp_path, capsys):
+    assert main(["--scenario", str(tmp_path / "nope.yaml"), "--out", str(tmp_path / "o.json")]) == 2
+    assert "file not found" in capsys.readouterr().err
+
+
+def test_enclosed_goal_exits_3_naming_the_robot(tmp_path, capsys):
+    out = tmp_path / "paths.json"
+    assert main(["--scenario", str(DATA / "enclosed_goal.yaml"), "--out", str(out)]) == 3
+    err = capsys.readouterr().err
+    assert "robot1" in err and "enclosed" in err
+    assert not out.exists()
+
+
+def test_success_writes_the_json_layout_and_a_plot(tmp_path):
+    out = tmp_path / "paths.json"
+    fig = tmp_path / "fig.png"
+    assert main(["--scenario", str(CONFIG / "paper_three_robots.yaml"), "--out", str(out), "--seed", "4",
+                 "--plot", str(fig)]) == 0
+    doc = json.loads(out.read_text())
+    assert doc["scenario"] == "paper-three-robots" and doc["seed"] == 4
+    assert [r["name"] for r in doc["robots"]] == ["robot1", "robot2", "robot3"]
+    for r in doc["robots"]:
+        for key in ("name", "length_m", "planning_time_s", "start_delay_s", "waypoints", "reference",
+                    "qo_waypoints", "cost_history", "iterations"):
+            assert key in r
+        ref = r["reference"]
+        assert set(ref) == {"t", "x", "y", "yaw"}
+        assert len({len(ref[k]) for k in ref}) == 1
+        assert len(r["cost_history"]) == r["iterations"] + 1
+        assert all(len(p) == 2 for p in r["waypoints"] + r["qo_waypoints"])
+    assert fig.stat().st_size > 10_000 and fig.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_module_entry_point_exit_codes(tmp_path, python_exe):
+    """The real ``python -m mrnav_planner.plan`` process returns the documented codes."""
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("")
+    runs = [(bad, 2), (DATA / "enclosed_goal.yaml", 3), (DATA / "crossing.yaml", 0)]
+    for scenario, code in runs:
+        proc = subprocess.run([python_exe, "-m", "mrnav_planner.plan", "--scenario", str(scenario),
+                               "--out", str(tmp_path / "o.json")], capture_output=True, text=True, timeout=120)
+        assert proc.returncode == code, (scenario, proc.stdout, proc.stderr)
+        assert "Traceback" not in proc.stderr

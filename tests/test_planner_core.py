@@ -1,0 +1,201 @@
+"""Core properties of the QOPSO planner on seeded random maps (no ROS)."""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mrnav_sim.geometry import Circle, min_segment_distance, min_signed_distance, wall_distance
+from mrnav_sim.kinematics import reference_wheel_speeds
+from mrnav_sim.scenario import load_scenario, parse_scenario
+from mrnav_planner import multirobot, pso
+from mrnav_planner.clearance import SafeModel, polyline_length
+from mrnav_planner.config import PlannerConfig
+from mrnav_planner.planner import PlanningError, plan
+from mrnav_planner.randmaps import random_document, random_scenario
+from mrnav_planner.tighten import tighten
+from mrnav_planner.timing import arc_length_profile
+
+DATA = Path(__file__).parent / "data" / "planner"
+CONFIG = Path(__file__).resolve().parents[1] / "config"
+
+# (seed, workspace size, robots): a spread of sizes and robot counts, kept small for runtime
+MAPS = [(1, 5.0, 1), (2, 7.0, 2), (3, 10.0, 1), (4, 7.0, 3), (5, 5.0, 2), (6, 10.0, 2)]
+
+
+def _check_reference(scn, r, task):
+    """Assert every property a returned reference must have (exact geometry from mrnav_sim)."""
+    xy = r.reference.xy
+    R = scn.safety_radius
+    assert np.allclose(xy[0], task.start, atol=1e-9), "reference must start at the start"
+    assert np.allclose(xy[-1], task.goal, atol=1e-9), "reference must end at the goal"
+    # exact clearance of the dense polyline: every segment, every obstacle, every wall
+    assert float(np.min(wall_distance(scn.workspace.bounds, xy))) >= R - 1e-9
+    if scn.obstacles:
+        obs = list(scn.obstacles)
+        assert float(np.min(min_segment_distance(obs, xy[:-1], xy[1:]))) >= R - 1e-9
+        assert float(np.min(min_signed_distance(obs, xy))) >= R - 1e-9
+    # timing: one sample every T, stamped start_delay + k T
+    dt = scn.sample_time
+    assert np.allclose(np.diff(r.reference.t), dt)
+    assert math.isclose(r.reference.t[0], r.start_delay_s)
+    # wheel speeds within the limit (the speeds that make Eqs. 1-3 pass through the samples)
+    _, wheels = reference_wheel_speeds(xy, dt, scn.robot, initial_yaw=float(r.reference.yaw[0]))
+    assert float(np.max(np.abs(wheels))) <= scn.robot.max_wheel_speed + 1e-9
+    # gentle start and stop: the first and last steps are much shorter than a nominal step
+    steps = np.hypot(*np.diff(xy, axis=0).T)
+    assert steps[0] < 0.2 * scn.nominal_speed * dt and steps[-1] < 0.2 * scn.nominal_speed * dt
+    assert float(np.max(steps)) <= scn.nominal_speed * dt * (1 + 1e-6)
+    # heading is the tangent: it matches the chord direction on moving samples
+    chord = np.arctan2(np.diff(xy[:, 1]), np.diff(xy[:, 0]))
+    moving = steps > 1e-4
+    err = np.abs((r.reference.yaw[1:][moving] - chord[moving] + np.pi) % (2 * np.pi) - np.pi)
+    assert float(np.max(err)) < 0.2
+    assert math.isclose(r.length_m, polyline_length(xy), rel_tol=1e-9)
+
+
+def _check_apart(scn, p):
+    need = 2 * scn.robot.radius + scn.clearance
+    dt = scn.sample_time
+    for i in range(len(p.robots)):
+        for j in range(i + 1, len(p.robots)):
+            a, b = p.robots[i], p.robots[j]
+            da, db = int(round(a.start_delay_s / dt)), int(round(b.start_delay_s / dt))
+            horizon = max(da + len(a.reference.t), db + len(b.reference.t))
+            pa = multirobot.positions(a.reference.xy, da, horizon)
+            pb = multirobot.positions(b.reference.xy, db, horizon)
+            parked = min(np.hypot(*(u - v)) for u in (pa[0], pa[-1]) for v in (pb[0], pb[-1]))
+            assert float(np.min(np.hypot(*(pa - pb).T))) >= min(need, parked - 1e-3) - 1e-9, (a.name, b.name)
+
+
+@pytest.mark.parametrize("seed,size,robots", MAPS)
+def test_random_map_references_have_every_property(seed, size, robots):
+    scn = random_scenario(seed, size, robots)
+    assert len(scn.robots) == robots
+    p = plan(scn, seed=seed)
+    assert [r.name for r in p.robots] == scn.robot_names
+    for r, task in zip(p.robots, scn.robots):
+        _check_reference(scn, r, task)
+        assert r.qo_waypoints[0].tolist() == list(task.start) and r.qo_waypoints[-1].tolist() == list(task.goal)
+        assert len(r.cost_history) == r.iterations + 1
+        assert all(b <= a + 1e-12 for a, b in zip(r.cost_history, r.cost_history[1:])), "best cost never rises"
+    _check_apart(scn, p)
+
+
+def test_paper_mission_plans_all_three_robots():
+    scn = load_scenario(CONFIG / "paper_three_robots.yaml")
+    p = plan(scn, seed=0)
+    for r, task in zip(p.robots, scn.robots):
+        _check_reference(scn, r, task)
+        # the straight line is blocked, so the path is longer than it, but not absurdly
+        straight = math.dist(task.start, task.goal)
+        assert straight < r.length_m < 1.3 * straight
+    _check_apart(scn, p)
+
+
+def test_same_seed_same_plan_and_other_config_is_respected():
+    scn = random_scenario(2, 7.0, 2)
+    a, b = plan(scn, seed=11), plan(scn, seed=11)
+    for ra, rb in zip(a.robots, b.robots):
+        assert np.array_equal(ra.reference.xy, rb.reference.xy)
+        assert ra.cost_history == rb.cost_history and ra.start_delay_s == rb.start_delay_s
+    capped = plan(scn, seed=11, config=PlannerConfig(pso_max_iterations=3))
+    assert all(r.iterations <= 3 for r in capped.robots)
+
+
+def test_crossing_robots_are_separated_by_a_start_delay():
+    scn = load_scenario(DATA / "crossing.yaml")
+    p = plan(scn)
+    assert p.robots[0].start_delay_s == 0.0
+    assert p.robots[1].start_delay_s > 0.0
+    assert any("delayed" in n for n in p.robots[1].notes)
+    _check_apart(scn, p)
+
+
+def test_enclosed_goal_raises_naming_the_robot():
+    scn = load_scenario(DATA / "enclosed_goal.yaml")
+    with pytest.raises(PlanningError) as info:
+        plan(scn)
+    assert info.value.robot == "robot1"
+    assert "enclosed" in str(info.value) and "robot1" in str(info.value)
+
+
+def test_robot_without_corridor_is_named():
+    with pytest.raises(PlanningError) as info:
+        plan(load_scenario(DATA / "no_corridor.yaml"))
+    assert info.value.robot == "robot1"
+
+
+def test_polynomial_option_gives_y_of_x_or_falls_back_and_stays_safe():
+    doc = random_document(3, 7.0, 1)
+    doc["obstacles"] = [{"type": "circle", "center": [3.5, 3.4], "radius": 0.6}]
+    doc["robots"] = [{"name": "robot1", "start": [0.6, 3.5], "goal": [6.4, 3.5]}]
+    scn = parse_scenario(doc)
+    p = plan(scn, config=PlannerConfig(smoothing="polynomial"))
+    r = p.robots[0]
+    _check_reference(scn, r, scn.robots[0])
+    if r.curve == "polynomial":
+        assert np.all(np.diff(r.reference.x) >= -1e-12)
+
+
+def test_safe_model_contains_the_inflated_obstacles():
+    obstacles = random_scenario(3, 7.0).obstacles
+    R = 0.2
+    model = SafeModel.build((0, 0, 7, 7), obstacles, R, 32)
+    rng = np.random.default_rng(0)
+    pts = rng.uniform(0, 7, (20000, 2))
+    inside_inflated = min_signed_distance(list(obstacles), pts) < R
+    assert not np.any(model.points_free(pts) & inside_inflated)
+    # corners keep at least R from every obstacle
+    assert float(np.min(min_signed_distance(list(obstacles), model.corners))) >= R - 1e-9
+
+
+def test_tightening_around_one_circle_matches_the_tangent_arc_length():
+    # start and goal symmetric about a disc of radius rho: optimum = 2 tangents + arc
+    rho, d = 1.0, 3.0
+    model = SafeModel.build((-10, -10, 10, 10), [Circle((0.0, 0.0), rho - 0.1)], 0.1, 64)
+    path = np.array([[-d, 0.0], [-d, 2.0], [d, 2.0], [d, 0.0]])
+    taut = tighten(model, path)
+    tangent = math.sqrt(d * d - rho * rho)
+    arc = rho * (math.pi - 2 * math.acos(rho / d))
+    optimum = 2 * tangent + arc
+    assert model.path_free(taut)
+    assert optimum <= polyline_length(taut) < optimum * 1.001
+    assert polyline_length(taut) < polyline_length(path)
+
+
+def test_pso_eqs_4_5_seeded_and_monotone():
+    def sphere(x):
+        return np.sum((x - 0.3) ** 2, axis=1)
+
+    lo, hi = -np.ones(4), np.ones(4)
+    a = pso.minimise(sphere, lo, hi, np.random.default_rng(5), max_iterations=50, patience=50)
+    b = pso.minimise(sphere, lo, hi, np.random.default_rng(5), max_iterations=50, patience=50)
+    assert a.history == b.history and np.array_equal(a.best, b.best)
+    assert a.iterations == 50 and len(a.history) == 51
+    assert all(y <= x for x, y in zip(a.history, a.history[1:]))
+    assert a.cost < 1e-3 and np.allclose(a.best, 0.3, atol=0.05)
+    # x0 is particle 0: the result is never worse than it
+    c = pso.minimise(sphere, lo, hi, np.random.default_rng(1), x0=np.full(4, 0.3), max_iterations=1)
+    assert c.cost == pytest.approx(0.0)
+
+
+def test_speed_profile_starts_and_ends_at_rest_and_covers_the_length():
+    s = arc_length_profile(2.0, 0.1, 0.15, 1.0)
+    assert s[0] == 0.0 and s[-1] == 2.0
+    v = np.diff(s) / 0.1
+    assert np.all(v >= -1e-12) and v.max() <= 0.15 + 1e-9
+    assert v[0] < 0.01 and v[-1] < 0.01
+    short = arc_length_profile(0.05, 0.1, 0.15, 1.0)
+    assert short[-1] == 0.05 and np.all(np.diff(short) >= 0)
+
+
+def test_config_rejects_bad_values():
+    with pytest.raises(ValueError):
+        PlannerConfig(qo_radius_step=0.0)
+    with pytest.raises(ValueError):
+        PlannerConfig(smoothing="bezier")
+    with pytest.raises(ValueError):
+        PlannerConfig(pso_particles=0)
