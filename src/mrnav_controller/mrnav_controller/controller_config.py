@@ -1,0 +1,43 @@
+"""Parameters of ``controller_node``: one frozen dataclass (schema, defaults, units, validation).
+
+Declared as ROS parameters by :func:`mrnav_sim.ros_params.declare_config`;
+see ``config/controller.yaml`` for a parameter file.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import math
+
+from mrnav_sim.config_schema import check_choices, param
+
+from .controllers import CONTROLLERS
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """Configuration of one robot's tracking controller node."""
+
+    model_file: str = field(default="", metadata=param(
+        "MERNN model file; empty: the shipped default model (src/mrnav_controller/models/mernn_default.json)"))
+    robot_name: str = field(default="", metadata=param(
+        "robot name (frame <robot>/base_link); empty: the node's namespace without '/'"))
+    controller: str = field(default="mernn", metadata=param(
+        "tracking law", choices=CONTROLLERS))
+    goal_tolerance: float = field(default=0.02, metadata=param(
+        "distance to the goal at which the robot stops and reports GOAL_REACHED", unit="m"))
+    scenario: str = field(default="", metadata=param(
+        "scenario YAML giving the robot parameters and sample time; empty: the paper's robot, T = 0.1 s"))
+    retime_distance: float = field(default=0.3, metadata=param(
+        "distance behind the timed reference beyond which the rest of the reference is re-timed from the "
+        "closest path point (resume after a restart)", unit="m"))
+    homing_speed: float = field(default=0.15, metadata=param(
+        "speed limit while homing to the goal after the reference's end", unit="m/s"))
+    status_period: float = field(default=1.0, metadata=param(
+        "period of the controller_status publication in simulated time (also on every state change)", unit="s"))
+
+    def __post_init__(self) -> None:
+        check_choices(self)
+        for name in ("goal_tolerance", "retime_distance", "homing_speed", "status_period"):
+            value = getattr(self, name)
+            if not math.isfinite(value) or value <= 0:
+                raise ValueError(f"parameter {name!r} must be finite and > 0, got {value!r}")

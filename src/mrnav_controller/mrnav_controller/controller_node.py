@@ -1,0 +1,191 @@
+"""``controller_node``: one robot's MERNN (or baseline) trajectory-tracking controller, under ``/<robot>``.
+
+Thin adapter around :class:`mrnav_controller.session.TrackingSession`.
+
+Topics (relative names, resolved in the robot's namespace; QoS from :mod:`mrnav_sim.topics`)
+- subscribes ``plan`` (nav_msgs/Path, LATCHED) and ``odom`` (nav_msgs/Odometry, STREAM);
+- for *every* odometry sample publishes ``wheel_cmd`` (mrnav_msgs/WheelVelocities, stamp = the
+  odometry stamp, frame ``<robot>/base_link``) and, when there is a reference to compare with,
+  ``tracking_error`` (mrnav_msgs/TrackingError, stamp = the odometry stamp, frame ``map``);
+- publishes ``controller_status`` (mrnav_msgs/ControllerStatus, LATCHED) on every state change and
+  every ``status_period`` seconds of simulated (odometry) time.
+
+Parameters: :class:`mrnav_controller.controller_config.ControllerConfig`. Nothing here blocks; a
+model, scenario or parameter that cannot be used puts the node in FAULT (zero commands, reason in
+the status message and the log) instead of crashing.
+"""
+from __future__ import annotations
+
+import sys
+from typing import Optional
+
+import numpy as np
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+
+from mrnav_msgs.msg import ControllerStatus, TrackingError, WheelVelocities
+from nav_msgs.msg import Odometry, Path
+
+from mrnav_sim import topics
+from mrnav_sim.kinematics import RobotParams, wheel_speeds_from_body
+from mrnav_sim.ros_params import declare_config
+
+from .controller_config import ControllerConfig
+from .controllers import make_controller
+from .model_file import ModelError
+from .ros_io import odometry_values, path_arrays, stamp_seconds
+from .session import HomingGains, PlanError, State, StepOutput, TrackingSession, validate_plan
+
+
+class ControllerNode(Node):
+    """The controller node (see the module docstring). ``**kwargs`` go to :class:`rclpy.node.Node`."""
+
+    def __init__(self, node_name: str = "controller", **kwargs) -> None:
+        super().__init__(node_name, **kwargs)
+        fault = ""
+        try:
+            cfg = declare_config(self, ControllerConfig)
+        except ValueError as exc:
+            fault = f"invalid parameters: {exc}"
+            cfg = ControllerConfig()
+        self.cfg = cfg
+        self.robot = cfg.robot_name or self.get_namespace().strip("/").replace("/", "_") or "robot"
+        self.base_frame = topics.base_frame(self.robot)
+        params, dt = RobotParams(), 0.1
+        if not fault and cfg.scenario:
+            try:
+                from mrnav_sim.scenario import ScenarioError, load_scenario
+
+                scenario = load_scenario(cfg.scenario)
+                params, dt = scenario.robot, scenario.sample_time
+                if self.robot not in scenario.robot_names:
+                    self.get_logger().warn(f"robot {self.robot!r} is not in scenario {scenario.name!r} "
+                                           f"(robots: {', '.join(scenario.robot_names)})")
+            except ScenarioError as exc:
+                fault = f"scenario cannot be used: {exc}"
+        self.params = params
+        controller = None
+        if not fault:
+            try:
+                controller = make_controller(cfg.controller, params, model_path=cfg.model_file or None,
+                                             sample_time=dt)
+            except ModelError as exc:
+                fault = str(exc)
+        homing = HomingGains(max_speed=cfg.homing_speed)
+        self.session = TrackingSession(params, dt, controller, goal_tolerance=cfg.goal_tolerance,
+                                       retime_distance=cfg.retime_distance, homing=homing, fault_reason=fault)
+        self._last_state: Optional[State] = None
+        self._last_message = ""
+        self._last_status_t = -float("inf")
+        self._last_odom_t: Optional[float] = None
+        self._last_log = ""
+
+        self.cmd_pub = self.create_publisher(WheelVelocities, topics.WHEEL_CMD, topics.STREAM)
+        self.err_pub = self.create_publisher(TrackingError, topics.TRACKING_ERROR, topics.STREAM)
+        self.status_pub = self.create_publisher(ControllerStatus, topics.CONTROLLER_STATUS, topics.LATCHED)
+        self.create_subscription(Path, topics.PLAN, self._on_plan, topics.LATCHED)
+        self.create_subscription(Odometry, topics.ODOM, self._on_odom, topics.STREAM)
+        if fault:
+            self._log("error", f"FAULT: {fault}; commanding zero speed")
+            self._publish_status(State.FAULT, fault, None)
+        else:
+            self.get_logger().info(f"{cfg.controller} controller for {self.robot}: wheel base "
+                                   f"{params.wheel_base:g} m, limit {params.max_wheel_speed:g} m/s, T = {dt:g} s")
+            self._publish_status(State.WAITING_FOR_PLAN, "waiting for a plan", None)
+
+    # -- logging / status ----------------------------------------------------------------------------
+    def _log(self, level: str, text: str) -> None:
+        if text == self._last_log:
+            return
+        self._last_log = text
+        logger = self.get_logger()
+        {"info": logger.info, "warn": logger.warning, "error": logger.error}.get(level, logger.info)(text)
+
+    def _publish_status(self, state: State, message: str, stamp, progress: float = 0.0,
+                        distance: float = float("nan")) -> None:
+        msg = ControllerStatus()
+        if stamp is not None:
+            msg.header.stamp = stamp
+        else:
+            msg.header.stamp = self.get_clock().now().to_msg()
+        msg.header.frame_id = topics.MAP_FRAME
+        msg.state = int(state)
+        msg.progress = float(progress)
+        msg.distance_to_goal = float(distance)
+        msg.message = message
+        self.status_pub.publish(msg)
+        self._last_state = state
+        self._last_message = message
+
+    # -- callbacks -----------------------------------------------------------------------------------
+    def _on_plan(self, msg: Path) -> None:
+        frame, stamps, xy, yaw = path_arrays(msg)
+        try:
+            plan = validate_plan(frame, topics.MAP_FRAME, stamps, xy, yaw)
+            logs = self.session.set_plan(plan)
+        except PlanError as exc:
+            logs = self.session.set_plan(None, str(exc))
+            for level, text in logs:
+                self._log(level, text)
+            if self.session.controller is not None:
+                self._publish_status(State.FAULT, f"plan rejected: {exc}", None)
+            return
+        for level, text in logs:
+            self._log(level, text)
+        if self.session.controller is not None and self._last_state != State.TRACKING:
+            t = self._last_odom_t
+            state = State.HOLDING if t is None or t < self.session.t0 else State.TRACKING
+            self._publish_status(state, "plan received", None)
+
+    def _on_odom(self, msg: Odometry) -> None:
+        t, pose, body = odometry_values(msg)
+        measured = wheel_speeds_from_body(body[0], body[1], self.params) if np.all(np.isfinite(body)) \
+            else np.full(2, np.nan)
+        out: StepOutput = self.session.update(t, pose, measured)
+        cmd = WheelVelocities()
+        cmd.header.stamp = msg.header.stamp
+        cmd.header.frame_id = self.base_frame
+        cmd.left = float(out.wheel_speeds[0])
+        cmd.right = float(out.wheel_speeds[1])
+        self.cmd_pub.publish(cmd)
+        if out.ref_pose is not None:
+            (ex, ey, eyaw), (mx, my, myaw) = self.session.errors(pose, out.ref_pose)
+            err = TrackingError()
+            err.header.stamp = msg.header.stamp
+            err.header.frame_id = topics.MAP_FRAME
+            err.ex, err.ey, err.eyaw = ex, ey, eyaw
+            err.ex_map, err.ey_map, err.eyaw_map = mx, my, myaw
+            err.x_ref, err.y_ref, err.yaw_ref = (float(v) for v in out.ref_pose)
+            self.err_pub.publish(err)
+        for level, text in out.logs:
+            self._log(level, text)
+        if out.state == State.FAULT:
+            self._log("error", f"FAULT: {out.message}; commanding zero speed")
+        if np.isfinite(t):
+            self._last_odom_t = t
+        changed = out.state != self._last_state or (out.state == State.FAULT and out.message != self._last_message)
+        if changed or not np.isfinite(t) or t - self._last_status_t >= self.cfg.status_period - 1e-9:
+            self._publish_status(out.state, out.message, msg.header.stamp, out.progress, out.distance_to_goal)
+            if np.isfinite(t):
+                self._last_status_t = t
+
+
+def main(args=None) -> int:
+    """Console entry point: spin until SIGINT/SIGTERM, exit 0 without a traceback."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = ControllerNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,147 @@
+"""One interface over the tracking controllers (MERNN, Kanayama, feedforward, teacher).
+
+Pure numpy, no ROS. A controller is an object with explicit per-path memory:
+``reset()`` at the start of a path, then per sample
+``command(pose, ref_pose, ref_speeds, measured) -> (wheel_speeds, saturated)``.
+The MERNN controller owns the recurrent state of its (stateless) policy.
+"""
+from __future__ import annotations
+
+from typing import Optional, Protocol
+
+import numpy as np
+
+from mrnav_sim.kinematics import RobotParams
+
+from .baselines import KanayamaGains, feedforward_wheel_speeds, kanayama_wheel_speeds
+from .features import FEATURES, full_features, layout_columns, robot_frame_errors
+from .model_file import MernnModel, load_model
+from .teacher import teacher_wheel_speeds
+
+CONTROLLERS = ("mernn", "kanayama", "feedforward")
+
+
+class TrackingController(Protocol):
+    """What :mod:`mrnav_controller.tracking` and the node need from a controller."""
+
+    name: str
+
+    def reset(self) -> None:
+        """Forget the past (start of a new path)."""
+
+    def command(self, pose: np.ndarray, ref_pose: np.ndarray, ref_speeds: np.ndarray,
+                measured: np.ndarray) -> tuple[np.ndarray, bool]:
+        """Wheel speeds [m/s] (2,) for this sample and whether they were saturated.
+
+        Parameters
+        ----------
+        pose : (3,) robot pose [m, m, rad] at sample k
+        ref_pose : (3,) reference pose at sample k
+        ref_speeds : (2,) reference wheel speeds moving reference k to k+1 [m/s]
+        measured : (2,) measured wheel speeds V_L(k), V_R(k) [m/s]
+        """
+
+
+class MernnController:
+    """The MERNN policy as a tracking controller; holds the recurrent state."""
+
+    name = "mernn"
+
+    def __init__(self, model: MernnModel) -> None:
+        self.model = model
+        self.policy = model.policy()
+        self._columns = np.array(layout_columns(model.layout))
+        self._all = len(self._columns) == len(FEATURES) and np.all(self._columns == np.arange(len(FEATURES)))
+        self.state = self.policy.reset()
+
+    def reset(self) -> None:
+        self.state = self.policy.reset()
+
+    def command(self, pose, ref_pose, ref_speeds, measured):
+        feats = full_features(measured, robot_frame_errors(pose, ref_pose), ref_speeds)
+        inputs = feats if self._all else feats[self._columns]
+        raw, self.state = self.policy.raw_step(inputs, self.state)
+        peak = max(abs(raw[0]), abs(raw[1]))
+        limit = self.policy.max_wheel_speed
+        if peak > limit:
+            return raw * (limit / peak), True
+        return raw, False
+
+
+class KanayamaController:
+    """Kanayama's law with feedforward (stateless)."""
+
+    name = "kanayama"
+
+    def __init__(self, params: RobotParams, gains: KanayamaGains = KanayamaGains()) -> None:
+        self.params = params
+        self.gains = gains
+
+    def reset(self) -> None:
+        pass
+
+    def command(self, pose, ref_pose, ref_speeds, measured):
+        return kanayama_wheel_speeds(np.array(robot_frame_errors(pose, ref_pose)), ref_speeds, self.params,
+                                     self.gains)
+
+
+class FeedforwardController:
+    """Open-loop numerical inverse kinematics (ignores the pose)."""
+
+    name = "feedforward"
+
+    def __init__(self, params: RobotParams) -> None:
+        self.params = params
+
+    def reset(self) -> None:
+        pass
+
+    def command(self, pose, ref_pose, ref_speeds, measured):
+        return feedforward_wheel_speeds(ref_speeds, self.params)
+
+
+class TeacherController:
+    """The teacher law of the training data (see :mod:`mrnav_controller.teacher`)."""
+
+    name = "teacher"
+
+    def __init__(self, params: RobotParams, gain: float, lookahead: float) -> None:
+        self.params = params
+        self.gain = gain
+        self.lookahead = lookahead
+
+    def reset(self) -> None:
+        pass
+
+    def command(self, pose, ref_pose, ref_speeds, measured):
+        errors = np.array([robot_frame_errors(pose, ref_pose)])
+        speeds = teacher_wheel_speeds(errors, np.asarray(ref_speeds)[None, :], self.params, self.gain,
+                                      self.lookahead)[0]
+        return speeds, False
+
+
+def make_controller(name: str, params: RobotParams, model: Optional[MernnModel] = None,
+                    model_path: Optional[str] = None, sample_time: Optional[float] = None) -> TrackingController:
+    """Build a controller by name (``mernn``, ``kanayama`` or ``feedforward``).
+
+    For ``mernn`` the model is ``model`` or loaded from ``model_path`` (None:
+    the shipped default) and checked against ``params`` and ``sample_time``.
+
+    Raises
+    ------
+    ValueError
+        For an unknown name.
+    mrnav_controller.model_file.ModelError
+        For a model that cannot be used.
+    """
+    if name == "mernn":
+        if model is None:
+            model = load_model(model_path, params, sample_time)
+        elif sample_time is not None:
+            model.check_robot(params, sample_time)
+        return MernnController(model)
+    if name == "kanayama":
+        return KanayamaController(params)
+    if name == "feedforward":
+        return FeedforwardController(params)
+    raise ValueError(f"unknown controller {name!r} (one of: {', '.join(CONTROLLERS)})")

@@ -1,0 +1,73 @@
+"""Reading and writing reference CSV files (header ``t,x,y``, uniform sample time, SI units)."""
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+import numpy as np
+
+
+class ReferenceError(ValueError):
+    """A reference CSV that cannot be used; the message says why and where."""
+
+
+def read_reference(path: str | Path) -> tuple[np.ndarray, float]:
+    """Read a reference file.
+
+    Returns
+    -------
+    xy : (K, 2) array [m], K >= 2
+    dt : float
+        Sample time [s] (uniform spacing of ``t``).
+
+    Raises
+    ------
+    ReferenceError
+        Missing or unreadable file, wrong header, non-numeric or non-finite
+        values, fewer than 2 rows, or non-uniform / non-increasing ``t``.
+    """
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ReferenceError(f"reference file {p} not found") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ReferenceError(f"cannot read reference file {p}: {exc}") from None
+    rows = [r for r in csv.reader(text.splitlines()) if any(c.strip() for c in r)]
+    if not rows:
+        raise ReferenceError(f"reference file {p} is empty (expected a header 't,x,y' and rows)")
+    header = [c.strip().lower() for c in rows[0]]
+    if header != ["t", "x", "y"]:
+        raise ReferenceError(f"reference file {p}: header must be 't,x,y', got {','.join(rows[0])!r}")
+    values = []
+    for line_no, row in enumerate(rows[1:], start=2):
+        if len(row) != 3:
+            raise ReferenceError(f"reference file {p}, line {line_no}: expected 3 values t,x,y, got {len(row)}")
+        try:
+            vals = [float(c) for c in row]
+        except ValueError:
+            raise ReferenceError(f"reference file {p}, line {line_no}: not a number in {','.join(row)!r}") from None
+        if not all(math.isfinite(v) for v in vals):
+            raise ReferenceError(f"reference file {p}, line {line_no}: NaN or infinite value")
+        values.append(vals)
+    if len(values) < 2:
+        raise ReferenceError(f"reference file {p}: needs at least 2 samples, got {len(values)}")
+    arr = np.array(values)
+    dts = np.diff(arr[:, 0])
+    if np.any(dts <= 0):
+        bad = int(np.argmax(dts <= 0)) + 3
+        raise ReferenceError(f"reference file {p}, line {bad}: t must increase strictly")
+    dt = float(np.mean(dts))
+    if np.max(np.abs(dts - dt)) > 1e-6 + 1e-3 * dt:
+        bad = int(np.argmax(np.abs(dts - dt))) + 3
+        raise ReferenceError(f"reference file {p}, line {bad}: t is not uniformly sampled "
+                             f"(steps from {dts.min():g} to {dts.max():g} s)")
+    return arr[:, 1:3], dt
+
+
+def write_reference(path: str | Path, xy: np.ndarray, dt: float) -> None:
+    """Write ``xy`` (K, 2) [m] sampled every ``dt`` [s] as a ``t,x,y`` CSV."""
+    xy = np.asarray(xy, dtype=float)
+    lines = ["t,x,y"] + [f"{k * dt:.6f},{x:.9f},{y:.9f}" for k, (x, y) in enumerate(xy)]
+    Path(path).write_text("\n".join(lines) + "\n", encoding="utf-8")

@@ -1,0 +1,308 @@
+"""The controller node's logic without ROS: plan validation, timed reference, state machine, homing, resume.
+
+Pure numpy, no rclpy. The node converts messages to the plain values used
+here and back; everything that can go wrong is decided and explained here.
+
+States (values equal to ``mrnav_msgs/ControllerStatus``)
+--------------------------------------------------------
+``WAITING_FOR_PLAN`` (no valid plan yet), ``HOLDING`` (before the plan's
+first stamp), ``TRACKING`` (following the timed reference), ``HOMING``
+(after the reference's end: closing the remaining distance to the goal),
+``GOAL_REACHED`` (within ``goal_tolerance``; latched until a new plan),
+``FAULT`` (bad plan, bad odometry, or no usable controller). Every state
+except TRACKING and HOMING commands zero wheel speeds.
+
+Timed reference
+---------------
+A plan is K poses with strictly increasing stamps [s]. It is resampled
+(linear interpolation of x, y) on the control grid ``t0 + i T`` (``t0`` =
+first stamp, ``T`` = sample time) and given chord headings and reference
+wheel speeds by :func:`mrnav_sim.kinematics.reference_wheel_speeds`, exactly
+as in training and in :mod:`mrnav_controller.tracking`. At time t the
+reference is sample ``i = round((t - t0) / T)``.
+
+Resume (re-timing)
+------------------
+A controller started in the middle of a run (its predecessor killed, the
+robot standing still meanwhile) finds the timed reference far ahead of the
+robot. Whenever, while tracking, the robot is more than ``retime_distance``
+from the timed reference pose and the closest point of the path already due
+(indices ``0..i``) is less than half as far, the rest of the reference is
+re-timed to start from that closest point now (``t0 := t - j T``), the
+recurrent state is reset, and a log line says so. The same applies after
+the reference's end when the robot is still more than ``retime_distance``
+from the goal.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import enum
+import math
+from typing import Optional
+
+import numpy as np
+
+from mrnav_sim.kinematics import RobotParams, reference_wheel_speeds, saturate, wheel_speeds_from_body, wrap_angle
+
+from .controllers import TrackingController
+from .features import robot_frame_errors
+
+
+class State(enum.IntEnum):
+    """Controller states; the values are those of ``mrnav_msgs/ControllerStatus``."""
+
+    WAITING_FOR_PLAN = 0
+    HOLDING = 1
+    TRACKING = 2
+    HOMING = 3
+    GOAL_REACHED = 4
+    FAULT = 5
+
+
+class PlanError(ValueError):
+    """A plan that cannot be followed; the message is the reason."""
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A validated plan: stamps (K,) [s], positions (K, 2) [m], yaws (K,) [rad] in the map frame."""
+
+    stamps: np.ndarray
+    xy: np.ndarray
+    yaw: np.ndarray
+
+    def same_as(self, other: Optional["Plan"]) -> bool:
+        return (other is not None and self.stamps.shape == other.stamps.shape
+                and np.array_equal(self.stamps, other.stamps) and np.array_equal(self.xy, other.xy))
+
+
+def validate_plan(frame_id: str, expected_frame: str, stamps, xy, yaw) -> Plan:
+    """Check a plan's content and return it as arrays.
+
+    Raises
+    ------
+    PlanError
+        Empty plan, wrong frame, NaN/inf values, or stamps not strictly increasing.
+    """
+    stamps = np.asarray(stamps, dtype=float).reshape(-1)
+    xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+    yaw = np.asarray(yaw, dtype=float).reshape(-1)
+    if stamps.size == 0:
+        raise PlanError("plan is empty (no poses)")
+    if frame_id != expected_frame:
+        raise PlanError(f"plan frame is {frame_id!r}, expected {expected_frame!r}")
+    if xy.shape[0] != stamps.size or yaw.size != stamps.size:
+        raise PlanError("plan arrays have different lengths")
+    bad = ~(np.isfinite(xy).all(axis=1) & np.isfinite(yaw) & np.isfinite(stamps))
+    if np.any(bad):
+        raise PlanError(f"plan pose {int(np.argmax(bad))} contains NaN or infinite values")
+    if stamps.size > 1 and np.any(np.diff(stamps) <= 0):
+        k = int(np.argmax(np.diff(stamps) <= 0)) + 1
+        raise PlanError(f"plan stamps must increase strictly (pose {k} at {stamps[k]:.3f} s follows "
+                        f"{stamps[k - 1]:.3f} s)")
+    return Plan(stamps=stamps, xy=xy, yaw=yaw)
+
+
+@dataclass(frozen=True)
+class HomingGains:
+    """Go-to-goal law after the reference's end: ``v = k_rho rho cos(b)`` (limited to ``max_speed`` [m/s]),
+    ``w = k_bearing b`` (limited to ``max_turn_rate`` [rad/s]), b = bearing of the goal (driving backwards
+    when the goal is behind)."""
+
+    k_rho: float = 1.0
+    k_bearing: float = 3.0
+    max_speed: float = 0.15
+    max_turn_rate: float = 2.0
+
+
+@dataclass
+class StepOutput:
+    """Result of one odometry sample.
+
+    Attributes
+    ----------
+    wheel_speeds : (2,) array [m/s]
+    state : State
+    message : str
+        Reason / description of the current state.
+    ref_pose : (3,) array or None
+        Reference pose the robot was compared against [m, m, rad] (None without a plan).
+    progress : float
+        Fraction 0..1 of the timed reference passed.
+    distance_to_goal : float [m]
+        NaN without a plan.
+    logs : list of (level, text)
+        Things worth a log line ("info", "warn", "error").
+    """
+
+    wheel_speeds: np.ndarray
+    state: State
+    message: str
+    ref_pose: Optional[np.ndarray] = None
+    progress: float = 0.0
+    distance_to_goal: float = float("nan")
+    logs: list = field(default_factory=list)
+
+
+ZERO = np.zeros(2)
+
+
+class TrackingSession:
+    """The per-robot controller logic (see the module docstring).
+
+    Parameters
+    ----------
+    params : RobotParams
+    sample_time : float [s]
+    controller : TrackingController or None
+        None means no usable controller: every sample is a FAULT with ``fault_reason``.
+    goal_tolerance : float [m]
+    retime_distance : float [m]
+    homing : HomingGains
+    fault_reason : str
+    """
+
+    def __init__(self, params: RobotParams, sample_time: float, controller: Optional[TrackingController],
+                 goal_tolerance: float = 0.02, retime_distance: float = 0.3, homing: HomingGains = HomingGains(),
+                 fault_reason: str = "") -> None:
+        self.params = params
+        self.dt = float(sample_time)
+        self.controller = controller
+        self.goal_tolerance = float(goal_tolerance)
+        self.retime_distance = float(retime_distance)
+        self.homing = homing
+        self.fault_reason = fault_reason if controller is None else ""
+        self.plan: Optional[Plan] = None
+        self.plan_error = ""
+        self.ref_poses = np.zeros((0, 3))
+        self.ref_speeds = np.zeros((0, 2))
+        self.t0 = 0.0
+        self.goal_reached = False
+        self._logs: list = []
+        self._off_path_logged = False
+
+    # -- plan ----------------------------------------------------------------------------------------
+    def set_plan(self, plan: Optional[Plan], error: str = "") -> list:
+        """Take a new plan (or a rejected one, with its ``error``); returns log lines."""
+        logs = []
+        if plan is None:
+            self.plan = None
+            self.plan_error = error or "plan rejected"
+            logs.append(("error", f"plan rejected: {self.plan_error}; commanding zero speed"))
+            return logs
+        if plan.same_as(self.plan) and not self.plan_error:
+            logs.append(("info", "the same plan was received again; keeping the current progress"))
+            return logs
+        self.plan = plan
+        self.plan_error = ""
+        self.goal_reached = False
+        self._off_path_logged = False
+        self.t0 = float(plan.stamps[0])
+        t_end = float(plan.stamps[-1])
+        n = int(math.floor((t_end - self.t0) / self.dt + 1e-6)) + 1
+        grid = self.t0 + np.arange(n) * self.dt
+        xy = np.column_stack([np.interp(grid, plan.stamps, plan.xy[:, 0]),
+                              np.interp(grid, plan.stamps, plan.xy[:, 1])])
+        if n >= 2:
+            self.ref_poses, self.ref_speeds = reference_wheel_speeds(xy, self.dt, self.params,
+                                                                     initial_yaw=None)
+        else:
+            self.ref_poses = np.array([[xy[0, 0], xy[0, 1], plan.yaw[0]]])
+            self.ref_speeds = np.zeros((0, 2))
+        if self.controller is not None:
+            self.controller.reset()
+        peak = float(np.max(np.abs(self.ref_speeds))) if self.ref_speeds.size else 0.0
+        logs.append(("info", f"new plan: {plan.stamps.size} poses from {self.t0:.2f} s to {t_end:.2f} s, "
+                             f"{n} reference samples, peak reference wheel speed {peak:.3f} m/s"))
+        if peak > self.params.max_wheel_speed:
+            logs.append(("warn", f"the plan needs {peak:.3f} m/s, above the {self.params.max_wheel_speed:g} m/s "
+                                 "wheel limit: commands will be saturated"))
+        return logs
+
+    @property
+    def goal(self) -> np.ndarray:
+        return self.ref_poses[-1]
+
+    # -- one sample ----------------------------------------------------------------------------------
+    def update(self, t: float, pose: np.ndarray, measured: np.ndarray) -> StepOutput:
+        """Command for the odometry sample at time ``t`` [s] with ``pose`` (3,) and measured wheel speeds (2,)."""
+        pose = np.asarray(pose, dtype=float)
+        measured = np.asarray(measured, dtype=float)
+        if self.controller is None:
+            return StepOutput(ZERO.copy(), State.FAULT, self.fault_reason)
+        if not (math.isfinite(t) and np.all(np.isfinite(pose)) and np.all(np.isfinite(measured))):
+            return StepOutput(ZERO.copy(), State.FAULT, "odometry contains NaN or infinite values",
+                              logs=[("error", f"odometry at {t:.3f} s contains NaN or infinite values; "
+                                              "commanding zero speed")])
+        if self.plan_error:
+            return StepOutput(ZERO.copy(), State.FAULT, f"plan rejected: {self.plan_error}")
+        if self.plan is None:
+            return StepOutput(ZERO.copy(), State.WAITING_FOR_PLAN, "waiting for a plan")
+        logs: list = []
+        goal_dist = float(math.hypot(self.goal[0] - pose[0], self.goal[1] - pose[1]))
+        if self.goal_reached:
+            return StepOutput(ZERO.copy(), State.GOAL_REACHED, f"goal reached ({goal_dist:.3f} m from the goal)",
+                              ref_pose=self.goal.copy(), progress=1.0, distance_to_goal=goal_dist)
+        if t < self.t0 - 1e-9:
+            return StepOutput(ZERO.copy(), State.HOLDING, f"holding until the plan starts at {self.t0:.2f} s",
+                              ref_pose=self.ref_poses[0].copy(), progress=0.0, distance_to_goal=goal_dist)
+        n = self.ref_poses.shape[0]
+        i = int(math.floor((t - self.t0) / self.dt + 0.5))
+        ref = self.ref_poses[min(i, n - 1)]
+        error = float(math.hypot(ref[0] - pose[0], ref[1] - pose[1]))
+        if error > self.retime_distance and n >= 2:
+            i = self._maybe_retime(t, pose, min(i, n - 1), error, logs)
+        if i < n - 1:
+            cmd, _ = self.controller.command(pose, self.ref_poses[i], self.ref_speeds[i], measured)
+            progress = min(1.0, max(0.0, i / (n - 1)))
+            return StepOutput(np.asarray(cmd, dtype=float), State.TRACKING, "tracking the timed reference",
+                              ref_pose=self.ref_poses[i].copy(), progress=progress, distance_to_goal=goal_dist,
+                              logs=logs)
+        if goal_dist <= self.goal_tolerance:
+            self.goal_reached = True
+            logs.append(("info", f"goal reached at {t:.2f} s, {goal_dist:.3f} m from the goal"))
+            return StepOutput(ZERO.copy(), State.GOAL_REACHED, f"goal reached ({goal_dist:.3f} m from the goal)",
+                              ref_pose=self.goal.copy(), progress=1.0, distance_to_goal=goal_dist, logs=logs)
+        return StepOutput(self._homing_command(pose), State.HOMING,
+                          f"reference finished; homing, {goal_dist:.3f} m from the goal",
+                          ref_pose=self.goal.copy(), progress=1.0, distance_to_goal=goal_dist, logs=logs)
+
+    def _maybe_retime(self, t: float, pose: np.ndarray, i: int, error: float, logs: list) -> int:
+        d = np.hypot(self.ref_poses[: i + 1, 0] - pose[0], self.ref_poses[: i + 1, 1] - pose[1])
+        j = int(np.argmin(d))
+        if d[j] >= 0.5 * error:
+            if not self._off_path_logged:
+                logs.append(("warn", f"robot is {error:.3f} m from the timed reference and {d[j]:.3f} m from the "
+                                     "path: not re-timing"))
+                self._off_path_logged = True
+            return int(math.floor((t - self.t0) / self.dt + 0.5))
+        old = self.t0
+        self.t0 = t - j * self.dt
+        if self.controller is not None:
+            self.controller.reset()
+        logs.append(("warn", f"robot is {error:.3f} m behind the timed reference at {t:.2f} s (resumed or "
+                             f"stalled): re-timed the rest of the reference from path point {j} "
+                             f"({self.ref_poses[j, 0]:.3f}, {self.ref_poses[j, 1]:.3f}) m, {d[j]:.3f} m away; "
+                             f"reference start moved from {old:.2f} s to {self.t0:.2f} s"))
+        return j
+
+    def _homing_command(self, pose: np.ndarray) -> np.ndarray:
+        g = self.homing
+        dx, dy = self.goal[0] - pose[0], self.goal[1] - pose[1]
+        rho = math.hypot(dx, dy)
+        bearing = float(wrap_angle(math.atan2(dy, dx) - pose[2]))
+        direction = 1.0
+        if abs(bearing) > 0.5 * math.pi:  # goal behind: back up
+            direction = -1.0
+            bearing = float(wrap_angle(bearing + math.pi))
+        v = direction * min(g.max_speed, g.k_rho * rho) * max(0.0, math.cos(bearing))
+        w = max(-g.max_turn_rate, min(g.max_turn_rate, g.k_bearing * bearing))
+        speeds, _ = saturate(wheel_speeds_from_body(v, w, self.params), self.params.max_wheel_speed)
+        return speeds
+
+    def errors(self, pose: np.ndarray, ref_pose: np.ndarray) -> tuple[tuple[float, float, float], tuple]:
+        """(Eq. 6 robot-frame errors, map-frame errors) of ``pose`` against ``ref_pose``."""
+        robot = robot_frame_errors(pose, ref_pose)
+        emap = (float(ref_pose[0] - pose[0]), float(ref_pose[1] - pose[1]),
+                float(wrap_angle(ref_pose[2] - pose[2])))
+        return robot, emap

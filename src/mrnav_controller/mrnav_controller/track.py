@@ -1,0 +1,90 @@
+"""``python -m mrnav_controller.track``: track one reference CSV closed loop and write the result JSON.
+
+Usage::
+
+    python -m mrnav_controller.track --reference REF.csv --out result.json [--model FILE]
+        [--controller mernn|kanayama|feedforward] [--initial-offset DX DY DYAW]
+        [--wheel-noise FRACTION] [--seed N] [--plot FIG.png]
+
+REF.csv has the header ``t,x,y`` (s, m, m) and a uniform sample time, taken
+from ``t``. The simulation protocol is that of
+:mod:`mrnav_controller.tracking` with the paper's robot (wheel base 0.2 m,
+1 m/s). result.json holds ``steps``, ``max_abs_error_x_m``,
+``max_abs_error_y_m``, ``max_abs_error_yaw_rad`` (map frame, reference minus
+robot, over all samples), ``rms_error_position_m``,
+``final_position_error_m``, ``max_abs_wheel_speed_mps``,
+``saturated_steps`` and, with ``--initial-offset``,
+``max_position_error_after_5s_m``.
+
+Exit status: 0 success; 2 bad arguments or a missing / malformed reference
+CSV; 3 a model that cannot be used (missing, corrupt, other robot or sample
+time). The reason is printed on stderr.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+from mrnav_sim.kinematics import RobotParams
+
+from .controllers import CONTROLLERS, make_controller
+from .model_file import ModelError
+from .reference_csv import ReferenceError, read_reference
+from .tracking import metrics, simulate
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m mrnav_controller.track",
+                                 description="Track a reference CSV (t,x,y) with the kinematic robot model.")
+    ap.add_argument("--reference", required=True, help="reference CSV with header t,x,y [s, m, m]")
+    ap.add_argument("--out", required=True, help="result JSON to write")
+    ap.add_argument("--model", default=None, help="MERNN model file (default: the shipped model)")
+    ap.add_argument("--controller", default="mernn", choices=CONTROLLERS)
+    ap.add_argument("--initial-offset", nargs=3, type=float, metavar=("DX", "DY", "DYAW"), default=None,
+                    help="start pose offset from the first reference pose [m, m, rad]")
+    ap.add_argument("--wheel-noise", type=float, default=0.0, metavar="FRACTION",
+                    help="multiplicative Gaussian wheel-speed noise, e.g. 0.05 for 5 %%")
+    ap.add_argument("--seed", type=int, default=0, help="seed of the wheel noise")
+    ap.add_argument("--plot", default=None, metavar="FIG.png", help="write the tracking figure")
+    args = ap.parse_args(argv)
+    if not math.isfinite(args.wheel_noise) or args.wheel_noise < 0:
+        print(f"error: --wheel-noise must be a finite fraction >= 0, got {args.wheel_noise}", file=sys.stderr)
+        return 2
+    if args.initial_offset is not None and not all(math.isfinite(v) for v in args.initial_offset):
+        print("error: --initial-offset values must be finite", file=sys.stderr)
+        return 2
+    try:
+        xy, dt = read_reference(args.reference)
+    except ReferenceError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    params = RobotParams()
+    try:
+        controller = make_controller(args.controller, params, model_path=args.model, sample_time=dt)
+    except ModelError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 3
+    offset = tuple(args.initial_offset) if args.initial_offset is not None else (0.0, 0.0, 0.0)
+    run = simulate(xy, dt, params, controller, initial_offset=offset, wheel_noise=args.wheel_noise,
+                   seed=args.seed)
+    result = metrics(run, with_offset=args.initial_offset is not None)
+    out = Path(args.out)
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(json.dumps(result, indent=2) + "\n", encoding="utf-8")
+    except OSError as exc:
+        print(f"error: cannot write {out}: {exc}", file=sys.stderr)
+        return 2
+    if args.plot:
+        from .plot import plot_tracking
+
+        plot_tracking(run, Path(args.plot), title=f"{args.controller} on {Path(args.reference).name}")
+    print(json.dumps(result))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

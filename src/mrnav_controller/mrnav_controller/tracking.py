@@ -1,0 +1,121 @@
+"""Closed-loop simulation of one robot on a timed reference with any controller, and its metrics.
+
+Pure numpy, no ROS. The robot model is :func:`mrnav_sim.kinematics.step`
+(paper Eqs. 1 to 3).
+
+Protocol (the ``track`` command's contract)
+-------------------------------------------
+The reference is K positions sampled every ``dt``. Reference poses take the
+chord headings of :func:`mrnav_sim.kinematics.reference_wheel_speeds`
+(sample 0: the heading of the first segment). The robot starts at reference
+pose 0 plus ``initial_offset`` and at rest (measured wheel speeds zero). For
+k = 0 .. K-2 the controller gets pose k, reference pose k, the reference
+wheel speeds from k to k+1 and the wheel speeds measured over the previous
+step, and its command moves the robot to pose k+1. With ``wheel_noise`` f
+the wheels actually turn at ``command * (1 + f * n)``, n ~ N(0, 1) drawn per
+wheel and step (seeded); the measured speeds are the actual ones (saturated by the
+robot to its limit). Errors
+(reference minus robot, map frame) are taken at all K samples.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from mrnav_sim.kinematics import RobotParams, reference_wheel_speeds, saturate, step, wrap_angle
+
+from .controllers import TrackingController
+
+
+@dataclass
+class TrackingRun:
+    """Arrays of one closed-loop run (K samples, K-1 steps).
+
+    Attributes
+    ----------
+    t : (K,) sample times [s] from 0
+    ref_poses : (K, 3) reference poses [m, m, rad]
+    poses : (K, 3) robot poses [m, m, rad]
+    commands : (K-1, 2) commanded wheel speeds [m/s] (after the controller's clamp)
+    applied : (K-1, 2) wheel speeds actually applied (with noise) [m/s]
+    saturated : (K-1,) bool, the controller's request exceeded the limit
+    step_times : (K-1,) wall-clock seconds spent in the controller per step
+    """
+
+    t: np.ndarray
+    ref_poses: np.ndarray
+    poses: np.ndarray
+    commands: np.ndarray
+    applied: np.ndarray
+    saturated: np.ndarray
+    step_times: np.ndarray
+
+    @property
+    def errors(self) -> np.ndarray:
+        """(K, 3) map-frame errors ``ref - robot`` [m, m, rad] (yaw wrapped)."""
+        e = self.ref_poses - self.poses
+        e[:, 2] = wrap_angle(e[:, 2])
+        return e
+
+
+def simulate(xy: np.ndarray, dt: float, params: RobotParams, controller: TrackingController,
+             initial_offset: tuple[float, float, float] = (0.0, 0.0, 0.0), wheel_noise: float = 0.0,
+             seed: int = 0, timer=None) -> TrackingRun:
+    """Run ``controller`` on the reference ``xy`` (K, 2) [m] sampled every ``dt`` [s] (see the module docstring)."""
+    import time as _time
+
+    clock = timer or _time.perf_counter
+    ref_poses, ref_speeds = reference_wheel_speeds(np.asarray(xy, dtype=float), dt, params)
+    k_samples = ref_poses.shape[0]
+    rng = np.random.default_rng(seed)
+    poses = np.empty((k_samples, 3))
+    poses[0] = ref_poses[0] + np.asarray(initial_offset, dtype=float)
+    poses[0, 2] = wrap_angle(poses[0, 2])
+    commands = np.zeros((k_samples - 1, 2))
+    applied = np.zeros((k_samples - 1, 2))
+    saturated = np.zeros(k_samples - 1, dtype=bool)
+    step_times = np.zeros(k_samples - 1)
+    measured = np.zeros(2)
+    controller.reset()
+    for k in range(k_samples - 1):
+        t0 = clock()
+        cmd, sat = controller.command(poses[k], ref_poses[k], ref_speeds[k], measured)
+        step_times[k] = clock() - t0
+        commands[k] = cmd
+        saturated[k] = sat
+        if wheel_noise > 0:
+            actual, _ = saturate(cmd * (1.0 + wheel_noise * rng.standard_normal(2)), params.max_wheel_speed)
+        else:
+            actual = np.asarray(cmd, dtype=float)
+        applied[k] = actual
+        poses[k + 1] = step(poses[k], actual, dt, params)
+        measured = actual
+    return TrackingRun(t=np.arange(k_samples) * dt, ref_poses=ref_poses, poses=poses, commands=commands,
+                       applied=applied, saturated=saturated, step_times=step_times)
+
+
+def metrics(run: TrackingRun, with_offset: bool = False, settle_time: float = 5.0) -> dict:
+    """The result fields of the ``track`` command.
+
+    ``steps`` is the number of control steps (K-1); the errors are over all K
+    samples, map frame, reference minus robot. ``max_position_error_after_5s_m``
+    (only with ``with_offset``) is the largest position error at samples with
+    ``t >= settle_time``.
+    """
+    e = run.errors
+    pos = np.hypot(e[:, 0], e[:, 1])
+    out = {
+        "steps": int(run.commands.shape[0]),
+        "max_abs_error_x_m": float(np.max(np.abs(e[:, 0]))),
+        "max_abs_error_y_m": float(np.max(np.abs(e[:, 1]))),
+        "max_abs_error_yaw_rad": float(np.max(np.abs(e[:, 2]))),
+        "rms_error_position_m": float(np.sqrt(np.mean(pos ** 2))),
+        "final_position_error_m": float(pos[-1]),
+        "max_abs_wheel_speed_mps": float(np.max(np.abs(run.commands))) if run.commands.size else 0.0,
+        "saturated_steps": int(np.count_nonzero(run.saturated)),
+    }
+    if with_offset:
+        late = run.t >= settle_time - 1e-9
+        out["max_position_error_after_5s_m"] = float(np.max(pos[late])) if np.any(late) else float("nan")
+    return out
