@@ -1,0 +1,346 @@
+"""Scenario schema validation (mrnav_sim.scenario): the paper scenario loads, and every problem is named."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+import yaml
+
+from mrnav_sim.geometry import Circle, Polygon, Rectangle
+from mrnav_sim.kinematics import RobotParams
+from mrnav_sim.scenario import ScenarioError, load_scenario, parse_scenario
+
+REPO = Path(__file__).resolve().parents[1]
+PAPER = REPO / "config" / "paper_three_robots.yaml"
+MARGIN = "radius + clearance = 0.200 m"  # default robot radius 0.15 m + default clearance 0.05 m
+
+
+def valid_doc() -> dict:
+    """A valid two-robot scenario in a 10 m x 10 m workspace with three obstacles well clear of every task."""
+    return {
+        "name": "two-robots",
+        "workspace": {"xmin": 0.0, "ymin": 0.0, "xmax": 10.0, "ymax": 10.0},
+        "obstacles": [
+            {"type": "circle", "center": [5.0, 5.0], "radius": 1.0},
+            {"type": "rectangle", "min": [6.0, 2.0], "max": [7.0, 3.0]},
+            {"type": "polygon", "vertices": [[2.0, 6.0], [3.0, 6.0], [2.5, 7.0]]},
+        ],
+        "robots": [
+            {"name": "a", "start": [1.0, 1.0], "goal": [9.0, 9.0]},
+            {"name": "b", "start": [1.0, 9.0], "goal": [9.0, 1.0]},
+        ],
+    }
+
+
+def problems_of(doc) -> list[str]:
+    with pytest.raises(ScenarioError) as info:
+        parse_scenario(doc)
+    return info.value.problems
+
+
+def file_problems(path: Path) -> list[str]:
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path)
+    assert info.value.source == str(path)
+    return info.value.problems
+
+
+# --------------------------------------------------------------------------- valid scenarios
+def test_paper_scenario_loads_with_three_robots_and_seven_obstacles():
+    sc = load_scenario(PAPER)
+    assert sc.name == "paper-three-robots"
+    assert sc.robot_names == ["robot1", "robot2", "robot3"]
+    assert len(sc.obstacles) == 7
+    kinds = [type(o) for o in sc.obstacles]
+    assert kinds.count(Circle) == 3 and kinds.count(Rectangle) == 2 and kinds.count(Polygon) == 2
+    assert sc.workspace.bounds == (0.0, 0.0, 7.0, 7.0)
+    assert sc.sample_time == 0.1
+    assert sc.robot == RobotParams(wheel_base=0.2, wheel_radius=0.075, max_wheel_speed=1.0, radius=0.15)
+    assert sc.safety_radius == pytest.approx(0.2)
+    assert sc.task("robot1").start == (0.5, 4.6) and sc.task("robot1").goal == (5.9, 1.1)
+    assert all(r.start_yaw is None for r in sc.robots)
+    assert sc.source == str(PAPER)
+
+
+def test_valid_dict_gets_the_documented_defaults_and_optional_start_yaw():
+    doc = valid_doc()
+    doc["robots"][0]["start"] = [1.0, 1.0, 0.5]
+    sc = parse_scenario(doc)
+    assert sc.sample_time == 0.1 and sc.clearance == 0.05 and sc.nominal_speed == 0.15
+    assert sc.robot == RobotParams()
+    assert sc.task("a").start == (1.0, 1.0) and sc.task("a").start_yaw == 0.5
+    assert sc.task("b").start_yaw is None
+    with pytest.raises(KeyError, match="no robot 'c'"):
+        sc.task("c")
+
+
+def test_null_obstacles_means_none():
+    doc = valid_doc()
+    doc["obstacles"] = None
+    assert parse_scenario(doc).obstacles == ()
+
+
+# --------------------------------------------------------------------------- unknown keys
+@pytest.mark.parametrize("where, edit, message", [
+    ("top level", lambda d: d.update(extra=1),
+     "scenario: unknown key 'extra' (allowed: clearance, name, nominal_speed, obstacles, robot, robots, "
+     "sample_time, workspace)"),
+    ("workspace", lambda d: d["workspace"].update(zmax=3.0),
+     "workspace: unknown key 'zmax' (allowed: xmax, xmin, ymax, ymin)"),
+    ("robot", lambda d: d.update(robot={"radius": 0.1, "mass": 3.0}),
+     "robot: unknown key 'mass' (allowed: max_wheel_speed, radius, wheel_base, wheel_radius)"),
+    ("obstacle", lambda d: d["obstacles"][0].update(color="red"),
+     "obstacles[0]: unknown key 'color' (allowed: center, radius, type)"),
+    ("robot entry", lambda d: d["robots"][1].update(speed=1.0),
+     "robots[1]: unknown key 'speed' (allowed: goal, name, start)"),
+])
+def test_unknown_key_is_named(where, edit, message):
+    doc = valid_doc()
+    edit(doc)
+    assert problems_of(doc) == [message]
+
+
+def test_missing_required_keys_are_named():
+    assert problems_of({"name": "x"}) == ["scenario: missing required key 'robots'",
+                                          "scenario: missing required key 'workspace'"]
+    doc = valid_doc()
+    del doc["obstacles"][0]["center"]
+    del doc["robots"][0]["goal"]
+    assert problems_of(doc) == ["obstacles[0]: missing required key 'center'", "robots[0]: missing required key 'goal'"]
+
+
+# --------------------------------------------------------------------------- wrong types
+@pytest.mark.parametrize("edit, message", [
+    (lambda d: d.update(name=3), "name: must be a non-empty string, got 3"),
+    (lambda d: d.update(name="  "), "name: must be a non-empty string, got '  '"),
+    (lambda d: d.update(sample_time="fast"), "sample_time: must be a finite number, got 'fast'"),
+    (lambda d: d.update(clearance=True), "clearance: must be a finite number, got True"),
+    (lambda d: d.update(nominal_speed=float("nan")), "nominal_speed: must be a finite number, got nan"),
+    (lambda d: d["workspace"].update(xmin="0"), "workspace.xmin: must be a finite number, got '0'"),
+    (lambda d: d.update(workspace=[0, 0, 10, 10]), "workspace: must be a mapping, got list"),
+    (lambda d: d.update(robot=[0.15]), "robot: must be a mapping, got list"),
+    (lambda d: d.update(robot={"wheel_base": "wide"}), "robot.wheel_base: must be a finite number, got 'wide'"),
+    (lambda d: d.update(obstacles={"a": 1}), "obstacles: must be a list, got dict"),
+    (lambda d: d["obstacles"].append(3), "obstacles[3]: must be a mapping with a 'type', got int"),
+    (lambda d: d["obstacles"].append({"type": "hexagon"}),
+     "obstacles[3]: 'type' must be one of circle, rectangle, polygon, got 'hexagon'"),
+    (lambda d: d["obstacles"][0].update(center=[5.0]),
+     "obstacles[0].center: must be a list [x, y] of finite numbers, got [5.0]"),
+    (lambda d: d["obstacles"][2].update(vertices=[[0, 0], [1, 1]]),
+     "obstacles[2].vertices: must be a list of at least 3 [x, y] points, got [[0, 0], [1, 1]]"),
+    (lambda d: d.update(robots={"a": 1}), "robots: must be a non-empty list, got {'a': 1}"),
+    (lambda d: d.update(robots=[]), "robots: must be a non-empty list, got []"),
+    (lambda d: d["robots"].append(3), "robots[2]: must be a mapping, got int"),
+    (lambda d: d["robots"][0].update(start=[1, "a"]),
+     "robots[0] (a).start: must be a list [x, y] or [x, y, yaw] of finite numbers, got [1, 'a']"),
+    (lambda d: d["robots"][0].update(start=[1, 1, 0.5, 3]),
+     "robots[0] (a).start: must be a list [x, y] or [x, y, yaw] of finite numbers, got [1, 1, 0.5, 3]"),
+    (lambda d: d["robots"][0].update(goal=[9, 9, 0.0]),
+     "robots[0] (a).goal: must be a list [x, y] of finite numbers, got [9, 9, 0.0]"),
+    (lambda d: d["robots"][0].update(goal=[True, 9]),
+     "robots[0] (a).goal: must be a list [x, y] of finite numbers, got [True, 9]"),
+    (lambda d: d["robots"][0].update(name="1bad"),
+     "robots[0].name: must be a ROS name (letter, then letters, digits, '_'), got '1bad'"),
+])
+def test_wrong_type_is_named(edit, message):
+    doc = valid_doc()
+    edit(doc)
+    assert problems_of(doc) == [message]
+
+
+def test_a_non_mapping_document_is_refused():
+    assert problems_of([1, 2]) == ["scenario: must be a mapping, got list"]
+    assert problems_of(None) == ["the file is empty"]
+
+
+def test_huge_integer_is_a_scenario_problem_not_a_crash():
+    # BUG (scenario.py, _is_number): float(10**400) raises OverflowError ("int too large to convert to
+    # float"), so an integer literal of 400 digits in the YAML escapes as OverflowError instead of a
+    # ScenarioError (and sim_node, whose fatal errors are ScenarioError/ValueError, would die with a
+    # traceback). This test fails until _is_number catches OverflowError and returns False.
+    doc = valid_doc()
+    doc["sample_time"] = 10 ** 400
+    assert problems_of(doc) == [f"sample_time: must be a finite number, got {10 ** 400!r}"]
+
+
+# --------------------------------------------------------------------------- non-positive sizes
+@pytest.mark.parametrize("edit, message", [
+    (lambda d: d.update(sample_time=0), "sample_time: must be > 0, got 0"),
+    (lambda d: d.update(sample_time=-0.1), "sample_time: must be > 0, got -0.1"),
+    (lambda d: d.update(nominal_speed=0.0), "nominal_speed: must be > 0, got 0"),
+    (lambda d: d.update(clearance=-0.1), "clearance: must be >= 0, got -0.1"),
+    (lambda d: d.update(robot={"radius": -1}), "robot.radius: must be > 0, got -1"),
+    (lambda d: d.update(robot={"max_wheel_speed": 0}), "robot.max_wheel_speed: must be > 0, got 0"),
+    (lambda d: d["workspace"].update(xmax=0.0),
+     "workspace: xmax > xmin and ymax > ymin required (non-positive size), got "
+     "{'xmin': 0.0, 'ymin': 0.0, 'xmax': 0.0, 'ymax': 10.0}"),
+    (lambda d: d["obstacles"][0].update(radius=0), "obstacles[0].radius: must be > 0, got 0"),
+    (lambda d: d["obstacles"][1].update(max=[7.0, 2.0]),
+     "obstacles[1]: 'max' [7.0, 2.0] must exceed 'min' [6.0, 2.0] in x and y (non-positive size)"),
+    (lambda d: d["obstacles"][2].update(vertices=[[2, 6], [3, 7], [4, 8]]),
+     "obstacles[2]: polygon has zero area (collinear or repeated vertices)"),
+])
+def test_non_positive_size_is_named(edit, message):
+    doc = valid_doc()
+    edit(doc)
+    assert problems_of(doc) == [message]
+
+
+def test_self_intersecting_polygon_is_refused():
+    doc = valid_doc()
+    # Edges (3, 3)-(7, 7) and (7, 3)-(3, 4) cross at (3.8, 3.8); shoelace area -6, so not "zero area".
+    doc["obstacles"][2]["vertices"] = [[3, 3], [7, 7], [7, 3], [3, 4]]
+    assert problems_of(doc) == [
+        "obstacles[2]: polygon edges cross each other (vertices must trace a simple polygon)"]
+
+
+def test_nominal_speed_above_wheel_limit_is_refused():
+    doc = valid_doc()
+    doc["nominal_speed"] = 2.0
+    assert problems_of(doc) == ["nominal_speed: 2 m/s exceeds robot.max_wheel_speed 1 m/s"]
+
+
+# --------------------------------------------------------------------------- placement of starts and goals
+def test_start_or_goal_outside_the_workspace():
+    doc = valid_doc()
+    doc["robots"][0]["start"] = [11.0, 1.0]
+    doc["robots"][1]["goal"] = [9.0, -1.0]
+    assert problems_of(doc) == [
+        "robot a: start [11.0, 1.0] is outside the workspace [0.0, 0.0, 10.0, 10.0]",
+        "robot b: goal [9.0, -1.0] is outside the workspace [0.0, 0.0, 10.0, 10.0]",
+    ]
+
+
+def test_start_or_goal_too_close_to_a_wall():
+    doc = valid_doc()
+    doc["robots"][0]["start"] = [0.1, 5.0]   # 0.1 m from x = 0
+    doc["robots"][1]["goal"] = [9.0, 9.85]   # 0.15 m from y = 10
+    assert problems_of(doc) == [
+        f"robot a: start [0.1, 5.0] is 0.100 m from a wall, closer than {MARGIN}",
+        f"robot b: goal [9.0, 9.85] is 0.150 m from a wall, closer than {MARGIN}",
+    ]
+
+
+def test_start_or_goal_inside_or_too_close_to_an_obstacle():
+    doc = valid_doc()
+    doc["robots"][0]["goal"] = [5.0, 6.1]    # 0.1 m outside the circle of radius 1 at (5, 5)
+    doc["robots"][1]["goal"] = [5.0, 5.0]    # the circle's centre
+    doc["robots"][1]["start"] = [6.5, 1.9]   # 0.1 m below the rectangle [6, 7] x [2, 3]
+    assert problems_of(doc) == [
+        f"robot a: goal [5.0, 6.1] is 0.100 m from an obstacle, closer than {MARGIN}",
+        f"robot b: start [6.5, 1.9] is 0.100 m from an obstacle, closer than {MARGIN}",
+        f"robot b: goal [5.0, 5.0] is inside an obstacle, closer than {MARGIN}",
+    ]
+
+
+def test_start_inside_a_polygon_obstacle():
+    doc = valid_doc()
+    doc["robots"][0]["start"] = [2.5, 6.5]   # inside the triangle (2, 6), (3, 6), (2.5, 7)
+    assert problems_of(doc) == [f"robot a: start [2.5, 6.5] is inside an obstacle, closer than {MARGIN}"]
+
+
+def test_clearance_and_radius_set_the_margin():
+    doc = valid_doc()
+    doc["robot"] = {"radius": 0.3}
+    doc["clearance"] = 0.2
+    doc["robots"][0]["start"] = [0.4, 5.0]   # fine with the default margin 0.2 m, not with 0.5 m
+    assert problems_of(doc) == [
+        "robot a: start [0.4, 5.0] is 0.400 m from a wall, closer than radius + clearance = 0.500 m"]
+
+
+def test_two_robots_starts_or_goals_closer_than_two_radii():
+    doc = valid_doc()
+    doc["robots"][1]["start"] = [1.2, 1.1]   # hypot(0.2, 0.1) = 0.224 m from robot a's start
+    doc["robots"][1]["goal"] = [9.1, 9.0]    # 0.1 m from robot a's goal
+    assert problems_of(doc) == [
+        "robots a and b: starts are 0.224 m apart, closer than two radii = 0.300 m",
+        "robots a and b: goals are 0.100 m apart, closer than two radii = 0.300 m",
+    ]
+    # Exactly two radii apart is allowed.
+    doc = valid_doc()
+    doc["robots"][1]["start"] = [1.5, 1.0]
+    doc["robots"][1]["goal"] = [1.5, 2.0]
+    assert parse_scenario(doc).task("b").start == (1.5, 1.0)
+
+
+def test_duplicate_robot_names():
+    doc = valid_doc()
+    doc["robots"][1]["name"] = "a"
+    assert problems_of(doc) == ["robots[1].name: duplicate robot name 'a'"]
+
+
+# --------------------------------------------------------------------------- files
+def test_malformed_yaml_reports_the_line(tmp_path):
+    path = tmp_path / "bad.yaml"
+    path.write_text("name: x\n  bad: : :\n")
+    assert file_problems(path) == ["malformed YAML at line 2, column 6: mapping values are not allowed here"]
+    path.write_text("name: x\nworkspace: {xmin: 0, ymin: 0, xmax: 5, ymax: 5}\nrobots:\n\t- a\n")
+    (problem,) = file_problems(path)
+    assert problem.startswith("malformed YAML at line 4, column 1: ") and "'\\t'" in problem
+
+
+@pytest.mark.parametrize("text", ["", "   \n\n", "# only a comment\n"], ids=["empty", "blank", "comment"])
+def test_empty_file(tmp_path, text):
+    path = tmp_path / "empty.yaml"
+    path.write_text(text)
+    assert file_problems(path) == ["the file is empty"]
+
+
+def test_missing_file(tmp_path):
+    path = tmp_path / "nope.yaml"
+    assert file_problems(path) == ["file not found"]
+    with pytest.raises(ScenarioError, match=r"invalid scenario .*nope\.yaml:\n  - file not found"):
+        load_scenario(path)
+
+
+def test_valid_file_round_trips_through_yaml(tmp_path):
+    path = tmp_path / "ok.yaml"
+    path.write_text(yaml.safe_dump(valid_doc()))
+    sc = load_scenario(path)
+    assert sc.robot_names == ["a", "b"] and len(sc.obstacles) == 3 and sc.source == str(path)
+    assert sc == parse_scenario(valid_doc(), source=str(path))
+
+
+# --------------------------------------------------------------------------- many problems at once
+def test_several_problems_are_all_reported_in_one_error(tmp_path):
+    doc = valid_doc()
+    doc["extra"] = 1
+    doc["sample_time"] = 0
+    doc["robot"] = {"radius": 0.15, "mass": 2}
+    doc["obstacles"][0]["radius"] = -1
+    doc["robots"][0]["start"] = [11.0, 1.0]
+    doc["robots"][1]["name"] = "a"
+    expected = [
+        "scenario: unknown key 'extra' (allowed: clearance, name, nominal_speed, obstacles, robot, robots, "
+        "sample_time, workspace)",
+        "sample_time: must be > 0, got 0",
+        "robot: unknown key 'mass' (allowed: max_wheel_speed, radius, wheel_base, wheel_radius)",
+        "obstacles[0].radius: must be > 0, got -1",
+        "robots[1].name: duplicate robot name 'a'",
+        "robot a: start [11.0, 1.0] is outside the workspace [0.0, 0.0, 10.0, 10.0]",
+    ]
+    assert problems_of(doc) == expected
+    path = tmp_path / "many.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path)
+    assert info.value.problems == expected
+    text = str(info.value)
+    assert text.startswith(f"invalid scenario {path}:\n")
+    assert all(f"  - {p}" in text for p in expected)
+
+
+def test_robot_overlap_is_reported_even_when_the_workspace_is_invalid():
+    # BUG (scenario.py, parse_scenario): the checks of starts/goals against obstacles and of robot pairs
+    # run only inside `if ws is not None and clearance is not None:`, so an invalid workspace (or clearance)
+    # hides them, contrary to the module's "Validation collects *every* problem". The pair check (two radii)
+    # and the obstacle check need neither the workspace nor (for the pairs) the clearance; only the wall
+    # check needs ws. This test fails until those checks are moved out of that condition.
+    doc = valid_doc()
+    doc["workspace"]["xmax"] = 0.0
+    doc["robots"][1]["start"] = [1.0, 1.0]   # same start as robot a
+    assert problems_of(doc) == [
+        "workspace: xmax > xmin and ymax > ymin required (non-positive size), got "
+        "{'xmin': 0.0, 'ymin': 0.0, 'xmax': 0.0, 'ymax': 10.0}",
+        "robots a and b: starts are 0.000 m apart, closer than two radii = 0.300 m",
+    ]
