@@ -53,9 +53,7 @@ def test_point_segment_distance_vectorised_rows():
 
 
 def test_point_segment_distance_single_point_against_a_grid_of_segments_keeps_the_grid_shape():
-    # BUG (geometry.py, point_segment_distance): for a 1-D point p and segment arrays of 3 or more
-    # dimensions, the `p.ndim == 1` branch computes np.hypot(*(p - closest).T); .T reverses ALL axes, so
-    # a (M, K, 2) difference gives a (K, M) result instead of (M, K). This test fails until it is fixed.
+    # Regression: a 1-D point against (M, K, 2) segment arrays once gave a transposed (K, M) result.
     p = _p(0, 0)
     # Segment [m, k] runs vertically from (k + 1, 5 m) to (k + 1, 5 m + 1): distance from the origin is
     # k + 1 for m = 0 and hypot(k + 1, 5) for m = 1.
@@ -71,10 +69,7 @@ def test_point_segment_distance_single_point_against_a_grid_of_segments_keeps_th
 
 # --------------------------------------------------------------------------- segment to segment
 def test_segment_segment_distance_broadcasts_one_segment_against_a_grid():
-    # BUG (geometry.py, point_segment_distance, seen through segment_segment_distance): the same transposed
-    # (K, M) result for a 1-D point makes np.minimum of the (M, K) and (K, M) terms fail with "operands
-    # could not be broadcast together" for one segment against an (M, K) grid of segments (M != K). This
-    # test fails until point_segment_distance is fixed.
+    # Regression: one segment against an (M, K) grid of segments (M != K) once failed to broadcast.
     a, b = _p(0, 0), _p(0, 1)
     c = np.zeros((2, 3, 2))
     c[..., 0] = np.arange(3)[np.newaxis, :] + 1.0   # vertical segments at x = k + 1 ...

@@ -154,10 +154,7 @@ def test_a_non_mapping_document_is_refused():
 
 
 def test_huge_integer_is_a_scenario_problem_not_a_crash():
-    # BUG (scenario.py, _is_number): float(10**400) raises OverflowError ("int too large to convert to
-    # float"), so an integer literal of 400 digits in the YAML escapes as OverflowError instead of a
-    # ScenarioError (and sim_node, whose fatal errors are ScenarioError/ValueError, would die with a
-    # traceback). This test fails until _is_number catches OverflowError and returns False.
+    # Regression: float(10**400) raises OverflowError, which once escaped instead of a ScenarioError.
     doc = valid_doc()
     doc["sample_time"] = 10 ** 400
     assert problems_of(doc) == [f"sample_time: must be a finite number, got {10 ** 400!r}"]
@@ -331,11 +328,7 @@ def test_several_problems_are_all_reported_in_one_error(tmp_path):
 
 
 def test_robot_overlap_is_reported_even_when_the_workspace_is_invalid():
-    # BUG (scenario.py, parse_scenario): the checks of starts/goals against obstacles and of robot pairs
-    # run only inside `if ws is not None and clearance is not None:`, so an invalid workspace (or clearance)
-    # hides them, contrary to the module's "Validation collects *every* problem". The pair check (two radii)
-    # and the obstacle check need neither the workspace nor (for the pairs) the clearance; only the wall
-    # check needs ws. This test fails until those checks are moved out of that condition.
+    # Regression: an invalid workspace once hid the robot-pair and obstacle checks.
     doc = valid_doc()
     doc["workspace"]["xmax"] = 0.0
     doc["robots"][1]["start"] = [1.0, 1.0]   # same start as robot a

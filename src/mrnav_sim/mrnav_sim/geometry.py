@@ -23,8 +23,8 @@ def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.nd
     denom = np.sum(ab * ab, axis=-1)
     t = np.where(denom > 0.0, np.sum((p - a) * ab, axis=-1) / np.where(denom > 0.0, denom, 1.0), 0.0)
     t = np.clip(t, 0.0, 1.0)
-    closest = a + t[..., np.newaxis] * ab
-    return np.hypot(*(p - closest).T) if p.ndim == 1 else np.linalg.norm(p - closest, axis=-1)
+    diff = p - (a + t[..., np.newaxis] * ab)
+    return np.hypot(diff[..., 0], diff[..., 1])
 
 
 def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:

@@ -122,7 +122,12 @@ class Scenario:
 
 
 def _is_number(value: Any) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(float(value))
+    if not isinstance(value, (int, float)) or isinstance(value, bool):
+        return False
+    try:
+        return math.isfinite(float(value))
+    except OverflowError:  # an integer too large for a float
+        return False
 
 
 class _Checker:
@@ -313,32 +318,32 @@ def parse_scenario(doc: Any, source: str = "<memory>") -> Scenario:
                     robots.append(RobotTask(name=rname, start=(start[0], start[1]), goal=(goal[0], goal[1]),
                                             start_yaw=start[2] if len(start) == 3 else None))
 
-    if ws is not None and clearance is not None:
-        margin = robot.radius + clearance
-        for r in robots:
-            for label, p in (("start", r.start), ("goal", r.goal)):
-                pt = np.asarray([p])
+    margin = robot.radius + clearance if clearance is not None else None
+    for r in robots:
+        for label, p in (("start", r.start), ("goal", r.goal)):
+            pt = np.asarray([p])
+            if ws is not None:
                 wall = float(wall_distance(ws.bounds, pt)[0])
                 if wall < 0.0:
                     chk.add(f"robot {r.name}: {label} {list(p)} is outside the workspace {list(ws.bounds)}")
-                elif wall < margin:
+                elif margin is not None and wall < margin:
                     chk.add(f"robot {r.name}: {label} {list(p)} is {wall:.3f} m from a wall, closer than "
                             f"radius + clearance = {margin:.3f} m")
-                if obstacles:
-                    d = float(min_signed_distance(obstacles, pt)[0])
-                    if d < margin:
-                        where = "inside an obstacle" if d < 0 else f"{d:.3f} m from an obstacle"
-                        chk.add(f"robot {r.name}: {label} {list(p)} is {where}, closer than radius + clearance "
-                                f"= {margin:.3f} m")
-        for i in range(len(robots)):
-            for j in range(i + 1, len(robots)):
-                a, b = robots[i], robots[j]
-                for label in ("start", "goal"):
-                    pa, pb = getattr(a, label), getattr(b, label)
-                    dist = math.dist(pa, pb)
-                    if dist < 2.0 * robot.radius:
-                        chk.add(f"robots {a.name} and {b.name}: {label}s are {dist:.3f} m apart, closer than "
-                                f"two radii = {2 * robot.radius:.3f} m")
+            if obstacles and margin is not None:
+                d = float(min_signed_distance(obstacles, pt)[0])
+                if d < margin:
+                    where = "inside an obstacle" if d < 0 else f"{d:.3f} m from an obstacle"
+                    chk.add(f"robot {r.name}: {label} {list(p)} is {where}, closer than radius + clearance "
+                            f"= {margin:.3f} m")
+    for i in range(len(robots)):
+        for j in range(i + 1, len(robots)):
+            a, b = robots[i], robots[j]
+            for label in ("start", "goal"):
+                pa, pb = getattr(a, label), getattr(b, label)
+                dist = math.dist(pa, pb)
+                if dist < 2.0 * robot.radius:
+                    chk.add(f"robots {a.name} and {b.name}: {label}s are {dist:.3f} m apart, closer than "
+                            f"two radii = {2 * robot.radius:.3f} m")
 
     if chk.problems:
         raise ScenarioError(source, chk.problems)
