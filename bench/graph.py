@@ -1,0 +1,102 @@
+"""Benchmark of the whole graph: wall time, real-time factor, per-step round trip and memory.
+
+Runs ``python -m mrnav_sim.bringup`` (lockstep, no figures) on the paper
+mission and on generated open maps with 10 and 20 robots, and times the whole
+``make run`` path (bringup with figures) on the paper mission. Prints a
+Markdown table. Usage: ``.venv/bin/python bench/graph.py [--robots 10 20] [--repeat 1]``
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def open_map(n: int, seed: int) -> dict:
+    """An open workspace with ``n`` robots crossing it in lanes, a few small obstacles between the lanes."""
+    rng = np.random.default_rng(seed)
+    spacing = 0.8
+    height = spacing * (n + 1)
+    width = max(8.0, 0.6 * height)
+    robots = []
+    ys = spacing * (np.arange(n) + 1)
+    goals = ys.copy()
+    # Swap some neighbouring goals so that paths cross and the planner must coordinate them.
+    for i in range(0, n - 1, 4):
+        goals[i], goals[i + 1] = goals[i + 1], goals[i]
+    for i in range(n):
+        robots.append({"name": f"r{i:02d}", "start": [1.0, float(ys[i])], "goal": [width - 1.0, float(goals[i])]})
+    obstacles = []
+    for _ in range(max(2, n // 4)):
+        x = float(rng.uniform(3.0, width - 3.0))
+        y = float(spacing * (rng.integers(1, n) + 0.5))
+        obstacles.append({"type": "circle", "center": [x, y], "radius": 0.15})
+    return {"name": f"open-{n}-robots", "workspace": {"xmin": 0.0, "ymin": 0.0, "xmax": width, "ymax": height},
+            "sample_time": 0.1, "robot": {"radius": 0.15, "wheel_radius": 0.075, "wheel_base": 0.2,
+                                          "max_wheel_speed": 1.0},
+            "clearance": 0.05, "nominal_speed": 0.3, "obstacles": obstacles, "robots": robots}
+
+
+def run_bringup(scenario: Path, out: Path, plots: bool) -> dict:
+    cmd = [sys.executable, "-m", "mrnav_sim.bringup", "--scenario", str(scenario), "--out", str(out), "--quiet"]
+    if not plots:
+        cmd.append("--no-plots")
+    t0 = time.perf_counter()
+    proc = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True)
+    total = time.perf_counter() - t0
+    metrics_path = out / "metrics.json"
+    metrics = json.loads(metrics_path.read_text()) if metrics_path.exists() else {}
+    steps = round(metrics.get("sim_time_s", 0.0) / 0.1)
+    wall = metrics.get("wall_time_s") or float("nan")
+    return {"code": proc.returncode, "total_s": total, "sim_s": metrics.get("sim_time_s", float("nan")),
+            "mission_wall_s": wall, "rtf": metrics.get("real_time_factor") or float("nan"),
+            "round_trip_ms": 1000.0 * wall / steps if steps else float("nan"),
+            "rss_mb": sum((metrics.get("node_peak_rss_mb") or {}).values()),
+            "reached": metrics.get("all_reached"), "tail": proc.stdout[-600:] + proc.stderr[-600:]}
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--robots", type=int, nargs="*", default=[10, 20])
+    ap.add_argument("--repeat", type=int, default=1)
+    args = ap.parse_args()
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="mrnav-bench-") as tmp:
+        tmp = Path(tmp)
+        cases = [("paper mission (3 robots), figures: the `make run` job", REPO / "config/paper_three_robots.yaml",
+                  True),
+                 ("paper mission (3 robots), no figures", REPO / "config/paper_three_robots.yaml", False)]
+        for n in args.robots:
+            path = tmp / f"open{n}.yaml"
+            path.write_text(yaml.safe_dump(open_map(n, seed=n)))
+            cases.append((f"open map, {n} robots, no figures", path, False))
+        for label, scenario, plots in cases:
+            for rep in range(args.repeat):
+                res = run_bringup(scenario, tmp / f"run-{len(rows)}", plots)
+                rows.append((label, res))
+                print(f"... {label}: exit {res['code']}, {res['total_s']:.1f} s", file=sys.stderr, flush=True)
+                if res["code"] != 0:
+                    print(res["tail"], file=sys.stderr)
+    print(f"\nmachine: {os.cpu_count()} cores, Python {platform.python_version()}, {platform.machine()}\n")
+    print("| case | exit | whole command [s] | simulated [s] | mission wall [s] | real-time factor | "
+          "round trip per step [ms] | peak RSS of the graph [MiB] |")
+    print("|---|---|---|---|---|---|---|---|")
+    for label, r in rows:
+        print(f"| {label} | {r['code']} | {r['total_s']:.1f} | {r['sim_s']:.1f} | {r['mission_wall_s']:.2f} | "
+              f"{r['rtf']:.1f} | {r['round_trip_ms']:.2f} | {r['rss_mb']:.0f} |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,8 @@
+# ROS 2 parameters of sim_node (see mrnav_sim/sim_config.py for every parameter, its unit and meaning).
+/**:
+  ros__parameters:
+    mode: lockstep            # lockstep | realtime
+    command_deadline: 0.5     # [s wall] lockstep wait for a robot's command before counting a miss
+    watchdog_timeout: 0.5     # [s sim] stop a robot without commands for this long
+    realtime_factor: 1.0      # realtime mode: sim seconds per wall second
+    status_every: 10          # publish /mrnav/sim_status every N steps

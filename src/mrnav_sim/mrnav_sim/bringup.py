@@ -1,0 +1,96 @@
+"""``python -m mrnav_sim.bringup``: run a whole mrnav mission as a real ROS 2 node graph.
+
+Starts the planner node, one controller node per robot (each its own process,
+in the robot's namespace) and the simulator node, on a private ROS domain with
+discovery kept on this host, all on simulated time. Parameters come from the
+ROS 2 params files in ``config/`` (``--ros-args --params-file``). In lockstep
+(default) simulated time starts only when every robot has its plan and its
+controller is ready, then runs as fast as the graph answers.
+
+Output folder (``--out``, default ``runs/<date>-<time>-<scenario>/``):
+``metrics.json``, ``<robot>.csv`` (t, reference pose, pose, wheel commands,
+errors), ``plan.json`` (the planner's report), figures ``fig07_plan.png``,
+``fig12_paths.png``, ``fig13_15_errors.png``, ``fig16_wheel_speeds.png``, and
+``logs/`` with every node's output.
+
+Exit codes: 0 every robot reached its goal with no collision; 1 the mission
+failed (the summary says which robot and why); 2 invalid scenario (no node is
+started).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import signal
+import sys
+import time
+from datetime import datetime
+from pathlib import Path
+from typing import Optional
+
+REPO_CONFIG = Path(__file__).resolve().parents[3] / "config"
+
+
+def config_dir() -> Path:
+    """The ``config/`` folder: $MRNAV_CONFIG, else the repository's (source checkout)."""
+    return Path(os.environ.get("MRNAV_CONFIG", REPO_CONFIG))
+
+
+def parse_args(argv: Optional[list[str]] = None) -> argparse.Namespace:
+    cfg = config_dir()
+    p = argparse.ArgumentParser(prog="python -m mrnav_sim.bringup", description=__doc__.split("\n\n")[0],
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--scenario", type=Path, default=cfg / "paper_three_robots.yaml",
+                   help="scenario YAML (default: config/paper_three_robots.yaml)")
+    p.add_argument("--out", type=Path, default=None, help="output folder (default: a new folder under runs/)")
+    p.add_argument("--realtime", action="store_true", help="run at wall-clock speed instead of lockstep")
+    p.add_argument("--hold", action="store_true",
+                   help="keep the graph alive after the mission (robots parked, realtime) until Ctrl-C")
+    p.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: pick a free one)")
+    p.add_argument("--timeout", type=float, default=300.0,
+                   help="wall-clock limit of the whole run [s] (default 300)")
+    p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    p.add_argument("--seed", type=int, default=0, help="planner seed (default 0)")
+    p.add_argument("--quiet", action="store_true", help="no progress lines, only the summary")
+    args = p.parse_args(argv)
+    if args.domain_id is not None and not 0 <= args.domain_id <= 232:
+        p.error("--domain-id must be in 0..232")
+    if not (args.timeout > 0 and math.isfinite(args.timeout)):
+        p.error("--timeout must be > 0")
+    return args
+
+
+class _Stop:
+    def __init__(self) -> None:
+        self.requested = False
+
+    def __call__(self, signum, _frame) -> None:
+        self.requested = True
+
+
+def main(argv: Optional[list[str]] = None) -> int:
+    args = parse_args(argv)
+    from .scenario import ScenarioError, load_scenario
+
+    try:
+        scenario = load_scenario(args.scenario)
+    except ScenarioError as exc:
+        print(f"bringup: {exc}", file=sys.stderr)
+        return 2
+    from .mission import Mission
+
+    stop = _Stop()
+    previous = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        out = args.out or Path("runs") / f"{datetime.now():%Y%m%d-%H%M%S}-{scenario.name}"
+        mission = Mission(scenario, Path(args.scenario).resolve(), Path(out), config_dir(), args, stop)
+        return mission.run()
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

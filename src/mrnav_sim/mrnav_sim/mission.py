@@ -1,0 +1,312 @@
+"""One mission run of the launcher: start the graph, gate the start, watch progress, end, report."""
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+from pathlib import Path
+from typing import Optional
+
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from std_srvs.srv import SetBool, Trigger
+
+from .domain import pick_domain_id, ros_environment
+from .metrics import mission_metrics
+from .mission_monitor import STATE_NAMES, MissionMonitor
+from .processes import NodeSpec, ProcessGroup
+from .scenario import Scenario
+
+GOAL_REACHED = 4
+FAULT = 5
+READY_STATES = {1, 2, 3, 4}  # HOLDING, TRACKING, HOMING, GOAL_REACHED
+
+
+class Mission:
+    """The launcher's run: see :mod:`mrnav_sim.bringup` for the user-facing description."""
+
+    def __init__(self, scenario: Scenario, scenario_path: Path, out: Path, config: Path, args, stop) -> None:
+        self.scenario = scenario
+        self.scenario_path = scenario_path
+        self.out = out
+        self.config = config
+        self.args = args
+        self.stop = stop
+        self.failures: dict[str, str] = {}
+        self.notes: list[str] = []
+        self.t_start_wall: Optional[float] = None
+        self.t_end_wall: Optional[float] = None
+        self.started_sim = False
+
+    # ------------------------------------------------------------------ graph
+    def _params_file(self, name: str) -> list[str]:
+        path = self.config / name
+        return ["--params-file", str(path)] if path.exists() else []
+
+    def _node_specs(self) -> list[NodeSpec]:
+        sc = str(self.scenario_path)
+        mode = "realtime" if self.args.realtime else "lockstep"
+        specs = [
+            NodeSpec("planner", "mrnav_planner.planner_node",
+                     [*self._params_file("planner.yaml"), "-p", f"scenario:={sc}", "-p",
+                      f"report_file:={self.out.resolve() / 'plan.json'}", "-p", f"seed:={self.args.seed}",
+                      "-p", "use_sim_time:=true"]),
+            NodeSpec("sim", "mrnav_sim.sim_node",
+                     [*self._params_file("sim.yaml"), "-p", f"scenario:={sc}", "-p", "autostart:=false",
+                      "-p", f"mode:={mode}"]),
+        ]
+        for name in self.scenario.robot_names:
+            specs.append(NodeSpec(f"controller_{name}", "mrnav_controller.controller_node",
+                                  [*self._params_file("controller.yaml"), "-r", f"__ns:=/{name}",
+                                   "-p", f"robot_name:={name}", "-p", f"scenario:={sc}", "-p", "use_sim_time:=true"],
+                                  robot=name, critical=False))
+        return specs
+
+    def _say(self, text: str) -> None:
+        print(text, flush=True)
+
+    # ------------------------------------------------------------------ run
+    def run(self) -> int:
+        self.out.mkdir(parents=True, exist_ok=True)
+        (self.out / "logs").mkdir(exist_ok=True)
+        domain = self.args.domain_id if self.args.domain_id is not None else pick_domain_id()
+        env = ros_environment(domain)
+        self._say(f"mrnav: scenario '{self.scenario.name}' ({len(self.scenario.robots)} robots), "
+                  f"ROS_DOMAIN_ID={domain}, output {self.out}")
+        procs = ProcessGroup(env, self.out / "logs")
+        context = Context()
+        rclpy.init(context=context, domain_id=domain, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+        monitor = MissionMonitor(self.scenario, context=context)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(monitor)
+        t0 = time.monotonic()
+        code = 1
+        try:
+            for spec in self._node_specs():
+                procs.start(spec)
+            procs.write_manifest(self.out / "nodes.json")
+            ok = self._wait_ready(monitor, executor, procs, t0)
+            if ok:
+                self._run_mission(monitor, executor, procs, t0)
+            if self.args.hold and not self.stop.requested:
+                self._hold(monitor, executor, procs)
+        finally:
+            self.t_end_wall = self.t_end_wall or time.monotonic()
+            exits = procs.stop_all()
+            # Drain what is still queued for the observer.
+            end = time.monotonic() + 0.3
+            while time.monotonic() < end:
+                executor.spin_once(timeout_sec=0.02)
+            code = self._report(monitor, procs, exits)
+            executor.shutdown(timeout_sec=1.0)
+            monitor.destroy_node()
+            if context.ok():
+                rclpy.shutdown(context=context)
+        return code
+
+    def _check_processes(self, procs: ProcessGroup, monitor: MissionMonitor) -> bool:
+        """Record dead nodes; return False when a critical node died (the mission cannot go on)."""
+        alive = True
+        for p in procs.newly_dead():
+            why = p.describe_exit()
+            when = f"t = {monitor.sim_time:.1f} s"
+            if p.spec.robot:
+                self.failures.setdefault(p.spec.robot, f"its controller {why} at {when}")
+                self._say(f"mrnav: controller of {p.spec.robot} {why} at {when}; the others go on")
+            else:
+                self.failures.setdefault(p.spec.name, f"node {p.spec.name} {why} at {when}")
+                self._say(f"mrnav: node {p.spec.name} {why} at {when}; ending the mission")
+                if p.spec.name == "planner":
+                    tail = p.log_path.read_text(errors="replace").strip().splitlines()[-6:]
+                    for line in tail:
+                        self._say(f"  planner: {line}")
+                alive = False
+        return alive
+
+    def _wait_ready(self, monitor: MissionMonitor, executor, procs: ProcessGroup, t0: float) -> bool:
+        names = self.scenario.robot_names
+        last_print = 0.0
+        while not self.stop.requested:
+            executor.spin_once(timeout_sec=0.02)
+            if not self._check_processes(procs, monitor):
+                return False
+            planned = [n for n in names if n in monitor.plans]
+            ready = [n for n in names if monitor.state_of(n) in READY_STATES]
+            faults = [n for n in names if monitor.state_of(n) == FAULT]
+            for n in faults:
+                self.failures.setdefault(n, f"controller FAULT before the start: {monitor.status[n].message}")
+            if faults:
+                self._say(f"mrnav: controller fault: {'; '.join(self.failures[n] for n in faults)}")
+                return False
+            if len(planned) == len(names) and len(ready) == len(names):
+                if self._call(monitor.start_client, Trigger.Request(), executor, 2.0):
+                    self.t_start_wall = time.monotonic()
+                    self.started_sim = True
+                    self._say(f"mrnav: all {len(names)} plans received and controllers ready after "
+                              f"{time.monotonic() - t0:.1f} s; simulated time started")
+                    return True
+            now = time.monotonic()
+            if now - t0 > self.args.timeout:
+                self.failures["mission"] = (f"not ready after {self.args.timeout:.0f} s: plans {len(planned)}/"
+                                            f"{len(names)}, controllers ready {len(ready)}/{len(names)}")
+                self._say(f"mrnav: {self.failures['mission']}")
+                return False
+            if now - last_print > 2.0 and not self.args.quiet:
+                last_print = now
+                self._say(f"mrnav: waiting: plans {len(planned)}/{len(names)}, controllers ready "
+                          f"{len(ready)}/{len(names)}")
+        return False
+
+    def _call(self, client, request, executor, timeout: float):
+        if not client.service_is_ready():
+            return None
+        future = client.call_async(request)
+        end = time.monotonic() + timeout
+        while not future.done() and time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.02)
+        if not future.done():
+            return None
+        result = future.result()
+        return result if getattr(result, "success", False) else None
+
+    def _robot_done(self, monitor: MissionMonitor, name: str, procs: ProcessGroup) -> bool:
+        if monitor.state_of(name) == GOAL_REACHED:
+            return True
+        if monitor.state_of(name) == FAULT:
+            return True
+        # A robot whose controller died is done unless a fresh controller has spoken since.
+        dead = any(p.spec.robot == name and p.returncode() is not None for p in procs.procs)
+        if dead:
+            last = monitor.status_wall.get(name, 0.0)
+            return time.monotonic() - last > 3.0
+        return False
+
+    def _run_mission(self, monitor: MissionMonitor, executor, procs: ProcessGroup, t0: float) -> None:
+        names = self.scenario.robot_names
+        last_print = time.monotonic()
+        tty = sys.stdout.isatty()
+        while not self.stop.requested:
+            executor.spin_once(timeout_sec=0.01)
+            if not self._check_processes(procs, monitor):
+                break
+            if all(self._robot_done(monitor, n, procs) for n in names):
+                break
+            now = time.monotonic()
+            if now - t0 > self.args.timeout:
+                self.failures["mission"] = f"timeout: {self.args.timeout:.0f} s of wall-clock time"
+                self._say(f"mrnav: {self.failures['mission']}")
+                break
+            if now - last_print >= 1.0 and not self.args.quiet:
+                last_print = now
+                self._say(self._progress_line(monitor), ) if not tty else print("\r" + self._progress_line(monitor),
+                                                                                  end="", flush=True)
+        if tty and not self.args.quiet:
+            print()
+        if self.stop.requested and "mission" not in self.failures:
+            self.failures["mission"] = "interrupted (SIGINT/SIGTERM) before every robot reached its goal"
+        self.t_end_wall = time.monotonic()
+        for n in names:
+            if monitor.state_of(n) == FAULT:
+                self.failures.setdefault(n, f"controller FAULT: {monitor.status[n].message}")
+
+    def _progress_line(self, monitor: MissionMonitor) -> str:
+        wall = time.monotonic() - (self.t_start_wall or time.monotonic())
+        parts = []
+        for n in self.scenario.robot_names:
+            msg = monitor.status.get(n)
+            state = STATE_NAMES.get(msg.state, "?") if msg else "no status"
+            pct = f"{100 * msg.progress:3.0f}%" if msg else "  -"
+            parts.append(f"{n} {pct} {monitor.distance_to_goal(n):5.2f} m ({state})")
+        rtf = monitor.sim_time / wall if wall > 0 else 0.0
+        return f"t = {monitor.sim_time:6.1f} s  x{rtf:5.1f} real time | " + " | ".join(parts)
+
+    def _hold(self, monitor: MissionMonitor, executor, procs: ProcessGroup) -> None:
+        self._call(monitor.realtime_client, SetBool.Request(data=True), executor, 2.0)
+        self._say("mrnav: mission over; graph held in realtime with the robots parked. Inspect it with "
+                  "'mrnav-topic topic list' (same ROS_DOMAIN_ID) or 'ros2 topic echo'. Ctrl-C ends.")
+        while not self.stop.requested:
+            executor.spin_once(timeout_sec=0.1)
+            if not self._check_processes(procs, monitor):
+                break
+
+    # ------------------------------------------------------------------ report
+    def _report(self, monitor: MissionMonitor, procs: ProcessGroup, exits: dict[str, str]) -> int:
+        plan_path = self.out / "plan.json"
+        try:
+            plan_report = json.loads(plan_path.read_text()) if plan_path.exists() else {}
+        except (OSError, json.JSONDecodeError):
+            plan_report = {}
+        logs = monitor.logs()
+        for log in logs:
+            log.write_csv(self.out / f"{log.name}.csv")
+        reached = {n: monitor.state_of(n) == GOAL_REACHED for n in self.scenario.robot_names}
+        wall = (self.t_end_wall or time.monotonic()) - (self.t_start_wall or time.monotonic())
+        metrics = mission_metrics(self.scenario, logs, reached, plan_report, monitor.missed(), monitor.sim_time,
+                                  max(wall, 0.0))
+        for n in self.scenario.robot_names:
+            if not reached[n]:
+                self.failures.setdefault(n, f"did not reach its goal ({monitor.distance_to_goal(n):.2f} m away, "
+                                            f"state {STATE_NAMES.get(monitor.state_of(n), 'unknown')})")
+            if monitor.cmd_limit_violations[n]:
+                self.notes.append(f"{n}: {monitor.cmd_limit_violations[n]} wheel commands above the limit")
+        for ev in metrics["collisions"]:
+            self.failures.setdefault("collision", f"{ev['kind']} contact of {', '.join(ev['robots'])} at "
+                                                  f"t = {ev['t_s']:.1f} s ({100 * ev['depth_m']:.1f} cm deep)")
+        tracebacks = procs.tracebacks()
+        for name, tail in tracebacks.items():
+            self.notes.append(f"traceback in {name}:\n{tail}")
+        metrics["failures"] = dict(self.failures)
+        metrics["node_exits"] = exits
+        metrics["node_peak_rss_mb"] = {k: round(v, 1) for k, v in procs.last_peak_rss_mb.items()}
+        (self.out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+        if not self.args.no_plots:
+            try:
+                from .report_plots import write_figures
+
+                for path in write_figures(self.scenario, logs, plan_report, self.out):
+                    self.notes.append(f"figure {path}")
+            except Exception as exc:  # noqa: BLE001 - figures never hide the metrics
+                self.notes.append(f"figures failed: {exc}")
+        self._print_summary(metrics)
+        ok = metrics["all_reached"] and not metrics["collisions"] and not self.failures
+        return 0 if ok else 1
+
+    def _print_summary(self, m: dict) -> None:
+        rows = [("robot", "reached", "final err", "max|ex|", "max|ey|", "max|eyaw|", "length", "plan time",
+                 "max|v|", "missed")]
+
+        def cm(x):
+            return "-" if x is None else f"{100 * x:.2f} cm"
+
+        for r in m["robots"]:
+            rows.append((r["name"], "yes" if r["reached_goal"] else "NO", cm(r["final_position_error_m"]),
+                         cm(r["max_abs_error_x_m"]), cm(r["max_abs_error_y_m"]),
+                         "-" if r["max_abs_error_yaw_rad"] is None else f"{r['max_abs_error_yaw_rad']:.4f} rad",
+                         "-" if r["path_length_m"] is None else f"{r['path_length_m']:.2f} m",
+                         "-" if r["planning_time_s"] is None else f"{1000 * r['planning_time_s']:.0f} ms",
+                         f"{r['max_abs_wheel_speed_mps']:.3f} m/s", str(r["missed_deadlines"])))
+        widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]))]
+        self._say("")
+        for j, row in enumerate(rows):
+            self._say("  ".join(c.ljust(w) for c, w in zip(row, widths)))
+            if j == 0:
+                self._say("  ".join("-" * w for w in widths))
+        sep = m["min_robot_separation_m"]
+        clear = m["min_obstacle_clearance_m"]
+        rtf = m["real_time_factor"]
+        self._say(f"\nsimulated {m['sim_time_s']:.1f} s in {m['wall_time_s']:.1f} s wall"
+                  + (f" (x{rtf:.1f} real time)" if rtf else "")
+                  + f"; min robot separation {'-' if sep is None else f'{sep:.3f} m'}"
+                  + f", min obstacle clearance {'-' if clear is None else f'{clear:.3f} m'}"
+                  + f", collisions {len(m['collisions'])}")
+        for note in self.notes:
+            self._say(f"note: {note}")
+        if self.failures:
+            self._say("MISSION FAILED:")
+            for who, why in self.failures.items():
+                self._say(f"  {who}: {why}")
+        else:
+            self._say("MISSION COMPLETE: every robot reached its goal with no collision")
+        self._say(f"results in {self.out}/ (metrics.json, <robot>.csv, figures, logs/)")

@@ -1,0 +1,148 @@
+"""Start, watch and stop the node processes of a run (the part of ``launch`` that mrnav needs).
+
+Every child runs the venv's Python in its own process group, its output sent
+to a log file, and dies with the launcher: ``PR_SET_PDEATHSIG`` makes the
+kernel send it SIGTERM if the launcher itself is killed, so no orphan
+survives even a ``kill -9`` of the launcher.
+"""
+from __future__ import annotations
+
+import ctypes
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Optional, Sequence
+
+_PR_SET_PDEATHSIG = 1
+
+
+def _die_with_parent() -> None:  # runs in the child between fork and exec
+    try:
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+    except OSError:
+        pass
+    os.setpgrp()
+
+
+@dataclass
+class NodeSpec:
+    """One node process: ``python -m <module> --ros-args <ros_args>``."""
+
+    name: str
+    module: str
+    ros_args: Sequence[str] = ()
+    robot: Optional[str] = None  # the robot this node serves (controllers)
+    critical: bool = True        # the mission fails at once if a critical node dies
+
+
+@dataclass
+class NodeProcess:
+    spec: NodeSpec
+    popen: subprocess.Popen
+    log_path: Path
+    started: float = field(default_factory=time.monotonic)
+    reported_dead: bool = False
+
+    @property
+    def pid(self) -> int:
+        return self.popen.pid
+
+    def returncode(self) -> Optional[int]:
+        return self.popen.poll()
+
+    def describe_exit(self) -> str:
+        code = self.popen.returncode
+        if code is None:
+            return "running"
+        if code < 0:
+            try:
+                return f"killed by {signal.Signals(-code).name}"
+            except ValueError:
+                return f"killed by signal {-code}"
+        return f"exited with code {code}"
+
+
+class ProcessGroup:
+    """The node processes of one run."""
+
+    def __init__(self, env: dict, log_dir: Path, python: str = sys.executable) -> None:
+        self.env = env
+        self.log_dir = Path(log_dir)
+        self.python = python
+        self.procs: list[NodeProcess] = []
+        self.last_peak_rss_mb: dict[str, float] = {}
+
+    def start(self, spec: NodeSpec) -> NodeProcess:
+        log_path = self.log_dir / f"{spec.name}.log"
+        log = open(log_path, "w")
+        cmd = [self.python, "-m", spec.module, "--ros-args", *spec.ros_args]
+        popen = subprocess.Popen(cmd, env=self.env, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                 preexec_fn=_die_with_parent)
+        log.close()
+        proc = NodeProcess(spec=spec, popen=popen, log_path=log_path)
+        self.procs.append(proc)
+        return proc
+
+    def write_manifest(self, path: Path) -> None:
+        """Write ``{name: {pid, robot, command}}`` of every child (for users and fault tests)."""
+        import json
+
+        doc = {p.spec.name: {"pid": p.pid, "robot": p.spec.robot, "command": list(p.popen.args),
+                             "log": str(p.log_path)} for p in self.procs}
+        Path(path).write_text(json.dumps(doc, indent=2) + "\n")
+
+    def newly_dead(self) -> list[NodeProcess]:
+        """Processes that ended since the last call."""
+        out = []
+        for p in self.procs:
+            if not p.reported_dead and p.returncode() is not None:
+                p.reported_dead = True
+                out.append(p)
+        return out
+
+    def peak_rss_mb(self) -> dict[str, float]:
+        """Peak resident memory (VmHWM) of every live child [MiB]."""
+        out = {}
+        for p in self.procs:
+            try:
+                for line in Path(f"/proc/{p.pid}/status").read_text().splitlines():
+                    if line.startswith("VmHWM:"):
+                        out[p.spec.name] = int(line.split()[1]) / 1024.0
+            except OSError:
+                pass
+        return out
+
+    def stop_all(self, grace: float = 5.0) -> dict[str, str]:
+        """SIGINT every live child, wait up to ``grace`` s, then SIGKILL stragglers; return how each ended."""
+        self.last_peak_rss_mb = self.peak_rss_mb()
+        for p in self.procs:
+            if p.returncode() is None:
+                try:
+                    p.popen.send_signal(signal.SIGINT)
+                except ProcessLookupError:
+                    pass
+        deadline = time.monotonic() + grace
+        for p in self.procs:
+            remaining = max(0.0, deadline - time.monotonic())
+            try:
+                p.popen.wait(timeout=remaining)
+            except subprocess.TimeoutExpired:
+                p.popen.kill()
+                p.popen.wait()
+        return {p.spec.name: p.describe_exit() for p in self.procs}
+
+    def tracebacks(self) -> dict[str, str]:
+        """Names of nodes whose log contains a Python traceback, with the last lines of it."""
+        out = {}
+        for p in self.procs:
+            try:
+                text = p.log_path.read_text(errors="replace")
+            except OSError:
+                continue
+            if "Traceback (most recent call last)" in text:
+                out[p.spec.name] = "\n".join(text.splitlines()[-8:])
+        return out

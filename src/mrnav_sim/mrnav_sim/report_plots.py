@@ -1,0 +1,136 @@
+"""Figures of a run, matching the paper's: Fig. 7 (plan + PSO cost), Fig. 12 (paths), Figs. 13-15 (errors),
+Fig. 16 (wheel speeds). Matplotlib (Agg) only here; the cores never import it."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .geometry import Circle, Polygon
+from .run_log import RobotLog
+from .scenario import Scenario
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def draw_workspace(ax, scenario: Scenario) -> None:
+    """Workspace frame, obstacles (filled) and their inflation by radius + clearance (dashed) on ``ax``."""
+    from matplotlib.patches import Circle as CirclePatch, Polygon as PolygonPatch
+
+    xmin, ymin, xmax, ymax = scenario.workspace.bounds
+    ax.plot([xmin, xmax, xmax, xmin, xmin], [ymin, ymin, ymax, ymax, ymin], color="k", lw=1)
+    margin = scenario.safety_radius
+    for ob in scenario.obstacles:
+        if isinstance(ob, Circle):
+            ax.add_patch(CirclePatch(ob.center, ob.radius, color="0.55"))
+            ax.add_patch(CirclePatch(ob.center, ob.radius + margin, fill=False, ls="--", lw=0.6, color="0.4"))
+        elif isinstance(ob, Polygon):
+            ax.add_patch(PolygonPatch(ob.array, closed=True, color="0.55"))
+    ax.set_aspect("equal")
+    ax.set_xlim(xmin - 0.1, xmax + 0.1)
+    ax.set_ylim(ymin - 0.1, ymax + 0.1)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+
+
+def _colors(n: int):
+    plt = _plt()
+    cmap = plt.get_cmap("tab10")
+    return [cmap(i % 10) for i in range(n)]
+
+
+def write_figures(scenario: Scenario, logs: list[RobotLog], plan_report: dict, out: Path) -> list[Path]:
+    """Write the run's figures into ``out``; returns their paths."""
+    plt = _plt()
+    out = Path(out)
+    colors = _colors(len(logs))
+    plans = {r.get("name"): r for r in plan_report.get("robots", [])}
+    paths = []
+
+    # Fig. 7: planned paths (quarter-orbit path and final path) and PSO cost history.
+    fig, (ax, axc) = plt.subplots(1, 2, figsize=(13, 6), gridspec_kw={"width_ratios": [1.2, 1]})
+    draw_workspace(ax, scenario)
+    for c, task in zip(colors, scenario.robots):
+        entry = plans.get(task.name, {})
+        qo = np.asarray(entry.get("qo_waypoints") or [], dtype=float)
+        if qo.size:
+            ax.plot(qo[:, 0], qo[:, 1], ":", color=c, lw=1, label=f"{task.name} quarter orbits")
+        ref = entry.get("reference") or {}
+        if ref.get("x"):
+            ax.plot(ref["x"], ref["y"], "-", color=c, lw=2, label=f"{task.name} QOPSO")
+        ax.plot(*task.start, "o", color=c)
+        ax.plot(*task.goal, "*", color=c, ms=12)
+        hist = entry.get("cost_history") or []
+        if hist:
+            axc.plot(np.arange(1, len(hist) + 1), hist, color=c, label=task.name)
+    ax.set_title("(a) QOPSO paths")
+    ax.legend(fontsize=7, loc="best")
+    axc.set_title("(b) best PSO cost per iteration")
+    axc.set_xlabel("iteration")
+    axc.set_ylabel("cost [m]")
+    axc.grid(alpha=0.3)
+    if axc.lines:
+        axc.legend()
+    fig.tight_layout()
+    paths.append(out / "fig07_plan.png")
+    fig.savefig(paths[-1], dpi=110)
+    plt.close(fig)
+
+    # Fig. 12: desired versus actual paths.
+    fig, ax = plt.subplots(figsize=(7.5, 7.5))
+    draw_workspace(ax, scenario)
+    for c, log in zip(colors, logs):
+        entry = plans.get(log.name, {})
+        ref = entry.get("reference") or {}
+        if ref.get("x"):
+            ax.plot(ref["x"], ref["y"], "--", color=c, lw=1.5, label=f"{log.name} desired")
+        ax.plot(log.pose[:, 0], log.pose[:, 1], "-", color=c, lw=1, alpha=0.9, label=f"{log.name} actual")
+    ax.set_title("Desired and actual paths")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    paths.append(out / "fig12_paths.png")
+    fig.savefig(paths[-1], dpi=110)
+    plt.close(fig)
+
+    # Figs. 13-15: tracking errors over time, one row per robot.
+    fig, axes = plt.subplots(len(logs), 3, figsize=(13, 2.8 * len(logs)), squeeze=False, sharex=True)
+    for row, (c, log) in enumerate(zip(colors, logs)):
+        for col, (label, unit, scale) in enumerate((("x error", "cm", 100), ("y error", "cm", 100),
+                                                     ("yaw error", "rad", 1))):
+            a = axes[row, col]
+            a.plot(log.t, scale * log.err_map[:, col], color=c, lw=1)
+            a.set_ylabel(f"{label} [{unit}]")
+            a.grid(alpha=0.3)
+            if row == 0:
+                a.set_title(f"{label} (reference minus robot, map frame)")
+        axes[row, 0].annotate(log.name, xy=(0.02, 0.85), xycoords="axes fraction", fontsize=9, weight="bold")
+    for a in axes[-1]:
+        a.set_xlabel("t [s]")
+    fig.tight_layout()
+    paths.append(out / "fig13_15_errors.png")
+    fig.savefig(paths[-1], dpi=100)
+    plt.close(fig)
+
+    # Fig. 16: wheel speeds.
+    fig, axes = plt.subplots(len(logs), 1, figsize=(10, 2.4 * len(logs)), squeeze=False, sharex=True)
+    for (a,), c, log in zip(axes, colors, logs):
+        a.plot(log.t, log.cmd[:, 0], color=c, lw=1, label="left")
+        a.plot(log.t, log.cmd[:, 1], color=c, lw=1, ls="--", label="right")
+        a.axhline(scenario.robot.max_wheel_speed, color="r", lw=0.6, ls=":")
+        a.axhline(-scenario.robot.max_wheel_speed, color="r", lw=0.6, ls=":")
+        a.set_ylabel(f"{log.name}\nwheel speed [m/s]")
+        a.legend(fontsize=7, loc="upper right")
+        a.grid(alpha=0.3)
+    axes[-1, 0].set_xlabel("t [s]")
+    fig.tight_layout()
+    paths.append(out / "fig16_wheel_speeds.png")
+    fig.savefig(paths[-1], dpi=100)
+    plt.close(fig)
+    return paths

@@ -1,0 +1,334 @@
+"""Whole-graph tests, launch_testing style: the real launcher and node processes on a private ROS domain.
+
+A fixture starts ``python -m mrnav_sim.bringup`` as a process; a test node in
+this process subscribes to the graph. Assertions wait on messages and on
+conditions (with generous hang guards), never on fixed sleeps.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import subprocess
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from rclpy.node import Node
+
+from mrnav_msgs.msg import ControllerStatus, SimStatus, WheelVelocities
+from nav_msgs.msg import Odometry, Path as PathMsg
+
+from mrnav_sim import topics
+from mrnav_sim.ros_conversions import time_seconds
+from mrnav_sim.scenario import load_scenario
+from rosutil import make_executor, spin_until
+
+from conftest import CONFIG, REPO
+
+PAPER = CONFIG / "paper_three_robots.yaml"
+METRIC_KEYS = {"scenario", "all_reached", "collisions", "min_robot_separation_m", "min_obstacle_clearance_m",
+               "sim_time_s", "wall_time_s", "real_time_factor", "robots"}
+ROBOT_KEYS = {"name", "reached_goal", "final_position_error_m", "max_abs_error_x_m", "max_abs_error_y_m",
+              "max_abs_error_yaw_rad", "path_length_m", "planning_time_s", "max_abs_wheel_speed_mps",
+              "missed_deadlines"}
+HANG_GUARD = 240.0  # [s] only bounds a hang; never a performance assertion
+
+
+class Observer(Node):
+    """Test node recording what the graph publishes."""
+
+    def __init__(self, context, robots):
+        super().__init__("graph_test_observer", context=context)
+        self.robots = robots
+        self.plans: dict[str, PathMsg] = {}
+        self.late_plans: dict[str, PathMsg] = {}
+        self.odom = {r: [] for r in robots}      # (stamp, x, y)
+        self.cmd = {r: [] for r in robots}       # (stamp, left, right)
+        self.status: dict[str, ControllerStatus] = {}
+        self.sim: SimStatus | None = None
+        deep = topics.STREAM.__class__(depth=5000, reliability=topics.STREAM.reliability,
+                                       durability=topics.STREAM.durability, history=topics.STREAM.history)
+        for r in robots:
+            self.create_subscription(PathMsg, f"/{r}/plan", lambda m, r=r: self.plans.__setitem__(r, m),
+                                     topics.LATCHED)
+            self.create_subscription(Odometry, f"/{r}/odom", lambda m, r=r: self.odom[r].append(
+                (time_seconds(m.header.stamp), m.pose.pose.position.x, m.pose.pose.position.y)), deep)
+            self.create_subscription(WheelVelocities, f"/{r}/wheel_cmd", lambda m, r=r: self.cmd[r].append(
+                (time_seconds(m.header.stamp), m.left, m.right)), deep)
+            self.create_subscription(ControllerStatus, f"/{r}/controller_status",
+                                     lambda m, r=r: self.status.__setitem__(r, m), topics.LATCHED)
+        self.create_subscription(SimStatus, topics.SIM_STATUS, lambda m: setattr(self, "sim", m), deep)
+
+    def subscribe_late(self):
+        """A second plan subscriber created after the plans were published (latched delivery)."""
+        for r in self.robots:
+            self.create_subscription(PathMsg, f"/{r}/plan", lambda m, r=r: self.late_plans.__setitem__(r, m),
+                                     topics.LATCHED)
+
+    def state(self, robot):
+        s = self.status.get(robot)
+        return None if s is None else s.state
+
+
+@dataclass
+class Run:
+    proc: subprocess.Popen
+    out: Path
+    log: Path
+    code: int | None = None
+    stdout: str = ""
+    extra: dict = field(default_factory=dict)
+
+    def nodes(self) -> dict:
+        path = self.out / "nodes.json"
+        return json.loads(path.read_text()) if path.exists() else {}
+
+    def wait(self, executor, timeout=HANG_GUARD):
+        spin_until(executor, lambda: self.proc.poll() is not None, timeout, "the launcher to exit")
+        self.code = self.proc.returncode
+        self.stdout = self.log.read_text()
+        return self.code
+
+
+def launch(python_exe, ros_env, domain, out: Path, *extra) -> Run:
+    out.mkdir(parents=True, exist_ok=True)
+    log = out.parent / f"{out.name}-launcher.log"
+    fh = open(log, "w")
+    proc = subprocess.Popen([python_exe, "-m", "mrnav_sim.bringup", "--out", str(out), "--domain-id", str(domain),
+                             *extra], env=ros_env, stdout=fh, stderr=subprocess.STDOUT, cwd=REPO)
+    fh.close()
+    return Run(proc=proc, out=out, log=log)
+
+
+def pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    try:  # a zombie is dead for our purposes
+        return Path(f"/proc/{pid}/stat").read_text().split()[2] != "Z"
+    except OSError:
+        return False
+
+
+@pytest.fixture(scope="module")
+def paper_scenario():
+    return load_scenario(PAPER)
+
+
+@pytest.fixture(scope="module")
+def paper_run(tmp_path_factory, python_exe, ros_env, ros_domain_id, paper_scenario):
+    """One complete run of the paper mission, observed from this process."""
+    import rclpy
+    from rclpy.context import Context
+
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=ros_domain_id)
+    obs = Observer(ctx, paper_scenario.robot_names)
+    ex = make_executor(ctx, obs)
+    run = launch(python_exe, ros_env, ros_domain_id, tmp_path_factory.mktemp("paper") / "out")
+    try:
+        spin_until(ex, lambda: len(obs.plans) == 3 or run.proc.poll() is not None, HANG_GUARD, "three plans")
+        obs.subscribe_late()
+        spin_until(ex, lambda: len(obs.late_plans) == 3 or run.proc.poll() is not None, 30, "late plan delivery")
+        run.wait(ex)
+        for _ in range(20):
+            ex.spin_once(timeout_sec=0.01)
+    finally:
+        if run.proc.poll() is None:
+            run.proc.kill()
+        ex.shutdown()
+        obs.destroy_node()
+        rclpy.shutdown(context=ctx)
+    run.extra["observer"] = obs
+    return run
+
+
+def test_plans_arrive_latched_in_map_from_start_to_goal(paper_run, paper_scenario):
+    obs = paper_run.extra["observer"]
+    for task in paper_scenario.robots:
+        for plans in (obs.plans, obs.late_plans):
+            path = plans[task.name]
+            assert path.header.frame_id == "map"
+            first, last = path.poses[0].pose.position, path.poses[-1].pose.position
+            assert math.dist((first.x, first.y), task.start) < 1e-6
+            assert math.dist((last.x, last.y), task.goal) < 1e-6
+            stamps = [time_seconds(p.header.stamp) for p in path.poses]
+            assert np.all(np.diff(stamps) > 0)
+
+
+def test_odometry_and_commands_flow_with_consistent_stamps(paper_run, paper_scenario):
+    obs = paper_run.extra["observer"]
+    T = paper_scenario.sample_time
+    limit = paper_scenario.robot.max_wheel_speed
+    for r in paper_scenario.robot_names:
+        odom_steps = [round(s / T) for s, _, _ in obs.odom[r]]
+        cmd_steps = [round(s / T) for s, _, _ in obs.cmd[r]]
+        assert len(odom_steps) > 100 and len(cmd_steps) > 100
+        # Simulated time: stamps are whole steps of T, odometry never goes back.
+        assert all(abs(s - round(s / T) * T) < 1e-6 for s, _, _ in obs.odom[r])
+        assert np.all(np.diff(odom_steps) >= 0)
+        # Every command answers an odometry sample that was published.
+        assert set(cmd_steps) <= set(odom_steps)
+        # Lockstep and no misses: every stepped odometry sample got its answer.
+        stepped = sorted(set(odom_steps))[:-1]
+        assert set(stepped) <= set(cmd_steps)
+        assert max(max(abs(l), abs(rr)) for _, l, rr in obs.cmd[r]) <= limit + 1e-9
+
+
+def test_paper_mission_completes(paper_run, paper_scenario):
+    assert paper_run.code == 0, paper_run.stdout
+    metrics = json.loads((paper_run.out / "metrics.json").read_text())
+    assert METRIC_KEYS <= set(metrics)
+    assert metrics["scenario"] == paper_scenario.name
+    assert metrics["all_reached"] is True
+    assert metrics["collisions"] == []
+    min_sep = 2 * paper_scenario.robot.radius + paper_scenario.clearance
+    assert metrics["min_robot_separation_m"] >= min_sep - 0.02
+    assert metrics["min_obstacle_clearance_m"] > 0.0
+    assert metrics["sim_time_s"] > 10 and metrics["wall_time_s"] > 0
+    for r in metrics["robots"]:
+        assert ROBOT_KEYS <= set(r)
+        assert r["reached_goal"] is True
+        assert r["final_position_error_m"] <= 0.05
+        assert r["max_abs_error_x_m"] <= 0.01 and r["max_abs_error_y_m"] <= 0.01
+        assert r["max_abs_error_yaw_rad"] <= 0.05
+        assert r["max_abs_wheel_speed_mps"] <= paper_scenario.robot.max_wheel_speed
+        assert r["missed_deadlines"] == 0
+        assert r["path_length_m"] > 0 and r["planning_time_s"] > 0
+    for name in paper_scenario.robot_names:
+        header = (paper_run.out / f"{name}.csv").read_text().splitlines()[0]
+        assert header.startswith("t,x_ref,y_ref,yaw_ref,x,y,yaw,v_left_cmd,v_right_cmd")
+    for fig in ("fig07_plan.png", "fig12_paths.png", "fig13_15_errors.png", "fig16_wheel_speeds.png"):
+        assert (paper_run.out / fig).stat().st_size > 10_000
+    assert "Traceback" not in paper_run.stdout
+    for log in (paper_run.out / "logs").glob("*.log"):
+        assert "Traceback" not in log.read_text(), log.name
+
+
+def _start_observed(tmp_path, python_exe, ros_env, domain, robots, *extra):
+    import rclpy
+    from rclpy.context import Context
+
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=domain)
+    obs = Observer(ctx, robots)
+    ex = make_executor(ctx, obs)
+    run = launch(python_exe, ros_env, domain, tmp_path / "out", *extra)
+    return ctx, obs, ex, run
+
+
+def _teardown(ctx, obs, ex, run):
+    import rclpy
+
+    if run.proc.poll() is None:
+        run.proc.kill()
+        run.proc.wait()
+    ex.shutdown()
+    obs.destroy_node()
+    rclpy.shutdown(context=ctx)
+
+
+def _all_tracking(obs, robots):
+    return all(obs.state(r) == ControllerStatus.TRACKING for r in robots) and obs.sim and obs.sim.step > 30
+
+
+def test_killed_controller_stops_its_robot_and_fails_the_mission(tmp_path, python_exe, ros_env, ros_domain_id,
+                                                                  paper_scenario):
+    robots = paper_scenario.robot_names
+    ctx, obs, ex, run = _start_observed(tmp_path, python_exe, ros_env, ros_domain_id, robots, "--no-plots")
+    try:
+        spin_until(ex, lambda: _all_tracking(obs, robots) or run.proc.poll() is not None, HANG_GUARD,
+                   "all robots tracking")
+        victim = run.nodes()["controller_robot2"]["pid"]
+        os.kill(victim, signal.SIGKILL)
+        idx = robots.index("robot2")
+        spin_until(ex, lambda: obs.sim.watchdog_stopped[idx], 60, "the watchdog to stop robot2")
+        # robot2 stands still while stopped.
+        stopped_at = obs.odom["robot2"][-1]
+        step_then = obs.sim.step
+        spin_until(ex, lambda: obs.sim.step > step_then + 20, 60, "20 more steps")
+        assert math.dist(obs.odom["robot2"][-1][1:], stopped_at[1:]) < 1e-9
+        code = run.wait(ex)
+    finally:
+        _teardown(ctx, obs, ex, run)
+    assert code == 1, run.stdout
+    assert "robot2" in run.stdout and "SIGKILL" in run.stdout
+    metrics = json.loads((run.out / "metrics.json").read_text())
+    by_name = {r["name"]: r for r in metrics["robots"]}
+    assert by_name["robot2"]["reached_goal"] is False
+    assert by_name["robot1"]["reached_goal"] and by_name["robot3"]["reached_goal"]
+    assert metrics["all_reached"] is False
+    rows = (run.out / "robot2.csv").read_text().splitlines()
+    assert len(rows) > 30
+
+
+def test_fresh_controller_picks_up_latched_plan_and_resumes(tmp_path, python_exe, ros_env, ros_domain_id,
+                                                             paper_scenario):
+    robots = paper_scenario.robot_names
+    ctx, obs, ex, run = _start_observed(tmp_path, python_exe, ros_env, ros_domain_id, robots, "--no-plots")
+    fresh = None
+    try:
+        spin_until(ex, lambda: _all_tracking(obs, robots) or run.proc.poll() is not None, HANG_GUARD,
+                   "all robots tracking")
+        node = run.nodes()["controller_robot2"]
+        os.kill(node["pid"], signal.SIGKILL)
+        idx = robots.index("robot2")
+        spin_until(ex, lambda: obs.sim.watchdog_stopped[idx], 60, "the watchdog to stop robot2")
+        stopped_at = obs.odom["robot2"][-1]
+        with open(tmp_path / "fresh.log", "w") as log:
+            fresh = subprocess.Popen(node["command"], env=ros_env, stdout=log, stderr=subprocess.STDOUT)
+        spin_until(ex, lambda: not obs.sim.watchdog_stopped[idx], 60, "the watchdog to release robot2")
+        spin_until(ex, lambda: math.dist(obs.odom["robot2"][-1][1:], stopped_at[1:]) > 0.2, 60,
+                   "robot2 to move on")
+        spin_until(ex, lambda: obs.state("robot2") == ControllerStatus.GOAL_REACHED, HANG_GUARD,
+                   "robot2 to reach its goal")
+        run.wait(ex)
+    finally:
+        if fresh is not None and fresh.poll() is None:
+            fresh.send_signal(signal.SIGINT)
+            fresh.wait(timeout=20)
+        _teardown(ctx, obs, ex, run)
+    task = paper_scenario.task("robot2")
+    assert math.dist(obs.odom["robot2"][-1][1:], task.goal) < 0.05
+    assert "Traceback" not in (tmp_path / "fresh.log").read_text()
+
+
+def test_sigint_ends_every_process_cleanly(tmp_path, python_exe, ros_env, ros_domain_id, paper_scenario):
+    robots = paper_scenario.robot_names
+    ctx, obs, ex, run = _start_observed(tmp_path, python_exe, ros_env, ros_domain_id, robots, "--no-plots")
+    try:
+        spin_until(ex, lambda: _all_tracking(obs, robots) or run.proc.poll() is not None, HANG_GUARD,
+                   "all robots tracking")
+        pids = [n["pid"] for n in run.nodes().values()]
+        run.proc.send_signal(signal.SIGINT)
+        code = run.wait(ex, timeout=30)
+    finally:
+        _teardown(ctx, obs, ex, run)
+    assert code == 1, run.stdout  # interrupted before the goals: the mission did not complete
+    assert "interrupted" in run.stdout
+    assert not [p for p in pids if pid_alive(p)]
+    assert (run.out / "metrics.json").exists()
+    for log in (run.out / "logs").glob("*.log"):
+        assert "Traceback" not in log.read_text(), log.name
+    assert "Traceback" not in run.stdout
+
+
+def test_invalid_scenario_exits_2_and_starts_no_node(tmp_path, python_exe, ros_env, ros_domain_id):
+    bad = tmp_path / "bad.yaml"
+    doc = yaml.safe_load(PAPER.read_text())
+    doc["robots"][1]["name"] = doc["robots"][0]["name"]
+    doc["sample_time"] = -0.1
+    bad.write_text(yaml.safe_dump(doc))
+    out = tmp_path / "run"
+    proc = subprocess.run([python_exe, "-m", "mrnav_sim.bringup", "--scenario", str(bad), "--out", str(out),
+                           "--domain-id", str(ros_domain_id)], env=ros_env, capture_output=True, text=True,
+                          timeout=60)
+    assert proc.returncode == 2
+    assert "duplicate robot name 'robot1'" in proc.stderr and "sample_time: must be > 0" in proc.stderr
+    assert not out.exists()  # no node started, nothing written
