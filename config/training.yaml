@@ -36,6 +36,8 @@ dataset:                              # random smooth references, never the pape
   offset_large_yaw: 0.35              # [rad]
   offset_fractions: [0.2, 0.4, 0.4]   # none / small / large
   wheel_noise_max: 0.07               # per-path wheel noise fraction drawn in [0, this]
+  planner_maps: 60                    # QOPSO references (mrnav_planner) on random maps, cut in windows
+  planner_seed_base: 500000           # map seeds: base + 1000 * seed + i
 
 training:
   epochs: 400

@@ -100,7 +100,13 @@ class ControllerNode(Node):
             return
         self._last_log = text
         logger = self.get_logger()
-        {"info": logger.info, "warn": logger.warning, "error": logger.error}.get(level, logger.info)(text)
+        # One call site per severity: rclpy refuses a call site whose severity changes.
+        if level == "error":
+            logger.error(text)
+        elif level == "warn":
+            logger.warning(text)
+        else:
+            logger.info(text)
 
     def _publish_status(self, state: State, message: str, stamp, progress: float = 0.0,
                         distance: float = float("nan")) -> None:

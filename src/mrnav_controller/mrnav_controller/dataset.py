@@ -16,6 +16,12 @@ Two families, both sampled every ``T``:
 - *graph paths* ``y = f(x)``: a random smooth function (a few sines) sampled at
   uniform x steps (the speed then varies with the slope, as for a path
   given as a polynomial), randomly rotated.
+- *QOPSO references* (``planner_maps`` > 0): the timed references that
+  :func:`mrnav_planner.planner.plan` makes on random maps
+  (:func:`mrnav_planner.randmaps.random_scenario`, seeds from
+  ``planner_seed_base``), cut into windows of ``steps`` steps (they start and
+  stop at rest, as the plans the node receives). Used only if the planner
+  package is importable; :func:`planner_references` says what happened.
 
 Rollouts
 --------
@@ -62,6 +68,8 @@ class DatasetConfig:
     offset_large_yaw: float = 0.35
     offset_fractions: tuple[float, float, float] = (0.2, 0.4, 0.4)
     wheel_noise_max: float = 0.07
+    planner_maps: int = 0
+    planner_seed_base: int = 500_000
 
 
 @dataclass
@@ -213,3 +221,41 @@ def rollout(ref_xy: np.ndarray, rng: np.random.Generator, cfg: DatasetConfig, pa
         pose = step(pose, actual, dt, params)
         measured = actual
     return Dataset(features=feats, targets=targets, ref_xy=ref_xy)
+
+
+def planner_references(cfg: DatasetConfig, params: RobotParams, dt: float, seed: int) -> tuple[np.ndarray, str]:
+    """QOPSO references on ``cfg.planner_maps`` random maps, as (M, steps + 1, 2) windows [m], and a note.
+
+    Maps whose scenario does not use this robot's sample time are skipped;
+    a planner that is missing or fails is reported in the note, never raised.
+    """
+    n = cfg.steps + 1
+    if cfg.planner_maps <= 0:
+        return np.zeros((0, n, 2)), "planner references disabled"
+    try:
+        from mrnav_planner.planner import plan
+        from mrnav_planner.randmaps import random_scenario
+    except ImportError as exc:  # the planner package is optional for training
+        return np.zeros((0, n, 2)), f"planner not available ({exc}); no QOPSO references"
+    windows = []
+    failed = 0
+    for i in range(cfg.planner_maps):
+        map_seed = cfg.planner_seed_base + 1000 * seed + i
+        try:
+            scenario = random_scenario(map_seed)
+            result = plan(scenario, map_seed)
+        except Exception:  # noqa: BLE001 - a map the planner cannot solve is just skipped
+            failed += 1
+            continue
+        for robot in result.robots:
+            xy = robot.reference.xy
+            if not np.all(np.isfinite(xy)) or xy.shape[0] < 2:
+                continue
+            if xy.shape[0] < n:
+                xy = np.vstack([xy, np.repeat(xy[-1:], n - xy.shape[0], axis=0)])
+            starts = list(range(0, xy.shape[0] - n + 1, cfg.steps))
+            if starts[-1] != xy.shape[0] - n:
+                starts.append(xy.shape[0] - n)
+            windows.extend(xy[s:s + n] for s in starts)
+    note = f"{len(windows)} QOPSO reference windows from {cfg.planner_maps - failed} of {cfg.planner_maps} random maps"
+    return (np.array(windows) if windows else np.zeros((0, n, 2))), note

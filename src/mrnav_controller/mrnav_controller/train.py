@@ -11,7 +11,9 @@ random references, and writes:
   Eq. 13, MSE, accuracy on both sets), held-out tracking errors, timings;
 - ``_mse.png`` and ``_accuracy.png``: the paper's Figs. 8 and 9 for this run.
 
-Deterministic for a seed (``--seed`` overrides the config's ``seed``).
+Deterministic for a seed (``--seed`` overrides the config's ``seed``;
+``--layout`` overrides ``network.layout``, e.g. ``--layout paper`` for the
+paper's input layout).
 Exit status 0 on success, 2 for a bad config or output path.
 """
 from __future__ import annotations
@@ -28,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from .controllers import MernnController
-from .dataset import Dataset, random_references, rollout
+from .dataset import Dataset, planner_references, random_references, rollout
 from .features import feature_scales, layout_columns
 from .mernn import init_weights
 from .model_file import MernnModel, save_model
@@ -86,8 +88,13 @@ def run_training(settings: TrainingSettings, progress=_log) -> tuple[MernnModel,
     columns = layout_columns(net.layout)
     scale = feature_scales(net.layout, vmax, net.error_scale_m, net.error_scale_rad)
 
-    progress(f"generating {settings.dataset.n_paths} random references x {settings.dataset.steps} steps ...")
+    progress(f"generating {settings.dataset.n_paths} random references x {settings.dataset.steps} steps "
+             f"and QOPSO references on {settings.dataset.planner_maps} random maps ...")
     refs = random_references(rng_data, settings.dataset, robot, dt)
+    qopso, planner_note = planner_references(settings.dataset, robot, dt, seed)
+    progress(planner_note)
+    if qopso.shape[0]:
+        refs = np.concatenate([refs, qopso])
     data = rollout(refs, rng_data, settings.dataset, robot, dt, settings.teacher.gain, settings.teacher.lookahead)
     learn_idx, test_idx = split_half(refs.shape[0], rng_split)
     learn, test = data.subset(learn_idx), data.subset(test_idx)
@@ -140,7 +147,8 @@ def run_training(settings: TrainingSettings, progress=_log) -> tuple[MernnModel,
     summary = {"seed": seed, "settings_sha256_16": digest, "epochs": final.epoch,
                "cost_learn_eq13": final.cost_learn, "cost_test_eq13": final.cost_test,
                "accuracy_learn_percent": final.accuracy_learn, "accuracy_test_percent": final.accuracy_test,
-               "learning_paths": int(learn.features.shape[0]), "testing_paths": int(test.features.shape[0])}
+               "learning_paths": int(learn.features.shape[0]), "testing_paths": int(test.features.shape[0]),
+               "planner_references": planner_note}
     model = MernnModel(weights=weights, layout=net.layout, input_scale=scale, input_clip=net.input_clip,
                        wheel_base=robot.wheel_base, max_wheel_speed=vmax, sample_time=dt, training=summary)
     progress("closed-loop evaluation on unseen random references ...")
@@ -163,12 +171,16 @@ def main(argv=None) -> int:
     ap.add_argument("--config", required=True, help="training YAML (config/training.yaml)")
     ap.add_argument("--out", required=True, help="model file to write (.json)")
     ap.add_argument("--seed", type=int, default=None, help="random seed (overrides the config's seed)")
+    ap.add_argument("--layout", default=None, help="input layout (overrides network.layout: paper, ik, ik_errors)")
     ap.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     args = ap.parse_args(argv)
     try:
         settings = load_settings(args.config)
         if args.seed is not None:
             settings = dataclasses.replace(settings, seed=args.seed)
+        if args.layout is not None:
+            settings = dataclasses.replace(settings, network=dataclasses.replace(settings.network,
+                                                                                 layout=args.layout))
     except (ValueError, TypeError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -1,0 +1,175 @@
+"""Benchmark of the tracking controllers on the paper's reference paths (Eqs. 14 to 18), side by side.
+
+    .venv/bin/python bench/tracking.py [--out bench_tracking.md] [--paper-model FILE] [--random N]
+
+Rows: each reference x {MERNN default (shipped model), MERNN with the paper's
+input layout, kanayama, feedforward} x {clean, initial offset (0.1 m, -0.1 m,
+0.2 rad), 5 % wheel-speed noise (seed 1)}. Columns: max |ex|, max |ey| [cm]
+(map frame, reference minus robot), max |e_theta| [rad], RMS position error
+[cm], max wheel speed [m/s], position error after 5 s [cm] (offset rows),
+and the paper's own numbers (Tables 4, 5, 6). Then the same statistics on
+unseen random smooth references (a seed stream never used in training) and
+the per-step inference time.
+
+References: the coefficients are in cm; x is sampled uniformly as the paper
+does (Eq. 14: 0.50..5.90 m, 530 samples; Eq. 15: 0.90..3.72 m, 282; Eq. 16:
+2.10..5.60 m, 350; Eq. 17: 0..3.50 m, 350; Eq. 18: 0..4.00 m, 400), T = 0.1 s.
+Eq. 15 as printed does not reach MR2's goal (3.72, 4.73) m: y(3.72 m) is
+about 0.42 m. We track it as printed.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from mrnav_sim.kinematics import RobotParams
+from mrnav_controller.controllers import FeedforwardController, KanayamaController, MernnController
+from mrnav_controller.dataset import DatasetConfig, random_references
+from mrnav_controller.features import full_features, robot_frame_errors
+from mrnav_controller.model_file import default_model_path, load_model
+from mrnav_controller.tracking import metrics, simulate
+
+T = 0.1
+P = RobotParams()
+OFFSET = (0.1, -0.1, 0.2)
+
+# name: (coefficients in cm, highest power first, x from [cm], x to [cm], samples, paper's numbers)
+EQUATIONS = {
+    "Eq. 14 (MR1)": ([7.371e-13, -1.448e-9, 1.087e-6, -0.0003921, 0.07047, -6.52, 676], 50, 590, 530,
+                     "Table 4 MR1: 1.72 / 4.201 cm / 0.028 rad"),
+    "Eq. 15 (MR2)": ([-1.373e-9, 1.283e-6, -0.0004499, 0.07397, -6.569, 621], 90, 372, 282,
+                     "Table 4 MR2: 3.6 / 2 cm / 0.093 rad"),
+    "Eq. 16 (MR3)": ([2.637e-6, -0.00352, 1.127, 497.6], 210, 560, 350,
+                     "Table 4 MR3: 2.3 / 2 cm / 0.034 rad"),
+    "Eq. 17": ([0.001608, -0.8315, 280.9], 0, 350, 350,
+               "Table 5: CNNTT 4 / 2.5 cm; paper 0.98 / 1.97 cm"),
+    "Eq. 18": ([2.153e-10, -2.067e-7, 7.205e-5, -0.01232, 2.098, 5.381], 0, 400, 400,
+               "Table 6: MIMO-PID-MENN 6 / 3.1 cm; paper 4 / 1.84 cm"),
+}
+
+
+def reference(name: str) -> np.ndarray:
+    coeffs, x0, x1, n, _ = EQUATIONS[name]
+    x = np.linspace(x0, x1, n)
+    return np.column_stack([x, np.polyval(coeffs, x)]) / 100.0
+
+
+def controllers(paper_model_path: Path):
+    out = {"MERNN default": MernnController(load_model(None, P, T))}
+    if paper_model_path.is_file():
+        out["MERNN paper layout"] = MernnController(load_model(paper_model_path, P, T))
+    else:
+        print(f"note: no paper-layout model at {paper_model_path}; that row is skipped", file=sys.stderr)
+    out["kanayama"] = KanayamaController(P)
+    out["feedforward"] = FeedforwardController(P)
+    return out
+
+
+def row(m: dict) -> list[str]:
+    after = m.get("max_position_error_after_5s_m")
+    return [f"{100 * m['max_abs_error_x_m']:.3f}", f"{100 * m['max_abs_error_y_m']:.3f}",
+            f"{m['max_abs_error_yaw_rad']:.4f}", f"{100 * m['rms_error_position_m']:.3f}",
+            f"{m['max_abs_wheel_speed_mps']:.3f}", "" if after is None else f"{100 * after:.3f}"]
+
+
+def inference_time(model_ctrl: MernnController, n: int = 20000) -> tuple[float, float]:
+    """Median per-step time [us] of the policy step alone and of the whole controller command."""
+    policy = model_ctrl.policy
+    rng = np.random.default_rng(0)
+    feats = rng.normal(0, 0.05, (256, 7))
+    inputs = feats[:, :policy.n_inputs]
+    best_policy, best_cmd = [], []
+    for _ in range(5):
+        state = policy.reset()
+        t0 = time.perf_counter()
+        for i in range(n):
+            _, state = policy.step(inputs[i & 255], state)
+        best_policy.append((time.perf_counter() - t0) / n)
+        pose, ref, speeds, meas = np.zeros(3), np.array([0.01, 0.0, 0.01]), np.array([0.2, 0.21]), np.zeros(2)
+        t0 = time.perf_counter()
+        for i in range(n):
+            model_ctrl.command(pose, ref, speeds, meas)
+        best_cmd.append((time.perf_counter() - t0) / n)
+    return 1e6 * float(np.median(best_policy)), 1e6 * float(np.median(best_cmd))
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default=None, help="also write the tables (markdown) to this file")
+    ap.add_argument("--paper-model", default=str(default_model_path().with_name("mernn_paper_layout.json")))
+    ap.add_argument("--random", type=int, default=50, help="number of unseen random references")
+    args = ap.parse_args(argv)
+    ctrls = controllers(Path(args.paper_model))
+    lines = ["| reference | controller | case | max abs ex [cm] | max abs ey [cm] | max abs etheta [rad] | "
+             "RMS [cm] | max wheel [m/s] | after 5 s [cm] | paper's numbers (x / y / theta) |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    goals = []
+    for eq in EQUATIONS:
+        xy = reference(eq)
+        for cname, ctrl in ctrls.items():
+            cases = {"clean": metrics(simulate(xy, T, P, ctrl)),
+                     "offset": metrics(simulate(xy, T, P, ctrl, initial_offset=OFFSET), with_offset=True),
+                     "5 % noise": metrics(simulate(xy, T, P, ctrl, wheel_noise=0.05, seed=1))}
+            for case, m in cases.items():
+                lines.append(f"| {eq} | {cname} | {case} | " + " | ".join(row(m)) + f" | {EQUATIONS[eq][4]} |")
+            if cname == "MERNN default":
+                c, o, nz = cases["clean"], cases["offset"], cases["5 % noise"]
+                goals.append((eq, max(c["max_abs_error_x_m"], c["max_abs_error_y_m"]) <= 0.005
+                              and c["max_abs_error_yaw_rad"] <= 0.01,
+                              o["max_position_error_after_5s_m"] < 0.02,
+                              max(nz["max_abs_error_x_m"], nz["max_abs_error_y_m"]) < 0.02,
+                              max(m["max_abs_wheel_speed_mps"] for m in cases.values()) <= 1.0))
+    xy15 = reference("Eq. 15 (MR2)")
+    notes = [f"Eq. 15 as printed ends at ({xy15[-1, 0]:.2f}, {xy15[-1, 1]:.2f}) m, not at MR2's goal "
+             "(3.72, 4.73) m; it is tracked as printed."]
+
+    rng = np.random.default_rng(987654321)   # never a training seed stream
+    refs = random_references(rng, DatasetConfig(n_paths=args.random, steps=300), P, T)
+    rlines = ["| controller | case | worst max abs ex [cm] | worst max abs ey [cm] | worst max abs etheta [rad] | "
+              "mean RMS [cm] | max wheel [m/s] | worst after 5 s [cm] |", "|---|---|---|---|---|---|---|---|"]
+    random_ok = None
+    for cname, ctrl in ctrls.items():
+        for case in ("clean", "offset", "5 % noise"):
+            ms = []
+            for i, xy in enumerate(refs):
+                if case == "clean":
+                    ms.append(metrics(simulate(xy, T, P, ctrl)))
+                elif case == "offset":
+                    ms.append(metrics(simulate(xy, T, P, ctrl, initial_offset=OFFSET), with_offset=True))
+                else:
+                    ms.append(metrics(simulate(xy, T, P, ctrl, wheel_noise=0.05, seed=100 + i)))
+            agg = {k: max(m[k] for m in ms) for k in ("max_abs_error_x_m", "max_abs_error_y_m",
+                                                      "max_abs_error_yaw_rad", "max_abs_wheel_speed_mps")}
+            agg["rms_error_position_m"] = float(np.mean([m["rms_error_position_m"] for m in ms]))
+            if case == "offset":
+                agg["max_position_error_after_5s_m"] = max(m["max_position_error_after_5s_m"] for m in ms)
+            rlines.append(f"| {cname} | {case} | " + " | ".join(row(agg)) + " |")
+            if cname == "MERNN default" and case == "clean":
+                random_ok = max(agg["max_abs_error_x_m"], agg["max_abs_error_y_m"]) <= 0.01
+
+    t_policy, t_cmd = inference_time(ctrls["MERNN default"])
+    out = ["## Paper references (Eqs. 14 to 18)", "", *lines, "", *notes, "",
+           f"## {args.random} unseen random smooth references (30 s each, seed stream 987654321)", "", *rlines, "",
+           "## Inference time (this machine, one core)", "",
+           f"- MERNN policy step (network only): {t_policy:.1f} us per step",
+           f"- MERNN controller command (Eq. 6 errors + features + network + clamp): {t_cmd:.1f} us per step", "",
+           "## Goals (MERNN default)", ""]
+    for eq, clean, offset, noise, speed in goals:
+        out.append(f"- {eq}: clean <= 0.5 cm and <= 0.01 rad: {'yes' if clean else 'NO'}; offset < 2 cm after "
+                   f"5 s: {'yes' if offset else 'NO'}; 5 % noise < 2 cm: {'yes' if noise else 'NO'}; wheels <= 1 "
+                   f"m/s: {'yes' if speed else 'NO'}")
+    out.append(f"- unseen random references <= 1 cm: {'yes' if random_ok else 'NO'}")
+    out.append(f"- inference < 50 us per step: {'yes' if t_cmd < 50 else 'NO'}")
+    text = "\n".join(out) + "\n"
+    print(text)
+    if args.out:
+        Path(args.out).write_text(text, encoding="utf-8")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

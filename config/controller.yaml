@@ -1,0 +1,13 @@
+# ROS parameters of mrnav_controller's controller_node (one node per robot, run in the robot's
+# namespace, e.g. `controller_node --ros-args -r __ns:=/robot1 --params-file config/controller.yaml`).
+# Schema, units and validation: mrnav_controller.controller_config.ControllerConfig.
+/**:
+  ros__parameters:
+    model_file: ""            # MERNN model; "" = the shipped src/mrnav_controller/models/mernn_default.json
+    robot_name: ""            # "" = the namespace (frame <robot>/base_link)
+    controller: mernn         # mernn | kanayama | feedforward
+    goal_tolerance: 0.02      # [m] stop and report GOAL_REACHED within this distance of the goal
+    scenario: ""              # scenario YAML for robot parameters and sample time; "" = paper robot, T = 0.1 s
+    retime_distance: 0.3      # [m] re-time the rest of the reference when this far behind (resume)
+    homing_speed: 0.15        # [m/s] speed limit while homing after the reference's end
+    status_period: 1.0        # [s] of simulated time between controller_status messages

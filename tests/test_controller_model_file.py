@@ -1,0 +1,87 @@
+"""Model file: exact round trip, clear ModelError for missing / corrupt / mismatched files; the shipped model tracks."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from mrnav_sim.kinematics import RobotParams
+from mrnav_controller.controllers import MernnController
+from mrnav_controller.features import feature_scales
+from mrnav_controller.mernn import init_weights
+from mrnav_controller.model_file import MernnModel, ModelError, default_model_path, load_model, save_model
+from mrnav_controller.tracking import metrics, simulate
+
+P = RobotParams()
+
+
+def small_model() -> MernnModel:
+    w = init_weights(7, 4, 0.5, 0.5, np.random.default_rng(0))
+    return MernnModel(weights=w, layout="ik", input_scale=feature_scales("ik", 1.0, 0.05, 0.5), input_clip=5.0,
+                      wheel_base=0.2, max_wheel_speed=1.0, sample_time=0.1, training={"seed": 1})
+
+
+def test_round_trip_is_exact(tmp_path):
+    m = small_model()
+    save_model(m, tmp_path / "m.json")
+    back = load_model(tmp_path / "m.json", P, 0.1)
+    for name in ("UH", "UC", "b_h", "VO", "b_o"):
+        np.testing.assert_array_equal(getattr(back.weights, name), getattr(m.weights, name))
+    assert back.layout == "ik" and back.training == {"seed": 1}
+
+
+def _doc(tmp_path):
+    save_model(small_model(), tmp_path / "m.json")
+    return json.loads((tmp_path / "m.json").read_text())
+
+
+@pytest.mark.parametrize("mutate, message", [
+    (lambda d: d.update(format="other"), "not a MERNN model file"),
+    (lambda d: d.update(version=99), "unsupported model version 99"),
+    (lambda d: d.pop("weights"), "section 'weights' is missing"),
+    (lambda d: d["weights"].pop("VO"), "weights.VO is missing"),
+    (lambda d: d["weights"].update(UH=[[1.0, 2.0]]), "weights.UH has shape (1, 2), expected (4, 7)"),
+    (lambda d: d["weights"]["b_h"].__setitem__(0, "x"), "weights.b_h is not an array of numbers"),
+    (lambda d: d["inputs"].update(layout="magic"), "inputs.layout 'magic' is unknown"),
+    (lambda d: d["network"].update(alpha=1.5), "network.alpha must be a number in (0, 1)"),
+    (lambda d: d["robot"].pop("sample_time"), "robot.sample_time must be a positive number"),
+])
+def test_corrupt_documents_raise_a_clear_model_error(tmp_path, mutate, message):
+    doc = _doc(tmp_path)
+    mutate(doc)
+    (tmp_path / "bad.json").write_text(json.dumps(doc))
+    with pytest.raises(ModelError) as info:
+        load_model(tmp_path / "bad.json")
+    assert message in str(info.value)
+    assert "bad.json" in str(info.value)
+
+
+def test_missing_unparsable_and_mismatched_files(tmp_path):
+    with pytest.raises(ModelError, match="file not found"):
+        load_model(tmp_path / "nope.json")
+    (tmp_path / "junk.json").write_text("{ not json")
+    with pytest.raises(ModelError, match="corrupt JSON at line 1"):
+        load_model(tmp_path / "junk.json")
+    save_model(small_model(), tmp_path / "m.json")
+    with pytest.raises(ModelError, match="trained for wheel_base = 0.2 but the robot has 0.3"):
+        load_model(tmp_path / "m.json", RobotParams(wheel_base=0.3), 0.1)
+    with pytest.raises(ModelError, match="trained for sample_time = 0.1 but the robot has 0.05"):
+        load_model(tmp_path / "m.json", P, 0.05)
+
+
+def test_shipped_model_loads_and_tracks_unseen_line_and_arc():
+    assert default_model_path().is_file()
+    model = load_model(None, P, 0.1)
+    ctrl = MernnController(model)
+    k = np.arange(301)
+    # A straight line at 0.25 m/s heading 30 degrees, and a 0.8 m radius arc at 0.2 m/s (30 s each).
+    line = 0.025 * k[:, None] * np.array([np.cos(np.pi / 6), np.sin(np.pi / 6)]) + np.array([1.0, 2.0])
+    phi = 0.2 * 0.1 * k / 0.8
+    arc = np.column_stack([0.8 * np.sin(phi), 0.8 * (1.0 - np.cos(phi))])
+    for xy in (line, arc):
+        m = metrics(simulate(xy, 0.1, P, ctrl))
+        assert m["max_abs_error_x_m"] <= 0.01 and m["max_abs_error_y_m"] <= 0.01
+        assert m["max_abs_wheel_speed_mps"] <= 1.0
+        m = metrics(simulate(xy, 0.1, P, ctrl, initial_offset=(0.05, -0.05, 0.1)), with_offset=True)
+        assert m["max_position_error_after_5s_m"] <= 0.01

@@ -1,0 +1,233 @@
+"""controller_node in-process with a private rclpy context: lockstep answers, stop at the goal, malformed inputs."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+rclpy = pytest.importorskip("rclpy")
+
+from builtin_interfaces.msg import Time  # noqa: E402
+from geometry_msgs.msg import PoseStamped  # noqa: E402
+from mrnav_msgs.msg import ControllerStatus, TrackingError, WheelVelocities  # noqa: E402
+from nav_msgs.msg import Odometry, Path  # noqa: E402
+from rcl_interfaces.msg import Log  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+
+from mrnav_sim import topics  # noqa: E402
+from mrnav_sim.kinematics import RobotParams, body_velocity, step  # noqa: E402
+from mrnav_controller.controller_node import ControllerNode  # noqa: E402
+
+P = RobotParams()
+T = 0.1
+
+
+def stamp(t: float) -> Time:
+    ns = int(round(t * 1e9))
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def make_path(stamps, xy, frame="map") -> Path:
+    msg = Path()
+    msg.header.frame_id = frame
+    for t, (x, y) in zip(stamps, xy):
+        ps = PoseStamped()
+        ps.header.frame_id = frame
+        ps.header.stamp = stamp(t)
+        ps.pose.position.x = float(x)
+        ps.pose.position.y = float(y)
+        ps.pose.orientation.w = 1.0
+        msg.poses.append(ps)
+    return msg
+
+
+def make_odom(t: float, pose, speeds=(0.0, 0.0)) -> Odometry:
+    msg = Odometry()
+    msg.header.stamp = stamp(t)
+    msg.header.frame_id = "map"
+    msg.child_frame_id = "robot1/base_link"
+    msg.pose.pose.position.x = float(pose[0])
+    msg.pose.pose.position.y = float(pose[1])
+    msg.pose.pose.orientation.z = math.sin(0.5 * pose[2])
+    msg.pose.pose.orientation.w = math.cos(0.5 * pose[2])
+    v, w = body_velocity(np.asarray(speeds, dtype=float), P)
+    msg.twist.twist.linear.x = float(v)
+    msg.twist.twist.angular.z = float(w)
+    return msg
+
+
+class Harness:
+    """The controller node plus a test node that plays the simulator in lockstep."""
+
+    def __init__(self, ctx, **params):
+        overrides = [Parameter(k, value=v) for k, v in params.items()]
+        self.ctrl = ControllerNode(context=ctx, namespace="/robot1", parameter_overrides=overrides)
+        self.node = rclpy.create_node("sim_stub", context=ctx)
+        self.ex = SingleThreadedExecutor(context=ctx)
+        self.ex.add_node(self.ctrl)
+        self.ex.add_node(self.node)
+        self.plan_pub = self.node.create_publisher(Path, "/robot1/plan", topics.LATCHED)
+        self.odom_pub = self.node.create_publisher(Odometry, "/robot1/odom", topics.STREAM)
+        self.cmds: list[WheelVelocities] = []
+        self.errors: list[TrackingError] = []
+        self.status: list[ControllerStatus] = []
+        self.logs: list[str] = []
+        self.node.create_subscription(WheelVelocities, "/robot1/wheel_cmd", self.cmds.append, topics.STREAM)
+        self.node.create_subscription(TrackingError, "/robot1/tracking_error", self.errors.append, topics.STREAM)
+        self.node.create_subscription(ControllerStatus, "/robot1/controller_status", self.status.append,
+                                      topics.LATCHED)
+        self.node.create_subscription(Log, "/rosout", lambda m: self.logs.append(m.msg), 50)
+
+    def spin_until(self, cond, max_spins=400):
+        for _ in range(max_spins):
+            if cond():
+                return True
+            self.ex.spin_once(timeout_sec=0.05)
+        return cond()
+
+    def wait_connected(self):
+        assert self.spin_until(lambda: self.odom_pub.get_subscription_count() > 0
+                               and self.ctrl.cmd_pub.get_subscription_count() > 0
+                               and self.plan_pub.get_subscription_count() > 0)
+
+    def send_plan(self, msg):
+        before = len(self.logs)
+        self.plan_pub.publish(msg)
+        # The plan is taken when the controller logs about it.
+        assert self.spin_until(lambda: len(self.logs) > before)
+
+    def answer(self, t, pose, speeds=(0.0, 0.0)) -> WheelVelocities:
+        n = len(self.cmds)
+        self.odom_pub.publish(make_odom(t, pose, speeds))
+        assert self.spin_until(lambda: len(self.cmds) > n), f"no command for the odometry at {t:.1f} s"
+        return self.cmds[-1]
+
+    def close(self):
+        self.ex.shutdown()
+        self.ctrl.destroy_node()
+        self.node.destroy_node()
+
+
+@pytest.fixture
+def harness(rclpy_context):
+    made = []
+
+    def factory(**params):
+        h = Harness(rclpy_context, **params)
+        made.append(h)
+        h.wait_connected()
+        return h
+
+    yield factory
+    for h in made:
+        h.close()
+
+
+def test_lockstep_commands_answer_each_sample_and_stop_at_the_goal(harness):
+    h = harness(goal_tolerance=0.02)
+    n = 31
+    stamps = 0.5 + T * np.arange(n)                      # starts at 0.5 s, 0.1 m/s for 3 s
+    h.send_plan(make_path(stamps, np.column_stack([0.01 * np.arange(n), np.zeros(n)])))
+    pose, speeds = np.zeros(3), np.zeros(2)
+    answered = []
+    for k in range(60):
+        t = k * T
+        cmd = h.answer(t, pose, speeds)
+        answered.append((cmd.header.stamp.sec, cmd.header.stamp.nanosec, cmd.header.frame_id))
+        assert (cmd.header.stamp.sec, cmd.header.stamp.nanosec) == (stamp(t).sec, stamp(t).nanosec)
+        if t < 0.5 - 1e-9:
+            assert cmd.left == 0.0 and cmd.right == 0.0  # HOLDING before the plan's first stamp
+        speeds = np.array([cmd.left, cmd.right])
+        pose = step(pose, speeds, T, P)
+    assert len(answered) == 60 and all(a[2] == "robot1/base_link" for a in answered)
+    assert h.cmds[-1].left == 0.0 and h.cmds[-1].right == 0.0
+    assert abs(pose[0] - 0.3) <= 0.02 and abs(pose[1]) < 0.005
+    assert h.spin_until(lambda: h.status and h.status[-1].state == ControllerStatus.GOAL_REACHED)
+    seen = [s.state for s in h.status]
+    for state in (ControllerStatus.HOLDING, ControllerStatus.TRACKING, ControllerStatus.GOAL_REACHED):
+        assert state in seen
+    assert h.errors and abs(h.errors[-1].x_ref - 0.3) < 1e-9
+
+
+@pytest.mark.parametrize("kind, reason", [
+    ("empty", "empty"), ("nan", "NaN"), ("frame", "frame"), ("stamps", "increase"),
+])
+def test_malformed_plan_logs_the_reason_and_commands_zero(harness, kind, reason):
+    h = harness()
+    n = 5
+    stamps = T * np.arange(n)
+    xy = np.column_stack([0.01 * np.arange(n), np.zeros(n)])
+    if kind == "empty":
+        msg = make_path([], [])
+    elif kind == "nan":
+        xy[2, 1] = np.nan
+        msg = make_path(stamps, xy)
+    elif kind == "frame":
+        msg = make_path(stamps, xy, frame="odom")
+    else:
+        stamps[3] = stamps[2]
+        msg = make_path(stamps, xy)
+    h.send_plan(msg)
+    cmd = h.answer(0.2, np.zeros(3))
+    assert cmd.left == 0.0 and cmd.right == 0.0
+    assert h.spin_until(lambda: any(reason in m and "plan rejected" in m for m in h.logs))
+    assert h.spin_until(lambda: h.status and h.status[-1].state == ControllerStatus.FAULT)
+    assert reason in h.status[-1].message
+
+
+def test_nan_odometry_logs_and_commands_zero(harness):
+    h = harness()
+    n = 31
+    h.send_plan(make_path(T * np.arange(n), np.column_stack([0.01 * np.arange(n), np.zeros(n)])))
+    assert h.answer(0.0, np.zeros(3)).left > 0.0
+    cmd = h.answer(0.1, np.array([np.nan, 0.0, 0.0]))
+    assert cmd.left == 0.0 and cmd.right == 0.0
+    assert h.spin_until(lambda: any("NaN" in m for m in h.logs))
+    assert h.spin_until(lambda: h.status[-1].state == ControllerStatus.FAULT and "NaN" in h.status[-1].message)
+
+
+def test_a_model_that_fails_to_load_is_a_fault_with_zero_command(harness, tmp_path):
+    bad = tmp_path / "broken.json"
+    bad.write_text("{ not json", encoding="utf-8")
+    h = harness(model_file=str(bad))
+    n = 31
+    h.send_plan(make_path(T * np.arange(n), np.column_stack([0.01 * np.arange(n), np.zeros(n)])))
+    cmd = h.answer(0.5, np.zeros(3))
+    assert cmd.left == 0.0 and cmd.right == 0.0
+    assert h.spin_until(lambda: any("corrupt JSON" in m for m in h.logs))
+    assert h.spin_until(lambda: h.status and h.status[-1].state == ControllerStatus.FAULT
+                        and "corrupt JSON" in h.status[-1].message)
+
+
+@pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
+def test_node_process_exits_0_on_signal_without_traceback(rclpy_context, ros_env, python_exe, sig):
+    import signal
+    import subprocess
+    from pathlib import Path
+
+    repo = Path(__file__).resolve().parents[1]
+    proc = subprocess.Popen([python_exe, "-m", "mrnav_controller.controller_node", "--ros-args", "-r",
+                             "__ns:=/robot1", "--params-file", str(repo / "config" / "controller.yaml"),
+                             "-p", f"scenario:={repo / 'config' / 'paper_three_robots.yaml'}"],
+                            env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        node = rclpy.create_node("watcher", context=rclpy_context)
+        got: list[ControllerStatus] = []
+        node.create_subscription(ControllerStatus, "/robot1/controller_status", got.append, topics.LATCHED)
+        ex = SingleThreadedExecutor(context=rclpy_context)
+        ex.add_node(node)
+        for _ in range(600):                       # wait on the topic, not on a fixed sleep
+            if got or proc.poll() is not None:
+                break
+            ex.spin_once(timeout_sec=0.05)
+        assert got and got[-1].state == ControllerStatus.WAITING_FOR_PLAN, proc.poll()
+        proc.send_signal(getattr(signal, sig))
+        out, err = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode == 0, err
+    assert "Traceback" not in err

@@ -1,0 +1,79 @@
+"""The track command's contract: JSON fields, exit codes and messages for bad CSV files."""
+from __future__ import annotations
+
+import json
+import subprocess
+
+import numpy as np
+import pytest
+
+from mrnav_controller.reference_csv import write_reference
+from mrnav_controller.track import main as track_main
+
+FIELDS = {"steps", "max_abs_error_x_m", "max_abs_error_y_m", "max_abs_error_yaw_rad", "rms_error_position_m",
+          "final_position_error_m", "max_abs_wheel_speed_mps", "saturated_steps"}
+
+
+@pytest.fixture
+def ref_csv(tmp_path):
+    k = np.arange(101)
+    xy = np.column_stack([0.02 * k, 0.3 * np.sin(0.02 * k)])
+    path = tmp_path / "ref.csv"
+    write_reference(path, xy, 0.1)
+    return path
+
+
+@pytest.mark.parametrize("controller", ["mernn", "kanayama", "feedforward"])
+def test_json_fields(tmp_path, ref_csv, controller):
+    out = tmp_path / "r.json"
+    assert track_main(["--reference", str(ref_csv), "--out", str(out), "--controller", controller]) == 0
+    result = json.loads(out.read_text())
+    assert set(result) == FIELDS
+    assert result["steps"] == 100
+    assert result["max_abs_error_x_m"] < 0.01 and result["saturated_steps"] == 0
+
+
+def test_offset_adds_the_settling_field_and_noise_is_seeded(tmp_path, ref_csv):
+    a, b = tmp_path / "a.json", tmp_path / "b.json"
+    args = ["--reference", str(ref_csv), "--initial-offset", "0.1", "-0.1", "0.2", "--wheel-noise", "0.05",
+            "--seed", "4"]
+    assert track_main(args + ["--out", str(a)]) == 0
+    assert track_main(args + ["--out", str(b)]) == 0
+    ra, rb = json.loads(a.read_text()), json.loads(b.read_text())
+    assert set(ra) == FIELDS | {"max_position_error_after_5s_m"}
+    assert ra == rb
+    assert ra["max_abs_error_x_m"] >= 0.1 - 1e-9  # the offset itself is an error at sample 0
+
+
+def test_plot_is_written(tmp_path, ref_csv):
+    fig = tmp_path / "fig.png"
+    assert track_main(["--reference", str(ref_csv), "--out", str(tmp_path / "r.json"), "--plot", str(fig)]) == 0
+    assert fig.stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("content, message", [
+    (None, "not found"),
+    ("", "empty"),
+    ("time,x,y\n0,0,0\n0.1,1,0\n", "header must be 't,x,y'"),
+    ("t,x,y\n0,0,0\n0.1,abc,0\n", "line 3: not a number"),
+    ("t,x,y\n0,0,0\n0.1,nan,0\n", "NaN or infinite"),
+    ("t,x,y\n0,0,0\n", "at least 2 samples"),
+    ("t,x,y\n0,0,0\n0.1,0.01,0\n0.3,0.02,0\n", "not uniformly sampled"),
+    ("t,x,y\n0,0,0\n0.1,0.01\n", "expected 3 values"),
+])
+def test_bad_csv_exits_non_zero_with_a_clear_message(tmp_path, python_exe, content, message):
+    path = tmp_path / "bad.csv"
+    if content is not None:
+        path.write_text(content)
+    proc = subprocess.run([python_exe, "-m", "mrnav_controller.track", "--reference", str(path), "--out",
+                           str(tmp_path / "r.json")], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2
+    assert message in proc.stderr and "Traceback" not in proc.stderr
+    assert not (tmp_path / "r.json").exists()
+
+
+def test_unusable_model_exits_3(tmp_path, ref_csv, capsys):
+    bad = tmp_path / "m.json"
+    bad.write_text("[]")
+    assert track_main(["--reference", str(ref_csv), "--out", str(tmp_path / "r.json"), "--model", str(bad)]) == 3
+    assert "top level must be a JSON object" in capsys.readouterr().err
