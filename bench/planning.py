@@ -340,7 +340,7 @@ def render(rows) -> str:
         ratio = "no path" if r["ratio"] is None else f"{r['ratio']:.5f}"
         free = "-" if r["free"] is None else ("yes" if r["free"] else "NO")
         out.append(f"| {r['map']} | {r['robot']} | {r['planner']} | {length} | {ratio} | {r['time']:.3f} | {free} |")
-    out += ["", "Summary per planner (ratios over the robots it solved; 'free' counts collision-free paths):", "",
+    out += ["", "Summary per planner (ratios and times over the robots it solved; 'collision-free' counts exact checks):", "",
             "| planner | solved | collision-free | median ratio | worst ratio | median time [s] |",
             "|---|---:|---:|---:|---:|---:|"]
     names = list(dict.fromkeys(r["planner"] for r in rows))
@@ -353,7 +353,7 @@ def render(rows) -> str:
         ratios = [r["ratio"] for r in ok]
         out.append(f"| {name} | {len(ok)}/{len(rs)} | {sum(1 for r in ok if r['free'])}/{len(ok)} | "
                    f"{statistics.median(ratios):.5f} | {max(ratios):.5f} | "
-                   f"{statistics.median(r['time'] for r in rs):.3f} |")
+                   f"{statistics.median(r['time'] for r in ok):.3f} |")
     return "\n".join(out)
 
 

@@ -107,3 +107,13 @@ def test_module_entry_point_exit_codes(tmp_path, python_exe):
                                "--out", str(tmp_path / "o.json")], capture_output=True, text=True, timeout=120)
         assert proc.returncode == code, (scenario, proc.stdout, proc.stderr)
         assert "Traceback" not in proc.stderr
+
+
+@pytest.mark.xfail(strict=True, reason="schema gap reported to the lead: mrnav_sim.scenario checks start-start and "
+                                       "goal-goal distances but not one robot's start against another's goal")
+def test_start_on_another_robots_goal_is_refused(tmp_path, capsys):
+    text = _edit(lambda d: d["robots"][1].update(start=[4.5, 4.45]))  # on robot1's goal [4.5, 4.5]
+    path = tmp_path / "scenario.yaml"
+    path.write_text(text)
+    assert main(["--scenario", str(path), "--out", str(tmp_path / "o.json")]) == 2
+    assert "closer than two radii" in capsys.readouterr().err

@@ -199,3 +199,11 @@ def test_config_rejects_bad_values():
         PlannerConfig(smoothing="bezier")
     with pytest.raises(ValueError):
         PlannerConfig(pso_particles=0)
+
+
+def test_start_equal_to_goal_holds_the_start():
+    doc = random_document(1, 5.0, 1)
+    doc["robots"] = [{"name": "robot1", "start": [0.5, 0.5, 1.0], "goal": [0.5, 0.5]}]
+    r = plan(parse_scenario(doc)).robots[0]
+    assert r.length_m == 0.0 and np.allclose(r.reference.xy, [[0.5, 0.5], [0.5, 0.5]])
+    assert np.allclose(r.reference.yaw, 1.0)

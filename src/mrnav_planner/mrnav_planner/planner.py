@@ -209,6 +209,13 @@ def _plan_single(scn: Scenario, cfg: PlannerConfig, task: RobotTask, model: Safe
     notes: list = []
     start = np.asarray(task.start, dtype=float)
     goal = np.asarray(task.goal, dtype=float)
+    if math.dist(task.start, task.goal) < 1e-9:  # already there: hold the start for one sample
+        yaw0 = float(task.start_yaw or 0.0)
+        timed = timing.Timed(s=np.zeros(2), xy=np.array([start, start]), yaw=np.full(2, yaw0), speed=0.0,
+                             peak_wheel_speed=0.0)
+        return _Single(task.name, np.array([start, goal]), np.array([start, goal]), timed, "polyline",
+                       exact_clearance(timed.xy, scn.workspace.bounds, obstacles), 0, (0.0,),
+                       time.perf_counter() - t0, ["start equals goal: the reference holds the start"])
     try:
         qo = quarter_orbits.search(model, start, goal, cfg.qo_radius_step, cfg.qo_refinements)
     except quarter_orbits.NoPathError as exc:

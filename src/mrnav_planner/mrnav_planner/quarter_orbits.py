@@ -19,7 +19,10 @@ Our reading
   the cell count per quarter grows with the orbit index.
 * **Free cells and moves.** A node is free when it lies outside every
   inflated obstacle (see :class:`mrnav_planner.clearance.SafeModel`) and
-  inside the workspace shrunk by radius + clearance. The robot may move
+  inside the workspace shrunk by radius + clearance. A *mixed* cell, whose
+  centre is blocked but part of whose sector is free, keeps a node at the
+  freest of 3 x 3 points spread over the sector, so corridors narrower than
+  a cell are not lost (our addition). The robot may move
   along its orbit to the neighbouring cell, or inward/outward to the cells of
   the next orbit whose arcs overlap its own (and their immediate
   neighbours). A move is allowed only when the straight segment between the
