@@ -7,8 +7,9 @@ Run::
 
 Maps: ``config/paper_three_robots.yaml`` (3 robots) and ``--per-size`` seeded
 random maps (circles, rectangles, convex polygons) of each of 5 m, 7 m and 10 m
-(:mod:`mrnav_planner.randmaps`, one robot each; maps with no path are replaced
-by the next seed).
+(:mod:`mrnav_planner.randmaps`, one robot each; maps with no path, or whose
+straight start-goal line is already free, are replaced by the next seed, so
+every robot has to go around something, as in the paper's mission).
 
 Planners, all on the same problem (centre path keeping radius + clearance from
 every obstacle and wall):
@@ -249,7 +250,7 @@ def visgraph_poly(scn, R, start, goal):
 
 
 # ------------------------------------------------------------------------- main
-def maps(per_size: int):
+def maps(per_size: int, allow_straight: bool = False):
     out = [load_scenario(REPO / "config" / "paper_three_robots.yaml")]
     for size in (5.0, 7.0, 10.0):
         seed, got = 0, 0
@@ -260,7 +261,7 @@ def maps(per_size: int):
                 continue
             t = scn.robots[0]
             length, _ = shortest_path(scn.workspace.bounds, scn.obstacles, scn.safety_radius, t.start, t.goal)
-            if math.isfinite(length):
+            if math.isfinite(length) and (allow_straight or length > math.dist(t.start, t.goal) * (1 + 1e-6)):
                 out.append(scn)
                 got += 1
     return out
@@ -271,6 +272,8 @@ def main(argv=None) -> int:
     ap.add_argument("--per-size", type=int, default=7, help="random maps per workspace size (default 7 -> 21)")
     ap.add_argument("--budgets", default="0.1,1.0", help="OMPL time budgets [s]")
     ap.add_argument("--theta-step", type=float, default=0.02, help="Theta* grid step [m]")
+    ap.add_argument("--allow-straight", action="store_true",
+                    help="keep random maps whose straight start-goal line is already free (skipped by default)")
     ap.add_argument("--no-ompl", action="store_true")
     ap.add_argument("--no-theta", action="store_true")
     ap.add_argument("--markdown", default=None, help="also write the table as markdown here")
@@ -279,7 +282,7 @@ def main(argv=None) -> int:
     budgets = [float(b) for b in args.budgets.split(",") if b]
     mods = None if args.no_ompl else ompl_planners()
     rows = []
-    for scn in maps(args.per_size):
+    for scn in maps(args.per_size, args.allow_straight):
         R = scn.safety_radius
         bounds = scn.workspace.bounds
         t0 = time.perf_counter()
