@@ -7,7 +7,8 @@ sample_time: 0.1                      # T [s], the paper's
 robot: {wheel_base: 0.2, wheel_radius: 0.075, max_wheel_speed: 1.0, radius: 0.15}
 
 network:
-  layout: ik                          # paper | ik | ik_errors (mrnav_controller.features)
+  layout: ik_errors                   # paper | ik | ik_errors (mrnav_controller.features); ik_errors
+                                      # measured best on the held-out references (ik is a close second)
   hidden: 15                          # hidden = context units (paper: 15)
   alpha: 0.5                          # context self-feedback gain, Eq. 8 (fixed)
   beta: 0.5                           # hidden-to-context gain, Eq. 8 (fixed)

@@ -25,7 +25,7 @@ class NetworkConfig:
     errors; normalised inputs are clipped to ``input_clip``.
     """
 
-    layout: str = "ik"
+    layout: str = "ik_errors"
     hidden: int = 15
     alpha: float = 0.5
     beta: float = 0.5
