@@ -109,8 +109,6 @@ def test_module_entry_point_exit_codes(tmp_path, python_exe):
         assert "Traceback" not in proc.stderr
 
 
-@pytest.mark.xfail(strict=True, reason="schema gap reported to the lead: mrnav_sim.scenario checks start-start and "
-                                       "goal-goal distances but not one robot's start against another's goal")
 def test_start_on_another_robots_goal_is_refused(tmp_path, capsys):
     text = _edit(lambda d: d["robots"][1].update(start=[4.5, 4.45]))  # on robot1's goal [4.5, 4.5]
     path = tmp_path / "scenario.yaml"

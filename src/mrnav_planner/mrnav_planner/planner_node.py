@@ -21,16 +21,15 @@ import math
 import sys
 from typing import Optional
 
-import rclpy
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point, PoseStamped
 from nav_msgs.msg import Path
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from visualization_msgs.msg import Marker, MarkerArray
 
 from mrnav_sim import topics
 from mrnav_sim.geometry import Circle, Rectangle
+from mrnav_sim.node_main import spin_node
 from mrnav_sim.ros_params import declare_config
 from mrnav_sim.scenario import Scenario, ScenarioError, load_scenario
 
@@ -101,9 +100,18 @@ def obstacle_markers(scenario: Scenario, frame: str = topics.MAP_FRAME) -> Marke
 class PlannerNode(Node):
     """Plans once (one-shot timer), publishes the latched plans and obstacles, then idles."""
 
+    @property
+    def stop_requested(self) -> bool:
+        """True once the node failed: :func:`mrnav_sim.node_main.spin_node` then ends with ``exit_code``."""
+        return self.failure is not None
+
+    @property
+    def exit_code(self) -> int:
+        return self.failure or 0
+
     def __init__(self) -> None:
         super().__init__("planner_node")
-        self.failure: Optional[int] = None
+        self.failure: Optional[int] = None  # exit code once the node has failed (ends the spin loop)
         self.plan: Optional[Plan] = None
         self._latched: list = []
         try:
@@ -148,22 +156,9 @@ class PlannerNode(Node):
 
 
 def main(args: Optional[list] = None) -> None:
-    rclpy.init(args=args)
-    code = 0
-    node: Optional[PlannerNode] = None
-    try:
-        node = PlannerNode()
-        while rclpy.ok() and node.failure is None:
-            rclpy.spin_once(node, timeout_sec=0.2)
-        if node.failure is not None:
-            code = node.failure
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    sys.exit(code)
+    """Console entry point: plan, publish, stay alive for late joiners until SIGINT/SIGTERM (exit 0);
+    exit 2 for an invalid scenario and 3 when a robot has no path."""
+    sys.exit(spin_node(PlannerNode, "planner_node", args, fatal=(ScenarioError, ValueError)))
 
 
 if __name__ == "__main__":

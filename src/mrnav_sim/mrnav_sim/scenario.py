@@ -115,6 +115,7 @@ class Scenario:
         return self.robot.radius + self.clearance
 
     def task(self, name: str) -> RobotTask:
+        """The mission of robot ``name`` (KeyError naming the known robots otherwise)."""
         for r in self.robots:
             if r.name == name:
                 return r
@@ -344,6 +345,12 @@ def parse_scenario(doc: Any, source: str = "<memory>") -> Scenario:
                 if dist < 2.0 * robot.radius:
                     chk.add(f"robots {a.name} and {b.name}: {label}s are {dist:.3f} m apart, closer than "
                             f"two radii = {2 * robot.radius:.3f} m")
+            # A robot parked at its goal must not sit on another robot's start (and vice versa).
+            for first, second in ((a, b), (b, a)):
+                dist = math.dist(first.start, second.goal)
+                if dist < 2.0 * robot.radius:
+                    chk.add(f"robots {first.name} and {second.name}: {first.name}'s start is {dist:.3f} m from "
+                            f"{second.name}'s goal, closer than two radii = {2 * robot.radius:.3f} m")
 
     if chk.problems:
         raise ScenarioError(source, chk.problems)

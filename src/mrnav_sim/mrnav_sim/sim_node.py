@@ -26,7 +26,9 @@ rejected with a logged reason and the robot stops for that step.
 
 Services: ``/mrnav/sim/start`` (std_srvs/Trigger) starts simulated time when
 ``autostart`` is false, once every robot's ``wheel_cmd`` has a publisher
-(otherwise it answers ``success: false`` naming the robots still missing); ``/mrnav/sim/set_realtime`` (std_srvs/SetBool)
+and every robot without a start yaw in the scenario has been faced along
+its plan (otherwise it answers ``success: false`` naming the robots still
+missing); ``/mrnav/sim/set_realtime`` (std_srvs/SetBool)
 switches between realtime (true) and lockstep (false) pacing while running.
 
 Run: ``python -m mrnav_sim.sim_node --ros-args -p scenario:=config/paper_three_robots.yaml``
@@ -75,6 +77,7 @@ class SimNode(Node):
         poses = np.array([[r.start[0], r.start[1], r.start_yaw or 0.0] for r in sc.robots])
         self.fleet = FleetSimulator(sc.robot_names, poses, sc.robot, sc.sample_time, self.config.watchdog_timeout)
         self.yaw_fixed = [r.start_yaw is not None for r in sc.robots]
+        self.yaw_from_plan = [False] * len(sc.robots)
         n = len(sc.robots)
         self.pending = np.full((n, 2), np.nan)       # lockstep: commands for the current step
         self.latest = np.full((n, 2), np.nan)        # realtime: latest command per robot
@@ -116,6 +119,7 @@ class SimNode(Node):
         yaw = quaternion_yaw(msg.poses[0].pose.orientation)
         if np.isfinite(yaw):
             self.fleet.state[i, 2] = yaw
+            self.yaw_from_plan[i] = True
             self.get_logger().info(f"{self.fleet.names[i]}: initial yaw {yaw:+.3f} rad taken from its plan")
             self._publish_state()
 
@@ -158,11 +162,15 @@ class SimNode(Node):
 
     def _on_start(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         missing = [n for n in self.fleet.names if self.count_publishers(f"/{n}/{topics.WHEEL_CMD}") == 0]
+        no_yaw = [n for i, n in enumerate(self.fleet.names)
+                  if self.config.initial_yaw_from_plan and not self.yaw_fixed[i] and not self.yaw_from_plan[i]]
         if self.running:
             response.success, response.message = True, f"already running at t = {self.fleet.time:.1f} s"
-        elif missing:
+        elif missing or no_yaw:
             response.success = False
-            response.message = f"no wheel command publisher discovered yet for: {', '.join(missing)}"
+            response.message = "; ".join(
+                ([f"no wheel command publisher discovered yet for: {', '.join(missing)}"] if missing else [])
+                + ([f"no plan received yet to set the initial yaw of: {', '.join(no_yaw)}"] if no_yaw else []))
         else:
             self._start()
             response.success, response.message = True, "simulation started"
