@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import yaml
 
-from mrnav_msgs.msg import SimStatus, WheelVelocities
+from mrnav_msgs.msg import FleetStep, SimStatus, WheelVelocities
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from rclpy.node import Node
@@ -45,6 +45,8 @@ class Driver(Node):
         self.create_subscription(Odometry, "/rover/odom", self._on_odom, topics.STREAM)
         self.create_subscription(SimStatus, topics.SIM_STATUS, self.status.append, topics.STREAM)
         self.create_subscription(Clock, "/clock", lambda m: self.clock.append(time_seconds(m.clock)), 10)
+        self.steps: list[FleetStep] = []
+        self.create_subscription(FleetStep, topics.FLEET_STEP, self.steps.append, topics.RECORD)
 
     def _on_odom(self, msg: Odometry) -> None:
         stamp = time_seconds(msg.header.stamp)
@@ -121,6 +123,16 @@ def test_constant_wheels_follow_closed_form_arc(rclpy_context, python_exe, ros_e
     assert driver.clock and max(driver.clock) == pytest.approx(6.0)
     # No deadline was missed while the driver answered every step.
     assert list(driver.status[-1].missed_deadlines) == [0]
+    # The step records carry the same poses as the odometry, and the commands that were applied.
+    odom_by_step = {round(s / T): pose for s, _, pose, _ in driver.odom}
+    assert len(driver.steps) >= 50
+    checked = [rec for rec in driver.steps if rec.step in odom_by_step]
+    assert len(checked) >= 50
+    for rec in checked:
+        assert rec.robot_names == ["rover"]
+        np.testing.assert_allclose([rec.x[0], rec.y[0]], odom_by_step[rec.step][:2], atol=1e-12)
+        assert (rec.left_cmd[0], rec.right_cmd[0]) == (0.25, 0.35)
+        assert (rec.left_applied[0], rec.right_applied[0]) == (0.25, 0.35)
 
 
 def test_lockstep_waits_for_commands_and_counts_missed_deadline(rclpy_context, python_exe, ros_env, scenario_file,

@@ -33,6 +33,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/TrackingError.msg"
   "msg/ControllerStatus.msg"
   "msg/SimStatus.msg"
+  "msg/FleetStep.msg"
   DEPENDENCIES std_msgs builtin_interfaces
 )
 

@@ -260,6 +260,7 @@ class Mission:
         metrics["failures"] = dict(self.failures)
         metrics["node_exits"] = exits
         metrics["node_peak_rss_mb"] = {k: round(v, 1) for k, v in procs.last_peak_rss_mb.items()}
+        metrics["node_cpu_s"] = {k: round(v, 2) for k, v in procs.last_cpu_s.items()}
         (self.out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
         if not self.args.no_plots:
             try:

@@ -1,16 +1,21 @@
-"""The launcher's observer node: records plans, odometry, commands, errors and status of every robot."""
+"""The launcher's observer node: records plans, controller status and every simulation step of the fleet.
+
+It needs only one message per step (``/mrnav/fleet_step``, from the simulator)
+whatever the number of robots, so recording costs the graph almost nothing;
+tracking errors are computed against each robot's timed plan.
+"""
 from __future__ import annotations
 
 import math
 import time
 from typing import Optional
 
+import numpy as np
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import QoSProfile
 
-from mrnav_msgs.msg import ControllerStatus, SimStatus, TrackingError, WheelVelocities
-from nav_msgs.msg import Odometry, Path
+from mrnav_msgs.msg import ControllerStatus, FleetStep, SimStatus
+from nav_msgs.msg import Path
 from std_srvs.srv import SetBool, Trigger
 
 from . import topics
@@ -18,17 +23,20 @@ from .ros_conversions import quaternion_yaw, time_seconds
 from .run_log import RobotLog
 from .scenario import Scenario
 
-# Deep queues: the observer must not lose samples when it falls behind for a moment.
-RECORD = QoSProfile(depth=2000, reliability=topics.STREAM.reliability, durability=topics.STREAM.durability,
-                    history=topics.STREAM.history)
-
 STATE_NAMES = {ControllerStatus.WAITING_FOR_PLAN: "waiting for plan", ControllerStatus.HOLDING: "holding",
                ControllerStatus.TRACKING: "tracking", ControllerStatus.HOMING: "homing",
                ControllerStatus.GOAL_REACHED: "goal reached", ControllerStatus.FAULT: "FAULT"}
 
 
+def path_arrays(msg: Path) -> tuple[np.ndarray, np.ndarray]:
+    """Times (M,) [s] and poses (M, 3) [m, m, rad] of a timed nav_msgs/Path."""
+    t = np.array([time_seconds(p.header.stamp) for p in msg.poses])
+    pose = np.array([[p.pose.position.x, p.pose.position.y, quaternion_yaw(p.pose.orientation)] for p in msg.poses])
+    return t, pose.reshape(len(t), 3)
+
+
 class MissionMonitor(Node):
-    """Subscribes every topic of the mission and keeps the samples, keyed by simulation step."""
+    """Subscribes the mission's plans, controller status and step records and keeps them."""
 
     def __init__(self, scenario: Scenario, context=None) -> None:
         super().__init__("mrnav_bringup", context=context,
@@ -37,50 +45,44 @@ class MissionMonitor(Node):
         self.dt = scenario.sample_time
         names = scenario.robot_names
         self.plans: dict[str, Path] = {}
+        self.references: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self.status: dict[str, ControllerStatus] = {}
         self.status_wall: dict[str, float] = {}
-        self.odom: dict[str, dict[int, tuple]] = {n: {} for n in names}
-        self.cmd: dict[str, dict[int, tuple]] = {n: {} for n in names}
-        self.err: dict[str, dict[int, tuple]] = {n: {} for n in names}
+        self.poses: dict[str, dict[int, tuple]] = {n: {} for n in names}
+        self.cmds: dict[str, dict[int, tuple]] = {n: {} for n in names}
         self.cmd_limit_violations: dict[str, int] = {n: 0 for n in names}
         self.sim_status: Optional[SimStatus] = None
         self.last_step = 0
         for n in names:
-            self.create_subscription(Path, f"/{n}/{topics.PLAN}", lambda m, n=n: self.plans.__setitem__(n, m),
-                                     topics.LATCHED)
+            self.create_subscription(Path, f"/{n}/{topics.PLAN}", lambda m, n=n: self._on_plan(n, m), topics.LATCHED)
             self.create_subscription(ControllerStatus, f"/{n}/{topics.CONTROLLER_STATUS}",
                                      lambda m, n=n: self._on_status(n, m), topics.LATCHED)
-            self.create_subscription(Odometry, f"/{n}/{topics.ODOM}", lambda m, n=n: self._on_odom(n, m), RECORD)
-            self.create_subscription(WheelVelocities, f"/{n}/{topics.WHEEL_CMD}", lambda m, n=n: self._on_cmd(n, m),
-                                     RECORD)
-            self.create_subscription(TrackingError, f"/{n}/{topics.TRACKING_ERROR}",
-                                     lambda m, n=n: self._on_err(n, m), RECORD)
-        self.create_subscription(SimStatus, topics.SIM_STATUS, self._on_sim_status, RECORD)
+        self.create_subscription(FleetStep, topics.FLEET_STEP, self._on_step, topics.RECORD)
+        self.create_subscription(SimStatus, topics.SIM_STATUS, self._on_sim_status, topics.STREAM)
         self.start_client = self.create_client(Trigger, topics.SIM_START_SERVICE)
         self.realtime_client = self.create_client(SetBool, "/mrnav/sim/set_realtime")
 
-    def _step(self, stamp) -> int:
-        return int(round(time_seconds(stamp) / self.dt))
+    def _on_plan(self, name: str, msg: Path) -> None:
+        self.plans[name] = msg
+        if msg.poses:
+            self.references[name] = path_arrays(msg)
 
     def _on_status(self, name: str, msg: ControllerStatus) -> None:
         self.status[name] = msg
         self.status_wall[name] = time.monotonic()
 
-    def _on_odom(self, name: str, msg: Odometry) -> None:
-        k = self._step(msg.header.stamp)
-        p = msg.pose.pose
-        self.odom[name][k] = (p.position.x, p.position.y, quaternion_yaw(p.orientation))
-        self.last_step = max(self.last_step, k)
-
-    def _on_cmd(self, name: str, msg: WheelVelocities) -> None:
-        self.cmd[name][self._step(msg.header.stamp)] = (msg.left, msg.right)
+    def _on_step(self, msg: FleetStep) -> None:
+        k = int(msg.step)
         limit = self.scenario.robot.max_wheel_speed
-        if not (abs(msg.left) <= limit + 1e-9 and abs(msg.right) <= limit + 1e-9):
-            self.cmd_limit_violations[name] += 1
-
-    def _on_err(self, name: str, msg: TrackingError) -> None:
-        self.err[name][self._step(msg.header.stamp)] = (msg.ex, msg.ey, msg.eyaw, msg.ex_map, msg.ey_map,
-                                                        msg.eyaw_map, msg.x_ref, msg.y_ref, msg.yaw_ref)
+        for i, name in enumerate(msg.robot_names):
+            if name not in self.poses:
+                continue
+            self.poses[name][k] = (msg.x[i], msg.y[i], msg.yaw[i])
+            left, right = msg.left_cmd[i], msg.right_cmd[i]
+            self.cmds[name][k] = (left, right)
+            if math.isfinite(left) and math.isfinite(right) and max(abs(left), abs(right)) > limit + 1e-9:
+                self.cmd_limit_violations[name] += 1
+        self.last_step = max(self.last_step, k + 1)
 
     def _on_sim_status(self, msg: SimStatus) -> None:
         self.sim_status = msg
@@ -89,6 +91,7 @@ class MissionMonitor(Node):
     # ---------------------------------------------------------------- queries
     @property
     def sim_time(self) -> float:
+        """Simulated time reached [s]."""
         return self.last_step * self.dt
 
     def state_of(self, name: str) -> Optional[int]:
@@ -102,11 +105,11 @@ class MissionMonitor(Node):
         return {n: int(m) for n, m in zip(s.robot_names, s.missed_deadlines)}
 
     def distance_to_goal(self, name: str) -> float:
-        if not self.odom[name]:
+        if not self.poses[name]:
             return math.nan
-        x, y, _ = self.odom[name][max(self.odom[name])]
+        x, y, _ = self.poses[name][max(self.poses[name])]
         return math.dist((x, y), self.scenario.task(name).goal)
 
     def logs(self) -> list[RobotLog]:
-        return [RobotLog.from_samples(n, self.dt, self.odom[n], self.cmd[n], self.err[n])
+        return [RobotLog.from_steps(n, self.dt, self.poses[n], self.cmds[n], self.references.get(n))
                 for n in self.scenario.robot_names]

@@ -75,6 +75,7 @@ class ProcessGroup:
         self.python = python
         self.procs: list[NodeProcess] = []
         self.last_peak_rss_mb: dict[str, float] = {}
+        self.last_cpu_s: dict[str, float] = {}
 
     def start(self, spec: NodeSpec) -> NodeProcess:
         log_path = self.log_dir / f"{spec.name}.log"
@@ -116,9 +117,22 @@ class ProcessGroup:
                 pass
         return out
 
+    def cpu_seconds(self) -> dict[str, float]:
+        """CPU time (user + system) used so far by every live child [s]."""
+        out = {}
+        tick = os.sysconf("SC_CLK_TCK")
+        for p in self.procs:
+            try:
+                fields = Path(f"/proc/{p.pid}/stat").read_text().rsplit(")", 1)[1].split()
+                out[p.spec.name] = (int(fields[11]) + int(fields[12])) / tick
+            except (OSError, IndexError, ValueError):
+                pass
+        return out
+
     def stop_all(self, grace: float = 5.0) -> dict[str, str]:
         """SIGINT every live child, wait up to ``grace`` s, then SIGKILL stragglers; return how each ended."""
         self.last_peak_rss_mb = self.peak_rss_mb()
+        self.last_cpu_s = self.cpu_seconds()
         for p in self.procs:
             if p.returncode() is None:
                 try:

@@ -7,10 +7,38 @@ from pathlib import Path
 
 import numpy as np
 
+from .kinematics import wrap_angle
+
 CSV_COLUMNS = ["t", "x_ref", "y_ref", "yaw_ref", "x", "y", "yaw", "v_left_cmd", "v_right_cmd",
                "ex", "ey", "eyaw", "ex_map", "ey_map", "eyaw_map"]
-"""Columns of ``<robot>.csv``: time [s], reference pose [m, m, rad], actual pose [m, m, rad], wheel commands
-[m/s], errors per Eq. 6 in the robot frame [m, m, rad] and in the map frame [m, m, rad]. Empty where absent."""
+"""Columns of ``<robot>.csv``: time [s], reference pose of the timed plan [m, m, rad], actual pose [m, m, rad],
+wheel commands [m/s], errors per Eq. 6 in the robot frame [m, m, rad] and in the map frame [m, m, rad] (reference
+minus robot). Empty where absent."""
+
+
+def reference_at(ref_t: np.ndarray, ref_pose: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Pose of a timed reference at times ``t``: held at its first pose before it starts, at its last after.
+
+    Parameters
+    ----------
+    ref_t : (M,) increasing times [s]; ref_pose : (M, 3) poses [m, m, rad]; t : (K,) query times [s].
+    Between samples the nearest earlier sample is taken (references are sampled at the simulation's T).
+    """
+    idx = np.searchsorted(ref_t, np.asarray(t, dtype=float) + 1e-9, side="right") - 1
+    return ref_pose[np.clip(idx, 0, len(ref_t) - 1)]
+
+
+def tracking_errors(pose: np.ndarray, ref: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Errors of Eq. 6 for poses (K, 3) against references (K, 3): (robot-frame (K, 3), map-frame (K, 3)).
+
+    Map frame: reference minus robot, yaw wrapped to [-pi, pi). Robot frame: the map-frame position error
+    rotated by the robot's yaw (ex along its heading, ey to its left), yaw error unchanged.
+    """
+    e_map = ref - pose
+    e_map[:, 2] = wrap_angle(e_map[:, 2])
+    c, s = np.cos(pose[:, 2]), np.sin(pose[:, 2])
+    e_rob = np.column_stack([c * e_map[:, 0] + s * e_map[:, 1], -s * e_map[:, 0] + c * e_map[:, 1], e_map[:, 2]])
+    return e_rob, e_map
 
 
 @dataclass
@@ -36,22 +64,23 @@ class RobotLog:
     err_map: np.ndarray
 
     @classmethod
-    def from_samples(cls, name: str, dt: float, odom: dict[int, tuple], cmd: dict[int, tuple],
-                     err: dict[int, tuple]) -> "RobotLog":
-        """Join per-step dictionaries ``{step: values}`` into aligned arrays over the steps seen in odometry."""
-        steps = sorted(odom)
-        k = len(steps)
+    def from_steps(cls, name: str, dt: float, poses: dict[int, tuple], cmds: dict[int, tuple],
+                   reference: tuple[np.ndarray, np.ndarray] | None) -> "RobotLog":
+        """Build the log from per-step poses and commands ``{step: values}`` and the timed reference.
 
-        def table(src: dict[int, tuple], width: int, cols: slice = slice(None)) -> np.ndarray:
-            out = np.full((k, width), np.nan)
-            for row, s in enumerate(steps):
-                if s in src:
-                    out[row] = np.asarray(src[s], dtype=float)[cols]
-            return out
-
-        errs = table(err, 9)
-        return cls(name=name, t=np.asarray(steps, dtype=float) * dt, pose=table(odom, 3), cmd=table(cmd, 2),
-                   ref=errs[:, 6:9], err_robot=errs[:, 0:3], err_map=errs[:, 3:6])
+        ``reference`` is ``(ref_t (M,), ref_pose (M, 3))`` of the robot's plan, or None (no plan: the
+        reference and error columns stay NaN).
+        """
+        steps = sorted(poses)
+        t = np.asarray(steps, dtype=float) * dt
+        pose = np.array([poses[s] for s in steps], dtype=float).reshape(len(steps), 3)
+        cmd = np.array([cmds.get(s, (np.nan, np.nan)) for s in steps], dtype=float).reshape(len(steps), 2)
+        if reference is None or len(steps) == 0:
+            nan = np.full((len(steps), 3), np.nan)
+            return cls(name=name, t=t, pose=pose, cmd=cmd, ref=nan, err_robot=nan.copy(), err_map=nan.copy())
+        ref = reference_at(reference[0], reference[1], t)
+        e_rob, e_map = tracking_errors(pose, ref)
+        return cls(name=name, t=t, pose=pose, cmd=cmd, ref=ref, err_robot=e_rob, err_map=e_map)
 
     def write_csv(self, path: Path) -> None:
         with open(path, "w", newline="") as fh:

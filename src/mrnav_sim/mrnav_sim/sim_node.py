@@ -4,7 +4,9 @@ Per robot ``<r>`` it subscribes ``/<r>/wheel_cmd`` (mrnav_msgs/WheelVelocities)
 and publishes ``/<r>/odom`` (nav_msgs/Odometry, frame ``map``, child
 ``<r>/base_link``, pose and twist filled). It publishes ``/clock``
 (rosgraph_msgs/Clock) so every other node runs on simulated time
-(``use_sim_time``), and ``/mrnav/sim_status`` (mrnav_msgs/SimStatus).
+(``use_sim_time``), ``/mrnav/sim_status`` (mrnav_msgs/SimStatus) and, after
+every step, ``/mrnav/fleet_step`` (mrnav_msgs/FleetStep: every robot's pose,
+commanded and applied wheel speeds; one message records the whole fleet).
 
 Modes
 -----
@@ -46,7 +48,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from geometry_msgs.msg import Pose, Twist
-from mrnav_msgs.msg import SimStatus, WheelVelocities
+from mrnav_msgs.msg import FleetStep, SimStatus, WheelVelocities
 from nav_msgs.msg import Odometry, Path
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_srvs.srv import SetBool, Trigger
@@ -90,6 +92,7 @@ class SimNode(Node):
 
         self.clock_pub = self.create_publisher(ClockMsg, "/clock", 10)
         self.status_pub = self.create_publisher(SimStatus, topics.SIM_STATUS, topics.STREAM)
+        self.step_pub = self.create_publisher(FleetStep, topics.FLEET_STEP, topics.RECORD)
         self.odom_pubs = []
         for i, name in enumerate(sc.robot_names):
             self.odom_pubs.append(self.create_publisher(Odometry, f"/{name}/{topics.ODOM}", topics.STREAM))
@@ -218,13 +221,31 @@ class SimNode(Node):
                                               f"(t = {self.fleet.time:.1f} s) within {self.config.command_deadline} s;"
                                               f" zero speed (missed {self.fleet.missed[i]})")
         was_live = self.fleet.live()
-        self.fleet.advance(self.pending)
+        self._step_fleet(self.pending)
         now_live = self.fleet.live()
         for i in np.flatnonzero(was_live & ~now_live):
             self.get_logger().warn(f"{self.fleet.names[i]}: no command for {self.config.watchdog_timeout} s of "
                                    f"simulated time; watchdog stopped the robot")
         self.pending[:] = np.nan
         self._publish_state()
+
+    def _step_fleet(self, commands: np.ndarray) -> None:
+        """Advance the fleet one step with ``commands`` (NaN rows: none) and publish the step record."""
+        fleet = self.fleet
+        record = FleetStep()
+        record.header.stamp = time_msg(fleet.time)
+        record.header.frame_id = topics.MAP_FRAME
+        record.step = fleet.k
+        record.robot_names = list(fleet.names)
+        record.x = fleet.state[:, 0].tolist()
+        record.y = fleet.state[:, 1].tolist()
+        record.yaw = fleet.state[:, 2].tolist()
+        record.left_cmd = commands[:, 0].tolist()
+        record.right_cmd = commands[:, 1].tolist()
+        report = fleet.advance(commands)
+        record.left_applied = report.applied[:, 0].tolist()
+        record.right_applied = report.applied[:, 1].tolist()
+        self.step_pub.publish(record)
 
     def _on_deadline_check(self) -> None:
         if self.running and not self.realtime:
@@ -234,8 +255,7 @@ class SimNode(Node):
     def _on_realtime_tick(self) -> None:
         if not (self.running and self.realtime) or self._limit_reached():
             return
-        cmds = np.where(self.fleet.live()[:, np.newaxis], self.latest, 0.0)
-        self.fleet.advance(np.nan_to_num(cmds))
+        self._step_fleet(self.latest)
         self._publish_state()
 
     def _on_idle(self) -> None:

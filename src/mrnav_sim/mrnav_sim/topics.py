@@ -13,6 +13,7 @@ topic                      type                            QoS                  
 /<robot>/controller_status mrnav_msgs/ControllerStatus     reliable, transient local, 1 -
 /mrnav/obstacles           visualization_msgs/MarkerArray  reliable, transient local, 1 map; m
 /mrnav/sim_status          mrnav_msgs/SimStatus            reliable, volatile, 10       -
+/mrnav/fleet_step          mrnav_msgs/FleetStep            reliable, volatile, 100      map; m, rad, m/s
 /clock                     rosgraph_msgs/Clock             best effort (rclpy default)  sim time
 =========================  ==============================  ===========================  ==================
 """
@@ -27,6 +28,7 @@ TRACKING_ERROR = "tracking_error"
 CONTROLLER_STATUS = "controller_status"
 OBSTACLES = "/mrnav/obstacles"
 SIM_STATUS = "/mrnav/sim_status"
+FLEET_STEP = "/mrnav/fleet_step"
 SIM_START_SERVICE = "/mrnav/sim/start"
 MAP_FRAME = "map"
 
@@ -51,3 +53,11 @@ STREAM = QoSProfile(
     durability=DurabilityPolicy.VOLATILE,
 )
 """Reliable + volatile, depth 10: per-step data (odometry, commands, errors)."""
+
+RECORD = QoSProfile(
+    depth=100,
+    history=HistoryPolicy.KEEP_LAST,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+"""Reliable + volatile, depth 100: step records that a logger must not lose when it falls behind briefly."""
