@@ -101,6 +101,7 @@ def test_constant_wheels_follow_closed_form_arc(rclpy_context, python_exe, ros_e
     sim = start_sim(python_exe, ros_env, scenario_file, tmp_path, driver, ex, max_sim_time=6.0)
     try:
         spin_until(ex, lambda: driver.last_stamp() >= 6.0 - 1e-9, 60, "60 steps of odometry")
+        spin_until(ex, lambda: driver.clock and max(driver.clock) >= 6.0 - 1e-9, 30, "/clock at 6 s")
     finally:
         code = sim.stop()
     assert code == 0, sim.output()
