@@ -20,8 +20,6 @@ import sys
 from typing import Optional
 
 import numpy as np
-import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
 from mrnav_msgs.msg import ControllerStatus, TrackingError, WheelVelocities
@@ -29,12 +27,13 @@ from nav_msgs.msg import Odometry, Path
 
 from mrnav_sim import topics
 from mrnav_sim.kinematics import RobotParams, wheel_speeds_from_body
+from mrnav_sim.node_main import spin_node
+from mrnav_sim.ros_conversions import odometry_values, path_arrays
 from mrnav_sim.ros_params import declare_config
 
 from .controller_config import ControllerConfig
 from .controllers import make_controller
 from .model_file import ModelError
-from .ros_io import odometry_values, path_arrays, stamp_seconds
 from .session import HomingGains, PlanError, State, StepOutput, TrackingSession, validate_plan
 
 
@@ -179,18 +178,7 @@ class ControllerNode(Node):
 
 def main(args=None) -> int:
     """Console entry point: spin until SIGINT/SIGTERM, exit 0 without a traceback."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = ControllerNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return spin_node(ControllerNode, "controller_node", args)
 
 
 if __name__ == "__main__":

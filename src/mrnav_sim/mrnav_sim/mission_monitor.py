@@ -19,20 +19,13 @@ from nav_msgs.msg import Path
 from std_srvs.srv import SetBool, Trigger
 
 from . import topics
-from .ros_conversions import quaternion_yaw, time_seconds
+from .ros_conversions import path_arrays
 from .run_log import RobotLog
 from .scenario import Scenario
 
 STATE_NAMES = {ControllerStatus.WAITING_FOR_PLAN: "waiting for plan", ControllerStatus.HOLDING: "holding",
                ControllerStatus.TRACKING: "tracking", ControllerStatus.HOMING: "homing",
                ControllerStatus.GOAL_REACHED: "goal reached", ControllerStatus.FAULT: "FAULT"}
-
-
-def path_arrays(msg: Path) -> tuple[np.ndarray, np.ndarray]:
-    """Times (M,) [s] and poses (M, 3) [m, m, rad] of a timed nav_msgs/Path."""
-    t = np.array([time_seconds(p.header.stamp) for p in msg.poses])
-    pose = np.array([[p.pose.position.x, p.pose.position.y, quaternion_yaw(p.pose.orientation)] for p in msg.poses])
-    return t, pose.reshape(len(t), 3)
 
 
 class MissionMonitor(Node):
@@ -65,7 +58,8 @@ class MissionMonitor(Node):
     def _on_plan(self, name: str, msg: Path) -> None:
         self.plans[name] = msg
         if msg.poses:
-            self.references[name] = path_arrays(msg)
+            _, t, xy, yaw = path_arrays(msg)
+            self.references[name] = (t, np.column_stack([xy, yaw]))
 
     def _on_status(self, name: str, msg: ControllerStatus) -> None:
         self.status[name] = msg

@@ -1,7 +1,9 @@
-"""Small conversions between numpy values and ROS messages (no message construction policy)."""
+"""Small conversions between numpy values and ROS messages, shared by every node (no policy, no rclpy)."""
 from __future__ import annotations
 
 import math
+
+import numpy as np
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Quaternion
@@ -26,3 +28,34 @@ def yaw_quaternion(yaw: float) -> Quaternion:
 def quaternion_yaw(q: Quaternion) -> float:
     """Yaw [rad] about +z of a quaternion (roll and pitch ignored)."""
     return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+
+
+def path_arrays(msg) -> tuple[str, np.ndarray, np.ndarray, np.ndarray]:
+    """(frame_id, stamps (K,) [s], xy (K, 2) [m], yaw (K,) [rad]) of a nav_msgs/Path.
+
+    The frame is the Path header's; a pose whose own frame differs (and is
+    not empty) is reported as that frame so that validation rejects it.
+    """
+    frame = msg.header.frame_id
+    for p in msg.poses:
+        if p.header.frame_id and p.header.frame_id != frame:
+            frame = p.header.frame_id
+            break
+    k = len(msg.poses)
+    stamps = np.empty(k)
+    xy = np.empty((k, 2))
+    yaw = np.empty(k)
+    for i, p in enumerate(msg.poses):
+        stamps[i] = time_seconds(p.header.stamp)
+        xy[i, 0] = p.pose.position.x
+        xy[i, 1] = p.pose.position.y
+        yaw[i] = quaternion_yaw(p.pose.orientation)
+    return frame, stamps, xy, yaw
+
+
+def odometry_values(msg) -> tuple[float, np.ndarray, np.ndarray]:
+    """(t [s], pose (3,) [m, m, rad], body velocity (v [m/s], omega [rad/s])) of a nav_msgs/Odometry."""
+    p = msg.pose.pose
+    pose = np.array([p.position.x, p.position.y, quaternion_yaw(p.orientation)])
+    tw = msg.twist.twist
+    return time_seconds(msg.header.stamp), pose, np.array([tw.linear.x, tw.angular.z])

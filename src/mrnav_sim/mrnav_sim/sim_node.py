@@ -47,7 +47,6 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from geometry_msgs.msg import Pose, Twist
 from mrnav_msgs.msg import FleetStep, SimStatus, WheelVelocities
 from nav_msgs.msg import Odometry, Path
 from rosgraph_msgs.msg import Clock as ClockMsg
@@ -94,6 +93,12 @@ class SimNode(Node):
         self.status_pub = self.create_publisher(SimStatus, topics.SIM_STATUS, topics.STREAM)
         self.step_pub = self.create_publisher(FleetStep, topics.FLEET_STEP, topics.RECORD)
         self.odom_pubs = []
+        self._odom_msgs = []
+        for name in sc.robot_names:
+            odom = Odometry()
+            odom.header.frame_id = topics.MAP_FRAME
+            odom.child_frame_id = topics.base_frame(name)
+            self._odom_msgs.append(odom)
         for i, name in enumerate(sc.robot_names):
             self.odom_pubs.append(self.create_publisher(Odometry, f"/{name}/{topics.ODOM}", topics.STREAM))
             self.create_subscription(WheelVelocities, f"/{name}/{topics.WHEEL_CMD}",
@@ -268,17 +273,13 @@ class SimNode(Node):
         stamp = time_msg(fleet.time)
         self.clock_pub.publish(ClockMsg(clock=stamp))
         v, omega = fleet.velocities()
-        for i, name in enumerate(fleet.names):
-            odom = Odometry()
+        for i, odom in enumerate(self._odom_msgs):
+            # One message object per robot, refilled each step (building an Odometry costs ~0.1 ms in Python).
             odom.header.stamp = stamp
-            odom.header.frame_id = topics.MAP_FRAME
-            odom.child_frame_id = topics.base_frame(name)
-            x, y, yaw = fleet.state[i]
-            odom.pose.pose = Pose()
-            odom.pose.pose.position.x = float(x)
-            odom.pose.pose.position.y = float(y)
-            odom.pose.pose.orientation = yaw_quaternion(float(yaw))
-            odom.twist.twist = Twist()
+            x, y, yaw = fleet.state[i].tolist()
+            odom.pose.pose.position.x = x
+            odom.pose.pose.position.y = y
+            odom.pose.pose.orientation = yaw_quaternion(yaw)
             odom.twist.twist.linear.x = float(v[i])
             odom.twist.twist.angular.z = float(omega[i])
             self.odom_pubs[i].publish(odom)

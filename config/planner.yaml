@@ -1,0 +1,13 @@
+# ROS 2 parameters of planner_node (schema, units and validation: mrnav_planner.config.PlannerNodeConfig).
+# The launcher adds scenario, report_file and seed on the command line.
+/**:
+  ros__parameters:
+    qo_radius_step: 0.1       # [m] radial step between quarter orbits
+    pso_inertia: 0.751        # w of Eq. 4 (paper Table 2)
+    pso_c1: 1.75              # c1 of Eq. 4
+    pso_c2: 1.75              # c2 of Eq. 4
+    pso_particles: 30
+    pso_max_iterations: 50    # paper: 50
+    smoothing: spline         # spline | polynomial (the paper's y(x) fits, where the path is a function of x)
+    ramp_time: 1.0            # [s] raised-cosine speed ramps at start and stop
+    delay_step: 0.5           # [s] start-delay increment when timed paths conflict
