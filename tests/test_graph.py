@@ -271,7 +271,8 @@ def test_killed_controller_stops_its_robot_and_fails_the_mission(tmp_path, pytho
 def test_fresh_controller_picks_up_latched_plan_and_resumes(tmp_path, python_exe, ros_env, ros_domain_id,
                                                              paper_scenario):
     robots = paper_scenario.robot_names
-    ctx, obs, ex, run = _start_observed(tmp_path, python_exe, ros_env, ros_domain_id, robots, "--no-plots")
+    ctx, obs, ex, run = _start_observed(tmp_path, python_exe, ros_env, ros_domain_id, robots, "--no-plots",
+                                        "--grace", "120")
     fresh = None
     try:
         spin_until(ex, lambda: _all_tracking(obs, robots) or run.proc.poll() is not None, HANG_GUARD,

@@ -20,12 +20,10 @@ started).
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import signal
 import sys
-import time
 from datetime import datetime
 from pathlib import Path
 from typing import Optional
@@ -51,6 +49,9 @@ def parse_args(argv: Optional[list[str]] = None) -> argparse.Namespace:
     p.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: pick a free one)")
     p.add_argument("--timeout", type=float, default=300.0,
                    help="wall-clock limit of the whole run [s] (default 300)")
+    p.add_argument("--grace", type=float, default=5.0,
+                   help="when only robots whose controller died are left, wait this long [s] for a replacement "
+                        "controller to take over before ending (default 5)")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     p.add_argument("--seed", type=int, default=0, help="planner seed (default 0)")
     p.add_argument("--quiet", action="store_true", help="no progress lines, only the summary")
@@ -59,6 +60,8 @@ def parse_args(argv: Optional[list[str]] = None) -> argparse.Namespace:
         p.error("--domain-id must be in 0..232")
     if not (args.timeout > 0 and math.isfinite(args.timeout)):
         p.error("--timeout must be > 0")
+    if not (args.grace >= 0 and math.isfinite(args.grace)):
+        p.error("--grace must be >= 0")
     return args
 
 

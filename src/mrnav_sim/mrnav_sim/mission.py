@@ -10,12 +10,12 @@ from typing import Optional
 
 import rclpy
 from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
 from std_srvs.srv import SetBool, Trigger
 
 from .domain import pick_domain_id, ros_environment
 from .metrics import mission_metrics
 from .mission_monitor import STATE_NAMES, MissionMonitor
+from .node_main import make_executor
 from .processes import NodeSpec, ProcessGroup
 from .scenario import Scenario
 
@@ -79,7 +79,7 @@ class Mission:
         context = Context()
         rclpy.init(context=context, domain_id=domain, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
         monitor = MissionMonitor(self.scenario, context=context)
-        executor = SingleThreadedExecutor(context=context)
+        executor = make_executor(context)
         executor.add_node(monitor)
         t0 = time.monotonic()
         code = 1
@@ -171,28 +171,34 @@ class Mission:
         result = future.result()
         return result if getattr(result, "success", False) else None
 
-    def _robot_done(self, monitor: MissionMonitor, name: str, procs: ProcessGroup) -> bool:
-        if monitor.state_of(name) == GOAL_REACHED:
-            return True
-        if monitor.state_of(name) == FAULT:
-            return True
-        # A robot whose controller died is done unless a fresh controller has spoken since.
-        dead = any(p.spec.robot == name and p.returncode() is not None for p in procs.procs)
-        if dead:
-            last = monitor.status_wall.get(name, 0.0)
-            return time.monotonic() - last > 3.0
-        return False
+    def _robot_state(self, monitor: MissionMonitor, name: str, procs: ProcessGroup) -> str:
+        """'done' (goal reached or fault), 'orphan' (its controller died and no other speaks for it) or 'active'."""
+        if monitor.state_of(name) in (GOAL_REACHED, FAULT):
+            return "done"
+        died = [p for p in procs.procs if p.spec.robot == name and p.returncode() is not None]
+        if died and time.monotonic() - monitor.status_wall.get(name, 0.0) > 3.0:
+            return "orphan"
+        return "active"
 
     def _run_mission(self, monitor: MissionMonitor, executor, procs: ProcessGroup, t0: float) -> None:
         names = self.scenario.robot_names
         last_print = time.monotonic()
+        orphaned_since: Optional[float] = None
         tty = sys.stdout.isatty()
         while not self.stop.requested:
             executor.spin_once(timeout_sec=0.01)
             if not self._check_processes(procs, monitor):
                 break
-            if all(self._robot_done(monitor, n, procs) for n in names):
-                break
+            states = [self._robot_state(monitor, n, procs) for n in names]
+            if "active" not in states:
+                # Robots whose controller died get --grace seconds for a replacement controller to take over.
+                if "orphan" not in states:
+                    break
+                orphaned_since = orphaned_since or time.monotonic()
+                if time.monotonic() - orphaned_since > self.args.grace:
+                    break
+            else:
+                orphaned_since = None
             now = time.monotonic()
             if now - t0 > self.args.timeout:
                 self.failures["mission"] = f"timeout: {self.args.timeout:.0f} s of wall-clock time"

@@ -9,6 +9,7 @@ down in order.
 """
 from __future__ import annotations
 
+import os
 import signal
 import sys
 from typing import Callable, Optional
@@ -17,6 +18,25 @@ import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
+
+
+def make_executor(context=None):
+    """The executor every mrnav node spins in.
+
+    rclpy's C++ ``EventsExecutor`` (experimental in Jazzy) dispatches a
+    callback for a small fraction of the cost of the Python
+    ``SingleThreadedExecutor``, which rebuilds its wait set on every wake-up;
+    in lockstep that cost is paid several times per robot and step. Set
+    ``MRNAV_EXECUTOR=single_threaded`` to use the classic executor instead.
+    """
+    if os.environ.get("MRNAV_EXECUTOR", "events") != "single_threaded":
+        try:
+            from rclpy.experimental import EventsExecutor
+
+            return EventsExecutor(context=context)
+        except ImportError:  # older rclpy
+            pass
+    return SingleThreadedExecutor(context=context)
 
 
 class StopFlag:
@@ -46,7 +66,7 @@ def spin_node(make_node: Callable[[], Node], name: str, args: Optional[list[str]
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node: Optional[Node] = None
     code = 0
-    executor = SingleThreadedExecutor()
+    executor = make_executor()
     try:
         try:
             node = make_node()
