@@ -333,3 +333,27 @@ def test_invalid_scenario_exits_2_and_starts_no_node(tmp_path, python_exe, ros_e
     assert proc.returncode == 2
     assert "duplicate robot name 'robot1'" in proc.stderr and "sample_time: must be > 0" in proc.stderr
     assert not out.exists()  # no node started, nothing written
+
+
+def test_hold_keeps_graph_alive_until_sigint(tmp_path, python_exe, ros_env, ros_domain_id, paper_scenario):
+    robots = paper_scenario.robot_names
+    ctx, obs, ex, run = _start_observed(tmp_path, python_exe, ros_env, ros_domain_id, robots, "--no-plots",
+                                        "--hold")
+    try:
+        spin_until(ex, lambda: all(obs.state(r) == ControllerStatus.GOAL_REACHED for r in robots)
+                   or run.proc.poll() is not None, HANG_GUARD, "every robot at its goal")
+        spin_until(ex, lambda: "mission over" in run.log.read_text() or run.proc.poll() is not None, 60,
+                   "the launcher to hold the graph")
+        assert run.proc.poll() is None, run.log.read_text()
+        # The graph lives on: odometry keeps coming, with the robots parked at their goals.
+        n = len(obs.odom["robot1"])
+        spin_until(ex, lambda: len(obs.odom["robot1"]) >= n + 5, 30, "odometry while held")
+        assert math.dist(obs.odom["robot1"][-1][1:], paper_scenario.task("robot1").goal) < 0.05
+        pids = [node["pid"] for node in run.nodes().values()]
+        run.proc.send_signal(signal.SIGINT)
+        code = run.wait(ex, timeout=30)
+    finally:
+        _teardown(ctx, obs, ex, run)
+    assert code == 0, run.stdout
+    assert "MISSION COMPLETE" in run.stdout
+    assert not [p for p in pids if pid_alive(p)]

@@ -18,7 +18,8 @@ Usage
 
 (``mrnav-topic ...`` is the same command as a console script.)
 
-- ``list``: topic names seen on the graph after ``--spin-time`` seconds of discovery;
+- ``list``: topic names seen on the graph after ``--spin-time`` seconds of discovery, and as long
+  as the set still grows;
   ``-t`` adds the types (``/robot1/odom [nav_msgs/msg/Odometry]``), ``-c`` prints the count.
 - ``echo``: every message as YAML, messages separated by ``---``; ``--once`` / ``--count N``
   stop after 1 / N messages. Strings and arrays longer than 128 are cut (``...``) unless
@@ -386,6 +387,16 @@ def _cmd_list(session: _Session, args: argparse.Namespace) -> int:
     from rclpy.topic_or_service_is_hidden import topic_or_service_is_hidden
 
     session.spin_for(args.spin_time)
+    # Discovery of a large graph trickles in: go on while the topic set still grows (at most 5 s more).
+    seen = len(session.node.get_topic_names_and_types())
+    for _ in range(10):
+        if session.stop.requested:
+            break
+        session.spin_for(0.5)
+        now = len(session.node.get_topic_names_and_types())
+        if now == seen:
+            break
+        seen = now
     if session.stop.requested:
         return 0
     topics = sorted(session.node.get_topic_names_and_types())

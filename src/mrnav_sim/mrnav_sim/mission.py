@@ -39,6 +39,7 @@ class Mission:
         self.t_start_wall: Optional[float] = None
         self.t_end_wall: Optional[float] = None
         self.started_sim = False
+        self.sim_time_end: Optional[float] = None  # simulated time when the mission ended (before --hold)
 
     # ------------------------------------------------------------------ graph
     def _params_file(self, name: str) -> list[str]:
@@ -213,6 +214,7 @@ class Mission:
         if self.stop.requested and "mission" not in self.failures:
             self.failures["mission"] = "interrupted (SIGINT/SIGTERM) before every robot reached its goal"
         self.t_end_wall = time.monotonic()
+        self.sim_time_end = monitor.sim_time
         for n in names:
             if monitor.state_of(n) == FAULT:
                 self.failures.setdefault(n, f"controller FAULT: {monitor.status[n].message}")
@@ -249,7 +251,8 @@ class Mission:
             log.write_csv(self.out / f"{log.name}.csv")
         reached = {n: monitor.state_of(n) == GOAL_REACHED for n in self.scenario.robot_names}
         wall = (self.t_end_wall or time.monotonic()) - (self.t_start_wall or time.monotonic())
-        metrics = mission_metrics(self.scenario, logs, reached, plan_report, monitor.missed(), monitor.sim_time,
+        sim_time = self.sim_time_end if self.sim_time_end is not None else monitor.sim_time
+        metrics = mission_metrics(self.scenario, logs, reached, plan_report, monitor.missed(), sim_time,
                                   max(wall, 0.0))
         for n in self.scenario.robot_names:
             if not reached[n]:
