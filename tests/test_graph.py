@@ -211,6 +211,34 @@ def test_paper_mission_completes(paper_run, paper_scenario):
         assert "Traceback" not in log.read_text(), log.name
 
 
+def test_lockstep_runs_are_identical(paper_run, paper_scenario, tmp_path, python_exe, ros_env, ros_domain_id):
+    # Lockstep promises the same result whatever the machine's load: a second run must log the same numbers.
+    import rclpy
+    from rclpy.context import Context
+
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=ros_domain_id)
+    node = rclpy.create_node("graph_test_idle", context=ctx)
+    ex = make_executor(ctx, node)
+    run = launch(python_exe, ros_env, ros_domain_id, tmp_path / "again", "--no-plots")
+    try:
+        run.wait(ex)
+    finally:
+        if run.proc.poll() is None:
+            run.proc.kill()
+        ex.shutdown()
+        node.destroy_node()
+        rclpy.shutdown(context=ctx)
+    assert run.code == 0, run.stdout
+    for name in paper_scenario.robot_names:
+        first = (paper_run.out / f"{name}.csv").read_text().splitlines()
+        second = (run.out / f"{name}.csv").read_text().splitlines()
+        # The launcher notices the end a step or two after the last goal: only parked rows may be extra.
+        n = min(len(first), len(second))
+        assert abs(len(first) - len(second)) <= 5 and n > 100
+        assert first[:n] == second[:n], f"{name}: the two lockstep runs differ"
+
+
 def _start_observed(tmp_path, python_exe, ros_env, domain, robots, *extra):
     import rclpy
     from rclpy.context import Context

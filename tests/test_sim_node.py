@@ -75,7 +75,8 @@ def start_sim(python_exe, ros_env, scenario_file, tmp_path, driver=None, ex=None
         return sim
     try:
         client = driver.create_client(Trigger, topics.SIM_START_SERVICE)
-        spin_until(ex, lambda: driver.odom and driver.pub.get_subscription_count() >= 1, 30, "discovery")
+        spin_until(ex, lambda: driver.clock and driver.pub.get_subscription_count() >= 1
+                   and driver.count_publishers("/rover/odom") >= 1, 30, "discovery")
         spin_until(ex, client.service_is_ready, 30, "the start service")
         started = []
 
@@ -117,9 +118,10 @@ def test_constant_wheels_follow_closed_form_arc(rclpy_context, python_exe, ros_e
         k = round(s / T)
         assert np.hypot(*(pose[:2] - center)) == pytest.approx(radius, abs=1e-6)
         assert math.remainder(pose[2] - (theta0 + k * omega * T), 2 * math.pi) == pytest.approx(0.0, abs=1e-6)
-    # Lockstep: stamps advance by exactly T, none skipped, none repeated.
+    # Lockstep: stamps advance by exactly T, none skipped (a step may be re-sent if its answer is late).
     steps = [round(s / T) for s in stamps]
-    assert steps == list(range(steps[0], steps[0] + len(steps)))
+    assert np.all(np.diff(steps) >= 0)
+    assert sorted(set(steps)) == list(range(steps[0], steps[-1] + 1))
     # /clock carries the same simulated time.
     assert driver.clock and max(driver.clock) == pytest.approx(6.0)
     # No deadline was missed while the driver answered every step.
@@ -219,8 +221,9 @@ def test_autostart_false_waits_for_start_service(rclpy_context, python_exe, ros_
     ex = make_executor(rclpy_context, driver)
     sim = start_sim(python_exe, ros_env, scenario_file, tmp_path, autostart=False)
     try:
-        spin_until(ex, lambda: len(driver.odom) >= 10, 30, "idle odometry before the start")
-        assert {s for s, _, _, _ in driver.odom} == {0.0}
+        spin_until(ex, lambda: len(driver.clock) >= 10, 30, "idle /clock before the start")
+        # Before the start only /clock (at 0 s) goes out: no odometry that a controller could answer.
+        assert set(driver.clock) == {0.0} and not driver.odom
         assert client.wait_for_service(timeout_sec=10)
         future = client.call_async(Trigger.Request())
         spin_until(ex, future.done, 10, "the start service")

@@ -10,6 +10,9 @@ Topics (relative names, resolved in the robot's namespace; QoS from :mod:`mrnav_
 - publishes ``controller_status`` (mrnav_msgs/ControllerStatus, LATCHED) on every state change and
   every ``status_period`` seconds of simulated (odometry) time.
 
+A repeated odometry sample (same stamp) is answered with the command already computed for it, so
+the recurrent state advances exactly once per simulation step.
+
 Parameters: :class:`mrnav_controller.controller_config.ControllerConfig`. Nothing here blocks; a
 model, scenario or parameter that cannot be used puts the node in FAULT (zero commands, reason in
 the status message and the log) instead of crashing.
@@ -79,6 +82,8 @@ class ControllerNode(Node):
         self._last_status_t = -float("inf")
         self._last_odom_t: Optional[float] = None
         self._last_log = ""
+        self._last_stamp: Optional[tuple[int, int]] = None  # stamp of the last odometry sample answered
+        self._last_cmd: Optional[WheelVelocities] = None
 
         self.cmd_pub = self.create_publisher(WheelVelocities, topics.WHEEL_CMD, topics.STREAM)
         self.err_pub = self.create_publisher(TrackingError, topics.TRACKING_ERROR, topics.STREAM)
@@ -125,6 +130,7 @@ class ControllerNode(Node):
 
     # -- callbacks -----------------------------------------------------------------------------------
     def _on_plan(self, msg: Path) -> None:
+        self._last_stamp, self._last_cmd = None, None  # a new plan: every sample is computed afresh
         frame, stamps, xy, yaw = path_arrays(msg)
         try:
             plan = validate_plan(frame, topics.MAP_FRAME, stamps, xy, yaw)
@@ -144,6 +150,12 @@ class ControllerNode(Node):
             self._publish_status(state, "plan received", None)
 
     def _on_odom(self, msg: Odometry) -> None:
+        stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
+        if stamp == self._last_stamp and self._last_cmd is not None:
+            # The same sample again (the simulator re-sends a step it has no answer for): answer it with the
+            # same command, without stepping the recurrent state twice.
+            self.cmd_pub.publish(self._last_cmd)
+            return
         t, pose, body = odometry_values(msg)
         measured = wheel_speeds_from_body(body[0], body[1], self.params) if np.all(np.isfinite(body)) \
             else np.full(2, np.nan)
@@ -154,6 +166,7 @@ class ControllerNode(Node):
         cmd.left = float(out.wheel_speeds[0])
         cmd.right = float(out.wheel_speeds[1])
         self.cmd_pub.publish(cmd)
+        self._last_stamp, self._last_cmd = stamp, cmd
         if out.ref_pose is not None:
             (ex, ey, eyaw), (mx, my, myaw) = self.session.errors(pose, out.ref_pose)
             err = TrackingError()

@@ -84,7 +84,7 @@ def write_figures(scenario: Scenario, logs: list[RobotLog], plan_report: dict, o
     plt.close(fig)
 
     # Fig. 12: desired versus actual paths.
-    fig, ax = plt.subplots(figsize=(7.5, 7.5))
+    fig, ax = plt.subplots(figsize=(9.5, 7.5))
     draw_workspace(ax, scenario)
     for c, log in zip(colors, logs):
         entry = plans.get(log.name, {})
@@ -92,8 +92,14 @@ def write_figures(scenario: Scenario, logs: list[RobotLog], plan_report: dict, o
         if ref.get("x"):
             ax.plot(ref["x"], ref["y"], "--", color=c, lw=1.5, label=f"{log.name} desired")
         ax.plot(log.pose[:, 0], log.pose[:, 1], "-", color=c, lw=1, alpha=0.9, label=f"{log.name} actual")
-    ax.set_title("Desired and actual paths")
-    ax.legend(fontsize=8)
+        task = scenario.task(log.name)
+        ax.plot(*task.start, "o", color=c, ms=6)
+        ax.plot(*task.goal, "*", color=c, ms=12)
+    worst = max((float(np.nanmax(np.hypot(log.err_map[:, 0], log.err_map[:, 1]))) for log in logs
+                 if np.any(np.isfinite(log.err_map[:, 0]))), default=float("nan"))
+    ax.set_title(f"Desired (dashed) and actual paths; largest position error {100 * worst:.2f} cm\n"
+                 f"o start, * goal; dashed circles: obstacles grown by radius + clearance", fontsize=10)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     paths.append(out / "fig12_paths.png")
     fig.savefig(paths[-1], dpi=110)

@@ -27,7 +27,8 @@ commands resume. Commands with NaN/inf values or another robot's frame are
 rejected with a logged reason and the robot stops for that step.
 
 Services: ``/mrnav/sim/start`` (std_srvs/Trigger) starts simulated time when
-``autostart`` is false, once every robot's ``wheel_cmd`` has a publisher
+``autostart`` is false, once every robot's ``wheel_cmd`` has a publisher and
+its ``odom`` a subscriber
 and every robot without a start yaw in the scenario has been faced along
 its plan (otherwise it answers ``success: false`` naming the robots still
 missing); ``/mrnav/sim/set_realtime`` (std_srvs/SetBool)
@@ -85,6 +86,7 @@ class SimNode(Node):
         self.running = False
         self.realtime = self.config.mode == "realtime"
         self.wait_started = time.monotonic()
+        self.resent = False
         self.finished = False
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
         self._last_warn: dict[tuple, float] = {}
@@ -169,7 +171,8 @@ class SimNode(Node):
                                              f"{self.fleet.k}; ignored")
 
     def _on_start(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
-        missing = [n for n in self.fleet.names if self.count_publishers(f"/{n}/{topics.WHEEL_CMD}") == 0]
+        missing = [n for n in self.fleet.names if self.count_publishers(f"/{n}/{topics.WHEEL_CMD}") == 0
+                   or self.count_subscribers(f"/{n}/{topics.ODOM}") == 0]
         no_yaw = [n for i, n in enumerate(self.fleet.names)
                   if self.config.initial_yaw_from_plan and not self.yaw_fixed[i] and not self.yaw_from_plan[i]]
         if self.running:
@@ -177,7 +180,7 @@ class SimNode(Node):
         elif missing or no_yaw:
             response.success = False
             response.message = "; ".join(
-                ([f"no wheel command publisher discovered yet for: {', '.join(missing)}"] if missing else [])
+                ([f"no controller (wheel_cmd publisher and odom subscriber) discovered yet for: {', '.join(missing)}"] if missing else [])
                 + ([f"no plan received yet to set the initial yaw of: {', '.join(no_yaw)}"] if no_yaw else []))
         else:
             self._start()
@@ -253,9 +256,17 @@ class SimNode(Node):
         self.step_pub.publish(record)
 
     def _on_deadline_check(self) -> None:
-        if self.running and not self.realtime:
-            if time.monotonic() - self.wait_started > self.config.command_deadline:
+        if self.running and not self.realtime and not self.finished:
+            waited = time.monotonic() - self.wait_started
+            if waited > self.config.command_deadline:
                 self._advance()
+            elif waited > 0.2 * self.config.command_deadline and not self.resent:
+                # Send the step's odometry once more to the robots that have not answered (a sample lost
+                # to a just-matched connection); controllers answer a repeated stamp with the same command.
+                self.resent = True
+                waiting = ~np.all(np.isfinite(self.pending), axis=1) & self.fleet.live()
+                if np.any(waiting):
+                    self._publish_state(republish=True, only=waiting)
 
     def _on_realtime_tick(self) -> None:
         if not (self.running and self.realtime) or self._limit_reached():
@@ -268,23 +279,33 @@ class SimNode(Node):
             self._publish_state(republish=True)
 
     # ------------------------------------------------------------------ outputs
-    def _publish_state(self, republish: bool = False) -> None:
+    def _publish_state(self, republish: bool = False, only: Optional[np.ndarray] = None) -> None:
+        """Publish /clock and the odometry of the current step (``only``: a mask of robots to send it to).
+
+        Before the start only /clock and the status go out: a controller must never see a step-0 odometry
+        before simulated time runs (its initial yaw may still change), so that its first command is the
+        same in every run.
+        """
         fleet = self.fleet
         stamp = time_msg(fleet.time)
         self.clock_pub.publish(ClockMsg(clock=stamp))
-        v, omega = fleet.velocities()
-        for i, odom in enumerate(self._odom_msgs):
-            # One message object per robot, refilled each step (building an Odometry costs ~0.1 ms in Python).
-            odom.header.stamp = stamp
-            x, y, yaw = fleet.state[i].tolist()
-            odom.pose.pose.position.x = x
-            odom.pose.pose.position.y = y
-            odom.pose.pose.orientation = yaw_quaternion(yaw)
-            odom.twist.twist.linear.x = float(v[i])
-            odom.twist.twist.angular.z = float(omega[i])
-            self.odom_pubs[i].publish(odom)
+        if self.running:
+            v, omega = fleet.velocities()
+            for i, odom in enumerate(self._odom_msgs):
+                if only is not None and not only[i]:
+                    continue
+                # One message object per robot, refilled each step (building an Odometry costs ~0.1 ms).
+                odom.header.stamp = stamp
+                x, y, yaw = fleet.state[i].tolist()
+                odom.pose.pose.position.x = x
+                odom.pose.pose.position.y = y
+                odom.pose.pose.orientation = yaw_quaternion(yaw)
+                odom.twist.twist.linear.x = float(v[i])
+                odom.twist.twist.angular.z = float(omega[i])
+                self.odom_pubs[i].publish(odom)
         if not republish:
             self.wait_started = time.monotonic()
+            self.resent = False
         if republish or fleet.k % self.config.status_every == 0:
             self._publish_status()
 
