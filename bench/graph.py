@@ -2,8 +2,9 @@
 
 Runs ``python -m mrnav_sim.bringup`` (lockstep, no figures) on the paper
 mission and on generated open maps with 10 and 20 robots, and times the whole
-``make run`` path (bringup with figures) on the paper mission. Prints a
-Markdown table. Usage: ``.venv/bin/python bench/graph.py [--robots 10 20] [--repeat 1]``
+``make run`` path (bringup with figures) on the paper mission; each case with
+rclpy's EventsExecutor (mrnav's default) and, side by side, the classic
+SingleThreadedExecutor. Prints a Markdown table. Usage: ``.venv/bin/python bench/graph.py [--robots 10 20] [--repeat 1]``
 """
 from __future__ import annotations
 
@@ -48,12 +49,13 @@ def open_map(n: int, seed: int) -> dict:
             "clearance": 0.05, "nominal_speed": 0.3, "obstacles": obstacles, "robots": robots}
 
 
-def run_bringup(scenario: Path, out: Path, plots: bool) -> dict:
+def run_bringup(scenario: Path, out: Path, plots: bool, executor: str) -> dict:
+    """One ``python -m mrnav_sim.bringup`` run; ``executor`` is every node's rclpy executor (MRNAV_EXECUTOR)."""
     cmd = [sys.executable, "-m", "mrnav_sim.bringup", "--scenario", str(scenario), "--out", str(out), "--quiet"]
     if not plots:
         cmd.append("--no-plots")
     t0 = time.perf_counter()
-    proc = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True)
+    proc = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, env={**os.environ, "MRNAV_EXECUTOR": executor})
     total = time.perf_counter() - t0
     metrics_path = out / "metrics.json"
     metrics = json.loads(metrics_path.read_text()) if metrics_path.exists() else {}
@@ -70,6 +72,8 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--robots", type=int, nargs="*", default=[10, 20])
     ap.add_argument("--repeat", type=int, default=1)
+    ap.add_argument("--executors", nargs="*", default=["events", "single_threaded"],
+                    help="rclpy executors to compare side by side (MRNAV_EXECUTOR of every node)")
     args = ap.parse_args()
     rows = []
     with tempfile.TemporaryDirectory(prefix="mrnav-bench-") as tmp:
@@ -82,18 +86,21 @@ def main() -> int:
             path.write_text(yaml.safe_dump(open_map(n, seed=n)))
             cases.append((f"open map, {n} robots, no figures", path, False))
         for label, scenario, plots in cases:
-            for rep in range(args.repeat):
-                res = run_bringup(scenario, tmp / f"run-{len(rows)}", plots)
-                rows.append((label, res))
-                print(f"... {label}: exit {res['code']}, {res['total_s']:.1f} s", file=sys.stderr, flush=True)
+            for executor in args.executors:
+                for rep in range(args.repeat):
+                    res = run_bringup(scenario, tmp / f"run-{len(rows)}", plots, executor)
+                    res["executor"] = executor
+                    rows.append((label, res))
+                    print(f"... {label}, {executor}: exit {res['code']}, {res['total_s']:.1f} s", file=sys.stderr,
+                          flush=True)
                 if res["code"] != 0:
                     print(res["tail"], file=sys.stderr)
     print(f"\nmachine: {os.cpu_count()} cores, Python {platform.python_version()}, {platform.machine()}\n")
-    print("| case | exit | whole command [s] | simulated [s] | mission wall [s] | real-time factor | "
+    print("| case | executor | exit | whole command [s] | simulated [s] | mission wall [s] | real-time factor | "
           "round trip per step [ms] | peak RSS of the graph [MiB] |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|")
     for label, r in rows:
-        print(f"| {label} | {r['code']} | {r['total_s']:.1f} | {r['sim_s']:.1f} | {r['mission_wall_s']:.2f} | "
+        print(f"| {label} | {r['executor']} | {r['code']} | {r['total_s']:.1f} | {r['sim_s']:.1f} | {r['mission_wall_s']:.2f} | "
               f"{r['rtf']:.1f} | {r['round_trip_ms']:.2f} | {r['rss_mb']:.0f} |")
     return 0
 

@@ -196,11 +196,14 @@ class SimProcess:
         return "\n".join(self.log_path.read_text().splitlines()[-lines:])
 
 
-def bench_lockstep(n_robots: int, domain_id: int, env: dict, workdir: Path) -> dict:
-    """Drive sim_node with ``n_robots`` robots in lockstep from this process and measure the round trip."""
+def bench_lockstep(n_robots: int, domain_id: int, env: dict, workdir: Path, executor_kind: str = "events") -> dict:
+    """Drive sim_node with ``n_robots`` robots in lockstep from this process and measure the round trip.
+
+    ``executor_kind`` is the executor of both sides: "events" (rclpy's EventsExecutor, what mrnav nodes use)
+    or "single_threaded" (the classic Python SingleThreadedExecutor), via ``MRNAV_EXECUTOR``.
+    """
     import rclpy
     from rclpy.context import Context
-    from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
     from rclpy.signals import SignalHandlerOptions
     from std_srvs.srv import Trigger
@@ -217,7 +220,11 @@ def bench_lockstep(n_robots: int, domain_id: int, env: dict, workdir: Path) -> d
     ctx = Context()
     rclpy.init(context=ctx, domain_id=domain_id, signal_handler_options=SignalHandlerOptions.NO)
     node = Node("sim_step_bench_driver", context=ctx)
-    executor = SingleThreadedExecutor(context=ctx)
+    env = {**env, "MRNAV_EXECUTOR": executor_kind}
+    os.environ["MRNAV_EXECUTOR"] = executor_kind
+    from mrnav_sim.node_main import make_executor
+
+    executor = make_executor(ctx)
     executor.add_node(node)
     arrivals: dict[int, float] = {}   # step -> wall time [s] of robot 0's first odometry of that step
     seen = [False] * n_robots
@@ -258,7 +265,8 @@ def bench_lockstep(n_robots: int, domain_id: int, env: dict, workdir: Path) -> d
 
     try:
         t_launch = time.perf_counter()
-        spin_until(lambda: all(seen) and all(p.get_subscription_count() >= 1 for p in pubs), STARTUP_TIMEOUT,
+        spin_until(lambda: all(node.count_publishers(f"/{n}/{topics.ODOM}") >= 1 for n in names)
+                   and all(p.get_subscription_count() >= 1 for p in pubs), STARTUP_TIMEOUT,
                    "discovery of the simulator")
         spin_until(client.service_is_ready, STARTUP_TIMEOUT, "the start service")
         started = False
@@ -297,7 +305,7 @@ def bench_lockstep(n_robots: int, domain_id: int, env: dict, workdir: Path) -> d
     rtts = [arrivals[k + 1] - arrivals[k] for k in range(first_step, final_step) if k in arrivals and k + 1 in arrivals]
     rtts_ms = np.asarray(rtts) * 1e3
     rate = (final_step - first_step) / (WINDOWS * WINDOW_SECONDS)
-    return {"n": n_robots, "steps": final_step - first_step, "rate": statistics.median(window_rates),
+    return {"executor": executor_kind, "n": n_robots, "steps": final_step - first_step, "rate": statistics.median(window_rates),
             "rate_min": min(window_rates), "rate_max": max(window_rates), "rate_all": rate,
             "mean": float(rtts_ms.mean()), "median": float(np.median(rtts_ms)),
             "p95": float(np.percentile(rtts_ms, 95)), "max": float(rtts_ms.max()), "rss_kib": rss,
@@ -306,16 +314,16 @@ def bench_lockstep(n_robots: int, domain_id: int, env: dict, workdir: Path) -> d
 
 def print_lockstep_table(rows: list[dict]) -> None:
     print("## (b) Lockstep round trip between two processes (sim_node <-> driver)\n")
-    print(f"sim_node as a child process, lockstep, T = {T} s; the driver (this process, one rclpy "
-          f"SingleThreadedExecutor) answers every odometry sample at once. {WARMUP_STEPS} warm-up steps, then "
+    print(f"sim_node as a child process, lockstep, T = {T} s; the driver (this process, same executor as the "
+          f"simulator) answers every odometry sample at once. {WARMUP_STEPS} warm-up steps, then "
           f"{WINDOWS} windows of {WINDOW_SECONDS:g} s; round trip = wall time between robot 0's odometry of "
           "step k and of step k+1 at the driver.\n")
-    print("| robots | steps measured | steps/s (median of windows) [min-max] | round trip mean ms | median ms "
+    print("| executor | robots | steps measured | steps/s (median of windows) [min-max] | round trip mean ms | median ms "
           "| p95 ms | max ms | real-time factor at T = 0.1 s | missed deadlines | sim peak RSS (VmHWM) | start-up s |")
-    print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for r in rows:
         rss = f"{r['rss_kib'] / 1024:.1f} MiB" if r["rss_kib"] else "n/a"
-        print(f"| {r['n']} | {r['steps']} | {r['rate']:.0f} [{r['rate_min']:.0f}-{r['rate_max']:.0f}] "
+        print(f"| {r['executor']} | {r['n']} | {r['steps']} | {r['rate']:.0f} [{r['rate_min']:.0f}-{r['rate_max']:.0f}] "
               f"| {r['mean']:.2f} | {r['median']:.2f} | {r['p95']:.2f} | {r['max']:.2f} | {r['rate'] * T:.1f}x "
               f"| {r['missed']} | {rss} | {r['startup']:.1f} |")
     print()
@@ -369,7 +377,8 @@ def main() -> int:
         os.environ["ROS_DOMAIN_ID"] = str(domain_id)
         os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
         with tempfile.TemporaryDirectory(prefix="mrnav-bench-") as tmp:
-            rows = [bench_lockstep(n, domain_id, env, Path(tmp)) for n in (1, 10)]
+            rows = [bench_lockstep(n, domain_id, env, Path(tmp), kind)
+                    for n in (1, 10) for kind in ("single_threaded", "events")]
         print(f"Private ROS domain {domain_id}.\n")
         print_lockstep_table(rows)
     except KeyboardInterrupt:

@@ -44,6 +44,15 @@ def default_model_path() -> Path:
     source = Path(__file__).resolve().parents[1] / "models" / DEFAULT_MODEL_NAME
     if source.is_file():
         return source
+    try:  # a colcon / ament install: the package's share directory
+        from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
+
+        try:
+            return Path(get_package_share_directory("mrnav_controller")) / "models" / DEFAULT_MODEL_NAME
+        except PackageNotFoundError:
+            pass
+    except ImportError:
+        pass
     import sys
 
     return Path(sys.prefix) / "share" / "mrnav_controller" / "models" / DEFAULT_MODEL_NAME

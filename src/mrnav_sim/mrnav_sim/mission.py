@@ -205,7 +205,7 @@ class Mission:
                 self.failures["mission"] = f"timeout: {self.args.timeout:.0f} s of wall-clock time"
                 self._say(f"mrnav: {self.failures['mission']}")
                 break
-            if now - last_print >= 1.0 and not self.args.quiet:
+            if now - last_print >= 0.5 and not self.args.quiet:
                 last_print = now
                 self._say(self._progress_line(monitor), ) if not tty else print("\r" + self._progress_line(monitor),
                                                                                   end="", flush=True)
@@ -275,8 +275,8 @@ class Mission:
             try:
                 from .report_plots import write_figures
 
-                for path in write_figures(self.scenario, logs, plan_report, self.out):
-                    self.notes.append(f"figure {path}")
+                figures = write_figures(self.scenario, logs, plan_report, self.out)
+                self.notes.append("figures: " + ", ".join(p.name for p in figures))
             except Exception as exc:  # noqa: BLE001 - figures never hide the metrics
                 self.notes.append(f"figures failed: {exc}")
         self._print_summary(metrics)
