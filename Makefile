@@ -13,7 +13,7 @@ PY_PKGS := src/mrnav_sim src/mrnav_planner src/mrnav_controller
 RUN_ARGS ?=
 TEST_ARGS ?=
 
-.PHONY: setup run test bench lock clean
+.PHONY: setup run test bench bench-planning lock clean
 
 setup: $(VENV)/.stamp-packages
 
@@ -49,6 +49,12 @@ test: setup
 
 bench: setup
 	$(PY) bench/sim_step.py
+	$(PY) bench/tracking.py
+	$(PY) bench/graph.py
+
+bench-planning: setup
+	$(PY) -m pip --disable-pip-version-check -q install --no-deps -r requirements/bench-planning.txt
+	$(PY) bench/planning.py
 
 lock:
 	rm -rf /tmp/mrnav-lock-venv && $(PYTHON) -m venv /tmp/mrnav-lock-venv
