@@ -213,22 +213,12 @@ def test_paper_mission_completes(paper_run, paper_scenario):
 
 def test_lockstep_runs_are_identical(paper_run, paper_scenario, tmp_path, python_exe, ros_env, ros_domain_id):
     # Lockstep promises the same result whatever the machine's load: a second run must log the same numbers.
-    import rclpy
-    from rclpy.context import Context
-
-    ctx = Context()
-    rclpy.init(context=ctx, domain_id=ros_domain_id)
-    node = rclpy.create_node("graph_test_idle", context=ctx)
-    ex = make_executor(ctx, node)
-    run = launch(python_exe, ros_env, ros_domain_id, tmp_path / "again", "--no-plots")
+    ctx, obs, ex, run = _start_observed(tmp_path, python_exe, ros_env, ros_domain_id, paper_scenario.robot_names,
+                                        "--no-plots")
     try:
         run.wait(ex)
     finally:
-        if run.proc.poll() is None:
-            run.proc.kill()
-        ex.shutdown()
-        node.destroy_node()
-        rclpy.shutdown(context=ctx)
+        _teardown(ctx, obs, ex, run)
     assert run.code == 0, run.stdout
     for name in paper_scenario.robot_names:
         first = (paper_run.out / f"{name}.csv").read_text().splitlines()
