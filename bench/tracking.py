@@ -29,7 +29,6 @@ import numpy as np
 from mrnav_sim.kinematics import RobotParams
 from mrnav_controller.controllers import FeedforwardController, KanayamaController, MernnController
 from mrnav_controller.dataset import DatasetConfig, random_references
-from mrnav_controller.features import full_features, robot_frame_errors
 from mrnav_controller.model_file import default_model_path, load_model
 from mrnav_controller.tracking import metrics, simulate
 

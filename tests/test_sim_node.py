@@ -14,8 +14,7 @@ from rosgraph_msgs.msg import Clock
 from rclpy.node import Node
 
 from mrnav_sim import topics
-from mrnav_sim.kinematics import RobotParams, step
-from mrnav_sim.ros_conversions import quaternion_yaw, time_msg, time_seconds
+from mrnav_sim.ros_conversions import quaternion_yaw, time_seconds
 from rosutil import NodeProcess, make_executor, params, spin_until
 
 T = 0.1

@@ -34,7 +34,7 @@ from .dataset import Dataset, planner_references, random_references, rollout
 from .features import feature_scales, layout_columns
 from .mernn import init_weights
 from .model_file import MernnModel, save_model
-from .trainer import TrainConfig, split_half, train
+from .trainer import split_half, train
 from .tracking import metrics, simulate
 from .training_config import TrainingSettings, load_settings
 

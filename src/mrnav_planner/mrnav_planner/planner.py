@@ -33,7 +33,7 @@ from dataclasses import dataclass, field
 import itertools
 import math
 import time
-from typing import Optional, Sequence
+from typing import Optional
 
 import numpy as np
 

@@ -43,7 +43,6 @@ import time
 from typing import Optional
 
 import numpy as np
-import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
