@@ -203,7 +203,7 @@ def test_paper_mission_completes(paper_run, paper_scenario):
     for name in paper_scenario.robot_names:
         header = (paper_run.out / f"{name}.csv").read_text().splitlines()[0]
         assert header.startswith("t,x_ref,y_ref,yaw_ref,x,y,yaw,v_left_cmd,v_right_cmd")
-    for fig in ("fig07_plan.png", "fig12_paths.png", "fig13_15_errors.png", "fig16_wheel_speeds.png"):
+    for fig in ("fig07_plan.png", "fig12_paths.png", "fig13_15_errors.png", "fig16_wheel_speeds.png", "safety.png"):
         assert (paper_run.out / fig).stat().st_size > 10_000
     assert "Traceback" not in paper_run.stdout
     for log in (paper_run.out / "logs").glob("*.log"):

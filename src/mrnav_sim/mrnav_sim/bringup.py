@@ -10,7 +10,8 @@ controller is ready, then runs as fast as the graph answers.
 Output folder (``--out``, default ``runs/<date>-<time>-<scenario>/``):
 ``metrics.json``, ``<robot>.csv`` (t, reference pose, pose, wheel commands,
 errors), ``plan.json`` (the planner's report), figures ``fig07_plan.png``,
-``fig12_paths.png``, ``fig13_15_errors.png``, ``fig16_wheel_speeds.png``, and
+``fig12_paths.png``, ``fig13_15_errors.png``, ``fig16_wheel_speeds.png``, ``safety.png``,
+``nodes.json`` (pid and command of every node) and
 ``logs/`` with every node's output.
 
 Exit codes: 0 every robot reached its goal with no collision; 1 the mission

@@ -39,6 +39,7 @@ class Mission:
         self.t_end_wall: Optional[float] = None
         self.started_sim = False
         self.sim_time_end: Optional[float] = None  # simulated time when the mission ended (before --hold)
+        self._plan_report: dict = {}
 
     # ------------------------------------------------------------------ graph
     def _params_file(self, name: str) -> list[str]:
@@ -245,6 +246,7 @@ class Mission:
             plan_report = json.loads(plan_path.read_text()) if plan_path.exists() else {}
         except (OSError, json.JSONDecodeError):
             plan_report = {}
+        self._plan_report = plan_report
         logs = monitor.logs()
         for log in logs:
             log.write_csv(self.out / f"{log.name}.csv")
@@ -283,8 +285,9 @@ class Mission:
         return 0 if ok else 1
 
     def _print_summary(self, m: dict) -> None:
+        delays = {r.get("name"): r.get("start_delay_s") for r in self._plan_report.get("robots", [])}
         rows = [("robot", "reached", "final err", "max|ex|", "max|ey|", "max|eyaw|", "length", "plan time",
-                 "max|v|", "missed")]
+                 "delay", "max|v|", "missed")]
 
         def cm(x):
             return "-" if x is None else f"{100 * x:.2f} cm"
@@ -295,6 +298,7 @@ class Mission:
                          "-" if r["max_abs_error_yaw_rad"] is None else f"{r['max_abs_error_yaw_rad']:.4f} rad",
                          "-" if r["path_length_m"] is None else f"{r['path_length_m']:.2f} m",
                          "-" if r["planning_time_s"] is None else f"{1000 * r['planning_time_s']:.0f} ms",
+                         "-" if delays.get(r["name"]) is None else f"{delays[r['name']]:.1f} s",
                          f"{r['max_abs_wheel_speed_mps']:.3f} m/s", str(r["missed_deadlines"])))
         widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]))]
         self._say("")

@@ -1,5 +1,6 @@
 """Figures of a run, matching the paper's: Fig. 7 (plan + PSO cost), Fig. 12 (paths), Figs. 13-15 (errors),
-Fig. 16 (wheel speeds). Matplotlib (Agg) only here; the cores never import it."""
+Fig. 16 (wheel speeds), and a safety figure (robot separations and obstacle gaps over time).
+Matplotlib (Agg) only here; the cores never import it."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -139,4 +140,45 @@ def write_figures(scenario: Scenario, logs: list[RobotLog], plan_report: dict, o
     paths.append(out / "fig16_wheel_speeds.png")
     fig.savefig(paths[-1], dpi=100)
     plt.close(fig)
+
+    paths.append(out / "safety.png")
+    _safety_figure(plt, scenario, logs, colors, paths[-1])
     return paths
+
+
+def _safety_figure(plt, scenario: Scenario, logs: list[RobotLog], colors, path: Path) -> None:
+    """Distance to the nearest other robot and footprint gap to the nearest obstacle or wall, over time."""
+    from .geometry import min_signed_distance, wall_distance
+
+    r = scenario.robot.radius
+    dt = scenario.sample_time
+    fig, (ax_r, ax_o) = plt.subplots(1, 2, figsize=(13, 4.2))
+    by_step = [{round(t / dt): p for t, p in zip(log.t, log.pose[:, :2])} for log in logs]
+    for i, (c, log) in enumerate(zip(colors, logs)):
+        if len(logs) > 1:
+            steps = sorted(by_step[i])
+            nearest = [min((float(np.hypot(*(by_step[i][k] - by_step[j][k]))) for j in range(len(logs))
+                            if j != i and k in by_step[j]), default=np.nan) for k in steps]
+            ax_r.plot(np.asarray(steps) * dt, nearest, color=c, lw=1, label=log.name)
+        xy = log.pose[:, :2]
+        ok = np.all(np.isfinite(xy), axis=1)
+        gap = wall_distance(scenario.workspace.bounds, xy[ok]) - r
+        if scenario.obstacles:
+            gap = np.minimum(gap, min_signed_distance(list(scenario.obstacles), xy[ok]) - r)
+        ax_o.plot(log.t[ok], gap, color=c, lw=1, label=log.name)
+    ax_r.axhline(2 * r, color="r", lw=0.8, ls="--", label="contact (2 radii)")
+    ax_r.axhline(2 * r + scenario.clearance, color="k", lw=0.8, ls=":", label="planned minimum")
+    ax_r.set_title("distance to the nearest other robot (centres)")
+    ax_r.set_ylabel("[m]")
+    ax_o.axhline(0.0, color="r", lw=0.8, ls="--", label="contact")
+    ax_o.axhline(scenario.clearance, color="k", lw=0.8, ls=":", label="clearance")
+    ax_o.set_title("gap between footprint and nearest obstacle or wall")
+    ax_o.set_ylabel("[m]")
+    for a in (ax_r, ax_o):
+        a.set_xlabel("t [s]")
+        a.set_ylim(bottom=min(0.0, a.get_ylim()[0]), top=min(a.get_ylim()[1], 3.0))
+        a.grid(alpha=0.3)
+        a.legend(fontsize=7, loc="upper right")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
