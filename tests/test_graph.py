@@ -374,3 +374,21 @@ def test_hold_keeps_graph_alive_until_sigint(tmp_path, python_exe, ros_env, ros_
     assert code == 0, run.stdout
     assert "MISSION COMPLETE" in run.stdout
     assert not [p for p in pids if pid_alive(p)]
+
+
+def test_crossing_robots_keep_their_distance(tmp_path, python_exe, ros_env, ros_domain_id):
+    # Four robots whose paths meet: the planner delays some of them, the graph must honour the delays.
+    crossing = load_scenario(CONFIG / "crossing_four_robots.yaml")
+    ctx, obs, ex, run = _start_observed(tmp_path, python_exe, ros_env, ros_domain_id, crossing.robot_names,
+                                        "--no-plots", "--scenario", str(CONFIG / "crossing_four_robots.yaml"))
+    try:
+        code = run.wait(ex)
+    finally:
+        _teardown(ctx, obs, ex, run)
+    assert code == 0, run.stdout
+    metrics = json.loads((run.out / "metrics.json").read_text())
+    plan = json.loads((run.out / "plan.json").read_text())
+    assert max(r["start_delay_s"] for r in plan["robots"]) > 0  # the conflict was resolved in time
+    assert metrics["collisions"] == []
+    assert metrics["min_robot_separation_m"] >= 2 * crossing.robot.radius + crossing.clearance - 0.005
+    assert all(r["reached_goal"] for r in metrics["robots"])
