@@ -337,3 +337,18 @@ def test_robot_overlap_is_reported_even_when_the_workspace_is_invalid():
         "{'xmin': 0.0, 'ymin': 0.0, 'xmax': 0.0, 'ymax': 10.0}",
         "robots a and b: starts are 0.000 m apart, closer than two radii = 0.300 m",
     ]
+
+
+def test_obstacle_outside_the_workspace_is_refused():
+    # A classic unit slip: an obstacle given in centimetres lands far outside a workspace in metres.
+    doc = valid_doc()
+    doc["obstacles"] = [{"type": "circle", "center": [320.0, 285.0], "radius": 55.0}]
+    problems = problems_of(doc)
+    assert len(problems) == 1 and "obstacles[0]: lies entirely outside the workspace" in problems[0]
+
+
+def test_bow_tie_polygon_is_reported_as_crossing_edges():
+    doc = valid_doc()
+    doc["obstacles"] = [{"type": "polygon", "vertices": [[4.0, 4.0], [6.0, 6.0], [6.0, 4.0], [4.0, 6.0]]}]
+    assert problems_of(doc) == ["obstacles[0]: polygon edges cross each other (vertices must trace a simple "
+                                "polygon)"]

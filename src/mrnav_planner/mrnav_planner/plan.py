@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 from mrnav_sim.scenario import ScenarioError, load_scenario
 
@@ -17,14 +18,42 @@ from .report import write_plan
 EXIT_OK, EXIT_INVALID, EXIT_NO_PATH = 0, 2, 3
 
 
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
+    return value
+
+
+def _output_problem(path: str | None, suffixes: tuple[str, ...]) -> str | None:
+    """Why ``path`` cannot be written as an output file (None when it can, or when it is not given)."""
+    if path is None:
+        return None
+    p = Path(path)
+    if p.is_dir():
+        return "is a directory; give a file name"
+    if not p.parent.exists() and str(p.parent) not in ("", "."):
+        return f"folder {p.parent} does not exist"
+    if suffixes and p.suffix.lower() not in suffixes:
+        return f"unknown figure format {p.suffix or '(none)'!r}; use one of {', '.join(suffixes)}"
+    return None
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m mrnav_planner.plan",
                                      description="Plan every robot of a scenario with QOPSO.")
     parser.add_argument("--scenario", required=True, help="scenario YAML file")
     parser.add_argument("--out", required=True, help="output JSON file")
-    parser.add_argument("--seed", type=int, default=0, help="random seed of PSO (default 0)")
+    parser.add_argument("--seed", type=_seed, default=0, help="random seed of PSO, >= 0 (default 0)")
     parser.add_argument("--plot", default=None, help="write Fig. 7a/7b style figure (PNG) here")
     args = parser.parse_args(argv)
+    for flag, path, suffixes in (("--out", args.out, ()), ("--plot", args.plot, (".png", ".pdf", ".svg"))):
+        problem = _output_problem(path, suffixes)
+        if problem:
+            parser.error(f"{flag} {path}: {problem}")
     try:
         scenario = load_scenario(args.scenario)
     except ScenarioError as exc:

@@ -54,7 +54,11 @@ def parse_args(argv: Optional[list[str]] = None) -> argparse.Namespace:
                    help="when only robots whose controller died are left, wait this long [s] for a replacement "
                         "controller to take over before ending (default 5)")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
-    p.add_argument("--seed", type=int, default=0, help="planner seed (default 0)")
+    p.add_argument("--seed", type=int, default=0, help="planner seed, >= 0 (default 0)")
+    p.add_argument("--controller", choices=("mernn", "kanayama", "feedforward"), default=None,
+                   help="tracking controller of every robot (default: config/controller.yaml, mernn)")
+    p.add_argument("--model", type=Path, default=None,
+                   help="MERNN model file for every controller (default: the shipped model)")
     p.add_argument("--quiet", action="store_true", help="no progress lines, only the summary")
     args = p.parse_args(argv)
     if args.domain_id is not None and not 0 <= args.domain_id <= 232:
@@ -63,6 +67,14 @@ def parse_args(argv: Optional[list[str]] = None) -> argparse.Namespace:
         p.error("--timeout must be > 0")
     if not (args.grace >= 0 and math.isfinite(args.grace)):
         p.error("--grace must be >= 0")
+    if args.seed < 0:
+        p.error("--seed must be >= 0")
+    if args.out is not None and args.out.exists() and not args.out.is_dir():
+        p.error(f"--out {args.out} exists and is not a folder")
+    if args.model is not None:
+        if not args.model.is_file():
+            p.error(f"--model {args.model}: file not found")
+        args.model = args.model.resolve()
     return args
 
 

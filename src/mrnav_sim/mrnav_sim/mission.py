@@ -11,7 +11,7 @@ import rclpy
 from rclpy.context import Context
 from std_srvs.srv import SetBool, Trigger
 
-from .domain import pick_domain_id, ros_environment
+from .domain import claim_domain_id, pick_domain_id, ros_environment
 from .metrics import mission_metrics
 from .mission_monitor import STATE_NAMES, MissionMonitor
 from .node_main import make_executor
@@ -58,11 +58,16 @@ class Mission:
                      [*self._params_file("sim.yaml"), "-p", f"scenario:={sc}", "-p", "autostart:=false",
                       "-p", f"mode:={mode}"]),
         ]
+        overrides = []
+        if self.args.controller:
+            overrides += ["-p", f"controller:={self.args.controller}"]
+        if self.args.model:
+            overrides += ["-p", f"model_file:={self.args.model}"]
         for name in self.scenario.robot_names:
             specs.append(NodeSpec(f"controller_{name}", "mrnav_controller.controller_node",
                                   [*self._params_file("controller.yaml"), "-r", f"__ns:=/{name}",
-                                   "-p", f"robot_name:={name}", "-p", f"scenario:={sc}", "-p", "use_sim_time:=true"],
-                                  robot=name, critical=False))
+                                   "-p", f"robot_name:={name}", "-p", f"scenario:={sc}", "-p", "use_sim_time:=true",
+                                   *overrides], robot=name, critical=False))
         return specs
 
     def _say(self, text: str) -> None:
@@ -72,7 +77,13 @@ class Mission:
     def run(self) -> int:
         self.out.mkdir(parents=True, exist_ok=True)
         (self.out / "logs").mkdir(exist_ok=True)
-        domain = self.args.domain_id if self.args.domain_id is not None else pick_domain_id()
+        if self.args.domain_id is not None:
+            domain = self.args.domain_id
+            if not claim_domain_id(domain):
+                self._say(f"mrnav: warning: ROS_DOMAIN_ID={domain} is held by another mrnav run on this machine; "
+                          f"their topics will mix")
+        else:
+            domain = pick_domain_id()
         env = ros_environment(domain)
         self._say(f"mrnav: scenario '{self.scenario.name}' ({len(self.scenario.robots)} robots), "
                   f"ROS_DOMAIN_ID={domain}, output {self.out}")
@@ -120,9 +131,12 @@ class Mission:
                 self.failures.setdefault(p.spec.name, f"node {p.spec.name} {why} at {when}")
                 self._say(f"mrnav: node {p.spec.name} {why} at {when}; ending the mission")
                 if p.spec.name == "planner":
-                    tail = p.log_path.read_text(errors="replace").strip().splitlines()[-6:]
-                    for line in tail:
+                    lines = p.log_path.read_text(errors="replace").strip().splitlines()
+                    errors = [ln.split("]: ", 1)[-1] for ln in lines if "[ERROR]" in ln or ln.startswith("  - ")]
+                    for line in (errors or lines[-6:]):
                         self._say(f"  planner: {line}")
+                    if errors:
+                        self.failures[p.spec.name] += ": " + " ".join(e.strip() for e in errors)
                 alive = False
         return alive
 
@@ -248,6 +262,8 @@ class Mission:
             plan_report = {}
         self._plan_report = plan_report
         logs = monitor.logs()
+        if self.sim_time_end is not None:  # --hold: the parked time after the mission is not part of the run
+            logs = [log.until(self.sim_time_end) for log in logs]
         for log in logs:
             log.write_csv(self.out / f"{log.name}.csv")
         reached = {n: monitor.state_of(n) == GOAL_REACHED for n in self.scenario.robot_names}
@@ -257,8 +273,10 @@ class Mission:
                                   max(wall, 0.0))
         for n in self.scenario.robot_names:
             if not reached[n]:
-                self.failures.setdefault(n, f"did not reach its goal ({monitor.distance_to_goal(n):.2f} m away, "
-                                            f"state {STATE_NAMES.get(monitor.state_of(n), 'unknown')})")
+                dist = monitor.distance_to_goal(n)
+                where = "never moved: no simulation step ran" if dist != dist else f"{dist:.2f} m away"
+                state = STATE_NAMES.get(monitor.state_of(n), "no controller status received")
+                self.failures.setdefault(n, f"did not reach its goal ({where}; controller: {state})")
             if monitor.cmd_limit_violations[n]:
                 self.notes.append(f"{n}: {monitor.cmd_limit_violations[n]} wheel commands above the limit")
         for ev in metrics["collisions"]:
@@ -272,7 +290,7 @@ class Mission:
         metrics["node_peak_rss_mb"] = {k: round(v, 1) for k, v in procs.last_peak_rss_mb.items()}
         metrics["node_cpu_s"] = {k: round(v, 2) for k, v in procs.last_cpu_s.items()}
         (self.out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
-        if not self.args.no_plots:
+        if not self.args.no_plots and any(len(log.t) for log in logs):
             try:
                 from .report_plots import write_figures
 

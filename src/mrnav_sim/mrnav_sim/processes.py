@@ -130,13 +130,17 @@ class ProcessGroup:
         return out
 
     def stop_all(self, grace: float = 5.0) -> dict[str, str]:
-        """SIGINT every live child, wait up to ``grace`` s, then SIGKILL stragglers; return how each ended."""
+        """SIGTERM every live child, wait up to ``grace`` s, then SIGKILL stragglers; return how each ended.
+
+        SIGTERM, not SIGINT: a node still importing has no handler yet, and Python's default for SIGINT
+        is a KeyboardInterrupt traceback, for SIGTERM a quiet exit. Nodes that run handle both alike.
+        """
         self.last_peak_rss_mb = self.peak_rss_mb()
         self.last_cpu_s = self.cpu_seconds()
         for p in self.procs:
             if p.returncode() is None:
                 try:
-                    p.popen.send_signal(signal.SIGINT)
+                    p.popen.send_signal(signal.SIGTERM)
                 except ProcessLookupError:
                     pass
         deadline = time.monotonic() + grace

@@ -72,7 +72,8 @@ def write_figures(scenario: Scenario, logs: list[RobotLog], plan_report: dict, o
         if hist:
             axc.plot(np.arange(1, len(hist) + 1), hist, color=c, label=task.name)
     ax.set_title("(a) QOPSO paths")
-    ax.legend(fontsize=7, loc="best")
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7, loc="best")
     axc.set_title("(b) best PSO cost per iteration")
     axc.set_xlabel("iteration")
     axc.set_ylabel("cost [m]")
@@ -98,9 +99,12 @@ def write_figures(scenario: Scenario, logs: list[RobotLog], plan_report: dict, o
         ax.plot(*task.goal, "*", color=c, ms=12)
     worst = max((float(np.nanmax(np.hypot(log.err_map[:, 0], log.err_map[:, 1]))) for log in logs
                  if np.any(np.isfinite(log.err_map[:, 0]))), default=float("nan"))
+    grown = "; dashed: circles grown by radius + clearance" if any(isinstance(o, Circle) for o in scenario.obstacles) \
+        else ""
     ax.set_title(f"Desired (dashed) and actual paths; largest position error {100 * worst:.2f} cm\n"
-                 f"o start, * goal; dashed circles: obstacles grown by radius + clearance", fontsize=10)
-    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+                 f"o start, * goal{grown}", fontsize=10)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     paths.append(out / "fig12_paths.png")
     fig.savefig(paths[-1], dpi=110)
@@ -116,7 +120,7 @@ def write_figures(scenario: Scenario, logs: list[RobotLog], plan_report: dict, o
             a.set_ylabel(f"{label} [{unit}]")
             a.grid(alpha=0.3)
             if row == 0:
-                a.set_title(f"{label} (reference minus robot, map frame)")
+                a.set_title(f"{label}, reference minus robot (map)", fontsize=10)
         axes[row, 0].annotate(log.name, xy=(0.02, 0.85), xycoords="axes fraction", fontsize=9, weight="bold")
     for a in axes[-1]:
         a.set_xlabel("t [s]")

@@ -82,6 +82,12 @@ class RobotLog:
         e_rob, e_map = tracking_errors(pose, ref)
         return cls(name=name, t=t, pose=pose, cmd=cmd, ref=ref, err_robot=e_rob, err_map=e_map)
 
+    def until(self, t_end: float) -> "RobotLog":
+        """The samples with ``t <= t_end`` [s]."""
+        keep = self.t <= t_end + 1e-9
+        return RobotLog(name=self.name, t=self.t[keep], pose=self.pose[keep], cmd=self.cmd[keep], ref=self.ref[keep],
+                        err_robot=self.err_robot[keep], err_map=self.err_map[keep])
+
     def write_csv(self, path: Path) -> None:
         with open(path, "w", newline="") as fh:
             writer = csv.writer(fh)

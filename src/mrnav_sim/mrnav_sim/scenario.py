@@ -206,11 +206,11 @@ def _parse_obstacle(chk: _Checker, item: Any, where: str) -> Optional[Obstacle]:
     if any(v is None for v in verts):
         return None
     poly = Polygon(vertices=tuple((v[0], v[1]) for v in verts))
-    if abs(poly.area()) <= 1e-12:
-        chk.add(f"{where}: polygon has zero area (collinear or repeated vertices)")
-        return None
     if _self_intersecting(poly):
         chk.add(f"{where}: polygon edges cross each other (vertices must trace a simple polygon)")
+        return None
+    if abs(poly.area()) <= 1e-12:
+        chk.add(f"{where}: polygon has zero area (collinear or repeated vertices)")
         return None
     return poly
 
@@ -279,6 +279,7 @@ def parse_scenario(doc: Any, source: str = "<memory>") -> Scenario:
         chk.add(f"nominal_speed: {nominal_speed:g} m/s exceeds robot.max_wheel_speed {robot.max_wheel_speed:g} m/s")
 
     obstacles: list[Obstacle] = []
+    obstacle_index: list[int] = []  # position of each parsed obstacle in the file's list
     obs_raw = top.get("obstacles", [])
     if obs_raw is None:
         obs_raw = []
@@ -289,6 +290,14 @@ def parse_scenario(doc: Any, source: str = "<memory>") -> Scenario:
             ob = _parse_obstacle(chk, item, f"obstacles[{i}]")
             if ob is not None:
                 obstacles.append(ob)
+                obstacle_index.append(i)
+
+    if ws is not None:
+        for i, ob in zip(obstacle_index, obstacles):
+            x0, y0, x1, y1 = ob.bounds()
+            if x1 < ws.xmin or x0 > ws.xmax or y1 < ws.ymin or y0 > ws.ymax:
+                chk.add(f"obstacles[{i}]: lies entirely outside the workspace {list(ws.bounds)} "
+                        f"(all lengths are in metres)")
 
     robots: list[RobotTask] = []
     robots_raw = top.get("robots")

@@ -227,12 +227,7 @@ class SimNode(Node):
             self._warn_limited((i, "missed"), f"{self.fleet.names[i]}: no command for step {self.fleet.k} "
                                               f"(t = {self.fleet.time:.1f} s) within {self.config.command_deadline} s;"
                                               f" zero speed (missed {self.fleet.missed[i]})")
-        was_live = self.fleet.live()
         self._step_fleet(self.pending)
-        now_live = self.fleet.live()
-        for i in np.flatnonzero(was_live & ~now_live):
-            self.get_logger().warn(f"{self.fleet.names[i]}: no command for {self.config.watchdog_timeout} s of "
-                                   f"simulated time; watchdog stopped the robot")
         self.pending[:] = np.nan
         self._publish_state()
 
@@ -249,7 +244,11 @@ class SimNode(Node):
         record.yaw = fleet.state[:, 2].tolist()
         record.left_cmd = commands[:, 0].tolist()
         record.right_cmd = commands[:, 1].tolist()
+        was_live = fleet.live()
         report = fleet.advance(commands)
+        for i in np.flatnonzero(was_live & ~fleet.live()):
+            self.get_logger().warn(f"{fleet.names[i]}: no command for {self.config.watchdog_timeout} s of "
+                                   f"simulated time; watchdog stopped the robot")
         record.left_applied = report.applied[:, 0].tolist()
         record.right_applied = report.applied[:, 1].tolist()
         self.step_pub.publish(record)

@@ -7,12 +7,12 @@ Per-robot topics are *relative* names resolved in the robot's namespace
 topic                      type                            QoS                          frame / units
 =========================  ==============================  ===========================  ==================
 /<robot>/plan              nav_msgs/Path                   reliable, transient local, 1 map; stamps = sim time to be there
-/<robot>/odom              nav_msgs/Odometry               reliable, volatile, 10       map -> <robot>/base_link; m, rad, m/s, rad/s
-/<robot>/wheel_cmd         mrnav_msgs/WheelVelocities      reliable, volatile, 10       <robot>/base_link; m/s
-/<robot>/tracking_error    mrnav_msgs/TrackingError        reliable, volatile, 10       robot and map frame; m, rad
+/<robot>/odom              nav_msgs/Odometry               reliable, volatile, 100      map -> <robot>/base_link; m, rad, m/s, rad/s
+/<robot>/wheel_cmd         mrnav_msgs/WheelVelocities      reliable, volatile, 100      <robot>/base_link; m/s
+/<robot>/tracking_error    mrnav_msgs/TrackingError        reliable, volatile, 100      robot and map frame; m, rad
 /<robot>/controller_status mrnav_msgs/ControllerStatus     reliable, transient local, 1 -
 /mrnav/obstacles           visualization_msgs/MarkerArray  reliable, transient local, 1 map; m
-/mrnav/sim_status          mrnav_msgs/SimStatus            reliable, volatile, 10       -
+/mrnav/sim_status          mrnav_msgs/SimStatus            reliable, volatile, 100      -
 /mrnav/fleet_step          mrnav_msgs/FleetStep            reliable, volatile, 100      map; m, rad, m/s
 /clock                     rosgraph_msgs/Clock             best effort (rclpy default)  sim time
 =========================  ==============================  ===========================  ==================
@@ -47,12 +47,13 @@ LATCHED = QoSProfile(
 """Reliable + transient local, depth 1: late joiners get the last message (plans, obstacles, status)."""
 
 STREAM = QoSProfile(
-    depth=10,
+    depth=100,
     history=HistoryPolicy.KEEP_LAST,
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.VOLATILE,
 )
-"""Reliable + volatile, depth 10: per-step data (odometry, commands, errors)."""
+"""Reliable + volatile, depth 100: per-step data (odometry, commands, errors). The deep history lets a slow
+observer (a logger, ``topic echo``) fall behind by seconds of lockstep steps without losing samples."""
 
 RECORD = QoSProfile(
     depth=100,
