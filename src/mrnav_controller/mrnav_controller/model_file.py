@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from mrnav_sim.kinematics import RobotParams
+from mrnav_sim.text_file import read_text
 
 from .features import LAYOUTS
 from .mernn import MernnPolicy, MernnWeights, PARAM_NAMES
@@ -245,12 +246,9 @@ def load_model(path: str | Path | None = None, params: RobotParams | None = None
     """
     p = Path(path) if path else default_model_path()
     source = str(p)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ModelError(source, ["file not found"]) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ModelError(source, [f"cannot read file: {exc}"]) from None
+    text, problem = read_text(p)
+    if problem:
+        raise ModelError(source, [problem])
     try:
         doc = json.loads(text)
     except json.JSONDecodeError as exc:

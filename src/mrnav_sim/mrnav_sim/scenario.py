@@ -40,6 +40,7 @@ import yaml
 
 from .geometry import Circle, Obstacle, Polygon, Rectangle, min_signed_distance, wall_distance
 from .kinematics import RobotParams
+from .text_file import read_text
 
 ROBOT_NAME_RE = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
 
@@ -378,12 +379,9 @@ def load_scenario(path: str | Path) -> Scenario:
     """
     p = Path(path)
     source = str(p)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ScenarioError(source, ["file not found"]) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ScenarioError(source, [f"cannot read file: {exc}"]) from None
+    text, problem = read_text(p)
+    if problem:
+        raise ScenarioError(source, [problem])
     if not text.strip():
         raise ScenarioError(source, ["the file is empty"])
     try:
