@@ -12,10 +12,30 @@ MSG_SRC := $(wildcard src/mrnav_msgs/msg/*.msg) src/mrnav_msgs/CMakeLists.txt sr
 PY_PKGS := src/mrnav_sim src/mrnav_planner src/mrnav_controller
 RUN_ARGS ?=
 TEST_ARGS ?=
+# Wheelhouse of the real ros2 CLI and launch / launch_testing (not on PyPI): installed into the venv when present.
+MRNAV_ROS2_TOOLS ?= ../shared/ros2-tools
+ROS2_TOOL_PKGS := ros2cli ros2topic ros2node ros2service ros2interface ros2pkg ros2param ros2run ros2action \
+  ros2lifecycle rosidl_runtime_py launch launch_xml launch_yaml launch_testing launch_testing_ros ros2launch
 
-.PHONY: setup run test bench bench-planning lock clean
+.PHONY: setup ros2-tools run test bench bench-planning lock clean
 
-setup: $(VENV)/.stamp-packages
+setup: $(VENV)/.stamp-packages ros2-tools
+
+# Installs the wheelhouse offline (--no-index: the PyPI name 'launch' is an unrelated package), again only when
+# the folder or its checksums change; without the folder, setup goes on as before and says so.
+ros2-tools: $(VENV)/.stamp-packages
+	@if [ -f "$(MRNAV_ROS2_TOOLS)/SHA256SUMS" ]; then \
+	  key="$$(cd "$(MRNAV_ROS2_TOOLS)" && pwd) $$(sha256sum < "$(MRNAV_ROS2_TOOLS)/SHA256SUMS" | cut -c1-16)"; \
+	  if [ "$$(cat $(VENV)/.stamp-ros2-tools 2>/dev/null)" = "$$key" ]; then \
+	    echo "make setup: ros2 CLI and launch_testing from $(MRNAV_ROS2_TOOLS) are installed"; \
+	  else \
+	    echo "make setup: installing the ros2 CLI and launch_testing from $(MRNAV_ROS2_TOOLS)"; \
+	    $(PIP) install --no-index --find-links "$(MRNAV_ROS2_TOOLS)" $(ROS2_TOOL_PKGS) && echo "$$key" > $(VENV)/.stamp-ros2-tools; \
+	  fi; \
+	else \
+	  echo "make setup: no ros2 CLI wheelhouse at $(MRNAV_ROS2_TOOLS) (MRNAV_ROS2_TOOLS=DIR names one):"; \
+	  echo "            tests/conformance will be skipped"; \
+	fi
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)

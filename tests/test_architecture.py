@@ -9,7 +9,7 @@ import pytest
 CORES = [
     "mrnav_sim.kinematics", "mrnav_sim.geometry", "mrnav_sim.scenario", "mrnav_sim.fleet", "mrnav_sim.metrics",
     "mrnav_sim.run_log", "mrnav_sim.config_schema", "mrnav_sim.sim_config", "mrnav_sim.topic_rate",
-    "mrnav_sim.text_file",
+    "mrnav_sim.text_file", "mrnav_sim.bag_types", "mrnav_sim.bag_file", "mrnav_sim.output_dir",
     "mrnav_planner.quarter_orbits", "mrnav_planner.pso", "mrnav_planner.tighten", "mrnav_planner.smoothing",
     "mrnav_planner.timing", "mrnav_planner.multirobot", "mrnav_planner.clearance", "mrnav_planner.planner",
     "mrnav_planner.config",

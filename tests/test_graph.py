@@ -223,10 +223,12 @@ def test_lockstep_runs_are_identical(paper_run, paper_scenario, tmp_path, python
     for name in paper_scenario.robot_names:
         first = (paper_run.out / f"{name}.csv").read_text().splitlines()
         second = (run.out / f"{name}.csv").read_text().splitlines()
-        # The launcher notices the end a step or two after the last goal: only parked rows may be extra.
-        n = min(len(first), len(second))
-        assert abs(len(first) - len(second)) <= 5 and n > 100
-        assert first[:n] == second[:n], f"{name}: the two lockstep runs differ"
+        # The mission ends at the step the last robot arrived, whenever the launcher notices it: same rows, and the
+        # final row (the final error) is never missing.
+        assert len(first) > 100
+        assert first == second, f"{name}: the two lockstep runs differ"
+    assert (json.loads((paper_run.out / "metrics.json").read_text())["sim_time_s"]
+            == json.loads((run.out / "metrics.json").read_text())["sim_time_s"])
 
 
 def _start_observed(tmp_path, python_exe, ros_env, domain, robots, *extra):

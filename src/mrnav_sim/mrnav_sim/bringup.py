@@ -11,12 +11,15 @@ Output folder (``--out``, default ``runs/<date>-<time>-<scenario>/``):
 ``metrics.json``, ``<robot>.csv`` (t, reference pose, pose, wheel commands,
 errors), ``plan.json`` (the planner's report), figures ``fig07_plan.png``,
 ``fig12_paths.png``, ``fig13_15_errors.png``, ``fig16_wheel_speeds.png``, ``safety.png``,
-``nodes.json`` (pid and command of every node) and
-``logs/`` with every node's output.
+``nodes.json`` (pid and command of every node),
+``logs/`` with every node's output and ``bag/``, a rosbag2 (MCAP) of every
+topic (``--no-bag`` leaves it out; ``python -m mrnav_sim.report DIR`` re-makes
+the results from it). A folder that holds a run is refused unless
+``--overwrite``.
 
 Exit codes: 0 every robot reached its goal with no collision; 1 the mission
-failed (the summary says which robot and why); 2 invalid scenario (no node is
-started).
+failed (the summary says which robot and why); 2 invalid scenario, unusable
+output folder, or a ROS domain that another run holds (no node is started).
 """
 from __future__ import annotations
 
@@ -60,6 +63,9 @@ def parse_args(argv: Optional[list[str]] = None) -> argparse.Namespace:
     p.add_argument("--model", type=Path, default=None,
                    help="MERNN model file for every controller (default: the shipped model)")
     p.add_argument("--quiet", action="store_true", help="no progress lines, only the summary")
+    p.add_argument("--no-bag", action="store_true", help="do not record the run's topics into DIR/bag/ (rosbag2)")
+    p.add_argument("--overwrite", action="store_true",
+                   help="reuse an --out folder that holds a run: its run files are deleted first")
     args = p.parse_args(argv)
     if args.domain_id is not None and not 0 <= args.domain_id <= 232:
         p.error("--domain-id must be in 0..232")
@@ -69,13 +75,21 @@ def parse_args(argv: Optional[list[str]] = None) -> argparse.Namespace:
         p.error("--grace must be >= 0")
     if args.seed < 0:
         p.error("--seed must be >= 0")
-    if args.out is not None and args.out.exists() and not args.out.is_dir():
-        p.error(f"--out {args.out} exists and is not a folder")
     if args.model is not None:
         if not args.model.is_file():
             p.error(f"--model {args.model}: file not found")
         args.model = args.model.resolve()
     return args
+
+
+def _default_out(scenario_name: str) -> Path:
+    """``runs/<date>-<time>-<scenario>``, with ``-2``, ``-3``... when two runs start in the same second."""
+    base = Path("runs") / f"{datetime.now():%Y%m%d-%H%M%S}-{scenario_name}"
+    out, n = base, 1
+    while out.exists():
+        n += 1
+        out = base.with_name(f"{base.name}-{n}")
+    return out
 
 
 class _Stop:
@@ -95,12 +109,19 @@ def main(argv: Optional[list[str]] = None) -> int:
     except ScenarioError as exc:
         print(f"bringup: {exc}", file=sys.stderr)
         return 2
+    from .output_dir import OutputError, prepare_output_dir
+
+    out = args.out or _default_out(scenario.name)
+    try:
+        prepare_output_dir(out, overwrite=args.overwrite)
+    except OutputError as exc:
+        print(f"bringup: {exc}", file=sys.stderr)
+        return 2
     from .mission import Mission
 
     stop = _Stop()
     previous = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
-        out = args.out or Path("runs") / f"{datetime.now():%Y%m%d-%H%M%S}-{scenario.name}"
         mission = Mission(scenario, Path(args.scenario).resolve(), Path(out), config_dir(), args, stop)
         return mission.run()
     finally:

@@ -9,6 +9,7 @@ released by the kernel when the process exits, even on ``kill -9``.
 from __future__ import annotations
 
 import fcntl
+import json
 import os
 import random
 import tempfile
@@ -35,7 +36,29 @@ def claim_domain_id(domain_id: int) -> bool:
         handle.close()
         return False
     _held[domain_id] = handle
+    record_holder(domain_id)
     return True
+
+
+def record_holder(domain_id: int, **info: str) -> None:
+    """Write this process's pid and ``info`` (e.g. ``out=...``) into the lock file of a domain it holds."""
+    handle = _held.get(domain_id)
+    if handle is None:
+        return
+    handle.seek(0)
+    handle.truncate()
+    handle.write(json.dumps({"pid": os.getpid(), **info}) + "\n")
+    handle.flush()
+
+
+def domain_holder(domain_id: int) -> Optional[dict]:
+    """What the holder of a domain wrote with :func:`record_holder` (``pid``, ``out``...), or None."""
+    try:
+        with open(_lock_path(domain_id)) as fh:
+            doc = json.loads(fh.read() or "null")
+    except (OSError, ValueError):
+        return None
+    return doc if isinstance(doc, dict) else None
 
 
 def pick_domain_id(seed: Optional[int] = None) -> int:

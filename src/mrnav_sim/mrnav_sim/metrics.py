@@ -123,7 +123,7 @@ def mission_metrics(scenario: Scenario, logs: list[RobotLog], reached: dict[str,
         "collisions": events,
         "min_robot_separation_m": _json_number(min_sep),
         "min_obstacle_clearance_m": _json_number(min_clear),
-        "sim_time_s": float(sim_time),
+        "sim_time_s": round(float(sim_time), 9),  # k * T without the float noise (48.4, not 48.400000000000006)
         "wall_time_s": float(wall_time),
         "real_time_factor": float(sim_time / wall_time) if wall_time > 0 else None,
         "robots": robots,

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -11,7 +12,8 @@ import rclpy
 from rclpy.context import Context
 from std_srvs.srv import SetBool, Trigger
 
-from .domain import claim_domain_id, pick_domain_id, ros_environment
+from . import topics
+from .domain import claim_domain_id, domain_holder, pick_domain_id, record_holder, ros_environment
 from .metrics import mission_metrics
 from .mission_monitor import STATE_NAMES, MissionMonitor
 from .node_main import make_executor
@@ -21,6 +23,8 @@ from .scenario import Scenario
 GOAL_REACHED = 4
 FAULT = 5
 READY_STATES = {1, 2, 3, 4}  # HOLDING, TRACKING, HOMING, GOAL_REACHED
+BAG_TOPICS_WAIT = 5.0  # [s] longest wait, once the graph is ready, for the recorder to subscribe every documented topic
+LAST_RECORD_WAIT = 2.0  # [s] longest wait for the step record of the last robot's arrival
 
 
 class Mission:
@@ -40,6 +44,8 @@ class Mission:
         self.started_sim = False
         self.sim_time_end: Optional[float] = None  # simulated time when the mission ended (before --hold)
         self._plan_report: dict = {}
+        self.recorder = None  # BagRecorder, unless --no-bag
+        self.refused: Optional[str] = None  # why the run was refused (exit 2)
 
     # ------------------------------------------------------------------ graph
     def _params_file(self, name: str) -> list[str]:
@@ -75,15 +81,22 @@ class Mission:
 
     # ------------------------------------------------------------------ run
     def run(self) -> int:
-        self.out.mkdir(parents=True, exist_ok=True)
-        (self.out / "logs").mkdir(exist_ok=True)
         if self.args.domain_id is not None:
             domain = self.args.domain_id
-            if not claim_domain_id(domain):
-                self._say(f"mrnav: warning: ROS_DOMAIN_ID={domain} is held by another mrnav run on this machine; "
-                          f"their topics will mix")
+            holder = domain_holder(domain)
+            handed_down = holder is not None and holder.get("pid") == os.getppid()  # a test or tool holding it for us
+            if not handed_down and not claim_domain_id(domain):
+                who = (f"pid {holder.get('pid', '?')}, output {holder.get('out') or '(none given)'}" if holder
+                       else "a process that did not say which")
+                print(f"bringup: ROS_DOMAIN_ID={domain} is held by another mrnav run on this machine ({who}); "
+                      f"choose another --domain-id or leave it out to get a free one", file=sys.stderr)
+                return 2
         else:
             domain = pick_domain_id()
+        self.domain = domain
+        record_holder(domain, out=str(self.out.resolve()))
+        self.out.mkdir(parents=True, exist_ok=True)
+        (self.out / "logs").mkdir(exist_ok=True)
         env = ros_environment(domain)
         self._say(f"mrnav: scenario '{self.scenario.name}' ({len(self.scenario.robots)} robots), "
                   f"ROS_DOMAIN_ID={domain}, output {self.out}")
@@ -93,6 +106,8 @@ class Mission:
         monitor = MissionMonitor(self.scenario, context=context)
         executor = make_executor(context)
         executor.add_node(monitor)
+        if not self.args.no_bag:
+            self._open_bag(context, executor)
         t0 = time.monotonic()
         code = 1
         try:
@@ -113,10 +128,34 @@ class Mission:
                 executor.spin_once(timeout_sec=0.02)
             code = self._report(monitor, procs, exits)
             executor.shutdown(timeout_sec=1.0)
+            if self.recorder is not None:
+                self.recorder.node.destroy_node()
             monitor.destroy_node()
             if context.ok():
                 rclpy.shutdown(context=context)
-        return code
+        return 2 if self.refused else code
+
+    def _open_bag(self, context, executor) -> None:
+        """Start recording every topic into ``<out>/bag`` (rosbag2, MCAP)."""
+        from .bag_file import BagWriter
+        from .bag_recorder import BagRecorder
+
+        node = rclpy.create_node("mrnav_recorder", context=context, start_parameter_services=False)
+        executor.add_node(node)
+        self.recorder = BagRecorder(node, BagWriter(self.out / "bag"))
+
+    def _foreign_publishers(self) -> list[str]:
+        """Topics of this run published by more than one node: another graph shares the domain."""
+        node = self.recorder.node if self.recorder is not None else None
+        if node is None:
+            return []
+        out = []
+        for name in (topics.FLEET_STEP, *(f"/{r}/{topics.PLAN}" for r in self.scenario.robot_names)):
+            pubs = node.get_publishers_info_by_topic(name)
+            if len(pubs) > 1:
+                out.append(f"{name} has {len(pubs)} publishers ("
+                           + ", ".join(f"{p.node_namespace.rstrip('/')}/{p.node_name}" for p in pubs) + ")")
+        return out
 
     def _check_processes(self, procs: ProcessGroup, monitor: MissionMonitor) -> bool:
         """Record dead nodes; return False when a critical node died (the mission cannot go on)."""
@@ -143,8 +182,14 @@ class Mission:
     def _wait_ready(self, monitor: MissionMonitor, executor, procs: ProcessGroup, t0: float) -> bool:
         names = self.scenario.robot_names
         last_print = 0.0
+        last_discover = 0.0
+        ready_since: Optional[float] = None
+        expected = set(topics.graph_topics(names))
         while not self.stop.requested:
             executor.spin_once(timeout_sec=0.02)
+            if self.recorder is not None and time.monotonic() - last_discover > 0.2:
+                last_discover = time.monotonic()
+                self.recorder.discover()
             if not self._check_processes(procs, monitor):
                 return False
             planned = [n for n in names if n in monitor.plans]
@@ -156,10 +201,25 @@ class Mission:
                 self._say(f"mrnav: controller fault: {'; '.join(self.failures[n] for n in faults)}")
                 return False
             if len(planned) == len(names) and len(ready) == len(names):
+                ready_since = ready_since or time.monotonic()
+                foreign = self._foreign_publishers()
+                if foreign:
+                    self.refused = (f"another ROS graph runs on ROS_DOMAIN_ID={self.domain}: "
+                                    + "; ".join(foreign) + "; its messages would be taken for this run's")
+                    self.failures["mission"] = self.refused
+                    print(f"bringup: {self.refused}", file=sys.stderr)
+                    return False
+                if self.recorder is not None and not expected <= self.recorder.topics:
+                    if time.monotonic() - ready_since < BAG_TOPICS_WAIT:
+                        continue
+                    missing = sorted(expected - self.recorder.topics)
+                    self.notes.append(f"bag: not recorded (no publisher seen before the start): {', '.join(missing)}")
+                    expected = set()
                 if self._call(monitor.start_client, Trigger.Request(), executor, 2.0):
                     self.t_start_wall = time.monotonic()
                     self.started_sim = True
-                    self._say(f"mrnav: all {len(names)} plans received and controllers ready after "
+                    plans = "the plan" if len(names) == 1 else f"all {len(names)} plans"
+                    self._say(f"mrnav: {plans} received and controllers ready after "
                               f"{time.monotonic() - t0:.1f} s; simulated time started")
                     return True
             now = time.monotonic()
@@ -200,8 +260,12 @@ class Mission:
         last_print = time.monotonic()
         orphaned_since: Optional[float] = None
         tty = sys.stdout.isatty()
+        last_discover = time.monotonic()
         while not self.stop.requested:
             executor.spin_once(timeout_sec=0.01)
+            if self.recorder is not None and time.monotonic() - last_discover > 0.5:
+                last_discover = time.monotonic()
+                self.recorder.discover()  # topics that appear during the mission are recorded too
             if not self._check_processes(procs, monitor):
                 break
             states = [self._robot_state(monitor, n, procs) for n in names]
@@ -229,6 +293,14 @@ class Mission:
             self.failures["mission"] = "interrupted (SIGINT/SIGTERM) before every robot reached its goal"
         self.t_end_wall = time.monotonic()
         self.sim_time_end = monitor.sim_time
+        if len(monitor.goal_time) == len(names) and not self.failures:
+            # The mission ends at the step the last robot arrived: wait for that step's record, so that every
+            # run logs the same rows whatever the timing of the messages.
+            end = max(monitor.goal_time.values())
+            deadline = time.monotonic() + LAST_RECORD_WAIT
+            while monitor.logged_until < end - 1e-9 and time.monotonic() < deadline:
+                executor.spin_once(timeout_sec=0.01)
+            self.sim_time_end = round(end / self.scenario.sample_time) * self.scenario.sample_time
         for n in names:
             if monitor.state_of(n) == FAULT:
                 self.failures.setdefault(n, f"controller FAULT: {monitor.status[n].message}")
@@ -290,6 +362,8 @@ class Mission:
         metrics["node_peak_rss_mb"] = {k: round(v, 1) for k, v in procs.last_peak_rss_mb.items()}
         metrics["node_cpu_s"] = {k: round(v, 2) for k, v in procs.last_cpu_s.items()}
         (self.out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+        if self.recorder is not None:
+            self._close_bag(metrics, plan_report)
         if not self.args.no_plots and any(len(log.t) for log in logs):
             try:
                 from .report_plots import write_figures
@@ -301,6 +375,21 @@ class Mission:
         self._print_summary(metrics)
         ok = metrics["all_reached"] and not metrics["collisions"] and not self.failures
         return 0 if ok else 1
+
+    def _close_bag(self, metrics: dict, plan_report: dict) -> None:
+        """Finish the bag with what a report needs beyond the messages (see :mod:`mrnav_sim.bag_run`)."""
+        from .bag_run import write_run_data
+
+        try:
+            scenario_text = self.scenario_path.read_text()
+        except OSError:
+            scenario_text = ""
+        write_run_data(self.recorder.writer, scenario_text, plan_report, metrics, self.sim_time_end)
+        self.recorder.close()
+        counts = self.recorder.writer.counts
+        self.notes.append(f"bag: {sum(counts.values())} messages on {len(counts)} topics in {self.out / 'bag'}")
+        for name, why in sorted(self.recorder.skipped.items()):
+            self.notes.append(f"bag: {name} not recorded: {why}")
 
     def _print_summary(self, m: dict) -> None:
         delays = {r.get("name"): r.get("start_delay_s") for r in self._plan_report.get("robots", [])}
@@ -340,4 +429,7 @@ class Mission:
                 self._say(f"  {who}: {why}")
         else:
             self._say("MISSION COMPLETE: every robot reached its goal with no collision")
-        self._say(f"results in {self.out}/ (metrics.json, <robot>.csv, figures, logs/)")
+        files = ["metrics.json", "<robot>.csv"]
+        files += [] if self.args.no_plots else ["figures"]
+        files += [] if self.args.no_bag else ["bag/"]
+        self._say(f"results in {self.out}/ ({', '.join(files + ['logs/'])})")

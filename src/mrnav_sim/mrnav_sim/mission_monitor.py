@@ -19,7 +19,7 @@ from nav_msgs.msg import Path
 from std_srvs.srv import SetBool, Trigger
 
 from . import topics
-from .ros_conversions import path_arrays
+from .ros_conversions import path_arrays, time_seconds
 from .run_log import RobotLog
 from .scenario import Scenario
 
@@ -41,6 +41,7 @@ class MissionMonitor(Node):
         self.references: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self.status: dict[str, ControllerStatus] = {}
         self.status_wall: dict[str, float] = {}
+        self.goal_time: dict[str, float] = {}  # simulated time [s] of each robot's first GOAL_REACHED status
         self.poses: dict[str, dict[int, tuple]] = {n: {} for n in names}
         self.cmds: dict[str, dict[int, tuple]] = {n: {} for n in names}
         self.cmd_limit_violations: dict[str, int] = {n: 0 for n in names}
@@ -64,6 +65,8 @@ class MissionMonitor(Node):
     def _on_status(self, name: str, msg: ControllerStatus) -> None:
         self.status[name] = msg
         self.status_wall[name] = time.monotonic()
+        if msg.state == ControllerStatus.GOAL_REACHED and name not in self.goal_time:
+            self.goal_time[name] = time_seconds(msg.header.stamp)
 
     def _on_step(self, msg: FleetStep) -> None:
         k = int(msg.step)
@@ -97,6 +100,12 @@ class MissionMonitor(Node):
         if s is None:
             return {}
         return {n: int(m) for n, m in zip(s.robot_names, s.missed_deadlines)}
+
+    @property
+    def logged_until(self) -> float:
+        """Simulated time of the latest step record received [s] (-1 before the first)."""
+        steps = [max(p) for p in self.poses.values() if p]
+        return max(steps) * self.dt if steps else -1.0
 
     def distance_to_goal(self, name: str) -> float:
         if not self.poses[name]:

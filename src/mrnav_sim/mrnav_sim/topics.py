@@ -33,6 +33,17 @@ SIM_START_SERVICE = "/mrnav/sim/start"
 MAP_FRAME = "map"
 
 
+ROBOT_TOPICS = (PLAN, ODOM, WHEEL_CMD, TRACKING_ERROR, CONTROLLER_STATUS)
+"""The per-robot topics, relative to the robot's namespace."""
+GLOBAL_TOPICS = ("/clock", OBSTACLES, SIM_STATUS, FLEET_STEP)
+"""The graph-wide topics."""
+
+
+def graph_topics(robots) -> list[str]:
+    """Every documented topic the graph of these robots publishes, fully qualified (``/rosout`` aside)."""
+    return [*GLOBAL_TOPICS, *(f"/{r}/{t}" for r in robots for t in ROBOT_TOPICS)]
+
+
 def base_frame(robot: str) -> str:
     """The robot's body frame id, ``<robot>/base_link``."""
     return f"{robot}/base_link"

@@ -1,0 +1,102 @@
+"""Write a rosbag2 in MCAP storage from raw CDR messages (pure: the ``rosbags`` library, no rclpy).
+
+The bag is a folder with ``metadata.yaml`` and ``<folder name>.mcap``, as ``ros2 bag record -s mcap``
+writes it (rosbag2 format version 9, Jazzy). Each topic's MCAP schema is the full ``ros2msg``
+definition of its type, with every nested type, so the bag decodes without the packages that
+define the types. Messages are stored as they came off the wire (CDR bytes); nothing is
+deserialised. ``custom_data`` (strings) lands in ``metadata.yaml`` and in the MCAP metadata
+record ``rosbag2``: mrnav keeps there what a report needs beyond the messages (see
+:mod:`mrnav_sim.bag_run`).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Optional
+
+from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
+from rosbags.rosbag2 import StoragePlugin, Writer
+
+from .bag_types import ensure_type, make_typestore
+
+STORAGE = "mcap"
+"""rosbag2 storage identifier of the bags mrnav writes."""
+
+
+@dataclass(frozen=True)
+class OfferedQos:
+    """The QoS a publisher offers, as far as a bag keeps it (``ros2 bag play`` replays with it).
+
+    Attributes
+    ----------
+    reliable : bool
+        RELIABLE (True) or BEST_EFFORT.
+    transient_local : bool
+        TRANSIENT_LOCAL (latched, True) or VOLATILE.
+    depth : int
+        History depth (KEEP_LAST), >= 1.
+    """
+
+    reliable: bool = True
+    transient_local: bool = False
+    depth: int = 10
+
+    def to_rosbags(self) -> Qos:
+        zero = QosTime(sec=0, nsec=0)
+        return Qos(history=QosHistory.KEEP_LAST, depth=int(self.depth),
+                   reliability=QosReliability.RELIABLE if self.reliable else QosReliability.BEST_EFFORT,
+                   durability=QosDurability.TRANSIENT_LOCAL if self.transient_local else QosDurability.VOLATILE,
+                   deadline=zero, lifespan=zero, liveliness=QosLiveliness.AUTOMATIC,
+                   liveliness_lease_duration=zero, avoid_ros_namespace_conventions=False)
+
+
+class BagWriter:
+    """An open rosbag2 (MCAP) being written; topics can be added at any time before :meth:`close`.
+
+    Parameters
+    ----------
+    path : Path
+        The bag folder to create; it must not exist yet (``rosbags`` never overwrites).
+    """
+
+    def __init__(self, path: Path) -> None:
+        self.path = Path(path)
+        self._store = make_typestore()
+        self._writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
+        self._writer.open()
+        self._connections: dict[str, object] = {}
+        self.counts: dict[str, int] = {}
+        self.closed = False
+
+    def has_topic(self, topic: str) -> bool:
+        return topic in self._connections
+
+    def add_topic(self, topic: str, msgtype: str, qos: Optional[list[OfferedQos]] = None) -> None:
+        """Declare ``topic`` of type ``pkg/msg/Name`` with its publishers' QoS.
+
+        Raises
+        ------
+        mrnav_sim.bag_types.UnknownMessageType
+            When the type has no definition to store.
+        """
+        if topic in self._connections:
+            return
+        ensure_type(self._store, msgtype)
+        self._connections[topic] = self._writer.add_connection(
+            topic, msgtype, typestore=self._store, offered_qos_profiles=[q.to_rosbags() for q in (qos or [])])
+        self.counts[topic] = 0
+
+    def write(self, topic: str, stamp_ns: int, data: bytes) -> None:
+        """Append one raw CDR message of ``topic`` (declared with :meth:`add_topic`), received at ``stamp_ns``."""
+        self._writer.write(self._connections[topic], int(stamp_ns), data)
+        self.counts[topic] += 1
+
+    def set_custom_data(self, key: str, value: str) -> None:
+        """A string kept in ``metadata.yaml`` (``custom_data``); call before :meth:`close`."""
+        self._writer.set_custom_data(key, value)
+
+    def close(self) -> None:
+        """Finish the MCAP file (summary, indexes) and write ``metadata.yaml``. Idempotent."""
+        if not self.closed:
+            self.closed = True
+            self._writer.close()

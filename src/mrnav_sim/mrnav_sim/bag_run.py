@@ -1,0 +1,175 @@
+"""A run as its bag keeps it: write the launcher's run data into a bag, and read a whole run back from one.
+
+The messages hold the run: ``/mrnav/fleet_step`` every step's poses and commands, ``/<robot>/plan``
+the timed references, ``/<robot>/controller_status`` who reached the goal and when,
+``/mrnav/sim_status`` the missed deadlines. What no message carries is kept in the bag's
+``custom_data`` (``metadata.yaml``) as strings:
+
+``mrnav.scenario``
+    the scenario YAML text of the run;
+``mrnav.plan_report``
+    the planner's report (``plan.json``), JSON;
+``mrnav.run``
+    JSON ``{"format": 1, "mission_end_sim_time_s", "wall_time_s", "failures", "node_exits",
+    "node_peak_rss_mb", "node_cpu_s"}``: where the launcher ended the mission (simulated time [s]; the
+    bag goes on a little longer, until the nodes stop), its wall time [s] and what it saw of the
+    processes.
+
+:func:`read_run` decodes the bag with the ``rosbags`` reader from the definitions stored in the
+bag itself (no ``mrnav_msgs`` needed) and rebuilds the robots' logs; :func:`run_metrics` makes
+``metrics.json`` from them with the same function the launcher uses.
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Optional
+
+import numpy as np
+import yaml
+
+from . import topics
+from .bag_file import BagWriter
+from .metrics import mission_metrics
+from .ros_conversions import path_arrays, time_seconds
+from .run_log import RobotLog
+from .scenario import Scenario, parse_scenario
+
+RUN_FORMAT = 1
+GOAL_REACHED = 4  # mrnav_msgs/ControllerStatus.GOAL_REACHED
+LAUNCHER_KEYS = ("failures", "node_exits", "node_peak_rss_mb", "node_cpu_s")
+"""Keys of ``metrics.json`` that come from the launcher's view of the processes, not from messages."""
+
+
+class BagRunError(Exception):
+    """The folder is not a bag of an mrnav run (message for the user)."""
+
+
+def write_run_data(writer: BagWriter, scenario_text: str, plan_report: dict, metrics: dict,
+                   mission_end_sim_time_s: Optional[float]) -> None:
+    """Store the launcher's run data (see the module docstring) in an open bag."""
+    writer.set_custom_data("mrnav.scenario", scenario_text)
+    writer.set_custom_data("mrnav.plan_report", json.dumps(plan_report))
+    run = {"format": RUN_FORMAT, "mission_end_sim_time_s": mission_end_sim_time_s,
+           "wall_time_s": metrics.get("wall_time_s"), **{k: metrics.get(k) for k in LAUNCHER_KEYS}}
+    writer.set_custom_data("mrnav.run", json.dumps(run))
+
+
+@dataclass
+class BagRun:
+    """A run read back from its bag.
+
+    Attributes
+    ----------
+    scenario : the run's scenario
+    plan_report : the planner's report (``plan.json`` document)
+    run : the launcher's run data (``mrnav.run``)
+    logs : one :class:`RobotLog` per robot, cut at the mission's end
+    reached : robot -> reached its goal (a GOAL_REACHED status up to the end)
+    missed : robot -> missed deadlines (last ``/mrnav/sim_status`` up to the end)
+    sim_time : simulated time of the mission [s]
+    counts : topic -> messages in the bag
+    """
+
+    scenario: Scenario
+    plan_report: dict
+    run: dict
+    logs: list[RobotLog]
+    reached: dict[str, bool]
+    missed: dict[str, int]
+    sim_time: float
+    counts: dict[str, int] = field(default_factory=dict)
+
+
+def find_bag(path: Path) -> Path:
+    """The bag folder of ``path``: a run folder (``<run>/bag``) or the bag folder itself."""
+    path = Path(path)
+    for candidate in (path, path / "bag"):
+        if (candidate / "metadata.yaml").is_file():
+            return candidate
+    raise BagRunError(f"{path}: no rosbag2 here (neither {path}/metadata.yaml nor {path}/bag/metadata.yaml)")
+
+
+def read_run(path: Path) -> BagRun:
+    """Read a run from its bag (a run folder or its ``bag/``).
+
+    Raises
+    ------
+    BagRunError
+        When there is no bag, it cannot be read, or it lacks mrnav's run data.
+    """
+    from rosbags.highlevel import AnyReader
+
+    bag = find_bag(path)
+    try:
+        reader = AnyReader([bag])
+        reader.open()
+    except Exception as exc:  # rosbags raises several types for damaged bags
+        raise BagRunError(f"{bag}: cannot read the bag: {exc}") from None
+    try:
+        meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+        custom = meta.get("custom_data") or {}
+        if "mrnav.run" not in custom or "mrnav.scenario" not in custom:
+            raise BagRunError(f"{bag}: not a bag of an mrnav run (no mrnav.run / mrnav.scenario custom data)")
+        run = json.loads(custom["mrnav.run"])
+        plan_report = json.loads(custom.get("mrnav.plan_report") or "{}")
+        scenario = parse_scenario(yaml.safe_load(custom["mrnav.scenario"]), f"{bag} (mrnav.scenario)")
+        return _rebuild(reader, scenario, plan_report, run)
+    finally:
+        reader.close()
+
+
+def _rebuild(reader, scenario: Scenario, plan_report: dict, run: dict) -> BagRun:
+    names = scenario.robot_names
+    dt = scenario.sample_time
+    poses: dict[str, dict[int, tuple]] = {n: {} for n in names}
+    cmds: dict[str, dict[int, tuple]] = {n: {} for n in names}
+    refs: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+    goal_time: dict[str, float] = {}
+    sim_status = None
+    last_step = 0
+    end = run.get("mission_end_sim_time_s")
+    wanted = {topics.FLEET_STEP, topics.SIM_STATUS, *(f"/{n}/{t}" for n in names
+                                                      for t in (topics.PLAN, topics.CONTROLLER_STATUS))}
+    conns = [c for c in reader.connections if c.topic in wanted]
+    for conn, _t, raw in reader.messages(connections=conns):
+        msg = reader.deserialize(raw, conn.msgtype)
+        topic = conn.topic
+        if topic == topics.FLEET_STEP:
+            k = int(msg.step)
+            for i, name in enumerate(msg.robot_names):
+                if name in poses:
+                    poses[name][k] = (msg.x[i], msg.y[i], msg.yaw[i])
+                    cmds[name][k] = (msg.left_cmd[i], msg.right_cmd[i])
+            last_step = max(last_step, k + 1)
+        elif topic == topics.SIM_STATUS:
+            sim_status = msg  # the launcher, too, takes the last one it received
+            last_step = max(last_step, int(msg.step))
+        else:
+            name, kind = topic.strip("/").split("/", 1)
+            if kind == topics.PLAN and msg.poses:
+                _, t, xy, yaw = path_arrays(msg)
+                refs[name] = (t, np.column_stack([xy, yaw]))
+            elif kind == topics.CONTROLLER_STATUS and int(msg.state) == GOAL_REACHED and name not in goal_time:
+                goal_time[name] = time_seconds(msg.header.stamp)
+    logs = [RobotLog.from_steps(n, dt, poses[n], cmds[n], refs.get(n)) for n in names]
+    sim_time = end if end is not None else last_step * dt
+    if end is not None:
+        logs = [log.until(end) for log in logs]
+    reached = {n: n in goal_time and (end is None or goal_time[n] <= end + 1e-9) for n in names}
+    missed = {} if sim_status is None else {n: int(m) for n, m in zip(sim_status.robot_names,
+                                                                       sim_status.missed_deadlines)}
+    counts = {c.topic: c.msgcount for c in reader.connections}
+    return BagRun(scenario=scenario, plan_report=plan_report, run=run, logs=logs, reached=reached, missed=missed,
+                  sim_time=sim_time, counts=counts)
+
+
+def run_metrics(run: BagRun) -> dict[str, Any]:
+    """``metrics.json`` of a run read from its bag: the launcher's computation on the bag's messages."""
+    wall = run.run.get("wall_time_s") or 0.0
+    metrics = mission_metrics(run.scenario, run.logs, run.reached, run.plan_report, run.missed, run.sim_time, wall)
+    for key in LAUNCHER_KEYS:
+        if run.run.get(key) is not None:
+            metrics[key] = run.run[key]
+    return metrics

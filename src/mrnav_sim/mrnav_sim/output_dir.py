@@ -1,0 +1,81 @@
+"""Output paths checked before any work: folders that hold a run, files that cannot be written (pure).
+
+Every command that writes results calls these first, so that a bad path ends with one message
+(exit 2) instead of a traceback after the work is done.
+"""
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+RUN_FILES = ("metrics.json", "plan.json", "nodes.json", "*.csv", "*.png")
+"""Files of a run in its output folder (``logs/`` and ``bag/`` are its folders)."""
+RUN_FOLDERS = ("logs", "bag")
+
+
+class OutputError(Exception):
+    """An output path that cannot be used (message for the user)."""
+
+
+def run_files(folder: Path) -> list[Path]:
+    """The files and folders of a run that ``folder`` holds."""
+    folder = Path(folder)
+    found = [p for pattern in RUN_FILES for p in sorted(folder.glob(pattern)) if p.is_file()]
+    return found + [folder / d for d in RUN_FOLDERS if (folder / d).exists()]
+
+
+def prepare_output_dir(folder: Path, overwrite: bool, what: str = "--out") -> Path:
+    """Create ``folder`` (with parents) for a run's results; clear an earlier run's files with ``overwrite``.
+
+    Raises
+    ------
+    OutputError
+        The folder cannot be created or written, is a file, or holds a run and ``overwrite`` is False.
+    """
+    folder = Path(folder)
+    if folder.exists() and not folder.is_dir():
+        raise OutputError(f"{what} {folder} exists and is not a folder")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(f"{what} {folder}: cannot create the folder: {exc.strerror or exc}") from None
+    old = run_files(folder)
+    if old and not overwrite:
+        names = ", ".join(p.name + ("/" if p.is_dir() else "") for p in old[:6]) + (", ..." if len(old) > 6 else "")
+        raise OutputError(f"{what} {folder} already holds a run ({names}); choose another folder or pass "
+                          f"--overwrite to replace it")
+    probe = folder / ".mrnav-write-probe"
+    try:
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        raise OutputError(f"{what} {folder}: cannot write there: {exc.strerror or exc}") from None
+    for p in old:
+        if p.is_dir():
+            shutil.rmtree(p)
+        else:
+            p.unlink()
+    return folder
+
+
+def check_output_file(path: Path, what: str) -> Path:
+    """Make sure ``path`` can be written (its folder is created if needed); nothing is left behind.
+
+    Raises
+    ------
+    OutputError
+        When the path is a folder, or the file cannot be created.
+    """
+    path = Path(path)
+    if path.is_dir():
+        raise OutputError(f"{what} {path} is a folder, not a file")
+    existed = path.exists()
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with open(path, "a"):
+            pass
+    except OSError as exc:
+        raise OutputError(f"{what} {path}: cannot write the file: {exc.strerror or exc}") from None
+    if not existed:
+        path.unlink()
+    return path

@@ -1,0 +1,115 @@
+"""The rosbag2 of a run: read back independently with the rosbags reader, and re-made into results by the report.
+
+One paper mission is run by the real launcher; the bag it leaves is checked with the ``rosbags``
+library alone (its reader decodes from the definitions stored in the bag, none of mrnav's code
+is used), then ``python -m mrnav_sim.report`` must re-make the launcher's metrics and CSVs from it.
+"""
+from __future__ import annotations
+
+import json
+import subprocess
+from pathlib import Path
+
+import pytest
+import yaml
+
+from conftest import REPO
+
+HANG_GUARD = 240.0  # [s] only bounds a hang
+T = 0.1  # [s] sample time of the paper scenario
+ROBOTS = ("robot1", "robot2", "robot3")
+DOCUMENTED = {  # README "The graph": topic -> type
+    "/clock": "rosgraph_msgs/msg/Clock", "/mrnav/obstacles": "visualization_msgs/msg/MarkerArray",
+    "/mrnav/sim_status": "mrnav_msgs/msg/SimStatus", "/mrnav/fleet_step": "mrnav_msgs/msg/FleetStep",
+    **{f"/{r}/{t}": ty for r in ROBOTS for t, ty in (
+        ("plan", "nav_msgs/msg/Path"), ("odom", "nav_msgs/msg/Odometry"),
+        ("wheel_cmd", "mrnav_msgs/msg/WheelVelocities"), ("tracking_error", "mrnav_msgs/msg/TrackingError"),
+        ("controller_status", "mrnav_msgs/msg/ControllerStatus"))},
+}
+
+
+@pytest.fixture(scope="module")
+def bag_run(tmp_path_factory, python_exe, ros_env, ros_domain_id):
+    out = tmp_path_factory.mktemp("bagrun") / "run"
+    proc = subprocess.run([python_exe, "-m", "mrnav_sim.bringup", "--out", str(out), "--domain-id",
+                           str(ros_domain_id), "--no-plots", "--quiet"], env=ros_env, cwd=REPO,
+                          capture_output=True, text=True, timeout=HANG_GUARD)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    return out, proc.stdout
+
+
+def _stamp(msg_time) -> float:
+    return msg_time.sec + 1e-9 * msg_time.nanosec
+
+
+def test_bag_is_mcap_with_every_topic_and_its_definition(bag_run):
+    from rosbags.highlevel import AnyReader
+
+    out, stdout = bag_run
+    meta = yaml.safe_load((out / "bag" / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert meta["storage_identifier"] == "mcap"
+    assert [f for f in meta["relative_file_paths"] if f.endswith(".mcap")]
+    assert "bag/" in stdout
+    with AnyReader([out / "bag"]) as reader:  # no default type store: definitions come from the bag
+        types = {c.topic: c.msgtype for c in reader.connections}
+        for topic, msgtype in DOCUMENTED.items():
+            assert types.get(topic) == msgtype, topic
+        assert "/parameter_events" not in types
+        for conn in reader.connections:
+            if conn.msgtype.startswith("mrnav_msgs/"):
+                # The full definition travels with the bag, nested types included.
+                assert "MSG: std_msgs/Header" in conn.msgdef.data and "MSG: builtin_interfaces/Time" in conn.msgdef.data
+        latched = {c.topic: c.ext.offered_qos_profiles[0].durability.name for c in reader.connections}
+        assert latched["/robot1/plan"] == "TRANSIENT_LOCAL" and latched["/robot1/odom"] == "VOLATILE"
+
+
+def test_bag_message_counts_match_the_steps_and_the_clock_is_monotonic(bag_run):
+    from rosbags.highlevel import AnyReader
+
+    out, _ = bag_run
+    rows = {r: len((out / f"{r}.csv").read_text().splitlines()) - 1 for r in ROBOTS}
+    with AnyReader([out / "bag"]) as reader:
+        conns = {c.topic: c for c in reader.connections}
+
+        def decoded(topic):
+            conn = conns[topic]
+            return [reader.deserialize(raw, conn.msgtype) for _, _, raw in reader.messages(connections=[conn])]
+
+        steps = [int(m.step) for m in decoded("/mrnav/fleet_step")]
+        assert steps == list(range(len(steps))), "every step recorded once, in order"
+        assert len(steps) >= max(rows.values()) > 100
+        for r in ROBOTS:
+            assert len(decoded(f"/{r}/plan")) == 1
+            odom = [_stamp(m.header.stamp) for m in decoded(f"/{r}/odom")]
+            # One odometry sample per step, none lost or repeated (the graph may have gone on a step or two past
+            # the last step record when the nodes stopped).
+            assert len(odom) >= len(steps)
+            assert odom == pytest.approx([k * T for k in range(len(odom))], abs=1e-9)
+            cmds = [_stamp(m.header.stamp) for m in decoded(f"/{r}/wheel_cmd")]
+            assert len(cmds) >= len(steps) and sorted(set(cmds)) == pytest.approx(odom[:len(set(cmds))], abs=1e-9)
+        clock = [_stamp(m.clock) for m in decoded("/clock")]
+        assert all(b >= a for a, b in zip(clock, clock[1:])), "/clock goes backwards"
+        assert clock[-1] >= (len(steps) - 1) * T - 1e-9
+        assert len(decoded("/mrnav/obstacles")) == 1
+
+
+def test_report_remakes_the_launchers_metrics_csvs_and_figures_from_the_bag(bag_run, python_exe, tmp_path):
+    out, _ = bag_run
+    report = tmp_path / "report"
+    proc = subprocess.run([python_exe, "-m", "mrnav_sim.report", str(out), "--out", str(report)],
+                          capture_output=True, text=True, timeout=HANG_GUARD, cwd=REPO)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    launcher = json.loads((out / "metrics.json").read_text())
+    remade = json.loads((report / "metrics.json").read_text())
+    assert remade == launcher
+    for r in ROBOTS:
+        assert (report / f"{r}.csv").read_text() == (out / f"{r}.csv").read_text(), r
+    for fig in ("fig07_plan.png", "fig12_paths.png", "fig13_15_errors.png", "fig16_wheel_speeds.png", "safety.png"):
+        assert (report / fig).stat().st_size > 10_000, fig
+
+
+def test_report_refuses_a_folder_without_a_bag(python_exe, tmp_path):
+    proc = subprocess.run([python_exe, "-m", "mrnav_sim.report", str(tmp_path)], capture_output=True, text=True,
+                          timeout=60, cwd=REPO)
+    assert proc.returncode == 2
+    assert "no rosbag2 here" in proc.stderr and "Traceback" not in proc.stderr
