@@ -1,0 +1,64 @@
+"""The mrnav graph as a ROS 2 launch description: ``ros2 launch launch/mission.launch.py [ARG:=VALUE ...]``.
+
+Starts the same node processes as ``python -m mrnav_sim.bringup``, with the same parameters
+(the node list comes from the launcher itself, :meth:`mrnav_sim.mission.Mission._node_specs`):
+``planner_node``, ``sim_node`` and one ``controller_node`` per robot in the robot's namespace, plus
+``start_gate``, which starts simulated time once every controller is ready and, when every robot
+has arrived, switches the simulator to realtime (as ``bringup --hold`` does) and exits 0. Nothing here records, reports or ends the mission: the graph runs until
+Ctrl-C, like any launch file (use ``bringup`` for results, figures and the bag).
+
+Launch arguments: ``scenario`` (YAML, default ``config/paper_three_robots.yaml``), ``out`` (folder of
+the planner's ``plan.json``, default ``runs/launch``), ``seed`` (planner, default 0), ``realtime``
+(``true`` for wall-clock pacing, default ``false``: lockstep), ``controller`` (``mernn``,
+``kanayama`` or ``feedforward``; default from ``config/controller.yaml``).
+
+Nodes are started with ``launch.actions.ExecuteProcess`` (``launch_ros`` is not installable from
+PyPI); the domain is the environment's ``ROS_DOMAIN_ID``. Also usable from Python:
+``launch.LaunchService`` / ``launch_testing`` (``tests/conformance/test_mission_launch.py``).
+"""
+from __future__ import annotations
+
+import sys
+from argparse import Namespace
+from pathlib import Path
+
+from launch import LaunchDescription
+from launch.actions import DeclareLaunchArgument, ExecuteProcess, OpaqueFunction
+from launch.substitutions import LaunchConfiguration
+
+ARGUMENTS = {
+    "scenario": ("", "scenario YAML (default: config/paper_three_robots.yaml)"),
+    "out": ("runs/launch", "folder of the planner's report plan.json"),
+    "seed": ("0", "planner seed, >= 0"),
+    "realtime": ("false", "true: wall-clock pacing; false: lockstep"),
+    "controller": ("", "mernn | kanayama | feedforward (default: config/controller.yaml)"),
+}
+
+
+def _graph(context) -> list:
+    from mrnav_sim.bringup import config_dir
+    from mrnav_sim.mission import Mission
+    from mrnav_sim.scenario import load_scenario
+
+    value = {name: LaunchConfiguration(name).perform(context) for name in ARGUMENTS}
+    config = config_dir()
+    scenario_path = Path(value["scenario"] or config / "paper_three_robots.yaml").resolve()
+    scenario = load_scenario(scenario_path)  # a bad scenario fails the launch with its message
+    out = Path(value["out"]).resolve()
+    out.mkdir(parents=True, exist_ok=True)
+    args = Namespace(realtime=value["realtime"].lower() == "true", seed=int(value["seed"]),
+                     controller=value["controller"] or None, model=None)
+    specs = Mission(scenario, scenario_path, out, config, args, stop=None)._node_specs()
+    actions = [ExecuteProcess(cmd=[sys.executable, "-m", s.module, "--ros-args", *s.ros_args], name=s.name,
+                              output="log", sigterm_timeout="5") for s in specs]
+    actions.append(ExecuteProcess(cmd=[sys.executable, "-m", "mrnav_sim.start_gate", "--ros-args", "-p",
+                                       f"scenario:={scenario_path}"], name="start_gate", output="screen"))
+    return actions
+
+
+def generate_launch_description() -> LaunchDescription:
+    return LaunchDescription([
+        *(DeclareLaunchArgument(name, default_value=default, description=text)
+          for name, (default, text) in ARGUMENTS.items()),
+        OpaqueFunction(function=_graph),
+    ])

@@ -1,0 +1,186 @@
+"""The real upstream ``ros2`` command line against a running mrnav graph: topics, types, messages, rates, nodes.
+
+The graph is the launcher's (``bringup --hold --no-bag``: mission run, then held in realtime
+with the robots parked) on this module's own ROS domain. The ``ros2`` daemon this module starts
+on that domain is stopped at the end. Needs the ros2 CLI (``../shared/ros2-tools``, installed by
+``make setup``); without it every test here is skipped with a message saying how to get it.
+"""
+from __future__ import annotations
+
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from conftest import REPO
+
+ROS2 = Path(sys.prefix) / "bin" / "ros2"
+if not ROS2.exists():
+    pytest.skip("the ros2 CLI is not installed: put the ros2-tools wheelhouse at ../shared/ros2-tools (or name it "
+                "with MRNAV_ROS2_TOOLS=DIR) and run make setup", allow_module_level=True)
+
+HANG_GUARD = 240.0  # [s] only bounds a hang
+CLI_GUARD = 90.0  # [s] one ros2 command, on a loaded machine
+ROBOTS = ("robot1", "robot2", "robot3")
+CUSTOM = ("ControllerStatus", "FleetStep", "SimStatus", "TrackingError", "WheelVelocities")
+TOPICS = {  # README "The graph": topic -> (type, text its echo must contain)
+    "/clock": ("rosgraph_msgs/msg/Clock", "clock:"),
+    "/mrnav/obstacles": ("visualization_msgs/msg/MarkerArray", "markers: '<sequence type: visualization_msgs/msg/Marker, length: "),
+    "/mrnav/sim_status": ("mrnav_msgs/msg/SimStatus", "mode: "),
+    "/mrnav/fleet_step": ("mrnav_msgs/msg/FleetStep", "robot_names:"),
+    **{k: v for r in ROBOTS for k, v in {
+        f"/{r}/plan": ("nav_msgs/msg/Path", "frame_id: map"),
+        f"/{r}/odom": ("nav_msgs/msg/Odometry", f"child_frame_id: {r}/base_link"),
+        f"/{r}/wheel_cmd": ("mrnav_msgs/msg/WheelVelocities", "right:"),
+        f"/{r}/tracking_error": ("mrnav_msgs/msg/TrackingError", "ex_map:"),
+        f"/{r}/controller_status": ("mrnav_msgs/msg/ControllerStatus", "state: 4"),  # GOAL_REACHED, parked
+    }.items()},
+}
+NODES = {"/planner_node", "/sim_node", "/mrnav_bringup", *(f"/{r}/controller" for r in ROBOTS)}
+
+
+@pytest.fixture(scope="module")
+def graph(tmp_path_factory, python_exe):
+    from mrnav_sim.domain import pick_domain_id, ros_environment
+
+    domain = pick_domain_id()
+    env = ros_environment(domain)
+    env["AMENT_PREFIX_PATH"] = sys.prefix  # ros2 interface reads the ament index
+    env["ROS_LOG_DIR"] = str(tmp_path_factory.mktemp("roslog"))
+    out = tmp_path_factory.mktemp("cli") / "run"
+    log = out.parent / "launcher.log"
+    with open(log, "w") as fh:
+        proc = subprocess.Popen([python_exe, "-m", "mrnav_sim.bringup", "--out", str(out), "--domain-id", str(domain),
+                                 "--no-plots", "--no-bag", "--hold"], env=env, stdout=fh, stderr=subprocess.STDOUT,
+                                cwd=REPO)
+    daemon_started = False
+    try:
+        deadline = time.monotonic() + HANG_GUARD
+        while "mission over" not in log.read_text():
+            assert proc.poll() is None, log.read_text()
+            assert time.monotonic() < deadline, "hang: the mission did not end"
+            time.sleep(0.2)  # polling a file for a condition, not a fixed wait
+        subprocess.run([str(ROS2), "daemon", "start"], env=env, capture_output=True, timeout=CLI_GUARD, check=True)
+        daemon_started = True
+        yield env, out, proc
+    finally:
+        if daemon_started:
+            subprocess.run([str(ROS2), "daemon", "stop"], env=env, capture_output=True, timeout=CLI_GUARD)
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGINT)
+            try:
+                proc.wait(timeout=60)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+
+
+def ros2(env, *args, timeout=CLI_GUARD) -> subprocess.CompletedProcess:
+    return subprocess.run([str(ROS2), *args], env=env, capture_output=True, text=True, timeout=timeout)
+
+
+def _until(what, fetch, done, timeout=CLI_GUARD):
+    """Repeat ``fetch()`` until ``done(result)``: discovery by the daemon trickles in."""
+    deadline = time.monotonic() + timeout
+    while True:
+        result = fetch()
+        if done(result):
+            return result
+        assert time.monotonic() < deadline, f"hang waiting for {what}: last output {result}"
+
+
+def test_no_bag_leaves_no_bag(graph):
+    _, out, _ = graph
+    assert (out / "nodes.json").exists() and not (out / "bag").exists()
+
+
+def test_topic_list_shows_every_documented_topic_with_its_type(graph):
+    env, _, _ = graph
+    wanted = {f"{name} [{ty}]" for name, (ty, _) in TOPICS.items()}
+    result = _until("every topic in ros2 topic list -t", lambda: ros2(env, "topic", "list", "-t"),
+                    lambda r: r.returncode == 0 and wanted <= set(r.stdout.splitlines()))
+    assert result.returncode == 0
+
+
+def test_topic_echo_once_decodes_a_message_of_every_topic(graph):
+    env, _, _ = graph
+    # All at once: one ros2 process per topic. The subscriber comes late for the latched topics (plans,
+    # obstacles, status), which must still deliver their last message.
+    # Every type once (robot1's topics), and every robot's plan.
+    echoed = {n: v for n, v in TOPICS.items() if not n.startswith(("/robot2/", "/robot3/")) or n.endswith("/plan")}
+    procs = {name: subprocess.Popen([str(ROS2), "topic", "echo", "--once", "--no-arr", name, ty], env=env,
+                                    stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+             for name, (ty, _) in echoed.items()}
+    failures = []
+    for name, p in procs.items():
+        try:
+            stdout, stderr = p.communicate(timeout=CLI_GUARD)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            stdout, stderr = p.communicate()
+        if p.returncode != 0 or TOPICS[name][1] not in stdout:
+            failures.append(f"{name}: rc {p.returncode}, stdout {stdout[:300]!r}, stderr {stderr[-300:]!r}")
+    assert not failures, "\n".join(failures)
+
+
+def test_topic_hz_sees_odometry_at_10_hz_of_simulated_time(graph):
+    env, _, _ = graph
+    p = subprocess.Popen([str(ROS2), "topic", "hz", "-s", "--window", "20", "/robot1/odom"], env=env,
+                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    rates = []
+    try:
+        deadline = time.monotonic() + CLI_GUARD
+        while len(rates) < 3 and time.monotonic() < deadline:
+            line = p.stdout.readline()
+            if not line:
+                break
+            m = re.search(r"average rate: ([0-9.]+)", line)
+            if m:
+                rates.append(float(m.group(1)))
+    finally:
+        p.send_signal(signal.SIGINT)
+        try:
+            p.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait()
+    assert len(rates) == 3, rates
+    # One odometry sample per step of T = 0.1 s of simulated time, whatever the wall-clock pace.
+    assert rates[-1] == pytest.approx(10.0, rel=0.1)
+
+
+def test_node_list_shows_the_documented_nodes(graph):
+    env, _, _ = graph
+    result = _until("the nodes in ros2 node list", lambda: ros2(env, "node", "list"),
+                    lambda r: r.returncode == 0 and NODES <= set(r.stdout.split()))
+    assert "/mrnav_recorder" not in result.stdout.split()  # --no-bag: no recorder
+
+
+def test_param_get_reads_a_documented_parameter(graph):
+    env, _, _ = graph
+    result = ros2(env, "param", "get", "/sim_node", "command_deadline")
+    assert result.returncode == 0, result.stderr
+    # (Fast DDS may print shared-memory port warnings on stdout of a busy machine: look for the line.)
+    assert "Double value is: 0.5" in result.stdout.splitlines()  # config/sim.yaml
+    result = ros2(env, "param", "get", "/robot2/controller", "robot_name")
+    assert result.returncode == 0 and "String value is: robot2" in result.stdout.splitlines(), result.stdout
+
+
+def test_interface_show_shows_every_mrnav_msgs_type(graph):
+    env, _, _ = graph
+    listed = ros2(env, "interface", "package", "mrnav_msgs")
+    assert listed.returncode == 0, listed.stderr
+    assert set(listed.stdout.split()) == {f"mrnav_msgs/msg/{t}" for t in CUSTOM}
+    for t in CUSTOM:
+        shown = ros2(env, "interface", "show", f"mrnav_msgs/msg/{t}")
+        source = (REPO / "src" / "mrnav_msgs" / "msg" / f"{t}.msg").read_text()
+        assert shown.returncode == 0, shown.stderr
+        # Every field line of the .msg file, as the CLI prints it (comments and constants included).
+        fields = [ln.split("#")[0].strip() for ln in source.splitlines() if ln.split("#")[0].strip()]
+        assert all(f.split()[-1] in shown.stdout for f in fields), (t, shown.stdout)
+        assert "std_msgs/Header header" in shown.stdout
