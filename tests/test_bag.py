@@ -81,12 +81,13 @@ def test_bag_message_counts_match_the_steps_and_the_clock_is_monotonic(bag_run):
         for r in ROBOTS:
             assert len(decoded(f"/{r}/plan")) == 1
             odom = [_stamp(m.header.stamp) for m in decoded(f"/{r}/odom")]
-            # One odometry sample per step, none lost or repeated (the graph may have gone on a step or two past
-            # the last step record when the nodes stopped).
-            assert len(odom) >= len(steps)
-            assert odom == pytest.approx([k * T for k in range(len(odom))], abs=1e-9)
-            cmds = [_stamp(m.header.stamp) for m in decoded(f"/{r}/wheel_cmd")]
-            assert len(cmds) >= len(steps) and sorted(set(cmds)) == pytest.approx(odom[:len(set(cmds))], abs=1e-9)
+            # An odometry sample for every step, none lost (a sample is sent again when the answer is late, so
+            # a stamp may repeat; the graph may have gone on a step or two past the last step record at the stop).
+            odom_steps = sorted({round(t / T) for t in odom})
+            assert odom_steps == list(range(len(odom_steps))) and len(odom_steps) >= len(steps)
+            assert all(b >= a for a, b in zip(odom, odom[1:])), "odometry stamps go backwards"
+            cmd_steps = sorted({round(_stamp(m.header.stamp) / T) for m in decoded(f"/{r}/wheel_cmd")})
+            assert cmd_steps[:len(steps)] == steps, "a recorded step without its wheel command"
         clock = [_stamp(m.clock) for m in decoded("/clock")]
         assert all(b >= a for a, b in zip(clock, clock[1:])), "/clock goes backwards"
         assert clock[-1] >= (len(steps) - 1) * T - 1e-9

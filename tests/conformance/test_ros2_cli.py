@@ -71,13 +71,18 @@ def graph(tmp_path_factory, python_exe):
     finally:
         if daemon_started:
             subprocess.run([str(ROS2), "daemon", "stop"], env=env, capture_output=True, timeout=CLI_GUARD)
-        if proc.poll() is None:
-            proc.send_signal(signal.SIGINT)
-            try:
-                proc.wait(timeout=60)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
+        interrupt(proc, 60)
+
+
+def interrupt(proc: subprocess.Popen, timeout: float) -> None:
+    """SIGINT ``proc`` (Ctrl-C), wait up to ``timeout`` s, kill it after that."""
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
 
 
 def ros2(env, *args, timeout=CLI_GUARD) -> subprocess.CompletedProcess:
@@ -143,12 +148,7 @@ def test_topic_hz_sees_odometry_at_10_hz_of_simulated_time(graph):
             if m:
                 rates.append(float(m.group(1)))
     finally:
-        p.send_signal(signal.SIGINT)
-        try:
-            p.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            p.kill()
-            p.wait()
+        interrupt(p, 30)
     assert len(rates) == 3, rates
     # One odometry sample per step of T = 0.1 s of simulated time, whatever the wall-clock pace.
     assert rates[-1] == pytest.approx(10.0, rel=0.1)

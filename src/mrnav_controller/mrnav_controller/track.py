@@ -16,8 +16,13 @@ robot, over all samples), ``rms_error_position_m``,
 ``saturated_steps`` and, with ``--initial-offset``,
 ``max_position_error_after_5s_m``.
 
-Exit status: 0 success; 2 bad arguments or a missing / malformed reference
-CSV; 3 a model that cannot be used (missing, corrupt, other robot or sample
+A reference that needs wheel speeds above the robot's limit (1 m/s) to be
+followed exactly is reported on stderr (first sample, speed needed); one whose
+centre speed alone exceeds the limit (a jump no turn can make possible) is
+refused with exit status 2.
+
+Exit status: 0 success; 2 bad arguments, an unwritable ``--out`` or ``--plot``,
+a missing / malformed reference CSV or an unreachable reference; 3 a model that cannot be used (missing, corrupt, other robot or sample
 time). The reason is printed on stderr.
 """
 from __future__ import annotations
@@ -28,12 +33,36 @@ import math
 import sys
 from pathlib import Path
 
-from mrnav_sim.kinematics import RobotParams
+import numpy as np
+
+from mrnav_sim.kinematics import RobotParams, reference_wheel_speeds
+from mrnav_sim.output_dir import OutputError, check_output_file
 
 from .controllers import CONTROLLERS, make_controller
 from .model_file import ModelError
 from .reference_csv import ReferenceError, read_reference
 from .tracking import metrics, simulate
+
+
+def reference_speed_problem(xy: np.ndarray, dt: float, params: RobotParams) -> tuple[str, str] | None:
+    """``("error", why)`` when the reference's centre speed exceeds the wheel limit somewhere (no wheel speeds
+    can follow it), ``("warning", why)`` when only the wheel speeds of exact inverse kinematics do (a turn
+    too tight for the speed), else None. ``xy``: (K, 2) [m] every ``dt`` [s]."""
+    if len(xy) < 2:
+        return None
+    limit = params.max_wheel_speed
+    centre = np.hypot(*np.diff(xy, axis=0).T) / dt
+    k = int(np.argmax(centre))
+    if centre[k] > limit + 1e-9:
+        return "error", (f"the reference moves {centre[k] * dt:.3f} m in one step at t = {k * dt:.2f} s, "
+                         f"{centre[k]:.2f} m/s, above the wheel-speed limit of {limit:g} m/s: no robot can follow it")
+    _, wheels = reference_wheel_speeds(xy, dt, params)
+    peak = np.max(np.abs(wheels), axis=1)
+    k = int(np.argmax(peak))
+    if peak[k] > limit + 1e-9:
+        return "warning", (f"following it exactly needs {peak[k]:.2f} m/s on a wheel at t = {k * dt:.2f} s, above "
+                           f"the limit of {limit:g} m/s; the commands will be saturated")
+    return None
 
 
 def main(argv=None) -> int:
@@ -57,11 +86,24 @@ def main(argv=None) -> int:
         print("error: --initial-offset values must be finite", file=sys.stderr)
         return 2
     try:
+        for flag, path in (("--out", args.out), ("--plot", args.plot)):
+            if path is not None:
+                check_output_file(Path(path), flag)
+    except OutputError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    try:
         xy, dt = read_reference(args.reference)
     except ReferenceError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     params = RobotParams()
+    problem = reference_speed_problem(xy, dt, params)
+    if problem:
+        severity, text = problem
+        print(f"{severity}: {args.reference}: {text}", file=sys.stderr)
+        if severity == "error":
+            return 2
     try:
         controller = make_controller(args.controller, params, model_path=args.model, sample_time=dt)
     except ModelError as exc:

@@ -10,6 +10,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from mrnav_sim.output_dir import OutputError, check_output_file
 from mrnav_sim.scenario import ScenarioError, load_scenario
 
 from .planner import PlanningError, plan
@@ -54,6 +55,11 @@ def main(argv: list[str] | None = None) -> int:
         problem = _output_problem(path, suffixes)
         if problem:
             parser.error(f"{flag} {path}: {problem}")
+        if path is not None:
+            try:
+                check_output_file(Path(path), flag)
+            except OutputError as exc:
+                parser.error(str(exc))
     try:
         scenario = load_scenario(args.scenario)
     except ScenarioError as exc:

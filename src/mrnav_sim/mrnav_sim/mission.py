@@ -144,17 +144,28 @@ class Mission:
         executor.add_node(node)
         self.recorder = BagRecorder(node, BagWriter(self.out / "bag"))
 
-    def _foreign_publishers(self) -> list[str]:
-        """Topics of this run published by more than one node: another graph shares the domain."""
-        node = self.recorder.node if self.recorder is not None else None
-        if node is None:
-            return []
+    def _refuse(self, problems: list[str]) -> None:
+        self.refused = (f"another ROS graph runs on ROS_DOMAIN_ID={self.domain}: " + "; ".join(problems)
+                        + "; its messages would be taken for this run's. Stop it or choose another --domain-id")
+        self.failures["mission"] = self.refused
+        print(f"bringup: {self.refused}", file=sys.stderr)
+
+    def _foreign_publishers(self, node, procs: ProcessGroup) -> list[str]:
+        """Publishers on this run's topics that are none of the processes it started: another graph shares the domain.
+
+        Told apart by the process id in each publisher's DDS GID (:mod:`mrnav_sim.graph_identity`); the launcher's
+        own process counts as one of the run's.
+        """
+        from .graph_identity import is_foreign
+
+        pids = [p.pid for p in procs.procs] + [os.getpid()]
         out = []
-        for name in (topics.FLEET_STEP, *(f"/{r}/{topics.PLAN}" for r in self.scenario.robot_names)):
-            pubs = node.get_publishers_info_by_topic(name)
-            if len(pubs) > 1:
-                out.append(f"{name} has {len(pubs)} publishers ("
-                           + ", ".join(f"{p.node_namespace.rstrip('/')}/{p.node_name}" for p in pubs) + ")")
+        for name in topics.graph_topics(self.scenario.robot_names):
+            others = [p for p in node.get_publishers_info_by_topic(name) if is_foreign(p.endpoint_gid, pids)]
+            if others:
+                out.append(f"{name} is published by " + ", ".join(
+                    "a node not yet named" if p.node_name.startswith("_NODE_NAME_UNKNOWN")
+                    else f"{p.node_namespace.rstrip('/')}/{p.node_name}" for p in others) + ", not started by this run")
         return out
 
     def _check_processes(self, procs: ProcessGroup, monitor: MissionMonitor) -> bool:
@@ -187,9 +198,14 @@ class Mission:
         expected = set(topics.graph_topics(names))
         while not self.stop.requested:
             executor.spin_once(timeout_sec=0.02)
-            if self.recorder is not None and time.monotonic() - last_discover > 0.2:
+            if time.monotonic() - last_discover > 0.2:
                 last_discover = time.monotonic()
-                self.recorder.discover()
+                if self.recorder is not None:
+                    self.recorder.discover()
+                foreign = self._foreign_publishers(monitor, procs)
+                if foreign:
+                    self._refuse(foreign)
+                    return False
             if not self._check_processes(procs, monitor):
                 return False
             planned = [n for n in names if n in monitor.plans]
@@ -197,17 +213,16 @@ class Mission:
             faults = [n for n in names if monitor.state_of(n) == FAULT]
             for n in faults:
                 self.failures.setdefault(n, f"controller FAULT before the start: {monitor.status[n].message}")
+            if faults and self._foreign_publishers(monitor, procs):
+                continue  # another graph's messages may have caused it: refused at the next check
             if faults:
                 self._say(f"mrnav: controller fault: {'; '.join(self.failures[n] for n in faults)}")
                 return False
             if len(planned) == len(names) and len(ready) == len(names):
                 ready_since = ready_since or time.monotonic()
-                foreign = self._foreign_publishers()
+                foreign = self._foreign_publishers(monitor, procs)
                 if foreign:
-                    self.refused = (f"another ROS graph runs on ROS_DOMAIN_ID={self.domain}: "
-                                    + "; ".join(foreign) + "; its messages would be taken for this run's")
-                    self.failures["mission"] = self.refused
-                    print(f"bringup: {self.refused}", file=sys.stderr)
+                    self._refuse(foreign)
                     return False
                 if self.recorder is not None and not expected <= self.recorder.topics:
                     if time.monotonic() - ready_since < BAG_TOPICS_WAIT:

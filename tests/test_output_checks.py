@@ -1,0 +1,178 @@
+"""Bad output paths, reused run folders, held ROS domains and unreachable references: exit 2 with a message.
+
+Every case here is refused before any node starts or any work is done, so these tests are quick;
+the one that needs a graph (another graph already publishing on the domain) starts only the
+launcher.
+"""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from mrnav_controller.reference_csv import write_reference
+from mrnav_controller.track import main as track_main
+from mrnav_planner.plan import main as plan_main
+from mrnav_sim.output_dir import OutputError, prepare_output_dir
+
+from conftest import CONFIG, REPO
+
+PAPER = CONFIG / "paper_three_robots.yaml"
+UNWRITABLE = "/proc/mrnav-no-such-dir/x"  # procfs: nothing can be created there, not even by root
+HANG_GUARD = 240.0  # [s] only bounds a hang
+
+
+def bringup(python_exe, env, *args, timeout=HANG_GUARD) -> subprocess.CompletedProcess:
+    return subprocess.run([python_exe, "-m", "mrnav_sim.bringup", *args], env=env, cwd=REPO, capture_output=True,
+                          text=True, timeout=timeout)
+
+
+@pytest.fixture
+def ref_csv(tmp_path):
+    k = np.arange(101)
+    path = tmp_path / "ref.csv"
+    write_reference(path, np.column_stack([0.02 * k, 0.3 * np.sin(0.02 * k)]), 0.1)
+    return path
+
+
+def test_bringup_unwritable_out_exits_2_without_traceback(python_exe, ros_env):
+    proc = bringup(python_exe, ros_env, "--out", UNWRITABLE, timeout=60)
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    assert "cannot create the folder" in proc.stderr and "Traceback" not in proc.stderr
+    assert "mrnav: scenario" not in proc.stdout  # nothing was started
+
+
+@pytest.mark.parametrize("flag", ["--out", "--plot"])
+def test_plan_unwritable_output_exits_2(tmp_path, capsys, flag):
+    paths = {"--out": str(tmp_path / "o.json"), "--plot": None, flag: UNWRITABLE + (".json" if flag == "--out"
+                                                                                     else ".png")}
+    argv = ["--scenario", str(PAPER)] + [a for k, v in paths.items() if v for a in (k, v)]
+    with pytest.raises(SystemExit) as exc:
+        plan_main(argv)
+    assert exc.value.code == 2
+    assert f"{flag} {UNWRITABLE}" in capsys.readouterr().err
+    assert not (tmp_path / "o.json").exists()
+
+
+@pytest.mark.parametrize("flag", ["--out", "--plot"])
+def test_track_unwritable_output_exits_2(tmp_path, ref_csv, capsys, flag):
+    args = {"--out": str(tmp_path / "r.json"), flag: UNWRITABLE + (".json" if flag == "--out" else ".png")}
+    assert track_main(["--reference", str(ref_csv), *[a for kv in args.items() for a in kv]]) == 2
+    assert "cannot write the file" in capsys.readouterr().err
+
+
+def test_track_refuses_a_reference_that_jumps(tmp_path, capsys):
+    xy = np.column_stack([np.linspace(0.0, 1.0, 50), np.zeros(50)])
+    xy[25:, 0] += 4.6  # a 4.6 m jump in one 0.1 s step
+    path = tmp_path / "jump.csv"
+    write_reference(path, xy, 0.1)
+    assert track_main(["--reference", str(path), "--out", str(tmp_path / "r.json")]) == 2
+    err = capsys.readouterr().err
+    assert "error:" in err and "t = 2.40 s" in err and "no robot can follow it" in err
+    assert not (tmp_path / "r.json").exists()
+
+
+def test_track_warns_about_a_turn_too_tight_for_its_speed(tmp_path, capsys):
+    # 0.9 m/s (below the 1 m/s limit) around a 0.1 m circle: the outer wheel would need 0.9 * 2 = 1.8 m/s.
+    t = np.arange(60) * 0.1
+    xy = 0.1 * np.column_stack([np.cos(9.0 * t), np.sin(9.0 * t)])
+    path = tmp_path / "tight.csv"
+    write_reference(path, xy, 0.1)
+    assert track_main(["--reference", str(path), "--out", str(tmp_path / "r.json")]) == 0
+    err = capsys.readouterr().err
+    assert "warning:" in err and "saturated" in err
+
+
+def test_reused_out_folder_is_refused_without_overwrite(python_exe, ros_env, tmp_path):
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "metrics.json").write_text('{"old": true}\n')
+    (out / "robot1.csv").write_text("t\n")
+    proc = bringup(python_exe, ros_env, "--out", str(out), timeout=60)
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    assert "already holds a run" in proc.stderr and "--overwrite" in proc.stderr
+    assert (out / "metrics.json").read_text() == '{"old": true}\n'  # untouched
+
+
+def test_overwrite_clears_only_the_run_files(tmp_path):
+    out = tmp_path / "run"
+    (out / "logs").mkdir(parents=True)
+    (out / "bag").mkdir()
+    for name in ("metrics.json", "plan.json", "nodes.json", "robot9.csv", "fig12_paths.png", "notes.txt"):
+        (out / name).write_text("old")
+    with pytest.raises(OutputError, match="already holds a run"):
+        prepare_output_dir(out, overwrite=False)
+    prepare_output_dir(out, overwrite=True)
+    assert sorted(p.name for p in out.iterdir()) == ["notes.txt"]  # the user's own file stays
+
+
+def test_domain_held_by_another_run_is_refused_naming_it(python_exe, ros_env, tmp_path):
+    from mrnav_sim.domain import pick_domain_id, release_domain_id
+
+    domain = pick_domain_id()  # a free domain, handed to a separate holder process below
+    release_domain_id(domain)
+    holder = subprocess.Popen([sys.executable, "-c", (
+        "import sys; from mrnav_sim.domain import claim_domain_id, record_holder\n"
+        f"assert claim_domain_id({domain}); record_holder({domain}, out='/somewhere/else')\n"
+        "print('held', flush=True); sys.stdin.read()")], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        proc = bringup(python_exe, ros_env, "--out", str(tmp_path / "run"), "--domain-id", str(domain), timeout=60)
+    finally:
+        holder.stdin.close()
+        holder.wait(timeout=30)
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    assert f"ROS_DOMAIN_ID={domain} is held by another mrnav run" in proc.stderr
+    assert f"pid {holder.pid}" in proc.stderr and "/somewhere/else" in proc.stderr
+    assert "mrnav: scenario" not in proc.stdout
+
+
+def test_a_foreign_graph_on_the_domain_is_refused(python_exe, ros_env, ros_domain_id, rclpy_context, tmp_path):
+    """Another graph's planner already publishes a latched plan on the domain: the run must not take it for its own."""
+    import rclpy
+    from nav_msgs.msg import Path as PathMsg
+    from rclpy.executors import SingleThreadedExecutor
+
+    from mrnav_sim import topics
+
+    node = rclpy.create_node("planner_node", context=rclpy_context)  # the other graph's planner
+    pub = node.create_publisher(PathMsg, "/robot1/plan", topics.LATCHED)
+    msg = PathMsg()
+    msg.header.frame_id = "map"
+    pub.publish(msg)
+    ex = SingleThreadedExecutor(context=rclpy_context)
+    ex.add_node(node)
+    out = tmp_path / "run"
+    with open(tmp_path / "launcher.log", "w") as log:
+        proc = subprocess.Popen([python_exe, "-m", "mrnav_sim.bringup", "--out", str(out), "--domain-id",
+                                 str(ros_domain_id), "--no-plots"], env=ros_env, cwd=REPO, stdout=log,
+                                stderr=subprocess.STDOUT)
+    try:
+        from rosutil import spin_until
+
+        spin_until(ex, lambda: proc.poll() is not None, HANG_GUARD, "the launcher to exit")
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        ex.shutdown()
+        node.destroy_node()
+    text = (tmp_path / "launcher.log").read_text()
+    assert proc.returncode == 2, text
+    assert "another ROS graph runs on" in text and "/robot1/plan is published by" in text
+    assert "not started by this run" in text
+    assert json.loads((out / "metrics.json").read_text())["failures"]["mission"].startswith("another ROS graph")
+    assert "simulated time started" not in text
+
+
+def test_fastdds_gid_names_the_owning_process():
+    from mrnav_sim.graph_identity import endpoint_pid16, is_foreign
+
+    gid = bytes.fromhex("010f78fdda1d34d80000000000001303")  # a publisher of pid 7642 = 0x1dda
+    assert endpoint_pid16(gid) == 0x1DDA
+    assert not is_foreign(gid, [7642]) and is_foreign(gid, [7658])
+    assert is_foreign(gid, [0x1DDA + 0x10000]) is False  # only the low 16 bits are known
+    assert endpoint_pid16(bytes.fromhex("01030000da1d")) is None and not is_foreign(bytes(16), [1])  # not Fast DDS
