@@ -373,6 +373,7 @@ def test_list_hz_info(graph, python_exe, ros_env):
     while True:
         listing = _inspect(python_exe, ros_env, "list", "-t", "--spin-time", "0.5")
         assert listing.returncode == 0, listing.stderr
+        assert f"ROS_DOMAIN_ID={ros_env['ROS_DOMAIN_ID']}" in listing.stderr
         seen = dict(re.findall(r"^(\S+) \[(.+)\]$", listing.stdout, flags=re.M))
         if all(seen.get(k) == v for k, v in wanted.items()) or time.monotonic() > deadline:
             break
@@ -442,3 +443,23 @@ def test_runs_as_plain_file_without_shadowing_stdlib(python_exe, ros_env):
     assert out.returncode == 0, out.stderr
     assert "--show-types" in out.stdout
     assert sys.modules["inspect"].__file__ != module.__file__
+
+
+def test_settle_waits_until_the_set_is_still_for_the_quiet_time():
+    from mrnav_sim.inspect import Settle
+
+    s = Settle(quiet=1.0)
+    assert not s.update({"/a"}, 0.0)
+    assert not s.update({"/a", "/b"}, 0.75)  # grew: the quiet time starts again
+    assert not s.update({"/a", "/b"}, 1.5)
+    assert s.update({"/a", "/b"}, 2.0)
+    assert not s.update({"/a", "/b", "/c"}, 2.25)
+
+
+def test_list_names_the_domain_and_says_when_none_is_set():
+    from mrnav_sim.inspect import domain_note
+
+    assert "ROS_DOMAIN_ID=37 (discovery range LOCALHOST)" in domain_note(
+        {"ROS_DOMAIN_ID": "37", "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"})
+    note = domain_note({})
+    assert "ROS_DOMAIN_ID is not set" in note and "domain 0" in note and "export ROS_DOMAIN_ID=N" in note

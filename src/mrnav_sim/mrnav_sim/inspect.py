@@ -18,8 +18,9 @@ Usage
 
 (``mrnav-topic ...`` is the same command as a console script.)
 
-- ``list``: topic names seen on the graph after ``--spin-time`` seconds of discovery, and as long
-  as the set still grows;
+- ``list``: topic names seen on the graph after ``--spin-time`` seconds of discovery and then until
+  the set has not changed for ``SETTLE_TIME`` (1 s), at most ``MAX_SETTLE`` (10 s) more (a list cut
+  there says on stderr that it may be incomplete); stderr names the domain it looked at;
   ``-t`` adds the types (``/robot1/odom [nav_msgs/msg/Odometry]``), ``-c`` prints the count.
 - ``echo``: every message as YAML, messages separated by ``---``; ``--once`` / ``--count N``
   stop after 1 / N messages. Strings and arrays longer than 128 are cut (``...``) unless
@@ -77,6 +78,10 @@ DEFAULT_TIMEOUT = 5.0
 DEFAULT_TRUNCATE_LENGTH = 128
 """Strings and arrays longer than this are cut in ``echo`` unless ``--full-length``."""
 _POLL = 0.05  # graph polling / spin period [s]
+SETTLE_TIME = 1.0
+"""``topic list`` waits until the topic set has not changed for this long [s]."""
+MAX_SETTLE = 10.0
+"""...but at most this long after ``--spin-time`` [s]."""
 _UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"  # rmw placeholder before node discovery
 
 
@@ -122,6 +127,39 @@ def import_message_class(type_name: str) -> type:
     if not isinstance(cls, type) or not hasattr(cls, "get_fields_and_field_types"):
         raise InspectError(f"unknown message type '{type_name}': '{pkg}.msg' has no message '{name}'")
     return cls
+
+
+class Settle:
+    """Tells when a growing set (topics discovered over time) has settled: unchanged for ``quiet`` seconds.
+
+    Feed it ``update(items, now)`` with the current set and a monotonic time [s]; ``settled`` is True once
+    the set has not changed for ``quiet`` s.
+    """
+
+    def __init__(self, quiet: float = SETTLE_TIME) -> None:
+        self.quiet = quiet
+        self.items: Optional[frozenset] = None
+        self.since = 0.0
+
+    def update(self, items, now: float) -> bool:
+        items = frozenset(items)
+        if items != self.items:
+            self.items, self.since = items, now
+        return self.settled_at(now)
+
+    def settled_at(self, now: float) -> bool:
+        return self.items is not None and now - self.since >= self.quiet
+
+
+def domain_note(environ: Optional[dict] = None) -> str:
+    """The line that says which ROS domain a listing looked at (from ``ROS_DOMAIN_ID``)."""
+    env = os.environ if environ is None else environ
+    domain = env.get("ROS_DOMAIN_ID", "").strip()
+    scope = env.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "").strip() or "SUBNET (the default)"
+    if not domain:
+        return ("note: ROS_DOMAIN_ID is not set: this is domain 0, the default. An mrnav run is on the domain its "
+                "launcher printed ('ROS_DOMAIN_ID=N'): export ROS_DOMAIN_ID=N ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST")
+    return f"note: topics of ROS_DOMAIN_ID={domain} (discovery range {scope})"
 
 
 def choose_qos_settings(publishers: Sequence[tuple[bool, bool]]) -> tuple[bool, bool]:
@@ -288,19 +326,18 @@ def _out(text: str) -> None:
 def _cmd_list(session: _Session, args: argparse.Namespace) -> int:
     from rclpy.topic_or_service_is_hidden import topic_or_service_is_hidden
 
+    print(domain_note(), file=sys.stderr)
     session.spin_for(args.spin_time)
-    # Discovery of a large graph trickles in: go on while the topic set still grows (at most 5 s more).
-    seen = len(session.node.get_topic_names_and_types())
-    for _ in range(10):
-        if session.stop.requested:
-            break
-        session.spin_for(0.5)
-        now = len(session.node.get_topic_names_and_types())
-        if now == seen:
-            break
-        seen = now
+    # Discovery of a large graph trickles in: go on until the topic set has been still for SETTLE_TIME.
+    settle = Settle()
+    end = time.monotonic() + MAX_SETTLE
+    names = lambda: {n for n, _ in session.node.get_topic_names_and_types()}  # noqa: E731
+    settled = session.spin_until(lambda: settle.update(names(), time.monotonic()) or time.monotonic() > end, None)
     if session.stop.requested:
         return 0
+    if settled and not settle.settled_at(time.monotonic()):
+        print(f"warning: the topic set was still changing after {args.spin_time + MAX_SETTLE:g} s of discovery; "
+              "the list may be incomplete", file=sys.stderr)
     topics = sorted(session.node.get_topic_names_and_types())
     if not args.include_hidden_topics:
         topics = [(n, t) for n, t in topics if not topic_or_service_is_hidden(n)]
