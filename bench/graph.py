@@ -4,7 +4,10 @@ Runs ``python -m mrnav_sim.bringup`` (lockstep, no figures) on the paper
 mission and on generated open maps with 10 and 20 robots, and times the whole
 ``make run`` path (bringup with figures) on the paper mission; each case with
 rclpy's EventsExecutor (mrnav's default) and, side by side, the classic
-SingleThreadedExecutor. Prints a Markdown table. Usage: ``.venv/bin/python bench/graph.py [--robots 10 20] [--repeat 1]``
+SingleThreadedExecutor; and each case with the rosbag2 recording of every topic (the default) and without
+(``--no-bag``), side by side, to show what recording costs. Prints a Markdown table.
+Usage: ``.venv/bin/python bench/graph.py [--robots 10 20] [--repeat 1] [--executors events single_threaded]
+[--recording bag no-bag]``
 """
 from __future__ import annotations
 
@@ -49,11 +52,13 @@ def open_map(n: int, seed: int) -> dict:
             "clearance": 0.05, "nominal_speed": 0.3, "obstacles": obstacles, "robots": robots}
 
 
-def run_bringup(scenario: Path, out: Path, plots: bool, executor: str) -> dict:
+def run_bringup(scenario: Path, out: Path, plots: bool, executor: str, bag: bool = True) -> dict:
     """One ``python -m mrnav_sim.bringup`` run; ``executor`` is every node's rclpy executor (MRNAV_EXECUTOR)."""
     cmd = [sys.executable, "-m", "mrnav_sim.bringup", "--scenario", str(scenario), "--out", str(out), "--quiet"]
     if not plots:
         cmd.append("--no-plots")
+    if not bag:
+        cmd.append("--no-bag")
     t0 = time.perf_counter()
     proc = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, env={**os.environ, "MRNAV_EXECUTOR": executor})
     total = time.perf_counter() - t0
@@ -65,7 +70,8 @@ def run_bringup(scenario: Path, out: Path, plots: bool, executor: str) -> dict:
             "mission_wall_s": wall, "rtf": metrics.get("real_time_factor") or float("nan"),
             "round_trip_ms": 1000.0 * wall / steps if steps else float("nan"),
             "rss_mb": sum((metrics.get("node_peak_rss_mb") or {}).values()),
-            "reached": metrics.get("all_reached"), "tail": proc.stdout[-600:] + proc.stderr[-600:]}
+            "reached": metrics.get("all_reached"), "tail": proc.stdout[-600:] + proc.stderr[-600:],
+            "bag_mib": sum(f.stat().st_size for f in (out / "bag").glob("*")) / 2**20 if (out / "bag").exists() else 0.0}
 
 
 def main() -> int:
@@ -74,6 +80,8 @@ def main() -> int:
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--executors", nargs="*", default=["events", "single_threaded"],
                     help="rclpy executors to compare side by side (MRNAV_EXECUTOR of every node)")
+    ap.add_argument("--recording", nargs="*", default=["bag", "no-bag"], choices=["bag", "no-bag"],
+                    help="with and/or without the rosbag2 recording, side by side")
     args = ap.parse_args()
     rows = []
     with tempfile.TemporaryDirectory(prefix="mrnav-bench-") as tmp:
@@ -87,21 +95,24 @@ def main() -> int:
             cases.append((f"open map, {n} robots, no figures", path, False))
         for label, scenario, plots in cases:
             for executor in args.executors:
-                for rep in range(args.repeat):
-                    res = run_bringup(scenario, tmp / f"run-{len(rows)}", plots, executor)
-                    res["executor"] = executor
-                    rows.append((label, res))
-                    print(f"... {label}, {executor}: exit {res['code']}, {res['total_s']:.1f} s", file=sys.stderr,
-                          flush=True)
+                for recording in args.recording:
+                    for rep in range(args.repeat):
+                        res = run_bringup(scenario, tmp / f"run-{len(rows)}", plots, executor, recording == "bag")
+                        res["executor"], res["recording"] = executor, recording
+                        rows.append((label, res))
+                        print(f"... {label}, {executor}, {recording}: exit {res['code']}, {res['total_s']:.1f} s",
+                              file=sys.stderr, flush=True)
                 if res["code"] != 0:
                     print(res["tail"], file=sys.stderr)
     print(f"\nmachine: {os.cpu_count()} cores, Python {platform.python_version()}, {platform.machine()}\n")
-    print("| case | executor | exit | whole command [s] | simulated [s] | mission wall [s] | real-time factor | "
-          "round trip per step [ms] | peak RSS of the graph [MiB] |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print(f"load average at the end: {' '.join(f'{x:.1f}' for x in os.getloadavg())}\n")
+    print("| case | executor | bag | exit | whole command [s] | simulated [s] | mission wall [s] | real-time factor | "
+          "round trip per step [ms] | peak RSS of the graph [MiB] | bag size [MiB] |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for label, r in rows:
-        print(f"| {label} | {r['executor']} | {r['code']} | {r['total_s']:.1f} | {r['sim_s']:.1f} | {r['mission_wall_s']:.2f} | "
-              f"{r['rtf']:.1f} | {r['round_trip_ms']:.2f} | {r['rss_mb']:.0f} |")
+        print(f"| {label} | {r['executor']} | {'yes' if r['recording'] == 'bag' else 'no'} | {r['code']} | "
+              f"{r['total_s']:.1f} | {r['sim_s']:.1f} | {r['mission_wall_s']:.2f} | "
+              f"{r['rtf']:.1f} | {r['round_trip_ms']:.2f} | {r['rss_mb']:.0f} | {r['bag_mib']:.1f} |")
     return 0
 
 

@@ -4,6 +4,8 @@ matplotlib is imported lazily with the Agg backend; nothing else in the planner 
 """
 from __future__ import annotations
 
+import numpy as np
+
 from mrnav_sim.geometry import Circle
 from mrnav_sim.scenario import Scenario
 
@@ -18,7 +20,7 @@ def plot_plan(scenario: Scenario, plan: Plan, path: str) -> None:
     import matplotlib.patches as mpatches
     import matplotlib.pyplot as plt
 
-    fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 5.5))
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(16, 6))
     ws = scenario.workspace
     ax.add_patch(mpatches.Rectangle((ws.xmin, ws.ymin), ws.xmax - ws.xmin, ws.ymax - ws.ymin, fill=False, lw=1.5))
     for ob in scenario.obstacles:
@@ -34,20 +36,26 @@ def plot_plan(scenario: Scenario, plan: Plan, path: str) -> None:
                 label=f"{r.name} QOPSO {r.length_m:.2f} m" + (f", delay {r.start_delay_s:.1f} s" if r.start_delay_s else ""))
         ax.plot(*task.start, "o", color=c)
         ax.plot(*task.goal, "*", color=c, ms=12)
-        bx.plot(range(len(r.cost_history)), r.cost_history, "-o", ms=3, color=c,
-                label=f"{r.name} ({r.iterations} iterations)")
+        hist = np.asarray(r.cost_history, dtype=float)
+        if hist.size and hist[0] > 0:  # relative to each robot's initial swarm: short and long paths share a scale
+            bx.plot(range(len(hist)), 100.0 * (hist / hist[0] - 1.0), "-o", ms=3, color=c,
+                    label=f"{r.name} ({r.iterations} iterations)")
     ax.set_xlim(ws.xmin, ws.xmax)
     ax.set_ylim(ws.ymin, ws.ymax)
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_title(f"(a) {scenario.name}: quarter-orbit and QOPSO paths")
-    ax.legend(fontsize=7, loc="best")
-    bx.set_xlabel("PSO iteration")
-    bx.set_ylabel("best cost (length + penalty) [m]")
-    bx.set_title("(b) PSO best cost per iteration")
+    n_rows = 26  # legends beside the axes, never on the paths, goals or obstacles
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0,
+              ncol=-(-len(ax.get_legend_handles_labels()[0]) // n_rows))
+    bx.set_xlabel("PSO iteration (0: initial swarm)")
+    bx.set_ylabel("best cost (length + penalty) change [%]")
+    bx.set_title("(b) PSO best cost per iteration, relative to the initial swarm's")
     bx.grid(True, alpha=0.3)
-    bx.legend(fontsize=8)
+    if bx.lines:
+        bx.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0,
+                  ncol=-(-len(bx.lines) // n_rows))
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -43,8 +43,28 @@ def draw_workspace(ax, scenario: Scenario) -> None:
 
 def _colors(n: int):
     plt = _plt()
-    cmap = plt.get_cmap("tab10")
-    return [cmap(i % 10) for i in range(n)]
+    cmap = plt.get_cmap("tab10" if n <= 10 else "tab20")
+    return [cmap(i % cmap.N) for i in range(n)]
+
+
+OVERLAY_FROM = 7
+"""From this many robots on, the time-series figures overlay the robots in one panel per quantity instead of one
+row per robot (25 rows would be unreadable)."""
+
+
+def _legend_outside(ax, fontsize: int = 8, max_rows: int = 26) -> None:
+    """The legend to the right of the axes, never on the data; in columns of at most ``max_rows`` entries."""
+    handles, labels = ax.get_legend_handles_labels()
+    if handles:
+        ax.legend(handles, labels, fontsize=fontsize, loc="upper left", bbox_to_anchor=(1.01, 1.0),
+                  ncol=-(-len(handles) // max_rows), borderaxespad=0.0)
+
+
+def _robot_handles(names, colors):
+    """One legend entry per robot (its colour), plus nothing else: line styles are explained in the title."""
+    from matplotlib.lines import Line2D
+
+    return [Line2D([], [], color=c, lw=2, label=n) for n, c in zip(names, colors)]
 
 
 def write_figures(scenario: Scenario, logs: list[RobotLog], plan_report: dict, out: Path) -> list[Path]:
@@ -56,30 +76,33 @@ def write_figures(scenario: Scenario, logs: list[RobotLog], plan_report: dict, o
     paths = []
 
     # Fig. 7: planned paths (quarter-orbit path and final path) and PSO cost history.
-    fig, (ax, axc) = plt.subplots(1, 2, figsize=(13, 6), gridspec_kw={"width_ratios": [1.2, 1]})
+    fig, (ax, axc) = plt.subplots(1, 2, figsize=(15, 6.5), gridspec_kw={"width_ratios": [1.2, 1]})
     draw_workspace(ax, scenario)
     for c, task in zip(colors, scenario.robots):
         entry = plans.get(task.name, {})
         qo = np.asarray(entry.get("qo_waypoints") or [], dtype=float)
         if qo.size:
-            ax.plot(qo[:, 0], qo[:, 1], ":", color=c, lw=1, label=f"{task.name} quarter orbits")
+            ax.plot(qo[:, 0], qo[:, 1], ":", color=c, lw=1)
         ref = entry.get("reference") or {}
         if ref.get("x"):
-            ax.plot(ref["x"], ref["y"], "-", color=c, lw=2, label=f"{task.name} QOPSO")
+            ax.plot(ref["x"], ref["y"], "-", color=c, lw=2)
         ax.plot(*task.start, "o", color=c)
         ax.plot(*task.goal, "*", color=c, ms=12)
-        hist = entry.get("cost_history") or []
-        if hist:
-            axc.plot(np.arange(1, len(hist) + 1), hist, color=c, label=task.name)
-    ax.set_title("(a) QOPSO paths")
-    if ax.get_legend_handles_labels()[0]:
-        ax.legend(fontsize=7, loc="best")
-    axc.set_title("(b) best PSO cost per iteration")
-    axc.set_xlabel("iteration")
-    axc.set_ylabel("cost [m]")
+        hist = np.asarray(entry.get("cost_history") or [], dtype=float)
+        if hist.size and hist[0] > 0:
+            # Entry 0 is the initial swarm, entry i the best after iteration i: the x axis ends at the iteration
+            # count the planner logs. Relative to each robot's start, so that short and long paths share a scale.
+            axc.plot(np.arange(len(hist)), 100.0 * (hist / hist[0] - 1.0), color=c, label=task.name)
+    ax.set_title("(a) QOPSO paths (solid) and quarter-orbit paths (dotted); o start, * goal", fontsize=10)
+    ax.legend(handles=_robot_handles(scenario.robot_names, colors), fontsize=7, loc="upper left",
+              bbox_to_anchor=(1.01, 1.0), ncol=1 + len(colors) // 26, borderaxespad=0.0)
+    axc.set_title("(b) best PSO cost per iteration, relative to the initial swarm's", fontsize=10)
+    axc.set_xlabel("iteration (0: initial swarm)")
+    axc.set_ylabel("cost change [%]")
     axc.grid(alpha=0.3)
-    if axc.lines:
-        axc.legend()
+    if not axc.lines:
+        axc.text(0.5, 0.5, "no PSO run: every first path was already straight", ha="center", va="center",
+                 transform=axc.transAxes, fontsize=10, color="0.3")
     fig.tight_layout()
     paths.append(out / "fig07_plan.png")
     fig.savefig(paths[-1], dpi=110)
@@ -92,8 +115,8 @@ def write_figures(scenario: Scenario, logs: list[RobotLog], plan_report: dict, o
         entry = plans.get(log.name, {})
         ref = entry.get("reference") or {}
         if ref.get("x"):
-            ax.plot(ref["x"], ref["y"], "--", color=c, lw=1.5, label=f"{log.name} desired")
-        ax.plot(log.pose[:, 0], log.pose[:, 1], "-", color=c, lw=1, alpha=0.9, label=f"{log.name} actual")
+            ax.plot(ref["x"], ref["y"], "--", color=c, lw=1.5)
+        ax.plot(log.pose[:, 0], log.pose[:, 1], "-", color=c, lw=1, alpha=0.9)
         task = scenario.task(log.name)
         ax.plot(*task.start, "o", color=c, ms=6)
         ax.plot(*task.goal, "*", color=c, ms=12)
@@ -103,25 +126,32 @@ def write_figures(scenario: Scenario, logs: list[RobotLog], plan_report: dict, o
         else ""
     ax.set_title(f"Desired (dashed) and actual paths; largest position error {100 * worst:.2f} cm\n"
                  f"o start, * goal{grown}", fontsize=10)
-    if ax.get_legend_handles_labels()[0]:
-        ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    ax.legend(handles=_robot_handles([log.name for log in logs], colors), fontsize=8, loc="upper left",
+              bbox_to_anchor=(1.01, 1.0), ncol=1 + len(logs) // 26, borderaxespad=0.0)
     fig.tight_layout()
     paths.append(out / "fig12_paths.png")
     fig.savefig(paths[-1], dpi=110)
     plt.close(fig)
 
-    # Figs. 13-15: tracking errors over time, one row per robot.
-    fig, axes = plt.subplots(len(logs), 3, figsize=(13, 2.8 * len(logs)), squeeze=False, sharex=True)
-    for row, (c, log) in enumerate(zip(colors, logs)):
+    # Figs. 13-15: tracking errors over time, one row per robot (all robots in one row when there are many).
+    overlay = len(logs) >= OVERLAY_FROM
+    rows = 1 if overlay else len(logs)
+    fig, axes = plt.subplots(rows, 3, figsize=(15 if overlay else 13, 4.0 if overlay else 2.8 * rows), squeeze=False,
+                             sharex=True)
+    for i, (c, log) in enumerate(zip(colors, logs)):
+        row = 0 if overlay else i
         for col, (label, unit, scale) in enumerate((("x error", "cm", 100), ("y error", "cm", 100),
                                                      ("yaw error", "rad", 1))):
             a = axes[row, col]
-            a.plot(log.t, scale * log.err_map[:, col], color=c, lw=1)
+            a.plot(log.t, scale * log.err_map[:, col], color=c, lw=1, label=log.name)
             a.set_ylabel(f"{label} [{unit}]")
             a.grid(alpha=0.3)
             if row == 0:
                 a.set_title(f"{label}, reference minus robot (map)", fontsize=10)
-        axes[row, 0].annotate(log.name, xy=(0.02, 0.85), xycoords="axes fraction", fontsize=9, weight="bold")
+        if not overlay:
+            axes[row, 0].annotate(log.name, xy=(0.02, 0.85), xycoords="axes fraction", fontsize=9, weight="bold")
+    if overlay:
+        _legend_outside(axes[0, 2], fontsize=7, max_rows=13)
     for a in axes[-1]:
         a.set_xlabel("t [s]")
     fig.tight_layout()
@@ -129,16 +159,32 @@ def write_figures(scenario: Scenario, logs: list[RobotLog], plan_report: dict, o
     fig.savefig(paths[-1], dpi=100)
     plt.close(fig)
 
-    # Fig. 16: wheel speeds.
-    fig, axes = plt.subplots(len(logs), 1, figsize=(10, 2.4 * len(logs)), squeeze=False, sharex=True)
-    for (a,), c, log in zip(axes, colors, logs):
-        a.plot(log.t, log.cmd[:, 0], color=c, lw=1, label="left")
-        a.plot(log.t, log.cmd[:, 1], color=c, lw=1, ls="--", label="right")
-        a.axhline(scenario.robot.max_wheel_speed, color="r", lw=0.6, ls=":")
-        a.axhline(-scenario.robot.max_wheel_speed, color="r", lw=0.6, ls=":")
-        a.set_ylabel(f"{log.name}\nwheel speed [m/s]")
-        a.legend(fontsize=7, loc="upper right")
+    # Fig. 16: wheel speeds. The +-limit lines only where the speeds come near them: otherwise they would take
+    # the scale and flatten the curves (the limit is in the title).
+    limit = scenario.robot.max_wheel_speed
+    if overlay:
+        fig, axes = plt.subplots(2, 1, figsize=(12, 6.5), squeeze=False, sharex=True)
+        for c, log in zip(colors, logs):
+            axes[0, 0].plot(log.t, log.cmd[:, 0], color=c, lw=1, label=log.name)
+            axes[1, 0].plot(log.t, log.cmd[:, 1], color=c, lw=1)
+        axes[0, 0].set_ylabel("left wheel [m/s]")
+        axes[1, 0].set_ylabel("right wheel [m/s]")
+        _legend_outside(axes[0, 0], fontsize=7, max_rows=13)
+    else:
+        fig, axes = plt.subplots(len(logs), 1, figsize=(10, 2.4 * len(logs)), squeeze=False, sharex=True)
+        for (a,), c, log in zip(axes, colors, logs):
+            a.plot(log.t, log.cmd[:, 0], color=c, lw=1, label="left")
+            a.plot(log.t, log.cmd[:, 1], color=c, lw=1, ls="--", label="right")
+            a.set_ylabel(f"{log.name}\nwheel speed [m/s]")
+            _legend_outside(a, fontsize=7)
+    for (a,) in axes:
+        peak = max((float(np.nanmax(np.abs(line.get_ydata()))) for line in a.lines
+                    if np.any(np.isfinite(line.get_ydata()))), default=0.0)
+        if peak > 0.8 * limit:
+            a.axhline(limit, color="r", lw=0.6, ls=":")
+            a.axhline(-limit, color="r", lw=0.6, ls=":")
         a.grid(alpha=0.3)
+    axes[0, 0].set_title(f"wheel rim speeds commanded (limit +-{limit:g} m/s)", fontsize=10)
     axes[-1, 0].set_xlabel("t [s]")
     fig.tight_layout()
     paths.append(out / "fig16_wheel_speeds.png")
@@ -156,7 +202,7 @@ def _safety_figure(plt, scenario: Scenario, logs: list[RobotLog], colors, path: 
 
     r = scenario.robot.radius
     dt = scenario.sample_time
-    fig, (ax_r, ax_o) = plt.subplots(1, 2, figsize=(13, 4.2))
+    fig, (ax_r, ax_o) = plt.subplots(1, 2, figsize=(15, 4.6))
     by_step = [{round(t / dt): p for t, p in zip(log.t, log.pose[:, :2])} for log in logs]
     for i, (c, log) in enumerate(zip(colors, logs)):
         if len(logs) > 1:
@@ -180,9 +226,12 @@ def _safety_figure(plt, scenario: Scenario, logs: list[RobotLog], colors, path: 
     ax_o.set_ylabel("[m]")
     for a in (ax_r, ax_o):
         a.set_xlabel("t [s]")
-        a.set_ylim(bottom=min(0.0, a.get_ylim()[0]), top=min(a.get_ylim()[1], 3.0))
+        a.set_ylim(bottom=min(0.0, a.get_ylim()[0]))  # whole curves: no cut at the top
         a.grid(alpha=0.3)
-        a.legend(fontsize=7, loc="upper right")
+    _legend_outside(ax_o, fontsize=7, max_rows=15)  # the robots' colours and both panels' reference lines
+    ax_r.legend(handles=[h for h, lab in zip(*ax_r.get_legend_handles_labels()) if lab in
+                         ("contact (2 radii)", "planned minimum")], fontsize=7, loc="upper center",
+                bbox_to_anchor=(0.5, -0.14), ncol=2)
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)

@@ -1,0 +1,104 @@
+"""The run figures stay readable: legends off the data, PSO costs on a shared relative scale, no cut curves.
+
+The figures are drawn from synthetic logs of 3 and 12 robots (no ROS); the test keeps the
+figure objects (``plt.close`` is intercepted) and inspects their axes.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mrnav_sim.report_plots import write_figures
+from mrnav_sim.run_log import RobotLog
+from mrnav_sim.scenario import parse_scenario
+
+T = 0.1
+
+
+def _scenario(n: int):
+    # Lanes 4 m from the lower wall and farther from the upper one: mid-way the footprint gap exceeds 3 m.
+    robots = [{"name": f"r{i:02d}", "start": [1.0, 4.0 + 0.8 * i], "goal": [9.0, 4.0 + 0.8 * i]} for i in range(n)]
+    return parse_scenario({"name": f"plots-{n}", "workspace": {"xmin": 0, "ymin": 0, "xmax": 10, "ymax": 8 + 0.8 * n},
+                           "obstacles": [{"type": "circle", "center": [5.0, 0.6], "radius": 0.2}], "robots": robots})
+
+
+def _inputs(n: int):
+    scenario = _scenario(n)
+    logs, plans = [], []
+    k = np.arange(200)
+    for i, task in enumerate(scenario.robots):
+        x = 1.0 + 8.0 * k / k[-1]
+        y = np.full_like(x, task.start[1])
+        poses = {int(s): (x[s], y[s], 0.0) for s in k}
+        cmds = {int(s): (0.2, 0.2) for s in k}
+        ref = (k * T, np.column_stack([x, y, np.zeros_like(x)]))
+        logs.append(RobotLog.from_steps(task.name, T, poses, cmds, ref))
+        # Costs of very different sizes: on one absolute scale every curve but the longest would look flat.
+        base = 8.0 * (i + 1)
+        plans.append({"name": task.name, "iterations": 6, "cost_history": [base * (1 - 0.01 * min(j, 4))
+                                                                          for j in range(7)],
+                      "reference": {"x": list(x), "y": list(y)}, "qo_waypoints": [[1.0, y[0]], [9.0, y[0]]]})
+    return scenario, logs, {"robots": plans}
+
+
+@pytest.fixture
+def figures(monkeypatch, tmp_path):
+    import matplotlib.pyplot as plt
+
+    kept = []
+    close = plt.close
+    monkeypatch.setattr(plt, "close", lambda fig=None: kept.append(fig))
+
+    def draw(n):
+        kept.clear()
+        scenario, logs, plan = _inputs(n)
+        paths = write_figures(scenario, logs, plan, tmp_path / f"n{n}")
+        return dict(zip((p.name for p in paths), kept))
+
+    (tmp_path / "n3").mkdir()
+    (tmp_path / "n12").mkdir()
+    yield draw
+    close("all")
+
+
+def _overlaps(fig, ax) -> bool:
+    fig.canvas.draw()
+    legend = ax.get_legend()
+    if legend is None:
+        return False
+    a, b = legend.get_window_extent(), ax.get_window_extent()
+    return a.overlaps(b)
+
+
+@pytest.mark.parametrize("n", [3, 12])
+def test_legends_sit_beside_the_data(figures, n):
+    figs = figures(n)
+    for name, fig in figs.items():
+        for ax in fig.axes:
+            if ax.get_legend() is not None and len(ax.get_legend().get_texts()) > 2:
+                assert not _overlaps(fig, ax), f"{name}: legend on the data"
+
+
+def test_pso_costs_share_a_relative_scale_and_end_at_the_logged_iterations(figures):
+    fig = figures(3)["fig07_plan.png"]
+    cost_ax = fig.axes[1]
+    for line in cost_ax.lines:
+        x, y = line.get_xdata(), line.get_ydata()
+        assert x[0] == 0 and x[-1] == 6  # iteration 0 is the initial swarm; 6 iterations as the planner logs
+        assert y[0] == 0.0 and y[-1] == pytest.approx(-4.0)  # every robot's 4 % improvement reads the same
+
+
+def test_wheel_speeds_use_their_scale_and_safety_curves_are_whole(figures):
+    figs = figures(3)
+    for ax in figs["fig16_wheel_speeds.png"].axes:
+        assert ax.get_ylim()[1] < 0.5  # 0.2 m/s commands: the 1 m/s limit lines are left out
+    safety = figs["safety.png"]
+    gap_ax = safety.axes[1]
+    highest = max(float(np.nanmax(line.get_ydata())) for line in gap_ax.lines)
+    assert highest > 3.0 and gap_ax.get_ylim()[1] >= highest  # no cut at 3 m
+
+
+def test_many_robots_share_one_row_per_quantity(figures):
+    figs = figures(12)
+    assert len(figs["fig13_15_errors.png"].axes) == 3
+    assert len(figs["fig16_wheel_speeds.png"].axes) == 2
