@@ -1,7 +1,8 @@
-"""Shared pytest fixtures: every ROS test runs on its own ROS_DOMAIN_ID, discovery on localhost."""
+"""Shared pytest fixtures: every test module that uses ROS runs on its own ROS_DOMAIN_ID, discovery on localhost."""
 from __future__ import annotations
 
 import os
+import random
 import sys
 from pathlib import Path
 
@@ -12,19 +13,32 @@ CONFIG = REPO / "config"
 
 os.environ.setdefault("MPLBACKEND", "Agg")
 
+_RECENT_DOMAINS: list[int] = []
 
-@pytest.fixture(scope="session")
-def ros_domain_id() -> int:
-    """A ROS domain id held by this test process for the whole session (see mrnav_sim.domain)."""
-    from mrnav_sim.domain import pick_domain_id
 
-    domain_id = pick_domain_id()
+@pytest.fixture(scope="module")
+def ros_domain_id():
+    """A ROS domain id held by this test process for one test module (see mrnav_sim.domain).
+
+    One domain per module: a node or process a module leaves behind (a leaked participant, a
+    process still shutting down) cannot deliver messages to the next module's tests.
+    """
+    from mrnav_sim.domain import DOMAIN_MAX, DOMAIN_MIN, claim_domain_id, release_domain_id
+
+    # Never the domain of the last few modules: their processes may still be on their way out.
+    ids = [d for d in range(DOMAIN_MIN, DOMAIN_MAX + 1) if d not in _RECENT_DOMAINS[-8:]]
+    random.Random(os.getpid() * 7919 + len(_RECENT_DOMAINS)).shuffle(ids)
+    domain_id = next((d for d in ids if claim_domain_id(d)), None)
+    if domain_id is None:
+        raise RuntimeError("no free ROS_DOMAIN_ID: every one is held by another mrnav run")
+    _RECENT_DOMAINS.append(domain_id)
     os.environ["ROS_DOMAIN_ID"] = str(domain_id)
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    return domain_id
+    yield domain_id
+    release_domain_id(domain_id)
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def ros_env(ros_domain_id: int) -> dict:
     """Environment for child processes started by a test: same private domain, unbuffered output."""
     from mrnav_sim.domain import ros_environment

@@ -21,11 +21,13 @@ from rclpy.node import Node
 
 from mrnav_msgs.msg import ControllerStatus, SimStatus, WheelVelocities
 from nav_msgs.msg import Odometry, Path as PathMsg
+from std_srvs.srv import Trigger
 
 from mrnav_sim import topics
 from mrnav_sim.ros_conversions import time_seconds
 from mrnav_sim.scenario import load_scenario
 from rosutil import make_executor, spin_until
+from figcheck import assert_plot
 
 from conftest import CONFIG, REPO
 
@@ -34,8 +36,9 @@ METRIC_KEYS = {"scenario", "all_reached", "collisions", "min_robot_separation_m"
                "sim_time_s", "wall_time_s", "real_time_factor", "robots"}
 ROBOT_KEYS = {"name", "reached_goal", "final_position_error_m", "max_abs_error_x_m", "max_abs_error_y_m",
               "max_abs_error_yaw_rad", "path_length_m", "planning_time_s", "max_abs_wheel_speed_mps",
-              "missed_deadlines"}
+              "missed_deadlines", "homing_steps"}
 HANG_GUARD = 240.0  # [s] only bounds a hang; never a performance assertion
+PAUSE_AT = 3.0      # [s] simulated time at which the fault tests stop the simulator (--pause-at)
 
 
 class Observer(Node):
@@ -62,6 +65,19 @@ class Observer(Node):
             self.create_subscription(ControllerStatus, f"/{r}/controller_status",
                                      lambda m, r=r: self.status.__setitem__(r, m), topics.LATCHED)
         self.create_subscription(SimStatus, topics.SIM_STATUS, lambda m: setattr(self, "sim", m), deep)
+        self.start_client = self.create_client(Trigger, topics.SIM_START_SERVICE)
+
+    def paused_at(self, t: float) -> bool:
+        """True once the simulator reports itself stopped at the step of simulated time ``t`` [s]."""
+        return (self.sim is not None and not self.sim.running
+                and int(self.sim.step) == round(t / self.sim.sample_time))
+
+    def resume(self, executor) -> None:
+        """Call /mrnav/sim/start (resume after --pause-at) and wait for its answer."""
+        spin_until(executor, self.start_client.service_is_ready, 60, "the simulator's start service")
+        future = self.start_client.call_async(Trigger.Request())
+        spin_until(executor, future.done, 60, "the simulator to resume")
+        assert future.result().success, future.result().message
 
     def subscribe_late(self):
         """A second plan subscriber created after the plans were published (latched delivery)."""
@@ -188,6 +204,7 @@ def test_paper_mission_completes(paper_run, paper_scenario):
     assert metrics["scenario"] == paper_scenario.name
     assert metrics["all_reached"] is True
     assert metrics["collisions"] == []
+    assert metrics["failures"] == {}
     min_sep = 2 * paper_scenario.robot.radius + paper_scenario.clearance
     assert metrics["min_robot_separation_m"] >= min_sep - 0.02
     assert metrics["min_obstacle_clearance_m"] > 0.0
@@ -195,20 +212,42 @@ def test_paper_mission_completes(paper_run, paper_scenario):
     for r in metrics["robots"]:
         assert ROBOT_KEYS <= set(r)
         assert r["reached_goal"] is True
-        assert r["final_position_error_m"] <= 0.05
-        assert r["max_abs_error_x_m"] <= 0.01 and r["max_abs_error_y_m"] <= 0.01
-        assert r["max_abs_error_yaw_rad"] <= 0.05
+        # Bounds a small multiple of what the shipped model measures (README: 0.05 cm, 0.045 rad). The position
+        # bounds depend on the model; the yaw bound is the chord-versus-tangent heading of the reference itself.
+        assert r["final_position_error_m"] <= 0.001                                  # measured 0.004 cm
+        assert r["max_abs_error_x_m"] <= 0.002 and r["max_abs_error_y_m"] <= 0.002  # measured 0.046 cm
+        assert r["max_abs_error_yaw_rad"] <= 0.06                                    # measured 0.045 rad
         assert r["max_abs_wheel_speed_mps"] <= paper_scenario.robot.max_wheel_speed
         assert r["missed_deadlines"] == 0
+        assert r["homing_steps"] == 0  # the MERNN ends on the goal: the go-to-goal law never drives
         assert r["path_length_m"] > 0 and r["planning_time_s"] > 0
+    # Every node ran, was measured and ended cleanly.
+    nodes = set(paper_run.nodes())
+    assert nodes == {"planner", "sim", *(f"controller_{n}" for n in paper_scenario.robot_names)}
+    assert metrics["node_exits"] == {n: "exited with code 0" for n in nodes}
+    assert set(metrics["node_peak_rss_mb"]) == nodes and set(metrics["node_cpu_s"]) == nodes
+    assert all(20.0 < mb < 2000.0 for mb in metrics["node_peak_rss_mb"].values()), metrics["node_peak_rss_mb"]
+    assert all(cpu > 0.0 for cpu in metrics["node_cpu_s"].values()), metrics["node_cpu_s"]
     for name in paper_scenario.robot_names:
         header = (paper_run.out / f"{name}.csv").read_text().splitlines()[0]
         assert header.startswith("t,x_ref,y_ref,yaw_ref,x,y,yaw,v_left_cmd,v_right_cmd")
     for fig in ("fig07_plan.png", "fig12_paths.png", "fig13_15_errors.png", "fig16_wheel_speeds.png", "safety.png"):
-        assert (paper_run.out / fig).stat().st_size > 10_000
+        assert_plot(paper_run.out / fig, min_width=900, min_height=400)
     assert "Traceback" not in paper_run.stdout
     for log in (paper_run.out / "logs").glob("*.log"):
         assert "Traceback" not in log.read_text(), log.name
+
+
+def test_each_controller_says_which_controller_and_model_ran(paper_run, paper_scenario):
+    import hashlib
+
+    from mrnav_controller.model_file import default_model_path
+
+    shipped = default_model_path().resolve()
+    digest = hashlib.sha256(shipped.read_bytes()).hexdigest()[:16]
+    for name in paper_scenario.robot_names:
+        log = (paper_run.out / "logs" / f"controller_{name}.log").read_text()
+        assert f"mernn controller for {name}, model {shipped} (sha256 {digest}, layout ik_errors)" in log, log
 
 
 def test_lockstep_runs_are_identical(paper_run, paper_scenario, tmp_path, python_exe, ros_env, ros_domain_id):
@@ -227,6 +266,14 @@ def test_lockstep_runs_are_identical(paper_run, paper_scenario, tmp_path, python
         n = min(len(first), len(second))
         assert abs(len(first) - len(second)) <= 5 and n > 100
         assert first[:n] == second[:n], f"{name}: the two lockstep runs differ"
+    # Identical only because no step waited out its deadline in either run (a miss would change the run).
+    for out in (paper_run.out, run.out):
+        assert _missed(out) == {n: 0 for n in paper_scenario.robot_names}
+
+
+def _missed(out: Path) -> dict[str, int]:
+    """Per robot, the lockstep steps whose command missed the deadline, from ``metrics.json``."""
+    return {r["name"]: r["missed_deadlines"] for r in json.loads((out / "metrics.json").read_text())["robots"]}
 
 
 def _start_observed(tmp_path, python_exe, ros_env, domain, robots, *extra):
@@ -252,22 +299,37 @@ def _teardown(ctx, obs, ex, run):
     rclpy.shutdown(context=ctx)
 
 
-def _all_tracking(obs, robots):
-    return all(obs.state(r) == ControllerStatus.TRACKING for r in robots) and obs.sim and obs.sim.step > 30
+def _pause(ex, obs, run, robots):
+    """Wait until the simulator (started with --pause-at PAUSE_AT) stands at PAUSE_AT, every robot tracking."""
+    spin_until(ex, lambda: obs.paused_at(PAUSE_AT) or run.proc.poll() is not None, HANG_GUARD,
+               f"the simulator to pause at {PAUSE_AT} s")
+    assert run.proc.poll() is None, run.log.read_text()
+    spin_until(ex, lambda: all(obs.state(r) == ControllerStatus.TRACKING for r in robots), 30, "every robot tracking")
 
 
-def test_killed_controller_stops_its_robot_and_fails_the_mission(tmp_path, python_exe, ros_env, ros_domain_id,
-                                                                  paper_scenario):
+def _kill(ex, pid):
+    os.kill(pid, signal.SIGKILL)
+    spin_until(ex, lambda: not pid_alive(pid), 30, f"process {pid} to die")
+
+
+def _csv_rows(path: Path, t_max: float) -> list[str]:
+    """The rows of a ``<robot>.csv`` up to simulated time ``t_max`` [s]."""
+    lines = path.read_text().splitlines()
+    return [ln for ln in lines[1:] if float(ln.split(",")[0]) <= t_max + 1e-9]
+
+
+def test_killed_controller_stops_its_robot_and_fails_the_mission(paper_run, tmp_path, python_exe, ros_env,
+                                                                  ros_domain_id, paper_scenario):
     robots = paper_scenario.robot_names
-    ctx, obs, ex, run = _start_observed(tmp_path, python_exe, ros_env, ros_domain_id, robots, "--no-plots")
+    ctx, obs, ex, run = _start_observed(tmp_path, python_exe, ros_env, ros_domain_id, robots, "--no-plots",
+                                        "--pause-at", str(PAUSE_AT))
     try:
-        spin_until(ex, lambda: _all_tracking(obs, robots) or run.proc.poll() is not None, HANG_GUARD,
-                   "all robots tracking")
-        victim = run.nodes()["controller_robot2"]["pid"]
-        os.kill(victim, signal.SIGKILL)
+        _pause(ex, obs, run, robots)
+        # The fault at a known step: robot2's controller answered step 29 and never sees step 30.
+        _kill(ex, run.nodes()["controller_robot2"]["pid"])
+        obs.resume(ex)
         idx = robots.index("robot2")
         spin_until(ex, lambda: obs.sim.watchdog_stopped[idx], 60, "the watchdog to stop robot2")
-        # robot2 stands still while stopped.
         stopped_at = obs.odom["robot2"][-1]
         step_then = obs.sim.step
         spin_until(ex, lambda: obs.sim.step > step_then + 20, 60, "20 more steps")
@@ -282,48 +344,78 @@ def test_killed_controller_stops_its_robot_and_fails_the_mission(tmp_path, pytho
     assert by_name["robot2"]["reached_goal"] is False
     assert by_name["robot1"]["reached_goal"] and by_name["robot3"]["reached_goal"]
     assert metrics["all_reached"] is False
-    rows = (run.out / "robot2.csv").read_text().splitlines()
-    assert len(rows) > 30
+    assert "SIGKILL" in metrics["failures"]["robot2"]
+    # robot2 stops on robot1's path: robot1 (kinematic, no avoidance) drives into it. One contact, exit 1.
+    assert [(c["kind"], c["robots"]) for c in metrics["collisions"]] == [("robot-robot", ["robot1", "robot2"])]
+    assert metrics["collisions"][0]["t_s"] > PAUSE_AT and metrics["collisions"][0]["depth_m"] > 0.1
+    assert "robot-robot contact of robot1, robot2" in metrics["failures"]["collision"]
+    assert set(metrics["failures"]) == {"robot2", "collision"}
+    assert "SIGKILL" in metrics["node_exits"]["controller_robot2"]
+    # Deterministic to the step: last command for step 29 (t = 2.9 s); steps 30 to 34 wait out the deadline
+    # (missed), at step 35 the command is 0.6 s old, more than the 0.5 s watchdog timeout, and robot2 stops.
+    assert by_name["robot2"]["missed_deadlines"] == 5
+    assert by_name["robot1"]["missed_deadlines"] == 0 and by_name["robot3"]["missed_deadlines"] == 0
+    # Up to the pause the run is the undisturbed mission, row for row; then robot2 stands where it was.
+    for name in robots:
+        assert _csv_rows(run.out / f"{name}.csv", PAUSE_AT) == _csv_rows(paper_run.out / f"{name}.csv", PAUSE_AT)
+    rows = np.genfromtxt(run.out / "robot2.csv", delimiter=",", names=True)
+    after = rows[rows["t"] >= PAUSE_AT - 1e-9]
+    assert len(after) > 20
+    assert np.ptp(after["x"]) == 0.0 and np.ptp(after["y"]) == 0.0
 
 
 def test_fresh_controller_picks_up_latched_plan_and_resumes(tmp_path, python_exe, ros_env, ros_domain_id,
                                                              paper_scenario):
+    # robot3 is the victim here: where it stands at PAUSE_AT no other robot passes (robot2 would be hit).
     robots = paper_scenario.robot_names
     ctx, obs, ex, run = _start_observed(tmp_path, python_exe, ros_env, ros_domain_id, robots, "--no-plots",
-                                        "--grace", "120")
+                                        "--grace", "120", "--pause-at", str(PAUSE_AT))
     fresh = None
     try:
-        spin_until(ex, lambda: _all_tracking(obs, robots) or run.proc.poll() is not None, HANG_GUARD,
-                   "all robots tracking")
-        node = run.nodes()["controller_robot2"]
-        os.kill(node["pid"], signal.SIGKILL)
-        idx = robots.index("robot2")
-        spin_until(ex, lambda: obs.sim.watchdog_stopped[idx], 60, "the watchdog to stop robot2")
-        stopped_at = obs.odom["robot2"][-1]
+        _pause(ex, obs, run, robots)
+        node = run.nodes()["controller_robot3"]
+        _kill(ex, node["pid"])
+        obs.resume(ex)
+        idx = robots.index("robot3")
+        spin_until(ex, lambda: obs.sim.watchdog_stopped[idx], 60, "the watchdog to stop robot3")
+        stopped_at = obs.odom["robot3"][-1]
         with open(tmp_path / "fresh.log", "w") as log:
             fresh = subprocess.Popen(node["command"], env=ros_env, stdout=log, stderr=subprocess.STDOUT)
-        spin_until(ex, lambda: not obs.sim.watchdog_stopped[idx], 60, "the watchdog to release robot2")
-        spin_until(ex, lambda: math.dist(obs.odom["robot2"][-1][1:], stopped_at[1:]) > 0.2, 60,
-                   "robot2 to move on")
-        spin_until(ex, lambda: obs.state("robot2") == ControllerStatus.GOAL_REACHED, HANG_GUARD,
-                   "robot2 to reach its goal")
-        run.wait(ex)
+        spin_until(ex, lambda: not obs.sim.watchdog_stopped[idx], 60, "the watchdog to release robot3")
+        spin_until(ex, lambda: math.dist(obs.odom["robot3"][-1][1:], stopped_at[1:]) > 0.2, 60,
+                   "robot3 to move on")
+        spin_until(ex, lambda: obs.state("robot3") == ControllerStatus.GOAL_REACHED, HANG_GUARD,
+                   "robot3 to reach its goal")
+        code = run.wait(ex)
     finally:
         if fresh is not None and fresh.poll() is None:
             fresh.send_signal(signal.SIGINT)
             fresh.wait(timeout=20)
         _teardown(ctx, obs, ex, run)
-    task = paper_scenario.task("robot2")
-    assert math.dist(obs.odom["robot2"][-1][1:], task.goal) < 0.05
-    assert "Traceback" not in (tmp_path / "fresh.log").read_text()
+    task = paper_scenario.task("robot3")
+    assert math.dist(obs.odom["robot3"][-1][1:], task.goal) < 0.05
+    fresh_log = (tmp_path / "fresh.log").read_text()
+    assert "Traceback" not in fresh_log and "re-timed the rest of the reference" in fresh_log
+    # The resumed mission: every robot at its goal, no contact. A controller died, so the launcher still
+    # reports it and exits 1 (the README's exit-1 list), with nothing else wrong.
+    assert code == 1, run.stdout
+    metrics = json.loads((run.out / "metrics.json").read_text())
+    assert metrics["all_reached"] is True and metrics["collisions"] == []
+    assert set(metrics["failures"]) == {"robot3"} and "SIGKILL" in metrics["failures"]["robot3"]
+    assert "SIGKILL" in metrics["node_exits"]["controller_robot3"]
+    by_name = {r["name"]: r for r in metrics["robots"]}
+    assert all(r["reached_goal"] for r in metrics["robots"])
+    assert by_name["robot3"]["final_position_error_m"] <= 0.02
+    assert by_name["robot3"]["missed_deadlines"] == 5  # steps 30 to 34, as in the kill test
+    assert by_name["robot1"]["missed_deadlines"] == 0 and by_name["robot2"]["missed_deadlines"] == 0
 
 
 def test_sigint_ends_every_process_cleanly(tmp_path, python_exe, ros_env, ros_domain_id, paper_scenario):
     robots = paper_scenario.robot_names
-    ctx, obs, ex, run = _start_observed(tmp_path, python_exe, ros_env, ros_domain_id, robots, "--no-plots")
+    ctx, obs, ex, run = _start_observed(tmp_path, python_exe, ros_env, ros_domain_id, robots, "--no-plots",
+                                        "--pause-at", str(PAUSE_AT))
     try:
-        spin_until(ex, lambda: _all_tracking(obs, robots) or run.proc.poll() is not None, HANG_GUARD,
-                   "all robots tracking")
+        _pause(ex, obs, run, robots)  # the mission cannot end before the signal
         pids = [n["pid"] for n in run.nodes().values()]
         run.proc.send_signal(signal.SIGINT)
         code = run.wait(ex, timeout=30)
@@ -332,7 +424,11 @@ def test_sigint_ends_every_process_cleanly(tmp_path, python_exe, ros_env, ros_do
     assert code == 1, run.stdout  # interrupted before the goals: the mission did not complete
     assert "interrupted" in run.stdout
     assert not [p for p in pids if pid_alive(p)]
-    assert (run.out / "metrics.json").exists()
+    metrics = json.loads((run.out / "metrics.json").read_text())
+    assert "interrupted" in metrics["failures"]["mission"]
+    assert metrics["sim_time_s"] == pytest.approx(PAUSE_AT)
+    assert not any(r["reached_goal"] for r in metrics["robots"])
+    assert all(code == "exited with code 0" for code in metrics["node_exits"].values()), metrics["node_exits"]
     for log in (run.out / "logs").glob("*.log"):
         assert "Traceback" not in log.read_text(), log.name
     assert "Traceback" not in run.stdout
@@ -375,6 +471,7 @@ def test_hold_keeps_graph_alive_until_sigint(tmp_path, python_exe, ros_env, ros_
     assert code == 0, run.stdout
     assert "MISSION COMPLETE" in run.stdout
     assert not [p for p in pids if pid_alive(p)]
+    assert _missed(run.out) == {n: 0 for n in robots}
 
 
 def test_crossing_robots_keep_their_distance(tmp_path, python_exe, ros_env, ros_domain_id):
@@ -393,3 +490,4 @@ def test_crossing_robots_keep_their_distance(tmp_path, python_exe, ros_env, ros_
     assert metrics["collisions"] == []
     assert metrics["min_robot_separation_m"] >= 2 * crossing.robot.radius + crossing.clearance - 0.005
     assert all(r["reached_goal"] for r in metrics["robots"])
+    assert _missed(run.out) == {n: 0 for n in crossing.robot_names}

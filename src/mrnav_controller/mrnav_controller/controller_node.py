@@ -19,7 +19,9 @@ the status message and the log) instead of crashing.
 """
 from __future__ import annotations
 
+import hashlib
 import sys
+from pathlib import Path as FilePath
 from typing import Optional
 
 import numpy as np
@@ -36,7 +38,7 @@ from mrnav_sim.ros_params import declare_config
 
 from .controller_config import ControllerConfig
 from .controllers import make_controller
-from .model_file import ModelError
+from .model_file import ModelError, default_model_path
 from .session import HomingGains, PlanError, State, StepOutput, TrackingSession, validate_plan
 
 
@@ -94,9 +96,18 @@ class ControllerNode(Node):
             self._log("error", f"FAULT: {fault}; commanding zero speed")
             self._publish_status(State.FAULT, fault, None)
         else:
-            self.get_logger().info(f"{cfg.controller} controller for {self.robot}: wheel base "
-                                   f"{params.wheel_base:g} m, limit {params.max_wheel_speed:g} m/s, T = {dt:g} s")
+            self.get_logger().info(f"{cfg.controller} controller for {self.robot}{self._model_identity()}: "
+                                   f"wheel base {params.wheel_base:g} m, limit {params.max_wheel_speed:g} m/s, "
+                                   f"T = {dt:g} s")
             self._publish_status(State.WAITING_FOR_PLAN, "waiting for a plan", None)
+
+    def _model_identity(self) -> str:
+        """For the MERNN: ``", model FILE (sha256 XXXXXXXXXXXXXXXX, layout L)"`` (what ran, for logs and tests)."""
+        if self.cfg.controller != "mernn":
+            return ""
+        path = FilePath(self.cfg.model_file) if self.cfg.model_file else default_model_path()
+        digest = hashlib.sha256(path.read_bytes()).hexdigest()[:16]
+        return f", model {path.resolve()} (sha256 {digest}, layout {self.session.controller.model.layout})"
 
     # -- logging / status ----------------------------------------------------------------------------
     def _log(self, level: str, text: str) -> None:

@@ -59,6 +59,9 @@ def parse_args(argv: Optional[list[str]] = None) -> argparse.Namespace:
                    help="tracking controller of every robot (default: config/controller.yaml, mernn)")
     p.add_argument("--model", type=Path, default=None,
                    help="MERNN model file for every controller (default: the shipped model)")
+    p.add_argument("--pause-at", type=float, default=None, metavar="S",
+                   help="pause simulated time once at S seconds until /mrnav/sim/start is called again "
+                        "(to inject a fault or inspect the graph at a known step)")
     p.add_argument("--quiet", action="store_true", help="no progress lines, only the summary")
     args = p.parse_args(argv)
     if args.domain_id is not None and not 0 <= args.domain_id <= 232:
@@ -67,6 +70,8 @@ def parse_args(argv: Optional[list[str]] = None) -> argparse.Namespace:
         p.error("--timeout must be > 0")
     if not (args.grace >= 0 and math.isfinite(args.grace)):
         p.error("--grace must be >= 0")
+    if args.pause_at is not None and not (args.pause_at > 0 and math.isfinite(args.pause_at)):
+        p.error("--pause-at must be > 0")
     if args.seed < 0:
         p.error("--seed must be >= 0")
     if args.out is not None and args.out.exists() and not args.out.is_dir():

@@ -2,11 +2,17 @@
 
 Definitions (all SI):
 
-- *robot separation*: distance between two robot centres at the same step [m];
-  a robot-robot *contact* is a separation below two footprint radii.
+- *robot separation*: distance between two robot centres [m], over the
+  whole step: both robots move on straight chords between their samples, so
+  the closest approach between steps k and k+1 is found exactly (a pair that
+  grazes between two samples is not missed); a robot-robot *contact* is a
+  separation below two footprint radii.
 - *obstacle clearance*: gap between a robot's circular footprint and the
   nearest obstacle or workspace wall, i.e. signed centre distance minus the
-  robot radius [m]; a robot-obstacle (or wall) *contact* is a negative gap.
+  robot radius [m], over the chord from each sample to the next (exact for
+  obstacles; for the convex workspace the samples are exact); a
+  robot-obstacle (or wall) *contact* is a negative gap. A chord that crosses
+  an obstacle counts at least the footprint radius deep.
 - tracking errors are over the samples where the controller reported one,
   reference minus robot, in the map frame.
 """
@@ -17,7 +23,7 @@ from typing import Any, Optional
 
 import numpy as np
 
-from .geometry import min_signed_distance, wall_distance
+from .geometry import min_segment_distance, min_signed_distance, wall_distance
 from .run_log import RobotLog
 from .scenario import Scenario
 
@@ -27,6 +33,40 @@ def _max_abs(values: np.ndarray) -> Optional[float]:
     return float(np.max(np.abs(finite))) if finite.size else None
 
 
+def obstacle_gaps(obstacles: list, xy: np.ndarray, radius: float) -> np.ndarray:
+    """Footprint gap [m] to the nearest obstacle over each step, (K,) for samples ``xy`` (K, 2) [m].
+
+    Entry k covers the chord from sample k to sample k+1 (the last entry its sample alone): the smallest
+    signed distance of its end points, and 0 where the chord touches or crosses an obstacle, minus ``radius``.
+    """
+    if not obstacles:
+        return np.full(len(xy), np.inf)
+    point = min_signed_distance(obstacles, xy)
+    gap = point.copy()
+    if len(xy) > 1:
+        chord = min_segment_distance(obstacles, xy[:-1], xy[1:])
+        gap[:-1] = np.minimum(np.minimum(point[:-1], point[1:]), chord)
+    return gap - radius
+
+
+def closest_approach(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Smallest distance [m] between two robots over each step, (K,) for samples ``a``, ``b`` (K, 2) [m].
+
+    Both move at constant velocity along their chords within a step, so their difference d(s) = d_k +
+    s (d_{k+1} - d_k), s in [0, 1], is a segment and the closest approach is its distance to the origin
+    (the last entry is the last sample's distance).
+    """
+    d = np.asarray(a, dtype=float) - np.asarray(b, dtype=float)
+    sep = np.hypot(d[:, 0], d[:, 1])
+    if len(d) > 1:
+        d0, dd = d[:-1], np.diff(d, axis=0)
+        denom = np.sum(dd * dd, axis=1)
+        s = np.clip(np.where(denom > 0, -np.sum(d0 * dd, axis=1) / np.where(denom > 0, denom, 1.0), 0.0), 0.0, 1.0)
+        closest = d0 + s[:, np.newaxis] * dd
+        sep[:-1] = np.minimum(sep[:-1], np.hypot(closest[:, 0], closest[:, 1]))
+    return sep
+
+
 def contacts(scenario: Scenario, logs: list[RobotLog]) -> tuple[list[dict], float, float]:
     """Contacts in the simulation, minimum robot separation [m] and minimum obstacle clearance [m].
 
@@ -34,11 +74,11 @@ def contacts(scenario: Scenario, logs: list[RobotLog]) -> tuple[list[dict], floa
     -------
     events : list of dict
         One entry per contact episode: ``{"kind": "robot-obstacle"|"robot-wall"|"robot-robot", "robots": [...],
-        "t_s": first time [s], "depth_m": deepest overlap [m]}``.
+        "t_s": time of the first step of the episode [s], "depth_m": deepest overlap [m]}``.
     min_separation : float
-        Smallest centre distance between two robots (inf with one robot).
+        Smallest centre distance between two robots, between samples included (inf with one robot).
     min_clearance : float
-        Smallest footprint gap to an obstacle or wall.
+        Smallest footprint gap to an obstacle or wall, between samples included.
     """
     r = scenario.robot.radius
     events: list[dict] = []
@@ -49,13 +89,13 @@ def contacts(scenario: Scenario, logs: list[RobotLog]) -> tuple[list[dict], floa
         xy, t = log.pose[ok, :2], log.t[ok]
         if not len(xy):
             continue
-        for kind, dist in (("robot-obstacle", min_signed_distance(obstacles, xy) if obstacles else
-                            np.full(len(xy), np.inf)), ("robot-wall", wall_distance(scenario.workspace.bounds, xy))):
-            gap = dist - r
+        for kind, gap in (("robot-obstacle", obstacle_gaps(obstacles, xy, r)),
+                          ("robot-wall", wall_distance(scenario.workspace.bounds, xy) - r)):
             min_clearance = min(min_clearance, float(np.min(gap)))
             events += _episodes(gap < 0, gap, t, kind, [log.name])
     min_sep = math.inf
-    by_step = [{round(tt / scenario.sample_time): p for tt, p in zip(log.t, log.pose[:, :2])} for log in logs]
+    by_step = [{round(tt / scenario.sample_time): p for tt, p in zip(log.t, log.pose[:, :2])
+                if np.all(np.isfinite(p))} for log in logs]
     for i in range(len(logs)):
         for j in range(i + 1, len(logs)):
             common = sorted(set(by_step[i]) & set(by_step[j]))
@@ -63,8 +103,11 @@ def contacts(scenario: Scenario, logs: list[RobotLog]) -> tuple[list[dict], floa
                 continue
             a = np.array([by_step[i][s] for s in common])
             b = np.array([by_step[j][s] for s in common])
-            sep = np.linalg.norm(a - b, axis=1)
-            min_sep = min(min_sep, float(np.nanmin(sep)))
+            sep = closest_approach(a, b)
+            # a gap in the common steps (one robot not logged) is no chord: keep the sample distance there
+            gaps = np.flatnonzero(np.diff(common) != 1)
+            sep[gaps] = np.hypot(*(a[gaps] - b[gaps]).T)
+            min_sep = min(min_sep, float(np.min(sep)))
             t = np.asarray(common, dtype=float) * scenario.sample_time
             events += _episodes(sep < 2 * r, sep - 2 * r, t, "robot-robot", [logs[i].name, logs[j].name])
     return events, min_sep, min_clearance
@@ -86,8 +129,9 @@ def _episodes(mask: np.ndarray, gap: np.ndarray, t: np.ndarray, kind: str, robot
 
 
 def robot_metrics(log: RobotLog, goal: tuple[float, float], reached: bool, plan_entry: dict[str, Any],
-                  missed: int) -> dict[str, Any]:
-    """The per-robot block of ``metrics.json``."""
+                  missed: int, homing_steps: int = 0) -> dict[str, Any]:
+    """The per-robot block of ``metrics.json`` (``homing_steps``: steps driven by the go-to-goal law after the
+    reference's end instead of the tracking controller)."""
     ok = np.all(np.isfinite(log.pose), axis=1)
     final = log.pose[ok][-1] if np.any(ok) else np.full(3, np.nan)
     final_err = float(math.dist(final[:2], goal)) if np.all(np.isfinite(final[:2])) else None
@@ -103,6 +147,7 @@ def robot_metrics(log: RobotLog, goal: tuple[float, float], reached: bool, plan_
         "planning_time_s": plan_entry.get("planning_time_s"),
         "max_abs_wheel_speed_mps": wheel if wheel is not None else 0.0,
         "missed_deadlines": int(missed),
+        "homing_steps": int(homing_steps),
     }
 
 
@@ -111,12 +156,15 @@ def _json_number(x: float) -> Optional[float]:
 
 
 def mission_metrics(scenario: Scenario, logs: list[RobotLog], reached: dict[str, bool], plan_report: dict,
-                    missed: dict[str, int], sim_time: float, wall_time: float) -> dict[str, Any]:
+                    missed: dict[str, int], sim_time: float, wall_time: float,
+                    homing_steps: Optional[dict[str, int]] = None) -> dict[str, Any]:
     """The whole ``metrics.json`` document (a contract read by other tools)."""
+    homing_steps = homing_steps or {}
     events, min_sep, min_clear = contacts(scenario, logs)
     plans = {r.get("name"): r for r in plan_report.get("robots", [])}
     robots = [robot_metrics(log, scenario.task(log.name).goal, reached.get(log.name, False),
-                            plans.get(log.name, {}), missed.get(log.name, 0)) for log in logs]
+                            plans.get(log.name, {}), missed.get(log.name, 0), homing_steps.get(log.name, 0))
+              for log in logs]
     return {
         "scenario": scenario.name,
         "all_reached": bool(robots) and all(r["reached_goal"] for r in robots),

@@ -56,7 +56,8 @@ class Mission:
                       "-p", "use_sim_time:=true"]),
             NodeSpec("sim", "mrnav_sim.sim_node",
                      [*self._params_file("sim.yaml"), "-p", f"scenario:={sc}", "-p", "autostart:=false",
-                      "-p", f"mode:={mode}"]),
+                      "-p", f"mode:={mode}",
+                      *(["-p", f"pause_at:={self.args.pause_at}"] if self.args.pause_at else [])]),
         ]
         overrides = []
         if self.args.controller:
@@ -269,8 +270,9 @@ class Mission:
         reached = {n: monitor.state_of(n) == GOAL_REACHED for n in self.scenario.robot_names}
         wall = (self.t_end_wall or time.monotonic()) - (self.t_start_wall or time.monotonic())
         sim_time = self.sim_time_end if self.sim_time_end is not None else monitor.sim_time
+        homing = {n: monitor.homing_steps(n, sim_time) for n in self.scenario.robot_names}
         metrics = mission_metrics(self.scenario, logs, reached, plan_report, monitor.missed(), sim_time,
-                                  max(wall, 0.0))
+                                  max(wall, 0.0), homing)
         for n in self.scenario.robot_names:
             if not reached[n]:
                 dist = monitor.distance_to_goal(n)

@@ -44,6 +44,8 @@ class MissionMonitor(Node):
         self.poses: dict[str, dict[int, tuple]] = {n: {} for n in names}
         self.cmds: dict[str, dict[int, tuple]] = {n: {} for n in names}
         self.cmd_limit_violations: dict[str, int] = {n: 0 for n in names}
+        self.homing_time: dict[str, float] = {n: 0.0 for n in names}   # [s] of simulated time in HOMING
+        self._homing_since: dict[str, Optional[float]] = {n: None for n in names}
         self.sim_status: Optional[SimStatus] = None
         self.last_step = 0
         for n in names:
@@ -64,6 +66,15 @@ class MissionMonitor(Node):
     def _on_status(self, name: str, msg: ControllerStatus) -> None:
         self.status[name] = msg
         self.status_wall[name] = time.monotonic()
+        # The controller publishes every state change stamped with the odometry sample it answered, so the
+        # intervals spent in HOMING (the go-to-goal law after the reference's end) add up exactly.
+        t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+        since = self._homing_since[name]
+        if msg.state == ControllerStatus.HOMING and since is None:
+            self._homing_since[name] = t
+        elif msg.state != ControllerStatus.HOMING and since is not None:
+            self.homing_time[name] += max(0.0, t - since)
+            self._homing_since[name] = None
 
     def _on_step(self, msg: FleetStep) -> None:
         k = int(msg.step)
@@ -97,6 +108,15 @@ class MissionMonitor(Node):
         if s is None:
             return {}
         return {n: int(m) for n, m in zip(s.robot_names, s.missed_deadlines)}
+
+    def homing_steps(self, name: str, t_end: Optional[float] = None) -> int:
+        """Simulation steps robot ``name`` spent under the go-to-goal law after its reference's end (HOMING),
+        counting an unfinished interval up to ``t_end`` [s] (default: the simulated time reached)."""
+        total = self.homing_time[name]
+        since = self._homing_since[name]
+        if since is not None:
+            total += max(0.0, (self.sim_time if t_end is None else t_end) - since)
+        return int(round(total / self.dt))
 
     def distance_to_goal(self, name: str) -> float:
         if not self.poses[name]:

@@ -25,6 +25,9 @@ class SimConfig:
         "Realtime mode: simulated seconds per wall-clock second", ""))
     max_sim_time: float = field(default=0.0, metadata=param(
         "Stop stepping (keep publishing) at this simulated time; 0 = no limit", "s"))
+    pause_at: float = field(default=0.0, metadata=param(
+        "Pause simulated time once when it reaches this time (no odometry goes out for that step) until "
+        "/mrnav/sim/start is called again; for fault injection at a known step and for inspection; 0 = never", "s"))
     idle_period: float = field(default=0.2, metadata=param(
         "Wall-clock period of odometry and /clock republishing while time is not running", "s"))
     initial_yaw_from_plan: bool = field(default=True, metadata=param(
@@ -37,6 +40,8 @@ class SimConfig:
             value = getattr(self, name)
             if not math.isfinite(value) or value <= 0:
                 raise ValueError(f"parameter {name!r} must be > 0, got {value!r}")
+        if not math.isfinite(self.pause_at) or self.pause_at < 0:
+            raise ValueError(f"parameter 'pause_at' must be >= 0, got {self.pause_at!r}")
         if not math.isfinite(self.max_sim_time) or self.max_sim_time < 0:
             raise ValueError(f"parameter 'max_sim_time' must be >= 0, got {self.max_sim_time!r}")
         if self.status_every < 1:

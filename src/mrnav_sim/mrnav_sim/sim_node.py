@@ -26,8 +26,14 @@ seconds is stopped (and no longer awaited in lockstep); it restarts when its
 commands resume. Commands with NaN/inf values or another robot's frame are
 rejected with a logged reason and the robot stops for that step.
 
+Pause: with ``pause_at`` > 0 simulated time stops once when it reaches
+``pause_at`` (the step's odometry is held back, ``/mrnav/sim_status`` says
+``running: false`` at that step) until ``/mrnav/sim/start`` is called again;
+the run then goes on exactly as without the pause. Tests use it to inject a
+fault (kill a controller, send SIGINT) at a known step.
+
 Services: ``/mrnav/sim/start`` (std_srvs/Trigger) starts simulated time when
-``autostart`` is false, once every robot's ``wheel_cmd`` has a publisher and
+``autostart`` is false (or resumes it after a pause), once every robot's ``wheel_cmd`` has a publisher and
 its ``odom`` a subscriber
 and every robot without a start yaw in the scenario has been faced along
 its plan (otherwise it answers ``success: false`` naming the robots still
@@ -83,6 +89,8 @@ class SimNode(Node):
         self.pending = np.full((n, 2), np.nan)       # lockstep: commands for the current step
         self.latest = np.full((n, 2), np.nan)        # realtime: latest command per robot
         self.running = False
+        self.paused = False
+        self._pause_pending = self.config.pause_at > 0
         self.realtime = self.config.mode == "realtime"
         self.wait_started = time.monotonic()
         self.resent = False
@@ -176,6 +184,9 @@ class SimNode(Node):
                   if self.config.initial_yaw_from_plan and not self.yaw_fixed[i] and not self.yaw_from_plan[i]]
         if self.running:
             response.success, response.message = True, f"already running at t = {self.fleet.time:.1f} s"
+        elif self.paused:
+            self._resume()
+            response.success, response.message = True, f"resumed at t = {self.fleet.time:.1f} s"
         elif missing or no_yaw:
             response.success = False
             response.message = "; ".join(
@@ -202,6 +213,21 @@ class SimNode(Node):
         self.pending[:] = np.nan
         self.fleet.last_command_time[:] = self.fleet.time
         self.get_logger().info("simulated time started")
+        self._publish_state()
+
+    def _pause(self) -> None:
+        self._pause_pending = False
+        self.paused = True
+        self.running = False
+        self.get_logger().info(f"simulated time paused at t = {self.fleet.time:.3f} s (step {self.fleet.k}, "
+                               f"pause_at); call {topics.SIM_START_SERVICE} to resume")
+        self._publish_status()
+
+    def _resume(self) -> None:
+        self.paused = False
+        self.running = True
+        self.pending[:] = np.nan
+        self.get_logger().info(f"simulated time resumed at t = {self.fleet.time:.3f} s")
         self._publish_state()
 
     def _limit_reached(self) -> bool:
@@ -285,6 +311,9 @@ class SimNode(Node):
         same in every run.
         """
         fleet = self.fleet
+        if (self._pause_pending and self.running and not republish
+                and fleet.time >= self.config.pause_at - 0.5 * fleet.dt):
+            self._pause()
         stamp = time_msg(fleet.time)
         self.clock_pub.publish(ClockMsg(clock=stamp))
         if self.running:

@@ -1,0 +1,143 @@
+"""Whole-graph runs of the launcher on small one-robot scenarios: every way a mission ends, and the MERNN
+shown to drive (a start offset only a feedback controller recovers from).
+
+Each test starts ``python -m mrnav_sim.bringup`` as a process on this module's ROS domain and waits for it
+to exit (a generous hang guard, never a performance assertion), then reads ``metrics.json``, the summary and
+the node logs.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mrnav_controller.model_file import default_model_path
+from mrnav_sim.scenario import load_scenario
+
+from conftest import REPO
+
+DATA = Path(__file__).parent / "data" / "graph"
+OFFSET = DATA / "yaw_offset_by_wall.yaml"
+HANG_GUARD = 240.0  # [s] only bounds a hang
+
+
+def bringup(python_exe, ros_env, domain, out: Path, *args) -> tuple[int, str, dict]:
+    """Run the launcher to its end; returns (exit code, its output, metrics.json or {})."""
+    proc = subprocess.run([python_exe, "-m", "mrnav_sim.bringup", "--out", str(out), "--domain-id", str(domain),
+                           "--no-plots", "--quiet", *args], env=ros_env, cwd=REPO, capture_output=True, text=True,
+                          timeout=HANG_GUARD)
+    metrics_path = out / "metrics.json"
+    metrics = json.loads(metrics_path.read_text()) if metrics_path.exists() else {}
+    return proc.returncode, proc.stdout + proc.stderr, metrics
+
+
+def node_log(out: Path, node: str) -> str:
+    return (out / "logs" / f"{node}.log").read_text()
+
+
+def errors_after(out: Path, robot: str, t_from: float) -> float:
+    """Largest map-frame position error [m] of ``robot`` from simulated time ``t_from`` [s] on (CSV)."""
+    rows = np.genfromtxt(out / f"{robot}.csv", delimiter=",", names=True)
+    late = rows[(rows["t"] >= t_from) & np.isfinite(rows["ex_map"])]
+    assert len(late) > 50
+    return float(np.max(np.hypot(late["ex_map"], late["ey_map"])))
+
+
+def test_mernn_turns_back_onto_its_reference_from_a_yaw_offset(tmp_path, python_exe, ros_env, ros_domain_id):
+    # The robot starts 0.35 rad off a straight reference (scenario start yaw). Open-loop feedforward ends a
+    # metre off (next test); only feedback brings it back. --model with a copy of the shipped model: the
+    # controller's log must name the copy, so the model that ran is the one asked for.
+    model = tmp_path / "my_model.json"
+    shutil.copyfile(default_model_path(), model)
+    code, out, metrics = bringup(python_exe, ros_env, ros_domain_id, tmp_path / "run", "--scenario", str(OFFSET),
+                                 "--model", str(model))
+    assert code == 0, out
+    assert metrics["failures"] == {} and metrics["collisions"] == []
+    (robot,) = metrics["robots"]
+    assert robot["reached_goal"] and robot["missed_deadlines"] == 0
+    # Model-dependent bounds, a small multiple of the shipped model's figures (measured: largest error
+    # 0.28 cm at the start, 0.0 cm at the goal, no homing step).
+    assert robot["homing_steps"] <= 2
+    assert robot["final_position_error_m"] <= 0.005
+    assert robot["max_abs_error_y_m"] <= 0.01
+    assert errors_after(tmp_path / "run", "robot1", 5.0) <= 0.005
+    digest = hashlib.sha256(model.read_bytes()).hexdigest()[:16]
+    assert (f"mernn controller for robot1, model {model.resolve()} (sha256 {digest}, layout ik_errors)"
+            in node_log(tmp_path / "run", "controller_robot1"))
+
+
+def test_feedforward_from_the_offset_drives_into_the_wall(tmp_path, python_exe, ros_env, ros_domain_id):
+    # The same start with --controller feedforward: the 0.35 rad heading error is never corrected, the robot
+    # crosses the wall 0.5 m away (contact: exit 1, in metrics.json and the summary) and the go-to-goal law
+    # after the reference's end does the rest (homing steps counted).
+    code, out, metrics = bringup(python_exe, ros_env, ros_domain_id, tmp_path / "run", "--scenario", str(OFFSET),
+                                 "--controller", "feedforward")
+    assert code == 1, out
+    assert [(c["kind"], c["robots"]) for c in metrics["collisions"]] == [("robot-wall", ["robot1"])]
+    contact = metrics["collisions"][0]
+    # Hand estimate: 0.35 rad off at up to 0.15 m/s, the centre must lose 0.5 - 0.15 m of y: about 1 m of path.
+    assert 3.0 < contact["t_s"] < 15.0 and contact["depth_m"] > 0.1
+    assert "robot-wall contact of robot1" in metrics["failures"]["collision"] and "MISSION FAILED" in out
+    assert metrics["min_obstacle_clearance_m"] < 0
+    (robot,) = metrics["robots"]
+    assert robot["homing_steps"] > 20
+    assert robot["max_abs_error_y_m"] > 0.5
+    log = node_log(tmp_path / "run", "controller_robot1")
+    assert "feedforward controller for robot1:" in log and "model" not in log.split("controller for robot1")[1][:20]
+
+
+def test_timeout_expiring_ends_the_mission_with_exit_1(tmp_path, python_exe, ros_env, ros_domain_id):
+    # The simulator pauses at 0.5 s and nobody resumes it: only --timeout can end the run.
+    code, out, metrics = bringup(python_exe, ros_env, ros_domain_id, tmp_path / "run", "--scenario",
+                                 str(DATA / "short_line.yaml"), "--pause-at", "0.5", "--timeout", "8")
+    assert code == 1, out
+    paused = "simulated time paused at t = 0.500 s" in node_log(tmp_path / "run", "sim")
+    # On a machine too loaded to start one robot in 8 s the same limit ends the waiting for readiness instead.
+    expected = "timeout: 8 s of wall-clock time" if paused else "not ready after 8 s"
+    assert metrics["failures"]["mission"].startswith(expected), metrics["failures"]
+    assert metrics["all_reached"] is False
+    if paused:
+        assert metrics["sim_time_s"] == pytest.approx(0.5)
+
+
+def test_planner_failure_ends_the_mission_with_exit_1(tmp_path, python_exe, ros_env, ros_domain_id):
+    code, out, metrics = bringup(python_exe, ros_env, ros_domain_id, tmp_path / "run", "--scenario",
+                                 str(DATA / "enclosed_goal.yaml"))
+    assert code == 1, out
+    assert "no path for robot robot1" in metrics["failures"]["planner"]
+    assert metrics["node_exits"]["planner"] == "exited with code 3"
+    assert metrics["all_reached"] is False and metrics["sim_time_s"] == 0.0
+    assert "planner: no path for robot robot1" in out
+
+
+def test_unusable_model_is_a_controller_fault_before_the_start(tmp_path, python_exe, ros_env, ros_domain_id):
+    broken = tmp_path / "broken.json"
+    broken.write_text('{"format": "mrnav-mernn", "version": 1', encoding="utf-8")
+    code, out, metrics = bringup(python_exe, ros_env, ros_domain_id, tmp_path / "run", "--scenario",
+                                 str(DATA / "short_line.yaml"), "--model", str(broken))
+    assert code == 1, out
+    assert metrics["failures"]["robot1"].startswith("controller FAULT before the start:")
+    assert "corrupt JSON" in metrics["failures"]["robot1"]
+    assert metrics["sim_time_s"] == 0.0 and metrics["all_reached"] is False
+    # The controller and the simulator end cleanly (the planner may be stopped before its handlers are set).
+    assert metrics["node_exits"]["controller_robot1"] == "exited with code 0"
+    assert metrics["node_exits"]["sim"] == "exited with code 0"
+
+
+def test_realtime_runs_at_wall_clock_speed(tmp_path, python_exe, ros_env, ros_domain_id):
+    scenario = load_scenario(DATA / "short_line.yaml")
+    code, out, metrics = bringup(python_exe, ros_env, ros_domain_id, tmp_path / "run", "--scenario",
+                                 str(DATA / "short_line.yaml"), "--realtime")
+    assert code == 0, out
+    assert "mode realtime" in node_log(tmp_path / "run", "sim")
+    (robot,) = metrics["robots"]
+    assert robot["reached_goal"] and robot["final_position_error_m"] <= 0.005 and robot["homing_steps"] <= 2
+    assert metrics["collisions"] == [] and metrics["failures"] == {}
+    # Realtime cannot run faster than the wall clock (load only makes it slower): lockstep runs this ~40x faster.
+    assert metrics["sim_time_s"] > 0.6 / scenario.nominal_speed
+    assert metrics["wall_time_s"] >= 0.9 * metrics["sim_time_s"]
