@@ -9,6 +9,7 @@ import pytest
 
 from mrnav_controller.reference_csv import write_reference
 from mrnav_controller.track import main as track_main
+from figcheck import assert_plot
 
 FIELDS = {"steps", "max_abs_error_x_m", "max_abs_error_y_m", "max_abs_error_yaw_rad", "rms_error_position_m",
           "final_position_error_m", "max_abs_wheel_speed_mps", "saturated_steps"}
@@ -48,7 +49,7 @@ def test_offset_adds_the_settling_field_and_noise_is_seeded(tmp_path, ref_csv):
 def test_plot_is_written(tmp_path, ref_csv):
     fig = tmp_path / "fig.png"
     assert track_main(["--reference", str(ref_csv), "--out", str(tmp_path / "r.json"), "--plot", str(fig)]) == 0
-    assert fig.stat().st_size > 10_000
+    assert_plot(fig)
 
 
 @pytest.mark.parametrize("content, message", [

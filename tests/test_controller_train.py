@@ -10,6 +10,7 @@ import yaml
 from mrnav_controller.model_file import load_model
 from mrnav_controller.train import main as train_main
 from mrnav_controller.training_config import parse_settings
+from figcheck import assert_plot
 
 TINY = {
     "seed": 3,
@@ -33,8 +34,8 @@ def test_train_command_is_deterministic_and_writes_its_outputs(tmp_path):
     assert len(report["history"]) == 3 + 2 + 1  # Adam epochs, DAgger epochs, L-BFGS
     assert {"cost_learn", "cost_test", "mse_learn", "accuracy_learn"} <= set(report["history"][0])
     assert report["summary"]["learning_paths"] == 4 + 2 and report["summary"]["testing_paths"] == 4 + 2
-    assert (tmp_path / "a" / "m_mse.png").stat().st_size > 5000
-    assert (tmp_path / "a" / "m_accuracy.png").stat().st_size > 5000
+    assert_plot(tmp_path / "a" / "m_mse.png")
+    assert_plot(tmp_path / "a" / "m_accuracy.png")
     assert train_main(["--config", str(cfg), "--out", str(tmp_path / "c" / "m.json"), "--seed", "4",
                        "--no-plots"]) == 0
     assert not np.array_equal(load_model(tmp_path / "c" / "m.json").weights.UH, a.weights.UH)

@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import signal
 import subprocess
 from dataclasses import dataclass, field
@@ -463,6 +464,12 @@ def test_hold_keeps_graph_alive_until_sigint(tmp_path, python_exe, ros_env, ros_
         n = len(obs.odom["robot1"])
         spin_until(ex, lambda: len(obs.odom["robot1"]) >= n + 5, 30, "odometry while held")
         assert math.dist(obs.odom["robot1"][-1][1:], paper_scenario.task("robot1").goal) < 0.05
+        # Held in realtime, simulated time advances at the wall clock's pace: one /clock per T = 0.1 s.
+        hz = subprocess.run([python_exe, "-m", "mrnav_sim.inspect", "topic", "hz", "/clock", "--count", "1",
+                             "--timeout", "20"], env=ros_env, capture_output=True, text=True, timeout=60)
+        rate = re.search(r"^average rate: (\d+\.\d{3})$", hz.stdout, flags=re.M)
+        assert hz.returncode == 0 and rate, hz.stdout + hz.stderr
+        assert 3.0 < float(rate.group(1)) < 12.0, hz.stdout  # about 10 Hz (load only slows it)
         pids = [node["pid"] for node in run.nodes().values()]
         run.proc.send_signal(signal.SIGINT)
         code = run.wait(ex, timeout=30)

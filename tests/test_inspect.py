@@ -382,7 +382,8 @@ def test_list_hz_info(graph, python_exe, ros_env):
     hz = _inspect(python_exe, ros_env, "hz", CHATTER, "--count", "1", "--timeout", "10")
     assert hz.returncode == 0, hz.stderr
     match = re.search(r"^average rate: (\d+\.\d{3})$", hz.stdout, flags=re.M)
-    assert match and float(match.group(1)) > 0.0, hz.stdout
+    # The publisher's timer runs at 20 Hz: load can only make receipts rarer, never much more frequent.
+    assert match and 2.0 < float(match.group(1)) <= 21.0, hz.stdout
     assert re.search(r"^\tmin: \d+\.\d{3}s max: \d+\.\d{3}s std dev: \d+\.\d{5}s window: \d+$", hz.stdout, re.M)
 
     info = _inspect(python_exe, ros_env, "info", PLAN, "--timeout", "10")

@@ -10,6 +10,7 @@ import pytest
 import yaml
 
 from mrnav_planner.plan import main
+from figcheck import assert_plot
 
 DATA = Path(__file__).parent / "data" / "planner"
 CONFIG = Path(__file__).resolve().parents[1] / "config"
@@ -94,7 +95,7 @@ def test_success_writes_the_json_layout_and_a_plot(tmp_path):
         assert len({len(ref[k]) for k in ref}) == 1
         assert len(r["cost_history"]) == r["iterations"] + 1
         assert all(len(p) == 2 for p in r["waypoints"] + r["qo_waypoints"])
-    assert fig.stat().st_size > 10_000 and fig.read_bytes()[:4] == b"\x89PNG"
+    assert_plot(fig, min_width=900)
 
 
 def test_module_entry_point_exit_codes(tmp_path, python_exe):

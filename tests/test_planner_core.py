@@ -7,10 +7,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mrnav_sim.geometry import Circle, min_segment_distance, min_signed_distance, wall_distance
+from mrnav_sim.geometry import Circle, min_segment_distance, min_signed_distance, point_segment_distance, wall_distance
 from mrnav_sim.kinematics import reference_wheel_speeds
 from mrnav_sim.scenario import load_scenario, parse_scenario
-from mrnav_planner import multirobot, pso
+from mrnav_planner import pso
 from mrnav_planner.clearance import SafeModel, polyline_length
 from mrnav_planner.config import PlannerConfig
 from mrnav_planner.planner import PlanningError, plan
@@ -56,18 +56,30 @@ def _check_reference(scn, r, task):
     assert math.isclose(r.length_m, polyline_length(xy), rel_tol=1e-9)
 
 
+def _timed_positions(r, dt: float, horizon: int) -> np.ndarray:
+    """Where robot ``r`` is at steps 0..horizon-1 [m], built here from its reference alone: at its start
+    until its delay has passed, then sample by sample, then parked at its goal."""
+    delay = int(round(r.start_delay_s / dt))
+    k = np.arange(horizon)
+    return r.reference.xy[np.clip(k - delay, 0, len(r.reference.xy) - 1)]
+
+
 def _check_apart(scn, p):
+    # Independent of mrnav_planner.multirobot: positions from the references and delays, and the exact closest
+    # approach over every step (both robots move on straight chords between samples: the distance of the origin
+    # to the segment of their difference, mrnav_sim.geometry).
     need = 2 * scn.robot.radius + scn.clearance
     dt = scn.sample_time
     for i in range(len(p.robots)):
         for j in range(i + 1, len(p.robots)):
             a, b = p.robots[i], p.robots[j]
-            da, db = int(round(a.start_delay_s / dt)), int(round(b.start_delay_s / dt))
-            horizon = max(da + len(a.reference.t), db + len(b.reference.t))
-            pa = multirobot.positions(a.reference.xy, da, horizon)
-            pb = multirobot.positions(b.reference.xy, db, horizon)
-            parked = min(np.hypot(*(u - v)) for u in (pa[0], pa[-1]) for v in (pb[0], pb[-1]))
-            assert float(np.min(np.hypot(*(pa - pb).T))) >= min(need, parked - 1e-3) - 1e-9, (a.name, b.name)
+            horizon = max(int(round(r.start_delay_s / dt)) + len(r.reference.t) for r in (a, b)) + 1
+            d = _timed_positions(a, dt, horizon) - _timed_positions(b, dt, horizon)
+            closest = point_segment_distance(np.zeros_like(d[:-1]), d[:-1], d[1:])
+            parked = min(math.dist(u, v) for u in (a.reference.xy[0], a.reference.xy[-1])
+                         for v in (b.reference.xy[0], b.reference.xy[-1]))
+            # between samples the chords may dip a fraction of a millimetre below the sampled minimum
+            assert float(np.min(closest)) >= min(need, parked - 1e-3) - 1e-3, (a.name, b.name)
 
 
 @pytest.mark.parametrize("seed,size,robots", MAPS)

@@ -3,8 +3,10 @@ from __future__ import annotations
 
 import json
 import math
+import queue
 import signal
 import subprocess
+import threading
 import time
 from pathlib import Path
 
@@ -14,19 +16,58 @@ CONFIG = Path(__file__).resolve().parents[1] / "config"
 DATA = Path(__file__).parent / "data" / "planner"
 
 
-def _wait_for_line(proc, needle: str, timeout: float = 60.0) -> list[str]:
-    lines = []
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        line = proc.stderr.readline()
-        if not line:
-            if proc.poll() is not None:
+class _LineReader:
+    """Reads a process's stream on a thread, so that waiting for a line can time out (a blocking
+    ``readline`` cannot: it waits for a line however long the process stays silent)."""
+
+    def __init__(self, stream) -> None:
+        self.lines: list[str] = []
+        self._queue: queue.Queue = queue.Queue()
+        self._thread = threading.Thread(target=self._read, args=(stream,), daemon=True)
+        self._thread.start()
+
+    def _read(self, stream) -> None:
+        for line in stream:
+            self._queue.put(line)
+        self._queue.put(None)  # end of stream
+
+    def wait_for(self, needle: str, timeout: float = 60.0) -> None:
+        """Return once a line containing ``needle`` was read; AssertionError after ``timeout`` [s] or at EOF."""
+        deadline = time.monotonic() + timeout
+        while True:
+            try:
+                line = self._queue.get(timeout=max(0.0, deadline - time.monotonic()))
+            except queue.Empty:
                 break
-            continue
-        lines.append(line)
-        if needle in line:
-            return lines
-    raise AssertionError(f"{needle!r} not seen; output:\n{''.join(lines)}")
+            if line is None:
+                self._queue.put(None)
+                break
+            self.lines.append(line)
+            if needle in line:
+                return
+        raise AssertionError(f"{needle!r} not seen within {timeout} s; output:\n{''.join(self.lines)}")
+
+    def rest(self, timeout: float = 20.0) -> str:
+        """Everything read, up to the end of the stream (waits at most ``timeout`` [s] for it)."""
+        self._thread.join(timeout)
+        while not self._queue.empty():
+            line = self._queue.get()
+            if line is not None:
+                self.lines.append(line)
+        return "".join(self.lines)
+
+
+def test_line_reader_times_out_on_a_silent_process(python_exe):
+    # A process that prints nothing and lives on: the wait must end after its timeout, not hang.
+    proc = subprocess.Popen([python_exe, "-c", "import time; time.sleep(60)"], stderr=subprocess.PIPE, text=True)
+    try:
+        start = time.monotonic()
+        with pytest.raises(AssertionError, match="not seen within 0.5 s"):
+            _LineReader(proc.stderr).wait_for("never", timeout=0.5)
+        assert time.monotonic() - start < 30.0  # a hang guard, not a timing claim
+    finally:
+        proc.kill()
+        proc.wait()
 
 
 def test_late_subscriber_receives_latched_plans(tmp_path, ros_env, python_exe, rclpy_context):
@@ -43,8 +84,9 @@ def test_late_subscriber_receives_latched_plans(tmp_path, ros_env, python_exe, r
     proc = subprocess.Popen([python_exe, "-m", "mrnav_planner.planner_node", "--ros-args",
                              "-p", f"scenario:={scenario_file}", "-p", f"report_file:={report}", "-p", "seed:=3"],
                             env=ros_env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    reader = _LineReader(proc.stderr)
     try:
-        _wait_for_line(proc, "published 3 plan(s)")
+        reader.wait_for("published 3 plan(s)")
         # only now create the subscriber: transient-local durability must deliver the old messages
         node = rclpy.create_node("late_listener", context=rclpy_context)
         got: dict = {}
@@ -83,10 +125,11 @@ def test_late_subscriber_receives_latched_plans(tmp_path, ros_env, python_exe, r
     finally:
         proc.send_signal(signal.SIGINT)
         try:
-            rest = proc.communicate(timeout=20)[1]
+            proc.wait(timeout=20)
         except subprocess.TimeoutExpired:
             proc.kill()
             raise
+        rest = reader.rest()
     assert proc.returncode == 0
     assert "Traceback" not in rest
 
