@@ -5,13 +5,18 @@ import json
 
 import numpy as np
 import pytest
+import yaml
 
 from mrnav_sim.kinematics import RobotParams
-from mrnav_controller.controllers import MernnController
+from mrnav_controller.controllers import FeedforwardController, MernnController
 from mrnav_controller.features import feature_scales
 from mrnav_controller.mernn import init_weights
 from mrnav_controller.model_file import MernnModel, ModelError, default_model_path, load_model, save_model
+from mrnav_controller.paper_references import EQUATIONS, reference
 from mrnav_controller.tracking import metrics, simulate
+from mrnav_controller.training_config import load_settings, parse_settings, settings_digest, settings_document
+
+from conftest import CONFIG
 
 P = RobotParams()
 
@@ -79,9 +84,48 @@ def test_shipped_model_loads_and_tracks_unseen_line_and_arc():
     line = 0.025 * k[:, None] * np.array([np.cos(np.pi / 6), np.sin(np.pi / 6)]) + np.array([1.0, 2.0])
     phi = 0.2 * 0.1 * k / 0.8
     arc = np.column_stack([0.8 * np.sin(phi), 0.8 * (1.0 - np.cos(phi))])
+    # Bounds about 3x the shipped model's figures (measured: 0.016 cm clean, 0.0064 cm 5 s after the offset).
     for xy in (line, arc):
         m = metrics(simulate(xy, 0.1, P, ctrl))
-        assert m["max_abs_error_x_m"] <= 0.01 and m["max_abs_error_y_m"] <= 0.01
+        assert m["max_abs_error_x_m"] <= 0.0005 and m["max_abs_error_y_m"] <= 0.0005
         assert m["max_abs_wheel_speed_mps"] <= 1.0
         m = metrics(simulate(xy, 0.1, P, ctrl, initial_offset=(0.05, -0.05, 0.1)), with_offset=True)
-        assert m["max_position_error_after_5s_m"] <= 0.01
+        assert m["max_position_error_after_5s_m"] <= 0.0003
+
+
+# The shipped model on the paper's Eqs. 14 to 18 (never seen in training), as the README's tracking table.
+# Bounds are about 3x what the shipped model measures (measured maxima: clean 0.034 cm and 0.0022 rad; 0.22 cm
+# 5 s after the offset (Eq. 16); 0.32 cm with 5 % wheel noise (Eq. 15)); they depend on the model.
+@pytest.mark.parametrize("eq", list(EQUATIONS))
+def test_shipped_model_on_the_papers_references_clean_offset_and_noise(eq):
+    ctrl = MernnController(load_model(None, P, 0.1))
+    xy = reference(eq)
+    clean = metrics(simulate(xy, 0.1, P, ctrl))
+    assert max(clean["max_abs_error_x_m"], clean["max_abs_error_y_m"]) <= 0.001
+    assert clean["max_abs_error_yaw_rad"] <= 0.006
+    offset = metrics(simulate(xy, 0.1, P, ctrl, initial_offset=(0.1, -0.1, 0.2)), with_offset=True)
+    assert offset["max_position_error_after_5s_m"] <= 0.006
+    noisy = metrics(simulate(xy, 0.1, P, ctrl, wheel_noise=0.05, seed=1))
+    assert max(noisy["max_abs_error_x_m"], noisy["max_abs_error_y_m"]) <= 0.01
+    assert max(m["max_abs_wheel_speed_mps"] for m in (clean, offset, noisy)) <= P.max_wheel_speed
+    # The offset case needs feedback: open-loop feedforward is still more than 50 cm off after 5 s (65 to 127).
+    drift = metrics(simulate(xy, 0.1, P, FeedforwardController(P), initial_offset=(0.1, -0.1, 0.2)),
+                    with_offset=True)
+    assert drift["max_position_error_after_5s_m"] > 0.5
+
+
+def test_shipped_model_was_trained_with_the_committed_training_config():
+    # The model file records the digest of the settings that trained it; it must be config/training.yaml's
+    # (a model retrained with other settings, or a config edited without retraining, fails here).
+    settings = load_settings(CONFIG / "training.yaml")
+    model = load_model(None, P, 0.1)
+    digest = settings_digest(settings)
+    assert model.training["settings_sha256_16"] == digest
+    assert model.training["seed"] == settings.seed
+    assert model.layout == settings.network.layout and model.weights.UH.shape[0] == settings.network.hidden
+    report = json.loads(default_model_path().with_name("mernn_default_report.json").read_text())
+    assert report["summary"]["settings_sha256_16"] == digest
+    assert report["settings"] == settings_document(settings)
+    # The digest does see a change of any one setting.
+    other = parse_settings({**yaml.safe_load((CONFIG / "training.yaml").read_text()), "seed": settings.seed + 1})
+    assert settings_digest(other) != digest

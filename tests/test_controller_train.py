@@ -14,7 +14,7 @@ from figcheck import assert_plot
 
 TINY = {
     "seed": 3,
-    "dataset": {"n_paths": 8, "steps": 20, "planner_maps": 0},
+    "dataset": {"n_paths": 8, "steps": 20, "planner_maps": 2},  # the QOPSO-reference branch too
     "network": {"hidden": 4},
     "training": {"epochs": 3, "batch_size": 4, "lbfgs_iterations": 2},
     "dagger": {"rounds": 1, "paths": 4, "epochs": 2},
@@ -33,7 +33,13 @@ def test_train_command_is_deterministic_and_writes_its_outputs(tmp_path):
     report = json.loads((tmp_path / "a" / "m_report.json").read_text())
     assert len(report["history"]) == 3 + 2 + 1  # Adam epochs, DAgger epochs, L-BFGS
     assert {"cost_learn", "cost_test", "mse_learn", "accuracy_learn"} <= set(report["history"][0])
-    assert report["summary"]["learning_paths"] == 4 + 2 and report["summary"]["testing_paths"] == 4 + 2
+    # 8 random references plus the QOPSO windows of two random maps, split in halves; DAgger adds 4 paths.
+    note = report["summary"]["planner_references"]
+    windows = int(note.split()[0])
+    assert note == f"{windows} QOPSO reference windows from 2 of 2 random maps" and windows >= 2
+    learn, test = report["summary"]["learning_paths"], report["summary"]["testing_paths"]
+    assert learn + test == 8 + windows + 4 and abs(learn - test) <= 1
+    assert load_model(tmp_path / "b" / "m.json").training == load_model(tmp_path / "a" / "m.json").training
     assert_plot(tmp_path / "a" / "m_mse.png")
     assert_plot(tmp_path / "a" / "m_accuracy.png")
     assert train_main(["--config", str(cfg), "--out", str(tmp_path / "c" / "m.json"), "--seed", "4",
@@ -50,3 +56,30 @@ def test_config_schema_refuses_unknown_keys_and_bad_values(tmp_path, capsys):
     bad.write_text("seed: [1\n")
     assert train_main(["--config", str(bad), "--out", str(tmp_path / "m.json")]) == 2
     assert "malformed YAML" in capsys.readouterr().err
+
+
+def test_planner_references_count_and_name_the_maps_without_a_path(monkeypatch):
+    # A map without a path is skipped, counted and named; any other exception is a bug and is not swallowed.
+    import mrnav_planner.planner as planner_module
+    from mrnav_controller.dataset import DatasetConfig, planner_references
+    from mrnav_sim.kinematics import RobotParams
+
+    real_plan = planner_module.plan
+    cfg = DatasetConfig(steps=20, planner_maps=3, planner_seed_base=100)
+
+    def fussy_plan(scenario, seed, *args, **kwargs):
+        if seed == 101:
+            raise planner_module.PlanningError("robot1", "no corridor (test)")
+        return real_plan(scenario, seed, *args, **kwargs)
+
+    monkeypatch.setattr(planner_module, "plan", fussy_plan)
+    windows, note = planner_references(cfg, RobotParams(), 0.1, seed=0)
+    assert windows.shape[1:] == (21, 2) and windows.shape[0] >= 2
+    assert note.endswith("from 2 of 3 random maps; 1 failed (map seed 101: robot robot1: no corridor (test))")
+
+    def broken_plan(scenario, seed, *args, **kwargs):
+        raise ZeroDivisionError("a bug")
+
+    monkeypatch.setattr(planner_module, "plan", broken_plan)
+    with pytest.raises(ZeroDivisionError):
+        planner_references(cfg, RobotParams(), 0.1, seed=0)

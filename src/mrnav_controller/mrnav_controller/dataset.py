@@ -226,26 +226,28 @@ def rollout(ref_xy: np.ndarray, rng: np.random.Generator, cfg: DatasetConfig, pa
 def planner_references(cfg: DatasetConfig, params: RobotParams, dt: float, seed: int) -> tuple[np.ndarray, str]:
     """QOPSO references on ``cfg.planner_maps`` random maps, as (M, steps + 1, 2) windows [m], and a note.
 
-    Maps whose scenario does not use this robot's sample time are skipped;
-    a planner that is missing or fails is reported in the note, never raised.
+    A missing planner package is reported in the note. A map the planner finds no path on
+    (:class:`mrnav_planner.planner.PlanningError`) is skipped, counted and named in the note with
+    its reason; any other exception is a bug and propagates (it is never turned silently into
+    fewer references).
     """
     n = cfg.steps + 1
     if cfg.planner_maps <= 0:
         return np.zeros((0, n, 2)), "planner references disabled"
     try:
-        from mrnav_planner.planner import plan
+        from mrnav_planner.planner import PlanningError, plan
         from mrnav_planner.randmaps import random_scenario
     except ImportError as exc:  # the planner package is optional for training
         return np.zeros((0, n, 2)), f"planner not available ({exc}); no QOPSO references"
     windows = []
-    failed = 0
+    failures: list[str] = []
     for i in range(cfg.planner_maps):
         map_seed = cfg.planner_seed_base + 1000 * seed + i
         try:
             scenario = random_scenario(map_seed)
             result = plan(scenario, map_seed)
-        except Exception:  # noqa: BLE001 - a map the planner cannot solve is just skipped
-            failed += 1
+        except PlanningError as exc:  # a map without a path for some robot: skipped, counted, named
+            failures.append(f"map seed {map_seed}: {exc}")
             continue
         for robot in result.robots:
             xy = robot.reference.xy
@@ -257,5 +259,8 @@ def planner_references(cfg: DatasetConfig, params: RobotParams, dt: float, seed:
             if starts[-1] != xy.shape[0] - n:
                 starts.append(xy.shape[0] - n)
             windows.extend(xy[s:s + n] for s in starts)
-    note = f"{len(windows)} QOPSO reference windows from {cfg.planner_maps - failed} of {cfg.planner_maps} random maps"
+    note = (f"{len(windows)} QOPSO reference windows from {cfg.planner_maps - len(failures)} of {cfg.planner_maps} "
+            f"random maps")
+    if failures:
+        note += f"; {len(failures)} failed ({'; '.join(failures)})"
     return (np.array(windows) if windows else np.zeros((0, n, 2))), note

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import hashlib
 import json
 import platform
 import sys
@@ -36,7 +35,7 @@ from .mernn import init_weights
 from .model_file import MernnModel, save_model
 from .trainer import split_half, train
 from .tracking import metrics, simulate
-from .training_config import TrainingSettings, load_settings
+from .training_config import TrainingSettings, load_settings, settings_digest, settings_document
 
 
 def _log(msg: str) -> None:
@@ -141,8 +140,8 @@ def run_training(settings: TrainingSettings, progress=_log) -> tuple[MernnModel,
         epoch = history[-1].epoch
     t_train = time.perf_counter() - t_start - t_data
 
-    settings_doc = json.loads(json.dumps(dataclasses.asdict(settings)))
-    digest = hashlib.sha256(json.dumps(settings_doc, sort_keys=True).encode()).hexdigest()[:16]
+    settings_doc = settings_document(settings)
+    digest = settings_digest(settings)
     final = history[-1]
     summary = {"seed": seed, "settings_sha256_16": digest, "epochs": final.epoch,
                "cost_learn_eq13": final.cost_learn, "cost_test_eq13": final.cost_test,

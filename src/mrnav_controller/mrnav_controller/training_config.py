@@ -4,6 +4,9 @@ Pure Python, no ROS. Unknown keys are refused with a clear message.
 """
 from __future__ import annotations
 
+import dataclasses
+import hashlib
+import json
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
@@ -142,3 +145,14 @@ def load_settings(path: str | Path) -> TrainingSettings:
     except yaml.YAMLError as exc:
         raise ValueError(f"malformed YAML in {p}: {exc}") from None
     return parse_settings(doc)
+
+
+def settings_document(settings: TrainingSettings) -> dict[str, Any]:
+    """The settings as a plain JSON-able mapping (as written to the training report)."""
+    return json.loads(json.dumps(dataclasses.asdict(settings)))
+
+
+def settings_digest(settings: TrainingSettings) -> str:
+    """First 16 hex digits of the SHA-256 of the settings (sorted-key JSON): the model file's
+    ``training.settings_sha256_16``, which ties a model to the configuration that trained it."""
+    return hashlib.sha256(json.dumps(settings_document(settings), sort_keys=True).encode()).hexdigest()[:16]
