@@ -151,6 +151,30 @@ def test_lockstep_commands_answer_each_sample_and_stop_at_the_goal(harness):
     assert h.errors and abs(h.errors[-1].x_ref - 0.3) < 1e-9
 
 
+# (controller, largest error after 5 s it must stay under, or None: must stay above 5 cm). The MERNN's bound
+# depends on the shipped model (measured 0.12 cm); Kanayama converges more slowly (measured 1.4 cm).
+@pytest.mark.parametrize("controller, bound", [("mernn", 0.005), ("kanayama", 0.03), ("feedforward", None)])
+def test_only_a_feedback_controller_recovers_from_a_start_offset(harness, controller, bound):
+    # The robot starts 5 cm left of a straight 0.1 m/s reference, turned 0.15 rad off it. Feedforward alone
+    # keeps both errors (the heading error grows the lateral one by ~1.5 cm per second); feedback removes them.
+    h = harness(controller=controller)
+    n = 101
+    h.send_plan(make_path(T * np.arange(n), np.column_stack([0.01 * np.arange(n), np.zeros(n)])))
+    pose, speeds = np.array([0.0, 0.05, 0.15]), np.zeros(2)
+    late = []
+    for k in range(n):
+        cmd = h.answer(k * T, pose, speeds)
+        if k * T >= 5.0:
+            late.append(math.hypot(pose[0] - 0.01 * k, pose[1]))
+        speeds = np.array([cmd.left, cmd.right])
+        pose = step(pose, speeds, T, P)
+    if bound is not None:
+        assert max(late) < bound, f"{controller}: {max(late):.4f} m off after 5 s"
+        assert late[-1] < late[0]  # still converging
+    else:
+        assert min(late) > 0.05, f"{controller}: {min(late):.4f} m off after 5 s"
+
+
 @pytest.mark.parametrize("kind, reason", [
     ("empty", "empty"), ("nan", "NaN"), ("frame", "frame"), ("stamps", "increase"),
 ])
