@@ -31,13 +31,14 @@ import yaml
 
 from . import topics
 from .bag_file import BagWriter
+from .homing_time import HomingTimer
 from .metrics import mission_metrics
 from .ros_conversions import path_arrays, time_seconds
 from .run_log import RobotLog
 from .scenario import Scenario, parse_scenario
 
 RUN_FORMAT = 1
-GOAL_REACHED = 4  # mrnav_msgs/ControllerStatus.GOAL_REACHED
+HOMING, GOAL_REACHED = 3, 4  # mrnav_msgs/ControllerStatus states
 LAUNCHER_KEYS = ("failures", "node_exits", "node_peak_rss_mb", "node_cpu_s")
 """Keys of ``metrics.json`` that come from the launcher's view of the processes, not from messages."""
 
@@ -70,6 +71,7 @@ class BagRun:
     missed : robot -> missed deadlines (last ``/mrnav/sim_status`` up to the end)
     sim_time : simulated time of the mission [s]
     counts : topic -> messages in the bag
+    homing_steps : robot -> steps under the go-to-goal law after its reference (as in ``metrics.json``)
     """
 
     scenario: Scenario
@@ -80,6 +82,7 @@ class BagRun:
     missed: dict[str, int]
     sim_time: float
     counts: dict[str, int] = field(default_factory=dict)
+    homing_steps: dict[str, int] = field(default_factory=dict)
 
 
 def find_bag(path: Path) -> Path:
@@ -127,6 +130,7 @@ def _rebuild(reader, scenario: Scenario, plan_report: dict, run: dict) -> BagRun
     cmds: dict[str, dict[int, tuple]] = {n: {} for n in names}
     refs: dict[str, tuple[np.ndarray, np.ndarray]] = {}
     goal_time: dict[str, float] = {}
+    homing = {n: HomingTimer() for n in names}
     sim_status = None
     last_step = 0
     end = run.get("mission_end_sim_time_s")
@@ -151,8 +155,10 @@ def _rebuild(reader, scenario: Scenario, plan_report: dict, run: dict) -> BagRun
             if kind == topics.PLAN and msg.poses:
                 _, t, xy, yaw = path_arrays(msg)
                 refs[name] = (t, np.column_stack([xy, yaw]))
-            elif kind == topics.CONTROLLER_STATUS and int(msg.state) == GOAL_REACHED and name not in goal_time:
-                goal_time[name] = time_seconds(msg.header.stamp)
+            elif kind == topics.CONTROLLER_STATUS:
+                homing[name].update(int(msg.state) == HOMING, time_seconds(msg.header.stamp))
+                if int(msg.state) == GOAL_REACHED and name not in goal_time:
+                    goal_time[name] = time_seconds(msg.header.stamp)
     logs = [RobotLog.from_steps(n, dt, poses[n], cmds[n], refs.get(n)) for n in names]
     sim_time = end if end is not None else last_step * dt
     if end is not None:
@@ -162,13 +168,14 @@ def _rebuild(reader, scenario: Scenario, plan_report: dict, run: dict) -> BagRun
                                                                        sim_status.missed_deadlines)}
     counts = {c.topic: c.msgcount for c in reader.connections}
     return BagRun(scenario=scenario, plan_report=plan_report, run=run, logs=logs, reached=reached, missed=missed,
-                  sim_time=sim_time, counts=counts)
+                  sim_time=sim_time, counts=counts, homing_steps={n: homing[n].steps(dt, sim_time) for n in names})
 
 
 def run_metrics(run: BagRun) -> dict[str, Any]:
     """``metrics.json`` of a run read from its bag: the launcher's computation on the bag's messages."""
     wall = run.run.get("wall_time_s") or 0.0
-    metrics = mission_metrics(run.scenario, run.logs, run.reached, run.plan_report, run.missed, run.sim_time, wall)
+    metrics = mission_metrics(run.scenario, run.logs, run.reached, run.plan_report, run.missed, run.sim_time, wall,
+                              run.homing_steps)
     for key in LAUNCHER_KEYS:
         if run.run.get(key) is not None:
             metrics[key] = run.run[key]

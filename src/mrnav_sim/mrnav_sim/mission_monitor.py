@@ -19,6 +19,7 @@ from nav_msgs.msg import Path
 from std_srvs.srv import SetBool, Trigger
 
 from . import topics
+from .homing_time import HomingTimer
 from .ros_conversions import path_arrays, time_seconds
 from .run_log import RobotLog
 from .scenario import Scenario
@@ -45,6 +46,7 @@ class MissionMonitor(Node):
         self.poses: dict[str, dict[int, tuple]] = {n: {} for n in names}
         self.cmds: dict[str, dict[int, tuple]] = {n: {} for n in names}
         self.cmd_limit_violations: dict[str, int] = {n: 0 for n in names}
+        self.homing: dict[str, HomingTimer] = {n: HomingTimer() for n in names}
         self.sim_status: Optional[SimStatus] = None
         self.last_step = 0
         for n in names:
@@ -67,6 +69,7 @@ class MissionMonitor(Node):
         self.status_wall[name] = time.monotonic()
         if msg.state == ControllerStatus.GOAL_REACHED and name not in self.goal_time:
             self.goal_time[name] = time_seconds(msg.header.stamp)
+        self.homing[name].update(msg.state == ControllerStatus.HOMING, time_seconds(msg.header.stamp))
 
     def _on_step(self, msg: FleetStep) -> None:
         k = int(msg.step)
@@ -106,6 +109,10 @@ class MissionMonitor(Node):
         """Simulated time of the latest step record received [s] (-1 before the first)."""
         steps = [max(p) for p in self.poses.values() if p]
         return max(steps) * self.dt if steps else -1.0
+    def homing_steps(self, name: str, t_end: Optional[float] = None) -> int:
+        """Simulation steps robot ``name`` spent under the go-to-goal law after its reference's end (HOMING),
+        counting an unfinished interval up to ``t_end`` [s] (default: the simulated time reached)."""
+        return self.homing[name].steps(self.dt, self.sim_time if t_end is None else t_end)
 
     def distance_to_goal(self, name: str) -> float:
         if not self.poses[name]:
