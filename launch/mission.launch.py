@@ -19,7 +19,6 @@ PyPI); the domain is the environment's ``ROS_DOMAIN_ID``. Also usable from Pytho
 from __future__ import annotations
 
 import sys
-from argparse import Namespace
 from pathlib import Path
 
 from launch import LaunchDescription
@@ -36,7 +35,7 @@ ARGUMENTS = {
 
 
 def _graph(context) -> list:
-    from mrnav_sim.bringup import config_dir
+    from mrnav_sim.bringup import config_dir, parse_args
     from mrnav_sim.mission import Mission
     from mrnav_sim.scenario import load_scenario
 
@@ -46,8 +45,10 @@ def _graph(context) -> list:
     scenario = load_scenario(scenario_path)  # a bad scenario fails the launch with its message
     out = Path(value["out"]).resolve()
     out.mkdir(parents=True, exist_ok=True)
-    args = Namespace(realtime=value["realtime"].lower() == "true", seed=int(value["seed"]),
-                     controller=value["controller"] or None, model=None)
+    # The launcher's own options (every default included), so that the node list is exactly bringup's.
+    args = parse_args(["--scenario", str(scenario_path), "--seed", value["seed"],
+                       *(["--realtime"] if value["realtime"].lower() == "true" else []),
+                       *(["--controller", value["controller"]] if value["controller"] else [])])
     specs = Mission(scenario, scenario_path, out, config, args, stop=None)._node_specs()
     actions = [ExecuteProcess(cmd=[sys.executable, "-m", s.module, "--ros-args", *s.ros_args], name=s.name,
                               output="log", sigterm_timeout="5") for s in specs]
