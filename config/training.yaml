@@ -39,6 +39,9 @@ dataset:                              # random smooth references, never the pape
   wheel_noise_max: 0.07               # per-path wheel noise fraction drawn in [0, this]
   planner_maps: 60                    # QOPSO references (mrnav_planner) on random maps, cut in windows
   planner_seed_base: 500000           # map seeds: base + 1000 * seed + i
+  stop_and_go_fraction: 0.25          # share of paths re-timed with waits and abrupt speed changes
+  stop_wait_s: [0.5, 3.0]             # wait length [s]
+  stop_speed_factor: [0.3, 1.0]       # pace of a stretch relative to the original path
 
 training:
   epochs: 400
@@ -54,6 +57,19 @@ dagger:                               # data aggregation: the network drives, th
   paths: 400                          # new references per round (split half/half too)
   epochs: 80
   lr_factor: 0.3
+
+randomisation:                        # domain randomisation (mrnav_controller.randomisation), per path;
+                                      # --no-randomisation sets fraction 0 (the clean-trained model)
+  fraction: 0.7                       # share of paths with disturbances (the rest: ideal robot)
+  time_constant_s: [0.0, 0.15]        # actuator lag [s]
+  accel_limit_mps2: [1.0, 4.0]        # wheel acceleration limit [m/s^2] ...
+  accel_limit_fraction: 0.3           # ... on this share of the disturbed paths
+  wheel_noise: [0.0, 0.07]            # multiplicative wheel noise sigma
+  slip_bias: 0.03                     # constant bias per wheel in [-this, this]
+  latency_steps_max: 2                # command latency 0, 1 or 2 steps
+  drop_probability_max: 0.03          # command drop probability in [0, this]
+  odom_noise_position_m: 0.003        # odometry white noise sigma in [0, this] [m]
+  odom_noise_yaw_rad: 0.003           # [rad]
 
 evaluation:                           # held-out closed-loop check written to the report
   paths: 40

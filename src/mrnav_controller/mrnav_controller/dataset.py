@@ -16,6 +16,10 @@ Two families, both sampled every ``T``:
 - *graph paths* ``y = f(x)``: a random smooth function (a few sines) sampled at
   uniform x steps (the speed then varies with the slope, as for a path
   given as a polynomial), randomly rotated.
+- *stop-and-go* (a share ``stop_and_go_fraction`` of the above): the path is
+  re-timed so that the reference waits (repeated samples, ``stop_wait_s``)
+  and changes speed abruptly (``stop_speed_factor`` of the original pace),
+  as the fleet coordination makes robots stop and start mid-path.
 - *QOPSO references* (``planner_maps`` > 0): the timed references that
   :func:`mrnav_planner.planner.plan` makes on random maps
   (:func:`mrnav_planner.randmaps.random_scenario`, seeds from
@@ -28,7 +32,12 @@ Rollouts
 Each path is driven closed loop through the kinematic model (Eqs. 1 to 3)
 from a perturbed start (none, small or large offsets), with multiplicative
 wheel-speed noise, either by the teacher itself or (for data aggregation,
-"DAgger") by a network being trained. Every sample records the full feature
+"DAgger") by a network being trained. With domain randomisation
+(:mod:`mrnav_controller.randomisation`) a share of the paths drives through
+the simulator's disturbance core instead (lag, latency, drops, slip, noise,
+noisy odometry), each path with its own parameters; features and labels
+then use the pose the controller sees (the odometry estimate) and the wheel
+speeds the encoders measure. Every sample records the full feature
 vector (:data:`mrnav_controller.features.FEATURES`) and the *teacher's*
 wheel speeds for that state, so the data holds errors and the corrections
 that remove them.
@@ -45,6 +54,7 @@ from mrnav_sim.kinematics import RobotParams, reference_wheel_speeds, saturate, 
 
 from .features import robot_frame_errors_batch
 from .mernn import MernnWeights, forward_step, MernnState
+from .randomisation import RandomisationConfig, sample_robots
 from .teacher import teacher_wheel_speeds
 
 
@@ -70,6 +80,9 @@ class DatasetConfig:
     wheel_noise_max: float = 0.07
     planner_maps: int = 0
     planner_seed_base: int = 500_000
+    stop_and_go_fraction: float = 0.0
+    stop_wait_s: tuple[float, float] = (0.5, 3.0)
+    stop_speed_factor: tuple[float, float] = (0.3, 1.0)
 
 
 @dataclass
@@ -149,6 +162,34 @@ def _graph_path(rng: np.random.Generator, cfg: DatasetConfig, params: RobotParam
     return xy
 
 
+def stop_and_go(xy: np.ndarray, rng: np.random.Generator, cfg: DatasetConfig, dt: float) -> np.ndarray:
+    """Re-time a reference (K, 2) [m] with waits and abrupt speed changes; same K samples, same start.
+
+    Progress along the original samples is piecewise constant per step: waits
+    of ``stop_wait_s`` seconds (the sample repeated) and stretches of 1 to 4 s
+    at ``stop_speed_factor`` times the original pace (never faster, so the
+    wheel limits of the original still hold).
+    """
+    n = xy.shape[0]
+    index = np.empty(n)
+    progress, k = 0.0, 0
+    while k < n:
+        if rng.random() < 0.35:
+            rate, length = 0.0, int(round(rng.uniform(*cfg.stop_wait_s) / dt))
+        else:
+            rate, length = rng.uniform(*cfg.stop_speed_factor), int(round(rng.uniform(1.0, 4.0) / dt))
+        for _ in range(max(length, 1)):
+            if k >= n:
+                break
+            index[k] = progress
+            progress = min(progress + rate, n - 1.0)
+            k += 1
+    lo = np.floor(index).astype(int)
+    hi = np.minimum(lo + 1, n - 1)
+    frac = (index - lo)[:, None]
+    return xy[lo] * (1.0 - frac) + xy[hi] * frac
+
+
 def random_references(rng: np.random.Generator, cfg: DatasetConfig, params: RobotParams, dt: float,
                       n_paths: Optional[int] = None) -> np.ndarray:
     """(N, steps + 1, 2) random smooth reference positions [m], each starting at the origin."""
@@ -159,6 +200,8 @@ def random_references(rng: np.random.Generator, cfg: DatasetConfig, params: Robo
             out[i] = _graph_path(rng, cfg, params, dt)
         else:
             out[i] = _curvature_path(rng, cfg, params, dt)
+        if cfg.stop_and_go_fraction > 0 and rng.random() < cfg.stop_and_go_fraction:
+            out[i] = stop_and_go(out[i], rng, cfg, dt)
     return out
 
 
@@ -175,7 +218,8 @@ def _start_offsets(rng: np.random.Generator, cfg: DatasetConfig, n: int) -> np.n
 
 
 def rollout(ref_xy: np.ndarray, rng: np.random.Generator, cfg: DatasetConfig, params: RobotParams, dt: float,
-            gain: float, lookahead: float, driver: Optional[tuple[MernnWeights, np.ndarray, np.ndarray, float]] = None
+            gain: float, lookahead: float, driver: Optional[tuple[MernnWeights, np.ndarray, np.ndarray, float]] = None,
+            randomisation: Optional[RandomisationConfig] = None, rng_dr: Optional[np.random.Generator] = None
             ) -> Dataset:
     """Closed-loop rollouts of all paths at once, labelled by the teacher.
 
@@ -190,6 +234,8 @@ def rollout(ref_xy: np.ndarray, rng: np.random.Generator, cfg: DatasetConfig, pa
     driver : optional ``(weights, columns, input_scale, input_clip)``
         Drive the robots with this network instead of the teacher (labels
         stay the teacher's).
+    randomisation, rng_dr : optional domain randomisation and its own seeded
+        generator (so the other random streams stay what they were).
     """
     n, k1, _ = ref_xy.shape
     steps = k1 - 1
@@ -203,8 +249,12 @@ def rollout(ref_xy: np.ndarray, rng: np.random.Generator, cfg: DatasetConfig, pa
     feats = np.empty((n, steps, 7))
     targets = np.empty((n, steps, 2))
     state = MernnState.zeros(driver[0].n_hidden) if driver is not None else None
+    dr = randomisation is not None and randomisation.enabled
+    if dr:
+        actuators, odometry, _ = sample_robots(randomisation, rng_dr, n, dt, noise)
+    seen = pose
     for k in range(steps):
-        err = robot_frame_errors_batch(pose, ref_poses[:, k])
+        err = robot_frame_errors_batch(seen, ref_poses[:, k])
         feats[:, k, 0:2] = measured
         feats[:, k, 2:5] = err
         feats[:, k, 5:7] = ref_speeds[:, k]
@@ -217,8 +267,14 @@ def rollout(ref_xy: np.ndarray, rng: np.random.Generator, cfg: DatasetConfig, pa
             d = np.clip(feats[:, k, columns] / scale, -clip, clip)
             y, state = forward_step(weights, d, state)
             cmd, _ = saturate(y * params.max_wheel_speed, params.max_wheel_speed)
+        if dr:
+            pose = step(pose, actuators.apply(cmd), dt, params)
+            seen = odometry.observe(pose)
+            measured = actuators.wheels
+            continue
         actual, _ = saturate(cmd * (1.0 + noise[:, None] * rng.standard_normal((n, 2))), params.max_wheel_speed)
         pose = step(pose, actual, dt, params)
+        seen = pose
         measured = actual
     return Dataset(features=feats, targets=targets, ref_xy=ref_xy)
 

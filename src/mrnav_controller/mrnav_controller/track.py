@@ -4,7 +4,7 @@ Usage::
 
     python -m mrnav_controller.track --reference REF.csv --out result.json [--model FILE]
         [--controller mernn|kanayama|feedforward] [--initial-offset DX DY DYAW]
-        [--wheel-noise FRACTION] [--seed N] [--plot FIG.png]
+        [--wheel-noise FRACTION] [--seed N] [--disturbances FILE] [--plot FIG.png]
 
 REF.csv has the header ``t,x,y`` (s, m, m) and a uniform sample time, taken
 from ``t``. The simulation protocol is that of
@@ -15,6 +15,16 @@ robot, over all samples), ``rms_error_position_m``,
 ``final_position_error_m``, ``max_abs_wheel_speed_mps``,
 ``saturated_steps`` and, with ``--initial-offset``,
 ``max_position_error_after_5s_m``.
+
+``--disturbances FILE`` (a YAML file holding a scenario's ``disturbances:``
+section, :mod:`mrnav_sim.disturbances`; ``config/disturbances/realistic.yaml``
+is the benchmarks' realistic profile) drives the robot through the
+simulator's disturbance core; the errors above are then against the true
+pose, and the result adds ``max_position_error_m``,
+``estimate_max_abs_error_x_m``, ``estimate_max_abs_error_y_m``,
+``estimate_max_abs_error_yaw_rad`` (against the odometry estimate the
+controller saw), ``max_odom_drift_m``, ``max_odom_drift_yaw_rad`` and
+``disturbances`` (the section used).
 
 Exit status: 0 success; 2 bad arguments or a missing / malformed reference
 CSV; 3 a model that cannot be used (missing, corrupt, other robot or sample
@@ -28,6 +38,7 @@ import math
 import sys
 from pathlib import Path
 
+from mrnav_sim.disturbances import load_disturbances
 from mrnav_sim.kinematics import RobotParams
 
 from .controllers import CONTROLLERS, make_controller
@@ -48,6 +59,8 @@ def main(argv=None) -> int:
     ap.add_argument("--wheel-noise", type=float, default=0.0, metavar="FRACTION",
                     help="multiplicative Gaussian wheel-speed noise, e.g. 0.05 for 5 %%")
     ap.add_argument("--seed", type=int, default=0, help="seed of the wheel noise")
+    ap.add_argument("--disturbances", default=None, metavar="FILE",
+                    help="YAML file with a 'disturbances:' section (wheel slip, lag, latency, drops, odometry drift)")
     ap.add_argument("--plot", default=None, metavar="FIG.png", help="write the tracking figure")
     args = ap.parse_args(argv)
     if not math.isfinite(args.wheel_noise) or args.wheel_noise < 0:
@@ -56,6 +69,17 @@ def main(argv=None) -> int:
     if args.initial_offset is not None and not all(math.isfinite(v) for v in args.initial_offset):
         print("error: --initial-offset values must be finite", file=sys.stderr)
         return 2
+    disturbances = None
+    if args.disturbances is not None:
+        if args.wheel_noise > 0:
+            print("error: --wheel-noise and --disturbances exclude each other (use the section's wheel_noise)",
+                  file=sys.stderr)
+            return 2
+        try:
+            disturbances = load_disturbances(args.disturbances)
+        except ValueError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
     try:
         xy, dt = read_reference(args.reference)
     except ReferenceError as exc:
@@ -69,8 +93,10 @@ def main(argv=None) -> int:
         return 3
     offset = tuple(args.initial_offset) if args.initial_offset is not None else (0.0, 0.0, 0.0)
     run = simulate(xy, dt, params, controller, initial_offset=offset, wheel_noise=args.wheel_noise,
-                   seed=args.seed)
+                   seed=args.seed, disturbances=disturbances)
     result = metrics(run, with_offset=args.initial_offset is not None)
+    if disturbances is not None:
+        result["disturbances"] = disturbances.as_dict()
     out = Path(args.out)
     try:
         out.parent.mkdir(parents=True, exist_ok=True)

@@ -16,6 +16,14 @@ the wheels actually turn at ``command * (1 + f * n)``, n ~ N(0, 1) drawn per
 wheel and step (seeded); the measured speeds are the actual ones (saturated by the
 robot to its limit). Errors
 (reference minus robot, map frame) are taken at all K samples.
+
+With ``disturbances`` (:class:`mrnav_sim.disturbances.Disturbances`, the
+scenario's section) the command goes through the simulator's disturbance core
+instead (drop, latency, lag, acceleration limit, slip and noise), the
+measured speeds are the wheel encoders' (after the lag, before the slip), and
+the controller sees the odometry estimate (drift and noise) while the errors
+are taken against the true pose (``errors``) and against the estimate
+(``estimate_errors``).
 """
 from __future__ import annotations
 
@@ -23,6 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mrnav_sim.disturbances import Actuators, Disturbances, Odometry, drift_of
 from mrnav_sim.kinematics import RobotParams, reference_wheel_speeds, saturate, step, wrap_angle
 
 from .controllers import TrackingController
@@ -36,11 +45,12 @@ class TrackingRun:
     ----------
     t : (K,) sample times [s] from 0
     ref_poses : (K, 3) reference poses [m, m, rad]
-    poses : (K, 3) robot poses [m, m, rad]
+    poses : (K, 3) true robot poses [m, m, rad]
     commands : (K-1, 2) commanded wheel speeds [m/s] (after the controller's clamp)
     applied : (K-1, 2) wheel speeds actually applied (with noise) [m/s]
     saturated : (K-1,) bool, the controller's request exceeded the limit
     step_times : (K-1,) wall-clock seconds spent in the controller per step
+    estimates : (K, 3) poses the controller saw (odometry estimate; ``poses`` without disturbances)
     """
 
     t: np.ndarray
@@ -50,18 +60,26 @@ class TrackingRun:
     applied: np.ndarray
     saturated: np.ndarray
     step_times: np.ndarray
+    estimates: np.ndarray | None = None
 
     @property
     def errors(self) -> np.ndarray:
-        """(K, 3) map-frame errors ``ref - robot`` [m, m, rad] (yaw wrapped)."""
+        """(K, 3) map-frame errors ``ref - robot`` against the true pose [m, m, rad] (yaw wrapped)."""
         e = self.ref_poses - self.poses
+        e[:, 2] = wrap_angle(e[:, 2])
+        return e
+
+    @property
+    def estimate_errors(self) -> np.ndarray:
+        """(K, 3) map-frame errors ``ref - estimate`` against the pose the controller saw [m, m, rad]."""
+        e = self.ref_poses - (self.poses if self.estimates is None else self.estimates)
         e[:, 2] = wrap_angle(e[:, 2])
         return e
 
 
 def simulate(xy: np.ndarray, dt: float, params: RobotParams, controller: TrackingController,
              initial_offset: tuple[float, float, float] = (0.0, 0.0, 0.0), wheel_noise: float = 0.0,
-             seed: int = 0, timer=None) -> TrackingRun:
+             seed: int = 0, timer=None, disturbances: Disturbances | None = None) -> TrackingRun:
     """Run ``controller`` on the reference ``xy`` (K, 2) [m] sampled every ``dt`` [s] (see the module docstring)."""
     import time as _time
 
@@ -77,22 +95,34 @@ def simulate(xy: np.ndarray, dt: float, params: RobotParams, controller: Trackin
     saturated = np.zeros(k_samples - 1, dtype=bool)
     step_times = np.zeros(k_samples - 1)
     measured = np.zeros(2)
+    disturbed = disturbances is not None and disturbances.active
+    if disturbed:
+        actuators = Actuators.from_config(disturbances, 1, dt)
+        odometry = Odometry.from_config(disturbances, 1, dt)
+    estimates = poses.copy() if disturbed else poses
     controller.reset()
     for k in range(k_samples - 1):
         t0 = clock()
-        cmd, sat = controller.command(poses[k], ref_poses[k], ref_speeds[k], measured)
+        cmd, sat = controller.command(estimates[k], ref_poses[k], ref_speeds[k], measured)
         step_times[k] = clock() - t0
         commands[k] = cmd
         saturated[k] = sat
-        if wheel_noise > 0:
-            actual, _ = saturate(cmd * (1.0 + wheel_noise * rng.standard_normal(2)), params.max_wheel_speed)
+        if disturbed:
+            ground = actuators.apply(np.asarray(cmd, dtype=float)[None, :])
+            actual = actuators.wheels[0]
+            poses[k + 1] = step(poses[k], ground[0], dt, params)
+            estimates[k + 1] = odometry.observe(poses[k + 1][None, :])[0]
         else:
-            actual = np.asarray(cmd, dtype=float)
+            if wheel_noise > 0:
+                actual, _ = saturate(cmd * (1.0 + wheel_noise * rng.standard_normal(2)), params.max_wheel_speed)
+            else:
+                actual = np.asarray(cmd, dtype=float)
+            poses[k + 1] = step(poses[k], actual, dt, params)
         applied[k] = actual
-        poses[k + 1] = step(poses[k], actual, dt, params)
         measured = actual
     return TrackingRun(t=np.arange(k_samples) * dt, ref_poses=ref_poses, poses=poses, commands=commands,
-                       applied=applied, saturated=saturated, step_times=step_times)
+                       applied=applied, saturated=saturated, step_times=step_times,
+                       estimates=None if disturbances is None else (estimates if disturbed else poses.copy()))
 
 
 def metrics(run: TrackingRun, with_offset: bool = False, settle_time: float = 5.0) -> dict:
@@ -118,4 +148,15 @@ def metrics(run: TrackingRun, with_offset: bool = False, settle_time: float = 5.
     if with_offset:
         late = run.t >= settle_time - 1e-9
         out["max_position_error_after_5s_m"] = float(np.max(pos[late])) if np.any(late) else float("nan")
+    if run.estimates is not None:
+        est = run.estimate_errors
+        drift_xy, drift_yaw = drift_of(run.estimates, run.poses)
+        out.update({
+            "max_position_error_m": float(np.max(pos)),
+            "estimate_max_abs_error_x_m": float(np.max(np.abs(est[:, 0]))),
+            "estimate_max_abs_error_y_m": float(np.max(np.abs(est[:, 1]))),
+            "estimate_max_abs_error_yaw_rad": float(np.max(np.abs(est[:, 2]))),
+            "max_odom_drift_m": float(np.max(drift_xy)),
+            "max_odom_drift_yaw_rad": float(np.max(drift_yaw)),
+        })
     return out

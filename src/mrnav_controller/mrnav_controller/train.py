@@ -13,7 +13,8 @@ random references, and writes:
 
 Deterministic for a seed (``--seed`` overrides the config's ``seed``;
 ``--layout`` overrides ``network.layout``, e.g. ``--layout paper`` for the
-paper's input layout).
+paper's input layout; ``--no-randomisation`` sets ``randomisation.fraction`` to 0,
+which is how the clean-trained comparison model is made).
 Exit status 0 on success, 2 for a bad config or output path.
 """
 from __future__ import annotations
@@ -83,6 +84,7 @@ def run_training(settings: TrainingSettings, progress=_log) -> tuple[MernnModel,
     rng_init = np.random.default_rng([seed, 3])
     rng_train = np.random.default_rng([seed, 4])
     rng_eval = np.random.default_rng([seed, 5])
+    rng_dr = np.random.default_rng([seed, 6])
     net, robot, dt = settings.network, settings.robot, settings.sample_time
     vmax = robot.max_wheel_speed
     columns = layout_columns(net.layout)
@@ -95,7 +97,8 @@ def run_training(settings: TrainingSettings, progress=_log) -> tuple[MernnModel,
     progress(planner_note)
     if qopso.shape[0]:
         refs = np.concatenate([refs, qopso])
-    data = rollout(refs, rng_data, settings.dataset, robot, dt, settings.teacher.gain, settings.teacher.lookahead)
+    data = rollout(refs, rng_data, settings.dataset, robot, dt, settings.teacher.gain, settings.teacher.lookahead,
+                   randomisation=settings.randomisation, rng_dr=rng_dr)
     learn_idx, test_idx = split_half(refs.shape[0], rng_split)
     learn, test = data.subset(learn_idx), data.subset(test_idx)
     t_data = time.perf_counter() - t_start
@@ -126,7 +129,8 @@ def run_training(settings: TrainingSettings, progress=_log) -> tuple[MernnModel,
         progress(f"DAgger round {r + 1}: rolling out the network on {settings.dagger.paths} new references")
         new_refs = random_references(rng_data, settings.dataset, robot, dt, settings.dagger.paths)
         new = rollout(new_refs, rng_data, settings.dataset, robot, dt, settings.teacher.gain,
-                      settings.teacher.lookahead, driver=(weights, columns, scale, net.input_clip))
+                      settings.teacher.lookahead, driver=(weights, columns, scale, net.input_clip),
+                      randomisation=settings.randomisation, rng_dr=rng_dr)
         nl, nt = split_half(new_refs.shape[0], rng_split)
         learn = Dataset.concat([learn, new.subset(nl)])
         test = Dataset.concat([test, new.subset(nt)])
@@ -172,6 +176,8 @@ def main(argv=None) -> int:
     ap.add_argument("--out", required=True, help="model file to write (.json)")
     ap.add_argument("--seed", type=int, default=None, help="random seed (overrides the config's seed)")
     ap.add_argument("--layout", default=None, help="input layout (overrides network.layout: paper, ik, ik_errors)")
+    ap.add_argument("--no-randomisation", action="store_true",
+                    help="train without domain randomisation (randomisation.fraction = 0): the clean-trained model")
     ap.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     args = ap.parse_args(argv)
     try:
@@ -181,6 +187,9 @@ def main(argv=None) -> int:
         if args.layout is not None:
             settings = dataclasses.replace(settings, network=dataclasses.replace(settings.network,
                                                                                  layout=args.layout))
+        if args.no_randomisation:
+            settings = dataclasses.replace(settings, randomisation=dataclasses.replace(settings.randomisation,
+                                                                                       fraction=0.0))
     except (ValueError, TypeError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

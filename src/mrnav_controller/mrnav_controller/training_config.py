@@ -14,6 +14,7 @@ from mrnav_sim.kinematics import RobotParams
 
 from .dataset import DatasetConfig
 from .features import LAYOUTS
+from .randomisation import RandomisationConfig
 from .trainer import TrainConfig
 
 
@@ -83,10 +84,12 @@ class TrainingSettings:
     training: TrainConfig = field(default_factory=TrainConfig)
     dagger: DaggerConfig = field(default_factory=DaggerConfig)
     evaluation: EvalConfig = field(default_factory=EvalConfig)
+    randomisation: RandomisationConfig = field(default_factory=RandomisationConfig)
 
 
 _SECTIONS = {"robot": RobotParams, "network": NetworkConfig, "teacher": TeacherConfig, "dataset": DatasetConfig,
-             "training": TrainConfig, "dagger": DaggerConfig, "evaluation": EvalConfig}
+             "training": TrainConfig, "dagger": DaggerConfig, "evaluation": EvalConfig,
+             "randomisation": RandomisationConfig}
 
 
 def _build(cls: type, values: Any, where: str) -> Any:

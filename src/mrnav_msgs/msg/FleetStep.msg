@@ -18,3 +18,9 @@ float64[] right_cmd
 # Wheel rim speeds actually applied during the step after saturation, watchdog and misses [m/s].
 float64[] left_applied
 float64[] right_applied
+
+# Pose each robot's odometry reported at the start of the step [m, m, rad], map frame: equal to x, y, yaw
+# unless the scenario's disturbances make the odometry drift or add noise (x, y, yaw stay the true pose).
+float64[] odom_x
+float64[] odom_y
+float64[] odom_yaw

@@ -59,6 +59,9 @@ def parse_args(argv: Optional[list[str]] = None) -> argparse.Namespace:
                    help="tracking controller of every robot (default: config/controller.yaml, mernn)")
     p.add_argument("--model", type=Path, default=None,
                    help="MERNN model file for every controller (default: the shipped model)")
+    p.add_argument("--disturbances", type=Path, default=None, metavar="FILE",
+                   help="YAML file holding a 'disturbances:' section (config/disturbances/*.yaml); it replaces the "
+                        "scenario's, and the scenario actually run is written to OUT/scenario.yaml")
     p.add_argument("--quiet", action="store_true", help="no progress lines, only the summary")
     args = p.parse_args(argv)
     if args.domain_id is not None and not 0 <= args.domain_id <= 232:
@@ -86,6 +89,22 @@ class _Stop:
         self.requested = True
 
 
+def _with_disturbances(scenario, path: Path, out: Path):
+    """The scenario with the ``disturbances`` section of file ``path``, written to ``out/scenario.yaml``."""
+    import yaml
+
+    from .disturbances import load_disturbances
+    from .scenario import load_scenario
+
+    section = load_disturbances(str(path))
+    doc = dict(scenario.raw)
+    doc["disturbances"] = section.as_dict()
+    out.mkdir(parents=True, exist_ok=True)
+    merged = (out / "scenario.yaml").resolve()
+    merged.write_text(yaml.safe_dump(doc, sort_keys=False), encoding="utf-8")
+    return load_scenario(merged), merged
+
+
 def main(argv: Optional[list[str]] = None) -> int:
     args = parse_args(argv)
     from .scenario import ScenarioError, load_scenario
@@ -97,11 +116,18 @@ def main(argv: Optional[list[str]] = None) -> int:
         return 2
     from .mission import Mission
 
+    out = Path(args.out or Path("runs") / f"{datetime.now():%Y%m%d-%H%M%S}-{scenario.name}")
+    scenario_path = Path(args.scenario).resolve()
+    if args.disturbances is not None:
+        try:
+            scenario, scenario_path = _with_disturbances(scenario, args.disturbances, out)
+        except (ValueError, OSError) as exc:
+            print(f"bringup: {exc}", file=sys.stderr)
+            return 2
     stop = _Stop()
     previous = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
-        out = args.out or Path("runs") / f"{datetime.now():%Y%m%d-%H%M%S}-{scenario.name}"
-        mission = Mission(scenario, Path(args.scenario).resolve(), Path(out), config_dir(), args, stop)
+        mission = Mission(scenario, scenario_path, out, config_dir(), args, stop)
         return mission.run()
     finally:
         for s, h in previous.items():

@@ -13,6 +13,11 @@ without a command for the step, or held by the watchdog, drives at zero speed.
 Watchdog: a robot whose most recent accepted command is older than
 ``watchdog_timeout`` seconds of simulated time is *stale*: it is stopped and
 counted, and it becomes live again as soon as a command arrives.
+
+Disturbances (optional, :mod:`mrnav_sim.disturbances`): the saturated
+commands go through the disturbance core (drop, latency, lag, acceleration
+limit, slip, noise) before Eqs. 1 to 3; ``state`` stays the true pose and
+``estimate`` is what the odometry reports (equal to ``state`` without them).
 """
 from __future__ import annotations
 
@@ -22,6 +27,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
+from .disturbances import NONE, Actuators, Disturbances, Odometry
 from .kinematics import RobotParams, body_velocity, saturate, step
 
 
@@ -29,7 +35,7 @@ from .kinematics import RobotParams, body_velocity, saturate, step
 class StepReport:
     """What happened in one :meth:`FleetSimulator.advance` call (arrays of shape (N,))."""
 
-    applied: np.ndarray        # (N, 2) wheel speeds actually applied [m/s]
+    applied: np.ndarray        # (N, 2) wheel speeds actually applied [m/s] (with disturbances: after latency and lag)
     saturated: np.ndarray      # (N,) bool
     missing: np.ndarray        # (N,) bool: no command for this step
     watchdog_stopped: np.ndarray  # (N,) bool: stale robots held at zero
@@ -50,10 +56,12 @@ class FleetSimulator:
         Sample time T [s].
     watchdog_timeout : float
         Simulated seconds without a command after which a robot is stopped [s].
+    disturbances : Disturbances
+        The scenario's ``disturbances`` section (default: none, the ideal robot).
     """
 
     def __init__(self, names: Sequence[str], poses: np.ndarray, params: RobotParams, dt: float,
-                 watchdog_timeout: float = 0.5) -> None:
+                 watchdog_timeout: float = 0.5, disturbances: Disturbances = NONE) -> None:
         poses = np.asarray(poses, dtype=float).reshape(len(names), 3)
         if not math.isfinite(dt) or dt <= 0:
             raise ValueError(f"dt must be > 0 s, got {dt!r}")
@@ -73,6 +81,10 @@ class FleetSimulator:
         self.saturated = np.zeros(n, dtype=np.int64)
         self.rejected = np.zeros(n, dtype=np.int64)
         self.stopped = np.zeros(n, dtype=bool)
+        self.disturbances = disturbances
+        self.actuators = Actuators.from_config(disturbances, n, dt) if disturbances.actuation_active else None
+        self.odometry = Odometry.from_config(disturbances, n, dt) if disturbances.odometry_active else None
+        self.estimate = self.state if self.odometry is None else self.state.copy()
 
     @property
     def time(self) -> float:
@@ -119,12 +131,22 @@ class FleetSimulator:
         applied = np.where((missing | stale)[:, np.newaxis], 0.0, np.nan_to_num(cmds))
         applied, sat = saturate(applied, self.params.max_wheel_speed)
         self.saturated += sat
-        self.state = step(self.state, applied, self.dt, self.params)
+        ground = applied
+        if self.actuators is not None:
+            ground = self.actuators.apply(applied)
+            applied = self.actuators.wheels.copy()
+        self.state = step(self.state, ground, self.dt, self.params)
+        self.estimate = self.state if self.odometry is None else self.odometry.observe(self.state)
         self.last_applied = applied
         self.k += 1
         self.stopped = ~self.live()
         return StepReport(applied=applied, saturated=sat, missing=missing, watchdog_stopped=stale)
 
+    def set_yaw(self, i: int, yaw: float) -> None:
+        """Set robot ``i``'s heading [rad] before the start (true pose and estimate)."""
+        self.state[i, 2] = yaw
+        self.estimate[i, 2] = yaw
+
     def velocities(self) -> tuple[np.ndarray, np.ndarray]:
-        """Linear [m/s] and yaw rate [rad/s] of the last applied commands, (N,) each."""
+        """Linear [m/s] and yaw rate [rad/s] of the last applied wheel speeds (the encoders'), (N,) each."""
         return body_velocity(self.last_applied, self.params)

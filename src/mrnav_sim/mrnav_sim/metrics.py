@@ -8,7 +8,12 @@ Definitions (all SI):
   nearest obstacle or workspace wall, i.e. signed centre distance minus the
   robot radius [m]; a robot-obstacle (or wall) *contact* is a negative gap.
 - tracking errors are over the samples where the controller reported one,
-  reference minus robot, in the map frame.
+  reference minus robot, in the map frame: ``max_abs_error_*`` against the
+  true pose, ``estimate_max_abs_error_*`` against the pose the odometry
+  reported (they differ only when the scenario's disturbances make the
+  odometry drift or add noise);
+- *odometry drift*: distance [m] and yaw difference [rad] between the
+  odometry's pose and the true pose; ``max_odom_drift_*`` is the largest.
 """
 from __future__ import annotations
 
@@ -17,7 +22,9 @@ from typing import Any, Optional
 
 import numpy as np
 
+from .disturbances import drift_of
 from .geometry import min_signed_distance, wall_distance
+from .kinematics import wrap_angle
 from .run_log import RobotLog
 from .scenario import Scenario
 
@@ -92,6 +99,9 @@ def robot_metrics(log: RobotLog, goal: tuple[float, float], reached: bool, plan_
     final = log.pose[ok][-1] if np.any(ok) else np.full(3, np.nan)
     final_err = float(math.dist(final[:2], goal)) if np.all(np.isfinite(final[:2])) else None
     wheel = _max_abs(log.cmd)
+    est_err = log.ref - log.odom
+    est_err[:, 2] = wrap_angle(est_err[:, 2])
+    drift_xy, drift_yaw = drift_of(log.odom, log.pose)
     return {
         "name": log.name,
         "reached_goal": bool(reached),
@@ -103,6 +113,11 @@ def robot_metrics(log: RobotLog, goal: tuple[float, float], reached: bool, plan_
         "planning_time_s": plan_entry.get("planning_time_s"),
         "max_abs_wheel_speed_mps": wheel if wheel is not None else 0.0,
         "missed_deadlines": int(missed),
+        "estimate_max_abs_error_x_m": _max_abs(est_err[:, 0]),
+        "estimate_max_abs_error_y_m": _max_abs(est_err[:, 1]),
+        "estimate_max_abs_error_yaw_rad": _max_abs(est_err[:, 2]),
+        "max_odom_drift_m": _max_abs(drift_xy) or 0.0,
+        "max_odom_drift_yaw_rad": _max_abs(drift_yaw) or 0.0,
     }
 
 
@@ -127,4 +142,5 @@ def mission_metrics(scenario: Scenario, logs: list[RobotLog], reached: dict[str,
         "wall_time_s": float(wall_time),
         "real_time_factor": float(sim_time / wall_time) if wall_time > 0 else None,
         "robots": robots,
+        "disturbances": scenario.disturbances.as_dict() if scenario.disturbances.active else None,
     }

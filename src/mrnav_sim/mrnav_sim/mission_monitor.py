@@ -42,6 +42,7 @@ class MissionMonitor(Node):
         self.status: dict[str, ControllerStatus] = {}
         self.status_wall: dict[str, float] = {}
         self.poses: dict[str, dict[int, tuple]] = {n: {} for n in names}
+        self.odom: dict[str, dict[int, tuple]] = {n: {} for n in names}
         self.cmds: dict[str, dict[int, tuple]] = {n: {} for n in names}
         self.cmd_limit_violations: dict[str, int] = {n: 0 for n in names}
         self.sim_status: Optional[SimStatus] = None
@@ -72,6 +73,8 @@ class MissionMonitor(Node):
             if name not in self.poses:
                 continue
             self.poses[name][k] = (msg.x[i], msg.y[i], msg.yaw[i])
+            if len(msg.odom_x) == len(msg.robot_names):
+                self.odom[name][k] = (msg.odom_x[i], msg.odom_y[i], msg.odom_yaw[i])
             left, right = msg.left_cmd[i], msg.right_cmd[i]
             self.cmds[name][k] = (left, right)
             if math.isfinite(left) and math.isfinite(right) and max(abs(left), abs(right)) > limit + 1e-9:
@@ -105,5 +108,5 @@ class MissionMonitor(Node):
         return math.dist((x, y), self.scenario.task(name).goal)
 
     def logs(self) -> list[RobotLog]:
-        return [RobotLog.from_steps(n, self.dt, self.poses[n], self.cmds[n], self.references.get(n))
+        return [RobotLog.from_steps(n, self.dt, self.poses[n], self.cmds[n], self.references.get(n), self.odom[n])
                 for n in self.scenario.robot_names]

@@ -10,10 +10,11 @@ import numpy as np
 from .kinematics import wrap_angle
 
 CSV_COLUMNS = ["t", "x_ref", "y_ref", "yaw_ref", "x", "y", "yaw", "v_left_cmd", "v_right_cmd",
-               "ex", "ey", "eyaw", "ex_map", "ey_map", "eyaw_map"]
-"""Columns of ``<robot>.csv``: time [s], reference pose of the timed plan [m, m, rad], actual pose [m, m, rad],
+               "ex", "ey", "eyaw", "ex_map", "ey_map", "eyaw_map", "x_odom", "y_odom", "yaw_odom"]
+"""Columns of ``<robot>.csv``: time [s], reference pose of the timed plan [m, m, rad], actual (true) pose [m, m, rad],
 wheel commands [m/s], errors per Eq. 6 in the robot frame [m, m, rad] and in the map frame [m, m, rad] (reference
-minus robot). Empty where absent."""
+minus true pose), and the pose the odometry reported [m, m, rad] (the true pose unless the scenario's disturbances
+make it drift). Empty where absent."""
 
 
 def reference_at(ref_t: np.ndarray, ref_pose: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -53,6 +54,7 @@ class RobotLog:
     ref : (K, 3) reference pose the controller compared against [m, m, rad]
     err_robot : (K, 3) Eq. 6 error in the robot frame [m, m, rad]
     err_map : (K, 3) error in the map frame, reference minus robot [m, m, rad]
+    odom : (K, 3) pose the odometry reported [m, m, rad] (``pose`` when not recorded)
     """
 
     name: str
@@ -62,36 +64,46 @@ class RobotLog:
     ref: np.ndarray
     err_robot: np.ndarray
     err_map: np.ndarray
+    odom: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        if self.odom is None:
+            self.odom = self.pose
 
     @classmethod
     def from_steps(cls, name: str, dt: float, poses: dict[int, tuple], cmds: dict[int, tuple],
-                   reference: tuple[np.ndarray, np.ndarray] | None) -> "RobotLog":
+                   reference: tuple[np.ndarray, np.ndarray] | None,
+                   odom: dict[int, tuple] | None = None) -> "RobotLog":
         """Build the log from per-step poses and commands ``{step: values}`` and the timed reference.
 
         ``reference`` is ``(ref_t (M,), ref_pose (M, 3))`` of the robot's plan, or None (no plan: the
-        reference and error columns stay NaN).
+        reference and error columns stay NaN). ``odom`` holds the odometry's poses per step (None: the
+        true poses).
         """
         steps = sorted(poses)
         t = np.asarray(steps, dtype=float) * dt
         pose = np.array([poses[s] for s in steps], dtype=float).reshape(len(steps), 3)
         cmd = np.array([cmds.get(s, (np.nan, np.nan)) for s in steps], dtype=float).reshape(len(steps), 2)
+        est = None if odom is None else np.array([odom.get(s, poses[s]) for s in steps],
+                                                 dtype=float).reshape(len(steps), 3)
         if reference is None or len(steps) == 0:
             nan = np.full((len(steps), 3), np.nan)
-            return cls(name=name, t=t, pose=pose, cmd=cmd, ref=nan, err_robot=nan.copy(), err_map=nan.copy())
+            return cls(name=name, t=t, pose=pose, cmd=cmd, ref=nan, err_robot=nan.copy(), err_map=nan.copy(),
+                       odom=est)
         ref = reference_at(reference[0], reference[1], t)
         e_rob, e_map = tracking_errors(pose, ref)
-        return cls(name=name, t=t, pose=pose, cmd=cmd, ref=ref, err_robot=e_rob, err_map=e_map)
+        return cls(name=name, t=t, pose=pose, cmd=cmd, ref=ref, err_robot=e_rob, err_map=e_map, odom=est)
 
     def until(self, t_end: float) -> "RobotLog":
         """The samples with ``t <= t_end`` [s]."""
         keep = self.t <= t_end + 1e-9
         return RobotLog(name=self.name, t=self.t[keep], pose=self.pose[keep], cmd=self.cmd[keep], ref=self.ref[keep],
-                        err_robot=self.err_robot[keep], err_map=self.err_map[keep])
+                        err_robot=self.err_robot[keep], err_map=self.err_map[keep], odom=self.odom[keep])
 
     def write_csv(self, path: Path) -> None:
         with open(path, "w", newline="") as fh:
             writer = csv.writer(fh)
             writer.writerow(CSV_COLUMNS)
-            data = np.column_stack([self.t, self.ref, self.pose, self.cmd, self.err_robot, self.err_map])
+            data = np.column_stack([self.t, self.ref, self.pose, self.cmd, self.err_robot, self.err_map, self.odom])
             for row in data:
                 writer.writerow(["" if not np.isfinite(v) else f"{v:.9g}" for v in row])

@@ -15,12 +15,16 @@ A scenario is a YAML file in SI units and the REP 103 ``map`` frame
       - {type: polygon, vertices: [[4.0, 1.0], [4.6, 1.2], [4.3, 1.9]]}
     robots:
       - {name: robot1, start: [0.5, 4.6], goal: [5.9, 1.1]}
+    disturbances: {seed: 7, wheel_noise: 0.05}   # optional, see mrnav_sim.disturbances
 
 Required keys: ``name``, ``workspace``, ``robots``. Defaults: ``sample_time``
 0.1 s, ``robot`` as in the paper (radius 0.15 m, wheel radius 0.075 m, wheel
 base 0.2 m, 1 m/s), ``clearance`` 0.05 m, ``nominal_speed`` 0.15 m/s, no
 obstacles. A robot's ``start`` may carry a third element, the initial yaw
 [rad]; without it the robot is placed facing along its planned path.
+The optional ``disturbances`` section (wheel slip and noise, actuator lag,
+command latency and drops, odometry drift; all off by default) is
+validated by :func:`mrnav_sim.disturbances.parse_disturbances`.
 
 This module is the only owner of the schema: the planner, simulator,
 controller and launcher all read scenarios through :func:`load_scenario`.
@@ -38,13 +42,15 @@ from typing import Any, Optional
 import numpy as np
 import yaml
 
+from .disturbances import NONE, Disturbances, parse_disturbances
 from .geometry import Circle, Obstacle, Polygon, Rectangle, min_signed_distance, wall_distance
 from .kinematics import RobotParams
 from .text_file import read_text
 
 ROBOT_NAME_RE = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
 
-TOP_KEYS = {"name", "workspace", "sample_time", "robot", "clearance", "nominal_speed", "obstacles", "robots"}
+TOP_KEYS = {"name", "workspace", "sample_time", "robot", "clearance", "nominal_speed", "obstacles", "robots",
+            "disturbances"}
 REQUIRED_TOP_KEYS = {"name", "workspace", "robots"}
 WORKSPACE_KEYS = ("xmin", "ymin", "xmax", "ymax")
 ROBOT_PARAM_KEYS = ("radius", "wheel_radius", "wheel_base", "max_wheel_speed")
@@ -103,6 +109,7 @@ class Scenario:
     nominal_speed: float
     obstacles: tuple[Obstacle, ...]
     robots: tuple[RobotTask, ...]
+    disturbances: Disturbances = NONE
     source: str = "<memory>"
     raw: dict = field(default_factory=dict, compare=False, repr=False)
 
@@ -362,11 +369,15 @@ def parse_scenario(doc: Any, source: str = "<memory>") -> Scenario:
                     chk.add(f"robots {first.name} and {second.name}: {first.name}'s start is {dist:.3f} m from "
                             f"{second.name}'s goal, closer than two radii = {2 * robot.radius:.3f} m")
 
+    disturbances, problems = parse_disturbances(top.get("disturbances"))
+    for problem in problems:
+        chk.add(problem)
+
     if chk.problems:
         raise ScenarioError(source, chk.problems)
     return Scenario(name=name.strip(), workspace=ws, sample_time=sample_time, robot=robot, clearance=clearance,
-                    nominal_speed=nominal_speed, obstacles=tuple(obstacles), robots=tuple(robots), source=source,
-                    raw=doc)
+                    nominal_speed=nominal_speed, obstacles=tuple(obstacles), robots=tuple(robots),
+                    disturbances=disturbances, source=source, raw=doc)
 
 
 def load_scenario(path: str | Path) -> Scenario:

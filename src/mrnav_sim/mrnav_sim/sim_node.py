@@ -2,7 +2,9 @@
 
 Per robot ``<r>`` it subscribes ``/<r>/wheel_cmd`` (mrnav_msgs/WheelVelocities)
 and publishes ``/<r>/odom`` (nav_msgs/Odometry, frame ``map``, child
-``<r>/base_link``, pose and twist filled). It publishes ``/clock``
+``<r>/base_link``, pose and twist filled) and ``/<r>/ground_truth`` (the same
+with the true pose; the two differ only when the scenario's ``disturbances``
+make the odometry drift or add noise). It publishes ``/clock``
 (rosgraph_msgs/Clock) so every other node runs on simulated time
 (``use_sim_time``), ``/mrnav/sim_status`` (mrnav_msgs/SimStatus) and, after
 every step, ``/mrnav/fleet_step`` (mrnav_msgs/FleetStep: every robot's pose,
@@ -20,6 +22,11 @@ lockstep (default)
 realtime
     Steps on a wall-clock timer at ``realtime_factor / T`` with each robot's
     latest command.
+
+Disturbances: the scenario's ``disturbances`` section (wheel slip and
+noise, actuator lag, command latency and drops, odometry drift,
+:mod:`mrnav_sim.disturbances`), each key overridable as a parameter
+``disturbances.<key>`` (:mod:`mrnav_sim.disturbance_params`).
 
 Watchdog: a robot without commands for ``watchdog_timeout`` simulated
 seconds is stopped (and no longer awaited in lockstep); it restarts when its
@@ -56,6 +63,7 @@ from . import topics
 from .fleet import FleetSimulator
 from .node_main import spin_node
 from .ros_conversions import quaternion_yaw, time_msg, time_seconds, yaw_quaternion
+from .disturbance_params import declare_disturbances
 from .ros_params import declare_config
 from .scenario import Scenario, ScenarioError, load_scenario
 from .sim_config import SimConfig
@@ -76,7 +84,9 @@ class SimNode(Node):
         self.scenario: Scenario = load_scenario(self.config.scenario)
         sc = self.scenario
         poses = np.array([[r.start[0], r.start[1], r.start_yaw or 0.0] for r in sc.robots])
-        self.fleet = FleetSimulator(sc.robot_names, poses, sc.robot, sc.sample_time, self.config.watchdog_timeout)
+        self.disturbances = declare_disturbances(self, sc.disturbances)
+        self.fleet = FleetSimulator(sc.robot_names, poses, sc.robot, sc.sample_time, self.config.watchdog_timeout,
+                                    self.disturbances)
         self.yaw_fixed = [r.start_yaw is not None for r in sc.robots]
         self.yaw_from_plan = [False] * len(sc.robots)
         n = len(sc.robots)
@@ -94,14 +104,18 @@ class SimNode(Node):
         self.status_pub = self.create_publisher(SimStatus, topics.SIM_STATUS, topics.STREAM)
         self.step_pub = self.create_publisher(FleetStep, topics.FLEET_STEP, topics.RECORD)
         self.odom_pubs = []
+        self.truth_pubs = []
         self._odom_msgs = []
+        self._truth_msgs = []
         for name in sc.robot_names:
-            odom = Odometry()
-            odom.header.frame_id = topics.MAP_FRAME
-            odom.child_frame_id = topics.base_frame(name)
-            self._odom_msgs.append(odom)
+            for msgs in (self._odom_msgs, self._truth_msgs):
+                odom = Odometry()
+                odom.header.frame_id = topics.MAP_FRAME
+                odom.child_frame_id = topics.base_frame(name)
+                msgs.append(odom)
         for i, name in enumerate(sc.robot_names):
             self.odom_pubs.append(self.create_publisher(Odometry, f"/{name}/{topics.ODOM}", topics.STREAM))
+            self.truth_pubs.append(self.create_publisher(Odometry, f"/{name}/{topics.GROUND_TRUTH}", topics.STREAM))
             self.create_subscription(WheelVelocities, f"/{name}/{topics.WHEEL_CMD}",
                                      lambda msg, i=i: self._on_command(i, msg), topics.STREAM)
             if not self.yaw_fixed[i] and self.config.initial_yaw_from_plan:
@@ -116,7 +130,8 @@ class SimNode(Node):
                                                 clock=self._wall)
         self.get_logger().info(
             f"simulating {n} robot(s) of scenario '{sc.name}' ({', '.join(sc.robot_names)}), T = {sc.sample_time} s, "
-            f"mode {self.config.mode}, {'autostart' if self.config.autostart else 'waiting for /mrnav/sim/start'}")
+            f"mode {self.config.mode}, {'autostart' if self.config.autostart else 'waiting for /mrnav/sim/start'}"
+            + (f"; disturbances {self.disturbances.as_dict()}" if self.disturbances.active else ""))
         self._publish_state()
         if self.config.autostart:
             self._start()
@@ -127,7 +142,7 @@ class SimNode(Node):
             return
         yaw = quaternion_yaw(msg.poses[0].pose.orientation)
         if np.isfinite(yaw):
-            self.fleet.state[i, 2] = yaw
+            self.fleet.set_yaw(i, yaw)
             self.yaw_from_plan[i] = True
             self.get_logger().info(f"{self.fleet.names[i]}: initial yaw {yaw:+.3f} rad taken from its plan")
             self._publish_state()
@@ -242,6 +257,9 @@ class SimNode(Node):
         record.x = fleet.state[:, 0].tolist()
         record.y = fleet.state[:, 1].tolist()
         record.yaw = fleet.state[:, 2].tolist()
+        record.odom_x = fleet.estimate[:, 0].tolist()
+        record.odom_y = fleet.estimate[:, 1].tolist()
+        record.odom_yaw = fleet.estimate[:, 2].tolist()
         record.left_cmd = commands[:, 0].tolist()
         record.right_cmd = commands[:, 1].tolist()
         was_live = fleet.live()
@@ -293,19 +311,28 @@ class SimNode(Node):
                 if only is not None and not only[i]:
                     continue
                 # One message object per robot, refilled each step (building an Odometry costs ~0.1 ms).
-                odom.header.stamp = stamp
-                x, y, yaw = fleet.state[i].tolist()
-                odom.pose.pose.position.x = x
-                odom.pose.pose.position.y = y
-                odom.pose.pose.orientation = yaw_quaternion(yaw)
-                odom.twist.twist.linear.x = float(v[i])
-                odom.twist.twist.angular.z = float(omega[i])
+                self._fill(odom, stamp, fleet.estimate[i], v[i], omega[i])
                 self.odom_pubs[i].publish(odom)
+                if not republish and self.truth_pubs[i].get_subscription_count():
+                    truth = self._fill(self._truth_msgs[i], stamp, fleet.state[i], v[i], omega[i])
+                    self.truth_pubs[i].publish(truth)
         if not republish:
             self.wait_started = time.monotonic()
             self.resent = False
         if republish or fleet.k % self.config.status_every == 0:
             self._publish_status()
+
+    @staticmethod
+    def _fill(odom: Odometry, stamp, pose: np.ndarray, v: float, omega: float) -> Odometry:
+        """Write a pose [m, m, rad] and twist [m/s, rad/s] into a reused Odometry message."""
+        odom.header.stamp = stamp
+        x, y, yaw = pose.tolist()
+        odom.pose.pose.position.x = x
+        odom.pose.pose.position.y = y
+        odom.pose.pose.orientation = yaw_quaternion(yaw)
+        odom.twist.twist.linear.x = float(v)
+        odom.twist.twist.angular.z = float(omega)
+        return odom
 
     def _publish_status(self) -> None:
         fleet = self.fleet

@@ -8,6 +8,7 @@ topic                      type                            QoS                  
 =========================  ==============================  ===========================  ==================
 /<robot>/plan              nav_msgs/Path                   reliable, transient local, 1 map; stamps = sim time to be there
 /<robot>/odom              nav_msgs/Odometry               reliable, volatile, 100      map -> <robot>/base_link; m, rad, m/s, rad/s
+/<robot>/ground_truth      nav_msgs/Odometry               reliable, volatile, 100      as odom, the true pose (differs with odometry drift)
 /<robot>/wheel_cmd         mrnav_msgs/WheelVelocities      reliable, volatile, 100      <robot>/base_link; m/s
 /<robot>/tracking_error    mrnav_msgs/TrackingError        reliable, volatile, 100      robot and map frame; m, rad
 /<robot>/controller_status mrnav_msgs/ControllerStatus     reliable, transient local, 1 -
@@ -23,6 +24,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 PLAN = "plan"
 ODOM = "odom"
+GROUND_TRUTH = "ground_truth"
 WHEEL_CMD = "wheel_cmd"
 TRACKING_ERROR = "tracking_error"
 CONTROLLER_STATUS = "controller_status"

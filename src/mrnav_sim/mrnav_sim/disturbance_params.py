@@ -1,0 +1,49 @@
+"""The scenario's ``disturbances`` section as ROS 2 parameters of ``sim_node`` (a thin adapter).
+
+Every key of the section (:mod:`mrnav_sim.disturbances`) is a parameter
+``disturbances.<key>`` (nested keys ``disturbances.odom_drift.position_m_per_sqrt_s``
+and so on) whose default is the scenario's value, so the scenario sets the
+disturbances and ``-p disturbances.wheel_noise:=0.05`` (or a params file)
+overrides one of them. The values are validated by the same
+:func:`mrnav_sim.disturbances.parse_disturbances` as the scenario.
+"""
+from __future__ import annotations
+
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.node import Node
+
+from .disturbances import DRIFT_KEYS, NOISE_KEYS, Disturbances, parse_disturbances
+
+PREFIX = "disturbances"
+
+
+def declare_disturbances(node: Node, scenario_value: Disturbances) -> Disturbances:
+    """Declare the section's parameters with the scenario's values as defaults; return the validated section.
+
+    Raises
+    ------
+    ValueError
+        Listing every invalid value.
+    """
+    doc = scenario_value.as_dict()
+    values: dict = {}
+    for key, default in doc.items():
+        if isinstance(default, dict):
+            keys = DRIFT_KEYS if key == "odom_drift" else NOISE_KEYS
+            values[key] = {k: _declare(node, f"{PREFIX}.{key}.{k}", float(default[k])) for k in keys}
+        else:
+            values[key] = _declare(node, f"{PREFIX}.{key}", default)
+    cfg, problems = parse_disturbances(values, where=f"parameter {PREFIX}")
+    if cfg is None:
+        raise ValueError("invalid disturbance parameters:\n" + "\n".join(f"  - {p}" for p in problems))
+    return cfg
+
+
+def _declare(node: Node, name: str, default):
+    descriptor = ParameterDescriptor(description="see mrnav_sim.disturbances (default: the scenario's value)")
+    value = node.declare_parameter(name, default, descriptor).value
+    if isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
+        value = float(value)
+    if isinstance(default, list):
+        value = [float(v) for v in value]
+    return value

@@ -1,0 +1,67 @@
+"""sim_node with disturbances, as a real process: odometry drifts, /<robot>/ground_truth keeps the true pose."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import yaml
+
+from nav_msgs.msg import Odometry
+
+from mrnav_sim import topics
+from mrnav_sim.ros_conversions import quaternion_yaw, time_seconds
+from rosutil import make_executor, spin_until
+from test_sim_node import T, Driver, start_sim
+
+
+@pytest.fixture
+def drifting_scenario(tmp_path):
+    doc = {"name": "one-robot", "workspace": {"xmin": 0.0, "ymin": 0.0, "xmax": 10.0, "ymax": 10.0},
+           "sample_time": T, "robots": [{"name": "rover", "start": [2.0, 3.0, 0.5], "goal": [8.0, 8.0]}],
+           "disturbances": {"seed": 3, "odom_drift": {"position_m_per_sqrt_s": 0.05, "yaw_rad_per_sqrt_s": 0.02}}}
+    path = tmp_path / "drift.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    return path
+
+
+def test_odometry_drifts_while_ground_truth_and_step_records_keep_the_true_pose(
+        rclpy_context, python_exe, ros_env, drifting_scenario, tmp_path):
+    driver = Driver(rclpy_context)
+    truth: dict[int, np.ndarray] = {}
+
+    def on_truth(msg: Odometry) -> None:
+        p = msg.pose.pose
+        assert msg.header.frame_id == "map" and msg.child_frame_id == "rover/base_link"
+        truth[round(time_seconds(msg.header.stamp) / T)] = np.array([p.position.x, p.position.y,
+                                                                     quaternion_yaw(p.orientation)])
+
+    driver.create_subscription(Odometry, f"/rover/{topics.GROUND_TRUTH}", on_truth, topics.STREAM)
+    driver.command = (0.3, 0.3)
+    ex = make_executor(rclpy_context, driver)
+    # The scenario sets the drift; a node parameter adds a slip bias (left wheel 2 % fast, right 2 % slow).
+    sim = start_sim(python_exe, ros_env, drifting_scenario, tmp_path, driver, ex, max_sim_time=5.0,
+                    **{"disturbances.wheel_slip_bias": "[0.02, -0.02]"})
+    try:
+        spin_until(ex, lambda: driver.last_stamp() >= 5.0 - 1e-9 and max(truth, default=0) >= 50, 60,
+                   "5 s of odometry and ground truth")
+    finally:
+        code = sim.stop()
+    assert code == 0, sim.output()
+    odom = {round(s / T): pose for s, _, pose, _ in driver.odom}
+    common = sorted(set(odom) & set(truth) - {0})
+    assert len(common) >= 40
+    # Ground truth: the slipping robot turns right at (0.294 - 0.306) / 0.2 = -0.06 rad/s, closed form.
+    for k in common:
+        assert math.remainder(truth[k][2] - (0.5 - 0.06 * k * T), 2 * math.pi) == pytest.approx(0.0, abs=1e-9)
+    drift = np.array([np.hypot(*(odom[k][:2] - truth[k][:2])) for k in common])
+    assert np.max(drift) > 0.01  # 0.05 m/sqrt(s) over 5 s: centimetres
+    assert np.all(np.diff(drift[:5]) != 0)  # a random walk, not a constant offset
+    # The step records carry both: true pose (collisions, metrics) and what the odometry reported.
+    recs = {rec.step: rec for rec in driver.steps}
+    checked = [k for k in common if k in recs]
+    assert len(checked) >= 40
+    for k in checked:
+        rec = recs[k]
+        np.testing.assert_allclose([rec.x[0], rec.y[0], rec.yaw[0]], truth[k], atol=1e-12)
+        np.testing.assert_allclose([rec.odom_x[0], rec.odom_y[0], rec.odom_yaw[0]], odom[k], atol=1e-12)
