@@ -5,6 +5,15 @@ mission and on generated open maps with 10 and 20 robots, and times the whole
 ``make run`` path (bringup with figures) on the paper mission; each case with
 rclpy's EventsExecutor (mrnav's default) and, side by side, the classic
 SingleThreadedExecutor. Prints a Markdown table. Usage: ``.venv/bin/python bench/graph.py [--robots 10 20] [--repeat 1]``
+
+Disturbance table: the paper mission and the crossing scenario (or the
+scenarios given with ``--disturbance-scenarios``) under a disturbance profile
+(``--disturbances FILE``, default ``config/disturbances/realistic.yaml``,
+through ``bringup --disturbances``), with the shipped MERNN, the
+clean-trained MERNN and Kanayama: goals reached, contacts, minimum separation
+and clearance, largest true-pose tracking error. ``--only-disturbances`` runs
+just that table (the fleet check: any scenario, e.g. the fleet issue's, can
+be given); ``--no-disturbances`` skips it.
 """
 from __future__ import annotations
 
@@ -49,9 +58,10 @@ def open_map(n: int, seed: int) -> dict:
             "clearance": 0.05, "nominal_speed": 0.3, "obstacles": obstacles, "robots": robots}
 
 
-def run_bringup(scenario: Path, out: Path, plots: bool, executor: str) -> dict:
+def run_bringup(scenario: Path, out: Path, plots: bool, executor: str, extra: tuple[str, ...] = ()) -> dict:
     """One ``python -m mrnav_sim.bringup`` run; ``executor`` is every node's rclpy executor (MRNAV_EXECUTOR)."""
-    cmd = [sys.executable, "-m", "mrnav_sim.bringup", "--scenario", str(scenario), "--out", str(out), "--quiet"]
+    cmd = [sys.executable, "-m", "mrnav_sim.bringup", "--scenario", str(scenario), "--out", str(out), "--quiet",
+           *extra]
     if not plots:
         cmd.append("--no-plots")
     t0 = time.perf_counter()
@@ -65,7 +75,49 @@ def run_bringup(scenario: Path, out: Path, plots: bool, executor: str) -> dict:
             "mission_wall_s": wall, "rtf": metrics.get("real_time_factor") or float("nan"),
             "round_trip_ms": 1000.0 * wall / steps if steps else float("nan"),
             "rss_mb": sum((metrics.get("node_peak_rss_mb") or {}).values()),
-            "reached": metrics.get("all_reached"), "tail": proc.stdout[-600:] + proc.stderr[-600:]}
+            "reached": metrics.get("all_reached"), "tail": proc.stdout[-600:] + proc.stderr[-600:],
+            "metrics": metrics}
+
+
+DISTURBED_CONTROLLERS = {
+    "MERNN default (domain-randomised)": (),
+    "MERNN clean-trained": ("--model", str(REPO / "src/mrnav_controller/models/mernn_clean.json")),
+    "kanayama": ("--controller", "kanayama"),
+}
+
+
+def disturbance_table(scenarios: list[Path], profile: Path, tmp: Path) -> list[str]:
+    """Markdown lines: each scenario x controller under the disturbance profile, safety and tracking figures."""
+    lines = [f"\nDisturbances from {profile.relative_to(REPO) if profile.is_relative_to(REPO) else profile}:\n",
+             "| scenario | controller | exit | all reached | contacts | min separation [m] | planned minimum [m] | "
+             "min clearance [m] | max true-pose error [cm] | max final error [cm] | max odometry drift [cm] |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for scenario in scenarios:
+        doc = yaml.safe_load(scenario.read_text())
+        robot = doc.get("robot") or {}
+        planned = 2 * robot.get("radius", 0.15) + doc.get("clearance", 0.05)
+        for cname, extra in DISTURBED_CONTROLLERS.items():
+            res = run_bringup(scenario, tmp / f"dist-{scenario.stem}-{len(lines)}", False, "events",
+                              ("--disturbances", str(profile), *extra))
+            m = res["metrics"]
+            robots = m.get("robots", [])
+
+            def worst(key):
+                vals = [r[key] for r in robots if r.get(key) is not None]
+                return 100 * max(vals) if vals else float("nan")
+
+            err = max((max(r.get("max_abs_error_x_m") or 0, r.get("max_abs_error_y_m") or 0) for r in robots),
+                      default=float("nan"))
+            sep = m.get("min_robot_separation_m")
+            clear = m.get("min_obstacle_clearance_m")
+            lines.append(f"| {doc.get('name')} | {cname} | {res['code']} | {m.get('all_reached')} | "
+                         f"{len(m.get('collisions', []))} | {'-' if sep is None else f'{sep:.3f}'} | {planned:.3f} | "
+                         f"{'-' if clear is None else f'{clear:.3f}'} | {100 * err:.2f} | "
+                         f"{worst('final_position_error_m'):.2f} | {worst('max_odom_drift_m'):.2f} |")
+            print(f"... disturbed {doc.get('name')}, {cname}: exit {res['code']}", file=sys.stderr, flush=True)
+            if res["code"] != 0:
+                print(res["tail"], file=sys.stderr)
+    return lines
 
 
 def main() -> int:
@@ -74,10 +126,21 @@ def main() -> int:
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--executors", nargs="*", default=["events", "single_threaded"],
                     help="rclpy executors to compare side by side (MRNAV_EXECUTOR of every node)")
+    ap.add_argument("--disturbances", type=Path, default=REPO / "config/disturbances/realistic.yaml",
+                    help="disturbance profile of the disturbance table (a file with a 'disturbances:' section)")
+    ap.add_argument("--disturbance-scenarios", type=Path, nargs="*",
+                    default=[REPO / "config/paper_three_robots.yaml", REPO / "config/crossing_four_robots.yaml"])
+    ap.add_argument("--no-disturbances", action="store_true", help="skip the disturbance table")
+    ap.add_argument("--only-disturbances", action="store_true", help="run only the disturbance table")
     args = ap.parse_args()
     rows = []
     with tempfile.TemporaryDirectory(prefix="mrnav-bench-") as tmp:
         tmp = Path(tmp)
+        dist_lines = [] if args.no_disturbances else disturbance_table(
+            [p.resolve() for p in args.disturbance_scenarios], args.disturbances.resolve(), tmp)
+        if args.only_disturbances:
+            print("\n".join(dist_lines))
+            return 0
         cases = [("paper mission (3 robots), figures: the `make run` job", REPO / "config/paper_three_robots.yaml",
                   True),
                  ("paper mission (3 robots), no figures", REPO / "config/paper_three_robots.yaml", False)]
@@ -102,6 +165,7 @@ def main() -> int:
     for label, r in rows:
         print(f"| {label} | {r['executor']} | {r['code']} | {r['total_s']:.1f} | {r['sim_s']:.1f} | {r['mission_wall_s']:.2f} | "
               f"{r['rtf']:.1f} | {r['round_trip_ms']:.2f} | {r['rss_mb']:.0f} |")
+    print("\n".join(dist_lines))
     return 0
 
 

@@ -1,8 +1,10 @@
 """Benchmark of the tracking controllers on the paper's reference paths (Eqs. 14 to 18), side by side.
 
-    .venv/bin/python bench/tracking.py [--out bench_tracking.md] [--paper-model FILE] [--random N]
+    .venv/bin/python bench/tracking.py [--out bench_tracking.md] [--paper-model FILE] [--clean-model FILE]
+        [--random N] [--no-disturbances]
 
-Rows: each reference x {MERNN default (shipped model), MERNN with the paper's
+Rows: each reference x {MERNN default (shipped model, trained with domain
+randomisation), MERNN clean-trained (same data without disturbances), MERNN with the paper's
 input layout, kanayama, feedforward} x {clean, initial offset (0.1 m, -0.1 m,
 0.2 rad), 5 % wheel-speed noise (seed 1)}. Columns: max |ex|, max |ey| [cm]
 (map frame, reference minus robot), max |e_theta| [rad], RMS position error
@@ -10,6 +12,17 @@ input layout, kanayama, feedforward} x {clean, initial offset (0.1 m, -0.1 m,
 and the paper's own numbers (Tables 4, 5, 6). Then the same statistics on
 unseen random smooth references (a seed stream never used in training) and
 the per-step inference time.
+
+Disturbance table (``--no-disturbances`` skips it): every disturbance alone
+and the combined realistic profile (``config/disturbances/realistic.yaml``),
+through the simulator's disturbance core (:mod:`mrnav_sim.disturbances`),
+on Eqs. 14 to 18 and the unseen references, for both MERNN models, Kanayama
+and feedforward: max and RMS position error against the true pose [cm], max
+heading error [rad], max wheel command [m/s]. The realistic goals are
+checked on all samples and, separately, after the first second (the start
+transient: the paper's references start at full speed from a robot at rest,
+so with one step of latency the robot cannot move during the first step
+while the reference moves by ``v T``; that bound is printed per reference).
 
 References: the coefficients are in cm; x is sampled uniformly as the paper
 does (Eq. 14: 0.50..5.90 m, 530 samples; Eq. 15: 0.90..3.72 m, 282; Eq. 16:
@@ -26,6 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
+from mrnav_sim.disturbances import Disturbances, OdomDrift, OdomNoise, load_disturbances
 from mrnav_sim.kinematics import RobotParams
 from mrnav_controller.controllers import FeedforwardController, KanayamaController, MernnController
 from mrnav_controller.dataset import DatasetConfig, random_references
@@ -35,6 +49,19 @@ from mrnav_controller.tracking import metrics, simulate
 T = 0.1
 P = RobotParams()
 OFFSET = (0.1, -0.1, 0.2)
+REPO = Path(__file__).resolve().parents[1]
+REALISTIC = load_disturbances(str(REPO / "config/disturbances/realistic.yaml"))
+PROFILES = {  # each disturbance alone (the realistic profile's value), then the combination
+    "lag 0.1 s": Disturbances(seed=7, actuator_time_constant_s=REALISTIC.actuator_time_constant_s),
+    "accel limit 2 m/s^2": Disturbances(seed=7, wheel_accel_limit_mps2=2.0),
+    "wheel noise 5 %": Disturbances(seed=7, wheel_noise=REALISTIC.wheel_noise),
+    "slip bias +2 / -2 %": Disturbances(seed=7, wheel_slip_bias=REALISTIC.wheel_slip_bias),
+    "latency 1 step": Disturbances(seed=7, command_latency_steps=REALISTIC.command_latency_steps),
+    "drop 1 %": Disturbances(seed=7, command_drop_probability=REALISTIC.command_drop_probability),
+    "odometry drift + noise, fix every 5 s": Disturbances(seed=7, odom_drift=OdomDrift(0.002, 0.001),
+                                                          odom_noise=OdomNoise(0.002, 0.002), correction_period_s=5.0),
+    "realistic": REALISTIC,
+}
 
 # name: (coefficients in cm, highest power first, x from [cm], x to [cm], samples, paper's numbers)
 EQUATIONS = {
@@ -57,8 +84,12 @@ def reference(name: str) -> np.ndarray:
     return np.column_stack([x, np.polyval(coeffs, x)]) / 100.0
 
 
-def controllers(paper_model_path: Path):
+def controllers(paper_model_path: Path, clean_model_path: Path):
     out = {"MERNN default": MernnController(load_model(None, P, T))}
+    if clean_model_path.is_file():
+        out["MERNN clean-trained"] = MernnController(load_model(clean_model_path, P, T))
+    else:
+        print(f"note: no clean-trained model at {clean_model_path}; that row is skipped", file=sys.stderr)
     if paper_model_path.is_file():
         out["MERNN paper layout"] = MernnController(load_model(paper_model_path, P, T))
     else:
@@ -96,13 +127,68 @@ def inference_time(model_ctrl: MernnController, n: int = 20000) -> tuple[float, 
     return 1e6 * float(np.median(best_policy)), 1e6 * float(np.median(best_cmd))
 
 
+TRANSIENT_S = 1.0
+
+
+def disturbed(xy: np.ndarray, ctrl, profile: Disturbances) -> dict:
+    """Errors of one run under ``profile``: all samples, and after the first ``TRANSIENT_S`` seconds."""
+    run = simulate(xy, T, P, ctrl, disturbances=profile)
+    e = run.errors
+    pos = np.hypot(e[:, 0], e[:, 1])
+    late = run.t >= TRANSIENT_S - 1e-9
+    return {"max": float(np.max(pos)), "rms": float(np.sqrt(np.mean(pos ** 2))), "yaw": float(np.max(np.abs(e[:, 2]))),
+            "max_late": float(np.max(pos[late])), "yaw_late": float(np.max(np.abs(e[late, 2]))),
+            "wheel": float(np.max(np.abs(run.commands)))}
+
+
+def disturbance_tables(ctrls: dict, random_refs: np.ndarray) -> list[str]:
+    """Markdown lines of the disturbance benchmark and of the realistic-profile goals."""
+    names = [c for c in ctrls if c != "MERNN paper layout"]
+    refs = {eq: [reference(eq)] for eq in EQUATIONS}
+    refs[f"{len(random_refs)} unseen random"] = list(random_refs)
+    lines = ["", "## Disturbances (true-pose errors; each disturbance alone, then the realistic profile)", "",
+             "Realistic profile: " + ", ".join(f"{k} {v}" for k, v in REALISTIC.as_dict().items()
+                                                if k not in ("odom_drift", "odom_noise") and v not in (0, 0.0)), "",
+             "| disturbance | reference | controller | max position error [cm] | RMS [cm] | max abs etheta [rad] | "
+             f"max after {TRANSIENT_S:g} s [cm] | etheta after {TRANSIENT_S:g} s [rad] | max wheel [m/s] |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    results: dict = {}
+    for pname, profile in PROFILES.items():
+        for rname, xys in refs.items():
+            for cname in names:
+                ms = [disturbed(xy, ctrls[cname], profile) for xy in xys]
+                agg = {k: (float(np.mean([m[k] for m in ms])) if k == "rms" else max(m[k] for m in ms)) for k in ms[0]}
+                results[(pname, rname, cname)] = agg
+                lines.append(f"| {pname} | {rname} | {cname} | {100 * agg['max']:.2f} | {100 * agg['rms']:.2f} | "
+                             f"{agg['yaw']:.4f} | {100 * agg['max_late']:.2f} | {agg['yaw_late']:.4f} | "
+                             f"{agg['wheel']:.3f} |")
+            print(f"... disturbance {pname}, {rname}: done", file=sys.stderr, flush=True)
+    lines += ["", "## Realistic-profile goals (MERNN default: max position error <= 2 cm, heading <= 0.05 rad, ahead "
+              "of Kanayama on every reference, wheels within 1 m/s)", ""]
+    for rname, xys in refs.items():
+        m, k = results[("realistic", rname, "MERNN default")], results[("realistic", rname, "kanayama")]
+        bound = max(float(np.hypot(*(xy[1] - xy[0]))) for xy in xys) * REALISTIC.command_latency_steps
+        lines.append(
+            f"- {rname}: all samples {100 * m['max']:.2f} cm / {m['yaw']:.4f} rad: "
+            f"{'yes' if m['max'] <= 0.02 and m['yaw'] <= 0.05 else 'NO'} (lower bound from the latency at the start "
+            f"{100 * bound:.2f} cm); after {TRANSIENT_S:g} s {100 * m['max_late']:.2f} cm / {m['yaw_late']:.4f} rad: "
+            f"{'yes' if m['max_late'] <= 0.02 and m['yaw_late'] <= 0.05 else 'NO'}; ahead of Kanayama "
+            f"(max {100 * k['max']:.2f}, after {TRANSIENT_S:g} s {100 * k['max_late']:.2f}, RMS {100 * k['rms']:.2f} "
+            f"against {100 * m['rms']:.2f} cm): max {'yes' if m['max'] < k['max'] else 'NO'}, after "
+            f"{TRANSIENT_S:g} s {'yes' if m['max_late'] < k['max_late'] else 'NO'}, RMS "
+            f"{'yes' if m['rms'] < k['rms'] else 'NO'}; wheels <= 1 m/s: {'yes' if m['wheel'] <= 1.0 else 'NO'}")
+    return lines
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=None, help="also write the tables (markdown) to this file")
     ap.add_argument("--paper-model", default=str(default_model_path().with_name("mernn_paper_layout.json")))
+    ap.add_argument("--clean-model", default=str(default_model_path().with_name("mernn_clean.json")))
     ap.add_argument("--random", type=int, default=50, help="number of unseen random references")
+    ap.add_argument("--no-disturbances", action="store_true", help="skip the disturbance table")
     args = ap.parse_args(argv)
-    ctrls = controllers(Path(args.paper_model))
+    ctrls = controllers(Path(args.paper_model), Path(args.clean_model))
     lines = ["| reference | controller | case | max abs ex [cm] | max abs ey [cm] | max abs etheta [rad] | "
              "RMS [cm] | max wheel [m/s] | after 5 s [cm] | paper's numbers (x / y / theta) |",
              "|---|---|---|---|---|---|---|---|---|---|"]
@@ -163,6 +249,8 @@ def main(argv=None) -> int:
                    f"m/s: {'yes' if speed else 'NO'}")
     out.append(f"- unseen random references <= 1 cm: {'yes' if random_ok else 'NO'}")
     out.append(f"- inference < 50 us per step: {'yes' if t_cmd < 50 else 'NO'}")
+    if not args.no_disturbances:
+        out += disturbance_tables(ctrls, refs)
     text = "\n".join(out) + "\n"
     print(text)
     if args.out:

@@ -282,6 +282,10 @@ class Mission:
         for ev in metrics["collisions"]:
             self.failures.setdefault("collision", f"{ev['kind']} contact of {', '.join(ev['robots'])} at "
                                                   f"t = {ev['t_s']:.1f} s ({100 * ev['depth_m']:.1f} cm deep)")
+        if metrics["disturbances"]:
+            drift = max((r["max_odom_drift_m"] for r in metrics["robots"]), default=0.0)
+            self.notes.append(f"disturbances on ({', '.join(k for k, v in metrics['disturbances'].items() if v and k != 'seed')}); "
+                              f"errors above are against the true pose; largest odometry drift {100 * drift:.2f} cm")
         tracebacks = procs.tracebacks()
         for name, tail in tracebacks.items():
             self.notes.append(f"traceback in {name}:\n{tail}")

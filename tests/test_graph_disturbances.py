@@ -1,0 +1,43 @@
+"""Whole graph under the realistic disturbance profile: the paper mission still reaches every goal, no contact."""
+from __future__ import annotations
+
+import csv
+import json
+
+import yaml
+
+from mrnav_sim.disturbances import load_disturbances
+from mrnav_sim.scenario import load_scenario
+from conftest import CONFIG
+from test_graph import PAPER, _start_observed, _teardown
+
+REALISTIC = CONFIG / "disturbances" / "realistic.yaml"
+
+
+def test_paper_mission_under_the_realistic_profile(tmp_path, python_exe, ros_env, ros_domain_id):
+    scenario = load_scenario(PAPER)
+    ctx, obs, ex, run = _start_observed(tmp_path, python_exe, ros_env, ros_domain_id, scenario.robot_names,
+                                        "--no-plots", "--disturbances", str(REALISTIC))
+    try:
+        code = run.wait(ex)
+    finally:
+        _teardown(ctx, obs, ex, run)
+    assert code == 0, run.stdout
+    metrics = json.loads((run.out / "metrics.json").read_text())
+    profile = load_disturbances(str(REALISTIC))
+    assert metrics["disturbances"] == profile.as_dict()
+    # The scenario actually run is kept beside the results, with the profile as its section.
+    assert load_scenario(run.out / "scenario.yaml").disturbances == profile
+    assert yaml.safe_load(PAPER.read_text()).get("disturbances") is None  # the original is untouched
+    assert metrics["all_reached"] and metrics["collisions"] == []
+    tolerance = yaml.safe_load((CONFIG / "controller.yaml").read_text())["/**"]["ros__parameters"]["goal_tolerance"]
+    for r in metrics["robots"]:
+        assert r["reached_goal"] and r["final_position_error_m"] <= tolerance, r
+        # The disturbances act: errors well above the ideal robot's 0.05 cm, still within the planner's margin.
+        assert 0.003 < max(r["max_abs_error_x_m"], r["max_abs_error_y_m"]) < scenario.clearance, r
+        assert r["max_odom_drift_m"] == 0.0  # the realistic profile keeps the odometry exact
+        assert r["max_abs_wheel_speed_mps"] <= scenario.robot.max_wheel_speed
+    assert metrics["min_obstacle_clearance_m"] > 0.0
+    with open(run.out / "robot1.csv") as fh:
+        header = next(csv.reader(fh))
+    assert header[-3:] == ["x_odom", "y_odom", "yaw_odom"]
