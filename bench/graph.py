@@ -86,19 +86,29 @@ DISTURBED_CONTROLLERS = {
 }
 
 
+def position_error(csv_path: Path) -> float:
+    """Largest distance [m] between the true pose and the reference in a run's ``<robot>.csv``."""
+    if not csv_path.exists():
+        return float("nan")
+    data = np.genfromtxt(csv_path, delimiter=",", names=True)
+    dist = np.hypot(data["ex_map"], data["ey_map"])
+    return float(np.nanmax(dist)) if np.any(np.isfinite(dist)) else float("nan")
+
+
 def disturbance_table(scenarios: list[Path], profile: Path, tmp: Path) -> list[str]:
     """Markdown lines: each scenario x controller under the disturbance profile, safety and tracking figures."""
     lines = [f"\nDisturbances from {profile.relative_to(REPO) if profile.is_relative_to(REPO) else profile}:\n",
              "| scenario | controller | exit | all reached | contacts | min separation [m] | planned minimum [m] | "
-             "min clearance [m] | max true-pose error [cm] | max final error [cm] | max odometry drift [cm] |",
+             "min clearance [m] | max true-pose position error [cm] | max final error [cm] | max odometry drift [cm] |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]
+    margins = []
     for scenario in scenarios:
         doc = yaml.safe_load(scenario.read_text())
         robot = doc.get("robot") or {}
         planned = 2 * robot.get("radius", 0.15) + doc.get("clearance", 0.05)
         for cname, extra in DISTURBED_CONTROLLERS.items():
-            res = run_bringup(scenario, tmp / f"dist-{scenario.stem}-{len(lines)}", False, "events",
-                              ("--disturbances", str(profile), *extra))
+            run_dir = tmp / f"dist-{scenario.stem}-{len(lines)}"
+            res = run_bringup(scenario, run_dir, False, "events", ("--disturbances", str(profile), *extra))
             m = res["metrics"]
             robots = m.get("robots", [])
 
@@ -106,8 +116,7 @@ def disturbance_table(scenarios: list[Path], profile: Path, tmp: Path) -> list[s
                 vals = [r[key] for r in robots if r.get(key) is not None]
                 return 100 * max(vals) if vals else float("nan")
 
-            err = max((max(r.get("max_abs_error_x_m") or 0, r.get("max_abs_error_y_m") or 0) for r in robots),
-                      default=float("nan"))
+            err = max((position_error(run_dir / f"{r['name']}.csv") for r in robots), default=float("nan"))
             sep = m.get("min_robot_separation_m")
             clear = m.get("min_obstacle_clearance_m")
             lines.append(f"| {doc.get('name')} | {cname} | {res['code']} | {m.get('all_reached')} | "
@@ -117,6 +126,15 @@ def disturbance_table(scenarios: list[Path], profile: Path, tmp: Path) -> list[s
             print(f"... disturbed {doc.get('name')}, {cname}: exit {res['code']}", file=sys.stderr, flush=True)
             if res["code"] != 0:
                 print(res["tail"], file=sys.stderr)
+            margins.append((doc.get("name"), cname, err, doc.get("clearance", 0.05)))
+    lines += ["", "Margins: a robot keeps radius + clearance from obstacles and walls, two robots keep 2 radius + "
+              "clearance, at the same time, on their plans; tracking errors e eat into them, one error against an "
+              "obstacle and up to two (one per robot) between robots, so a contact needs e > clearance (obstacle) or "
+              "2 e > clearance (robots):", ""]
+    for name, cname, err, clearance in margins:
+        lines.append(f"- {name}, {cname}: largest tracking error {100 * err:.2f} cm: clearance needed "
+                     f"{100 * err:.2f} cm (obstacles), {200 * err:.2f} cm (robots), the scenario's clearance "
+                     f"{100 * clearance:.1f} cm: {'enough' if 2 * err < clearance else 'NOT enough'}")
     return lines
 
 
