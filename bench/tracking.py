@@ -173,8 +173,8 @@ def disturbance_tables(ctrls: dict, random_refs: np.ndarray) -> list[str]:
             f"{'yes' if m['max'] <= 0.02 and m['yaw'] <= 0.05 else 'NO'} (lower bound from the latency at the start "
             f"{100 * bound:.2f} cm); after {TRANSIENT_S:g} s {100 * m['max_late']:.2f} cm / {m['yaw_late']:.4f} rad: "
             f"{'yes' if m['max_late'] <= 0.02 and m['yaw_late'] <= 0.05 else 'NO'}; ahead of Kanayama "
-            f"(max {100 * k['max']:.2f}, after {TRANSIENT_S:g} s {100 * k['max_late']:.2f}, RMS {100 * k['rms']:.2f} "
-            f"against {100 * m['rms']:.2f} cm): max {'yes' if m['max'] < k['max'] else 'NO'}, after "
+            f"(Kanayama: max {100 * k['max']:.2f}, after {TRANSIENT_S:g} s {100 * k['max_late']:.2f}, RMS "
+            f"{100 * k['rms']:.2f} cm; MERNN RMS {100 * m['rms']:.2f} cm): max {'yes' if m['max'] < k['max'] else 'NO'}, after "
             f"{TRANSIENT_S:g} s {'yes' if m['max_late'] < k['max_late'] else 'NO'}, RMS "
             f"{'yes' if m['rms'] < k['rms'] else 'NO'}; wheels <= 1 m/s: {'yes' if m['wheel'] <= 1.0 else 'NO'}")
     return lines
