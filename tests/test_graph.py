@@ -356,9 +356,11 @@ def test_killed_controller_stops_its_robot_and_fails_the_mission(paper_run, tmp_
     # (missed), at step 35 the command is 0.6 s old, more than the 0.5 s watchdog timeout, and robot2 stops.
     assert by_name["robot2"]["missed_deadlines"] == 5
     assert by_name["robot1"]["missed_deadlines"] == 0 and by_name["robot3"]["missed_deadlines"] == 0
-    # Up to the pause the run is the undisturbed mission, row for row; then robot2 stands where it was.
+    # Up to the pause the run is the undisturbed mission, row for row (the paused step's row differs in robot2's
+    # command: its controller is killed before it sees that step's odometry); then robot2 stands where it was.
+    before = PAUSE_AT - 0.05
     for name in robots:
-        assert _csv_rows(run.out / f"{name}.csv", PAUSE_AT) == _csv_rows(paper_run.out / f"{name}.csv", PAUSE_AT)
+        assert _csv_rows(run.out / f"{name}.csv", before) == _csv_rows(paper_run.out / f"{name}.csv", before)
     rows = np.genfromtxt(run.out / "robot2.csv", delimiter=",", names=True)
     after = rows[rows["t"] >= PAUSE_AT - 1e-9]
     assert len(after) > 20
