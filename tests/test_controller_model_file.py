@@ -84,25 +84,27 @@ def test_shipped_model_loads_and_tracks_unseen_line_and_arc():
     line = 0.025 * k[:, None] * np.array([np.cos(np.pi / 6), np.sin(np.pi / 6)]) + np.array([1.0, 2.0])
     phi = 0.2 * 0.1 * k / 0.8
     arc = np.column_stack([0.8 * np.sin(phi), 0.8 * (1.0 - np.cos(phi))])
-    # Bounds about 3x the shipped model's figures (measured: 0.016 cm clean, 0.0064 cm 5 s after the offset).
+    # Bounds about 3x the shipped (domain-randomised) model's figures (measured: 0.076 cm clean, 0.041 cm 5 s
+    # after the offset; the clean-trained model 3 to 5 times less clean error).
     for xy in (line, arc):
         m = metrics(simulate(xy, 0.1, P, ctrl))
-        assert m["max_abs_error_x_m"] <= 0.0005 and m["max_abs_error_y_m"] <= 0.0005
+        assert m["max_abs_error_x_m"] <= 0.0025 and m["max_abs_error_y_m"] <= 0.0025
         assert m["max_abs_wheel_speed_mps"] <= 1.0
         m = metrics(simulate(xy, 0.1, P, ctrl, initial_offset=(0.05, -0.05, 0.1)), with_offset=True)
-        assert m["max_position_error_after_5s_m"] <= 0.0003
+        assert m["max_position_error_after_5s_m"] <= 0.0012
 
 
 # The shipped model on the paper's Eqs. 14 to 18 (never seen in training), as the README's tracking table.
-# Bounds are about 3x what the shipped model measures (measured maxima: clean 0.034 cm and 0.0022 rad; 0.22 cm
-# 5 s after the offset (Eq. 16); 0.32 cm with 5 % wheel noise (Eq. 15)); they depend on the model.
+# Bounds are about 3x what the shipped (domain-randomised) model measures (measured maxima: clean 0.119 cm and
+# 0.0083 rad, bounded by the README's goals 0.4 cm and 0.01 rad; 0.20 cm 5 s after the offset (Eq. 16); 0.34 cm
+# with 5 % wheel noise (Eq. 15)); they depend on the model.
 @pytest.mark.parametrize("eq", list(EQUATIONS))
 def test_shipped_model_on_the_papers_references_clean_offset_and_noise(eq):
     ctrl = MernnController(load_model(None, P, 0.1))
     xy = reference(eq)
     clean = metrics(simulate(xy, 0.1, P, ctrl))
-    assert max(clean["max_abs_error_x_m"], clean["max_abs_error_y_m"]) <= 0.001
-    assert clean["max_abs_error_yaw_rad"] <= 0.006
+    assert max(clean["max_abs_error_x_m"], clean["max_abs_error_y_m"]) <= 0.004
+    assert clean["max_abs_error_yaw_rad"] <= 0.01
     offset = metrics(simulate(xy, 0.1, P, ctrl, initial_offset=(0.1, -0.1, 0.2)), with_offset=True)
     assert offset["max_position_error_after_5s_m"] <= 0.006
     noisy = metrics(simulate(xy, 0.1, P, ctrl, wheel_noise=0.05, seed=1))
@@ -129,3 +131,13 @@ def test_shipped_model_was_trained_with_the_committed_training_config():
     # The digest does see a change of any one setting.
     other = parse_settings({**yaml.safe_load((CONFIG / "training.yaml").read_text()), "seed": settings.seed + 1})
     assert settings_digest(other) != digest
+
+
+def test_clean_trained_model_was_trained_with_the_committed_config_without_randomisation():
+    # mernn_clean.json: `train --config config/training.yaml --no-randomisation` (randomisation.fraction = 0).
+    import dataclasses
+
+    settings = load_settings(CONFIG / "training.yaml")
+    clean = dataclasses.replace(settings, randomisation=dataclasses.replace(settings.randomisation, fraction=0.0))
+    model = load_model(default_model_path().with_name("mernn_clean.json"), P, 0.1)
+    assert model.training["settings_sha256_16"] == settings_digest(clean) != settings_digest(settings)

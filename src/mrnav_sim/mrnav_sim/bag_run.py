@@ -128,6 +128,7 @@ def _rebuild(reader, scenario: Scenario, plan_report: dict, run: dict) -> BagRun
     dt = scenario.sample_time
     poses: dict[str, dict[int, tuple]] = {n: {} for n in names}
     cmds: dict[str, dict[int, tuple]] = {n: {} for n in names}
+    odom: dict[str, dict[int, tuple]] = {n: {} for n in names}
     refs: dict[str, tuple[np.ndarray, np.ndarray]] = {}
     goal_time: dict[str, float] = {}
     homing = {n: HomingTimer() for n in names}
@@ -146,6 +147,8 @@ def _rebuild(reader, scenario: Scenario, plan_report: dict, run: dict) -> BagRun
                 if name in poses:
                     poses[name][k] = (msg.x[i], msg.y[i], msg.yaw[i])
                     cmds[name][k] = (msg.left_cmd[i], msg.right_cmd[i])
+                    if len(getattr(msg, "odom_x", ())) == len(msg.robot_names):  # the odometry's estimate
+                        odom[name][k] = (msg.odom_x[i], msg.odom_y[i], msg.odom_yaw[i])
             last_step = max(last_step, k + 1)
         elif topic == topics.SIM_STATUS:
             sim_status = msg  # the launcher, too, takes the last one it received
@@ -159,7 +162,7 @@ def _rebuild(reader, scenario: Scenario, plan_report: dict, run: dict) -> BagRun
                 homing[name].update(int(msg.state) == HOMING, time_seconds(msg.header.stamp))
                 if int(msg.state) == GOAL_REACHED and name not in goal_time:
                     goal_time[name] = time_seconds(msg.header.stamp)
-    logs = [RobotLog.from_steps(n, dt, poses[n], cmds[n], refs.get(n)) for n in names]
+    logs = [RobotLog.from_steps(n, dt, poses[n], cmds[n], refs.get(n), odom[n]) for n in names]
     sim_time = end if end is not None else last_step * dt
     if end is not None:
         logs = [log.until(end) for log in logs]

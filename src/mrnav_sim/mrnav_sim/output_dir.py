@@ -8,7 +8,7 @@ from __future__ import annotations
 import shutil
 from pathlib import Path
 
-RUN_FILES = ("metrics.json", "plan.json", "nodes.json", "*.csv", "*.png")
+RUN_FILES = ("metrics.json", "plan.json", "nodes.json", "scenario.yaml", "*.csv", "*.png")
 """Files of a run in its output folder (``logs/`` and ``bag/`` are its folders)."""
 RUN_FOLDERS = ("logs", "bag")
 
