@@ -309,9 +309,11 @@ class Mission:
             self.failures["mission"] = "interrupted (SIGINT/SIGTERM) before every robot reached its goal"
         self.t_end_wall = time.monotonic()
         self.sim_time_end = monitor.sim_time
-        if len(monitor.goal_time) == len(names) and not self.failures:
-            # The mission ends at the step the last robot arrived: wait for that step's record, so that every
-            # run logs the same rows whatever the timing of the messages.
+        if len(monitor.goal_time) == len(names) and not self.failures and not self.args.realtime:
+            # Lockstep: the mission ends at the step the last robot arrived (its command there is zero, so the
+            # robots stand still from then on): wait for that step's record, so that every run logs the same rows
+            # whatever the timing of the messages. (In realtime a robot still moves on the latest command until
+            # its zero command arrives: there the log runs on to the end.)
             end = max(monitor.goal_time.values())
             deadline = time.monotonic() + LAST_RECORD_WAIT
             while monitor.logged_until < end - 1e-9 and time.monotonic() < deadline:
