@@ -314,9 +314,12 @@ def _kill(ex, pid):
 
 
 def _csv_rows(path: Path, t_max: float) -> list[str]:
-    """The rows of a ``<robot>.csv`` up to simulated time ``t_max`` [s]."""
+    """The rows of a ``<robot>.csv`` before simulated time ``t_max`` [s], and the time, reference and pose
+    columns of the row at ``t_max`` (its command is the fault's to change)."""
     lines = path.read_text().splitlines()
-    return [ln for ln in lines[1:] if float(ln.split(",")[0]) <= t_max + 1e-9]
+    before = [ln for ln in lines[1:] if float(ln.split(",")[0]) < t_max - 1e-9]
+    at = [",".join(ln.split(",")[:7]) for ln in lines[1:] if abs(float(ln.split(",")[0]) - t_max) < 1e-9]
+    return before + at
 
 
 def test_killed_controller_stops_its_robot_and_fails_the_mission(paper_run, tmp_path, python_exe, ros_env,

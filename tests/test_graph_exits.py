@@ -85,7 +85,7 @@ def test_feedforward_from_the_offset_drives_into_the_wall(tmp_path, python_exe, 
     assert "robot-wall contact of robot1" in metrics["failures"]["collision"] and "MISSION FAILED" in out
     assert metrics["min_obstacle_clearance_m"] < 0
     (robot,) = metrics["robots"]
-    assert robot["homing_steps"] > 20
+    assert robot["homing_steps"] > 20 and robot["missed_deadlines"] == 0
     assert robot["max_abs_error_y_m"] > 0.5
     log = node_log(tmp_path / "run", "controller_robot1")
     assert "feedforward controller for robot1:" in log and "model" not in log.split("controller for robot1")[1][:20]
@@ -137,6 +137,7 @@ def test_realtime_runs_at_wall_clock_speed(tmp_path, python_exe, ros_env, ros_do
     assert "mode realtime" in node_log(tmp_path / "run", "sim")
     (robot,) = metrics["robots"]
     assert robot["reached_goal"] and robot["final_position_error_m"] <= 0.005 and robot["homing_steps"] <= 2
+    assert robot["missed_deadlines"] == 0  # counted in lockstep only: realtime has no deadline
     assert metrics["collisions"] == [] and metrics["failures"] == {}
     # Realtime cannot run faster than the wall clock (load only makes it slower): lockstep runs this ~40x faster.
     assert metrics["sim_time_s"] > 0.6 / scenario.nominal_speed

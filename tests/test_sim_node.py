@@ -137,6 +137,45 @@ def test_constant_wheels_follow_closed_form_arc(rclpy_context, python_exe, ros_e
         assert (rec.left_applied[0], rec.right_applied[0]) == (0.25, 0.35)
 
 
+def test_pause_at_holds_the_step_back_until_start_and_changes_nothing(rclpy_context, python_exe, ros_env,
+                                                                      scenario_file, tmp_path):
+    from std_srvs.srv import Trigger
+
+    driver = Driver(rclpy_context)
+    driver.command = (0.25, 0.35)  # the closed-form arc of the test above
+    ex = make_executor(rclpy_context, driver)
+    sim = start_sim(python_exe, ros_env, scenario_file, tmp_path, driver, ex, pause_at=3.0, max_sim_time=4.0)
+    try:
+        spin_until(ex, lambda: any(not st.running and st.step == 30 for st in driver.status), 60,
+                   "the simulator to pause at step 30")
+        # Paused: the odometry of step 30 is held back; /clock stands at 3.0 s while time is republished.
+        assert driver.last_stamp() == pytest.approx(2.9)
+        n_clock = len(driver.clock)
+        spin_until(ex, lambda: len(driver.clock) >= n_clock + 3, 30, "/clock while paused")
+        assert max(driver.clock) == pytest.approx(3.0) and driver.last_stamp() == pytest.approx(2.9)
+        client = driver.create_client(Trigger, topics.SIM_START_SERVICE)
+        future = client.call_async(Trigger.Request())
+        spin_until(ex, future.done, 30, "the start service to resume")
+        assert future.result().success and "resumed at t = 3.0 s" in future.result().message
+        spin_until(ex, lambda: driver.last_stamp() >= 4.0 - 1e-9, 60, "odometry up to 4 s")
+    finally:
+        code = sim.stop()
+    assert code == 0, sim.output()
+    assert "simulated time paused at t = 3.000 s (step 30" in sim.output()
+    # Every step, none lost to the pause (the first few may pass before the driver's record starts), and the
+    # poses on the closed-form arc as without it.
+    steps = sorted({round(st / T) for st, _, _, _ in driver.odom})
+    assert steps[0] < 30 and steps == list(range(steps[0], 41))
+    v, omega, theta0 = 0.3, 0.5, 0.5
+    radius = v * T / (2 * math.sin(omega * T / 2))
+    center = np.array([2.0, 3.0]) + radius * np.array([-math.sin(theta0 + omega * T / 2),
+                                                        math.cos(theta0 + omega * T / 2)])
+    for st, _, pose, _ in driver.odom:
+        assert np.hypot(*(pose[:2] - center)) == pytest.approx(radius, abs=1e-6)
+        assert math.remainder(pose[2] - (theta0 + round(st / T) * omega * T), 2 * math.pi) == pytest.approx(0, abs=1e-6)
+    assert list(driver.status[-1].missed_deadlines) == [0]
+
+
 def test_lockstep_waits_for_commands_and_counts_missed_deadline(rclpy_context, python_exe, ros_env, scenario_file,
                                                                 tmp_path):
     driver = Driver(rclpy_context)
