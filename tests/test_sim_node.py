@@ -14,7 +14,7 @@ from rosgraph_msgs.msg import Clock
 from rclpy.node import Node
 
 from mrnav_sim import topics
-from mrnav_sim.ros_conversions import quaternion_yaw, time_seconds
+from mrnav_sim.ros_conversions import quaternion_yaw, time_msg as stamp_msg, time_seconds
 from rosutil import NodeProcess, make_executor, params, spin_until
 
 T = 0.1
@@ -201,6 +201,35 @@ def test_lockstep_waits_for_commands_and_counts_missed_deadline(rclpy_context, p
         code = sim.stop()
     assert code == 0, sim.output()
     assert "no command for step 0" in sim.output()
+
+
+def test_lockstep_waits_past_the_deadline_for_a_controller_still_on_the_graph(rclpy_context, python_exe, ros_env,
+                                                                               scenario_file, tmp_path):
+    driver = Driver(rclpy_context)
+    driver.command = (0.2, 0.2)
+    driver.answer_until = 0.5  # answer steps 0..4, then stay silent (its publisher stays on the graph)
+    ex = make_executor(rclpy_context, driver)
+    sim = start_sim(python_exe, ros_env, scenario_file, tmp_path, driver, ex, command_deadline=0.2,
+                    lockstep_wait_limit=60.0, watchdog_timeout=5.0, status_every=1)
+    try:
+        # Well past the 0.2 s deadline the simulator still waits on step 5 (it says so) instead of missing it.
+        spin_until(ex, lambda: "for the command of rover for step 5" in sim.output(), 60, "the wait to be logged")
+        assert driver.last_stamp() == pytest.approx(0.5)
+        # The late answer is taken as if it had come at once: no miss, and the run goes on.
+        driver.answer_until = math.inf
+        cmd = WheelVelocities(left=0.2, right=0.2)
+        cmd.header.stamp = stamp_msg(0.5)
+        cmd.header.frame_id = driver.frame_id
+        driver.pub.publish(cmd)
+        spin_until(ex, lambda: driver.last_stamp() >= 1.5 - 1e-9, 60, "steps after the late answer")
+        spin_until(ex, lambda: driver.status and driver.status[-1].step >= 15, 30, "a status after them")
+        assert list(driver.status[-1].missed_deadlines) == [0]
+        # Every step drove at 0.2 m/s along the start heading: 0.02 m per step.
+        for st, _, pose, _ in driver.odom:
+            assert math.dist(pose[:2], (2.0, 3.0)) == pytest.approx(0.02 * round(st / T), abs=1e-9)
+    finally:
+        code = sim.stop()
+    assert code == 0, sim.output()
 
 
 def test_watchdog_stops_robot_and_restarts_on_commands(rclpy_context, python_exe, ros_env, scenario_file, tmp_path):

@@ -18,7 +18,11 @@ class SimConfig:
     autostart: bool = field(default=True, metadata=param(
         "Start simulated time at once; if false wait for a call of the /mrnav/sim/start service (std_srvs/Trigger)"))
     command_deadline: float = field(default=0.5, metadata=param(
-        "Lockstep: wall-clock time to wait for a robot's command before counting the step as missed", "s"))
+        "Lockstep: wall-clock time to wait for a robot's command before counting the step as missed (unless "
+        "lockstep_wait_limit keeps waiting for a controller still on the graph)", "s"))
+    lockstep_wait_limit: float = field(default=0.0, metadata=param(
+        "Lockstep: past command_deadline, keep waiting for a robot whose controller is still on the graph (its "
+        "wheel_cmd has a publisher) up to this wall-clock time in all; 0 = never (a miss at the deadline)", "s"))
     watchdog_timeout: float = field(default=0.5, metadata=param(
         "Simulated time without commands after which a robot is stopped (it restarts when commands resume)", "s"))
     realtime_factor: float = field(default=1.0, metadata=param(
@@ -40,6 +44,8 @@ class SimConfig:
             value = getattr(self, name)
             if not math.isfinite(value) or value <= 0:
                 raise ValueError(f"parameter {name!r} must be > 0, got {value!r}")
+        if not math.isfinite(self.lockstep_wait_limit) or self.lockstep_wait_limit < 0:
+            raise ValueError(f"parameter 'lockstep_wait_limit' must be >= 0, got {self.lockstep_wait_limit!r}")
         if not math.isfinite(self.pause_at) or self.pause_at < 0:
             raise ValueError(f"parameter 'pause_at' must be >= 0, got {self.pause_at!r}")
         if not math.isfinite(self.max_sim_time) or self.max_sim_time < 0:

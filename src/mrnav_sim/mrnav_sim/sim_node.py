@@ -15,8 +15,13 @@ lockstep (default)
     advances once every live robot has answered with a command stamped
     ``k*T``, or when ``command_deadline`` of wall-clock time has passed; a
     robot that did not answer in time drives at zero speed for that step and
-    the miss is logged and counted. Results are identical run to run
-    whatever the machine load, and the graph runs as fast as it answers.
+    the miss is logged and counted. With ``lockstep_wait_limit`` > 0 (the
+    launcher's setting) a robot whose controller is still on the graph (its
+    ``wheel_cmd`` has a publisher) is waited for past the deadline, up to
+    that limit: a slow controller on a loaded machine costs time, not a step
+    (a controller killed with SIGKILL stays on the graph until DDS drops it,
+    about 20 s). Results are identical run to run whatever the machine
+    load, and the graph runs as fast as it answers.
 realtime
     Steps on a wall-clock timer at ``realtime_factor / T`` with each robot's
     latest command.
@@ -279,10 +284,24 @@ class SimNode(Node):
         record.right_applied = report.applied[:, 1].tolist()
         self.step_pub.publish(record)
 
+    def _still_waiting_for_live_controllers(self, waited: float) -> bool:
+        """Past the deadline: True while every silent robot's controller is still on the graph and the wait is
+        below ``lockstep_wait_limit`` (a slow controller is waited for, a vanished one is not)."""
+        limit = self.config.lockstep_wait_limit
+        if limit <= 0 or waited > limit:
+            return False
+        silent = np.flatnonzero(~np.all(np.isfinite(self.pending), axis=1) & self.fleet.live())
+        names = [self.fleet.names[i] for i in silent]
+        if not names or any(self.count_publishers(f"/{n}/{topics.WHEEL_CMD}") == 0 for n in names):
+            return False
+        self._warn_limited(("wait",), f"waiting {waited:.1f} s for the command of {', '.join(names)} for step "
+                                      f"{self.fleet.k} (controller still on the graph; up to {limit:g} s)", 2.0)
+        return True
+
     def _on_deadline_check(self) -> None:
         if self.running and not self.realtime and not self.finished:
             waited = time.monotonic() - self.wait_started
-            if waited > self.config.command_deadline:
+            if waited > self.config.command_deadline and not self._still_waiting_for_live_controllers(waited):
                 self._advance()
             elif waited > 0.2 * self.config.command_deadline and not self.resent:
                 # Send the step's odometry once more to the robots that have not answered (a sample lost
