@@ -285,14 +285,16 @@ class SimNode(Node):
         self.step_pub.publish(record)
 
     def _still_waiting_for_live_controllers(self, waited: float) -> bool:
-        """Past the deadline: True while every silent robot's controller is still on the graph and the wait is
-        below ``lockstep_wait_limit`` (a slow controller is waited for, a vanished one is not)."""
+        """Past the deadline: True while a silent robot's controller is still on the graph and the wait is below
+        ``lockstep_wait_limit`` (a slow controller is waited for; a vanished one is not: once only those are
+        left silent, the step goes on and they miss it)."""
         limit = self.config.lockstep_wait_limit
         if limit <= 0 or waited > limit:
             return False
         silent = np.flatnonzero(~np.all(np.isfinite(self.pending), axis=1) & self.fleet.live())
-        names = [self.fleet.names[i] for i in silent]
-        if not names or any(self.count_publishers(f"/{n}/{topics.WHEEL_CMD}") == 0 for n in names):
+        names = [self.fleet.names[i] for i in silent
+                 if self.count_publishers(f"/{self.fleet.names[i]}/{topics.WHEEL_CMD}") > 0]
+        if not names:
             return False
         self._warn_limited(("wait",), f"waiting {waited:.1f} s for the command of {', '.join(names)} for step "
                                       f"{self.fleet.k} (controller still on the graph; up to {limit:g} s)", 2.0)
