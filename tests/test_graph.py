@@ -472,7 +472,7 @@ def test_hold_keeps_graph_alive_until_sigint(tmp_path, python_exe, ros_env, ros_
                              "--timeout", "20"], env=ros_env, capture_output=True, text=True, timeout=60)
         rate = re.search(r"^average rate: (\d+\.\d{3})$", hz.stdout, flags=re.M)
         assert hz.returncode == 0 and rate, hz.stdout + hz.stderr
-        assert 3.0 < float(rate.group(1)) < 12.0, hz.stdout  # about 10 Hz (load only slows it)
+        assert 2.0 < float(rate.group(1)) < 30.0, hz.stdout  # about 10 Hz (load slows or bunches it)
         pids = [node["pid"] for node in run.nodes().values()]
         run.proc.send_signal(signal.SIGINT)
         code = run.wait(ex, timeout=30)

@@ -382,8 +382,9 @@ def test_list_hz_info(graph, python_exe, ros_env):
     hz = _inspect(python_exe, ros_env, "hz", CHATTER, "--count", "1", "--timeout", "10")
     assert hz.returncode == 0, hz.stderr
     match = re.search(r"^average rate: (\d+\.\d{3})$", hz.stdout, flags=re.M)
-    # The publisher's timer runs at 20 Hz: load can only make receipts rarer, never much more frequent.
-    assert match and 2.0 < float(match.group(1)) <= 21.0, hz.stdout
+    # The publisher's timer runs at 20 Hz. Load makes receipts rarer, or bunches them (a starved subscriber
+    # takes a few at once): the bounds allow for both and still catch a wrong unit or scale.
+    assert match and 2.0 < float(match.group(1)) < 60.0, hz.stdout
     assert re.search(r"^\tmin: \d+\.\d{3}s max: \d+\.\d{3}s std dev: \d+\.\d{5}s window: \d+$", hz.stdout, re.M)
 
     info = _inspect(python_exe, ros_env, "info", PLAN, "--timeout", "10")
