@@ -213,11 +213,11 @@ def test_paper_mission_completes(paper_run, paper_scenario):
     for r in metrics["robots"]:
         assert ROBOT_KEYS <= set(r)
         assert r["reached_goal"] is True
-        # Bounds a small multiple of what the shipped model measures (README: 0.05 cm, 0.045 rad). The position
-        # bounds depend on the model; the yaw bound is the chord-versus-tangent heading of the reference itself.
-        assert r["final_position_error_m"] <= 0.001                                  # measured 0.004 cm
-        assert r["max_abs_error_x_m"] <= 0.002 and r["max_abs_error_y_m"] <= 0.002  # measured 0.046 cm
-        assert r["max_abs_error_yaw_rad"] <= 0.06                                    # measured 0.045 rad
+        # Bounds a small multiple of what the shipped (domain-randomised) model measures. The position bounds
+        # depend on the model; the yaw error is mostly the chord-versus-tangent heading of the reference itself.
+        assert r["final_position_error_m"] <= 0.001                                  # measured 0.005 cm
+        assert r["max_abs_error_x_m"] <= 0.005 and r["max_abs_error_y_m"] <= 0.005  # measured 0.16 cm
+        assert r["max_abs_error_yaw_rad"] <= 0.07                                    # measured 0.051 rad
         assert r["max_abs_wheel_speed_mps"] <= paper_scenario.robot.max_wheel_speed
         assert r["missed_deadlines"] == 0
         assert r["homing_steps"] == 0  # the MERNN ends on the goal: the go-to-goal law never drives
@@ -314,12 +314,9 @@ def _kill(ex, pid):
 
 
 def _csv_rows(path: Path, t_max: float) -> list[str]:
-    """The rows of a ``<robot>.csv`` before simulated time ``t_max`` [s], and the time, reference and pose
-    columns of the row at ``t_max`` (its command is the fault's to change)."""
+    """The rows of a ``<robot>.csv`` up to simulated time ``t_max`` [s]."""
     lines = path.read_text().splitlines()
-    before = [ln for ln in lines[1:] if float(ln.split(",")[0]) < t_max - 1e-9]
-    at = [",".join(ln.split(",")[:7]) for ln in lines[1:] if abs(float(ln.split(",")[0]) - t_max) < 1e-9]
-    return before + at
+    return [ln for ln in lines[1:] if float(ln.split(",")[0]) <= t_max + 1e-9]
 
 
 def test_killed_controller_stops_its_robot_and_fails_the_mission(paper_run, tmp_path, python_exe, ros_env,

@@ -60,8 +60,9 @@ def test_mernn_turns_back_onto_its_reference_from_a_yaw_offset(tmp_path, python_
     assert metrics["failures"] == {} and metrics["collisions"] == []
     (robot,) = metrics["robots"]
     assert robot["reached_goal"] and robot["missed_deadlines"] == 0
-    # Model-dependent bounds, a small multiple of the shipped model's figures (measured: largest error
-    # 0.28 cm at the start, 0.0 cm at the goal, no homing step).
+    # Model-dependent bounds, a small multiple of the shipped model's figures (measured with the
+    # domain-randomised model: largest |ey| 0.12 cm, |ex| 0.45 cm, both at the start; 0.014 cm after 5 s;
+    # 0.004 cm at the goal; no homing step).
     assert robot["homing_steps"] <= 2
     assert robot["final_position_error_m"] <= 0.005
     assert robot["max_abs_error_y_m"] <= 0.01
