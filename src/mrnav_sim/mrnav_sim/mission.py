@@ -314,11 +314,15 @@ class Mission:
             # robots stand still from then on): wait for that step's record, so that every run logs the same rows
             # whatever the timing of the messages. (In realtime a robot still moves on the latest command until
             # its zero command arrives: there the log runs on to the end.)
+            # The GOAL_REACHED status the launcher got may be a later one (the latched status keeps only the last):
+            # the arrival is read from the step records instead, which hold every step: after its last non-zero
+            # command a robot stands still, so the run ends one step after the last robot's last moving command.
             end = max(monitor.goal_time.values())
             deadline = time.monotonic() + LAST_RECORD_WAIT
             while monitor.logged_until < end - 1e-9 and time.monotonic() < deadline:
                 executor.spin_once(timeout_sec=0.01)
-            self.sim_time_end = round(end / self.scenario.sample_time) * self.scenario.sample_time
+            last = max(monitor.last_moving_step(n) for n in names) + 1
+            self.sim_time_end = min(last * self.scenario.sample_time, monitor.logged_until)
         for n in names:
             if monitor.state_of(n) == FAULT:
                 self.failures.setdefault(n, f"controller FAULT: {monitor.status[n].message}")

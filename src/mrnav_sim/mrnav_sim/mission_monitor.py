@@ -112,6 +112,12 @@ class MissionMonitor(Node):
         """Simulated time of the latest step record received [s] (-1 before the first)."""
         steps = [max(p) for p in self.poses.values() if p]
         return max(steps) * self.dt if steps else -1.0
+    def last_moving_step(self, name: str) -> int:
+        """The last step at which robot ``name`` was commanded a non-zero wheel speed (-1: never)."""
+        moving = [k for k, (left, right) in self.cmds[name].items()
+                  if math.isfinite(left) and math.isfinite(right) and (left != 0.0 or right != 0.0)]
+        return max(moving, default=-1)
+
     def homing_steps(self, name: str, t_end: Optional[float] = None) -> int:
         """Simulation steps robot ``name`` spent under the go-to-goal law after its reference's end (HOMING),
         counting an unfinished interval up to ``t_end`` [s] (default: the simulated time reached)."""
