@@ -6,6 +6,7 @@ import json
 import subprocess
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
@@ -45,7 +46,7 @@ INVALID = {
     "start too close to obstacle": (_edit(lambda d: d["robots"][0].update(start=[2.5, 1.85])),
                                     "from an obstacle, closer than radius + clearance"),
     "start too close to wall": (_edit(lambda d: d["robots"][0].update(start=[0.1, 0.5])), "from a wall"),
-    "robots too close": (_edit(lambda d: d["robots"][1].update(start=[0.6, 0.6])), "closer than two radii"),
+    "robots too close": (_edit(lambda d: d["robots"][1].update(start=[0.6, 0.6])), "closer than two radii + clearance"),
     "duplicate names": (_edit(lambda d: d["robots"][1].update(name="robot1")), "duplicate robot name 'robot1'"),
     "malformed YAML": ("name: [unclosed\nworkspace: {", "malformed YAML"),
     "empty file": ("", "the file is empty"),
@@ -109,9 +110,15 @@ def test_module_entry_point_exit_codes(tmp_path, python_exe):
         assert "Traceback" not in proc.stderr
 
 
-def test_start_on_another_robots_goal_is_refused(tmp_path, capsys):
-    text = _edit(lambda d: d["robots"][1].update(start=[4.5, 4.45]))  # on robot1's goal [4.5, 4.5]
+def test_start_on_another_robots_goal_is_planned(tmp_path, capsys):
+    # A start on another robot's goal used to be refused (exit 2); it is an ordinary queue now.
+    text = _edit(lambda d: d["robots"][1].update(start=[4.5, 4.45], goal=[0.5, 2.5]))  # on robot1's goal
     path = tmp_path / "scenario.yaml"
     path.write_text(text)
-    assert main(["--scenario", str(path), "--out", str(tmp_path / "o.json")]) == 2
-    assert "closer than two radii" in capsys.readouterr().err
+    assert main(["--scenario", str(path), "--out", str(tmp_path / "o.json")]) == 0
+    robots = json.loads((tmp_path / "o.json").read_text())["robots"]
+    r1, r2 = (np.column_stack([r["reference"]["x"], r["reference"]["y"]]) for r in robots)
+    t1, t2 = (np.asarray(r["reference"]["t"]) for r in robots)
+    # robot2 has left robot1's goal before robot1 arrives there
+    left = t2[np.argmax(np.hypot(*(r2 - r2[0]).T) > 0.35)]
+    assert left < t1[-1]

@@ -245,19 +245,31 @@ def test_clearance_and_radius_set_the_margin():
         "robot a: start [0.4, 5.0] is 0.400 m from a wall, closer than radius + clearance = 0.500 m"]
 
 
-def test_two_robots_starts_or_goals_closer_than_two_radii():
+def test_two_robots_starts_or_goals_closer_than_two_radii_plus_clearance():
     doc = valid_doc()
     doc["robots"][1]["start"] = [1.2, 1.1]   # hypot(0.2, 0.1) = 0.224 m from robot a's start
     doc["robots"][1]["goal"] = [9.1, 9.0]    # 0.1 m from robot a's goal
     assert problems_of(doc) == [
-        "robots a and b: starts are 0.224 m apart, closer than two radii = 0.300 m",
-        "robots a and b: goals are 0.100 m apart, closer than two radii = 0.300 m",
+        "robots a and b: starts are 0.224 m apart, closer than two radii + clearance = 0.350 m",
+        "robots a and b: goals are 0.100 m apart, closer than two radii + clearance = 0.350 m",
     ]
-    # Exactly two radii apart is allowed.
+    doc["robots"][1]["start"] = [1.32, 1.0]  # 0.32 m: two radii but not the clearance
+    doc["robots"][1]["goal"] = [9.0, 9.0]
+    assert problems_of(doc)[0].startswith("robots a and b: starts are 0.320 m apart")
+    # Exactly two radii + clearance apart is allowed.
     doc = valid_doc()
-    doc["robots"][1]["start"] = [1.5, 1.0]
-    doc["robots"][1]["goal"] = [1.5, 2.0]
-    assert parse_scenario(doc).task("b").start == (1.5, 1.0)
+    doc["robots"][1]["start"] = [1.35, 1.0]
+    doc["robots"][1]["goal"] = [1.35, 2.0]
+    assert parse_scenario(doc).task("b").start == (1.35, 1.0)
+
+
+def test_a_goal_may_be_another_robots_start():
+    # Swaps, rotations and queues: goals on other robots' starts are ordinary multi-robot tasks.
+    doc = valid_doc()
+    a, b = doc["robots"][0], doc["robots"][1]
+    b["start"], b["goal"] = list(a["goal"]), list(a["start"])
+    scn = parse_scenario(doc)
+    assert scn.task("b").goal == scn.task("a").start and scn.task("a").goal == scn.task("b").start
 
 
 def test_duplicate_robot_names():
@@ -335,7 +347,7 @@ def test_robot_overlap_is_reported_even_when_the_workspace_is_invalid():
     assert problems_of(doc) == [
         "workspace: xmax > xmin and ymax > ymin required (non-positive size), got "
         "{'xmin': 0.0, 'ymin': 0.0, 'xmax': 0.0, 'ymax': 10.0}",
-        "robots a and b: starts are 0.000 m apart, closer than two radii = 0.300 m",
+        "robots a and b: starts are 0.000 m apart, closer than two radii + clearance = 0.350 m",
     ]
 
 

@@ -49,27 +49,47 @@ class PlannerConfig:
     # Several robots
     delay_step: float = field(default=0.5, metadata=param(
         "increment of a robot's start delay when its timed path conflicts with an earlier robot", "s"))
-    max_delay: float = field(default=120.0, metadata=param("largest start delay tried before re-planning", "s"))
+    max_delay: float = field(default=120.0, metadata=param(
+        "start_delays: largest start delay tried; space_time: longest total wait beyond the solo duration", "s"))
+    coordination: str = field(default="space_time", metadata=param(
+        "how robots keep apart: space_time (waits, speed changes, detours, priority changes; see "
+        "coordination.py) or start_delays (the former planner: start delays and re-planning only)", "",
+        ("space_time", "start_delays")))
+    max_acceleration: float = field(default=0.25, metadata=param(
+        "largest acceleration of a coordinated reference (speed changes and stops along the path)", "m/s^2"))
+    detour_gain: float = field(default=1.0, metadata=param(
+        "a detour replaces the first-choice path only when it arrives at least this much earlier", "s"))
+    detour_offset: float = field(default=0.4, metadata=param(
+        "sideways offset of a detour's via point from where the robot would meet another or wait; half, "
+        "2, 3 and 4.5 times it are tried too", "m"))
+    max_reorders: int = field(default=12, metadata=param(
+        "how many times a robot that cannot be placed is moved to the front of the priority order"))
+    qo_max_cells: int = field(default=150000, metadata=param(
+        "largest quarter-orbit decomposition tried first on big maps: the radius step is enlarged until the "
+        "cells fit, then halved back towards qo_radius_step only when no path is found"))
 
     def __post_init__(self) -> None:
         check_choices(self)
         positive = ("qo_radius_step", "pso_particles", "pso_max_iterations", "pso_bound", "polygon_sides",
-                    "margin", "ramp_time", "delay_step", "polynomial_degree")
+                    "margin", "ramp_time", "delay_step", "polynomial_degree", "max_acceleration", "detour_offset",
+                    "qo_max_cells")
         for name in positive:
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value) \
                     or value <= 0:
                 raise ValueError(f"parameter {name!r} must be > 0, got {value!r}")
-        for name in ("pso_inertia", "pso_c1", "pso_c2", "pso_tolerance", "pso_penalty", "max_delay"):
+        for name in ("pso_inertia", "pso_c1", "pso_c2", "pso_tolerance", "pso_penalty", "max_delay", "detour_gain"):
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
                 raise ValueError(f"parameter {name!r} must be >= 0, got {value!r}")
+        if self.max_reorders < 0 or not isinstance(self.max_reorders, int) or isinstance(self.max_reorders, bool):
+            raise ValueError(f"parameter 'max_reorders' must be an integer >= 0, got {self.max_reorders!r}")
         if self.qo_refinements < 0 or self.pso_patience < 1:
             raise ValueError("qo_refinements must be >= 0 and pso_patience >= 1")
         if self.polygon_sides < 8:
             raise ValueError(f"polygon_sides must be >= 8, got {self.polygon_sides}")
         for name in ("pso_particles", "pso_max_iterations", "polygon_sides", "qo_refinements", "pso_patience",
-                     "polynomial_degree"):
+                     "polynomial_degree", "qo_max_cells"):
             if not isinstance(getattr(self, name), int) or isinstance(getattr(self, name), bool):
                 raise ValueError(f"parameter {name!r} must be an integer, got {getattr(self, name)!r}")
 

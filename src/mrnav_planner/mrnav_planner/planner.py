@@ -22,10 +22,15 @@ named are exact):
    fails, a spline with denser knots and finally the taut polyline itself are
    tried. A reference that fails the check is never returned.
 
-Several robots (:mod:`.multirobot`): prioritised start delays; a robot that no
-delay can separate is re-planned with the other robots' starts and goals as
-extra disc obstacles; if that fails too the priority order is changed; if
-nothing works a :class:`PlanningError` names the robots.
+Several robots, ``coordination: space_time`` (the default, :mod:`.coordination`):
+prioritised planning in space and time; each robot keeps its QOPSO path and solo
+timing when they are clear of the robots planned before it, otherwise it waits
+or slows down along it (:mod:`.velocity_tuning`), or takes a detour when that
+arrives clearly earlier; a robot that cannot be placed moves up the priority
+order. ``coordination: start_delays`` is the former planner
+(:mod:`.multirobot`): start delays, re-planning around the other robots'
+starts and goals, priority permutations. Either way, when nothing works a
+:class:`PlanningError` names the robots (and, for space-time, the place).
 """
 from __future__ import annotations
 
@@ -33,15 +38,16 @@ from dataclasses import dataclass, field
 import itertools
 import math
 import time
-from typing import Optional
+from typing import Callable, Optional
 
 import numpy as np
 
 from mrnav_sim.geometry import Circle
 from mrnav_sim.scenario import RobotTask, Scenario
 
-from . import multirobot, pso, quarter_orbits, smoothing, timing
+from . import coordination, multirobot, pso, quarter_orbits, smoothing, timing
 from .clearance import SafeModel, exact_clearance, polyline_length
+from mrnav_sim.kinematics import reference_wheel_speeds
 from .config import PlannerConfig
 from .tighten import tighten
 
@@ -217,7 +223,7 @@ def _plan_single(scn: Scenario, cfg: PlannerConfig, task: RobotTask, model: Safe
                        exact_clearance(timed.xy, scn.workspace.bounds, obstacles), 0, (0.0,),
                        time.perf_counter() - t0, ["start equals goal: the reference holds the start"])
     try:
-        qo = quarter_orbits.search(model, start, goal, cfg.qo_radius_step, cfg.qo_refinements)
+        qo = quarter_orbits.search(model, start, goal, cfg.qo_radius_step, cfg.qo_refinements, cfg.qo_max_cells)
     except quarter_orbits.NoPathError as exc:
         raise PlanningError(task.name, f"no collision-free path: {exc}") from None
     simple = quarter_orbits.simplify(model, qo.path)
@@ -279,8 +285,11 @@ def _replan_around(scn: Scenario, cfg: PlannerConfig, index: int, base: SafeMode
     return single
 
 
-def plan(scenario: Scenario, seed: int = 0, config: Optional[PlannerConfig] = None) -> Plan:
+def plan(scenario: Scenario, seed: int = 0, config: Optional[PlannerConfig] = None,
+         progress: Optional[Callable[[str], None]] = None) -> Plan:
     """Plan every robot of ``scenario`` with QOPSO; same scenario, seed and config give the same plan.
+
+    ``progress`` (optional) is called with a one-line status about once a second on long work.
 
     Raises
     ------
@@ -291,8 +300,15 @@ def plan(scenario: Scenario, seed: int = 0, config: Optional[PlannerConfig] = No
     scn = scenario
     model = SafeModel.build(scn.workspace.bounds, scn.obstacles, scn.safety_radius + cfg.margin, cfg.polygon_sides)
     rng = np.random.default_rng(seed)
-    singles = [_plan_single(scn, cfg, t, model, scn.obstacles, np.random.default_rng(rng.integers(2 ** 63)))
-               for t in scn.robots]
+    singles = []
+    t0 = last = time.monotonic()
+    for k, t in enumerate(scn.robots):
+        singles.append(_plan_single(scn, cfg, t, model, scn.obstacles, np.random.default_rng(rng.integers(2 ** 63))))
+        if progress is not None and time.monotonic() - last >= 1.0:
+            last = time.monotonic()
+            progress(f"paths: {k + 1}/{len(scn.robots)} robots planned alone, {last - t0:.1f} s")
+    if cfg.coordination == "space_time" and len(singles) > 1:
+        return _coordinate(scn, cfg, model, singles, seed, progress)
     dt = scn.sample_time
     step = max(1, int(round(cfg.delay_step / dt)))
     max_delay = int(round(cfg.max_delay / dt))
@@ -344,4 +360,113 @@ def plan(scenario: Scenario, seed: int = 0, config: Optional[PlannerConfig] = No
                                 iterations=s.iterations, cost_history=s.history, start_delay_s=d * dt,
                                 curve=s.curve, clearance_m=s.clearance, peak_wheel_speed=s.timed.peak_wheel_speed,
                                 notes=tuple(s.notes)))
+    return Plan(scenario=scn.name, seed=int(seed), robots=tuple(robots), notes=tuple(notes))
+
+
+def _option(single_or_timed, waypoints: np.ndarray, kind: str, clear: float, label: str) -> coordination.Option:
+    timed = single_or_timed
+    curve = smoothing.polyline_curve(timed.xy)  # the exactly checked reference polyline itself
+    return coordination.Option(waypoints=waypoints, curve=curve, solo_xy=timed.xy, solo_yaw=timed.yaw, kind=kind,
+                               clearance=clear, speed=max(timed.speed, 1e-6), label=label)
+
+
+def _leg(cfg: PlannerConfig, model: SafeModel, a: np.ndarray, b: np.ndarray, search: bool = True) -> Optional[np.ndarray]:
+    """Straight segment a-b when free, else (with ``search``) a tightened quarter-orbit path; None if none."""
+    if model.segments_free(a[None], b[None])[0]:
+        return np.array([a, b])
+    if not search:
+        return None
+    try:
+        qo = quarter_orbits.search(model, a, b, cfg.qo_radius_step, cfg.qo_refinements, cfg.qo_max_cells)
+    except quarter_orbits.NoPathError:
+        return None
+    return tighten(model, quarter_orbits.simplify(model, qo.path))
+
+
+def _detour_builder(scn: Scenario, cfg: PlannerConfig, model: SafeModel):
+    """The coordinator's path alternatives: via a point, or around discs (robots parked at their goals)."""
+    r = scn.robot.radius
+    need = 2.0 * r + scn.clearance
+
+    def build(i: int, via, discs: np.ndarray, search: bool = True):
+        task = scn.robots[i]
+        start = np.asarray(task.start, dtype=float)
+        goal = np.asarray(task.goal, dtype=float)
+        m, obstacles = model, list(scn.obstacles)
+        if len(discs):
+            keep = [c for c in discs if math.dist(c, task.start) >= need and math.dist(c, task.goal) >= need]
+            if not keep:
+                return None
+            m = model.with_discs(np.asarray(keep), r + model.inflation, cfg.polygon_sides)
+            obstacles += [Circle(center=(float(c[0]), float(c[1])), radius=r) for c in keep]
+        if via is not None:
+            via = np.asarray(via, dtype=float)
+            if not m.points_free(via[None])[0]:
+                return None
+            first = _leg(cfg, m, start, via, search)
+            second = _leg(cfg, m, via, goal, search) if first is not None else None
+            if first is None or second is None:
+                return None
+            path = np.vstack([first, second[1:]])
+            label = f"detour via ({via[0]:.2f}, {via[1]:.2f})"
+        else:
+            path = _leg(cfg, m, start, goal)
+            if path is None:
+                return None
+            label = "path around the robots parked at their goals"
+        try:
+            timed, kind, clear = _reference(scn, cfg, path, obstacles, [])
+        except ValueError:
+            return None
+        return _option(timed, path, kind, clear, label)
+
+    return build
+
+
+def _coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: list, seed: int,
+                progress: Optional[Callable[[str], None]]) -> Plan:
+    """Space-time coordination of the single-robot plans (see :mod:`.coordination`)."""
+    dt = scn.sample_time
+    need = 2.0 * scn.robot.radius + scn.clearance
+    first = [_option(s.timed, s.waypoints, s.curve, s.clearance, "first choice") for s in singles]
+    settings = coordination.Settings(distance=need, dt=dt, max_acceleration=cfg.max_acceleration,
+                                     max_wait=cfg.max_delay, detour_gain=cfg.detour_gain,
+                                     detour_offsets=tuple(cfg.detour_offset * f for f in (0.5, 1.0, 2.0, 3.0, 4.5)),
+                                     max_reorders=cfg.max_reorders)
+    t0 = time.perf_counter()
+    coord = coordination.Coordinator(first, _detour_builder(scn, cfg, model), settings, progress)
+    order = sorted(range(len(first)), key=lambda i: -len(first[i].solo_xy))
+    try:
+        placed, order, notes = coord.run(order)
+    except coordination.CoordinationError as exc:
+        name = scn.robots[exc.robot].name
+        other = scn.robots[exc.blocker].name if exc.blocker >= 0 else "another robot"
+        x, y = exc.place
+        raise PlanningError(name, f"cannot get past robot {other} near ({x:.2f}, {y:.2f}) m: {exc.reason} "
+                                  f"(robots {name} and {other} at ({x:.2f}, {y:.2f}))") from None
+    share = (time.perf_counter() - t0) / len(placed)
+    robots = []
+    for s, p in zip(singles, placed):
+        xy, yaw = p.xy, p.yaw
+        moving = np.flatnonzero(np.any(xy != xy[0], axis=1))
+        k0 = max(int(moving[0]) - 1, 0) if len(moving) else 0
+        xy, yaw = xy[k0:], yaw[k0:]
+        if len(xy) < 2:
+            xy, yaw = np.vstack([xy, xy]), np.concatenate([yaw, yaw])
+        k = np.arange(len(xy))
+        ref = Reference(t=(k0 + k) * dt, x=xy[:, 0].copy(), y=xy[:, 1].copy(), yaw=yaw.copy())
+        _, wheels = reference_wheel_speeds(xy, dt, scn.robot, initial_yaw=float(yaw[0]))
+        notes_i = list(s.notes)
+        if p.option.label != "first choice":
+            notes_i.append(f"{p.option.label} instead of the first-choice path, to keep clear of other robots")
+        if p.waited:
+            notes_i.append(f"waits or slows down along its path ({p.waited * dt:.1f} s at rest) to let others pass")
+        if k0:
+            notes_i.append(f"start delayed by {k0 * dt:.1f} s to keep clear of other robots")
+        robots.append(RobotPlan(name=s.name, qo_waypoints=s.qo, waypoints=p.option.waypoints, reference=ref,
+                                length_m=polyline_length(xy), planning_time_s=s.seconds + share,
+                                iterations=s.iterations, cost_history=s.history, start_delay_s=k0 * dt,
+                                curve=p.option.kind, clearance_m=p.option.clearance,
+                                peak_wheel_speed=float(np.max(np.abs(wheels))) if len(wheels) else 0.0,
+                                notes=tuple(notes_i)))
     return Plan(scenario=scn.name, seed=int(seed), robots=tuple(robots), notes=tuple(notes))

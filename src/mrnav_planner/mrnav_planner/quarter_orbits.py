@@ -162,8 +162,13 @@ def _free_edges(model: SafeModel, pos: np.ndarray, clear_lb: np.ndarray, e: np.n
 
 
 def search(model: SafeModel, start: np.ndarray, goal: np.ndarray, radius_step: float,
-           refinements: int = 1) -> QOResult:
+           refinements: int = 1, max_cells: int = 0) -> QOResult:
     """Quarter-orbit path from ``start`` to ``goal`` (both (2,) [m]).
+
+    With ``max_cells`` > 0, a map whose decomposition at ``radius_step`` would hold more cells
+    (about ``pi r_max^2 / dr^2``) is first searched with the step enlarged until it fits, then with
+    the step halved back down to ``radius_step`` only while no path is found: big maps plan in
+    seconds and bounded memory, narrow passages are still found at the fine step.
 
     Raises
     ------
@@ -174,14 +179,22 @@ def search(model: SafeModel, start: np.ndarray, goal: np.ndarray, radius_step: f
     goal = np.asarray(goal, dtype=float)
     if model.segments_free(start[None], goal[None])[0]:
         return QOResult(np.array([start, goal]), radius_step, 0)
-    dr = radius_step
+    steps = []
+    if max_cells > 0:
+        box = model.box
+        corners = np.array([[box[0], box[1]], [box[2], box[1]], [box[0], box[3]], [box[2], box[3]]])
+        rmax = float(np.max(np.hypot(*(corners - goal).T)))
+        coarse = rmax * math.sqrt(math.pi / max_cells)
+        while coarse > radius_step * 1.01:
+            steps.append(coarse)
+            coarse *= 0.5
+    steps += [radius_step * 0.5 ** k for k in range(refinements + 1)]
     last = None
-    for _ in range(refinements + 1):
+    for dr in steps:
         try:
             return _search_once(model, start, goal, dr)
         except NoPathError as exc:
             last = exc
-            dr *= 0.5
     raise last  # type: ignore[misc]
 
 

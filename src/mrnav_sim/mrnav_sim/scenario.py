@@ -346,21 +346,18 @@ def parse_scenario(doc: Any, source: str = "<memory>") -> Scenario:
                     where = "inside an obstacle" if d < 0 else f"{d:.3f} m from an obstacle"
                     chk.add(f"robot {r.name}: {label} {list(p)} is {where}, closer than radius + clearance "
                             f"= {margin:.3f} m")
+    # Starts pairwise, and goals pairwise, keep two radii + clearance (the robots stand there together).
+    # A goal may coincide with another robot's start (swaps, rotations, queues): the planner times them.
+    apart = 2.0 * robot.radius + (clearance if clearance is not None else 0.0)
     for i in range(len(robots)):
         for j in range(i + 1, len(robots)):
             a, b = robots[i], robots[j]
             for label in ("start", "goal"):
                 pa, pb = getattr(a, label), getattr(b, label)
                 dist = math.dist(pa, pb)
-                if dist < 2.0 * robot.radius:
+                if dist < apart - 1e-9:
                     chk.add(f"robots {a.name} and {b.name}: {label}s are {dist:.3f} m apart, closer than "
-                            f"two radii = {2 * robot.radius:.3f} m")
-            # A robot parked at its goal must not sit on another robot's start (and vice versa).
-            for first, second in ((a, b), (b, a)):
-                dist = math.dist(first.start, second.goal)
-                if dist < 2.0 * robot.radius:
-                    chk.add(f"robots {first.name} and {second.name}: {first.name}'s start is {dist:.3f} m from "
-                            f"{second.name}'s goal, closer than two radii = {2 * robot.radius:.3f} m")
+                            f"two radii + clearance = {apart:.3f} m")
 
     if chk.problems:
         raise ScenarioError(source, chk.problems)

@@ -1,0 +1,115 @@
+"""Seeded benchmark families of bench/fleet.py as scenario documents (the YAML schema as dicts).
+
+Families: antipodal circle swaps (open, or with a central pillar), rotations (each robot to the next
+one's start), corridors 0.8 to 1.2 m wide with or without a passing bay, four-way junctions, random
+10 m x 10 m rooms. Every document is validated by :func:`mrnav_sim.scenario.parse_scenario`.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from mrnav_planner.randmaps import random_document
+
+ROBOT = {"radius": 0.15, "wheel_radius": 0.075, "wheel_base": 0.2, "max_wheel_speed": 1.0}
+
+
+def _doc(name: str, size: tuple, robots: list, obstacles: list) -> dict:
+    return {"name": name, "workspace": {"xmin": 0.0, "ymin": 0.0, "xmax": size[0], "ymax": size[1]},
+            "sample_time": 0.1, "robot": dict(ROBOT), "clearance": 0.05, "nominal_speed": 0.15,
+            "obstacles": obstacles, "robots": robots}
+
+
+def _r(p) -> list:
+    return [round(float(p[0]), 4), round(float(p[1]), 4)]
+
+
+def circle_swap(n: int, pillar: bool = False) -> dict:
+    """``n`` robots on a circle, each to the antipodal point; circle radius keeps 0.6 m between neighbours."""
+    radius = max(1.5, 0.6 * n / (2 * math.pi))
+    size = 2 * radius + 1.4
+    c = np.array([size / 2, size / 2])
+    robots = []
+    for i in range(n):
+        a = 2 * math.pi * i / n
+        p = c + radius * np.array([math.cos(a), math.sin(a)])
+        robots.append({"name": f"robot{i + 1}", "start": _r(p), "goal": _r(2 * c - p)})
+    obs = [{"type": "circle", "center": _r(c), "radius": round(0.25 * radius, 3)}] if pillar else []
+    return _doc(f"circle-swap-{n}{'-pillar' if pillar else ''}", (size, size), robots, obs)
+
+
+def rotation(n: int) -> dict:
+    """``n`` robots on a circle, each to the next robot's start (counter-clockwise)."""
+    radius = max(1.0, 0.6 * n / (2 * math.pi))
+    size = 2 * radius + 1.4
+    c = np.array([size / 2, size / 2])
+    pts = [c + radius * np.array([math.cos(2 * math.pi * i / n), math.sin(2 * math.pi * i / n)]) for i in range(n)]
+    robots = [{"name": f"robot{i + 1}", "start": _r(pts[i]), "goal": _r(pts[(i + 1) % n])} for i in range(n)]
+    return _doc(f"rotation-{n}", (size, size), robots, [])
+
+
+def corridor(width: float, bay: bool) -> dict:
+    """Two robots entering a ``width`` m corridor (6 m long) from opposite ends; optional bay in the middle."""
+    length, room = 6.0, 1.5
+    size = (length + 2 * room, 4.0)
+    y0, y1 = 2.0 - width / 2, 2.0 + width / 2
+    obs = [{"type": "rectangle", "min": [room, 0.0], "max": [room + length, y0]},
+           {"type": "rectangle", "min": [room, y1], "max": [room + length, 4.0]}]
+    if bay:  # a 1 m x 0.6 m bay on the upper wall, middle of the corridor
+        mid = room + length / 2
+        obs[1] = {"type": "rectangle", "min": [room, y1], "max": [mid - 0.5, 4.0]}
+        obs.append({"type": "rectangle", "min": [mid + 0.5, y1], "max": [room + length, 4.0]})
+        obs.append({"type": "rectangle", "min": [mid - 0.5, y1 + 0.6], "max": [mid + 0.5, 4.0]})
+    robots = [{"name": "robot1", "start": [0.6, 2.0], "goal": [size[0] - 0.6, 2.0]},
+              {"name": "robot2", "start": [size[0] - 0.6, 2.0], "goal": [0.6, 2.0]}]
+    return _doc(f"corridor-{width:g}{'-bay' if bay else ''}", size, robots, obs)
+
+
+def junction(per_arm: int = 1) -> dict:
+    """A four-way junction of 1.4 m wide arms; ``per_arm`` robots per arm, each crossing to the opposite arm."""
+    size, w = 8.0, 1.4
+    lo, hi = (size - w) / 2, (size + w) / 2
+    obs = [{"type": "rectangle", "min": [0.0, 0.0], "max": [lo, lo]},
+           {"type": "rectangle", "min": [hi, 0.0], "max": [size, lo]},
+           {"type": "rectangle", "min": [0.0, hi], "max": [lo, size]},
+           {"type": "rectangle", "min": [hi, hi], "max": [size, size]}]
+    robots = []
+    c = size / 2
+    k = 0
+    for a in range(4):
+        d = np.array([math.cos(a * math.pi / 2), math.sin(a * math.pi / 2)])
+        side = np.array([-d[1], d[0]])
+        for j in range(per_arm):
+            off = (j - (per_arm - 1) / 2) * 0.4
+            p = np.array([c, c]) + d * (c - 0.5 - 0.5 * (j // 3)) + side * off
+            q = np.array([c, c]) - d * (c - 0.5 - 0.5 * (j // 3)) + side * off
+            k += 1
+            robots.append({"name": f"robot{k}", "start": _r(p), "goal": _r(q)})
+    return _doc(f"junction-{4 * per_arm}", (size, size), robots, obs)
+
+
+def room(n: int, obstacles: int, seed: int) -> dict:
+    """A random 10 m x 10 m room with ``n`` robots and ``obstacles`` obstacles (seeded)."""
+    doc = random_document(seed, size=10.0, robots=n, obstacles=obstacles)
+    doc["name"] = f"room-{n}-{obstacles}-{seed}"
+    return doc
+
+
+def families() -> list:
+    """(family, document) pairs of the whole benchmark, in a fixed order."""
+    out = []
+    for n in (4, 8, 16, 32):
+        out.append(("circle swap", circle_swap(n)))
+        out.append(("circle swap + pillar", circle_swap(n, pillar=True)))
+    for n in (4, 8, 12):
+        out.append(("rotation", rotation(n)))
+    for w in (0.8, 1.0, 1.2):
+        out.append(("corridor", corridor(w, False)))
+        out.append(("corridor + bay", corridor(w, True)))
+    out.append(("junction", junction(1)))
+    out.append(("junction", junction(2)))
+    for n, seeds in ((10, (1, 2, 3)), (25, (1, 2, 3)), (50, (1, 2))):
+        for s in seeds:
+            out.append((f"room {n}", room(n, 5 + (s * 5) % 11, s)))
+    return out

@@ -1,0 +1,275 @@
+"""Prioritised planning in space and time: each robot keeps clear of the robots planned before it.
+
+For each robot, in priority order (longest solo duration first):
+
+1. **First choice, as planned alone.** Its QOPSO reference at the solo timing is kept when it
+   stays ``2 radius + clearance`` from every robot already planned at every instant and its goal
+   stays free once it parks there.
+2. **Velocity tuning** (:mod:`.velocity_tuning`) along the same QOPSO path: waits and slower
+   stretches anywhere along it, within the speed and acceleration limits, earliest arrival.
+3. **Path alternatives** when that costs more than ``detour_gain`` seconds or is impossible: detours
+   through via points beside the place where the robot waits or gets stuck (the caller builds them
+   with the same smoothing, timing and exact clearance check as every reference), and a path
+   around the robots parked at their goals; each is velocity tuned, the earliest arrival wins.
+4. **Priority change on failure:** a robot that no option can place moves to the front of the
+   order and the fleet is re-planned (at most ``max_reorders`` times); when it still fails a
+   :class:`CoordinationError` names the robot, the robot in its way and the place.
+
+Plain numpy in, plain numpy out: no ROS. Times in samples of T seconds, lengths in metres.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import math
+import time
+from typing import Callable, Optional, Sequence
+
+import numpy as np
+
+from mrnav_sim.geometry import point_segment_distance
+
+from .smoothing import Curve
+from .velocity_tuning import Blocked, Stations, Tuned, levels_for, tune
+
+
+@dataclass
+class Option:
+    """One spatial path of a robot: ``curve`` (the checked reference polyline), its solo timing ``solo_xy``.
+
+    ``waypoints`` (M, 2) [m] is the polyline the reference goes through, ``kind`` the curve kind,
+    ``clearance`` its exact distance to obstacles [m], ``speed`` the nominal speed it was timed at [m/s],
+    ``label`` what it is (``first choice``, ``detour via (x, y)``, ...).
+    """
+
+    waypoints: np.ndarray
+    curve: Curve
+    solo_xy: np.ndarray
+    solo_yaw: np.ndarray
+    kind: str
+    clearance: float
+    speed: float
+    label: str
+
+
+@dataclass
+class Placed:
+    """A robot's coordinated motion: positions ``xy`` (K+1, 2) [m], ``yaw`` [rad] every T from t = 0."""
+
+    xy: np.ndarray
+    yaw: np.ndarray
+    option: Option
+    waited: int
+    notes: list = field(default_factory=list)
+
+
+class CoordinationError(RuntimeError):
+    """No timing nor detour places ``robot``: ``blocker`` (index or -1) is in its way near ``place`` [m]."""
+
+    def __init__(self, robot: int, blocker: int, place: tuple, reason: str):
+        self.robot, self.blocker, self.place, self.reason = robot, blocker, place, reason
+        super().__init__(reason)
+
+
+@dataclass(frozen=True)
+class Settings:
+    """Coordination settings: ``distance`` [m] centre to centre, ``dt`` [s], ``max_acceleration`` [m/s^2],
+    ``max_wait`` [s] beyond the solo duration, ``detour_gain`` [s], ``detour_offsets`` [m], ``max_reorders``."""
+
+    distance: float
+    dt: float
+    max_acceleration: float
+    max_wait: float
+    detour_gain: float
+    detour_offsets: tuple
+    max_reorders: int
+    max_searches: int = 6
+
+
+def first_conflict(xy: np.ndarray, others: Sequence[np.ndarray], distance: float) -> Optional[int]:
+    """Earliest sample k at which ``xy`` (K, 2) comes closer than ``distance`` [m] to one of ``others``.
+
+    Exact between samples: the relative position moves linearly within a sample (the conflict is
+    reported at the sample that starts the offending interval); every robot is parked at its last
+    sample after its end. None when ``xy`` keeps clear of all of them at every instant.
+    """
+    first = None
+    for traj in others:
+        if np.any(xy.max(0) + distance < traj.min(0)) or np.any(traj.max(0) + distance < xy.min(0)):
+            continue
+        h = max(len(xy), len(traj)) + 1
+        a = xy[np.minimum(np.arange(h), len(xy) - 1)]
+        b = traj[np.minimum(np.arange(h), len(traj) - 1)]
+        rel = a - b
+        d = point_segment_distance(np.zeros_like(rel[:-1]), rel[:-1], rel[1:])
+        bad = np.flatnonzero(d < distance)
+        if len(bad) and (first is None or bad[0] < first):
+            first = int(bad[0])
+    return first
+
+
+def clear_of(xy: np.ndarray, others: Sequence[np.ndarray], distance: float) -> bool:
+    """True when ``xy`` keeps ``distance`` [m] from every trajectory of ``others`` at every instant."""
+    return first_conflict(xy, others, distance) is None
+
+
+def _wait_place(tuned: Tuned) -> Optional[int]:
+    """Sample index in the middle of the longest wait before arrival (None without waits)."""
+    still = np.concatenate([[False], np.all(np.diff(tuned.xy, axis=0) == 0, axis=1)])
+    still[-1] = False
+    if not still.any():
+        return None
+    best, best_len, run_start = None, 0, None
+    for k, s in enumerate(still):
+        if s and run_start is None:
+            run_start = k
+        if not s and run_start is not None:
+            if k - run_start > best_len:
+                best, best_len = (run_start + k) // 2, k - run_start
+            run_start = None
+    return best
+
+
+def via_points(place: np.ndarray, heading: float, offsets: Sequence[float]) -> list:
+    """Candidate via points (2,) [m] beside ``place``, perpendicular to ``heading`` [rad], both sides."""
+    normal = np.array([-math.sin(heading), math.cos(heading)])
+    along = np.array([math.cos(heading), math.sin(heading)])
+    out = []
+    for d in offsets:
+        for side in (1.0, -1.0):
+            out.append(place + side * d * normal)
+    for d in offsets[:2]:  # diagonal ones, ahead of the place
+        for side in (1.0, -1.0):
+            out.append(place + (side * normal + along) * d / math.sqrt(2.0))
+    return out
+
+
+class Coordinator:
+    """Prioritised space-time planning of a fleet (see the module docstring).
+
+    Parameters
+    ----------
+    first : list of Option
+        Each robot's first-choice (QOPSO) path, timed alone.
+    detour : callable (robot index, via point (2,) or None, disc centres (D, 2), search: bool) -> Option or None
+        Builds an alternative path (via the point, around the discs) with the planner's own
+        smoothing, timing and exact clearance check; None when there is none. With ``search``
+        False only straight legs to and from the via point are tried (cheap).
+    settings : Settings
+    progress : callable (str) -> None, optional
+        Told about progress (at most about once a second).
+    """
+
+    def __init__(self, first: Sequence[Option], detour: Callable, settings: Settings,
+                 progress: Optional[Callable[[str], None]] = None):
+        self.first = list(first)
+        self.detour = detour
+        self.cfg = settings
+        self.progress = progress
+        self._last_report = time.monotonic()
+        self.margin = (2.0 * max(o.speed for o in first) * settings.dt) ** 2 / (4.0 * settings.distance) + 1e-3
+
+    def _report(self, text: str) -> None:
+        now = time.monotonic()
+        if self.progress is not None and now - self._last_report >= 1.0:
+            self._last_report = now
+            self.progress(text)
+
+    def solo_samples(self, i: int) -> int:
+        return len(self.first[i].solo_xy) - 1
+
+    def _tune(self, option: Option, others: list, limit: int):
+        st = Stations(option.curve, option.speed, self.cfg.dt,
+                      levels_for(option.speed, self.cfg.dt, self.cfg.max_acceleration))
+        res = tune(st, others, self.cfg.distance + self.margin, limit)
+        if isinstance(res, Tuned) and not clear_of(res.xy, others, self.cfg.distance):
+            return Blocked(tuple(res.xy[-1]), -1, res.arrival)  # pragma: no cover - margin covers it
+        return res
+
+    def place(self, i: int, others: list, other_goals: np.ndarray) -> "Placed | Blocked":
+        """Best motion of robot ``i`` among the trajectories ``others`` (parked at ``other_goals`` (P, 2))."""
+        opt = self.first[i]
+        clash = first_conflict(opt.solo_xy, others, self.cfg.distance)
+        if clash is None:
+            return Placed(opt.solo_xy, opt.solo_yaw, opt, 0)
+        gain = int(round(self.cfg.detour_gain / self.cfg.dt))
+        limit = self.solo_samples(i) + int(round(self.cfg.max_wait / self.cfg.dt))
+        res = self._tune(opt, others, limit)
+        best: "tuple[Tuned, Option] | None" = (res, opt) if isinstance(res, Tuned) else None
+        if best is not None and best[0].arrival <= self.solo_samples(i) + gain:
+            return Placed(res.xy, res.yaw, opt, res.waited)
+        # Where to look for detours: where the solo timing meets another robot, and where the tuned
+        # timing waits (or where the robot gets stuck).
+        places = [min(clash, len(opt.solo_xy) - 1)]
+        if isinstance(res, Tuned):
+            k = _wait_place(res)
+            if k is not None:
+                places.append(int(np.argmin(np.hypot(*(opt.solo_xy - res.xy[k]).T))))
+        else:
+            places.append(int(np.argmin(np.hypot(*(opt.solo_xy - np.asarray(res.station_xy)).T))))
+        candidates = []
+        for k in dict.fromkeys(places):
+            p = opt.solo_xy[k]
+            d = opt.solo_xy[min(k + 1, len(opt.solo_xy) - 1)] - opt.solo_xy[max(k - 1, 0)]
+            heading = math.atan2(d[1], d[0]) if np.any(d) else float(opt.solo_yaw[k])
+            candidates += [(v, None) for v in via_points(p, heading, self.cfg.detour_offsets)]
+        if len(other_goals):
+            candidates.append((None, other_goals))
+        a, b = opt.solo_xy[0], opt.solo_xy[-1]
+        searches = 0
+        for via, discs in candidates:
+            if via is not None and best is not None:
+                bound = (math.dist(a, via) + math.dist(via, b)) / (opt.speed * self.cfg.dt)
+                if bound >= best[0].arrival - gain:
+                    continue  # even straight legs at full speed would not arrive earlier
+            search = via is None or searches < self.cfg.max_searches
+            alt = self.detour(i, via, discs if discs is not None else np.zeros((0, 2)), search)
+            searches += bool(search and via is not None and alt is not None and len(alt.waypoints) > 3)
+            if alt is None:
+                continue
+            if best is not None and len(alt.solo_xy) - 1 >= best[0].arrival - gain:
+                continue  # cannot beat the best so far even without waiting
+            if first_conflict(alt.solo_xy, others, self.cfg.distance) is None:
+                r = Tuned(alt.solo_xy, alt.solo_yaw, len(alt.solo_xy) - 1, 0)
+            else:
+                r = self._tune(alt, others, limit if best is None else best[0].arrival - gain)
+            if isinstance(r, Tuned) and (best is None or r.arrival < best[0].arrival - gain):
+                best = (r, alt)
+        if best is None:
+            return res
+        tuned, chosen = best
+        return Placed(tuned.xy, tuned.yaw, chosen, tuned.waited)
+
+    def run(self, order: Sequence[int]) -> tuple[list, list, list]:
+        """Place every robot; returns (placed per robot index, final order, notes)."""
+        n = len(self.first)
+        order = list(order)
+        notes: list = []
+        t0 = time.monotonic()
+        for attempt in range(self.cfg.max_reorders + 1):
+            placed: dict = {}
+            failed = None
+            for rank, i in enumerate(order):
+                others = [placed[j].xy for j in order[:rank]]
+                goals = np.array([placed[j].xy[-1] for j in order[:rank]]) if rank else np.zeros((0, 2))
+                got = self.place(i, others, goals)
+                if isinstance(got, Blocked):
+                    failed = (i, got, order[:rank])
+                    break
+                placed[i] = got
+                self._report(f"coordination: {rank + 1}/{n} robots placed (priority attempt {attempt + 1}), "
+                             f"{time.monotonic() - t0:.1f} s")
+            if failed is None:
+                if attempt:
+                    notes.append(f"priority order changed {attempt} time(s) to place every robot")
+                return [placed[i] for i in range(n)], order, notes
+            i, blocked, before = failed
+            last = (i, blocked, before)
+            if order[0] == i:
+                break
+            order = [i] + [j for j in order if j != i]
+        i, blocked, before = last
+        blocker = before[blocked.blocker] if 0 <= blocked.blocker < len(before) else -1
+        if blocker < 0 and before:
+            blocker = before[-1]
+        raise CoordinationError(i, blocker, blocked.station_xy, "no waiting, slowing down, detour or "
+                                "priority change keeps the robots apart")
