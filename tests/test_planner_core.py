@@ -107,10 +107,23 @@ def test_same_seed_same_plan_and_other_config_is_respected():
 
 def test_crossing_robots_are_separated_by_a_start_delay():
     scn = load_scenario(DATA / "crossing.yaml")
-    p = plan(scn)
+    p = plan(scn, config=PlannerConfig(coordination="start_delays"))
     assert p.robots[0].start_delay_s == 0.0
     assert p.robots[1].start_delay_s > 0.0
     assert any("delayed" in n for n in p.robots[1].notes)
+    _check_apart(scn, p)
+
+
+def test_crossing_robots_give_way_in_space_and_time():
+    # The default coordination: one robot keeps its solo timing, the other gives way (waits, slows
+    # down or detours) and is the only one to arrive later than alone.
+    scn = load_scenario(DATA / "crossing.yaml")
+    p = plan(scn)
+    alone = [plan(parse_scenario({**scn.raw, "robots": [dict(r)]})).robots[0] for r in scn.raw["robots"]]
+    late = [r.reference.t[-1] > a.reference.t[-1] + 1e-9 for r, a in zip(p.robots, alone)]
+    assert sum(late) == 1
+    gave_way = p.robots[late.index(True)]
+    assert any(("waits" in n or "delayed" in n or "detour" in n) for n in gave_way.notes), gave_way.notes
     _check_apart(scn, p)
 
 

@@ -1,7 +1,9 @@
 """Command: ``python -m mrnav_planner.plan --scenario FILE --out paths.json [--seed N] [--plot FIG.png]``.
 
 Exit codes: 0 success; 2 invalid scenario (every problem printed); 3 some robot
-has no path (the message names it and says why). The JSON layout is in
+has no path, or robots cannot get past each other (the message names them, the
+place and why). On long work a ``plan: ...`` progress line is printed about once
+a second. The JSON layout is in
 :mod:`mrnav_planner.report`.
 """
 from __future__ import annotations
@@ -60,7 +62,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_INVALID
     try:
-        result = plan(scenario, seed=args.seed)
+        result = plan(scenario, seed=args.seed, progress=lambda text: print(f"plan: {text}", flush=True))
     except PlanningError as exc:
         print(f"error: no path for robot {exc.robot}: {exc.reason}", file=sys.stderr)
         return EXIT_NO_PATH

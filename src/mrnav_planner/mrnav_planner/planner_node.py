@@ -9,6 +9,8 @@ Publishes (all latched: reliable + transient local, depth 1, so late joiners get
   the simulated time at which the robot should be there (``start_delay + k T``);
   orientation is the yaw quaternion about z; first pose = start, last = goal.
 * ``/mrnav/obstacles`` visualization_msgs/MarkerArray, frame ``map``, for RViz.
+* ``/mrnav/planner_progress`` std_msgs/String: one line about once a second while planning (also
+  logged), so the launcher and a user see that long work goes on.
 
 Planning runs in a one-shot timer, so the constructor never blocks. On an
 invalid scenario (exit code 2) or a failed plan (exit code 3) the node logs the
@@ -25,6 +27,7 @@ from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point, PoseStamped
 from nav_msgs.msg import Path
 from rclpy.node import Node
+from std_msgs.msg import String
 from visualization_msgs.msg import Marker, MarkerArray
 
 from mrnav_sim import topics
@@ -120,7 +123,13 @@ class PlannerNode(Node):
             self.get_logger().error(f"invalid parameters: {exc}")
             self.failure = EXIT_INVALID
             return
+        self._progress_pub = self.create_publisher(String, topics.PLANNER_PROGRESS, topics.LATCHED)
         self._timer = self.create_timer(0.0, self._plan_once)
+
+    def _progress(self, text: str) -> None:
+        """Log and publish one progress line of the planner."""
+        self.get_logger().info(text)
+        self._progress_pub.publish(String(data=text))
 
     def _plan_once(self) -> None:
         self._timer.cancel()
@@ -131,12 +140,15 @@ class PlannerNode(Node):
             self.get_logger().error(str(exc))
             self.failure = EXIT_INVALID
             return
+        self._progress(f"planning {len(scenario.robots)} robot(s) of scenario {scenario.name!r}")
         try:
-            result = plan(scenario, seed=cfg.seed, config=cfg.planner_config())
+            result = plan(scenario, seed=cfg.seed, config=cfg.planner_config(), progress=self._progress)
         except PlanningError as exc:
             self.get_logger().error(f"no path for robot {exc.robot}: {exc.reason}")
+            self._progress_pub.publish(String(data=f"failed: no path for robot {exc.robot}: {exc.reason}"))
             self.failure = EXIT_NO_PATH
             return
+        self._progress_pub.publish(String(data=f"done: {len(result.robots)} plan(s)"))
         self.plan = result
         if cfg.report_file:
             write_plan(result, cfg.report_file)

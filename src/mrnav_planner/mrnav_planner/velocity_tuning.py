@@ -189,27 +189,46 @@ def tune(stations: Stations, others: Sequence[np.ndarray], distance: float, max_
             best_i, best_k = int(cols[-1]), k
         if k > goal_last and (reach[0, n - 1] or (m >= 1 and reach[1, n - 1])):
             return _read_back(stations, history, k, n, m)
+    if parked:  # it waits for ever: the robot parked nearest ahead of where it gets to blocks it
+        blocker = min(parked, key=lambda p: int(np.min(np.abs(p[1] - best_i))))[2]
     return Blocked(tuple(stations.xy[best_i]), blocker, best_k)
 
 
 def _read_back(stations: Stations, history: list, k_end: int, n: int, m: int) -> Tuned:
-    """Stations of one reachable sequence ending at the goal at sample ``k_end`` (prefers steady speed)."""
-    idx = np.empty(k_end + 1, dtype=int)
+    """Stations of one sequence from the start to the goal at sample ``k_end``: as fast as allowed, so
+    the robot drives up to where it must give way and waits there (not at its start).
+
+    A backward sweep keeps the reachable states from which the goal is still reached at ``k_end``;
+    a forward pass then takes, at every sample, the highest speed level that stays in that set.
+    """
+    alive = [None] * (k_end + 1)
     last = np.unpackbits(history[k_end], axis=1, count=n).astype(bool)
-    lv = 0 if last[0, n - 1] else 1
-    i = n - 1
-    idx[k_end] = i
+    goal = np.zeros_like(last)
+    goal[:2, n - 1] = last[:2, n - 1]
+    alive[k_end] = goal
     for k in range(k_end, 0, -1):
-        prev = np.unpackbits(history[k - 1], axis=1, count=n).astype(bool)
-        i_prev = i - lv
-        for cand in (lv, lv - 1, lv + 1):  # same speed first: fewer speed changes
-            if 0 <= cand <= m and prev[cand, i_prev]:
-                lv = cand
+        b = alive[k]
+        pred = np.zeros_like(b)  # pred[l', i] = b[l', i + l']: states that lead into b with level l'
+        pred[0] = b[0]
+        for lv in range(1, m + 1):
+            pred[lv, : n - lv] = b[lv, lv:]
+        src = pred.copy()  # level l at k-1 may go to l-1, l, l+1 at k
+        src[1:] |= pred[:-1]
+        src[:-1] |= pred[1:]
+        alive[k - 1] = src & np.unpackbits(history[k - 1], axis=1, count=n).astype(bool)
+    if not alive[0][0, 0]:  # pragma: no cover - the forward sweep guarantees it
+        raise RuntimeError("velocity tuning read-back lost its path")
+    idx = np.empty(k_end + 1, dtype=int)
+    lv, i = 0, 0
+    idx[0] = 0
+    for k in range(1, k_end + 1):
+        for cand in (lv + 1, lv, lv - 1):
+            if 0 <= cand <= m and i + cand < n and alive[k][cand, i + cand]:
+                lv, i = cand, i + cand
                 break
-        else:  # pragma: no cover - the sweep guarantees a predecessor
+        else:  # pragma: no cover
             raise RuntimeError("velocity tuning read-back lost its path")
-        i = i_prev
-        idx[k - 1] = i
+        idx[k] = i
     xy = stations.xy[idx]
     yaw = stations.yaw[idx]
     waited = int(np.sum(np.diff(idx) == 0))

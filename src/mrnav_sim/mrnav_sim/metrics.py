@@ -106,6 +106,24 @@ def robot_metrics(log: RobotLog, goal: tuple[float, float], reached: bool, plan_
     }
 
 
+ARRIVAL_TOLERANCE = 0.02
+"""A robot has arrived once it stays within this distance of its goal to the end of the log [m]."""
+
+
+def arrival_time(log: RobotLog, goal: tuple[float, float], tolerance: float = ARRIVAL_TOLERANCE) -> Optional[float]:
+    """First logged time [s] from which the robot stays within ``tolerance`` [m] of ``goal`` (None if never)."""
+    ok = np.all(np.isfinite(log.pose[:, :2]), axis=1)
+    if not np.any(ok):
+        return None
+    t, xy = log.t[ok], log.pose[ok, :2]
+    away = np.flatnonzero(np.hypot(xy[:, 0] - goal[0], xy[:, 1] - goal[1]) > tolerance)
+    if len(away) == 0:
+        return float(t[0])
+    if away[-1] == len(t) - 1:
+        return None
+    return float(t[away[-1] + 1])
+
+
 def _json_number(x: float) -> Optional[float]:
     return None if x is None or not math.isfinite(x) else float(x)
 
@@ -117,6 +135,10 @@ def mission_metrics(scenario: Scenario, logs: list[RobotLog], reached: dict[str,
     plans = {r.get("name"): r for r in plan_report.get("robots", [])}
     robots = [robot_metrics(log, scenario.task(log.name).goal, reached.get(log.name, False),
                             plans.get(log.name, {}), missed.get(log.name, 0)) for log in logs]
+    for r, log in zip(robots, logs):
+        r["arrival_time_s"] = arrival_time(log, scenario.task(log.name).goal) if r["reached_goal"] else None
+    arrivals = [r["arrival_time_s"] for r in robots]
+    complete = bool(arrivals) and all(a is not None for a in arrivals)
     return {
         "scenario": scenario.name,
         "all_reached": bool(robots) and all(r["reached_goal"] for r in robots),
@@ -126,5 +148,8 @@ def mission_metrics(scenario: Scenario, logs: list[RobotLog], reached: dict[str,
         "sim_time_s": float(sim_time),
         "wall_time_s": float(wall_time),
         "real_time_factor": float(sim_time / wall_time) if wall_time > 0 else None,
+        # last arrival and sum of arrival times [s] (simulated time from the start); null unless all arrived
+        "makespan_s": max(arrivals) if complete else None,
+        "sum_of_costs_s": float(sum(arrivals)) if complete else None,
         "robots": robots,
     }

@@ -168,9 +168,11 @@ class Mission:
                                             f"{len(names)}, controllers ready {len(ready)}/{len(names)}")
                 self._say(f"mrnav: {self.failures['mission']}")
                 return False
-            if now - last_print > 2.0 and not self.args.quiet:
+            planning = len(planned) < len(names) and monitor.planner_progress
+            if now - last_print > (1.0 if planning else 2.0) and not self.args.quiet:
                 last_print = now
-                self._say(f"mrnav: waiting: plans {len(planned)}/{len(names)}, controllers ready "
+                extra = f" (planner: {monitor.planner_progress})" if planning else ""
+                self._say(f"mrnav: waiting: plans {len(planned)}/{len(names)}{extra}, controllers ready "
                           f"{len(ready)}/{len(names)}")
         return False
 
@@ -332,6 +334,11 @@ class Mission:
                   + f"; min robot separation {'-' if sep is None else f'{sep:.3f} m'}"
                   + f", min obstacle clearance {'-' if clear is None else f'{clear:.3f} m'}"
                   + f", collisions {len(m['collisions'])}")
+        if m.get("makespan_s") is not None:
+            self._say(f"makespan {m['makespan_s']:.1f} s (last arrival), sum of costs {m['sum_of_costs_s']:.1f} s "
+                      f"(sum of arrival times)")
+        else:
+            self._say("makespan -, sum of costs -: not every robot arrived")
         for note in self.notes:
             self._say(f"note: {note}")
         if self.failures:

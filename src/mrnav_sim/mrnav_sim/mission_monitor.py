@@ -16,6 +16,7 @@ from rclpy.parameter import Parameter
 
 from mrnav_msgs.msg import ControllerStatus, FleetStep, SimStatus
 from nav_msgs.msg import Path
+from std_msgs.msg import String
 from std_srvs.srv import SetBool, Trigger
 
 from . import topics
@@ -45,7 +46,9 @@ class MissionMonitor(Node):
         self.cmds: dict[str, dict[int, tuple]] = {n: {} for n in names}
         self.cmd_limit_violations: dict[str, int] = {n: 0 for n in names}
         self.sim_status: Optional[SimStatus] = None
+        self.planner_progress = ""  # last progress line of planner_node
         self.last_step = 0
+        self.create_subscription(String, topics.PLANNER_PROGRESS, self._on_planner_progress, topics.LATCHED)
         for n in names:
             self.create_subscription(Path, f"/{n}/{topics.PLAN}", lambda m, n=n: self._on_plan(n, m), topics.LATCHED)
             self.create_subscription(ControllerStatus, f"/{n}/{topics.CONTROLLER_STATUS}",
@@ -60,6 +63,9 @@ class MissionMonitor(Node):
         if msg.poses:
             _, t, xy, yaw = path_arrays(msg)
             self.references[name] = (t, np.column_stack([xy, yaw]))
+
+    def _on_planner_progress(self, msg: String) -> None:
+        self.planner_progress = msg.data
 
     def _on_status(self, name: str, msg: ControllerStatus) -> None:
         self.status[name] = msg

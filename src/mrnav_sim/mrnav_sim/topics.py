@@ -14,6 +14,7 @@ topic                      type                            QoS                  
 /mrnav/obstacles           visualization_msgs/MarkerArray  reliable, transient local, 1 map; m
 /mrnav/sim_status          mrnav_msgs/SimStatus            reliable, volatile, 100      -
 /mrnav/fleet_step          mrnav_msgs/FleetStep            reliable, volatile, 100      map; m, rad, m/s
+/mrnav/planner_progress    std_msgs/String                 reliable, transient local, 1 - (one line about once a second)
 /clock                     rosgraph_msgs/Clock             best effort (rclpy default)  sim time
 =========================  ==============================  ===========================  ==================
 """
@@ -29,6 +30,7 @@ CONTROLLER_STATUS = "controller_status"
 OBSTACLES = "/mrnav/obstacles"
 SIM_STATUS = "/mrnav/sim_status"
 FLEET_STEP = "/mrnav/fleet_step"
+PLANNER_PROGRESS = "/mrnav/planner_progress"
 SIM_START_SERVICE = "/mrnav/sim/start"
 MAP_FRAME = "map"
 

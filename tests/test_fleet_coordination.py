@@ -1,0 +1,185 @@
+"""Fleet coordination in space and time: velocity tuning, detours, swaps, rotations, the unsolvable corridor.
+
+Core tests (no ROS). Every plan is checked with the exact between-samples separation test of
+:func:`mrnav_planner.coordination.first_conflict`, independent of the margins the planner uses.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from mrnav_sim.geometry import min_segment_distance, wall_distance
+from mrnav_sim.kinematics import RobotParams, reference_wheel_speeds
+from mrnav_sim.scenario import load_scenario, parse_scenario
+from mrnav_planner import smoothing
+from mrnav_planner.config import PlannerConfig
+from mrnav_planner.coordination import first_conflict
+from mrnav_planner.planner import PlanningError, plan
+from mrnav_planner.plan import main as plan_main
+from mrnav_planner.randmaps import random_document
+from mrnav_planner.velocity_tuning import Blocked, Stations, Tuned, levels_for, tune
+
+CONFIG = Path(__file__).resolve().parents[1] / "config"
+DT = 0.1
+
+
+def _from_t0(r, dt):
+    """Positions every T from t = 0 (the robot waits at its start until its reference begins)."""
+    k0 = int(round(r.reference.t[0] / dt))
+    return np.vstack([np.repeat(r.reference.xy[:1], k0, axis=0), r.reference.xy])
+
+
+def check_fleet(scn, p, max_acceleration=PlannerConfig().max_acceleration):
+    """Every property a coordinated plan must have."""
+    dt = scn.sample_time
+    need = 2 * scn.robot.radius + scn.clearance
+    motions = []
+    for r, task in zip(p.robots, scn.robots):
+        xy = r.reference.xy
+        assert np.allclose(xy[0], task.start, atol=1e-9) and np.allclose(xy[-1], task.goal, atol=1e-9)
+        assert np.allclose(np.diff(r.reference.t), dt)
+        assert math.isclose(r.reference.t[0], r.start_delay_s, abs_tol=1e-9)
+        v = np.hypot(*np.diff(xy, axis=0).T) / dt
+        assert float(v.max()) <= scn.nominal_speed * (1 + 1e-6), r.name
+        assert float(np.max(np.abs(np.diff(v)))) / dt <= max_acceleration + 1e-6, r.name
+        _, wheels = reference_wheel_speeds(xy, dt, scn.robot, initial_yaw=float(r.reference.yaw[0]))
+        assert float(np.max(np.abs(wheels))) <= scn.robot.max_wheel_speed + 1e-9
+        assert float(np.min(wall_distance(scn.workspace.bounds, xy))) >= scn.safety_radius - 1e-9
+        if scn.obstacles:
+            assert float(np.min(min_segment_distance(list(scn.obstacles), xy[:-1], xy[1:]))) >= \
+                scn.safety_radius - 1e-9
+        motions.append(_from_t0(r, dt))
+    for i in range(len(motions)):
+        assert first_conflict(motions[i], motions[:i] + motions[i + 1:], need - 1e-9) is None, p.robots[i].name
+    return motions
+
+
+# ----------------------------------------------------------------------------- velocity tuning
+def _crossing():
+    """A path along y = 2 then up to (5, 4), and a robot crossing it downwards at x = 2.5."""
+    curve = smoothing.spline_curve(np.array([[0.5, 2.0], [3.0, 2.0], [5.0, 4.0]]))
+    t = np.arange(300) * DT
+    other = np.column_stack([np.full_like(t, 2.5), 4.0 - 0.15 * t])
+    return curve, other[other[:, 1] >= 0.3]
+
+
+def test_velocity_tuning_stops_mid_path_within_speed_and_acceleration_limits():
+    curve, other = _crossing()
+    st = Stations(curve, 0.15, DT, levels_for(0.15, DT, 0.25))
+    res = tune(st, [other], 0.36, 1500)
+    assert isinstance(res, Tuned)
+    still = np.flatnonzero(np.all(np.diff(res.xy, axis=0) == 0, axis=1))
+    assert res.waited > 0 and 0 < still[0] and still[-1] < res.arrival - 1, "the wait is mid-path"
+    assert first_conflict(res.xy, [other], 0.35) is None
+    assert np.allclose(res.xy[0], curve.xy[0]) and np.allclose(res.xy[-1], curve.xy[-1])
+    v = np.hypot(*np.diff(res.xy, axis=0).T) / DT
+    assert v.max() <= 0.15 + 1e-9 and np.abs(np.diff(v)).max() / DT <= 0.25 + 1e-9
+    # alone, the same path is driven without a stop and arrives earlier
+    alone = tune(st, [], 0.36, 1500)
+    assert alone.waited == 0 and alone.arrival < res.arrival
+
+
+def test_velocity_tuning_reports_where_a_parked_robot_blocks_the_path():
+    curve, _ = _crossing()
+    st = Stations(curve, 0.15, DT, levels_for(0.15, DT, 0.25))
+    parked = np.array([[2.0, 2.0], [2.0, 2.0]])  # parked on the path for ever
+    res = tune(st, [parked], 0.36, 1500)
+    assert isinstance(res, Blocked) and res.blocker == 0
+    assert res.station_xy[0] < 2.0 - 0.3  # stuck before it
+
+
+def test_the_shipped_mernn_tracks_a_reference_with_mid_path_stops():
+    # Same goals as the paper references: <= 0.5 cm and <= 0.01 rad clean, wheels within 1 m/s.
+    from mrnav_controller.controllers import make_controller
+    from mrnav_controller.tracking import metrics, simulate
+
+    curve, other = _crossing()
+    res = tune(Stations(curve, 0.15, DT, levels_for(0.15, DT, 0.25)), [other], 0.36, 1500)
+    assert res.waited >= 10
+    params = RobotParams()
+    m = metrics(simulate(res.xy, DT, params, make_controller("mernn", params, sample_time=DT)))
+    assert m["max_abs_error_x_m"] <= 0.005 and m["max_abs_error_y_m"] <= 0.005
+    assert m["max_abs_error_yaw_rad"] <= 0.01
+    assert m["max_abs_wheel_speed_mps"] <= 1.0 and m["saturated_steps"] == 0
+
+
+# ----------------------------------------------------------------------------- fleets
+def test_two_robot_swap_on_one_line():
+    scn = load_scenario(CONFIG / "swap_two_robots.yaml")
+    p = plan(scn)
+    check_fleet(scn, p)
+    assert p.robot("robot1").reference.xy[-1].tolist() == list(scn.task("robot2").start)
+    assert any("detour" in n or "waits" in n for r in p.robots for n in r.notes)
+
+
+def _rotation_doc(n: int) -> dict:
+    c, radius = 2.5, 1.2
+    pts = [[round(c + radius * math.cos(2 * math.pi * i / n), 4), round(c + radius * math.sin(2 * math.pi * i / n), 4)]
+           for i in range(n)]
+    return {"name": f"rotation-{n}", "workspace": {"xmin": 0.0, "ymin": 0.0, "xmax": 5.0, "ymax": 5.0},
+            "robots": [{"name": f"robot{i + 1}", "start": pts[i], "goal": pts[(i + 1) % n]} for i in range(n)]}
+
+
+def test_rotation_each_robot_to_the_next_ones_start():
+    scn = parse_scenario(_rotation_doc(5))
+    p = plan(scn)
+    check_fleet(scn, p)
+
+
+def test_eight_robot_circle_swap_around_a_pillar():
+    scn = load_scenario(CONFIG / "circle_swap_eight.yaml")
+    p = plan(scn)
+    check_fleet(scn, p)
+    # every robot arrives within 1.6 times the time its own path needs at the nominal speed (+ 2 s ramps)
+    for r in p.robots:
+        assert r.reference.t[-1] <= 1.6 * (r.length_m / scn.nominal_speed + 2.0), r.name
+
+
+@pytest.mark.parametrize("seed", [3, 4])
+def test_generated_fleets_keep_every_property(seed):
+    doc = random_document(seed, size=7.0, robots=6, obstacles=4)
+    robots = doc["robots"]
+    robots[1]["goal"] = list(robots[0]["start"])  # a queue: robot2 ends where robot1 starts
+    scn = parse_scenario(doc)
+    check_fleet(scn, plan(scn, seed=seed))
+
+
+def _narrow_corridor(tmp_path, bay: bool) -> Path:
+    """A 0.6 m wide, 6 m long strip (one robot wide), two robots from opposite ends."""
+    obstacles = []
+    height = 0.6
+    if bay:  # a 1 m x 0.5 m bay above the middle of the strip
+        height = 1.1
+        obstacles = [{"type": "rectangle", "min": [0.0, 0.6], "max": [2.5, 1.1]},
+                     {"type": "rectangle", "min": [3.5, 0.6], "max": [6.0, 1.1]}]
+    doc = {"name": "narrow-corridor", "workspace": {"xmin": 0.0, "ymin": 0.0, "xmax": 6.0, "ymax": height},
+           "obstacles": obstacles,
+           "robots": [{"name": "robot1", "start": [0.4, 0.3], "goal": [5.6, 0.3]},
+                      {"name": "robot2", "start": [5.6, 0.3], "goal": [0.4, 0.3]}]}
+    path = tmp_path / "corridor.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    return path
+
+
+def test_corridor_too_narrow_to_pass_exits_3_naming_robots_and_place(tmp_path, capsys):
+    path = _narrow_corridor(tmp_path, bay=False)
+    assert plan_main(["--scenario", str(path), "--out", str(tmp_path / "o.json")]) == 3
+    err = capsys.readouterr().err
+    assert "robot1" in err and "robot2" in err, err
+    assert "near (" in err and ") m" in err
+    with pytest.raises(PlanningError) as info:
+        plan(load_scenario(path))
+    x, y = map(float, str(info.value).split("near (")[1].split(")")[0].split(","))
+    assert 0.0 <= x <= 6.0 and 0.0 <= y <= 0.6, "the place lies in the corridor"
+
+
+def test_the_same_corridor_with_a_bay_is_solved_by_stepping_into_it(tmp_path):
+    scn = load_scenario(_narrow_corridor(tmp_path, bay=True))
+    p = plan(scn)
+    motions = check_fleet(scn, p)
+    in_bay = [np.any(m[:, 1] > 0.6) for m in motions]
+    assert any(in_bay), "one robot uses the bay"
