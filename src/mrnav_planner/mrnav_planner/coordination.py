@@ -150,10 +150,12 @@ class Coordinator:
     ----------
     first : list of Option
         Each robot's first-choice (QOPSO) path, timed alone.
-    detour : callable (robot index, via point (2,) or None, disc centres (D, 2), search: bool) -> Option or None
+    detour : callable (robot index, via point (2,) or None, disc centres (D, 2), search: bool)
+        -> (Option or None, searched: bool)
         Builds an alternative path (via the point, around the discs) with the planner's own
         smoothing, timing and exact clearance check; None when there is none. With ``search``
-        False only straight legs to and from the via point are tried (cheap).
+        False only straight legs to and from the via point are tried (cheap); ``searched`` tells
+        whether a (costly) quarter-orbit search was run.
     settings : Settings
     progress : callable (str) -> None, optional
         Told about progress (at most about once a second).
@@ -211,19 +213,23 @@ class Coordinator:
             p = opt.solo_xy[k]
             d = opt.solo_xy[min(k + 1, len(opt.solo_xy) - 1)] - opt.solo_xy[max(k - 1, 0)]
             heading = math.atan2(d[1], d[0]) if np.any(d) else float(opt.solo_yaw[k])
-            candidates += [(v, None) for v in via_points(p, heading, self.cfg.detour_offsets)]
-        if len(other_goals):
-            candidates.append((None, other_goals))
+            candidates += via_points(p, heading, self.cfg.detour_offsets)
         a, b = opt.solo_xy[0], opt.solo_xy[-1]
+        step = opt.speed * self.cfg.dt
+        # shortest first: once even straight legs at full speed cannot arrive earlier, stop looking
+        candidates.sort(key=lambda v: math.dist(a, v) + math.dist(v, b))
+        plan_b = [(v, None) for v in candidates]
+        if best is None and len(other_goals):
+            plan_b.append((None, other_goals))
         searches = 0
-        for via, discs in candidates:
+        for via, discs in plan_b:
             if via is not None and best is not None:
-                bound = (math.dist(a, via) + math.dist(via, b)) / (opt.speed * self.cfg.dt)
-                if bound >= best[0].arrival - gain:
-                    continue  # even straight legs at full speed would not arrive earlier
-            search = via is None or searches < self.cfg.max_searches
-            alt = self.detour(i, via, discs if discs is not None else np.zeros((0, 2)), search)
-            searches += bool(search and via is not None and alt is not None and len(alt.waypoints) > 3)
+                if (math.dist(a, via) + math.dist(via, b)) / step >= best[0].arrival - gain:
+                    break
+            # quarter-orbit searches (expensive) only while the robot has no timing at all
+            search = best is None and (via is None or searches < self.cfg.max_searches)
+            alt, searched = self.detour(i, via, discs if discs is not None else np.zeros((0, 2)), search)
+            searches += bool(searched and via is not None)
             if alt is None:
                 continue
             if best is not None and len(alt.solo_xy) - 1 >= best[0].arrival - gain:

@@ -396,29 +396,33 @@ def _detour_builder(scn: Scenario, cfg: PlannerConfig, model: SafeModel):
         if len(discs):
             keep = [c for c in discs if math.dist(c, task.start) >= need and math.dist(c, task.goal) >= need]
             if not keep:
-                return None
+                return None, False
             m = model.with_discs(np.asarray(keep), r + model.inflation, cfg.polygon_sides)
             obstacles += [Circle(center=(float(c[0]), float(c[1])), radius=r) for c in keep]
         if via is not None:
             via = np.asarray(via, dtype=float)
             if not m.points_free(via[None])[0]:
-                return None
+                return None, False
+            straight = bool(m.segments_free(np.array([start, via]), np.array([via, goal])).all())
+            if not straight and not search:
+                return None, False
             first = _leg(cfg, m, start, via, search)
             second = _leg(cfg, m, via, goal, search) if first is not None else None
             if first is None or second is None:
-                return None
+                return None, not straight
             path = np.vstack([first, second[1:]])
             label = f"detour via ({via[0]:.2f}, {via[1]:.2f})"
         else:
+            straight = False
             path = _leg(cfg, m, start, goal)
             if path is None:
-                return None
+                return None, True
             label = "path around the robots parked at their goals"
         try:
             timed, kind, clear = _reference(scn, cfg, path, obstacles, [])
         except ValueError:
-            return None
-        return _option(timed, path, kind, clear, label)
+            return None, not straight
+        return _option(timed, path, kind, clear, label), not straight
 
     return build
 

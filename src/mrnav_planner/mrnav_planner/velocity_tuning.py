@@ -66,6 +66,9 @@ class Stations:
         s = np.arange(n) * self.ds
         self.xy = curve.position(s)
         self.yaw = curve.heading(s)
+        # a coarse tree (every ``levels``-th station) for the conflict queries: ``levels`` times fewer pairs
+        self.stride = self.levels
+        self.coarse = cKDTree(self.xy[:: self.stride])
         self.tree = cKDTree(self.xy)
 
     def __len__(self) -> int:
@@ -108,11 +111,19 @@ def _conflicts(stations: Stations, others: Sequence[np.ndarray], distance: float
         p = np.vstack(pts)
         kk = np.concatenate(ks)
         jj = np.concatenate(js)
-        pairs = cKDTree(p).sparse_distance_matrix(stations.tree, distance, output_type="ndarray")
+        # coarse station c stands for fine stations c q - q/2 .. c q + q/2; a fine station closer than
+        # ``distance`` has a coarse one closer than distance + q/2 ds, so the expansion is conservative
+        q = stations.stride
+        pairs = cKDTree(p).sparse_distance_matrix(stations.coarse, distance + 0.5 * q * stations.ds + 1e-9,
+                                                  output_type="ndarray")
         if len(pairs):
-            rows = pairs["i"]
+            half = np.arange(-(q // 2) - 1, q // 2 + 2)
+            rows = np.repeat(pairs["i"], len(half))
+            cols = (pairs["j"][:, None] * q + half[None, :]).ravel()
+            keep = (cols >= 0) & (cols < len(stations))
+            rows, cols = rows[keep], cols[keep]
             order = np.argsort(kk[rows], kind="stable")
-            rows, cols = rows[order], pairs["j"][order]
+            rows, cols = rows[order], cols[order]
             k_of = kk[rows]
             cut = np.flatnonzero(np.diff(k_of)) + 1
             for r, c in zip(np.split(rows, cut), np.split(cols, cut)):

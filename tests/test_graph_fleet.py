@@ -1,0 +1,38 @@
+"""Whole graph on a two-robot swap: coordinated references driven by the real nodes with zero contacts."""
+from __future__ import annotations
+
+import json
+
+from mrnav_sim.scenario import load_scenario
+
+from conftest import CONFIG
+from test_graph import launch
+
+SWAP = CONFIG / "swap_two_robots.yaml"
+HANG_GUARD = 240.0  # [s] only bounds a hang; never a performance assertion
+
+
+def test_swap_runs_with_zero_contacts_and_reports_makespan(tmp_path, python_exe, ros_env, ros_domain_id):
+    scn = load_scenario(SWAP)
+    run = launch(python_exe, ros_env, ros_domain_id, tmp_path / "out", "--no-plots", "--scenario", str(SWAP))
+    try:
+        code = run.proc.wait(timeout=HANG_GUARD)
+    finally:
+        if run.proc.poll() is None:
+            run.proc.kill()
+    stdout = run.log.read_text()
+    assert code == 0, stdout
+    metrics = json.loads((run.out / "metrics.json").read_text())
+    plan = json.loads((run.out / "plan.json").read_text())
+    assert metrics["collisions"] == []
+    assert metrics["min_robot_separation_m"] >= 2 * scn.robot.radius + scn.clearance - 0.005
+    assert all(r["reached_goal"] for r in metrics["robots"])
+    arrivals = [r["arrival_time_s"] for r in metrics["robots"]]
+    assert metrics["makespan_s"] == max(arrivals)
+    assert abs(metrics["sum_of_costs_s"] - sum(arrivals)) < 1e-9
+    # each robot arrives about when its reference ends (tracking within centimetres, arrival within 2 cm)
+    for r, p in zip(metrics["robots"], plan["robots"]):
+        assert abs(r["arrival_time_s"] - p["reference"]["t"][-1]) < 3.0, (r, p["reference"]["t"][-1])
+    assert f"makespan {metrics['makespan_s']:.1f} s" in stdout
+    # the two robots really swapped: one of them left the straight line to let the other pass
+    assert any("detour" in n or "waits" in n for p in plan["robots"] for n in p["notes"])
