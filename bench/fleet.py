@@ -1,0 +1,193 @@
+"""Fleet coordination benchmark: the space-time planner, the former start-delay planner and ORCA, side by side.
+
+Run: ``.venv/bin/python bench/fleet.py [--only NAME ...] [--no-orca] [--scale]``
+
+Families (bench/fleet_scenes.py, fixed seeds): antipodal circle swaps of 4, 8, 16, 32 robots (open
+and with a central pillar), rotations, corridors 0.8 to 1.2 m wide with and without a bay,
+four-way junctions, random 10 m x 10 m rooms with 10, 25 and 50 robots and 5 to 15 obstacles.
+
+For every instance and planner:
+
+* **solved**: a plan (or for ORCA, every robot at its goal within the time limit) with no
+  contact: in the plan check (exact, between samples: centres >= 2 radii + clearance) and when
+  every reference is driven by the shipped MERNN controller in the kinematic model (Eqs. 1-3,
+  same as the simulator): centres >= 2 radii. ORCA is checked on its own driven trajectories.
+* **makespan / solo** = last arrival over the longest solo duration, **SoC / solo** = sum of
+  arrival times over the sum of solo durations; a robot's solo duration is the duration of its
+  own QOPSO reference planned alone (its shortest collision-free path at the nominal speed).
+* **min sep**: smallest centre distance [m] over the driven trajectories.
+* **time**: planning wall time [s] (ORCA: the compute time of its whole run).
+
+``--scale`` adds the 100 m x 100 m map with 10 robots: planning time and peak memory (RSS of a
+child process that only plans). Figures are measured on this machine as it is (shared): the load
+average is printed with them.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import resource
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+import fleet_scenes  # noqa: E402
+from orca import run_orca  # noqa: E402
+
+from mrnav_controller.controllers import make_controller  # noqa: E402
+from mrnav_controller.tracking import simulate  # noqa: E402
+from mrnav_planner.config import PlannerConfig  # noqa: E402
+from mrnav_planner.coordination import first_conflict  # noqa: E402
+from mrnav_planner.planner import PlanningError, plan  # noqa: E402
+from mrnav_sim.scenario import parse_scenario  # noqa: E402
+
+PLANNERS = ("space-time", "start-delays", "ORCA")
+
+
+def motions_of(p, dt: float) -> list:
+    """Every robot's reference positions every T from t = 0 (waiting at its start before it begins)."""
+    out = []
+    for r in p.robots:
+        k0 = int(round(r.reference.t[0] / dt))
+        out.append(np.vstack([np.repeat(r.reference.xy[:1], k0, axis=0), r.reference.xy]))
+    return out
+
+
+def min_separation(tracks: list) -> float:
+    """Smallest centre distance [m] of robots sampled together (each parked at its last sample)."""
+    h = max(len(t) for t in tracks)
+    pos = np.stack([t[np.minimum(np.arange(h), len(t) - 1)] for t in tracks], axis=1)  # (h, n, 2)
+    best = math.inf
+    for i in range(pos.shape[1]):
+        d = np.hypot(*(pos[:, i + 1:] - pos[:, i:i + 1]).transpose(2, 0, 1))
+        if d.size:
+            best = min(best, float(d.min()))
+    return best
+
+
+def solo_durations(scn, doc: dict) -> list:
+    """Duration [s] of each robot's reference planned alone."""
+    out = []
+    for r in doc["robots"]:
+        single = parse_scenario({**doc, "robots": [r]})
+        out.append(float(plan(single).robots[0].reference.t[-1]))
+    return out
+
+
+def run_planner(scn, mode: str, controller) -> dict:
+    t0 = time.perf_counter()
+    try:
+        p = plan(scn, config=PlannerConfig(coordination=mode))
+    except PlanningError as exc:
+        return {"solved": False, "time": time.perf_counter() - t0, "why": str(exc)[:90]}
+    seconds = time.perf_counter() - t0
+    dt = scn.sample_time
+    refs = motions_of(p, dt)
+    need = 2 * scn.robot.radius + scn.clearance
+    plan_ok = all(first_conflict(refs[i], refs[i + 1:], need - 1e-9) is None for i in range(len(refs)))
+    driven = [simulate(xy, dt, scn.robot, controller).poses[:, :2] for xy in refs]
+    sep = min_separation(driven) if len(driven) > 1 else math.inf
+    arrivals = [float(r.reference.t[-1]) for r in p.robots]
+    ok = plan_ok and sep >= 2 * scn.robot.radius
+    why = "" if ok else ("plan check: robots closer than 2 radii + clearance" if not plan_ok else
+                         f"driven: contact (centres {sep:.3f} m apart)")
+    return {"solved": ok, "time": seconds, "arrivals": arrivals, "sep": sep, "plan_ok": plan_ok, "why": why}
+
+
+def run_orca_case(scn, doc: dict, solo: list) -> dict:
+    waypoints = []
+    for r in doc["robots"]:
+        waypoints.append(plan(parse_scenario({**doc, "robots": [r]})).robots[0].waypoints)
+    res = run_orca(scn, waypoints, time_limit=2.0 * max(solo) + 60.0)
+    sep = min_separation([res.xy[:, i] for i in range(res.xy.shape[1])]) if len(solo) > 1 else math.inf
+    missing = sum(a is None for a in res.arrival)
+    ok = not missing and sep >= 2 * scn.robot.radius
+    why = "" if ok else (f"{missing} robot(s) not at the goal after {2.0 * max(solo) + 60.0:.0f} s" if missing else
+                         f"contact (centres {sep:.3f} m apart)")
+    return {"solved": ok, "time": res.seconds, "arrivals": res.arrival if ok else None, "sep": sep, "why": why}
+
+
+def _fmt(values, worst=max):
+    if not values:
+        return "-"
+    return f"{statistics.median(values):.2f} / {worst(values):.2f}"
+
+
+def scale_case() -> str:
+    """Plan the 100 m x 100 m map with 10 robots in a child process; its wall time and peak RSS."""
+    code = ("import time,resource;from mrnav_planner.randmaps import random_scenario;"
+            "from mrnav_planner.planner import plan;s=random_scenario(5,100.0,10,40);t=time.perf_counter();"
+            "p=plan(s,progress=lambda x:print('  ..',x,flush=True));"
+            "print('SCALE',time.perf_counter()-t,resource.getrusage(resource.RUSAGE_SELF).ru_maxrss/1024,"
+            "max(r.reference.t[-1] for r in p.robots))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    line = [x for x in out.stdout.splitlines() if x.startswith("SCALE")]
+    if not line:
+        return f"100 m map: failed: {out.stderr.strip()[-300:]}"
+    _, secs, rss, makespan = line[0].split()
+    return (f"100 m x 100 m map, 10 robots, 40 obstacles: planned in {float(secs):.1f} s wall, peak RSS "
+            f"{float(rss):.0f} MB (makespan {float(makespan):.0f} s)")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--only", nargs="*", default=None, help="instance names containing one of these")
+    ap.add_argument("--no-orca", action="store_true")
+    ap.add_argument("--scale", action="store_true", help="also the 100 m map with 10 robots")
+    args = ap.parse_args(argv)
+    from mrnav_sim.kinematics import RobotParams
+
+    controller = make_controller("mernn", RobotParams(), sample_time=0.1)
+    rows: dict = {}
+    t_all = time.perf_counter()
+    print(f"load average at start: {os.getloadavg()[0]:.1f} (2 cores, shared)", flush=True)
+    for family, doc in fleet_scenes.families():
+        if args.only and not any(o in doc["name"] for o in args.only):
+            continue
+        scn = parse_scenario(doc)
+        solo = solo_durations(scn, doc)
+        results = {"space-time": run_planner(scn, "space_time", controller),
+                   "start-delays": run_planner(scn, "start_delays", controller)}
+        if not args.no_orca:
+            results["ORCA"] = run_orca_case(scn, doc, solo)
+        line = [f"{doc['name']:24s} n={len(solo):2d}"]
+        for name, r in results.items():
+            if r["solved"]:
+                arr = r["arrivals"]
+                r["ms"] = max(arr) / max(solo)
+                r["soc"] = sum(arr) / sum(solo)
+                line.append(f"{name}: ms {r['ms']:.2f} soc {r['soc']:.2f} sep {r['sep']:.3f} {r['time']:.1f}s")
+            else:
+                line.append(f"{name}: FAILED {r.get('why', '')} ({r['time']:.1f}s)")
+            rows.setdefault(family, {}).setdefault(name, []).append(r)
+        print(" | ".join(line), flush=True)
+    print(f"\nload average at end: {os.getloadavg()[0]:.1f}; benchmark took {time.perf_counter() - t_all:.0f} s\n")
+    print("| family | planner | solved | makespan / solo (median / worst) | SoC / solo (median / worst) "
+          "| min sep [m] | time [s] (median / worst) |")
+    print("|---|---|---|---|---|---|---|")
+    for family, by in rows.items():
+        for name in PLANNERS:
+            rs = by.get(name)
+            if not rs:
+                continue
+            ok = [r for r in rs if r["solved"]]
+            seps = [r["sep"] for r in rs if "sep" in r and math.isfinite(r["sep"])]
+            print(f"| {family} | {name} | {len(ok)}/{len(rs)} | {_fmt([r['ms'] for r in ok])} | "
+                  f"{_fmt([r['soc'] for r in ok])} | {min(seps):.3f} | {_fmt([r['time'] for r in rs])} |"
+                  if seps else
+                  f"| {family} | {name} | {len(ok)}/{len(rs)} | - | - | - | {_fmt([r['time'] for r in rs])} |")
+    if args.scale:
+        print("\n" + scale_case())
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
