@@ -12,7 +12,7 @@ CORES = [
     "mrnav_sim.text_file",
     "mrnav_planner.quarter_orbits", "mrnav_planner.pso", "mrnav_planner.tighten", "mrnav_planner.smoothing",
     "mrnav_planner.timing", "mrnav_planner.multirobot", "mrnav_planner.clearance", "mrnav_planner.planner",
-    "mrnav_planner.config",
+    "mrnav_planner.config", "mrnav_planner.velocity_tuning", "mrnav_planner.coordination",
     "mrnav_controller.mernn", "mrnav_controller.features", "mrnav_controller.trainer", "mrnav_controller.dataset",
     "mrnav_controller.teacher", "mrnav_controller.baselines", "mrnav_controller.model_file",
     "mrnav_controller.session", "mrnav_controller.tracking", "mrnav_controller.controllers",

@@ -1,4 +1,5 @@
-"""Command: ``python -m mrnav_planner.plan --scenario FILE --out paths.json [--seed N] [--plot FIG.png]``.
+"""Command: ``python -m mrnav_planner.plan --scenario FILE --out paths.json [--seed N] [--plot FIG.png]
+[--fleet-plot FIG.png]``.
 
 Exit codes: 0 success; 2 invalid scenario (every problem printed); 3 some robot
 has no path, or robots cannot get past each other (the message names them, the
@@ -51,8 +52,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", required=True, help="output JSON file")
     parser.add_argument("--seed", type=_seed, default=0, help="random seed of PSO, >= 0 (default 0)")
     parser.add_argument("--plot", default=None, help="write Fig. 7a/7b style figure (PNG) here")
+    parser.add_argument("--fleet-plot", default=None,
+                        help="write the fleet figure here: paths with waits, space-time view, separation over time")
     args = parser.parse_args(argv)
-    for flag, path, suffixes in (("--out", args.out, ()), ("--plot", args.plot, (".png", ".pdf", ".svg"))):
+    for flag, path, suffixes in (("--out", args.out, ()), ("--plot", args.plot, (".png", ".pdf", ".svg")),
+                                 ("--fleet-plot", args.fleet_plot, (".png", ".pdf", ".svg"))):
         problem = _output_problem(path, suffixes)
         if problem:
             parser.error(f"{flag} {path}: {problem}")
@@ -75,6 +79,10 @@ def main(argv: list[str] | None = None) -> int:
         from .plot import plot_plan
 
         plot_plan(scenario, result, args.plot)
+    if args.fleet_plot:
+        from .fleet_plot import plot_fleet
+
+        plot_fleet(scenario, result, args.fleet_plot)
     return EXIT_OK
 
 

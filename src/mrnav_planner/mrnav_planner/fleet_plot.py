@@ -1,0 +1,106 @@
+"""Figure of a coordinated fleet plan: who drives where, who waits where and for how long, and how close.
+
+Three panels: (a) the paths over the obstacles, with a marker where a robot stands still before its
+goal (size grows with the wait, label = seconds); (b) the space-time view, distance travelled
+along its own path over time per robot (flat stretches are waits); (c) every robot's distance to
+its nearest neighbour over time, against the required 2 radii + clearance.
+
+matplotlib is imported lazily with the Agg backend; no core module imports this one.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from mrnav_sim.geometry import Circle
+from mrnav_sim.scenario import Scenario
+
+from .planner import Plan
+
+
+def _from_t0(plan: Plan, dt: float) -> list:
+    out = []
+    for r in plan.robots:
+        k0 = int(round(r.reference.t[0] / dt))
+        out.append(np.vstack([np.repeat(r.reference.xy[:1], k0, axis=0), r.reference.xy]))
+    return out
+
+
+def waits(xy: np.ndarray, dt: float, min_wait: float = 0.5) -> list:
+    """(x, y, seconds) of every stop of at least ``min_wait`` [s] before the last motion (start included)."""
+    moving = np.hypot(*np.diff(xy, axis=0).T) > 1e-9
+    if not moving.any():
+        return []
+    last = int(np.flatnonzero(moving)[-1])
+    out, k = [], 0
+    while k <= last:
+        if not moving[k]:
+            j = k
+            while j <= last and not moving[j]:
+                j += 1
+            if (j - k) * dt >= min_wait:
+                out.append((float(xy[k, 0]), float(xy[k, 1]), (j - k) * dt))
+            k = j
+        else:
+            k += 1
+    return out
+
+
+def plot_fleet(scenario: Scenario, plan: Plan, path: str) -> None:
+    """Write the three-panel figure to ``path`` (PNG, PDF or SVG)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.patches as mpatches
+    import matplotlib.pyplot as plt
+
+    dt = scenario.sample_time
+    motions = _from_t0(plan, dt)
+    fig = plt.figure(figsize=(14, 6.2))
+    ax = fig.add_subplot(1, 2, 1)
+    bx = fig.add_subplot(2, 2, 2)
+    cx = fig.add_subplot(2, 2, 4, sharex=bx)
+    ws = scenario.workspace
+    ax.add_patch(mpatches.Rectangle((ws.xmin, ws.ymin), ws.xmax - ws.xmin, ws.ymax - ws.ymin, fill=False, lw=1.5))
+    for ob in scenario.obstacles:
+        if isinstance(ob, Circle):
+            ax.add_patch(mpatches.Circle(ob.center, ob.radius, color="0.55"))
+        else:
+            ax.add_patch(mpatches.Polygon(ob.array, closed=True, color="0.55"))
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    h = max(len(m) for m in motions)
+    t = np.arange(h) * dt
+    pos = np.stack([m[np.minimum(np.arange(h), len(m) - 1)] for m in motions], axis=1)  # (h, n, 2)
+    for i, (r, m) in enumerate(zip(plan.robots, motions)):
+        c = colors[i % len(colors)]
+        ax.plot(m[:, 0], m[:, 1], color=c, lw=1.6, label=r.name)
+        ax.plot(*m[0], "o", color=c, ms=5)
+        ax.plot(*m[-1], "x", color=c, ms=7, mew=2)
+        for x, y, secs in waits(m, dt):
+            ax.plot(x, y, "s", color=c, ms=6 + min(secs, 30) / 2, alpha=0.5)
+            ax.annotate(f"{r.name} waits {secs:.1f} s", (x, y), fontsize=7, xytext=(4, 4), textcoords="offset points")
+        s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pos[:, i], axis=0).T))])
+        bx.plot(t, s, color=c, lw=1.3)
+        others = np.delete(pos, i, axis=1)
+        if others.shape[1]:
+            near = np.min(np.hypot(*(others - pos[:, i:i + 1]).transpose(2, 0, 1)), axis=1)
+            cx.plot(t, near, color=c, lw=1.0)
+    need = 2 * scenario.robot.radius + scenario.clearance
+    cx.axhline(need, color="k", ls="--", lw=1, label=f"2 radii + clearance = {need:.2f} m")
+    cx.axhline(2 * scenario.robot.radius, color="r", ls=":", lw=1, label="contact (2 radii)")
+    ax.set_aspect("equal")
+    ax.set_xlim(ws.xmin, ws.xmax)
+    ax.set_ylim(ws.ymin, ws.ymax)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title(f"{scenario.name}: paths (o start, x goal, squares: waits)")
+    if len(plan.robots) <= 10:
+        ax.legend(fontsize=7, loc="best")
+    bx.set_ylabel("distance along own path [m]")
+    bx.set_title("space-time view: flat = waiting")
+    cx.set_xlabel("time [s]")
+    cx.set_ylabel("nearest other robot [m]")
+    cx.set_ylim(0, max(3 * need, 1.0))
+    cx.legend(fontsize=7, loc="upper right")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
