@@ -64,6 +64,9 @@ class PlannerConfig:
         "2, 3 and 4.5 times it are tried too", "m"))
     max_reorders: int = field(default=12, metadata=param(
         "how many times a robot that cannot be placed is moved to the front of the priority order"))
+    coordination_time_limit: float = field(default=120.0, metadata=param(
+        "space_time: give up (exit 3) when coordinating the fleet takes longer than this wall time; 0: no limit",
+        "s"))
     qo_max_cells: int = field(default=150000, metadata=param(
         "largest quarter-orbit decomposition tried first on big maps: the radius step is enlarged until the "
         "cells fit, then halved back towards qo_radius_step only when no path is found"))
@@ -78,7 +81,8 @@ class PlannerConfig:
             if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value) \
                     or value <= 0:
                 raise ValueError(f"parameter {name!r} must be > 0, got {value!r}")
-        for name in ("pso_inertia", "pso_c1", "pso_c2", "pso_tolerance", "pso_penalty", "max_delay", "detour_gain"):
+        for name in ("pso_inertia", "pso_c1", "pso_c2", "pso_tolerance", "pso_penalty", "max_delay", "detour_gain",
+                     "coordination_time_limit"):
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
                 raise ValueError(f"parameter {name!r} must be >= 0, got {value!r}")

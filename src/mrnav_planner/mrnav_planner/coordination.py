@@ -73,7 +73,9 @@ class CoordinationError(RuntimeError):
 @dataclass(frozen=True)
 class Settings:
     """Coordination settings: ``distance`` [m] centre to centre, ``dt`` [s], ``max_acceleration`` [m/s^2],
-    ``max_wait`` [s] beyond the solo duration, ``detour_gain`` [s], ``detour_offsets`` [m], ``max_reorders``."""
+    ``max_wait`` [s] beyond the solo duration, ``detour_gain`` [s], ``detour_offsets`` [m], ``max_reorders``,
+    ``max_searches`` quarter-orbit detour searches and ``max_detours`` timed detours per robot (once it has a
+    timing), ``time_limit`` [s] for the whole coordination (0: none)."""
 
     distance: float
     dt: float
@@ -83,6 +85,8 @@ class Settings:
     detour_offsets: tuple
     max_reorders: int
     max_searches: int = 6
+    max_detours: int = 8
+    time_limit: float = 0.0
 
 
 def first_conflict(xy: np.ndarray, others: Sequence[np.ndarray], distance: float) -> Optional[int]:
@@ -221,7 +225,7 @@ class Coordinator:
         plan_b = [(v, None) for v in candidates]
         if best is None and len(other_goals):
             plan_b.append((None, other_goals))
-        searches = 0
+        searches = tuned_count = 0
         for via, discs in plan_b:
             if via is not None and best is not None:
                 if (math.dist(a, via) + math.dist(via, b)) / step >= best[0].arrival - gain:
@@ -237,6 +241,9 @@ class Coordinator:
             if first_conflict(alt.solo_xy, others, self.cfg.distance) is None:
                 r = Tuned(alt.solo_xy, alt.solo_yaw, len(alt.solo_xy) - 1, 0)
             else:
+                if best is not None and tuned_count >= self.cfg.max_detours:
+                    break
+                tuned_count += 1
                 r = self._tune(alt, others, limit if best is None else best[0].arrival - gain)
             if isinstance(r, Tuned) and (best is None or r.arrival < best[0].arrival - gain):
                 best = (r, alt)
@@ -255,6 +262,10 @@ class Coordinator:
             placed: dict = {}
             failed = None
             for rank, i in enumerate(order):
+                if self.cfg.time_limit > 0 and time.monotonic() - t0 > self.cfg.time_limit:
+                    raise CoordinationError(i, -1, tuple(self.first[i].solo_xy[0]),
+                                            f"gave up after {self.cfg.time_limit:g} s of coordination "
+                                            f"(priority attempt {attempt + 1}, {rank}/{n} robots placed)")
                 others = [placed[j].xy for j in order[:rank]]
                 goals = np.array([placed[j].xy[-1] for j in order[:rank]]) if rank else np.zeros((0, 2))
                 got = self.place(i, others, goals)
