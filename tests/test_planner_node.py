@@ -33,6 +33,7 @@ def test_late_subscriber_receives_latched_plans(tmp_path, ros_env, python_exe, r
     import rclpy
     from nav_msgs.msg import Path as PathMsg
     from rclpy.executors import SingleThreadedExecutor
+    from std_msgs.msg import String
     from visualization_msgs.msg import MarkerArray
 
     from mrnav_sim import topics
@@ -44,7 +45,8 @@ def test_late_subscriber_receives_latched_plans(tmp_path, ros_env, python_exe, r
                              "-p", f"scenario:={scenario_file}", "-p", f"report_file:={report}", "-p", "seed:=3"],
                             env=ros_env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     try:
-        _wait_for_line(proc, "published 3 plan(s)")
+        seen = _wait_for_line(proc, "published 3 plan(s)")
+        assert any("planning 3 robot(s)" in line for line in seen), "the node says what it works on"
         # only now create the subscriber: transient-local durability must deliver the old messages
         node = rclpy.create_node("late_listener", context=rclpy_context)
         got: dict = {}
@@ -53,12 +55,15 @@ def test_late_subscriber_receives_latched_plans(tmp_path, ros_env, python_exe, r
                                      topics.LATCHED)
         markers = []
         node.create_subscription(MarkerArray, topics.OBSTACLES, markers.append, topics.LATCHED)
+        progress = []
+        node.create_subscription(String, topics.PLANNER_PROGRESS, lambda m: progress.append(m.data), topics.LATCHED)
         ex = SingleThreadedExecutor(context=rclpy_context)
         ex.add_node(node)
         deadline = time.monotonic() + 30.0
-        while (len(got) < 3 or not markers) and time.monotonic() < deadline:
+        while (len(got) < 3 or not markers or not progress) and time.monotonic() < deadline:
             ex.spin_once(timeout_sec=0.1)
         assert set(got) == {"robot1", "robot2", "robot3"}
+        assert progress == ["done: 3 plan(s)"]  # the latched last progress line
         scn = load_scenario(scenario_file)
         doc = json.loads(report.read_text())
         assert doc["seed"] == 3 and len(doc["robots"]) == 3
