@@ -61,7 +61,7 @@ class PlannerConfig:
         "a detour replaces the first-choice path only when it arrives at least this much earlier", "s"))
     detour_offset: float = field(default=0.4, metadata=param(
         "sideways offset of a detour's via point from where the robot would meet another or wait; half, "
-        "2, 3 and 4.5 times it are tried too", "m"))
+        "2, 3 and 4.5 times it and 2 radii + clearance (a passing lane) are tried too", "m"))
     max_reorders: int = field(default=12, metadata=param(
         "how many times a robot that cannot be placed is moved to the front of the priority order"))
     coordination_time_limit: float = field(default=120.0, metadata=param(

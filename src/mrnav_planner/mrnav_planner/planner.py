@@ -435,7 +435,7 @@ def _coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: li
     first = [_option(s.timed, s.waypoints, s.curve, s.clearance, "first choice") for s in singles]
     settings = coordination.Settings(distance=need, dt=dt, max_acceleration=cfg.max_acceleration,
                                      max_wait=cfg.max_delay, detour_gain=cfg.detour_gain,
-                                     detour_offsets=tuple(cfg.detour_offset * f for f in (0.5, 1.0, 2.0, 3.0, 4.5)),
+                                     detour_offsets=tuple(sorted({need, *(cfg.detour_offset * f for f in (0.5, 1.0, 2.0, 3.0, 4.5))})),
                                      max_reorders=cfg.max_reorders, time_limit=cfg.coordination_time_limit)
     t0 = time.perf_counter()
     coord = coordination.Coordinator(first, _detour_builder(scn, cfg, model), settings, progress)
@@ -448,8 +448,7 @@ def _coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: li
         if exc.blocker < 0:
             raise PlanningError(name, f"{exc.reason}; robot {name} was next, at ({x:.2f}, {y:.2f}) m") from None
         other = scn.robots[exc.blocker].name
-        raise PlanningError(name, f"cannot get past robot {other} near ({x:.2f}, {y:.2f}) m: {exc.reason} "
-                                  f"(robots {name} and {other} at ({x:.2f}, {y:.2f}))") from None
+        raise PlanningError(name, f"cannot get past robot {other} near ({x:.2f}, {y:.2f}) m: {exc.reason}") from None
     share = (time.perf_counter() - t0) / len(placed)
     robots = []
     for s, p in zip(singles, placed):
