@@ -153,7 +153,11 @@ def main(argv=None) -> int:
         if args.only and not any(o in doc["name"] for o in args.only):
             continue
         scn = parse_scenario(doc)
-        solo = solo_durations(scn, doc)
+        try:
+            solo = solo_durations(scn, doc)
+        except PlanningError as exc:  # not solvable: a robot has no path even alone
+            print(f"{doc['name']:24s} n={len(doc['robots']):2d} | skipped, not solvable: {exc}", flush=True)
+            continue
         results = {"space-time": run_planner(scn, "space_time", controller),
                    "start-delays": run_planner(scn, "start_delays", controller)}
         if not args.no_orca:
