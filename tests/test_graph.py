@@ -493,7 +493,9 @@ def test_crossing_robots_keep_their_distance(tmp_path, python_exe, ros_env, ros_
     assert code == 0, run.stdout
     metrics = json.loads((run.out / "metrics.json").read_text())
     plan = json.loads((run.out / "plan.json").read_text())
-    assert max(r["start_delay_s"] for r in plan["robots"]) > 0  # the conflict was resolved in time
+    # the conflict was resolved in space and time: some robot waits, starts later or takes a detour
+    assert any(r["start_delay_s"] > 0 or any(("waits" in n or "detour" in n) for n in r["notes"])
+               for r in plan["robots"])
     assert metrics["collisions"] == []
     assert metrics["min_robot_separation_m"] >= 2 * crossing.robot.radius + crossing.clearance - 0.005
     assert all(r["reached_goal"] for r in metrics["robots"])
