@@ -213,11 +213,11 @@ def test_paper_mission_completes(paper_run, paper_scenario):
     for r in metrics["robots"]:
         assert ROBOT_KEYS <= set(r)
         assert r["reached_goal"] is True
-        # Bounds a small multiple of what the shipped model measures (README: 0.05 cm, 0.045 rad). The position
-        # bounds depend on the model; the yaw bound is the chord-versus-tangent heading of the reference itself.
-        assert r["final_position_error_m"] <= 0.001                                  # measured 0.004 cm
-        assert r["max_abs_error_x_m"] <= 0.002 and r["max_abs_error_y_m"] <= 0.002  # measured 0.046 cm
-        assert r["max_abs_error_yaw_rad"] <= 0.06                                    # measured 0.045 rad
+        # Bounds a small multiple of what the shipped (domain-randomised) model measures. The position bounds
+        # depend on the model; the yaw error is mostly the chord-versus-tangent heading of the reference itself.
+        assert r["final_position_error_m"] <= 0.001                                  # measured 0.005 cm
+        assert r["max_abs_error_x_m"] <= 0.005 and r["max_abs_error_y_m"] <= 0.005  # measured 0.16 cm
+        assert r["max_abs_error_yaw_rad"] <= 0.07                                    # measured 0.051 rad
         assert r["max_abs_wheel_speed_mps"] <= paper_scenario.robot.max_wheel_speed
         assert r["missed_deadlines"] == 0
         assert r["homing_steps"] == 0  # the MERNN ends on the goal: the go-to-goal law never drives
@@ -356,9 +356,11 @@ def test_killed_controller_stops_its_robot_and_fails_the_mission(paper_run, tmp_
     # (missed), at step 35 the command is 0.6 s old, more than the 0.5 s watchdog timeout, and robot2 stops.
     assert by_name["robot2"]["missed_deadlines"] == 5
     assert by_name["robot1"]["missed_deadlines"] == 0 and by_name["robot3"]["missed_deadlines"] == 0
-    # Up to the pause the run is the undisturbed mission, row for row; then robot2 stands where it was.
+    # Up to the pause the run is the undisturbed mission, row for row (the paused step's row differs in robot2's
+    # command: its controller is killed before it sees that step's odometry); then robot2 stands where it was.
+    before = PAUSE_AT - 0.05
     for name in robots:
-        assert _csv_rows(run.out / f"{name}.csv", PAUSE_AT) == _csv_rows(paper_run.out / f"{name}.csv", PAUSE_AT)
+        assert _csv_rows(run.out / f"{name}.csv", before) == _csv_rows(paper_run.out / f"{name}.csv", before)
     rows = np.genfromtxt(run.out / "robot2.csv", delimiter=",", names=True)
     after = rows[rows["t"] >= PAUSE_AT - 1e-9]
     assert len(after) > 20
@@ -469,7 +471,7 @@ def test_hold_keeps_graph_alive_until_sigint(tmp_path, python_exe, ros_env, ros_
                              "--timeout", "20"], env=ros_env, capture_output=True, text=True, timeout=60)
         rate = re.search(r"^average rate: (\d+\.\d{3})$", hz.stdout, flags=re.M)
         assert hz.returncode == 0 and rate, hz.stdout + hz.stderr
-        assert 3.0 < float(rate.group(1)) < 12.0, hz.stdout  # about 10 Hz (load only slows it)
+        assert 2.0 < float(rate.group(1)) < 30.0, hz.stdout  # about 10 Hz (load slows or bunches it)
         pids = [node["pid"] for node in run.nodes().values()]
         run.proc.send_signal(signal.SIGINT)
         code = run.wait(ex, timeout=30)

@@ -14,7 +14,12 @@ Definitions (all SI):
   robot-obstacle (or wall) *contact* is a negative gap. A chord that crosses
   an obstacle counts at least the footprint radius deep.
 - tracking errors are over the samples where the controller reported one,
-  reference minus robot, in the map frame.
+  reference minus robot, in the map frame: ``max_abs_error_*`` against the
+  true pose, ``estimate_max_abs_error_*`` against the pose the odometry
+  reported (they differ only when the scenario's disturbances make the
+  odometry drift or add noise);
+- *odometry drift*: distance [m] and yaw difference [rad] between the
+  odometry's pose and the true pose; ``max_odom_drift_*`` is the largest.
 """
 from __future__ import annotations
 
@@ -23,7 +28,9 @@ from typing import Any, Optional
 
 import numpy as np
 
+from .disturbances import drift_of
 from .geometry import min_segment_distance, min_signed_distance, wall_distance
+from .kinematics import wrap_angle
 from .run_log import RobotLog
 from .scenario import Scenario
 
@@ -136,6 +143,9 @@ def robot_metrics(log: RobotLog, goal: tuple[float, float], reached: bool, plan_
     final = log.pose[ok][-1] if np.any(ok) else np.full(3, np.nan)
     final_err = float(math.dist(final[:2], goal)) if np.all(np.isfinite(final[:2])) else None
     wheel = _max_abs(log.cmd)
+    est_err = log.ref - log.odom
+    est_err[:, 2] = wrap_angle(est_err[:, 2])
+    drift_xy, drift_yaw = drift_of(log.odom, log.pose)
     return {
         "name": log.name,
         "reached_goal": bool(reached),
@@ -148,6 +158,11 @@ def robot_metrics(log: RobotLog, goal: tuple[float, float], reached: bool, plan_
         "max_abs_wheel_speed_mps": wheel if wheel is not None else 0.0,
         "missed_deadlines": int(missed),
         "homing_steps": int(homing_steps),
+        "estimate_max_abs_error_x_m": _max_abs(est_err[:, 0]),
+        "estimate_max_abs_error_y_m": _max_abs(est_err[:, 1]),
+        "estimate_max_abs_error_yaw_rad": _max_abs(est_err[:, 2]),
+        "max_odom_drift_m": _max_abs(drift_xy) or 0.0,
+        "max_odom_drift_yaw_rad": _max_abs(drift_yaw) or 0.0,
     }
 
 
@@ -200,4 +215,5 @@ def mission_metrics(scenario: Scenario, logs: list[RobotLog], reached: dict[str,
         "makespan_s": max(arrivals) if complete else None,
         "sum_of_costs_s": float(sum(arrivals)) if complete else None,
         "robots": robots,
+        "disturbances": scenario.disturbances.as_dict() if scenario.disturbances.active else None,
     }
