@@ -1,10 +1,23 @@
-"""Benchmark of the whole graph: wall time, real-time factor, per-step round trip and memory.
+"""Benchmark of the whole graph: wall time, real-time factor, per-step round trip, memory and CPU.
 
-Runs ``python -m mrnav_sim.bringup`` (lockstep, no figures) on the paper
-mission and on generated open maps with 10 and 20 robots, and times the whole
-``make run`` path (bringup with figures) on the paper mission; each case with
-rclpy's EventsExecutor (mrnav's default) and, side by side, the classic
-SingleThreadedExecutor. Prints a Markdown table. Usage: ``.venv/bin/python bench/graph.py [--robots 10 20] [--repeat 1]``
+Two tables, each comparing its candidates side by side in one run on the same inputs:
+
+1. *Executors* (``--executors``): ``python -m mrnav_sim.bringup`` (lockstep, no
+   figures) on the paper mission and on generated open maps with ``--robots``
+   robots, and the whole ``make run`` path (with figures) on the paper mission,
+   with rclpy's EventsExecutor (mrnav's default) and the classic SingleThreadedExecutor.
+2. *Composition* (``--modes``): the paper mission and generated grid maps with
+   ``--grid`` robots (10 columns, 2.3 m apart, each robot 1.7 m from its goal,
+   no crossings) in every ``--compose`` mode: time to the start (process start,
+   DDS discovery, planning, readiness handshake), mission wall time, real-time
+   factor, round trip per step, peak memory of the whole graph (sum of every
+   node process's VmHWM) and CPU seconds of the launcher and all its nodes.
+   ``none`` with more than ``--none-max`` robots is left out (100 one-process
+   nodes took 8.8 GB and never became ready); ``--two-hosts`` adds the paper
+   mission split over two network namespaces (root only).
+
+Usage: ``.venv/bin/python bench/graph.py [--robots 10 20] [--executors events] [--grid 20 50 100]
+[--modes none controllers all] [--none-max 50] [--timeout 300] [--repeat 1]``
 """
 from __future__ import annotations
 
@@ -12,6 +25,8 @@ import argparse
 import json
 import os
 import platform
+import re
+import resource
 import subprocess
 import sys
 import tempfile
@@ -49,23 +64,81 @@ def open_map(n: int, seed: int) -> dict:
             "clearance": 0.05, "nominal_speed": 0.3, "obstacles": obstacles, "robots": robots}
 
 
-def run_bringup(scenario: Path, out: Path, plots: bool, executor: str) -> dict:
-    """One ``python -m mrnav_sim.bringup`` run; ``executor`` is every node's rclpy executor (MRNAV_EXECUTOR)."""
-    cmd = [sys.executable, "-m", "mrnav_sim.bringup", "--scenario", str(scenario), "--out", str(out), "--quiet"]
-    if not plots:
-        cmd.append("--no-plots")
-    t0 = time.perf_counter()
-    proc = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, env={**os.environ, "MRNAV_EXECUTOR": executor})
-    total = time.perf_counter() - t0
+def grid_map(n: int) -> dict:
+    """An open workspace with ``n`` robots on a grid 2.3 m apart (10 columns), each 1.7 m left of its goal.
+
+    For 100 robots this is the 23 m map of issue 12: no paths cross, so planning is quick and the mission
+    measures the graph, not the planner.
+    """
+    cols, pitch = min(n, 10), 2.3
+    rows = (n + cols - 1) // cols
+    robots = [{"name": f"r{i:03d}", "start": [0.3 + pitch * (i % cols), 1.15 + pitch * (i // cols)],
+               "goal": [2.0 + pitch * (i % cols), 1.15 + pitch * (i // cols)]} for i in range(n)]
+    return {"name": f"grid-{n}-robots", "workspace": {"xmin": 0.0, "ymin": 0.0, "xmax": pitch * cols,
+                                                      "ymax": pitch * rows},
+            "sample_time": 0.1, "robot": {"radius": 0.15, "wheel_radius": 0.075, "wheel_base": 0.2,
+                                          "max_wheel_speed": 1.0},
+            "clearance": 0.05, "nominal_speed": 0.3, "obstacles": [], "robots": robots}
+
+
+def _children_cpu_s() -> float:
+    use = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return use.ru_utime + use.ru_stime
+
+
+def _result(code: int, total: float, cpu: float, out: Path, stdout: str) -> dict:
     metrics_path = out / "metrics.json"
     metrics = json.loads(metrics_path.read_text()) if metrics_path.exists() else {}
     steps = round(metrics.get("sim_time_s", 0.0) / 0.1)
     wall = metrics.get("wall_time_s") or float("nan")
-    return {"code": proc.returncode, "total_s": total, "sim_s": metrics.get("sim_time_s", float("nan")),
+    ready = re.search(r"ready after ([0-9.]+) s", stdout) or re.search(r"started by the simulator's host after "
+                                                                          r"([0-9.]+) s", stdout)
+    return {"code": code, "total_s": total, "sim_s": metrics.get("sim_time_s", float("nan")),
             "mission_wall_s": wall, "rtf": metrics.get("real_time_factor") or float("nan"),
             "round_trip_ms": 1000.0 * wall / steps if steps else float("nan"),
             "rss_mb": sum((metrics.get("node_peak_rss_mb") or {}).values()),
-            "reached": metrics.get("all_reached"), "tail": proc.stdout[-600:] + proc.stderr[-600:]}
+            "node_cpu_s": sum((metrics.get("node_cpu_s") or {}).values()), "cpu_s": cpu,
+            "ready_s": float(ready.group(1)) if ready else float("nan"),
+            "reached": metrics.get("all_reached"), "tail": stdout[-900:]}
+
+
+def run_bringup(scenario: Path, out: Path, plots: bool, executor: str, extra: tuple = (),
+                timeout: float = 300.0) -> dict:
+    """One ``python -m mrnav_sim.bringup`` run; ``executor`` is every node's rclpy executor (MRNAV_EXECUTOR)."""
+    cmd = [sys.executable, "-m", "mrnav_sim.bringup", "--scenario", str(scenario), "--out", str(out), "--quiet",
+           "--timeout", str(timeout), *extra]
+    if not plots:
+        cmd.append("--no-plots")
+    cpu0 = _children_cpu_s()
+    t0 = time.perf_counter()
+    proc = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, env={**os.environ, "MRNAV_EXECUTOR": executor})
+    total = time.perf_counter() - t0
+    return _result(proc.returncode, total, _children_cpu_s() - cpu0, out, proc.stdout + proc.stderr)
+
+
+def run_two_hosts(scenario: Path, out: Path, timeout: float) -> dict:
+    """The mission split over two network namespaces: planner and simulator in one, controllers in the other."""
+    from mrnav_sim.domain import pick_domain_id
+    from mrnav_sim.netns import TwoHosts
+
+    domain = pick_domain_id()
+    base = [sys.executable, "-m", "mrnav_sim.bringup", "--scenario", str(scenario), "--quiet", "--no-plots",
+            "--timeout", str(timeout), "--domain-id", str(domain), "--discovery", "subnet"]
+    env = {k: v for k, v in os.environ.items() if k != "ROS_AUTOMATIC_DISCOVERY_RANGE"}
+    cpu0 = _children_cpu_s()
+    t0 = time.perf_counter()
+    with TwoHosts() as hosts:
+        procs = {side: subprocess.Popen(hosts.command(side, [*base, "--out", str(out / side), "--only", only]),
+                                        cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                        text=True)
+                 for side, only in (("a", "planner,sim"), ("b", "controllers"))}
+        outputs = {side: p.communicate()[0] for side, p in procs.items()}
+    total = time.perf_counter() - t0
+    res = _result(max(p.returncode for p in procs.values()), total, _children_cpu_s() - cpu0, out / "a",
+                  outputs["a"])
+    res["rss_mb"] += sum((json.loads((out / "b" / "metrics.json").read_text()).get("node_peak_rss_mb") or {})
+                         .values()) if (out / "b" / "metrics.json").exists() else float("nan")
+    return res
 
 
 def main() -> int:
@@ -74,34 +147,80 @@ def main() -> int:
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--executors", nargs="*", default=["events", "single_threaded"],
                     help="rclpy executors to compare side by side (MRNAV_EXECUTOR of every node)")
+    ap.add_argument("--grid", type=int, nargs="*", default=[20, 50, 100], help="robot counts of the grid maps")
+    ap.add_argument("--modes", nargs="*", default=["none", "controllers", "all"], help="--compose modes to compare")
+    ap.add_argument("--none-max", type=int, default=50,
+                    help="largest robot count run with --compose none (one process per node; memory)")
+    ap.add_argument("--timeout", type=float, default=300.0, help="bringup --timeout of each run [s]")
+    ap.add_argument("--two-hosts", choices=("auto", "yes", "no"), default="auto",
+                    help="add the paper mission over two network namespaces (auto: when they can be made)")
     args = ap.parse_args()
+    paper = REPO / "config/paper_three_robots.yaml"
     rows = []
+    modes_rows = []
     with tempfile.TemporaryDirectory(prefix="mrnav-bench-") as tmp:
         tmp = Path(tmp)
-        cases = [("paper mission (3 robots), figures: the `make run` job", REPO / "config/paper_three_robots.yaml",
-                  True),
-                 ("paper mission (3 robots), no figures", REPO / "config/paper_three_robots.yaml", False)]
-        for n in args.robots:
+        cases = [("paper mission (3 robots), figures: the `make run` job", paper, True),
+                 ("paper mission (3 robots), no figures", paper, False)] if args.executors else []
+        for n in args.robots if args.executors else []:
             path = tmp / f"open{n}.yaml"
             path.write_text(yaml.safe_dump(open_map(n, seed=n)))
             cases.append((f"open map, {n} robots, no figures", path, False))
         for label, scenario, plots in cases:
             for executor in args.executors:
                 for rep in range(args.repeat):
-                    res = run_bringup(scenario, tmp / f"run-{len(rows)}", plots, executor)
+                    res = run_bringup(scenario, tmp / f"run-{len(rows)}", plots, executor, ("--compose", "none"))
                     res["executor"] = executor
                     rows.append((label, res))
                     print(f"... {label}, {executor}: exit {res['code']}, {res['total_s']:.1f} s", file=sys.stderr,
                           flush=True)
                 if res["code"] != 0:
                     print(res["tail"], file=sys.stderr)
-    print(f"\nmachine: {os.cpu_count()} cores, Python {platform.python_version()}, {platform.machine()}\n")
-    print("| case | executor | exit | whole command [s] | simulated [s] | mission wall [s] | real-time factor | "
-          "round trip per step [ms] | peak RSS of the graph [MiB] |")
-    print("|---|---|---|---|---|---|---|---|---|")
-    for label, r in rows:
-        print(f"| {label} | {r['executor']} | {r['code']} | {r['total_s']:.1f} | {r['sim_s']:.1f} | {r['mission_wall_s']:.2f} | "
-              f"{r['rtf']:.1f} | {r['round_trip_ms']:.2f} | {r['rss_mb']:.0f} |")
+        grid = [("paper mission (3 robots)", 3, paper)]
+        for n in args.grid:
+            path = tmp / f"grid{n}.yaml"
+            path.write_text(yaml.safe_dump(grid_map(n)))
+            grid.append((f"grid map, {n} robots", n, path))
+        for label, n, scenario in grid:
+            for mode in args.modes:
+                if mode == "none" and n > args.none_max:
+                    continue
+                for rep in range(args.repeat):
+                    res = run_bringup(scenario, tmp / f"mode-{len(modes_rows)}", False, "events",
+                                      ("--compose", mode), args.timeout)
+                    modes_rows.append((label, mode, res))
+                    print(f"... {label}, --compose {mode}: exit {res['code']}, {res['total_s']:.1f} s, "
+                          f"load {os.getloadavg()[0]:.1f}", file=sys.stderr, flush=True)
+                    if res["code"] != 0:
+                        print(res["tail"], file=sys.stderr)
+        from mrnav_sim.netns import unavailable_reason
+
+        reason = unavailable_reason()
+        if args.two_hosts == "yes" or (args.two_hosts == "auto" and reason is None):
+            for rep in range(args.repeat):
+                res = run_two_hosts(paper, tmp / f"two-hosts-{rep}", args.timeout)
+                modes_rows.append(("paper mission, two namespaces (planner+sim / controllers)", "controllers", res))
+                print(f"... two namespaces: exit {res['code']}, {res['total_s']:.1f} s", file=sys.stderr, flush=True)
+        elif args.two_hosts == "auto":
+            print(f"... two namespaces left out: {reason}", file=sys.stderr)
+    print(f"\nmachine: {os.cpu_count()} cores, Python {platform.python_version()}, {platform.machine()}, "
+          f"load average at the end {os.getloadavg()[0]:.1f}\n")
+    if rows:
+        print("| case | executor | exit | whole command [s] | simulated [s] | mission wall [s] | real-time factor | "
+              "round trip per step [ms] | peak RSS of the graph [MiB] |")
+        print("|---|---|---|---|---|---|---|---|---|")
+        for label, r in rows:
+            print(f"| {label} | {r['executor']} | {r['code']} | {r['total_s']:.1f} | {r['sim_s']:.1f} | "
+                  f"{r['mission_wall_s']:.2f} | {r['rtf']:.1f} | {r['round_trip_ms']:.2f} | {r['rss_mb']:.0f} |")
+        print()
+    if modes_rows:
+        print("| case | --compose | exit | whole command [s] | to the start [s] | simulated [s] | mission wall [s] | "
+              "real-time factor | round trip per step [ms] | peak RSS of the graph [MiB] | CPU, all processes [s] |")
+        print("|---|---|---|---|---|---|---|---|---|---|---|")
+        for label, mode, r in modes_rows:
+            print(f"| {label} | {mode} | {r['code']} | {r['total_s']:.1f} | {r['ready_s']:.1f} | {r['sim_s']:.1f} | "
+                  f"{r['mission_wall_s']:.2f} | {r['rtf']:.1f} | {r['round_trip_ms']:.2f} | {r['rss_mb']:.0f} | "
+                  f"{r['cpu_s']:.1f} |")
     return 0
 
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import shutil
 import signal
 import subprocess
 from dataclasses import dataclass, field
@@ -23,6 +24,7 @@ from mrnav_msgs.msg import ControllerStatus, SimStatus, WheelVelocities
 from nav_msgs.msg import Odometry, Path as PathMsg
 
 from mrnav_sim import topics
+from mrnav_sim.graph_layout import DEFAULT_COMPOSE
 from mrnav_sim.ros_conversions import time_seconds
 from mrnav_sim.scenario import load_scenario
 from rosutil import make_executor, spin_until
@@ -36,6 +38,7 @@ ROBOT_KEYS = {"name", "reached_goal", "final_position_error_m", "max_abs_error_x
               "max_abs_error_yaw_rad", "path_length_m", "planning_time_s", "max_abs_wheel_speed_mps",
               "missed_deadlines"}
 HANG_GUARD = 240.0  # [s] only bounds a hang; never a performance assertion
+MODES = (DEFAULT_COMPOSE, "none")  # the whole-graph tests run with the default composition and one process per node
 
 
 class Observer(Node):
@@ -120,9 +123,14 @@ def paper_scenario():
     return load_scenario(PAPER)
 
 
+@pytest.fixture(scope="module", params=MODES)
+def compose_mode(request):
+    return request.param
+
+
 @pytest.fixture(scope="module")
-def paper_run(tmp_path_factory, python_exe, ros_env, ros_domain_id, paper_scenario):
-    """One complete run of the paper mission, observed from this process."""
+def paper_run(tmp_path_factory, python_exe, ros_env, ros_domain_id, paper_scenario, compose_mode):
+    """One complete run of the paper mission in ``compose_mode``, observed from this process."""
     import rclpy
     from rclpy.context import Context
 
@@ -130,7 +138,8 @@ def paper_run(tmp_path_factory, python_exe, ros_env, ros_domain_id, paper_scenar
     rclpy.init(context=ctx, domain_id=ros_domain_id)
     obs = Observer(ctx, paper_scenario.robot_names)
     ex = make_executor(ctx, obs)
-    run = launch(python_exe, ros_env, ros_domain_id, tmp_path_factory.mktemp("paper") / "out")
+    run = launch(python_exe, ros_env, ros_domain_id, tmp_path_factory.mktemp("paper") / "out",
+                 "--compose", compose_mode)
     try:
         spin_until(ex, lambda: len(obs.plans) == 3 or run.proc.poll() is not None, HANG_GUARD, "three plans")
         obs.subscribe_late()
@@ -145,6 +154,7 @@ def paper_run(tmp_path_factory, python_exe, ros_env, ros_domain_id, paper_scenar
         obs.destroy_node()
         rclpy.shutdown(context=ctx)
     run.extra["observer"] = obs
+    run.extra["mode"] = compose_mode
     return run
 
 
@@ -172,7 +182,10 @@ def test_odometry_and_commands_flow_with_consistent_stamps(paper_run, paper_scen
         # Simulated time: stamps are whole steps of T, odometry never goes back.
         assert all(abs(s - round(s / T) * T) < 1e-6 for s, _, _ in obs.odom[r])
         assert np.all(np.diff(odom_steps) >= 0)
-        # Every command answers an odometry sample (the observer may lose a sample under load: allow 1 %).
+        # Every command answers an odometry sample (the observer may lose a sample under load: allow 1 %). The
+        # observer's discovery of the simulator races with the start, so compare from its first odometry sample.
+        cmd_steps = [k for k in cmd_steps if k >= odom_steps[0]]
+        assert len(cmd_steps) > 100
         assert len(set(cmd_steps) - set(odom_steps)) <= 0.01 * len(cmd_steps)
         assert max(max(abs(l), abs(rr)) for _, l, rr in obs.cmd[r]) <= limit + 1e-9
         # The launcher's record (one FleetStep per step): every step had its command, at uniform steps of T.
@@ -212,9 +225,11 @@ def test_paper_mission_completes(paper_run, paper_scenario):
 
 
 def test_lockstep_runs_are_identical(paper_run, paper_scenario, tmp_path, python_exe, ros_env, ros_domain_id):
-    # Lockstep promises the same result whatever the machine's load: a second run must log the same numbers.
+    # Lockstep promises the same result whatever the machine's load, and composition changes nothing but the
+    # processes: a second run, in the other mode, must log the same numbers.
+    other = "none" if paper_run.extra["mode"] != "none" else DEFAULT_COMPOSE
     ctx, obs, ex, run = _start_observed(tmp_path, python_exe, ros_env, ros_domain_id, paper_scenario.robot_names,
-                                        "--no-plots")
+                                        "--no-plots", "--compose", other)
     try:
         run.wait(ex)
     finally:
@@ -256,41 +271,78 @@ def _all_tracking(obs, robots):
     return all(obs.state(r) == ControllerStatus.TRACKING for r in robots) and obs.sim and obs.sim.step > 30
 
 
-def test_killed_controller_stops_its_robot_and_fails_the_mission(tmp_path, python_exe, ros_env, ros_domain_id,
-                                                                  paper_scenario):
-    robots = paper_scenario.robot_names
-    ctx, obs, ex, run = _start_observed(tmp_path, python_exe, ros_env, ros_domain_id, robots, "--no-plots")
-    try:
-        spin_until(ex, lambda: _all_tracking(obs, robots) or run.proc.poll() is not None, HANG_GUARD,
-                   "all robots tracking")
-        victim = run.nodes()["controller_robot2"]["pid"]
-        os.kill(victim, signal.SIGKILL)
-        idx = robots.index("robot2")
-        spin_until(ex, lambda: obs.sim.watchdog_stopped[idx], 60, "the watchdog to stop robot2")
-        # robot2 stands still while stopped.
-        stopped_at = obs.odom["robot2"][-1]
-        step_then = obs.sim.step
-        spin_until(ex, lambda: obs.sim.step > step_then + 20, 60, "20 more steps")
-        assert math.dist(obs.odom["robot2"][-1][1:], stopped_at[1:]) < 1e-9
-        code = run.wait(ex)
-    finally:
-        _teardown(ctx, obs, ex, run)
-    assert code == 1, run.stdout
-    assert "robot2" in run.stdout and "SIGKILL" in run.stdout
+def _robot2_stops_and_the_run_ends(ex, obs, run, robots) -> int:
+    """Wait for the watchdog to stop robot2, check that it stands still for 20 steps, return the exit code."""
+    idx = robots.index("robot2")
+    spin_until(ex, lambda: (obs.sim and obs.sim.watchdog_stopped[idx]) or run.proc.poll() is not None, 60,
+               "the watchdog to stop robot2")
+    stopped_at = obs.odom["robot2"][-1]
+    step_then = obs.sim.step
+    spin_until(ex, lambda: obs.sim.step > step_then + 20 or run.proc.poll() is not None, 60, "20 more steps")
+    assert math.dist(obs.odom["robot2"][-1][1:], stopped_at[1:]) < 1e-9
+    return run.wait(ex)
+
+
+def _only_robot2_failed(run) -> dict:
+    """metrics.json of a run in which robot2 (only) lost its controller."""
     metrics = json.loads((run.out / "metrics.json").read_text())
     by_name = {r["name"]: r for r in metrics["robots"]}
     assert by_name["robot2"]["reached_goal"] is False
     assert by_name["robot1"]["reached_goal"] and by_name["robot3"]["reached_goal"]
     assert metrics["all_reached"] is False
+    assert "robot2" in metrics["failures"] and not {"robot1", "robot3"} & set(metrics["failures"])
+    return metrics
+
+
+def test_killed_controller_stops_its_robot_and_fails_the_mission(tmp_path, python_exe, ros_env, ros_domain_id,
+                                                                  paper_scenario):
+    robots = paper_scenario.robot_names
+    ctx, obs, ex, run = _start_observed(tmp_path, python_exe, ros_env, ros_domain_id, robots, "--no-plots",
+                                        "--compose", "none")
+    try:
+        spin_until(ex, lambda: _all_tracking(obs, robots) or run.proc.poll() is not None, HANG_GUARD,
+                   "all robots tracking")
+        victim = run.nodes()["controller_robot2"]["pid"]
+        os.kill(victim, signal.SIGKILL)
+        code = _robot2_stops_and_the_run_ends(ex, obs, run, robots)
+    finally:
+        _teardown(ctx, obs, ex, run)
+    assert code == 1, run.stdout
+    assert "robot2" in run.stdout and "SIGKILL" in run.stdout
+    metrics = _only_robot2_failed(run)
     rows = (run.out / "robot2.csv").read_text().splitlines()
     assert len(rows) > 30
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_exception_in_one_controller_stops_that_robot_only(tmp_path, python_exe, ros_env, ros_domain_id,
+                                                           paper_scenario, mode):
+    # robot2's controller raises in its odometry callback at t = 3 s (parameter inject_fault_at, set for that
+    # node only through the params file): robot2 stops, the other robots, composed or not, finish their paths.
+    config = tmp_path / "config"
+    shutil.copytree(CONFIG, config)
+    with open(config / "controller.yaml", "a") as fh:
+        fh.write("/robot2/controller:\n  ros__parameters:\n    inject_fault_at: 3.0\n")
+    robots = paper_scenario.robot_names
+    env = {**ros_env, "MRNAV_CONFIG": str(config)}
+    ctx, obs, ex, run = _start_observed(tmp_path, python_exe, env, ros_domain_id, robots, "--no-plots",
+                                        "--compose", mode)
+    try:
+        code = _robot2_stops_and_the_run_ends(ex, obs, run, robots)
+    finally:
+        _teardown(ctx, obs, ex, run)
+    assert code == 1, run.stdout
+    assert "fault injected at t = 3.0 s" in run.stdout and "robot2" in run.stdout
+    assert len(run.nodes()) == {"none": 5, "controllers": 3, "all": 1}[mode]  # processes of the mode
+    metrics = _only_robot2_failed(run)
+    assert "controller crashed" in metrics["failures"]["robot2"] or "exited with code 1" in metrics["failures"]["robot2"]
 
 
 def test_fresh_controller_picks_up_latched_plan_and_resumes(tmp_path, python_exe, ros_env, ros_domain_id,
                                                              paper_scenario):
     robots = paper_scenario.robot_names
     ctx, obs, ex, run = _start_observed(tmp_path, python_exe, ros_env, ros_domain_id, robots, "--no-plots",
-                                        "--grace", "120")
+                                        "--grace", "120", "--compose", "none")
     fresh = None
     try:
         spin_until(ex, lambda: _all_tracking(obs, robots) or run.proc.poll() is not None, HANG_GUARD,

@@ -34,6 +34,9 @@ class ControllerConfig:
         "speed limit while homing to the goal after the reference's end", unit="m/s"))
     status_period: float = field(default=1.0, metadata=param(
         "period of the controller_status publication in simulated time (also on every state change)", unit="s"))
+    inject_fault_at: float = field(default=-1.0, metadata=param(
+        "fault injection for tests: raise an exception in the odometry callback at the first sample at or after "
+        "this simulated time; negative: never", unit="s"))
 
     def __post_init__(self) -> None:
         check_choices(self)

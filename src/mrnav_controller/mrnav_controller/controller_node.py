@@ -157,6 +157,8 @@ class ControllerNode(Node):
             self.cmd_pub.publish(self._last_cmd)
             return
         t, pose, body = odometry_values(msg)
+        if 0.0 <= self.cfg.inject_fault_at <= t:
+            raise RuntimeError(f"fault injected at t = {t:.1f} s (parameter inject_fault_at)")
         measured = wheel_speeds_from_body(body[0], body[1], self.params) if np.all(np.isfinite(body)) \
             else np.full(2, np.nan)
         out: StepOutput = self.session.update(t, pose, measured)

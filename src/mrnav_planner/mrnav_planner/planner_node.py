@@ -109,8 +109,8 @@ class PlannerNode(Node):
     def exit_code(self) -> int:
         return self.failure or 0
 
-    def __init__(self) -> None:
-        super().__init__("planner_node")
+    def __init__(self, **kwargs) -> None:
+        super().__init__("planner_node", **kwargs)
         self.failure: Optional[int] = None  # exit code once the node has failed (ends the spin loop)
         self.plan: Optional[Plan] = None
         self._latched: list = []

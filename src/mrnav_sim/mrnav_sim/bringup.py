@@ -1,8 +1,14 @@
 """``python -m mrnav_sim.bringup``: run a whole mrnav mission as a real ROS 2 node graph.
 
-Starts the planner node, one controller node per robot (each its own process,
-in the robot's namespace) and the simulator node, on a private ROS domain with
-discovery kept on this host, all on simulated time. Parameters come from the
+Starts the planner node, one controller node per robot (in the robot's
+namespace) and the simulator node, on a private ROS domain with discovery kept
+on this host, all on simulated time. ``--compose`` chooses the processes:
+``controllers`` (default) runs every controller node in one process on one
+executor, ``none`` one process per node, ``all`` every node in one process.
+``--only``/``--robots`` start a part of the graph, so that the rest can run on
+another host (same ``--domain-id``, ``--discovery subnet`` or ``ROS_STATIC_PEERS``);
+the launcher that runs the simulator starts simulated time once every robot,
+local or remote, has its plan and a ready controller. Parameters come from the
 ROS 2 params files in ``config/`` (``--ros-args --params-file``). In lockstep
 (default) simulated time starts only when every robot has its plan and its
 controller is ready, then runs as fast as the graph answers.
@@ -28,6 +34,8 @@ import sys
 from datetime import datetime
 from pathlib import Path
 from typing import Optional
+
+from .graph_layout import COMPOSE_MODES, DEFAULT_COMPOSE, PARTS
 
 REPO_CONFIG = Path(__file__).resolve().parents[3] / "config"
 
@@ -60,7 +68,33 @@ def parse_args(argv: Optional[list[str]] = None) -> argparse.Namespace:
     p.add_argument("--model", type=Path, default=None,
                    help="MERNN model file for every controller (default: the shipped model)")
     p.add_argument("--quiet", action="store_true", help="no progress lines, only the summary")
+    p.add_argument("--compose", choices=COMPOSE_MODES, default=DEFAULT_COMPOSE,
+                   help="node processes: 'none' one per node, 'controllers' every controller node in one process "
+                        "on one executor, 'all' every node in one process (default: %(default)s, the fastest "
+                        "measured)")
+    p.add_argument("--only", default=",".join(PARTS), metavar="PARTS",
+                   help="start only these parts of the graph here, comma-separated from planner,sim,controllers "
+                        "(the rest runs on another host on the same --domain-id; default: all)")
+    p.add_argument("--robots", default=None, metavar="NAMES",
+                   help="start the controllers of these robots only, comma-separated (default: every robot)")
+    p.add_argument("--discovery", choices=("localhost", "subnet"), default=None,
+                   help="DDS discovery range (ROS_AUTOMATIC_DISCOVERY_RANGE): 'localhost' keeps the graph on "
+                        "this host, 'subnet' finds nodes on other hosts (default: $ROS_AUTOMATIC_DISCOVERY_RANGE, "
+                        "else localhost); ROS_STATIC_PEERS from the environment is honoured")
     args = p.parse_args(argv)
+    parts = [x.strip() for x in args.only.split(",") if x.strip()]
+    bad = [x for x in parts if x not in PARTS]
+    if bad or not parts:
+        p.error(f"--only {args.only!r}: comma-separated parts from {', '.join(PARTS)}")
+    args.only = tuple(x for x in PARTS if x in parts)
+    if args.robots is not None:
+        args.robots = tuple(x.strip() for x in args.robots.split(",") if x.strip())
+        if not args.robots:
+            p.error("--robots: give at least one robot name")
+        if "controllers" not in args.only:
+            p.error("--robots selects controllers: --only must include 'controllers'")
+    if args.only != PARTS and args.domain_id is None:
+        p.error("--only starts part of a graph: give the same --domain-id N on every host")
     if args.domain_id is not None and not 0 <= args.domain_id <= 232:
         p.error("--domain-id must be in 0..232")
     if not (args.timeout > 0 and math.isfinite(args.timeout)):
@@ -94,6 +128,11 @@ def main(argv: Optional[list[str]] = None) -> int:
         scenario = load_scenario(args.scenario)
     except ScenarioError as exc:
         print(f"bringup: {exc}", file=sys.stderr)
+        return 2
+    unknown = [r for r in (args.robots or ()) if r not in scenario.robot_names]
+    if unknown:
+        print(f"bringup: --robots: {', '.join(unknown)} not in scenario {scenario.name!r} "
+              f"(robots: {', '.join(scenario.robot_names)})", file=sys.stderr)
         return 2
     from .mission import Mission
 

@@ -62,11 +62,28 @@ def release_domain_id(domain_id: int) -> None:
         handle.close()
 
 
+DISCOVERY_RANGES = {"localhost": "LOCALHOST", "subnet": "SUBNET"}
+
+
+def discovery_environment(discovery: Optional[str] = None, base: Optional[dict] = None) -> dict:
+    """``{"ROS_AUTOMATIC_DISCOVERY_RANGE": ...}`` for ``discovery`` (``localhost`` or ``subnet``).
+
+    None keeps the range already in ``base`` (default ``os.environ``), else
+    ``LOCALHOST``. ``ROS_STATIC_PEERS`` (semicolon-separated hosts reached by
+    unicast whatever the range) is left as the environment has it.
+    """
+    env = os.environ if base is None else base
+    if discovery is None:
+        return {"ROS_AUTOMATIC_DISCOVERY_RANGE": env.get("ROS_AUTOMATIC_DISCOVERY_RANGE") or "LOCALHOST"}
+    return {"ROS_AUTOMATIC_DISCOVERY_RANGE": DISCOVERY_RANGES[discovery]}
+
+
 def ros_environment(domain_id: int, base: Optional[dict] = None) -> dict:
-    """Environment for a child ROS process on ``domain_id`` with discovery kept on this host."""
+    """Environment for a child ROS process on ``domain_id`` with discovery kept on this host (unless the
+    environment's ``ROS_AUTOMATIC_DISCOVERY_RANGE`` says otherwise, see :func:`discovery_environment`)."""
     env = dict(os.environ if base is None else base)
     env["ROS_DOMAIN_ID"] = str(domain_id)
-    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    env.update(discovery_environment(None, env))
     env["PYTHONUNBUFFERED"] = "1"
     env.setdefault("RCUTILS_COLORIZED_OUTPUT", "0")
     return env

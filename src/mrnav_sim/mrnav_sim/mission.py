@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -11,7 +12,8 @@ import rclpy
 from rclpy.context import Context
 from std_srvs.srv import SetBool, Trigger
 
-from .domain import claim_domain_id, pick_domain_id, ros_environment
+from .domain import claim_domain_id, discovery_environment, pick_domain_id, ros_environment
+from .graph_layout import PARTS, compose, select
 from .metrics import mission_metrics
 from .mission_monitor import STATE_NAMES, MissionMonitor
 from .node_main import make_executor
@@ -70,6 +72,16 @@ class Mission:
                                    *overrides], robot=name, critical=False))
         return specs
 
+    def _process_specs(self) -> list[NodeSpec]:
+        """The processes this launcher starts: its parts of the graph (``--only``, ``--robots``), composed."""
+        specs = select(self._node_specs(), getattr(self.args, "only", PARTS), getattr(self.args, "robots", None))
+        return compose(specs, getattr(self.args, "compose", "none"), self.out / "logs")
+
+    @property
+    def runs_sim(self) -> bool:
+        """True when the simulator is started here: this launcher then gates the start of simulated time."""
+        return "sim" in getattr(self.args, "only", PARTS)
+
     def _say(self, text: str) -> None:
         print(text, flush=True)
 
@@ -84,9 +96,17 @@ class Mission:
                           f"their topics will mix")
         else:
             domain = pick_domain_id()
+        # The launcher's own participant (the observer) discovers as its children do.
+        os.environ.update(discovery_environment(getattr(self.args, "discovery", None)))
         env = ros_environment(domain)
         self._say(f"mrnav: scenario '{self.scenario.name}' ({len(self.scenario.robots)} robots), "
                   f"ROS_DOMAIN_ID={domain}, output {self.out}")
+        only = getattr(self.args, "only", PARTS)
+        if only != PARTS or getattr(self.args, "robots", None) or env["ROS_AUTOMATIC_DISCOVERY_RANGE"] != "LOCALHOST":
+            here = ", ".join(only) + (f" (robots {', '.join(self.args.robots)})" if self.args.robots else "")
+            peers = env.get("ROS_STATIC_PEERS", "")
+            self._say(f"mrnav: this host runs {here}; discovery {env['ROS_AUTOMATIC_DISCOVERY_RANGE']}"
+                      + (f", static peers {peers}" if peers else ""))
         procs = ProcessGroup(env, self.out / "logs")
         context = Context()
         rclpy.init(context=context, domain_id=domain, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
@@ -96,7 +116,7 @@ class Mission:
         t0 = time.monotonic()
         code = 1
         try:
-            for spec in self._node_specs():
+            for spec in self._process_specs():
                 procs.start(spec)
             procs.write_manifest(self.out / "nodes.json")
             ok = self._wait_ready(monitor, executor, procs, t0)
@@ -124,7 +144,12 @@ class Mission:
         for p in procs.newly_dead():
             why = p.describe_exit()
             when = f"t = {monitor.sim_time:.1f} s"
-            if p.spec.robot:
+            if p.spec.robots and not p.spec.critical:
+                for robot in p.spec.robots:
+                    self.failures.setdefault(robot, f"its controller's process {p.spec.name} {why} at {when}")
+                self._say(f"mrnav: the process {p.spec.name} with the controllers of {', '.join(p.spec.robots)} "
+                          f"{why} at {when}; the others go on")
+            elif p.spec.robot:
                 self.failures.setdefault(p.spec.robot, f"its controller {why} at {when}")
                 self._say(f"mrnav: controller of {p.spec.robot} {why} at {when}; the others go on")
             else:
@@ -156,7 +181,14 @@ class Mission:
                 self._say(f"mrnav: controller fault: {'; '.join(self.failures[n] for n in faults)}")
                 return False
             if len(planned) == len(names) and len(ready) == len(names):
-                if self._call(monitor.start_client, Trigger.Request(), executor, 2.0):
+                if not self.runs_sim:  # the simulator runs on another host; its launcher starts the time
+                    if monitor.sim_status is not None and monitor.sim_status.running:
+                        self.t_start_wall = time.monotonic()
+                        self.started_sim = True
+                        self._say(f"mrnav: all {len(names)} plans received and controllers ready; simulated "
+                                  f"time started by the simulator's host after {time.monotonic() - t0:.1f} s")
+                        return True
+                elif self._call(monitor.start_client, Trigger.Request(), executor, 2.0):
                     self.t_start_wall = time.monotonic()
                     self.started_sim = True
                     self._say(f"mrnav: all {len(names)} plans received and controllers ready after "
@@ -190,7 +222,7 @@ class Mission:
         """'done' (goal reached or fault), 'orphan' (its controller died and no other speaks for it) or 'active'."""
         if monitor.state_of(name) in (GOAL_REACHED, FAULT):
             return "done"
-        died = [p for p in procs.procs if p.spec.robot == name and p.returncode() is not None]
+        died = [p for p in procs.procs if p.spec.serves(name) and p.returncode() is not None]
         if died and time.monotonic() - monitor.status_wall.get(name, 0.0) > 3.0:
             return "orphan"
         return "active"

@@ -30,13 +30,19 @@ def _die_with_parent() -> None:  # runs in the child between fork and exec
 
 @dataclass
 class NodeSpec:
-    """One node process: ``python -m <module> --ros-args <ros_args>``."""
+    """One node process: ``python -m <module> [args] --ros-args <ros_args>``."""
 
     name: str
     module: str
     ros_args: Sequence[str] = ()
     robot: Optional[str] = None  # the robot this node serves (controllers)
     critical: bool = True        # the mission fails at once if a critical node dies
+    args: Sequence[str] = ()     # program arguments before ``--ros-args`` (the container's ``--spec FILE``)
+    robots: tuple[str, ...] = ()  # every robot whose controller runs in this process (a container)
+
+    def serves(self, robot: str) -> bool:
+        """True when this process runs the controller of ``robot``."""
+        return robot == self.robot or robot in self.robots
 
 
 @dataclass
@@ -80,7 +86,7 @@ class ProcessGroup:
     def start(self, spec: NodeSpec) -> NodeProcess:
         log_path = self.log_dir / f"{spec.name}.log"
         log = open(log_path, "w")
-        cmd = [self.python, "-m", spec.module, "--ros-args", *spec.ros_args]
+        cmd = [self.python, "-m", spec.module, *spec.args, "--ros-args", *spec.ros_args]
         popen = subprocess.Popen(cmd, env=self.env, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                                  preexec_fn=_die_with_parent)
         log.close()
@@ -89,11 +95,13 @@ class ProcessGroup:
         return proc
 
     def write_manifest(self, path: Path) -> None:
-        """Write ``{name: {pid, robot, command}}`` of every child (for users and fault tests)."""
+        """Write ``{name: {pid, robot, command, log, robots}}`` of every child (for users and fault tests)."""
         import json
 
         doc = {p.spec.name: {"pid": p.pid, "robot": p.spec.robot, "command": list(p.popen.args),
-                             "log": str(p.log_path)} for p in self.procs}
+                             "log": str(p.log_path), "robots": list(p.spec.robots) or ([p.spec.robot] if p.spec.robot
+                                                                                     else [])}
+               for p in self.procs}
         Path(path).write_text(json.dumps(doc, indent=2) + "\n")
 
     def newly_dead(self) -> list[NodeProcess]:

@@ -1,0 +1,248 @@
+"""``python -m mrnav_sim.container --spec FILE``: several mrnav nodes in one process, on one executor.
+
+rclpy has no component container of its own, so this is mrnav's: it builds
+every node listed in the spec file (JSON, written by the launcher, see
+:func:`write_spec`) in one rclpy context (one DDS participant for all of them
+in Jazzy) and spins them on one executor. Each node keeps its own name,
+namespace, parameters and remappings (its ``--ros-args`` become the node's
+``cli_args``), so the graph's topics are the same as with one process per node.
+
+Fault isolation: every callback of every node is guarded. An exception in one
+node's callback is logged with its traceback, that node is removed from the
+executor and destroyed, and the others go on. For a controller node the
+container then publishes a latched ``FAULT`` ``controller_status`` for its
+robot (the launcher reports it; the simulator's watchdog stops the robot). A
+failing *critical* node (planner, simulator) ends the container with exit code 1.
+
+Exit codes: 0 after SIGINT/SIGTERM; 1 when a critical node failed; 2 when a
+node cannot be built from its configuration (or the spec file is unusable); a
+critical node's own ``exit_code`` when it asks to stop (planner: no path).
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import signal
+import sys
+import traceback
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Optional, Sequence
+
+# What the container knows how to build: kind -> (factory "module:Class", exceptions that mean "bad configuration",
+# method called on the way out). Strings keep mrnav_sim free of imports of the other packages.
+NODE_KINDS: dict[str, tuple[str, tuple[str, ...], Optional[str]]] = {
+    "planner": ("mrnav_planner.planner_node:PlannerNode", ("mrnav_sim.scenario:ScenarioError",), None),
+    "sim": ("mrnav_sim.sim_node:SimNode", ("mrnav_sim.scenario:ScenarioError",), "_publish_status"),
+    "controller": ("mrnav_controller.controller_node:ControllerNode", (), None),
+}
+# The module of each kind when run as its own process (mode "none").
+NODE_MODULES = {kind: factory.split(":")[0] for kind, (factory, _, _) in NODE_KINDS.items()}
+
+
+@dataclass
+class Member:
+    """One node of the container, as listed in the spec file."""
+
+    name: str                       # the launcher's name for it (log lines, manifest)
+    kind: str                       # a key of NODE_KINDS
+    ros_args: Sequence[str] = ()    # what would follow ``--ros-args`` if it ran alone
+    robot: Optional[str] = None     # the robot a controller serves
+    critical: bool = True
+    node: Any = None
+    failed: Optional[str] = None    # why it was stopped
+    _fail: Callable[[str], None] = field(default=lambda why: None, repr=False)
+
+
+def write_spec(path: Path, members: Sequence[Member]) -> None:
+    """Write the container's spec file: ``{"nodes": [{name, kind, ros_args, robot, critical}, ...]}``."""
+    doc = {"nodes": [{"name": m.name, "kind": m.kind, "ros_args": list(m.ros_args), "robot": m.robot,
+                      "critical": m.critical} for m in members]}
+    Path(path).write_text(json.dumps(doc, indent=2) + "\n")
+
+
+def read_spec(path: Path) -> list[Member]:
+    """Read a spec file; raises ValueError with a readable reason when it cannot be used."""
+    try:
+        doc = json.loads(Path(path).read_text())
+        members = [Member(name=str(d["name"]), kind=str(d["kind"]), ros_args=[str(a) for a in d.get("ros_args", [])],
+                          robot=d.get("robot"), critical=bool(d.get("critical", True))) for d in doc["nodes"]]
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise ValueError(f"spec file {path}: {exc}") from None
+    for m in members:
+        if m.kind not in NODE_KINDS:
+            raise ValueError(f"spec file {path}: node {m.name!r} has unknown kind {m.kind!r} "
+                             f"(known: {', '.join(NODE_KINDS)})")
+    if not members:
+        raise ValueError(f"spec file {path}: no nodes")
+    return members
+
+
+def _load(ref: str):
+    module, attr = ref.split(":")
+    return getattr(importlib.import_module(module), attr)
+
+
+def _guard(member: Member, callback: Callable) -> Callable:
+    """``callback`` that, instead of raising, stops ``member`` (and does nothing once it is stopped)."""
+    def guarded(*args, **kwargs):
+        if member.failed is not None:
+            return None
+        try:
+            return callback(*args, **kwargs)
+        except Exception as exc:  # noqa: BLE001 - the point: one node's bug must not end the others
+            print(f"container: exception in a callback of {member.name}; stopping that node only:\n"
+                  f"{traceback.format_exc()}", file=sys.stderr, flush=True)
+            member._fail(f"{type(exc).__name__}: {exc}")
+            return None
+    return guarded
+
+
+def guard_callbacks(member: Member) -> None:
+    """Wrap the callbacks of every subscription, timer and service of ``member.node`` (see :func:`_guard`)."""
+    node = member.node
+    for entity in (*node.subscriptions, *node.timers, *node.services):
+        entity.callback = _guard(member, entity.callback)
+
+
+class Container:
+    """The nodes of one spec file in one context and one executor (see the module docstring)."""
+
+    def __init__(self, members: Sequence[Member], context) -> None:
+        from rclpy.node import Node
+        from rclpy.parameter import Parameter
+
+        from .node_main import make_executor
+
+        self.members = list(members)
+        self.context = context
+        self.executor = make_executor(context)
+        self.exit_code: Optional[int] = None
+        self.to_remove: list[Member] = []
+        self._fault_pubs: list = []
+        self.node = Node("mrnav_container", context=context, start_parameter_services=False,
+                         parameter_overrides=[Parameter("use_sim_time", Parameter.Type.BOOL, False)])
+
+    def build(self) -> Optional[int]:
+        """Build every node; returns 2 when one cannot be built from its configuration, else None."""
+        for m in self.members:
+            factory, fatal_refs, _ = NODE_KINDS[m.kind]
+            fatal = (ValueError, *(_load(r) for r in fatal_refs))
+            try:
+                m.node = _load(factory)(context=self.context, cli_args=["--ros-args", *m.ros_args],
+                                        use_global_arguments=False)
+            except fatal as exc:
+                print(f"container: {m.name}: {exc}", file=sys.stderr, flush=True)
+                return 2
+            m._fail = lambda why, m=m: self._on_failure(m, why)
+            guard_callbacks(m)
+            self.executor.add_node(m.node)
+        self.executor.add_node(self.node)
+        names = ", ".join(m.name for m in self.members)
+        self.node.get_logger().info(f"{len(self.members)} node(s) in one process on one executor: {names}")
+        return None
+
+    def _on_failure(self, m: Member, why: str) -> None:
+        m.failed = why
+        self.to_remove.append(m)
+        if m.critical:
+            self.exit_code = 1
+        if m.kind == "controller" and m.robot:
+            self._publish_fault(m.robot, f"controller crashed: {why}")
+
+    def _publish_fault(self, robot: str, message: str) -> None:
+        from mrnav_msgs.msg import ControllerStatus
+
+        from . import topics
+
+        pub = self.node.create_publisher(ControllerStatus, f"/{robot}/{topics.CONTROLLER_STATUS}", topics.LATCHED)
+        msg = ControllerStatus()
+        msg.header.stamp = self.node.get_clock().now().to_msg()
+        msg.header.frame_id = topics.MAP_FRAME
+        msg.state = ControllerStatus.FAULT
+        msg.progress = 0.0
+        msg.distance_to_goal = float("nan")
+        msg.message = message
+        pub.publish(msg)
+        self._fault_pubs.append(pub)  # kept alive: the status is latched
+        self.node.get_logger().error(f"{robot}: {message}; the other nodes go on")
+
+    def remove_failed(self) -> None:
+        """Take the failed nodes out of the executor and destroy them (outside any callback)."""
+        while self.to_remove:
+            m = self.to_remove.pop()
+            self.executor.remove_node(m.node)
+            m.node.destroy_node()
+
+    def stop_requested(self) -> bool:
+        """True when a critical node asks to end (planner without a path) or has failed."""
+        for m in self.members:
+            if m.critical and m.failed is None and getattr(m.node, "stop_requested", False):
+                self.exit_code = getattr(m.node, "exit_code", 1) or 1
+        return self.exit_code is not None
+
+    def shutdown(self) -> None:
+        for m in self.members:
+            if m.node is None or m.failed is not None:
+                continue
+            on_exit = NODE_KINDS[m.kind][2]
+            if on_exit:
+                try:
+                    getattr(m.node, on_exit)()
+                except Exception:  # noqa: BLE001 - best effort on the way out
+                    pass
+            self.executor.remove_node(m.node)
+            m.node.destroy_node()
+        self.remove_failed()
+        self.executor.shutdown(timeout_sec=1.0)
+        self.node.destroy_node()
+
+
+def main(argv: Optional[list[str]] = None) -> int:
+    """Console entry point: build the nodes, spin until SIGINT/SIGTERM or a critical failure."""
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+    from rclpy.signals import SignalHandlerOptions
+    from rclpy.utilities import remove_ros_args
+
+    from .node_main import StopFlag
+
+    argv = sys.argv if argv is None else argv
+    p = argparse.ArgumentParser(prog="python -m mrnav_sim.container", description=__doc__.split("\n\n")[0])
+    p.add_argument("--spec", type=Path, required=True, help="JSON spec file listing the nodes (see write_spec)")
+    args = p.parse_args(remove_ros_args(argv)[1:])
+    try:
+        members = read_spec(args.spec)
+    except ValueError as exc:
+        print(f"container: {exc}", file=sys.stderr)
+        return 2
+    flag = StopFlag()
+    previous = {s: signal.signal(s, flag) for s in (signal.SIGINT, signal.SIGTERM)}
+    context = rclpy.Context()
+    rclpy.init(args=argv, context=context, signal_handler_options=SignalHandlerOptions.NO)
+    container = Container(members, context)
+    code = 0
+    try:
+        built = container.build()
+        if built is not None:
+            return built
+        while not flag.stop and context.ok():
+            container.executor.spin_once(timeout_sec=0.05)
+            container.remove_failed()
+            if container.stop_requested():
+                code = container.exit_code or 1
+                break
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        container.shutdown()
+        if context.ok():
+            rclpy.shutdown(context=context)
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())

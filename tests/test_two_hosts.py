@@ -1,0 +1,97 @@
+"""The graph split over two "hosts": two network namespaces joined by a veth pair (mrnav_sim.netns).
+
+The planner and simulator run in one namespace (``--only planner,sim``), the
+controllers in the other (``--only controllers``), with DDS discovery opened to
+the subnet (``--discovery subnet``); the lockstep start waits for the remote
+controllers, and the mission must log exactly what a one-host run logs.
+Skipped, with the reason, where namespaces cannot be made (no root, no iproute2).
+"""
+from __future__ import annotations
+
+import json
+import subprocess
+
+import pytest
+
+from mrnav_sim import netns
+
+from conftest import CONFIG, REPO
+
+PAPER = CONFIG / "paper_three_robots.yaml"
+HANG_GUARD = 240.0  # [s] only bounds a hang; never a performance assertion
+
+_REASON = netns.unavailable_reason()
+needs_netns = pytest.mark.skipif(_REASON is not None, reason=f"network namespaces cannot be made: {_REASON}")
+
+
+def _bringup(python_exe, out, domain, *extra) -> list[str]:
+    return [python_exe, "-m", "mrnav_sim.bringup", "--scenario", str(PAPER), "--out", str(out), "--domain-id",
+            str(domain), "--no-plots", "--quiet", "--timeout", "180", *extra]
+
+
+def _finish(procs: dict, logs: dict) -> dict:
+    """Wait for every process (killing them all after the hang guard); return their exit codes."""
+    codes = {}
+    try:
+        for side, proc in procs.items():
+            codes[side] = proc.wait(timeout=HANG_GUARD)
+    finally:
+        for proc in procs.values():
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+        for fh in logs.values():
+            fh.close()
+    return codes
+
+
+@needs_netns
+def test_namespaces_are_removed_also_after_a_failure():
+    hosts = netns.TwoHosts(tag=4242)
+    with pytest.raises(RuntimeError):
+        with hosts:
+            assert hosts.exists()
+            raise RuntimeError("a failing test body")
+    assert not hosts.exists()
+
+
+@needs_netns
+def test_paper_mission_over_two_hosts_matches_one_host(tmp_path, python_exe, ros_env, ros_domain_id):
+    one = subprocess.run(_bringup(python_exe, tmp_path / "one", ros_domain_id), env=ros_env, cwd=REPO,
+                         capture_output=True, text=True, timeout=HANG_GUARD)
+    assert one.returncode == 0, one.stdout + one.stderr
+    env = {k: v for k, v in ros_env.items() if k != "ROS_AUTOMATIC_DISCOVERY_RANGE"}
+    hosts = netns.TwoHosts()
+    with hosts:
+        logs = {side: open(tmp_path / f"{side}.log", "w") for side in "ab"}
+        parts = {"a": ("--only", "planner,sim"), "b": ("--only", "controllers")}
+        procs = {side: subprocess.Popen(hosts.command(side, _bringup(python_exe, tmp_path / side, ros_domain_id,
+                                                                     "--discovery", "subnet", *parts[side])),
+                                        env=env, cwd=REPO, stdout=logs[side], stderr=subprocess.STDOUT)
+                 for side in "ab"}
+        codes = _finish(procs, logs)
+        stats = subprocess.run(["ip", "-n", hosts.names["a"], "-s", "-j", "link", "show", hosts.links["a"]],
+                               capture_output=True, text=True).stdout
+    assert not hosts.exists()
+    out = {side: (tmp_path / f"{side}.log").read_text() for side in "ab"}
+    assert codes == {"a": 0, "b": 0}, out
+    # The simulator's host starts no controller, yet its start gate saw all three (from the other host).
+    assert "all 3 plans received and controllers ready" in out["a"]
+    # The graph really ran over the veth pair (no shortcut through this host's loopback).
+    received = json.loads(stats)[0]["stats64"]["rx"]["bytes"]
+    assert received > 100_000
+    nodes_a = set(json.loads((tmp_path / "a" / "nodes.json").read_text()))
+    nodes_b = json.loads((tmp_path / "b" / "nodes.json").read_text())
+    assert nodes_a == {"planner", "sim"}
+    assert sorted(r for n in nodes_b.values() for r in n["robots"]) == ["robot1", "robot2", "robot3"]
+    reference = json.loads((tmp_path / "one" / "metrics.json").read_text())
+    for side in "ab":  # both launchers observe the whole mission
+        metrics = json.loads((tmp_path / side / "metrics.json").read_text())
+        assert metrics["all_reached"] is True and metrics["collisions"] == []
+        assert metrics["min_robot_separation_m"] == pytest.approx(reference["min_robot_separation_m"], abs=1e-9)
+    for robot in ("robot1", "robot2", "robot3"):
+        first = (tmp_path / "one" / f"{robot}.csv").read_text().splitlines()
+        split = (tmp_path / "a" / f"{robot}.csv").read_text().splitlines()
+        n = min(len(first), len(split))
+        assert abs(len(first) - len(split)) <= 5 and n > 100
+        assert first[:n] == split[:n], f"{robot}: the two-host run differs from the one-host run"
