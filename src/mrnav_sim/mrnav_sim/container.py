@@ -116,13 +116,15 @@ class Container:
         from .node_main import make_executor
 
         self.members = list(members)
+        self._critical = [m for m in self.members if m.critical]  # checked after every callback: keep it short
         self.context = context
         self.executor = make_executor(context)
         self.exit_code: Optional[int] = None
         self.to_remove: list[Member] = []
         self._fault_pubs: list = []
+        # The container's own node follows /clock for every member on simulated time (see share_clock).
         self.node = Node("mrnav_container", context=context, start_parameter_services=False,
-                         parameter_overrides=[Parameter("use_sim_time", Parameter.Type.BOOL, False)])
+                         parameter_overrides=[Parameter("use_sim_time", Parameter.Type.BOOL, True)])
 
     def build(self) -> Optional[int]:
         """Build every node; returns 2 when one cannot be built from its configuration, else None."""
@@ -136,12 +138,29 @@ class Container:
                 print(f"container: {m.name}: {exc}", file=sys.stderr, flush=True)
                 return 2
             m._fail = lambda why, m=m: self._on_failure(m, why)
+            self.share_clock(m.node)
             guard_callbacks(m)
             self.executor.add_node(m.node)
         self.executor.add_node(self.node)
         names = ", ".join(m.name for m in self.members)
         self.node.get_logger().info(f"{len(self.members)} node(s) in one process on one executor: {names}")
         return None
+
+    def share_clock(self, node) -> None:
+        """Drive ``node``'s simulated-time clock from the container's one ``/clock`` subscription.
+
+        Each node on ``use_sim_time`` otherwise subscribes ``/clock`` itself: with N controllers the
+        simulator's clock message is delivered N times per step. rclpy has no public API for a shared
+        time source, so this moves the node's clock from its own TimeSource to the container's.
+        """
+        own = getattr(node, "_time_source", None)
+        shared = getattr(self.node, "_time_source", None)
+        if own is None or shared is None or not own.ros_time_is_active:
+            return
+        clock = node.get_clock()
+        own.detach_node()  # destroys the node's /clock subscription
+        own._associated_clocks.discard(clock)
+        shared.attach_clock(clock)
 
     def _on_failure(self, m: Member, why: str) -> None:
         m.failed = why
@@ -177,8 +196,8 @@ class Container:
 
     def stop_requested(self) -> bool:
         """True when a critical node asks to end (planner without a path) or has failed."""
-        for m in self.members:
-            if m.critical and m.failed is None and getattr(m.node, "stop_requested", False):
+        for m in self._critical:
+            if m.failed is None and getattr(m.node, "stop_requested", False):
                 self.exit_code = getattr(m.node, "exit_code", 1) or 1
         return self.exit_code is not None
 
