@@ -80,9 +80,9 @@ def test_paper_mission_over_two_hosts_matches_one_host(tmp_path, python_exe, ros
     # The graph really ran over the veth pair (no shortcut through this host's loopback).
     received = json.loads(stats)[0]["stats64"]["rx"]["bytes"]
     assert received > 100_000
-    nodes_a = set(json.loads((tmp_path / "a" / "nodes.json").read_text()))
+    nodes_a = json.loads((tmp_path / "a" / "nodes.json").read_text())
     nodes_b = json.loads((tmp_path / "b" / "nodes.json").read_text())
-    assert nodes_a == {"planner", "sim"}
+    assert not [r for n in nodes_a.values() for r in n["robots"]]  # no controller on the simulator's host
     assert sorted(r for n in nodes_b.values() for r in n["robots"]) == ["robot1", "robot2", "robot3"]
     reference = json.loads((tmp_path / "one" / "metrics.json").read_text())
     for side in "ab":  # both launchers observe the whole mission

@@ -5,8 +5,8 @@ Thin adapter around :class:`mrnav_controller.session.TrackingSession`.
 Topics (relative names, resolved in the robot's namespace; QoS from :mod:`mrnav_sim.topics`)
 - subscribes ``plan`` (nav_msgs/Path, LATCHED) and ``odom`` (nav_msgs/Odometry, STREAM);
 - for *every* odometry sample publishes ``wheel_cmd`` (mrnav_msgs/WheelVelocities, stamp = the
-  odometry stamp, frame ``<robot>/base_link``) and, when there is a reference to compare with,
-  ``tracking_error`` (mrnav_msgs/TrackingError, stamp = the odometry stamp, frame ``map``);
+  odometry stamp, frame ``<robot>/base_link``) and, when there is a reference to compare with and the
+  topic has a subscriber, ``tracking_error`` (mrnav_msgs/TrackingError, stamp = the odometry stamp, frame ``map``);
 - publishes ``controller_status`` (mrnav_msgs/ControllerStatus, LATCHED) on every state change and
   every ``status_period`` seconds of simulated (odometry) time.
 
@@ -169,7 +169,9 @@ class ControllerNode(Node):
         cmd.right = float(out.wheel_speeds[1])
         self.cmd_pub.publish(cmd)
         self._last_stamp, self._last_cmd = stamp, cmd
-        if out.ref_pose is not None:
+        # Only when someone listens: with 100 robots in lockstep an unread message per robot and step is a
+        # measurable share of the round trip (the launcher computes the errors from the fleet steps itself).
+        if out.ref_pose is not None and self.err_pub.get_subscription_count() > 0:
             (ex, ey, eyaw), (mx, my, myaw) = self.session.errors(pose, out.ref_pose)
             err = TrackingError()
             err.header.stamp = msg.header.stamp

@@ -3,8 +3,8 @@
 Starts the planner node, one controller node per robot (in the robot's
 namespace) and the simulator node, on a private ROS domain with discovery kept
 on this host, all on simulated time. ``--compose`` chooses the processes:
-``controllers`` (default) runs every controller node in one process on one
-executor, ``none`` one process per node, ``all`` every node in one process.
+``all`` (default) runs every node in one process on one executor,
+``controllers`` only the controller nodes, ``none`` one process per node.
 ``--only``/``--robots`` start a part of the graph, so that the rest can run on
 another host (same ``--domain-id``, ``--discovery subnet`` or ``ROS_STATIC_PEERS``);
 the launcher that runs the simulator starts simulated time once every robot,

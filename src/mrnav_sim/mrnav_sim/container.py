@@ -14,6 +14,10 @@ container then publishes a latched ``FAULT`` ``controller_status`` for its
 robot (the launcher reports it; the simulator's watchdog stops the robot). A
 failing *critical* node (planner, simulator) ends the container with exit code 1.
 
+Profiling: with ``MRNAV_CONTAINER_PROFILE=FILE`` in the environment the
+container runs under :mod:`cProfile` and writes the statistics to ``FILE``
+(read them with ``python -m pstats FILE``) when it ends.
+
 Exit codes: 0 after SIGINT/SIGTERM; 1 when a critical node failed; 2 when a
 node cannot be built from its configuration (or the spec file is unusable); a
 critical node's own ``exit_code`` when it asks to stop (planner: no path).
@@ -23,8 +27,10 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
+import os
 import signal
 import sys
+import time
 import traceback
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -242,6 +248,13 @@ def main(argv: Optional[list[str]] = None) -> int:
     rclpy.init(args=argv, context=context, signal_handler_options=SignalHandlerOptions.NO)
     container = Container(members, context)
     code = 0
+    profile_file = os.environ.get("MRNAV_CONTAINER_PROFILE")
+    profiler = None
+    if profile_file:
+        import cProfile
+
+        profiler = cProfile.Profile()
+        profiler.enable()
     try:
         built = container.build()
         if built is not None:
@@ -255,7 +268,13 @@ def main(argv: Optional[list[str]] = None) -> int:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        if profiler is not None:
+            profiler.disable()
+            profiler.dump_stats(profile_file)
+        t_stop = time.monotonic()
         container.shutdown()
+        print(f"container: {len(members)} node(s) stopped in {time.monotonic() - t_stop:.1f} s", file=sys.stderr,
+              flush=True)
         if context.ok():
             rclpy.shutdown(context=context)
         for s, handler in previous.items():

@@ -103,7 +103,8 @@ class FleetSimulator:
 
     def live(self) -> np.ndarray:
         """(N,) bool: robots the lockstep waits for (not stopped by the watchdog)."""
-        return np.array([not self.is_stale(i) for i in range(len(self.names))], dtype=bool)
+        # Vectorised: the simulator asks on every command, so a per-robot loop here costs O(N^2) per step.
+        return (self.time - self.last_command_time) <= self.watchdog_timeout + 1e-9
 
     def advance(self, commands: np.ndarray) -> StepReport:
         """Apply one command per robot for the current step and move to the next step.

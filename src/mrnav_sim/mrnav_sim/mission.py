@@ -126,7 +126,8 @@ class Mission:
                 self._hold(monitor, executor, procs)
         finally:
             self.t_end_wall = self.t_end_wall or time.monotonic()
-            exits = procs.stop_all()
+            # A container stops all its nodes in turn: give it time in proportion (about 0.1 s per node).
+            exits = procs.stop_all(grace=5.0 + 0.1 * max((len(p.spec.robots) for p in procs.procs), default=0))
             # Drain what is still queued for the observer.
             end = time.monotonic() + 0.3
             while time.monotonic() < end:
@@ -232,8 +233,12 @@ class Mission:
         last_print = time.monotonic()
         orphaned_since: Optional[float] = None
         tty = sys.stdout.isatty()
+        next_check = 0.0
         while not self.stop.requested:
             executor.spin_once(timeout_sec=0.01)
+            if time.monotonic() < next_check:  # checking N robots after every message steals the graph's CPU
+                continue
+            next_check = time.monotonic() + 0.02
             if not self._check_processes(procs, monitor):
                 break
             states = [self._robot_state(monitor, n, procs) for n in names]

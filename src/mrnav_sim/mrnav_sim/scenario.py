@@ -30,6 +30,7 @@ single :class:`ScenarioError` listing them.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+import functools
 import math
 from pathlib import Path
 import re
@@ -384,6 +385,13 @@ def load_scenario(path: str | Path) -> Scenario:
         raise ScenarioError(source, [problem])
     if not text.strip():
         raise ScenarioError(source, ["the file is empty"])
+    return _parse_text(source, text)
+
+
+@functools.lru_cache(maxsize=8)
+def _parse_text(source: str, text: str) -> Scenario:
+    """Parse and validate a scenario text (cached: every node of a composed process reads the same file;
+    a 100-robot scenario parsed 100 times took most of the container's start)."""
     try:
         doc = yaml.safe_load(text)
     except yaml.YAMLError as exc:
