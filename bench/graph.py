@@ -199,7 +199,7 @@ def main() -> int:
         if args.two_hosts == "yes" or (args.two_hosts == "auto" and reason is None):
             for rep in range(args.repeat):
                 res = run_two_hosts(paper, tmp / f"two-hosts-{rep}", args.timeout)
-                modes_rows.append(("paper mission, two namespaces (planner+sim / controllers)", "controllers", res))
+                modes_rows.append(("paper mission, two namespaces (planner+sim / controllers)", "all, per host", res))
                 print(f"... two namespaces: exit {res['code']}, {res['total_s']:.1f} s", file=sys.stderr, flush=True)
         elif args.two_hosts == "auto":
             print(f"... two namespaces left out: {reason}", file=sys.stderr)
