@@ -57,5 +57,5 @@ def compose(specs: Sequence[NodeSpec], mode: str, spec_dir: Path) -> list[NodeSp
                       for s in grouped])
     robots = tuple(s.robot for s in grouped if s.robot)
     container = NodeSpec(name, CONTAINER_MODULE, (), robot=None, critical=any(s.critical for s in grouped),
-                         args=("--spec", str(path)), robots=robots)
+                         args=("--spec", str(path)), robots=robots, members=tuple(s.name for s in grouped))
     return rest + [container]

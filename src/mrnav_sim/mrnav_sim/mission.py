@@ -58,7 +58,8 @@ class Mission:
                       "-p", "use_sim_time:=true"]),
             NodeSpec("sim", "mrnav_sim.sim_node",
                      [*self._params_file("sim.yaml"), "-p", f"scenario:={sc}", "-p", "autostart:=false",
-                      "-p", f"mode:={mode}"]),
+                      "-p", f"mode:={mode}",
+                      *(["-p", f"pause_at:={self.args.pause_at}"] if self.args.pause_at else [])]),
         ]
         overrides = []
         if self.args.controller:
@@ -156,13 +157,16 @@ class Mission:
             else:
                 self.failures.setdefault(p.spec.name, f"node {p.spec.name} {why} at {when}")
                 self._say(f"mrnav: node {p.spec.name} {why} at {when}; ending the mission")
-                if p.spec.name == "planner":
+                if p.spec.runs("planner"):
                     lines = p.log_path.read_text(errors="replace").strip().splitlines()
+                    if p.spec.members:  # a container: only the planner's own lines
+                        lines = [ln for ln in lines if "[planner_node]" in ln or ln.startswith("  - ")]
                     errors = [ln.split("]: ", 1)[-1] for ln in lines if "[ERROR]" in ln or ln.startswith("  - ")]
                     for line in (errors or lines[-6:]):
                         self._say(f"  planner: {line}")
                     if errors:
-                        self.failures[p.spec.name] += ": " + " ".join(e.strip() for e in errors)
+                        self.failures.setdefault("planner", f"node planner {why} at {when}")
+                        self.failures["planner"] += ": " + " ".join(e.strip() for e in errors)
                 alive = False
         return alive
 
@@ -306,8 +310,9 @@ class Mission:
         reached = {n: monitor.state_of(n) == GOAL_REACHED for n in self.scenario.robot_names}
         wall = (self.t_end_wall or time.monotonic()) - (self.t_start_wall or time.monotonic())
         sim_time = self.sim_time_end if self.sim_time_end is not None else monitor.sim_time
+        homing = {n: monitor.homing_steps(n, sim_time) for n in self.scenario.robot_names}
         metrics = mission_metrics(self.scenario, logs, reached, plan_report, monitor.missed(), sim_time,
-                                  max(wall, 0.0))
+                                  max(wall, 0.0), homing)
         for n in self.scenario.robot_names:
             if not reached[n]:
                 dist = monitor.distance_to_goal(n)

@@ -39,6 +39,11 @@ class NodeSpec:
     critical: bool = True        # the mission fails at once if a critical node dies
     args: Sequence[str] = ()     # program arguments before ``--ros-args`` (the container's ``--spec FILE``)
     robots: tuple[str, ...] = ()  # every robot whose controller runs in this process (a container)
+    members: tuple[str, ...] = ()  # the names of the nodes a container runs (empty: the process is one node)
+
+    def runs(self, node: str) -> bool:
+        """True when this process runs the node the launcher calls ``node`` (``planner``, ``controller_r1``...)."""
+        return node == self.name or node in self.members
 
     def serves(self, robot: str) -> bool:
         """True when this process runs the controller of ``robot``."""
@@ -95,12 +100,13 @@ class ProcessGroup:
         return proc
 
     def write_manifest(self, path: Path) -> None:
-        """Write ``{name: {pid, robot, command, log, robots}}`` of every child (for users and fault tests)."""
+        """Write ``{name: {pid, robot, command, log, robots, members}}`` of every child (for users and fault tests)."""
         import json
 
         doc = {p.spec.name: {"pid": p.pid, "robot": p.spec.robot, "command": list(p.popen.args),
                              "log": str(p.log_path), "robots": list(p.spec.robots) or ([p.spec.robot] if p.spec.robot
-                                                                                     else [])}
+                                                                                     else []),
+                             "members": list(p.spec.members) or [p.spec.name]}
                for p in self.procs}
         Path(path).write_text(json.dumps(doc, indent=2) + "\n")
 
