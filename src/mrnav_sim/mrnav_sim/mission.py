@@ -223,12 +223,14 @@ class Mission:
         result = future.result()
         return result if getattr(result, "success", False) else None
 
-    def _robot_state(self, monitor: MissionMonitor, name: str, procs: ProcessGroup) -> str:
-        """'done' (goal reached or fault), 'orphan' (its controller died and no other speaks for it) or 'active'."""
+    def _robot_state(self, monitor: MissionMonitor, name: str, dead: set[str]) -> str:
+        """'done' (goal reached or fault), 'orphan' (its controller died and no other speaks for it) or 'active'.
+
+        ``dead``: the robots whose controller's process has ended (computed once per check, not per robot).
+        """
         if monitor.state_of(name) in (GOAL_REACHED, FAULT):
             return "done"
-        died = [p for p in procs.procs if p.spec.serves(name) and p.returncode() is not None]
-        if died and time.monotonic() - monitor.status_wall.get(name, 0.0) > 3.0:
+        if name in dead and time.monotonic() - monitor.status_wall.get(name, 0.0) > 3.0:
             return "orphan"
         return "active"
 
@@ -237,15 +239,14 @@ class Mission:
         last_print = time.monotonic()
         orphaned_since: Optional[float] = None
         tty = sys.stdout.isatty()
-        next_check = 0.0
         while not self.stop.requested:
             executor.spin_once(timeout_sec=0.01)
-            if time.monotonic() < next_check:  # checking N robots after every message steals the graph's CPU
-                continue
-            next_check = time.monotonic() + 0.02
             if not self._check_processes(procs, monitor):
                 break
-            states = [self._robot_state(monitor, n, procs) for n in names]
+            # Once per message: keep it O(N) (a scan of every process per robot took 4 s of a 16 s mission).
+            dead = {r for p in procs.procs if p.returncode() is not None
+                    for r in (p.spec.robots or ((p.spec.robot,) if p.spec.robot else ()))}
+            states = [self._robot_state(monitor, n, dead) for n in names]
             if "active" not in states:
                 # Robots whose controller died get --grace seconds for a replacement controller to take over.
                 if "orphan" not in states:
