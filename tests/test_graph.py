@@ -397,9 +397,11 @@ def test_killed_controller_stops_its_robot_and_fails_the_mission(paper_run, tmp_
     # (missed), at step 35 the command is 0.6 s old, more than the 0.5 s watchdog timeout, and robot2 stops.
     assert by_name["robot2"]["missed_deadlines"] == 5
     assert by_name["robot1"]["missed_deadlines"] == 0 and by_name["robot3"]["missed_deadlines"] == 0
-    # Up to the pause the run is the undisturbed mission, row for row; then robot2 stands where it was.
+    # Up to the pause the run is the undisturbed mission, row for row (the row at the pause itself already
+    # lacks robot2's command: its controller never saw step 30); then robot2 stands where it was.
+    before = PAUSE_AT - 0.5 * paper_scenario.sample_time
     for name in robots:
-        assert _csv_rows(run.out / f"{name}.csv", PAUSE_AT) == _csv_rows(paper_run.out / f"{name}.csv", PAUSE_AT)
+        assert _csv_rows(run.out / f"{name}.csv", before) == _csv_rows(paper_run.out / f"{name}.csv", before)
     rows = np.genfromtxt(run.out / "robot2.csv", delimiter=",", names=True)
     after = rows[rows["t"] >= PAUSE_AT - 1e-9]
     assert len(after) > 20
@@ -526,9 +528,12 @@ def test_hold_keeps_graph_alive_until_sigint(tmp_path, python_exe, ros_env, ros_
                    "the launcher to hold the graph")
         assert run.proc.poll() is None, run.log.read_text()
         # The graph lives on: odometry keeps coming, with the robots parked at their goals.
+        # (A fast graph can leave the observer thousands of queued samples behind: wait until it catches up.)
         n = len(obs.odom["robot1"])
-        spin_until(ex, lambda: len(obs.odom["robot1"]) >= n + 5, 30, "odometry while held")
-        assert math.dist(obs.odom["robot1"][-1][1:], paper_scenario.task("robot1").goal) < 0.05
+        goal = paper_scenario.task("robot1").goal
+        spin_until(ex, lambda: len(obs.odom["robot1"]) >= n + 5
+                   and math.dist(obs.odom["robot1"][-1][1:], goal) < 0.05, 60,
+                   "odometry of robot1 parked at its goal while held")
         # Held in realtime, simulated time advances at the wall clock's pace: one /clock per T = 0.1 s.
         hz = subprocess.run([python_exe, "-m", "mrnav_sim.inspect", "topic", "hz", "/clock", "--count", "1",
                              "--timeout", "20"], env=ros_env, capture_output=True, text=True, timeout=60)
