@@ -43,6 +43,7 @@ ROBOT_KEYS = {"name", "reached_goal", "final_position_error_m", "max_abs_error_x
 HANG_GUARD = 240.0  # [s] only bounds a hang; never a performance assertion
 MODES = (DEFAULT_COMPOSE, "none")  # the whole-graph tests run with the default composition and one process per node
 PAUSE_AT = 3.0      # [s] simulated time at which the fault tests stop the simulator (--pause-at)
+OBSERVE_AT = 0.1    # [s] the paper run pauses here until the test's observer has discovered the graph
 
 
 class Observer(Node):
@@ -155,12 +156,20 @@ def paper_run(tmp_path_factory, python_exe, ros_env, ros_domain_id, paper_scenar
     rclpy.init(context=ctx, domain_id=ros_domain_id)
     obs = Observer(ctx, paper_scenario.robot_names)
     ex = make_executor(ctx, obs)
+    # Composed, the mission can be over in about a second, before this observer has discovered the graph: the
+    # simulator pauses at the first step until the observer sees every publisher it records (a pause changes
+    # nothing in the run: the lockstep test compares with a run without one).
     run = launch(python_exe, ros_env, ros_domain_id, tmp_path_factory.mktemp("paper") / "out",
-                 "--compose", compose_mode)
+                 "--compose", compose_mode, "--pause-at", str(OBSERVE_AT))
+    topics_seen = [f"/{r}/{t}" for r in paper_scenario.robot_names for t in ("odom", "wheel_cmd")]
     try:
         spin_until(ex, lambda: len(obs.plans) == 3 or run.proc.poll() is not None, HANG_GUARD, "three plans")
         obs.subscribe_late()
         spin_until(ex, lambda: len(obs.late_plans) == 3 or run.proc.poll() is not None, 30, "late plan delivery")
+        spin_until(ex, lambda: obs.paused_at(OBSERVE_AT) and all(obs.count_publishers(t) for t in topics_seen)
+                   or run.proc.poll() is not None, 60, "the graph paused and seen by the observer")
+        if run.proc.poll() is None:
+            obs.resume(ex)
         run.wait(ex)
         for _ in range(20):
             ex.spin_once(timeout_sec=0.01)
@@ -429,7 +438,8 @@ def test_exception_in_one_controller_stops_that_robot_only(tmp_path, python_exe,
     assert "fault injected at t = 3.0 s" in run.stdout and "robot2" in run.stdout
     assert len(run.nodes()) == {"none": 5, "controllers": 3, "all": 1}[mode]  # processes of the mode
     metrics = _only_robot2_failed(run)
-    assert "controller crashed" in metrics["failures"]["robot2"] or "exited with code 1" in metrics["failures"]["robot2"]
+    why = metrics["failures"]["robot2"]
+    assert ("controller crashed" if mode != "none" else "exited with code 1") in why, why
 
 
 def test_fresh_controller_picks_up_latched_plan_and_resumes(tmp_path, python_exe, ros_env, ros_domain_id,
