@@ -13,7 +13,7 @@ topic                      type                            QoS                  
 /<robot>/controller_status mrnav_msgs/ControllerStatus     reliable, transient local, 1 -
 /mrnav/obstacles           visualization_msgs/MarkerArray  reliable, transient local, 1 map; m
 /mrnav/sim_status          mrnav_msgs/SimStatus            reliable, volatile, 100      -
-/mrnav/fleet_step          mrnav_msgs/FleetStep            reliable, volatile, 100      map; m, rad, m/s
+/mrnav/fleet_step          mrnav_msgs/FleetStep            reliable, volatile, 2000     map; m, rad, m/s
 /clock                     rosgraph_msgs/Clock             best effort (rclpy default)  sim time
 =========================  ==============================  ===========================  ==================
 """
@@ -56,9 +56,11 @@ STREAM = QoSProfile(
 observer (a logger, ``topic echo``) fall behind by seconds of lockstep steps without losing samples."""
 
 RECORD = QoSProfile(
-    depth=100,
+    depth=2000,
     history=HistoryPolicy.KEEP_LAST,
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.VOLATILE,
 )
-"""Reliable + volatile, depth 100: step records that a logger must not lose when it falls behind briefly."""
+"""Reliable + volatile, depth 2000: step records that a logger must not lose when it falls behind. A composed
+graph runs the paper mission at about 600 steps per second: with depth 100 the launcher lost records when it
+fell 0.2 s behind on a loaded machine."""
