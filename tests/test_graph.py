@@ -406,9 +406,9 @@ def test_killed_controller_stops_its_robot_and_fails_the_mission(paper_run, tmp_
     # (missed), at step 35 the command is 0.6 s old, more than the 0.5 s watchdog timeout, and robot2 stops.
     assert by_name["robot2"]["missed_deadlines"] == 5
     assert by_name["robot1"]["missed_deadlines"] == 0 and by_name["robot3"]["missed_deadlines"] == 0
-    # Up to the pause the run is the undisturbed mission, row for row (the row at the pause itself already
-    # lacks robot2's command: its controller never saw step 30); then robot2 stands where it was.
-    before = PAUSE_AT - 0.5 * paper_scenario.sample_time
+    # Up to the pause the run is the undisturbed mission, row for row (the paused step's row differs in robot2's
+    # command: its controller is killed before it sees that step's odometry); then robot2 stands where it was.
+    before = PAUSE_AT - 0.05
     for name in robots:
         assert _csv_rows(run.out / f"{name}.csv", before) == _csv_rows(paper_run.out / f"{name}.csv", before)
     rows = np.genfromtxt(run.out / "robot2.csv", delimiter=",", names=True)
