@@ -41,3 +41,21 @@ def test_paper_mission_under_the_realistic_profile(tmp_path, python_exe, ros_env
     with open(run.out / "robot1.csv") as fh:
         header = next(csv.reader(fh))
     assert header[-3:] == ["x_odom", "y_odom", "yaw_odom"]
+
+
+def test_open_loop_feedforward_fails_the_same_mission(tmp_path, python_exe, ros_env, ros_domain_id):
+    """Only a feedback controller passes the test above: the same run with open-loop feedforward
+    (the reference's own wheel speeds, no error feedback) slips and pulls off its path and fails."""
+    scenario = load_scenario(PAPER)
+    ctx, obs, ex, run = _start_observed(tmp_path, python_exe, ros_env, ros_domain_id, scenario.robot_names,
+                                        "--no-plots", "--disturbances", str(REALISTIC),
+                                        "--controller", "feedforward")
+    try:
+        code = run.wait(ex)
+    finally:
+        _teardown(ctx, obs, ex, run)
+    assert code == 1, run.stdout
+    metrics = json.loads((run.out / "metrics.json").read_text())
+    assert not metrics["all_reached"] or metrics["collisions"], metrics
+    worst = max(max(r["max_abs_error_x_m"], r["max_abs_error_y_m"]) for r in metrics["robots"])
+    assert worst > scenario.clearance, worst  # far past the margin the feedback controllers keep
