@@ -67,8 +67,9 @@ def test_mernn_turns_back_onto_its_reference_from_a_yaw_offset(tmp_path, python_
     assert metrics["failures"] == {} and metrics["collisions"] == []
     (robot,) = metrics["robots"]
     assert robot["reached_goal"] and robot["missed_deadlines"] == 0
-    # Model-dependent bounds, a small multiple of the shipped model's figures (measured: largest error
-    # 0.28 cm at the start, 0.0 cm at the goal, no homing step).
+    # Model-dependent bounds, a small multiple of the shipped model's figures (measured with the
+    # domain-randomised model: largest |ey| 0.12 cm, |ex| 0.45 cm, both at the start; 0.014 cm after 5 s;
+    # 0.004 cm at the goal; no homing step).
     assert robot["homing_steps"] <= 2
     assert robot["final_position_error_m"] <= 0.005
     assert robot["max_abs_error_y_m"] <= 0.01
@@ -92,7 +93,7 @@ def test_feedforward_from_the_offset_drives_into_the_wall(tmp_path, python_exe, 
     assert "robot-wall contact of robot1" in metrics["failures"]["collision"] and "MISSION FAILED" in out
     assert metrics["min_obstacle_clearance_m"] < 0
     (robot,) = metrics["robots"]
-    assert robot["homing_steps"] > 20
+    assert robot["homing_steps"] > 20 and robot["missed_deadlines"] == 0
     assert robot["max_abs_error_y_m"] > 0.5
     log = node_log(tmp_path / "run", "controller_robot1")
     assert "feedforward controller for robot1:" in log and "model" not in log.split("controller for robot1")[1][:20]
@@ -144,6 +145,7 @@ def test_realtime_runs_at_wall_clock_speed(tmp_path, python_exe, ros_env, ros_do
     assert "mode realtime" in node_log(tmp_path / "run", "sim")
     (robot,) = metrics["robots"]
     assert robot["reached_goal"] and robot["final_position_error_m"] <= 0.005 and robot["homing_steps"] <= 2
+    assert robot["missed_deadlines"] == 0  # counted in lockstep only: realtime has no deadline
     assert metrics["collisions"] == [] and metrics["failures"] == {}
     # Realtime cannot run faster than the wall clock (load only makes it slower): lockstep runs this ~40x faster.
     assert metrics["sim_time_s"] > 0.6 / scenario.nominal_speed

@@ -14,7 +14,7 @@ from rosgraph_msgs.msg import Clock
 from rclpy.node import Node
 
 from mrnav_sim import topics
-from mrnav_sim.ros_conversions import quaternion_yaw, time_seconds
+from mrnav_sim.ros_conversions import quaternion_yaw, time_msg as stamp_msg, time_seconds
 from rosutil import NodeProcess, make_executor, params, spin_until
 
 T = 0.1
@@ -137,6 +137,45 @@ def test_constant_wheels_follow_closed_form_arc(rclpy_context, python_exe, ros_e
         assert (rec.left_applied[0], rec.right_applied[0]) == (0.25, 0.35)
 
 
+def test_pause_at_holds_the_step_back_until_start_and_changes_nothing(rclpy_context, python_exe, ros_env,
+                                                                      scenario_file, tmp_path):
+    from std_srvs.srv import Trigger
+
+    driver = Driver(rclpy_context)
+    driver.command = (0.25, 0.35)  # the closed-form arc of the test above
+    ex = make_executor(rclpy_context, driver)
+    sim = start_sim(python_exe, ros_env, scenario_file, tmp_path, driver, ex, pause_at=3.0, max_sim_time=4.0)
+    try:
+        spin_until(ex, lambda: any(not st.running and st.step == 30 for st in driver.status), 60,
+                   "the simulator to pause at step 30")
+        # Paused: the odometry of step 30 is held back; /clock stands at 3.0 s while time is republished.
+        assert driver.last_stamp() == pytest.approx(2.9)
+        n_clock = len(driver.clock)
+        spin_until(ex, lambda: len(driver.clock) >= n_clock + 3, 30, "/clock while paused")
+        assert max(driver.clock) == pytest.approx(3.0) and driver.last_stamp() == pytest.approx(2.9)
+        client = driver.create_client(Trigger, topics.SIM_START_SERVICE)
+        future = client.call_async(Trigger.Request())
+        spin_until(ex, future.done, 30, "the start service to resume")
+        assert future.result().success and "resumed at t = 3.0 s" in future.result().message
+        spin_until(ex, lambda: driver.last_stamp() >= 4.0 - 1e-9, 60, "odometry up to 4 s")
+    finally:
+        code = sim.stop()
+    assert code == 0, sim.output()
+    assert "simulated time paused at t = 3.000 s (step 30" in sim.output()
+    # Every step, none lost to the pause (the first few may pass before the driver's record starts), and the
+    # poses on the closed-form arc as without it.
+    steps = sorted({round(st / T) for st, _, _, _ in driver.odom})
+    assert steps[0] < 30 and steps == list(range(steps[0], 41))
+    v, omega, theta0 = 0.3, 0.5, 0.5
+    radius = v * T / (2 * math.sin(omega * T / 2))
+    center = np.array([2.0, 3.0]) + radius * np.array([-math.sin(theta0 + omega * T / 2),
+                                                        math.cos(theta0 + omega * T / 2)])
+    for st, _, pose, _ in driver.odom:
+        assert np.hypot(*(pose[:2] - center)) == pytest.approx(radius, abs=1e-6)
+        assert math.remainder(pose[2] - (theta0 + round(st / T) * omega * T), 2 * math.pi) == pytest.approx(0, abs=1e-6)
+    assert list(driver.status[-1].missed_deadlines) == [0]
+
+
 def test_lockstep_waits_for_commands_and_counts_missed_deadline(rclpy_context, python_exe, ros_env, scenario_file,
                                                                 tmp_path):
     driver = Driver(rclpy_context)
@@ -162,6 +201,35 @@ def test_lockstep_waits_for_commands_and_counts_missed_deadline(rclpy_context, p
         code = sim.stop()
     assert code == 0, sim.output()
     assert "no command for step 0" in sim.output()
+
+
+def test_lockstep_waits_past_the_deadline_for_a_controller_still_on_the_graph(rclpy_context, python_exe, ros_env,
+                                                                               scenario_file, tmp_path):
+    driver = Driver(rclpy_context)
+    driver.command = (0.2, 0.2)
+    driver.answer_until = 0.5  # answer steps 0..4, then stay silent (its publisher stays on the graph)
+    ex = make_executor(rclpy_context, driver)
+    sim = start_sim(python_exe, ros_env, scenario_file, tmp_path, driver, ex, command_deadline=0.2,
+                    lockstep_wait_limit=60.0, watchdog_timeout=5.0, status_every=1)
+    try:
+        # Well past the 0.2 s deadline the simulator still waits on step 5 (it says so) instead of missing it.
+        spin_until(ex, lambda: "for the command of rover for step 5" in sim.output(), 60, "the wait to be logged")
+        assert driver.last_stamp() == pytest.approx(0.5)
+        # The late answer is taken as if it had come at once: no miss, and the run goes on.
+        driver.answer_until = math.inf
+        cmd = WheelVelocities(left=0.2, right=0.2)
+        cmd.header.stamp = stamp_msg(0.5)
+        cmd.header.frame_id = driver.frame_id
+        driver.pub.publish(cmd)
+        spin_until(ex, lambda: driver.last_stamp() >= 1.5 - 1e-9, 60, "steps after the late answer")
+        spin_until(ex, lambda: driver.status and driver.status[-1].step >= 15, 30, "a status after them")
+        assert list(driver.status[-1].missed_deadlines) == [0]
+        # Every step drove at 0.2 m/s along the start heading: 0.02 m per step.
+        for st, _, pose, _ in driver.odom:
+            assert math.dist(pose[:2], (2.0, 3.0)) == pytest.approx(0.02 * round(st / T), abs=1e-9)
+    finally:
+        code = sim.stop()
+    assert code == 0, sim.output()
 
 
 def test_watchdog_stops_robot_and_restarts_on_commands(rclpy_context, python_exe, ros_env, scenario_file, tmp_path):
