@@ -20,6 +20,7 @@ from mrnav_controller.model_file import default_model_path
 from mrnav_sim.scenario import load_scenario
 
 from conftest import REPO
+from rosutil import process_of
 
 DATA = Path(__file__).parent / "data" / "graph"
 OFFSET = DATA / "yaw_offset_by_wall.yaml"
@@ -37,7 +38,13 @@ def bringup(python_exe, ros_env, domain, out: Path, *args) -> tuple[int, str, di
 
 
 def node_log(out: Path, node: str) -> str:
-    return (out / "logs" / f"{node}.log").read_text()
+    """The log of the process that ran ``node`` (its own, or its container's with the other nodes' lines)."""
+    return Path(process_of(out, node)[1]["log"]).read_text()
+
+
+def node_exit(out: Path, metrics: dict, node: str) -> str:
+    """How the process that ran ``node`` ended (``metrics.json`` ``node_exits``)."""
+    return metrics["node_exits"][process_of(out, node)[0]]
 
 
 def errors_after(out: Path, robot: str, t_from: float) -> float:
@@ -111,7 +118,7 @@ def test_planner_failure_ends_the_mission_with_exit_1(tmp_path, python_exe, ros_
                                  str(DATA / "enclosed_goal.yaml"))
     assert code == 1, out
     assert "no path for robot robot1" in metrics["failures"]["planner"]
-    assert metrics["node_exits"]["planner"] == "exited with code 3"
+    assert node_exit(tmp_path / "run", metrics, "planner") == "exited with code 3"
     assert metrics["all_reached"] is False and metrics["sim_time_s"] == 0.0
     assert "planner: no path for robot robot1" in out
 
@@ -126,8 +133,8 @@ def test_unusable_model_is_a_controller_fault_before_the_start(tmp_path, python_
     assert "corrupt JSON" in metrics["failures"]["robot1"]
     assert metrics["sim_time_s"] == 0.0 and metrics["all_reached"] is False
     # The controller and the simulator end cleanly (the planner may be stopped before its handlers are set).
-    assert metrics["node_exits"]["controller_robot1"] == "exited with code 0"
-    assert metrics["node_exits"]["sim"] == "exited with code 0"
+    assert node_exit(tmp_path / "run", metrics, "controller_robot1") == "exited with code 0"
+    assert node_exit(tmp_path / "run", metrics, "sim") == "exited with code 0"
 
 
 def test_realtime_runs_at_wall_clock_speed(tmp_path, python_exe, ros_env, ros_domain_id):

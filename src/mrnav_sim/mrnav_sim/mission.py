@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -11,7 +12,8 @@ import rclpy
 from rclpy.context import Context
 from std_srvs.srv import SetBool, Trigger
 
-from .domain import claim_domain_id, pick_domain_id, ros_environment
+from .domain import claim_domain_id, discovery_environment, pick_domain_id, ros_environment
+from .graph_layout import PARTS, compose, select
 from .metrics import mission_metrics
 from .mission_monitor import STATE_NAMES, MissionMonitor
 from .node_main import make_executor
@@ -71,6 +73,16 @@ class Mission:
                                    *overrides], robot=name, critical=False))
         return specs
 
+    def _process_specs(self) -> list[NodeSpec]:
+        """The processes this launcher starts: its parts of the graph (``--only``, ``--robots``), composed."""
+        specs = select(self._node_specs(), getattr(self.args, "only", PARTS), getattr(self.args, "robots", None))
+        return compose(specs, getattr(self.args, "compose", "none"), self.out / "logs")
+
+    @property
+    def runs_sim(self) -> bool:
+        """True when the simulator is started here: this launcher then gates the start of simulated time."""
+        return "sim" in getattr(self.args, "only", PARTS)
+
     def _say(self, text: str) -> None:
         print(text, flush=True)
 
@@ -85,9 +97,17 @@ class Mission:
                           f"their topics will mix")
         else:
             domain = pick_domain_id()
+        # The launcher's own participant (the observer) discovers as its children do.
+        os.environ.update(discovery_environment(getattr(self.args, "discovery", None)))
         env = ros_environment(domain)
         self._say(f"mrnav: scenario '{self.scenario.name}' ({len(self.scenario.robots)} robots), "
                   f"ROS_DOMAIN_ID={domain}, output {self.out}")
+        only = getattr(self.args, "only", PARTS)
+        if only != PARTS or getattr(self.args, "robots", None) or env["ROS_AUTOMATIC_DISCOVERY_RANGE"] != "LOCALHOST":
+            here = ", ".join(only) + (f" (robots {', '.join(self.args.robots)})" if self.args.robots else "")
+            peers = env.get("ROS_STATIC_PEERS", "")
+            self._say(f"mrnav: this host runs {here}; discovery {env['ROS_AUTOMATIC_DISCOVERY_RANGE']}"
+                      + (f", static peers {peers}" if peers else ""))
         procs = ProcessGroup(env, self.out / "logs")
         context = Context()
         rclpy.init(context=context, domain_id=domain, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
@@ -97,7 +117,7 @@ class Mission:
         t0 = time.monotonic()
         code = 1
         try:
-            for spec in self._node_specs():
+            for spec in self._process_specs():
                 procs.start(spec)
             procs.write_manifest(self.out / "nodes.json")
             ok = self._wait_ready(monitor, executor, procs, t0)
@@ -107,7 +127,8 @@ class Mission:
                 self._hold(monitor, executor, procs)
         finally:
             self.t_end_wall = self.t_end_wall or time.monotonic()
-            exits = procs.stop_all()
+            # A container stops all its nodes in turn: give it time in proportion (about 0.1 s per node).
+            exits = procs.stop_all(grace=5.0 + 0.1 * max((len(p.spec.robots) for p in procs.procs), default=0))
             # Drain what is still queued for the observer.
             end = time.monotonic() + 0.3
             while time.monotonic() < end:
@@ -125,19 +146,27 @@ class Mission:
         for p in procs.newly_dead():
             why = p.describe_exit()
             when = f"t = {monitor.sim_time:.1f} s"
-            if p.spec.robot:
+            if p.spec.robots and not p.spec.critical:
+                for robot in p.spec.robots:
+                    self.failures.setdefault(robot, f"its controller's process {p.spec.name} {why} at {when}")
+                self._say(f"mrnav: the process {p.spec.name} with the controllers of {', '.join(p.spec.robots)} "
+                          f"{why} at {when}; the others go on")
+            elif p.spec.robot:
                 self.failures.setdefault(p.spec.robot, f"its controller {why} at {when}")
                 self._say(f"mrnav: controller of {p.spec.robot} {why} at {when}; the others go on")
             else:
                 self.failures.setdefault(p.spec.name, f"node {p.spec.name} {why} at {when}")
                 self._say(f"mrnav: node {p.spec.name} {why} at {when}; ending the mission")
-                if p.spec.name == "planner":
+                if p.spec.runs("planner"):
                     lines = p.log_path.read_text(errors="replace").strip().splitlines()
+                    if p.spec.members:  # a container: only the planner's own lines
+                        lines = [ln for ln in lines if "[planner_node]" in ln or ln.startswith("  - ")]
                     errors = [ln.split("]: ", 1)[-1] for ln in lines if "[ERROR]" in ln or ln.startswith("  - ")]
                     for line in (errors or lines[-6:]):
                         self._say(f"  planner: {line}")
                     if errors:
-                        self.failures[p.spec.name] += ": " + " ".join(e.strip() for e in errors)
+                        self.failures.setdefault("planner", f"node planner {why} at {when}")
+                        self.failures["planner"] += ": " + " ".join(e.strip() for e in errors)
                 alive = False
         return alive
 
@@ -157,7 +186,14 @@ class Mission:
                 self._say(f"mrnav: controller fault: {'; '.join(self.failures[n] for n in faults)}")
                 return False
             if len(planned) == len(names) and len(ready) == len(names):
-                if self._call(monitor.start_client, Trigger.Request(), executor, 2.0):
+                if not self.runs_sim:  # the simulator runs on another host; its launcher starts the time
+                    if monitor.sim_status is not None and monitor.sim_status.running:
+                        self.t_start_wall = time.monotonic()
+                        self.started_sim = True
+                        self._say(f"mrnav: all {len(names)} plans received and controllers ready; simulated "
+                                  f"time started by the simulator's host after {time.monotonic() - t0:.1f} s")
+                        return True
+                elif self._call(monitor.start_client, Trigger.Request(), executor, 2.0):
                     self.t_start_wall = time.monotonic()
                     self.started_sim = True
                     self._say(f"mrnav: all {len(names)} plans received and controllers ready after "
@@ -189,12 +225,14 @@ class Mission:
         result = future.result()
         return result if getattr(result, "success", False) else None
 
-    def _robot_state(self, monitor: MissionMonitor, name: str, procs: ProcessGroup) -> str:
-        """'done' (goal reached or fault), 'orphan' (its controller died and no other speaks for it) or 'active'."""
+    def _robot_state(self, monitor: MissionMonitor, name: str, dead: set[str]) -> str:
+        """'done' (goal reached or fault), 'orphan' (its controller died and no other speaks for it) or 'active'.
+
+        ``dead``: the robots whose controller's process has ended (computed once per check, not per robot).
+        """
         if monitor.state_of(name) in (GOAL_REACHED, FAULT):
             return "done"
-        died = [p for p in procs.procs if p.spec.robot == name and p.returncode() is not None]
-        if died and time.monotonic() - monitor.status_wall.get(name, 0.0) > 3.0:
+        if name in dead and time.monotonic() - monitor.status_wall.get(name, 0.0) > 3.0:
             return "orphan"
         return "active"
 
@@ -207,7 +245,10 @@ class Mission:
             executor.spin_once(timeout_sec=0.01)
             if not self._check_processes(procs, monitor):
                 break
-            states = [self._robot_state(monitor, n, procs) for n in names]
+            # Once per message: keep it O(N) (a scan of every process per robot took 4 s of a 16 s mission).
+            dead = {r for p in procs.procs if p.returncode() is not None
+                    for r in (p.spec.robots or ((p.spec.robot,) if p.spec.robot else ()))}
+            states = [self._robot_state(monitor, n, dead) for n in names]
             if "active" not in states:
                 # Robots whose controller died get --grace seconds for a replacement controller to take over.
                 if "orphan" not in states:
