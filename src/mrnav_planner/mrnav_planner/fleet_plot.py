@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from mrnav_sim.geometry import Circle
+from mrnav_sim.report_plots import draw_workspace
 from mrnav_sim.scenario import Scenario
 
 from .planner import Plan
@@ -50,7 +50,6 @@ def plot_fleet(scenario: Scenario, plan: Plan, path: str) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.patches as mpatches
     import matplotlib.pyplot as plt
 
     dt = scenario.sample_time
@@ -59,13 +58,7 @@ def plot_fleet(scenario: Scenario, plan: Plan, path: str) -> None:
     ax = fig.add_subplot(1, 2, 1)
     bx = fig.add_subplot(2, 2, 2)
     cx = fig.add_subplot(2, 2, 4, sharex=bx)
-    ws = scenario.workspace
-    ax.add_patch(mpatches.Rectangle((ws.xmin, ws.ymin), ws.xmax - ws.xmin, ws.ymax - ws.ymin, fill=False, lw=1.5))
-    for ob in scenario.obstacles:
-        if isinstance(ob, Circle):
-            ax.add_patch(mpatches.Circle(ob.center, ob.radius, color="0.55"))
-        else:
-            ax.add_patch(mpatches.Polygon(ob.array, closed=True, color="0.55"))
+    draw_workspace(ax, scenario)
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     h = max(len(m) for m in motions)
     t = np.arange(h) * dt
@@ -87,11 +80,6 @@ def plot_fleet(scenario: Scenario, plan: Plan, path: str) -> None:
     need = 2 * scenario.robot.radius + scenario.clearance
     cx.axhline(need, color="k", ls="--", lw=1, label=f"2 radii + clearance = {need:.2f} m")
     cx.axhline(2 * scenario.robot.radius, color="r", ls=":", lw=1, label="contact (2 radii)")
-    ax.set_aspect("equal")
-    ax.set_xlim(ws.xmin, ws.xmax)
-    ax.set_ylim(ws.ymin, ws.ymax)
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
     ax.set_title(f"{scenario.name}: paths (o start, x goal, squares: waits)")
     if len(plan.robots) <= 10:
         ax.legend(fontsize=7, loc="best")

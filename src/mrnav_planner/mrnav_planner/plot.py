@@ -4,7 +4,7 @@ matplotlib is imported lazily with the Agg backend; nothing else in the planner 
 """
 from __future__ import annotations
 
-from mrnav_sim.geometry import Circle
+from mrnav_sim.report_plots import draw_workspace
 from mrnav_sim.scenario import Scenario
 
 from .planner import Plan
@@ -15,17 +15,10 @@ def plot_plan(scenario: Scenario, plan: Plan, path: str) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.patches as mpatches
     import matplotlib.pyplot as plt
 
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 5.5))
-    ws = scenario.workspace
-    ax.add_patch(mpatches.Rectangle((ws.xmin, ws.ymin), ws.xmax - ws.xmin, ws.ymax - ws.ymin, fill=False, lw=1.5))
-    for ob in scenario.obstacles:
-        if isinstance(ob, Circle):
-            ax.add_patch(mpatches.Circle(ob.center, ob.radius, color="0.45"))
-        else:
-            ax.add_patch(mpatches.Polygon(ob.array, closed=True, color="0.45"))
+    draw_workspace(ax, scenario)
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for i, (r, task) in enumerate(zip(plan.robots, scenario.robots)):
         c = colors[i % len(colors)]
@@ -36,11 +29,6 @@ def plot_plan(scenario: Scenario, plan: Plan, path: str) -> None:
         ax.plot(*task.goal, "*", color=c, ms=12)
         bx.plot(range(len(r.cost_history)), r.cost_history, "-o", ms=3, color=c,
                 label=f"{r.name} ({r.iterations} iterations)")
-    ax.set_xlim(ws.xmin, ws.xmax)
-    ax.set_ylim(ws.ymin, ws.ymax)
-    ax.set_aspect("equal")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
     ax.set_title(f"(a) {scenario.name}: quarter-orbit and QOPSO paths")
     ax.legend(fontsize=7, loc="best")
     bx.set_xlabel("PSO iteration")
