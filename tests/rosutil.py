@@ -72,4 +72,15 @@ def make_executor(context, *nodes) -> SingleThreadedExecutor:
     return executor
 
 
-__all__ = ["NodeProcess", "spin_until", "params", "make_executor", "rclpy"]
+def process_of(out: Path, node: str) -> tuple[str, dict]:
+    """``(process name, its nodes.json entry)`` of the process that ran ``node`` (``planner``, ``sim``,
+    ``controller_<robot>``) in the run written to ``out``: the node itself, or the container holding it."""
+    import json
+
+    for name, entry in json.loads((Path(out) / "nodes.json").read_text()).items():
+        if node in entry.get("members", [name]):
+            return name, entry
+    raise AssertionError(f"no process ran {node} (nodes.json of {out})")
+
+
+__all__ = ["process_of", "NodeProcess", "spin_until", "params", "make_executor", "rclpy"]

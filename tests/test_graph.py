@@ -10,6 +10,7 @@ import json
 import math
 import os
 import re
+import shutil
 import signal
 import subprocess
 from dataclasses import dataclass, field
@@ -25,21 +26,24 @@ from nav_msgs.msg import Odometry, Path as PathMsg
 from std_srvs.srv import Trigger
 
 from mrnav_sim import topics
+from mrnav_sim.graph_layout import DEFAULT_COMPOSE
 from mrnav_sim.ros_conversions import time_seconds
 from mrnav_sim.scenario import load_scenario
-from rosutil import make_executor, spin_until
+from rosutil import make_executor, process_of, spin_until
 from figcheck import assert_plot
 
 from conftest import CONFIG, REPO
 
 PAPER = CONFIG / "paper_three_robots.yaml"
 METRIC_KEYS = {"scenario", "all_reached", "collisions", "min_robot_separation_m", "min_obstacle_clearance_m",
-               "sim_time_s", "wall_time_s", "real_time_factor", "robots"}
+               "sim_time_s", "wall_time_s", "real_time_factor", "makespan_s", "sum_of_costs_s", "robots"}
 ROBOT_KEYS = {"name", "reached_goal", "final_position_error_m", "max_abs_error_x_m", "max_abs_error_y_m",
               "max_abs_error_yaw_rad", "path_length_m", "planning_time_s", "max_abs_wheel_speed_mps",
-              "missed_deadlines", "homing_steps"}
+              "missed_deadlines", "homing_steps", "arrival_time_s"}
 HANG_GUARD = 240.0  # [s] only bounds a hang; never a performance assertion
+MODES = (DEFAULT_COMPOSE, "none")  # the whole-graph tests run with the default composition and one process per node
 PAUSE_AT = 3.0      # [s] simulated time at which the fault tests stop the simulator (--pause-at)
+OBSERVE_AT = 0.1    # [s] the paper run pauses here until the test's observer has discovered the graph
 
 
 class Observer(Node):
@@ -137,9 +141,14 @@ def paper_scenario():
     return load_scenario(PAPER)
 
 
+@pytest.fixture(scope="module", params=MODES)
+def compose_mode(request):
+    return request.param
+
+
 @pytest.fixture(scope="module")
-def paper_run(tmp_path_factory, python_exe, ros_env, ros_domain_id, paper_scenario):
-    """One complete run of the paper mission, observed from this process."""
+def paper_run(tmp_path_factory, python_exe, ros_env, ros_domain_id, paper_scenario, compose_mode):
+    """One complete run of the paper mission in ``compose_mode``, observed from this process."""
     import rclpy
     from rclpy.context import Context
 
@@ -147,11 +156,20 @@ def paper_run(tmp_path_factory, python_exe, ros_env, ros_domain_id, paper_scenar
     rclpy.init(context=ctx, domain_id=ros_domain_id)
     obs = Observer(ctx, paper_scenario.robot_names)
     ex = make_executor(ctx, obs)
-    run = launch(python_exe, ros_env, ros_domain_id, tmp_path_factory.mktemp("paper") / "out")
+    # Composed, the mission can be over in about a second, before this observer has discovered the graph: the
+    # simulator pauses at the first step until the observer sees every publisher it records (a pause changes
+    # nothing in the run: the lockstep test compares with a run without one).
+    run = launch(python_exe, ros_env, ros_domain_id, tmp_path_factory.mktemp("paper") / "out",
+                 "--compose", compose_mode, "--pause-at", str(OBSERVE_AT))
+    topics_seen = [f"/{r}/{t}" for r in paper_scenario.robot_names for t in ("odom", "wheel_cmd")]
     try:
         spin_until(ex, lambda: len(obs.plans) == 3 or run.proc.poll() is not None, HANG_GUARD, "three plans")
         obs.subscribe_late()
         spin_until(ex, lambda: len(obs.late_plans) == 3 or run.proc.poll() is not None, 30, "late plan delivery")
+        spin_until(ex, lambda: obs.paused_at(OBSERVE_AT) and all(obs.count_publishers(t) for t in topics_seen)
+                   or run.proc.poll() is not None, 60, "the graph paused and seen by the observer")
+        if run.proc.poll() is None:
+            obs.resume(ex)
         run.wait(ex)
         for _ in range(20):
             ex.spin_once(timeout_sec=0.01)
@@ -162,6 +180,7 @@ def paper_run(tmp_path_factory, python_exe, ros_env, ros_domain_id, paper_scenar
         obs.destroy_node()
         rclpy.shutdown(context=ctx)
     run.extra["observer"] = obs
+    run.extra["mode"] = compose_mode
     return run
 
 
@@ -189,7 +208,10 @@ def test_odometry_and_commands_flow_with_consistent_stamps(paper_run, paper_scen
         # Simulated time: stamps are whole steps of T, odometry never goes back.
         assert all(abs(s - round(s / T) * T) < 1e-6 for s, _, _ in obs.odom[r])
         assert np.all(np.diff(odom_steps) >= 0)
-        # Every command answers an odometry sample (the observer may lose a sample under load: allow 1 %).
+        # Every command answers an odometry sample (the observer may lose a sample under load: allow 1 %). The
+        # observer's discovery of the simulator races with the start, so compare from its first odometry sample.
+        cmd_steps = [k for k in cmd_steps if k >= odom_steps[0]]
+        assert len(cmd_steps) > 100
         assert len(set(cmd_steps) - set(odom_steps)) <= 0.01 * len(cmd_steps)
         assert max(max(abs(l), abs(rr)) for _, l, rr in obs.cmd[r]) <= limit + 1e-9
         # The launcher's record (one FleetStep per step): every step had its command, at uniform steps of T.
@@ -222,9 +244,12 @@ def test_paper_mission_completes(paper_run, paper_scenario):
         assert r["missed_deadlines"] == 0
         assert r["homing_steps"] == 0  # the MERNN ends on the goal: the go-to-goal law never drives
         assert r["path_length_m"] > 0 and r["planning_time_s"] > 0
-    # Every node ran, was measured and ended cleanly.
+    # Every node ran, was measured and ended cleanly (processes: one per node, or containers).
+    controllers = {f"controller_{n}" for n in paper_scenario.robot_names}
     nodes = set(paper_run.nodes())
-    assert nodes == {"planner", "sim", *(f"controller_{n}" for n in paper_scenario.robot_names)}
+    assert nodes == {"none": {"planner", "sim", *controllers}, "controllers": {"planner", "sim", "controllers"},
+                     "all": {"graph"}}[paper_run.extra["mode"]]
+    assert {m for n in paper_run.nodes().values() for m in n["members"]} == {"planner", "sim", *controllers}
     assert metrics["node_exits"] == {n: "exited with code 0" for n in nodes}
     assert set(metrics["node_peak_rss_mb"]) == nodes and set(metrics["node_cpu_s"]) == nodes
     assert all(20.0 < mb < 2000.0 for mb in metrics["node_peak_rss_mb"].values()), metrics["node_peak_rss_mb"]
@@ -247,14 +272,16 @@ def test_each_controller_says_which_controller_and_model_ran(paper_run, paper_sc
     shipped = default_model_path().resolve()
     digest = hashlib.sha256(shipped.read_bytes()).hexdigest()[:16]
     for name in paper_scenario.robot_names:
-        log = (paper_run.out / "logs" / f"controller_{name}.log").read_text()
+        log = Path(process_of(paper_run.out, f"controller_{name}")[1]["log"]).read_text()
         assert f"mernn controller for {name}, model {shipped} (sha256 {digest}, layout ik_errors)" in log, log
 
 
 def test_lockstep_runs_are_identical(paper_run, paper_scenario, tmp_path, python_exe, ros_env, ros_domain_id):
-    # Lockstep promises the same result whatever the machine's load: a second run must log the same numbers.
+    # Lockstep promises the same result whatever the machine's load, and composition changes nothing but the
+    # processes: a second run, in the other mode, must log the same numbers.
+    other = "none" if paper_run.extra["mode"] != "none" else DEFAULT_COMPOSE
     ctx, obs, ex, run = _start_observed(tmp_path, python_exe, ros_env, ros_domain_id, paper_scenario.robot_names,
-                                        "--no-plots")
+                                        "--no-plots", "--compose", other)
     try:
         run.wait(ex)
     finally:
@@ -310,6 +337,29 @@ def _pause(ex, obs, run, robots):
     spin_until(ex, lambda: all(obs.state(r) == ControllerStatus.TRACKING for r in robots), 30, "every robot tracking")
 
 
+def _robot2_stops_and_the_run_ends(ex, obs, run, robots) -> int:
+    """Wait for the watchdog to stop robot2, check that it stands still for 20 steps, return the exit code."""
+    idx = robots.index("robot2")
+    spin_until(ex, lambda: (obs.sim and obs.sim.watchdog_stopped[idx]) or run.proc.poll() is not None, 60,
+               "the watchdog to stop robot2")
+    stopped_at = obs.odom["robot2"][-1]
+    step_then = obs.sim.step
+    spin_until(ex, lambda: obs.sim.step > step_then + 20 or run.proc.poll() is not None, 60, "20 more steps")
+    assert math.dist(obs.odom["robot2"][-1][1:], stopped_at[1:]) < 1e-9
+    return run.wait(ex)
+
+
+def _only_robot2_failed(run) -> dict:
+    """metrics.json of a run in which robot2 (only) lost its controller."""
+    metrics = json.loads((run.out / "metrics.json").read_text())
+    by_name = {r["name"]: r for r in metrics["robots"]}
+    assert by_name["robot2"]["reached_goal"] is False
+    assert by_name["robot1"]["reached_goal"] and by_name["robot3"]["reached_goal"]
+    assert metrics["all_reached"] is False
+    assert "robot2" in metrics["failures"] and not {"robot1", "robot3"} & set(metrics["failures"])
+    return metrics
+
+
 def _kill(ex, pid):
     os.kill(pid, signal.SIGKILL)
     spin_until(ex, lambda: not pid_alive(pid), 30, f"process {pid} to die")
@@ -325,7 +375,7 @@ def test_killed_controller_stops_its_robot_and_fails_the_mission(paper_run, tmp_
                                                                   ros_domain_id, paper_scenario):
     robots = paper_scenario.robot_names
     ctx, obs, ex, run = _start_observed(tmp_path, python_exe, ros_env, ros_domain_id, robots, "--no-plots",
-                                        "--pause-at", str(PAUSE_AT))
+                                        "--pause-at", str(PAUSE_AT), "--compose", "none")
     try:
         _pause(ex, obs, run, robots)
         # The fault at a known step: robot2's controller answered step 29 and never sees step 30.
@@ -369,12 +419,37 @@ def test_killed_controller_stops_its_robot_and_fails_the_mission(paper_run, tmp_
     assert np.ptp(after["x"]) == 0.0 and np.ptp(after["y"]) == 0.0
 
 
+@pytest.mark.parametrize("mode", MODES)
+def test_exception_in_one_controller_stops_that_robot_only(tmp_path, python_exe, ros_env, ros_domain_id,
+                                                           paper_scenario, mode):
+    # robot2's controller raises in its odometry callback at t = 3 s (parameter inject_fault_at, set for that
+    # node only through the params file): robot2 stops, the other robots, composed or not, finish their paths.
+    config = tmp_path / "config"
+    shutil.copytree(CONFIG, config)
+    with open(config / "controller.yaml", "a") as fh:
+        fh.write("/robot2/controller:\n  ros__parameters:\n    inject_fault_at: 3.0\n")
+    robots = paper_scenario.robot_names
+    env = {**ros_env, "MRNAV_CONFIG": str(config)}
+    ctx, obs, ex, run = _start_observed(tmp_path, python_exe, env, ros_domain_id, robots, "--no-plots",
+                                        "--compose", mode)
+    try:
+        code = _robot2_stops_and_the_run_ends(ex, obs, run, robots)
+    finally:
+        _teardown(ctx, obs, ex, run)
+    assert code == 1, run.stdout
+    assert "fault injected at t = 3.0 s" in run.stdout and "robot2" in run.stdout
+    assert len(run.nodes()) == {"none": 5, "controllers": 3, "all": 1}[mode]  # processes of the mode
+    metrics = _only_robot2_failed(run)
+    why = metrics["failures"]["robot2"]
+    assert ("controller crashed" if mode != "none" else "exited with code 1") in why, why
+
+
 def test_fresh_controller_picks_up_latched_plan_and_resumes(tmp_path, python_exe, ros_env, ros_domain_id,
                                                              paper_scenario):
     # robot3 is the victim here: where it stands at PAUSE_AT no other robot passes (robot2 would be hit).
     robots = paper_scenario.robot_names
     ctx, obs, ex, run = _start_observed(tmp_path, python_exe, ros_env, ros_domain_id, robots, "--no-plots",
-                                        "--grace", "120", "--pause-at", str(PAUSE_AT))
+                                        "--grace", "120", "--pause-at", str(PAUSE_AT), "--compose", "none")
     fresh = None
     try:
         _pause(ex, obs, run, robots)
@@ -465,9 +540,12 @@ def test_hold_keeps_graph_alive_until_sigint(tmp_path, python_exe, ros_env, ros_
                    "the launcher to hold the graph")
         assert run.proc.poll() is None, run.log.read_text()
         # The graph lives on: odometry keeps coming, with the robots parked at their goals.
+        # (A fast graph can leave the observer thousands of queued samples behind: wait until it catches up.)
         n = len(obs.odom["robot1"])
-        spin_until(ex, lambda: len(obs.odom["robot1"]) >= n + 5, 30, "odometry while held")
-        assert math.dist(obs.odom["robot1"][-1][1:], paper_scenario.task("robot1").goal) < 0.05
+        goal = paper_scenario.task("robot1").goal
+        spin_until(ex, lambda: len(obs.odom["robot1"]) >= n + 5
+                   and math.dist(obs.odom["robot1"][-1][1:], goal) < 0.05, 60,
+                   "odometry of robot1 parked at its goal while held")
         # Held in realtime, simulated time advances at the wall clock's pace: one /clock per T = 0.1 s.
         hz = subprocess.run([python_exe, "-m", "mrnav_sim.inspect", "topic", "hz", "/clock", "--count", "1",
                              "--timeout", "20"], env=ros_env, capture_output=True, text=True, timeout=60)
@@ -497,7 +575,9 @@ def test_crossing_robots_keep_their_distance(tmp_path, python_exe, ros_env, ros_
     assert code == 0, run.stdout
     metrics = json.loads((run.out / "metrics.json").read_text())
     plan = json.loads((run.out / "plan.json").read_text())
-    assert max(r["start_delay_s"] for r in plan["robots"]) > 0  # the conflict was resolved in time
+    # the conflict was resolved in space and time: some robot waits, starts later or takes a detour
+    assert any(r["start_delay_s"] > 0 or any(("waits" in n or "detour" in n) for n in r["notes"])
+               for r in plan["robots"])
     assert metrics["collisions"] == []
     assert metrics["min_robot_separation_m"] >= 2 * crossing.robot.radius + crossing.clearance - 0.005
     assert all(r["reached_goal"] for r in metrics["robots"])

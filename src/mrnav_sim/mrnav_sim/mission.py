@@ -13,7 +13,8 @@ from rclpy.context import Context
 from std_srvs.srv import SetBool, Trigger
 
 from . import topics
-from .domain import claim_domain_id, domain_holder, pick_domain_id, record_holder, ros_environment
+from .domain import claim_domain_id, discovery_environment, domain_holder, pick_domain_id, record_holder, ros_environment
+from .graph_layout import PARTS, compose, select
 from .metrics import mission_metrics
 from .mission_monitor import STATE_NAMES, MissionMonitor
 from .node_main import make_executor
@@ -77,6 +78,16 @@ class Mission:
                                    *overrides], robot=name, critical=False))
         return specs
 
+    def _process_specs(self) -> list[NodeSpec]:
+        """The processes this launcher starts: its parts of the graph (``--only``, ``--robots``), composed."""
+        specs = select(self._node_specs(), getattr(self.args, "only", PARTS), getattr(self.args, "robots", None))
+        return compose(specs, getattr(self.args, "compose", "none"), self.out / "logs")
+
+    @property
+    def runs_sim(self) -> bool:
+        """True when the simulator is started here: this launcher then gates the start of simulated time."""
+        return "sim" in getattr(self.args, "only", PARTS)
+
     def _say(self, text: str) -> None:
         print(text, flush=True)
 
@@ -98,9 +109,17 @@ class Mission:
         record_holder(domain, out=str(self.out.resolve()))
         self.out.mkdir(parents=True, exist_ok=True)
         (self.out / "logs").mkdir(exist_ok=True)
+        # The launcher's own participant (the observer) discovers as its children do.
+        os.environ.update(discovery_environment(getattr(self.args, "discovery", None)))
         env = ros_environment(domain)
         self._say(f"mrnav: scenario '{self.scenario.name}' ({len(self.scenario.robots)} robots), "
                   f"ROS_DOMAIN_ID={domain}, output {self.out}")
+        only = getattr(self.args, "only", PARTS)
+        if only != PARTS or getattr(self.args, "robots", None) or env["ROS_AUTOMATIC_DISCOVERY_RANGE"] != "LOCALHOST":
+            here = ", ".join(only) + (f" (robots {', '.join(self.args.robots)})" if self.args.robots else "")
+            peers = env.get("ROS_STATIC_PEERS", "")
+            self._say(f"mrnav: this host runs {here}; discovery {env['ROS_AUTOMATIC_DISCOVERY_RANGE']}"
+                      + (f", static peers {peers}" if peers else ""))
         procs = ProcessGroup(env, self.out / "logs")
         context = Context()
         rclpy.init(context=context, domain_id=domain, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
@@ -112,7 +131,7 @@ class Mission:
         t0 = time.monotonic()
         code = 1
         try:
-            for spec in self._node_specs():
+            for spec in self._process_specs():
                 procs.start(spec)
             procs.write_manifest(self.out / "nodes.json")
             ok = self._wait_ready(monitor, executor, procs, t0)
@@ -122,7 +141,8 @@ class Mission:
                 self._hold(monitor, executor, procs)
         finally:
             self.t_end_wall = self.t_end_wall or time.monotonic()
-            exits = procs.stop_all()
+            # A container stops all its nodes in turn: give it time in proportion (about 0.1 s per node).
+            exits = procs.stop_all(grace=5.0 + 0.1 * max((len(p.spec.robots) for p in procs.procs), default=0))
             # Drain what is still queued for the observer.
             end = time.monotonic() + 0.3
             while time.monotonic() < end:
@@ -159,6 +179,8 @@ class Mission:
         """
         from .graph_identity import is_foreign
 
+        if tuple(getattr(self.args, "only", PARTS)) != tuple(PARTS):
+            return []  # a graph split over hosts (--only): the other hosts' publishers belong to this run
         pids = [p.pid for p in procs.procs] + [os.getpid()]
         out = []
         for name in topics.graph_topics(self.scenario.robot_names):
@@ -175,19 +197,27 @@ class Mission:
         for p in procs.newly_dead():
             why = p.describe_exit()
             when = f"t = {monitor.sim_time:.1f} s"
-            if p.spec.robot:
+            if p.spec.robots and not p.spec.critical:
+                for robot in p.spec.robots:
+                    self.failures.setdefault(robot, f"its controller's process {p.spec.name} {why} at {when}")
+                self._say(f"mrnav: the process {p.spec.name} with the controllers of {', '.join(p.spec.robots)} "
+                          f"{why} at {when}; the others go on")
+            elif p.spec.robot:
                 self.failures.setdefault(p.spec.robot, f"its controller {why} at {when}")
                 self._say(f"mrnav: controller of {p.spec.robot} {why} at {when}; the others go on")
             else:
                 self.failures.setdefault(p.spec.name, f"node {p.spec.name} {why} at {when}")
                 self._say(f"mrnav: node {p.spec.name} {why} at {when}; ending the mission")
-                if p.spec.name == "planner":
+                if p.spec.runs("planner"):
                     lines = p.log_path.read_text(errors="replace").strip().splitlines()
+                    if p.spec.members:  # a container: only the planner's own lines
+                        lines = [ln for ln in lines if "[planner_node]" in ln or ln.startswith("  - ")]
                     errors = [ln.split("]: ", 1)[-1] for ln in lines if "[ERROR]" in ln or ln.startswith("  - ")]
                     for line in (errors or lines[-6:]):
                         self._say(f"  planner: {line}")
                     if errors:
-                        self.failures[p.spec.name] += ": " + " ".join(e.strip() for e in errors)
+                        self.failures.setdefault("planner", f"node planner {why} at {when}")
+                        self.failures["planner"] += ": " + " ".join(e.strip() for e in errors)
                 alive = False
         return alive
 
@@ -231,7 +261,14 @@ class Mission:
                     missing = sorted(expected - self.recorder.topics)
                     self.notes.append(f"bag: not recorded (no publisher seen before the start): {', '.join(missing)}")
                     expected = set()
-                if self._call(monitor.start_client, Trigger.Request(), executor, 2.0):
+                if not self.runs_sim:  # the simulator runs on another host; its launcher starts the time
+                    if monitor.sim_status is not None and monitor.sim_status.running:
+                        self.t_start_wall = time.monotonic()
+                        self.started_sim = True
+                        self._say(f"mrnav: all {len(names)} plans received and controllers ready; simulated "
+                                  f"time started by the simulator's host after {time.monotonic() - t0:.1f} s")
+                        return True
+                elif self._call(monitor.start_client, Trigger.Request(), executor, 2.0):
                     self.t_start_wall = time.monotonic()
                     self.started_sim = True
                     plans = "the plan" if len(names) == 1 else f"all {len(names)} plans"
@@ -244,9 +281,11 @@ class Mission:
                                             f"{len(names)}, controllers ready {len(ready)}/{len(names)}")
                 self._say(f"mrnav: {self.failures['mission']}")
                 return False
-            if now - last_print > 2.0 and not self.args.quiet:
+            planning = len(planned) < len(names) and monitor.planner_progress
+            if now - last_print > (1.0 if planning else 2.0) and not self.args.quiet:
                 last_print = now
-                self._say(f"mrnav: waiting: plans {len(planned)}/{len(names)}, controllers ready "
+                extra = f" (planner: {monitor.planner_progress})" if planning else ""
+                self._say(f"mrnav: waiting: plans {len(planned)}/{len(names)}{extra}, controllers ready "
                           f"{len(ready)}/{len(names)}")
         return False
 
@@ -262,12 +301,14 @@ class Mission:
         result = future.result()
         return result if getattr(result, "success", False) else None
 
-    def _robot_state(self, monitor: MissionMonitor, name: str, procs: ProcessGroup) -> str:
-        """'done' (goal reached or fault), 'orphan' (its controller died and no other speaks for it) or 'active'."""
+    def _robot_state(self, monitor: MissionMonitor, name: str, dead: set[str]) -> str:
+        """'done' (goal reached or fault), 'orphan' (its controller died and no other speaks for it) or 'active'.
+
+        ``dead``: the robots whose controller's process has ended (computed once per check, not per robot).
+        """
         if monitor.state_of(name) in (GOAL_REACHED, FAULT):
             return "done"
-        died = [p for p in procs.procs if p.spec.robot == name and p.returncode() is not None]
-        if died and time.monotonic() - monitor.status_wall.get(name, 0.0) > 3.0:
+        if name in dead and time.monotonic() - monitor.status_wall.get(name, 0.0) > 3.0:
             return "orphan"
         return "active"
 
@@ -284,7 +325,10 @@ class Mission:
                 self.recorder.discover()  # topics that appear during the mission are recorded too
             if not self._check_processes(procs, monitor):
                 break
-            states = [self._robot_state(monitor, n, procs) for n in names]
+            # Once per message: keep it O(N) (a scan of every process per robot took 4 s of a 16 s mission).
+            dead = {r for p in procs.procs if p.returncode() is not None
+                    for r in (p.spec.robots or ((p.spec.robot,) if p.spec.robot else ()))}
+            states = [self._robot_state(monitor, n, dead) for n in names]
             if "active" not in states:
                 # Robots whose controller died get --grace seconds for a replacement controller to take over.
                 if "orphan" not in states:
@@ -448,6 +492,11 @@ class Mission:
                   + f"; min robot separation {'-' if sep is None else f'{sep:.3f} m'}"
                   + f", min obstacle clearance {'-' if clear is None else f'{clear:.3f} m'}"
                   + f", collisions {len(m['collisions'])}")
+        if m.get("makespan_s") is not None:
+            self._say(f"makespan {m['makespan_s']:.1f} s (last arrival), sum of costs {m['sum_of_costs_s']:.1f} s "
+                      f"(sum of arrival times)")
+        else:
+            self._say("makespan -, sum of costs -: not every robot arrived")
         for note in self.notes:
             self._say(f"note: {note}")
         if self.failures:
