@@ -11,7 +11,7 @@ two neighbouring vertex circles). This module builds that tangent graph:
   (clockwise or counter-clockwise), plus start and goal (circles of radius 0);
 * segment edges: every common tangent (outer and inner) of every pair of
   circles that keeps distance >= R from every obstacle, checked exactly with
-  :mod:`mrnav_sim.geometry` (segment-to-circle/polygon distances), and stays
+  :mod:`mrnav_sim.model.geometry` (segment-to-circle/polygon distances), and stays
   inside the shrunk workspace;
 * arc edges: between angularly neighbouring tangent points on a circle, in
   the direction of travel, when points sampled every 2 mm on the arc keep
@@ -29,7 +29,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from mrnav_sim.geometry import Circle, min_segment_distance, min_signed_distance, wall_distance
+from mrnav_sim.model.geometry import Circle, min_segment_distance, min_signed_distance, wall_distance
 
 TOL = 1e-7
 

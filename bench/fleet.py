@@ -47,7 +47,7 @@ from mrnav_controller.tracking import simulate  # noqa: E402
 from mrnav_planner.config import PlannerConfig  # noqa: E402
 from mrnav_planner.coordination import first_conflict  # noqa: E402
 from mrnav_planner.planner import PlanningError, plan  # noqa: E402
-from mrnav_sim.scenario import parse_scenario  # noqa: E402
+from mrnav_sim.model.scenario import parse_scenario  # noqa: E402
 
 PLANNERS = ("space-time", "start-delays", "ORCA")
 
@@ -143,7 +143,7 @@ def main(argv=None) -> int:
     ap.add_argument("--no-orca", action="store_true")
     ap.add_argument("--scale", action="store_true", help="also the 100 m map with 10 robots")
     args = ap.parse_args(argv)
-    from mrnav_sim.kinematics import RobotParams
+    from mrnav_sim.model.kinematics import RobotParams
 
     controller = make_controller("mernn", RobotParams(), sample_time=0.1)
     rows: dict = {}

@@ -2,7 +2,7 @@
 
 Families: antipodal circle swaps (open, or with a central pillar), rotations (each robot to the next
 one's start), corridors 0.8 to 1.2 m wide with or without a passing bay, four-way junctions, random
-10 m x 10 m rooms. Every document is validated by :func:`mrnav_sim.scenario.parse_scenario`.
+10 m x 10 m rooms. Every document is validated by :func:`mrnav_sim.model.scenario.parse_scenario`.
 """
 from __future__ import annotations
 

@@ -133,8 +133,8 @@ def run_bringup(scenario: Path, out: Path, plots: bool, executor: str, extra: tu
 
 def run_two_hosts(scenario: Path, out: Path, timeout: float) -> dict:
     """The mission split over two network namespaces: planner and simulator in one, controllers in the other."""
-    from mrnav_sim.domain import pick_domain_id
-    from mrnav_sim.netns import TwoHosts
+    from mrnav_sim.ros.domain import pick_domain_id
+    from mrnav_sim.launch.netns import TwoHosts
 
     domain = pick_domain_id()
     base = [sys.executable, "-m", "mrnav_sim.bringup", "--scenario", str(scenario), "--quiet", "--no-plots",
@@ -282,7 +282,7 @@ def main() -> int:
                           f"load {os.getloadavg()[0]:.1f}", file=sys.stderr, flush=True)
                     if res["code"] != 0:
                         print(res["tail"], file=sys.stderr)
-        from mrnav_sim.netns import unavailable_reason
+        from mrnav_sim.launch.netns import unavailable_reason
 
         reason = unavailable_reason()
         if args.two_hosts == "yes" or (args.two_hosts == "auto" and reason is None):

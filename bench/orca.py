@@ -16,7 +16,7 @@ What is ours (said, not hidden):
 * **Differential drive:** the new holonomic velocity is turned into wheel speeds (drive along it
   at ``|u| cos(heading error)``, turn at ``k_turn`` x heading error, wheels saturated at the
   limit) and the robot moves by the same Eqs. 1-3 step as the simulator
-  (:func:`mrnav_sim.kinematics.step`); as in RVO2, an agent's velocity for the next step is the
+  (:func:`mrnav_sim.model.kinematics.step`); as in RVO2, an agent's velocity for the next step is the
   velocity it chose. The preferred velocity is perturbed by up to ``perturb`` [m/s] in a random
   direction every step, as RVO2's examples do against symmetric deadlocks, with a larger amount
   than their 1e-4 because the differential-drive lag damps it (0.05 m/s measured to break the
@@ -34,8 +34,8 @@ import time
 import numpy as np
 from scipy.spatial import cKDTree
 
-from mrnav_sim.geometry import Circle, Polygon
-from mrnav_sim.kinematics import RobotParams, step, wrap_angle
+from mrnav_sim.model.geometry import Circle, Polygon
+from mrnav_sim.model.kinematics import RobotParams, step, wrap_angle
 
 EPS = 1e-5
 

@@ -52,8 +52,8 @@ sys.path.insert(0, str(HERE))
 
 from exact_optimum import shortest_path  # noqa: E402
 
-from mrnav_sim.geometry import min_signed_distance  # noqa: E402
-from mrnav_sim.scenario import load_scenario  # noqa: E402
+from mrnav_sim.model.geometry import min_signed_distance  # noqa: E402
+from mrnav_sim.model.scenario import load_scenario  # noqa: E402
 from mrnav_planner.clearance import SafeModel, exact_clearance, polyline_length  # noqa: E402
 from mrnav_planner.planner import PlanningError, plan  # noqa: E402
 from mrnav_planner.randmaps import random_scenario  # noqa: E402

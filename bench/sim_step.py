@@ -5,13 +5,13 @@ Run from the repository root::
 
     .venv/bin/python bench/sim_step.py            # or: make bench
 
-Part (a) times :func:`mrnav_sim.kinematics.step` vectorised over N = 1, 10,
+Part (a) times :func:`mrnav_sim.model.kinematics.step` vectorised over N = 1, 10,
 100 and 1000 robots, next to a naive per-robot Python loop of the same
 equations (Eqs. 1 to 3 with curvature-keeping saturation) on the same inputs;
 both results are checked to agree.
 
 Part (b) starts ``sim_node`` as a real process on a private ROS domain
-(:func:`mrnav_sim.domain.pick_domain_id`, never the default domain) in
+(:func:`mrnav_sim.ros.domain.pick_domain_id`, never the default domain) in
 lockstep mode with a one-robot and a ten-robot scenario written to a temporary
 directory. This process is the driver: it answers every odometry sample with
 a wheel command stamped with that sample's stamp, as a controller does. The
@@ -43,7 +43,7 @@ from typing import Callable, Optional
 import numpy as np
 import yaml
 
-from mrnav_sim.kinematics import RobotParams, step
+from mrnav_sim.model.kinematics import RobotParams, step
 
 T = 0.1                       # sample time of the lockstep scenarios [s]
 MODEL_SIZES = (1, 10, 100, 1000)
@@ -149,12 +149,12 @@ def _die_with_parent() -> None:
 
 
 class SimProcess:
-    """``python -m mrnav_sim.sim_node`` as a child process with its log in a file."""
+    """``python -m mrnav_sim.sim.sim_node`` as a child process with its log in a file."""
 
     def __init__(self, scenario: Path, env: dict, log: Path) -> None:
         self.log_path = log
         self._log = open(log, "w")
-        cmd = [sys.executable, "-m", "mrnav_sim.sim_node", "--ros-args",
+        cmd = [sys.executable, "-m", "mrnav_sim.sim.sim_node", "--ros-args",
                "-p", f"scenario:={scenario}", "-p", "autostart:=false", "-p", "command_deadline:=5.0",
                "-p", "watchdog_timeout:=5.0", "-p", "idle_period:=0.05"]
         # Own process group: a terminal Ctrl-C reaches only us, and we stop the child in order.
@@ -211,7 +211,7 @@ def bench_lockstep(n_robots: int, domain_id: int, env: dict, workdir: Path, exec
     from mrnav_msgs.msg import SimStatus, WheelVelocities
     from nav_msgs.msg import Odometry
 
-    from mrnav_sim import topics
+    from mrnav_sim.ros import topics
 
     scenario = workdir / f"bench_{n_robots}.yaml"
     scenario.write_text(yaml.safe_dump(scenario_doc(n_robots), sort_keys=False))
@@ -222,7 +222,7 @@ def bench_lockstep(n_robots: int, domain_id: int, env: dict, workdir: Path, exec
     node = Node("sim_step_bench_driver", context=ctx)
     env = {**env, "MRNAV_EXECUTOR": executor_kind}
     os.environ["MRNAV_EXECUTOR"] = executor_kind
-    from mrnav_sim.node_main import make_executor
+    from mrnav_sim.ros.node_main import make_executor
 
     executor = make_executor(ctx)
     executor.add_node(node)
@@ -364,7 +364,7 @@ def _raise_keyboard_interrupt(signum, _frame) -> None:
 
 def main() -> int:
     signal.signal(signal.SIGTERM, _raise_keyboard_interrupt)  # run the finally blocks on SIGTERM too
-    from mrnav_sim.domain import pick_domain_id, ros_environment
+    from mrnav_sim.ros.domain import pick_domain_id, ros_environment
 
     t_start = time.perf_counter()
     print("# mrnav simulator benchmark (bench/sim_step.py)\n")

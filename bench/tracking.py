@@ -15,7 +15,7 @@ the per-step inference time.
 
 Disturbance table (``--no-disturbances`` skips it): every disturbance alone
 and the combined realistic profile (``config/disturbances/realistic.yaml``),
-through the simulator's disturbance core (:mod:`mrnav_sim.disturbances`),
+through the simulator's disturbance core (:mod:`mrnav_sim.sim.disturbances`),
 on Eqs. 14 to 18 and the unseen references, for both MERNN models, Kanayama
 and feedforward: max and RMS position error against the true pose [cm], max
 heading error [rad], max wheel command [m/s]. The realistic goals are
@@ -36,8 +36,8 @@ from pathlib import Path
 
 import numpy as np
 
-from mrnav_sim.disturbances import Disturbances, OdomDrift, OdomNoise, load_disturbances
-from mrnav_sim.kinematics import RobotParams
+from mrnav_sim.sim.disturbances import Disturbances, OdomDrift, OdomNoise, load_disturbances
+from mrnav_sim.model.kinematics import RobotParams
 from mrnav_controller.controllers import FeedforwardController, KanayamaController, MernnController
 from mrnav_controller.dataset import DatasetConfig, random_references
 from mrnav_controller.model_file import default_model_path, load_model

@@ -1,7 +1,7 @@
 """The mrnav graph as a ROS 2 launch description: ``ros2 launch launch/mission.launch.py [ARG:=VALUE ...]``.
 
 Starts the same node processes as ``python -m mrnav_sim.bringup``, with the same parameters
-(the node list comes from the launcher itself, :meth:`mrnav_sim.mission.Mission._node_specs`):
+(the node list comes from the launcher itself, :meth:`mrnav_sim.launch.mission.Mission._node_specs`):
 ``planner_node``, ``sim_node`` and one ``controller_node`` per robot in the robot's namespace, plus
 ``start_gate``, which starts simulated time once every controller is ready and, when every robot
 has arrived, switches the simulator to realtime (as ``bringup --hold`` does) and exits 0. Nothing here records, reports or ends the mission: the graph runs until
@@ -35,9 +35,9 @@ ARGUMENTS = {
 
 
 def _graph(context) -> list:
-    from mrnav_sim.bringup import config_dir, parse_args
-    from mrnav_sim.mission import Mission
-    from mrnav_sim.scenario import load_scenario
+    from mrnav_sim.launch.bringup import config_dir, parse_args
+    from mrnav_sim.launch.mission import Mission
+    from mrnav_sim.model.scenario import load_scenario
 
     value = {name: LaunchConfiguration(name).perform(context) for name in ARGUMENTS}
     config = config_dir()
@@ -52,7 +52,7 @@ def _graph(context) -> list:
     specs = Mission(scenario, scenario_path, out, config, args, stop=None)._node_specs()
     actions = [ExecuteProcess(cmd=[sys.executable, "-m", s.module, "--ros-args", *s.ros_args], name=s.name,
                               output="log", sigterm_timeout="5") for s in specs]
-    actions.append(ExecuteProcess(cmd=[sys.executable, "-m", "mrnav_sim.start_gate", "--ros-args", "-p",
+    actions.append(ExecuteProcess(cmd=[sys.executable, "-m", "mrnav_sim.launch.start_gate", "--ros-args", "-p",
                                        f"scenario:={scenario_path}"], name="start_gate", output="screen"))
     return actions
 

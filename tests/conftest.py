@@ -18,12 +18,12 @@ _RECENT_DOMAINS: list[int] = []
 
 @pytest.fixture(scope="module")
 def ros_domain_id():
-    """A ROS domain id held by this test process for one test module (see mrnav_sim.domain).
+    """A ROS domain id held by this test process for one test module (see mrnav_sim.ros.domain).
 
     One domain per module: a node or process a module leaves behind (a leaked participant, a
     process still shutting down) cannot deliver messages to the next module's tests.
     """
-    from mrnav_sim.domain import DOMAIN_MAX, DOMAIN_MIN, claim_domain_id, release_domain_id
+    from mrnav_sim.ros.domain import DOMAIN_MAX, DOMAIN_MIN, claim_domain_id, release_domain_id
 
     # Never the domain of the last few modules: their processes may still be on their way out.
     ids = [d for d in range(DOMAIN_MIN, DOMAIN_MAX + 1) if d not in _RECENT_DOMAINS[-8:]]
@@ -41,7 +41,7 @@ def ros_domain_id():
 @pytest.fixture(scope="module")
 def ros_env(ros_domain_id: int) -> dict:
     """Environment for child processes started by a test: same private domain, unbuffered output."""
-    from mrnav_sim.domain import ros_environment
+    from mrnav_sim.ros.domain import ros_environment
 
     return ros_environment(ros_domain_id)
 

@@ -7,9 +7,9 @@ import sys
 import pytest
 
 CORES = [
-    "mrnav_sim.kinematics", "mrnav_sim.geometry", "mrnav_sim.scenario", "mrnav_sim.fleet", "mrnav_sim.metrics",
-    "mrnav_sim.run_log", "mrnav_sim.config_schema", "mrnav_sim.sim_config", "mrnav_sim.topic_rate",
-    "mrnav_sim.text_file", "mrnav_sim.bag_types", "mrnav_sim.bag_file", "mrnav_sim.output_dir",
+    "mrnav_sim.model.kinematics", "mrnav_sim.model.geometry", "mrnav_sim.model.scenario", "mrnav_sim.sim.fleet", "mrnav_sim.launch.metrics",
+    "mrnav_sim.launch.run_log", "mrnav_sim.model.config_schema", "mrnav_sim.sim.sim_config", "mrnav_sim.inspect.topic_rate",
+    "mrnav_sim.model.text_file", "mrnav_sim.record.bag_types", "mrnav_sim.record.bag_file", "mrnav_sim.launch.output_dir",
     "mrnav_planner.quarter_orbits", "mrnav_planner.pso", "mrnav_planner.tighten", "mrnav_planner.smoothing",
     "mrnav_planner.timing", "mrnav_planner.multirobot", "mrnav_planner.clearance", "mrnav_planner.planner",
     "mrnav_planner.config", "mrnav_planner.velocity_tuning", "mrnav_planner.coordination",

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import yaml
 
-from mrnav_sim.kinematics import RobotParams
+from mrnav_sim.model.kinematics import RobotParams
 from mrnav_controller.controllers import FeedforwardController, MernnController
 from mrnav_controller.features import feature_scales
 from mrnav_controller.mernn import init_weights

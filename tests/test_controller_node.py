@@ -16,8 +16,8 @@ from rcl_interfaces.msg import Log  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 
-from mrnav_sim import topics  # noqa: E402
-from mrnav_sim.kinematics import RobotParams, body_velocity, step  # noqa: E402
+from mrnav_sim.ros import topics  # noqa: E402
+from mrnav_sim.model.kinematics import RobotParams, body_velocity, step  # noqa: E402
 from mrnav_controller.controller_node import ControllerNode  # noqa: E402
 
 P = RobotParams()

@@ -10,7 +10,7 @@ from mrnav_controller.dataset import DatasetConfig, random_references, rollout, 
 from mrnav_controller.model_file import load_model
 from mrnav_controller.randomisation import RandomisationConfig, sample_robots
 from mrnav_controller.train import main as train_main
-from mrnav_sim.kinematics import RobotParams
+from mrnav_sim.model.kinematics import RobotParams
 
 T = 0.1
 P = RobotParams()

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mrnav_sim.kinematics import RobotParams, step
+from mrnav_sim.model.kinematics import RobotParams, step
 from mrnav_controller.controllers import KanayamaController
 from mrnav_controller.session import PlanError, State, TrackingSession, validate_plan
 

@@ -62,7 +62,7 @@ def test_planner_references_count_and_name_the_maps_without_a_path(monkeypatch):
     # A map without a path is skipped, counted and named; any other exception is a bug and is not swallowed.
     import mrnav_planner.planner as planner_module
     from mrnav_controller.dataset import DatasetConfig, planner_references
-    from mrnav_sim.kinematics import RobotParams
+    from mrnav_sim.model.kinematics import RobotParams
 
     real_plan = planner_module.plan
     cfg = DatasetConfig(steps=20, planner_maps=3, planner_seed_base=100)

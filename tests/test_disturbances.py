@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 import yaml
 
-from mrnav_sim.disturbances import (NONE, Actuators, Disturbances, OdomDrift, OdomNoise, Odometry, drift_of,
+from mrnav_sim.sim.disturbances import (NONE, Actuators, Disturbances, OdomDrift, OdomNoise, Odometry, drift_of,
                                     load_disturbances, parse_disturbances)
-from mrnav_sim.fleet import FleetSimulator
-from mrnav_sim.kinematics import RobotParams
-from mrnav_sim.scenario import ScenarioError, parse_scenario
+from mrnav_sim.sim.fleet import FleetSimulator
+from mrnav_sim.model.kinematics import RobotParams
+from mrnav_sim.model.scenario import ScenarioError, parse_scenario
 
 T = 0.1
 P = RobotParams()

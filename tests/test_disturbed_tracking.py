@@ -11,11 +11,11 @@ from mrnav_controller.controllers import KanayamaController
 from mrnav_controller.reference_csv import write_reference
 from mrnav_controller.track import main as track_main
 from mrnav_controller.tracking import metrics, simulate
-from mrnav_sim.disturbances import Disturbances, OdomDrift
-from mrnav_sim.kinematics import RobotParams
-from mrnav_sim.metrics import mission_metrics
-from mrnav_sim.run_log import RobotLog
-from mrnav_sim.scenario import parse_scenario
+from mrnav_sim.sim.disturbances import Disturbances, OdomDrift
+from mrnav_sim.model.kinematics import RobotParams
+from mrnav_sim.launch.metrics import mission_metrics
+from mrnav_sim.launch.run_log import RobotLog
+from mrnav_sim.model.scenario import parse_scenario
 
 T = 0.1
 P = RobotParams()

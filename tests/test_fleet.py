@@ -4,8 +4,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mrnav_sim.fleet import FleetSimulator
-from mrnav_sim.kinematics import RobotParams
+from mrnav_sim.sim.fleet import FleetSimulator
+from mrnav_sim.model.kinematics import RobotParams
 
 P = RobotParams()
 

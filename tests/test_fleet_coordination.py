@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 import yaml
 
-from mrnav_sim.geometry import min_segment_distance, wall_distance
-from mrnav_sim.kinematics import RobotParams, reference_wheel_speeds
-from mrnav_sim.scenario import load_scenario, parse_scenario
+from mrnav_sim.model.geometry import min_segment_distance, wall_distance
+from mrnav_sim.model.kinematics import RobotParams, reference_wheel_speeds
+from mrnav_sim.model.scenario import load_scenario, parse_scenario
 from mrnav_planner import smoothing
 from mrnav_planner.config import PlannerConfig
 from mrnav_planner.coordination import first_conflict

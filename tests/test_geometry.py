@@ -1,4 +1,4 @@
-"""Exact 2-D geometry of mrnav_sim.geometry against closed-form distances and a brute-force cross-check.
+"""Exact 2-D geometry of mrnav_sim.model.geometry against closed-form distances and a brute-force cross-check.
 
 Every expected value is derived in a comment next to the assertion.
 """
@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from mrnav_sim.geometry import (Circle, Polygon, Rectangle, min_segment_distance, min_signed_distance,
+from mrnav_sim.model.geometry import (Circle, Polygon, Rectangle, min_segment_distance, min_signed_distance,
                                 point_segment_distance, segment_segment_distance, segments_intersect, wall_distance)
 
 EXACT = 1e-12

@@ -25,10 +25,10 @@ from mrnav_msgs.msg import ControllerStatus, SimStatus, WheelVelocities
 from nav_msgs.msg import Odometry, Path as PathMsg
 from std_srvs.srv import Trigger
 
-from mrnav_sim import topics
-from mrnav_sim.graph_layout import DEFAULT_COMPOSE
-from mrnav_sim.ros_conversions import time_seconds
-from mrnav_sim.scenario import load_scenario
+from mrnav_sim.ros import topics
+from mrnav_sim.launch.graph_layout import DEFAULT_COMPOSE
+from mrnav_sim.ros.ros_conversions import time_seconds
+from mrnav_sim.model.scenario import load_scenario
 from rosutil import make_executor, process_of, spin_until
 from figcheck import assert_plot
 
@@ -547,7 +547,7 @@ def test_hold_keeps_graph_alive_until_sigint(tmp_path, python_exe, ros_env, ros_
                    and math.dist(obs.odom["robot1"][-1][1:], goal) < 0.05, 60,
                    "odometry of robot1 parked at its goal while held")
         # Held in realtime, simulated time advances at the wall clock's pace: one /clock per T = 0.1 s.
-        hz = subprocess.run([python_exe, "-m", "mrnav_sim.inspect", "topic", "hz", "/clock", "--count", "1",
+        hz = subprocess.run([python_exe, "-m", "mrnav_sim.inspect.cli", "topic", "hz", "/clock", "--count", "1",
                              "--timeout", "20"], env=ros_env, capture_output=True, text=True, timeout=60)
         rate = re.search(r"^average rate: (\d+\.\d{3})$", hz.stdout, flags=re.M)
         assert hz.returncode == 0 and rate, hz.stdout + hz.stderr

@@ -6,8 +6,8 @@ import json
 
 import yaml
 
-from mrnav_sim.disturbances import load_disturbances
-from mrnav_sim.scenario import load_scenario
+from mrnav_sim.sim.disturbances import load_disturbances
+from mrnav_sim.model.scenario import load_scenario
 from conftest import CONFIG
 from test_graph import PAPER, _start_observed, _teardown
 

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from mrnav_controller.model_file import default_model_path
-from mrnav_sim.scenario import load_scenario
+from mrnav_sim.model.scenario import load_scenario
 
 from conftest import REPO
 from rosutil import process_of

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import json
 
-from mrnav_sim.scenario import load_scenario
+from mrnav_sim.model.scenario import load_scenario
 
 from conftest import CONFIG
 from test_graph import launch

@@ -5,17 +5,17 @@ import json
 
 import pytest
 
-from mrnav_sim.bringup import main, parse_args
-from mrnav_sim.container import read_spec
-from mrnav_sim.graph_layout import compose, select
-from mrnav_sim.processes import NodeSpec
+from mrnav_sim.launch.bringup import main, parse_args
+from mrnav_sim.ros.container import read_spec
+from mrnav_sim.launch.graph_layout import compose, select
+from mrnav_sim.launch.processes import NodeSpec
 
 from conftest import CONFIG
 
 
 def _specs():
     specs = [NodeSpec("planner", "mrnav_planner.planner_node", ["-p", "seed:=0"]),
-             NodeSpec("sim", "mrnav_sim.sim_node", ["-p", "mode:=lockstep"])]
+             NodeSpec("sim", "mrnav_sim.sim.sim_node", ["-p", "mode:=lockstep"])]
     for r in ("r1", "r2", "r3"):
         specs.append(NodeSpec(f"controller_{r}", "mrnav_controller.controller_node", ["-r", f"__ns:=/{r}"],
                               robot=r, critical=False))
@@ -31,7 +31,7 @@ def test_controllers_share_one_container_with_their_own_arguments(tmp_path):
     procs = compose(_specs(), "controllers", tmp_path)
     assert [p.name for p in procs] == ["planner", "sim", "controllers"]
     box = procs[-1]
-    assert box.module == "mrnav_sim.container" and box.robots == ("r1", "r2", "r3") and not box.critical
+    assert box.module == "mrnav_sim.ros.container" and box.robots == ("r1", "r2", "r3") and not box.critical
     assert all(box.serves(r) for r in ("r1", "r2", "r3")) and not box.serves("r4")
     members = read_spec(box.args[box.args.index("--spec") + 1])
     assert [(m.kind, m.robot, list(m.ros_args)) for m in members] == [

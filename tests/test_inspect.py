@@ -1,9 +1,9 @@
-"""Tests of the ros2cli-free topic inspector (mrnav_sim.inspect) and its YAML formatter.
+"""Tests of the ros2cli-free topic inspector (mrnav_sim.inspect.cli) and its YAML formatter.
 
 Pure layer: msg_format on real generated messages against hand-written ros2-echo YAML,
 the hz statistics on synthetic receipt times, QoS choice, type import errors.
 Process layer: a publisher node in this test process (private domain) and
-``python -m mrnav_sim.inspect`` as a child process on the same domain.
+``python -m mrnav_sim.inspect.cli`` as a child process on the same domain.
 """
 from __future__ import annotations
 
@@ -17,14 +17,14 @@ from pathlib import Path
 
 import pytest
 
-from mrnav_sim.inspect import (
+from mrnav_sim.inspect.cli import (
     InspectError,
     RateMeter,
     build_parser,
     choose_qos_settings,
     import_message_class,
 )
-from mrnav_sim.msg_format import get_field, message_to_dict, message_to_yaml, value_to_yaml
+from mrnav_sim.inspect.msg_format import get_field, message_to_dict, message_to_yaml, value_to_yaml
 
 PREFIX = "/inspect_test"
 PLAN = f"{PREFIX}/plan"
@@ -288,7 +288,7 @@ def graph(rclpy_context):
     from rosgraph_msgs.msg import Clock
     from std_msgs.msg import String
 
-    from mrnav_sim.topics import LATCHED, STREAM
+    from mrnav_sim.ros.topics import LATCHED, STREAM
 
     node = Node("inspect_test_publisher", context=rclpy_context)
     plan_pub = node.create_publisher(PathMsg, PLAN, LATCHED)
@@ -332,7 +332,7 @@ def graph(rclpy_context):
 
 def _inspect(python_exe, ros_env, *args, timeout=25.0):
     return subprocess.run(
-        [python_exe, "-m", "mrnav_sim.inspect", "topic", *args],
+        [python_exe, "-m", "mrnav_sim.inspect.cli", "topic", *args],
         env=ros_env,
         capture_output=True,
         text=True,
@@ -408,7 +408,7 @@ def test_unknown_topic_and_bad_field_exit_1(graph, python_exe, ros_env):
 
 def test_sigint_ends_echo_cleanly(graph, python_exe, ros_env):
     proc = subprocess.Popen(
-        [python_exe, "-m", "mrnav_sim.inspect", "topic", "echo", CHATTER, "--timeout", "10"],
+        [python_exe, "-m", "mrnav_sim.inspect.cli", "topic", "echo", CHATTER, "--timeout", "10"],
         env=ros_env,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
@@ -436,7 +436,7 @@ def test_sigint_ends_echo_cleanly(graph, python_exe, ros_env):
 
 
 def test_runs_as_plain_file_without_shadowing_stdlib(python_exe, ros_env):
-    import mrnav_sim.inspect as module
+    import mrnav_sim.inspect.cli as module
 
     out = subprocess.run(
         [python_exe, str(Path(module.__file__)), "topic", "list", "--help"],
@@ -448,7 +448,7 @@ def test_runs_as_plain_file_without_shadowing_stdlib(python_exe, ros_env):
 
 
 def test_settle_waits_until_the_set_is_still_for_the_quiet_time():
-    from mrnav_sim.inspect import Settle
+    from mrnav_sim.inspect.cli import Settle
 
     s = Settle(quiet=1.0)
     assert not s.update({"/a"}, 0.0)
@@ -459,7 +459,7 @@ def test_settle_waits_until_the_set_is_still_for_the_quiet_time():
 
 
 def test_list_names_the_domain_and_says_when_none_is_set():
-    from mrnav_sim.inspect import domain_note
+    from mrnav_sim.inspect.cli import domain_note
 
     assert "ROS_DOMAIN_ID=37 (discovery range LOCALHOST)" in domain_note(
         {"ROS_DOMAIN_ID": "37", "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"})

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from mrnav_sim.kinematics import (RobotParams, body_velocity, inverse, reference_wheel_speeds, saturate, step,
+from mrnav_sim.model.kinematics import (RobotParams, body_velocity, inverse, reference_wheel_speeds, saturate, step,
                                   wheel_speeds_from_body, wrap_angle)
 
 P = RobotParams(wheel_base=0.2, wheel_radius=0.075, max_wheel_speed=1.0)

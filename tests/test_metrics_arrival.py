@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from mrnav_sim.metrics import arrival_time
-from mrnav_sim.run_log import RobotLog
+from mrnav_sim.launch.metrics import arrival_time
+from mrnav_sim.launch.run_log import RobotLog
 
 
 def _log(xs):

@@ -1,4 +1,4 @@
-"""The contact detector of ``mrnav_sim.metrics`` on hand-made trajectories (no ROS).
+"""The contact detector of ``mrnav_sim.launch.metrics`` on hand-made trajectories (no ROS).
 
 Every expected value is derived by hand in a comment: footprint radius r, contact when two centres are
 closer than 2 r or a centre is closer than r to an obstacle or wall; between two samples a robot moves
@@ -11,10 +11,10 @@ import math
 import numpy as np
 import pytest
 
-from mrnav_sim.metrics import closest_approach, contacts, mission_metrics, obstacle_gaps
-from mrnav_sim.geometry import Circle
-from mrnav_sim.run_log import RobotLog
-from mrnav_sim.scenario import parse_scenario
+from mrnav_sim.launch.metrics import closest_approach, contacts, mission_metrics, obstacle_gaps
+from mrnav_sim.model.geometry import Circle
+from mrnav_sim.launch.run_log import RobotLog
+from mrnav_sim.model.scenario import parse_scenario
 
 T = 0.1
 

@@ -16,7 +16,7 @@ import pytest
 from mrnav_controller.reference_csv import write_reference
 from mrnav_controller.track import main as track_main
 from mrnav_planner.plan import main as plan_main
-from mrnav_sim.output_dir import OutputError, prepare_output_dir
+from mrnav_sim.launch.output_dir import OutputError, prepare_output_dir
 
 from conftest import CONFIG, REPO
 
@@ -110,12 +110,12 @@ def test_overwrite_clears_only_the_run_files(tmp_path):
 
 
 def test_domain_held_by_another_run_is_refused_naming_it(python_exe, ros_env, tmp_path):
-    from mrnav_sim.domain import pick_domain_id, release_domain_id
+    from mrnav_sim.ros.domain import pick_domain_id, release_domain_id
 
     domain = pick_domain_id()  # a free domain, handed to a separate holder process below
     release_domain_id(domain)
     holder = subprocess.Popen([sys.executable, "-c", (
-        "import sys; from mrnav_sim.domain import claim_domain_id, record_holder\n"
+        "import sys; from mrnav_sim.ros.domain import claim_domain_id, record_holder\n"
         f"assert claim_domain_id({domain}); record_holder({domain}, out='/somewhere/else')\n"
         "print('held', flush=True); sys.stdin.read()")], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
     try:
@@ -136,7 +136,7 @@ def test_a_foreign_graph_on_the_domain_is_refused(python_exe, ros_env, ros_domai
     from nav_msgs.msg import Path as PathMsg
     from rclpy.executors import SingleThreadedExecutor
 
-    from mrnav_sim import topics
+    from mrnav_sim.ros import topics
 
     node = rclpy.create_node("planner_node", context=rclpy_context)  # the other graph's planner
     pub = node.create_publisher(PathMsg, "/robot1/plan", topics.LATCHED)
@@ -169,7 +169,7 @@ def test_a_foreign_graph_on_the_domain_is_refused(python_exe, ros_env, ros_domai
 
 
 def test_fastdds_gid_names_the_owning_process():
-    from mrnav_sim.graph_identity import endpoint_pid16, is_foreign
+    from mrnav_sim.ros.graph_identity import endpoint_pid16, is_foreign
 
     gid = bytes.fromhex("010f78fdda1d34d80000000000001303")  # a publisher of pid 7642 = 0x1dda
     assert endpoint_pid16(gid) == 0x1DDA

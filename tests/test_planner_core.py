@@ -7,9 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mrnav_sim.geometry import Circle, min_segment_distance, min_signed_distance, point_segment_distance, wall_distance
-from mrnav_sim.kinematics import reference_wheel_speeds
-from mrnav_sim.scenario import load_scenario, parse_scenario
+from mrnav_sim.model.geometry import Circle, min_segment_distance, min_signed_distance, point_segment_distance, wall_distance
+from mrnav_sim.model.kinematics import reference_wheel_speeds
+from mrnav_sim.model.scenario import load_scenario, parse_scenario
 from mrnav_planner import pso
 from mrnav_planner.clearance import SafeModel, polyline_length
 from mrnav_planner.config import PlannerConfig
@@ -67,7 +67,7 @@ def _timed_positions(r, dt: float, horizon: int) -> np.ndarray:
 def _check_apart(scn, p):
     # Independent of mrnav_planner.multirobot: positions from the references and delays, and the exact closest
     # approach over every step (both robots move on straight chords between samples: the distance of the origin
-    # to the segment of their difference, mrnav_sim.geometry).
+    # to the segment of their difference, mrnav_sim.model.geometry).
     need = 2 * scn.robot.radius + scn.clearance
     dt = scn.sample_time
     for i in range(len(p.robots)):

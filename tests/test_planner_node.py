@@ -77,8 +77,8 @@ def test_late_subscriber_receives_latched_plans(tmp_path, ros_env, python_exe, r
     from std_msgs.msg import String
     from visualization_msgs.msg import MarkerArray
 
-    from mrnav_sim import topics
-    from mrnav_sim.scenario import load_scenario
+    from mrnav_sim.ros import topics
+    from mrnav_sim.model.scenario import load_scenario
 
     scenario_file = CONFIG / "paper_three_robots.yaml"
     report = tmp_path / "report.json"

@@ -8,9 +8,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mrnav_sim.report_plots import write_figures
-from mrnav_sim.run_log import RobotLog
-from mrnav_sim.scenario import parse_scenario
+from mrnav_sim.launch.report_plots import write_figures
+from mrnav_sim.launch.run_log import RobotLog
+from mrnav_sim.model.scenario import parse_scenario
 
 T = 0.1
 

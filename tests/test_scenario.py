@@ -1,4 +1,4 @@
-"""Scenario schema validation (mrnav_sim.scenario): the paper scenario loads, and every problem is named."""
+"""Scenario schema validation (mrnav_sim.model.scenario): the paper scenario loads, and every problem is named."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -6,9 +6,9 @@ from pathlib import Path
 import pytest
 import yaml
 
-from mrnav_sim.geometry import Circle, Polygon, Rectangle
-from mrnav_sim.kinematics import RobotParams
-from mrnav_sim.scenario import ScenarioError, load_scenario, parse_scenario
+from mrnav_sim.model.geometry import Circle, Polygon, Rectangle
+from mrnav_sim.model.kinematics import RobotParams
+from mrnav_sim.model.scenario import ScenarioError, load_scenario, parse_scenario
 
 REPO = Path(__file__).resolve().parents[1]
 PAPER = REPO / "config" / "paper_three_robots.yaml"

@@ -9,8 +9,8 @@ import yaml
 
 from nav_msgs.msg import Odometry
 
-from mrnav_sim import topics
-from mrnav_sim.ros_conversions import quaternion_yaw, time_seconds
+from mrnav_sim.ros import topics
+from mrnav_sim.ros.ros_conversions import quaternion_yaw, time_seconds
 from rosutil import make_executor, spin_until
 from test_sim_node import T, Driver, start_sim
 

@@ -13,8 +13,8 @@ from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from rclpy.node import Node
 
-from mrnav_sim import topics
-from mrnav_sim.ros_conversions import quaternion_yaw, time_msg as stamp_msg, time_seconds
+from mrnav_sim.ros import topics
+from mrnav_sim.ros.ros_conversions import quaternion_yaw, time_msg as stamp_msg, time_seconds
 from rosutil import NodeProcess, make_executor, params, spin_until
 
 T = 0.1
@@ -67,7 +67,7 @@ def start_sim(python_exe, ros_env, scenario_file, tmp_path, driver=None, ex=None
     """Start sim_node; with a driver, wait until both sides are discovered and trigger the start service."""
     from std_srvs.srv import Trigger
 
-    sim = NodeProcess(python_exe, "mrnav_sim.sim_node",
+    sim = NodeProcess(python_exe, "mrnav_sim.sim.sim_node",
                       params(**{"scenario": scenario_file, "autostart": driver is None, "idle_period": 0.05, **extra}), ros_env,
                       tmp_path / "sim.log")
     if driver is None:
@@ -304,7 +304,7 @@ def test_autostart_false_waits_for_start_service(rclpy_context, python_exe, ros_
 def test_invalid_scenario_exits_2_with_message(python_exe, ros_env, tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text("name: x\nworkspace: {xmin: 0, ymin: 0, xmax: -1, ymax: 5}\nrobots: []\n")
-    sim = NodeProcess(python_exe, "mrnav_sim.sim_node", params(scenario=bad), ros_env, tmp_path / "bad.log")
+    sim = NodeProcess(python_exe, "mrnav_sim.sim.sim_node", params(scenario=bad), ros_env, tmp_path / "bad.log")
     sim.proc.wait(timeout=30)
     assert sim.stop() == 2
     out = sim.output()

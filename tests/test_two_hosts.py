@@ -1,4 +1,4 @@
-"""The graph split over two "hosts": two network namespaces joined by a veth pair (mrnav_sim.netns).
+"""The graph split over two "hosts": two network namespaces joined by a veth pair (mrnav_sim.launch.netns).
 
 The planner and simulator run in one namespace (``--only planner,sim``), the
 controllers in the other (``--only controllers``), with DDS discovery opened to
@@ -13,7 +13,7 @@ import subprocess
 
 import pytest
 
-from mrnav_sim import netns
+from mrnav_sim.launch import netns
 
 from conftest import CONFIG, REPO
 

@@ -28,7 +28,7 @@ import launch_testing.markers  # noqa: E402
 from launch.actions import IncludeLaunchDescription, SetEnvironmentVariable  # noqa: E402
 from launch.launch_description_sources import PythonLaunchDescriptionSource  # noqa: E402
 
-from mrnav_sim.domain import pick_domain_id  # noqa: E402
+from mrnav_sim.ros.domain import pick_domain_id  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[2]
 LAUNCH_FILE = REPO / "launch" / "mission.launch.py"
@@ -60,7 +60,7 @@ class TestMissionRuns(unittest.TestCase):
         from rclpy.executors import SingleThreadedExecutor
 
         from mrnav_msgs.msg import ControllerStatus
-        from mrnav_sim import topics
+        from mrnav_sim.ros import topics
         from nav_msgs.msg import Odometry, Path as PathMsg
 
         ctx = Context()

@@ -46,7 +46,7 @@ NODES = {"/planner_node", "/sim_node", "/mrnav_bringup", *(f"/{r}/controller" fo
 
 @pytest.fixture(scope="module")
 def graph(tmp_path_factory, python_exe):
-    from mrnav_sim.domain import pick_domain_id, ros_environment
+    from mrnav_sim.ros.domain import pick_domain_id, ros_environment
 
     domain = pick_domain_id()
     env = ros_environment(domain)

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mrnav_sim.kinematics import RobotParams, body_velocity, saturate, wheel_speeds_from_body
+from mrnav_sim.model.kinematics import RobotParams, body_velocity, saturate, wheel_speeds_from_body
 
 
 @dataclass(frozen=True)

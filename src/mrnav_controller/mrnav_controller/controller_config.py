@@ -1,6 +1,6 @@
 """Parameters of ``controller_node``: one frozen dataclass (schema, defaults, units, validation).
 
-Declared as ROS parameters by :func:`mrnav_sim.ros_params.declare_config`;
+Declared as ROS parameters by :func:`mrnav_sim.ros.ros_params.declare_config`;
 see ``config/controller.yaml`` for a parameter file.
 """
 from __future__ import annotations
@@ -8,7 +8,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 import math
 
-from mrnav_sim.config_schema import check_choices, param
+from mrnav_sim.model.config_schema import check_choices, param
 
 from .controllers import CONTROLLERS
 

@@ -2,7 +2,7 @@
 
 Thin adapter around :class:`mrnav_controller.session.TrackingSession`.
 
-Topics (relative names, resolved in the robot's namespace; QoS from :mod:`mrnav_sim.topics`)
+Topics (relative names, resolved in the robot's namespace; QoS from :mod:`mrnav_sim.ros.topics`)
 - subscribes ``plan`` (nav_msgs/Path, LATCHED) and ``odom`` (nav_msgs/Odometry, STREAM);
 - for *every* odometry sample publishes ``wheel_cmd`` (mrnav_msgs/WheelVelocities, stamp = the
   odometry stamp, frame ``<robot>/base_link``) and, when there is a reference to compare with and the
@@ -30,11 +30,11 @@ from rclpy.node import Node
 from mrnav_msgs.msg import ControllerStatus, TrackingError, WheelVelocities
 from nav_msgs.msg import Odometry, Path
 
-from mrnav_sim import topics
-from mrnav_sim.kinematics import RobotParams, wheel_speeds_from_body
-from mrnav_sim.node_main import spin_node
-from mrnav_sim.ros_conversions import odometry_values, path_arrays
-from mrnav_sim.ros_params import declare_config
+from mrnav_sim.ros import topics
+from mrnav_sim.model.kinematics import RobotParams, wheel_speeds_from_body
+from mrnav_sim.ros.node_main import spin_node
+from mrnav_sim.ros.ros_conversions import odometry_values, path_arrays
+from mrnav_sim.ros.ros_params import declare_config
 
 from .controller_config import ControllerConfig
 from .controllers import make_controller
@@ -59,7 +59,7 @@ class ControllerNode(Node):
         params, dt = RobotParams(), 0.1
         if not fault and cfg.scenario:
             try:
-                from mrnav_sim.scenario import ScenarioError, load_scenario
+                from mrnav_sim.model.scenario import ScenarioError, load_scenario
 
                 scenario = load_scenario(cfg.scenario)
                 params, dt = scenario.robot, scenario.sample_time

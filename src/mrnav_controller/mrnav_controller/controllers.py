@@ -11,7 +11,7 @@ from typing import Optional, Protocol
 
 import numpy as np
 
-from mrnav_sim.kinematics import RobotParams
+from mrnav_sim.model.kinematics import RobotParams
 
 from .baselines import KanayamaGains, feedforward_wheel_speeds, kanayama_wheel_speeds
 from .features import FEATURES, full_features, layout_columns, robot_frame_errors

@@ -50,7 +50,7 @@ from typing import Optional
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from mrnav_sim.kinematics import RobotParams, reference_wheel_speeds, saturate, step
+from mrnav_sim.model.kinematics import RobotParams, reference_wheel_speeds, saturate, step
 
 from .features import robot_frame_errors_batch
 from .mernn import MernnWeights, forward_step, MernnState

@@ -23,7 +23,7 @@ Layouts:
 
 - ``paper``: ``V_L, V_R, ex, ey, e_theta``, the inputs of the paper's Fig. 5.
 - ``ik``: the paper's five plus the reference wheel speeds of the next
-  reference sample (from :func:`mrnav_sim.kinematics.reference_wheel_speeds`).
+  reference sample (from :func:`mrnav_sim.model.kinematics.reference_wheel_speeds`).
 - ``ik_errors``: the reference wheel speeds and the three errors, without
   the measured wheel speeds.
 """
@@ -33,7 +33,7 @@ import math
 
 import numpy as np
 
-from mrnav_sim.kinematics import wrap_angle
+from mrnav_sim.model.kinematics import wrap_angle
 
 FEATURES = ("v_left", "v_right", "ex", "ey", "eyaw", "v_left_ref", "v_right_ref")
 

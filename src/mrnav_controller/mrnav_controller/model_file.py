@@ -28,8 +28,8 @@ from typing import Any
 
 import numpy as np
 
-from mrnav_sim.kinematics import RobotParams
-from mrnav_sim.text_file import read_text
+from mrnav_sim.model.kinematics import RobotParams
+from mrnav_sim.model.text_file import read_text
 
 from .features import LAYOUTS
 from .mernn import MernnPolicy, MernnWeights, PARAM_NAMES

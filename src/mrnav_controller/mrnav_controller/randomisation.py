@@ -1,7 +1,7 @@
 """Domain randomisation of the training rollouts: every path gets its own robot disturbances.
 
 Pure numpy, no ROS. The disturbances are those of the simulator
-(:mod:`mrnav_sim.disturbances`): for a share ``fraction`` of the paths, each
+(:mod:`mrnav_sim.sim.disturbances`): for a share ``fraction`` of the paths, each
 parameter is drawn uniformly from the range below (per path, seeded); the
 other paths keep the ideal robot (with the dataset's wheel noise only), so
 the network still learns the clean case exactly.
@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mrnav_sim.disturbances import Actuators, Odometry
+from mrnav_sim.sim.disturbances import Actuators, Odometry
 
 
 @dataclass(frozen=True)

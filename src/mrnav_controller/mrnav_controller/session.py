@@ -17,7 +17,7 @@ Timed reference
 A plan is K poses with strictly increasing stamps [s]. It is resampled
 (linear interpolation of x, y) on the control grid ``t0 + i T`` (``t0`` =
 first stamp, ``T`` = sample time) and given chord headings and reference
-wheel speeds by :func:`mrnav_sim.kinematics.reference_wheel_speeds`, exactly
+wheel speeds by :func:`mrnav_sim.model.kinematics.reference_wheel_speeds`, exactly
 as in training and in :mod:`mrnav_controller.tracking`. At time t the
 reference is sample ``i = round((t - t0) / T)``.
 
@@ -42,7 +42,7 @@ from typing import Optional
 
 import numpy as np
 
-from mrnav_sim.kinematics import RobotParams, reference_wheel_speeds, saturate, wheel_speeds_from_body, wrap_angle
+from mrnav_sim.model.kinematics import RobotParams, reference_wheel_speeds, saturate, wheel_speeds_from_body, wrap_angle
 
 from .controllers import TrackingController
 from .features import robot_frame_errors

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from mrnav_sim.kinematics import RobotParams, body_velocity, saturate, wheel_speeds_from_body
+from mrnav_sim.model.kinematics import RobotParams, body_velocity, saturate, wheel_speeds_from_body
 
 
 def teacher_wheel_speeds(errors: np.ndarray, ref_speeds: np.ndarray, params: RobotParams, gain: float,

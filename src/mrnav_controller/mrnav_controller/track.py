@@ -17,7 +17,7 @@ robot, over all samples), ``rms_error_position_m``,
 ``max_position_error_after_5s_m``.
 
 ``--disturbances FILE`` (a YAML file holding a scenario's ``disturbances:``
-section, :mod:`mrnav_sim.disturbances`; ``config/disturbances/realistic.yaml``
+section, :mod:`mrnav_sim.sim.disturbances`; ``config/disturbances/realistic.yaml``
 is the benchmarks' realistic profile) drives the robot through the
 simulator's disturbance core; the errors above are then against the true
 pose, and the result adds ``max_position_error_m``,
@@ -46,9 +46,9 @@ from pathlib import Path
 
 import numpy as np
 
-from mrnav_sim.disturbances import load_disturbances
-from mrnav_sim.kinematics import RobotParams, reference_wheel_speeds
-from mrnav_sim.output_dir import OutputError, check_output_file
+from mrnav_sim.sim.disturbances import load_disturbances
+from mrnav_sim.model.kinematics import RobotParams, reference_wheel_speeds
+from mrnav_sim.launch.output_dir import OutputError, check_output_file
 
 from .controllers import CONTROLLERS, make_controller
 from .model_file import ModelError

@@ -1,12 +1,12 @@
 """Closed-loop simulation of one robot on a timed reference with any controller, and its metrics.
 
-Pure numpy, no ROS. The robot model is :func:`mrnav_sim.kinematics.step`
+Pure numpy, no ROS. The robot model is :func:`mrnav_sim.model.kinematics.step`
 (paper Eqs. 1 to 3).
 
 Protocol (the ``track`` command's contract)
 -------------------------------------------
 The reference is K positions sampled every ``dt``. Reference poses take the
-chord headings of :func:`mrnav_sim.kinematics.reference_wheel_speeds`
+chord headings of :func:`mrnav_sim.model.kinematics.reference_wheel_speeds`
 (sample 0: the heading of the first segment). The robot starts at reference
 pose 0 plus ``initial_offset`` and at rest (measured wheel speeds zero). For
 k = 0 .. K-2 the controller gets pose k, reference pose k, the reference
@@ -17,7 +17,7 @@ wheel and step (seeded); the measured speeds are the actual ones (saturated by t
 robot to its limit). Errors
 (reference minus robot, map frame) are taken at all K samples.
 
-With ``disturbances`` (:class:`mrnav_sim.disturbances.Disturbances`, the
+With ``disturbances`` (:class:`mrnav_sim.sim.disturbances.Disturbances`, the
 scenario's section) the command goes through the simulator's disturbance core
 instead (drop, latency, lag, acceleration limit, slip and noise), the
 measured speeds are the wheel encoders' (after the lag, before the slip), and
@@ -31,8 +31,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mrnav_sim.disturbances import Actuators, Disturbances, Odometry, drift_of
-from mrnav_sim.kinematics import RobotParams, reference_wheel_speeds, saturate, step, wrap_angle
+from mrnav_sim.sim.disturbances import Actuators, Disturbances, Odometry, drift_of
+from mrnav_sim.model.kinematics import RobotParams, reference_wheel_speeds, saturate, step, wrap_angle
 
 from .controllers import TrackingController
 

@@ -13,7 +13,7 @@ from typing import Any
 
 import yaml
 
-from mrnav_sim.kinematics import RobotParams
+from mrnav_sim.model.kinematics import RobotParams
 
 from .dataset import DatasetConfig
 from .features import LAYOUTS

@@ -13,7 +13,7 @@ Two different things live here, on purpose side by side:
   vectorised over many segments.
 * :func:`exact_clearance`, the final word: the distance of a dense polyline
   to the *original* obstacles and walls, computed exactly with
-  :mod:`mrnav_sim.geometry` (circles, rectangles, polygons). The planner never
+  :mod:`mrnav_sim.model.geometry` (circles, rectangles, polygons). The planner never
   returns a reference that fails it.
 """
 from __future__ import annotations
@@ -24,7 +24,7 @@ from typing import Sequence
 
 import numpy as np
 
-from mrnav_sim.geometry import Circle, Obstacle, Polygon, min_segment_distance, min_signed_distance, wall_distance
+from mrnav_sim.model.geometry import Circle, Obstacle, Polygon, min_segment_distance, min_signed_distance, wall_distance
 
 _TOL = 1e-9
 
@@ -252,7 +252,7 @@ def exact_clearance(path: np.ndarray, bounds: Sequence[float], obstacles: Sequen
     """Smallest exact distance [m] from the polyline (N, 2) to any obstacle or wall.
 
     Segment-to-obstacle distances are exact for circles, rectangles and polygons
-    (:func:`mrnav_sim.geometry.min_segment_distance`); a segment inside an
+    (:func:`mrnav_sim.model.geometry.min_segment_distance`); a segment inside an
     obstacle counts as 0 and a vertex inside an obstacle as its (negative)
     signed distance. The wall distance is exact from the vertices because the
     workspace is convex.

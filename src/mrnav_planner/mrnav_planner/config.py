@@ -1,15 +1,15 @@
-"""The planner's parameters, declared once (see :mod:`mrnav_sim.config_schema`).
+"""The planner's parameters, declared once (see :mod:`mrnav_sim.model.config_schema`).
 
 One frozen dataclass, validated in ``__post_init__``, used by the library
 (:func:`mrnav_planner.planner.plan`), the ``plan`` command and the node
-(through :func:`mrnav_sim.ros_params.declare_config`).
+(through :func:`mrnav_sim.ros.ros_params.declare_config`).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 import math
 
-from mrnav_sim.config_schema import check_choices, param
+from mrnav_sim.model.config_schema import check_choices, param
 
 
 @dataclass(frozen=True)

@@ -26,7 +26,7 @@ from typing import Callable, Optional, Sequence
 
 import numpy as np
 
-from mrnav_sim.geometry import point_segment_distance
+from mrnav_sim.model.geometry import point_segment_distance
 
 from .smoothing import Curve
 from .velocity_tuning import Blocked, Stations, Tuned, levels_for, tune

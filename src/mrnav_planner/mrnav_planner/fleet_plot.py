@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from mrnav_sim.report_plots import draw_workspace
-from mrnav_sim.scenario import Scenario
+from mrnav_sim.launch.report_plots import draw_workspace
+from mrnav_sim.model.scenario import Scenario
 
 from .planner import Plan
 

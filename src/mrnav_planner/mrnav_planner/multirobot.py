@@ -17,7 +17,7 @@ from typing import Sequence
 
 import numpy as np
 
-from mrnav_sim.geometry import point_segment_distance
+from mrnav_sim.model.geometry import point_segment_distance
 
 
 def positions(xy: np.ndarray, delay: int, horizon: int) -> np.ndarray:

@@ -13,8 +13,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from mrnav_sim.output_dir import OutputError, check_output_file
-from mrnav_sim.scenario import ScenarioError, load_scenario
+from mrnav_sim.launch.output_dir import OutputError, check_output_file
+from mrnav_sim.model.scenario import ScenarioError, load_scenario
 
 from .planner import PlanningError, plan
 from .report import write_plan

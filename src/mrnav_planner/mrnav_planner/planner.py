@@ -42,12 +42,12 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from mrnav_sim.geometry import Circle
-from mrnav_sim.scenario import RobotTask, Scenario
+from mrnav_sim.model.geometry import Circle
+from mrnav_sim.model.scenario import RobotTask, Scenario
 
 from . import coordination, multirobot, pso, quarter_orbits, smoothing, timing
 from .clearance import SafeModel, exact_clearance, polyline_length
-from mrnav_sim.kinematics import reference_wheel_speeds
+from mrnav_sim.model.kinematics import reference_wheel_speeds
 from .config import PlannerConfig
 from .tighten import tighten
 

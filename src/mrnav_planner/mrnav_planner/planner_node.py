@@ -30,11 +30,11 @@ from rclpy.node import Node
 from std_msgs.msg import String
 from visualization_msgs.msg import Marker, MarkerArray
 
-from mrnav_sim import topics
-from mrnav_sim.geometry import Circle, Rectangle
-from mrnav_sim.node_main import spin_node
-from mrnav_sim.ros_params import declare_config
-from mrnav_sim.scenario import Scenario, ScenarioError, load_scenario
+from mrnav_sim.ros import topics
+from mrnav_sim.model.geometry import Circle, Rectangle
+from mrnav_sim.ros.node_main import spin_node
+from mrnav_sim.ros.ros_params import declare_config
+from mrnav_sim.model.scenario import Scenario, ScenarioError, load_scenario
 
 from .clearance import triangulate
 from .config import PlannerNodeConfig
@@ -105,7 +105,7 @@ class PlannerNode(Node):
 
     @property
     def stop_requested(self) -> bool:
-        """True once the node failed: :func:`mrnav_sim.node_main.spin_node` then ends with ``exit_code``."""
+        """True once the node failed: :func:`mrnav_sim.ros.node_main.spin_node` then ends with ``exit_code``."""
         return self.failure is not None
 
     @property

@@ -1,7 +1,7 @@
 """Seeded random scenarios (circles, rectangles, convex polygons) for property tests and the benchmark.
 
 ``random_scenario(seed, size)`` returns a scenario document (the YAML schema as a
-dict) and :func:`mrnav_sim.scenario.parse_scenario` validates it, so every
+dict) and :func:`mrnav_sim.model.scenario.parse_scenario` validates it, so every
 generated map is a valid scenario file.
 """
 from __future__ import annotations
@@ -10,8 +10,8 @@ import math
 
 import numpy as np
 
-from mrnav_sim.geometry import Circle, Polygon, Rectangle, min_signed_distance, wall_distance
-from mrnav_sim.scenario import Scenario, parse_scenario
+from mrnav_sim.model.geometry import Circle, Polygon, Rectangle, min_signed_distance, wall_distance
+from mrnav_sim.model.scenario import Scenario, parse_scenario
 
 from .clearance import convex_hull
 

@@ -7,7 +7,7 @@ the peak speed is lowered so that the two ramps meet. The whole profile is
 slowed very slightly so that it lasts an integer number of samples: sample 0
 is the start, the last sample is exactly the goal. Heading is the curve's
 tangent. Wheel speeds are checked with
-:func:`mrnav_sim.kinematics.reference_wheel_speeds` (the speeds that make the
+:func:`mrnav_sim.model.kinematics.reference_wheel_speeds` (the speeds that make the
 Eqs. 1-3 model pass exactly through the samples); when they exceed the
 limit, the speed is lowered and the curve retimed.
 """
@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-from mrnav_sim.kinematics import RobotParams, reference_wheel_speeds
+from mrnav_sim.model.kinematics import RobotParams, reference_wheel_speeds
 
 from .smoothing import Curve
 

@@ -1,4 +1,4 @@
-"""Declare a config dataclass (see :mod:`mrnav_sim.config_schema`) as ROS 2 parameters of a node."""
+"""Declare a config dataclass (see :mod:`mrnav_sim.model.config_schema`) as ROS 2 parameters of a node."""
 from __future__ import annotations
 
 import dataclasses

@@ -2,7 +2,7 @@
 
 A node's configuration is a frozen dataclass whose fields carry their unit and
 description in ``field(metadata=param(...))``. :func:`declare_config` (in
-:mod:`mrnav_sim.ros_params`) turns the dataclass into ROS parameters with
+:mod:`mrnav_sim.ros.ros_params`) turns the dataclass into ROS parameters with
 those descriptions and builds the validated instance from the values the node
 was given (``--ros-args -p`` or ``--params-file``); the core gets the plain
 dataclass. Validation lives in the dataclass's ``__post_init__``, so a config

@@ -7,9 +7,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .geometry import Circle, Polygon
-from .run_log import RobotLog
-from .scenario import Scenario
+from mrnav_sim.model.geometry import Circle, Polygon
+from mrnav_sim.launch.run_log import RobotLog
+from mrnav_sim.model.scenario import Scenario
 
 
 def _plt():
@@ -198,7 +198,7 @@ def write_figures(scenario: Scenario, logs: list[RobotLog], plan_report: dict, o
 
 def _safety_figure(plt, scenario: Scenario, logs: list[RobotLog], colors, path: Path) -> None:
     """Distance to the nearest other robot and footprint gap to the nearest obstacle or wall, over time."""
-    from .geometry import min_signed_distance, wall_distance
+    from mrnav_sim.model.geometry import min_signed_distance, wall_distance
 
     r = scenario.robot.radius
     dt = scenario.sample_time

@@ -52,8 +52,8 @@ from typing import Any, Optional
 import numpy as np
 import yaml
 
-from .kinematics import wrap_angle
-from .text_file import read_text
+from mrnav_sim.model.kinematics import wrap_angle
+from mrnav_sim.model.text_file import read_text
 
 KEYS = ("seed", "actuator_time_constant_s", "wheel_accel_limit_mps2", "wheel_noise", "wheel_slip_bias",
         "command_latency_steps", "command_drop_probability", "odom_drift", "odom_noise", "correction_period_s")

@@ -6,7 +6,7 @@ definition of its type, with every nested type, so the bag decodes without the p
 define the types. Messages are stored as they came off the wire (CDR bytes); nothing is
 deserialised. ``custom_data`` (strings) lands in ``metadata.yaml`` and in the MCAP metadata
 record ``rosbag2``: mrnav keeps there what a report needs beyond the messages (see
-:mod:`mrnav_sim.bag_run`).
+:mod:`mrnav_sim.record.bag_run`).
 """
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ from typing import Optional
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 from rosbags.rosbag2 import StoragePlugin, Writer
 
-from .bag_types import ensure_type, make_typestore
+from mrnav_sim.record.bag_types import ensure_type, make_typestore
 
 STORAGE = "mcap"
 """rosbag2 storage identifier of the bags mrnav writes."""
@@ -76,7 +76,7 @@ class BagWriter:
 
         Raises
         ------
-        mrnav_sim.bag_types.UnknownMessageType
+        mrnav_sim.record.bag_types.UnknownMessageType
             When the type has no definition to store.
         """
         if topic in self._connections:

@@ -9,12 +9,12 @@ Usage
 -----
 ::
 
-    python -m mrnav_sim.inspect topic list [-t] [-c] [-a] [--spin-time S]
-    python -m mrnav_sim.inspect topic echo TOPIC [--once] [--count N] [--timeout S]
+    python -m mrnav_sim.inspect.cli topic list [-t] [-c] [-a] [--spin-time S]
+    python -m mrnav_sim.inspect.cli topic echo TOPIC [--once] [--count N] [--timeout S]
                                    [--message-timeout S] [--field PATH] [--full-length]
                                    [--truncate-length L] [--no-arr] [--no-str] [--flow-style]
-    python -m mrnav_sim.inspect topic hz TOPIC [--window N] [--count N] [--timeout S]
-    python -m mrnav_sim.inspect topic info TOPIC [-v] [--timeout S]
+    python -m mrnav_sim.inspect.cli topic hz TOPIC [--window N] [--count N] [--timeout S]
+    python -m mrnav_sim.inspect.cli topic info TOPIC [-v] [--timeout S]
 
 (``mrnav-topic ...`` is the same command as a console script.)
 
@@ -48,19 +48,6 @@ no message within ``--message-timeout``; 2 bad command line (argparse).
 """
 from __future__ import annotations
 
-if __name__ == "__main__" and not __package__:  # pragma: no cover - run as a plain file
-    # `python .../mrnav_sim/inspect.py` puts this directory first on sys.path, where this
-    # file would shadow the standard library's `inspect` for every other module. Drop
-    # that entry and run the package module instead.
-    import os as _os
-    import runpy as _runpy
-    import sys as _sys
-
-    _here = _os.path.dirname(_os.path.abspath(__file__))
-    _sys.path[:] = [p for p in _sys.path if _os.path.abspath(p or ".") != _here]
-    _runpy.run_module("mrnav_sim.inspect", run_name="__main__", alter_sys=True)
-    raise SystemExit(0)
-
 import argparse
 import importlib
 import math
@@ -70,8 +57,8 @@ import sys
 import time
 from typing import Any, Callable, Optional, Sequence
 
-from mrnav_sim.msg_format import get_field, value_to_yaml
-from mrnav_sim.topic_rate import DEFAULT_WINDOW, RateMeter, RateStats  # noqa: F401 (re-exported)
+from mrnav_sim.inspect.msg_format import get_field, value_to_yaml
+from mrnav_sim.inspect.topic_rate import DEFAULT_WINDOW, RateMeter, RateStats  # noqa: F401 (re-exported)
 
 DEFAULT_TIMEOUT = 5.0
 """Default wait for a topic to appear on the graph [s]."""
@@ -502,7 +489,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
-    """Entry point of ``mrnav-topic`` / ``python -m mrnav_sim.inspect``; returns the exit code."""
+    """Entry point of ``mrnav-topic`` / ``python -m mrnav_sim.inspect.cli``; returns the exit code."""
     args = build_parser().parse_args(argv)
     stop = _Stop()
     previous = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}

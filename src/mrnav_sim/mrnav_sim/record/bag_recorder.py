@@ -3,7 +3,7 @@
 The recorder is a node in the launcher's process. :meth:`BagRecorder.discover`, called
 periodically, subscribes to each topic that has a publisher on the graph and is not yet
 recorded (so topics that later nodes add are recorded too), with ``raw=True``: callbacks get
-the CDR bytes as they came off the wire and hand them to :class:`mrnav_sim.bag_file.BagWriter`
+the CDR bytes as they came off the wire and hand them to :class:`mrnav_sim.record.bag_file.BagWriter`
 unchanged, so recording costs no deserialisation. The subscription QoS follows the
 publishers as ``ros2 bag record`` does (transient local when every publisher is, so latched
 plans are recorded; best effort when any publisher is), with a deep history (1000) so a burst
@@ -18,8 +18,8 @@ from typing import Iterable
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from .bag_file import BagWriter, OfferedQos
-from .bag_types import UnknownMessageType
+from mrnav_sim.record.bag_file import BagWriter, OfferedQos
+from mrnav_sim.record.bag_types import UnknownMessageType
 
 EXCLUDED = frozenset({"/parameter_events"})
 """Topics never recorded."""
@@ -44,7 +44,7 @@ class BagRecorder:
 
     def discover(self) -> list[str]:
         """Subscribe to the published topics not yet recorded; return the new ones."""
-        from .inspect import InspectError, choose_qos_settings, import_message_class
+        from mrnav_sim.inspect.cli import InspectError, choose_qos_settings, import_message_class
 
         new = []
         for name, types in self.node.get_topic_names_and_types():

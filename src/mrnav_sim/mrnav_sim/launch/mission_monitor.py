@@ -19,11 +19,11 @@ from nav_msgs.msg import Path
 from std_msgs.msg import String
 from std_srvs.srv import SetBool, Trigger
 
-from . import topics
-from .homing_time import HomingTimer
-from .ros_conversions import path_arrays, time_seconds
-from .run_log import RobotLog
-from .scenario import Scenario
+from mrnav_sim.ros import topics
+from mrnav_sim.launch.homing_time import HomingTimer
+from mrnav_sim.ros.ros_conversions import path_arrays, time_seconds
+from mrnav_sim.launch.run_log import RobotLog
+from mrnav_sim.model.scenario import Scenario
 
 STATE_NAMES = {ControllerStatus.WAITING_FOR_PLAN: "waiting for plan", ControllerStatus.HOLDING: "holding",
                ControllerStatus.TRACKING: "tracking", ControllerStatus.HOMING: "homing",

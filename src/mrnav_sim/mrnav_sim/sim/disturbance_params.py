@@ -1,18 +1,18 @@
 """The scenario's ``disturbances`` section as ROS 2 parameters of ``sim_node`` (a thin adapter).
 
-Every key of the section (:mod:`mrnav_sim.disturbances`) is a parameter
+Every key of the section (:mod:`mrnav_sim.sim.disturbances`) is a parameter
 ``disturbances.<key>`` (nested keys ``disturbances.odom_drift.position_m_per_sqrt_s``
 and so on) whose default is the scenario's value, so the scenario sets the
 disturbances and ``-p disturbances.wheel_noise:=0.05`` (or a params file)
 overrides one of them. The values are validated by the same
-:func:`mrnav_sim.disturbances.parse_disturbances` as the scenario.
+:func:`mrnav_sim.sim.disturbances.parse_disturbances` as the scenario.
 """
 from __future__ import annotations
 
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 
-from .disturbances import DRIFT_KEYS, NOISE_KEYS, Disturbances, parse_disturbances
+from mrnav_sim.sim.disturbances import DRIFT_KEYS, NOISE_KEYS, Disturbances, parse_disturbances
 
 PREFIX = "disturbances"
 
@@ -40,7 +40,7 @@ def declare_disturbances(node: Node, scenario_value: Disturbances) -> Disturbanc
 
 
 def _declare(node: Node, name: str, default):
-    descriptor = ParameterDescriptor(description="see mrnav_sim.disturbances (default: the scenario's value)")
+    descriptor = ParameterDescriptor(description="see mrnav_sim.sim.disturbances (default: the scenario's value)")
     value = node.declare_parameter(name, default, descriptor).value
     if isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
         value = float(value)

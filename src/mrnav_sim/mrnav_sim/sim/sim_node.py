@@ -30,8 +30,8 @@ realtime
 
 Disturbances: the scenario's ``disturbances`` section (wheel slip and
 noise, actuator lag, command latency and drops, odometry drift,
-:mod:`mrnav_sim.disturbances`), each key overridable as a parameter
-``disturbances.<key>`` (:mod:`mrnav_sim.disturbance_params`).
+:mod:`mrnav_sim.sim.disturbances`), each key overridable as a parameter
+``disturbances.<key>`` (:mod:`mrnav_sim.sim.disturbance_params`).
 
 Watchdog: a robot without commands for ``watchdog_timeout`` simulated
 seconds is stopped (and no longer awaited in lockstep); it restarts when its
@@ -52,7 +52,7 @@ its plan (otherwise it answers ``success: false`` naming the robots still
 missing); ``/mrnav/sim/set_realtime`` (std_srvs/SetBool)
 switches between realtime (true) and lockstep (false) pacing while running.
 
-Run: ``python -m mrnav_sim.sim_node --ros-args -p scenario:=config/paper_three_robots.yaml``
+Run: ``python -m mrnav_sim.sim.sim_node --ros-args -p scenario:=config/paper_three_robots.yaml``
 """
 from __future__ import annotations
 
@@ -70,18 +70,18 @@ from nav_msgs.msg import Odometry, Path
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_srvs.srv import SetBool, Trigger
 
-from . import topics
-from .fleet import FleetSimulator
-from .node_main import spin_node
-from .ros_conversions import quaternion_yaw, time_msg, time_seconds, yaw_quaternion
-from .disturbance_params import declare_disturbances
-from .ros_params import declare_config
-from .scenario import Scenario, ScenarioError, load_scenario
-from .sim_config import SimConfig
+from mrnav_sim.ros import topics
+from mrnav_sim.sim.fleet import FleetSimulator
+from mrnav_sim.ros.node_main import spin_node
+from mrnav_sim.ros.ros_conversions import quaternion_yaw, time_msg, time_seconds, yaw_quaternion
+from mrnav_sim.sim.disturbance_params import declare_disturbances
+from mrnav_sim.ros.ros_params import declare_config
+from mrnav_sim.model.scenario import Scenario, ScenarioError, load_scenario
+from mrnav_sim.sim.sim_config import SimConfig
 
 
 class SimNode(Node):
-    """Thin ROS adapter around :class:`mrnav_sim.fleet.FleetSimulator` (see module docstring)."""
+    """Thin ROS adapter around :class:`mrnav_sim.sim.fleet.FleetSimulator` (see module docstring)."""
 
     def __init__(self, **kwargs) -> None:
         super().__init__("sim_node", **kwargs)

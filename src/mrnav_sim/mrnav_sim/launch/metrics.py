@@ -28,11 +28,11 @@ from typing import Any, Optional
 
 import numpy as np
 
-from .disturbances import drift_of
-from .geometry import min_segment_distance, min_signed_distance, wall_distance
-from .kinematics import wrap_angle
-from .run_log import RobotLog
-from .scenario import Scenario
+from mrnav_sim.sim.disturbances import drift_of
+from mrnav_sim.model.geometry import min_segment_distance, min_signed_distance, wall_distance
+from mrnav_sim.model.kinematics import wrap_angle
+from mrnav_sim.launch.run_log import RobotLog
+from mrnav_sim.model.scenario import Scenario
 
 
 def _max_abs(values: np.ndarray) -> Optional[float]:

@@ -1,7 +1,7 @@
 """Kinematic fleet simulator core: N robots, Eqs. 1 to 3, saturation, watchdog and counters.
 
 Pure numpy, no ROS. Time enters as ``dt`` and as step indices; the
-lockstep / realtime pacing and the messaging live in :mod:`mrnav_sim.sim_node`.
+lockstep / realtime pacing and the messaging live in :mod:`mrnav_sim.sim.sim_node`.
 
 Semantics
 ---------
@@ -14,7 +14,7 @@ Watchdog: a robot whose most recent accepted command is older than
 ``watchdog_timeout`` seconds of simulated time is *stale*: it is stopped and
 counted, and it becomes live again as soon as a command arrives.
 
-Disturbances (optional, :mod:`mrnav_sim.disturbances`): the saturated
+Disturbances (optional, :mod:`mrnav_sim.sim.disturbances`): the saturated
 commands go through the disturbance core (drop, latency, lag, acceleration
 limit, slip, noise) before Eqs. 1 to 3; ``state`` stays the true pose and
 ``estimate`` is what the odometry reports (equal to ``state`` without them).
@@ -27,8 +27,8 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from .disturbances import NONE, Actuators, Disturbances, Odometry
-from .kinematics import RobotParams, body_velocity, saturate, step
+from mrnav_sim.sim.disturbances import NONE, Actuators, Disturbances, Odometry
+from mrnav_sim.model.kinematics import RobotParams, body_velocity, saturate, step
 
 
 @dataclass

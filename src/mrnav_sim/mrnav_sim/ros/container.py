@@ -1,4 +1,4 @@
-"""``python -m mrnav_sim.container --spec FILE``: several mrnav nodes in one process, on one executor.
+"""``python -m mrnav_sim.ros.container --spec FILE``: several mrnav nodes in one process, on one executor.
 
 rclpy has no component container of its own, so this is mrnav's: it builds
 every node listed in the spec file (JSON, written by the launcher, see
@@ -39,8 +39,8 @@ from typing import Any, Callable, Optional, Sequence
 # What the container knows how to build: kind -> (factory "module:Class", exceptions that mean "bad configuration",
 # method called on the way out). Strings keep mrnav_sim free of imports of the other packages.
 NODE_KINDS: dict[str, tuple[str, tuple[str, ...], Optional[str]]] = {
-    "planner": ("mrnav_planner.planner_node:PlannerNode", ("mrnav_sim.scenario:ScenarioError",), None),
-    "sim": ("mrnav_sim.sim_node:SimNode", ("mrnav_sim.scenario:ScenarioError",), "_publish_status"),
+    "planner": ("mrnav_planner.planner_node:PlannerNode", ("mrnav_sim.model.scenario:ScenarioError",), None),
+    "sim": ("mrnav_sim.sim.sim_node:SimNode", ("mrnav_sim.model.scenario:ScenarioError",), "_publish_status"),
     "controller": ("mrnav_controller.controller_node:ControllerNode", (), None),
 }
 # The module of each kind when run as its own process (mode "none").
@@ -119,7 +119,7 @@ class Container:
         from rclpy.node import Node
         from rclpy.parameter import Parameter
 
-        from .node_main import make_executor
+        from mrnav_sim.ros.node_main import make_executor
 
         self.members = list(members)
         self._critical = [m for m in self.members if m.critical]  # checked after every callback: keep it short
@@ -179,7 +179,7 @@ class Container:
     def _publish_fault(self, robot: str, message: str) -> None:
         from mrnav_msgs.msg import ControllerStatus
 
-        from . import topics
+        from mrnav_sim.ros import topics
 
         pub = self.node.create_publisher(ControllerStatus, f"/{robot}/{topics.CONTROLLER_STATUS}", topics.LATCHED)
         msg = ControllerStatus()
@@ -231,10 +231,10 @@ def main(argv: Optional[list[str]] = None) -> int:
     from rclpy.signals import SignalHandlerOptions
     from rclpy.utilities import remove_ros_args
 
-    from .node_main import StopFlag
+    from mrnav_sim.ros.node_main import StopFlag
 
     argv = sys.argv if argv is None else argv
-    p = argparse.ArgumentParser(prog="python -m mrnav_sim.container", description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(prog="python -m mrnav_sim.ros.container", description=__doc__.split("\n\n")[0])
     p.add_argument("--spec", type=Path, required=True, help="JSON spec file listing the nodes (see write_spec)")
     args = p.parse_args(remove_ros_args(argv)[1:])
     try:

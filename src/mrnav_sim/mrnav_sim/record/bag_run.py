@@ -29,13 +29,13 @@ from typing import Any, Optional
 import numpy as np
 import yaml
 
-from . import topics
-from .bag_file import BagWriter
-from .homing_time import HomingTimer
-from .metrics import mission_metrics
-from .ros_conversions import path_arrays, time_seconds
-from .run_log import RobotLog
-from .scenario import Scenario, parse_scenario
+from mrnav_sim.ros import topics
+from mrnav_sim.record.bag_file import BagWriter
+from mrnav_sim.launch.homing_time import HomingTimer
+from mrnav_sim.launch.metrics import mission_metrics
+from mrnav_sim.ros.ros_conversions import path_arrays, time_seconds
+from mrnav_sim.launch.run_log import RobotLog
+from mrnav_sim.model.scenario import Scenario, parse_scenario
 
 RUN_FORMAT = 1
 HOMING, GOAL_REACHED = 3, 4  # mrnav_msgs/ControllerStatus states

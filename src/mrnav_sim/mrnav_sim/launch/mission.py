@@ -12,14 +12,14 @@ import rclpy
 from rclpy.context import Context
 from std_srvs.srv import SetBool, Trigger
 
-from . import topics
-from .domain import claim_domain_id, discovery_environment, domain_holder, pick_domain_id, record_holder, ros_environment
-from .graph_layout import PARTS, compose, select
-from .metrics import mission_metrics
-from .mission_monitor import STATE_NAMES, MissionMonitor
-from .node_main import make_executor
-from .processes import NodeSpec, ProcessGroup
-from .scenario import Scenario
+from mrnav_sim.ros import topics
+from mrnav_sim.ros.domain import claim_domain_id, discovery_environment, domain_holder, pick_domain_id, record_holder, ros_environment
+from mrnav_sim.launch.graph_layout import PARTS, compose, select
+from mrnav_sim.launch.metrics import mission_metrics
+from mrnav_sim.launch.mission_monitor import STATE_NAMES, MissionMonitor
+from mrnav_sim.ros.node_main import make_executor
+from mrnav_sim.launch.processes import NodeSpec, ProcessGroup
+from mrnav_sim.model.scenario import Scenario
 
 GOAL_REACHED = 4
 FAULT = 5
@@ -61,7 +61,7 @@ class Mission:
                      [*self._params_file("planner.yaml"), "-p", f"scenario:={sc}", "-p",
                       f"report_file:={self.out.resolve() / 'plan.json'}", "-p", f"seed:={self.args.seed}",
                       "-p", "use_sim_time:=true"]),
-            NodeSpec("sim", "mrnav_sim.sim_node",
+            NodeSpec("sim", "mrnav_sim.sim.sim_node",
                      [*self._params_file("sim.yaml"), "-p", f"scenario:={sc}", "-p", "autostart:=false",
                       "-p", f"mode:={mode}",
                       *(["-p", f"pause_at:={self.args.pause_at}"] if self.args.pause_at else [])]),
@@ -147,6 +147,10 @@ class Mission:
             end = time.monotonic() + 0.3
             while time.monotonic() < end:
                 executor.spin_once(timeout_sec=0.02)
+            if self.stop.requested and not self.args.hold:
+                # Interrupted: the results cover every step the simulator ran, including the records that were
+                # still queued for the observer when the signal came (nothing lost).
+                self.sim_time_end = max(self.sim_time_end or 0.0, monitor.sim_time)
             code = self._report(monitor, procs, exits)
             executor.shutdown(timeout_sec=1.0)
             if self.recorder is not None:
@@ -158,8 +162,8 @@ class Mission:
 
     def _open_bag(self, context, executor) -> None:
         """Start recording every topic into ``<out>/bag`` (rosbag2, MCAP)."""
-        from .bag_file import BagWriter
-        from .bag_recorder import BagRecorder
+        from mrnav_sim.record.bag_file import BagWriter
+        from mrnav_sim.record.bag_recorder import BagRecorder
 
         node = rclpy.create_node("mrnav_recorder", context=context, start_parameter_services=False)
         executor.add_node(node)
@@ -174,10 +178,10 @@ class Mission:
     def _foreign_publishers(self, node, procs: ProcessGroup) -> list[str]:
         """Publishers on this run's topics that are none of the processes it started: another graph shares the domain.
 
-        Told apart by the process id in each publisher's DDS GID (:mod:`mrnav_sim.graph_identity`); the launcher's
+        Told apart by the process id in each publisher's DDS GID (:mod:`mrnav_sim.ros.graph_identity`); the launcher's
         own process counts as one of the run's.
         """
-        from .graph_identity import is_foreign
+        from mrnav_sim.ros.graph_identity import is_foreign
 
         if tuple(getattr(self.args, "only", PARTS)) != tuple(PARTS):
             return []  # a graph split over hosts (--only): the other hosts' publishers belong to this run
@@ -437,7 +441,7 @@ class Mission:
             self._close_bag(metrics, plan_report)
         if not self.args.no_plots and any(len(log.t) for log in logs):
             try:
-                from .report_plots import write_figures
+                from mrnav_sim.launch.report_plots import write_figures
 
                 figures = write_figures(self.scenario, logs, plan_report, self.out)
                 self.notes.append("figures: " + ", ".join(p.name for p in figures))
@@ -448,8 +452,8 @@ class Mission:
         return 0 if ok else 1
 
     def _close_bag(self, metrics: dict, plan_report: dict) -> None:
-        """Finish the bag with what a report needs beyond the messages (see :mod:`mrnav_sim.bag_run`)."""
-        from .bag_run import write_run_data
+        """Finish the bag with what a report needs beyond the messages (see :mod:`mrnav_sim.record.bag_run`)."""
+        from mrnav_sim.record.bag_run import write_run_data
 
         try:
             scenario_text = self.scenario_path.read_text()

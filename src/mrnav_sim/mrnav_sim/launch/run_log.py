@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .kinematics import wrap_angle
+from mrnav_sim.model.kinematics import wrap_angle
 
 CSV_COLUMNS = ["t", "x_ref", "y_ref", "yaw_ref", "x", "y", "yaw", "v_left_cmd", "v_right_cmd",
                "ex", "ey", "eyaw", "ex_map", "ey_map", "eyaw_map", "x_odom", "y_odom", "yaw_odom"]

@@ -1,6 +1,6 @@
 """Which node processes a launcher starts: the parts of the graph it owns, composed into processes.
 
-Pure (no ROS): takes the per-node :class:`~mrnav_sim.processes.NodeSpec` list
+Pure (no ROS): takes the per-node :class:`~mrnav_sim.launch.processes.NodeSpec` list
 of a mission (planner, simulator, one controller per robot) and returns the
 process specs, for
 
@@ -8,7 +8,7 @@ process specs, for
   this host starts (the rest runs elsewhere on the same ROS domain);
 - ``robots`` (``--robots``): the robots whose controllers this host starts;
 - ``compose`` (``--compose``): ``none`` one process per node; ``controllers``
-  every controller node in one container process (:mod:`mrnav_sim.container`),
+  every controller node in one container process (:mod:`mrnav_sim.ros.container`),
   planner and simulator alone; ``all`` every node in one container process.
 """
 from __future__ import annotations
@@ -16,13 +16,13 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Optional, Sequence
 
-from .container import NODE_MODULES, Member, write_spec
-from .processes import NodeSpec
+from mrnav_sim.ros.container import NODE_MODULES, Member, write_spec
+from mrnav_sim.launch.processes import NodeSpec
 
 PARTS = ("planner", "sim", "controllers")
 COMPOSE_MODES = ("none", "controllers", "all")
 DEFAULT_COMPOSE = "all"  # fastest and smallest measured at every robot count (README, bench/graph.py)
-CONTAINER_MODULE = "mrnav_sim.container"
+CONTAINER_MODULE = "mrnav_sim.ros.container"
 _KIND_OF_MODULE = {module: kind for kind, module in NODE_MODULES.items()}
 
 

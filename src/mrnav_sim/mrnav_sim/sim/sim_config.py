@@ -1,17 +1,17 @@
-"""Parameters of the simulator node, declared once (see :mod:`mrnav_sim.config_schema`)."""
+"""Parameters of the simulator node, declared once (see :mod:`mrnav_sim.model.config_schema`)."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 import math
 
-from .config_schema import check_choices, param
+from mrnav_sim.model.config_schema import check_choices, param
 
 
 @dataclass(frozen=True)
 class SimConfig:
     """Configuration of ``sim_node``; robot names, initial poses and robot parameters come from the scenario."""
 
-    scenario: str = field(default="", metadata=param("Path to the scenario YAML file (mrnav_sim.scenario schema)"))
+    scenario: str = field(default="", metadata=param("Path to the scenario YAML file (mrnav_sim.model.scenario schema)"))
     mode: str = field(default="lockstep", metadata=param(
         "lockstep: advance when every live robot answered step k (or its deadline passed); "
         "realtime: step on a wall-clock timer with each robot's latest command", choices=("lockstep", "realtime")))

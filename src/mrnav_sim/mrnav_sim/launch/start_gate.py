@@ -11,7 +11,7 @@ status message is logged).
 
 Parameters: ``scenario`` (path of the scenario YAML: the robots to wait for).
 
-Run: ``python -m mrnav_sim.start_gate --ros-args -p scenario:=config/paper_three_robots.yaml``
+Run: ``python -m mrnav_sim.launch.start_gate --ros-args -p scenario:=config/paper_three_robots.yaml``
 """
 from __future__ import annotations
 
@@ -24,9 +24,9 @@ from rclpy.node import Node
 from mrnav_msgs.msg import ControllerStatus
 from std_srvs.srv import SetBool, Trigger
 
-from . import topics
-from .node_main import spin_node
-from .scenario import ScenarioError, load_scenario
+from mrnav_sim.ros import topics
+from mrnav_sim.ros.node_main import spin_node
+from mrnav_sim.model.scenario import ScenarioError, load_scenario
 
 READY = {ControllerStatus.HOLDING, ControllerStatus.TRACKING, ControllerStatus.HOMING, ControllerStatus.GOAL_REACHED}
 RETRY_PERIOD = 0.5  # [s wall] between start requests the simulator refused

@@ -15,7 +15,7 @@ A scenario is a YAML file in SI units and the REP 103 ``map`` frame
       - {type: polygon, vertices: [[4.0, 1.0], [4.6, 1.2], [4.3, 1.9]]}
     robots:
       - {name: robot1, start: [0.5, 4.6], goal: [5.9, 1.1]}
-    disturbances: {seed: 7, wheel_noise: 0.05}   # optional, see mrnav_sim.disturbances
+    disturbances: {seed: 7, wheel_noise: 0.05}   # optional, see mrnav_sim.sim.disturbances
 
 Required keys: ``name``, ``workspace``, ``robots``. Defaults: ``sample_time``
 0.1 s, ``robot`` as in the paper (radius 0.15 m, wheel radius 0.075 m, wheel
@@ -24,7 +24,7 @@ obstacles. A robot's ``start`` may carry a third element, the initial yaw
 [rad]; without it the robot is placed facing along its planned path.
 The optional ``disturbances`` section (wheel slip and noise, actuator lag,
 command latency and drops, odometry drift; all off by default) is
-validated by :func:`mrnav_sim.disturbances.parse_disturbances`.
+validated by :func:`mrnav_sim.sim.disturbances.parse_disturbances`.
 
 This module is the only owner of the schema: the planner, simulator,
 controller and launcher all read scenarios through :func:`load_scenario`.
@@ -43,10 +43,10 @@ from typing import Any, Optional
 import numpy as np
 import yaml
 
-from .disturbances import NONE, Disturbances, parse_disturbances
-from .geometry import Circle, Obstacle, Polygon, Rectangle, min_signed_distance, wall_distance
-from .kinematics import RobotParams
-from .text_file import read_text
+from mrnav_sim.sim.disturbances import NONE, Disturbances, parse_disturbances
+from mrnav_sim.model.geometry import Circle, Obstacle, Polygon, Rectangle, min_signed_distance, wall_distance
+from mrnav_sim.model.kinematics import RobotParams
+from mrnav_sim.model.text_file import read_text
 
 ROBOT_NAME_RE = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
 
@@ -225,7 +225,7 @@ def _parse_obstacle(chk: _Checker, item: Any, where: str) -> Optional[Obstacle]:
 
 
 def _self_intersecting(poly: Polygon) -> bool:
-    from .geometry import segments_intersect
+    from mrnav_sim.model.geometry import segments_intersect
 
     v0, v1 = poly.edges()
     k = len(v0)

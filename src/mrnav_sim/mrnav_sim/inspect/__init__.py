@@ -1,0 +1,1 @@
+"""Topic inspection without ros2cli: ``python -m mrnav_sim.inspect topic list|echo|hz|info``."""

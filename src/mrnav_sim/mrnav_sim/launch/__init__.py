@@ -1,0 +1,1 @@
+"""The launcher: ``bringup``, one mission run, its processes, monitor, metrics and figures."""

@@ -1,0 +1,204 @@
+"""``python -m mrnav_sim.bringup``: run a whole mrnav mission as a real ROS 2 node graph.
+
+Starts the planner node, one controller node per robot (in the robot's
+namespace) and the simulator node, on a private ROS domain with discovery kept
+on this host, all on simulated time. ``--compose`` chooses the processes:
+``all`` (default) runs every node in one process on one executor,
+``controllers`` only the controller nodes, ``none`` one process per node.
+``--only``/``--robots`` start a part of the graph, so that the rest can run on
+another host (same ``--domain-id``, ``--discovery subnet`` or ``ROS_STATIC_PEERS``);
+the launcher that runs the simulator starts simulated time once every robot,
+local or remote, has its plan and a ready controller. Parameters come from the
+ROS 2 params files in ``config/`` (``--ros-args --params-file``). In lockstep
+(default) simulated time starts only when every robot has its plan and its
+controller is ready, then runs as fast as the graph answers.
+
+Output folder (``--out``, default ``runs/<date>-<time>-<scenario>/``):
+``metrics.json``, ``<robot>.csv`` (t, reference pose, pose, wheel commands,
+errors), ``plan.json`` (the planner's report), figures ``fig07_plan.png``,
+``fig12_paths.png``, ``fig13_15_errors.png``, ``fig16_wheel_speeds.png``, ``safety.png``,
+``nodes.json`` (pid and command of every node),
+``logs/`` with every node's output and ``bag/``, a rosbag2 (MCAP) of every
+topic (``--no-bag`` leaves it out; ``python -m mrnav_sim.report DIR`` re-makes
+the results from it). A folder that holds a run is refused unless
+``--overwrite``.
+
+Exit codes: 0 every robot reached its goal with no collision; 1 the mission
+failed (the summary says which robot and why); 2 invalid scenario, unusable
+output folder, or a ROS domain that another run holds (no node is started).
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import signal
+import sys
+from datetime import datetime
+from pathlib import Path
+from typing import Optional
+
+from mrnav_sim.launch.graph_layout import COMPOSE_MODES, DEFAULT_COMPOSE, PARTS
+
+REPO_CONFIG = Path(__file__).resolve().parents[4] / "config"
+
+
+def config_dir() -> Path:
+    """The ``config/`` folder: $MRNAV_CONFIG, else the repository's (source checkout)."""
+    return Path(os.environ.get("MRNAV_CONFIG", REPO_CONFIG))
+
+
+def parse_args(argv: Optional[list[str]] = None) -> argparse.Namespace:
+    cfg = config_dir()
+    p = argparse.ArgumentParser(prog="python -m mrnav_sim.bringup", description=__doc__.split("\n\n")[0],
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--scenario", type=Path, default=cfg / "paper_three_robots.yaml",
+                   help="scenario YAML (default: config/paper_three_robots.yaml)")
+    p.add_argument("--out", type=Path, default=None, help="output folder (default: a new folder under runs/)")
+    p.add_argument("--realtime", action="store_true", help="run at wall-clock speed instead of lockstep")
+    p.add_argument("--hold", action="store_true",
+                   help="keep the graph alive after the mission (robots parked, realtime) until Ctrl-C")
+    p.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: pick a free one)")
+    p.add_argument("--timeout", type=float, default=300.0,
+                   help="wall-clock limit of the whole run [s] (default 300)")
+    p.add_argument("--grace", type=float, default=5.0,
+                   help="when only robots whose controller died are left, wait this long [s] for a replacement "
+                        "controller to take over before ending (default 5)")
+    p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    p.add_argument("--seed", type=int, default=0, help="planner seed, >= 0 (default 0)")
+    p.add_argument("--controller", choices=("mernn", "kanayama", "feedforward"), default=None,
+                   help="tracking controller of every robot (default: config/controller.yaml, mernn)")
+    p.add_argument("--model", type=Path, default=None,
+                   help="MERNN model file for every controller (default: the shipped model)")
+    p.add_argument("--disturbances", type=Path, default=None, metavar="FILE",
+                   help="YAML file holding a 'disturbances:' section (config/disturbances/*.yaml); it replaces the "
+                        "scenario's, and the scenario actually run is written to OUT/scenario.yaml")
+    p.add_argument("--pause-at", type=float, default=None, metavar="S",
+                   help="pause simulated time once at S seconds until /mrnav/sim/start is called again "
+                        "(to inject a fault or inspect the graph at a known step)")
+    p.add_argument("--quiet", action="store_true", help="no progress lines, only the summary")
+    p.add_argument("--no-bag", action="store_true", help="do not record the run's topics into DIR/bag/ (rosbag2)")
+    p.add_argument("--overwrite", action="store_true",
+                   help="reuse an --out folder that holds a run: its run files are deleted first")
+    p.add_argument("--compose", choices=COMPOSE_MODES, default=DEFAULT_COMPOSE,
+                   help="node processes: 'none' one per node, 'controllers' every controller node in one process "
+                        "on one executor, 'all' every node in one process (default: %(default)s, the fastest "
+                        "measured)")
+    p.add_argument("--only", default=",".join(PARTS), metavar="PARTS",
+                   help="start only these parts of the graph here, comma-separated from planner,sim,controllers "
+                        "(the rest runs on another host on the same --domain-id; default: all)")
+    p.add_argument("--robots", default=None, metavar="NAMES",
+                   help="start the controllers of these robots only, comma-separated (default: every robot)")
+    p.add_argument("--discovery", choices=("localhost", "subnet"), default=None,
+                   help="DDS discovery range (ROS_AUTOMATIC_DISCOVERY_RANGE): 'localhost' keeps the graph on "
+                        "this host, 'subnet' finds nodes on other hosts (default: $ROS_AUTOMATIC_DISCOVERY_RANGE, "
+                        "else localhost); ROS_STATIC_PEERS from the environment is honoured")
+    args = p.parse_args(argv)
+    parts = [x.strip() for x in args.only.split(",") if x.strip()]
+    bad = [x for x in parts if x not in PARTS]
+    if bad or not parts:
+        p.error(f"--only {args.only!r}: comma-separated parts from {', '.join(PARTS)}")
+    args.only = tuple(x for x in PARTS if x in parts)
+    if args.robots is not None:
+        args.robots = tuple(x.strip() for x in args.robots.split(",") if x.strip())
+        if not args.robots:
+            p.error("--robots: give at least one robot name")
+        if "controllers" not in args.only:
+            p.error("--robots selects controllers: --only must include 'controllers'")
+    if args.only != PARTS and args.domain_id is None:
+        p.error("--only starts part of a graph: give the same --domain-id N on every host")
+    if args.domain_id is not None and not 0 <= args.domain_id <= 232:
+        p.error("--domain-id must be in 0..232")
+    if not (args.timeout > 0 and math.isfinite(args.timeout)):
+        p.error("--timeout must be > 0")
+    if not (args.grace >= 0 and math.isfinite(args.grace)):
+        p.error("--grace must be >= 0")
+    if args.pause_at is not None and not (args.pause_at > 0 and math.isfinite(args.pause_at)):
+        p.error("--pause-at must be > 0")
+    if args.seed < 0:
+        p.error("--seed must be >= 0")
+    if args.model is not None:
+        if not args.model.is_file():
+            p.error(f"--model {args.model}: file not found")
+        args.model = args.model.resolve()
+    return args
+
+
+def _default_out(scenario_name: str) -> Path:
+    """``runs/<date>-<time>-<scenario>``, with ``-2``, ``-3``... when two runs start in the same second."""
+    base = Path("runs") / f"{datetime.now():%Y%m%d-%H%M%S}-{scenario_name}"
+    out, n = base, 1
+    while out.exists():
+        n += 1
+        out = base.with_name(f"{base.name}-{n}")
+    return out
+
+
+class _Stop:
+    def __init__(self) -> None:
+        self.requested = False
+
+    def __call__(self, signum, _frame) -> None:
+        self.requested = True
+
+
+def _with_disturbances(scenario, path: Path, out: Path):
+    """The scenario with the ``disturbances`` section of file ``path``, written to ``out/scenario.yaml``."""
+    import yaml
+
+    from mrnav_sim.sim.disturbances import load_disturbances
+    from mrnav_sim.model.scenario import load_scenario
+
+    section = load_disturbances(str(path))
+    doc = dict(scenario.raw)
+    doc["disturbances"] = section.as_dict()
+    out.mkdir(parents=True, exist_ok=True)
+    merged = (out / "scenario.yaml").resolve()
+    merged.write_text(yaml.safe_dump(doc, sort_keys=False), encoding="utf-8")
+    return load_scenario(merged), merged
+
+
+def main(argv: Optional[list[str]] = None) -> int:
+    args = parse_args(argv)
+    from mrnav_sim.model.scenario import ScenarioError, load_scenario
+
+    try:
+        scenario = load_scenario(args.scenario)
+    except ScenarioError as exc:
+        print(f"bringup: {exc}", file=sys.stderr)
+        return 2
+    unknown = [r for r in (args.robots or ()) if r not in scenario.robot_names]
+    if unknown:
+        print(f"bringup: --robots: {', '.join(unknown)} not in scenario {scenario.name!r} "
+              f"(robots: {', '.join(scenario.robot_names)})", file=sys.stderr)
+        return 2
+    from mrnav_sim.launch.output_dir import OutputError, prepare_output_dir
+
+    out = args.out or _default_out(scenario.name)
+    try:
+        prepare_output_dir(out, overwrite=args.overwrite)
+    except OutputError as exc:
+        print(f"bringup: {exc}", file=sys.stderr)
+        return 2
+    from mrnav_sim.launch.mission import Mission
+
+    out = Path(out)
+    scenario_path = Path(args.scenario).resolve()
+    if args.disturbances is not None:
+        try:
+            scenario, scenario_path = _with_disturbances(scenario, args.disturbances, out)
+        except (ValueError, OSError) as exc:
+            print(f"bringup: {exc}", file=sys.stderr)
+            return 2
+    stop = _Stop()
+    previous = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        mission = Mission(scenario, scenario_path, Path(out), config_dir(), args, stop)
+        return mission.run()
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,61 @@
+"""``python -m mrnav_sim.report RUN_DIR_OR_BAG [--out DIR]``: re-make a run's results from its rosbag2 alone.
+
+Reads the bag that ``bringup`` wrote (``RUN_DIR/bag/``, or the bag folder itself) with the
+``rosbags`` reader, decoding every message from the definitions stored in the bag, and writes
+into ``--out`` (default ``RUN_DIR/report/``): ``metrics.json`` (computed from the bag's messages
+exactly as the launcher computes it from what it received, so the two agree), ``<robot>.csv``
+and the figures (``--no-plots`` skips them). Old runs can be re-plotted this way, or a bag
+copied from another machine.
+
+Exit codes: 0 done; 2 no bag / not an mrnav bag / unwritable output.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Optional
+
+from mrnav_sim.record.bag_run import BagRunError, find_bag, read_run, run_metrics
+from mrnav_sim.launch.output_dir import OutputError, prepare_output_dir
+
+
+def parse_args(argv: Optional[list[str]] = None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(prog="python -m mrnav_sim.report", description=__doc__.split("\n\n")[0])
+    p.add_argument("source", type=Path, help="a run folder of bringup (with bag/) or a bag folder")
+    p.add_argument("--out", type=Path, default=None, help="output folder (default: RUN_DIR/report/)")
+    p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    return p.parse_args(argv)
+
+
+def main(argv: Optional[list[str]] = None) -> int:
+    args = parse_args(argv)
+    try:
+        bag = find_bag(args.source)
+        out = args.out or (bag.parent if bag.name == "bag" else bag) / "report"
+        prepare_output_dir(out, overwrite=True, what="--out")
+        print(f"report: reading {bag}", flush=True)
+        run = read_run(bag)
+    except (BagRunError, OutputError) as exc:
+        print(f"report: {exc}", file=sys.stderr)
+        return 2
+    metrics = run_metrics(run)
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    for log in run.logs:
+        log.write_csv(out / f"{log.name}.csv")
+    written = ["metrics.json", *(f"{log.name}.csv" for log in run.logs)]
+    if not args.no_plots and any(len(log.t) for log in run.logs):
+        from mrnav_sim.launch.report_plots import write_figures
+
+        written += [p.name for p in write_figures(run.scenario, run.logs, run.plan_report, out)]
+    total = sum(run.counts.values())
+    print(f"report: {total} messages on {len(run.counts)} topics; scenario '{run.scenario.name}', "
+          f"{len(run.logs)} robots, {metrics['sim_time_s']:.1f} s simulated, all reached: "
+          f"{'yes' if metrics['all_reached'] else 'no'}, collisions {len(metrics['collisions'])}")
+    print(f"report: wrote {', '.join(written)} in {out}/")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

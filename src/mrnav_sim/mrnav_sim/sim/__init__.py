@@ -1,0 +1,1 @@
+"""The kinematic fleet simulator: its pure core, disturbances, and ``sim_node``."""
