@@ -318,6 +318,16 @@ def _start_observed(tmp_path, python_exe, ros_env, domain, robots, *extra):
     return ctx, obs, ex, run
 
 
+def _run_to_end(tmp_path, python_exe, ros_env, domain, robots, *extra):
+    """Run bringup with ``extra`` arguments to its end under an observer; return (exit code, run)."""
+    ctx, obs, ex, run = _start_observed(tmp_path, python_exe, ros_env, domain, robots, *extra)
+    try:
+        code = run.wait(ex)
+    finally:
+        _teardown(ctx, obs, ex, run)
+    return code, run
+
+
 def _teardown(ctx, obs, ex, run):
     import rclpy
 
@@ -566,12 +576,8 @@ def test_hold_keeps_graph_alive_until_sigint(tmp_path, python_exe, ros_env, ros_
 def test_crossing_robots_keep_their_distance(tmp_path, python_exe, ros_env, ros_domain_id):
     # Four robots whose paths meet: the planner delays some of them, the graph must honour the delays.
     crossing = load_scenario(CONFIG / "crossing_four_robots.yaml")
-    ctx, obs, ex, run = _start_observed(tmp_path, python_exe, ros_env, ros_domain_id, crossing.robot_names,
-                                        "--no-plots", "--scenario", str(CONFIG / "crossing_four_robots.yaml"))
-    try:
-        code = run.wait(ex)
-    finally:
-        _teardown(ctx, obs, ex, run)
+    code, run = _run_to_end(tmp_path, python_exe, ros_env, ros_domain_id, crossing.robot_names,
+                            "--no-plots", "--scenario", str(CONFIG / "crossing_four_robots.yaml"))
     assert code == 0, run.stdout
     metrics = json.loads((run.out / "metrics.json").read_text())
     plan = json.loads((run.out / "plan.json").read_text())

@@ -9,19 +9,15 @@ import yaml
 from mrnav_sim.sim.disturbances import load_disturbances
 from mrnav_sim.model.scenario import load_scenario
 from conftest import CONFIG
-from test_graph import PAPER, _start_observed, _teardown
+from test_graph import PAPER, _run_to_end
 
 REALISTIC = CONFIG / "disturbances" / "realistic.yaml"
 
 
 def test_paper_mission_under_the_realistic_profile(tmp_path, python_exe, ros_env, ros_domain_id):
     scenario = load_scenario(PAPER)
-    ctx, obs, ex, run = _start_observed(tmp_path, python_exe, ros_env, ros_domain_id, scenario.robot_names,
-                                        "--no-plots", "--disturbances", str(REALISTIC))
-    try:
-        code = run.wait(ex)
-    finally:
-        _teardown(ctx, obs, ex, run)
+    code, run = _run_to_end(tmp_path, python_exe, ros_env, ros_domain_id, scenario.robot_names,
+                            "--no-plots", "--disturbances", str(REALISTIC))
     assert code == 0, run.stdout
     metrics = json.loads((run.out / "metrics.json").read_text())
     profile = load_disturbances(str(REALISTIC))
@@ -47,13 +43,9 @@ def test_open_loop_feedforward_fails_the_same_mission(tmp_path, python_exe, ros_
     """Only a feedback controller passes the test above: the same run with open-loop feedforward
     (the reference's own wheel speeds, no error feedback) slips and pulls off its path and fails."""
     scenario = load_scenario(PAPER)
-    ctx, obs, ex, run = _start_observed(tmp_path, python_exe, ros_env, ros_domain_id, scenario.robot_names,
-                                        "--no-plots", "--disturbances", str(REALISTIC),
-                                        "--controller", "feedforward")
-    try:
-        code = run.wait(ex)
-    finally:
-        _teardown(ctx, obs, ex, run)
+    code, run = _run_to_end(tmp_path, python_exe, ros_env, ros_domain_id, scenario.robot_names,
+                            "--no-plots", "--disturbances", str(REALISTIC),
+                            "--controller", "feedforward")
     assert code == 1, run.stdout
     metrics = json.loads((run.out / "metrics.json").read_text())
     assert not metrics["all_reached"] or metrics["collisions"], metrics
