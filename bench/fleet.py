@@ -42,10 +42,10 @@ sys.path.insert(0, str(HERE))
 import fleet_scenes  # noqa: E402
 from orca import run_orca  # noqa: E402
 
-from mrnav_controller.controllers import make_controller  # noqa: E402
-from mrnav_controller.tracking import simulate  # noqa: E402
+from mrnav_controller.control.controllers import make_controller  # noqa: E402
+from mrnav_controller.evaluation.tracking import simulate  # noqa: E402
 from mrnav_planner.config import PlannerConfig  # noqa: E402
-from mrnav_planner.coordination import first_conflict  # noqa: E402
+from mrnav_planner.fleet.coordination import first_conflict  # noqa: E402
 from mrnav_planner.planner import PlanningError, plan  # noqa: E402
 from mrnav_sim.model.scenario import parse_scenario  # noqa: E402
 

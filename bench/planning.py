@@ -30,7 +30,7 @@ every obstacle and wall):
 * ``Theta*``: our Lazy Theta* (this file) on a 2 cm grid of exact distances,
   line of sight sampled every 1 cm with bilinear interpolation (>= R + 2 mm).
 
-Every path is then checked exactly (``mrnav_planner.clearance.exact_clearance``);
+Every path is then checked exactly (``mrnav_planner.path.clearance.exact_clearance``);
 the ``free`` column says whether it keeps R (1e-6 m tolerance).
 """
 from __future__ import annotations
@@ -54,7 +54,7 @@ from exact_optimum import shortest_path  # noqa: E402
 
 from mrnav_sim.model.geometry import min_signed_distance  # noqa: E402
 from mrnav_sim.model.scenario import load_scenario  # noqa: E402
-from mrnav_planner.clearance import SafeModel, exact_clearance, polyline_length  # noqa: E402
+from mrnav_planner.path.clearance import SafeModel, exact_clearance, polyline_length  # noqa: E402
 from mrnav_planner.planner import PlanningError, plan  # noqa: E402
 from mrnav_planner.randmaps import random_scenario  # noqa: E402
 

@@ -24,7 +24,7 @@ transient: the paper's references start at full speed from a robot at rest,
 so with one step of latency the robot cannot move during the first step
 while the reference moves by ``v T``; that bound is printed per reference).
 
-References: :mod:`mrnav_controller.paper_references` (the coefficients in cm,
+References: :mod:`mrnav_controller.evaluation.paper_references` (the coefficients in cm,
 x sampled uniformly as the paper does, T = 0.1 s; Eq. 15 tracked as printed).
 """
 from __future__ import annotations
@@ -38,11 +38,11 @@ import numpy as np
 
 from mrnav_sim.sim.disturbances import Disturbances, OdomDrift, OdomNoise, load_disturbances
 from mrnav_sim.model.kinematics import RobotParams
-from mrnav_controller.controllers import FeedforwardController, KanayamaController, MernnController
-from mrnav_controller.dataset import DatasetConfig, random_references
-from mrnav_controller.model_file import default_model_path, load_model
-from mrnav_controller.paper_references import EQUATIONS, reference
-from mrnav_controller.tracking import metrics, simulate
+from mrnav_controller.control.controllers import FeedforwardController, KanayamaController, MernnController
+from mrnav_controller.training.dataset import DatasetConfig, random_references
+from mrnav_controller.network.model_file import default_model_path, load_model
+from mrnav_controller.evaluation.paper_references import EQUATIONS, reference
+from mrnav_controller.evaluation.tracking import metrics, simulate
 
 T = 0.1
 P = RobotParams()

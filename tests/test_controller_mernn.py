@@ -6,8 +6,8 @@ import math
 import numpy as np
 import pytest
 
-from mrnav_controller.mernn import MernnPolicy, MernnState, MernnWeights, bipolar_sigmoid, forward_step, init_weights
-from mrnav_controller.trainer import TrainConfig, forward, loss_and_grad, path_costs, set_metrics, train
+from mrnav_controller.network.mernn import MernnPolicy, MernnState, MernnWeights, bipolar_sigmoid, forward_step, init_weights
+from mrnav_controller.training.trainer import TrainConfig, forward, loss_and_grad, path_costs, set_metrics, train
 
 LN3 = math.log(3.0)
 

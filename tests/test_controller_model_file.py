@@ -8,13 +8,13 @@ import pytest
 import yaml
 
 from mrnav_sim.model.kinematics import RobotParams
-from mrnav_controller.controllers import FeedforwardController, MernnController
-from mrnav_controller.features import feature_scales
-from mrnav_controller.mernn import init_weights
-from mrnav_controller.model_file import MernnModel, ModelError, default_model_path, load_model, save_model
-from mrnav_controller.paper_references import EQUATIONS, reference
-from mrnav_controller.tracking import metrics, simulate
-from mrnav_controller.training_config import load_settings, parse_settings, settings_digest, settings_document
+from mrnav_controller.control.controllers import FeedforwardController, MernnController
+from mrnav_controller.network.features import feature_scales
+from mrnav_controller.network.mernn import init_weights
+from mrnav_controller.network.model_file import MernnModel, ModelError, default_model_path, load_model, save_model
+from mrnav_controller.evaluation.paper_references import EQUATIONS, reference
+from mrnav_controller.evaluation.tracking import metrics, simulate
+from mrnav_controller.training.training_config import load_settings, parse_settings, settings_digest, settings_document
 
 from conftest import CONFIG
 

@@ -6,10 +6,10 @@ import json
 import numpy as np
 import yaml
 
-from mrnav_controller.dataset import DatasetConfig, random_references, rollout, stop_and_go
-from mrnav_controller.model_file import load_model
-from mrnav_controller.randomisation import RandomisationConfig, sample_robots
-from mrnav_controller.train import main as train_main
+from mrnav_controller.training.dataset import DatasetConfig, random_references, rollout, stop_and_go
+from mrnav_controller.network.model_file import load_model
+from mrnav_controller.training.randomisation import RandomisationConfig, sample_robots
+from mrnav_controller.training.train import main as train_main
 from mrnav_sim.model.kinematics import RobotParams
 
 T = 0.1

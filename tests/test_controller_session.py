@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from mrnav_sim.model.kinematics import RobotParams, step
-from mrnav_controller.controllers import KanayamaController
-from mrnav_controller.session import PlanError, State, TrackingSession, validate_plan
+from mrnav_controller.control.controllers import KanayamaController
+from mrnav_controller.control.session import PlanError, State, TrackingSession, validate_plan
 
 P = RobotParams()
 T = 0.1

@@ -7,8 +7,8 @@ import subprocess
 import numpy as np
 import pytest
 
-from mrnav_controller.reference_csv import write_reference
-from mrnav_controller.track import main as track_main
+from mrnav_controller.evaluation.reference_csv import write_reference
+from mrnav_controller.evaluation.track import main as track_main
 from figcheck import assert_plot
 
 FIELDS = {"steps", "max_abs_error_x_m", "max_abs_error_y_m", "max_abs_error_yaw_rad", "rms_error_position_m",

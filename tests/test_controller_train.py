@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 import yaml
 
-from mrnav_controller.model_file import load_model
-from mrnav_controller.train import main as train_main
-from mrnav_controller.training_config import parse_settings
+from mrnav_controller.network.model_file import load_model
+from mrnav_controller.training.train import main as train_main
+from mrnav_controller.training.training_config import parse_settings
 from figcheck import assert_plot
 
 TINY = {
@@ -61,7 +61,7 @@ def test_config_schema_refuses_unknown_keys_and_bad_values(tmp_path, capsys):
 def test_planner_references_count_and_name_the_maps_without_a_path(monkeypatch):
     # A map without a path is skipped, counted and named; any other exception is a bug and is not swallowed.
     import mrnav_planner.planner as planner_module
-    from mrnav_controller.dataset import DatasetConfig, planner_references
+    from mrnav_controller.training.dataset import DatasetConfig, planner_references
     from mrnav_sim.model.kinematics import RobotParams
 
     real_plan = planner_module.plan

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 import yaml
 
-from mrnav_controller.controllers import KanayamaController
-from mrnav_controller.reference_csv import write_reference
-from mrnav_controller.track import main as track_main
-from mrnav_controller.tracking import metrics, simulate
+from mrnav_controller.control.controllers import KanayamaController
+from mrnav_controller.evaluation.reference_csv import write_reference
+from mrnav_controller.evaluation.track import main as track_main
+from mrnav_controller.evaluation.tracking import metrics, simulate
 from mrnav_sim.sim.disturbances import Disturbances, OdomDrift
 from mrnav_sim.model.kinematics import RobotParams
 from mrnav_sim.launch.metrics import mission_metrics

@@ -1,7 +1,7 @@
 """Fleet coordination in space and time: velocity tuning, detours, swaps, rotations, the unsolvable corridor.
 
 Core tests (no ROS). Every plan is checked with the exact between-samples separation test of
-:func:`mrnav_planner.coordination.first_conflict`, independent of the margins the planner uses.
+:func:`mrnav_planner.fleet.coordination.first_conflict`, independent of the margins the planner uses.
 """
 from __future__ import annotations
 
@@ -15,13 +15,13 @@ import yaml
 from mrnav_sim.model.geometry import min_segment_distance, wall_distance
 from mrnav_sim.model.kinematics import RobotParams, reference_wheel_speeds
 from mrnav_sim.model.scenario import load_scenario, parse_scenario
-from mrnav_planner import smoothing
+from mrnav_planner.path import smoothing
 from mrnav_planner.config import PlannerConfig
-from mrnav_planner.coordination import first_conflict
+from mrnav_planner.fleet.coordination import first_conflict
 from mrnav_planner.planner import PlanningError, plan
 from mrnav_planner.plan import main as plan_main
 from mrnav_planner.randmaps import random_document
-from mrnav_planner.velocity_tuning import Blocked, Stations, Tuned, levels_for, tune
+from mrnav_planner.fleet.velocity_tuning import Blocked, Stations, Tuned, levels_for, tune
 
 CONFIG = Path(__file__).resolve().parents[1] / "config"
 DT = 0.1
@@ -95,8 +95,8 @@ def test_velocity_tuning_reports_where_a_parked_robot_blocks_the_path():
 
 def test_the_shipped_mernn_tracks_a_reference_with_mid_path_stops():
     # The paper references' goals: <= 0.5 cm and <= 0.01 rad clean, wheels within 1 m/s (yaw: see below).
-    from mrnav_controller.controllers import make_controller
-    from mrnav_controller.tracking import metrics, simulate
+    from mrnav_controller.control.controllers import make_controller
+    from mrnav_controller.evaluation.tracking import metrics, simulate
 
     curve, other = _crossing()
     res = tune(Stations(curve, 0.15, DT, levels_for(0.15, DT, 0.25)), [other], 0.36, 1500)

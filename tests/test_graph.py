@@ -267,7 +267,7 @@ def test_paper_mission_completes(paper_run, paper_scenario):
 def test_each_controller_says_which_controller_and_model_ran(paper_run, paper_scenario):
     import hashlib
 
-    from mrnav_controller.model_file import default_model_path
+    from mrnav_controller.network.model_file import default_model_path
 
     shipped = default_model_path().resolve()
     digest = hashlib.sha256(shipped.read_bytes()).hexdigest()[:16]

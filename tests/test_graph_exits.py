@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mrnav_controller.model_file import default_model_path
+from mrnav_controller.network.model_file import default_model_path
 from mrnav_sim.model.scenario import load_scenario
 
 from conftest import REPO

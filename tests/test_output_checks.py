@@ -13,8 +13,8 @@ import sys
 import numpy as np
 import pytest
 
-from mrnav_controller.reference_csv import write_reference
-from mrnav_controller.track import main as track_main
+from mrnav_controller.evaluation.reference_csv import write_reference
+from mrnav_controller.evaluation.track import main as track_main
 from mrnav_planner.plan import main as plan_main
 from mrnav_sim.launch.output_dir import OutputError, prepare_output_dir
 

@@ -10,13 +10,13 @@ import pytest
 from mrnav_sim.model.geometry import Circle, min_segment_distance, min_signed_distance, point_segment_distance, wall_distance
 from mrnav_sim.model.kinematics import reference_wheel_speeds
 from mrnav_sim.model.scenario import load_scenario, parse_scenario
-from mrnav_planner import pso
-from mrnav_planner.clearance import SafeModel, polyline_length
+from mrnav_planner.path import pso
+from mrnav_planner.path.clearance import SafeModel, polyline_length
 from mrnav_planner.config import PlannerConfig
 from mrnav_planner.planner import PlanningError, plan
 from mrnav_planner.randmaps import random_document, random_scenario
-from mrnav_planner.tighten import tighten
-from mrnav_planner.timing import arc_length_profile
+from mrnav_planner.path.tighten import tighten
+from mrnav_planner.path.timing import arc_length_profile
 
 DATA = Path(__file__).parent / "data" / "planner"
 CONFIG = Path(__file__).resolve().parents[1] / "config"
@@ -65,7 +65,7 @@ def _timed_positions(r, dt: float, horizon: int) -> np.ndarray:
 
 
 def _check_apart(scn, p):
-    # Independent of mrnav_planner.multirobot: positions from the references and delays, and the exact closest
+    # Independent of mrnav_planner.fleet.multirobot: positions from the references and delays, and the exact closest
     # approach over every step (both robots move on straight chords between samples: the distance of the origin
     # to the segment of their difference, mrnav_sim.model.geometry).
     need = 2 * scn.robot.radius + scn.clearance

@@ -5,7 +5,7 @@ package_name = "mrnav_planner"
 setup(
     name=package_name,
     version="0.1.0",
-    packages=[package_name],
+    packages=[package_name] + [f"{package_name}.{sub}" for sub in ("path", "fleet", "figures")],
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),

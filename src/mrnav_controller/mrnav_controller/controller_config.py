@@ -10,7 +10,7 @@ import math
 
 from mrnav_sim.model.config_schema import check_choices, param
 
-from .controllers import CONTROLLERS
+from mrnav_controller.control.controllers import CONTROLLERS
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,6 @@
 """``controller_node``: one robot's MERNN (or baseline) trajectory-tracking controller, under ``/<robot>``.
 
-Thin adapter around :class:`mrnav_controller.session.TrackingSession`.
+Thin adapter around :class:`mrnav_controller.control.session.TrackingSession`.
 
 Topics (relative names, resolved in the robot's namespace; QoS from :mod:`mrnav_sim.ros.topics`)
 - subscribes ``plan`` (nav_msgs/Path, LATCHED) and ``odom`` (nav_msgs/Odometry, STREAM);
@@ -37,9 +37,9 @@ from mrnav_sim.ros.ros_conversions import odometry_values, path_arrays
 from mrnav_sim.ros.ros_params import declare_config
 
 from .controller_config import ControllerConfig
-from .controllers import make_controller
-from .model_file import ModelError, default_model_path
-from .session import HomingGains, PlanError, State, StepOutput, TrackingSession, validate_plan
+from mrnav_controller.control.controllers import make_controller
+from mrnav_controller.network.model_file import ModelError, default_model_path
+from mrnav_controller.control.session import HomingGains, PlanError, State, StepOutput, TrackingSession, validate_plan
 
 
 class ControllerNode(Node):

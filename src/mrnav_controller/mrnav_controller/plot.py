@@ -46,7 +46,7 @@ def plot_training(history: list[dict], mse_png: Path, accuracy_png: Path) -> Non
 def plot_tracking(run, path: Path, title: str = "") -> None:
     """One figure: desired vs actual path (Fig. 12), x/y/yaw errors over time (Figs. 13-15), wheel speeds (Fig. 16).
 
-    ``run`` is a :class:`mrnav_controller.tracking.TrackingRun`.
+    ``run`` is a :class:`mrnav_controller.evaluation.tracking.TrackingRun`.
     """
     plt = _pyplot()
     fig, axes = plt.subplots(2, 2, figsize=(11, 8))

@@ -82,11 +82,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{r.name}: {r.length_m:.3f} m, {len(r.reference.t)} samples, start delay {r.start_delay_s:.1f} s, "
               f"{r.iterations} PSO iterations, {1000 * r.planning_time_s:.0f} ms{extra}")
     if args.plot:
-        from .plot import plot_plan
+        from mrnav_planner.figures.plot import plot_plan
 
         plot_plan(scenario, result, args.plot)
     if args.fleet_plot:
-        from .fleet_plot import plot_fleet
+        from mrnav_planner.figures.fleet_plot import plot_fleet
 
         plot_fleet(scenario, result, args.fleet_plot)
     return EXIT_OK

@@ -45,11 +45,16 @@ import numpy as np
 from mrnav_sim.model.geometry import Circle
 from mrnav_sim.model.scenario import RobotTask, Scenario
 
-from . import coordination, multirobot, pso, quarter_orbits, smoothing, timing
-from .clearance import SafeModel, exact_clearance, polyline_length
+from mrnav_planner.fleet import coordination
+from mrnav_planner.fleet import multirobot
+from mrnav_planner.path import pso
+from mrnav_planner.path import quarter_orbits
+from mrnav_planner.path import smoothing
+from mrnav_planner.path import timing
+from mrnav_planner.path.clearance import SafeModel, exact_clearance, polyline_length
 from mrnav_sim.model.kinematics import reference_wheel_speeds
 from .config import PlannerConfig
-from .tighten import tighten
+from mrnav_planner.path.tighten import tighten
 
 
 class PlanningError(RuntimeError):

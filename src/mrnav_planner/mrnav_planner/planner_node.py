@@ -36,7 +36,7 @@ from mrnav_sim.ros.node_main import spin_node
 from mrnav_sim.ros.ros_params import declare_config
 from mrnav_sim.model.scenario import Scenario, ScenarioError, load_scenario
 
-from .clearance import triangulate
+from mrnav_planner.path.clearance import triangulate
 from .config import PlannerNodeConfig
 from .planner import Plan, PlanningError, plan
 from .report import write_plan

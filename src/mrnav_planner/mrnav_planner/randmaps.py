@@ -13,7 +13,7 @@ import numpy as np
 from mrnav_sim.model.geometry import Circle, Polygon, Rectangle, min_signed_distance, wall_distance
 from mrnav_sim.model.scenario import Scenario, parse_scenario
 
-from .clearance import convex_hull
+from mrnav_planner.path.clearance import convex_hull
 
 
 def random_document(seed: int, size: float = 7.0, robots: int = 1, obstacles: int | None = None) -> dict:

@@ -15,10 +15,10 @@ import yaml
 
 from mrnav_sim.model.kinematics import RobotParams
 
-from .dataset import DatasetConfig
-from .features import LAYOUTS
-from .randomisation import RandomisationConfig
-from .trainer import TrainConfig
+from mrnav_controller.training.dataset import DatasetConfig
+from mrnav_controller.network.features import LAYOUTS
+from mrnav_controller.training.randomisation import RandomisationConfig
+from mrnav_controller.training.trainer import TrainConfig
 
 
 @dataclass(frozen=True)
@@ -47,7 +47,7 @@ class NetworkConfig:
 
 @dataclass(frozen=True)
 class TeacherConfig:
-    """Teacher law gains: ``gain`` [1/s], ``lookahead`` [m] (see :mod:`mrnav_controller.teacher`)."""
+    """Teacher law gains: ``gain`` [1/s], ``lookahead`` [m] (see :mod:`mrnav_controller.training.teacher`)."""
 
     gain: float = 2.0
     lookahead: float = 0.1

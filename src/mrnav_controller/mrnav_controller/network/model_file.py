@@ -31,8 +31,8 @@ import numpy as np
 from mrnav_sim.model.kinematics import RobotParams
 from mrnav_sim.model.text_file import read_text
 
-from .features import LAYOUTS
-from .mernn import MernnPolicy, MernnWeights, PARAM_NAMES
+from mrnav_controller.network.features import LAYOUTS
+from mrnav_controller.network.mernn import MernnPolicy, MernnWeights, PARAM_NAMES
 
 FORMAT = "mrnav-mernn"
 VERSION = 1
@@ -42,7 +42,7 @@ DEFAULT_MODEL_NAME = "mernn_default.json"
 def default_model_path() -> Path:
     """The shipped default model: ``src/mrnav_controller/models/`` in the source tree (editable install),
     else ``<prefix>/share/mrnav_controller/models/`` (installed with setup.py data_files)."""
-    source = Path(__file__).resolve().parents[1] / "models" / DEFAULT_MODEL_NAME
+    source = Path(__file__).resolve().parents[2] / "models" / DEFAULT_MODEL_NAME
     if source.is_file():
         return source
     try:  # a colcon / ament install: the package's share directory
@@ -77,7 +77,7 @@ class MernnModel:
     ----------
     weights : MernnWeights
     layout : str
-        Input layout name (a key of :data:`mrnav_controller.features.LAYOUTS`).
+        Input layout name (a key of :data:`mrnav_controller.network.features.LAYOUTS`).
     input_scale : (I,) array
         Normalisation scales of the inputs (physical unit per network unit).
     input_clip : float

@@ -40,7 +40,7 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from .mernn import MernnWeights, PARAM_NAMES
+from mrnav_controller.network.mernn import MernnWeights, PARAM_NAMES
 
 
 @dataclass(frozen=True)

@@ -28,8 +28,8 @@ import numpy as np
 
 from mrnav_sim.model.geometry import point_segment_distance
 
-from .smoothing import Curve
-from .velocity_tuning import Blocked, Stations, Tuned, levels_for, tune
+from mrnav_planner.path.smoothing import Curve
+from mrnav_planner.fleet.velocity_tuning import Blocked, Stations, Tuned, levels_for, tune
 
 
 @dataclass

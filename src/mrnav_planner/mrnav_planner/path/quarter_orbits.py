@@ -18,7 +18,7 @@ Our reading
   node is the centre of the arc. Cells stay aligned with the quarters, so
   the cell count per quarter grows with the orbit index.
 * **Free cells and moves.** A node is free when it lies outside every
-  inflated obstacle (see :class:`mrnav_planner.clearance.SafeModel`) and
+  inflated obstacle (see :class:`mrnav_planner.path.clearance.SafeModel`) and
   inside the workspace shrunk by radius + clearance. A *mixed* cell, whose
   centre is blocked but part of whose sector is free, keeps a node at the
   freest of 3 x 3 points spread over the sector, so corridors narrower than
@@ -51,7 +51,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from .clearance import SafeModel
+from mrnav_planner.path.clearance import SafeModel
 
 
 class NoPathError(RuntimeError):

@@ -34,7 +34,7 @@ import numpy as np
 from mrnav_sim.sim.disturbances import Actuators, Disturbances, Odometry, drift_of
 from mrnav_sim.model.kinematics import RobotParams, reference_wheel_speeds, saturate, step, wrap_angle
 
-from .controllers import TrackingController
+from mrnav_controller.control.controllers import TrackingController
 
 
 @dataclass

@@ -148,7 +148,7 @@ class MernnPolicy:
 
     ``step(inputs, state) -> (wheel_speeds, state)``: ``inputs`` are the raw
     (physical-unit) feature vector of the model's input layout (see
-    :mod:`mrnav_controller.features`); they are normalised with the model's
+    :mod:`mrnav_controller.network.features`); they are normalised with the model's
     scales, passed through the network, and the output is scaled back to
     wheel rim speeds [m/s] and clamped to ``max_wheel_speed`` (both wheels
     scaled by the same factor, which keeps the curvature). The policy holds

@@ -9,7 +9,7 @@ import numpy as np
 from mrnav_sim.launch.report_plots import draw_workspace
 from mrnav_sim.model.scenario import Scenario
 
-from .planner import Plan
+from mrnav_planner.planner import Plan
 
 
 def plot_plan(scenario: Scenario, plan: Plan, path: str) -> None:

@@ -14,7 +14,7 @@ import numpy as np
 from mrnav_sim.launch.report_plots import draw_workspace
 from mrnav_sim.model.scenario import Scenario
 
-from .planner import Plan
+from mrnav_planner.planner import Plan
 
 
 def _from_t0(plan: Plan, dt: float) -> list:

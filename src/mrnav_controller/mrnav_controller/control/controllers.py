@@ -13,16 +13,16 @@ import numpy as np
 
 from mrnav_sim.model.kinematics import RobotParams
 
-from .baselines import KanayamaGains, feedforward_wheel_speeds, kanayama_wheel_speeds
-from .features import FEATURES, full_features, layout_columns, robot_frame_errors
-from .model_file import MernnModel, load_model
-from .teacher import teacher_wheel_speeds
+from mrnav_controller.control.baselines import KanayamaGains, feedforward_wheel_speeds, kanayama_wheel_speeds
+from mrnav_controller.network.features import FEATURES, full_features, layout_columns, robot_frame_errors
+from mrnav_controller.network.model_file import MernnModel, load_model
+from mrnav_controller.training.teacher import teacher_wheel_speeds
 
 CONTROLLERS = ("mernn", "kanayama", "feedforward")
 
 
 class TrackingController(Protocol):
-    """What :mod:`mrnav_controller.tracking` and the node need from a controller."""
+    """What :mod:`mrnav_controller.evaluation.tracking` and the node need from a controller."""
 
     name: str
 
@@ -101,7 +101,7 @@ class FeedforwardController:
 
 
 class TeacherController:
-    """The teacher law of the training data (see :mod:`mrnav_controller.teacher`)."""
+    """The teacher law of the training data (see :mod:`mrnav_controller.training.teacher`)."""
 
     name = "teacher"
 
@@ -131,7 +131,7 @@ def make_controller(name: str, params: RobotParams, model: Optional[MernnModel] 
     ------
     ValueError
         For an unknown name.
-    mrnav_controller.model_file.ModelError
+    mrnav_controller.network.model_file.ModelError
         For a model that cannot be used.
     """
     if name == "mernn":

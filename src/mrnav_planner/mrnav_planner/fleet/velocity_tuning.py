@@ -1,6 +1,6 @@
 """Velocity tuning along one fixed path: the earliest timing that keeps clear of robots already planned.
 
-The robot's path is a :class:`mrnav_planner.smoothing.Curve`; it is cut into
+The robot's path is a :class:`mrnav_planner.path.smoothing.Curve`; it is cut into
 ``N`` stations ``s_i = i ds``. Time runs in samples ``k T``. The robot's state
 is ``(l, i)``: it is at station ``i`` and moved ``l`` stations in the last
 sample, i.e. its speed is ``l ds / T`` with ``l = 0..m`` and ``m ds / T`` the
@@ -30,7 +30,7 @@ from typing import Optional, Sequence
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .smoothing import Curve
+from mrnav_planner.path.smoothing import Curve
 
 
 @dataclass(frozen=True)

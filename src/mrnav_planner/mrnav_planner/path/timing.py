@@ -20,7 +20,7 @@ import numpy as np
 
 from mrnav_sim.model.kinematics import RobotParams, reference_wheel_speeds
 
-from .smoothing import Curve
+from mrnav_planner.path.smoothing import Curve
 
 
 @dataclass(frozen=True)

@@ -3,7 +3,7 @@
 This step is ours, not the paper's: PSO with a bounded number of iterations
 leaves a path some per cent longer than the shortest one in its corridor, so
 after PSO the path is pulled taut against the planner's inflated-obstacle
-model (:class:`mrnav_planner.clearance.SafeModel`, convex polygons that
+model (:class:`mrnav_planner.path.clearance.SafeModel`, convex polygons that
 contain every obstacle inflated by radius + clearance + margin).
 
 Method (local convex-hull string pulling): for each interior vertex B with
@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .clearance import SafeModel
+from mrnav_planner.path.clearance import SafeModel
 
 _TOL = 1e-9
 

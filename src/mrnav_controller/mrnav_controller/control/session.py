@@ -18,7 +18,7 @@ A plan is K poses with strictly increasing stamps [s]. It is resampled
 (linear interpolation of x, y) on the control grid ``t0 + i T`` (``t0`` =
 first stamp, ``T`` = sample time) and given chord headings and reference
 wheel speeds by :func:`mrnav_sim.model.kinematics.reference_wheel_speeds`, exactly
-as in training and in :mod:`mrnav_controller.tracking`. At time t the
+as in training and in :mod:`mrnav_controller.evaluation.tracking`. At time t the
 reference is sample ``i = round((t - t0) / T)``.
 
 Resume (re-timing)
@@ -44,8 +44,8 @@ import numpy as np
 
 from mrnav_sim.model.kinematics import RobotParams, reference_wheel_speeds, saturate, wheel_speeds_from_body, wrap_angle
 
-from .controllers import TrackingController
-from .features import robot_frame_errors
+from mrnav_controller.control.controllers import TrackingController
+from mrnav_controller.network.features import robot_frame_errors
 
 
 class State(enum.IntEnum):

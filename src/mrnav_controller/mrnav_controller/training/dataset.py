@@ -33,12 +33,12 @@ Each path is driven closed loop through the kinematic model (Eqs. 1 to 3)
 from a perturbed start (none, small or large offsets), with multiplicative
 wheel-speed noise, either by the teacher itself or (for data aggregation,
 "DAgger") by a network being trained. With domain randomisation
-(:mod:`mrnav_controller.randomisation`) a share of the paths drives through
+(:mod:`mrnav_controller.training.randomisation`) a share of the paths drives through
 the simulator's disturbance core instead (lag, latency, drops, slip, noise,
 noisy odometry), each path with its own parameters; features and labels
 then use the pose the controller sees (the odometry estimate) and the wheel
 speeds the encoders measure. Every sample records the full feature
-vector (:data:`mrnav_controller.features.FEATURES`) and the *teacher's*
+vector (:data:`mrnav_controller.network.features.FEATURES`) and the *teacher's*
 wheel speeds for that state, so the data holds errors and the corrections
 that remove them.
 """
@@ -52,10 +52,10 @@ from scipy.interpolate import CubicSpline
 
 from mrnav_sim.model.kinematics import RobotParams, reference_wheel_speeds, saturate, step
 
-from .features import robot_frame_errors_batch
-from .mernn import MernnWeights, forward_step, MernnState
-from .randomisation import RandomisationConfig, sample_robots
-from .teacher import teacher_wheel_speeds
+from mrnav_controller.network.features import robot_frame_errors_batch
+from mrnav_controller.network.mernn import MernnWeights, forward_step, MernnState
+from mrnav_controller.training.randomisation import RandomisationConfig, sample_robots
+from mrnav_controller.training.teacher import teacher_wheel_speeds
 
 
 @dataclass(frozen=True)
@@ -230,7 +230,7 @@ def rollout(ref_xy: np.ndarray, rng: np.random.Generator, cfg: DatasetConfig, pa
     cfg : DatasetConfig
     params : RobotParams
     dt : sample time [s]
-    gain, lookahead : teacher gains (see :mod:`mrnav_controller.teacher`)
+    gain, lookahead : teacher gains (see :mod:`mrnav_controller.training.teacher`)
     driver : optional ``(weights, columns, input_scale, input_clip)``
         Drive the robots with this network instead of the teacher (labels
         stay the teacher's).

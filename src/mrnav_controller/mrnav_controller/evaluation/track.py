@@ -1,0 +1,159 @@
+"""``python -m mrnav_controller.track``: track one reference CSV closed loop and write the result JSON.
+
+Usage::
+
+    python -m mrnav_controller.track --reference REF.csv --out result.json [--model FILE]
+        [--controller mernn|kanayama|feedforward] [--initial-offset DX DY DYAW]
+        [--wheel-noise FRACTION] [--seed N] [--disturbances FILE] [--plot FIG.png]
+
+REF.csv has the header ``t,x,y`` (s, m, m) and a uniform sample time, taken
+from ``t``. The simulation protocol is that of
+:mod:`mrnav_controller.evaluation.tracking` with the paper's robot (wheel base 0.2 m,
+1 m/s). result.json holds ``steps``, ``max_abs_error_x_m``,
+``max_abs_error_y_m``, ``max_abs_error_yaw_rad`` (map frame, reference minus
+robot, over all samples), ``rms_error_position_m``,
+``final_position_error_m``, ``max_abs_wheel_speed_mps``,
+``saturated_steps`` and, with ``--initial-offset``,
+``max_position_error_after_5s_m``.
+
+``--disturbances FILE`` (a YAML file holding a scenario's ``disturbances:``
+section, :mod:`mrnav_sim.sim.disturbances`; ``config/disturbances/realistic.yaml``
+is the benchmarks' realistic profile) drives the robot through the
+simulator's disturbance core; the errors above are then against the true
+pose, and the result adds ``max_position_error_m``,
+``estimate_max_abs_error_x_m``, ``estimate_max_abs_error_y_m``,
+``estimate_max_abs_error_yaw_rad`` (against the odometry estimate the
+controller saw), ``max_odom_drift_m``, ``max_odom_drift_yaw_rad`` and
+``disturbances`` (the section used).
+
+A reference that needs wheel speeds above the robot's limit (1 m/s) to be
+followed exactly is reported on stderr (first sample, speed needed); one whose
+centre speed alone exceeds the limit (a jump no turn can make possible) is
+refused with exit status 2.
+
+Exit status: 0 success; 2 bad arguments, an unwritable ``--out`` or ``--plot``,
+a missing / malformed reference CSV or an unreachable reference; 3 a model that
+cannot be used (missing, corrupt, other robot or sample
+time). The reason is printed on stderr.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from mrnav_sim.sim.disturbances import load_disturbances
+from mrnav_sim.model.kinematics import RobotParams, reference_wheel_speeds
+from mrnav_sim.launch.output_dir import OutputError, check_output_file
+
+from mrnav_controller.control.controllers import CONTROLLERS, make_controller
+from mrnav_controller.network.model_file import ModelError
+from mrnav_controller.evaluation.reference_csv import ReferenceError, read_reference
+from mrnav_controller.evaluation.tracking import metrics, simulate
+
+
+def reference_speed_problem(xy: np.ndarray, dt: float, params: RobotParams) -> tuple[str, str] | None:
+    """``("error", why)`` when the reference's centre speed exceeds the wheel limit somewhere (no wheel speeds
+    can follow it), ``("warning", why)`` when only the wheel speeds of exact inverse kinematics do (a turn
+    too tight for the speed), else None. ``xy``: (K, 2) [m] every ``dt`` [s]."""
+    if len(xy) < 2:
+        return None
+    limit = params.max_wheel_speed
+    centre = np.hypot(*np.diff(xy, axis=0).T) / dt
+    k = int(np.argmax(centre))
+    if centre[k] > limit + 1e-9:
+        return "error", (f"the reference moves {centre[k] * dt:.3f} m in one step at t = {k * dt:.2f} s, "
+                         f"{centre[k]:.2f} m/s, above the wheel-speed limit of {limit:g} m/s: no robot can follow it")
+    _, wheels = reference_wheel_speeds(xy, dt, params)
+    peak = np.max(np.abs(wheels), axis=1)
+    k = int(np.argmax(peak))
+    if peak[k] > limit + 1e-9:
+        return "warning", (f"following it exactly needs {peak[k]:.2f} m/s on a wheel at t = {k * dt:.2f} s, above "
+                           f"the limit of {limit:g} m/s; the commands will be saturated")
+    return None
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m mrnav_controller.track",
+                                 description="Track a reference CSV (t,x,y) with the kinematic robot model.")
+    ap.add_argument("--reference", required=True, help="reference CSV with header t,x,y [s, m, m]")
+    ap.add_argument("--out", required=True, help="result JSON to write")
+    ap.add_argument("--model", default=None, help="MERNN model file (default: the shipped model)")
+    ap.add_argument("--controller", default="mernn", choices=CONTROLLERS)
+    ap.add_argument("--initial-offset", nargs=3, type=float, metavar=("DX", "DY", "DYAW"), default=None,
+                    help="start pose offset from the first reference pose [m, m, rad]")
+    ap.add_argument("--wheel-noise", type=float, default=0.0, metavar="FRACTION",
+                    help="multiplicative Gaussian wheel-speed noise, e.g. 0.05 for 5 %%")
+    ap.add_argument("--seed", type=int, default=0, help="seed of the wheel noise")
+    ap.add_argument("--disturbances", default=None, metavar="FILE",
+                    help="YAML file with a 'disturbances:' section (wheel slip, lag, latency, drops, odometry drift)")
+    ap.add_argument("--plot", default=None, metavar="FIG.png", help="write the tracking figure")
+    args = ap.parse_args(argv)
+    if not math.isfinite(args.wheel_noise) or args.wheel_noise < 0:
+        print(f"error: --wheel-noise must be a finite fraction >= 0, got {args.wheel_noise}", file=sys.stderr)
+        return 2
+    if args.initial_offset is not None and not all(math.isfinite(v) for v in args.initial_offset):
+        print("error: --initial-offset values must be finite", file=sys.stderr)
+        return 2
+    disturbances = None
+    if args.disturbances is not None:
+        if args.wheel_noise > 0:
+            print("error: --wheel-noise and --disturbances exclude each other (use the section's wheel_noise)",
+                  file=sys.stderr)
+            return 2
+        try:
+            disturbances = load_disturbances(args.disturbances)
+        except ValueError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+    try:
+        for flag, path in (("--out", args.out), ("--plot", args.plot)):
+            if path is not None:
+                check_output_file(Path(path), flag)
+    except OutputError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    try:
+        xy, dt = read_reference(args.reference)
+    except ReferenceError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    params = RobotParams()
+    problem = reference_speed_problem(xy, dt, params)
+    if problem:
+        severity, text = problem
+        print(f"{severity}: {args.reference}: {text}", file=sys.stderr)
+        if severity == "error":
+            return 2
+    try:
+        controller = make_controller(args.controller, params, model_path=args.model, sample_time=dt)
+    except ModelError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 3
+    offset = tuple(args.initial_offset) if args.initial_offset is not None else (0.0, 0.0, 0.0)
+    run = simulate(xy, dt, params, controller, initial_offset=offset, wheel_noise=args.wheel_noise,
+                   seed=args.seed, disturbances=disturbances)
+    result = metrics(run, with_offset=args.initial_offset is not None)
+    if disturbances is not None:
+        result["disturbances"] = disturbances.as_dict()
+    out = Path(args.out)
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(json.dumps(result, indent=2) + "\n", encoding="utf-8")
+    except OSError as exc:
+        print(f"error: cannot write {out}: {exc}", file=sys.stderr)
+        return 2
+    if args.plot:
+        from mrnav_controller.plot import plot_tracking
+
+        plot_tracking(run, Path(args.plot), title=f"{args.controller} on {Path(args.reference).name}")
+    print(json.dumps(result))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""Figures of a plan and of a coordinated fleet plan (matplotlib, imported lazily)."""
