@@ -8,7 +8,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 PIP := $(PY) -m pip --disable-pip-version-check -q
 ROOT := $(CURDIR)
-MSG_SRC := $(wildcard src/mrnav_msgs/msg/*.msg) src/mrnav_msgs/CMakeLists.txt src/mrnav_msgs/package.xml
+MSG_SRC := $(wildcard src/mrnav_msgs/msg/*.msg) $(wildcard src/mrnav_msgs/action/*.action) src/mrnav_msgs/CMakeLists.txt src/mrnav_msgs/package.xml
 PY_PKGS := src/mrnav_sim src/mrnav_planner src/mrnav_controller
 RUN_ARGS ?=
 TEST_ARGS ?=
@@ -53,7 +53,7 @@ $(VENV)/.stamp-msgs: $(VENV)/.stamp-deps $(MSG_SRC)
 	AMENT_PREFIX_PATH=$(ROOT)/$(VENV) PATH=$(ROOT)/$(VENV)/bin:$$PATH cmake --build build/mrnav_msgs -j2 >> build-mrnav_msgs.log 2>&1 \
 	  || { tail -30 build-mrnav_msgs.log; exit 1; }
 	cmake --install build/mrnav_msgs >> build-mrnav_msgs.log 2>&1 || { tail -30 build-mrnav_msgs.log; exit 1; }
-	$(PY) -c "import mrnav_msgs.msg"
+	$(PY) -c "import mrnav_msgs.msg, mrnav_msgs.action"
 	@echo "mrnav_msgs built and installed into $(VENV)"
 	touch $@
 

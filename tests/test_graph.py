@@ -408,11 +408,14 @@ def test_killed_controller_stops_its_robot_and_fails_the_mission(paper_run, tmp_
     assert by_name["robot1"]["reached_goal"] and by_name["robot3"]["reached_goal"]
     assert metrics["all_reached"] is False
     assert "SIGKILL" in metrics["failures"]["robot2"]
-    # robot2 stops on robot1's path: robot1 (kinematic, no avoidance) drives into it. One contact, exit 1.
-    assert [(c["kind"], c["robots"]) for c in metrics["collisions"]] == [("robot-robot", ["robot1", "robot2"])]
-    assert metrics["collisions"][0]["t_s"] > PAUSE_AT and metrics["collisions"][0]["depth_m"] > 0.1
-    assert "robot-robot contact of robot1, robot2" in metrics["failures"]["collision"]
-    assert set(metrics["failures"]) == {"robot2", "collision"}
+    # robot2 stops on robot1's path: the planner takes it for a static obstacle and re-plans robot1 around it
+    # (before, robot1 drove into it). No contact; exit 1 because a controller died.
+    assert metrics["collisions"] == []
+    need = 2 * paper_scenario.robot.radius + paper_scenario.clearance
+    assert metrics["min_robot_separation_m"] >= need - 1e-3
+    assert set(metrics["failures"]) == {"robot2"}
+    planner_log = (run.out / "logs" / "planner.log").read_text()
+    assert "robot2 stopped at" in planner_log and "robot1: new plan, re-planned around the stopped robot2" in planner_log
     assert "SIGKILL" in metrics["node_exits"]["controller_robot2"]
     # Deterministic to the step: last command for step 29 (t = 2.9 s); steps 30 to 34 wait out the deadline
     # (missed), at step 35 the command is 0.6 s old, more than the 0.5 s watchdog timeout, and robot2 stops.

@@ -3,7 +3,7 @@
 <package format="3">
   <name>mrnav_msgs</name>
   <version>0.1.0</version>
-  <description>Interfaces of mrnav: wheel speed commands, tracking errors, controller and simulator status.</description>
+  <description>Interfaces of mrnav: wheel speed commands, tracking errors, controller and simulator status; the NavigateToPose action.</description>
   <maintainer email="maintainers@mrnav.dev">mrnav maintainers</maintainer>
   <license>Apache-2.0</license>
 
@@ -12,6 +12,8 @@
 
   <depend>std_msgs</depend>
   <depend>builtin_interfaces</depend>
+  <depend>geometry_msgs</depend>
+  <depend>action_msgs</depend>
 
   <exec_depend>rosidl_default_runtime</exec_depend>
   <member_of_group>rosidl_interface_packages</member_of_group>

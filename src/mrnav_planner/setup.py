@@ -19,6 +19,7 @@ setup(
     entry_points={
         "console_scripts": [
             "planner_node = mrnav_planner.planner_node:main",
+            "mrnav-goal = mrnav_planner.goal:main",
         ],
     },
 )

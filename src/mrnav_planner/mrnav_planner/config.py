@@ -106,6 +106,9 @@ class PlannerNodeConfig(PlannerConfig):
     seed: int = field(default=0, metadata=param("random seed of PSO; same scenario and seed give the same plan"))
     report_file: str = field(default="", metadata=param(
         "when non-empty, write the plan JSON (same layout as the plan command) to this file"))
+    serve_goals: bool = field(default=True, metadata=param(
+        "after the first plans, serve goals at run time (/<robot>/navigate_to_pose, /<robot>/goal_pose) and "
+        "re-plan around stopped robots; false: plan once and idle"))
 
     def __post_init__(self) -> None:
         super().__post_init__()

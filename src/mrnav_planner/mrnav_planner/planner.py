@@ -432,16 +432,21 @@ def _detour_builder(scn: Scenario, cfg: PlannerConfig, model: SafeModel):
     return build
 
 
+def coordination_settings(scn: Scenario, cfg: PlannerConfig) -> coordination.Settings:
+    """The coordinator's settings for a scenario and planner configuration (fleet planning and re-planning)."""
+    need = 2.0 * scn.robot.radius + scn.clearance
+    return coordination.Settings(distance=need, dt=scn.sample_time, max_acceleration=cfg.max_acceleration,
+                                 max_wait=cfg.max_delay, detour_gain=cfg.detour_gain,
+                                 detour_offsets=tuple(sorted({need, *(cfg.detour_offset * f for f in (0.5, 1.0, 2.0, 3.0, 4.5))})),
+                                 max_reorders=cfg.max_reorders, time_limit=cfg.coordination_time_limit)
+
+
 def _coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: list, seed: int,
                 progress: Optional[Callable[[str], None]]) -> Plan:
     """Space-time coordination of the single-robot plans (see :mod:`.coordination`)."""
     dt = scn.sample_time
-    need = 2.0 * scn.robot.radius + scn.clearance
     first = [_option(s.timed, s.waypoints, s.curve, s.clearance, "first choice") for s in singles]
-    settings = coordination.Settings(distance=need, dt=dt, max_acceleration=cfg.max_acceleration,
-                                     max_wait=cfg.max_delay, detour_gain=cfg.detour_gain,
-                                     detour_offsets=tuple(sorted({need, *(cfg.detour_offset * f for f in (0.5, 1.0, 2.0, 3.0, 4.5))})),
-                                     max_reorders=cfg.max_reorders, time_limit=cfg.coordination_time_limit)
+    settings = coordination_settings(scn, cfg)
     t0 = time.perf_counter()
     coord = coordination.Coordinator(first, _detour_builder(scn, cfg, model), settings, progress)
     order = sorted(range(len(first)), key=lambda i: -len(first[i].solo_xy))

@@ -16,12 +16,19 @@ Planning runs in a one-shot timer, so the constructor never blocks. On an
 invalid scenario (exit code 2) or a failed plan (exit code 3) the node logs the
 reason, publishes nothing and exits. After publishing it stays alive (latched
 topics need a live publisher) until SIGINT/SIGTERM, then exits 0.
+
+With ``serve_goals`` (default) it then serves goals at run time and re-plans around stopped robots:
+:mod:`mrnav_planner.goal_server` (action ``/<robot>/navigate_to_pose``, topic ``/<robot>/goal_pose``).
+Without goals and stopped robots it publishes nothing more: the mission is the scenario's, planned once.
 """
 from __future__ import annotations
 
 import math
 import sys
+from types import SimpleNamespace
 from typing import Optional
+
+import numpy as np
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point, PoseStamped
@@ -38,7 +45,7 @@ from mrnav_sim.model.scenario import Scenario, ScenarioError, load_scenario
 
 from mrnav_planner.path.clearance import triangulate
 from .config import PlannerNodeConfig
-from .planner import Plan, PlanningError, plan
+from .planner import Plan, PlanningError, Reference, plan
 from .report import write_plan
 
 EXIT_INVALID, EXIT_NO_PATH = 2, 3
@@ -65,6 +72,16 @@ def path_message(robot_plan, frame: str = topics.MAP_FRAME) -> Path:
         ps.pose.orientation.w = math.cos(0.5 * float(yaw))
         msg.poses.append(ps)
     return msg
+
+
+def track_message(track, params, dt: float, frame: str = topics.MAP_FRAME) -> Path:
+    """nav_msgs/Path of a re-planned :class:`mrnav_planner.live.fleet_table.Track` (chord headings)."""
+    from mrnav_sim.model.kinematics import reference_wheel_speeds
+
+    xy = track.xy if len(track.xy) >= 2 else np.vstack([track.xy, track.xy])
+    yaw = reference_wheel_speeds(xy, dt, params)[0][: len(track.xy), 2]
+    return path_message(SimpleNamespace(reference=Reference(t=track.t, x=track.xy[:, 0], y=track.xy[:, 1], yaw=yaw)),
+                        frame)
 
 
 def obstacle_markers(scenario: Scenario, frame: str = topics.MAP_FRAME) -> MarkerArray:
@@ -116,6 +133,7 @@ class PlannerNode(Node):
         super().__init__("planner_node", **kwargs)
         self.failure: Optional[int] = None  # exit code once the node has failed (ends the spin loop)
         self.plan: Optional[Plan] = None
+        self.goals = None  # GoalServer once the first plans are out (parameter serve_goals)
         self._latched: list = []
         try:
             self.config = declare_config(self, PlannerNodeConfig)
@@ -155,10 +173,16 @@ class PlannerNode(Node):
         obstacles_pub = self.create_publisher(MarkerArray, topics.OBSTACLES, topics.LATCHED)
         obstacles_pub.publish(obstacle_markers(scenario))
         self._latched.append(obstacles_pub)
+        if cfg.serve_goals:
+            from .goal_server import GoalServer
+
+            self.goals = GoalServer(self, scenario, result, cfg.planner_config(), cfg.seed, track_message)
         for r in result.robots:
             pub = self.create_publisher(Path, f"/{r.name}/{topics.PLAN}", topics.LATCHED)
             pub.publish(path_message(r))
             self._latched.append(pub)
+            if cfg.serve_goals:
+                self.goals.add_publisher(r.name, pub)
             self.get_logger().info(
                 f"{r.name}: {r.length_m:.3f} m, {len(r.reference.t)} poses every {scenario.sample_time:g} s, "
                 f"start delay {r.start_delay_s:.1f} s, {r.iterations} PSO iterations, "

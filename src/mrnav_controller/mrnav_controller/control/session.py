@@ -32,6 +32,16 @@ re-timed to start from that closest point now (``t0 := t - j T``), the
 recurrent state is reset, and a log line says so. The same applies after
 the reference's end when the robot is still more than ``retime_distance``
 from the goal.
+
+Take-over (re-planning at run time)
+-----------------------------------
+A re-planned reference keeps the current one unchanged up to its switch
+time (see :mod:`mrnav_planner.live.replan`). A new plan that starts at the
+same stamp as the current one and agrees with it on every reference sample
+up to one sample after the latest odometry is *taken over*: the recurrent
+state of the controller is kept (no reset, so no jump in the commands), and
+the robot follows the new reference from the switch time on. Any other new
+plan starts afresh (controller reset).
 """
 from __future__ import annotations
 
@@ -180,6 +190,7 @@ class TrackingSession:
         self.goal_reached = False
         self._logs: list = []
         self._off_path_logged = False
+        self.last_t: Optional[float] = None  # time of the latest odometry sample [s]
 
     # -- plan ----------------------------------------------------------------------------------------
     def set_plan(self, plan: Optional[Plan], error: str = "") -> list:
@@ -193,6 +204,7 @@ class TrackingSession:
         if plan.same_as(self.plan) and not self.plan_error:
             logs.append(("info", "the same plan was received again; keeping the current progress"))
             return logs
+        previous = (self.plan, self.t0, self.ref_poses) if not self.plan_error else (None, 0.0, None)
         self.plan = plan
         self.plan_error = ""
         self.goal_reached = False
@@ -209,8 +221,12 @@ class TrackingSession:
         else:
             self.ref_poses = np.array([[xy[0, 0], xy[0, 1], plan.yaw[0]]])
             self.ref_speeds = np.zeros((0, 2))
-        if self.controller is not None:
+        takeover = self._continues(*previous)
+        if self.controller is not None and not takeover:
             self.controller.reset()
+        if takeover:
+            logs.append(("info", f"plan taken over at {self.last_t:.2f} s: the same reference up to now, the new "
+                                 "one from its switch time on (controller state kept)"))
         peak = float(np.max(np.abs(self.ref_speeds))) if self.ref_speeds.size else 0.0
         logs.append(("info", f"new plan: {plan.stamps.size} poses from {self.t0:.2f} s to {t_end:.2f} s, "
                              f"{n} reference samples, peak reference wheel speed {peak:.3f} m/s"))
@@ -218,6 +234,18 @@ class TrackingSession:
             logs.append(("warn", f"the plan needs {peak:.3f} m/s, above the {self.params.max_wheel_speed:g} m/s "
                                  "wheel limit: commands will be saturated"))
         return logs
+
+    def _continues(self, old_plan: Optional[Plan], old_t0: float, old_poses: Optional[np.ndarray]) -> bool:
+        """True when the new reference equals the previous one (same start, same samples) up to one sample
+        after the latest odometry: a take-over, see the module docstring."""
+        if old_plan is None or old_poses is None or self.last_t is None or abs(old_t0 - self.t0) > 1e-9:
+            return False
+        upto = int(math.floor((self.last_t - self.t0) / self.dt + 0.5)) + 2
+        if upto <= 0:
+            return False
+        n = min(upto, len(old_poses))  # a robot past its old reference's end stands at its last sample
+        a, b = old_poses[:n], self.ref_poses[:n]
+        return len(a) == len(b) and np.allclose(a[:, :2], b[:, :2], atol=1e-9, rtol=0.0)
 
     @property
     def goal(self) -> np.ndarray:
@@ -238,6 +266,7 @@ class TrackingSession:
             return StepOutput(ZERO.copy(), State.FAULT, f"plan rejected: {self.plan_error}")
         if self.plan is None:
             return StepOutput(ZERO.copy(), State.WAITING_FOR_PLAN, "waiting for a plan")
+        self.last_t = float(t)
         logs: list = []
         goal_dist = float(math.hypot(self.goal[0] - pose[0], self.goal[1] - pose[1]))
         if self.goal_reached:

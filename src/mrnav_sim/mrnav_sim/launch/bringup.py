@@ -58,6 +58,9 @@ def parse_args(argv: Optional[list[str]] = None) -> argparse.Namespace:
     p.add_argument("--realtime", action="store_true", help="run at wall-clock speed instead of lockstep")
     p.add_argument("--hold", action="store_true",
                    help="keep the graph alive after the mission (robots parked, realtime) until Ctrl-C")
+    p.add_argument("--serve", action="store_true",
+                   help="keep the graph serving goals (/<robot>/navigate_to_pose, /<robot>/goal_pose) after the "
+                        "mission, in the same pacing, until Ctrl-C; the results then cover the whole run")
     p.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: pick a free one)")
     p.add_argument("--timeout", type=float, default=300.0,
                    help="wall-clock limit of the whole run [s] (default 300)")

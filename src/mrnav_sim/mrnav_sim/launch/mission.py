@@ -137,7 +137,7 @@ class Mission:
             ok = self._wait_ready(monitor, executor, procs, t0)
             if ok:
                 self._run_mission(monitor, executor, procs, t0)
-            if self.args.hold and not self.stop.requested:
+            if (self.args.hold or getattr(self.args, "serve", False)) and not self.stop.requested:
                 self._hold(monitor, executor, procs)
         finally:
             self.t_end_wall = self.t_end_wall or time.monotonic()
@@ -147,6 +147,8 @@ class Mission:
             end = time.monotonic() + 0.3
             while time.monotonic() < end:
                 executor.spin_once(timeout_sec=0.02)
+            if getattr(self.args, "serve", False):
+                self.sim_time_end = monitor.sim_time  # --serve: the results cover the goals served after the mission
             if self.stop.requested and not self.args.hold:
                 # Interrupted: the results cover every step the simulator ran, including the records that were
                 # still queued for the observer when the signal came (nothing lost).
@@ -387,9 +389,13 @@ class Mission:
         return f"t = {monitor.sim_time:6.1f} s  x{rtf:5.1f} real time | " + " | ".join(parts)
 
     def _hold(self, monitor: MissionMonitor, executor, procs: ProcessGroup) -> None:
-        self._call(monitor.realtime_client, SetBool.Request(data=True), executor, 2.0)
-        self._say("mrnav: mission over; graph held in realtime with the robots parked. Inspect it with "
-                  "'mrnav-topic topic list' (same ROS_DOMAIN_ID) or 'ros2 topic echo'. Ctrl-C ends.")
+        if getattr(self.args, "serve", False) and not self.args.hold:
+            self._say("mrnav: mission over; serving goals (mrnav-goal --robot NAME X Y, or /<robot>/goal_pose), "
+                      f"pacing unchanged, ROS_DOMAIN_ID={self.domain}. Ctrl-C ends.")
+        else:
+            self._call(monitor.realtime_client, SetBool.Request(data=True), executor, 2.0)
+            self._say("mrnav: mission over; graph held in realtime with the robots parked. Inspect it with "
+                      "'mrnav-topic topic list' (same ROS_DOMAIN_ID) or 'ros2 topic echo'. Ctrl-C ends.")
         while not self.stop.requested:
             executor.spin_once(timeout_sec=0.1)
             if not self._check_processes(procs, monitor):

@@ -34,6 +34,9 @@ SIM_STATUS = "/mrnav/sim_status"
 FLEET_STEP = "/mrnav/fleet_step"
 PLANNER_PROGRESS = "/mrnav/planner_progress"
 SIM_START_SERVICE = "/mrnav/sim/start"
+SIM_PAUSE_SERVICE = "/mrnav/sim/pause"  # std_srvs/Trigger: pause at the start of the next step
+GOAL_POSE = "goal_pose"  # geometry_msgs/PoseStamped, relative: a goal like the action's, no feedback
+NAVIGATE_ACTION = "navigate_to_pose"  # mrnav_msgs/action/NavigateToPose, relative
 MAP_FRAME = "map"
 
 

@@ -106,6 +106,7 @@ class SimNode(Node):
         self.running = False
         self.paused = False
         self._pause_pending = self.config.pause_at > 0
+        self._pause_now = False  # a pause asked through /mrnav/sim/pause, taken at the next step
         self.realtime = self.config.mode == "realtime"
         self.wait_started = time.monotonic()
         self.resent = False
@@ -136,6 +137,7 @@ class SimNode(Node):
                                          lambda msg, i=i: self._on_plan(i, msg), topics.LATCHED)
         self.create_service(Trigger, topics.SIM_START_SERVICE, self._on_start)
         self.create_service(SetBool, "/mrnav/sim/set_realtime", self._on_set_realtime)
+        self.create_service(Trigger, topics.SIM_PAUSE_SERVICE, self._on_pause)
         self.idle_timer = self.create_timer(self.config.idle_period, self._on_idle, clock=self._wall)
         self.deadline_timer = self.create_timer(min(0.01, self.config.command_deadline / 5), self._on_deadline_check,
                                                 clock=self._wall)
@@ -217,6 +219,16 @@ class SimNode(Node):
             response.success, response.message = True, "simulation started"
         return response
 
+    def _on_pause(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        """Pause simulated time at the start of the next step (its odometry held back) until ``/mrnav/sim/start``;
+        the planner uses it to re-plan at a known step in lockstep."""
+        if not self.running:
+            response.success, response.message = False, f"not running (t = {self.fleet.time:.1f} s)"
+            return response
+        self._pause_now = True
+        response.success, response.message = True, f"pausing at step {self.fleet.k + 1}"
+        return response
+
     def _on_set_realtime(self, request: SetBool.Request, response: SetBool.Response) -> SetBool.Response:
         self.realtime = bool(request.data)
         self.pending[:] = np.nan
@@ -235,12 +247,12 @@ class SimNode(Node):
         self.get_logger().info("simulated time started")
         self._publish_state()
 
-    def _pause(self) -> None:
-        self._pause_pending = False
+    def _pause(self, why: str = "pause_at") -> None:
+        self._pause_pending = self._pause_pending and why != "pause_at"
         self.paused = True
         self.running = False
         self.get_logger().info(f"simulated time paused at t = {self.fleet.time:.3f} s (step {self.fleet.k}, "
-                               f"pause_at); call {topics.SIM_START_SERVICE} to resume")
+                               f"{why}); call {topics.SIM_START_SERVICE} to resume")
         self._publish_status()
 
     def _resume(self) -> None:
@@ -353,6 +365,9 @@ class SimNode(Node):
         if (self._pause_pending and self.running and not republish
                 and fleet.time >= self.config.pause_at - 0.5 * fleet.dt):
             self._pause()
+        elif self._pause_now and self.running and not republish:
+            self._pause_now = False
+            self._pause("asked through " + topics.SIM_PAUSE_SERVICE)
         stamp = time_msg(fleet.time)
         self.clock_pub.publish(ClockMsg(clock=stamp))
         if self.running:

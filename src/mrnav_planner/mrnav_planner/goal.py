@@ -1,0 +1,131 @@
+"""``python -m mrnav_planner.goal --robot NAME X Y [--yaw RAD] [--domain-id N] [--no-wait]`` (``mrnav-goal``).
+
+Sends one goal to ``/<robot>/navigate_to_pose`` (mrnav_msgs/action/NavigateToPose) of a running
+mrnav graph, prints a feedback line about once per simulated second and the result.
+
+Exit codes: 0 reached (or, with ``--no-wait``, accepted), 1 canceled or aborted, 2 rejected or bad
+arguments, 3 no such robot or no action server on that domain (``--timeout`` seconds to find it).
+Ctrl-C while waiting cancels the goal (the robot stops smoothly and holds) and exits 1.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+import time
+from typing import Optional
+
+EXIT_REACHED, EXIT_NOT_REACHED, EXIT_REJECTED, EXIT_NO_SERVER = 0, 1, 2, 3
+CODE_NAMES = {0: "reached", 1: "rejected", 2: "canceled", 3: "aborted"}
+
+
+def parse_args(argv: Optional[list] = None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(prog="python -m mrnav_planner.goal", description=__doc__.split("\n\n")[0])
+    p.add_argument("--robot", required=True, help="robot name (its namespace)")
+    p.add_argument("x", type=float, help="goal x [m], frame map")
+    p.add_argument("y", type=float, help="goal y [m], frame map")
+    p.add_argument("--yaw", type=float, default=None, help="goal heading [rad] (optional)")
+    p.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID, else 0)")
+    p.add_argument("--no-wait", action="store_true", help="exit 0 once the goal is accepted")
+    p.add_argument("--timeout", type=float, default=10.0,
+                   help="wall-clock seconds to find the action server (default 10)")
+    args = p.parse_args(argv)
+    for name in ("x", "y", "yaw", "timeout"):
+        v = getattr(args, name)
+        if v is not None and not math.isfinite(v):
+            p.error(f"{name} must be finite")
+    if args.timeout <= 0:
+        p.error("--timeout must be > 0")
+    if args.domain_id is not None and not 0 <= args.domain_id <= 232:
+        p.error("--domain-id must be in 0..232")
+    return args
+
+
+def _spin_until(executor, future, deadline: Optional[float] = None) -> bool:
+    while not future.done():
+        if deadline is not None and time.monotonic() > deadline:
+            return False
+        executor.spin_once(timeout_sec=0.05)
+    return True
+
+
+def main(argv: Optional[list] = None) -> int:
+    try:
+        args = parse_args(argv)
+    except SystemExit as exc:  # argparse: exit 2 for bad arguments, 0 for --help
+        return int(exc.code or 0)
+    import rclpy
+    from rclpy.action import ActionClient
+    from rclpy.context import Context
+
+    from mrnav_msgs.action import NavigateToPose
+    from mrnav_sim.ros import topics
+
+    domain = args.domain_id if args.domain_id is not None else int(os.environ.get("ROS_DOMAIN_ID", "0") or 0)
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    context = Context()
+    rclpy.init(context=context, domain_id=domain)
+    node = rclpy.create_node("mrnav_goal", context=context, start_parameter_services=False)
+    executor = rclpy.executors.SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    name = f"/{args.robot.strip('/')}/{topics.NAVIGATE_ACTION}"
+    client = ActionClient(node, NavigateToPose, name)
+    handle = None
+    try:
+        deadline = time.monotonic() + args.timeout
+        while not client.server_is_ready():
+            if time.monotonic() > deadline:
+                print(f"mrnav-goal: no action server {name} on ROS_DOMAIN_ID={domain} after {args.timeout:g} s "
+                      "(no such robot, or no mrnav graph on that domain)", file=sys.stderr)
+                return EXIT_NO_SERVER
+            executor.spin_once(timeout_sec=0.05)
+        goal = NavigateToPose.Goal()
+        goal.pose.header.frame_id = topics.MAP_FRAME
+        goal.pose.pose.position.x, goal.pose.pose.position.y = args.x, args.y
+        if args.yaw is not None:  # without --yaw the orientation stays all zero: "no goal heading"
+            goal.pose.pose.orientation.z = math.sin(0.5 * args.yaw)
+            goal.pose.pose.orientation.w = math.cos(0.5 * args.yaw)
+
+        def feedback(msg) -> None:
+            f = msg.feedback
+            p = f.current_pose.pose.position
+            print(f"feedback: {args.robot} at ({p.x:.3f}, {p.y:.3f}) m, {f.distance_remaining:.3f} m to go, "
+                  f"about {f.estimated_time_remaining:.1f} s left (t = {f.navigation_time:.1f} s since accepted)",
+                  flush=True)
+
+        sent = client.send_goal_async(goal, feedback_callback=feedback)
+        _spin_until(executor, sent)
+        handle = sent.result()
+        if not handle.accepted:
+            print(f"mrnav-goal: goal for {args.robot} not accepted by the server", file=sys.stderr)
+            return EXIT_REJECTED
+        print(f"accepted: {args.robot} to ({args.x:.3f}, {args.y:.3f})", flush=True)
+        if args.no_wait:
+            return EXIT_REACHED
+        result_future = handle.get_result_async()
+        try:
+            _spin_until(executor, result_future)
+        except KeyboardInterrupt:
+            cancel = handle.cancel_goal_async()
+            _spin_until(executor, cancel, time.monotonic() + 5.0)
+            _spin_until(executor, result_future, time.monotonic() + 10.0)
+            if not result_future.done():
+                print("mrnav-goal: canceled", flush=True)
+                return EXIT_NOT_REACHED
+        res = result_future.result().result
+        what = CODE_NAMES.get(int(res.code), f"code {res.code}")
+        print(f"result: {what}" + (f": {res.reason}" if res.reason else "")
+              + (f" (final position error {100 * res.final_position_error:.2f} cm)"
+                 if math.isfinite(res.final_position_error) else ""), flush=True)
+        return {0: EXIT_REACHED, 1: EXIT_REJECTED}.get(int(res.code), EXIT_NOT_REACHED)
+    finally:
+        client.destroy()
+        executor.shutdown(timeout_sec=1.0)
+        node.destroy_node()
+        if context.ok():
+            rclpy.shutdown(context=context)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,363 @@
+"""The planner node's live part: goals at run time, re-planning, stopped robots (a thin ROS adapter).
+
+The logic is in :mod:`mrnav_planner.live` (pure); this module turns messages into its calls and its
+tracks into ``/<robot>/plan`` messages.
+
+Per robot (fully qualified names):
+
+* action server ``/<robot>/navigate_to_pose`` (mrnav_msgs/action/NavigateToPose): every goal is
+  accepted, then checked (frame ``map``, :func:`mrnav_planner.live.goal_check.goal_problem`, a path
+  exists); a refused one ends at once with code REJECTED and the reason, and nothing moves. A goal
+  for a busy robot ends the older one (ABORTED, "preempted by a newer goal"). Feedback once per
+  simulated second; REACHED once the controller reports GOAL_REACHED on the new plan; a cancel
+  publishes a smooth stop where the robot is (it then holds there) and ends with CANCELED.
+* subscription ``/<robot>/goal_pose`` (geometry_msgs/PoseStamped, RViz "2D Goal Pose"): the same goal
+  without feedback or result.
+* subscriptions ``/<robot>/odom`` (where the robot is) and ``/<robot>/controller_status``, and
+  ``/mrnav/sim_status``: a robot whose controller is in FAULT or that the simulator's watchdog holds
+  is *stopped*: its goal is aborted, it becomes a static obstacle where it stands, and every robot
+  whose plan comes within the separation of it is re-planned to its goal around it. When the
+  watchdog releases it (a replacement controller) it is plannable again.
+
+Timing: a re-planned reference takes over at a switch time ``lead`` seconds of simulated time ahead
+of now. In lockstep the planner first pauses simulated time (``/mrnav/sim/pause``) so that the
+switch time is known exactly and the plan is out before the next step; it resumes it afterwards
+(``/mrnav/sim/start``). Requests are served in arrival order by one steady-clock timer, so two goals
+at the same moment are planned one after the other, the second against the first's new plan.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import math
+import time
+from typing import Optional
+
+import numpy as np
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Odometry, Path
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.clock import Clock, ClockType
+from rclpy.task import Future
+from std_srvs.srv import Trigger
+
+from mrnav_msgs.action import NavigateToPose
+from mrnav_msgs.msg import ControllerStatus, SimStatus
+
+from mrnav_sim.model.scenario import Scenario
+from mrnav_sim.ros import topics
+from mrnav_sim.ros.ros_conversions import odometry_values, quaternion_yaw, time_seconds
+
+from mrnav_planner.config import PlannerConfig
+from mrnav_planner.live.fleet_table import FleetTable, Track, parked_track
+from mrnav_planner.live.goal_check import goal_problem
+from mrnav_planner.live.replan import LivePlanner, switch_time
+from mrnav_planner.planner import PlanningError, Plan
+
+REACHED, REJECTED, CANCELED, ABORTED = (NavigateToPose.Result.REACHED, NavigateToPose.Result.REJECTED,
+                                        NavigateToPose.Result.CANCELED, NavigateToPose.Result.ABORTED)
+LOCKSTEP_LEAD = 0.3  # [s] of simulated time from the paused step to the switch (the plan is out before it)
+REALTIME_LEAD = 0.5  # [s] in realtime, plus the measured planning time
+FEEDBACK_PERIOD = 1.0  # [s] of simulated time
+REACHED_DISTANCE = 0.05  # [m] the controller's GOAL_REACHED counts for a goal this close to the robot
+
+
+@dataclass
+class _Goal:
+    """One goal of one robot (from the action, ``handle`` set, or from goal_pose)."""
+
+    robot: str
+    xy: tuple
+    yaw: Optional[float]
+    handle: object = None
+    future: Future = field(default_factory=Future)
+    accepted_wall: float = field(default_factory=time.monotonic)
+    accepted_sim: float = 0.0
+    switch_s: float = math.inf
+    arrival_s: float = math.inf
+    last_feedback: float = -math.inf
+    planned_wall: Optional[float] = None
+
+
+def _yaw_of(pose) -> Optional[float]:
+    q = pose.orientation
+    if abs(q.x) + abs(q.y) + abs(q.z) + abs(q.w) == 0.0:
+        return None
+    return float(quaternion_yaw(q))
+
+
+class GoalServer:
+    """The live fleet of :class:`mrnav_planner.planner_node.PlannerNode` (see the module docstring)."""
+
+    def __init__(self, node, scenario: Scenario, plan: Plan, config: PlannerConfig, seed: int, path_message) -> None:
+        self.node = node
+        self.scn = scenario
+        self.dt = scenario.sample_time
+        self.live = LivePlanner(scenario, config, seed)
+        self.table = FleetTable({r.name: Track(np.asarray(r.reference.t, float), r.reference.xy) for r in plan.robots})
+        self.destination = {r.name: tuple(r.reference.xy[-1]) for r in plan.robots}
+        self.path_message = path_message
+        self.plan_pubs = {}
+        self.active: dict = {}
+        self.pose: dict = {}
+        self.odom_t: dict = {}
+        self.state: dict = {}
+        self.sim: Optional[SimStatus] = None
+        self.queue: list = []
+        self._we_paused = False
+        self._pause_asked: Optional[float] = None
+        self.planning_seconds: list = []  # wall time of each re-plan [s]
+        self.stopped_why: dict = {}
+        self.before_stop: dict = {}  # name -> its track when it stopped
+        self.servers = []
+        for name in scenario.robot_names:
+            self.node.create_subscription(Odometry, f"/{name}/{topics.ODOM}", lambda m, n=name: self._on_odom(n, m),
+                                          topics.STREAM)
+            self.node.create_subscription(ControllerStatus, f"/{name}/{topics.CONTROLLER_STATUS}",
+                                          lambda m, n=name: self._on_status(n, m), topics.LATCHED)
+            self.node.create_subscription(PoseStamped, f"/{name}/{topics.GOAL_POSE}",
+                                          lambda m, n=name: self._on_goal_pose(n, m), 10)
+            self.servers.append(ActionServer(
+                self.node, NavigateToPose, f"/{name}/{topics.NAVIGATE_ACTION}",
+                execute_callback=self._executor_for(name),
+                goal_callback=lambda _req: GoalResponse.ACCEPT,
+                cancel_callback=lambda _h: CancelResponse.ACCEPT))
+        self.node.create_subscription(SimStatus, topics.SIM_STATUS, self._on_sim_status, topics.STREAM)
+        self.pause_client = self.node.create_client(Trigger, topics.SIM_PAUSE_SERVICE)
+        self.start_client = self.node.create_client(Trigger, topics.SIM_START_SERVICE)
+        self.timer = self.node.create_timer(0.01, self._tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def add_publisher(self, name: str, pub) -> None:
+        self.plan_pubs[name] = pub
+
+    # ---------------------------------------------------------------- inputs
+    @property
+    def now(self) -> float:
+        """Simulated time [s] of the step the simulator stands at (the latest odometry, or the paused step)."""
+        t = max(self.odom_t.values(), default=0.0)
+        if self.sim is not None:
+            t = max(t, float(self.sim.step) * self.dt)
+        return t
+
+    def _on_odom(self, name: str, msg: Odometry) -> None:
+        t, pose, _ = odometry_values(msg)
+        self.pose[name], self.odom_t[name] = pose, t
+        g = self.active.get(name)
+        if g is not None and g.handle is not None and t - g.last_feedback >= FEEDBACK_PERIOD - 1e-9:
+            g.last_feedback = t
+            fb = NavigateToPose.Feedback()
+            fb.current_pose = self._pose_msg(name)
+            fb.distance_remaining = float(math.dist(pose[:2], g.xy))
+            fb.estimated_time_remaining = float(max(g.arrival_s - t, 0.0)) if math.isfinite(g.arrival_s) else -1.0
+            fb.navigation_time = float(max(t - g.accepted_sim, 0.0))
+            fb.controller_state = int(self.state.get(name, 0))
+            g.handle.publish_feedback(fb)
+
+    def _on_status(self, name: str, msg: ControllerStatus) -> None:
+        self.state[name] = int(msg.state)
+        if msg.state == ControllerStatus.FAULT and name not in self.table.stopped:
+            self._request(("stopped", name, f"its controller is in FAULT: {msg.message}"))
+        g = self.active.get(name)
+        if (g is not None and msg.state == ControllerStatus.GOAL_REACHED
+                and time_seconds(msg.header.stamp) >= g.arrival_s - 1e-6 and name in self.pose
+                and math.dist(self.pose[name][:2], g.xy) <= REACHED_DISTANCE):
+            self._finish(g, REACHED, "")
+
+    def _on_sim_status(self, msg: SimStatus) -> None:
+        self.sim = msg
+        for name, stopped in zip(msg.robot_names, msg.watchdog_stopped):
+            if name not in self.table.tracks:
+                continue
+            if stopped and name not in self.table.stopped and not self._queued("stopped", name):
+                self._request(("stopped", name, "the simulator's watchdog stopped it (no commands)"))
+            elif (not stopped and name in self.table.stopped and self.state.get(name) != ControllerStatus.FAULT
+                  and not self._queued("released", name)):
+                self._request(("released", name, ""))
+
+    def _queued(self, kind: str, name: str) -> bool:
+        return any(r[0] == kind and r[1] == name for r in self.queue)
+
+    def _on_goal_pose(self, name: str, msg: PoseStamped) -> None:
+        g = _Goal(name, (msg.pose.position.x, msg.pose.position.y), _yaw_of(msg.pose), accepted_sim=self.now)
+        problem = self._check(name, msg.header.frame_id, g.xy)
+        if problem:
+            self.node.get_logger().warning(f"{name}: goal_pose refused: {problem}")
+            return
+        self._request(("goal", name, g))
+
+    def _executor_for(self, name: str):
+        async def execute(handle):  # a coroutine function: rclpy awaits it (a lambda's coroutine it would not)
+            return await self._execute(name, handle)
+
+        return execute
+
+    async def _execute(self, name: str, handle):
+        pose = handle.request.pose
+        g = _Goal(name, (pose.pose.position.x, pose.pose.position.y), _yaw_of(pose.pose), handle=handle,
+                  accepted_sim=self.now)
+        problem = self._check(name, pose.header.frame_id, g.xy)
+        if problem:
+            self._finish(g, REJECTED, problem)
+        else:
+            self._request(("goal", name, g))
+        result = await g.future
+        if result.code == REACHED:
+            handle.succeed()
+        elif result.code == CANCELED and handle.is_cancel_requested:
+            handle.canceled()
+        else:
+            handle.abort()
+        return result
+
+    def _check(self, name: str, frame: str, xy) -> Optional[str]:
+        if frame and frame != topics.MAP_FRAME:
+            return f"goal frame is {frame!r}, expected {topics.MAP_FRAME!r}"
+        if name in self.table.stopped:
+            return f"robot {name} is stopped ({self.stopped_why.get(name, '')}): it cannot take goals"
+        return goal_problem(self.scn, name, xy, self.table.parked_at(name))
+
+    def _request(self, item: tuple) -> None:
+        self.queue.append(item)
+
+    # ---------------------------------------------------------------- serving
+    def _lockstep_running(self) -> bool:
+        return self.sim is not None and self.sim.running and self.sim.mode == "lockstep"
+
+    def _tick(self) -> None:
+        for g in list(self.active.values()):
+            if g.handle is not None and g.handle.is_cancel_requested and not self._queued("cancel", g.robot):
+                self._request(("cancel", g.robot, g))
+        if not self.queue:
+            return
+        if self._lockstep_running():
+            if self._pause_asked is None and self.pause_client.service_is_ready():
+                self._pause_asked = time.monotonic()
+                self.pause_client.call_async(Trigger.Request())
+            elif self._pause_asked is not None and time.monotonic() - self._pause_asked > 2.0:
+                self._pause_asked = None  # the answer got lost: ask again
+            return  # wait for the simulator to stand still (sim_status running: false)
+        if self._pause_asked is not None:
+            self._we_paused = True
+            self._pause_asked = None
+        lockstep = self.sim is not None and self.sim.mode == "lockstep"
+        lead = LOCKSTEP_LEAD if lockstep else REALTIME_LEAD + 2.0 * max(self.planning_seconds[-5:], default=0.1)
+        while self.queue:
+            item = self.queue.pop(0)
+            t_s = switch_time(self.now, self.dt, lead)
+            try:
+                getattr(self, f"_serve_{item[0]}")(item, t_s)
+            except Exception as exc:  # noqa: BLE001 - a request never brings the planner down
+                self.node.get_logger().error(f"{item[0]} request for {item[1]} failed: {exc!r}")
+        if self._we_paused:
+            self._we_paused = False
+            self.start_client.call_async(Trigger.Request())
+
+    def _publish(self, name: str, track: Track, note: str) -> None:
+        self.table.tracks[name] = track
+        self.destination[name] = tuple(track.xy[-1])
+        self.plan_pubs[name].publish(self.path_message(track, self.scn.robot, self.dt))
+        self.node.get_logger().info(f"{name}: new plan, {note}")
+
+    def _serve_goal(self, item: tuple, t_s: float) -> None:
+        _, name, g = item
+        problem = self._check(name, topics.MAP_FRAME, g.xy)
+        if problem:
+            self._finish(g, REJECTED, problem)
+            return
+        try:
+            got = self.live.replan(self.table, name, g.xy, t_s, self._yaw(name))
+        except PlanningError as exc:
+            self._finish(g, REJECTED, f"unreachable: {exc.reason}")
+            return
+        old = self.active.get(name)
+        if old is not None:
+            self._finish(old, ABORTED, "preempted by a newer goal")
+        self.planning_seconds.append(got.seconds)
+        g.switch_s, g.arrival_s, g.planned_wall = got.switch_s, got.arrival_s, time.monotonic()
+        self.active[name] = g
+        self._publish(name, got.track, f"goal ({g.xy[0]:.2f}, {g.xy[1]:.2f}) from {t_s:.2f} s, arrival "
+                                       f"{got.arrival_s:.1f} s, planned in {1000 * got.seconds:.0f} ms"
+                                       + (f" ({'; '.join(got.notes)})" if got.notes else ""))
+
+    def _serve_cancel(self, item: tuple, t_s: float) -> None:
+        _, name, g = item
+        if self.active.get(name) is not g:
+            return
+        self._publish(name, self.live.stop(self.table, name, t_s), f"canceled: stopping smoothly from {t_s:.2f} s")
+        self._finish(g, CANCELED, "canceled: the robot stops where it is and holds")
+
+    def _serve_stopped(self, item: tuple, t_s: float) -> None:
+        _, name, why = item
+        if name in self.table.stopped:
+            return
+        where = tuple(self.pose[name][:2]) if name in self.pose else tuple(self.table.tracks[name].position(self.now))
+        self.table.stopped[name] = where
+        self.stopped_why[name] = why
+        self.before_stop[name] = self.table.tracks[name]
+        self.table.tracks[name] = parked_track(where, self.now)
+        self.node.get_logger().warning(f"{name} stopped at ({where[0]:.2f}, {where[1]:.2f}) m: {why}; a static "
+                                       "obstacle for the others")
+        g = self.active.get(name)
+        if g is not None:
+            self._finish(g, ABORTED, f"robot stopped: {why}")
+        for other in self.live.affected(self.table, where, t_s):
+            goal = self.destination[other]
+            try:
+                got = self.live.replan(self.table, other, goal, t_s, self._yaw(other))
+            except PlanningError as exc:
+                self._publish(other, self.live.stop(self.table, other, t_s),
+                              f"stopping: no way around the stopped {name}: {exc.reason}")
+                if other in self.active:
+                    self._finish(self.active[other], ABORTED, f"no way around the stopped robot {name}: {exc.reason}")
+                continue
+            self.planning_seconds.append(got.seconds)
+            if other in self.active:
+                self.active[other].arrival_s = got.arrival_s
+            self._publish(other, got.track, f"re-planned around the stopped {name}, switch at {t_s:.2f} s, arrival "
+                                            f"{got.arrival_s:.1f} s ({1000 * got.seconds:.0f} ms)")
+
+    def _serve_released(self, item: tuple, t_s: float) -> None:
+        _, name, _ = item
+        if name not in self.table.stopped:
+            return
+        del self.table.stopped[name]
+        # Its (replacement) controller resumes its latched plan from the closest point, re-timed from now
+        # (mrnav_controller.control.session): the table assumes the same.
+        plan = self.before_stop.pop(name, None)
+        if plan is not None and name in self.pose:
+            j = int(np.argmin(np.hypot(*(plan.xy - self.pose[name][:2]).T)))
+            rest = plan.xy[j:]
+            self.table.tracks[name] = Track(self.now + np.arange(len(rest)) * self.dt, rest)
+        self.node.get_logger().info(f"{name}: commands resumed; plannable again")
+
+    def _finish(self, g: _Goal, code: int, reason: str) -> None:
+        if g.future.done():
+            return
+        if self.active.get(g.robot) is g:
+            del self.active[g.robot]
+        res = NavigateToPose.Result()
+        res.code = code
+        res.reason = reason
+        if g.robot in self.pose:
+            res.final_pose = self._pose_msg(g.robot)
+            res.final_position_error = float(math.dist(self.pose[g.robot][:2], g.xy))
+        else:
+            res.final_position_error = float("nan")
+        text = (f"{g.robot}: goal ({g.xy[0]:.2f}, {g.xy[1]:.2f}) {['reached', 'rejected', 'canceled', 'aborted'][code]}"
+                + (f": {reason}" if reason else ""))
+        # one call site per severity: rclpy refuses a call site whose severity changes
+        if code in (REACHED, CANCELED):
+            self.node.get_logger().info(text)
+        else:
+            self.node.get_logger().warning(text)
+        g.future.set_result(res)
+
+    def _yaw(self, name: str) -> Optional[float]:
+        return float(self.pose[name][2]) if name in self.pose else None
+
+    def _pose_msg(self, name: str) -> PoseStamped:
+        ps = PoseStamped()
+        ps.header.frame_id = topics.MAP_FRAME
+        x, y, yaw = self.pose[name]
+        ps.pose.position.x, ps.pose.position.y = float(x), float(y)
+        ps.pose.orientation.z, ps.pose.orientation.w = math.sin(0.5 * yaw), math.cos(0.5 * yaw)
+        return ps

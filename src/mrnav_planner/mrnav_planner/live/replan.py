@@ -1,0 +1,176 @@
+"""Re-plan one robot of a running fleet: from where it will be, against the others' current timed plans.
+
+At the switch time ``t_s`` (a little after now, so that the new plan reaches the controller first)
+the robot is where its current track puts it, with that track's speed and heading. The new
+reference is
+
+1. the current track up to ``t_s`` (unchanged: the controller keeps following it until ``t_s``),
+2. a smooth stop along the current track (:mod:`.stopping`; nothing when the robot stands still),
+3. from the stopping point, the QOPSO path to the new goal (quarter orbits, PSO, smoothing and
+   timing of :mod:`mrnav_planner.planner`), placed by the fleet coordinator
+   (:class:`mrnav_planner.fleet.coordination.Coordinator`: first choice, waits and slow-downs,
+   detours) against the other robots' tracks, which stay fixed. Stopped robots are static discs in
+   the obstacle model (radius: a robot's radius plus the planner's inflation).
+
+Plain numpy, no ROS; times in seconds, lengths in metres.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+import math
+import time
+from typing import Optional
+
+import numpy as np
+
+from mrnav_sim.model.geometry import Circle
+from mrnav_sim.model.scenario import RobotTask, Scenario
+
+from mrnav_planner.config import PlannerConfig
+from mrnav_planner.fleet import coordination
+from mrnav_planner.path.clearance import SafeModel
+from mrnav_planner.planner import (PlanningError, _detour_builder, _option, _plan_single, _reference,
+                                   coordination_settings)
+from mrnav_planner.live.fleet_table import FleetTable, Track
+from mrnav_planner.live.stopping import stop_along
+
+
+@dataclass(frozen=True)
+class Replanned:
+    """A re-planned robot: its whole new ``track`` (the old one up to ``switch_s``), the planned
+    ``arrival_s`` [s], the wall-clock ``seconds`` it took and ``notes`` on what was done."""
+
+    track: Track
+    switch_s: float
+    arrival_s: float
+    seconds: float
+    notes: tuple
+
+
+class LivePlanner:
+    """Re-planning of single robots in one scenario's workspace (see the module docstring).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Workspace, obstacles, robot model, sample time and nominal speed (its robot list is not used).
+    config : PlannerConfig
+    seed : int
+        Seed of the PSO; each re-plan draws from one generator, so a sequence of re-plans is reproducible.
+    """
+
+    def __init__(self, scenario: Scenario, config: PlannerConfig, seed: int = 0) -> None:
+        self.scn = scenario
+        self.cfg = config
+        self.model = SafeModel.build(scenario.workspace.bounds, scenario.obstacles,
+                                     scenario.safety_radius + config.margin, config.polygon_sides)
+        self.settings = coordination_settings(scenario, config)
+        self.rng = np.random.default_rng(seed)
+
+    @property
+    def separation(self) -> float:
+        """Centre distance [m] two robots keep: two radii + clearance."""
+        return self.settings.distance
+
+    def stop(self, table: FleetTable, robot: str, t_s: float) -> Track:
+        """Robot ``robot``'s track with a smooth stop from ``t_s`` [s] on (cancel: it holds where it stops)."""
+        old = table.tracks[robot]
+        return old.then(stop_along(old, t_s, self.scn.sample_time, self.cfg.ramp_time))
+
+    def _heading(self, stop: Track, heading: Optional[float]) -> Optional[float]:
+        """The robot's heading where it stands still [rad]: its last chord while stopping, else ``heading``."""
+        d = np.diff(stop.xy, axis=0)
+        moving = np.flatnonzero(np.hypot(d[:, 0], d[:, 1]) > 1e-9)
+        if len(moving):
+            return float(math.atan2(d[moving[-1], 1], d[moving[-1], 0]))
+        return heading
+
+    def _first_choice(self, local: Scenario, task: RobotTask, model: SafeModel, obstacles: list,
+                      heading: Optional[float], notes: list) -> coordination.Option:
+        """The QOPSO path from where the robot stands; it leaves along the robot's ``heading`` [rad] (a lead-in
+        of one robot radius, when free) so that the reference needs no turn on the spot at its start."""
+        rng = np.random.default_rng(self.rng.integers(2 ** 63))
+        start = np.asarray(task.start, dtype=float)
+        goal = np.asarray(task.goal, dtype=float)
+        lead = None
+        if heading is not None:
+            lead = start + self.scn.robot.radius * np.array([math.cos(heading), math.sin(heading)])
+            if (math.dist(lead, goal) < 2.0 * self.scn.robot.radius or not model.points_free(lead[None])[0]
+                    or not model.segments_free(start[None], lead[None])[0]):
+                lead = None
+        if lead is not None:
+            try:
+                single = _plan_single(local, self.cfg, replace(task, start=(float(lead[0]), float(lead[1]))), model,
+                                      obstacles, rng)
+                path = np.vstack([start, single.waypoints])
+                timed, kind, clear = _reference(local, self.cfg, path, obstacles, [])
+                return _option(timed, path, kind, clear, "first choice")
+            except (PlanningError, ValueError):
+                notes.append("no path leaving along the robot's heading: it may turn on the spot first")
+        single = _plan_single(local, self.cfg, task, model, obstacles, rng)
+        return _option(single.timed, single.waypoints, single.curve, single.clearance, "first choice")
+
+    def replan(self, table: FleetTable, robot: str, goal, t_s: float, heading: Optional[float] = None) -> Replanned:
+        """A new track of ``robot`` to ``goal`` (x, y) [m], taking over at ``t_s`` [s]; ``heading`` [rad] is the
+        robot's yaw, used when it stands still at ``t_s`` (moving, it leaves along its track).
+
+        Raises
+        ------
+        PlanningError
+            No path from where the robot stops to the goal, or no timing keeps it clear of the others.
+        """
+        t_wall = time.perf_counter()
+        scn, cfg, dt = self.scn, self.cfg, self.scn.sample_time
+        old = table.tracks[robot]
+        stop = stop_along(old, t_s, dt, cfg.ramp_time)
+        p1, t1 = stop.xy[-1], float(stop.t[-1])
+        goal = (float(goal[0]), float(goal[1]))
+        notes: list = []
+        # stopped robots: static discs (a disc the robot already touches cannot be planned around: left out)
+        r = scn.robot.radius
+        discs = [np.asarray(p, dtype=float)[:2] for n, p in table.stopped.items() if n != robot]
+        keep = [c for c in discs if math.dist(c, p1) >= self.separation]
+        model, obstacles = self.model, list(scn.obstacles)
+        if keep:
+            model = model.with_discs(np.asarray(keep), r + model.inflation, cfg.polygon_sides)
+            obstacles += [Circle(center=(float(c[0]), float(c[1])), radius=r) for c in keep]
+            notes.append(f"around {len(keep)} stopped robot(s)")
+        task = RobotTask(name=robot, start=(float(p1[0]), float(p1[1])), goal=goal)
+        local = replace(scn, robots=(task,), obstacles=tuple(obstacles))
+        first = self._first_choice(local, task, model, obstacles, self._heading(stop, heading), notes)
+        coord = coordination.Coordinator([first], _detour_builder(local, cfg, model), self.settings)
+        horizon = len(first.solo_xy) + int(round(cfg.max_delay / dt)) + 1
+        moving = FleetTable({n: tr for n, tr in table.tracks.items() if n not in table.stopped}, {})
+        _, others = moving.trajectories(robot, t1, dt, horizon)
+        goals = np.array([o[-1] for o in others]) if others else np.zeros((0, 2))
+        placed = coord.place(0, others, goals)
+        if not isinstance(placed, coordination.Placed):
+            x, y = placed.station_xy
+            raise PlanningError(robot, f"no waiting, slowing down or detour keeps it clear of the other robots "
+                                       f"(stuck near ({x:.2f}, {y:.2f}) m)")
+        if placed.option.label != "first choice":
+            notes.append(placed.option.label)
+        if placed.waited:
+            notes.append(f"waits {placed.waited * dt:.1f} s for others")
+        _, others_now = moving.trajectories(robot, t_s, dt, len(stop.t) + 1)
+        if len(stop.t) > 1 and coordination.first_conflict(stop.xy, others_now, self.separation) is not None:
+            notes.append("its stopping distance comes within the separation of another robot")
+        xy = np.vstack([stop.xy, placed.xy[1:]])
+        new = Track(t_s + np.arange(len(xy)) * dt, xy)
+        return Replanned(track=old.then(new), switch_s=t_s, arrival_s=float(new.t[-1]),
+                         seconds=time.perf_counter() - t_wall, notes=tuple(notes))
+
+    def affected(self, table: FleetTable, point, t0: float) -> list:
+        """The moving robots whose tracks from ``t0`` [s] come within the separation of ``point`` (x, y) [m]."""
+        return [n for n in table.tracks if n not in table.stopped
+                and table.near(n, point, self.separation, t0, self.scn.sample_time)]
+
+
+def switch_time(now: float, dt: float, lead: float) -> float:
+    """The first sample time [s] at least ``lead`` [s] after ``now`` (on the grid of ``dt``)."""
+    return math.ceil((now + lead) / dt - 1e-9) * dt
+
+
+def default_goal(track: Optional[Track]):
+    """Where a track ends (x, y) [m] (None without one)."""
+    return None if track is None else tuple(track.xy[-1])

@@ -1,0 +1,162 @@
+"""Whole-graph test of the live fleet: goals at run time through the action and goal_pose, on one run.
+
+One ``bringup --serve`` run of the paper mission (lockstep, private domain). After the scenario's
+mission every robot is parked; then, waiting on messages and conditions only:
+
+* a goal inside an obstacle is rejected with its reason, and nothing moves;
+* an action goal is reached, with feedback (distance decreasing) and a result;
+* two robots given goals that cross, at the same moment: both reached, no contact;
+* a goal canceled mid-way: the robot stops smoothly and holds;
+* a second goal preempts the first (ABORTED "preempted"), the second is reached;
+* a goal_pose message drives a robot there;
+* the wheel commands never jump beyond what the acceleration limits allow at a plan take-over;
+* metrics.json over the whole run: no contact.
+"""
+from __future__ import annotations
+
+import json
+import math
+import signal
+
+import numpy as np
+from geometry_msgs.msg import PoseStamped
+from rclpy.action import ActionClient
+
+from mrnav_msgs.action import NavigateToPose
+from mrnav_msgs.msg import ControllerStatus
+
+from mrnav_sim.model.scenario import load_scenario
+from rosutil import spin_until
+
+from test_graph import HANG_GUARD, PAPER, _start_observed, _teardown
+
+GOAL_TOLERANCE = 0.05  # [m] REACHED_DISTANCE of the goal server
+
+
+class Goals:
+    """Action clients of every robot, and what came back."""
+
+    def __init__(self, obs, robots):
+        self.obs = obs
+        self.clients = {r: ActionClient(obs, NavigateToPose, f"/{r}/navigate_to_pose") for r in robots}
+        self.feedback = {r: [] for r in robots}
+        self.pose_pubs = {r: obs.create_publisher(PoseStamped, f"/{r}/goal_pose", 10) for r in robots}
+
+    def send(self, ex, robot, x, y):
+        goal = NavigateToPose.Goal()
+        goal.pose.header.frame_id = "map"
+        goal.pose.pose.position.x, goal.pose.pose.position.y = float(x), float(y)
+        spin_until(ex, self.clients[robot].server_is_ready, 60, f"the action server of {robot}")
+        fut = self.clients[robot].send_goal_async(goal, feedback_callback=lambda m: self.feedback[robot].append(
+            m.feedback))
+        spin_until(ex, fut.done, 60, f"the goal of {robot} to be accepted")
+        handle = fut.result()
+        assert handle.accepted
+        return handle, handle.get_result_async()
+
+
+def _xy(obs, robot):
+    return np.array(obs.odom[robot][-1][1:])
+
+
+def _max_wheel_step(obs, robot, t_from):
+    """Largest change of a wheel command between two consecutive steps after ``t_from`` [s] [m/s]."""
+    cmd = np.array([c for c in obs.cmd[robot] if c[0] >= t_from])
+    _, idx = np.unique(cmd[:, 0], return_index=True)
+    cmd = cmd[np.sort(idx)]
+    if len(cmd) < 2:
+        return 0.0, []
+    d = np.max(np.abs(np.diff(cmd[:, 1:], axis=0)), axis=1)
+    worst = np.argsort(d)[-5:]
+    return float(d.max()), [(round(cmd[k + 1, 0], 2), round(d[k], 3), cmd[k, 1:].round(3).tolist(),
+                             cmd[k + 1, 1:].round(3).tolist()) for k in worst]
+
+
+def test_live_fleet_serves_goals(tmp_path, python_exe, ros_env, ros_domain_id):
+    scn = load_scenario(PAPER)
+    robots = scn.robot_names
+    ctx, obs, ex, run = _start_observed(tmp_path, python_exe, ros_env, ros_domain_id, robots, "--no-plots",
+                                        "--no-bag", "--serve")
+    try:
+        goals = Goals(obs, robots)
+        spin_until(ex, lambda: all(obs.state(r) == ControllerStatus.GOAL_REACHED for r in robots)
+                   or run.proc.poll() is not None, HANG_GUARD, "the scenario's mission to end")
+        assert run.proc.poll() is None, run.log.read_text()
+        t_live = obs.odom["robot1"][-1][0]
+
+        # 1. rejected: inside an obstacle (circle at (1.2, 1.5)), nothing moves
+        before = _xy(obs, "robot2")
+        _, res = goals.send(ex, "robot2", 1.2, 1.5)
+        spin_until(ex, res.done, 60, "the rejection")
+        r = res.result().result
+        assert r.code == NavigateToPose.Result.REJECTED and "inside an obstacle" in r.reason, r.reason
+        assert np.allclose(_xy(obs, "robot2"), before, atol=1e-9)
+
+        # 2. + 3. two robots given crossing goals at the same moment: robot1 to (3.0, 2.0), robot3 across it
+        h1, res1 = goals.send(ex, "robot1", 3.0, 2.0)
+        h3, res3 = goals.send(ex, "robot3", 4.0, 1.0 + 2.5)
+        spin_until(ex, lambda: res1.done() and res3.done(), HANG_GUARD, "both crossing goals")
+        for robot, res, goal in (("robot1", res1, (3.0, 2.0)), ("robot3", res3, (4.0, 3.5))):
+            r = res.result().result
+            assert r.code == NavigateToPose.Result.REACHED, (robot, r.reason)
+            assert math.dist(_xy(obs, robot), goal) <= GOAL_TOLERANCE
+            assert r.final_position_error <= GOAL_TOLERANCE
+        fb = goals.feedback["robot1"]
+        assert len(fb) >= 5
+        assert fb[-1].distance_remaining < fb[0].distance_remaining - 1.0
+        assert all(f.current_pose.header.frame_id == "map" for f in fb)
+        assert fb[0].estimated_time_remaining > fb[-1].estimated_time_remaining
+
+        # 4. cancel mid-way: robot2 heads for (1.0, 6.3); canceled once it has covered 0.3 m
+        start = _xy(obs, "robot2")
+        far = np.array([1.0, 6.3])
+        h2, res2 = goals.send(ex, "robot2", *far)
+        spin_until(ex, lambda: np.linalg.norm(_xy(obs, "robot2") - start) > 0.3 or res2.done(), HANG_GUARD,
+                   "robot2 to move")
+        assert not res2.done(), res2.result().result.reason
+        cancel = h2.cancel_goal_async()
+        spin_until(ex, lambda: cancel.done() and res2.done(), 60, "the cancel")
+        assert res2.result().result.code == NavigateToPose.Result.CANCELED
+        t_cancel = obs.odom["robot2"][-1][0]
+        spin_until(ex, lambda: obs.odom["robot2"][-1][0] > t_cancel + 4.0, 60, "4 s after the cancel")
+        held = np.array([o[1:] for o in obs.odom["robot2"] if o[0] >= t_cancel + 2.0])
+        assert np.ptp(held, axis=0).max() < 0.005  # it stopped and holds
+        stop = held[-1]
+        assert np.linalg.norm(stop - far) > 0.5  # well short of the goal
+        assert math.dist(stop, start) > 0.3
+
+        # 5. preemption: robot2 to (6.2, 4.0), then to (4.5, 4.5) while on the way
+        start = _xy(obs, "robot2")
+        ha, resa = goals.send(ex, "robot2", 6.2, 4.0)
+        spin_until(ex, lambda: np.linalg.norm(_xy(obs, "robot2") - start) > 0.2 or resa.done(), HANG_GUARD,
+                   "robot2 to move")
+        assert not resa.done(), resa.result().result.reason
+        t_pre = obs.odom["robot2"][-1][0]
+        hb, resb = goals.send(ex, "robot2", 4.5, 4.5)
+        spin_until(ex, lambda: resa.done() and resb.done(), HANG_GUARD, "both goals of robot2")
+        assert resa.result().result.code == NavigateToPose.Result.ABORTED
+        assert "preempted" in resa.result().result.reason
+        assert resb.result().result.code == NavigateToPose.Result.REACHED, resb.result().result.reason
+        assert math.dist(_xy(obs, "robot2"), (4.5, 4.5)) <= GOAL_TOLERANCE
+        # the take-over in motion: wheel commands change by at most what the acceleration limit of the planner
+        # (0.25 m/s^2 along the path) and the re-planned path's turning need per step; checked against the
+        # wheel speed limit's share a step of the trained controller is allowed (documented bound 0.1 m/s).
+        jump, where = _max_wheel_step(obs, "robot2", t_pre - 1.0)
+        assert jump < 0.1, (t_pre, where)
+
+        # 6. goal_pose: robot3 to (5.8, 4.2)
+        msg = PoseStamped()
+        msg.header.frame_id = "map"
+        msg.pose.position.x, msg.pose.position.y = 5.8, 4.2
+        goals.pose_pubs["robot3"].publish(msg)
+        spin_until(ex, lambda: math.dist(_xy(obs, "robot3"), (5.8, 4.2)) <= GOAL_TOLERANCE
+                   and obs.state("robot3") == ControllerStatus.GOAL_REACHED, HANG_GUARD, "robot3 at the goal_pose")
+        run.proc.send_signal(signal.SIGINT)
+        code = run.wait(ex)
+    finally:
+        _teardown(ctx, obs, ex, run)
+    metrics = json.loads((run.out / "metrics.json").read_text())
+    assert metrics["collisions"] == [], metrics["collisions"]
+    assert metrics["sim_time_s"] > t_live + 10.0  # the results cover the goals served after the mission
+    assert metrics["min_robot_separation_m"] >= 2 * scn.robot.radius + scn.clearance - 1e-3
+    assert code in (0, 1), run.stdout
