@@ -30,6 +30,10 @@ clean-trained MERNN and Kanayama: goals reached, contacts, minimum separation
 and clearance, largest true-pose tracking error. ``--only-disturbances`` runs
 just that table (the fleet check: any scenario, e.g. the fleet issue's, can
 be given); ``--no-disturbances`` skips it.
+
+Live-fleet table (:mod:`live_goals`, ``--live 3 10 25``, ``--only-live``): goal-to-new-plan latency on a
+served fleet of the open map (action goal accepted to ``/<robot>/plan`` received) and a task-list run of
+10 robots x 5 tasks with its wall time and real-time factor.
 """
 from __future__ import annotations
 
@@ -236,12 +240,25 @@ def main() -> int:
                     default=[REPO / "config/paper_three_robots.yaml", REPO / "config/crossing_four_robots.yaml"])
     ap.add_argument("--no-disturbances", action="store_true", help="skip the disturbance table")
     ap.add_argument("--only-disturbances", action="store_true", help="run only the disturbance table")
+    ap.add_argument("--live", type=int, nargs="*", default=[3, 10, 25],
+                    help="robot counts of the live-fleet latency table (goal accepted to new plan); none: skip it")
+    ap.add_argument("--only-live", action="store_true", help="run only the live-fleet table (latency, task list)")
     args = ap.parse_args()
     paper = REPO / "config/paper_three_robots.yaml"
     rows = []
     modes_rows = []
     with tempfile.TemporaryDirectory(prefix="mrnav-bench-") as tmp:
         tmp = Path(tmp)
+        if args.live or args.only_live:
+            from live_goals import live_table
+
+            live_lines = live_table(open_map, args.live, tmp)
+            if args.only_live:
+                print(f"\nmachine: {os.cpu_count()} cores, load average at the end {os.getloadavg()[0]:.1f}\n")
+                print("\n".join(live_lines))
+                return 0
+        else:
+            live_lines = []
         dist_lines = [] if args.no_disturbances else disturbance_table(
             [p.resolve() for p in args.disturbance_scenarios], args.disturbances.resolve(), tmp)
         if args.only_disturbances:
@@ -312,6 +329,7 @@ def main() -> int:
                   f"{r['mission_wall_s']:.2f} | {r['rtf']:.1f} | {r['round_trip_ms']:.2f} | {r['rss_mb']:.0f} | "
                   f"{r['cpu_s']:.1f} |")
     print("\n".join(dist_lines))
+    print("\n".join(live_lines))
     return 0
 
 

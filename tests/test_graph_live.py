@@ -19,6 +19,7 @@ import math
 import signal
 
 import numpy as np
+import pytest
 from geometry_msgs.msg import PoseStamped
 from rclpy.action import ActionClient
 
@@ -160,3 +161,60 @@ def test_live_fleet_serves_goals(tmp_path, python_exe, ros_env, ros_domain_id):
     assert metrics["sim_time_s"] > t_live + 10.0  # the results cover the goals served after the mission
     assert metrics["min_robot_separation_m"] >= 2 * scn.robot.radius + scn.clearance - 1e-3
     assert code in (0, 1), run.stdout
+
+
+TASKS = PAPER.parent / "tasks_paper_three_robots.yaml"
+
+
+def test_task_list_two_tasks_per_robot(tmp_path, python_exe, ros_env, ros_domain_id):
+    import yaml
+
+    scn = load_scenario(PAPER)
+    tasks = yaml.safe_load(TASKS.read_text())
+    assert sorted(t["robot"] for t in tasks) == sorted(scn.robot_names * 2)
+    ctx, obs, ex, run = _start_observed(tmp_path, python_exe, ros_env, ros_domain_id, scn.robot_names, "--no-plots",
+                                        "--no-bag", "--tasks", str(TASKS))
+    try:
+        code = run.wait(ex)
+    finally:
+        _teardown(ctx, obs, ex, run)
+    assert code == 0, run.stdout
+    metrics = json.loads((run.out / "metrics.json").read_text())
+    assert metrics["collisions"] == [] and metrics["all_reached"] is True
+    got = metrics["tasks"]
+    assert [t["index"] for t in got] == list(range(len(tasks)))
+    for t, spec in zip(got, tasks):
+        assert t["robot"] == spec["robot"] and t["goal"] == spec["goal"][:2]
+        assert t["reached"] is True and t["result"] == "reached"
+        assert t["final_position_error_m"] <= 0.02
+        assert t["started_s"] >= spec.get("at", 0.0) - 1e-9
+        assert t["started_s"] < t["arrival_s"] <= metrics["sim_time_s"] + 1e-9
+    # a robot's second task starts only after its first one arrived
+    for robot in scn.robot_names:
+        first, second = [t for t in got if t["robot"] == robot]
+        assert second["started_s"] >= first["arrival_s"] - 1e-9
+    # the run ends with the last task: per-robot figures are against each robot's last goal
+    by_name = {r["name"]: r for r in metrics["robots"]}
+    assert all(by_name[r]["final_position_error_m"] <= 0.02 for r in scn.robot_names)
+    assert metrics["sim_time_s"] <= max(t["arrival_s"] for t in got) + 1.0
+
+
+@pytest.mark.parametrize("tasks, reason", [
+    ([{"robot": "robot1", "goal": [3.0, 2.0]}, {"robot": "robot9", "goal": [3.0, 2.0]}], "task 1: robot 'robot9'"),
+    ([{"robot": "robot1", "goal": [1.2, 1.5]}], "task 0: goal (1.200, 1.500) is inside an obstacle"),
+    ([{"robot": "robot1", "goal": [3.0, 2.0], "at": -1}], "task 0: at must be"),
+    ([{"robot": "robot1", "goal": [3.0]}], "task 0: goal must be [x, y] or [x, y, yaw]"),
+])
+def test_invalid_task_list_exits_2_with_the_task_index(tmp_path, python_exe, ros_env, tasks, reason):
+    import subprocess
+
+    import yaml
+
+    path = tmp_path / "tasks.yaml"
+    path.write_text(yaml.safe_dump(tasks))
+    proc = subprocess.run([python_exe, "-m", "mrnav_sim.bringup", "--tasks", str(path), "--out",
+                           str(tmp_path / "out"), "--no-bag"], env=ros_env, capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    assert reason in proc.stderr, proc.stderr
+    assert "mrnav: scenario" not in proc.stdout  # nothing started

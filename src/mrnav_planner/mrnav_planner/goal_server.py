@@ -93,7 +93,8 @@ class GoalServer:
         self.scn = scenario
         self.dt = scenario.sample_time
         self.live = LivePlanner(scenario, config, seed)
-        self.table = FleetTable({r.name: Track(np.asarray(r.reference.t, float), r.reference.xy) for r in plan.robots})
+        self.table = FleetTable({r.name: Track(np.asarray(r.reference.t, float), r.reference.xy,
+                                               np.asarray(r.reference.yaw, float)) for r in plan.robots})
         self.destination = {r.name: tuple(r.reference.xy[-1]) for r in plan.robots}
         self.path_message = path_message
         self.plan_pubs = {}

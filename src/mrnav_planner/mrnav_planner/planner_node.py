@@ -75,11 +75,10 @@ def path_message(robot_plan, frame: str = topics.MAP_FRAME) -> Path:
 
 
 def track_message(track, params, dt: float, frame: str = topics.MAP_FRAME) -> Path:
-    """nav_msgs/Path of a re-planned :class:`mrnav_planner.live.fleet_table.Track` (chord headings)."""
-    from mrnav_sim.model.kinematics import reference_wheel_speeds
+    """nav_msgs/Path of a re-planned :class:`mrnav_planner.live.fleet_table.Track` (its headings, else the chords')."""
+    from mrnav_planner.live.fleet_table import chord_headings
 
-    xy = track.xy if len(track.xy) >= 2 else np.vstack([track.xy, track.xy])
-    yaw = reference_wheel_speeds(xy, dt, params)[0][: len(track.xy), 2]
+    yaw = track.yaw if track.yaw is not None else chord_headings(track.xy)
     return path_message(SimpleNamespace(reference=Reference(t=track.t, x=track.xy[:, 0], y=track.xy[:, 1], yaw=yaw)),
                         frame)
 

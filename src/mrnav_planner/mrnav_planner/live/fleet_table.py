@@ -16,10 +16,12 @@ import numpy as np
 
 @dataclass(frozen=True)
 class Track:
-    """A timed reference: ``t`` (K,) [s] strictly increasing, ``xy`` (K, 2) [m] in the map frame."""
+    """A timed reference: ``t`` (K,) [s] strictly increasing, ``xy`` (K, 2) [m] in the map frame, and the
+    headings ``yaw`` (K,) [rad] of the published plan where known (None: chord headings are used)."""
 
     t: np.ndarray
     xy: np.ndarray
+    yaw: Optional[np.ndarray] = None
 
     def position(self, t: float) -> np.ndarray:
         """(2,) [m] at time ``t`` [s] (linear between samples, held before the start and after the end)."""
@@ -42,14 +44,34 @@ class Track:
     def until(self, t: float) -> "Track":
         """The samples with stamps before ``t`` [s] (at least the first one)."""
         keep = max(int(np.searchsorted(self.t, t - 1e-9)), 1)
-        return Track(self.t[:keep].copy(), self.xy[:keep].copy())
+        return Track(self.t[:keep].copy(), self.xy[:keep].copy(), None if self.yaw is None else self.yaw[:keep].copy())
 
     def then(self, other: "Track") -> "Track":
-        """This track up to ``other``'s first stamp, followed by ``other``."""
+        """This track up to ``other``'s first stamp, followed by ``other`` (headings: this track's where known,
+        ``other``'s chord headings after)."""
         head = self.until(float(other.t[0]))
         if head.t[-1] >= other.t[0] - 1e-9:
-            head = Track(head.t[:0], head.xy[:0])
-        return Track(np.concatenate([head.t, other.t]), np.vstack([head.xy, other.xy]))
+            head = Track(head.t[:0], head.xy[:0], None if head.yaw is None else head.yaw[:0])
+        xy = np.vstack([head.xy, other.xy])
+        yaw = None
+        if head.yaw is not None:
+            tail = other.yaw if other.yaw is not None else chord_headings(xy)[len(head.t):]
+            yaw = np.concatenate([head.yaw, tail])
+        return Track(np.concatenate([head.t, other.t]), xy, yaw)
+
+
+def chord_headings(xy: np.ndarray, initial: Optional[float] = None) -> np.ndarray:
+    """Headings (K,) [rad] of the chords into each sample of ``xy`` (K, 2) [m]; at rest the previous one is kept,
+    sample 0 takes ``initial`` (None: the first chord's)."""
+    d = np.diff(xy, axis=0)
+    moving = np.hypot(d[:, 0], d[:, 1]) > 1e-12
+    out = np.zeros(len(xy))
+    ang = np.arctan2(d[:, 1], d[:, 0])
+    first = initial if initial is not None else (float(ang[np.argmax(moving)]) if moving.any() else 0.0)
+    out[0] = first
+    for k in range(1, len(xy)):
+        out[k] = ang[k - 1] if moving[k - 1] else out[k - 1]
+    return out
 
 
 def parked_track(xy, t: float) -> Track:

@@ -31,7 +31,7 @@ from mrnav_planner.fleet import coordination
 from mrnav_planner.path.clearance import SafeModel
 from mrnav_planner.planner import (PlanningError, _detour_builder, _option, _plan_single, _reference,
                                    coordination_settings)
-from mrnav_planner.live.fleet_table import FleetTable, Track
+from mrnav_planner.live.fleet_table import FleetTable, Track, chord_headings
 from mrnav_planner.live.stopping import stop_along
 
 
@@ -156,7 +156,12 @@ class LivePlanner:
         if len(stop.t) > 1 and coordination.first_conflict(stop.xy, others_now, self.separation) is not None:
             notes.append("its stopping distance comes within the separation of another robot")
         xy = np.vstack([stop.xy, placed.xy[1:]])
-        new = Track(t_s + np.arange(len(xy)) * dt, xy)
+        # headings: the stop's chords (it moves along the old path), then the placed motion's own (path tangent,
+        # and whatever orientation the planner gives it)
+        before = None if old.yaw is None else float(old.yaw[min(int(np.searchsorted(old.t, t_s)), len(old.t) - 1)])
+        yaw = np.concatenate([chord_headings(np.vstack([old.position(t_s - dt), stop.xy]), before)[1:],
+                              np.asarray(placed.yaw[1:], dtype=float)])
+        new = Track(t_s + np.arange(len(xy)) * dt, xy, yaw)
         return Replanned(track=old.then(new), switch_s=t_s, arrival_s=float(new.t[-1]),
                          seconds=time.perf_counter() - t_wall, notes=tuple(notes))
 

@@ -23,8 +23,12 @@ topic (``--no-bag`` leaves it out; ``python -m mrnav_sim.report DIR`` re-makes
 the results from it). A folder that holds a run is refused unless
 ``--overwrite``.
 
-Exit codes: 0 every robot reached its goal with no collision; 1 the mission
-failed (the summary says which robot and why); 2 invalid scenario, unusable
+``--tasks FILE`` replaces the scenario's goals by a task list
+(:mod:`mrnav_sim.launch.task_list`), sent to the planner's ``/<robot>/navigate_to_pose`` actions;
+``--serve`` keeps the graph serving goals after the mission.
+
+Exit codes: 0 every robot reached its goal (every task) with no collision; 1 the mission
+failed (the summary says which robot and why); 2 invalid scenario or task list, unusable
 output folder, or a ROS domain that another run holds (no node is started).
 """
 from __future__ import annotations
@@ -58,6 +62,10 @@ def parse_args(argv: Optional[list[str]] = None) -> argparse.Namespace:
     p.add_argument("--realtime", action="store_true", help="run at wall-clock speed instead of lockstep")
     p.add_argument("--hold", action="store_true",
                    help="keep the graph alive after the mission (robots parked, realtime) until Ctrl-C")
+    p.add_argument("--tasks", type=Path, default=None, metavar="FILE",
+                   help="YAML list of tasks {robot, goal: [x, y] or [x, y, yaw], at: SIM_TIME_S} replacing the "
+                        "scenario's goals (robots start at their starts; one without tasks stays parked); the mission "
+                        "ends when every task is done")
     p.add_argument("--serve", action="store_true",
                    help="keep the graph serving goals (/<robot>/navigate_to_pose, /<robot>/goal_pose) after the "
                         "mission, in the same pacing, until Ctrl-C; the results then cover the whole run")
@@ -161,6 +169,20 @@ def _with_disturbances(scenario, path: Path, out: Path):
     return load_scenario(merged), merged
 
 
+def _with_tasks(scenario, path: Path, out: Path):
+    """(The parked scenario, written to ``out/scenario.yaml``, its path, the checked tasks) of ``--tasks path``."""
+    import yaml
+
+    from mrnav_sim.launch.task_list import load_tasks, parked_scenario
+    from mrnav_sim.model.scenario import load_scenario
+
+    tasks = load_tasks(path, scenario)
+    out.mkdir(parents=True, exist_ok=True)
+    parked = (out / "scenario.yaml").resolve()
+    parked.write_text(yaml.safe_dump(parked_scenario(scenario), sort_keys=False), encoding="utf-8")
+    return load_scenario(parked), parked, tasks
+
+
 def main(argv: Optional[list[str]] = None) -> int:
     args = parse_args(argv)
     from mrnav_sim.model.scenario import ScenarioError, load_scenario
@@ -193,10 +215,17 @@ def main(argv: Optional[list[str]] = None) -> int:
         except (ValueError, OSError) as exc:
             print(f"bringup: {exc}", file=sys.stderr)
             return 2
+    tasks = None
+    if getattr(args, "tasks", None) is not None:
+        try:
+            scenario, scenario_path, tasks = _with_tasks(scenario, args.tasks, out)
+        except ValueError as exc:
+            print(f"bringup: {exc}", file=sys.stderr)
+            return 2
     stop = _Stop()
     previous = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
-        mission = Mission(scenario, scenario_path, Path(out), config_dir(), args, stop)
+        mission = Mission(scenario, scenario_path, Path(out), config_dir(), args, stop, tasks=tasks)
         return mission.run()
     finally:
         for s, h in previous.items():

@@ -31,8 +31,11 @@ LAST_RECORD_WAIT = 2.0  # [s] longest wait for the step record of the last robot
 class Mission:
     """The launcher's run: see :mod:`mrnav_sim.bringup` for the user-facing description."""
 
-    def __init__(self, scenario: Scenario, scenario_path: Path, out: Path, config: Path, args, stop) -> None:
+    def __init__(self, scenario: Scenario, scenario_path: Path, out: Path, config: Path, args, stop,
+                 tasks: Optional[list] = None) -> None:
         self.scenario = scenario
+        self.tasks = tasks  # a task list (--tasks): the scenario's goals are its starts; None: the scenario's mission
+        self.task_runner = None
         self.scenario_path = scenario_path
         self.out = out
         self.config = config
@@ -126,6 +129,11 @@ class Mission:
         monitor = MissionMonitor(self.scenario, context=context)
         executor = make_executor(context)
         executor.add_node(monitor)
+        if self.tasks:
+            from mrnav_sim.launch.task_list import Schedule
+            from mrnav_sim.launch.task_runner import TaskRunner
+
+            self.task_runner = TaskRunner(monitor, Schedule(self.tasks), self._say)
         if not self.args.no_bag:
             self._open_bag(context, executor)
         t0 = time.monotonic()
@@ -335,7 +343,12 @@ class Mission:
             dead = {r for p in procs.procs if p.returncode() is not None
                     for r in (p.spec.robots or ((p.spec.robot,) if p.spec.robot else ()))}
             states = [self._robot_state(monitor, n, dead) for n in names]
-            if "active" not in states:
+            if self.task_runner is not None:
+                # A task list: the mission ends when every task is done (reached, refused or aborted).
+                self.task_runner.poll(monitor.sim_time)
+                if self.task_runner.schedule.done:
+                    break
+            elif "active" not in states:
                 # Robots whose controller died get --grace seconds for a replacement controller to take over.
                 if "orphan" not in states:
                     break
@@ -418,8 +431,23 @@ class Mission:
         wall = (self.t_end_wall or time.monotonic()) - (self.t_start_wall or time.monotonic())
         sim_time = self.sim_time_end if self.sim_time_end is not None else monitor.sim_time
         homing = {n: monitor.homing_steps(n, sim_time) for n in self.scenario.robot_names}
-        metrics = mission_metrics(self.scenario, logs, reached, plan_report, monitor.missed(), sim_time,
+        scored = self.scenario
+        if self.task_runner is not None:  # per-robot figures against each robot's last task goal
+            from mrnav_sim.launch.task_list import final_goals
+
+            scored = final_goals(self.scenario, self.tasks)
+        metrics = mission_metrics(scored, logs, reached, plan_report, monitor.missed(), sim_time,
                                   max(wall, 0.0), homing)
+        if self.task_runner is not None:
+            from mrnav_sim.launch.task_list import task_metrics
+
+            metrics["tasks"] = task_metrics(self.task_runner.schedule, monitor.poses, self.scenario.sample_time,
+                                            sim_time)
+            metrics["all_reached"] = bool(metrics["all_reached"] and all(t["reached"] for t in metrics["tasks"]))
+            for t in metrics["tasks"]:
+                if not t["reached"]:
+                    self.failures.setdefault(f"task {t['index']}", f"{t['robot']}: {t['result']}"
+                                             + (f": {t['reason']}" if t["reason"] else ""))
         for n in self.scenario.robot_names:
             if not reached[n]:
                 dist = monitor.distance_to_goal(n)
@@ -472,6 +500,15 @@ class Mission:
         for name, why in sorted(self.recorder.skipped.items()):
             self.notes.append(f"bag: {name} not recorded: {why}")
 
+    def _table(self, rows: list) -> None:
+        """Print ``rows`` (the first one the header) as a table with columns padded to their widest cell."""
+        widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]))]
+        self._say("")
+        for j, row in enumerate(rows):
+            self._say("  ".join(c.ljust(w) for c, w in zip(row, widths)))
+            if j == 0:
+                self._say("  ".join("-" * w for w in widths))
+
     def _print_summary(self, m: dict) -> None:
         delays = {r.get("name"): r.get("start_delay_s") for r in self._plan_report.get("robots", [])}
         rows = [("robot", "reached", "final err", "max|ex|", "max|ey|", "max|eyaw|", "length", "plan time",
@@ -488,12 +525,15 @@ class Mission:
                          "-" if r["planning_time_s"] is None else f"{1000 * r['planning_time_s']:.0f} ms",
                          "-" if delays.get(r["name"]) is None else f"{delays[r['name']]:.1f} s",
                          f"{r['max_abs_wheel_speed_mps']:.3f} m/s", str(r["missed_deadlines"])))
-        widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]))]
-        self._say("")
-        for j, row in enumerate(rows):
-            self._say("  ".join(c.ljust(w) for c, w in zip(row, widths)))
-            if j == 0:
-                self._say("  ".join("-" * w for w in widths))
+        self._table(rows)
+        if m.get("tasks"):
+            rows = [("task", "robot", "goal", "result", "started", "arrival", "final err")]
+            for t in m["tasks"]:
+                rows.append((str(t["index"]), t["robot"], f"({t['goal'][0]:.2f}, {t['goal'][1]:.2f})", t["result"],
+                             "-" if t["started_s"] is None else f"{t['started_s']:.1f} s",
+                             "-" if t["arrival_s"] is None else f"{t['arrival_s']:.1f} s",
+                             cm(t["final_position_error_m"])))
+            self._table(rows)
         sep = m["min_robot_separation_m"]
         clear = m["min_obstacle_clearance_m"]
         rtf = m["real_time_factor"]

@@ -1,0 +1,186 @@
+"""Task lists (``bringup --tasks FILE``): read, check, schedule, and score tasks. No ROS.
+
+A task list is a YAML list of ``{robot: NAME, goal: [x, y] or [x, y, yaw], at: SIM_TIME_S}`` (``at``
+defaults to 0). A robot's tasks run in file order: one starts when the previous one of that robot
+is done (reached, or refused / aborted) and its ``at`` has come. The task list replaces the
+scenario's goals: each robot starts at its scenario start, and a robot without tasks stays parked
+there (:func:`parked_scenario`).
+
+Checks (every problem names the task's index, counted from 0): a mapping with known keys, a robot of
+the scenario, a finite goal that a robot can stand at (:func:`mrnav_sim.model.goal_point.point_problem`),
+not closer than two radii + clearance to where a robot without tasks stays parked, ``at`` finite and
+>= 0. Lengths in metres, times in simulated seconds.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+import math
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+
+from mrnav_sim.model.goal_point import point_problem
+from mrnav_sim.model.scenario import Scenario
+
+KEYS = {"robot", "goal", "at"}
+
+
+class TaskListError(ValueError):
+    """A task list that cannot be used; ``problems`` lists one message per problem (with the task index)."""
+
+    def __init__(self, source: str, problems: list[str]):
+        self.problems = problems
+        super().__init__(f"task list {source}: " + "; ".join(problems))
+
+
+@dataclass(frozen=True)
+class Task:
+    """Task ``index`` of the file: ``robot`` to ``goal`` (x, y) [m] with optional ``yaw`` [rad], not before ``at`` [s]."""
+
+    index: int
+    robot: str
+    goal: tuple
+    yaw: Optional[float]
+    at: float
+
+
+def _number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def parse_tasks(doc, scenario: Scenario, source: str = "<memory>") -> list[Task]:
+    """Check a parsed YAML document (see the module docstring) and return its tasks in file order."""
+    if not isinstance(doc, list) or not doc:
+        raise TaskListError(source, ["expected a non-empty YAML list of tasks {robot, goal, at}"])
+    problems: list[str] = []
+    tasks: list[Task] = []
+    for i, item in enumerate(doc):
+        if not isinstance(item, dict):
+            problems.append(f"task {i}: expected a mapping with robot, goal and at, got {item!r}")
+            continue
+        unknown = sorted(set(item) - KEYS)
+        if unknown:
+            problems.append(f"task {i}: unknown key(s) {', '.join(map(str, unknown))} (known: robot, goal, at)")
+        robot = item.get("robot")
+        if robot not in scenario.robot_names:
+            problems.append(f"task {i}: robot {robot!r} is not in scenario {scenario.name!r} "
+                            f"(robots: {', '.join(scenario.robot_names)})")
+        goal = item.get("goal")
+        if not (isinstance(goal, list) and len(goal) in (2, 3) and all(_number(v) for v in goal)):
+            problems.append(f"task {i}: goal must be [x, y] or [x, y, yaw] of finite numbers, got {goal!r}")
+            goal = None
+        at = item.get("at", 0.0)
+        if not (_number(at) and at >= 0):
+            problems.append(f"task {i}: at must be a number of simulated seconds >= 0, got {at!r}")
+            at = 0.0
+        if goal is not None:
+            why = point_problem(scenario, goal[:2])
+            if why:
+                problems.append(f"task {i}: {why}")
+        if goal is not None and robot in scenario.robot_names:
+            tasks.append(Task(i, robot, (float(goal[0]), float(goal[1])),
+                              float(goal[2]) if len(goal) == 3 else None, float(at)))
+    busy = {t.robot for t in tasks}
+    apart = 2.0 * scenario.robot.radius + scenario.clearance
+    for t in tasks:
+        for r in scenario.robots:
+            if r.name not in busy and r.name != t.robot and math.dist(r.start, t.goal) < apart - 1e-9:
+                problems.append(f"task {t.index}: goal ({t.goal[0]:.3f}, {t.goal[1]:.3f}) is "
+                                f"{math.dist(r.start, t.goal):.3f} m from robot {r.name}, which has no task and "
+                                f"stays parked at its start, closer than two radii + clearance = {apart:.3f} m")
+    if problems:
+        raise TaskListError(source, problems)
+    return tasks
+
+
+def load_tasks(path, scenario: Scenario) -> list[Task]:
+    """Read and check a task list file (:class:`TaskListError` for every problem, including unreadable YAML)."""
+    import yaml
+
+    try:
+        doc = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
+    except (OSError, yaml.YAMLError) as exc:
+        raise TaskListError(str(path), [f"cannot be read: {exc}"]) from None
+    return parse_tasks(doc, scenario, str(path))
+
+
+def parked_scenario(scenario: Scenario) -> dict:
+    """The scenario document of a task-list run: every robot's goal is its start (it stands parked there)."""
+    doc = dict(scenario.raw)
+    robots = []
+    for r, task in zip(doc.get("robots", []), scenario.robots):
+        r = dict(r)
+        r["goal"] = [float(task.start[0]), float(task.start[1])]
+        robots.append(r)
+    doc["robots"] = robots
+    return doc
+
+
+def final_goals(scenario: Scenario, tasks: list[Task]) -> Scenario:
+    """The scenario whose goals are each robot's last task goal (its start without tasks): what the run's
+    per-robot metrics are measured against."""
+    last = {t.robot: t.goal for t in tasks}
+    return replace(scenario, robots=tuple(replace(r, goal=last.get(r.name, r.start)) for r in scenario.robots))
+
+
+class Schedule:
+    """Which task each robot runs now; fed with the simulated time and the tasks' ends."""
+
+    def __init__(self, tasks: list[Task]) -> None:
+        self.tasks = list(tasks)
+        self.started: dict[int, float] = {}  # task index -> simulated time it was sent [s]
+        self.ended: dict[int, tuple] = {}  # task index -> (reached: bool, result name, reason, t [s])
+
+    def due(self, now: float) -> list[Task]:
+        """Tasks to send at simulated time ``now`` [s]: each robot's first unfinished one, when it is not running
+        yet and its ``at`` has come."""
+        out, seen = [], set()
+        for t in self.tasks:
+            if t.robot in seen or t.index in self.ended:
+                continue
+            seen.add(t.robot)
+            if t.index not in self.started and now >= t.at - 1e-9:
+                out.append(t)
+        return out
+
+    def start(self, task: Task, now: float) -> None:
+        self.started[task.index] = now
+
+    def end(self, task: Task, reached: bool, result: str, reason: str, now: float) -> None:
+        self.ended[task.index] = (reached, result, reason, now)
+
+    @property
+    def done(self) -> bool:
+        return len(self.ended) == len(self.tasks)
+
+
+def task_metrics(schedule: Schedule, poses: dict, dt: float, end_s: float, tolerance: float = 0.02) -> list[dict]:
+    """Per task: ``reached`` (the planner's result), ``arrival_s`` (first step from which the robot stays within
+    ``tolerance`` [m] of the goal until its next task starts or the run ends; None if never), and
+    ``final_position_error_m`` (distance to the goal at that moment, None without steps).
+
+    ``poses``: robot -> {step k: (x, y, yaw)} (the launcher's step records).
+    """
+    out = []
+    for t in schedule.tasks:
+        start = schedule.started.get(t.index)
+        later = [schedule.started[u.index] for u in schedule.tasks
+                 if u.robot == t.robot and u.index > t.index and u.index in schedule.started]
+        until = min(later) if later else end_s
+        steps = sorted(k for k in poses.get(t.robot, {}) if start is not None and start - 1e-9 <= k * dt <= until + 1e-9)
+        arrival, err = None, None
+        if steps:
+            xy = np.array([poses[t.robot][k][:2] for k in steps])
+            d = np.hypot(xy[:, 0] - t.goal[0], xy[:, 1] - t.goal[1])
+            err = float(d[-1])
+            outside = np.flatnonzero(d > tolerance)
+            first_in = 0 if not len(outside) else int(outside[-1]) + 1
+            if first_in < len(steps):
+                arrival = round(steps[first_in] * dt, 6)
+        reached, result, reason, _ = schedule.ended.get(t.index, (False, "not started" if start is None
+                                                                  else "unfinished", "", None))
+        out.append({"index": t.index, "robot": t.robot, "goal": list(t.goal), "yaw": t.yaw, "at_s": t.at,
+                    "started_s": start, "reached": bool(reached), "result": result, "reason": reason,
+                    "arrival_s": arrival, "final_position_error_m": err})
+    return out

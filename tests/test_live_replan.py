@@ -1,0 +1,156 @@
+"""The live fleet's pure cores: goal checks, the fleet table, smooth stops, re-planning one robot, take-over.
+
+No ROS. The paper scenario, planned once, is the running fleet.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from mrnav_sim.model.kinematics import RobotParams
+from mrnav_sim.model.scenario import load_scenario
+
+from mrnav_controller.control.session import State, TrackingSession, validate_plan
+from mrnav_planner.config import PlannerConfig
+from mrnav_planner.fleet.coordination import first_conflict
+from mrnav_planner.live.fleet_table import FleetTable, Track, parked_track
+from mrnav_planner.live.goal_check import goal_problem
+from mrnav_planner.live.replan import LivePlanner, switch_time
+from mrnav_planner.live.stopping import stop_along
+from mrnav_planner.planner import PlanningError, plan
+
+from conftest import CONFIG
+
+DT = 0.1
+
+
+@pytest.fixture(scope="module")
+def fleet():
+    scn = load_scenario(CONFIG / "paper_three_robots.yaml")
+    p = plan(scn, seed=0)
+    table = FleetTable({r.name: Track(r.reference.t, r.reference.xy) for r in p.robots})
+    return scn, table, LivePlanner(scn, PlannerConfig(), seed=0)
+
+
+def _speeds(track):
+    return np.hypot(*np.diff(track.xy, axis=0).T) / DT
+
+
+def test_goal_checks_name_the_reason(fleet):
+    scn, table, _ = fleet
+    parked = table.parked_at("robot1")
+    assert goal_problem(scn, "robot1", (3.0, 2.0), parked) is None
+    assert "inside an obstacle" in goal_problem(scn, "robot1", (1.2, 1.5), parked)
+    assert "outside the workspace" in goal_problem(scn, "robot1", (7.5, 2.0), parked)
+    assert "from a wall" in goal_problem(scn, "robot1", (0.1, 2.0), parked)
+    gx, gy = table.tracks["robot2"].xy[-1]
+    assert "robot robot2 stands parked" in goal_problem(scn, "robot1", (gx + 0.2, gy), parked)
+    assert "no robot 'robot9'" in goal_problem(scn, "robot9", (3.0, 2.0), parked)
+
+
+def test_track_holds_before_and_after_and_splices():
+    tr = Track(np.array([1.0, 2.0, 3.0]), np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]]))
+    assert np.allclose(tr.position(0.0), [0, 0]) and np.allclose(tr.position(9.0), [1, 1])
+    assert np.allclose(tr.position(1.5), [0.5, 0.0])
+    new = Track(np.array([2.0, 2.5]), np.array([[1.0, 0.0], [2.0, 0.0]]))
+    both = tr.then(new)
+    assert np.allclose(both.t, [1.0, 2.0, 2.5]) and np.allclose(both.xy[-1], [2.0, 0.0])
+    table = FleetTable({"a": tr, "b": parked_track((5.0, 5.0), 0.0)}, {"b": (5.0, 5.0)})
+    names, trajs = table.trajectories("a", 0.0, 0.5, 100)
+    assert names == ["b"] and trajs[0].shape == (1, 2)  # a stopped robot: one sample, parked for ever
+    assert switch_time(1.23, 0.1, 0.3) == pytest.approx(1.6)
+
+
+def test_smooth_stop_keeps_position_speed_and_path(fleet):
+    _, table, _ = fleet
+    old = table.tracks["robot1"]
+    t_s = 10.0
+    stop = stop_along(old, t_s, DT, ramp_time=1.0)
+    assert np.allclose(stop.xy[0], old.position(t_s))
+    v = _speeds(stop)
+    v0 = float(np.hypot(*old.velocity(t_s, DT)))
+    assert v0 > 0.1 and abs(v[0] - v0) < 0.01  # no jump in speed at the switch
+    assert v[-1] < 0.01 and np.all(np.diff(v) <= 1e-9)  # slows down monotonically to rest
+    assert np.max(np.abs(np.diff(v))) / DT <= math.pi * v0 / 2.0 + 1e-6  # raised-cosine deceleration
+    dense = old.samples(t_s, 0.01, 300)
+    off = [np.min(np.hypot(*(dense - p).T)) for p in stop.xy]
+    assert max(off) < 0.005  # along the current path
+    parked = stop_along(parked_track((1.0, 1.0), 0.0), 5.0, DT, 1.0)
+    assert len(parked.t) == 1 and np.allclose(parked.xy[0], [1.0, 1.0])
+
+
+def test_replan_takes_over_smoothly_and_keeps_clear_of_the_others(fleet):
+    scn, table, live = fleet
+    t_s = 8.0
+    got = live.replan(table, "robot1", (3.0, 2.0), t_s)
+    old, new = table.tracks["robot1"], got.track
+    before = new.t < t_s - 1e-9
+    assert np.allclose(new.xy[before], old.xy[old.t < t_s - 1e-9])  # unchanged up to the switch
+    assert np.allclose(new.xy[-1], (3.0, 2.0)) and got.arrival_s == pytest.approx(new.t[-1])
+    assert np.ptp(np.diff(new.t[~before])) < 1e-9  # every T after the switch
+    v = _speeds(Track(new.t[new.t >= t_s - DT - 1e-9], new.xy[new.t >= t_s - DT - 1e-9]))
+    assert np.max(np.abs(np.diff(v))) / DT <= live.cfg.max_acceleration * 1.01 + 1e-6  # no jump in speed
+    after = new.t >= t_s - 1e-9
+    others = FleetTable(dict(table.tracks)).trajectories("robot1", t_s, DT, 5000)[1]
+    assert first_conflict(new.xy[after], others, live.separation) is None
+    assert got.seconds >= 0.0
+
+
+def test_replan_goes_around_a_stopped_robot(fleet):
+    scn, table, live = fleet
+    old = table.tracks["robot1"]
+    where = tuple(old.position(20.0))  # a robot stopped on robot1's path, ahead of it
+    stopped = FleetTable({**table.tracks, "robot2": parked_track(where, 5.0)}, {"robot2": where})
+    assert "robot1" in live.affected(stopped, where, 5.0)
+    got = live.replan(stopped, "robot1", tuple(old.xy[-1]), 5.0)
+    after = got.track.xy[got.track.t >= 5.0]
+    assert np.min(np.hypot(*(after - np.asarray(where)).T)) >= live.separation - 1e-6
+    assert np.allclose(after[-1], old.xy[-1])
+    assert any("stopped" in n for n in got.notes)
+
+
+def test_unreachable_goal_raises_planning_error(fleet):
+    _, table, live = fleet
+    with pytest.raises(PlanningError):
+        live.replan(table, "robot1", (1.5, 1.5), 5.0)  # inside the circle at (1.2, 1.5)
+
+
+class _Spy:
+    """A controller that counts its resets (and commands zero)."""
+
+    name = "spy"
+
+    def __init__(self):
+        self.resets = 0
+
+    def reset(self):
+        self.resets += 1
+
+    def command(self, pose, ref_pose, ref_speeds, measured):
+        return np.zeros(2), False
+
+
+def test_session_takes_a_continuing_plan_over_without_reset():
+    params = RobotParams()
+    spy = _Spy()
+    session = TrackingSession(params, DT, spy)
+    t = np.arange(0, 5.01, DT)
+    xy = np.column_stack([0.1 * t, np.zeros_like(t)])
+    session.set_plan(validate_plan("map", "map", t, xy, np.zeros_like(t)))
+    for k in range(10):
+        session.update(k * DT, np.array([xy[k, 0], 0.0, 0.0]), np.zeros(2))
+    resets = spy.resets
+    # the same reference up to t = 1.5 s, then a turn away: a take-over (state kept)
+    xy2 = xy.copy()
+    xy2[15:, 1] = 0.05 * (t[15:] - t[15])
+    logs = session.set_plan(validate_plan("map", "map", t, xy2, np.zeros_like(t)))
+    assert spy.resets == resets and any("taken over" in text for _, text in logs)
+    out = session.update(1.0, np.array([xy[10, 0], 0.0, 0.0]), np.zeros(2))
+    assert out.state == State.TRACKING
+    # a plan that differs already now: a fresh start (reset)
+    xy3 = xy + np.array([0.0, 0.3])
+    session.set_plan(validate_plan("map", "map", t, xy3, np.zeros_like(t)))
+    assert spy.resets == resets + 1
+
