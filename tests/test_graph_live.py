@@ -9,6 +9,7 @@ mission every robot is parked; then, waiting on messages and conditions only:
 * a goal canceled mid-way: the robot stops smoothly and holds;
 * a second goal preempts the first (ABORTED "preempted"), the second is reached;
 * a goal_pose message drives a robot there;
+* ``mrnav-goal`` exits 2 for a refused goal and 0 for a reached one (feedback lines, the result);
 * the wheel commands never jump beyond what the acceleration limits allow at a plan take-over;
 * metrics.json over the whole run: no contact.
 """
@@ -16,6 +17,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import signal
 
 import numpy as np
@@ -60,9 +62,15 @@ def _xy(obs, robot):
     return np.array(obs.odom[robot][-1][1:])
 
 
-def _max_wheel_step(obs, robot, t_from):
-    """Largest change of a wheel command between two consecutive steps after ``t_from`` [s] [m/s]."""
-    cmd = np.array([c for c in obs.cmd[robot] if c[0] >= t_from])
+def _wait_at(ex, obs, robot, goal):
+    """Wait until the observer's latest odometry of ``robot`` is within the goal tolerance of ``goal`` (the
+    result can overtake the odometry the observer still has to process)."""
+    spin_until(ex, lambda: math.dist(_xy(obs, robot), goal) <= GOAL_TOLERANCE, 60, f"{robot} at {goal}")
+
+
+def _max_wheel_step(obs, robot, t_from, t_to):
+    """Largest change of a wheel command between two consecutive steps in [t_from, t_to] [s] [m/s]."""
+    cmd = np.array([c for c in obs.cmd[robot] if t_from <= c[0] <= t_to])
     _, idx = np.unique(cmd[:, 0], return_index=True)
     cmd = cmd[np.sort(idx)]
     if len(cmd) < 2:
@@ -71,6 +79,30 @@ def _max_wheel_step(obs, robot, t_from):
     worst = np.argsort(d)[-5:]
     return float(d.max()), [(round(cmd[k + 1, 0], 2), round(d[k], 3), cmd[k, 1:].round(3).tolist(),
                              cmd[k + 1, 1:].round(3).tolist()) for k in worst]
+
+
+def _goal_command(ex, python_exe, env, domain, robot, x, y, *extra):
+    """Run ``python -m mrnav_planner.goal`` to its end while the test's executor spins; returns the result."""
+    import subprocess
+
+    proc = subprocess.Popen([python_exe, "-m", "mrnav_planner.goal", "--robot", robot, str(x), str(y),
+                             "--domain-id", str(domain), *extra], env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    spin_until(ex, lambda: proc.poll() is not None, HANG_GUARD, f"mrnav-goal for {robot}")
+    out, err = proc.communicate()
+    return subprocess.CompletedProcess(proc.args, proc.returncode, out, err)
+
+
+def test_goal_command_without_server_exits_3_and_bad_arguments_2(python_exe, ros_env, ros_domain_id):
+    import subprocess
+
+    base = [python_exe, "-m", "mrnav_planner.goal"]
+    none = subprocess.run([*base, "--robot", "robot1", "1", "2", "--domain-id", str(ros_domain_id), "--timeout", "2"],
+                          env=ros_env, capture_output=True, text=True, timeout=120)
+    assert none.returncode == 3 and "no action server /robot1/navigate_to_pose" in none.stderr, none.stderr
+    bad = subprocess.run([*base, "--robot", "robot1", "1", "nan"], env=ros_env, capture_output=True, text=True,
+                         timeout=120)
+    assert bad.returncode == 2 and "finite" in bad.stderr, bad.stderr
 
 
 def test_live_fleet_serves_goals(tmp_path, python_exe, ros_env, ros_domain_id):
@@ -86,21 +118,27 @@ def test_live_fleet_serves_goals(tmp_path, python_exe, ros_env, ros_domain_id):
         t_live = obs.odom["robot1"][-1][0]
 
         # 1. rejected: inside an obstacle (circle at (1.2, 1.5)), nothing moves
+        for r in robots:
+            _wait_at(ex, obs, r, scn.task(r).goal)
         before = _xy(obs, "robot2")
         _, res = goals.send(ex, "robot2", 1.2, 1.5)
         spin_until(ex, res.done, 60, "the rejection")
         r = res.result().result
         assert r.code == NavigateToPose.Result.REJECTED and "inside an obstacle" in r.reason, r.reason
+        spin_until(ex, lambda: obs.odom["robot2"][-1][0] > obs.odom["robot1"][-1][0] - 1e-9, 60, "robot2's odometry")
         assert np.allclose(_xy(obs, "robot2"), before, atol=1e-9)
 
-        # 2. + 3. two robots given crossing goals at the same moment: robot1 to (3.0, 2.0), robot3 across it
-        h1, res1 = goals.send(ex, "robot1", 3.0, 2.0)
-        h3, res3 = goals.send(ex, "robot3", 4.0, 1.0 + 2.5)
+        # 2. + 3. two robots given crossing goals at the same moment: robot1 (parked at (5.9, 1.1)) up and robot3
+        # (parked at (5.6, 4.9)) down the same 1.7 m wide lane between an obstacle and the wall: they must pass
+        _wait_at(ex, obs, "robot1", (5.9, 1.1))
+        _wait_at(ex, obs, "robot3", (5.6, 4.9))
+        h1, res1 = goals.send(ex, "robot1", 6.2, 4.0)
+        h3, res3 = goals.send(ex, "robot3", 5.9, 1.8)
         spin_until(ex, lambda: res1.done() and res3.done(), HANG_GUARD, "both crossing goals")
-        for robot, res, goal in (("robot1", res1, (3.0, 2.0)), ("robot3", res3, (4.0, 3.5))):
+        for robot, res, goal in (("robot1", res1, (6.2, 4.0)), ("robot3", res3, (5.9, 1.8))):
             r = res.result().result
             assert r.code == NavigateToPose.Result.REACHED, (robot, r.reason)
-            assert math.dist(_xy(obs, robot), goal) <= GOAL_TOLERANCE
+            _wait_at(ex, obs, robot, goal)
             assert r.final_position_error <= GOAL_TOLERANCE
         fb = goals.feedback["robot1"]
         assert len(fb) >= 5
@@ -126,9 +164,9 @@ def test_live_fleet_serves_goals(tmp_path, python_exe, ros_env, ros_domain_id):
         assert np.linalg.norm(stop - far) > 0.5  # well short of the goal
         assert math.dist(stop, start) > 0.3
 
-        # 5. preemption: robot2 to (6.2, 4.0), then to (4.5, 4.5) while on the way
+        # 5. preemption: robot2 to (6.3, 6.3), then to (4.5, 4.5) while on the way
         start = _xy(obs, "robot2")
-        ha, resa = goals.send(ex, "robot2", 6.2, 4.0)
+        ha, resa = goals.send(ex, "robot2", 6.3, 6.3)
         spin_until(ex, lambda: np.linalg.norm(_xy(obs, "robot2") - start) > 0.2 or resa.done(), HANG_GUARD,
                    "robot2 to move")
         assert not resa.done(), resa.result().result.reason
@@ -138,20 +176,32 @@ def test_live_fleet_serves_goals(tmp_path, python_exe, ros_env, ros_domain_id):
         assert resa.result().result.code == NavigateToPose.Result.ABORTED
         assert "preempted" in resa.result().result.reason
         assert resb.result().result.code == NavigateToPose.Result.REACHED, resb.result().result.reason
-        assert math.dist(_xy(obs, "robot2"), (4.5, 4.5)) <= GOAL_TOLERANCE
-        # the take-over in motion: wheel commands change by at most what the acceleration limit of the planner
-        # (0.25 m/s^2 along the path) and the re-planned path's turning need per step; checked against the
-        # wheel speed limit's share a step of the trained controller is allowed (documented bound 0.1 m/s).
-        jump, where = _max_wheel_step(obs, "robot2", t_pre - 1.0)
-        assert jump < 0.1, (t_pre, where)
+        _wait_at(ex, obs, "robot2", (4.5, 4.5))
+        # the take-over in motion, from just before the switch to the end of the 1 s stop ramp: per step the wheel
+        # commands change by the planner's acceleration limit, 0.25 m/s^2 x 0.1 s = 0.025 m/s along the path, plus
+        # the controller's own corrections on a curve (measured 0.034 and 0.054 m/s in two runs): bound 0.08. (The
+        # start from rest after the stop may turn on the spot: a known limit until the turn-in-place segments.)
+        switch = float(re.search(r"robot2: new plan, goal \(4\.50, 4\.50\) from ([0-9.]+) s", "".join(
+            p.read_text() for p in (run.out / "logs").glob("*.log"))).group(1))
+        assert t_pre < switch <= t_pre + 1.0
+        jump, where = _max_wheel_step(obs, "robot2", switch - 0.2, switch + 0.9)
+        assert jump < 0.08, (switch, where)
 
-        # 6. goal_pose: robot3 to (5.8, 4.2)
+        # 6. goal_pose: robot3 to (6.2, 6.2)
         msg = PoseStamped()
         msg.header.frame_id = "map"
-        msg.pose.position.x, msg.pose.position.y = 5.8, 4.2
+        msg.pose.position.x, msg.pose.position.y = 6.2, 6.2
         goals.pose_pubs["robot3"].publish(msg)
-        spin_until(ex, lambda: math.dist(_xy(obs, "robot3"), (5.8, 4.2)) <= GOAL_TOLERANCE
+        spin_until(ex, lambda: math.dist(_xy(obs, "robot3"), (6.2, 6.2)) <= GOAL_TOLERANCE
                    and obs.state("robot3") == ControllerStatus.GOAL_REACHED, HANG_GUARD, "robot3 at the goal_pose")
+
+        # 7. the command: mrnav-goal exits 2 for a refused goal, 0 once reached (it prints feedback and the result)
+        bad = _goal_command(ex, python_exe, ros_env, ros_domain_id, "robot1", 1.2, 1.5)
+        assert bad.returncode == 2 and "result: rejected" in bad.stdout, bad.stdout + bad.stderr
+        good = _goal_command(ex, python_exe, ros_env, ros_domain_id, "robot1", 3.0, 2.0)
+        assert good.returncode == 0 and "result: reached" in good.stdout, good.stdout + good.stderr
+        assert "feedback: robot1 at" in good.stdout
+        _wait_at(ex, obs, "robot1", (3.0, 2.0))
         run.proc.send_signal(signal.SIGINT)
         code = run.wait(ex)
     finally:

@@ -105,6 +105,7 @@ class GoalServer:
         self.sim: Optional[SimStatus] = None
         self.queue: list = []
         self._we_paused = False
+        self._in_tick = False
         self._pause_asked: Optional[float] = None
         self.planning_seconds: list = []  # wall time of each re-plan [s]
         self.stopped_why: dict = {}
@@ -165,6 +166,8 @@ class GoalServer:
 
     def _on_sim_status(self, msg: SimStatus) -> None:
         self.sim = msg
+        if self.queue and self._pause_asked is not None and not msg.running:
+            self._tick()  # the pause asked for has come: plan now
         for name, stopped in zip(msg.robot_names, msg.watchdog_stopped):
             if name not in self.table.tracks:
                 continue
@@ -217,13 +220,24 @@ class GoalServer:
         return goal_problem(self.scn, name, xy, self.table.parked_at(name))
 
     def _request(self, item: tuple) -> None:
+        """Queue a request and serve it at once if it can be (a timer tick also waits behind a busy executor)."""
         self.queue.append(item)
+        self._tick()
 
     # ---------------------------------------------------------------- serving
     def _lockstep_running(self) -> bool:
         return self.sim is not None and self.sim.running and self.sim.mode == "lockstep"
 
     def _tick(self) -> None:
+        if self._in_tick:  # a request queued while serving: served by the loop below
+            return
+        self._in_tick = True
+        try:
+            self._serve_queue()
+        finally:
+            self._in_tick = False
+
+    def _serve_queue(self) -> None:
         for g in list(self.active.values()):
             if g.handle is not None and g.handle.is_cancel_requested and not self._queued("cancel", g.robot):
                 self._request(("cancel", g.robot, g))

@@ -35,6 +35,9 @@ from mrnav_planner.live.fleet_table import FleetTable, Track, chord_headings
 from mrnav_planner.live.stopping import stop_along
 
 
+LEAD_IN_MAX_TURN = 60.0  # [deg] largest angle between the robot's heading and its new path's first leg for a lead-in
+
+
 @dataclass(frozen=True)
 class Replanned:
     """A re-planned robot: its whole new ``track`` (the old one up to ``switch_s``), the planned
@@ -98,6 +101,15 @@ class LivePlanner:
             if (math.dist(lead, goal) < 2.0 * self.scn.robot.radius or not model.points_free(lead[None])[0]
                     or not model.segments_free(start[None], lead[None])[0]):
                 lead = None
+        plain = None
+        if lead is not None:
+            # only when the path leaves roughly ahead: a goal behind would make the lead-in a tight loop
+            plain = _plan_single(local, self.cfg, task, model, obstacles, rng)
+            first_leg = plain.waypoints[1] - start
+            ahead = math.cos(math.atan2(first_leg[1], first_leg[0]) - heading) > math.cos(math.radians(LEAD_IN_MAX_TURN))
+            if not ahead:
+                lead = None
+                notes.append("the path leaves behind the robot: it turns on the spot first")
         if lead is not None:
             try:
                 single = _plan_single(local, self.cfg, replace(task, start=(float(lead[0]), float(lead[1]))), model,
@@ -107,7 +119,7 @@ class LivePlanner:
                 return _option(timed, path, kind, clear, "first choice")
             except (PlanningError, ValueError):
                 notes.append("no path leaving along the robot's heading: it may turn on the spot first")
-        single = _plan_single(local, self.cfg, task, model, obstacles, rng)
+        single = plain or _plan_single(local, self.cfg, task, model, obstacles, rng)
         return _option(single.timed, single.waypoints, single.curve, single.clearance, "first choice")
 
     def replan(self, table: FleetTable, robot: str, goal, t_s: float, heading: Optional[float] = None) -> Replanned:
