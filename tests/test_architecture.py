@@ -10,7 +10,7 @@ import pytest
 
 # Subpackages that are algorithm cores as a whole: every module in them, present and future, is checked.
 PURE_PACKAGES = [
-    "mrnav_sim.model", "mrnav_planner.path", "mrnav_planner.fleet",
+    "mrnav_sim.model", "mrnav_planner.path", "mrnav_planner.fleet", "mrnav_planner.live",
     "mrnav_controller.network", "mrnav_controller.training", "mrnav_controller.control",
     "mrnav_controller.evaluation",
 ]
@@ -18,7 +18,7 @@ PURE_PACKAGES = [
 PURE_MODULES = [
     "mrnav_sim.sim.fleet", "mrnav_sim.sim.disturbances", "mrnav_sim.sim.sim_config", "mrnav_sim.launch.metrics",
     "mrnav_sim.launch.run_log", "mrnav_sim.launch.output_dir", "mrnav_sim.inspect.topic_rate",
-    "mrnav_sim.record.bag_types", "mrnav_sim.record.bag_file",
+    "mrnav_sim.record.bag_types", "mrnav_sim.record.bag_file", "mrnav_sim.launch.task_list",
     "mrnav_planner.planner", "mrnav_planner.config", "mrnav_planner.report", "mrnav_planner.randmaps",
 ]
 

@@ -13,8 +13,8 @@ Per robot (fully qualified names):
   publishes a smooth stop where the robot is (it then holds there) and ends with CANCELED.
 * subscription ``/<robot>/goal_pose`` (geometry_msgs/PoseStamped, RViz "2D Goal Pose"): the same goal
   without feedback or result.
-* subscriptions ``/<robot>/odom`` (where the robot is) and ``/<robot>/controller_status``, and
-  ``/mrnav/sim_status``: a robot whose controller is in FAULT or that the simulator's watchdog holds
+* subscriptions ``/mrnav/fleet_step`` (where every robot is, one message per step),
+  ``/<robot>/controller_status`` and ``/mrnav/sim_status``: a robot whose controller is in FAULT or that the simulator's watchdog holds
   is *stopped*: its goal is aborted, it becomes a static obstacle where it stands, and every robot
   whose plan comes within the separation of it is re-planned to its goal around it. When the
   watchdog releases it (a replacement controller) it is plannable again.
@@ -34,18 +34,17 @@ from typing import Optional
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped
-from nav_msgs.msg import Odometry, Path
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.clock import Clock, ClockType
 from rclpy.task import Future
 from std_srvs.srv import Trigger
 
 from mrnav_msgs.action import NavigateToPose
-from mrnav_msgs.msg import ControllerStatus, SimStatus
+from mrnav_msgs.msg import ControllerStatus, FleetStep, SimStatus
 
 from mrnav_sim.model.scenario import Scenario
 from mrnav_sim.ros import topics
-from mrnav_sim.ros.ros_conversions import odometry_values, quaternion_yaw, time_seconds
+from mrnav_sim.ros.ros_conversions import quaternion_yaw, time_seconds
 
 from mrnav_planner.config import PlannerConfig
 from mrnav_planner.live.fleet_table import FleetTable, Track, parked_track
@@ -112,8 +111,6 @@ class GoalServer:
         self.before_stop: dict = {}  # name -> its track when it stopped
         self.servers = []
         for name in scenario.robot_names:
-            self.node.create_subscription(Odometry, f"/{name}/{topics.ODOM}", lambda m, n=name: self._on_odom(n, m),
-                                          topics.STREAM)
             self.node.create_subscription(ControllerStatus, f"/{name}/{topics.CONTROLLER_STATUS}",
                                           lambda m, n=name: self._on_status(n, m), topics.LATCHED)
             self.node.create_subscription(PoseStamped, f"/{name}/{topics.GOAL_POSE}",
@@ -123,6 +120,8 @@ class GoalServer:
                 execute_callback=self._executor_for(name),
                 goal_callback=lambda _req: GoalResponse.ACCEPT,
                 cancel_callback=lambda _h: CancelResponse.ACCEPT))
+        # where the robots are: the simulator's one record per step (not N odometry streams: fewer callbacks)
+        self.node.create_subscription(FleetStep, topics.FLEET_STEP, self._on_fleet_step, topics.RECORD)
         self.node.create_subscription(SimStatus, topics.SIM_STATUS, self._on_sim_status, topics.STREAM)
         self.pause_client = self.node.create_client(Trigger, topics.SIM_PAUSE_SERVICE)
         self.start_client = self.node.create_client(Trigger, topics.SIM_START_SERVICE)
@@ -140,8 +139,13 @@ class GoalServer:
             t = max(t, float(self.sim.step) * self.dt)
         return t
 
-    def _on_odom(self, name: str, msg: Odometry) -> None:
-        t, pose, _ = odometry_values(msg)
+    def _on_fleet_step(self, msg: FleetStep) -> None:
+        t = float(msg.step) * self.dt
+        for i, name in enumerate(msg.robot_names):
+            if name in self.table.tracks:
+                self._on_pose(name, t, np.array([msg.x[i], msg.y[i], msg.yaw[i]]))
+
+    def _on_pose(self, name: str, t: float, pose: np.ndarray) -> None:
         self.pose[name], self.odom_t[name] = pose, t
         g = self.active.get(name)
         if g is not None and g.handle is not None and t - g.last_feedback >= FEEDBACK_PERIOD - 1e-9:
