@@ -175,7 +175,16 @@ def test_interface_show_shows_every_mrnav_msgs_type(graph):
     env, _, _ = graph
     listed = ros2(env, "interface", "package", "mrnav_msgs")
     assert listed.returncode == 0, listed.stderr
-    assert set(listed.stdout.split()) == {f"mrnav_msgs/msg/{t}" for t in CUSTOM}
+    assert set(listed.stdout.split()) == {f"mrnav_msgs/msg/{t}" for t in CUSTOM} | {"mrnav_msgs/action/NavigateToPose"}
+    action = ros2(env, "interface", "show", "mrnav_msgs/action/NavigateToPose")
+    assert action.returncode == 0, action.stderr
+    for field in ("geometry_msgs/PoseStamped pose", "uint8 code", "string reason", "float64 distance_remaining",
+                  "float64 estimated_time_remaining", "geometry_msgs/PoseStamped current_pose"):
+        assert field in action.stdout, (field, action.stdout)
+    served = ros2(env, "action", "list", "-t")
+    assert served.returncode == 0, served.stderr
+    for robot in ("robot1", "robot2", "robot3"):
+        assert f"/{robot}/navigate_to_pose [mrnav_msgs/action/NavigateToPose]" in served.stdout, served.stdout
     for t in CUSTOM:
         shown = ros2(env, "interface", "show", f"mrnav_msgs/msg/{t}")
         source = (REPO / "src" / "mrnav_msgs" / "msg" / f"{t}.msg").read_text()
