@@ -70,8 +70,17 @@ def test_valid_dict_gets_the_documented_defaults_and_optional_start_yaw():
     assert sc.robot == RobotParams()
     assert sc.task("a").start == (1.0, 1.0) and sc.task("a").start_yaw == 0.5
     assert sc.task("b").start_yaw is None
+    assert sc.task("a").goal_yaw is None and sc.task("b").goal_yaw is None
     with pytest.raises(KeyError, match="no robot 'c'"):
         sc.task("c")
+
+
+def test_optional_goal_yaw_is_read_beside_the_goal():
+    doc = valid_doc()
+    doc["robots"][1]["goal"] = [9.0, 1.0, -1.5]
+    sc = parse_scenario(doc)
+    assert sc.task("b").goal == (9.0, 1.0) and sc.task("b").goal_yaw == -1.5
+    assert sc.task("a").goal_yaw is None
 
 
 def test_null_obstacles_means_none():
@@ -135,10 +144,10 @@ def test_missing_required_keys_are_named():
      "robots[0] (a).start: must be a list [x, y] or [x, y, yaw] of finite numbers, got [1, 'a']"),
     (lambda d: d["robots"][0].update(start=[1, 1, 0.5, 3]),
      "robots[0] (a).start: must be a list [x, y] or [x, y, yaw] of finite numbers, got [1, 1, 0.5, 3]"),
-    (lambda d: d["robots"][0].update(goal=[9, 9, 0.0]),
-     "robots[0] (a).goal: must be a list [x, y] of finite numbers, got [9, 9, 0.0]"),
+    (lambda d: d["robots"][0].update(goal=[9, 9, 0.0, 1.0]),
+     "robots[0] (a).goal: must be a list [x, y] or [x, y, yaw] of finite numbers, got [9, 9, 0.0, 1.0]"),
     (lambda d: d["robots"][0].update(goal=[True, 9]),
-     "robots[0] (a).goal: must be a list [x, y] of finite numbers, got [True, 9]"),
+     "robots[0] (a).goal: must be a list [x, y] or [x, y, yaw] of finite numbers, got [True, 9]"),
     (lambda d: d["robots"][0].update(name="1bad"),
      "robots[0].name: must be a ROS name (letter, then letters, digits, '_'), got '1bad'"),
 ])

@@ -21,7 +21,9 @@ Required keys: ``name``, ``workspace``, ``robots``. Defaults: ``sample_time``
 0.1 s, ``robot`` as in the paper (radius 0.15 m, wheel radius 0.075 m, wheel
 base 0.2 m, 1 m/s), ``clearance`` 0.05 m, ``nominal_speed`` 0.15 m/s, no
 obstacles. A robot's ``start`` may carry a third element, the initial yaw
-[rad]; without it the robot is placed facing along its planned path.
+[rad]; without it the robot is placed facing along its planned path. Its
+``goal`` may carry one too, the goal yaw [rad]: the robot ends with a turn in
+place to it (without it the robot ends facing along the path's end).
 The optional ``disturbances`` section (wheel slip and noise, actuator lag,
 command latency and drops, odometry drift; all off by default) is
 validated by :func:`mrnav_sim.sim.disturbances.parse_disturbances`.
@@ -90,12 +92,16 @@ class Workspace:
 
 @dataclass(frozen=True)
 class RobotTask:
-    """One robot's mission: ``start`` and ``goal`` positions [m]; ``start_yaw`` [rad] or None."""
+    """One robot's mission: ``start`` and ``goal`` positions [m]; ``start_yaw``, ``goal_yaw`` [rad] or None.
+
+    ``goal_yaw`` None: the robot ends facing along its path's last direction.
+    """
 
     name: str
     start: tuple[float, float]
     goal: tuple[float, float]
     start_yaw: Optional[float] = None
+    goal_yaw: Optional[float] = None
 
 
 @dataclass(frozen=True)
@@ -332,10 +338,11 @@ def parse_scenario(doc: Any, source: str = "<memory>") -> Scenario:
                         seen.add(rname)
                 label = f"{where} ({rname})" if rname else where
                 start = chk.point(r["start"], f"{label}.start", allow_yaw=True) if "start" in r else None
-                goal = chk.point(r["goal"], f"{label}.goal") if "goal" in r else None
+                goal = chk.point(r["goal"], f"{label}.goal", allow_yaw=True) if "goal" in r else None
                 if rname and start is not None and goal is not None:
                     robots.append(RobotTask(name=rname, start=(start[0], start[1]), goal=(goal[0], goal[1]),
-                                            start_yaw=start[2] if len(start) == 3 else None))
+                                            start_yaw=start[2] if len(start) == 3 else None,
+                                            goal_yaw=goal[2] if len(goal) == 3 else None))
 
     margin = robot.radius + clearance if clearance is not None else None
     for r in robots:
