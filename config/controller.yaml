@@ -7,6 +7,7 @@
     robot_name: ""            # "" = the namespace (frame <robot>/base_link)
     controller: mernn         # mernn | kanayama | feedforward
     goal_tolerance: 0.02      # [m] stop and report GOAL_REACHED within this distance of the goal
+    heading_tolerance: 0.02   # [rad] and, after a final turn in place (goal yaw), within this of the goal yaw
     scenario: ""              # scenario YAML for robot parameters and sample time; "" = paper robot, T = 0.1 s
     retime_distance: 0.3      # [m] re-time the rest of the reference when this far behind (resume)
     homing_speed: 0.15        # [m/s] speed limit while homing after the reference's end

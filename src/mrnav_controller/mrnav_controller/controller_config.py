@@ -25,6 +25,9 @@ class ControllerConfig:
         "tracking law", choices=CONTROLLERS))
     goal_tolerance: float = field(default=0.02, metadata=param(
         "distance to the goal at which the robot stops and reports GOAL_REACHED", unit="m"))
+    heading_tolerance: float = field(default=0.02, metadata=param(
+        "when the plan ends with a turn in place (a goal yaw), GOAL_REACHED also needs the heading within this "
+        "of the plan's last orientation (the in-place rotation law keeps turning until then)", unit="rad"))
     scenario: str = field(default="", metadata=param(
         "scenario YAML giving the robot parameters and sample time; empty: the paper's robot, T = 0.1 s"))
     retime_distance: float = field(default=0.3, metadata=param(
@@ -40,7 +43,7 @@ class ControllerConfig:
 
     def __post_init__(self) -> None:
         check_choices(self)
-        for name in ("goal_tolerance", "retime_distance", "homing_speed", "status_period"):
+        for name in ("goal_tolerance", "heading_tolerance", "retime_distance", "homing_speed", "status_period"):
             value = getattr(self, name)
             if not math.isfinite(value) or value <= 0:
                 raise ValueError(f"parameter {name!r} must be finite and > 0, got {value!r}")

@@ -78,7 +78,8 @@ class ControllerNode(Node):
                 fault = str(exc)
         homing = HomingGains(max_speed=cfg.homing_speed)
         self.session = TrackingSession(params, dt, controller, goal_tolerance=cfg.goal_tolerance,
-                                       retime_distance=cfg.retime_distance, homing=homing, fault_reason=fault)
+                                       retime_distance=cfg.retime_distance, homing=homing, fault_reason=fault,
+                                       heading_tolerance=cfg.heading_tolerance)
         self._last_state: Optional[State] = None
         self._last_message = ""
         self._last_status_t = -float("inf")

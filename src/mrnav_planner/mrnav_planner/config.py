@@ -46,6 +46,13 @@ class PlannerConfig:
     polynomial_degree: int = field(default=6, metadata=param("maximum degree of the polynomial y(x) option"))
     ramp_time: float = field(default=1.0, metadata=param(
         "duration of the smooth (raised-cosine) speed ramps at start and stop", "s"))
+    # Turns in place (start and goal yaw, see path/turns.py)
+    turn_threshold: float = field(default=0.3, metadata=param(
+        "a robot whose start yaw differs from its path's first direction by more than this turns in place "
+        "first (a goal yaw is always reached by a final turn in place)", "rad"))
+    turn_rate: float = field(default=1.0, metadata=param(
+        "peak turn rate of a turn in place (lowered to keep the wheels within max_wheel_speed and "
+        "max_acceleration), with raised-cosine ramps of ramp_time", "rad/s"))
     # Several robots
     delay_step: float = field(default=0.5, metadata=param(
         "increment of a robot's start delay when its timed path conflicts with an earlier robot", "s"))
@@ -74,7 +81,7 @@ class PlannerConfig:
     def __post_init__(self) -> None:
         check_choices(self)
         positive = ("qo_radius_step", "pso_particles", "pso_max_iterations", "pso_bound", "polygon_sides",
-                    "margin", "ramp_time", "delay_step", "polynomial_degree", "max_acceleration", "detour_offset",
+                    "margin", "ramp_time", "turn_rate", "delay_step", "polynomial_degree", "max_acceleration", "detour_offset",
                     "qo_max_cells")
         for name in positive:
             value = getattr(self, name)
@@ -82,7 +89,7 @@ class PlannerConfig:
                     or value <= 0:
                 raise ValueError(f"parameter {name!r} must be > 0, got {value!r}")
         for name in ("pso_inertia", "pso_c1", "pso_c2", "pso_tolerance", "pso_penalty", "max_delay", "detour_gain",
-                     "coordination_time_limit"):
+                     "coordination_time_limit", "turn_threshold"):
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
                 raise ValueError(f"parameter {name!r} must be >= 0, got {value!r}")

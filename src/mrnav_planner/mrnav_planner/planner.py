@@ -51,6 +51,7 @@ from mrnav_planner.path import pso
 from mrnav_planner.path import quarter_orbits
 from mrnav_planner.path import smoothing
 from mrnav_planner.path import timing
+from mrnav_planner.path import turns
 from mrnav_planner.path.clearance import SafeModel, exact_clearance, polyline_length
 from mrnav_sim.model.kinematics import reference_wheel_speeds
 from .config import PlannerConfig
@@ -183,8 +184,27 @@ def _fitness(start: np.ndarray, goal: np.ndarray, model: SafeModel, penalty: flo
     return cost
 
 
-def _reference(scn: Scenario, cfg: PlannerConfig, path: np.ndarray, obstacles, notes: list):
-    """Smooth, time and exactly check a reference through ``path``; the first safe candidate wins."""
+def _turn_limits(scn: Scenario, cfg: PlannerConfig) -> turns.TurnLimits:
+    return turns.TurnLimits(turn_rate=cfg.turn_rate, ramp_time=cfg.ramp_time, max_acceleration=cfg.max_acceleration,
+                            robot=scn.robot)
+
+
+def _with_turns(scn: Scenario, cfg: PlannerConfig, timed: timing.Timed, task: Optional[RobotTask],
+                notes: list) -> timing.Timed:
+    """``timed`` with the turns in place that ``task``'s start and goal yaw need (see :mod:`.path.turns`)."""
+    if task is None:
+        return timed
+    timed, added = turns.add_turns(timed, scn.sample_time, _turn_limits(scn, cfg), task.start_yaw, task.goal_yaw,
+                                   cfg.turn_threshold)
+    notes.extend(added)
+    return timed
+
+
+def _reference(scn: Scenario, cfg: PlannerConfig, path: np.ndarray, obstacles, notes: list,
+               task: Optional[RobotTask] = None):
+    """Smooth, time and exactly check a reference through ``path``; the first safe candidate wins.
+
+    With ``task``, the reference gets the turns in place of its start and goal yaw."""
     r_safe = scn.safety_radius
     bounds = scn.workspace.bounds
     candidates = []
@@ -209,7 +229,7 @@ def _reference(scn: Scenario, cfg: PlannerConfig, path: np.ndarray, obstacles, n
                 notes.append(f"{candidates[0].kind} reference would violate clearance: {curve.kind} used")
             elif k > 0:
                 notes.append("spline with denser knots used to keep clearance")
-            return timed, curve.kind, clear
+            return _with_turns(scn, cfg, timed, task, notes), curve.kind, clear
         last_reason = f"{curve.kind} reference comes {clear:.4f} m from an obstacle or wall (< {r_safe:.3f} m)"
     raise ValueError(last_reason or "no reference candidate")
 
@@ -224,9 +244,11 @@ def _plan_single(scn: Scenario, cfg: PlannerConfig, task: RobotTask, model: Safe
         yaw0 = float(task.start_yaw or 0.0)
         timed = timing.Timed(s=np.zeros(2), xy=np.array([start, start]), yaw=np.full(2, yaw0), speed=0.0,
                              peak_wheel_speed=0.0)
+        notes = ["start equals goal: the reference holds the start"]
+        timed = _with_turns(scn, cfg, timed, task, notes)
         return _Single(task.name, np.array([start, goal]), np.array([start, goal]), timed, "polyline",
                        exact_clearance(timed.xy, scn.workspace.bounds, obstacles), 0, (0.0,),
-                       time.perf_counter() - t0, ["start equals goal: the reference holds the start"])
+                       time.perf_counter() - t0, notes)
     try:
         qo = quarter_orbits.search(model, start, goal, cfg.qo_radius_step, cfg.qo_refinements, cfg.qo_max_cells)
     except quarter_orbits.NoPathError as exc:
@@ -257,7 +279,7 @@ def _plan_single(scn: Scenario, cfg: PlannerConfig, task: RobotTask, model: Safe
     if model.path_free(taut):
         path = taut
     try:
-        timed, kind, clear = _reference(scn, cfg, path, obstacles, notes)
+        timed, kind, clear = _reference(scn, cfg, path, obstacles, notes, task)
     except ValueError as exc:
         raise PlanningError(task.name, f"no safe reference: {exc}") from None
     return _Single(task.name, qo.path, path, timed, kind, clear, iterations, tuple(float(h) for h in history),
@@ -424,12 +446,57 @@ def _detour_builder(scn: Scenario, cfg: PlannerConfig, model: SafeModel):
                 return None, True
             label = "path around the robots parked at their goals"
         try:
-            timed, kind, clear = _reference(scn, cfg, path, obstacles, [])
+            timed, kind, clear = _reference(scn, cfg, path, obstacles, [], task)
         except ValueError:
             return None, not straight
         return _option(timed, path, kind, clear, label), not straight
 
     return build
+
+
+def _tuned_with_turns(scn: Scenario, cfg: PlannerConfig, i: int, xy: np.ndarray, yaw: np.ndarray):
+    """A velocity-tuned motion (which lost the turns in place) with them back: (xy, yaw, samples delayed).
+
+    The start turn takes the place of the tuned motion's wait at its start where there is one, so the
+    motion is delayed only by the part of the turn longer than that wait.
+    """
+    base = timing.Timed(s=np.zeros(len(xy)), xy=xy, yaw=yaw, speed=0.0, peak_wheel_speed=0.0)
+    timed = _with_turns(scn, cfg, base, scn.robots[i], [])
+    added = len(timed.xy) - len(xy)
+    if added == 0:
+        return xy, yaw, 0
+    start_turn = 0
+    while start_turn < len(timed.xy) - 1 and np.array_equal(timed.xy[start_turn + 1], xy[0]) \
+            and timed.yaw[start_turn + 1] != timed.yaw[start_turn]:
+        start_turn += 1
+    at_start = np.all(xy[1:] == xy[0], axis=1)
+    still = len(at_start) if np.all(at_start) else int(np.argmin(at_start))
+    drop = min(still, start_turn)
+    keep = np.ones(len(timed.xy), dtype=bool)
+    keep[start_turn + 1: start_turn + 1 + drop] = False
+    return timed.xy[keep], timed.yaw[keep], start_turn - drop
+
+
+class _TurningCoordinator(coordination.Coordinator):
+    """The fleet coordinator, giving velocity-tuned motions back the turns in place of their robot.
+
+    ``turns_of(i, xy, yaw) -> (xy, yaw, delayed samples)`` restores them; a motion that the restored start
+    turn delays into another robot counts as blocked (the coordinator then tries other priorities).
+    """
+
+    def __init__(self, first, detour: Callable, settings: coordination.Settings,
+                 progress: Optional[Callable[[str], None]], turns_of: Callable) -> None:
+        super().__init__(first, detour, settings, progress)
+        self.turns_of = turns_of
+
+    def place(self, i: int, others: list, other_goals: np.ndarray):
+        got = super().place(i, others, other_goals)
+        if not isinstance(got, coordination.Placed) or got.xy is got.option.solo_xy:
+            return got  # the solo timing (of the first choice or a detour) has its turns already
+        xy, yaw, delayed = self.turns_of(i, got.xy, got.yaw)
+        if delayed and not coordination.clear_of(xy, others, self.cfg.distance):
+            return coordination.Blocked(tuple(xy[0]), -1, 0)
+        return coordination.Placed(xy, yaw, got.option, got.waited + delayed, got.notes)
 
 
 def _coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: list, seed: int,
@@ -443,7 +510,8 @@ def _coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: li
                                      detour_offsets=tuple(sorted({need, *(cfg.detour_offset * f for f in (0.5, 1.0, 2.0, 3.0, 4.5))})),
                                      max_reorders=cfg.max_reorders, time_limit=cfg.coordination_time_limit)
     t0 = time.perf_counter()
-    coord = coordination.Coordinator(first, _detour_builder(scn, cfg, model), settings, progress)
+    coord = _TurningCoordinator(first, _detour_builder(scn, cfg, model), settings, progress,
+                                lambda i, xy, yaw: _tuned_with_turns(scn, cfg, i, xy, yaw))
     order = sorted(range(len(first)), key=lambda i: -len(first[i].solo_xy))
     try:
         placed, order, notes = coord.run(order)
@@ -458,14 +526,14 @@ def _coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: li
     robots = []
     for s, p in zip(singles, placed):
         xy, yaw = p.xy, p.yaw
-        moving = np.flatnonzero(np.any(xy != xy[0], axis=1))
+        moving = np.flatnonzero(np.any(xy != xy[0], axis=1) | (yaw != yaw[0]))  # a turn in place moves too
         k0 = max(int(moving[0]) - 1, 0) if len(moving) else 0
         xy, yaw = xy[k0:], yaw[k0:]
         if len(xy) < 2:
             xy, yaw = np.vstack([xy, xy]), np.concatenate([yaw, yaw])
         k = np.arange(len(xy))
         ref = Reference(t=(k0 + k) * dt, x=xy[:, 0].copy(), y=xy[:, 1].copy(), yaw=yaw.copy())
-        _, wheels = reference_wheel_speeds(xy, dt, scn.robot, initial_yaw=float(yaw[0]))
+        _, wheels = reference_wheel_speeds(xy, dt, scn.robot, initial_yaw=float(yaw[0]), turn_yaw=yaw)
         notes_i = list(s.notes)
         if p.option.label != "first choice":
             notes_i.append(f"{p.option.label} instead of the first-choice path, to keep clear of other robots")

@@ -21,6 +21,20 @@ wheel speeds by :func:`mrnav_sim.model.kinematics.reference_wheel_speeds`, exact
 as in training and in :mod:`mrnav_controller.evaluation.tracking`. At time t the
 reference is sample ``i = round((t - t0) / T)``.
 
+Turns in place
+--------------
+Where two plan poses share a position and their orientations differ, the
+reference turns on the spot to the plan's orientation (the planner's start and
+goal turns, :mod:`mrnav_planner.path.turns`): the headings come from the plan's
+yaws there (``turn_yaw`` of ``reference_wheel_speeds``), so the reference wheel
+speeds are ``-+ w l / 2``. While the current reference step is such a turn the
+command comes from the in-place rotation law
+(:mod:`mrnav_controller.control.rotation`), not from the tracking controller;
+the tracking controller's memory is reset when the turn ends and it takes over
+from rest. When the reference ends with a turn (a goal yaw), the goal is reached
+only once the heading is also within ``heading_tolerance`` of the last
+orientation; until then (HOMING) the rotation law keeps turning towards it.
+
 Resume (re-timing)
 ------------------
 A controller started in the middle of a run (its predecessor killed, the
@@ -45,6 +59,7 @@ import numpy as np
 from mrnav_sim.model.kinematics import RobotParams, reference_wheel_speeds, saturate, wheel_speeds_from_body, wrap_angle
 
 from mrnav_controller.control.controllers import TrackingController
+from mrnav_controller.control.rotation import RotationGains, is_turn_in_place, rotation_wheel_speeds
 from mrnav_controller.network.features import robot_frame_errors
 
 
@@ -160,17 +175,26 @@ class TrackingSession:
     retime_distance : float [m]
     homing : HomingGains
     fault_reason : str
+    rotation : RotationGains
+        Gains of the in-place rotation law used during the reference's turns in place.
+    heading_tolerance : float [rad]
+        Heading tolerance at the goal of a reference that ends with a turn in place.
     """
 
     def __init__(self, params: RobotParams, sample_time: float, controller: Optional[TrackingController],
                  goal_tolerance: float = 0.02, retime_distance: float = 0.3, homing: HomingGains = HomingGains(),
-                 fault_reason: str = "") -> None:
+                 fault_reason: str = "", rotation: RotationGains = RotationGains(),
+                 heading_tolerance: float = 0.02) -> None:
         self.params = params
         self.dt = float(sample_time)
         self.controller = controller
         self.goal_tolerance = float(goal_tolerance)
         self.retime_distance = float(retime_distance)
         self.homing = homing
+        self.rotation = rotation
+        self.heading_tolerance = float(heading_tolerance)
+        self.turning = np.zeros(0, dtype=bool)
+        self._turn_error: Optional[float] = None
         self.fault_reason = fault_reason if controller is None else ""
         self.plan: Optional[Plan] = None
         self.plan_error = ""
@@ -203,12 +227,16 @@ class TrackingSession:
         grid = self.t0 + np.arange(n) * self.dt
         xy = np.column_stack([np.interp(grid, plan.stamps, plan.xy[:, 0]),
                               np.interp(grid, plan.stamps, plan.xy[:, 1])])
+        yaw = np.interp(grid, plan.stamps, np.unwrap(plan.yaw))
         if n >= 2:
             self.ref_poses, self.ref_speeds = reference_wheel_speeds(xy, self.dt, self.params,
-                                                                     initial_yaw=None)
+                                                                     initial_yaw=_initial_turn_yaw(xy, yaw),
+                                                                     turn_yaw=yaw)
         else:
             self.ref_poses = np.array([[xy[0, 0], xy[0, 1], plan.yaw[0]]])
             self.ref_speeds = np.zeros((0, 2))
+        self.turning = is_turn_in_place(self.ref_poses)
+        self._turn_error = None
         if self.controller is not None:
             self.controller.reset()
         peak = float(np.max(np.abs(self.ref_speeds))) if self.ref_speeds.size else 0.0
@@ -253,11 +281,18 @@ class TrackingSession:
         if error > self.retime_distance and n >= 2:
             i = self._maybe_retime(t, pose, min(i, n - 1), error, logs)
         if i < n - 1:
-            cmd, _ = self.controller.command(pose, self.ref_poses[i], self.ref_speeds[i], measured)
+            cmd, what = self._command(i, pose, measured)
             progress = min(1.0, max(0.0, i / (n - 1)))
-            return StepOutput(np.asarray(cmd, dtype=float), State.TRACKING, "tracking the timed reference",
+            return StepOutput(np.asarray(cmd, dtype=float), State.TRACKING, what,
                               ref_pose=self.ref_poses[i].copy(), progress=progress, distance_to_goal=goal_dist,
                               logs=logs)
+        if goal_dist <= self.goal_tolerance and self.turning.size and self.turning[-1]:
+            heading_error = float(wrap_angle(self.goal[2] - pose[2]))
+            if abs(heading_error) > self.heading_tolerance:
+                cmd, _ = self._command(n - 2, pose, measured, hold=True)
+                return StepOutput(cmd, State.HOMING, f"reference finished; turning to the goal yaw, "
+                                                     f"{heading_error:+.3f} rad off",
+                                  ref_pose=self.goal.copy(), progress=1.0, distance_to_goal=goal_dist, logs=logs)
         if goal_dist <= self.goal_tolerance:
             self.goal_reached = True
             logs.append(("info", f"goal reached at {t:.2f} s, {goal_dist:.3f} m from the goal"))
@@ -266,6 +301,23 @@ class TrackingSession:
         return StepOutput(self._homing_command(pose), State.HOMING,
                           f"reference finished; homing, {goal_dist:.3f} m from the goal",
                           ref_pose=self.goal.copy(), progress=1.0, distance_to_goal=goal_dist, logs=logs)
+
+    def _command(self, i: int, pose: np.ndarray, measured: np.ndarray,
+                 hold: bool = False) -> tuple[np.ndarray, str]:
+        """Wheel speeds for reference step ``i``: the rotation law in a turn in place, else the controller.
+
+        ``hold``: the rotation law towards the reference's last pose, at rest (after the final turn)."""
+        if hold or self.turning[i]:
+            ref, speeds = (self.goal, ZERO) if hold else (self.ref_poses[i], self.ref_speeds[i])
+            errors = np.array(robot_frame_errors(pose, ref))
+            cmd, _ = rotation_wheel_speeds(errors, speeds, self._turn_error, self.dt, self.params, self.rotation)
+            self._turn_error = float(errors[2])
+            return cmd, "tracking the timed reference (turning in place)"
+        if self._turn_error is not None:  # the turn is over: the tracking controller starts afresh, from rest
+            self._turn_error = None
+            self.controller.reset()
+        cmd, _ = self.controller.command(pose, self.ref_poses[i], self.ref_speeds[i], measured)
+        return cmd, "tracking the timed reference"
 
     def _maybe_retime(self, t: float, pose: np.ndarray, i: int, error: float, logs: list) -> int:
         d = np.hypot(self.ref_poses[: i + 1, 0] - pose[0], self.ref_poses[: i + 1, 1] - pose[1])
@@ -306,3 +358,13 @@ class TrackingSession:
         emap = (float(ref_pose[0] - pose[0]), float(ref_pose[1] - pose[1]),
                 float(wrap_angle(ref_pose[2] - pose[2])))
         return robot, emap
+
+
+def _initial_turn_yaw(xy: np.ndarray, yaw: np.ndarray) -> Optional[float]:
+    """The plan's first yaw [rad] when the reference turns in place before it first moves, else None
+    (sample 0 then faces along the first chord, as it always has)."""
+    d = np.diff(xy, axis=0)
+    moving = np.hypot(d[:, 0], d[:, 1]) > 1e-12
+    first_move = int(np.argmax(moving)) if np.any(moving) else len(moving)
+    turns = np.abs(wrap_angle(np.diff(yaw[: first_move + 1]))) > 1e-9
+    return float(yaw[0]) if np.any(turns) else None

@@ -222,14 +222,17 @@ def inverse(state: np.ndarray, next_state: np.ndarray, dt: float, params: RobotP
 
 
 def reference_wheel_speeds(xy: np.ndarray, dt: float, params: RobotParams,
-                           initial_yaw: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+                           initial_yaw: float | None = None,
+                           turn_yaw: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Headings and wheel speeds that make the model pass exactly through ``xy``.
 
     The heading of sample k (k >= 1) is the direction of the chord from
     sample k-1 to k, which is the heading Eqs. 1 and 2 need to land on sample
     k; sample 0 takes ``initial_yaw`` or, if None, the heading of the first
     chord. Where two samples coincide (robot at rest) the previous heading is
-    kept.
+    kept, unless ``turn_yaw`` is given and changes between the two samples:
+    then sample k takes ``turn_yaw[k]`` (a turn in place: zero speed, turn
+    rate ``wrap(turn_yaw[k] - heading[k-1]) / dt``, wheels ``-+ omega l / 2``).
 
     Parameters
     ----------
@@ -238,11 +241,15 @@ def reference_wheel_speeds(xy: np.ndarray, dt: float, params: RobotParams,
     dt : float
         Sample time [s].
     params : RobotParams
+    initial_yaw : float [rad], optional
+    turn_yaw : (K,) array [rad], optional
+        The reference's own headings (e.g. a plan's orientations), used only
+        for the turns in place described above.
 
     Returns
     -------
     poses : (K, 3) array [m, m, rad]
-        Reference poses with chord headings.
+        Reference poses with chord headings (and the turns in place).
     wheel_speeds : (K-1, 2) array [m/s]
         Row k moves pose k to pose k+1 (unsaturated).
     """
@@ -261,8 +268,19 @@ def reference_wheel_speeds(xy: np.ndarray, dt: float, params: RobotParams,
         yaw[0] = initial_yaw
     else:
         yaw[0] = chord[np.argmax(moving)] if np.any(moving) else 0.0
+    turns = np.zeros(pts.shape[0] - 1, dtype=bool)
+    if turn_yaw is not None:
+        turn_yaw = np.asarray(turn_yaw, dtype=float).reshape(-1)
+        if turn_yaw.shape[0] != pts.shape[0] or not np.all(np.isfinite(turn_yaw)):
+            raise ValueError(f"turn_yaw must be {pts.shape[0]} finite headings, got shape {turn_yaw.shape}")
+        turns = ~moving & (np.abs(wrap_angle(np.diff(turn_yaw))) > 1e-9)
     for k in range(1, pts.shape[0]):
-        yaw[k] = chord[k - 1] if moving[k - 1] else yaw[k - 1]
+        if moving[k - 1]:
+            yaw[k] = chord[k - 1]
+        elif turns[k - 1]:
+            yaw[k] = yaw[k - 1] + wrap_angle(turn_yaw[k] - yaw[k - 1])
+        else:
+            yaw[k] = yaw[k - 1]
     # Unwrap so that heading differences are the short way round.
     yaw = np.unwrap(yaw)
     poses = np.column_stack([pts, yaw])

@@ -1,0 +1,106 @@
+"""The in-place rotation law: tracks a turn in place of the reference (zero speed, turning on the spot).
+
+Pure numpy, no ROS, independent of the network. The MERNN's inputs (the Eq. 6
+errors in the robot frame and the reference wheel speeds) were never trained on
+a reference that turns without moving, so while the reference's current step is
+a turn in place the controller uses this law instead (see
+:mod:`mrnav_controller.control.session`)::
+
+    w = w_r + k_heading e(k) + k_derivative (e(k) - e(k-1)) / T    turn rate [rad/s]
+    v = v_r + k_position e_x                                        speed [m/s]
+    (v_left, v_right) = (v - w l / 2, v + w l / 2), scaled together to the wheel-speed limit
+
+with ``(v_r, w_r)`` the body velocity of the reference wheel speeds (``v_r`` = 0 in a turn,
+``w_r`` its feedforward turn rate), ``e(k)`` the heading error of Eq. 6 at this sample and
+``e(k-1)`` at the previous one (the derivative term; none at the first sample of a turn), ``T`` the
+sample time and ``e_x`` the along-track error of Eq. 6 (a differential drive cannot correct a
+sideways error on the spot; the along-track term holds it on its position against slip). At the
+end of a turn the reference turn rate has ramped down to 0 and the heading error is small, so the
+wheel speeds are near zero where the tracking controller takes over from rest: no wheel-speed jump.
+
+With the kinematic model (Eq. 3) the heading error evolves as
+``e(k+1) = (1 - k_heading T - k_derivative) e(k) + k_derivative e(k-1)`` (zero when it starts at
+zero: the feedforward alone tracks the turn exactly); with the defaults (T = 0.1 s) its poles are
+0.5 and -0.2. Under the realistic disturbance profile (1 step of command latency, 0.1 s actuator
+lag) the loop becomes oscillatory from k_heading ~ 10 / s and unstable at 14 / s (bench/tracking.py).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+
+from mrnav_sim.model.kinematics import RobotParams, body_velocity, saturate, wheel_speeds_from_body, wrap_angle
+
+
+@dataclass(frozen=True)
+class RotationGains:
+    """Gains of the in-place rotation law.
+
+    Attributes
+    ----------
+    k_heading : float
+        Heading-error gain [1/s].
+    k_derivative : float
+        Heading-error derivative gain [1] (per heading-error change over one sample, times 1/T).
+    k_position : float
+        Along-track position gain [1/s].
+    """
+
+    k_heading: float = 6.0
+    k_derivative: float = 0.1
+    k_position: float = 2.0
+
+    def __post_init__(self) -> None:
+        for name in ("k_heading", "k_derivative", "k_position"):
+            value = getattr(self, name)
+            if not np.isfinite(value) or value < 0:
+                raise ValueError(f"rotation gain {name!r} must be finite and >= 0, got {value!r}")
+
+
+def rotation_wheel_speeds(errors: np.ndarray, ref_speeds: np.ndarray, previous_heading_error: Optional[float],
+                          dt: float, params: RobotParams,
+                          gains: RotationGains = RotationGains()) -> tuple[np.ndarray, bool]:
+    """Wheel speeds of the in-place rotation law (module docstring), saturated.
+
+    Parameters
+    ----------
+    errors : (3,) array
+        Eq. 6 errors ``[ex [m], ey [m], e_theta [rad]]``.
+    ref_speeds : (2,) array [m/s]
+        Reference wheel speeds of this step (a turn: ``-w_r l / 2, +w_r l / 2``).
+    previous_heading_error : float [rad] or None
+        ``e_theta`` at the previous sample of the turn (None at its first sample: no derivative term).
+    dt : float
+        Sample time T [s], > 0.
+    params : RobotParams
+    gains : RotationGains
+
+    Returns
+    -------
+    wheel_speeds : (2,) array [m/s]
+    saturated : bool
+        Whether the request exceeded the wheel-speed limit.
+    """
+    if not dt > 0:
+        raise ValueError(f"dt must be > 0, got {dt!r}")
+    ex, eth = float(errors[0]), float(errors[2])
+    v_r, w_r = body_velocity(np.asarray(ref_speeds, dtype=float), params)
+    w = w_r + gains.k_heading * eth
+    if previous_heading_error is not None:
+        w += gains.k_derivative * float(wrap_angle(eth - previous_heading_error)) / dt
+    v = v_r + gains.k_position * ex
+    speeds, sat = saturate(wheel_speeds_from_body(v, w, params), params.max_wheel_speed)
+    return np.asarray(speeds, dtype=float), bool(sat)
+
+
+def is_turn_in_place(poses: np.ndarray) -> np.ndarray:
+    """For reference poses (K, 3) [m, m, rad]: (K-1,) bool, step k keeps the position and changes the heading."""
+    poses = np.asarray(poses, dtype=float)
+    if len(poses) < 2:
+        return np.zeros(0, dtype=bool)
+    d = np.diff(poses, axis=0)
+    still = np.hypot(d[:, 0], d[:, 1]) <= 1e-12
+    turning = np.abs(wrap_angle(d[:, 2])) > 1e-9
+    return still & turning
