@@ -94,13 +94,3 @@ def rotation_wheel_speeds(errors: np.ndarray, ref_speeds: np.ndarray, previous_h
     speeds, sat = saturate(wheel_speeds_from_body(v, w, params), params.max_wheel_speed)
     return np.asarray(speeds, dtype=float), bool(sat)
 
-
-def is_turn_in_place(poses: np.ndarray) -> np.ndarray:
-    """For reference poses (K, 3) [m, m, rad]: (K-1,) bool, step k keeps the position and changes the heading."""
-    poses = np.asarray(poses, dtype=float)
-    if len(poses) < 2:
-        return np.zeros(0, dtype=bool)
-    d = np.diff(poses, axis=0)
-    still = np.hypot(d[:, 0], d[:, 1]) <= 1e-12
-    turning = np.abs(wrap_angle(d[:, 2])) > 1e-9
-    return still & turning

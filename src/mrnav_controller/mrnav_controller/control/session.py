@@ -57,9 +57,10 @@ from typing import Optional
 import numpy as np
 
 from mrnav_sim.model.kinematics import RobotParams, reference_wheel_speeds, saturate, wheel_speeds_from_body, wrap_angle
+from mrnav_sim.model.turn_errors import TURN_EPS, turn_in_place_steps
 
 from mrnav_controller.control.controllers import TrackingController
-from mrnav_controller.control.rotation import RotationGains, is_turn_in_place, rotation_wheel_speeds
+from mrnav_controller.control.rotation import RotationGains, rotation_wheel_speeds
 from mrnav_controller.network.features import robot_frame_errors
 
 
@@ -235,7 +236,7 @@ class TrackingSession:
         else:
             self.ref_poses = np.array([[xy[0, 0], xy[0, 1], plan.yaw[0]]])
             self.ref_speeds = np.zeros((0, 2))
-        self.turning = is_turn_in_place(self.ref_poses)
+        self.turning = turn_in_place_steps(self.ref_poses)
         self._turn_error = None
         if self.controller is not None:
             self.controller.reset()
@@ -366,5 +367,5 @@ def _initial_turn_yaw(xy: np.ndarray, yaw: np.ndarray) -> Optional[float]:
     d = np.diff(xy, axis=0)
     moving = np.hypot(d[:, 0], d[:, 1]) > 1e-12
     first_move = int(np.argmax(moving)) if np.any(moving) else len(moving)
-    turns = np.abs(wrap_angle(np.diff(yaw[: first_move + 1]))) > 1e-9
+    turns = np.abs(wrap_angle(np.diff(yaw[: first_move + 1]))) > TURN_EPS
     return float(yaw[0]) if np.any(turns) else None

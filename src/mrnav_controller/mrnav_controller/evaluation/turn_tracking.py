@@ -28,6 +28,7 @@ import numpy as np
 
 from mrnav_sim.model.geometry import point_segment_distance
 from mrnav_sim.model.kinematics import RobotParams, step, wrap_angle
+from mrnav_sim.model.turn_errors import turn_errors
 from mrnav_sim.sim.disturbances import Actuators, Disturbances, Odometry
 
 from mrnav_controller.control.session import Plan, State, TrackingSession
@@ -113,16 +114,14 @@ def turn_metrics(run: SessionRun) -> dict:
     ok = np.all(np.isfinite(run.ref_poses), axis=1)
     e = run.ref_poses[ok] - run.poses[ok]
     pos = np.hypot(e[:, 0], e[:, 1])
-    yaw = np.abs(wrap_angle(e[:, 2]))
-    turning = run.turning[ok]
-    ends = np.flatnonzero(turning[:-1] & ~turning[1:]) + 1
+    turn_position, turn_end_yaw = turn_errors(run.ref_poses, run.poses)
     dev = path_deviation(run.poses[:, :2], run.path)
     return {
         "reached": run.reached,
         "duration_s": float(run.t[-1] - run.t[0]),
         "max_position_error_m": float(np.max(pos)) if len(pos) else None,
-        "max_turn_position_error_m": float(np.max(pos[turning])) if np.any(turning) else None,
-        "max_turn_end_yaw_error_rad": float(np.max(yaw[ends])) if len(ends) else None,
+        "max_turn_position_error_m": turn_position,
+        "max_turn_end_yaw_error_rad": turn_end_yaw,
         "max_path_deviation_m": float(np.max(dev)),
         "final_yaw_error_rad": float(wrap_angle(run.ref_poses[ok][-1, 2] - run.poses[-1, 2])) if np.any(ok) else None,
         "max_abs_wheel_speed_mps": float(np.max(np.abs(run.commands))),

@@ -95,8 +95,7 @@ def add_turns(timed: Timed, dt: float, limits: TurnLimits, start_yaw: Optional[f
         yaw = np.concatenate([turn[:-1], yaw])
         s = np.concatenate([np.zeros(r), s])
         peak = max(peak, turn_peak_wheel_speed(turn, dt, limits.robot))
-        notes.append(f"turns in place at the start by {math.degrees(float(wrap_angle(turn[-1] - turn[0]))):.0f} deg "
-                     f"({r * dt:.1f} s) to face along its path")
+        notes.append("turns in place at the start to face along its path")
     if goal_yaw is not None and abs(float(wrap_angle(goal_yaw - yaw[-1]))) > 1e-6:
         turn = turn_profile(float(yaw[-1]), float(goal_yaw), dt, limits)
         r = len(turn) - 1
@@ -104,8 +103,7 @@ def add_turns(timed: Timed, dt: float, limits: TurnLimits, start_yaw: Optional[f
         yaw = np.concatenate([yaw, turn[1:]])
         s = np.concatenate([s, np.full(r, s[-1])])
         peak = max(peak, turn_peak_wheel_speed(turn, dt, limits.robot))
-        notes.append(f"turns in place at the goal by {math.degrees(float(wrap_angle(turn[-1] - turn[0]))):.0f} deg "
-                     f"({r * dt:.1f} s) to its goal yaw")
+        notes.append("turns in place at the goal to its goal yaw")
     if not notes:
         return timed, notes
     yaw = np.asarray(wrap_angle(yaw), dtype=float)

@@ -19,7 +19,12 @@ Definitions (all SI):
   reported (they differ only when the scenario's disturbances make the
   odometry drift or add noise);
 - *odometry drift*: distance [m] and yaw difference [rad] between the
-  odometry's pose and the true pose; ``max_odom_drift_*`` is the largest.
+  odometry's pose and the true pose; ``max_odom_drift_*`` is the largest;
+- *turns in place* (start and goal yaw, :mod:`mrnav_sim.model.turn_errors`):
+  ``turn_max_position_error_m`` (largest position error while the reference
+  turns on the spot) and ``turn_end_max_abs_yaw_error_rad`` (largest heading
+  error right after a turn), null without turns; ``final_yaw_error_rad``: the
+  goal yaw minus the robot's final yaw (wrapped), null without a goal yaw.
 """
 from __future__ import annotations
 
@@ -33,6 +38,7 @@ from mrnav_sim.model.geometry import min_segment_distance, min_signed_distance, 
 from mrnav_sim.model.kinematics import wrap_angle
 from mrnav_sim.launch.run_log import RobotLog
 from mrnav_sim.model.scenario import Scenario
+from mrnav_sim.model.turn_errors import turn_errors
 
 
 def _max_abs(values: np.ndarray) -> Optional[float]:
@@ -146,6 +152,7 @@ def robot_metrics(log: RobotLog, goal: tuple[float, float], reached: bool, plan_
     est_err = log.ref - log.odom
     est_err[:, 2] = wrap_angle(est_err[:, 2])
     drift_xy, drift_yaw = drift_of(log.odom, log.pose)
+    turn_position, turn_end_yaw = turn_errors(log.ref, log.pose)
     return {
         "name": log.name,
         "reached_goal": bool(reached),
@@ -163,6 +170,8 @@ def robot_metrics(log: RobotLog, goal: tuple[float, float], reached: bool, plan_
         "estimate_max_abs_error_yaw_rad": _max_abs(est_err[:, 2]),
         "max_odom_drift_m": _max_abs(drift_xy) or 0.0,
         "max_odom_drift_yaw_rad": _max_abs(drift_yaw) or 0.0,
+        "turn_max_position_error_m": turn_position,
+        "turn_end_max_abs_yaw_error_rad": turn_end_yaw,
     }
 
 
@@ -184,6 +193,14 @@ def arrival_time(log: RobotLog, goal: tuple[float, float], tolerance: float = AR
     return float(t[away[-1] + 1])
 
 
+def _final_yaw_error(log: RobotLog, goal_yaw: Optional[float]) -> Optional[float]:
+    """Goal yaw minus the last finite logged yaw [rad], wrapped; None without a goal yaw or a pose."""
+    yaw = log.pose[:, 2][np.isfinite(log.pose[:, 2])]
+    if goal_yaw is None or not len(yaw):
+        return None
+    return float(wrap_angle(goal_yaw - yaw[-1]))
+
+
 def _json_number(x: float) -> Optional[float]:
     return None if x is None or not math.isfinite(x) else float(x)
 
@@ -200,6 +217,7 @@ def mission_metrics(scenario: Scenario, logs: list[RobotLog], reached: dict[str,
               for log in logs]
     for r, log in zip(robots, logs):
         r["arrival_time_s"] = arrival_time(log, scenario.task(log.name).goal) if r["reached_goal"] else None
+        r["final_yaw_error_rad"] = _final_yaw_error(log, scenario.task(log.name).goal_yaw)
     arrivals = [r["arrival_time_s"] for r in robots]
     complete = bool(arrivals) and all(a is not None for a in arrivals)
     return {

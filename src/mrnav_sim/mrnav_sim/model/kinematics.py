@@ -273,7 +273,7 @@ def reference_wheel_speeds(xy: np.ndarray, dt: float, params: RobotParams,
         turn_yaw = np.asarray(turn_yaw, dtype=float).reshape(-1)
         if turn_yaw.shape[0] != pts.shape[0] or not np.all(np.isfinite(turn_yaw)):
             raise ValueError(f"turn_yaw must be {pts.shape[0]} finite headings, got shape {turn_yaw.shape}")
-        turns = ~moving & (np.abs(wrap_angle(np.diff(turn_yaw))) > 1e-9)
+        turns = ~moving & (np.abs(wrap_angle(np.diff(turn_yaw))) > 1e-9)  # turn_errors.TURN_EPS
     for k in range(1, pts.shape[0]):
         if moving[k - 1]:
             yaw[k] = chord[k - 1]
