@@ -24,12 +24,24 @@ transient: the paper's references start at full speed from a robot at rest,
 so with one step of latency the robot cannot move during the first step
 while the reference moves by ``v T``; that bound is printed per reference).
 
+Turn-in-place table: the planner's reference of ``config/turn_in_place.yaml``
+(robot1 started facing backwards, yaw pi, ending at a goal yaw of pi/2; robot2 started
+at right angles, ending turned round), run through the controller node's own logic
+(:class:`mrnav_controller.control.session.TrackingSession`: the in-place rotation law during
+the turns, the tracking controller elsewhere) for the MERNN default model, Kanayama and
+feedforward, clean and under the realistic profile; and, side by side, the same start
+with a plan that does not turn first (``turn_threshold`` above pi: the behaviour before the
+turns). Columns (:func:`mrnav_controller.evaluation.turn_tracking.turn_metrics`): position
+error during the turns, heading error at the end of the turns, largest distance to the path,
+largest position error, final heading error to the goal yaw, max wheel command.
+
 References: :mod:`mrnav_controller.evaluation.paper_references` (the coefficients in cm,
 x sampled uniformly as the paper does, T = 0.1 s; Eq. 15 tracked as printed).
 """
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 import time
 from pathlib import Path
@@ -43,6 +55,8 @@ from mrnav_controller.training.dataset import DatasetConfig, random_references
 from mrnav_controller.network.model_file import default_model_path, load_model
 from mrnav_controller.evaluation.paper_references import EQUATIONS, reference
 from mrnav_controller.evaluation.tracking import metrics, simulate
+from mrnav_controller.evaluation.turn_tracking import simulate_session, turn_metrics
+from mrnav_controller.control.session import TrackingSession, validate_plan
 
 T = 0.1
 P = RobotParams()
@@ -158,6 +172,47 @@ def disturbance_tables(ctrls: dict, random_refs: np.ndarray) -> list[str]:
     return lines
 
 
+def _cm(x) -> str:
+    return "-" if x is None else f"{100 * x:.2f}"
+
+
+def _rad(x) -> str:
+    return "-" if x is None else f"{abs(x):.4f}"
+
+
+def turn_table(ctrls: dict) -> list[str]:
+    """Markdown lines of the turn-in-place benchmark (module docstring)."""
+    from mrnav_sim.model.scenario import load_scenario
+    from mrnav_planner.config import PlannerConfig
+    from mrnav_planner.planner import plan
+
+    scn = load_scenario(REPO / "config/turn_in_place.yaml")
+    plans = {"turns in place": plan(scn, seed=0),
+             "no start turn (before)": plan(dataclasses.replace(scn, robots=tuple(
+                 dataclasses.replace(r, goal_yaw=None) for r in scn.robots)), seed=0,
+                 config=PlannerConfig(turn_threshold=4.0))}
+    lines = ["", "## Turns in place (config/turn_in_place.yaml, the controller node's logic: rotation law during turns)",
+             "", "| plan | robot (start yaw -> goal yaw) | controller | disturbances | reached | position error during "
+             "turns [cm] | heading error at turn ends [rad] | max distance to the path [cm] | max position error [cm] | "
+             "final heading error [rad] | max wheel [m/s] |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for pname, result in plans.items():
+        for task, r in zip(scn.robots, result.robots):
+            ref = r.reference
+            p = validate_plan("map", "map", ref.t, ref.xy, ref.yaw)
+            goal = "path end" if pname.startswith("no") or task.goal_yaw is None else f"{task.goal_yaw:.2f}"
+            for cname in ("MERNN default", "kanayama", "feedforward"):
+                for dname, profile in (("none", None), ("realistic", REALISTIC)):
+                    session = TrackingSession(P, T, ctrls[cname])
+                    run = simulate_session(session, p, np.array([*task.start, task.start_yaw]), P, T, profile)
+                    m = turn_metrics(run)
+                    lines.append(f"| {pname} | {task.name} ({task.start_yaw:.2f} -> {goal}) | {cname} | {dname} | "
+                                 f"{'yes' if m['reached'] else 'NO'} | {_cm(m['max_turn_position_error_m'])} | "
+                                 f"{_rad(m['max_turn_end_yaw_error_rad'])} | {_cm(m['max_path_deviation_m'])} | "
+                                 f"{_cm(m['max_position_error_m'])} | {_rad(m['final_yaw_error_rad'])} | "
+                                 f"{m['max_abs_wheel_speed_mps']:.3f} |")
+    return lines
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=None, help="also write the tables (markdown) to this file")
@@ -165,8 +220,15 @@ def main(argv=None) -> int:
     ap.add_argument("--clean-model", default=str(default_model_path().with_name("mernn_clean.json")))
     ap.add_argument("--random", type=int, default=50, help="number of unseen random references")
     ap.add_argument("--no-disturbances", action="store_true", help="skip the disturbance table")
+    ap.add_argument("--turns-only", action="store_true", help="only the turn-in-place table")
     args = ap.parse_args(argv)
     ctrls = controllers(Path(args.paper_model), Path(args.clean_model))
+    if args.turns_only:
+        text = "\n".join(turn_table(ctrls)) + "\n"
+        print(text)
+        if args.out:
+            Path(args.out).write_text(text, encoding="utf-8")
+        return 0
     lines = ["| reference | controller | case | max abs ex [cm] | max abs ey [cm] | max abs etheta [rad] | "
              "RMS [cm] | max wheel [m/s] | after 5 s [cm] | paper's numbers (x / y / theta) |",
              "|---|---|---|---|---|---|---|---|---|---|"]
@@ -227,6 +289,7 @@ def main(argv=None) -> int:
                    f"m/s: {'yes' if speed else 'NO'}")
     out.append(f"- unseen random references <= 1 cm: {'yes' if random_ok else 'NO'}")
     out.append(f"- inference < 50 us per step: {'yes' if t_cmd < 50 else 'NO'}")
+    out += turn_table(ctrls)
     if not args.no_disturbances:
         out += disturbance_tables(ctrls, refs)
     text = "\n".join(out) + "\n"
