@@ -180,8 +180,8 @@ def _rad(x) -> str:
     return "-" if x is None else f"{abs(x):.4f}"
 
 
-def turn_table(ctrls: dict) -> list[str]:
-    """Markdown lines of the turn-in-place benchmark (module docstring)."""
+def turn_table(ctrls: dict, plot: str | None = None) -> list[str]:
+    """Markdown lines of the turn-in-place benchmark (module docstring); ``plot``: also draw robot1's MERNN runs."""
     from mrnav_sim.model.scenario import load_scenario
     from mrnav_planner.config import PlannerConfig
     from mrnav_planner.planner import plan
@@ -195,6 +195,7 @@ def turn_table(ctrls: dict) -> list[str]:
              "", "| plan | robot (start yaw -> goal yaw) | controller | disturbances | reached | position error during "
              "turns [cm] | heading error at turn ends [rad] | max distance to the path [cm] | max position error [cm] | "
              "final heading error [rad] | max wheel [m/s] |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+    drawn: dict = {}
     for pname, result in plans.items():
         for task, r in zip(scn.robots, result.robots):
             ref = r.reference
@@ -205,11 +206,19 @@ def turn_table(ctrls: dict) -> list[str]:
                     session = TrackingSession(P, T, ctrls[cname])
                     run = simulate_session(session, p, np.array([*task.start, task.start_yaw]), P, T, profile)
                     m = turn_metrics(run)
+                    if task.name == "robot1" and cname == "MERNN default" and profile is None:
+                        drawn[pname] = run
                     lines.append(f"| {pname} | {task.name} ({task.start_yaw:.2f} -> {goal}) | {cname} | {dname} | "
                                  f"{'yes' if m['reached'] else 'NO'} | {_cm(m['max_turn_position_error_m'])} | "
                                  f"{_rad(m['max_turn_end_yaw_error_rad'])} | {_cm(m['max_path_deviation_m'])} | "
                                  f"{_cm(m['max_position_error_m'])} | {_rad(m['final_yaw_error_rad'])} | "
                                  f"{m['max_abs_wheel_speed_mps']:.3f} |")
+    if plot:
+        from mrnav_controller.plot import plot_turns
+
+        plot_turns(drawn, Path(plot), "robot1 of config/turn_in_place.yaml started facing backwards, MERNN "
+                                      "(+ rotation law), no disturbances")
+        lines += ["", f"Figure: {plot}"]
     return lines
 
 
@@ -221,10 +230,11 @@ def main(argv=None) -> int:
     ap.add_argument("--random", type=int, default=50, help="number of unseen random references")
     ap.add_argument("--no-disturbances", action="store_true", help="skip the disturbance table")
     ap.add_argument("--turns-only", action="store_true", help="only the turn-in-place table")
+    ap.add_argument("--turn-plot", default=None, help="draw the turn-in-place runs of robot1 to this PNG")
     args = ap.parse_args(argv)
     ctrls = controllers(Path(args.paper_model), Path(args.clean_model))
     if args.turns_only:
-        text = "\n".join(turn_table(ctrls)) + "\n"
+        text = "\n".join(turn_table(ctrls, args.turn_plot)) + "\n"
         print(text)
         if args.out:
             Path(args.out).write_text(text, encoding="utf-8")
@@ -289,7 +299,7 @@ def main(argv=None) -> int:
                    f"m/s: {'yes' if speed else 'NO'}")
     out.append(f"- unseen random references <= 1 cm: {'yes' if random_ok else 'NO'}")
     out.append(f"- inference < 50 us per step: {'yes' if t_cmd < 50 else 'NO'}")
-    out += turn_table(ctrls)
+    out += turn_table(ctrls, args.turn_plot)
     if not args.no_disturbances:
         out += disturbance_tables(ctrls, refs)
     text = "\n".join(out) + "\n"

@@ -86,3 +86,46 @@ def plot_tracking(run, path: Path, title: str = "") -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
+
+
+def plot_turns(runs: dict, png: Path, title: str = "", around: float = 0.15) -> None:
+    """A start turned in place versus not: paths within ``around`` [m] of the start (left) and headings
+    (unwrapped) over time (right).
+
+    ``runs`` maps a label to a :class:`mrnav_controller.evaluation.turn_tracking.SessionRun`.
+    """
+    import numpy as np
+
+    plt = _pyplot()
+    fig, (ax, ay) = plt.subplots(1, 2, figsize=(11, 4.2))
+    for k, (label, run) in enumerate(runs.items()):
+        color = f"C{k}"
+        ok = np.all(np.isfinite(run.ref_poses), axis=1)
+        ax.plot(run.path[:, 0], run.path[:, 1], "--", color=color, lw=1, alpha=0.7)
+        ax.plot(run.poses[:, 0], run.poses[:, 1], "-", color=color, lw=1.6, label=f"{label}: robot")
+        yaw = np.unwrap(run.poses[:, 2])
+        ref_yaw = np.unwrap(run.ref_poses[ok, 2])
+        ref_yaw += 2 * np.pi * np.round((yaw[ok][0] - ref_yaw[0]) / (2 * np.pi))
+        ay.plot(run.t[ok], ref_yaw, "--", color=color, lw=1, label=f"{label}: reference yaw")
+        ay.plot(run.t, yaw, "-", color=color, lw=1.6, label=f"{label}: robot yaw")
+        if np.any(run.turning):
+            ay.fill_between(run.t, yaw.min(), yaw.max(), where=run.turning, color=color, alpha=0.08, step="pre")
+    start = next(iter(runs.values())).path[0]
+    ax.set_xlim(start[0] - around, start[0] + around)
+    ax.set_ylim(start[1] - around, start[1] + around)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title(f"paths within {100 * around:.0f} cm of the start (dashed: the plan's)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    ay.set_xlabel("t [s]")
+    ay.set_ylabel("yaw [rad]")
+    ay.set_title("headings (shaded: turning in place)")
+    ay.grid(True, alpha=0.3)
+    ay.legend(fontsize=7)
+    if title:
+        fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+    plt.close(fig)

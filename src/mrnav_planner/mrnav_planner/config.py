@@ -47,7 +47,7 @@ class PlannerConfig:
     ramp_time: float = field(default=1.0, metadata=param(
         "duration of the smooth (raised-cosine) speed ramps at start and stop", "s"))
     # Turns in place (start and goal yaw, see path/turns.py)
-    turn_threshold: float = field(default=0.3, metadata=param(
+    turn_threshold: float = field(default=0.5, metadata=param(
         "a robot whose start yaw differs from its path's first direction by more than this turns in place "
         "first (a goal yaw is always reached by a final turn in place)", "rad"))
     turn_rate: float = field(default=1.0, metadata=param(
