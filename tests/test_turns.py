@@ -215,7 +215,10 @@ def test_robot_started_facing_away_turns_first_stays_on_its_path_and_ends_at_its
     spot = run.ref_poses[run.turning, :2]
     assert np.all(np.hypot(*(run.poses[run.turning, :2] - spot).T) < 1e-3)
     assert set(map(tuple, np.round(spot, 9))) == {task.start, tuple(np.round(ref.xy[-1], 9))}
-    assert np.max(np.abs(np.diff(run.commands, axis=0))) < 0.1    # no wheel-speed jump at the switches
+    # no wheel-speed jump where the laws switch: within the planner's 0.25 m/s^2 per step of T
+    change = np.max(np.abs(np.diff(run.commands, axis=0)), axis=1)
+    switches = np.flatnonzero(run.turning[:-1] != run.turning[1:])
+    assert len(switches) >= 2 and np.max(change[switches]) <= PlannerConfig().max_acceleration * T
 
 
 def test_without_the_start_turn_the_robot_facing_away_leaves_its_path():
