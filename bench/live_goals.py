@@ -83,6 +83,7 @@ def latency(doc: dict, tmp: Path, domain: int, goals: int = 6, timeout: float = 
             goal = NavigateToPose.Goal()
             goal.pose.header.frame_id = "map"
             goal.pose.pose.position.x, goal.pose.pose.position.y = goal_of[n]
+            goal.pose.pose.orientation.w = 0.0  # no goal heading
             spin_until(clients[n].server_is_ready, 30)
             before = len(plans[n])
             sent = clients[n].send_goal_async(goal)

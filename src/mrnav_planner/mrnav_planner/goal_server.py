@@ -283,7 +283,7 @@ class GoalServer:
             self._finish(g, REJECTED, problem)
             return
         try:
-            got = self.live.replan(self.table, name, g.xy, t_s, self._yaw(name))
+            got = self.live.replan(self.table, name, g.xy, t_s, self._yaw(name), g.yaw)
         except PlanningError as exc:
             self._finish(g, REJECTED, f"unreachable: {exc.reason}")
             return
@@ -321,7 +321,8 @@ class GoalServer:
         for other in self.live.affected(self.table, where, t_s):
             goal = self.destination[other]
             try:
-                got = self.live.replan(self.table, other, goal, t_s, self._yaw(other))
+                yaw = self.active[other].yaw if other in self.active else None
+                got = self.live.replan(self.table, other, goal, t_s, self._yaw(other), yaw)
             except PlanningError as exc:
                 self._publish(other, self.live.stop(self.table, other, t_s),
                               f"stopping: no way around the stopped {name}: {exc.reason}")

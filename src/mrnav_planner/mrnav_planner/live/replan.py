@@ -7,7 +7,8 @@ reference is
 1. the current track up to ``t_s`` (unchanged: the controller keeps following it until ``t_s``),
 2. a smooth stop along the current track (:mod:`.stopping`; nothing when the robot stands still),
 3. from the stopping point, the QOPSO path to the new goal (quarter orbits, PSO, smoothing and
-   timing of :mod:`mrnav_planner.planner`), placed by the fleet coordinator
+   timing of :mod:`mrnav_planner.planner`, with a turn in place first when the robot's heading is off
+   the path by more than ``turn_threshold``, and a final one to a goal yaw), placed by the fleet coordinator
    (:class:`mrnav_planner.fleet.coordination.Coordinator`: first choice, waits and slow-downs,
    detours) against the other robots' tracks, which stay fixed. Stopped robots are static discs in
    the obstacle model (radius: a robot's radius plus the planner's inflation).
@@ -29,13 +30,10 @@ from mrnav_sim.model.scenario import RobotTask, Scenario
 from mrnav_planner.config import PlannerConfig
 from mrnav_planner.fleet import coordination
 from mrnav_planner.path.clearance import SafeModel
-from mrnav_planner.planner import (PlanningError, _detour_builder, _option, _plan_single, _reference,
-                                   coordination_settings)
+from mrnav_planner.planner import (PlanningError, _TurningCoordinator, _detour_builder, _option, _plan_single,
+                                   _tuned_with_turns, coordination_settings)
 from mrnav_planner.live.fleet_table import FleetTable, Track, chord_headings
 from mrnav_planner.live.stopping import stop_along
-
-
-LEAD_IN_MAX_TURN = 60.0  # [deg] largest angle between the robot's heading and its new path's first leg for a lead-in
 
 
 @dataclass(frozen=True)
@@ -89,42 +87,19 @@ class LivePlanner:
         return heading
 
     def _first_choice(self, local: Scenario, task: RobotTask, model: SafeModel, obstacles: list,
-                      heading: Optional[float], notes: list) -> coordination.Option:
-        """The QOPSO path from where the robot stands; it leaves along the robot's ``heading`` [rad] (a lead-in
-        of one robot radius, when free) so that the reference needs no turn on the spot at its start."""
+                      notes: list) -> coordination.Option:
+        """The QOPSO path from where the robot stands; the planner adds a turn in place at its start when the
+        robot's heading (``task.start_yaw``) is off the path, and at its goal for ``task.goal_yaw``."""
         rng = np.random.default_rng(self.rng.integers(2 ** 63))
-        start = np.asarray(task.start, dtype=float)
-        goal = np.asarray(task.goal, dtype=float)
-        lead = None
-        if heading is not None:
-            lead = start + self.scn.robot.radius * np.array([math.cos(heading), math.sin(heading)])
-            if (math.dist(lead, goal) < 2.0 * self.scn.robot.radius or not model.points_free(lead[None])[0]
-                    or not model.segments_free(start[None], lead[None])[0]):
-                lead = None
-        plain = None
-        if lead is not None:
-            # only when the path leaves roughly ahead: a goal behind would make the lead-in a tight loop
-            plain = _plan_single(local, self.cfg, task, model, obstacles, rng)
-            first_leg = plain.waypoints[1] - start
-            ahead = math.cos(math.atan2(first_leg[1], first_leg[0]) - heading) > math.cos(math.radians(LEAD_IN_MAX_TURN))
-            if not ahead:
-                lead = None
-                notes.append("the path leaves behind the robot: it turns on the spot first")
-        if lead is not None:
-            try:
-                single = _plan_single(local, self.cfg, replace(task, start=(float(lead[0]), float(lead[1]))), model,
-                                      obstacles, rng)
-                path = np.vstack([start, single.waypoints])
-                timed, kind, clear = _reference(local, self.cfg, path, obstacles, [])
-                return _option(timed, path, kind, clear, "first choice")
-            except (PlanningError, ValueError):
-                notes.append("no path leaving along the robot's heading: it may turn on the spot first")
-        single = plain or _plan_single(local, self.cfg, task, model, obstacles, rng)
+        single = _plan_single(local, self.cfg, task, model, obstacles, rng)
+        notes.extend(n for n in single.notes if "turn" in n)
         return _option(single.timed, single.waypoints, single.curve, single.clearance, "first choice")
 
-    def replan(self, table: FleetTable, robot: str, goal, t_s: float, heading: Optional[float] = None) -> Replanned:
+    def replan(self, table: FleetTable, robot: str, goal, t_s: float, heading: Optional[float] = None,
+               goal_yaw: Optional[float] = None) -> Replanned:
         """A new track of ``robot`` to ``goal`` (x, y) [m], taking over at ``t_s`` [s]; ``heading`` [rad] is the
-        robot's yaw, used when it stands still at ``t_s`` (moving, it leaves along its track).
+        robot's yaw, used when it stands still at ``t_s`` (moving, it stops along its track, facing along it);
+        ``goal_yaw`` [rad] or None the heading to end with (a final turn in place).
 
         Raises
         ------
@@ -147,15 +122,25 @@ class LivePlanner:
             model = model.with_discs(np.asarray(keep), r + model.inflation, cfg.polygon_sides)
             obstacles += [Circle(center=(float(c[0]), float(c[1])), radius=r) for c in keep]
             notes.append(f"around {len(keep)} stopped robot(s)")
-        task = RobotTask(name=robot, start=(float(p1[0]), float(p1[1])), goal=goal)
+        task = RobotTask(name=robot, start=(float(p1[0]), float(p1[1])), goal=goal,
+                         start_yaw=self._heading(stop, heading), goal_yaw=goal_yaw)
         local = replace(scn, robots=(task,), obstacles=tuple(obstacles))
-        first = self._first_choice(local, task, model, obstacles, self._heading(stop, heading), notes)
-        coord = coordination.Coordinator([first], _detour_builder(local, cfg, model), self.settings)
+        first = self._first_choice(local, task, model, obstacles, notes)
+        # the fleet coordinator that gives velocity-tuned motions their turns in place back (as in fleet planning)
+        coord = _TurningCoordinator([first], _detour_builder(local, cfg, model), self.settings, None,
+                                    lambda i, xy, yaw: _tuned_with_turns(local, cfg, i, xy, yaw))
         horizon = len(first.solo_xy) + int(round(cfg.max_delay / dt)) + 1
         moving = FleetTable({n: tr for n, tr in table.tracks.items() if n not in table.stopped}, {})
         _, others = moving.trajectories(robot, t1, dt, horizon)
         goals = np.array([o[-1] for o in others]) if others else np.zeros((0, 2))
         placed = coord.place(0, others, goals)
+        if not isinstance(placed, coordination.Placed):
+            # the restored start turn may delay the tuned motion into another robot: without it (the controller
+            # then turns on the move) the waits and detours may still keep it clear
+            plain = coordination.Coordinator([first], _detour_builder(local, cfg, model), self.settings)
+            placed = plain.place(0, others, goals)
+            if isinstance(placed, coordination.Placed):
+                notes.append("its velocity-tuned motion without the turn in place (it would meet another robot)")
         if not isinstance(placed, coordination.Placed):
             x, y = placed.station_xy
             raise PlanningError(robot, f"no waiting, slowing down or detour keeps it clear of the other robots "

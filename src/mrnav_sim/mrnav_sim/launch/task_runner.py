@@ -38,9 +38,9 @@ class TaskRunner:
             goal = NavigateToPose.Goal()
             goal.pose.header.frame_id = topics.MAP_FRAME
             goal.pose.pose.position.x, goal.pose.pose.position.y = task.goal
-            if task.yaw is not None:
-                goal.pose.pose.orientation.z = math.sin(0.5 * task.yaw)
-                goal.pose.pose.orientation.w = math.cos(0.5 * task.yaw)
+            # an all-zero orientation says "no goal heading" (the default quaternion would mean yaw 0)
+            goal.pose.pose.orientation.w = math.cos(0.5 * task.yaw) if task.yaw is not None else 0.0
+            goal.pose.pose.orientation.z = math.sin(0.5 * task.yaw) if task.yaw is not None else 0.0
             self.schedule.start(task, now)
             self.say(f"mrnav: task {task.index}: {task.robot} to ({task.goal[0]:.2f}, {task.goal[1]:.2f}) at "
                      f"t = {now:.1f} s")
