@@ -26,7 +26,9 @@ Disturbance table: the paper mission and the crossing scenario (or the
 scenarios given with ``--disturbance-scenarios``) under a disturbance profile
 (``--disturbances FILE``, default ``config/disturbances/realistic.yaml``,
 through ``bringup --disturbances``), with the shipped MERNN, the
-clean-trained MERNN and Kanayama: goals reached, contacts, minimum separation
+clean-trained MERNN (both behind the actuator predictor of the profile's lag and
+latency, the controller node's default ``actuator_predictor: true``) and Kanayama (as
+published): goals reached, contacts, minimum separation
 and clearance, largest true-pose tracking error. ``--only-disturbances`` runs
 just that table (the fleet check: any scenario, e.g. the fleet issue's, can
 be given); ``--no-disturbances`` skips it.

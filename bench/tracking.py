@@ -16,13 +16,22 @@ the per-step inference time.
 Disturbance table (``--no-disturbances`` skips it): every disturbance alone
 and the combined realistic profile (``config/disturbances/realistic.yaml``),
 through the simulator's disturbance core (:mod:`mrnav_sim.sim.disturbances`),
-on Eqs. 14 to 18 and the unseen references, for both MERNN models, Kanayama
-and feedforward: max and RMS position error against the true pose [cm], max
-heading error [rad], max wheel command [m/s]. The realistic goals are
+on Eqs. 14 to 18, the stop-and-go reference of the fleet crossing (a mid-path
+wait from velocity tuning) and the unseen references, for both MERNN models,
+Kanayama, Kanayama behind the same actuator predictor, and feedforward: max
+and RMS position error against the true pose [cm], max heading error [rad],
+max wheel command [m/s]. The MERNN models run behind the actuator predictor
+of the profile's lag and latency (:mod:`mrnav_controller.control.predictor`, as the
+shipped model is trained and as ``track`` and the node run it); the peer
+``kanayama`` row is Kanayama et al.'s law as published (no predictor). The realistic goals are
 checked on all samples and, separately, after the first second (the start
 transient: the paper's references start at full speed from a robot at rest,
 so with one step of latency the robot cannot move during the first step
-while the reference moves by ``v T``; that bound is printed per reference).
+while the reference moves by ``v T``; that bound is printed per reference),
+with the heading noise floor of the profile: the heading change the wheel
+noise alone makes over the last ``L + 1`` steps, which no command can have
+reacted to (the commands acting then were sent before), at the reference
+wheel speeds, largest after the first second.
 
 References: :mod:`mrnav_controller.evaluation.paper_references` (the coefficients in cm,
 x sampled uniformly as the paper does, T = 0.1 s; Eq. 15 tracked as printed).
@@ -38,7 +47,9 @@ import numpy as np
 
 from mrnav_sim.sim.disturbances import Disturbances, OdomDrift, OdomNoise, load_disturbances
 from mrnav_sim.model.kinematics import RobotParams
-from mrnav_controller.control.controllers import FeedforwardController, KanayamaController, MernnController
+from mrnav_controller.control.controllers import (FeedforwardController, KanayamaController, MernnController,
+                                                  with_actuator_model)
+from mrnav_sim.model.kinematics import reference_wheel_speeds
 from mrnav_controller.training.dataset import DatasetConfig, random_references
 from mrnav_controller.network.model_file import default_model_path, load_model
 from mrnav_controller.evaluation.paper_references import EQUATIONS, reference
@@ -108,6 +119,36 @@ def inference_time(model_ctrl: MernnController, n: int = 20000) -> tuple[float, 
 TRANSIENT_S = 1.0
 
 
+PREDICTED = ("MERNN default", "MERNN clean-trained", "kanayama + predictor")
+"""Controllers of the disturbance table that run behind the actuator predictor of the profile."""
+
+
+def stop_and_go_reference() -> np.ndarray:
+    """The fleet crossing's reference (K, 2) [m]: along y = 2 then up to (5, 4), waiting mid-path for a robot
+    crossing downwards at x = 2.5 (velocity tuning, 0.15 m/s, 0.25 m/s^2; tests/test_fleet_coordination.py)."""
+    from mrnav_planner.fleet.velocity_tuning import Stations, levels_for, tune
+    from mrnav_planner.path import smoothing
+
+    curve = smoothing.spline_curve(np.array([[0.5, 2.0], [3.0, 2.0], [5.0, 4.0]]))
+    t = np.arange(300) * T
+    other = np.column_stack([np.full_like(t, 2.5), 4.0 - 0.15 * t])
+    return tune(Stations(curve, 0.15, T, levels_for(0.15, T, 0.25)), [other[other[:, 1] >= 0.3]], 0.36, 1500).xy
+
+
+def heading_noise_floor(xy: np.ndarray, profile: Disturbances) -> float:
+    """Largest heading change [rad] (after ``TRANSIENT_S``) the profile's wheel noise alone makes over the last
+    ``L + 1`` steps at the reference wheel speeds, with the simulator's own noise draws (seed, stream order)."""
+    _, speeds = reference_wheel_speeds(xy, T, P)
+    rng = np.random.default_rng([profile.seed, 1])
+    noise = np.empty_like(speeds)
+    for k in range(speeds.shape[0]):
+        rng.random(1)                               # the drop draw of the step
+        noise[k] = rng.standard_normal((1, 2))[0]
+    turn = T * profile.wheel_noise * (speeds[:, 1] * noise[:, 1] - speeds[:, 0] * noise[:, 0]) / P.wheel_base
+    window = np.convolve(turn, np.ones(profile.command_latency_steps + 1))[:turn.size]
+    return float(np.max(np.abs(window[int(round(TRANSIENT_S / T)):])))
+
+
 def disturbed(xy: np.ndarray, ctrl, profile: Disturbances) -> dict:
     """Errors of one run under ``profile``: all samples, and after the first ``TRANSIENT_S`` seconds."""
     run = simulate(xy, T, P, ctrl, disturbances=profile)
@@ -122,7 +163,10 @@ def disturbed(xy: np.ndarray, ctrl, profile: Disturbances) -> dict:
 def disturbance_tables(ctrls: dict, random_refs: np.ndarray) -> list[str]:
     """Markdown lines of the disturbance benchmark and of the realistic-profile goals."""
     names = [c for c in ctrls if c != "MERNN paper layout"]
+    names.insert(names.index("kanayama") + 1, "kanayama + predictor")
+    ctrls = {**ctrls, "kanayama + predictor": ctrls["kanayama"]}
     refs = {eq: [reference(eq)] for eq in EQUATIONS}
+    refs["stop-and-go (fleet crossing)"] = [stop_and_go_reference()]
     refs[f"{len(random_refs)} unseen random"] = list(random_refs)
     lines = ["", "## Disturbances (true-pose errors; each disturbance alone, then the realistic profile)", "",
              "Realistic profile: " + ", ".join(f"{k} {v}" for k, v in REALISTIC.as_dict().items()
@@ -134,7 +178,10 @@ def disturbance_tables(ctrls: dict, random_refs: np.ndarray) -> list[str]:
     for pname, profile in PROFILES.items():
         for rname, xys in refs.items():
             for cname in names:
-                ms = [disturbed(xy, ctrls[cname], profile) for xy in xys]
+                ctrl = ctrls[cname]
+                if cname in PREDICTED:
+                    ctrl = with_actuator_model(ctrl, P, T, profile)
+                ms = [disturbed(xy, ctrl, profile) for xy in xys]
                 agg = {k: (float(np.mean([m[k] for m in ms])) if k == "rms" else max(m[k] for m in ms)) for k in ms[0]}
                 results[(pname, rname, cname)] = agg
                 lines.append(f"| {pname} | {rname} | {cname} | {100 * agg['max']:.2f} | {100 * agg['rms']:.2f} | "
@@ -146,10 +193,11 @@ def disturbance_tables(ctrls: dict, random_refs: np.ndarray) -> list[str]:
     for rname, xys in refs.items():
         m, k = results[("realistic", rname, "MERNN default")], results[("realistic", rname, "kanayama")]
         bound = max(float(np.hypot(*(xy[1] - xy[0]))) for xy in xys) * REALISTIC.command_latency_steps
+        floor = max(heading_noise_floor(xy, REALISTIC) for xy in xys)
         lines.append(
             f"- {rname}: all samples {100 * m['max']:.2f} cm / {m['yaw']:.4f} rad: "
             f"{'yes' if m['max'] <= 0.02 and m['yaw'] <= 0.05 else 'NO'} (lower bound from the latency at the start "
-            f"{100 * bound:.2f} cm); after {TRANSIENT_S:g} s {100 * m['max_late']:.2f} cm / {m['yaw_late']:.4f} rad: "
+            f"{100 * bound:.2f} cm; heading noise floor {floor:.4f} rad); after {TRANSIENT_S:g} s {100 * m['max_late']:.2f} cm / {m['yaw_late']:.4f} rad: "
             f"{'yes' if m['max_late'] <= 0.02 and m['yaw_late'] <= 0.05 else 'NO'}; ahead of Kanayama "
             f"(Kanayama: max {100 * k['max']:.2f}, after {TRANSIENT_S:g} s {100 * k['max_late']:.2f}, RMS "
             f"{100 * k['rms']:.2f} cm; MERNN RMS {100 * m['rms']:.2f} cm): max {'yes' if m['max'] < k['max'] else 'NO'}, after "
@@ -171,14 +219,15 @@ def main(argv=None) -> int:
              "RMS [cm] | max wheel [m/s] | after 5 s [cm] | paper's numbers (x / y / theta) |",
              "|---|---|---|---|---|---|---|---|---|---|"]
     goals = []
-    for eq in EQUATIONS:
-        xy = reference(eq)
+    paper_refs = {eq: (reference(eq), EQUATIONS[eq][4]) for eq in EQUATIONS}
+    paper_refs["stop-and-go (fleet crossing)"] = (stop_and_go_reference(), "not in the paper")
+    for eq, (xy, paper_numbers) in paper_refs.items():
         for cname, ctrl in ctrls.items():
             cases = {"clean": metrics(simulate(xy, T, P, ctrl)),
                      "offset": metrics(simulate(xy, T, P, ctrl, initial_offset=OFFSET), with_offset=True),
                      "5 % noise": metrics(simulate(xy, T, P, ctrl, wheel_noise=0.05, seed=1))}
             for case, m in cases.items():
-                lines.append(f"| {eq} | {cname} | {case} | " + " | ".join(row(m)) + f" | {EQUATIONS[eq][4]} |")
+                lines.append(f"| {eq} | {cname} | {case} | " + " | ".join(row(m)) + f" | {paper_numbers} |")
             if cname == "MERNN default":
                 c, o, nz = cases["clean"], cases["offset"], cases["5 % noise"]
                 goals.append((eq, max(c["max_abs_error_x_m"], c["max_abs_error_y_m"]) <= 0.005
@@ -215,7 +264,7 @@ def main(argv=None) -> int:
                 random_ok = max(agg["max_abs_error_x_m"], agg["max_abs_error_y_m"]) <= 0.01
 
     t_policy, t_cmd = inference_time(ctrls["MERNN default"])
-    out = ["## Paper references (Eqs. 14 to 18)", "", *lines, "", *notes, "",
+    out = ["## Paper references (Eqs. 14 to 18) and the stop-and-go reference of the fleet crossing", "", *lines, "", *notes, "",
            f"## {args.random} unseen random smooth references (30 s each, seed stream 987654321)", "", *rlines, "",
            "## Inference time (this machine, one core)", "",
            f"- MERNN policy step (network only): {t_policy:.1f} us per step",

@@ -8,6 +8,7 @@
     controller: mernn         # mernn | kanayama | feedforward
     goal_tolerance: 0.02      # [m] stop and report GOAL_REACHED within this distance of the goal
     scenario: ""              # scenario YAML for robot parameters and sample time; "" = paper robot, T = 0.1 s
+    actuator_predictor: true  # mernn: compensate the scenario's actuator lag and latency (disturbances section)
     retime_distance: 0.3      # [m] re-time the rest of the reference when this far behind (resume)
     homing_speed: 0.15        # [m/s] speed limit while homing after the reference's end
     status_period: 1.0        # [s] of simulated time between controller_status messages

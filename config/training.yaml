@@ -17,7 +17,8 @@ network:
   input_clip: 5.0                     # clip of normalised inputs
 
 teacher:                              # inverse kinematics feedforward + point-offset feedback
-  gain: 2.0                           # error decay rate [1/s]
+  gain: 4.0                           # error decay rate [1/s] (2.0 before the actuator predictor: measured
+                                      # under the realistic profile, 4.0 behind the predictor halves the error)
   lookahead: 0.1                      # controlled point ahead of the axle [m]
 
 dataset:                              # random smooth references, never the paper's Eqs. 14-18
@@ -70,6 +71,7 @@ randomisation:                        # domain randomisation (mrnav_controller.r
   drop_probability_max: 0.03          # command drop probability in [0, this]
   odom_noise_position_m: 0.003        # odometry white noise sigma in [0, this] [m]
   odom_noise_yaw_rad: 0.003           # [rad]
+  predictor: true                     # drive disturbed paths through the actuator predictor (control/predictor.py)
 
 evaluation:                           # held-out closed-loop check written to the report
   paths: 40

@@ -94,7 +94,7 @@ def test_velocity_tuning_reports_where_a_parked_robot_blocks_the_path():
 
 
 def test_the_shipped_mernn_tracks_a_reference_with_mid_path_stops():
-    # The paper references' goals: <= 0.5 cm and <= 0.01 rad clean, wheels within 1 m/s (yaw: see below).
+    # The paper references' goals: <= 0.5 cm and <= 0.01 rad clean, wheels within 1 m/s.
     from mrnav_controller.control.controllers import make_controller
     from mrnav_controller.evaluation.tracking import metrics, simulate
 
@@ -104,9 +104,7 @@ def test_the_shipped_mernn_tracks_a_reference_with_mid_path_stops():
     params = RobotParams()
     m = metrics(simulate(res.xy, DT, params, make_controller("mernn", params, sample_time=DT)))
     assert m["max_abs_error_x_m"] <= 0.005 and m["max_abs_error_y_m"] <= 0.005
-    # Yaw goal 0.01 rad: the model shipped before the domain-randomised retraining met it (0.0032 rad);
-    # the current one reads 0.0116 rad here (reported to the retraining issue), so this bound is 0.015.
-    assert m["max_abs_error_yaw_rad"] <= 0.015
+    assert m["max_abs_error_yaw_rad"] <= 0.01
     assert m["max_abs_wheel_speed_mps"] <= 1.0 and m["saturated_steps"] == 0
 
 

@@ -27,6 +27,9 @@ class ControllerConfig:
         "distance to the goal at which the robot stops and reports GOAL_REACHED", unit="m"))
     scenario: str = field(default="", metadata=param(
         "scenario YAML giving the robot parameters and sample time; empty: the paper's robot, T = 0.1 s"))
+    actuator_predictor: bool = field(default=True, metadata=param(
+        "MERNN only: see the robot through the actuator predictor of the scenario's actuator lag and command "
+        "latency (its disturbances section; none: no change), as the shipped model was trained"))
     retime_distance: float = field(default=0.3, metadata=param(
         "distance behind the timed reference beyond which the rest of the reference is re-timed from the "
         "closest path point (resume after a restart)", unit="m"))

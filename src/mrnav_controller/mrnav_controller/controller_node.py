@@ -37,7 +37,7 @@ from mrnav_sim.ros.ros_conversions import odometry_values, path_arrays
 from mrnav_sim.ros.ros_params import declare_config
 
 from .controller_config import ControllerConfig
-from mrnav_controller.control.controllers import make_controller
+from mrnav_controller.control.controllers import PredictiveController, make_controller, with_actuator_model
 from mrnav_controller.network.model_file import ModelError, default_model_path
 from mrnav_controller.control.session import HomingGains, PlanError, State, StepOutput, TrackingSession, validate_plan
 
@@ -56,13 +56,13 @@ class ControllerNode(Node):
         self.cfg = cfg
         self.robot = cfg.robot_name or self.get_namespace().strip("/").replace("/", "_") or "robot"
         self.base_frame = topics.base_frame(self.robot)
-        params, dt = RobotParams(), 0.1
+        params, dt, disturbances = RobotParams(), 0.1, None
         if not fault and cfg.scenario:
             try:
                 from mrnav_sim.model.scenario import ScenarioError, load_scenario
 
                 scenario = load_scenario(cfg.scenario)
-                params, dt = scenario.robot, scenario.sample_time
+                params, dt, disturbances = scenario.robot, scenario.sample_time, scenario.disturbances
                 if self.robot not in scenario.robot_names:
                     self.get_logger().warn(f"robot {self.robot!r} is not in scenario {scenario.name!r} "
                                            f"(robots: {', '.join(scenario.robot_names)})")
@@ -74,6 +74,8 @@ class ControllerNode(Node):
             try:
                 controller = make_controller(cfg.controller, params, model_path=cfg.model_file or None,
                                              sample_time=dt)
+                if cfg.controller == "mernn" and cfg.actuator_predictor:
+                    controller = with_actuator_model(controller, params, dt, disturbances)
             except ModelError as exc:
                 fault = str(exc)
         homing = HomingGains(max_speed=cfg.homing_speed)
@@ -98,8 +100,15 @@ class ControllerNode(Node):
         else:
             self.get_logger().info(f"{cfg.controller} controller for {self.robot}{self._model_identity()}: "
                                    f"wheel base {params.wheel_base:g} m, limit {params.max_wheel_speed:g} m/s, "
-                                   f"T = {dt:g} s")
+                                   f"T = {dt:g} s{self._predictor_note()}")
             self._publish_status(State.WAITING_FOR_PLAN, "waiting for a plan", None)
+
+    def _predictor_note(self) -> str:
+        """``", actuator predictor: lag TAU s, latency L steps"`` when the controller runs behind it."""
+        ctrl = self.session.controller
+        if not isinstance(ctrl, PredictiveController):
+            return ""
+        return f", actuator predictor: lag {ctrl.time_constant_s:g} s, latency {ctrl.latency_steps} steps"
 
     def _model_identity(self) -> str:
         """For the MERNN: ``", model FILE (sha256 XXXXXXXXXXXXXXXX, layout L)"`` (what ran, for logs and tests)."""

@@ -16,6 +16,7 @@ from mrnav_sim.model.kinematics import RobotParams
 from mrnav_controller.control.baselines import KanayamaGains, feedforward_wheel_speeds, kanayama_wheel_speeds
 from mrnav_controller.network.features import FEATURES, full_features, layout_columns, robot_frame_errors
 from mrnav_controller.network.model_file import MernnModel, load_model
+from mrnav_controller.control.predictor import ActuatorPredictor
 from mrnav_controller.training.teacher import teacher_wheel_speeds
 
 CONTROLLERS = ("mernn", "kanayama", "feedforward")
@@ -118,6 +119,58 @@ class TeacherController:
         speeds = teacher_wheel_speeds(errors, np.asarray(ref_speeds)[None, :], self.params, self.gain,
                                       self.lookahead)[0]
         return speeds, False
+
+
+class PredictiveController:
+    """Any controller behind the actuator predictor (:mod:`mrnav_controller.control.predictor`).
+
+    The inner controller sees the pose, wheel speeds and reference where the
+    robot will be when the command acts (``L`` steps of latency later) and asks
+    for the wheel speeds of an ideal robot; the lag inversion turns them into
+    the command. With ``time_constant_s = 0`` and ``latency_steps = 0`` it is
+    the inner controller unchanged.
+    """
+
+    def __init__(self, inner: TrackingController, params: RobotParams, sample_time: float,
+                 time_constant_s: float = 0.0, latency_steps: int = 0) -> None:
+        self.inner = inner
+        self.name = inner.name
+        self.time_constant_s, self.latency_steps = float(time_constant_s), int(latency_steps)
+        self.predictor = ActuatorPredictor(1, params, sample_time, time_constant_s, latency_steps)
+
+    @property
+    def model(self) -> MernnModel:
+        """The inner controller's model (MERNN only)."""
+        return self.inner.model
+
+    def reset(self) -> None:
+        self.inner.reset()
+        self.predictor.reset()
+
+    def command(self, pose, ref_pose, ref_speeds, measured):
+        if not self.predictor.active:
+            return self.inner.command(pose, ref_pose, ref_speeds, measured)
+        p, w, r = self.predictor.predict(pose, measured, ref_pose, ref_speeds)
+        desired, sat = self.inner.command(p[0], r[0], ref_speeds, w[0])
+        cmd, limited = self.predictor.invert(np.asarray(desired, dtype=float)[None, :], w)
+        self.predictor.sent_command(cmd)
+        return cmd[0], bool(sat or limited[0])
+
+
+def with_actuator_model(controller: TrackingController, params: RobotParams, sample_time: float,
+                        disturbances=None) -> TrackingController:
+    """``controller`` behind the actuator predictor of ``disturbances``' lag and latency.
+
+    ``disturbances`` is a :class:`mrnav_sim.sim.disturbances.Disturbances` (the
+    scenario's section) or None; without lag and latency the controller is
+    returned unchanged.
+    """
+    if disturbances is None:
+        return controller
+    tau, latency = disturbances.actuator_time_constant_s, disturbances.command_latency_steps
+    if tau <= 0 and latency <= 0:
+        return controller
+    return PredictiveController(controller, params, sample_time, tau, latency)
 
 
 def make_controller(name: str, params: RobotParams, model: Optional[MernnModel] = None,

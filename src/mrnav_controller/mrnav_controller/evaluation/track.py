@@ -4,7 +4,7 @@ Usage::
 
     python -m mrnav_controller.track --reference REF.csv --out result.json [--model FILE]
         [--controller mernn|kanayama|feedforward] [--initial-offset DX DY DYAW]
-        [--wheel-noise FRACTION] [--seed N] [--disturbances FILE] [--plot FIG.png]
+        [--wheel-noise FRACTION] [--seed N] [--disturbances FILE] [--no-predictor] [--plot FIG.png]
 
 REF.csv has the header ``t,x,y`` (s, m, m) and a uniform sample time, taken
 from ``t``. The simulation protocol is that of
@@ -24,7 +24,10 @@ pose, and the result adds ``max_position_error_m``,
 ``estimate_max_abs_error_x_m``, ``estimate_max_abs_error_y_m``,
 ``estimate_max_abs_error_yaw_rad`` (against the odometry estimate the
 controller saw), ``max_odom_drift_m``, ``max_odom_drift_yaw_rad`` and
-``disturbances`` (the section used).
+``disturbances`` (the section used) and ``actuator_predictor`` (true when the
+MERNN saw the robot through the actuator predictor of the section's lag and
+latency, :mod:`mrnav_controller.control.predictor`, as it was trained;
+``--no-predictor`` turns it off; Kanayama and feedforward never use it).
 
 A reference that needs wheel speeds above the robot's limit (1 m/s) to be
 followed exactly is reported on stderr (first sample, speed needed); one whose
@@ -50,7 +53,7 @@ from mrnav_sim.sim.disturbances import load_disturbances
 from mrnav_sim.model.kinematics import RobotParams, reference_wheel_speeds
 from mrnav_sim.launch.output_dir import OutputError, check_output_file
 
-from mrnav_controller.control.controllers import CONTROLLERS, make_controller
+from mrnav_controller.control.controllers import CONTROLLERS, PredictiveController, make_controller, with_actuator_model
 from mrnav_controller.network.model_file import ModelError
 from mrnav_controller.evaluation.reference_csv import ReferenceError, read_reference
 from mrnav_controller.evaluation.tracking import metrics, simulate
@@ -92,6 +95,9 @@ def main(argv=None) -> int:
     ap.add_argument("--disturbances", default=None, metavar="FILE",
                     help="YAML file with a 'disturbances:' section (wheel slip, lag, latency, drops, odometry drift)")
     ap.add_argument("--plot", default=None, metavar="FIG.png", help="write the tracking figure")
+    ap.add_argument("--no-predictor", action="store_true",
+                    help="MERNN: do not compensate the disturbances' actuator lag and latency with the actuator "
+                         "predictor (the shipped model is trained behind it)")
     args = ap.parse_args(argv)
     if not math.isfinite(args.wheel_noise) or args.wheel_noise < 0:
         print(f"error: --wheel-noise must be a finite fraction >= 0, got {args.wheel_noise}", file=sys.stderr)
@@ -134,12 +140,15 @@ def main(argv=None) -> int:
     except ModelError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 3
+    if args.controller == "mernn" and not args.no_predictor:
+        controller = with_actuator_model(controller, params, dt, disturbances)
     offset = tuple(args.initial_offset) if args.initial_offset is not None else (0.0, 0.0, 0.0)
     run = simulate(xy, dt, params, controller, initial_offset=offset, wheel_noise=args.wheel_noise,
                    seed=args.seed, disturbances=disturbances)
     result = metrics(run, with_offset=args.initial_offset is not None)
     if disturbances is not None:
         result["disturbances"] = disturbances.as_dict()
+        result["actuator_predictor"] = isinstance(controller, PredictiveController)
     out = Path(args.out)
     try:
         out.parent.mkdir(parents=True, exist_ok=True)

@@ -37,7 +37,10 @@ wheel-speed noise, either by the teacher itself or (for data aggregation,
 the simulator's disturbance core instead (lag, latency, drops, slip, noise,
 noisy odometry), each path with its own parameters; features and labels
 then use the pose the controller sees (the odometry estimate) and the wheel
-speeds the encoders measure. Every sample records the full feature
+speeds the encoders measure; with the randomisation's ``predictor`` the
+features are those the actuator predictor makes (the pose, wheel speeds and
+reference ``L`` steps ahead, :mod:`mrnav_controller.control.predictor`) and
+the command goes through its lag inversion. Every sample records the full feature
 vector (:data:`mrnav_controller.network.features.FEATURES`) and the *teacher's*
 wheel speeds for that state, so the data holds errors and the corrections
 that remove them.
@@ -52,6 +55,7 @@ from scipy.interpolate import CubicSpline
 
 from mrnav_sim.model.kinematics import RobotParams, reference_wheel_speeds, saturate, step
 
+from mrnav_controller.control.predictor import ActuatorPredictor
 from mrnav_controller.network.features import robot_frame_errors_batch
 from mrnav_controller.network.mernn import MernnWeights, forward_step, MernnState
 from mrnav_controller.training.randomisation import RandomisationConfig, sample_robots
@@ -252,10 +256,15 @@ def rollout(ref_xy: np.ndarray, rng: np.random.Generator, cfg: DatasetConfig, pa
     dr = randomisation is not None and randomisation.enabled
     if dr:
         actuators, odometry, _ = sample_robots(randomisation, rng_dr, n, dt, noise)
+    predictor = ActuatorPredictor.matching(actuators, params) if dr and randomisation.predictor else None
     seen = pose
     for k in range(steps):
-        err = robot_frame_errors_batch(seen, ref_poses[:, k])
-        feats[:, k, 0:2] = measured
+        if predictor is not None:
+            ahead, wheels, ref_ahead = predictor.predict(seen, measured, ref_poses[:, k], ref_speeds[:, k])
+        else:
+            ahead, wheels, ref_ahead = seen, measured, ref_poses[:, k]
+        err = robot_frame_errors_batch(ahead, ref_ahead)
+        feats[:, k, 0:2] = wheels
         feats[:, k, 2:5] = err
         feats[:, k, 5:7] = ref_speeds[:, k]
         teach = teacher_wheel_speeds(err, ref_speeds[:, k], params, gain, lookahead)
@@ -267,6 +276,9 @@ def rollout(ref_xy: np.ndarray, rng: np.random.Generator, cfg: DatasetConfig, pa
             d = np.clip(feats[:, k, columns] / scale, -clip, clip)
             y, state = forward_step(weights, d, state)
             cmd, _ = saturate(y * params.max_wheel_speed, params.max_wheel_speed)
+        if predictor is not None:
+            cmd, _ = predictor.invert(cmd, wheels)
+            predictor.sent_command(cmd)
         if dr:
             pose = step(pose, actuators.apply(cmd), dt, params)
             seen = odometry.observe(pose)

@@ -20,6 +20,12 @@ odom_noise_position_m      odometry white noise sigma, uniform in [0, max]      
 odom_noise_yaw_rad         odometry white noise sigma, uniform in [0, max]       rad
 =========================  ===================================================  ====================
 
+With ``predictor: true`` the disturbed paths are driven (and labelled) through
+the actuator predictor (:mod:`mrnav_controller.control.predictor`) with each
+path's own lag and latency, as the controller runs on a robot whose actuator
+model it is given: the network then learns the law of an ideal robot seen
+where the robot will be, and the residual of slip, noise and drops.
+
 Odometry *drift* is not randomised: the controller never sees it (it only
 sees the estimate), so it cannot learn anything from it.
 """
@@ -46,6 +52,7 @@ class RandomisationConfig:
     drop_probability_max: float = 0.03
     odom_noise_position_m: float = 0.003
     odom_noise_yaw_rad: float = 0.003
+    predictor: bool = False
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.fraction <= 1.0:
