@@ -110,3 +110,24 @@ def test_track_runs_the_mernn_behind_the_predictor_of_the_disturbance_file(tmp_p
     assert results["kanayama"]["actuator_predictor"] is False  # the peer stays as published
     # the shipped model is trained behind the predictor: without it the same robot is tracked worse
     assert results["mernn"]["rms_error_position_m"] < results["mernn off"]["rms_error_position_m"]
+
+
+def test_randomised_rollouts_behind_the_predictor_see_smaller_errors_and_keep_the_clean_paths():
+    from mrnav_controller.training.dataset import DatasetConfig, random_references, rollout
+    from mrnav_controller.training.randomisation import RandomisationConfig
+
+    cfg = DatasetConfig(n_paths=30, steps=80, offset_fractions=(1.0, 0.0, 0.0), wheel_noise_max=0.0)
+    refs = random_references(np.random.default_rng(3), cfg, P, T)
+    # lag and latency only (noise-free), on every other path
+    dr = dict(fraction=0.5, accel_limit_fraction=0.0, wheel_noise=(0.0, 0.0), slip_bias=0.0,
+              drop_probability_max=0.0, odom_noise_position_m=0.0, odom_noise_yaw_rad=0.0)
+    runs = {on: rollout(refs, np.random.default_rng(4), cfg, P, T, 4.0, 0.1,
+                        randomisation=RandomisationConfig(**dr, predictor=on), rng_dr=np.random.default_rng(5))
+            for on in (False, True)}
+    # errors after the first second (before that a path starting at speed is behind by its latency)
+    err = {on: np.max(np.abs(r.features[:, 10:, 2:4]), axis=(1, 2)) for on, r in runs.items()}
+    clean = err[False] < 1e-9                     # the ideal-robot paths (the teacher is exact there)
+    assert 0 < np.count_nonzero(clean) < len(clean)
+    np.testing.assert_array_equal(runs[True].features[clean], runs[False].features[clean])
+    late = ~clean
+    assert np.max(err[True][late]) < 0.2 * np.max(err[False][late])

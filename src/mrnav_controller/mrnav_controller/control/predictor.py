@@ -109,7 +109,7 @@ class ActuatorPredictor:
         g = self.gain[:, None]
         for j in range(self.depth):
             moving = (self.latency > j)[:, None]           # robots with a (j+1)-th command in flight
-            target = self.sent[self.latency - 1 - j, np.arange(self.n)] if self.depth else wheels
+            target = self.sent[np.maximum(self.latency - 1 - j, 0), np.arange(self.n)]
             nxt = wheels + g * (target - wheels)
             wheels = np.where(moving, nxt, wheels)
             pose = np.where(moving, step(pose, wheels, self.dt, self.params), pose)
