@@ -37,7 +37,8 @@ Turn-in-place table: the planner's reference of ``config/turn_in_place.yaml``
 (robot1 started facing backwards, yaw pi, ending at a goal yaw of pi/2; robot2 started
 at right angles, ending turned round), run through the controller node's own logic
 (:class:`mrnav_controller.control.session.TrackingSession`: the in-place rotation law during
-the turns, the tracking controller elsewhere) for the MERNN default model, Kanayama and
+the turns, the tracking controller elsewhere; the MERNN behind the actuator predictor of the
+profile, as the node runs it) for the MERNN default model, Kanayama and
 feedforward, clean and under the realistic profile; and, side by side, the same start
 with a plan that does not turn first (``turn_threshold`` above pi: the behaviour before the
 turns). Columns (:func:`mrnav_controller.evaluation.turn_tracking.turn_metrics`): position
@@ -251,7 +252,10 @@ def turn_table(ctrls: dict, plot: str | None = None) -> list[str]:
             goal = "path end" if pname.startswith("no") or task.goal_yaw is None else f"{task.goal_yaw:.2f}"
             for cname in ("MERNN default", "kanayama", "feedforward"):
                 for dname, profile in (("none", None), ("realistic", REALISTIC)):
-                    session = TrackingSession(P, T, ctrls[cname])
+                    ctrl = ctrls[cname]
+                    if cname in PREDICTED:       # as the controller node runs it (actuator_predictor)
+                        ctrl = with_actuator_model(ctrl, P, T, profile)
+                    session = TrackingSession(P, T, ctrl)
                     run = simulate_session(session, p, np.array([*task.start, task.start_yaw]), P, T, profile)
                     m = turn_metrics(run)
                     if task.name == "robot1" and cname == "MERNN default" and profile is None:
