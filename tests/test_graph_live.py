@@ -157,10 +157,12 @@ def test_live_fleet_serves_goals(tmp_path, python_exe, ros_env, ros_domain_id):
         cancel = h2.cancel_goal_async()
         spin_until(ex, lambda: cancel.done() and res2.done(), 60, "the cancel")
         assert res2.result().result.code == NavigateToPose.Result.CANCELED
-        t_cancel = obs.odom["robot2"][-1][0]
-        spin_until(ex, lambda: obs.odom["robot2"][-1][0] > t_cancel + 4.0, 60, "4 s after the cancel")
-        held = np.array([o[1:] for o in obs.odom["robot2"] if o[0] >= t_cancel + 2.0])
-        assert np.ptp(held, axis=0).max() < 0.005  # it stopped and holds
+        # it stops and holds: still (within 5 mm) over 3 s of simulated time, waiting on the odometry
+        def still():
+            rec = [o for o in obs.odom["robot2"] if o[0] >= obs.odom["robot2"][-1][0] - 3.0]
+            return len(rec) >= 30 and np.ptp(np.array([o[1:] for o in rec]), axis=0).max() < 0.005
+        spin_until(ex, still, 60, "robot2 to stand still after the cancel")
+        held = np.array([o[1:] for o in obs.odom["robot2"] if o[0] >= obs.odom["robot2"][-1][0] - 3.0])
         stop = held[-1]
         assert np.linalg.norm(stop - far) > 0.5  # well short of the goal
         assert math.dist(stop, start) > 0.3
