@@ -13,13 +13,16 @@ Two tables, each comparing its candidates side by side in one run on the same in
    no crossings) in every ``--compose`` mode: time to the start (process start,
    DDS discovery, planning, readiness handshake), mission wall time, real-time
    factor, round trip per step, peak memory of the whole graph (sum of every
-   node process's VmHWM) and CPU seconds of the launcher and all its nodes.
+   node process's VmHWM) and CPU seconds of the launcher and all its nodes,
+   each without and with the rosbag2 recording (``--mode-recording``).
+   ``all-dds`` is ``all`` with the in-process hand-off turned off
+   (``MRNAV_LOCAL_DELIVERY=0``: every message through DDS, as before it).
    ``none`` with more than ``--none-max`` robots is left out (100 one-process
    nodes took 8.8 GB and never became ready); ``--two-hosts`` adds the paper
    mission split over two network namespaces (root only).
 
 Usage: ``.venv/bin/python bench/graph.py [--robots 10 20] [--executors events] [--grid 20 50 100]
-[--modes none controllers all] [--none-max 50] [--timeout 300] [--repeat 1]
+[--modes none controllers all-dds all] [--mode-recording no-bag bag] [--none-max 50] [--timeout 300] [--repeat 1]
 [--recording bag no-bag]``
 
 Disturbance table: the paper mission and the crossing scenario (or the
@@ -44,6 +47,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Optional
 
 import numpy as np
 import yaml
@@ -116,8 +120,9 @@ def _result(code: int, total: float, cpu: float, out: Path, stdout: str) -> dict
 
 
 def run_bringup(scenario: Path, out: Path, plots: bool, executor: str, extra: tuple = (),
-                timeout: float = 300.0, bag: bool = True) -> dict:
-    """One ``python -m mrnav_sim.bringup`` run; ``executor`` is every node's rclpy executor (MRNAV_EXECUTOR)."""
+                timeout: float = 300.0, bag: bool = True, env: Optional[dict] = None) -> dict:
+    """One ``python -m mrnav_sim.bringup`` run; ``executor`` is every node's rclpy executor (MRNAV_EXECUTOR),
+    ``env`` more environment variables."""
     cmd = [sys.executable, "-m", "mrnav_sim.bringup", "--scenario", str(scenario), "--out", str(out), "--quiet",
            "--timeout", str(timeout), *extra]
     if not plots:
@@ -126,7 +131,7 @@ def run_bringup(scenario: Path, out: Path, plots: bool, executor: str, extra: tu
         cmd.append("--no-bag")
     cpu0 = _children_cpu_s()
     t0 = time.perf_counter()
-    proc = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, env={**os.environ, "MRNAV_EXECUTOR": executor})
+    proc = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, env={**os.environ, "MRNAV_EXECUTOR": executor, **(env or {})})
     total = time.perf_counter() - t0
     return _result(proc.returncode, total, _children_cpu_s() - cpu0, out, proc.stdout + proc.stderr)
 
@@ -154,6 +159,10 @@ def run_two_hosts(scenario: Path, out: Path, timeout: float) -> dict:
     res["rss_mb"] += sum((json.loads((out / "b" / "metrics.json").read_text()).get("node_peak_rss_mb") or {})
                          .values()) if (out / "b" / "metrics.json").exists() else float("nan")
     return res
+
+
+MODE_VARIANTS = {"all-dds": ("all", {"MRNAV_LOCAL_DELIVERY": "0"})}
+"""Benchmark modes that are a --compose mode with other settings: (mode, environment)."""
 
 
 DISTURBED_CONTROLLERS = {
@@ -224,7 +233,11 @@ def main() -> int:
     ap.add_argument("--recording", nargs="*", default=["bag", "no-bag"], choices=["bag", "no-bag"],
                     help="with and/or without the rosbag2 recording, side by side")
     ap.add_argument("--grid", type=int, nargs="*", default=[20, 50, 100], help="robot counts of the grid maps")
-    ap.add_argument("--modes", nargs="*", default=["none", "controllers", "all"], help="--compose modes to compare")
+    ap.add_argument("--modes", nargs="*", default=["none", "controllers", "all-dds", "all"],
+                    help="--compose modes to compare (all-dds: all with MRNAV_LOCAL_DELIVERY=0, every message "
+                         "through DDS, as before the in-process hand-off)")
+    ap.add_argument("--mode-recording", nargs="*", default=["no-bag", "bag"], choices=["bag", "no-bag"],
+                    help="the composition table with and/or without the rosbag2 recording")
     ap.add_argument("--none-max", type=int, default=50,
                     help="largest robot count run with --compose none (one process per node; memory)")
     ap.add_argument("--timeout", type=float, default=300.0, help="bringup --timeout of each run [s]")
@@ -274,20 +287,24 @@ def main() -> int:
             for mode in args.modes:
                 if mode == "none" and n > args.none_max:
                     continue
-                for rep in range(args.repeat):
-                    res = run_bringup(scenario, tmp / f"mode-{len(modes_rows)}", False, "events",
-                                      ("--compose", mode), args.timeout)
-                    modes_rows.append((label, mode, res))
-                    print(f"... {label}, --compose {mode}: exit {res['code']}, {res['total_s']:.1f} s, "
-                          f"load {os.getloadavg()[0]:.1f}", file=sys.stderr, flush=True)
-                    if res["code"] != 0:
-                        print(res["tail"], file=sys.stderr)
+                compose, env = MODE_VARIANTS.get(mode, (mode, {}))
+                for recording in args.mode_recording:
+                    for rep in range(args.repeat):
+                        res = run_bringup(scenario, tmp / f"mode-{len(modes_rows)}", False, "events",
+                                          ("--compose", compose), args.timeout, bag=recording == "bag", env=env)
+                        res["recording"] = recording
+                        modes_rows.append((label, mode, res))
+                        print(f"... {label}, --compose {mode}, {recording}: exit {res['code']}, {res['total_s']:.1f} s, "
+                              f"load {os.getloadavg()[0]:.1f}", file=sys.stderr, flush=True)
+                        if res["code"] != 0:
+                            print(res["tail"], file=sys.stderr)
         from mrnav_sim.launch.netns import unavailable_reason
 
         reason = unavailable_reason()
         if args.two_hosts == "yes" or (args.two_hosts == "auto" and reason is None):
             for rep in range(args.repeat):
                 res = run_two_hosts(paper, tmp / f"two-hosts-{rep}", args.timeout)
+                res["recording"] = "bag"
                 modes_rows.append(("paper mission, two namespaces (planner+sim / controllers)", "all, per host", res))
                 print(f"... two namespaces: exit {res['code']}, {res['total_s']:.1f} s", file=sys.stderr, flush=True)
         elif args.two_hosts == "auto":
@@ -304,11 +321,12 @@ def main() -> int:
                   f"{r['round_trip_ms']:.2f} | {r['rss_mb']:.0f} | {r['bag_mib']:.1f} |")
         print()
     if modes_rows:
-        print("| case | --compose | exit | whole command [s] | to the start [s] | simulated [s] | mission wall [s] | "
+        print("| case | --compose | bag | exit | whole command [s] | to the start [s] | simulated [s] | mission wall [s] | "
               "real-time factor | round trip per step [ms] | peak RSS of the graph [MiB] | CPU, all processes [s] |")
-        print("|---|---|---|---|---|---|---|---|---|---|---|")
+        print("|---|---|---|---|---|---|---|---|---|---|---|---|")
         for label, mode, r in modes_rows:
-            print(f"| {label} | {mode} | {r['code']} | {r['total_s']:.1f} | {r['ready_s']:.1f} | {r['sim_s']:.1f} | "
+            print(f"| {label} | {mode} | {'yes' if r['recording'] == 'bag' else 'no'} | {r['code']} | {r['total_s']:.1f} | "
+                  f"{r['ready_s']:.1f} | {r['sim_s']:.1f} | "
                   f"{r['mission_wall_s']:.2f} | {r['rtf']:.1f} | {r['round_trip_ms']:.2f} | {r['rss_mb']:.0f} | "
                   f"{r['cpu_s']:.1f} |")
     print("\n".join(dist_lines))

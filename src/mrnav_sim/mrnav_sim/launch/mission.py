@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 import sys
 import time
@@ -25,6 +26,7 @@ GOAL_REACHED = 4
 FAULT = 5
 READY_STATES = {1, 2, 3, 4}  # HOLDING, TRACKING, HOMING, GOAL_REACHED
 BAG_TOPICS_WAIT = 5.0  # [s] longest wait, once the graph is ready, for the recorder to subscribe every documented topic
+PROCESS_CHECK_PERIOD = 0.02  # [s] longest time between two looks at the node processes during the mission
 LAST_RECORD_WAIT = 2.0  # [s] longest wait for the step record of the last robot's arrival
 
 
@@ -255,16 +257,17 @@ class Mission:
                 return False
             if len(planned) == len(names) and len(ready) == len(names):
                 ready_since = ready_since or time.monotonic()
+                if self.recorder is not None and not expected <= self.recorder.topics:
+                    if time.monotonic() - ready_since < BAG_TOPICS_WAIT:
+                        continue  # (the periodic check above still looks for foreign publishers meanwhile)
+                    missing = sorted(expected - self.recorder.topics)
+                    self.notes.append(f"bag: not recorded (no publisher seen before the start): {', '.join(missing)}")
+                    expected = set()
+                # Once more right before the start (a scan of every topic's publishers: not after every message).
                 foreign = self._foreign_publishers(monitor, procs)
                 if foreign:
                     self._refuse(foreign)
                     return False
-                if self.recorder is not None and not expected <= self.recorder.topics:
-                    if time.monotonic() - ready_since < BAG_TOPICS_WAIT:
-                        continue
-                    missing = sorted(expected - self.recorder.topics)
-                    self.notes.append(f"bag: not recorded (no publisher seen before the start): {', '.join(missing)}")
-                    expected = set()
                 if not self.runs_sim:  # the simulator runs on another host; its launcher starts the time
                     if monitor.sim_status is not None and monitor.sim_status.running:
                         self.t_start_wall = time.monotonic()
@@ -322,14 +325,21 @@ class Mission:
         orphaned_since: Optional[float] = None
         tty = sys.stdout.isatty()
         last_discover = time.monotonic()
+        last_check, seen = -math.inf, None
         while not self.stop.requested:
             executor.spin_once(timeout_sec=0.01)
-            if self.recorder is not None and time.monotonic() - last_discover > 0.5:
-                last_discover = time.monotonic()
+            now = time.monotonic()
+            if self.recorder is not None and now - last_discover > 0.5:
+                last_discover = now
                 self.recorder.discover()  # topics that appear during the mission are recorded too
+            # The robots' states change only with a controller_status message or a process exit: look again on a
+            # new status, else every PROCESS_CHECK_PERIOD (the recorder takes hundreds of messages per step with
+            # 100 robots, and an O(N) scan after each of them cost the launcher more than recording them).
+            if monitor.status_count == seen and now - last_check < PROCESS_CHECK_PERIOD:
+                continue
+            seen, last_check = monitor.status_count, now
             if not self._check_processes(procs, monitor):
                 break
-            # Once per message: keep it O(N) (a scan of every process per robot took 4 s of a 16 s mission).
             dead = {r for p in procs.procs if p.returncode() is not None
                     for r in (p.spec.robots or ((p.spec.robot,) if p.spec.robot else ()))}
             states = [self._robot_state(monitor, n, dead) for n in names]

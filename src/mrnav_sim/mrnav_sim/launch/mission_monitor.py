@@ -43,6 +43,7 @@ class MissionMonitor(Node):
         self.references: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self.status: dict[str, ControllerStatus] = {}
         self.status_wall: dict[str, float] = {}
+        self.status_count = 0  # controller_status messages received so far (a change to look at)
         self.goal_time: dict[str, float] = {}  # simulated time [s] of each robot's first GOAL_REACHED status
         self.poses: dict[str, dict[int, tuple]] = {n: {} for n in names}
         self.odom: dict[str, dict[int, tuple]] = {n: {} for n in names}
@@ -74,6 +75,7 @@ class MissionMonitor(Node):
     def _on_status(self, name: str, msg: ControllerStatus) -> None:
         self.status[name] = msg
         self.status_wall[name] = time.monotonic()
+        self.status_count += 1
         if msg.state == ControllerStatus.GOAL_REACHED and name not in self.goal_time:
             self.goal_time[name] = time_seconds(msg.header.stamp)
         self.homing[name].update(msg.state == ControllerStatus.HOMING, time_seconds(msg.header.stamp))

@@ -119,6 +119,7 @@ class Container:
         from rclpy.node import Node
         from rclpy.parameter import Parameter
 
+        from mrnav_sim.ros.local_delivery import LocalDelivery
         from mrnav_sim.ros.node_main import make_executor
 
         self.members = list(members)
@@ -128,6 +129,8 @@ class Container:
         self.exit_code: Optional[int] = None
         self.to_remove: list[Member] = []
         self._fault_pubs: list = []
+        # In-process hand-off of the per-step topics (MRNAV_LOCAL_DELIVERY=0: every message through DDS).
+        self.local = LocalDelivery() if os.environ.get("MRNAV_LOCAL_DELIVERY", "1") != "0" else None
         # The container's own node follows /clock for every member on simulated time (see share_clock).
         self.node = Node("mrnav_container", context=context, start_parameter_services=False,
                          parameter_overrides=[Parameter("use_sim_time", Parameter.Type.BOOL, True)])
@@ -146,11 +149,25 @@ class Container:
             m._fail = lambda why, m=m: self._on_failure(m, why)
             self.share_clock(m.node)
             guard_callbacks(m)
+        wired = self.local.wire((m, m.node) for m in self.members) if self.local is not None else []
+        for m in self.members:
             self.executor.add_node(m.node)
         self.executor.add_node(self.node)
         names = ", ".join(m.name for m in self.members)
-        self.node.get_logger().info(f"{len(self.members)} node(s) in one process on one executor: {names}")
+        self.node.get_logger().info(f"{len(self.members)} node(s) in one process on one executor: {names}"
+                                    + (f"; {len(wired)} topic(s) handed over in the process" if wired else ""))
         return None
+
+    def spin_once(self, timeout_sec: float) -> None:
+        """Run the executor once (without waiting while handed-over messages are queued), then those messages."""
+        local = self.local
+        if local is not None and local.pending:
+            self.executor.spin_once(timeout_sec=0.0)
+            local.deliver()
+        else:
+            self.executor.spin_once(timeout_sec=timeout_sec)
+            if local is not None:
+                local.deliver()
 
     def share_clock(self, node) -> None:
         """Drive ``node``'s simulated-time clock from the container's one ``/clock`` subscription.
@@ -198,6 +215,8 @@ class Container:
         while self.to_remove:
             m = self.to_remove.pop()
             self.executor.remove_node(m.node)
+            if self.local is not None:
+                self.local.drop(m)
             m.node.destroy_node()
 
     def stop_requested(self) -> bool:
@@ -218,6 +237,8 @@ class Container:
                 except Exception:  # noqa: BLE001 - best effort on the way out
                     pass
             self.executor.remove_node(m.node)
+            if self.local is not None:
+                self.local.drop(m)
             m.node.destroy_node()
         self.remove_failed()
         self.executor.shutdown(timeout_sec=1.0)
@@ -260,7 +281,7 @@ def main(argv: Optional[list[str]] = None) -> int:
         if built is not None:
             return built
         while not flag.stop and context.ok():
-            container.executor.spin_once(timeout_sec=0.05)
+            container.spin_once(timeout_sec=0.05)
             container.remove_failed()
             if container.stop_requested():
                 code = container.exit_code or 1
