@@ -136,22 +136,43 @@ def run_bringup(scenario: Path, out: Path, plots: bool, executor: str, extra: tu
     return _result(proc.returncode, total, _children_cpu_s() - cpu0, out, proc.stdout + proc.stderr)
 
 
-def run_two_hosts(scenario: Path, out: Path, timeout: float) -> dict:
-    """The mission split over two network namespaces: planner and simulator in one, controllers in the other."""
+class _SameHost:
+    """Stands in for :class:`mrnav_sim.launch.netns.TwoHosts` to run both sides on this host (loopback)."""
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        return None
+
+    @staticmethod
+    def command(side: str, cmd: list[str]) -> list[str]:
+        return cmd
+
+
+def run_two_hosts(scenario: Path, out: Path, timeout: float, namespaces: bool = True,
+                  bag: tuple[bool, bool] = (True, True)) -> dict:
+    """The mission split over two launchers: planner and simulator in one, controllers in the other.
+
+    ``namespaces``: each in its own network namespace (veth pair, discovery over the subnet), else both on this
+    host's loopback; ``bag``: whether each side (planner+sim, controllers) records its rosbag2.
+    """
     from mrnav_sim.ros.domain import pick_domain_id
     from mrnav_sim.launch.netns import TwoHosts
 
     domain = pick_domain_id()
     base = [sys.executable, "-m", "mrnav_sim.bringup", "--scenario", str(scenario), "--quiet", "--no-plots",
-            "--timeout", str(timeout), "--domain-id", str(domain), "--discovery", "subnet"]
+            "--timeout", str(timeout), "--domain-id", str(domain), "--discovery",
+            "subnet" if namespaces else "localhost"]
     env = {k: v for k, v in os.environ.items() if k != "ROS_AUTOMATIC_DISCOVERY_RANGE"}
     cpu0 = _children_cpu_s()
     t0 = time.perf_counter()
-    with TwoHosts() as hosts:
-        procs = {side: subprocess.Popen(hosts.command(side, [*base, "--out", str(out / side), "--only", only]),
+    with (TwoHosts() if namespaces else _SameHost()) as hosts:
+        procs = {side: subprocess.Popen(hosts.command(side, [*base, "--out", str(out / side), "--only", only,
+                                                             *(() if record else ("--no-bag",))]),
                                         cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                         text=True)
-                 for side, only in (("a", "planner,sim"), ("b", "controllers"))}
+                 for (side, only), record in zip((("a", "planner,sim"), ("b", "controllers")), bag)}
         outputs = {side: p.communicate()[0] for side, p in procs.items()}
     total = time.perf_counter() - t0
     res = _result(max(p.returncode for p in procs.values()), total, _children_cpu_s() - cpu0, out / "a",
@@ -302,11 +323,19 @@ def main() -> int:
 
         reason = unavailable_reason()
         if args.two_hosts == "yes" or (args.two_hosts == "auto" and reason is None):
+            # The same two launchers on this host's loopback and in two namespaces: what the split costs, and what
+            # the namespaces (veth, subnet discovery) add to it.
             for rep in range(args.repeat):
-                res = run_two_hosts(paper, tmp / f"two-hosts-{rep}", args.timeout)
-                res["recording"] = "bag"
-                modes_rows.append(("paper mission, two namespaces (planner+sim / controllers)", "all, per host", res))
-                print(f"... two namespaces: exit {res['code']}, {res['total_s']:.1f} s", file=sys.stderr, flush=True)
+                for recording in args.mode_recording:
+                    for namespaces, label in ((False, "paper mission, two launchers on one host (planner+sim / "
+                                                      "controllers, loopback)"),
+                                              (True, "paper mission, two namespaces (planner+sim / controllers)")):
+                        res = run_two_hosts(paper, tmp / f"two-hosts-{len(modes_rows)}", args.timeout, namespaces,
+                                            bag=(recording == "bag",) * 2)
+                        res["recording"] = recording
+                        modes_rows.append((label, "all, per host", res))
+                        print(f"... {label}, {recording}: exit {res['code']}, {res['total_s']:.1f} s",
+                              file=sys.stderr, flush=True)
         elif args.two_hosts == "auto":
             print(f"... two namespaces left out: {reason}", file=sys.stderr)
     print(f"\nmachine: {os.cpu_count()} cores, Python {platform.python_version()}, {platform.machine()}, "

@@ -7,6 +7,12 @@ in Jazzy) and spins them on one executor. Each node keeps its own name,
 namespace, parameters and remappings (its ``--ros-args`` become the node's
 ``cli_args``), so the graph's topics are the same as with one process per node.
 
+In-process hand-off: the volatile topics published and subscribed among the
+container's nodes (simulator odometry to the controllers, their commands back)
+are handed over as Python objects, without DDS, and published through DDS only
+for subscribers outside the container (:mod:`mrnav_sim.ros.local_delivery`;
+``MRNAV_LOCAL_DELIVERY=0`` turns it off).
+
 Fault isolation: every callback of every node is guarded. An exception in one
 node's callback is logged with its traceback, that node is removed from the
 executor and destroyed, and the others go on. For a controller node the
