@@ -186,3 +186,22 @@ def test_the_same_corridor_with_a_bay_is_solved_by_stepping_into_it(tmp_path):
     motions = check_fleet(scn, p)
     in_bay = [np.any(m[:, 1] > 0.6) for m in motions]
     assert any(in_bay), "one robot uses the bay"
+
+
+def test_place_one_against_fixed_trajectories_and_a_stopped_robot():
+    # The live re-planning entry point: one robot, from a time offset, against others' timed plans.
+    from mrnav_planner.fleet.coordination import Placed, Settings, option_of, place_one
+    from mrnav_planner.path.timing import time_curve
+
+    curve, other = _crossing()
+    solo = time_curve(curve, DT, 0.15, RobotParams())
+    cfg = Settings(distance=0.35, dt=DT, max_acceleration=0.25, max_wait=60.0, detour_gain=1.0,
+                   detour_offsets=(0.4,), max_reorders=0)
+    lead = np.vstack([np.repeat(other[:1], 50, axis=0), other])  # the crosser, 5 s late from t = 0
+    got = place_one(option_of(solo.xy, solo.yaw, solo.speed), [lead], np.array([[4.8, 0.5]]), cfg, offset=50)
+    assert isinstance(got, Placed) and got.waited > 0
+    assert np.allclose(got.xy[0], solo.xy[0]) and np.allclose(got.xy[-1], solo.xy[-1])
+    assert first_conflict(got.xy, [lead[50:], np.array([[4.8, 0.5]])], 0.35) is None
+    # a stopped robot on the goal: blocked, and it says so
+    blocked = place_one(option_of(solo.xy, solo.yaw, solo.speed), [], np.array([solo.xy[-1] + 0.1]), cfg)
+    assert isinstance(blocked, Blocked) and blocked.blocker == 0

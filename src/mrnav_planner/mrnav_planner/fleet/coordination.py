@@ -290,3 +290,54 @@ class Coordinator:
             blocker = before[-1]
         raise CoordinationError(i, blocker, blocked.station_xy, "no waiting, slowing down, detour or "
                                 "priority change keeps the robots apart")
+
+
+def option_of(xy: np.ndarray, yaw: np.ndarray, speed: float, waypoints: Optional[np.ndarray] = None,
+              kind: str = "polyline", clearance: float = math.inf, label: str = "first choice") -> Option:
+    """An :class:`Option` from a solo-timed reference: ``xy`` (K+1, 2) [m], ``yaw`` (K+1,) [rad] every T,
+    timed at ``speed`` [m/s]; its curve is the reference polyline itself (the exactly checked one)."""
+    from mrnav_planner.path.smoothing import polyline_curve
+
+    xy = np.asarray(xy, dtype=float)
+    return Option(waypoints=xy if waypoints is None else np.asarray(waypoints, dtype=float),
+                  curve=polyline_curve(xy), solo_xy=xy, solo_yaw=np.asarray(yaw, dtype=float), kind=kind,
+                  clearance=clearance, speed=max(float(speed), 1e-6), label=label)
+
+
+def _no_detour(i, via, discs, search=True):
+    return None, False
+
+
+def place_one(option: Option, others: Sequence[np.ndarray], static_discs: np.ndarray, settings: Settings,
+              offset: int = 0, detour: Optional[Callable] = None) -> "Placed | Blocked":
+    """Place ONE robot against fixed timed trajectories of the others (the entry point of live re-planning).
+
+    Parameters
+    ----------
+    option : Option
+        The robot's path from its current state (see :func:`option_of`): ``solo_xy[0]`` is where it is
+        now, ``solo_yaw[0]`` its heading.
+    others : sequence of (K_j, 2) arrays [m]
+        The other robots' timed positions every T from the *same* time origin as ``offset``; each is
+        parked at its last sample afterwards.
+    static_discs : (D, 2) array [m]
+        Centres of stopped robots (parked for ever, same radius as the robot).
+    settings : Settings
+    offset : int
+        Sample of ``others`` at which the robot starts (``others`` are read from ``offset`` on).
+    detour : callable, optional
+        The :class:`Coordinator` detour builder (robot index 0 is this robot); none: the path is kept
+        and only waits and speed changes are used.
+
+    Returns
+    -------
+    Placed (``xy`` every T from the robot's start, i.e. from sample ``offset`` of ``others``) or Blocked.
+    The result keeps ``settings.distance`` from every other robot at every instant (exact check).
+    """
+    off = max(int(offset), 0)
+    trajs = [np.asarray(t, dtype=float)[min(off, len(t) - 1):] for t in others]
+    discs = np.asarray(static_discs, dtype=float).reshape(-1, 2)
+    trajs += [c[None, :] for c in discs]
+    goals = np.array([t[-1] for t in trajs]) if trajs else np.zeros((0, 2))
+    coord = Coordinator([option], detour or _no_detour, settings)
+    return coord.place(0, trajs, goals)
