@@ -84,6 +84,25 @@ def test_velocity_tuning_stops_mid_path_within_speed_and_acceleration_limits():
     assert alone.waited == 0 and alone.arrival < res.arrival
 
 
+@pytest.mark.parametrize("seed", [0, 2, 3])
+def test_velocity_tuning_free_prefix_and_column_window_change_no_timing(seed):
+    # The sweep drives the stretch no other robot comes near at full speed and only searches from just
+    # before it; the timing must be the one of the full search from the start (same waits, same arrival).
+    rng = np.random.default_rng(seed)
+    curve = smoothing.spline_curve(np.array([[0.3, 0.3], [3.0, 0.5], [5.5, 3.0], [5.7, 5.7]]))
+    others = []
+    for _ in range(3):  # robots crossing the path's upper part from right to left, each after a delay
+        y = rng.uniform(1.5, 5.5)
+        a, b = np.array([7.5, y]), np.array([2.5, y])
+        t = np.linspace(0.0, 1.0, int(np.hypot(*(b - a)) / 0.015) + 1)[:, None]
+        others.append(np.vstack([np.repeat(a[None], int(rng.integers(0, 400)), axis=0), a + t * (b - a)]))
+    st = Stations(curve, 0.15, DT, levels_for(0.15, DT, 0.25))
+    fast, full = tune(st, others, 0.36, 3000), tune(st, others, 0.36, 3000, prefix=False)
+    assert isinstance(fast, Tuned) and isinstance(full, Tuned) and fast.waited > 0
+    assert fast.arrival == full.arrival and np.allclose(fast.xy, full.xy)
+    assert first_conflict(fast.xy, others, 0.35) is None
+
+
 def test_velocity_tuning_reports_where_a_parked_robot_blocks_the_path():
     curve, _ = _crossing()
     st = Stations(curve, 0.15, DT, levels_for(0.15, DT, 0.25))

@@ -50,7 +50,8 @@ class PlannerConfig:
     delay_step: float = field(default=0.5, metadata=param(
         "increment of a robot's start delay when its timed path conflicts with an earlier robot", "s"))
     max_delay: float = field(default=120.0, metadata=param(
-        "start_delays: largest start delay tried; space_time: longest total wait beyond the solo duration", "s"))
+        "start_delays: largest start delay tried; space_time: longest total wait beyond the solo duration "
+        "(at least the solo duration itself)", "s"))
     coordination: str = field(default="space_time", metadata=param(
         "how robots keep apart: space_time (waits, speed changes, detours, priority changes; see "
         "coordination.py) or start_delays (the former planner: start delays and re-planning only)", "",

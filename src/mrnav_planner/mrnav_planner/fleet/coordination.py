@@ -73,7 +73,8 @@ class CoordinationError(RuntimeError):
 @dataclass(frozen=True)
 class Settings:
     """Coordination settings: ``distance`` [m] centre to centre, ``dt`` [s], ``max_acceleration`` [m/s^2],
-    ``max_wait`` [s] beyond the solo duration, ``detour_gain`` [s], ``detour_offsets`` [m], ``max_reorders``,
+    ``max_wait`` [s] beyond the solo duration (at least the solo duration
+    itself: on a long path a robot may have to let another one through a long shared stretch), ``detour_gain`` [s], ``detour_offsets`` [m], ``max_reorders``,
     ``max_searches`` quarter-orbit detour searches and ``max_detours`` timed detours per robot (once it has a
     timing), ``time_limit`` [s] for the whole coordination (0: none)."""
 
@@ -198,7 +199,7 @@ class Coordinator:
         if clash is None:
             return Placed(opt.solo_xy, opt.solo_yaw, opt, 0)
         gain = int(round(self.cfg.detour_gain / self.cfg.dt))
-        limit = self.solo_samples(i) + int(round(self.cfg.max_wait / self.cfg.dt))
+        limit = self.solo_samples(i) + max(int(round(self.cfg.max_wait / self.cfg.dt)), self.solo_samples(i))
         res = self._tune(opt, others, limit)
         best: "tuple[Tuned, Option] | None" = (res, opt) if isinstance(res, Tuned) else None
         if best is not None and best[0].arrival <= self.solo_samples(i) + gain:

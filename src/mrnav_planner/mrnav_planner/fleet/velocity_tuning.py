@@ -81,11 +81,12 @@ def levels_for(speed: float, dt: float, max_acceleration: float) -> int:
 
 
 def _conflicts(stations: Stations, others: Sequence[np.ndarray], distance: float, horizon: int):
-    """Per sample, the stations too close to some other robot.
+    """Per sample, the station intervals too close to some other robot.
 
     Returns
     -------
-    moving : dict k -> (stations (M,), blockers (M,)) for samples where another robot is still moving
+    moving : dict k -> (lo (M,), hi (M,), blockers (M,)): stations lo..hi (inclusive) are too close to
+        robot ``blockers`` at sample k, for samples where another robot is still moving
     parked : list of (from sample, stations array, blocker) for robots parked at their goals
     """
     lo = stations.xy.min(axis=0) - distance
@@ -107,31 +108,57 @@ def _conflicts(stations: Stations, others: Sequence[np.ndarray], distance: float
             ks.append(k)
             js.append(np.full(len(k), j))
     moving: dict = {}
-    if pts:
-        p = np.vstack(pts)
-        kk = np.concatenate(ks)
-        jj = np.concatenate(js)
-        # coarse station c stands for fine stations c q - q/2 .. c q + q/2; a fine station closer than
-        # ``distance`` has a coarse one closer than distance + q/2 ds, so the expansion is conservative
-        q = stations.stride
-        pairs = cKDTree(p).sparse_distance_matrix(stations.coarse, distance + 0.5 * q * stations.ds + 1e-9,
-                                                  output_type="ndarray")
-        if len(pairs):
-            half = np.arange(-(q // 2) - 1, q // 2 + 2)
-            rows = np.repeat(pairs["i"], len(half))
-            cols = (pairs["j"][:, None] * q + half[None, :]).ravel()
-            keep = (cols >= 0) & (cols < len(stations))
-            rows, cols = rows[keep], cols[keep]
-            order = np.argsort(kk[rows], kind="stable")
-            rows, cols = rows[order], cols[order]
-            k_of = kk[rows]
-            cut = np.flatnonzero(np.diff(k_of)) + 1
-            for r, c in zip(np.split(rows, cut), np.split(cols, cut)):
-                moving[int(kk[r[0]])] = (c, jj[r])
+    if not pts:
+        return moving, parked
+    p = np.vstack(pts)
+    kk = np.concatenate(ks)
+    jj = np.concatenate(js)
+    # coarse station c stands for fine stations c q - q/2 .. c q + q/2; a fine station closer than
+    # ``distance`` has a coarse one closer than distance + q/2 ds, so the expansion is conservative
+    q = stations.stride
+    reach = distance + 0.5 * q * stations.ds + 1e-9
+    near, _ = stations.coarse.query(p, distance_upper_bound=reach)  # cheap: drop the far points first
+    keep = np.flatnonzero(np.isfinite(near))
+    if not len(keep):
+        return moving, parked
+    pairs = cKDTree(p[keep]).sparse_distance_matrix(stations.coarse, reach, output_type="ndarray")
+    if not len(pairs):
+        return moving, parked
+    rows = keep[pairs["i"]]
+    cols = pairs["j"].astype(np.int64)
+    order = np.lexsort((cols, rows))
+    rows, cols = rows[order], cols[order]
+    # runs of consecutive coarse stations per point become one fine interval each
+    new_run = np.ones(len(rows), dtype=bool)
+    new_run[1:] = (rows[1:] != rows[:-1]) | (cols[1:] != cols[:-1] + 1)
+    first = np.flatnonzero(new_run)
+    last = np.concatenate([first[1:], [len(rows)]]) - 1
+    r_run = rows[first]
+    lo_run = np.maximum(cols[first] * q - q // 2 - 1, 0)
+    hi_run = np.minimum(cols[last] * q + q // 2 + 1, len(stations) - 1)
+    k_run = kk[r_run]
+    by_k = np.argsort(k_run, kind="stable")
+    k_sorted = k_run[by_k]
+    cut = np.flatnonzero(np.diff(k_sorted)) + 1
+    for part in np.split(by_k, cut):
+        moving[int(k_run[part[0]])] = (lo_run[part], hi_run[part], jj[r_run[part]])
     return moving, parked
 
 
-def tune(stations: Stations, others: Sequence[np.ndarray], distance: float, max_samples: int) -> "Tuned | Blocked":
+def _blocked_mask(lo: np.ndarray, hi: np.ndarray, n: int) -> np.ndarray:
+    """Boolean (n,) mask of the union of the station intervals lo..hi (inclusive)."""
+    edges = np.bincount(lo, minlength=n + 1) - np.bincount(hi + 1, minlength=n + 1)
+    return np.cumsum(edges[:n]) > 0
+
+
+def _fast_profile(m: int, samples: int) -> np.ndarray:
+    """Stations (samples + 1,) of the fastest start: one speed level up per sample, then ``m`` per sample."""
+    lv = np.minimum(np.arange(samples + 1), m)
+    return np.cumsum(lv)
+
+
+def tune(stations: Stations, others: Sequence[np.ndarray], distance: float, max_samples: int,
+         prefix: bool = True) -> "Tuned | Blocked":
     """Earliest timing along ``stations`` keeping ``distance`` [m] from every trajectory of ``others``.
 
     Parameters
@@ -143,82 +170,123 @@ def tune(stations: Stations, others: Sequence[np.ndarray], distance: float, max_
         Required centre distance at the samples [m] (the caller adds the between-sample margin).
     max_samples : int
         Latest arrival considered (samples).
+    prefix : bool
+        Drive the stretch before the first station any other robot ever comes near at full speed and
+        search only from shortly before it (the same earliest arrival: a wait before that station can
+        as well be held just before it; long paths with a late conflict cost only their conflict zone).
 
     Returns
     -------
     Tuned, or Blocked (where the robot gets stuck and who blocks it).
     """
-    n = len(stations)
+    n_all = len(stations)
     m = stations.levels
     horizon = max_samples + 1
     moving, parked = _conflicts(stations, others, distance, horizon)
-    static = np.zeros(n, dtype=bool)
     parked.sort(key=lambda p: p[0])
-    goal_last = -1  # last sample at which the goal station is blocked
     for end, idx, j in parked:
-        if idx[-1] == n - 1 or np.any(idx == n - 1):
+        if np.any(idx == n_all - 1):
             return Blocked(tuple(stations.xy[-1]), j, end)
     goal = stations.xy[-1]
+    goal_last = -1  # last sample at which the goal station is blocked
     for traj in others:  # the whole motion, also beyond the horizon: the robot parks at its goal for ever
         close = np.flatnonzero(np.hypot(*(traj[:-1] - goal).T) < distance)
         if len(close):
             goal_last = max(goal_last, int(close[-1]))
+    # the free prefix: stations below ``first_hit`` are never near another robot
+    k0, p0, l0 = 0, 0, 0
+    if prefix:
+        first_hit = min([int(v[0].min()) for v in moving.values()] + [int(idx.min()) for _, idx, _ in parked]
+                        + [n_all - 1])
+        room = first_hit - (m * (m + 1) + 2 * m)  # keep room to stop and start again before it
+        if room > 0:
+            fast = _fast_profile(m, int(room // max(m, 1)) + m + 1)
+            k0 = int(np.searchsorted(fast, room, side="right")) - 1
+            k0 = max(min(k0, horizon - 1), 0)
+            p0, l0 = int(fast[k0]), min(k0, m)
+    n = n_all - p0
+    static = np.zeros(n, dtype=bool)
+    parked = [(end, idx[idx >= p0] - p0, j) for end, idx, j in parked]
     reach = np.zeros((m + 1, n), dtype=bool)
-    reach[0, 0] = True
-    history = [np.packbits(reach, axis=1)]
+    reach[l0, 0] = True
+    width = 1  # columns 0..width-1 may hold reachable states
+    history = [(width, np.packbits(reach[:, :width], axis=1))]
     p_next = 0
-    best_i, best_k, blocker = 0, 0, -1
-    for k in range(1, horizon):
+    best_i, best_k, blocker = 0, k0, -1
+    for k in range(k0 + 1, horizon):
         while p_next < len(parked) and parked[p_next][0] <= k:
             static[parked[p_next][1]] = True
             p_next += 1
-        src = reach.copy()
-        src[1:] |= reach[:-1]
-        src[:-1] |= reach[1:]
+        w = min(n, width + m)
+        r = reach[:, :w]
+        src = r.copy()
+        src[1:] |= r[:-1]
+        src[:-1] |= r[1:]
         nxt = np.zeros_like(reach)
-        nxt[0] = src[0]
+        nxt[0, :w] = src[0]
         for lv in range(1, m + 1):
-            nxt[lv, lv:] = src[lv, : n - lv]
-        free = ~static
+            nxt[lv, lv:w] = src[lv, : w - lv]
+        free = ~static[:w]
         hit = moving.get(k)
         if hit is not None:
-            free = free.copy()
-            free[hit[0]] = False
-        nxt &= free[None, :]
-        if not nxt.any():
-            cols = np.flatnonzero(reach.any(axis=0))
-            i_far = int(cols.max()) if len(cols) else 0
+            lo_w, hi_w = hit[0] - p0, np.minimum(hit[1] - p0, w - 1)
+            ok = (hi_w >= 0) & (lo_w < w)
+            if ok.any():
+                free = free & ~_blocked_mask(np.maximum(lo_w[ok], 0), hi_w[ok], w)
+        nxt[:, :w] &= free[None, :]
+        cols = np.flatnonzero(nxt[:, :w].any(axis=0))
+        if not len(cols):
+            reached = np.flatnonzero(reach[:, :width].any(axis=0))
+            i_far = int(reached.max()) if len(reached) else 0
             if hit is not None and len(hit[0]):
-                blocker = int(hit[1][np.argmin(np.abs(hit[0] - i_far))])
+                gap = np.maximum(hit[0] - p0 - i_far, 0) + np.maximum(i_far - (hit[1] - p0), 0)
+                blocker = int(hit[2][np.argmin(gap)])
             else:
                 blocker = next((j for end, idx, j in parked if end <= k), -1)
-            return Blocked(tuple(stations.xy[i_far]), blocker, k)
+            return Blocked(tuple(stations.xy[p0 + i_far]), blocker, k)
         reach = nxt
-        history.append(np.packbits(reach, axis=1))
-        cols = np.flatnonzero(reach.any(axis=0))
+        width = int(cols[-1]) + 1
+        history.append((width, np.packbits(reach[:, :width], axis=1)))
         if cols[-1] > best_i:
             best_i, best_k = int(cols[-1]), k
-        if k > goal_last and (reach[0, n - 1] or (m >= 1 and reach[1, n - 1])):
-            return _read_back(stations, history, k, n, m)
+        if k > goal_last and width == n and (reach[0, n - 1] or (m >= 1 and reach[1, n - 1])):
+            idx = _read_back(history, k - k0, n, m, l0)
+            idx = np.concatenate([_fast_profile(m, k0)[:k0], p0 + idx]) if k0 else idx
+            xy = stations.xy[idx]
+            yaw = stations.yaw[idx]
+            return Tuned(xy=xy, yaw=yaw, arrival=k, waited=int(np.sum(np.diff(idx) == 0)))
     if parked:  # it waits for ever: the robot parked nearest ahead of where it gets to blocks it
-        blocker = min(parked, key=lambda p: int(np.min(np.abs(p[1] - best_i))))[2]
-    return Blocked(tuple(stations.xy[best_i]), blocker, best_k)
+        near = [p for p in parked if len(p[1])]
+        if near:
+            blocker = min(near, key=lambda p: int(np.min(np.abs(p[1] - best_i))))[2]
+        else:
+            blocker = parked[0][2]
+    return Blocked(tuple(stations.xy[p0 + best_i]), blocker, best_k)
 
 
-def _read_back(stations: Stations, history: list, k_end: int, n: int, m: int) -> Tuned:
-    """Stations of one sequence from the start to the goal at sample ``k_end``: as fast as allowed, so
-    the robot drives up to where it must give way and waits there (not at its start).
+def _unpack(entry: tuple, n: int, m: int) -> np.ndarray:
+    width, packed = entry
+    out = np.zeros((m + 1, n), dtype=bool)
+    out[:, :width] = np.unpackbits(packed, axis=1, count=width).astype(bool)
+    return out
 
-    A backward sweep keeps the reachable states from which the goal is still reached at ``k_end``;
-    a forward pass then takes, at every sample, the highest speed level that stays in that set.
+
+def _read_back(history: list, k_end: int, n: int, m: int, l0: int) -> np.ndarray:
+    """Stations (k_end + 1,) of one sequence from station 0 at level ``l0`` to the goal at sample ``k_end``
+    (samples counted from the history's start): as fast as allowed, so the robot drives up to where it
+    must give way and waits there (not at its start).
+
+    A backward sweep keeps the reachable states from which the goal is still reached at ``k_end``
+    (stored packed); a forward pass then takes, at every sample, the highest speed level that stays
+    in that set.
     """
     alive = [None] * (k_end + 1)
-    last = np.unpackbits(history[k_end], axis=1, count=n).astype(bool)
+    last = _unpack(history[k_end], n, m)
     goal = np.zeros_like(last)
     goal[:2, n - 1] = last[:2, n - 1]
-    alive[k_end] = goal
+    alive[k_end] = np.packbits(goal, axis=1)
+    b = goal
     for k in range(k_end, 0, -1):
-        b = alive[k]
         pred = np.zeros_like(b)  # pred[l', i] = b[l', i + l']: states that lead into b with level l'
         pred[0] = b[0]
         for lv in range(1, m + 1):
@@ -226,21 +294,20 @@ def _read_back(stations: Stations, history: list, k_end: int, n: int, m: int) ->
         src = pred.copy()  # level l at k-1 may go to l-1, l, l+1 at k
         src[1:] |= pred[:-1]
         src[:-1] |= pred[1:]
-        alive[k - 1] = src & np.unpackbits(history[k - 1], axis=1, count=n).astype(bool)
-    if not alive[0][0, 0]:  # pragma: no cover - the forward sweep guarantees it
+        b = src & _unpack(history[k - 1], n, m)
+        alive[k - 1] = np.packbits(b, axis=1)
+    if not b[l0, 0]:  # pragma: no cover - the forward sweep guarantees it
         raise RuntimeError("velocity tuning read-back lost its path")
     idx = np.empty(k_end + 1, dtype=int)
-    lv, i = 0, 0
+    lv, i = l0, 0
     idx[0] = 0
     for k in range(1, k_end + 1):
+        here = np.unpackbits(alive[k], axis=1, count=n)
         for cand in (lv + 1, lv, lv - 1):
-            if 0 <= cand <= m and i + cand < n and alive[k][cand, i + cand]:
+            if 0 <= cand <= m and i + cand < n and here[cand, i + cand]:
                 lv, i = cand, i + cand
                 break
         else:  # pragma: no cover
             raise RuntimeError("velocity tuning read-back lost its path")
         idx[k] = i
-    xy = stations.xy[idx]
-    yaw = stations.yaw[idx]
-    waited = int(np.sum(np.diff(idx) == 0))
-    return Tuned(xy=xy, yaw=yaw, arrival=k_end, waited=waited)
+    return idx
