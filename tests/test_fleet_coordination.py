@@ -224,3 +224,27 @@ def test_place_one_against_fixed_trajectories_and_a_stopped_robot():
     # a stopped robot on the goal: blocked, and it says so
     blocked = place_one(option_of(solo.xy, solo.yaw, solo.speed), [], np.array([solo.xy[-1] + 0.1]), cfg)
     assert isinstance(blocked, Blocked) and blocked.blocker == 0
+
+
+def test_open_circle_swap_streams_round_a_roundabout_instead_of_queueing():
+    from mrnav_planner.fleet.roundabout import find_hub, ring_radius, ring_vias
+
+    n, radius, c = 8, 1.5, 2.2
+    pts = [(c + radius * math.cos(2 * math.pi * i / n), c + radius * math.sin(2 * math.pi * i / n)) for i in range(n)]
+    lines = [np.linspace(pts[i], pts[(i + n // 2) % n], 200) for i in range(n)]
+    hub = find_hub(lines, 0.35)
+    assert hub is not None and len(hub.robots) == n and np.allclose(hub.centre, [c, c], atol=0.01)
+    r = ring_radius(0.35, n)
+    assert 2 * r * math.sin(math.pi / n) >= 0.35
+    vias = ring_vias(np.array(pts[0]), np.array(pts[n // 2]), hub, r)
+    assert np.allclose(np.hypot(*(vias - hub.centre).T), r)
+    assert np.all(np.diff(np.unwrap(np.arctan2(*(vias - hub.centre).T[::-1]))) > 0), "counter-clockwise"
+    doc = {"name": "open-circle", "workspace": {"xmin": 0.0, "ymin": 0.0, "xmax": 4.4, "ymax": 4.4},
+           "robots": [{"name": f"robot{i + 1}", "start": [round(p[0], 4), round(p[1], 4)],
+                       "goal": [round(2 * c - p[0], 4), round(2 * c - p[1], 4)]} for i, p in enumerate(pts)]}
+    scn = parse_scenario(doc)
+    p = plan(scn)
+    check_fleet(scn, p)
+    assert any("roundabout" in note for note in p.notes)
+    alone = 2 * radius / scn.nominal_speed + 2.0  # the diameter at the nominal speed, plus the two ramps
+    assert max(r.reference.t[-1] for r in p.robots) <= 1.3 * alone

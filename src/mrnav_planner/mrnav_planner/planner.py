@@ -47,6 +47,7 @@ from mrnav_sim.model.scenario import RobotTask, Scenario
 
 from mrnav_planner.fleet import coordination
 from mrnav_planner.fleet import multirobot
+from mrnav_planner.fleet import roundabout
 from mrnav_planner.path import pso
 from mrnav_planner.path import quarter_orbits
 from mrnav_planner.path import smoothing
@@ -404,7 +405,13 @@ def _detour_builder(scn: Scenario, cfg: PlannerConfig, model: SafeModel):
                 return None, False
             m = model.with_discs(np.asarray(keep), r + model.inflation, cfg.polygon_sides)
             obstacles += [Circle(center=(float(c[0]), float(c[1])), radius=r) for c in keep]
-        if via is not None:
+        if via is not None and np.ndim(via) == 2:  # a chain of via points (a roundabout): straight legs only
+            chain = np.vstack([start, np.asarray(via, dtype=float), goal])
+            if not (m.points_free(chain[1:-1]).all() and m.segments_free(chain[:-1], chain[1:]).all()):
+                return None, False
+            path, straight = chain, True
+            label = f"{len(chain) - 2} via points"
+        elif via is not None:
             via = np.asarray(via, dtype=float)
             if not m.points_free(via[None])[0]:
                 return None, False
@@ -432,6 +439,43 @@ def _detour_builder(scn: Scenario, cfg: PlannerConfig, model: SafeModel):
     return build
 
 
+def _fleet_cost(placed: list) -> tuple:
+    """(makespan, sum of arrival times) of placed robots [samples]."""
+    return max(len(p.xy) for p in placed) - 1, sum(len(p.xy) - 1 for p in placed)
+
+
+def _roundabout(first: list, build: Callable, settings: coordination.Settings,
+                progress: Optional[Callable[[str], None]]):
+    """The fleet alternative where the robots whose straight lines cross at one place pass it on the
+    right, on a ring round it (:mod:`.roundabout`); (placed, notes), or None without such a place or
+    when it cannot be placed. The robots off the ring keep their first-choice paths."""
+    hub = roundabout.find_hub([np.linspace(o.solo_xy[0], o.solo_xy[-1], 200) for o in first], settings.distance)
+    if hub is None:
+        return None
+    radius = roundabout.ring_radius(settings.distance, len(hub.robots))
+    ring_first = list(first)
+    for i in hub.robots:
+        alt = None
+        for f in (1.0, 1.25, 1.5, 2.0):  # a pillar at the hub: a wider ring
+            vias = roundabout.ring_vias(first[i].solo_xy[0], first[i].solo_xy[-1], hub, radius * f)
+            if vias is None:
+                break
+            alt, _ = build(i, vias, np.zeros((0, 2)), True)
+            if alt is not None:
+                break
+        if alt is None:
+            continue  # this robot keeps its own path
+        alt.label = f"roundabout round ({hub.centre[0]:.2f}, {hub.centre[1]:.2f}) ({alt.label})"
+        ring_first[i] = alt
+    coord = coordination.Coordinator(ring_first, build, settings, progress)
+    try:
+        got, order, notes = coord.run(sorted(range(len(first)), key=lambda i: -len(ring_first[i].solo_xy)))
+    except coordination.CoordinationError:
+        return None
+    return got, notes + [f"{len(hub.robots)} robots pass ({hub.centre[0]:.2f}, {hub.centre[1]:.2f}) on the right, "
+                         f"on a ring of {radius:.2f} m or more (a roundabout), instead of queueing through it"]
+
+
 def _coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: list, seed: int,
                 progress: Optional[Callable[[str], None]]) -> Plan:
     """Space-time coordination of the single-robot plans (see :mod:`.coordination`)."""
@@ -443,10 +487,25 @@ def _coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: li
                                      detour_offsets=tuple(sorted({need, *(cfg.detour_offset * f for f in (0.5, 1.0, 2.0, 3.0, 4.5))})),
                                      max_reorders=cfg.max_reorders, time_limit=cfg.coordination_time_limit)
     t0 = time.perf_counter()
-    coord = coordination.Coordinator(first, _detour_builder(scn, cfg, model), settings, progress)
+    build = _detour_builder(scn, cfg, model)
+    coord = coordination.Coordinator(first, build, settings, progress)
     order = sorted(range(len(first)), key=lambda i: -len(first[i].solo_xy))
     try:
-        placed, order, notes = coord.run(order)
+        # robots crossing at one place: the roundabout first; kept at once when it costs little
+        ring = _roundabout(first, build, settings, progress)
+        solo_end = max(len(o.solo_xy) for o in first) - 1
+        if ring is not None and _fleet_cost(ring[0])[0] <= 1.1 * solo_end:
+            placed, notes = ring
+        else:
+            try:
+                placed, order, notes = coord.run(order)
+            except coordination.CoordinationError:
+                if ring is None:
+                    raise
+                placed, notes = ring
+            else:
+                if ring is not None and _fleet_cost(ring[0]) < _fleet_cost(placed):
+                    placed, notes = ring
     except coordination.CoordinationError as exc:
         name = scn.robots[exc.robot].name
         x, y = exc.place
