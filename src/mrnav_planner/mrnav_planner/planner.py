@@ -491,10 +491,10 @@ def _coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: li
     coord = coordination.Coordinator(first, build, settings, progress)
     order = sorted(range(len(first)), key=lambda i: -len(first[i].solo_xy))
     try:
-        # robots crossing at one place: the roundabout first; kept at once when it costs little
+        # robots crossing at one place: the roundabout first; kept at once within 1.3 x the longest solo duration
         ring = _roundabout(first, build, settings, progress)
         solo_end = max(len(o.solo_xy) for o in first) - 1
-        if ring is not None and _fleet_cost(ring[0])[0] <= 1.1 * solo_end:
+        if ring is not None and _fleet_cost(ring[0])[0] <= 1.3 * solo_end:
             placed, notes = ring
         else:
             try:

@@ -145,12 +145,6 @@ def _conflicts(stations: Stations, others: Sequence[np.ndarray], distance: float
     return moving, parked
 
 
-def _blocked_mask(lo: np.ndarray, hi: np.ndarray, n: int) -> np.ndarray:
-    """Boolean (n,) mask of the union of the station intervals lo..hi (inclusive)."""
-    edges = np.bincount(lo, minlength=n + 1) - np.bincount(hi + 1, minlength=n + 1)
-    return np.cumsum(edges[:n]) > 0
-
-
 def _fast_profile(m: int, samples: int) -> np.ndarray:
     """Stations (samples + 1,) of the fastest start: one speed level up per sample, then ``m`` per sample."""
     lv = np.minimum(np.arange(samples + 1), m)
@@ -205,39 +199,44 @@ def tune(stations: Stations, others: Sequence[np.ndarray], distance: float, max_
             k0 = max(min(k0, horizon - 1), 0)
             p0, l0 = int(fast[k0]), min(k0, m)
     n = n_all - p0
-    static = np.zeros(n, dtype=bool)
+    everything = (1 << n) - 1
     parked = [(end, idx[idx >= p0] - p0, j) for end, idx, j in parked]
-    reach = np.zeros((m + 1, n), dtype=bool)
-    reach[l0, 0] = True
-    width = 1  # columns 0..width-1 may hold reachable states
-    history = [(width, np.packbits(reach[:, :width], axis=1))]
+    static = 0  # bit i set: station p0 + i is taken by a robot parked at its goal
+    reach = [0] * (m + 1)  # reach[l] bit i: at station p0 + i, having moved l stations in the last sample
+    reach[l0] = 1
+    history = [tuple(reach)]
     p_next = 0
     best_i, best_k, blocker = 0, k0, -1
+    goal_bit = 1 << (n - 1)
     for k in range(k0 + 1, horizon):
         while p_next < len(parked) and parked[p_next][0] <= k:
-            static[parked[p_next][1]] = True
+            for i in parked[p_next][1]:
+                static |= 1 << int(i)
             p_next += 1
-        w = min(n, width + m)
-        r = reach[:, :w]
-        src = r.copy()
-        src[1:] |= r[:-1]
-        src[:-1] |= r[1:]
-        nxt = np.zeros_like(reach)
-        nxt[0, :w] = src[0]
-        for lv in range(1, m + 1):
-            nxt[lv, lv:w] = src[lv, : w - lv]
-        free = ~static[:w]
+        free = everything & ~static
         hit = moving.get(k)
         if hit is not None:
-            lo_w, hi_w = hit[0] - p0, np.minimum(hit[1] - p0, w - 1)
-            ok = (hi_w >= 0) & (lo_w < w)
-            if ok.any():
-                free = free & ~_blocked_mask(np.maximum(lo_w[ok], 0), hi_w[ok], w)
-        nxt[:, :w] &= free[None, :]
-        cols = np.flatnonzero(nxt[:, :w].any(axis=0))
-        if not len(cols):
-            reached = np.flatnonzero(reach[:, :width].any(axis=0))
-            i_far = int(reached.max()) if len(reached) else 0
+            for lo_i, hi_i in zip((hit[0] - p0).tolist(), (hit[1] - p0).tolist()):
+                if hi_i >= 0:
+                    lo_i = max(lo_i, 0)
+                    free &= ~(((1 << (hi_i - lo_i + 1)) - 1) << lo_i)
+        # level l at k-1 may go to l-1, l, l+1 at k, then moves l stations
+        nxt = [0] * (m + 1)
+        for lv in range(m + 1):
+            src = reach[lv]
+            if lv > 0:
+                src |= reach[lv - 1]
+            if lv < m:
+                src |= reach[lv + 1]
+            nxt[lv] = (src << lv) & free
+        union = 0
+        for v in nxt:
+            union |= v
+        if not union:
+            union_before = 0
+            for v in reach:
+                union_before |= v
+            i_far = max(union_before.bit_length() - 1, 0)
             if hit is not None and len(hit[0]):
                 gap = np.maximum(hit[0] - p0 - i_far, 0) + np.maximum(i_far - (hit[1] - p0), 0)
                 blocker = int(hit[2][np.argmin(gap)])
@@ -245,11 +244,11 @@ def tune(stations: Stations, others: Sequence[np.ndarray], distance: float, max_
                 blocker = next((j for end, idx, j in parked if end <= k), -1)
             return Blocked(tuple(stations.xy[p0 + i_far]), blocker, k)
         reach = nxt
-        width = int(cols[-1]) + 1
-        history.append((width, np.packbits(reach[:, :width], axis=1)))
-        if cols[-1] > best_i:
-            best_i, best_k = int(cols[-1]), k
-        if k > goal_last and width == n and (reach[0, n - 1] or (m >= 1 and reach[1, n - 1])):
+        history.append(tuple(reach))
+        top = union.bit_length() - 1
+        if top > best_i:
+            best_i, best_k = top, k
+        if k > goal_last and (reach[0] | (reach[1] if m >= 1 else 0)) & goal_bit:
             idx = _read_back(history, k - k0, n, m, l0)
             idx = np.concatenate([_fast_profile(m, k0)[:k0], p0 + idx]) if k0 else idx
             xy = stations.xy[idx]
@@ -264,47 +263,43 @@ def tune(stations: Stations, others: Sequence[np.ndarray], distance: float, max_
     return Blocked(tuple(stations.xy[p0 + best_i]), blocker, best_k)
 
 
-def _unpack(entry: tuple, n: int, m: int) -> np.ndarray:
-    width, packed = entry
-    out = np.zeros((m + 1, n), dtype=bool)
-    out[:, :width] = np.unpackbits(packed, axis=1, count=width).astype(bool)
-    return out
-
-
 def _read_back(history: list, k_end: int, n: int, m: int, l0: int) -> np.ndarray:
     """Stations (k_end + 1,) of one sequence from station 0 at level ``l0`` to the goal at sample ``k_end``
     (samples counted from the history's start): as fast as allowed, so the robot drives up to where it
     must give way and waits there (not at its start).
 
-    A backward sweep keeps the reachable states from which the goal is still reached at ``k_end``
-    (stored packed); a forward pass then takes, at every sample, the highest speed level that stays
-    in that set.
+    ``history[k][l]`` is the reachable set of level ``l`` at sample k as an integer bit set (bit i:
+    station i). A backward sweep keeps the reachable states from which the goal is still reached at
+    ``k_end``; a forward pass then takes, at every sample, the highest speed level that stays in
+    that set.
     """
+    goal_bit = 1 << (n - 1)
+    b = [0] * (m + 1)
+    for lv in range(min(m, 1) + 1):
+        b[lv] = history[k_end][lv] & goal_bit
     alive = [None] * (k_end + 1)
-    last = _unpack(history[k_end], n, m)
-    goal = np.zeros_like(last)
-    goal[:2, n - 1] = last[:2, n - 1]
-    alive[k_end] = np.packbits(goal, axis=1)
-    b = goal
+    alive[k_end] = tuple(b)
     for k in range(k_end, 0, -1):
-        pred = np.zeros_like(b)  # pred[l', i] = b[l', i + l']: states that lead into b with level l'
-        pred[0] = b[0]
-        for lv in range(1, m + 1):
-            pred[lv, : n - lv] = b[lv, lv:]
-        src = pred.copy()  # level l at k-1 may go to l-1, l, l+1 at k
-        src[1:] |= pred[:-1]
-        src[:-1] |= pred[1:]
-        b = src & _unpack(history[k - 1], n, m)
-        alive[k - 1] = np.packbits(b, axis=1)
-    if not b[l0, 0]:  # pragma: no cover - the forward sweep guarantees it
+        pred = [b[lv] >> lv for lv in range(m + 1)]  # states that lead into b with level lv
+        prev = history[k - 1]
+        b = [0] * (m + 1)
+        for lv in range(m + 1):  # level lv at k-1 may go to lv-1, lv, lv+1 at k
+            src = pred[lv]
+            if lv > 0:
+                src |= pred[lv - 1]
+            if lv < m:
+                src |= pred[lv + 1]
+            b[lv] = src & prev[lv]
+        alive[k - 1] = tuple(b)
+    if not b[l0] & 1:  # pragma: no cover - the forward sweep guarantees it
         raise RuntimeError("velocity tuning read-back lost its path")
     idx = np.empty(k_end + 1, dtype=int)
     lv, i = l0, 0
     idx[0] = 0
     for k in range(1, k_end + 1):
-        here = np.unpackbits(alive[k], axis=1, count=n)
+        here = alive[k]
         for cand in (lv + 1, lv, lv - 1):
-            if 0 <= cand <= m and i + cand < n and here[cand, i + cand]:
+            if 0 <= cand <= m and i + cand < n and (here[cand] >> (i + cand)) & 1:
                 lv, i = cand, i + cand
                 break
         else:  # pragma: no cover
