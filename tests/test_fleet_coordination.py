@@ -248,3 +248,24 @@ def test_open_circle_swap_streams_round_a_roundabout_instead_of_queueing():
     assert any("roundabout" in note for note in p.notes)
     alone = 2 * radius / scn.nominal_speed + 2.0  # the diameter at the nominal speed, plus the two ramps
     assert max(r.reference.t[-1] for r in p.robots) <= 1.3 * alone
+
+
+def test_robots_meeting_head_on_in_a_corridor_keep_right_and_pass_without_waiting(tmp_path):
+    from mrnav_planner.fleet.lanes import right_lane
+
+    line = np.column_stack([np.linspace(0.0, 4.0, 41), np.full(41, 1.0)])  # eastwards along y = 1
+    lane = right_lane(line, 0.2, taper=0.7)
+    assert np.allclose(lane[:, 1], 0.8) and lane[0, 0] == pytest.approx(0.7) and lane[-1, 0] == pytest.approx(3.3)
+    # a 1 m wide, 6 m long corridor between two rooms (bench/fleet_scenes.py's), no bay
+    doc = {"name": "corridor", "workspace": {"xmin": 0.0, "ymin": 0.0, "xmax": 9.0, "ymax": 4.0},
+           "obstacles": [{"type": "rectangle", "min": [1.5, 0.0], "max": [7.5, 1.5]},
+                         {"type": "rectangle", "min": [1.5, 2.5], "max": [7.5, 4.0]}],
+           "robots": [{"name": "robot1", "start": [0.6, 2.0], "goal": [8.4, 2.0]},
+                      {"name": "robot2", "start": [8.4, 2.0], "goal": [0.6, 2.0]}]}
+    scn = parse_scenario(doc)
+    p = plan(scn)
+    motions = check_fleet(scn, p)
+    assert any("keep" in note and "right" in note for note in p.notes)
+    alone = 7.8 / scn.nominal_speed + 2.0
+    assert max(r.reference.t[-1] for r in p.robots) <= 1.1 * alone, "they pass, nobody waits for the other"
+    assert motions[0][len(motions[0]) // 2, 1] < 2.0 < motions[1][len(motions[1]) // 2, 1], "each on its right"

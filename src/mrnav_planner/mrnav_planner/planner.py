@@ -47,6 +47,7 @@ from mrnav_sim.model.scenario import RobotTask, Scenario
 
 from mrnav_planner.fleet import coordination
 from mrnav_planner.fleet import multirobot
+from mrnav_planner.fleet import lanes
 from mrnav_planner.fleet import roundabout
 from mrnav_planner.path import pso
 from mrnav_planner.path import quarter_orbits
@@ -444,36 +445,66 @@ def _fleet_cost(placed: list) -> tuple:
     return max(len(p.xy) for p in placed) - 1, sum(len(p.xy) - 1 for p in placed)
 
 
+def _alternative(first: list, build: Callable, settings: coordination.Settings,
+                 progress: Optional[Callable[[str], None]], chains: dict, label: str):
+    """Coordinate the fleet with robot i on the path through the via points ``chains[i]`` (a list of
+    candidate (M, 2) chains, first that builds wins; the others keep their first choice); the placed
+    robots and notes, or None when fewer than two such paths build or the fleet cannot be placed."""
+    alt_first = list(first)
+    for i, candidates in chains.items():
+        for vias in candidates:
+            alt, _ = build(i, vias, np.zeros((0, 2)), True)
+            if alt is not None:
+                alt.label = f"{label} ({alt.label})"
+                alt_first[i] = alt
+                break
+    if sum(a is not b for a, b in zip(alt_first, first)) < 2:
+        return None
+    coord = coordination.Coordinator(alt_first, build, settings, progress)
+    try:
+        got, _order, notes = coord.run(sorted(range(len(first)), key=lambda i: -len(alt_first[i].solo_xy)))
+    except coordination.CoordinationError:
+        return None
+    return got, notes
+
+
 def _roundabout(first: list, build: Callable, settings: coordination.Settings,
                 progress: Optional[Callable[[str], None]]):
     """The fleet alternative where the robots whose straight lines cross at one place pass it on the
-    right, on a ring round it (:mod:`.roundabout`); (placed, notes), or None without such a place or
-    when it cannot be placed. The robots off the ring keep their first-choice paths."""
+    right, on a ring round it (:mod:`.roundabout`; wider rings when a pillar is in the way); (placed,
+    notes), or None without such a place or when it cannot be placed."""
     hub = roundabout.find_hub([np.linspace(o.solo_xy[0], o.solo_xy[-1], 200) for o in first], settings.distance)
     if hub is None:
         return None
     radius = roundabout.ring_radius(settings.distance, len(hub.robots))
-    ring_first = list(first)
+    chains = {}
     for i in hub.robots:
-        alt = None
-        for f in (1.0, 1.25, 1.5, 2.0):  # a pillar at the hub: a wider ring
-            vias = roundabout.ring_vias(first[i].solo_xy[0], first[i].solo_xy[-1], hub, radius * f)
-            if vias is None:
-                break
-            alt, _ = build(i, vias, np.zeros((0, 2)), True)
-            if alt is not None:
-                break
-        if alt is None:
-            continue  # this robot keeps its own path
-        alt.label = f"roundabout round ({hub.centre[0]:.2f}, {hub.centre[1]:.2f}) ({alt.label})"
-        ring_first[i] = alt
-    coord = coordination.Coordinator(ring_first, build, settings, progress)
-    try:
-        got, order, notes = coord.run(sorted(range(len(first)), key=lambda i: -len(ring_first[i].solo_xy)))
-    except coordination.CoordinationError:
+        rings = [roundabout.ring_vias(first[i].solo_xy[0], first[i].solo_xy[-1], hub, radius * f)
+                 for f in (1.0, 1.25, 1.5, 2.0, 2.5, 3.0)]
+        chains[i] = [v for v in rings if v is not None]
+    got = _alternative(first, build, settings, progress, chains,
+                       f"roundabout round ({hub.centre[0]:.2f}, {hub.centre[1]:.2f})")
+    if got is None:
         return None
-    return got, notes + [f"{len(hub.robots)} robots pass ({hub.centre[0]:.2f}, {hub.centre[1]:.2f}) on the right, "
-                         f"on a ring of {radius:.2f} m or more (a roundabout), instead of queueing through it"]
+    return got[0], got[1] + [f"{len(hub.robots)} robots pass ({hub.centre[0]:.2f}, {hub.centre[1]:.2f}) on the "
+                             f"right, on a ring of {radius:.2f} m or wider (a roundabout), instead of queueing through it"]
+
+
+def _keep_right(first: list, build: Callable, settings: coordination.Settings,
+                progress: Optional[Callable[[str], None]]):
+    """The fleet alternative where every robot keeps right of its own path by half the required
+    distance (:mod:`.lanes`), so robots meeting head-on pass; (placed, notes) or None."""
+    offset = lanes.lane_offset(settings.distance)
+    chains = {}
+    for i, o in enumerate(first):  # narrower lanes where walls are close (down to 8 mm to spare)
+        tries = [lanes.right_lane(o.solo_xy, lanes.lane_offset(settings.distance, m), taper=2.0 * settings.distance)
+                 for m in (0.05, 0.02, 0.008)]
+        chains[i] = [v for v in tries if v is not None]
+    got = _alternative(first, build, settings, progress, chains, f"keeps {offset:.2f} m right")
+    if got is None:
+        return None
+    return got[0], got[1] + [f"robots keep {offset:.2f} m right of their paths where the walls allow, to pass "
+                             f"robots they meet head-on"]
 
 
 def _coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: list, seed: int,
@@ -506,6 +537,10 @@ def _coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: li
             else:
                 if ring is not None and _fleet_cost(ring[0]) < _fleet_cost(placed):
                     placed, notes = ring
+            if _fleet_cost(placed)[0] > 1.3 * solo_end:  # robots queue: try lanes (head-on meetings)
+                lane = _keep_right(first, build, settings, progress)
+                if lane is not None and _fleet_cost(lane[0]) < _fleet_cost(placed):
+                    placed, notes = lane
     except coordination.CoordinationError as exc:
         name = scn.robots[exc.robot].name
         x, y = exc.place
