@@ -440,6 +440,21 @@ def _detour_builder(scn: Scenario, cfg: PlannerConfig, model: SafeModel):
     return build
 
 
+def _priority_order(first: list, distance: float) -> list:
+    """Robots whose start lies on other robots' paths first (they must get out of the way), robots
+    whose goal lies on other robots' paths last (parked there they would block them), longest solo
+    duration first among equals."""
+    from scipy.spatial import cKDTree
+
+    trees = [cKDTree(o.solo_xy) for o in first]
+
+    def on_paths(p, i):
+        return sum(1 for j, t in enumerate(trees) if j != i and t.query(p)[0] < distance)
+
+    key = {i: on_paths(o.solo_xy[-1], i) - on_paths(o.solo_xy[0], i) for i, o in enumerate(first)}
+    return sorted(range(len(first)), key=lambda i: (key[i], -len(first[i].solo_xy)))
+
+
 def _fleet_cost(placed: list) -> tuple:
     """(makespan, sum of arrival times) of placed robots [samples]."""
     return max(len(p.xy) for p in placed) - 1, sum(len(p.xy) - 1 for p in placed)
@@ -520,7 +535,7 @@ def _coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: li
     t0 = time.perf_counter()
     build = _detour_builder(scn, cfg, model)
     coord = coordination.Coordinator(first, build, settings, progress)
-    order = sorted(range(len(first)), key=lambda i: -len(first[i].solo_xy))
+    order = _priority_order(first, need)
     try:
         # robots crossing at one place: the roundabout first; kept at once within 1.3 x the longest solo duration
         ring = _roundabout(first, build, settings, progress)
