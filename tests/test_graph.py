@@ -574,16 +574,17 @@ def test_hold_keeps_graph_alive_until_sigint(tmp_path, python_exe, ros_env, ros_
 
 
 def test_crossing_robots_keep_their_distance(tmp_path, python_exe, ros_env, ros_domain_id):
-    # Four robots whose paths meet: the planner delays some of them, the graph must honour the delays.
+    # Four robots whose paths meet: the planner re-times or re-routes some of them, the graph must follow.
     crossing = load_scenario(CONFIG / "crossing_four_robots.yaml")
     code, run = _run_to_end(tmp_path, python_exe, ros_env, ros_domain_id, crossing.robot_names,
                             "--no-plots", "--scenario", str(CONFIG / "crossing_four_robots.yaml"))
     assert code == 0, run.stdout
     metrics = json.loads((run.out / "metrics.json").read_text())
     plan = json.loads((run.out / "plan.json").read_text())
-    # the conflict was resolved in space and time: some robot waits, starts later or takes a detour
-    assert any(r["start_delay_s"] > 0 or any(("waits" in n or "detour" in n) for n in r["notes"])
-               for r in plan["robots"])
+    # the conflict was resolved in space and time: some robot waits, starts later or takes another path
+    # (a detour, a lane, a roundabout: "... instead of the first-choice path")
+    assert any(r["start_delay_s"] > 0 or any(("waits" in n or "instead of the first-choice path" in n)
+                                             for n in r["notes"]) for r in plan["robots"])
     assert metrics["collisions"] == []
     assert metrics["min_robot_separation_m"] >= 2 * crossing.robot.radius + crossing.clearance - 0.005
     assert all(r["reached_goal"] for r in metrics["robots"])
