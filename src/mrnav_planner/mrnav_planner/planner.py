@@ -53,6 +53,7 @@ from mrnav_planner.path import pso
 from mrnav_planner.path import quarter_orbits
 from mrnav_planner.path import smoothing
 from mrnav_planner.path import timing
+from mrnav_planner.path import turns
 from mrnav_planner.path.clearance import SafeModel, exact_clearance, polyline_length
 from mrnav_sim.model.kinematics import reference_wheel_speeds
 from .config import PlannerConfig
@@ -185,8 +186,27 @@ def _fitness(start: np.ndarray, goal: np.ndarray, model: SafeModel, penalty: flo
     return cost
 
 
-def _reference(scn: Scenario, cfg: PlannerConfig, path: np.ndarray, obstacles, notes: list):
-    """Smooth, time and exactly check a reference through ``path``; the first safe candidate wins."""
+def _turn_limits(scn: Scenario, cfg: PlannerConfig) -> turns.TurnLimits:
+    return turns.TurnLimits(turn_rate=cfg.turn_rate, ramp_time=cfg.ramp_time, max_acceleration=cfg.max_acceleration,
+                            robot=scn.robot)
+
+
+def _with_turns(scn: Scenario, cfg: PlannerConfig, timed: timing.Timed, task: Optional[RobotTask],
+                notes: list) -> timing.Timed:
+    """``timed`` with the turns in place that ``task``'s start and goal yaw need (see :mod:`.path.turns`)."""
+    if task is None:
+        return timed
+    timed, added = turns.add_turns(timed, scn.sample_time, _turn_limits(scn, cfg), task.start_yaw, task.goal_yaw,
+                                   cfg.turn_threshold)
+    notes.extend(added)
+    return timed
+
+
+def _reference(scn: Scenario, cfg: PlannerConfig, path: np.ndarray, obstacles, notes: list,
+               task: Optional[RobotTask] = None):
+    """Smooth, time and exactly check a reference through ``path``; the first safe candidate wins.
+
+    With ``task``, the reference gets the turns in place of its start and goal yaw."""
     r_safe = scn.safety_radius
     bounds = scn.workspace.bounds
     candidates = []
@@ -211,7 +231,7 @@ def _reference(scn: Scenario, cfg: PlannerConfig, path: np.ndarray, obstacles, n
                 notes.append(f"{candidates[0].kind} reference would violate clearance: {curve.kind} used")
             elif k > 0:
                 notes.append("spline with denser knots used to keep clearance")
-            return timed, curve.kind, clear
+            return _with_turns(scn, cfg, timed, task, notes), curve.kind, clear
         last_reason = f"{curve.kind} reference comes {clear:.4f} m from an obstacle or wall (< {r_safe:.3f} m)"
     raise ValueError(last_reason or "no reference candidate")
 
@@ -226,9 +246,11 @@ def _plan_single(scn: Scenario, cfg: PlannerConfig, task: RobotTask, model: Safe
         yaw0 = float(task.start_yaw or 0.0)
         timed = timing.Timed(s=np.zeros(2), xy=np.array([start, start]), yaw=np.full(2, yaw0), speed=0.0,
                              peak_wheel_speed=0.0)
+        notes = ["start equals goal: the reference holds the start"]
+        timed = _with_turns(scn, cfg, timed, task, notes)
         return _Single(task.name, np.array([start, goal]), np.array([start, goal]), timed, "polyline",
                        exact_clearance(timed.xy, scn.workspace.bounds, obstacles), 0, (0.0,),
-                       time.perf_counter() - t0, ["start equals goal: the reference holds the start"])
+                       time.perf_counter() - t0, notes)
     try:
         qo = quarter_orbits.search(model, start, goal, cfg.qo_radius_step, cfg.qo_refinements, cfg.qo_max_cells)
     except quarter_orbits.NoPathError as exc:
@@ -259,7 +281,7 @@ def _plan_single(scn: Scenario, cfg: PlannerConfig, task: RobotTask, model: Safe
     if model.path_free(taut):
         path = taut
     try:
-        timed, kind, clear = _reference(scn, cfg, path, obstacles, notes)
+        timed, kind, clear = _reference(scn, cfg, path, obstacles, notes, task)
     except ValueError as exc:
         raise PlanningError(task.name, f"no safe reference: {exc}") from None
     return _Single(task.name, qo.path, path, timed, kind, clear, iterations, tuple(float(h) for h in history),
@@ -432,12 +454,57 @@ def _detour_builder(scn: Scenario, cfg: PlannerConfig, model: SafeModel):
                 return None, True
             label = "path around the robots parked at their goals"
         try:
-            timed, kind, clear = _reference(scn, cfg, path, obstacles, [])
+            timed, kind, clear = _reference(scn, cfg, path, obstacles, [], task)
         except ValueError:
             return None, not straight
         return _option(timed, path, kind, clear, label), not straight
 
     return build
+
+
+def _tuned_with_turns(scn: Scenario, cfg: PlannerConfig, i: int, xy: np.ndarray, yaw: np.ndarray):
+    """A velocity-tuned motion (which lost the turns in place) with them back: (xy, yaw, samples delayed).
+
+    The start turn takes the place of the tuned motion's wait at its start where there is one, so the
+    motion is delayed only by the part of the turn longer than that wait.
+    """
+    base = timing.Timed(s=np.zeros(len(xy)), xy=xy, yaw=yaw, speed=0.0, peak_wheel_speed=0.0)
+    timed = _with_turns(scn, cfg, base, scn.robots[i], [])
+    added = len(timed.xy) - len(xy)
+    if added == 0:
+        return xy, yaw, 0
+    start_turn = 0
+    while start_turn < len(timed.xy) - 1 and np.array_equal(timed.xy[start_turn + 1], xy[0]) \
+            and timed.yaw[start_turn + 1] != timed.yaw[start_turn]:
+        start_turn += 1
+    at_start = np.all(xy[1:] == xy[0], axis=1)
+    still = len(at_start) if np.all(at_start) else int(np.argmin(at_start))
+    drop = min(still, start_turn)
+    keep = np.ones(len(timed.xy), dtype=bool)
+    keep[start_turn + 1: start_turn + 1 + drop] = False
+    return timed.xy[keep], timed.yaw[keep], start_turn - drop
+
+
+class _TurningCoordinator(coordination.Coordinator):
+    """The fleet coordinator, giving velocity-tuned motions back the turns in place of their robot.
+
+    ``turns_of(i, xy, yaw) -> (xy, yaw, delayed samples)`` restores them; a motion that the restored start
+    turn delays into another robot counts as blocked (the coordinator then tries other priorities).
+    """
+
+    def __init__(self, first, detour: Callable, settings: coordination.Settings,
+                 progress: Optional[Callable[[str], None]], turns_of: Callable) -> None:
+        super().__init__(first, detour, settings, progress)
+        self.turns_of = turns_of
+
+    def place(self, i: int, others: list, other_goals: np.ndarray):
+        got = super().place(i, others, other_goals)
+        if not isinstance(got, coordination.Placed) or got.xy is got.option.solo_xy:
+            return got  # the solo timing (of the first choice or a detour) has its turns already
+        xy, yaw, delayed = self.turns_of(i, got.xy, got.yaw)
+        if delayed and not coordination.clear_of(xy, others, self.cfg.distance):
+            return coordination.Blocked(tuple(xy[0]), -1, 0)
+        return coordination.Placed(xy, yaw, got.option, got.waited + delayed, got.notes)
 
 
 def _priority_order(first: list, distance: float) -> list:
@@ -460,11 +527,11 @@ def _fleet_cost(placed: list) -> tuple:
     return max(len(p.xy) for p in placed) - 1, sum(len(p.xy) - 1 for p in placed)
 
 
-def _alternative(first: list, build: Callable, settings: coordination.Settings,
-                 progress: Optional[Callable[[str], None]], chains: dict, label: str):
+def _alternative(first: list, build: Callable, make: Callable, chains: dict, label: str):
     """Coordinate the fleet with robot i on the path through the via points ``chains[i]`` (a list of
     candidate (M, 2) chains, first that builds wins; the others keep their first choice); the placed
-    robots and notes, or None when fewer than two such paths build or the fleet cannot be placed."""
+    robots and notes, or None when fewer than two such paths build or the fleet cannot be placed.
+    ``make(options)`` returns the coordinator of the fleet with those first choices."""
     alt_first = list(first)
     for i, candidates in chains.items():
         for vias in candidates:
@@ -475,7 +542,7 @@ def _alternative(first: list, build: Callable, settings: coordination.Settings,
                 break
     if sum(a is not b for a, b in zip(alt_first, first)) < 2:
         return None
-    coord = coordination.Coordinator(alt_first, build, settings, progress)
+    coord = make(alt_first)
     try:
         got, _order, notes = coord.run(sorted(range(len(first)), key=lambda i: -len(alt_first[i].solo_xy)))
     except coordination.CoordinationError:
@@ -483,8 +550,7 @@ def _alternative(first: list, build: Callable, settings: coordination.Settings,
     return got, notes
 
 
-def _roundabout(first: list, build: Callable, settings: coordination.Settings,
-                progress: Optional[Callable[[str], None]]):
+def _roundabout(first: list, build: Callable, settings: coordination.Settings, make: Callable):
     """The fleet alternative where the robots whose straight lines cross at one place pass it on the
     right, on a ring round it (:mod:`.roundabout`; wider rings when a pillar is in the way); (placed,
     notes), or None without such a place or when it cannot be placed."""
@@ -497,7 +563,7 @@ def _roundabout(first: list, build: Callable, settings: coordination.Settings,
         rings = [roundabout.ring_vias(first[i].solo_xy[0], first[i].solo_xy[-1], hub, radius * f)
                  for f in (1.0, 1.25, 1.5, 2.0, 2.5, 3.0)]
         chains[i] = [v for v in rings if v is not None]
-    got = _alternative(first, build, settings, progress, chains,
+    got = _alternative(first, build, make, chains,
                        f"roundabout round ({hub.centre[0]:.2f}, {hub.centre[1]:.2f})")
     if got is None:
         return None
@@ -505,8 +571,7 @@ def _roundabout(first: list, build: Callable, settings: coordination.Settings,
                              f"right, on a ring of {radius:.2f} m or wider (a roundabout), instead of queueing through it"]
 
 
-def _keep_right(first: list, build: Callable, settings: coordination.Settings,
-                progress: Optional[Callable[[str], None]]):
+def _keep_right(first: list, build: Callable, settings: coordination.Settings, make: Callable):
     """The fleet alternative where every robot keeps right of its own path by half the required
     distance (:mod:`.lanes`), so robots meeting head-on pass; (placed, notes) or None."""
     offset = lanes.lane_offset(settings.distance)
@@ -515,7 +580,7 @@ def _keep_right(first: list, build: Callable, settings: coordination.Settings,
         tries = [lanes.right_lane(o.solo_xy, lanes.lane_offset(settings.distance, m), taper=2.0 * settings.distance)
                  for m in (0.05, 0.02, 0.008)]
         chains[i] = [v for v in tries if v is not None]
-    got = _alternative(first, build, settings, progress, chains, f"keeps {offset:.2f} m right")
+    got = _alternative(first, build, make, chains, f"keeps {offset:.2f} m right")
     if got is None:
         return None
     return got[0], got[1] + [f"robots keep {offset:.2f} m right of their paths where the walls allow, to pass "
@@ -534,11 +599,16 @@ def _coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: li
                                      max_reorders=cfg.max_reorders, time_limit=cfg.coordination_time_limit)
     t0 = time.perf_counter()
     build = _detour_builder(scn, cfg, model)
-    coord = coordination.Coordinator(first, build, settings, progress)
+
+    def make(options):  # every fleet alternative's coordinator gives tuned motions their turns back
+        return _TurningCoordinator(options, build, settings, progress,
+                                   lambda i, xy, yaw: _tuned_with_turns(scn, cfg, i, xy, yaw))
+
+    coord = make(first)
     order = _priority_order(first, need)
     try:
         # robots crossing at one place: the roundabout first; kept at once within 1.3 x the longest solo duration
-        ring = _roundabout(first, build, settings, progress)
+        ring = _roundabout(first, build, settings, make)
         solo_end = max(len(o.solo_xy) for o in first) - 1
         if ring is not None and _fleet_cost(ring[0])[0] <= 1.3 * solo_end:
             placed, notes = ring
@@ -553,7 +623,7 @@ def _coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: li
                 if ring is not None and _fleet_cost(ring[0]) < _fleet_cost(placed):
                     placed, notes = ring
             if _fleet_cost(placed)[0] > 1.3 * solo_end:  # robots queue: try lanes (head-on meetings)
-                lane = _keep_right(first, build, settings, progress)
+                lane = _keep_right(first, build, settings, make)
                 if lane is not None and _fleet_cost(lane[0]) < _fleet_cost(placed):
                     placed, notes = lane
     except coordination.CoordinationError as exc:
@@ -567,14 +637,14 @@ def _coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: li
     robots = []
     for s, p in zip(singles, placed):
         xy, yaw = p.xy, p.yaw
-        moving = np.flatnonzero(np.any(xy != xy[0], axis=1))
+        moving = np.flatnonzero(np.any(xy != xy[0], axis=1) | (yaw != yaw[0]))  # a turn in place moves too
         k0 = max(int(moving[0]) - 1, 0) if len(moving) else 0
         xy, yaw = xy[k0:], yaw[k0:]
         if len(xy) < 2:
             xy, yaw = np.vstack([xy, xy]), np.concatenate([yaw, yaw])
         k = np.arange(len(xy))
         ref = Reference(t=(k0 + k) * dt, x=xy[:, 0].copy(), y=xy[:, 1].copy(), yaw=yaw.copy())
-        _, wheels = reference_wheel_speeds(xy, dt, scn.robot, initial_yaw=float(yaw[0]))
+        _, wheels = reference_wheel_speeds(xy, dt, scn.robot, initial_yaw=float(yaw[0]), turn_yaw=yaw)
         notes_i = list(s.notes)
         if p.option.label != "first choice":
             notes_i.append(f"{p.option.label} instead of the first-choice path, to keep clear of other robots")
