@@ -84,6 +84,25 @@ def test_velocity_tuning_stops_mid_path_within_speed_and_acceleration_limits():
     assert alone.waited == 0 and alone.arrival < res.arrival
 
 
+@pytest.mark.parametrize("seed", [0, 2, 3])
+def test_velocity_tuning_free_prefix_and_column_window_change_no_timing(seed):
+    # The sweep drives the stretch no other robot comes near at full speed and only searches from just
+    # before it; the timing must be the one of the full search from the start (same waits, same arrival).
+    rng = np.random.default_rng(seed)
+    curve = smoothing.spline_curve(np.array([[0.3, 0.3], [3.0, 0.5], [5.5, 3.0], [5.7, 5.7]]))
+    others = []
+    for _ in range(3):  # robots crossing the path's upper part from right to left, each after a delay
+        y = rng.uniform(1.5, 5.5)
+        a, b = np.array([7.5, y]), np.array([2.5, y])
+        t = np.linspace(0.0, 1.0, int(np.hypot(*(b - a)) / 0.015) + 1)[:, None]
+        others.append(np.vstack([np.repeat(a[None], int(rng.integers(0, 400)), axis=0), a + t * (b - a)]))
+    st = Stations(curve, 0.15, DT, levels_for(0.15, DT, 0.25))
+    fast, full = tune(st, others, 0.36, 3000), tune(st, others, 0.36, 3000, prefix=False)
+    assert isinstance(fast, Tuned) and isinstance(full, Tuned) and fast.waited > 0
+    assert fast.arrival == full.arrival and np.allclose(fast.xy, full.xy)
+    assert first_conflict(fast.xy, others, 0.35) is None
+
+
 def test_velocity_tuning_reports_where_a_parked_robot_blocks_the_path():
     curve, _ = _crossing()
     st = Stations(curve, 0.15, DT, levels_for(0.15, DT, 0.25))
@@ -184,3 +203,67 @@ def test_the_same_corridor_with_a_bay_is_solved_by_stepping_into_it(tmp_path):
     motions = check_fleet(scn, p)
     in_bay = [np.any(m[:, 1] > 0.6) for m in motions]
     assert any(in_bay), "one robot uses the bay"
+
+
+def test_place_one_against_fixed_trajectories_and_a_stopped_robot():
+    # The live re-planning entry point: one robot, from a time offset, against others' timed plans.
+    from mrnav_planner.fleet.coordination import Placed, Settings, option_of, place_one
+    from mrnav_planner.path.timing import time_curve
+
+    curve, other = _crossing()
+    solo = time_curve(curve, DT, 0.15, RobotParams())
+    cfg = Settings(distance=0.35, dt=DT, max_acceleration=0.25, max_wait=60.0, detour_gain=1.0,
+                   detour_offsets=(0.4,), max_reorders=0)
+    lead = np.vstack([np.repeat(other[:1], 50, axis=0), other])  # the crosser, 5 s late from t = 0
+    got = place_one(option_of(solo.xy, solo.yaw, solo.speed), [lead], np.array([[4.8, 0.5]]), cfg, offset=50)
+    assert isinstance(got, Placed) and got.waited > 0
+    assert np.allclose(got.xy[0], solo.xy[0]) and np.allclose(got.xy[-1], solo.xy[-1])
+    assert first_conflict(got.xy, [lead[50:], np.array([[4.8, 0.5]])], 0.35) is None
+    # a stopped robot on the goal: blocked, and it says so
+    blocked = place_one(option_of(solo.xy, solo.yaw, solo.speed), [], np.array([solo.xy[-1] + 0.1]), cfg)
+    assert isinstance(blocked, Blocked) and blocked.blocker == 0
+
+
+def test_open_circle_swap_streams_round_a_roundabout_instead_of_queueing():
+    from mrnav_planner.fleet.roundabout import find_hub, ring_radius, ring_vias
+
+    n, radius, c = 8, 1.5, 2.2
+    pts = [(c + radius * math.cos(2 * math.pi * i / n), c + radius * math.sin(2 * math.pi * i / n)) for i in range(n)]
+    lines = [np.linspace(pts[i], pts[(i + n // 2) % n], 200) for i in range(n)]
+    hub = find_hub(lines, 0.35)
+    assert hub is not None and len(hub.robots) == n and np.allclose(hub.centre, [c, c], atol=0.01)
+    r = ring_radius(0.35, n)
+    assert 2 * r * math.sin(math.pi / n) >= 0.35
+    vias = ring_vias(np.array(pts[0]), np.array(pts[n // 2]), hub, r)
+    assert np.allclose(np.hypot(*(vias - hub.centre).T), r)
+    assert np.all(np.diff(np.unwrap(np.arctan2(*(vias - hub.centre).T[::-1]))) > 0), "counter-clockwise"
+    doc = {"name": "open-circle", "workspace": {"xmin": 0.0, "ymin": 0.0, "xmax": 4.4, "ymax": 4.4},
+           "robots": [{"name": f"robot{i + 1}", "start": [round(p[0], 4), round(p[1], 4)],
+                       "goal": [round(2 * c - p[0], 4), round(2 * c - p[1], 4)]} for i, p in enumerate(pts)]}
+    scn = parse_scenario(doc)
+    p = plan(scn)
+    check_fleet(scn, p)
+    assert any("roundabout" in note for note in p.notes)
+    alone = 2 * radius / scn.nominal_speed + 2.0  # the diameter at the nominal speed, plus the two ramps
+    assert max(r.reference.t[-1] for r in p.robots) <= 1.3 * alone
+
+
+def test_robots_meeting_head_on_in_a_corridor_keep_right_and_pass_without_waiting(tmp_path):
+    from mrnav_planner.fleet.lanes import right_lane
+
+    line = np.column_stack([np.linspace(0.0, 4.0, 41), np.full(41, 1.0)])  # eastwards along y = 1
+    lane = right_lane(line, 0.2, taper=0.7)
+    assert np.allclose(lane[:, 1], 0.8) and lane[0, 0] == pytest.approx(0.7) and lane[-1, 0] == pytest.approx(3.3)
+    # a 1 m wide, 6 m long corridor between two rooms (bench/fleet_scenes.py's), no bay
+    doc = {"name": "corridor", "workspace": {"xmin": 0.0, "ymin": 0.0, "xmax": 9.0, "ymax": 4.0},
+           "obstacles": [{"type": "rectangle", "min": [1.5, 0.0], "max": [7.5, 1.5]},
+                         {"type": "rectangle", "min": [1.5, 2.5], "max": [7.5, 4.0]}],
+           "robots": [{"name": "robot1", "start": [0.6, 2.0], "goal": [8.4, 2.0]},
+                      {"name": "robot2", "start": [8.4, 2.0], "goal": [0.6, 2.0]}]}
+    scn = parse_scenario(doc)
+    p = plan(scn)
+    motions = check_fleet(scn, p)
+    assert any("keep" in note and "right" in note for note in p.notes)
+    alone = 7.8 / scn.nominal_speed + 2.0
+    assert max(r.reference.t[-1] for r in p.robots) <= 1.1 * alone, "they pass, nobody waits for the other"
+    assert motions[0][len(motions[0]) // 2, 1] < 2.0 < motions[1][len(motions[1]) // 2, 1], "each on its right"

@@ -47,6 +47,8 @@ from mrnav_sim.model.scenario import RobotTask, Scenario
 
 from mrnav_planner.fleet import coordination
 from mrnav_planner.fleet import multirobot
+from mrnav_planner.fleet import lanes
+from mrnav_planner.fleet import roundabout
 from mrnav_planner.path import pso
 from mrnav_planner.path import quarter_orbits
 from mrnav_planner.path import smoothing
@@ -426,7 +428,13 @@ def _detour_builder(scn: Scenario, cfg: PlannerConfig, model: SafeModel):
                 return None, False
             m = model.with_discs(np.asarray(keep), r + model.inflation, cfg.polygon_sides)
             obstacles += [Circle(center=(float(c[0]), float(c[1])), radius=r) for c in keep]
-        if via is not None:
+        if via is not None and np.ndim(via) == 2:  # a chain of via points (a roundabout): straight legs only
+            chain = np.vstack([start, np.asarray(via, dtype=float), goal])
+            if not (m.points_free(chain[1:-1]).all() and m.segments_free(chain[:-1], chain[1:]).all()):
+                return None, False
+            path, straight = chain, True
+            label = f"{len(chain) - 2} via points"
+        elif via is not None:
             via = np.asarray(via, dtype=float)
             if not m.points_free(via[None])[0]:
                 return None, False
@@ -508,6 +516,86 @@ class _TurningCoordinator(coordination.Coordinator):
         return coordination.Placed(xy, yaw, got.option, got.waited + delayed, got.notes)
 
 
+def _priority_order(first: list, distance: float) -> list:
+    """Robots whose start lies on other robots' paths first (they must get out of the way), robots
+    whose goal lies on other robots' paths last (parked there they would block them), longest solo
+    duration first among equals."""
+    from scipy.spatial import cKDTree
+
+    trees = [cKDTree(o.solo_xy) for o in first]
+
+    def on_paths(p, i):
+        return sum(1 for j, t in enumerate(trees) if j != i and t.query(p)[0] < distance)
+
+    key = {i: on_paths(o.solo_xy[-1], i) - on_paths(o.solo_xy[0], i) for i, o in enumerate(first)}
+    return sorted(range(len(first)), key=lambda i: (key[i], -len(first[i].solo_xy)))
+
+
+def _fleet_cost(placed: list) -> tuple:
+    """(makespan, sum of arrival times) of placed robots [samples]."""
+    return max(len(p.xy) for p in placed) - 1, sum(len(p.xy) - 1 for p in placed)
+
+
+def _alternative(first: list, build: Callable, make: Callable, chains: dict, label: str):
+    """Coordinate the fleet with robot i on the path through the via points ``chains[i]`` (a list of
+    candidate (M, 2) chains, first that builds wins; the others keep their first choice); the placed
+    robots and notes, or None when fewer than two such paths build or the fleet cannot be placed.
+    ``make(options)`` returns the coordinator of the fleet with those first choices."""
+    alt_first = list(first)
+    for i, candidates in chains.items():
+        for vias in candidates:
+            alt, _ = build(i, vias, np.zeros((0, 2)), True)
+            if alt is not None:
+                alt.label = f"{label} ({alt.label})"
+                alt_first[i] = alt
+                break
+    if sum(a is not b for a, b in zip(alt_first, first)) < 2:
+        return None
+    coord = make(alt_first)
+    try:
+        got, _order, notes = coord.run(sorted(range(len(first)), key=lambda i: -len(alt_first[i].solo_xy)))
+    except coordination.CoordinationError:
+        return None
+    return got, notes
+
+
+def _roundabout(first: list, build: Callable, settings: coordination.Settings, make: Callable):
+    """The fleet alternative where the robots whose straight lines cross at one place pass it on the
+    right, on a ring round it (:mod:`.roundabout`; wider rings when a pillar is in the way); (placed,
+    notes), or None without such a place or when it cannot be placed."""
+    hub = roundabout.find_hub([np.linspace(o.solo_xy[0], o.solo_xy[-1], 200) for o in first], settings.distance)
+    if hub is None:
+        return None
+    radius = roundabout.ring_radius(settings.distance, len(hub.robots))
+    chains = {}
+    for i in hub.robots:
+        rings = [roundabout.ring_vias(first[i].solo_xy[0], first[i].solo_xy[-1], hub, radius * f)
+                 for f in (1.0, 1.25, 1.5, 2.0, 2.5, 3.0)]
+        chains[i] = [v for v in rings if v is not None]
+    got = _alternative(first, build, make, chains,
+                       f"roundabout round ({hub.centre[0]:.2f}, {hub.centre[1]:.2f})")
+    if got is None:
+        return None
+    return got[0], got[1] + [f"{len(hub.robots)} robots pass ({hub.centre[0]:.2f}, {hub.centre[1]:.2f}) on the "
+                             f"right, on a ring of {radius:.2f} m or wider (a roundabout), instead of queueing through it"]
+
+
+def _keep_right(first: list, build: Callable, settings: coordination.Settings, make: Callable):
+    """The fleet alternative where every robot keeps right of its own path by half the required
+    distance (:mod:`.lanes`), so robots meeting head-on pass; (placed, notes) or None."""
+    offset = lanes.lane_offset(settings.distance)
+    chains = {}
+    for i, o in enumerate(first):  # narrower lanes where walls are close (down to 8 mm to spare)
+        tries = [lanes.right_lane(o.solo_xy, lanes.lane_offset(settings.distance, m), taper=2.0 * settings.distance)
+                 for m in (0.05, 0.02, 0.008)]
+        chains[i] = [v for v in tries if v is not None]
+    got = _alternative(first, build, make, chains, f"keeps {offset:.2f} m right")
+    if got is None:
+        return None
+    return got[0], got[1] + [f"robots keep {offset:.2f} m right of their paths where the walls allow, to pass "
+                             f"robots they meet head-on"]
+
+
 def _coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: list, seed: int,
                 progress: Optional[Callable[[str], None]]) -> Plan:
     """Space-time coordination of the single-robot plans (see :mod:`.coordination`)."""
@@ -515,11 +603,34 @@ def _coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: li
     first = [_option(s.timed, s.waypoints, s.curve, s.clearance, "first choice") for s in singles]
     settings = coordination_settings(scn, cfg)
     t0 = time.perf_counter()
-    coord = _TurningCoordinator(first, _detour_builder(scn, cfg, model), settings, progress,
-                                lambda i, xy, yaw: _tuned_with_turns(scn, cfg, i, xy, yaw))
-    order = sorted(range(len(first)), key=lambda i: -len(first[i].solo_xy))
+    build = _detour_builder(scn, cfg, model)
+
+    def make(options):  # every fleet alternative's coordinator gives tuned motions their turns back
+        return _TurningCoordinator(options, build, settings, progress,
+                                   lambda i, xy, yaw: _tuned_with_turns(scn, cfg, i, xy, yaw))
+
+    coord = make(first)
+    order = _priority_order(first, need)
     try:
-        placed, order, notes = coord.run(order)
+        # robots crossing at one place: the roundabout first; kept at once within 1.3 x the longest solo duration
+        ring = _roundabout(first, build, settings, make)
+        solo_end = max(len(o.solo_xy) for o in first) - 1
+        if ring is not None and _fleet_cost(ring[0])[0] <= 1.3 * solo_end:
+            placed, notes = ring
+        else:
+            try:
+                placed, order, notes = coord.run(order)
+            except coordination.CoordinationError:
+                if ring is None:
+                    raise
+                placed, notes = ring
+            else:
+                if ring is not None and _fleet_cost(ring[0]) < _fleet_cost(placed):
+                    placed, notes = ring
+            if _fleet_cost(placed)[0] > 1.3 * solo_end:  # robots queue: try lanes (head-on meetings)
+                lane = _keep_right(first, build, settings, make)
+                if lane is not None and _fleet_cost(lane[0]) < _fleet_cost(placed):
+                    placed, notes = lane
     except coordination.CoordinationError as exc:
         name = scn.robots[exc.robot].name
         x, y = exc.place
