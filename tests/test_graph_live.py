@@ -59,6 +59,18 @@ class Goals:
         return handle, handle.get_result_async()
 
 
+def _set_realtime(ex, obs, on: bool) -> None:
+    """Switch the simulator's pacing (real time or lockstep) and wait for its answer."""
+    from std_srvs.srv import SetBool
+
+    client = obs.create_client(SetBool, "/mrnav/sim/set_realtime")
+    spin_until(ex, client.service_is_ready, 60, "the simulator's set_realtime service")
+    fut = client.call_async(SetBool.Request(data=on))
+    spin_until(ex, fut.done, 60, "the pacing switch")
+    assert fut.result().success, fut.result().message
+    obs.destroy_client(client)
+
+
 def _xy(obs, robot):
     return np.array(obs.odom[robot][-1][1:])
 
@@ -147,7 +159,11 @@ def test_live_fleet_serves_goals(tmp_path, python_exe, ros_env, ros_domain_id):
         assert all(f.current_pose.header.frame_id == "map" for f in fb)
         assert fb[0].estimated_time_remaining > fb[-1].estimated_time_remaining
 
-        # 4. cancel mid-way: robot2 heads for (1.0, 6.3); canceled once it has covered 0.3 m
+        # 4. cancel mid-way: robot2 heads for (1.0, 6.3); canceled once it has covered 0.3 m. Lockstep runs
+        # tens of times faster than real time, faster than this observer may see it on a busy machine: the
+        # simulator runs in real time for this step (its /mrnav/sim/set_realtime service), so the cancel lands
+        # mid-way however late the observer is
+        _set_realtime(ex, obs, True)
         start = _xy(obs, "robot2")
         far = np.array([1.0, 6.3])
         h2, res2 = goals.send(ex, "robot2", *far)
@@ -164,16 +180,23 @@ def test_live_fleet_serves_goals(tmp_path, python_exe, ros_env, ros_domain_id):
         spin_until(ex, still, 60, "robot2 to stand still after the cancel")
         held = np.array([o[1:] for o in obs.odom["robot2"] if o[0] >= obs.odom["robot2"][-1][0] - 3.0])
         stop = held[-1]
-        assert np.linalg.norm(stop - far) > 0.5  # well short of the goal
+        # short of the goal (how far short depends on how late this observer's cancel reaches the running graph)
+        assert np.linalg.norm(stop - far) > GOAL_TOLERANCE
         assert math.dist(stop, start) > 0.3
 
-        # 5. preemption: robot2 to (6.3, 6.3), then to (4.5, 4.5) while on the way
+        # 5. preemption (in real time too): robot2 to (6.3, 6.3), then to (4.5, 4.5) while on the way
         start = _xy(obs, "robot2")
         ha, resa = goals.send(ex, "robot2", 6.3, 6.3)
         spin_until(ex, lambda: np.linalg.norm(_xy(obs, "robot2") - start) > 0.2 or resa.done(), HANG_GUARD,
                    "robot2 to move")
         assert not resa.done(), resa.result().result.reason
         hb, resb = goals.send(ex, "robot2", 4.5, 4.5)
+        # still in real time, so that the take-over comes while robot2 drives (not while it ends its start turn,
+        # however late this observer is); lockstep again once the take-over window below has passed
+        spin_until(ex, resa.done, HANG_GUARD, "the preempted goal of robot2")
+        t_preempt = obs.odom["robot2"][-1][0]
+        spin_until(ex, lambda: obs.odom["robot2"][-1][0] >= t_preempt + 4.0, 60, "4 s past the preemption")
+        _set_realtime(ex, obs, False)
         spin_until(ex, lambda: resa.done() and resb.done(), HANG_GUARD, "both goals of robot2")
         assert resa.result().result.code == NavigateToPose.Result.ABORTED
         assert "preempted" in resa.result().result.reason

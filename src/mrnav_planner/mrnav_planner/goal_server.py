@@ -54,6 +54,7 @@ from mrnav_planner.planner import PlanningError, Plan
 
 REACHED, REJECTED, CANCELED, ABORTED = (NavigateToPose.Result.REACHED, NavigateToPose.Result.REJECTED,
                                         NavigateToPose.Result.CANCELED, NavigateToPose.Result.ABORTED)
+PAUSE_RETRY_S = 10.0  # [s] wall clock before a pause request counts as lost (a busy shared machine is slow)
 LOCKSTEP_LEAD = 0.3  # [s] of simulated time from the paused step to the switch (the plan is out before it)
 REALTIME_LEAD = 0.5  # [s] in realtime, plus the measured planning time
 FEEDBACK_PERIOD = 1.0  # [s] of simulated time
@@ -170,7 +171,7 @@ class GoalServer:
 
     def _on_sim_status(self, msg: SimStatus) -> None:
         self.sim = msg
-        if self.queue and self._pause_asked is not None and not msg.running:
+        if self.queue and self._we_paused and not msg.running:
             self._tick()  # the pause asked for has come: plan now
         for name, stopped in zip(msg.robot_names, msg.watchdog_stopped):
             if name not in self.table.tracks:
@@ -248,15 +249,15 @@ class GoalServer:
         if not self.queue:
             return
         if self._lockstep_running():
-            if self._pause_asked is None and self.pause_client.service_is_ready():
+            # ask for a pause (again when no pause came within PAUSE_RETRY_S: the request got lost); whoever
+            # serves the queue once the simulator stands still resumes it, however the wait ended
+            if ((self._pause_asked is None or time.monotonic() - self._pause_asked > PAUSE_RETRY_S)
+                    and self.pause_client.service_is_ready()):
                 self._pause_asked = time.monotonic()
+                self._we_paused = True
                 self.pause_client.call_async(Trigger.Request())
-            elif self._pause_asked is not None and time.monotonic() - self._pause_asked > 2.0:
-                self._pause_asked = None  # the answer got lost: ask again
             return  # wait for the simulator to stand still (sim_status running: false)
-        if self._pause_asked is not None:
-            self._we_paused = True
-            self._pause_asked = None
+        self._pause_asked = None
         lockstep = self.sim is not None and self.sim.mode == "lockstep"
         lead = LOCKSTEP_LEAD if lockstep else REALTIME_LEAD + 2.0 * max(self.planning_seconds[-5:], default=0.1)
         while self.queue:

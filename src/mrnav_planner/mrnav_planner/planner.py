@@ -610,7 +610,7 @@ def _coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: li
                                    lambda i, xy, yaw: _tuned_with_turns(scn, cfg, i, xy, yaw))
 
     coord = make(first)
-    order = _priority_order(first, need)
+    order = _priority_order(first, settings.distance)
     try:
         # robots crossing at one place: the roundabout first; kept at once within 1.3 x the longest solo duration
         ring = _roundabout(first, build, settings, make)

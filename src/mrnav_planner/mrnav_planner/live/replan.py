@@ -159,6 +159,13 @@ class LivePlanner:
         yaw = np.concatenate([chord_headings(np.vstack([old.position(t_s - dt), stop.xy]), before)[1:],
                               np.asarray(placed.yaw[1:], dtype=float)])
         new = Track(t_s + np.arange(len(xy)) * dt, xy, yaw)
+        # never publish a reference the robot cannot follow: from the old track's last sample before the switch
+        # on, no step may be longer than the wheel-speed limit allows (a jump would throw the robot off its path)
+        steps = np.linalg.norm(np.diff(np.vstack([old.position(t_s - dt), xy]), axis=0), axis=1)
+        if steps.max() > scn.robot.max_wheel_speed * dt * (1.0 + 1e-6) + 1e-9:
+            k = int(np.argmax(steps))
+            raise PlanningError(robot, f"the new reference would move {steps[k]:.3f} m in one {dt:.2f} s step "
+                                       f"at {t_s + (k - 1) * dt:.1f} s, beyond the wheel-speed limit")
         return Replanned(track=old.then(new), switch_s=t_s, arrival_s=float(new.t[-1]),
                          seconds=time.perf_counter() - t_wall, notes=tuple(notes))
 
