@@ -20,6 +20,7 @@ the status message and the log) instead of crashing.
 from __future__ import annotations
 
 import hashlib
+import math
 import sys
 from pathlib import Path as FilePath
 from typing import Optional
@@ -35,6 +36,7 @@ from mrnav_sim.model.kinematics import RobotParams, wheel_speeds_from_body
 from mrnav_sim.ros.node_main import spin_node
 from mrnav_sim.ros.ros_conversions import odometry_values, path_arrays
 from mrnav_sim.ros.ros_params import declare_config
+from mrnav_sim.ros.subscriber_count import SubscriberCount
 
 from .controller_config import ControllerConfig
 from mrnav_controller.control.controllers import PredictiveController, make_controller, with_actuator_model
@@ -92,6 +94,7 @@ class ControllerNode(Node):
 
         self.cmd_pub = self.create_publisher(WheelVelocities, topics.WHEEL_CMD, topics.STREAM)
         self.err_pub = self.create_publisher(TrackingError, topics.TRACKING_ERROR, topics.STREAM)
+        self._err_listeners = SubscriberCount(self.err_pub)  # asked for every sample, so cached
         self.status_pub = self.create_publisher(ControllerStatus, topics.CONTROLLER_STATUS, topics.LATCHED)
         self.create_subscription(Path, topics.PLAN, self._on_plan, topics.LATCHED)
         self.create_subscription(Odometry, topics.ODOM, self._on_odom, topics.STREAM)
@@ -180,7 +183,8 @@ class ControllerNode(Node):
         t, pose, body = odometry_values(msg)
         if 0.0 <= self.cfg.inject_fault_at <= t:
             raise RuntimeError(f"fault injected at t = {t:.1f} s (parameter inject_fault_at)")
-        measured = wheel_speeds_from_body(body[0], body[1], self.params) if np.all(np.isfinite(body)) \
+        v, omega = body.tolist()
+        measured = wheel_speeds_from_body(v, omega, self.params) if math.isfinite(v) and math.isfinite(omega) \
             else np.full(2, np.nan)
         out: StepOutput = self.session.update(t, pose, measured)
         cmd = WheelVelocities()
@@ -192,7 +196,7 @@ class ControllerNode(Node):
         self._last_stamp, self._last_cmd = stamp, cmd
         # Only when someone listens: with 100 robots in lockstep an unread message per robot and step is a
         # measurable share of the round trip (the launcher computes the errors from the fleet steps itself).
-        if out.ref_pose is not None and self.err_pub.get_subscription_count() > 0:
+        if out.ref_pose is not None and self._err_listeners.count() > 0:
             (ex, ey, eyaw), (mx, my, myaw) = self.session.errors(pose, out.ref_pose)
             err = TrackingError()
             err.header.stamp = msg.header.stamp

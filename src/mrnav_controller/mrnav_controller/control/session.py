@@ -287,7 +287,7 @@ class TrackingSession:
         measured = np.asarray(measured, dtype=float)
         if self.controller is None:
             return StepOutput(ZERO.copy(), State.FAULT, self.fault_reason)
-        if not (math.isfinite(t) and np.all(np.isfinite(pose)) and np.all(np.isfinite(measured))):
+        if not (math.isfinite(t) and np.isfinite(pose).all() and np.isfinite(measured).all()):
             return StepOutput(ZERO.copy(), State.FAULT, "odometry contains NaN or infinite values",
                               logs=[("error", f"odometry at {t:.3f} s contains NaN or infinite values; "
                                               "commanding zero speed")])

@@ -209,7 +209,7 @@ class MernnPolicy:
             ``[v_left, v_right]``, clamped to ``max_wheel_speed``.
         state : MernnState
         """
-        d = np.clip(inputs * self._inv_scale, -self.input_clip, self.input_clip)
+        d = np.minimum(np.maximum(inputs * self._inv_scale, -self.input_clip), self.input_clip)  # np.clip: 3x slower
         context = self._alpha * state.context + self._beta * state.hidden
         hidden = np.tanh(self._uh @ d + self._uc @ context + self._bh)
         out = self._vo @ hidden + self._bo
@@ -220,7 +220,7 @@ class MernnPolicy:
 
     def raw_step(self, inputs: np.ndarray, state: MernnState) -> tuple[np.ndarray, MernnState]:
         """Like :meth:`step` but without the clamp (to count saturations)."""
-        d = np.clip(inputs * self._inv_scale, -self.input_clip, self.input_clip)
+        d = np.minimum(np.maximum(inputs * self._inv_scale, -self.input_clip), self.input_clip)  # np.clip: 3x slower
         context = self._alpha * state.context + self._beta * state.hidden
         hidden = np.tanh(self._uh @ d + self._uc @ context + self._bh)
         return self._vo @ hidden + self._bo, MernnState(context=context, hidden=hidden)

@@ -137,7 +137,13 @@ def body_velocity(wheel_speeds: np.ndarray, params: RobotParams) -> tuple[np.nda
 
 
 def wheel_speeds_from_body(v: np.ndarray, omega: np.ndarray, params: RobotParams) -> np.ndarray:
-    """Wheel rim speeds ``[v_left, v_right]`` [m/s] for linear speed v [m/s] and yaw rate omega [rad/s]."""
+    """Wheel rim speeds ``[v_left, v_right]`` [m/s] for linear speed v [m/s] and yaw rate omega [rad/s].
+
+    Scalars give a (2,) array, arrays of shape S give shape S + (2,).
+    """
+    if isinstance(v, float) and isinstance(omega, float):  # one robot, once per control step: no array maths
+        half = 0.5 * params.wheel_base * omega
+        return np.array([v - half, v + half])
     v = np.asarray(v, dtype=float)
     omega = np.asarray(omega, dtype=float)
     half = 0.5 * params.wheel_base * omega

@@ -96,9 +96,22 @@ def _load(ref: str):
     return getattr(importlib.import_module(module), attr)
 
 
-def _guard(member: Member, callback: Callable) -> Callable:
-    """``callback`` that, instead of raising, stops ``member`` (and does nothing once it is stopped)."""
+class CallTally:
+    """How many callbacks of the container's nodes the executor has run (the container's loop compares counts)."""
+
+    __slots__ = ("n",)
+
+    def __init__(self) -> None:
+        self.n = 0
+
+
+def _guard(member: Member, callback: Callable, tally: Optional[CallTally] = None) -> Callable:
+    """``callback`` that, instead of raising, stops ``member`` (and does nothing once it is stopped);
+    each call is counted in ``tally``."""
+    tally = tally or CallTally()
+
     def guarded(*args, **kwargs):
+        tally.n += 1
         if member.failed is not None:
             return None
         try:
@@ -111,11 +124,18 @@ def _guard(member: Member, callback: Callable) -> Callable:
     return guarded
 
 
-def guard_callbacks(member: Member) -> None:
+def guard_callbacks(member: Member, tally: Optional[CallTally] = None) -> None:
     """Wrap the callbacks of every subscription, timer and service of ``member.node`` (see :func:`_guard`)."""
     node = member.node
     for entity in (*node.subscriptions, *node.timers, *node.services):
-        entity.callback = _guard(member, entity.callback)
+        entity.callback = _guard(member, entity.callback, tally)
+
+
+def _counted(callback: Callable, tally: CallTally) -> Callable:
+    def counted(*args, **kwargs):
+        tally.n += 1
+        return callback(*args, **kwargs)
+    return counted
 
 
 class Container:
@@ -134,6 +154,7 @@ class Container:
         self.executor = make_executor(context)
         self.exit_code: Optional[int] = None
         self.to_remove: list[Member] = []
+        self.tally = CallTally()  # callbacks run, to stop giving the executor rounds once one ran nothing
         self._fault_pubs: list = []
         # In-process hand-off of the per-step topics (MRNAV_LOCAL_DELIVERY=0: every message through DDS).
         self.local = LocalDelivery() if os.environ.get("MRNAV_LOCAL_DELIVERY", "1") != "0" else None
@@ -154,10 +175,12 @@ class Container:
                 return 2
             m._fail = lambda why, m=m: self._on_failure(m, why)
             self.share_clock(m.node)
-            guard_callbacks(m)
+            guard_callbacks(m, self.tally)
         wired = self.local.wire((m, m.node) for m in self.members) if self.local is not None else []
         for m in self.members:
             self.executor.add_node(m.node)
+        for sub in self.node.subscriptions:  # the shared /clock
+            sub.callback = _counted(sub.callback, self.tally)
         self.executor.add_node(self.node)
         names = ", ".join(m.name for m in self.members)
         self.node.get_logger().info(f"{len(self.members)} node(s) in one process on one executor: {names}"
@@ -170,6 +193,9 @@ class Container:
         While handed-over messages keep coming (a lockstep chain never leaves the process), the executor
         gets ``READY_BUDGET`` rounds first: with one round per batch, services, actions and DDS subscriptions
         starved (a goal's pause request waited 3 to 15 s behind a running 10-robot fleet; 32 to 74 ms now).
+        A round costs about 0.1 ms when nothing is ready (rclpy's EventsExecutor; 0.02 ms when it runs a
+        callback), and 8 idle rounds per batch made the paper mission's step 3 ms instead of 0.9 ms: the rounds
+        stop at the first one that ran no callback of the container's nodes (see :meth:`_run_ready`).
         """
         local = self.local
         if local is not None and local.pending:
@@ -183,9 +209,18 @@ class Container:
     READY_BUDGET = 8  # executor rounds per batch of handed-over messages (services, actions, DDS subscriptions)
 
     def _run_ready(self, budget: int) -> None:
-        """Give the executor ``budget`` rounds without waiting (each runs one ready callback, if any)."""
+        """Give the executor up to ``budget`` rounds without waiting (each runs one ready callback, if any).
+
+        They stop after the first round that ran none of the counted callbacks (subscriptions, timers and
+        services of the members, the shared /clock): nothing was ready. A round that served something not
+        counted (an action server's request, a client's response) ends them early too; the next batch goes on.
+        """
+        tally = self.tally
         for _ in range(budget):
+            before = tally.n
             self.executor.spin_once(timeout_sec=0.0)
+            if tally.n == before:
+                return
 
     def share_clock(self, node) -> None:
         """Drive ``node``'s simulated-time clock from the container's one ``/clock`` subscription.

@@ -16,7 +16,8 @@ node of the container publishes and another node of the container subscribes (in
   from the container's loop (:meth:`LocalDelivery.deliver`), so that the lockstep chain
   simulator -> controller -> simulator does not recurse;
 - the publisher still publishes through DDS, but only while some subscription other than the wired
-  ones is matched (the launcher's recorder, a controller on another host, ``ros2 topic echo``).
+  ones is matched (the launcher's recorder, a controller on another host, ``ros2 topic echo``; the
+  count is refreshed every :data:`~mrnav_sim.ros.subscriber_count.DEFAULT_PERIOD_S` of wall time).
 
 Latched (transient local) topics keep plain DDS delivery: a late joiner needs the stored sample.
 A message object handed over must not be changed by its publisher before the subscribers ran: the
@@ -30,6 +31,8 @@ from dataclasses import dataclass, field
 from typing import Any, Iterable
 
 from rclpy.qos import DurabilityPolicy
+
+from mrnav_sim.ros.subscriber_count import SubscriberCount
 
 
 @dataclass
@@ -85,6 +88,7 @@ class LocalDelivery:
     def _replace_publish(self, pub, route: Route) -> None:
         publish_dds = pub.publish
         queue = self._queue
+        matched = SubscriberCount(pub)  # asked per message, so cached (see mrnav_sim.ros.subscriber_count)
 
         def publish(msg) -> None:
             if isinstance(msg, bytes):  # serialised: for DDS only
@@ -92,7 +96,7 @@ class LocalDelivery:
                 return
             for callback in route.callbacks:
                 queue.append((callback, msg))
-            if pub.get_subscription_count() > len(route.hidden):
+            if matched.count() > len(route.hidden):
                 publish_dds(msg)
 
         pub.publish = publish

@@ -56,6 +56,7 @@ Run: ``python -m mrnav_sim.sim.sim_node --ros-args -p scenario:=config/paper_thr
 """
 from __future__ import annotations
 
+import math
 import sys
 import time
 from typing import Optional
@@ -73,7 +74,8 @@ from std_srvs.srv import SetBool, Trigger
 from mrnav_sim.ros import topics
 from mrnav_sim.sim.fleet import FleetSimulator
 from mrnav_sim.ros.node_main import spin_node
-from mrnav_sim.ros.ros_conversions import quaternion_yaw, time_msg, time_seconds, yaw_quaternion
+from mrnav_sim.ros.subscriber_count import SubscriberCount
+from mrnav_sim.ros.ros_conversions import quaternion_yaw, time_msg, time_seconds
 from mrnav_sim.sim.disturbance_params import declare_disturbances
 from mrnav_sim.ros.ros_params import declare_config
 from mrnav_sim.model.scenario import Scenario, ScenarioError, load_scenario
@@ -102,6 +104,7 @@ class SimNode(Node):
         self.yaw_from_plan = [False] * len(sc.robots)
         n = len(sc.robots)
         self.pending = np.full((n, 2), np.nan)       # lockstep: commands for the current step
+        self._unanswered = n  # live robots without a command for the current step at most (see _clear_pending)
         self.latest = np.full((n, 2), np.nan)        # realtime: latest command per robot
         self.running = False
         self.paused = False
@@ -135,6 +138,8 @@ class SimNode(Node):
             if not self.yaw_fixed[i] and self.config.initial_yaw_from_plan:
                 self.create_subscription(Path, f"/{name}/{topics.PLAN}",
                                          lambda msg, i=i: self._on_plan(i, msg), topics.LATCHED)
+        # ground_truth goes out only while someone listens; asked every step for every robot, so cached.
+        self._truth_listeners = [SubscriberCount(pub) for pub in self.truth_pubs]
         self.create_service(Trigger, topics.SIM_START_SERVICE, self._on_start)
         self.create_service(SetBool, "/mrnav/sim/set_realtime", self._on_set_realtime)
         self.create_service(Trigger, topics.SIM_PAUSE_SERVICE, self._on_pause)
@@ -193,8 +198,11 @@ class SimNode(Node):
             return
         step = self.fleet.step_of(stamp)
         if step == self.fleet.k:
+            if self.pending[i, 0] != self.pending[i, 0]:  # NaN: robot i's first command of this step
+                self._unanswered -= 1
             self.pending[i] = cmd
-            self._maybe_advance()
+            if self._unanswered <= 0:
+                self._maybe_advance()
         elif step > self.fleet.k:
             self._warn_limited((i, "ahead"), f"{name}: command stamped {stamp:.3f} s is ahead of step "
                                              f"{self.fleet.k}; ignored")
@@ -231,7 +239,7 @@ class SimNode(Node):
 
     def _on_set_realtime(self, request: SetBool.Request, response: SetBool.Response) -> SetBool.Response:
         self.realtime = bool(request.data)
-        self.pending[:] = np.nan
+        self._clear_pending()
         response.success = True
         response.message = "realtime" if self.realtime else "lockstep"
         self.get_logger().info(f"pacing switched to {response.message}")
@@ -242,8 +250,10 @@ class SimNode(Node):
     # ------------------------------------------------------------------ stepping
     def _start(self) -> None:
         self.running = True
-        self.pending[:] = np.nan
         self.fleet.last_command_time[:] = self.fleet.time
+        self._clear_pending()
+        for listeners in self._truth_listeners:
+            listeners.refresh()
         self.get_logger().info("simulated time started")
         self._publish_state()
 
@@ -258,7 +268,7 @@ class SimNode(Node):
     def _resume(self) -> None:
         self.paused = False
         self.running = True
-        self.pending[:] = np.nan
+        self._clear_pending()
         self.get_logger().info(f"simulated time resumed at t = {self.fleet.time:.3f} s")
         self._publish_state()
 
@@ -270,6 +280,17 @@ class SimNode(Node):
                 self.get_logger().info(f"max_sim_time {limit} s reached; holding")
             return True
         return False
+
+    def _clear_pending(self) -> None:
+        """Forget the commands of the current step; count the live robots still to answer it.
+
+        The count is a shortcut: each robot's first command of the step lowers it, and only at zero is the
+        exact (vectorised) check of :meth:`_maybe_advance` made, about once per step instead of once per command
+        (with 100 robots the per-command check was a tenth of the step). A robot the watchdog releases during
+        the step was not counted, so the count reaches zero no later than the exact condition holds.
+        """
+        self.pending[:] = np.nan
+        self._unanswered = int(np.count_nonzero(self.fleet.live()))
 
     def _maybe_advance(self) -> None:
         live = self.fleet.live()
@@ -286,7 +307,7 @@ class SimNode(Node):
                                               f"(t = {self.fleet.time:.1f} s) within {self.config.command_deadline} s;"
                                               f" zero speed (missed {self.fleet.missed[i]})")
         self._step_fleet(self.pending)
-        self.pending[:] = np.nan
+        self._clear_pending()
         self._publish_state()
 
     def _step_fleet(self, commands: np.ndarray) -> None:
@@ -372,14 +393,15 @@ class SimNode(Node):
         self.clock_pub.publish(ClockMsg(clock=stamp))
         if self.running:
             v, omega = fleet.velocities()
+            v, omega, estimate = v.tolist(), omega.tolist(), fleet.estimate.tolist()
             for i, odom in enumerate(self._odom_msgs):
                 if only is not None and not only[i]:
                     continue
                 # One message object per robot, refilled each step (building an Odometry costs ~0.1 ms).
-                self._fill(odom, stamp, fleet.estimate[i], v[i], omega[i])
+                self._fill(odom, stamp, estimate[i], v[i], omega[i])
                 self.odom_pubs[i].publish(odom)
-                if not republish and self.truth_pubs[i].get_subscription_count():
-                    truth = self._fill(self._truth_msgs[i], stamp, fleet.state[i], v[i], omega[i])
+                if not republish and self._truth_listeners[i].count():
+                    truth = self._fill(self._truth_msgs[i], stamp, fleet.state[i].tolist(), v[i], omega[i])
                     self.truth_pubs[i].publish(truth)
         if not republish:
             self.wait_started = time.monotonic()
@@ -388,15 +410,22 @@ class SimNode(Node):
             self._publish_status()
 
     @staticmethod
-    def _fill(odom: Odometry, stamp, pose: np.ndarray, v: float, omega: float) -> Odometry:
-        """Write a pose [m, m, rad] and twist [m/s, rad/s] into a reused Odometry message."""
+    def _fill(odom: Odometry, stamp, pose: list, v: float, omega: float) -> Odometry:
+        """Write a pose ``[x, y, yaw]`` [m, m, rad] and twist [m/s, rad/s] into a reused Odometry message.
+
+        The orientation is written in place (a yaw about +z, as
+        :func:`mrnav_sim.ros.ros_conversions.yaw_quaternion`; x and y stay 0).
+        """
         odom.header.stamp = stamp
-        x, y, yaw = pose.tolist()
-        odom.pose.pose.position.x = x
-        odom.pose.pose.position.y = y
-        odom.pose.pose.orientation = yaw_quaternion(yaw)
-        odom.twist.twist.linear.x = float(v)
-        odom.twist.twist.angular.z = float(omega)
+        x, y, yaw = pose
+        pose_msg = odom.pose.pose
+        pose_msg.position.x = x
+        pose_msg.position.y = y
+        q = pose_msg.orientation
+        q.z = math.sin(0.5 * yaw)
+        q.w = math.cos(0.5 * yaw)
+        odom.twist.twist.linear.x = v
+        odom.twist.twist.angular.z = omega
         return odom
 
     def _publish_status(self) -> None:
