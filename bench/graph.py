@@ -17,12 +17,12 @@ Two tables, each comparing its candidates side by side in one run on the same in
    each without and with the rosbag2 recording (``--mode-recording``).
    ``all-dds`` is ``all`` with the in-process hand-off turned off
    (``MRNAV_LOCAL_DELIVERY=0``: every message through DDS, as before it).
-   ``none`` with more than ``--none-max`` robots is left out (100 one-process
+   ``none`` with more than ``--none-max`` (20) robots is left out (100 one-process
    nodes took 8.8 GB and never became ready); ``--two-hosts`` adds the paper
    mission split over two network namespaces (root only).
 
 Usage: ``.venv/bin/python bench/graph.py [--robots 10 20] [--executors events] [--grid 20 50 100]
-[--modes none controllers all-dds all] [--mode-recording no-bag bag] [--none-max 50] [--timeout 300] [--repeat 1]
+[--modes none controllers all-dds all] [--mode-recording no-bag bag] [--none-max 20] [--timeout 300] [--repeat 1]
 [--recording bag no-bag]``
 
 Disturbance table: the paper mission and the crossing scenario (or the
@@ -265,8 +265,9 @@ def main() -> int:
                          "through DDS, as before the in-process hand-off)")
     ap.add_argument("--mode-recording", nargs="*", default=["no-bag", "bag"], choices=["bag", "no-bag"],
                     help="the composition table with and/or without the rosbag2 recording")
-    ap.add_argument("--none-max", type=int, default=50,
-                    help="largest robot count run with --compose none (one process per node; memory)")
+    ap.add_argument("--none-max", type=int, default=20,
+                    help="largest robot count run with --compose none (one process per node: 50 robots are 53 "
+                         "processes, above the about 40 node processes a shared 2-core machine allows one session)")
     ap.add_argument("--timeout", type=float, default=300.0, help="bringup --timeout of each run [s]")
     ap.add_argument("--two-hosts", choices=("auto", "yes", "no"), default="auto",
                     help="add the paper mission over two network namespaces (auto: when they can be made)")

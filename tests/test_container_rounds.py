@@ -80,3 +80,10 @@ def test_executor_rounds_stop_at_the_first_idle_one_and_never_exceed_the_budget(
     c._run_ready(Container.READY_BUDGET)
     assert c.executor.rounds == Container.READY_BUDGET  # a backlog: the budget, then the handed-over batch
     assert len(backlog) == 2 * Container.READY_BUDGET
+
+
+def test_a_full_batch_gives_every_round_even_when_idle():
+    tally = CallTally()
+    c = _container_with([], tally)
+    c._run_ready(Container.READY_BUDGET, stop_when_idle=False)
+    assert c.executor.rounds == Container.READY_BUDGET  # work the tally cannot see still gets its rounds

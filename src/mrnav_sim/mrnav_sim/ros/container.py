@@ -155,6 +155,7 @@ class Container:
         self.exit_code: Optional[int] = None
         self.to_remove: list[Member] = []
         self.tally = CallTally()  # callbacks run, to stop giving the executor rounds once one ran nothing
+        self._next_full = 0.0  # monotonic time [s] from which a batch gets all READY_BUDGET rounds
         self._fault_pubs: list = []
         # In-process hand-off of the per-step topics (MRNAV_LOCAL_DELIVERY=0: every message through DDS).
         self.local = LocalDelivery() if os.environ.get("MRNAV_LOCAL_DELIVERY", "1") != "0" else None
@@ -195,11 +196,19 @@ class Container:
         starved (a goal's pause request waited 3 to 15 s behind a running 10-robot fleet; 32 to 74 ms now).
         A round costs about 0.1 ms when nothing is ready (rclpy's EventsExecutor; 0.02 ms when it runs a
         callback), and 8 idle rounds per batch made the paper mission's step 3 ms instead of 0.9 ms: the rounds
-        stop at the first one that ran no callback of the container's nodes (see :meth:`_run_ready`).
+        stop at the first one that ran no callback of the container's nodes (see :meth:`_run_ready`), except
+        once every ``READY_PERIOD`` of wall time, when all ``READY_BUDGET`` rounds run: work the count does not
+        see (an action's request, a client's response, a task resumed, the executor's own hand-offs) would
+        otherwise get one round per batch and starve again (a live goal waited 3.7 s behind 10 robots, and one
+        behind 25 robots was not served within 60 s).
         """
         local = self.local
         if local is not None and local.pending:
-            self._run_ready(self.READY_BUDGET)
+            now = time.monotonic()
+            full = now >= self._next_full
+            if full:
+                self._next_full = now + self.READY_PERIOD
+            self._run_ready(self.READY_BUDGET, stop_when_idle=not full)
             local.deliver()
         else:
             self.executor.spin_once(timeout_sec=timeout_sec)
@@ -207,19 +216,19 @@ class Container:
                 local.deliver()
 
     READY_BUDGET = 8  # executor rounds per batch of handed-over messages (services, actions, DDS subscriptions)
+    READY_PERIOD = 0.005  # [s] of wall time between batches that get all READY_BUDGET rounds, idle or not
 
-    def _run_ready(self, budget: int) -> None:
+    def _run_ready(self, budget: int, stop_when_idle: bool = True) -> None:
         """Give the executor up to ``budget`` rounds without waiting (each runs one ready callback, if any).
 
-        They stop after the first round that ran none of the counted callbacks (subscriptions, timers and
-        services of the members, the shared /clock): nothing was ready. A round that served something not
-        counted (an action server's request, a client's response) ends them early too; the next batch goes on.
+        With ``stop_when_idle`` they stop after the first round that ran none of the counted callbacks
+        (subscriptions, timers and services of the members, the shared /clock): most likely nothing was ready.
         """
         tally = self.tally
         for _ in range(budget):
             before = tally.n
             self.executor.spin_once(timeout_sec=0.0)
-            if tally.n == before:
+            if stop_when_idle and tally.n == before:
                 return
 
     def share_clock(self, node) -> None:

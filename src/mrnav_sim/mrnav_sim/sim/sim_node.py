@@ -252,7 +252,7 @@ class SimNode(Node):
         self.running = True
         self.fleet.last_command_time[:] = self.fleet.time
         self._clear_pending()
-        for listeners in self._truth_listeners:
+        for listeners in self._truth_listeners:  # a ground_truth observer that just matched is seen at once
             listeners.refresh()
         self.get_logger().info("simulated time started")
         self._publish_state()
