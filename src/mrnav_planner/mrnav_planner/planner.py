@@ -399,17 +399,24 @@ def _option(single_or_timed, waypoints: np.ndarray, kind: str, clear: float, lab
                                clearance=clear, speed=max(timed.speed, 1e-6), label=label)
 
 
-def _leg(cfg: PlannerConfig, model: SafeModel, a: np.ndarray, b: np.ndarray, search: bool = True) -> Optional[np.ndarray]:
-    """Straight segment a-b when free, else (with ``search``) a tightened quarter-orbit path; None if none."""
+def _leg(cfg: PlannerConfig, model: SafeModel, a: np.ndarray, b: np.ndarray, search: bool = True,
+         from_end: bool = False) -> Optional[np.ndarray]:
+    """Straight segment a-b when free, else (with ``search``) a tightened quarter-orbit path; None if none.
+
+    The quarter orbits are centred on ``b`` (the leg's goal), or with ``from_end`` on ``a`` (the path is
+    searched from ``b`` and reversed): legs that share an end then share one cached cell graph
+    (:func:`quarter_orbits.goal_tree`), e.g. every detour leg from a robot's start or to its goal."""
     if model.segments_free(a[None], b[None])[0]:
         return np.array([a, b])
     if not search:
         return None
+    src, dst = (b, a) if from_end else (a, b)
     try:
-        qo = quarter_orbits.search(model, a, b, cfg.qo_radius_step, cfg.qo_refinements, cfg.qo_max_cells)
+        qo = quarter_orbits.search(model, src, dst, cfg.qo_radius_step, cfg.qo_refinements, cfg.qo_max_cells)
     except quarter_orbits.NoPathError:
         return None
-    return tighten(model, quarter_orbits.simplify(model, qo.path))
+    path = tighten(model, quarter_orbits.simplify(model, qo.path))
+    return path[::-1].copy() if from_end else path
 
 
 def _detour_builder(scn: Scenario, cfg: PlannerConfig, model: SafeModel):
@@ -441,7 +448,7 @@ def _detour_builder(scn: Scenario, cfg: PlannerConfig, model: SafeModel):
             straight = bool(m.segments_free(np.array([start, via]), np.array([via, goal])).all())
             if not straight and not search:
                 return None, False
-            first = _leg(cfg, m, start, via, search)
+            first = _leg(cfg, m, start, via, search, from_end=True)
             second = _leg(cfg, m, via, goal, search) if first is not None else None
             if first is None or second is None:
                 return None, not straight

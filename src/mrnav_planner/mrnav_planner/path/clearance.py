@@ -24,7 +24,7 @@ from typing import Sequence
 
 import numpy as np
 
-from mrnav_sim.model.geometry import Circle, Obstacle, Polygon, min_segment_distance, min_signed_distance, wall_distance
+from mrnav_sim.model.geometry import Circle, Obstacle, Polygon, point_segment_distance, wall_distance
 
 _TOL = 1e-9
 
@@ -221,24 +221,36 @@ class SafeModel:
         """True for segments a-b ((M, 2) each) that stay in the box and do not cross into any polygon.
 
         Exact separating-axis test (polygon edge normals and the segment normal) with a 1e-9 m
-        tolerance, so a segment may touch or slide along a polygon's boundary.
+        tolerance, so a segment may touch or slide along a polygon's boundary. Only the pairs whose
+        bounding circles overlap are tested (the others are separated anyway): cost grows with the
+        pairs that are near, not with segments x polygons.
         """
         a = np.atleast_2d(np.asarray(a, dtype=float))
         b = np.atleast_2d(np.asarray(b, dtype=float))
         ok = self.in_box(a) & self.in_box(b)
         if not self.polygons or not len(a):
             return ok
-        pa = np.einsum("mk,pek->mpe", a, self.normals)
-        pb = np.einsum("mk,pek->mpe", b, self.normals)
-        sep_edge = np.any(np.minimum(pa, pb) >= self.offsets[None] - _TOL, axis=2)  # (M, P)
-        d = b - a
+        mid = 0.5 * (a + b)
+        half = 0.5 * np.hypot(*(b - a).T)
+        gap = np.hypot(mid[:, None, 0] - self._centres[None, :, 0], mid[:, None, 1] - self._centres[None, :, 1])
+        near = gap <= half[:, None] + self._radii[None] + 1e-6  # (M, P) bounding circles overlap
+        seg_i, poly_i = np.nonzero(near & ok[:, None])
+        if not len(seg_i):
+            return ok
+        normals, offsets, verts = self.normals[poly_i], self.offsets[poly_i], self.verts[poly_i]  # (Q, E, .)
+        sa, sb = a[seg_i], b[seg_i]
+        pa = np.einsum("qk,qek->qe", sa, normals)
+        pb = np.einsum("qk,qek->qe", sb, normals)
+        sep_edge = np.any(np.minimum(pa, pb) >= offsets - _TOL, axis=1)  # (Q,)
+        d = sb - sa
         length = np.hypot(d[:, 0], d[:, 1])
         m = np.column_stack([-d[:, 1], d[:, 0]]) / np.where(length > 0, length, 1.0)[:, None]
-        pv = np.einsum("mk,pek->mpe", m, self.verts)
-        base = np.sum(m * a, axis=1)[:, None, None]
-        sep_seg = np.all(pv >= base - _TOL, axis=2) | np.all(pv <= base + _TOL, axis=2)
-        sep_seg &= (length > 0)[:, None]
-        return ok & np.all(sep_edge | sep_seg, axis=1)
+        pv = np.einsum("qk,qek->qe", m, verts)
+        base = np.sum(m * sa, axis=1)[:, None]
+        sep_seg = (np.all(pv >= base - _TOL, axis=1) | np.all(pv <= base + _TOL, axis=1)) & (length > 0)
+        hit = ~(sep_edge | sep_seg)
+        ok[seg_i[hit]] = False
+        return ok
 
     def path_free(self, path: np.ndarray) -> bool:
         """True if every segment of the polyline (N, 2) is free."""
@@ -256,15 +268,33 @@ def exact_clearance(path: np.ndarray, bounds: Sequence[float], obstacles: Sequen
     obstacle counts as 0 and a vertex inside an obstacle as its (negative)
     signed distance. The wall distance is exact from the vertices because the
     workspace is convex.
+
+    The exact distances are computed only where they can lower the answer: an obstacle's bounding
+    circle (centre ``c``, radius ``R``) gives the lower bound ``|x - c| - R`` of a vertex's signed
+    distance and of a segment's distance, and vertices and segments whose bound is not below the
+    smallest distance found so far are skipped (the result is the same as testing every pair).
     """
     p = np.asarray(path, dtype=float)
-    walls = float(np.min(wall_distance(tuple(bounds), p)))
+    best = float(np.min(wall_distance(tuple(bounds), p)))
     if not obstacles:
-        return walls
-    obs = list(obstacles)
-    vert = float(np.min(min_signed_distance(obs, p)))
-    seg = float(np.min(min_segment_distance(obs, p[:-1], p[1:]))) if len(p) > 1 else vert
-    return min(walls, vert, seg)
+        return best
+    a, b = (p[:-1], p[1:]) if len(p) > 1 else (p, p)
+    circles = []
+    for ob in obstacles:
+        x0, y0, x1, y1 = ob.bounds()
+        c = np.array([0.5 * (x0 + x1), 0.5 * (y0 + y1)])
+        circles.append((c, 0.5 * math.hypot(x1 - x0, y1 - y0) + 1e-9))
+    lb_vert = [np.hypot(*(p - c).T) - r for c, r in circles]
+    lb_seg = [point_segment_distance(np.broadcast_to(c, a.shape), a, b) - r for c, r in circles]
+    for j in np.argsort([float(v.min()) for v in lb_vert]):  # nearest obstacles first: best drops early
+        ob = obstacles[j]
+        idx = np.flatnonzero(lb_vert[j] < best)
+        if len(idx):
+            best = min(best, float(np.min(ob.signed_distance(p[idx]))))
+        idx = np.flatnonzero(lb_seg[j] < best)
+        if len(idx) and len(p) > 1:
+            best = min(best, float(np.min(ob.segment_distance(a[idx], b[idx]))))
+    return best
 
 
 def polyline_length(path: np.ndarray) -> float:

@@ -198,7 +198,67 @@ def search(model: SafeModel, start: np.ndarray, goal: np.ndarray, radius_step: f
     raise last  # type: ignore[misc]
 
 
-def _search_once(model: SafeModel, start: np.ndarray, goal: np.ndarray, dr: float) -> QOResult:
+@dataclass(frozen=True)
+class GoalTree:
+    """The cell graph of one goal and step, solved once: every node's shortest path to the goal.
+
+    ``pos`` (M, 2) [m] node positions, ``free`` (M,) bool, ``dist`` (M,) [m] cell-path length to the
+    goal (inf: unreachable), ``pred`` (M,) next node towards the goal (``M``: the goal itself);
+    ``enclosed`` is True when no innermost cell reaches the goal.
+    """
+
+    goal: np.ndarray
+    dr: float
+    pos: np.ndarray
+    free: np.ndarray
+    dist: np.ndarray
+    pred: np.ndarray
+    enclosed: bool
+
+    def path_from(self, model: SafeModel, start: np.ndarray) -> QOResult:
+        """The shortest cell path from ``start`` (2,) [m]: the same path a search from the start finds
+        (a shortest path never comes back to its start, so it is the best link to a nearby node plus
+        that node's path to the goal)."""
+        dr = self.dr
+        if self.enclosed:
+            raise NoPathError(_reason(False, True, dr))
+        near = np.flatnonzero(self.free & (np.hypot(*(self.pos - start).T) <= 2.0 * dr))
+        near = near[model.segments_free(np.repeat(start[None], len(near), 0), self.pos[near])]
+        if len(near) == 0:
+            raise NoPathError(_reason(True, False, dr))
+        cost = np.hypot(*(self.pos[near] - start).T) + 1e-12 + self.dist[near]
+        k = int(np.argmin(cost))
+        if not np.isfinite(cost[k]):
+            raise NoPathError(f"the goal is not reachable from the start through free quarter-orbit cells "
+                              f"(orbit step {dr:g} m): it is enclosed or no corridor is wide enough")
+        chain = [int(near[k])]
+        while chain[-1] != len(self.pos):
+            chain.append(int(self.pred[chain[-1]]))
+        path = np.vstack([start, self.pos[chain[:-1]], self.goal])
+        return QOResult(path, dr, int(self.free.sum()))
+
+
+_TREE_NODES = 4_000_000  # nodes kept in the per-model cache of goal trees (about 30 bytes each)
+
+
+def goal_tree(model: SafeModel, goal: np.ndarray, dr: float) -> GoalTree:
+    """The :class:`GoalTree` of ``goal`` (2,) [m] at step ``dr`` [m], cached on ``model``.
+
+    Every search towards the same goal on the same model (a robot's own path, detour legs back to
+    its goal, re-planning) reuses it; the oldest trees are dropped beyond ``_TREE_NODES`` nodes.
+    """
+    cache = model.__dict__.setdefault("_qo_trees", {})
+    key = (float(goal[0]), float(goal[1]), float(dr))
+    tree = cache.pop(key, None)
+    if tree is None:
+        tree = _build_tree(model, goal, dr)
+    cache[key] = tree  # most recently used last
+    while sum(len(t.pos) for t in cache.values()) > _TREE_NODES and len(cache) > 1:
+        cache.pop(next(iter(cache)))
+    return tree
+
+
+def _build_tree(model: SafeModel, goal: np.ndarray, dr: float) -> GoalTree:
     box = model.box
     corners = np.array([[box[0], box[1]], [box[2], box[1]], [box[0], box[3]], [box[2], box[3]]])
     rmax = float(np.max(np.hypot(*(corners - goal).T))) + dr
@@ -216,29 +276,21 @@ def _search_once(model: SafeModel, start: np.ndarray, goal: np.ndarray, dr: floa
     e = e[free[e[:, 0]] & free[e[:, 1]]]
     e = e[_free_edges(model, pos, lb, e)]
     n = len(pos)
-    i_goal, i_start = n, n + 1
-    # goal <-> innermost orbit; start <-> nearby free nodes
+    # goal <-> innermost orbit
     inner = np.flatnonzero((orbit == 1) & free)
     inner = inner[model.segments_free(np.repeat(goal[None], len(inner), 0), pos[inner])]
-    near = np.flatnonzero(free & (np.hypot(*(pos - start).T) <= 2.0 * dr))
-    near = near[model.segments_free(np.repeat(start[None], len(near), 0), pos[near])]
-    all_pos = np.vstack([pos, goal, start])
-    extra = np.vstack([np.column_stack([np.full(len(inner), i_goal), inner]),
-                       np.column_stack([np.full(len(near), i_start), near])]).astype(int)
-    e = np.vstack([e, extra]) if len(extra) else e
-    if len(near) == 0 or len(inner) == 0:
-        raise NoPathError(_reason(len(near) == 0, len(inner) == 0, dr))
+    if len(inner) == 0:
+        return GoalTree(goal, dr, pos, free, np.full(n, np.inf), np.full(n, n), True)
+    all_pos = np.vstack([pos, goal])
+    e = np.vstack([e, np.column_stack([np.full(len(inner), n), inner])]).astype(int)
     w = np.hypot(*(all_pos[e[:, 0]] - all_pos[e[:, 1]]).T) + 1e-12
-    graph = coo_matrix((w, (e[:, 0], e[:, 1])), shape=(n + 2, n + 2)).tocsr()
-    dist, pred = dijkstra(graph, directed=False, indices=i_start, return_predecessors=True)
-    if not np.isfinite(dist[i_goal]):
-        raise NoPathError(f"the goal is not reachable from the start through free quarter-orbit cells "
-                          f"(orbit step {dr:g} m): it is enclosed or no corridor is wide enough")
-    chain = [i_goal]
-    while chain[-1] != i_start:
-        chain.append(pred[chain[-1]])
-    path = all_pos[chain[::-1]]
-    return QOResult(path, dr, int(free.sum()))
+    graph = coo_matrix((w, (e[:, 0], e[:, 1])), shape=(n + 1, n + 1)).tocsr()
+    dist, pred = dijkstra(graph, directed=False, indices=n, return_predecessors=True)
+    return GoalTree(goal.copy(), dr, pos, free, dist[:n], pred[:n].astype(np.int32), False)
+
+
+def _search_once(model: SafeModel, start: np.ndarray, goal: np.ndarray, dr: float) -> QOResult:
+    return goal_tree(model, goal, dr).path_from(model, start)
 
 
 def _reason(no_start: bool, no_goal: bool, dr: float) -> str:
