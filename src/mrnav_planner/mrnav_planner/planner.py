@@ -543,10 +543,13 @@ def _fleet_cost(placed: list) -> tuple:
     return max(len(p.xy) for p in placed) - 1, sum(len(p.xy) - 1 for p in placed)
 
 
-def _alternative(first: list, build: Callable, make: Callable, chains: dict, label: str):
+def _alternative(first: list, build: Callable, make: Callable, chains: dict, label: str,
+                 bound: Optional[tuple] = None):
     """Coordinate the fleet with robot i on the path through the via points ``chains[i]`` (a list of
     candidate (M, 2) chains, first that builds wins; the others keep their first choice); the placed
-    robots and notes, or None when fewer than two such paths build or the fleet cannot be placed.
+    robots and notes, or None when fewer than two such paths build or the fleet cannot be placed
+    (or, given ``bound`` = :func:`_fleet_cost` of a plan in hand, cannot beat it: the run stops as
+    soon as the robots placed plus the solo durations of the others reach it).
     ``make(options)`` returns the coordinator of the fleet with those first choices."""
     alt_first = list(first)
     for i, candidates in chains.items():
@@ -560,7 +563,9 @@ def _alternative(first: list, build: Callable, make: Callable, chains: dict, lab
         return None
     coord = make(alt_first)
     try:
-        got, _order, notes = coord.run(sorted(range(len(first)), key=lambda i: -len(alt_first[i].solo_xy)))
+        floors = [min(len(a.solo_xy), len(b.solo_xy)) - 1 for a, b in zip(first, alt_first)]
+        got, _order, notes = coord.run(sorted(range(len(first)), key=lambda i: -len(alt_first[i].solo_xy)),
+                                       bound=bound, floors=floors)
     except coordination.CoordinationError:
         return None
     return got, notes
@@ -587,16 +592,18 @@ def _roundabout(first: list, build: Callable, settings: coordination.Settings, m
                              f"right, on a ring of {radius:.2f} m or wider (a roundabout), instead of queueing through it"]
 
 
-def _keep_right(first: list, build: Callable, settings: coordination.Settings, make: Callable):
+def _keep_right(first: list, build: Callable, settings: coordination.Settings, make: Callable,
+                bound: Optional[tuple] = None):
     """The fleet alternative where every robot keeps right of its own path by half the required
-    distance (:mod:`.lanes`), so robots meeting head-on pass; (placed, notes) or None."""
+    distance (:mod:`.lanes`), so robots meeting head-on pass; (placed, notes) or None (also when it
+    cannot beat ``bound``, see :func:`_alternative`)."""
     offset = lanes.lane_offset(settings.distance)
     chains = {}
     for i, o in enumerate(first):  # narrower lanes where walls are close (down to 8 mm to spare)
         tries = [lanes.right_lane(o.solo_xy, lanes.lane_offset(settings.distance, m), taper=2.0 * settings.distance)
                  for m in (0.05, 0.02, 0.008)]
         chains[i] = [v for v in tries if v is not None]
-    got = _alternative(first, build, make, chains, f"keeps {offset:.2f} m right")
+    got = _alternative(first, build, make, chains, f"keeps {offset:.2f} m right", bound)
     if got is None:
         return None
     return got[0], got[1] + [f"robots keep {offset:.2f} m right of their paths where the walls allow, to pass "
@@ -635,7 +642,7 @@ def _coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: li
                 if ring is not None and _fleet_cost(ring[0]) < _fleet_cost(placed):
                     placed, notes = ring
             if _fleet_cost(placed)[0] > 1.3 * solo_end:  # robots queue: try lanes (head-on meetings)
-                lane = _keep_right(first, build, settings, make)
+                lane = _keep_right(first, build, settings, make, bound=_fleet_cost(placed))
                 if lane is not None and _fleet_cost(lane[0]) < _fleet_cost(placed):
                     placed, notes = lane
     except coordination.CoordinationError as exc:

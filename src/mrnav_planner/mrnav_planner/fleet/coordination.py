@@ -29,6 +29,7 @@ import numpy as np
 from mrnav_sim.model.geometry import point_segment_distance
 
 from mrnav_planner.path.smoothing import Curve
+from mrnav_planner.fleet.traffic import Traffic
 from mrnav_planner.fleet.velocity_tuning import Blocked, Stations, Tuned, levels_for, tune
 
 
@@ -198,6 +199,7 @@ class Coordinator:
         clash = first_conflict(opt.solo_xy, others, self.cfg.distance)
         if clash is None:
             return Placed(opt.solo_xy, opt.solo_yaw, opt, 0)
+        others = Traffic(others)  # indexed once for every timing tried below
         gain = int(round(self.cfg.detour_gain / self.cfg.dt))
         limit = self.solo_samples(i) + max(int(round(self.cfg.max_wait / self.cfg.dt)), self.solo_samples(i))
         res = self._tune(opt, others, limit)
@@ -253,16 +255,30 @@ class Coordinator:
         tuned, chosen = best
         return Placed(tuned.xy, tuned.yaw, chosen, tuned.waited)
 
-    def run(self, order: Sequence[int]) -> tuple[list, list, list]:
-        """Place every robot; returns (placed per robot index, final order, notes)."""
+    def run(self, order: Sequence[int], bound: Optional[tuple] = None,
+            floors: Optional[Sequence[int]] = None) -> tuple[list, list, list]:
+        """Place every robot; returns (placed per robot index, final order, notes).
+
+        With ``bound`` (makespan, sum of arrivals) [samples] of a fleet plan already in hand, the run
+        stops (:class:`CoordinationError`) as soon as it can no longer beat it (lexicographically):
+        robots not yet placed are counted at ``floors`` [samples] each (default: their first
+        option's solo duration), a lower bound of their arrival.
+        """
         n = len(self.first)
         order = list(order)
         notes: list = []
         t0 = time.monotonic()
+        floor = [self.solo_samples(i) for i in range(n)] if floors is None else list(floors)
         for attempt in range(self.cfg.max_reorders + 1):
             placed: dict = {}
             failed = None
             for rank, i in enumerate(order):
+                if bound is not None and rank:
+                    rest = [floor[j] for j in order[rank:]]
+                    done = [len(placed[j].xy) - 1 for j in order[:rank]]
+                    if (max(done + rest), sum(done) + sum(rest)) >= tuple(bound):
+                        raise CoordinationError(i, -1, tuple(self.first[i].solo_xy[0]),
+                                                f"cannot beat the fleet plan in hand ({rank}/{n} robots placed)")
                 if self.cfg.time_limit > 0 and time.monotonic() - t0 > self.cfg.time_limit:
                     raise CoordinationError(i, -1, tuple(self.first[i].solo_xy[0]),
                                             f"gave up after {self.cfg.time_limit:g} s of coordination "

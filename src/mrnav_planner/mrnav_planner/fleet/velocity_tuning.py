@@ -31,6 +31,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from mrnav_planner.path.smoothing import Curve
+from mrnav_planner.fleet.traffic import Traffic, as_traffic
 
 
 @dataclass(frozen=True)
@@ -80,7 +81,7 @@ def levels_for(speed: float, dt: float, max_acceleration: float) -> int:
     return max(1, int(math.ceil(speed / (max_acceleration * dt) - 1e-9)))
 
 
-def _conflicts(stations: Stations, others: Sequence[np.ndarray], distance: float, horizon: int):
+def _conflicts(stations: Stations, others: "Traffic | Sequence[np.ndarray]", distance: float, horizon: int):
     """Per sample, the station intervals too close to some other robot.
 
     Returns
@@ -89,43 +90,31 @@ def _conflicts(stations: Stations, others: Sequence[np.ndarray], distance: float
         robot ``blockers`` at sample k, for samples where another robot is still moving
     parked : list of (from sample, stations array, blocker) for robots parked at their goals
     """
+    traffic = as_traffic(others)
     lo = stations.xy.min(axis=0) - distance
     hi = stations.xy.max(axis=0) + distance
-    pts, ks, js = [], [], []
     parked = []
-    for j, traj in enumerate(others):
-        end = len(traj) - 1
-        last = traj[-1]
-        if np.all(last >= lo) and np.all(last <= hi):
-            idx = np.asarray(stations.tree.query_ball_point(last, distance), dtype=int)
-            if len(idx):
-                parked.append((end, idx, j))
-        seg = traj[: min(end, horizon)]
-        inside = np.all((seg >= lo) & (seg <= hi), axis=1)
-        if inside.any():
-            k = np.flatnonzero(inside)
-            pts.append(seg[k])
-            ks.append(k)
-            js.append(np.full(len(k), j))
+    for j in np.flatnonzero(np.all((traffic.lasts >= lo) & (traffic.lasts <= hi), axis=1)):
+        idx = np.asarray(stations.tree.query_ball_point(traffic.lasts[j], distance), dtype=int)
+        if len(idx):
+            parked.append((int(traffic.ends[j]), idx, int(j)))
     moving: dict = {}
-    if not pts:
+    if traffic.tree is None:
         return moving, parked
-    p = np.vstack(pts)
-    kk = np.concatenate(ks)
-    jj = np.concatenate(js)
     # coarse station c stands for fine stations c q - q/2 .. c q + q/2; a fine station closer than
     # ``distance`` has a coarse one closer than distance + q/2 ds, so the expansion is conservative
     q = stations.stride
     reach = distance + 0.5 * q * stations.ds + 1e-9
-    near, _ = stations.coarse.query(p, distance_upper_bound=reach)  # cheap: drop the far points first
-    keep = np.flatnonzero(np.isfinite(near))
-    if not len(keep):
+    pairs = stations.coarse.sparse_distance_matrix(traffic.tree, reach, output_type="ndarray")
+    rows = pairs["j"].astype(np.int64)  # the other robots' samples near the path
+    cols = pairs["i"].astype(np.int64)  # the coarse stations they are near
+    pt = traffic.points[rows]
+    ok = (traffic.sample[rows] < np.minimum(traffic.ends[traffic.robot[rows]], horizon)) & \
+        np.all((pt >= lo) & (pt <= hi), axis=1)
+    rows, cols = rows[ok], cols[ok]
+    if not len(rows):
         return moving, parked
-    pairs = cKDTree(p[keep]).sparse_distance_matrix(stations.coarse, reach, output_type="ndarray")
-    if not len(pairs):
-        return moving, parked
-    rows = keep[pairs["i"]]
-    cols = pairs["j"].astype(np.int64)
+    kk, jj = traffic.sample, traffic.robot
     order = np.lexsort((cols, rows))
     rows, cols = rows[order], cols[order]
     # runs of consecutive coarse stations per point become one fine interval each
@@ -151,15 +140,16 @@ def _fast_profile(m: int, samples: int) -> np.ndarray:
     return np.cumsum(lv)
 
 
-def tune(stations: Stations, others: Sequence[np.ndarray], distance: float, max_samples: int,
+def tune(stations: Stations, others: "Traffic | Sequence[np.ndarray]", distance: float, max_samples: int,
          prefix: bool = True) -> "Tuned | Blocked":
     """Earliest timing along ``stations`` keeping ``distance`` [m] from every trajectory of ``others``.
 
     Parameters
     ----------
     stations : Stations
-    others : sequence of (K_j, 2) arrays [m]
-        Already-planned robots, sampled every T from t = 0, parked at their last sample afterwards.
+    others : :class:`~mrnav_planner.fleet.traffic.Traffic` or sequence of (K_j, 2) arrays [m]
+        Already-planned robots, sampled every T from t = 0, parked at their last sample afterwards
+        (a Traffic, built once, serves many calls against the same robots).
     distance : float
         Required centre distance at the samples [m] (the caller adds the between-sample margin).
     max_samples : int
@@ -176,17 +166,15 @@ def tune(stations: Stations, others: Sequence[np.ndarray], distance: float, max_
     n_all = len(stations)
     m = stations.levels
     horizon = max_samples + 1
-    moving, parked = _conflicts(stations, others, distance, horizon)
+    traffic = as_traffic(others)
+    moving, parked = _conflicts(stations, traffic, distance, horizon)
     parked.sort(key=lambda p: p[0])
     for end, idx, j in parked:
         if np.any(idx == n_all - 1):
             return Blocked(tuple(stations.xy[-1]), j, end)
-    goal = stations.xy[-1]
-    goal_last = -1  # last sample at which the goal station is blocked
-    for traj in others:  # the whole motion, also beyond the horizon: the robot parks at its goal for ever
-        close = np.flatnonzero(np.hypot(*(traj[:-1] - goal).T) < distance)
-        if len(close):
-            goal_last = max(goal_last, int(close[-1]))
+    # last sample at which the goal station is blocked: the whole motion, also beyond the horizon (the
+    # robot parks at its goal for ever)
+    goal_last = traffic.last_time_near(stations.xy[-1], distance)
     # the free prefix: stations below ``first_hit`` are never near another robot
     k0, p0, l0 = 0, 0, 0
     if prefix:

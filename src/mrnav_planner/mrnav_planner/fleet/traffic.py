@@ -1,0 +1,64 @@
+"""The timed positions of robots already planned, indexed once for many conflict queries.
+
+Velocity tuning asks, for every path it tries, which samples of which other robot come near which
+stretch of that path. Placing one robot tries several paths (its first choice, detours) against the
+same robots; :class:`Traffic` stacks their samples and builds one k-d tree over them, so each
+query costs the pairs that are near instead of a pass over every other robot's samples.
+
+Plain numpy and scipy: no ROS. Positions in metres, times in samples of T.
+"""
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+
+class Traffic:
+    """Other robots' trajectories (each (K_j, 2) [m], sampled every T from t = 0, parked at its last sample).
+
+    Attributes
+    ----------
+    trajectories : list of (K_j, 2) arrays
+    points : (N, 2) array [m]
+        Every sample but the last of every trajectory (the moving part), robot by robot, in time order.
+    sample, robot : (N,) int arrays
+        Sample index and robot index (into ``trajectories``) of each point.
+    ends : (J,) int array
+        Last sample index of each trajectory (from then on it is parked at ``lasts``).
+    lasts : (J, 2) array [m]
+        Where each robot parks.
+    tree : cKDTree over ``points`` (None without points).
+    """
+
+    def __init__(self, trajectories: Sequence[np.ndarray]):
+        self.trajectories = [np.asarray(t, dtype=float) for t in trajectories]
+        moving = [t[:-1] for t in self.trajectories]
+        self.ends = np.array([len(t) - 1 for t in self.trajectories], dtype=np.int64)
+        self.lasts = np.array([t[-1] for t in self.trajectories]).reshape(-1, 2)
+        self.points = np.vstack(moving) if moving else np.zeros((0, 2))
+        self.sample = np.concatenate([np.arange(len(m)) for m in moving]) if moving else np.zeros(0, np.int64)
+        self.robot = np.repeat(np.arange(len(moving)), [len(m) for m in moving]) if moving else np.zeros(0, np.int64)
+        self.tree = cKDTree(self.points) if len(self.points) else None
+
+    def __len__(self) -> int:
+        return len(self.trajectories)
+
+    def __iter__(self):
+        return iter(self.trajectories)
+
+    def last_time_near(self, point: np.ndarray, distance: float) -> int:
+        """Last sample at which a moving robot is closer than ``distance`` [m] to ``point`` (2,); -1 if never."""
+        if self.tree is None:
+            return -1
+        idx = np.asarray(self.tree.query_ball_point(point, distance), dtype=np.int64)
+        if not len(idx):
+            return -1
+        idx = idx[np.hypot(*(self.points[idx] - point).T) < distance]
+        return int(self.sample[idx].max()) if len(idx) else -1
+
+
+def as_traffic(others: "Traffic | Sequence[np.ndarray]") -> Traffic:
+    """``others`` as a :class:`Traffic` (built once here when given as a list of trajectories)."""
+    return others if isinstance(others, Traffic) else Traffic(others)
