@@ -267,3 +267,30 @@ def test_robots_meeting_head_on_in_a_corridor_keep_right_and_pass_without_waitin
     alone = 7.8 / scn.nominal_speed + 2.0
     assert max(r.reference.t[-1] for r in p.robots) <= 1.1 * alone, "they pass, nobody waits for the other"
     assert motions[0][len(motions[0]) // 2, 1] < 2.0 < motions[1][len(motions[1]) // 2, 1], "each on its right"
+
+
+def test_a_bounded_run_stops_once_it_cannot_beat_the_plan_in_hand_and_traffic_gives_the_same_timing():
+    # Two robots crossing: the run with no bound, with a bound it beats, and with one it cannot beat.
+    from mrnav_planner.fleet.coordination import CoordinationError, Coordinator, Settings, option_of
+    from mrnav_planner.fleet.traffic import Traffic
+    from mrnav_planner.path.timing import time_curve
+
+    curve, other = _crossing()
+    solo = time_curve(curve, DT, 0.15, RobotParams())
+    crosser = time_curve(smoothing.polyline_curve(other[[0, -1]]), DT, 0.15, RobotParams())
+    first = [option_of(solo.xy, solo.yaw, solo.speed), option_of(crosser.xy, crosser.yaw, crosser.speed)]
+    cfg = Settings(distance=0.35, dt=DT, max_acceleration=0.25, max_wait=60.0, detour_gain=1.0,
+                   detour_offsets=(0.4,), max_reorders=1)
+    coord = Coordinator(first, lambda i, via, discs, search=True: (None, False), cfg)
+    placed, _order, _ = coord.run([1, 0])
+    cost = (max(len(p.xy) for p in placed) - 1, sum(len(p.xy) - 1 for p in placed))
+    assert len(placed[0].xy) > len(solo.xy), "robot 0 gives way: the plan costs more than the solo bound"
+    again, _, _ = coord.run([1, 0], bound=(cost[0], cost[1] + 1))  # beatable by the same plan: kept
+    assert all(np.array_equal(a.xy, b.xy) for a, b in zip(placed, again))
+    with pytest.raises(CoordinationError, match="cannot beat"):
+        coord.run([1, 0], bound=(len(crosser.xy) - 1, len(crosser.xy) + len(solo.xy) - 2))  # the solo bound
+    # velocity tuning against a Traffic index gives the very timing it gives against the list
+    st = Stations(curve, 0.15, DT, levels_for(0.15, DT, 0.25))
+    moving = [other, other[::-1].copy(), np.repeat(other[:1], 30, axis=0)]
+    a, b = tune(st, moving, 0.36, 1500), tune(st, Traffic(moving), 0.36, 1500)
+    assert isinstance(a, Tuned) and a.waited > 0 and np.array_equal(a.xy, b.xy)

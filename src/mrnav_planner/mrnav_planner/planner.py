@@ -523,10 +523,11 @@ class _TurningCoordinator(coordination.Coordinator):
         return coordination.Placed(xy, yaw, got.option, got.waited + delayed, got.notes)
 
 
-def _priority_order(first: list, distance: float) -> list:
+def _priority_order(first: list, distance: float, longest_first: bool = True) -> list:
     """Robots whose start lies on other robots' paths first (they must get out of the way), robots
     whose goal lies on other robots' paths last (parked there they would block them), longest solo
-    duration first among equals."""
+    duration first among equals (or shortest first: fewer robots wait for long ones, often a smaller
+    sum of arrival times)."""
     from scipy.spatial import cKDTree
 
     trees = [cKDTree(o.solo_xy) for o in first]
@@ -535,7 +536,8 @@ def _priority_order(first: list, distance: float) -> list:
         return sum(1 for j, t in enumerate(trees) if j != i and t.query(p)[0] < distance)
 
     key = {i: on_paths(o.solo_xy[-1], i) - on_paths(o.solo_xy[0], i) for i, o in enumerate(first)}
-    return sorted(range(len(first)), key=lambda i: (key[i], -len(first[i].solo_xy)))
+    sign = -1 if longest_first else 1
+    return sorted(range(len(first)), key=lambda i: (key[i], sign * len(first[i].solo_xy)))
 
 
 def _fleet_cost(placed: list) -> tuple:
@@ -575,7 +577,8 @@ def _roundabout(first: list, build: Callable, settings: coordination.Settings, m
     """The fleet alternative where the robots whose straight lines cross at one place pass it on the
     right, on a ring round it (:mod:`.roundabout`; wider rings when a pillar is in the way); (placed,
     notes), or None without such a place or when it cannot be placed."""
-    hub = roundabout.find_hub([np.linspace(o.solo_xy[0], o.solo_xy[-1], 200) for o in first], settings.distance)
+    hub = roundabout.find_hub([np.linspace(o.solo_xy[0], o.solo_xy[-1], 200) for o in first], settings.distance,
+                              min_robots=max(4, (len(first) + 1) // 2))
     if hub is None:
         return None
     radius = roundabout.ring_radius(settings.distance, len(hub.robots))
@@ -639,6 +642,17 @@ def _coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: li
                     raise
                 placed, notes = ring
             else:
+                # the other way round (shortest solo duration first), kept when it beats the first order;
+                # stopped as soon as it cannot
+                shortest = _priority_order(first, settings.distance, longest_first=False)
+                if shortest != order:
+                    try:
+                        other = coord.run(shortest, bound=_fleet_cost(placed), reorders=2)
+                    except coordination.CoordinationError:
+                        other = None
+                    if other is not None and _fleet_cost(other[0]) < _fleet_cost(placed):
+                        placed, order, notes = other[0], other[1], other[2] + [
+                            "priority to robots with shorter solo durations (fewer waits than longest first)"]
                 if ring is not None and _fleet_cost(ring[0]) < _fleet_cost(placed):
                     placed, notes = ring
             if _fleet_cost(placed)[0] > 1.3 * solo_end:  # robots queue: try lanes (head-on meetings)

@@ -256,8 +256,10 @@ class Coordinator:
         return Placed(tuned.xy, tuned.yaw, chosen, tuned.waited)
 
     def run(self, order: Sequence[int], bound: Optional[tuple] = None,
-            floors: Optional[Sequence[int]] = None) -> tuple[list, list, list]:
+            floors: Optional[Sequence[int]] = None, reorders: Optional[int] = None) -> tuple[list, list, list]:
         """Place every robot; returns (placed per robot index, final order, notes).
+
+        ``reorders`` (default ``settings.max_reorders``) caps the priority changes of this run.
 
         With ``bound`` (makespan, sum of arrivals) [samples] of a fleet plan already in hand, the run
         stops (:class:`CoordinationError`) as soon as it can no longer beat it (lexicographically):
@@ -269,7 +271,7 @@ class Coordinator:
         notes: list = []
         t0 = time.monotonic()
         floor = [self.solo_samples(i) for i in range(n)] if floors is None else list(floors)
-        for attempt in range(self.cfg.max_reorders + 1):
+        for attempt in range((self.cfg.max_reorders if reorders is None else reorders) + 1):
             placed: dict = {}
             failed = None
             for rank, i in enumerate(order):
