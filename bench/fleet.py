@@ -1,6 +1,6 @@
 """Fleet coordination benchmark: the space-time planner, the former start-delay planner and ORCA, side by side.
 
-Run: ``.venv/bin/python bench/fleet.py [--only NAME ...] [--no-orca] [--scale]``
+Run: ``.venv/bin/python bench/fleet.py [--only NAME ...] [--no-orca] [--scale] [--delays-up-to N]``
 
 Families (bench/fleet_scenes.py, fixed seeds): antipodal circle swaps of 4, 8, 16, 32 robots (open
 and with a central pillar), rotations, corridors 0.8 to 1.2 m wide with and without a bay,
@@ -141,6 +141,9 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--only", nargs="*", default=None, help="instance names containing one of these")
     ap.add_argument("--no-orca", action="store_true")
+    ap.add_argument("--delays-up-to", type=int, default=30, metavar="N",
+                    help="run the former start-delay planner only on instances of at most N robots "
+                         "(it takes minutes on the 50-robot rooms; default 30)")
     ap.add_argument("--scale", action="store_true", help="also the 100 m map with 10 robots")
     args = ap.parse_args(argv)
     from mrnav_sim.model.kinematics import RobotParams
@@ -158,8 +161,9 @@ def main(argv=None) -> int:
         except PlanningError as exc:  # not solvable: a robot has no path even alone
             print(f"{doc['name']:24s} n={len(doc['robots']):2d} | skipped, not solvable: {exc}", flush=True)
             continue
-        results = {"space-time": run_planner(scn, "space_time", controller),
-                   "start-delays": run_planner(scn, "start_delays", controller)}
+        results = {"space-time": run_planner(scn, "space_time", controller)}
+        if len(solo) <= args.delays_up_to:
+            results["start-delays"] = run_planner(scn, "start_delays", controller)
         if not args.no_orca:
             results["ORCA"] = run_orca_case(scn, doc, solo)
         line = [f"{doc['name']:24s} n={len(solo):2d}"]
