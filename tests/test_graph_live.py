@@ -10,7 +10,7 @@ mission every robot is parked; then, waiting on messages and conditions only:
 * a second goal preempts the first (ABORTED "preempted"), the second is reached;
 * a goal_pose message drives a robot there;
 * ``mrnav-goal`` exits 2 for a refused goal and 0 for a reached one (feedback lines, the result);
-* the wheel commands never jump beyond what the acceleration limits allow at a plan take-over;
+* the commanded speed never changes by more per step than the acceleration limit allows at a plan take-over;
 * metrics.json over the whole run: no contact.
 """
 from __future__ import annotations
@@ -81,17 +81,29 @@ def _wait_at(ex, obs, robot, goal):
     spin_until(ex, lambda: math.dist(_xy(obs, robot), goal) <= GOAL_TOLERANCE, 60, f"{robot} at {goal}")
 
 
-def _max_wheel_step(obs, robot, t_from, t_to):
-    """Largest change of a wheel command between two consecutive steps in [t_from, t_to] [s] [m/s]."""
+def _max_speed_step(obs, robot, t_from, t_to, dt):
+    """Largest change [m/s] of the commanded speed (mean of the two wheel commands) from one step to the next in
+    [t_from, t_to] [s], over steps ``dt`` apart only (a step whose command the observer missed is left out)."""
     cmd = np.array([c for c in obs.cmd[robot] if t_from <= c[0] <= t_to])
     _, idx = np.unique(cmd[:, 0], return_index=True)
     cmd = cmd[np.sort(idx)]
     if len(cmd) < 2:
         return 0.0, []
-    d = np.max(np.abs(np.diff(cmd[:, 1:], axis=0)), axis=1)
+    consecutive = np.abs(np.diff(cmd[:, 0]) - dt) < 1e-6
+    d = np.where(consecutive, np.abs(np.diff(cmd[:, 1:].mean(axis=1))), 0.0)
     worst = np.argsort(d)[-5:]
-    return float(d.max()), [(round(cmd[k + 1, 0], 2), round(d[k], 3), cmd[k, 1:].round(3).tolist(),
-                             cmd[k + 1, 1:].round(3).tolist()) for k in worst]
+    return float(d.max()), [(round(cmd[k + 1, 0], 2), round(d[k], 4), cmd[k, 1:].round(4).tolist(),
+                             cmd[k + 1, 1:].round(4).tolist()) for k in worst]
+
+
+def _acceleration_limit() -> float:
+    """The planner's max_acceleration [m/s^2] as the graph runs it (config/planner.yaml)."""
+    import yaml
+
+    from mrnav_planner.config import PlannerConfig
+
+    params = yaml.safe_load((PAPER.parent / "planner.yaml").read_text())["/**"]["ros__parameters"]
+    return float(params.get("max_acceleration", PlannerConfig().max_acceleration))
 
 
 def _goal_command(ex, python_exe, env, domain, robot, x, y, *extra):
@@ -202,14 +214,13 @@ def test_live_fleet_serves_goals(tmp_path, python_exe, ros_env, ros_domain_id):
         assert "preempted" in resa.result().result.reason
         assert resb.result().result.code == NavigateToPose.Result.REACHED, resb.result().result.reason
         _wait_at(ex, obs, "robot2", (4.5, 4.5))
-        # the take-over in motion, from just before the switch to the end of the 1 s stop ramp: per step the wheel
-        # commands change by the planner's acceleration limit, 0.25 m/s^2 x 0.1 s = 0.025 m/s along the path, plus
-        # the controller's own corrections on a curve (measured 0.034 and 0.054 m/s in two runs): bound 0.08. (The
-        # start from rest after the stop may turn on the spot: a known limit until the turn-in-place segments.)
+        # the take-over in motion, from just before the switch through the smooth stop (at most 3 ramp times), the
+        # turn in place and the start towards the new goal: the commanded speed changes per step by no more than
+        # the planner's acceleration limit allows (max_acceleration x T; 0.25 m/s^2 x 0.1 s = 0.025 m/s)
         switch = float(re.search(r"robot2: new plan, goal \(4\.50, 4\.50\) from ([0-9.]+) s", "".join(
             p.read_text() for p in (run.out / "logs").glob("*.log"))).group(1))
-        jump, where = _max_wheel_step(obs, "robot2", switch - 0.2, switch + 0.9)
-        assert jump < 0.08, (switch, where)
+        jump, where = _max_speed_step(obs, "robot2", switch - 0.2, switch + 6.0, scn.sample_time)
+        assert jump <= _acceleration_limit() * scn.sample_time * (1.0 + 1e-3), (switch, where)
 
         # 6. goal_pose: robot3 to (6.2, 6.2)
         msg = PoseStamped()

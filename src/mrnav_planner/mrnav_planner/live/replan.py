@@ -5,13 +5,21 @@ the robot is where its current track puts it, with that track's speed and headin
 reference is
 
 1. the current track up to ``t_s`` (unchanged: the controller keeps following it until ``t_s``),
-2. a smooth stop along the current track (:mod:`.stopping`; nothing when the robot stands still),
+2. a smooth stop along the current track (:mod:`.stopping`; a turn in place in progress ends
+   smoothly too; nothing when the robot stands still),
 3. from the stopping point, the QOPSO path to the new goal (quarter orbits, PSO, smoothing and
-   timing of :mod:`mrnav_planner.planner`, with a turn in place first when the robot's heading is off
-   the path by more than ``turn_threshold``, and a final one to a goal yaw), placed by the fleet coordinator
+   timing of :mod:`mrnav_planner.planner`, with a turn in place first when the heading where it stops
+   (the current track's, which the controller follows up to there) is off the path by more than
+   ``turn_threshold``, and a final one to a goal yaw), placed by the fleet coordinator
    (:class:`mrnav_planner.fleet.coordination.Coordinator`: first choice, waits and slow-downs,
-   detours) against the other robots' tracks, which stay fixed. Stopped robots are static discs in
-   the obstacle model (radius: a robot's radius plus the planner's inflation).
+   detours) against the other robots' tracks, which stay fixed. When the start turn would delay
+   the placed motion into another robot, the turn comes first and the motion is placed against the
+   others from the turn's end on; it never drives off without its turn. Stopped robots are static
+   discs in the obstacle model (radius: a robot's radius plus the planner's inflation).
+
+The result is checked as the controller will use it (:mod:`.feasibility`): from the sample before
+the switch on, no wheel speed beyond the limit (a jump in position or heading), else the re-plan is
+refused with the reason.
 
 Plain numpy, no ROS; times in seconds, lengths in metres.
 """
@@ -32,8 +40,10 @@ from mrnav_planner.fleet import coordination
 from mrnav_planner.path.clearance import SafeModel
 from mrnav_planner.planner import (PlanningError, _TurningCoordinator, _detour_builder, _option, _plan_single,
                                    _tuned_with_turns, coordination_settings)
-from mrnav_planner.live.fleet_table import FleetTable, Track, chord_headings
-from mrnav_planner.live.stopping import stop_along
+from mrnav_planner.live.feasibility import wheel_speed_problem
+from mrnav_planner.live.fleet_table import FleetTable, Track
+from mrnav_planner.live.stopping import heading_at, stop_along
+from mrnav_planner.path.smoothing import polyline_curve
 
 
 @dataclass(frozen=True)
@@ -73,18 +83,44 @@ class LivePlanner:
         """Centre distance [m] two robots keep: two radii + clearance."""
         return self.settings.distance
 
+    def _stop(self, track: Track, t_s: float) -> Track:
+        """The smooth stop along ``track`` from ``t_s`` [s] within the wheel acceleration limit."""
+        return stop_along(track, t_s, self.scn.sample_time, self.cfg.ramp_time,
+                          max_acceleration=self.cfg.max_acceleration, robot=self.scn.robot)
+
     def stop(self, table: FleetTable, robot: str, t_s: float) -> Track:
         """Robot ``robot``'s track with a smooth stop from ``t_s`` [s] on (cancel: it holds where it stops)."""
         old = table.tracks[robot]
-        return old.then(stop_along(old, t_s, self.scn.sample_time, self.cfg.ramp_time))
+        return old.then(self._stop(old, t_s))
 
-    def _heading(self, stop: Track, heading: Optional[float]) -> Optional[float]:
-        """The robot's heading where it stands still [rad]: its last chord while stopping, else ``heading``."""
-        d = np.diff(stop.xy, axis=0)
-        moving = np.flatnonzero(np.hypot(d[:, 0], d[:, 1]) > 1e-9)
-        if len(moving):
-            return float(math.atan2(d[moving[-1], 1], d[moving[-1], 0]))
-        return heading
+    def _turn_first(self, first: coordination.Option, local: Scenario, task: RobotTask, model: SafeModel,
+                    others_at, t1: float, horizon: int):
+        """Place the motion after the start turn of ``first`` against the others from the turn's end on: the turn
+        (standing at the start, ``R`` samples) first, then the placed motion. A Blocked result when the robot
+        cannot stand there for its turn, or nothing places the motion after it; None when ``first`` has no start
+        turn. ``others_at(t0, count)`` gives the others' trajectories from ``t0`` [s]."""
+        xy, yaw = first.solo_xy, first.solo_yaw
+        turn = 0
+        while turn < len(xy) - 1 and np.array_equal(xy[turn + 1], xy[0]) and yaw[turn + 1] != yaw[turn]:
+            turn += 1
+        if turn == 0:
+            return None
+        dt = self.scn.sample_time
+        standing = others_at(t1, turn + 1)
+        if not coordination.clear_of(xy[: turn + 1], [o[: turn + 1] for o in standing], self.separation):
+            return coordination.Blocked(tuple(xy[0]), -1, 0)
+        rest = replace(first, solo_xy=xy[turn:], solo_yaw=yaw[turn:], curve=polyline_curve(xy[turn:]))
+        turned = replace(task, start_yaw=float(yaw[turn]))  # facing along the path: detours turn again if they must
+        local = replace(local, robots=(turned,))
+        coord = _TurningCoordinator([rest], _detour_builder(local, self.cfg, model), self.settings, None,
+                                    lambda i, p, h: _tuned_with_turns(local, self.cfg, i, p, h))
+        others = others_at(t1 + turn * dt, horizon)
+        placed = coord.place(0, others, np.array([o[-1] for o in others]) if others else np.zeros((0, 2)))
+        if not isinstance(placed, coordination.Placed):
+            return placed
+        return coordination.Placed(np.vstack([xy[: turn + 1], placed.xy[1:]]),
+                                   np.concatenate([yaw[: turn + 1], placed.yaw[1:]]), placed.option,
+                                   placed.waited, placed.notes)
 
     def _first_choice(self, local: Scenario, task: RobotTask, model: SafeModel, obstacles: list,
                       notes: list) -> coordination.Option:
@@ -98,7 +134,8 @@ class LivePlanner:
     def replan(self, table: FleetTable, robot: str, goal, t_s: float, heading: Optional[float] = None,
                goal_yaw: Optional[float] = None) -> Replanned:
         """A new track of ``robot`` to ``goal`` (x, y) [m], taking over at ``t_s`` [s]; ``heading`` [rad] is the
-        robot's yaw, used when it stands still at ``t_s`` (moving, it stops along its track, facing along it);
+        robot's yaw, used only when its track has no headings and it stands still at ``t_s`` (otherwise the track's
+        heading where it stops is the start heading);
         ``goal_yaw`` [rad] or None the heading to end with (a final turn in place).
 
         Raises
@@ -109,7 +146,7 @@ class LivePlanner:
         t_wall = time.perf_counter()
         scn, cfg, dt = self.scn, self.cfg, self.scn.sample_time
         old = table.tracks[robot]
-        stop = stop_along(old, t_s, dt, cfg.ramp_time)
+        stop = self._stop(old, t_s)
         p1, t1 = stop.xy[-1], float(stop.t[-1])
         goal = (float(goal[0]), float(goal[1]))
         notes: list = []
@@ -123,7 +160,7 @@ class LivePlanner:
             obstacles += [Circle(center=(float(c[0]), float(c[1])), radius=r) for c in keep]
             notes.append(f"around {len(keep)} stopped robot(s)")
         task = RobotTask(name=robot, start=(float(p1[0]), float(p1[1])), goal=goal,
-                         start_yaw=self._heading(stop, heading), goal_yaw=goal_yaw)
+                         start_yaw=float(stop.yaw[-1]) if stop.yaw is not None else heading, goal_yaw=goal_yaw)
         local = replace(scn, robots=(task,), obstacles=tuple(obstacles))
         first = self._first_choice(local, task, model, obstacles, notes)
         # the fleet coordinator that gives velocity-tuned motions their turns in place back (as in fleet planning)
@@ -131,16 +168,21 @@ class LivePlanner:
                                     lambda i, xy, yaw: _tuned_with_turns(local, cfg, i, xy, yaw))
         horizon = len(first.solo_xy) + int(round(cfg.max_delay / dt)) + 1
         moving = FleetTable({n: tr for n, tr in table.tracks.items() if n not in table.stopped}, {})
-        _, others = moving.trajectories(robot, t1, dt, horizon)
+
+        def others_at(t0: float, count: int) -> list:
+            return moving.trajectories(robot, t0, dt, count)[1]
+
+        others = others_at(t1, horizon)
         goals = np.array([o[-1] for o in others]) if others else np.zeros((0, 2))
         placed = coord.place(0, others, goals)
         if not isinstance(placed, coordination.Placed):
-            # the restored start turn may delay the tuned motion into another robot: without it (the controller
-            # then turns on the move) the waits and detours may still keep it clear
-            plain = coordination.Coordinator([first], _detour_builder(local, cfg, model), self.settings)
-            placed = plain.place(0, others, goals)
-            if isinstance(placed, coordination.Placed):
-                notes.append("its velocity-tuned motion without the turn in place (it would meet another robot)")
+            # the restored start turn may delay the tuned motion into another robot: the turn first, then the
+            # motion placed against the others from the turn's end on. Never without the turn: a robot that
+            # drives off facing away from its path needs a heading jump the controller cannot follow
+            turned = self._turn_first(first, local, task, model, others_at, t1, horizon)
+            if isinstance(turned, coordination.Placed):
+                placed = turned
+                notes.append("its motion placed after its turn in place (waits and detours from the turn's end)")
         if not isinstance(placed, coordination.Placed):
             x, y = placed.station_xy
             raise PlanningError(robot, f"no waiting, slowing down or detour keeps it clear of the other robots "
@@ -153,19 +195,20 @@ class LivePlanner:
         if len(stop.t) > 1 and coordination.first_conflict(stop.xy, others_now, self.separation) is not None:
             notes.append("its stopping distance comes within the separation of another robot")
         xy = np.vstack([stop.xy, placed.xy[1:]])
-        # headings: the stop's chords (it moves along the old path), then the placed motion's own (path tangent,
-        # and whatever orientation the planner gives it)
-        before = None if old.yaw is None else float(old.yaw[min(int(np.searchsorted(old.t, t_s)), len(old.t) - 1)])
-        yaw = np.concatenate([chord_headings(np.vstack([old.position(t_s - dt), stop.xy]), before)[1:],
-                              np.asarray(placed.yaw[1:], dtype=float)])
+        # headings: the stop's (the old track's at the switch, then along it), then the placed motion's own (path
+        # tangent, and the orientations of its turns in place)
+        stop_yaw = stop.yaw if stop.yaw is not None else np.full(len(stop.t), heading if heading is not None
+                                                                  else float(placed.yaw[0]))
+        yaw = np.concatenate([stop_yaw, np.asarray(placed.yaw[1:], dtype=float)])
         new = Track(t_s + np.arange(len(xy)) * dt, xy, yaw)
         # never publish a reference the robot cannot follow: from the old track's last sample before the switch
-        # on, no step may be longer than the wheel-speed limit allows (a jump would throw the robot off its path)
-        steps = np.linalg.norm(np.diff(np.vstack([old.position(t_s - dt), xy]), axis=0), axis=1)
-        if steps.max() > scn.robot.max_wheel_speed * dt * (1.0 + 1e-6) + 1e-9:
-            k = int(np.argmax(steps))
-            raise PlanningError(robot, f"the new reference would move {steps[k]:.3f} m in one {dt:.2f} s step "
-                                       f"at {t_s + (k - 1) * dt:.1f} s, beyond the wheel-speed limit")
+        # on, the wheel speeds the controller will derive stay within the limit (no jump in position or heading)
+        before = heading_at(old, t_s - dt)
+        problem = wheel_speed_problem(np.vstack([old.position(t_s - dt), xy]),
+                                      np.concatenate([[yaw[0] if before is None else before], yaw]),
+                                      t_s - dt, dt, scn.robot)
+        if problem:
+            raise PlanningError(robot, problem)
         return Replanned(track=old.then(new), switch_s=t_s, arrival_s=float(new.t[-1]),
                          seconds=time.perf_counter() - t_wall, notes=tuple(notes))
 
