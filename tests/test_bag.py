@@ -55,6 +55,12 @@ def test_bag_is_mcap_with_every_topic_and_its_definition(bag_run):
         for topic, msgtype in DOCUMENTED.items():
             assert types.get(topic) == msgtype, topic
         assert "/parameter_events" not in types
+        # the planner's action topics too (rosidl implies the feedback type from the .action file)
+        for r in ROBOTS:
+            assert types.get(f"/{r}/navigate_to_pose/_action/feedback") == \
+                "mrnav_msgs/action/NavigateToPose_FeedbackMessage", types
+            assert types.get(f"/{r}/navigate_to_pose/_action/status") == "action_msgs/msg/GoalStatusArray"
+        assert "not recorded" not in stdout, stdout
         for conn in reader.connections:
             if conn.msgtype.startswith("mrnav_msgs/"):
                 # The full definition travels with the bag, nested types included.

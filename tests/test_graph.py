@@ -457,7 +457,7 @@ def test_exception_in_one_controller_stops_that_robot_only(tmp_path, python_exe,
     assert ("controller crashed" if mode != "none" else "exited with code 1") in why, why
 
 
-def test_fresh_controller_picks_up_latched_plan_and_resumes(tmp_path, python_exe, ros_env, ros_domain_id,
+def test_fresh_controller_makes_its_robot_plannable_again_and_resumes(tmp_path, python_exe, ros_env, ros_domain_id,
                                                              paper_scenario):
     # robot3 is the victim here: where it stands at PAUSE_AT no other robot passes (robot2 would be hit).
     robots = paper_scenario.robot_names
@@ -488,7 +488,14 @@ def test_fresh_controller_picks_up_latched_plan_and_resumes(tmp_path, python_exe
     task = paper_scenario.task("robot3")
     assert math.dist(obs.odom["robot3"][-1][1:], task.goal) < 0.05
     fresh_log = (tmp_path / "fresh.log").read_text()
-    assert "Traceback" not in fresh_log and "re-timed the rest of the reference" in fresh_log
+    assert "Traceback" not in fresh_log
+    # The planner takes the replacement's robot from where the simulator has it (not from an estimate) and plans
+    # it from there to its goal: plannable again, the new plan starts at the pose where robot3 stood
+    planner_log = (run.out / "logs" / "planner.log").read_text()
+    got = re.search(r"robot3: [^;\n]+; plannable again from its actual pose \(([-0-9.]+), ([-0-9.]+)\) m", planner_log)
+    assert got, planner_log[-2000:]
+    assert math.dist((float(got.group(1)), float(got.group(2))), stopped_at[1:]) < 0.01
+    assert "robot3: new plan, resumed from its actual pose" in planner_log
     # The resumed mission: every robot at its goal, no contact. A controller died, so the launcher still
     # reports it and exits 1 (the README's exit-1 list), with nothing else wrong.
     assert code == 1, run.stdout

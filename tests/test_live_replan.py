@@ -154,3 +154,35 @@ def test_session_takes_a_continuing_plan_over_without_reset():
     session.set_plan(validate_plan("map", "map", t, xy3, np.zeros_like(t)))
     assert spy.resets == resets + 1
 
+
+
+def test_a_released_robot_is_planned_from_its_actual_pose_and_is_no_obstacle_any_more(fleet):
+    """Stop, then release (a replacement controller): the table holds the robot where the simulator has it, with
+    its heading, and a re-plan starts exactly there (turning on the spot first when it faces away)."""
+    scn, table, live = fleet
+    sub = FleetTable(dict(table.tracks), {})
+    old = sub.tracks["robot2"]
+    where = tuple(old.position(8.0))
+    assert sub.stop("robot2", where, 8.0) is old
+    assert sub.stopped == {"robot2": where}
+    names, trajs = sub.trajectories("robot1", 8.0, DT, 100)
+    assert trajs[names.index("robot2")].shape == (1, 2)  # a static obstacle while stopped
+    # the robot was pushed 3 cm aside and turned while stopped: the release takes the true pose, not the plan's
+    actual = np.array([where[0] + 0.03, where[1], math.pi])
+    sub.release("robot2", actual, 20.0)
+    assert "robot2" not in sub.stopped
+    tr = sub.tracks["robot2"]
+    assert np.allclose(tr.xy, [actual[:2]]) and tr.yaw[0] == pytest.approx(math.pi) and tr.t[0] == 20.0
+    got = live.replan(sub, "robot2", tuple(old.xy[-1]), 20.5)
+    new = got.track
+    assert np.allclose(new.xy[new.t >= 20.0 - 1e-9][0], actual[:2])
+    assert np.allclose(new.xy[-1], old.xy[-1])
+    after = new.t >= 20.5 - 1e-9
+    assert new.yaw[after][0] == pytest.approx(math.pi)  # it starts with the heading it has
+    d = np.diff(new.xy[after], axis=0)
+    k = int(np.argmax(np.hypot(*d.T) > 1e-9))  # the first move
+    leave = math.atan2(d[k, 1], d[k, 0])
+    assert abs(math.remainder(leave - new.yaw[after][k], 2 * math.pi)) <= live.cfg.turn_threshold + 0.05
+    sub.tracks["robot2"] = new
+    names, trajs = sub.trajectories("robot1", 20.0, DT, 100)
+    assert len(trajs[names.index("robot2")]) > 1  # moving again: no longer a static disc

@@ -16,8 +16,10 @@ Per robot (fully qualified names):
 * subscriptions ``/mrnav/fleet_step`` (where every robot is, one message per step),
   ``/<robot>/controller_status`` and ``/mrnav/sim_status``: a robot whose controller is in FAULT or that the simulator's watchdog holds
   is *stopped*: its goal is aborted, it becomes a static obstacle where it stands, and every robot
-  whose plan comes within the separation of it is re-planned to its goal around it. When the
-  watchdog releases it (a replacement controller) it is plannable again.
+  whose plan comes within the separation of it is re-planned to its goal around it. When a
+  replacement controller reports WAITING_FOR_PLAN (or the watchdog releases the robot), the robot
+  is plannable again from its actual pose (the simulator's fleet step, not an estimate): no longer an
+  obstacle, it is re-planned from there to where it was going (its controller starts afresh on it).
 
 Timing: a re-planned reference takes over at a switch time ``lead`` seconds of simulated time ahead
 of now. In lockstep the planner first pauses simulated time (``/mrnav/sim/pause``) so that the
@@ -109,7 +111,8 @@ class GoalServer:
         self._pause_asked: Optional[float] = None
         self.planning_seconds: list = []  # wall time of each re-plan [s]
         self.stopped_why: dict = {}
-        self.before_stop: dict = {}  # name -> its track when it stopped
+        self.awaiting_release: set = set()  # stopped robots held for a replacement controller (WAITING_FOR_PLAN)
+        self.unconfirmed: set = set()  # released robots the simulator has not reported moving again yet
         self.servers = []
         for name in scenario.robot_names:
             self.node.create_subscription(ControllerStatus, f"/{name}/{topics.CONTROLLER_STATUS}",
@@ -163,6 +166,15 @@ class GoalServer:
         self.state[name] = int(msg.state)
         if msg.state == ControllerStatus.FAULT and name not in self.table.stopped:
             self._request(("stopped", name, f"its controller is in FAULT: {msg.message}"))
+        elif msg.state == ControllerStatus.WAITING_FOR_PLAN and name in self.table.stopped \
+                and name not in self.awaiting_release:
+            # a controller that reports WAITING_FOR_PLAN has just started: a replacement for the stopped robot. Its
+            # first plan holds the robot where it stands (not the latched plan it would resume); once it reports
+            # that plan taken, its plan subscription works and the robot is re-planned from its actual pose
+            self._hold_for_replacement(name)
+        elif (msg.state != ControllerStatus.WAITING_FOR_PLAN and name in self.awaiting_release
+              and name in self.table.stopped and not self._queued("released", name)):
+            self._request(("released", name, "a replacement controller reports ready"))
         g = self.active.get(name)
         if (g is not None and msg.state == ControllerStatus.GOAL_REACHED
                 and time_seconds(msg.header.stamp) >= g.arrival_s - 1e-6 and name in self.pose
@@ -176,11 +188,25 @@ class GoalServer:
         for name, stopped in zip(msg.robot_names, msg.watchdog_stopped):
             if name not in self.table.tracks:
                 continue
-            if stopped and name not in self.table.stopped and not self._queued("stopped", name):
+            if not stopped:
+                self.unconfirmed.discard(name)
+            if (stopped and name not in self.table.stopped and name not in self.unconfirmed
+                    and not self._queued("stopped", name)):
                 self._request(("stopped", name, "the simulator's watchdog stopped it (no commands)"))
-            elif (not stopped and name in self.table.stopped and self.state.get(name) != ControllerStatus.FAULT
+            elif (not stopped and name in self.table.stopped
+                  and self.state.get(name) not in (ControllerStatus.FAULT, ControllerStatus.WAITING_FOR_PLAN)
                   and not self._queued("released", name)):
-                self._request(("released", name, ""))
+                self._request(("released", name, "commands resumed (the watchdog released it)"))
+
+    def _hold_for_replacement(self, name: str) -> None:
+        """Publish a plan that holds stopped robot ``name`` where the simulator has it (for its new controller)."""
+        self.awaiting_release.add(name)
+        if name not in self.pose:
+            return
+        x, y, yaw = (float(v) for v in self.pose[name])
+        self.plan_pubs[name].publish(self.path_message(parked_track((x, y), self.now, yaw), self.scn.robot, self.dt))
+        self.node.get_logger().info(f"{name}: a new controller reports WAITING_FOR_PLAN: holding it at "
+                                    f"({x:.3f}, {y:.3f}) m until it is re-planned from there")
 
     def _queued(self, kind: str, name: str) -> bool:
         return any(r[0] == kind and r[1] == name for r in self.queue)
@@ -310,10 +336,8 @@ class GoalServer:
         if name in self.table.stopped:
             return
         where = tuple(self.pose[name][:2]) if name in self.pose else tuple(self.table.tracks[name].position(self.now))
-        self.table.stopped[name] = where
+        self.table.stop(name, where, self.now)
         self.stopped_why[name] = why
-        self.before_stop[name] = self.table.tracks[name]
-        self.table.tracks[name] = parked_track(where, self.now)
         self.node.get_logger().warning(f"{name} stopped at ({where[0]:.2f}, {where[1]:.2f}) m: {why}; a static "
                                        "obstacle for the others")
         g = self.active.get(name)
@@ -337,18 +361,33 @@ class GoalServer:
                                             f"{got.arrival_s:.1f} s ({1000 * got.seconds:.0f} ms)")
 
     def _serve_released(self, item: tuple, t_s: float) -> None:
-        _, name, _ = item
+        _, name, why = item
+        self.awaiting_release.discard(name)
         if name not in self.table.stopped:
             return
-        del self.table.stopped[name]
-        # Its (replacement) controller resumes its latched plan from the closest point, re-timed from now
-        # (mrnav_controller.control.session): the table assumes the same.
-        plan = self.before_stop.pop(name, None)
-        if plan is not None and name in self.pose:
-            j = int(np.argmin(np.hypot(*(plan.xy - self.pose[name][:2]).T)))
-            rest = plan.xy[j:]
-            self.table.tracks[name] = Track(self.now + np.arange(len(rest)) * self.dt, rest)
-        self.node.get_logger().info(f"{name}: commands resumed; plannable again")
+        self.unconfirmed.add(name)  # the watchdog flag may say stopped until the controller's next command
+        # Exact, not estimated: the robot stands where the simulator's latest fleet step has it (pose and heading),
+        # and is planned from there to where it was going, with a new plan (its controller starts afresh on it)
+        pose = self.pose.get(name)
+        if pose is None:
+            pose = np.array([*self.table.stopped[name], math.nan])
+        self.table.release(name, pose if math.isfinite(pose[2]) else pose[:2], self.now)
+        self.stopped_why.pop(name, None)
+        x, y, yaw = (float(v) for v in pose)
+        self.node.get_logger().info(f"{name}: {why}; plannable again from its actual pose ({x:.3f}, {y:.3f}) m, "
+                                    f"{yaw:.3f} rad")
+        goal = self.destination[name]
+        if math.dist((x, y), goal) <= REACHED_DISTANCE:
+            self._publish(name, self.table.tracks[name], "holding where it stands (at its destination)")
+            return
+        try:
+            got = self.live.replan(self.table, name, goal, t_s, yaw if math.isfinite(yaw) else None)
+        except PlanningError as exc:
+            self._publish(name, self.table.tracks[name], f"holding where it stands: {exc.reason}")
+            return
+        self.planning_seconds.append(got.seconds)
+        self._publish(name, got.track, f"resumed from its actual pose to ({goal[0]:.2f}, {goal[1]:.2f}) from "
+                                       f"{t_s:.2f} s, arrival {got.arrival_s:.1f} s ({1000 * got.seconds:.0f} ms)")
 
     def _finish(self, g: _Goal, code: int, reason: str) -> None:
         if g.future.done():

@@ -74,10 +74,10 @@ def chord_headings(xy: np.ndarray, initial: Optional[float] = None) -> np.ndarra
     return out
 
 
-def parked_track(xy, t: float) -> Track:
-    """A robot standing still at ``xy`` (2,) [m] from ``t`` [s] on."""
+def parked_track(xy, t: float, yaw: Optional[float] = None) -> Track:
+    """A robot standing still at ``xy`` (2,) [m] from ``t`` [s] on (facing ``yaw`` [rad] where given)."""
     p = np.asarray(xy, dtype=float)[:2]
-    return Track(np.array([t]), p[None].copy())
+    return Track(np.array([t]), p[None].copy(), None if yaw is None else np.array([float(yaw)]))
 
 
 @dataclass
@@ -103,6 +103,21 @@ class FleetTable:
                 out.append(tr.samples(t0, dt, min(count, horizon)))
             names.append(n)
         return names, out
+
+    def stop(self, robot: str, where, t: float) -> Track:
+        """Robot ``robot`` is stopped at ``where`` (x, y) [m] from ``t`` [s] on: a static obstacle for the others
+        (never planned while stopped). Returns its track before the stop."""
+        before = self.tracks[robot]
+        self.stopped[robot] = tuple(float(v) for v in np.asarray(where, dtype=float)[:2])
+        self.tracks[robot] = parked_track(where, t)
+        return before
+
+    def release(self, robot: str, pose, t: float) -> None:
+        """Robot ``robot`` is plannable again (a replacement controller): standing at its actual ``pose``
+        (x, y, yaw) [m, m, rad], as the simulator reports it, from ``t`` [s] on; no longer a static obstacle."""
+        pose = np.asarray(pose, dtype=float)
+        self.stopped.pop(robot, None)
+        self.tracks[robot] = parked_track(pose[:2], t, float(pose[2]) if len(pose) > 2 else None)
 
     def parked_at(self, robot: Optional[str] = None) -> dict:
         """Where every robot but ``robot`` will stand still: where it stopped, or its track's end [m]."""

@@ -98,6 +98,8 @@ def import_message_class(type_name: str) -> type:
         When the name is malformed, the package is not installed or has no such message.
     """
     parts = type_name.split("/")
+    if len(parts) == 3 and parts[1] == "action" and parts[0] and "_" in parts[2]:
+        return _import_action_message(type_name, parts[0], parts[2])
     if len(parts) == 3 and parts[1] == "msg" and parts[0] and parts[2]:
         pkg, name = parts[0], parts[2]
     elif len(parts) == 2 and parts[0] and parts[1]:
@@ -113,6 +115,22 @@ def import_message_class(type_name: str) -> type:
     cls = getattr(module, name, None)
     if not isinstance(cls, type) or not hasattr(cls, "get_fields_and_field_types"):
         raise InspectError(f"unknown message type '{type_name}': '{pkg}.msg' has no message '{name}'")
+    return cls
+
+
+def _import_action_message(type_name: str, pkg: str, name: str) -> type:
+    """The class of an action's implied message ``pkg/action/<Action>_<Part>`` (``FeedbackMessage`` on the
+    ``_action/feedback`` topic; also ``Goal``, ``Result``, ``Feedback``), as ``ros2 topic`` finds it."""
+    action, part = name.split("_", 1)
+    try:
+        module = importlib.import_module(f"{pkg}.action")
+    except ImportError as exc:
+        raise InspectError(f"unknown message type '{type_name}': Python package '{pkg}' is not installed "
+                           f"({exc})") from None
+    cls = getattr(module, action, None)
+    cls = getattr(cls, part, None) or getattr(getattr(cls, "Impl", None), part, None)
+    if not isinstance(cls, type) or not hasattr(cls, "get_fields_and_field_types"):
+        raise InspectError(f"unknown message type '{type_name}': '{pkg}.action' has no action message '{name}'")
     return cls
 
 
