@@ -186,3 +186,23 @@ def test_a_released_robot_is_planned_from_its_actual_pose_and_is_no_obstacle_any
     sub.tracks["robot2"] = new
     names, trajs = sub.trajectories("robot1", 20.0, DT, 100)
     assert len(trajs[names.index("robot2")]) > 1  # moving again: no longer a static disc
+
+
+def test_a_robot_standing_inside_the_planners_inflation_is_still_planned(fleet):
+    """A path keeps exactly radius + clearance from obstacles; the planner's own model is inflated a little more
+    (margin, polygons), so a robot that stops on such a path can stand inside it, where the quarter-orbit search
+    finds no free cell ("the start is enclosed", a refused preemption). It is planned from the free point beside
+    it, and the reference from where it stands is exactly checked."""
+    from mrnav_planner.path.clearance import exact_clearance
+
+    scn, table, live = fleet
+    centre, r = np.array([5.2, 4.1]), 0.3  # the circle obstacle of the paper scenario
+    p = centre + (r + scn.safety_radius + 0.0015) * np.array([-1.0, 0.0])
+    assert not live.model.points_free(p[None])[0]  # inside the planner's model, clear of the obstacle itself
+    sub = FleetTable({**table.tracks, "robot2": parked_track(p, 5.0, 0.0)}, {})
+    got = live.replan(sub, "robot2", (3.0, 2.0), 5.0)
+    new = got.track
+    after = new.xy[new.t >= 5.0 - 1e-9]
+    assert np.allclose(after[0], p) and np.allclose(after[-1], (3.0, 2.0))
+    assert exact_clearance(after, scn.workspace.bounds, scn.obstacles) >= scn.safety_radius - 1e-9
+    assert any("inside the planner's inflated obstacles" in n for n in got.notes)

@@ -14,7 +14,9 @@ reference is
    (:class:`mrnav_planner.fleet.coordination.Coordinator`: first choice, waits and slow-downs,
    detours) against the other robots' tracks, which stay fixed. When the start turn would delay
    the placed motion into another robot, the turn comes first and the motion is placed against the
-   others from the turn's end on; it never drives off without its turn. Stopped robots are static
+   others from the turn's end on; it never drives off without its turn. A stopping point inside the
+   planner's inflated model (a path keeps exactly radius + clearance, the model a little more) is
+   planned from the free point beside it, the path from the stopping point checked exactly. Stopped robots are static
    discs in the obstacle model (radius: a robot's radius plus the planner's inflation).
 
 The result is checked as the controller will use it (:mod:`.feasibility`): from the sample before
@@ -39,7 +41,7 @@ from mrnav_planner.config import PlannerConfig
 from mrnav_planner.fleet import coordination
 from mrnav_planner.path.clearance import SafeModel
 from mrnav_planner.planner import (PlanningError, _TurningCoordinator, _detour_builder, _option, _plan_single,
-                                   _tuned_with_turns, coordination_settings)
+                                   _reference, _tuned_with_turns, coordination_settings)
 from mrnav_planner.live.feasibility import wheel_speed_problem
 from mrnav_planner.live.fleet_table import FleetTable, Track
 from mrnav_planner.live.stopping import heading_at, stop_along
@@ -127,9 +129,40 @@ class LivePlanner:
         """The QOPSO path from where the robot stands; the planner adds a turn in place at its start when the
         robot's heading (``task.start_yaw``) is off the path, and at its goal for ``task.goal_yaw``."""
         rng = np.random.default_rng(self.rng.integers(2 ** 63))
-        single = _plan_single(local, self.cfg, task, model, obstacles, rng)
-        notes.extend(n for n in single.notes if "turn" in n)
-        return _option(single.timed, single.waypoints, single.curve, single.clearance, "first choice")
+        start = np.asarray(task.start, dtype=float)
+        q = None if model.points_free(start[None])[0] else self._free_near(model, start, task.start_yaw)
+        if q is None:
+            single = _plan_single(local, self.cfg, task, model, obstacles, rng)
+            notes.extend(n for n in single.notes if "turn" in n)
+            return _option(single.timed, single.waypoints, single.curve, single.clearance, "first choice")
+        # A robot stopping on a path that keeps exactly radius + clearance from an obstacle can stand inside the
+        # planner's (slightly larger, polygonal) inflated model, where no quarter-orbit cell is reachable: plan
+        # from the free point next to it, then time and check exactly the path from where it stands
+        single = _plan_single(replace(local, robots=(replace(task, start=tuple(q)),)), self.cfg,
+                              replace(task, start=tuple(q)), model, obstacles, rng)
+        path = np.vstack([start, single.waypoints])
+        sub: list = []
+        try:
+            timed, kind, clear = _reference(local, self.cfg, path, obstacles, sub, task)
+        except ValueError as exc:
+            raise PlanningError(task.name, f"no safe reference from where it stops: {exc}") from None
+        notes.extend(n for n in sub if "turn" in n)
+        notes.append(f"starts {math.dist(start, q) * 100:.0f} cm inside the planner's inflated obstacles: planned "
+                     "from the free point beside it")
+        return _option(timed, path, kind, clear, "first choice")
+
+    @staticmethod
+    def _free_near(model: SafeModel, p: np.ndarray, heading: Optional[float]) -> Optional[np.ndarray]:
+        """The free point of ``model`` nearest ``p`` (2,) [m] within 8 cm (ahead of ``heading`` [rad] first)."""
+        ang = np.linspace(0.0, 2.0 * math.pi, 24, endpoint=False)
+        if heading is not None:
+            ang = ang[np.argsort(np.abs(np.angle(np.exp(1j * (ang - heading)))), kind="stable")]
+        for radius in (0.005, 0.01, 0.02, 0.03, 0.05, 0.08):
+            pts = p + radius * np.column_stack([np.cos(ang), np.sin(ang)])
+            free = np.flatnonzero(model.points_free(pts))
+            if len(free):
+                return pts[free[0]]
+        return None
 
     def replan(self, table: FleetTable, robot: str, goal, t_s: float, heading: Optional[float] = None,
                goal_yaw: Optional[float] = None) -> Replanned:
