@@ -9,14 +9,15 @@ from __future__ import annotations
 
 import pytest
 
-from mrnav_sim.record.bag_types import UnknownMessageType, definition_text, ensure_type, make_typestore, ament_prefixes
+from mrnav_sim.record.bag_types import UnknownMessageType, ament_prefixes, definition_text, ensure_type, make_typestore
 
 FEEDBACK = "mrnav_msgs/action/NavigateToPose_FeedbackMessage"
 
 
 def test_feedback_message_type_is_registered_from_the_action_file():
     text = definition_text(FEEDBACK, ament_prefixes())
-    assert text.splitlines() == ["unique_identifier_msgs/msg/UUID goal_id", "mrnav_msgs/msg/NavigateToPose_Feedback feedback"]
+    assert text.splitlines() == ["unique_identifier_msgs/msg/UUID goal_id",
+                                 "mrnav_msgs/msg/NavigateToPose_Feedback feedback"]
     store = make_typestore()
     ensure_type(store, FEEDBACK)
     fields = dict(store.fielddefs["mrnav_msgs/msg/NavigateToPose_Feedback"][1])

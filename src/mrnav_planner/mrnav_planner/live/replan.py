@@ -16,8 +16,9 @@ reference is
    the placed motion into another robot, the turn comes first and the motion is placed against the
    others from the turn's end on; it never drives off without its turn. A stopping point inside the
    planner's inflated model (a path keeps exactly radius + clearance, the model a little more) is
-   planned from the free point beside it, the path from the stopping point checked exactly. Stopped robots are static
-   discs in the obstacle model (radius: a robot's radius plus the planner's inflation).
+   planned from the free point beside it, the path from the stopping point checked exactly. Stopped
+   robots are static discs in the obstacle model (radius: a robot's radius plus the planner's
+   inflation).
 
 The result is checked as the controller will use it (:mod:`.feasibility`): from the sample before
 the switch on, no wheel speed beyond the limit (a jump in position or heading), else the re-plan is
