@@ -1,7 +1,7 @@
 """Benchmark of the tracking controllers on the paper's reference paths (Eqs. 14 to 18), side by side.
 
     .venv/bin/python bench/tracking.py [--out bench_tracking.md] [--paper-model FILE] [--clean-model FILE]
-        [--random N] [--no-disturbances]
+        [--random N] [--no-disturbances] [--no-oracle]
 
 Rows: each reference x {MERNN default (shipped model, trained with domain
 randomisation), MERNN clean-trained (same data without disturbances), MERNN with the paper's
@@ -27,11 +27,19 @@ shipped model is trained and as ``track`` and the node run it); the peer
 checked on all samples and, separately, after the first second (the start
 transient: the paper's references start at full speed from a robot at rest,
 so with one step of latency the robot cannot move during the first step
-while the reference moves by ``v T``; that bound is printed per reference),
-with the heading noise floor of the profile: the heading change the wheel
-noise alone makes over the last ``L + 1`` steps, which no command can have
-reacted to (the commands acting then were sent before), at the reference
-wheel speeds, largest after the first second.
+while the reference moves by ``v T``: the strict start floor, printed per
+reference).
+
+Floor audit (``--no-oracle`` skips it, about 4 min of the run): on the
+realistic profile and its very draws, the oracles of
+:mod:`mrnav_controller.evaluation.oracle` (receding-horizon optimal control
+with the simulator's exact robot model, solved with scipy): *informed* (true
+pose, wheels, received commands, lag, latency, slip bias known; future noise
+and drops not), *clairvoyant* (future draws known too: its errors bound from
+above the strict floor of any causal controller on that realisation), and the
+informed oracle weighted on heading alone or on position alone. A claimed
+floor the clairvoyant oracle beats is not a floor; the informed oracle's
+figures are what perfect reaction achieves against noise nobody can foresee.
 
 Turn-in-place table: the planner's reference of ``config/turn_in_place.yaml``
 (robot1 started facing backwards, yaw pi, ending at a goal yaw of pi/2; robot2 started
@@ -66,6 +74,7 @@ from mrnav_sim.model.kinematics import reference_wheel_speeds
 from mrnav_controller.training.dataset import DatasetConfig, random_references
 from mrnav_controller.network.model_file import default_model_path, load_model
 from mrnav_controller.evaluation.paper_references import EQUATIONS, reference
+from mrnav_controller.evaluation.oracle import OracleConfig, actuator_draws, simulate_oracle, start_floor
 from mrnav_controller.evaluation.tracking import metrics, simulate
 from mrnav_controller.evaluation.turn_tracking import simulate_session, turn_metrics
 from mrnav_controller.control.session import TrackingSession, validate_plan
@@ -152,13 +161,13 @@ def stop_and_go_reference() -> np.ndarray:
 
 def heading_noise_floor(xy: np.ndarray, profile: Disturbances) -> float:
     """Largest heading change [rad] (after ``TRANSIENT_S``) the profile's wheel noise alone makes over the last
-    ``L + 1`` steps at the reference wheel speeds, with the simulator's own noise draws (seed, stream order)."""
+    ``L + 1`` steps at the reference wheel speeds, with the simulator's own noise draws (seed, stream order).
+
+    Printed as a "floor" before the oracle audit; it is not one: the clairvoyant oracle stays far below it (any
+    command sequence, hence a causal controller's, may cancel the noise), and the informed oracle, which cannot
+    foresee the noise, ends above it (the lag spreads a correction over several steps)."""
     _, speeds = reference_wheel_speeds(xy, T, P)
-    rng = np.random.default_rng([profile.seed, 1])
-    noise = np.empty_like(speeds)
-    for k in range(speeds.shape[0]):
-        rng.random(1)                               # the drop draw of the step
-        noise[k] = rng.standard_normal((1, 2))[0]
+    noise = actuator_draws(profile, speeds.shape[0])[1]
     turn = T * profile.wheel_noise * (speeds[:, 1] * noise[:, 1] - speeds[:, 0] * noise[:, 0]) / P.wheel_base
     window = np.convolve(turn, np.ones(profile.command_latency_steps + 1))[:turn.size]
     return float(np.max(np.abs(window[int(round(TRANSIENT_S / T)):])))
@@ -166,7 +175,11 @@ def heading_noise_floor(xy: np.ndarray, profile: Disturbances) -> float:
 
 def disturbed(xy: np.ndarray, ctrl, profile: Disturbances) -> dict:
     """Errors of one run under ``profile``: all samples, and after the first ``TRANSIENT_S`` seconds."""
-    run = simulate(xy, T, P, ctrl, disturbances=profile)
+    return run_stats(simulate(xy, T, P, ctrl, disturbances=profile))
+
+
+def run_stats(run) -> dict:
+    """Errors of one run (a TrackingRun or an OracleRun): all samples, and after the first ``TRANSIENT_S`` seconds."""
     e = run.errors
     pos = np.hypot(e[:, 0], e[:, 1])
     late = run.t >= TRANSIENT_S - 1e-9
@@ -175,7 +188,27 @@ def disturbed(xy: np.ndarray, ctrl, profile: Disturbances) -> dict:
             "wheel": float(np.max(np.abs(run.commands)))}
 
 
-def disturbance_tables(ctrls: dict, random_refs: np.ndarray) -> list[str]:
+ORACLE_ROWS = {  # benchmark row: (oracle kind, cost weights); the weighted variants answer one goal each
+    "oracle, informed": ("informed", OracleConfig()),
+    "oracle, clairvoyant": ("clairvoyant", OracleConfig()),
+    "oracle, informed, heading-weighted": ("informed", OracleConfig(position_scale=0.1, yaw_scale=0.01)),
+    "oracle, informed, position-weighted": ("informed", OracleConfig(position_scale=0.01, yaw_scale=0.2)),
+}
+"""The oracles of the floor audit (:mod:`mrnav_controller.evaluation.oracle`), run on the realistic profile."""
+
+
+def aggregate(ms: list[dict]) -> dict:
+    """Worst over references (mean for the RMS) of :func:`run_stats` dicts."""
+    return {k: (float(np.mean([m[k] for m in ms])) if k == "rms" else max(m[k] for m in ms)) for k in ms[0]}
+
+
+def table_row(pname: str, rname: str, cname: str, agg: dict) -> str:
+    """One markdown row of the disturbance table."""
+    return (f"| {pname} | {rname} | {cname} | {100 * agg['max']:.2f} | {100 * agg['rms']:.2f} | {agg['yaw']:.4f} | "
+            f"{100 * agg['max_late']:.2f} | {agg['yaw_late']:.4f} | {agg['wheel']:.3f} |")
+
+
+def disturbance_tables(ctrls: dict, random_refs: np.ndarray, with_oracle: bool = True) -> list[str]:
     """Markdown lines of the disturbance benchmark and of the realistic-profile goals."""
     names = [c for c in ctrls if c != "MERNN paper layout"]
     names.insert(names.index("kanayama") + 1, "kanayama + predictor")
@@ -196,28 +229,62 @@ def disturbance_tables(ctrls: dict, random_refs: np.ndarray) -> list[str]:
                 ctrl = ctrls[cname]
                 if cname in PREDICTED:
                     ctrl = with_actuator_model(ctrl, P, T, profile)
-                ms = [disturbed(xy, ctrl, profile) for xy in xys]
-                agg = {k: (float(np.mean([m[k] for m in ms])) if k == "rms" else max(m[k] for m in ms)) for k in ms[0]}
+                agg = aggregate([disturbed(xy, ctrl, profile) for xy in xys])
                 results[(pname, rname, cname)] = agg
-                lines.append(f"| {pname} | {rname} | {cname} | {100 * agg['max']:.2f} | {100 * agg['rms']:.2f} | "
-                             f"{agg['yaw']:.4f} | {100 * agg['max_late']:.2f} | {agg['yaw_late']:.4f} | "
-                             f"{agg['wheel']:.3f} |")
+                lines.append(table_row(pname, rname, cname, agg))
+            if pname == "realistic" and with_oracle:
+                for oname, (kind, cfg) in ORACLE_ROWS.items():
+                    agg = aggregate([run_stats(simulate_oracle(xy, T, P, profile, kind, cfg)) for xy in xys])
+                    results[(pname, rname, oname)] = agg
+                    lines.append(table_row(pname, rname, oname, agg))
             print(f"... disturbance {pname}, {rname}: done", file=sys.stderr, flush=True)
     lines += ["", "## Realistic-profile goals (MERNN default: max position error <= 2 cm, heading <= 0.05 rad, ahead "
               "of Kanayama on every reference, wheels within 1 m/s)", ""]
     for rname, xys in refs.items():
         m, k = results[("realistic", rname, "MERNN default")], results[("realistic", rname, "kanayama")]
-        bound = max(float(np.hypot(*(xy[1] - xy[0]))) for xy in xys) * REALISTIC.command_latency_steps
-        floor = max(heading_noise_floor(xy, REALISTIC) for xy in xys)
+        bound = max(start_floor(xy, REALISTIC) for xy in xys)
         lines.append(
             f"- {rname}: all samples {100 * m['max']:.2f} cm / {m['yaw']:.4f} rad: "
-            f"{'yes' if m['max'] <= 0.02 and m['yaw'] <= 0.05 else 'NO'} (lower bound from the latency at the start "
-            f"{100 * bound:.2f} cm; heading noise floor {floor:.4f} rad); after {TRANSIENT_S:g} s {100 * m['max_late']:.2f} cm / {m['yaw_late']:.4f} rad: "
+            f"{'yes' if m['max'] <= 0.02 and m['yaw'] <= 0.05 else 'NO'} (strict start floor {100 * bound:.2f} cm); "
+            f"after {TRANSIENT_S:g} s {100 * m['max_late']:.2f} cm / {m['yaw_late']:.4f} rad: "
             f"{'yes' if m['max_late'] <= 0.02 and m['yaw_late'] <= 0.05 else 'NO'}; ahead of Kanayama "
             f"(Kanayama: max {100 * k['max']:.2f}, after {TRANSIENT_S:g} s {100 * k['max_late']:.2f}, RMS "
             f"{100 * k['rms']:.2f} cm; MERNN RMS {100 * m['rms']:.2f} cm): max {'yes' if m['max'] < k['max'] else 'NO'}, after "
             f"{TRANSIENT_S:g} s {'yes' if m['max_late'] < k['max_late'] else 'NO'}, RMS "
             f"{'yes' if m['rms'] < k['rms'] else 'NO'}; wheels <= 1 m/s: {'yes' if m['wheel'] <= 1.0 else 'NO'}")
+    if with_oracle:
+        lines += floor_audit(refs, results)
+    return lines
+
+
+def floor_audit(refs: dict, results: dict) -> list[str]:
+    """Markdown lines of the floor audit: each claimed floor against the oracles of the realistic profile."""
+    lines = ["", "## Floor audit (realistic profile, the simulator's draws; oracles of "
+             "mrnav_controller.evaluation.oracle)", "",
+             "Start floor: with L steps of latency the robot at rest cannot move before step L, so the error at "
+             "sample L is the reference's travel |xy(L) - xy(0)| for any controller (strict). Heading noise kick: "
+             "the old heading 'floor' (the wheel noise's turn over the last L + 1 steps at the reference speeds). "
+             "Informed oracle: true pose, wheels, received commands, lag, latency and slip bias known, future noise "
+             "and drops unknown (what reacting perfectly achieves); clairvoyant: future draws known too (its errors "
+             "bound the strict floor of any causal controller from above). Heading- / position-weighted: the "
+             "informed oracle's cost on one goal.", "",
+             "| reference | start floor [cm] | MERNN max [cm] | noise kick [rad] | clairvoyant etheta [rad] | "
+             "informed etheta [rad] | heading-weighted etheta [rad] | MERNN etheta [rad] | informed after 1 s [cm] | "
+             "position-weighted after 1 s [cm] | MERNN after 1 s [cm] | heading goal reachable without foresight | "
+             "2 cm after 1 s reachable |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for rname, xys in refs.items():
+        m = results[("realistic", rname, "MERNN default")]
+        inf, cla = results[("realistic", rname, "oracle, informed")], results[("realistic", rname, "oracle, clairvoyant")]
+        hw = results[("realistic", rname, "oracle, informed, heading-weighted")]
+        pw = results[("realistic", rname, "oracle, informed, position-weighted")]
+        start = max(start_floor(xy, REALISTIC) for xy in xys)
+        kick = max(heading_noise_floor(xy, REALISTIC) for xy in xys)
+        best_yaw, best_late = min(inf["yaw"], hw["yaw"]), min(inf["max_late"], pw["max_late"])
+        lines.append(f"| {rname} | {100 * start:.2f} | {100 * m['max']:.2f} | {kick:.4f} | {cla['yaw']:.4f} | "
+                     f"{inf['yaw']:.4f} | {hw['yaw']:.4f} | {m['yaw']:.4f} | {100 * inf['max_late']:.2f} | "
+                     f"{100 * pw['max_late']:.2f} | {100 * m['max_late']:.2f} | "
+                     f"{'yes' if best_yaw <= 0.05 else 'NO'} ({best_yaw:.4f}) | "
+                     f"{'yes' if best_late <= 0.02 else 'NO'} ({100 * best_late:.2f}) |")
     return lines
 
 
@@ -281,6 +348,7 @@ def main(argv=None) -> int:
     ap.add_argument("--clean-model", default=str(default_model_path().with_name("mernn_clean.json")))
     ap.add_argument("--random", type=int, default=50, help="number of unseen random references")
     ap.add_argument("--no-disturbances", action="store_true", help="skip the disturbance table")
+    ap.add_argument("--no-oracle", action="store_true", help="skip the oracles of the floor audit (about 4 min)")
     ap.add_argument("--turns-only", action="store_true", help="only the turn-in-place table")
     ap.add_argument("--turn-plot", default=None, help="draw the turn-in-place runs of robot1 to this PNG")
     args = ap.parse_args(argv)
@@ -354,7 +422,7 @@ def main(argv=None) -> int:
     out.append(f"- inference < 50 us per step: {'yes' if t_cmd < 50 else 'NO'}")
     out += turn_table(ctrls, args.turn_plot)
     if not args.no_disturbances:
-        out += disturbance_tables(ctrls, refs)
+        out += disturbance_tables(ctrls, refs, not args.no_oracle)
     text = "\n".join(out) + "\n"
     print(text)
     if args.out:
