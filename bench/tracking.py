@@ -30,12 +30,12 @@ so with one step of latency the robot cannot move during the first step
 while the reference moves by ``v T``: the strict start floor, printed per
 reference).
 
-Floor audit (``--no-oracle`` skips it, about 4 min of the run): on the
+Floor audit (``--no-oracle`` skips it, about half of the run): on the
 realistic profile and its very draws, the oracles of
 :mod:`mrnav_controller.evaluation.oracle` (receding-horizon optimal control
 with the simulator's exact robot model, solved with scipy): *informed* (true
-pose, wheels, received commands, lag, latency, slip bias known; future noise
-and drops not), *clairvoyant* (future draws known too: its errors bound from
+pose, wheels, lag, latency, slip bias known; future noise and drops, and drops
+of the commands in flight, not: a causal controller), *clairvoyant* (future draws known too: its errors bound from
 above the strict floor of any causal controller on that realisation), and the
 informed oracle weighted on heading alone or on position alone. A claimed
 floor the clairvoyant oracle beats is not a floor; the informed oracle's
@@ -264,17 +264,19 @@ def floor_audit(refs: dict, results: dict) -> list[str]:
              "Start floor: with L steps of latency the robot at rest cannot move before step L, so the error at "
              "sample L is the reference's travel |xy(L) - xy(0)| for any controller (strict). Heading noise kick: "
              "the old heading 'floor' (the wheel noise's turn over the last L + 1 steps at the reference speeds). "
-             "Informed oracle: true pose, wheels, received commands, lag, latency and slip bias known, future noise "
-             "and drops unknown (what reacting perfectly achieves); clairvoyant: future draws known too (its errors "
-             "bound the strict floor of any causal controller from above). Heading- / position-weighted: the "
-             "informed oracle's cost on one goal.", "",
+             "Informed oracle: true pose, wheels, lag, latency and slip bias known; future noise and drops (and "
+             "drops of the commands in flight) unknown: a causal controller, its figures achieved, not bounds; "
+             "clairvoyant: the run's draws known too (its errors bound the strict floor of any causal controller "
+             "from above). Heading- / position-weighted: the informed oracle's cost on one goal. Reachable: by the "
+             "better informed oracle of the two.", "",
              "| reference | start floor [cm] | MERNN max [cm] | noise kick [rad] | clairvoyant etheta [rad] | "
              "informed etheta [rad] | heading-weighted etheta [rad] | MERNN etheta [rad] | informed after 1 s [cm] | "
              "position-weighted after 1 s [cm] | MERNN after 1 s [cm] | heading goal reachable without foresight | "
              "2 cm after 1 s reachable |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for rname, xys in refs.items():
         m = results[("realistic", rname, "MERNN default")]
-        inf, cla = results[("realistic", rname, "oracle, informed")], results[("realistic", rname, "oracle, clairvoyant")]
+        inf = results[("realistic", rname, "oracle, informed")]
+        cla = results[("realistic", rname, "oracle, clairvoyant")]
         hw = results[("realistic", rname, "oracle, informed, heading-weighted")]
         pw = results[("realistic", rname, "oracle, informed, position-weighted")]
         start = max(start_floor(xy, REALISTIC) for xy in xys)
@@ -348,7 +350,8 @@ def main(argv=None) -> int:
     ap.add_argument("--clean-model", default=str(default_model_path().with_name("mernn_clean.json")))
     ap.add_argument("--random", type=int, default=50, help="number of unseen random references")
     ap.add_argument("--no-disturbances", action="store_true", help="skip the disturbance table")
-    ap.add_argument("--no-oracle", action="store_true", help="skip the oracles of the floor audit (about 4 min)")
+    ap.add_argument("--no-oracle", action="store_true",
+                    help="skip the oracles of the floor audit (about 8 min of the run under load)")
     ap.add_argument("--turns-only", action="store_true", help="only the turn-in-place table")
     ap.add_argument("--turn-plot", default=None, help="draw the turn-in-place runs of robot1 to this PNG")
     args = ap.parse_args(argv)

@@ -131,3 +131,33 @@ def test_randomised_rollouts_behind_the_predictor_see_smaller_errors_and_keep_th
     np.testing.assert_array_equal(runs[True].features[clean], runs[False].features[clean])
     late = ~clean
     assert np.max(err[True][late]) < 0.2 * np.max(err[False][late])
+
+
+def test_the_reference_of_the_step_the_command_acts_in_removes_the_latency_at_speed_changes():
+    # A reference that stops for a second and starts again (abrupt speed changes, as velocity tuning's waits):
+    # behind the predictor with the reference of sample k + L (command_at) the teacher tracks the lagged,
+    # late robot exactly; with the reference moved at the speeds of sample k it lags at
+    # every change of speed.
+    from mrnav_controller.control.controllers import command_at, reference_ahead
+
+    s = np.concatenate([np.zeros(3), 0.03 * np.arange(1, 30), np.full(10, 0.87), 0.87 + 0.03 * np.arange(1, 31)])
+    xy = np.column_stack([s, 0.3 * np.sin(s)])                     # from rest: no unavoidable first step
+    late = Disturbances(actuator_time_constant_s=0.1, command_latency_steps=1)
+    teacher = with_actuator_model(TeacherController(P, 4.0, 0.1), P, T, late)
+    assert teacher.preview_steps == 1
+    previewed = simulate(xy, T, P, teacher, disturbances=late)
+    assert np.hypot(*previewed.errors[:, :2].T).max() < 1e-9
+    assert np.max(np.abs(previewed.errors[:, 2])) < 1e-9
+
+    class Stale:                                                    # the same controller, no preview offered
+        name = "stale"
+        reset, command = teacher.reset, teacher.command
+
+    stale = simulate(xy, T, P, Stale(), disturbances=late)
+    assert np.hypot(*stale.errors[:, :2].T).max() > 1e-3
+    # past the end of the reference: its last pose, at rest
+    poses, speeds = previewed.ref_poses, np.diff(previewed.ref_poses[:, :2], axis=0)
+    p, v = reference_ahead(poses, speeds, poses.shape[0] - 2, 1)
+    np.testing.assert_array_equal(p, poses[-1])
+    np.testing.assert_array_equal(v, [0.0, 0.0])
+    assert command_at(KanayamaController(P), 0, poses[0], poses, speeds, np.zeros(2))[0].shape == (2,)

@@ -139,6 +139,11 @@ class PredictiveController:
         self.predictor = ActuatorPredictor(1, params, sample_time, time_constant_s, latency_steps)
 
     @property
+    def preview_steps(self) -> int:
+        """How far ahead [steps] the reference is wanted (:func:`command_at`): the latency, the step the command acts in."""
+        return self.latency_steps if self.predictor.active else 0
+
+    @property
     def model(self) -> MernnModel:
         """The inner controller's model (MERNN only)."""
         return self.inner.model
@@ -147,14 +152,44 @@ class PredictiveController:
         self.inner.reset()
         self.predictor.reset()
 
-    def command(self, pose, ref_pose, ref_speeds, measured):
+    def command(self, pose, ref_pose, ref_speeds, measured, ahead=None):
+        """As :meth:`TrackingController.command`; ``ahead``: the reference pose (3,) and wheel speeds (2,) of sample
+        ``k + L`` (:func:`reference_ahead`), the step the command acts in. Without it the reference is moved ``L``
+        steps at the speeds of sample k, and the inner controller gets those (stale when the reference's speed
+        changes)."""
         if not self.predictor.active:
             return self.inner.command(pose, ref_pose, ref_speeds, measured)
         p, w, r = self.predictor.predict(pose, measured, ref_pose, ref_speeds)
+        if ahead is not None:
+            r, ref_speeds = np.asarray(ahead[0], dtype=float)[None, :], np.asarray(ahead[1], dtype=float)
         desired, sat = self.inner.command(p[0], r[0], ref_speeds, w[0])
         cmd, limited = self.predictor.invert(np.asarray(desired, dtype=float)[None, :], w)
         self.predictor.sent_command(cmd)
         return cmd[0], bool(sat or limited[0])
+
+
+def reference_ahead(ref_poses: np.ndarray, ref_speeds: np.ndarray, k: int, steps: int
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """Reference pose (3,) of sample ``k + steps`` and wheel speeds (2,) of that step (from (K, 3) poses and
+    (K-1, 2) speeds); past the end, the last pose at rest (zero speeds)."""
+    j = k + steps
+    if j <= ref_speeds.shape[0] - 1:
+        return ref_poses[j], ref_speeds[j]
+    return ref_poses[-1], np.zeros(2)
+
+
+def command_at(controller: TrackingController, k: int, pose: np.ndarray, ref_poses: np.ndarray,
+               ref_speeds: np.ndarray, measured: np.ndarray) -> tuple[np.ndarray, bool]:
+    """``controller``'s command at reference sample ``k`` of the whole reference ((K, 3) poses, (K-1, 2) speeds).
+
+    A controller with ``preview_steps`` > 0 (behind the actuator predictor: the latency) also gets the reference
+    of the step its command acts in (:func:`reference_ahead`); the others the reference of sample k.
+    """
+    steps = int(getattr(controller, "preview_steps", 0))
+    if steps <= 0:
+        return controller.command(pose, ref_poses[k], ref_speeds[k], measured)
+    return controller.command(pose, ref_poses[k], ref_speeds[k], measured,
+                              ahead=reference_ahead(ref_poses, ref_speeds, k, steps))
 
 
 def with_actuator_model(controller: TrackingController, params: RobotParams, sample_time: float,

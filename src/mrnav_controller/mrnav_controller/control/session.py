@@ -69,7 +69,7 @@ import numpy as np
 from mrnav_sim.model.kinematics import RobotParams, reference_wheel_speeds, saturate, wheel_speeds_from_body, wrap_angle
 from mrnav_sim.model.turn_errors import TURN_EPS, turn_in_place_steps
 
-from mrnav_controller.control.controllers import TrackingController
+from mrnav_controller.control.controllers import TrackingController, command_at
 from mrnav_controller.control.rotation import RotationGains, rotation_wheel_speeds
 from mrnav_controller.network.features import robot_frame_errors
 
@@ -346,7 +346,7 @@ class TrackingSession:
         if self._turn_error is not None:  # the turn is over: the tracking controller starts afresh, from rest
             self._turn_error = None
             self.controller.reset()
-        cmd, _ = self.controller.command(pose, self.ref_poses[i], self.ref_speeds[i], measured)
+        cmd, _ = command_at(self.controller, i, pose, self.ref_poses, self.ref_speeds, measured)
         return cmd, "tracking the timed reference"
 
     def _maybe_retime(self, t: float, pose: np.ndarray, i: int, error: float, logs: list) -> int:

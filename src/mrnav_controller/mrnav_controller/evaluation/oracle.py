@@ -19,13 +19,16 @@ wheel limit (|u| <= ``max_wheel_speed``) that minimise, over the samples they mo
 warm-started). Its model of the robot is the simulator's exactly: Eqs. 1 to 3 driven by the wheel
 speeds ``w (1 + bias)``, the wheels following the received commands with the first-order lag
 ``w <- w + g (u - w)`` (g = 1 - exp(-T / tau)) after ``L`` steps, the acceleration limit. It knows
-the true pose, the true wheel speeds and the commands the robot actually received and holds in
-flight (drops included, once they happened), the lag, the latency and the slip bias: everything a
-controller could ever learn about the past, more than ours sees. Two kinds:
+the true pose, the true wheel speeds, the lag, the latency and the slip bias: everything a controller
+could learn about its robot, more than ours sees (the MERNN is not told the bias, nor the true pose
+under odometry noise). Two kinds:
 
-- ``informed``: the future is unknown to it (it predicts with the noise at 0 and no drop). Its
-  errors are what perfect knowledge of the robot achieves against noise nobody can foresee: the
-  achievable bound of a causal controller in the ordinary sense.
+- ``informed``: the future is unknown to it: it predicts with the noise at 0 and no drop, and it takes the
+  commands in flight to be the ones it sent (a drop of the last ``L`` commands cannot be seen yet: the wheels
+  have not had to follow them). It is a causal controller, so its errors are achieved figures: what
+  perfect knowledge of the robot achieves against noise and drops nobody can foresee. They are not a
+  lower bound (its cost is a sum of squares over a short horizon, not the largest error; a learned law
+  may beat it at one instant).
 - ``clairvoyant``: it also knows the future noise and drop draws of the run. Any causal controller's
   commands on this realisation are one command sequence, so the best sequence bounds every causal
   controller from below; the clairvoyant oracle finds a good sequence, so its errors bound that
@@ -90,7 +93,8 @@ def start_floor(xy: np.ndarray, profile: Disturbances) -> float:
 
 @dataclass
 class OracleRun:
-    """Arrays of one oracle run (K samples, K-1 steps): ``t`` (K,) [s], ``ref_poses``, ``poses`` (K, 3), ``commands`` (K-1, 2)."""
+    """Arrays of one oracle run (K samples, K-1 steps): ``t`` (K,) [s], ``ref_poses``, ``poses`` (K, 3) [m, m, rad],
+    ``commands`` (K-1, 2) [m/s]."""
 
     t: np.ndarray
     ref_poses: np.ndarray
@@ -165,8 +169,13 @@ def simulate_oracle(xy: np.ndarray, dt: float, params: RobotParams, profile: Dis
     out = np.zeros((n_roll, 3))
     pos_w, yaw_w = 1.0 / config.position_scale, 1.0 / config.yaw_scale
     for k in range(steps):
-        # Known past: the commands received at k - L .. k - 1 (history rows L-1 .. 0 before this step's apply).
-        in_flight = [tuple(actuators.history[i, 0]) for i in range(lat - 1, -1, -1)]
+        # In flight: the commands for steps k .. k + L - 1, received at k - L .. k - 1 (history rows L-1 .. 0 before
+        # this step's apply). The clairvoyant knows them; the informed oracle assumes what it sent arrived (a drop
+        # shows only once the wheels have not followed, in the encoders L + 1 steps later).
+        if kind == "clairvoyant":
+            in_flight = [tuple(actuators.history[i, 0]) for i in range(lat - 1, -1, -1)]
+        else:
+            in_flight = [tuple(commands[j]) if j >= 0 else (0.0, 0.0) for j in range(k - lat, k)]
         last_received = tuple(actuators.received[0])
         wheels, pose = tuple(actuators.wheels[0]), tuple(poses[k])
         ref_window = ref_at[k + 1:k + 1 + n_roll]

@@ -34,7 +34,7 @@ import numpy as np
 from mrnav_sim.sim.disturbances import Actuators, Disturbances, Odometry, drift_of
 from mrnav_sim.model.kinematics import RobotParams, reference_wheel_speeds, saturate, step, wrap_angle
 
-from mrnav_controller.control.controllers import TrackingController
+from mrnav_controller.control.controllers import TrackingController, command_at
 
 
 @dataclass
@@ -103,7 +103,7 @@ def simulate(xy: np.ndarray, dt: float, params: RobotParams, controller: Trackin
     controller.reset()
     for k in range(k_samples - 1):
         t0 = clock()
-        cmd, sat = controller.command(estimates[k], ref_poses[k], ref_speeds[k], measured)
+        cmd, sat = command_at(controller, k, estimates[k], ref_poses, ref_speeds, measured)
         step_times[k] = clock() - t0
         commands[k] = cmd
         saturated[k] = sat
