@@ -29,8 +29,9 @@ def test_paper_mission_under_the_realistic_profile(tmp_path, python_exe, ros_env
     tolerance = yaml.safe_load((CONFIG / "controller.yaml").read_text())["/**"]["ros__parameters"]["goal_tolerance"]
     for r in metrics["robots"]:
         assert r["reached_goal"] and r["final_position_error_m"] <= tolerance, r
-        # The disturbances act: errors well above the ideal robot's 0.05 cm, still within the planner's margin.
-        assert 0.003 < max(r["max_abs_error_x_m"], r["max_abs_error_y_m"]) < scenario.clearance, r
+        # The disturbances act: errors ten times the ideal robot's 0.01 cm and more (0.3 cm measured with the
+        # step-ahead reference, 0.56 cm before it), still within the planner's margin.
+        assert 0.001 < max(r["max_abs_error_x_m"], r["max_abs_error_y_m"]) < scenario.clearance, r
         assert r["max_odom_drift_m"] == 0.0  # the realistic profile keeps the odometry exact
         assert r["max_abs_wheel_speed_mps"] <= scenario.robot.max_wheel_speed
     assert metrics["min_obstacle_clearance_m"] > 0.0
