@@ -399,17 +399,24 @@ def _option(single_or_timed, waypoints: np.ndarray, kind: str, clear: float, lab
                                clearance=clear, speed=max(timed.speed, 1e-6), label=label)
 
 
-def _leg(cfg: PlannerConfig, model: SafeModel, a: np.ndarray, b: np.ndarray, search: bool = True) -> Optional[np.ndarray]:
-    """Straight segment a-b when free, else (with ``search``) a tightened quarter-orbit path; None if none."""
+def _leg(cfg: PlannerConfig, model: SafeModel, a: np.ndarray, b: np.ndarray, search: bool = True,
+         from_end: bool = False) -> Optional[np.ndarray]:
+    """Straight segment a-b when free, else (with ``search``) a tightened quarter-orbit path; None if none.
+
+    The quarter orbits are centred on ``b`` (the leg's goal), or with ``from_end`` on ``a`` (the path is
+    searched from ``b`` and reversed): legs that share an end then share one cached cell graph
+    (:func:`quarter_orbits.goal_tree`), e.g. every detour leg from a robot's start or to its goal."""
     if model.segments_free(a[None], b[None])[0]:
         return np.array([a, b])
     if not search:
         return None
+    src, dst = (b, a) if from_end else (a, b)
     try:
-        qo = quarter_orbits.search(model, a, b, cfg.qo_radius_step, cfg.qo_refinements, cfg.qo_max_cells)
+        qo = quarter_orbits.search(model, src, dst, cfg.qo_radius_step, cfg.qo_refinements, cfg.qo_max_cells)
     except quarter_orbits.NoPathError:
         return None
-    return tighten(model, quarter_orbits.simplify(model, qo.path))
+    path = tighten(model, quarter_orbits.simplify(model, qo.path))
+    return path[::-1].copy() if from_end else path
 
 
 def _detour_builder(scn: Scenario, cfg: PlannerConfig, model: SafeModel):
@@ -441,7 +448,7 @@ def _detour_builder(scn: Scenario, cfg: PlannerConfig, model: SafeModel):
             straight = bool(m.segments_free(np.array([start, via]), np.array([via, goal])).all())
             if not straight and not search:
                 return None, False
-            first = _leg(cfg, m, start, via, search)
+            first = _leg(cfg, m, start, via, search, from_end=True)
             second = _leg(cfg, m, via, goal, search) if first is not None else None
             if first is None or second is None:
                 return None, not straight
@@ -516,10 +523,11 @@ class _TurningCoordinator(coordination.Coordinator):
         return coordination.Placed(xy, yaw, got.option, got.waited + delayed, got.notes)
 
 
-def _priority_order(first: list, distance: float) -> list:
+def _priority_order(first: list, distance: float, longest_first: bool = True) -> list:
     """Robots whose start lies on other robots' paths first (they must get out of the way), robots
     whose goal lies on other robots' paths last (parked there they would block them), longest solo
-    duration first among equals."""
+    duration first among equals (or shortest first: fewer robots wait for long ones, often a smaller
+    sum of arrival times)."""
     from scipy.spatial import cKDTree
 
     trees = [cKDTree(o.solo_xy) for o in first]
@@ -528,7 +536,8 @@ def _priority_order(first: list, distance: float) -> list:
         return sum(1 for j, t in enumerate(trees) if j != i and t.query(p)[0] < distance)
 
     key = {i: on_paths(o.solo_xy[-1], i) - on_paths(o.solo_xy[0], i) for i, o in enumerate(first)}
-    return sorted(range(len(first)), key=lambda i: (key[i], -len(first[i].solo_xy)))
+    sign = -1 if longest_first else 1
+    return sorted(range(len(first)), key=lambda i: (key[i], sign * len(first[i].solo_xy)))
 
 
 def _fleet_cost(placed: list) -> tuple:
@@ -536,10 +545,13 @@ def _fleet_cost(placed: list) -> tuple:
     return max(len(p.xy) for p in placed) - 1, sum(len(p.xy) - 1 for p in placed)
 
 
-def _alternative(first: list, build: Callable, make: Callable, chains: dict, label: str):
+def _alternative(first: list, build: Callable, make: Callable, chains: dict, label: str,
+                 bound: Optional[tuple] = None):
     """Coordinate the fleet with robot i on the path through the via points ``chains[i]`` (a list of
     candidate (M, 2) chains, first that builds wins; the others keep their first choice); the placed
-    robots and notes, or None when fewer than two such paths build or the fleet cannot be placed.
+    robots and notes, or None when fewer than two such paths build or the fleet cannot be placed
+    (or, given ``bound`` = :func:`_fleet_cost` of a plan in hand, cannot beat it: the run stops as
+    soon as the robots placed plus the solo durations of the others reach it).
     ``make(options)`` returns the coordinator of the fleet with those first choices."""
     alt_first = list(first)
     for i, candidates in chains.items():
@@ -553,7 +565,9 @@ def _alternative(first: list, build: Callable, make: Callable, chains: dict, lab
         return None
     coord = make(alt_first)
     try:
-        got, _order, notes = coord.run(sorted(range(len(first)), key=lambda i: -len(alt_first[i].solo_xy)))
+        floors = [min(len(a.solo_xy), len(b.solo_xy)) - 1 for a, b in zip(first, alt_first)]
+        got, _order, notes = coord.run(sorted(range(len(first)), key=lambda i: -len(alt_first[i].solo_xy)),
+                                       bound=bound, floors=floors)
     except coordination.CoordinationError:
         return None
     return got, notes
@@ -563,7 +577,8 @@ def _roundabout(first: list, build: Callable, settings: coordination.Settings, m
     """The fleet alternative where the robots whose straight lines cross at one place pass it on the
     right, on a ring round it (:mod:`.roundabout`; wider rings when a pillar is in the way); (placed,
     notes), or None without such a place or when it cannot be placed."""
-    hub = roundabout.find_hub([np.linspace(o.solo_xy[0], o.solo_xy[-1], 200) for o in first], settings.distance)
+    hub = roundabout.find_hub([np.linspace(o.solo_xy[0], o.solo_xy[-1], 200) for o in first], settings.distance,
+                              min_robots=max(4, (len(first) + 1) // 2))
     if hub is None:
         return None
     radius = roundabout.ring_radius(settings.distance, len(hub.robots))
@@ -580,16 +595,18 @@ def _roundabout(first: list, build: Callable, settings: coordination.Settings, m
                              f"right, on a ring of {radius:.2f} m or wider (a roundabout), instead of queueing through it"]
 
 
-def _keep_right(first: list, build: Callable, settings: coordination.Settings, make: Callable):
+def _keep_right(first: list, build: Callable, settings: coordination.Settings, make: Callable,
+                bound: Optional[tuple] = None):
     """The fleet alternative where every robot keeps right of its own path by half the required
-    distance (:mod:`.lanes`), so robots meeting head-on pass; (placed, notes) or None."""
+    distance (:mod:`.lanes`), so robots meeting head-on pass; (placed, notes) or None (also when it
+    cannot beat ``bound``, see :func:`_alternative`)."""
     offset = lanes.lane_offset(settings.distance)
     chains = {}
     for i, o in enumerate(first):  # narrower lanes where walls are close (down to 8 mm to spare)
         tries = [lanes.right_lane(o.solo_xy, lanes.lane_offset(settings.distance, m), taper=2.0 * settings.distance)
                  for m in (0.05, 0.02, 0.008)]
         chains[i] = [v for v in tries if v is not None]
-    got = _alternative(first, build, make, chains, f"keeps {offset:.2f} m right")
+    got = _alternative(first, build, make, chains, f"keeps {offset:.2f} m right", bound)
     if got is None:
         return None
     return got[0], got[1] + [f"robots keep {offset:.2f} m right of their paths where the walls allow, to pass "
@@ -625,10 +642,21 @@ def _coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: li
                     raise
                 placed, notes = ring
             else:
+                # the other way round (shortest solo duration first), kept when it beats the first order;
+                # stopped as soon as it cannot
+                shortest = _priority_order(first, settings.distance, longest_first=False)
+                if shortest != order:
+                    try:
+                        other = coord.run(shortest, bound=_fleet_cost(placed), reorders=2)
+                    except coordination.CoordinationError:
+                        other = None
+                    if other is not None and _fleet_cost(other[0]) < _fleet_cost(placed):
+                        placed, order, notes = other[0], other[1], other[2] + [
+                            "priority to robots with shorter solo durations (fewer waits than longest first)"]
                 if ring is not None and _fleet_cost(ring[0]) < _fleet_cost(placed):
                     placed, notes = ring
             if _fleet_cost(placed)[0] > 1.3 * solo_end:  # robots queue: try lanes (head-on meetings)
-                lane = _keep_right(first, build, settings, make)
+                lane = _keep_right(first, build, settings, make, bound=_fleet_cost(placed))
                 if lane is not None and _fleet_cost(lane[0]) < _fleet_cost(placed):
                     placed, notes = lane
     except coordination.CoordinationError as exc:
