@@ -347,13 +347,24 @@ def _pause(ex, obs, run, robots):
     spin_until(ex, lambda: all(obs.state(r) == ControllerStatus.TRACKING for r in robots), 30, "every robot tracking")
 
 
+def _odom_since(ex, obs, robot: str, step: int):
+    """The observer's latest odometry of ``robot``, once it has one of simulation step ``step`` or later.
+
+    The simulator's status and odometry arrive on separate topics: under load the observer may hold a
+    status of step k while its odometry is still some steps behind.
+    """
+    t = step * obs.sim.sample_time - 1e-9
+    spin_until(ex, lambda: obs.odom[robot] and obs.odom[robot][-1][0] >= t, 60, f"{robot}'s odometry of step {step}")
+    return obs.odom[robot][-1]
+
+
 def _robot2_stops_and_the_run_ends(ex, obs, run, robots) -> int:
     """Wait for the watchdog to stop robot2, check that it stands still for 20 steps, return the exit code."""
     idx = robots.index("robot2")
     spin_until(ex, lambda: (obs.sim and obs.sim.watchdog_stopped[idx]) or run.proc.poll() is not None, 60,
                "the watchdog to stop robot2")
-    stopped_at = obs.odom["robot2"][-1]
     step_then = obs.sim.step
+    stopped_at = _odom_since(ex, obs, "robot2", step_then)
     spin_until(ex, lambda: obs.sim.step > step_then + 20 or run.proc.poll() is not None, 60, "20 more steps")
     assert math.dist(obs.odom["robot2"][-1][1:], stopped_at[1:]) < 1e-9
     return run.wait(ex)
@@ -393,8 +404,8 @@ def test_killed_controller_stops_its_robot_and_fails_the_mission(paper_run, tmp_
         obs.resume(ex)
         idx = robots.index("robot2")
         spin_until(ex, lambda: obs.sim.watchdog_stopped[idx], 60, "the watchdog to stop robot2")
-        stopped_at = obs.odom["robot2"][-1]
         step_then = obs.sim.step
+        stopped_at = _odom_since(ex, obs, "robot2", step_then)
         spin_until(ex, lambda: obs.sim.step > step_then + 20, 60, "20 more steps")
         assert math.dist(obs.odom["robot2"][-1][1:], stopped_at[1:]) < 1e-9
         code = run.wait(ex)
@@ -471,7 +482,7 @@ def test_fresh_controller_makes_its_robot_plannable_again_and_resumes(tmp_path, 
         obs.resume(ex)
         idx = robots.index("robot3")
         spin_until(ex, lambda: obs.sim.watchdog_stopped[idx], 60, "the watchdog to stop robot3")
-        stopped_at = obs.odom["robot3"][-1]
+        stopped_at = _odom_since(ex, obs, "robot3", obs.sim.step)
         with open(tmp_path / "fresh.log", "w") as log:
             fresh = subprocess.Popen(node["command"], env=ros_env, stdout=log, stderr=subprocess.STDOUT)
         spin_until(ex, lambda: not obs.sim.watchdog_stopped[idx], 60, "the watchdog to release robot3")

@@ -78,7 +78,8 @@ def _xy(obs, robot):
 def _wait_at(ex, obs, robot, goal):
     """Wait until the observer's latest odometry of ``robot`` is within the goal tolerance of ``goal`` (the
     result can overtake the odometry the observer still has to process)."""
-    spin_until(ex, lambda: math.dist(_xy(obs, robot), goal) <= GOAL_TOLERANCE, 60, f"{robot} at {goal}")
+    spin_until(ex, lambda: bool(obs.odom[robot]) and math.dist(_xy(obs, robot), goal) <= GOAL_TOLERANCE, 60,
+               f"{robot} at {goal}")
 
 
 def _max_speed_step(obs, robot, t_from, t_to, dt):
@@ -140,6 +141,8 @@ def test_live_fleet_serves_goals(tmp_path, python_exe, ros_env, ros_domain_id):
         spin_until(ex, lambda: all(obs.state(r) == ControllerStatus.GOAL_REACHED for r in robots)
                    or run.proc.poll() is not None, HANG_GUARD, "the scenario's mission to end")
         assert run.proc.poll() is None, run.log.read_text()
+        # (an observer that matched the odometry late, when the mission ran fast, sees the parked robots after it)
+        spin_until(ex, lambda: all(obs.odom[r] for r in robots), 60, "every robot's odometry")
         t_live = obs.odom["robot1"][-1][0]
 
         # 1. rejected: inside an obstacle (circle at (1.2, 1.5)), nothing moves
