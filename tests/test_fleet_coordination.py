@@ -294,3 +294,72 @@ def test_a_bounded_run_stops_once_it_cannot_beat_the_plan_in_hand_and_traffic_gi
     moving = [other, other[::-1].copy(), np.repeat(other[:1], 30, axis=0)]
     a, b = tune(st, moving, 0.36, 1500), tune(st, Traffic(moving), 0.36, 1500)
     assert isinstance(a, Tuned) and a.waited > 0 and np.array_equal(a.xy, b.xy)
+
+
+def _covered(moving: dict, n: int) -> dict:
+    """Per sample, the set of stations the conflict intervals of ``_conflicts`` block (bool (n,) arrays)."""
+    out = {}
+    for k, (lo, hi, _who) in moving.items():
+        mask = np.zeros(n, dtype=bool)
+        for a, b in zip(lo, hi):
+            mask[a:b + 1] = True
+        out[k] = mask
+    return out
+
+
+def test_conflict_intervals_are_the_same_with_waits_stored_once_and_cover_every_close_station():
+    # Traffic stores a wait (equal consecutive samples) once; the conflict intervals must be those of
+    # the same robots with every sample stored (the waits nudged by 1e-12 m), and cover every
+    # station truly closer than the distance at every sample. The path loops back past its start, so
+    # some points meet it twice (two intervals).
+    from mrnav_planner.fleet.traffic import Traffic
+    from mrnav_planner.fleet.velocity_tuning import _conflicts
+
+    rng = np.random.default_rng(4)
+    curve = smoothing.polyline_curve(np.array([[0.5, 0.5], [4.0, 0.5], [4.0, 1.4], [0.5, 1.4]]))
+    st = Stations(curve, 0.15, DT, levels_for(0.15, DT, 0.25))
+    others = []
+    for _ in range(4):
+        a, b = rng.uniform([0.0, 0.0], [4.5, 2.0]), rng.uniform([0.0, 0.0], [4.5, 2.0])
+        t = np.linspace(0.0, 1.0, int(np.hypot(*(b - a)) / 0.015) + 2)[:, None]
+        leg = a + t * (b - a)
+        k = int(rng.integers(5, len(leg) - 5))  # waits at its start and in the middle
+        others.append(np.vstack([np.repeat(a[None], int(rng.integers(1, 60)), axis=0), leg[:k],
+                                 np.repeat(leg[k:k + 1], int(rng.integers(2, 80)), axis=0), leg[k:]]))
+    jitter = [o + rng.normal(0.0, 1e-12, o.shape) for o in others]
+    packed, full = Traffic(others), Traffic(jitter)
+    assert len(packed.points) < len(full.points) == sum(len(o) - 1 for o in others)
+    horizon = 900
+    m_packed, _ = _conflicts(st, packed, 0.36, horizon)
+    m_full, _ = _conflicts(st, full, 0.36, horizon)
+    a, b = _covered(m_packed, len(st)), _covered(m_full, len(st))
+    assert a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
+    assert any(len(v[0]) > len(set(v[2].tolist())) for v in m_packed.values()), "no point met the path twice"
+    for j, o in enumerate(others):
+        for k in range(min(len(o) - 1, horizon)):
+            close = np.flatnonzero(np.hypot(*(st.xy - o[k]).T) < 0.36)
+            assert len(close) == 0 or (k in a and a[k][close].all()), (j, k)
+    assert packed.last_time_near(others[0][0], 0.01) == full.last_time_near(others[0][0], 0.01)
+
+
+def test_first_conflict_in_batches_matches_the_pair_by_pair_check(monkeypatch):
+    import mrnav_planner.fleet.coordination as coordination
+    from mrnav_sim.model.geometry import point_segment_distance
+
+    def pairwise(xy, others, distance):  # the plain definition: every pair, padded with its parked end
+        best = None
+        for t in others:
+            h = max(len(xy), len(t)) + 1
+            rel = xy[np.minimum(np.arange(h), len(xy) - 1)] - t[np.minimum(np.arange(h), len(t) - 1)]
+            bad = np.flatnonzero(point_segment_distance(np.zeros_like(rel[:-1]), rel[:-1], rel[1:]) < distance)
+            if len(bad) and (best is None or bad[0] < best):
+                best = int(bad[0])
+        return best
+
+    rng = np.random.default_rng(7)
+    for trial in range(30):
+        trajs = [np.cumsum(rng.normal(0.0, 0.02, (int(rng.integers(2, 300)), 2)), axis=0) + rng.uniform(0, 3, 2)
+                 for _ in range(6)]
+        for batch in (1, 500, 200_000):  # one pair a batch, a few, all at once
+            monkeypatch.setattr(coordination, "_BATCH", batch)
+            assert coordination.first_conflict(trajs[0], trajs[1:], 0.35) == pairwise(trajs[0], trajs[1:], 0.35)

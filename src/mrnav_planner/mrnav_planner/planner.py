@@ -34,6 +34,7 @@ starts and goals, priority permutations. Either way, when nothing works a
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 import itertools
 import math
@@ -423,8 +424,18 @@ def _detour_builder(scn: Scenario, cfg: PlannerConfig, model: SafeModel):
     """The coordinator's path alternatives: via a point, or around discs (robots parked at their goals)."""
     r = scn.robot.radius
     need = 2.0 * r + scn.clearance
+    built: dict = {}  # the same request (robot, via, discs, search) builds the same path: built once
 
     def build(i: int, via, discs: np.ndarray, search: bool = True):
+        key = (i, None if via is None else np.asarray(via, dtype=float).tobytes(),
+               np.asarray(discs, dtype=float).tobytes(), bool(search))
+        if key not in built:
+            built[key] = _build(i, via, discs, search)
+        alt, searched = built[key]
+        # a copy: callers relabel the options they keep
+        return (None if alt is None else dataclasses.replace(alt)), searched
+
+    def _build(i: int, via, discs: np.ndarray, search: bool = True):
         task = scn.robots[i]
         start = np.asarray(task.start, dtype=float)
         goal = np.asarray(task.goal, dtype=float)

@@ -98,19 +98,33 @@ def first_conflict(xy: np.ndarray, others: Sequence[np.ndarray], distance: float
     reported at the sample that starts the offending interval); every robot is parked at its last
     sample after its end. None when ``xy`` keeps clear of all of them at every instant.
     """
+    xy = np.asarray(xy, dtype=float)
+    lo, hi = xy.min(0) - distance, xy.max(0) + distance
+    near = [t for t in others if not (np.any(hi < t.min(0)) or np.any(t.max(0) < lo))]
     first = None
-    for traj in others:
-        if np.any(xy.max(0) + distance < traj.min(0)) or np.any(traj.max(0) + distance < xy.min(0)):
-            continue
-        h = max(len(xy), len(traj)) + 1
-        a = xy[np.minimum(np.arange(h), len(xy) - 1)]
-        b = traj[np.minimum(np.arange(h), len(traj) - 1)]
-        rel = a - b
-        d = point_segment_distance(np.zeros_like(rel[:-1]), rel[:-1], rel[1:])
-        bad = np.flatnonzero(d < distance)
-        if len(bad) and (first is None or bad[0] < first):
-            first = int(bad[0])
+    # the pairs in batches of about _BATCH samples, one vectorised distance call per batch: past a
+    # trajectory's end both are parked, so padding to the batch's longest only repeats the last interval
+    start = 0
+    while start < len(near):
+        h = len(xy) + 1
+        stop = start
+        while stop < len(near) and (stop == start or (stop - start + 1) * max(h, len(near[stop]) + 1) <= _BATCH):
+            h = max(h, len(near[stop]) + 1)
+            stop += 1
+        idx = np.arange(h)
+        a = xy[np.minimum(idx, len(xy) - 1)]
+        rel = np.stack([a - t[np.minimum(idx, len(t) - 1)] for t in near[start:stop]])  # (J, h, 2)
+        d = point_segment_distance(np.zeros_like(rel[:, :-1]), rel[:, :-1], rel[:, 1:])  # (J, h - 1)
+        bad = d < distance
+        rows = np.flatnonzero(bad.any(axis=1))
+        if len(rows):
+            k = int(np.argmax(bad[rows], axis=1).min())
+            first = k if first is None else min(first, k)
+        start = stop
     return first
+
+
+_BATCH = 200_000  # samples per vectorised batch of first_conflict (a few MB)
 
 
 def clear_of(xy: np.ndarray, others: Sequence[np.ndarray], distance: float) -> bool:
@@ -174,6 +188,7 @@ class Coordinator:
         self.cfg = settings
         self.progress = progress
         self._last_report = time.monotonic()
+        self._stations: dict = {}  # (id(curve), speed) -> (curve, Stations)
         self.margin = (2.0 * max(o.speed for o in first) * settings.dt) ** 2 / (4.0 * settings.distance) + 1e-3
 
     def _report(self, text: str) -> None:
@@ -186,8 +201,13 @@ class Coordinator:
         return len(self.first[i].solo_xy) - 1
 
     def _tune(self, option: Option, others: list, limit: int):
-        st = Stations(option.curve, option.speed, self.cfg.dt,
-                      levels_for(option.speed, self.cfg.dt, self.cfg.max_acceleration))
+        key = (id(option.curve), option.speed)
+        st = self._stations.get(key)
+        if st is None or st[0] is not option.curve:  # one station profile per path, for every timing tried on it
+            st = (option.curve, Stations(option.curve, option.speed, self.cfg.dt,
+                                         levels_for(option.speed, self.cfg.dt, self.cfg.max_acceleration)))
+            self._stations[key] = st
+        st = st[1]
         res = tune(st, others, self.cfg.distance + self.margin, limit)
         if isinstance(res, Tuned) and not clear_of(res.xy, others, self.cfg.distance):
             return Blocked(tuple(res.xy[-1]), -1, res.arrival)  # pragma: no cover - margin covers it

@@ -22,9 +22,12 @@ class Traffic:
     ----------
     trajectories : list of (K_j, 2) arrays
     points : (N, 2) array [m]
-        Every sample but the last of every trajectory (the moving part), robot by robot, in time order.
+        Every sample but the last of every trajectory (the moving part), robot by robot, in time order,
+        a run of equal consecutive samples (a wait) stored once.
     sample, robot : (N,) int arrays
-        Sample index and robot index (into ``trajectories``) of each point.
+        First sample index of each point's run and robot index (into ``trajectories``).
+    count : (N,) int array
+        Samples in each point's run (the robot stands there at samples ``sample`` .. ``sample + count - 1``).
     ends : (J,) int array
         Last sample index of each trajectory (from then on it is parked at ``lasts``).
     lasts : (J, 2) array [m]
@@ -37,9 +40,22 @@ class Traffic:
         moving = [t[:-1] for t in self.trajectories]
         self.ends = np.array([len(t) - 1 for t in self.trajectories], dtype=np.int64)
         self.lasts = np.array([t[-1] for t in self.trajectories]).reshape(-1, 2)
-        self.points = np.vstack(moving) if moving else np.zeros((0, 2))
-        self.sample = np.concatenate([np.arange(len(m)) for m in moving]) if moving else np.zeros(0, np.int64)
-        self.robot = np.repeat(np.arange(len(moving)), [len(m) for m in moving]) if moving else np.zeros(0, np.int64)
+        points, sample, robot, count = [np.zeros((0, 2))], [np.zeros(0, np.int64)], [np.zeros(0, np.int64)], \
+            [np.zeros(0, np.int64)]
+        for j, m in enumerate(moving):
+            if not len(m):
+                continue
+            new = np.ones(len(m), dtype=bool)
+            new[1:] = np.any(m[1:] != m[:-1], axis=1)
+            first = np.flatnonzero(new)
+            points.append(m[first])
+            sample.append(first.astype(np.int64))
+            robot.append(np.full(len(first), j, dtype=np.int64))
+            count.append(np.diff(np.append(first, len(m))).astype(np.int64))
+        self.points = np.vstack(points)
+        self.sample = np.concatenate(sample)
+        self.robot = np.concatenate(robot)
+        self.count = np.concatenate(count)
         self.tree = cKDTree(self.points) if len(self.points) else None
 
     def __len__(self) -> int:
@@ -56,7 +72,7 @@ class Traffic:
         if not len(idx):
             return -1
         idx = idx[np.hypot(*(self.points[idx] - point).T) < distance]
-        return int(self.sample[idx].max()) if len(idx) else -1
+        return int((self.sample[idx] + self.count[idx]).max()) - 1 if len(idx) else -1
 
 
 def as_traffic(others: "Traffic | Sequence[np.ndarray]") -> Traffic:

@@ -108,24 +108,53 @@ def _conflicts(stations: Stations, others: "Traffic | Sequence[np.ndarray]", dis
     pairs = stations.coarse.sparse_distance_matrix(traffic.tree, reach, output_type="ndarray")
     rows = pairs["j"].astype(np.int64)  # the other robots' samples near the path
     cols = pairs["i"].astype(np.int64)  # the coarse stations they are near
-    pt = traffic.points[rows]
-    ok = (traffic.sample[rows] < np.minimum(traffic.ends[traffic.robot[rows]], horizon)) & \
+    pt = traffic.points
+    ok_point = (traffic.sample < np.minimum(traffic.ends[traffic.robot], horizon)) & \
         np.all((pt >= lo) & (pt <= hi), axis=1)
+    ok = ok_point[rows]
     rows, cols = rows[ok], cols[ok]
     if not len(rows):
         return moving, parked
-    kk, jj = traffic.sample, traffic.robot
-    order = np.lexsort((cols, rows))
-    rows, cols = rows[order], cols[order]
-    # runs of consecutive coarse stations per point become one fine interval each
-    new_run = np.ones(len(rows), dtype=bool)
-    new_run[1:] = (rows[1:] != rows[:-1]) | (cols[1:] != cols[:-1] + 1)
-    first = np.flatnonzero(new_run)
-    last = np.concatenate([first[1:], [len(rows)]]) - 1
-    r_run = rows[first]
-    lo_run = np.maximum(cols[first] * q - q // 2 - 1, 0)
-    hi_run = np.minimum(cols[last] * q + q // 2 + 1, len(stations) - 1)
-    k_run = kk[r_run]
+    jj = traffic.robot
+    # runs of consecutive coarse stations per point become one fine interval each; most points see
+    # one run (count = max - min + 1), found without sorting; the others (the path passes them twice)
+    # are sorted and cut into runs
+    npt = len(pt)
+    cnt = np.bincount(rows, minlength=npt)
+    cmin = np.full(npt, np.iinfo(np.int64).max)
+    cmax = np.full(npt, -1)
+    np.minimum.at(cmin, rows, cols)
+    np.maximum.at(cmax, rows, cols)
+    seen = cnt > 0
+    simple = seen & (cnt == cmax - cmin + 1)
+    r_one = np.flatnonzero(simple)
+    c_lo, c_hi = cmin[r_one], cmax[r_one]
+    split = ~simple[rows]
+    if split.any():
+        rs, cs = rows[split], cols[split]
+        order = np.lexsort((cs, rs))
+        rs, cs = rs[order], cs[order]
+        new_run = np.ones(len(rs), dtype=bool)
+        new_run[1:] = (rs[1:] != rs[:-1]) | (cs[1:] != cs[:-1] + 1)
+        first = np.flatnonzero(new_run)
+        last = np.concatenate([first[1:], [len(rs)]]) - 1
+        r_many = rs[first]
+        r_run = np.concatenate([r_one, r_many])
+        c_lo = np.concatenate([c_lo, cs[first]])
+        c_hi = np.concatenate([c_hi, cs[last]])
+        order = np.lexsort((c_lo, r_run))  # by point, then along the path
+        r_run, c_lo, c_hi = r_run[order], c_lo[order], c_hi[order]
+    else:
+        r_run = r_one
+    lo_run = np.maximum(c_lo * q - q // 2 - 1, 0)
+    hi_run = np.minimum(c_hi * q + q // 2 + 1, len(stations) - 1)
+    # a point stands for a run of ``count`` samples (a wait): its intervals repeat at each of them
+    reps = traffic.count[r_run]
+    base = np.repeat(np.arange(len(r_run)), reps)
+    k_run = traffic.sample[r_run][base] + (np.arange(len(base)) - np.repeat(np.cumsum(reps) - reps, reps))
+    keep = k_run < np.minimum(traffic.ends[jj[r_run[base]]], horizon)
+    base, k_run = base[keep], k_run[keep]
+    r_run, lo_run, hi_run = r_run[base], lo_run[base], hi_run[base]
     by_k = np.argsort(k_run, kind="stable")
     k_sorted = k_run[by_k]
     cut = np.flatnonzero(np.diff(k_sorted)) + 1
