@@ -200,7 +200,7 @@ class Coordinator:
     def solo_samples(self, i: int) -> int:
         return len(self.first[i].solo_xy) - 1
 
-    def _tune(self, option: Option, others: list, limit: int):
+    def _tune(self, option: Option, others: list, limit: int, give_up: bool = False):
         key = (id(option.curve), option.speed)
         st = self._stations.get(key)
         if st is None or st[0] is not option.curve:  # one station profile per path, for every timing tried on it
@@ -208,7 +208,7 @@ class Coordinator:
                                          levels_for(option.speed, self.cfg.dt, self.cfg.max_acceleration)))
             self._stations[key] = st
         st = st[1]
-        res = tune(st, others, self.cfg.distance + self.margin, limit)
+        res = tune(st, others, self.cfg.distance + self.margin, limit, give_up=give_up)
         if isinstance(res, Tuned) and not clear_of(res.xy, others, self.cfg.distance):
             return Blocked(tuple(res.xy[-1]), -1, res.arrival)  # pragma: no cover - margin covers it
         return res
@@ -267,7 +267,8 @@ class Coordinator:
                 if best is not None and tuned_count >= self.cfg.max_detours:
                     break
                 tuned_count += 1
-                r = self._tune(alt, others, limit if best is None else best[0].arrival - gain)
+                # only a timing counts here (where a detour gets stuck is not used): stop once it cannot arrive
+                r = self._tune(alt, others, limit if best is None else best[0].arrival - gain, give_up=True)
             if isinstance(r, Tuned) and (best is None or r.arrival < best[0].arrival - gain):
                 best = (r, alt)
         if best is None:

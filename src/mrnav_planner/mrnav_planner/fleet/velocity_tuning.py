@@ -170,7 +170,7 @@ def _fast_profile(m: int, samples: int) -> np.ndarray:
 
 
 def tune(stations: Stations, others: "Traffic | Sequence[np.ndarray]", distance: float, max_samples: int,
-         prefix: bool = True) -> "Tuned | Blocked":
+         prefix: bool = True, give_up: bool = False) -> "Tuned | Blocked":
     """Earliest timing along ``stations`` keeping ``distance`` [m] from every trajectory of ``others``.
 
     Parameters
@@ -187,6 +187,13 @@ def tune(stations: Stations, others: "Traffic | Sequence[np.ndarray]", distance:
         Drive the stretch before the first station any other robot ever comes near at full speed and
         search only from shortly before it (the same earliest arrival: a wait before that station can
         as well be held just before it; long paths with a late conflict cost only their conflict zone).
+    give_up : bool
+        Return Blocked as soon as the goal can no longer be reached by ``max_samples`` even at full
+        speed from the furthest station reached so far (for callers that only want a timing: the
+        Blocked then tells where the robot was at that sample, not how far it would get).
+
+    The sweep also ends, with the Blocked it would end with at ``max_samples``, once no other robot
+    moves or parks any more and the reachable states repeat (a robot waiting for ever).
 
     Returns
     -------
@@ -225,6 +232,7 @@ def tune(stations: Stations, others: "Traffic | Sequence[np.ndarray]", distance:
     p_next = 0
     best_i, best_k, blocker = 0, k0, -1
     goal_bit = 1 << (n - 1)
+    settled = max(max(moving, default=-1), goal_last)  # from then on only the parked robots change the free set
     for k in range(k0 + 1, horizon):
         while p_next < len(parked) and parked[p_next][0] <= k:
             for i in parked[p_next][1]:
@@ -260,6 +268,7 @@ def tune(stations: Stations, others: "Traffic | Sequence[np.ndarray]", distance:
             else:
                 blocker = next((j for end, idx, j in parked if end <= k), -1)
             return Blocked(tuple(stations.xy[p0 + i_far]), blocker, k)
+        steady = k > settled and p_next == len(parked) and nxt == reach
         reach = nxt
         history.append(tuple(reach))
         top = union.bit_length() - 1
@@ -271,6 +280,10 @@ def tune(stations: Stations, others: "Traffic | Sequence[np.ndarray]", distance:
             xy = stations.xy[idx]
             yaw = stations.yaw[idx]
             return Tuned(xy=xy, yaw=yaw, arrival=k, waited=int(np.sum(np.diff(idx) == 0)))
+        if steady:  # the same states for ever: the goal is never reached
+            break
+        if give_up and k + -(-(n - 1 - top) // m) > horizon - 1:
+            return Blocked(tuple(stations.xy[p0 + best_i]), blocker, best_k)
     if parked:  # it waits for ever: the robot parked nearest ahead of where it gets to blocks it
         near = [p for p in parked if len(p[1])]
         if near:
