@@ -110,6 +110,21 @@ def test_velocity_tuning_reports_where_a_parked_robot_blocks_the_path():
     res = tune(st, [parked], 0.36, 1500)
     assert isinstance(res, Blocked) and res.blocker == 0
     assert res.station_xy[0] < 2.0 - 0.3  # stuck before it
+    # the sweep ends once its states repeat: the same answer with a horizon ten times longer
+    again = tune(st, [parked], 0.36, 15000)
+    assert again == res
+
+
+def test_velocity_tuning_gives_up_only_when_it_cannot_arrive_in_time():
+    curve, other = _crossing()
+    st = Stations(curve, 0.15, DT, levels_for(0.15, DT, 0.25))
+    best = tune(st, [other], 0.36, 1500)
+    assert isinstance(best, Tuned)
+    for limit in (best.arrival, best.arrival + 40):  # a timing exists: the very same one
+        got = tune(st, [other], 0.36, limit, give_up=True)
+        assert isinstance(got, Tuned) and np.array_equal(got.xy, best.xy)
+    late = tune(st, [other], 0.36, best.arrival - 1, give_up=True)
+    assert isinstance(late, Blocked) and late.sample < best.arrival - 1
 
 
 def test_the_shipped_mernn_tracks_a_reference_with_mid_path_stops():
