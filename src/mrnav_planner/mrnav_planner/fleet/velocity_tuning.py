@@ -108,24 +108,53 @@ def _conflicts(stations: Stations, others: "Traffic | Sequence[np.ndarray]", dis
     pairs = stations.coarse.sparse_distance_matrix(traffic.tree, reach, output_type="ndarray")
     rows = pairs["j"].astype(np.int64)  # the other robots' samples near the path
     cols = pairs["i"].astype(np.int64)  # the coarse stations they are near
-    pt = traffic.points[rows]
-    ok = (traffic.sample[rows] < np.minimum(traffic.ends[traffic.robot[rows]], horizon)) & \
+    pt = traffic.points
+    ok_point = (traffic.sample < np.minimum(traffic.ends[traffic.robot], horizon)) & \
         np.all((pt >= lo) & (pt <= hi), axis=1)
+    ok = ok_point[rows]
     rows, cols = rows[ok], cols[ok]
     if not len(rows):
         return moving, parked
-    kk, jj = traffic.sample, traffic.robot
-    order = np.lexsort((cols, rows))
-    rows, cols = rows[order], cols[order]
-    # runs of consecutive coarse stations per point become one fine interval each
-    new_run = np.ones(len(rows), dtype=bool)
-    new_run[1:] = (rows[1:] != rows[:-1]) | (cols[1:] != cols[:-1] + 1)
-    first = np.flatnonzero(new_run)
-    last = np.concatenate([first[1:], [len(rows)]]) - 1
-    r_run = rows[first]
-    lo_run = np.maximum(cols[first] * q - q // 2 - 1, 0)
-    hi_run = np.minimum(cols[last] * q + q // 2 + 1, len(stations) - 1)
-    k_run = kk[r_run]
+    jj = traffic.robot
+    # runs of consecutive coarse stations per point become one fine interval each; most points see
+    # one run (count = max - min + 1), found without sorting; the others (the path passes them twice)
+    # are sorted and cut into runs
+    npt = len(pt)
+    cnt = np.bincount(rows, minlength=npt)
+    cmin = np.full(npt, np.iinfo(np.int64).max)
+    cmax = np.full(npt, -1)
+    np.minimum.at(cmin, rows, cols)
+    np.maximum.at(cmax, rows, cols)
+    seen = cnt > 0
+    simple = seen & (cnt == cmax - cmin + 1)
+    r_one = np.flatnonzero(simple)
+    c_lo, c_hi = cmin[r_one], cmax[r_one]
+    split = ~simple[rows]
+    if split.any():
+        rs, cs = rows[split], cols[split]
+        order = np.lexsort((cs, rs))
+        rs, cs = rs[order], cs[order]
+        new_run = np.ones(len(rs), dtype=bool)
+        new_run[1:] = (rs[1:] != rs[:-1]) | (cs[1:] != cs[:-1] + 1)
+        first = np.flatnonzero(new_run)
+        last = np.concatenate([first[1:], [len(rs)]]) - 1
+        r_many = rs[first]
+        r_run = np.concatenate([r_one, r_many])
+        c_lo = np.concatenate([c_lo, cs[first]])
+        c_hi = np.concatenate([c_hi, cs[last]])
+        order = np.lexsort((c_lo, r_run))  # by point, then along the path
+        r_run, c_lo, c_hi = r_run[order], c_lo[order], c_hi[order]
+    else:
+        r_run = r_one
+    lo_run = np.maximum(c_lo * q - q // 2 - 1, 0)
+    hi_run = np.minimum(c_hi * q + q // 2 + 1, len(stations) - 1)
+    # a point stands for a run of ``count`` samples (a wait): its intervals repeat at each of them
+    reps = traffic.count[r_run]
+    base = np.repeat(np.arange(len(r_run)), reps)
+    k_run = traffic.sample[r_run][base] + (np.arange(len(base)) - np.repeat(np.cumsum(reps) - reps, reps))
+    keep = k_run < np.minimum(traffic.ends[jj[r_run[base]]], horizon)
+    base, k_run = base[keep], k_run[keep]
+    r_run, lo_run, hi_run = r_run[base], lo_run[base], hi_run[base]
     by_k = np.argsort(k_run, kind="stable")
     k_sorted = k_run[by_k]
     cut = np.flatnonzero(np.diff(k_sorted)) + 1
@@ -141,7 +170,7 @@ def _fast_profile(m: int, samples: int) -> np.ndarray:
 
 
 def tune(stations: Stations, others: "Traffic | Sequence[np.ndarray]", distance: float, max_samples: int,
-         prefix: bool = True) -> "Tuned | Blocked":
+         prefix: bool = True, give_up: bool = False) -> "Tuned | Blocked":
     """Earliest timing along ``stations`` keeping ``distance`` [m] from every trajectory of ``others``.
 
     Parameters
@@ -158,6 +187,13 @@ def tune(stations: Stations, others: "Traffic | Sequence[np.ndarray]", distance:
         Drive the stretch before the first station any other robot ever comes near at full speed and
         search only from shortly before it (the same earliest arrival: a wait before that station can
         as well be held just before it; long paths with a late conflict cost only their conflict zone).
+    give_up : bool
+        Return Blocked as soon as the goal can no longer be reached by ``max_samples`` even at full
+        speed from the furthest station reached so far (for callers that only want a timing: the
+        Blocked then tells where the robot was at that sample, not how far it would get).
+
+    The sweep also ends, with the Blocked it would end with at ``max_samples``, once no other robot
+    moves or parks any more and the reachable states repeat (a robot waiting for ever).
 
     Returns
     -------
@@ -196,6 +232,7 @@ def tune(stations: Stations, others: "Traffic | Sequence[np.ndarray]", distance:
     p_next = 0
     best_i, best_k, blocker = 0, k0, -1
     goal_bit = 1 << (n - 1)
+    settled = max(max(moving, default=-1), goal_last)  # from then on only the parked robots change the free set
     for k in range(k0 + 1, horizon):
         while p_next < len(parked) and parked[p_next][0] <= k:
             for i in parked[p_next][1]:
@@ -231,6 +268,7 @@ def tune(stations: Stations, others: "Traffic | Sequence[np.ndarray]", distance:
             else:
                 blocker = next((j for end, idx, j in parked if end <= k), -1)
             return Blocked(tuple(stations.xy[p0 + i_far]), blocker, k)
+        steady = k > settled and p_next == len(parked) and nxt == reach
         reach = nxt
         history.append(tuple(reach))
         top = union.bit_length() - 1
@@ -242,6 +280,10 @@ def tune(stations: Stations, others: "Traffic | Sequence[np.ndarray]", distance:
             xy = stations.xy[idx]
             yaw = stations.yaw[idx]
             return Tuned(xy=xy, yaw=yaw, arrival=k, waited=int(np.sum(np.diff(idx) == 0)))
+        if steady:  # the same states for ever: the goal is never reached
+            break
+        if give_up and k + -(-(n - 1 - top) // m) > horizon - 1:
+            return Blocked(tuple(stations.xy[p0 + best_i]), blocker, best_k)
     if parked:  # it waits for ever: the robot parked nearest ahead of where it gets to blocks it
         near = [p for p in parked if len(p[1])]
         if near:
