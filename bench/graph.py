@@ -19,7 +19,8 @@ Two tables, each comparing its candidates side by side in one run on the same in
    (``MRNAV_LOCAL_DELIVERY=0``: every message through DDS, as before it).
    ``none`` with more than ``--none-max`` (20) robots is left out (100 one-process
    nodes took 8.8 GB and never became ready); ``--two-hosts`` adds the paper
-   mission split over two network namespaces (root only).
+   mission split over two launchers, on this host's loopback and over two network
+   namespaces (root only), with and without the step bridge (``--bridge``).
 
 Usage: ``.venv/bin/python bench/graph.py [--robots 10 20] [--executors events] [--grid 20 50 100]
 [--modes none controllers all-dds all] [--mode-recording no-bag bag] [--none-max 20] [--timeout 300] [--repeat 1]
@@ -157,11 +158,13 @@ class _SameHost:
 
 
 def run_two_hosts(scenario: Path, out: Path, timeout: float, namespaces: bool = True,
-                  bag: tuple[bool, bool] = (True, True)) -> dict:
+                  bag: tuple[bool, bool] = (True, True), bridge: bool = True) -> dict:
     """The mission split over two launchers: planner and simulator in one, controllers in the other.
 
     ``namespaces``: each in its own network namespace (veth pair, discovery over the subnet), else both on this
-    host's loopback; ``bag``: whether each side (planner+sim, controllers) records its rosbag2.
+    host's loopback; ``bag``: whether each side (planner+sim, controllers) records its rosbag2; ``bridge``: the
+    step bridge batches the per-step messages between the two (the default; off: ``MRNAV_STEP_BRIDGE=0``,
+    one DDS message per robot and step each way).
     """
     from mrnav_sim.ros.domain import pick_domain_id
     from mrnav_sim.launch.netns import TwoHosts
@@ -171,6 +174,7 @@ def run_two_hosts(scenario: Path, out: Path, timeout: float, namespaces: bool = 
             "--timeout", str(timeout), "--domain-id", str(domain), "--discovery",
             "subnet" if namespaces else "localhost"]
     env = {k: v for k, v in os.environ.items() if k != "ROS_AUTOMATIC_DISCOVERY_RANGE"}
+    env["MRNAV_STEP_BRIDGE"] = "1" if bridge else "0"
     cpu0 = _children_cpu_s()
     t0 = time.perf_counter()
     with (TwoHosts() if namespaces else _SameHost()) as hosts:
@@ -271,6 +275,8 @@ def main() -> int:
     ap.add_argument("--timeout", type=float, default=300.0, help="bringup --timeout of each run [s]")
     ap.add_argument("--two-hosts", choices=("auto", "yes", "no"), default="auto",
                     help="add the paper mission over two network namespaces (auto: when they can be made)")
+    ap.add_argument("--bridge", nargs="*", default=["on", "off"], choices=["on", "off"],
+                    help="the two-host runs with and/or without the step bridge (per-step messages batched)")
     ap.add_argument("--disturbances", type=Path, default=REPO / "config/disturbances/realistic.yaml",
                     help="disturbance profile of the disturbance table (a file with a 'disturbances:' section)")
     ap.add_argument("--disturbance-scenarios", type=Path, nargs="*",
@@ -347,15 +353,17 @@ def main() -> int:
             # the namespaces (veth, subnet discovery) add to it.
             for rep in range(args.repeat):
                 for recording in args.mode_recording:
-                    for namespaces, label in ((False, "paper mission, two launchers on one host (planner+sim / "
-                                                      "controllers, loopback)"),
-                                              (True, "paper mission, two namespaces (planner+sim / controllers)")):
-                        res = run_two_hosts(paper, tmp / f"two-hosts-{len(modes_rows)}", args.timeout, namespaces,
-                                            bag=(recording == "bag",) * 2)
-                        res["recording"] = recording
-                        modes_rows.append((label, "all, per host", res))
-                        print(f"... {label}, {recording}: exit {res['code']}, {res['total_s']:.1f} s",
-                              file=sys.stderr, flush=True)
+                    for bridge in args.bridge:
+                        for namespaces, label in ((False, "paper mission, two launchers on one host (planner+sim / "
+                                                          "controllers, loopback)"),
+                                                  (True, "paper mission, two namespaces (planner+sim / controllers)")):
+                            res = run_two_hosts(paper, tmp / f"two-hosts-{len(modes_rows)}", args.timeout,
+                                                namespaces, bag=(recording == "bag",) * 2, bridge=bridge == "on")
+                            res["recording"] = recording
+                            modes_rows.append((label, f"all, per host, bridge {bridge}", res))
+                            print(f"... {label}, {recording}, bridge {bridge}: exit {res['code']}, "
+                                  f"{res['total_s']:.1f} s, load {os.getloadavg()[0]:.1f}", file=sys.stderr,
+                                  flush=True)
         elif args.two_hosts == "auto":
             print(f"... two namespaces left out: {reason}", file=sys.stderr)
     print(f"\nmachine: {os.cpu_count()} cores, Python {platform.python_version()}, {platform.machine()}, "

@@ -77,6 +77,10 @@ def test_paper_mission_over_two_hosts_matches_one_host(tmp_path, python_exe, ros
     assert codes == {"a": 0, "b": 0}, out
     # The simulator's host starts no controller, yet its start gate saw all three (from the other host).
     assert "all 3 plans received and controllers ready" in out["a"]
+    # The per-step messages crossed in batches (the step bridge, the default of a split graph), both ways.
+    logs_a, logs_b = ((tmp_path / side / "logs" / "graph.log").read_text() for side in "ab")
+    assert "wheel_cmd of robot1, robot2, robot3 from batches" in logs_a, logs_a[-2000:]
+    assert "odom of robot1, robot2, robot3 from batches" in logs_b, logs_b[-2000:]
     # The graph really ran over the veth pair (no shortcut through this host's loopback).
     received = json.loads(stats)[0]["stats64"]["rx"]["bytes"]
     assert received > 100_000

@@ -36,6 +36,8 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ControllerStatus.msg"
   "msg/SimStatus.msg"
   "msg/FleetStep.msg"
+  "msg/OdometryBatch.msg"
+  "msg/WheelVelocitiesBatch.msg"
   "action/NavigateToPose.action"
   DEPENDENCIES std_msgs builtin_interfaces geometry_msgs action_msgs
 )

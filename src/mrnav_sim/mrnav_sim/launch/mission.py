@@ -117,6 +117,8 @@ class Mission:
         # The launcher's own participant (the observer) discovers as its children do.
         os.environ.update(discovery_environment(getattr(self.args, "discovery", None)))
         env = ros_environment(domain)
+        if getattr(self.args, "only", PARTS) != PARTS:  # a split graph: batch the per-step messages between hosts
+            env.setdefault("MRNAV_STEP_BRIDGE", "1")
         self._say(f"mrnav: scenario '{self.scenario.name}' ({len(self.scenario.robots)} robots), "
                   f"ROS_DOMAIN_ID={domain}, output {self.out}")
         only = getattr(self.args, "only", PARTS)

@@ -159,6 +159,9 @@ class Container:
         self._fault_pubs: list = []
         # In-process hand-off of the per-step topics (MRNAV_LOCAL_DELIVERY=0: every message through DDS).
         self.local = LocalDelivery() if os.environ.get("MRNAV_LOCAL_DELIVERY", "1") != "0" else None
+        # Per-step messages to and from another process batched (MRNAV_STEP_BRIDGE=1, the launcher's default for
+        # a split graph; see mrnav_sim.ros.step_bridge).
+        self.bridge = None
         # The container's own node follows /clock for every member on simulated time (see share_clock).
         self.node = Node("mrnav_container", context=context, start_parameter_services=False,
                          parameter_overrides=[Parameter("use_sim_time", Parameter.Type.BOOL, True)])
@@ -178,14 +181,21 @@ class Container:
             self.share_clock(m.node)
             guard_callbacks(m, self.tally)
         wired = self.local.wire((m, m.node) for m in self.members) if self.local is not None else []
+        if os.environ.get("MRNAV_STEP_BRIDGE", "0") == "1":
+            from mrnav_sim.ros.step_bridge import StepBridge
+
+            self.bridge = StepBridge.build(self.node, ((m, m.node) for m in self.members), wired)
         for m in self.members:
             self.executor.add_node(m.node)
         for sub in self.node.subscriptions:  # the shared /clock
             sub.callback = _counted(sub.callback, self.tally)
         self.executor.add_node(self.node)
         names = ", ".join(m.name for m in self.members)
+        bridged = ([f"{lane.leaf} of {len(lane.taps) or len(lane.feeds)} robot(s) {'out' if lane.taps else 'in'}"
+                    for lane in self.bridge.lanes.values() if lane.taps or lane.feeds] if self.bridge else [])
         self.node.get_logger().info(f"{len(self.members)} node(s) in one process on one executor: {names}"
-                                    + (f"; {len(wired)} topic(s) handed over in the process" if wired else ""))
+                                    + (f"; {len(wired)} topic(s) handed over in the process" if wired else "")
+                                    + (f"; step bridge for {', '.join(bridged)}" if bridged else ""))
         return None
 
     def spin_once(self, timeout_sec: float) -> None:
@@ -214,6 +224,8 @@ class Container:
             self.executor.spin_once(timeout_sec=timeout_sec)
             if local is not None:
                 local.deliver()
+        if self.bridge is not None:
+            self.bridge.flush()
 
     READY_BUDGET = 8  # executor rounds per batch of handed-over messages (services, actions, DDS subscriptions)
     READY_PERIOD = 0.005  # [s] of wall time between batches that get all READY_BUDGET rounds, idle or not
@@ -279,6 +291,8 @@ class Container:
             self.executor.remove_node(m.node)
             if self.local is not None:
                 self.local.drop(m)
+            if self.bridge is not None:
+                self.bridge.drop(m)
             m.node.destroy_node()
 
     def stop_requested(self) -> bool:
@@ -301,6 +315,8 @@ class Container:
             self.executor.remove_node(m.node)
             if self.local is not None:
                 self.local.drop(m)
+            if self.bridge is not None:
+                self.bridge.drop(m)
             m.node.destroy_node()
         self.remove_failed()
         self.executor.shutdown(timeout_sec=1.0)
@@ -358,6 +374,8 @@ def main(argv: Optional[list[str]] = None) -> int:
         container.shutdown()
         print(f"container: {len(members)} node(s) stopped in {time.monotonic() - t_stop:.1f} s", file=sys.stderr,
               flush=True)
+        if container.bridge is not None:
+            print(f"container: {container.bridge.summary()}", file=sys.stderr, flush=True)
         if context.ok():
             rclpy.shutdown(context=context)
         for s, handler in previous.items():

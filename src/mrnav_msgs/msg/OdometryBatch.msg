@@ -1,0 +1,23 @@
+# The odometry samples of several robots in one message, sent by a container's step bridge
+# (mrnav_sim.ros.step_bridge) to the controllers in another process of a split graph (planner and
+# simulator on one host, controllers on another) instead of one /<robot>/odom message per robot.
+# Published on /mrnav/bridge/odom (reliable, volatile, depth 100); the receiving bridge hands each row to
+# the robot's controller as the nav_msgs/Odometry the simulator published (frame "map", child
+# "<robot>/base_link", position z, orientation x and y, covariances and the other twist components 0).
+# Array fields are indexed like robot_names.
+
+# header.stamp: the newest row's stamp; header.frame_id: "map".
+std_msgs/Header header
+string[] robot_names
+# Each sample's header.stamp (simulated time).
+int32[] stamp_sec
+uint32[] stamp_nanosec
+# pose.pose.position [m], map frame.
+float64[] x
+float64[] y
+# pose.pose.orientation z and w (a yaw about +z).
+float64[] qz
+float64[] qw
+# twist.twist.linear.x [m/s] and twist.twist.angular.z [rad/s], robot frame.
+float64[] v
+float64[] omega

@@ -1,0 +1,134 @@
+"""Per-robot step messages packed into one batch message and back, field for field (ROS adapter).
+
+Used by the step bridge (:mod:`mrnav_sim.ros.step_bridge`) of a split graph: the odometry of every remote
+robot goes out as one ``mrnav_msgs/OdometryBatch`` per step, their wheel commands come back as one
+``mrnav_msgs/WheelVelocitiesBatch``. Each codec has
+
+- ``Rows``: the rows of a batch being collected (``add(robot, msg)`` copies the values at once, so the
+  publisher may refill its message object afterwards; ``message()`` builds the batch; ``clear()``);
+- ``new_message(robot)``: the per-robot message object a receiver refills for each row;
+- ``fill(msg, batch, j)``: writes row ``j`` of ``batch`` into ``msg`` and returns it. The stamp is always a
+  new ``builtin_interfaces/Time`` (a controller keeps the odometry's stamp object in its command).
+
+What a batch carries is what the mrnav nodes fill: the simulator's odometry sets the stamp, the position's x
+and y, the orientation's z and w and the twist's linear x and angular z (frames ``map`` and
+``<robot>/base_link``); everything else is 0 in both. A controller's command sets stamp, frame and the two
+wheel speeds. The round trip is exact (``tests/test_step_bridge.py``).
+"""
+from __future__ import annotations
+
+from builtin_interfaces.msg import Time
+from mrnav_msgs.msg import OdometryBatch, WheelVelocities, WheelVelocitiesBatch
+from nav_msgs.msg import Odometry
+
+from mrnav_sim.ros import topics
+
+
+class OdometryCodec:
+    """nav_msgs/Odometry of several robots <-> mrnav_msgs/OdometryBatch."""
+
+    msg_type = Odometry
+    batch_type = OdometryBatch
+
+    class Rows:
+        __slots__ = ("robots", "sec", "nanosec", "x", "y", "qz", "qw", "v", "omega")
+
+        def __init__(self) -> None:
+            self.clear()
+
+        def clear(self) -> None:
+            self.robots, self.sec, self.nanosec = [], [], []
+            self.x, self.y, self.qz, self.qw, self.v, self.omega = [], [], [], [], [], []
+
+        def __len__(self) -> int:
+            return len(self.robots)
+
+        def add(self, robot: str, msg: Odometry) -> None:
+            stamp, pose, twist = msg.header.stamp, msg.pose.pose, msg.twist.twist
+            self.robots.append(robot)
+            self.sec.append(stamp.sec)
+            self.nanosec.append(stamp.nanosec)
+            self.x.append(pose.position.x)
+            self.y.append(pose.position.y)
+            self.qz.append(pose.orientation.z)
+            self.qw.append(pose.orientation.w)
+            self.v.append(twist.linear.x)
+            self.omega.append(twist.angular.z)
+
+        def message(self) -> OdometryBatch:
+            batch = OdometryBatch()
+            batch.header.frame_id = topics.MAP_FRAME
+            last = max(range(len(self.sec)), key=lambda j: (self.sec[j], self.nanosec[j]))
+            batch.header.stamp = Time(sec=self.sec[last], nanosec=self.nanosec[last])
+            batch.robot_names = self.robots
+            batch.stamp_sec, batch.stamp_nanosec = self.sec, self.nanosec
+            batch.x, batch.y, batch.qz, batch.qw, batch.v, batch.omega = (self.x, self.y, self.qz, self.qw,
+                                                                            self.v, self.omega)
+            return batch
+
+    @staticmethod
+    def new_message(robot: str) -> Odometry:
+        msg = Odometry()
+        msg.header.frame_id = topics.MAP_FRAME
+        msg.child_frame_id = topics.base_frame(robot)
+        return msg
+
+    @staticmethod
+    def fill(msg: Odometry, batch: OdometryBatch, j: int) -> Odometry:
+        msg.header.stamp = Time(sec=batch.stamp_sec[j], nanosec=batch.stamp_nanosec[j])
+        pose = msg.pose.pose
+        pose.position.x = batch.x[j]
+        pose.position.y = batch.y[j]
+        pose.orientation.z = batch.qz[j]
+        pose.orientation.w = batch.qw[j]
+        msg.twist.twist.linear.x = batch.v[j]
+        msg.twist.twist.angular.z = batch.omega[j]
+        return msg
+
+
+class WheelVelocitiesCodec:
+    """mrnav_msgs/WheelVelocities of several robots <-> mrnav_msgs/WheelVelocitiesBatch."""
+
+    msg_type = WheelVelocities
+    batch_type = WheelVelocitiesBatch
+
+    class Rows:
+        __slots__ = ("robots", "sec", "nanosec", "frames", "left", "right")
+
+        def __init__(self) -> None:
+            self.clear()
+
+        def clear(self) -> None:
+            self.robots, self.sec, self.nanosec, self.frames, self.left, self.right = [], [], [], [], [], []
+
+        def __len__(self) -> int:
+            return len(self.robots)
+
+        def add(self, robot: str, msg: WheelVelocities) -> None:
+            self.robots.append(robot)
+            self.sec.append(msg.header.stamp.sec)
+            self.nanosec.append(msg.header.stamp.nanosec)
+            self.frames.append(msg.header.frame_id)
+            self.left.append(msg.left)
+            self.right.append(msg.right)
+
+        def message(self) -> WheelVelocitiesBatch:
+            batch = WheelVelocitiesBatch()
+            last = max(range(len(self.sec)), key=lambda j: (self.sec[j], self.nanosec[j]))
+            batch.header.stamp = Time(sec=self.sec[last], nanosec=self.nanosec[last])
+            batch.robot_names = self.robots
+            batch.stamp_sec, batch.stamp_nanosec, batch.frame_ids = self.sec, self.nanosec, self.frames
+            batch.left, batch.right = self.left, self.right
+            return batch
+
+    @staticmethod
+    def new_message(robot: str) -> WheelVelocities:
+        return WheelVelocities()
+
+    @staticmethod
+    def fill(msg: WheelVelocities, batch: WheelVelocitiesBatch, j: int) -> WheelVelocities:
+        msg.header.stamp = Time(sec=batch.stamp_sec[j], nanosec=batch.stamp_nanosec[j])
+        msg.header.frame_id = batch.frame_ids[j]
+        msg.left = batch.left[j]
+        msg.right = batch.right[j]
+        return msg

@@ -1,0 +1,224 @@
+"""Step bridge: a split graph's per-step messages batched across the process boundary (ROS adapter).
+
+When the graph is split over two processes (``bringup --only planner,sim`` on one host,
+``--only controllers`` on another), every lockstep step otherwise crosses the boundary once per robot
+and direction: each robot's ``/<robot>/odom`` to the controllers' container, each ``/<robot>/wheel_cmd``
+back, each its own DDS send, take and executor round (issue 12: about 1 ms per step of the paper
+mission's 3 robots). A :class:`StepBridge` in each container sends them as one message per step and
+direction instead, and hands each row over in the process as if it had come on the per-robot topic:
+
+- *taps*: the container's volatile publishers of ``/<robot>/odom`` and ``/<robot>/wheel_cmd`` that no node
+  of the container subscribes (those are handed over by :mod:`mrnav_sim.ros.local_delivery`). Each
+  message published is copied into the step's batch (while a peer bridge subscribes the batch topic),
+  and the batch goes out once per container loop round (:meth:`StepBridge.flush`): one
+  ``mrnav_msgs/OdometryBatch`` on ``/mrnav/bridge/odom``, one ``mrnav_msgs/WheelVelocitiesBatch`` on
+  ``/mrnav/bridge/wheel_cmd`` (:mod:`mrnav_sim.ros.batch_codec`);
+- *feeds*: the container's volatile subscriptions of those topics that no node of the container
+  publishes. Rows of a peer's batch are given to their callbacks as per-robot message objects equal to
+  the ones published on the other side.
+
+The per-robot topics stay on the graph: publishers and subscriptions exist as before (``ros2 topic
+info``, the simulator's start check, discovery), and a tapped publisher still publishes through DDS
+while any subscription other than the bridged one is matched (the launchers' bag recorders,
+``ros2 topic echo``).
+
+Taking over is negotiated robot by robot, so a bridge next to a peer without one (``MRNAV_STEP_BRIDGE=0``
+there, or a simulator in its own process) changes nothing: a feed is switched to the batches on the
+first batch row for its robot (its subscription is then taken off the executor, a sample already queued
+for it is dropped: the batch carries the same one), and a tap stops its DDS copy for the bridged
+subscription once the peer's batches of the *answering* lane carry that robot (odometry is answered by
+commands and vice versa: the simulator's side, which sends a robot's odometry in batches, takes its
+commands from batches, and the controllers' side likewise). A sample can thus arrive twice while a robot
+switches, never late: a controller answers a repeated odometry stamp with its last command, the
+simulator keeps one command per robot and step.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Iterable, Optional
+
+from rclpy.qos import DurabilityPolicy
+
+from mrnav_sim.ros import topics
+from mrnav_sim.ros.batch_codec import OdometryCodec, WheelVelocitiesCodec
+from mrnav_sim.ros.subscriber_count import SubscriberCount
+
+BRIDGE_TOPICS = {topics.ODOM: "/mrnav/bridge/odom", topics.WHEEL_CMD: "/mrnav/bridge/wheel_cmd"}
+"""Per-robot topic (relative) -> the batch topic that carries it between bridges."""
+CODECS = {topics.ODOM: OdometryCodec, topics.WHEEL_CMD: WheelVelocitiesCodec}
+ANSWERED_BY = {topics.ODOM: topics.WHEEL_CMD, topics.WHEEL_CMD: topics.ODOM}
+"""The lane whose rows a peer sends back for a robot whose rows it takes from ours."""
+
+
+def _drop(_msg) -> None:
+    """Callback of a switched subscription: a sample the executor had already queued is carried by a batch."""
+
+
+def _robot_of(topic: str, leaf: str) -> Optional[str]:
+    """``robot`` of a fully qualified ``/<robot>/<leaf>``, else None."""
+    parts = topic.split("/")
+    return parts[1] if len(parts) == 3 and parts[0] == "" and parts[2] == leaf and parts[1] else None
+
+
+@dataclass
+class Feed:
+    """The container's subscriptions of one robot's per-robot topic, fed from batches once switched."""
+
+    robot: str
+    msg: Any                                          # the message object refilled for each row
+    subs: list = field(default_factory=list)          # (owner, Node, Subscription)
+    callbacks: list = field(default_factory=list)     # the subscriptions' own callbacks, in order
+    switched: bool = False
+
+
+class Lane:
+    """One per-robot topic (``odom`` or ``wheel_cmd``) through the bridge: its taps, feeds and batches."""
+
+    def __init__(self, leaf: str) -> None:
+        self.leaf = leaf
+        self.codec = CODECS[leaf]
+        self.batch_topic = BRIDGE_TOPICS[leaf]
+        self.rows = self.codec.Rows()
+        self.taps: list[tuple[Any, str, Any]] = []     # (owner, robot, Publisher)
+        self.feeds: dict[str, Feed] = {}
+        self.peer_robots: set[str] = set()            # robots whose rows a peer has sent on this lane
+        self.taken: set[str] = set()                  # robots whose feeds were switched to batches (ever)
+        self.publisher = None                         # the batch publisher (when there are taps)
+        self.peers: Optional[SubscriberCount] = None  # peers subscribed to our batches
+        self.subscription = None                      # the batch subscription (when there are feeds)
+
+
+class StepBridge:
+    """The taps and feeds of one container (see the module docstring); :meth:`build` makes it."""
+
+    def __init__(self, node, lanes: dict[str, Lane]) -> None:
+        self.node = node
+        self.lanes = lanes
+        self.sent = 0       # batches published
+        self.received = 0   # batch rows handed to feeds
+
+    @classmethod
+    def build(cls, node, members: Iterable[tuple[Any, Any]], wired: Iterable[str] = ()) -> Optional["StepBridge"]:
+        """The bridge of the nodes ``members`` ((owner, rclpy Node) pairs), its batch endpoints on ``node``.
+
+        Call it after the in-process hand-off is wired (``wired``: its topics, left alone) and before the
+        nodes are added to an executor. Returns None when no per-robot topic leaves or enters the process.
+        """
+        members = list(members)
+        # A topic published and subscribed in this process is not bridged (the hand-off's, or plain DDS).
+        published = {pub.topic_name for _, member in members for pub in member.publishers}
+        subscribed = {sub.topic_name for _, member in members for sub in member.subscriptions}
+        inside = set(wired) | (published & subscribed)
+        lanes = {leaf: Lane(leaf) for leaf in BRIDGE_TOPICS}
+        for owner, member in members:
+            for lane in lanes.values():
+                for pub in member.publishers:
+                    robot = _robot_of(pub.topic_name, lane.leaf)
+                    if (robot and pub.topic_name not in inside and pub.msg_type is lane.codec.msg_type
+                            and pub.qos_profile.durability == DurabilityPolicy.VOLATILE):
+                        lane.taps.append((owner, robot, pub))
+                for sub in member.subscriptions:
+                    robot = _robot_of(sub.topic_name, lane.leaf)
+                    if (robot and sub.topic_name not in inside and not sub.raw
+                            and sub.msg_type is lane.codec.msg_type
+                            and sub.qos_profile.durability == DurabilityPolicy.VOLATILE):
+                        feed = lane.feeds.setdefault(robot, Feed(robot, lane.codec.new_message(robot)))
+                        feed.subs.append((owner, member, sub))
+                        feed.callbacks.append(sub.callback)
+        if not any(lane.taps or lane.feeds for lane in lanes.values()):
+            return None
+        bridge = cls(node, lanes)
+        for lane in lanes.values():
+            if lane.taps:
+                lane.publisher = node.create_publisher(lane.codec.batch_type, lane.batch_topic, topics.STREAM)
+                lane.peers = SubscriberCount(lane.publisher)
+                for owner, robot, pub in lane.taps:
+                    bridge._tap(lane, robot, pub)
+            if lane.feeds:
+                lane.subscription = node.create_subscription(
+                    lane.codec.batch_type, lane.batch_topic, lambda batch, lane=lane: bridge._on_batch(lane, batch),
+                    topics.STREAM)
+        return bridge
+
+    def _tap(self, lane: Lane, robot: str, pub) -> None:
+        publish_dds = pub.publish
+        matched = SubscriberCount(pub)
+        rows, peers = lane.rows, lane.peers
+        answered = self.lanes[ANSWERED_BY[lane.leaf]].peer_robots
+
+        def publish(msg) -> None:
+            if isinstance(msg, bytes):  # serialised: for DDS only
+                publish_dds(msg)
+                return
+            if peers.count():
+                rows.add(robot, msg)
+            if matched.count() > (1 if robot in answered else 0):
+                publish_dds(msg)
+
+        pub.publish = publish
+
+    def _on_batch(self, lane: Lane, batch) -> None:
+        fill, feeds, seen = lane.codec.fill, lane.feeds, lane.peer_robots
+        for j, robot in enumerate(batch.robot_names):
+            seen.add(robot)
+            feed = feeds.get(robot)
+            if feed is None:
+                continue
+            if not feed.switched:
+                self._switch(feed)
+                lane.taken.add(robot)
+            msg = fill(feed.msg, batch, j)
+            self.received += 1
+            for callback in feed.callbacks:
+                callback(msg)
+
+    @staticmethod
+    def _switch(feed: Feed) -> None:
+        """Take ``feed``'s subscriptions off the executor: from now on its robot's samples come in batches."""
+        feed.switched = True
+        for _, node, sub in feed.subs:
+            sub.callback = _drop
+            if sub in node._subscriptions:
+                node._subscriptions.remove(sub)
+            node._wake_executor()  # the executor re-reads the node's entities
+
+    @property
+    def switched(self) -> dict[str, list[str]]:
+        """Per lane, the robots whose subscriptions were switched to batches (for logs and tests)."""
+        return {leaf: sorted(lane.taken) for leaf, lane in self.lanes.items()}
+
+    def summary(self) -> str:
+        """One line: batches sent, rows received, the robots each lane took from batches."""
+        taken = "; ".join(f"{leaf} of {', '.join(robots)} from batches" for leaf, robots in self.switched.items()
+                          if robots) or "no robot taken over (no peer bridge)"
+        return f"step bridge: {self.sent} batch(es) sent, {self.received} row(s) received; {taken}"
+
+    def flush(self) -> int:
+        """Publish the batches collected since the last call (one per lane with rows); returns how many."""
+        sent = 0
+        for lane in self.lanes.values():
+            if len(lane.rows):
+                lane.publisher.publish(lane.rows.message())
+                lane.rows.clear()
+                sent += 1
+        self.sent += sent
+        return sent
+
+    def drop(self, owner: Any) -> None:
+        """Forget ``owner``'s taps and feeds (a node that failed or stops) and give its subscriptions back."""
+        for lane in self.lanes.values():
+            lane.taps = [t for t in lane.taps if t[0] is not owner]
+            for robot, feed in list(lane.feeds.items()):
+                mine = [i for i, entry in enumerate(feed.subs) if entry[0] is owner]
+                for i in reversed(mine):
+                    _, node, sub = feed.subs.pop(i)
+                    sub.callback = feed.callbacks.pop(i)
+                    if sub not in node._subscriptions:
+                        node._subscriptions.append(sub)
+                if not feed.subs:
+                    del lane.feeds[robot]
+
+    def release(self) -> None:
+        """Give every switched subscription back to its node (before the nodes are destroyed)."""
+        for owner in {entry[0] for lane in self.lanes.values() for f in lane.feeds.values() for entry in f.subs}:
+            self.drop(owner)

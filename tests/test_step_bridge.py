@@ -1,0 +1,187 @@
+"""The step bridge of a split graph (mrnav_sim.ros.step_bridge, mrnav_sim.ros.batch_codec), without DDS.
+
+The batches must carry the per-robot messages exactly (a controller on the other host must compute what it
+computes on one host), and the hand-over must be negotiated robot by robot: a subscription is switched to
+batches on its robot's first row and never takes its DDS samples again; a publisher keeps its DDS copy
+while anyone but the bridged subscription listens. The whole-graph check is tests/test_two_hosts.py.
+"""
+from __future__ import annotations
+
+import math
+
+from rclpy.serialization import deserialize_message, serialize_message
+
+from mrnav_msgs.msg import OdometryBatch, WheelVelocities, WheelVelocitiesBatch
+from nav_msgs.msg import Odometry
+
+from mrnav_sim.ros import topics
+from mrnav_sim.ros.batch_codec import OdometryCodec, WheelVelocitiesCodec
+from mrnav_sim.ros.ros_conversions import time_msg
+from mrnav_sim.ros.step_bridge import BRIDGE_TOPICS, StepBridge
+from mrnav_sim.sim.sim_node import SimNode
+
+
+def _odometry(robot: str, t: float, pose, v: float, omega: float) -> Odometry:
+    msg = OdometryCodec.new_message(robot)
+    return SimNode._fill(msg, time_msg(t), list(pose), v, omega)  # exactly as the simulator fills it
+
+
+def _command(robot: str, t: float, left: float, right: float) -> WheelVelocities:
+    msg = WheelVelocities(left=left, right=right)
+    msg.header.stamp = time_msg(t)
+    msg.header.frame_id = topics.base_frame(robot)
+    return msg
+
+
+def _over_the_wire(msg):
+    return deserialize_message(serialize_message(msg), type(msg))
+
+
+def test_odometry_batch_carries_each_sample_exactly():
+    sent = [_odometry("robot1", 4.3, (1.25, -0.5, 2.9), 0.31, -0.7),
+            _odometry("robot2", 4.3, (-3.0, 7.125, -3.1), 0.0, 1.5),
+            _odometry("robot3", 4.2, (0.1, 0.2, 1e-9), -0.2, 0.0)]
+    rows = OdometryCodec.Rows()
+    for msg in sent:
+        rows.add(msg.child_frame_id.split("/")[0], msg)
+    batch = _over_the_wire(rows.message())
+    assert isinstance(batch, OdometryBatch) and list(batch.robot_names) == ["robot1", "robot2", "robot3"]
+    assert (batch.header.stamp.sec, batch.header.stamp.nanosec) == (4, 300_000_000)  # the newest row
+    for j, (robot, original) in enumerate(zip(batch.robot_names, sent)):
+        received = OdometryCodec.fill(OdometryCodec.new_message(robot), batch, j)
+        assert received == original  # every field, covariances and frames included
+    rows.clear()
+    assert len(rows) == 0
+
+
+def test_a_refilled_odometry_gets_a_new_stamp_object():
+    # A controller keeps the odometry's stamp in its last command: refilling must not change that command.
+    batch = OdometryCodec.Rows()
+    batch.add("robot1", _odometry("robot1", 0.1, (0, 0, 0), 0, 0))
+    batch.add("robot1", _odometry("robot1", 0.2, (0, 0, 0), 0, 0))
+    msg = batch.message()
+    target = OdometryCodec.new_message("robot1")
+    kept = OdometryCodec.fill(target, msg, 0).header.stamp
+    OdometryCodec.fill(target, msg, 1)
+    assert (kept.sec, kept.nanosec) == (0, 100_000_000)
+
+
+def test_wheel_command_batch_carries_each_command_exactly():
+    sent = [_command("robot1", 0.1, 0.5, -0.25), _command("robot2", 0.0, math.nan, 1.0)]
+    sent[1].header.frame_id = "robot3/base_link"  # another robot's frame: the simulator must still see it
+    rows = WheelVelocitiesCodec.Rows()
+    for robot, msg in zip(("robot1", "robot2"), sent):
+        rows.add(robot, msg)
+    batch = _over_the_wire(rows.message())
+    assert isinstance(batch, WheelVelocitiesBatch)
+    got = [WheelVelocitiesCodec.fill(WheelVelocitiesCodec.new_message(r), batch, j)
+           for j, r in enumerate(batch.robot_names)]
+    assert got[0] == sent[0]
+    assert got[1].header == sent[1].header and got[1].right == 1.0 and math.isnan(got[1].left)
+
+
+# ------------------------------------------------------------------ negotiation, with stand-ins for rclpy
+class _Pub:
+    def __init__(self, topic, msg_type, matched):
+        self.topic_name, self.msg_type, self.qos_profile = topic, msg_type, topics.STREAM
+        self.matched, self.sent = matched, []
+        self.publish = self.sent.append
+
+    def get_subscription_count(self):
+        return self.matched
+
+
+class _Sub:
+    def __init__(self, topic, msg_type, callback):
+        self.topic_name, self.msg_type, self.qos_profile, self.raw = topic, msg_type, topics.STREAM, False
+        self.callback = callback
+
+
+class _Node:
+    def __init__(self, peers=1):
+        self.publishers, self._subscriptions, self.wakes, self.peers = [], [], 0, peers
+
+    @property
+    def subscriptions(self):
+        return list(self._subscriptions)
+
+    def _wake_executor(self):
+        self.wakes += 1
+
+    def create_publisher(self, msg_type, topic, qos):
+        pub = _Pub(topic, msg_type, self.peers)
+        self.publishers.append(pub)
+        return pub
+
+    def create_subscription(self, msg_type, topic, callback, qos):
+        sub = _Sub(topic, msg_type, callback)
+        self._subscriptions.append(sub)
+        return sub
+
+
+def _sim_side(matched_odom: int):
+    """A stand-in simulator (odom publishers, wheel_cmd subscriptions of robot1 and robot2) and its bridge."""
+    sim, got = _Node(), []
+    for robot in ("robot1", "robot2"):
+        sim.publishers.append(_Pub(f"/{robot}/odom", Odometry, matched_odom))
+        sim._subscriptions.append(_Sub(f"/{robot}/wheel_cmd", WheelVelocities, lambda m, r=robot: got.append((r, m))))
+    container = _Node(peers=1)
+    bridge = StepBridge.build(container, [("sim", sim)])
+    return sim, container, bridge, got
+
+
+def test_the_simulator_side_batches_odometry_and_takes_commands_robot_by_robot():
+    sim, container, bridge, got = _sim_side(matched_odom=1)
+    batch_pub = next(p for p in container.publishers if p.topic_name == BRIDGE_TOPICS["odom"])
+    cmd_batches = next(s for s in container._subscriptions if s.topic_name == BRIDGE_TOPICS["wheel_cmd"])
+    odom1, odom2 = sim.publishers[:2]
+    dds1, dds2 = odom1.sent, odom2.sent  # what reached DDS (publish was replaced by the tap)
+    odom1.publish(_odometry("robot1", 0.0, (1, 2, 0.5), 0, 0))
+    odom2.publish(_odometry("robot2", 0.0, (3, 4, 0.5), 0, 0))
+    assert len(dds1) == 1 and len(dds2) == 1  # no peer has answered yet: the per-robot copy still goes out
+    assert bridge.flush() == 1 and bridge.flush() == 0
+    assert list(batch_pub.sent[0].robot_names) == ["robot1", "robot2"]
+
+    # The controllers' host answers robot1 in a batch: robot1's subscription switches, robot2's does not.
+    cmd_rows = WheelVelocitiesCodec.Rows()
+    cmd_rows.add("robot1", _command("robot1", 0.0, 0.4, 0.6))
+    sub1, sub2 = sim.subscriptions
+    cmd_batches.callback(cmd_rows.message())
+    assert got == [("robot1", _command("robot1", 0.0, 0.4, 0.6))]
+    assert sub1 not in sim._subscriptions and sub2 in sim._subscriptions and sim.wakes == 1
+    sub1.callback(_command("robot1", 0.0, 9.0, 9.0))  # a DDS sample the executor had already queued: dropped
+    assert len(got) == 1
+    assert bridge.switched == {"odom": [], "wheel_cmd": ["robot1"]}
+
+    odom1.publish(_odometry("robot1", 0.1, (1, 2, 0.5), 0, 0))
+    odom2.publish(_odometry("robot2", 0.1, (3, 4, 0.5), 0, 0))
+    assert len(dds1) == 1 and len(dds2) == 2  # robot1's only listener takes the batch now; robot2 not yet
+    bridge.flush()
+    assert list(batch_pub.sent[1].robot_names) == ["robot1", "robot2"]
+
+    bridge.drop("sim")  # the node stops: its subscription goes back to it with its own callback
+    assert sub1 in sim._subscriptions
+    sub1.callback(_command("robot1", 0.2, 1.0, 1.0))
+    assert got[-1][0] == "robot1" and got[-1][1].left == 1.0
+
+
+def test_a_second_listener_keeps_the_per_robot_copy():
+    sim, container, bridge, _ = _sim_side(matched_odom=2)  # the bridged controller and a bag recorder
+    rows = WheelVelocitiesCodec.Rows()
+    rows.add("robot1", _command("robot1", 0.0, 0.0, 0.0))
+    next(s for s in container._subscriptions if s.topic_name == BRIDGE_TOPICS["wheel_cmd"]).callback(rows.message())
+    odom1 = sim.publishers[0]
+    odom1.publish(_odometry("robot1", 0.1, (0, 0, 0), 0, 0))
+    assert len(odom1.sent) == 1
+
+
+def test_no_bridge_where_nothing_crosses_the_process():
+    # One host, everything composed: the simulator's odometry and the controllers' commands stay inside.
+    node = _Node()
+    node.publishers.append(_Pub("/robot1/odom", Odometry, 1))
+    node._subscriptions.append(_Sub("/robot1/odom", Odometry, lambda m: None))
+    node.publishers.append(_Pub("/robot1/wheel_cmd", WheelVelocities, 1))
+    node._subscriptions.append(_Sub("/robot1/wheel_cmd", WheelVelocities, lambda m: None))
+    container = _Node()
+    assert StepBridge.build(container, [("graph", node)]) is None
+    assert container.publishers == [] and container._subscriptions == []
