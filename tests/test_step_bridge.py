@@ -81,11 +81,18 @@ def test_wheel_command_batch_carries_each_command_exactly():
 
 
 # ------------------------------------------------------------------ negotiation, with stand-ins for rclpy
+WIRE: list = []  # (topic, message) in the order they reached "DDS"
+
+
 class _Pub:
     def __init__(self, topic, msg_type, matched):
         self.topic_name, self.msg_type, self.qos_profile = topic, msg_type, topics.STREAM
         self.matched, self.sent = matched, []
-        self.publish = self.sent.append
+
+        def publish(msg):
+            self.sent.append(msg)
+            WIRE.append((topic, msg))
+        self.publish = publish
 
     def get_subscription_count(self):
         return self.matched
@@ -125,6 +132,7 @@ def _sim_side(matched_odom: int):
     for robot in ("robot1", "robot2"):
         sim.publishers.append(_Pub(f"/{robot}/odom", Odometry, matched_odom))
         sim._subscriptions.append(_Sub(f"/{robot}/wheel_cmd", WheelVelocities, lambda m, r=robot: got.append((r, m))))
+    sim.publishers.append(_Pub("/clock", object, 1))
     container = _Node(peers=1)
     bridge = StepBridge.build(container, [("sim", sim)])
     return sim, container, bridge, got
@@ -134,12 +142,17 @@ def test_the_simulator_side_batches_odometry_and_takes_commands_robot_by_robot()
     sim, container, bridge, got = _sim_side(matched_odom=1)
     batch_pub = next(p for p in container.publishers if p.topic_name == BRIDGE_TOPICS["odom"])
     cmd_batches = next(s for s in container._subscriptions if s.topic_name == BRIDGE_TOPICS["wheel_cmd"])
-    odom1, odom2 = sim.publishers[:2]
+    odom1, odom2, clock = sim.publishers
     dds1, dds2 = odom1.sent, odom2.sent  # what reached DDS (publish was replaced by the tap)
+    WIRE.clear()
+    clock.publish("clock of step 0")
     odom1.publish(_odometry("robot1", 0.0, (1, 2, 0.5), 0, 0))
     odom2.publish(_odometry("robot2", 0.0, (3, 4, 0.5), 0, 0))
-    assert len(dds1) == 1 and len(dds2) == 1  # no peer has answered yet: the per-robot copy still goes out
+    assert WIRE == []  # held until the round ends
     assert bridge.flush() == 1 and bridge.flush() == 0
+    # The batch first; then, in their order, what observers get (no peer has answered yet: the per-robot
+    # copies still go out).
+    assert [t for t, _ in WIRE] == [BRIDGE_TOPICS["odom"], "/clock", "/robot1/odom", "/robot2/odom"]
     assert list(batch_pub.sent[0].robot_names) == ["robot1", "robot2"]
 
     # The controllers' host answers robot1 in a batch: robot1's subscription switches, robot2's does not.
@@ -155,8 +168,8 @@ def test_the_simulator_side_batches_odometry_and_takes_commands_robot_by_robot()
 
     odom1.publish(_odometry("robot1", 0.1, (1, 2, 0.5), 0, 0))
     odom2.publish(_odometry("robot2", 0.1, (3, 4, 0.5), 0, 0))
-    assert len(dds1) == 1 and len(dds2) == 2  # robot1's only listener takes the batch now; robot2 not yet
     bridge.flush()
+    assert len(dds1) == 1 and len(dds2) == 2  # robot1's only listener takes the batch now; robot2 not yet
     assert list(batch_pub.sent[1].robot_names) == ["robot1", "robot2"]
 
     bridge.drop("sim")  # the node stops: its subscription goes back to it with its own callback
@@ -172,7 +185,33 @@ def test_a_second_listener_keeps_the_per_robot_copy():
     next(s for s in container._subscriptions if s.topic_name == BRIDGE_TOPICS["wheel_cmd"]).callback(rows.message())
     odom1 = sim.publishers[0]
     odom1.publish(_odometry("robot1", 0.1, (0, 0, 0), 0, 0))
+    bridge.flush()
     assert len(odom1.sent) == 1
+
+
+def test_the_controllers_side_takes_odometry_and_batches_commands():
+    controllers, got = _Node(), []
+    for robot in ("robot1", "robot2"):
+        controllers.publishers.append(_Pub(f"/{robot}/wheel_cmd", WheelVelocities, 1))
+        controllers._subscriptions.append(_Sub(f"/{robot}/odom", Odometry, lambda m, r=robot: got.append((r, m))))
+    container = _Node(peers=1)
+    bridge = StepBridge.build(container, [("controllers", controllers)])
+    assert [p.topic_name for p in container.publishers] == [BRIDGE_TOPICS["wheel_cmd"]]
+    assert [s.topic_name for s in container._subscriptions] == [BRIDGE_TOPICS["odom"]]
+    rows = OdometryCodec.Rows()
+    rows.add("robot1", _odometry("robot1", 0.5, (1, 1, 1), 0.1, 0.2))
+    rows.add("robot2", _odometry("robot2", 0.5, (2, 2, 2), 0.3, 0.4))
+    container._subscriptions[0].callback(rows.message())
+    assert [r for r, _ in got] == ["robot1", "robot2"] and controllers._subscriptions == []
+    assert got[1][1] == _odometry("robot2", 0.5, (2, 2, 2), 0.3, 0.4)
+    WIRE.clear()
+    controllers.publishers[0].publish(_command("robot1", 0.5, 0.1, 0.1))
+    controllers.publishers[1].publish(_command("robot2", 0.5, 0.2, 0.2))
+    assert bridge.flush() == 1
+    # The simulator's side sent both robots' odometry in batches, so it takes their commands from ours: one
+    # message for the step, no per-robot copies.
+    assert [t for t, _ in WIRE] == [BRIDGE_TOPICS["wheel_cmd"]]
+    assert list(WIRE[0][1].robot_names) == ["robot1", "robot2"]
 
 
 def test_no_bridge_where_nothing_crosses_the_process():

@@ -310,6 +310,8 @@ class Container:
             if on_exit:
                 try:
                     getattr(m.node, on_exit)()
+                    if self.bridge is not None:
+                        self.bridge.flush()  # what it published on the way out
                 except Exception:  # noqa: BLE001 - best effort on the way out
                     pass
             self.executor.remove_node(m.node)

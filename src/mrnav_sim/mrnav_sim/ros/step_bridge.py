@@ -22,6 +22,14 @@ info``, the simulator's start check, discovery), and a tapped publisher still pu
 while any subscription other than the bridged one is matched (the launchers' bag recorders,
 ``ros2 topic echo``).
 
+*Batches first.* Every other DDS publish of the container's volatile topics in a loop round (``/clock``,
+``/mrnav/fleet_step``, ``/mrnav/sim_status``, the per-robot copies for recorders...) is held back and sent
+right after the round's batches, in order: those are for observers, and the peer's answer (the next step)
+waits only for the batch. Without that, the simulator's step record to the launchers (about 0.15 ms) and
+``/clock`` (an executor round of its own on the controllers' side, taken before the batch) lay on every
+step's round trip. A round is a few hundred microseconds, so observers see the same messages in the same
+order, that much later.
+
 Taking over is negotiated robot by robot, so a bridge next to a peer without one (``MRNAV_STEP_BRIDGE=0``
 there, or a simulator in its own process) changes nothing: a feed is switched to the batches on the
 first batch row for its robot (its subscription is then taken off the executor, a sample already queued
@@ -96,6 +104,7 @@ class StepBridge:
         self.lanes = lanes
         self.sent = 0       # batches published
         self.received = 0   # batch rows handed to feeds
+        self._held: list = []  # (publish through DDS, message) held back until the round's batches are out
 
     @classmethod
     def build(cls, node, members: Iterable[tuple[Any, Any]], wired: Iterable[str] = ()) -> Optional["StepBridge"]:
@@ -128,34 +137,46 @@ class StepBridge:
         if not any(lane.taps or lane.feeds for lane in lanes.values()):
             return None
         bridge = cls(node, lanes)
+        tapped = set()
         for lane in lanes.values():
             if lane.taps:
                 lane.publisher = node.create_publisher(lane.codec.batch_type, lane.batch_topic, topics.STREAM)
                 lane.peers = SubscriberCount(lane.publisher)
                 for owner, robot, pub in lane.taps:
                     bridge._tap(lane, robot, pub)
+                    tapped.add(id(pub))
             if lane.feeds:
                 lane.subscription = node.create_subscription(
                     lane.codec.batch_type, lane.batch_topic, lambda batch, lane=lane: bridge._on_batch(lane, batch),
                     topics.STREAM)
+        for _, member in members:
+            for pub in member.publishers:
+                if (id(pub) not in tapped and pub.topic_name not in inside
+                        and pub.qos_profile.durability == DurabilityPolicy.VOLATILE):
+                    bridge._hold(pub)
         return bridge
 
     def _tap(self, lane: Lane, robot: str, pub) -> None:
         publish_dds = pub.publish
         matched = SubscriberCount(pub)
-        rows, peers = lane.rows, lane.peers
+        rows, peers, held = lane.rows, lane.peers, self._held
         answered = self.lanes[ANSWERED_BY[lane.leaf]].peer_robots
 
         def publish(msg) -> None:
             if isinstance(msg, bytes):  # serialised: for DDS only
-                publish_dds(msg)
+                held.append((publish_dds, msg))
                 return
             if peers.count():
                 rows.add(robot, msg)
             if matched.count() > (1 if robot in answered else 0):
-                publish_dds(msg)
+                held.append((publish_dds, msg))
 
         pub.publish = publish
+
+    def _hold(self, pub) -> None:
+        """Send ``pub``'s messages after the round's batches (see *Batches first* in the module docstring)."""
+        publish_dds, held = pub.publish, self._held
+        pub.publish = lambda msg: held.append((publish_dds, msg))
 
     def _on_batch(self, lane: Lane, batch) -> None:
         fill, feeds, seen = lane.codec.fill, lane.feeds, lane.peer_robots
@@ -194,7 +215,8 @@ class StepBridge:
         return f"step bridge: {self.sent} batch(es) sent, {self.received} row(s) received; {taken}"
 
     def flush(self) -> int:
-        """Publish the batches collected since the last call (one per lane with rows); returns how many."""
+        """Publish the batches collected since the last call (one per lane with rows), then the messages held
+        back meanwhile, in order; returns how many batches."""
         sent = 0
         for lane in self.lanes.values():
             if len(lane.rows):
@@ -202,6 +224,10 @@ class StepBridge:
                 lane.rows.clear()
                 sent += 1
         self.sent += sent
+        if self._held:
+            held, self._held[:] = list(self._held), []
+            for publish_dds, msg in held:
+                publish_dds(msg)
         return sent
 
     def drop(self, owner: Any) -> None:
