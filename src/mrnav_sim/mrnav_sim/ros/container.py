@@ -11,7 +11,10 @@ In-process hand-off: the volatile topics published and subscribed among the
 container's nodes (simulator odometry to the controllers, their commands back)
 are handed over as Python objects, without DDS, and published through DDS only
 for subscribers outside the container (:mod:`mrnav_sim.ros.local_delivery`;
-``MRNAV_LOCAL_DELIVERY=0`` turns it off).
+``MRNAV_LOCAL_DELIVERY=0`` turns it off). Step bridge: with ``MRNAV_STEP_BRIDGE=1``
+(the launcher sets it for a split graph, ``--only``, unless it is set already) the
+per-robot odometry and wheel commands that cross to another process go as one batch
+per step and direction (:mod:`mrnav_sim.ros.step_bridge`).
 
 Fault isolation: every callback of every node is guarded. An exception in one
 node's callback is logged with its traceback, that node is removed from the

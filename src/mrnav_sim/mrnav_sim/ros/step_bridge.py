@@ -42,6 +42,7 @@ simulator keeps one command per robot and step.
 """
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass, field
 from typing import Any, Iterable, Optional
 
@@ -104,7 +105,7 @@ class StepBridge:
         self.lanes = lanes
         self.sent = 0       # batches published
         self.received = 0   # batch rows handed to feeds
-        self._held: list = []  # (publish through DDS, message) held back until the round's batches are out
+        self._held: deque = deque()  # (publish through DDS, message) held back until the round's batches are out
 
     @classmethod
     def build(cls, node, members: Iterable[tuple[Any, Any]], wired: Iterable[str] = ()) -> Optional["StepBridge"]:
@@ -224,10 +225,10 @@ class StepBridge:
                 lane.rows.clear()
                 sent += 1
         self.sent += sent
-        if self._held:
-            held, self._held[:] = list(self._held), []
-            for publish_dds, msg in held:
-                publish_dds(msg)
+        held = self._held
+        for _ in range(len(held)):  # what is held meanwhile (another thread) waits for the next round
+            publish_dds, msg = held.popleft()
+            publish_dds(msg)
         return sent
 
     def drop(self, owner: Any) -> None:
