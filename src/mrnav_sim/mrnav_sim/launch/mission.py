@@ -28,6 +28,7 @@ READY_STATES = {1, 2, 3, 4}  # HOLDING, TRACKING, HOMING, GOAL_REACHED
 BAG_TOPICS_WAIT = 5.0  # [s] longest wait, once the graph is ready, for the recorder to subscribe every documented topic
 PROCESS_CHECK_PERIOD = 0.02  # [s] longest time between two looks at the node processes during the mission
 LAST_RECORD_WAIT = 2.0  # [s] longest wait for the step record of the last robot's arrival
+OBSERVERS_WAIT = 5.0  # [s] longest wait, in a split graph, for the other launchers to subscribe the step records
 
 
 class Mission:
@@ -287,6 +288,12 @@ class Mission:
                         self._say(f"mrnav: all {len(names)} plans received and controllers ready; simulated "
                                   f"time started by the simulator's host after {time.monotonic() - t0:.1f} s")
                         return True
+                elif (getattr(self.args, "only", PARTS) != PARTS and monitor.unmatched_observers()
+                      and time.monotonic() - ready_since < OBSERVERS_WAIT):
+                    # A split graph: the other hosts' launchers see the mission only through the volatile step
+                    # records and simulator status; started before they subscribe, a short mission could be over
+                    # before they do, and they would wait for a start they never see.
+                    continue
                 elif self._call(monitor.start_client, Trigger.Request(), executor, 2.0):
                     self.t_start_wall = time.monotonic()
                     self.started_sim = True

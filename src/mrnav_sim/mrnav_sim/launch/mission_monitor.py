@@ -33,6 +33,14 @@ STATE_NAMES = {ControllerStatus.WAITING_FOR_PLAN: "waiting for plan", Controller
 class MissionMonitor(Node):
     """Subscribes the mission's plans, controller status and step records and keeps them."""
 
+    def unmatched_observers(self) -> int:
+        """How many launchers on the graph (their monitor node, named like this one) this node does not yet see
+        subscribed to ``/mrnav/fleet_step`` and ``/mrnav/sim_status`` (the most of the two counts)."""
+        name = self.get_name()
+        launchers = sum(1 for n, _ in self.get_node_names_and_namespaces() if n == name)
+        return max(launchers - sum(1 for info in self.get_subscriptions_info_by_topic(topic) if info.node_name == name)
+                   for topic in (topics.FLEET_STEP, topics.SIM_STATUS))
+
     def __init__(self, scenario: Scenario, context=None) -> None:
         super().__init__("mrnav_bringup", context=context,
                          parameter_overrides=[Parameter("use_sim_time", Parameter.Type.BOOL, False)])
