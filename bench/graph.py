@@ -24,7 +24,7 @@ Two tables, each comparing its candidates side by side in one run on the same in
 
 Usage: ``.venv/bin/python bench/graph.py [--robots 10 20] [--executors events] [--grid 20 50 100]
 [--modes none controllers all-dds all] [--mode-recording no-bag bag] [--none-max 20] [--timeout 300] [--repeat 1]
-[--recording bag no-bag]``
+[--recording bag no-bag] [--two-hosts auto|yes|no] [--bridge on off]``
 
 Disturbance table: the paper mission and the crossing scenario (or the
 scenarios given with ``--disturbance-scenarios``) under a disturbance profile
@@ -353,6 +353,12 @@ def main() -> int:
             # the namespaces (veth, subnet discovery) add to it.
             for rep in range(args.repeat):
                 for recording in args.mode_recording:
+                    # One host in the same minute: the split rows are read against it (the load of a shared
+                    # machine changes from minute to minute).
+                    res = run_bringup(paper, tmp / f"one-host-{len(modes_rows)}", False, "events", ("--compose", "all"),
+                                      args.timeout, bag=recording == "bag")
+                    res["recording"] = recording
+                    modes_rows.append(("paper mission, one host (beside the split rows below)", "all", res))
                     for bridge in args.bridge:
                         for namespaces, label in ((False, "paper mission, two launchers on one host (planner+sim / "
                                                           "controllers, loopback)"),
