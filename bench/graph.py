@@ -20,12 +20,11 @@ Two tables, each comparing its candidates side by side in one run on the same in
    ``none`` with more than ``--none-max`` (20) robots is left out (100 one-process
    nodes took 8.8 GB and never became ready); ``--two-hosts`` adds the paper
    mission split over two launchers, on this host's loopback and over two network
-   namespaces (root only), with and without the step bridge (``--bridge``; ``on-clock``: the bridge with
-   ``/clock`` still followed by the controllers' container, as before the clock came with the batches).
+   namespaces (root only), with and without the step bridge (``--bridge``).
 
 Usage: ``.venv/bin/python bench/graph.py [--robots 10 20] [--executors events] [--grid 20 50 100]
 [--modes none controllers all-dds all] [--mode-recording no-bag bag] [--none-max 20] [--timeout 300] [--repeat 1]
-[--recording bag no-bag] [--two-hosts auto|yes|no] [--bridge on on-clock off]``
+[--recording bag no-bag] [--two-hosts auto|yes|no] [--bridge on off]``
 
 Disturbance table: the paper mission and the crossing scenario (or the
 scenarios given with ``--disturbance-scenarios``) under a disturbance profile
@@ -159,15 +158,13 @@ class _SameHost:
 
 
 def run_two_hosts(scenario: Path, out: Path, timeout: float, namespaces: bool = True,
-                  bag: tuple[bool, bool] = (True, True), bridge: bool = True, bridge_clock: bool = True) -> dict:
+                  bag: tuple[bool, bool] = (True, True), bridge: bool = True) -> dict:
     """The mission split over two launchers: planner and simulator in one, controllers in the other.
 
     ``namespaces``: each in its own network namespace (veth pair, discovery over the subnet), else both on this
     host's loopback; ``bag``: whether each side (planner+sim, controllers) records its rosbag2; ``bridge``: the
     step bridge batches the per-step messages between the two (the default; off: ``MRNAV_STEP_BRIDGE=0``,
-    one DDS message per robot and step each way); ``bridge_clock``: the controllers' container takes simulated time
-    from the odometry batches and leaves ``/clock`` (the default; off: ``MRNAV_BRIDGE_CLOCK=0``, it follows
-    ``/clock``, a second wake-up per step).
+    one DDS message per robot and step each way).
     """
     from mrnav_sim.ros.domain import pick_domain_id
     from mrnav_sim.launch.netns import TwoHosts
@@ -178,7 +175,6 @@ def run_two_hosts(scenario: Path, out: Path, timeout: float, namespaces: bool = 
             "subnet" if namespaces else "localhost"]
     env = {k: v for k, v in os.environ.items() if k != "ROS_AUTOMATIC_DISCOVERY_RANGE"}
     env["MRNAV_STEP_BRIDGE"] = "1" if bridge else "0"
-    env["MRNAV_BRIDGE_CLOCK"] = "1" if bridge_clock else "0"
     cpu0 = _children_cpu_s()
     t0 = time.perf_counter()
     with (TwoHosts() if namespaces else _SameHost()) as hosts:
@@ -279,9 +275,8 @@ def main() -> int:
     ap.add_argument("--timeout", type=float, default=300.0, help="bringup --timeout of each run [s]")
     ap.add_argument("--two-hosts", choices=("auto", "yes", "no"), default="auto",
                     help="add the paper mission over two network namespaces (auto: when they can be made)")
-    ap.add_argument("--bridge", nargs="*", default=["on", "off"], choices=["on", "on-clock", "off"],
-                    help="the two-host runs with and/or without the step bridge (per-step messages batched); "
-                         "on-clock: the bridge, but the controllers' container follows /clock (not the batches)")
+    ap.add_argument("--bridge", nargs="*", default=["on", "off"], choices=["on", "off"],
+                    help="the two-host runs with and/or without the step bridge (per-step messages batched)")
     ap.add_argument("--disturbances", type=Path, default=REPO / "config/disturbances/realistic.yaml",
                     help="disturbance profile of the disturbance table (a file with a 'disturbances:' section)")
     ap.add_argument("--disturbance-scenarios", type=Path, nargs="*",
@@ -369,8 +364,7 @@ def main() -> int:
                                                           "controllers, loopback)"),
                                                   (True, "paper mission, two namespaces (planner+sim / controllers)")):
                             res = run_two_hosts(paper, tmp / f"two-hosts-{len(modes_rows)}", args.timeout,
-                                                namespaces, bag=(recording == "bag",) * 2, bridge=bridge != "off",
-                                                bridge_clock=bridge != "on-clock")
+                                                namespaces, bag=(recording == "bag",) * 2, bridge=bridge == "on")
                             res["recording"] = recording
                             modes_rows.append((label, f"all, per host, bridge {bridge}", res))
                             print(f"... {label}, {recording}, bridge {bridge}: exit {res['code']}, "

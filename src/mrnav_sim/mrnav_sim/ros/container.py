@@ -165,6 +165,7 @@ class Container:
         # Per-step messages to and from another process batched (MRNAV_STEP_BRIDGE=1, the launcher's default for
         # a split graph; see mrnav_sim.ros.step_bridge).
         self.bridge = None
+        self.poll_s = float(os.environ.get("MRNAV_BRIDGE_POLL_US", "0")) * 1e-6
         # The container's own node follows /clock for every member on simulated time (see share_clock).
         self.node = Node("mrnav_container", context=context, start_parameter_services=False,
                          parameter_overrides=[Parameter("use_sim_time", Parameter.Type.BOOL, True)])
@@ -233,7 +234,22 @@ class Container:
             if local is not None:
                 local.deliver()
         if self.bridge is not None:
-            self.bridge.flush()
+            sent = self.bridge.flush()
+            while sent and self.poll_s > 0 and self._poll(self.poll_s):
+                if local is not None:
+                    local.deliver()
+                sent = self.bridge.flush()
+
+    def _poll(self, window_s: float) -> bool:
+        """Executor rounds without waiting for up to ``window_s`` of wall time, until one runs a callback."""
+        tally, deadline = self.tally, time.monotonic() + window_s
+        while True:
+            before = tally.n
+            self.executor.spin_once(timeout_sec=0.0)
+            if tally.n != before:
+                return True
+            if time.monotonic() >= deadline:
+                return False
 
     READY_BUDGET = 8  # executor rounds per batch of handed-over messages (services, actions, DDS subscriptions)
     READY_PERIOD = 0.005  # [s] of wall time between batches that get all READY_BUDGET rounds, idle or not
