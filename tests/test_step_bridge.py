@@ -224,27 +224,3 @@ def test_no_bridge_where_nothing_crosses_the_process():
     container = _Node()
     assert StepBridge.build(container, [("graph", node)]) is None
     assert container.publishers == [] and container._subscriptions == []
-
-
-def test_the_controllers_side_takes_simulated_time_from_the_odometry_batches():
-    # The simulator stamps a step's odometry with the step's /clock time: the controllers' container follows
-    # the batches' stamps and, once they come, leaves /clock (one wake-up per step instead of two).
-    controllers, order = _Node(), []
-    controllers.publishers.append(_Pub("/robot1/wheel_cmd", WheelVelocities, 1))
-    controllers._subscriptions.append(_Sub("/robot1/odom", Odometry, lambda m: order.append("odom")))
-    bridge = StepBridge.build(_Node(peers=1), [("controllers", controllers)])
-    times, left = [], []
-    bridge.follow_clock(lambda stamp: (times.append((stamp.sec, stamp.nanosec)), order.append("clock")),
-                        lambda: left.append(True))
-    bridge.flush()
-    assert left == [] and not bridge.clock_left  # no batch yet: /clock is still followed
-    for t in (0.1, 0.2):
-        rows = OdometryCodec.Rows()
-        rows.add("robot1", _odometry("robot1", t, (1, 1, 1), 0.1, 0.2))
-        bridge.lanes["odom"].subscription.callback(rows.message())
-        assert len(left) == (0 if t == 0.1 else 1)  # never inside the executor's callback
-        bridge.flush()
-    assert times == [(0, 100_000_000), (0, 200_000_000)]
-    assert order == ["odom", "clock", "odom", "clock"]  # the rows first, as /clock came after the batch
-    assert left == [True] and bridge.clock_left  # left once
-    assert "simulated time from the odometry batches" in bridge.summary()

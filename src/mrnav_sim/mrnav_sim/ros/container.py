@@ -165,7 +165,6 @@ class Container:
         # Per-step messages to and from another process batched (MRNAV_STEP_BRIDGE=1, the launcher's default for
         # a split graph; see mrnav_sim.ros.step_bridge).
         self.bridge = None
-        self.poll_s = float(os.environ.get("MRNAV_BRIDGE_POLL_US", "0")) * 1e-6
         # The container's own node follows /clock for every member on simulated time (see share_clock).
         self.node = Node("mrnav_container", context=context, start_parameter_services=False,
                          parameter_overrides=[Parameter("use_sim_time", Parameter.Type.BOOL, True)])
@@ -189,11 +188,6 @@ class Container:
             from mrnav_sim.ros.step_bridge import StepBridge
 
             self.bridge = StepBridge.build(self.node, ((m, m.node) for m in self.members), wired)
-            from mrnav_sim.ros import topics
-
-            if (self.bridge is not None and self.bridge.lanes[topics.ODOM].feeds
-                    and os.environ.get("MRNAV_BRIDGE_CLOCK", "1") != "0"):
-                self._clock_from_bridge()
         for m in self.members:
             self.executor.add_node(m.node)
         for sub in self.node.subscriptions:  # the shared /clock
@@ -234,22 +228,7 @@ class Container:
             if local is not None:
                 local.deliver()
         if self.bridge is not None:
-            sent = self.bridge.flush()
-            while sent and self.poll_s > 0 and self._poll(self.poll_s):
-                if local is not None:
-                    local.deliver()
-                sent = self.bridge.flush()
-
-    def _poll(self, window_s: float) -> bool:
-        """Executor rounds without waiting for up to ``window_s`` of wall time, until one runs a callback."""
-        tally, deadline = self.tally, time.monotonic() + window_s
-        while True:
-            before = tally.n
-            self.executor.spin_once(timeout_sec=0.0)
-            if tally.n != before:
-                return True
-            if time.monotonic() >= deadline:
-                return False
+            self.bridge.flush()
 
     READY_BUDGET = 8  # executor rounds per batch of handed-over messages (services, actions, DDS subscriptions)
     READY_PERIOD = 0.005  # [s] of wall time between batches that get all READY_BUDGET rounds, idle or not
@@ -266,20 +245,6 @@ class Container:
             self.executor.spin_once(timeout_sec=0.0)
             if stop_when_idle and tally.n == before:
                 return
-
-    def _clock_from_bridge(self) -> None:
-        """Let the bridge's odometry batches drive the shared simulated time and leave ``/clock`` once they come
-        (see *Clock from the batches* in :mod:`mrnav_sim.ros.step_bridge`)."""
-        from rosgraph_msgs.msg import Clock
-
-        source = self.node._time_source
-
-        def unsubscribe() -> None:
-            if source._clock_sub is not None:
-                self.node.destroy_subscription(source._clock_sub)
-                source._clock_sub = None
-
-        self.bridge.follow_clock(lambda stamp: source.clock_callback(Clock(clock=stamp)), unsubscribe)
 
     def share_clock(self, node) -> None:
         """Drive ``node``'s simulated-time clock from the container's one ``/clock`` subscription.

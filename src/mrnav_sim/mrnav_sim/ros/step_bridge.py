@@ -39,17 +39,12 @@ commands and vice versa: the simulator's side, which sends a robot's odometry in
 commands from batches, and the controllers' side likewise). A sample can thus arrive twice while a robot
 switches, never late: a controller answers a repeated odometry stamp with its last command, the
 simulator keeps one command per robot and step.
-
-*Clock from the batches* (:meth:`StepBridge.follow_clock`): the simulator stamps a step's odometry with the
-step's simulated time, the time it publishes on ``/clock``. The controllers' container advances its nodes'
-clock from each odometry batch's stamp (after handing the rows over, as ``/clock`` came after the batch) and,
-once batches come, leaves ``/clock``: otherwise every step woke it a second time for the clock alone.
 """
 from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass, field
-from typing import Any, Callable, Iterable, Optional
+from typing import Any, Iterable, Optional
 
 from rclpy.qos import DurabilityPolicy
 
@@ -111,10 +106,6 @@ class StepBridge:
         self.sent = 0       # batches published
         self.received = 0   # batch rows handed to feeds
         self._held: deque = deque()  # (publish through DDS, message) held back until the round's batches are out
-        self._set_time: Optional[Callable[[Any], None]] = None  # builtin_interfaces/Time -> the nodes' clock
-        self._unsubscribe_clock: Optional[Callable[[], None]] = None  # leaves /clock (once, from flush)
-        self._clock_due = False  # an odometry batch came: leave /clock at the next flush
-        self.clock_left = False  # /clock was left for the batches' stamps
 
     @classmethod
     def build(cls, node, members: Iterable[tuple[Any, Any]], wired: Iterable[str] = ()) -> Optional["StepBridge"]:
@@ -188,22 +179,7 @@ class StepBridge:
         publish_dds, held = pub.publish, self._held
         pub.publish = lambda msg: held.append((publish_dds, msg))
 
-    def follow_clock(self, set_time: Callable[[Any], None], unsubscribe: Callable[[], None]) -> None:
-        """Drive simulated time from the odometry batches (see *Clock from the batches* in the module docstring).
-
-        ``set_time(stamp)`` sets the clock of the container's nodes (``stamp``: builtin_interfaces/Time, the
-        batch's newest row); ``unsubscribe()`` destroys the container's ``/clock`` subscription. It is called
-        once, from :meth:`flush` (outside any executor callback), after the first odometry batch.
-        """
-        self._set_time, self._unsubscribe_clock = set_time, unsubscribe
-
     def _on_batch(self, lane: Lane, batch) -> None:
-        self._hand_over(lane, batch)
-        if self._set_time is not None and lane.leaf == topics.ODOM:
-            self._set_time(batch.header.stamp)
-            self._clock_due = self._unsubscribe_clock is not None
-
-    def _hand_over(self, lane: Lane, batch) -> None:
         fill, feeds, seen = lane.codec.fill, lane.feeds, lane.peer_robots
         for j, robot in enumerate(batch.robot_names):
             seen.add(robot)
@@ -237,16 +213,11 @@ class StepBridge:
         """One line: batches sent, rows received, the robots each lane took from batches."""
         taken = "; ".join(f"{leaf} of {', '.join(robots)} from batches" for leaf, robots in self.switched.items()
                           if robots) or "no robot taken over (no peer bridge)"
-        clock = "; simulated time from the odometry batches, /clock left" if self.clock_left else ""
-        return f"step bridge: {self.sent} batch(es) sent, {self.received} row(s) received; {taken}{clock}"
+        return f"step bridge: {self.sent} batch(es) sent, {self.received} row(s) received; {taken}"
 
     def flush(self) -> int:
         """Publish the batches collected since the last call (one per lane with rows), then the messages held
         back meanwhile, in order; returns how many batches."""
-        if self._clock_due:
-            self._clock_due = False
-            self._unsubscribe_clock()
-            self._unsubscribe_clock, self.clock_left = None, True
         sent = 0
         for lane in self.lanes.values():
             if len(lane.rows):
