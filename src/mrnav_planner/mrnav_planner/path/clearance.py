@@ -174,24 +174,30 @@ class SafeModel:
         return SafeModel._from_polygons(self.box, polys, self.inflation)
 
     # ----------------------------------------------------------------- points
-    def clearance_bound(self, points: np.ndarray, reach: float) -> np.ndarray:
+    def clearance_bound(self, points: np.ndarray, reach: float, chunk: int = 20000) -> np.ndarray:
         """Lower bound [m] on the distance of points (M, 2) to every polygon (negative: inside one).
 
         Exact support-function bound ``max_e (n_e.x - offset_e)`` for points within ``reach`` of a
         polygon's bounding circle; for the others the bounding-circle distance (>= reach) is returned.
+        The bounding-circle distances of all points to all polygons are one (M, P) array (``chunk``
+        points at a time, to bound memory); the support bound is computed only for the near pairs.
         """
         p = np.atleast_2d(points)
-        out = np.full(len(p), np.inf)
-        for i, poly in enumerate(self.polygons):
-            c = self._centres[i]
-            d = np.hypot(p[:, 0] - c[0], p[:, 1] - c[1]) - self._radii[i]
-            near = d < reach
-            out = np.minimum(out, np.where(near, np.inf, d))
-            if near.any():
-                q = p[near]
-                depth = np.min(self.offsets[i][None] - q @ self.normals[i].T, axis=1)
-                out[near] = np.minimum(out[near], -depth)
-        return out
+        if len(p) > chunk:
+            return np.concatenate([self.clearance_bound(p[s:s + chunk], reach, chunk)
+                                   for s in range(0, len(p), chunk)])
+        if not self.polygons:
+            return np.full(len(p), np.inf)
+        c = self._centres
+        d = np.hypot(p[:, 0, None] - c[None, :, 0], p[:, 1, None] - c[None, :, 1]) - self._radii[None]  # (M, P)
+        near = d < reach
+        d[near] = np.inf
+        rows, cols = np.nonzero(near)
+        if len(rows):  # n.x written out (a matrix product rounds differently with the batch's shape)
+            n = self.normals[cols]  # (Q, E, 2)
+            proj = p[rows, 0, None] * n[..., 0] + p[rows, 1, None] * n[..., 1]
+            d[rows, cols] = -np.min(self.offsets[cols] - proj, axis=1)
+        return np.min(d, axis=1)
 
     def in_box(self, points: np.ndarray) -> np.ndarray:
         """True for points (M, 2) inside the shrunk workspace (touching allowed)."""

@@ -77,27 +77,92 @@ class QOResult:
     cells: int
 
 
+@dataclass(frozen=True)
+class _Template:
+    """The goal-independent part of a decomposition with orbits ``1..K`` (its layout in units of ``dr``).
+
+    ``orbit`` (M,) orbit index k, ``within`` (M,) index within the orbit, ``cos``/``sin`` (M,) of the
+    node's angle about the goal, ``counts`` (K+1,) cells per orbit (index 0 unused), ``nbr`` (M, D) the
+    candidate moves of :func:`_moves` by source node (the other end's index, -1 padded). Orbit-major
+    order, so the decomposition with fewer orbits is a prefix of the nodes (:meth:`prefix`).
+    """
+
+    orbit: np.ndarray
+    within: np.ndarray
+    cos: np.ndarray
+    sin: np.ndarray
+    counts: np.ndarray
+    nbr: np.ndarray
+
+    @classmethod
+    def build(cls, k_max: int) -> "_Template":
+        ks = np.arange(1, k_max + 1)
+        per_quarter = np.maximum(1, np.ceil(0.5 * math.pi * ks)).astype(int)  # r_k / dr = k
+        counts = 4 * per_quarter
+        orbit = np.repeat(ks, counts)
+        within = np.concatenate([np.arange(c) for c in counts])
+        theta = (within + 0.5) * (2.0 * math.pi / np.repeat(counts, counts))
+        counts = np.concatenate([[1], counts])
+        nbr = _moves(orbit, within, counts)
+        return cls(orbit, within, np.cos(theta), np.sin(theta), counts, nbr)
+
+    def prefix(self, k: int):
+        """Orbit index (M,), index within orbit (M,), cos, sin (M,), counts (k+1,), moves (M, D) of orbits 1..k
+        (the moves' other ends index these M nodes; -1 or >= M: no move)."""
+        m = int(np.sum(self.counts[1:k + 1]))
+        return self.orbit[:m], self.within[:m], self.cos[:m], self.sin[:m], self.counts[:k + 1], self.nbr[:m]
+
+
+_TEMPLATE_STEP = 16  # templates are built for a multiple of this many orbits
+_TEMPLATE_NODES = 2_000_000  # largest template kept (about 60 bytes a node with its moves)
+_templates: list = []  # the one template kept: the largest asked for so far (a prefix serves fewer orbits)
+
+
+def _template(k: int) -> _Template:
+    """A template of at least ``k`` orbits: the kept one, or a new one (kept if not too large)."""
+    if _templates and len(_templates[0].counts) > k:
+        return _templates[0]
+    k_cap = _TEMPLATE_STEP * int(math.ceil(k / _TEMPLATE_STEP))
+    if math.pi * k_cap * k_cap > _TEMPLATE_NODES:  # about the node count of k_cap orbits
+        return _Template.build(k)
+    _templates[:] = [_Template.build(k_cap)]
+    return _templates[0]
+
+
 def _orbit_nodes(goal: np.ndarray, dr: float, rmax: float):
-    """Node positions (M, 2), orbit index (M,), index within orbit (M,), cells per orbit (K+1,)."""
-    ks = np.arange(1, int(math.ceil(rmax / dr)) + 1)
-    per_quarter = np.maximum(1, np.ceil(0.5 * math.pi * ks)).astype(int)  # r_k / dr = k
-    counts = 4 * per_quarter
-    orbit = np.repeat(ks, counts)
-    within = np.concatenate([np.arange(c) for c in counts])
-    theta = (within + 0.5) * (2.0 * math.pi / np.repeat(counts, counts))
+    """Node positions (M, 2), orbit index (M,), index within orbit (M,), cells per orbit (K+1,), moves (M, D).
+
+    ``moves[i]`` holds the indices of the nodes a move from node i reaches (-1 or >= M: none); every
+    move is listed once, at one of its ends. The layout comes from a cached :class:`_Template` (it
+    depends on the orbit count only); a decomposition of more than ``_TEMPLATE_NODES`` nodes is built
+    on its own and not kept.
+    """
+    k = int(math.ceil(rmax / dr))
+    orbit, within, cos, sin, counts, nbr = _template(k).prefix(k)
     r = orbit * dr
-    pos = goal + np.column_stack([r * np.cos(theta), r * np.sin(theta)])
-    return pos, orbit, within, np.concatenate([[1], counts])
+    pos = goal + np.column_stack([r * cos, r * sin])
+    return pos, orbit, within, counts, nbr
 
 
-def _edges(orbit: np.ndarray, within: np.ndarray, counts: np.ndarray) -> np.ndarray:
-    """Candidate moves (E, 2) as node-index pairs: along each orbit and between neighbouring orbits."""
+def _kept_edges(keep: np.ndarray, nbr: np.ndarray) -> np.ndarray:
+    """The moves (E, 2) between the nodes ``keep`` (K,) (indices into ``nbr``'s rows), renumbered 0..K-1."""
+    m = len(nbr)
+    remap = np.full(m + 1, -1)
+    remap[keep] = np.arange(len(keep))
+    rows = nbr[keep]
+    tgt = remap[np.where((rows >= 0) & (rows < m), rows, m)]
+    ok = tgt >= 0
+    src = np.broadcast_to(np.arange(len(keep))[:, None], rows.shape)
+    return np.column_stack([src[ok], tgt[ok]])
+
+
+def _moves(orbit: np.ndarray, within: np.ndarray, counts: np.ndarray) -> np.ndarray:
+    """Candidate moves (M, D) by source node (-1: none): along each orbit to the next cell, and outward
+    to the cells of the next orbit whose arcs overlap this cell's and their immediate neighbours."""
     first = np.concatenate([[0], np.cumsum(counts[1:])])  # first node index of orbit k (k >= 1)
     idx = np.arange(len(orbit))
     k = orbit
     n_k = counts[k]
-    along = np.column_stack([idx, first[k - 1] + (within + 1) % n_k])
-    pairs = [along]
     has_next = k < len(counts) - 1
     src = idx[has_next]
     kk = k[has_next]
@@ -105,11 +170,13 @@ def _edges(orbit: np.ndarray, within: np.ndarray, counts: np.ndarray) -> np.ndar
     n_out = counts[kk + 1]
     lo = np.floor(within[has_next] * n_out / n_in).astype(int) - 1
     hi = np.floor(((within[has_next] + 1) * n_out - 1e-9) / n_in).astype(int) + 1
-    for off in range(int((hi - lo).max()) + 1):
+    span = int((hi - lo).max()) + 1 if len(src) else 0
+    nbr = np.full((len(orbit), 1 + span), -1, dtype=np.int64)
+    nbr[:, 0] = first[k - 1] + (within + 1) % n_k
+    for off in range(span):
         j = lo + off
-        ok = j <= hi
-        pairs.append(np.column_stack([src[ok], first[kk[ok]] + j[ok] % n_out[ok]]))
-    return np.concatenate(pairs)
+        nbr[src, 1 + off] = np.where(j <= hi, first[kk] + j % n_out, -1)
+    return nbr
 
 
 def _shift_blocked(model: SafeModel, goal, pos, orbit, counts, lb, dr):
@@ -118,28 +185,32 @@ def _shift_blocked(model: SafeModel, goal, pos, orbit, counts, lb, dr):
     A cell is "free" in our decomposition when any of 3 x 3 points spread over its annular sector
     is free (a mixed cell, partly covered by an obstacle, is still usable); its node is then the
     point with the largest clearance bound. This keeps narrow corridors that miss the cell centres.
+    All blocked cells' points are bounded in one batch; a node left blocked is never used.
     """
     blocked = np.flatnonzero(lb < -1e-9)
-    if not len(blocked):
-        return pos, lb
+    # a centre deeper inside a polygon than a cell's extent (radial dr / 3 plus the arc of angle
+    # dth / 3 at radius r + dr / 3, an upper bound on how far its 8 points lie) cannot have a free
+    # point (the depth is 1-Lipschitz): those cells stay blocked, and their nodes where they are
     rel = pos[blocked] - goal
     r = np.hypot(rel[:, 0], rel[:, 1])
-    th = np.arctan2(rel[:, 1], rel[:, 0])
     dth = 2.0 * math.pi / counts[orbit[blocked]]
-    best_pos = pos[blocked].copy()
-    best_lb = lb[blocked].copy()
-    for a in (-1, 0, 1):
-        for b in (-1, 0, 1):
-            if a == 0 and b == 0:
-                continue
-            rr = r + a * dr / 3.0
-            tt = th + b * dth / 3.0
-            cand = goal + np.column_stack([rr * np.cos(tt), rr * np.sin(tt)])
-            cl = model.clearance_bound(cand, 2.0 * dr)
-            cl = np.where(model.in_box(cand), cl, -np.inf)
-            better = cl > best_lb
-            best_pos[better] = cand[better]
-            best_lb[better] = cl[better]
+    reach = dr / 3.0 + (r + dr / 3.0) * dth / 3.0
+    keep = lb[blocked] >= -(reach + 1e-6)
+    blocked, rel, r, dth = blocked[keep], rel[keep], r[keep], dth[keep]
+    if not len(blocked):
+        return pos, lb
+    th = np.arctan2(rel[:, 1], rel[:, 0])
+    offsets = [(a, b) for a in (-1, 0, 1) for b in (-1, 0, 1) if a or b]
+    rr = r[None] + np.array([a for a, _ in offsets], dtype=float)[:, None] * dr / 3.0  # (8, B)
+    tt = th[None] + np.array([b for _, b in offsets], dtype=float)[:, None] * dth[None] / 3.0
+    cand = goal + np.stack([rr * np.cos(tt), rr * np.sin(tt)], axis=-1)  # (8, B, 2)
+    flat = cand.reshape(-1, 2)
+    cl = np.where(model.in_box(flat), model.clearance_bound(flat, 2.0 * dr), -np.inf).reshape(len(offsets), -1)
+    # the centre, then the 8 points in order; the first with the largest bound wins
+    scores = np.vstack([lb[blocked][None], cl])
+    pick = np.argmax(scores, axis=0)
+    best_lb = scores[pick, np.arange(len(blocked))]
+    best_pos = np.where((pick > 0)[:, None], cand[np.maximum(pick - 1, 0), np.arange(len(blocked))], pos[blocked])
     pos = pos.copy()
     lb = lb.copy()
     pos[blocked] = best_pos
@@ -149,10 +220,16 @@ def _shift_blocked(model: SafeModel, goal, pos, orbit, counts, lb, dr):
 
 def _free_edges(model: SafeModel, pos: np.ndarray, clear_lb: np.ndarray, e: np.ndarray,
                 chunk: int = 4000) -> np.ndarray:
+    """True for the candidate moves ``e`` (E, 2) whose segments are free (the exact segment test).
+
+    Clearance bounds are 1-Lipschitz lower bounds, so a point at distance t from end a along a segment
+    of length L keeps at least ``max(lb_a - t, lb_b - (L - t)) >= (lb_a + lb_b - L) / 2``: a segment
+    with ``lb_a + lb_b >= L`` is free without the test (the test would say the same).
+    """
     a = pos[e[:, 0]]
     b = pos[e[:, 1]]
-    half = 0.5 * np.hypot(*(b - a).T)
-    sure = np.minimum(clear_lb[e[:, 0]], clear_lb[e[:, 1]]) >= half + 1e-9
+    length = np.hypot(*(b - a).T)
+    sure = clear_lb[e[:, 0]] + clear_lb[e[:, 1]] >= length + 1e-9
     ok = sure.copy()
     todo = np.flatnonzero(~sure)
     for s in range(0, len(todo), chunk):
@@ -262,14 +339,10 @@ def _build_tree(model: SafeModel, goal: np.ndarray, dr: float) -> GoalTree:
     box = model.box
     corners = np.array([[box[0], box[1]], [box[2], box[1]], [box[0], box[3]], [box[2], box[3]]])
     rmax = float(np.max(np.hypot(*(corners - goal).T))) + dr
-    pos, orbit, within, counts = _orbit_nodes(goal, dr, rmax)
-    e = _edges(orbit, within, counts)
-    inbox = model.in_box(pos)
-    pos, orbit, within = pos[inbox], orbit[inbox], within[inbox]
-    remap = np.full(len(inbox), -1)
-    remap[inbox] = np.arange(len(pos))
-    e = remap[e]
-    e = e[(e[:, 0] >= 0) & (e[:, 1] >= 0)]
+    pos, orbit, within, counts, nbr = _orbit_nodes(goal, dr, rmax)
+    keep = np.flatnonzero(model.in_box(pos))
+    pos, orbit, within = pos[keep], orbit[keep], within[keep]
+    e = _kept_edges(keep, nbr)
     lb = model.clearance_bound(pos, 2.0 * dr)
     pos, lb = _shift_blocked(model, goal, pos, orbit, counts, lb, dr)
     free = lb >= -1e-9
