@@ -210,17 +210,20 @@ def _reference(scn: Scenario, cfg: PlannerConfig, path: np.ndarray, obstacles, n
     With ``task``, the reference gets the turns in place of its start and goal yaw."""
     r_safe = scn.safety_radius
     bounds = scn.workspace.bounds
-    candidates = []
+    candidates = []  # built when tried (the first one usually passes)
     if cfg.smoothing == "polynomial":
         poly = smoothing.polynomial_curve(path, cfg.polynomial_degree)
         if poly is not None:
-            candidates.append(poly)
+            candidates.append(lambda: poly)
         else:
             notes.append("polynomial y(x) not possible (x not monotone along the path): spline used")
-    candidates += [smoothing.spline_curve(path, 0.25), smoothing.spline_curve(path, 0.05),
-                   smoothing.polyline_curve(path)]
+    candidates += [lambda: smoothing.spline_curve(path, 0.25), lambda: smoothing.spline_curve(path, 0.05),
+                   lambda: smoothing.polyline_curve(path)]
+    first_kind = None
     last_reason = ""
-    for k, curve in enumerate(candidates):
+    for k, make in enumerate(candidates):
+        curve = make()
+        first_kind = first_kind or curve.kind
         try:
             timed = timing.time_curve(curve, scn.sample_time, scn.nominal_speed, scn.robot, cfg.ramp_time)
         except timing.TimingError as exc:
@@ -228,8 +231,8 @@ def _reference(scn: Scenario, cfg: PlannerConfig, path: np.ndarray, obstacles, n
             continue
         clear = exact_clearance(timed.xy, bounds, obstacles)
         if clear >= r_safe - 1e-9:
-            if k > 0 and curve.kind != candidates[0].kind:
-                notes.append(f"{candidates[0].kind} reference would violate clearance: {curve.kind} used")
+            if k > 0 and curve.kind != first_kind:
+                notes.append(f"{first_kind} reference would violate clearance: {curve.kind} used")
             elif k > 0:
                 notes.append("spline with denser knots used to keep clearance")
             return _with_turns(scn, cfg, timed, task, notes), curve.kind, clear

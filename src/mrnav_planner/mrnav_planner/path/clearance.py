@@ -285,14 +285,13 @@ def exact_clearance(path: np.ndarray, bounds: Sequence[float], obstacles: Sequen
     if not obstacles:
         return best
     a, b = (p[:-1], p[1:]) if len(p) > 1 else (p, p)
-    circles = []
-    for ob in obstacles:
-        x0, y0, x1, y1 = ob.bounds()
-        c = np.array([0.5 * (x0 + x1), 0.5 * (y0 + y1)])
-        circles.append((c, 0.5 * math.hypot(x1 - x0, y1 - y0) + 1e-9))
-    lb_vert = [np.hypot(*(p - c).T) - r for c, r in circles]
-    lb_seg = [point_segment_distance(np.broadcast_to(c, a.shape), a, b) - r for c, r in circles]
-    for j in np.argsort([float(v.min()) for v in lb_vert]):  # nearest obstacles first: best drops early
+    box = np.array([ob.bounds() for ob in obstacles])  # (P, 4) x0, y0, x1, y1
+    centre = 0.5 * (box[:, :2] + box[:, 2:])  # (P, 2)
+    radius = 0.5 * np.hypot(box[:, 2] - box[:, 0], box[:, 3] - box[:, 1]) + 1e-9
+    # every obstacle's bounds in one batch: (P, N) for the vertices, (P, N - 1) for the segments
+    lb_vert = np.hypot(p[None, :, 0] - centre[:, None, 0], p[None, :, 1] - centre[:, None, 1]) - radius[:, None]
+    lb_seg = point_segment_distance(centre[:, None, :], a[None], b[None]) - radius[:, None]
+    for j in np.argsort(lb_vert.min(axis=1), kind="stable"):  # nearest obstacles first: best drops early
         ob = obstacles[j]
         idx = np.flatnonzero(lb_vert[j] < best)
         if len(idx):
