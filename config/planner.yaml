@@ -13,3 +13,4 @@
     turn_threshold: 0.5       # [rad] turn in place first when the start yaw is this far off the path
     turn_rate: 1.0            # [rad/s] peak turn rate of a turn in place (start and goal yaw)
     delay_step: 0.5           # [s] start-delay increment when timed paths conflict
+    solo_workers: 1           # forked processes for the robots' solo paths (0: os.cpu_count()); 1 in the node

@@ -78,6 +78,12 @@ class PlannerConfig:
     qo_max_cells: int = field(default=150000, metadata=param(
         "largest quarter-orbit decomposition tried first on big maps: the radius step is enlarged until the "
         "cells fit, then halved back towards qo_radius_step only when no path is found"))
+    solo_workers: int = field(default=1, metadata=param(
+        "worker processes (forked) that plan the robots' paths alone before coordination, for fleets of at "
+        "least solo_workers_from robots: 1 plans them in this process, 0 uses os.cpu_count(); the same plan "
+        "for any count"))
+    solo_workers_from: int = field(default=16, metadata=param(
+        "smallest fleet whose solo paths are planned by the solo_workers processes"))
 
     def __post_init__(self) -> None:
         check_choices(self)
@@ -96,6 +102,11 @@ class PlannerConfig:
                 raise ValueError(f"parameter {name!r} must be >= 0, got {value!r}")
         if self.max_reorders < 0 or not isinstance(self.max_reorders, int) or isinstance(self.max_reorders, bool):
             raise ValueError(f"parameter 'max_reorders' must be an integer >= 0, got {self.max_reorders!r}")
+        for name in ("solo_workers", "solo_workers_from"):
+            value = getattr(self, name)
+            if not isinstance(value, int) or isinstance(value, bool) or value < (0 if name == "solo_workers" else 2):
+                raise ValueError(f"parameter {name!r} must be an integer >= {0 if name == 'solo_workers' else 2}, "
+                                 f"got {value!r}")
         if self.qo_refinements < 0 or self.pso_patience < 1:
             raise ValueError("qo_refinements must be >= 0 and pso_patience >= 1")
         if self.polygon_sides < 8:

@@ -16,6 +16,7 @@ from pathlib import Path
 from mrnav_sim.launch.output_dir import OutputError, check_output_file
 from mrnav_sim.model.scenario import ScenarioError, load_scenario
 
+from .config import PlannerConfig
 from .planner import PlanningError, plan
 from .report import write_plan
 
@@ -55,6 +56,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--plot", default=None, help="write Fig. 7a/7b style figure (PNG) here")
     parser.add_argument("--fleet-plot", default=None,
                         help="write the fleet figure here: paths with waits, space-time view, separation over time")
+    parser.add_argument("--solo-workers", type=_seed, default=1, metavar="N",  # an integer >= 0, like a seed
+                        help="worker processes (forked) for the robots' solo paths of fleets of 16 robots or more; "
+                             "0: one per CPU (default 1: this process; the plan is the same for any N)")
     args = parser.parse_args(argv)
     for flag, path, suffixes in (("--out", args.out, ()), ("--plot", args.plot, (".png", ".pdf", ".svg")),
                                  ("--fleet-plot", args.fleet_plot, (".png", ".pdf", ".svg"))):
@@ -72,7 +76,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_INVALID
     try:
-        result = plan(scenario, seed=args.seed, progress=lambda text: print(f"plan: {text}", flush=True))
+        result = plan(scenario, seed=args.seed, config=PlannerConfig(solo_workers=args.solo_workers),
+                      progress=lambda text: print(f"plan: {text}", flush=True))
     except PlanningError as exc:
         print(f"error: no path for robot {exc.robot}: {exc.reason}", file=sys.stderr)
         return EXIT_NO_PATH

@@ -50,6 +50,7 @@ from mrnav_planner.fleet import coordination
 from mrnav_planner.fleet import multirobot
 from mrnav_planner.fleet import lanes
 from mrnav_planner.fleet import roundabout
+from mrnav_planner.path import parallel
 from mrnav_planner.path import pso
 from mrnav_planner.path import quarter_orbits
 from mrnav_planner.path import smoothing
@@ -68,6 +69,9 @@ class PlanningError(RuntimeError):
         self.robot = robot
         self.reason = reason
         super().__init__(f"robot {robot}: {reason}")
+
+    def __reduce__(self):  # rebuilt from (robot, reason) when it comes back from a worker process
+        return PlanningError, (self.robot, self.reason)
 
 
 @dataclass(frozen=True)
@@ -292,6 +296,40 @@ def _plan_single(scn: Scenario, cfg: PlannerConfig, task: RobotTask, model: Safe
                    time.perf_counter() - t0, notes)
 
 
+def _solo_paths(scn: Scenario, cfg: PlannerConfig, model: SafeModel, seeds: list,
+                progress: Optional[Callable[[str], None]]) -> list:
+    """Every robot's path planned alone (:func:`_plan_single`, robot i with the PSO seed ``seeds[i]``), in
+    scenario order.
+
+    A fleet of at least ``cfg.solo_workers_from`` robots is planned by ``cfg.solo_workers`` forked worker
+    processes (:mod:`.parallel`) when that is more than one: the same paths, since each robot's depends on
+    its own seed only. The goal trees the workers build come back into ``model``'s cache, where the
+    coordination's detour legs read them. Progress lines (about one a second) come from this process.
+    """
+    n = len(scn.robots)
+    workers = parallel.worker_count(cfg.solo_workers) if n >= cfg.solo_workers_from else 1
+    if workers > 1:
+        quarter_orbits.prepare_layout(model, cfg.qo_radius_step)  # once, before the workers fork
+    t0 = last = time.monotonic()
+
+    def job(i: int):
+        before = set(quarter_orbits.cached_trees(model))
+        single = _plan_single(scn, cfg, scn.robots[i], model, scn.obstacles, np.random.default_rng(seeds[i]))
+        if workers == 1:
+            return single, {}
+        return single, {k: t for k, t in quarter_orbits.cached_trees(model).items() if k not in before}
+
+    def done(i: int, result) -> None:
+        nonlocal last
+        quarter_orbits.cached_trees(model).update(result[1])
+        if progress is not None and time.monotonic() - last >= 1.0:
+            last = time.monotonic()
+            progress(f"paths: {i + 1}/{n} robots planned alone, {last - t0:.1f} s"
+                     + (f" ({workers} worker processes)" if workers > 1 else ""))
+
+    return [single for single, _trees in parallel.ordered_map(job, n, workers, done)]
+
+
 def _replan_around(scn: Scenario, cfg: PlannerConfig, index: int, base: SafeModel, rng: np.random.Generator,
                    previous: _Single) -> Optional[_Single]:
     """Re-plan robot ``index`` with the other robots' starts and goals as disc obstacles (None if impossible)."""
@@ -333,13 +371,8 @@ def plan(scenario: Scenario, seed: int = 0, config: Optional[PlannerConfig] = No
     scn = scenario
     model = SafeModel.build(scn.workspace.bounds, scn.obstacles, scn.safety_radius + cfg.margin, cfg.polygon_sides)
     rng = np.random.default_rng(seed)
-    singles = []
-    t0 = last = time.monotonic()
-    for k, t in enumerate(scn.robots):
-        singles.append(_plan_single(scn, cfg, t, model, scn.obstacles, np.random.default_rng(rng.integers(2 ** 63))))
-        if progress is not None and time.monotonic() - last >= 1.0:
-            last = time.monotonic()
-            progress(f"paths: {k + 1}/{len(scn.robots)} robots planned alone, {last - t0:.1f} s")
+    seeds = [rng.integers(2 ** 63) for _ in scn.robots]  # one per robot, drawn in scenario order
+    singles = _solo_paths(scn, cfg, model, seeds, progress)
     if cfg.coordination == "space_time" and len(singles) > 1:
         return _coordinate(scn, cfg, model, singles, seed, progress)
     dt = scn.sample_time

@@ -318,13 +318,28 @@ class GoalTree:
 _TREE_NODES = 4_000_000  # nodes kept in the per-model cache of goal trees (about 30 bytes each)
 
 
+def cached_trees(model: SafeModel) -> dict:
+    """The goal trees cached on ``model``, by (goal x, goal y, step), oldest first (add to it to share trees)."""
+    return model.__dict__.setdefault("_qo_trees", {})
+
+
+def prepare_layout(model: SafeModel, dr: float) -> None:
+    """Build the cached cell layout that every goal of ``model``'s workspace needs at step ``dr`` [m]
+    (e.g. once before worker processes fork, so each does not build its own); nothing for a layout too
+    large to keep (big maps)."""
+    box = model.box
+    k = int(math.ceil((math.hypot(box[2] - box[0], box[3] - box[1]) + dr) / dr))
+    if math.pi * k * k <= _TEMPLATE_NODES:
+        _template(k)
+
+
 def goal_tree(model: SafeModel, goal: np.ndarray, dr: float) -> GoalTree:
     """The :class:`GoalTree` of ``goal`` (2,) [m] at step ``dr`` [m], cached on ``model``.
 
     Every search towards the same goal on the same model (a robot's own path, detour legs back to
     its goal, re-planning) reuses it; the oldest trees are dropped beyond ``_TREE_NODES`` nodes.
     """
-    cache = model.__dict__.setdefault("_qo_trees", {})
+    cache = cached_trees(model)
     key = (float(goal[0]), float(goal[1]), float(dr))
     tree = cache.pop(key, None)
     if tree is None:

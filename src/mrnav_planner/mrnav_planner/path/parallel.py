@@ -1,0 +1,52 @@
+"""Independent jobs ``0..n-1`` run in worker processes forked from this one, results in index order.
+
+Used for the robots' solo paths (each robot's QOPSO path depends only on the map, its own task and
+its own seed, so the answer does not depend on how many workers plan them). The workers are forked
+(``multiprocessing`` "fork" context): they inherit the job function and everything it reads (the
+scenario, the obstacle model) without pickling; only each job's result travels back. A job that
+raises stops the run: its exception (it must pickle) is raised here, for the lowest index that
+failed, as a serial loop would (jobs after it may have run in the meantime; their results are dropped).
+"""
+from __future__ import annotations
+
+import multiprocessing
+import os
+from typing import Callable, Optional
+
+_job: Optional[Callable] = None  # the function the forked workers call, set only while a pool runs
+
+
+def _run(i: int):
+    return _job(i)  # type: ignore[misc]
+
+
+def worker_count(asked: int) -> int:
+    """Workers for ``asked``: itself when >= 1, ``os.cpu_count()`` for 0."""
+    return asked if asked >= 1 else max(1, os.cpu_count() or 1)
+
+
+def ordered_map(job: Callable[[int], object], n: int, workers: int,
+                on_result: Optional[Callable[[int, object], None]] = None) -> list:
+    """``[job(0), ..., job(n - 1)]``, computed by ``workers`` forked processes (in this one for 1).
+
+    ``on_result(i, result)`` is called here, in index order, as soon as result ``i`` and every one
+    before it are in (for progress lines).
+    """
+    global _job
+    out: list = []
+    if workers <= 1 or n < 2:
+        for i in range(n):
+            out.append(job(i))
+            if on_result is not None:
+                on_result(i, out[-1])
+        return out
+    _job = job
+    try:
+        with multiprocessing.get_context("fork").Pool(min(workers, n)) as pool:
+            for i, value in enumerate(pool.imap(_run, range(n), chunksize=1)):
+                out.append(value)
+                if on_result is not None:
+                    on_result(i, value)
+    finally:
+        _job = None
+    return out
