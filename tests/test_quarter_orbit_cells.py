@@ -128,3 +128,17 @@ def test_shifted_cells_and_proved_moves_match_the_plain_tests(seed):
     ok = qo._free_edges(model, shifted, new_lb, e)
     assert np.array_equal(ok, model.segments_free(shifted[e[:, 0]], shifted[e[:, 1]]))
     assert 0 < np.sum(~ok), "some moves must be blocked for the test to mean much"
+
+
+def test_corners_of_a_model_with_discs_are_those_of_every_vertex_polygon_pair():
+    scn, model = _model(5)
+    rng = np.random.default_rng(5)
+    with_discs = model.with_discs(rng.uniform(0.5, 9.5, (30, 2)), 0.35, 32)
+    for m in (model, with_discs):
+        allv = np.concatenate(m.polygons)
+        owner = np.concatenate([np.full(len(p), i) for i, p in enumerate(m.polygons)])
+        depth = m.penetration(allv)  # (M, P): every vertex against every polygon
+        depth[np.arange(len(allv)), owner] = -np.inf
+        plain = allv[m.in_box(allv) & np.all(depth <= 1e-9, axis=1)]
+        assert np.array_equal(m.corners, plain)
+        assert 0 < len(plain) < len(allv), "some vertices are inside other polygons or the box edge"

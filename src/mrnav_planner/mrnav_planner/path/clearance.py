@@ -160,9 +160,12 @@ class SafeModel:
             allv = np.concatenate(polys)
             owner = np.concatenate([np.full(len(p), i) for i, p in enumerate(polys)])
             keep = model.in_box(allv)
-            depth = model.penetration(allv)  # (M, P)
-            depth[np.arange(len(allv)), owner] = -np.inf
-            keep &= np.all(depth <= _TOL, axis=1)
+            # a vertex can be inside only the polygons whose bounding circle holds it: only those pairs
+            gap = np.hypot(allv[:, None, 0] - model._centres[None, :, 0], allv[:, None, 1] - model._centres[None, :, 1])
+            vi, pi = np.nonzero((gap <= model._radii[None] + 1e-6) & (owner[:, None] != np.arange(n_p)[None]))
+            n = model.normals[pi]
+            depth = np.min(model.offsets[pi] - (allv[vi, 0, None] * n[..., 0] + allv[vi, 1, None] * n[..., 1]), axis=1)
+            keep[vi[depth > _TOL]] = False
             model.corners = allv[keep]
         return model
 
