@@ -5,9 +5,10 @@ Run: ``.venv/bin/python bench/fleet_speed.py [--against REV] [--rooms 25:1 50:1 
 The earlier revision's ``src/`` is exported with ``git archive`` into a temporary folder; every
 instance (a seeded 10 m x 10 m room of ``bench/fleet_scenes.py``) is planned by both in child
 processes, old and new one after the other (alternating which goes first), so both meet the same
-machine load. Printed per instance and code: planning wall time [s], makespan and sum of arrival
-times [s] (the same plan gives the same figures), and the load average. The machine is shared, so
-the ratio old / new of one run is the telling figure, not the seconds alone.
+machine load; ``--solo-workers N`` adds this tree with N solo-path worker processes as a third code.
+Printed per instance and code: planning wall time [s], makespan and sum of arrival times [s] (the same
+plan gives the same figures), and the load average. The machine is shared, so the ratio old / new of
+one run is the telling figure, not the seconds alone.
 """
 from __future__ import annotations
 
@@ -32,8 +33,12 @@ from mrnav_sim.model.scenario import parse_scenario
 from mrnav_planner.planner import plan
 n, s = {n}, {seed}
 scn = parse_scenario(fleet_scenes.room(n, 5 + (s * 5) % 11, s))
+config = None
+if {workers}:
+    from mrnav_planner.config import PlannerConfig
+    config = PlannerConfig(solo_workers={workers})
 t = time.perf_counter()
-p = plan(scn)
+p = plan(scn, config=config)
 print("RESULT", time.perf_counter() - t, len(p.robots), max(r.reference.t[-1] for r in p.robots),
       sum(r.reference.t[-1] for r in p.robots))
 """
@@ -49,11 +54,12 @@ def export(rev: str, into: Path) -> Path:
     return into
 
 
-def run_one(src_root: Path, n: int, seed: int) -> tuple:
-    """(seconds, robots, makespan [s], sum of arrivals [s]) of planning one room with the code under ``src_root``."""
+def run_one(src_root: Path, n: int, seed: int, workers: int = 0) -> tuple:
+    """(seconds, robots, makespan [s], sum of arrivals [s]) of planning one room with the code under ``src_root``
+    (with ``workers`` > 0: that many solo-path worker processes, ``solo_workers``)."""
     path = os.pathsep.join(str(src_root / "src" / p) for p in PACKAGES)
     env = {**os.environ, "PYTHONPATH": path + os.pathsep + os.environ.get("PYTHONPATH", "")}
-    out = subprocess.run([sys.executable, "-c", CHILD.format(bench=str(HERE), n=n, seed=seed)],
+    out = subprocess.run([sys.executable, "-c", CHILD.format(bench=str(HERE), n=n, seed=seed, workers=workers)],
                          capture_output=True, text=True, env=env)
     line = [x for x in out.stdout.splitlines() if x.startswith("RESULT")]
     if not line:
@@ -67,6 +73,8 @@ def main(argv=None) -> int:
     ap.add_argument("--against", default="main", help="git revision to compare with (default main)")
     ap.add_argument("--rooms", nargs="*", default=["25:1", "25:3", "50:1"], metavar="N:SEED")
     ap.add_argument("--repeat", type=int, default=1, help="runs of each instance and code (median kept)")
+    ap.add_argument("--solo-workers", type=int, default=0, metavar="N",
+                    help="also run this tree with N solo-path worker processes (solo_workers = N), as a third code")
     args = ap.parse_args(argv)
     rooms = []
     for r in args.rooms:
@@ -86,17 +94,20 @@ def main(argv=None) -> int:
         print("| room (robots placed) | code | time [s] (median) | makespan [s] | sum of arrivals [s] |")
         print("|---|---|---|---|---|")
         for n, s in rooms:
-            times = {"old": [], "new": []}
+            codes = [("old", old_root, 0), ("new", ROOT, 0)]
+            if args.solo_workers > 0:
+                codes.append(("workers", ROOT, args.solo_workers))
+            times = {name: [] for name, _, _ in codes}
             last = {}
             for k in range(args.repeat):
-                pair = [("old", old_root), ("new", ROOT)]
-                for name, root in (pair if k % 2 == 0 else pair[::-1]):
-                    secs, robots, makespan, soc = run_one(root, n, s)
+                for name, root, workers in (codes if k % 2 == 0 else codes[::-1]):
+                    secs, robots, makespan, soc = run_one(root, n, s, workers)
                     times[name].append(secs)
                     last[name] = (robots, makespan, soc)
-            for name in ("old", "new"):
+            for name, _, _ in codes:
                 robots, makespan, soc = last[name]
-                label = args.against if name == "old" else "this tree"
+                label = {"old": args.against, "new": "this tree",
+                         "workers": f"this tree, {args.solo_workers} solo workers"}[name]
                 print(f"| {n} robots, seed {s} ({robots}) | {label} | {statistics.median(times[name]):.2f} | "
                       f"{makespan:.1f} | {soc:.1f} |", flush=True)
             print(f"load average now: {os.getloadavg()[0]:.1f}", flush=True)

@@ -125,8 +125,9 @@ def test_shifted_cells_and_proved_moves_match_the_plain_tests(seed):
     assert 0 < np.sum(free[blocked]) < len(blocked), "some blocked cells shift free, some stay blocked"
     e = qo._kept_edges(keep, nbr)
     e = e[free[e[:, 0]] & free[e[:, 1]]]
-    ok = qo._free_edges(model, shifted, new_lb, e)
+    ok, length = qo._free_edges(model, shifted, new_lb, e)
     assert np.array_equal(ok, model.segments_free(shifted[e[:, 0]], shifted[e[:, 1]]))
+    assert np.array_equal(length, np.hypot(*(shifted[e[:, 0]] - shifted[e[:, 1]]).T))
     assert 0 < np.sum(~ok), "some moves must be blocked for the test to mean much"
 
 

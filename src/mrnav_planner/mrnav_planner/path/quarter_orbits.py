@@ -219,8 +219,9 @@ def _shift_blocked(model: SafeModel, goal, pos, orbit, counts, lb, dr):
 
 
 def _free_edges(model: SafeModel, pos: np.ndarray, clear_lb: np.ndarray, e: np.ndarray,
-                chunk: int = 4000) -> np.ndarray:
-    """True for the candidate moves ``e`` (E, 2) whose segments are free (the exact segment test).
+                chunk: int = 4000):
+    """(E,) True for the candidate moves ``e`` (E, 2) whose segments are free (the exact segment test),
+    and (E,) their lengths [m].
 
     Clearance bounds are 1-Lipschitz lower bounds, so a point at distance t from end a along a segment
     of length L keeps at least ``max(lb_a - t, lb_b - (L - t)) >= (lb_a + lb_b - L) / 2``: a segment
@@ -235,7 +236,7 @@ def _free_edges(model: SafeModel, pos: np.ndarray, clear_lb: np.ndarray, e: np.n
     for s in range(0, len(todo), chunk):
         part = todo[s:s + chunk]
         ok[part] = model.segments_free(a[part], b[part])
-    return ok
+    return ok, length
 
 
 def search(model: SafeModel, start: np.ndarray, goal: np.ndarray, radius_step: float,
@@ -362,16 +363,16 @@ def _build_tree(model: SafeModel, goal: np.ndarray, dr: float) -> GoalTree:
     pos, lb = _shift_blocked(model, goal, pos, orbit, counts, lb, dr)
     free = lb >= -1e-9
     e = e[free[e[:, 0]] & free[e[:, 1]]]
-    e = e[_free_edges(model, pos, lb, e)]
+    ok, length = _free_edges(model, pos, lb, e)
+    e, length = e[ok], length[ok]
     n = len(pos)
     # goal <-> innermost orbit
     inner = np.flatnonzero((orbit == 1) & free)
     inner = inner[model.segments_free(np.repeat(goal[None], len(inner), 0), pos[inner])]
     if len(inner) == 0:
         return GoalTree(goal, dr, pos, free, np.full(n, np.inf), np.full(n, n), True)
-    all_pos = np.vstack([pos, goal])
-    e = np.vstack([e, np.column_stack([np.full(len(inner), n), inner])]).astype(int)
-    w = np.hypot(*(all_pos[e[:, 0]] - all_pos[e[:, 1]]).T) + 1e-12
+    e = np.vstack([e, np.column_stack([np.full(len(inner), n), inner])])
+    w = np.concatenate([length, np.hypot(*(goal - pos[inner]).T)]) + 1e-12
     graph = coo_matrix((w, (e[:, 0], e[:, 1])), shape=(n + 1, n + 1)).tocsr()
     dist, pred = dijkstra(graph, directed=False, indices=n, return_predecessors=True)
     return GoalTree(goal.copy(), dr, pos, free, dist[:n], pred[:n].astype(np.int32), False)
