@@ -114,7 +114,7 @@ class _Template:
 
 
 _TEMPLATE_STEP = 16  # templates are built for a multiple of this many orbits
-_TEMPLATE_NODES = 2_000_000  # largest template kept (about 60 bytes a node with its moves)
+_TEMPLATE_NODES = 1_000_000  # largest template kept (about 60 bytes a node with its moves)
 _templates: list = []  # the one template kept: the largest asked for so far (a prefix serves fewer orbits)
 
 
@@ -171,7 +171,7 @@ def _moves(orbit: np.ndarray, within: np.ndarray, counts: np.ndarray) -> np.ndar
     lo = np.floor(within[has_next] * n_out / n_in).astype(int) - 1
     hi = np.floor(((within[has_next] + 1) * n_out - 1e-9) / n_in).astype(int) + 1
     span = int((hi - lo).max()) + 1 if len(src) else 0
-    nbr = np.full((len(orbit), 1 + span), -1, dtype=np.int64)
+    nbr = np.full((len(orbit), 1 + span), -1, dtype=np.int32)
     nbr[:, 0] = first[k - 1] + (within + 1) % n_k
     for off in range(span):
         j = lo + off
