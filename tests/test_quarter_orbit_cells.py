@@ -31,7 +31,7 @@ def _plain_bound(model, p, reach):
     out = np.full(len(p), np.inf)
     for i in range(len(model.polygons)):
         c = model._centres[i]
-        d = np.hypot(p[:, 0] - c[0], p[:, 1] - c[1]) - model._radii[i]
+        d = np.sqrt((p[:, 0] - c[0]) ** 2 + (p[:, 1] - c[1]) ** 2) - model._radii[i]
         near = d < reach
         out = np.minimum(out, np.where(near, np.inf, d))
         if near.any():

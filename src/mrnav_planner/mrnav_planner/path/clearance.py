@@ -29,6 +29,14 @@ from mrnav_sim.model.geometry import Circle, Obstacle, Polygon, point_segment_di
 _TOL = 1e-9
 
 
+def _distances(p: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """(M, K) distances [m] between points p (M, 2) and centres c (K, 2), as sqrt(dx^2 + dy^2) (several times
+    faster than hypot; for the bounding-circle tests, which keep 1e-9 m or more to spare)."""
+    dx = p[:, None, 0] - c[None, :, 0]
+    dy = p[:, None, 1] - c[None, :, 1]
+    return np.sqrt(dx * dx + dy * dy)
+
+
 def convex_hull(points: np.ndarray) -> np.ndarray:
     """Counter-clockwise convex hull (Andrew's monotone chain) of points (M, 2) [m]; returns (H, 2)."""
     pts = np.unique(np.round(np.asarray(points, dtype=float), 12), axis=0)
@@ -161,7 +169,7 @@ class SafeModel:
             owner = np.concatenate([np.full(len(p), i) for i, p in enumerate(polys)])
             keep = model.in_box(allv)
             # a vertex can be inside only the polygons whose bounding circle holds it: only those pairs
-            gap = np.hypot(allv[:, None, 0] - model._centres[None, :, 0], allv[:, None, 1] - model._centres[None, :, 1])
+            gap = _distances(allv, model._centres)
             vi, pi = np.nonzero((gap <= model._radii[None] + 1e-6) & (owner[:, None] != np.arange(n_p)[None]))
             n = model.normals[pi]
             depth = np.min(model.offsets[pi] - (allv[vi, 0, None] * n[..., 0] + allv[vi, 1, None] * n[..., 1]), axis=1)
@@ -182,7 +190,7 @@ class SafeModel:
 
         Exact support-function bound ``max_e (n_e.x - offset_e)`` for points within ``reach`` of a
         polygon's bounding circle; for the others the bounding-circle distance (>= reach) is returned.
-        The bounding-circle distances of all points to all polygons are one (M, P) array (``chunk``
+        The bounding-circle distances of all points to all polygons are one (P, M) array (``chunk``
         points at a time, to bound memory); the support bound is computed only for the near pairs.
         """
         p = np.atleast_2d(points)
@@ -191,16 +199,15 @@ class SafeModel:
                                    for s in range(0, len(p), chunk)])
         if not self.polygons:
             return np.full(len(p), np.inf)
-        c = self._centres
-        d = np.hypot(p[:, 0, None] - c[None, :, 0], p[:, 1, None] - c[None, :, 1]) - self._radii[None]  # (M, P)
+        d = _distances(self._centres, p) - self._radii[:, None]  # (P, M)
         near = d < reach
         d[near] = np.inf
-        rows, cols = np.nonzero(near)
+        cols, rows = np.nonzero(near)
         if len(rows):  # n.x written out (a matrix product rounds differently with the batch's shape)
             n = self.normals[cols]  # (Q, E, 2)
             proj = p[rows, 0, None] * n[..., 0] + p[rows, 1, None] * n[..., 1]
-            d[rows, cols] = -np.min(self.offsets[cols] - proj, axis=1)
-        return np.min(d, axis=1)
+            d[cols, rows] = -np.min(self.offsets[cols] - proj, axis=1)
+        return np.min(d, axis=0)
 
     def in_box(self, points: np.ndarray) -> np.ndarray:
         """True for points (M, 2) inside the shrunk workspace (touching allowed)."""
@@ -241,7 +248,7 @@ class SafeModel:
             return ok
         mid = 0.5 * (a + b)
         half = 0.5 * np.hypot(*(b - a).T)
-        gap = np.hypot(mid[:, None, 0] - self._centres[None, :, 0], mid[:, None, 1] - self._centres[None, :, 1])
+        gap = _distances(mid, self._centres)
         near = gap <= half[:, None] + self._radii[None] + 1e-6  # (M, P) bounding circles overlap
         seg_i, poly_i = np.nonzero(near & ok[:, None])
         if not len(seg_i):
@@ -292,7 +299,7 @@ def exact_clearance(path: np.ndarray, bounds: Sequence[float], obstacles: Sequen
     centre = 0.5 * (box[:, :2] + box[:, 2:])  # (P, 2)
     radius = 0.5 * np.hypot(box[:, 2] - box[:, 0], box[:, 3] - box[:, 1]) + 1e-9
     # every obstacle's bounds in one batch: (P, N) for the vertices, (P, N - 1) for the segments
-    lb_vert = np.hypot(p[None, :, 0] - centre[:, None, 0], p[None, :, 1] - centre[:, None, 1]) - radius[:, None]
+    lb_vert = _distances(p, centre).T - radius[:, None]
     lb_seg = point_segment_distance(centre[:, None, :], a[None], b[None]) - radius[:, None]
     for j in np.argsort(lb_vert.min(axis=1), kind="stable"):  # nearest obstacles first: best drops early
         ob = obstacles[j]
