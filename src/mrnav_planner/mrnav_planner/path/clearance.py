@@ -162,6 +162,8 @@ class SafeModel:
             verts[i] = p[pad]
         model = cls(box=box, polygons=polys, normals=normals, offsets=offsets, verts=verts,
                     corners=np.zeros((0, 2)), inflation=inflation)
+        model._nx = np.ascontiguousarray(normals[..., 0])  # (P, E) each: contiguous rows gather faster
+        model._ny = np.ascontiguousarray(normals[..., 1])
         model._centres = np.array([p.mean(axis=0) for p in polys]).reshape(-1, 2)
         model._radii = np.array([np.max(np.hypot(*(p - p.mean(axis=0)).T)) for p in polys])
         if polys:
@@ -204,8 +206,7 @@ class SafeModel:
         d[near] = np.inf
         cols, rows = np.nonzero(near)
         if len(rows):  # n.x written out (a matrix product rounds differently with the batch's shape)
-            n = self.normals[cols]  # (Q, E, 2)
-            proj = p[rows, 0, None] * n[..., 0] + p[rows, 1, None] * n[..., 1]
+            proj = p[rows, 0, None] * self._nx[cols] + p[rows, 1, None] * self._ny[cols]  # (Q, E)
             d[cols, rows] = -np.min(self.offsets[cols] - proj, axis=1)
         return np.min(d, axis=0)
 
