@@ -164,6 +164,8 @@ class SafeModel:
                     corners=np.zeros((0, 2)), inflation=inflation)
         model._nx = np.ascontiguousarray(normals[..., 0])  # (P, E) each: contiguous rows gather faster
         model._ny = np.ascontiguousarray(normals[..., 1])
+        model._vx = np.ascontiguousarray(verts[..., 0])
+        model._vy = np.ascontiguousarray(verts[..., 1])
         model._centres = np.array([p.mean(axis=0) for p in polys]).reshape(-1, 2)
         model._radii = np.array([np.max(np.hypot(*(p - p.mean(axis=0)).T)) for p in polys])
         if polys:
@@ -254,15 +256,16 @@ class SafeModel:
         seg_i, poly_i = np.nonzero(near & ok[:, None])
         if not len(seg_i):
             return ok
-        normals, offsets, verts = self.normals[poly_i], self.offsets[poly_i], self.verts[poly_i]  # (Q, E, .)
+        # n.x written out on contiguous (Q, E) gathers (the same sums as an einsum over (Q, E, 2), faster)
+        nx, ny, offsets = self._nx[poly_i], self._ny[poly_i], self.offsets[poly_i]  # (Q, E)
         sa, sb = a[seg_i], b[seg_i]
-        pa = np.einsum("qk,qek->qe", sa, normals)
-        pb = np.einsum("qk,qek->qe", sb, normals)
+        pa = sa[:, 0, None] * nx + sa[:, 1, None] * ny
+        pb = sb[:, 0, None] * nx + sb[:, 1, None] * ny
         sep_edge = np.any(np.minimum(pa, pb) >= offsets - _TOL, axis=1)  # (Q,)
         d = sb - sa
         length = np.hypot(d[:, 0], d[:, 1])
         m = np.column_stack([-d[:, 1], d[:, 0]]) / np.where(length > 0, length, 1.0)[:, None]
-        pv = np.einsum("qk,qek->qe", m, verts)
+        pv = m[:, 0, None] * self._vx[poly_i] + m[:, 1, None] * self._vy[poly_i]
         base = np.sum(m * sa, axis=1)[:, None]
         sep_seg = (np.all(pv >= base - _TOL, axis=1) | np.all(pv <= base + _TOL, axis=1)) & (length > 0)
         hit = ~(sep_edge | sep_seg)
