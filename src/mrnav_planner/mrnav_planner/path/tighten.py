@@ -40,6 +40,10 @@ def _hull_chain(a: np.ndarray, b: np.ndarray, c: np.ndarray, corners: np.ndarray
         return np.zeros((0, 2))
     if wb < 0:
         nrm = -nrm
+    if len(corners):  # only corners near the triangle's bounding box can be inside it
+        lo = np.minimum(np.minimum(a, b), c) - 1e-6
+        hi = np.maximum(np.maximum(a, b), c) + 1e-6
+        corners = corners[np.all((corners >= lo) & (corners <= hi), axis=1)]
     if len(corners):
         rel = corners - a
         s = rel @ u
