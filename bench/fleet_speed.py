@@ -6,8 +6,9 @@ The earlier revision's ``src/`` is exported with ``git archive`` into a temporar
 instance (a seeded 10 m x 10 m room of ``bench/fleet_scenes.py``) is planned by both in child
 processes, old and new one after the other (alternating which goes first), so both meet the same
 machine load; ``--solo-workers N`` adds this tree with N solo-path worker processes as a third code.
-Printed per instance and code: planning wall time [s], makespan and sum of arrival times [s] (the same
-plan gives the same figures), and the load average. The machine is shared, so the ratio old / new of
+Printed per instance and code: planning wall time [s], the part of it spent on the robots' solo paths
+(``_plan_single``, timed in the child; not with workers), makespan and sum of arrival times [s] (the
+same plan gives the same figures), and the load average. The machine is shared, so the ratio old / new of
 one run is the telling figure, not the seconds alone.
 """
 from __future__ import annotations
@@ -30,7 +31,19 @@ import sys, time
 sys.path.insert(0, {bench!r})
 import fleet_scenes
 from mrnav_sim.model.scenario import parse_scenario
+from mrnav_planner import planner
 from mrnav_planner.planner import plan
+solo = [0.0]
+single = planner._plan_single  # each robot's path alone (the solo stage, in this process)
+
+def timed_single(*args, **kwargs):
+    t0 = time.perf_counter()
+    try:
+        return single(*args, **kwargs)
+    finally:
+        solo[0] += time.perf_counter() - t0
+
+planner._plan_single = timed_single
 n, s = {n}, {seed}
 scn = parse_scenario(fleet_scenes.room(n, 5 + (s * 5) % 11, s))
 config = None
@@ -40,7 +53,7 @@ if {workers}:
 t = time.perf_counter()
 p = plan(scn, config=config)
 print("RESULT", time.perf_counter() - t, len(p.robots), max(r.reference.t[-1] for r in p.robots),
-      sum(r.reference.t[-1] for r in p.robots))
+      sum(r.reference.t[-1] for r in p.robots), solo[0] if {workers} <= 1 else -1.0)
 """
 
 
@@ -55,8 +68,9 @@ def export(rev: str, into: Path) -> Path:
 
 
 def run_one(src_root: Path, n: int, seed: int, workers: int = 0) -> tuple:
-    """(seconds, robots, makespan [s], sum of arrivals [s]) of planning one room with the code under ``src_root``
-    (with ``workers`` > 0: that many solo-path worker processes, ``solo_workers``)."""
+    """(seconds, robots, makespan [s], sum of arrivals [s], seconds of the solo paths) of planning one room with
+    the code under ``src_root`` (with ``workers`` > 0: that many solo-path worker processes, ``solo_workers``;
+    their solo seconds are not measured, -1)."""
     path = os.pathsep.join(str(src_root / "src" / p) for p in PACKAGES)
     env = {**os.environ, "PYTHONPATH": path + os.pathsep + os.environ.get("PYTHONPATH", "")}
     out = subprocess.run([sys.executable, "-c", CHILD.format(bench=str(HERE), n=n, seed=seed, workers=workers)],
@@ -64,8 +78,8 @@ def run_one(src_root: Path, n: int, seed: int, workers: int = 0) -> tuple:
     line = [x for x in out.stdout.splitlines() if x.startswith("RESULT")]
     if not line:
         raise RuntimeError(f"room {n}:{seed} failed: {out.stderr.strip()[-300:]}")
-    secs, robots, makespan, soc = line[0].split()[1:]
-    return float(secs), int(robots), float(makespan), float(soc)
+    secs, robots, makespan, soc, solo = line[0].split()[1:]
+    return float(secs), int(robots), float(makespan), float(soc), float(solo)
 
 
 def main(argv=None) -> int:
@@ -91,25 +105,30 @@ def main(argv=None) -> int:
             print(f"error: cannot export revision {args.against!r}", file=sys.stderr)
             return 2
         print(f"load average at start: {os.getloadavg()[0]:.1f} (2 cores, shared)", flush=True)
-        print("| room (robots placed) | code | time [s] (median) | makespan [s] | sum of arrivals [s] |")
-        print("|---|---|---|---|---|")
+        print("| room (robots placed) | code | time [s] (median) | of it solo paths [s] | makespan [s] | "
+              "sum of arrivals [s] |")
+        print("|---|---|---|---|---|---|")
         for n, s in rooms:
             codes = [("old", old_root, 0), ("new", ROOT, 0)]
             if args.solo_workers > 0:
                 codes.append(("workers", ROOT, args.solo_workers))
             times = {name: [] for name, _, _ in codes}
+            solos = {name: [] for name, _, _ in codes}
             last = {}
             for k in range(args.repeat):
                 for name, root, workers in (codes if k % 2 == 0 else codes[::-1]):
-                    secs, robots, makespan, soc = run_one(root, n, s, workers)
+                    secs, robots, makespan, soc, solo = run_one(root, n, s, workers)
                     times[name].append(secs)
+                    solos[name].append(solo)
                     last[name] = (robots, makespan, soc)
             for name, _, _ in codes:
                 robots, makespan, soc = last[name]
+                solo = statistics.median(solos[name])
+                solo_text = "-" if solo < 0 else f"{solo:.2f}"
                 label = {"old": args.against, "new": "this tree",
                          "workers": f"this tree, {args.solo_workers} solo workers"}[name]
                 print(f"| {n} robots, seed {s} ({robots}) | {label} | {statistics.median(times[name]):.2f} | "
-                      f"{makespan:.1f} | {soc:.1f} |", flush=True)
+                      f"{solo_text} | {makespan:.1f} | {soc:.1f} |", flush=True)
             print(f"load average now: {os.getloadavg()[0]:.1f}", flush=True)
     return 0
 
