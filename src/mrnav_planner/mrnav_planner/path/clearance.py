@@ -24,9 +24,22 @@ from typing import Sequence
 
 import numpy as np
 
-from mrnav_sim.model.geometry import Circle, Obstacle, Polygon, point_segment_distance, wall_distance
+from mrnav_sim.model.geometry import Circle, Obstacle, Polygon, wall_distance
 
 _TOL = 1e-9
+
+
+def _segment_distances(c: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(K, N) distances [m] from centres c (K, 2) to segments a-b ((N, 2) each), with sqrt like
+    :func:`_distances` (for the bounding-circle pruning, which keeps 1e-9 m to spare)."""
+    abx, aby = b[:, 0] - a[:, 0], b[:, 1] - a[:, 1]
+    denom = abx * abx + aby * aby
+    cx = c[:, 0, None] - a[None, :, 0]
+    cy = c[:, 1, None] - a[None, :, 1]
+    t = np.clip((cx * abx + cy * aby) / np.where(denom > 0.0, denom, 1.0), 0.0, 1.0)
+    dx = cx - t * abx
+    dy = cy - t * aby
+    return np.sqrt(dx * dx + dy * dy)
 
 
 def _distances(p: np.ndarray, c: np.ndarray) -> np.ndarray:
@@ -291,8 +304,10 @@ def exact_clearance(path: np.ndarray, bounds: Sequence[float], obstacles: Sequen
 
     The exact distances are computed only where they can lower the answer: an obstacle's bounding
     circle (centre ``c``, radius ``R``) gives the lower bound ``|x - c| - R`` of a vertex's signed
-    distance and of a segment's distance, and vertices and segments whose bound is not below the
-    smallest distance found so far are skipped (the result is the same as testing every pair).
+    distance and of a segment's distance, its bounding box another (a vertex's distance from the box
+    when outside it; for a segment, the smaller of its ends' less half its length), and vertices and
+    segments whose bound is not below the smallest distance found so far are skipped (the result is
+    the same as testing every pair).
     """
     p = np.asarray(path, dtype=float)
     best = float(np.min(wall_distance(tuple(bounds), p)))
@@ -304,7 +319,16 @@ def exact_clearance(path: np.ndarray, bounds: Sequence[float], obstacles: Sequen
     radius = 0.5 * np.hypot(box[:, 2] - box[:, 0], box[:, 3] - box[:, 1]) + 1e-9
     # every obstacle's bounds in one batch: (P, N) for the vertices, (P, N - 1) for the segments
     lb_vert = _distances(p, centre).T - radius[:, None]
-    lb_seg = point_segment_distance(centre[:, None, :], a[None], b[None]) - radius[:, None]
+    lb_seg = _segment_distances(centre, a, b) - radius[:, None]
+    # the obstacle's bounding box is tighter for long shapes: a vertex outside it is at least its
+    # distance from the box away, and every point of a segment lies within half its length of an end
+    gx = np.maximum(np.maximum(box[:, 0, None] - p[None, :, 0], p[None, :, 0] - box[:, 2, None]), 0.0)
+    gy = np.maximum(np.maximum(box[:, 1, None] - p[None, :, 1], p[None, :, 1] - box[:, 3, None]), 0.0)
+    outside = np.sqrt(gx * gx + gy * gy) - 1e-9  # (P, N)
+    lb_vert = np.maximum(lb_vert, np.where(outside > 0.0, outside, -np.inf))
+    if len(p) > 1:
+        half = 0.5 * np.hypot(b[:, 0] - a[:, 0], b[:, 1] - a[:, 1])
+        lb_seg = np.maximum(lb_seg, np.minimum(outside[:, :-1], outside[:, 1:]) - half[None] - 1e-9)
     for j in np.argsort(lb_vert.min(axis=1), kind="stable"):  # nearest obstacles first: best drops early
         ob = obstacles[j]
         idx = np.flatnonzero(lb_vert[j] < best)
