@@ -7,8 +7,9 @@ instance (a seeded 10 m x 10 m room of ``bench/fleet_scenes.py``) is planned by 
 processes, old and new one after the other (alternating which goes first), so both meet the same
 machine load; ``--solo-workers N`` adds this tree with N solo-path worker processes as a third code.
 Printed per instance and code: planning wall time [s], the part of it spent on the robots' solo paths
-(``_plan_single``, timed in the child; not with workers), makespan and sum of arrival times [s] (the
-same plan gives the same figures), and the load average. The machine is shared, so the ratio old / new of
+(``_plan_single``, timed in the child; not with workers), the solo paths planned again in the same
+child (warm, the faster of two runs, per robot [ms]), makespan and sum of arrival times [s] (the same
+plan gives the same figures), and the load average. The machine is shared, so the ratio old / new of
 one run is the telling figure, not the seconds alone.
 """
 from __future__ import annotations
@@ -54,6 +55,20 @@ t = time.perf_counter()
 p = plan(scn, config=config)
 print("RESULT", time.perf_counter() - t, len(p.robots), max(r.reference.t[-1] for r in p.robots),
       sum(r.reference.t[-1] for r in p.robots), solo[0] if {workers} <= 1 else -1.0)
+# the solo stage alone again, twice, in this warmed-up process (no first-call costs): the faster run
+import numpy as np
+from mrnav_planner.config import PlannerConfig
+from mrnav_planner.path.clearance import SafeModel
+cfg = PlannerConfig()
+warm = float("inf")
+for _ in range(2):
+    model = SafeModel.build(scn.workspace.bounds, scn.obstacles, scn.safety_radius + cfg.margin, cfg.polygon_sides)
+    rng = np.random.default_rng(0)
+    t = time.perf_counter()
+    for task in scn.robots:
+        single(scn, cfg, task, model, scn.obstacles, np.random.default_rng(rng.integers(2 ** 63)))
+    warm = min(warm, time.perf_counter() - t)
+print("WARM", warm / len(scn.robots))
 """
 
 
@@ -68,9 +83,9 @@ def export(rev: str, into: Path) -> Path:
 
 
 def run_one(src_root: Path, n: int, seed: int, workers: int = 0) -> tuple:
-    """(seconds, robots, makespan [s], sum of arrivals [s], seconds of the solo paths) of planning one room with
-    the code under ``src_root`` (with ``workers`` > 0: that many solo-path worker processes, ``solo_workers``;
-    their solo seconds are not measured, -1)."""
+    """(seconds, robots, makespan [s], sum of arrivals [s], seconds of the solo paths, warm solo seconds per
+    robot) of planning one room with the code under ``src_root`` (with ``workers`` > 0: that many solo-path
+    worker processes, ``solo_workers``; their solo seconds in the plan are not measured, -1)."""
     path = os.pathsep.join(str(src_root / "src" / p) for p in PACKAGES)
     env = {**os.environ, "PYTHONPATH": path + os.pathsep + os.environ.get("PYTHONPATH", "")}
     out = subprocess.run([sys.executable, "-c", CHILD.format(bench=str(HERE), n=n, seed=seed, workers=workers)],
@@ -79,7 +94,8 @@ def run_one(src_root: Path, n: int, seed: int, workers: int = 0) -> tuple:
     if not line:
         raise RuntimeError(f"room {n}:{seed} failed: {out.stderr.strip()[-300:]}")
     secs, robots, makespan, soc, solo = line[0].split()[1:]
-    return float(secs), int(robots), float(makespan), float(soc), float(solo)
+    warm = [float(x.split()[1]) for x in out.stdout.splitlines() if x.startswith("WARM")]
+    return float(secs), int(robots), float(makespan), float(soc), float(solo), warm[0] if warm else -1.0
 
 
 def main(argv=None) -> int:
@@ -105,30 +121,34 @@ def main(argv=None) -> int:
             print(f"error: cannot export revision {args.against!r}", file=sys.stderr)
             return 2
         print(f"load average at start: {os.getloadavg()[0]:.1f} (2 cores, shared)", flush=True)
-        print("| room (robots placed) | code | time [s] (median) | of it solo paths [s] | makespan [s] | "
-              "sum of arrivals [s] |")
-        print("|---|---|---|---|---|---|")
+        print("| room (robots placed) | code | time [s] (median) | of it solo paths [s] | solo, warm [ms/robot] | "
+              "makespan [s] | sum of arrivals [s] |")
+        print("|---|---|---|---|---|---|---|")
         for n, s in rooms:
             codes = [("old", old_root, 0), ("new", ROOT, 0)]
             if args.solo_workers > 0:
                 codes.append(("workers", ROOT, args.solo_workers))
             times = {name: [] for name, _, _ in codes}
+            workers_of = {name: w for name, _, w in codes}
             solos = {name: [] for name, _, _ in codes}
+            warms = {name: [] for name, _, _ in codes}
             last = {}
             for k in range(args.repeat):
                 for name, root, workers in (codes if k % 2 == 0 else codes[::-1]):
-                    secs, robots, makespan, soc, solo = run_one(root, n, s, workers)
+                    secs, robots, makespan, soc, solo, warm = run_one(root, n, s, workers)
                     times[name].append(secs)
                     solos[name].append(solo)
+                    warms[name].append(warm)
                     last[name] = (robots, makespan, soc)
             for name, _, _ in codes:
                 robots, makespan, soc = last[name]
                 solo = statistics.median(solos[name])
                 solo_text = "-" if solo < 0 else f"{solo:.2f}"
+                warm_text = "-" if workers_of[name] else f"{1000 * statistics.median(warms[name]):.1f}"
                 label = {"old": args.against, "new": "this tree",
                          "workers": f"this tree, {args.solo_workers} solo workers"}[name]
                 print(f"| {n} robots, seed {s} ({robots}) | {label} | {statistics.median(times[name]):.2f} | "
-                      f"{solo_text} | {makespan:.1f} | {soc:.1f} |", flush=True)
+                      f"{solo_text} | {warm_text} | {makespan:.1f} | {soc:.1f} |", flush=True)
             print(f"load average now: {os.getloadavg()[0]:.1f}", flush=True)
     return 0
 
