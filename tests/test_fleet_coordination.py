@@ -378,3 +378,57 @@ def test_first_conflict_in_batches_matches_the_pair_by_pair_check(monkeypatch):
         for batch in (1, 500, 200_000):  # one pair a batch, a few, all at once
             monkeypatch.setattr(coordination, "_BATCH", batch)
             assert coordination.first_conflict(trajs[0], trajs[1:], 0.35) == pairwise(trajs[0], trajs[1:], 0.35)
+
+
+@pytest.mark.parametrize("seed", [2, 8, 16, 18])
+def test_remembered_placements_give_the_very_plan_placing_afresh_gives(seed, monkeypatch):
+    # Small rooms with priority changes and second priority orders: each plan, made with the placements
+    # kept across attempts and orders, is the plan made by placing every robot afresh, sample for sample.
+    from mrnav_planner import planner as planner_mod
+    from mrnav_planner.fleet.coordination import Coordinator
+
+    scn = parse_scenario(random_document(seed, size=6.0, robots=10, obstacles=4))
+    made = []
+    init = planner_mod._TurningCoordinator.__init__
+
+    def spy(self, *args, **kwargs):
+        init(self, *args, **kwargs)
+        made.append(self)
+
+    monkeypatch.setattr(planner_mod._TurningCoordinator, "__init__", spy)
+    kept = plan(scn, seed=seed)
+    check_fleet(scn, kept)
+    assert sum(c.reused for c in made) > 0, "no placement was kept: the test shows nothing"
+    monkeypatch.setattr(Coordinator, "_reuse", lambda self, i, ahead: None)
+    fresh = plan(scn, seed=seed)
+    assert kept.notes == fresh.notes
+    for a, b in zip(kept.robots, fresh.robots):
+        assert np.array_equal(a.reference.t, b.reference.t) and np.array_equal(a.reference.xy, b.reference.xy), a.name
+
+
+def test_a_remembered_placement_is_kept_only_when_the_robots_ahead_cannot_change_it():
+    # Robot 0 waits for robot 1 crossing its path. Ahead of it again with a robot far away added, it keeps
+    # that placement; with a robot passing near its path it is placed afresh, and with robot 1 gone too
+    # (it need not wait); that first choice at its solo timing is kept while robots ahead keep clear of it.
+    from mrnav_planner.fleet.coordination import Coordinator, Settings, option_of
+    from mrnav_planner.path.timing import time_curve
+
+    curve, other = _crossing()
+    solo = time_curve(curve, DT, 0.15, RobotParams())
+    crosser = time_curve(smoothing.polyline_curve(other[[0, -1]]), DT, 0.15, RobotParams())
+    y = np.linspace(4.0, 0.5, 240)
+    far, near = np.column_stack([np.full(240, 8.0), y]), np.column_stack([np.full(240, 4.0), y])
+    first = [option_of(solo.xy, solo.yaw, solo.speed), option_of(crosser.xy, crosser.yaw, crosser.speed),
+             option_of(far, np.full(240, -math.pi / 2), 0.15), option_of(near, np.full(240, -math.pi / 2), 0.15)]
+    cfg = Settings(distance=0.35, dt=DT, max_acceleration=0.25, max_wait=60.0, detour_gain=1.0,
+                   detour_offsets=(0.4,), max_reorders=0)
+    coord = Coordinator(first, lambda i, via, discs, search=True: (None, False), cfg)
+    placed, _, _ = coord.run([1, 0, 2, 3])
+    assert placed[0].waited > 0 and placed[0].xy is not first[0].solo_xy
+    assert coord.run([2, 1, 0, 3])[0][0] is placed[0]
+    near_ahead = coord.run([3, 1, 0, 2])[0][0]
+    assert near_ahead is not placed[0] and first_conflict(near_ahead.xy, [near, crosser.xy], 0.35) is None
+    alone = coord.run([0, 1, 2, 3])[0][0]
+    assert alone.xy is first[0].solo_xy
+    assert coord.run([2, 0, 1, 3])[0][0] is alone
+    assert coord.run([1, 0, 2, 3])[0][0] is placed[0]  # the first placement is remembered still

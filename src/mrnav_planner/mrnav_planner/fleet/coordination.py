@@ -15,6 +15,14 @@ For each robot, in priority order (longest solo duration first):
    order and the fleet is re-planned (at most ``max_reorders`` times); when it still fails a
    :class:`CoordinationError` names the robot, the robot in its way and the place.
 
+Re-planning after a priority change (or in another priority order) does not start from nothing:
+each placement is remembered with the trajectories it was planned against and the paths it looked
+at (its footprint), and it is kept when placing it afresh would give the very same motion: a
+first choice at its solo timing when every robot ahead keeps clear of it (exact check, both parked
+at their ends); any other placement when every robot ahead that differs from those it was planned
+against (added, changed or gone, old and new trajectory alike) never comes near its footprint, so
+no conflict query, timing or detour of that placement can see the difference.
+
 Plain numpy in, plain numpy out: no ROS. Times in samples of T seconds, lengths in metres.
 """
 from __future__ import annotations
@@ -125,6 +133,7 @@ def first_conflict(xy: np.ndarray, others: Sequence[np.ndarray], distance: float
 
 
 _BATCH = 200_000  # samples per vectorised batch of first_conflict (a few MB)
+_MEMO = 4  # placements remembered per robot (the latest ones)
 
 
 def clear_of(xy: np.ndarray, others: Sequence[np.ndarray], distance: float) -> bool:
@@ -189,6 +198,11 @@ class Coordinator:
         self.progress = progress
         self._last_report = time.monotonic()
         self._stations: dict = {}  # (id(curve), speed) -> (curve, Stations)
+        # robot -> [(trajectories it was placed against {robot: xy}, Placed)], see :meth:`_reuse`
+        self._memo: dict = {}
+        self._looked: list = []  # the paths (solo_xy) the current :meth:`place` checked or tuned
+        self._used_goals = False  # whether it built a path around the robots parked at their goals
+        self.reused = 0  # placements kept by :meth:`_reuse` (for benchmarks and tests)
         self.margin = (2.0 * max(o.speed for o in first) * settings.dt) ** 2 / (4.0 * settings.distance) + 1e-3
 
     def _report(self, text: str) -> None:
@@ -216,6 +230,7 @@ class Coordinator:
     def place(self, i: int, others: list, other_goals: np.ndarray) -> "Placed | Blocked":
         """Best motion of robot ``i`` among the trajectories ``others`` (parked at ``other_goals`` (P, 2))."""
         opt = self.first[i]
+        self._looked, self._used_goals = [opt.solo_xy], False
         clash = first_conflict(opt.solo_xy, others, self.cfg.distance)
         if clash is None:
             return Placed(opt.solo_xy, opt.solo_yaw, opt, 0)
@@ -224,7 +239,11 @@ class Coordinator:
         limit = self.solo_samples(i) + max(int(round(self.cfg.max_wait / self.cfg.dt)), self.solo_samples(i))
         res = self._tune(opt, others, limit)
         best: "tuple[Tuned, Option] | None" = (res, opt) if isinstance(res, Tuned) else None
-        if best is not None and best[0].arrival <= self.solo_samples(i) + gain:
+        # no path arrives before another robot last comes near the goal (every option ends there), nor
+        # faster than the first choice alone: a timing within detour_gain of that is kept at once
+        floor = max(self.solo_samples(i), others.last_time_near(opt.solo_xy[-1], self.cfg.distance + self.margin
+                                                                - 1e-6) + 1)
+        if best is not None and best[0].arrival <= floor + gain:
             return Placed(res.xy, res.yaw, opt, res.waited)
         # Where to look for detours: where the solo timing meets another robot, and where the tuned
         # timing waits (or where the robot gets stuck).
@@ -251,16 +270,18 @@ class Coordinator:
         searches = tuned_count = 0
         for via, discs in plan_b:
             if via is not None and best is not None:
-                if (math.dist(a, via) + math.dist(via, b)) / step >= best[0].arrival - gain:
+                if max((math.dist(a, via) + math.dist(via, b)) / step, floor) >= best[0].arrival - gain:
                     break
             # quarter-orbit searches (expensive) only while the robot has no timing at all
             search = best is None and (via is None or searches < self.cfg.max_searches)
+            self._used_goals |= discs is not None
             alt, searched = self.detour(i, via, discs if discs is not None else np.zeros((0, 2)), search)
             searches += bool(searched and via is not None)
             if alt is None:
                 continue
             if best is not None and len(alt.solo_xy) - 1 >= best[0].arrival - gain:
                 continue  # cannot beat the best so far even without waiting
+            self._looked.append(alt.solo_xy)
             if first_conflict(alt.solo_xy, others, self.cfg.distance) is None:
                 r = Tuned(alt.solo_xy, alt.solo_yaw, len(alt.solo_xy) - 1, 0)
             else:
@@ -275,6 +296,48 @@ class Coordinator:
             return res
         tuned, chosen = best
         return Placed(tuned.xy, tuned.yaw, chosen, tuned.waited)
+
+    def _reuse(self, i: int, ahead: dict) -> Optional[Placed]:
+        """A remembered placement of robot ``i`` that placing it afresh among ``ahead`` ({robot: xy}) would
+        give again, or None (see the module docstring)."""
+        for memo in reversed(self._memo.get(i, ())):
+            against, got = memo["against"], memo["placed"]
+            differ = [xy for j, xy in ahead.items() if against.get(j) is not xy]
+            if memo["solo"]:  # the first choice is kept exactly when it is clear of every robot ahead
+                if not differ or clear_of(got.xy, differ, self.cfg.distance):
+                    self.reused += 1
+                    return got
+                continue
+            gone = [xy for j, xy in against.items() if ahead.get(j) is not xy]
+            if memo["goals"] and set(ahead) != set(against):
+                continue  # its path around the parked robots would go round other discs
+            if all(self._far_from(memo, xy) for xy in differ + gone):
+                self.reused += 1
+                return got
+        return None
+
+    def _far_from(self, memo: dict, xy: np.ndarray) -> bool:
+        """True when no sample of ``xy`` comes near enough to the footprint of ``memo`` to show in any of
+        its conflict queries: farther than distance + margin + both sample spacings [m]."""
+        if "tree" not in memo:
+            from scipy.spatial import cKDTree
+
+            pts = np.vstack(memo["looked"])
+            memo["tree"] = cKDTree(pts)
+            memo["step"] = max(float(np.hypot(*np.diff(p, axis=0).T).max()) if len(p) > 1 else 0.0
+                               for p in memo["looked"])
+        xy = np.asarray(xy, dtype=float)
+        step = float(np.hypot(*np.diff(xy, axis=0).T).max()) if len(xy) > 1 else 0.0
+        reach = self.cfg.distance + self.margin + memo["step"] + step + 1e-6
+        d, _ = memo["tree"].query(xy, k=1, distance_upper_bound=reach)
+        return bool(np.all(np.isinf(d)))
+
+    def _remember(self, i: int, ahead: dict, got: Placed) -> None:
+        entries = self._memo.setdefault(i, [])
+        solo = got.xy is self.first[i].solo_xy
+        entries.append({"against": dict(ahead), "placed": got, "solo": solo, "looked": list(self._looked),
+                        "goals": self._used_goals})
+        del entries[:-_MEMO]
 
     def run(self, order: Sequence[int], bound: Optional[tuple] = None,
             floors: Optional[Sequence[int]] = None, reorders: Optional[int] = None) -> tuple[list, list, list]:
@@ -306,12 +369,16 @@ class Coordinator:
                     raise CoordinationError(i, -1, tuple(self.first[i].solo_xy[0]),
                                             f"gave up after {self.cfg.time_limit:g} s of coordination "
                                             f"(priority attempt {attempt + 1}, {rank}/{n} robots placed)")
-                others = [placed[j].xy for j in order[:rank]]
-                goals = np.array([placed[j].xy[-1] for j in order[:rank]]) if rank else np.zeros((0, 2))
-                got = self.place(i, others, goals)
-                if isinstance(got, Blocked):
-                    failed = (i, got, order[:rank])
-                    break
+                ahead = {j: placed[j].xy for j in order[:rank]}
+                got = self._reuse(i, ahead)
+                if got is None:
+                    others = list(ahead.values())
+                    goals = np.array([xy[-1] for xy in others]) if rank else np.zeros((0, 2))
+                    got = self.place(i, others, goals)
+                    if isinstance(got, Blocked):
+                        failed = (i, got, order[:rank])
+                        break
+                    self._remember(i, ahead, got)
                 placed[i] = got
                 self._report(f"coordination: {rank + 1}/{n} robots placed (priority attempt {attempt + 1}), "
                              f"{time.monotonic() - t0:.1f} s")

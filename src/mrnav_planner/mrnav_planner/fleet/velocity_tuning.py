@@ -189,8 +189,9 @@ def tune(stations: Stations, others: "Traffic | Sequence[np.ndarray]", distance:
         as well be held just before it; long paths with a late conflict cost only their conflict zone).
     give_up : bool
         Return Blocked as soon as the goal can no longer be reached by ``max_samples`` even at full
-        speed from the furthest station reached so far (for callers that only want a timing: the
-        Blocked then tells where the robot was at that sample, not how far it would get).
+        speed from the furthest station reached so far, or at once when another robot comes near the
+        goal at ``max_samples`` or later (for callers that only want a timing: the Blocked then tells
+        where the robot was at that sample, not how far it would get).
 
     The sweep also ends, with the Blocked it would end with at ``max_samples``, once no other robot
     moves or parks any more and the reachable states repeat (a robot waiting for ever).
@@ -211,6 +212,8 @@ def tune(stations: Stations, others: "Traffic | Sequence[np.ndarray]", distance:
     # last sample at which the goal station is blocked: the whole motion, also beyond the horizon (the
     # robot parks at its goal for ever)
     goal_last = traffic.last_time_near(stations.xy[-1], distance)
+    if give_up and goal_last >= horizon - 1:  # the goal is taken until the horizon: no timing at all
+        return Blocked(tuple(stations.xy[0]), -1, 0)
     # the free prefix: stations below ``first_hit`` are never near another robot
     k0, p0, l0 = 0, 0, 0
     if prefix:
