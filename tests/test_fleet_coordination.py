@@ -432,3 +432,20 @@ def test_a_remembered_placement_is_kept_only_when_the_robots_ahead_cannot_change
     assert alone.xy is first[0].solo_xy
     assert coord.run([2, 0, 1, 3])[0][0] is alone
     assert coord.run([1, 0, 2, 3])[0][0] is placed[0]  # the first placement is remembered still
+
+
+def test_more_priority_orders_with_the_longest_waiter_first_beat_the_first_plan_and_keep_every_property():
+    # A 10-robot room whose first plans' sum of arrival times is above 1.15 x the solo durations: moving
+    # the robot that waited longest to the front gives a plan that arrives earlier (and is checked whole).
+    scn = parse_scenario(random_document(24, size=6.0, robots=10, obstacles=4))
+    plain = plan(scn, seed=24, config=PlannerConfig(order_rounds=0))
+    better = plan(scn, seed=24)
+    check_fleet(scn, better)
+
+    def cost(p):
+        return max(r.reference.t[-1] for r in p.robots), sum(r.reference.t[-1] for r in p.robots)
+
+    assert cost(better) < cost(plain) and any("waited longest" in n for n in better.notes)
+    assert not any("waited longest" in n for n in plain.notes)
+    with pytest.raises(ValueError, match="order_rounds"):
+        PlannerConfig(order_rounds=-1)

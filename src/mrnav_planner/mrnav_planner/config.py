@@ -72,6 +72,10 @@ class PlannerConfig:
         "2, 3 and 4.5 times it and 2 radii + clearance (a passing lane) are tried too", "m"))
     max_reorders: int = field(default=12, metadata=param(
         "how many times a robot that cannot be placed is moved to the front of the priority order"))
+    order_rounds: int = field(default=3, metadata=param(
+        "space_time: when the fleet plan's sum of arrival times exceeds 1.15 x the sum of solo durations, "
+        "up to this many more priority orders, each with the robot that waited longest moved to the front "
+        "(kept when it beats the plan in hand); 0: none"))
     coordination_time_limit: float = field(default=120.0, metadata=param(
         "space_time: give up (exit 3) when coordinating the fleet takes longer than this wall time; 0: no limit",
         "s"))
@@ -94,8 +98,10 @@ class PlannerConfig:
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
                 raise ValueError(f"parameter {name!r} must be >= 0, got {value!r}")
-        if self.max_reorders < 0 or not isinstance(self.max_reorders, int) or isinstance(self.max_reorders, bool):
-            raise ValueError(f"parameter 'max_reorders' must be an integer >= 0, got {self.max_reorders!r}")
+        for name in ("max_reorders", "order_rounds"):
+            value = getattr(self, name)
+            if not isinstance(value, int) or isinstance(value, bool) or value < 0:
+                raise ValueError(f"parameter {name!r} must be an integer >= 0, got {value!r}")
         if self.qo_refinements < 0 or self.pso_patience < 1:
             raise ValueError("qo_refinements must be >= 0 and pso_patience >= 1")
         if self.polygon_sides < 8:

@@ -556,6 +556,41 @@ def _fleet_cost(placed: list) -> tuple:
     return max(len(p.xy) for p in placed) - 1, sum(len(p.xy) - 1 for p in placed)
 
 
+# a fleet plan whose sum of arrival times exceeds this many times the sum of solo durations gets more orders
+_ROUNDS_ABOVE = 1.15
+
+
+def _longest_waiter_first(coord: coordination.Coordinator, placed: list, order: list, notes: list,
+                          rounds: int) -> tuple:
+    """Up to ``rounds`` more priority orders, each moving the robot that arrives latest after its solo
+    duration to the front of the best order so far; each run stops as soon as it cannot beat the plan in
+    hand, and a plan that beats it (:func:`_fleet_cost`, lexicographically) is kept. Returns the best
+    (placed, order, notes); never worse than the one given. Runs only while the plan's sum of arrival
+    times is above ``_ROUNDS_ABOVE`` times the sum of solo durations."""
+    first = coord.first
+    solo_sum = sum(coord.solo_samples(i) for i in range(len(first)))
+    tried = [list(order)]
+    better = 0
+    for _ in range(rounds):
+        if _fleet_cost(placed)[1] <= _ROUNDS_ABOVE * solo_sum:
+            break
+        late = max(order, key=lambda i: len(placed[i].xy) - 1 - coord.solo_samples(i))
+        new = [late] + [j for j in order if j != late]
+        if new in tried:  # the same plan in hand moves the same robot: nothing new to try
+            break
+        tried.append(new)
+        try:
+            got, got_order, got_notes = coord.run(new, bound=_fleet_cost(placed), reorders=2)
+        except coordination.CoordinationError:
+            continue
+        if _fleet_cost(got) < _fleet_cost(placed):
+            placed, order, notes, better = got, got_order, got_notes, better + 1
+    if better:
+        notes = list(notes) + [f"{better} more priority order(s), the robot that waited longest first, "
+                               f"beat the first ones"]
+    return placed, order, notes
+
+
 def _alternative(first: list, build: Callable, make: Callable, chains: dict, label: str,
                  bound: Optional[tuple] = None):
     """Coordinate the fleet with robot i on the path through the via points ``chains[i]`` (a list of
@@ -666,6 +701,8 @@ def _coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: li
                             "priority to robots with shorter solo durations (fewer waits than longest first)"]
                 if ring is not None and _fleet_cost(ring[0]) < _fleet_cost(placed):
                     placed, notes = ring
+                else:
+                    placed, order, notes = _longest_waiter_first(coord, placed, order, notes, cfg.order_rounds)
             if _fleet_cost(placed)[0] > 1.3 * solo_end:  # robots queue: try lanes (head-on meetings)
                 lane = _keep_right(first, build, settings, make, bound=_fleet_cost(placed))
                 if lane is not None and _fleet_cost(lane[0]) < _fleet_cost(placed):
