@@ -1,13 +1,15 @@
 """Fleet planning time, this tree against an earlier revision, side by side on the same rooms in one run.
 
-Run: ``.venv/bin/python bench/fleet_speed.py [--against REV] [--rooms 25:1 50:1 ...] [--repeat N]``
+Run: ``.venv/bin/python bench/fleet_speed.py [--against REV] [--rooms 25:1 50:1 ...] [--repeat N] [--set KEY=VALUE ...]``
 
 The earlier revision's ``src/`` is exported with ``git archive`` into a temporary folder; every
 instance (a seeded 10 m x 10 m room of ``bench/fleet_scenes.py``) is planned by both in child
 processes, old and new one after the other (alternating which goes first), so both meet the same
 machine load. Printed per instance and code: planning wall time [s], makespan and sum of arrival
 times [s] (the same plan gives the same figures), and the load average. The machine is shared, so
-the ratio old / new of one run is the telling figure, not the seconds alone.
+the ratio old / new of one run is the telling figure, not the seconds alone. ``--set`` changes a
+planner parameter of this tree only (e.g. ``--set order_rounds=0``: the new code without the extra
+priority orders), printed with its rows.
 """
 from __future__ import annotations
 
@@ -19,6 +21,7 @@ import sys
 import tarfile
 import tempfile
 from pathlib import Path
+from typing import Optional
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
@@ -29,11 +32,12 @@ import sys, time
 sys.path.insert(0, {bench!r})
 import fleet_scenes
 from mrnav_sim.model.scenario import parse_scenario
+from mrnav_planner.config import PlannerConfig
 from mrnav_planner.planner import plan
 n, s = {n}, {seed}
 scn = parse_scenario(fleet_scenes.room(n, 5 + (s * 5) % 11, s))
 t = time.perf_counter()
-p = plan(scn)
+p = plan(scn, config=PlannerConfig(**{overrides!r}))
 print("RESULT", time.perf_counter() - t, len(p.robots), max(r.reference.t[-1] for r in p.robots),
       sum(r.reference.t[-1] for r in p.robots))
 """
@@ -49,11 +53,13 @@ def export(rev: str, into: Path) -> Path:
     return into
 
 
-def run_one(src_root: Path, n: int, seed: int) -> tuple:
-    """(seconds, robots, makespan [s], sum of arrivals [s]) of planning one room with the code under ``src_root``."""
+def run_one(src_root: Path, n: int, seed: int, overrides: Optional[dict] = None) -> tuple:
+    """(seconds, robots, makespan [s], sum of arrivals [s]) of planning one room with the code under
+    ``src_root`` (planner parameters ``overrides`` {name: value} set)."""
     path = os.pathsep.join(str(src_root / "src" / p) for p in PACKAGES)
     env = {**os.environ, "PYTHONPATH": path + os.pathsep + os.environ.get("PYTHONPATH", "")}
-    out = subprocess.run([sys.executable, "-c", CHILD.format(bench=str(HERE), n=n, seed=seed)],
+    child = CHILD.format(bench=str(HERE), n=n, seed=seed, overrides=dict(overrides or {}))
+    out = subprocess.run([sys.executable, "-c", child],
                          capture_output=True, text=True, env=env)
     line = [x for x in out.stdout.splitlines() if x.startswith("RESULT")]
     if not line:
@@ -62,12 +68,31 @@ def run_one(src_root: Path, n: int, seed: int) -> tuple:
     return float(secs), int(robots), float(makespan), float(soc)
 
 
+def _value(text: str):
+    """``text`` as an int, else a float, else itself."""
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    return text
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--against", default="main", help="git revision to compare with (default main)")
     ap.add_argument("--rooms", nargs="*", default=["25:1", "25:3", "50:1"], metavar="N:SEED")
     ap.add_argument("--repeat", type=int, default=1, help="runs of each instance and code (median kept)")
+    ap.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE",
+                    help="planner parameters of this tree only (int, float or text values)")
     args = ap.parse_args(argv)
+    overrides = {}
+    for item in args.set:
+        key, eq, value = item.partition("=")
+        if not eq or not key:
+            print(f"error: --set wants KEY=VALUE, got {item!r}", file=sys.stderr)
+            return 2
+        overrides[key] = _value(value)
     rooms = []
     for r in args.rooms:
         try:
@@ -91,12 +116,12 @@ def main(argv=None) -> int:
             for k in range(args.repeat):
                 pair = [("old", old_root), ("new", ROOT)]
                 for name, root in (pair if k % 2 == 0 else pair[::-1]):
-                    secs, robots, makespan, soc = run_one(root, n, s)
+                    secs, robots, makespan, soc = run_one(root, n, s, overrides if name == "new" else None)
                     times[name].append(secs)
                     last[name] = (robots, makespan, soc)
             for name in ("old", "new"):
                 robots, makespan, soc = last[name]
-                label = args.against if name == "old" else "this tree"
+                label = args.against if name == "old" else "this tree" + "".join(f", {a}" for a in args.set)
                 print(f"| {n} robots, seed {s} ({robots}) | {label} | {statistics.median(times[name]):.2f} | "
                       f"{makespan:.1f} | {soc:.1f} |", flush=True)
             print(f"load average now: {os.getloadavg()[0]:.1f}", flush=True)
