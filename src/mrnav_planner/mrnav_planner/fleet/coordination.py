@@ -318,7 +318,8 @@ class Coordinator:
 
     def _far_from(self, memo: dict, xy: np.ndarray) -> bool:
         """True when no sample of ``xy`` comes near enough to the footprint of ``memo`` to show in any of
-        its conflict queries: farther than distance + margin + both sample spacings [m]."""
+        its conflict queries: farther than distance + margin + both sample spacings [m] (the footprint's
+        at least one sample at full speed: the velocity tuning's coarse stations are that far apart)."""
         if "tree" not in memo:
             from scipy.spatial import cKDTree
 
@@ -328,7 +329,8 @@ class Coordinator:
                                for p in memo["looked"])
         xy = np.asarray(xy, dtype=float)
         step = float(np.hypot(*np.diff(xy, axis=0).T).max()) if len(xy) > 1 else 0.0
-        reach = self.cfg.distance + self.margin + memo["step"] + step + 1e-6
+        full = max(o.speed for o in self.first) * self.cfg.dt
+        reach = self.cfg.distance + self.margin + max(memo["step"], full) + step + 1e-6
         d, _ = memo["tree"].query(xy, k=1, distance_upper_bound=reach)
         return bool(np.all(np.isinf(d)))
 
