@@ -98,10 +98,10 @@ class PlannerConfig:
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
                 raise ValueError(f"parameter {name!r} must be >= 0, got {value!r}")
-        for name in ("max_reorders", "order_rounds"):
-            value = getattr(self, name)
-            if not isinstance(value, int) or isinstance(value, bool) or value < 0:
-                raise ValueError(f"parameter {name!r} must be an integer >= 0, got {value!r}")
+        if not isinstance(self.order_rounds, int) or isinstance(self.order_rounds, bool) or self.order_rounds < 0:
+            raise ValueError(f"parameter 'order_rounds' must be an integer >= 0, got {self.order_rounds!r}")
+        if self.max_reorders < 0 or not isinstance(self.max_reorders, int) or isinstance(self.max_reorders, bool):
+            raise ValueError(f"parameter 'max_reorders' must be an integer >= 0, got {self.max_reorders!r}")
         if self.qo_refinements < 0 or self.pso_patience < 1:
             raise ValueError("qo_refinements must be >= 0 and pso_patience >= 1")
         if self.polygon_sides < 8:
