@@ -1,6 +1,6 @@
 """Fleet planning time, this tree against an earlier revision, side by side on the same rooms in one run.
 
-Run: ``.venv/bin/python bench/fleet_speed.py [--against REV] [--rooms 25:1 50:1 ...] [--repeat N]``
+Run: ``.venv/bin/python bench/fleet_speed.py [--against REV] [--rooms 25:1 50:1 ...] [--repeat N] [--set KEY=VALUE ...]``
 
 The earlier revision's ``src/`` is exported with ``git archive`` into a temporary folder; every
 instance (a seeded 10 m x 10 m room of ``bench/fleet_scenes.py``) is planned by both in child
@@ -10,7 +10,9 @@ Printed per instance and code: planning wall time [s], the part of it spent on t
 (``_plan_single``, timed in the child; not with workers), the solo paths planned again in the same
 child (warm, the faster of two runs, per robot [ms]), makespan and sum of arrival times [s] (the same
 plan gives the same figures), and the load average. The machine is shared, so the ratio old / new of
-one run is the telling figure, not the seconds alone.
+one run is the telling figure, not the seconds alone. ``--set`` changes a planner parameter of this
+tree only (e.g. ``--set order_rounds=0``: the new code without the extra priority orders), printed
+with its rows.
 """
 from __future__ import annotations
 
@@ -22,6 +24,7 @@ import sys
 import tarfile
 import tempfile
 from pathlib import Path
+from typing import Optional
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
@@ -47,17 +50,13 @@ def timed_single(*args, **kwargs):
 planner._plan_single = timed_single
 n, s = {n}, {seed}
 scn = parse_scenario(fleet_scenes.room(n, 5 + (s * 5) % 11, s))
-config = None
-if {workers}:
-    from mrnav_planner.config import PlannerConfig
-    config = PlannerConfig(solo_workers={workers})
+from mrnav_planner.config import PlannerConfig
 t = time.perf_counter()
-p = plan(scn, config=config)
+p = plan(scn, config=PlannerConfig(**{overrides!r}))
 print("RESULT", time.perf_counter() - t, len(p.robots), max(r.reference.t[-1] for r in p.robots),
       sum(r.reference.t[-1] for r in p.robots), solo[0] if {workers} <= 1 else -1.0)
 # the solo stage alone again, twice, in this warmed-up process (no first-call costs): the faster run
 import numpy as np
-from mrnav_planner.config import PlannerConfig
 from mrnav_planner.path.clearance import SafeModel
 cfg = PlannerConfig()
 warm = float("inf")
@@ -82,13 +81,16 @@ def export(rev: str, into: Path) -> Path:
     return into
 
 
-def run_one(src_root: Path, n: int, seed: int, workers: int = 0) -> tuple:
+def run_one(src_root: Path, n: int, seed: int, workers: int = 0, overrides: Optional[dict] = None) -> tuple:
     """(seconds, robots, makespan [s], sum of arrivals [s], seconds of the solo paths, warm solo seconds per
-    robot) of planning one room with the code under ``src_root`` (with ``workers`` > 0: that many solo-path
-    worker processes, ``solo_workers``; their solo seconds in the plan are not measured, -1)."""
+    robot) of planning one room with the code under ``src_root`` (planner parameters ``overrides`` {name:
+    value} set; with ``workers`` > 0 also that many solo-path worker processes, ``solo_workers``: their solo
+    seconds in the plan are not measured, -1)."""
     path = os.pathsep.join(str(src_root / "src" / p) for p in PACKAGES)
     env = {**os.environ, "PYTHONPATH": path + os.pathsep + os.environ.get("PYTHONPATH", "")}
-    out = subprocess.run([sys.executable, "-c", CHILD.format(bench=str(HERE), n=n, seed=seed, workers=workers)],
+    overrides = dict(overrides or {}, **({"solo_workers": workers} if workers else {}))
+    child = CHILD.format(bench=str(HERE), n=n, seed=seed, workers=workers, overrides=overrides)
+    out = subprocess.run([sys.executable, "-c", child],
                          capture_output=True, text=True, env=env)
     line = [x for x in out.stdout.splitlines() if x.startswith("RESULT")]
     if not line:
@@ -98,6 +100,16 @@ def run_one(src_root: Path, n: int, seed: int, workers: int = 0) -> tuple:
     return float(secs), int(robots), float(makespan), float(soc), float(solo), warm[0] if warm else -1.0
 
 
+def _value(text: str):
+    """``text`` as an int, else a float, else itself."""
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    return text
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--against", default="main", help="git revision to compare with (default main)")
@@ -105,7 +117,16 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=1, help="runs of each instance and code (median kept)")
     ap.add_argument("--solo-workers", type=int, default=0, metavar="N",
                     help="also run this tree with N solo-path worker processes (solo_workers = N), as a third code")
+    ap.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE",
+                    help="planner parameters of this tree only (int, float or text values)")
     args = ap.parse_args(argv)
+    overrides = {}
+    for item in args.set:
+        key, eq, value = item.partition("=")
+        if not eq or not key:
+            print(f"error: --set wants KEY=VALUE, got {item!r}", file=sys.stderr)
+            return 2
+        overrides[key] = _value(value)
     rooms = []
     for r in args.rooms:
         try:
@@ -135,7 +156,8 @@ def main(argv=None) -> int:
             last = {}
             for k in range(args.repeat):
                 for name, root, workers in (codes if k % 2 == 0 else codes[::-1]):
-                    secs, robots, makespan, soc, solo, warm = run_one(root, n, s, workers)
+                    secs, robots, makespan, soc, solo, warm = run_one(root, n, s, workers,
+                                                                      overrides if name != "old" else None)
                     times[name].append(secs)
                     solos[name].append(solo)
                     warms[name].append(warm)
@@ -147,6 +169,7 @@ def main(argv=None) -> int:
                 warm_text = "-" if workers_of[name] else f"{1000 * statistics.median(warms[name]):.1f}"
                 label = {"old": args.against, "new": "this tree",
                          "workers": f"this tree, {args.solo_workers} solo workers"}[name]
+                label += "".join(f", {a}" for a in args.set) if name != "old" else ""
                 print(f"| {n} robots, seed {s} ({robots}) | {label} | {statistics.median(times[name]):.2f} | "
                       f"{solo_text} | {warm_text} | {makespan:.1f} | {soc:.1f} |", flush=True)
             print(f"load average now: {os.getloadavg()[0]:.1f}", flush=True)

@@ -72,6 +72,10 @@ class PlannerConfig:
         "2, 3 and 4.5 times it and 2 radii + clearance (a passing lane) are tried too", "m"))
     max_reorders: int = field(default=12, metadata=param(
         "how many times a robot that cannot be placed is moved to the front of the priority order"))
+    order_rounds: int = field(default=3, metadata=param(
+        "space_time: when the fleet plan's sum of arrival times exceeds 1.15 x the sum of solo durations, "
+        "up to this many more priority orders, each with the robot that waited longest moved to the front "
+        "(kept when it beats the plan in hand); 0: none"))
     coordination_time_limit: float = field(default=120.0, metadata=param(
         "space_time: give up (exit 3) when coordinating the fleet takes longer than this wall time; 0: no limit",
         "s"))
@@ -100,6 +104,8 @@ class PlannerConfig:
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
                 raise ValueError(f"parameter {name!r} must be >= 0, got {value!r}")
+        if not isinstance(self.order_rounds, int) or isinstance(self.order_rounds, bool) or self.order_rounds < 0:
+            raise ValueError(f"parameter 'order_rounds' must be an integer >= 0, got {self.order_rounds!r}")
         if self.max_reorders < 0 or not isinstance(self.max_reorders, int) or isinstance(self.max_reorders, bool):
             raise ValueError(f"parameter 'max_reorders' must be an integer >= 0, got {self.max_reorders!r}")
         for name in ("solo_workers", "solo_workers_from"):
