@@ -1,13 +1,18 @@
 """Fleet planning time, this tree against an earlier revision, side by side on the same rooms in one run.
 
-Run: ``.venv/bin/python bench/fleet_speed.py [--against REV] [--rooms 25:1 50:1 ...] [--repeat N]``
+Run: ``.venv/bin/python bench/fleet_speed.py [--against REV] [--rooms 25:1 50:1 ...] [--repeat N] [--set KEY=VALUE ...]``
 
 The earlier revision's ``src/`` is exported with ``git archive`` into a temporary folder; every
 instance (a seeded 10 m x 10 m room of ``bench/fleet_scenes.py``) is planned by both in child
 processes, old and new one after the other (alternating which goes first), so both meet the same
-machine load. Printed per instance and code: planning wall time [s], makespan and sum of arrival
-times [s] (the same plan gives the same figures), and the load average. The machine is shared, so
-the ratio old / new of one run is the telling figure, not the seconds alone.
+machine load; ``--solo-workers N`` adds this tree with N solo-path worker processes as a third code.
+Printed per instance and code: planning wall time [s], the part of it spent on the robots' solo paths
+(``_plan_single``, timed in the child; not with workers), the solo paths planned again in the same
+child (warm, the faster of two runs, per robot [ms]), makespan and sum of arrival times [s] (the same
+plan gives the same figures), and the load average. The machine is shared, so the ratio old / new of
+one run is the telling figure, not the seconds alone. ``--set`` changes a planner parameter of this
+tree only (e.g. ``--set order_rounds=0``: the new code without the extra priority orders), printed
+with its rows.
 """
 from __future__ import annotations
 
@@ -19,6 +24,7 @@ import sys
 import tarfile
 import tempfile
 from pathlib import Path
+from typing import Optional
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
@@ -29,13 +35,39 @@ import sys, time
 sys.path.insert(0, {bench!r})
 import fleet_scenes
 from mrnav_sim.model.scenario import parse_scenario
+from mrnav_planner import planner
 from mrnav_planner.planner import plan
+solo = [0.0]
+single = planner._plan_single  # each robot's path alone (the solo stage, in this process)
+
+def timed_single(*args, **kwargs):
+    t0 = time.perf_counter()
+    try:
+        return single(*args, **kwargs)
+    finally:
+        solo[0] += time.perf_counter() - t0
+
+planner._plan_single = timed_single
 n, s = {n}, {seed}
 scn = parse_scenario(fleet_scenes.room(n, 5 + (s * 5) % 11, s))
+from mrnav_planner.config import PlannerConfig
 t = time.perf_counter()
-p = plan(scn)
+p = plan(scn, config=PlannerConfig(**{overrides!r}))
 print("RESULT", time.perf_counter() - t, len(p.robots), max(r.reference.t[-1] for r in p.robots),
-      sum(r.reference.t[-1] for r in p.robots))
+      sum(r.reference.t[-1] for r in p.robots), solo[0] if {workers} <= 1 else -1.0)
+# the solo stage alone again, twice, in this warmed-up process (no first-call costs): the faster run
+import numpy as np
+from mrnav_planner.path.clearance import SafeModel
+cfg = PlannerConfig()
+warm = float("inf")
+for _ in range(2):
+    model = SafeModel.build(scn.workspace.bounds, scn.obstacles, scn.safety_radius + cfg.margin, cfg.polygon_sides)
+    rng = np.random.default_rng(0)
+    t = time.perf_counter()
+    for task in scn.robots:
+        single(scn, cfg, task, model, scn.obstacles, np.random.default_rng(rng.integers(2 ** 63)))
+    warm = min(warm, time.perf_counter() - t)
+print("WARM", warm / len(scn.robots))
 """
 
 
@@ -49,17 +81,33 @@ def export(rev: str, into: Path) -> Path:
     return into
 
 
-def run_one(src_root: Path, n: int, seed: int) -> tuple:
-    """(seconds, robots, makespan [s], sum of arrivals [s]) of planning one room with the code under ``src_root``."""
+def run_one(src_root: Path, n: int, seed: int, workers: int = 0, overrides: Optional[dict] = None) -> tuple:
+    """(seconds, robots, makespan [s], sum of arrivals [s], seconds of the solo paths, warm solo seconds per
+    robot) of planning one room with the code under ``src_root`` (planner parameters ``overrides`` {name:
+    value} set; with ``workers`` > 0 also that many solo-path worker processes, ``solo_workers``: their solo
+    seconds in the plan are not measured, -1)."""
     path = os.pathsep.join(str(src_root / "src" / p) for p in PACKAGES)
     env = {**os.environ, "PYTHONPATH": path + os.pathsep + os.environ.get("PYTHONPATH", "")}
-    out = subprocess.run([sys.executable, "-c", CHILD.format(bench=str(HERE), n=n, seed=seed)],
+    overrides = dict(overrides or {}, **({"solo_workers": workers} if workers else {}))
+    child = CHILD.format(bench=str(HERE), n=n, seed=seed, workers=workers, overrides=overrides)
+    out = subprocess.run([sys.executable, "-c", child],
                          capture_output=True, text=True, env=env)
     line = [x for x in out.stdout.splitlines() if x.startswith("RESULT")]
     if not line:
         raise RuntimeError(f"room {n}:{seed} failed: {out.stderr.strip()[-300:]}")
-    secs, robots, makespan, soc = line[0].split()[1:]
-    return float(secs), int(robots), float(makespan), float(soc)
+    secs, robots, makespan, soc, solo = line[0].split()[1:]
+    warm = [float(x.split()[1]) for x in out.stdout.splitlines() if x.startswith("WARM")]
+    return float(secs), int(robots), float(makespan), float(soc), float(solo), warm[0] if warm else -1.0
+
+
+def _value(text: str):
+    """``text`` as an int, else a float, else itself."""
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    return text
 
 
 def main(argv=None) -> int:
@@ -67,7 +115,18 @@ def main(argv=None) -> int:
     ap.add_argument("--against", default="main", help="git revision to compare with (default main)")
     ap.add_argument("--rooms", nargs="*", default=["25:1", "25:3", "50:1"], metavar="N:SEED")
     ap.add_argument("--repeat", type=int, default=1, help="runs of each instance and code (median kept)")
+    ap.add_argument("--solo-workers", type=int, default=0, metavar="N",
+                    help="also run this tree with N solo-path worker processes (solo_workers = N), as a third code")
+    ap.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE",
+                    help="planner parameters of this tree only (int, float or text values)")
     args = ap.parse_args(argv)
+    overrides = {}
+    for item in args.set:
+        key, eq, value = item.partition("=")
+        if not eq or not key:
+            print(f"error: --set wants KEY=VALUE, got {item!r}", file=sys.stderr)
+            return 2
+        overrides[key] = _value(value)
     rooms = []
     for r in args.rooms:
         try:
@@ -83,22 +142,36 @@ def main(argv=None) -> int:
             print(f"error: cannot export revision {args.against!r}", file=sys.stderr)
             return 2
         print(f"load average at start: {os.getloadavg()[0]:.1f} (2 cores, shared)", flush=True)
-        print("| room (robots placed) | code | time [s] (median) | makespan [s] | sum of arrivals [s] |")
-        print("|---|---|---|---|---|")
+        print("| room (robots placed) | code | time [s] (median) | of it solo paths [s] | solo, warm [ms/robot] | "
+              "makespan [s] | sum of arrivals [s] |")
+        print("|---|---|---|---|---|---|---|")
         for n, s in rooms:
-            times = {"old": [], "new": []}
+            codes = [("old", old_root, 0), ("new", ROOT, 0)]
+            if args.solo_workers > 0:
+                codes.append(("workers", ROOT, args.solo_workers))
+            times = {name: [] for name, _, _ in codes}
+            workers_of = {name: w for name, _, w in codes}
+            solos = {name: [] for name, _, _ in codes}
+            warms = {name: [] for name, _, _ in codes}
             last = {}
             for k in range(args.repeat):
-                pair = [("old", old_root), ("new", ROOT)]
-                for name, root in (pair if k % 2 == 0 else pair[::-1]):
-                    secs, robots, makespan, soc = run_one(root, n, s)
+                for name, root, workers in (codes if k % 2 == 0 else codes[::-1]):
+                    secs, robots, makespan, soc, solo, warm = run_one(root, n, s, workers,
+                                                                      overrides if name != "old" else None)
                     times[name].append(secs)
+                    solos[name].append(solo)
+                    warms[name].append(warm)
                     last[name] = (robots, makespan, soc)
-            for name in ("old", "new"):
+            for name, _, _ in codes:
                 robots, makespan, soc = last[name]
-                label = args.against if name == "old" else "this tree"
+                solo = statistics.median(solos[name])
+                solo_text = "-" if solo < 0 else f"{solo:.2f}"
+                warm_text = "-" if workers_of[name] else f"{1000 * statistics.median(warms[name]):.1f}"
+                label = {"old": args.against, "new": "this tree",
+                         "workers": f"this tree, {args.solo_workers} solo workers"}[name]
+                label += "".join(f", {a}" for a in args.set) if name != "old" else ""
                 print(f"| {n} robots, seed {s} ({robots}) | {label} | {statistics.median(times[name]):.2f} | "
-                      f"{makespan:.1f} | {soc:.1f} |", flush=True)
+                      f"{solo_text} | {warm_text} | {makespan:.1f} | {soc:.1f} |", flush=True)
             print(f"load average now: {os.getloadavg()[0]:.1f}", flush=True)
     return 0
 

@@ -72,12 +72,22 @@ class PlannerConfig:
         "2, 3 and 4.5 times it and 2 radii + clearance (a passing lane) are tried too", "m"))
     max_reorders: int = field(default=12, metadata=param(
         "how many times a robot that cannot be placed is moved to the front of the priority order"))
+    order_rounds: int = field(default=3, metadata=param(
+        "space_time: when the fleet plan's sum of arrival times exceeds 1.15 x the sum of solo durations, "
+        "up to this many more priority orders, each with the robot that waited longest moved to the front "
+        "(kept when it beats the plan in hand); 0: none"))
     coordination_time_limit: float = field(default=120.0, metadata=param(
         "space_time: give up (exit 3) when coordinating the fleet takes longer than this wall time; 0: no limit",
         "s"))
     qo_max_cells: int = field(default=150000, metadata=param(
         "largest quarter-orbit decomposition tried first on big maps: the radius step is enlarged until the "
         "cells fit, then halved back towards qo_radius_step only when no path is found"))
+    solo_workers: int = field(default=1, metadata=param(
+        "worker processes (forked) that plan the robots' paths alone before coordination, for fleets of at "
+        "least solo_workers_from robots: 1 plans them in this process, 0 uses os.cpu_count(); the same plan "
+        "for any count"))
+    solo_workers_from: int = field(default=16, metadata=param(
+        "smallest fleet whose solo paths are planned by the solo_workers processes"))
 
     def __post_init__(self) -> None:
         check_choices(self)
@@ -94,8 +104,15 @@ class PlannerConfig:
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
                 raise ValueError(f"parameter {name!r} must be >= 0, got {value!r}")
+        if not isinstance(self.order_rounds, int) or isinstance(self.order_rounds, bool) or self.order_rounds < 0:
+            raise ValueError(f"parameter 'order_rounds' must be an integer >= 0, got {self.order_rounds!r}")
         if self.max_reorders < 0 or not isinstance(self.max_reorders, int) or isinstance(self.max_reorders, bool):
             raise ValueError(f"parameter 'max_reorders' must be an integer >= 0, got {self.max_reorders!r}")
+        for name in ("solo_workers", "solo_workers_from"):
+            value = getattr(self, name)
+            if not isinstance(value, int) or isinstance(value, bool) or value < (0 if name == "solo_workers" else 2):
+                raise ValueError(f"parameter {name!r} must be an integer >= {0 if name == 'solo_workers' else 2}, "
+                                 f"got {value!r}")
         if self.qo_refinements < 0 or self.pso_patience < 1:
             raise ValueError("qo_refinements must be >= 0 and pso_patience >= 1")
         if self.polygon_sides < 8:

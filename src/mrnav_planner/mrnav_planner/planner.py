@@ -50,6 +50,7 @@ from mrnav_planner.fleet import coordination
 from mrnav_planner.fleet import multirobot
 from mrnav_planner.fleet import lanes
 from mrnav_planner.fleet import roundabout
+from mrnav_planner.path import parallel
 from mrnav_planner.path import pso
 from mrnav_planner.path import quarter_orbits
 from mrnav_planner.path import smoothing
@@ -68,6 +69,9 @@ class PlanningError(RuntimeError):
         self.robot = robot
         self.reason = reason
         super().__init__(f"robot {robot}: {reason}")
+
+    def __reduce__(self):  # rebuilt from (robot, reason) when it comes back from a worker process
+        return PlanningError, (self.robot, self.reason)
 
 
 @dataclass(frozen=True)
@@ -210,17 +214,20 @@ def _reference(scn: Scenario, cfg: PlannerConfig, path: np.ndarray, obstacles, n
     With ``task``, the reference gets the turns in place of its start and goal yaw."""
     r_safe = scn.safety_radius
     bounds = scn.workspace.bounds
-    candidates = []
+    candidates = []  # built when tried (the first one usually passes)
     if cfg.smoothing == "polynomial":
         poly = smoothing.polynomial_curve(path, cfg.polynomial_degree)
         if poly is not None:
-            candidates.append(poly)
+            candidates.append(lambda: poly)
         else:
             notes.append("polynomial y(x) not possible (x not monotone along the path): spline used")
-    candidates += [smoothing.spline_curve(path, 0.25), smoothing.spline_curve(path, 0.05),
-                   smoothing.polyline_curve(path)]
+    candidates += [lambda: smoothing.spline_curve(path, 0.25), lambda: smoothing.spline_curve(path, 0.05),
+                   lambda: smoothing.polyline_curve(path)]
+    first_kind = None
     last_reason = ""
-    for k, curve in enumerate(candidates):
+    for k, make in enumerate(candidates):
+        curve = make()
+        first_kind = first_kind or curve.kind
         try:
             timed = timing.time_curve(curve, scn.sample_time, scn.nominal_speed, scn.robot, cfg.ramp_time)
         except timing.TimingError as exc:
@@ -228,8 +235,8 @@ def _reference(scn: Scenario, cfg: PlannerConfig, path: np.ndarray, obstacles, n
             continue
         clear = exact_clearance(timed.xy, bounds, obstacles)
         if clear >= r_safe - 1e-9:
-            if k > 0 and curve.kind != candidates[0].kind:
-                notes.append(f"{candidates[0].kind} reference would violate clearance: {curve.kind} used")
+            if k > 0 and curve.kind != first_kind:
+                notes.append(f"{first_kind} reference would violate clearance: {curve.kind} used")
             elif k > 0:
                 notes.append("spline with denser knots used to keep clearance")
             return _with_turns(scn, cfg, timed, task, notes), curve.kind, clear
@@ -289,6 +296,40 @@ def _plan_single(scn: Scenario, cfg: PlannerConfig, task: RobotTask, model: Safe
                    time.perf_counter() - t0, notes)
 
 
+def _solo_paths(scn: Scenario, cfg: PlannerConfig, model: SafeModel, seeds: list,
+                progress: Optional[Callable[[str], None]]) -> list:
+    """Every robot's path planned alone (:func:`_plan_single`, robot i with the PSO seed ``seeds[i]``), in
+    scenario order.
+
+    A fleet of at least ``cfg.solo_workers_from`` robots is planned by ``cfg.solo_workers`` forked worker
+    processes (:mod:`.parallel`) when that is more than one: the same paths, since each robot's depends on
+    its own seed only. The goal trees the workers build come back into ``model``'s cache, where the
+    coordination's detour legs read them. Progress lines (about one a second) come from this process.
+    """
+    n = len(scn.robots)
+    workers = parallel.worker_count(cfg.solo_workers) if n >= cfg.solo_workers_from else 1
+    if workers > 1:
+        quarter_orbits.prepare_layout(model, cfg.qo_radius_step)  # once, before the workers fork
+    t0 = last = time.monotonic()
+
+    def job(i: int):
+        before = set(quarter_orbits.cached_trees(model))
+        single = _plan_single(scn, cfg, scn.robots[i], model, scn.obstacles, np.random.default_rng(seeds[i]))
+        if workers == 1:
+            return single, {}
+        return single, {k: t for k, t in quarter_orbits.cached_trees(model).items() if k not in before}
+
+    def done(i: int, result) -> None:
+        nonlocal last
+        quarter_orbits.cached_trees(model).update(result[1])
+        if progress is not None and time.monotonic() - last >= 1.0:
+            last = time.monotonic()
+            progress(f"paths: {i + 1}/{n} robots planned alone, {last - t0:.1f} s"
+                     + (f" ({workers} worker processes)" if workers > 1 else ""))
+
+    return [single for single, _trees in parallel.ordered_map(job, n, workers, done)]
+
+
 def _replan_around(scn: Scenario, cfg: PlannerConfig, index: int, base: SafeModel, rng: np.random.Generator,
                    previous: _Single) -> Optional[_Single]:
     """Re-plan robot ``index`` with the other robots' starts and goals as disc obstacles (None if impossible)."""
@@ -330,13 +371,8 @@ def plan(scenario: Scenario, seed: int = 0, config: Optional[PlannerConfig] = No
     scn = scenario
     model = SafeModel.build(scn.workspace.bounds, scn.obstacles, scn.safety_radius + cfg.margin, cfg.polygon_sides)
     rng = np.random.default_rng(seed)
-    singles = []
-    t0 = last = time.monotonic()
-    for k, t in enumerate(scn.robots):
-        singles.append(_plan_single(scn, cfg, t, model, scn.obstacles, np.random.default_rng(rng.integers(2 ** 63))))
-        if progress is not None and time.monotonic() - last >= 1.0:
-            last = time.monotonic()
-            progress(f"paths: {k + 1}/{len(scn.robots)} robots planned alone, {last - t0:.1f} s")
+    seeds = [rng.integers(2 ** 63) for _ in scn.robots]  # one per robot, drawn in scenario order
+    singles = _solo_paths(scn, cfg, model, seeds, progress)
     if cfg.coordination == "space_time" and len(singles) > 1:
         return _coordinate(scn, cfg, model, singles, seed, progress)
     dt = scn.sample_time
@@ -556,6 +592,41 @@ def _fleet_cost(placed: list) -> tuple:
     return max(len(p.xy) for p in placed) - 1, sum(len(p.xy) - 1 for p in placed)
 
 
+# a fleet plan whose sum of arrival times exceeds this many times the sum of solo durations gets more orders
+_ROUNDS_ABOVE = 1.15
+
+
+def _longest_waiter_first(coord: coordination.Coordinator, placed: list, order: list, notes: list,
+                          rounds: int) -> tuple:
+    """Up to ``rounds`` more priority orders, each moving the robot that arrives latest after its solo
+    duration to the front of the best order so far; each run stops as soon as it cannot beat the plan in
+    hand, and a plan that beats it (:func:`_fleet_cost`, lexicographically) is kept. Returns the best
+    (placed, order, notes); never worse than the one given. Runs only while the plan's sum of arrival
+    times is above ``_ROUNDS_ABOVE`` times the sum of solo durations."""
+    first = coord.first
+    solo_sum = sum(coord.solo_samples(i) for i in range(len(first)))
+    tried = [list(order)]
+    better = 0
+    for _ in range(rounds):
+        if _fleet_cost(placed)[1] <= _ROUNDS_ABOVE * solo_sum:
+            break
+        late = max(order, key=lambda i: len(placed[i].xy) - 1 - coord.solo_samples(i))
+        new = [late] + [j for j in order if j != late]
+        if new in tried:  # the same plan in hand moves the same robot: nothing new to try
+            break
+        tried.append(new)
+        try:
+            got, got_order, got_notes = coord.run(new, bound=_fleet_cost(placed), reorders=2)
+        except coordination.CoordinationError:
+            continue
+        if _fleet_cost(got) < _fleet_cost(placed):
+            placed, order, notes, better = got, got_order, got_notes, better + 1
+    if better:
+        notes = list(notes) + [f"{better} more priority order(s), the robot that waited longest first, "
+                               f"beat the first ones"]
+    return placed, order, notes
+
+
 def _alternative(first: list, build: Callable, make: Callable, chains: dict, label: str,
                  bound: Optional[tuple] = None):
     """Coordinate the fleet with robot i on the path through the via points ``chains[i]`` (a list of
@@ -666,6 +737,8 @@ def _coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: li
                             "priority to robots with shorter solo durations (fewer waits than longest first)"]
                 if ring is not None and _fleet_cost(ring[0]) < _fleet_cost(placed):
                     placed, notes = ring
+                else:
+                    placed, order, notes = _longest_waiter_first(coord, placed, order, notes, cfg.order_rounds)
             if _fleet_cost(placed)[0] > 1.3 * solo_end:  # robots queue: try lanes (head-on meetings)
                 lane = _keep_right(first, build, settings, make, bound=_fleet_cost(placed))
                 if lane is not None and _fleet_cost(lane[0]) < _fleet_cost(placed):

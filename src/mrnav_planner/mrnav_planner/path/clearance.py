@@ -24,9 +24,30 @@ from typing import Sequence
 
 import numpy as np
 
-from mrnav_sim.model.geometry import Circle, Obstacle, Polygon, point_segment_distance, wall_distance
+from mrnav_sim.model.geometry import Circle, Obstacle, Polygon, wall_distance
 
 _TOL = 1e-9
+
+
+def _segment_distances(c: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(K, N) distances [m] from centres c (K, 2) to segments a-b ((N, 2) each), with sqrt like
+    :func:`_distances` (for the bounding-circle pruning, which keeps 1e-9 m to spare)."""
+    abx, aby = b[:, 0] - a[:, 0], b[:, 1] - a[:, 1]
+    denom = abx * abx + aby * aby
+    cx = c[:, 0, None] - a[None, :, 0]
+    cy = c[:, 1, None] - a[None, :, 1]
+    t = np.clip((cx * abx + cy * aby) / np.where(denom > 0.0, denom, 1.0), 0.0, 1.0)
+    dx = cx - t * abx
+    dy = cy - t * aby
+    return np.sqrt(dx * dx + dy * dy)
+
+
+def _distances(p: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """(M, K) distances [m] between points p (M, 2) and centres c (K, 2), as sqrt(dx^2 + dy^2) (several times
+    faster than hypot; for the bounding-circle tests, which keep 1e-9 m or more to spare)."""
+    dx = p[:, None, 0] - c[None, :, 0]
+    dy = p[:, None, 1] - c[None, :, 1]
+    return np.sqrt(dx * dx + dy * dy)
 
 
 def convex_hull(points: np.ndarray) -> np.ndarray:
@@ -154,15 +175,22 @@ class SafeModel:
             verts[i] = p[pad]
         model = cls(box=box, polygons=polys, normals=normals, offsets=offsets, verts=verts,
                     corners=np.zeros((0, 2)), inflation=inflation)
+        model._nx = np.ascontiguousarray(normals[..., 0])  # (P, E) each: contiguous rows gather faster
+        model._ny = np.ascontiguousarray(normals[..., 1])
+        model._vx = np.ascontiguousarray(verts[..., 0])
+        model._vy = np.ascontiguousarray(verts[..., 1])
         model._centres = np.array([p.mean(axis=0) for p in polys]).reshape(-1, 2)
         model._radii = np.array([np.max(np.hypot(*(p - p.mean(axis=0)).T)) for p in polys])
         if polys:
             allv = np.concatenate(polys)
             owner = np.concatenate([np.full(len(p), i) for i, p in enumerate(polys)])
             keep = model.in_box(allv)
-            depth = model.penetration(allv)  # (M, P)
-            depth[np.arange(len(allv)), owner] = -np.inf
-            keep &= np.all(depth <= _TOL, axis=1)
+            # a vertex can be inside only the polygons whose bounding circle holds it: only those pairs
+            gap = _distances(allv, model._centres)
+            vi, pi = np.nonzero((gap <= model._radii[None] + 1e-6) & (owner[:, None] != np.arange(n_p)[None]))
+            n = model.normals[pi]
+            depth = np.min(model.offsets[pi] - (allv[vi, 0, None] * n[..., 0] + allv[vi, 1, None] * n[..., 1]), axis=1)
+            keep[vi[depth > _TOL]] = False
             model.corners = allv[keep]
         return model
 
@@ -174,24 +202,28 @@ class SafeModel:
         return SafeModel._from_polygons(self.box, polys, self.inflation)
 
     # ----------------------------------------------------------------- points
-    def clearance_bound(self, points: np.ndarray, reach: float) -> np.ndarray:
+    def clearance_bound(self, points: np.ndarray, reach: float, chunk: int = 20000) -> np.ndarray:
         """Lower bound [m] on the distance of points (M, 2) to every polygon (negative: inside one).
 
         Exact support-function bound ``max_e (n_e.x - offset_e)`` for points within ``reach`` of a
         polygon's bounding circle; for the others the bounding-circle distance (>= reach) is returned.
+        The bounding-circle distances of all points to all polygons are one (P, M) array (``chunk``
+        points at a time, to bound memory); the support bound is computed only for the near pairs.
         """
         p = np.atleast_2d(points)
-        out = np.full(len(p), np.inf)
-        for i, poly in enumerate(self.polygons):
-            c = self._centres[i]
-            d = np.hypot(p[:, 0] - c[0], p[:, 1] - c[1]) - self._radii[i]
-            near = d < reach
-            out = np.minimum(out, np.where(near, np.inf, d))
-            if near.any():
-                q = p[near]
-                depth = np.min(self.offsets[i][None] - q @ self.normals[i].T, axis=1)
-                out[near] = np.minimum(out[near], -depth)
-        return out
+        if len(p) > chunk:
+            return np.concatenate([self.clearance_bound(p[s:s + chunk], reach, chunk)
+                                   for s in range(0, len(p), chunk)])
+        if not self.polygons:
+            return np.full(len(p), np.inf)
+        d = _distances(self._centres, p) - self._radii[:, None]  # (P, M)
+        near = d < reach
+        d[near] = np.inf
+        cols, rows = np.nonzero(near)
+        if len(rows):  # n.x written out (a matrix product rounds differently with the batch's shape)
+            proj = p[rows, 0, None] * self._nx[cols] + p[rows, 1, None] * self._ny[cols]  # (Q, E)
+            d[cols, rows] = -np.min(self.offsets[cols] - proj, axis=1)
+        return np.min(d, axis=0)
 
     def in_box(self, points: np.ndarray) -> np.ndarray:
         """True for points (M, 2) inside the shrunk workspace (touching allowed)."""
@@ -232,20 +264,21 @@ class SafeModel:
             return ok
         mid = 0.5 * (a + b)
         half = 0.5 * np.hypot(*(b - a).T)
-        gap = np.hypot(mid[:, None, 0] - self._centres[None, :, 0], mid[:, None, 1] - self._centres[None, :, 1])
+        gap = _distances(mid, self._centres)
         near = gap <= half[:, None] + self._radii[None] + 1e-6  # (M, P) bounding circles overlap
         seg_i, poly_i = np.nonzero(near & ok[:, None])
         if not len(seg_i):
             return ok
-        normals, offsets, verts = self.normals[poly_i], self.offsets[poly_i], self.verts[poly_i]  # (Q, E, .)
+        # n.x written out on contiguous (Q, E) gathers (the same sums as an einsum over (Q, E, 2), faster)
+        nx, ny, offsets = self._nx[poly_i], self._ny[poly_i], self.offsets[poly_i]  # (Q, E)
         sa, sb = a[seg_i], b[seg_i]
-        pa = np.einsum("qk,qek->qe", sa, normals)
-        pb = np.einsum("qk,qek->qe", sb, normals)
+        pa = sa[:, 0, None] * nx + sa[:, 1, None] * ny
+        pb = sb[:, 0, None] * nx + sb[:, 1, None] * ny
         sep_edge = np.any(np.minimum(pa, pb) >= offsets - _TOL, axis=1)  # (Q,)
         d = sb - sa
         length = np.hypot(d[:, 0], d[:, 1])
         m = np.column_stack([-d[:, 1], d[:, 0]]) / np.where(length > 0, length, 1.0)[:, None]
-        pv = np.einsum("qk,qek->qe", m, verts)
+        pv = m[:, 0, None] * self._vx[poly_i] + m[:, 1, None] * self._vy[poly_i]
         base = np.sum(m * sa, axis=1)[:, None]
         sep_seg = (np.all(pv >= base - _TOL, axis=1) | np.all(pv <= base + _TOL, axis=1)) & (length > 0)
         hit = ~(sep_edge | sep_seg)
@@ -271,22 +304,32 @@ def exact_clearance(path: np.ndarray, bounds: Sequence[float], obstacles: Sequen
 
     The exact distances are computed only where they can lower the answer: an obstacle's bounding
     circle (centre ``c``, radius ``R``) gives the lower bound ``|x - c| - R`` of a vertex's signed
-    distance and of a segment's distance, and vertices and segments whose bound is not below the
-    smallest distance found so far are skipped (the result is the same as testing every pair).
+    distance and of a segment's distance, its bounding box another (a vertex's distance from the box
+    when outside it; for a segment, the smaller of its ends' less half its length), and vertices and
+    segments whose bound is not below the smallest distance found so far are skipped (the result is
+    the same as testing every pair).
     """
     p = np.asarray(path, dtype=float)
     best = float(np.min(wall_distance(tuple(bounds), p)))
     if not obstacles:
         return best
     a, b = (p[:-1], p[1:]) if len(p) > 1 else (p, p)
-    circles = []
-    for ob in obstacles:
-        x0, y0, x1, y1 = ob.bounds()
-        c = np.array([0.5 * (x0 + x1), 0.5 * (y0 + y1)])
-        circles.append((c, 0.5 * math.hypot(x1 - x0, y1 - y0) + 1e-9))
-    lb_vert = [np.hypot(*(p - c).T) - r for c, r in circles]
-    lb_seg = [point_segment_distance(np.broadcast_to(c, a.shape), a, b) - r for c, r in circles]
-    for j in np.argsort([float(v.min()) for v in lb_vert]):  # nearest obstacles first: best drops early
+    box = np.array([ob.bounds() for ob in obstacles])  # (P, 4) x0, y0, x1, y1
+    centre = 0.5 * (box[:, :2] + box[:, 2:])  # (P, 2)
+    radius = 0.5 * np.hypot(box[:, 2] - box[:, 0], box[:, 3] - box[:, 1]) + 1e-9
+    # every obstacle's bounds in one batch: (P, N) for the vertices, (P, N - 1) for the segments
+    lb_vert = _distances(p, centre).T - radius[:, None]
+    lb_seg = _segment_distances(centre, a, b) - radius[:, None]
+    # the obstacle's bounding box is tighter for long shapes: a vertex outside it is at least its
+    # distance from the box away, and every point of a segment lies within half its length of an end
+    gx = np.maximum(np.maximum(box[:, 0, None] - p[None, :, 0], p[None, :, 0] - box[:, 2, None]), 0.0)
+    gy = np.maximum(np.maximum(box[:, 1, None] - p[None, :, 1], p[None, :, 1] - box[:, 3, None]), 0.0)
+    outside = np.sqrt(gx * gx + gy * gy) - 1e-9  # (P, N)
+    lb_vert = np.maximum(lb_vert, np.where(outside > 0.0, outside, -np.inf))
+    if len(p) > 1:
+        half = 0.5 * np.hypot(b[:, 0] - a[:, 0], b[:, 1] - a[:, 1])
+        lb_seg = np.maximum(lb_seg, np.minimum(outside[:, :-1], outside[:, 1:]) - half[None] - 1e-9)
+    for j in np.argsort(lb_vert.min(axis=1), kind="stable"):  # nearest obstacles first: best drops early
         ob = obstacles[j]
         idx = np.flatnonzero(lb_vert[j] < best)
         if len(idx):
