@@ -61,6 +61,10 @@ LOCKSTEP_LEAD = 0.3  # [s] of simulated time from the paused step to the switch 
 REALTIME_LEAD = 0.5  # [s] in realtime, plus the measured planning time
 FEEDBACK_PERIOD = 1.0  # [s] of simulated time
 REACHED_DISTANCE = 0.05  # [m] the controller's GOAL_REACHED counts for a goal this close to the robot
+# [s] of simulated time before the plan that holds a replacement controller's robot starts: until then the controller
+# reports HOLDING (not GOAL_REACHED, which the launcher would count as the robot's arrival); it is replaced by the
+# robot's new plan as soon as the controller reports it taken
+REPLACEMENT_HOLD_S = 3600.0
 
 
 @dataclass
@@ -204,7 +208,8 @@ class GoalServer:
         if name not in self.pose:
             return
         x, y, yaw = (float(v) for v in self.pose[name])
-        self.plan_pubs[name].publish(self.path_message(parked_track((x, y), self.now, yaw), self.scn.robot, self.dt))
+        hold = parked_track((x, y), self.now + REPLACEMENT_HOLD_S, yaw)
+        self.plan_pubs[name].publish(self.path_message(hold, self.scn.robot, self.dt))
         self.node.get_logger().info(f"{name}: a new controller reports WAITING_FOR_PLAN: holding it at "
                                     f"({x:.3f}, {y:.3f}) m until it is re-planned from there")
 
