@@ -4,6 +4,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import socket
 import sys
 import time
 from pathlib import Path
@@ -29,6 +30,8 @@ BAG_TOPICS_WAIT = 5.0  # [s] longest wait, once the graph is ready, for the reco
 PROCESS_CHECK_PERIOD = 0.02  # [s] longest time between two looks at the node processes during the mission
 LAST_RECORD_WAIT = 2.0  # [s] longest wait for the step record of the last robot's arrival
 OBSERVERS_WAIT = 5.0  # [s] longest wait, in a split graph, for the other launchers to subscribe the step records
+OBSERVERS_READY_WAIT = 30.0  # [s] longest wait, in a split graph, for the other launchers to say they have every plan
+PLAN_RESUBSCRIBE_S = 2.0  # [s] a launcher whose controllers are ready but that lacks plans this long subscribes them anew
 
 
 class Mission:
@@ -246,6 +249,8 @@ class Mission:
         last_discover = 0.0
         ready_since: Optional[float] = None
         expected = set(topics.graph_topics(names))
+        plans_missing_since: Optional[float] = None
+        split = getattr(self.args, "only", PARTS) != PARTS
         while not self.stop.requested:
             executor.spin_once(timeout_sec=0.02)
             if time.monotonic() - last_discover > 0.2:
@@ -268,6 +273,17 @@ class Mission:
             if faults:
                 self._say(f"mrnav: controller fault: {'; '.join(self.failures[n] for n in faults)}")
                 return False
+            if split and not self.runs_sim and len(ready) == len(names) and len(planned) < len(names):
+                # The controllers have their plans but this launcher's participant has not been given them (seen in
+                # about 4 % of split runs on a loaded machine: a DDS match missed in one direction): a new reader
+                # is matched anew and gets the latched plan.
+                plans_missing_since = plans_missing_since or time.monotonic()
+                if time.monotonic() - plans_missing_since > PLAN_RESUBSCRIBE_S:
+                    missing = [n for n in names if n not in monitor.plans]
+                    monitor.resubscribe_plans(missing)
+                    self.notes.append(f"plans of {', '.join(missing)} not received while the controllers were ready: "
+                                      f"subscribed anew after {time.monotonic() - plans_missing_since:.1f} s")
+                    plans_missing_since = time.monotonic()
             if len(planned) == len(names) and len(ready) == len(names):
                 ready_since = ready_since or time.monotonic()
                 if self.recorder is not None and not expected <= self.recorder.topics:
@@ -282,17 +298,23 @@ class Mission:
                     self._refuse(foreign)
                     return False
                 if not self.runs_sim:  # the simulator runs on another host; its launcher starts the time
+                    monitor.announce_ready(f"{socket.gethostname()}:{os.getpid()}")
                     if monitor.sim_status is not None and monitor.sim_status.running:
                         self.t_start_wall = time.monotonic()
                         self.started_sim = True
                         self._say(f"mrnav: all {len(names)} plans received and controllers ready; simulated "
                                   f"time started by the simulator's host after {time.monotonic() - t0:.1f} s")
                         return True
-                elif (getattr(self.args, "only", PARTS) != PARTS and monitor.unmatched_observers()
+                elif (split and monitor.unmatched_observers()
                       and time.monotonic() - ready_since < OBSERVERS_WAIT):
                     # A split graph: the other hosts' launchers see the mission only through the volatile step
                     # records and simulator status; started before they subscribe, a short mission could be over
                     # before they do, and they would wait for a start they never see.
+                    continue
+                elif (split and len(monitor.ready_launchers) < monitor.launchers() - 1
+                      and time.monotonic() - ready_since < OBSERVERS_READY_WAIT):
+                    # ... and each of them says (latched) when it has every plan: seeing its readers subscribed does
+                    # not mean it has matched the planner's writers (discovery goes each way on its own)
                     continue
                 elif self._call(monitor.start_client, Trigger.Request(), executor, 2.0):
                     self.t_start_wall = time.monotonic()

@@ -33,11 +33,16 @@ STATE_NAMES = {ControllerStatus.WAITING_FOR_PLAN: "waiting for plan", Controller
 class MissionMonitor(Node):
     """Subscribes the mission's plans, controller status and step records and keeps them."""
 
+    def launchers(self) -> int:
+        """How many launchers are on the graph (their monitor nodes, named like this one), this one included."""
+        name = self.get_name()
+        return sum(1 for n, _ in self.get_node_names_and_namespaces() if n == name)
+
     def unmatched_observers(self) -> int:
         """How many launchers on the graph (their monitor node, named like this one) this node does not yet see
         subscribed to ``/mrnav/fleet_step`` and ``/mrnav/sim_status`` (the most of the two counts)."""
         name = self.get_name()
-        launchers = sum(1 for n, _ in self.get_node_names_and_namespaces() if n == name)
+        launchers = self.launchers()
         return max(launchers - sum(1 for info in self.get_subscriptions_info_by_topic(topic) if info.node_name == name)
                    for topic in (topics.FLEET_STEP, topics.SIM_STATUS))
 
@@ -62,14 +67,35 @@ class MissionMonitor(Node):
         self.planner_progress = ""  # last progress line of planner_node
         self.last_step = 0
         self.create_subscription(String, topics.PLANNER_PROGRESS, self._on_planner_progress, topics.LATCHED)
+        self.ready_launchers: set[str] = set()  # ids of the other launchers that said they are ready (split graph)
+        self.create_subscription(String, topics.LAUNCHER_READY, lambda m: self.ready_launchers.add(m.data),
+                                 topics.LATCHED_EACH)
+        self._ready_pub = None
+        self._plan_subs: dict = {}
         for n in names:
-            self.create_subscription(Path, f"/{n}/{topics.PLAN}", lambda m, n=n: self._on_plan(n, m), topics.LATCHED)
+            self._subscribe_plan(n)
             self.create_subscription(ControllerStatus, f"/{n}/{topics.CONTROLLER_STATUS}",
                                      lambda m, n=n: self._on_status(n, m), topics.LATCHED)
         self.create_subscription(FleetStep, topics.FLEET_STEP, self._on_step, topics.RECORD)
         self.create_subscription(SimStatus, topics.SIM_STATUS, self._on_sim_status, topics.STREAM)
         self.start_client = self.create_client(Trigger, topics.SIM_START_SERVICE)
         self.realtime_client = self.create_client(SetBool, "/mrnav/sim/set_realtime")
+
+    def _subscribe_plan(self, name: str) -> None:
+        self._plan_subs[name] = self.create_subscription(Path, f"/{name}/{topics.PLAN}",
+                                                         lambda m, n=name: self._on_plan(n, m), topics.LATCHED)
+
+    def resubscribe_plans(self, names) -> None:
+        """Make the plan subscriptions of ``names`` again: a new reader is matched, and given the latched plan, anew."""
+        for n in names:
+            self.destroy_subscription(self._plan_subs.pop(n))
+            self._subscribe_plan(n)
+
+    def announce_ready(self, ident: str) -> None:
+        """Say on ``/mrnav/launcher_ready`` (latched) that this launcher has every plan and its controllers ready."""
+        if self._ready_pub is None:
+            self._ready_pub = self.create_publisher(String, topics.LAUNCHER_READY, topics.LATCHED_EACH)
+            self._ready_pub.publish(String(data=ident))
 
     def _on_plan(self, name: str, msg: Path) -> None:
         self.plans[name] = msg

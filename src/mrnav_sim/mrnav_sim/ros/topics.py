@@ -33,6 +33,9 @@ OBSTACLES = "/mrnav/obstacles"
 SIM_STATUS = "/mrnav/sim_status"
 FLEET_STEP = "/mrnav/fleet_step"
 PLANNER_PROGRESS = "/mrnav/planner_progress"
+# std_msgs/String, latched, one sample per publisher (LATCHED_EACH): in a graph split over hosts, a launcher
+# that does not run the simulator says here (data: its id) that it has every plan and its controllers are ready
+LAUNCHER_READY = "/mrnav/launcher_ready"
 SIM_START_SERVICE = "/mrnav/sim/start"
 SIM_PAUSE_SERVICE = "/mrnav/sim/pause"  # std_srvs/Trigger: pause at the start of the next step
 GOAL_POSE = "goal_pose"  # geometry_msgs/PoseStamped, relative: a goal like the action's, no feedback
@@ -63,6 +66,15 @@ LATCHED = QoSProfile(
     durability=DurabilityPolicy.TRANSIENT_LOCAL,
 )
 """Reliable + transient local, depth 1: late joiners get the last message (plans, obstacles, status)."""
+
+LATCHED_EACH = QoSProfile(
+    depth=64,
+    history=HistoryPolicy.KEEP_LAST,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+"""Reliable + transient local, depth 64: a subscriber keeps the last message of each of up to 64 publishers of one
+topic (depth 1 would keep one for all of them)."""
 
 STREAM = QoSProfile(
     depth=100,

@@ -1,0 +1,60 @@
+"""The start handshake of a graph split over hosts, in one process: two launchers' monitors on one domain.
+
+The observing launcher says on the latched ``/mrnav/launcher_ready`` that it has every plan, and the simulator's
+launcher counts it; a launcher whose participant was not given a latched plan subscribes it anew and gets it.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from nav_msgs.msg import Path as PathMsg
+from geometry_msgs.msg import PoseStamped
+
+from mrnav_sim.launch.mission_monitor import MissionMonitor
+from mrnav_sim.model.scenario import load_scenario
+from mrnav_sim.ros import topics
+
+from rosutil import spin_until
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _plan(x: float) -> PathMsg:
+    msg = PathMsg()
+    msg.header.frame_id = topics.MAP_FRAME
+    pose = PoseStamped()
+    pose.header.frame_id = topics.MAP_FRAME
+    pose.pose.position.x = x
+    pose.pose.orientation.w = 1.0
+    msg.poses.append(pose)
+    return msg
+
+
+def test_observer_announces_ready_and_plans_come_again_to_a_new_reader(rclpy_context):
+    scn = load_scenario(ROOT / "config" / "paper_three_robots.yaml")
+    sim_side, observer = MissionMonitor(scn, context=rclpy_context), MissionMonitor(scn, context=rclpy_context)
+    planner = Node("fake_planner", context=rclpy_context)
+    ex = SingleThreadedExecutor(context=rclpy_context)
+    for node in (sim_side, observer, planner):
+        ex.add_node(node)
+    try:
+        spin_until(ex, lambda: sim_side.launchers() == 2, 20, "both launchers on the graph")
+        assert sim_side.ready_launchers == set()
+        observer.announce_ready("host-b:42")
+        spin_until(ex, lambda: sim_side.ready_launchers == {"host-b:42"}, 20, "the announcement")
+
+        name = scn.robot_names[0]
+        pub = planner.create_publisher(PathMsg, f"/{name}/{topics.PLAN}", topics.LATCHED)
+        pub.publish(_plan(1.5))
+        spin_until(ex, lambda: name in observer.plans, 20, "the latched plan")
+        del observer.plans[name]  # as if this participant had never been given it
+        observer.resubscribe_plans([name])
+        spin_until(ex, lambda: name in observer.plans, 20, "the latched plan, to the new reader")
+        assert observer.plans[name].poses[0].pose.position.x == 1.5
+        assert len(observer._plan_subs) == len(scn.robot_names)
+    finally:
+        ex.shutdown()
+        for node in (sim_side, observer, planner):
+            node.destroy_node()
