@@ -311,10 +311,11 @@ def test_a_bounded_run_stops_once_it_cannot_beat_the_plan_in_hand_and_traffic_gi
     assert isinstance(a, Tuned) and a.waited > 0 and np.array_equal(a.xy, b.xy)
 
 
-def _covered(moving: dict, n: int) -> dict:
+def _covered(moving, n: int) -> dict:
     """Per sample, the set of stations the conflict intervals of ``_conflicts`` block (bool (n,) arrays)."""
     out = {}
-    for k, (lo, hi, _who) in moving.items():
+    for s, k in enumerate(moving.samples.tolist()):
+        lo, hi, _who = moving.at(s)
         mask = np.zeros(n, dtype=bool)
         for a, b in zip(lo, hi):
             mask[a:b + 1] = True
@@ -349,7 +350,8 @@ def test_conflict_intervals_are_the_same_with_waits_stored_once_and_cover_every_
     m_full, _ = _conflicts(st, full, 0.36, horizon)
     a, b = _covered(m_packed, len(st)), _covered(m_full, len(st))
     assert a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
-    assert any(len(v[0]) > len(set(v[2].tolist())) for v in m_packed.values()), "no point met the path twice"
+    assert any(len(v[0]) > len(set(v[2].tolist())) for v in map(m_packed.at, range(len(m_packed)))), \
+        "no point met the path twice"
     for j, o in enumerate(others):
         for k in range(min(len(o) - 1, horizon)):
             close = np.flatnonzero(np.hypot(*(st.xy - o[k]).T) < 0.36)

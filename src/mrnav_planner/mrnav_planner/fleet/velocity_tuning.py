@@ -31,6 +31,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from mrnav_planner.path.smoothing import Curve
+from mrnav_planner.fleet.station_blocks import StationBlocks
 from mrnav_planner.fleet.traffic import Traffic, as_traffic
 
 
@@ -67,9 +68,10 @@ class Stations:
         s = np.arange(n) * self.ds
         self.xy = curve.position(s)
         self.yaw = curve.heading(s)
+        self.box = (self.xy.min(axis=0), self.xy.max(axis=0))  # bounding box (2,), (2,) [m]
         # a coarse tree (every ``levels``-th station) for the conflict queries: ``levels`` times fewer pairs
         self.stride = self.levels
-        self.coarse = cKDTree(self.xy[:: self.stride])
+        self.coarse = StationBlocks(self.xy[:: self.stride], self.stride * self.ds)
         self.tree = cKDTree(self.xy)
 
     def __len__(self) -> int:
@@ -81,57 +83,94 @@ def levels_for(speed: float, dt: float, max_acceleration: float) -> int:
     return max(1, int(math.ceil(speed / (max_acceleration * dt) - 1e-9)))
 
 
+class Conflicts:
+    """The conflict intervals of one path, sorted by sample (see :func:`_conflicts`).
+
+    Attributes
+    ----------
+    samples : (S,) int array
+        The samples at which some interval exists, increasing.
+    start : (S + 1,) int array
+        The intervals of ``samples[s]`` are ``start[s]`` .. ``start[s + 1] - 1``.
+    lo, hi : (M,) int arrays
+        Stations ``lo .. hi`` (inclusive) are too close to robot ``who`` (M,) at that sample.
+    """
+
+    def __init__(self, samples: np.ndarray, start: np.ndarray, lo: np.ndarray, hi: np.ndarray, who: np.ndarray):
+        self.samples, self.start, self.lo, self.hi, self.who = samples, start, lo, hi, who
+
+    @classmethod
+    def empty(cls) -> "Conflicts":
+        none = np.zeros(0, np.int64)
+        return cls(none, np.zeros(1, np.int64), none, none, none)
+
+    def __len__(self) -> int:
+        return len(self.samples)
+
+    def at(self, s: int) -> tuple:
+        """(lo, hi, who) arrays of the intervals of ``samples[s]``."""
+        a, b = self.start[s], self.start[s + 1]
+        return self.lo[a:b], self.hi[a:b], self.who[a:b]
+
+
 def _conflicts(stations: Stations, others: "Traffic | Sequence[np.ndarray]", distance: float, horizon: int):
     """Per sample, the station intervals too close to some other robot.
 
     Returns
     -------
-    moving : dict k -> (lo (M,), hi (M,), blockers (M,)): stations lo..hi (inclusive) are too close to
-        robot ``blockers`` at sample k, for samples where another robot is still moving
+    moving : :class:`Conflicts`, the intervals of the samples where another robot is still moving
     parked : list of (from sample, stations array, blocker) for robots parked at their goals
     """
     traffic = as_traffic(others)
-    lo = stations.xy.min(axis=0) - distance
-    hi = stations.xy.max(axis=0) + distance
+    lo = stations.box[0] - distance
+    hi = stations.box[1] + distance
     parked = []
     for j in np.flatnonzero(np.all((traffic.lasts >= lo) & (traffic.lasts <= hi), axis=1)):
         idx = np.asarray(stations.tree.query_ball_point(traffic.lasts[j], distance), dtype=int)
         if len(idx):
             parked.append((int(traffic.ends[j]), idx, int(j)))
-    moving: dict = {}
     if traffic.tree is None:
-        return moving, parked
+        return Conflicts.empty(), parked
     # coarse station c stands for fine stations c q - q/2 .. c q + q/2; a fine station closer than
     # ``distance`` has a coarse one closer than distance + q/2 ds, so the expansion is conservative
     q = stations.stride
     reach = distance + 0.5 * q * stations.ds + 1e-9
-    pairs = stations.coarse.sparse_distance_matrix(traffic.tree, reach, output_type="ndarray")
-    rows = pairs["j"].astype(np.int64)  # the other robots' samples near the path
-    cols = pairs["i"].astype(np.int64)  # the coarse stations they are near
+    # the other robots' samples near the path (rows) and the coarse stations they are near (cols), one by
+    # one and as whole segments of consecutive stations
+    rows, cols, seg_rows, seg_lo, seg_hi = stations.coarse.near(traffic.tree, traffic.points, reach)
     pt = traffic.points
-    ok_point = (traffic.sample < np.minimum(traffic.ends[traffic.robot], horizon)) & \
-        np.all((pt >= lo) & (pt <= hi), axis=1)
-    ok = ok_point[rows]
-    rows, cols = rows[ok], cols[ok]
-    if not len(rows):
-        return moving, parked
+    npt = len(pt)
+    cnt = np.bincount(rows, minlength=npt) + \
+        np.bincount(seg_rows, weights=seg_hi - seg_lo + 1, minlength=npt).astype(np.int64)
+    # the points that count: before the horizon, within the path's box grown by ``distance``
+    near = np.flatnonzero(cnt)
+    pn = pt[near]
+    ok = (traffic.sample[near] < np.minimum(traffic.ends[traffic.robot[near]], horizon)) & \
+        np.all((pn >= lo) & (pn <= hi), axis=1)
+    if not ok.any():
+        return Conflicts.empty(), parked
+    seen = np.zeros(npt, dtype=bool)
+    seen[near[ok]] = True
     jj = traffic.robot
     # runs of consecutive coarse stations per point become one fine interval each; most points see
     # one run (count = max - min + 1), found without sorting; the others (the path passes them twice)
     # are sorted and cut into runs
-    npt = len(pt)
-    cnt = np.bincount(rows, minlength=npt)
     cmin = np.full(npt, np.iinfo(np.int64).max)
     cmax = np.full(npt, -1)
     np.minimum.at(cmin, rows, cols)
+    np.minimum.at(cmin, seg_rows, seg_lo)
     np.maximum.at(cmax, rows, cols)
-    seen = cnt > 0
+    np.maximum.at(cmax, seg_rows, seg_hi)
     simple = seen & (cnt == cmax - cmin + 1)
     r_one = np.flatnonzero(simple)
     c_lo, c_hi = cmin[r_one], cmax[r_one]
-    split = ~simple[rows]
+    split = seen & ~simple
     if split.any():
-        rs, cs = rows[split], cols[split]
+        one, whole = split[rows], split[seg_rows]
+        length = (seg_hi - seg_lo + 1)[whole]
+        offset = np.arange(int(length.sum())) - np.repeat(np.cumsum(length) - length, length)
+        rs = np.concatenate([rows[one], np.repeat(seg_rows[whole], length)])
+        cs = np.concatenate([cols[one], np.repeat(seg_lo[whole], length) + offset])
         order = np.lexsort((cs, rs))
         rs, cs = rs[order], cs[order]
         new_run = np.ones(len(rs), dtype=bool)
@@ -157,10 +196,10 @@ def _conflicts(stations: Stations, others: "Traffic | Sequence[np.ndarray]", dis
     r_run, lo_run, hi_run = r_run[base], lo_run[base], hi_run[base]
     by_k = np.argsort(k_run, kind="stable")
     k_sorted = k_run[by_k]
-    cut = np.flatnonzero(np.diff(k_sorted)) + 1
-    for part in np.split(by_k, cut):
-        moving[int(k_run[part[0]])] = (lo_run[part], hi_run[part], jj[r_run[part]])
-    return moving, parked
+    first = np.flatnonzero(np.concatenate([[True], k_sorted[1:] != k_sorted[:-1]])) if len(by_k) else \
+        np.zeros(0, np.int64)
+    return Conflicts(k_sorted[first], np.append(first, len(by_k)), lo_run[by_k], hi_run[by_k],
+                     jj[r_run[by_k]]), parked
 
 
 def _fast_profile(m: int, samples: int) -> np.ndarray:
@@ -217,8 +256,8 @@ def tune(stations: Stations, others: "Traffic | Sequence[np.ndarray]", distance:
     # the free prefix: stations below ``first_hit`` are never near another robot
     k0, p0, l0 = 0, 0, 0
     if prefix:
-        first_hit = min([int(v[0].min()) for v in moving.values()] + [int(idx.min()) for _, idx, _ in parked]
-                        + [n_all - 1])
+        first_hit = min(([int(moving.lo.min())] if len(moving.lo) else []) +
+                        [int(idx.min()) for _, idx, _ in parked] + [n_all - 1])
         room = first_hit - (m * (m + 1) + 2 * m)  # keep room to stop and start again before it
         if room > 0:
             fast = _fast_profile(m, int(room // max(m, 1)) + m + 1)
@@ -228,61 +267,69 @@ def tune(stations: Stations, others: "Traffic | Sequence[np.ndarray]", distance:
     n = n_all - p0
     everything = (1 << n) - 1
     parked = [(end, idx[idx >= p0] - p0, j) for end, idx, j in parked]
-    static = 0  # bit i set: station p0 + i is taken by a robot parked at its goal
+    free_base = everything  # the stations no robot parked at its goal takes (bit i: station p0 + i)
     reach = [0] * (m + 1)  # reach[l] bit i: at station p0 + i, having moved l stations in the last sample
     reach[l0] = 1
-    history = [tuple(reach)]
+    history = [reach]
     p_next = 0
     best_i, best_k, blocker = 0, k0, -1
     goal_bit = 1 << (n - 1)
-    settled = max(max(moving, default=-1), goal_last)  # from then on only the parked robots change the free set
+    # the moving robots' intervals as plain lists, walked sample by sample; bit sets of one interval:
+    # (1 << (hi + 1)) - (1 << lo) from station p0 on (nothing when it ends before p0)
+    hit_k = moving.samples.tolist()
+    hit_start = moving.start.tolist()
+    hit_lo = np.maximum(moving.lo - p0, 0).tolist()
+    hit_end = (moving.hi - (p0 - 1)).tolist()
+    ptr = int(np.searchsorted(moving.samples, k0, side="right"))
+    next_hit = hit_k[ptr] if ptr < len(hit_k) else -1
+    settled = max(hit_k[-1] if hit_k else -1, goal_last)  # from then on only the parked robots change the free set
+    levels_mid = range(1, m)
     for k in range(k0 + 1, horizon):
         while p_next < len(parked) and parked[p_next][0] <= k:
-            for i in parked[p_next][1]:
-                static |= 1 << int(i)
+            free_base &= ~_bits(parked[p_next][1], n)
             p_next += 1
-        free = everything & ~static
-        hit = moving.get(k)
-        if hit is not None:
-            for lo_i, hi_i in zip((hit[0] - p0).tolist(), (hit[1] - p0).tolist()):
-                if hi_i >= 0:
-                    lo_i = max(lo_i, 0)
-                    free &= ~(((1 << (hi_i - lo_i + 1)) - 1) << lo_i)
+        hit = None
+        if k == next_hit:
+            hit = ptr
+            taken = 0
+            for t in range(hit_start[ptr], hit_start[ptr + 1]):
+                e, b = hit_end[t], hit_lo[t]
+                if e > b:
+                    taken |= (1 << e) - (1 << b)
+            free = free_base & ~taken
+            ptr += 1
+            next_hit = hit_k[ptr] if ptr < len(hit_k) else -1
+        else:
+            free = free_base
         # level l at k-1 may go to l-1, l, l+1 at k, then moves l stations
-        nxt = [0] * (m + 1)
-        for lv in range(m + 1):
-            src = reach[lv]
-            if lv > 0:
-                src |= reach[lv - 1]
-            if lv < m:
-                src |= reach[lv + 1]
-            nxt[lv] = (src << lv) & free
-        union = 0
-        for v in nxt:
-            union |= v
-        if not union:
+        pair = [reach[lv] | reach[lv + 1] for lv in range(m)]  # pair[l]: level l or l + 1 at k-1
+        nxt = [pair[0] & free]
+        nxt += [((pair[lv - 1] | pair[lv]) << lv) & free for lv in levels_mid]
+        nxt.append((pair[m - 1] << m) & free)
+        top = max(map(int.bit_length, nxt)) - 1
+        if top < 0:
             union_before = 0
             for v in reach:
                 union_before |= v
             i_far = max(union_before.bit_length() - 1, 0)
-            if hit is not None and len(hit[0]):
-                gap = np.maximum(hit[0] - p0 - i_far, 0) + np.maximum(i_far - (hit[1] - p0), 0)
-                blocker = int(hit[2][np.argmin(gap)])
+            if hit is not None:
+                lo_h, hi_h, who = moving.at(hit)
+                gap = np.maximum(lo_h - p0 - i_far, 0) + np.maximum(i_far - (hi_h - p0), 0)
+                blocker = int(who[np.argmin(gap)])
             else:
                 blocker = next((j for end, idx, j in parked if end <= k), -1)
             return Blocked(tuple(stations.xy[p0 + i_far]), blocker, k)
         steady = k > settled and p_next == len(parked) and nxt == reach
         reach = nxt
-        history.append(tuple(reach))
-        top = union.bit_length() - 1
+        history.append(reach)
         if top > best_i:
             best_i, best_k = top, k
-        if k > goal_last and (reach[0] | (reach[1] if m >= 1 else 0)) & goal_bit:
+        if k > goal_last and (reach[0] | reach[1]) & goal_bit:
             idx = _read_back(history, k - k0, n, m, l0)
             idx = np.concatenate([_fast_profile(m, k0)[:k0], p0 + idx]) if k0 else idx
             xy = stations.xy[idx]
             yaw = stations.yaw[idx]
-            return Tuned(xy=xy, yaw=yaw, arrival=k, waited=int(np.sum(np.diff(idx) == 0)))
+            return Tuned(xy=xy, yaw=yaw, arrival=k, waited=int(np.count_nonzero(idx[1:] == idx[:-1])))
         if steady:  # the same states for ever: the goal is never reached
             break
         if give_up and k + -(-(n - 1 - top) // m) > horizon - 1:
@@ -294,6 +341,13 @@ def tune(stations: Stations, others: "Traffic | Sequence[np.ndarray]", distance:
         else:
             blocker = parked[0][2]
     return Blocked(tuple(stations.xy[p0 + best_i]), blocker, best_k)
+
+
+def _bits(idx: np.ndarray, n: int) -> int:
+    """The stations ``idx`` (< n) as an int bit set (bit i: station i)."""
+    mask = np.zeros(n, dtype=bool)
+    mask[idx] = True
+    return int.from_bytes(np.packbits(mask, bitorder="little").tobytes(), "little")
 
 
 def _read_back(history: list, k_end: int, n: int, m: int, l0: int) -> np.ndarray:
