@@ -107,8 +107,20 @@ def first_conflict(xy: np.ndarray, others: Sequence[np.ndarray], distance: float
     sample after its end. None when ``xy`` keeps clear of all of them at every instant.
     """
     xy = np.asarray(xy, dtype=float)
+    others = [np.asarray(t, dtype=float) for t in others]
+    if not others:
+        return None
     lo, hi = xy.min(0) - distance, xy.max(0) + distance
-    near = [t for t in others if not (np.any(hi < t.min(0)) or np.any(t.max(0) < lo))]
+    # all trajectories in one array: their bounding boxes in one pass, their samples by index
+    length = np.array([len(t) for t in others])
+    offset = np.concatenate([[0], np.cumsum(length)[:-1]])
+    every = np.concatenate(others)
+    t_lo, t_hi = np.minimum.reduceat(every, offset, axis=0), np.maximum.reduceat(every, offset, axis=0)
+    near = np.flatnonzero(~(np.any(hi < t_lo, axis=1) | np.any(t_hi < lo, axis=1))).tolist()
+    sizes = length.tolist()
+    # an interval whose two ends lie beyond the same side of the square |x|, |y| <= distance (with 1e-9
+    # to spare for rounding) keeps clear: only the others get the exact distance
+    beyond = distance * (1.0 + 1e-9) + 1e-12
     first = None
     # the pairs in batches of about _BATCH samples, one vectorised distance call per batch: past a
     # trajectory's end both are parked, so padding to the batch's longest only repeats the last interval
@@ -116,18 +128,24 @@ def first_conflict(xy: np.ndarray, others: Sequence[np.ndarray], distance: float
     while start < len(near):
         h = len(xy) + 1
         stop = start
-        while stop < len(near) and (stop == start or (stop - start + 1) * max(h, len(near[stop]) + 1) <= _BATCH):
-            h = max(h, len(near[stop]) + 1)
+        while stop < len(near) and (stop == start or (stop - start + 1) * max(h, sizes[near[stop]] + 1) <= _BATCH):
+            h = max(h, sizes[near[stop]] + 1)
             stop += 1
         idx = np.arange(h)
         a = xy[np.minimum(idx, len(xy) - 1)]
-        rel = np.stack([a - t[np.minimum(idx, len(t) - 1)] for t in near[start:stop]])  # (J, h, 2)
-        d = point_segment_distance(np.zeros_like(rel[:, :-1]), rel[:, :-1], rel[:, 1:])  # (J, h - 1)
-        bad = d < distance
-        rows = np.flatnonzero(bad.any(axis=1))
-        if len(rows):
-            k = int(np.argmax(bad[rows], axis=1).min())
-            first = k if first is None else min(first, k)
+        batch = np.array(near[start:stop])
+        at = offset[batch][:, None] + np.minimum(idx, length[batch][:, None] - 1)
+        rel = a - every[at]  # (J, h, 2)
+        clear = np.zeros((len(batch), h - 1), dtype=bool)
+        for side in (rel[..., 0] > beyond, rel[..., 0] < -beyond, rel[..., 1] > beyond, rel[..., 1] < -beyond):
+            clear |= side[:, :-1] & side[:, 1:]
+        cj, ck = np.nonzero(~clear)
+        if len(cj):
+            d = point_segment_distance(np.zeros((len(cj), 2)), rel[cj, ck], rel[cj, ck + 1])
+            bad = ck[d < distance]
+            if len(bad):
+                k = int(bad.min())
+                first = k if first is None else min(first, k)
         start = stop
     return first
 
