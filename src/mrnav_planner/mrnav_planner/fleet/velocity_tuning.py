@@ -365,19 +365,17 @@ def _read_back(history: list, k_end: int, n: int, m: int, l0: int) -> np.ndarray
     for lv in range(min(m, 1) + 1):
         b[lv] = history[k_end][lv] & goal_bit
     alive = [None] * (k_end + 1)
-    alive[k_end] = tuple(b)
+    alive[k_end] = b
+    levels, levels_mid = range(m), range(1, m)
     for k in range(k_end, 0, -1):
-        pred = [b[lv] >> lv for lv in range(m + 1)]  # states that lead into b with level lv
+        pred = [v >> lv for lv, v in enumerate(b)]  # states that lead into b with level lv
+        pair = [pred[lv] | pred[lv + 1] for lv in levels]  # pair[l]: into level l or l + 1 at k
         prev = history[k - 1]
-        b = [0] * (m + 1)
-        for lv in range(m + 1):  # level lv at k-1 may go to lv-1, lv, lv+1 at k
-            src = pred[lv]
-            if lv > 0:
-                src |= pred[lv - 1]
-            if lv < m:
-                src |= pred[lv + 1]
-            b[lv] = src & prev[lv]
-        alive[k - 1] = tuple(b)
+        # level lv at k-1 may go to lv-1, lv, lv+1 at k
+        b = [pair[0] & prev[0]]
+        b += [(pair[lv - 1] | pair[lv]) & prev[lv] for lv in levels_mid]
+        b.append(pair[m - 1] & prev[m])
+        alive[k - 1] = b
     if not b[l0] & 1:  # pragma: no cover - the forward sweep guarantees it
         raise RuntimeError("velocity tuning read-back lost its path")
     idx = np.empty(k_end + 1, dtype=int)
