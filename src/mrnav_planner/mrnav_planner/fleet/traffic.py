@@ -37,25 +37,21 @@ class Traffic:
 
     def __init__(self, trajectories: Sequence[np.ndarray]):
         self.trajectories = [np.asarray(t, dtype=float) for t in trajectories]
-        moving = [t[:-1] for t in self.trajectories]
         self.ends = np.array([len(t) - 1 for t in self.trajectories], dtype=np.int64)
         self.lasts = np.array([t[-1] for t in self.trajectories]).reshape(-1, 2)
-        points, sample, robot, count = [np.zeros((0, 2))], [np.zeros(0, np.int64)], [np.zeros(0, np.int64)], \
-            [np.zeros(0, np.int64)]
-        for j, m in enumerate(moving):
-            if not len(m):
-                continue
-            new = np.ones(len(m), dtype=bool)
-            new[1:] = np.any(m[1:] != m[:-1], axis=1)
-            first = np.flatnonzero(new)
-            points.append(m[first])
-            sample.append(first.astype(np.int64))
-            robot.append(np.full(len(first), j, dtype=np.int64))
-            count.append(np.diff(np.append(first, len(m))).astype(np.int64))
-        self.points = np.vstack(points)
-        self.sample = np.concatenate(sample)
-        self.robot = np.concatenate(robot)
-        self.count = np.concatenate(count)
+        # every sample but the last of every trajectory, robot by robot, in one array
+        size = np.maximum(self.ends, 0)
+        every = np.concatenate([t[:-1] for t in self.trajectories] + [np.zeros((0, 2))])
+        robot = np.repeat(np.arange(len(size), dtype=np.int64), size)
+        sample = np.arange(len(every), dtype=np.int64) - np.repeat(np.cumsum(size) - size, size)
+        # a point starts a run unless it is its robot's previous sample again
+        new = np.ones(len(every), dtype=bool)
+        new[1:] = np.any(every[1:] != every[:-1], axis=1) | (robot[1:] != robot[:-1])
+        first = np.flatnonzero(new)
+        self.points = every[first]
+        self.sample = sample[first]
+        self.robot = robot[first]
+        self.count = np.diff(np.append(first, len(every))).astype(np.int64)
         self.tree = cKDTree(self.points) if len(self.points) else None
 
     def __len__(self) -> int:

@@ -324,7 +324,7 @@ def tune(stations: Stations, others: "Traffic | Sequence[np.ndarray]", distance:
         history.append(reach)
         if top > best_i:
             best_i, best_k = top, k
-        if k > goal_last and (reach[0] | reach[1]) & goal_bit:
+        if top == n - 1 and k > goal_last and (reach[0] | reach[1]) & goal_bit:
             idx = _read_back(history, k - k0, n, m, l0)
             idx = np.concatenate([_fast_profile(m, k0)[:k0], p0 + idx]) if k0 else idx
             xy = stations.xy[idx]
