@@ -24,6 +24,7 @@ samples of ``T`` seconds.
 from __future__ import annotations
 
 from dataclasses import dataclass
+import functools
 import math
 from typing import Optional, Sequence
 
@@ -283,7 +284,7 @@ def tune(stations: Stations, others: "Traffic | Sequence[np.ndarray]", distance:
     ptr = int(np.searchsorted(moving.samples, k0, side="right"))
     next_hit = hit_k[ptr] if ptr < len(hit_k) else -1
     settled = max(hit_k[-1] if hit_k else -1, goal_last)  # from then on only the parked robots change the free set
-    levels_mid = range(1, m)
+    forward = _steps(m)[0]
     for k in range(k0 + 1, horizon):
         while p_next < len(parked) and parked[p_next][0] <= k:
             free_base &= ~_bits(parked[p_next][1], n)
@@ -301,11 +302,7 @@ def tune(stations: Stations, others: "Traffic | Sequence[np.ndarray]", distance:
             next_hit = hit_k[ptr] if ptr < len(hit_k) else -1
         else:
             free = free_base
-        # level l at k-1 may go to l-1, l, l+1 at k, then moves l stations
-        pair = [reach[lv] | reach[lv + 1] for lv in range(m)]  # pair[l]: level l or l + 1 at k-1
-        nxt = [pair[0] & free]
-        nxt += [((pair[lv - 1] | pair[lv]) << lv) & free for lv in levels_mid]
-        nxt.append((pair[m - 1] << m) & free)
+        nxt = forward(reach, free)
         top = max(map(int.bit_length, nxt)) - 1
         if top < 0:
             union_before = 0
@@ -350,6 +347,30 @@ def _bits(idx: np.ndarray, n: int) -> int:
     return int.from_bytes(np.packbits(mask, bitorder="little").tobytes(), "little")
 
 
+@functools.lru_cache(maxsize=None)
+def _steps(m: int) -> tuple:
+    """The sweep's two steps for ``m`` speed levels, written out level by level (no per-level loop):
+
+    ``forward(reach, free)``: the reachable sets (m + 1 int bit sets, bit i: station i) one sample
+    later: level l at k-1 may go to l-1, l, l+1 at k, then moves l stations, onto ``free`` stations;
+    ``backward(b, prev)``: the states of ``prev`` (the reachable sets at k-1) that lead into ``b`` at k.
+    """
+    r = [f"r{lv}" for lv in range(m + 1)]
+    # pair l: level l or l + 1 (``m`` >= 1, so there is at least one pair)
+    pairs = [f"    p{lv} = r{lv} | r{lv + 1}" for lv in range(m)]
+    mid = [f"(p{lv - 1} | p{lv})" for lv in range(1, m)]
+    into = ["p0"] + mid + [f"p{m - 1}"]  # per level: from which levels one sample earlier
+    forward = "\n".join([f"def forward(reach, free):", f"    {', '.join(r)} = reach"] + pairs + [
+        "    return [" + ", ".join(f"({src} << {lv}) & free" if lv else f"{src} & free"
+                               for lv, src in enumerate(into)) + "]"])
+    backward = "\n".join([f"def backward(b, prev):", f"    {', '.join(f'b{lv}' for lv in range(m + 1))} = b",
+                          f"    {', '.join(r)} = {', '.join(f'b{lv} >> {lv}' for lv in range(m + 1))}"] + pairs + [
+        "    return [" + ", ".join(f"{src} & prev[{lv}]" for lv, src in enumerate(into)) + "]"])
+    space: dict = {}
+    exec(compile(forward + "\n" + backward, f"<velocity tuning steps, {m} levels>", "exec"), space)
+    return space["forward"], space["backward"]
+
+
 def _read_back(history: list, k_end: int, n: int, m: int, l0: int) -> np.ndarray:
     """Stations (k_end + 1,) of one sequence from station 0 at level ``l0`` to the goal at sample ``k_end``
     (samples counted from the history's start): as fast as allowed, so the robot drives up to where it
@@ -366,15 +387,9 @@ def _read_back(history: list, k_end: int, n: int, m: int, l0: int) -> np.ndarray
         b[lv] = history[k_end][lv] & goal_bit
     alive = [None] * (k_end + 1)
     alive[k_end] = b
-    levels, levels_mid = range(m), range(1, m)
+    backward = _steps(m)[1]
     for k in range(k_end, 0, -1):
-        pred = [v >> lv for lv, v in enumerate(b)]  # states that lead into b with level lv
-        pair = [pred[lv] | pred[lv + 1] for lv in levels]  # pair[l]: into level l or l + 1 at k
-        prev = history[k - 1]
-        # level lv at k-1 may go to lv-1, lv, lv+1 at k
-        b = [pair[0] & prev[0]]
-        b += [(pair[lv - 1] | pair[lv]) & prev[lv] for lv in levels_mid]
-        b.append(pair[m - 1] & prev[m])
+        b = backward(b, history[k - 1])
         alive[k - 1] = b
     if not b[l0] & 1:  # pragma: no cover - the forward sweep guarantees it
         raise RuntimeError("velocity tuning read-back lost its path")
