@@ -297,7 +297,7 @@ def tune(stations: Stations, others: "Traffic | Sequence[np.ndarray]", distance:
                 e, b = hit_end[t], hit_lo[t]
                 if e > b:
                     taken |= (1 << e) - (1 << b)
-            free = free_base & ~taken
+            free = free_base ^ (free_base & taken)  # (cheaper than & ~taken: no negative ints)
             ptr += 1
             next_hit = hit_k[ptr] if ptr < len(hit_k) else -1
         else:
