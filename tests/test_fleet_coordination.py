@@ -127,6 +127,86 @@ def test_velocity_tuning_gives_up_only_when_it_cannot_arrive_in_time():
     assert isinstance(late, Blocked) and late.sample < best.arrival - 1
 
 
+@pytest.mark.parametrize("speed", [0.15, 0.02])  # six speed levels; one level (every station a coarse one)
+def test_station_blocks_find_exactly_the_pairs_the_kd_tree_finds(speed):
+    # Blocks taken whole or checked station by station must give the very (point, station) pairs of
+    # the k-d tree query they replace, also for points on the circle of radius ``reach`` (to 1 ulp).
+    from scipy.spatial import cKDTree
+    from mrnav_planner.fleet.station_blocks import StationBlocks
+
+    rng = np.random.default_rng(5)
+    curve = smoothing.spline_curve(np.array([[0.5, 0.5], [3.0, 0.8], [3.5, 3.0], [1.0, 2.5]]))
+    st = Stations(curve, speed, DT, levels_for(speed, DT, 0.25))
+    coarse = st.xy[:: st.stride]
+    reach = 0.36 + 0.5 * st.stride * st.ds + 1e-9
+    angle = rng.uniform(0.0, 2.0 * np.pi, 3000)
+    on_circle = coarse[rng.integers(0, len(coarse), 3000)] + reach * np.column_stack([np.cos(angle), np.sin(angle)])
+    points = np.vstack([rng.uniform([0.0, 0.0], [4.0, 3.5], (3000, 2)), on_circle,
+                        np.nextafter(on_circle, on_circle + 1.0), np.nextafter(on_circle, on_circle - 1.0)])
+    tree = cKDTree(points)
+    coarse_pairs = cKDTree(coarse).sparse_distance_matrix(tree, reach, output_type="ndarray")
+    want = np.sort(coarse_pairs["j"] * len(coarse) + coarse_pairs["i"])  # a pair as one number
+    blocks = StationBlocks(coarse, st.stride * st.ds)
+    rows, cols, seg_rows, seg_lo, seg_hi = blocks.near(tree, points, reach)
+    length = seg_hi - seg_lo + 1
+    seg_cols = np.repeat(seg_lo, length) + np.arange(length.sum()) - np.repeat(np.cumsum(length) - length, length)
+    got = np.sort(np.concatenate([rows * len(coarse) + cols, np.repeat(seg_rows, length) * len(coarse) + seg_cols]))
+    assert len(seg_rows) and len(rows) and np.array_equal(got, want)  # (also: no pair found twice)
+
+
+def _earliest_arrival(st, others, distance, horizon):
+    """The earliest arrival (samples) of the plain search velocity tuning stands for: boolean (levels, stations)
+    reachable sets swept sample by sample over the conflict intervals of ``_conflicts``; None if none."""
+    from mrnav_planner.fleet.traffic import Traffic
+    from mrnav_planner.fleet.velocity_tuning import _conflicts
+
+    traffic = Traffic(others)
+    moving, parked = _conflicts(st, traffic, distance, horizon)
+    n, m = len(st), st.levels
+    taken = {int(k): np.zeros(n, dtype=bool) for k in moving.samples}
+    for s, k in enumerate(moving.samples.tolist()):
+        for a, b in zip(*moving.at(s)[:2]):
+            taken[k][max(a, 0):b + 1] = True
+    goal_last = traffic.last_time_near(st.xy[-1], distance)
+    reach = np.zeros((m + 1, n), dtype=bool)
+    reach[0, 0] = True
+    for k in range(1, horizon):
+        free = ~taken.get(k, np.zeros(n, dtype=bool))
+        for end, idx, _ in parked:
+            if end <= k:
+                free[idx] = False
+        src = reach.copy()
+        src[1:] |= reach[:-1]
+        src[:-1] |= reach[1:]
+        nxt = np.zeros_like(reach)
+        for lv in range(m + 1):
+            nxt[lv, lv:] = src[lv, : n - lv] & free[lv:]
+        reach = nxt
+        if k > goal_last and reach[:2, -1].any():
+            return k
+    return None
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])  # seed 0: the start is cut off for ever (no timing)
+def test_velocity_tuning_arrives_when_a_plain_boolean_search_first_can(seed):
+    # The bit-set sweep (levels written out, intervals as int masks) against the same search on boolean
+    # arrays: the same earliest arrival, and a timing that only uses free stations, one level at a time.
+    rng = np.random.default_rng(seed)
+    curve = smoothing.spline_curve(np.array([[0.3, 0.3], [2.0, 0.5], [3.0, 2.0]]))
+    others = []
+    for _ in range(3):
+        a, b = rng.uniform([0.0, 0.0], [3.5, 2.5]), rng.uniform([0.0, 0.0], [3.5, 2.5])
+        t = np.linspace(0.0, 1.0, int(np.hypot(*(b - a)) / 0.015) + 1)[:, None]
+        others.append(np.vstack([np.repeat(a[None], int(rng.integers(0, 100)), axis=0), a + t * (b - a)]))
+    others.append(np.repeat(curve.xy[-1:] + [0.0, 0.5], 2, axis=0))  # parked beside the goal
+    st = Stations(curve, 0.15, DT, levels_for(0.15, DT, 0.25))
+    res = tune(st, others, 0.36, 800, prefix=False)
+    want = _earliest_arrival(st, others, 0.36, 801)
+    assert isinstance(res, Blocked) == (want is None)
+    if want is not None:
+        assert res.arrival == want and first_conflict(res.xy, others, 0.35) is None
+
+
 def test_the_shipped_mernn_tracks_a_reference_with_mid_path_stops():
     # The paper references' goals: <= 0.5 cm and <= 0.01 rad clean, wheels within 1 m/s.
     from mrnav_controller.control.controllers import make_controller
