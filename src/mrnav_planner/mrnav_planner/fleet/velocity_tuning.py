@@ -66,14 +66,23 @@ class Stations:
         ds = speed * dt / self.levels
         n = max(int(math.ceil(curve.length / ds - 1e-9)), 1) + 1
         self.ds = curve.length / (n - 1) if curve.length > 0 else ds
-        s = np.arange(n) * self.ds
-        self.xy = curve.position(s)
-        self.yaw = curve.heading(s)
+        self._curve = curve
+        self.xy = curve.position(np.arange(n) * self.ds)
         self.box = (self.xy.min(axis=0), self.xy.max(axis=0))  # bounding box (2,), (2,) [m]
-        # a coarse tree (every ``levels``-th station) for the conflict queries: ``levels`` times fewer pairs
+        # the coarse stations (every ``levels``-th one) in blocks for the conflict queries: ``levels``
+        # times fewer pairs, and most of them taken a block at a time
         self.stride = self.levels
         self.coarse = StationBlocks(self.xy[:: self.stride], self.stride * self.ds)
-        self.tree = cKDTree(self.xy)
+
+    @functools.cached_property
+    def yaw(self) -> np.ndarray:
+        """Headings (N,) [rad] at the stations (needed only for a timing found)."""
+        return self._curve.heading(np.arange(len(self.xy)) * self.ds)
+
+    @functools.cached_property
+    def tree(self) -> cKDTree:
+        """k-d tree over every station (needed only when another robot parks near the path)."""
+        return cKDTree(self.xy)
 
     def __len__(self) -> int:
         return len(self.xy)
@@ -285,10 +294,13 @@ def tune(stations: Stations, others: "Traffic | Sequence[np.ndarray]", distance:
     next_hit = hit_k[ptr] if ptr < len(hit_k) else -1
     settled = max(hit_k[-1] if hit_k else -1, goal_last)  # from then on only the parked robots change the free set
     forward = _steps(m)[0]
+    next_park = parked[0][0] if parked else horizon  # when the next robot parks at its goal
     for k in range(k0 + 1, horizon):
-        while p_next < len(parked) and parked[p_next][0] <= k:
-            free_base &= ~_bits(parked[p_next][1], n)
-            p_next += 1
+        if k >= next_park:
+            while p_next < len(parked) and parked[p_next][0] <= k:
+                free_base &= ~_bits(parked[p_next][1], n)
+                p_next += 1
+            next_park = parked[p_next][0] if p_next < len(parked) else horizon
         hit = None
         if k == next_hit:
             hit = ptr
