@@ -288,9 +288,10 @@ def tune(stations: Stations, others: "Traffic | Sequence[np.ndarray]", distance:
     # (1 << (hi + 1)) - (1 << lo) from station p0 on (nothing when it ends before p0)
     hit_k = moving.samples.tolist()
     hit_start = moving.start.tolist()
-    hit_lo = np.maximum(moving.lo - p0, 0).tolist()
-    hit_end = (moving.hi - (p0 - 1)).tolist()
     ptr = int(np.searchsorted(moving.samples, k0, side="right"))
+    first = hit_start[ptr] if ptr < len(hit_k) else 0  # the intervals of the samples swept (0s before them)
+    hit_bits = [0] * first + [(1 << e) - (1 << b) if e > b else 0 for b, e in
+                              zip(np.maximum(moving.lo[first:] - p0, 0).tolist(), (moving.hi[first:] - (p0 - 1)).tolist())]
     next_hit = hit_k[ptr] if ptr < len(hit_k) else -1
     settled = max(hit_k[-1] if hit_k else -1, goal_last)  # from then on only the parked robots change the free set
     forward = _steps(m)[0]
@@ -304,11 +305,10 @@ def tune(stations: Stations, others: "Traffic | Sequence[np.ndarray]", distance:
         hit = None
         if k == next_hit:
             hit = ptr
-            taken = 0
-            for t in range(hit_start[ptr], hit_start[ptr + 1]):
-                e, b = hit_end[t], hit_lo[t]
-                if e > b:
-                    taken |= (1 << e) - (1 << b)
+            a, b = hit_start[ptr], hit_start[ptr + 1]
+            taken = hit_bits[a]
+            for t in range(a + 1, b):
+                taken |= hit_bits[t]
             free = free_base ^ (free_base & taken)  # (cheaper than & ~taken: no negative ints)
             ptr += 1
             next_hit = hit_k[ptr] if ptr < len(hit_k) else -1
