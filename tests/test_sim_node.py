@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import yaml
 
-from mrnav_msgs.msg import FleetStep, SimStatus, WheelVelocities
+from mrnav_msgs.msg import FleetStep, FleetStepBatch, SimStatus, WheelVelocities
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from rclpy.node import Node
@@ -46,6 +46,8 @@ class Driver(Node):
         self.create_subscription(Clock, "/clock", lambda m: self.clock.append(time_seconds(m.clock)), 10)
         self.steps: list[FleetStep] = []
         self.create_subscription(FleetStep, topics.FLEET_STEP, self.steps.append, topics.RECORD)
+        self.batches: list[FleetStepBatch] = []
+        self.create_subscription(FleetStepBatch, topics.FLEET_STEPS, self.batches.append, topics.RECORD)
 
     def _on_odom(self, msg: Odometry) -> None:
         stamp = time_seconds(msg.header.stamp)
@@ -102,6 +104,9 @@ def test_constant_wheels_follow_closed_form_arc(rclpy_context, python_exe, ros_e
     try:
         spin_until(ex, lambda: driver.last_stamp() >= 6.0 - 1e-9, 60, "60 steps of odometry")
         spin_until(ex, lambda: driver.clock and max(driver.clock) >= 6.0 - 1e-9, 30, "/clock at 6 s")
+        # The batched records of the last steps come with the next status (the simulator idles at max_sim_time).
+        spin_until(ex, lambda: any(b.steps and b.steps[-1].step == 59 for b in driver.batches), 30,
+                   "the batch with the last step record")
     finally:
         code = sim.stop()
     assert code == 0, sim.output()
@@ -135,6 +140,14 @@ def test_constant_wheels_follow_closed_form_arc(rclpy_context, python_exe, ros_e
         np.testing.assert_allclose([rec.x[0], rec.y[0]], odom_by_step[rec.step][:2], atol=1e-12)
         assert (rec.left_cmd[0], rec.right_cmd[0]) == (0.25, 0.35)
         assert (rec.left_applied[0], rec.right_applied[0]) == (0.25, 0.35)
+    # /mrnav/fleet_steps carries every one of those records, once, in order, at most status_every (10) per batch.
+    batched = [rec for b in driver.batches for rec in b.steps]
+    assert [rec.step for rec in batched] == list(range(60))
+    assert all(1 <= len(b.steps) <= 10 for b in driver.batches)
+    assert len(driver.batches) < 60 // 2
+    per_step = {rec.step: rec for rec in driver.steps}
+    assert len(per_step) == 60
+    assert all(rec == per_step[rec.step] for rec in batched)
 
 
 def test_pause_at_holds_the_step_back_until_start_and_changes_nothing(rclpy_context, python_exe, ros_env,

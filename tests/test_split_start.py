@@ -2,6 +2,7 @@
 
 The observing launcher says on the latched ``/mrnav/launcher_ready`` that it has every plan, and the simulator's
 launcher counts it; a launcher whose participant was not given a latched plan subscribes it anew and gets it.
+An observer taking the step records in batches (``/mrnav/fleet_steps``) counts as subscribed to them.
 """
 from __future__ import annotations
 
@@ -34,13 +35,16 @@ def _plan(x: float) -> PathMsg:
 
 def test_observer_announces_ready_and_plans_come_again_to_a_new_reader(rclpy_context):
     scn = load_scenario(ROOT / "config" / "paper_three_robots.yaml")
-    sim_side, observer = MissionMonitor(scn, context=rclpy_context), MissionMonitor(scn, context=rclpy_context)
+    sim_side = MissionMonitor(scn, context=rclpy_context)
+    observer = MissionMonitor(scn, context=rclpy_context, batched_steps=True)
     planner = Node("fake_planner", context=rclpy_context)
     ex = SingleThreadedExecutor(context=rclpy_context)
     for node in (sim_side, observer, planner):
         ex.add_node(node)
     try:
         spin_until(ex, lambda: sim_side.launchers() == 2, 20, "both launchers on the graph")
+        spin_until(ex, lambda: sim_side.unmatched_observers() == 0, 20, "both launchers subscribed to the records")
+        assert sim_side.count_subscribers(topics.FLEET_STEPS) == 1  # the observer's, in batches
         assert sim_side.ready_launchers == set()
         observer.announce_ready("host-b:42")
         spin_until(ex, lambda: sim_side.ready_launchers == {"host-b:42"}, 20, "the announcement")

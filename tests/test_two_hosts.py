@@ -3,7 +3,10 @@
 The planner and simulator run in one namespace (``--only planner,sim``), the
 controllers in the other (``--only controllers``), with DDS discovery opened to
 the subnet (``--discovery subnet``); the lockstep start waits for the remote
-controllers, and the mission must log exactly what a one-host run logs.
+controllers, and the mission must log exactly what a one-host run logs, on both
+sides: the simulator's launcher records the bag (every step's record, odometry and
+command, though the step bridge carries those between the hosts), the controllers'
+launcher records none and takes the step records in batches (``/mrnav/fleet_steps``).
 Skipped, with the reason, where namespaces cannot be made (no root, no iproute2).
 """
 from __future__ import annotations
@@ -64,7 +67,7 @@ def test_paper_mission_over_two_hosts_matches_one_host(tmp_path, python_exe, ros
     hosts = netns.TwoHosts()
     with hosts:
         logs = {side: open(tmp_path / f"{side}.log", "w") for side in "ab"}
-        parts = {"a": ("--only", "planner,sim"), "b": ("--only", "controllers")}
+        parts = {"a": ("--only", "planner,sim"), "b": ("--only", "controllers", "--no-bag")}
         procs = {side: subprocess.Popen(hosts.command(side, _bringup(python_exe, tmp_path / side, ros_domain_id,
                                                                      "--discovery", "subnet", *parts[side])),
                                         env=env, cwd=REPO, stdout=logs[side], stderr=subprocess.STDOUT)
@@ -95,7 +98,33 @@ def test_paper_mission_over_two_hosts_matches_one_host(tmp_path, python_exe, ros
         assert metrics["min_robot_separation_m"] == pytest.approx(reference["min_robot_separation_m"], abs=1e-9)
     for robot in ("robot1", "robot2", "robot3"):
         first = (tmp_path / "one" / f"{robot}.csv").read_text().splitlines()
-        split = (tmp_path / "a" / f"{robot}.csv").read_text().splitlines()
-        n = min(len(first), len(split))
-        assert abs(len(first) - len(split)) <= 5 and n > 100
-        assert first[:n] == split[:n], f"{robot}: the two-host run differs from the one-host run"
+        for side in "ab":  # a: records taken one by one; b: in batches
+            split = (tmp_path / side / f"{robot}.csv").read_text().splitlines()
+            n = min(len(first), len(split))
+            assert abs(len(first) - len(split)) <= 5 and n > 100
+            assert first[:n] == split[:n], f"{robot}: the two-host run ({side}) differs from the one-host run"
+    assert not (tmp_path / "b" / "bag").exists()
+    _assert_bag_has_every_step(tmp_path / "a")
+
+
+def _assert_bag_has_every_step(out) -> None:
+    """The bag of a split graph's simulator side holds every step's record, odometry and command (the bridge
+    carries those between the hosts, and sends the per-robot copies only to such listeners)."""
+    from rosbags.highlevel import AnyReader
+
+    rows = len((out / "robot1.csv").read_text().splitlines()) - 1
+    with AnyReader([out / "bag"]) as reader:
+        conns = {c.topic: c for c in reader.connections}
+        assert "/mrnav/fleet_steps" not in conns and "/mrnav/bridge/odom" not in conns
+
+        def steps_of(topic, stamp):
+            conn = conns[topic]
+            return [stamp(reader.deserialize(raw, conn.msgtype)) for _, _, raw in reader.messages(connections=[conn])]
+
+        steps = steps_of("/mrnav/fleet_step", lambda m: int(m.step))
+        assert steps == list(range(len(steps))) and len(steps) >= rows > 100
+        for robot in ("robot1", "robot2", "robot3"):
+            for leaf in ("odom", "wheel_cmd"):
+                stamped = steps_of(f"/{robot}/{leaf}", lambda m: round((m.header.stamp.sec
+                                                                       + 1e-9 * m.header.stamp.nanosec) / 0.1))
+                assert sorted(set(stamped))[:len(steps)] == steps, f"/{robot}/{leaf}: a step missing in the bag"

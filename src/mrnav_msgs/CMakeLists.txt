@@ -36,6 +36,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ControllerStatus.msg"
   "msg/SimStatus.msg"
   "msg/FleetStep.msg"
+  "msg/FleetStepBatch.msg"
   "msg/OdometryBatch.msg"
   "msg/WheelVelocitiesBatch.msg"
   "action/NavigateToPose.action"

@@ -134,7 +134,9 @@ class Mission:
         procs = ProcessGroup(env, self.out / "logs")
         context = Context()
         rclpy.init(context=context, domain_id=domain, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-        monitor = MissionMonitor(self.scenario, context=context)
+        # A split graph's launcher without a bag takes the step records in batches (one wake-up per status instead
+        # of per step, on cores the lockstep round trip shares); with the bag its recorder takes each anyway.
+        monitor = MissionMonitor(self.scenario, context=context, batched_steps=only != PARTS and self.args.no_bag)
         executor = make_executor(context)
         executor.add_node(monitor)
         if self.tasks:

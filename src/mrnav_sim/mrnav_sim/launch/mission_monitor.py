@@ -2,7 +2,10 @@
 
 It needs only one message per step (``/mrnav/fleet_step``, from the simulator)
 whatever the number of robots, so recording costs the graph almost nothing;
-tracking errors are computed against each robot's timed plan.
+tracking errors are computed against each robot's timed plan. With ``batched_steps``
+it takes the same records in batches instead (``/mrnav/fleet_steps``, those of about
+``status_every`` steps in one message): a split graph's launchers, which need them only
+for progress and the report, then wake once per batch, not once per step.
 """
 from __future__ import annotations
 
@@ -14,7 +17,7 @@ import numpy as np
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from mrnav_msgs.msg import ControllerStatus, FleetStep, SimStatus
+from mrnav_msgs.msg import ControllerStatus, FleetStep, FleetStepBatch, SimStatus
 from nav_msgs.msg import Path
 from std_msgs.msg import String
 from std_srvs.srv import SetBool, Trigger
@@ -40,13 +43,17 @@ class MissionMonitor(Node):
 
     def unmatched_observers(self) -> int:
         """How many launchers on the graph (their monitor node, named like this one) this node does not yet see
-        subscribed to ``/mrnav/fleet_step`` and ``/mrnav/sim_status`` (the most of the two counts)."""
+        subscribed to the step records (``/mrnav/fleet_step`` or ``/mrnav/fleet_steps``) and ``/mrnav/sim_status``
+        (the most of the two counts)."""
         name = self.get_name()
         launchers = self.launchers()
-        return max(launchers - sum(1 for info in self.get_subscriptions_info_by_topic(topic) if info.node_name == name)
-                   for topic in (topics.FLEET_STEP, topics.SIM_STATUS))
 
-    def __init__(self, scenario: Scenario, context=None) -> None:
+        def subscribed(*names: str) -> int:
+            return sum(1 for topic in names for info in self.get_subscriptions_info_by_topic(topic)
+                       if info.node_name == name)
+        return max(launchers - subscribed(topics.FLEET_STEP, topics.FLEET_STEPS), launchers - subscribed(topics.SIM_STATUS))
+
+    def __init__(self, scenario: Scenario, context=None, batched_steps: bool = False) -> None:
         super().__init__("mrnav_bringup", context=context,
                          parameter_overrides=[Parameter("use_sim_time", Parameter.Type.BOOL, False)])
         self.scenario = scenario
@@ -76,7 +83,10 @@ class MissionMonitor(Node):
             self._subscribe_plan(n)
             self.create_subscription(ControllerStatus, f"/{n}/{topics.CONTROLLER_STATUS}",
                                      lambda m, n=n: self._on_status(n, m), topics.LATCHED)
-        self.create_subscription(FleetStep, topics.FLEET_STEP, self._on_step, topics.RECORD)
+        if batched_steps:
+            self.create_subscription(FleetStepBatch, topics.FLEET_STEPS, self._on_steps, topics.RECORD)
+        else:
+            self.create_subscription(FleetStep, topics.FLEET_STEP, self._on_step, topics.RECORD)
         self.create_subscription(SimStatus, topics.SIM_STATUS, self._on_sim_status, topics.STREAM)
         self.start_client = self.create_client(Trigger, topics.SIM_START_SERVICE)
         self.realtime_client = self.create_client(SetBool, "/mrnav/sim/set_realtime")
@@ -128,6 +138,10 @@ class MissionMonitor(Node):
             if math.isfinite(left) and math.isfinite(right) and max(abs(left), abs(right)) > limit + 1e-9:
                 self.cmd_limit_violations[name] += 1
         self.last_step = max(self.last_step, k + 1)
+
+    def _on_steps(self, msg: FleetStepBatch) -> None:
+        for step in msg.steps:
+            self._on_step(step)
 
     def _on_sim_status(self, msg: SimStatus) -> None:
         self.sim_status = msg

@@ -8,7 +8,8 @@ unchanged, so recording costs no deserialisation. The subscription QoS follows t
 publishers as ``ros2 bag record`` does (transient local when every publisher is, so latched
 plans are recorded; best effort when any publisher is), with a deep history (1000) so a burst
 of lockstep steps is not lost. Receive times are wall-clock nanoseconds since the epoch, as
-``ros2 bag record`` stamps them. ``/parameter_events`` and the step bridge's batches are left out.
+``ros2 bag record`` stamps them. ``/parameter_events``, the step bridge's batches and the batched step
+records (``/mrnav/fleet_steps``) are left out.
 """
 from __future__ import annotations
 
@@ -20,10 +21,12 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from mrnav_sim.record.bag_file import BagWriter, OfferedQos
 from mrnav_sim.record.bag_types import UnknownMessageType
+from mrnav_sim.ros import topics
 from mrnav_sim.ros.step_bridge import BRIDGE_TOPICS
 
-EXCLUDED = frozenset({"/parameter_events", *BRIDGE_TOPICS.values()})
-"""Topics never recorded (the step bridge's batches repeat the per-robot topics, which are recorded)."""
+EXCLUDED = frozenset({"/parameter_events", *BRIDGE_TOPICS.values(), topics.FLEET_STEPS})
+"""Topics never recorded (the step bridge's batches repeat the per-robot topics, the batched step records
+``/mrnav/fleet_step``; both of those are recorded)."""
 DEPTH = 1000
 """History depth of the recording subscriptions."""
 

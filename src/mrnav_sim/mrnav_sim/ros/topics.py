@@ -15,6 +15,7 @@ topic                      type                            QoS                  
 /mrnav/obstacles           visualization_msgs/MarkerArray  reliable, transient local, 1 map; m
 /mrnav/sim_status          mrnav_msgs/SimStatus            reliable, volatile, 100      -
 /mrnav/fleet_step          mrnav_msgs/FleetStep            reliable, volatile, 2000     map; m, rad, m/s
+/mrnav/fleet_steps         mrnav_msgs/FleetStepBatch       reliable, volatile, 2000     as fleet_step, the records since the last status
 /mrnav/planner_progress    std_msgs/String                 reliable, transient local, 1 - (one line about once a second)
 /clock                     rosgraph_msgs/Clock             best effort (rclpy default)  sim time
 =========================  ==============================  ===========================  ==================
@@ -32,6 +33,10 @@ CONTROLLER_STATUS = "controller_status"
 OBSTACLES = "/mrnav/obstacles"
 SIM_STATUS = "/mrnav/sim_status"
 FLEET_STEP = "/mrnav/fleet_step"
+# mrnav_msgs/FleetStepBatch: the same records, those since the previous /mrnav/sim_status in one message (for
+# observers that need every record but not each at once: a split graph's launchers); not in GLOBAL_TOPICS
+# (not recorded in the bag: it repeats /mrnav/fleet_step)
+FLEET_STEPS = "/mrnav/fleet_steps"
 PLANNER_PROGRESS = "/mrnav/planner_progress"
 # std_msgs/String, latched, one sample per publisher (LATCHED_EACH): in a graph split over hosts, a launcher
 # that does not run the simulator says here (data: its id) that it has every plan and its controllers are ready

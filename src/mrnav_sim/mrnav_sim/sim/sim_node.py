@@ -8,7 +8,12 @@ make the odometry drift or add noise). It publishes ``/clock``
 (rosgraph_msgs/Clock) so every other node runs on simulated time
 (``use_sim_time``), ``/mrnav/sim_status`` (mrnav_msgs/SimStatus) and, after
 every step, ``/mrnav/fleet_step`` (mrnav_msgs/FleetStep: every robot's pose,
-commanded and applied wheel speeds; one message records the whole fleet).
+commanded and applied wheel speeds; one message records the whole fleet), each
+while anyone subscribes it. ``/mrnav/fleet_steps`` (mrnav_msgs/FleetStepBatch)
+carries the same records in batches, while anyone subscribes it: those since the
+previous ``/mrnav/sim_status`` go out right before it (every ``status_every``
+steps, at a pause, while idle, on the way out), for observers that need every
+record but not each one at once (the launchers of a split graph).
 
 Modes
 -----
@@ -66,7 +71,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from mrnav_msgs.msg import FleetStep, SimStatus, WheelVelocities
+from mrnav_msgs.msg import FleetStep, FleetStepBatch, SimStatus, WheelVelocities
 from nav_msgs.msg import Odometry, Path
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_srvs.srv import SetBool, Trigger
@@ -120,6 +125,8 @@ class SimNode(Node):
         self.clock_pub = self.create_publisher(ClockMsg, "/clock", 10)
         self.status_pub = self.create_publisher(SimStatus, topics.SIM_STATUS, topics.STREAM)
         self.step_pub = self.create_publisher(FleetStep, topics.FLEET_STEP, topics.RECORD)
+        self.steps_pub = self.create_publisher(FleetStepBatch, topics.FLEET_STEPS, topics.RECORD)
+        self._steps_held: list[FleetStep] = []  # records for the next /mrnav/fleet_steps batch
         self.odom_pubs = []
         self.truth_pubs = []
         self._odom_msgs = []
@@ -333,7 +340,12 @@ class SimNode(Node):
                                    f"simulated time; watchdog stopped the robot")
         record.left_applied = report.applied[:, 0].tolist()
         record.right_applied = report.applied[:, 1].tolist()
-        self.step_pub.publish(record)
+        # Each record goes out only to whom listens (asked every step, uncached: no record is lost to a stale count;
+        # two queries cost about 10 us, a FleetStep publish 0.1 to 0.2 ms).
+        if self.step_pub.get_subscription_count():
+            self.step_pub.publish(record)
+        if self.steps_pub.get_subscription_count():
+            self._steps_held.append(record)
 
     def _still_waiting_for_live_controllers(self, waited: float) -> bool:
         """Past the deadline: True while a silent robot's controller is still on the graph and the wait is below
@@ -429,6 +441,10 @@ class SimNode(Node):
         return odom
 
     def _publish_status(self) -> None:
+        """Publish the step records held for ``/mrnav/fleet_steps`` (if any), then ``/mrnav/sim_status``."""
+        if self._steps_held:
+            self.steps_pub.publish(FleetStepBatch(steps=self._steps_held))
+            self._steps_held = []
         fleet = self.fleet
         msg = SimStatus()
         msg.header.stamp = time_msg(fleet.time)
