@@ -20,11 +20,14 @@ Two tables, each comparing its candidates side by side in one run on the same in
    ``none`` with more than ``--none-max`` (20) robots is left out (100 one-process
    nodes took 8.8 GB and never became ready); ``--two-hosts`` adds the paper
    mission split over two launchers, on this host's loopback and over two network
-   namespaces (root only), with and without the step bridge (``--bridge``).
+   namespaces (root only), with and without the step bridge (``--bridge``), and with the launchers
+   taking the step records in batches (the default of a split graph without a bag) or one by one
+   (``--records batched each``: ``MRNAV_STEP_RECORDS=each``). "Whole command" is launch to exit
+   (for the split: both launchers, the namespaces made and removed included), beside the mission wall.
 
 Usage: ``.venv/bin/python bench/graph.py [--robots 10 20] [--executors events] [--grid 20 50 100]
 [--modes none controllers all-dds all] [--mode-recording no-bag bag] [--none-max 20] [--timeout 300] [--repeat 1]
-[--recording bag no-bag] [--two-hosts auto|yes|no] [--bridge on off]``
+[--recording bag no-bag] [--two-hosts auto|yes|no] [--bridge on off] [--records batched each]``
 
 Disturbance table: the paper mission and the crossing scenario (or the
 scenarios given with ``--disturbance-scenarios``) under a disturbance profile
@@ -158,13 +161,14 @@ class _SameHost:
 
 
 def run_two_hosts(scenario: Path, out: Path, timeout: float, namespaces: bool = True,
-                  bag: tuple[bool, bool] = (True, True), bridge: bool = True) -> dict:
+                  bag: tuple[bool, bool] = (True, True), bridge: bool = True, records: str = "batched") -> dict:
     """The mission split over two launchers: planner and simulator in one, controllers in the other.
 
     ``namespaces``: each in its own network namespace (veth pair, discovery over the subnet), else both on this
     host's loopback; ``bag``: whether each side (planner+sim, controllers) records its rosbag2; ``bridge``: the
     step bridge batches the per-step messages between the two (the default; off: ``MRNAV_STEP_BRIDGE=0``,
-    one DDS message per robot and step each way).
+    one DDS message per robot and step each way); ``records``: how the launchers take the step records
+    (``batched``, the default, or ``each``: ``MRNAV_STEP_RECORDS``; only without the bag).
     """
     from mrnav_sim.ros.domain import pick_domain_id
     from mrnav_sim.launch.netns import TwoHosts
@@ -175,6 +179,7 @@ def run_two_hosts(scenario: Path, out: Path, timeout: float, namespaces: bool = 
             "subnet" if namespaces else "localhost"]
     env = {k: v for k, v in os.environ.items() if k != "ROS_AUTOMATIC_DISCOVERY_RANGE"}
     env["MRNAV_STEP_BRIDGE"] = "1" if bridge else "0"
+    env["MRNAV_STEP_RECORDS"] = records
     cpu0 = _children_cpu_s()
     t0 = time.perf_counter()
     with (TwoHosts() if namespaces else _SameHost()) as hosts:
@@ -277,6 +282,8 @@ def main() -> int:
                     help="add the paper mission over two network namespaces (auto: when they can be made)")
     ap.add_argument("--bridge", nargs="*", default=["on", "off"], choices=["on", "off"],
                     help="the two-host runs with and/or without the step bridge (per-step messages batched)")
+    ap.add_argument("--records", nargs="*", default=["batched"], choices=["batched", "each"],
+                    help="split rows: the launchers take the step records in batches and/or one by one (without the bag)")
     ap.add_argument("--disturbances", type=Path, default=REPO / "config/disturbances/realistic.yaml",
                     help="disturbance profile of the disturbance table (a file with a 'disturbances:' section)")
     ap.add_argument("--disturbance-scenarios", type=Path, nargs="*",
@@ -353,23 +360,35 @@ def main() -> int:
             # the namespaces (veth, subnet discovery) add to it.
             for rep in range(args.repeat):
                 for recording in args.mode_recording:
-                    # One host in the same minute: the split rows are read against it (the load of a shared
-                    # machine changes from minute to minute).
-                    res = run_bringup(paper, tmp / f"one-host-{len(modes_rows)}", False, "events", ("--compose", "all"),
-                                      args.timeout, bag=recording == "bag")
-                    res["recording"] = recording
-                    modes_rows.append(("paper mission, one host (beside the split rows below)", "all", res))
-                    for bridge in args.bridge:
-                        for namespaces, label in ((False, "paper mission, two launchers on one host (planner+sim / "
-                                                          "controllers, loopback)"),
-                                                  (True, "paper mission, two namespaces (planner+sim / controllers)")):
+                    # One host in the same minute as the split rows, which are read against it (the load of a
+                    # shared machine changes from minute to minute), in an order rotated from repeat to repeat
+                    # (what runs first in a minute may read slower).
+                    variants = [("one host", None, "paper mission, one host (beside the split rows below)", None)]
+                    variants += [(bridge, namespaces, label, records) for bridge in args.bridge
+                                 for namespaces, label in ((False, "paper mission, two launchers on one host "
+                                                                   "(planner+sim / controllers, loopback)"),
+                                                           (True, "paper mission, two namespaces (planner+sim / "
+                                                                  "controllers)"))
+                                 for records in (args.records if recording == "no-bag" else ["batched"])]
+                    shift = rep % len(variants)
+                    for bridge, namespaces, label, records in variants[shift:] + variants[:shift]:
+                        if namespaces is None:
+                            res = run_bringup(paper, tmp / f"one-host-{len(modes_rows)}", False, "events",
+                                              ("--compose", "all"), args.timeout, bag=recording == "bag")
+                            mode = "all"
+                        else:
                             res = run_two_hosts(paper, tmp / f"two-hosts-{len(modes_rows)}", args.timeout,
-                                                namespaces, bag=(recording == "bag",) * 2, bridge=bridge == "on")
-                            res["recording"] = recording
-                            modes_rows.append((label, f"all, per host, bridge {bridge}", res))
-                            print(f"... {label}, {recording}, bridge {bridge}: exit {res['code']}, "
-                                  f"{res['total_s']:.1f} s, load {os.getloadavg()[0]:.1f}", file=sys.stderr,
-                                  flush=True)
+                                                namespaces, bag=(recording == "bag",) * 2, bridge=bridge == "on",
+                                                records=records)
+                            tag = f", records {records}" if len(args.records) > 1 and recording == "no-bag" else ""
+                            mode = f"all, per host, bridge {bridge}{tag}"
+                        res["recording"] = recording
+                        modes_rows.append((label, mode, res))
+                        print(f"... {label}, {recording}, {mode}: exit {res['code']}, {res['total_s']:.1f} s, "
+                              f"mission {res['mission_wall_s']:.2f} s, load {os.getloadavg()[0]:.1f}",
+                              file=sys.stderr, flush=True)
+                        if res["code"] != 0:
+                            print(res["tail"], file=sys.stderr)
         elif args.two_hosts == "auto":
             print(f"... two namespaces left out: {reason}", file=sys.stderr)
     print(f"\nmachine: {os.cpu_count()} cores, Python {platform.python_version()}, {platform.machine()}, "

@@ -136,7 +136,9 @@ class Mission:
         rclpy.init(context=context, domain_id=domain, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
         # A split graph's launcher without a bag takes the step records in batches (one wake-up per status instead
         # of per step, on cores the lockstep round trip shares); with the bag its recorder takes each anyway.
-        monitor = MissionMonitor(self.scenario, context=context, batched_steps=only != PARTS and self.args.no_bag)
+        # MRNAV_STEP_RECORDS=each: one by one as on one host (to compare).
+        batched = only != PARTS and self.args.no_bag and os.environ.get("MRNAV_STEP_RECORDS", "batched") != "each"
+        monitor = MissionMonitor(self.scenario, context=context, batched_steps=batched)
         executor = make_executor(context)
         executor.add_node(monitor)
         if self.tasks:
