@@ -135,10 +135,12 @@ def _conflicts(stations: Stations, others: "Traffic | Sequence[np.ndarray]", dis
     lo = stations.box[0] - distance
     hi = stations.box[1] + distance
     parked = []
-    for j in np.flatnonzero(np.all((traffic.lasts >= lo) & (traffic.lasts <= hi), axis=1)):
-        idx = np.asarray(stations.tree.query_ball_point(traffic.lasts[j], distance), dtype=int)
-        if len(idx):
-            parked.append((int(traffic.ends[j]), idx, int(j)))
+    near_box = np.flatnonzero(np.all((traffic.lasts >= lo) & (traffic.lasts <= hi), axis=1))
+    if len(near_box):  # one query for all of them
+        found = stations.tree.query_ball_point(traffic.lasts[near_box], distance)
+        for j, idx in zip(near_box.tolist(), found):
+            if len(idx):
+                parked.append((int(traffic.ends[j]), np.asarray(idx, dtype=int), j))
     if traffic.tree is None:
         return Conflicts.empty(), parked
     # coarse station c stands for fine stations c q - q/2 .. c q + q/2; a fine station closer than
