@@ -81,6 +81,30 @@ def export(rev: str, into: Path) -> Path:
     return into
 
 
+def parse_rooms(texts) -> Optional[list]:
+    """[(robots, seed)] from ``N:SEED`` texts, or None after printing what is wrong."""
+    rooms = []
+    for r in texts:
+        try:
+            n, s = (int(v) for v in r.split(":"))
+        except ValueError:
+            print(f"error: --rooms wants N:SEED, got {r!r}", file=sys.stderr)
+            return None
+        rooms.append((n, s))
+    return rooms
+
+
+def export_or_say(rev: str, into: Path) -> Optional[Path]:
+    """:func:`export`, or None after printing that ``rev`` cannot be exported; prints the load average."""
+    try:
+        root = export(rev, into)
+    except subprocess.CalledProcessError:
+        print(f"error: cannot export revision {rev!r}", file=sys.stderr)
+        return None
+    print(f"load average at start: {os.getloadavg()[0]:.1f} (2 cores, shared)", flush=True)
+    return root
+
+
 def run_one(src_root: Path, n: int, seed: int, workers: int = 0, overrides: Optional[dict] = None) -> tuple:
     """(seconds, robots, makespan [s], sum of arrivals [s], seconds of the solo paths, warm solo seconds per
     robot) of planning one room with the code under ``src_root`` (planner parameters ``overrides`` {name:
@@ -127,21 +151,13 @@ def main(argv=None) -> int:
             print(f"error: --set wants KEY=VALUE, got {item!r}", file=sys.stderr)
             return 2
         overrides[key] = _value(value)
-    rooms = []
-    for r in args.rooms:
-        try:
-            n, s = (int(v) for v in r.split(":"))
-        except ValueError:
-            print(f"error: --rooms wants N:SEED, got {r!r}", file=sys.stderr)
-            return 2
-        rooms.append((n, s))
+    rooms = parse_rooms(args.rooms)
+    if rooms is None:
+        return 2
     with tempfile.TemporaryDirectory() as tmp:
-        try:
-            old_root = export(args.against, Path(tmp))
-        except subprocess.CalledProcessError:
-            print(f"error: cannot export revision {args.against!r}", file=sys.stderr)
+        old_root = export_or_say(args.against, Path(tmp))
+        if old_root is None:
             return 2
-        print(f"load average at start: {os.getloadavg()[0]:.1f} (2 cores, shared)", flush=True)
         print("| room (robots placed) | code | time [s] (median) | of it solo paths [s] | solo, warm [ms/robot] | "
               "makespan [s] | sum of arrivals [s] |")
         print("|---|---|---|---|---|---|---|")

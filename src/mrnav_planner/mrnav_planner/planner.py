@@ -34,6 +34,7 @@ starts and goals, priority permutations. Either way, when nothing works a
 """
 from __future__ import annotations
 
+import collections
 import dataclasses
 from dataclasses import dataclass, field
 import itertools
@@ -461,12 +462,16 @@ def _detour_builder(scn: Scenario, cfg: PlannerConfig, model: SafeModel):
     r = scn.robot.radius
     need = 2.0 * r + scn.clearance
     built: dict = {}  # the same request (robot, via, discs, search) builds the same path: built once
+    stats: collections.Counter = collections.Counter()  # requests by outcome (for benchmarks and profiles)
 
     def build(i: int, via, discs: np.ndarray, search: bool = True):
         key = (i, None if via is None else np.asarray(via, dtype=float).tobytes(),
                np.asarray(discs, dtype=float).tobytes(), bool(search))
+        stats["requests"] += 1
         if key not in built:
             built[key] = _build(i, via, discs, search)
+        else:
+            stats["asked again"] += 1
         alt, searched = built[key]
         # a copy: callers relabel the options they keep
         return (None if alt is None else dataclasses.replace(alt)), searched
@@ -479,25 +484,30 @@ def _detour_builder(scn: Scenario, cfg: PlannerConfig, model: SafeModel):
         if len(discs):
             keep = [c for c in discs if math.dist(c, task.start) >= need and math.dist(c, task.goal) >= need]
             if not keep:
+                stats["no path: every disc at its start or goal"] += 1
                 return None, False
             m = model.with_discs(np.asarray(keep), r + model.inflation, cfg.polygon_sides)
             obstacles += [Circle(center=(float(c[0]), float(c[1])), radius=r) for c in keep]
         if via is not None and np.ndim(via) == 2:  # a chain of via points (a roundabout): straight legs only
             chain = np.vstack([start, np.asarray(via, dtype=float), goal])
             if not (m.points_free(chain[1:-1]).all() and m.segments_free(chain[:-1], chain[1:]).all()):
+                stats["no path: chain blocked"] += 1
                 return None, False
             path, straight = chain, True
             label = f"{len(chain) - 2} via points"
         elif via is not None:
             via = np.asarray(via, dtype=float)
             if not m.points_free(via[None])[0]:
+                stats["no path: via point blocked"] += 1
                 return None, False
             straight = bool(m.segments_free(np.array([start, via]), np.array([via, goal])).all())
             if not straight and not search:
+                stats["no path: legs not straight (no search)"] += 1
                 return None, False
             first = _leg(cfg, m, start, via, search, from_end=True)
             second = _leg(cfg, m, via, goal, search) if first is not None else None
             if first is None or second is None:
+                stats["no path: no leg"] += 1
                 return None, not straight
             path = np.vstack([first, second[1:]])
             label = f"detour via ({via[0]:.2f}, {via[1]:.2f})"
@@ -505,14 +515,18 @@ def _detour_builder(scn: Scenario, cfg: PlannerConfig, model: SafeModel):
             straight = False
             path = _leg(cfg, m, start, goal)
             if path is None:
+                stats["no path: none around the discs"] += 1
                 return None, True
             label = "path around the robots parked at their goals"
         try:
             timed, kind, clear = _reference(scn, cfg, path, obstacles, [], task)
         except ValueError:
+            stats["no path: no safe reference"] += 1
             return None, not straight
+        stats["built" if straight else "built (searched)"] += 1
         return _option(timed, path, kind, clear, label), not straight
 
+    build.stats = stats
     return build
 
 

@@ -141,6 +141,43 @@ def clear_of(xy: np.ndarray, others: Sequence[np.ndarray], distance: float) -> b
     return first_conflict(xy, others, distance) is None
 
 
+def parked_across(curve: Curve, speed: float, dt: float, others: Traffic, distance: float) -> int:
+    """Index into ``others`` of a robot that parks across ``curve`` before the robot can get past it, or -1.
+
+    Such a robot makes every velocity tuning of the path at ``speed`` [m/s] (``dt`` [s] samples,
+    ``distance`` [m] the tuning's required distance) end blocked, whatever its latest arrival: it
+    parks for ever from sample ``e`` on within ``distance`` of a stretch [s_a, s_b] of the path at
+    least one sample at full speed long (``speed * dt``: more stations than the robot moves in one
+    sample, so it can never jump over them), and even at full speed from its start the robot is not
+    beyond that stretch at sample max(e, 1) (``max(e, 1) * speed * dt < s_b``): from then on it
+    stays before it. Decided from the curve's own vertices (the stations lie on its segments, and
+    a segment between two vertices within the distance is within it), with 1e-6 m to spare: exact
+    for sampled references (vertices every sample or closer), never a reject for a sparse polyline
+    whose stretch near the robot holds fewer than two vertices. Cheap: one distance per vertex for
+    each robot parked within reach of the path's box.
+    """
+    step = speed * dt * (1.0 + 1e-6) + 1e-9
+    reach = distance - 1e-6
+    xy, s = curve.xy, curve.s
+    lo, hi = xy.min(0) - reach, xy.max(0) + reach
+    for j in np.flatnonzero(np.all((others.lasts >= lo) & (others.lasts <= hi), axis=1)):
+        inside = point_distances(xy, others.lasts[j]) <= reach
+        if not inside.any():
+            continue
+        edge = np.diff(np.concatenate([[0], inside.astype(np.int8), [0]]))
+        first, last = np.flatnonzero(edge == 1), np.flatnonzero(edge == -1) - 1  # runs of vertices inside
+        passed = max(int(others.ends[j]), 1) * step
+        if np.any((s[last] - s[first] >= step) & (passed < s[last])):
+            return int(j)
+    return -1
+
+
+def point_distances(points: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """Distances [m] (M,) from ``points`` (M, 2) to the point ``p`` (2,)."""
+    d = points - p
+    return np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])
+
+
 def _wait_place(tuned: Tuned) -> Optional[int]:
     """Sample index in the middle of the longest wait before arrival (None without waits)."""
     still = np.concatenate([[False], np.all(np.diff(tuned.xy, axis=0) == 0, axis=1)])
@@ -203,6 +240,7 @@ class Coordinator:
         self._looked: list = []  # the paths (solo_xy) the current :meth:`place` checked or tuned
         self._used_goals = False  # whether it built a path around the robots parked at their goals
         self.reused = 0  # placements kept by :meth:`_reuse` (for benchmarks and tests)
+        self.parked_skips = 0  # detours not velocity tuned because a parked robot bars them (:func:`parked_across`)
         self.margin = (2.0 * max(o.speed for o in first) * settings.dt) ** 2 / (4.0 * settings.distance) + 1e-3
 
     def _report(self, text: str) -> None:
@@ -288,6 +326,9 @@ class Coordinator:
                 if best is not None and tuned_count >= self.cfg.max_detours:
                     break
                 tuned_count += 1
+                if parked_across(alt.curve, alt.speed, self.cfg.dt, others, self.cfg.distance + self.margin) >= 0:
+                    self.parked_skips += 1
+                    continue  # the velocity tuning would find no timing (see parked_across)
                 # only a timing counts here (where a detour gets stuck is not used): stop once it cannot arrive
                 r = self._tune(alt, others, limit if best is None else best[0].arrival - gain, give_up=True)
             if isinstance(r, Tuned) and (best is None or r.arrival < best[0].arrival - gain):

@@ -1,0 +1,63 @@
+"""The coordinator's detour requests: cheap rejects that give the answers of the full computation."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mrnav_planner.fleet.coordination import parked_across
+from mrnav_planner.fleet.traffic import Traffic
+from mrnav_planner.fleet.velocity_tuning import Blocked, Stations, Tuned, levels_for, tune
+from mrnav_planner.path import smoothing
+
+DT, SPEED, ACC, DIST = 0.1, 0.3, 0.25, 0.36
+
+
+def _arriving(goal, frm, samples: int) -> np.ndarray:
+    """A robot driving straight from ``frm`` to ``goal`` in ``samples`` samples, parked there after."""
+    f = np.linspace(0.0, 1.0, samples + 1)[:, None]
+    return (1.0 - f) * np.asarray(frm, float) + f * np.asarray(goal, float)
+
+
+def test_a_robot_parked_across_the_path_before_it_can_pass_bars_it_and_one_parking_later_does_not():
+    # densified, like the sampled references the coordinator's detours are (a sparse polyline is never rejected)
+    corners = np.array([[0.0, 0.0], [2.0, 0.0], [4.0, 0.5]])
+    assert parked_across(smoothing.polyline_curve(corners), SPEED, DT, Traffic([corners[1:2]]), DIST) == -1
+    curve = smoothing.polyline_curve(smoothing.densify(corners, 0.03))
+    st = Stations(curve, SPEED, DT, levels_for(SPEED, DT, ACC))
+    # parks on the path at (2, 0.1) after 20 samples: the robot needs more than 60 at full speed to get there
+    early = Traffic([_arriving((2.0, 0.1), (2.0, 3.0), 20)])
+    assert parked_across(curve, SPEED, DT, early, DIST) == 0
+    assert isinstance(tune(st, early, DIST, 4000), Blocked)
+    # parks there only after 400 samples: the robot passes long before, so no reject and a timing exists
+    late = Traffic([_arriving((2.0, 0.1), (2.0, 3.0), 400)])
+    assert parked_across(curve, SPEED, DT, late, DIST) == -1
+    assert isinstance(tune(st, late, DIST, 4000), Tuned)
+    # parked beside the path, farther than the distance: no reject
+    beside = Traffic([_arriving((2.0, 0.5), (2.0, 3.0), 5)])
+    assert parked_across(curve, SPEED, DT, beside, DIST) == -1
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_whenever_a_parked_robot_bars_the_path_the_velocity_tuning_finds_no_timing(seed):
+    """On random paths among random robots (most parking on or near the path at random times): every
+    reject is a path whose tuning, with or without giving up, ends blocked; and both kinds occur."""
+    rng = np.random.default_rng(seed)
+    rejected = timed = 0
+    for _ in range(40):
+        pts = np.cumsum(rng.uniform(-1.0, 1.0, (4, 2)) + [1.2, 0.0], axis=0)
+        curve = smoothing.polyline_curve(smoothing.densify(pts, float(rng.uniform(0.01, 0.06))))
+        st = Stations(curve, SPEED, DT, levels_for(SPEED, DT, ACC))
+        others = []
+        for _ in range(rng.integers(1, 4)):
+            goal = curve.position(rng.uniform(0.1, 0.9, 1) * curve.length)[0] + rng.normal(0.0, 0.2, 2)
+            others.append(_arriving(goal, goal + rng.uniform(-3.0, 3.0, 2), int(rng.integers(1, 250))))
+        traffic = Traffic(others)
+        barred = parked_across(curve, SPEED, DT, traffic, DIST)
+        full = tune(st, traffic, DIST, 3000)
+        if barred >= 0:
+            rejected += 1
+            assert isinstance(full, Blocked)
+            assert isinstance(tune(st, traffic, DIST, 3000, give_up=True), Blocked)
+            assert np.hypot(*(others[barred][-1] - curve.xy).T).min() < DIST
+        timed += isinstance(full, Tuned)
+    assert rejected >= 3 and timed >= 3
