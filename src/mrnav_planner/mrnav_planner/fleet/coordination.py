@@ -240,6 +240,7 @@ class Coordinator:
         self._looked: list = []  # the paths (solo_xy) the current :meth:`place` checked or tuned
         self._used_goals = False  # whether it built a path around the robots parked at their goals
         self.reused = 0  # placements kept by :meth:`_reuse` (for benchmarks and tests)
+        self._boxes: dict = {}  # id(trajectory) -> (trajectory, its bounding box (2, 2)), see :meth:`_boxes_of`
         self.parked_skips = 0  # detours not velocity tuned because a parked robot bars them (:func:`parked_across`)
         self.margin = (2.0 * max(o.speed for o in first) * settings.dt) ** 2 / (4.0 * settings.distance) + 1e-3
 
@@ -269,7 +270,8 @@ class Coordinator:
         """Best motion of robot ``i`` among the trajectories ``others`` (parked at ``other_goals`` (P, 2))."""
         opt = self.first[i]
         self._looked, self._used_goals = [opt.solo_xy], False
-        clash = first_conflict(opt.solo_xy, others, self.cfg.distance)
+        trajectories, boxes = list(others), self._boxes_of(others)
+        clash = first_conflict(opt.solo_xy, self._near(opt.solo_xy, trajectories, boxes), self.cfg.distance)
         if clash is None:
             return Placed(opt.solo_xy, opt.solo_yaw, opt, 0)
         others = Traffic(others)  # indexed once for every timing tried below
@@ -320,7 +322,7 @@ class Coordinator:
             if best is not None and len(alt.solo_xy) - 1 >= best[0].arrival - gain:
                 continue  # cannot beat the best so far even without waiting
             self._looked.append(alt.solo_xy)
-            if first_conflict(alt.solo_xy, others, self.cfg.distance) is None:
+            if first_conflict(alt.solo_xy, self._near(alt.solo_xy, trajectories, boxes), self.cfg.distance) is None:
                 r = Tuned(alt.solo_xy, alt.solo_yaw, len(alt.solo_xy) - 1, 0)
             else:
                 if best is not None and tuned_count >= self.cfg.max_detours:
@@ -337,6 +339,24 @@ class Coordinator:
             return res
         tuned, chosen = best
         return Placed(tuned.xy, tuned.yaw, chosen, tuned.waited)
+
+    def _boxes_of(self, trajectories: Sequence[np.ndarray]) -> np.ndarray:
+        """Bounding boxes (J, 2, 2) [m] of ``trajectories`` ([j, 0] lower corner, [j, 1] upper), each computed once
+        per trajectory array (kept with it, so its id stays its own)."""
+        out = np.empty((len(trajectories), 2, 2))
+        for j, t in enumerate(trajectories):
+            got = self._boxes.get(id(t))
+            if got is None or got[0] is not t:
+                got = self._boxes[id(t)] = (t, np.array([t.min(0), t.max(0)]))
+            out[j] = got[1]
+        return out
+
+    def _near(self, xy: np.ndarray, trajectories: list, boxes: np.ndarray) -> list:
+        """The trajectories whose bounding box comes within the required distance of ``xy``'s: the very ones
+        :func:`first_conflict` looks at (the same comparisons, the same order), found from cached boxes."""
+        lo, hi = xy.min(0) - self.cfg.distance, xy.max(0) + self.cfg.distance
+        far = np.any(hi < boxes[:, 0], axis=1) | np.any(boxes[:, 1] < lo, axis=1)
+        return [trajectories[j] for j in np.flatnonzero(~far)]
 
     def _reuse(self, i: int, ahead: dict) -> Optional[Placed]:
         """A remembered placement of robot ``i`` that placing it afresh among ``ahead`` ({robot: xy}) would
