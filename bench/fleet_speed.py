@@ -6,8 +6,10 @@ The earlier revision's ``src/`` is exported with ``git archive`` into a temporar
 instance (a seeded 10 m x 10 m room of ``bench/fleet_scenes.py``) is planned by both in child
 processes, old and new one after the other (alternating which goes first), so both meet the same
 machine load; ``--solo-workers N`` adds this tree with N solo-path worker processes as a third code.
-Printed per instance and code: planning wall time [s], the part of it spent on the robots' solo paths
-(``_plan_single``, timed in the child; not with workers), the solo paths planned again in the same
+Printed per instance and code: planning wall time [s], its CPU time [s] (the child's own: less
+sensitive to the other sessions' load than the wall time; workers not counted), the part of it spent
+on the robots' solo paths (``_plan_single``, timed in the child; not with workers), the solo paths
+planned again in the same
 child (warm, the faster of two runs, per robot [ms]), makespan and sum of arrival times [s] (the same
 plan gives the same figures), and the load average. The machine is shared, so the ratio old / new of
 one run is the telling figure, not the seconds alone. ``--set`` changes a planner parameter of this
@@ -51,8 +53,9 @@ planner._plan_single = timed_single
 n, s = {n}, {seed}
 scn = parse_scenario(fleet_scenes.room(n, 5 + (s * 5) % 11, s))
 from mrnav_planner.config import PlannerConfig
-t = time.perf_counter()
+t, c = time.perf_counter(), time.process_time()
 p = plan(scn, config=PlannerConfig(**{overrides!r}))
+print("CPU", time.process_time() - c)
 print("RESULT", time.perf_counter() - t, len(p.robots), max(r.reference.t[-1] for r in p.robots),
       sum(r.reference.t[-1] for r in p.robots), solo[0] if {workers} <= 1 else -1.0)
 # the solo stage alone again, twice, in this warmed-up process (no first-call costs): the faster run
@@ -107,8 +110,8 @@ def export_or_say(rev: str, into: Path) -> Optional[Path]:
 
 def run_one(src_root: Path, n: int, seed: int, workers: int = 0, overrides: Optional[dict] = None) -> tuple:
     """(seconds, robots, makespan [s], sum of arrivals [s], seconds of the solo paths, warm solo seconds per
-    robot) of planning one room with the code under ``src_root`` (planner parameters ``overrides`` {name:
-    value} set; with ``workers`` > 0 also that many solo-path worker processes, ``solo_workers``: their solo
+    robot, CPU seconds of the plan: this process's, workers not counted) of planning one room with the code
+    under ``src_root`` (planner parameters ``overrides`` {name: value} set; with ``workers`` > 0 also that many solo-path worker processes, ``solo_workers``: their solo
     seconds in the plan are not measured, -1)."""
     path = os.pathsep.join(str(src_root / "src" / p) for p in PACKAGES)
     env = {**os.environ, "PYTHONPATH": path + os.pathsep + os.environ.get("PYTHONPATH", "")}
@@ -121,7 +124,9 @@ def run_one(src_root: Path, n: int, seed: int, workers: int = 0, overrides: Opti
         raise RuntimeError(f"room {n}:{seed} failed: {out.stderr.strip()[-300:]}")
     secs, robots, makespan, soc, solo = line[0].split()[1:]
     warm = [float(x.split()[1]) for x in out.stdout.splitlines() if x.startswith("WARM")]
-    return float(secs), int(robots), float(makespan), float(soc), float(solo), warm[0] if warm else -1.0
+    cpu = [float(x.split()[1]) for x in out.stdout.splitlines() if x.startswith("CPU")]
+    return (float(secs), int(robots), float(makespan), float(soc), float(solo), warm[0] if warm else -1.0,
+            cpu[0] if cpu else -1.0)
 
 
 def _value(text: str):
@@ -158,9 +163,9 @@ def main(argv=None) -> int:
         old_root = export_or_say(args.against, Path(tmp))
         if old_root is None:
             return 2
-        print("| room (robots placed) | code | time [s] (median) | of it solo paths [s] | solo, warm [ms/robot] | "
-              "makespan [s] | sum of arrivals [s] |")
-        print("|---|---|---|---|---|---|---|")
+        print("| room (robots placed) | code | time [s] (median) | CPU [s] (median) | of it solo paths [s] | "
+              "solo, warm [ms/robot] | makespan [s] | sum of arrivals [s] |")
+        print("|---|---|---|---|---|---|---|---|")
         for n, s in rooms:
             codes = [("old", old_root, 0), ("new", ROOT, 0)]
             if args.solo_workers > 0:
@@ -168,13 +173,15 @@ def main(argv=None) -> int:
             times = {name: [] for name, _, _ in codes}
             workers_of = {name: w for name, _, w in codes}
             solos = {name: [] for name, _, _ in codes}
+            cpus = {name: [] for name, _, _ in codes}
             warms = {name: [] for name, _, _ in codes}
             last = {}
             for k in range(args.repeat):
                 for name, root, workers in (codes if k % 2 == 0 else codes[::-1]):
-                    secs, robots, makespan, soc, solo, warm = run_one(root, n, s, workers,
-                                                                      overrides if name != "old" else None)
+                    secs, robots, makespan, soc, solo, warm, cpu = run_one(root, n, s, workers,
+                                                                           overrides if name != "old" else None)
                     times[name].append(secs)
+                    cpus[name].append(cpu)
                     solos[name].append(solo)
                     warms[name].append(warm)
                     last[name] = (robots, makespan, soc)
@@ -187,6 +194,7 @@ def main(argv=None) -> int:
                          "workers": f"this tree, {args.solo_workers} solo workers"}[name]
                 label += "".join(f", {a}" for a in args.set) if name != "old" else ""
                 print(f"| {n} robots, seed {s} ({robots}) | {label} | {statistics.median(times[name]):.2f} | "
+                      f"{statistics.median(cpus[name]):.2f} | "
                       f"{solo_text} | {warm_text} | {makespan:.1f} | {soc:.1f} |", flush=True)
             print(f"load average now: {os.getloadavg()[0]:.1f}", flush=True)
     return 0

@@ -4,12 +4,18 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mrnav_planner.fleet.coordination import parked_across
+from mrnav_sim.model.scenario import parse_scenario
+from mrnav_planner.fleet import coordination
+from mrnav_planner.fleet.coordination import Coordinator, Settings, _no_detour, first_conflict, option_of, \
+    parked_across
+from mrnav_planner.planner import plan
+from mrnav_planner.randmaps import random_document
 from mrnav_planner.fleet.traffic import Traffic
 from mrnav_planner.fleet.velocity_tuning import Blocked, Stations, Tuned, levels_for, tune
 from mrnav_planner.path import smoothing
 
 DT, SPEED, ACC, DIST = 0.1, 0.3, 0.25, 0.36
+ROOM = dict(seed=1, size=10.0, robots=20, obstacles=8)  # a room whose coordination skips detour tunings (asserted)
 
 
 def _arriving(goal, frm, samples: int) -> np.ndarray:
@@ -61,3 +67,41 @@ def test_whenever_a_parked_robot_bars_the_path_the_velocity_tuning_finds_no_timi
             assert np.hypot(*(others[barred][-1] - curve.xy).T).min() < DIST
         timed += isinstance(full, Tuned)
     assert rejected >= 3 and timed >= 3
+
+
+def test_the_near_robots_give_first_conflict_its_very_answer():
+    """Coordinator._near (from cached boxes) keeps exactly the trajectories first_conflict would look at."""
+    rng = np.random.default_rng(7)
+    coord = Coordinator([option_of(np.array([[0.0, 0.0], [1.0, 0.0]]), np.zeros(2), SPEED)], _no_detour,
+                        Settings(distance=DIST, dt=DT, max_acceleration=ACC, max_wait=60.0, detour_gain=1.0,
+                                 detour_offsets=(0.4,), max_reorders=0))
+    for _ in range(30):
+        others = [np.cumsum(rng.normal(0.0, 0.05, (int(rng.integers(1, 200)), 2)), axis=0) + rng.uniform(-3, 3, 2)
+                  for _ in range(8)]
+        xy = np.cumsum(rng.normal(0.02, 0.05, (150, 2)), axis=0) + rng.uniform(-2, 2, 2)
+        near = coord._near(xy, others, coord._boxes_of(others))
+        assert first_conflict(xy, near, DIST) == first_conflict(xy, others, DIST)
+        assert all(any(t is o for o in others) for t in near) and len(near) <= len(others)
+
+
+def test_a_room_plans_the_same_with_the_parked_robot_rejects_as_without_them(monkeypatch):
+    """The rejects change no answer: a room whose coordination skips detour tunings is planned again with
+    the reject switched off, and every robot's reference is the same, sample for sample."""
+    scn = parse_scenario(random_document(**ROOM))
+    skipped = []
+    real_place = Coordinator.place
+
+    def counting_place(self, *args):
+        before = self.parked_skips
+        got = real_place(self, *args)
+        skipped.append(self.parked_skips - before)
+        return got
+
+    monkeypatch.setattr(Coordinator, "place", counting_place)
+    with_rejects = plan(scn)
+    assert sum(skipped) > 0
+    monkeypatch.setattr(coordination, "parked_across", lambda *args: -1)
+    without = plan(scn)
+    for a, b in zip(with_rejects.robots, without.robots):
+        for field in ("t", "x", "y", "yaw"):
+            assert np.array_equal(getattr(a.reference, field), getattr(b.reference, field)), (a.name, field)
