@@ -9,8 +9,7 @@ machine load; ``--solo-workers N`` adds this tree with N solo-path worker proces
 Printed per instance and code: planning wall time [s], its CPU time [s] (the child's own: less
 sensitive to the other sessions' load than the wall time; workers not counted), the part of it spent
 on the robots' solo paths (``_plan_single``, timed in the child; not with workers), the solo paths
-planned again in the same
-child (warm, the faster of two runs, per robot [ms]), makespan and sum of arrival times [s] (the same
+planned again in the same child (warm, the faster of two runs, per robot [ms]), makespan and sum of arrival times [s] (the same
 plan gives the same figures), and the load average. The machine is shared, so the ratio old / new of
 one run is the telling figure, not the seconds alone. ``--set`` changes a planner parameter of this
 tree only (e.g. ``--set order_rounds=0``: the new code without the extra priority orders), printed
