@@ -144,8 +144,9 @@ def clear_of(xy: np.ndarray, others: Sequence[np.ndarray], distance: float) -> b
 def parked_across(curve: Curve, speed: float, dt: float, others: Traffic, distance: float) -> int:
     """Index into ``others`` of a robot that parks across ``curve`` before the robot can get past it, or -1.
 
-    Such a robot makes every velocity tuning of the path at ``speed`` [m/s] (``dt`` [s] samples,
-    ``distance`` [m] the tuning's required distance) end blocked, whatever its latest arrival: it
+    Such a robot makes every velocity tuning of the path at ``speed`` [m/s] (``dt`` [s] samples; any
+    timing that keeps ``distance`` [m] at the samples: the coordinator passes the exact check's, which
+    the tuning's own, with its margin, exceeds) end blocked, whatever its latest arrival: it
     parks for ever from sample ``e`` on within ``distance`` of a stretch [s_a, s_b] of the path at
     least one sample at full speed long (``speed * dt``: more stations than the robot moves in one
     sample, so it can never jump over them), and even at full speed from its start the robot is not
@@ -328,9 +329,9 @@ class Coordinator:
                 if best is not None and tuned_count >= self.cfg.max_detours:
                     break
                 tuned_count += 1
-                if parked_across(alt.curve, alt.speed, self.cfg.dt, others, self.cfg.distance + self.margin) >= 0:
+                if parked_across(alt.curve, alt.speed, self.cfg.dt, others, self.cfg.distance) >= 0:
                     self.parked_skips += 1
-                    continue  # the velocity tuning would find no timing (see parked_across)
+                    continue  # no timing along it keeps clear of that robot (see parked_across)
                 # only a timing counts here (where a detour gets stuck is not used): stop once it cannot arrive
                 r = self._tune(alt, others, limit if best is None else best[0].arrival - gain, give_up=True)
             if isinstance(r, Tuned) and (best is None or r.arrival < best[0].arrival - gain):
