@@ -159,6 +159,44 @@ def clear_of(xy: np.ndarray, others: Sequence[np.ndarray], distance: float) -> b
     return first_conflict(xy, others, distance) is None
 
 
+def parked_across(curve: Curve, speed: float, dt: float, others: Traffic, distance: float) -> int:
+    """Index into ``others`` of a robot that parks across ``curve`` before the robot can get past it, or -1.
+
+    Such a robot makes every velocity tuning of the path at ``speed`` [m/s] (``dt`` [s] samples; any
+    timing that keeps ``distance`` [m] at the samples: the coordinator passes the exact check's, which
+    the tuning's own, with its margin, exceeds) end blocked, whatever its latest arrival: it
+    parks for ever from sample ``e`` on within ``distance`` of a stretch [s_a, s_b] of the path at
+    least one sample at full speed long (``speed * dt``: more stations than the robot moves in one
+    sample, so it can never jump over them), and even at full speed from its start the robot is not
+    beyond that stretch at sample max(e, 1) (``max(e, 1) * speed * dt < s_b``): from then on it
+    stays before it. Decided from the curve's own vertices (the stations lie on its segments, and
+    a segment between two vertices within the distance is within it), with 1e-6 m to spare: exact
+    for sampled references (vertices every sample or closer), never a reject for a sparse polyline
+    whose stretch near the robot holds fewer than two vertices. Cheap: one distance per vertex for
+    each robot parked within reach of the path's box.
+    """
+    step = speed * dt * (1.0 + 1e-6) + 1e-9
+    reach = distance - 1e-6
+    xy, s = curve.xy, curve.s
+    lo, hi = xy.min(0) - reach, xy.max(0) + reach
+    for j in np.flatnonzero(np.all((others.lasts >= lo) & (others.lasts <= hi), axis=1)):
+        inside = point_distances(xy, others.lasts[j]) <= reach
+        if not inside.any():
+            continue
+        edge = np.diff(np.concatenate([[0], inside.astype(np.int8), [0]]))
+        first, last = np.flatnonzero(edge == 1), np.flatnonzero(edge == -1) - 1  # runs of vertices inside
+        passed = max(int(others.ends[j]), 1) * step
+        if np.any((s[last] - s[first] >= step) & (passed < s[last])):
+            return int(j)
+    return -1
+
+
+def point_distances(points: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """Distances [m] (M,) from ``points`` (M, 2) to the point ``p`` (2,)."""
+    d = points - p
+    return np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])
+
+
 def _wait_place(tuned: Tuned) -> Optional[int]:
     """Sample index in the middle of the longest wait before arrival (None without waits)."""
     still = np.concatenate([[False], np.all(np.diff(tuned.xy, axis=0) == 0, axis=1)])
@@ -221,6 +259,8 @@ class Coordinator:
         self._looked: list = []  # the paths (solo_xy) the current :meth:`place` checked or tuned
         self._used_goals = False  # whether it built a path around the robots parked at their goals
         self.reused = 0  # placements kept by :meth:`_reuse` (for benchmarks and tests)
+        self._boxes: dict = {}  # id(trajectory) -> (trajectory, its bounding box (2, 2)), see :meth:`_boxes_of`
+        self.parked_skips = 0  # detours not velocity tuned because a parked robot bars them (:func:`parked_across`)
         self.margin = (2.0 * max(o.speed for o in first) * settings.dt) ** 2 / (4.0 * settings.distance) + 1e-3
 
     def _report(self, text: str) -> None:
@@ -249,7 +289,8 @@ class Coordinator:
         """Best motion of robot ``i`` among the trajectories ``others`` (parked at ``other_goals`` (P, 2))."""
         opt = self.first[i]
         self._looked, self._used_goals = [opt.solo_xy], False
-        clash = first_conflict(opt.solo_xy, others, self.cfg.distance)
+        trajectories, boxes = list(others), self._boxes_of(others)
+        clash = first_conflict(opt.solo_xy, self._near(opt.solo_xy, trajectories, boxes), self.cfg.distance)
         if clash is None:
             return Placed(opt.solo_xy, opt.solo_yaw, opt, 0)
         others = Traffic(others)  # indexed once for every timing tried below
@@ -300,12 +341,15 @@ class Coordinator:
             if best is not None and len(alt.solo_xy) - 1 >= best[0].arrival - gain:
                 continue  # cannot beat the best so far even without waiting
             self._looked.append(alt.solo_xy)
-            if first_conflict(alt.solo_xy, others, self.cfg.distance) is None:
+            if first_conflict(alt.solo_xy, self._near(alt.solo_xy, trajectories, boxes), self.cfg.distance) is None:
                 r = Tuned(alt.solo_xy, alt.solo_yaw, len(alt.solo_xy) - 1, 0)
             else:
                 if best is not None and tuned_count >= self.cfg.max_detours:
                     break
                 tuned_count += 1
+                if parked_across(alt.curve, alt.speed, self.cfg.dt, others, self.cfg.distance) >= 0:
+                    self.parked_skips += 1
+                    continue  # no timing along it keeps clear of that robot (see parked_across)
                 # only a timing counts here (where a detour gets stuck is not used): stop once it cannot arrive
                 r = self._tune(alt, others, limit if best is None else best[0].arrival - gain, give_up=True)
             if isinstance(r, Tuned) and (best is None or r.arrival < best[0].arrival - gain):
@@ -314,6 +358,24 @@ class Coordinator:
             return res
         tuned, chosen = best
         return Placed(tuned.xy, tuned.yaw, chosen, tuned.waited)
+
+    def _boxes_of(self, trajectories: Sequence[np.ndarray]) -> np.ndarray:
+        """Bounding boxes (J, 2, 2) [m] of ``trajectories`` ([j, 0] lower corner, [j, 1] upper), each computed once
+        per trajectory array (kept with it, so its id stays its own)."""
+        out = np.empty((len(trajectories), 2, 2))
+        for j, t in enumerate(trajectories):
+            got = self._boxes.get(id(t))
+            if got is None or got[0] is not t:
+                got = self._boxes[id(t)] = (t, np.array([t.min(0), t.max(0)]))
+            out[j] = got[1]
+        return out
+
+    def _near(self, xy: np.ndarray, trajectories: list, boxes: np.ndarray) -> list:
+        """The trajectories whose bounding box comes within the required distance of ``xy``'s: the very ones
+        :func:`first_conflict` looks at (the same comparisons, the same order), found from cached boxes."""
+        lo, hi = xy.min(0) - self.cfg.distance, xy.max(0) + self.cfg.distance
+        far = np.any(hi < boxes[:, 0], axis=1) | np.any(boxes[:, 1] < lo, axis=1)
+        return [trajectories[j] for j in np.flatnonzero(~far)]
 
     def _reuse(self, i: int, ahead: dict) -> Optional[Placed]:
         """A remembered placement of robot ``i`` that placing it afresh among ``ahead`` ({robot: xy}) would
