@@ -8,10 +8,11 @@ import pytest
 import yaml
 
 from mrnav_sim.sim.disturbances import (NONE, Actuators, Disturbances, OdomDrift, OdomNoise, Odometry, drift_of,
-                                    load_disturbances, parse_disturbances)
+                                    active_keys, load_disturbances, parse_disturbances)
 from mrnav_sim.sim.fleet import FleetSimulator
 from mrnav_sim.model.kinematics import RobotParams
 from mrnav_sim.model.scenario import ScenarioError, parse_scenario
+from conftest import CONFIG
 
 T = 0.1
 P = RobotParams()
@@ -228,3 +229,13 @@ def test_seed_makes_runs_repeatable_and_streams_independent():
         runs.append(fleet.state.copy())
     np.testing.assert_array_equal(runs[0], runs[1])
     np.testing.assert_array_equal(runs[0], runs[2])  # odometry noise leaves the wheel-noise sequence alone
+
+
+def test_active_keys_names_only_what_is_switched_on():
+    """The launcher's "disturbances on (...)" note: a section of zeros (odometry exact) is not named."""
+    realistic = load_disturbances(str(CONFIG / "disturbances" / "realistic.yaml")).as_dict()
+    assert active_keys(realistic) == ["actuator_time_constant_s", "wheel_noise", "wheel_slip_bias",
+                                      "command_latency_steps", "command_drop_probability"]
+    assert active_keys(NONE.as_dict()) == []
+    drift_only = Disturbances(seed=3, odom_drift=OdomDrift(yaw_rad_per_sqrt_s=0.001), wheel_slip_bias=(0.0, -0.01))
+    assert active_keys(drift_only.as_dict()) == ["wheel_slip_bias", "odom_drift"]

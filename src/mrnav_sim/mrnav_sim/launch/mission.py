@@ -22,6 +22,7 @@ from mrnav_sim.launch.mission_monitor import STATE_NAMES, MissionMonitor
 from mrnav_sim.ros.node_main import make_executor
 from mrnav_sim.launch.processes import NodeSpec, ProcessGroup
 from mrnav_sim.model.scenario import Scenario
+from mrnav_sim.sim.disturbances import active_keys
 
 GOAL_REACHED = 4
 FAULT = 5
@@ -506,7 +507,7 @@ class Mission:
                                                   f"t = {ev['t_s']:.1f} s ({100 * ev['depth_m']:.1f} cm deep)")
         if metrics["disturbances"]:
             drift = max((r["max_odom_drift_m"] for r in metrics["robots"]), default=0.0)
-            self.notes.append(f"disturbances on ({', '.join(k for k, v in metrics['disturbances'].items() if v and k != 'seed')}); "
+            self.notes.append(f"disturbances on ({', '.join(active_keys(metrics['disturbances']))}); "
                               f"errors above are against the true pose; largest odometry drift {100 * drift:.2f} cm")
         tracebacks = procs.tracebacks()
         for name, tail in tracebacks.items():

@@ -119,6 +119,21 @@ NONE = Disturbances()
 """Every disturbance off: the ideal robot of Eqs. 1 to 3."""
 
 
+def active_keys(section: dict[str, Any]) -> list[str]:
+    """The keys of a ``disturbances:`` section (as ``Disturbances.as_dict``) that switch something on.
+
+    A key counts when any number in its value is non-zero (``odom_drift: {position_m_per_sqrt_s: 0,
+    yaw_rad_per_sqrt_s: 0}`` does not); ``seed`` never counts. Section order is kept.
+    """
+    def on(value: Any) -> bool:
+        if isinstance(value, dict):
+            return any(on(v) for v in value.values())
+        if isinstance(value, (list, tuple)):
+            return any(on(v) for v in value)
+        return bool(value)
+    return [k for k, v in section.items() if k != "seed" and on(v)]
+
+
 def _is_number(value: Any) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(float(value))
 
