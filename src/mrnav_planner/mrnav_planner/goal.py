@@ -20,6 +20,19 @@ EXIT_REACHED, EXIT_NOT_REACHED, EXIT_REJECTED, EXIT_NO_SERVER = 0, 1, 2, 3
 CODE_NAMES = {0: "reached", 1: "rejected", 2: "canceled", 3: "aborted"}
 
 
+def result_line(code: int, reason: str, final_position_error: float) -> str:
+    """The ``result: ...`` line of a finished goal.
+
+    ``final_position_error`` [m] is shown for a goal the robot drove to (reached, canceled, aborted);
+    a rejected goal never moved the robot, so its distance to the refused goal is left out.
+    """
+    what = CODE_NAMES.get(int(code), f"code {code}")
+    line = f"result: {what}" + (f": {reason}" if reason else "")
+    if int(code) != 1 and math.isfinite(final_position_error):
+        line += f" (final position error {100 * final_position_error:.2f} cm)"
+    return line
+
+
 def parse_args(argv: Optional[list] = None) -> argparse.Namespace:
     p = argparse.ArgumentParser(prog="python -m mrnav_planner.goal", description=__doc__.split("\n\n")[0])
     p.add_argument("--robot", required=True, help="robot name (its namespace)")
@@ -114,10 +127,7 @@ def main(argv: Optional[list] = None) -> int:
                 print("mrnav-goal: canceled", flush=True)
                 return EXIT_NOT_REACHED
         res = result_future.result().result
-        what = CODE_NAMES.get(int(res.code), f"code {res.code}")
-        print(f"result: {what}" + (f": {res.reason}" if res.reason else "")
-              + (f" (final position error {100 * res.final_position_error:.2f} cm)"
-                 if math.isfinite(res.final_position_error) else ""), flush=True)
+        print(result_line(res.code, res.reason, res.final_position_error), flush=True)
         return {0: EXIT_REACHED, 1: EXIT_REJECTED}.get(int(res.code), EXIT_NOT_REACHED)
     finally:
         client.destroy()

@@ -1,0 +1,19 @@
+"""The ``mrnav-goal`` result line (pure formatting, no graph)."""
+from __future__ import annotations
+
+import math
+
+from mrnav_planner.goal import result_line
+
+
+def test_rejected_goal_shows_the_reason_without_a_final_error():
+    line = result_line(1, "goal (30.000, 2.000) is outside the workspace [0.0, 0.0, 7.0, 7.0]", 27.0)
+    assert line == "result: rejected: goal (30.000, 2.000) is outside the workspace [0.0, 0.0, 7.0, 7.0]"
+
+
+def test_driven_goals_show_the_final_error_in_cm():
+    assert result_line(0, "", 0.00004) == "result: reached (final position error 0.00 cm)"
+    assert result_line(2, "canceled by the client", 0.5) == \
+        "result: canceled: canceled by the client (final position error 50.00 cm)"
+    assert result_line(3, "preempted by a newer goal", math.nan) == "result: aborted: preempted by a newer goal"
+    assert result_line(7, "", 0.01) == "result: code 7 (final position error 1.00 cm)"
