@@ -19,6 +19,7 @@ import json
 import math
 import re
 import signal
+import time
 
 import numpy as np
 import pytest
@@ -144,6 +145,7 @@ def test_live_fleet_serves_goals(tmp_path, python_exe, ros_env, ros_domain_id):
         # (an observer that matched the odometry late, when the mission ran fast, sees the parked robots after it)
         spin_until(ex, lambda: all(obs.odom[r] for r in robots), 60, "every robot's odometry")
         t_live = obs.odom["robot1"][-1][0]
+        wall_live = time.monotonic()
 
         # 1. rejected: inside an obstacle (circle at (1.2, 1.5)), nothing moves
         for r in robots:
@@ -236,10 +238,12 @@ def test_live_fleet_serves_goals(tmp_path, python_exe, ros_env, ros_domain_id):
         # 7. the command: mrnav-goal exits 2 for a refused goal, 0 once reached (it prints feedback and the result)
         bad = _goal_command(ex, python_exe, ros_env, ros_domain_id, "robot1", 1.2, 1.5)
         assert bad.returncode == 2 and "result: rejected" in bad.stdout, bad.stdout + bad.stderr
+        assert "final position error" not in bad.stdout, bad.stdout  # the robot never drove to a refused goal
         good = _goal_command(ex, python_exe, ros_env, ros_domain_id, "robot1", 3.0, 2.0)
         assert good.returncode == 0 and "result: reached" in good.stdout, good.stdout + good.stderr
         assert "feedback: robot1 at" in good.stdout
         _wait_at(ex, obs, "robot1", (3.0, 2.0))
+        wall_live = time.monotonic() - wall_live
         run.proc.send_signal(signal.SIGINT)
         code = run.wait(ex)
     finally:
@@ -247,6 +251,7 @@ def test_live_fleet_serves_goals(tmp_path, python_exe, ros_env, ros_domain_id):
     metrics = json.loads((run.out / "metrics.json").read_text())
     assert metrics["collisions"] == [], metrics["collisions"]
     assert metrics["sim_time_s"] > t_live + 10.0  # the results cover the goals served after the mission
+    assert metrics["wall_time_s"] > wall_live  # ... in wall time too (it was the mission's alone)
     assert metrics["min_robot_separation_m"] >= 2 * scn.robot.radius + scn.clearance - 1e-3
     assert code in (0, 1), run.stdout
 

@@ -459,6 +459,8 @@ class Mission:
             executor.spin_once(timeout_sec=0.1)
             if not self._check_processes(procs, monitor):
                 break
+        if getattr(self.args, "serve", False) and not self.args.hold:
+            self.t_end_wall = time.monotonic()  # the results cover the served goals: wall time as simulated time
 
     # ------------------------------------------------------------------ report
     def _report(self, monitor: MissionMonitor, procs: ProcessGroup, exits: dict[str, str]) -> int:
