@@ -253,6 +253,13 @@ def test_live_fleet_serves_goals(tmp_path, python_exe, ros_env, ros_domain_id):
     assert metrics["sim_time_s"] > t_live + 10.0  # the results cover the goals served after the mission
     assert metrics["wall_time_s"] > wall_live  # ... in wall time too (it was the mission's alone)
     assert metrics["min_robot_separation_m"] >= 2 * scn.robot.radius + scn.clearance - 1e-3
+    # each robot is scored against its last served goal, not its scenario goal (it was 3 m off for robot1)
+    by_name = {r["name"]: r for r in metrics["robots"]}
+    for robot, goal in (("robot1", (3.0, 2.0)), ("robot2", (4.5, 4.5)), ("robot3", (6.2, 6.2))):
+        r = by_name[robot]
+        assert r["reached_goal"] and r["final_position_error_m"] <= GOAL_TOLERANCE, (robot, r)
+        assert r["arrival_time_s"] is not None and r["arrival_time_s"] > t_live, (robot, r)
+    assert metrics["makespan_s"] is not None
     assert code in (0, 1), run.stdout
 
 

@@ -484,6 +484,10 @@ class Mission:
             from mrnav_sim.launch.task_list import final_goals
 
             scored = final_goals(self.scenario, self.tasks)
+        elif getattr(self.args, "serve", False):  # ... against where each robot's last plan ends (its last goal)
+            from mrnav_sim.launch.task_list import served_goals
+
+            scored = served_goals(self.scenario, {n: monitor.plan_end(n) for n in self.scenario.robot_names})
         metrics = mission_metrics(scored, logs, reached, plan_report, monitor.missed(), sim_time,
                                   max(wall, 0.0), homing)
         if self.task_runner is not None:
@@ -498,7 +502,7 @@ class Mission:
                                              + (f": {t['reason']}" if t["reason"] else ""))
         for n in self.scenario.robot_names:
             if not reached[n]:
-                dist = monitor.distance_to_goal(n)
+                dist = monitor.distance_to_goal(n, scored.task(n).goal)
                 where = "never moved: no simulation step ran" if dist != dist else f"{dist:.2f} m away"
                 state = STATE_NAMES.get(monitor.state_of(n), "no controller status received")
                 self.failures.setdefault(n, f"did not reach its goal ({where}; controller: {state})")

@@ -179,11 +179,21 @@ class MissionMonitor(Node):
         counting an unfinished interval up to ``t_end`` [s] (default: the simulated time reached)."""
         return self.homing[name].steps(self.dt, self.sim_time if t_end is None else t_end)
 
-    def distance_to_goal(self, name: str) -> float:
+    def plan_end(self, name: str) -> Optional[tuple]:
+        """(x, y) [m] of the last pose of robot ``name``'s latest plan (None before any plan)."""
+        msg = self.plans.get(name)
+        if msg is None or not msg.poses:
+            return None
+        p = msg.poses[-1].pose.position
+        return (float(p.x), float(p.y))
+
+    def distance_to_goal(self, name: str, goal: Optional[tuple] = None) -> float:
+        """Distance [m] from robot ``name``'s last logged pose to ``goal`` (default: its scenario goal); NaN before
+        any step."""
         if not self.poses[name]:
             return math.nan
         x, y, _ = self.poses[name][max(self.poses[name])]
-        return math.dist((x, y), self.scenario.task(name).goal)
+        return math.dist((x, y), self.scenario.task(name).goal if goal is None else goal)
 
     def logs(self) -> list[RobotLog]:
         return [RobotLog.from_steps(n, self.dt, self.poses[n], self.cmds[n], self.references.get(n), self.odom[n])

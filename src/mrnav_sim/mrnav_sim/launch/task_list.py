@@ -124,6 +124,23 @@ def final_goals(scenario: Scenario, tasks: list[Task]) -> Scenario:
     return replace(scenario, robots=tuple(replace(r, goal=last.get(r.name, r.start)) for r in scenario.robots))
 
 
+def served_goals(scenario: Scenario, ends: dict, tolerance: float = 1e-3) -> Scenario:
+    """The scenario whose goals are where each robot's last plan ends (``bringup --serve``: goals sent at run time).
+
+    ``ends`` maps robot names to the (x, y) [m] of their last plan's last pose. A robot whose plan ends more
+    than ``tolerance`` [m] from its scenario goal was sent elsewhere: its goal becomes that end and its goal
+    yaw None (the launcher does not know the served goal's yaw); the others, and robots without a plan, keep
+    the scenario's goal and yaw.
+    """
+    robots = []
+    for r in scenario.robots:
+        end = ends.get(r.name)
+        if end is not None and math.dist(end, r.goal) > tolerance:
+            r = replace(r, goal=(float(end[0]), float(end[1])), goal_yaw=None)
+        robots.append(r)
+    return replace(scenario, robots=tuple(robots))
+
+
 class Schedule:
     """Which task each robot runs now; fed with the simulated time and the tasks' ends."""
 
