@@ -1,5 +1,5 @@
 # One completed simulation step of the whole fleet, published by sim_node on /mrnav/fleet_step
-# (reliable, volatile, depth 100) right after it advanced from step k to k + 1.
+# (reliable, volatile, depth 2000) right after it advanced from step k to k + 1.
 # Array fields are indexed like robot_names. Loggers need only this topic to record a run.
 
 # header.stamp: simulated time k * T of the poses below; header.frame_id: "map".
