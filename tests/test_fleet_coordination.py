@@ -127,6 +127,26 @@ def test_velocity_tuning_gives_up_only_when_it_cannot_arrive_in_time():
     assert isinstance(late, Blocked) and late.sample < best.arrival - 1
 
 
+def test_velocity_tuning_gives_up_on_a_late_timing_once_it_is_at_full_speed():
+    # A detour the coordinator would reject (it must arrive before the best so far: here one sample too
+    # late on an open path) is given up as soon as the robot is at full speed, not near the goal: the
+    # bound counts the ramp down to rest at the goal (levels - 1 samples a bound of distance / full speed
+    # misses), so it is exact once no speed-up is left to make. With the free prefix (driven at full
+    # speed before the sweep starts) it is given up at once, more than ``levels`` samples before the goal.
+    curve = smoothing.spline_curve(np.array([[0.5, 2.0], [3.0, 2.0], [5.0, 4.0]]))
+    st = Stations(curve, 0.15, DT, levels_for(0.15, DT, 0.25))
+    far = np.array([[9.0, 9.0], [9.0, 9.5]])  # another robot, nowhere near the path
+    for prefix in (False, True):
+        best = tune(st, [far], 0.36, 1500, prefix=prefix)
+        assert isinstance(best, Tuned) and best.waited == 0 and st.levels > 2
+        late = tune(st, [far], 0.36, best.arrival - 1, prefix=prefix, give_up=True)
+        assert isinstance(late, Blocked) and late.sample < best.arrival - st.levels
+        if not prefix:
+            assert late.sample <= st.levels + 1, "given up while still speeding up"
+        got = tune(st, [far], 0.36, best.arrival, prefix=prefix, give_up=True)  # in time: the very same timing
+        assert isinstance(got, Tuned) and np.array_equal(got.xy, best.xy)
+
+
 @pytest.mark.parametrize("speed", [0.15, 0.02])  # six speed levels; one level (every station a coarse one)
 def test_station_blocks_find_exactly_the_pairs_the_kd_tree_finds(speed):
     # Blocks taken whole or checked station by station must give the very (point, station) pairs of

@@ -351,7 +351,8 @@ class Coordinator:
                     self.parked_skips += 1
                     continue  # no timing along it keeps clear of that robot (see parked_across)
                 # only a timing counts here (where a detour gets stuck is not used): stop once it cannot arrive
-                r = self._tune(alt, others, limit if best is None else best[0].arrival - gain, give_up=True)
+                # in time to be kept (before best - gain, see below)
+                r = self._tune(alt, others, limit if best is None else best[0].arrival - gain - 1, give_up=True)
             if isinstance(r, Tuned) and (best is None or r.arrival < best[0].arrival - gain):
                 best = (r, alt)
         if best is None:

@@ -220,6 +220,25 @@ def _fast_profile(m: int, samples: int) -> np.ndarray:
     return np.cumsum(lv)
 
 
+@functools.lru_cache(maxsize=None)
+def _samples_to_rest(m: int) -> list:
+    """The fewest samples (ramp + 1,) that cover ``d = 0..ramp`` more stations and end at rest (moving at
+    most one station in the last sample), from any speed, for ``m`` speed levels; ``ramp = m (m + 1) / 2``.
+
+    Levels change by at most one a sample, so the last ``q`` samples move at most ``1, 2, .., q`` (at
+    most ``m``) stations: ``T`` samples cover at most ``S(T) = sum min(q, m)``, ``q = 1..T``. Past the
+    ramp down (``S(m) = ramp``) each ``m`` stations more cost one sample: ``d > ramp`` needs
+    ``m + ceil((d - ramp) / m)`` samples (see :func:`tune`'s ``give_up``).
+    """
+    out, covered, q = [0], 0, 0
+    for d in range(1, m * (m + 1) // 2 + 1):
+        while covered < d:
+            q += 1
+            covered += min(q, m)
+        out.append(q)
+    return out
+
+
 def tune(stations: Stations, others: "Traffic | Sequence[np.ndarray]", distance: float, max_samples: int,
          prefix: bool = True, give_up: bool = False) -> "Tuned | Blocked":
     """Earliest timing along ``stations`` keeping ``distance`` [m] from every trajectory of ``others``.
@@ -240,7 +259,8 @@ def tune(stations: Stations, others: "Traffic | Sequence[np.ndarray]", distance:
         as well be held just before it; long paths with a late conflict cost only their conflict zone).
     give_up : bool
         Return Blocked as soon as the goal can no longer be reached by ``max_samples`` even at full
-        speed from the furthest station reached so far, or at once when another robot comes near the
+        speed from the furthest station reached so far, slowing down one level a sample to arrive at
+        rest (:func:`_samples_to_rest`), or at once when another robot comes near the
         goal at ``max_samples`` or later (for callers that only want a timing: the Blocked then tells
         where the robot was at that sample, not how far it would get).
 
@@ -297,6 +317,9 @@ def tune(stations: Stations, others: "Traffic | Sequence[np.ndarray]", distance:
     next_hit = hit_k[ptr] if ptr < len(hit_k) else -1
     settled = max(hit_k[-1] if hit_k else -1, goal_last)  # from then on only the parked robots change the free set
     forward = _steps(m)[0]
+    if give_up:  # the fewest samples still needed to cover d stations and stop: see _samples_to_rest
+        to_rest = _samples_to_rest(m)
+        ramp = len(to_rest) - 1
     next_park = parked[0][0] if parked else horizon  # when the next robot parks at its goal
     for k in range(k0 + 1, horizon):
         if k >= next_park:
@@ -343,8 +366,10 @@ def tune(stations: Stations, others: "Traffic | Sequence[np.ndarray]", distance:
             return Tuned(xy=xy, yaw=yaw, arrival=k, waited=int(np.count_nonzero(idx[1:] == idx[:-1])))
         if steady:  # the same states for ever: the goal is never reached
             break
-        if give_up and k + -(-(n - 1 - top) // m) > horizon - 1:
-            return Blocked(tuple(stations.xy[p0 + best_i]), blocker, best_k)
+        if give_up:
+            d = n - 1 - top
+            if k + (to_rest[d] if d <= ramp else m - (ramp - d) // m) > horizon - 1:
+                return Blocked(tuple(stations.xy[p0 + best_i]), blocker, best_k)
     if parked:  # it waits for ever: the robot parked nearest ahead of where it gets to blocks it
         near = [p for p in parked if len(p[1])]
         if near:
