@@ -8,7 +8,9 @@ the fleet in a child process, recording every call of the coordination kernel: e
 each exact separation check (``first_conflict``), with their answers. Both revisions then replay
 the very same calls, each in its own child process, and the answers of this tree are compared with
 the recorded ones: every Tuned (its samples, stations, arrival, waits) or Blocked (place, blocker,
-sample) and every first conflict must be identical (exit 1 when any differs). Printed per room: the
+sample) and every first conflict must be identical (exit 1 when any differs); of a tuning that may
+give up (``give_up``, whose caller wants only a timing) a Blocked is compared only as Blocked (where
+it gave up depends on how tight the bound is). Printed per room: the
 calls, how many differ, and the CPU seconds [s] each revision spends in them (process time, the
 indexing of the other robots and the station profiles built outside the timed part, as the planner
 builds them once for many calls). The machine is shared, so the ratio of one run is the telling figure.
@@ -92,6 +94,8 @@ for c in calls:
         t = time.process_time()
         got = answer(vt.tune(st, others, distance, max_samples, prefix=prefix, give_up=give_up))
         secs["tune"] += time.process_time() - t
+        if give_up and got[0] == want[0] == "Blocked":  # where it gave up: not used, and earlier with a tighter bound
+            got, want = got[:1], want[:1]
         differ += not same(got, want)
     else:
         _, xy, others, distance, want = c
