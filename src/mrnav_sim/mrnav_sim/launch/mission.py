@@ -30,6 +30,8 @@ READY_STATES = {1, 2, 3, 4}  # HOLDING, TRACKING, HOMING, GOAL_REACHED
 BAG_TOPICS_WAIT = 5.0  # [s] longest wait, once the graph is ready, for the recorder to subscribe every documented topic
 PROCESS_CHECK_PERIOD = 0.02  # [s] longest time between two looks at the node processes during the mission
 LAST_RECORD_WAIT = 2.0  # [s] longest wait for the step record of the last robot's arrival
+BAG_QUIET_S = 0.2  # [s] with simulated time paused at the end, the recorder has taken everything once quiet this long
+BAG_DRAIN_S = 3.0  # [s] longest drain of the recorder at the end
 OBSERVERS_WAIT = 5.0  # [s] longest wait, in a split graph, for the other launchers to subscribe the step records
 OBSERVERS_READY_WAIT = 30.0  # [s] longest wait, in a split graph, for the other launchers to say they have every plan
 PLAN_RESUBSCRIBE_S = 2.0  # [s] a launcher whose controllers are ready but that lacks plans this long subscribes them anew
@@ -162,6 +164,8 @@ class Mission:
                 self._hold(monitor, executor, procs)
         finally:
             self.t_end_wall = self.t_end_wall or time.monotonic()
+            if "sim" in only and not self.stop.requested:
+                self._drain_into_bag(monitor, executor)
             # A container stops all its nodes in turn: give it time in proportion (about 0.1 s per node).
             exits = procs.stop_all(grace=5.0 + 0.1 * max((len(p.spec.robots) for p in procs.procs), default=0))
             # Drain what is still queued for the observer.
@@ -182,6 +186,21 @@ class Mission:
             if context.ok():
                 rclpy.shutdown(context=context)
         return 2 if self.refused else code
+
+    def _drain_into_bag(self, monitor: MissionMonitor, executor) -> None:
+        """Before the nodes are stopped: pause simulated time and take what is still on its way to the recorder.
+
+        Each topic is its own reliable stream: a step's record can arrive before the odometry sent ahead of it on
+        another topic, and a process that ends drops what it has not delivered yet (one odometry sample was seen
+        missing from a bag). Paused, nothing new is sent; the recorder is drained until it has taken nothing for
+        ``BAG_QUIET_S`` (at most ``BAG_DRAIN_S``). Called by the launcher that runs the simulator, unless interrupted.
+        """
+        if self.recorder is None:
+            return
+        self._call(monitor.pause_client, Trigger.Request(), executor, 2.0)
+        end = time.monotonic() + BAG_DRAIN_S
+        while time.monotonic() < end and time.monotonic() - self.recorder.last_message < BAG_QUIET_S:
+            executor.spin_once(timeout_sec=0.02)
 
     def _open_bag(self, context, executor) -> None:
         """Start recording every topic into ``<out>/bag`` (rosbag2, MCAP)."""

@@ -90,6 +90,7 @@ class MissionMonitor(Node):
         self.create_subscription(SimStatus, topics.SIM_STATUS, self._on_sim_status, topics.STREAM)
         self.start_client = self.create_client(Trigger, topics.SIM_START_SERVICE)
         self.realtime_client = self.create_client(SetBool, "/mrnav/sim/set_realtime")
+        self.pause_client = self.create_client(Trigger, topics.SIM_PAUSE_SERVICE)
 
     def _subscribe_plan(self, name: str) -> None:
         self._plan_subs[name] = self.create_subscription(Path, f"/{name}/{topics.PLAN}",

@@ -37,6 +37,7 @@ class BagRecorder:
     def __init__(self, node: Node, writer: BagWriter, exclude: Iterable[str] = EXCLUDED) -> None:
         self.node = node
         self.writer = writer
+        self.last_message = time.monotonic()  # [s] monotonic clock of the last message taken (to drain before a stop)
         self.exclude = set(exclude)
         self.skipped: dict[str, str] = {}  # topic -> why it is not recorded
         self._subs: dict[str, object] = {}
@@ -79,6 +80,7 @@ class BagRecorder:
         return new
 
     def _on_raw(self, topic: str, data: bytes) -> None:
+        self.last_message = time.monotonic()
         if not self.writer.closed:
             self.writer.write(topic, time.time_ns(), data)
 
