@@ -151,6 +151,46 @@ def test_lockstep_commands_answer_each_sample_and_stop_at_the_goal(harness):
     assert h.errors and abs(h.errors[-1].x_ref - 0.3) < 1e-9
 
 
+def test_a_fresh_controller_does_not_drive_on_a_plan_that_has_left_its_robot(harness):
+    # A replacement controller is given its predecessor's latched plan: a straight 0.2 m/s reference from (0, 0),
+    # whose robot stopped at (1.0, 0.0) when its controller died; at t = 20 s its reference is 1 m past the robot.
+    # The new one commands zero and waits for a plan (it would otherwise retime onto the old path and drive on),
+    # then tracks the plan sent from where the robot stands.
+    h = harness()
+    n = 101
+    h.send_plan(make_path(T * np.arange(n), np.column_stack([0.02 * np.arange(n), np.zeros(n)])))
+    robot = np.array([1.0, 0.0, 0.0])
+    for k in range(5):
+        cmd = h.answer(20.0 + k * T, robot)
+        assert cmd.left == 0.0 and cmd.right == 0.0
+    assert h.spin_until(lambda: h.status and h.status[-1].state == ControllerStatus.WAITING_FOR_PLAN)
+    assert "from where the robot stands" in h.status[-1].message
+    # the plan from here: 0.1 m/s along +x from (1.0, 0.0) from t = 20.5 s
+    h.send_plan(make_path(20.5 + T * np.arange(31), np.column_stack([1.0 + 0.01 * np.arange(31), np.zeros(31)])))
+    pose, speeds = robot.copy(), np.zeros(2)
+    for k in range(5, 40):
+        cmd = h.answer(20.0 + k * T, pose, speeds)
+        speeds = np.array([cmd.left, cmd.right])
+        pose = step(pose, speeds, T, P)
+    assert pose[0] > 1.2 and abs(pose[1]) < 0.005  # it drives on the new plan
+    seen = [s.state for s in h.status]
+    assert ControllerStatus.TRACKING in seen[seen.index(ControllerStatus.WAITING_FOR_PLAN):]
+
+
+def test_a_robot_at_its_plans_start_drives_at_once_even_when_the_plan_is_late(harness):
+    # the guard above lets every plan that starts at the robot through (5 cm off here), also one that is late
+    # against the simulated time (made from the robot's pose while the simulation ran on: it catches up)
+    h = harness()
+    n = 31
+    h.send_plan(make_path(T * np.arange(n), np.column_stack([0.01 * np.arange(n), np.zeros(n)])))
+    cmd = h.answer(0.1, np.array([0.0, 0.05, 0.0]))
+    assert cmd.left != 0.0 or cmd.right != 0.0
+    h2 = harness()
+    h2.send_plan(make_path(T * np.arange(n), np.column_stack([0.01 * np.arange(n), np.zeros(n)])))
+    cmd = h2.answer(2.0, np.array([0.0, 0.0, 0.0]))  # 0.2 m behind its reference, within reach of the path
+    assert cmd.left != 0.0 or cmd.right != 0.0
+
+
 # (controller, largest error after 5 s it must stay under, or None: must stay above 5 cm). The MERNN's bound
 # depends on the shipped model (measured 0.12 cm); Kanayama converges more slowly (measured 1.4 cm).
 @pytest.mark.parametrize("controller, bound", [("mernn", 0.005), ("kanayama", 0.03), ("feedforward", None)])

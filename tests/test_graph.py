@@ -505,12 +505,10 @@ def test_fresh_controller_makes_its_robot_plannable_again_and_resumes(tmp_path, 
     planner_log = (run.out / "logs" / "planner.log").read_text()
     got = re.search(r"robot3: [^;\n]+; plannable again from its actual pose \(([-0-9.]+), ([-0-9.]+)\) m", planner_log)
     assert got, planner_log[-2000:]
-    # ... that is, at one of robot3's odometry poses since it was stopped: a loaded machine may let the replacement
-    # drive a few steps on the latched old plan before its hold comes (0.10 m seen once), and the plan must start
-    # where the robot then is, not where it was stopped
+    # ... that is, where it was stopped: the replacement does not drive on the latched old plan, whose reference has
+    # left the robot, but waits for the plan from there (before that guard it drove a few steps: 0.10 m seen once)
     start = (float(got.group(1)), float(got.group(2)))
-    since = [o[1:3] for o in obs.odom["robot3"] if o[0] >= stopped_at[0]]
-    assert min(math.dist(start, xy) for xy in since) < 0.002
+    assert math.dist(start, stopped_at[1:3]) < 0.002, (start, stopped_at)
     assert "robot3: new plan, resumed from its actual pose" in planner_log
     # The resumed mission: every robot at its goal, no contact. A controller died, so the launcher still
     # reports it and exits 1 (the README's exit-1 list), with nothing else wrong.

@@ -91,6 +91,8 @@ class ControllerNode(Node):
         self._last_log = ""
         self._last_stamp: Optional[tuple[int, int]] = None  # stamp of the last odometry sample answered
         self._last_cmd: Optional[WheelVelocities] = None
+        # A node that has not driven yet drives only on a plan that starts where its robot is (_stale_first_plan)
+        self._plan_checked = False
 
         self.cmd_pub = self.create_publisher(WheelVelocities, topics.WHEEL_CMD, topics.STREAM)
         self.err_pub = self.create_publisher(TrackingError, topics.TRACKING_ERROR, topics.STREAM)
@@ -173,6 +175,27 @@ class ControllerNode(Node):
             state = State.HOLDING if t is None or t < self.session.t0 else State.TRACKING
             self._publish_status(state, "plan received", None)
 
+    def _stale_first_plan(self, pose: np.ndarray) -> Optional[StepOutput]:
+        """Zero speed, WAITING_FOR_PLAN, while this node has not driven yet and its plan starts more than
+        ``retime_distance`` from the robot; None otherwise.
+
+        A controller started for a robot that is already on its way (a replacement for one that died) is given the
+        latched plan of its predecessor, which starts where that one started, not where the robot stands now. It
+        must not drive on it (it would retime onto the old path): it waits for the plan the planner sends from where
+        the robot stands. Every normal start, and every plan made from the robot's pose, starts at the robot (a plan
+        that is late against the simulated time is then caught up with by retiming, as always).
+        """
+        if self._plan_checked or self.session.plan is None or self.session.plan_error:
+            return None
+        off = self.session.start_distance(pose)
+        if not off > self.cfg.retime_distance:
+            self._plan_checked = True
+            return None
+        message = (f"the plan it was given starts {off:.2f} m from the robot (a previous controller's latched plan?): "
+                   "waiting for a plan from where the robot stands")
+        return StepOutput(np.zeros(2), State.WAITING_FOR_PLAN, message,
+                          logs=[] if self._last_state == State.WAITING_FOR_PLAN else [("warn", message)])
+
     def _on_odom(self, msg: Odometry) -> None:
         stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
         if stamp == self._last_stamp and self._last_cmd is not None:
@@ -186,7 +209,7 @@ class ControllerNode(Node):
         v, omega = body.tolist()
         measured = wheel_speeds_from_body(v, omega, self.params) if math.isfinite(v) and math.isfinite(omega) \
             else np.full(2, np.nan)
-        out: StepOutput = self.session.update(t, pose, measured)
+        out: StepOutput = self._stale_first_plan(pose) or self.session.update(t, pose, measured)
         cmd = WheelVelocities()
         cmd.header.stamp = msg.header.stamp
         cmd.header.frame_id = self.base_frame

@@ -281,6 +281,12 @@ class TrackingSession:
         return self.ref_poses[-1]
 
     # -- one sample ----------------------------------------------------------------------------------
+    def start_distance(self, pose: np.ndarray) -> float:
+        """Distance [m] from ``pose`` (3,) to the plan's first reference position; NaN without a plan."""
+        if self.plan is None or self.ref_poses is None:
+            return math.nan
+        return float(math.hypot(self.ref_poses[0, 0] - pose[0], self.ref_poses[0, 1] - pose[1]))
+
     def update(self, t: float, pose: np.ndarray, measured: np.ndarray) -> StepOutput:
         """Command for the odometry sample at time ``t`` [s] with ``pose`` (3,) and measured wheel speeds (2,)."""
         pose = np.asarray(pose, dtype=float)
