@@ -176,3 +176,14 @@ def test_fastdds_gid_names_the_owning_process():
     assert not is_foreign(gid, [7642]) and is_foreign(gid, [7658])
     assert is_foreign(gid, [0x1DDA + 0x10000]) is False  # only the low 16 bits are known
     assert endpoint_pid16(bytes.fromhex("01030000da1d")) is None and not is_foreign(bytes(16), [1])  # not Fast DDS
+
+
+@pytest.mark.parametrize("name, expected", [
+    ("paper-three-robots", "paper-three-robots"), ("my room/2", "my_room_2"), ("../up", "_up"), ("..", "scenario"),
+])
+def test_the_default_run_folder_is_one_plain_folder_under_runs(name, expected, tmp_path, monkeypatch):
+    from mrnav_sim.launch.bringup import _default_out
+
+    monkeypatch.chdir(tmp_path)
+    out = _default_out(name)
+    assert out.parent.as_posix() == "runs" and out.name.endswith("-" + expected), out

@@ -36,6 +36,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import re
 import signal
 import sys
 from datetime import datetime
@@ -136,8 +137,13 @@ def parse_args(argv: Optional[list[str]] = None) -> argparse.Namespace:
 
 
 def _default_out(scenario_name: str) -> Path:
-    """``runs/<date>-<time>-<scenario>``, with ``-2``, ``-3``... when two runs start in the same second."""
-    base = Path("runs") / f"{datetime.now():%Y%m%d-%H%M%S}-{scenario_name}"
+    """``runs/<date>-<time>-<scenario>``, with ``-2``, ``-3``... when two runs start in the same second.
+
+    In the folder's name every character of the scenario name but letters, digits, ``.``, ``_`` and ``-`` becomes
+    ``_`` (a space or a ``/`` in a scenario's name made an awkward or a nested folder).
+    """
+    safe = re.sub(r"[^A-Za-z0-9._-]", "_", scenario_name).strip(".") or "scenario"
+    base = Path("runs") / f"{datetime.now():%Y%m%d-%H%M%S}-{safe}"
     out, n = base, 1
     while out.exists():
         n += 1
