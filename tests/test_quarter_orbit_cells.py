@@ -143,3 +143,31 @@ def test_corners_of_a_model_with_discs_are_those_of_every_vertex_polygon_pair():
         plain = allv[m.in_box(allv) & np.all(depth <= 1e-9, axis=1)]
         assert np.array_equal(m.corners, plain)
         assert 0 < len(plain) < len(allv), "some vertices are inside other polygons or the box edge"
+
+
+@pytest.mark.parametrize("seed", [2, 7])
+def test_cell_graph_with_discs_amended_from_the_base_graph_is_the_one_built_afresh(seed):
+    # The paths round robots parked at their goals search a model with discs added: its cell graph is
+    # the base model's (cached for that goal), amended near the discs. It must be the graph built from
+    # scratch on the same polygons: the same nodes (shifted the same), free cells, paths and lengths.
+    scn, model = _model(seed)
+    rng = np.random.default_rng(seed)
+    goal = np.asarray(scn.robots[0].goal, float)
+    radius = 0.35 + model.inflation
+    cfg = PlannerConfig()
+    changed = 0
+    for count in (1, 6, 25):
+        discs = rng.uniform(0.5, 9.5, (count, 2))
+        discs = discs[np.hypot(*(discs - goal).T) > 2.0 * radius]
+        amended_model = model.with_discs(discs, radius, cfg.polygon_sides)
+        plain_model = SafeModel._from_polygons(amended_model.box, amended_model.polygons, amended_model.inflation)
+        assert plain_model.extension() is None and amended_model.extension()[0] is model
+        for dr in (0.1, 0.05):
+            base = qo.goal_tree(model, goal, dr)
+            amended, plain = qo._build_tree(amended_model, goal, dr), qo._build_tree(plain_model, goal, dr)
+            assert amended.layout is None and plain.layout is not None  # the amended one came from the base
+            for name in ("pos", "free", "dist", "pred"):
+                assert np.array_equal(getattr(amended, name), getattr(plain, name)), (count, dr, name)
+            assert amended.enclosed == plain.enclosed
+            changed += int(np.sum(base.free != plain.free)) + int(np.sum(base.dist != plain.dist) > 0)
+    assert changed > 0, "the discs must change the graph for the test to mean much"

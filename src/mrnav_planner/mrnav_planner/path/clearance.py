@@ -199,7 +199,21 @@ class SafeModel:
         ang = (np.arange(sides) + 0.5) * 2.0 * math.pi / sides
         unit = np.column_stack([np.cos(ang), np.sin(ang)]) / math.cos(math.pi / sides)
         polys = list(self.polygons) + [np.asarray(c) + radius * unit for c in np.atleast_2d(centers)]
-        return SafeModel._from_polygons(self.box, polys, self.inflation)
+        model = SafeModel._from_polygons(self.box, polys, self.inflation)
+        model._base = self  # what it extends (see :meth:`extension`)
+        return model
+
+    def extension(self) -> "tuple[SafeModel, SafeModel] | None":
+        """(the model this one was made from by :meth:`with_discs`, a model of the added polygons alone),
+        or None. Every test here is a minimum or a conjunction over polygons, so this model's answers
+        are those of the two combined (the quarter-orbit cell graphs reuse the first one's work)."""
+        base = self.__dict__.get("_base")
+        if base is None:
+            return None
+        added = self.__dict__.get("_added")
+        if added is None:
+            added = self._added = SafeModel._from_polygons(self.box, self.polygons[len(base.polygons):], self.inflation)
+        return base, added
 
     # ----------------------------------------------------------------- points
     def clearance_bound(self, points: np.ndarray, reach: float, chunk: int = 20000) -> np.ndarray:

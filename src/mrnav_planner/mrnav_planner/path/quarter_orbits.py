@@ -44,12 +44,13 @@ straight segment can skip; the remaining waypoints are what PSO optimises.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 import math
 
 import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
+from scipy.spatial import cKDTree
 
 from mrnav_planner.path.clearance import SafeModel
 
@@ -277,6 +278,26 @@ def search(model: SafeModel, start: np.ndarray, goal: np.ndarray, radius_step: f
 
 
 @dataclass(frozen=True)
+class _Layout:
+    """What a cell graph of the same goal and step on a model with more polygons reuses (see
+    :func:`_tree_with_added`): per node (K,) the position before :func:`_shift_blocked` ``pos0``
+    (K, 2) [m], ``orbit``, the clearance bound before and after the shift ``lb0``, ``lb`` [m]; the
+    candidate moves ``e0`` (E, 2), which of them are free ``ok0`` (E,) and longer than 4 dr ``long0``
+    (E,); ``counts`` cells per orbit; ``tree`` a k-d tree over ``pos0``.
+    """
+
+    pos0: np.ndarray
+    orbit: np.ndarray
+    lb0: np.ndarray
+    lb: np.ndarray
+    e0: np.ndarray
+    ok0: np.ndarray
+    counts: np.ndarray
+    long0: np.ndarray
+    tree: cKDTree
+
+
+@dataclass(frozen=True)
 class GoalTree:
     """The cell graph of one goal and step, solved once: every node's shortest path to the goal.
 
@@ -292,6 +313,7 @@ class GoalTree:
     dist: np.ndarray
     pred: np.ndarray
     enclosed: bool
+    layout: "_Layout | None" = field(default=None, repr=False, compare=False)
 
     def path_from(self, model: SafeModel, start: np.ndarray) -> QOResult:
         """The shortest cell path from ``start`` (2,) [m]: the same path a search from the start finds
@@ -352,30 +374,96 @@ def goal_tree(model: SafeModel, goal: np.ndarray, dr: float) -> GoalTree:
 
 
 def _build_tree(model: SafeModel, goal: np.ndarray, dr: float) -> GoalTree:
+    ext = model.extension()
+    if ext is not None:  # a model with added polygons (robots parked at their goals): its base's graph, amended
+        base = goal_tree(ext[0], goal, dr)
+        if base.layout is not None:
+            return _tree_with_added(model, ext[1], base, goal, dr)
     box = model.box
     corners = np.array([[box[0], box[1]], [box[2], box[1]], [box[0], box[3]], [box[2], box[3]]])
     rmax = float(np.max(np.hypot(*(corners - goal).T))) + dr
     pos, orbit, within, counts, nbr = _orbit_nodes(goal, dr, rmax)
     keep = np.flatnonzero(model.in_box(pos))
-    pos, orbit, within = pos[keep], orbit[keep], within[keep]
-    e = _kept_edges(keep, nbr)
-    lb = model.clearance_bound(pos, 2.0 * dr)
-    pos, lb = _shift_blocked(model, goal, pos, orbit, counts, lb, dr)
+    pos0, orbit = pos[keep], orbit[keep]
+    e0 = _kept_edges(keep, nbr)
+    lb0 = model.clearance_bound(pos0, 2.0 * dr)
+    pos, lb = _shift_blocked(model, goal, pos0, orbit, counts, lb0, dr)
     free = lb >= -1e-9
-    e = e[free[e[:, 0]] & free[e[:, 1]]]
-    ok, length = _free_edges(model, pos, lb, e)
-    e, length = e[ok], length[ok]
+    ok = free[e0[:, 0]] & free[e0[:, 1]]
+    sel = np.flatnonzero(ok)
+    ok[sel], _ = _free_edges(model, pos, lb, e0[sel])
+    long0 = np.hypot(*(pos[e0[:, 1]] - pos[e0[:, 0]]).T) + 1e-9 > 4.0 * dr
+    layout = _Layout(pos0, orbit, lb0, lb, e0.astype(np.int32), ok, counts, long0,
+                     cKDTree(pos0, balanced_tree=False, compact_nodes=False))
+    return _solve(model, goal, dr, pos, free, orbit, e0[ok], layout)
+
+
+def _tree_with_added(model: SafeModel, added: SafeModel, base: GoalTree, goal: np.ndarray, dr: float) -> GoalTree:
+    """The cell graph :func:`_build_tree` builds on ``model`` (``base``'s model plus the polygons of
+    ``added``), from ``base``'s: the same nodes, moves and shortest paths, computed only where the added
+    polygons can change them.
+
+    Clearance bounds and segment tests are minima and conjunctions over polygons, so ``model``'s are
+    ``base``'s combined with ``added``'s. A node whose bounding-circle distance to every added polygon
+    is at least 3 dr keeps its node, freedom and shift (a shifted node's points lie within 0.7 dr of
+    its centre, inside the polygon that blocks it, so their bound there stays below any added polygon's
+    bounding-circle distance, >= 2 dr, the bound's reach); the other nodes are bounded and shifted
+    afresh on ``model``. A move between two nodes where ``base`` has them keeps ``base``'s answer,
+    and-ed with the added polygons' test (skipped where the ends' bounds prove the move free); the
+    moves of nodes that moved are tested afresh on ``model``.
+    """
+    lay = base.layout
+    if not added.polygons:
+        return _solve(model, goal, dr, base.pos, base.free, lay.orbit, lay.e0[lay.ok0].astype(np.int64), None)
+    # the nodes within 3 dr of an added polygon's bounding circle (a superset is as good: they are redone)
+    found = lay.tree.query_ball_point(added._centres, added._radii + 3.0 * dr)
+    near = np.unique(np.concatenate([np.asarray(f, dtype=np.int64) for f in found]))
+    pos, lb = base.pos.copy(), lay.lb.copy()
+    # lower bounds [m] of the distance from each node to the added polygons: a far node is 3 dr from a
+    # bounding circle and its shift moved it less than dr
+    own = np.full(len(pos), 2.0 * dr)
+    is_near = np.zeros(len(pos), dtype=bool)
+    is_near[near] = True
+    if len(near):
+        own[near] = added.clearance_bound(lay.pos0[near], 2.0 * dr)
+        lb0 = np.minimum(lay.lb0[near], own[near])
+        pos[near], lb[near] = _shift_blocked(model, goal, lay.pos0[near], lay.orbit[near], lay.counts, lb0, dr)
+        shifted = near[np.any(pos[near] != lay.pos0[near], axis=1)]
+        own[shifted] = added.clearance_bound(pos[shifted], 2.0 * dr)
+    free = lb >= -1e-9
+    moved = np.any(pos != base.pos, axis=1)  # nodes not where the base graph has them
+    a, b = lay.e0[:, 0], lay.e0[:, 1]
+    ok = free[a] & free[b]
+    either = moved[a] | moved[b]
+    fresh = np.flatnonzero(ok & either)
+    ok &= lay.ok0 | either
+    # a move between unmoved free nodes (free in the base graph too): the base's answer and the added
+    # polygons' test, skipped where the ends' bounds prove it free (as :func:`_free_edges` does; two far
+    # ends prove it unless the move is longer than 4 dr)
+    kept = np.flatnonzero(ok & ~either & (is_near[a] | is_near[b] | lay.long0))
+    ka, kb = pos[a[kept]], pos[b[kept]]
+    unsure = own[a[kept]] + own[b[kept]] < np.hypot(*(kb - ka).T) + 1e-9
+    ok[kept[unsure]] = added.segments_free(ka[unsure], kb[unsure])
+    if len(fresh):
+        ok[fresh], _ = _free_edges(model, pos, lb, lay.e0[fresh])
+    return _solve(model, goal, dr, pos, free, lay.orbit, lay.e0[ok].astype(np.int64), None)
+
+
+def _solve(model: SafeModel, goal: np.ndarray, dr: float, pos: np.ndarray, free: np.ndarray, orbit: np.ndarray,
+           e: np.ndarray, layout: "_Layout | None") -> GoalTree:
+    """The :class:`GoalTree` of nodes ``pos`` (M, 2) [m] (``free`` (M,)) and free moves ``e`` (E, 2): the
+    goal linked to the free innermost nodes it sees, every node's shortest path to it (Dijkstra)."""
     n = len(pos)
-    # goal <-> innermost orbit
+    length = np.hypot(*(pos[e[:, 1]] - pos[e[:, 0]]).T)
     inner = np.flatnonzero((orbit == 1) & free)
     inner = inner[model.segments_free(np.repeat(goal[None], len(inner), 0), pos[inner])]
     if len(inner) == 0:
-        return GoalTree(goal, dr, pos, free, np.full(n, np.inf), np.full(n, n), True)
+        return GoalTree(goal, dr, pos, free, np.full(n, np.inf), np.full(n, n), True, layout)
     e = np.vstack([e, np.column_stack([np.full(len(inner), n), inner])])
     w = np.concatenate([length, np.hypot(*(goal - pos[inner]).T)]) + 1e-12
     graph = coo_matrix((w, (e[:, 0], e[:, 1])), shape=(n + 1, n + 1)).tocsr()
     dist, pred = dijkstra(graph, directed=False, indices=n, return_predecessors=True)
-    return GoalTree(goal.copy(), dr, pos, free, dist[:n], pred[:n].astype(np.int32), False)
+    return GoalTree(goal.copy(), dr, pos, free, dist[:n], pred[:n].astype(np.int32), False, layout)
 
 
 def _search_once(model: SafeModel, start: np.ndarray, goal: np.ndarray, dr: float) -> QOResult:
