@@ -504,8 +504,11 @@ def _detour_builder(scn: Scenario, cfg: PlannerConfig, model: SafeModel):
             if not straight and not search:
                 stats["no path: legs not straight (no search)"] += 1
                 return None, False
-            first = _leg(cfg, m, start, via, search, from_end=True)
-            second = _leg(cfg, m, via, goal, search) if first is not None else None
+            if straight:  # both legs are their straight segments (what _leg would test again and return)
+                first, second = np.array([start, via]), np.array([via, goal])
+            else:
+                first = _leg(cfg, m, start, via, search, from_end=True)
+                second = _leg(cfg, m, via, goal, search) if first is not None else None
             if first is None or second is None:
                 stats["no path: no leg"] += 1
                 return None, not straight

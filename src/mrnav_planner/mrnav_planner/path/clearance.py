@@ -158,7 +158,7 @@ class SafeModel:
         return cls._from_polygons(box, polys, inflation)
 
     @classmethod
-    def _from_polygons(cls, box: np.ndarray, polys: list, inflation: float) -> "SafeModel":
+    def _from_polygons(cls, box: np.ndarray, polys: list, inflation: float, corners: bool = True) -> "SafeModel":
         emax = max((len(p) for p in polys), default=3)
         n_p = len(polys)
         normals = np.zeros((n_p, emax, 2))
@@ -181,7 +181,7 @@ class SafeModel:
         model._vy = np.ascontiguousarray(verts[..., 1])
         model._centres = np.array([p.mean(axis=0) for p in polys]).reshape(-1, 2)
         model._radii = np.array([np.max(np.hypot(*(p - p.mean(axis=0)).T)) for p in polys])
-        if polys:
+        if polys and corners:  # (without: no corners, for a model only combined with another's tests)
             allv = np.concatenate(polys)
             owner = np.concatenate([np.full(len(p), i) for i, p in enumerate(polys)])
             keep = model.in_box(allv)
@@ -206,13 +206,15 @@ class SafeModel:
     def extension(self) -> "tuple[SafeModel, SafeModel] | None":
         """(the model this one was made from by :meth:`with_discs`, a model of the added polygons alone),
         or None. Every test here is a minimum or a conjunction over polygons, so this model's answers
-        are those of the two combined (the quarter-orbit cell graphs reuse the first one's work)."""
+        are those of the two combined (the quarter-orbit cell graphs reuse the first one's work). The second
+        has no ``corners`` (it is only combined with the first, never searched alone)."""
         base = self.__dict__.get("_base")
         if base is None:
             return None
         added = self.__dict__.get("_added")
         if added is None:
-            added = self._added = SafeModel._from_polygons(self.box, self.polygons[len(base.polygons):], self.inflation)
+            added = self._added = SafeModel._from_polygons(self.box, self.polygons[len(base.polygons):], self.inflation,
+                                                           corners=False)
         return base, added
 
     # ----------------------------------------------------------------- points
