@@ -283,7 +283,8 @@ class _Layout:
     :func:`_tree_with_added`): per node (K,) the position before :func:`_shift_blocked` ``pos0``
     (K, 2) [m], ``orbit``, the clearance bound before and after the shift ``lb0``, ``lb`` [m]; the
     candidate moves ``e0`` (E, 2), which of them are free ``ok0`` (E,) and longer than 4 dr ``long0``
-    (E,); ``counts`` cells per orbit; ``tree`` a k-d tree over ``pos0``.
+    (E,); ``counts`` cells per orbit. About 75 bytes a node: kept only for graphs of at most
+    ``_LAYOUT_NODES`` nodes (a room's; a big map's graphs are built afresh, and kept small).
     """
 
     pos0: np.ndarray
@@ -294,7 +295,14 @@ class _Layout:
     ok0: np.ndarray
     counts: np.ndarray
     long0: np.ndarray
-    tree: cKDTree
+    _tree: list = field(default_factory=list, repr=False, compare=False)
+
+    @property
+    def tree(self) -> cKDTree:
+        """k-d tree over ``pos0``, built on first use (most graphs never get discs added)."""
+        if not self._tree:
+            self._tree.append(cKDTree(self.pos0, balanced_tree=False, compact_nodes=False))
+        return self._tree[0]
 
 
 @dataclass(frozen=True)
@@ -338,6 +346,7 @@ class GoalTree:
         return QOResult(path, dr, int(self.free.sum()))
 
 
+_LAYOUT_NODES = 50_000  # largest cell graph that keeps its :class:`_Layout` (a 10 m room's has about 9 300 nodes)
 _TREE_NODES = 4_000_000  # nodes kept in the per-model cache of goal trees (about 30 bytes each)
 
 
@@ -392,9 +401,10 @@ def _build_tree(model: SafeModel, goal: np.ndarray, dr: float) -> GoalTree:
     ok = free[e0[:, 0]] & free[e0[:, 1]]
     sel = np.flatnonzero(ok)
     ok[sel], _ = _free_edges(model, pos, lb, e0[sel])
-    long0 = np.hypot(*(pos[e0[:, 1]] - pos[e0[:, 0]]).T) + 1e-9 > 4.0 * dr
-    layout = _Layout(pos0, orbit, lb0, lb, e0.astype(np.int32), ok, counts, long0,
-                     cKDTree(pos0, balanced_tree=False, compact_nodes=False))
+    layout = None
+    if len(pos0) <= _LAYOUT_NODES:
+        long0 = np.hypot(*(pos[e0[:, 1]] - pos[e0[:, 0]]).T) + 1e-9 > 4.0 * dr
+        layout = _Layout(pos0, orbit.astype(np.int32), lb0, lb, e0.astype(np.int32), ok, counts, long0)
     return _solve(model, goal, dr, pos, free, orbit, e0[ok], layout)
 
 
