@@ -282,8 +282,8 @@ class _Layout:
     """What a cell graph of the same goal and step on a model with more polygons reuses (see
     :func:`_tree_with_added`): per node (K,) the position before :func:`_shift_blocked` ``pos0``
     (K, 2) [m], ``orbit``, the clearance bound before and after the shift ``lb0``, ``lb`` [m]; the
-    candidate moves ``e0`` (E, 2), which of them are free ``ok0`` (E,) and longer than 4 dr ``long0``
-    (E,); ``counts`` cells per orbit. About 75 bytes a node: kept only for graphs of at most
+    candidate moves ``e0`` (E, 2) and which of them are free ``ok0`` (E,); ``counts`` cells per orbit.
+    About 70 bytes a node: kept only for graphs of at most
     ``_LAYOUT_NODES`` nodes (a room's; a big map's graphs are built afresh, and kept small).
     """
 
@@ -294,7 +294,6 @@ class _Layout:
     e0: np.ndarray
     ok0: np.ndarray
     counts: np.ndarray
-    long0: np.ndarray
     _tree: list = field(default_factory=list, repr=False, compare=False)
 
     @property
@@ -403,8 +402,7 @@ def _build_tree(model: SafeModel, goal: np.ndarray, dr: float) -> GoalTree:
     ok[sel], _ = _free_edges(model, pos, lb, e0[sel])
     layout = None
     if len(pos0) <= _LAYOUT_NODES:
-        long0 = np.hypot(*(pos[e0[:, 1]] - pos[e0[:, 0]]).T) + 1e-9 > 4.0 * dr
-        layout = _Layout(pos0, orbit.astype(np.int32), lb0, lb, e0.astype(np.int32), ok, counts, long0)
+        layout = _Layout(pos0, orbit.astype(np.int32), lb0, lb, e0.astype(np.int32), ok, counts)
     return _solve(model, goal, dr, pos, free, orbit, e0[ok], layout)
 
 
@@ -448,9 +446,8 @@ def _tree_with_added(model: SafeModel, added: SafeModel, base: GoalTree, goal: n
     fresh = np.flatnonzero(ok & either)
     ok &= lay.ok0 | either
     # a move between unmoved free nodes (free in the base graph too): the base's answer and the added
-    # polygons' test, skipped where the ends' bounds prove it free (as :func:`_free_edges` does; two far
-    # ends prove it unless the move is longer than 4 dr)
-    kept = np.flatnonzero(ok & ~either & (is_near[a] | is_near[b] | lay.long0))
+    # polygons' test, skipped where the ends' bounds prove it free (as :func:`_free_edges` does)
+    kept = np.flatnonzero(ok & ~either)
     ka, kb = pos[a[kept]], pos[b[kept]]
     unsure = own[a[kept]] + own[b[kept]] < np.hypot(*(kb - ka).T) + 1e-9
     ok[kept[unsure]] = added.segments_free(ka[unsure], kb[unsure])
