@@ -34,6 +34,7 @@ from nav_msgs.msg import Odometry, Path
 from mrnav_sim.ros import topics
 from mrnav_sim.model.kinematics import RobotParams, wheel_speeds_from_body
 from mrnav_sim.ros.node_main import spin_node
+from mrnav_sim.ros.quick_log import QuickLogger
 from mrnav_sim.ros.ros_conversions import odometry_values, path_arrays
 from mrnav_sim.ros.ros_params import declare_config
 from mrnav_sim.ros.subscriber_count import SubscriberCount
@@ -58,6 +59,7 @@ class ControllerNode(Node):
         self.cfg = cfg
         self.robot = cfg.robot_name or self.get_namespace().strip("/").replace("/", "_") or "robot"
         self.base_frame = topics.base_frame(self.robot)
+        self._quick_log = QuickLogger(self.get_logger())  # rclpy's reads the caller's source per line (0.5 ms)
         params, dt, disturbances = RobotParams(), 0.1, None
         if not fault and cfg.scenario:
             try:
@@ -104,7 +106,7 @@ class ControllerNode(Node):
             self._log("error", f"FAULT: {fault}; commanding zero speed")
             self._publish_status(State.FAULT, fault, None)
         else:
-            self.get_logger().info(f"{cfg.controller} controller for {self.robot}{self._model_identity()}: "
+            self._quick_log.info(f"{cfg.controller} controller for {self.robot}{self._model_identity()}: "
                                    f"wheel base {params.wheel_base:g} m, limit {params.max_wheel_speed:g} m/s, "
                                    f"T = {dt:g} s{self._predictor_note()}")
             self._publish_status(State.WAITING_FOR_PLAN, "waiting for a plan", None)
@@ -129,14 +131,7 @@ class ControllerNode(Node):
         if text == self._last_log:
             return
         self._last_log = text
-        logger = self.get_logger()
-        # One call site per severity: rclpy refuses a call site whose severity changes.
-        if level == "error":
-            logger.error(text)
-        elif level == "warn":
-            logger.warning(text)
-        else:
-            logger.info(text)
+        self._quick_log.log(level if level in ("error", "warn") else "info", text, 2)
 
     def _publish_status(self, state: State, message: str, stamp, progress: float = 0.0,
                         distance: float = float("nan")) -> None:

@@ -79,6 +79,7 @@ from std_srvs.srv import SetBool, Trigger
 from mrnav_sim.ros import topics
 from mrnav_sim.sim.fleet import FleetSimulator
 from mrnav_sim.ros.node_main import spin_node
+from mrnav_sim.ros.quick_log import QuickLogger
 from mrnav_sim.ros.subscriber_count import SubscriberCount
 from mrnav_sim.ros.ros_conversions import quaternion_yaw, time_msg, time_seconds
 from mrnav_sim.sim.disturbance_params import declare_disturbances
@@ -92,6 +93,7 @@ class SimNode(Node):
 
     def __init__(self, **kwargs) -> None:
         super().__init__("sim_node", **kwargs)
+        self._quick_log = QuickLogger(self.get_logger())  # per-robot lines; rclpy's reads the caller's source (0.5 ms)
         if self.get_parameter("use_sim_time").value:
             # The simulator is the clock source; it must pace itself on the wall clock.
             self.get_logger().warn("use_sim_time is ignored by sim_node: it publishes /clock itself")
@@ -171,7 +173,7 @@ class SimNode(Node):
         if np.isfinite(yaw):
             self.fleet.set_yaw(i, yaw)
             self.yaw_from_plan[i] = True
-            self.get_logger().info(f"{self.fleet.names[i]}: initial yaw {yaw:+.3f} rad taken from its plan")
+            self._quick_log.info(f"{self.fleet.names[i]}: initial yaw {yaw:+.3f} rad taken from its plan")
             self._publish_state()
 
     def _warn_limited(self, key: tuple, text: str, period: float = 1.0) -> None:
@@ -179,7 +181,7 @@ class SimNode(Node):
         now = time.monotonic()
         if now - self._last_warn.get(key, -np.inf) >= period:
             self._last_warn[key] = now
-            self.get_logger().warn(text)
+            self._quick_log.warning(text)
 
     def _reject(self, i: int, kind: str, reason: str) -> None:
         self.fleet.rejected[i] += 1
@@ -199,7 +201,7 @@ class SimNode(Node):
             cmd = np.array([msg.left, msg.right])
         stamp = time_seconds(msg.header.stamp)
         if self.fleet.note_command(i, stamp):
-            self.get_logger().info(f"{name}: commands resumed, watchdog released the robot")
+            self._quick_log.info(f"{name}: commands resumed, watchdog released the robot")
         self.latest[i] = cmd
         if not self.running or self.realtime:
             return
@@ -336,7 +338,7 @@ class SimNode(Node):
         was_live = fleet.live()
         report = fleet.advance(commands)
         for i in np.flatnonzero(was_live & ~fleet.live()):
-            self.get_logger().warn(f"{fleet.names[i]}: no command for {self.config.watchdog_timeout} s of "
+            self._quick_log.warning(f"{fleet.names[i]}: no command for {self.config.watchdog_timeout} s of "
                                    f"simulated time; watchdog stopped the robot")
         record.left_applied = report.applied[:, 0].tolist()
         record.right_applied = report.applied[:, 1].tolist()
