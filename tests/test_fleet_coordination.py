@@ -540,8 +540,9 @@ def test_more_priority_orders_with_the_longest_waiter_first_beat_the_first_plan_
     # A 10-robot room whose first plans' sum of arrival times is above 1.15 x the solo durations: moving
     # the robot that waited longest to the front gives a plan that arrives earlier (and is checked whole).
     scn = parse_scenario(random_document(24, size=6.0, robots=10, obstacles=4))
-    plain = plan(scn, seed=24, config=PlannerConfig(order_rounds=0))
-    better = plan(scn, seed=24)
+    # (without the neighbourhood search, which runs before the extra orders and may leave them nothing to do)
+    plain = plan(scn, seed=24, config=PlannerConfig(order_rounds=0, neighbourhood_rounds=0))
+    better = plan(scn, seed=24, config=PlannerConfig(neighbourhood_rounds=0))
     check_fleet(scn, better)
 
     def cost(p):

@@ -76,6 +76,15 @@ class PlannerConfig:
         "space_time: when the fleet plan's sum of arrival times exceeds 1.15 x the sum of solo durations, "
         "up to this many more priority orders, each with the robot that waited longest moved to the front "
         "(kept when it beats the plan in hand); 0: none"))
+    neighbourhood_rounds: int = field(default=24, metadata=param(
+        "space_time: rounds of large neighbourhood search on the finished fleet plan (fleet/neighbourhood.py): "
+        "each re-places a few robots (the longest waiter or the last to arrive, and the robots in its way) "
+        "and is kept only when neither the makespan nor the sum of arrivals grows and one shrinks; 0: none"))
+    neighbourhood_size: int = field(default=6, metadata=param(
+        "space_time: robots re-placed together in one neighbourhood round (the chosen robot included)"))
+    neighbourhood_patience: int = field(default=16, metadata=param(
+        "space_time: the neighbourhood search stops after this many rounds in a row that did not improve the "
+        "plan; 0: only after neighbourhood_rounds"))
     coordination_time_limit: float = field(default=120.0, metadata=param(
         "space_time: give up (exit 3) when coordinating the fleet takes longer than this wall time; 0: no limit",
         "s"))
@@ -106,6 +115,10 @@ class PlannerConfig:
                 raise ValueError(f"parameter {name!r} must be >= 0, got {value!r}")
         if not isinstance(self.order_rounds, int) or isinstance(self.order_rounds, bool) or self.order_rounds < 0:
             raise ValueError(f"parameter 'order_rounds' must be an integer >= 0, got {self.order_rounds!r}")
+        for name, low in (("neighbourhood_rounds", 0), ("neighbourhood_size", 1), ("neighbourhood_patience", 0)):
+            value = getattr(self, name)
+            if not isinstance(value, int) or isinstance(value, bool) or value < low:
+                raise ValueError(f"parameter {name!r} must be an integer >= {low}, got {value!r}")
         if self.max_reorders < 0 or not isinstance(self.max_reorders, int) or isinstance(self.max_reorders, bool):
             raise ValueError(f"parameter 'max_reorders' must be an integer >= 0, got {self.max_reorders!r}")
         for name in ("solo_workers", "solo_workers_from"):

@@ -50,6 +50,7 @@ from mrnav_sim.model.scenario import RobotTask, Scenario
 from mrnav_planner.fleet import coordination
 from mrnav_planner.fleet import multirobot
 from mrnav_planner.fleet import lanes
+from mrnav_planner.fleet import neighbourhood
 from mrnav_planner.fleet import roundabout
 from mrnav_planner.path import parallel
 from mrnav_planner.path import pso
@@ -641,6 +642,23 @@ def _longest_waiter_first(coord: coordination.Coordinator, placed: list, order: 
     return placed, order, notes
 
 
+def _neighbourhood_search(coord: coordination.Coordinator, placed: list, order: list, notes: list,
+                          cfg: PlannerConfig, seed: int) -> tuple:
+    """``cfg.neighbourhood_rounds`` rounds of :func:`.neighbourhood.improve` on the fleet plan ``placed`` (made in
+    the priority ``order``), seeded with the plan's ``seed``; returns the (placed, notes) it keeps."""
+    if not cfg.neighbourhood_rounds:
+        return placed, notes
+    lns = neighbourhood.improve(coord, placed, cfg.neighbourhood_rounds, cfg.neighbourhood_size, seed,
+                                patience=cfg.neighbourhood_patience, order=order)
+    if not lns.kept:
+        return placed, notes
+    dt = coord.cfg.dt
+    return lns.placed, list(notes) + [
+        f"{lns.kept} of {lns.rounds} neighbourhood rounds (a few robots placed again) shortened the plan: makespan "
+        f"{lns.before[0] * dt:.1f} -> {lns.after[0] * dt:.1f} s, sum of arrivals {lns.before[1] * dt:.1f} -> "
+        f"{lns.after[1] * dt:.1f} s"]
+
+
 def _alternative(first: list, build: Callable, make: Callable, chains: dict, label: str,
                  bound: Optional[tuple] = None):
     """Coordinate the fleet with robot i on the path through the via points ``chains[i]`` (a list of
@@ -724,6 +742,7 @@ def _coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: li
 
     coord = make(first)
     order = _priority_order(first, settings.distance)
+    searched = None  # the plan the neighbourhood search returned (see _neighbourhood_search)
     try:
         # robots crossing at one place: the roundabout first; kept at once within 1.3 x the longest solo duration
         ring = _roundabout(first, build, settings, make)
@@ -752,11 +771,15 @@ def _coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: li
                 if ring is not None and _fleet_cost(ring[0]) < _fleet_cost(placed):
                     placed, notes = ring
                 else:
+                    placed, notes = _neighbourhood_search(coord, placed, order, notes, cfg, seed)
+                    searched = placed
                     placed, order, notes = _longest_waiter_first(coord, placed, order, notes, cfg.order_rounds)
             if _fleet_cost(placed)[0] > 1.3 * solo_end:  # robots queue: try lanes (head-on meetings)
                 lane = _keep_right(first, build, settings, make, bound=_fleet_cost(placed))
                 if lane is not None and _fleet_cost(lane[0]) < _fleet_cost(placed):
                     placed, notes = lane
+        if placed is not searched:  # (again) on the plan that beat the searched one
+            placed, notes = _neighbourhood_search(coord, placed, order, notes, cfg, seed)
     except coordination.CoordinationError as exc:
         name = scn.robots[exc.robot].name
         x, y = exc.place
