@@ -602,9 +602,7 @@ def _priority_order(first: list, distance: float, longest_first: bool = True) ->
     return sorted(range(len(first)), key=lambda i: (key[i], sign * len(first[i].solo_xy)))
 
 
-def _fleet_cost(placed: list) -> tuple:
-    """(makespan, sum of arrival times) of placed robots [samples]."""
-    return max(len(p.xy) for p in placed) - 1, sum(len(p.xy) - 1 for p in placed)
+_fleet_cost = neighbourhood.fleet_cost  # (makespan, sum of arrival times) of placed robots [samples]
 
 
 # a fleet plan whose sum of arrival times exceeds this many times the sum of solo durations gets more orders
