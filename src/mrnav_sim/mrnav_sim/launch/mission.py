@@ -16,6 +16,7 @@ from std_srvs.srv import SetBool, Trigger
 
 from mrnav_sim.ros import topics
 from mrnav_sim.ros.domain import claim_domain_id, discovery_environment, domain_holder, pick_domain_id, record_holder, ros_environment
+from mrnav_sim.ros.discovery_profile import discovery_profile, occupied_slots
 from mrnav_sim.launch.graph_layout import PARTS, compose, select
 from mrnav_sim.launch.metrics import mission_metrics
 from mrnav_sim.launch.mission_monitor import STATE_NAMES, MissionMonitor
@@ -134,6 +135,14 @@ class Mission:
             peers = env.get("ROS_STATIC_PEERS", "")
             self._say(f"mrnav: this host runs {here}; discovery {env['ROS_AUTOMATIC_DISCOVERY_RANGE']}"
                       + (f", static peers {peers}" if peers else ""))
+        specs = self._process_specs()
+        # LOCALHOST discovery reaches 32 participant slots only: list every slot this run needs (see discovery_profile).
+        updates, notes = discovery_profile(domain, 1 + len(specs), occupied_slots(domain), env, Path.cwd(),
+                                           self.out / "logs" / "fastdds_discovery.xml")
+        env.update(updates)
+        os.environ.update(updates)  # the launcher's own participant (created below) too
+        for line in notes:
+            self._say(line)
         procs = ProcessGroup(env, self.out / "logs")
         context = Context()
         rclpy.init(context=context, domain_id=domain, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
@@ -154,7 +163,7 @@ class Mission:
         t0 = time.monotonic()
         code = 1
         try:
-            for spec in self._process_specs():
+            for spec in specs:
                 procs.start(spec)
             procs.write_manifest(self.out / "nodes.json")
             ok = self._wait_ready(monitor, executor, procs, t0)
