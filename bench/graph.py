@@ -17,8 +17,11 @@ Two tables, each comparing its candidates side by side in one run on the same in
    each without and with the rosbag2 recording (``--mode-recording``).
    ``all-dds`` is ``all`` with the in-process hand-off turned off
    (``MRNAV_LOCAL_DELIVERY=0``: every message through DDS, as before it).
-   ``none`` with more than ``--none-max`` (20) robots is left out (100 one-process
-   nodes took 8.8 GB and never became ready); ``--two-hosts`` adds the paper
+   ``none`` with more than ``--none-max`` (20) robots is left out by default: one process per node,
+   50 robots are 53 processes (about 4.7 GB), 100 are 102 (about 8.7 GB), more than a shared 2-core machine
+   gives one session; ``--none-max 100`` runs them (50 start and complete since the launcher widened
+   LOCALHOST discovery, see ``mrnav_sim.ros.discovery_profile``; 100 did not become ready on 2 shared
+   cores: README, "none at 50 and 100 robots"); ``--two-hosts`` adds the paper
    mission split over two launchers, on this host's loopback and over two network
    namespaces (root only), with and without the step bridge (``--bridge``), and with the launchers
    taking the step records in batches (the default of a split graph without a bag) or one by one
@@ -276,7 +279,8 @@ def main() -> int:
                     help="the composition table with and/or without the rosbag2 recording")
     ap.add_argument("--none-max", type=int, default=20,
                     help="largest robot count run with --compose none (one process per node: 50 robots are 53 "
-                         "processes, above the about 40 node processes a shared 2-core machine allows one session)")
+                         "processes and about 4.7 GB, 100 are 102 and about 8.7 GB, above the about 40 node processes "
+                         "a shared 2-core machine allows one session; --none-max 100 where memory allows)")
     ap.add_argument("--timeout", type=float, default=300.0, help="bringup --timeout of each run [s]")
     ap.add_argument("--two-hosts", choices=("auto", "yes", "no"), default="auto",
                     help="add the paper mission over two network namespaces (auto: when they can be made)")
