@@ -161,11 +161,16 @@ def test_occupied_slots_reads_the_kernels_udp_table(tmp_path, ros_domain_id):
     port = dp.discovery_port(3, 40)
     table.write_text("  sl  local_address rem_address   st\n"
                      f"   0: 0100007F:{port:04X} 00000000:0000 07\n"
-                     f"   1: 00000000:{port + 1:04X} 00000000:0000 07\n"          # the user port: not a slot of its own
-                     f"   2: 00000000:{dp.discovery_port(4, 0):04X} 00000000:0000 07\n")  # another domain
+                     f"   1: 00000000:{port + 1:04X} 00000000:0000 07\n"          # slot 40: both its ports
+                     f"   2: 00000000:{dp.discovery_port(3, 60):04X} 00000000:0000 07\n"   # a lone port: no slot
+                     f"   3: 00000000:{dp.discovery_port(3, 70) + 1:04X} 00000000:0000 07\n"
+                     f"   4: 00000000:{dp.discovery_port(4, 0):04X} 00000000:0000 07\n")  # another domain
     assert dp.occupied_slots(3, [str(table), str(tmp_path / "missing")]) == 41
     assert dp.occupied_slots(5, [str(table)]) == 0
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:  # and the real table, on this module's own domain
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as disc, socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as user:
+        # and the real table, on this module's own domain
         assert dp.occupied_slots(ros_domain_id) < 7
-        sock.bind(("127.0.0.1", dp.discovery_port(ros_domain_id, 7)))
+        disc.bind(("127.0.0.1", dp.discovery_port(ros_domain_id, 7)))
+        assert dp.occupied_slots(ros_domain_id) < 7
+        user.bind(("127.0.0.1", dp.discovery_port(ros_domain_id, 7) + 1))
         assert dp.occupied_slots(ros_domain_id) == 8

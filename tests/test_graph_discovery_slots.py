@@ -9,6 +9,7 @@ when ``--timeout`` expires); with it the mission completes.
 """
 from __future__ import annotations
 
+import re
 import socket
 
 import pytest
@@ -47,11 +48,15 @@ def test_participants_above_slot_31_meet_only_with_the_profile(tmp_path, python_
     assert "not ready after 20 s: plans 0/1, controllers ready 0/1" in metrics["failures"]["mission"], metrics
     assert "published 1 plan(s)" in node_log(tmp_path / "off", "planner")
 
-    # The launcher saw the 32 slots in use and lists 32 + 4 participants + 16 spare slots.
+    # The launcher saw the 32 slots in use (or more: another process's socket pair may sit above them) and
+    # lists those, its 4 participants and 16 spare slots.
     code, out, metrics = bringup(python_exe, ros_env, domain, tmp_path / "on", *scenario, "--timeout", "120")
     assert code == 0, out
-    assert f"slots in use on domain {domain} before: {RMW_LOCALHOST_RANGE}" in out
-    assert "local discovery peers for slots 0 to 51" in out
+    seen = re.search(rf"slots in use on domain {domain} before: (\d+)\).*local discovery peers for slots 0 to (\d+)",
+                     out)
+    assert seen, out
+    occupied, last = int(seen.group(1)), int(seen.group(2))
+    assert occupied >= RMW_LOCALHOST_RANGE and last == min(occupied + 4 + 16, 120) - 1
     profile = tmp_path / "on" / "logs" / "fastdds_discovery.xml"
-    assert f"<port>{discovery_port(domain, 51)}</port>" in profile.read_text()
+    assert f"<port>{discovery_port(domain, last)}</port>" in profile.read_text()
     assert metrics["all_reached"] and metrics["robots"][0]["missed_deadlines"] == 0

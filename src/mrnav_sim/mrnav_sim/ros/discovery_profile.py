@@ -63,13 +63,15 @@ def slots_needed(participants: int, occupied: int = 0, spare: int = SPARE_SLOTS)
 
 
 def occupied_slots(domain_id: int, proc_net: Iterable[str] = ("/proc/net/udp", "/proc/net/udp6")) -> int:
-    """One more than the highest participant slot whose discovery port is bound on this host (0: none).
+    """One more than the highest participant slot of ``domain_id`` in use on this host (0: none).
 
-    Reads the kernel's UDP socket tables (``local_address`` ``ADDR:PORT`` in hex); a missing table counts as
-    empty.
+    A slot is in use when both its ports are bound (a participant binds its discovery port and the user-data
+    port after it; a lone port is some other socket: the high slots of domains above 99 lie in Linux's
+    ephemeral range, 32768 and up, where any process's sending sockets land). Reads the kernel's UDP socket
+    tables (``local_address`` ``ADDR:PORT`` in hex); a missing table counts as empty.
     """
     low, high = discovery_port(domain_id, 0), discovery_port(domain_id, MAX_SLOTS)
-    top = 0
+    bound = set()
     for table in proc_net:
         try:
             lines = Path(table).read_text().splitlines()[1:]
@@ -77,12 +79,10 @@ def occupied_slots(domain_id: int, proc_net: Iterable[str] = ("/proc/net/udp", "
             continue
         for line in lines:
             fields = line.split()
-            if len(fields) < 2 or ":" not in fields[1]:
-                continue
-            port = int(fields[1].rsplit(":", 1)[1], 16)
-            if low <= port < high and (port - low) % 2 == 0:
-                top = max(top, (port - low) // 2 + 1)
-    return top
+            if len(fields) >= 2 and ":" in fields[1]:
+                bound.add(int(fields[1].rsplit(":", 1)[1], 16))
+    slots = [(port - low) // 2 for port in bound if low <= port < high and (port - low) % 2 == 0 and port + 1 in bound]
+    return max(slots, default=-1) + 1
 
 
 def _peer_locators(parent: ET.Element, ns: str, domain_id: int, slots: int) -> None:
