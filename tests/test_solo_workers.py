@@ -1,6 +1,9 @@
 """Solo paths planned by forked worker processes: the same plan as in one process (no ROS)."""
 from __future__ import annotations
 
+import os
+from concurrent.futures.process import BrokenProcessPool
+
 import numpy as np
 import pytest
 
@@ -27,6 +30,16 @@ def test_ordered_map_keeps_index_order_and_raises_the_first_failure_as_a_serial_
         assert (info.value.robot, info.value.reason) == ("robot4", "no path for job 3")
         assert seen == [0, 1, 2], "results before the failure are reported, in order"
     assert parallel.worker_count(0) >= 1 and parallel.worker_count(3) == 3
+
+
+def test_failures_never_leave_the_pool_hanging():
+    """A failing job, repeated, and a worker that dies: each run returns (the pool used to be able to hang)."""
+    for _ in range(20):
+        with pytest.raises(PlanningError):
+            parallel.ordered_map(_square_or_fail, 7, 3)
+    with pytest.raises(BrokenProcessPool):
+        parallel.ordered_map(lambda i: os._exit(3) if i == 2 else i, 5, 2)
+    assert parallel.ordered_map(lambda i: -i, 4, 2) == [0, -1, -2, -3], "the next run works"
 
 
 def test_a_fleet_planned_by_two_workers_is_the_plan_of_one_process():

@@ -6,11 +6,17 @@ its own seed, so the answer does not depend on how many workers plan them). The 
 scenario, the obstacle model) without pickling; only each job's result travels back. A job that
 raises stops the run: its exception (it must pickle) is raised here, for the lowest index that
 failed, as a serial loop would (jobs after it may have run in the meantime; their results are dropped).
+
+The workers are never killed: on a failure the jobs not yet started are cancelled and the running ones
+finish first. (``multiprocessing.Pool.terminate``, which the pool's context manager calls, can kill a
+worker while it holds the result queue's lock and then wait for that lock for ever; that hung CI once.)
+A worker that dies raises ``concurrent.futures.process.BrokenProcessPool`` instead of hanging.
 """
 from __future__ import annotations
 
 import multiprocessing
 import os
+from concurrent.futures import ProcessPoolExecutor
 from typing import Callable, Optional
 
 _job: Optional[Callable] = None  # the function the forked workers call, set only while a pool runs
@@ -41,12 +47,14 @@ def ordered_map(job: Callable[[int], object], n: int, workers: int,
                 on_result(i, out[-1])
         return out
     _job = job
+    pool = ProcessPoolExecutor(min(workers, n), mp_context=multiprocessing.get_context("fork"))
     try:
-        with multiprocessing.get_context("fork").Pool(min(workers, n)) as pool:
-            for i, value in enumerate(pool.imap(_run, range(n), chunksize=1)):
-                out.append(value)
-                if on_result is not None:
-                    on_result(i, value)
+        futures = [pool.submit(_run, i) for i in range(n)]  # the workers fork at the first submit
+        for i, future in enumerate(futures):
+            out.append(future.result())
+            if on_result is not None:
+                on_result(i, out[-1])
     finally:
+        pool.shutdown(wait=True, cancel_futures=True)
         _job = None
     return out
