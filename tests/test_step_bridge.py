@@ -11,13 +11,13 @@ import math
 
 from rclpy.serialization import deserialize_message, serialize_message
 
-from mrnav_msgs.msg import OdometryBatch, WheelVelocities, WheelVelocitiesBatch
+from mrnav_msgs.msg import OdometryBatch, TrackingError, WheelVelocities, WheelVelocitiesBatch
 from nav_msgs.msg import Odometry
 
 from mrnav_sim.ros import topics
-from mrnav_sim.ros.batch_codec import OdometryCodec, WheelVelocitiesCodec
+from mrnav_sim.ros.batch_codec import OdometryCodec, TrackingErrorCodec, WheelVelocitiesCodec
 from mrnav_sim.ros.ros_conversions import time_msg
-from mrnav_sim.ros.step_bridge import BRIDGE_TOPICS, StepBridge
+from mrnav_sim.ros.step_bridge import BRIDGE_TOPICS, LANE_TOPICS, StepBridge
 from mrnav_sim.sim.sim_node import SimNode
 
 
@@ -214,13 +214,77 @@ def test_the_controllers_side_takes_odometry_and_batches_commands():
     assert list(WIRE[0][1].robot_names) == ["robot1", "robot2"]
 
 
-def test_no_bridge_where_nothing_crosses_the_process():
-    # One host, everything composed: the simulator's odometry and the controllers' commands stay inside.
+def test_where_nothing_crosses_the_process_only_recorders_get_batches():
+    # One host, everything composed: the simulator's odometry and the controllers' commands stay inside. No
+    # feed, no hold: only batches for bag recorders, while one subscribes them.
     node = _Node()
     node.publishers.append(_Pub("/robot1/odom", Odometry, 1))
     node._subscriptions.append(_Sub("/robot1/odom", Odometry, lambda m: None))
     node.publishers.append(_Pub("/robot1/wheel_cmd", WheelVelocities, 1))
     node._subscriptions.append(_Sub("/robot1/wheel_cmd", WheelVelocities, lambda m: None))
-    container = _Node()
-    assert StepBridge.build(container, [("graph", node)]) is None
-    assert container.publishers == [] and container._subscriptions == []
+    container = _Node(peers=0)
+    bridge = StepBridge.build(container, [("graph", node)])
+    assert container._subscriptions == [] and len(node._subscriptions) == 2
+    assert sorted(p.topic_name for p in container.publishers) == sorted(BRIDGE_TOPICS.values())
+    assert bridge.switched == {"odom": [], "wheel_cmd": []}
+    WIRE.clear()
+    node.publishers[0].publish(_odometry("robot1", 0.1, (0, 0, 0), 0, 0))
+    assert [t for t, _ in WIRE] == ["/robot1/odom"]  # at once, as without a bridge
+    assert bridge.flush() == 0  # no reader of the batches: no rows kept
+
+
+def _recorded_graph(readers: int, echo: int):
+    """A stand-in composed graph for the recorders' batches: robot1's odometry handed over inside, its
+    ground_truth and tracking_error (published while listened to) read by ``echo`` per-robot subscriptions."""
+    node = _Node()
+    odom = _Pub("/robot1/odom", Odometry, 1)
+    truth = _Pub("/robot1/ground_truth", Odometry, echo)
+    error = _Pub("/robot1/tracking_error", TrackingError, echo)
+    node.publishers += [odom, truth, error, _Pub("/clock", object, 1)]
+    node._subscriptions.append(_Sub("/robot1/odom", Odometry, lambda m: None))
+    container = _Node(peers=readers)
+    bridge = StepBridge.build(container, [("graph", node)], peers=False)
+    return node, container, bridge, (odom, truth, error)
+
+
+def test_recorder_batches_carry_every_lane_and_replace_the_per_robot_copies():
+    node, container, bridge, (odom, truth, error) = _recorded_graph(readers=1, echo=0)
+    assert sorted(p.topic_name for p in container.publishers) == sorted(
+        LANE_TOPICS[t] for t in ("odom", "ground_truth", "tracking_error"))
+    assert container._subscriptions == []  # takes nothing from batches
+    # The recorder counts as a listener of the lanes published only while listened to.
+    assert truth.get_subscription_count() == 1 and error.get_subscription_count() == 1
+    WIRE.clear()
+    sample = _odometry("robot1", 0.2, (1.5, -2.0, 0.3), 0.2, -0.1)
+    err = TrackingError(ex=0.01, ey=-0.02, eyaw=0.003, ex_map=0.1, ey_map=0.2, eyaw_map=0.3, x_ref=1.0, y_ref=2.0,
+                        yaw_ref=3.0)
+    err.header.stamp, err.header.frame_id = time_msg(0.2), topics.MAP_FRAME
+    odom.publish(sample)
+    truth.publish(sample)
+    error.publish(err)
+    node.publishers[3].publish("clock")
+    # The hand-off still gets the odometry; ground_truth and tracking_error have no per-robot reader: no DDS.
+    assert [t for t, _ in WIRE] == ["/robot1/odom", "/clock"]
+    assert bridge.flush() == 3
+    batches = {t: m for t, m in WIRE[2:]}
+    assert set(batches) == {LANE_TOPICS["odom"], LANE_TOPICS["ground_truth"], LANE_TOPICS["tracking_error"]}
+    assert OdometryCodec.fill(OdometryCodec.new_message("robot1"), batches[LANE_TOPICS["ground_truth"]], 0) == sample
+    got = TrackingErrorCodec.fill(TrackingErrorCodec.new_message("robot1"),
+                                  _over_the_wire(batches[LANE_TOPICS["tracking_error"]]), 0)
+    assert got == err
+
+
+def test_a_per_robot_reader_still_gets_its_copies_next_to_the_batches():
+    _, _, bridge, (_, truth, error) = _recorded_graph(readers=1, echo=1)  # a bag recorder and ros2 topic echo
+    assert truth.get_subscription_count() == 2
+    WIRE.clear()
+    truth.publish(_odometry("robot1", 0.0, (0, 0, 0), 0, 0))
+    assert [t for t, _ in WIRE] == ["/robot1/ground_truth"]
+    assert bridge.flush() == 1
+
+
+def test_without_batch_readers_the_lanes_are_as_without_batches():
+    _, _, bridge, (_, truth, error) = _recorded_graph(readers=0, echo=0)
+    assert truth.get_subscription_count() == 0 and error.get_subscription_count() == 0  # the nodes publish nothing
+    bridge.drop("graph")
+    assert bridge.flush() == 0

@@ -39,6 +39,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/FleetStepBatch.msg"
   "msg/OdometryBatch.msg"
   "msg/WheelVelocitiesBatch.msg"
+  "msg/TrackingErrorBatch.msg"
   "action/NavigateToPose.action"
   DEPENDENCIES std_msgs builtin_interfaces geometry_msgs action_msgs
 )

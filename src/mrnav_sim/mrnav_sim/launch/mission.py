@@ -212,13 +212,15 @@ class Mission:
             executor.spin_once(timeout_sec=0.02)
 
     def _open_bag(self, context, executor) -> None:
-        """Start recording every topic into ``<out>/bag`` (rosbag2, MCAP)."""
+        """Start recording every topic into ``<out>/bag`` (rosbag2, MCAP); the containers' per-robot step topics from
+        their batches unless ``MRNAV_BAG_BATCHES=0`` (see :mod:`mrnav_sim.record.bag_recorder`)."""
         from mrnav_sim.record.bag_file import BagWriter
         from mrnav_sim.record.bag_recorder import BagRecorder
 
         node = rclpy.create_node("mrnav_recorder", context=context, start_parameter_services=False)
         executor.add_node(node)
-        self.recorder = BagRecorder(node, BagWriter(self.out / "bag"))
+        self.recorder = BagRecorder(node, BagWriter(self.out / "bag"),
+                                    batches=os.environ.get("MRNAV_BAG_BATCHES", "1") != "0")
 
     def _refuse(self, problems: list[str]) -> None:
         self.refused = (f"another ROS graph runs on ROS_DOMAIN_ID={self.domain}: " + "; ".join(problems)

@@ -10,11 +10,27 @@ plans are recorded; best effort when any publisher is), with a deep history (100
 of lockstep steps is not lost. Receive times are wall-clock nanoseconds since the epoch, as
 ``ros2 bag record`` stamps them. ``/parameter_events``, the step bridge's batches and the batched step
 records (``/mrnav/fleet_steps``) are left out.
+
+*Per-robot topics from batches.* A container batches each robot's ``odom``, ``ground_truth``, ``wheel_cmd`` and
+``tracking_error`` for its readers (:mod:`mrnav_sim.ros.step_bridge`: one ``/mrnav/bridge/<topic>`` message per
+loop round and topic). The recorder subscribes those batch topics from the start, and a per-robot topic whose
+every publisher sits in a DDS participant that publishes the topic's batches (told by the GID prefix, the
+participant's GUID prefix with Fast DDS), while the recorder's batch subscription is matched, is not subscribed
+at all: each row of its batches is written into the bag under the per-robot topic, as that topic's message type
+and CDR serialisation (:class:`mrnav_sim.record.batch_rows.RowSerializer`), with the publishers' QoS in the
+metadata as before. The container then sends no per-robot DDS copy for the recorder (hundreds per step with
+100 robots). The receive time of those rows is the batch's. Anything else (no batch publisher, another DDS
+vendor, a publisher outside a container) is subscribed per topic as above. Until the first message of such a
+topic arrives (before simulated time starts) the choice is made anew at every :meth:`discover` (a batch
+publisher may be discovered after the per-robot ones); afterwards a topic taken from batches that gains a
+publisher outside a batching participant (a controller started anew by hand) is subscribed per topic from
+then on (its batch rows are then ignored; what was sent in the 50 ms the container needs to see the new
+reader may be missing). ``batches=False`` (``MRNAV_BAG_BATCHES=0``) subscribes every topic, as before.
 """
 from __future__ import annotations
 
 import time
-from typing import Iterable
+from typing import Iterable, Optional
 
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -22,38 +38,86 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from mrnav_sim.record.bag_file import BagWriter, OfferedQos
 from mrnav_sim.record.bag_types import UnknownMessageType
 from mrnav_sim.ros import topics
-from mrnav_sim.ros.step_bridge import BRIDGE_TOPICS
+from mrnav_sim.ros.step_bridge import CODECS, LANE_TOPICS
 
-EXCLUDED = frozenset({"/parameter_events", *BRIDGE_TOPICS.values(), topics.FLEET_STEPS})
+EXCLUDED = frozenset({"/parameter_events", *LANE_TOPICS.values(), topics.FLEET_STEPS})
 """Topics never recorded (the step bridge's batches repeat the per-robot topics, the batched step records
 ``/mrnav/fleet_step``; both of those are recorded)."""
 DEPTH = 1000
 """History depth of the recording subscriptions."""
+PARTICIPANT_PREFIX = 12
+"""Bytes of an endpoint's GID that name its DDS participant (the GUID prefix, Fast DDS)."""
+FASTDDS_VENDOR = b"\x01\x0f"
+
+
+def participant_of(gid) -> Optional[bytes]:
+    """The participant (GUID prefix) of an endpoint's GID, or None when the vendor's layout is unknown."""
+    raw = bytes(gid)
+    return raw[:PARTICIPANT_PREFIX] if len(raw) >= 16 and raw[:2] == FASTDDS_VENDOR else None
+
+
+def _lane_of(topic: str, types: list[str]) -> Optional[str]:
+    """The batched lane (``odom``...) of a per-robot topic ``/<robot>/<lane>`` of the lane's type, else None."""
+    parts = topic.split("/")
+    if len(parts) != 3 or parts[0] or not parts[1] or parts[2] not in LANE_TOPICS or len(types) != 1:
+        return None
+    msg_type = CODECS[parts[2]].msg_type
+    return parts[2] if types[0] == f"{msg_type.__module__.split('.')[0]}/msg/{msg_type.__name__}" else None
+
+
+def _offered(pubs) -> list[OfferedQos]:
+    """The QoS offered by each publisher (rclpy TopicEndpointInfo), as the bag keeps it."""
+    return [OfferedQos(reliable=p.qos_profile.reliability == ReliabilityPolicy.RELIABLE,
+                       transient_local=p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL,
+                       depth=max(1, int(p.qos_profile.depth))) for p in pubs]
 
 
 class BagRecorder:
-    """Raw subscriptions of ``node`` to every published topic, written into ``writer``."""
+    """Raw subscriptions of ``node`` to every published topic, written into ``writer``; with ``batches`` the
+    per-robot step topics of containers are taken from their batches (see the module docstring)."""
 
-    def __init__(self, node: Node, writer: BagWriter, exclude: Iterable[str] = EXCLUDED) -> None:
+    def __init__(self, node: Node, writer: BagWriter, exclude: Iterable[str] = EXCLUDED, batches: bool = True) -> None:
+        from mrnav_sim.record.batch_rows import RowSerializer
+
         self.node = node
         self.writer = writer
         self.last_message = time.monotonic()  # [s] monotonic clock of the last message taken (to drain before a stop)
         self.exclude = set(exclude)
         self.skipped: dict[str, str] = {}  # topic -> why it is not recorded
         self._subs: dict[str, object] = {}
+        self._types: dict[str, str] = {}     # topic -> its type, pkg/msg/Name
+        self.batched: dict[str, str] = {}   # per-robot topic -> its lane, taken from batches
+        self._robots: dict[str, dict[str, str]] = {lane: {} for lane in LANE_TOPICS}  # lane -> robot -> batched topic
+        self._publishers: dict[str, int] = {}  # batched topic -> its publisher count when last looked at
+        self.lane_traffic = False  # a lane message was taken: the topics' choices are final (see the docstring)
+        self._rows: dict[str, RowSerializer] = {}
+        self._batch_subs: dict[str, object] = {}
+        if batches:
+            qos = QoSProfile(depth=DEPTH, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.VOLATILE)
+            for leaf, batch_topic in LANE_TOPICS.items():
+                self._rows[leaf] = RowSerializer(CODECS[leaf])
+                self._batch_subs[leaf] = node.create_subscription(
+                    CODECS[leaf].batch_type, batch_topic, lambda batch, leaf=leaf: self._on_batch(leaf, batch), qos)
 
     @property
     def topics(self) -> set[str]:
-        """Topics being recorded."""
-        return set(self._subs)
+        """Topics being recorded (subscribed, or taken from batches)."""
+        return set(self._subs) | set(self.batched)
 
     def discover(self) -> list[str]:
         """Subscribe to the published topics not yet recorded; return the new ones."""
-        from mrnav_sim.inspect.cli import InspectError, choose_qos_settings, import_message_class
+        from mrnav_sim.inspect.cli import InspectError, import_message_class
 
         new = []
+        batching: dict[str, Optional[set]] = {}  # lane -> participants publishing its batches (asked once per call)
         for name, types in self.node.get_topic_names_and_types():
-            if name in self._subs or name in self.exclude or name in self.skipped:
+            if name in self.exclude or name in self.skipped:
+                continue
+            lane = _lane_of(name, types) if self._batch_subs else None
+            if name in self._subs or name in self.batched:
+                if lane is not None:
+                    self._reconsider(name, lane, batching)
                 continue
             pubs = self.node.get_publishers_info_by_topic(name)
             if not pubs:
@@ -61,32 +125,97 @@ class BagRecorder:
             if len(types) != 1:
                 self.skipped[name] = f"more than one type ({', '.join(types)})"
                 continue
-            offered = [OfferedQos(reliable=p.qos_profile.reliability == ReliabilityPolicy.RELIABLE,
-                                  transient_local=p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL,
-                                  depth=max(1, int(p.qos_profile.depth))) for p in pubs]
+            offered = _offered(pubs)
+            from_batches = lane is not None and self._from_batches(lane, pubs, batching)
             try:
-                cls = import_message_class(types[0])
+                cls = None if from_batches else import_message_class(types[0])
                 self.writer.add_topic(name, types[0], offered)
             except (InspectError, UnknownMessageType) as exc:
                 self.skipped[name] = str(exc)
                 continue
-            reliable, latched = choose_qos_settings([(q.reliable, q.transient_local) for q in offered])
-            qos = QoSProfile(depth=DEPTH, history=HistoryPolicy.KEEP_LAST,
-                             reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
-            self._subs[name] = self.node.create_subscription(
-                cls, name, lambda data, name=name: self._on_raw(name, data), qos, raw=True)
+            self._types[name] = types[0]
+            if from_batches:
+                self._take_from_batches(name, lane, len(pubs))
+            else:
+                self._subscribe(name, cls, offered, lane)
             new.append(name)
         return new
+
+    def _take_from_batches(self, name: str, lane: str, publishers: int) -> None:
+        self.batched[name] = lane
+        self._robots[lane][name.split("/")[1]] = name
+        self._publishers[name] = publishers
+
+    def _subscribe(self, name: str, cls: type, offered: list[OfferedQos], lane: Optional[str]) -> None:
+        from mrnav_sim.inspect.cli import choose_qos_settings
+
+        reliable, latched = choose_qos_settings([(q.reliable, q.transient_local) for q in offered])
+        qos = QoSProfile(depth=DEPTH, history=HistoryPolicy.KEEP_LAST,
+                         reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+        on_raw = self._on_lane_raw if lane is not None else self._on_raw
+        self._subs[name] = self.node.create_subscription(cls, name, lambda data, name=name: on_raw(name, data), qos,
+                                                         raw=True)
+
+    def _batching(self, lane: str, cache: dict) -> set:
+        """The participants publishing ``lane``'s batches, when the recorder's batch subscription is matched."""
+        if lane not in cache:
+            pubs = self.node.get_publishers_info_by_topic(LANE_TOPICS[lane])
+            owners = {participant_of(p.endpoint_gid) for p in pubs} - {None}
+            matched = self._batch_subs[lane].get_publisher_count() >= len(pubs) > 0
+            cache[lane] = owners if matched else set()
+        return cache[lane]
+
+    def _from_batches(self, lane: str, pubs, cache: dict) -> bool:
+        """True when every publisher of a per-robot topic of ``lane`` is in a participant that batches it."""
+        owners = self._batching(lane, cache)
+        return bool(owners) and all(participant_of(p.endpoint_gid) in owners for p in pubs)
+
+    def _reconsider(self, name: str, lane: str, cache: dict) -> None:
+        """Take a topic from batches or per topic anew (see the module docstring)."""
+        if name in self.batched:
+            count = self.node.count_publishers(name)
+            if count == self._publishers[name]:
+                return  # nothing changed (cheaper to ask than every publisher's GID)
+            self._publishers[name] = count
+            pubs = self.node.get_publishers_info_by_topic(name)
+            if pubs and not self._from_batches(lane, pubs, cache):
+                from mrnav_sim.inspect.cli import import_message_class
+
+                del self.batched[name]
+                del self._robots[lane][name.split("/")[1]]
+                self._subscribe(name, import_message_class(self._types[name]), _offered(pubs), lane)
+        elif not self.lane_traffic:
+            pubs = self.node.get_publishers_info_by_topic(name)
+            if pubs and self._from_batches(lane, pubs, cache):
+                self.node.destroy_subscription(self._subs.pop(name))
+                self._take_from_batches(name, lane, len(pubs))
 
     def _on_raw(self, topic: str, data: bytes) -> None:
         self.last_message = time.monotonic()
         if not self.writer.closed:
             self.writer.write(topic, time.time_ns(), data)
 
+    def _on_lane_raw(self, topic: str, data: bytes) -> None:
+        self.lane_traffic = True
+        self._on_raw(topic, data)
+
+    def _on_batch(self, lane: str, batch) -> None:
+        """Write each row of a batch whose per-robot topic is taken from batches (the others are subscribed)."""
+        self.last_message = time.monotonic()
+        self.lane_traffic = True
+        writer = self.writer
+        if writer.closed:
+            return
+        stamp = time.time_ns()
+        robots = self._robots[lane]
+        for robot, data in self._rows[lane].rows(batch, robots):
+            writer.write(robots[robot], stamp, data)
+
     def close(self) -> None:
         """Stop recording: drop the subscriptions and finish the bag."""
-        for sub in self._subs.values():
+        for sub in (*self._subs.values(), *self._batch_subs.values()):
             self.node.destroy_subscription(sub)
         self._subs.clear()
+        self._batch_subs.clear()
         self.writer.close()

@@ -13,12 +13,13 @@ robot goes out as one ``mrnav_msgs/OdometryBatch`` per step, their wheel command
 What a batch carries is what the mrnav nodes fill: the simulator's odometry sets the stamp, the position's x
 and y, the orientation's z and w and the twist's linear x and angular z (frames ``map`` and
 ``<robot>/base_link``); everything else is 0 in both. A controller's command sets stamp, frame and the two
-wheel speeds. The round trip is exact (``tests/test_step_bridge.py``).
+wheel speeds. The round trip is exact (``tests/test_step_bridge.py``). ``TrackingErrorCodec`` carries a
+controller's ``/<robot>/tracking_error`` (stamp and the nine errors; frame ``map``) to bag recorders only.
 """
 from __future__ import annotations
 
 from builtin_interfaces.msg import Time
-from mrnav_msgs.msg import OdometryBatch, WheelVelocities, WheelVelocitiesBatch
+from mrnav_msgs.msg import OdometryBatch, TrackingError, TrackingErrorBatch, WheelVelocities, WheelVelocitiesBatch
 from nav_msgs.msg import Odometry
 
 from mrnav_sim.ros import topics
@@ -131,4 +132,57 @@ class WheelVelocitiesCodec:
         msg.header.frame_id = batch.frame_ids[j]
         msg.left = batch.left[j]
         msg.right = batch.right[j]
+        return msg
+
+
+class TrackingErrorCodec:
+    """mrnav_msgs/TrackingError of several robots <-> mrnav_msgs/TrackingErrorBatch (for bag recorders)."""
+
+    msg_type = TrackingError
+    batch_type = TrackingErrorBatch
+    VALUES = ("ex", "ey", "eyaw", "ex_map", "ey_map", "eyaw_map", "x_ref", "y_ref", "yaw_ref")
+    """The float64 fields, named alike in the message and (as arrays) in the batch."""
+
+    class Rows:
+        __slots__ = ("robots", "sec", "nanosec", "values")
+
+        def __init__(self) -> None:
+            self.clear()
+
+        def clear(self) -> None:
+            self.robots, self.sec, self.nanosec = [], [], []
+            self.values = tuple([] for _ in TrackingErrorCodec.VALUES)
+
+        def __len__(self) -> int:
+            return len(self.robots)
+
+        def add(self, robot: str, msg: TrackingError) -> None:
+            self.robots.append(robot)
+            self.sec.append(msg.header.stamp.sec)
+            self.nanosec.append(msg.header.stamp.nanosec)
+            for column, name in zip(self.values, TrackingErrorCodec.VALUES):
+                column.append(getattr(msg, name))
+
+        def message(self) -> TrackingErrorBatch:
+            batch = TrackingErrorBatch()
+            batch.header.frame_id = topics.MAP_FRAME
+            last = max(range(len(self.sec)), key=lambda j: (self.sec[j], self.nanosec[j]))
+            batch.header.stamp = Time(sec=self.sec[last], nanosec=self.nanosec[last])
+            batch.robot_names = self.robots
+            batch.stamp_sec, batch.stamp_nanosec = self.sec, self.nanosec
+            for column, name in zip(self.values, TrackingErrorCodec.VALUES):
+                setattr(batch, name, column)
+            return batch
+
+    @staticmethod
+    def new_message(robot: str) -> TrackingError:
+        msg = TrackingError()
+        msg.header.frame_id = topics.MAP_FRAME
+        return msg
+
+    @staticmethod
+    def fill(msg: TrackingError, batch: TrackingErrorBatch, j: int) -> TrackingError:
+        msg.header.stamp = Time(sec=batch.stamp_sec[j], nanosec=batch.stamp_nanosec[j])
+        for name in TrackingErrorCodec.VALUES:
+            setattr(msg, name, getattr(batch, name)[j])
         return msg

@@ -14,7 +14,9 @@ for subscribers outside the container (:mod:`mrnav_sim.ros.local_delivery`;
 ``MRNAV_LOCAL_DELIVERY=0`` turns it off). Step bridge: with ``MRNAV_STEP_BRIDGE=1``
 (the launcher sets it for a split graph, ``--only``, unless it is set already) the
 per-robot odometry and wheel commands that cross to another process go as one batch
-per step and direction (:mod:`mrnav_sim.ros.step_bridge`).
+per step and direction (:mod:`mrnav_sim.ros.step_bridge`); otherwise (unless
+``MRNAV_STEP_BRIDGE=0``) the same module batches the per-robot step topics only for bag
+recorders that subscribe the batches, so those need not subscribe each robot's topics.
 
 Fault isolation: every callback of every node is guarded. An exception in one
 node's callback is logged with its traceback, that node is removed from the
@@ -184,21 +186,26 @@ class Container:
             self.share_clock(m.node)
             guard_callbacks(m, self.tally)
         wired = self.local.wire((m, m.node) for m in self.members) if self.local is not None else []
-        if os.environ.get("MRNAV_STEP_BRIDGE", "0") == "1":
+        bridge_mode = os.environ.get("MRNAV_STEP_BRIDGE")
+        if bridge_mode != "0":  # "1": a split graph's bridge; unset: batches for bag recorders only
             from mrnav_sim.ros.step_bridge import StepBridge
 
-            self.bridge = StepBridge.build(self.node, ((m, m.node) for m in self.members), wired)
+            self.bridge = StepBridge.build(self.node, ((m, m.node) for m in self.members), wired,
+                                           peers=bridge_mode == "1")
         for m in self.members:
             self.executor.add_node(m.node)
         for sub in self.node.subscriptions:  # the shared /clock
             sub.callback = _counted(sub.callback, self.tally)
         self.executor.add_node(self.node)
         names = ", ".join(m.name for m in self.members)
-        bridged = ([f"{lane.leaf} of {len(lane.taps) or len(lane.feeds)} robot(s) {'out' if lane.taps else 'in'}"
-                    for lane in self.bridge.lanes.values() if lane.taps or lane.feeds] if self.bridge else [])
+        lanes = self.bridge.lanes.values() if self.bridge else ()
+        bridged = [f"{lane.leaf} of {len(lane.taps) or len(lane.feeds)} robot(s) {'out' if lane.taps else 'in'}"
+                   for lane in lanes if lane.taps or lane.feeds]
+        recorded = [lane.leaf for lane in lanes if lane.records or lane.taps]
         self.node.get_logger().info(f"{len(self.members)} node(s) in one process on one executor: {names}"
                                     + (f"; {len(wired)} topic(s) handed over in the process" if wired else "")
-                                    + (f"; step bridge for {', '.join(bridged)}" if bridged else ""))
+                                    + (f"; step bridge for {', '.join(bridged)}" if bridged else "")
+                                    + (f"; batches for bag recorders of {', '.join(recorded)}" if recorded else ""))
         return None
 
     def spin_once(self, timeout_sec: float) -> None:

@@ -44,17 +44,25 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass, field
+from types import SimpleNamespace
 from typing import Any, Iterable, Optional
 
 from rclpy.qos import DurabilityPolicy
 
 from mrnav_sim.ros import topics
-from mrnav_sim.ros.batch_codec import OdometryCodec, WheelVelocitiesCodec
+from mrnav_sim.ros.batch_codec import OdometryCodec, TrackingErrorCodec, WheelVelocitiesCodec
 from mrnav_sim.ros.subscriber_count import SubscriberCount
 
 BRIDGE_TOPICS = {topics.ODOM: "/mrnav/bridge/odom", topics.WHEEL_CMD: "/mrnav/bridge/wheel_cmd"}
 """Per-robot topic (relative) -> the batch topic that carries it between bridges."""
-CODECS = {topics.ODOM: OdometryCodec, topics.WHEEL_CMD: WheelVelocitiesCodec}
+RECORD_TOPICS = {topics.GROUND_TRUTH: "/mrnav/bridge/ground_truth", topics.TRACKING_ERROR: "/mrnav/bridge/tracking_error"}
+"""Per-robot topics batched for bag recorders only (no node takes them from batches)."""
+LANE_TOPICS = {**BRIDGE_TOPICS, **RECORD_TOPICS}
+"""Every batched per-robot topic (relative) -> its batch topic."""
+CODECS = {topics.ODOM: OdometryCodec, topics.WHEEL_CMD: WheelVelocitiesCodec, topics.GROUND_TRUTH: OdometryCodec,
+          topics.TRACKING_ERROR: TrackingErrorCodec}
+GATED = frozenset({topics.GROUND_TRUTH, topics.TRACKING_ERROR})
+"""Lanes whose nodes publish only while their publisher has a subscriber: a batch reader counts as one."""
 ANSWERED_BY = {topics.ODOM: topics.WHEEL_CMD, topics.WHEEL_CMD: topics.ODOM}
 """The lane whose rows a peer sends back for a robot whose rows it takes from ours."""
 
@@ -86,9 +94,10 @@ class Lane:
     def __init__(self, leaf: str) -> None:
         self.leaf = leaf
         self.codec = CODECS[leaf]
-        self.batch_topic = BRIDGE_TOPICS[leaf]
+        self.batch_topic = LANE_TOPICS[leaf]
         self.rows = self.codec.Rows()
         self.taps: list[tuple[Any, str, Any]] = []     # (owner, robot, Publisher)
+        self.records: list[tuple[Any, str, Any]] = []  # (owner, robot, Publisher) copied into batches for readers only
         self.feeds: dict[str, Feed] = {}
         self.peer_robots: set[str] = set()            # robots whose rows a peer has sent on this lane
         self.taken: set[str] = set()                  # robots whose feeds were switched to batches (ever)
@@ -108,25 +117,31 @@ class StepBridge:
         self._held: deque = deque()  # (publish through DDS, message) held back until the round's batches are out
 
     @classmethod
-    def build(cls, node, members: Iterable[tuple[Any, Any]], wired: Iterable[str] = ()) -> Optional["StepBridge"]:
+    def build(cls, node, members: Iterable[tuple[Any, Any]], wired: Iterable[str] = (),
+              peers: bool = True) -> Optional["StepBridge"]:
         """The bridge of the nodes ``members`` ((owner, rclpy Node) pairs), its batch endpoints on ``node``.
 
         Call it after the in-process hand-off is wired (``wired``: its topics, left alone) and before the
-        nodes are added to an executor. Returns None when no per-robot topic leaves or enters the process.
+        nodes are added to an executor. ``peers``: a split graph's bridge (taps, feeds, batches first); False:
+        batches for bag recorders only (*For recorders* in the module docstring). Returns None when no per-robot
+        topic leaves or enters the process and none is batched for recorders.
         """
         members = list(members)
         # A topic published and subscribed in this process is not bridged (the hand-off's, or plain DDS).
         published = {pub.topic_name for _, member in members for pub in member.publishers}
         subscribed = {sub.topic_name for _, member in members for sub in member.subscriptions}
         inside = set(wired) | (published & subscribed)
-        lanes = {leaf: Lane(leaf) for leaf in BRIDGE_TOPICS}
+        lanes = {leaf: Lane(leaf) for leaf in LANE_TOPICS}
         for owner, member in members:
             for lane in lanes.values():
                 for pub in member.publishers:
                     robot = _robot_of(pub.topic_name, lane.leaf)
-                    if (robot and pub.topic_name not in inside and pub.msg_type is lane.codec.msg_type
+                    if (robot and pub.msg_type is lane.codec.msg_type
                             and pub.qos_profile.durability == DurabilityPolicy.VOLATILE):
-                        lane.taps.append((owner, robot, pub))
+                        bridged = peers and lane.leaf in BRIDGE_TOPICS and pub.topic_name not in inside
+                        (lane.taps if bridged else lane.records).append((owner, robot, pub))
+                if not peers or lane.leaf not in BRIDGE_TOPICS:
+                    continue
                 for sub in member.subscriptions:
                     robot = _robot_of(sub.topic_name, lane.leaf)
                     if (robot and sub.topic_name not in inside and not sub.raw
@@ -135,26 +150,29 @@ class StepBridge:
                         feed = lane.feeds.setdefault(robot, Feed(robot, lane.codec.new_message(robot)))
                         feed.subs.append((owner, member, sub))
                         feed.callbacks.append(sub.callback)
-        if not any(lane.taps or lane.feeds for lane in lanes.values()):
+        if not any(lane.taps or lane.feeds or lane.records for lane in lanes.values()):
             return None
         bridge = cls(node, lanes)
         tapped = set()
         for lane in lanes.values():
-            if lane.taps:
-                lane.publisher = node.create_publisher(lane.codec.batch_type, lane.batch_topic, topics.STREAM)
+            if lane.taps or lane.records:
+                lane.publisher = node.create_publisher(lane.codec.batch_type, lane.batch_topic, topics.RECORD)
                 lane.peers = SubscriberCount(lane.publisher)
-                for owner, robot, pub in lane.taps:
-                    bridge._tap(lane, robot, pub)
-                    tapped.add(id(pub))
+            for owner, robot, pub in lane.taps:
+                bridge._tap(lane, robot, pub)
+                tapped.add(id(pub))
             if lane.feeds:
                 lane.subscription = node.create_subscription(
                     lane.codec.batch_type, lane.batch_topic, lambda batch, lane=lane: bridge._on_batch(lane, batch),
                     topics.STREAM)
         for _, member in members:
             for pub in member.publishers:
-                if (id(pub) not in tapped and pub.topic_name not in inside
+                if (peers and id(pub) not in tapped and pub.topic_name not in inside
                         and pub.qos_profile.durability == DurabilityPolicy.VOLATILE):
                     bridge._hold(pub)
+        for lane in lanes.values():  # over the holds: a row is copied when published, its DDS send may wait
+            for owner, robot, pub in lane.records:
+                bridge._record(lane, robot, pub)
         return bridge
 
     def _tap(self, lane: Lane, robot: str, pub) -> None:
@@ -171,6 +189,31 @@ class StepBridge:
                 rows.add(robot, msg)
             if matched.count() > (1 if robot in answered else 0):
                 held.append((publish_dds, msg))
+
+        pub.publish = publish
+
+    def _record(self, lane: Lane, robot: str, pub) -> None:
+        """Copy ``pub``'s messages into ``lane``'s batches while a reader (a bag recorder) subscribes them.
+
+        The message still goes where it went (the in-process hand-off, DDS). A gated lane's node publishes only
+        while someone listens, so the batch's readers count as listeners of ``pub``; its DDS send is made only
+        while a subscription of the per-robot topic itself is matched (``ros2 topic echo``).
+        """
+        publish_on, rows, readers = pub.publish, lane.rows, lane.peers
+        gated = lane.leaf in GATED
+        if gated:
+            count = pub.get_subscription_count
+            matched = SubscriberCount(SimpleNamespace(get_subscription_count=count))  # the topic's own readers
+            pub.get_subscription_count = lambda: count() + readers.count()
+
+        def publish(msg) -> None:
+            if isinstance(msg, bytes):  # serialised: for DDS only
+                publish_on(msg)
+                return
+            if readers.count():
+                rows.add(robot, msg)
+            if not gated or matched.count():
+                publish_on(msg)
 
         pub.publish = publish
 
@@ -207,7 +250,7 @@ class StepBridge:
     @property
     def switched(self) -> dict[str, list[str]]:
         """Per lane, the robots whose subscriptions were switched to batches (for logs and tests)."""
-        return {leaf: sorted(lane.taken) for leaf, lane in self.lanes.items()}
+        return {leaf: sorted(self.lanes[leaf].taken) for leaf in BRIDGE_TOPICS}
 
     def summary(self) -> str:
         """One line: batches sent, rows received, the robots each lane took from batches."""
@@ -235,6 +278,7 @@ class StepBridge:
         """Forget ``owner``'s taps and feeds (a node that failed or stops) and give its subscriptions back."""
         for lane in self.lanes.values():
             lane.taps = [t for t in lane.taps if t[0] is not owner]
+            lane.records = [t for t in lane.records if t[0] is not owner]
             for robot, feed in list(lane.feeds.items()):
                 mine = [i for i, entry in enumerate(feed.subs) if entry[0] is owner]
                 for i in reversed(mine):
