@@ -16,7 +16,9 @@ Two tables, each comparing its candidates side by side in one run on the same in
    node process's VmHWM) and CPU seconds of the launcher and all its nodes,
    each without and with the rosbag2 recording (``--mode-recording``).
    ``all-dds`` is ``all`` with the in-process hand-off turned off
-   (``MRNAV_LOCAL_DELIVERY=0``: every message through DDS, as before it).
+   (``MRNAV_LOCAL_DELIVERY=0``: every message through DDS, as before it); ``all-bag-each`` and
+   ``controllers-bag-each`` are those modes with the bag recorder subscribing every per-robot topic
+   (``MRNAV_BAG_BATCHES=0``, as before it took the containers' batches; the same as their mode without the bag).
    ``none`` with more than ``--none-max`` (20) robots is left out by default: one process per node,
    50 robots are 53 processes (about 4.7 GB), 100 are 102 (about 8.7 GB), more than a shared 2-core machine
    gives one session; ``--none-max 100`` runs them (50 start and complete since the launcher widened
@@ -200,7 +202,9 @@ def run_two_hosts(scenario: Path, out: Path, timeout: float, namespaces: bool = 
     return res
 
 
-MODE_VARIANTS = {"all-dds": ("all", {"MRNAV_LOCAL_DELIVERY": "0"})}
+MODE_VARIANTS = {"all-dds": ("all", {"MRNAV_LOCAL_DELIVERY": "0"}),
+                 "all-bag-each": ("all", {"MRNAV_BAG_BATCHES": "0"}),
+                 "controllers-bag-each": ("controllers", {"MRNAV_BAG_BATCHES": "0"})}
 """Benchmark modes that are a --compose mode with other settings: (mode, environment)."""
 
 
@@ -342,20 +346,20 @@ def main() -> int:
             path.write_text(yaml.safe_dump(grid_map(n)))
             grid.append((f"grid map, {n} robots", n, path))
         for label, n, scenario in grid:
-            for mode in args.modes:
+            # Repeats outermost: each mode's runs spread over the same minutes (the load of a shared machine drifts).
+            for rep, mode in ((rep, mode) for rep in range(args.repeat) for mode in args.modes):
                 if mode == "none" and n > args.none_max:
                     continue
                 compose, env = MODE_VARIANTS.get(mode, (mode, {}))
                 for recording in args.mode_recording:
-                    for rep in range(args.repeat):
-                        res = run_bringup(scenario, tmp / f"mode-{len(modes_rows)}", False, "events",
-                                          ("--compose", compose), args.timeout, bag=recording == "bag", env=env)
-                        res["recording"] = recording
-                        modes_rows.append((label, mode, res))
-                        print(f"... {label}, --compose {mode}, {recording}: exit {res['code']}, {res['total_s']:.1f} s, "
-                              f"load {os.getloadavg()[0]:.1f}", file=sys.stderr, flush=True)
-                        if res["code"] != 0:
-                            print(res["tail"], file=sys.stderr)
+                    res = run_bringup(scenario, tmp / f"mode-{len(modes_rows)}", False, "events",
+                                      ("--compose", compose), args.timeout, bag=recording == "bag", env=env)
+                    res["recording"] = recording
+                    modes_rows.append((label, mode, res))
+                    print(f"... {label}, --compose {mode}, {recording}: exit {res['code']}, {res['total_s']:.1f} s, "
+                          f"load {os.getloadavg()[0]:.1f}", file=sys.stderr, flush=True)
+                    if res["code"] != 0:
+                        print(res["tail"], file=sys.stderr)
         from mrnav_sim.launch.netns import unavailable_reason
 
         reason = unavailable_reason()

@@ -39,6 +39,17 @@ commands and vice versa: the simulator's side, which sends a robot's odometry in
 commands from batches, and the controllers' side likewise). A sample can thus arrive twice while a robot
 switches, never late: a controller answers a repeated odometry stamp with its last command, the
 simulator keeps one command per robot and step.
+
+*For recorders.* A bag recorder (:mod:`mrnav_sim.record.bag_recorder`) takes the per-robot step topics from
+batches instead of subscribing each robot's topic. So every container (on one host too: ``build(...,
+peers=False)``, then without feeds or held sends) copies what its nodes publish on ``/<robot>/odom``,
+``/<robot>/wheel_cmd``, ``/<robot>/ground_truth`` and ``/<robot>/tracking_error`` into the round's batch of that
+topic (``LANE_TOPICS``: the two bridge topics and ``/mrnav/bridge/ground_truth``, ``/mrnav/bridge/tracking_error``)
+while anyone subscribes the batch topic, including the messages handed over inside the process; the message
+still goes where it went. Topics whose nodes publish only while listened to (``GATED``) count the batch's
+readers as listeners, and then go through DDS only while the per-robot topic itself has a reader. A peer bridge
+ignores rows of robots it has no subscription for. The batch publishers keep 2000 messages (``topics.RECORD``):
+a recorder that falls behind must not lose any.
 """
 from __future__ import annotations
 
