@@ -16,6 +16,7 @@ from typing import Optional
 
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.rosbag2.writer import CompressionMode
 
 from mrnav_sim.record.bag_types import ensure_type, make_typestore
 
@@ -64,6 +65,10 @@ class BagWriter:
         self._store = make_typestore()
         self._writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
         self._writer.open()
+        # The storage plugin takes the messages itself (see write) where the writer is as rosbags 0.11 makes it.
+        self._direct = (getattr(self._writer, "compression_mode", None) == CompressionMode.NONE
+                        and getattr(self._writer, "storage", None) is not None
+                        and isinstance(getattr(self._writer, "counts", None), dict))
         self._connections: dict[str, object] = {}
         self.counts: dict[str, int] = {}
         self.closed = False
@@ -87,8 +92,20 @@ class BagWriter:
         self.counts[topic] = 0
 
     def write(self, topic: str, stamp_ns: int, data: bytes) -> None:
-        """Append one raw CDR message of ``topic`` (declared with :meth:`add_topic`), received at ``stamp_ns``."""
-        self._writer.write(self._connections[topic], int(stamp_ns), data)
+        """Append one raw CDR message of ``topic`` (declared with :meth:`add_topic`), received at ``stamp_ns``.
+
+        ``rosbags``' ``Writer.write`` first checks that the connection is one of the bag's with ``in`` on a list of
+        dataclasses (each comparison builds two tuples of every field): with the 1000 topics of a 100-robot graph
+        that check, not the writing, was most of the recorder's time (about 40 us a message). The connection here is
+        always one this writer added, so without per-message compression (mrnav never compresses) the message goes
+        straight to the storage plugin, as ``Writer.write`` itself then does (rosbags 0.11, ``requirements.lock``).
+        """
+        conn = self._connections[topic]
+        if self._direct:
+            self._writer.storage.write(conn, int(stamp_ns), data)
+            self._writer.counts[conn.id] += 1
+        else:
+            self._writer.write(conn, int(stamp_ns), data)
         self.counts[topic] += 1
 
     def set_custom_data(self, key: str, value: str) -> None:

@@ -90,6 +90,7 @@ class BagRecorder:
         self._robots: dict[str, dict[str, str]] = {lane: {} for lane in LANE_TOPICS}  # lane -> robot -> batched topic
         self._publishers: dict[str, int] = {}  # batched topic -> its publisher count when last looked at
         self.lane_traffic = False  # a lane message was taken: the topics' choices are final (see the docstring)
+        self._nodes: frozenset = frozenset()  # the graph's nodes at the last discover
         self._rows: dict[str, RowSerializer] = {}
         self._batch_subs: dict[str, object] = {}
         if batches:
@@ -111,12 +112,16 @@ class BagRecorder:
 
         new = []
         batching: dict[str, Optional[set]] = {}  # lane -> participants publishing its batches (asked once per call)
+        # Once lane messages flow, a choice can only change with a new node (one call, instead of one per topic).
+        nodes = frozenset(self.node.get_node_names_and_namespaces()) if self._batch_subs else frozenset()
+        reconsider = not self.lane_traffic or nodes != self._nodes
+        self._nodes = nodes
         for name, types in self.node.get_topic_names_and_types():
             if name in self.exclude or name in self.skipped:
                 continue
             lane = _lane_of(name, types) if self._batch_subs else None
             if name in self._subs or name in self.batched:
-                if lane is not None:
+                if lane is not None and reconsider:
                     self._reconsider(name, lane, batching)
                 continue
             pubs = self.node.get_publishers_info_by_topic(name)
