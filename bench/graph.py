@@ -21,7 +21,7 @@ Two tables, each comparing its candidates side by side in one run on the same in
    50 robots are 53 processes (about 4.7 GB), 100 are 102 (about 8.7 GB), more than a shared 2-core machine
    gives one session; ``--none-max 100`` runs them (50 start and complete since the launcher widened
    LOCALHOST discovery, see ``mrnav_sim.ros.discovery_profile``; 100 did not become ready on 2 shared
-   cores: README, "none at 50 and 100 robots"); ``--two-hosts`` adds the paper
+   cores: docs/benchmarks/graph.md, "none at 50 and 100 robots"); ``--two-hosts`` adds the paper
    mission split over two launchers, on this host's loopback and over two network
    namespaces (root only), with and without the step bridge (``--bridge``), and with the launchers
    taking the step records in batches (the default of a split graph without a bag) or one by one
