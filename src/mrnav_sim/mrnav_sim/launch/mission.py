@@ -202,14 +202,20 @@ class Mission:
         Each topic is its own reliable stream: a step's record can arrive before the odometry sent ahead of it on
         another topic, and a process that ends drops what it has not delivered yet (one odometry sample was seen
         missing from a bag). Paused, nothing new is sent; the recorder is drained until it has taken nothing for
-        ``BAG_QUIET_S`` (at most ``BAG_DRAIN_S``). Called by the launcher that runs the simulator, unless interrupted.
+        ``BAG_QUIET_S`` and every robot's recorded odometry has its controller's answers (a command and a tracking
+        error each, unless its controller failed: from another host they can come later than a quiet spell; one was
+        seen missing from a split graph's bag), at most ``BAG_DRAIN_S``. Called by the launcher that runs the simulator, unless interrupted.
         """
         if self.recorder is None:
             return
         self._call(monitor.pause_client, Trigger.Request(), executor, 2.0)
         end = time.monotonic() + BAG_DRAIN_S
-        while time.monotonic() < end and time.monotonic() - self.recorder.last_message < BAG_QUIET_S:
+        while time.monotonic() < end and (time.monotonic() - self.recorder.last_message < BAG_QUIET_S
+                                          or self.recorder.unanswered(self.failures)):
             executor.spin_once(timeout_sec=0.02)
+        late = self.recorder.unanswered(self.failures)
+        if late:
+            self.notes.append(f"bag: fewer messages than odometry samples after {BAG_DRAIN_S:.0f} s: {', '.join(late)}")
 
     def _open_bag(self, context, executor) -> None:
         """Start recording every topic into ``<out>/bag`` (rosbag2, MCAP)."""

@@ -29,6 +29,8 @@ EXCLUDED = frozenset({"/parameter_events", *BRIDGE_TOPICS.values(), topics.FLEET
 ``/mrnav/fleet_step``; both of those are recorded)."""
 DEPTH = 1000
 """History depth of the recording subscriptions."""
+ANSWERS = (topics.WHEEL_CMD, topics.TRACKING_ERROR)
+"""Per-robot topics with one message per odometry sample of the robot (its controller's answer)."""
 
 
 class BagRecorder:
@@ -78,6 +80,22 @@ class BagRecorder:
                 cls, name, lambda data, name=name: self._on_raw(name, data), qos, raw=True)
             new.append(name)
         return new
+
+    def unanswered(self, skip: Iterable[str] = ()) -> list[str]:
+        """Recorded topics that answer a robot's odometry (``/<robot>/wheel_cmd``, ``/<robot>/tracking_error``: a
+        controller publishes one of each per odometry sample it takes) holding fewer messages than that robot's
+        ``/<robot>/odom``: the answers still on their way (from another host, at the end of a run). Robots named in
+        ``skip`` (a controller that failed) are left out."""
+        counts = self.writer.counts
+        skipped = {f"/{r}" for r in skip}
+        out = []
+        for name in sorted(self._subs):
+            ns, _, leaf = name.rpartition("/")
+            if leaf != topics.ODOM or not ns or ns in skipped:
+                continue
+            out += [f"{ns}/{t}" for t in ANSWERS if f"{ns}/{t}" in self._subs
+                    and counts.get(f"{ns}/{t}", 0) < counts.get(name, 0)]
+        return out
 
     def _on_raw(self, topic: str, data: bytes) -> None:
         self.last_message = time.monotonic()

@@ -1,0 +1,30 @@
+"""The end-of-run drain of the bag recorder: which controllers' answers are still on their way (no ROS graph)."""
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+from mrnav_sim.record.bag_recorder import BagRecorder
+
+
+def _recorder(counts: dict) -> BagRecorder:
+    rec = BagRecorder(node=None, writer=SimpleNamespace(counts=dict(counts)))
+    rec._subs = {name: object() for name in counts}
+    return rec
+
+
+def test_answers_behind_their_odometry_are_named_and_a_failed_controller_is_left_out():
+    counts = {"/robot1/odom": 463, "/robot1/wheel_cmd": 463, "/robot1/tracking_error": 463,
+              "/robot2/odom": 463, "/robot2/wheel_cmd": 462, "/robot2/tracking_error": 463,
+              "/robot3/odom": 40, "/robot3/wheel_cmd": 30, "/robot3/tracking_error": 30,
+              "/mrnav/fleet_step": 463, "/clock": 463}
+    rec = _recorder(counts)
+    assert rec.unanswered() == ["/robot2/wheel_cmd", "/robot3/wheel_cmd", "/robot3/tracking_error"]
+    assert rec.unanswered(skip=["robot3"]) == ["/robot2/wheel_cmd"]
+    rec.writer.counts["/robot2/wheel_cmd"] += 1  # the last command arrives
+    assert rec.unanswered(skip={"robot3": "controller crashed"}) == []
+
+
+def test_topics_not_recorded_are_not_waited_for():
+    rec = _recorder({"/robot1/odom": 10, "/robot1/wheel_cmd": 10})  # tracking errors not recorded (none seen)
+    assert rec.unanswered() == []
+    assert _recorder({"/odom": 5, "/wheel_cmd": 0}).unanswered() == []  # not a robot's namespace
