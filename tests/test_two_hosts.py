@@ -127,4 +127,6 @@ def _assert_bag_has_every_step(out) -> None:
             for leaf in ("odom", "wheel_cmd"):
                 stamped = steps_of(f"/{robot}/{leaf}", lambda m: round((m.header.stamp.sec
                                                                        + 1e-9 * m.header.stamp.nanosec) / 0.1))
-                assert sorted(set(stamped))[:len(steps)] == steps, f"/{robot}/{leaf}: a step missing in the bag"
+                missing = sorted(set(steps) - set(stamped))
+                assert sorted(set(stamped))[:len(steps)] == steps, \
+                    f"/{robot}/{leaf}: steps {missing[:10]} of 0..{len(steps) - 1} missing in the bag"
