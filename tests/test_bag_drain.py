@@ -7,9 +7,7 @@ from mrnav_sim.record.bag_recorder import BagRecorder
 
 
 def _recorder(counts: dict) -> BagRecorder:
-    rec = BagRecorder(node=None, writer=SimpleNamespace(counts=dict(counts)))
-    rec._subs = {name: object() for name in counts}
-    return rec
+    return BagRecorder(node=None, writer=SimpleNamespace(counts=dict(counts)))
 
 
 def test_answers_behind_their_odometry_are_named_and_a_failed_controller_is_left_out():

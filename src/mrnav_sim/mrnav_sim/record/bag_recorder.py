@@ -89,12 +89,11 @@ class BagRecorder:
         counts = self.writer.counts
         skipped = {f"/{r}" for r in skip}
         out = []
-        for name in sorted(self._subs):
+        for name in sorted(counts):  # every topic of the bag, however it is taken
             ns, _, leaf = name.rpartition("/")
             if leaf != topics.ODOM or not ns or ns in skipped:
                 continue
-            out += [f"{ns}/{t}" for t in ANSWERS if f"{ns}/{t}" in self._subs
-                    and counts.get(f"{ns}/{t}", 0) < counts.get(name, 0)]
+            out += [f"{ns}/{t}" for t in ANSWERS if f"{ns}/{t}" in counts and counts[f"{ns}/{t}"] < counts[name]]
         return out
 
     def _on_raw(self, topic: str, data: bytes) -> None:
