@@ -13,19 +13,20 @@ records (``/mrnav/fleet_steps``) are left out.
 
 *Per-robot topics from batches.* A container batches each robot's ``odom``, ``ground_truth``, ``wheel_cmd`` and
 ``tracking_error`` for its readers (:mod:`mrnav_sim.ros.step_bridge`: one ``/mrnav/bridge/<topic>`` message per
-loop round and topic). The recorder subscribes those batch topics from the start, and a per-robot topic whose
-every publisher sits in a DDS participant that publishes the topic's batches (told by the GID prefix, the
-participant's GUID prefix with Fast DDS), while the recorder's batch subscription is matched, is not subscribed
-at all: each row of its batches is written into the bag under the per-robot topic, as that topic's message type
-and CDR serialisation (:class:`mrnav_sim.record.batch_rows.RowSerializer`), with the publishers' QoS in the
-metadata as before. The container then sends no per-robot DDS copy for the recorder (hundreds per step with
-100 robots). The receive time of those rows is the batch's. Anything else (no batch publisher, another DDS
-vendor, a publisher outside a container) is subscribed per topic as above. Until the first message of such a
-topic arrives (before simulated time starts) the choice is made anew at every :meth:`discover` (a batch
-publisher may be discovered after the per-robot ones); afterwards a topic taken from batches that gains a
-publisher outside a batching participant (a controller started anew by hand) is subscribed per topic from
-then on (its batch rows are then ignored; what was sent in the 50 ms the container needs to see the new
-reader may be missing). ``batches=False`` (``MRNAV_BAG_BATCHES=0``) subscribes every topic, as before.
+loop round and topic). The recorder subscribes those batch topics at its first :meth:`discover`, and a
+per-robot topic whose every publisher sits in a DDS participant that publishes the topic's batches (told by the
+GID prefix, the participant's GUID prefix with Fast DDS), while the recorder's batch subscription is matched,
+is not subscribed at all: each row of its batches is written into the bag under the per-robot topic, as that
+topic's message type and CDR serialisation (:class:`mrnav_sim.record.batch_rows.RowSerializer`), with the
+publishers' QoS in the metadata as before. The container then sends no per-robot DDS copy for the recorder
+(hundreds per step with 100 robots). The receive time of those rows is the batch's. Anything else (no batch
+publisher, another DDS vendor, a publisher outside a container) is subscribed per topic as above. Until the
+first message of such a topic arrives (before simulated time starts) the choice is made anew at every
+:meth:`discover` (a batch publisher is often discovered after the per-robot ones); afterwards, when the graph's
+nodes change, a topic taken from batches that gains a publisher outside a batching participant (a controller
+started anew by hand) is subscribed per topic from then on (its batch rows are then ignored; what was sent in
+the 50 ms the container needs to see the new reader may be missing). ``batches=False``
+(``MRNAV_BAG_BATCHES=0``) subscribes every topic, as before.
 """
 from __future__ import annotations
 
@@ -45,6 +46,8 @@ EXCLUDED = frozenset({"/parameter_events", *LANE_TOPICS.values(), topics.FLEET_S
 ``/mrnav/fleet_step``; both of those are recorded)."""
 DEPTH = 1000
 """History depth of the recording subscriptions."""
+ANSWERS = (topics.WHEEL_CMD, topics.TRACKING_ERROR)
+"""Per-robot topics with one message per odometry sample of the robot (its controller's answer)."""
 PARTICIPANT_PREFIX = 12
 """Bytes of an endpoint's GID that name its DDS participant (the GUID prefix, Fast DDS)."""
 FASTDDS_VENDOR = b"\x01\x0f"
@@ -91,15 +94,8 @@ class BagRecorder:
         self._publishers: dict[str, int] = {}  # batched topic -> its publisher count when last looked at
         self.lane_traffic = False  # a lane message was taken: the topics' choices are final (see the docstring)
         self._nodes: frozenset = frozenset()  # the graph's nodes at the last discover
-        self._rows: dict[str, RowSerializer] = {}
-        self._batch_subs: dict[str, object] = {}
-        if batches:
-            qos = QoSProfile(depth=DEPTH, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.VOLATILE)
-            for leaf, batch_topic in LANE_TOPICS.items():
-                self._rows[leaf] = RowSerializer(CODECS[leaf])
-                self._batch_subs[leaf] = node.create_subscription(
-                    CODECS[leaf].batch_type, batch_topic, lambda batch, leaf=leaf: self._on_batch(leaf, batch), qos)
+        self._rows = {leaf: RowSerializer(CODECS[leaf]) for leaf in LANE_TOPICS} if batches else {}
+        self._batch_subs: dict[str, object] = {}  # lane -> its batch subscription, made by the first discover()
 
     @property
     def topics(self) -> set[str]:
@@ -111,6 +107,8 @@ class BagRecorder:
         from mrnav_sim.inspect.cli import InspectError, import_message_class
 
         new = []
+        if self._rows and not self._batch_subs:
+            self._subscribe_batches()
         batching: dict[str, Optional[set]] = {}  # lane -> participants publishing its batches (asked once per call)
         # Once lane messages flow, a choice can only change with a new node (one call, instead of one per topic).
         nodes = frozenset(self.node.get_node_names_and_namespaces()) if self._batch_subs else frozenset()
@@ -145,6 +143,13 @@ class BagRecorder:
                 self._subscribe(name, cls, offered, lane)
             new.append(name)
         return new
+
+    def _subscribe_batches(self) -> None:
+        qos = QoSProfile(depth=DEPTH, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.VOLATILE)
+        for leaf, batch_topic in LANE_TOPICS.items():
+            self._batch_subs[leaf] = self.node.create_subscription(
+                CODECS[leaf].batch_type, batch_topic, lambda batch, leaf=leaf: self._on_batch(leaf, batch), qos)
 
     def _take_from_batches(self, name: str, lane: str, publishers: int) -> None:
         self.batched[name] = lane
@@ -195,6 +200,21 @@ class BagRecorder:
             if pubs and self._from_batches(lane, pubs, cache):
                 self.node.destroy_subscription(self._subs.pop(name))
                 self._take_from_batches(name, lane, len(pubs))
+
+    def unanswered(self, skip: Iterable[str] = ()) -> list[str]:
+        """Recorded topics that answer a robot's odometry (``/<robot>/wheel_cmd``, ``/<robot>/tracking_error``: a
+        controller publishes one of each per odometry sample it takes) holding fewer messages than that robot's
+        ``/<robot>/odom``: the answers still on their way (from another host, at the end of a run). Robots named in
+        ``skip`` (a controller that failed) are left out."""
+        counts = self.writer.counts
+        skipped = {f"/{r}" for r in skip}
+        out = []
+        for name in sorted(counts):  # every topic of the bag, however it is taken
+            ns, _, leaf = name.rpartition("/")
+            if leaf != topics.ODOM or not ns or ns in skipped:
+                continue
+            out += [f"{ns}/{t}" for t in ANSWERS if f"{ns}/{t}" in counts and counts[f"{ns}/{t}"] < counts[name]]
+        return out
 
     def _on_raw(self, topic: str, data: bytes) -> None:
         self.last_message = time.monotonic()
