@@ -28,7 +28,7 @@ HANG_GUARD = 240.0  # [s] only bounds a hang
 CLI_GUARD = 90.0  # [s] one ros2 command, on a loaded machine
 ROBOTS = ("robot1", "robot2", "robot3")
 CUSTOM = ("ControllerStatus", "FleetStep", "SimStatus", "TrackingError", "WheelVelocities", "OdometryBatch",
-          "WheelVelocitiesBatch", "FleetStepBatch")
+          "WheelVelocitiesBatch", "FleetStepBatch", "TrackingErrorBatch")
 TOPICS = {  # README "The graph": topic -> (type, text its echo must contain)
     "/clock": ("rosgraph_msgs/msg/Clock", "clock:"),
     "/mrnav/obstacles": ("visualization_msgs/msg/MarkerArray", "markers: '<sequence type: visualization_msgs/msg/Marker, length: "),
