@@ -53,7 +53,8 @@ def _decoded_rows(codec, sent, robots):
 
 def test_odometry_rows_decode_to_the_published_messages():
     robots = [f"robot{i}" for i in range(1, 40)] + ["a_much_longer_robot_name"]  # another frame length: its template
-    sent = [_odometry(r, 0.1 * i, (0.5 * i, -1.25 * i, 0.01 * i - 3.0), 0.02 * i, -0.03 * i) for i, r in enumerate(robots)]
+    sent = [_odometry(r, 0.1 * i, (0.5 * i, -1.25 * i, 0.01 * i - 3.0), 0.02 * i, -0.03 * i)
+            for i, r in enumerate(robots)]
     sent[3].pose.pose.position.x = math.nan  # a NaN goes through as itself
     got, serializer = _decoded_rows(OdometryCodec, sent, robots)
     assert [r for r, _ in got] == robots

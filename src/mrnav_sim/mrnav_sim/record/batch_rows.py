@@ -35,11 +35,11 @@ class _Template:
 
     def __init__(self, data: bytes, runs: Optional[list]) -> None:
         self.data = data
-        self.runs = runs  # [(byte offset, Struct, column indices)] of runs of adjacent columns; None: use rclpy
+        self.runs = runs  # [(byte offset, Struct, column indices)] per run of adjacent columns; None: rclpy
 
 
 class RowSerializer:
-    """``rows(batch)`` / ``row(batch, j)``: the rows of a batch of ``codec`` (a :mod:`mrnav_sim.ros.batch_codec` codec) as CDR bytes.
+    """``rows(batch)`` / ``row(batch, j)``: the rows of a batch of ``codec`` as CDR bytes.
 
     Parameters
     ----------

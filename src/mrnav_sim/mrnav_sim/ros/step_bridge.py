@@ -66,7 +66,8 @@ from mrnav_sim.ros.subscriber_count import SubscriberCount
 
 BRIDGE_TOPICS = {topics.ODOM: "/mrnav/bridge/odom", topics.WHEEL_CMD: "/mrnav/bridge/wheel_cmd"}
 """Per-robot topic (relative) -> the batch topic that carries it between bridges."""
-RECORD_TOPICS = {topics.GROUND_TRUTH: "/mrnav/bridge/ground_truth", topics.TRACKING_ERROR: "/mrnav/bridge/tracking_error"}
+RECORD_TOPICS = {topics.GROUND_TRUTH: "/mrnav/bridge/ground_truth",
+                 topics.TRACKING_ERROR: "/mrnav/bridge/tracking_error"}
 """Per-robot topics batched for bag recorders only (no node takes them from batches)."""
 LANE_TOPICS = {**BRIDGE_TOPICS, **RECORD_TOPICS}
 """Every batched per-robot topic (relative) -> its batch topic."""
