@@ -71,13 +71,6 @@ class Placed:
     notes: list = field(default_factory=list)
 
 
-@dataclass(frozen=True)
-class OverCap:
-    """:meth:`Coordinator.place` given a ``cap`` [samples]: every motion it would choose arrives after it."""
-
-    cap: int
-
-
 class CoordinationError(RuntimeError):
     """No timing nor detour places ``robot``: ``blocker`` (index or -1) is in its way near ``place`` [m]."""
 
@@ -292,16 +285,8 @@ class Coordinator:
             return Blocked(tuple(res.xy[-1]), -1, res.arrival)  # pragma: no cover - margin covers it
         return res
 
-    def place(self, i: int, others: list, other_goals: np.ndarray, cap: Optional[int] = None) -> "Placed | Blocked | OverCap":
-        """Best motion of robot ``i`` among the trajectories ``others`` (parked at ``other_goals`` (P, 2)).
-
-        With ``cap`` [samples] (the latest arrival the caller can still use), :class:`OverCap` is returned,
-        without timing detours beyond it, when the answer without ``cap`` would arrive after it (or be
-        Blocked); any other answer is exactly the one without ``cap``. How: when the first choice's timing
-        does not arrive by ``cap``, a probe pass (:meth:`_detours` with ``cap``) tries the detours with
-        timings cut at ``cap``, never stopping before the uncapped pass would; only when it sees one that
-        could be chosen by ``cap`` is the uncapped pass run (with the probe's timings kept).
-        """
+    def place(self, i: int, others: list, other_goals: np.ndarray) -> "Placed | Blocked":
+        """Best motion of robot ``i`` among the trajectories ``others`` (parked at ``other_goals`` (P, 2))."""
         opt = self.first[i]
         self._looked, self._used_goals = [opt.solo_xy], False
         trajectories, boxes = list(others), self._boxes_of(others)
@@ -319,22 +304,8 @@ class Coordinator:
                                                                 - 1e-6) + 1)
         if best is not None and best[0].arrival <= floor + gain:
             return Placed(res.xy, res.yaw, opt, res.waited)
-        plan_b = self._plan_b(opt, clash, res, other_goals)
-        tunes: dict = {}  # id(curve) -> (curve, [(limit, result)]): the detour timings of this call
-        search = (i, opt, plan_b, best, floor, gain, limit, others, trajectories, boxes, tunes)
-        if cap is not None and (best is None or best[0].arrival > cap):
-            if not self._detours(*search, cap=cap):
-                return OverCap(int(cap))
-        best = self._detours(*search)
-        if best is None:
-            return res
-        tuned, chosen = best
-        return Placed(tuned.xy, tuned.yaw, chosen, tuned.waited)
-
-    def _plan_b(self, opt: Option, clash: int, res: "Tuned | Blocked", other_goals: np.ndarray) -> list:
-        """The detours to try, in order: (via point (2,) or None, discs (P, 2) or None) each; via points beside
-        where the solo timing meets another robot and where the tuned timing ``res`` waits (or gets stuck),
-        shortest straight legs first, then (when ``res`` found no timing) a path around ``other_goals``."""
+        # Where to look for detours: where the solo timing meets another robot, and where the tuned
+        # timing waits (or where the robot gets stuck).
         places = [min(clash, len(opt.solo_xy) - 1)]
         if isinstance(res, Tuned):
             k = _wait_place(res)
@@ -349,92 +320,45 @@ class Coordinator:
             heading = math.atan2(d[1], d[0]) if np.any(d) else float(opt.solo_yaw[k])
             candidates += via_points(p, heading, self.cfg.detour_offsets)
         a, b = opt.solo_xy[0], opt.solo_xy[-1]
+        step = opt.speed * self.cfg.dt
         # shortest first: once even straight legs at full speed cannot arrive earlier, stop looking
         candidates.sort(key=lambda v: math.dist(a, v) + math.dist(v, b))
         plan_b = [(v, None) for v in candidates]
-        if not isinstance(res, Tuned) and len(other_goals):
+        if best is None and len(other_goals):
             plan_b.append((None, other_goals))
-        return plan_b
-
-    def _detours(self, i: int, opt: Option, plan_b: list, best, floor: int, gain: int, limit: int,
-                 others: Traffic, trajectories: list, boxes: np.ndarray, tunes: dict, cap: Optional[int] = None):
-        """Try the detours ``plan_b`` after the first choice's timing ``best`` ((Tuned, Option) or None).
-
-        Without ``cap``: the best (Tuned, Option) found (a detour replaces the best so far only when it
-        arrives more than ``gain`` samples earlier), or None.
-
-        With ``cap`` (a probe; ``best`` None or arriving after ``cap``): False when the pass without ``cap``
-        surely chooses no detour arriving by ``cap``, True when it might. The probe is that pass, but a
-        timing that pass would run beyond ``cap`` (its best so far later than cap + gain + 1) is cut at
-        ``cap``: a detour arriving later goes unseen, which that pass might have taken as its best. From
-        then on the probe knows that pass's best only from above (``top``, later than ``cap``), so it
-        stops, skips and counts detours only where that pass surely does, and searches wherever it
-        might: it reaches every detour that pass could choose by ``cap``, timed to the same arrival (a
-        timing arriving by both horizons does not depend on the horizon).
-        """
-        probe = cap is not None
-        unsure = False  # (probe) whether a cut timing may have hidden a best of the uncapped pass
-        a, b = opt.solo_xy[0], opt.solo_xy[-1]
-        step = opt.speed * self.cfg.dt
-        top = None if best is None else best[0].arrival  # the best arrival so far (unsure: from above)
         searches = tuned_count = 0
         for via, discs in plan_b:
-            if via is not None and top is not None:
-                if max((math.dist(a, via) + math.dist(via, b)) / step, floor) >= top - gain:
+            if via is not None and best is not None:
+                if max((math.dist(a, via) + math.dist(via, b)) / step, floor) >= best[0].arrival - gain:
                     break
             # quarter-orbit searches (expensive) only while the robot has no timing at all
-            search = top is None and (via is None or searches < self.cfg.max_searches)
-            if not probe:
-                self._used_goals |= discs is not None
+            search = best is None and (via is None or searches < self.cfg.max_searches)
+            self._used_goals |= discs is not None
             alt, searched = self.detour(i, via, discs if discs is not None else np.zeros((0, 2)), search)
             searches += bool(searched and via is not None)
             if alt is None:
                 continue
-            length = len(alt.solo_xy) - 1
-            if top is not None and length >= top - gain:
+            if best is not None and len(alt.solo_xy) - 1 >= best[0].arrival - gain:
                 continue  # cannot beat the best so far even without waiting
-            if not probe:
-                self._looked.append(alt.solo_xy)
+            self._looked.append(alt.solo_xy)
             if first_conflict(alt.solo_xy, self._near(alt.solo_xy, trajectories, boxes), self.cfg.distance) is None:
-                r = Tuned(alt.solo_xy, alt.solo_yaw, length, 0)
+                r = Tuned(alt.solo_xy, alt.solo_yaw, len(alt.solo_xy) - 1, 0)
             else:
-                # (unsure, the probe counts only the detours the uncapped pass surely times: those it cannot
-                # skip whatever its best, which is later than cap)
-                sure = not unsure or length < cap + 1 - gain
-                if top is not None and tuned_count >= self.cfg.max_detours and sure:
+                if best is not None and tuned_count >= self.cfg.max_detours:
                     break
-                tuned_count += sure
+                tuned_count += 1
                 if parked_across(alt.curve, alt.speed, self.cfg.dt, others, self.cfg.distance) >= 0:
-                    self.parked_skips += not probe
+                    self.parked_skips += 1
                     continue  # no timing along it keeps clear of that robot (see parked_across)
                 # only a timing counts here (where a detour gets stuck is not used): stop once it cannot arrive
                 # in time to be kept (before best - gain, see below)
-                horizon = limit if top is None else top - gain - 1
-                cut = probe and top is not None and horizon > cap
-                r = self._tune_detour(alt, others, cap if cut else horizon, tunes)
-                unsure |= cut and not isinstance(r, Tuned)
-            if isinstance(r, Tuned) and (top is None or r.arrival < top - gain):
-                if probe and r.arrival <= cap:
-                    return True
-                if not unsure:
-                    best, top = (r, alt), r.arrival
-        return False if probe else best
-
-    def _tune_detour(self, alt: Option, others: Traffic, limit: int, tunes: dict) -> "Tuned | Blocked":
-        """``_tune(alt, others, limit, give_up=True)`` as far as a detour's choice reads it (a timing or not),
-        answered from ``tunes`` when an earlier horizon decides it: a timing arriving by ``limit`` is the
-        same for every horizon it arrives by, and none by a horizon means none by a shorter one."""
-        got = tunes.get(id(alt.curve))
-        if got is None or got[0] is not alt.curve:
-            got = tunes[id(alt.curve)] = (alt.curve, [])
-        for horizon, r in got[1]:
-            if isinstance(r, Tuned):
-                return r if r.arrival <= limit else Blocked(tuple(alt.solo_xy[0]), -1, limit)
-            if limit <= horizon:
-                return r
-        r = self._tune(alt, others, limit, give_up=True)
-        got[1].append((limit, r))
-        return r
+                r = self._tune(alt, others, limit if best is None else best[0].arrival - gain - 1, give_up=True)
+            if isinstance(r, Tuned) and (best is None or r.arrival < best[0].arrival - gain):
+                best = (r, alt)
+        if best is None:
+            return res
+        tuned, chosen = best
+        return Placed(tuned.xy, tuned.yaw, chosen, tuned.waited)
 
     def _boxes_of(self, trajectories: Sequence[np.ndarray]) -> np.ndarray:
         """Bounding boxes (J, 2, 2) [m] of ``trajectories`` ([j, 0] lower corner, [j, 1] upper), each computed once

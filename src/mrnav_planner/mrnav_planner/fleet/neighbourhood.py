@@ -99,26 +99,11 @@ def neighbours(coord: Coordinator, placed: Sequence[Placed], target: int, size: 
     return ([target] + blockers + others)[:max(size, 1)]
 
 
-def arrival_cap(bound: tuple, others: Sequence[int], shorter: bool = False) -> int:
-    """The latest arrival [samples] of one robot that still lets a try beat ``bound`` (makespan, sum of
-    arrivals): ``others`` are the arrivals (or lower bounds of them) of every other robot, and a try is
-    lost when its plan's lower bound is not :func:`better` than ``bound`` (with ``shorter``, also when
-    its makespan is not smaller). Lost exactly when the robot arrives later than this (both counts grow
-    with the arrival, so the arrivals that keep the try form a range from 0)."""
-    top, total = max(others, default=0), sum(others)
-    cap = min(bound[0] - (1 if shorter else 0), bound[1] - total)
-    if (max(top, cap), total + cap) == tuple(bound):  # the very same costs: not better
-        cap -= 1
-    return cap
-
-
 def _replace(coord: Coordinator, placed: list, group: Sequence[int], bound: tuple,
              shorter: bool = False) -> Optional[list]:
     """``placed`` with the robots of ``group`` placed again in that order against all the others; None when one
     cannot be placed or the plan can no longer beat ``bound`` (robots not yet placed counted at their solo
-    duration, a lower bound of their arrival), or with ``shorter`` no longer have a smaller makespan. Each
-    placement is given the latest arrival that can still beat it (:func:`arrival_cap`): placing stops as
-    soon as the robot would arrive later (the try is lost then anyway)."""
+    duration, a lower bound of their arrival), or with ``shorter`` no longer have a smaller makespan."""
     new = list(placed)
     removed = set(group)
     fixed = [len(p.xy) - 1 for j, p in enumerate(placed) if j not in removed]
@@ -128,18 +113,14 @@ def _replace(coord: Coordinator, placed: list, group: Sequence[int], bound: tupl
         low = (max(fixed + done + floors), sum(fixed) + sum(done) + sum(floors))
         if not better(low, bound) or (shorter and low[0] >= bound[0]):
             return None
-        # (the makespan must shrink before each later placement: the last one is kept by :func:`better` alone)
-        cap = arrival_cap(bound, fixed + done + floors[1:], shorter and rank < len(group) - 1)
         ahead = {j: new[j].xy for j in range(len(new)) if j not in removed or j in group[:rank]}
         got = coord._reuse(i, ahead)  # the very motion placing it afresh would give, when it is remembered
         if got is None:
             others = list(ahead.values())
-            got = coord.place(i, others, np.array([xy[-1] for xy in others]) if others else np.zeros((0, 2)), cap)
+            got = coord.place(i, others, np.array([xy[-1] for xy in others]) if others else np.zeros((0, 2)))
             if not isinstance(got, Placed):
-                return None  # blocked, or later than cap (OverCap)
+                return None
             coord._remember(i, ahead, got)
-        if len(got.xy) - 1 > cap:
-            return None
         new[i] = got
         done.append(len(got.xy) - 1)
     return new
