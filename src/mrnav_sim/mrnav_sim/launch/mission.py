@@ -35,6 +35,7 @@ BAG_QUIET_S = 0.2  # [s] with simulated time paused at the end, the recorder has
 BAG_DRAIN_S = 3.0  # [s] longest drain of the recorder at the end
 OBSERVERS_WAIT = 5.0  # [s] longest wait, in a split graph, for the other launchers to subscribe the step records
 OBSERVERS_READY_WAIT = 30.0  # [s] longest wait, in a split graph, for the other launchers to say they have every plan
+FOREIGN_WATCH_S = 1.0  # [s] shortest look for another graph's publishers on the domain before simulated time starts
 PLAN_RESUBSCRIBE_S = 2.0  # [s] a launcher whose controllers are ready but that lacks plans this long subscribes them anew
 
 
@@ -331,6 +332,10 @@ class Mission:
                     missing = sorted(expected - self.recorder.topics)
                     self.notes.append(f"bag: not recorded (no publisher seen before the start): {', '.join(missing)}")
                     expected = set()
+                if time.monotonic() - t0 < FOREIGN_WATCH_S:
+                    # Discovery of the participants already on the domain takes a while (longer on a loaded machine):
+                    # a graph ready sooner than this still gives another graph's publishers time to be seen.
+                    continue
                 # Once more right before the start (a scan of every topic's publishers: not after every message).
                 foreign = self._foreign_publishers(monitor, procs)
                 if foreign:
