@@ -162,9 +162,13 @@ def test_live_fleet_serves_goals(tmp_path, python_exe, ros_env, ros_domain_id):
         # (parked at (5.6, 4.9)) down the same 1.7 m wide lane between an obstacle and the wall: they must pass
         _wait_at(ex, obs, "robot1", (5.9, 1.1))
         _wait_at(ex, obs, "robot3", (5.6, 4.9))
+        # In real time for this step: in lockstep the few milliseconds between the two goals are simulated seconds
+        # on a busy machine (robot1 could be through the lane before robot3 set off, with only two feedbacks)
+        _set_realtime(ex, obs, True)
         h1, res1 = goals.send(ex, "robot1", 6.2, 4.0)
         h3, res3 = goals.send(ex, "robot3", 5.9, 1.8)
         spin_until(ex, lambda: res1.done() and res3.done(), HANG_GUARD, "both crossing goals")
+        _set_realtime(ex, obs, False)
         for robot, res, goal in (("robot1", res1, (6.2, 4.0)), ("robot3", res3, (5.9, 1.8))):
             r = res.result().result
             assert r.code == NavigateToPose.Result.REACHED, (robot, r.reason)
