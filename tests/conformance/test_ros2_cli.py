@@ -66,13 +66,24 @@ def graph(tmp_path_factory, python_exe):
             assert proc.poll() is None, log.read_text()
             assert time.monotonic() < deadline, "hang: the mission did not end"
             time.sleep(0.2)  # polling a file for a condition, not a fixed wait
-        subprocess.run([str(ROS2), "daemon", "start"], env=env, capture_output=True, timeout=CLI_GUARD, check=True)
+        _start_daemon(env)
         daemon_started = True
         yield env, out, proc
     finally:
         if daemon_started:
             subprocess.run([str(ROS2), "daemon", "stop"], env=env, capture_output=True, timeout=CLI_GUARD)
         interrupt(proc, 60)
+
+
+def _start_daemon(env: dict, attempts: int = 3) -> None:
+    """``ros2 daemon start``, tried again when it fails: it waits only 10 s for the daemon it spawns (upstream's
+    fixed timeout), which a loaded machine can exceed; the daemon then often comes up anyway ("already running")."""
+    for attempt in range(attempts):
+        done = subprocess.run([str(ROS2), "daemon", "start"], env=env, capture_output=True, text=True,
+                              timeout=CLI_GUARD)
+        if done.returncode == 0:
+            return
+    raise AssertionError(f"ros2 daemon start failed {attempts} times: {done.stdout}{done.stderr}")
 
 
 def interrupt(proc: subprocess.Popen, timeout: float) -> None:
