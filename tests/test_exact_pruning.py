@@ -68,3 +68,42 @@ def test_cached_goal_trees_give_the_paths_of_a_fresh_search_and_they_are_free(se
     assert found >= 3, "most starts need the cell search (no straight line), or the test means little"
     trees = model.__dict__["_qo_trees"]  # one per orbit step tried (the step is halved when no path is found)
     assert {key[:2] for key in trees} == {tuple(goal)} and len(trees) <= 2, "searches towards one goal share its trees"
+
+
+@pytest.mark.parametrize("seed", [4, 5])
+def test_exact_clearance_of_dense_references_among_discs_equals_every_pair(seed):
+    # Like a detour's reference: samples 2 to 30 cm apart (stops included) past the room's obstacles
+    # and robots parked at their goals (discs), some grazing or crossing them; the segments are measured
+    # only next to the closest samples, the answer must stay the minimum over every pair.
+    from mrnav_sim.model.geometry import Circle
+
+    scn = random_scenario(seed, 10.0, 2, 10)
+    rng = np.random.default_rng(seed)
+    discs = [Circle(center=tuple(rng.uniform(0.5, 9.5, 2)), radius=0.2) for _ in range(30)]
+    obstacles = list(scn.obstacles) + discs
+    near = 0
+    for _ in range(40):
+        n = int(rng.integers(50, 600))
+        heading = np.cumsum(rng.normal(0.0, 0.08, n))
+        step = rng.uniform(0.02, 0.3) * (rng.random(n) > 0.1)
+        path = np.clip(np.cumsum(np.column_stack([np.cos(heading), np.sin(heading)]) * step[:, None], axis=0)
+                       + rng.uniform(1, 9, 2), 0.01, 9.99)
+        brute = min(float(np.min(wall_distance(scn.workspace.bounds, path))),
+                    float(np.min(min_signed_distance(obstacles, path))),
+                    float(np.min(min_segment_distance(obstacles, path[:-1], path[1:]))))
+        assert exact_clearance(path, scn.workspace.bounds, obstacles) == brute
+        near += brute < 0.05
+    assert near >= 10, "most paths must come close to an obstacle (where the segments decide) to mean much"
+    # a segment passing one disc closer than its ends while a vertex elsewhere is closer than those ends:
+    # the segment decides, though both its ends are farther than the closest vertex
+    for _ in range(20):
+        ang, spacing, r = rng.uniform(0, 2 * np.pi), rng.uniform(0.1, 0.3), rng.uniform(0.1, 0.3)
+        u, n = np.array([np.cos(ang), np.sin(ang)]), np.array([-np.sin(ang), np.cos(ang)])
+        origin = np.array([5.0, 5.0]) - 4 * spacing * u
+        path = origin + np.arange(9)[:, None] * spacing * u
+        gap_seg, gap_vert = rng.uniform(0.01, 0.05), rng.uniform(0.06, 0.09)
+        b = Circle(center=tuple(origin + 2.5 * spacing * u + (r + gap_seg) * n), radius=r)
+        a = Circle(center=tuple(origin + 6 * spacing * u - (r + gap_vert) * n), radius=r)
+        got = exact_clearance(path, (0.0, 0.0, 10.0, 10.0), [a, b])
+        assert got == float(np.min(min_segment_distance([a, b], path[:-1], path[1:])))
+        assert got == pytest.approx(gap_seg, abs=1e-12) and gap_seg < float(np.min(min_signed_distance([a, b], path)))

@@ -154,3 +154,29 @@ def test_reference_wheel_speeds_follow_xy_samples_exactly():
     v, omega = body_velocity(wheels[5], P)
     assert v == pytest.approx(2 * math.sin(0.01) / T, rel=1e-9)
     assert omega == pytest.approx(0.2, rel=1e-9)
+
+
+def _chord_headings_one_by_one(xy, initial_yaw):
+    """The chord headings of :func:`reference_wheel_speeds` sample by sample (a stop keeps the last heading)."""
+    d = np.diff(xy, axis=0)
+    chord = np.arctan2(d[:, 1], d[:, 0])  # (math.atan2 may round differently from numpy's vector loop)
+    yaw = [initial_yaw]
+    for k in range(1, len(xy)):
+        yaw.append(chord[k - 1] if np.hypot(*d[k - 1]) > 1e-12 else yaw[-1])
+    return np.unwrap(np.array(yaw))
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_reference_headings_through_stops_equal_the_sample_by_sample_rule(seed):
+    # Random walks with stops (repeated samples) at the start, in the middle and at the end.
+    rng = np.random.default_rng(seed)
+    xy = np.cumsum(rng.normal(0.0, 0.05, (300, 2)), axis=0)
+    for k in rng.choice(np.arange(1, 300), 80, replace=False):
+        xy[k] = xy[k - 1]
+    xy[:5] = xy[0]
+    xy[-5:] = xy[-6]
+    for initial in (None, 0.7):
+        poses, _ = reference_wheel_speeds(xy, T, P, initial_yaw=initial)
+        first = float(poses[0, 2])
+        expected = _chord_headings_one_by_one(xy, first)
+        assert np.array_equal(poses[:, 2], wrap_angle(expected))

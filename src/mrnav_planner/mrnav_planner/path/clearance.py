@@ -323,7 +323,10 @@ def exact_clearance(path: np.ndarray, bounds: Sequence[float], obstacles: Sequen
     distance and of a segment's distance, its bounding box another (a vertex's distance from the box
     when outside it; for a segment, the smaller of its ends' less half its length), and vertices and
     segments whose bound is not below the smallest distance found so far are skipped (the result is
-    the same as testing every pair).
+    the same as testing every pair). Every vertex is bounded first, the segments after: a segment's
+    distance is also at least the smaller of its ends' distances less half its length (distance is
+    1-Lipschitz; an end's exact signed distance where it was computed, its bound where it was
+    skipped), so on a dense reference only the segments next to the closest vertices are measured.
     """
     p = np.asarray(path, dtype=float)
     best = float(np.min(wall_distance(tuple(bounds), p)))
@@ -342,17 +345,22 @@ def exact_clearance(path: np.ndarray, bounds: Sequence[float], obstacles: Sequen
     gy = np.maximum(np.maximum(box[:, 1, None] - p[None, :, 1], p[None, :, 1] - box[:, 3, None]), 0.0)
     outside = np.sqrt(gx * gx + gy * gy) - 1e-9  # (P, N)
     lb_vert = np.maximum(lb_vert, np.where(outside > 0.0, outside, -np.inf))
-    if len(p) > 1:
-        half = 0.5 * np.hypot(b[:, 0] - a[:, 0], b[:, 1] - a[:, 1])
-        lb_seg = np.maximum(lb_seg, np.minimum(outside[:, :-1], outside[:, 1:]) - half[None] - 1e-9)
-    for j in np.argsort(lb_vert.min(axis=1), kind="stable"):  # nearest obstacles first: best drops early
-        ob = obstacles[j]
+    nearest = np.argsort(lb_vert.min(axis=1), kind="stable")  # nearest obstacles first: best drops early
+    for j in nearest:
         idx = np.flatnonzero(lb_vert[j] < best)
         if len(idx):
-            best = min(best, float(np.min(ob.signed_distance(p[idx]))))
+            d = obstacles[j].signed_distance(p[idx])
+            lb_vert[j, idx] = d  # the exact value: a tighter bound of the segments at this vertex
+            best = min(best, float(np.min(d)))
+    if len(p) < 2:
+        return best
+    half = 0.5 * np.hypot(b[:, 0] - a[:, 0], b[:, 1] - a[:, 1])
+    lb_seg = np.maximum(lb_seg, np.minimum(outside[:, :-1], outside[:, 1:]) - half[None] - 1e-9)
+    lb_seg = np.maximum(lb_seg, np.minimum(lb_vert[:, :-1], lb_vert[:, 1:]) - half[None] - 1e-9)
+    for j in nearest:
         idx = np.flatnonzero(lb_seg[j] < best)
-        if len(idx) and len(p) > 1:
-            best = min(best, float(np.min(ob.segment_distance(a[idx], b[idx]))))
+        if len(idx):
+            best = min(best, float(np.min(obstacles[j].segment_distance(a[idx], b[idx]))))
     return best
 
 

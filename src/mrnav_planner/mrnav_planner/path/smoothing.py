@@ -43,10 +43,18 @@ class Curve:
 
     def heading(self, s: np.ndarray) -> np.ndarray:
         """Tangent heading [rad] at arc lengths ``s`` (M,), from the fine samples (central differences)."""
-        d = np.gradient(self.xy, self.s, axis=0) if len(self.s) > 2 else np.diff(self.xy, axis=0).repeat(2, 0)
-        ang = np.unwrap(np.arctan2(d[:, 1], d[:, 0]))
         s = np.clip(np.asarray(s, dtype=float), 0.0, self.length)
-        return np.interp(s, self.s, ang)
+        return np.interp(s, self.s, self._fine_headings())
+
+    def _fine_headings(self) -> np.ndarray:
+        """Unwrapped tangent heading (F,) [rad] at the fine samples, computed once per curve (a timing that
+        lowers its speed asks again)."""
+        ang = self.__dict__.get("_headings")
+        if ang is None:
+            d = np.gradient(self.xy, self.s, axis=0) if len(self.s) > 2 else np.diff(self.xy, axis=0).repeat(2, 0)
+            ang = np.unwrap(np.arctan2(d[:, 1], d[:, 0]))
+            object.__setattr__(self, "_headings", ang)  # a cache, not a field (the curve is frozen)
+        return ang
 
 
 def _from_points(pts: np.ndarray, kind: str) -> Curve:

@@ -100,6 +100,10 @@ class Polygon:
     def contains(self, points: np.ndarray) -> np.ndarray:
         """True for points (M, 2) inside or on the polygon (even-odd rule plus boundary)."""
         pts = np.atleast_2d(np.asarray(points, dtype=float))
+        return self._contains(pts, self._boundary_distance(pts))
+
+    def _contains(self, pts: np.ndarray, boundary: np.ndarray) -> np.ndarray:
+        """:meth:`contains` of points (M, 2) whose :meth:`_boundary_distance` (M,) [m] is known."""
         v0, v1 = self.edges()
         x = pts[:, 0:1]
         y = pts[:, 1:2]
@@ -108,8 +112,7 @@ class Polygon:
         with np.errstate(divide="ignore", invalid="ignore"):
             x_cross = x0 + (y - y0) * (x1 - x0) / (y1 - y0)
         inside = np.count_nonzero(straddle & (x < x_cross), axis=1) % 2 == 1
-        on_edge = self._boundary_distance(pts) <= 1e-12
-        return inside | on_edge
+        return inside | (boundary <= 1e-12)
 
     def _boundary_distance(self, pts: np.ndarray) -> np.ndarray:
         v0, v1 = self.edges()
@@ -120,7 +123,7 @@ class Polygon:
         """Signed distance [m] from points (M, 2) to the polygon boundary; negative inside."""
         pts = np.atleast_2d(np.asarray(points, dtype=float))
         d = self._boundary_distance(pts)
-        return np.where(self.contains(pts), -d, d)
+        return np.where(self._contains(pts, d), -d, d)
 
     def segment_distance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """Distance [m] from segments a-b (M, 2) to the polygon (0 when they touch, cross or lie inside)."""

@@ -280,13 +280,17 @@ def reference_wheel_speeds(xy: np.ndarray, dt: float, params: RobotParams,
         if turn_yaw.shape[0] != pts.shape[0] or not np.all(np.isfinite(turn_yaw)):
             raise ValueError(f"turn_yaw must be {pts.shape[0]} finite headings, got shape {turn_yaw.shape}")
         turns = ~moving & (np.abs(wrap_angle(np.diff(turn_yaw))) > 1e-9)  # turn_errors.TURN_EPS
-    for k in range(1, pts.shape[0]):
-        if moving[k - 1]:
-            yaw[k] = chord[k - 1]
-        elif turns[k - 1]:
-            yaw[k] = yaw[k - 1] + wrap_angle(turn_yaw[k] - yaw[k - 1])
-        else:
-            yaw[k] = yaw[k - 1]
+    if not turns.any():  # each sample keeps the chord of the last move before it (yaw[0] before any)
+        last = np.maximum.accumulate(np.where(moving, np.arange(1, pts.shape[0]), 0))
+        yaw[1:] = np.where(last > 0, chord[np.maximum(last - 1, 0)], yaw[0])
+    else:
+        for k in range(1, pts.shape[0]):
+            if moving[k - 1]:
+                yaw[k] = chord[k - 1]
+            elif turns[k - 1]:
+                yaw[k] = yaw[k - 1] + wrap_angle(turn_yaw[k] - yaw[k - 1])
+            else:
+                yaw[k] = yaw[k - 1]
     # Unwrap so that heading differences are the short way round.
     yaw = np.unwrap(yaw)
     poses = np.column_stack([pts, yaw])
