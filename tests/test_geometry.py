@@ -334,3 +334,17 @@ def test_rectangle_signed_distance_equals_polygon_of_same_rectangle():
         # Add points on the edges and the corners.
         pts = np.vstack([pts, rect.array, 0.5 * (rect.array + np.roll(rect.array, -1, axis=0))])
         np.testing.assert_allclose(rect.signed_distance(pts), poly.signed_distance(pts), atol=EXACT)
+
+
+def test_segment_segment_distance_equals_the_intersection_test_and_four_end_distances():
+    # Seeded segments on a coarse grid (touching, collinear and crossing cases happen often) and off it:
+    # zero exactly where segments_intersect says they meet, else the smallest end-point distance.
+    rng = np.random.default_rng(7)
+    for pts in (rng.integers(0, 4, (4, 5000, 2)).astype(float), rng.uniform(0, 3, (4, 5000, 2))):
+        a, b, c, d = pts
+        plain = np.where(segments_intersect(a, b, c, d), 0.0, np.minimum(
+            np.minimum(point_segment_distance(a, c, d), point_segment_distance(b, c, d)),
+            np.minimum(point_segment_distance(c, a, b), point_segment_distance(d, a, b))))
+        got = segment_segment_distance(a, b, c, d)
+        assert np.array_equal(got, plain)
+        assert 0 < np.count_nonzero(got == 0.0) < len(got)

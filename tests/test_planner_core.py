@@ -232,3 +232,29 @@ def test_start_equal_to_goal_holds_the_start():
     r = plan(parse_scenario(doc)).robots[0]
     assert r.length_m == 0.0 and np.allclose(r.reference.xy, [[0.5, 0.5], [0.5, 0.5]])
     assert np.allclose(r.reference.yaw, 1.0)
+
+
+@pytest.mark.parametrize("seed", [11, 12])
+def test_tightening_that_skips_settled_vertices_equals_trying_every_vertex(seed):
+    # Quarter-orbit paths on random maps with discs added (robots parked at their goals), as the detours
+    # build them: skipping the vertices already found to stay gives the very same taut path.
+    from mrnav_planner.path import quarter_orbits
+
+    scn = random_scenario(seed, 10.0, 2, 10)
+    rng = np.random.default_rng(seed)
+    base = SafeModel.build(scn.workspace.bounds, scn.obstacles, scn.safety_radius + 0.02, 32)
+    model = base.with_discs(rng.uniform(1, 9, (12, 2)), 0.4)
+    tried = 0
+    for _ in range(40):
+        a, b = rng.uniform(0.6, 9.4, (2, 2))
+        if not (model.points_free(a[None])[0] and model.points_free(b[None])[0]):
+            continue
+        try:
+            qo = quarter_orbits.search(model, a, b, 0.1)
+        except quarter_orbits.NoPathError:
+            continue
+        path = quarter_orbits.simplify(model, qo.path)
+        fast, plain = tighten(model, path), tighten(model, path, remember=False)
+        assert np.array_equal(fast, plain)
+        tried += len(path) > 3 and not np.array_equal(fast, path)
+    assert tried >= 3, "the test needs paths with several vertices that move"

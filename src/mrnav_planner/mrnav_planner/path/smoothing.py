@@ -60,8 +60,10 @@ class Curve:
 def _from_points(pts: np.ndarray, kind: str) -> Curve:
     seg = np.hypot(*np.diff(pts, axis=0).T)
     keep = np.concatenate([[True], seg > 1e-12])
-    pts = pts[keep]
-    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))])
+    if not keep.all():  # (else the lengths are those just computed)
+        pts = pts[keep]
+        seg = np.hypot(*np.diff(pts, axis=0).T)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
     return Curve(s=s, xy=pts, kind=kind)
 
 

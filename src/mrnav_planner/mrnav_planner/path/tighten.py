@@ -87,21 +87,28 @@ def _hull_chain(a: np.ndarray, b: np.ndarray, c: np.ndarray, corners: np.ndarray
     return a + chain[:, :1] * u + chain[:, 1:] * nrm
 
 
-def tighten(model: SafeModel, path: np.ndarray, max_passes: int = 60) -> np.ndarray:
+def tighten(model: SafeModel, path: np.ndarray, max_passes: int = 60, remember: bool = True) -> np.ndarray:
     """Pull the collision-free polyline ``path`` (N, 2) taut; returns the tightened polyline (M, 2).
 
     The input must be free in ``model`` (it is returned unchanged otherwise).
-    End points never move.
+    End points never move. A vertex found to stay, between the same two neighbours, is not tried
+    again on later passes (its chain and test would be the same); ``remember=False`` tries every
+    vertex on every pass (the same answer, for comparison).
     """
     p = [np.asarray(x, dtype=float) for x in path]
     if len(p) < 3 or not model.path_free(np.asarray(p)):
         return np.asarray(p)
     corners = model.corners
+    settled: set = set()  # vertices (with their neighbours) already found to stay: the same test gives the same
     for _ in range(max_passes):
         changed = False
         i = 1
         while i < len(p) - 1:
             a, b, c = p[i - 1], p[i], p[i + 1]
+            key = (a.tobytes(), b.tobytes(), c.tobytes())
+            if remember and key in settled:
+                i += 1
+                continue
             chain = _hull_chain(a, b, c, corners)
             if chain is not None:
                 new = np.vstack([a, chain, c]) if len(chain) else np.vstack([a, c])
@@ -112,6 +119,7 @@ def tighten(model: SafeModel, path: np.ndarray, max_passes: int = 60) -> np.ndar
                     changed = True
                     i += max(len(chain), 1)
                     continue
+            settled.add(key)
             i += 1
         if not changed:
             break

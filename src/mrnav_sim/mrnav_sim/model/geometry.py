@@ -51,12 +51,17 @@ def segments_intersect(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarra
 
 
 def segment_segment_distance(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray) -> np.ndarray:
-    """Distance [m] between closed segments a-b and c-d (broadcasting over leading axes)."""
+    """Distance [m] between closed segments a-b and c-d (broadcasting over leading axes).
+
+    Where :func:`segments_intersect` finds them touching, one of the four end-point distances here is
+    within its 1e-15 m already: only the proper crossings are tested on top (the same answer)."""
+    a, b, c, d = (np.asarray(x, dtype=float) for x in (a, b, c, d))
     dist = np.minimum(
         np.minimum(point_segment_distance(a, c, d), point_segment_distance(b, c, d)),
         np.minimum(point_segment_distance(c, a, b), point_segment_distance(d, a, b)),
     )
-    return np.where(segments_intersect(a, b, c, d), 0.0, dist)
+    proper = (_cross(b - a, c - a) * _cross(b - a, d - a) < 0.0) & (_cross(d - c, a - c) * _cross(d - c, b - c) < 0.0)
+    return np.where(proper | (dist <= 1e-15), 0.0, dist)
 
 
 @dataclass(frozen=True)
