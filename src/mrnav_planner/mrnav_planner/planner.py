@@ -439,19 +439,23 @@ def _option(single_or_timed, waypoints: np.ndarray, kind: str, clear: float, lab
 
 
 def _leg(cfg: PlannerConfig, model: SafeModel, a: np.ndarray, b: np.ndarray, search: bool = True,
-         from_end: bool = False) -> Optional[np.ndarray]:
+         from_end: bool = False, straight: Optional[bool] = None) -> Optional[np.ndarray]:
     """Straight segment a-b when free, else (with ``search``) a tightened quarter-orbit path; None if none.
 
     The quarter orbits are centred on ``b`` (the leg's goal), or with ``from_end`` on ``a`` (the path is
     searched from ``b`` and reversed): legs that share an end then share one cached cell graph
-    (:func:`quarter_orbits.goal_tree`), e.g. every detour leg from a robot's start or to its goal."""
-    if model.segments_free(a[None], b[None])[0]:
+    (:func:`quarter_orbits.goal_tree`), e.g. every detour leg from a robot's start or to its goal.
+    ``straight``: the caller's answer of ``model.segments_free`` for a-b, if it has one (not tested again)."""
+    if straight is None:
+        straight = bool(model.segments_free(a[None], b[None])[0])
+    if straight:
         return np.array([a, b])
     if not search:
         return None
     src, dst = (b, a) if from_end else (a, b)
-    try:
-        qo = quarter_orbits.search(model, src, dst, cfg.qo_radius_step, cfg.qo_refinements, cfg.qo_max_cells)
+    try:  # searched from a: the same segment found blocked above (from b: the reversed one, tested there)
+        qo = quarter_orbits.search(model, src, dst, cfg.qo_radius_step, cfg.qo_refinements, cfg.qo_max_cells,
+                                   straight_blocked=not from_end)
     except quarter_orbits.NoPathError:
         return None
     path = tighten(model, quarter_orbits.simplify(model, qo.path))
@@ -501,15 +505,16 @@ def _detour_builder(scn: Scenario, cfg: PlannerConfig, model: SafeModel):
             if not m.points_free(via[None])[0]:
                 stats["no path: via point blocked"] += 1
                 return None, False
-            straight = bool(m.segments_free(np.array([start, via]), np.array([via, goal])).all())
+            free = m.segments_free(np.array([start, via]), np.array([via, goal]))
+            straight = bool(free.all())
             if not straight and not search:
                 stats["no path: legs not straight (no search)"] += 1
                 return None, False
             if straight:  # both legs are their straight segments (what _leg would test again and return)
                 first, second = np.array([start, via]), np.array([via, goal])
-            else:
-                first = _leg(cfg, m, start, via, search, from_end=True)
-                second = _leg(cfg, m, via, goal, search) if first is not None else None
+            else:  # (each leg's straight segment tested just above)
+                first = _leg(cfg, m, start, via, search, from_end=True, straight=bool(free[0]))
+                second = _leg(cfg, m, via, goal, search, straight=bool(free[1])) if first is not None else None
             if first is None or second is None:
                 stats["no path: no leg"] += 1
                 return None, not straight

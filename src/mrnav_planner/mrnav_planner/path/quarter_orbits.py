@@ -241,8 +241,11 @@ def _free_edges(model: SafeModel, pos: np.ndarray, clear_lb: np.ndarray, e: np.n
 
 
 def search(model: SafeModel, start: np.ndarray, goal: np.ndarray, radius_step: float,
-           refinements: int = 1, max_cells: int = 0) -> QOResult:
+           refinements: int = 1, max_cells: int = 0, straight_blocked: bool = False) -> QOResult:
     """Quarter-orbit path from ``start`` to ``goal`` (both (2,) [m]).
+
+    The straight segment ``start``-``goal`` is returned when free; ``straight_blocked=True`` says the
+    caller found ``model.segments_free(start, goal)`` False already (it is not tested again).
 
     With ``max_cells`` > 0, a map whose decomposition at ``radius_step`` would hold more cells
     (about ``pi r_max^2 / dr^2``) is first searched with the step enlarged until it fits, then with
@@ -256,7 +259,7 @@ def search(model: SafeModel, start: np.ndarray, goal: np.ndarray, radius_step: f
     """
     start = np.asarray(start, dtype=float)
     goal = np.asarray(goal, dtype=float)
-    if model.segments_free(start[None], goal[None])[0]:
+    if not straight_blocked and model.segments_free(start[None], goal[None])[0]:
         return QOResult(np.array([start, goal]), radius_step, 0)
     steps = []
     if max_cells > 0:
