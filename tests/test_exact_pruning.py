@@ -107,3 +107,22 @@ def test_exact_clearance_of_dense_references_among_discs_equals_every_pair(seed)
         got = exact_clearance(path, (0.0, 0.0, 10.0, 10.0), [a, b])
         assert got == float(np.min(min_segment_distance([a, b], path[:-1], path[1:])))
         assert got == pytest.approx(gap_seg, abs=1e-12) and gap_seg < float(np.min(min_signed_distance([a, b], path)))
+
+
+def test_models_with_discs_kept_from_earlier_requests_equal_models_built_from_nothing():
+    # with_discs keeps each disc's polygon and normals for later requests; the model it gives (and the
+    # model of the added discs alone) must be the one built from the same polygons with nothing kept.
+    scn = random_scenario(6, 10.0, 2, 10)
+    rng = np.random.default_rng(6)
+    base = _model(scn)
+    pool = rng.uniform(0.5, 9.5, (25, 2))  # robots' goals: the discs come from a few places
+    for _ in range(6):
+        centres = pool[rng.choice(len(pool), int(rng.integers(1, 20)), replace=False)]
+        got = base.with_discs(centres, 0.45)
+        fresh = SafeModel._from_polygons(base.box, list(got.polygons), base.inflation)
+        alone = SafeModel._from_polygons(base.box, list(got.polygons[len(base.polygons):]), base.inflation,
+                                         corners=False)
+        for model, plain in ((got, fresh), (got.extension()[1], alone)):
+            for name in ("normals", "offsets", "verts", "corners", "_nx", "_ny", "_vx", "_vy", "_centres", "_radii"):
+                assert np.array_equal(getattr(model, name), getattr(plain, name)), name
+    assert len(base.__dict__["_disc_rows"]) <= len(pool)

@@ -27,6 +27,7 @@ import numpy as np
 from mrnav_sim.model.geometry import Circle, Obstacle, Polygon, wall_distance
 
 _TOL = 1e-9
+_DISCS_KEPT = 4096  # discs whose polygon a model keeps for :meth:`SafeModel.with_discs` (about 2 kB each)
 
 
 def _segment_distances(c: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -158,29 +159,33 @@ class SafeModel:
         return cls._from_polygons(box, polys, inflation)
 
     @classmethod
-    def _from_polygons(cls, box: np.ndarray, polys: list, inflation: float, corners: bool = True) -> "SafeModel":
+    def _from_polygons(cls, box: np.ndarray, polys: list, inflation: float, corners: bool = True,
+                       rows: "list | None" = None) -> "SafeModel":
+        """The model of convex polygons ``polys``; ``rows`` holds each one's :func:`_polygon_rows` where
+        they are known already (None: computed here), e.g. a disc's, kept by :meth:`with_discs`."""
         emax = max((len(p) for p in polys), default=3)
         n_p = len(polys)
+        rows = [r if r is not None else _polygon_rows(p) for p, r in zip(polys, rows or [None] * n_p)]
         normals = np.zeros((n_p, emax, 2))
         offsets = np.zeros((n_p, emax))
         verts = np.zeros((n_p, emax, 2))
+        by_size: dict = {}  # polygons of k edges, padded to emax edges together (by repeating edges)
         for i, p in enumerate(polys):
-            e = np.roll(p, -1, axis=0) - p
-            n = np.column_stack([e[:, 1], -e[:, 0]])
-            n /= np.linalg.norm(n, axis=1, keepdims=True)
-            k = len(p)
+            by_size.setdefault(len(p), []).append(i)
+        for k, idx in by_size.items():
             pad = np.arange(emax) % k
-            normals[i] = n[pad]
-            offsets[i] = np.sum(n * p, axis=1)[pad]
-            verts[i] = p[pad]
+            normals[idx] = np.stack([rows[i][0] for i in idx])[:, pad]
+            offsets[idx] = np.stack([rows[i][1] for i in idx])[:, pad]
+            verts[idx] = np.stack([polys[i] for i in idx])[:, pad]
         model = cls(box=box, polygons=polys, normals=normals, offsets=offsets, verts=verts,
                     corners=np.zeros((0, 2)), inflation=inflation)
+        model._rows = rows
         model._nx = np.ascontiguousarray(normals[..., 0])  # (P, E) each: contiguous rows gather faster
         model._ny = np.ascontiguousarray(normals[..., 1])
         model._vx = np.ascontiguousarray(verts[..., 0])
         model._vy = np.ascontiguousarray(verts[..., 1])
-        model._centres = np.array([p.mean(axis=0) for p in polys]).reshape(-1, 2)
-        model._radii = np.array([np.max(np.hypot(*(p - p.mean(axis=0)).T)) for p in polys])
+        model._centres = np.array([r[2] for r in rows]).reshape(-1, 2)
+        model._radii = np.array([r[3] for r in rows])
         if polys and corners:  # (without: no corners, for a model only combined with another's tests)
             allv = np.concatenate(polys)
             owner = np.concatenate([np.full(len(p), i) for i, p in enumerate(polys)])
@@ -195,11 +200,26 @@ class SafeModel:
         return model
 
     def with_discs(self, centers: np.ndarray, radius: float, sides: int = 32) -> "SafeModel":
-        """A copy with extra disc obstacles of ``radius`` [m] (already inflated by the caller)."""
+        """A copy with extra disc obstacles of ``radius`` [m] (already inflated by the caller).
+
+        Each disc's polygon and edge normals are kept on this model by centre, radius and sides: the
+        detours round robots parked at their goals ask for sets of the same few discs again and again."""
         ang = (np.arange(sides) + 0.5) * 2.0 * math.pi / sides
         unit = np.column_stack([np.cos(ang), np.sin(ang)]) / math.cos(math.pi / sides)
-        polys = list(self.polygons) + [np.asarray(c) + radius * unit for c in np.atleast_2d(centers)]
-        model = SafeModel._from_polygons(self.box, polys, self.inflation)
+        kept = self.__dict__.setdefault("_disc_rows", {})
+        discs = []
+        for c in np.atleast_2d(centers):
+            key = (np.asarray(c, dtype=float).tobytes(), float(radius), int(sides))
+            if key not in kept:
+                if len(kept) >= _DISCS_KEPT:
+                    kept.pop(next(iter(kept)))  # the oldest
+                poly = np.asarray(c) + radius * unit
+                kept[key] = (poly, _polygon_rows(poly))
+            discs.append(kept[key])
+        polys = list(self.polygons) + [d[0] for d in discs]
+        model = SafeModel._from_polygons(self.box, polys, self.inflation,
+                                         rows=list(self.__dict__.get("_rows") or [None] * len(self.polygons))
+                                         + [d[1] for d in discs])
         model._base = self  # what it extends (see :meth:`extension`)
         return model
 
@@ -213,8 +233,9 @@ class SafeModel:
             return None
         added = self.__dict__.get("_added")
         if added is None:
-            added = self._added = SafeModel._from_polygons(self.box, self.polygons[len(base.polygons):], self.inflation,
-                                                           corners=False)
+            n_base = len(base.polygons)
+            added = self._added = SafeModel._from_polygons(self.box, self.polygons[n_base:], self.inflation,
+                                                           corners=False, rows=self._rows[n_base:])
         return base, added
 
     # ----------------------------------------------------------------- points
@@ -307,6 +328,17 @@ class SafeModel:
         if len(p) < 2:
             return bool(self.points_free(p).all())
         return bool(np.all(self.segments_free(p[:-1], p[1:])))
+
+
+def _polygon_rows(p: np.ndarray) -> tuple:
+    """Of a convex counter-clockwise polygon (K, 2) [m]: its edges' outward unit normals (K, 2), their
+    offsets (K,) [m] (inside iff ``normals @ x <= offsets``), its vertices' mean (2,) [m] and the
+    radius [m] of the circle about it that holds every vertex (the bounding circle)."""
+    e = np.roll(p, -1, axis=0) - p
+    n = np.column_stack([e[:, 1], -e[:, 0]])
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    centre = p.mean(axis=0)
+    return n, np.sum(n * p, axis=1), centre, float(np.max(np.hypot(*(p - centre).T)))
 
 
 def exact_clearance(path: np.ndarray, bounds: Sequence[float], obstacles: Sequence[Obstacle]) -> float:
