@@ -51,12 +51,17 @@ def segments_intersect(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarra
 
 
 def segment_segment_distance(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray) -> np.ndarray:
-    """Distance [m] between closed segments a-b and c-d (broadcasting over leading axes)."""
+    """Distance [m] between closed segments a-b and c-d (broadcasting over leading axes).
+
+    Where :func:`segments_intersect` finds them touching, one of the four end-point distances here is
+    within its 1e-15 m already: only the proper crossings are tested on top (the same answer)."""
+    a, b, c, d = (np.asarray(x, dtype=float) for x in (a, b, c, d))
     dist = np.minimum(
         np.minimum(point_segment_distance(a, c, d), point_segment_distance(b, c, d)),
         np.minimum(point_segment_distance(c, a, b), point_segment_distance(d, a, b)),
     )
-    return np.where(segments_intersect(a, b, c, d), 0.0, dist)
+    proper = (_cross(b - a, c - a) * _cross(b - a, d - a) < 0.0) & (_cross(d - c, a - c) * _cross(d - c, b - c) < 0.0)
+    return np.where(proper | (dist <= 1e-15), 0.0, dist)
 
 
 @dataclass(frozen=True)
@@ -100,6 +105,10 @@ class Polygon:
     def contains(self, points: np.ndarray) -> np.ndarray:
         """True for points (M, 2) inside or on the polygon (even-odd rule plus boundary)."""
         pts = np.atleast_2d(np.asarray(points, dtype=float))
+        return self._contains(pts, self._boundary_distance(pts))
+
+    def _contains(self, pts: np.ndarray, boundary: np.ndarray) -> np.ndarray:
+        """:meth:`contains` of points (M, 2) whose :meth:`_boundary_distance` (M,) [m] is known."""
         v0, v1 = self.edges()
         x = pts[:, 0:1]
         y = pts[:, 1:2]
@@ -108,8 +117,7 @@ class Polygon:
         with np.errstate(divide="ignore", invalid="ignore"):
             x_cross = x0 + (y - y0) * (x1 - x0) / (y1 - y0)
         inside = np.count_nonzero(straddle & (x < x_cross), axis=1) % 2 == 1
-        on_edge = self._boundary_distance(pts) <= 1e-12
-        return inside | on_edge
+        return inside | (boundary <= 1e-12)
 
     def _boundary_distance(self, pts: np.ndarray) -> np.ndarray:
         v0, v1 = self.edges()
@@ -120,7 +128,7 @@ class Polygon:
         """Signed distance [m] from points (M, 2) to the polygon boundary; negative inside."""
         pts = np.atleast_2d(np.asarray(points, dtype=float))
         d = self._boundary_distance(pts)
-        return np.where(self.contains(pts), -d, d)
+        return np.where(self._contains(pts, d), -d, d)
 
     def segment_distance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """Distance [m] from segments a-b (M, 2) to the polygon (0 when they touch, cross or lie inside)."""
