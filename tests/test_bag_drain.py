@@ -26,3 +26,15 @@ def test_topics_not_recorded_are_not_waited_for():
     rec = _recorder({"/robot1/odom": 10, "/robot1/wheel_cmd": 10})  # tracking errors not recorded (none seen)
     assert rec.unanswered() == []
     assert _recorder({"/odom": 5, "/wheel_cmd": 0}).unanswered() == []  # not a robot's namespace
+
+
+def test_the_simulators_idle_republishing_does_not_keep_the_drain_waiting():
+    written = []
+    writer = SimpleNamespace(counts={}, closed=False, write=lambda topic, stamp, data: written.append(topic))
+    rec = BagRecorder(node=None, writer=writer)
+    rec.last_message = 0.0
+    for topic in ("/clock", "/mrnav/sim_status", "/rosout"):  # every 0.2 s while simulated time is paused
+        rec._on_raw(topic, b"\0")
+    assert rec.last_message == 0.0 and written == ["/clock", "/mrnav/sim_status", "/rosout"], "recorded, not counted"
+    rec._on_raw("/robot1/wheel_cmd", b"\0")
+    assert rec.last_message > 0.0

@@ -46,6 +46,10 @@ EXCLUDED = frozenset({"/parameter_events", *LANE_TOPICS.values(), topics.FLEET_S
 ``/mrnav/fleet_step``; both of those are recorded)."""
 DEPTH = 1000
 """History depth of the recording subscriptions."""
+IDLE_TOPICS = frozenset({"/clock", topics.SIM_STATUS, "/rosout"})
+"""Topics that go on while simulated time is paused (the simulator republishes ``/clock`` and its status every
+``idle_period``, 0.2 s; log lines): recorded, but not counted in :attr:`BagRecorder.last_message`, else the drain
+at the end never sees a quiet spell and waits its whole ``BAG_DRAIN_S``."""
 ANSWERS = (topics.WHEEL_CMD, topics.TRACKING_ERROR)
 """Per-robot topics with one message per odometry sample of the robot (its controller's answer)."""
 PARTICIPANT_PREFIX = 12
@@ -84,7 +88,8 @@ class BagRecorder:
 
         self.node = node
         self.writer = writer
-        self.last_message = time.monotonic()  # [s] monotonic clock of the last message taken (to drain before a stop)
+        self.last_message = time.monotonic()  # [s] monotonic clock of the last message taken (to drain before a stop;
+        # IDLE_TOPICS aside)
         self.exclude = set(exclude)
         self.skipped: dict[str, str] = {}  # topic -> why it is not recorded
         self._subs: dict[str, object] = {}
@@ -217,7 +222,8 @@ class BagRecorder:
         return out
 
     def _on_raw(self, topic: str, data: bytes) -> None:
-        self.last_message = time.monotonic()
+        if topic not in IDLE_TOPICS:
+            self.last_message = time.monotonic()
         if not self.writer.closed:
             self.writer.write(topic, time.time_ns(), data)
 
