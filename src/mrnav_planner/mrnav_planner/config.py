@@ -97,6 +97,10 @@ class PlannerConfig:
         "for any count"))
     solo_workers_from: int = field(default=16, metadata=param(
         "smallest fleet whose solo paths are planned by the solo_workers processes"))
+    search_workers: int = field(default=0, metadata=param(
+        "space_time: processes of the neighbourhood search (fleet/speculative.py): the next rounds run ahead in "
+        "forked children as if the rounds before them fail, and are used only when they do; 1 runs every round "
+        "in this process, 0 uses os.cpu_count(); the same plan for any count"))
 
     def __post_init__(self) -> None:
         check_choices(self)
@@ -121,11 +125,11 @@ class PlannerConfig:
                 raise ValueError(f"parameter {name!r} must be an integer >= {low}, got {value!r}")
         if self.max_reorders < 0 or not isinstance(self.max_reorders, int) or isinstance(self.max_reorders, bool):
             raise ValueError(f"parameter 'max_reorders' must be an integer >= 0, got {self.max_reorders!r}")
-        for name in ("solo_workers", "solo_workers_from"):
+        for name in ("solo_workers", "solo_workers_from", "search_workers"):
             value = getattr(self, name)
-            if not isinstance(value, int) or isinstance(value, bool) or value < (0 if name == "solo_workers" else 2):
-                raise ValueError(f"parameter {name!r} must be an integer >= {0 if name == 'solo_workers' else 2}, "
-                                 f"got {value!r}")
+            low = 2 if name == "solo_workers_from" else 0
+            if not isinstance(value, int) or isinstance(value, bool) or value < low:
+                raise ValueError(f"parameter {name!r} must be an integer >= {low}, got {value!r}")
         if self.qo_refinements < 0 or self.pso_patience < 1:
             raise ValueError("qo_refinements must be >= 0 and pso_patience >= 1")
         if self.polygon_sides < 8:

@@ -655,7 +655,8 @@ def _neighbourhood_search(coord: coordination.Coordinator, placed: list, order: 
     if not cfg.neighbourhood_rounds:
         return placed, notes
     lns = neighbourhood.improve(coord, placed, cfg.neighbourhood_rounds, cfg.neighbourhood_size, seed,
-                                patience=cfg.neighbourhood_patience, order=order)
+                                patience=cfg.neighbourhood_patience, order=order,
+                                workers=parallel.worker_count(cfg.search_workers))
     if not lns.kept:
         return placed, notes
     dt = coord.cfg.dt

@@ -31,10 +31,12 @@ Plain numpy in, plain numpy out: no ROS. Times in samples of T, lengths in metre
 from __future__ import annotations
 
 from dataclasses import dataclass
+import time
 from typing import Optional, Sequence
 
 import numpy as np
 
+from mrnav_planner.fleet import coordination, speculative
 from mrnav_planner.fleet.coordination import Coordinator, Placed, clear_of, first_conflict
 
 
@@ -126,8 +128,98 @@ def _replace(coord: Coordinator, placed: list, group: Sequence[int], bound: tupl
     return new
 
 
+def _setup(coord: Coordinator, placed: Sequence[Placed], failures: np.ndarray, idle: int, r: int,
+           rng: np.random.Generator, size: int, tries: int, patience: int, rank: dict) -> Optional[tuple]:
+    """Round ``r`` of :func:`improve` as far as it is chosen: (target robot, ``shorter``, the groups to try in
+    turn), its random draws taken from ``rng``; None when the search stops before it (no draw taken then)."""
+    n = len(placed)
+    if patience and idle >= patience:
+        return None
+    arrival = np.array([len(p.xy) - 1 for p in placed])
+    late = arrival - np.array([coord.solo_samples(i) for i in range(n)])
+    open_ = (late > 0) & (failures < tries)
+    if not open_.any():
+        return None
+    target, shorter = -1, False
+    if r % 2 == 1:  # the last to arrive, while it could arrive earlier
+        last = int(np.argmax(arrival))
+        if open_[last]:
+            target, shorter = last, True
+    if target < 0:
+        target = int(np.argmax(np.where(open_, late, -1)))
+    group = neighbours(coord, placed, target, size, rng)
+    if failures[target]:  # a later try around the same robot: the neighbours in a random order
+        tries_ = [[target] + [group[1:][k] for k in rng.permutation(len(group) - 1)]]
+    else:  # in the priority order the plan was made in
+        tries_ = [[target] + sorted(group[1:], key=rank.__getitem__)]
+    if shorter and not failures[target]:
+        # the last to arrive moves up among its neighbours one place at a time (the least change first),
+        # until the makespan shrinks
+        ahead = sorted(group[1:], key=rank.__getitem__)
+        up = sum(rank[j] < rank[target] for j in ahead)
+        tries_ = [ahead[:p] + [target] + ahead[p:] for p in range(up - 1, -1, -1)] or tries_
+    return target, shorter, tries_
+
+
+def _attempt(coord: Coordinator, placed: list, groups: Sequence[Sequence[int]], cost: tuple,
+             shorter: bool) -> Optional[list]:
+    """The plan of the first of ``groups`` whose robots, placed again, beat ``cost`` and keep apart; None if none."""
+    for group in groups:
+        new = _replace(coord, placed, group, cost, shorter)
+        if new is not None and better(fleet_cost(new), cost) and separated(new, group, coord.cfg.distance):
+            return new
+    return None
+
+
+def _known(coord: Coordinator, placed: Sequence[Placed]) -> dict:
+    """Every object a forked round's answer may point at (the plan, the first choices, the coordinator's memo),
+    by id (see :mod:`.speculative`)."""
+    objects: list = []
+
+    def add(p: Placed) -> None:
+        o = p.option
+        objects.extend((p, p.xy, p.yaw, o, o.solo_xy, o.solo_yaw, o.curve, o.waypoints))
+
+    for p in placed:
+        add(p)
+    for o in coord.first:
+        objects.extend((o, o.solo_xy, o.solo_yaw, o.curve, o.waypoints))
+    for entries in coord._memo.values():
+        for e in entries:
+            add(e["placed"])
+            objects.extend(e["against"].values())
+            objects.extend(e["looked"])
+    return speculative.registry(objects)
+
+
+def _forked_attempt(coord: Coordinator, placed: list, groups, cost: tuple, shorter: bool) -> tuple:
+    """What runs in a child: :func:`_attempt`, and the placements the coordinator remembered meanwhile
+    [(robot, memo entry)] (they come back into the parent's memo, see :func:`_take_memo`)."""
+    coord.progress = None  # (a child reports nothing)
+    added: list = []
+    remember = coord._remember
+
+    def recording(i, ahead, got):
+        remember(i, ahead, got)
+        added.append((i, coord._memo[i][-1]))
+
+    coord._remember = recording
+    new = _attempt(coord, placed, groups, cost, shorter)
+    return new, [(i, {k: v for k, v in e.items() if k not in ("tree", "step")}) for i, e in added]
+
+
+def _take_memo(coord: Coordinator, added: list) -> None:
+    """The placements a child remembered [(robot, memo entry)], appended to this coordinator's memo in order
+    (the latest ones kept, as :meth:`.Coordinator._remember` keeps them)."""
+    for i, entry in added:
+        entries = coord._memo.setdefault(i, [])
+        entries.append(entry)
+        del entries[:-coordination._MEMO]
+
+
 def improve(coord: Coordinator, placed: Sequence[Placed], rounds: int, size: int = 4, seed: int = 0,
-            tries: int = 2, patience: int = 0, order: Optional[Sequence[int]] = None) -> Result:
+            tries: int = 2, patience: int = 0, order: Optional[Sequence[int]] = None, workers: int = 1,
+            child_wait: float = 60.0) -> Result:
     """Up to ``rounds`` neighbourhood rounds on the fleet plan ``placed`` (see the module docstring).
 
     Parameters
@@ -150,10 +242,29 @@ def improve(coord: Coordinator, placed: Sequence[Placed], rounds: int, size: int
     order : sequence of int, optional
         The priority order ``placed`` was planned in: a first try around a robot places its neighbours
         in that order (after it), later tries in a random one. Default: by robot index.
+    workers : int
+        Processes: 1 runs every round here; more run the next ``workers - 1`` rounds ahead in forked
+        children as if the rounds before them fail (see the notes below). The same result for any count.
+    child_wait : float
+        Longest wait [s] for a child's answer once this process's own round is done (then the child is
+        killed and its round run here: slower, never different).
 
     Returns
     -------
     Result; its plan is never worse than ``placed`` by makespan or by sum of arrivals (:func:`better`).
+
+    Notes
+    -----
+    Speculative execution (``workers`` > 1, :mod:`.speculative`). A failed round changes only the failure
+    counts, the rounds without improvement and the random state. So before round r runs here, rounds
+    r+1 .. r+workers-1 are chosen (their targets, groups and random draws) as if every round before them
+    fails, and each is tried in a child forked now. When round r fails, round r+1's answer is the child's
+    (exactly what it would have been here), and so on; at the first round that improves the plan, the
+    later children are killed and the random state goes back to where it was before their draws. A
+    child that gives no answer has its round run here. Progress lines come from this process, in the
+    serial order; the placements a child remembered come back into the coordinator's memo (valid
+    either way: a remembered placement is only kept where placing afresh gives the very same motion).
+    With one worker nothing is forked and every round runs here, one after the other.
     """
     placed = list(placed)
     start = cost = fleet_cost(placed)
@@ -162,41 +273,62 @@ def improve(coord: Coordinator, placed: Sequence[Placed], rounds: int, size: int
     failures = np.zeros(n, dtype=int)
     rank = {i: k for k, i in enumerate(range(n) if order is None else order)}
     kept = done = idle = 0
-    for r in range(rounds):
-        if patience and idle >= patience:
+    r = 0
+    while r < rounds:
+        chosen = _setup(coord, placed, failures, idle, r, rng, size, tries, patience, rank)
+        if chosen is None:
             break
-        arrival = np.array([len(p.xy) - 1 for p in placed])
-        late = arrival - np.array([coord.solo_samples(i) for i in range(n)])
-        open_ = (late > 0) & (failures < tries)
-        if not open_.any():
-            break
-        target, shorter = -1, False
-        if r % 2 == 1:  # the last to arrive, while it could arrive earlier
-            last = int(np.argmax(arrival))
-            if open_[last]:
-                target, shorter = last, True
-        if target < 0:
-            target = int(np.argmax(np.where(open_, late, -1)))
-        done += 1
-        group = neighbours(coord, placed, target, size, rng)
-        if failures[target]:  # a later try around the same robot: the neighbours in a random order
-            tries_ = [[target] + [group[1:][k] for k in rng.permutation(len(group) - 1)]]
-        else:  # in the priority order the plan was made in
-            tries_ = [[target] + sorted(group[1:], key=rank.__getitem__)]
-        if shorter and not failures[target]:
-            # the last to arrive moves up among its neighbours one place at a time (the least change first),
-            # until the makespan shrinks
-            ahead = sorted(group[1:], key=rank.__getitem__)
-            up = sum(rank[j] < rank[target] for j in ahead)
-            tries_ = [ahead[:p] + [target] + ahead[p:] for p in range(up - 1, -1, -1)] or tries_
-        for group in tries_:
-            new = _replace(coord, placed, group, cost, shorter)
-            if new is not None and better(fleet_cost(new), cost) and separated(new, group, coord.cfg.distance):
-                placed, cost, kept, idle = new, fleet_cost(new), kept + 1, 0
-                failures[:] = 0
+        # the rounds after r as if every round from r on fails: [(round, choice, random state before its draws)]
+        queue = [(r, chosen, None)]
+        fails, idle_ = failures.copy(), idle
+        stop = False
+        for q in range(r + 1, min(r + workers, rounds)):
+            fails[queue[-1][1][0]] += 1
+            idle_ += 1
+            state = rng.bit_generator.state
+            nxt = _setup(coord, placed, fails, idle_, q, rng, size, tries, patience, rank)
+            if nxt is None:
+                stop = True  # the search ends there unless a round before it improves the plan
                 break
-        else:
-            failures[target] += 1
-            idle += 1
-        coord._report(f"neighbourhood search: round {r + 1}/{rounds}, {kept} improved the plan")
+            queue.append((q, nxt, state))
+        known = _known(coord, placed) if len(queue) > 1 else {}
+        children: list = []
+        try:
+            for q, (_t, shorter, groups), _s in queue[1:]:
+                children.append(speculative.Ahead(
+                    lambda g=groups, s=shorter, p=placed, c=cost: _forked_attempt(coord, p, g, c, s),
+                    known))
+            improved, own = False, 0.0
+            for k, (q, (target, shorter, groups), _s) in enumerate(queue):
+                if k == 0:
+                    t0 = time.monotonic()
+                    new = _attempt(coord, placed, groups, cost, shorter)
+                    own = time.monotonic() - t0
+                else:
+                    child, children[k - 1] = children[k - 1], None
+                    try:
+                        new, added = child.result(child_wait + 10.0 * own)
+                        _take_memo(coord, added)
+                    except speculative.Lost:  # run the round here: the same answer, later
+                        new = _attempt(coord, placed, groups, cost, shorter)
+                done += 1
+                r = q + 1
+                if new is not None:
+                    placed, cost, kept, idle = new, fleet_cost(new), kept + 1, 0
+                    failures[:] = 0
+                    if k + 1 < len(queue):  # the rounds after it were chosen for a plan no longer in hand
+                        rng.bit_generator.state = queue[k + 1][2]
+                    improved = True
+                else:
+                    failures[target] += 1
+                    idle += 1
+                coord._report(f"neighbourhood search: round {q + 1}/{rounds}, {kept} improved the plan")
+                if improved:
+                    break
+        finally:
+            for child in children:
+                if child is not None:
+                    child.drop()
+        if stop and not improved:
+            break
     return Result(placed=placed, rounds=done, kept=kept, before=start, after=cost)

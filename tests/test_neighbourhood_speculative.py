@@ -1,0 +1,162 @@
+"""The neighbourhood search with rounds run ahead in forked children (fleet/speculative.py): exactly the serial result.
+
+Core tests (no ROS), on the generated open rooms of tests/test_neighbourhood.py: the speculative search
+(2 and 3 processes) returns the serial search's plan, counts and progress lines, with kept and failed
+rounds among them; a child that dies, raises or never answers is replaced by the round run in this
+process and the result is still the same; every child is reaped, also when this process's own round raises.
+"""
+from __future__ import annotations
+
+import os
+import signal
+
+import numpy as np
+import pytest
+
+from mrnav_planner.config import PlannerConfig
+from mrnav_planner.fleet import neighbourhood, speculative
+from mrnav_planner.fleet.coordination import Coordinator
+
+from test_neighbourhood import _coordinator, _room
+
+ROUNDS = dict(rounds=16, size=5, patience=8)
+
+
+class _Logged(Coordinator):
+    """A coordinator that keeps every progress line (not only one a second)."""
+
+    def _report(self, text: str) -> None:
+        self.lines.append(text)
+
+
+def _search(n: int, seed: int, workers: int, **kwargs):
+    """(Result, progress lines) of the search on the generated room (n robots, seed), planned afresh."""
+    first = _room(seed, n)
+    base = _coordinator(first)
+    coord = _Logged(first, base.detour, base.cfg)
+    coord.lines = []
+    placed, order, _ = coord.run(list(range(n)))
+    coord.lines.clear()
+    res = neighbourhood.improve(coord, placed, seed=seed, order=order, workers=workers, **ROUNDS, **kwargs)
+    return res, coord.lines
+
+
+def _same(a: neighbourhood.Result, b: neighbourhood.Result) -> bool:
+    return (a.rounds, a.kept, a.before, a.after) == (b.rounds, b.kept, b.before, b.after) and all(
+        np.array_equal(p.xy, q.xy) and np.array_equal(p.yaw, q.yaw) and p.waited == q.waited
+        and p.option.label == q.option.label for p, q in zip(a.placed, b.placed))
+
+
+@pytest.fixture
+def children(monkeypatch):
+    """The children forked during a test: {"pids": [...], "answers": n, "lost": n, "kept": n, "remembered": n}
+    (answers read, rounds lost, answers that improved the plan, placements they brought back for the memo)."""
+    seen = {"pids": [], "answers": 0, "lost": 0, "kept": 0, "remembered": 0}
+    init, result = speculative.Ahead.__init__, speculative.Ahead.result
+
+    def spy_init(self, job, known):
+        init(self, job, known)
+        seen["pids"].append(self.pid)
+
+    def spy_result(self, wait):
+        try:
+            got = result(self, wait)
+        except speculative.Lost:
+            seen["lost"] += 1
+            raise
+        seen["answers"] += 1
+        seen["kept"] += got[0] is not None
+        seen["remembered"] += len(got[1])
+        return got
+
+    monkeypatch.setattr(speculative.Ahead, "__init__", spy_init)
+    monkeypatch.setattr(speculative.Ahead, "result", spy_result)
+    return seen
+
+
+def _all_reaped(pids) -> bool:
+    """True when none of ``pids`` is a child of this process any more (neither running nor a zombie)."""
+    for pid in pids:
+        try:
+            os.waitpid(pid, os.WNOHANG)
+        except ChildProcessError:
+            continue
+        return False
+    return True
+
+
+def test_rounds_run_ahead_give_the_serial_result_and_progress(children):
+    # four generated rooms, searched serially and with 2 and 3 processes
+    for n, seed in [(10, 1), (12, 3), (15, 1), (15, 3)]:
+        forked = len(children["pids"])
+        serial, serial_lines = _search(n, seed, workers=1)
+        assert len(children["pids"]) == forked  # one process: no fork
+        assert serial.kept >= 1 and serial.rounds > serial.kept, "kept and failed rounds both, or the test shows little"
+        for workers in (2, 3):
+            got, lines = _search(n, seed, workers)
+            assert _same(got, serial), (n, seed, workers)
+            assert lines == serial_lines, (n, seed, workers)  # from this process, in the serial order
+    assert children["answers"] > 0 and children["lost"] == 0
+    assert children["kept"] > 0, "no child's round improved the plan: the test shows little"
+    assert children["remembered"] > 0  # placements for the memo came back
+    assert _all_reaped(children["pids"])
+
+
+def _die():
+    os._exit(3)
+
+
+def _raise():
+    raise RuntimeError("a child's round failed")
+
+
+def _hang():
+    signal.pause()  # until the parent's SIGKILL
+
+
+@pytest.mark.parametrize("fault", [_die, _raise, _hang])
+def test_a_lost_child_is_replaced_by_the_round_run_here(fault, monkeypatch, children):
+    serial, serial_lines = _search(12, 3, workers=1)
+    monkeypatch.setattr(speculative, "_in_child", fault)
+    got, lines = _search(12, 3, workers=2, child_wait=0.0)  # a hung child: killed after 10 x the parent's round
+    assert _same(got, serial) and lines == serial_lines
+    assert children["lost"] > 0 and children["answers"] == 0
+    assert _all_reaped(children["pids"])
+
+
+def test_no_child_is_left_when_this_process_round_raises(monkeypatch, children):
+    parent = os.getpid()
+    real = neighbourhood._attempt
+    calls = []
+
+    def failing(*args):
+        if os.getpid() == parent:
+            calls.append(1)
+            if len(calls) == 3:
+                raise KeyboardInterrupt  # not an Exception either: the children go all the same
+        return real(*args)
+
+    monkeypatch.setattr(neighbourhood, "_attempt", failing)
+    with pytest.raises(KeyboardInterrupt):
+        _search(15, 1, workers=3)
+    assert len(children["pids"]) >= 2
+    assert _all_reaped(children["pids"])
+
+
+def test_answers_come_back_pointing_at_the_parents_objects():
+    # objects that existed before the fork come back as the very objects (the memo compares by identity),
+    # new ones as equal copies; None is not taken for a known object
+    old = np.arange(6.0).reshape(3, 2)
+    known = speculative.registry([old])
+    child = speculative.Ahead(lambda: {"old": old, "new": old * 2.0, "none": None}, known)
+    pid = child.pid
+    got = child.result(60.0)
+    assert got["old"] is old and np.array_equal(got["new"], old * 2.0) and got["none"] is None
+    assert _all_reaped([pid])
+
+
+def test_the_worker_count_is_validated():
+    assert PlannerConfig().search_workers == 0  # the cores
+    for bad in (-1, 1.5, True):
+        with pytest.raises(ValueError, match="search_workers"):
+            PlannerConfig(search_workers=bad)
