@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from mrnav_sim.model.scenario import parse_scenario
+from mrnav_planner.config import PlannerConfig
 from mrnav_planner.fleet import coordination
 from mrnav_planner.fleet.coordination import Coordinator, Settings, _no_detour, first_conflict, option_of, \
     parked_across
@@ -98,10 +99,11 @@ def test_a_room_plans_the_same_with_the_parked_robot_rejects_as_without_them(mon
         return got
 
     monkeypatch.setattr(Coordinator, "place", counting_place)
-    with_rejects = plan(scn)
+    serial = PlannerConfig(search_workers=1)  # every placement in this process, where the count is kept
+    with_rejects = plan(scn, config=serial)
     assert sum(skipped) > 0
     monkeypatch.setattr(coordination, "parked_across", lambda *args: -1)
-    without = plan(scn)
+    without = plan(scn, config=serial)
     for a, b in zip(with_rejects.robots, without.robots):
         for field in ("t", "x", "y", "yaw"):
             assert np.array_equal(getattr(a.reference, field), getattr(b.reference, field)), (a.name, field)

@@ -160,3 +160,60 @@ def test_the_worker_count_is_validated():
     for bad in (-1, 1.5, True):
         with pytest.raises(ValueError, match="search_workers"):
             PlannerConfig(search_workers=bad)
+
+
+def test_a_bounded_run_is_told_from_the_same_run_without_the_bound():
+    # speculative.bounded_run replays the bound's checks on the unbounded run's answer: for bounds that stop
+    # the run at various robots and bounds it beats, the answer is the bounded run's own
+    from mrnav_planner.fleet.coordination import CoordinationError
+
+    told = {"stops": 0, "completes": 0, "unknown": 0}
+    for seed in (1, 2, 3):
+        first = _room(seed, 12)
+        coord = _coordinator(first)
+        for order in (list(range(12)), list(range(12))[::-1],
+                      [int(i) for i in np.random.default_rng(seed).permutation(12)]):
+            try:
+                got = coord.run(order, reorders=0)
+            except CoordinationError:
+                told["unknown"] += 1
+                continue
+            makespan, total = neighbourhood.fleet_cost(got[0])
+            for bound in ((makespan, total), (makespan, total + 1), (makespan + 1, 0), (makespan - 1, 10 ** 9),
+                          (makespan, total - 40), (makespan, total - 400)):
+                try:
+                    real = coord.run(order, bound=bound, reorders=2)
+                except CoordinationError:
+                    real = None
+                guess = speculative.bounded_run(coord, order, got, bound)
+                assert guess is not speculative.UNKNOWN
+                assert (guess is None) == (real is None), (seed, order, bound)
+                if real is not None:
+                    assert list(real[1]) == list(guess[1]) and all(
+                        np.array_equal(p.xy, q.xy) for p, q in zip(real[0], guess[0]))
+                told["stops" if real is None else "completes"] += 1
+    assert told["stops"] > 0 and told["completes"] > 0
+    # an answer that changed the priority order cannot tell
+    placed, order, _ = got
+    assert speculative.bounded_run(coord, order[::-1], (placed, order, []), (10 ** 9, 10 ** 9)) is speculative.UNKNOWN
+    assert speculative.bounded_run(coord, order, (placed, order, ["priority order changed"]), (0, 0)) \
+        is speculative.UNKNOWN
+
+
+def test_the_planner_gives_the_same_plan_with_one_or_two_search_processes(children):
+    # the whole space-time pipeline on a generated room: both priority orders, the neighbourhood search
+    from mrnav_sim.model.scenario import parse_scenario
+    from mrnav_planner.planner import plan
+    from mrnav_planner.randmaps import random_document
+
+    scn = parse_scenario(random_document(1, size=6.0, robots=10, obstacles=4))
+    serial = plan(scn, seed=1, config=PlannerConfig(search_workers=1))
+    assert not children["pids"]
+    forked = plan(scn, seed=1, config=PlannerConfig(search_workers=2))
+    assert children["answers"] > 0 and _all_reaped(children["pids"])
+    assert any("neighbourhood rounds" in n for n in serial.notes)
+    assert forked.notes == serial.notes
+    for a, b in zip(serial.robots, forked.robots):
+        assert a.notes == b.notes
+        for field in ("t", "x", "y", "yaw"):
+            assert np.array_equal(getattr(a.reference, field), getattr(b.reference, field)), (a.name, field)

@@ -52,6 +52,7 @@ from mrnav_planner.fleet import multirobot
 from mrnav_planner.fleet import lanes
 from mrnav_planner.fleet import neighbourhood
 from mrnav_planner.fleet import roundabout
+from mrnav_planner.fleet import speculative
 from mrnav_planner.path import parallel
 from mrnav_planner.path import pso
 from mrnav_planner.path import quarter_orbits
@@ -648,6 +649,49 @@ def _longest_waiter_first(coord: coordination.Coordinator, placed: list, order: 
     return placed, order, notes
 
 
+def _two_orders(coord: coordination.Coordinator, order: list, shortest: list, cfg: PlannerConfig) -> tuple:
+    """``coord.run(order)`` and, when its final order is not ``shortest``, ``coord.run(shortest, bound=...,
+    reorders=2)`` bounded by the first plan's cost (stopped as soon as it cannot beat it): (placed, order,
+    notes, the second run's answer or None where it stops); a failing first run raises.
+
+    With ``cfg.search_workers`` above one the second order runs ahead in a forked child meanwhile, without
+    the bound (not known yet) nor priority changes; its answer tells what the bounded run returns when
+    it placed every robot in that order (:func:`.speculative.bounded_run`), otherwise the bounded run
+    runs here after the first: the same answer either way.
+    """
+    ahead = None
+    if parallel.worker_count(cfg.search_workers) > 1 and shortest != order:
+        ahead = speculative.fork(coord, lambda: coord.run(shortest, reorders=0),
+                                 speculative.coordinator_objects(coord, ()))
+    try:
+        placed, order, notes = coord.run(order)
+        other = None
+        if shortest != order:
+            child, ahead = ahead, None
+            other = _bounded_order(coord, shortest, _fleet_cost(placed), child)
+    finally:
+        if ahead is not None:
+            ahead.drop()
+    return placed, order, notes, other
+
+
+def _bounded_order(coord: coordination.Coordinator, order: list, bound: tuple,
+                   child: Optional[speculative.Ahead]) -> Optional[tuple]:
+    """``coord.run(order, bound=bound, reorders=2)``, None where it stops; told from ``child`` (the same order
+    run ahead without a bound, see :func:`_two_orders`) where its answer can tell."""
+    if child is not None:
+        try:
+            got = speculative.bounded_run(coord, order, speculative.answer(coord, child, speculative.WAIT), bound)
+        except speculative.Lost:  # it died, raised (e.g. it needed a priority change) or took too long
+            got = speculative.UNKNOWN
+        if got is not speculative.UNKNOWN:
+            return got
+    try:
+        return coord.run(order, bound=bound, reorders=2)
+    except coordination.CoordinationError:
+        return None
+
+
 def _neighbourhood_search(coord: coordination.Coordinator, placed: list, order: list, notes: list,
                           cfg: PlannerConfig, seed: int) -> tuple:
     """``cfg.neighbourhood_rounds`` rounds of :func:`.neighbourhood.improve` on the fleet plan ``placed`` (made in
@@ -757,21 +801,16 @@ def _coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: li
         if ring is not None and _fleet_cost(ring[0])[0] <= 1.3 * solo_end:
             placed, notes = ring
         else:
+            # and the other way round (shortest solo duration first), kept when it beats the first order
+            shortest = _priority_order(first, settings.distance, longest_first=False)
             try:
-                placed, order, notes = coord.run(order)
+                placed, order, notes, other = _two_orders(coord, order, shortest, cfg)
             except coordination.CoordinationError:
                 if ring is None:
                     raise
                 placed, notes = ring
             else:
-                # the other way round (shortest solo duration first), kept when it beats the first order;
-                # stopped as soon as it cannot
-                shortest = _priority_order(first, settings.distance, longest_first=False)
                 if shortest != order:
-                    try:
-                        other = coord.run(shortest, bound=_fleet_cost(placed), reorders=2)
-                    except coordination.CoordinationError:
-                        other = None
                     if other is not None and _fleet_cost(other[0]) < _fleet_cost(placed):
                         placed, order, notes = other[0], other[1], other[2] + [
                             "priority to robots with shorter solo durations (fewer waits than longest first)"]

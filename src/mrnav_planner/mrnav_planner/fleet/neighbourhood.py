@@ -36,7 +36,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from mrnav_planner.fleet import coordination, speculative
+from mrnav_planner.fleet import speculative
 from mrnav_planner.fleet.coordination import Coordinator, Placed, clear_of, first_conflict
 
 
@@ -171,55 +171,9 @@ def _attempt(coord: Coordinator, placed: list, groups: Sequence[Sequence[int]], 
     return None
 
 
-def _known(coord: Coordinator, placed: Sequence[Placed]) -> dict:
-    """Every object a forked round's answer may point at (the plan, the first choices, the coordinator's memo),
-    by id (see :mod:`.speculative`)."""
-    objects: list = []
-
-    def add(p: Placed) -> None:
-        o = p.option
-        objects.extend((p, p.xy, p.yaw, o, o.solo_xy, o.solo_yaw, o.curve, o.waypoints))
-
-    for p in placed:
-        add(p)
-    for o in coord.first:
-        objects.extend((o, o.solo_xy, o.solo_yaw, o.curve, o.waypoints))
-    for entries in coord._memo.values():
-        for e in entries:
-            add(e["placed"])
-            objects.extend(e["against"].values())
-            objects.extend(e["looked"])
-    return speculative.registry(objects)
-
-
-def _forked_attempt(coord: Coordinator, placed: list, groups, cost: tuple, shorter: bool) -> tuple:
-    """What runs in a child: :func:`_attempt`, and the placements the coordinator remembered meanwhile
-    [(robot, memo entry)] (they come back into the parent's memo, see :func:`_take_memo`)."""
-    coord.progress = None  # (a child reports nothing)
-    added: list = []
-    remember = coord._remember
-
-    def recording(i, ahead, got):
-        remember(i, ahead, got)
-        added.append((i, coord._memo[i][-1]))
-
-    coord._remember = recording
-    new = _attempt(coord, placed, groups, cost, shorter)
-    return new, [(i, {k: v for k, v in e.items() if k not in ("tree", "step")}) for i, e in added]
-
-
-def _take_memo(coord: Coordinator, added: list) -> None:
-    """The placements a child remembered [(robot, memo entry)], appended to this coordinator's memo in order
-    (the latest ones kept, as :meth:`.Coordinator._remember` keeps them)."""
-    for i, entry in added:
-        entries = coord._memo.setdefault(i, [])
-        entries.append(entry)
-        del entries[:-coordination._MEMO]
-
-
 def improve(coord: Coordinator, placed: Sequence[Placed], rounds: int, size: int = 4, seed: int = 0,
             tries: int = 2, patience: int = 0, order: Optional[Sequence[int]] = None, workers: int = 1,
-            child_wait: float = 60.0) -> Result:
+            child_wait: float = speculative.WAIT) -> Result:
     """Up to ``rounds`` neighbourhood rounds on the fleet plan ``placed`` (see the module docstring).
 
     Parameters
@@ -291,13 +245,12 @@ def improve(coord: Coordinator, placed: Sequence[Placed], rounds: int, size: int
                 stop = True  # the search ends there unless a round before it improves the plan
                 break
             queue.append((q, nxt, state))
-        known = _known(coord, placed) if len(queue) > 1 else {}
+        known = speculative.coordinator_objects(coord, placed) if len(queue) > 1 else {}
         children: list = []
         try:
             for q, (_t, shorter, groups), _s in queue[1:]:
-                children.append(speculative.Ahead(
-                    lambda g=groups, s=shorter, p=placed, c=cost: _forked_attempt(coord, p, g, c, s),
-                    known))
+                children.append(speculative.fork(
+                    coord, lambda g=groups, s=shorter, p=placed, c=cost: _attempt(coord, p, g, c, s), known))
             improved, own = False, 0.0
             for k, (q, (target, shorter, groups), _s) in enumerate(queue):
                 if k == 0:
@@ -307,8 +260,7 @@ def improve(coord: Coordinator, placed: Sequence[Placed], rounds: int, size: int
                 else:
                     child, children[k - 1] = children[k - 1], None
                     try:
-                        new, added = child.result(child_wait + 10.0 * own)
-                        _take_memo(coord, added)
+                        new = speculative.answer(coord, child, child_wait + 10.0 * own)
                     except speculative.Lost:  # run the round here: the same answer, later
                         new = _attempt(coord, placed, groups, cost, shorter)
                 done += 1

@@ -20,6 +20,12 @@ worker that holds a queue lock and then wait for that lock for ever, see :mod:`.
   seconds (then killed) raises :class:`Lost`, and the caller runs the job itself: the answer never
   depends on the child, only the time does. :meth:`Ahead.drop` kills a child whose work is not needed.
   Either way the child is reaped (``waitpid``): no zombies.
+
+For the fleet coordinator (:func:`fork`, :func:`answer`): the child's job runs with the coordinator's
+progress reports off, and the placements it remembered (:meth:`.Coordinator._remember`) come back with
+its answer and join this process's memo in the order they were made: they are pure results (a
+remembered placement is only kept where placing afresh gives the very same motion), valid whichever
+round or run asks next, and without them the later rounds would place those robots again.
 """
 from __future__ import annotations
 
@@ -30,7 +36,13 @@ import pickle
 import select
 import signal
 import time
-from typing import Callable, Iterable
+from typing import Callable, Iterable, Sequence
+
+from mrnav_planner.fleet import coordination
+from mrnav_planner.fleet.coordination import Coordinator, Placed
+
+
+WAIT = 60.0  # longest wait [s] for a child's answer beyond the parent's own work (then it is killed)
 
 
 class Lost(RuntimeError):
@@ -147,3 +159,81 @@ class Ahead:
             os.close(self._fd)
             self._fd = -1
         return status
+
+
+def coordinator_objects(coord: Coordinator, placed: Sequence[Placed]) -> dict:
+    """:func:`registry` of what a child's answer for ``coord`` may point at: the plan ``placed``, the first
+    choices and every placement in the coordinator's memo (with the trajectories it was made against)."""
+    objects: list = []
+
+    def add(p: Placed) -> None:
+        o = p.option
+        objects.extend((p, p.xy, p.yaw, o, o.solo_xy, o.solo_yaw, o.curve, o.waypoints))
+
+    for p in placed:
+        add(p)
+    for o in coord.first:
+        objects.extend((o, o.solo_xy, o.solo_yaw, o.curve, o.waypoints))
+    for entries in coord._memo.values():
+        for e in entries:
+            add(e["placed"])
+            objects.extend(e["against"].values())
+            objects.extend(e["looked"])
+    return registry(objects)
+
+
+def _remembering(coord: Coordinator, job: Callable[[], object]) -> tuple:
+    """In a child: (``job()``, the placements ``coord`` remembered meanwhile [(robot, memo entry)])."""
+    coord.progress = None  # a child reports nothing
+    added: list = []
+    remember = coord._remember
+
+    def recording(i, ahead, got):
+        remember(i, ahead, got)
+        added.append((i, coord._memo[i][-1]))
+
+    coord._remember = recording
+    out = job()
+    return out, [(i, {k: v for k, v in e.items() if k not in ("tree", "step")}) for i, e in added]
+
+
+def fork(coord: Coordinator, job: Callable[[], object], known: dict) -> Ahead:
+    """``job()`` (work of ``coord``) run ahead in a child; ``known``: :func:`coordinator_objects` taken now."""
+    return Ahead(lambda: _remembering(coord, job), known)
+
+
+def answer(coord: Coordinator, child: Ahead, wait: float):
+    """The answer of a :func:`fork` child (:meth:`Ahead.result`), the placements it remembered now in
+    ``coord``'s memo (the latest ones kept, as :meth:`.Coordinator._remember` keeps them)."""
+    out, added = child.result(wait)
+    for i, entry in added:
+        entries = coord._memo.setdefault(i, [])
+        entries.append(entry)
+        del entries[:-coordination._MEMO]
+    return out
+
+
+UNKNOWN = object()  # what :func:`bounded_run` returns when the unbounded run's answer cannot tell
+
+
+def bounded_run(coord: Coordinator, order: Sequence[int], got: tuple, bound: tuple):
+    """What ``coord.run(order, bound=bound)`` returns, told from ``got``, the answer of the same run without a
+    bound: None where the bounded run stops (it raises :class:`.CoordinationError` then), ``got`` where it
+    places every robot, :data:`UNKNOWN` when ``got`` cannot tell (it changed the priority order).
+
+    A bound changes where a run stops, never what it places: the run checks it before each robot after
+    the first, with the robots placed so far at their arrivals and the others at their solo durations
+    (:meth:`.Coordinator.run`, default floors). When the unbounded run placed every robot in its first
+    attempt, those are the very arrivals the bounded run meets, so its checks are replayed here.
+    """
+    placed, got_order, notes = got
+    if list(got_order) != list(order) or notes:
+        return UNKNOWN
+    arrival = [len(p.xy) - 1 for p in placed]
+    floor = [coord.solo_samples(i) for i in range(len(placed))]
+    for rank in range(1, len(order)):
+        done = [arrival[j] for j in order[:rank]]
+        rest = [floor[j] for j in order[rank:]]
+        if (max(done + rest), sum(done) + sum(rest)) >= tuple(bound):
+            return None
+    return got
