@@ -37,6 +37,7 @@ def _search(n: int, seed: int, workers: int, **kwargs):
     coord.lines = []
     placed, order, _ = coord.run(list(range(n)))
     coord.lines.clear()
+    kwargs.setdefault("ahead_from", 0.0)  # every round ahead, however quick (these rooms' rounds take milliseconds)
     res = neighbourhood.improve(coord, placed, seed=seed, order=order, workers=workers, **ROUNDS, **kwargs)
     return res, coord.lines
 
@@ -217,3 +218,23 @@ def test_the_planner_gives_the_same_plan_with_one_or_two_search_processes(childr
         assert a.notes == b.notes
         for field in ("t", "x", "y", "yaw"):
             assert np.array_equal(getattr(a.reference, field), getattr(b.reference, field)), (a.name, field)
+
+
+def test_no_fork_possible_means_the_rounds_run_here(monkeypatch, children):
+    serial, serial_lines = _search(12, 3, workers=1)
+
+    def no_fork():
+        raise OSError(11, "Resource temporarily unavailable")
+
+    monkeypatch.setattr(os, "fork", no_fork)
+    got, lines = _search(12, 3, workers=2)
+    assert _same(got, serial) and lines == serial_lines
+    assert children["lost"] > 0 and children["pids"] == [0] * len(children["pids"])
+
+
+def test_quick_rounds_are_not_run_ahead(children):
+    # rounds quicker than ahead_from run here, one after the other (only the first is run ahead: nothing is
+    # known of the rounds' time before it); the same result
+    serial, _ = _search(12, 3, workers=1)
+    got, _ = _search(12, 3, workers=2, ahead_from=1e9)
+    assert _same(got, serial) and len(children["pids"]) == 1

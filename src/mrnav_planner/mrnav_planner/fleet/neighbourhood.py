@@ -31,6 +31,7 @@ Plain numpy in, plain numpy out: no ROS. Times in samples of T, lengths in metre
 from __future__ import annotations
 
 from dataclasses import dataclass
+import math
 import time
 from typing import Optional, Sequence
 
@@ -173,7 +174,7 @@ def _attempt(coord: Coordinator, placed: list, groups: Sequence[Sequence[int]], 
 
 def improve(coord: Coordinator, placed: Sequence[Placed], rounds: int, size: int = 4, seed: int = 0,
             tries: int = 2, patience: int = 0, order: Optional[Sequence[int]] = None, workers: int = 1,
-            child_wait: float = speculative.WAIT) -> Result:
+            child_wait: float = speculative.WAIT, ahead_from: float = 0.02) -> Result:
     """Up to ``rounds`` neighbourhood rounds on the fleet plan ``placed`` (see the module docstring).
 
     Parameters
@@ -202,6 +203,9 @@ def improve(coord: Coordinator, placed: Sequence[Placed], rounds: int, size: int
     child_wait : float
         Longest wait [s] for a child's answer once this process's own round is done (then the child is
         killed and its round run here: slower, never different).
+    ahead_from : float
+        Rounds are run ahead only while the last round run here took at least this long [s] (a fork costs
+        a few milliseconds; on small fleets the rounds are cheaper than that). Never changes the result.
 
     Returns
     -------
@@ -227,7 +231,7 @@ def improve(coord: Coordinator, placed: Sequence[Placed], rounds: int, size: int
     failures = np.zeros(n, dtype=int)
     rank = {i: k for k, i in enumerate(range(n) if order is None else order)}
     kept = done = idle = 0
-    r = 0
+    r, last = 0, math.inf  # last: wall time [s] of the last round run here
     while r < rounds:
         chosen = _setup(coord, placed, failures, idle, r, rng, size, tries, patience, rank)
         if chosen is None:
@@ -236,7 +240,7 @@ def improve(coord: Coordinator, placed: Sequence[Placed], rounds: int, size: int
         queue = [(r, chosen, None)]
         fails, idle_ = failures.copy(), idle
         stop = False
-        for q in range(r + 1, min(r + workers, rounds)):
+        for q in range(r + 1, min(r + workers, rounds) if last >= ahead_from else r + 1):
             fails[queue[-1][1][0]] += 1
             idle_ += 1
             state = rng.bit_generator.state
@@ -256,7 +260,7 @@ def improve(coord: Coordinator, placed: Sequence[Placed], rounds: int, size: int
                 if k == 0:
                     t0 = time.monotonic()
                     new = _attempt(coord, placed, groups, cost, shorter)
-                    own = time.monotonic() - t0
+                    own = last = time.monotonic() - t0
                 else:
                     child, children[k - 1] = children[k - 1], None
                     try:

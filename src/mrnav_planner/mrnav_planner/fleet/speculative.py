@@ -19,7 +19,10 @@ worker that holds a queue lock and then wait for that lock for ever, see :mod:`.
 * :meth:`Ahead.result` reads the answer; a child that died, raised or gave no answer within ``wait``
   seconds (then killed) raises :class:`Lost`, and the caller runs the job itself: the answer never
   depends on the child, only the time does. :meth:`Ahead.drop` kills a child whose work is not needed.
-  Either way the child is reaped (``waitpid``): no zombies.
+  Either way the child is reaped (``waitpid``): no zombies. When no child can be forked (no memory or
+  processes left), the answer is :class:`Lost` as well.
+* :func:`bounded_run`: a run of the coordinator bounded by a plan in hand (:meth:`.Coordinator.run`)
+  told from the same run without the bound, which a child can start before the bound is known.
 
 For the fleet coordinator (:func:`fork`, :func:`answer`): the child's job runs with the coordinator's
 progress reports off, and the placements it remembered (:meth:`.Coordinator._remember`) come back with
@@ -87,8 +90,17 @@ class Ahead:
     def __init__(self, job: Callable[[], object], known: dict):
         self._known = known
         self.started = time.monotonic()
-        read, write = os.pipe()
-        pid = os.fork()
+        self.pid, self._fd = 0, -1
+        try:
+            read, write = os.pipe()
+        except OSError:  # (no descriptors left) no child: result() says Lost, the job runs here
+            return
+        try:
+            pid = os.fork()
+        except OSError:  # (no memory or processes left) the same
+            os.close(read)
+            os.close(write)
+            return
         if pid == 0:  # the child: compute, write, leave; it never returns into the caller's code
             status = 1
             try:
@@ -112,6 +124,8 @@ class Ahead:
 
     def result(self, wait: float):
         """The job's answer, read from the child (waiting up to ``wait`` s for it); :class:`Lost` if there is none."""
+        if self._fd < 0:
+            raise Lost("no child could be forked")
         chunks = []
         deadline = time.monotonic() + wait
         try:
