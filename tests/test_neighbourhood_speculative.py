@@ -50,9 +50,10 @@ def _same(a: neighbourhood.Result, b: neighbourhood.Result) -> bool:
 
 @pytest.fixture
 def children(monkeypatch):
-    """The children forked during a test: {"pids": [...], "answers": n, "lost": n, "kept": n, "remembered": n}
-    (answers read, rounds lost, answers that improved the plan, placements they brought back for the memo)."""
-    seen = {"pids": [], "answers": 0, "lost": 0, "kept": 0, "remembered": 0}
+    """The children forked during a test: {"pids": [...], "answers": n, "lost": n, "kept": n, "remembered": n,
+    "built": n} (answers read, rounds lost, answers that improved the plan, placements they brought back for
+    the memo, detours for the builder's cache)."""
+    seen = {"pids": [], "answers": 0, "lost": 0, "kept": 0, "remembered": 0, "built": 0}
     init, result = speculative.Ahead.__init__, speculative.Ahead.result
 
     def spy_init(self, job, known):
@@ -66,8 +67,9 @@ def children(monkeypatch):
             seen["lost"] += 1
             raise
         seen["answers"] += 1
-        seen["kept"] += got[0] is not None
+        seen["kept"] += isinstance(got[0], list) and any(a is not None for a in got[0])  # (a chain of rounds)
         seen["remembered"] += len(got[1])
+        seen["built"] += len(got[2])
         return got
 
     monkeypatch.setattr(speculative.Ahead, "__init__", spy_init)
@@ -212,6 +214,7 @@ def test_the_planner_gives_the_same_plan_with_one_or_two_search_processes(childr
     assert not children["pids"]
     forked = plan(scn, seed=1, config=PlannerConfig(search_workers=2))
     assert children["answers"] > 0 and _all_reaped(children["pids"])
+    assert children["built"] > 0  # the detours built in the children came back
     assert any("neighbourhood rounds" in n for n in serial.notes)
     assert forked.notes == serial.notes
     for a, b in zip(serial.robots, forked.robots):

@@ -537,6 +537,7 @@ def _detour_builder(scn: Scenario, cfg: PlannerConfig, model: SafeModel):
         return _option(timed, path, kind, clear, label), not straight
 
     build.stats = stats
+    build.built = built  # (a forked search's new builds come back into it, see fleet/speculative.py)
     return build
 
 

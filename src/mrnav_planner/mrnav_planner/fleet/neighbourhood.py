@@ -172,6 +172,17 @@ def _attempt(coord: Coordinator, placed: list, groups: Sequence[Sequence[int]], 
     return None
 
 
+def _chain(coord: Coordinator, placed: list, chosen: Sequence[tuple], cost: tuple) -> list:
+    """:func:`_attempt` of each round of ``chosen`` [(target, shorter, groups)] in turn, each as if the ones
+    before it failed, up to the first that improves the plan: their answers (None for a failed round)."""
+    out: list = []
+    for _target, shorter, groups in chosen:
+        out.append(_attempt(coord, placed, groups, cost, shorter))
+        if out[-1] is not None:
+            break
+    return out
+
+
 def improve(coord: Coordinator, placed: Sequence[Placed], rounds: int, size: int = 4, seed: int = 0,
             tries: int = 2, patience: int = 0, order: Optional[Sequence[int]] = None, workers: int = 1,
             child_wait: float = speculative.WAIT, ahead_from: float = 0.02) -> Result:
@@ -236,11 +247,14 @@ def improve(coord: Coordinator, placed: Sequence[Placed], rounds: int, size: int
         chosen = _setup(coord, placed, failures, idle, r, rng, size, tries, patience, rank)
         if chosen is None:
             break
-        # the rounds after r as if every round from r on fails: [(round, choice, random state before its draws)]
+        # the rounds from r on as if each fails: [(round, choice, random state before its draws)], in chains
+        # of rounds around one robot (they share detours and placements): this process runs the first, a
+        # child each of the next workers - 1
         queue = [(r, chosen, None)]
+        chains = [[0]]
         fails, idle_ = failures.copy(), idle
         stop = False
-        for q in range(r + 1, min(r + workers, rounds) if last >= ahead_from else r + 1):
+        for q in range(r + 1, rounds if last >= ahead_from and workers > 1 else r + 1):
             fails[queue[-1][1][0]] += 1
             idle_ += 1
             state = rng.bit_generator.state
@@ -248,37 +262,46 @@ def improve(coord: Coordinator, placed: Sequence[Placed], rounds: int, size: int
             if nxt is None:
                 stop = True  # the search ends there unless a round before it improves the plan
                 break
+            if nxt[0] != queue[-1][1][0]:
+                if len(chains) == workers:
+                    rng.bit_generator.state = state  # (not run ahead: its draws are taken again in turn)
+                    break
+                chains.append([])
+            chains[-1].append(len(queue))
             queue.append((q, nxt, state))
-        known = speculative.coordinator_objects(coord, placed) if len(queue) > 1 else {}
+        known = speculative.coordinator_objects(coord, placed) if len(chains) > 1 else {}
         children: list = []
         try:
-            for q, (_t, shorter, groups), _s in queue[1:]:
+            for chain in chains[1:]:
                 children.append(speculative.fork(
-                    coord, lambda g=groups, s=shorter, p=placed, c=cost: _attempt(coord, p, g, c, s), known))
+                    coord, lambda c=[queue[k][1] for k in chain], p=placed, b=cost: _chain(coord, p, c, b), known))
             improved, own = False, 0.0
-            for k, (q, (target, shorter, groups), _s) in enumerate(queue):
-                if k == 0:
+            for c, chain in enumerate(chains):
+                answers: list = []
+                if c == 0:
                     t0 = time.monotonic()
-                    new = _attempt(coord, placed, groups, cost, shorter)
+                    answers = _chain(coord, placed, [queue[k][1] for k in chain], cost)
                     own = last = time.monotonic() - t0
                 else:
-                    child, children[k - 1] = children[k - 1], None
+                    child, children[c - 1] = children[c - 1], None
                     try:
-                        new = speculative.answer(coord, child, child_wait + 10.0 * own)
-                    except speculative.Lost:  # run the round here: the same answer, later
-                        new = _attempt(coord, placed, groups, cost, shorter)
-                done += 1
-                r = q + 1
-                if new is not None:
-                    placed, cost, kept, idle = new, fleet_cost(new), kept + 1, 0
-                    failures[:] = 0
-                    if k + 1 < len(queue):  # the rounds after it were chosen for a plan no longer in hand
-                        rng.bit_generator.state = queue[k + 1][2]
-                    improved = True
-                else:
-                    failures[target] += 1
-                    idle += 1
-                coord._report(f"neighbourhood search: round {q + 1}/{rounds}, {kept} improved the plan")
+                        answers = speculative.answer(coord, child, child_wait + 10.0 * own)
+                    except speculative.Lost:  # run the rounds here: the same answers, later
+                        answers = _chain(coord, placed, [queue[k][1] for k in chain], cost)
+                for k, new in zip(chain, answers):
+                    q, (target, _shorter, _groups), _s = queue[k]
+                    done += 1
+                    r = q + 1
+                    if new is not None:
+                        placed, cost, kept, idle = new, fleet_cost(new), kept + 1, 0
+                        failures[:] = 0
+                        if k + 1 < len(queue):  # the rounds after it were chosen for a plan no longer in hand
+                            rng.bit_generator.state = queue[k + 1][2]
+                        improved = True
+                    else:
+                        failures[target] += 1
+                        idle += 1
+                    coord._report(f"neighbourhood search: round {q + 1}/{rounds}, {kept} improved the plan")
                 if improved:
                     break
         finally:

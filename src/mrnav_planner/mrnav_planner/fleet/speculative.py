@@ -26,9 +26,10 @@ worker that holds a queue lock and then wait for that lock for ever, see :mod:`.
 
 For the fleet coordinator (:func:`fork`, :func:`answer`): the child's job runs with the coordinator's
 progress reports off, and the placements it remembered (:meth:`.Coordinator._remember`) come back with
-its answer and join this process's memo in the order they were made: they are pure results (a
-remembered placement is only kept where placing afresh gives the very same motion), valid whichever
-round or run asks next, and without them the later rounds would place those robots again.
+its answer and join this process's memo in the order they were made, and so do the detours its
+builder built (its ``built`` cache, when it has one): pure results (a remembered placement is only
+kept where placing afresh gives the very same motion; a detour request always builds the same path),
+valid whichever round or run asks next; without them the later rounds would compute them again.
 """
 from __future__ import annotations
 
@@ -196,11 +197,20 @@ def coordinator_objects(coord: Coordinator, placed: Sequence[Placed]) -> dict:
     return registry(objects)
 
 
+def _builds(coord: Coordinator) -> dict:
+    """The detour builder's cache {request: answer} (a dict ``built`` on it, as the planner's has), or {}."""
+    built = getattr(coord.detour, "built", None)
+    return built if isinstance(built, dict) else {}
+
+
 def _remembering(coord: Coordinator, job: Callable[[], object]) -> tuple:
-    """In a child: (``job()``, the placements ``coord`` remembered meanwhile [(robot, memo entry)])."""
+    """In a child: (``job()``, the placements ``coord`` remembered meanwhile [(robot, memo entry)], the detours
+    its builder built meanwhile {request: answer})."""
     coord.progress = None  # a child reports nothing
     added: list = []
     remember = coord._remember
+    built = _builds(coord)
+    before = set(built)
 
     def recording(i, ahead, got):
         remember(i, ahead, got)
@@ -208,7 +218,8 @@ def _remembering(coord: Coordinator, job: Callable[[], object]) -> tuple:
 
     coord._remember = recording
     out = job()
-    return out, [(i, {k: v for k, v in e.items() if k not in ("tree", "step")}) for i, e in added]
+    return (out, [(i, {k: v for k, v in e.items() if k not in ("tree", "step")}) for i, e in added],
+            {k: v for k, v in built.items() if k not in before})
 
 
 def fork(coord: Coordinator, job: Callable[[], object], known: dict) -> Ahead:
@@ -219,11 +230,14 @@ def fork(coord: Coordinator, job: Callable[[], object], known: dict) -> Ahead:
 def answer(coord: Coordinator, child: Ahead, wait: float):
     """The answer of a :func:`fork` child (:meth:`Ahead.result`), the placements it remembered now in
     ``coord``'s memo (the latest ones kept, as :meth:`.Coordinator._remember` keeps them)."""
-    out, added = child.result(wait)
+    out, added, built = child.result(wait)
     for i, entry in added:
         entries = coord._memo.setdefault(i, [])
         entries.append(entry)
         del entries[:-coordination._MEMO]
+    cache = _builds(coord)
+    for key, value in built.items():  # the same request builds the same path (the builder's own rule)
+        cache.setdefault(key, value)
     return out
 
 
