@@ -111,7 +111,8 @@ class Mission:
             domain = self.args.domain_id
             holder = domain_holder(domain)
             handed_down = holder is not None and holder.get("pid") == os.getppid()  # a test or tool holding it for us
-            if not handed_down and not claim_domain_id(domain):
+            split = tuple(getattr(self.args, "only", PARTS)) != tuple(PARTS)  # shares the domain with its peers
+            if not handed_down and not claim_domain_id(domain, shared=split):
                 who = (f"pid {holder.get('pid', '?')}, output {holder.get('out') or '(none given)'}" if holder
                        else "a process that did not say which")
                 print(f"bringup: ROS_DOMAIN_ID={domain} is held by another mrnav run on this machine ({who}); "

@@ -4,7 +4,10 @@ DDS discovers every participant on the same domain, so two test runs, or a
 test and a demo, on one machine would see each other's topics. Each run takes
 an exclusive ``flock`` on ``<tmp>/mrnav-ros-domain-<N>.lock`` for a domain N in
 1..101 (the safe range on Linux) and keeps it while it lives; the lock is
-released by the kernel when the process exits, even on ``kill -9``.
+released by the kernel when the process exits, even on ``kill -9``. The
+launchers of a graph split over hosts (``--only``) may also run on one host:
+they share the domain, so each takes a *shared* lock on it, which another split
+launcher can share and no whole run (nor :func:`pick_domain_id`) can take.
 """
 from __future__ import annotations
 
@@ -25,13 +28,17 @@ def _lock_path(domain_id: int) -> str:
     return os.path.join(tempfile.gettempdir(), f"mrnav-ros-domain-{domain_id}.lock")
 
 
-def claim_domain_id(domain_id: int) -> bool:
-    """Try to hold domain ``domain_id`` for this process; True if it is now ours."""
+def claim_domain_id(domain_id: int, shared: bool = False) -> bool:
+    """Try to hold domain ``domain_id`` for this process; True if it is now ours.
+
+    ``shared``: hold it together with other shared holders (the launchers of one split graph), never with an
+    exclusive one (a whole run); an exclusive claim fails while anyone holds the domain.
+    """
     if domain_id in _held:
         return True
     handle = open(_lock_path(domain_id), "a+")
     try:
-        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        fcntl.flock(handle, (fcntl.LOCK_SH if shared else fcntl.LOCK_EX) | fcntl.LOCK_NB)
     except OSError:
         handle.close()
         return False
@@ -78,9 +85,15 @@ def pick_domain_id(seed: Optional[int] = None) -> int:
 
 
 def release_domain_id(domain_id: int) -> None:
-    """Give a claimed domain id back (also happens automatically when the process exits)."""
+    """Give a claimed domain id back (also happens automatically when the process exits).
+
+    Its holder record is cleared first, so that no launcher takes the domain for handed down by this process.
+    """
     handle = _held.pop(domain_id, None)
     if handle is not None:
+        handle.seek(0)
+        handle.truncate()
+        handle.flush()
         fcntl.flock(handle, fcntl.LOCK_UN)
         handle.close()
 
