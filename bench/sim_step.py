@@ -27,6 +27,7 @@ it is killed.
 """
 from __future__ import annotations
 
+import argparse
 import ctypes
 import math
 import os
@@ -362,7 +363,8 @@ def _raise_keyboard_interrupt(signum, _frame) -> None:
     raise KeyboardInterrupt(f"signal {signum}")
 
 
-def main() -> int:
+def main(argv: Optional[list[str]] = None) -> int:
+    argparse.ArgumentParser(description=__doc__.split("\n\n")[0]).parse_args(argv)  # no options; --help says so
     signal.signal(signal.SIGTERM, _raise_keyboard_interrupt)  # run the finally blocks on SIGTERM too
     from mrnav_sim.ros.domain import pick_domain_id, ros_environment
 

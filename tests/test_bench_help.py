@@ -1,0 +1,27 @@
+"""Every benchmark command answers ``--help`` with its usage and exit 0, and runs nothing.
+
+The README tells a newcomer to check the benchmark commands with ``--help`` before a run of
+minutes; a script that ignored the flag started its whole benchmark instead. Only the argument
+parsing runs here (each benchmark's ``main`` parses its arguments before any work), so this is fast.
+"""
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+from conftest import REPO
+
+# The benchmark commands the README and docs/benchmarks/ name (the other bench/ files are their helpers).
+COMMANDS = ("sim_step.py", "tracking.py", "graph.py", "planning.py", "fleet.py", "fleet_speed.py",
+            "fleet_same_plans.py", "kernel_replay.py", "lns_cost.py", "dds_floor.py")
+
+
+@pytest.mark.parametrize("script", COMMANDS)
+def test_benchmark_help_prints_usage_and_runs_nothing(script):
+    proc = subprocess.run([sys.executable, str(REPO / "bench" / script), "--help"], cwd=REPO, capture_output=True,
+                          text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.startswith("usage:"), proc.stdout[:300]
+    assert "benchmark wall time" not in proc.stdout and "|---" not in proc.stdout
