@@ -36,3 +36,11 @@ def test_swap_runs_with_zero_contacts_and_reports_makespan(tmp_path, python_exe,
     assert f"makespan {metrics['makespan_s']:.1f} s" in stdout
     # the two robots really swapped: one of them left the straight line to let the other pass
     assert any("detour" in n or "waits" in n for p in plan["robots"] for n in p["notes"])
+    # the bag lists every robot's action topics, though the planner offers them only after its first plans and
+    # this mission is over within a fraction of a second of wall time (shorter than the recorder's look-up period)
+    from rosbags.highlevel import AnyReader
+
+    with AnyReader([run.out / "bag"]) as reader:
+        topics = {c.topic for c in reader.connections}
+    for name in scn.robot_names:
+        assert {f"/{name}/navigate_to_pose/_action/feedback", f"/{name}/navigate_to_pose/_action/status"} <= topics

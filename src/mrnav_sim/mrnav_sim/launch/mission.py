@@ -211,6 +211,7 @@ class Mission:
         if self.recorder is None:
             return
         self._call(monitor.pause_client, Trigger.Request(), executor, 2.0)
+        self.recorder.discover()  # topics that appeared since its last look (a mission shorter than its period)
         end = time.monotonic() + BAG_DRAIN_S
         while time.monotonic() < end and (time.monotonic() - self.recorder.last_message < BAG_QUIET_S
                                           or self.recorder.unanswered(self.failures)):
