@@ -8,11 +8,8 @@ while anyone but the bridged subscription listens. The whole-graph check is test
 from __future__ import annotations
 
 import math
-from types import SimpleNamespace
 
-from rclpy.clock import ROSClock
 from rclpy.serialization import deserialize_message, serialize_message
-from rclpy.time_source import TimeSource
 
 from mrnav_msgs.msg import OdometryBatch, TrackingError, WheelVelocities, WheelVelocitiesBatch
 from nav_msgs.msg import Odometry
@@ -291,85 +288,3 @@ def test_without_batch_readers_the_lanes_are_as_without_batches():
     assert truth.get_subscription_count() == 0 and error.get_subscription_count() == 0  # the nodes publish nothing
     bridge.drop("graph")
     assert bridge.flush() == 0
-
-
-# ------------------------------------------------------------------ what else crosses per step (issue 12)
-def _controllers_side(hold_latched: bool = True):
-    """Stand-in controllers of robot1 and robot2 (odometry in, commands and latched statuses out) and their
-    bridge; ``seen`` gets (robot, stamp [ns] of the odometry, simulated time [ns] of ``clock`` then)."""
-    controllers, seen = _Node(), []
-    clock = ROSClock()
-    statuses = []
-    for robot in ("robot1", "robot2"):
-        controllers.publishers.append(_Pub(f"/{robot}/wheel_cmd", WheelVelocities, 1))
-        status = _Pub(f"/{robot}/controller_status", object, 3)  # both launchers and the goal server
-        status.qos_profile = topics.LATCHED
-        controllers.publishers.append(status)
-        statuses.append(status)
-        controllers._subscriptions.append(_Sub(f"/{robot}/odom", Odometry, lambda m, r=robot: seen.append(
-            (r, m.header.stamp.sec * 10**9 + m.header.stamp.nanosec, clock.now().nanoseconds))))
-    container = _Node(peers=1)
-    container.destroyed = []
-    container.destroy_subscription = container.destroyed.append
-    bridge = StepBridge.build(container, [("controllers", controllers)], hold_latched=hold_latched)
-    return controllers, container, bridge, seen, clock, statuses
-
-
-def _odometry_batch(t: float):
-    rows = OdometryCodec.Rows()
-    for j, robot in enumerate(("robot1", "robot2")):
-        rows.add(robot, _odometry(robot, t, (j, 0, 0), 0.1, 0.0))
-    return _over_the_wire(rows.message())
-
-
-def test_latched_statuses_go_out_after_the_commands_batch():
-    controllers, container, bridge, _, _, statuses = _controllers_side()
-    container._subscriptions[0].callback(_odometry_batch(1.0))
-    WIRE.clear()
-    statuses[0].publish("robot1 TRACKING")        # as a controller does in its odometry callback
-    controllers.publishers[0].publish(_command("robot1", 1.0, 0.1, 0.1))
-    controllers.publishers[2].publish(_command("robot2", 1.0, 0.2, 0.2))
-    statuses[1].publish("robot2 TRACKING")
-    assert WIRE == []
-    assert bridge.flush() == 1
-    assert [t for t, _ in WIRE] == [BRIDGE_TOPICS["wheel_cmd"], "/robot1/controller_status",
-                                    "/robot2/controller_status"]
-    assert [m for _, m in WIRE[1:]] == ["robot1 TRACKING", "robot2 TRACKING"]  # each sent, in order
-
-    _, _, bridge, _, _, statuses = _controllers_side(hold_latched=False)  # MRNAV_BRIDGE_LATCHED=now
-    WIRE.clear()
-    statuses[0].publish("robot1 TRACKING")
-    assert [t for t, _ in WIRE] == ["/robot1/controller_status"]
-
-
-def test_the_controllers_clock_follows_the_odometry_batches_and_lets_go_of_clock():
-    _, container, bridge, seen, clock, _ = _controllers_side()
-    source = TimeSource()
-    source.ros_time_is_active = True  # use_sim_time, as the container's node has it
-    source.attach_clock(clock)
-    clock_sub = object()
-    source._clock_sub = clock_sub     # the /clock subscription (no node here to make a real one)
-    assert bridge.clock_from_batches(source)
-
-    source.clock_callback(SimpleNamespace(clock=time_msg(0.0)))  # /clock while paused, before the first step
-    container._subscriptions[0].callback(_odometry_batch(0.5))
-    # Each controller saw its odometry with the simulated time already at the batch's stamp.
-    assert seen == [("robot1", 500_000_000, 500_000_000), ("robot2", 500_000_000, 500_000_000)]
-    assert container.destroyed == []  # not inside the executor's callback
-    bridge.flush()
-    assert container.destroyed == [clock_sub] and source._clock_sub is None  # /clock no longer comes here
-    container._subscriptions[0].callback(_odometry_batch(0.4))  # an older stamp never sets the clock back
-    assert clock.now().nanoseconds == 500_000_000
-    container._subscriptions[0].callback(_odometry_batch(0.6))
-    bridge.flush()
-    assert clock.now().nanoseconds == 600_000_000 and container.destroyed == [clock_sub]
-
-
-def test_only_a_bridge_that_takes_odometry_drives_a_clock():
-    _, _, sim_bridge, _ = _sim_side(matched_odom=1)
-    source = TimeSource()
-    source.ros_time_is_active = True
-    assert not sim_bridge.clock_from_batches(source)   # the simulator's side publishes /clock itself
-    _, _, bridge, _, _, _ = _controllers_side()
-    assert not bridge.clock_from_batches(TimeSource())  # a node on wall time: nothing to drive
-    assert not bridge.clock_from_batches(None)

@@ -190,13 +190,8 @@ class Container:
         if bridge_mode != "0":  # "1": a split graph's bridge; unset: batches for bag recorders only
             from mrnav_sim.ros.step_bridge import StepBridge
 
-            # MRNAV_BRIDGE_LATCHED=now, MRNAV_BRIDGE_CLOCK=0: latched messages sent at once, /clock followed (to compare)
             self.bridge = StepBridge.build(self.node, ((m, m.node) for m in self.members), wired,
-                                           peers=bridge_mode == "1",
-                                           hold_latched=os.environ.get("MRNAV_BRIDGE_LATCHED") != "now")
-            if self.bridge is not None and os.environ.get("MRNAV_BRIDGE_CLOCK", "1") != "0":
-                # Simulated time from the odometry batches: /clock need not cross to this process every step.
-                self.bridge.clock_from_batches(getattr(self.node, "_time_source", None))
+                                           peers=bridge_mode == "1")
         for m in self.members:
             self.executor.add_node(m.node)
         for sub in self.node.subscriptions:  # the shared /clock

@@ -22,17 +22,13 @@ info``, the simulator's start check, discovery), and a tapped publisher still pu
 while any subscription other than the bridged one is matched (the launchers' bag recorders,
 ``ros2 topic echo``).
 
-*Batches first.* Every other DDS publish of the container's nodes in a loop round (``/clock``,
-``/mrnav/fleet_step``, ``/mrnav/sim_status``, the per-robot copies for recorders, and the latched topics:
-each controller's ``controller_status``, the plans...) is held back and sent right after the round's batches,
-in order: those are for observers, and the peer's answer (the next step) waits only for the batch. Without
-that, the simulator's step record to the launchers (about 0.15 ms) and ``/clock`` (an executor round of its
-own on the controllers' side, taken before the batch) lay on every step's round trip, and so did each
-controller's status once per simulated second: a reliable send to three readers in two other processes,
-0.1 to 0.65 ms of wall time each (median; 0.1 ms of CPU: the sending thread loses its core while it wakes
-them), on the controllers' side between the odometry batch and the commands' one. A round is a few hundred
-microseconds, so observers see the same messages in the same order, that much later (a latched message's
-late joiners too: it is in the writer's history from its send on).
+*Batches first.* Every other DDS publish of the container's volatile topics in a loop round (``/clock``,
+``/mrnav/fleet_step``, ``/mrnav/sim_status``, the per-robot copies for recorders...) is held back and sent
+right after the round's batches, in order: those are for observers, and the peer's answer (the next step)
+waits only for the batch. Without that, the simulator's step record to the launchers (about 0.15 ms) and
+``/clock`` (an executor round of its own on the controllers' side, taken before the batch) lay on every
+step's round trip. A round is a few hundred microseconds, so observers see the same messages in the same
+order, that much later.
 
 Taking over is negotiated robot by robot, so a bridge next to a peer without one (``MRNAV_STEP_BRIDGE=0``
 there, or a simulator in its own process) changes nothing: a feed is switched to the batches on the
@@ -43,17 +39,6 @@ commands and vice versa: the simulator's side, which sends a robot's odometry in
 commands from batches, and the controllers' side likewise). A sample can thus arrive twice while a robot
 switches, never late: a controller answers a repeated odometry stamp with its last command, the
 simulator keeps one command per robot and step.
-
-*Simulated time from the batches.* On the controllers' side the container's one ``/clock`` subscription (it
-drives every member's clock, :meth:`mrnav_sim.ros.container.Container.share_clock`) is otherwise the one message
-that crosses every step besides the two batches (issue 12: the simulator's ``/clock`` beside each odometry batch,
-a datagram of its own over a network). With :meth:`StepBridge.clock_from_batches` the odometry batch's stamp (the
-step's simulated time, the same stamp the simulator publishes on ``/clock`` just before it) sets that clock as each
-batch arrives, before its rows are handed to the controllers, and the ``/clock`` subscription is destroyed after
-the first batch (outside the callback, in :meth:`StepBridge.flush`): the simulator's ``/clock`` then no longer goes
-to this process. Until the first batch (the paused start, a simulator without a bridge) ``/clock`` drives it as
-before; a paused simulator's republished ``/clock`` repeats the last step's time, which the batches already gave.
-Anyone else who subscribes ``/clock`` (a bag recorder, ``ros2 topic echo``) still gets it.
 
 *For recorders.* A bag recorder (:mod:`mrnav_sim.record.bag_recorder`) takes the per-robot step topics from
 batches instead of subscribing each robot's topic. So every container (on one host too: ``build(...,
@@ -142,19 +127,16 @@ class StepBridge:
         self.sent = 0       # batches published
         self.received = 0   # batch rows handed to feeds
         self._held: deque = deque()  # (publish through DDS, message) held back until the round's batches are out
-        self._time_source = None     # the TimeSource the odometry batches' stamps drive (clock_from_batches)
-        self._drop_clock_sub = False  # the TimeSource's /clock subscription is to be destroyed at the next flush
 
     @classmethod
     def build(cls, node, members: Iterable[tuple[Any, Any]], wired: Iterable[str] = (),
-              peers: bool = True, hold_latched: bool = True) -> Optional["StepBridge"]:
+              peers: bool = True) -> Optional["StepBridge"]:
         """The bridge of the nodes ``members`` ((owner, rclpy Node) pairs), its batch endpoints on ``node``.
 
         Call it after the in-process hand-off is wired (``wired``: its topics, left alone) and before the
         nodes are added to an executor. ``peers``: a split graph's bridge (taps, feeds, batches first); False:
-        batches for bag recorders only (*For recorders* in the module docstring). ``hold_latched``: the latched
-        (transient local) publishers are held back too, not only the volatile ones (*Batches first*). Returns
-        None when no per-robot topic leaves or enters the process and none is batched for recorders.
+        batches for bag recorders only (*For recorders* in the module docstring). Returns None when no per-robot
+        topic leaves or enters the process and none is batched for recorders.
         """
         members = list(members)
         # A topic published and subscribed in this process is not bridged (the hand-off's, or plain DDS).
@@ -198,7 +180,7 @@ class StepBridge:
         for _, member in members:
             for pub in member.publishers:
                 if (peers and id(pub) not in tapped and pub.topic_name not in inside
-                        and (hold_latched or pub.qos_profile.durability == DurabilityPolicy.VOLATILE)):
+                        and pub.qos_profile.durability == DurabilityPolicy.VOLATILE):
                     bridge._hold(pub)
         for lane in lanes.values():  # over the holds: a row is copied when published, its DDS send may wait
             for owner, robot, pub in lane.records:
@@ -252,30 +234,7 @@ class StepBridge:
         publish_dds, held = pub.publish, self._held
         pub.publish = lambda msg: held.append((publish_dds, msg))
 
-    def clock_from_batches(self, time_source) -> bool:
-        """Drive ``time_source`` (rclpy ``TimeSource`` of the container's node) from the odometry batches' stamps.
-
-        See *Simulated time from the batches* in the module docstring. Returns False (nothing done) when this
-        bridge takes no odometry from batches (the simulator's side) or ``time_source`` follows no ``/clock``.
-        """
-        if not self.lanes[topics.ODOM].feeds or time_source is None or not time_source.ros_time_is_active:
-            return False
-        self._time_source = time_source
-        return True
-
-    def _clock(self, batch) -> None:
-        """Set the driven clock to ``batch``'s stamp (never back: a batch of republished odometry repeats it)."""
-        source = self._time_source
-        stamp = batch.header.stamp
-        last = source._last_time_set.nanoseconds
-        if stamp.sec * 1_000_000_000 + stamp.nanosec >= last:
-            source.clock_callback(SimpleNamespace(clock=stamp))
-        if source._clock_sub is not None:
-            self._drop_clock_sub = True
-
     def _on_batch(self, lane: Lane, batch) -> None:
-        if self._time_source is not None and lane.leaf == topics.ODOM:
-            self._clock(batch)
         fill, feeds, seen = lane.codec.fill, lane.feeds, lane.peer_robots
         for j, robot in enumerate(batch.robot_names):
             seen.add(robot)
@@ -321,12 +280,6 @@ class StepBridge:
                 lane.rows.clear()
                 sent += 1
         self.sent += sent
-        if self._drop_clock_sub:  # outside any callback: the batches carry simulated time from now on
-            self._drop_clock_sub = False
-            source = self._time_source
-            if source._clock_sub is not None:
-                self.node.destroy_subscription(source._clock_sub)
-                source._clock_sub = None
         held = self._held
         for _ in range(len(held)):  # what is held meanwhile (another thread) waits for the next round
             publish_dds, msg = held.popleft()
