@@ -111,7 +111,8 @@ class Mission:
             domain = self.args.domain_id
             holder = domain_holder(domain)
             handed_down = holder is not None and holder.get("pid") == os.getppid()  # a test or tool holding it for us
-            if not handed_down and not claim_domain_id(domain):
+            split = tuple(getattr(self.args, "only", PARTS)) != tuple(PARTS)  # shares the domain with its peers
+            if not handed_down and not claim_domain_id(domain, shared=split):
                 who = (f"pid {holder.get('pid', '?')}, output {holder.get('out') or '(none given)'}" if holder
                        else "a process that did not say which")
                 print(f"bringup: ROS_DOMAIN_ID={domain} is held by another mrnav run on this machine ({who}); "
@@ -210,6 +211,7 @@ class Mission:
         if self.recorder is None:
             return
         self._call(monitor.pause_client, Trigger.Request(), executor, 2.0)
+        self.recorder.discover()  # topics that appeared since its last look (a mission shorter than its period)
         end = time.monotonic() + BAG_DRAIN_S
         while time.monotonic() < end and (time.monotonic() - self.recorder.last_message < BAG_QUIET_S
                                           or self.recorder.unanswered(self.failures)):
