@@ -171,7 +171,8 @@ def report_window(datagrams, topics, addresses, t0: float, t1: float, steps: int
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--scenario", default=str(REPO / "config" / "paper_three_robots.yaml"))
+    parser.add_argument("--scenario", default=str(REPO / "config" / "paper_three_robots.yaml"),
+                        help="scenario file (default: the paper mission)")
     parser.add_argument("--bag", action="store_true", help="record the bag on both sides (default: none)")
     parser.add_argument("--env", nargs="*", default=[], metavar="K=V", help="environment of both launchers")
     parser.add_argument("--timeout", type=float, default=60.0, help="the launchers' --timeout [s]")
@@ -191,6 +192,9 @@ def main(argv=None) -> int:
         extra = dict(kv.split("=", 1) for kv in args.env)
     except ValueError:
         print(f"split_datagrams: --env takes K=V pairs, got {args.env}", file=sys.stderr)
+        return 2
+    if not Path(args.scenario).is_file():
+        print(f"split_datagrams: no scenario file {args.scenario}", file=sys.stderr)
         return 2
     domain = pick_domain_id()
     env = {k: v for k, v in os.environ.items() if k != "ROS_AUTOMATIC_DISCOVERY_RANGE"}
@@ -213,7 +217,8 @@ def main(argv=None) -> int:
         finally:
             sniffer.terminate()
             sniffer.wait(timeout=30)
-        metrics = json.loads((Path(tmp) / "a" / "metrics.json").read_text())
+        metrics_file = Path(tmp) / "a" / "metrics.json"
+        metrics = json.loads(metrics_file.read_text()) if metrics_file.is_file() else {}
         print(f"exit codes {codes}; mission wall {metrics.get('wall_time_s', float('nan')):.2f} s; "
               f"load {os.getloadavg()[0]:.1f}")
         print("\n".join(report(json.loads(capture.read_text()), hosts.addresses)))
