@@ -43,6 +43,7 @@ from mrnav_sim.model.scenario import parse_scenario  # noqa: E402
 from mrnav_planner.fleet import neighbourhood  # noqa: E402
 from mrnav_planner.fleet.coordination import Placed  # noqa: E402
 from mrnav_planner.fleet.velocity_tuning import Tuned  # noqa: E402
+from mrnav_planner.config import PlannerConfig  # noqa: E402
 from mrnav_planner.planner import plan  # noqa: E402
 
 
@@ -138,6 +139,10 @@ class Watch:
         return watched
 
 
+SERIAL = PlannerConfig(search_workers=1)
+"""Serial search: the watch wraps this process's functions, so the rounds must all run here."""
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--rooms", nargs="*", default=["25:1", "25:3", "50:1"], metavar="N:SEED")
@@ -153,7 +158,7 @@ def main(argv=None) -> int:
         try:
             scn = parse_scenario(fleet_scenes.room(n, 5 + (seed * 5) % 11, seed))
             t0 = time.perf_counter()
-            plan(scn)
+            plan(scn, config=SERIAL)  # the watch sees this process only: no rounds run ahead in children
             total = time.perf_counter() - t0
         finally:
             neighbourhood._replace, neighbourhood.improve = real_replace, real_improve
