@@ -297,13 +297,16 @@ class Container:
     def remove_failed(self) -> None:
         """Take the failed nodes out of the executor and destroy them (outside any callback)."""
         while self.to_remove:
-            m = self.to_remove.pop()
-            self.executor.remove_node(m.node)
-            if self.local is not None:
-                self.local.drop(m)
-            if self.bridge is not None:
-                self.bridge.drop(m)
-            m.node.destroy_node()
+            self._detach(self.to_remove.pop())
+
+    def _detach(self, m) -> None:
+        """Take member ``m``'s node off the executor, the in-process hand-off and the step bridge, and destroy it."""
+        self.executor.remove_node(m.node)
+        if self.local is not None:
+            self.local.drop(m)
+        if self.bridge is not None:
+            self.bridge.drop(m)
+        m.node.destroy_node()
 
     def stop_requested(self) -> bool:
         """True when a critical node asks to end (planner without a path) or has failed."""
@@ -324,12 +327,7 @@ class Container:
                         self.bridge.flush()  # what it published on the way out
                 except Exception:  # noqa: BLE001 - best effort on the way out
                     pass
-            self.executor.remove_node(m.node)
-            if self.local is not None:
-                self.local.drop(m)
-            if self.bridge is not None:
-                self.bridge.drop(m)
-            m.node.destroy_node()
+            self._detach(m)
         self.remove_failed()
         self.executor.shutdown(timeout_sec=1.0)
         self.node.destroy_node()
