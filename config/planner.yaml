@@ -14,3 +14,4 @@
     turn_rate: 1.0            # [rad/s] peak turn rate of a turn in place (start and goal yaw)
     delay_step: 0.5           # [s] start-delay increment when timed paths conflict
     solo_workers: 1           # forked processes for the robots' solo paths (0: os.cpu_count()); 1 in the node
+    search_workers: 0         # processes of the fleet's neighbourhood search (0: os.cpu_count(); 1: nothing forked); the same plan for any count
