@@ -50,7 +50,14 @@ def test_bag_is_mcap_with_every_topic_and_its_definition(bag_run):
     assert meta["storage_identifier"] == "mcap"
     assert [f for f in meta["relative_file_paths"] if f.endswith(".mcap")]
     assert "bag/" in stdout
+    # What `ros2 bag info` shows: the first message's receive time (wall clock of this run) and a duration
+    # that covers the run's messages, not the writer's empty defaults (INT64_MAX, 0).
+    start_ns, duration_ns = meta["starting_time"]["nanoseconds_since_epoch"], meta["duration"]["nanoseconds"]
+    written_ns = (out / "bag" / "metadata.yaml").stat().st_mtime_ns
+    assert written_ns - 600 * 10 ** 9 < start_ns < written_ns
+    assert duration_ns > 0 and start_ns + duration_ns <= written_ns
     with AnyReader([out / "bag"]) as reader:  # no default type store: definitions come from the bag
+        assert (reader.start_time, reader.end_time - 1) == (start_ns, start_ns + duration_ns)
         types = {c.topic: c.msgtype for c in reader.connections}
         for topic, msgtype in DOCUMENTED.items():
             assert types.get(topic) == msgtype, topic

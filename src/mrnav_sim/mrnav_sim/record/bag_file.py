@@ -68,7 +68,9 @@ class BagWriter:
         # The storage plugin takes the messages itself (see write) where the writer is as rosbags 0.11 makes it.
         self._direct = (getattr(self._writer, "compression_mode", None) == CompressionMode.NONE
                         and getattr(self._writer, "storage", None) is not None
-                        and isinstance(getattr(self._writer, "counts", None), dict))
+                        and isinstance(getattr(self._writer, "counts", None), dict)
+                        and isinstance(getattr(self._writer, "min_timestamp", None), int)
+                        and isinstance(getattr(self._writer, "max_timestamp", None), int))
         self._connections: dict[str, object] = {}
         self.counts: dict[str, int] = {}
         self.closed = False
@@ -98,14 +100,22 @@ class BagWriter:
         dataclasses (each comparison builds two tuples of every field): with the 1000 topics of a 100-robot graph
         that check, not the writing, was most of the recorder's time (about 40 us a message). The connection here is
         always one this writer added, so without per-message compression (mrnav never compresses) the message goes
-        straight to the storage plugin, as ``Writer.write`` itself then does (rosbags 0.11, ``requirements.lock``).
+        straight to the storage plugin, as ``Writer.write`` itself then does (rosbags 0.11, ``requirements.lock``),
+        and the writer's first and last receive times (the bag's ``starting_time`` and ``duration``) are kept as
+        ``Writer.write`` keeps them.
         """
-        conn = self._connections[topic]
+        conn, stamp_ns = self._connections[topic], int(stamp_ns)
         if self._direct:
-            self._writer.storage.write(conn, int(stamp_ns), data)
-            self._writer.counts[conn.id] += 1
+            w = self._writer
+            w.storage.write(conn, stamp_ns, data)
+            w.counts[conn.id] += 1
+            # what Writer.write also keeps: the bag's starting time and duration in metadata.yaml come from these
+            if stamp_ns < w.min_timestamp:
+                w.min_timestamp = stamp_ns
+            if stamp_ns > w.max_timestamp:
+                w.max_timestamp = stamp_ns
         else:
-            self._writer.write(conn, int(stamp_ns), data)
+            self._writer.write(conn, stamp_ns, data)
         self.counts[topic] += 1
 
     def set_custom_data(self, key: str, value: str) -> None:
