@@ -32,7 +32,8 @@ BAG_TOPICS_WAIT = 5.0  # [s] longest wait, once the graph is ready, for the reco
 PROCESS_CHECK_PERIOD = 0.02  # [s] longest time between two looks at the node processes during the mission
 LAST_RECORD_WAIT = 2.0  # [s] longest wait for the step record of the last robot's arrival
 BAG_QUIET_S = 0.2  # [s] with simulated time paused at the end, the recorder has taken everything once quiet this long
-BAG_DRAIN_S = 3.0  # [s] longest drain of the recorder at the end
+BAG_DRAIN_S = 3.0  # [s] longest drain of the recorder at the end, before the nodes are stopped
+BAG_SETTLE_S = 60.0  # [s] longest wait, before the bag is closed, for the recorder to take what it has received
 OBSERVERS_WAIT = 5.0  # [s] longest wait, in a split graph, for the other launchers to subscribe the step records
 OBSERVERS_READY_WAIT = 30.0  # [s] longest wait, in a split graph, for the other launchers to say they have every plan
 FOREIGN_WATCH_S = 1.0  # [s] shortest look for another graph's publishers on the domain before simulated time starts
@@ -60,6 +61,7 @@ class Mission:
         self.sim_time_end: Optional[float] = None  # simulated time when the mission ended (before --hold)
         self._plan_report: dict = {}
         self.recorder = None  # BagRecorder, unless --no-bag
+        self.recorder_thread = None  # its RecorderThread (its own executor), with it
         self.refused: Optional[str] = None  # why the run was refused (exit 2)
 
     # ------------------------------------------------------------------ graph
@@ -192,6 +194,7 @@ class Mission:
             code = self._report(monitor, procs, exits)
             executor.shutdown(timeout_sec=1.0)
             if self.recorder is not None:
+                self.recorder_thread.stop()  # (stopped already when the bag was closed)
                 self.recorder.node.destroy_node()
             monitor.destroy_node()
             if context.ok():
@@ -211,14 +214,11 @@ class Mission:
         if self.recorder is None:
             return
         self._call(monitor.pause_client, Trigger.Request(), executor, 2.0)
-        self.recorder.discover()  # topics that appeared since its last look (a mission shorter than its period)
+        self.recorder_thread.discover_now()  # topics that appeared since its last look (a mission shorter than its period)
         end = time.monotonic() + BAG_DRAIN_S
         while time.monotonic() < end and (time.monotonic() - self.recorder.last_message < BAG_QUIET_S
                                           or self.recorder.unanswered(self.failures)):
             executor.spin_once(timeout_sec=0.02)
-        late = self.recorder.unanswered(self.failures)
-        if late:
-            self.notes.append(f"bag: fewer messages than odometry samples after {BAG_DRAIN_S:.0f} s: {', '.join(late)}")
 
     def _open_bag(self, context, executor) -> None:
         """Start recording every topic into ``<out>/bag`` (rosbag2, MCAP); the containers' per-robot step topics from
@@ -226,10 +226,13 @@ class Mission:
         from mrnav_sim.record.bag_file import BagWriter
         from mrnav_sim.record.bag_recorder import BagRecorder
 
+        from mrnav_sim.record.recorder_thread import RecorderThread
+
         node = rclpy.create_node("mrnav_recorder", context=context, start_parameter_services=False)
-        executor.add_node(node)
         self.recorder = BagRecorder(node, BagWriter(self.out / "bag"),
                                     batches=os.environ.get("MRNAV_BAG_BATCHES", "1") != "0")
+        # its own executor and thread: the monitor's messages never wait behind the recorder's backlog
+        self.recorder_thread = RecorderThread(self.recorder, context, period=0.2)
 
     def _refuse(self, problems: list[str]) -> None:
         self.refused = (f"another ROS graph runs on ROS_DOMAIN_ID={self.domain}: " + "; ".join(problems)
@@ -298,9 +301,7 @@ class Mission:
         while not self.stop.requested:
             executor.spin_once(timeout_sec=0.02)
             if time.monotonic() - last_discover > 0.2:
-                last_discover = time.monotonic()
-                if self.recorder is not None:
-                    self.recorder.discover()
+                last_discover = time.monotonic()  # (the recorder looks for new topics on its own thread)
                 foreign = self._foreign_publishers(monitor, procs)
                 if foreign:
                     self._refuse(foreign)
@@ -413,14 +414,12 @@ class Mission:
         last_print = time.monotonic()
         orphaned_since: Optional[float] = None
         tty = sys.stdout.isatty()
-        last_discover = time.monotonic()
         last_check, seen = -math.inf, None
+        if self.recorder_thread is not None:
+            self.recorder_thread.period = 0.5  # topics that appear during the mission are recorded too
         while not self.stop.requested:
             executor.spin_once(timeout_sec=0.01)
             now = time.monotonic()
-            if self.recorder is not None and now - last_discover > 0.5:
-                last_discover = now
-                self.recorder.discover()  # topics that appear during the mission are recorded too
             # The robots' states change only with a controller_status message or a process exit: look again on a
             # new status, else every PROCESS_CHECK_PERIOD (the recorder takes hundreds of messages per step with
             # 100 robots, and an O(N) scan after each of them cost the launcher more than recording them).
@@ -588,6 +587,16 @@ class Mission:
             scenario_text = self.scenario_path.read_text()
         except OSError:
             scenario_text = ""
+        # What the recorder received and has not yet taken (it lags the graph with many robots), then the check
+        # that every recorded odometry sample has its controller's answers.
+        if not self.recorder_thread.settle(BAG_QUIET_S, BAG_SETTLE_S):
+            self.notes.append(f"bag: the recorder still took messages {BAG_SETTLE_S:.0f} s after the end; closed anyway")
+        late = self.recorder.unanswered(self.failures)
+        if late and "sim" in getattr(self.args, "only", PARTS) and not self.stop.requested:
+            self.notes.append(f"bag: fewer messages than odometry samples: {', '.join(late)}")
+        self.recorder_thread.stop()
+        if self.recorder_thread.error is not None:
+            self.notes.append(f"bag: the recorder failed: {self.recorder_thread.error!r}")
         write_run_data(self.recorder.writer, scenario_text, plan_report, metrics, self.sim_time_end)
         self.recorder.close()
         counts = self.recorder.writer.counts

@@ -1,6 +1,7 @@
 """Record every topic of the graph into a rosbag2 (MCAP) from raw subscriptions (ROS adapter).
 
-The recorder is a node in the launcher's process. :meth:`BagRecorder.discover`, called
+The recorder is a node in the launcher's process, spun on a thread and executor of its own
+(:mod:`mrnav_sim.record.recorder_thread`). :meth:`BagRecorder.discover`, called
 periodically, subscribes to each topic that has a publisher on the graph and is not yet
 recorded (so topics that later nodes add are recorded too), with ``raw=True``: callbacks get
 the CDR bytes as they came off the wire and hand them to :class:`mrnav_sim.record.bag_file.BagWriter`
