@@ -27,12 +27,14 @@ Two tables, each comparing its candidates side by side in one run on the same in
    mission split over two launchers, on this host's loopback and over two network
    namespaces (root only), with and without the step bridge (``--bridge``), and with the launchers
    taking the step records in batches (the default of a split graph without a bag) or one by one
-   (``--records batched each``: ``MRNAV_STEP_RECORDS=each``). "Whole command" is launch to exit
+   (``--records batched each``: ``MRNAV_STEP_RECORDS=each``); the two-namespace rows run twice, sharing the
+   machine's CPUs and with each namespace on half of them (``--own-cores no yes``: "a core each" on 2 cores, as
+   two machines have their own). "Whole command" is launch to exit
    (for the split: both launchers, the namespaces made and removed included), beside the mission wall.
 
 Usage: ``.venv/bin/python bench/graph.py [--robots 10 20] [--executors events] [--grid 20 50 100]
 [--modes none controllers all-dds all] [--mode-recording no-bag bag] [--none-max 20] [--timeout 300] [--repeat 1]
-[--recording bag no-bag] [--two-hosts auto|yes|no] [--bridge on off] [--records batched each]``
+[--recording bag no-bag] [--two-hosts auto|yes|no] [--bridge on off] [--records batched each] [--own-cores no yes]``
 
 Disturbance table: the paper mission and the crossing scenario (or the
 scenarios given with ``--disturbance-scenarios``) under a disturbance profile
@@ -166,14 +168,16 @@ class _SameHost:
 
 
 def run_two_hosts(scenario: Path, out: Path, timeout: float, namespaces: bool = True,
-                  bag: tuple[bool, bool] = (True, True), bridge: bool = True, records: str = "batched") -> dict:
+                  bag: tuple[bool, bool] = (True, True), bridge: bool = True, records: str = "batched",
+                  own_cores: bool = False) -> dict:
     """The mission split over two launchers: planner and simulator in one, controllers in the other.
 
     ``namespaces``: each in its own network namespace (veth pair, discovery over the subnet), else both on this
     host's loopback; ``bag``: whether each side (planner+sim, controllers) records its rosbag2; ``bridge``: the
     step bridge batches the per-step messages between the two (the default; off: ``MRNAV_STEP_BRIDGE=0``,
     one DDS message per robot and step each way); ``records``: how the launchers take the step records
-    (``batched``, the default, or ``each``: ``MRNAV_STEP_RECORDS``; only without the bag).
+    (``batched``, the default, or ``each``: ``MRNAV_STEP_RECORDS``; only without the bag); ``own_cores``: each
+    namespace on half of the machine's CPUs (:func:`mrnav_sim.launch.netns.core_split`), as two machines.
     """
     from mrnav_sim.ros.domain import pick_domain_id
     from mrnav_sim.launch.netns import TwoHosts
@@ -187,7 +191,7 @@ def run_two_hosts(scenario: Path, out: Path, timeout: float, namespaces: bool = 
     env["MRNAV_STEP_RECORDS"] = records
     cpu0 = _children_cpu_s()
     t0 = time.perf_counter()
-    with (TwoHosts() if namespaces else _SameHost()) as hosts:
+    with (TwoHosts(own_cores=own_cores) if namespaces else _SameHost()) as hosts:
         procs = {side: subprocess.Popen(hosts.command(side, [*base, "--out", str(out / side), "--only", only,
                                                              *(() if record else ("--no-bag",))]),
                                         cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
@@ -288,6 +292,9 @@ def main() -> int:
     ap.add_argument("--timeout", type=float, default=300.0, help="bringup --timeout of each run [s]")
     ap.add_argument("--two-hosts", choices=("auto", "yes", "no"), default="auto",
                     help="add the paper mission over two network namespaces (auto: when they can be made)")
+    ap.add_argument("--own-cores", nargs="*", choices=("yes", "no"), default=["no", "yes"],
+                    help="the two-namespace rows with each namespace on its own half of the CPUs (yes: as two "
+                         "machines) and/or sharing them (no)")
     ap.add_argument("--bridge", nargs="*", default=["on", "off"], choices=["on", "off"],
                     help="the two-host runs with and/or without the step bridge (per-step messages batched)")
     ap.add_argument("--records", nargs="*", default=["batched"], choices=["batched", "each"],
@@ -376,7 +383,11 @@ def main() -> int:
                                  for namespaces, label in ((False, "paper mission, two launchers on one host "
                                                                    "(planner+sim / controllers, loopback)"),
                                                            (True, "paper mission, two namespaces (planner+sim / "
-                                                                  "controllers)"))
+                                                                  "controllers)"),
+                                                           *((("cores", "paper mission, two namespaces, a core each "
+                                                                        "(planner+sim / controllers)"),)
+                                                             if "yes" in args.own_cores else ()))
+                                 if namespaces is not True or "no" in args.own_cores
                                  for records in (args.records if recording == "no-bag" else ["batched"])]
                     shift = rep % len(variants)
                     for bridge, namespaces, label, records in variants[shift:] + variants[:shift]:
@@ -386,8 +397,8 @@ def main() -> int:
                             mode = "all"
                         else:
                             res = run_two_hosts(paper, tmp / f"two-hosts-{len(modes_rows)}", args.timeout,
-                                                namespaces, bag=(recording == "bag",) * 2, bridge=bridge == "on",
-                                                records=records)
+                                                bool(namespaces), bag=(recording == "bag",) * 2,
+                                                bridge=bridge == "on", records=records, own_cores=namespaces == "cores")
                             tag = f", records {records}" if len(args.records) > 1 and recording == "no-bag" else ""
                             mode = f"all, per host, bridge {bridge}{tag}"
                         res["recording"] = recording

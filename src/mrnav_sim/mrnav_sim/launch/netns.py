@@ -8,6 +8,11 @@ Needs root (``ip netns``); :func:`unavailable_reason` says why it cannot be
 made. :class:`TwoHosts` removes both namespaces (and with them the veth pair)
 on exit, also after an exception; :func:`remove_stale` removes those of dead
 processes (a run killed with SIGKILL).
+
+A network namespace shares the machine's CPUs. ``TwoHosts(own_cores=True)`` also gives each side
+CPUs of its own (:func:`core_split`: the first half of this process's CPUs to ``a``, the rest to ``b``),
+as two machines have: without it the two sides of a lockstep ping-pong often meet on one core,
+where each wake-up of the other side preempts the sender (measured in docs/benchmarks/graph.md).
 """
 from __future__ import annotations
 
@@ -15,6 +20,7 @@ import os
 import re
 import shutil
 import subprocess
+import sys
 from typing import Optional, Sequence
 
 PREFIX = "mrnav-ns"
@@ -51,13 +57,30 @@ def remove_stale() -> list[str]:
     return removed
 
 
+def core_split(cpus: Optional[Sequence[int]] = None) -> Optional[dict]:
+    """``{"a": [...], "b": [...]}``: the first half of ``cpus`` (default: the CPUs this process may run on) and
+    the rest, each sorted; None with fewer than two CPUs."""
+    cpus = sorted(os.sched_getaffinity(0) if cpus is None else cpus)
+    if len(cpus) < 2:
+        return None
+    half = len(cpus) // 2
+    return {"a": cpus[:half], "b": cpus[half:]}
+
+
+_ON_CORES = "import os, sys; os.sched_setaffinity(0, {int(c) for c in sys.argv[1].split(',')}); " \
+            "os.execvp(sys.argv[2], sys.argv[2:])"
+"""Run ``argv[2:]`` on the CPUs listed in ``argv[1]`` (the affinity is inherited by every child)."""
+
+
 class TwoHosts:
     """Namespaces ``a`` and ``b`` (addresses ``10.<n>.<m>.1`` and ``.2``) joined by a veth pair.
 
-    Use as a context manager; :meth:`command` prefixes a command line to run it inside one of them.
+    Use as a context manager; :meth:`command` prefixes a command line to run it inside one of them (with
+    ``own_cores``, on that side's CPUs of :func:`core_split`, when the machine has two or more).
     """
 
-    def __init__(self, tag: Optional[int] = None) -> None:
+    def __init__(self, tag: Optional[int] = None, own_cores: bool = False) -> None:
+        self.cores = core_split() if own_cores else None
         tag = os.getpid() if tag is None else tag
         self.names = {"a": f"{PREFIX}-{tag}-a", "b": f"{PREFIX}-{tag}-b"}
         self.links = {"a": f"mrv{tag % 100000}a", "b": f"mrv{tag % 100000}b"}  # interface names: 15 chars max
@@ -99,5 +122,6 @@ class TwoHosts:
         return any(name in listed for name in self.names.values())
 
     def command(self, side: str, cmd: Sequence[str]) -> list[str]:
-        """``cmd`` run inside namespace ``side`` (``a`` or ``b``)."""
-        return ["ip", "netns", "exec", self.names[side], *cmd]
+        """``cmd`` run inside namespace ``side`` (``a`` or ``b``), on its own CPUs if it has some."""
+        pin = [sys.executable, "-c", _ON_CORES, ",".join(map(str, self.cores[side]))] if self.cores else []
+        return ["ip", "netns", "exec", self.names[side], *pin, *cmd]
