@@ -6,6 +6,7 @@ only bound a hang.
 """
 from __future__ import annotations
 
+import sys
 import threading
 
 import pytest
@@ -54,6 +55,7 @@ def test_the_thread_records_everything_and_never_on_the_callers_thread(ros, tmp_
 
     writer.write = on_write
     rec = BagRecorder(rclpy.create_node("recorder", context=ros, start_parameter_services=False), writer)
+    switch_interval = sys.getswitchinterval()
     worker = RecorderThread(rec, ros, period=3600.0)  # looks for topics only when asked (and once at the start)
     try:
         spin_until(executor, lambda: worker.discover_now() and "/chatter" in rec.topics, HANG_GUARD,
@@ -66,6 +68,7 @@ def test_the_thread_records_everything_and_never_on_the_callers_thread(ros, tmp_
     finally:
         worker.stop()
     assert not worker.alive and worker.error is None
+    assert sys.getswitchinterval() == switch_interval, "the process's GIL switch interval is given back"
     assert writer.counts["/chatter"] == N, "none lost, none twice"
     assert threads == {"mrnav-recorder"}, "messages were written on another thread than the recorder's"
     assert not worker.discover_now(timeout=0.1), "a stopped thread answers no request"

@@ -51,7 +51,8 @@ class RecorderThread:
         self._answered = threading.Event()
         # The recorder's Python work holds the GIL for up to the switch interval at a time (5 ms by default, most of
         # a 100-robot step): handed over sooner, the launcher's own messages are not held up behind it.
-        sys.setswitchinterval(min(sys.getswitchinterval(), SWITCH_INTERVAL_S))
+        self._switch_interval = sys.getswitchinterval()  # given back by stop()
+        sys.setswitchinterval(min(self._switch_interval, SWITCH_INTERVAL_S))
         self._thread = threading.Thread(target=self._run, name="mrnav-recorder", daemon=True)
         self._thread.start()
 
@@ -97,6 +98,7 @@ class RecorderThread:
         """End the thread (it finishes its current round) and shut its executor down. Idempotent."""
         self._stop.set()
         self._thread.join(timeout)
+        sys.setswitchinterval(self._switch_interval)
         try:
             self._executor.shutdown(timeout_sec=1.0)
         except Exception:  # noqa: BLE001 - already shut down with the context
