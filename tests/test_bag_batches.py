@@ -183,7 +183,8 @@ def two_bags(request, tmp_path_factory, python_exe, ros_env, ros_domain_id):
         # Every lane carries steps 0 .. PAUSE_STEP - 1; then both recorders must agree (a loss keeps them apart).
         spin_until(executor, lambda: min(counts(direct).values()) >= PAUSE_STEP and counts(batched) == counts(direct),
                    HANG_GUARD, "every step's per-robot messages in both bags")
-        taken = {"batched": set(batched.batched), "subscribed": set(batched._subs) & lanes}
+        taken = {"batched": set(batched.batched), "subscribed": set(batched._subs) & lanes,
+                 "switched": batched.switched}
         batched.close()
         direct.close()
     finally:
@@ -214,6 +215,9 @@ def test_the_recorder_takes_only_what_containers_batch(two_bags):
     assert taken["batched"] == {f"/{r}/{leaf}" for r in ROBOTS for leaf in inside}
     # The simulator alone publishes no batch: its topics are subscribed per robot, as before.
     assert taken["subscribed"] == {f"/{r}/{leaf}" for r in ROBOTS for leaf in LANES if leaf not in inside}
+    # The container makes its batch publishers before its nodes: no per-robot topic of it was subscribed one by
+    # one first (with 100 robots that was 399 subscriptions made and dropped during the start).
+    assert taken["switched"] == 0
 
 
 def test_every_per_robot_message_is_in_the_bag_as_before(two_bags):

@@ -102,6 +102,7 @@ class BagRecorder:
         self._nodes: frozenset = frozenset()  # the graph's nodes at the last discover
         self._rows = {leaf: RowSerializer(CODECS[leaf]) for leaf in LANE_TOPICS} if batches else {}
         self._batch_subs: dict[str, object] = {}  # lane -> its batch subscription, made by the first discover()
+        self.switched = 0  # per-robot topics first subscribed one by one, then taken from batches (seen later)
 
     @property
     def topics(self) -> set[str]:
@@ -206,6 +207,7 @@ class BagRecorder:
             if pubs and self._from_batches(lane, pubs, cache):
                 self.node.destroy_subscription(self._subs.pop(name))
                 self._take_from_batches(name, lane, len(pubs))
+                self.switched += 1
 
     def unanswered(self, skip: Iterable[str] = ()) -> list[str]:
         """Recorded topics that answer a robot's odometry (``/<robot>/wheel_cmd``, ``/<robot>/tracking_error``: a

@@ -173,6 +173,12 @@ class Container:
 
     def build(self) -> Optional[int]:
         """Build every node; returns 2 when one cannot be built from its configuration, else None."""
+        bridge_mode = os.environ.get("MRNAV_STEP_BRIDGE")
+        early = None
+        if bridge_mode != "0":  # the batch publishers first: bag recorders then take the per-robot topics from them
+            from mrnav_sim.ros.step_bridge import StepBridge
+
+            early = StepBridge.batch_publishers(self.node)
         for m in self.members:
             factory, fatal_refs, _ = NODE_KINDS[m.kind]
             fatal = (ValueError, *(_load(r) for r in fatal_refs))
@@ -186,12 +192,9 @@ class Container:
             self.share_clock(m.node)
             guard_callbacks(m, self.tally)
         wired = self.local.wire((m, m.node) for m in self.members) if self.local is not None else []
-        bridge_mode = os.environ.get("MRNAV_STEP_BRIDGE")
-        if bridge_mode != "0":  # "1": a split graph's bridge; unset: batches for bag recorders only
-            from mrnav_sim.ros.step_bridge import StepBridge
-
+        if early is not None:  # "1": a split graph's bridge; unset: batches for bag recorders only
             self.bridge = StepBridge.build(self.node, ((m, m.node) for m in self.members), wired,
-                                           peers=bridge_mode == "1")
+                                           peers=bridge_mode == "1", publishers=early)
         for m in self.members:
             self.executor.add_node(m.node)
         for sub in self.node.subscriptions:  # the shared /clock

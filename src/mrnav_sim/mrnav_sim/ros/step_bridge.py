@@ -128,16 +128,31 @@ class StepBridge:
         self.received = 0   # batch rows handed to feeds
         self._held: deque = deque()  # (publish through DDS, message) held back until the round's batches are out
 
+    @staticmethod
+    def batch_publishers(node) -> dict:
+        """Every lane's batch publisher on ``node`` (lane -> Publisher), made before the container's nodes.
+
+        A bag recorder takes a per-robot topic from batches only once it knows that the topic's publishers sit in a
+        participant that publishes the lane's batches; with the batch publishers made after 100 robots' nodes, it
+        had subscribed hundreds of per-robot topics one by one during the start (each announced to the container,
+        which matched it against its writers while it built its nodes), only to drop them again. Give them to
+        :meth:`build`, which keeps those it uses and destroys the others.
+        """
+        return {leaf: node.create_publisher(CODECS[leaf].batch_type, batch_topic, topics.RECORD)
+                for leaf, batch_topic in LANE_TOPICS.items()}
+
     @classmethod
     def build(cls, node, members: Iterable[tuple[Any, Any]], wired: Iterable[str] = (),
-              peers: bool = True) -> Optional["StepBridge"]:
+              peers: bool = True, publishers: Optional[dict] = None) -> Optional["StepBridge"]:
         """The bridge of the nodes ``members`` ((owner, rclpy Node) pairs), its batch endpoints on ``node``.
 
         Call it after the in-process hand-off is wired (``wired``: its topics, left alone) and before the
         nodes are added to an executor. ``peers``: a split graph's bridge (taps, feeds, batches first); False:
-        batches for bag recorders only (*For recorders* in the module docstring). Returns None when no per-robot
-        topic leaves or enters the process and none is batched for recorders.
+        batches for bag recorders only (*For recorders* in the module docstring). ``publishers``: the batch
+        publishers made ahead (:meth:`batch_publishers`), used where a lane needs one, destroyed where not. Returns
+        None when no per-robot topic leaves or enters the process and none is batched for recorders.
         """
+        made = dict(publishers or {})
         members = list(members)
         # A topic published and subscribed in this process is not bridged (the hand-off's, or plain DDS).
         published = {pub.topic_name for _, member in members for pub in member.publishers}
@@ -162,13 +177,17 @@ class StepBridge:
                         feed = lane.feeds.setdefault(robot, Feed(robot, lane.codec.new_message(robot)))
                         feed.subs.append((owner, member, sub))
                         feed.callbacks.append(sub.callback)
+        for leaf, pub in list(made.items()):
+            if not (lanes[leaf].taps or lanes[leaf].records):
+                node.destroy_publisher(made.pop(leaf))
         if not any(lane.taps or lane.feeds or lane.records for lane in lanes.values()):
             return None
         bridge = cls(node, lanes)
         tapped = set()
         for lane in lanes.values():
             if lane.taps or lane.records:
-                lane.publisher = node.create_publisher(lane.codec.batch_type, lane.batch_topic, topics.RECORD)
+                lane.publisher = made.get(lane.leaf) or node.create_publisher(lane.codec.batch_type, lane.batch_topic,
+                                                                              topics.RECORD)
                 lane.peers = SubscriberCount(lane.publisher)
             for owner, robot, pub in lane.taps:
                 bridge._tap(lane, robot, pub)
