@@ -225,7 +225,6 @@ class Mission:
         their batches unless ``MRNAV_BAG_BATCHES=0`` (see :mod:`mrnav_sim.record.bag_recorder`)."""
         from mrnav_sim.record.bag_file import BagWriter
         from mrnav_sim.record.bag_recorder import BagRecorder
-
         from mrnav_sim.record.recorder_thread import RecorderThread
 
         node = rclpy.create_node("mrnav_recorder", context=context, start_parameter_services=False)
