@@ -33,6 +33,9 @@ PROCESS_CHECK_PERIOD = 0.02  # [s] longest time between two looks at the node pr
 LAST_RECORD_WAIT = 2.0  # [s] longest wait for the step record of the last robot's arrival
 BAG_QUIET_S = 0.2  # [s] with simulated time paused at the end, the recorder has taken everything once quiet this long
 BAG_DRAIN_S = 3.0  # [s] longest drain of the recorder at the end, before the nodes are stopped
+BAG_DRAIN_SPLIT_S = 6.0  # [s] the same with nodes on another host: a lost last batch is sent again only after its
+# writer's next periodic heartbeat (every 3 s, Fast DDS), since no later sample shows the gap
+SIM_END_WAIT_S = 12.0  # [s] longest wait of a launcher without the simulator for the simulator's host to end
 BAG_SETTLE_S = 60.0  # [s] longest wait, before the bag is closed, for the recorder to take what it has received
 OBSERVERS_WAIT = 5.0  # [s] longest wait, in a split graph, for the other launchers to subscribe the step records
 OBSERVERS_READY_WAIT = 30.0  # [s] longest wait, in a split graph, for the other launchers to say they have every plan
@@ -179,6 +182,8 @@ class Mission:
             self.t_end_wall = self.t_end_wall or time.monotonic()
             if "sim" in only and not self.stop.requested:
                 self._drain_into_bag(monitor, executor)
+            elif only != PARTS and not self.stop.requested:
+                self._wait_for_simulator_end(monitor, executor)
             # A container stops all its nodes in turn: give it time in proportion (about 0.1 s per node).
             exits = procs.stop_all(grace=5.0 + 0.1 * max((len(p.spec.robots) for p in procs.procs), default=0))
             # Drain what is still queued for the observer.
@@ -215,9 +220,19 @@ class Mission:
             return
         self._call(monitor.pause_client, Trigger.Request(), executor, 2.0)
         self.recorder_thread.discover_now()  # topics that appeared since its last look (a mission shorter than its period)
-        end = time.monotonic() + BAG_DRAIN_S
+        end = time.monotonic() + (BAG_DRAIN_SPLIT_S if getattr(self.args, "only", PARTS) != PARTS else BAG_DRAIN_S)
         while time.monotonic() < end and (time.monotonic() - self.recorder.last_message < BAG_QUIET_S
                                           or self.recorder.unanswered(self.failures)):
+            executor.spin_once(timeout_sec=0.02)
+
+    def _wait_for_simulator_end(self, monitor: MissionMonitor, executor) -> None:
+        """A split graph's launcher without the simulator: keep this host's nodes until the simulator's host has
+        drained its bag and stopped the simulator (no publisher of ``/mrnav/sim_status`` left), at most
+        ``SIM_END_WAIT_S``. What this host's nodes sent last (the controllers' last commands, their statuses) is
+        repaired from their writers if a datagram to the other host's recorder was lost; a process that ends takes
+        that with it (a bag of the simulator's host once lacked the last step's command)."""
+        end = time.monotonic() + SIM_END_WAIT_S
+        while time.monotonic() < end and monitor.count_publishers(topics.SIM_STATUS) > 0:
             executor.spin_once(timeout_sec=0.02)
 
     def _open_bag(self, context, executor) -> None:
