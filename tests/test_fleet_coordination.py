@@ -473,13 +473,23 @@ def test_first_conflict_in_batches_matches_the_pair_by_pair_check(monkeypatch):
                 best = int(bad[0])
         return best
 
+    from mrnav_planner.fleet import separation
+
     rng = np.random.default_rng(7)
+    found = 0
     for trial in range(30):
-        trajs = [np.cumsum(rng.normal(0.0, 0.02, (int(rng.integers(2, 300)), 2)), axis=0) + rng.uniform(0, 3, 2)
+        trajs = [np.cumsum(rng.normal(0.0, 0.02, (int(rng.integers(1, 300)), 2)), axis=0) + rng.uniform(0, 3, 2)
                  for _ in range(6)]
-        for batch in (1, 500, 200_000):  # one pair a batch, a few, all at once
-            monkeypatch.setattr(coordination, "_BATCH", batch)
-            assert coordination.first_conflict(trajs[0], trajs[1:], 0.35) == pairwise(trajs[0], trajs[1:], 0.35)
+        if trial % 3 == 0:  # waits: repeated samples
+            trajs = [np.repeat(t, rng.integers(1, 4, len(t)), axis=0) for t in trajs]
+        want = pairwise(trajs[0], trajs[1:], 0.35)
+        found += want is not None
+        # time windows of one interval, a few, the default; one window a batch, a few, all at once
+        for window, batch in ((1, 1), (3, 10), (separation.WINDOW, 1), (separation.WINDOW, 200_000)):
+            monkeypatch.setattr(separation, "WINDOW", window)
+            monkeypatch.setattr(separation, "BATCH", batch)
+            assert coordination.first_conflict(trajs[0], trajs[1:], 0.35) == want, (trial, window, batch)
+    assert 5 < found < 30  # both answers occur
 
 
 @pytest.mark.parametrize("seed", [2, 8, 16, 18])

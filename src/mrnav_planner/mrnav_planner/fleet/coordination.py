@@ -34,9 +34,8 @@ from typing import Callable, Optional, Sequence
 
 import numpy as np
 
-from mrnav_sim.model.geometry import point_segment_distance
-
 from mrnav_planner.path.smoothing import Curve
+from mrnav_planner.fleet.separation import first_conflict  # the exact separation check (used here, re-exported)
 from mrnav_planner.fleet.traffic import Traffic
 from mrnav_planner.fleet.velocity_tuning import Blocked, Stations, Tuned, levels_for, tune
 
@@ -99,58 +98,6 @@ class Settings:
     time_limit: float = 0.0
 
 
-def first_conflict(xy: np.ndarray, others: Sequence[np.ndarray], distance: float) -> Optional[int]:
-    """Earliest sample k at which ``xy`` (K, 2) comes closer than ``distance`` [m] to one of ``others``.
-
-    Exact between samples: the relative position moves linearly within a sample (the conflict is
-    reported at the sample that starts the offending interval); every robot is parked at its last
-    sample after its end. None when ``xy`` keeps clear of all of them at every instant.
-    """
-    xy = np.asarray(xy, dtype=float)
-    others = [np.asarray(t, dtype=float) for t in others]
-    if not others:
-        return None
-    lo, hi = xy.min(0) - distance, xy.max(0) + distance
-    # all trajectories in one array: their bounding boxes in one pass, their samples by index
-    length = np.array([len(t) for t in others])
-    offset = np.concatenate([[0], np.cumsum(length)[:-1]])
-    every = np.concatenate(others)
-    t_lo, t_hi = np.minimum.reduceat(every, offset, axis=0), np.maximum.reduceat(every, offset, axis=0)
-    near = np.flatnonzero(~(np.any(hi < t_lo, axis=1) | np.any(t_hi < lo, axis=1))).tolist()
-    sizes = length.tolist()
-    # an interval whose two ends lie beyond the same side of the square |x|, |y| <= distance (with 1e-9
-    # to spare for rounding) keeps clear: only the others get the exact distance
-    beyond = distance * (1.0 + 1e-9) + 1e-12
-    first = None
-    # the pairs in batches of about _BATCH samples, one vectorised distance call per batch: past a
-    # trajectory's end both are parked, so padding to the batch's longest only repeats the last interval
-    start = 0
-    while start < len(near):
-        h = len(xy) + 1
-        stop = start
-        while stop < len(near) and (stop == start or (stop - start + 1) * max(h, sizes[near[stop]] + 1) <= _BATCH):
-            h = max(h, sizes[near[stop]] + 1)
-            stop += 1
-        idx = np.arange(h)
-        a = xy[np.minimum(idx, len(xy) - 1)]
-        batch = np.array(near[start:stop])
-        at = offset[batch][:, None] + np.minimum(idx, length[batch][:, None] - 1)
-        rel = a - every[at]  # (J, h, 2)
-        clear = np.zeros((len(batch), h - 1), dtype=bool)
-        for side in (rel[..., 0] > beyond, rel[..., 0] < -beyond, rel[..., 1] > beyond, rel[..., 1] < -beyond):
-            clear |= side[:, :-1] & side[:, 1:]
-        cj, ck = np.nonzero(~clear)
-        if len(cj):
-            d = point_segment_distance(np.zeros((len(cj), 2)), rel[cj, ck], rel[cj, ck + 1])
-            bad = ck[d < distance]
-            if len(bad):
-                k = int(bad.min())
-                first = k if first is None else min(first, k)
-        start = stop
-    return first
-
-
-_BATCH = 200_000  # samples per vectorised batch of first_conflict (a few MB)
 _MEMO = 4  # placements remembered per robot (the latest ones)
 
 
