@@ -13,7 +13,9 @@ planned again in the same child (warm, the faster of two runs, per robot [ms]), 
 plan gives the same figures), and the load average. The machine is shared, so the ratio old / new of
 one run is the telling figure, not the seconds alone. ``--set`` changes a planner parameter of this
 tree only (e.g. ``--set order_rounds=0``: the new code without the extra priority orders), printed
-with its rows.
+with its rows; with ``--set-both`` of the earlier revision too (e.g. ``--set neighbourhood_rounds=0
+--set-both``: both codes' base pass alone). The children's CPU [s] is that of the processes the plan
+forked and reaped (speculative searches, helpers building paths ahead).
 """
 from __future__ import annotations
 
@@ -55,6 +57,9 @@ from mrnav_planner.config import PlannerConfig
 t, c = time.perf_counter(), time.process_time()
 p = plan(scn, config=PlannerConfig(**{overrides!r}))
 print("CPU", time.process_time() - c)
+import os
+kids = os.times()
+print("KIDS", kids.children_user + kids.children_system)
 print("RESULT", time.perf_counter() - t, len(p.robots), max(r.reference.t[-1] for r in p.robots),
       sum(r.reference.t[-1] for r in p.robots), solo[0] if {workers} <= 1 else -1.0)
 # the solo stage alone again, twice, in this warmed-up process (no first-call costs): the faster run
@@ -109,7 +114,8 @@ def export_or_say(rev: str, into: Path) -> Optional[Path]:
 
 def run_one(src_root: Path, n: int, seed: int, workers: int = 0, overrides: Optional[dict] = None) -> tuple:
     """(seconds, robots, makespan [s], sum of arrivals [s], seconds of the solo paths, warm solo seconds per
-    robot, CPU seconds of the plan: this process's, workers not counted) of planning one room with the code
+    robot, CPU seconds of the plan: this process's, workers not counted, CPU seconds of the processes it forked
+and reaped) of planning one room with the code
     under ``src_root`` (planner parameters ``overrides`` {name: value} set; with ``workers`` > 0 also that many solo-path worker processes, ``solo_workers``: their solo
     seconds in the plan are not measured, -1)."""
     path = os.pathsep.join(str(src_root / "src" / p) for p in PACKAGES)
@@ -124,8 +130,9 @@ def run_one(src_root: Path, n: int, seed: int, workers: int = 0, overrides: Opti
     secs, robots, makespan, soc, solo = line[0].split()[1:]
     warm = [float(x.split()[1]) for x in out.stdout.splitlines() if x.startswith("WARM")]
     cpu = [float(x.split()[1]) for x in out.stdout.splitlines() if x.startswith("CPU")]
+    kids = [float(x.split()[1]) for x in out.stdout.splitlines() if x.startswith("KIDS")]
     return (float(secs), int(robots), float(makespan), float(soc), float(solo), warm[0] if warm else -1.0,
-            cpu[0] if cpu else -1.0)
+            cpu[0] if cpu else -1.0, kids[0] if kids else -1.0)
 
 
 def _value(text: str):
@@ -147,6 +154,7 @@ def main(argv=None) -> int:
                     help="also run this tree with N solo-path worker processes (solo_workers = N), as a third code")
     ap.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE",
                     help="planner parameters of this tree only (int, float or text values)")
+    ap.add_argument("--set-both", action="store_true", help="--set the earlier revision's parameters too")
     args = ap.parse_args(argv)
     overrides = {}
     for item in args.set:
@@ -162,9 +170,9 @@ def main(argv=None) -> int:
         old_root = export_or_say(args.against, Path(tmp))
         if old_root is None:
             return 2
-        print("| room (robots placed) | code | time [s] (median) | CPU [s] (median) | of it solo paths [s] | "
-              "solo, warm [ms/robot] | makespan [s] | sum of arrivals [s] |")
-        print("|---|---|---|---|---|---|---|---|")
+        print("| room (robots placed) | code | time [s] (median) | CPU [s] (median) | children's CPU [s] (median) | "
+              "of it solo paths [s] | solo, warm [ms/robot] | makespan [s] | sum of arrivals [s] |")
+        print("|---|---|---|---|---|---|---|---|---|")
         for n, s in rooms:
             codes = [("old", old_root, 0), ("new", ROOT, 0)]
             if args.solo_workers > 0:
@@ -174,11 +182,13 @@ def main(argv=None) -> int:
             solos = {name: [] for name, _, _ in codes}
             cpus = {name: [] for name, _, _ in codes}
             warms = {name: [] for name, _, _ in codes}
+            kids = {name: [] for name, _, _ in codes}
             last = {}
             for k in range(args.repeat):
                 for name, root, workers in (codes if k % 2 == 0 else codes[::-1]):
-                    secs, robots, makespan, soc, solo, warm, cpu = run_one(root, n, s, workers,
-                                                                           overrides if name != "old" else None)
+                    secs, robots, makespan, soc, solo, warm, cpu, kid = run_one(
+                        root, n, s, workers, overrides if name != "old" or args.set_both else None)
+                    kids[name].append(kid)
                     times[name].append(secs)
                     cpus[name].append(cpu)
                     solos[name].append(solo)
@@ -191,9 +201,9 @@ def main(argv=None) -> int:
                 warm_text = "-" if workers_of[name] else f"{1000 * statistics.median(warms[name]):.1f}"
                 label = {"old": args.against, "new": "this tree",
                          "workers": f"this tree, {args.solo_workers} solo workers"}[name]
-                label += "".join(f", {a}" for a in args.set) if name != "old" else ""
+                label += "".join(f", {a}" for a in args.set) if name != "old" or args.set_both else ""
                 print(f"| {n} robots, seed {s} ({robots}) | {label} | {statistics.median(times[name]):.2f} | "
-                      f"{statistics.median(cpus[name]):.2f} | "
+                      f"{statistics.median(cpus[name]):.2f} | {statistics.median(kids[name]):.2f} | "
                       f"{solo_text} | {warm_text} | {makespan:.1f} | {soc:.1f} |", flush=True)
             print(f"load average now: {os.getloadavg()[0]:.1f}", flush=True)
     return 0
