@@ -492,6 +492,19 @@ def test_first_conflict_in_batches_matches_the_pair_by_pair_check(monkeypatch):
     assert 5 < found < 30  # both answers occur
 
 
+def test_first_conflict_keeps_the_window_boxes_of_the_arrays_it_is_given():
+    # Trajectories that came back from a forked search are unpickled arrays, for which np.asarray makes a new
+    # view at every call: the boxes must be kept for the arrays themselves, not for such views.
+    import pickle
+    from mrnav_planner.fleet import separation
+    from mrnav_planner.fleet.traffic import Traffic
+
+    trajs = pickle.loads(pickle.dumps([np.cumsum(np.full((100, 2), 0.01), axis=0) + [0.0, 0.2 * i] for i in range(3)]))
+    assert first_conflict(trajs[0], trajs[1:], 0.35) == 0
+    assert all(separation._boxes[id(t)][0]() is t for t in trajs)
+    assert all(a is b for a, b in zip(Traffic(trajs).trajectories, trajs))
+
+
 @pytest.mark.parametrize("seed", [2, 8, 16, 18])
 def test_remembered_placements_give_the_very_plan_placing_afresh_gives(seed, monkeypatch):
     # Small rooms with priority changes and second priority orders: each plan, made with the placements

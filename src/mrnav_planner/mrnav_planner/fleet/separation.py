@@ -24,7 +24,8 @@ from mrnav_sim.model.geometry import point_segment_distance
 
 WINDOW = 32  # sample intervals per time window
 BATCH = 200_000  # sample intervals measured per vectorised batch (a few MB)
-_CACHE_PRUNE = 4096  # window boxes kept (of live trajectories); dead ones are dropped beyond this many
+_CACHE_PRUNE = 4096  # window boxes kept before the dead trajectories' are dropped (then twice the live ones)
+_prune_at = _CACHE_PRUNE
 
 # id(trajectory) -> (weak reference to it, its window size, its boxes), see window_boxes
 _boxes: dict = {}
@@ -42,18 +43,25 @@ def window_boxes(t: np.ndarray, window: int = WINDOW) -> tuple:
         return got[2]
     count = len(t)
     n = max(-(-(count - 1) // window), 0)
-    p = t[np.minimum(np.arange(n * window + 1), count - 1)]
-    body = p[:-1].reshape(n, window, 2)
-    shared = p[window::window]  # each window's last sample (the next one's first)
-    boxes = np.stack([np.minimum(body.min(axis=1), shared), np.maximum(body.max(axis=1), shared)], axis=1)
-    whole = np.array([t.min(axis=0), t.max(axis=0)])
+    idx = np.minimum(np.arange(n * window + 1), count - 1)
+    boxes = np.empty((n, 2, 2))
+    whole = np.empty((2, 2))
+    for axis in (0, 1):  # one coordinate at a time, contiguous (numpy reduces those much faster than (N, 2) columns)
+        c = t[idx, axis]
+        body = c[:-1].reshape(n, window)
+        shared = c[window::window]  # each window's last sample (the next one's first)
+        boxes[:, 0, axis] = np.minimum(body.min(axis=1), shared) if n else 0.0
+        boxes[:, 1, axis] = np.maximum(body.max(axis=1), shared) if n else 0.0
+        whole[0, axis], whole[1, axis] = c.min(), c.max()
     try:
         ref = weakref.ref(t)
     except TypeError:  # pragma: no cover - numpy arrays take weak references
         return boxes, whole
-    if len(_boxes) >= _CACHE_PRUNE:
+    global _prune_at
+    if len(_boxes) >= _prune_at:  # drop the dead ones; next time at twice the live ones (amortised O(1))
         for key in [key for key, got in _boxes.items() if got[0]() is None]:
             del _boxes[key]
+        _prune_at = max(_CACHE_PRUNE, 2 * len(_boxes))
     _boxes[id(t)] = (ref, window, (boxes, whole))
     return boxes, whole
 
@@ -68,6 +76,12 @@ def _padded(boxes: np.ndarray, last: np.ndarray, count: int) -> np.ndarray:
     return out
 
 
+def floats(t) -> np.ndarray:
+    """``t`` as a float array: itself when it is one (``np.asarray`` makes a new view of an unpickled array,
+    whose dtype is an equal but other object, and the window boxes are kept by the array's identity)."""
+    return t if isinstance(t, np.ndarray) and t.dtype == np.float64 else np.asarray(t, dtype=float)
+
+
 def first_conflict(xy: np.ndarray, others: Sequence[np.ndarray], distance: float) -> Optional[int]:
     """Earliest sample k at which ``xy`` (K, 2) comes closer than ``distance`` [m] to one of ``others``.
 
@@ -76,8 +90,8 @@ def first_conflict(xy: np.ndarray, others: Sequence[np.ndarray], distance: float
     sample after its end (a pair is checked up to the interval where both are parked). None when
     ``xy`` keeps clear of all of them at every instant.
     """
-    xy = np.asarray(xy, dtype=float)
-    others = [np.asarray(t, dtype=float) for t in others]
+    xy = floats(xy)
+    others = [floats(t) for t in others]
     if not others:
         return None
     w = WINDOW

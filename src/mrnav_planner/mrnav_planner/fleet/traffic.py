@@ -14,6 +14,8 @@ from typing import Sequence
 import numpy as np
 from scipy.spatial import cKDTree
 
+from mrnav_planner.fleet.separation import floats
+
 
 class Traffic:
     """Other robots' trajectories (each (K_j, 2) [m], sampled every T from t = 0, parked at its last sample).
@@ -36,7 +38,7 @@ class Traffic:
     """
 
     def __init__(self, trajectories: Sequence[np.ndarray]):
-        self.trajectories = [np.asarray(t, dtype=float) for t in trajectories]
+        self.trajectories = [floats(t) for t in trajectories]  # (the arrays themselves: caches key on them)
         self.ends = np.array([len(t) - 1 for t in self.trajectories], dtype=np.int64)
         self.lasts = np.array([t[-1] for t in self.trajectories]).reshape(-1, 2)
         # every sample but the last of every trajectory, robot by robot, in one array

@@ -307,13 +307,14 @@ def tune(stations: Stations, others: "Traffic | Sequence[np.ndarray]", distance:
     best_i, best_k, blocker = 0, k0, -1
     goal_bit = 1 << (n - 1)
     # the moving robots' intervals as plain lists, walked sample by sample; bit sets of one interval:
-    # (1 << (hi + 1)) - (1 << lo) from station p0 on (nothing when it ends before p0)
+    # (1 << (hi + 1)) - (1 << lo) from station p0 on (nothing when it ends before p0), made only for the
+    # samples the sweep reaches
     hit_k = moving.samples.tolist()
-    hit_start = moving.start.tolist()
     ptr = int(np.searchsorted(moving.samples, k0, side="right"))
-    first = hit_start[ptr] if ptr < len(hit_k) else 0  # the intervals of the samples swept (0s before them)
-    hit_bits = [0] * first + [(1 << e) - (1 << b) if e > b else 0 for b, e in
-                              zip(np.maximum(moving.lo[first:] - p0, 0).tolist(), (moving.hi[first:] - (p0 - 1)).tolist())]
+    first = int(moving.start[ptr]) if ptr < len(hit_k) else 0  # the intervals of the samples swept (none before)
+    hit_start = (moving.start - first).tolist()  # into the lists from ``first`` on:
+    hit_lo = np.maximum(moving.lo[first:] - p0, 0).tolist()
+    hit_end = (moving.hi[first:] - (p0 - 1)).tolist()
     next_hit = hit_k[ptr] if ptr < len(hit_k) else -1
     settled = max(hit_k[-1] if hit_k else -1, goal_last)  # from then on only the parked robots change the free set
     forward = _steps(m)[0]
@@ -331,9 +332,10 @@ def tune(stations: Stations, others: "Traffic | Sequence[np.ndarray]", distance:
         if k == next_hit:
             hit = ptr
             a, b = hit_start[ptr], hit_start[ptr + 1]
-            taken = hit_bits[a]
-            for t in range(a + 1, b):
-                taken |= hit_bits[t]
+            taken = 0
+            for lo_t, end_t in zip(hit_lo[a:b], hit_end[a:b]):
+                if end_t > lo_t:
+                    taken |= (1 << end_t) - (1 << lo_t)
             free = free_base ^ (free_base & taken)  # (cheaper than & ~taken: no negative ints)
             ptr += 1
             next_hit = hit_k[ptr] if ptr < len(hit_k) else -1
