@@ -48,7 +48,7 @@ class Traffic:
         sample = np.arange(len(every), dtype=np.int64) - np.repeat(np.cumsum(size) - size, size)
         # a point starts a run unless it is its robot's previous sample again
         new = np.ones(len(every), dtype=bool)
-        new[1:] = np.any(every[1:] != every[:-1], axis=1) | (robot[1:] != robot[:-1])
+        new[1:] = (every[1:, 0] != every[:-1, 0]) | (every[1:, 1] != every[:-1, 1]) | (robot[1:] != robot[:-1])
         first = np.flatnonzero(new)
         self.points = every[first]
         self.sample = sample[first]

@@ -158,7 +158,7 @@ def _conflicts(stations: Stations, others: "Traffic | Sequence[np.ndarray]", dis
     near = np.flatnonzero(cnt)
     pn = pt[near]
     ok = (traffic.sample[near] < np.minimum(traffic.ends[traffic.robot[near]], horizon)) & \
-        np.all((pn >= lo) & (pn <= hi), axis=1)
+        (pn[:, 0] >= lo[0]) & (pn[:, 0] <= hi[0]) & (pn[:, 1] >= lo[1]) & (pn[:, 1] <= hi[1])
     if not ok.any():
         return Conflicts.empty(), parked
     seen = np.zeros(npt, dtype=bool)
