@@ -23,6 +23,7 @@ from rosutil import NodeProcess, params, spin_until
 from mrnav_msgs.msg import TrackingError, WheelVelocities
 from nav_msgs.msg import Odometry
 
+from mrnav_sim.record.bag_types import ensure_type, make_typestore
 from mrnav_sim.record.batch_rows import RowSerializer
 from mrnav_sim.ros import topics
 from mrnav_sim.ros.batch_codec import OdometryCodec, TrackingErrorCodec, WheelVelocitiesCodec
@@ -81,6 +82,73 @@ def test_command_and_error_rows_decode_to_the_published_messages():
         errs.append(err)
     got, _ = _decoded_rows(TrackingErrorCodec, errs, ROBOTS)
     assert [m for _, m in got] == errs
+
+
+def _rows_and_reference(codec, sent, robots):
+    """(vectorised rows, row-by-row rows, rclpy's bytes of each sent message, rosbags' bytes of each)."""
+    rows = codec.Rows()
+    for robot, msg in zip(robots, sent):
+        rows.add(robot, msg)
+    batch = deserialize_message(serialize_message(rows.message()), codec.batch_type)
+    serializer = RowSerializer(codec)
+    store, name = make_typestore(), f"{codec.msg_type.__module__.split('.')[0]}/msg/{codec.msg_type.__name__}"
+    ensure_type(store, name)
+    rclpy_bytes = [serialize_message(msg) for msg in sent]
+    rosbags_bytes = [bytes(store.serialize_cdr(store.deserialize_cdr(b, name), name)) for b in rclpy_bytes]
+    return serializer.rows(batch), serializer.row_by_row(batch), rclpy_bytes, rosbags_bytes
+
+
+def test_rows_are_the_bytes_rclpy_serialises_with_the_padding_zeroed():
+    """A batch's rows, made all at once, are byte for byte those made one by one, and those of rclpy's own
+    serialisation of each per-robot message, but for the alignment padding: zero here, as rosbags writes it
+    (rclpy leaves whatever was in memory there)."""
+    robots = [f"r{i:03d}" for i in range(100)] + ["a_much_longer_robot_name", "r7"]  # three frame lengths
+    odoms = [_odometry(r, 0.1 * i, (0.5 * i, -1.25 * i, 0.01 * i - 3.0), 0.02 * i, -0.03 * i)
+             for i, r in enumerate(robots)]
+    odoms[5].twist.twist.angular.z = math.inf
+    cmds = []
+    for i, r in enumerate(robots):
+        cmd = WheelVelocities(left=0.1 * i - 0.2, right=-0.3 * i)
+        cmd.header.stamp, cmd.header.frame_id = time_msg(2.5 + i), f"{r}/base_link" if i % 9 else "elsewhere"
+        cmds.append(cmd)
+    errs = []
+    for i in range(len(robots)):
+        err = TrackingError(**{name: (k + 1) * 0.01 * (i + 1) * (-1) ** k
+                               for k, name in enumerate(TrackingErrorCodec.VALUES)})
+        err.header.stamp, err.header.frame_id = time_msg(7.0 + i), topics.MAP_FRAME
+        errs.append(err)
+    padded = 0
+    for codec, sent in ((OdometryCodec, odoms), (WheelVelocitiesCodec, cmds), (TrackingErrorCodec, errs)):
+        fast, slow, by_rclpy, by_rosbags = _rows_and_reference(codec, sent, robots)
+        assert fast == slow
+        assert [r for r, _ in fast] == robots
+        for (_, data), ours_ref, canonical in zip(fast, by_rclpy, by_rosbags):
+            assert data == canonical
+            assert len(data) == len(ours_ref)
+            assert all(a == b or a == 0 for a, b in zip(data, ours_ref))  # any other byte is rclpy's
+            padded += sum(a != b for a, b in zip(data, ours_ref))
+    assert padded < 8 * 3 * len(robots)  # at most a few padding bytes per message differ
+
+
+def test_templates_made_ahead_serve_the_first_batch():
+    """A recorder prepares each robot's template when it takes the robot's topic from batches: the first batch of
+    the mission then makes none (each took about 0.5 ms, 100 robots x 4 lanes in the first step before)."""
+    cmds = []
+    for i, robot in enumerate(ROBOTS):
+        cmd = WheelVelocities(left=0.5 * i, right=-0.25)
+        cmd.header.stamp, cmd.header.frame_id = time_msg(1.0), topics.base_frame(robot)
+        cmds.append(cmd)
+    serializer = RowSerializer(WheelVelocitiesCodec)
+    for robot in ROBOTS:
+        serializer.prepare(robot)
+    made = dict(serializer._templates)
+    assert len(made) == len(ROBOTS)
+    rows = WheelVelocitiesCodec.Rows()
+    for robot, cmd in zip(ROBOTS, cmds):
+        rows.add(robot, cmd)
+    out = serializer.rows(rows.message())
+    assert serializer._templates == made
+    assert [deserialize_message(data, WheelVelocities) for _, data in out] == cmds
 
 
 def test_rows_of_robots_not_asked_for_are_left_out():

@@ -32,3 +32,52 @@ def test_starting_time_and_duration_follow_the_receive_times(tmp_path):
     with Reader(tmp_path / "bag") as reader:
         assert (reader.start_time, reader.end_time) == (min(stamps), max(stamps) + 1)  # rosbags: end is exclusive
         assert sorted(ts for _, ts, _ in reader.messages()) == sorted(stamps)
+
+
+def _odom_like(i: int) -> bytes:
+    """A CDR payload of ``i``-dependent length and content (the writer stores bytes as given)."""
+    return b"\x00\x01\x00\x00" + bytes((i * 7 + k) % 251 for k in range(40 + i % 13))
+
+
+def _write_both_ways(root, batches, many: bool):
+    w = BagWriter(root)
+    topics = sorted({t for batch in batches for t, _ in batch[1]})
+    for t in topics:
+        w.add_topic(t, "rosgraph_msgs/msg/Clock")
+    for stamp, rows in batches:
+        if many:
+            w.write_many([t for t, _ in rows], stamp, [d for _, d in rows])
+        else:
+            for t, d in rows:
+                w.write(t, stamp, d)
+    w.close()
+    return w
+
+
+def test_writing_a_batch_at_once_makes_the_same_bag(tmp_path):
+    """``write_many`` (a batch's rows in one go) writes the very file that ``write`` once per message writes."""
+    batches = [(1_700_000_000_000_000_000 + 100_000_000 * k,
+                [(f"/r{i:02d}/odom", _odom_like(i + k)) for i in range(30) if (i + k) % 7])  # some robots missing
+               for k in range(20)]
+    batches.append((1_700_000_000_050_000_000, []))  # an empty batch changes nothing
+    one = _write_both_ways(tmp_path / "one" / "bag", batches, many=False)  # the same folder name: the MCAP
+    many = _write_both_ways(tmp_path / "many" / "bag", batches, many=True)  # keeps it in its metadata
+    assert many._bulk  # the bulk path was taken (rosbags as pinned in requirements.lock)
+    assert (tmp_path / "many" / "bag" / "bag.mcap").read_bytes() == (tmp_path / "one" / "bag" / "bag.mcap").read_bytes()
+    assert many.counts == one.counts and sum(one.counts.values()) == sum(len(rows) for _, rows in batches)
+    meta = [(tmp_path / n / "bag" / "metadata.yaml").read_text() for n in ("one", "many")]
+    assert meta[0] == meta[1]
+
+
+def test_batches_over_several_chunks_read_back_in_order(tmp_path):
+    """More than one MCAP chunk (1 MiB each): every message reads back, per topic in the order written."""
+    payload = [b"\x00\x01\x00\x00" + bytes([i]) * 3000 for i in range(50)]
+    batches = [(1_000 + k, [(f"/r{i:02d}/odom", payload[(i + k) % 50]) for i in range(50)]) for k in range(20)]
+    _write_both_ways(tmp_path / "bag", batches, many=True)
+    assert (tmp_path / "bag" / "bag.mcap").stat().st_size > 2 * 2 ** 20  # so three chunks or more (1 MiB each)
+    with Reader(tmp_path / "bag") as reader:
+        got = [(c.topic, ts, bytes(d)) for c, ts, d in reader.messages()]
+    assert len(got) == 1000
+    for i in range(50):
+        topic = f"/r{i:02d}/odom"
+        assert [(ts, d) for t, ts, d in got if t == topic] == [(1_000 + k, payload[(i + k) % 50]) for k in range(20)]

@@ -100,7 +100,7 @@ class BagRecorder:
         self._publishers: dict[str, int] = {}  # batched topic -> its publisher count when last looked at
         self.lane_traffic = False  # a lane message was taken: the topics' choices are final (see the docstring)
         self._nodes: frozenset = frozenset()  # the graph's nodes at the last discover
-        self._rows = {leaf: RowSerializer(CODECS[leaf]) for leaf in LANE_TOPICS} if batches else {}
+        self._rows = {leaf: RowSerializer(CODECS[leaf], writer.typestore) for leaf in LANE_TOPICS} if batches else {}
         self._batch_subs: dict[str, object] = {}  # lane -> its batch subscription, made by the first discover()
         self.switched = 0  # per-robot topics first subscribed one by one, then taken from batches (seen later)
 
@@ -159,9 +159,11 @@ class BagRecorder:
                 CODECS[leaf].batch_type, batch_topic, lambda batch, leaf=leaf: self._on_batch(leaf, batch), qos)
 
     def _take_from_batches(self, name: str, lane: str, publishers: int) -> None:
+        robot = name.split("/")[1]
         self.batched[name] = lane
-        self._robots[lane][name.split("/")[1]] = name
+        self._robots[lane][robot] = name
         self._publishers[name] = publishers
+        self._rows[lane].prepare(robot)  # its rows' template now, not in the mission's first step
 
     def _subscribe(self, name: str, cls: type, offered: list[OfferedQos], lane: Optional[str]) -> None:
         from mrnav_sim.inspect.cli import choose_qos_settings
@@ -243,8 +245,8 @@ class BagRecorder:
             return
         stamp = time.time_ns()
         robots = self._robots[lane]
-        for robot, data in self._rows[lane].rows(batch, robots):
-            writer.write(robots[robot], stamp, data)
+        rows = self._rows[lane].rows(batch, robots)
+        writer.write_many([robots[robot] for robot, _ in rows], stamp, [data for _, data in rows])
 
     def close(self) -> None:
         """Stop recording: drop the subscriptions and finish the bag."""

@@ -8,7 +8,9 @@ robot goes out as one ``mrnav_msgs/OdometryBatch`` per step, their wheel command
   publisher may refill its message object afterwards; ``message()`` builds the batch; ``clear()``);
 - ``new_message(robot)``: the per-robot message object a receiver refills for each row;
 - ``fill(msg, batch, j)``: writes row ``j`` of ``batch`` into ``msg`` and returns it. The stamp is always a
-  new ``builtin_interfaces/Time`` (a controller keeps the odometry's stamp object in its command).
+  new ``builtin_interfaces/Time`` (a controller keeps the odometry's stamp object in its command);
+- ``row_strings(robot)``: the values of the batch's string columns (besides the robot name) that the mrnav nodes
+  send for ``robot`` (a bag recorder prepares its rows' templates with them).
 
 What a batch carries is what the mrnav nodes fill: the simulator's odometry sets the stamp, the position's x
 and y, the orientation's z and w and the twist's linear x and angular z (frames ``map`` and
@@ -68,6 +70,10 @@ class OdometryCodec:
             return batch
 
     @staticmethod
+    def row_strings(robot: str) -> tuple:
+        return ()
+
+    @staticmethod
     def new_message(robot: str) -> Odometry:
         msg = Odometry()
         msg.header.frame_id = topics.MAP_FRAME
@@ -123,6 +129,11 @@ class WheelVelocitiesCodec:
             return batch
 
     @staticmethod
+    def row_strings(robot: str) -> tuple:
+        """A controller's command is stamped in its robot's base frame."""
+        return (topics.base_frame(robot),)
+
+    @staticmethod
     def new_message(robot: str) -> WheelVelocities:
         return WheelVelocities()
 
@@ -173,6 +184,10 @@ class TrackingErrorCodec:
             for column, name in zip(self.values, TrackingErrorCodec.VALUES):
                 setattr(batch, name, column)
             return batch
+
+    @staticmethod
+    def row_strings(robot: str) -> tuple:
+        return ()
 
     @staticmethod
     def new_message(robot: str) -> TrackingError:
