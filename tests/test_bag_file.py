@@ -40,7 +40,12 @@ def _odom_like(i: int) -> bytes:
 
 
 def _write_both_ways(root, batches, many: bool):
+    """A bag of ``batches`` [(receive time, [(topic, data)])]: with ``write_many``, or message by message through
+    ``rosbags`` alone (its ``Writer.write`` and its own chunk closing: the reference)."""
     w = BagWriter(root)
+    if not many:
+        w._direct = w._bulk = False
+        del w._writer.storage.close_chunk  # rosbags' own again
     topics = sorted({t for batch in batches for t, _ in batch[1]})
     for t in topics:
         w.add_topic(t, "rosgraph_msgs/msg/Clock")
@@ -55,7 +60,8 @@ def _write_both_ways(root, batches, many: bool):
 
 
 def test_writing_a_batch_at_once_makes_the_same_bag(tmp_path):
-    """``write_many`` (a batch's rows in one go) writes the very file that ``write`` once per message writes."""
+    """``write_many`` (a batch's rows in one go, chunk indexes from numpy) writes the very file that ``rosbags``
+    writes message by message."""
     batches = [(1_700_000_000_000_000_000 + 100_000_000 * k,
                 [(f"/r{i:02d}/odom", _odom_like(i + k)) for i in range(30) if (i + k) % 7])  # some robots missing
                for k in range(20)]

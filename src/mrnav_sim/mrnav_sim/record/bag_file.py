@@ -10,7 +10,6 @@ record ``rosbag2``: mrnav keeps there what a report needs beyond the messages (s
 """
 from __future__ import annotations
 
-import struct
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional, Sequence
@@ -19,14 +18,11 @@ from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, Qo
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.rosbag2.writer import CompressionMode
 
+from mrnav_sim.record import mcap_chunks
 from mrnav_sim.record.bag_types import ensure_type, make_typestore
 
 STORAGE = "mcap"
 """rosbag2 storage identifier of the bags mrnav writes."""
-MCAP_MESSAGE = struct.Struct("<BQHIQQ")
-"""An MCAP Message record's opcode (0x05), record length, channel id, sequence (0), log and publish time [ns]."""
-CHUNK_BYTES = 2 ** 20
-"""Bytes after which ``rosbags``' MCAP writer closes a chunk (checked after each message, here after each batch)."""
 
 
 @dataclass(frozen=True)
@@ -76,17 +72,12 @@ class BagWriter:
                         and isinstance(getattr(self._writer, "counts", None), dict)
                         and isinstance(getattr(self._writer, "min_timestamp", None), int)
                         and isinstance(getattr(self._writer, "max_timestamp", None), int))
-        # write_many appends the records to the storage's open chunk itself where the storage is rosbags 0.11's
-        # McapWriter, uncompressed (see write_many)
-        storage = getattr(self._writer, "storage", None)
-        chunk = getattr(storage, "chunk", None)
-        self._bulk = (self._direct and type(storage).__name__ == "McapWriter"
-                      and getattr(storage, "compression", None) == ""
-                      and isinstance(getattr(storage, "channel_stats", None), dict)
-                      and isinstance(getattr(storage, "message_start_time", None), int)
-                      and isinstance(getattr(storage, "message_end_time", None), int)
-                      and callable(getattr(storage, "close_chunk", None))
-                      and all(hasattr(chunk, a) for a in ("bio", "msgs", "message_start_time", "message_end_time")))
+        # write_many hands a batch's records to the storage at once, and its chunks' indexes are written with numpy,
+        # where the storage is rosbags 0.11's uncompressed McapWriter (mrnav_sim.record.mcap_chunks)
+        self._bulk = self._direct and mcap_chunks.usable(self._writer.storage)
+        if self._bulk:
+            storage = self._writer.storage
+            storage.close_chunk = lambda: mcap_chunks.close_chunk(storage)  # also when rosbags closes one
         self._connections: dict[str, object] = {}
         self.counts: dict[str, int] = {}
         self.closed = False
@@ -145,42 +136,23 @@ class BagWriter:
 
         The same records, message index entries, counts and times as :meth:`write` once per message (the bag reads
         back the same; ``tests/test_bag_file.py`` compares the files), but the records go into the open chunk as
-        one ``write`` (about 1 us a message against 5 to 7 us through the storage plugin's ``write``, which makes
-        four small buffers per message). The chunk is closed once it holds more than ``CHUNK_BYTES``, checked
-        after the batch instead of after each message.
+        one ``write`` (:mod:`mrnav_sim.record.mcap_chunks`).
         """
         if not self._bulk:
             for topic, data in zip(topics, datas):
                 self.write(topic, stamp_ns, data)
             return
-        ts = int(stamp_ns)
-        w, storage, conns, counts = self._writer, self._writer.storage, self._connections, self.counts
-        chunk = storage.chunk
-        bio, index, stats = chunk.bio, chunk.msgs, storage.channel_stats
-        offset = bio.tell()
-        parts = []
-        pack = MCAP_MESSAGE.pack
-        for topic, data in zip(topics, datas):
-            cid = conns[topic].id
-            index[cid].append((ts, offset))
-            size = len(data)
-            parts.append(pack(0x05, 22 + size, cid, 0, ts, ts))
-            parts.append(data)
-            offset += 31 + size
-            stats[cid] += 1
-            w.counts[cid] += 1
-            counts[topic] += 1
-        if not parts:
+        if not topics:
             return
-        bio.write(b"".join(parts))
-        storage.message_start_time = min(ts, storage.message_start_time)
-        storage.message_end_time = max(ts, storage.message_end_time)
-        chunk.message_start_time = min(ts, chunk.message_start_time)
-        chunk.message_end_time = max(ts, chunk.message_end_time)
+        ts, w, counts = int(stamp_ns), self._writer, self.counts
+        channels = [self._connections[topic].id for topic in topics]
+        mcap_chunks.append(w.storage, channels, ts, datas)
+        for cid in channels:
+            w.counts[cid] += 1
+        for topic in topics:
+            counts[topic] += 1
         w.min_timestamp = min(ts, w.min_timestamp)
         w.max_timestamp = max(ts, w.max_timestamp)
-        if bio.tell() > CHUNK_BYTES:
-            storage.close_chunk()
 
     def set_custom_data(self, key: str, value: str) -> None:
         """A string kept in ``metadata.yaml`` (``custom_data``); call before :meth:`close`."""

@@ -20,6 +20,9 @@ controller's ``/<robot>/tracking_error`` (stamp and the nine errors; frame ``map
 """
 from __future__ import annotations
 
+import array
+import operator
+
 from builtin_interfaces.msg import Time
 from mrnav_msgs.msg import OdometryBatch, TrackingError, TrackingErrorBatch, WheelVelocities, WheelVelocitiesBatch
 from nav_msgs.msg import Odometry
@@ -61,8 +64,8 @@ class OdometryCodec:
         def message(self) -> OdometryBatch:
             batch = OdometryBatch()
             batch.header.frame_id = topics.MAP_FRAME
-            last = max(range(len(self.sec)), key=lambda j: (self.sec[j], self.nanosec[j]))
-            batch.header.stamp = Time(sec=self.sec[last], nanosec=self.nanosec[last])
+            sec, nanosec = max(zip(self.sec, self.nanosec))  # the latest stamp
+            batch.header.stamp = Time(sec=sec, nanosec=nanosec)
             batch.robot_names = self.robots
             batch.stamp_sec, batch.stamp_nanosec = self.sec, self.nanosec
             batch.x, batch.y, batch.qz, batch.qw, batch.v, batch.omega = (self.x, self.y, self.qz, self.qw,
@@ -121,8 +124,8 @@ class WheelVelocitiesCodec:
 
         def message(self) -> WheelVelocitiesBatch:
             batch = WheelVelocitiesBatch()
-            last = max(range(len(self.sec)), key=lambda j: (self.sec[j], self.nanosec[j]))
-            batch.header.stamp = Time(sec=self.sec[last], nanosec=self.nanosec[last])
+            sec, nanosec = max(zip(self.sec, self.nanosec))  # the latest stamp
+            batch.header.stamp = Time(sec=sec, nanosec=nanosec)
             batch.robot_names = self.robots
             batch.stamp_sec, batch.stamp_nanosec, batch.frame_ids = self.sec, self.nanosec, self.frames
             batch.left, batch.right = self.left, self.right
@@ -146,43 +149,46 @@ class WheelVelocitiesCodec:
         return msg
 
 
+ERROR_VALUES = ("ex", "ey", "eyaw", "ex_map", "ey_map", "eyaw_map", "x_ref", "y_ref", "yaw_ref")
+"""The float64 fields of a TrackingError, named alike in the message and (as arrays) in the batch."""
+_ERROR_VALUES = operator.attrgetter(*ERROR_VALUES)  # those of one message as a tuple, in one C call
+
+
 class TrackingErrorCodec:
     """mrnav_msgs/TrackingError of several robots <-> mrnav_msgs/TrackingErrorBatch (for bag recorders)."""
 
     msg_type = TrackingError
     batch_type = TrackingErrorBatch
-    VALUES = ("ex", "ey", "eyaw", "ex_map", "ey_map", "eyaw_map", "x_ref", "y_ref", "yaw_ref")
-    """The float64 fields, named alike in the message and (as arrays) in the batch."""
+    VALUES = ERROR_VALUES
 
     class Rows:
-        __slots__ = ("robots", "sec", "nanosec", "values")
+        __slots__ = ("robots", "sec", "nanosec", "rows")
 
         def __init__(self) -> None:
             self.clear()
 
         def clear(self) -> None:
-            self.robots, self.sec, self.nanosec = [], [], []
-            self.values = tuple([] for _ in TrackingErrorCodec.VALUES)
+            self.robots, self.sec, self.nanosec, self.rows = [], [], [], []
 
         def __len__(self) -> int:
             return len(self.robots)
 
         def add(self, robot: str, msg: TrackingError) -> None:
+            stamp = msg.header.stamp
             self.robots.append(robot)
-            self.sec.append(msg.header.stamp.sec)
-            self.nanosec.append(msg.header.stamp.nanosec)
-            for column, name in zip(self.values, TrackingErrorCodec.VALUES):
-                column.append(getattr(msg, name))
+            self.sec.append(stamp.sec)
+            self.nanosec.append(stamp.nanosec)
+            self.rows.append(_ERROR_VALUES(msg))  # one C call for the nine values; columns made by message()
 
         def message(self) -> TrackingErrorBatch:
             batch = TrackingErrorBatch()
             batch.header.frame_id = topics.MAP_FRAME
-            last = max(range(len(self.sec)), key=lambda j: (self.sec[j], self.nanosec[j]))
-            batch.header.stamp = Time(sec=self.sec[last], nanosec=self.nanosec[last])
+            sec, nanosec = max(zip(self.sec, self.nanosec))  # the latest stamp
+            batch.header.stamp = Time(sec=sec, nanosec=nanosec)
             batch.robot_names = self.robots
             batch.stamp_sec, batch.stamp_nanosec = self.sec, self.nanosec
-            for column, name in zip(self.values, TrackingErrorCodec.VALUES):
-                setattr(batch, name, column)
+            for column, name in zip(zip(*self.rows), TrackingErrorCodec.VALUES):
+                setattr(batch, name, array.array("d", column))
             return batch
 
     @staticmethod
