@@ -8,6 +8,14 @@ steps after a 67-step mission of 100 robots, 80 % of the bag). Here the recorder
 daemon thread, so the monitor on the launcher's executor sees each message as it comes; the recorder catches up
 in its own time, and the launcher waits for it before the bag is closed (:meth:`RecorderThread.settle`).
 
+*The garbage collector.* With the bag, a 100-robot mission of 67 steps had one full collection of the launcher's heap
+(the rosbags type store, the recorder's 800 subscriptions and topics, rclpy, the plans: 170 to 214 ms holding the
+GIL, measured in every run; none without the bag, whose launcher allocates less). Meanwhile neither the mission
+monitor nor the recorder ran, and the simulator stepped on. So once the recorder takes its first per-robot step
+message (simulated time runs; what the launcher built for the run exists), the thread freezes what the process holds
+(``gc.freeze``: those objects are never scanned again; :meth:`RecorderThread.stop` unfreezes them): the collections
+left scan what the mission allocates only.
+
 The thread also looks for new topics itself (:meth:`BagRecorder.discover` every :attr:`RecorderThread.period`
 seconds, and at once on :meth:`RecorderThread.discover_now`), so every call on the recorder's node is made on
 this thread. What the launcher reads from the other thread (``topics``, ``last_message``, ``unanswered()``,
@@ -15,6 +23,7 @@ the writer's ``counts``) are copies made under the GIL.
 """
 from __future__ import annotations
 
+import gc
 import sys
 import threading
 import time
@@ -44,6 +53,7 @@ class RecorderThread:
         self.recorder = recorder
         self.period = float(period)
         self.error: Optional[BaseException] = None  # what ended the thread early, if anything
+        self.frozen = False  # the process's objects were frozen for the collector (gc.freeze)
         self._executor = make_executor(context)
         self._executor.add_node(recorder.node)
         self._stop = threading.Event()
@@ -60,6 +70,9 @@ class RecorderThread:
         last = 0.0
         try:
             while not self._stop.is_set():
+                if not self.frozen and self.recorder.lane_traffic:
+                    gc.freeze()  # see *The garbage collector* in the module docstring
+                    self.frozen = True
                 if self._asked.is_set() or time.monotonic() - last >= self.period:
                     asked = self._asked.is_set()
                     self.recorder.discover()
@@ -99,6 +112,9 @@ class RecorderThread:
         self._stop.set()
         self._thread.join(timeout)
         sys.setswitchinterval(self._switch_interval)
+        if self.frozen and not self._thread.is_alive():
+            gc.unfreeze()
+            self.frozen = False
         try:
             self._executor.shutdown(timeout_sec=1.0)
         except Exception:  # noqa: BLE001 - already shut down with the context
