@@ -101,3 +101,33 @@ def test_an_error_on_the_thread_is_kept_for_the_launcher_and_ends_it(ros, tmp_pa
     assert worker.settle(quiet=0.2, timeout=1.0), "a dead thread has nothing left to take"
     worker.stop()
     rec.close()
+
+
+def test_the_heap_is_frozen_for_the_collector_once_step_messages_flow_and_thawed_at_the_stop(ros, tmp_path):
+    """Simulated time runs (the recorder took a per-robot step message): the thread freezes the process's objects,
+    so that a full collection no longer scans the launcher's whole heap in the mission; stop() thaws them."""
+    import gc
+    import time
+
+    import rclpy
+
+    from mrnav_sim.record.bag_file import BagWriter
+    from mrnav_sim.record.bag_recorder import BagRecorder
+    from mrnav_sim.record.recorder_thread import RecorderThread
+
+    assert gc.get_freeze_count() == 0
+    rec = BagRecorder(rclpy.create_node("recorder3", context=ros, start_parameter_services=False),
+                      BagWriter(tmp_path / "bag"))
+    worker = RecorderThread(rec, ros, period=3600.0)
+    try:
+        assert worker.discover_now(timeout=HANG_GUARD)
+        assert not worker.frozen and gc.get_freeze_count() == 0, "nothing frozen before simulated time runs"
+        rec.lane_traffic = True  # as the first batch or per-robot step message sets it
+        end = time.monotonic() + HANG_GUARD
+        while not worker.frozen and time.monotonic() < end:
+            worker.discover_now(timeout=1.0)
+        assert worker.frozen and gc.get_freeze_count() > 1000
+    finally:
+        worker.stop()
+        rec.close()
+    assert not worker.frozen and gc.get_freeze_count() == 0, "the objects are given back to the collector"
