@@ -4,7 +4,8 @@ Run: ``.venv/bin/python bench/fleet.py [--only NAME ...] [--no-orca] [--scale] [
 
 Families (bench/fleet_scenes.py, fixed seeds): antipodal circle swaps of 4, 8, 16, 32 robots (open
 and with a central pillar), rotations, corridors 0.8 to 1.2 m wide with and without a bay,
-four-way junctions, random 10 m x 10 m rooms with 10, 25 and 50 robots and 5 to 15 obstacles.
+four-way junctions, random 10 m x 10 m rooms with 10, 25 and 50 robots and 5 to 15 obstacles (a row per
+room size, and the rooms of every size together: one family of the issue's list, ``fleet_scenes.GROUPS``).
 
 For every instance and planner:
 
@@ -121,6 +122,16 @@ def _fmt(values, worst=max):
     return f"{statistics.median(values):.2f} / {worst(values):.2f}"
 
 
+def _row(family: str, name: str, rs: list) -> str:
+    """One table row: planner ``name``'s results ``rs`` on the instances of ``family``."""
+    ok = [r for r in rs if r["solved"]]
+    seps = [r["sep"] for r in rs if "sep" in r and math.isfinite(r["sep"])]
+    if not seps:
+        return f"| {family} | {name} | {len(ok)}/{len(rs)} | - | - | - | {_fmt([r['time'] for r in rs])} |"
+    return (f"| {family} | {name} | {len(ok)}/{len(rs)} | {_fmt([r['ms'] for r in ok])} | "
+            f"{_fmt([r['soc'] for r in ok])} | {min(seps):.3f} | {_fmt([r['time'] for r in rs])} |")
+
+
 def scale_case() -> str:
     """Plan the 100 m x 100 m map with 10 robots in a child process; its wall time and peak RSS."""
     code = ("import time,resource;from mrnav_planner.randmaps import random_scenario;"
@@ -183,15 +194,15 @@ def main(argv=None) -> int:
     print("|---|---|---|---|---|---|---|")
     for family, by in rows.items():
         for name in PLANNERS:
-            rs = by.get(name)
-            if not rs:
-                continue
-            ok = [r for r in rs if r["solved"]]
-            seps = [r["sep"] for r in rs if "sep" in r and math.isfinite(r["sep"])]
-            print(f"| {family} | {name} | {len(ok)}/{len(rs)} | {_fmt([r['ms'] for r in ok])} | "
-                  f"{_fmt([r['soc'] for r in ok])} | {min(seps):.3f} | {_fmt([r['time'] for r in rs])} |"
-                  if seps else
-                  f"| {family} | {name} | {len(ok)}/{len(rs)} | - | - | - | {_fmt([r['time'] for r in rs])} |")
+            if by.get(name):
+                print(_row(family, name, by[name]))
+    for group, members in fleet_scenes.GROUPS.items():  # the issue's families that the table shows per size
+        if sum(1 for f in members if f in rows) < 2:
+            continue
+        for name in PLANNERS:
+            rs = [r for f in members for r in rows.get(f, {}).get(name, [])]
+            if rs:
+                print(_row(f"**{group}**", name, rs))
     if args.scale:
         print("\n" + scale_case())
     return 0

@@ -96,6 +96,11 @@ def room(n: int, obstacles: int, seed: int) -> dict:
     return doc
 
 
+GROUPS = {"random rooms (10, 25 and 50 robots)": ("room 10", "room 25", "room 50")}
+"""One family of the issue's list (#8: "random rooms of 10 x 10 m with 10, 25 and 50 robots"), as the circle swaps
+of 4 to 32 robots are one: the rows of its sizes, together (the table keeps a row per size too)."""
+
+
 def families() -> list:
     """(family, document) pairs of the whole benchmark, in a fixed order."""
     out = []

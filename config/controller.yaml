@@ -13,4 +13,5 @@
     retime_distance: 0.3      # [m] re-time the rest of the reference when this far behind (resume)
     homing_speed: 0.15        # [m/s] speed limit while homing after the reference's end
     status_period: 1.0        # [s] of simulated time between controller_status messages
+    status_wall_period: 0.25  # [s] of wall time at least from a status to the next periodic one; 0 = no such floor
     inject_fault_at: -1.0     # [s] tests only: raise in the odometry callback from this simulated time; < 0: never

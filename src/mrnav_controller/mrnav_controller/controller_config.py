@@ -40,6 +40,9 @@ class ControllerConfig:
         "speed limit while homing to the goal after the reference's end", unit="m/s"))
     status_period: float = field(default=1.0, metadata=param(
         "period of the controller_status publication in simulated time (also on every state change)", unit="s"))
+    status_wall_period: float = field(default=0.25, metadata=param(
+        "least wall time from a controller_status to the next periodic one (state changes never wait): a lockstep "
+        "run far faster than real time sends fewer; 0 = simulated time alone", unit="s"))
     inject_fault_at: float = field(default=-1.0, metadata=param(
         "fault injection for tests: raise an exception in the odometry callback at the first sample at or after "
         "this simulated time; negative: never", unit="s"))
@@ -50,3 +53,5 @@ class ControllerConfig:
             value = getattr(self, name)
             if not math.isfinite(value) or value <= 0:
                 raise ValueError(f"parameter {name!r} must be finite and > 0, got {value!r}")
+        if not math.isfinite(self.status_wall_period) or self.status_wall_period < 0:
+            raise ValueError(f"parameter 'status_wall_period' must be finite and >= 0, got {self.status_wall_period!r}")

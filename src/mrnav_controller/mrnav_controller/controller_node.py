@@ -8,7 +8,8 @@ Topics (relative names, resolved in the robot's namespace; QoS from :mod:`mrnav_
   odometry stamp, frame ``<robot>/base_link``) and, when there is a reference to compare with and the
   topic has a subscriber, ``tracking_error`` (mrnav_msgs/TrackingError, stamp = the odometry stamp, frame ``map``);
 - publishes ``controller_status`` (mrnav_msgs/ControllerStatus, LATCHED) on every state change and
-  every ``status_period`` seconds of simulated (odometry) time.
+  every ``status_period`` seconds of simulated (odometry) time, but not sooner than ``status_wall_period``
+  seconds of wall time after the last status (:mod:`mrnav_controller.control.status_pacing`).
 
 A repeated odometry sample (same stamp) is answered with the command already computed for it, so
 the recurrent state advances exactly once per simulation step.
@@ -22,6 +23,7 @@ from __future__ import annotations
 import hashlib
 import math
 import sys
+import time
 from pathlib import Path as FilePath
 from typing import Optional
 
@@ -42,6 +44,7 @@ from mrnav_sim.ros.subscriber_count import SubscriberCount
 from .controller_config import ControllerConfig
 from mrnav_controller.control.controllers import PredictiveController, make_controller, with_actuator_model
 from mrnav_controller.network.model_file import ModelError, default_model_path
+from mrnav_controller.control.status_pacing import StatusPacer
 from mrnav_controller.control.session import HomingGains, PlanError, State, StepOutput, TrackingSession, validate_plan
 
 
@@ -88,7 +91,7 @@ class ControllerNode(Node):
                                        heading_tolerance=cfg.heading_tolerance)
         self._last_state: Optional[State] = None
         self._last_message = ""
-        self._last_status_t = -float("inf")
+        self._pacer = StatusPacer(cfg.status_period, cfg.status_wall_period)
         self._last_odom_t: Optional[float] = None
         self._last_log = ""
         self._last_stamp: Optional[tuple[int, int]] = None  # stamp of the last odometry sample answered
@@ -230,10 +233,10 @@ class ControllerNode(Node):
         if np.isfinite(t):
             self._last_odom_t = t
         changed = out.state != self._last_state or (out.state == State.FAULT and out.message != self._last_message)
-        if changed or not np.isfinite(t) or t - self._last_status_t >= self.cfg.status_period - 1e-9:
+        wall = time.monotonic()
+        if self._pacer.due(t, wall, changed):
             self._publish_status(out.state, out.message, msg.header.stamp, out.progress, out.distance_to_goal)
-            if np.isfinite(t):
-                self._last_status_t = t
+            self._pacer.published(t, wall)
 
 
 def main(args=None) -> int:

@@ -1,6 +1,7 @@
 # State of one robot's trajectory-tracking controller, published on
 # /<robot>/controller_status (reliable, transient local, depth 1) whenever the
-# state changes and once per second of simulated time otherwise.
+# state changes and once per second of simulated time otherwise (not sooner than
+# 0.25 s of wall time after the last status: the controller's status_wall_period).
 
 uint8 WAITING_FOR_PLAN=0   # no valid plan received yet; commands are zero
 uint8 HOLDING=1            # plan received, before its start time; commands are zero
