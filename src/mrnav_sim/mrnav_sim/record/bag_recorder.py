@@ -100,7 +100,8 @@ class BagRecorder:
         self._publishers: dict[str, int] = {}  # batched topic -> its publisher count when last looked at
         self.lane_traffic = False  # a lane message was taken: the topics' choices are final (see the docstring)
         self._nodes: frozenset = frozenset()  # the graph's nodes at the last discover
-        self._rows = {leaf: RowSerializer(CODECS[leaf], getattr(writer, "typestore", None)) for leaf in LANE_TOPICS} if batches else {}
+        store = getattr(writer, "typestore", None)  # to zero the rows' padding (a test's stand-in writer has none)
+        self._rows = {leaf: RowSerializer(CODECS[leaf], store) for leaf in LANE_TOPICS} if batches else {}
         self._batch_subs: dict[str, object] = {}  # lane -> its batch subscription, made by the first discover()
         self.switched = 0  # per-robot topics first subscribed one by one, then taken from batches (seen later)
 
