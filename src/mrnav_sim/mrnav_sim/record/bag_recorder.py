@@ -31,6 +31,7 @@ the 50 ms the container needs to see the new reader may be missing). ``batches=F
 """
 from __future__ import annotations
 
+import struct
 import time
 from typing import Iterable, Optional
 
@@ -53,6 +54,11 @@ IDLE_TOPICS = frozenset({"/clock", topics.SIM_STATUS, "/rosout"})
 at the end never sees a quiet spell and waits its whole ``BAG_DRAIN_S``."""
 ANSWERS = (topics.WHEEL_CMD, topics.TRACKING_ERROR)
 """Per-robot topics with one message per odometry sample of the robot (its controller's answer)."""
+ANSWERS_REPEATS = frozenset({topics.WHEEL_CMD})
+"""Those of ``ANSWERS`` a controller also sends for a repeated odometry sample (the simulator re-sends a step whose
+command is late; the controller answers it with its last command, and no tracking error)."""
+CDR_STAMP = slice(4, 12)
+"""Bytes of a little-endian CDR message that starts with a std_msgs/Header: its stamp (sec, nanosec)."""
 PARTICIPANT_PREFIX = 12
 """Bytes of an endpoint's GID that name its DDS participant (the GUID prefix, Fast DDS)."""
 FASTDDS_VENDOR = b"\x01\x0f"
@@ -104,6 +110,8 @@ class BagRecorder:
         self._rows = {leaf: RowSerializer(CODECS[leaf], store) for leaf in LANE_TOPICS} if batches else {}
         self._batch_subs: dict[str, object] = {}  # lane -> its batch subscription, made by the first discover()
         self.switched = 0  # per-robot topics first subscribed one by one, then taken from batches (seen later)
+        self.repeats: dict[str, int] = {}  # odometry topic -> samples recorded with the stamp of the one before
+        self._last_stamp: dict[str, object] = {}  # odometry topic -> the stamp of its last sample
 
     @property
     def topics(self) -> set[str]:
@@ -216,7 +224,8 @@ class BagRecorder:
         """Recorded topics that answer a robot's odometry (``/<robot>/wheel_cmd``, ``/<robot>/tracking_error``: a
         controller publishes one of each per odometry sample it takes) holding fewer messages than that robot's
         ``/<robot>/odom``: the answers still on their way (from another host, at the end of a run). Robots named in
-        ``skip`` (a controller that failed) are left out."""
+        ``skip`` (a controller that failed) are left out. A repeated odometry sample (the stamp of the one before,
+        counted in :attr:`repeats`) is answered by a command only, so it is not waited for on ``tracking_error``."""
         counts = self.writer.counts
         skipped = {f"/{r}" for r in skip}
         out = []
@@ -224,8 +233,17 @@ class BagRecorder:
             ns, _, leaf = name.rpartition("/")
             if leaf != topics.ODOM or not ns or ns in skipped:
                 continue
-            out += [f"{ns}/{t}" for t in ANSWERS if f"{ns}/{t}" in counts and counts[f"{ns}/{t}"] < counts[name]]
+            samples = counts[name]
+            distinct = samples - self.repeats.get(name, 0)  # a repeated sample gets a command, not a tracking error
+            out += [f"{ns}/{t}" for t in ANSWERS if f"{ns}/{t}" in counts
+                    and counts[f"{ns}/{t}"] < (samples if t in ANSWERS_REPEATS else distinct)]
         return out
+
+    def _count_repeat(self, topic: str, stamp) -> None:
+        """Count an odometry sample of ``topic`` stamped as the one before (see :meth:`unanswered`)."""
+        if self._last_stamp.get(topic) == stamp:
+            self.repeats[topic] = self.repeats.get(topic, 0) + 1
+        self._last_stamp[topic] = stamp
 
     def _on_raw(self, topic: str, data: bytes) -> None:
         if topic not in IDLE_TOPICS:
@@ -235,6 +253,8 @@ class BagRecorder:
 
     def _on_lane_raw(self, topic: str, data: bytes) -> None:
         self.lane_traffic = True
+        if topic.endswith("/" + topics.ODOM):
+            self._count_repeat(topic, bytes(data[CDR_STAMP]))
         self._on_raw(topic, data)
 
     def _on_batch(self, lane: str, batch) -> None:
@@ -246,6 +266,10 @@ class BagRecorder:
             return
         stamp = time.time_ns()
         robots = self._robots[lane]
+        if lane == topics.ODOM:
+            for robot, sec, nanosec in zip(batch.robot_names, batch.stamp_sec, batch.stamp_nanosec):
+                if robot in robots:
+                    self._count_repeat(robots[robot], struct.pack("<iI", sec, nanosec))
         rows = self._rows[lane].rows(batch, robots)
         writer.write_many([robots[robot] for robot, _ in rows], stamp, [data for _, data in rows])
 
