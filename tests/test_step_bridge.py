@@ -17,7 +17,7 @@ from nav_msgs.msg import Odometry
 from mrnav_sim.ros import topics
 from mrnav_sim.ros.batch_codec import OdometryCodec, TrackingErrorCodec, WheelVelocitiesCodec
 from mrnav_sim.ros.ros_conversions import time_msg
-from mrnav_sim.ros.step_bridge import BRIDGE_TOPICS, LANE_TOPICS, StepBridge
+from mrnav_sim.ros.step_bridge import BRIDGE_TOPICS, LANE_TOPICS, ROW_HOOK, StepBridge
 from mrnav_sim.sim.sim_node import SimNode
 
 
@@ -272,6 +272,38 @@ def test_recorder_batches_carry_every_lane_and_replace_the_per_robot_copies():
     got = TrackingErrorCodec.fill(TrackingErrorCodec.new_message("robot1"),
                                   _over_the_wire(batches[LANE_TOPICS["tracking_error"]]), 0)
     assert got == err
+
+
+def test_tracking_error_rows_without_a_message_make_the_same_batch():
+    """The row hook (a node's values, no message object) batches what the message would, and asks for the message
+    only while the per-robot topic itself has a reader."""
+    err = TrackingError(ex=0.01, ey=-0.02, eyaw=0.003, ex_map=0.1, ey_map=0.2, eyaw_map=0.3, x_ref=1.0, y_ref=2.0,
+                        yaw_ref=3.0)
+    err.header.stamp, err.header.frame_id = time_msg(0.2), topics.MAP_FRAME
+    values = tuple(getattr(err, name) for name in TrackingErrorCodec.VALUES)
+    batches = []
+    for how in ("message", "values"):
+        _, _, bridge, (_, truth, error) = _recorded_graph(readers=1, echo=0)
+        assert not hasattr(truth, ROW_HOOK)  # odometry rows come from messages only
+        WIRE.clear()
+        if how == "message":
+            error.publish(err)
+        else:
+            assert getattr(error, ROW_HOOK)(err.header.stamp.sec, err.header.stamp.nanosec, values) is None
+        assert bridge.flush() == 1 and len(WIRE) == 1  # the batch alone: no per-robot message
+        batches.append(_over_the_wire(WIRE[0][1]))
+    assert batches[0] == batches[1]
+    assert TrackingErrorCodec.fill(TrackingErrorCodec.new_message("robot1"), batches[1], 0) == err
+    # With a reader of /robot1/tracking_error (ros2 topic echo) the hook returns the send for the message, once.
+    _, _, bridge, (_, _, error) = _recorded_graph(readers=1, echo=1)
+    WIRE.clear()
+    send = getattr(error, ROW_HOOK)(0, 200_000_000, values)
+    assert send is not None
+    send(err)
+    assert [t for t, _ in WIRE] == ["/robot1/tracking_error"] and bridge.flush() == 1 and len(WIRE) == 2
+    # Without a batch reader no row is kept.
+    _, _, bridge, (_, _, error) = _recorded_graph(readers=0, echo=1)
+    assert getattr(error, ROW_HOOK)(0, 200_000_000, values) is not None and bridge.flush() == 0
 
 
 def test_a_per_robot_reader_still_gets_its_copies_next_to_the_batches():

@@ -39,6 +39,7 @@ from mrnav_sim.ros.node_main import spin_node
 from mrnav_sim.ros.quick_log import QuickLogger
 from mrnav_sim.ros.ros_conversions import odometry_values, path_arrays
 from mrnav_sim.ros.ros_params import declare_config
+from mrnav_sim.ros.step_bridge import ROW_HOOK
 from mrnav_sim.ros.subscriber_count import SubscriberCount
 
 from .controller_config import ControllerConfig
@@ -218,25 +219,33 @@ class ControllerNode(Node):
         # Only when someone listens: with 100 robots in lockstep an unread message per robot and step is a
         # measurable share of the round trip (the launcher computes the errors from the fleet steps itself).
         if out.ref_pose is not None and self._err_listeners.count() > 0:
-            (ex, ey, eyaw), (mx, my, myaw) = self.session.errors(pose, out.ref_pose)
-            err = TrackingError()
-            err.header.stamp = msg.header.stamp
-            err.header.frame_id = topics.MAP_FRAME
-            err.ex, err.ey, err.eyaw = ex, ey, eyaw
-            err.ex_map, err.ey_map, err.eyaw_map = mx, my, myaw
-            err.x_ref, err.y_ref, err.yaw_ref = (float(v) for v in out.ref_pose)
-            self.err_pub.publish(err)
+            robot_frame, map_frame = self.session.errors(pose, out.ref_pose)
+            values = robot_frame + map_frame + tuple(out.ref_pose.tolist())  # ERROR_VALUES order
+            # a composed graph's bag lane takes the values as they are (step_bridge.ROW_HOOK); a message only for DDS
+            batch_row = getattr(self.err_pub, ROW_HOOK, None)
+            send = self.err_pub.publish if batch_row is None else batch_row(stamp[0], stamp[1], values)
+            if send is not None:
+                send(_error_message(msg.header.stamp, values))
         for level, text in out.logs:
             self._log(level, text)
         if out.state == State.FAULT:
             self._log("error", f"FAULT: {out.message}; commanding zero speed")
-        if np.isfinite(t):
+        if math.isfinite(t):
             self._last_odom_t = t
         changed = out.state != self._last_state or (out.state == State.FAULT and out.message != self._last_message)
         wall = time.monotonic()
         if self._pacer.due(t, wall, changed):
             self._publish_status(out.state, out.message, msg.header.stamp, out.progress, out.distance_to_goal)
             self._pacer.published(t, wall)
+
+
+def _error_message(stamp, values: tuple) -> TrackingError:
+    """A mrnav_msgs/TrackingError (frame ``map``) of the nine values in ``ERROR_VALUES`` order [m, rad]."""
+    err = TrackingError()
+    err.header.stamp = stamp
+    err.header.frame_id = topics.MAP_FRAME
+    err.ex, err.ey, err.eyaw, err.ex_map, err.ey_map, err.eyaw_map, err.x_ref, err.y_ref, err.yaw_ref = values
+    return err
 
 
 def main(args=None) -> int:

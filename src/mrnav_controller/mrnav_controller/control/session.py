@@ -293,7 +293,7 @@ class TrackingSession:
         measured = np.asarray(measured, dtype=float)
         if self.controller is None:
             return StepOutput(ZERO.copy(), State.FAULT, self.fault_reason)
-        if not (math.isfinite(t) and np.isfinite(pose).all() and np.isfinite(measured).all()):
+        if not (math.isfinite(t) and all(map(math.isfinite, pose.tolist() + measured.tolist()))):  # 5 values: no numpy
             return StepOutput(ZERO.copy(), State.FAULT, "odometry contains NaN or infinite values",
                               logs=[("error", f"odometry at {t:.3f} s contains NaN or infinite values; "
                                               "commanding zero speed")])
@@ -389,10 +389,11 @@ class TrackingSession:
         return speeds
 
     def errors(self, pose: np.ndarray, ref_pose: np.ndarray) -> tuple[tuple[float, float, float], tuple]:
-        """(Eq. 6 robot-frame errors, map-frame errors) of ``pose`` against ``ref_pose``."""
+        """(Eq. 6 robot-frame errors, map-frame errors) of ``pose`` against ``ref_pose``: ((ex, ey, eyaw) [m, m, rad],
+        (x_ref - x, y_ref - y, yaw_ref - yaw wrapped to [-pi, pi)) [m, m, rad]); both (3,) poses [m, m, rad]."""
         robot = robot_frame_errors(pose, ref_pose)
-        emap = (float(ref_pose[0] - pose[0]), float(ref_pose[1] - pose[1]),
-                float(wrap_angle(ref_pose[2] - pose[2])))
+        # the map-frame heading error is robot_frame_errors' own eyaw (the same wrap), so no array maths per sample
+        emap = (float(ref_pose[0] - pose[0]), float(ref_pose[1] - pose[1]), robot[2])
         return robot, emap
 
 

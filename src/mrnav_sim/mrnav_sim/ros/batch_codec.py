@@ -180,6 +180,14 @@ class TrackingErrorCodec:
             self.nanosec.append(stamp.nanosec)
             self.rows.append(_ERROR_VALUES(msg))  # one C call for the nine values; columns made by message()
 
+        def add_values(self, robot: str, sec: int, nanosec: int, values: tuple) -> None:
+            """A row without a message: the stamp and the nine floats in ``ERROR_VALUES`` order (see
+            :data:`mrnav_sim.ros.step_bridge.ROW_HOOK`)."""
+            self.robots.append(robot)
+            self.sec.append(sec)
+            self.nanosec.append(nanosec)
+            self.rows.append(values)
+
         def message(self) -> TrackingErrorBatch:
             batch = TrackingErrorBatch()
             batch.header.frame_id = topics.MAP_FRAME

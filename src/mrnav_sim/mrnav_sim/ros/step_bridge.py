@@ -77,6 +77,14 @@ GATED = frozenset({topics.GROUND_TRUTH, topics.TRACKING_ERROR})
 """Lanes whose nodes publish only while their publisher has a subscriber: a batch reader counts as one."""
 ANSWERED_BY = {topics.ODOM: topics.WHEEL_CMD, topics.WHEEL_CMD: topics.ODOM}
 """The lane whose rows a peer sends back for a robot whose rows it takes from ours."""
+ROW_HOOK = "mrnav_batch_row"
+"""Attribute that a gated lane's per-robot publisher gets when its codec's rows take plain values
+(``Rows.add_values``: ``tracking_error``). ``getattr(pub, ROW_HOOK)(sec, nanosec, values)`` copies one row into
+the round's batch while a reader subscribes it, without a message object, and returns what the per-robot
+message itself must still be published with (the publisher's own send, when a reader of the per-robot topic is
+matched), else None. A node that publishes only while listened to (``GATED``) then builds its message only
+for that reader: with 100 robots in lockstep, building one message per robot and step only to copy its
+values into a batch cost about 5 us each."""
 
 
 def _drop(_msg) -> None:
@@ -247,6 +255,13 @@ class StepBridge:
                 publish_on(msg)
 
         pub.publish = publish
+        if gated and hasattr(rows, "add_values"):
+            def batch_row(sec: int, nanosec: int, values: tuple):
+                if readers.count():
+                    rows.add_values(robot, sec, nanosec, values)
+                return publish_on if matched.count() else None
+
+            setattr(pub, ROW_HOOK, batch_row)
 
     def _hold(self, pub) -> None:
         """Send ``pub``'s messages after the round's batches (see *Batches first* in the module docstring)."""
