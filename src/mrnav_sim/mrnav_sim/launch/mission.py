@@ -20,6 +20,7 @@ from mrnav_sim.ros.discovery_profile import discovery_profile, occupied_slots
 from mrnav_sim.launch.graph_layout import PARTS, compose, select
 from mrnav_sim.launch.metrics import mission_metrics
 from mrnav_sim.launch.mission_monitor import STATE_NAMES, MissionMonitor
+from mrnav_sim.launch.progress_line import RobotProgress, progress_line
 from mrnav_sim.ros.node_main import make_executor
 from mrnav_sim.launch.processes import NodeSpec, ProcessGroup
 from mrnav_sim.model.scenario import Scenario
@@ -494,14 +495,12 @@ class Mission:
 
     def _progress_line(self, monitor: MissionMonitor) -> str:
         wall = time.monotonic() - (self.t_start_wall or time.monotonic())
-        parts = []
+        robots = []
         for n in self.scenario.robot_names:
             msg = monitor.status.get(n)
-            state = STATE_NAMES.get(msg.state, "?") if msg else "no status"
-            pct = f"{100 * msg.progress:3.0f}%" if msg else "  -"
-            parts.append(f"{n} {pct} {monitor.distance_to_goal(n):5.2f} m ({state})")
-        rtf = monitor.sim_time / wall if wall > 0 else 0.0
-        return f"t = {monitor.sim_time:6.1f} s  x{rtf:5.1f} real time | " + " | ".join(parts)
+            robots.append(RobotProgress(n, msg.progress if msg else None, monitor.distance_to_goal(n),
+                                        STATE_NAMES.get(msg.state, "?") if msg else "no status"))
+        return progress_line(monitor.sim_time, monitor.sim_time / wall if wall > 0 else 0.0, robots)
 
     def _hold(self, monitor: MissionMonitor, executor, procs: ProcessGroup) -> None:
         if getattr(self.args, "serve", False) and not self.args.hold:

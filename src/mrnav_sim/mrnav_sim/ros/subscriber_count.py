@@ -6,12 +6,18 @@ every message: in lockstep with 100 robots that is hundreds of calls per step, e
 middleware's lock the DDS threads also hold, 1 to 15 us each (the 100-robot profile of issue 12: about a
 tenth of the simulator's step). Matching changes on the time scale of DDS discovery (tens of ms and more),
 so the count is refreshed once per ``period`` of wall-clock time, and at once after :meth:`refresh`.
+
+The period is 0.5 s: a composed 100-robot graph asks about 600 such counts in every step, and with 0.05 s they
+made about 8000 middleware calls in a 0.7 s mission (5 us each, about 6 % of it). The readers that must see
+every message (the bag recorder, a peer bridge, the launcher) are matched before simulated time starts, and the
+simulator and the container call :meth:`refresh` then; a reader that joins later (``ros2 topic echo``) may miss
+the first half second, which DDS discovery takes anyway.
 """
 from __future__ import annotations
 
 import time
 
-DEFAULT_PERIOD_S = 0.05
+DEFAULT_PERIOD_S = 0.5
 """Largest age [s] of a cached count: a subscriber that just matched misses at most this much."""
 
 

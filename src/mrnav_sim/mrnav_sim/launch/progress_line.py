@@ -1,0 +1,49 @@
+"""The launcher's progress line during a mission (pure: the caller gives each robot's latest status).
+
+Up to ``PER_ROBOT_UP_TO`` robots the line lists each robot (``robot1  45%  2.10 m (tracking)``). A larger fleet
+gets one summary instead, since 100 robots made a line of about 4000 characters twice a second: how many robots
+are in each state, the least and the median progress, and the robots farthest from their goals (the ones to
+look at).
+"""
+from __future__ import annotations
+
+import math
+import statistics
+from collections import Counter
+from dataclasses import dataclass
+from typing import Optional, Sequence
+
+PER_ROBOT_UP_TO = 8
+"""Largest fleet whose progress line lists every robot."""
+FARTHEST = 3
+"""How many robots farthest from their goals a fleet's summary names."""
+
+
+@dataclass(frozen=True)
+class RobotProgress:
+    """One robot's latest status as the launcher saw it."""
+
+    name: str
+    progress: Optional[float]     # fraction of its reference done, 0 to 1; None before its first status
+    distance_to_goal: float       # [m]; NaN when unknown
+    state: str                    # the controller state's name ("tracking", "goal reached", "no status", ...)
+
+
+def progress_line(sim_time: float, real_time_factor: float, robots: Sequence[RobotProgress]) -> str:
+    """``t = <sim_time> s  x<factor> real time | ...``: every robot, or a fleet's summary (see the module)."""
+    head = f"t = {sim_time:6.1f} s  x{real_time_factor:5.1f} real time | "
+    if len(robots) <= PER_ROBOT_UP_TO:
+        return head + " | ".join(
+            f"{r.name} {'  -' if r.progress is None else f'{100 * r.progress:3.0f}%'} {r.distance_to_goal:5.2f} m "
+            f"({r.state})" for r in robots)
+    states = Counter(r.state for r in robots)
+    parts = [f"{len(robots)} robots: " + ", ".join(f"{k} {s}" for s, k in states.most_common())]
+    done = [r.progress for r in robots if r.progress is not None]
+    if done:
+        parts.append(f"progress {100 * min(done):.0f}% least, {100 * statistics.median(done):.0f}% median")
+    known = [r for r in robots if math.isfinite(r.distance_to_goal)]
+    if known:
+        far = sorted(known, key=lambda r: -r.distance_to_goal)[:FARTHEST]
+        parts.append("farthest from goal: " + ", ".join(f"{r.name} {r.distance_to_goal:.2f} m ({r.state})"
+                                                        for r in far))
+    return head + " | ".join(parts)

@@ -1,0 +1,27 @@
+"""The launcher's progress line: every robot of a small fleet, a summary of a large one (pure)."""
+from __future__ import annotations
+
+import math
+
+from mrnav_sim.launch.progress_line import FARTHEST, PER_ROBOT_UP_TO, RobotProgress, progress_line
+
+
+def test_a_small_fleet_lists_every_robot_as_before():
+    robots = [RobotProgress("robot1", 0.45, 2.1, "tracking"), RobotProgress("robot2", None, math.nan, "no status")]
+    line = progress_line(3.6, 7.12, robots)
+    assert line == "t =    3.6 s  x  7.1 real time | robot1  45%  2.10 m (tracking) | robot2   -   nan m (no status)"
+
+
+def test_a_large_fleet_gets_one_summary_naming_the_robots_farthest_from_their_goals():
+    n = PER_ROBOT_UP_TO + 92
+    robots = [RobotProgress(f"r{i:03d}", i / (n - 1), 0.01 * i, "goal reached" if i < 10 else "tracking")
+              for i in range(n)]
+    robots[40] = RobotProgress("r040", 0.02, 9.5, "holding")  # the laggard
+    robots[41] = RobotProgress("r041", None, math.nan, "no status")
+    line = progress_line(12.0, 10.0, robots)
+    assert "r050" not in line and len(line) < 300  # not every robot
+    assert f"{n} robots: 88 tracking, 10 goal reached, 1 holding, 1 no status" in line
+    assert "progress 0% least, 51% median" in line  # r041 (no status) not counted
+    farthest = line.split("farthest from goal: ")[1].split(", ")
+    assert len(farthest) == FARTHEST
+    assert farthest[0] == "r040 9.50 m (holding)" and farthest[1].startswith(f"r{n - 1:03d} ")
