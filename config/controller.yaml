@@ -14,4 +14,5 @@
     homing_speed: 0.15        # [m/s] speed limit while homing after the reference's end
     status_period: 1.0        # [s] of simulated time between controller_status messages
     status_wall_period: 0.25  # [s] of wall time at least from a status to the next periodic one; 0 = no such floor
+    status_wall_rate: 40.0    # [1/s] most periodic statuses per wall second of all controllers in one process; 0 = no limit
     inject_fault_at: -1.0     # [s] tests only: raise in the odometry callback from this simulated time; < 0: never

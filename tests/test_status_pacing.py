@@ -3,7 +3,7 @@ import math
 
 import pytest
 
-from mrnav_controller.control.status_pacing import StatusPacer
+from mrnav_controller.control.status_pacing import StatusPacer, process_wall_period
 from mrnav_controller.controller_config import ControllerConfig
 
 
@@ -52,3 +52,20 @@ def test_a_change_restarts_both_clocks():
 def test_bad_wall_period_refused(bad):
     with pytest.raises(ValueError, match="status_wall_period"):
         ControllerConfig(status_wall_period=bad)
+
+
+def test_many_controllers_in_one_process_stretch_their_wall_period():
+    assert process_wall_period(0.25, 3, 40.0) == 0.25  # the paper mission: unchanged
+    assert process_wall_period(0.25, 100, 40.0) == 2.5  # 100 composed: 40 periodic statuses per wall second
+    assert process_wall_period(0.25, 100, 0.0) == 0.25  # no limit
+    pacer = StatusPacer(1.0, process_wall_period(0.25, 100, 40.0))
+    sent = []
+    for k in range(100):  # 10 s of wall time at 10x real time, a sample every 0.1 s of wall time
+        wall = 0.1 * k
+        if pacer.due(10.0 * wall, wall, False):
+            pacer.published(10.0 * wall, wall)
+            sent.append(wall)
+    assert len(sent) == 4  # one status per 2.5 s, not one per 0.25 s
+    for bad in (-1.0, math.inf, math.nan):
+        with pytest.raises(ValueError, match="status_wall_rate"):
+            ControllerConfig(status_wall_rate=bad)

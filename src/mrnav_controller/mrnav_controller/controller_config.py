@@ -43,6 +43,10 @@ class ControllerConfig:
     status_wall_period: float = field(default=0.25, metadata=param(
         "least wall time from a controller_status to the next periodic one (state changes never wait): a lockstep "
         "run far faster than real time sends fewer; 0 = simulated time alone", unit="s"))
+    status_wall_rate: float = field(default=40.0, metadata=param(
+        "most periodic controller_status messages per wall second of all the controllers in one process together: "
+        "with many controllers composed in one process each waits longer than status_wall_period (100 controllers: "
+        "2.5 s); 0 = no such limit", unit="1/s"))
     inject_fault_at: float = field(default=-1.0, metadata=param(
         "fault injection for tests: raise an exception in the odometry callback at the first sample at or after "
         "this simulated time; negative: never", unit="s"))
@@ -55,3 +59,5 @@ class ControllerConfig:
                 raise ValueError(f"parameter {name!r} must be finite and > 0, got {value!r}")
         if not math.isfinite(self.status_wall_period) or self.status_wall_period < 0:
             raise ValueError(f"parameter 'status_wall_period' must be finite and >= 0, got {self.status_wall_period!r}")
+        if not math.isfinite(self.status_wall_rate) or self.status_wall_rate < 0:
+            raise ValueError(f"parameter 'status_wall_rate' must be finite and >= 0, got {self.status_wall_rate!r}")

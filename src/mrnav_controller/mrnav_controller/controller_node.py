@@ -45,15 +45,20 @@ from mrnav_sim.ros.subscriber_count import SubscriberCount
 from .controller_config import ControllerConfig
 from mrnav_controller.control.controllers import PredictiveController, make_controller, with_actuator_model
 from mrnav_controller.network.model_file import ModelError, default_model_path
-from mrnav_controller.control.status_pacing import StatusPacer
+from mrnav_controller.control.status_pacing import StatusPacer, process_wall_period
 from mrnav_controller.control.session import HomingGains, PlanError, State, StepOutput, TrackingSession, validate_plan
 
 
 class ControllerNode(Node):
     """The controller node (see the module docstring). ``**kwargs`` go to :class:`rclpy.node.Node`."""
 
+    in_process = 0
+    """Controller nodes alive in this process (composed: the whole fleet), for the statuses' pacing."""
+
     def __init__(self, node_name: str = "controller", **kwargs) -> None:
         super().__init__(node_name, **kwargs)
+        ControllerNode.in_process += 1
+        self._counted = True
         fault = ""
         try:
             cfg = declare_config(self, ControllerConfig)
@@ -136,6 +141,12 @@ class ControllerNode(Node):
             return
         self._last_log = text
         self._quick_log.log(level if level in ("error", "warn") else "info", text, 2)
+
+    def destroy_node(self) -> None:
+        if self._counted:
+            self._counted = False
+            ControllerNode.in_process -= 1
+        super().destroy_node()
 
     def _publish_status(self, state: State, message: str, stamp, progress: float = 0.0,
                         distance: float = float("nan")) -> None:
@@ -234,6 +245,8 @@ class ControllerNode(Node):
             self._last_odom_t = t
         changed = out.state != self._last_state or (out.state == State.FAULT and out.message != self._last_message)
         wall = time.monotonic()
+        self._pacer.wall_period = process_wall_period(self.cfg.status_wall_period, ControllerNode.in_process,
+                                                      self.cfg.status_wall_rate)
         if self._pacer.due(t, wall, changed):
             self._publish_status(out.state, out.message, msg.header.stamp, out.progress, out.distance_to_goal)
             self._pacer.published(t, wall)

@@ -7,6 +7,12 @@ processes (the launchers, the goal server): 10 to 24 % of a 100-robot lockstep s
 split paper mission went to them (docs/benchmarks/graph.md), while their readers show progress once a second.
 So a periodic status also waits for ``wall_period`` of wall time since the last status; state changes never
 wait. At real-time pacing (or slower than ``status_period / wall_period`` x real time) nothing changes.
+
+Many controllers composed in one process send their periodic statuses together (they start together), and with
+100 of them one round of statuses held a lockstep step up by about 90 ms (each status a reliable send to the
+launcher's monitor and recorder and a take by the goal server in the same process): at 0.25 s of wall time apart
+that was a third of the mission. So :func:`process_wall_period` stretches each controller's wall period until all
+the controllers of the process together send at most ``status_wall_rate`` periodic statuses per wall second.
 """
 from __future__ import annotations
 
@@ -39,3 +45,12 @@ class StatusPacer:
         if math.isfinite(t):
             self._last_t = t
         self._last_wall = wall
+
+
+def process_wall_period(own: float, controllers: int, rate: float) -> float:
+    """Wall period [s] of one controller's periodic statuses when ``controllers`` (>= 1) share its process: at least
+    ``own`` [s], and long enough that together they send at most ``rate`` [1/s] periodic statuses per wall second
+    (``rate`` 0: ``own``)."""
+    if rate <= 0:
+        return own
+    return max(own, controllers / rate)
