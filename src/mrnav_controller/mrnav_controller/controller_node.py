@@ -99,8 +99,9 @@ class ControllerNode(Node):
         # A node that has not driven yet drives only on a plan that starts where its robot is (_stale_first_plan)
         self._plan_checked = False
 
-        self.cmd_pub = self.create_publisher(WheelVelocities, topics.WHEEL_CMD, topics.STREAM)
-        self.err_pub = self.create_publisher(TrackingError, topics.TRACKING_ERROR, topics.STREAM)
+        # topics.RECORD (2000 samples) as the simulator's per-step publishers: a stalled recorder loses nothing
+        self.cmd_pub = self.create_publisher(WheelVelocities, topics.WHEEL_CMD, topics.RECORD)
+        self.err_pub = self.create_publisher(TrackingError, topics.TRACKING_ERROR, topics.RECORD)
         self._err_listeners = SubscriberCount(self.err_pub)  # asked for every sample, so cached
         self.status_pub = self.create_publisher(ControllerStatus, topics.CONTROLLER_STATUS, topics.LATCHED)
         self.create_subscription(Path, topics.PLAN, self._on_plan, topics.LATCHED)

@@ -7,18 +7,20 @@ Per-robot topics are *relative* names resolved in the robot's namespace
 topic                      type                            QoS                          frame / units
 =========================  ==============================  ===========================  ==================
 /<robot>/plan              nav_msgs/Path                   reliable, transient local, 1 map; stamps = sim time to be there
-/<robot>/odom              nav_msgs/Odometry               reliable, volatile, 100      map -> <robot>/base_link; m, rad, m/s, rad/s
-/<robot>/ground_truth      nav_msgs/Odometry               reliable, volatile, 100      as odom, the true pose (differs with odometry drift)
-/<robot>/wheel_cmd         mrnav_msgs/WheelVelocities      reliable, volatile, 100      <robot>/base_link; m/s
-/<robot>/tracking_error    mrnav_msgs/TrackingError        reliable, volatile, 100      robot and map frame; m, rad
+/<robot>/odom              nav_msgs/Odometry               reliable, volatile, 2000 (*) map -> <robot>/base_link; m, rad, m/s, rad/s
+/<robot>/ground_truth      nav_msgs/Odometry               reliable, volatile, 2000 (*) as odom, the true pose (differs with odometry drift)
+/<robot>/wheel_cmd         mrnav_msgs/WheelVelocities      reliable, volatile, 2000 (*) <robot>/base_link; m/s
+/<robot>/tracking_error    mrnav_msgs/TrackingError        reliable, volatile, 2000 (*) robot and map frame; m, rad
 /<robot>/controller_status mrnav_msgs/ControllerStatus     reliable, transient local, 1 -
 /mrnav/obstacles           visualization_msgs/MarkerArray  reliable, transient local, 1 map; m
 /mrnav/sim_status          mrnav_msgs/SimStatus            reliable, volatile, 100      -
 /mrnav/fleet_step          mrnav_msgs/FleetStep            reliable, volatile, 2000     map; m, rad, m/s
 /mrnav/fleet_steps         mrnav_msgs/FleetStepBatch       reliable, volatile, 2000     as fleet_step, the records since the last status
 /mrnav/planner_progress    std_msgs/String                 reliable, transient local, 1 - (one line about once a second)
-/clock                     rosgraph_msgs/Clock             best effort (rclpy default)  sim time
+/clock                     rosgraph_msgs/Clock             reliable, volatile, 2000 (*) sim time
 =========================  ==============================  ===========================  ==================
+
+(*) the publishers' history (``RECORD``); the subscriptions of those topics keep ``STREAM`` (100) or their own.
 """
 from __future__ import annotations
 
@@ -87,8 +89,9 @@ STREAM = QoSProfile(
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.VOLATILE,
 )
-"""Reliable + volatile, depth 100: per-step data (odometry, commands, errors). The deep history lets a slow
-observer (a logger, ``topic echo``) fall behind by seconds of lockstep steps without losing samples."""
+"""Reliable + volatile, depth 100: the subscriptions of per-step data (odometry, commands, errors) and the
+simulator's status (one every ``status_every`` steps). Their publishers keep ``RECORD``: a reader's history holds
+what it has received and not yet taken, a writer's what some reader has not acknowledged yet."""
 
 RECORD = QoSProfile(
     depth=2000,
@@ -98,4 +101,12 @@ RECORD = QoSProfile(
 )
 """Reliable + volatile, depth 2000: step records that a logger must not lose when it falls behind. A composed
 graph runs the paper mission at about 600 steps per second: with depth 100 the launcher lost records when it
-fell 0.2 s behind on a loaded machine."""
+fell 0.2 s behind on a loaded machine.
+
+Also the publishers' history of every per-step topic a bag recorder may take one by one (``/clock``, each robot's
+``odom``, ``ground_truth``, ``wheel_cmd``, ``tracking_error``). When the reader's process does not run for a while
+(the launcher on a loaded machine), its transport queue fills and later samples are dropped on the way; the writer
+repairs them once the reader answers again, but only from what its history still holds (a volatile writer keeps
+only samples some reader has not acknowledged, so a deep history costs memory only while one lags). At depth 10
+(``/clock``) and 100 a bag lost up to hundreds of steps of them in a stall of 0.35 to 1 s; at 2000 none
+(``tests/test_stalled_recorder.py``, docs/benchmarks/graph.md "Missions beyond 2000 steps")."""

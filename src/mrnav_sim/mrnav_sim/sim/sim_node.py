@@ -124,7 +124,9 @@ class SimNode(Node):
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
         self._last_warn: dict[tuple, float] = {}
 
-        self.clock_pub = self.create_publisher(ClockMsg, "/clock", 10)
+        # Per-step publishers keep topics.RECORD (2000) samples: what a reader that stalled (the launcher's bag
+        # recorder on a loaded machine) has not acknowledged yet is repaired from there (depths 10 and 100 lost some).
+        self.clock_pub = self.create_publisher(ClockMsg, "/clock", topics.RECORD)
         self.status_pub = self.create_publisher(SimStatus, topics.SIM_STATUS, topics.STREAM)
         self.step_pub = self.create_publisher(FleetStep, topics.FLEET_STEP, topics.RECORD)
         self.steps_pub = self.create_publisher(FleetStepBatch, topics.FLEET_STEPS, topics.RECORD)
@@ -140,8 +142,8 @@ class SimNode(Node):
                 odom.child_frame_id = topics.base_frame(name)
                 msgs.append(odom)
         for i, name in enumerate(sc.robot_names):
-            self.odom_pubs.append(self.create_publisher(Odometry, f"/{name}/{topics.ODOM}", topics.STREAM))
-            self.truth_pubs.append(self.create_publisher(Odometry, f"/{name}/{topics.GROUND_TRUTH}", topics.STREAM))
+            self.odom_pubs.append(self.create_publisher(Odometry, f"/{name}/{topics.ODOM}", topics.RECORD))
+            self.truth_pubs.append(self.create_publisher(Odometry, f"/{name}/{topics.GROUND_TRUTH}", topics.RECORD))
             self.create_subscription(WheelVelocities, f"/{name}/{topics.WHEEL_CMD}",
                                      lambda msg, i=i: self._on_command(i, msg), topics.STREAM)
             if not self.yaw_fixed[i] and self.config.initial_yaw_from_plan:
