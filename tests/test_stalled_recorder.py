@@ -6,8 +6,12 @@ the recorder's process does not run for a while (a loaded machine: a 350 ms stal
 queue fills, later samples are dropped on the way, and the writer repairs them once the reader answers again; a
 sample the writer's history has already pushed out is lost for good. With the simulator's ``/clock`` at depth 10
 and ``/<robot>/odom`` and ``ground_truth`` at depth 100, that run's bag lacked 2 steps of odometry per robot and
-another run's 52 ``/clock`` samples. Here the recorder's process is stopped (SIGSTOP) while the simulator runs
-``STEPS`` lockstep steps, more than the old depths plus what the transport queues, fewer than ``topics.RECORD``.
+another run's 52 ``/clock`` samples. The recorder's own history matters too: a KEEP_LAST reader drops its oldest
+sample not yet taken when full, and the repair comes in a burst (at the recorder's former depth 1000, a 3 s stall of
+the launcher cost thousands of steps; at 2000, 0 and 18). Here the recorder's process is stopped (SIGSTOP) while the
+simulator runs ``STEPS`` lockstep steps: more than the former depths plus what the transport queues (with the
+writers at 100 and 10 it lacked 580 to 680 of 800 odometry samples; with the reader at 1000, 316 of 1500), fewer
+than ``topics.RECORD``.
 """
 from __future__ import annotations
 
@@ -18,15 +22,13 @@ import subprocess
 import threading
 from pathlib import Path
 
-import pytest
-
 from mrnav_sim.ros import topics
 from mrnav_sim.ros.ros_conversions import time_msg
 from mrnav_msgs.msg import WheelVelocities
 from rosutil import make_executor, spin_until
 from test_sim_node import T, Driver, start_sim, scenario_file  # noqa: F401 - the fixture is used by name
 
-STEPS = 800  # lockstep steps while the recorder is stopped: > 100 + the transport queue, < topics.RECORD.depth
+STEPS = 1500  # lockstep steps while the recorder is stopped: > 1000 + the transport queue, < topics.RECORD.depth
 WARMUP = 20  # steps before the stop, and until the recorder has a message on each topic (its subscriptions matched)
 HANG_GUARD = 60.0  # [s] only bounds a hang (a repair waits for the writers' heartbeats)
 RECORDED = ("/rover/odom", "/rover/ground_truth", "/clock")

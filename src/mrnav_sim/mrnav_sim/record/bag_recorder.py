@@ -7,7 +7,7 @@ recorded (so topics that later nodes add are recorded too), with ``raw=True``: c
 the CDR bytes as they came off the wire and hand them to :class:`mrnav_sim.record.bag_file.BagWriter`
 unchanged, so recording costs no deserialisation. The subscription QoS follows the
 publishers as ``ros2 bag record`` does (transient local when every publisher is, so latched
-plans are recorded; best effort when any publisher is), with a deep history (1000) so a burst
+plans are recorded; best effort when any publisher is), with a deep history (``DEPTH``, 2000) so a burst
 of lockstep steps is not lost. Receive times are wall-clock nanoseconds since the epoch, as
 ``ros2 bag record`` stamps them. ``/parameter_events``, the step bridge's batches and the batched step
 records (``/mrnav/fleet_steps``) are left out.
@@ -46,8 +46,11 @@ from mrnav_sim.ros.step_bridge import CODECS, LANE_TOPICS
 EXCLUDED = frozenset({"/parameter_events", *LANE_TOPICS.values(), topics.FLEET_STEPS})
 """Topics never recorded (the step bridge's batches repeat the per-robot topics, the batched step records
 ``/mrnav/fleet_step``; both of those are recorded)."""
-DEPTH = 1000
-"""History depth of the recording subscriptions."""
+DEPTH = topics.RECORD.depth
+"""History depth of the recording subscriptions: that of the per-step writers (2000). A reader's KEEP_LAST history
+drops its oldest sample not yet taken when it is full, so a shallower one than the writer's would throw away what
+the writer repaired after a stall (at 1000, a 1 s stall of the launcher once cost 104 steps of every robot's
+batched commands, the first ones of the stall; docs/benchmarks/graph.md "Missions beyond 2000 steps")."""
 IDLE_TOPICS = frozenset({"/clock", topics.SIM_STATUS, "/rosout"})
 """Topics that go on while simulated time is paused (the simulator republishes ``/clock`` and its status every
 ``idle_period``, 0.2 s; log lines): recorded, but not counted in :attr:`BagRecorder.last_message`, else the drain
