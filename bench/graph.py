@@ -29,12 +29,14 @@ Two tables, each comparing its candidates side by side in one run on the same in
    taking the step records in batches (the default of a split graph without a bag) or one by one
    (``--records batched each``: ``MRNAV_STEP_RECORDS=each``); the two-namespace rows run twice, sharing the
    machine's CPUs and with each namespace on half of them (``--own-cores no yes``: "a core each" on 2 cores, as
-   two machines have their own). "Whole command" is launch to exit
+   two machines have their own); with the bag, the split rows record it on the simulator's side (``--split-bag
+   sim``: one bag of the whole run, as one host records) and/or on both sides (``both``). "Whole command" is launch to exit
    (for the split: both launchers, the namespaces made and removed included), beside the mission wall.
 
 Usage: ``.venv/bin/python bench/graph.py [--robots 10 20] [--executors events] [--grid 20 50 100]
 [--modes none controllers all-dds all] [--mode-recording no-bag bag] [--none-max 20] [--timeout 300] [--repeat 1]
-[--recording bag no-bag] [--two-hosts auto|yes|no] [--bridge on off] [--records batched each] [--own-cores no yes]``
+[--recording bag no-bag] [--two-hosts auto|yes|no] [--bridge on off] [--records batched each] [--own-cores no yes]
+[--split-bag sim both]``
 
 Disturbance table: the paper mission and the crossing scenario (or the
 scenarios given with ``--disturbance-scenarios``) under a disturbance profile
@@ -297,6 +299,11 @@ def main() -> int:
                          "machines) and/or sharing them (no)")
     ap.add_argument("--bridge", nargs="*", default=["on", "off"], choices=["on", "off"],
                     help="the two-host runs with and/or without the step bridge (per-step messages batched)")
+    ap.add_argument("--split-bag", nargs="*", default=["sim"], choices=["sim", "both"],
+                    help="split rows with the bag: recorded on the simulator's side only (sim: one bag of the whole "
+                         "run, as one host records; the controllers' launcher with --no-bag) and/or by both "
+                         "launchers (both: each records the whole graph, every per-robot message crossing to the "
+                         "other side's recorder too)")
     ap.add_argument("--records", nargs="*", default=["batched"], choices=["batched", "each"],
                     help="split rows: the launchers take the step records in batches and/or one by one (without the bag)")
     ap.add_argument("--disturbances", type=Path, default=REPO / "config/disturbances/realistic.yaml",
@@ -378,8 +385,9 @@ def main() -> int:
                     # One host in the same minute as the split rows, which are read against it (the load of a
                     # shared machine changes from minute to minute), in an order rotated from repeat to repeat
                     # (what runs first in a minute may read slower).
-                    variants = [("one host", None, "paper mission, one host (beside the split rows below)", None)]
-                    variants += [(bridge, namespaces, label, records) for bridge in args.bridge
+                    variants = [("one host", None, "paper mission, one host (beside the split rows below)", None,
+                                 None)]
+                    variants += [(bridge, namespaces, label, records, bags) for bridge in args.bridge
                                  for namespaces, label in ((False, "paper mission, two launchers on one host "
                                                                    "(planner+sim / controllers, loopback)"),
                                                            (True, "paper mission, two namespaces (planner+sim / "
@@ -388,18 +396,20 @@ def main() -> int:
                                                                         "(planner+sim / controllers)"),)
                                                              if "yes" in args.own_cores else ()))
                                  if namespaces is not True or "no" in args.own_cores
-                                 for records in (args.records if recording == "no-bag" else ["batched"])]
+                                 for records in (args.records if recording == "no-bag" else ["batched"])
+                                 for bags in ((None,) if recording == "no-bag" else args.split_bag)]
                     shift = rep % len(variants)
-                    for bridge, namespaces, label, records in variants[shift:] + variants[:shift]:
+                    for bridge, namespaces, label, records, bags in variants[shift:] + variants[:shift]:
                         if namespaces is None:
                             res = run_bringup(paper, tmp / f"one-host-{len(modes_rows)}", False, "events",
                                               ("--compose", "all"), args.timeout, bag=recording == "bag")
                             mode = "all"
                         else:
                             res = run_two_hosts(paper, tmp / f"two-hosts-{len(modes_rows)}", args.timeout,
-                                                bool(namespaces), bag=(recording == "bag",) * 2,
+                                                bool(namespaces), bag=(recording == "bag", bags == "both"),
                                                 bridge=bridge == "on", records=records, own_cores=namespaces == "cores")
                             tag = f", records {records}" if len(args.records) > 1 and recording == "no-bag" else ""
+                            tag += {"sim": ", bag on the simulator's side", "both": ", a bag on each side"}.get(bags, "")
                             mode = f"all, per host, bridge {bridge}{tag}"
                         res["recording"] = recording
                         modes_rows.append((label, mode, res))
@@ -430,9 +440,39 @@ def main() -> int:
                   f"{r['ready_s']:.1f} | {r['sim_s']:.1f} | "
                   f"{r['mission_wall_s']:.2f} | {r['rtf']:.1f} | {r['round_trip_ms']:.2f} | {r['rss_mb']:.0f} | "
                   f"{r['cpu_s']:.1f} |")
+        if args.repeat > 1:
+            print("\n".join(median_lines(modes_rows)))
     print("\n".join(dist_lines))
     print("\n".join(live_lines))
     return 0
+
+
+ONE_HOST = "paper mission, one host (beside the split rows below)"
+
+
+def median_lines(modes_rows: list[tuple[str, str, dict]]) -> list[str]:
+    """The repeats' medians per case, mode and bag, and the split rows against the one-host row of the same
+    recording (mission wall and whole command; only completed runs count)."""
+    groups: dict[tuple[str, str, str], list[dict]] = {}
+    for label, mode, r in modes_rows:
+        groups.setdefault((label, mode, r["recording"]), []).append(r)
+
+    def median(key: tuple[str, str, str], field: str) -> float:
+        values = [r[field] for r in groups.get(key, []) if r["code"] == 0]
+        return float(np.median(values)) if values else float("nan")
+
+    lines = ["", "Medians of the repeats (completed runs; split rows against the one-host row of the same recording):",
+             "", "| case | --compose | bag | runs (completed) | mission wall [s] | real-time factor | "
+                 "whole command [s] | mission wall against one host | whole command against one host |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for (label, mode, recording), runs in groups.items():
+        key, one = (label, mode, recording), (ONE_HOST, "all", recording)
+        ratios = ("-", "-") if "per host" not in mode or one not in groups else tuple(
+            f"{median(key, f) / median(one, f):.2f}x" for f in ("mission_wall_s", "total_s"))
+        lines.append(f"| {label} | {mode} | {'yes' if recording == 'bag' else 'no'} | {len(runs)} "
+                     f"({sum(r['code'] == 0 for r in runs)}) | {median(key, 'mission_wall_s'):.2f} | "
+                     f"{median(key, 'rtf'):.1f} | {median(key, 'total_s'):.1f} | {ratios[0]} | {ratios[1]} |")
+    return lines
 
 
 if __name__ == "__main__":
