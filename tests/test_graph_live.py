@@ -297,6 +297,15 @@ def test_task_list_two_tasks_per_robot(tmp_path, python_exe, ros_env, ros_domain
     for robot in scn.robot_names:
         first, second = [t for t in got if t["robot"] == robot]
         assert second["started_s"] >= first["arrival_s"] - 1e-9
+    # the heading changes only as the wheels turn it, also where a robot's next task is planned (simulated time
+    # paused): at most T (|v_left| + |v_right|) / wheel_base per step, the larger commands of the two rows
+    for robot in scn.robot_names:
+        rows = np.genfromtxt(run.out / f"{robot}.csv", delimiter=",", names=True)
+        turn = np.abs(np.angle(np.exp(1j * np.diff(rows["yaw"]))))
+        wheels = np.abs(rows["v_left_cmd"]) + np.abs(rows["v_right_cmd"])
+        bound = scn.sample_time * np.maximum(wheels[1:], wheels[:-1]) / scn.robot.wheel_base + 1e-6
+        k = int(np.argmax(turn - bound))
+        assert turn[k] <= bound[k], f"{robot}: heading jumps {turn[k]:.3f} rad at t = {rows['t'][k]:.1f} s"
     # the run ends with the last task: per-robot figures are against each robot's last goal
     by_name = {r["name"]: r for r in metrics["robots"]}
     assert all(by_name[r]["final_position_error_m"] <= 0.02 for r in scn.robot_names)

@@ -114,6 +114,7 @@ class SimNode(Node):
         self._unanswered = n  # live robots without a command for the current step at most (see _clear_pending)
         self.latest = np.full((n, 2), np.nan)        # realtime: latest command per robot
         self.running = False
+        self.started = False  # simulated time has run (a pause or the end does not undo it)
         self.paused = False
         self._pause_pending = self.config.pause_at > 0
         self._pause_now = False  # a pause asked through /mrnav/sim/pause, taken at the next step
@@ -169,7 +170,9 @@ class SimNode(Node):
 
     # ------------------------------------------------------------------ inputs
     def _on_plan(self, i: int, msg: Path) -> None:
-        if self.running or self.yaw_fixed[i] or not msg.poses:
+        # Only before the start: a plan received later (a live goal, the next task, a re-plan while simulated time
+        # is paused) starts where the robot stands, and the robot keeps the heading it has.
+        if self.started or self.yaw_fixed[i] or not msg.poses:
             return
         yaw = quaternion_yaw(msg.poses[0].pose.orientation)
         if np.isfinite(yaw):
@@ -260,7 +263,7 @@ class SimNode(Node):
 
     # ------------------------------------------------------------------ stepping
     def _start(self) -> None:
-        self.running = True
+        self.running = self.started = True
         self.fleet.last_command_time[:] = self.fleet.time
         self._clear_pending()
         for listeners in self._truth_listeners:  # a ground_truth observer that just matched is seen at once
