@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import math
 
-from mrnav_sim.launch.progress_line import FARTHEST, PER_ROBOT_UP_TO, RobotProgress, progress_line
+from mrnav_sim.launch.progress_line import FARTHEST, PER_ROBOT_UP_TO, RobotProgress, progress_line, progress_now
 
 
 def test_a_small_fleet_lists_every_robot_as_before():
@@ -25,3 +25,12 @@ def test_a_large_fleet_gets_one_summary_naming_the_robots_farthest_from_their_go
     farthest = line.split("farthest from goal: ")[1].split(", ")
     assert len(farthest) == FARTHEST
     assert farthest[0] == "r040 9.50 m (holding)" and farthest[1].startswith(f"r{n - 1:03d} ")
+
+
+def test_progress_runs_on_with_simulated_time_while_tracking_and_only_then():
+    # a status at t = 10 s said 20 % of a 40 s reference: at t = 18 s the robot is 8 s further, 40 %
+    assert math.isclose(progress_now(0.2, True, 10.0, 18.0, 40.0), 0.4)
+    assert progress_now(0.9, True, 10.0, 30.0, 40.0) == 1.0  # never past the end
+    assert progress_now(0.2, True, 10.0, 9.0, 40.0) == 0.2  # a status newer than the time reached: as it says
+    for args in ((0.2, False, 10.0, 18.0, 40.0), (0.0, True, 10.0, 18.0, 0.0), (0.3, True, math.nan, 18.0, 40.0)):
+        assert progress_now(*args) == args[0]  # holding, homing, reached; no reference span; no stamp

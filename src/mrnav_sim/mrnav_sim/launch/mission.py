@@ -498,7 +498,7 @@ class Mission:
         robots = []
         for n in self.scenario.robot_names:
             msg = monitor.status.get(n)
-            robots.append(RobotProgress(n, msg.progress if msg else None, monitor.distance_to_goal(n),
+            robots.append(RobotProgress(n, monitor.progress(n), monitor.distance_to_goal(n),
                                         STATE_NAMES.get(msg.state, "?") if msg else "no status"))
         return progress_line(monitor.sim_time, monitor.sim_time / wall if wall > 0 else 0.0, robots)
 

@@ -24,6 +24,7 @@ from std_srvs.srv import SetBool, Trigger
 
 from mrnav_sim.ros import topics
 from mrnav_sim.launch.homing_time import HomingTimer
+from mrnav_sim.launch.progress_line import progress_now
 from mrnav_sim.ros.ros_conversions import path_arrays, time_seconds
 from mrnav_sim.launch.run_log import RobotLog
 from mrnav_sim.model.scenario import Scenario
@@ -179,6 +180,18 @@ class MissionMonitor(Node):
         """Simulation steps robot ``name`` spent under the go-to-goal law after its reference's end (HOMING),
         counting an unfinished interval up to ``t_end`` [s] (default: the simulated time reached)."""
         return self.homing[name].steps(self.dt, self.sim_time if t_end is None else t_end)
+
+    def progress(self, name: str) -> Optional[float]:
+        """Fraction of robot ``name``'s reference passed at the simulated time reached: its controller's latest
+        status carried on to now while it tracks (:func:`~mrnav_sim.launch.progress_line.progress_now`); None
+        before any status."""
+        msg = self.status.get(name)
+        if msg is None:
+            return None
+        ref = self.references.get(name)
+        span = float(ref[0][-1] - ref[0][0]) if ref is not None and len(ref[0]) else 0.0
+        return progress_now(msg.progress, msg.state == ControllerStatus.TRACKING, time_seconds(msg.header.stamp),
+                            self.sim_time, span)
 
     def plan_end(self, name: str) -> Optional[tuple]:
         """(x, y) [m] of the last pose of robot ``name``'s latest plan (None before any plan)."""

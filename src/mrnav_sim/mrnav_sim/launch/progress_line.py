@@ -19,6 +19,19 @@ FARTHEST = 3
 """How many robots farthest from their goals a fleet's summary names."""
 
 
+def progress_now(progress: float, tracking: bool, stamp_s: float, now_s: float, span_s: float) -> float:
+    """A robot's progress along its reference at simulated time ``now_s`` [s], from its controller's latest status.
+
+    The status says ``progress`` (0 to 1) at its ``stamp_s`` [s]; while the controller tracks, the reference's
+    ``span_s`` [s] (last sample's time less the first's) runs on with simulated time, so the fraction grows by
+    ``(now_s - stamp_s) / span_s`` up to 1 (statuses come at most every ``status_wall_period`` of wall time, the
+    distance to the goal is the latest pose's). Any other state keeps the status's figure.
+    """
+    if not tracking or not span_s > 0 or not math.isfinite(stamp_s):
+        return float(progress)
+    return float(min(1.0, progress + max(now_s - stamp_s, 0.0) / span_s))
+
+
 @dataclass(frozen=True)
 class RobotProgress:
     """One robot's latest status as the launcher saw it."""
