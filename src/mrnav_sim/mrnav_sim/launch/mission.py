@@ -508,8 +508,10 @@ class Mission:
                       f"pacing unchanged, ROS_DOMAIN_ID={self.domain}. Ctrl-C ends.")
         else:
             self._call(monitor.realtime_client, SetBool.Request(data=True), executor, 2.0)
+            tool = Path(sys.executable).parent / "mrnav-topic"
             self._say("mrnav: mission over; graph held in realtime with the robots parked. Inspect it with "
-                      "'mrnav-topic topic list' (same ROS_DOMAIN_ID) or 'ros2 topic echo'. Ctrl-C ends.")
+                      f"'ROS_DOMAIN_ID={self.domain} {tool} topic list' or 'ros2 topic echo' on that domain. "
+                      "Ctrl-C ends.")
         while not self.stop.requested:
             executor.spin_once(timeout_sec=0.1)
             if not self._check_processes(procs, monitor):
