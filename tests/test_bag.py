@@ -122,6 +122,27 @@ def test_report_remakes_the_launchers_metrics_csvs_and_figures_from_the_bag(bag_
         assert (report / fig).stat().st_size > 10_000, fig
 
 
+def test_report_remakes_a_task_lists_metrics_with_its_tasks_and_last_goals(python_exe, ros_env, ros_domain_id,
+                                                                           tmp_path):
+    # the bag keeps what no message carries: the goals the launcher measured against (each robot's last task
+    # goal, not the scenario's, which a task list moves to the starts) and the tasks' outcomes
+    out = tmp_path / "tasks"
+    proc = subprocess.run([python_exe, "-m", "mrnav_sim.bringup", "--out", str(out), "--domain-id", str(ros_domain_id),
+                           "--no-plots", "--quiet", "--tasks", str(REPO / "config/tasks_paper_three_robots.yaml")],
+                          env=ros_env, cwd=REPO, capture_output=True, text=True, timeout=HANG_GUARD)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    report = tmp_path / "report"
+    proc = subprocess.run([python_exe, "-m", "mrnav_sim.report", str(out), "--out", str(report), "--no-plots"],
+                          capture_output=True, text=True, timeout=HANG_GUARD, cwd=REPO)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    launcher = json.loads((out / "metrics.json").read_text())
+    remade = json.loads((report / "metrics.json").read_text())
+    assert len(launcher["tasks"]) == 6 and launcher["makespan_s"] is not None
+    assert remade == launcher
+    for r in ROBOTS:
+        assert (report / f"{r}.csv").read_text() == (out / f"{r}.csv").read_text(), r
+
+
 def test_report_refuses_a_folder_without_a_bag(python_exe, tmp_path):
     proc = subprocess.run([python_exe, "-m", "mrnav_sim.report", str(tmp_path)], capture_output=True, text=True,
                           timeout=60, cwd=REPO)

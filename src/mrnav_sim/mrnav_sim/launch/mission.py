@@ -64,6 +64,7 @@ class Mission:
         self.started_sim = False
         self.sim_time_end: Optional[float] = None  # simulated time when the mission ended (before --hold)
         self._plan_report: dict = {}
+        self._scored: Optional[Scenario] = None  # the goals the results measure the robots against (see _report)
         self.recorder = None  # BagRecorder, unless --no-bag
         self.recorder_thread = None  # its RecorderThread (its own executor), with it
         self.refused: Optional[str] = None  # why the run was refused (exit 2)
@@ -545,6 +546,7 @@ class Mission:
             from mrnav_sim.launch.task_list import served_goals
 
             scored = served_goals(self.scenario, {n: monitor.plan_end(n) for n in self.scenario.robot_names})
+        self._scored = scored
         metrics = mission_metrics(scored, logs, reached, plan_report, monitor.missed(), sim_time,
                                   max(wall, 0.0), homing)
         if self.task_runner is not None:
@@ -612,7 +614,8 @@ class Mission:
         self.recorder_thread.stop()
         if self.recorder_thread.error is not None:
             self.notes.append(f"bag: the recorder failed: {self.recorder_thread.error!r}")
-        write_run_data(self.recorder.writer, scenario_text, plan_report, metrics, self.sim_time_end)
+        write_run_data(self.recorder.writer, scenario_text, plan_report, metrics, self.sim_time_end,
+                       self._scored)
         self.recorder.close()
         counts = self.recorder.writer.counts
         self.notes.append(f"bag: {sum(counts.values())} messages on {len(counts)} topics in {self.out / 'bag'}")

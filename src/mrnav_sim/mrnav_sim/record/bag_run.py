@@ -11,9 +11,13 @@ the timed references, ``/<robot>/controller_status`` who reached the goal and wh
     the planner's report (``plan.json``), JSON;
 ``mrnav.run``
     JSON ``{"format": 1, "mission_end_sim_time_s", "wall_time_s", "failures", "node_exits",
-    "node_peak_rss_mb", "node_cpu_s"}``: where the launcher ended the mission (simulated time [s]; the
-    bag goes on a little longer, until the nodes stop), its wall time [s] and what it saw of the
-    processes.
+    "node_peak_rss_mb", "node_cpu_s", "scored_goals", "tasks"}``: where the launcher ended the mission
+    (simulated time [s]; the bag goes on a little longer, until the nodes stop), its wall time [s], what it
+    saw of the processes, the goals it measured each robot against (``{robot: {"goal": [x, y], "goal_yaw":
+    rad or null}}``: the scenario's, each robot's last task goal with ``--tasks``, where its last plan ends
+    with ``--serve``) and, with ``--tasks``, ``metrics.json``'s ``tasks`` (what the launcher's task runner
+    saw: which goal it sent when and how each ended; null otherwise). Bags written before the last two keys
+    are read as before (scored against the scenario, no tasks).
 
 :func:`read_run` decodes the bag with the ``rosbags`` reader from the definitions stored in the
 bag itself (no ``mrnav_msgs`` needed) and rebuilds the robots' logs; :func:`run_metrics` makes
@@ -22,7 +26,7 @@ bag itself (no ``mrnav_msgs`` needed) and rebuilds the robots' logs; :func:`run_
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Optional
 
@@ -48,13 +52,26 @@ class BagRunError(Exception):
 
 
 def write_run_data(writer: BagWriter, scenario_text: str, plan_report: dict, metrics: dict,
-                   mission_end_sim_time_s: Optional[float]) -> None:
-    """Store the launcher's run data (see the module docstring) in an open bag."""
+                   mission_end_sim_time_s: Optional[float], scored: Optional[Scenario] = None) -> None:
+    """Store the launcher's run data (see the module docstring) in an open bag; ``scored``: the scenario whose
+    goals the metrics were measured against (default: the run's own)."""
     writer.set_custom_data("mrnav.scenario", scenario_text)
     writer.set_custom_data("mrnav.plan_report", json.dumps(plan_report))
     run = {"format": RUN_FORMAT, "mission_end_sim_time_s": mission_end_sim_time_s,
-           "wall_time_s": metrics.get("wall_time_s"), **{k: metrics.get(k) for k in LAUNCHER_KEYS}}
+           "wall_time_s": metrics.get("wall_time_s"), **{k: metrics.get(k) for k in LAUNCHER_KEYS},
+           "scored_goals": None if scored is None else {
+               r.name: {"goal": [float(r.goal[0]), float(r.goal[1])], "goal_yaw": r.goal_yaw} for r in scored.robots},
+           "tasks": metrics.get("tasks")}
     writer.set_custom_data("mrnav.run", json.dumps(run))
+
+
+def scored_scenario(scenario: Scenario, run: dict) -> Scenario:
+    """The scenario with the goals the launcher measured each robot against (``mrnav.run``'s ``scored_goals``;
+    the scenario itself when the bag does not say)."""
+    goals = run.get("scored_goals") or {}
+    return replace(scenario, robots=tuple(
+        replace(r, goal=tuple(goals[r.name]["goal"]), goal_yaw=goals[r.name]["goal_yaw"]) if r.name in goals else r
+        for r in scenario.robots))
 
 
 @dataclass
@@ -175,10 +192,14 @@ def _rebuild(reader, scenario: Scenario, plan_report: dict, run: dict) -> BagRun
 
 
 def run_metrics(run: BagRun) -> dict[str, Any]:
-    """``metrics.json`` of a run read from its bag: the launcher's computation on the bag's messages."""
+    """``metrics.json`` of a run read from its bag: the launcher's computation on the bag's messages, against the
+    goals the launcher measured (a task list's last goals, the goals served), with its tasks."""
     wall = run.run.get("wall_time_s") or 0.0
-    metrics = mission_metrics(run.scenario, run.logs, run.reached, run.plan_report, run.missed, run.sim_time, wall,
-                              run.homing_steps)
+    metrics = mission_metrics(scored_scenario(run.scenario, run.run), run.logs, run.reached, run.plan_report,
+                              run.missed, run.sim_time, wall, run.homing_steps)
+    if run.run.get("tasks") is not None:  # as the launcher adds them (see launch/mission.py)
+        metrics["tasks"] = run.run["tasks"]
+        metrics["all_reached"] = bool(metrics["all_reached"] and all(t["reached"] for t in metrics["tasks"]))
     for key in LAUNCHER_KEYS:
         if run.run.get(key) is not None:
             metrics[key] = run.run[key]
