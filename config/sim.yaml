@@ -7,3 +7,4 @@
     watchdog_timeout: 0.5     # [s sim] stop a robot without commands for this long
     realtime_factor: 1.0      # realtime mode: sim seconds per wall second
     status_every: 10          # publish /mrnav/sim_status every N steps
+    parked_realtime: false    # lockstep: step at the realtime pace while every robot commands zero (bringup --serve: true)

@@ -144,6 +144,15 @@ def test_live_fleet_serves_goals(tmp_path, python_exe, ros_env, ros_domain_id):
         assert run.proc.poll() is None, run.log.read_text()
         # (an observer that matched the odometry late, when the mission ran fast, sees the parked robots after it)
         spin_until(ex, lambda: all(obs.odom[r] for r in robots), 60, "every robot's odometry")
+        # serving in lockstep, the parked fleet steps at the realtime pace (the simulator's parked_realtime), not as
+        # fast as it can: eventually at most 1.5 s of simulated time per second of wall time
+        seen = []
+
+        def paced() -> bool:
+            seen.append((time.monotonic(), obs.odom["robot1"][-1][0]))
+            before = [s for s in seen if s[0] <= seen[-1][0] - 1.0]
+            return bool(before) and seen[-1][1] - before[-1][1] <= 1.5 * (seen[-1][0] - before[-1][0])
+        spin_until(ex, paced, 60, "the parked fleet to step at the realtime pace")
         t_live = obs.odom["robot1"][-1][0]
         wall_live = time.monotonic()
 

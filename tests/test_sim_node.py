@@ -245,6 +245,28 @@ def test_lockstep_waits_past_the_deadline_for_a_controller_still_on_the_graph(rc
     assert code == 0, sim.output()
 
 
+def test_parked_realtime_paces_a_parked_fleet_and_nothing_else(rclpy_context, python_exe, ros_env, scenario_file,
+                                                               tmp_path):
+    driver = Driver(rclpy_context)
+    ex = make_executor(rclpy_context, driver)
+    sim = start_sim(python_exe, ros_env, scenario_file, tmp_path, driver, ex, parked_realtime=True)
+    try:
+        # Zero commands (parked): one step per realtime tick, T of wall time apart (lockstep alone takes them at once)
+        driver.command = (0.0, 0.0)
+        spin_until(ex, lambda: driver.last_stamp() >= 1.2 - 1e-9, 30, "twelve parked steps")
+        walls = np.array([wall for _, wall, _, _ in driver.odom])
+        assert np.median(np.diff(walls)) >= 0.8 * T, np.diff(walls)
+        np.testing.assert_allclose(driver.odom[-1][2], [2.0, 3.0, 0.5], atol=1e-12)
+        # Moving: lockstep as always; the robot drives (0.2 m/s for 1 s of simulated time)
+        driver.command = (0.2, 0.2)
+        t0, x0 = driver.last_stamp(), driver.odom[-1][2][0]
+        spin_until(ex, lambda: driver.last_stamp() >= t0 + 1.0, 30, "ten moving steps")
+        assert driver.odom[-1][2][0] > x0 + 0.1
+    finally:
+        code = sim.stop()
+    assert code == 0, sim.output()
+
+
 def test_watchdog_stops_robot_and_restarts_on_commands(rclpy_context, python_exe, ros_env, scenario_file, tmp_path):
     driver = Driver(rclpy_context)
     driver.command = (0.5, 0.5)

@@ -85,7 +85,9 @@ class Mission:
             NodeSpec("sim", "mrnav_sim.sim.sim_node",
                      [*self._params_file("sim.yaml"), "-p", f"scenario:={sc}", "-p", "autostart:=false",
                       "-p", f"mode:={mode}",
-                      *(["-p", f"pause_at:={self.args.pause_at}"] if self.args.pause_at else [])]),
+                      *(["-p", f"pause_at:={self.args.pause_at}"] if self.args.pause_at else []),
+                      # serving goals in lockstep: a parked fleet steps at the realtime pace (see SimConfig)
+                      *(["-p", "parked_realtime:=true"] if getattr(self.args, "serve", False) else [])]),
         ]
         overrides = []
         if self.args.controller:
@@ -506,7 +508,8 @@ class Mission:
     def _hold(self, monitor: MissionMonitor, executor, procs: ProcessGroup) -> None:
         if getattr(self.args, "serve", False) and not self.args.hold:
             self._say("mrnav: mission over; serving goals (mrnav-goal --robot NAME X Y, or /<robot>/goal_pose), "
-                      f"pacing unchanged, ROS_DOMAIN_ID={self.domain}. Ctrl-C ends.")
+                      f"pacing unchanged (in lockstep: real time while every robot is parked), "
+                      f"ROS_DOMAIN_ID={self.domain}. Ctrl-C ends.")
         else:
             self._call(monitor.realtime_client, SetBool.Request(data=True), executor, 2.0)
             tool = Path(sys.executable).parent / "mrnav-topic"

@@ -37,6 +37,11 @@ class SimConfig:
     initial_yaw_from_plan: bool = field(default=True, metadata=param(
         "Before the start, face each robot whose scenario start has no yaw along its plan's first pose"))
     status_every: int = field(default=10, metadata=param("Publish /mrnav/sim_status every this many steps", ""))
+    parked_realtime: bool = field(default=False, metadata=param(
+        "Lockstep: while every live robot commands exactly zero (the fleet parked), step at the realtime pace "
+        "(realtime_factor) instead of as fast as the commands come; any other step at once. Results are the same "
+        "(a lockstep step waits for every command either way); bringup --serve sets it, so that a fleet waiting for "
+        "goals does not simulate hours a minute"))
 
     def __post_init__(self) -> None:
         check_choices(self)

@@ -29,6 +29,9 @@ lockstep (default)
     (a controller killed with SIGKILL stays on the graph until DDS drops it,
     about 20 s). Results are identical run to run whatever the machine
     load, and the graph runs as fast as it answers.
+    With ``parked_realtime`` (``bringup --serve``), a step whose commands are
+    all exactly zero (every robot parked) waits for the realtime timer, so a
+    parked fleet runs at the realtime pace; results are unchanged.
 realtime
     Steps on a wall-clock timer at ``realtime_factor / T`` with each robot's
     latest command.
@@ -112,6 +115,7 @@ class SimNode(Node):
         n = len(sc.robots)
         self.pending = np.full((n, 2), np.nan)       # lockstep: commands for the current step
         self._unanswered = n  # live robots without a command for the current step at most (see _clear_pending)
+        self._held = False  # parked_realtime: every command of the step is in (all zero), stepped on the realtime tick
         self.latest = np.full((n, 2), np.nan)        # realtime: latest command per robot
         self.running = False
         self.started = False  # simulated time has run (a pause or the end does not undo it)
@@ -249,6 +253,8 @@ class SimNode(Node):
             return response
         self._pause_now = True
         response.success, response.message = True, f"pausing at step {self.fleet.k + 1}"
+        if self._held:  # a parked step waiting for its tick: taken now, so that the pause does not wait for it
+            self._advance()
         return response
 
     def _on_set_realtime(self, request: SetBool.Request, response: SetBool.Response) -> SetBool.Response:
@@ -305,11 +311,15 @@ class SimNode(Node):
         """
         self.pending[:] = np.nan
         self._unanswered = int(np.count_nonzero(self.fleet.live()))
+        self._held = False
 
     def _maybe_advance(self) -> None:
         live = self.fleet.live()
         if np.all(np.isfinite(self.pending[live])) and np.any(live):
-            self._advance()
+            if self.config.parked_realtime and not np.any(self.pending[live]):
+                self._held = True  # the fleet is parked: the realtime tick takes the step (_on_realtime_tick)
+            else:
+                self._advance()
 
     def _advance(self) -> None:
         if self._limit_reached():
@@ -371,7 +381,7 @@ class SimNode(Node):
         return True
 
     def _on_deadline_check(self) -> None:
-        if self.running and not self.realtime and not self.finished:
+        if self.running and not self.realtime and not self.finished and not self._held:
             waited = time.monotonic() - self.wait_started
             if waited > self.config.command_deadline and not self._still_waiting_for_live_controllers(waited):
                 self._advance()
@@ -384,6 +394,9 @@ class SimNode(Node):
                     self._publish_state(republish=True, only=waiting)
 
     def _on_realtime_tick(self) -> None:
+        if self._held and self.running and not self.realtime:  # lockstep, parked: one step per tick
+            self._advance()
+            return
         if not (self.running and self.realtime) or self._limit_reached():
             return
         self._step_fleet(self.latest)
