@@ -144,7 +144,12 @@ def _episodes(mask: np.ndarray, gap: np.ndarray, t: np.ndarray, kind: str, robot
 def robot_metrics(log: RobotLog, goal: tuple[float, float], reached: bool, plan_entry: dict[str, Any],
                   missed: int, homing_steps: int = 0) -> dict[str, Any]:
     """The per-robot block of ``metrics.json`` (``homing_steps``: steps driven by the go-to-goal law after the
-    reference's end instead of the tracking controller)."""
+    reference's end instead of the tracking controller). ``path_length_m`` and ``planning_time_s`` are the
+    planner report's, null when its plan ends elsewhere than ``goal`` (a task list's or a served goal: the report
+    holds the scenario's plans only)."""
+    ends = plan_entry.get("waypoints") or []
+    if ends and math.dist(ends[-1][:2], goal) > 1e-3:
+        plan_entry = {}
     ok = np.all(np.isfinite(log.pose), axis=1)
     final = log.pose[ok][-1] if np.any(ok) else np.full(3, np.nan)
     final_err = float(math.dist(final[:2], goal)) if np.all(np.isfinite(final[:2])) else None
