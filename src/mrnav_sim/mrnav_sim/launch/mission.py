@@ -29,6 +29,7 @@ from mrnav_sim.sim.disturbances import active_keys
 GOAL_REACHED = 4
 FAULT = 5
 READY_STATES = {1, 2, 3, 4}  # HOLDING, TRACKING, HOMING, GOAL_REACHED
+MOVING_STATES = (2, 3)  # TRACKING, HOMING
 BAG_TOPICS_WAIT = 5.0  # [s] longest wait, once the graph is ready, for the recorder to subscribe every documented topic
 PROCESS_CHECK_PERIOD = 0.02  # [s] longest time between two looks at the node processes during the mission
 LAST_RECORD_WAIT = 2.0  # [s] longest wait for the step record of the last robot's arrival
@@ -501,12 +502,14 @@ class Mission:
         robots = []
         for n in self.scenario.robot_names:
             msg = monitor.status.get(n)
-            robots.append(RobotProgress(n, monitor.progress(n), monitor.distance_to_goal(n),
+            # the distance to where the robot's latest plan ends: its scenario goal, a task's, a goal served
+            robots.append(RobotProgress(n, monitor.progress(n), monitor.distance_to_goal(n, monitor.plan_end(n)),
                                         STATE_NAMES.get(msg.state, "?") if msg else "no status"))
         return progress_line(monitor.sim_time, monitor.sim_time / wall if wall > 0 else 0.0, robots)
 
     def _hold(self, monitor: MissionMonitor, executor, procs: ProcessGroup) -> None:
-        if getattr(self.args, "serve", False) and not self.args.hold:
+        serving = getattr(self.args, "serve", False) and not self.args.hold
+        if serving:
             self._say("mrnav: mission over; serving goals (mrnav-goal --robot NAME X Y, or /<robot>/goal_pose), "
                       f"pacing unchanged (in lockstep: real time while every robot is parked), "
                       f"ROS_DOMAIN_ID={self.domain}. Ctrl-C ends.")
@@ -516,11 +519,20 @@ class Mission:
             self._say("mrnav: mission over; graph held in realtime with the robots parked. Inspect it with "
                       f"'ROS_DOMAIN_ID={self.domain} {tool} topic list' or 'ros2 topic echo' on that domain. "
                       "Ctrl-C ends.")
+        last_print, was_moving = time.monotonic(), False
         while not self.stop.requested:
             executor.spin_once(timeout_sec=0.1)
             if not self._check_processes(procs, monitor):
                 break
-        if getattr(self.args, "serve", False) and not self.args.hold:
+            now = time.monotonic()
+            if serving and not self.args.quiet and now - last_print >= 0.5:
+                # the progress line while a served goal is driven, and once more when the last robot stops
+                moving = any(monitor.state_of(n) in MOVING_STATES for n in self.scenario.robot_names)
+                if moving or was_moving:
+                    last_print = now
+                    self._say(self._progress_line(monitor))
+                was_moving = moving
+        if serving:
             self.t_end_wall = time.monotonic()  # the results cover the served goals: wall time as simulated time
 
     # ------------------------------------------------------------------ report

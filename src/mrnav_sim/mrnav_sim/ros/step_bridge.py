@@ -301,7 +301,7 @@ class StepBridge:
     def summary(self) -> str:
         """One line: batches sent, rows received, the robots each lane took from batches."""
         taken = "; ".join(f"{leaf} of {', '.join(robots)} from batches" for leaf, robots in self.switched.items()
-                          if robots) or "no robot taken over (no peer bridge)"
+                          if robots) or "no robot taken over (no peer bridge; batches for a bag recorder only)"
         return f"step bridge: {self.sent} batch(es) sent, {self.received} row(s) received; {taken}"
 
     def flush(self) -> int:
