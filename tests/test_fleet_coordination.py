@@ -339,6 +339,40 @@ def test_place_one_against_fixed_trajectories_and_a_stopped_robot():
     assert isinstance(blocked, Blocked) and blocked.blocker == 0
 
 
+def test_a_slow_down_along_a_curve_turns_smoothly_on_the_spline_through_the_reference():
+    # A robot on an arc waits for a crosser. Tuned along its solo reference's polyline (vertices 25 mm apart), its
+    # slower samples turn nowhere inside a chord and by a whole vertex's angle across one: the wheel speeds step.
+    # Along the spline through the vertices (the coordinator's ``smooth``) they change by about one speed level a
+    # sample on the arc, a * T (1 + l / (2 R)); the same arrival, clear of the crosser.
+    from mrnav_planner.fleet.coordination import Coordinator, Placed, Settings, option_of
+    from mrnav_planner.path.timing import time_curve
+
+    robot, radius = RobotParams(), 0.6
+    th = np.linspace(-np.pi / 2, np.pi / 2, 400)
+    arc = smoothing.polyline_curve(np.column_stack([2 + radius * np.cos(th), 2 + radius * np.sin(th)]))
+    solo = time_curve(arc, DT, 0.25, robot)
+    option = option_of(solo.xy, solo.yaw, solo.speed)
+    k_mid = int(np.argmin(np.abs(solo.xy[:, 1] - 2.0)))  # alone, it is at the arc's middle (2.6, 2) then
+    x = 2 + radius + 0.25 * DT * (k_mid - np.arange(k_mid + 200))  # the crosser is there at that very sample
+    crosser = np.column_stack([x, np.full(len(x), 2.0)])
+    cfg = Settings(distance=0.35, dt=DT, max_acceleration=0.25, max_wait=60.0, detour_gain=1.0,
+                   detour_offsets=(0.4,), max_reorders=0)
+    bound = 0.25 * DT * (1 + robot.wheel_base / (2 * radius)) * 1.2
+    steps, arrivals = {}, {}
+    for name, smooth in (("polyline", None), ("spline", lambda o: smoothing.vertex_spline(o.curve))):
+        got = Coordinator([option], lambda i, via, discs, search=True: (None, False), cfg, smooth=smooth).place(
+            0, [crosser], crosser[-1:])
+        assert isinstance(got, Placed) and got.waited > 0
+        assert np.array_equal(got.xy[0], solo.xy[0]) and np.array_equal(got.xy[-1], solo.xy[-1])
+        assert first_conflict(got.xy, [crosser], 0.35) is None
+        v = np.hypot(*np.diff(got.xy, axis=0).T) / DT
+        assert v.max() <= 0.25 * (1 + 1e-6) and np.abs(np.diff(v)).max() <= 0.25 * DT * 1.001
+        _, wheels = reference_wheel_speeds(got.xy, DT, robot, initial_yaw=float(got.yaw[0]))
+        steps[name], arrivals[name] = float(np.abs(np.diff(wheels, axis=0)).max()), len(got.xy) - 1
+    assert arrivals["spline"] == arrivals["polyline"]
+    assert steps["spline"] <= bound < steps["polyline"], steps
+
+
 def test_open_circle_swap_streams_round_a_roundabout_instead_of_queueing():
     from mrnav_planner.fleet.roundabout import find_hub, ring_radius, ring_vias
 

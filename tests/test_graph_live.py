@@ -315,6 +315,12 @@ def test_task_list_two_tasks_per_robot(tmp_path, python_exe, ros_env, ros_domain
         bound = scn.sample_time * np.maximum(wheels[1:], wheels[:-1]) / scn.robot.wheel_base + 1e-6
         k = int(np.argmax(turn - bound))
         assert turn[k] <= bound[k], f"{robot}: heading jumps {turn[k]:.3f} rad at t = {rows['t'][k]:.1f} s"
+        # no wheel-command chatter where a re-planned robot slows down into a wait along a curve (robot2's second
+        # task: 0.189 m/s in one step when the slow-down ran along the reference polyline; about 0.06 along the
+        # spline through its vertices, the robots' other steps below 0.04)
+        step = np.abs(np.diff(np.column_stack([rows["v_left_cmd"], rows["v_right_cmd"]]), axis=0)).max(axis=1)
+        k = int(np.argmax(step))
+        assert step[k] <= 0.1, f"{robot}: wheel commands change by {step[k]:.3f} m/s at t = {rows['t'][k + 1]:.1f} s"
     # the run ends with the last task: per-robot figures are against each robot's last goal
     by_name = {r["name"]: r for r in metrics["robots"]}
     assert all(by_name[r]["final_position_error_m"] <= 0.02 for r in scn.robot_names)

@@ -581,8 +581,9 @@ class _TurningCoordinator(coordination.Coordinator):
     """
 
     def __init__(self, first, detour: Callable, settings: coordination.Settings,
-                 progress: Optional[Callable[[str], None]], turns_of: Callable) -> None:
-        super().__init__(first, detour, settings, progress)
+                 progress: Optional[Callable[[str], None]], turns_of: Callable,
+                 smooth: Optional[Callable] = None) -> None:
+        super().__init__(first, detour, settings, progress, smooth)
         self.turns_of = turns_of
 
     def place(self, i: int, others: list, other_goals: np.ndarray):
@@ -593,6 +594,22 @@ class _TurningCoordinator(coordination.Coordinator):
         if delayed and not coordination.clear_of(xy, others, self.cfg.distance):
             return coordination.Blocked(tuple(xy[0]), -1, 0)
         return coordination.Placed(xy, yaw, got.option, got.waited + delayed, got.notes)
+
+
+def _smoother(scn: Scenario) -> Callable:
+    """The coordinator's ``smooth`` (:class:`.coordination.Coordinator`): the spline through an option's polyline
+    vertices and its deviation from them (:func:`.smoothing.vertex_spline`), or None when the polyline's exact
+    clearance less that deviation is below the safety radius (the spline could come too close to an obstacle
+    or wall; the polyline is used)."""
+    r_safe = scn.safety_radius
+
+    def smooth(option: coordination.Option):
+        curve, deviation = smoothing.vertex_spline(option.curve)
+        if option.clearance - deviation < r_safe - 1e-9:
+            return None
+        return curve, deviation
+
+    return smooth
 
 
 def _priority_order(first: list, distance: float, longest_first: bool = True) -> list:
@@ -787,10 +804,11 @@ def _coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: li
     settings = coordination_settings(scn, cfg)
     t0 = time.perf_counter()
     build = _detour_builder(scn, cfg, model)
+    smooth = _smoother(scn)
 
     def make(options):  # every fleet alternative's coordinator gives tuned motions their turns back
         return _TurningCoordinator(options, build, settings, progress,
-                                   lambda i, xy, yaw: _tuned_with_turns(scn, cfg, i, xy, yaw))
+                                   lambda i, xy, yaw: _tuned_with_turns(scn, cfg, i, xy, yaw), smooth)
 
     coord = make(first)
     order = _priority_order(first, settings.distance)

@@ -191,12 +191,18 @@ class Coordinator:
     settings : Settings
     progress : callable (str) -> None, optional
         Told about progress (at most about once a second).
+    smooth : callable (Option) -> (Curve, deviation [m]) or None, optional
+        A smooth curve through the vertices of an option's polyline that keeps the clearance to obstacles
+        (None: it does not), and its largest distance from the polyline; velocity tuning then runs along it
+        where that distance is within the sampling margin (see :meth:`tuning_curve`).
     """
 
     def __init__(self, first: Sequence[Option], detour: Callable, settings: Settings,
-                 progress: Optional[Callable[[str], None]] = None):
+                 progress: Optional[Callable[[str], None]] = None, smooth: Optional[Callable] = None):
         self.first = list(first)
         self.detour = detour
+        self.smooth = smooth
+        self._curves: dict = {}  # id(option curve) -> (that curve, the curve its timings are tuned along)
         self.cfg = settings
         self.progress = progress
         self._last_report = time.monotonic()
@@ -219,11 +225,31 @@ class Coordinator:
     def solo_samples(self, i: int) -> int:
         return len(self.first[i].solo_xy) - 1
 
+    def tuning_curve(self, option: Option) -> Curve:
+        """The curve ``option``'s timings are tuned along: its polyline (the solo reference's samples), or with
+        :attr:`smooth` the smooth curve through the polyline's vertices when that keeps the clearance to
+        obstacles and leaves the polyline by no more than the sampling margin (so every conflict query and
+        reuse rule that holds near the polyline holds for it). Along the polyline a robot slower than the solo
+        timing turns by a whole vertex's angle at once, every few samples: its wheel speeds step."""
+        return self._tuning(option)[0]
+
+    def _tuning(self, option: Option) -> tuple:
+        """(:meth:`tuning_curve` of ``option``, its largest distance from the option's polyline [m])."""
+        got = self._curves.get(id(option.curve))
+        if got is None or got[0] is not option.curve:
+            smooth = self.smooth(option) if self.smooth is not None else None
+            if smooth is not None and smooth[1] <= self.margin:
+                got = (option.curve, smooth[0], float(smooth[1]))
+            else:
+                got = (option.curve, option.curve, 0.0)
+            self._curves[id(option.curve)] = got
+        return got[1], got[2]
+
     def _tune(self, option: Option, others: list, limit: int, give_up: bool = False):
         key = (id(option.curve), option.speed)
         st = self._stations.get(key)
         if st is None or st[0] is not option.curve:  # one station profile per path, for every timing tried on it
-            st = (option.curve, Stations(option.curve, option.speed, self.cfg.dt,
+            st = (option.curve, Stations(self.tuning_curve(option), option.speed, self.cfg.dt,
                                          levels_for(option.speed, self.cfg.dt, self.cfg.max_acceleration)))
             self._stations[key] = st
         st = st[1]
@@ -294,7 +320,10 @@ class Coordinator:
                 if best is not None and tuned_count >= self.cfg.max_detours:
                     break
                 tuned_count += 1
-                if parked_across(alt.curve, alt.speed, self.cfg.dt, others, self.cfg.distance) >= 0:
+                # decided on the polyline's vertices (the tuning curve's knots), the distance less the tuning curve's
+                # deviation from the polyline: a robot parked across the polyline so is across the tuning curve too
+                if parked_across(alt.curve, alt.speed, self.cfg.dt, others,
+                                 self.cfg.distance - self._tuning(alt)[1]) >= 0:
                     self.parked_skips += 1
                     continue  # no timing along it keeps clear of that robot (see parked_across)
                 # only a timing counts here (where a detour gets stuck is not used): stop once it cannot arrive
@@ -347,7 +376,9 @@ class Coordinator:
     def _far_from(self, memo: dict, xy: np.ndarray) -> bool:
         """True when no sample of ``xy`` comes near enough to the footprint of ``memo`` to show in any of
         its conflict queries: farther than distance + margin + both sample spacings [m] (the footprint's
-        at least one sample at full speed: the velocity tuning's coarse stations are that far apart)."""
+        at least one sample at full speed: the velocity tuning's coarse stations are that far apart), and
+        with :attr:`smooth` one margin more (the tuning curve leaves the footprint's polylines by at most
+        that, see :meth:`tuning_curve`)."""
         if "tree" not in memo:
             from scipy.spatial import cKDTree
 
@@ -358,7 +389,8 @@ class Coordinator:
         xy = np.asarray(xy, dtype=float)
         step = float(np.hypot(*np.diff(xy, axis=0).T).max()) if len(xy) > 1 else 0.0
         full = max(o.speed for o in self.first) * self.cfg.dt
-        reach = self.cfg.distance + self.margin + max(memo["step"], full) + step + 1e-6
+        reach = self.cfg.distance + self.margin * (1 if self.smooth is None else 2) + max(memo["step"], full) + \
+            step + 1e-6
         d, _ = memo["tree"].query(xy, k=1, distance_upper_bound=reach)
         return bool(np.all(np.isinf(d)))
 

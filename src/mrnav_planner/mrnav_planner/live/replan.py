@@ -42,7 +42,7 @@ from mrnav_planner.config import PlannerConfig
 from mrnav_planner.fleet import coordination
 from mrnav_planner.path.clearance import SafeModel
 from mrnav_planner.planner import (PlanningError, _TurningCoordinator, _detour_builder, _option, _plan_single,
-                                   _reference, _tuned_with_turns, coordination_settings)
+                                   _reference, _smoother, _tuned_with_turns, coordination_settings)
 from mrnav_planner.live.feasibility import wheel_speed_problem
 from mrnav_planner.live.fleet_table import FleetTable, Track
 from mrnav_planner.live.stopping import heading_at, stop_along
@@ -116,7 +116,7 @@ class LivePlanner:
         turned = replace(task, start_yaw=float(yaw[turn]))  # facing along the path: detours turn again if they must
         local = replace(local, robots=(turned,))
         coord = _TurningCoordinator([rest], _detour_builder(local, self.cfg, model), self.settings, None,
-                                    lambda i, p, h: _tuned_with_turns(local, self.cfg, i, p, h))
+                                    lambda i, p, h: _tuned_with_turns(local, self.cfg, i, p, h), _smoother(local))
         others = others_at(t1 + turn * dt, horizon)
         placed = coord.place(0, others, np.array([o[-1] for o in others]) if others else np.zeros((0, 2)))
         if not isinstance(placed, coordination.Placed):
@@ -199,7 +199,7 @@ class LivePlanner:
         first = self._first_choice(local, task, model, obstacles, notes)
         # the fleet coordinator that gives velocity-tuned motions their turns in place back (as in fleet planning)
         coord = _TurningCoordinator([first], _detour_builder(local, cfg, model), self.settings, None,
-                                    lambda i, xy, yaw: _tuned_with_turns(local, cfg, i, xy, yaw))
+                                    lambda i, xy, yaw: _tuned_with_turns(local, cfg, i, xy, yaw), _smoother(local))
         horizon = len(first.solo_xy) + int(round(cfg.max_delay / dt)) + 1
         moving = FleetTable({n: tr for n, tr in table.tracks.items() if n not in table.stopped}, {})
 

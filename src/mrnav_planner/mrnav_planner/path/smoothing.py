@@ -110,3 +110,28 @@ def polynomial_curve(path: np.ndarray, degree: int = 6, fine: float = 0.002) -> 
     ys = coef(xs)
     ys[0], ys[-1] = p[0, 1], p[-1, 1]
     return _from_points(np.column_stack([xs, ys]), "polynomial")
+
+
+def vertex_spline(curve: Curve, fine: float = 0.002) -> tuple[Curve, float]:
+    """The natural cubic spline through every vertex of the polyline ``curve`` (knots at the vertices' arc lengths),
+    sampled every ``fine`` metres, and a bound [m] on its distance from the polyline.
+
+    A robot timed slower than a polyline's vertices were sampled at (a velocity-tuned slow-down along a
+    reference polyline) turns nowhere inside a chord and by a whole vertex's angle at once, so its wheel
+    speeds step from one sample to the next; along the spline they change smoothly. The bound is that of
+    linear interpolation, ``h^2 / 8 max |p''|`` per piece ``h`` long (``p''`` is linear on a piece, so its
+    largest norm is at one end): no point of the spline is farther than that from the chord beside it, so it
+    bounds how much closer than the polyline the spline may come to anything (about ``kappa l^2 / 8``
+    between vertices ``l`` apart). With fewer than three vertices the polyline itself is returned (0 m).
+    """
+    if len(curve.s) < 3:
+        return curve, 0.0
+    spline = CubicSpline(curve.s, curve.xy, bc_type="natural", axis=0)
+    u = np.linspace(0.0, curve.length, max(int(np.ceil(curve.length / fine)) + 1, 3))
+    pts = spline(u)
+    pts[0], pts[-1] = curve.xy[0], curve.xy[-1]  # the start and the goal exactly
+    c3, c2 = spline.c[0], spline.c[1]  # piece i: p = c3 t^3 + c2 t^2 + c1 t + c0, t = u - s_i in [0, h_i]
+    h = np.diff(curve.s)
+    at_start = np.hypot(*(2.0 * c2).T)
+    at_end = np.hypot(*(6.0 * c3 * h[:, None] + 2.0 * c2).T)
+    return _from_points(pts, "spline"), float(np.max(h * h / 8.0 * np.maximum(at_start, at_end)))
