@@ -91,7 +91,7 @@ class PlannerConfig:
     qo_max_cells: int = field(default=150000, metadata=param(
         "largest quarter-orbit decomposition tried first on big maps: the radius step is enlarged until the "
         "cells fit, then halved back towards qo_radius_step only when no path is found"))
-    solo_workers: int = field(default=1, metadata=param(
+    solo_workers: int = field(default=0, metadata=param(
         "worker processes (forked) that plan the robots' paths alone before coordination, for fleets of at "
         "least solo_workers_from robots: 1 plans them in this process, 0 uses os.cpu_count(); the same plan "
         "for any count"))

@@ -56,9 +56,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--plot", default=None, help="write Fig. 7a/7b style figure (PNG) here")
     parser.add_argument("--fleet-plot", default=None,
                         help="write the fleet figure here: paths with waits, space-time view, separation over time")
-    parser.add_argument("--solo-workers", type=_seed, default=1, metavar="N",  # an integer >= 0, like a seed
+    parser.add_argument("--solo-workers", type=_seed, default=0, metavar="N",  # an integer >= 0, like a seed
                         help="worker processes (forked) for the robots' solo paths of fleets of 16 robots or more; "
-                             "0: one per CPU (default 1: this process; the plan is the same for any N)")
+                             "0: one per CPU (default), 1: this process; the plan is the same for any N")
     args = parser.parse_args(argv)
     for flag, path, suffixes in (("--out", args.out, ()), ("--plot", args.plot, (".png", ".pdf", ".svg")),
                                  ("--fleet-plot", args.fleet_plot, (".png", ".pdf", ".svg"))):
