@@ -39,7 +39,7 @@ METRIC_KEYS = {"scenario", "all_reached", "collisions", "min_robot_separation_m"
                "sim_time_s", "wall_time_s", "real_time_factor", "makespan_s", "sum_of_costs_s", "robots"}
 ROBOT_KEYS = {"name", "reached_goal", "final_position_error_m", "max_abs_error_x_m", "max_abs_error_y_m",
               "max_abs_error_yaw_rad", "path_length_m", "planning_time_s", "max_abs_wheel_speed_mps",
-              "missed_deadlines", "homing_steps", "arrival_time_s"}
+              "missed_deadlines", "homing_steps", "arrival_time_s", "max_wheel_command_step_mps"}
 HANG_GUARD = 240.0  # [s] only bounds a hang; never a performance assertion
 MODES = (DEFAULT_COMPOSE, "none")  # the whole-graph tests run with the default composition and one process per node
 PAUSE_AT = 3.0      # [s] simulated time at which the fault tests stop the simulator (--pause-at)
@@ -257,6 +257,12 @@ def test_paper_mission_completes(paper_run, paper_scenario):
     for name in paper_scenario.robot_names:
         header = (paper_run.out / f"{name}.csv").read_text().splitlines()[0]
         assert header.startswith("t,x_ref,y_ref,yaw_ref,x,y,yaw,v_left_cmd,v_right_cmd")
+        # the largest change of a wheel command from one step to the next, as the robot's rows show it (measured
+        # 0.038 m/s on the paper mission: its references' speed ramps on curves)
+        rows = np.genfromtxt(paper_run.out / f"{name}.csv", delimiter=",", names=True)
+        step = np.nanmax(np.abs(np.diff(np.column_stack([rows["v_left_cmd"], rows["v_right_cmd"]]), axis=0)))
+        got = next(r for r in metrics["robots"] if r["name"] == name)["max_wheel_command_step_mps"]
+        assert got == pytest.approx(float(step), abs=1e-6) and 0.0 < got <= 0.1
     for fig in ("fig07_plan.png", "fig12_paths.png", "fig13_15_errors.png", "fig16_wheel_speeds.png", "safety.png"):
         assert_plot(paper_run.out / fig, min_width=900, min_height=400)
     assert "Traceback" not in paper_run.stdout

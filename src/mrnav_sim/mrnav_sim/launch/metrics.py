@@ -46,6 +46,13 @@ def _max_abs(values: np.ndarray) -> Optional[float]:
     return float(np.max(np.abs(finite))) if finite.size else None
 
 
+def _max_step(values: np.ndarray) -> Optional[float]:
+    """Largest change of any column of ``values`` (K, C) from one step's row to the next (pairs with a missing
+    value skipped), None without such a pair."""
+    d = np.abs(np.diff(values, axis=0))
+    return _max_abs(d) if d.size else None
+
+
 def obstacle_gaps(obstacles: list, xy: np.ndarray, radius: float) -> np.ndarray:
     """Footprint gap [m] to the nearest obstacle over each step, (K,) for samples ``xy`` (K, 2) [m].
 
@@ -168,6 +175,7 @@ def robot_metrics(log: RobotLog, goal: tuple[float, float], reached: bool, plan_
         "path_length_m": plan_entry.get("length_m"),
         "planning_time_s": plan_entry.get("planning_time_s"),
         "max_abs_wheel_speed_mps": wheel if wheel is not None else 0.0,
+        "max_wheel_command_step_mps": _max_step(log.cmd) or 0.0,
         "missed_deadlines": int(missed),
         "homing_steps": int(homing_steps),
         "estimate_max_abs_error_x_m": _max_abs(est_err[:, 0]),
