@@ -150,13 +150,19 @@ def scale_case() -> str:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--only", nargs="*", default=None, help="instance names containing one of these")
+    ap.add_argument("--only", nargs="*", default=None,
+                    help="instance names containing one of these (e.g. corridor, bay, room-25, circle-swap-8; "
+                         "an unknown one lists the names)")
     ap.add_argument("--no-orca", action="store_true")
     ap.add_argument("--delays-up-to", type=int, default=30, metavar="N",
                     help="run the former start-delay planner only on instances of at most N robots "
                          "(it takes minutes on the 50-robot rooms; default 30)")
     ap.add_argument("--scale", action="store_true", help="also the 100 m map with 10 robots")
     args = ap.parse_args(argv)
+    if args.only is not None:
+        names = [doc["name"] for _family, doc in fleet_scenes.families()]
+        if not any(o in n for o in args.only for n in names):
+            ap.error(f"--only {' '.join(args.only)}: no instance name contains it; the names: {', '.join(names)}")
     from mrnav_sim.model.kinematics import RobotParams
 
     controller = make_controller("mernn", RobotParams(), sample_time=0.1)

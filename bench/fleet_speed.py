@@ -8,7 +8,7 @@ processes, old and new one after the other (alternating which goes first), so bo
 machine load; ``--solo-workers N`` adds this tree with N solo-path worker processes as a third code.
 Printed per instance and code: planning wall time [s], its CPU time [s] (the child's own: less
 sensitive to the other sessions' load than the wall time; workers not counted), the part of it spent
-on the robots' solo paths (``_plan_single``, timed in the child; not with workers), the solo paths
+on the robots' solo paths (the stage ``_solo_paths``, wall time in the child, its workers included), the solo paths
 planned again in the same child (warm, the faster of two runs, per robot [ms]), makespan and sum of arrival times [s] (the same
 plan gives the same figures), and the load average. The machine is shared, so the ratio old / new of
 one run is the telling figure, not the seconds alone. ``--set`` changes a planner parameter of this
@@ -41,16 +41,17 @@ from mrnav_sim.model.scenario import parse_scenario
 from mrnav_planner import planner
 from mrnav_planner.planner import plan
 solo = [0.0]
-single = planner._plan_single  # each robot's path alone (the solo stage, in this process)
+single = planner._plan_single  # each robot's path alone (timed again below, warm, in this process)
+stage = planner._solo_paths  # the solo stage: every robot's path alone (in worker processes or this one)
 
-def timed_single(*args, **kwargs):
+def timed_stage(*args, **kwargs):
     t0 = time.perf_counter()
     try:
-        return single(*args, **kwargs)
+        return stage(*args, **kwargs)
     finally:
         solo[0] += time.perf_counter() - t0
 
-planner._plan_single = timed_single
+planner._solo_paths = timed_stage
 n, s = {n}, {seed}
 scn = parse_scenario(fleet_scenes.room(n, 5 + (s * 5) % 11, s))
 from mrnav_planner.config import PlannerConfig
@@ -61,7 +62,7 @@ import os
 kids = os.times()
 print("KIDS", kids.children_user + kids.children_system)
 print("RESULT", time.perf_counter() - t, len(p.robots), max(r.reference.t[-1] for r in p.robots),
-      sum(r.reference.t[-1] for r in p.robots), solo[0] if {workers} <= 1 else -1.0)
+      sum(r.reference.t[-1] for r in p.robots), solo[0])
 # the solo stage alone again, twice, in this warmed-up process (no first-call costs): the faster run
 import numpy as np
 from mrnav_planner.path.clearance import SafeModel

@@ -324,6 +324,11 @@ def test_task_list_two_tasks_per_robot(tmp_path, python_exe, ros_env, ros_domain
     # the run ends with the last task: per-robot figures are against each robot's last goal
     by_name = {r["name"]: r for r in metrics["robots"]}
     assert all(by_name[r]["final_position_error_m"] <= 0.02 for r in scn.robot_names)
+    # and against its last task's yaw (robot3's last task has one; the others' have none)
+    for robot in scn.robot_names:
+        yaw = [t for t in tasks if t["robot"] == robot][-1]["goal"][2:]
+        yaw_error = by_name[robot]["final_yaw_error_rad"]
+        assert (yaw_error is None) if not yaw else (yaw_error is not None and abs(yaw_error) <= 0.05), (robot, yaw_error)
     # (robot3's last task has a goal yaw: its final turn in place follows the arrival in position, about 2 s)
     assert metrics["sim_time_s"] <= max(t["arrival_s"] for t in got) + 5.0
 

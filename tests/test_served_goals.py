@@ -1,9 +1,12 @@
-"""bringup --serve scores each robot against where its last plan ends (``task_list.served_goals``). No ROS."""
+"""The goals a run's per-robot metrics are measured against: with --serve where each robot's last plan ends
+(``task_list.served_goals``), with --tasks each robot's last task (``task_list.final_goals``). No ROS."""
 from __future__ import annotations
 
 import math
 
-from mrnav_sim.launch.task_list import served_goals
+from dataclasses import replace
+
+from mrnav_sim.launch.task_list import final_goals, parse_tasks, served_goals
 from mrnav_sim.model.scenario import load_scenario
 from test_graph import PAPER
 
@@ -19,3 +22,16 @@ def test_a_robot_sent_elsewhere_is_scored_against_its_plan_end_the_others_keep_t
     assert scored.task(r2) == scn.task(r2) and scored.task(r3) == scn.task(r3)
     assert scored.robot_names == scn.robot_names and scored.obstacles == scn.obstacles
     assert math.dist(scored.task(r1).goal, scn.task(r1).goal) > 1.0  # it did move: the test is not vacuous
+
+
+def test_a_task_list_run_is_scored_against_each_robots_last_task_goal_and_yaw():
+    scn = load_scenario(PAPER)
+    r1, r2, r3 = scn.robot_names
+    scn = replace(scn, robots=tuple(replace(r, goal_yaw=0.5) for r in scn.robots))  # scenario yaws the tasks replace
+    tasks = parse_tasks([{"robot": r1, "goal": [3.0, 2.0]}, {"robot": r2, "goal": [1.0, 6.3]},
+                         {"robot": r1, "goal": [6.0, 1.0, 1.57]}], scn)
+    scored = final_goals(scn, tasks)
+    assert scored.task(r1).goal == (6.0, 1.0) and scored.task(r1).goal_yaw == 1.57  # its last task, with its yaw
+    assert scored.task(r2).goal == (1.0, 6.3) and scored.task(r2).goal_yaw is None  # a last task without a yaw
+    assert scored.task(r3).goal == scn.task(r3).start and scored.task(r3).goal_yaw is None  # no task: it holds
+    assert [scored.task(n).start for n in scored.robot_names] == [scn.task(n).start for n in scn.robot_names]

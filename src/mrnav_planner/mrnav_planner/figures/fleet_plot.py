@@ -45,6 +45,10 @@ def waits(xy: np.ndarray, dt: float, min_wait: float = 0.5) -> list:
     return out
 
 
+LABELLED_WAITS = 10
+"""Waits that get a text label in panel (a), the longest first (the others are marked by their square only)."""
+
+
 def plot_fleet(scenario: Scenario, plan: Plan, path: str) -> None:
     """Write the three-panel figure to ``path`` (PNG, PDF or SVG)."""
     import matplotlib
@@ -63,6 +67,9 @@ def plot_fleet(scenario: Scenario, plan: Plan, path: str) -> None:
     h = max(len(m) for m in motions)
     t = np.arange(h) * dt
     pos = np.stack([m[np.minimum(np.arange(h), len(m) - 1)] for m in motions], axis=1)  # (h, n, 2)
+    every = sorted(((secs, i, x, y) for i, m in enumerate(motions) for x, y, secs in waits(m, dt)), reverse=True)
+    labelled = {(i, x, y) for secs, i, x, y in every[:LABELLED_WAITS]}  # the longest waits get a label
+    placed_labels: list = []
     for i, (r, m) in enumerate(zip(plan.robots, motions)):
         c = colors[i % len(colors)]
         ax.plot(m[:, 0], m[:, 1], color=c, lw=1.6, label=r.name)
@@ -70,7 +77,12 @@ def plot_fleet(scenario: Scenario, plan: Plan, path: str) -> None:
         ax.plot(*m[-1], "x", color=c, ms=7, mew=2)
         for x, y, secs in waits(m, dt):
             ax.plot(x, y, "s", color=c, ms=6 + min(secs, 30) / 2, alpha=0.5)
-            ax.annotate(f"{r.name} waits {secs:.1f} s", (x, y), fontsize=7, xytext=(4, 4), textcoords="offset points")
+            if (i, x, y) in labelled:
+                # labels near one another are stacked upwards instead of printed over each other
+                up = sum(1 for px, py in placed_labels if abs(px - x) < 0.8 and abs(py - y) < 0.25)
+                placed_labels.append((x, y))
+                ax.annotate(f"{r.name} waits {secs:.1f} s", (x, y), fontsize=7, xytext=(4, 4 + 9 * up),
+                            textcoords="offset points")
         s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pos[:, i], axis=0).T))])
         bx.plot(t, s, color=c, lw=1.3)
         others = np.delete(pos, i, axis=1)
@@ -80,14 +92,18 @@ def plot_fleet(scenario: Scenario, plan: Plan, path: str) -> None:
     need = 2 * scenario.robot.radius + scenario.clearance
     cx.axhline(need, color="k", ls="--", lw=1, label=f"2 radii + clearance = {need:.2f} m")
     cx.axhline(2 * scenario.robot.radius, color="r", ls=":", lw=1, label="contact (2 radii)")
-    ax.set_title(f"{scenario.name}: paths (o start, x goal, squares: waits)")
+    more = f", the {LABELLED_WAITS} longest labelled" if len(every) > LABELLED_WAITS else ""
+    ax.set_title(f"(a) {scenario.name}: paths (o start, x goal, squares: waits{more})", fontsize=10)
     if len(plan.robots) <= 10:
         ax.legend(fontsize=7, loc="best")
     bx.set_ylabel("distance along own path [m]")
-    bx.set_title("space-time view: flat = waiting")
+    bx.set_title("(b) space-time view: flat = waiting", fontsize=10)
+    top = max(3 * need, 1.0)
     cx.set_xlabel("time [s]")
     cx.set_ylabel("nearest other robot [m]")
-    cx.set_ylim(0, max(3 * need, 1.0))
+    cx.set_title(f"(c) distance to the nearest other robot (axis cut at {top:.2f} m: only the near passes show)",
+                 fontsize=10)
+    cx.set_ylim(0, top)
     cx.legend(fontsize=7, loc="upper right")
     fig.tight_layout()
     fig.savefig(path, dpi=110)

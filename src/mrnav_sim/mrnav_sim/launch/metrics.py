@@ -229,7 +229,8 @@ def mission_metrics(scenario: Scenario, logs: list[RobotLog], reached: dict[str,
                             plans.get(log.name, {}), missed.get(log.name, 0), homing_steps.get(log.name, 0))
               for log in logs]
     for r, log in zip(robots, logs):
-        r["arrival_time_s"] = arrival_time(log, scenario.task(log.name).goal) if r["reached_goal"] else None
+        arrived = arrival_time(log, scenario.task(log.name).goal) if r["reached_goal"] else None
+        r["arrival_time_s"] = None if arrived is None else round(arrived, 9)  # k * T without the float noise
         r["final_yaw_error_rad"] = _final_yaw_error(log, scenario.task(log.name).goal_yaw)
     arrivals = [r["arrival_time_s"] for r in robots]
     complete = bool(arrivals) and all(a is not None for a in arrivals)
@@ -244,7 +245,7 @@ def mission_metrics(scenario: Scenario, logs: list[RobotLog], reached: dict[str,
         "real_time_factor": float(sim_time / wall_time) if wall_time > 0 else None,
         # last arrival and sum of arrival times [s] (simulated time from the start); null unless all arrived
         "makespan_s": max(arrivals) if complete else None,
-        "sum_of_costs_s": float(sum(arrivals)) if complete else None,
+        "sum_of_costs_s": round(float(sum(arrivals)), 9) if complete else None,
         "robots": robots,
         "disturbances": scenario.disturbances.as_dict() if scenario.disturbances.active else None,
     }

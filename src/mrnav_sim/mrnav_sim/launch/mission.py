@@ -603,7 +603,7 @@ class Mission:
             try:
                 from mrnav_sim.launch.report_plots import write_figures
 
-                figures = write_figures(self.scenario, logs, plan_report, self.out)
+                figures = write_figures(self.scenario, logs, plan_report, self.out, self._scored)
                 self.notes.append("figures: " + ", ".join(p.name for p in figures))
             except Exception as exc:  # noqa: BLE001 - figures never hide the metrics
                 self.notes.append(f"figures failed: {exc}")

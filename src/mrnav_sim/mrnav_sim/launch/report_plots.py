@@ -4,6 +4,7 @@ Matplotlib (Agg) only here; the cores never import it."""
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Optional
 
 import numpy as np
 
@@ -67,8 +68,12 @@ def _robot_handles(names, colors):
     return [Line2D([], [], color=c, lw=2, label=n) for n, c in zip(names, colors)]
 
 
-def write_figures(scenario: Scenario, logs: list[RobotLog], plan_report: dict, out: Path) -> list[Path]:
-    """Write the run's figures into ``out``; returns their paths."""
+def write_figures(scenario: Scenario, logs: list[RobotLog], plan_report: dict, out: Path,
+                  scored: Optional[Scenario] = None) -> list[Path]:
+    """Write the run's figures into ``out``; returns their paths. Fig. 7 shows the plans of ``plan_report`` with
+    ``scenario``'s starts and goals; the driven paths (Fig. 12) are marked with the goals of ``scored``, the
+    scenario the run's metrics were measured against (a task list's last goals, the goals served; default
+    ``scenario``)."""
     plt = _plt()
     out = Path(out)
     colors = _colors(len(logs))
@@ -117,7 +122,7 @@ def write_figures(scenario: Scenario, logs: list[RobotLog], plan_report: dict, o
         if ref.get("x"):
             ax.plot(ref["x"], ref["y"], "--", color=c, lw=1.5)
         ax.plot(log.pose[:, 0], log.pose[:, 1], "-", color=c, lw=1, alpha=0.9)
-        task = scenario.task(log.name)
+        task = (scored or scenario).task(log.name)
         ax.plot(*task.start, "o", color=c, ms=6)
         ax.plot(*task.goal, "*", color=c, ms=12)
     worst = max((float(np.nanmax(np.hypot(log.err_map[:, 0], log.err_map[:, 1]))) for log in logs

@@ -118,10 +118,12 @@ def parked_scenario(scenario: Scenario) -> dict:
 
 
 def final_goals(scenario: Scenario, tasks: list[Task]) -> Scenario:
-    """The scenario whose goals are each robot's last task goal (its start without tasks): what the run's
-    per-robot metrics are measured against."""
-    last = {t.robot: t.goal for t in tasks}
-    return replace(scenario, robots=tuple(replace(r, goal=last.get(r.name, r.start)) for r in scenario.robots))
+    """The scenario whose goals are each robot's last task goal and yaw (its start and no yaw without tasks): what
+    the run's per-robot metrics are measured against."""
+    last = {t.robot: t for t in tasks}
+    return replace(scenario, robots=tuple(
+        replace(r, goal=last[r.name].goal, goal_yaw=last[r.name].yaw) if r.name in last else
+        replace(r, goal=r.start, goal_yaw=None) for r in scenario.robots))
 
 
 def served_goals(scenario: Scenario, ends: dict, tolerance: float = 1e-3) -> Scenario:

@@ -17,7 +17,7 @@ import sys
 from pathlib import Path
 from typing import Optional
 
-from mrnav_sim.record.bag_run import BagRunError, find_bag, read_run, run_metrics
+from mrnav_sim.record.bag_run import BagRunError, find_bag, read_run, run_metrics, scored_scenario
 from mrnav_sim.launch.output_dir import OutputError, prepare_output_dir
 
 
@@ -48,7 +48,8 @@ def main(argv: Optional[list[str]] = None) -> int:
     if not args.no_plots and any(len(log.t) for log in run.logs):
         from mrnav_sim.launch.report_plots import write_figures
 
-        written += [p.name for p in write_figures(run.scenario, run.logs, run.plan_report, out)]
+        written += [p.name for p in write_figures(run.scenario, run.logs, run.plan_report, out,
+                                                   scored_scenario(run.scenario, run.run))]
     total = sum(run.counts.values())
     print(f"report: {total} messages on {len(run.counts)} topics; scenario '{run.scenario.name}', "
           f"{len(run.logs)} robots, {metrics['sim_time_s']:.1f} s simulated, all reached: "
