@@ -95,6 +95,8 @@ def test_planned_reference_turns_at_start_and_goal_and_keeps_its_wheels_within_l
         _, wheels = reference_wheel_speeds(ref.xy, T, scn.robot, initial_yaw=float(ref.yaw[0]), turn_yaw=ref.yaw)
         assert r.peak_wheel_speed == pytest.approx(float(np.max(np.abs(wheels))))
         assert r.peak_wheel_speed <= scn.robot.max_wheel_speed
+        steps = np.abs(np.diff(np.vstack([np.zeros((1, 2)), wheels, np.zeros((1, 2))]), axis=0))
+        assert r.peak_wheel_step == pytest.approx(float(steps.max())) and r.peak_wheel_step > 0
         assert any("turns in place at the start" in n for n in r.notes)
 
 

@@ -121,6 +121,9 @@ class RobotPlan:
         Largest wheel rim speed needed to follow the reference [m/s].
     notes : tuple of str
         What was done beyond the plain pipeline (fall-backs, re-planning).
+    peak_wheel_step : float
+        Largest change of a wheel rim speed from one sample of the reference to the next [m/s]: tight turns
+        and stops of the reference itself show here (a controller's commands can change no less).
     """
 
     name: str
@@ -136,6 +139,7 @@ class RobotPlan:
     clearance_m: float
     peak_wheel_speed: float
     notes: tuple = ()
+    peak_wheel_step: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -428,7 +432,8 @@ def plan(scenario: Scenario, seed: int = 0, config: Optional[PlannerConfig] = No
                                 length_m=polyline_length(s.timed.xy), planning_time_s=s.seconds,
                                 iterations=s.iterations, cost_history=s.history, start_delay_s=d * dt,
                                 curve=s.curve, clearance_m=s.clearance, peak_wheel_speed=s.timed.peak_wheel_speed,
-                                notes=tuple(s.notes)))
+                                notes=tuple(s.notes),
+                                peak_wheel_step=_wheel_figures(s.timed.xy, s.timed.yaw, dt, scn.robot)[1]))
     return Plan(scenario=scn.name, seed=int(seed), robots=tuple(robots), notes=tuple(notes))
 
 
@@ -594,6 +599,17 @@ class _TurningCoordinator(coordination.Coordinator):
         if delayed and not coordination.clear_of(xy, others, self.cfg.distance):
             return coordination.Blocked(tuple(xy[0]), -1, 0)
         return coordination.Placed(xy, yaw, got.option, got.waited + delayed, got.notes)
+
+
+def _wheel_figures(xy: np.ndarray, yaw: np.ndarray, dt: float, robot) -> tuple[float, float]:
+    """(largest wheel rim speed [m/s], largest change of one from a sample to the next [m/s]) of the reference
+    ``xy`` (K, 2) [m], ``yaw`` (K,) [rad] every ``dt`` [s] (the wheel speeds that make the model pass through it),
+    the robot at rest before and after it."""
+    _, wheels = reference_wheel_speeds(xy, dt, robot, initial_yaw=float(yaw[0]), turn_yaw=yaw)
+    if not len(wheels):
+        return 0.0, 0.0
+    rest = np.zeros((1, 2))
+    return float(np.max(np.abs(wheels))), float(np.max(np.abs(np.diff(np.vstack([rest, wheels, rest]), axis=0))))
 
 
 def _smoother(scn: Scenario) -> Callable:
@@ -863,7 +879,7 @@ def _coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: li
             xy, yaw = np.vstack([xy, xy]), np.concatenate([yaw, yaw])
         k = np.arange(len(xy))
         ref = Reference(t=(k0 + k) * dt, x=xy[:, 0].copy(), y=xy[:, 1].copy(), yaw=yaw.copy())
-        _, wheels = reference_wheel_speeds(xy, dt, scn.robot, initial_yaw=float(yaw[0]), turn_yaw=yaw)
+        peak, step = _wheel_figures(xy, yaw, dt, scn.robot)
         notes_i = list(s.notes)
         if p.option.label != "first choice":
             notes_i.append(f"{p.option.label} instead of the first-choice path, to keep clear of other robots")
@@ -875,6 +891,5 @@ def _coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: li
                                 length_m=polyline_length(xy), planning_time_s=s.seconds + share,
                                 iterations=s.iterations, cost_history=s.history, start_delay_s=k0 * dt,
                                 curve=p.option.kind, clearance_m=p.option.clearance,
-                                peak_wheel_speed=float(np.max(np.abs(wheels))) if len(wheels) else 0.0,
-                                notes=tuple(notes_i)))
+                                peak_wheel_speed=peak, notes=tuple(notes_i), peak_wheel_step=step))
     return Plan(scenario=scn.name, seed=int(seed), robots=tuple(robots), notes=tuple(notes))

@@ -16,6 +16,7 @@
                  "curve": str,                 # spline | polynomial | polyline
                  "clearance_m": float,         # smallest exact distance to obstacles and walls [m]
                  "peak_wheel_speed": float,    # [m/s]
+                 "peak_wheel_step": float,     # largest change of a wheel speed from one sample to the next [m/s]
                  "notes": [str, ...]}, ...],
      "notes": [str, ...]}
 """
@@ -53,6 +54,7 @@ def plan_to_dict(plan: Plan) -> dict:
             "curve": r.curve,
             "clearance_m": round(r.clearance_m, 6),
             "peak_wheel_speed": round(r.peak_wheel_speed, 6),
+            "peak_wheel_step": round(r.peak_wheel_step, 6),
             "notes": list(r.notes),
         })
     return {"scenario": plan.scenario, "seed": plan.seed, "robots": robots, "notes": list(plan.notes)}
