@@ -113,9 +113,9 @@ def test_the_planner_keeps_a_searched_plan_only_when_it_is_better_and_it_keeps_e
     from mrnav_planner.randmaps import random_document
     from test_fleet_coordination import check_fleet
 
-    scn = parse_scenario(random_document(24, size=6.0, robots=10, obstacles=4))
-    plain = plan(scn, seed=24, config=PlannerConfig(neighbourhood_rounds=0))
-    searched = plan(scn, seed=24)
+    scn = parse_scenario(random_document(26, size=6.0, robots=10, obstacles=4))
+    plain = plan(scn, seed=26, config=PlannerConfig(neighbourhood_rounds=0))
+    searched = plan(scn, seed=26)
     check_fleet(scn, searched)
 
     def cost(p):

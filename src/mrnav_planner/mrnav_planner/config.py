@@ -46,6 +46,10 @@ class PlannerConfig:
     polynomial_degree: int = field(default=6, metadata=param("maximum degree of the polynomial y(x) option"))
     ramp_time: float = field(default=1.0, metadata=param(
         "duration of the smooth (raised-cosine) speed ramps at start and stop", "s"))
+    max_wheel_acceleration: float = field(default=0.5, metadata=param(
+        "largest wheel acceleration a reference's turns may ask: where a tight turn at the nominal speed would "
+        "change a wheel speed faster (a detour's corner), the reference drives it slower (path/corner_speed.py); "
+        "0: no limit", "m/s^2"))
     # Turns in place (start and goal yaw, see path/turns.py)
     turn_threshold: float = field(default=0.5, metadata=param(
         "a robot whose start yaw differs from its path's first direction by more than this turns in place "
@@ -113,7 +117,7 @@ class PlannerConfig:
                     or value <= 0:
                 raise ValueError(f"parameter {name!r} must be > 0, got {value!r}")
         for name in ("pso_inertia", "pso_c1", "pso_c2", "pso_tolerance", "pso_penalty", "max_delay", "detour_gain",
-                     "coordination_time_limit", "turn_threshold"):
+                     "coordination_time_limit", "turn_threshold", "max_wheel_acceleration"):
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
                 raise ValueError(f"parameter {name!r} must be >= 0, got {value!r}")

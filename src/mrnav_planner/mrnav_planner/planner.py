@@ -236,7 +236,8 @@ def _reference(scn: Scenario, cfg: PlannerConfig, path: np.ndarray, obstacles, n
         curve = make()
         first_kind = first_kind or curve.kind
         try:
-            timed = timing.time_curve(curve, scn.sample_time, scn.nominal_speed, scn.robot, cfg.ramp_time)
+            timed = timing.time_curve(curve, scn.sample_time, scn.nominal_speed, scn.robot, cfg.ramp_time,
+                                      max_wheel_step=cfg.max_wheel_acceleration * scn.sample_time)
         except timing.TimingError as exc:
             last_reason = str(exc)
             continue
@@ -440,8 +441,14 @@ def plan(scenario: Scenario, seed: int = 0, config: Optional[PlannerConfig] = No
 def _option(single_or_timed, waypoints: np.ndarray, kind: str, clear: float, label: str) -> coordination.Option:
     timed = single_or_timed
     curve = smoothing.polyline_curve(timed.xy)  # the exactly checked reference polyline itself
+    cap = None
+    if timed.speed_cap is not None:  # the cap along the curve's arc length, at the samples' chord lengths
+        grid, speeds = timed.speed_cap
+        chord = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(timed.xy, axis=0).T))])
+        first = np.flatnonzero(np.concatenate([[True], np.diff(chord) > 0.0]))
+        cap = (chord[first], np.interp(timed.s[first], grid, speeds))
     return coordination.Option(waypoints=waypoints, curve=curve, solo_xy=timed.xy, solo_yaw=timed.yaw, kind=kind,
-                               clearance=clear, speed=max(timed.speed, 1e-6), label=label)
+                               clearance=clear, speed=max(timed.speed, 1e-6), label=label, speed_cap=cap)
 
 
 def _leg(cfg: PlannerConfig, model: SafeModel, a: np.ndarray, b: np.ndarray, search: bool = True,

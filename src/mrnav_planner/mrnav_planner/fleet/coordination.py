@@ -46,7 +46,9 @@ class Option:
 
     ``waypoints`` (M, 2) [m] is the polyline the reference goes through, ``kind`` the curve kind,
     ``clearance`` its exact distance to obstacles [m], ``speed`` the nominal speed it was timed at [m/s],
-    ``label`` what it is (``first choice``, ``detour via (x, y)``, ...).
+    ``label`` what it is (``first choice``, ``detour via (x, y)``, ...). ``speed_cap``: where its solo timing drives
+    tight turns slower (:mod:`mrnav_planner.path.corner_speed`), that speed cap along ``curve`` (arc lengths (G,)
+    [m], speeds (G,) [m/s]), which every timing tuned along it keeps too; None: the nominal speed only.
     """
 
     waypoints: np.ndarray
@@ -57,6 +59,7 @@ class Option:
     clearance: float
     speed: float
     label: str
+    speed_cap: Optional[tuple] = None
 
 
 @dataclass
@@ -250,7 +253,8 @@ class Coordinator:
         st = self._stations.get(key)
         if st is None or st[0] is not option.curve:  # one station profile per path, for every timing tried on it
             st = (option.curve, Stations(self.tuning_curve(option), option.speed, self.cfg.dt,
-                                         levels_for(option.speed, self.cfg.dt, self.cfg.max_acceleration)))
+                                         levels_for(option.speed, self.cfg.dt, self.cfg.max_acceleration),
+                                         cap=option.speed_cap, cap_length=option.curve.length))
             self._stations[key] = st
         st = st[1]
         res = tune(st, others, self.cfg.distance + self.margin, limit, give_up=give_up)

@@ -59,15 +59,29 @@ class Blocked:
 
 
 class Stations:
-    """The path cut into stations ``i ds`` (``xy`` (N, 2) [m], ``yaw`` (N,) [rad]) for ``levels`` speed steps."""
+    """The path cut into stations ``i ds`` (``xy`` (N, 2) [m], ``yaw`` (N,) [rad]) for ``levels`` speed steps.
 
-    def __init__(self, curve: Curve, speed: float, dt: float, levels: int):
+    ``cap`` (arc lengths (G,) [m], speeds (G,) [m/s]), optional: a speed cap along the path (tight turns driven
+    slower, :mod:`mrnav_planner.path.corner_speed`), its arc lengths measured on a curve ``cap_length`` [m] long
+    (default: ``curve``'s; scaled to it). ``max_level`` (N,) int is then the fastest level at each station
+    (at least 1), or None where the cap never binds.
+    """
+
+    def __init__(self, curve: Curve, speed: float, dt: float, levels: int, cap: Optional[tuple] = None,
+                 cap_length: Optional[float] = None):
         self.levels = int(levels)
         ds = speed * dt / self.levels
         n = max(int(math.ceil(curve.length / ds - 1e-9)), 1) + 1
         self.ds = curve.length / (n - 1) if curve.length > 0 else ds
         self._curve = curve
         self.xy = curve.position(np.arange(n) * self.ds)
+        self.max_level = None
+        if cap is not None and curve.length > 0:
+            along = np.arange(n) * self.ds * ((cap_length or curve.length) / curve.length)
+            fastest = np.floor(np.interp(along, cap[0], cap[1]) / (self.ds / dt) + 1e-9)
+            fastest = np.clip(fastest, 1, self.levels).astype(np.int64)
+            if np.any(fastest < self.levels):
+                self.max_level = fastest
         self.box = (self.xy.min(axis=0), self.xy.max(axis=0))  # bounding box (2,), (2,) [m]
         # the coarse stations (every ``levels``-th one) in blocks for the conflict queries: ``levels``
         # times fewer pairs, and most of them taken a block at a time
@@ -288,8 +302,9 @@ def tune(stations: Stations, others: "Traffic | Sequence[np.ndarray]", distance:
     # the free prefix: stations below ``first_hit`` are never near another robot
     k0, p0, l0 = 0, 0, 0
     if prefix:
+        capped = [] if stations.max_level is None else [int(np.argmax(stations.max_level < m))]
         first_hit = min(([int(moving.lo.min())] if len(moving.lo) else []) +
-                        [int(idx.min()) for _, idx, _ in parked] + [n_all - 1])
+                        [int(idx.min()) for _, idx, _ in parked] + capped + [n_all - 1])
         room = first_hit - (m * (m + 1) + 2 * m)  # keep room to stop and start again before it
         if room > 0:
             fast = _fast_profile(m, int(room // max(m, 1)) + m + 1)
@@ -318,6 +333,11 @@ def tune(stations: Stations, others: "Traffic | Sequence[np.ndarray]", distance:
     next_hit = hit_k[ptr] if ptr < len(hit_k) else -1
     settled = max(hit_k[-1] if hit_k else -1, goal_last)  # from then on only the parked robots change the free set
     forward = _steps(m)[0]
+    if stations.max_level is not None:  # the levels allowed at each station (bit i: station p0 + i), level 0 always
+        fastest = stations.max_level[p0:]
+        allowed = [everything] + [_bits(np.flatnonzero(fastest >= lv), n) for lv in range(1, m + 1)]
+        capped_forward = _steps(m)[2]
+        forward = lambda reach, free: capped_forward(reach, free, allowed)  # noqa: E731
     if give_up:  # the fewest samples still needed to cover d stations and stop: see _samples_to_rest
         to_rest = _samples_to_rest(m)
         ramp = len(to_rest) - 1
@@ -394,7 +414,8 @@ def _steps(m: int) -> tuple:
 
     ``forward(reach, free)``: the reachable sets (m + 1 int bit sets, bit i: station i) one sample
     later: level l at k-1 may go to l-1, l, l+1 at k, then moves l stations, onto ``free`` stations;
-    ``backward(b, prev)``: the states of ``prev`` (the reachable sets at k-1) that lead into ``b`` at k.
+    ``backward(b, prev)``: the states of ``prev`` (the reachable sets at k-1) that lead into ``b`` at k;
+    ``capped(reach, free, allowed)``: ``forward`` onto the stations of ``allowed[l]`` only at level l (a speed cap).
     """
     r = [f"r{lv}" for lv in range(m + 1)]
     # pair l: level l or l + 1 (``m`` >= 1, so there is at least one pair)
@@ -404,12 +425,16 @@ def _steps(m: int) -> tuple:
     forward = "\n".join([f"def forward(reach, free):", f"    {', '.join(r)} = reach"] + pairs + [
         "    return [" + ", ".join(f"({src} << {lv}) & free" if lv else f"{src} & free"
                                for lv, src in enumerate(into)) + "]"])
+    # with a speed cap: level l only onto the stations of allowed[l]
+    capped = "\n".join([f"def capped(reach, free, allowed):", f"    {', '.join(r)} = reach"] + pairs + [
+        "    return [" + ", ".join(f"({src} << {lv}) & free & allowed[{lv}]" if lv else f"{src} & free"
+                               for lv, src in enumerate(into)) + "]"])
     backward = "\n".join([f"def backward(b, prev):", f"    {', '.join(f'b{lv}' for lv in range(m + 1))} = b",
                           f"    {', '.join(r)} = {', '.join(f'b{lv} >> {lv}' for lv in range(m + 1))}"] + pairs + [
         "    return [" + ", ".join(f"{src} & prev[{lv}]" for lv, src in enumerate(into)) + "]"])
     space: dict = {}
-    exec(compile(forward + "\n" + backward, f"<velocity tuning steps, {m} levels>", "exec"), space)
-    return space["forward"], space["backward"]
+    exec(compile(forward + "\n" + backward + "\n" + capped, f"<velocity tuning steps, {m} levels>", "exec"), space)
+    return space["forward"], space["backward"], space["capped"]
 
 
 def _read_back(history: list, k_end: int, n: int, m: int, l0: int) -> np.ndarray:

@@ -9,29 +9,38 @@ is the start, the last sample is exactly the goal. Heading is the curve's
 tangent. Wheel speeds are checked with
 :func:`mrnav_sim.model.kinematics.reference_wheel_speeds` (the speeds that make the
 Eqs. 1-3 model pass exactly through the samples); when they exceed the
-limit, the speed is lowered and the curve retimed.
+limit, the speed is lowered and the curve retimed. Optionally tight turns are then
+driven slower, where the wheel speeds would change too fast from one sample to the
+next (:mod:`.corner_speed`).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 import math
+from typing import Optional
 
 import numpy as np
 
 from mrnav_sim.model.kinematics import RobotParams, reference_wheel_speeds
 
+from mrnav_planner.path.corner_speed import slow_corners
 from mrnav_planner.path.smoothing import Curve
 
 
 @dataclass(frozen=True)
 class Timed:
-    """Samples k = 0..K every ``T``: ``s`` arc length [m], ``xy`` (K+1, 2) [m], ``yaw`` [rad], peak speed [m/s]."""
+    """Samples k = 0..K every ``T``: ``s`` arc length [m], ``xy`` (K+1, 2) [m], ``yaw`` [rad], peak speed [m/s].
+
+    ``speed_cap``: where tight turns are driven slower (:mod:`.corner_speed`), the speed cap the timing keeps,
+    (arc lengths (G,) [m] along the curve, speeds (G,) [m/s]); None when the nominal ``speed`` is the only one.
+    """
 
     s: np.ndarray
     xy: np.ndarray
     yaw: np.ndarray
     speed: float
     peak_wheel_speed: float
+    speed_cap: Optional[tuple] = None
 
     @property
     def duration(self) -> float:
@@ -65,8 +74,12 @@ def arc_length_profile(length: float, dt: float, speed: float, ramp_time: float)
 
 
 def time_curve(curve: Curve, dt: float, speed: float, robot: RobotParams, ramp_time: float = 1.0,
-               attempts: int = 6) -> Timed:
+               attempts: int = 6, max_wheel_step: float = 0.0) -> Timed:
     """Sample ``curve`` every ``dt`` [s] at ``speed`` [m/s], lowering the speed until wheels are within limits.
+
+    With ``max_wheel_step`` [m/s] > 0, tight turns are then driven slower where a wheel speed would change by
+    more than that from one sample to the next (:func:`.corner_speed.slow_corners`, slowing down and speeding up
+    no harder than the ramps, ``pi v / (2 ramp_time)``); the rest of the timing stays as it was.
 
     Raises
     ------
@@ -82,8 +95,18 @@ def time_curve(curve: Curve, dt: float, speed: float, robot: RobotParams, ramp_t
         _, wheels = reference_wheel_speeds(xy, dt, robot, initial_yaw=float(yaw[0]))
         peak = float(np.max(np.abs(wheels))) if len(wheels) else 0.0
         if peak <= robot.max_wheel_speed:
+            cap = None
+            if max_wheel_step > 0:
+                slowed, _, got = slow_corners(curve, s, dt, robot, max_wheel_step, math.pi * v / (2.0 * ramp_time),
+                                              float(yaw[0]))
+                if got is not None:
+                    xy2, yaw2 = curve.position(slowed), curve.heading(slowed)
+                    _, wheels = reference_wheel_speeds(xy2, dt, robot, initial_yaw=float(yaw2[0]))
+                    peak2 = float(np.max(np.abs(wheels)))
+                    if peak2 <= robot.max_wheel_speed:  # (slower: always, but checked)
+                        s, xy, yaw, peak, cap = slowed, xy2, yaw2, peak2, got
             yaw = (yaw + math.pi) % (2 * math.pi) - math.pi
-            return Timed(s=s, xy=xy, yaw=yaw, speed=v, peak_wheel_speed=peak)
+            return Timed(s=s, xy=xy, yaw=yaw, speed=v, peak_wheel_speed=peak, speed_cap=cap)
         v *= 0.6
     raise TimingError(f"wheel speeds reach {peak:.2f} m/s > limit {robot.max_wheel_speed:g} m/s even at "
                       f"{v / 0.6:.3f} m/s along the path")

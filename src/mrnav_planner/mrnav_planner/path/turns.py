@@ -107,5 +107,5 @@ def add_turns(timed: Timed, dt: float, limits: TurnLimits, start_yaw: Optional[f
     if not notes:
         return timed, notes
     yaw = np.asarray(wrap_angle(yaw), dtype=float)
-    return Timed(s=s, xy=xy, yaw=yaw, speed=timed.speed, peak_wheel_speed=peak), notes
+    return Timed(s=s, xy=xy, yaw=yaw, speed=timed.speed, peak_wheel_speed=peak, speed_cap=timed.speed_cap), notes
 

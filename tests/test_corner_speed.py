@@ -1,0 +1,151 @@
+"""Tight turns driven slower: the solo timing's speed cap (path/corner_speed.py) and the velocity tuning that keeps it.
+
+Core tests (no ROS). A detour through a via point makes a hairpin that, at the nominal speed, changes a wheel speed
+by about 0.27 m/s in one 0.1 s sample; the timing must bring every change within the limit, keep the rest of the
+timing, stay within the acceleration limit, and a velocity-tuned timing along the same path must keep the cap.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from mrnav_sim.model.kinematics import RobotParams
+from mrnav_planner.config import PlannerConfig
+from mrnav_planner.fleet.velocity_tuning import Stations, Tuned, levels_for, tune
+from mrnav_planner.path import smoothing
+from mrnav_planner.path.corner_speed import reachable_cap, retime, slow_corners, wheel_steps
+from mrnav_planner.path.timing import time_curve
+
+DT = 0.1
+ROBOT = RobotParams(radius=0.15, wheel_radius=0.075, wheel_base=0.2, max_wheel_speed=1.0)
+# a detour through the via point (6.902, 4.448) of a 25-robot room (bench/fleet_scenes.room(25, 10, 1), robot14)
+HAIRPIN = np.array([[6.116, 0.339], [6.272, 3.696], [6.301, 3.84], [6.357, 3.976], [6.439, 4.098], [6.543, 4.202],
+                    [6.902, 4.448], [6.455, 4.668], [6.344, 4.742], [6.25, 4.836], [6.176, 4.947], [6.125, 5.07],
+                    [6.099, 5.2], [6.099, 5.334], [6.125, 5.464], [6.176, 5.587], [6.25, 5.698], [9.573, 9.542]])
+STEP = PlannerConfig().max_wheel_acceleration * DT
+
+
+def _arrival_times(s: np.ndarray, at: np.ndarray) -> np.ndarray:
+    """Times [s] at which the timing ``s`` (every DT) first reaches the arc lengths ``at``."""
+    return np.interp(at, s, np.arange(len(s)) * DT)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_the_reachable_cap_is_the_forward_and_backward_pass(seed):
+    rng = np.random.default_rng(seed)
+    s = np.cumsum(rng.uniform(0.001, 0.01, 400))
+    cap = np.where(rng.random(400) < 0.05, rng.uniform(0.01, 0.1, 400), 0.15)
+    got = reachable_cap(s, cap, 0.2)
+    v = cap.copy()  # the textbook two passes
+    for j in range(1, len(s)):
+        v[j] = min(v[j], math.sqrt(v[j - 1] ** 2 + 0.4 * (s[j] - s[j - 1])))
+    for j in range(len(s) - 2, -1, -1):
+        v[j] = min(v[j], math.sqrt(v[j + 1] ** 2 + 0.4 * (s[j + 1] - s[j])))
+    assert np.allclose(got, v, rtol=0, atol=1e-12)
+    assert np.all(got <= cap + 1e-12)
+
+
+def test_a_hairpin_is_driven_slower_until_no_wheel_speed_steps_beyond_the_limit():
+    curve = smoothing.spline_curve(HAIRPIN, 0.25)
+    plain = time_curve(curve, DT, 0.15, ROBOT, 1.0)
+    before = wheel_steps(plain.xy, DT, ROBOT, float(plain.yaw[0]))
+    assert before.max() > 4 * STEP  # (0.27 m/s in one sample at the nominal speed)
+    slowed = time_curve(curve, DT, 0.15, ROBOT, 1.0, max_wheel_step=STEP)
+    after = wheel_steps(slowed.xy, DT, ROBOT, float(slowed.yaw[0]))
+    assert after.max() <= STEP
+    assert slowed.speed_cap is not None and plain.speed_cap is None
+    # the same path from the same start to the same goal, later, never ahead of the plain timing
+    assert np.allclose(slowed.xy[[0, -1]], plain.xy[[0, -1]])
+    assert len(slowed.s) > len(plain.s)
+    at = np.linspace(0.0, curve.length, 400)[1:]
+    assert np.all(_arrival_times(slowed.s, at) >= _arrival_times(plain.s, at) - 1e-9)
+    # speed changes within the planner's acceleration limit, the wheels within theirs
+    v = np.diff(slowed.s) / DT
+    assert np.max(np.abs(np.diff(v))) / DT <= PlannerConfig().max_acceleration
+    assert slowed.peak_wheel_speed <= ROBOT.max_wheel_speed
+    # only the corner is slower: the first 3 m keep their timing
+    head = at[at < 3.0]
+    assert np.allclose(_arrival_times(slowed.s, head), _arrival_times(plain.s, head), atol=0.05)
+
+
+def test_a_gentle_curve_keeps_its_timing_exactly():
+    arc = np.column_stack([np.cos(np.linspace(0, 1.5, 40)), np.sin(np.linspace(0, 1.5, 40))]) * 2.0
+    curve = smoothing.spline_curve(arc, 0.25)
+    plain = time_curve(curve, DT, 0.15, ROBOT, 1.0)
+    capped = time_curve(curve, DT, 0.15, ROBOT, 1.0, max_wheel_step=STEP)
+    assert capped.speed_cap is None
+    assert np.array_equal(capped.s, plain.s) and np.array_equal(capped.xy, plain.xy)
+
+
+def test_a_polyline_vertex_is_not_slowed_for_nothing():
+    """A polyline turns at a vertex within one sample at any speed: the cap stops once slower does not help."""
+    curve = smoothing.polyline_curve(np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]]))
+    plain = time_curve(curve, DT, 0.15, ROBOT, 1.0)
+    s, worst, cap = slow_corners(curve, plain.s, DT, ROBOT, STEP, 0.2, 0.0)
+    assert worst > STEP  # (no speed helps)
+    assert len(s) - len(plain.s) < 200  # it gave up at the floor, not after crawling for minutes
+
+
+def test_retime_without_a_binding_cap_keeps_the_samples():
+    curve = smoothing.polyline_curve(np.array([[0.0, 0.0], [2.0, 0.0]]))
+    plain = time_curve(curve, DT, 0.15, ROBOT, 1.0)
+    grid = np.linspace(0.0, 2.0, 401)
+    again = retime(plain.s, DT, grid, np.full(401, 0.5), 0.2)
+    assert len(again) == len(plain.s) and np.allclose(again, plain.s, atol=1e-9)
+
+
+def test_a_velocity_tuned_timing_keeps_the_solo_timings_speed_cap():
+    """A robot that must wait for another passes the hairpin no faster than the solo timing's cap allows."""
+    curve = smoothing.spline_curve(HAIRPIN, 0.25)
+    solo = time_curve(curve, DT, 0.15, ROBOT, 1.0, max_wheel_step=STEP)
+    poly = smoothing.polyline_curve(solo.xy)
+    grid, speeds = solo.speed_cap
+    chord = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(solo.xy, axis=0).T))])
+    cap = (chord, np.interp(solo.s, grid, speeds))
+    m = levels_for(0.15, DT, 0.25)
+    free = Stations(poly, 0.15, DT, m)
+    capped = Stations(poly, 0.15, DT, m, cap=cap)
+    assert free.max_level is None and capped.max_level is not None and capped.max_level.min() < m
+    # another robot crosses the first leg at 1.5 m while this one would be there: it must slow down or wait
+    other = np.column_stack([np.full(300, 6.2 - 1.0), np.full(300, 1.8)]) + \
+        np.column_stack([np.linspace(0.0, 2.0, 300), np.zeros(300)])
+    got, plain = tune(capped, [other], 0.36, 2000), tune(free, [other], 0.36, 2000)
+    assert isinstance(got, Tuned) and isinstance(plain, Tuned)
+    assert got.waited > 0
+    assert got.arrival >= plain.arrival
+    # every sample's speed within the cap at the station it reaches (one level of rounding: ds / T)
+    idx = np.array([int(np.argmin(np.hypot(*(capped.xy - p).T))) for p in got.xy])
+    speed = np.hypot(*np.diff(got.xy, axis=0).T) / DT
+    allowed = capped.max_level[idx[1:]] * capped.ds / DT
+    assert np.all(speed <= allowed + 1e-6)
+    steps = wheel_steps(got.xy, DT, ROBOT, float(got.yaw[0]))
+    plain_steps = wheel_steps(plain.xy, DT, ROBOT, float(plain.yaw[0]))
+    assert steps.max() < 0.5 * plain_steps.max()
+
+
+def test_the_corridor_with_a_bay_steps_into_it_within_the_wheel_acceleration_limit():
+    """The shipped corridor: robot2 steps into the bay through a via point; uncapped its wheel speeds change by
+    0.079 m/s in one sample there, capped by at most ``max_wheel_acceleration`` x T, a little later."""
+    from pathlib import Path
+
+    from mrnav_sim.model.scenario import load_scenario
+    from mrnav_planner.fleet.coordination import first_conflict
+    from mrnav_planner.planner import plan
+
+    scn = load_scenario(Path(__file__).resolve().parents[1] / "config" / "corridor_passing_bay.yaml")
+    capped = plan(scn)
+    loose = plan(scn, config=PlannerConfig(max_wheel_acceleration=0.0))
+    step = PlannerConfig().max_wheel_acceleration * scn.sample_time
+    assert max(r.peak_wheel_step for r in loose.robots) > 1.5 * step
+    assert max(r.peak_wheel_step for r in capped.robots) <= step
+    bay = capped.robot("robot2")
+    assert any("detour via" in n for n in bay.notes)
+    assert bay.reference.t[-1] > loose.robot("robot2").reference.t[-1]
+    motions = []
+    for r in capped.robots:  # still apart at every instant, exact between samples
+        k0 = int(round(r.reference.t[0] / scn.sample_time))
+        motions.append(np.vstack([np.repeat(r.reference.xy[:1], k0, axis=0), r.reference.xy]))
+    need = 2 * scn.robot.radius + scn.clearance
+    assert first_conflict(motions[0], motions[1:], need - 1e-9) is None
