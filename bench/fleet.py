@@ -1,6 +1,6 @@
 """Fleet coordination benchmark: the space-time planner, the former start-delay planner and ORCA, side by side.
 
-Run: ``.venv/bin/python bench/fleet.py [--only NAME ...] [--no-orca] [--scale] [--delays-up-to N]``
+Run: ``.venv/bin/python bench/fleet.py [--only NAME ...] [--no-orca] [--scale] [--delays-up-to N] [--more-rooms]``
 
 Families (bench/fleet_scenes.py, fixed seeds): antipodal circle swaps of 4, 8, 16, 32 robots (open
 and with a central pillar), rotations, corridors 0.8 to 1.2 m wide with and without a bay,
@@ -19,6 +19,8 @@ For every instance and planner:
 * **min sep**: smallest centre distance [m] over the driven trajectories.
 * **time**: planning wall time [s] (ORCA: the compute time of its whole run).
 
+``--more-rooms`` runs, instead of the families, 12 more random rooms (8 of 25 robots, 4 of 50;
+``fleet_scenes.MORE_ROOMS``): how the planners do beyond the table's few rooms per size.
 ``--scale`` adds the 100 m x 100 m map with 10 robots: planning time and peak memory (RSS of a
 child process that only plans). Figures are measured on this machine as it is (shared): the load
 average is printed with them.
@@ -158,9 +160,12 @@ def main(argv=None) -> int:
                     help="run the former start-delay planner only on instances of at most N robots "
                          "(it takes minutes on the 50-robot rooms; default 30)")
     ap.add_argument("--scale", action="store_true", help="also the 100 m map with 10 robots")
+    ap.add_argument("--more-rooms", action="store_true",
+                    help="instead of the families, more random rooms (fleet_scenes.MORE_ROOMS: 8 of 25 robots, 4 of 50)")
     args = ap.parse_args(argv)
+    cases = fleet_scenes.more_rooms() if args.more_rooms else fleet_scenes.families()
     if args.only is not None:
-        names = [doc["name"] for _family, doc in fleet_scenes.families()]
+        names = [doc["name"] for _family, doc in cases]
         if not any(o in n for o in args.only for n in names):
             ap.error(f"--only {' '.join(args.only)}: no instance name contains it; the names: {', '.join(names)}")
     from mrnav_sim.model.kinematics import RobotParams
@@ -169,7 +174,7 @@ def main(argv=None) -> int:
     rows: dict = {}
     t_all = time.perf_counter()
     print(f"load average at start: {os.getloadavg()[0]:.1f} (2 cores, shared)", flush=True)
-    for family, doc in fleet_scenes.families():
+    for family, doc in cases:
         if args.only and not any(o in doc["name"] for o in args.only):
             continue
         scn = parse_scenario(doc)

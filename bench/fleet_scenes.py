@@ -101,6 +101,17 @@ GROUPS = {"random rooms (10, 25 and 50 robots)": ("room 10", "room 25", "room 50
 of 4 to 32 robots are one: the rows of its sizes, together (the table keeps a row per size too)."""
 
 
+MORE_ROOMS = ((25, range(4, 12)), (50, range(3, 7)))
+"""Room sizes and seeds of :func:`more_rooms` (none of them in :func:`families`)."""
+
+
+def more_rooms() -> list:
+    """(family, document) pairs of more random rooms (``MORE_ROOMS``: 8 of 25 robots, 4 of 50), generated as
+    :func:`families`' rooms are: how the planner does beyond the main table's few rooms per size."""
+    return [(f"room {n}, seeds {seeds[0]}-{seeds[-1]}", room(n, 5 + (s * 5) % 11, s))
+            for n, seeds in MORE_ROOMS for s in seeds]
+
+
 def families() -> list:
     """(family, document) pairs of the whole benchmark, in a fixed order."""
     out = []

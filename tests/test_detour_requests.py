@@ -107,3 +107,75 @@ def test_a_room_plans_the_same_with_the_parked_robot_rejects_as_without_them(mon
     for a, b in zip(with_rejects.robots, without.robots):
         for field in ("t", "x", "y", "yaw"):
             assert np.array_equal(getattr(a.reference, field), getattr(b.reference, field)), (a.name, field)
+
+
+def test_a_robot_that_would_arrive_late_gets_searched_detours_only_with_search_late():
+    """``Settings.search_late``: quarter-orbit detour legs (here: the only way round) are searched for a robot
+    whose best timing arrives more than that late, not only for one with no timing at all."""
+    from mrnav_sim.model.kinematics import RobotParams
+    from mrnav_planner.path.timing import time_curve
+
+    def timed(points):
+        t = time_curve(smoothing.spline_curve(np.array(points, float), 0.25), DT, 0.15, RobotParams())
+        return option_of(t.xy, t.yaw, t.speed)
+
+    first = timed([[0.0, 0.0], [6.0, 0.0]])
+    around = timed([[0.0, 0.0], [3.0, 1.2], [6.0, 0.0]])
+    around.label = "detour via (3.00, 1.20)"
+    # another robot crawls across the path at x = 3 (0.02 m/s) and keeps the crossing until about 43 s
+    k = np.arange(2000)
+    crosser = np.column_stack([np.full(len(k), 3.0), -0.5 + 0.002 * k])
+    asked = []
+
+    def builder(i, via, discs, search=True):  # straight legs never get round; a searched leg does
+        asked.append(bool(search))
+        return (around, True) if search else (None, False)
+
+    results = {}
+    for late in (0.0, 5.0):
+        asked.clear()
+        settings = Settings(distance=DIST, dt=DT, max_acceleration=ACC, max_wait=120.0, detour_gain=1.0,
+                            detour_offsets=(0.4, 0.8), max_reorders=0, search_late=late)
+        got = Coordinator([first], builder, settings).place(0, [crosser], np.zeros((0, 2)))
+        assert isinstance(got, coordination.Placed)
+        assert first_conflict(got.xy, [crosser], DIST) is None
+        results[late] = (got, list(asked))
+    plain, plain_asked = results[0.0]
+    deep, deep_asked = results[5.0]
+    assert plain.option is first and plain.waited * DT > 15.0  # it waits for the crawler
+    assert not any(plain_asked)  # (it has a timing: nothing searched)
+    assert deep.option.label.startswith("detour") and any(deep_asked)
+    assert len(deep.xy) < len(plain.xy) - 10 / DT  # more than 10 s earlier
+
+
+def test_a_fleet_the_first_attempt_cannot_place_is_placed_again_with_search_late(monkeypatch):
+    """The planner's second attempt: only after a failed first one, with ``search_late`` in the settings; none
+    after a timeout (``coordination_time_limit``) or with ``search_late: 0``, where the first reason is reported."""
+    from pathlib import Path
+
+    from mrnav_sim.model.scenario import load_scenario
+    import mrnav_planner.planner as planner
+
+    scn = load_scenario(Path(__file__).resolve().parents[1] / "config" / "swap_two_robots.yaml")
+    real = planner._fleet
+    seen = []
+
+    def failing_first(scn_, cfg, first, settings, *rest, error=coordination.CoordinationError):
+        seen.append(settings.search_late)
+        if settings.search_late == 0:
+            raise error(1, 0, (1.0, 2.0), "made up for the test")
+        return real(scn_, cfg, first, settings, *rest)
+
+    monkeypatch.setattr(planner, "_fleet", failing_first)
+    p = plan(scn)
+    assert seen == [0.0, PlannerConfig().search_late]
+    assert any("second attempt" in n for n in p.notes)
+    seen.clear()
+    with pytest.raises(planner.PlanningError, match="made up for the test"):
+        plan(scn, config=PlannerConfig(search_late=0.0))
+    assert seen == [0.0]
+    seen.clear()
+    monkeypatch.setattr(planner, "_fleet", lambda *a: failing_first(*a, error=coordination.CoordinationTimeout))
+    with pytest.raises(planner.PlanningError, match="made up for the test"):
+        plan(scn)
+    assert seen == [0.0]

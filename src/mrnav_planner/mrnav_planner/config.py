@@ -89,6 +89,10 @@ class PlannerConfig:
     neighbourhood_patience: int = field(default=16, metadata=param(
         "space_time: the neighbourhood search stops after this many rounds in a row that did not improve the "
         "plan; 0: only after neighbourhood_rounds"))
+    search_late: float = field(default=10.0, metadata=param(
+        "space_time: a fleet that cannot be placed is placed once more, with quarter-orbit detour legs searched "
+        "for every robot whose best timing arrives more than this after the earliest it could (otherwise only "
+        "for a robot with no timing at all); 0: no second attempt", "s"))
     coordination_time_limit: float = field(default=120.0, metadata=param(
         "space_time: give up (exit 3) when coordinating the fleet takes longer than this wall time; 0: no limit",
         "s"))
@@ -117,7 +121,7 @@ class PlannerConfig:
                     or value <= 0:
                 raise ValueError(f"parameter {name!r} must be > 0, got {value!r}")
         for name in ("pso_inertia", "pso_c1", "pso_c2", "pso_tolerance", "pso_penalty", "max_delay", "detour_gain",
-                     "coordination_time_limit", "turn_threshold", "max_wheel_acceleration"):
+                     "coordination_time_limit", "turn_threshold", "max_wheel_acceleration", "search_late"):
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
                 raise ValueError(f"parameter {name!r} must be >= 0, got {value!r}")

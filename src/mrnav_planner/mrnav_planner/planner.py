@@ -819,15 +819,11 @@ def _keep_right(first: list, build: Callable, settings: coordination.Settings, m
                              f"robots they meet head-on"]
 
 
-def _coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: list, seed: int,
-                progress: Optional[Callable[[str], None]]) -> Plan:
-    """Space-time coordination of the single-robot plans (see :mod:`.coordination`)."""
-    dt = scn.sample_time
-    first = [_option(s.timed, s.waypoints, s.curve, s.clearance, "first choice") for s in singles]
-    settings = coordination_settings(scn, cfg)
-    t0 = time.perf_counter()
-    build = _detour_builder(scn, cfg, model)
-    smooth = _smoother(scn)
+def _fleet(scn: Scenario, cfg: PlannerConfig, first: list, settings: coordination.Settings, build: Callable,
+           smooth: Callable, seed: int, progress: Optional[Callable[[str], None]]) -> tuple:
+    """The fleet plan (placed robots, notes) of the first choices ``first`` with ``settings``: the roundabout, the
+    priority orders, the neighbourhood search, the lanes (see :mod:`.coordination`); raises
+    :class:`.coordination.CoordinationError` when the fleet cannot be placed."""
 
     def make(options):  # every fleet alternative's coordinator gives tuned motions their turns back
         return _TurningCoordinator(options, build, settings, progress,
@@ -836,45 +832,75 @@ def _coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: li
     coord = make(first)
     order = _priority_order(first, settings.distance)
     searched = None  # the plan the neighbourhood search returned (see _neighbourhood_search)
-    try:
-        # robots crossing at one place: the roundabout first; kept at once within 1.3 x the longest solo duration
-        ring = _roundabout(first, build, settings, make)
-        solo_end = max(len(o.solo_xy) for o in first) - 1
-        if ring is not None and _fleet_cost(ring[0])[0] <= 1.3 * solo_end:
+    # robots crossing at one place: the roundabout first; kept at once within 1.3 x the longest solo duration
+    ring = _roundabout(first, build, settings, make)
+    solo_end = max(len(o.solo_xy) for o in first) - 1
+    if ring is not None and _fleet_cost(ring[0])[0] <= 1.3 * solo_end:
+        placed, notes = ring
+    else:
+        # and the other way round (shortest solo duration first), kept when it beats the first order
+        shortest = _priority_order(first, settings.distance, longest_first=False)
+        try:
+            placed, order, notes, other = _two_orders(coord, order, shortest, cfg)
+        except coordination.CoordinationError:
+            if ring is None:
+                raise
             placed, notes = ring
         else:
-            # and the other way round (shortest solo duration first), kept when it beats the first order
-            shortest = _priority_order(first, settings.distance, longest_first=False)
-            try:
-                placed, order, notes, other = _two_orders(coord, order, shortest, cfg)
-            except coordination.CoordinationError:
-                if ring is None:
-                    raise
+            if shortest != order:
+                if other is not None and _fleet_cost(other[0]) < _fleet_cost(placed):
+                    placed, order, notes = other[0], other[1], other[2] + [
+                        "priority to robots with shorter solo durations (fewer waits than longest first)"]
+            if ring is not None and _fleet_cost(ring[0]) < _fleet_cost(placed):
                 placed, notes = ring
             else:
-                if shortest != order:
-                    if other is not None and _fleet_cost(other[0]) < _fleet_cost(placed):
-                        placed, order, notes = other[0], other[1], other[2] + [
-                            "priority to robots with shorter solo durations (fewer waits than longest first)"]
-                if ring is not None and _fleet_cost(ring[0]) < _fleet_cost(placed):
-                    placed, notes = ring
-                else:
-                    placed, notes = _neighbourhood_search(coord, placed, order, notes, cfg, seed)
-                    searched = placed
-                    placed, order, notes = _longest_waiter_first(coord, placed, order, notes, cfg.order_rounds)
-            if _fleet_cost(placed)[0] > 1.3 * solo_end:  # robots queue: try lanes (head-on meetings)
-                lane = _keep_right(first, build, settings, make, bound=_fleet_cost(placed))
-                if lane is not None and _fleet_cost(lane[0]) < _fleet_cost(placed):
-                    placed, notes = lane
-        if placed is not searched:  # (again) on the plan that beat the searched one
-            placed, notes = _neighbourhood_search(coord, placed, order, notes, cfg, seed)
+                placed, notes = _neighbourhood_search(coord, placed, order, notes, cfg, seed)
+                searched = placed
+                placed, order, notes = _longest_waiter_first(coord, placed, order, notes, cfg.order_rounds)
+        if _fleet_cost(placed)[0] > 1.3 * solo_end:  # robots queue: try lanes (head-on meetings)
+            lane = _keep_right(first, build, settings, make, bound=_fleet_cost(placed))
+            if lane is not None and _fleet_cost(lane[0]) < _fleet_cost(placed):
+                placed, notes = lane
+    if placed is not searched:  # (again) on the plan that beat the searched one
+        placed, notes = _neighbourhood_search(coord, placed, order, notes, cfg, seed)
+    return placed, notes
+
+
+def _coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: list, seed: int,
+                progress: Optional[Callable[[str], None]]) -> Plan:
+    """Space-time coordination of the single-robot plans (see :mod:`.coordination`); a fleet that cannot be placed
+    is placed once more with quarter-orbit detours searched for the robots that would arrive more than
+    ``cfg.search_late`` late (:attr:`.coordination.Settings.search_late`), the same detour cache serving both."""
+    dt = scn.sample_time
+    first = [_option(s.timed, s.waypoints, s.curve, s.clearance, "first choice") for s in singles]
+    settings = coordination_settings(scn, cfg)
+    t0 = time.perf_counter()
+    build = _detour_builder(scn, cfg, model)
+    smooth = _smoother(scn)
+    try:
+        placed, notes = _fleet(scn, cfg, first, settings, build, smooth, seed, progress)
     except coordination.CoordinationError as exc:
-        name = scn.robots[exc.robot].name
-        x, y = exc.place
-        if exc.blocker < 0:
-            raise PlanningError(name, f"{exc.reason}; robot {name} was next, at ({x:.2f}, {y:.2f}) m") from None
-        other = scn.robots[exc.blocker].name
-        raise PlanningError(name, f"cannot get past robot {other} near ({x:.2f}, {y:.2f}) m: {exc.reason}") from None
+        placed = None
+        if cfg.search_late > 0 and not isinstance(exc, coordination.CoordinationTimeout):
+            if progress is not None:
+                progress(f"the fleet cannot be placed ({scn.robots[exc.robot].name}); again, with quarter-orbit "
+                         f"detours for robots more than {cfg.search_late:g} s late")
+            try:
+                placed, notes = _fleet(scn, cfg, first, dataclasses.replace(settings, search_late=cfg.search_late),
+                                       build, smooth, seed, progress)
+                notes = list(notes) + [f"placed on a second attempt, with quarter-orbit detours searched for every "
+                                       f"robot more than {cfg.search_late:g} s late (the first could not place "
+                                       f"{scn.robots[exc.robot].name})"]
+            except coordination.CoordinationError:
+                pass  # the first attempt's reason is reported
+        if placed is None:
+            name = scn.robots[exc.robot].name
+            x, y = exc.place
+            if exc.blocker < 0:
+                raise PlanningError(name, f"{exc.reason}; robot {name} was next, at ({x:.2f}, {y:.2f}) m") from None
+            other = scn.robots[exc.blocker].name
+            raise PlanningError(name, f"cannot get past robot {other} near ({x:.2f}, {y:.2f}) m: {exc.reason}") \
+                from None
     share = (time.perf_counter() - t0) / len(placed)
     robots = []
     for s, p in zip(singles, placed):

@@ -81,13 +81,20 @@ class CoordinationError(RuntimeError):
         super().__init__(reason)
 
 
+class CoordinationTimeout(CoordinationError):
+    """The coordination took longer than :attr:`Settings.time_limit`."""
+
+
 @dataclass(frozen=True)
 class Settings:
     """Coordination settings: ``distance`` [m] centre to centre, ``dt`` [s], ``max_acceleration`` [m/s^2],
     ``max_wait`` [s] beyond the solo duration (at least the solo duration
     itself: on a long path a robot may have to let another one through a long shared stretch), ``detour_gain`` [s], ``detour_offsets`` [m], ``max_reorders``,
     ``max_searches`` quarter-orbit detour searches and ``max_detours`` timed detours per robot (once it has a
-    timing), ``time_limit`` [s] for the whole coordination (0: none)."""
+    timing), ``time_limit`` [s] for the whole coordination (0: none). Quarter-orbit detour legs are searched for
+    a robot with no timing at all, and with ``search_late`` [s] > 0 also for one whose best timing arrives more
+    than that after the earliest it could (:meth:`Coordinator.place`'s floor; the planner's second attempt at a
+    fleet the first could not place)."""
 
     distance: float
     dt: float
@@ -99,6 +106,7 @@ class Settings:
     max_searches: int = 6
     max_detours: int = 8
     time_limit: float = 0.0
+    search_late: float = 0.0
 
 
 _MEMO = 4  # placements remembered per robot (the latest ones)
@@ -301,6 +309,11 @@ class Coordinator:
         # shortest first: once even straight legs at full speed cannot arrive earlier, stop looking
         candidates.sort(key=lambda v: math.dist(a, v) + math.dist(v, b))
         plan_b = [(v, None) for v in candidates]
+        late = int(round(self.cfg.search_late / self.cfg.dt)) if self.cfg.search_late > 0 else -1
+
+        def searching() -> bool:  # whether (costly) quarter-orbit detours are searched now
+            return best is None or (late >= 0 and best[0].arrival - floor > late)
+
         if best is None and len(other_goals):
             plan_b.append((None, other_goals))
         searches = tuned_count = 0
@@ -309,7 +322,7 @@ class Coordinator:
                 if max((math.dist(a, via) + math.dist(via, b)) / step, floor) >= best[0].arrival - gain:
                     break
             # quarter-orbit searches (expensive) only while the robot has no timing at all
-            search = best is None and (via is None or searches < self.cfg.max_searches)
+            search = searching() and (via is None or searches < self.cfg.max_searches)
             self._used_goals |= discs is not None
             alt, searched = self.detour(i, via, discs if discs is not None else np.zeros((0, 2)), search)
             searches += bool(searched and via is not None)
@@ -432,8 +445,8 @@ class Coordinator:
                         raise CoordinationError(i, -1, tuple(self.first[i].solo_xy[0]),
                                                 f"cannot beat the fleet plan in hand ({rank}/{n} robots placed)")
                 if self.cfg.time_limit > 0 and time.monotonic() - t0 > self.cfg.time_limit:
-                    raise CoordinationError(i, -1, tuple(self.first[i].solo_xy[0]),
-                                            f"gave up after {self.cfg.time_limit:g} s of coordination "
+                    raise CoordinationTimeout(i, -1, tuple(self.first[i].solo_xy[0]),
+                                              f"gave up after {self.cfg.time_limit:g} s of coordination "
                                             f"(priority attempt {attempt + 1}, {rank}/{n} robots placed)")
                 ahead = {j: placed[j].xy for j in order[:rank]}
                 got = self._reuse(i, ahead)
