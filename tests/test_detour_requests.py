@@ -148,9 +148,10 @@ def test_a_robot_that_would_arrive_late_gets_searched_detours_only_with_search_l
     assert len(deep.xy) < len(plain.xy) - 10 / DT  # more than 10 s earlier
 
 
-def test_a_fleet_the_first_attempt_cannot_place_is_placed_again_with_search_late(monkeypatch):
-    """The planner's second attempt: only after a failed first one, with ``search_late`` in the settings; none
-    after a timeout (``coordination_time_limit``) or with ``search_late: 0``, where the first reason is reported."""
+def test_a_fleet_the_first_attempt_cannot_place_is_placed_again(monkeypatch):
+    """The planner's further attempts: only after a failed first one, with ``search_late`` in the settings and then
+    also ``keep_starts_clear``; none after a timeout (``coordination_time_limit``) or with ``search_late: 0``, where
+    the first reason is reported."""
     from pathlib import Path
 
     from mrnav_sim.model.scenario import load_scenario
@@ -159,23 +160,54 @@ def test_a_fleet_the_first_attempt_cannot_place_is_placed_again_with_search_late
     scn = load_scenario(Path(__file__).resolve().parents[1] / "config" / "swap_two_robots.yaml")
     real = planner._fleet
     seen = []
+    late = PlannerConfig().search_late
 
-    def failing_first(scn_, cfg, first, settings, *rest, error=coordination.CoordinationError):
-        seen.append(settings.search_late)
-        if settings.search_late == 0:
-            raise error(1, 0, (1.0, 2.0), "made up for the test")
-        return real(scn_, cfg, first, settings, *rest)
+    def failing(fails, error=coordination.CoordinationError):
+        def run(scn_, cfg, first, settings, *rest):
+            seen.append((settings.search_late, settings.keep_starts_clear))
+            if len(seen) <= fails:
+                raise error(1, 0, (1.0, 2.0), "made up for the test")
+            return real(scn_, cfg, first, settings, *rest)
+        return run
 
-    monkeypatch.setattr(planner, "_fleet", failing_first)
+    monkeypatch.setattr(planner, "_fleet", failing(1))
     p = plan(scn)
-    assert seen == [0.0, PlannerConfig().search_late]
-    assert any("second attempt" in n for n in p.notes)
+    assert seen == [(0.0, False), (late, False)]
+    assert any("placed on attempt 2" in n for n in p.notes)
+    seen.clear()
+    monkeypatch.setattr(planner, "_fleet", failing(2))
+    p = plan(scn)
+    assert seen == [(0.0, False), (late, False), (late, True)]
+    assert any("placed on attempt 3" in n and "starts" in n for n in p.notes)
+    seen.clear()
+    monkeypatch.setattr(planner, "_fleet", failing(3))
+    with pytest.raises(planner.PlanningError, match="made up for the test"):
+        plan(scn)
+    assert len(seen) == 3
     seen.clear()
     with pytest.raises(planner.PlanningError, match="made up for the test"):
         plan(scn, config=PlannerConfig(search_late=0.0))
-    assert seen == [0.0]
+    assert seen == [(0.0, False)]
     seen.clear()
-    monkeypatch.setattr(planner, "_fleet", lambda *a: failing_first(*a, error=coordination.CoordinationTimeout))
+    monkeypatch.setattr(planner, "_fleet", failing(1, coordination.CoordinationTimeout))
     with pytest.raises(planner.PlanningError, match="made up for the test"):
         plan(scn)
-    assert seen == [0.0]
+    assert seen == [(0.0, False)]
+
+
+def test_robots_on_each_others_paths_from_their_starts_are_placed_when_one_keeps_clear_of_the_others_start():
+    """A generated 12-robot room (7 m, seed 14) where each of two robots starts on the other's path: placing
+    either first blocks the other at its start, so priority changes alone fail (exit 3); with the robot placed
+    first keeping clear of the other's start (the planner's third attempt) the fleet is placed, every pair
+    apart at every instant and every robot from its start to its goal."""
+    from test_fleet_coordination import check_fleet
+
+    scn = parse_scenario(random_document(14, size=7.0, robots=12, obstacles=6))
+    from mrnav_planner.planner import PlanningError
+
+    with pytest.raises(PlanningError):
+        plan(scn, seed=14, config=PlannerConfig(search_late=0.0))
+    p = plan(scn, seed=14)
+    assert any("placed on attempt 3" in n for n in p.notes)
+    assert any("kept clear of the starts" in n for n in p.notes)
+    check_fleet(scn, p)

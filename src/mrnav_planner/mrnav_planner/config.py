@@ -90,9 +90,10 @@ class PlannerConfig:
         "space_time: the neighbourhood search stops after this many rounds in a row that did not improve the "
         "plan; 0: only after neighbourhood_rounds"))
     search_late: float = field(default=10.0, metadata=param(
-        "space_time: a fleet that cannot be placed is placed once more, with quarter-orbit detour legs searched "
-        "for every robot whose best timing arrives more than this after the earliest it could (otherwise only "
-        "for a robot with no timing at all); 0: no second attempt", "s"))
+        "space_time: a fleet that cannot be placed is placed again, with quarter-orbit detour legs searched for "
+        "every robot whose best timing arrives more than this after the earliest it could (otherwise only for a "
+        "robot with no timing at all), then also with robots keeping clear of the starts of robots placed after "
+        "them that they would block; 0: no further attempts", "s"))
     coordination_time_limit: float = field(default=120.0, metadata=param(
         "space_time: give up (exit 3) when coordinating the fleet takes longer than this wall time; 0: no limit",
         "s"))

@@ -868,31 +868,39 @@ def _fleet(scn: Scenario, cfg: PlannerConfig, first: list, settings: coordinatio
 
 def _coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: list, seed: int,
                 progress: Optional[Callable[[str], None]]) -> Plan:
-    """Space-time coordination of the single-robot plans (see :mod:`.coordination`); a fleet that cannot be placed
-    is placed once more with quarter-orbit detours searched for the robots that would arrive more than
-    ``cfg.search_late`` late (:attr:`.coordination.Settings.search_late`), the same detour cache serving both."""
+    """Space-time coordination of the single-robot plans (see :mod:`.coordination`). A fleet that cannot be placed is
+    placed again (with ``cfg.search_late`` > 0, after a failure that is not a timeout): with quarter-orbit detours
+    searched for the robots that would arrive more than ``cfg.search_late`` late
+    (:attr:`.coordination.Settings.search_late`), then also with robots keeping clear of the starts of robots
+    placed after them that they would block (:attr:`.coordination.Settings.keep_starts_clear`); the first that
+    places it wins, the same detour cache serving all. Where none does, the first attempt's reason is raised."""
     dt = scn.sample_time
     first = [_option(s.timed, s.waypoints, s.curve, s.clearance, "first choice") for s in singles]
     settings = coordination_settings(scn, cfg)
     t0 = time.perf_counter()
     build = _detour_builder(scn, cfg, model)
     smooth = _smoother(scn)
+    late = dataclasses.replace(settings, search_late=cfg.search_late)
+    again = [(late, f"with quarter-orbit detours searched for every robot more than {cfg.search_late:g} s late"),
+             (dataclasses.replace(late, keep_starts_clear=True),
+              f"with quarter-orbit detours searched for every robot more than {cfg.search_late:g} s late and robots "
+              f"keeping clear of the starts of robots placed after them")] if cfg.search_late > 0 else []
     try:
         placed, notes = _fleet(scn, cfg, first, settings, build, smooth, seed, progress)
     except coordination.CoordinationError as exc:
         placed = None
-        if cfg.search_late > 0 and not isinstance(exc, coordination.CoordinationTimeout):
+        for k, (variant, how) in enumerate(again if not isinstance(exc, coordination.CoordinationTimeout) else []):
             if progress is not None:
-                progress(f"the fleet cannot be placed ({scn.robots[exc.robot].name}); again, with quarter-orbit "
-                         f"detours for robots more than {cfg.search_late:g} s late")
+                progress(f"the fleet cannot be placed ({scn.robots[exc.robot].name}); again, {how}")
             try:
-                placed, notes = _fleet(scn, cfg, first, dataclasses.replace(settings, search_late=cfg.search_late),
-                                       build, smooth, seed, progress)
-                notes = list(notes) + [f"placed on a second attempt, with quarter-orbit detours searched for every "
-                                       f"robot more than {cfg.search_late:g} s late (the first could not place "
-                                       f"{scn.robots[exc.robot].name})"]
+                placed, notes = _fleet(scn, cfg, first, variant, build, smooth, seed, progress)
+            except coordination.CoordinationTimeout:
+                break
             except coordination.CoordinationError:
-                pass  # the first attempt's reason is reported
+                continue
+            notes = list(notes) + [f"placed on attempt {k + 2}, {how} (the first could not place "
+                                   f"{scn.robots[exc.robot].name})"]
+            break
         if placed is None:
             name = scn.robots[exc.robot].name
             x, y = exc.place

@@ -94,7 +94,10 @@ class Settings:
     timing), ``time_limit`` [s] for the whole coordination (0: none). Quarter-orbit detour legs are searched for
     a robot with no timing at all, and with ``search_late`` [s] > 0 also for one whose best timing arrives more
     than that after the earliest it could (:meth:`Coordinator.place`'s floor; the planner's second attempt at a
-    fleet the first could not place)."""
+    fleet the first could not place). With ``keep_starts_clear``, a robot blocked at its start by a robot placed
+    before it that drives through that start makes the other keep clear of it (as of a robot parked there) in
+    the run's later priority attempts, instead of only moving to the front (robots on each other's paths
+    from their starts: each would otherwise block the other in turn)."""
 
     distance: float
     dt: float
@@ -107,6 +110,7 @@ class Settings:
     max_detours: int = 8
     time_limit: float = 0.0
     search_late: float = 0.0
+    keep_starts_clear: bool = False
 
 
 _MEMO = 4  # placements remembered per robot (the latest ones)
@@ -434,7 +438,11 @@ class Coordinator:
         notes: list = []
         t0 = time.monotonic()
         floor = [self.solo_samples(i) for i in range(n)] if floors is None else list(floors)
-        for attempt in range((self.cfg.max_reorders if reorders is None else reorders) + 1):
+        clear_of_starts: dict = {}  # robot -> robots whose starts it keeps clear of (see Settings.keep_starts_clear)
+        budget = (self.cfg.max_reorders if reorders is None else reorders) + 1
+        attempt = -1
+        while attempt + 1 < budget + sum(len(v) for v in clear_of_starts.values()):
+            attempt += 1
             placed: dict = {}
             failed = None
             for rank, i in enumerate(order):
@@ -449,24 +457,36 @@ class Coordinator:
                                               f"gave up after {self.cfg.time_limit:g} s of coordination "
                                             f"(priority attempt {attempt + 1}, {rank}/{n} robots placed)")
                 ahead = {j: placed[j].xy for j in order[:rank]}
-                got = self._reuse(i, ahead)
+                starts = clear_of_starts.get(i, ())
+                got = self._reuse(i, ahead) if not starts else None
                 if got is None:
-                    others = list(ahead.values())
-                    goals = np.array([xy[-1] for xy in others]) if rank else np.zeros((0, 2))
+                    others = list(ahead.values()) + [self.first[k].solo_xy[:1] for k in starts]
+                    goals = np.array([xy[-1] for xy in others]) if others else np.zeros((0, 2))
                     got = self.place(i, others, goals)
                     if isinstance(got, Blocked):
                         failed = (i, got, order[:rank])
                         break
-                    self._remember(i, ahead, got)
+                    if not starts:
+                        self._remember(i, ahead, got)
                 placed[i] = got
                 self._report(f"coordination: {rank + 1}/{n} robots placed (priority attempt {attempt + 1}), "
                              f"{time.monotonic() - t0:.1f} s")
             if failed is None:
-                if attempt:
-                    notes.append(f"priority order changed {attempt} time(s) to place every robot")
+                kept = sum(len(v) for v in clear_of_starts.values())
+                if attempt - kept:
+                    notes.append(f"priority order changed {attempt - kept} time(s) to place every robot")
+                if kept:
+                    notes.append(f"{len(clear_of_starts)} robot(s) kept clear of the starts of {kept} robot(s) "
+                                 f"placed after them")
                 return [placed[i] for i in range(n)], order, notes
             i, blocked, before = failed
             last = (i, blocked, before)
+            if self.cfg.keep_starts_clear and 0 <= blocked.blocker < len(before):
+                b = before[blocked.blocker]
+                if i not in clear_of_starts.get(b, ()) and \
+                        first_conflict(self.first[i].solo_xy[:1], [placed[b].xy], self.cfg.distance) is not None:
+                    clear_of_starts.setdefault(b, []).append(i)  # the same order again, b keeping clear of i's start
+                    continue
             if order[0] == i:
                 break
             order = [i] + [j for j in order if j != i]
