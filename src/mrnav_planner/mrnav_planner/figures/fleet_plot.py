@@ -49,6 +49,60 @@ LABELLED_WAITS = 10
 """Waits that get a text label in panel (a), the longest first (the others are marked by their square only)."""
 
 
+def _overlap(a: tuple, b: tuple) -> bool:
+    return a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]
+
+
+def label_offsets(anchors: np.ndarray, sizes: np.ndarray, bounds: tuple, gap: float = 3.0,
+                  lines: int = 8) -> np.ndarray:
+    """Offsets (N, 2) [px] of N text labels' lower-left corners from their anchors (N, 2) [px], chosen in turn
+    (the first label first): the first candidate whose box (``sizes`` (N, 2): width, height [px]) overlaps no
+    label placed before it and stays within ``bounds`` (x0, y0, x1, y1) [px]. Candidates, nearest first:
+    ``gap`` right of the anchor or left of it, above it or below it, then up to ``lines`` label heights further
+    up or down; a label with no free candidate takes the first (right, above)."""
+    anchors = np.asarray(anchors, dtype=float).reshape(-1, 2)
+    sizes = np.asarray(sizes, dtype=float).reshape(-1, 2)
+    out = np.zeros_like(anchors)
+    boxes: list = []
+    for n, ((x, y), (w, h)) in enumerate(zip(anchors, sizes)):
+        candidates = [(ox, oy) for k in range(lines + 1) for ox in (gap, -w - gap)
+                      for oy in (gap + k * (h + 1.0), -h - gap - k * (h + 1.0))]
+        chosen = candidates[0]
+        for ox, oy in candidates:
+            box = (x + ox, y + oy, x + ox + w, y + oy + h)
+            inside = box[0] >= bounds[0] and box[1] >= bounds[1] and box[2] <= bounds[2] and box[3] <= bounds[3]
+            if inside and not any(_overlap(box, b) for b in boxes):
+                chosen = (ox, oy)
+                break
+        out[n] = chosen
+        boxes.append((x + chosen[0], y + chosen[1], x + chosen[0] + w, y + chosen[1] + h))
+    return out
+
+
+def _label_waits(fig, ax, labels: list) -> list:
+    """Write the wait labels [(x, y, text, colour)] (data coordinates, the longest wait first) into ``ax`` where
+    they overlap no other label (:func:`label_offsets`, on the figure's final layout), with a thin line back to
+    the wait when a label had to move away from it; returns the annotations."""
+    renderer = fig.canvas.get_renderer()
+    sizes, anchors = [], []
+    for x, y, text, _c in labels:
+        probe = ax.text(x, y, text, fontsize=7)
+        box = probe.get_window_extent(renderer)
+        probe.remove()
+        sizes.append((box.width, box.height))
+        anchors.append(ax.transData.transform((x, y)))
+    frame = ax.get_window_extent(renderer)
+    offsets = label_offsets(np.array(anchors), np.array(sizes), (frame.x0, frame.y0, frame.x1, frame.y1))
+    out = []
+    for (x, y, text, c), (ox, oy), (w, h) in zip(labels, offsets, sizes):
+        far = abs(oy) > 2 * h or ox < 0
+        out.append(ax.annotate(text, (x, y), fontsize=7, xytext=(ox * 72.0 / fig.dpi, oy * 72.0 / fig.dpi),
+                               textcoords="offset points", ha="left", va="bottom",
+                               arrowprops=dict(arrowstyle="-", lw=0.6, color=c, shrinkA=0, shrinkB=2)
+                               if far else None))
+    return out
+
+
 def plot_fleet(scenario: Scenario, plan: Plan, path: str) -> None:
     """Write the three-panel figure to ``path`` (PNG, PDF or SVG)."""
     import matplotlib
@@ -68,8 +122,8 @@ def plot_fleet(scenario: Scenario, plan: Plan, path: str) -> None:
     t = np.arange(h) * dt
     pos = np.stack([m[np.minimum(np.arange(h), len(m) - 1)] for m in motions], axis=1)  # (h, n, 2)
     every = sorted(((secs, i, x, y) for i, m in enumerate(motions) for x, y, secs in waits(m, dt)), reverse=True)
-    labelled = {(i, x, y) for secs, i, x, y in every[:LABELLED_WAITS]}  # the longest waits get a label
-    placed_labels: list = []
+    labelled = {(i, x, y): k for k, (secs, i, x, y) in enumerate(every[:LABELLED_WAITS])}  # the longest get a label
+    labels: list = [None] * len(labelled)
     for i, (r, m) in enumerate(zip(plan.robots, motions)):
         c = colors[i % len(colors)]
         ax.plot(m[:, 0], m[:, 1], color=c, lw=1.6, label=r.name)
@@ -78,11 +132,7 @@ def plot_fleet(scenario: Scenario, plan: Plan, path: str) -> None:
         for x, y, secs in waits(m, dt):
             ax.plot(x, y, "s", color=c, ms=6 + min(secs, 30) / 2, alpha=0.5)
             if (i, x, y) in labelled:
-                # labels near one another are stacked upwards instead of printed over each other
-                up = sum(1 for px, py in placed_labels if abs(px - x) < 0.8 and abs(py - y) < 0.25)
-                placed_labels.append((x, y))
-                ax.annotate(f"{r.name} waits {secs:.1f} s", (x, y), fontsize=7, xytext=(4, 4 + 9 * up),
-                            textcoords="offset points")
+                labels[labelled[(i, x, y)]] = (x, y, f"{r.name} waits {secs:.1f} s", c)
         s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pos[:, i], axis=0).T))])
         bx.plot(t, s, color=c, lw=1.3)
         others = np.delete(pos, i, axis=1)
@@ -106,5 +156,6 @@ def plot_fleet(scenario: Scenario, plan: Plan, path: str) -> None:
     cx.set_ylim(0, top)
     cx.legend(fontsize=7, loc="upper right")
     fig.tight_layout()
+    _label_waits(fig, ax, labels)  # on the final layout: labels are placed in pixels
     fig.savefig(path, dpi=110)
     plt.close(fig)

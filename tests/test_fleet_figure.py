@@ -1,0 +1,60 @@
+"""The fleet figure (``plan --fleet-plot``): its wait labels never print over one another."""
+from __future__ import annotations
+
+import numpy as np
+
+from mrnav_sim.model.scenario import parse_scenario
+from mrnav_planner.figures import fleet_plot
+from mrnav_planner.figures.fleet_plot import label_offsets
+from mrnav_planner.planner import plan
+from mrnav_planner.randmaps import random_document
+
+
+def _boxes(anchors, sizes, offsets):
+    lo = anchors + offsets
+    return np.hstack([lo, lo + sizes])
+
+
+def _overlaps(boxes) -> int:
+    return sum(fleet_plot._overlap(tuple(boxes[a]), tuple(boxes[b]))
+               for a in range(len(boxes)) for b in range(a))
+
+
+def test_labels_of_waits_at_one_place_are_set_apart_within_the_frame():
+    rng = np.random.default_rng(4)
+    anchors = np.array([200.0, 150.0]) + rng.normal(0.0, 3.0, (10, 2))  # ten waits within a few pixels
+    sizes = np.column_stack([rng.uniform(60.0, 110.0, 10), np.full(10, 9.0)])
+    frame = (0.0, 0.0, 500.0, 400.0)
+    offsets = label_offsets(anchors, sizes, frame)
+    boxes = _boxes(anchors, sizes, offsets)
+    assert _overlaps(_boxes(anchors, sizes, np.full((10, 2), 3.0))) > 0  # printed at one offset, they would
+    assert _overlaps(boxes) == 0
+    assert np.all(boxes[:, :2] >= 0.0) and np.all(boxes[:, 2] <= 500.0) and np.all(boxes[:, 3] <= 400.0)
+    assert tuple(offsets[0]) == (3.0, 3.0)  # the first (longest) wait keeps the nearest place
+
+
+def test_a_label_that_would_leave_the_frame_goes_to_the_other_side():
+    offsets = label_offsets(np.array([[495.0, 395.0]]), np.array([[80.0, 9.0]]), (0.0, 0.0, 500.0, 400.0))
+    assert offsets[0, 0] < 0 and offsets[0, 1] < 0  # left of the anchor and below it
+
+
+def test_the_figure_of_a_fleet_with_waits_labels_them_apart(tmp_path, monkeypatch):
+    scn = parse_scenario(random_document(3, size=7.0, robots=12, obstacles=6))
+    p = plan(scn, seed=3)
+    seen = []
+    real = fleet_plot._label_waits
+
+    def keep(fig, ax, labels):
+        out = real(fig, ax, labels)
+        renderer = fig.canvas.get_renderer()
+        seen.append((labels, [a.get_window_extent(renderer) for a in out]))
+        return out
+
+    monkeypatch.setattr(fleet_plot, "_label_waits", keep)
+    path = tmp_path / "fleet.png"
+    fleet_plot.plot_fleet(scn, p, str(path))
+    assert path.stat().st_size > 10_000
+    (labels, extents), = seen
+    assert 3 <= len(labels) <= fleet_plot.LABELLED_WAITS  # this plan's robots wait at several places
+    boxes = np.array([[e.x0, e.y0, e.x1, e.y1] for e in extents])
+    assert _overlaps(boxes) == 0
