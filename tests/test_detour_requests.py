@@ -149,9 +149,10 @@ def test_a_robot_that_would_arrive_late_gets_searched_detours_only_with_search_l
 
 
 def test_a_fleet_the_first_attempt_cannot_place_is_placed_again(monkeypatch):
-    """The planner's further attempts: only after a failed first one, with ``search_late`` in the settings and then
-    also ``keep_starts_clear``; none after a timeout (``coordination_time_limit``) or with ``search_late: 0``, where
-    the first reason is reported."""
+    """The planner's further attempts: only after a failed first one, with ``search_late`` in the settings, then
+    also ``keep_starts_clear``, then ``avoid_later_starts`` (revised prioritised planning) with more priority changes;
+    none after a timeout (``coordination_time_limit``) or with ``search_late: 0``, where the first reason is
+    reported."""
     from pathlib import Path
 
     from mrnav_sim.model.scenario import load_scenario
@@ -164,7 +165,7 @@ def test_a_fleet_the_first_attempt_cannot_place_is_placed_again(monkeypatch):
 
     def failing(fails, error=coordination.CoordinationError):
         def run(scn_, cfg, first, settings, *rest):
-            seen.append((settings.search_late, settings.keep_starts_clear))
+            seen.append((settings.search_late, settings.keep_starts_clear, settings.avoid_later_starts))
             if len(seen) <= fails:
                 raise error(1, 0, (1.0, 2.0), "made up for the test")
             return real(scn_, cfg, first, settings, *rest)
@@ -172,27 +173,32 @@ def test_a_fleet_the_first_attempt_cannot_place_is_placed_again(monkeypatch):
 
     monkeypatch.setattr(planner, "_fleet", failing(1))
     p = plan(scn)
-    assert seen == [(0.0, False), (late, False)]
+    assert seen == [(0.0, False, False), (late, False, False)]
     assert any("placed on attempt 2" in n for n in p.notes)
     seen.clear()
     monkeypatch.setattr(planner, "_fleet", failing(2))
     p = plan(scn)
-    assert seen == [(0.0, False), (late, False), (late, True)]
+    assert seen == [(0.0, False, False), (late, False, False), (late, True, False)]
     assert any("placed on attempt 3" in n and "starts" in n for n in p.notes)
     seen.clear()
     monkeypatch.setattr(planner, "_fleet", failing(3))
+    p = plan(scn)
+    assert seen == [(0.0, False, False), (late, False, False), (late, True, False), (late, False, True)]
+    assert any("placed on attempt 4" in n and "revised prioritised planning" in n for n in p.notes)
+    seen.clear()
+    monkeypatch.setattr(planner, "_fleet", failing(4))
     with pytest.raises(planner.PlanningError, match="made up for the test"):
         plan(scn)
-    assert len(seen) == 3
+    assert len(seen) == 4
     seen.clear()
     with pytest.raises(planner.PlanningError, match="made up for the test"):
         plan(scn, config=PlannerConfig(search_late=0.0))
-    assert seen == [(0.0, False)]
+    assert seen == [(0.0, False, False)]
     seen.clear()
     monkeypatch.setattr(planner, "_fleet", failing(1, coordination.CoordinationTimeout))
     with pytest.raises(planner.PlanningError, match="made up for the test"):
         plan(scn)
-    assert seen == [(0.0, False)]
+    assert seen == [(0.0, False, False)]
 
 
 def test_robots_on_each_others_paths_from_their_starts_are_placed_when_one_keeps_clear_of_the_others_start():
@@ -211,3 +217,69 @@ def test_robots_on_each_others_paths_from_their_starts_are_placed_when_one_keeps
     assert any("placed on attempt 3" in n for n in p.notes)
     assert any("kept clear of the starts" in n for n in p.notes)
     check_fleet(scn, p)
+
+
+def test_a_robot_keeping_clear_of_another_start_leaves_it_room_to_wait_there():
+    """A generated 25-robot room (10 m, 12 obstacles, seed 21) where robot9 and robot7 start on each other's paths:
+    the third attempt used to keep the start clear at exactly the distance, so the robot placed first skimmed it and
+    the robot starting there, tuned with the tuning's margin, could not even wait at its start (exit 3). Kept clear
+    by a ring of points round it (``Coordinator._kept_clear``) the fleet is placed on that attempt."""
+    import sys
+    from pathlib import Path
+
+    from test_fleet_coordination import check_fleet
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "bench"))
+    import fleet_scenes
+
+    scn = parse_scenario(fleet_scenes.room(25, 12, 21))
+    p = plan(scn)
+    assert any("placed on attempt 3" in n for n in p.notes)
+    check_fleet(scn, p)
+
+
+def _start_keeping(scn, p):
+    """Pairs (i, k) of robot indices where robot i comes within distance + ring / 2 of robot k's start (k not
+    starting near i's goal, where i parks) at some sample of the plan: the starts i does not keep clear of."""
+    need = 2 * scn.robot.radius + scn.clearance
+    out = set()
+    for i, r in enumerate(p.robots):
+        xy = r.reference.xy
+        for k, task in enumerate(scn.robots):
+            if k == i or np.hypot(*(np.asarray(task.start) - xy[-1])) < need + coordination._RING:
+                continue
+            if np.hypot(*(xy - np.asarray(task.start)).T).min() < need + 0.45 * coordination._RING:
+                out.add((i, k))
+    return out
+
+
+def test_revised_prioritised_planning_keeps_every_robot_clear_of_the_starts_of_the_robots_after_it(monkeypatch):
+    """The planner's fourth attempt (``avoid_later_starts``, revised prioritised planning, Cap et al. 2015): every
+    robot keeps clear of the starts of all robots placed after it (but those near its own goal). So of any two
+    robots, one never comes near the other's start; the first attempt's plan of the same room has pairs that do.
+    The plan keeps every property of a fleet plan. (The first three attempts are made to fail; no neighbourhood
+    search or further priority orders, which place robots against the others' motions only.)"""
+    import mrnav_planner.planner as planner
+    from test_fleet_coordination import check_fleet
+
+    scn = parse_scenario(random_document(3, size=7.0, robots=12, obstacles=6))
+    cfg = PlannerConfig(neighbourhood_rounds=0, order_rounds=0)
+    plain = plan(scn, seed=3, config=cfg)
+    near = _start_keeping(scn, plain)
+    assert any((k, i) in near for i, k in near)  # both robots of a pair come near the other's start
+    real = planner._fleet
+    seen = []
+
+    def fourth(scn_, cfg_, first, settings, *rest):
+        seen.append(settings.avoid_later_starts)
+        if not settings.avoid_later_starts:
+            raise coordination.CoordinationError(1, 0, (1.0, 2.0), "made up for the test")
+        return real(scn_, cfg_, first, settings, *rest)
+
+    monkeypatch.setattr(planner, "_fleet", fourth)
+    p = plan(scn, seed=3, config=cfg)
+    assert seen == [False, False, False, True]
+    assert any("placed on attempt 4" in n for n in p.notes)
+    check_fleet(scn, p)
+    near = _start_keeping(scn, p)
+    assert not any((k, i) in near for i, k in near)

@@ -93,7 +93,8 @@ class PlannerConfig:
         "space_time: a fleet that cannot be placed is placed again, with quarter-orbit detour legs searched for "
         "every robot whose best timing arrives more than this after the earliest it could (otherwise only for a "
         "robot with no timing at all), then also with robots keeping clear of the starts of robots placed after "
-        "them that they would block; 0: no further attempts", "s"))
+        "them that they would block, then with every robot keeping clear of the starts of all robots placed after it "
+        "(revised prioritised planning); 0: no further attempts", "s"))
     coordination_time_limit: float = field(default=120.0, metadata=param(
         "space_time: give up (exit 3) when coordinating the fleet takes longer than this wall time; 0: no limit",
         "s"))

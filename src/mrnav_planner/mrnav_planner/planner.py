@@ -872,7 +872,9 @@ def _coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: li
     placed again (with ``cfg.search_late`` > 0, after a failure that is not a timeout): with quarter-orbit detours
     searched for the robots that would arrive more than ``cfg.search_late`` late
     (:attr:`.coordination.Settings.search_late`), then also with robots keeping clear of the starts of robots
-    placed after them that they would block (:attr:`.coordination.Settings.keep_starts_clear`); the first that
+    placed after them that they would block (:attr:`.coordination.Settings.keep_starts_clear`), then with every
+    robot keeping clear of the starts of all robots placed after it, with up to twice the robot count of priority
+    changes (revised prioritised planning, :attr:`.coordination.Settings.avoid_later_starts`); the first that
     places it wins, the same detour cache serving all. Where none does, the first attempt's reason is raised."""
     dt = scn.sample_time
     first = [_option(s.timed, s.waypoints, s.curve, s.clearance, "first choice") for s in singles]
@@ -884,7 +886,10 @@ def _coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: li
     again = [(late, f"with quarter-orbit detours searched for every robot more than {cfg.search_late:g} s late"),
              (dataclasses.replace(late, keep_starts_clear=True),
               f"with quarter-orbit detours searched for every robot more than {cfg.search_late:g} s late and robots "
-              f"keeping clear of the starts of robots placed after them")] if cfg.search_late > 0 else []
+              f"keeping clear of the starts of robots placed after them"),
+             (dataclasses.replace(late, avoid_later_starts=True, max_reorders=2 * len(first)),
+              "revised prioritised planning: every robot keeps clear of the starts of all robots placed after it")] \
+        if cfg.search_late > 0 else []
     try:
         placed, notes = _fleet(scn, cfg, first, settings, build, smooth, seed, progress)
     except coordination.CoordinationError as exc:

@@ -97,7 +97,12 @@ class Settings:
     fleet the first could not place). With ``keep_starts_clear``, a robot blocked at its start by a robot placed
     before it that drives through that start makes the other keep clear of it (as of a robot parked there) in
     the run's later priority attempts, instead of only moving to the front (robots on each other's paths
-    from their starts: each would otherwise block the other in turn)."""
+    from their starts: each would otherwise block the other in turn). With ``avoid_later_starts`` every robot keeps
+    clear of the starts of all robots after it in the priority order (but those starting near its own goal):
+    revised prioritised planning (Cap et al., "Complete decentralized method for on-line multi-robot trajectory
+    planning in well-formed infrastructures", ICAPS 2015), which places every robot of a well-formed fleet (each
+    robot has a path that keeps clear of every other start and goal); the planner's last attempt. A start kept
+    clear of is kept a little more than the distance (:meth:`Coordinator._kept_clear`)."""
 
     distance: float
     dt: float
@@ -111,8 +116,10 @@ class Settings:
     time_limit: float = 0.0
     search_late: float = 0.0
     keep_starts_clear: bool = False
+    avoid_later_starts: bool = False
 
 
+_RING = 0.02  # [m] radius of a kept-clear start's ring (see Coordinator._kept_clear)
 _MEMO = 4  # placements remembered per robot (the latest ones)
 
 
@@ -224,6 +231,7 @@ class Coordinator:
         self._stations: dict = {}  # (id(curve), speed) -> (curve, Stations)
         # robot -> [(trajectories it was placed against {robot: xy}, Placed)], see :meth:`_reuse`
         self._memo: dict = {}
+        self._rings: dict = {}  # robot -> the ring round its start (see _kept_clear)
         self._looked: list = []  # the paths (solo_xy) the current :meth:`place` checked or tuned
         self._used_goals = False  # whether it built a path around the robots parked at their goals
         self.reused = 0  # placements kept by :meth:`_reuse` (for benchmarks and tests)
@@ -357,6 +365,34 @@ class Coordinator:
         tuned, chosen = best
         return Placed(tuned.xy, tuned.yaw, chosen, tuned.waited)
 
+    def _later_starts(self, i: int, later: Sequence[int]) -> list:
+        """The robots of ``later`` whose starts robot ``i`` keeps clear of with :attr:`Settings.avoid_later_starts`:
+        all but those starting within the distance (and the ring, see :meth:`_kept_clear`) of ``i``'s goal, where it
+        parks for ever (such a robot has to leave before ``i`` arrives; its own tuning sees to that)."""
+        goal = self.first[i].solo_xy[-1]
+        return [k for k in later if math.dist(self.first[k].solo_xy[0], goal) >= self.cfg.distance + _RING]
+
+    def _kept_clear(self, i: int, starts: Sequence[int]) -> list:
+        """One-sample trajectories that stand for the starts of the robots ``starts`` while robot ``i`` keeps clear
+        of them: three points ``_RING`` [m] from each start, 120 degrees apart. Keeping the distance from each
+        keeps about distance + ``_RING`` / 2 from the start, so the robot starting there can still wait at it
+        when it is tuned later with the tuning's margin (a robot that skimmed the bare start at the distance
+        would block it there). The bare start where the ring would come within the distance of ``i``'s own
+        start (``i`` could not even stand there)."""
+        own = self.first[i].solo_xy[0]
+        out: list = []
+        for k in starts:
+            ring = self._rings.get(k)
+            if ring is None:
+                start = self.first[k].solo_xy[0]
+                ring = self._rings[k] = [start[None] + _RING * np.array([[math.cos(a), math.sin(a)]])
+                                         for a in (0.5 * math.pi, 0.5 * math.pi + 2.0 * math.pi / 3.0,
+                                                   0.5 * math.pi + 4.0 * math.pi / 3.0)]
+            if min(math.dist(own, p[0]) for p in ring) < self.cfg.distance:
+                ring = [self.first[k].solo_xy[:1]]
+            out += ring
+        return out
+
     def _boxes_of(self, trajectories: Sequence[np.ndarray]) -> np.ndarray:
         """Bounding boxes (J, 2, 2) [m] of ``trajectories`` ([j, 0] lower corner, [j, 1] upper), each computed once
         per trajectory array (kept with it, so its id stays its own)."""
@@ -457,10 +493,11 @@ class Coordinator:
                                               f"gave up after {self.cfg.time_limit:g} s of coordination "
                                             f"(priority attempt {attempt + 1}, {rank}/{n} robots placed)")
                 ahead = {j: placed[j].xy for j in order[:rank]}
-                starts = clear_of_starts.get(i, ())
+                starts = self._later_starts(i, order[rank + 1:]) if self.cfg.avoid_later_starts \
+                    else clear_of_starts.get(i, ())
                 got = self._reuse(i, ahead) if not starts else None
                 if got is None:
-                    others = list(ahead.values()) + [self.first[k].solo_xy[:1] for k in starts]
+                    others = list(ahead.values()) + self._kept_clear(i, starts)
                     goals = np.array([xy[-1] for xy in others]) if others else np.zeros((0, 2))
                     got = self.place(i, others, goals)
                     if isinstance(got, Blocked):
