@@ -17,3 +17,16 @@ def test_driven_goals_show_the_final_error_in_cm():
         "result: canceled: canceled by the client (final position error 50.00 cm)"
     assert result_line(3, "preempted by a newer goal", math.nan) == "result: aborted: preempted by a newer goal"
     assert result_line(7, "", 0.01) == "result: code 7 (final position error 1.00 cm)"
+
+
+def test_a_goal_without_a_yaw_has_an_all_zero_orientation_and_one_with_a_yaw_its_heading():
+    """Without ``--yaw`` the goal says "no goal heading" (all zero); a message's default quaternion (w = 1) would
+    make the robot turn to a heading of 0 at the goal."""
+    from mrnav_planner.goal import make_goal
+
+    q = make_goal(3.0, 2.0).pose.pose.orientation
+    assert (q.x, q.y, q.z, q.w) == (0.0, 0.0, 0.0, 0.0)
+    g = make_goal(3.0, 2.0, 1.2)
+    q = g.pose.pose.orientation
+    assert math.isclose(2.0 * math.atan2(q.z, q.w), 1.2) and g.pose.header.frame_id == "map"
+    assert (g.pose.pose.position.x, g.pose.pose.position.y) == (3.0, 2.0)

@@ -64,6 +64,14 @@ def test_track_unwritable_output_exits_2(tmp_path, ref_csv, capsys, flag):
     assert "cannot write the file" in capsys.readouterr().err
 
 
+def test_track_output_under_a_file_says_so(tmp_path, ref_csv, capsys):
+    """``--out REF.csv/r.json`` (a path under a file): refused naming the file in the way, not "File exists"."""
+    out = ref_csv / "r.json"
+    assert track_main(["--reference", str(ref_csv), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert f"{ref_csv} is a file, not a folder" in err and "File exists" not in err
+
+
 def test_track_refuses_a_reference_that_jumps(tmp_path, capsys):
     xy = np.column_stack([np.linspace(0.0, 1.0, 50), np.zeros(50)])
     xy[25:, 0] += 4.6  # a 4.6 m jump in one 0.1 s step

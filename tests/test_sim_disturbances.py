@@ -65,3 +65,29 @@ def test_odometry_drifts_while_ground_truth_and_step_records_keep_the_true_pose(
         rec = recs[k]
         np.testing.assert_allclose([rec.x[0], rec.y[0], rec.yaw[0]], truth[k], atol=1e-12)
         np.testing.assert_allclose([rec.odom_x[0], rec.odom_y[0], rec.odom_yaw[0]], odom[k], atol=1e-12)
+
+
+def test_a_misspelled_disturbance_parameter_is_refused_with_the_names_that_exist(rclpy_context):
+    """``-p disturbances.wheel_noize:=0.05`` (a typo) used to start the simulator with no disturbance and no word;
+    it is refused like an invalid value, naming the parameter and listing the real ones. A correct override
+    passes."""
+    from rclpy.node import Node
+    from rclpy.parameter import Parameter
+
+    from mrnav_sim.sim.disturbance_params import declare_disturbances
+    from mrnav_sim.sim.disturbances import NONE
+
+    typo = Node("sim_typo", context=rclpy_context,
+                parameter_overrides=[Parameter("disturbances.wheel_noize", value=0.05)])
+    try:
+        with pytest.raises(ValueError, match=r"disturbances\.wheel_noize: no such parameter") as err:
+            declare_disturbances(typo, NONE)
+        assert "disturbances.wheel_noise" in str(err.value)
+    finally:
+        typo.destroy_node()
+    good = Node("sim_good", context=rclpy_context,
+                parameter_overrides=[Parameter("disturbances.wheel_noise", value=0.05)])
+    try:
+        assert declare_disturbances(good, NONE).wheel_noise == 0.05
+    finally:
+        good.destroy_node()

@@ -33,6 +33,25 @@ def result_line(code: int, reason: str, final_position_error: float) -> str:
     return line
 
 
+def make_goal(x: float, y: float, yaw: Optional[float] = None) -> "NavigateToPose.Goal":
+    """The action goal for (``x``, ``y``) [m] in the map frame, heading ``yaw`` [rad]; without a yaw the
+    orientation is all zero, which the server reads as "no goal heading" (a message's default quaternion is
+    w = 1: a heading of 0, which the robot would turn to at the goal)."""
+    from mrnav_msgs.action import NavigateToPose
+    from mrnav_sim.ros import topics
+
+    goal = NavigateToPose.Goal()
+    goal.pose.header.frame_id = topics.MAP_FRAME
+    goal.pose.pose.position.x, goal.pose.pose.position.y = float(x), float(y)
+    q = goal.pose.pose.orientation
+    if yaw is None:
+        q.x = q.y = q.z = q.w = 0.0
+    else:
+        q.x = q.y = 0.0
+        q.z, q.w = math.sin(0.5 * yaw), math.cos(0.5 * yaw)
+    return goal
+
+
 def parse_args(argv: Optional[list] = None) -> argparse.Namespace:
     p = argparse.ArgumentParser(prog="python -m mrnav_planner.goal", description=__doc__.split("\n\n")[0])
     p.add_argument("--robot", required=True, help="robot name (its namespace)")
@@ -93,12 +112,7 @@ def main(argv: Optional[list] = None) -> int:
                       "(no such robot, or no mrnav graph on that domain)", file=sys.stderr)
                 return EXIT_NO_SERVER
             executor.spin_once(timeout_sec=0.05)
-        goal = NavigateToPose.Goal()
-        goal.pose.header.frame_id = topics.MAP_FRAME
-        goal.pose.pose.position.x, goal.pose.pose.position.y = args.x, args.y
-        if args.yaw is not None:  # without --yaw the orientation stays all zero: "no goal heading"
-            goal.pose.pose.orientation.z = math.sin(0.5 * args.yaw)
-            goal.pose.pose.orientation.w = math.cos(0.5 * args.yaw)
+        goal = make_goal(args.x, args.y, args.yaw)
 
         def feedback(msg) -> None:
             f = msg.feedback

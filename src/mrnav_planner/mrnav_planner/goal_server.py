@@ -334,7 +334,7 @@ class GoalServer:
         if self.active.get(name) is not g:
             return
         self._publish(name, self.live.stop(self.table, name, t_s), f"canceled: stopping smoothly from {t_s:.2f} s")
-        self._finish(g, CANCELED, "canceled: the robot stops where it is and holds")
+        self._finish(g, CANCELED, "the robot stops where it is and holds")  # (the code names it canceled)
 
     def _serve_stopped(self, item: tuple, t_s: float) -> None:
         _, name, why = item

@@ -64,11 +64,14 @@ def check_output_file(path: Path, what: str) -> Path:
     Raises
     ------
     OutputError
-        When the path is a folder, or the file cannot be created.
+        When the path is a folder, lies under a file, or the file cannot be created.
     """
     path = Path(path)
     if path.is_dir():
         raise OutputError(f"{what} {path} is a folder, not a file")
+    above = next((p for p in path.parents if p.exists()), None)
+    if above is not None and not above.is_dir():
+        raise OutputError(f"{what} {path}: {above} is a file, not a folder")
     existed = path.exists()
     try:
         path.parent.mkdir(parents=True, exist_ok=True)

@@ -34,9 +34,23 @@ def declare_disturbances(node: Node, scenario_value: Disturbances) -> Disturbanc
         else:
             values[key] = _declare(node, f"{PREFIX}.{key}", default)
     cfg, problems = parse_disturbances(values, where=f"parameter {PREFIX}")
-    if cfg is None:
+    # a misspelled key (-p disturbances.wheel_noize:=0.05) would otherwise be dropped without a word: rclpy keeps
+    # overrides of undeclared parameters to itself (no public accessor)
+    unknown = sorted(name for name in getattr(node, "_parameter_overrides", {})
+                     if name.startswith(PREFIX + ".") and not node.has_parameter(name))
+    problems = list(problems or []) + [f"{name}: no such parameter (the disturbance parameters: "
+                                       f"{', '.join(_names(doc))})" for name in unknown]
+    if cfg is None or unknown:
         raise ValueError("invalid disturbance parameters:\n" + "\n".join(f"  - {p}" for p in problems))
     return cfg
+
+
+def _names(doc: dict) -> list:
+    out = []
+    for key, default in doc.items():
+        keys = (DRIFT_KEYS if key == "odom_drift" else NOISE_KEYS) if isinstance(default, dict) else None
+        out += [f"{PREFIX}.{key}.{k}" for k in keys] if keys else [f"{PREFIX}.{key}"]
+    return out
 
 
 def _declare(node: Node, name: str, default):
