@@ -148,3 +148,19 @@ def test_report_refuses_a_folder_without_a_bag(python_exe, tmp_path):
                           timeout=60, cwd=REPO)
     assert proc.returncode == 2
     assert "no rosbag2 here" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_the_bag_is_found_from_a_run_folder_its_folder_or_a_file_in_it_and_a_missing_path_says_so(tmp_path):
+    from mrnav_sim.record.bag_run import BagRunError, find_bag
+
+    bag = tmp_path / "run" / "bag"
+    bag.mkdir(parents=True)
+    (bag / "metadata.yaml").write_text("rosbag2_bagfile_information: {}\n")
+    (bag / "bag.mcap").write_bytes(b"")
+    for given in (tmp_path / "run", bag, bag / "bag.mcap", bag / "metadata.yaml"):
+        assert find_bag(given) == bag, given
+    with pytest.raises(BagRunError, match="no such file or folder"):
+        find_bag(tmp_path / "nonexistent")
+    (tmp_path / "loose.mcap").write_bytes(b"")
+    with pytest.raises(BagRunError, match="no rosbag2 here"):
+        find_bag(tmp_path / "loose.mcap")

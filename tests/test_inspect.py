@@ -458,6 +458,19 @@ def test_settle_waits_until_the_set_is_still_for_the_quiet_time():
     assert not s.update({"/a", "/b", "/c"}, 2.25)
 
 
+
+def test_a_list_of_the_tools_own_topics_alone_never_settles():
+    """Before any other node is seen the set (``/parameter_events`` of the tool itself) stays still but is no graph:
+    the quiet time starts only once another node shows."""
+    from mrnav_sim.inspect.cli import Settle
+
+    s = Settle(quiet=1.0)
+    for now in (0.0, 1.0, 2.5, 4.0):
+        assert not s.update({"/parameter_events"}, now, ready=False)
+    assert not s.update({"/parameter_events", "/robot1/odom"}, 4.5, ready=True)
+    assert s.update({"/parameter_events", "/robot1/odom"}, 5.5, ready=True)
+
+
 def test_list_names_the_domain_and_says_when_none_is_set():
     from mrnav_sim.inspect.cli import domain_note
 

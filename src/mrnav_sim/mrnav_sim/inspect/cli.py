@@ -134,11 +134,16 @@ def _import_action_message(type_name: str, pkg: str, name: str) -> type:
     return cls
 
 
+OWN_TOPICS = frozenset({"/parameter_events", "/rosout"})
+"""The topics this tool's own node publishes (every rclpy node does): not a sign of a graph."""
+
+
 class Settle:
     """Tells when a growing set (topics discovered over time) has settled: unchanged for ``quiet`` seconds.
 
-    Feed it ``update(items, now)`` with the current set and a monotonic time [s]; ``settled`` is True once
-    the set has not changed for ``quiet`` s.
+    Feed it ``update(items, now, ready)`` with the current set and a monotonic time [s]; ``settled`` is True
+    once the set has not changed for ``quiet`` s while ``ready`` (for the topic list: another node has been
+    seen; a set of the tool's own topics alone is not a graph discovered yet, however still it stays).
     """
 
     def __init__(self, quiet: float = SETTLE_TIME) -> None:
@@ -146,10 +151,10 @@ class Settle:
         self.items: Optional[frozenset] = None
         self.since = 0.0
 
-    def update(self, items, now: float) -> bool:
+    def update(self, items, now: float, ready: bool = True) -> bool:
         items = frozenset(items)
-        if items != self.items:
-            self.items, self.since = items, now
+        if items != self.items or not ready:
+            self.items, self.since = (items if ready else None), now
         return self.settled_at(now)
 
     def settled_at(self, now: float) -> bool:
@@ -337,10 +342,22 @@ def _cmd_list(session: _Session, args: argparse.Namespace) -> int:
     settle = Settle()
     end = time.monotonic() + MAX_SETTLE
     names = lambda: {n for n, _ in session.node.get_topic_names_and_types()}  # noqa: E731
-    settled = session.spin_until(lambda: settle.update(names(), time.monotonic()) or time.monotonic() > end, None)
+    seen = [False]
+
+    def others() -> bool:  # another node, or a topic no node of this tool publishes
+        me = (session.node.get_name(), session.node.get_namespace())
+        seen[0] = seen[0] or bool(names() - OWN_TOPICS) or any(
+            tuple(n) != me for n in session.node.get_node_names_and_namespaces())
+        return seen[0]
+
+    settled = session.spin_until(
+        lambda: settle.update(names(), time.monotonic(), others()) or time.monotonic() > end, None)
     if session.stop.requested:
         return 0
-    if settled and not settle.settled_at(time.monotonic()):
+    if not seen[0]:
+        print(f"warning: no other ROS node found after {args.spin_time + MAX_SETTLE:g} s of discovery: is the run on "
+              "this domain (and discovery range)?", file=sys.stderr)
+    elif settled and not settle.settled_at(time.monotonic()):
         print(f"warning: the topic set was still changing after {args.spin_time + MAX_SETTLE:g} s of discovery; "
               "the list may be incomplete", file=sys.stderr)
     topics = sorted(session.node.get_topic_names_and_types())

@@ -103,8 +103,13 @@ class BagRun:
 
 
 def find_bag(path: Path) -> Path:
-    """The bag folder of ``path``: a run folder (``<run>/bag``) or the bag folder itself."""
+    """The bag folder of ``path``: a run folder (``<run>/bag``), the bag folder itself, or a file in the bag folder
+    (its ``metadata.yaml`` or ``bag.mcap``, the file viewers open)."""
     path = Path(path)
+    if not path.exists():
+        raise BagRunError(f"{path}: no such file or folder")
+    if path.is_file() and (path.parent / "metadata.yaml").is_file():
+        return path.parent
     for candidate in (path, path / "bag"):
         if (candidate / "metadata.yaml").is_file():
             return candidate
