@@ -34,12 +34,29 @@ ARGUMENTS = {
 }
 
 
+def problems(value: dict) -> list:
+    """What is wrong with the launch arguments ``value`` ({name: text}), each said in its ``name:=`` form."""
+    from mrnav_sim.launch.bringup import CONTROLLERS
+
+    out = []
+    if not value["seed"].strip().isdigit():
+        out.append(f"seed:={value['seed']}: must be an integer >= 0")
+    if value["realtime"].lower() not in ("true", "false"):
+        out.append(f"realtime:={value['realtime']}: must be true or false")
+    if value["controller"] and value["controller"] not in CONTROLLERS:
+        out.append(f"controller:={value['controller']}: must be one of {', '.join(CONTROLLERS)}")
+    return out
+
+
 def _graph(context) -> list:
     from mrnav_sim.launch.bringup import config_dir, parse_args
     from mrnav_sim.launch.mission import Mission
     from mrnav_sim.model.scenario import load_scenario
 
     value = {name: LaunchConfiguration(name).perform(context) for name in ARGUMENTS}
+    wrong = problems(value)
+    if wrong:  # said in the launch file's terms, not as the launcher's command-line usage
+        raise RuntimeError("mission.launch.py: " + "; ".join(wrong))
     config = config_dir()
     scenario_path = Path(value["scenario"] or config / "paper_three_robots.yaml").resolve()
     scenario = load_scenario(scenario_path)  # a bad scenario fails the launch with its message

@@ -205,3 +205,20 @@ def test_interface_show_shows_every_mrnav_msgs_type(graph):
         fields = [ln.split("#")[0].strip() for ln in source.splitlines() if ln.split("#")[0].strip()]
         assert all(f.split()[-1] in shown.stdout for f in fields), (t, shown.stdout)
         assert "std_msgs/Header header" in shown.stdout
+
+
+def test_ros2_launch_refuses_bad_arguments_in_their_own_terms(tmp_path):
+    """``ros2 launch launch/mission.launch.py controller:=foo seed:=-1``: exit 1 with every bad argument said in its
+    ``name:=`` form, not the launcher's command-line usage; nothing started."""
+    from mrnav_sim.ros.domain import pick_domain_id, ros_environment
+
+    env = ros_environment(pick_domain_id())
+    env["ROS_LOG_DIR"] = str(tmp_path / "roslog")
+    done = ros2(env, "launch", str(REPO / "launch" / "mission.launch.py"), "controller:=foo", "seed:=-1",
+                "realtime:=maybe")
+    text = done.stdout + done.stderr
+    assert done.returncode == 1, text
+    for said in ("seed:=-1: must be an integer >= 0", "realtime:=maybe: must be true or false",
+                 "controller:=foo: must be one of mernn, kanayama, feedforward"):
+        assert said in text, text
+    assert "usage:" not in text and "process started" not in text

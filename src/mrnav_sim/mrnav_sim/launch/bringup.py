@@ -53,6 +53,10 @@ def config_dir() -> Path:
     return Path(os.environ.get("MRNAV_CONFIG", REPO_CONFIG))
 
 
+CONTROLLERS = ("mernn", "kanayama", "feedforward")
+"""The ``--controller`` choices (mrnav_controller.control.controllers.CONTROLLERS; this package does not import it)."""
+
+
 def parse_args(argv: Optional[list[str]] = None) -> argparse.Namespace:
     cfg = config_dir()
     p = argparse.ArgumentParser(prog="python -m mrnav_sim.bringup", description=__doc__.split("\n\n")[0],
@@ -78,7 +82,7 @@ def parse_args(argv: Optional[list[str]] = None) -> argparse.Namespace:
                         "controller to take over before ending (default 5)")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     p.add_argument("--seed", type=int, default=0, help="planner seed, >= 0 (default 0)")
-    p.add_argument("--controller", choices=("mernn", "kanayama", "feedforward"), default=None,
+    p.add_argument("--controller", choices=CONTROLLERS, default=None,
                    help="tracking controller of every robot (default: config/controller.yaml, mernn)")
     p.add_argument("--model", type=Path, default=None,
                    help="MERNN model file for every controller (default: the shipped model)")
