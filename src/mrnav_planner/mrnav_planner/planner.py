@@ -739,9 +739,13 @@ def _neighbourhood_search(coord: coordination.Coordinator, placed: list, order: 
     the priority ``order``), seeded with the plan's ``seed``; returns the (placed, notes) it keeps."""
     if not cfg.neighbourhood_rounds:
         return placed, notes
-    lns = neighbourhood.improve(coord, placed, cfg.neighbourhood_rounds, cfg.neighbourhood_size, seed,
-                                patience=cfg.neighbourhood_patience, order=order,
-                                workers=parallel.worker_count(cfg.search_workers))
+    coord.meeting = True  # detours beside where a waiting robot would meet another one (searched plans only)
+    try:
+        lns = neighbourhood.improve(coord, placed, cfg.neighbourhood_rounds, cfg.neighbourhood_size, seed,
+                                    patience=cfg.neighbourhood_patience, order=order,
+                                    workers=parallel.worker_count(cfg.search_workers))
+    finally:
+        coord.meeting = False
     if not lns.kept:
         return placed, notes
     dt = coord.cfg.dt

@@ -10,7 +10,9 @@ For each robot, in priority order (longest solo duration first):
 3. **Path alternatives** when that costs more than ``detour_gain`` seconds or is impossible: detours
    through via points beside the place where the robot waits or gets stuck (the caller builds them
    with the same smoothing, timing and exact clearance check as every reference), and a path
-   around the robots parked at their goals; each is velocity tuned, the earliest arrival wins.
+   around the robots parked at their goals; each is velocity tuned, the earliest arrival wins. With
+   :attr:`Coordinator.meeting` (the planner's neighbourhood search) also beside the place where it
+   would first meet another robot had it not made its longest wait (:func:`meeting_place`).
 4. **Priority change on failure:** a robot that no option can place moves to the front of the
    order and the fleet is re-planned (at most ``max_reorders`` times); when it still fails a
    :class:`CoordinationError` names the robot, the robot in its way and the place.
@@ -120,7 +122,7 @@ class Settings:
 
 
 _RING = 0.02  # [m] radius of a kept-clear start's ring (see Coordinator._kept_clear)
-_MEMO = 4  # placements remembered per robot (the latest ones)
+_MEMO = 4  # placements remembered per robot (the latest ones, of each rule: see keep_latest)
 
 
 def clear_of(xy: np.ndarray, others: Sequence[np.ndarray], distance: float) -> bool:
@@ -183,6 +185,38 @@ def _wait_place(tuned: Tuned) -> Optional[int]:
     return best
 
 
+def meeting_place(tuned: Tuned, others: Sequence[np.ndarray], distance: float) -> Optional[np.ndarray]:
+    """Where (2,) [m] the motion ``tuned`` would first come within ``distance`` [m] of one of ``others`` had it
+    not made its longest wait (that stretch of still samples left out, the rest moved that much earlier); None
+    without waits or without such a meeting.
+
+    A robot that waits for another one coming its way head-on (or along its path further on) meets it there:
+    via points beside that place let the two pass each other. The place where its solo timing first meets a
+    robot, where detours are always looked for, is another one when an earlier robot crossed its path first.
+    """
+    still = np.concatenate([[False], np.all(np.diff(tuned.xy, axis=0) == 0, axis=1)])
+    still[-1] = False
+    if not still.any():
+        return None
+    edge = np.diff(np.concatenate([[0], still.astype(np.int8), [0]]))
+    first, last = np.flatnonzero(edge == 1), np.flatnonzero(edge == -1)  # runs of still samples [first, last)
+    j = int(np.argmax(last - first))  # the longest (the first of equal ones)
+    skip = np.vstack([tuned.xy[:first[j]], tuned.xy[last[j]:]])
+    k = first_conflict(skip, others, distance)
+    return None if k is None else skip[min(k + 1, len(skip) - 1)]
+
+
+def keep_latest(entries: list) -> None:
+    """Trim a robot's memo ``entries`` (oldest first) to the latest ``_MEMO`` of each kind (placed with
+    :attr:`Coordinator.meeting` or without), in place."""
+    seen: dict = {}
+    keep = []
+    for e in reversed(entries):
+        seen[e["meeting"]] = seen.get(e["meeting"], 0) + 1
+        keep.append(seen[e["meeting"]] <= _MEMO)
+    entries[:] = [e for e, k in zip(entries, reversed(keep)) if k]
+
+
 def via_points(place: np.ndarray, heading: float, offsets: Sequence[float]) -> list:
     """Candidate via points (2,) [m] beside ``place``, perpendicular to ``heading`` [rad], both sides."""
     normal = np.array([-math.sin(heading), math.cos(heading)])
@@ -236,6 +270,10 @@ class Coordinator:
         self._used_goals = False  # whether it built a path around the robots parked at their goals
         self.reused = 0  # placements kept by :meth:`_reuse` (for benchmarks and tests)
         self._boxes: dict = {}  # id(trajectory) -> (trajectory, its bounding box (2, 2)), see :meth:`_boxes_of`
+        # with it, placements also look for detours beside where they would meet a robot had they not waited
+        # (meeting_place); the planner sets it for its neighbourhood search. Placements remembered with it are
+        # reused only with it, and those without only without (each placing afresh gives the motion again)
+        self.meeting = False
         self.parked_skips = 0  # detours not velocity tuned because a parked robot bars them (:func:`parked_across`)
         self.margin = (2.0 * max(o.speed for o in first) * settings.dt) ** 2 / (4.0 * settings.distance) + 1e-3
 
@@ -308,6 +346,10 @@ class Coordinator:
             k = _wait_place(res)
             if k is not None:
                 places.append(int(np.argmin(np.hypot(*(opt.solo_xy - res.xy[k]).T))))
+                m = meeting_place(res, self._near(res.xy, trajectories, boxes), self.cfg.distance) \
+                    if self.meeting else None
+                if m is not None:
+                    places.append(int(np.argmin(np.hypot(*(opt.solo_xy - m).T))))
         else:
             places.append(int(np.argmin(np.hypot(*(opt.solo_xy - np.asarray(res.station_xy)).T))))
         candidates = []
@@ -415,6 +457,8 @@ class Coordinator:
         """A remembered placement of robot ``i`` that placing it afresh among ``ahead`` ({robot: xy}) would
         give again, or None (see the module docstring)."""
         for memo in reversed(self._memo.get(i, ())):
+            if memo["meeting"] != self.meeting:
+                continue  # placed by the other rule (see __init__)
             against, got = memo["against"], memo["placed"]
             differ = [xy for j, xy in ahead.items() if against.get(j) is not xy]
             if memo["solo"]:  # the first choice is kept exactly when it is clear of every robot ahead
@@ -455,8 +499,8 @@ class Coordinator:
         entries = self._memo.setdefault(i, [])
         solo = got.xy is self.first[i].solo_xy
         entries.append({"against": dict(ahead), "placed": got, "solo": solo, "looked": list(self._looked),
-                        "goals": self._used_goals})
-        del entries[:-_MEMO]
+                        "goals": self._used_goals, "meeting": self.meeting})
+        keep_latest(entries)
 
     def run(self, order: Sequence[int], bound: Optional[tuple] = None,
             floors: Optional[Sequence[int]] = None, reorders: Optional[int] = None) -> tuple[list, list, list]:

@@ -234,7 +234,7 @@ def answer(coord: Coordinator, child: Ahead, wait: float):
     for i, entry in added:
         entries = coord._memo.setdefault(i, [])
         entries.append(entry)
-        del entries[:-coordination._MEMO]
+        coordination.keep_latest(entries)
     cache = _builds(coord)
     for key, value in built.items():  # the same request builds the same path (the builder's own rule)
         cache.setdefault(key, value)
