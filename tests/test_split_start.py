@@ -62,3 +62,14 @@ def test_observer_announces_ready_and_plans_come_again_to_a_new_reader(rclpy_con
         ex.shutdown()
         for node in (sim_side, observer, planner):
             node.destroy_node()
+
+
+def test_a_ready_launcher_names_the_robots_whose_controllers_it_runs():
+    # The simulator's launcher starts the time once the ready launchers run every robot's controllers (a
+    # launcher's controllers can be seen ready before the launcher itself is).
+    from mrnav_sim.launch.mission_monitor import announced_robots, ready_ident
+
+    a, b, c = ready_ident("host-a:1", ["robot1"]), ready_ident("host-b:2", ["robot2", "robot3"]), ready_ident("h:3", [])
+    assert announced_robots([a]) == {"robot1"}
+    assert announced_robots([a, b, c]) == {"robot1", "robot2", "robot3"}
+    assert announced_robots([c, "host-d:4"]) == set()  # none, and an id of an earlier launcher without the part

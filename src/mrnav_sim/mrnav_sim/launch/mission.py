@@ -19,7 +19,7 @@ from mrnav_sim.ros.domain import claim_domain_id, discovery_environment, domain_
 from mrnav_sim.ros.discovery_profile import discovery_profile, occupied_slots
 from mrnav_sim.launch.graph_layout import PARTS, compose, select
 from mrnav_sim.launch.metrics import mission_metrics
-from mrnav_sim.launch.mission_monitor import STATE_NAMES, MissionMonitor
+from mrnav_sim.launch.mission_monitor import STATE_NAMES, MissionMonitor, announced_robots, ready_ident
 from mrnav_sim.launch.progress_line import RobotProgress, progress_line
 from mrnav_sim.ros.node_main import make_executor
 from mrnav_sim.launch.processes import NodeSpec, ProcessGroup
@@ -309,6 +309,12 @@ class Mission:
                 alive = False
         return alive
 
+    def _own_robots(self) -> list[str]:
+        """The robots whose controllers this launcher runs (``--only``, ``--robots``)."""
+        if "controllers" not in getattr(self.args, "only", PARTS):
+            return []
+        return list(getattr(self.args, "robots", None) or self.scenario.robot_names)
+
     def _wait_ready(self, monitor: MissionMonitor, executor, procs: ProcessGroup, t0: float) -> bool:
         names = self.scenario.robot_names
         last_print = 0.0
@@ -366,7 +372,7 @@ class Mission:
                     self._refuse(foreign)
                     return False
                 if not self.runs_sim:  # the simulator runs on another host; its launcher starts the time
-                    monitor.announce_ready(f"{socket.gethostname()}:{os.getpid()}")
+                    monitor.announce_ready(ready_ident(f"{socket.gethostname()}:{os.getpid()}", self._own_robots()))
                     if monitor.sim_status is not None and monitor.sim_status.running:
                         self.t_start_wall = time.monotonic()
                         self.started_sim = True
@@ -379,10 +385,13 @@ class Mission:
                     # records and simulator status; started before they subscribe, a short mission could be over
                     # before they do, and they would wait for a start they never see.
                     continue
-                elif (split and len(monitor.ready_launchers) < monitor.launchers() - 1
+                elif (split and (len(monitor.ready_launchers) < monitor.launchers() - 1
+                                 or not set(names) <= set(self._own_robots()) | announced_robots(monitor.ready_launchers))
                       and time.monotonic() - ready_since < OBSERVERS_READY_WAIT):
                     # ... and each of them says (latched) when it has every plan: seeing its readers subscribed does
-                    # not mean it has matched the planner's writers (discovery goes each way on its own)
+                    # not mean it has matched the planner's writers (discovery goes each way on its own). Until the
+                    # launchers that say so run every robot's controllers: their controllers can be seen ready before
+                    # the launcher itself is (then counted as none), and that launcher would never see the mission
                     continue
                 elif self._call(monitor.start_client, Trigger.Request(), executor, 2.0):
                     self.t_start_wall = time.monotonic()
@@ -548,7 +557,8 @@ class Mission:
             logs = [log.until(self.sim_time_end) for log in logs]
         for log in logs:
             log.write_csv(self.out / f"{log.name}.csv")
-        reached = {n: monitor.state_of(n) == GOAL_REACHED for n in self.scenario.robot_names}
+        seen = {log.name for log in logs if len(log.t)}  # a launcher that missed the mission saw no step of it
+        reached = {n: monitor.state_of(n) == GOAL_REACHED and n in seen for n in self.scenario.robot_names}
         wall = (self.t_end_wall or time.monotonic()) - (self.t_start_wall or time.monotonic())
         sim_time = self.sim_time_end if self.sim_time_end is not None else monitor.sim_time
         homing = {n: monitor.homing_steps(n, sim_time) for n in self.scenario.robot_names}

@@ -34,6 +34,23 @@ STATE_NAMES = {ControllerStatus.WAITING_FOR_PLAN: "waiting for plan", Controller
                ControllerStatus.GOAL_REACHED: "goal reached", ControllerStatus.FAULT: "FAULT"}
 
 
+def ready_ident(launcher: str, robots) -> str:
+    """What a launcher says on ``/mrnav/launcher_ready``: its id (``host:pid``) and, after `` robots=``, the robots
+    whose controllers it runs, comma-separated (none: it runs no controllers)."""
+    return f"{launcher} robots={','.join(robots)}"
+
+
+def announced_robots(idents) -> set[str]:
+    """The robots whose controllers the launchers of ``idents`` (:func:`ready_ident`) run; an id without the
+    robots part names none."""
+    out: set[str] = set()
+    for ident in idents:
+        _, sep, robots = ident.partition(" robots=")
+        if sep:
+            out.update(r for r in robots.split(",") if r)
+    return out
+
+
 class MissionMonitor(Node):
     """Subscribes the mission's plans, controller status and step records and keeps them."""
 
