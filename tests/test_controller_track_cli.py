@@ -78,3 +78,14 @@ def test_unusable_model_exits_3(tmp_path, ref_csv, capsys):
     bad.write_text("[]")
     assert track_main(["--reference", str(ref_csv), "--out", str(tmp_path / "r.json"), "--model", str(bad)]) == 3
     assert "top level must be a JSON object" in capsys.readouterr().err
+
+
+def test_unusable_output_paths_exit_2_before_any_work_and_create_nothing(tmp_path, ref_csv, capsys):
+    # the same checks as the plan command's: a figure format it cannot write, a file in the way (a missing
+    # folder it creates, as train does)
+    out = tmp_path / "o.json"
+    assert track_main(["--reference", str(ref_csv), "--out", str(out), "--plot", str(tmp_path / "p.txt")]) == 2
+    assert "unknown figure format '.txt'" in capsys.readouterr().err and not out.exists()
+    (tmp_path / "afile").write_text("")
+    assert track_main(["--reference", str(ref_csv), "--out", str(tmp_path / "afile" / "o.json")]) == 2
+    assert "is a file, not a folder" in capsys.readouterr().err

@@ -52,6 +52,20 @@ def test_config_schema_refuses_unknown_keys_and_bad_values(tmp_path, capsys):
         parse_settings({"dataset": {"n_path": 3}})
     with pytest.raises(ValueError, match="network.layout must be one of"):
         parse_settings({"network": {"layout": "fancy"}})
+    for doc, message in (({"training": {"epochs": -1}}, "training.epochs must be an integer >= 1, got -1"),
+                         ({"training": {"epochs": 0}}, "training.epochs must be an integer >= 1, got 0"),
+                         ({"training": {"batch_size": 2.5}}, "training.batch_size must be an integer >= 1"),
+                         ({"dagger": {"rounds": 1, "epochs": 0}}, "dagger.epochs must be an integer >= 1")):
+        with pytest.raises(ValueError, match=message):
+            parse_settings(doc)
+    parse_settings({"dagger": {"rounds": 0, "epochs": 0}})  # no rounds: their epochs are not used
+    (tmp_path / "afile").write_text("")
+    assert train_main(["--config", str(tmp_path / "none.yaml"), "--out", str(tmp_path / "m.json")]) == 2
+    capsys.readouterr()
+    good = tmp_path / "good.yaml"
+    good.write_text("training: {epochs: 1}\n")
+    assert train_main(["--config", str(good), "--out", str(tmp_path / "afile" / "m.json")]) == 2
+    assert "afile is a file, not a folder" in capsys.readouterr().err
     bad = tmp_path / "bad.yaml"
     bad.write_text("seed: [1\n")
     assert train_main(["--config", str(bad), "--out", str(tmp_path / "m.json")]) == 2

@@ -67,6 +67,7 @@ def test_spec_file_errors_are_readable(tmp_path):
     (["--only", "planner,teleporter", "--domain-id", "5"], "--only"),
     (["--only", "controllers"], "--domain-id"),
     (["--robots", "robot1", "--only", "planner,sim", "--domain-id", "5"], "--only must include 'controllers'"),
+    (["--robots", "robot1"], "--robots starts the controllers of some robots only"),  # the others' run elsewhere
     (["--compose", "some"], "--compose"),
 ])
 def test_bad_distribution_arguments_exit_2(argv, message, capsys):

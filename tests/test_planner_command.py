@@ -123,3 +123,29 @@ def test_start_on_another_robots_goal_is_planned(tmp_path, capsys):
     # robot2 has left robot1's goal before robot1 arrives there
     left = t2[np.argmax(np.hypot(*(r2 - r2[0]).T) > 0.35)]
     assert left < t1[-1]
+
+
+def test_params_file_sets_planner_parameters_and_bad_ones_exit_2(tmp_path, capsys):
+    # config/planner.yaml (a ROS 2 parameters file) gives the defaults' plan; a plain mapping sets what it names
+    # (the paper's polynomial references: refused where they would cut the clearance, as the notes say)
+    scenario = str(CONFIG / "paper_three_robots.yaml")
+    assert main(["--scenario", scenario, "--out", str(tmp_path / "default.json")]) == 0
+    assert main(["--scenario", scenario, "--out", str(tmp_path / "node.json"),
+                 "--params", str(CONFIG / "planner.yaml")]) == 0
+    default, node = (json.loads((tmp_path / f"{n}.json").read_text()) for n in ("default", "node"))
+    assert [r["reference"] for r in default["robots"]] == [r["reference"] for r in node["robots"]]
+    poly = tmp_path / "poly.yaml"
+    poly.write_text("smoothing: polynomial\n")
+    assert main(["--scenario", scenario, "--out", str(tmp_path / "poly.json"), "--params", str(poly)]) == 0
+    notes = [n for r in json.loads((tmp_path / "poly.json").read_text())["robots"] for n in r["notes"]]
+    assert any("polynomial" in n for n in notes)
+    capsys.readouterr()
+    for text, message in (("smoothin: polynomial\n", "unknown planner parameter(s) smoothin"),
+                          ("smoothing: wavy\n", "parameter 'smoothing' must be one of"),
+                          ("[1, 2]\n", "a mapping of planner parameters expected")):
+        bad = tmp_path / "bad.yaml"
+        bad.write_text(text)
+        with pytest.raises(SystemExit) as exc:
+            main(["--scenario", scenario, "--out", str(tmp_path / "x.json"), "--params", str(bad)])
+        assert exc.value.code == 2 and message in capsys.readouterr().err
+    assert not (tmp_path / "x.json").exists()

@@ -162,6 +162,15 @@ def test_a_non_mapping_document_is_refused():
     assert problems_of(None) == ["the file is empty"]
 
 
+def test_a_sample_time_in_milliseconds_is_a_scenario_problem_not_a_no_path():
+    doc = valid_doc()
+    doc["sample_time"] = 100
+    assert problems_of(doc) == ["sample_time: 100 s is more than 1 s, too long a control period (the sample time T "
+                                "is in seconds, usually 0.01 to 0.2: milliseconds given for seconds?)"]
+    doc["sample_time"] = 1.0
+    assert parse_scenario(doc).sample_time == 1.0
+
+
 def test_huge_integer_is_a_scenario_problem_not_a_crash():
     # Regression: float(10**400) raises OverflowError, which once escaped instead of a ScenarioError.
     doc = valid_doc()

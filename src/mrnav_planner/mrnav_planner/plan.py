@@ -1,5 +1,9 @@
 """Command: ``python -m mrnav_planner.plan --scenario FILE --out paths.json [--seed N] [--plot FIG.png]
-[--fleet-plot FIG.png]``.
+[--fleet-plot FIG.png] [--params planner.yaml]``.
+
+``--params`` reads planner parameters (those of ``planner_node``, :class:`.config.PlannerConfig`) from a ROS 2
+parameters file such as ``config/planner.yaml`` (``/**`` or ``planner_node``, ``ros__parameters``) or a plain
+mapping; parameters it does not name keep their defaults.
 
 Exit codes: 0 success; 2 invalid scenario (every problem printed); 3 some robot
 has no path, or robots cannot get past each other (the message names them, the
@@ -13,7 +17,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from mrnav_sim.launch.output_dir import OutputError, check_output_file
+from mrnav_sim.launch.output_dir import FIGURE_SUFFIXES, OutputError, check_output_file, output_file_problem
 from mrnav_sim.model.scenario import ScenarioError, load_scenario
 
 from .config import PlannerConfig
@@ -33,18 +37,39 @@ def _seed(text: str) -> int:
     return value
 
 
-def _output_problem(path: str | None, suffixes: tuple[str, ...]) -> str | None:
-    """Why ``path`` cannot be written as an output file (None when it can, or when it is not given)."""
-    if path is None:
-        return None
-    p = Path(path)
-    if p.is_dir():
-        return "is a directory; give a file name"
-    if not p.parent.exists() and str(p.parent) not in ("", "."):
-        return f"folder {p.parent} does not exist"
-    if suffixes and p.suffix.lower() not in suffixes:
-        return f"unknown figure format {p.suffix or '(none)'!r}; use one of {', '.join(suffixes)}"
-    return None
+def planner_config(path: str | None, solo_workers: int) -> PlannerConfig:
+    """The planner parameters of the file ``path`` (see the module docstring; None: the defaults), with
+    ``solo_workers`` (the command's option wins). Raises ValueError naming what is wrong."""
+    import dataclasses
+
+    import yaml
+
+    values: dict = {}
+    if path is not None:
+        try:
+            doc = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
+        except OSError as exc:
+            raise ValueError(f"cannot read {path}: {exc.strerror or exc}") from None
+        except yaml.YAMLError as exc:
+            raise ValueError(f"{path}: malformed YAML: {exc}") from None
+        if isinstance(doc, dict):
+            for key in ("/**", "planner_node", "/planner_node"):
+                if isinstance(doc.get(key), dict) and isinstance(doc[key].get("ros__parameters"), dict):
+                    doc = doc[key]["ros__parameters"]
+                    break
+        if not isinstance(doc, dict):
+            raise ValueError(f"{path}: a mapping of planner parameters expected (or a ROS 2 parameters file)")
+        known = {f.name for f in dataclasses.fields(PlannerConfig)}
+        unknown = sorted(set(doc) - known)
+        if unknown:
+            raise ValueError(f"{path}: unknown planner parameter(s) {', '.join(unknown)} "
+                             f"(known: {', '.join(sorted(known))})")
+        values = dict(doc)
+    values["solo_workers"] = solo_workers
+    try:
+        return PlannerConfig(**values)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{path}: {exc}") from None
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -59,10 +84,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--solo-workers", type=_seed, default=0, metavar="N",  # an integer >= 0, like a seed
                         help="worker processes (forked) for the robots' solo paths of fleets of 16 robots or more; "
                              "0: one per CPU (default), 1: this process; the plan is the same for any N")
+    parser.add_argument("--params", default=None, metavar="FILE",
+                        help="planner parameters (e.g. config/planner.yaml: smoothing, coordination, the search's "
+                             "counts); the rest keep their defaults")
     args = parser.parse_args(argv)
-    for flag, path, suffixes in (("--out", args.out, ()), ("--plot", args.plot, (".png", ".pdf", ".svg")),
-                                 ("--fleet-plot", args.fleet_plot, (".png", ".pdf", ".svg"))):
-        problem = _output_problem(path, suffixes)
+    try:
+        config = planner_config(args.params, args.solo_workers)
+    except ValueError as exc:
+        parser.error(f"--params: {exc}")
+    for flag, path, suffixes in (("--out", args.out, ()), ("--plot", args.plot, FIGURE_SUFFIXES),
+                                 ("--fleet-plot", args.fleet_plot, FIGURE_SUFFIXES)):
+        problem = output_file_problem(path, suffixes)
         if problem:
             parser.error(f"{flag} {path}: {problem}")
         if path is not None:
@@ -76,7 +108,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_INVALID
     try:
-        result = plan(scenario, seed=args.seed, config=PlannerConfig(solo_workers=args.solo_workers),
+        result = plan(scenario, seed=args.seed, config=config,
                       progress=lambda text: print(f"plan: {text}", flush=True))
     except PlanningError as exc:
         print(f"error: no path for robot {exc.robot}: {exc.reason}", file=sys.stderr)

@@ -51,7 +51,7 @@ import numpy as np
 
 from mrnav_sim.sim.disturbances import load_disturbances
 from mrnav_sim.model.kinematics import RobotParams, reference_wheel_speeds
-from mrnav_sim.launch.output_dir import OutputError, check_output_file
+from mrnav_sim.launch.output_dir import FIGURE_SUFFIXES, OutputError, check_output_file, output_file_problem
 
 from mrnav_controller.control.controllers import CONTROLLERS, PredictiveController, make_controller, with_actuator_model
 from mrnav_controller.network.model_file import ModelError
@@ -117,7 +117,10 @@ def main(argv=None) -> int:
             print(f"error: {exc}", file=sys.stderr)
             return 2
     try:
-        for flag, path in (("--out", args.out), ("--plot", args.plot)):
+        for flag, path, suffixes in (("--out", args.out, ()), ("--plot", args.plot, FIGURE_SUFFIXES)):
+            problem = output_file_problem(path, suffixes, new_folders=True)
+            if problem:
+                raise OutputError(f"{flag} {path}: {problem}")
             if path is not None:
                 check_output_file(Path(path), flag)
     except OutputError as exc:

@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from mrnav_controller.control.controllers import MernnController
+from mrnav_sim.launch.output_dir import OutputError, check_output_file, output_file_problem
 from mrnav_controller.training.dataset import Dataset, planner_references, random_references, rollout
 from mrnav_controller.network.features import feature_scales, layout_columns
 from mrnav_controller.network.mernn import init_weights
@@ -106,7 +107,9 @@ def run_training(settings: TrainingSettings, progress=_log) -> tuple[MernnModel,
 
     weights = init_weights(len(columns), net.hidden, net.alpha, net.beta, rng_init, net.init_scale)
     history = []
-    total_epochs = settings.training.epochs + settings.dagger.rounds * settings.dagger.epochs
+    # (L-BFGS, when configured, is one more record after the last epoch: see trainer.train)
+    total_epochs = settings.training.epochs + settings.dagger.rounds * settings.dagger.epochs + \
+        (1 if settings.training.lbfgs_iterations > 0 else 0)
 
     def report(rec):
         history.append(rec)
@@ -194,9 +197,12 @@ def main(argv=None) -> int:
         return 2
     out = Path(args.out)
     try:
-        out.parent.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        print(f"error: cannot create {out.parent}: {exc}", file=sys.stderr)
+        problem = output_file_problem(out, new_folders=True)
+        if problem:
+            raise OutputError(f"--out {out}: {problem}")
+        check_output_file(out, "--out")
+    except OutputError as exc:
+        print(f"error: {exc}", file=sys.stderr)
         return 2
     model, report = run_training(settings)
     save_model(model, out)

@@ -133,7 +133,23 @@ def parse_settings(doc: Any) -> TrainingSettings:
             kwargs[key] = value
     if "sample_time" in kwargs:
         kwargs["sample_time"] = float(kwargs["sample_time"])
-    return TrainingSettings(**kwargs)
+    settings = TrainingSettings(**kwargs)
+    _check_counts(settings)
+    return settings
+
+
+def _check_counts(settings: TrainingSettings) -> None:
+    """Refuse counts the training cannot run with (before any data is generated), ValueError naming them."""
+    t, d = settings.training, settings.dagger
+    need = [("training.epochs", t.epochs, 1), ("training.batch_size", t.batch_size, 1),
+            ("training.eval_every", t.eval_every, 1), ("training.lbfgs_iterations", t.lbfgs_iterations, 0),
+            ("dagger.rounds", d.rounds, 0)]
+    if isinstance(d.rounds, int) and d.rounds > 0:
+        need += [("dagger.epochs", d.epochs, 1), ("dagger.paths", d.paths, 1)]
+    bad = [f"{name} must be an integer >= {low}, got {value!r}" for name, value, low in need
+           if isinstance(value, bool) or not isinstance(value, int) or value < low]
+    if bad:
+        raise ValueError("; ".join(bad))
 
 
 def load_settings(path: str | Path) -> TrainingSettings:

@@ -123,6 +123,9 @@ def parse_args(argv: Optional[list[str]] = None) -> argparse.Namespace:
             p.error("--robots selects controllers: --only must include 'controllers'")
     if args.only != PARTS and args.domain_id is None:
         p.error("--only starts part of a graph: give the same --domain-id N on every host")
+    if args.robots is not None and args.domain_id is None:
+        p.error("--robots starts the controllers of some robots only (the others' run on another host): give the "
+                "same --domain-id N on every host")
     if args.domain_id is not None and not 0 <= args.domain_id <= 232:
         p.error("--domain-id must be in 0..232")
     if not (args.timeout > 0 and math.isfinite(args.timeout)):

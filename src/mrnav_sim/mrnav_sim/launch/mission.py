@@ -121,7 +121,7 @@ class Mission:
             domain = self.args.domain_id
             holder = domain_holder(domain)
             handed_down = holder is not None and holder.get("pid") == os.getppid()  # a test or tool holding it for us
-            split = tuple(getattr(self.args, "only", PARTS)) != tuple(PARTS)  # shares the domain with its peers
+            split = self._split()  # shares the domain with its peers
             if not handed_down and not claim_domain_id(domain, shared=split):
                 who = (f"pid {holder.get('pid', '?')}, output {holder.get('out') or '(none given)'}" if holder
                        else "a process that did not say which")
@@ -309,6 +309,10 @@ class Mission:
                 alive = False
         return alive
 
+    def _split(self) -> bool:
+        """Whether this launcher starts only a part of the graph (``--only``, ``--robots``): the rest runs elsewhere."""
+        return tuple(getattr(self.args, "only", PARTS)) != tuple(PARTS) or bool(getattr(self.args, "robots", None))
+
     def _own_robots(self) -> list[str]:
         """The robots whose controllers this launcher runs (``--only``, ``--robots``)."""
         if "controllers" not in getattr(self.args, "only", PARTS):
@@ -322,7 +326,7 @@ class Mission:
         ready_since: Optional[float] = None
         expected = set(topics.graph_topics(names))
         plans_missing_since: Optional[float] = None
-        split = getattr(self.args, "only", PARTS) != PARTS
+        split = self._split()
         while not self.stop.requested:
             executor.spin_once(timeout_sec=0.02)
             if time.monotonic() - last_discover > 0.2:

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import shutil
 from pathlib import Path
+from typing import Optional
 
 RUN_FILES = ("metrics.json", "plan.json", "nodes.json", "scenario.yaml", "*.csv", "*.png")
 """Files of a run in its output folder (``logs/`` and ``bag/`` are its folders)."""
@@ -56,6 +57,29 @@ def prepare_output_dir(folder: Path, overwrite: bool, what: str = "--out") -> Pa
         else:
             p.unlink()
     return folder
+
+
+FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
+"""Figure file formats the commands write (matplotlib's, the ones worth offering)."""
+
+
+def output_file_problem(path, suffixes: tuple = (), new_folders: bool = False) -> Optional[str]:
+    """Why ``path`` cannot be an output file (None when it can, or when it is None): a folder, under a file, under
+    a folder that does not exist unless ``new_folders`` (the command creates it: ``track`` and ``train`` do,
+    ``plan`` does not), or with a suffix not in ``suffixes`` (when given: lower case, with the dot)."""
+    if path is None:
+        return None
+    p = Path(path)
+    if p.is_dir():
+        return "is a directory; give a file name"
+    above = next((q for q in p.parents if q.exists()), None)
+    if above is not None and not above.is_dir():
+        return f"{above} is a file, not a folder"
+    if not new_folders and not p.parent.exists() and str(p.parent) not in ("", "."):
+        return f"folder {p.parent} does not exist"
+    if suffixes and p.suffix.lower() not in suffixes:
+        return f"unknown figure format {p.suffix or '(none)'!r}; use one of {', '.join(suffixes)}"
+    return None
 
 
 def check_output_file(path: Path, what: str) -> Path:

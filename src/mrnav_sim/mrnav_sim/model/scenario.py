@@ -52,6 +52,8 @@ from mrnav_sim.model.text_file import read_text
 
 ROBOT_NAME_RE = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
 
+MAX_SAMPLE_TIME = 1.0
+"""Longest sample time T [s] a scenario may have: a control period beyond it is a unit slip, not a robot."""
 TOP_KEYS = {"name", "workspace", "sample_time", "robot", "clearance", "nominal_speed", "obstacles", "robots",
             "disturbances"}
 REQUIRED_TOP_KEYS = {"name", "workspace", "robots"}
@@ -276,6 +278,9 @@ def parse_scenario(doc: Any, source: str = "<memory>") -> Scenario:
                 ws = Workspace(xmin, ymin, xmax, ymax)
 
     sample_time = chk.number(top.get("sample_time", 0.1), "sample_time", positive=True)
+    if sample_time is not None and sample_time > MAX_SAMPLE_TIME:
+        chk.add(f"sample_time: {sample_time:g} s is more than {MAX_SAMPLE_TIME:g} s, too long a control period "
+                f"(the sample time T is in seconds, usually 0.01 to 0.2: milliseconds given for seconds?)")
     clearance = chk.number(top.get("clearance", 0.05), "clearance", non_negative=True)
     nominal_speed = chk.number(top.get("nominal_speed", 0.15), "nominal_speed", positive=True)
 
