@@ -171,6 +171,21 @@ def test_a_sample_time_in_milliseconds_is_a_scenario_problem_not_a_no_path():
     assert parse_scenario(doc).sample_time == 1.0
 
 
+def test_a_yaw_beyond_a_full_turn_is_refused_as_degrees_given_for_radians():
+    doc = valid_doc()
+    doc["robots"][0]["start"] = [1.0, 1.0, 90]
+    doc["robots"][1]["goal"] = [9.0, 1.0, -7.0]
+    assert problems_of(doc) == [
+        "robots[0] (a).start: yaw 90 rad is more than a full turn (the yaw is in radians, within [-2 pi, 2 pi]: degrees "
+        "given for radians?)",
+        "robots[1] (b).goal: yaw -7 rad is more than a full turn (the yaw is in radians, within [-2 pi, 2 pi]: degrees "
+        "given for radians?)"]
+    doc["robots"][0]["start"] = [1.0, 1.0, -6.28]
+    doc["robots"][1]["goal"] = [9.0, 1.0, 3.5]
+    sc = parse_scenario(doc)
+    assert sc.robots[1].goal_yaw == 3.5
+
+
 def test_huge_integer_is_a_scenario_problem_not_a_crash():
     # Regression: float(10**400) raises OverflowError, which once escaped instead of a ScenarioError.
     doc = valid_doc()

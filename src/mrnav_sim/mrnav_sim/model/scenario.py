@@ -188,6 +188,10 @@ class _Checker:
             shape = "[x, y] or [x, y, yaw]" if allow_yaw else "[x, y]"
             self.add(f"{where}: must be a list {shape} of finite numbers, got {value!r}")
             return None
+        if len(value) == 3 and abs(float(value[2])) > 2.0 * math.pi + 1e-9:
+            self.add(f"{where}: yaw {float(value[2]):g} rad is more than a full turn (the yaw is in radians, within "
+                     f"[-2 pi, 2 pi]: degrees given for radians?)")
+            return None
         return tuple(float(v) for v in value)
 
 
