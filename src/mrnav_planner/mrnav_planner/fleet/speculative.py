@@ -7,8 +7,9 @@ answer is exactly what this process would have computed next; if not, the child 
 The mechanics, kept deliberately plain (no ``multiprocessing``: its pools' ``terminate`` can kill a
 worker that holds a queue lock and then wait for that lock for ever, see :mod:`..path.parallel`):
 
-* :class:`Ahead` forks with ``os.fork()`` and gives the child its own pipe. The child turns its
-  garbage collector off (so no finalizer of an inherited object, e.g. a ROS handle, runs in it), runs
+* :class:`Ahead` forks with ``os.fork()`` and gives the child its own pipe. The child has its
+  garbage collector off (:func:`..path.parallel.collector_off`, around the fork: no finalizer of an
+  inherited object, e.g. a ROS handle, runs in it, not even during Python's after-fork handling), runs
   the job, writes ``(ok, answer)`` pickled to the pipe and leaves by ``os._exit`` (no atexit handlers,
   no flushing of inherited buffers, no logging). It takes no lock the parent could need: killing it
   with SIGKILL at any moment is safe.
@@ -33,7 +34,6 @@ valid whichever round or run asks next; without them the later rounds would comp
 """
 from __future__ import annotations
 
-import gc
 import io
 import os
 import pickle
@@ -44,6 +44,7 @@ from typing import Callable, Iterable, Sequence
 
 from mrnav_planner.fleet import coordination
 from mrnav_planner.fleet.coordination import Coordinator, Placed
+from mrnav_planner.path.parallel import collector_off
 
 
 WAIT = 60.0  # longest wait [s] for a child's answer beyond the parent's own work (then it is killed)
@@ -97,7 +98,8 @@ class Ahead:
         except OSError:  # (no descriptors left) no child: result() says Lost, the job runs here
             return
         try:
-            pid = os.fork()
+            with collector_off():  # (it stays off in the child, which leaves by os._exit)
+                pid = os.fork()
         except OSError:  # (no memory or processes left) the same
             os.close(read)
             os.close(write)
@@ -106,7 +108,6 @@ class Ahead:
             status = 1
             try:
                 os.close(read)
-                gc.disable()
                 _in_child()
                 try:
                     payload = (True, job())

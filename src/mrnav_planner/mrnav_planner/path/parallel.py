@@ -11,19 +11,50 @@ The workers are never killed: on a failure the jobs not yet started are cancelle
 finish first. (``multiprocessing.Pool.terminate``, which the pool's context manager calls, can kill a
 worker while it holds the result queue's lock and then wait for that lock for ever; that hung CI once.)
 A worker that dies raises ``concurrent.futures.process.BrokenProcessPool`` instead of hanging.
+
+The garbage collector never runs in a child on what it inherited (:func:`collector_off`, and the
+workers' :func:`_child_start`): a finalizer of an inherited object, e.g. a ROS handle whose threads
+did not follow the fork, can crash a child. (A worker of a pytest run that had made ROS nodes before
+died so in CI: the collection that Python's own fork handling set off in the child segfaulted.)
 """
 from __future__ import annotations
 
+import contextlib
+import gc
 import multiprocessing
 import os
 from concurrent.futures import ProcessPoolExecutor
-from typing import Callable, Optional
+from typing import Callable, Iterator, Optional
 
 _job: Optional[Callable] = None  # the function the forked workers call, set only while a pool runs
 
 
 def _run(i: int):
     return _job(i)  # type: ignore[misc]
+
+
+@contextlib.contextmanager
+def collector_off() -> Iterator[None]:
+    """The garbage collector off while the block forks; after it, as it was in this process, off in a child.
+
+    A child forked inside starts with the collector off, so the collection that an allocation in
+    Python's own after-fork handling could set off does not run there on inherited garbage; the block's
+    end leaves it off there too. A child that turns it back on must first :func:`gc.freeze` what it
+    inherited (as :func:`_child_start` does).
+    """
+    was, pid = gc.isenabled(), os.getpid()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was and os.getpid() == pid:
+            gc.enable()
+
+
+def _child_start() -> None:
+    """First thing in every worker: what it inherited is frozen (never collected here), then collection resumes."""
+    gc.freeze()
+    gc.enable()
 
 
 def worker_count(asked: int) -> int:
@@ -47,9 +78,11 @@ def ordered_map(job: Callable[[int], object], n: int, workers: int,
                 on_result(i, out[-1])
         return out
     _job = job
-    pool = ProcessPoolExecutor(min(workers, n), mp_context=multiprocessing.get_context("fork"))
+    pool = ProcessPoolExecutor(min(workers, n), mp_context=multiprocessing.get_context("fork"),
+                               initializer=_child_start)
     try:
-        futures = [pool.submit(_run, i) for i in range(n)]  # the workers fork at the first submit
+        with collector_off():
+            futures = [pool.submit(_run, i) for i in range(n)]  # the workers fork at the first submit
         for i, future in enumerate(futures):
             out.append(future.result())
             if on_result is not None:
