@@ -57,6 +57,13 @@ def test_plan_unwritable_output_exits_2(tmp_path, capsys, flag):
     assert not (tmp_path / "o.json").exists()
 
 
+def test_plan_creates_the_output_folders(tmp_path):
+    """``plan`` writes into folders that do not exist yet, as ``track``, ``train`` and ``bringup`` do."""
+    out, fig = tmp_path / "new" / "deeper" / "plan.json", tmp_path / "figs" / "paths.png"
+    assert plan_main(["--scenario", str(PAPER), "--out", str(out), "--plot", str(fig)]) == 0
+    assert json.loads(out.read_text())["robots"] and fig.stat().st_size > 0
+
+
 @pytest.mark.parametrize("flag", ["--out", "--plot"])
 def test_track_unwritable_output_exits_2(tmp_path, ref_csv, capsys, flag):
     args = {"--out": str(tmp_path / "r.json"), flag: UNWRITABLE + (".json" if flag == "--out" else ".png")}

@@ -33,6 +33,9 @@ import numpy as np
 
 from mrnav_sim.model.kinematics import RobotParams, body_velocity, saturate, wheel_speeds_from_body, wrap_angle
 
+from mrnav_controller.control.controllers import TrackingController, command_at
+from mrnav_controller.network.features import robot_frame_errors
+
 
 @dataclass(frozen=True)
 class RotationGains:
@@ -94,3 +97,46 @@ def rotation_wheel_speeds(errors: np.ndarray, ref_speeds: np.ndarray, previous_h
     speeds, sat = saturate(wheel_speeds_from_body(v, w, params), params.max_wheel_speed)
     return np.asarray(speeds, dtype=float), bool(sat)
 
+
+
+class TurnSwitch:
+    """The command of each reference step: the rotation law in a turn in place, else the tracking controller.
+
+    One object per run of one reference (the graph's :class:`.session.TrackingSession` and the ``track``
+    command's :func:`..evaluation.tracking.simulate` both use it). After a turn the controller is reset and
+    starts afresh, from rest.
+
+    Parameters
+    ----------
+    controller : TrackingController
+    turning : (K-1,) bool
+        Steps of the reference that turn in place (:func:`mrnav_sim.model.turn_errors.turn_in_place_steps`).
+    dt : float
+        Sample time [s].
+    params : RobotParams
+    gains : RotationGains
+    """
+
+    def __init__(self, controller: TrackingController, turning: np.ndarray, dt: float, params: RobotParams,
+                 gains: RotationGains = RotationGains()) -> None:
+        self.controller, self.turning = controller, np.asarray(turning, dtype=bool)
+        self.dt, self.params, self.gains = float(dt), params, gains
+        self.heading_error: Optional[float] = None  # e_theta at the previous step of the turn under way [rad]
+
+    def rotate(self, pose: np.ndarray, ref_pose: np.ndarray, ref_speeds: np.ndarray) -> tuple[np.ndarray, bool]:
+        """The rotation law's wheel speeds [m/s] towards ``ref_pose`` (3,) with ``ref_speeds`` (2,), and saturation."""
+        errors = np.array(robot_frame_errors(pose, ref_pose))
+        cmd, sat = rotation_wheel_speeds(errors, ref_speeds, self.heading_error, self.dt, self.params, self.gains)
+        self.heading_error = float(errors[2])
+        return cmd, sat
+
+    def command(self, i: int, pose: np.ndarray, ref_poses: np.ndarray, ref_speeds: np.ndarray,
+                measured: np.ndarray) -> tuple[np.ndarray, bool]:
+        """Wheel speeds [m/s] (2,) and saturation for step ``i`` of ``ref_poses`` (K, 3) / ``ref_speeds`` (K-1, 2)
+        from ``pose`` (3,), with ``measured`` (2,) the wheel speeds of the previous step."""
+        if self.turning[i]:
+            return self.rotate(pose, ref_poses[i], ref_speeds[i])
+        if self.heading_error is not None:  # the turn is over: the tracking controller starts afresh, from rest
+            self.heading_error = None
+            self.controller.reset()
+        return command_at(self.controller, i, pose, ref_poses, ref_speeds, measured)

@@ -67,10 +67,10 @@ from typing import Optional
 import numpy as np
 
 from mrnav_sim.model.kinematics import RobotParams, reference_wheel_speeds, saturate, wheel_speeds_from_body, wrap_angle
-from mrnav_sim.model.turn_errors import TURN_EPS, turn_in_place_steps
+from mrnav_sim.model.turn_errors import initial_turn_yaw, turn_in_place_steps
 
-from mrnav_controller.control.controllers import TrackingController, command_at
-from mrnav_controller.control.rotation import RotationGains, rotation_wheel_speeds
+from mrnav_controller.control.controllers import TrackingController
+from mrnav_controller.control.rotation import RotationGains, TurnSwitch
 from mrnav_controller.network.features import robot_frame_errors
 
 
@@ -205,7 +205,7 @@ class TrackingSession:
         self.rotation = rotation
         self.heading_tolerance = float(heading_tolerance)
         self.turning = np.zeros(0, dtype=bool)
-        self._turn_error: Optional[float] = None
+        self.turns: Optional[TurnSwitch] = None  # the rotation law or the controller, step by step (per plan)
         self.fault_reason = fault_reason if controller is None else ""
         self.plan: Optional[Plan] = None
         self.plan_error = ""
@@ -243,13 +243,14 @@ class TrackingSession:
         yaw = np.interp(grid, plan.stamps, np.unwrap(plan.yaw))
         if n >= 2:
             self.ref_poses, self.ref_speeds = reference_wheel_speeds(xy, self.dt, self.params,
-                                                                     initial_yaw=_initial_turn_yaw(xy, yaw),
+                                                                     initial_yaw=initial_turn_yaw(xy, yaw),
                                                                      turn_yaw=yaw)
         else:
             self.ref_poses = np.array([[xy[0, 0], xy[0, 1], plan.yaw[0]]])
             self.ref_speeds = np.zeros((0, 2))
         self.turning = turn_in_place_steps(self.ref_poses)
-        self._turn_error = None
+        self.turns = None if self.controller is None else TurnSwitch(self.controller, self.turning, self.dt,
+                                                                       self.params, self.rotation)
         takeover = self._continues(*previous)
         if self.controller is not None and not takeover:
             self.controller.reset()
@@ -343,17 +344,10 @@ class TrackingSession:
         """Wheel speeds for reference step ``i``: the rotation law in a turn in place, else the controller.
 
         ``hold``: the rotation law towards the reference's last pose, at rest (after the final turn)."""
-        if hold or self.turning[i]:
-            ref, speeds = (self.goal, ZERO) if hold else (self.ref_poses[i], self.ref_speeds[i])
-            errors = np.array(robot_frame_errors(pose, ref))
-            cmd, _ = rotation_wheel_speeds(errors, speeds, self._turn_error, self.dt, self.params, self.rotation)
-            self._turn_error = float(errors[2])
-            return cmd, "tracking the timed reference (turning in place)"
-        if self._turn_error is not None:  # the turn is over: the tracking controller starts afresh, from rest
-            self._turn_error = None
-            self.controller.reset()
-        cmd, _ = command_at(self.controller, i, pose, self.ref_poses, self.ref_speeds, measured)
-        return cmd, "tracking the timed reference"
+        if hold:
+            return self.turns.rotate(pose, self.goal, ZERO)[0], "tracking the timed reference (turning in place)"
+        cmd, _ = self.turns.command(i, pose, self.ref_poses, self.ref_speeds, measured)
+        return cmd, "tracking the timed reference (turning in place)" if self.turning[i] else "tracking the timed reference"
 
     def _maybe_retime(self, t: float, pose: np.ndarray, i: int, error: float, logs: list) -> int:
         d = np.hypot(self.ref_poses[: i + 1, 0] - pose[0], self.ref_poses[: i + 1, 1] - pose[1])
@@ -395,13 +389,3 @@ class TrackingSession:
         # the map-frame heading error is robot_frame_errors' own eyaw (the same wrap), so no array maths per sample
         emap = (float(ref_pose[0] - pose[0]), float(ref_pose[1] - pose[1]), robot[2])
         return robot, emap
-
-
-def _initial_turn_yaw(xy: np.ndarray, yaw: np.ndarray) -> Optional[float]:
-    """The plan's first yaw [rad] when the reference turns in place before it first moves, else None
-    (sample 0 then faces along the first chord, as it always has)."""
-    d = np.diff(xy, axis=0)
-    moving = np.hypot(d[:, 0], d[:, 1]) > 1e-12
-    first_move = int(np.argmax(moving)) if np.any(moving) else len(moving)
-    turns = np.abs(wrap_angle(np.diff(yaw[: first_move + 1]))) > TURN_EPS
-    return float(yaw[0]) if np.any(turns) else None

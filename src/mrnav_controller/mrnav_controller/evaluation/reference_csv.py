@@ -1,4 +1,9 @@
-"""Reading and writing reference CSV files (header ``t,x,y``, uniform sample time, SI units)."""
+"""Reading and writing reference CSV files (header ``t,x,y`` or ``t,x,y,yaw``, uniform sample time, SI units).
+
+The ``yaw`` column [rad] (optional) holds the reference's own headings, e.g. a plan's orientations: with it
+the reference's turns in place (position kept, heading changed) are tracked as turns, as in the graph;
+without it a reference at rest is a wait.
+"""
 from __future__ import annotations
 
 import csv
@@ -12,7 +17,7 @@ class ReferenceError(ValueError):
     """A reference CSV that cannot be used; the message says why and where."""
 
 
-def read_reference(path: str | Path) -> tuple[np.ndarray, float]:
+def read_reference(path: str | Path) -> tuple[np.ndarray, float, np.ndarray | None]:
     """Read a reference file.
 
     Returns
@@ -20,6 +25,7 @@ def read_reference(path: str | Path) -> tuple[np.ndarray, float]:
     xy : (K, 2) array [m], K >= 2
     dt : float
         Sample time [s] (uniform spacing of ``t``).
+    yaw : (K,) array [rad], or None for a ``t,x,y`` file
 
     Raises
     ------
@@ -38,12 +44,14 @@ def read_reference(path: str | Path) -> tuple[np.ndarray, float]:
     if not rows:
         raise ReferenceError(f"reference file {p} is empty (expected a header 't,x,y' and rows)")
     header = [c.strip().lower() for c in rows[0]]
-    if header != ["t", "x", "y"]:
-        raise ReferenceError(f"reference file {p}: header must be 't,x,y', got {','.join(rows[0])!r}")
+    if header not in (["t", "x", "y"], ["t", "x", "y", "yaw"]):
+        raise ReferenceError(f"reference file {p}: header must be 't,x,y' or 't,x,y,yaw', got {','.join(rows[0])!r}")
+    columns = ",".join(header)
     values = []
     for line_no, row in enumerate(rows[1:], start=2):
-        if len(row) != 3:
-            raise ReferenceError(f"reference file {p}, line {line_no}: expected 3 values t,x,y, got {len(row)}")
+        if len(row) != len(header):
+            raise ReferenceError(f"reference file {p}, line {line_no}: expected {len(header)} values {columns}, "
+                                 f"got {len(row)}")
         try:
             vals = [float(c) for c in row]
         except ValueError:
@@ -63,11 +71,15 @@ def read_reference(path: str | Path) -> tuple[np.ndarray, float]:
         bad = int(np.argmax(np.abs(dts - dt))) + 3
         raise ReferenceError(f"reference file {p}, line {bad}: t is not uniformly sampled "
                              f"(steps from {dts.min():g} to {dts.max():g} s)")
-    return arr[:, 1:3], dt
+    return arr[:, 1:3], dt, (arr[:, 3] if arr.shape[1] == 4 else None)
 
 
-def write_reference(path: str | Path, xy: np.ndarray, dt: float) -> None:
-    """Write ``xy`` (K, 2) [m] sampled every ``dt`` [s] as a ``t,x,y`` CSV."""
+def write_reference(path: str | Path, xy: np.ndarray, dt: float, yaw: np.ndarray | None = None) -> None:
+    """Write ``xy`` (K, 2) [m] sampled every ``dt`` [s] as a ``t,x,y`` CSV (``t,x,y,yaw`` with ``yaw`` (K,) [rad])."""
     xy = np.asarray(xy, dtype=float)
-    lines = ["t,x,y"] + [f"{k * dt:.6f},{x:.9f},{y:.9f}" for k, (x, y) in enumerate(xy)]
+    if yaw is None:
+        lines = ["t,x,y"] + [f"{k * dt:.6f},{x:.9f},{y:.9f}" for k, (x, y) in enumerate(xy)]
+    else:
+        lines = ["t,x,y,yaw"] + [f"{k * dt:.6f},{x:.9f},{y:.9f},{a:.9f}"
+                                 for k, ((x, y), a) in enumerate(zip(xy, np.asarray(yaw, dtype=float)))]
     Path(path).write_text("\n".join(lines) + "\n", encoding="utf-8")

@@ -6,7 +6,9 @@ Usage::
         [--controller mernn|kanayama|feedforward] [--initial-offset DX DY DYAW]
         [--wheel-noise FRACTION] [--seed N] [--disturbances FILE] [--no-predictor] [--plot FIG.png]
 
-REF.csv has the header ``t,x,y`` (s, m, m) and a uniform sample time, taken
+REF.csv has the header ``t,x,y`` (s, m, m) or ``t,x,y,yaw`` (and rad: the
+reference's own headings, e.g. a plan's, whose turns in place are then tracked as
+turns by the in-place rotation law, as in the graph) and a uniform sample time, taken
 from ``t``. The simulation protocol is that of
 :mod:`mrnav_controller.evaluation.tracking` with the paper's robot (wheel base 0.2 m,
 1 m/s). result.json holds ``steps``, ``max_abs_error_x_m``,
@@ -51,6 +53,7 @@ import numpy as np
 
 from mrnav_sim.sim.disturbances import load_disturbances
 from mrnav_sim.model.kinematics import RobotParams, reference_wheel_speeds
+from mrnav_sim.model.turn_errors import initial_turn_yaw
 from mrnav_sim.launch.output_dir import FIGURE_SUFFIXES, OutputError, check_output_file, output_file_problem
 
 from mrnav_controller.control.controllers import CONTROLLERS, PredictiveController, make_controller, with_actuator_model
@@ -59,10 +62,12 @@ from mrnav_controller.evaluation.reference_csv import ReferenceError, read_refer
 from mrnav_controller.evaluation.tracking import metrics, simulate
 
 
-def reference_speed_problem(xy: np.ndarray, dt: float, params: RobotParams) -> tuple[str, str] | None:
+def reference_speed_problem(xy: np.ndarray, dt: float, params: RobotParams,
+                            yaw: np.ndarray | None = None) -> tuple[str, str] | None:
     """``("error", why)`` when the reference's centre speed exceeds the wheel limit somewhere (no wheel speeds
     can follow it), ``("warning", why)`` when only the wheel speeds of exact inverse kinematics do (a turn
-    too tight for the speed), else None. ``xy``: (K, 2) [m] every ``dt`` [s]."""
+    too tight for the speed), else None. ``xy``: (K, 2) [m] every ``dt`` [s]; ``yaw`` (K,) [rad] or None: the
+    reference's own headings (its turns in place)."""
     if len(xy) < 2:
         return None
     limit = params.max_wheel_speed
@@ -71,7 +76,11 @@ def reference_speed_problem(xy: np.ndarray, dt: float, params: RobotParams) -> t
     if centre[k] > limit + 1e-9:
         return "error", (f"the reference moves {centre[k] * dt:.3f} m in one step at t = {k * dt:.2f} s, "
                          f"{centre[k]:.2f} m/s, above the wheel-speed limit of {limit:g} m/s: no robot can follow it")
-    _, wheels = reference_wheel_speeds(xy, dt, params)
+    if yaw is None:
+        _, wheels = reference_wheel_speeds(xy, dt, params)
+    else:
+        yaw = np.unwrap(yaw)
+        _, wheels = reference_wheel_speeds(xy, dt, params, initial_yaw=initial_turn_yaw(xy, yaw), turn_yaw=yaw)
     peak = np.max(np.abs(wheels), axis=1)
     k = int(np.argmax(peak))
     if peak[k] > limit + 1e-9:
@@ -82,8 +91,9 @@ def reference_speed_problem(xy: np.ndarray, dt: float, params: RobotParams) -> t
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m mrnav_controller.track",
-                                 description="Track a reference CSV (t,x,y) with the kinematic robot model.")
-    ap.add_argument("--reference", required=True, help="reference CSV with header t,x,y [s, m, m]")
+                                 description="Track a reference CSV (t,x,y or t,x,y,yaw) with the kinematic robot model.")
+    ap.add_argument("--reference", required=True,
+                    help="reference CSV with header t,x,y [s, m, m] or t,x,y,yaw [.., rad] (turns in place kept)")
     ap.add_argument("--out", required=True, help="result JSON to write")
     ap.add_argument("--model", default=None, help="MERNN model file (default: the shipped model)")
     ap.add_argument("--controller", default="mernn", choices=CONTROLLERS)
@@ -118,7 +128,7 @@ def main(argv=None) -> int:
             return 2
     try:
         for flag, path, suffixes in (("--out", args.out, ()), ("--plot", args.plot, FIGURE_SUFFIXES)):
-            problem = output_file_problem(path, suffixes, new_folders=True)
+            problem = output_file_problem(path, suffixes)
             if problem:
                 raise OutputError(f"{flag} {path}: {problem}")
             if path is not None:
@@ -127,12 +137,12 @@ def main(argv=None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     try:
-        xy, dt = read_reference(args.reference)
+        xy, dt, yaw = read_reference(args.reference)
     except ReferenceError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     params = RobotParams()
-    problem = reference_speed_problem(xy, dt, params)
+    problem = reference_speed_problem(xy, dt, params, yaw)
     if problem:
         severity, text = problem
         print(f"{severity}: {args.reference}: {text}", file=sys.stderr)
@@ -147,7 +157,7 @@ def main(argv=None) -> int:
         controller = with_actuator_model(controller, params, dt, disturbances)
     offset = tuple(args.initial_offset) if args.initial_offset is not None else (0.0, 0.0, 0.0)
     run = simulate(xy, dt, params, controller, initial_offset=offset, wheel_noise=args.wheel_noise,
-                   seed=args.seed, disturbances=disturbances)
+                   seed=args.seed, disturbances=disturbances, turn_yaw=yaw)
     result = metrics(run, with_offset=args.initial_offset is not None)
     if disturbances is not None:
         result["disturbances"] = disturbances.as_dict()

@@ -7,7 +7,11 @@ Protocol (the ``track`` command's contract)
 -------------------------------------------
 The reference is K positions sampled every ``dt``. Reference poses take the
 chord headings of :func:`mrnav_sim.model.kinematics.reference_wheel_speeds`
-(sample 0: the heading of the first segment). The robot starts at reference
+(sample 0: the heading of the first segment). With the reference's own
+headings (``turn_yaw``, a ``t,x,y,yaw`` CSV) its turns in place are kept, and
+the steps that turn in place are commanded by the in-place rotation law, as in
+the graph (:class:`mrnav_controller.control.rotation.TurnSwitch`); without
+them a robot at rest keeps its heading. The robot starts at reference
 pose 0 plus ``initial_offset`` and at rest (measured wheel speeds zero). For
 k = 0 .. K-2 the controller gets pose k, reference pose k, the reference
 wheel speeds from k to k+1 and the wheel speeds measured over the previous
@@ -33,8 +37,10 @@ import numpy as np
 
 from mrnav_sim.sim.disturbances import Actuators, Disturbances, Odometry, drift_of
 from mrnav_sim.model.kinematics import RobotParams, reference_wheel_speeds, saturate, step, wrap_angle
+from mrnav_sim.model.turn_errors import initial_turn_yaw, turn_in_place_steps
 
-from mrnav_controller.control.controllers import TrackingController, command_at
+from mrnav_controller.control.controllers import TrackingController
+from mrnav_controller.control.rotation import RotationGains, TurnSwitch
 
 
 @dataclass
@@ -79,12 +85,21 @@ class TrackingRun:
 
 def simulate(xy: np.ndarray, dt: float, params: RobotParams, controller: TrackingController,
              initial_offset: tuple[float, float, float] = (0.0, 0.0, 0.0), wheel_noise: float = 0.0,
-             seed: int = 0, timer=None, disturbances: Disturbances | None = None) -> TrackingRun:
-    """Run ``controller`` on the reference ``xy`` (K, 2) [m] sampled every ``dt`` [s] (see the module docstring)."""
+             seed: int = 0, timer=None, disturbances: Disturbances | None = None,
+             turn_yaw: np.ndarray | None = None, rotation: RotationGains = RotationGains()) -> TrackingRun:
+    """Run ``controller`` on the reference ``xy`` (K, 2) [m] sampled every ``dt`` [s] (see the module docstring);
+    ``turn_yaw`` (K,) [rad]: the reference's own headings (its turns in place, tracked with ``rotation``)."""
     import time as _time
 
     clock = timer or _time.perf_counter
-    ref_poses, ref_speeds = reference_wheel_speeds(np.asarray(xy, dtype=float), dt, params)
+    xy = np.asarray(xy, dtype=float)
+    if turn_yaw is None:
+        ref_poses, ref_speeds = reference_wheel_speeds(xy, dt, params)
+    else:
+        turn_yaw = np.unwrap(np.asarray(turn_yaw, dtype=float))
+        ref_poses, ref_speeds = reference_wheel_speeds(xy, dt, params, initial_yaw=initial_turn_yaw(xy, turn_yaw),
+                                                       turn_yaw=turn_yaw)
+    turns = TurnSwitch(controller, turn_in_place_steps(ref_poses), dt, params, rotation)
     k_samples = ref_poses.shape[0]
     rng = np.random.default_rng(seed)
     poses = np.empty((k_samples, 3))
@@ -103,7 +118,7 @@ def simulate(xy: np.ndarray, dt: float, params: RobotParams, controller: Trackin
     controller.reset()
     for k in range(k_samples - 1):
         t0 = clock()
-        cmd, sat = command_at(controller, k, estimates[k], ref_poses, ref_speeds, measured)
+        cmd, sat = turns.command(k, estimates[k], ref_poses, ref_speeds, measured)
         step_times[k] = clock() - t0
         commands[k] = cmd
         saturated[k] = sat

@@ -197,7 +197,7 @@ def main(argv=None) -> int:
         return 2
     out = Path(args.out)
     try:
-        problem = output_file_problem(out, new_folders=True)
+        problem = output_file_problem(out)
         if problem:
             raise OutputError(f"--out {out}: {problem}")
         check_output_file(out, "--out")

@@ -63,10 +63,10 @@ FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
 """Figure file formats the commands write (matplotlib's, the ones worth offering)."""
 
 
-def output_file_problem(path, suffixes: tuple = (), new_folders: bool = False) -> Optional[str]:
-    """Why ``path`` cannot be an output file (None when it can, or when it is None): a folder, under a file, under
-    a folder that does not exist unless ``new_folders`` (the command creates it: ``track`` and ``train`` do,
-    ``plan`` does not), or with a suffix not in ``suffixes`` (when given: lower case, with the dot)."""
+def output_file_problem(path, suffixes: tuple = ()) -> Optional[str]:
+    """Why ``path`` cannot be an output file (None when it can, or when it is None): a folder, under a file, or
+    with a suffix not in ``suffixes`` (when given: lower case, with the dot). Folders that do not exist yet are
+    no problem: the commands create them (:func:`check_output_file`)."""
     if path is None:
         return None
     p = Path(path)
@@ -75,8 +75,6 @@ def output_file_problem(path, suffixes: tuple = (), new_folders: bool = False) -
     above = next((q for q in p.parents if q.exists()), None)
     if above is not None and not above.is_dir():
         return f"{above} is a file, not a folder"
-    if not new_folders and not p.parent.exists() and str(p.parent) not in ("", "."):
-        return f"folder {p.parent} does not exist"
     if suffixes and p.suffix.lower() not in suffixes:
         return f"unknown figure format {p.suffix or '(none)'!r}; use one of {', '.join(suffixes)}"
     return None

@@ -50,3 +50,14 @@ def turn_errors(ref: np.ndarray, pose: np.ndarray) -> tuple[Optional[float], Opt
     ends = np.flatnonzero(turning[:-1] & ~turning[1:]) + 1
     yaw = np.abs(wrap_angle(e[:, 2]))
     return float(np.max(pos[turning])), (float(np.max(yaw[ends])) if len(ends) else None)
+
+
+def initial_turn_yaw(xy: np.ndarray, yaw: np.ndarray) -> Optional[float]:
+    """The reference's first yaw [rad] when it turns in place before it first moves, else None (sample 0 then
+    faces along the first chord, as it always has). ``xy`` (K, 2) [m] and ``yaw`` (K,) [rad]: the reference's
+    positions and own headings (``initial_yaw`` and ``turn_yaw`` of ``kinematics.reference_wheel_speeds``)."""
+    d = np.diff(xy, axis=0)
+    moving = np.hypot(d[:, 0], d[:, 1]) > 1e-12
+    first_move = int(np.argmax(moving)) if np.any(moving) else len(moving)
+    turns = np.abs(wrap_angle(np.diff(yaw[: first_move + 1]))) > TURN_EPS
+    return float(yaw[0]) if np.any(turns) else None
