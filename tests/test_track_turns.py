@@ -23,6 +23,7 @@ from mrnav_controller.evaluation.tracking import simulate
 from mrnav_controller.evaluation.turn_tracking import simulate_session
 
 from conftest import CONFIG
+from figcheck import assert_plot
 
 
 @pytest.fixture(scope="module")
@@ -65,8 +66,9 @@ def test_the_yaw_column_makes_the_robot_turn_where_the_plan_does(tmp_path, turni
     for name, yaw in (("with", ref.yaw), ("without", None)):
         csv = tmp_path / f"{name}.csv"
         write_reference(csv, ref.xy, scn.sample_time, yaw)
-        out = tmp_path / f"{name}.json"
-        assert track_main(["--reference", str(csv), "--out", str(out)]) == 0
+        out, fig = tmp_path / f"{name}.json", tmp_path / "figures" / f"{name}.png"
+        assert track_main(["--reference", str(csv), "--out", str(out), "--plot", str(fig)]) == 0
+        assert_plot(fig)
         results[name] = json.loads(out.read_text())
         run = simulate(ref.xy, scn.sample_time, scn.robot, make_controller("mernn", scn.robot,
                                                                            sample_time=scn.sample_time),

@@ -46,8 +46,11 @@ def plot_training(history: list[dict], mse_png: Path, accuracy_png: Path) -> Non
 def plot_tracking(run, path: Path, title: str = "") -> None:
     """One figure: desired vs actual path (Fig. 12), x/y/yaw errors over time (Figs. 13-15), wheel speeds (Fig. 16).
 
-    ``run`` is a :class:`mrnav_controller.evaluation.tracking.TrackingRun`.
+    ``run`` is a :class:`mrnav_controller.evaluation.tracking.TrackingRun`. The reference's turns in place
+    (a ``t,x,y,yaw`` reference's), driven by the in-place rotation law, are shaded in the wheel-speed panel.
     """
+    from mrnav_sim.model.turn_errors import turn_in_place_steps
+
     plt = _pyplot()
     fig, axes = plt.subplots(2, 2, figsize=(11, 8))
     ax = axes[0, 0]
@@ -76,6 +79,12 @@ def plot_tracking(run, path: Path, title: str = "") -> None:
     ax = axes[1, 1]
     ax.plot(run.t[:-1], run.commands[:, 0], label="left wheel")
     ax.plot(run.t[:-1], run.commands[:, 1], label="right wheel")
+    turning = [False, *turn_in_place_steps(run.ref_poses), False]  # step k spans t[k] .. t[k+1]
+    starts = [k for k in range(len(turning) - 1) if turning[k + 1] and not turning[k]]
+    ends = [k for k in range(len(turning) - 1) if turning[k] and not turning[k + 1]]
+    for n, (a, b) in enumerate(zip(starts, ends)):
+        ax.axvspan(run.t[a], run.t[b], color="0.5", alpha=0.15, lw=0,
+                   label="turn in place (rotation law)" if n == 0 else None)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("wheel rim speed [m/s]")
     ax.legend()
