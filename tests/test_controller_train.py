@@ -97,3 +97,27 @@ def test_planner_references_count_and_name_the_maps_without_a_path(monkeypatch):
     monkeypatch.setattr(planner_module, "plan", broken_plan)
     with pytest.raises(ZeroDivisionError):
         planner_references(cfg, RobotParams(), 0.1, seed=0)
+
+
+def test_train_refuses_before_training_what_it_could_not_write_or_run(tmp_path, capsys):
+    """A negative seed, a model file not .json, a folder where the report or a figure goes: exit 2 before any
+    work, and no output folder is left behind."""
+    good = tmp_path / "good.yaml"
+    good.write_text(yaml.safe_dump(TINY))
+    for seed in ("-1",):
+        assert train_main(["--config", str(good), "--out", str(tmp_path / "s" / "m.json"), "--seed", seed]) == 2
+        assert "seed must be an integer >= 0, got -1" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="seed must be an integer >= 0"):
+        parse_settings({"seed": -3})
+    assert train_main(["--config", str(good), "--out", str(tmp_path / "x" / "m.xyz")]) == 2
+    assert "unknown file format '.xyz'; use one of .json" in capsys.readouterr().err
+    (tmp_path / "r").mkdir()
+    (tmp_path / "r" / "m_report.json").mkdir()
+    assert train_main(["--config", str(good), "--out", str(tmp_path / "r" / "m.json")]) == 2
+    assert "the report" in capsys.readouterr().err and not (tmp_path / "r" / "m.json").exists()
+    (tmp_path / "f").mkdir()
+    (tmp_path / "f" / "m_mse.png").mkdir()
+    assert train_main(["--config", str(good), "--out", str(tmp_path / "f" / "m.json")]) == 2
+    assert "a figure" in capsys.readouterr().err
+    assert train_main(["--config", str(good), "--out", str(tmp_path / "f" / "m.json"), "--no-plots"]) == 0
+    assert not (tmp_path / "s").exists() and not (tmp_path / "x").exists()

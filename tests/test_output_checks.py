@@ -64,6 +64,25 @@ def test_plan_creates_the_output_folders(tmp_path):
     assert json.loads(out.read_text())["robots"] and fig.stat().st_size > 0
 
 
+def test_refused_commands_create_no_output_folder(tmp_path, ref_csv, capsys):
+    """A bad scenario or reference, a bad seed, a bad figure suffix beside a good --out: exit 2, no folder made."""
+    new = tmp_path / "new"
+    runs = [(plan_main, ["--scenario", str(tmp_path / "missing.yaml"), "--out", str(new / "a" / "p.json")]),
+            (plan_main, ["--scenario", str(PAPER), "--out", str(new / "b" / "p.json"), "--plot", str(new / "c.xyz")]),
+            (track_main, ["--reference", str(tmp_path / "missing.csv"), "--out", str(new / "d" / "r.json")]),
+            (track_main, ["--reference", str(ref_csv), "--out", str(new / "e" / "r.json"), "--seed", "-1"]),
+            (track_main, ["--reference", str(ref_csv), "--out", str(new / "f" / "r.json"),
+                          "--plot", str(new / "g" / "t.xyz")])]
+    for command, argv in runs:
+        try:
+            code = command(argv)
+        except SystemExit as exc:  # (plan's argument errors exit through argparse)
+            code = exc.code
+        assert code == 2, argv
+        assert not new.exists(), f"{argv} left {sorted(str(p) for p in new.rglob('*'))}"
+    assert "--seed must be >= 0, got -1" in capsys.readouterr().err
+
+
 @pytest.mark.parametrize("flag", ["--out", "--plot"])
 def test_track_unwritable_output_exits_2(tmp_path, ref_csv, capsys, flag):
     args = {"--out": str(tmp_path / "r.json"), flag: UNWRITABLE + (".json" if flag == "--out" else ".png")}

@@ -78,3 +78,21 @@ def test_the_yaw_column_makes_the_robot_turn_where_the_plan_does(tmp_path, turni
     assert with_yaw["max_abs_error_yaw_rad"] < 0.05 and with_yaw["final_position_error_m"] < 0.01
     assert abs(wrap_angle(with_yaw["end_yaw"] - ref.yaw[-1])) < 0.05
     assert abs(wrap_angle(without["end_yaw"] - ref.yaw[-1])) > 0.5, "without the column it never turns to the goal yaw"
+
+
+def test_with_the_yaw_column_the_yaw_error_is_taken_against_it_as_the_graph_takes_it(tmp_path):
+    """Kanayama lands exactly on the paper plan's samples, so its chord headings are the only yaw difference: the
+    column's tangent headings differ from them on the tight arcs (README, Differences from the paper: Yaw error)."""
+    scn = load_scenario(CONFIG / "paper_three_robots.yaml")
+    ref = plan(scn, seed=0).robots[0].reference
+    got = {}
+    for name, yaw in (("with", ref.yaw), ("without", None)):
+        csv, out = tmp_path / f"{name}.csv", tmp_path / f"{name}.json"
+        write_reference(csv, ref.xy, scn.sample_time, yaw)
+        assert track_main(["--reference", str(csv), "--out", str(out), "--controller", "kanayama"]) == 0
+        got[name] = json.loads(out.read_text())
+    chord = np.arctan2(np.diff(ref.y), np.diff(ref.x))
+    moving = np.hypot(np.diff(ref.x), np.diff(ref.y)) > 1e-9
+    tangent_off = float(np.max(np.abs(wrap_angle(ref.yaw[1:][moving] - chord[moving]))))
+    assert got["without"]["max_abs_error_yaw_rad"] < 1e-6 and got["with"]["max_abs_error_x_m"] < 1e-6
+    assert got["with"]["max_abs_error_yaw_rad"] == pytest.approx(tangent_off, abs=1e-6) and tangent_off > 0.02

@@ -17,7 +17,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from mrnav_sim.launch.output_dir import FIGURE_SUFFIXES, OutputError, check_output_file, output_file_problem
+from mrnav_sim.launch.output_dir import FIGURE_SUFFIXES, OutputError, check_output_files
 from mrnav_sim.model.scenario import ScenarioError, load_scenario
 
 from .config import PlannerConfig
@@ -92,21 +92,16 @@ def main(argv: list[str] | None = None) -> int:
         config = planner_config(args.params, args.solo_workers)
     except ValueError as exc:
         parser.error(f"--params: {exc}")
-    for flag, path, suffixes in (("--out", args.out, ()), ("--plot", args.plot, FIGURE_SUFFIXES),
-                                 ("--fleet-plot", args.fleet_plot, FIGURE_SUFFIXES)):
-        problem = output_file_problem(path, suffixes)
-        if problem:
-            parser.error(f"{flag} {path}: {problem}")
-        if path is not None:
-            try:
-                check_output_file(Path(path), flag)
-            except OutputError as exc:
-                parser.error(str(exc))
-    try:
+    try:  # the scenario first: a refused command creates no output folder
         scenario = load_scenario(args.scenario)
     except ScenarioError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_INVALID
+    try:
+        check_output_files((("--out", args.out, ()), ("--plot", args.plot, FIGURE_SUFFIXES),
+                            ("--fleet-plot", args.fleet_plot, FIGURE_SUFFIXES)))
+    except OutputError as exc:
+        parser.error(str(exc))
     try:
         result = plan(scenario, seed=args.seed, config=config,
                       progress=lambda text: print(f"plan: {text}", flush=True))

@@ -54,7 +54,7 @@ import numpy as np
 from mrnav_sim.sim.disturbances import load_disturbances
 from mrnav_sim.model.kinematics import RobotParams, reference_wheel_speeds
 from mrnav_sim.model.turn_errors import initial_turn_yaw
-from mrnav_sim.launch.output_dir import FIGURE_SUFFIXES, OutputError, check_output_file, output_file_problem
+from mrnav_sim.launch.output_dir import FIGURE_SUFFIXES, OutputError, check_output_files
 
 from mrnav_controller.control.controllers import CONTROLLERS, PredictiveController, make_controller, with_actuator_model
 from mrnav_controller.network.model_file import ModelError
@@ -112,6 +112,9 @@ def main(argv=None) -> int:
     if not math.isfinite(args.wheel_noise) or args.wheel_noise < 0:
         print(f"error: --wheel-noise must be a finite fraction >= 0, got {args.wheel_noise}", file=sys.stderr)
         return 2
+    if args.seed < 0:
+        print(f"error: --seed must be >= 0, got {args.seed}", file=sys.stderr)
+        return 2
     if args.initial_offset is not None and not all(math.isfinite(v) for v in args.initial_offset):
         print("error: --initial-offset values must be finite", file=sys.stderr)
         return 2
@@ -126,17 +129,7 @@ def main(argv=None) -> int:
         except ValueError as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 2
-    try:
-        for flag, path, suffixes in (("--out", args.out, ()), ("--plot", args.plot, FIGURE_SUFFIXES)):
-            problem = output_file_problem(path, suffixes)
-            if problem:
-                raise OutputError(f"{flag} {path}: {problem}")
-            if path is not None:
-                check_output_file(Path(path), flag)
-    except OutputError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    try:
+    try:  # every input first: a refused command creates no output folder
         xy, dt, yaw = read_reference(args.reference)
     except ReferenceError as exc:
         print(f"error: {exc}", file=sys.stderr)
@@ -155,6 +148,11 @@ def main(argv=None) -> int:
         return 3
     if args.controller == "mernn" and not args.no_predictor:
         controller = with_actuator_model(controller, params, dt, disturbances)
+    try:
+        check_output_files((("--out", args.out, ()), ("--plot", args.plot, FIGURE_SUFFIXES)))
+    except OutputError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     offset = tuple(args.initial_offset) if args.initial_offset is not None else (0.0, 0.0, 0.0)
     run = simulate(xy, dt, params, controller, initial_offset=offset, wheel_noise=args.wheel_noise,
                    seed=args.seed, disturbances=disturbances, turn_yaw=yaw)

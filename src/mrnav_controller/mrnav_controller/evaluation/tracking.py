@@ -10,8 +10,10 @@ chord headings of :func:`mrnav_sim.model.kinematics.reference_wheel_speeds`
 (sample 0: the heading of the first segment). With the reference's own
 headings (``turn_yaw``, a ``t,x,y,yaw`` CSV) its turns in place are kept, and
 the steps that turn in place are commanded by the in-place rotation law, as in
-the graph (:class:`mrnav_controller.control.rotation.TurnSwitch`); without
-them a robot at rest keeps its heading. The robot starts at reference
+the graph (:class:`mrnav_controller.control.rotation.TurnSwitch`), and the
+yaw errors are taken against them, as the graph takes them against the plan's
+(a tangent heading differs from the chord's on tight arcs); without them a
+robot at rest keeps its heading and the yaw errors are against the chords. The robot starts at reference
 pose 0 plus ``initial_offset`` and at rest (measured wheel speeds zero). For
 k = 0 .. K-2 the controller gets pose k, reference pose k, the reference
 wheel speeds from k to k+1 and the wheel speeds measured over the previous
@@ -57,6 +59,8 @@ class TrackingRun:
     saturated : (K-1,) bool, the controller's request exceeded the limit
     step_times : (K-1,) wall-clock seconds spent in the controller per step
     estimates : (K, 3) poses the controller saw (odometry estimate; ``poses`` without disturbances)
+    ref_yaw : (K,) the reference's own headings [rad] the yaw errors are taken against (a ``t,x,y,yaw``
+        reference's, as the graph takes them against the plan's; None: the headings of ``ref_poses``)
     """
 
     t: np.ndarray
@@ -67,20 +71,24 @@ class TrackingRun:
     saturated: np.ndarray
     step_times: np.ndarray
     estimates: np.ndarray | None = None
+    ref_yaw: np.ndarray | None = None
+
+    def _errors(self, poses: np.ndarray) -> np.ndarray:
+        e = self.ref_poses - poses
+        if self.ref_yaw is not None:
+            e[:, 2] = self.ref_yaw - poses[:, 2]
+        e[:, 2] = wrap_angle(e[:, 2])
+        return e
 
     @property
     def errors(self) -> np.ndarray:
         """(K, 3) map-frame errors ``ref - robot`` against the true pose [m, m, rad] (yaw wrapped)."""
-        e = self.ref_poses - self.poses
-        e[:, 2] = wrap_angle(e[:, 2])
-        return e
+        return self._errors(self.poses)
 
     @property
     def estimate_errors(self) -> np.ndarray:
         """(K, 3) map-frame errors ``ref - estimate`` against the pose the controller saw [m, m, rad]."""
-        e = self.ref_poses - (self.poses if self.estimates is None else self.estimates)
-        e[:, 2] = wrap_angle(e[:, 2])
-        return e
+        return self._errors(self.poses if self.estimates is None else self.estimates)
 
 
 def simulate(xy: np.ndarray, dt: float, params: RobotParams, controller: TrackingController,
@@ -137,7 +145,8 @@ def simulate(xy: np.ndarray, dt: float, params: RobotParams, controller: Trackin
         measured = actual
     return TrackingRun(t=np.arange(k_samples) * dt, ref_poses=ref_poses, poses=poses, commands=commands,
                        applied=applied, saturated=saturated, step_times=step_times,
-                       estimates=None if disturbances is None else (estimates if disturbed else poses.copy()))
+                       estimates=None if disturbances is None else (estimates if disturbed else poses.copy()),
+                       ref_yaw=turn_yaw)
 
 
 def metrics(run: TrackingRun, with_offset: bool = False, settle_time: float = 5.0) -> dict:

@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from mrnav_controller.control.controllers import MernnController
-from mrnav_sim.launch.output_dir import OutputError, check_output_file, output_file_problem
+from mrnav_sim.launch.output_dir import OutputError, check_output_files
 from mrnav_controller.training.dataset import Dataset, planner_references, random_references, rollout
 from mrnav_controller.network.features import feature_scales, layout_columns
 from mrnav_controller.network.mernn import init_weights
@@ -173,10 +173,12 @@ def run_training(settings: TrainingSettings, progress=_log) -> tuple[MernnModel,
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m mrnav_controller.train", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m mrnav_controller.train",
+                                 description="Train the MERNN tracking controller offline (backpropagation) and "
+                                             "write the model, its training report and figures.")
     ap.add_argument("--config", required=True, help="training YAML (config/training.yaml)")
     ap.add_argument("--out", required=True, help="model file to write (.json)")
-    ap.add_argument("--seed", type=int, default=None, help="random seed (overrides the config's seed)")
+    ap.add_argument("--seed", type=int, default=None, help="random seed, >= 0 (overrides the config's seed)")
     ap.add_argument("--layout", default=None, help="input layout (overrides network.layout: paper, ik, ik_errors)")
     ap.add_argument("--no-randomisation", action="store_true",
                     help="train without domain randomisation (randomisation.fraction = 0): the clean-trained model")
@@ -196,23 +198,21 @@ def main(argv=None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     out = Path(args.out)
-    try:
-        problem = output_file_problem(out)
-        if problem:
-            raise OutputError(f"--out {out}: {problem}")
-        check_output_file(out, "--out")
+    stem = out.with_suffix("")
+    report_path, figures = Path(f"{stem}_report.json"), (Path(f"{stem}_mse.png"), Path(f"{stem}_accuracy.png"))
+    try:  # the model and every file beside it, before the training
+        check_output_files((("--out", out, (".json",)), ("the report", report_path, ()),
+                            *(() if args.no_plots else (("a figure", f, ()) for f in figures))))
     except OutputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     model, report = run_training(settings)
     save_model(model, out)
-    stem = out.with_suffix("")
-    report_path = Path(f"{stem}_report.json")
     report_path.write_text(json.dumps(report, indent=1) + "\n", encoding="utf-8")
     if not args.no_plots:
         from mrnav_controller.plot import plot_training
 
-        plot_training(report["history"], Path(f"{stem}_mse.png"), Path(f"{stem}_accuracy.png"))
+        plot_training(report["history"], *figures)
     ho = report["held_out_tracking"]
     _log(f"wrote {out} and {report_path} in {report['timing_s']['total']:.0f} s; held-out max |e| clean "
          f"{100 * max(ho['clean']['max_abs_error_x_m'], ho['clean']['max_abs_error_y_m']):.2f} cm, "

@@ -89,6 +89,10 @@ class TrainingSettings:
     evaluation: EvalConfig = field(default_factory=EvalConfig)
     randomisation: RandomisationConfig = field(default_factory=RandomisationConfig)
 
+    def __post_init__(self) -> None:
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(f"seed must be an integer >= 0, got {self.seed!r}")
+
 
 _SECTIONS = {"robot": RobotParams, "network": NetworkConfig, "teacher": TeacherConfig, "dataset": DatasetConfig,
              "training": TrainConfig, "dagger": DaggerConfig, "evaluation": EvalConfig,

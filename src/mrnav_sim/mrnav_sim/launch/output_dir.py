@@ -76,8 +76,29 @@ def output_file_problem(path, suffixes: tuple = ()) -> Optional[str]:
     if above is not None and not above.is_dir():
         return f"{above} is a file, not a folder"
     if suffixes and p.suffix.lower() not in suffixes:
-        return f"unknown figure format {p.suffix or '(none)'!r}; use one of {', '.join(suffixes)}"
+        kind = "figure format" if set(suffixes) <= set(FIGURE_SUFFIXES) else "file format"
+        return f"unknown {kind} {p.suffix or '(none)'!r}; use one of {', '.join(suffixes)}"
     return None
+
+
+def check_output_files(outputs) -> None:
+    """Check a command's output files before its work: every ``(flag, path, suffixes)`` of ``outputs`` (a path
+    None is skipped) is first checked by :func:`output_file_problem`, and only when all pass is each made sure to
+    be writable by :func:`check_output_file` (which creates its folder): a refused path creates no folder for
+    the others.
+
+    Raises
+    ------
+    OutputError
+        Naming the flag and the path, for the first that cannot be written.
+    """
+    outputs = [(flag, path, suffixes) for flag, path, suffixes in outputs if path is not None]
+    for flag, path, suffixes in outputs:
+        problem = output_file_problem(path, suffixes)
+        if problem:
+            raise OutputError(f"{flag} {path}: {problem}")
+    for flag, path, _ in outputs:
+        check_output_file(Path(path), flag)
 
 
 def check_output_file(path: Path, what: str) -> Path:
