@@ -77,6 +77,12 @@ def test_enclosed_goal_exits_3_naming_the_robot(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "robot1" in err and "enclosed" in err
     assert not out.exists()
+    new, keep = tmp_path / "new", tmp_path / "kept"
+    (keep / "old").mkdir(parents=True)
+    argv = ["--scenario", str(DATA / "enclosed_goal.yaml"), "--out", str(new / "a" / "p.json"),
+            "--plot", str(keep / "b" / "plot.png")]
+    assert main(argv) == 3
+    assert not new.exists() and sorted(p.name for p in keep.iterdir()) == ["old"], "the folders it made are gone"
 
 
 def test_success_writes_the_json_layout_and_a_plot(tmp_path):

@@ -17,7 +17,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from mrnav_sim.launch.output_dir import FIGURE_SUFFIXES, OutputError, check_output_files
+from mrnav_sim.launch.output_dir import FIGURE_SUFFIXES, OutputError, check_output_files, remove_new_folders
 from mrnav_sim.model.scenario import ScenarioError, load_scenario
 
 from .config import PlannerConfig
@@ -98,8 +98,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_INVALID
     try:
-        check_output_files((("--out", args.out, ()), ("--plot", args.plot, FIGURE_SUFFIXES),
-                            ("--fleet-plot", args.fleet_plot, FIGURE_SUFFIXES)))
+        made = check_output_files((("--out", args.out, ()), ("--plot", args.plot, FIGURE_SUFFIXES),
+                                   ("--fleet-plot", args.fleet_plot, FIGURE_SUFFIXES)))
     except OutputError as exc:
         parser.error(str(exc))
     try:
@@ -107,6 +107,7 @@ def main(argv: list[str] | None = None) -> int:
                       progress=lambda text: print(f"plan: {text}", flush=True))
     except PlanningError as exc:
         print(f"error: no path for robot {exc.robot}: {exc.reason}", file=sys.stderr)
+        remove_new_folders(made)  # nothing written: no folder left behind either
         return EXIT_NO_PATH
     write_plan(result, args.out)
     for r in result.robots:

@@ -81,24 +81,53 @@ def output_file_problem(path, suffixes: tuple = ()) -> Optional[str]:
     return None
 
 
-def check_output_files(outputs) -> None:
+def check_output_files(outputs) -> list:
     """Check a command's output files before its work: every ``(flag, path, suffixes)`` of ``outputs`` (a path
     None is skipped) is first checked by :func:`output_file_problem`, and only when all pass is each made sure to
     be writable by :func:`check_output_file` (which creates its folder): a refused path creates no folder for
     the others.
 
+    Returns
+    -------
+    list of Path
+        The folders it created (the topmost new one of each path), for :func:`remove_new_folders` when the
+        command fails before it writes.
+
     Raises
     ------
     OutputError
-        Naming the flag and the path, for the first that cannot be written.
+        Naming the flag and the path, for the first that cannot be written (the folders made for the ones
+        before it are removed again).
     """
     outputs = [(flag, path, suffixes) for flag, path, suffixes in outputs if path is not None]
     for flag, path, suffixes in outputs:
         problem = output_file_problem(path, suffixes)
         if problem:
             raise OutputError(f"{flag} {path}: {problem}")
-    for flag, path, _ in outputs:
-        check_output_file(Path(path), flag)
+    made: list = []
+    try:
+        for flag, path, _ in outputs:
+            missing = [q for q in Path(path).parents if not q.exists()]
+            check_output_file(Path(path), flag)
+            if missing:
+                made.append(missing[-1])
+    except OutputError:
+        remove_new_folders(made)
+        raise
+    return made
+
+
+def remove_new_folders(folders) -> None:
+    """Remove the ``folders`` (:func:`check_output_files`' answer) and the folders under them, where all are empty."""
+    for top in reversed(list(folders)):
+        top = Path(top)
+        if not top.is_dir():
+            continue
+        for folder in sorted((q for q in top.rglob("*") if q.is_dir()), key=lambda q: len(q.parts), reverse=True):
+            if not any(folder.iterdir()):
+                folder.rmdir()
+        if not any(top.iterdir()):
+            top.rmdir()
 
 
 def check_output_file(path: Path, what: str) -> Path:
