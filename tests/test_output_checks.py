@@ -162,6 +162,17 @@ def test_domain_held_by_another_run_is_refused_naming_it(python_exe, ros_env, tm
     assert f"ROS_DOMAIN_ID={domain} is held by another mrnav run" in proc.stderr
     assert f"pid {holder.pid}" in proc.stderr and "/somewhere/else" in proc.stderr
     assert "mrnav: scenario" not in proc.stdout
+    assert not (tmp_path / "run").exists(), "a refused run leaves no run folder"
+
+
+def test_bringup_checks_its_task_list_and_disturbances_before_it_makes_the_run_folder(tmp_path, capsys):
+    from mrnav_sim.launch.bringup import main as bringup_main
+
+    out = tmp_path / "run"
+    for flag in ("--tasks", "--disturbances"):
+        assert bringup_main(["--scenario", str(PAPER), "--out", str(out), flag, str(tmp_path / "none.yaml")]) == 2
+        assert "none.yaml" in capsys.readouterr().err
+        assert not out.exists(), flag
 
 
 def test_a_foreign_graph_on_the_domain_is_refused(python_exe, ros_env, ros_domain_id, rclpy_context, tmp_path):

@@ -37,6 +37,7 @@ import argparse
 import math
 import os
 import re
+import shutil
 import signal
 import sys
 from datetime import datetime
@@ -166,14 +167,12 @@ class _Stop:
         self.requested = True
 
 
-def _with_disturbances(scenario, path: Path, out: Path):
-    """The scenario with the ``disturbances`` section of file ``path``, written to ``out/scenario.yaml``."""
+def _with_disturbances(scenario, section, out: Path):
+    """The scenario with the ``disturbances`` ``section`` (of ``--disturbances FILE``), written to ``out/scenario.yaml``."""
     import yaml
 
-    from mrnav_sim.sim.disturbances import load_disturbances
     from mrnav_sim.model.scenario import load_scenario
 
-    section = load_disturbances(str(path))
     doc = dict(scenario.raw)
     doc["disturbances"] = section.as_dict()
     out.mkdir(parents=True, exist_ok=True)
@@ -182,18 +181,17 @@ def _with_disturbances(scenario, path: Path, out: Path):
     return load_scenario(merged), merged
 
 
-def _with_tasks(scenario, path: Path, out: Path):
-    """(The parked scenario, written to ``out/scenario.yaml``, its path, the checked tasks) of ``--tasks path``."""
+def _with_tasks(scenario, out: Path):
+    """(The parked scenario of a ``--tasks`` run, written to ``out/scenario.yaml``, its path)."""
     import yaml
 
-    from mrnav_sim.launch.task_list import load_tasks, parked_scenario
+    from mrnav_sim.launch.task_list import parked_scenario
     from mrnav_sim.model.scenario import load_scenario
 
-    tasks = load_tasks(path, scenario)
     out.mkdir(parents=True, exist_ok=True)
     parked = (out / "scenario.yaml").resolve()
     parked.write_text(yaml.safe_dump(parked_scenario(scenario), sort_keys=False), encoding="utf-8")
-    return load_scenario(parked), parked, tasks
+    return load_scenario(parked), parked
 
 
 def main(argv: Optional[list[str]] = None) -> int:
@@ -210,9 +208,27 @@ def main(argv: Optional[list[str]] = None) -> int:
         print(f"bringup: --robots: {', '.join(unknown)} not in scenario {scenario.name!r} "
               f"(robots: {', '.join(scenario.robot_names)})", file=sys.stderr)
         return 2
+    section = tasks = None  # every input checked before the run folder is made: a refused run leaves none
+    if args.disturbances is not None:
+        from mrnav_sim.sim.disturbances import load_disturbances
+
+        try:
+            section = load_disturbances(str(args.disturbances))
+        except (ValueError, OSError) as exc:
+            print(f"bringup: {exc}", file=sys.stderr)
+            return 2
+    if getattr(args, "tasks", None) is not None:
+        from mrnav_sim.launch.task_list import load_tasks
+
+        try:
+            tasks = load_tasks(args.tasks, scenario)
+        except ValueError as exc:
+            print(f"bringup: {exc}", file=sys.stderr)
+            return 2
     from mrnav_sim.launch.output_dir import OutputError, prepare_output_dir
 
-    out = args.out or _default_out(scenario.name)
+    out = Path(args.out or _default_out(scenario.name))
+    made = not out.exists()
     try:
         prepare_output_dir(out, overwrite=args.overwrite)
     except OutputError as exc:
@@ -220,29 +236,25 @@ def main(argv: Optional[list[str]] = None) -> int:
         return 2
     from mrnav_sim.launch.mission import Mission
 
-    out = Path(out)
     scenario_path = Path(args.scenario).resolve()
-    if args.disturbances is not None:
-        try:
-            scenario, scenario_path = _with_disturbances(scenario, args.disturbances, out)
-        except (ValueError, OSError) as exc:
-            print(f"bringup: {exc}", file=sys.stderr)
-            return 2
-    tasks = None
-    if getattr(args, "tasks", None) is not None:
-        try:
-            scenario, scenario_path, tasks = _with_tasks(scenario, args.tasks, out)
-        except ValueError as exc:
-            print(f"bringup: {exc}", file=sys.stderr)
-            return 2
+    try:
+        if section is not None:
+            scenario, scenario_path = _with_disturbances(scenario, section, out)
+        if tasks is not None:
+            scenario, scenario_path = _with_tasks(scenario, out)
+    except (ValueError, OSError) as exc:
+        print(f"bringup: {exc}", file=sys.stderr)
+        return 2
     stop = _Stop()
     previous = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
-        mission = Mission(scenario, scenario_path, Path(out), config_dir(), args, stop, tasks=tasks)
+        mission = Mission(scenario, scenario_path, out, config_dir(), args, stop, tasks=tasks)
         return mission.run()
     finally:
         for s, h in previous.items():
             signal.signal(s, h)
+        if made and out.is_dir() and not any(p.name != "scenario.yaml" for p in out.iterdir()):
+            shutil.rmtree(out)  # refused before it started (e.g. a held domain): no empty run folder is left
 
 
 if __name__ == "__main__":
