@@ -13,11 +13,13 @@ the planner's ``plan.json``, default ``runs/launch``), ``seed`` (planner, defaul
 ``kanayama`` or ``feedforward``; default from ``config/controller.yaml``).
 
 Nodes are started with ``launch.actions.ExecuteProcess`` (``launch_ros`` is not installable from
-PyPI); the domain is the environment's ``ROS_DOMAIN_ID``. Also usable from Python:
+PyPI), each through :mod:`mrnav_sim.launch.with_parent` so that it ends with ``ros2 launch`` even when
+that is stopped by SIGTERM; the domain is the environment's ``ROS_DOMAIN_ID``. Also usable from Python:
 ``launch.LaunchService`` / ``launch_testing`` (``tests/conformance/test_mission_launch.py``).
 """
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 
@@ -37,8 +39,18 @@ ARGUMENTS = {
 def problems(value: dict) -> list:
     """What is wrong with the launch arguments ``value`` ({name: text}), each said in its ``name:=`` form."""
     from mrnav_sim.launch.bringup import CONTROLLERS
+    from mrnav_sim.model.scenario import ScenarioError, load_scenario
 
     out = []
+    if value["scenario"]:
+        try:
+            load_scenario(Path(value["scenario"]).resolve())
+        except ScenarioError as exc:
+            out.append(f"scenario:={value['scenario']}: {'; '.join(exc.problems)}")
+    folder = Path(value["out"])
+    above = next((q for q in (folder, *folder.parents) if q.exists()), None)
+    if above is not None and not above.is_dir():
+        out.append(f"out:={value['out']}: {above} is a file, not a folder")
     if not value["seed"].strip().isdigit():
         out.append(f"seed:={value['seed']}: must be an integer >= 0")
     if value["realtime"].lower() not in ("true", "false"):
@@ -67,9 +79,11 @@ def _graph(context) -> list:
                        *(["--realtime"] if value["realtime"].lower() == "true" else []),
                        *(["--controller", value["controller"]] if value["controller"] else [])])
     specs = Mission(scenario, scenario_path, out, config, args, stop=None)._node_specs()
-    actions = [ExecuteProcess(cmd=[sys.executable, "-m", s.module, "--ros-args", *s.ros_args], name=s.name,
+    # each node dies with ros2 launch (this process), even on SIGTERM
+    guard = [sys.executable, "-m", "mrnav_sim.launch.with_parent", str(os.getpid())]
+    actions = [ExecuteProcess(cmd=[*guard, s.module, "--ros-args", *s.ros_args], name=s.name,
                               output="log", sigterm_timeout="5") for s in specs]
-    actions.append(ExecuteProcess(cmd=[sys.executable, "-m", "mrnav_sim.launch.start_gate", "--ros-args", "-p",
+    actions.append(ExecuteProcess(cmd=[*guard, "mrnav_sim.launch.start_gate", "--ros-args", "-p",
                                        f"scenario:={scenario_path}"], name="start_gate", output="screen"))
     return actions
 

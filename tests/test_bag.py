@@ -162,5 +162,7 @@ def test_the_bag_is_found_from_a_run_folder_its_folder_or_a_file_in_it_and_a_mis
     with pytest.raises(BagRunError, match="no such file or folder"):
         find_bag(tmp_path / "nonexistent")
     (tmp_path / "loose.mcap").write_bytes(b"")
-    with pytest.raises(BagRunError, match="no rosbag2 here"):
+    with pytest.raises(BagRunError, match="loose.mcap: not a file of a rosbag2 .no metadata.yaml beside it."):
         find_bag(tmp_path / "loose.mcap")
+    with pytest.raises(BagRunError, match="no rosbag2 here"):
+        find_bag(tmp_path / "run" / "..")

@@ -214,11 +214,59 @@ def test_ros2_launch_refuses_bad_arguments_in_their_own_terms(tmp_path):
 
     env = ros_environment(pick_domain_id())
     env["ROS_LOG_DIR"] = str(tmp_path / "roslog")
+    (tmp_path / "afile").write_text("")
     done = ros2(env, "launch", str(REPO / "launch" / "mission.launch.py"), "controller:=foo", "seed:=-1",
-                "realtime:=maybe")
+                "realtime:=maybe", f"scenario:={tmp_path / 'none.yaml'}", f"out:={tmp_path / 'afile' / 'run'}")
     text = done.stdout + done.stderr
     assert done.returncode == 1, text
     for said in ("seed:=-1: must be an integer >= 0", "realtime:=maybe: must be true or false",
-                 "controller:=foo: must be one of mernn, kanayama, feedforward"):
+                 "controller:=foo: must be one of mernn, kanayama, feedforward",
+                 f"scenario:={tmp_path / 'none.yaml'}: file not found", "afile is a file, not a folder"):
         assert said in text, text
     assert "usage:" not in text and "process started" not in text
+
+
+def test_sigterm_to_ros2_launch_leaves_no_node_running(tmp_path):
+    """Upstream ``ros2 launch`` exits at once on SIGTERM and leaves its processes running ("using SIGTERM can result
+    in orphaned processes"); mission.launch.py's nodes end with it all the same (``mrnav_sim.launch.with_parent``)."""
+    import psutil
+
+    from mrnav_sim.ros.domain import pick_domain_id, ros_environment
+
+    env = ros_environment(pick_domain_id())
+    env["ROS_LOG_DIR"] = str(tmp_path / "roslog")
+    log = tmp_path / "launch.log"
+    with open(log, "w") as fh:
+        proc = subprocess.Popen([str(ROS2), "launch", str(REPO / "launch" / "mission.launch.py"),
+                                 f"out:={tmp_path / 'run'}"], env=env, stdout=fh, stderr=subprocess.STDOUT)
+    try:
+        expected = len(ROBOTS) + 3  # planner, simulator, a controller per robot, the start gate
+        end = time.monotonic() + HANG_GUARD
+        while log.read_text().count("process started with pid") < expected and proc.poll() is None:
+            assert time.monotonic() < end, "hang guard: the nodes did not start\n" + log.read_text()
+            time.sleep(0.2)
+        assert proc.poll() is None, log.read_text()
+        nodes = psutil.Process(proc.pid).children(recursive=True)
+        assert len(nodes) >= expected, nodes
+        proc.send_signal(signal.SIGTERM)
+        proc.wait(timeout=CLI_GUARD)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+    def alive(p) -> bool:
+        try:
+            return p.is_running() and p.status() != psutil.STATUS_ZOMBIE
+        except psutil.NoSuchProcess:
+            return False
+
+    end = time.monotonic() + HANG_GUARD
+    while any(alive(p) for p in nodes):
+        if time.monotonic() > end:
+            for p in nodes:
+                if alive(p):
+                    p.kill()
+            pytest.fail("nodes left running after SIGTERM to ros2 launch: " + ", ".join(
+                " ".join(p.cmdline()[2:4]) for p in nodes if alive(p)))
+        time.sleep(0.2)

@@ -113,6 +113,9 @@ def find_bag(path: Path) -> Path:
     for candidate in (path, path / "bag"):
         if (candidate / "metadata.yaml").is_file():
             return candidate
+    if path.is_file():
+        raise BagRunError(f"{path}: not a file of a rosbag2 (no metadata.yaml beside it); give a run folder, its bag/ "
+                          f"folder, or the bag's metadata.yaml or bag.mcap")
     raise BagRunError(f"{path}: no rosbag2 here (neither {path}/metadata.yaml nor {path}/bag/metadata.yaml)")
 
 
