@@ -67,7 +67,9 @@ def test_spec_file_errors_are_readable(tmp_path):
     (["--only", "planner,teleporter", "--domain-id", "5"], "--only"),
     (["--only", "controllers"], "--domain-id"),
     (["--robots", "robot1", "--only", "planner,sim", "--domain-id", "5"], "--only must include 'controllers'"),
-    (["--robots", "robot1"], "--robots starts the controllers of some robots only"),  # the others' run elsewhere
+    (["--robots", "robot1"], "--robots starts some robots' controllers for a graph split over hosts: give --only"),
+    (["--robots", "robot1", "--domain-id", "5"], "give --only too"),  # (it used to wait for the others' controllers)
+    (["--robots", "robot1,robot1", "--only", "controllers", "--domain-id", "5"], "robot1 named more than once"),
     (["--compose", "some"], "--compose"),
 ])
 def test_bad_distribution_arguments_exit_2(argv, message, capsys):

@@ -120,13 +120,16 @@ def parse_args(argv: Optional[list[str]] = None) -> argparse.Namespace:
         args.robots = tuple(x.strip() for x in args.robots.split(",") if x.strip())
         if not args.robots:
             p.error("--robots: give at least one robot name")
+        twice = sorted({r for r in args.robots if args.robots.count(r) > 1})
+        if twice:
+            p.error(f"--robots: {', '.join(twice)} named more than once")
         if "controllers" not in args.only:
             p.error("--robots selects controllers: --only must include 'controllers'")
+        if args.only == PARTS:
+            p.error("--robots starts some robots' controllers for a graph split over hosts: give --only too "
+                    "(e.g. --only controllers --robots ... here, the rest on the other host)")
     if args.only != PARTS and args.domain_id is None:
         p.error("--only starts part of a graph: give the same --domain-id N on every host")
-    if args.robots is not None and args.domain_id is None:
-        p.error("--robots starts the controllers of some robots only (the others' run on another host): give the "
-                "same --domain-id N on every host")
     if args.domain_id is not None and not 0 <= args.domain_id <= 232:
         p.error("--domain-id must be in 0..232")
     if not (args.timeout > 0 and math.isfinite(args.timeout)):
