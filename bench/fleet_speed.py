@@ -8,7 +8,7 @@ processes, old and new one after the other (alternating which goes first), so bo
 machine load; ``--solo-workers N`` adds this tree with N solo-path worker processes as a third code.
 Printed per instance and code: planning wall time [s], its CPU time [s] (the child's own: less
 sensitive to the other sessions' load than the wall time; workers not counted), the part of it spent
-on the robots' solo paths (the stage ``_solo_paths``, wall time in the child, its workers included), the solo paths
+on the robots' solo paths (the stage ``path.solo.solo_paths``, wall time in the child, its workers included), the solo paths
 planned again in the same child (warm, the faster of two runs, per robot [ms]), makespan and sum of arrival times [s] (the same
 plan gives the same figures), and the load average. The machine is shared, so the ratio old / new of
 one run is the telling figure, not the seconds alone. ``--set`` changes a planner parameter of this
@@ -38,11 +38,16 @@ import sys, time
 sys.path.insert(0, {bench!r})
 import fleet_scenes
 from mrnav_sim.model.scenario import parse_scenario
-from mrnav_planner import planner
 from mrnav_planner.planner import plan
+try:  # where the solo stage lives (since the planner was cut into modules), else in the planner (earlier revisions)
+    from mrnav_planner.path import solo as stages
+    names = ("plan_single", "solo_paths")
+except ImportError:
+    from mrnav_planner import planner as stages
+    names = ("_plan_single", "_solo_paths")
 solo = [0.0]
-single = planner._plan_single  # each robot's path alone (timed again below, warm, in this process)
-stage = planner._solo_paths  # the solo stage: every robot's path alone (in worker processes or this one)
+single = getattr(stages, names[0])  # each robot's path alone (timed again below, warm, in this process)
+stage = getattr(stages, names[1])  # the solo stage: every robot's path alone (in worker processes or this one)
 
 def timed_stage(*args, **kwargs):
     t0 = time.perf_counter()
@@ -51,7 +56,7 @@ def timed_stage(*args, **kwargs):
     finally:
         solo[0] += time.perf_counter() - t0
 
-planner._solo_paths = timed_stage
+setattr(stages, names[1], timed_stage)
 n, s = {n}, {seed}
 scn = parse_scenario(fleet_scenes.room(n, 5 + (s * 5) % 11, s))
 from mrnav_planner.config import PlannerConfig

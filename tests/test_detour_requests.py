@@ -9,7 +9,7 @@ from mrnav_planner.config import PlannerConfig
 from mrnav_planner.fleet import coordination
 from mrnav_planner.fleet.coordination import Coordinator, Settings, _no_detour, first_conflict, option_of, \
     parked_across
-from mrnav_planner.planner import plan
+from mrnav_planner.planner import PlanningError, plan
 from mrnav_planner.randmaps import random_document
 from mrnav_planner.fleet.traffic import Traffic
 from mrnav_planner.fleet.velocity_tuning import Blocked, Stations, Tuned, levels_for, tune
@@ -156,10 +156,10 @@ def test_a_fleet_the_first_attempt_cannot_place_is_placed_again(monkeypatch):
     from pathlib import Path
 
     from mrnav_sim.model.scenario import load_scenario
-    import mrnav_planner.planner as planner
+    from mrnav_planner.fleet import space_time
 
     scn = load_scenario(Path(__file__).resolve().parents[1] / "config" / "swap_two_robots.yaml")
-    real = planner._fleet
+    real = space_time.attempt
     seen = []
     late = PlannerConfig().search_late
 
@@ -171,32 +171,32 @@ def test_a_fleet_the_first_attempt_cannot_place_is_placed_again(monkeypatch):
             return real(scn_, cfg, first, settings, *rest)
         return run
 
-    monkeypatch.setattr(planner, "_fleet", failing(1))
+    monkeypatch.setattr(space_time, "attempt", failing(1))
     p = plan(scn)
     assert seen == [(0.0, False, False), (late, False, False)]
     assert any("placed on attempt 2" in n for n in p.notes)
     seen.clear()
-    monkeypatch.setattr(planner, "_fleet", failing(2))
+    monkeypatch.setattr(space_time, "attempt", failing(2))
     p = plan(scn)
     assert seen == [(0.0, False, False), (late, False, False), (late, True, False)]
     assert any("placed on attempt 3" in n and "starts" in n for n in p.notes)
     seen.clear()
-    monkeypatch.setattr(planner, "_fleet", failing(3))
+    monkeypatch.setattr(space_time, "attempt", failing(3))
     p = plan(scn)
     assert seen == [(0.0, False, False), (late, False, False), (late, True, False), (late, False, True)]
     assert any("placed on attempt 4" in n and "revised prioritised planning" in n for n in p.notes)
     seen.clear()
-    monkeypatch.setattr(planner, "_fleet", failing(4))
-    with pytest.raises(planner.PlanningError, match="made up for the test"):
+    monkeypatch.setattr(space_time, "attempt", failing(4))
+    with pytest.raises(PlanningError, match="made up for the test"):
         plan(scn)
     assert len(seen) == 4
     seen.clear()
-    with pytest.raises(planner.PlanningError, match="made up for the test"):
+    with pytest.raises(PlanningError, match="made up for the test"):
         plan(scn, config=PlannerConfig(search_late=0.0))
     assert seen == [(0.0, False, False)]
     seen.clear()
-    monkeypatch.setattr(planner, "_fleet", failing(1, coordination.CoordinationTimeout))
-    with pytest.raises(planner.PlanningError, match="made up for the test"):
+    monkeypatch.setattr(space_time, "attempt", failing(1, coordination.CoordinationTimeout))
+    with pytest.raises(PlanningError, match="made up for the test"):
         plan(scn)
     assert seen == [(0.0, False, False)]
 
@@ -209,7 +209,6 @@ def test_robots_on_each_others_paths_from_their_starts_are_placed_when_one_keeps
     from test_fleet_coordination import check_fleet
 
     scn = parse_scenario(random_document(14, size=7.0, robots=12, obstacles=6))
-    from mrnav_planner.planner import PlanningError
 
     with pytest.raises(PlanningError):
         plan(scn, seed=14, config=PlannerConfig(search_late=0.0))
@@ -259,7 +258,7 @@ def test_revised_prioritised_planning_keeps_every_robot_clear_of_the_starts_of_t
     robots, one never comes near the other's start; the first attempt's plan of the same room has pairs that do.
     The plan keeps every property of a fleet plan. (The first three attempts are made to fail; no neighbourhood
     search or further priority orders, which place robots against the others' motions only.)"""
-    import mrnav_planner.planner as planner
+    from mrnav_planner.fleet import space_time
     from test_fleet_coordination import check_fleet
 
     scn = parse_scenario(random_document(3, size=7.0, robots=12, obstacles=6))
@@ -267,7 +266,7 @@ def test_revised_prioritised_planning_keeps_every_robot_clear_of_the_starts_of_t
     plain = plan(scn, seed=3, config=cfg)
     near = _start_keeping(scn, plain)
     assert any((k, i) in near for i, k in near)  # both robots of a pair come near the other's start
-    real = planner._fleet
+    real = space_time.attempt
     seen = []
 
     def fourth(scn_, cfg_, first, settings, *rest):
@@ -276,7 +275,7 @@ def test_revised_prioritised_planning_keeps_every_robot_clear_of_the_starts_of_t
             raise coordination.CoordinationError(1, 0, (1.0, 2.0), "made up for the test")
         return real(scn_, cfg_, first, settings, *rest)
 
-    monkeypatch.setattr(planner, "_fleet", fourth)
+    monkeypatch.setattr(space_time, "attempt", fourth)
     p = plan(scn, seed=3, config=cfg)
     assert seen == [False, False, False, True]
     assert any("placed on attempt 4" in n for n in p.notes)

@@ -547,18 +547,18 @@ def test_first_conflict_keeps_the_window_boxes_of_the_arrays_it_is_given():
 def test_remembered_placements_give_the_very_plan_placing_afresh_gives(seed, monkeypatch):
     # Small rooms with priority changes and second priority orders: each plan, made with the placements
     # kept across attempts and orders, is the plan made by placing every robot afresh, sample for sample.
-    from mrnav_planner import planner as planner_mod
+    from mrnav_planner.fleet import coordinator_setup
     from mrnav_planner.fleet.coordination import Coordinator
 
     scn = parse_scenario(random_document(seed, size=6.0, robots=10, obstacles=4))
     made = []
-    init = planner_mod._TurningCoordinator.__init__
+    init = coordinator_setup.TurningCoordinator.__init__
 
     def spy(self, *args, **kwargs):
         init(self, *args, **kwargs)
         made.append(self)
 
-    monkeypatch.setattr(planner_mod._TurningCoordinator, "__init__", spy)
+    monkeypatch.setattr(coordinator_setup.TurningCoordinator, "__init__", spy)
     kept = plan(scn, seed=seed)
     check_fleet(scn, kept)
     assert sum(c.reused for c in made) > 0, "no placement was kept: the test shows nothing"

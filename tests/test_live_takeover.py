@@ -122,7 +122,7 @@ def test_fallback_keeps_the_start_turn(fleet, monkeypatch):
     places the motion after the turn: it never drives off without its turn (the former fall-back did, with a
     heading jump the controller could not follow)."""
     scn, table, live, t0 = fleet
-    real_place = replan_module._TurningCoordinator.place
+    real_place = replan_module.TurningCoordinator.place
     calls = []
 
     def first_blocked(self, i, others, goals):
@@ -131,7 +131,7 @@ def test_fallback_keeps_the_start_turn(fleet, monkeypatch):
             return coordination.Blocked(tuple(self.first[0].solo_xy[0]), -1, 0)
         return real_place(self, i, others, goals)
 
-    monkeypatch.setattr(replan_module._TurningCoordinator, "place", first_blocked)
+    monkeypatch.setattr(replan_module.TurningCoordinator, "place", first_blocked)
     sub = FleetTable({n: tr for n, tr in table.tracks.items() if n != "robot2"}, {})
     sub.tracks["robot2"] = table.tracks["robot2"].until(t0)  # parked where it was before its goal
     got = live.replan(sub, "robot2", GOAL_BEHIND, t0)

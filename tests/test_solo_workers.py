@@ -58,11 +58,11 @@ def test_a_fleet_planned_by_two_workers_is_the_plan_of_one_process():
 def test_the_workers_goal_trees_come_back_for_the_coordination():
     scn = random_scenario(12, 10.0, 4, 10)
     cfg = PlannerConfig(solo_workers=2, solo_workers_from=2)
-    from mrnav_planner import planner
+    from mrnav_planner.path import solo
     from mrnav_planner.path.clearance import SafeModel
 
     model = SafeModel.build(scn.workspace.bounds, scn.obstacles, scn.safety_radius + cfg.margin, cfg.polygon_sides)
-    singles = planner._solo_paths(scn, cfg, model, [1, 2, 3, 4], None)
+    singles = solo.solo_paths(scn, cfg, model, [1, 2, 3, 4], None)
     searched = {tuple(s.qo[-1]) for s in singles if len(s.qo) > 2}
     assert searched, "some robot must need the cell search"
     assert {key[:2] for key in quarter_orbits.cached_trees(model)} == searched

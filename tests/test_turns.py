@@ -11,7 +11,7 @@ import pytest
 from mrnav_sim.model.kinematics import RobotParams, reference_wheel_speeds, step, wrap_angle
 from mrnav_sim.model.scenario import load_scenario
 from mrnav_sim.model.turn_errors import turn_errors, turn_in_place_steps
-from mrnav_planner import planner as planner_mod
+from mrnav_planner.fleet import coordinator_setup
 from mrnav_planner.config import PlannerConfig
 from mrnav_planner.path.timing import Timed
 from mrnav_planner.path.turns import TurnLimits, add_turns, turn_profile
@@ -109,13 +109,13 @@ def test_a_velocity_tuned_motion_gets_its_turns_back_in_its_wait_at_the_start():
                     np.column_stack([scn.robots[0].start[0] + 0.01 * np.arange(1, moving + 1),
                                      np.full(moving, scn.robots[0].start[1])])])
     yaw = np.full(len(xy), heading)
-    out_xy, out_yaw, delayed = planner_mod._tuned_with_turns(scn, cfg, 0, xy, yaw)
+    out_xy, out_yaw, delayed = coordinator_setup.tuned_with_turns(scn, cfg, 0, xy, yaw)
     assert delayed == 0                                   # the 4 s turn fits in the 6 s wait
     assert np.array_equal(out_xy[: len(xy)], xy)          # same motion, same timing
     assert out_yaw[0] == pytest.approx(float(wrap_angle(scn.robots[0].start_yaw)))
     assert out_yaw[-1] == pytest.approx(scn.robots[0].goal_yaw)
     short = np.vstack([xy[wait - 1:]])                    # no wait: the turn delays the motion
-    out_xy, _, delayed = planner_mod._tuned_with_turns(scn, cfg, 0, short, np.full(len(short), heading))
+    out_xy, _, delayed = coordinator_setup.tuned_with_turns(scn, cfg, 0, short, np.full(len(short), heading))
     assert delayed > 0 and np.array_equal(out_xy[delayed: delayed + len(short)], short)
 
 

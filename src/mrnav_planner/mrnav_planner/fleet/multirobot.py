@@ -8,7 +8,7 @@ linearly (the distance on each interval is computed exactly for that motion).
 
 Robots are taken in priority order. Each one gets the smallest delay, in
 steps of ``delay_step``, for which it is apart from every robot already
-placed. The caller (:mod:`mrnav_planner.planner`) re-plans a robot around the
+placed. The caller (:mod:`.start_delays`) re-plans a robot around the
 other robots' parked positions when no delay up to ``max_delay`` works.
 """
 from __future__ import annotations

@@ -8,7 +8,7 @@ reference is
 2. a smooth stop along the current track (:mod:`.stopping`; a turn in place in progress ends
    smoothly too; nothing when the robot stands still),
 3. from the stopping point, the QOPSO path to the new goal (quarter orbits, PSO, smoothing and
-   timing of :mod:`mrnav_planner.planner`, with a turn in place first when the heading where it stops
+   timing of :mod:`mrnav_planner.path.solo`, with a turn in place first when the heading where it stops
    (the current track's, which the controller follows up to there) is off the path by more than
    ``turn_threshold``, and a final one to a goal yaw), placed by the fleet coordinator
    (:class:`mrnav_planner.fleet.coordination.Coordinator`: first choice, waits and slow-downs,
@@ -39,10 +39,12 @@ from mrnav_sim.model.geometry import Circle
 from mrnav_sim.model.scenario import RobotTask, Scenario
 
 from mrnav_planner.config import PlannerConfig
+from mrnav_planner.errors import PlanningError
 from mrnav_planner.fleet import coordination
 from mrnav_planner.path.clearance import SafeModel
-from mrnav_planner.planner import (PlanningError, _TurningCoordinator, _detour_builder, _option, _plan_single,
-                                   _reference, _smoother, _tuned_with_turns, coordination_settings)
+from mrnav_planner.fleet.coordinator_setup import (TurningCoordinator, as_option, coordination_settings, detour_builder,
+                                                   smoother, tuned_with_turns)
+from mrnav_planner.path.solo import plan_single, timed_reference
 from mrnav_planner.live.feasibility import wheel_speed_problem
 from mrnav_planner.live.fleet_table import FleetTable, Track
 from mrnav_planner.live.stopping import heading_at, stop_along
@@ -115,8 +117,8 @@ class LivePlanner:
         rest = replace(first, solo_xy=xy[turn:], solo_yaw=yaw[turn:], curve=polyline_curve(xy[turn:]))
         turned = replace(task, start_yaw=float(yaw[turn]))  # facing along the path: detours turn again if they must
         local = replace(local, robots=(turned,))
-        coord = _TurningCoordinator([rest], _detour_builder(local, self.cfg, model), self.settings, None,
-                                    lambda i, p, h: _tuned_with_turns(local, self.cfg, i, p, h), _smoother(local))
+        coord = TurningCoordinator([rest], detour_builder(local, self.cfg, model), self.settings, None,
+                                   lambda i, p, h: tuned_with_turns(local, self.cfg, i, p, h), smoother(local))
         others = others_at(t1 + turn * dt, horizon)
         placed = coord.place(0, others, np.array([o[-1] for o in others]) if others else np.zeros((0, 2)))
         if not isinstance(placed, coordination.Placed):
@@ -133,24 +135,24 @@ class LivePlanner:
         start = np.asarray(task.start, dtype=float)
         q = None if model.points_free(start[None])[0] else self._free_near(model, start, task.start_yaw)
         if q is None:
-            single = _plan_single(local, self.cfg, task, model, obstacles, rng)
+            single = plan_single(local, self.cfg, task, model, obstacles, rng)
             notes.extend(n for n in single.notes if "turn" in n)
-            return _option(single.timed, single.waypoints, single.curve, single.clearance, "first choice")
+            return as_option(single.timed, single.waypoints, single.curve, single.clearance, "first choice")
         # A robot stopping on a path that keeps exactly radius + clearance from an obstacle can stand inside the
         # planner's (slightly larger, polygonal) inflated model, where no quarter-orbit cell is reachable: plan
         # from the free point next to it, then time and check exactly the path from where it stands
-        single = _plan_single(replace(local, robots=(replace(task, start=tuple(q)),)), self.cfg,
+        single = plan_single(replace(local, robots=(replace(task, start=tuple(q)),)), self.cfg,
                               replace(task, start=tuple(q)), model, obstacles, rng)
         path = np.vstack([start, single.waypoints])
         sub: list = []
         try:
-            timed, kind, clear = _reference(local, self.cfg, path, obstacles, sub, task)
+            timed, kind, clear = timed_reference(local, self.cfg, path, obstacles, sub, task)
         except ValueError as exc:
             raise PlanningError(task.name, f"no safe reference from where it stops: {exc}") from None
         notes.extend(n for n in sub if "turn" in n)
         notes.append(f"starts {math.dist(start, q) * 100:.0f} cm inside the planner's inflated obstacles: planned "
                      "from the free point beside it")
-        return _option(timed, path, kind, clear, "first choice")
+        return as_option(timed, path, kind, clear, "first choice")
 
     @staticmethod
     def _free_near(model: SafeModel, p: np.ndarray, heading: Optional[float]) -> Optional[np.ndarray]:
@@ -198,8 +200,8 @@ class LivePlanner:
         local = replace(scn, robots=(task,), obstacles=tuple(obstacles))
         first = self._first_choice(local, task, model, obstacles, notes)
         # the fleet coordinator that gives velocity-tuned motions their turns in place back (as in fleet planning)
-        coord = _TurningCoordinator([first], _detour_builder(local, cfg, model), self.settings, None,
-                                    lambda i, xy, yaw: _tuned_with_turns(local, cfg, i, xy, yaw), _smoother(local))
+        coord = TurningCoordinator([first], detour_builder(local, cfg, model), self.settings, None,
+                                   lambda i, xy, yaw: tuned_with_turns(local, cfg, i, xy, yaw), smoother(local))
         horizon = len(first.solo_xy) + int(round(cfg.max_delay / dt)) + 1
         moving = FleetTable({n: tr for n, tr in table.tracks.items() if n not in table.stopped}, {})
 

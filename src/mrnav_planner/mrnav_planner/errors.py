@@ -1,0 +1,14 @@
+"""The planner's error: a robot that has no acceptable path (raised by :func:`mrnav_planner.planner.plan`)."""
+from __future__ import annotations
+
+
+class PlanningError(RuntimeError):
+    """A robot has no acceptable path; ``robot`` names it, ``reason`` says why."""
+
+    def __init__(self, robot: str, reason: str):
+        self.robot = robot
+        self.reason = reason
+        super().__init__(f"robot {robot}: {reason}")
+
+    def __reduce__(self):  # rebuilt from (robot, reason) when it comes back from a worker process
+        return PlanningError, (self.robot, self.reason)

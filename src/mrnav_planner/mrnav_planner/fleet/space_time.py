@@ -1,0 +1,322 @@
+"""The space-time fleet plan (``coordination: space_time``, the default): every robot's solo path and timing, and
+where they meet, waits, slow-downs, detours and priority changes (:mod:`.coordination`).
+
+:func:`coordinate` runs, in turn: a roundabout where many straight lines cross at one place
+(:mod:`.roundabout`); prioritised planning in two priority orders (robots that must get out of the way first,
+longest and shortest solo duration first among equals; the second one run ahead in a forked child,
+:mod:`.speculative`); the large neighbourhood search (:mod:`.neighbourhood`); more priority orders with the
+longest waiter first; lanes that keep right where robots queue head-on (:mod:`.lanes`). Each alternative is
+kept only when it beats the plan in hand (makespan, then sum of arrivals). A fleet that cannot be placed is
+placed again with searched detours, starts kept clear, then revised prioritised planning; where none places
+it, a :class:`~mrnav_planner.errors.PlanningError` names the robot, the one in its way and the place.
+
+No ROS; times in samples of T, lengths in metres.
+"""
+from __future__ import annotations
+
+import dataclasses
+import time
+from typing import Callable, Optional
+
+import numpy as np
+
+from mrnav_sim.model.scenario import Scenario
+
+from mrnav_planner.config import PlannerConfig
+from mrnav_planner.errors import PlanningError
+from mrnav_planner.fleet import coordination
+from mrnav_planner.fleet import lanes
+from mrnav_planner.fleet import neighbourhood
+from mrnav_planner.fleet import roundabout
+from mrnav_planner.fleet import speculative
+from mrnav_planner.fleet.coordinator_setup import (TurningCoordinator, as_option, coordination_settings,
+                                                   detour_builder, smoother, tuned_with_turns)
+from mrnav_planner.path import parallel
+from mrnav_planner.path.clearance import SafeModel
+
+
+def _priority_order(first: list, distance: float, longest_first: bool = True) -> list:
+    """Robots whose start lies on other robots' paths first (they must get out of the way), robots
+    whose goal lies on other robots' paths last (parked there they would block them), longest solo
+    duration first among equals (or shortest first: fewer robots wait for long ones, often a smaller
+    sum of arrival times)."""
+    from scipy.spatial import cKDTree
+
+    trees = [cKDTree(o.solo_xy) for o in first]
+
+    def on_paths(p, i):
+        return sum(1 for j, t in enumerate(trees) if j != i and t.query(p)[0] < distance)
+
+    key = {i: on_paths(o.solo_xy[-1], i) - on_paths(o.solo_xy[0], i) for i, o in enumerate(first)}
+    sign = -1 if longest_first else 1
+    return sorted(range(len(first)), key=lambda i: (key[i], sign * len(first[i].solo_xy)))
+
+
+_fleet_cost = neighbourhood.fleet_cost  # (makespan, sum of arrival times) of placed robots [samples]
+
+
+# a fleet plan whose sum of arrival times exceeds this many times the sum of solo durations gets more orders
+_ROUNDS_ABOVE = 1.15
+
+
+def _longest_waiter_first(coord: coordination.Coordinator, placed: list, order: list, notes: list,
+                          rounds: int) -> tuple:
+    """Up to ``rounds`` more priority orders, each moving the robot that arrives latest after its solo
+    duration to the front of the best order so far; each run stops as soon as it cannot beat the plan in
+    hand, and a plan that beats it (:func:`_fleet_cost`, lexicographically) is kept. Returns the best
+    (placed, order, notes); never worse than the one given. Runs only while the plan's sum of arrival
+    times is above ``_ROUNDS_ABOVE`` times the sum of solo durations."""
+    first = coord.first
+    solo_sum = sum(coord.solo_samples(i) for i in range(len(first)))
+    tried = [list(order)]
+    better = 0
+    for _ in range(rounds):
+        if _fleet_cost(placed)[1] <= _ROUNDS_ABOVE * solo_sum:
+            break
+        late = max(order, key=lambda i: len(placed[i].xy) - 1 - coord.solo_samples(i))
+        new = [late] + [j for j in order if j != late]
+        if new in tried:  # the same plan in hand moves the same robot: nothing new to try
+            break
+        tried.append(new)
+        try:
+            got, got_order, got_notes = coord.run(new, bound=_fleet_cost(placed), reorders=2)
+        except coordination.CoordinationError:
+            continue
+        if _fleet_cost(got) < _fleet_cost(placed):
+            placed, order, notes, better = got, got_order, got_notes, better + 1
+    if better:
+        notes = list(notes) + [f"{better} more priority order(s), the robot that waited longest first, "
+                               f"beat the first ones"]
+    return placed, order, notes
+
+
+def _two_orders(coord: coordination.Coordinator, order: list, shortest: list, cfg: PlannerConfig) -> tuple:
+    """``coord.run(order)`` and, when its final order is not ``shortest``, ``coord.run(shortest, bound=...,
+    reorders=2)`` bounded by the first plan's cost (stopped as soon as it cannot beat it): (placed, order,
+    notes, the second run's answer or None where it stops); a failing first run raises.
+
+    With ``cfg.search_workers`` above one the second order runs ahead in a forked child meanwhile, without
+    the bound (not known yet) nor priority changes; its answer tells what the bounded run returns when
+    it placed every robot in that order (:func:`.speculative.bounded_run`), otherwise the bounded run
+    runs here after the first: the same answer either way.
+    """
+    ahead = None
+    if parallel.worker_count(cfg.search_workers) > 1 and shortest != order:
+        ahead = speculative.fork(coord, lambda: coord.run(shortest, reorders=0),
+                                 speculative.coordinator_objects(coord, ()))
+    try:
+        placed, order, notes = coord.run(order)
+        other = None
+        if shortest != order:
+            child, ahead = ahead, None
+            other = _bounded_order(coord, shortest, _fleet_cost(placed), child)
+    finally:
+        if ahead is not None:
+            ahead.drop()
+    return placed, order, notes, other
+
+
+def _bounded_order(coord: coordination.Coordinator, order: list, bound: tuple,
+                   child: Optional[speculative.Ahead]) -> Optional[tuple]:
+    """``coord.run(order, bound=bound, reorders=2)``, None where it stops; told from ``child`` (the same order
+    run ahead without a bound, see :func:`_two_orders`) where its answer can tell."""
+    if child is not None:
+        try:
+            got = speculative.bounded_run(coord, order, speculative.answer(coord, child, speculative.WAIT), bound)
+        except speculative.Lost:  # it died, raised (e.g. it needed a priority change) or took too long
+            got = speculative.UNKNOWN
+        if got is not speculative.UNKNOWN:
+            return got
+    try:
+        return coord.run(order, bound=bound, reorders=2)
+    except coordination.CoordinationError:
+        return None
+
+
+def _neighbourhood_search(coord: coordination.Coordinator, placed: list, order: list, notes: list,
+                          cfg: PlannerConfig, seed: int) -> tuple:
+    """``cfg.neighbourhood_rounds`` rounds of :func:`.neighbourhood.improve` on the fleet plan ``placed`` (made in
+    the priority ``order``), seeded with the plan's ``seed``; returns the (placed, notes) it keeps."""
+    if not cfg.neighbourhood_rounds:
+        return placed, notes
+    coord.meeting = True  # detours beside where a waiting robot would meet another one (searched plans only)
+    try:
+        lns = neighbourhood.improve(coord, placed, cfg.neighbourhood_rounds, cfg.neighbourhood_size, seed,
+                                    patience=cfg.neighbourhood_patience, order=order,
+                                    workers=parallel.worker_count(cfg.search_workers))
+    finally:
+        coord.meeting = False
+    if not lns.kept:
+        return placed, notes
+    dt = coord.cfg.dt
+    return lns.placed, list(notes) + [
+        f"{lns.kept} of {lns.rounds} neighbourhood rounds (a few robots placed again) shortened the plan: makespan "
+        f"{lns.before[0] * dt:.1f} -> {lns.after[0] * dt:.1f} s, sum of arrivals {lns.before[1] * dt:.1f} -> "
+        f"{lns.after[1] * dt:.1f} s"]
+
+
+def _alternative(first: list, build: Callable, make: Callable, chains: dict, label: str,
+                 bound: Optional[tuple] = None):
+    """Coordinate the fleet with robot i on the path through the via points ``chains[i]`` (a list of
+    candidate (M, 2) chains, first that builds wins; the others keep their first choice); the placed
+    robots and notes, or None when fewer than two such paths build or the fleet cannot be placed
+    (or, given ``bound`` = :func:`_fleet_cost` of a plan in hand, cannot beat it: the run stops as
+    soon as the robots placed plus the solo durations of the others reach it).
+    ``make(options)`` returns the coordinator of the fleet with those first choices."""
+    alt_first = list(first)
+    for i, candidates in chains.items():
+        for vias in candidates:
+            alt, _ = build(i, vias, np.zeros((0, 2)), True)
+            if alt is not None:
+                alt.label = f"{label} ({alt.label})"
+                alt_first[i] = alt
+                break
+    if sum(a is not b for a, b in zip(alt_first, first)) < 2:
+        return None
+    coord = make(alt_first)
+    try:
+        floors = [min(len(a.solo_xy), len(b.solo_xy)) - 1 for a, b in zip(first, alt_first)]
+        got, _order, notes = coord.run(sorted(range(len(first)), key=lambda i: -len(alt_first[i].solo_xy)),
+                                       bound=bound, floors=floors)
+    except coordination.CoordinationError:
+        return None
+    return got, notes
+
+
+def _roundabout(first: list, build: Callable, settings: coordination.Settings, make: Callable):
+    """The fleet alternative where the robots whose straight lines cross at one place pass it on the
+    right, on a ring round it (:mod:`.roundabout`; wider rings when a pillar is in the way); (placed,
+    notes), or None without such a place or when it cannot be placed."""
+    hub = roundabout.find_hub([np.linspace(o.solo_xy[0], o.solo_xy[-1], 200) for o in first], settings.distance,
+                              min_robots=max(4, (len(first) + 1) // 2))
+    if hub is None:
+        return None
+    radius = roundabout.ring_radius(settings.distance, len(hub.robots))
+    chains = {}
+    for i in hub.robots:
+        rings = [roundabout.ring_vias(first[i].solo_xy[0], first[i].solo_xy[-1], hub, radius * f)
+                 for f in (1.0, 1.25, 1.5, 2.0, 2.5, 3.0)]
+        chains[i] = [v for v in rings if v is not None]
+    got = _alternative(first, build, make, chains,
+                       f"roundabout round ({hub.centre[0]:.2f}, {hub.centre[1]:.2f})")
+    if got is None:
+        return None
+    return got[0], got[1] + [f"{len(hub.robots)} robots pass ({hub.centre[0]:.2f}, {hub.centre[1]:.2f}) on the "
+                             f"right, on a ring of {radius:.2f} m or wider (a roundabout), instead of queueing through it"]
+
+
+def _keep_right(first: list, build: Callable, settings: coordination.Settings, make: Callable,
+                bound: Optional[tuple] = None):
+    """The fleet alternative where every robot keeps right of its own path by half the required
+    distance (:mod:`.lanes`), so robots meeting head-on pass; (placed, notes) or None (also when it
+    cannot beat ``bound``, see :func:`_alternative`)."""
+    offset = lanes.lane_offset(settings.distance)
+    chains = {}
+    for i, o in enumerate(first):  # narrower lanes where walls are close (down to 8 mm to spare)
+        tries = [lanes.right_lane(o.solo_xy, lanes.lane_offset(settings.distance, m), taper=2.0 * settings.distance)
+                 for m in (0.05, 0.02, 0.008)]
+        chains[i] = [v for v in tries if v is not None]
+    got = _alternative(first, build, make, chains, f"keeps {offset:.2f} m right", bound)
+    if got is None:
+        return None
+    return got[0], got[1] + [f"robots keep {offset:.2f} m right of their paths where the walls allow, to pass "
+                             f"robots they meet head-on"]
+
+
+def attempt(scn: Scenario, cfg: PlannerConfig, first: list, settings: coordination.Settings, build: Callable,
+            smooth: Callable, seed: int, progress: Optional[Callable[[str], None]]) -> tuple:
+    """The fleet plan (placed robots, notes) of the first choices ``first`` with ``settings``: the roundabout, the
+    priority orders, the neighbourhood search, the lanes (see :mod:`.coordination`); raises
+    :class:`.coordination.CoordinationError` when the fleet cannot be placed."""
+
+    def make(options):  # every fleet alternative's coordinator gives tuned motions their turns back
+        return TurningCoordinator(options, build, settings, progress,
+                                   lambda i, xy, yaw: tuned_with_turns(scn, cfg, i, xy, yaw), smooth)
+
+    coord = make(first)
+    order = _priority_order(first, settings.distance)
+    searched = None  # the plan the neighbourhood search returned (see _neighbourhood_search)
+    # robots crossing at one place: the roundabout first; kept at once within 1.3 x the longest solo duration
+    ring = _roundabout(first, build, settings, make)
+    solo_end = max(len(o.solo_xy) for o in first) - 1
+    if ring is not None and _fleet_cost(ring[0])[0] <= 1.3 * solo_end:
+        placed, notes = ring
+    else:
+        # and the other way round (shortest solo duration first), kept when it beats the first order
+        shortest = _priority_order(first, settings.distance, longest_first=False)
+        try:
+            placed, order, notes, other = _two_orders(coord, order, shortest, cfg)
+        except coordination.CoordinationError:
+            if ring is None:
+                raise
+            placed, notes = ring
+        else:
+            if shortest != order:
+                if other is not None and _fleet_cost(other[0]) < _fleet_cost(placed):
+                    placed, order, notes = other[0], other[1], other[2] + [
+                        "priority to robots with shorter solo durations (fewer waits than longest first)"]
+            if ring is not None and _fleet_cost(ring[0]) < _fleet_cost(placed):
+                placed, notes = ring
+            else:
+                placed, notes = _neighbourhood_search(coord, placed, order, notes, cfg, seed)
+                searched = placed
+                placed, order, notes = _longest_waiter_first(coord, placed, order, notes, cfg.order_rounds)
+        if _fleet_cost(placed)[0] > 1.3 * solo_end:  # robots queue: try lanes (head-on meetings)
+            lane = _keep_right(first, build, settings, make, bound=_fleet_cost(placed))
+            if lane is not None and _fleet_cost(lane[0]) < _fleet_cost(placed):
+                placed, notes = lane
+    if placed is not searched:  # (again) on the plan that beat the searched one
+        placed, notes = _neighbourhood_search(coord, placed, order, notes, cfg, seed)
+    return placed, notes
+
+
+def coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: list, seed: int,
+               progress: Optional[Callable[[str], None]]) -> tuple:
+    """Space-time coordination of the single-robot plans ``singles`` (:class:`.path.solo.Single`, scenario order):
+    (placed (:class:`.coordination.Placed` per robot), notes, seconds spent) (see :mod:`.coordination`).
+
+    A fleet that cannot be placed is placed again (with ``cfg.search_late`` > 0, after a failure that is not a timeout): with quarter-orbit detours
+    searched for the robots that would arrive more than ``cfg.search_late`` late
+    (:attr:`.coordination.Settings.search_late`), then also with robots keeping clear of the starts of robots
+    placed after them that they would block (:attr:`.coordination.Settings.keep_starts_clear`), then with every
+    robot keeping clear of the starts of all robots placed after it, with up to twice the robot count of priority
+    changes (revised prioritised planning, :attr:`.coordination.Settings.avoid_later_starts`); the first that
+    places it wins, the same detour cache serving all. Where none does, the first attempt's reason is raised."""
+    first = [as_option(s.timed, s.waypoints, s.curve, s.clearance, "first choice") for s in singles]
+    settings = coordination_settings(scn, cfg)
+    t0 = time.perf_counter()
+    build = detour_builder(scn, cfg, model)
+    smooth = smoother(scn)
+    late = dataclasses.replace(settings, search_late=cfg.search_late)
+    again = [(late, f"with quarter-orbit detours searched for every robot more than {cfg.search_late:g} s late"),
+             (dataclasses.replace(late, keep_starts_clear=True),
+              f"with quarter-orbit detours searched for every robot more than {cfg.search_late:g} s late and robots "
+              f"keeping clear of the starts of robots placed after them"),
+             (dataclasses.replace(late, avoid_later_starts=True, max_reorders=2 * len(first)),
+              "revised prioritised planning: every robot keeps clear of the starts of all robots placed after it")] \
+        if cfg.search_late > 0 else []
+    try:
+        placed, notes = attempt(scn, cfg, first, settings, build, smooth, seed, progress)
+    except coordination.CoordinationError as exc:
+        placed = None
+        for k, (variant, how) in enumerate(again if not isinstance(exc, coordination.CoordinationTimeout) else []):
+            if progress is not None:
+                progress(f"the fleet cannot be placed ({scn.robots[exc.robot].name}); again, {how}")
+            try:
+                placed, notes = attempt(scn, cfg, first, variant, build, smooth, seed, progress)
+            except coordination.CoordinationTimeout:
+                break
+            except coordination.CoordinationError:
+                continue
+            notes = list(notes) + [f"placed on attempt {k + 2}, {how} (the first could not place "
+                                   f"{scn.robots[exc.robot].name})"]
+            break
+        if placed is None:
+            name = scn.robots[exc.robot].name
+            x, y = exc.place
+            if exc.blocker < 0:
+                raise PlanningError(name, f"{exc.reason}; robot {name} was next, at ({x:.2f}, {y:.2f}) m") from None
+            other = scn.robots[exc.blocker].name
+            raise PlanningError(name, f"cannot get past robot {other} near ({x:.2f}, {y:.2f}) m: {exc.reason}") \
+                from None
+    return placed, notes, time.perf_counter() - t0
