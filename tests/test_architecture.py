@@ -19,6 +19,7 @@ PURE_MODULES = [
     "mrnav_sim.sim.fleet", "mrnav_sim.sim.disturbances", "mrnav_sim.sim.sim_config", "mrnav_sim.launch.metrics",
     "mrnav_sim.launch.run_log", "mrnav_sim.launch.output_dir", "mrnav_sim.inspect.topic_rate",
     "mrnav_sim.record.bag_types", "mrnav_sim.record.bag_file", "mrnav_sim.launch.task_list",
+    "mrnav_sim.launch.mission_summary",
     "mrnav_planner.planner", "mrnav_planner.errors", "mrnav_planner.config", "mrnav_planner.report",
     "mrnav_planner.randmaps",
 ]

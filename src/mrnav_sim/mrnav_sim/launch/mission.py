@@ -19,6 +19,7 @@ from mrnav_sim.ros.domain import claim_domain_id, discovery_environment, domain_
 from mrnav_sim.ros.discovery_profile import discovery_profile, occupied_slots
 from mrnav_sim.launch.graph_layout import PARTS, compose, select
 from mrnav_sim.launch.metrics import mission_metrics
+from mrnav_sim.launch.mission_summary import summary_lines
 from mrnav_sim.launch.mission_monitor import STATE_NAMES, MissionMonitor, announced_robots, ready_ident
 from mrnav_sim.launch.progress_line import RobotProgress, progress_line
 from mrnav_sim.ros.node_main import make_executor
@@ -621,7 +622,10 @@ class Mission:
                 self.notes.append("figures: " + ", ".join(p.name for p in figures))
             except Exception as exc:  # noqa: BLE001 - figures never hide the metrics
                 self.notes.append(f"figures failed: {exc}")
-        self._print_summary(metrics)
+        delays = {r.get("name"): r.get("start_delay_s") for r in self._plan_report.get("robots", [])}
+        for line in summary_lines(metrics, delays, self.notes, self.failures, self.out,
+                                  plots=not self.args.no_plots, bag=not self.args.no_bag):
+            self._say(line)
         ok = metrics["all_reached"] and not metrics["collisions"] and not self.failures
         return 0 if ok else 1
 
@@ -650,63 +654,3 @@ class Mission:
         self.notes.append(f"bag: {sum(counts.values())} messages on {len(counts)} topics in {self.out / 'bag'}")
         for name, why in sorted(self.recorder.skipped.items()):
             self.notes.append(f"bag: {name} not recorded: {why}")
-
-    def _table(self, rows: list) -> None:
-        """Print ``rows`` (the first one the header) as a table with columns padded to their widest cell."""
-        widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]))]
-        self._say("")
-        for j, row in enumerate(rows):
-            self._say("  ".join(c.ljust(w) for c, w in zip(row, widths)))
-            if j == 0:
-                self._say("  ".join("-" * w for w in widths))
-
-    def _print_summary(self, m: dict) -> None:
-        delays = {r.get("name"): r.get("start_delay_s") for r in self._plan_report.get("robots", [])}
-        rows = [("robot", "reached", "final err", "max|ex|", "max|ey|", "max|eyaw|", "length", "plan time",
-                 "delay", "max|v|", "missed")]
-
-        def cm(x):
-            return "-" if x is None else f"{100 * x:.2f} cm"
-
-        for r in m["robots"]:
-            rows.append((r["name"], "yes" if r["reached_goal"] else "NO", cm(r["final_position_error_m"]),
-                         cm(r["max_abs_error_x_m"]), cm(r["max_abs_error_y_m"]),
-                         "-" if r["max_abs_error_yaw_rad"] is None else f"{r['max_abs_error_yaw_rad']:.4f} rad",
-                         "-" if r["path_length_m"] is None else f"{r['path_length_m']:.2f} m",
-                         "-" if r["planning_time_s"] is None else f"{1000 * r['planning_time_s']:.0f} ms",
-                         "-" if delays.get(r["name"]) is None else f"{delays[r['name']]:.1f} s",
-                         f"{r['max_abs_wheel_speed_mps']:.3f} m/s", str(r["missed_deadlines"])))
-        self._table(rows)
-        if m.get("tasks"):
-            rows = [("task", "robot", "goal", "result", "started", "arrival", "final err")]
-            for t in m["tasks"]:
-                rows.append((str(t["index"]), t["robot"], f"({t['goal'][0]:.2f}, {t['goal'][1]:.2f})", t["result"],
-                             "-" if t["started_s"] is None else f"{t['started_s']:.1f} s",
-                             "-" if t["arrival_s"] is None else f"{t['arrival_s']:.1f} s",
-                             cm(t["final_position_error_m"])))
-            self._table(rows)
-        sep = m["min_robot_separation_m"]
-        clear = m["min_obstacle_clearance_m"]
-        rtf = m["real_time_factor"]
-        self._say(f"\nsimulated {m['sim_time_s']:.1f} s in {m['wall_time_s']:.1f} s wall"
-                  + (f" (x{rtf:.1f} real time)" if rtf else "")
-                  + f"; min robot separation {'-' if sep is None else f'{sep:.3f} m'}"
-                  + f", min obstacle clearance {'-' if clear is None else f'{clear:.3f} m'}"
-                  + f", collisions {len(m['collisions'])}")
-        if m.get("makespan_s") is not None:
-            self._say(f"makespan {m['makespan_s']:.1f} s (last arrival), sum of costs {m['sum_of_costs_s']:.1f} s "
-                      f"(sum of arrival times)")
-        else:
-            self._say("makespan -, sum of costs -: not every robot arrived")
-        for note in self.notes:
-            self._say(f"note: {note}")
-        if self.failures:
-            self._say("MISSION FAILED:")
-            for who, why in self.failures.items():
-                self._say(f"  {who}: {why}")
-        else:
-            self._say("MISSION COMPLETE: every robot reached its goal with no collision")
-        files = ["metrics.json", "<robot>.csv"]
-        files += [] if self.args.no_plots else ["figures"]
-        files += [] if self.args.no_bag else ["bag/"]
-        self._say(f"results in {self.out}/ ({', '.join(files + ['logs/'])})")

@@ -1,0 +1,70 @@
+"""The summary the launcher prints at a mission's end: a table per robot (and per task), the run's figures, its
+notes and its verdict, as lines of text from ``metrics.json``'s dictionary (:mod:`.metrics`). Pure: no ROS."""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Mapping, Optional, Sequence
+
+
+def table_lines(rows: Sequence[Sequence[str]]) -> list[str]:
+    """``rows`` (the first one the header) as lines with columns padded to their widest cell, a rule under the
+    header and an empty line before."""
+    widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]))]
+    out = [""]
+    for j, row in enumerate(rows):
+        out.append("  ".join(c.ljust(w) for c, w in zip(row, widths)))
+        if j == 0:
+            out.append("  ".join("-" * w for w in widths))
+    return out
+
+
+def _cm(x: Optional[float]) -> str:
+    return "-" if x is None else f"{100 * x:.2f} cm"
+
+
+def summary_lines(m: Mapping, delays: Mapping[str, Optional[float]], notes: Sequence[str],
+                  failures: Mapping[str, str], out: Path, plots: bool = True, bag: bool = True) -> list[str]:
+    """The end-of-mission summary of the metrics ``m`` (``metrics.json``'s content), with each robot's planned
+    start delay [s] from ``delays`` (by name; None or missing: "-"), the launcher's ``notes`` and ``failures``
+    (who: why), and where the results are (``out``; figures with ``plots``, the bag with ``bag``)."""
+    rows = [("robot", "reached", "final err", "max|ex|", "max|ey|", "max|eyaw|", "length", "plan time",
+             "delay", "max|v|", "missed")]
+    for r in m["robots"]:
+        rows.append((r["name"], "yes" if r["reached_goal"] else "NO", _cm(r["final_position_error_m"]),
+                     _cm(r["max_abs_error_x_m"]), _cm(r["max_abs_error_y_m"]),
+                     "-" if r["max_abs_error_yaw_rad"] is None else f"{r['max_abs_error_yaw_rad']:.4f} rad",
+                     "-" if r["path_length_m"] is None else f"{r['path_length_m']:.2f} m",
+                     "-" if r["planning_time_s"] is None else f"{1000 * r['planning_time_s']:.0f} ms",
+                     "-" if delays.get(r["name"]) is None else f"{delays[r['name']]:.1f} s",
+                     f"{r['max_abs_wheel_speed_mps']:.3f} m/s", str(r["missed_deadlines"])))
+    lines = table_lines(rows)
+    if m.get("tasks"):
+        rows = [("task", "robot", "goal", "result", "started", "arrival", "final err")]
+        for t in m["tasks"]:
+            rows.append((str(t["index"]), t["robot"], f"({t['goal'][0]:.2f}, {t['goal'][1]:.2f})", t["result"],
+                         "-" if t["started_s"] is None else f"{t['started_s']:.1f} s",
+                         "-" if t["arrival_s"] is None else f"{t['arrival_s']:.1f} s",
+                         _cm(t["final_position_error_m"])))
+        lines += table_lines(rows)
+    sep = m["min_robot_separation_m"]
+    clear = m["min_obstacle_clearance_m"]
+    rtf = m["real_time_factor"]
+    lines.append(f"\nsimulated {m['sim_time_s']:.1f} s in {m['wall_time_s']:.1f} s wall"
+                 + (f" (x{rtf:.1f} real time)" if rtf else "")
+                 + f"; min robot separation {'-' if sep is None else f'{sep:.3f} m'}"
+                 + f", min obstacle clearance {'-' if clear is None else f'{clear:.3f} m'}"
+                 + f", collisions {len(m['collisions'])}")
+    if m.get("makespan_s") is not None:
+        lines.append(f"makespan {m['makespan_s']:.1f} s (last arrival), sum of costs {m['sum_of_costs_s']:.1f} s "
+                     f"(sum of arrival times)")
+    else:
+        lines.append("makespan -, sum of costs -: not every robot arrived")
+    lines += [f"note: {note}" for note in notes]
+    if failures:
+        lines.append("MISSION FAILED:")
+        lines += [f"  {who}: {why}" for who, why in failures.items()]
+    else:
+        lines.append("MISSION COMPLETE: every robot reached its goal with no collision")
+    files = ["metrics.json", "<robot>.csv"] + (["figures"] if plots else []) + (["bag/"] if bag else [])
+    lines.append(f"results in {out}/ ({', '.join(files + ['logs/'])})")
+    return lines

@@ -1,0 +1,57 @@
+"""The launcher's end-of-mission summary (:mod:`mrnav_sim.launch.mission_summary`), from a metrics dictionary."""
+from __future__ import annotations
+
+from pathlib import Path
+
+from mrnav_sim.launch.mission_summary import summary_lines, table_lines
+
+
+def _robot(name, reached=True, yaw=0.0012, plan_s=0.04):
+    return {"name": name, "reached_goal": reached, "final_position_error_m": 0.0004 if reached else None,
+            "max_abs_error_x_m": 0.0002, "max_abs_error_y_m": 0.0003, "max_abs_error_yaw_rad": yaw,
+            "path_length_m": 9.87, "planning_time_s": plan_s, "max_abs_wheel_speed_mps": 0.2512,
+            "missed_deadlines": 0}
+
+
+def _metrics(**extra):
+    m = {"robots": [_robot("robot1"), _robot("r2", reached=False, yaw=None, plan_s=None)],
+         "min_robot_separation_m": 0.3712, "min_obstacle_clearance_m": None, "real_time_factor": 45.25,
+         "sim_time_s": 45.5, "wall_time_s": 1.0055, "collisions": [], "makespan_s": 45.5, "sum_of_costs_s": 94.4}
+    m.update(extra)
+    return m
+
+
+def test_table_lines_pad_every_column_to_its_widest_cell():
+    lines = table_lines([("a", "bb"), ("ccc", "d")])
+    assert lines == ["", "a    bb", "---  --", "ccc  d "]
+
+
+def test_the_summary_gives_each_robot_a_row_the_run_figures_and_the_verdict():
+    lines = summary_lines(_metrics(), {"robot1": 0.0}, ["a note"], {}, Path("runs/x"))
+    header, rule, row1, row2 = lines[1:5]
+    assert header.split() == ["robot", "reached", "final", "err", "max|ex|", "max|ey|", "max|eyaw|", "length",
+                              "plan", "time", "delay", "max|v|", "missed"]
+    assert set(rule) == {"-", " "} and len(rule) == len(header) == len(row1) == len(row2)
+    assert row1.split()[:3] == ["robot1", "yes", "0.04"] and "0.0012 rad" in row1 and "40 ms" in row1
+    assert "0.0 s" in row1 and "0.251 m/s" in row1
+    # a robot without a yaw error, planning time or delay shows "-" there; the columns stay aligned
+    assert row2.split()[:3] == ["r2", "NO", "-"] and row2.index("NO") == row1.index("yes")
+    text = "\n".join(lines)
+    assert "simulated 45.5 s in 1.0 s wall (x45.2 real time); min robot separation 0.371 m, " \
+           "min obstacle clearance -, collisions 0" in text
+    assert "makespan 45.5 s (last arrival), sum of costs 94.4 s (sum of arrival times)" in text
+    assert "note: a note" in lines
+    assert lines[-2] == "MISSION COMPLETE: every robot reached its goal with no collision"
+    assert lines[-1] == "results in runs/x/ (metrics.json, <robot>.csv, figures, bag/, logs/)"
+
+
+def test_a_failed_mission_names_who_failed_and_its_tasks_get_a_table():
+    tasks = [{"index": 0, "robot": "r2", "goal": [1.0, 2.5], "result": "ABORTED", "started_s": 3.0,
+              "arrival_s": None, "final_position_error_m": None}]
+    lines = summary_lines(_metrics(makespan_s=None, sum_of_costs_s=None, tasks=tasks), {}, [],
+                          {"r2": "did not reach its goal (1.20 m away)"}, Path("o"), plots=False, bag=False)
+    task_header = next(i for i, line in enumerate(lines) if line.startswith("task"))
+    assert lines[task_header + 2].split() == ["0", "r2", "(1.00,", "2.50)", "ABORTED", "3.0", "s", "-", "-"]
+    assert "makespan -, sum of costs -: not every robot arrived" in lines
+    assert lines[-3:] == ["MISSION FAILED:", "  r2: did not reach its goal (1.20 m away)",
+                          "results in o/ (metrics.json, <robot>.csv, logs/)"]
