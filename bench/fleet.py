@@ -152,7 +152,7 @@ def scale_case() -> str:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--only", nargs="*", default=None,
+    ap.add_argument("--only", nargs="+", default=None, metavar="NAME",
                     help="instance names containing one of these (e.g. corridor, bay, room-25, circle-swap-8; "
                          "an unknown one lists the names)")
     ap.add_argument("--no-orca", action="store_true")
@@ -166,8 +166,10 @@ def main(argv=None) -> int:
     cases = fleet_scenes.more_rooms() if args.more_rooms else fleet_scenes.families()
     if args.only is not None:
         names = [doc["name"] for _family, doc in cases]
-        if not any(o in n for o in args.only for n in names):
-            ap.error(f"--only {' '.join(args.only)}: no instance name contains it; the names: {', '.join(names)}")
+        unknown = [o for o in args.only if not any(o in n for n in names)]
+        if unknown:
+            ap.error(f"--only {' '.join(unknown)}: no instance name contains {'it' if len(unknown) == 1 else 'them'}; "
+                     f"the names: {', '.join(names)}")
     from mrnav_sim.model.kinematics import RobotParams
 
     controller = make_controller("mernn", RobotParams(), sample_time=0.1)

@@ -313,15 +313,33 @@ def main() -> int:
     ap.add_argument("--no-disturbances", action="store_true", help="skip the disturbance table")
     ap.add_argument("--only-disturbances", action="store_true", help="run only the disturbance table")
     ap.add_argument("--live", type=int, nargs="*", default=[3, 10, 25],
-                    help="robot counts of the live-fleet latency table (goal accepted to new plan); none: skip it")
+                    help="robot counts of the live-fleet latency table (goal accepted to new plan); the bare flag "
+                         "(no count): skip it")
     ap.add_argument("--only-live", action="store_true", help="run only the live-fleet table (latency, task list)")
     args = ap.parse_args()
+    if not args.no_disturbances:  # the table's inputs, checked before anything runs
+        from mrnav_sim.model.scenario import ScenarioError, load_scenario
+        from mrnav_sim.sim.disturbances import load_disturbances
+
+        problems = []
+        try:
+            load_disturbances(str(args.disturbances))
+        except ValueError as exc:
+            problems.append(str(exc))
+        for path in args.disturbance_scenarios:
+            try:
+                load_scenario(path)
+            except ScenarioError as exc:
+                problems.append(str(exc))
+        if problems:
+            print("\n".join(f"error: {p}" for p in problems), file=sys.stderr)
+            return 2
     paper = REPO / "config/paper_three_robots.yaml"
     rows = []
     modes_rows = []
     with tempfile.TemporaryDirectory(prefix="mrnav-bench-") as tmp:
         tmp = Path(tmp)
-        if args.live or args.only_live:
+        if (args.live or args.only_live) and not args.only_disturbances:
             from live_goals import live_table
 
             live_lines = live_table(open_map, args.live, tmp)

@@ -279,7 +279,16 @@ def main(argv=None) -> int:
     ap.add_argument("--markdown", default=None, help="also write the table as markdown here")
     ap.add_argument("--json", default=None, help="also write every row as JSON here")
     args = ap.parse_args(argv)
-    budgets = [float(b) for b in args.budgets.split(",") if b]
+    try:
+        budgets = [float(b) for b in args.budgets.split(",") if b.strip()]
+    except ValueError:
+        ap.error(f"--budgets wants comma-separated seconds, e.g. 0.1,1.0; got {args.budgets!r}")
+    if not budgets or not all(math.isfinite(b) and b > 0 for b in budgets):
+        ap.error(f"--budgets must be one or more finite seconds > 0, got {args.budgets!r}")
+    if not (math.isfinite(args.theta_step) and args.theta_step > 0):
+        ap.error(f"--theta-step must be a finite grid step > 0 [m], got {args.theta_step:g}")
+    if args.per_size < 1:
+        ap.error(f"--per-size must be at least 1, got {args.per_size}")
     mods = None if args.no_ompl else ompl_planners()
     rows = []
     for scn in maps(args.per_size, args.allow_straight):

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -50,6 +51,23 @@ def test_issue_example_section_parses_into_every_value(tmp_path):
     assert sc.disturbances == cfg
 
 
+@pytest.mark.parametrize("text, message", [
+    ("", "it holds no disturbance"),
+    ("disturbances:\n", "it holds no disturbance"),
+    ("disturbances: {}\n", "it holds no disturbance"),
+    ("disturbances: {wheel_noise: 0.05}\nextra: 1\n", "unknown top-level key(s) extra beside 'disturbances'"),
+])
+def test_a_profile_file_that_asks_for_nothing_or_holds_more_is_refused(tmp_path, text, message):
+    """``--disturbances FILE`` names a profile: an empty one ran silently without any disturbance, and a second
+    top-level key was reported as the unknown key 'disturbances'."""
+    path = tmp_path / "d.yaml"
+    path.write_text(text)
+    with pytest.raises(ValueError, match=re.escape(message)):
+        load_disturbances(str(path))
+    path.write_text("wheel_noise: 0.05\n")  # the section's keys directly are a profile too
+    assert load_disturbances(str(path)).wheel_noise == 0.05
+
+
 def test_everything_is_off_by_default():
     assert not NONE.active
     assert parse_scenario(scenario_doc()).disturbances == NONE
@@ -59,7 +77,8 @@ def test_everything_is_off_by_default():
 @pytest.mark.parametrize("section, message", [
     ({"wheel_noise": -0.1}, "disturbances.wheel_noise: must be in [0, 0.5], got -0.1"),
     ({"actuator_time_constant_s": "fast"}, "disturbances.actuator_time_constant_s: must be a finite number"),
-    ({"command_latency_steps": 1.5}, "disturbances.command_latency_steps: must be an integer >= 0"),
+    ({"command_latency_steps": 1.5}, "disturbances.command_latency_steps: must be an integer in [0, 50]"),
+    ({"command_latency_steps": 1000000000}, "disturbances.command_latency_steps: must be an integer in [0, 50]"),
     ({"command_drop_probability": 1.0}, "disturbances.command_drop_probability: must be in [0, 0.99], got 1"),
     ({"wheel_slip_bias": [0.02]}, "disturbances.wheel_slip_bias: must be a list [left, right]"),
     ({"odom_drift": {"position_m_per_sqrt_s": -1}}, "disturbances.odom_drift.position_m_per_sqrt_s: must be >= 0"),

@@ -130,6 +130,17 @@ def test_goal_command_without_server_exits_3_and_bad_arguments_2(python_exe, ros
     bad = subprocess.run([*base, "--robot", "robot1", "1", "nan"], env=ros_env, capture_output=True, text=True,
                          timeout=120)
     assert bad.returncode == 2 and "finite" in bad.stderr, bad.stderr
+    degrees = subprocess.run([*base, "--robot", "robot1", "1", "2", "--yaw", "90"], env=ros_env, capture_output=True,
+                             text=True, timeout=120)
+    assert degrees.returncode == 2 and "degrees given for radians" in degrees.stderr, degrees.stderr
+    # Ctrl-C while it looks for the server: nothing was sent, nothing to cancel; exit 1 without a traceback
+    waiting = subprocess.Popen([*base, "--robot", "robot1", "1", "2", "--domain-id", str(ros_domain_id), "--timeout",
+                                "60"], env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(2.0)  # (not a timing assertion: it only lets the command get to its wait)
+    waiting.send_signal(signal.SIGINT)
+    out, err = waiting.communicate(timeout=120)
+    assert waiting.returncode == 1 and "interrupted before the goal was accepted" in err, out + err
+    assert "Traceback" not in err, err
 
 
 def test_live_fleet_serves_goals(tmp_path, python_exe, ros_env, ros_domain_id):
@@ -252,7 +263,13 @@ def test_live_fleet_serves_goals(tmp_path, python_exe, ros_env, ros_domain_id):
         bad = _goal_command(ex, python_exe, ros_env, ros_domain_id, "robot1", 1.2, 1.5)
         assert bad.returncode == 2 and "result: rejected" in bad.stdout, bad.stdout + bad.stderr
         assert "final position error" not in bad.stdout, bad.stdout  # the robot never drove to a refused goal
-        good = _goal_command(ex, python_exe, ros_env, ros_domain_id, "robot1", 3.0, 2.0)
+        # with --no-wait it exits once the goal is checked: 2 refused, 0 planned (its first feedback)
+        bad = _goal_command(ex, python_exe, ros_env, ros_domain_id, "robot1", 1.2, 1.5, "--no-wait")
+        assert bad.returncode == 2 and "result: rejected" in bad.stdout, bad.stdout + bad.stderr
+        planned = _goal_command(ex, python_exe, ros_env, ros_domain_id, "robot1", 3.0, 2.0, "--no-wait")
+        assert planned.returncode == 0 and "planned: the robot drives to the goal" in planned.stdout, \
+            planned.stdout + planned.stderr
+        good = _goal_command(ex, python_exe, ros_env, ros_domain_id, "robot1", 3.0, 2.0)  # (ends the one above)
         assert good.returncode == 0 and "result: reached" in good.stdout, good.stdout + good.stderr
         assert "feedback: robot1 at" in good.stdout
         _wait_at(ex, obs, "robot1", (3.0, 2.0))
@@ -331,6 +348,35 @@ def test_task_list_two_tasks_per_robot(tmp_path, python_exe, ros_env, ros_domain
         assert (yaw_error is None) if not yaw else (yaw_error is not None and abs(yaw_error) <= 0.05), (robot, yaw_error)
     # (robot3's last task has a goal yaw: its final turn in place follows the arrival in position, about 2 s)
     assert metrics["sim_time_s"] <= max(t["arrival_s"] for t in got) + 5.0
+
+
+def test_a_refused_last_task_leaves_its_robot_short_of_its_goal_and_the_run_ends_with_it(tmp_path, python_exe,
+                                                                                          ros_env):
+    """robot2's only task (at 30 s, after robot1 parked at its goal) is refused: too near robot1. The run is measured up
+    to the refusal, not only to the last arrival, and robot2 is not reported at the goal its figures are against."""
+    import subprocess
+
+    import yaml
+
+    path = tmp_path / "tasks.yaml"
+    path.write_text(yaml.safe_dump([{"robot": "robot1", "goal": [3.0, 2.0]},
+                                    {"robot": "robot2", "goal": [3.0, 2.1], "at": 30.0}]))
+    out = tmp_path / "out"
+    proc = subprocess.run([python_exe, "-m", "mrnav_sim.bringup", "--tasks", str(path), "--out", str(out), "--no-bag",
+                           "--no-plots"], env=ros_env, capture_output=True, text=True, timeout=HANG_GUARD)
+    assert proc.returncode == 1, proc.stdout + proc.stderr
+    metrics = json.loads((out / "metrics.json").read_text())
+    first, refused = metrics["tasks"]
+    assert first["reached"] and not refused["reached"] and refused["result"] == "rejected", metrics["tasks"]
+    assert first["arrival_s"] < 30.0 <= refused["started_s"] <= metrics["sim_time_s"] + 1e-9
+    by_name = {r["name"]: r for r in metrics["robots"]}
+    assert by_name["robot1"]["reached_goal"] and not by_name["robot2"]["reached_goal"]
+    # robot2 never left its start: its figures (against the refused goal) and the task's say how far it is
+    assert by_name["robot2"]["final_position_error_m"] > 2.0
+    assert refused["final_position_error_m"] == pytest.approx(by_name["robot2"]["final_position_error_m"], abs=1e-6)
+    assert metrics["all_reached"] is False and metrics["makespan_s"] is None
+    assert list(metrics["failures"]) == ["task 1"], metrics["failures"]
+    assert "task 1: robot2: rejected" in proc.stdout
 
 
 @pytest.mark.parametrize("tasks, reason", [

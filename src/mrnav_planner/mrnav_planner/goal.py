@@ -1,11 +1,14 @@
-"""``python -m mrnav_planner.goal --robot NAME X Y [--yaw RAD] [--domain-id N] [--no-wait]`` (``mrnav-goal``).
+"""``python -m mrnav_planner.goal --robot NAME X Y [--yaw RAD] [--domain-id N] [--no-wait] [--timeout S]``
+(``mrnav-goal``).
 
 Sends one goal to ``/<robot>/navigate_to_pose`` (mrnav_msgs/action/NavigateToPose) of a running
 mrnav graph, prints a feedback line about once per simulated second and the result.
 
-Exit codes: 0 reached (or, with ``--no-wait``, accepted), 1 canceled or aborted, 2 rejected or bad
-arguments, 3 no such robot or no action server on that domain (``--timeout`` seconds to find it).
-Ctrl-C while waiting cancels the goal (the robot stops smoothly and holds) and exits 1.
+Exit codes: 0 reached (or, with ``--no-wait``, planned: the server checked the goal and the robot
+drives to it), 1 canceled or aborted (also Ctrl-C before the goal was accepted: nothing to cancel),
+2 rejected or bad arguments, 3 no such robot or no action server on that domain (``--timeout``
+seconds to find it). Ctrl-C while waiting cancels the goal (the robot stops smoothly and holds) and
+exits 1.
 """
 from __future__ import annotations
 
@@ -16,7 +19,13 @@ import sys
 import time
 from typing import Optional
 
+from mrnav_sim.model.goal_point import yaw_problem
+
 EXIT_REACHED, EXIT_NOT_REACHED, EXIT_REJECTED, EXIT_NO_SERVER = 0, 1, 2, 3
+DESCRIPTION = ("Send one goal to /<robot>/navigate_to_pose of a running mrnav graph; print its feedback (about once "
+               "per simulated second) and its result.")
+EPILOG = ("exit codes: 0 reached (with --no-wait: planned), 1 canceled or aborted (Ctrl-C cancels the goal), "
+          "2 rejected or bad arguments, 3 no such robot or no action server on that domain within --timeout")
 CODE_NAMES = {0: "reached", 1: "rejected", 2: "canceled", 3: "aborted"}
 
 
@@ -53,15 +62,18 @@ def make_goal(x: float, y: float, yaw: Optional[float] = None) -> "NavigateToPos
 
 
 def parse_args(argv: Optional[list] = None) -> argparse.Namespace:
-    p = argparse.ArgumentParser(prog="python -m mrnav_planner.goal", description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(prog="python -m mrnav_planner.goal", description=DESCRIPTION, epilog=EPILOG)
     p.add_argument("--robot", required=True, help="robot name (its namespace)")
     p.add_argument("x", type=float, help="goal x [m], frame map")
     p.add_argument("y", type=float, help="goal y [m], frame map")
     p.add_argument("--yaw", type=float, default=None, help="goal heading [rad] (optional)")
     p.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID, else 0)")
-    p.add_argument("--no-wait", action="store_true", help="exit 0 once the goal is accepted")
+    p.add_argument("--no-wait", action="store_true",
+                   help="exit once the server has checked the goal: 0 when it is planned (its first feedback), "
+                        "2 when refused; 0 with a note when neither came within --timeout")
     p.add_argument("--timeout", type=float, default=10.0,
-                   help="wall-clock seconds to find the action server (default 10)")
+                   help="wall-clock seconds to find the action server, and with --no-wait to hear of the goal's "
+                        "check (default 10)")
     args = p.parse_args(argv)
     for name in ("x", "y", "yaw", "timeout"):
         v = getattr(args, name)
@@ -69,6 +81,8 @@ def parse_args(argv: Optional[list] = None) -> argparse.Namespace:
             p.error(f"{name} must be finite")
     if args.timeout <= 0:
         p.error("--timeout must be > 0")
+    if args.yaw is not None and yaw_problem(args.yaw):
+        p.error(yaw_problem(args.yaw))
     if args.domain_id is not None and not 0 <= args.domain_id <= 232:
         p.error("--domain-id must be in 0..232")
     return args
@@ -103,52 +117,68 @@ def main(argv: Optional[list] = None) -> int:
     executor.add_node(node)
     name = f"/{args.robot.strip('/')}/{topics.NAVIGATE_ACTION}"
     client = ActionClient(node, NavigateToPose, name)
-    handle = None
     try:
-        deadline = time.monotonic() + args.timeout
-        while not client.server_is_ready():
-            if time.monotonic() > deadline:
-                print(f"mrnav-goal: no action server {name} on ROS_DOMAIN_ID={domain} after {args.timeout:g} s "
-                      "(no such robot, or no mrnav graph on that domain)", file=sys.stderr)
-                return EXIT_NO_SERVER
-            executor.spin_once(timeout_sec=0.05)
-        goal = make_goal(args.x, args.y, args.yaw)
-
-        def feedback(msg) -> None:
-            f = msg.feedback
-            p = f.current_pose.pose.position
-            print(f"feedback: {args.robot} at ({p.x:.3f}, {p.y:.3f}) m, {f.distance_remaining:.3f} m to go, "
-                  f"about {f.estimated_time_remaining:.1f} s left (t = {f.navigation_time:.1f} s since accepted)",
-                  flush=True)
-
-        sent = client.send_goal_async(goal, feedback_callback=feedback)
-        _spin_until(executor, sent)
-        handle = sent.result()
-        if not handle.accepted:
-            print(f"mrnav-goal: goal for {args.robot} not accepted by the server", file=sys.stderr)
-            return EXIT_REJECTED
-        print(f"accepted: {args.robot} to ({args.x:.3f}, {args.y:.3f})", flush=True)
-        if args.no_wait:
-            return EXIT_REACHED
-        result_future = handle.get_result_async()
-        try:
-            _spin_until(executor, result_future)
-        except KeyboardInterrupt:
-            cancel = handle.cancel_goal_async()
-            _spin_until(executor, cancel, time.monotonic() + 5.0)
-            _spin_until(executor, result_future, time.monotonic() + 10.0)
-            if not result_future.done():
-                print("mrnav-goal: canceled", flush=True)
-                return EXIT_NOT_REACHED
-        res = result_future.result().result
-        print(result_line(res.code, res.reason, res.final_position_error), flush=True)
-        return {0: EXIT_REACHED, 1: EXIT_REJECTED}.get(int(res.code), EXIT_NOT_REACHED)
+        return _send(args, executor, client, name, domain)
+    except KeyboardInterrupt:  # before the goal was accepted (afterwards Ctrl-C cancels it, see _send)
+        print("mrnav-goal: interrupted before the goal was accepted: nothing to cancel", file=sys.stderr)
+        return EXIT_NOT_REACHED
     finally:
         client.destroy()
         executor.shutdown(timeout_sec=1.0)
         node.destroy_node()
         if context.ok():
             rclpy.shutdown(context=context)
+
+
+def _send(args: argparse.Namespace, executor, client, name: str, domain: int) -> int:
+    """Find the server, send the goal and follow it (see the module docstring); the exit code."""
+    deadline = time.monotonic() + args.timeout
+    while not client.server_is_ready():
+        if time.monotonic() > deadline:
+            print(f"mrnav-goal: no action server {name} on ROS_DOMAIN_ID={domain} after {args.timeout:g} s "
+                  "(no such robot, or no mrnav graph on that domain)", file=sys.stderr)
+            return EXIT_NO_SERVER
+        executor.spin_once(timeout_sec=0.05)
+    heard = []  # feedback came: the goal was checked and planned (the server sends none before)
+
+    def feedback(msg) -> None:
+        heard.append(True)
+        f = msg.feedback
+        p = f.current_pose.pose.position
+        print(f"feedback: {args.robot} at ({p.x:.3f}, {p.y:.3f}) m, {f.distance_remaining:.3f} m to go, "
+              f"about {f.estimated_time_remaining:.1f} s left (t = {f.navigation_time:.1f} s since accepted)",
+              flush=True)
+
+    sent = client.send_goal_async(make_goal(args.x, args.y, args.yaw), feedback_callback=feedback)
+    _spin_until(executor, sent)
+    handle = sent.result()
+    if not handle.accepted:
+        print(f"mrnav-goal: goal for {args.robot} not accepted by the server", file=sys.stderr)
+        return EXIT_REJECTED
+    print(f"accepted: {args.robot} to ({args.x:.3f}, {args.y:.3f})"
+          + (f", yaw {args.yaw:.3f} rad" if args.yaw is not None else ""), flush=True)
+    result_future = handle.get_result_async()
+    try:
+        if args.no_wait:  # until the server has checked the goal: planned (feedback) or refused (a result)
+            deadline = time.monotonic() + args.timeout
+            while not heard and not result_future.done() and time.monotonic() < deadline:
+                executor.spin_once(timeout_sec=0.05)
+            if not result_future.done():
+                print("planned: the robot drives to the goal" if heard else
+                      f"mrnav-goal: no feedback nor result within {args.timeout:g} s: the goal is accepted, "
+                      "not known to be planned", flush=True)
+                return EXIT_REACHED
+        _spin_until(executor, result_future)
+    except KeyboardInterrupt:
+        cancel = handle.cancel_goal_async()
+        _spin_until(executor, cancel, time.monotonic() + 5.0)
+        _spin_until(executor, result_future, time.monotonic() + 10.0)
+        if not result_future.done():
+            print("mrnav-goal: canceled", flush=True)
+            return EXIT_NOT_REACHED
+    res = result_future.result().result
+    print(result_line(res.code, res.reason, res.final_position_error), flush=True)
+    return {0: EXIT_REACHED, 1: EXIT_REJECTED}.get(int(res.code), EXIT_NOT_REACHED)
 
 
 if __name__ == "__main__":

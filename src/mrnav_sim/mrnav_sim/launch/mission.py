@@ -140,7 +140,8 @@ class Mission:
         env = ros_environment(domain)
         if getattr(self.args, "only", PARTS) != PARTS:  # a split graph: batch the per-step messages between hosts
             env.setdefault("MRNAV_STEP_BRIDGE", "1")
-        self._say(f"mrnav: scenario '{self.scenario.name}' ({len(self.scenario.robots)} robots), "
+        n = len(self.scenario.robots)
+        self._say(f"mrnav: scenario '{self.scenario.name}' ({n} robot{'s' if n != 1 else ''}), "
                   f"ROS_DOMAIN_ID={domain}, output {self.out}")
         only = getattr(self.args, "only", PARTS)
         if only != PARTS or getattr(self.args, "robots", None) or env["ROS_AUTOMATIC_DISCOVERY_RANGE"] != "LOCALHOST":
@@ -501,12 +502,15 @@ class Mission:
             # The GOAL_REACHED status the launcher got may be a later one (the latched status keeps only the last):
             # the arrival is read from the step records instead, which hold every step: after its last non-zero
             # command a robot stands still, so the run ends one step after the last robot's last moving command.
-            end = max(monitor.goal_time.values())
+            # A task list's mission ends when its last task does, also a refusal or an abort after the last
+            # arrival (the robots stood still meanwhile; the tasks' figures are measured up to it).
+            tasks_end = self.task_runner.schedule.last_end_s if self.task_runner is not None else None
+            end = max([*monitor.goal_time.values()] + ([tasks_end] if tasks_end is not None else []))
             deadline = time.monotonic() + LAST_RECORD_WAIT
             while monitor.logged_until < end - 1e-9 and time.monotonic() < deadline:
                 executor.spin_once(timeout_sec=0.01)
             last = max(monitor.last_moving_step(n) for n in names) + 1
-            self.sim_time_end = min(last * self.scenario.sample_time, monitor.logged_until)
+            self.sim_time_end = min(max(last * self.scenario.sample_time, tasks_end or 0.0), monitor.logged_until)
         for n in names:
             if monitor.state_of(n) == FAULT:
                 self.failures.setdefault(n, f"controller FAULT: {monitor.status[n].message}")
@@ -564,6 +568,9 @@ class Mission:
             log.write_csv(self.out / f"{log.name}.csv")
         seen = {log.name for log in logs if len(log.t)}  # a launcher that missed the mission saw no step of it
         reached = {n: monitor.state_of(n) == GOAL_REACHED and n in seen for n in self.scenario.robot_names}
+        if self.task_runner is not None:  # a robot whose last task was not reached is not at its measured goal
+            for n, ok in self.task_runner.schedule.last_reached().items():
+                reached[n] = reached[n] and ok
         wall = (self.t_end_wall or time.monotonic()) - (self.t_start_wall or time.monotonic())
         sim_time = self.sim_time_end if self.sim_time_end is not None else monitor.sim_time
         homing = {n: monitor.homing_steps(n, sim_time) for n in self.scenario.robot_names}
@@ -589,8 +596,10 @@ class Mission:
                 if not t["reached"]:
                     self.failures.setdefault(f"task {t['index']}", f"{t['robot']}: {t['result']}"
                                              + (f": {t['reason']}" if t["reason"] else ""))
+        last_task_failed = set() if self.task_runner is None else \
+            {n for n, ok in self.task_runner.schedule.last_reached().items() if not ok}
         for n in self.scenario.robot_names:
-            if not reached[n]:
+            if not reached[n] and n not in last_task_failed:  # (its failed last task is named above)
                 dist = monitor.distance_to_goal(n, scored.task(n).goal)
                 where = "never moved: no simulation step ran" if dist != dist else f"{dist:.2f} m away"
                 state = STATE_NAMES.get(monitor.state_of(n), "no controller status received")

@@ -20,7 +20,7 @@ from typing import Optional
 
 import numpy as np
 
-from mrnav_sim.model.goal_point import point_problem
+from mrnav_sim.model.goal_point import point_problem, yaw_problem
 from mrnav_sim.model.scenario import Scenario
 
 KEYS = {"robot", "goal", "at"}
@@ -62,13 +62,19 @@ def parse_tasks(doc, scenario: Scenario, source: str = "<memory>") -> list[Task]
         unknown = sorted(set(item) - KEYS)
         if unknown:
             problems.append(f"task {i}: unknown key(s) {', '.join(map(str, unknown))} (known: robot, goal, at)")
+        missing = [k for k in ("robot", "goal") if k not in item]
+        if missing:
+            problems.append(f"task {i}: missing key(s) {', '.join(missing)} (a task is {{robot, goal, at}})")
         robot = item.get("robot")
-        if robot not in scenario.robot_names:
+        if "robot" in item and robot not in scenario.robot_names:
             problems.append(f"task {i}: robot {robot!r} is not in scenario {scenario.name!r} "
                             f"(robots: {', '.join(scenario.robot_names)})")
         goal = item.get("goal")
-        if not (isinstance(goal, list) and len(goal) in (2, 3) and all(_number(v) for v in goal)):
+        if "goal" in item and not (isinstance(goal, list) and len(goal) in (2, 3) and all(_number(v) for v in goal)):
             problems.append(f"task {i}: goal must be [x, y] or [x, y, yaw] of finite numbers, got {goal!r}")
+            goal = None
+        elif goal is not None and len(goal) == 3 and yaw_problem(goal[2]):
+            problems.append(f"task {i}: {yaw_problem(goal[2])}")
             goal = None
         at = item.get("at", 0.0)
         if not (_number(at) and at >= 0):
@@ -173,6 +179,17 @@ class Schedule:
     def done(self) -> bool:
         return len(self.ended) == len(self.tasks)
 
+    @property
+    def last_end_s(self) -> Optional[float]:
+        """Simulated time [s] at which the last task that ended did (reached, refused or aborted); None before."""
+        return max((e[3] for e in self.ended.values()), default=None)
+
+    def last_reached(self) -> dict[str, bool]:
+        """Per robot with tasks: whether its last task was reached (a refused, aborted or unfinished last task
+        leaves the robot elsewhere than the goal its figures are measured against, :func:`final_goals`)."""
+        last = {t.robot: t for t in self.tasks}
+        return {r: bool(self.ended.get(t.index, (False,))[0]) for r, t in last.items()}
+
 
 def task_metrics(schedule: Schedule, poses: dict, dt: float, end_s: float, tolerance: float = 0.02) -> list[dict]:
     """Per task: ``reached`` (the planner's result), ``arrival_s`` (first step from which the robot stays within
@@ -200,6 +217,7 @@ def task_metrics(schedule: Schedule, poses: dict, dt: float, end_s: float, toler
         reached, result, reason, _ = schedule.ended.get(t.index, (False, "not started" if start is None
                                                                   else "unfinished", "", None))
         out.append({"index": t.index, "robot": t.robot, "goal": list(t.goal), "yaw": t.yaw, "at_s": t.at,
-                    "started_s": start, "reached": bool(reached), "result": result, "reason": reason,
+                    "started_s": None if start is None else round(start, 6), "reached": bool(reached),
+                    "result": result, "reason": reason,
                     "arrival_s": arrival, "final_position_error_m": err})
     return out

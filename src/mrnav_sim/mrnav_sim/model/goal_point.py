@@ -1,9 +1,12 @@
-"""Can a robot stand at a point? The workspace and obstacle checks of a goal, for one point.
+"""Can a robot stand at a point? The workspace and obstacle checks of a goal, for one point, and the range check of
+a goal heading.
 
-Used for goals given at run time (the planner's action, task lists). Plain numpy; lengths in metres.
+Used for goals given at run time (the planner's action, task lists, ``mrnav-goal``) and for the scenario's own
+headings. Plain numpy; lengths in metres, angles in radians.
 """
 from __future__ import annotations
 
+import math
 from typing import Optional
 
 import numpy as np
@@ -33,4 +36,13 @@ def point_problem(scenario, point) -> Optional[str]:
         if d < margin:
             where = "inside an obstacle" if d < 0 else f"{d:.3f} m from an obstacle"
             return f"goal ({x:.3f}, {y:.3f}) is {where}, closer than radius + clearance = {margin:.3f} m"
+    return None
+
+
+def yaw_problem(yaw: float) -> Optional[str]:
+    """Why ``yaw`` [rad] is not a heading to accept, or None: more than a full turn (|yaw| > 2 pi) is taken for
+    degrees given for radians (90 for a quarter turn), as a scenario's start and goal yaw are."""
+    if abs(float(yaw)) > 2.0 * math.pi + 1e-9:
+        return (f"yaw {float(yaw):g} rad is more than a full turn (the yaw is in radians, within [-2 pi, 2 pi]: "
+                f"degrees given for radians?)")
     return None

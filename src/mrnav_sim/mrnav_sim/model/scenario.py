@@ -47,6 +47,7 @@ import yaml
 
 from mrnav_sim.sim.disturbances import NONE, Disturbances, parse_disturbances
 from mrnav_sim.model.geometry import Circle, Obstacle, Polygon, Rectangle, min_signed_distance, wall_distance
+from mrnav_sim.model.goal_point import yaw_problem
 from mrnav_sim.model.kinematics import RobotParams
 from mrnav_sim.model.text_file import read_text
 
@@ -188,9 +189,8 @@ class _Checker:
             shape = "[x, y] or [x, y, yaw]" if allow_yaw else "[x, y]"
             self.add(f"{where}: must be a list {shape} of finite numbers, got {value!r}")
             return None
-        if len(value) == 3 and abs(float(value[2])) > 2.0 * math.pi + 1e-9:
-            self.add(f"{where}: yaw {float(value[2]):g} rad is more than a full turn (the yaw is in radians, within "
-                     f"[-2 pi, 2 pi]: degrees given for radians?)")
+        if len(value) == 3 and yaw_problem(value[2]):
+            self.add(f"{where}: {yaw_problem(value[2])}")
             return None
         return tuple(float(v) for v in value)
 

@@ -51,8 +51,9 @@ def main(argv: Optional[list[str]] = None) -> int:
         written += [p.name for p in write_figures(run.scenario, run.logs, run.plan_report, out,
                                                    scored_scenario(run.scenario, run.run))]
     total = sum(run.counts.values())
+    n = len(run.logs)
     print(f"report: {total} messages on {len(run.counts)} topics; scenario '{run.scenario.name}', "
-          f"{len(run.logs)} robots, {metrics['sim_time_s']:.1f} s simulated, all reached: "
+          f"{n} robot{'s' if n != 1 else ''}, {metrics['sim_time_s']:.1f} s simulated, all reached: "
           f"{'yes' if metrics['all_reached'] else 'no'}, collisions {len(metrics['collisions'])}")
     print(f"report: wrote {', '.join(written)} in {out}/")
     return 0

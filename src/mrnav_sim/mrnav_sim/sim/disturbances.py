@@ -57,6 +57,7 @@ from mrnav_sim.model.text_file import read_text
 
 KEYS = ("seed", "actuator_time_constant_s", "wheel_accel_limit_mps2", "wheel_noise", "wheel_slip_bias",
         "command_latency_steps", "command_drop_probability", "odom_drift", "odom_noise", "correction_period_s")
+MAX_LATENCY_STEPS = 50  # [steps] the longest command latency a profile may ask for (5 s at T = 0.1 s)
 DRIFT_KEYS = ("position_m_per_sqrt_s", "yaw_rad_per_sqrt_s")
 NOISE_KEYS = ("position_m", "yaw_rad")
 
@@ -166,9 +167,10 @@ def parse_disturbances(doc: Any, where: str = "disturbances") -> tuple[Optional[
             return None
         return x
 
-    def integer(key: str, value: Any) -> Optional[int]:
-        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-            problems.append(f"{where}.{key}: must be an integer >= 0, got {value!r}")
+    def integer(key: str, value: Any, hi: Optional[int] = None) -> Optional[int]:
+        if isinstance(value, bool) or not isinstance(value, int) or value < 0 or (hi is not None and value > hi):
+            bound = ">= 0" if hi is None else f"in [0, {hi}]"
+            problems.append(f"{where}.{key}: must be an integer {bound}, got {value!r}")
             return None
         return int(value)
 
@@ -188,8 +190,8 @@ def parse_disturbances(doc: Any, where: str = "disturbances") -> tuple[Optional[
     for key, value in doc.items():
         if key == "seed":
             values[key] = integer(key, value)
-        elif key == "command_latency_steps":
-            values[key] = integer(key, value)
+        elif key == "command_latency_steps":  # (the controllers' predictor runs this many steps ahead every step)
+            values[key] = integer(key, value, MAX_LATENCY_STEPS)
         elif key in ("actuator_time_constant_s", "wheel_accel_limit_mps2", "correction_period_s"):
             values[key] = number(key, value)
         elif key == "wheel_noise":
@@ -331,12 +333,13 @@ def drift_of(estimate: np.ndarray, true_poses: np.ndarray) -> tuple[np.ndarray, 
 
 
 def load_disturbances(path: str) -> Disturbances:
-    """Read a YAML file holding the section (``disturbances:`` at the top, or its keys directly).
+    """Read a YAML file holding the section (``disturbances:`` at the top, alone, or its keys directly).
 
     Raises
     ------
     ValueError
-        For a missing, unreadable or malformed file, or any invalid key (every problem listed).
+        For a missing, unreadable or malformed file, one that holds no disturbance (empty) or other top-level keys
+        beside the section, or any invalid key (every problem listed).
     """
     text, problem = read_text(path)
     if problem:
@@ -345,8 +348,15 @@ def load_disturbances(path: str) -> Disturbances:
         doc = yaml.safe_load(text)
     except yaml.YAMLError as exc:
         raise ValueError(f"invalid disturbances file {path}: malformed YAML: {exc}") from None
-    if isinstance(doc, dict) and set(doc) == {"disturbances"}:
+    if isinstance(doc, dict) and "disturbances" in doc:
+        others = sorted(map(str, set(doc) - {"disturbances"}))
+        if others:  # a file with the section holds it alone (its keys directly is the other form)
+            raise ValueError(f"invalid disturbances file {path}: unknown top-level key(s) {', '.join(others)} beside "
+                             f"'disturbances' (the file holds the section alone, or its keys directly)")
         doc = doc["disturbances"]
+    if doc is None or doc == {}:  # a profile asked for by name that asks for nothing is a mistake, not "none"
+        raise ValueError(f"invalid disturbances file {path}: it holds no disturbance (an empty file or section); "
+                         f"give at least one key (allowed: {', '.join(sorted(KEYS))}), or run without it")
     cfg, problems = parse_disturbances(doc)
     if cfg is None:
         raise ValueError(f"invalid disturbances file {path}:\n" + "\n".join(f"  - {p}" for p in problems))
