@@ -21,8 +21,9 @@ ROBOTS = ("robot1", "robot2", "robot3")
 DOCUMENTED = {  # README "The graph": topic -> type
     "/clock": "rosgraph_msgs/msg/Clock", "/mrnav/obstacles": "visualization_msgs/msg/MarkerArray",
     "/mrnav/sim_status": "mrnav_msgs/msg/SimStatus", "/mrnav/fleet_step": "mrnav_msgs/msg/FleetStep",
+    "/mrnav/planner_progress": "std_msgs/msg/String",
     **{f"/{r}/{t}": ty for r in ROBOTS for t, ty in (
-        ("plan", "nav_msgs/msg/Path"), ("odom", "nav_msgs/msg/Odometry"),
+        ("plan", "nav_msgs/msg/Path"), ("odom", "nav_msgs/msg/Odometry"), ("ground_truth", "nav_msgs/msg/Odometry"),
         ("wheel_cmd", "mrnav_msgs/msg/WheelVelocities"), ("tracking_error", "mrnav_msgs/msg/TrackingError"),
         ("controller_status", "mrnav_msgs/msg/ControllerStatus"))},
 }

@@ -95,16 +95,15 @@ def test_shipped_model_loads_and_tracks_unseen_line_and_arc():
 
 
 # The shipped model on the paper's Eqs. 14 to 18 (never seen in training), as the README's tracking table.
-# Bounds are about 3x what the shipped (domain-randomised) model measures (measured maxima: clean 0.119 cm and
-# 0.0083 rad, bounded by the README's goals 0.4 cm and 0.01 rad; 0.20 cm 5 s after the offset (Eq. 16); 0.34 cm
-# with 5 % wheel noise (Eq. 15)); they depend on the model.
+# Bounds are about 3x what the shipped (domain-randomised) model measures (measured maxima over the five: clean
+# 0.015 cm and 0.0014 rad, 0.207 cm 5 s after the offset, 0.361 cm with 5 % wheel noise); they depend on the model.
 @pytest.mark.parametrize("eq", list(EQUATIONS))
 def test_shipped_model_on_the_papers_references_clean_offset_and_noise(eq):
     ctrl = MernnController(load_model(None, P, 0.1))
     xy = reference(eq)
     clean = metrics(simulate(xy, 0.1, P, ctrl))
-    assert max(clean["max_abs_error_x_m"], clean["max_abs_error_y_m"]) <= 0.004
-    assert clean["max_abs_error_yaw_rad"] <= 0.01
+    assert max(clean["max_abs_error_x_m"], clean["max_abs_error_y_m"]) <= 0.0005
+    assert clean["max_abs_error_yaw_rad"] <= 0.005
     offset = metrics(simulate(xy, 0.1, P, ctrl, initial_offset=(0.1, -0.1, 0.2)), with_offset=True)
     assert offset["max_position_error_after_5s_m"] <= 0.006
     noisy = metrics(simulate(xy, 0.1, P, ctrl, wheel_noise=0.05, seed=1))

@@ -238,8 +238,8 @@ def test_paper_mission_completes(paper_run, paper_scenario):
         # Bounds a small multiple of what the shipped (domain-randomised) model measures. The position bounds
         # depend on the model; the yaw error is mostly the chord-versus-tangent heading of the reference itself.
         assert r["final_position_error_m"] <= 0.001                                  # measured 0.005 cm
-        assert r["max_abs_error_x_m"] <= 0.005 and r["max_abs_error_y_m"] <= 0.005  # measured 0.16 cm
-        assert r["max_abs_error_yaw_rad"] <= 0.07                                    # measured 0.051 rad
+        assert r["max_abs_error_x_m"] <= 0.005 and r["max_abs_error_y_m"] <= 0.005  # measured 0.01 cm
+        assert r["max_abs_error_yaw_rad"] <= 0.07                                    # measured 0.045 rad
         assert r["max_abs_wheel_speed_mps"] <= paper_scenario.robot.max_wheel_speed
         assert r["missed_deadlines"] == 0
         assert r["homing_steps"] == 0  # the MERNN ends on the goal: the go-to-goal law never drives
@@ -530,14 +530,16 @@ def test_fresh_controller_makes_its_robot_plannable_again_and_resumes(tmp_path, 
     assert by_name["robot1"]["missed_deadlines"] == 0 and by_name["robot2"]["missed_deadlines"] == 0
 
 
-def test_sigint_ends_every_process_cleanly(tmp_path, python_exe, ros_env, ros_domain_id, paper_scenario):
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_sigint_ends_every_process_cleanly(tmp_path, python_exe, ros_env, ros_domain_id, paper_scenario, sig):
+    """SIGINT (Ctrl-C) and SIGTERM (a service manager's stop) alike: exit 1, every node exits 0, nothing left."""
     robots = paper_scenario.robot_names
     ctx, obs, ex, run = _start_observed(tmp_path, python_exe, ros_env, ros_domain_id, robots, "--no-plots",
                                         "--pause-at", str(PAUSE_AT))
     try:
         _pause(ex, obs, run, robots)  # the mission cannot end before the signal
         pids = [n["pid"] for n in run.nodes().values()]
-        run.proc.send_signal(signal.SIGINT)
+        run.proc.send_signal(sig)
         code = run.wait(ex, timeout=30)
     finally:
         _teardown(ctx, obs, ex, run)

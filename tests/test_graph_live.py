@@ -133,12 +133,29 @@ def test_goal_command_without_server_exits_3_and_bad_arguments_2(python_exe, ros
     degrees = subprocess.run([*base, "--robot", "robot1", "1", "2", "--yaw", "90"], env=ros_env, capture_output=True,
                              text=True, timeout=120)
     assert degrees.returncode == 2 and "degrees given for radians" in degrees.stderr, degrees.stderr
-    # Ctrl-C while it looks for the server: nothing was sent, nothing to cancel; exit 1 without a traceback
+    # Ctrl-C while it looks for the server (its node is on the domain): nothing was sent, nothing to cancel; exit 1
+    # without a traceback
+    import rclpy
+    from rclpy.context import Context
+
+    from rosutil import make_executor
+
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=ros_domain_id)
+    node = rclpy.create_node("goal_watcher", context=ctx)
+    ex = make_executor(ctx, node)
     waiting = subprocess.Popen([*base, "--robot", "robot1", "1", "2", "--domain-id", str(ros_domain_id), "--timeout",
                                 "60"], env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(2.0)  # (not a timing assertion: it only lets the command get to its wait)
-    waiting.send_signal(signal.SIGINT)
-    out, err = waiting.communicate(timeout=120)
+    try:
+        spin_until(ex, lambda: "mrnav_goal" in node.get_node_names(), HANG_GUARD, "mrnav-goal's node on the domain")
+        waiting.send_signal(signal.SIGINT)
+        out, err = waiting.communicate(timeout=120)
+    finally:
+        if waiting.poll() is None:
+            waiting.kill()
+        ex.shutdown()
+        node.destroy_node()
+        rclpy.shutdown(context=ctx)
     assert waiting.returncode == 1 and "interrupted before the goal was accepted" in err, out + err
     assert "Traceback" not in err, err
 

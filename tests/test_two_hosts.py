@@ -105,6 +105,14 @@ def test_paper_mission_over_two_hosts_matches_one_host(tmp_path, python_exe, ros
             assert first[:n] == split[:n], f"{robot}: the two-host run ({side}) differs from the one-host run"
     assert not (tmp_path / "b" / "bag").exists()
     _assert_bag_has_every_step(tmp_path / "a")
+    # the simulator's side's bag makes that side's results again (python -m mrnav_sim.report)
+    report = tmp_path / "report_a"
+    proc = subprocess.run([python_exe, "-m", "mrnav_sim.report", str(tmp_path / "a"), "--out", str(report),
+                           "--no-plots"], capture_output=True, text=True, timeout=HANG_GUARD, cwd=REPO)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert json.loads((report / "metrics.json").read_text()) == json.loads((tmp_path / "a" / "metrics.json").read_text())
+    for robot in ("robot1", "robot2", "robot3"):
+        assert (report / f"{robot}.csv").read_text() == (tmp_path / "a" / f"{robot}.csv").read_text(), robot
 
 
 def _assert_bag_has_every_step(out) -> None:

@@ -111,21 +111,25 @@ def main(argv: Optional[list] = None) -> int:
     domain = args.domain_id if args.domain_id is not None else int(os.environ.get("ROS_DOMAIN_ID", "0") or 0)
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     context = Context()
-    rclpy.init(context=context, domain_id=domain)
-    node = rclpy.create_node("mrnav_goal", context=context, start_parameter_services=False)
-    executor = rclpy.executors.SingleThreadedExecutor(context=context)
-    executor.add_node(node)
-    name = f"/{args.robot.strip('/')}/{topics.NAVIGATE_ACTION}"
-    client = ActionClient(node, NavigateToPose, name)
+    node = executor = client = None
     try:
+        rclpy.init(context=context, domain_id=domain)
+        node = rclpy.create_node("mrnav_goal", context=context, start_parameter_services=False)
+        executor = rclpy.executors.SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        name = f"/{args.robot.strip('/')}/{topics.NAVIGATE_ACTION}"
+        client = ActionClient(node, NavigateToPose, name)
         return _send(args, executor, client, name, domain)
     except KeyboardInterrupt:  # before the goal was accepted (afterwards Ctrl-C cancels it, see _send)
         print("mrnav-goal: interrupted before the goal was accepted: nothing to cancel", file=sys.stderr)
         return EXIT_NOT_REACHED
     finally:
-        client.destroy()
-        executor.shutdown(timeout_sec=1.0)
-        node.destroy_node()
+        if client is not None:
+            client.destroy()
+        if executor is not None:
+            executor.shutdown(timeout_sec=1.0)
+        if node is not None:
+            node.destroy_node()
         if context.ok():
             rclpy.shutdown(context=context)
 
