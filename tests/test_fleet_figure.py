@@ -58,3 +58,39 @@ def test_the_figure_of_a_fleet_with_waits_labels_them_apart(tmp_path, monkeypatc
     assert 3 <= len(labels) <= fleet_plot.LABELLED_WAITS  # this plan's robots wait at several places
     boxes = np.array([[e.x0, e.y0, e.x1, e.y1] for e in extents])
     assert _overlaps(boxes) == 0
+
+
+def test_a_wait_names_the_robot_it_gives_way_to():
+    """B stands at the origin and leaves along +x as early as A, crossing its way at x = 0.4 m, allows (as a velocity
+    tuning would): leaving a second earlier it would meet A; a robot far away, or no wait, names nobody."""
+    from mrnav_planner.fleet.separation import first_conflict
+    from mrnav_planner.fleet.wait_reasons import waited_for
+
+    t = np.arange(121) * 0.1
+    a = np.column_stack([np.full_like(t, 0.4), -0.4 + 0.25 * t])  # crosses y = 0 at t = 1.6 s
+    far = np.column_stack([np.full_like(t, 9.0), t])
+
+    def b_leaving_at(k):
+        return np.vstack([np.zeros((k + 1, 2)), np.column_stack([0.05 * np.arange(1, 41), np.zeros(40)])])
+
+    wait = next(k for k in range(120) if first_conflict(b_leaving_at(k), [a, far], 0.35) is None)
+    assert wait > 10  # B does wait for A
+    b = b_leaving_at(wait)
+    assert waited_for(b, [far, a], 0, wait, 0.35) == 1
+    assert waited_for(b, [far], 0, wait, 0.35) is None
+    assert waited_for(b, [a], wait, wait, 0.35) is None  # no wait to leave earlier
+
+
+def test_the_fleet_figures_labels_say_whom_a_robot_waits_for(tmp_path, monkeypatch):
+    scn = parse_scenario(random_document(3, size=7.0, robots=12, obstacles=6))
+    p = plan(scn, seed=3)
+    seen = []
+    real = fleet_plot._label_waits
+    monkeypatch.setattr(fleet_plot, "_label_waits", lambda fig, ax, labels: seen.append(labels) or real(fig, ax, labels))
+    fleet_plot.plot_fleet(scn, p, str(tmp_path / "fleet.png"))
+    (labels,) = seen
+    names = {r.name for r in p.robots}
+    reasons = [text.split(" for ")[1] for _x, _y, text, _c in labels if " for " in text]
+    assert reasons and set(reasons) <= names, labels
+    assert all(text.split(" waits ")[0] != reason for (_x, _y, text, _c), reason in
+               zip([lab for lab in labels if " for " in lab[2]], reasons))  # never itself

@@ -1,7 +1,8 @@
 """Figure of a coordinated fleet plan: who drives where, who waits where and for how long, and how close.
 
 Three panels: (a) the paths over the obstacles, with a marker where a robot stands still before its
-goal (size grows with the wait, label = seconds); (b) the space-time view, distance travelled
+goal (size grows with the wait; the longest labelled with their seconds and the robot waited for,
+:mod:`mrnav_planner.fleet.wait_reasons`); (b) the space-time view, distance travelled
 along its own path over time per robot (flat stretches are waits); (c) every robot's distance to
 its nearest neighbour over time, against the required 2 radii + clearance.
 
@@ -14,6 +15,7 @@ import numpy as np
 from mrnav_sim.launch.report_plots import draw_workspace
 from mrnav_sim.model.scenario import Scenario
 
+from mrnav_planner.fleet.wait_reasons import waited_for
 from mrnav_planner.planner import Plan
 
 
@@ -27,6 +29,11 @@ def _from_t0(plan: Plan, dt: float) -> list:
 
 def waits(xy: np.ndarray, dt: float, min_wait: float = 0.5) -> list:
     """(x, y, seconds) of every stop of at least ``min_wait`` [s] before the last motion (start included)."""
+    return [(x, y, secs) for x, y, secs, _k, _j in _stops(xy, dt, min_wait)]
+
+
+def _stops(xy: np.ndarray, dt: float, min_wait: float = 0.5) -> list:
+    """(x, y, seconds, first sample, last sample) of every stop of :func:`waits`."""
     moving = np.hypot(*np.diff(xy, axis=0).T) > 1e-9
     if not moving.any():
         return []
@@ -38,7 +45,7 @@ def waits(xy: np.ndarray, dt: float, min_wait: float = 0.5) -> list:
             while j <= last and not moving[j]:
                 j += 1
             if (j - k) * dt >= min_wait:
-                out.append((float(xy[k, 0]), float(xy[k, 1]), (j - k) * dt))
+                out.append((float(xy[k, 0]), float(xy[k, 1]), (j - k) * dt, k, j))
             k = j
         else:
             k += 1
@@ -111,6 +118,7 @@ def plot_fleet(scenario: Scenario, plan: Plan, path: str) -> None:
     import matplotlib.pyplot as plt
 
     dt = scenario.sample_time
+    need = 2 * scenario.robot.radius + scenario.clearance
     motions = _from_t0(plan, dt)
     fig = plt.figure(figsize=(14, 6.2))
     ax = fig.add_subplot(1, 2, 1)
@@ -129,17 +137,20 @@ def plot_fleet(scenario: Scenario, plan: Plan, path: str) -> None:
         ax.plot(m[:, 0], m[:, 1], color=c, lw=1.6, label=r.name)
         ax.plot(*m[0], "o", color=c, ms=5)
         ax.plot(*m[-1], "x", color=c, ms=7, mew=2)
-        for x, y, secs in waits(m, dt):
+        for x, y, secs, k, j in _stops(m, dt):
             ax.plot(x, y, "s", color=c, ms=6 + min(secs, 30) / 2, alpha=0.5)
             if (i, x, y) in labelled:
-                labels[labelled[(i, x, y)]] = (x, y, f"{r.name} waits {secs:.1f} s", c)
+                rest = [o for q, o in enumerate(motions) if q != i]
+                other = waited_for(m, rest, k, j, need, lead=int(round(1.0 / dt)))
+                names = [o.name for q, o in enumerate(plan.robots) if q != i]
+                reason = f" for {names[other]}" if other is not None else ""
+                labels[labelled[(i, x, y)]] = (x, y, f"{r.name} waits {secs:.1f} s{reason}", c)
         s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pos[:, i], axis=0).T))])
         bx.plot(t, s, color=c, lw=1.3)
         others = np.delete(pos, i, axis=1)
         if others.shape[1]:
             near = np.min(np.hypot(*(others - pos[:, i:i + 1]).transpose(2, 0, 1)), axis=1)
             cx.plot(t, near, color=c, lw=1.0)
-    need = 2 * scenario.robot.radius + scenario.clearance
     cx.axhline(need, color="k", ls="--", lw=1, label=f"2 radii + clearance = {need:.2f} m")
     cx.axhline(2 * scenario.robot.radius, color="r", ls=":", lw=1, label="contact (2 radii)")
     more = f", the {LABELLED_WAITS} longest labelled" if len(every) > LABELLED_WAITS else ""

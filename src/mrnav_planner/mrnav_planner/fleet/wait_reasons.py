@@ -1,0 +1,37 @@
+"""Whom a robot waits for: the robot it would meet had it left its wait a little earlier.
+
+A velocity-tuned motion leaves a wait as early as the robots planned before it allow, so the motion that leaves
+``lead`` samples earlier (the wait shortened by ``lead`` samples, everything after it shifted as much) comes
+within the required distance of the robot it gave way to. That robot is the wait's reason as the plan shows it:
+the last one it let pass (a long wait may have let several pass before). Read from the finished plan alone, with
+the exact separation check (:func:`.separation.first_conflict`).
+
+Plain numpy: no ROS. Positions in metres, times in samples of T.
+"""
+from __future__ import annotations
+
+from typing import Optional, Sequence
+
+import numpy as np
+
+from mrnav_planner.fleet.separation import first_conflict
+
+
+def waited_for(xy: np.ndarray, others: Sequence[np.ndarray], start: int, end: int, distance: float,
+               lead: int = 10) -> Optional[int]:
+    """Index into ``others`` of the robot that the robot of ``xy`` (K, 2) [m] waits for at samples ``start`` ..
+    ``end`` (it stands still there), or None when leaving ``lead`` samples earlier (at most the whole wait)
+    meets nobody.
+
+    ``others``: the other robots' motions (each (K_j, 2) [m], sampled every T from t = 0, parked at its end);
+    ``distance`` [m]: the required centre distance (2 radii + clearance).
+    """
+    lead = min(int(lead), end - start)
+    if lead <= 0:
+        return None
+    earlier = np.vstack([xy[:end - lead + 1], xy[end + 1:]])
+    k = first_conflict(earlier, others, distance)
+    if k is None:
+        return None
+    hits = [j for j, o in enumerate(others) if first_conflict(earlier, [o], distance) == k]
+    return hits[0] if hits else None
