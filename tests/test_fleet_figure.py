@@ -44,8 +44,8 @@ def test_the_figure_of_a_fleet_with_waits_labels_them_apart(tmp_path, monkeypatc
     seen = []
     real = fleet_plot._label_waits
 
-    def keep(fig, ax, labels):
-        out = real(fig, ax, labels)
+    def keep(fig, ax, labels, inside=None):
+        out = real(fig, ax, labels, inside)
         renderer = fig.canvas.get_renderer()
         seen.append((labels, [a.get_window_extent(renderer) for a in out]))
         return out
@@ -58,6 +58,8 @@ def test_the_figure_of_a_fleet_with_waits_labels_them_apart(tmp_path, monkeypatc
     assert 3 <= len(labels) <= fleet_plot.LABELLED_WAITS  # this plan's robots wait at several places
     boxes = np.array([[e.x0, e.y0, e.x1, e.y1] for e in extents])
     assert _overlaps(boxes) == 0
+    grown = boxes + np.array([-1.0, -1.0, 1.0, 1.0])  # and never touching: LABEL_PAD px kept between them
+    assert _overlaps(grown) == 0
 
 
 def test_a_wait_names_the_robot_it_gives_way_to():
@@ -86,7 +88,7 @@ def test_the_fleet_figures_labels_say_whom_a_robot_waits_for(tmp_path, monkeypat
     p = plan(scn, seed=3)
     seen = []
     real = fleet_plot._label_waits
-    monkeypatch.setattr(fleet_plot, "_label_waits", lambda fig, ax, labels: seen.append(labels) or real(fig, ax, labels))
+    monkeypatch.setattr(fleet_plot, "_label_waits", lambda fig, ax, labels, inside=None: seen.append(labels) or real(fig, ax, labels, inside))
     fleet_plot.plot_fleet(scn, p, str(tmp_path / "fleet.png"))
     (labels,) = seen
     names = {r.name for r in p.robots}

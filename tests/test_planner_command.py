@@ -155,3 +155,40 @@ def test_params_file_sets_planner_parameters_and_bad_ones_exit_2(tmp_path, capsy
             main(["--scenario", scenario, "--out", str(tmp_path / "x.json"), "--params", str(bad)])
         assert exc.value.code == 2 and message in capsys.readouterr().err
     assert not (tmp_path / "x.json").exists()
+
+
+def test_a_ros2_params_files_sections_merge_as_the_node_reads_them(tmp_path):
+    """'/**' and 'planner_node' both apply (the node's own section wins); another node's section is not the planner's;
+    --solo-workers overrides the file only when given."""
+    from mrnav_planner.plan import planner_config
+
+    both = tmp_path / "both.yaml"
+    both.write_text("/**:\n  ros__parameters: {ramp_time: 2.0, pso_particles: 20}\n"
+                    "planner_node:\n  ros__parameters: {pso_max_iterations: 2, pso_particles: 10}\n"
+                    "sim_node:\n  ros__parameters: {realtime: true}\n")
+    cfg = planner_config(str(both))
+    assert (cfg.ramp_time, cfg.pso_max_iterations, cfg.pso_particles) == (2.0, 2, 10)
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("/**:\n  ros__parameters: {ramp_time: 2.0}\nplanner_node:\n  ros__parameters: {pso_particles: -5}\n")
+    with pytest.raises(ValueError, match="pso_particles"):
+        planner_config(str(bad))
+    other = tmp_path / "other.yaml"
+    other.write_text("sim_node:\n  ros__parameters: {realtime: true}\n")
+    with pytest.raises(ValueError, match="no section for the planner node"):
+        planner_config(str(other))
+    word = tmp_path / "word.yaml"
+    word.write_text("pso_particles: thirty\n")
+    with pytest.raises(ValueError, match="'pso_particles' must be an integer, got 'thirty'"):
+        planner_config(str(word))
+    assert planner_config(str(CONFIG / "planner.yaml")).solo_workers == 1  # the file's (config/planner.yaml)
+    assert planner_config(str(CONFIG / "planner.yaml"), 3).solo_workers == 3
+
+
+def test_two_outputs_in_one_file_are_refused(tmp_path, capsys):
+    scenario = str(CONFIG / "paper_three_robots.yaml")
+    for out, extra in ((tmp_path / "same.png", ["--plot", str(tmp_path / "same.png")]),
+                       (tmp_path / "p.json", ["--plot", str(tmp_path / "f.png"), "--fleet-plot", str(tmp_path / "f.png")])):
+        with pytest.raises(SystemExit) as exc:
+            main(["--scenario", scenario, "--out", str(out), *extra])
+        assert exc.value.code == 2 and "name the same file" in capsys.readouterr().err
+    assert not list(tmp_path.iterdir())

@@ -114,6 +114,10 @@ class PlannerConfig:
 
     def __post_init__(self) -> None:
         check_choices(self)
+        for name in ("pso_particles", "pso_max_iterations", "polygon_sides", "qo_refinements", "pso_patience",
+                     "polynomial_degree", "qo_max_cells"):  # (first: a word or a bool is named as not an integer)
+            if not isinstance(getattr(self, name), int) or isinstance(getattr(self, name), bool):
+                raise ValueError(f"parameter {name!r} must be an integer, got {getattr(self, name)!r}")
         positive = ("qo_radius_step", "pso_particles", "pso_max_iterations", "pso_bound", "polygon_sides",
                     "margin", "ramp_time", "turn_rate", "delay_step", "polynomial_degree", "max_acceleration", "detour_offset",
                     "qo_max_cells")
@@ -121,12 +125,12 @@ class PlannerConfig:
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value) \
                     or value <= 0:
-                raise ValueError(f"parameter {name!r} must be > 0, got {value!r}")
+                raise ValueError(f"parameter {name!r} must be a number > 0, got {value!r}")
         for name in ("pso_inertia", "pso_c1", "pso_c2", "pso_tolerance", "pso_penalty", "max_delay", "detour_gain",
                      "coordination_time_limit", "turn_threshold", "max_wheel_acceleration", "search_late"):
             value = getattr(self, name)
-            if not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
-                raise ValueError(f"parameter {name!r} must be >= 0, got {value!r}")
+            if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value) or value < 0:
+                raise ValueError(f"parameter {name!r} must be a number >= 0, got {value!r}")
         if not isinstance(self.order_rounds, int) or isinstance(self.order_rounds, bool) or self.order_rounds < 0:
             raise ValueError(f"parameter 'order_rounds' must be an integer >= 0, got {self.order_rounds!r}")
         for name, low in (("neighbourhood_rounds", 0), ("neighbourhood_size", 1), ("neighbourhood_patience", 0)):
@@ -144,10 +148,6 @@ class PlannerConfig:
             raise ValueError("qo_refinements must be >= 0 and pso_patience >= 1")
         if self.polygon_sides < 8:
             raise ValueError(f"polygon_sides must be >= 8, got {self.polygon_sides}")
-        for name in ("pso_particles", "pso_max_iterations", "polygon_sides", "qo_refinements", "pso_patience",
-                     "polynomial_degree", "qo_max_cells"):
-            if not isinstance(getattr(self, name), int) or isinstance(getattr(self, name), bool):
-                raise ValueError(f"parameter {name!r} must be an integer, got {getattr(self, name)!r}")
 
 
 @dataclass(frozen=True)

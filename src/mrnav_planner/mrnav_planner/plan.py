@@ -2,8 +2,9 @@
 [--fleet-plot FIG.png] [--params planner.yaml]``.
 
 ``--params`` reads planner parameters (those of ``planner_node``, :class:`.config.PlannerConfig`) from a ROS 2
-parameters file such as ``config/planner.yaml`` (``/**`` or ``planner_node``, ``ros__parameters``) or a plain
-mapping; parameters it does not name keep their defaults.
+parameters file such as ``config/planner.yaml`` (its ``/**`` and ``planner_node`` sections' ``ros__parameters``,
+the node's own overriding ``/**``, as the node reads them; other nodes' sections are ignored) or a plain mapping;
+parameters it does not name keep their defaults.
 
 Exit codes: 0 success; 2 invalid scenario (every problem printed); 3 some robot
 has no path, or robots cannot get past each other (the message names them, the
@@ -37,9 +38,13 @@ def _seed(text: str) -> int:
     return value
 
 
-def planner_config(path: str | None, solo_workers: int) -> PlannerConfig:
+NODE_SECTIONS = ("/**", "planner_node", "/planner_node")
+"""The sections of a ROS 2 parameters file that apply to the planner node, the later ones overriding the earlier."""
+
+
+def planner_config(path: str | None, solo_workers: int | None = None) -> PlannerConfig:
     """The planner parameters of the file ``path`` (see the module docstring; None: the defaults), with
-    ``solo_workers`` (the command's option wins). Raises ValueError naming what is wrong."""
+    ``solo_workers`` when given (the command's option wins over the file). Raises ValueError naming what is wrong."""
     import dataclasses
 
     import yaml
@@ -52,20 +57,30 @@ def planner_config(path: str | None, solo_workers: int) -> PlannerConfig:
             raise ValueError(f"cannot read {path}: {exc.strerror or exc}") from None
         except yaml.YAMLError as exc:
             raise ValueError(f"{path}: malformed YAML: {exc}") from None
-        if isinstance(doc, dict):
-            for key in ("/**", "planner_node", "/planner_node"):
-                if isinstance(doc.get(key), dict) and isinstance(doc[key].get("ros__parameters"), dict):
-                    doc = doc[key]["ros__parameters"]
-                    break
+        if isinstance(doc, dict) and doc and all(isinstance(v, dict) and "ros__parameters" in v for v in doc.values()):
+            # a ROS 2 parameters file: the sections that apply to the planner node, merged as the node reads them
+            # ('/**' for every node, then the node's own); other nodes' sections are not the planner's
+            sections = [k for k in NODE_SECTIONS if k in doc]
+            if not sections:
+                raise ValueError(f"{path}: a ROS 2 parameters file with no section for the planner node "
+                                 f"(it has {', '.join(map(str, doc))}; the planner reads {', '.join(NODE_SECTIONS)})")
+            merged: dict = {}
+            for key in sections:
+                params = doc[key]["ros__parameters"]
+                if not isinstance(params, dict):
+                    raise ValueError(f"{path}: {key}.ros__parameters must be a mapping of parameters")
+                merged.update(params)
+            doc = merged
         if not isinstance(doc, dict):
             raise ValueError(f"{path}: a mapping of planner parameters expected (or a ROS 2 parameters file)")
         known = {f.name for f in dataclasses.fields(PlannerConfig)}
-        unknown = sorted(set(doc) - known)
+        unknown = sorted(set(map(str, doc)) - known)
         if unknown:
             raise ValueError(f"{path}: unknown planner parameter(s) {', '.join(unknown)} "
                              f"(known: {', '.join(sorted(known))})")
         values = dict(doc)
-    values["solo_workers"] = solo_workers
+    if solo_workers is not None:
+        values["solo_workers"] = solo_workers
     try:
         return PlannerConfig(**values)
     except (TypeError, ValueError) as exc:
@@ -81,9 +96,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--plot", default=None, help="write Fig. 7a/7b style figure (PNG) here")
     parser.add_argument("--fleet-plot", default=None,
                         help="write the fleet figure here: paths with waits, space-time view, separation over time")
-    parser.add_argument("--solo-workers", type=_seed, default=0, metavar="N",  # an integer >= 0, like a seed
+    parser.add_argument("--solo-workers", type=_seed, default=None, metavar="N",  # an integer >= 0, like a seed
                         help="worker processes (forked) for the robots' solo paths of fleets of 16 robots or more; "
-                             "0: one per CPU (default), 1: this process; the plan is the same for any N")
+                             "0: one per CPU, 1: this process; the plan is the same for any N (default: the "
+                             "--params file's solo_workers, else 0)")
     parser.add_argument("--params", default=None, metavar="FILE",
                         help="planner parameters (e.g. config/planner.yaml: smoothing, coordination, the search's "
                              "counts); the rest keep their defaults")

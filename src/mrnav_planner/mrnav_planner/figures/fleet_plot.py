@@ -15,7 +15,7 @@ import numpy as np
 from mrnav_sim.launch.report_plots import draw_workspace
 from mrnav_sim.model.scenario import Scenario
 
-from mrnav_planner.fleet.wait_reasons import waited_for
+from mrnav_planner.fleet.wait_reasons import stops, waited_for
 from mrnav_planner.planner import Plan
 
 
@@ -33,23 +33,8 @@ def waits(xy: np.ndarray, dt: float, min_wait: float = 0.5) -> list:
 
 
 def _stops(xy: np.ndarray, dt: float, min_wait: float = 0.5) -> list:
-    """(x, y, seconds, first sample, last sample) of every stop of :func:`waits`."""
-    moving = np.hypot(*np.diff(xy, axis=0).T) > 1e-9
-    if not moving.any():
-        return []
-    last = int(np.flatnonzero(moving)[-1])
-    out, k = [], 0
-    while k <= last:
-        if not moving[k]:
-            j = k
-            while j <= last and not moving[j]:
-                j += 1
-            if (j - k) * dt >= min_wait:
-                out.append((float(xy[k, 0]), float(xy[k, 1]), (j - k) * dt, k, j))
-            k = j
-        else:
-            k += 1
-    return out
+    """(x, y, seconds, first sample, last sample) of every stop of :func:`waits` (:func:`.wait_reasons.stops`)."""
+    return [(float(xy[k, 0]), float(xy[k, 1]), (j - k) * dt, k, j) for k, j in stops(xy, dt, min_wait)]
 
 
 LABELLED_WAITS = 10
@@ -86,20 +71,29 @@ def label_offsets(anchors: np.ndarray, sizes: np.ndarray, bounds: tuple, gap: fl
     return out
 
 
-def _label_waits(fig, ax, labels: list) -> list:
+LABEL_PAD = 3.0  # [px] kept free around each wait label (so two labels never touch)
+FIGURE_DPI = 110  # [dots per inch] of the saved figure (and of its layout, where the labels are placed)
+
+
+def _label_waits(fig, ax, labels: list, inside: tuple = None) -> list:
     """Write the wait labels [(x, y, text, colour)] (data coordinates, the longest wait first) into ``ax`` where
-    they overlap no other label (:func:`label_offsets`, on the figure's final layout), with a thin line back to
-    the wait when a label had to move away from it; returns the annotations."""
+    they overlap no other label, ``LABEL_PAD`` apart (:func:`label_offsets`, on the figure's final layout), within
+    ``inside`` (xmin, ymin, xmax, ymax) [m] (the workspace; default the axes' frame), with a thin line back to the
+    wait when a label had to move away from it; returns the annotations."""
     renderer = fig.canvas.get_renderer()
     sizes, anchors = [], []
     for x, y, text, _c in labels:
         probe = ax.text(x, y, text, fontsize=7)
         box = probe.get_window_extent(renderer)
         probe.remove()
-        sizes.append((box.width, box.height))
+        sizes.append((box.width + LABEL_PAD, box.height + LABEL_PAD))
         anchors.append(ax.transData.transform((x, y)))
     frame = ax.get_window_extent(renderer)
-    offsets = label_offsets(np.array(anchors), np.array(sizes), (frame.x0, frame.y0, frame.x1, frame.y1))
+    bounds = (frame.x0, frame.y0, frame.x1, frame.y1)
+    if inside is not None:
+        (x0, y0), (x1, y1) = ax.transData.transform([inside[:2], inside[2:]])
+        bounds = (max(x0, frame.x0), max(y0, frame.y0), min(x1, frame.x1), min(y1, frame.y1))
+    offsets = label_offsets(np.array(anchors), np.array(sizes), bounds)
     out = []
     for (x, y, text, c), (ox, oy), (w, h) in zip(labels, offsets, sizes):
         far = abs(oy) > 2 * h or ox < 0
@@ -120,7 +114,7 @@ def plot_fleet(scenario: Scenario, plan: Plan, path: str) -> None:
     dt = scenario.sample_time
     need = 2 * scenario.robot.radius + scenario.clearance
     motions = _from_t0(plan, dt)
-    fig = plt.figure(figsize=(14, 6.2))
+    fig = plt.figure(figsize=(14, 6.2), dpi=FIGURE_DPI)  # laid out at the dpi it is saved at: labels placed in pixels
     ax = fig.add_subplot(1, 2, 1)
     bx = fig.add_subplot(2, 2, 2)
     cx = fig.add_subplot(2, 2, 4, sharex=bx)
@@ -167,6 +161,6 @@ def plot_fleet(scenario: Scenario, plan: Plan, path: str) -> None:
     cx.set_ylim(0, top)
     cx.legend(fontsize=7, loc="upper right")
     fig.tight_layout()
-    _label_waits(fig, ax, labels)  # on the final layout: labels are placed in pixels
-    fig.savefig(path, dpi=110)
+    _label_waits(fig, ax, labels, tuple(scenario.workspace.bounds))  # on the final layout: placed in pixels
+    fig.savefig(path, dpi=FIGURE_DPI)
     plt.close(fig)

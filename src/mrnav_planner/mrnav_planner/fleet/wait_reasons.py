@@ -17,6 +17,27 @@ import numpy as np
 from mrnav_planner.fleet.separation import first_conflict
 
 
+def stops(xy: np.ndarray, dt: float, min_wait: float = 0.5) -> list:
+    """(first, last) samples of every stop of ``xy`` (K, 2) [m] of at least ``min_wait`` [s] before its last motion
+    (its start included): the robot stands still from sample ``first`` to ``last``; in time order."""
+    moving = np.hypot(*np.diff(xy, axis=0).T) > 1e-9
+    if not moving.any():
+        return []
+    last = int(np.flatnonzero(moving)[-1])
+    out, k = [], 0
+    while k <= last:
+        if not moving[k]:
+            j = k
+            while j <= last and not moving[j]:
+                j += 1
+            if (j - k) * dt >= min_wait:
+                out.append((k, j))
+            k = j
+        else:
+            k += 1
+    return out
+
+
 def waited_for(xy: np.ndarray, others: Sequence[np.ndarray], start: int, end: int, distance: float,
                lead: int = 10) -> Optional[int]:
     """Index into ``others`` of the robot that the robot of ``xy`` (K, 2) [m] waits for at samples ``start`` ..

@@ -5,6 +5,7 @@ Every command that writes results calls these first, so that a bad path ends wit
 """
 from __future__ import annotations
 
+import os
 import shutil
 from pathlib import Path
 from typing import Optional
@@ -97,13 +98,19 @@ def check_output_files(outputs) -> list:
     ------
     OutputError
         Naming the flag and the path, for the first that cannot be written (the folders made for the ones
-        before it are removed again).
+        before it are removed again), or the two flags that name the same file.
     """
     outputs = [(flag, path, suffixes) for flag, path, suffixes in outputs if path is not None]
     for flag, path, suffixes in outputs:
         problem = output_file_problem(path, suffixes)
         if problem:
             raise OutputError(f"{flag} {path}: {problem}")
+    seen: dict = {}
+    for flag, path, _ in outputs:  # two outputs in one file: the later would overwrite the earlier
+        key = os.path.realpath(os.path.abspath(path))
+        if key in seen:
+            raise OutputError(f"{seen[key]} and {flag} name the same file {path}: give each its own")
+        seen[key] = flag
     made: list = []
     try:
         for flag, path, _ in outputs:
