@@ -379,10 +379,15 @@ def test_a_refused_last_task_leaves_its_robot_short_of_its_goal_and_the_run_ends
     path.write_text(yaml.safe_dump([{"robot": "robot1", "goal": [3.0, 2.0]},
                                     {"robot": "robot2", "goal": [3.0, 2.1], "at": 30.0}]))
     out = tmp_path / "out"
-    proc = subprocess.run([python_exe, "-m", "mrnav_sim.bringup", "--tasks", str(path), "--out", str(out), "--no-bag",
+    proc = subprocess.run([python_exe, "-m", "mrnav_sim.bringup", "--tasks", str(path), "--out", str(out),
                            "--no-plots"], env=ros_env, capture_output=True, text=True, timeout=HANG_GUARD)
     assert proc.returncode == 1, proc.stdout + proc.stderr
     metrics = json.loads((out / "metrics.json").read_text())
+    # the report from the bag says the same (it applies the same rule to the tasks the bag keeps)
+    report = subprocess.run([python_exe, "-m", "mrnav_sim.report", str(out), "--out", str(tmp_path / "report"),
+                             "--no-plots"], capture_output=True, text=True, timeout=HANG_GUARD)
+    assert report.returncode == 0, report.stdout + report.stderr
+    assert json.loads((tmp_path / "report" / "metrics.json").read_text()) == metrics
     first, refused = metrics["tasks"]
     assert first["reached"] and not refused["reached"] and refused["result"] == "rejected", metrics["tasks"]
     assert first["arrival_s"] < 30.0 <= refused["started_s"] <= metrics["sim_time_s"] + 1e-9

@@ -185,10 +185,18 @@ class Schedule:
         return max((e[3] for e in self.ended.values()), default=None)
 
     def last_reached(self) -> dict[str, bool]:
-        """Per robot with tasks: whether its last task was reached (a refused, aborted or unfinished last task
-        leaves the robot elsewhere than the goal its figures are measured against, :func:`final_goals`)."""
-        last = {t.robot: t for t in self.tasks}
-        return {r: bool(self.ended.get(t.index, (False,))[0]) for r, t in last.items()}
+        """Per robot with tasks: whether its last task was reached (:func:`last_reached`)."""
+        return last_reached((t.robot, bool(self.ended.get(t.index, (False,))[0])) for t in self.tasks)
+
+
+def last_reached(outcomes) -> dict[str, bool]:
+    """Per robot with tasks, from ``(robot, reached)`` pairs in task order (a schedule's, or ``metrics.json``'s
+    ``tasks``): whether its last task was reached. A refused, aborted or unfinished last task leaves the robot
+    elsewhere than the goal its figures are measured against (:func:`final_goals`): it is not reported reached."""
+    out: dict[str, bool] = {}
+    for robot, reached in outcomes:
+        out[robot] = bool(reached)
+    return out
 
 
 def task_metrics(schedule: Schedule, poses: dict, dt: float, end_s: float, tolerance: float = 0.02) -> list[dict]:

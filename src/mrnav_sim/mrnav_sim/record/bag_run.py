@@ -37,6 +37,7 @@ from mrnav_sim.ros import topics
 from mrnav_sim.record.bag_file import BagWriter
 from mrnav_sim.launch.homing_time import HomingTimer
 from mrnav_sim.launch.metrics import mission_metrics
+from mrnav_sim.launch.task_list import last_reached
 from mrnav_sim.ros.ros_conversions import path_arrays, time_seconds
 from mrnav_sim.launch.run_log import RobotLog
 from mrnav_sim.model.scenario import Scenario, parse_scenario
@@ -203,7 +204,11 @@ def run_metrics(run: BagRun) -> dict[str, Any]:
     """``metrics.json`` of a run read from its bag: the launcher's computation on the bag's messages, against the
     goals the launcher measured (a task list's last goals, the goals served), with its tasks."""
     wall = run.run.get("wall_time_s") or 0.0
-    metrics = mission_metrics(scored_scenario(run.scenario, run.run), run.logs, run.reached, run.plan_report,
+    reached = dict(run.reached)
+    if run.run.get("tasks") is not None:  # a robot whose last task was not reached is not at its measured goal
+        for name, ok in last_reached((t["robot"], t["reached"]) for t in run.run["tasks"]).items():
+            reached[name] = reached.get(name, False) and ok
+    metrics = mission_metrics(scored_scenario(run.scenario, run.run), run.logs, reached, run.plan_report,
                               run.missed, run.sim_time, wall, run.homing_steps)
     if run.run.get("tasks") is not None:  # as the launcher adds them (see launch/mission.py)
         metrics["tasks"] = run.run["tasks"]
