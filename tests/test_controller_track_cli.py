@@ -89,3 +89,30 @@ def test_unusable_output_paths_exit_2_before_any_work_and_create_nothing(tmp_pat
     (tmp_path / "afile").write_text("")
     assert track_main(["--reference", str(ref_csv), "--out", str(tmp_path / "afile" / "o.json")]) == 2
     assert "is a file, not a folder" in capsys.readouterr().err
+
+
+def test_a_reference_at_another_sample_time_is_named_as_the_references(tmp_path, capsys):
+    k = np.arange(201)
+    path = tmp_path / "ref05.csv"
+    write_reference(path, np.column_stack([0.01 * k, np.zeros_like(k, dtype=float)]), 0.05)
+    assert track_main(["--reference", str(path), "--out", str(tmp_path / "r.json")]) == 3
+    err = capsys.readouterr().err
+    assert f"{path} is sampled every 0.05 s" in err and "trained for sample_time = 0.1 s" in err, err
+    assert track_main(["--reference", str(path), "--out", str(tmp_path / "r.json"), "--controller", "kanayama"]) == 0
+
+
+def test_an_output_that_is_an_input_is_refused(tmp_path, ref_csv, capsys):
+    before = ref_csv.read_text()
+    assert track_main(["--reference", str(ref_csv), "--out", str(ref_csv)]) == 2
+    assert "is the --reference file: it would be overwritten" in capsys.readouterr().err
+    assert ref_csv.read_text() == before
+
+
+def test_the_result_is_strict_json_also_for_a_reference_shorter_than_5_s(tmp_path):
+    k = np.arange(3)
+    path = tmp_path / "short.csv"
+    write_reference(path, np.column_stack([0.02 * k, np.zeros(3)]), 0.1)
+    out = tmp_path / "r.json"
+    assert track_main(["--reference", str(path), "--out", str(out), "--initial-offset", "0.01", "0", "0"]) == 0
+    result = json.loads(out.read_text(), parse_constant=lambda c: pytest.fail(f"non-standard JSON {c}"))
+    assert result["max_position_error_after_5s_m"] is None

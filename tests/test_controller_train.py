@@ -54,8 +54,21 @@ def test_config_schema_refuses_unknown_keys_and_bad_values(tmp_path, capsys):
         parse_settings({"network": {"layout": "fancy"}})
     for doc, message in (({"training": {"epochs": -1}}, "training.epochs must be an integer >= 1, got -1"),
                          ({"training": {"epochs": 0}}, "training.epochs must be an integer >= 1, got 0"),
-                         ({"training": {"batch_size": 2.5}}, "training.batch_size must be an integer >= 1"),
-                         ({"dagger": {"rounds": 1, "epochs": 0}}, "dagger.epochs must be an integer >= 1")):
+                         ({"training": {"batch_size": 2.5}}, "training.batch_size must be an integer, got 2.5"),
+                         ({"dagger": {"rounds": 1, "epochs": 0}}, "dagger.epochs must be an integer >= 1"),
+                         # what once crashed the training with a traceback, some only after hours of it, or ran:
+                         ({"dataset": {"n_paths": "abc"}}, "dataset.n_paths must be an integer, got 'abc'"),
+                         ({"teacher": {"gain": "abc"}}, "teacher.gain must be a finite number"),
+                         ({"training": {"lr": float("nan")}}, "training.lr must be a finite number, got nan"),
+                         ({"training": {"lr": -1}}, r"training.lr must be > 0, got -1.0"),
+                         ({"sample_time": 0}, r"sample_time must be > 0, got 0.0"),
+                         ({"dataset": {"steps": 0}}, "dataset.steps must be an integer >= 2, got 0"),
+                         ({"dataset": {"speed_min": 2, "speed_max": 1}}, "speed_max must be 0 <= low <= high"),
+                         ({"network": {"alpha": 2}}, r"network.alpha must be in \(0, 1\), got 2.0"),
+                         ({"evaluation": {"paths": 0}}, "evaluation.paths must be an integer >= 1, got 0"),
+                         ({"evaluation": {"offset": [0.1]}}, "evaluation.offset must be a list of 3 finite numbers"),
+                         ({"dataset": {"offset_fractions": [0.5, 0.1, 0.1]}}, "offset_fractions must be three"),
+                         ({"randomisation": {"fraction": "abc"}}, "randomisation: a value of the wrong type")):
         with pytest.raises(ValueError, match=message):
             parse_settings(doc)
     parse_settings({"dagger": {"rounds": 0, "epochs": 0}})  # no rounds: their epochs are not used

@@ -46,6 +46,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -101,7 +102,8 @@ def main(argv=None) -> int:
                     help="start pose offset from the first reference pose [m, m, rad]")
     ap.add_argument("--wheel-noise", type=float, default=0.0, metavar="FRACTION",
                     help="multiplicative Gaussian wheel-speed noise, e.g. 0.05 for 5 %%")
-    ap.add_argument("--seed", type=int, default=0, help="seed of the wheel noise")
+    ap.add_argument("--seed", type=int, default=None,
+                    help="seed of --wheel-noise (default 0; a --disturbances profile uses its own seed)")
     ap.add_argument("--disturbances", default=None, metavar="FILE",
                     help="YAML file with a 'disturbances:' section (wheel slip, lag, latency, drops, odometry drift)")
     ap.add_argument("--plot", default=None, metavar="FIG.png", help="write the tracking figure")
@@ -112,9 +114,13 @@ def main(argv=None) -> int:
     if not math.isfinite(args.wheel_noise) or args.wheel_noise < 0:
         print(f"error: --wheel-noise must be a finite fraction >= 0, got {args.wheel_noise}", file=sys.stderr)
         return 2
-    if args.seed < 0:
+    if args.seed is not None and args.seed < 0:
         print(f"error: --seed must be >= 0, got {args.seed}", file=sys.stderr)
         return 2
+    if args.seed is not None and args.disturbances is not None:
+        print("warning: --seed is --wheel-noise's; the --disturbances profile draws from its own seed",
+              file=sys.stderr)
+    seed = 0 if args.seed is None else args.seed
     if args.initial_offset is not None and not all(math.isfinite(v) for v in args.initial_offset):
         print("error: --initial-offset values must be finite", file=sys.stderr)
         return 2
@@ -141,13 +147,27 @@ def main(argv=None) -> int:
         print(f"{severity}: {args.reference}: {text}", file=sys.stderr)
         if severity == "error":
             return 2
+    if args.model is not None and args.controller != "mernn":
+        print(f"warning: --model is the MERNN's: not used with --controller {args.controller}", file=sys.stderr)
     try:
         controller = make_controller(args.controller, params, model_path=args.model, sample_time=dt)
     except ModelError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        if any(p.startswith("trained for sample_time") for p in exc.problems):  # the reference's T, not a robot's
+            print(f"error: {args.reference} is sampled every {dt:g} s, but MERNN model {exc.source} was "
+                  f"{next(p for p in exc.problems if p.startswith('trained for sample_time')).split(' but ')[0]} s "
+                  f"(re-sample the reference, train a model for it, or use --controller kanayama)", file=sys.stderr)
+        else:
+            print(f"error: {exc}", file=sys.stderr)
         return 3
     if args.controller == "mernn" and not args.no_predictor:
         controller = with_actuator_model(controller, params, dt, disturbances)
+    inputs = {os.path.realpath(p): flag for flag, p in (("--reference", args.reference), ("--model", args.model),
+                                                           ("--disturbances", args.disturbances)) if p is not None}
+    for flag, path in (("--out", args.out), ("--plot", args.plot)):
+        if path is not None and os.path.realpath(path) in inputs:
+            print(f"error: {flag} {path} is the {inputs[os.path.realpath(path)]} file: it would be overwritten",
+                  file=sys.stderr)
+            return 2
     try:
         check_output_files((("--out", args.out, ()), ("--plot", args.plot, FIGURE_SUFFIXES)))
     except OutputError as exc:
@@ -155,15 +175,16 @@ def main(argv=None) -> int:
         return 2
     offset = tuple(args.initial_offset) if args.initial_offset is not None else (0.0, 0.0, 0.0)
     run = simulate(xy, dt, params, controller, initial_offset=offset, wheel_noise=args.wheel_noise,
-                   seed=args.seed, disturbances=disturbances, turn_yaw=yaw)
+                   seed=seed, disturbances=disturbances, turn_yaw=yaw)
     result = metrics(run, with_offset=args.initial_offset is not None)
     if disturbances is not None:
         result["disturbances"] = disturbances.as_dict()
         result["actuator_predictor"] = isinstance(controller, PredictiveController)
+    result = _null_for_nan(result)  # (strict JSON: e.g. the error after 5 s of a shorter reference is null)
     out = Path(args.out)
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
-        out.write_text(json.dumps(result, indent=2) + "\n", encoding="utf-8")
+        out.write_text(json.dumps(result, indent=2, allow_nan=False) + "\n", encoding="utf-8")
     except OSError as exc:
         print(f"error: cannot write {out}: {exc}", file=sys.stderr)
         return 2
@@ -171,8 +192,19 @@ def main(argv=None) -> int:
         from mrnav_controller.plot import plot_tracking
 
         plot_tracking(run, Path(args.plot), title=f"{args.controller} on {Path(args.reference).name}")
-    print(json.dumps(result))
+    print(json.dumps(result, allow_nan=False))
     return 0
+
+
+def _null_for_nan(value):
+    """``value`` (a result's JSON tree) with every NaN or infinite float as None (null)."""
+    if isinstance(value, dict):
+        return {k: _null_for_nan(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_null_for_nan(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
 
 
 if __name__ == "__main__":

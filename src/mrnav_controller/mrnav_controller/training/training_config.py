@@ -7,6 +7,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
+import math
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
@@ -132,10 +133,13 @@ def parse_settings(doc: Any) -> TrainingSettings:
     kwargs: dict[str, Any] = {}
     for key, value in doc.items():
         if key in _SECTIONS:
-            kwargs[key] = _build(_SECTIONS[key], value, key)
+            try:
+                kwargs[key] = _build(_SECTIONS[key], value, key)
+            except TypeError as exc:  # (a section's own check met a value of another type)
+                raise ValueError(f"{key}: a value of the wrong type ({exc})") from None
         else:
             kwargs[key] = value
-    if "sample_time" in kwargs:
+    if isinstance(kwargs.get("sample_time"), int) and not isinstance(kwargs["sample_time"], bool):
         kwargs["sample_time"] = float(kwargs["sample_time"])
     settings = TrainingSettings(**kwargs)
     _check_counts(settings)
@@ -143,17 +147,89 @@ def parse_settings(doc: Any) -> TrainingSettings:
 
 
 def _check_counts(settings: TrainingSettings) -> None:
-    """Refuse counts the training cannot run with (before any data is generated), ValueError naming them."""
-    t, d = settings.training, settings.dagger
-    need = [("training.epochs", t.epochs, 1), ("training.batch_size", t.batch_size, 1),
-            ("training.eval_every", t.eval_every, 1), ("training.lbfgs_iterations", t.lbfgs_iterations, 0),
-            ("dagger.rounds", d.rounds, 0)]
-    if isinstance(d.rounds, int) and d.rounds > 0:
-        need += [("dagger.epochs", d.epochs, 1), ("dagger.paths", d.paths, 1)]
-    bad = [f"{name} must be an integer >= {low}, got {value!r}" for name, value, low in need
-           if isinstance(value, bool) or not isinstance(value, int) or value < low]
+    """Refuse settings the training cannot run with, before any data is generated: ValueError naming every one.
+
+    Each value must have its default's type (an integer where the default is one, a finite number, a list of as
+    many finite numbers); then counts, rates and ranges must make sense (:func:`_range_problems`)."""
+    bad = _type_problems(settings)
+    if not bad:  # (the ranges are read only from values of the right types)
+        bad = _range_problems(settings)
     if bad:
         raise ValueError("; ".join(bad))
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _type_problems(settings: TrainingSettings) -> list[str]:
+    """Values of another type than their default's (``section.key must be ..., got ...``)."""
+    out: list[str] = []
+    if not _is_number(settings.sample_time):
+        out.append(f"sample_time must be a finite number, got {settings.sample_time!r}")
+    for section in _SECTIONS:
+        obj, ref = getattr(settings, section), _SECTIONS[section]()
+        for f in fields(obj):
+            value, default, name = getattr(obj, f.name), getattr(ref, f.name), f"{section}.{f.name}"
+            if isinstance(default, bool):
+                if not isinstance(value, bool):
+                    out.append(f"{name} must be true or false, got {value!r}")
+            elif isinstance(default, int):
+                if isinstance(value, bool) or not isinstance(value, int):
+                    out.append(f"{name} must be an integer, got {value!r}")
+            elif isinstance(default, float):
+                if not _is_number(value):
+                    out.append(f"{name} must be a finite number, got {value!r}")
+            elif isinstance(default, tuple):
+                if not (isinstance(value, tuple) and len(value) == len(default) and all(map(_is_number, value))):
+                    shown = list(value) if isinstance(value, tuple) else value
+                    out.append(f"{name} must be a list of {len(default)} finite numbers, got {shown!r}")
+    return out
+
+
+def _range_problems(settings: TrainingSettings) -> list[str]:
+    """Counts, rates and ranges the pipeline cannot run with (values already of the right types)."""
+    t, d, ds, n, ev, te = (settings.training, settings.dagger, settings.dataset, settings.network, settings.evaluation,
+                           settings.teacher)
+    out: list[str] = []
+    need = [("training.epochs", t.epochs, 1), ("training.batch_size", t.batch_size, 1),
+            ("training.eval_every", t.eval_every, 1), ("training.lbfgs_iterations", t.lbfgs_iterations, 0),
+            ("dagger.rounds", d.rounds, 0), ("dataset.n_paths", ds.n_paths, 1), ("dataset.steps", ds.steps, 2),
+            ("dataset.planner_maps", ds.planner_maps, 0), ("evaluation.paths", ev.paths, 1)]
+    if d.rounds > 0:
+        need += [("dagger.epochs", d.epochs, 1), ("dagger.paths", d.paths, 1)]
+    out += [f"{name} must be an integer >= {low}, got {value!r}" for name, value, low in need if value < low]
+    positive = [("sample_time", settings.sample_time), ("training.lr", t.lr), ("training.lr_final", t.lr_final),
+                ("training.eps", t.eps), ("dagger.lr_factor", d.lr_factor), ("teacher.gain", te.gain),
+                ("dataset.speed_min", ds.speed_min), ("dataset.knot_spacing", ds.knot_spacing),
+                ("dataset.wheel_speed_margin", ds.wheel_speed_margin), ("network.error_scale_m", n.error_scale_m),
+                ("network.error_scale_rad", n.error_scale_rad), ("network.input_clip", n.input_clip),
+                ("network.init_scale", n.init_scale)]
+    out += [f"{name} must be > 0, got {value!r}" for name, value in positive if value <= 0]
+    non_negative = [("teacher.lookahead", te.lookahead), ("dataset.curvature_min", ds.curvature_min),
+                    ("dataset.offset_small_xy", ds.offset_small_xy), ("dataset.offset_small_yaw", ds.offset_small_yaw),
+                    ("dataset.offset_large_xy", ds.offset_large_xy), ("dataset.offset_large_yaw", ds.offset_large_yaw),
+                    ("dataset.wheel_noise_max", ds.wheel_noise_max), ("evaluation.wheel_noise", ev.wheel_noise)]
+    out += [f"{name} must be >= 0, got {value!r}" for name, value in non_negative if value < 0]
+    for name, value in (("dataset.from_rest_fraction", ds.from_rest_fraction),
+                        ("dataset.graph_fraction", ds.graph_fraction),
+                        ("dataset.stop_and_go_fraction", ds.stop_and_go_fraction),
+                        ("dataset.wheel_speed_margin", ds.wheel_speed_margin)):
+        if not 0.0 <= value <= 1.0:
+            out.append(f"{name} must be in [0, 1], got {value!r}")
+    for name, value in (("network.alpha", n.alpha), ("network.beta", n.beta)):
+        if not 0.0 < value < 1.0:
+            out.append(f"{name} must be in (0, 1), got {value!r}")
+    for name, lo, hi in (("dataset.speed_min, speed_max", ds.speed_min, ds.speed_max),
+                         ("dataset.curvature_min, curvature_max", ds.curvature_min, ds.curvature_max),
+                         ("dataset.stop_wait_s", *ds.stop_wait_s),
+                         ("dataset.stop_speed_factor", *ds.stop_speed_factor)):
+        if lo > hi or lo < 0:
+            out.append(f"{name} must be 0 <= low <= high, got [{lo!r}, {hi!r}]")
+    if any(f < 0 for f in ds.offset_fractions) or abs(sum(ds.offset_fractions) - 1.0) > 1e-9:
+        out.append(f"dataset.offset_fractions must be three fractions >= 0 that sum to 1, "
+                   f"got {list(ds.offset_fractions)}")
+    return out
 
 
 def load_settings(path: str | Path) -> TrainingSettings:
