@@ -129,7 +129,7 @@ def plot_fleet(scenario: Scenario, plan: Plan, path: str) -> None:
     for i, (r, m) in enumerate(zip(plan.robots, motions)):
         c = colors[i % len(colors)]
         ax.plot(m[:, 0], m[:, 1], color=c, lw=1.6, label=r.name)
-        ax.plot(*m[0], "o", color=c, ms=5)
+        ax.plot(*m[0], "o", mfc="none", mec=c, ms=9, mew=1.5)  # hollow: a goal on another's start shows inside
         ax.plot(*m[-1], "x", color=c, ms=7, mew=2)
         for x, y, secs, k, j in _stops(m, dt):
             ax.plot(x, y, "s", color=c, ms=6 + min(secs, 30) / 2, alpha=0.5)
@@ -159,7 +159,7 @@ def plot_fleet(scenario: Scenario, plan: Plan, path: str) -> None:
     cx.set_title(f"(c) distance to the nearest other robot (axis cut at {top:.2f} m: only the near passes show)",
                  fontsize=10)
     cx.set_ylim(0, top)
-    cx.legend(fontsize=7, loc="upper right")
+    cx.legend(fontsize=7, loc="lower right", framealpha=0.9)  # (the near passes are near the bottom line only)
     fig.tight_layout()
     _label_waits(fig, ax, labels, tuple(scenario.workspace.bounds))  # on the final layout: placed in pixels
     fig.savefig(path, dpi=FIGURE_DPI)
