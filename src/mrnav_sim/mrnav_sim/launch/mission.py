@@ -21,7 +21,7 @@ from mrnav_sim.launch.graph_layout import PARTS, compose, select
 from mrnav_sim.launch.metrics import mission_metrics
 from mrnav_sim.launch.mission_summary import summary_lines
 from mrnav_sim.launch.mission_monitor import STATE_NAMES, MissionMonitor, announced_robots, ready_ident
-from mrnav_sim.launch.progress_line import RobotProgress, progress_line
+from mrnav_sim.launch.progress_line import RobotProgress, progress_line, shown_state
 from mrnav_sim.ros.node_main import make_executor
 from mrnav_sim.launch.processes import NodeSpec, ProcessGroup
 from mrnav_sim.model.scenario import Scenario
@@ -521,8 +521,9 @@ class Mission:
         for n in self.scenario.robot_names:
             msg = monitor.status.get(n)
             # the distance to where the robot's latest plan ends: its scenario goal, a task's, a goal served
-            robots.append(RobotProgress(n, monitor.progress(n), monitor.distance_to_goal(n, monitor.plan_end(n)),
-                                        STATE_NAMES.get(msg.state, "?") if msg else "no status"))
+            state = shown_state(STATE_NAMES.get(msg.state, "?"), monitor.status_stamp(n), monitor.plan_start(n)) \
+                if msg else "no status"
+            robots.append(RobotProgress(n, monitor.progress(n), monitor.distance_to_goal(n, monitor.plan_end(n)), state))
         return progress_line(monitor.sim_time, monitor.sim_time / wall if wall > 0 else 0.0, robots)
 
     def _hold(self, monitor: MissionMonitor, executor, procs: ProcessGroup) -> None:

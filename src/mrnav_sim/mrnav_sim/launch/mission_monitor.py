@@ -210,6 +210,16 @@ class MissionMonitor(Node):
         return progress_now(msg.progress, msg.state == ControllerStatus.TRACKING, time_seconds(msg.header.stamp),
                             self.sim_time, span)
 
+    def plan_start(self, name: str) -> Optional[float]:
+        """Stamp [s] of the first pose of robot ``name``'s latest plan (a re-plan's switch time); None before any."""
+        ref = self.references.get(name)
+        return float(ref[0][0]) if ref is not None and len(ref[0]) else None
+
+    def status_stamp(self, name: str) -> float:
+        """Stamp [s] of robot ``name``'s latest controller status (NaN before any)."""
+        msg = self.status.get(name)
+        return math.nan if msg is None else time_seconds(msg.header.stamp)
+
     def plan_end(self, name: str) -> Optional[tuple]:
         """(x, y) [m] of the last pose of robot ``name``'s latest plan (None before any plan)."""
         msg = self.plans.get(name)
