@@ -96,3 +96,31 @@ def test_the_fleet_figures_labels_say_whom_a_robot_waits_for(tmp_path, monkeypat
     assert reasons and set(reasons) <= names, labels
     assert all(text.split(" waits ")[0] != reason for (_x, _y, text, _c), reason in
                zip([lab for lab in labels if " for " in lab[2]], reasons))  # never itself
+
+
+def test_a_wide_workspace_gets_its_map_across_the_top_of_the_figure(tmp_path, monkeypatch):
+    """A corridor (8 m x 3 m) beside the two time panels left most of its panel empty: its map spans the figure."""
+    from pathlib import Path
+
+    from mrnav_sim.model.scenario import load_scenario
+
+    seen = []
+    real = fleet_plot._label_waits
+
+    def keep(fig, ax, labels, inside=None):
+        seen.append((fig, ax))
+        return real(fig, ax, labels, inside)
+
+    monkeypatch.setattr(fleet_plot, "_label_waits", keep)
+    for name, across in (("corridor_passing_bay.yaml", True), ("swap_two_robots.yaml", False)):
+        scn = load_scenario(Path(__file__).resolve().parents[1] / "config" / name)
+        fleet_plot.plot_fleet(scn, plan(scn), str(tmp_path / "fleet.png"))
+        fig, ax = seen[-1]
+        map_box = ax.get_position()
+        others = [a.get_position() for a in fig.axes if a is not ax]
+        x0, y0, x1, y1 = scn.workspace.bounds
+        assert ((x1 - x0) >= fleet_plot.WIDE * (y1 - y0)) == across, name
+        if across:
+            assert map_box.width > 0.8 and all(o.y1 < map_box.y0 for o in others), name  # (b), (c) below it
+        else:
+            assert map_box.width < 0.5 and all(o.x0 > map_box.x1 for o in others), name  # (b), (c) beside it

@@ -72,6 +72,7 @@ def label_offsets(anchors: np.ndarray, sizes: np.ndarray, bounds: tuple, gap: fl
 
 
 LABEL_PAD = 3.0  # [px] kept free around each wait label (so two labels never touch)
+WIDE = 2.0  # a workspace at least this many times wider than high gets its map across the top of the figure
 FIGURE_DPI = 110  # [dots per inch] of the saved figure (and of its layout, where the labels are placed)
 
 
@@ -114,10 +115,20 @@ def plot_fleet(scenario: Scenario, plan: Plan, path: str) -> None:
     dt = scenario.sample_time
     need = 2 * scenario.robot.radius + scenario.clearance
     motions = _from_t0(plan, dt)
-    fig = plt.figure(figsize=(14, 6.2), dpi=FIGURE_DPI)  # laid out at the dpi it is saved at: labels placed in pixels
-    ax = fig.add_subplot(1, 2, 1)
-    bx = fig.add_subplot(2, 2, 2)
-    cx = fig.add_subplot(2, 2, 4, sharex=bx)
+    x0, y0, x1, y1 = scenario.workspace.bounds
+    # laid out at the dpi it is saved at: labels placed in pixels
+    if x1 - x0 >= WIDE * (y1 - y0):  # a wide workspace (a corridor): its map across the top, (b) and (c) below
+        map_h = float(np.clip(13.0 * (y1 - y0) / (x1 - x0), 1.5, 4.5)) + 0.9  # [in], with its title and axis
+        fig = plt.figure(figsize=(14, map_h + 3.8), dpi=FIGURE_DPI)
+        grid = fig.add_gridspec(2, 2, height_ratios=[map_h, 3.8])
+        ax = fig.add_subplot(grid[0, :])
+        bx = fig.add_subplot(grid[1, 0])
+        cx = fig.add_subplot(grid[1, 1], sharex=bx)
+    else:
+        fig = plt.figure(figsize=(14, 6.2), dpi=FIGURE_DPI)
+        ax = fig.add_subplot(1, 2, 1)
+        bx = fig.add_subplot(2, 2, 2)
+        cx = fig.add_subplot(2, 2, 4, sharex=bx)
     draw_workspace(ax, scenario)
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     h = max(len(m) for m in motions)
