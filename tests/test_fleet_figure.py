@@ -39,17 +39,33 @@ def test_a_label_that_would_leave_the_frame_goes_to_the_other_side():
 
 
 def test_the_figure_of_a_fleet_with_waits_labels_them_apart(tmp_path, monkeypatch):
+    from matplotlib.text import Text
+
     scn = parse_scenario(random_document(3, size=7.0, robots=12, obstacles=6))
     p = plan(scn, seed=3)
     seen = []
     real = fleet_plot._label_waits
 
+    chosen = []
+    real_offsets = fleet_plot.label_offsets
+
+    def offsets(anchors, *args, **kwargs):
+        chosen.append(np.array(anchors))
+        return real_offsets(anchors, *args, **kwargs)
+
     def keep(fig, ax, labels, inside=None):
         out = real(fig, ax, labels, inside)
+        fig.canvas.draw()  # as savefig draws it (the equal-aspect map's box is applied at a draw)
         renderer = fig.canvas.get_renderer()
-        seen.append((labels, [a.get_window_extent(renderer) for a in out]))
+        extents = [Text.get_window_extent(a, renderer) for a in out]  # the texts, without their lines
+        # the labels were set apart at their anchors on the saved layout (anchors taken before the map's equal
+        # aspect was applied were up to 33 px off: labels set apart there were drawn over one another)
+        final = np.array([ax.transData.transform(a.xy) for a in out])
+        assert np.allclose(chosen[-1], final, atol=0.5), np.abs(chosen[-1] - final).max()
+        seen.append((labels, extents))
         return out
 
+    monkeypatch.setattr(fleet_plot, "label_offsets", offsets)
     monkeypatch.setattr(fleet_plot, "_label_waits", keep)
     path = tmp_path / "fleet.png"
     fleet_plot.plot_fleet(scn, p, str(path))

@@ -10,6 +10,8 @@ matplotlib is imported lazily with the Agg backend; no core module imports this 
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from mrnav_sim.launch.report_plots import draw_workspace
@@ -45,13 +47,18 @@ def _overlap(a: tuple, b: tuple) -> bool:
     return a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]
 
 
+def _overlap_area(a: tuple, b: tuple) -> float:
+    return max(0.0, min(a[2], b[2]) - max(a[0], b[0])) * max(0.0, min(a[3], b[3]) - max(a[1], b[1]))
+
+
 def label_offsets(anchors: np.ndarray, sizes: np.ndarray, bounds: tuple, gap: float = 3.0,
-                  lines: int = 8) -> np.ndarray:
+                  lines: int = 24) -> np.ndarray:
     """Offsets (N, 2) [px] of N text labels' lower-left corners from their anchors (N, 2) [px], chosen in turn
     (the first label first): the first candidate whose box (``sizes`` (N, 2): width, height [px]) overlaps no
     label placed before it and stays within ``bounds`` (x0, y0, x1, y1) [px]. Candidates, nearest first:
     ``gap`` right of the anchor or left of it, above it or below it, then up to ``lines`` label heights further
-    up or down; a label with no free candidate takes the first (right, above)."""
+    up or down; a label with no free candidate takes the one inside ``bounds`` that overlaps the labels placed
+    before it least (by area; the first, right and above, when none is inside)."""
     anchors = np.asarray(anchors, dtype=float).reshape(-1, 2)
     sizes = np.asarray(sizes, dtype=float).reshape(-1, 2)
     out = np.zeros_like(anchors)
@@ -59,13 +66,16 @@ def label_offsets(anchors: np.ndarray, sizes: np.ndarray, bounds: tuple, gap: fl
     for n, ((x, y), (w, h)) in enumerate(zip(anchors, sizes)):
         candidates = [(ox, oy) for k in range(lines + 1) for ox in (gap, -w - gap)
                       for oy in (gap + k * (h + 1.0), -h - gap - k * (h + 1.0))]
-        chosen = candidates[0]
+        chosen, least = candidates[0], math.inf
         for ox, oy in candidates:
             box = (x + ox, y + oy, x + ox + w, y + oy + h)
-            inside = box[0] >= bounds[0] and box[1] >= bounds[1] and box[2] <= bounds[2] and box[3] <= bounds[3]
-            if inside and not any(_overlap(box, b) for b in boxes):
-                chosen = (ox, oy)
-                break
+            if not (box[0] >= bounds[0] and box[1] >= bounds[1] and box[2] <= bounds[2] and box[3] <= bounds[3]):
+                continue
+            covered = sum(_overlap_area(box, b) for b in boxes)
+            if covered < least:
+                chosen, least = (ox, oy), covered
+                if covered == 0.0:
+                    break
         out[n] = chosen
         boxes.append((x + chosen[0], y + chosen[1], x + chosen[0] + w, y + chosen[1] + h))
     return out
@@ -81,6 +91,7 @@ def _label_waits(fig, ax, labels: list, inside: tuple = None) -> list:
     they overlap no other label, ``LABEL_PAD`` apart (:func:`label_offsets`, on the figure's final layout), within
     ``inside`` (xmin, ymin, xmax, ymax) [m] (the workspace; default the axes' frame), with a thin line back to the
     wait when a label had to move away from it; returns the annotations."""
+    fig.canvas.draw()  # the layout as saved: tight_layout leaves the equal-aspect map's box to the next draw
     renderer = fig.canvas.get_renderer()
     sizes, anchors = [], []
     for x, y, text, _c in labels:
