@@ -49,6 +49,7 @@ def test_bag_is_mcap_with_every_topic_and_its_definition(bag_run):
     out, stdout = bag_run
     meta = yaml.safe_load((out / "bag" / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     assert meta["storage_identifier"] == "mcap"
+    assert meta["ros_distro"] == "jazzy"  # as rosbag2 on Jazzy writes it (the rosbags library writes 'rosbags')
     assert [f for f in meta["relative_file_paths"] if f.endswith(".mcap")]
     assert "bag/" in stdout
     # What `ros2 bag info` shows: the first message's receive time (wall clock of this run) and a duration

@@ -22,6 +22,7 @@ def test_starting_time_and_duration_follow_the_receive_times(tmp_path):
     w.close()
     info = yaml.safe_load((tmp_path / "bag" / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     assert info["message_count"] == 3
+    assert info["ros_distro"] == "jazzy"
     assert info["starting_time"]["nanoseconds_since_epoch"] == min(stamps)
     assert info["duration"]["nanoseconds"] == max(stamps) - min(stamps)
     per_file = info["files"][0]

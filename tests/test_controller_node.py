@@ -288,7 +288,8 @@ def test_node_process_exits_0_on_signal_without_traceback(rclpy_context, ros_env
             ex.spin_once(timeout_sec=0.05)
         assert got and got[-1].state == ControllerStatus.WAITING_FOR_PLAN, proc.poll()
         proc.send_signal(getattr(signal, sig))
-        out, err = proc.communicate(timeout=30)
+        proc.send_signal(getattr(signal, sig))  # again (Ctrl-C reaches the group, and ros2 launch sends SIGINT too):
+        out, err = proc.communicate(timeout=30)  # still a clean exit, not death by the signal on the way out
     finally:
         if proc.poll() is None:
             proc.kill()

@@ -134,6 +134,18 @@ def test_decision_writes_the_profile_for_many_participants_or_occupied_slots(tmp
     assert updates and len(_ports(path.read_text(), dp.PROFILE_NAME)) == 54
 
 
+def test_on_the_highest_domains_only_the_slots_with_ports_below_65536_are_listed(tmp_path):
+    path = tmp_path / "p.xml"
+    assert dp.slots_below_port_limit(231) == dp.MAX_SLOTS and dp.slots_below_port_limit(232) == 63
+    assert dp.discovery_port(232, 62) + 1 == 65535  # the last slot whose pair of ports fits
+    _, notes = dp.discovery_profile(232, 70, 0, LOCAL, tmp_path, path)  # 86 slots needed
+    ports = _ports(path.read_text(), dp.PROFILE_NAME)
+    assert len(ports) == 63 and max(port for _, port in ports) == 65534
+    assert "need 86 slots" in notes[0] and "only 63 slots with ports below 65536" in notes[0]
+    _, notes = dp.discovery_profile(231, 70, 0, LOCAL, tmp_path, path)
+    assert len(_ports(path.read_text(), dp.PROFILE_NAME)) == 86 and "below 65536" not in notes[0]
+
+
 def test_decision_combines_a_users_profile_and_says_so(tmp_path):
     user = tmp_path / "user.xml"
     user.write_text(USER_PROFILE)

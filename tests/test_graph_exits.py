@@ -127,14 +127,52 @@ def test_unusable_model_is_a_controller_fault_before_the_start(tmp_path, python_
     broken = tmp_path / "broken.json"
     broken.write_text('{"format": "mrnav-mernn", "version": 1', encoding="utf-8")
     code, out, metrics = bringup(python_exe, ros_env, ros_domain_id, tmp_path / "run", "--scenario",
-                                 str(DATA / "short_line.yaml"), "--model", str(broken))
+                                 str(REPO / "config" / "paper_three_robots.yaml"), "--model", str(broken))
     assert code == 1, out
-    assert metrics["failures"]["robot1"].startswith("controller FAULT before the start:")
-    assert "corrupt JSON" in metrics["failures"]["robot1"]
+    for robot in ("robot1", "robot2", "robot3"):  # every robot's reason, not only the first fault seen
+        assert metrics["failures"][robot].startswith("controller FAULT before the start:"), metrics["failures"]
+        assert "corrupt JSON" in metrics["failures"][robot]
     assert metrics["sim_time_s"] == 0.0 and metrics["all_reached"] is False
-    # The controller and the simulator end cleanly (the planner may be stopped before its handlers are set).
+    # The controllers and the simulator end cleanly (the planner may be stopped before its handlers are set).
     assert node_exit(tmp_path / "run", metrics, "controller_robot1") == "exited with code 0"
     assert node_exit(tmp_path / "run", metrics, "sim") == "exited with code 0"
+
+
+def test_a_split_launcher_alone_says_so_and_a_signal_before_the_start_is_an_interruption(
+        tmp_path, python_exe, ros_env, ros_domain_id):
+    """The controllers' launcher of a split graph with no planner or simulator on the domain says so after
+    SPLIT_ALONE_HINT_S; Ctrl-C then ends it as an interruption (exit 1), not as robots that did not move."""
+    import signal
+
+    from mrnav_sim.launch.mission import SPLIT_ALONE_HINT_S
+
+    out = tmp_path / "run"
+    proc = subprocess.Popen([python_exe, "-m", "mrnav_sim.bringup", "--out", str(out), "--domain-id", str(ros_domain_id),
+                             "--only", "controllers", "--scenario", str(DATA / "short_line.yaml"),
+                             "--no-bag", "--quiet", "--timeout", str(HANG_GUARD)],
+                            env=ros_env, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    lines = []
+    try:
+        for line in proc.stdout:  # (ends at the latest with the process, at --timeout)
+            lines.append(line)
+            if "no planner and no simulator of this run is seen" in line:
+                proc.send_signal(signal.SIGINT)
+                break
+        rest, _ = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    text = "".join(lines) + rest
+    assert f"after {SPLIT_ALONE_HINT_S:.0f} s no planner and no simulator" in text, text
+    assert f"ROS_DOMAIN_ID={ros_domain_id}" in text and "--domain-id" in text
+    assert proc.returncode == 1, text
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["failures"]["mission"].startswith("interrupted (SIGINT/SIGTERM) before the start: plans 0/1"), \
+        metrics["failures"]
+    assert "Traceback" not in text
+    results = next(line for line in text.splitlines() if line.startswith("results in"))
+    assert "figures" not in results and not list(out.glob("*.png"))  # no step ran: no figure, none named
 
 
 def test_realtime_runs_at_wall_clock_speed(tmp_path, python_exe, ros_env, ros_domain_id):

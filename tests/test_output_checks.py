@@ -135,6 +135,7 @@ def test_overwrite_clears_only_the_run_files(tmp_path):
     out = tmp_path / "run"
     (out / "logs").mkdir(parents=True)
     (out / "bag").mkdir()
+    (out / "report").mkdir()  # re-made from the old run's bag: it would describe a run no longer there
     for name in ("metrics.json", "plan.json", "nodes.json", "robot9.csv", "fig12_paths.png", "notes.txt"):
         (out / name).write_text("old")
     with pytest.raises(OutputError, match="already holds a run"):

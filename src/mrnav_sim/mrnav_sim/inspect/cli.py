@@ -19,7 +19,7 @@ Usage
 (``mrnav-topic ...`` is the same command as a console script.)
 
 - ``list``: topic names seen on the graph after ``--spin-time`` seconds of discovery and then until
-  the set has not changed for ``SETTLE_TIME`` (1 s), at most ``MAX_SETTLE`` (10 s) more (a list cut
+  the sets of topics and nodes have not changed for ``SETTLE_TIME`` (2 s), at most ``MAX_SETTLE`` (10 s) more (a list cut
   there says on stderr that it may be incomplete); stderr names the domain it looked at;
   ``-t`` adds the types (``/robot1/odom [nav_msgs/msg/Odometry]``), ``-c`` prints the count.
 - ``echo``: every message as YAML, messages separated by ``---``; ``--once`` / ``--count N``
@@ -65,8 +65,9 @@ DEFAULT_TIMEOUT = 5.0
 DEFAULT_TRUNCATE_LENGTH = 128
 """Strings and arrays longer than this are cut in ``echo`` unless ``--full-length``."""
 _POLL = 0.05  # graph polling / spin period [s]
-SETTLE_TIME = 1.0
-"""``topic list`` waits until the topic set has not changed for this long [s]."""
+SETTLE_TIME = 2.0
+"""``topic list`` waits until the sets of topics and nodes have not changed for this long [s] (at 1 s, 3 lists of 9
+on a busy machine lacked the topic that only a launcher's own participant has: it was discovered later)."""
 MAX_SETTLE = 10.0
 """...but at most this long after ``--spin-time`` [s]."""
 _UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"  # rmw placeholder before node discovery
@@ -272,11 +273,11 @@ class _Session:
                 return list(types)
         return None
 
-    def wait_for_topic(self, topic: str, timeout: float) -> tuple[str, type]:
+    def wait_for_topic(self, topic: str, timeout: float, receives: bool = True) -> tuple[str, type]:
         """Wait until ``topic`` has a publisher; return its full name and message class.
 
         A topic that is on the graph with subscribers only is accepted at the deadline
-        (with a warning): publishers may still come.
+        (with a warning): publishers may still come (``receives``: the command then waits for their messages).
         """
         name = self.expand(topic)
         found = self.spin_until(lambda: self.node.count_publishers(name) > 0, timeout)
@@ -292,7 +293,8 @@ class _Session:
         if len(types) > 1:
             raise InspectError(f"topic '{name}' has more than one type: {', '.join(types)}")
         if not found:
-            print(f"warning: topic '{name}' has no publisher yet; waiting for messages", file=sys.stderr)
+            print(f"warning: topic '{name}' has no publisher yet" + ("; waiting for messages" if receives else ""),
+                  file=sys.stderr)
         return name, import_message_class(types[0])
 
     def adapted_qos(self, name: str, depth: int = 10):
@@ -338,10 +340,12 @@ def _cmd_list(session: _Session, args: argparse.Namespace) -> int:
 
     print(domain_note(), file=sys.stderr)
     session.spin_for(args.spin_time)
-    # Discovery of a large graph trickles in: go on until the topic set has been still for SETTLE_TIME.
+    # Discovery of a large graph trickles in: go on until the topics and nodes have been still for SETTLE_TIME.
     settle = Settle()
     end = time.monotonic() + MAX_SETTLE
     names = lambda: {n for n, _ in session.node.get_topic_names_and_types()}  # noqa: E731
+    # a participant's nodes can be seen before its topics: a new node starts the quiet time again as a new topic does
+    graph = lambda: names() | {("node",) + tuple(n) for n in session.node.get_node_names_and_namespaces()}  # noqa: E731
     seen = [False]
 
     def others() -> bool:  # another node, or a topic no node of this tool publishes
@@ -351,14 +355,14 @@ def _cmd_list(session: _Session, args: argparse.Namespace) -> int:
         return seen[0]
 
     settled = session.spin_until(
-        lambda: settle.update(names(), time.monotonic(), others()) or time.monotonic() > end, None)
+        lambda: settle.update(graph(), time.monotonic(), others()) or time.monotonic() > end, None)
     if session.stop.requested:
         return 0
     if not seen[0]:
         print(f"warning: no other ROS node found after {args.spin_time + MAX_SETTLE:g} s of discovery: is the run on "
               "this domain (and discovery range)?", file=sys.stderr)
     elif settled and not settle.settled_at(time.monotonic()):
-        print(f"warning: the topic set was still changing after {args.spin_time + MAX_SETTLE:g} s of discovery; "
+        print(f"warning: the topics and nodes were still changing after {args.spin_time + MAX_SETTLE:g} s of discovery; "
               "the list may be incomplete", file=sys.stderr)
     topics = sorted(session.node.get_topic_names_and_types())
     if not args.include_hidden_topics:
@@ -420,7 +424,7 @@ def _cmd_hz(session: _Session, args: argparse.Namespace) -> int:
 
 
 def _cmd_info(session: _Session, args: argparse.Namespace) -> int:
-    name, _cls = session.wait_for_topic(args.topic, args.timeout)
+    name, _cls = session.wait_for_topic(args.topic, args.timeout, receives=False)
     types = session.topic_types(name) or []
     if args.verbose:
         # Endpoints are discovered before the names of their nodes (ros_discovery_info);

@@ -43,6 +43,7 @@ BAG_SETTLE_S = 60.0  # [s] longest wait, before the bag is closed, for the recor
 OBSERVERS_WAIT = 5.0  # [s] longest wait, in a split graph, for the other launchers to subscribe the step records
 OBSERVERS_READY_WAIT = 30.0  # [s] longest wait, in a split graph, for the other launchers to say they have every plan
 FOREIGN_WATCH_S = 1.0  # [s] shortest look for another graph's publishers on the domain before simulated time starts
+SPLIT_ALONE_HINT_S = 10.0  # [s] a split run's launcher that sees nothing of the other launchers' parts this long says so
 PLAN_RESUBSCRIBE_S = 2.0  # [s] a launcher whose controllers are ready but that lacks plans this long subscribes them anew
 
 
@@ -61,6 +62,7 @@ class Mission:
         self.stop = stop
         self.failures: dict[str, str] = {}
         self.notes: list[str] = []
+        self.output_closed = False  # the launcher's standard output was closed by its reader (see _say)
         self.t_start_wall: Optional[float] = None
         self.t_end_wall: Optional[float] = None
         self.started_sim = False
@@ -114,7 +116,17 @@ class Mission:
         return "sim" in getattr(self.args, "only", PARTS)
 
     def _say(self, text: str) -> None:
-        print(text, flush=True)
+        """Print a line of the launcher's output. Where its reader went away (``bringup ... | head -1``) the run goes
+        on with its output discarded (the Python docs' way for SIGPIPE): the results are in the run folder."""
+        try:
+            print(text, flush=True)
+        except BrokenPipeError:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())  # (what is still buffered for the closed pipe goes there too)
+            os.close(devnull)
+            if not self.output_closed:
+                self.output_closed = True
+                self.notes.append("the launcher's standard output was closed by its reader; the rest of it was dropped")
 
     # ------------------------------------------------------------------ run
     def run(self) -> int:
@@ -329,6 +341,8 @@ class Mission:
         expected = set(topics.graph_topics(names))
         plans_missing_since: Optional[float] = None
         split = self._split()
+        hinted = False  # (a split run: told once that nothing of the other launchers' parts is seen)
+        planned, ready = [], []
         while not self.stop.requested:
             executor.spin_once(timeout_sec=0.02)
             if time.monotonic() - last_discover > 0.2:
@@ -418,7 +432,29 @@ class Mission:
                 extra = f" (planner: {monitor.planner_progress})" if planning else ""
                 self._say(f"mrnav: waiting: plans {len(planned)}/{len(names)}{extra}, controllers ready "
                           f"{len(ready)}/{len(names)}")
+            if split and not hinted and now - t0 > SPLIT_ALONE_HINT_S:
+                absent = self._absent_parts(monitor)
+                if absent:
+                    hinted = True
+                    self._say(f"mrnav: after {SPLIT_ALONE_HINT_S:.0f} s no {' and no '.join(absent)} of this run is seen on "
+                              f"ROS_DOMAIN_ID={self.domain} (discovery {os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE')}):"
+                              f" is its launcher running, with this --domain-id and a discovery that reaches this host?")
+        # interrupted (SIGINT, SIGTERM) before simulated time started
+        self.failures["mission"] = (f"interrupted (SIGINT/SIGTERM) before the start: plans {len(planned)}/{len(names)}, "
+                                    f"controllers ready {len(ready)}/{len(names)}")
         return False
+
+    def _absent_parts(self, monitor: MissionMonitor) -> list[str]:
+        """The parts of the graph another launcher runs (``--only``) of which nothing is seen yet: no planner publishing
+        the first robot's plan, no simulator publishing its status, no controller publishing a status."""
+        only = getattr(self.args, "only", PARTS)
+        names = self.scenario.robot_names
+        seen = {"planner": lambda: monitor.count_publishers(f"/{names[0]}/{topics.PLAN}") > 0,
+                "sim": lambda: monitor.count_publishers(topics.SIM_STATUS) > 0,
+                "controllers": lambda: any(monitor.count_publishers(f"/{n}/{topics.CONTROLLER_STATUS}") > 0
+                                           for n in names)}
+        words = {"planner": "planner", "sim": "simulator", "controllers": "controller"}
+        return [words[part] for part in PARTS if part not in only and not seen[part]()]
 
     def _call(self, client, request, executor, timeout: float):
         if not client.service_is_ready():
@@ -462,8 +498,7 @@ class Mission:
             seen, last_check = monitor.status_count, now
             if not self._check_processes(procs, monitor):
                 break
-            dead = {r for p in procs.procs if p.returncode() is not None
-                    for r in (p.spec.robots or ((p.spec.robot,) if p.spec.robot else ()))}
+            dead = self._dead_robots(procs)
             states = [self._robot_state(monitor, n, dead) for n in names]
             if self.task_runner is not None:
                 # A task list: the mission ends when every task is done (reached, refused or aborted).
@@ -486,8 +521,8 @@ class Mission:
                 break
             if now - last_print >= 0.5 and not self.args.quiet:
                 last_print = now
-                self._say(self._progress_line(monitor), ) if not tty else print("\r" + self._progress_line(monitor),
-                                                                                  end="", flush=True)
+                line = self._progress_line(monitor, dead)
+                self._say(line) if not tty else print("\r" + line, end="", flush=True)
         if tty and not self.args.quiet:
             print()
         if self.stop.requested and "mission" not in self.failures:
@@ -515,11 +550,22 @@ class Mission:
             if monitor.state_of(n) == FAULT:
                 self.failures.setdefault(n, f"controller FAULT: {monitor.status[n].message}")
 
-    def _progress_line(self, monitor: MissionMonitor) -> str:
+    @staticmethod
+    def _dead_robots(procs: ProcessGroup) -> set:
+        """The robots whose controller's process has ended."""
+        return {r for p in procs.procs if p.returncode() is not None
+                for r in (p.spec.robots or ((p.spec.robot,) if p.spec.robot else ()))}
+
+    def _progress_line(self, monitor: MissionMonitor, dead: set = frozenset()) -> str:
+        """The progress line; ``dead``: robots whose controller's process has ended (their last status is stale)."""
         wall = time.monotonic() - (self.t_start_wall or time.monotonic())
         robots = []
         for n in self.scenario.robot_names:
             msg = monitor.status.get(n)
+            if n in dead and time.monotonic() - monitor.status_wall.get(n, 0.0) > 3.0:  # (no other controller speaks)
+                robots.append(RobotProgress(n, None, monitor.distance_to_goal(n, monitor.plan_end(n)),
+                                            "controller gone"))
+                continue
             # the distance to where the robot's latest plan ends: its scenario goal, a task's, a goal served
             state = shown_state(STATE_NAMES.get(msg.state, "?"), monitor.status_stamp(n), monitor.plan_start(n)) \
                 if msg else "no status"
@@ -549,7 +595,7 @@ class Mission:
                 moving = any(monitor.state_of(n) in MOVING_STATES for n in self.scenario.robot_names)
                 if moving or was_moving:
                     last_print = now
-                    self._say(self._progress_line(monitor))
+                    self._say(self._progress_line(monitor, self._dead_robots(procs)))
                 was_moving = moving
         if serving:
             self.t_end_wall = time.monotonic()  # the results cover the served goals: wall time as simulated time
@@ -600,6 +646,9 @@ class Mission:
         last_task_failed = set() if self.task_runner is None else \
             {n for n, ok in self.task_runner.schedule.last_reached().items() if not ok}
         for n in self.scenario.robot_names:
+            if not reached[n] and monitor.state_of(n) == FAULT:  # (the first fault ends the wait: the others here)
+                when = "" if self.started_sim else " before the start"
+                self.failures.setdefault(n, f"controller FAULT{when}: {monitor.status[n].message}")
             if not reached[n] and n not in last_task_failed:  # (its failed last task is named above)
                 dist = monitor.distance_to_goal(n, scored.task(n).goal)
                 where = "never moved: no simulation step ran" if dist != dist else f"{dist:.2f} m away"
@@ -624,6 +673,7 @@ class Mission:
         (self.out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
         if self.recorder is not None:
             self._close_bag(metrics, plan_report)
+        figures = []  # (none without a simulation step)
         if not self.args.no_plots and any(len(log.t) for log in logs):
             try:
                 from mrnav_sim.launch.report_plots import write_figures
@@ -634,7 +684,7 @@ class Mission:
                 self.notes.append(f"figures failed: {exc}")
         delays = {r.get("name"): r.get("start_delay_s") for r in self._plan_report.get("robots", [])}
         for line in summary_lines(metrics, delays, self.notes, self.failures, self.out,
-                                  plots=not self.args.no_plots, bag=not self.args.no_bag):
+                                  plots=bool(figures), bag=not self.args.no_bag):
             self._say(line)
         ok = metrics["all_reached"] and not metrics["collisions"] and not self.failures
         return 0 if ok else 1

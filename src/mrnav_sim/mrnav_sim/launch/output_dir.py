@@ -11,8 +11,9 @@ from pathlib import Path
 from typing import Optional
 
 RUN_FILES = ("metrics.json", "plan.json", "nodes.json", "scenario.yaml", "*.csv", "*.png")
-"""Files of a run in its output folder (``logs/`` and ``bag/`` are its folders)."""
-RUN_FOLDERS = ("logs", "bag")
+"""Files of a run in its output folder (``logs/`` and ``bag/`` are its folders, ``report/`` what
+``python -m mrnav_sim.report`` re-made from its bag by default)."""
+RUN_FOLDERS = ("logs", "bag", "report")
 
 
 class OutputError(Exception):

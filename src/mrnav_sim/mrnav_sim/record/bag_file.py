@@ -23,6 +23,8 @@ from mrnav_sim.record.bag_types import ensure_type, make_typestore
 
 STORAGE = "mcap"
 """rosbag2 storage identifier of the bags mrnav writes."""
+ROS_DISTRO = "jazzy"
+"""``ros_distro`` of the bag's ``metadata.yaml``: the distro of the graph and message definitions recorded."""
 
 
 @dataclass(frozen=True)
@@ -163,3 +165,8 @@ class BagWriter:
         if not self.closed:
             self.closed = True
             self._writer.close()
+            # the distro whose message definitions the bag holds, as rosbag2 on Jazzy writes it (rosbags: 'rosbags')
+            meta = self.path / "metadata.yaml"
+            text = meta.read_text()
+            if "ros_distro: rosbags\n" in text:
+                meta.write_text(text.replace("ros_distro: rosbags\n", f"ros_distro: {ROS_DISTRO}\n", 1))

@@ -208,7 +208,8 @@ class Container:
         self.node.get_logger().info(f"{len(self.members)} node(s) in one process on one executor: {names}"
                                     + (f"; {len(wired)} topic(s) handed over in the process" if wired else "")
                                     + (f"; step bridge for {', '.join(bridged)}" if bridged else "")
-                                    + (f"; batches for bag recorders of {', '.join(recorded)}" if recorded else ""))
+                                    + (f"; batches offered to bag recorders (sent while one subscribes) of "
+                                       f"{', '.join(recorded)}" if recorded else ""))
         return None
 
     def spin_once(self, timeout_sec: float) -> None:

@@ -43,6 +43,12 @@ SWITCH = "MRNAV_DISCOVERY_PROFILE"              # "0": no profile (to show what 
 CWD_FILE = "DEFAULT_FASTRTPS_PROFILES.xml"      # loaded from the working directory unless SKIP_DEFAULT_XML_FILE=1
 
 
+def slots_below_port_limit(domain_id: int) -> int:
+    """How many slots of ``domain_id`` have both UDP ports (:func:`discovery_port` and the next) below 65536, at most
+    :data:`MAX_SLOTS` (on domain 232, the highest the launcher takes, 63: beyond, a participant has no port)."""
+    return max(0, min(MAX_SLOTS, (65535 - 1 - discovery_port(domain_id, 0)) // 2 + 1))
+
+
 def discovery_port(domain_id: int, slot: int) -> int:
     """The metatraffic (discovery) unicast UDP port of participant ``slot`` on ``domain_id`` (RTPS 9.6.1.1)."""
     return 7400 + 250 * domain_id + 10 + 2 * slot
@@ -192,8 +198,14 @@ def discovery_profile(domain_id: int, participants: int, occupied: int, env: Map
     if env.get(SWITCH) == "0":
         return {}, [f"mrnav: note: {SWITCH}=0: no local discovery peers beyond rmw's {RMW_LOCALHOST_RANGE} slots "
                     f"({slots} needed): participants of slots {RMW_LOCALHOST_RANGE} and up may never meet"]
-    why = (f"{participants} DDS participants (slots in use on domain {domain_id} before: {occupied}) exceed the "
-           f"{RMW_LOCALHOST_RANGE} slots rmw_fastrtps announces to in LOCALHOST")
+    why = (f"{participants} DDS participants, {occupied} slot(s) in use on domain {domain_id} before and "
+           f"{SPARE_SLOTS} spare for participants that join later need {slots} slots, more than the "
+           f"{RMW_LOCALHOST_RANGE} rmw_fastrtps announces to in LOCALHOST")
+    fit = slots_below_port_limit(domain_id)
+    if slots > fit:  # a high domain: the last slots' ports would be above 65535
+        why += (f"; domain {domain_id} has only {fit} slots with ports below 65536, so only those are listed "
+                f"(participants beyond slot {fit - 1} cannot start; a lower --domain-id has {MAX_SLOTS})")
+        slots = fit
     users = user_profile_files(env, cwd)
     if len(users) > 1:
         return {}, [f"mrnav: note: {why}, but this run has two Fast DDS profile files of yours "

@@ -92,5 +92,7 @@ def spin_node(make_node: Callable[[], Node], name: str, args: Optional[list[str]
         if rclpy.ok():
             rclpy.shutdown()
         for s, handler in previous.items():
-            signal.signal(s, handler)
+            # Ended by a signal: a repeated one (Ctrl-C reaches every process of the group, and ros2 launch sends
+            # SIGINT again) must not kill the process on its way out (exit -2 instead of 0: "process has died").
+            signal.signal(s, signal.SIG_IGN if flag.stop else handler)
     return code
