@@ -18,6 +18,7 @@ from mrnav_sim.ros import topics
 from mrnav_sim.ros.domain import claim_domain_id, discovery_environment, domain_holder, pick_domain_id, record_holder, ros_environment
 from mrnav_sim.ros.discovery_profile import discovery_profile, occupied_slots
 from mrnav_sim.launch.graph_layout import PARTS, compose, select
+from mrnav_sim.launch.graph_watch import absent_parts, foreign_publishers
 from mrnav_sim.launch.metrics import mission_metrics
 from mrnav_sim.launch.mission_summary import summary_lines
 from mrnav_sim.launch.mission_monitor import STATE_NAMES, MissionMonitor, announced_robots, ready_ident
@@ -274,24 +275,11 @@ class Mission:
         print(f"bringup: {self.refused}", file=sys.stderr)
 
     def _foreign_publishers(self, node, procs: ProcessGroup) -> list[str]:
-        """Publishers on this run's topics that are none of the processes it started: another graph shares the domain.
-
-        Told apart by the process id in each publisher's DDS GID (:mod:`mrnav_sim.ros.graph_identity`); the launcher's
-        own process counts as one of the run's.
-        """
-        from mrnav_sim.ros.graph_identity import is_foreign
-
+        """:func:`.graph_watch.foreign_publishers` of this run (none in a graph split over hosts: there the other
+        hosts' publishers belong to this run); the launcher's own process counts as one of the run's."""
         if tuple(getattr(self.args, "only", PARTS)) != tuple(PARTS):
-            return []  # a graph split over hosts (--only): the other hosts' publishers belong to this run
-        pids = [p.pid for p in procs.procs] + [os.getpid()]
-        out = []
-        for name in topics.graph_topics(self.scenario.robot_names):
-            others = [p for p in node.get_publishers_info_by_topic(name) if is_foreign(p.endpoint_gid, pids)]
-            if others:
-                out.append(f"{name} is published by " + ", ".join(
-                    "a node not yet named" if p.node_name.startswith("_NODE_NAME_UNKNOWN")
-                    else f"{p.node_namespace.rstrip('/')}/{p.node_name}" for p in others) + ", not started by this run")
-        return out
+            return []
+        return foreign_publishers(node, self.scenario.robot_names, [p.pid for p in procs.procs] + [os.getpid()])
 
     def _check_processes(self, procs: ProcessGroup, monitor: MissionMonitor) -> bool:
         """Record dead nodes; return False when a critical node died (the mission cannot go on)."""
@@ -433,7 +421,7 @@ class Mission:
                 self._say(f"mrnav: waiting: plans {len(planned)}/{len(names)}{extra}, controllers ready "
                           f"{len(ready)}/{len(names)}")
             if split and not hinted and now - t0 > SPLIT_ALONE_HINT_S:
-                absent = self._absent_parts(monitor)
+                absent = absent_parts(monitor, self.scenario.robot_names, getattr(self.args, "only", PARTS))
                 if absent:
                     hinted = True
                     self._say(f"mrnav: after {SPLIT_ALONE_HINT_S:.0f} s no {' and no '.join(absent)} of this run is seen on "
@@ -443,18 +431,6 @@ class Mission:
         self.failures["mission"] = (f"interrupted (SIGINT/SIGTERM) before the start: plans {len(planned)}/{len(names)}, "
                                     f"controllers ready {len(ready)}/{len(names)}")
         return False
-
-    def _absent_parts(self, monitor: MissionMonitor) -> list[str]:
-        """The parts of the graph another launcher runs (``--only``) of which nothing is seen yet: no planner publishing
-        the first robot's plan, no simulator publishing its status, no controller publishing a status."""
-        only = getattr(self.args, "only", PARTS)
-        names = self.scenario.robot_names
-        seen = {"planner": lambda: monitor.count_publishers(f"/{names[0]}/{topics.PLAN}") > 0,
-                "sim": lambda: monitor.count_publishers(topics.SIM_STATUS) > 0,
-                "controllers": lambda: any(monitor.count_publishers(f"/{n}/{topics.CONTROLLER_STATUS}") > 0
-                                           for n in names)}
-        words = {"planner": "planner", "sim": "simulator", "controllers": "controller"}
-        return [words[part] for part in PARTS if part not in only and not seen[part]()]
 
     def _call(self, client, request, executor, timeout: float):
         if not client.service_is_ready():
