@@ -330,6 +330,7 @@ class Mission:
         plans_missing_since: Optional[float] = None
         split = self._split()
         hinted = False  # (a split run: told once that nothing of the other launchers' parts is seen)
+        fault_since: Optional[float] = None  # when a controller was first seen in FAULT
         planned, ready = [], []
         while not self.stop.requested:
             executor.spin_once(timeout_sec=0.02)
@@ -349,6 +350,11 @@ class Mission:
             if faults and self._foreign_publishers(monitor, procs):
                 continue  # another graph's messages may have caused it: refused at the next check
             if faults:
+                fault_since = fault_since or time.monotonic()
+                if time.monotonic() - fault_since < FOREIGN_WATCH_S:
+                    # A controller can get another graph's message (a latched plan) before this launcher has
+                    # discovered its publisher: a fault so caused is refused (exit 2) once that is seen.
+                    continue
                 self._say(f"mrnav: controller fault: {'; '.join(self.failures[n] for n in faults)}")
                 return False
             if split and not self.runs_sim and len(ready) == len(names) and len(planned) < len(names):
