@@ -11,6 +11,7 @@
     scenario: ""              # scenario YAML for robot parameters and sample time; "" = paper robot, T = 0.1 s
     actuator_predictor: true  # mernn: compensate the scenario's actuator lag and latency (disturbances section)
     retime_distance: 0.3      # [m] re-time the rest of the reference when this far behind (resume)
+    fault_distance: 1.0       # [m] stop (FAULT) a robot this far off its path or, after the reference, from its goal
     homing_speed: 0.15        # [m/s] speed limit while homing after the reference's end
     status_period: 1.0        # [s] of simulated time between controller_status messages
     status_wall_period: 0.25  # [s] of wall time at least from a status to the next periodic one; 0 = no such floor

@@ -110,3 +110,72 @@ def test_a_new_plan_resets_the_controller_state():
     s.set_plan(straight_plan())           # identical: ignored, keeps progress
     s.set_plan(straight_plan(t0=2.0))
     assert Spy.resets == 2
+
+
+def _turning_plan():
+    """robot1 of config/turn_in_place.yaml as the planner plans it: a start turn, a drive, a turn to the goal yaw."""
+    from pathlib import Path
+
+    from mrnav_planner.planner import plan
+    from mrnav_sim.model.scenario import load_scenario
+
+    scn = load_scenario(Path(__file__).resolve().parents[1] / "config" / "turn_in_place.yaml")
+    ref = plan(scn).robots[0].reference
+    return scn, validate_plan("map", "map", ref.t, ref.xy, ref.yaw)
+
+
+def _drive(session, actuators, pose, t0, steps, dt, params):
+    """The robot under ``session`` through ``actuators`` (latency, lag, acceleration limit): states, poses."""
+    states, poses = [], [pose]
+    for k in range(steps):
+        out = session.update(t0 + k * dt, pose, actuators.wheels[0].copy())
+        states.append(out.state)
+        pose = step(pose, actuators.apply(np.asarray(out.wheel_speeds)[None])[0], dt, params)
+        poses.append(pose)
+    return states, np.array(poses)
+
+
+@pytest.mark.parametrize("lag, latency, accel", [(0.0, 3, 0.0), (0.2, 3, 0.0), (0.2, 3, 0.5)])
+def test_turns_behind_the_actuator_predictor_end_at_the_goal_yaw_and_reached_means_at_rest(lag, latency, accel):
+    """With 3 steps of latency the goal was counted reached while the robot still turned (it ended 0.7 rad off);
+    with a 0.2 s lag and a 0.5 m/s^2 limit too, the turns diverged and the robot drove metres off. The rotation law
+    now sees the robot through the MERNN's actuator predictor, and the goal is reached where the robot comes to rest."""
+    from mrnav_controller.control.controllers import make_controller, with_actuator_model
+    from mrnav_sim.model.kinematics import wrap_angle
+    from mrnav_sim.sim.disturbances import Actuators, Disturbances
+
+    scn, p = _turning_plan()
+    params, dt = scn.robot, scn.sample_time
+    dist = Disturbances(actuator_time_constant_s=lag, command_latency_steps=latency, wheel_accel_limit_mps2=accel)
+    controller = with_actuator_model(make_controller("mernn", params, sample_time=dt), params, dt, dist)
+    s = TrackingSession(params, dt, controller, goal_tolerance=0.02, heading_tolerance=0.02)
+    s.set_plan(p)
+    start = scn.robots[0]
+    pose = np.array([start.start[0], start.start[1], start.start_yaw or 0.0])
+    steps = int(round((p.stamps[-1] - p.stamps[0]) / dt)) + 100
+    states, poses = _drive(s, Actuators(1, dt, lag, accel, latency=latency), pose, float(p.stamps[0]), steps, dt,
+                           params)
+    assert State.FAULT not in states
+    reached = states.index(State.GOAL_REACHED)
+    assert all(st == State.GOAL_REACHED for st in states[reached:])
+    goal = p.xy[-1]
+    final = poses[-1]
+    assert np.hypot(*(final[:2] - goal)) < 0.03
+    assert abs(float(wrap_angle(p.yaw[-1] - final[2]))) < 0.03  # where it came to rest, not where it was counted
+    # and it stayed near its path all along (the diverging turns left it metres off)
+    path = p.xy
+    off = np.min(np.hypot(poses[:, None, 0] - path[None, :, 0], poses[:, None, 1] - path[None, :, 1]), axis=1)
+    assert off.max() < 0.1
+
+
+def test_a_robot_far_off_its_path_is_stopped_as_lost_until_a_new_plan():
+    s = TrackingSession(P, T, KanayamaController(P), goal_tolerance=0.01, retime_distance=0.3, fault_distance=1.0)
+    s.set_plan(straight_plan(t0=0.0, n=101))
+    out = s.update(2.0, np.array([0.2, 0.5, 0.0]), np.zeros(2))  # 0.5 m beside it: warned, still tracked
+    assert out.state == State.TRACKING
+    out = s.update(2.1, np.array([0.2, 1.5, 0.0]), np.zeros(2))  # 1.5 m off (a robot pushed or driven away)
+    assert out.state == State.FAULT and "1.50 m off its path" in out.message and np.all(out.wheel_speeds == 0)
+    assert any(level == "error" for level, _ in out.logs)
+    assert s.update(2.2, np.array([0.2, 0.0, 0.0]), np.zeros(2)).state == State.FAULT  # latched, even back on it
+    s.set_plan(straight_plan(t0=3.0, n=101))
+    assert s.update(2.3, np.array([0.2, 1.5, 0.0]), np.zeros(2)).state == State.HOLDING  # a new plan: not lost

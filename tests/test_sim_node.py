@@ -344,3 +344,14 @@ def test_invalid_scenario_exits_2_with_message(python_exe, ros_env, tmp_path):
     assert sim.stop() == 2
     out = sim.output()
     assert "non-positive size" in out and "robots: must be a non-empty list" in out
+
+
+def test_a_quaternion_of_any_norm_gives_the_yaw_tf2_reads():
+    from geometry_msgs.msg import Quaternion
+
+    from mrnav_sim.ros.ros_conversions import yaw_quaternion
+
+    assert math.isclose(quaternion_yaw(Quaternion(x=0.0, y=0.0, z=1.0, w=1.0)), math.pi / 2)  # not normalised
+    assert math.isclose(quaternion_yaw(Quaternion(x=0.0, y=0.0, z=-3.0, w=3.0 * math.sqrt(3.0))), -math.pi / 3)
+    for yaw in (-3.0, -0.4, 0.0, 1.2, 3.1):
+        assert math.isclose(quaternion_yaw(yaw_quaternion(yaw)), yaw, abs_tol=1e-12)

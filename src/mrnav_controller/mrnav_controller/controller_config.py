@@ -36,6 +36,10 @@ class ControllerConfig:
     retime_distance: float = field(default=0.3, metadata=param(
         "distance behind the timed reference beyond which the rest of the reference is re-timed from the "
         "closest path point (resume after a restart)", unit="m"))
+    fault_distance: float = field(default=1.0, metadata=param(
+        "a robot this far from its path (not merely behind on it), or from its goal after the reference's end, is "
+        "stopped and reports FAULT (it is lost: the go-to-goal law knows no obstacles); at least retime_distance",
+        unit="m"))
     homing_speed: float = field(default=0.15, metadata=param(
         "speed limit while homing to the goal after the reference's end", unit="m/s"))
     status_period: float = field(default=1.0, metadata=param(
@@ -53,7 +57,8 @@ class ControllerConfig:
 
     def __post_init__(self) -> None:
         check_choices(self)
-        for name in ("goal_tolerance", "heading_tolerance", "retime_distance", "homing_speed", "status_period"):
+        for name in ("goal_tolerance", "heading_tolerance", "retime_distance", "fault_distance", "homing_speed",
+                     "status_period"):
             value = getattr(self, name)
             if not math.isfinite(value) or value <= 0:
                 raise ValueError(f"parameter {name!r} must be finite and > 0, got {value!r}")

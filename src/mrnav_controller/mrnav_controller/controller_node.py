@@ -94,7 +94,7 @@ class ControllerNode(Node):
         homing = HomingGains(max_speed=cfg.homing_speed)
         self.session = TrackingSession(params, dt, controller, goal_tolerance=cfg.goal_tolerance,
                                        retime_distance=cfg.retime_distance, homing=homing, fault_reason=fault,
-                                       heading_tolerance=cfg.heading_tolerance)
+                                       heading_tolerance=cfg.heading_tolerance, fault_distance=cfg.fault_distance)
         self._last_state: Optional[State] = None
         self._last_message = ""
         self._pacer = StatusPacer(cfg.status_period, cfg.status_wall_period)

@@ -132,11 +132,12 @@ class PredictiveController:
     """
 
     def __init__(self, inner: TrackingController, params: RobotParams, sample_time: float,
-                 time_constant_s: float = 0.0, latency_steps: int = 0) -> None:
+                 time_constant_s: float = 0.0, latency_steps: int = 0, accel_limit_mps2: float = 0.0) -> None:
         self.inner = inner
         self.name = inner.name
         self.time_constant_s, self.latency_steps = float(time_constant_s), int(latency_steps)
-        self.predictor = ActuatorPredictor(1, params, sample_time, time_constant_s, latency_steps)
+        self.accel_limit_mps2 = float(accel_limit_mps2)
+        self.predictor = ActuatorPredictor(1, params, sample_time, time_constant_s, latency_steps, accel_limit_mps2)
 
     @property
     def preview_steps(self) -> int:
@@ -194,7 +195,8 @@ def command_at(controller: TrackingController, k: int, pose: np.ndarray, ref_pos
 
 def with_actuator_model(controller: TrackingController, params: RobotParams, sample_time: float,
                         disturbances=None) -> TrackingController:
-    """``controller`` behind the actuator predictor of ``disturbances``' lag and latency.
+    """``controller`` behind the actuator predictor of ``disturbances``' lag and latency (and its wheel acceleration
+    limit, which the prediction then applies as the simulator does).
 
     ``disturbances`` is a :class:`mrnav_sim.sim.disturbances.Disturbances` (the
     scenario's section) or None; without lag and latency the controller is
@@ -205,7 +207,7 @@ def with_actuator_model(controller: TrackingController, params: RobotParams, sam
     tau, latency = disturbances.actuator_time_constant_s, disturbances.command_latency_steps
     if tau <= 0 and latency <= 0:
         return controller
-    return PredictiveController(controller, params, sample_time, tau, latency)
+    return PredictiveController(controller, params, sample_time, tau, latency, disturbances.wheel_accel_limit_mps2)
 
 
 def make_controller(name: str, params: RobotParams, model: Optional[MernnModel] = None,

@@ -59,12 +59,18 @@ class ActuatorPredictor:
     dt : sample time T [s]
     time_constant : actuator lag tau [s]; 0: none
     latency : command latency [steps], integers >= 0
+    accel_limit : wheel rim acceleration limit [m/s^2] after the lag, as the simulator applies it; 0: none (a
+        known limit makes the prediction exact where the lag inversion asks more than the wheels can do in a step)
     """
 
-    def __init__(self, n: int, params: RobotParams, dt: float, time_constant=0.0, latency=0) -> None:
+    def __init__(self, n: int, params: RobotParams, dt: float, time_constant=0.0, latency=0, accel_limit=0.0) -> None:
         if not math.isfinite(dt) or dt <= 0:
             raise ValueError(f"dt must be > 0 s, got {dt!r}")
         self.n, self.params, self.dt = n, params, float(dt)
+        accel = np.broadcast_to(np.asarray(accel_limit, dtype=float), (n,))
+        if np.any(~np.isfinite(accel)) or np.any(accel < 0):
+            raise ValueError(f"accel_limit must be finite and >= 0 m/s^2, got {accel_limit!r}")
+        self.max_change = np.where(accel > 0, accel * self.dt, np.inf)  # (N,) [m/s] per step
         self.gain = np.broadcast_to(lag_gain(time_constant, self.dt), (n,)).copy()
         self.latency = np.broadcast_to(np.asarray(latency, dtype=int), (n,)).copy()
         if np.any(self.latency < 0):
@@ -107,10 +113,13 @@ class ActuatorPredictor:
         ref = np.array(ref_poses, dtype=float).reshape(self.n, 3)
         speeds = np.asarray(ref_speeds, dtype=float).reshape(self.n, 2)
         g = self.gain[:, None]
+        limit = self.max_change[:, None]
+        limited = bool(np.isfinite(limit).any())
         for j in range(self.depth):
             moving = (self.latency > j)[:, None]           # robots with a (j+1)-th command in flight
             target = self.sent[np.maximum(self.latency - 1 - j, 0), np.arange(self.n)]
-            nxt = wheels + g * (target - wheels)
+            change = g * (target - wheels)
+            nxt = wheels + (np.clip(change, -limit, limit) if limited else change)
             wheels = np.where(moving, nxt, wheels)
             pose = np.where(moving, step(pose, wheels, self.dt, self.params), pose)
             ref = np.where(moving, step(ref, speeds, self.dt, self.params), ref)

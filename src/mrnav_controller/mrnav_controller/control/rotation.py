@@ -33,7 +33,7 @@ import numpy as np
 
 from mrnav_sim.model.kinematics import RobotParams, body_velocity, saturate, wheel_speeds_from_body, wrap_angle
 
-from mrnav_controller.control.controllers import TrackingController, command_at
+from mrnav_controller.control.controllers import TrackingController, command_at, reference_ahead
 from mrnav_controller.network.features import robot_frame_errors
 
 
@@ -123,20 +123,70 @@ class TurnSwitch:
         self.dt, self.params, self.gains = float(dt), params, gains
         self.heading_error: Optional[float] = None  # e_theta at the previous step of the turn under way [rad]
 
-    def rotate(self, pose: np.ndarray, ref_pose: np.ndarray, ref_speeds: np.ndarray) -> tuple[np.ndarray, bool]:
-        """The rotation law's wheel speeds [m/s] towards ``ref_pose`` (3,) with ``ref_speeds`` (2,), and saturation."""
-        errors = np.array(robot_frame_errors(pose, ref_pose))
-        cmd, sat = rotation_wheel_speeds(errors, ref_speeds, self.heading_error, self.dt, self.params, self.gains)
+    @property
+    def predictor(self):
+        """The tracking controller's actuator predictor when it has one that acts (lag or latency), else None: the
+        rotation law then sees the robot through it too (:class:`.controllers.PredictiveController`)."""
+        pred = getattr(self.controller, "predictor", None)
+        return pred if pred is not None and pred.active else None
+
+    def predicted(self, pose: np.ndarray, measured: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Pose (3,) and wheel speeds (2,) [m/s] once the commands in flight have acted (the predictor's; as given
+        without one)."""
+        pred = self.predictor
+        if pred is None:
+            return np.asarray(pose, dtype=float), np.asarray(measured, dtype=float)
+        p, w, _ = pred.predict(np.asarray(pose, dtype=float)[None], np.asarray(measured, dtype=float)[None],
+                               np.zeros((1, 3)), np.zeros((1, 2)))
+        return p[0], w[0]
+
+    def rest_pose(self, pose: np.ndarray, measured: np.ndarray) -> np.ndarray:
+        """Pose (3,) [m, m, rad] where the robot comes to rest if zero is commanded from now on: after the commands in
+        flight (:meth:`predicted`), its lagged wheels coast down, ``T (1 - g) / g`` times their speed more (the sum
+        of ``(1 - g)^j``, ``g`` the lag's per-step gain); ``pose`` itself without a predictor."""
+        pred = self.predictor
+        if pred is None:
+            return np.asarray(pose, dtype=float)
+        p, w = self.predicted(pose, measured)
+        g = float(pred.gain[0])
+        coast = self.dt * (1.0 - g) / g
+        v, omega = body_velocity(w, self.params)
+        return np.array([p[0] + v * coast * np.cos(p[2]), p[1] + v * coast * np.sin(p[2]), p[2] + omega * coast])
+
+    def rotate(self, pose: np.ndarray, ref_pose: np.ndarray, ref_speeds: np.ndarray,
+               measured: Optional[np.ndarray] = None) -> tuple[np.ndarray, bool]:
+        """The rotation law's wheel speeds [m/s] towards ``ref_pose`` (3,) with ``ref_speeds`` (2,), and saturation.
+
+        With the controller's actuator predictor (:attr:`predictor`) and the ``measured`` wheel speeds (2,) [m/s], the
+        law acts on the pose where the command will act, ``ref_pose`` and ``ref_speeds`` being the reference's there,
+        and the lag is inverted (without it, 3 steps of latency and a 0.2 s lag made a turn diverge: a robot drove
+        metres through walls)."""
+        pred = self.predictor
+        if pred is None or measured is None:
+            errors = np.array(robot_frame_errors(pose, ref_pose))
+            cmd, sat = rotation_wheel_speeds(errors, ref_speeds, self.heading_error, self.dt, self.params, self.gains)
+            self.heading_error = float(errors[2])
+            return cmd, sat
+        p, w = self.predicted(pose, measured)
+        errors = np.array(robot_frame_errors(p, ref_pose))
+        desired, sat = rotation_wheel_speeds(errors, ref_speeds, self.heading_error, self.dt, self.params, self.gains)
         self.heading_error = float(errors[2])
-        return cmd, sat
+        cmd, limited = pred.invert(desired[None], w[None])
+        pred.sent_command(cmd)
+        return cmd[0], bool(sat or limited[0])
 
     def command(self, i: int, pose: np.ndarray, ref_poses: np.ndarray, ref_speeds: np.ndarray,
                 measured: np.ndarray) -> tuple[np.ndarray, bool]:
         """Wheel speeds [m/s] (2,) and saturation for step ``i`` of ``ref_poses`` (K, 3) / ``ref_speeds`` (K-1, 2)
         from ``pose`` (3,), with ``measured`` (2,) the wheel speeds of the previous step."""
         if self.turning[i]:
-            return self.rotate(pose, ref_poses[i], ref_speeds[i])
+            pred = self.predictor
+            if pred is None:
+                return self.rotate(pose, ref_poses[i], ref_speeds[i])
+            ahead, speeds = reference_ahead(ref_poses, ref_speeds, i, int(pred.latency[0]))
+            return self.rotate(pose, ahead, speeds, measured)
         if self.heading_error is not None:  # the turn is over: the tracking controller starts afresh, from rest
             self.heading_error = None
-            self.controller.reset()
+            # (its predictor keeps the commands in flight, the rotation law's: the robot is not at rest yet)
+            getattr(self.controller, "inner", self.controller).reset()
         return command_at(self.controller, i, pose, ref_poses, ref_speeds, measured)

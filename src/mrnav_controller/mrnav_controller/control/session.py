@@ -190,12 +190,15 @@ class TrackingSession:
         Gains of the in-place rotation law used during the reference's turns in place.
     heading_tolerance : float [rad]
         Heading tolerance at the goal of a reference that ends with a turn in place.
+    fault_distance : float [m]
+        A robot this far off its path (not merely behind on it), or from its goal after the reference's end, is
+        lost: zero speed and FAULT from then on, until a new plan.
     """
 
     def __init__(self, params: RobotParams, sample_time: float, controller: Optional[TrackingController],
                  goal_tolerance: float = 0.02, retime_distance: float = 0.3, homing: HomingGains = HomingGains(),
                  fault_reason: str = "", rotation: RotationGains = RotationGains(),
-                 heading_tolerance: float = 0.02) -> None:
+                 heading_tolerance: float = 0.02, fault_distance: float = 1.0) -> None:
         self.params = params
         self.dt = float(sample_time)
         self.controller = controller
@@ -204,6 +207,8 @@ class TrackingSession:
         self.homing = homing
         self.rotation = rotation
         self.heading_tolerance = float(heading_tolerance)
+        self.fault_distance = max(float(fault_distance), self.retime_distance)
+        self.lost = ""  # why the robot was stopped as lost (off its path, far from its goal); "" while it is not
         self.turning = np.zeros(0, dtype=bool)
         self.turns: Optional[TurnSwitch] = None  # the rotation law or the controller, step by step (per plan)
         self.fault_reason = fault_reason if controller is None else ""
@@ -234,6 +239,7 @@ class TrackingSession:
         self.plan_error = ""
         self.goal_reached = False
         self._off_path_logged = False
+        self.lost = ""
         self.t0 = float(plan.stamps[0])
         t_end = float(plan.stamps[-1])
         n = int(math.floor((t_end - self.t0) / self.dt + 1e-6)) + 1
@@ -308,6 +314,8 @@ class TrackingSession:
         if self.goal_reached:
             return StepOutput(ZERO.copy(), State.GOAL_REACHED, f"goal reached ({goal_dist:.3f} m from the goal)",
                               ref_pose=self.goal.copy(), progress=1.0, distance_to_goal=goal_dist)
+        if self.lost:
+            return StepOutput(ZERO.copy(), State.FAULT, self.lost, distance_to_goal=goal_dist)
         if t < self.t0 - 1e-9:
             return StepOutput(ZERO.copy(), State.HOLDING, f"holding until the plan starts at {self.t0:.2f} s",
                               ref_pose=self.ref_poses[0].copy(), progress=0.0, distance_to_goal=goal_dist)
@@ -317,24 +325,38 @@ class TrackingSession:
         error = float(math.hypot(ref[0] - pose[0], ref[1] - pose[1]))
         if error > self.retime_distance and n >= 2:
             i = self._maybe_retime(t, pose, min(i, n - 1), error, logs)
+            if self.lost:
+                return StepOutput(ZERO.copy(), State.FAULT, self.lost, distance_to_goal=goal_dist, logs=logs)
         if i < n - 1:
             cmd, what = self._command(i, pose, measured)
             progress = min(1.0, max(0.0, i / (n - 1)))
             return StepOutput(np.asarray(cmd, dtype=float), State.TRACKING, what,
                               ref_pose=self.ref_poses[i].copy(), progress=progress, distance_to_goal=goal_dist,
                               logs=logs)
+        # where the robot comes to rest: with lag or latency, the commands in flight and the lagged wheels still move
+        # it (counted at its goal yaw while it still turned, a robot ended 0.7 rad off it); without them, where it is
+        rest = self.turns.rest_pose(pose, measured)
+        rest_dist = float(math.hypot(self.goal[0] - rest[0], self.goal[1] - rest[1]))
         if goal_dist <= self.goal_tolerance and self.turning.size and self.turning[-1]:
             heading_error = float(wrap_angle(self.goal[2] - pose[2]))
-            if abs(heading_error) > self.heading_tolerance:
+            rest_error = float(wrap_angle(self.goal[2] - rest[2]))
+            if max(abs(heading_error), abs(rest_error)) > self.heading_tolerance:
                 cmd, _ = self._command(n - 2, pose, measured, hold=True)
                 return StepOutput(cmd, State.HOMING, f"reference finished; turning to the goal yaw, "
                                                      f"{heading_error:+.3f} rad off",
                                   ref_pose=self.goal.copy(), progress=1.0, distance_to_goal=goal_dist, logs=logs)
+        if goal_dist <= self.goal_tolerance < rest_dist:
+            cmd, _ = self._command(n - 2, pose, measured, hold=True)  # (its position held, the heading it has)
+            return StepOutput(cmd, State.HOMING, "reference finished; coming to rest at the goal",
+                              ref_pose=self.goal.copy(), progress=1.0, distance_to_goal=goal_dist, logs=logs)
         if goal_dist <= self.goal_tolerance:
             self.goal_reached = True
             logs.append(("info", f"goal reached at {t:.2f} s, {goal_dist:.3f} m from the goal"))
             return StepOutput(ZERO.copy(), State.GOAL_REACHED, f"goal reached ({goal_dist:.3f} m from the goal)",
                               ref_pose=self.goal.copy(), progress=1.0, distance_to_goal=goal_dist, logs=logs)
+        if goal_dist > self.fault_distance:
+            return self._lose(f"{goal_dist:.2f} m from its goal at the reference's end (more than fault_distance "
+                              f"{self.fault_distance:g} m): stopped, not homing blindly", goal_dist, logs, t)
         return StepOutput(self._homing_command(pose), State.HOMING,
                           f"reference finished; homing, {goal_dist:.3f} m from the goal",
                           ref_pose=self.goal.copy(), progress=1.0, distance_to_goal=goal_dist, logs=logs)
@@ -345,7 +367,7 @@ class TrackingSession:
 
         ``hold``: the rotation law towards the reference's last pose, at rest (after the final turn)."""
         if hold:
-            return self.turns.rotate(pose, self.goal, ZERO)[0], "tracking the timed reference (turning in place)"
+            return self.turns.rotate(pose, self.goal, ZERO, measured)[0], "tracking the timed reference (turning in place)"
         cmd, _ = self.turns.command(i, pose, self.ref_poses, self.ref_speeds, measured)
         return cmd, "tracking the timed reference (turning in place)" if self.turning[i] else "tracking the timed reference"
 
@@ -353,6 +375,11 @@ class TrackingSession:
         d = np.hypot(self.ref_poses[: i + 1, 0] - pose[0], self.ref_poses[: i + 1, 1] - pose[1])
         j = int(np.argmin(d))
         if d[j] >= 0.5 * error:
+            off = float(np.min(np.hypot(self.ref_poses[:, 0] - pose[0], self.ref_poses[:, 1] - pose[1])))
+            if off > self.fault_distance:
+                self._lose(f"{off:.2f} m off its path (more than fault_distance {self.fault_distance:g} m): stopped",
+                           math.nan, logs, t)
+                return i
             if not self._off_path_logged:
                 logs.append(("warn", f"robot is {error:.3f} m from the timed reference and {d[j]:.3f} m from the "
                                      "path: not re-timing"))
@@ -367,6 +394,12 @@ class TrackingSession:
                              f"({self.ref_poses[j, 0]:.3f}, {self.ref_poses[j, 1]:.3f}) m, {d[j]:.3f} m away; "
                              f"reference start moved from {old:.2f} s to {self.t0:.2f} s"))
         return j
+
+    def _lose(self, why: str, goal_dist: float, logs: list, t: float) -> StepOutput:
+        """Stop the robot as lost: zero speed and FAULT (``why``) until a new plan."""
+        self.lost = f"lost: {why}"
+        logs.append(("error", f"at {t:.2f} s the robot is {why}; commanding zero speed until a new plan"))
+        return StepOutput(ZERO.copy(), State.FAULT, self.lost, distance_to_goal=goal_dist, logs=logs)
 
     def _homing_command(self, pose: np.ndarray) -> np.ndarray:
         g = self.homing

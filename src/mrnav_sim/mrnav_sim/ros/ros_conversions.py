@@ -26,8 +26,9 @@ def yaw_quaternion(yaw: float) -> Quaternion:
 
 
 def quaternion_yaw(q: Quaternion) -> float:
-    """Yaw [rad] about +z of a quaternion (roll and pitch ignored)."""
-    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+    """Yaw [rad] about +z of a quaternion (roll and pitch ignored), of any norm as tf2 reads it (``{z: 1, w: 1}``
+    is pi/2: the rotation of the normalised quaternion)."""
+    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), q.w * q.w + q.x * q.x - q.y * q.y - q.z * q.z)
 
 
 def path_arrays(msg) -> tuple[str, np.ndarray, np.ndarray, np.ndarray]:
