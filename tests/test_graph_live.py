@@ -216,6 +216,12 @@ def test_live_fleet_serves_goals(tmp_path, python_exe, ros_env, ros_domain_id):
         assert fb[-1].distance_remaining < fb[0].distance_remaining - 1.0
         assert all(f.current_pose.header.frame_id == "map" for f in fb)
         assert fb[0].estimated_time_remaining > fb[-1].estimated_time_remaining
+        # poses stamped with their odometry's simulated time (they were all stamped 0)
+        from mrnav_sim.ros.ros_conversions import time_seconds
+
+        stamps = [time_seconds(f.current_pose.header.stamp) for f in fb]
+        assert stamps[0] > 0 and all(b > a for a, b in zip(stamps, stamps[1:])), stamps
+        assert time_seconds(res1.result().result.final_pose.header.stamp) >= stamps[-1]
 
         # 4. cancel mid-way: robot2 heads for (1.0, 6.3); canceled once it has covered 0.3 m. Lockstep runs
         # tens of times faster than real time, faster than this observer may see it on a busy machine: the

@@ -46,7 +46,7 @@ from mrnav_msgs.msg import ControllerStatus, FleetStep, SimStatus
 
 from mrnav_sim.model.scenario import Scenario
 from mrnav_sim.ros import topics
-from mrnav_sim.ros.ros_conversions import quaternion_yaw, time_seconds
+from mrnav_sim.ros.ros_conversions import quaternion_yaw, time_msg, time_seconds
 
 from mrnav_planner.config import PlannerConfig
 from mrnav_planner.live.fleet_table import FleetTable, Track, parked_track
@@ -209,7 +209,7 @@ class GoalServer:
             return
         x, y, yaw = (float(v) for v in self.pose[name])
         hold = parked_track((x, y), self.now + REPLACEMENT_HOLD_S, yaw)
-        self.plan_pubs[name].publish(self.path_message(hold, self.scn.robot, self.dt))
+        self.plan_pubs[name].publish(self.path_message(hold, self.scn.robot, self.dt, stamp=self.now))
         self.node.get_logger().info(f"{name}: a new controller reports WAITING_FOR_PLAN: holding it at "
                                     f"({x:.3f}, {y:.3f}) m until it is re-planned from there")
 
@@ -305,7 +305,7 @@ class GoalServer:
     def _publish(self, name: str, track: Track, note: str) -> None:
         self.table.tracks[name] = track
         self.destination[name] = tuple(track.xy[-1])
-        self.plan_pubs[name].publish(self.path_message(track, self.scn.robot, self.dt))
+        self.plan_pubs[name].publish(self.path_message(track, self.scn.robot, self.dt, stamp=self.now))
         self.node.get_logger().info(f"{name}: new plan, {note}")
 
     def _serve_goal(self, item: tuple, t_s: float) -> None:
@@ -420,8 +420,10 @@ class GoalServer:
         return float(self.pose[name][2]) if name in self.pose else None
 
     def _pose_msg(self, name: str) -> PoseStamped:
+        """The robot's latest odometry pose, stamped with that odometry's (simulated) time."""
         ps = PoseStamped()
         ps.header.frame_id = topics.MAP_FRAME
+        ps.header.stamp = time_msg(self.odom_t.get(name, self.now))
         x, y, yaw = self.pose[name]
         ps.pose.position.x, ps.pose.position.y = float(x), float(y)
         ps.pose.orientation.z, ps.pose.orientation.w = math.sin(0.5 * yaw), math.cos(0.5 * yaw)

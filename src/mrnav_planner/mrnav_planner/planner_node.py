@@ -56,12 +56,13 @@ def _stamp(t: float) -> Time:
     return Time(sec=sec, nanosec=int(round((t - sec) * 1e9)) % 1_000_000_000)
 
 
-def path_message(robot_plan, frame: str = topics.MAP_FRAME) -> Path:
-    """nav_msgs/Path of one robot's timed reference (stamps = simulated times)."""
+def path_message(robot_plan, frame: str = topics.MAP_FRAME, stamp: Optional[float] = None) -> Path:
+    """nav_msgs/Path of one robot's timed reference (pose stamps = simulated times); the header is stamped ``stamp``
+    [s] (when it was made; default: the first pose's time)."""
     msg = Path()
     msg.header.frame_id = frame
     ref = robot_plan.reference
-    msg.header.stamp = _stamp(float(ref.t[0]))
+    msg.header.stamp = _stamp(float(ref.t[0]) if stamp is None else float(stamp))
     for t, x, y, yaw in zip(ref.t, ref.x, ref.y, ref.yaw):
         ps = PoseStamped()
         ps.header.frame_id = frame
@@ -74,13 +75,14 @@ def path_message(robot_plan, frame: str = topics.MAP_FRAME) -> Path:
     return msg
 
 
-def track_message(track, params, dt: float, frame: str = topics.MAP_FRAME) -> Path:
-    """nav_msgs/Path of a re-planned :class:`mrnav_planner.live.fleet_table.Track` (its headings, else the chords')."""
+def track_message(track, params, dt: float, frame: str = topics.MAP_FRAME, stamp: Optional[float] = None) -> Path:
+    """nav_msgs/Path of a re-planned :class:`mrnav_planner.live.fleet_table.Track` (its headings, else the chords'),
+    its header stamped ``stamp`` [s] (the simulated time it is sent at)."""
     from mrnav_planner.live.fleet_table import chord_headings
 
     yaw = track.yaw if track.yaw is not None else chord_headings(track.xy)
     return path_message(SimpleNamespace(reference=Reference(t=track.t, x=track.xy[:, 0], y=track.xy[:, 1], yaw=yaw)),
-                        frame)
+                        frame, stamp)
 
 
 def obstacle_markers(scenario: Scenario, frame: str = topics.MAP_FRAME) -> MarkerArray:
