@@ -244,6 +244,9 @@ def test_live_fleet_serves_goals(tmp_path, python_exe, ros_env, ros_domain_id):
         spin_until(ex, still, 60, "robot2 to stand still after the cancel")
         held = np.array([o[1:] for o in obs.odom["robot2"] if o[0] >= obs.odom["robot2"][-1][0] - 3.0])
         stop = held[-1]
+        # CANCELED once the stop is over: its final pose is where the robot holds (it was where it was at the cancel)
+        final = res2.result().result.final_pose.pose.position
+        assert math.dist((final.x, final.y), stop) < 0.005, ((final.x, final.y), stop)
         # short of the goal (how far short depends on how late this observer's cancel reaches the running graph)
         assert np.linalg.norm(stop - far) > GOAL_TOLERANCE
         assert math.dist(stop, start) > 0.3

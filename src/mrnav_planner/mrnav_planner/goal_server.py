@@ -10,7 +10,8 @@ Per robot (fully qualified names):
   exists); a refused one ends at once with code REJECTED and the reason, and nothing moves. A goal
   for a busy robot ends the older one (ABORTED, "preempted by a newer goal"). Feedback once per
   simulated second; REACHED once the controller reports GOAL_REACHED on the new plan; a cancel
-  publishes a smooth stop where the robot is (it then holds there) and ends with CANCELED.
+  publishes a smooth stop where the robot is (it then holds there) and ends with CANCELED once the stop is
+  over (its final pose is where the robot holds).
 * subscription ``/<robot>/goal_pose`` (geometry_msgs/PoseStamped, RViz "2D Goal Pose"): the same goal
   without feedback or result.
 * subscriptions ``/mrnav/fleet_step`` (where every robot is, one message per step),
@@ -82,6 +83,7 @@ class _Goal:
     arrival_s: float = math.inf
     last_feedback: float = -math.inf
     planned_wall: Optional[float] = None
+    stop_end_s: float = math.inf  # canceled: when its smooth stop ends [s of simulated time] (then CANCELED)
 
 
 def _yaw_of(pose) -> Optional[float]:
@@ -156,6 +158,9 @@ class GoalServer:
     def _on_pose(self, name: str, t: float, pose: np.ndarray) -> None:
         self.pose[name], self.odom_t[name] = pose, t
         g = self.active.get(name)
+        if g is not None and t >= g.stop_end_s - 1e-9:  # a canceled goal's stop is over: it holds here
+            self._finish(g, CANCELED, "the robot stopped where it was and holds")  # (the code names it canceled)
+            return
         if g is not None and g.handle is not None and t - g.last_feedback >= FEEDBACK_PERIOD - 1e-9:
             g.last_feedback = t
             fb = NavigateToPose.Feedback()
@@ -180,7 +185,7 @@ class GoalServer:
               and name in self.table.stopped and not self._queued("released", name)):
             self._request(("released", name, "a replacement controller reports ready"))
         g = self.active.get(name)
-        if (g is not None and msg.state == ControllerStatus.GOAL_REACHED
+        if (g is not None and msg.state == ControllerStatus.GOAL_REACHED and not math.isfinite(g.stop_end_s)
                 and time_seconds(msg.header.stamp) >= g.arrival_s - 1e-6 and name in self.pose
                 and math.dist(self.pose[name][:2], g.xy) <= REACHED_DISTANCE):
             self._finish(g, REACHED, "")
@@ -275,7 +280,8 @@ class GoalServer:
 
     def _serve_queue(self) -> None:
         for g in list(self.active.values()):
-            if g.handle is not None and g.handle.is_cancel_requested and not self._queued("cancel", g.robot):
+            if (g.handle is not None and g.handle.is_cancel_requested and not math.isfinite(g.stop_end_s)
+                    and not self._queued("cancel", g.robot)):
                 self._request(("cancel", g.robot, g))
         if not self.queue:
             return
@@ -333,8 +339,10 @@ class GoalServer:
         _, name, g = item
         if self.active.get(name) is not g:
             return
-        self._publish(name, self.live.stop(self.table, name, t_s), f"canceled: stopping smoothly from {t_s:.2f} s")
-        self._finish(g, CANCELED, "the robot stops where it is and holds")  # (the code names it canceled)
+        stop = self.live.stop(self.table, name, t_s)
+        self._publish(name, stop, f"canceled: stopping smoothly from {t_s:.2f} s")
+        # CANCELED once the stop is over (as Nav2 ends a canceled goal): its final_pose is where the robot holds
+        g.stop_end_s = g.arrival_s = max(stop.end, t_s)
 
     def _serve_stopped(self, item: tuple, t_s: float) -> None:
         _, name, why = item

@@ -30,5 +30,5 @@ def goal_problem(scenario: Scenario, robot: str, goal, parked: Mapping[str, tupl
     for name, p in parked.items():
         if name != robot and math.dist(p[:2], (x, y)) < apart - 1e-9:
             return (f"goal ({x:.3f}, {y:.3f}) is {math.dist(p[:2], (x, y)):.3f} m from where robot {name} stands "
-                    f"parked ({p[0]:.3f}, {p[1]:.3f}), closer than two radii + clearance = {apart:.3f} m")
+                    f"or will stand parked, its destination ({p[0]:.3f}, {p[1]:.3f}), closer than two radii + clearance = {apart:.3f} m")
     return None
