@@ -179,3 +179,54 @@ def test_a_robot_far_off_its_path_is_stopped_as_lost_until_a_new_plan():
     assert s.update(2.2, np.array([0.2, 0.0, 0.0]), np.zeros(2)).state == State.FAULT  # latched, even back on it
     s.set_plan(straight_plan(t0=3.0, n=101))
     assert s.update(2.3, np.array([0.2, 1.5, 0.0]), np.zeros(2)).state == State.HOLDING  # a new plan: not lost
+
+
+def test_a_re_plan_carrying_only_the_recent_past_is_taken_over():
+    """The planner sends a re-plan without the past beyond a few seconds: the controller takes it over (state kept,
+    no reset) when it agrees with the current reference on the samples both have; not when it starts after the
+    latest odometry, nor off the sample grid, nor where it differs before the switch."""
+    class Spy(KanayamaController):
+        resets = 0
+
+        def reset(self):
+            Spy.resets += 1
+
+    def trimmed(t_from, t_switch, bend):
+        stamps = T * np.arange(101)
+        x = 0.1 * stamps
+        y = np.where(stamps >= t_switch, bend * (stamps - t_switch), 0.0)
+        keep = stamps >= t_from - 1e-9
+        return validate_plan("map", "map", stamps[keep], np.column_stack([x, y])[keep], np.zeros(keep.sum()))
+
+    s = TrackingSession(P, T, Spy(P))
+    s.set_plan(trimmed(0.0, 99.0, 0.0))
+    run(s, np.zeros(3), 0.0, 31)  # tracked up to t = 3.0 s
+    Spy.resets = 0
+    logs = s.set_plan(trimmed(1.0, 3.5, 0.02))  # from 1.0 s on, the same up to the switch at 3.5 s
+    assert Spy.resets == 0 and any("taken over" in text for _, text in logs)
+    assert s.t0 == pytest.approx(1.0)
+    out = s.update(3.1, np.array([0.31, 0.0, 0.0]), np.array([0.1, 0.1]))
+    assert out.state == State.TRACKING and np.allclose(out.ref_pose[:2], [0.31, 0.0])  # the same place on it
+    for plan in (trimmed(3.5, 3.6, 0.02),      # starts after the latest odometry
+                 trimmed(1.0, 2.0, 0.02)):     # differs before now
+        s2 = TrackingSession(P, T, Spy(P))
+        s2.set_plan(trimmed(0.0, 99.0, 0.0))
+        run(s2, np.zeros(3), 0.0, 31)
+        Spy.resets = 0
+        s2.set_plan(plan)
+        assert Spy.resets == 1
+
+
+def test_the_reference_in_force_is_stitched_from_the_plans_and_a_track_drops_its_past():
+    from mrnav_planner.live.fleet_table import Track
+    from mrnav_sim.launch.run_log import stitch_reference
+
+    old = (np.array([0.0, 0.1, 0.2, 0.3]), np.arange(12.0).reshape(4, 3))
+    new = (np.array([0.2, 0.3, 0.4]), -np.ones((3, 3)))
+    t, poses = stitch_reference(old, new)
+    assert np.allclose(t, [0.0, 0.1, 0.2, 0.3, 0.4]) and np.allclose(poses[:2], old[1][:2])
+    assert np.all(poses[2:] == -1)  # the new plan from its first stamp on
+    assert stitch_reference(None, new) is new and stitch_reference(old, (np.array([-1.0]), np.zeros((1, 3))))[0][0] == -1
+    tr = Track(np.arange(10) * 0.5, np.column_stack([np.arange(10.0), np.zeros(10)]))
+    assert tr.since(2.2).t[0] == 2.0 and len(tr.since(2.2).t) == 6  # from the sample at or before 2.2 s
+    assert tr.since(-1.0) is tr and tr.since(100.0).t.tolist() == [4.5]

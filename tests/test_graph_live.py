@@ -364,6 +364,9 @@ def test_task_list_two_tasks_per_robot(tmp_path, python_exe, ros_env, ros_domain
         step = np.abs(np.diff(np.column_stack([rows["v_left_cmd"], rows["v_right_cmd"]]), axis=0)).max(axis=1)
         k = int(np.argmax(step))
         assert step[k] <= 0.1, f"{robot}: wheel commands change by {step[k]:.3f} m/s at t = {rows['t'][k + 1]:.1f} s"
+        # the second task's plan carries only the last PLAN_HISTORY_S of the past, yet the run's reference is
+        # whole (stitched from the plans) and tracked closely from t = 0 to the end
+        assert np.all(np.isfinite(rows["x_ref"])) and np.max(np.hypot(rows["ex_map"], rows["ey_map"])) < 0.01, robot
     # the run ends with the last task: per-robot figures are against each robot's last goal
     by_name = {r["name"]: r for r in metrics["robots"]}
     assert all(by_name[r]["final_position_error_m"] <= 0.02 for r in scn.robot_names)

@@ -36,11 +36,11 @@ def test_progress_runs_on_with_simulated_time_while_tracking_and_only_then():
         assert progress_now(*args) == args[0]  # holding, homing, reached; no reference span; no stamp
 
 
-def test_a_robot_that_reached_a_goal_with_its_next_plan_out_says_when_that_plan_starts():
+def test_a_robot_that_reached_a_goal_with_its_next_plan_out_says_so():
     from mrnav_sim.launch.progress_line import shown_state
 
-    # reached at t = 30.2 s; the next task's plan switches at 31.5 s: not "goal reached" 2 m from its next goal
-    assert shown_state("goal reached", 30.2, 31.5) == "next plan at t = 31.5 s"
+    # reached at t = 30.2 s; the next task's plan came at 31.5 s: not "goal reached" 2 m from its next goal
+    assert shown_state("goal reached", 30.2, 31.5) == "next plan since t = 31.5 s"
     assert shown_state("goal reached", 30.2, 0.0) == "goal reached"  # the plan it reached
     assert shown_state("goal reached", 30.2, None) == "goal reached"
     assert shown_state("goal reached", math.nan, 31.5) == "goal reached"

@@ -65,6 +65,8 @@ REACHED_DISTANCE = 0.05  # [m] the controller's GOAL_REACHED counts for a goal t
 # [s] of simulated time before the plan that holds a replacement controller's robot starts: until then the controller
 # reports HOLDING (not GOAL_REACHED, which the launcher would count as the robot's arrival); it is replaced by the
 # robot's new plan as soon as the controller reports it taken
+PLAN_HISTORY_S = 5.0
+"""[s] of simulated time before now that a re-plan still carries (the reference the robot just drove)."""
 REPLACEMENT_HOLD_S = 3600.0
 
 
@@ -309,6 +311,9 @@ class GoalServer:
             self.start_client.call_async(Trigger.Request())
 
     def _publish(self, name: str, track: Track, note: str) -> None:
+        # without the past beyond PLAN_HISTORY_S: a plan kept every sample since t = 0 (8224 poses after 80 goals,
+        # and each goal took longer to plan and to take); the controllers take over on the samples both plans have
+        track = track.since(self.now - PLAN_HISTORY_S)
         self.table.tracks[name] = track
         self.destination[name] = tuple(track.xy[-1])
         self.plan_pubs[name].publish(self.path_message(track, self.scn.robot, self.dt, stamp=self.now))

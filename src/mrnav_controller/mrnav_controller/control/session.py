@@ -51,8 +51,10 @@ Take-over (re-planning at run time)
 -----------------------------------
 A re-planned reference keeps the current one unchanged up to its switch
 time (see :mod:`mrnav_planner.live.replan`). A new plan that starts at the
-same stamp as the current one and agrees with it on every reference sample
-up to one sample after the latest odometry is *taken over*: the recurrent
+same stamp as the current one, or a whole number of samples later but not
+after the latest odometry (a re-plan carries only the recent past), and agrees
+with it on every reference sample both have up to one sample after the latest
+odometry is *taken over*: the recurrent
 state of the controller is kept (no reset, so no jump in the commands), and
 the robot follows the new reference from the switch time on. Any other new
 plan starts afresh (controller reset).
@@ -272,15 +274,25 @@ class TrackingSession:
         return logs
 
     def _continues(self, old_plan: Optional[Plan], old_t0: float, old_poses: Optional[np.ndarray]) -> bool:
-        """True when the new reference equals the previous one (same start, same samples) up to one sample
-        after the latest odometry: a take-over, see the module docstring."""
-        if old_plan is None or old_poses is None or self.last_t is None or abs(old_t0 - self.t0) > 1e-9:
+        """True when the new reference equals the previous one on the samples both have, from the new one's start
+        (the same as the old one's, or a whole number of samples later, no later than the latest odometry: a re-plan
+        carries only the recent past) up to one sample after the latest odometry: a take-over, see the module
+        docstring."""
+        if old_plan is None or old_poses is None or self.last_t is None or not len(old_poses):
+            return False
+        shift = (self.t0 - old_t0) / self.dt
+        m = int(round(shift))
+        if m < 0 or abs(shift - m) > 1e-6 or self.t0 > self.last_t + 1e-9:
             return False
         upto = int(math.floor((self.last_t - self.t0) / self.dt + 0.5)) + 2
         if upto <= 0:
             return False
-        n = min(upto, len(old_poses))  # a robot past its old reference's end stands at its last sample
-        a, b = old_poses[:n], self.ref_poses[:n]
+        if m == 0:
+            n = min(upto, len(old_poses))  # a robot past its old reference's end stands at its last sample
+            a, b = old_poses[:n], self.ref_poses[:n]
+        else:  # (the old reference held at its last sample past its end)
+            n = min(upto, len(self.ref_poses))
+            a, b = old_poses[np.minimum(m + np.arange(n), len(old_poses) - 1)], self.ref_poses[:n]
         return len(a) == len(b) and np.allclose(a[:, :2], b[:, :2], atol=1e-9, rtol=0.0)
 
     @property

@@ -41,6 +41,14 @@ class Track:
         """Time of the last sample [s]."""
         return float(self.t[-1])
 
+    def since(self, t: float) -> "Track":
+        """The samples from the last one at or before ``t`` [s] on (all of them when ``t`` is before the first): the
+        track as it matters from ``t`` on, without its past."""
+        first = max(int(np.searchsorted(self.t, t + 1e-9, side="right")) - 1, 0)
+        if first == 0:
+            return self
+        return Track(self.t[first:].copy(), self.xy[first:].copy(), None if self.yaw is None else self.yaw[first:].copy())
+
     def until(self, t: float) -> "Track":
         """The samples with stamps before ``t`` [s] (at least the first one)."""
         keep = max(int(np.searchsorted(self.t, t - 1e-9)), 1)

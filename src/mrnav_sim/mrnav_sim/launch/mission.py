@@ -549,7 +549,7 @@ class Mission:
                                             "controller gone"))
                 continue
             # the distance to where the robot's latest plan ends: its scenario goal, a task's, a goal served
-            state = shown_state(STATE_NAMES.get(msg.state, "?"), monitor.status_stamp(n), monitor.plan_start(n)) \
+            state = shown_state(STATE_NAMES.get(msg.state, "?"), monitor.status_stamp(n), monitor.plan_received(n)) \
                 if msg else "no status"
             robots.append(RobotProgress(n, monitor.progress(n), monitor.distance_to_goal(n, monitor.plan_end(n)), state))
         return progress_line(monitor.sim_time, monitor.sim_time / wall if wall > 0 else 0.0, robots)

@@ -26,7 +26,7 @@ from mrnav_sim.ros import topics
 from mrnav_sim.launch.homing_time import HomingTimer
 from mrnav_sim.launch.progress_line import progress_now
 from mrnav_sim.ros.ros_conversions import path_arrays, time_seconds
-from mrnav_sim.launch.run_log import RobotLog
+from mrnav_sim.launch.run_log import RobotLog, stitch_reference
 from mrnav_sim.model.scenario import Scenario
 
 STATE_NAMES = {ControllerStatus.WAITING_FOR_PLAN: "waiting for plan", ControllerStatus.HOLDING: "holding",
@@ -78,7 +78,9 @@ class MissionMonitor(Node):
         self.dt = scenario.sample_time
         names = scenario.robot_names
         self.plans: dict[str, Path] = {}
-        self.references: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        self.references: dict[str, tuple[np.ndarray, np.ndarray]] = {}  # the reference in force over the run
+        self.plan_spans: dict[str, float] = {}  # [s] from the latest plan's first stamp to its last
+        self.plan_received_s: dict[str, float] = {}  # [s] simulated time at which the latest plan came
         self.status: dict[str, ControllerStatus] = {}
         self.status_wall: dict[str, float] = {}
         self.status_count = 0  # controller_status messages received so far (a change to look at)
@@ -128,9 +130,11 @@ class MissionMonitor(Node):
 
     def _on_plan(self, name: str, msg: Path) -> None:
         self.plans[name] = msg
+        self.plan_received_s[name] = self.sim_time
         if msg.poses:
             _, t, xy, yaw = path_arrays(msg)
-            self.references[name] = (t, np.column_stack([xy, yaw]))
+            self.plan_spans[name] = float(t[-1] - t[0])
+            self.references[name] = stitch_reference(self.references.get(name), (t, np.column_stack([xy, yaw])))
 
     def _on_planner_progress(self, msg: String) -> None:
         self.planner_progress = msg.data
@@ -205,15 +209,13 @@ class MissionMonitor(Node):
         msg = self.status.get(name)
         if msg is None:
             return None
-        ref = self.references.get(name)
-        span = float(ref[0][-1] - ref[0][0]) if ref is not None and len(ref[0]) else 0.0
+        span = self.plan_spans.get(name, 0.0)  # (the latest plan's: the controller's progress is along it)
         return progress_now(msg.progress, msg.state == ControllerStatus.TRACKING, time_seconds(msg.header.stamp),
                             self.sim_time, span)
 
-    def plan_start(self, name: str) -> Optional[float]:
-        """Stamp [s] of the first pose of robot ``name``'s latest plan (a re-plan's switch time); None before any."""
-        ref = self.references.get(name)
-        return float(ref[0][0]) if ref is not None and len(ref[0]) else None
+    def plan_received(self, name: str) -> Optional[float]:
+        """Simulated time [s] at which robot ``name``'s latest plan was received; None before any."""
+        return self.plan_received_s.get(name)
 
     def status_stamp(self, name: str) -> float:
         """Stamp [s] of robot ``name``'s latest controller status (NaN before any)."""

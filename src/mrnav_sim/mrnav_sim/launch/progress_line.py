@@ -32,15 +32,14 @@ def progress_now(progress: float, tracking: bool, stamp_s: float, now_s: float, 
     return float(min(1.0, progress + max(now_s - stamp_s, 0.0) / span_s))
 
 
-def shown_state(state: str, status_stamp_s: float, plan_start_s: Optional[float]) -> str:
+def shown_state(state: str, status_stamp_s: float, plan_received_s: Optional[float]) -> str:
     """The state a robot's progress line shows: its controller's ``state`` name, except when the controller
-    reached a goal (its status stamped ``status_stamp_s`` [s]) and a later plan, starting at ``plan_start_s`` [s]
-    (its first pose's stamp, the switch time of a re-plan), is already out: "next plan at t = ... s" (the
-    controller says "goal reached" until that plan starts moving it, while the distance shown is already to the
-    new plan's end)."""
-    if state == "goal reached" and plan_start_s is not None and math.isfinite(status_stamp_s) \
-            and plan_start_s > status_stamp_s:
-        return f"next plan at t = {plan_start_s:.1f} s"
+    reached a goal (its status stamped ``status_stamp_s`` [s]) and a later plan was received (at simulated time
+    ``plan_received_s`` [s]): "next plan since t = ... s" (the controller says "goal reached" until that plan starts
+    moving it, while the distance shown is already to the new plan's end)."""
+    if state == "goal reached" and plan_received_s is not None and math.isfinite(status_stamp_s) \
+            and plan_received_s > status_stamp_s + 1e-9:
+        return f"next plan since t = {plan_received_s:.1f} s"
     return state
 
 

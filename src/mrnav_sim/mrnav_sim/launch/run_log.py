@@ -29,6 +29,18 @@ def reference_at(ref_t: np.ndarray, ref_pose: np.ndarray, t: np.ndarray) -> np.n
     return ref_pose[np.clip(idx, 0, len(ref_t) - 1)]
 
 
+def stitch_reference(old, new):
+    """The reference in force over a run after a new plan: ``old`` (t (M,) [s], poses (M, 3)) before the new plan's
+    first stamp, then ``new`` (t (N,), poses (N, 3)); ``new`` itself without ``old`` (None). A re-plan carries only
+    the recent past of the robot's reference; the run's records need all of it."""
+    if old is None or not len(old[0]):
+        return new
+    keep = np.asarray(old[0]) < float(new[0][0]) - 1e-9
+    if not keep.any():
+        return new
+    return (np.concatenate([np.asarray(old[0])[keep], new[0]]), np.vstack([np.asarray(old[1])[keep], new[1]]))
+
+
 def tracking_errors(pose: np.ndarray, ref: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Errors of Eq. 6 for poses (K, 3) against references (K, 3): (robot-frame (K, 3), map-frame (K, 3)).
 

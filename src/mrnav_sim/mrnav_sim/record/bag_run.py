@@ -39,7 +39,7 @@ from mrnav_sim.launch.homing_time import HomingTimer
 from mrnav_sim.launch.metrics import mission_metrics
 from mrnav_sim.launch.task_list import last_reached
 from mrnav_sim.ros.ros_conversions import path_arrays, time_seconds
-from mrnav_sim.launch.run_log import RobotLog
+from mrnav_sim.launch.run_log import RobotLog, stitch_reference
 from mrnav_sim.model.scenario import Scenario, parse_scenario
 
 RUN_FORMAT = 1
@@ -183,7 +183,7 @@ def _rebuild(reader, scenario: Scenario, plan_report: dict, run: dict) -> BagRun
             name, kind = topic.strip("/").split("/", 1)
             if kind == topics.PLAN and msg.poses:
                 _, t, xy, yaw = path_arrays(msg)
-                refs[name] = (t, np.column_stack([xy, yaw]))
+                refs[name] = stitch_reference(refs.get(name), (t, np.column_stack([xy, yaw])))  # as the launcher
             elif kind == topics.CONTROLLER_STATUS:
                 homing[name].update(int(msg.state) == HOMING, time_seconds(msg.header.stamp))
                 if int(msg.state) == GOAL_REACHED and name not in goal_time:
