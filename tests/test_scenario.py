@@ -309,6 +309,11 @@ def test_duplicate_robot_names():
     doc = valid_doc()
     doc["robots"][1]["name"] = "a"
     assert problems_of(doc) == ["robots[1].name: duplicate robot name 'a'"]
+    # a further problem of either names it by its index too ("robots a and a" said neither which)
+    doc["robots"][1]["goal"] = list(doc["robots"][0]["goal"])
+    got = problems_of(doc)
+    assert got[0] == "robots[1].name: duplicate robot name 'a'"
+    assert got[1].startswith("robots a (robots[0]) and a (robots[1]): goals are 0.000 m apart"), got
 
 
 # --------------------------------------------------------------------------- files
@@ -359,7 +364,7 @@ def test_several_problems_are_all_reported_in_one_error(tmp_path):
         "robot: unknown key 'mass' (allowed: max_wheel_speed, radius, wheel_base, wheel_radius)",
         "obstacles[0].radius: must be > 0, got -1",
         "robots[1].name: duplicate robot name 'a'",
-        "robot a: start [11.0, 1.0] is outside the workspace [0.0, 0.0, 10.0, 10.0]",
+        "robot a (robots[0]): start [11.0, 1.0] is outside the workspace [0.0, 0.0, 10.0, 10.0]",
     ]
     assert problems_of(doc) == expected
     path = tmp_path / "many.yaml"

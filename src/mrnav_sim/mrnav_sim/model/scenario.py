@@ -324,6 +324,7 @@ def parse_scenario(doc: Any, source: str = "<memory>") -> Scenario:
                         f"(all lengths are in metres)")
 
     robots: list[RobotTask] = []
+    indices: list[int] = []  # each robot's index in the file's list (named in messages where names repeat)
     robots_raw = top.get("robots")
     if "robots" in top:
         if not isinstance(robots_raw, list) or not robots_raw:
@@ -352,23 +353,27 @@ def parse_scenario(doc: Any, source: str = "<memory>") -> Scenario:
                     robots.append(RobotTask(name=rname, start=(start[0], start[1]), goal=(goal[0], goal[1]),
                                             start_yaw=start[2] if len(start) == 3 else None,
                                             goal_yaw=goal[2] if len(goal) == 3 else None))
+                    indices.append(i)
 
     margin = robot.radius + clearance if clearance is not None else None
-    for r in robots:
+    names = [r.name for r in robots]
+    # a robot as the messages below name it: by its name, with its index where another robot has the same name
+    tags = [n if names.count(n) == 1 else f"{n} (robots[{k}])" for n, k in zip(names, indices)]
+    for r, tag in zip(robots, tags):
         for label, p in (("start", r.start), ("goal", r.goal)):
             pt = np.asarray([p])
             if ws is not None:
                 wall = float(wall_distance(ws.bounds, pt)[0])
                 if wall < 0.0:
-                    chk.add(f"robot {r.name}: {label} {list(p)} is outside the workspace {list(ws.bounds)}")
+                    chk.add(f"robot {tag}: {label} {list(p)} is outside the workspace {list(ws.bounds)}")
                 elif margin is not None and wall < margin:
-                    chk.add(f"robot {r.name}: {label} {list(p)} is {wall:.3f} m from a wall, closer than "
+                    chk.add(f"robot {tag}: {label} {list(p)} is {wall:.3f} m from a wall, closer than "
                             f"radius + clearance = {margin:.3f} m")
             if obstacles and margin is not None:
                 d = float(min_signed_distance(obstacles, pt)[0])
                 if d < margin:
                     where = "inside an obstacle" if d < 0 else f"{d:.3f} m from an obstacle"
-                    chk.add(f"robot {r.name}: {label} {list(p)} is {where}, closer than radius + clearance "
+                    chk.add(f"robot {tag}: {label} {list(p)} is {where}, closer than radius + clearance "
                             f"= {margin:.3f} m")
     # Starts pairwise, and goals pairwise, keep two radii + clearance (the robots stand there together).
     # A goal may coincide with another robot's start (swaps, rotations, queues): the planner times them.
@@ -380,7 +385,7 @@ def parse_scenario(doc: Any, source: str = "<memory>") -> Scenario:
                 pa, pb = getattr(a, label), getattr(b, label)
                 dist = math.dist(pa, pb)
                 if dist < apart - 1e-9:
-                    chk.add(f"robots {a.name} and {b.name}: {label}s are {dist:.3f} m apart, closer than "
+                    chk.add(f"robots {tags[i]} and {tags[j]}: {label}s are {dist:.3f} m apart, closer than "
                             f"two radii + clearance = {apart:.3f} m")
 
     disturbances, problems = parse_disturbances(top.get("disturbances"))
