@@ -258,3 +258,22 @@ def test_tightening_that_skips_settled_vertices_equals_trying_every_vertex(seed)
         assert np.array_equal(fast, plain)
         tried += len(path) > 3 and not np.array_equal(fast, path)
     assert tried >= 3, "the test needs paths with several vertices that move"
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_every_robot_without_a_path_is_named(workers):
+    """A wall with a gap too narrow for any robot: both robots have no path, and the error names both (it named
+    the first only), in this process and from the forked workers alike."""
+    from mrnav_planner.config import PlannerConfig
+
+    scn = parse_scenario({
+        "name": "blocked", "workspace": {"xmin": 0.0, "ymin": 0.0, "xmax": 4.0, "ymax": 3.0},
+        "obstacles": [{"type": "rectangle", "min": [1.9, 0.0], "max": [2.1, 1.35]},
+                      {"type": "rectangle", "min": [1.9, 1.65], "max": [2.1, 3.0]}],
+        "robots": [{"name": "r1", "start": [0.5, 1.5], "goal": [3.5, 1.5]},
+                   {"name": "r2", "start": [0.5, 0.5], "goal": [3.5, 2.5]},
+                   {"name": "r3", "start": [0.5, 2.5], "goal": [1.5, 2.5]}]})  # r3 stays on its side: fine
+    with pytest.raises(PlanningError) as info:
+        plan(scn, config=PlannerConfig(solo_workers=workers, solo_workers_from=2))
+    assert info.value.robot == "r1"
+    assert "robot r2 has none either" in info.value.reason and "r3" not in info.value.reason

@@ -219,7 +219,10 @@ def solo_paths(scn: Scenario, cfg: PlannerConfig, model: SafeModel, seeds: list,
 
     def job(i: int):
         before = set(quarter_orbits.cached_trees(model))
-        single = plan_single(scn, cfg, scn.robots[i], model, scn.obstacles, np.random.default_rng(seeds[i]))
+        try:
+            single = plan_single(scn, cfg, scn.robots[i], model, scn.obstacles, np.random.default_rng(seeds[i]))
+        except PlanningError as exc:  # (every robot is tried: the error names all that have no path)
+            single = exc
         if workers == 1:
             return single, {}
         return single, {k: t for k, t in quarter_orbits.cached_trees(model).items() if k not in before}
@@ -232,4 +235,10 @@ def solo_paths(scn: Scenario, cfg: PlannerConfig, model: SafeModel, seeds: list,
             progress(f"paths: {i + 1}/{n} robots planned alone, {last - t0:.1f} s"
                      + (f" ({workers} worker processes)" if workers > 1 else ""))
 
-    return [single for single, _trees in parallel.ordered_map(job, n, workers, done)]
+    singles = [single for single, _trees in parallel.ordered_map(job, n, workers, done)]
+    failed = [s for s in singles if isinstance(s, PlanningError)]
+    if failed:
+        first, others = failed[0], failed[1:]
+        raise PlanningError(first.robot, first.reason + "".join(
+            f"; robot {e.robot} has none either: {e.reason}" for e in others))
+    return singles
