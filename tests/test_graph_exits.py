@@ -81,8 +81,8 @@ def test_mernn_turns_back_onto_its_reference_from_a_yaw_offset(tmp_path, python_
 
 def test_feedforward_from_the_offset_drives_into_the_wall(tmp_path, python_exe, ros_env, ros_domain_id):
     # The same start with --controller feedforward: the 0.35 rad heading error is never corrected, the robot
-    # crosses the wall 0.5 m away (contact: exit 1, in metrics.json and the summary) and the go-to-goal law
-    # after the reference's end does the rest (homing steps counted).
+    # crosses the wall 0.5 m away (contact: exit 1, in metrics.json and the summary) and, once fault_distance (1 m)
+    # off its path, is stopped as lost (FAULT, zero speed) instead of homing blindly through the wall again.
     code, out, metrics = bringup(python_exe, ros_env, ros_domain_id, tmp_path / "run", "--scenario", str(OFFSET),
                                  "--controller", "feedforward")
     assert code == 1, out
@@ -93,8 +93,9 @@ def test_feedforward_from_the_offset_drives_into_the_wall(tmp_path, python_exe, 
     assert "robot-wall contact of robot1" in metrics["failures"]["collision"] and "MISSION FAILED" in out
     assert metrics["min_obstacle_clearance_m"] < 0
     (robot,) = metrics["robots"]
-    assert robot["homing_steps"] > 20 and robot["missed_deadlines"] == 0
-    assert robot["max_abs_error_y_m"] > 0.5
+    assert robot["homing_steps"] == 0 and robot["missed_deadlines"] == 0 and not robot["reached_goal"]
+    assert metrics["failures"]["robot1"].startswith("controller FAULT: lost: 1.00 m off its path"), metrics["failures"]
+    assert 0.5 < robot["max_abs_error_y_m"] < 1.1  # it stopped there
     log = node_log(tmp_path / "run", "controller_robot1")
     assert "feedforward controller for robot1:" in log and "model" not in log.split("controller for robot1")[1][:20]
 
