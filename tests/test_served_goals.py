@@ -35,3 +35,19 @@ def test_a_task_list_run_is_scored_against_each_robots_last_task_goal_and_yaw():
     assert scored.task(r2).goal == (1.0, 6.3) and scored.task(r2).goal_yaw is None  # a last task without a yaw
     assert scored.task(r3).goal == scn.task(r3).start and scored.task(r3).goal_yaw is None  # no task: it holds
     assert [scored.task(n).start for n in scored.robot_names] == [scn.task(n).start for n in scn.robot_names]
+
+
+def test_a_task_lists_problems_are_listed_one_per_line_as_a_scenarios():
+    import pytest
+
+    from mrnav_sim.launch.task_list import TaskListError, parse_tasks
+
+    scn = load_scenario(PAPER)
+    with pytest.raises(TaskListError) as info:
+        parse_tasks([{"robot": "robot9", "goal": [3, 2]}, {"robot": "robot1", "goal": [3.0]}], scn, "t.yaml")
+    lines = str(info.value).splitlines()
+    assert lines[0] == "task list t.yaml:" and lines[1].startswith("  - task 0: robot 'robot9'")
+    assert lines[2].startswith("  - task 1: goal must be")
+    with pytest.raises(TaskListError) as info:
+        parse_tasks([{"robot": "robot9", "goal": [3, 2]}], scn, "t.yaml")
+    assert str(info.value).startswith("task list t.yaml: task 0: robot 'robot9'")  # one: on the line

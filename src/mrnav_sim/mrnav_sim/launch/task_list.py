@@ -31,7 +31,10 @@ class TaskListError(ValueError):
 
     def __init__(self, source: str, problems: list[str]):
         self.problems = problems
-        super().__init__(f"task list {source}: " + "; ".join(problems))
+        # one problem on the line, several one per line (as a scenario's); task N is the list's entry N, from 0, as
+        # metrics.json's tasks[].index
+        text = f" {problems[0]}" if len(problems) == 1 else "\n" + "\n".join(f"  - {p}" for p in problems)
+        super().__init__(f"task list {source}:{text}")
 
 
 @dataclass(frozen=True)
