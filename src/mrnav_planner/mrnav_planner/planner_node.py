@@ -28,7 +28,6 @@ import sys
 from types import SimpleNamespace
 from typing import Optional
 
-
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point, PoseStamped
 from nav_msgs.msg import Path
