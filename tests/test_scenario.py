@@ -402,3 +402,30 @@ def test_bow_tie_polygon_is_reported_as_crossing_edges():
     doc["obstacles"] = [{"type": "polygon", "vertices": [[4.0, 4.0], [6.0, 6.0], [6.0, 4.0], [4.0, 6.0]]}]
     assert problems_of(doc) == ["obstacles[0]: polygon edges cross each other (vertices must trace a simple "
                                 "polygon)"]
+
+
+def test_lengths_in_centimetres_are_hinted():
+    doc = valid_doc()
+    doc["clearance"] = 5  # 5 cm given as 5 (m): every start and goal fails, and the last problem says why
+    got = problems_of(doc)
+    assert any("radius + clearance" in p for p in got)
+    assert got[-1].startswith("clearance: 5 m, which the starts and goals above fail by, is a metre or more")
+    assert "centimetres given for metres?" in got[-1]
+    doc = valid_doc()
+    doc["robot"] = {"radius": 15, "wheel_base": 0.2}
+    assert any(p.startswith("robot.radius: 15 m is more than 10 times the wheel_base 0.2 m") for p in problems_of(doc))
+    doc = valid_doc()
+    doc["clearance"] = 0.5  # below a metre: the placements that fail by it get no hint
+    doc["robots"][0]["start"] = [5.0, 3.5]  # 1.5 m from the pillar's centre, 0.5 m from its edge
+    got = problems_of(doc)
+    assert any("radius + clearance" in p for p in got) and not [p for p in got if p.startswith("clearance:")], got
+
+
+def test_an_actuator_lag_in_milliseconds_is_refused_with_a_hint():
+    doc = valid_doc()
+    doc["disturbances"] = {"actuator_time_constant_s": 100}
+    got = problems_of(doc)
+    assert got == ["disturbances.actuator_time_constant_s: 100 s is more than 5 s, not a wheel actuator's lag (it is "
+                   "in seconds, usually 0.02 to 0.3: milliseconds given?)"], got
+    doc["disturbances"] = {"actuator_time_constant_s": 0.2}
+    assert parse_scenario(doc).disturbances.actuator_time_constant_s == 0.2

@@ -54,6 +54,8 @@ from mrnav_sim.model.text_file import read_text
 ROBOT_NAME_RE = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
 
 MAX_SAMPLE_TIME = 1.0
+MAX_RADIUS_PER_WHEEL_BASE = 10.0  # a robot's radius beyond this many wheel bases is a unit slip, not a robot
+CLEARANCE_HINT_M = 1.0  # [m] a clearance this large that makes starts or goals fail is hinted as centimetres
 """Longest sample time T [s] a scenario may have: a control period beyond it is a unit slip, not a robot."""
 TOP_KEYS = {"name", "workspace", "sample_time", "robot", "clearance", "nominal_speed", "obstacles", "robots",
             "disturbances"}
@@ -299,6 +301,9 @@ def parse_scenario(doc: Any, source: str = "<memory>") -> Scenario:
                     if v is not None:
                         values[key] = v
             robot = RobotParams(**{**robot.__dict__, **values})
+    if robot.radius > MAX_RADIUS_PER_WHEEL_BASE * robot.wheel_base:
+        chk.add(f"robot.radius: {robot.radius:g} m is more than {MAX_RADIUS_PER_WHEEL_BASE:g} times the wheel_base "
+                f"{robot.wheel_base:g} m (lengths are in metres: centimetres given for metres?)")
     if nominal_speed is not None and nominal_speed > robot.max_wheel_speed:
         chk.add(f"nominal_speed: {nominal_speed:g} m/s exceeds robot.max_wheel_speed {robot.max_wheel_speed:g} m/s")
 
@@ -375,6 +380,9 @@ def parse_scenario(doc: Any, source: str = "<memory>") -> Scenario:
                     where = "inside an obstacle" if d < 0 else f"{d:.3f} m from an obstacle"
                     chk.add(f"robot {tag}: {label} {list(p)} is {where}, closer than radius + clearance "
                             f"= {margin:.3f} m")
+    if clearance is not None and clearance >= CLEARANCE_HINT_M and any("radius + clearance" in p for p in chk.problems):
+        chk.add(f"clearance: {clearance:g} m, which the starts and goals above fail by, is a metre or more "
+                f"(lengths are in metres: centimetres given for metres?)")
     # Starts pairwise, and goals pairwise, keep two radii + clearance (the robots stand there together).
     # A goal may coincide with another robot's start (swaps, rotations, queues): the planner times them.
     apart = 2.0 * robot.radius + (clearance if clearance is not None else 0.0)

@@ -57,6 +57,7 @@ from mrnav_sim.model.text_file import read_text
 
 KEYS = ("seed", "actuator_time_constant_s", "wheel_accel_limit_mps2", "wheel_noise", "wheel_slip_bias",
         "command_latency_steps", "command_drop_probability", "odom_drift", "odom_noise", "correction_period_s")
+MAX_TIME_CONSTANT_S = 5.0  # [s] the longest actuator lag a profile may ask for (beyond: milliseconds given for seconds)
 MAX_LATENCY_STEPS = 50  # [steps] the longest command latency a profile may ask for (5 s at T = 0.1 s)
 DRIFT_KEYS = ("position_m_per_sqrt_s", "yaw_rad_per_sqrt_s")
 NOISE_KEYS = ("position_m", "yaw_rad")
@@ -192,7 +193,13 @@ def parse_disturbances(doc: Any, where: str = "disturbances") -> tuple[Optional[
             values[key] = integer(key, value)
         elif key == "command_latency_steps":  # (the controllers' predictor runs this many steps ahead every step)
             values[key] = integer(key, value, MAX_LATENCY_STEPS)
-        elif key in ("actuator_time_constant_s", "wheel_accel_limit_mps2", "correction_period_s"):
+        elif key == "actuator_time_constant_s":
+            values[key] = number(key, value)
+            if values[key] is not None and values[key] > MAX_TIME_CONSTANT_S:
+                problems.append(f"{where}.{key}: {values[key]:g} s is more than {MAX_TIME_CONSTANT_S:g} s, not a "
+                                f"wheel actuator's lag (it is in seconds, usually 0.02 to 0.3: milliseconds given?)")
+                values[key] = None
+        elif key in ("wheel_accel_limit_mps2", "correction_period_s"):
             values[key] = number(key, value)
         elif key == "wheel_noise":
             values[key] = number(key, value, 0.0, 0.5)
