@@ -292,12 +292,20 @@ def test_live_fleet_serves_goals(tmp_path, python_exe, ros_env, ros_domain_id):
         # with --no-wait it exits once the goal is checked: 2 refused, 0 planned (its first feedback)
         bad = _goal_command(ex, python_exe, ros_env, ros_domain_id, "robot1", 1.2, 1.5, "--no-wait")
         assert bad.returncode == 2 and "result: rejected" in bad.stdout, bad.stdout + bad.stderr
-        planned = _goal_command(ex, python_exe, ros_env, ros_domain_id, "robot1", 3.0, 2.0, "--no-wait")
+        planned = _goal_command(ex, python_exe, ros_env, ros_domain_id, "robot1", 5.9, 1.1, "--no-wait")
         assert planned.returncode == 0 and "planned: the robot drives to the goal" in planned.stdout, \
             planned.stdout + planned.stderr
-        good = _goal_command(ex, python_exe, ros_env, ros_domain_id, "robot1", 3.0, 2.0)  # (ends the one above)
+        # a goal 3 m or more from wherever robot1 is on its way (it may be there already: lockstep outruns the
+        # start of a command): it ends the one above, and its feedback comes once planned and once per second
+        good = _goal_command(ex, python_exe, ros_env, ros_domain_id, "robot1", 3.0, 2.0)
         assert good.returncode == 0 and "result: reached" in good.stdout, good.stdout + good.stderr
-        assert "feedback: robot1 at" in good.stdout
+        lines = [ln for ln in good.stdout.splitlines() if ln.startswith("feedback: robot1 at")]
+        assert len(lines) >= 2, good.stdout
+        _wait_at(ex, obs, "robot1", (3.0, 2.0))
+        # the same goal again, where robot1 stands: reached at once, and its feedback (sent when planned) came first
+        again = _goal_command(ex, python_exe, ros_env, ros_domain_id, "robot1", 3.0, 2.0)
+        assert again.returncode == 0, again.stdout + again.stderr
+        assert re.search(r"accepted: .*\n(feedback: robot1 at .*\n)+result: reached", again.stdout), again.stdout
         _wait_at(ex, obs, "robot1", (3.0, 2.0))
         wall_live = time.monotonic() - wall_live
         run.proc.send_signal(signal.SIGINT)

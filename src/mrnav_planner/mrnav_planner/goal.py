@@ -180,6 +180,8 @@ def _send(args: argparse.Namespace, executor, client, name: str, domain: int) ->
         if not result_future.done():
             print("mrnav-goal: canceled", flush=True)
             return EXIT_NOT_REACHED
+    for _ in range(5):  # feedback sent just before the result may come just after it: print it first
+        executor.spin_once(timeout_sec=0.01)
     res = result_future.result().result
     print(result_line(res.code, res.reason, res.final_position_error), flush=True)
     return {0: EXIT_REACHED, 1: EXIT_REJECTED}.get(int(res.code), EXIT_NOT_REACHED)

@@ -8,8 +8,8 @@ Per robot (fully qualified names):
 * action server ``/<robot>/navigate_to_pose`` (mrnav_msgs/action/NavigateToPose): every goal is
   accepted, then checked (frame ``map``, :func:`mrnav_planner.live.goal_check.goal_problem`, a path
   exists); a refused one ends at once with code REJECTED and the reason, and nothing moves. A goal
-  for a busy robot ends the older one (ABORTED, "preempted by a newer goal"). Feedback once per
-  simulated second; REACHED once the controller reports GOAL_REACHED on the new plan; a cancel
+  for a busy robot ends the older one (ABORTED, "preempted by a newer goal"). Feedback as soon as
+  the goal is planned, then once per simulated second; REACHED once the controller reports GOAL_REACHED on the new plan; a cancel
   publishes a smooth stop where the robot is (it then holds there) and ends with CANCELED once the stop is
   over (its final pose is where the robot holds).
 * subscription ``/<robot>/goal_pose`` (geometry_msgs/PoseStamped, RViz "2D Goal Pose"): the same goal
@@ -163,15 +163,22 @@ class GoalServer:
         if g is not None and t >= g.stop_end_s - 1e-9:  # a canceled goal's stop is over: it holds here
             self._finish(g, CANCELED, "the robot stopped where it was and holds")  # (the code names it canceled)
             return
-        if g is not None and g.handle is not None and t - g.last_feedback >= FEEDBACK_PERIOD - 1e-9:
-            g.last_feedback = t
-            fb = NavigateToPose.Feedback()
-            fb.current_pose = self._pose_msg(name)
-            fb.distance_remaining = float(math.dist(pose[:2], g.xy))
-            fb.estimated_time_remaining = float(max(g.arrival_s - t, 0.0)) if math.isfinite(g.arrival_s) else -1.0
-            fb.navigation_time = float(max(t - g.accepted_sim, 0.0))
-            fb.controller_state = int(self.state.get(name, 0))
-            g.handle.publish_feedback(fb)
+        if g is not None and t - g.last_feedback >= FEEDBACK_PERIOD - 1e-9:
+            self._feedback(g)
+
+    def _feedback(self, g: _Goal) -> None:
+        """Send an action goal its feedback from the robot's latest pose (goal_pose goals have no handle)."""
+        if g.handle is None or g.robot not in self.pose:
+            return
+        t = self.odom_t[g.robot]
+        g.last_feedback = t
+        fb = NavigateToPose.Feedback()
+        fb.current_pose = self._pose_msg(g.robot)
+        fb.distance_remaining = float(math.dist(self.pose[g.robot][:2], g.xy))
+        fb.estimated_time_remaining = float(max(g.arrival_s - t, 0.0)) if math.isfinite(g.arrival_s) else -1.0
+        fb.navigation_time = float(max(t - g.accepted_sim, 0.0))
+        fb.controller_state = int(self.state.get(g.robot, 0))
+        g.handle.publish_feedback(fb)
 
     def _on_status(self, name: str, msg: ControllerStatus) -> None:
         self.state[name] = int(msg.state)
@@ -339,6 +346,9 @@ class GoalServer:
         self._publish(name, got.track, f"goal ({g.xy[0]:.2f}, {g.xy[1]:.2f}) from {t_s:.2f} s, arrival "
                                        f"{got.arrival_s:.1f} s, planned in {1000 * got.seconds:.0f} ms"
                                        + (f" ({'; '.join(got.notes)})" if got.notes else ""))
+        # the first feedback says "planned" at once: before any result, however near the goal is (the client's
+        # --no-wait waits for it; a goal where the robot stands could otherwise be reached before a pose came)
+        self._feedback(g)
 
     def _serve_cancel(self, item: tuple, t_s: float) -> None:
         _, name, g = item
