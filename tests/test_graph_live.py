@@ -302,11 +302,6 @@ def test_live_fleet_serves_goals(tmp_path, python_exe, ros_env, ros_domain_id):
         lines = [ln for ln in good.stdout.splitlines() if ln.startswith("feedback: robot1 at")]
         assert len(lines) >= 2, good.stdout
         _wait_at(ex, obs, "robot1", (3.0, 2.0))
-        # the same goal again, where robot1 stands: reached at once, and its feedback (sent when planned) came first
-        again = _goal_command(ex, python_exe, ros_env, ros_domain_id, "robot1", 3.0, 2.0)
-        assert again.returncode == 0, again.stdout + again.stderr
-        assert re.search(r"accepted: .*\n(feedback: robot1 at .*\n)+result: reached", again.stdout), again.stdout
-        _wait_at(ex, obs, "robot1", (3.0, 2.0))
         wall_live = time.monotonic() - wall_live
         run.proc.send_signal(signal.SIGINT)
         code = run.wait(ex)

@@ -346,8 +346,7 @@ class GoalServer:
         self._publish(name, got.track, f"goal ({g.xy[0]:.2f}, {g.xy[1]:.2f}) from {t_s:.2f} s, arrival "
                                        f"{got.arrival_s:.1f} s, planned in {1000 * got.seconds:.0f} ms"
                                        + (f" ({'; '.join(got.notes)})" if got.notes else ""))
-        # the first feedback says "planned" at once: before any result, however near the goal is (the client's
-        # --no-wait waits for it; a goal where the robot stands could otherwise be reached before a pose came)
+        # the first feedback says "planned" at once (mrnav-goal --no-wait waits for it), not at the next pose
         self._feedback(g)
 
     def _serve_cancel(self, item: tuple, t_s: float) -> None:
