@@ -192,3 +192,21 @@ def test_two_outputs_in_one_file_are_refused(tmp_path, capsys):
             main(["--scenario", scenario, "--out", str(out), *extra])
         assert exc.value.code == 2 and "name the same file" in capsys.readouterr().err
     assert not list(tmp_path.iterdir())
+
+
+def test_an_output_that_is_an_input_is_refused(tmp_path, capsys):
+    """``--out`` (or a figure) naming the scenario or the --params file would overwrite what the command read."""
+    scenario = tmp_path / "my.yaml"
+    scenario.write_text((CONFIG / "swap_two_robots.yaml").read_text())
+    params = tmp_path / "params.yaml"
+    params.write_text("/**:\n  ros__parameters: {ramp_time: 2.0}\n")
+    before = scenario.read_text(), params.read_text()
+    for flag, out in (("--out", scenario), ("--plot", params), ("--fleet-plot", scenario)):
+        argv = ["--scenario", str(scenario), "--params", str(params), "--out", str(tmp_path / "p.json")]
+        argv = [*argv, flag, str(out)] if flag != "--out" else [*argv[:-1], str(out)]
+        with pytest.raises(SystemExit) as exc:
+            main(argv)
+        err = capsys.readouterr().err
+        assert exc.value.code == 2 and f"{flag} {out} is the " in err and "file: it would be overwritten" in err, err
+    assert (scenario.read_text(), params.read_text()) == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["my.yaml", "params.yaml"]

@@ -115,7 +115,8 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_INVALID
     try:
         made = check_output_files((("--out", args.out, ()), ("--plot", args.plot, FIGURE_SUFFIXES),
-                                   ("--fleet-plot", args.fleet_plot, FIGURE_SUFFIXES)))
+                                   ("--fleet-plot", args.fleet_plot, FIGURE_SUFFIXES)),
+                                  inputs=(("--scenario", args.scenario), ("--params", args.params)))
     except OutputError as exc:
         parser.error(str(exc))
     try:

@@ -46,7 +46,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import sys
 from pathlib import Path
 
@@ -161,15 +160,10 @@ def main(argv=None) -> int:
         return 3
     if args.controller == "mernn" and not args.no_predictor:
         controller = with_actuator_model(controller, params, dt, disturbances)
-    inputs = {os.path.realpath(p): flag for flag, p in (("--reference", args.reference), ("--model", args.model),
-                                                           ("--disturbances", args.disturbances)) if p is not None}
-    for flag, path in (("--out", args.out), ("--plot", args.plot)):
-        if path is not None and os.path.realpath(path) in inputs:
-            print(f"error: {flag} {path} is the {inputs[os.path.realpath(path)]} file: it would be overwritten",
-                  file=sys.stderr)
-            return 2
     try:
-        check_output_files((("--out", args.out, ()), ("--plot", args.plot, FIGURE_SUFFIXES)))
+        check_output_files((("--out", args.out, ()), ("--plot", args.plot, FIGURE_SUFFIXES)),
+                           inputs=(("--reference", args.reference), ("--model", args.model),
+                                   ("--disturbances", args.disturbances)))
     except OutputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

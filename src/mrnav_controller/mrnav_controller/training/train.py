@@ -202,7 +202,8 @@ def main(argv=None) -> int:
     report_path, figures = Path(f"{stem}_report.json"), (Path(f"{stem}_mse.png"), Path(f"{stem}_accuracy.png"))
     try:  # the model and every file beside it, before the training
         check_output_files((("--out", out, (".json",)), ("the report", report_path, ()),
-                            *(() if args.no_plots else (("a figure", f, ()) for f in figures))))
+                            *(() if args.no_plots else (("a figure", f, ()) for f in figures))),
+                           inputs=(("--config", args.config),))
     except OutputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

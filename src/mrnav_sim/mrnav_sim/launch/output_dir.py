@@ -83,11 +83,12 @@ def output_file_problem(path, suffixes: tuple = ()) -> Optional[str]:
     return None
 
 
-def check_output_files(outputs) -> list:
+def check_output_files(outputs, inputs=()) -> list:
     """Check a command's output files before its work: every ``(flag, path, suffixes)`` of ``outputs`` (a path
     None is skipped) is first checked by :func:`output_file_problem`, and only when all pass is each made sure to
     be writable by :func:`check_output_file` (which creates its folder): a refused path creates no folder for
-    the others.
+    the others. No output may be one of the command's ``inputs`` (``(flag, path)`` pairs, a path None skipped):
+    writing it would destroy what the command read.
 
     Returns
     -------
@@ -99,9 +100,14 @@ def check_output_files(outputs) -> list:
     ------
     OutputError
         Naming the flag and the path, for the first that cannot be written (the folders made for the ones
-        before it are removed again), or the two flags that name the same file.
+        before it are removed again), or the two flags that name the same file, or the output and the input
+        it would overwrite.
     """
     outputs = [(flag, path, suffixes) for flag, path, suffixes in outputs if path is not None]
+    read = {os.path.realpath(path): flag for flag, path in inputs if path is not None}
+    for flag, path, _ in outputs:
+        if os.path.realpath(path) in read:
+            raise OutputError(f"{flag} {path} is the {read[os.path.realpath(path)]} file: it would be overwritten")
     for flag, path, suffixes in outputs:
         problem = output_file_problem(path, suffixes)
         if problem:
