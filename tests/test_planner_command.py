@@ -210,3 +210,17 @@ def test_an_output_that_is_an_input_is_refused(tmp_path, capsys):
         assert exc.value.code == 2 and f"{flag} {out} is the " in err and "file: it would be overwritten" in err, err
     assert (scenario.read_text(), params.read_text()) == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["my.yaml", "params.yaml"]
+
+
+def test_the_command_prints_the_fleet_line_notes_and_files(tmp_path, capsys):
+    """After the robots' lines: the planned makespan and sum of arrivals (the references' ends, as in the JSON),
+    the fleet's notes and the files written."""
+    out, fig = tmp_path / "p.json", tmp_path / "f.png"
+    assert main(["--scenario", str(CONFIG / "swap_two_robots.yaml"), "--out", str(out), "--fleet-plot", str(fig)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    doc = json.loads(out.read_text())
+    ends = [r["reference"]["t"][-1] for r in doc["robots"]]
+    fleet = next(ln for ln in lines if ln.startswith("fleet: "))
+    assert f"planned makespan {max(ends):.1f} s" in fleet and f"sum of arrivals {sum(ends):.1f} s" in fleet, fleet
+    assert [ln[len("note: "):] for ln in lines if ln.startswith("note: ")] == doc["notes"]
+    assert lines[-1] == f"wrote {out}, {fig}" and fig.is_file()

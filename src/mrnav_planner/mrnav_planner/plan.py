@@ -131,14 +131,23 @@ def main(argv: list[str] | None = None) -> int:
         extra = f"; {'; '.join(r.notes)}" if r.notes else ""
         print(f"{r.name}: {r.length_m:.3f} m, {len(r.reference.t)} samples, start delay {r.start_delay_s:.1f} s, "
               f"{r.iterations} PSO iterations, {1000 * r.planning_time_s:.0f} ms{extra}")
+    ends = [float(r.reference.t[-1]) for r in result.robots]
+    print(f"fleet: planned makespan {max(ends):.1f} s (last planned arrival), sum of arrivals {sum(ends):.1f} s, "
+          f"{len(ends)} robot(s)")
+    for note in result.notes:
+        print(f"note: {note}")
+    wrote = [args.out]
     if args.plot:
         from mrnav_planner.figures.plot import plot_plan
 
         plot_plan(scenario, result, args.plot)
+        wrote.append(args.plot)
     if args.fleet_plot:
         from mrnav_planner.figures.fleet_plot import plot_fleet
 
         plot_fleet(scenario, result, args.fleet_plot)
+        wrote.append(args.fleet_plot)
+    print(f"wrote {', '.join(wrote)}")
     return EXIT_OK
 
 
