@@ -148,7 +148,8 @@ def test_params_file_sets_planner_parameters_and_bad_ones_exit_2(tmp_path, capsy
     capsys.readouterr()
     for text, message in (("smoothin: polynomial\n", "unknown planner parameter(s) smoothin"),
                           ("smoothing: wavy\n", "parameter 'smoothing' must be one of"),
-                          ("[1, 2]\n", "a mapping of planner parameters expected")):
+                          ("[1, 2]\n", "a mapping of planner parameters expected"),
+                          ("turn_threshold: 30\n", "degrees given for radians?")):
         bad = tmp_path / "bad.yaml"
         bad.write_text(text)
         with pytest.raises(SystemExit) as exc:

@@ -131,6 +131,12 @@ class PlannerConfig:
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value) or value < 0:
                 raise ValueError(f"parameter {name!r} must be a number >= 0, got {value!r}")
+        # a yaw difference is at most pi, so a threshold above it switches the start turns off; beyond a full turn
+        # it is taken for degrees, as a scenario's yaw is
+        if self.turn_threshold > 2.0 * math.pi:
+            raise ValueError(f"parameter 'turn_threshold' is {self.turn_threshold!r} rad, more than a full turn: "
+                             f"degrees given for radians? (the default 0.5 rad is about 29 degrees; a value between "
+                             f"pi and 2 pi switches the start turns off)")
         if not isinstance(self.order_rounds, int) or isinstance(self.order_rounds, bool) or self.order_rounds < 0:
             raise ValueError(f"parameter 'order_rounds' must be an integer >= 0, got {self.order_rounds!r}")
         for name, low in (("neighbourhood_rounds", 0), ("neighbourhood_size", 1), ("neighbourhood_patience", 0)):
