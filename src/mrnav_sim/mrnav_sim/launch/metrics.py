@@ -192,13 +192,25 @@ ARRIVAL_TOLERANCE = 0.02
 """A robot has arrived once it stays within this distance of its goal to the end of the log [m]."""
 
 
-def arrival_time(log: RobotLog, goal: tuple[float, float], tolerance: float = ARRIVAL_TOLERANCE) -> Optional[float]:
-    """First logged time [s] from which the robot stays within ``tolerance`` [m] of ``goal`` (None if never)."""
-    ok = np.all(np.isfinite(log.pose[:, :2]), axis=1)
+ARRIVAL_YAW_TOLERANCE = 0.02
+"""With a goal yaw, a robot has arrived once its heading also stays within this of where it comes to rest [rad]
+(its final turn in place is over; the controller's ``heading_tolerance`` has the same default)."""
+
+
+def arrival_time(log: RobotLog, goal: tuple[float, float], tolerance: float = ARRIVAL_TOLERANCE,
+                 goal_yaw: Optional[float] = None, yaw_tolerance: float = ARRIVAL_YAW_TOLERANCE) -> Optional[float]:
+    """First logged time [s] from which the robot stays within ``tolerance`` [m] of ``goal`` (None if never) and,
+    when the goal has a yaw (``goal_yaw`` not None), within ``yaw_tolerance`` [rad] of the last logged heading:
+    the end of its final turn in place, which the goal's position alone would leave out."""
+    ok = np.all(np.isfinite(log.pose), axis=1) if goal_yaw is not None else np.all(np.isfinite(log.pose[:, :2]), axis=1)
     if not np.any(ok):
         return None
     t, xy = log.t[ok], log.pose[ok, :2]
-    away = np.flatnonzero(np.hypot(xy[:, 0] - goal[0], xy[:, 1] - goal[1]) > tolerance)
+    off = np.hypot(xy[:, 0] - goal[0], xy[:, 1] - goal[1]) > tolerance
+    if goal_yaw is not None:
+        yaw = log.pose[ok, 2]
+        off |= np.abs(wrap_angle(yaw - yaw[-1])) > yaw_tolerance
+    away = np.flatnonzero(off)
     if len(away) == 0:
         return float(t[0])
     if away[-1] == len(t) - 1:
@@ -229,7 +241,8 @@ def mission_metrics(scenario: Scenario, logs: list[RobotLog], reached: dict[str,
                             plans.get(log.name, {}), missed.get(log.name, 0), homing_steps.get(log.name, 0))
               for log in logs]
     for r, log in zip(robots, logs):
-        arrived = arrival_time(log, scenario.task(log.name).goal) if r["reached_goal"] else None
+        task = scenario.task(log.name)
+        arrived = arrival_time(log, task.goal, goal_yaw=task.goal_yaw) if r["reached_goal"] else None
         r["arrival_time_s"] = None if arrived is None else round(arrived, 9)  # k * T without the float noise
         r["final_yaw_error_rad"] = _final_yaw_error(log, scenario.task(log.name).goal_yaw)
     arrivals = [r["arrival_time_s"] for r in robots]
