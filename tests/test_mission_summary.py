@@ -30,7 +30,7 @@ def test_the_summary_gives_each_robot_a_row_the_run_figures_and_the_verdict():
     lines = summary_lines(_metrics(), {"robot1": 0.0}, ["a note"], {}, Path("runs/x"))
     header, rule, row1, row2 = lines[1:5]
     assert header.split() == ["robot", "reached", "final", "err", "max|ex|", "max|ey|", "max|eyaw|", "length",
-                              "plan", "time", "delay", "max|v|", "missed"]
+                              "plan", "time", "delay", "max", "wheel", "missed"]
     assert set(rule) == {"-", " "} and len(rule) == len(header) == len(row1) == len(row2)
     assert row1.split()[:3] == ["robot1", "yes", "0.04"] and "0.0012 rad" in row1 and "40 ms" in row1
     assert "0.0 s" in row1 and "0.251 m/s" in row1

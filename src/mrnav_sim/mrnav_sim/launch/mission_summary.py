@@ -28,7 +28,7 @@ def summary_lines(m: Mapping, delays: Mapping[str, Optional[float]], notes: Sequ
     start delay [s] from ``delays`` (by name; None or missing: "-"), the launcher's ``notes`` and ``failures``
     (who: why), and where the results are (``out``; figures with ``plots``, the bag with ``bag``)."""
     rows = [("robot", "reached", "final err", "max|ex|", "max|ey|", "max|eyaw|", "length", "plan time",
-             "delay", "max|v|", "missed")]
+             "delay", "max wheel", "missed")]
     for r in m["robots"]:
         rows.append((r["name"], "yes" if r["reached_goal"] else "NO", _cm(r["final_position_error_m"]),
                      _cm(r["max_abs_error_x_m"]), _cm(r["max_abs_error_y_m"]),
