@@ -266,3 +266,21 @@ def test_turn_errors_report_position_during_turns_and_heading_after_them():
     assert position == pytest.approx(0.004) and heading == pytest.approx(0.03)
     assert turn_errors(ref[2:], pose[2:]) == (None, None)
     assert path_deviation(np.array([[0.1, 0.05]]), ref[:, :2])[0] == pytest.approx(0.05)
+
+
+def test_a_turn_first_is_no_start_delay_in_a_fleet():
+    # A turn's first sample holds the heading, as the robot planned alone holds it: in a fleet that sample was
+    # counted as a 0.1 s start delay "to keep clear of other robots" (a robot that only turns, far from the rest)
+    from mrnav_sim.model.scenario import parse_scenario
+
+    scn = parse_scenario({"name": "turner", "workspace": {"xmin": 0.0, "ymin": 0.0, "xmax": 7.0, "ymax": 7.0},
+                          "robots": [{"name": "robot1", "start": [0.5, 1.0], "goal": [6.5, 1.0]},
+                                     {"name": "robot2", "start": [2.5, 4.6, 0.0], "goal": [2.5, 4.6, 1.57]}]})
+    fleet = {r.name: r for r in plan(scn, seed=0).robots}
+    alone = plan(dataclasses.replace(scn, robots=scn.robots[1:]), seed=0).robots[0]
+    turner = fleet["robot2"]
+    assert turner.start_delay_s == 0.0 and not any("start delayed" in n for n in turner.notes), turner.notes
+    assert np.array_equal(turner.reference.t, alone.reference.t)
+    assert np.array_equal(turner.reference.yaw, alone.reference.yaw)
+    for r in plan(load_scenario(TURNS), seed=0).robots:  # two robots, each turning first
+        assert r.start_delay_s == 0.0 and r.reference.t[0] == 0.0, (r.name, r.start_delay_s, r.notes)

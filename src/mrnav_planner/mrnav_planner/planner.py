@@ -161,17 +161,23 @@ def plan(scenario: Scenario, seed: int = 0, config: Optional[PlannerConfig] = No
     return Plan(scenario=scn.name, seed=int(seed), robots=tuple(robots), notes=tuple(notes))
 
 
+def _first_move(xy: np.ndarray, yaw: np.ndarray) -> int:
+    """Index of the last sample before the motion (xy (K, 2) [m], yaw (K,) [rad]) first moves or turns (0 if never)."""
+    moving = np.flatnonzero(np.any(xy != xy[0], axis=1) | (yaw != yaw[0]))  # a turn in place moves too
+    return max(int(moving[0]) - 1, 0) if len(moving) else 0
+
+
 def _timed_plan(scn: Scenario, singles: list, placed: list, notes: list, seconds: float, seed: int) -> Plan:
     """The :class:`Plan` of the space-time motions ``placed`` (:class:`.fleet.coordination.Placed`, scenario order) of
-    the solo plans ``singles``: a robot's reference starts one sample before it first moves (the samples before are
-    its start delay); the coordination's ``seconds`` [s] are shared out among the robots' planning times."""
+    the solo plans ``singles``: a robot's reference starts where its solo reference would, one sample before it
+    first moves (a turn's first sample holds the heading: the solo reference holds too), and the samples before are
+    its start delay; the coordination's ``seconds`` [s] are shared out among the robots' planning times."""
     dt = scn.sample_time
     share = seconds / len(placed)
     robots = []
     for s, p in zip(singles, placed):
         xy, yaw = p.xy, p.yaw
-        moving = np.flatnonzero(np.any(xy != xy[0], axis=1) | (yaw != yaw[0]))  # a turn in place moves too
-        k0 = max(int(moving[0]) - 1, 0) if len(moving) else 0
+        k0 = max(_first_move(xy, yaw) - _first_move(s.timed.xy, s.timed.yaw), 0)
         xy, yaw = xy[k0:], yaw[k0:]
         if len(xy) < 2:
             xy, yaw = np.vstack([xy, xy]), np.concatenate([yaw, yaw])
