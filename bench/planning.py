@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import argparse
 import heapq
+import importlib
 import json
 import math
 import os
@@ -218,21 +219,35 @@ def ompl_solve(mods, scn, grid, R, start, goal, planner_name, budget):
 
 
 # ------------------------------------------------------------ extremitypathfinder
-def visgraph_poly(scn, R, start, goal):
+NOT_APPLICABLE = "n/a"
+"""A peer's answer where its method does not apply to the map (a row's ``status``; not counted as unsolved)."""
+
+
+def visgraph_available() -> bool:
+    """True when ``extremitypathfinder`` imports (``requirements/bench-planning.txt``); else says so, once."""
     try:
-        from extremitypathfinder import PolygonEnvironment
-    except Exception:
-        return None, 0.0
+        importlib.import_module("extremitypathfinder")
+    except Exception as exc:  # pragma: no cover - optional dependency
+        print(f"# extremitypathfinder unavailable ({exc}): no visgraph-poly rows", file=sys.stderr)
+        return False
+    return True
+
+
+def visgraph_poly(scn, R, start, goal):
+    """(path (K, 2) or None, seconds, status): status ``NOT_APPLICABLE`` where the grown polygons overlap each
+    other or the shrunk border (the package needs disjoint holes), else None."""
+    from extremitypathfinder import PolygonEnvironment
+
     model = SafeModel.build(scn.workspace.bounds, scn.obstacles, R, 64)
     polys = model.polygons
     for i, p in enumerate(polys):
         if not model.in_box(p).all():
-            return None, 0.0
+            return None, 0.0, NOT_APPLICABLE
         others = [q for j, q in enumerate(polys) if j != i]
         if others:
             om = SafeModel._from_polygons(model.box, others, R)
             if not om.points_free(p).all() or not om.segments_free(p, np.roll(p, -1, 0)).all():
-                return None, 0.0
+                return None, 0.0, NOT_APPLICABLE
     b = model.box
     boundary = [(b[0], b[1]), (b[2], b[1]), (b[2], b[3]), (b[0], b[3])]
     holes = [[tuple(v) for v in p[::-1]] for p in polys]  # clockwise holes
@@ -242,11 +257,11 @@ def visgraph_poly(scn, R, start, goal):
         env.store(boundary, holes, validate=False)
         path, length = env.find_shortest_path(tuple(start), tuple(goal))
     except Exception:
-        return None, time.perf_counter() - t0
+        return None, time.perf_counter() - t0, None
     elapsed = time.perf_counter() - t0
     if not path:
-        return None, elapsed
-    return np.asarray(path, dtype=float), elapsed
+        return None, elapsed, None
+    return np.asarray(path, dtype=float), elapsed, None
 
 
 # ------------------------------------------------------------------------- main
@@ -290,6 +305,7 @@ def main(argv=None) -> int:
     if args.per_size < 1:
         ap.error(f"--per-size must be at least 1, got {args.per_size}")
     mods = None if args.no_ompl else ompl_planners()
+    visgraph = visgraph_available()
     rows = []
     for scn in maps(args.per_size, args.allow_straight):
         R = scn.safety_radius
@@ -312,7 +328,8 @@ def main(argv=None) -> int:
                 results.append(("QOPSO", r.reference.xy, r.planning_time_s))
             else:
                 results.append(("QOPSO", None, wall))
-            results.append(("visgraph-poly", *visgraph_poly(scn, R, task.start, task.goal)))
+            if visgraph:
+                results.append(("visgraph-poly", *visgraph_poly(scn, R, task.start, task.goal)))
             if mods:
                 for name, label in (("RRTstar", "RRT*"), ("AORRTC", "AORRTC"), ("BITstar", "BIT*")):
                     for b in budgets:
@@ -322,10 +339,10 @@ def main(argv=None) -> int:
                 t2 = time.perf_counter()
                 path = lazy_theta_star(tgrid, R, task.start, task.goal)
                 results.append((f"Theta* {100 * args.theta_step:g}cm", path, time.perf_counter() - t2))
-            for name, path, el in results:
+            for name, path, el, *status in results:
                 if path is None:
                     rows.append(dict(map=scn.name, robot=task.name, planner=name, length=None, ratio=None,
-                                     time=el, free=None))
+                                     time=el, free=None, status=(status or [None])[0]))
                     continue
                 length = polyline_length(path) if name != "optimum" else opt
                 free = exact_clearance(path, bounds, scn.obstacles) >= R - 1e-6 if name != "optimum" else True
@@ -349,21 +366,24 @@ def render(rows) -> str:
            "|---|---|---|---:|---:|---:|---|"]
     for r in rows:
         length = "-" if r["length"] is None else f"{r['length']:.4f}"
-        ratio = "no path" if r["ratio"] is None else f"{r['ratio']:.5f}"
+        ratio = (r.get("status") or "no path") if r["ratio"] is None else f"{r['ratio']:.5f}"
         free = "-" if r["free"] is None else ("yes" if r["free"] else "NO")
         out.append(f"| {r['map']} | {r['robot']} | {r['planner']} | {length} | {ratio} | {r['time']:.3f} | {free} |")
-    out += ["", "Summary per planner (ratios and times over the robots it solved; 'collision-free' counts exact checks):", "",
+    out += ["", "Summary per planner (ratios and times over the robots it solved; 'collision-free' counts exact checks; "
+            "'solved' is out of the problems its method applies to, n/a the others):", "",
             "| planner | solved | collision-free | median ratio | worst ratio | median time [s] |",
             "|---|---:|---:|---:|---:|---:|"]
     names = list(dict.fromkeys(r["planner"] for r in rows))
     for name in names:
-        rs = [r for r in rows if r["planner"] == name]
+        every = [r for r in rows if r["planner"] == name]
+        rs = [r for r in every if r.get("status") != NOT_APPLICABLE]
+        na = f" ({len(every) - len(rs)} n/a)" if len(rs) < len(every) else ""
         ok = [r for r in rs if r["ratio"] is not None]
         if not ok:
-            out.append(f"| {name} | 0/{len(rs)} | - | - | - | - |")
+            out.append(f"| {name} | 0/{len(rs)}{na} | - | - | - | - |")
             continue
         ratios = [r["ratio"] for r in ok]
-        out.append(f"| {name} | {len(ok)}/{len(rs)} | {sum(1 for r in ok if r['free'])}/{len(ok)} | "
+        out.append(f"| {name} | {len(ok)}/{len(rs)}{na} | {sum(1 for r in ok if r['free'])}/{len(ok)} | "
                    f"{statistics.median(ratios):.5f} | {max(ratios):.5f} | "
                    f"{statistics.median(r['time'] for r in ok):.3f} |")
     return "\n".join(out)
