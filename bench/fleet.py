@@ -16,7 +16,8 @@ For every instance and planner:
 * **makespan / solo** = last arrival over the longest solo duration, **SoC / solo** = sum of
   arrival times over the sum of solo durations; a robot's solo duration is the duration of its
   own QOPSO reference planned alone (its shortest collision-free path at the nominal speed).
-* **min sep**: smallest centre distance [m] over the driven trajectories.
+* **min sep**: smallest centre distance [m] over the driven trajectories of the solved instances (a failed
+  one's contact is in its line of the listing; "-" when none is solved).
 * **time**: planning wall time [s] (ORCA: the compute time of its whole run).
 
 ``--more-rooms`` runs, instead of the families, 12 more random rooms (8 of 25 robots, 4 of 50;
@@ -30,7 +31,6 @@ from __future__ import annotations
 import argparse
 import math
 import os
-import resource
 import statistics
 import subprocess
 import sys
@@ -127,11 +127,12 @@ def _fmt(values, worst=max):
 def _row(family: str, name: str, rs: list) -> str:
     """One table row: planner ``name``'s results ``rs`` on the instances of ``family``."""
     ok = [r for r in rs if r["solved"]]
-    seps = [r["sep"] for r in rs if "sep" in r and math.isfinite(r["sep"])]
-    if not seps:
+    seps = [r["sep"] for r in ok if "sep" in r and math.isfinite(r["sep"])]
+    if not ok:
         return f"| {family} | {name} | {len(ok)}/{len(rs)} | - | - | - | {_fmt([r['time'] for r in rs])} |"
     return (f"| {family} | {name} | {len(ok)}/{len(rs)} | {_fmt([r['ms'] for r in ok])} | "
-            f"{_fmt([r['soc'] for r in ok])} | {min(seps):.3f} | {_fmt([r['time'] for r in rs])} |")
+            f"{_fmt([r['soc'] for r in ok])} | {f'{min(seps):.3f}' if seps else '-'} | "
+            f"{_fmt([r['time'] for r in rs])} |")
 
 
 def scale_case() -> str:
@@ -155,7 +156,7 @@ def main(argv=None) -> int:
     ap.add_argument("--only", nargs="+", default=None, metavar="NAME",
                     help="instance names containing one of these (e.g. corridor, bay, room-25, circle-swap-8; "
                          "an unknown one lists the names)")
-    ap.add_argument("--no-orca", action="store_true")
+    ap.add_argument("--no-orca", action="store_true", help="leave the ORCA baseline out (it drives every instance)")
     ap.add_argument("--delays-up-to", type=int, default=30, metavar="N",
                     help="run the former start-delay planner only on instances of at most N robots "
                          "(it takes minutes on the 50-robot rooms; default 30)")
@@ -174,6 +175,7 @@ def main(argv=None) -> int:
 
     controller = make_controller("mernn", RobotParams(), sample_time=0.1)
     rows: dict = {}
+    sizes: list = []  # robots per instance planned
     t_all = time.perf_counter()
     print(f"load average at start: {os.getloadavg()[0]:.1f} (2 cores, shared)", flush=True)
     for family, doc in cases:
@@ -186,6 +188,7 @@ def main(argv=None) -> int:
             print(f"{doc['name']:24s} n={len(doc['robots']):2d} | skipped, not solvable: {exc}", flush=True)
             continue
         results = {"space-time": run_planner(scn, "space_time", controller)}
+        sizes.append(len(solo))
         if len(solo) <= args.delays_up_to:
             results["start-delays"] = run_planner(scn, "start_delays", controller)
         if not args.no_orca:
@@ -216,6 +219,9 @@ def main(argv=None) -> int:
             rs = [r for f in members for r in rows.get(f, {}).get(name, [])]
             if rs:
                 print(_row(f"**{group}**", name, rs))
+    if any(n > args.delays_up_to for n in sizes):
+        print(f"\nstart-delays: run on the instances of at most {args.delays_up_to} robots (--delays-up-to), so its "
+              f"'solved' counts fewer instances ({sum(1 for n in sizes if n > args.delays_up_to)} left out)")
     if args.scale:
         print("\n" + scale_case())
     return 0

@@ -429,3 +429,17 @@ def test_an_actuator_lag_in_milliseconds_is_refused_with_a_hint():
                    "in seconds, usually 0.02 to 0.3: milliseconds given?)"], got
     doc["disturbances"] = {"actuator_time_constant_s": 0.2}
     assert parse_scenario(doc).disturbances.actuator_time_constant_s == 0.2
+
+
+def test_a_robot_written_in_centimetres_is_hinted():
+    # the whole robot in cm (its ratios are a robot's): each size and the speed named, each with the unit hint
+    doc = valid_doc()
+    doc["robot"] = {"radius": 15, "wheel_radius": 7.5, "wheel_base": 20, "max_wheel_speed": 100}
+    got = problems_of(doc)
+    for key in ("radius", "wheel_radius", "wheel_base"):
+        assert any(p.startswith(f"robot.{key}: ") and "centimetres given for metres?" in p for p in got), got
+    assert any(p.startswith("robot.max_wheel_speed: 100 m/s is more than 20 m/s") and "cm/s given" in p
+               for p in got), got
+    doc = valid_doc()
+    doc["robot"] = {"radius": 1.2, "wheel_radius": 0.3, "wheel_base": 1.8, "max_wheel_speed": 3.0}  # a big robot
+    assert not any(p.startswith("robot.") for p in problems_of(doc))

@@ -54,9 +54,11 @@ from mrnav_sim.model.text_file import read_text
 ROBOT_NAME_RE = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
 
 MAX_SAMPLE_TIME = 1.0
-MAX_RADIUS_PER_WHEEL_BASE = 10.0  # a robot's radius beyond this many wheel bases is a unit slip, not a robot
-CLEARANCE_HINT_M = 1.0  # [m] a clearance this large that makes starts or goals fail is hinted as centimetres
 """Longest sample time T [s] a scenario may have: a control period beyond it is a unit slip, not a robot."""
+MAX_RADIUS_PER_WHEEL_BASE = 10.0  # a robot's radius beyond this many wheel bases is a unit slip, not a robot
+MAX_ROBOT_SIZE_M = 5.0  # [m] a radius, wheel radius or wheel base beyond it is a whole robot in centimetres
+MAX_WHEEL_SPEED = 20.0  # [m/s] (72 km/h) a wheel-speed limit beyond it is given in cm/s
+CLEARANCE_HINT_M = 1.0  # [m] a clearance this large that makes starts or goals fail is hinted as centimetres
 TOP_KEYS = {"name", "workspace", "sample_time", "robot", "clearance", "nominal_speed", "obstacles", "robots",
             "disturbances"}
 REQUIRED_TOP_KEYS = {"name", "workspace", "robots"}
@@ -301,6 +303,13 @@ def parse_scenario(doc: Any, source: str = "<memory>") -> Scenario:
                     if v is not None:
                         values[key] = v
             robot = RobotParams(**{**robot.__dict__, **values})
+    for key in ("radius", "wheel_radius", "wheel_base"):  # each one alone: a robot written in centimetres
+        if getattr(robot, key) > MAX_ROBOT_SIZE_M:
+            chk.add(f"robot.{key}: {getattr(robot, key):g} m is more than {MAX_ROBOT_SIZE_M:g} m for a "
+                    f"differential-drive robot (lengths are in metres: centimetres given for metres?)")
+    if robot.max_wheel_speed > MAX_WHEEL_SPEED:
+        chk.add(f"robot.max_wheel_speed: {robot.max_wheel_speed:g} m/s is more than {MAX_WHEEL_SPEED:g} m/s "
+                f"(speeds are in m/s: cm/s given for m/s?)")
     if robot.radius > MAX_RADIUS_PER_WHEEL_BASE * robot.wheel_base:
         chk.add(f"robot.radius: {robot.radius:g} m is more than {MAX_RADIUS_PER_WHEEL_BASE:g} times the wheel_base "
                 f"{robot.wheel_base:g} m (lengths are in metres: centimetres given for metres?)")
