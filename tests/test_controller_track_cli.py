@@ -116,3 +116,25 @@ def test_the_result_is_strict_json_also_for_a_reference_shorter_than_5_s(tmp_pat
     assert track_main(["--reference", str(path), "--out", str(out), "--initial-offset", "0.01", "0", "0"]) == 0
     result = json.loads(out.read_text(), parse_constant=lambda c: pytest.fail(f"non-standard JSON {c}"))
     assert result["max_position_error_after_5s_m"] is None
+
+
+def test_unit_slips_are_refused_with_a_hint(tmp_path, ref_csv, capsys):
+    """Percent for a fraction, degrees for radians, milliseconds for seconds: exit 2 and the hint, nothing written."""
+    out = tmp_path / "r.json"
+    assert track_main(["--reference", str(ref_csv), "--out", str(out), "--wheel-noise", "5"]) == 2
+    assert "percent given for a fraction? 5 % is 0.05" in capsys.readouterr().err
+    assert track_main(["--reference", str(ref_csv), "--out", str(out), "--initial-offset", "0", "0", "30"]) == 2
+    assert "beyond a full turn (degrees given for radians?)" in capsys.readouterr().err
+    lines = ref_csv.read_text().splitlines()
+    ms = tmp_path / "ms.csv"
+    ms.write_text("\n".join([lines[0]] + [",".join([f"{1000 * float(ln.split(',')[0]):g}", *ln.split(",")[1:]])
+                                          for ln in lines[1:]]) + "\n")
+    assert track_main(["--reference", str(ms), "--out", str(out), "--controller", "kanayama"]) == 2
+    assert "milliseconds given for seconds?" in capsys.readouterr().err
+    deg = tmp_path / "deg.csv"
+    deg.write_text("t,x,y,yaw\n" + "".join(f"{0.1 * k:.1f},{0.01 * k:.3f},0.0,{90.0 if k > 5 else 0.0}\n"
+                                           for k in range(12)))
+    assert track_main(["--reference", str(deg), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "line 8: yaw 90 rad is beyond a full turn" in err and "degrees given for radians?" in err, err
+    assert not out.exists()

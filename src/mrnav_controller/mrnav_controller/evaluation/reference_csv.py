@@ -13,6 +13,10 @@ from pathlib import Path
 import numpy as np
 
 
+MAX_SAMPLE_TIME = 1.0
+"""Longest sample time [s] a reference may have (a scenario's limit: beyond it, a unit slip)."""
+
+
 class ReferenceError(ValueError):
     """A reference CSV that cannot be used; the message says why and where."""
 
@@ -71,6 +75,17 @@ def read_reference(path: str | Path) -> tuple[np.ndarray, float, np.ndarray | No
         bad = int(np.argmax(np.abs(dts - dt))) + 3
         raise ReferenceError(f"reference file {p}, line {bad}: t is not uniformly sampled "
                              f"(steps from {dts.min():g} to {dts.max():g} s)")
+    if dt > MAX_SAMPLE_TIME:
+        raise ReferenceError(f"reference file {p}: t steps by {dt:g} s, more than {MAX_SAMPLE_TIME:g} s (t is in "
+                             f"seconds: milliseconds given for seconds?)")
+    # a heading wound up over turns may pass 2 pi (a plan's is continuous), but not by leaps of a quarter turn a
+    # sample: a column in degrees does both
+    if arr.shape[1] == 4 and np.max(np.abs(arr[:, 3])) > 2.0 * math.pi \
+            and np.max(np.abs(np.diff(arr[:, 3]))) > 0.5 * math.pi:
+        worst = int(np.argmax(np.abs(arr[:, 3])))
+        raise ReferenceError(f"reference file {p}, line {worst + 2}: yaw {arr[worst, 3]:g} rad is beyond a full turn, "
+                             f"with steps of more than a quarter turn a sample (yaw is in radians: degrees given for "
+                             f"radians?)")
     return arr[:, 1:3], dt, (arr[:, 3] if arr.shape[1] == 4 else None)
 
 

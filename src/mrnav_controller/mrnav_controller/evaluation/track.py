@@ -113,6 +113,10 @@ def main(argv=None) -> int:
     if not math.isfinite(args.wheel_noise) or args.wheel_noise < 0:
         print(f"error: --wheel-noise must be a finite fraction >= 0, got {args.wheel_noise}", file=sys.stderr)
         return 2
+    if args.wheel_noise > 1.0:
+        print(f"error: --wheel-noise {args.wheel_noise:g} is a fraction: {100 * args.wheel_noise:g} % of the wheel "
+              f"speed (percent given for a fraction? 5 % is 0.05)", file=sys.stderr)
+        return 2
     if args.seed is not None and args.seed < 0:
         print(f"error: --seed must be >= 0, got {args.seed}", file=sys.stderr)
         return 2
@@ -122,6 +126,10 @@ def main(argv=None) -> int:
     seed = 0 if args.seed is None else args.seed
     if args.initial_offset is not None and not all(math.isfinite(v) for v in args.initial_offset):
         print("error: --initial-offset values must be finite", file=sys.stderr)
+        return 2
+    if args.initial_offset is not None and abs(args.initial_offset[2]) > 2.0 * math.pi:
+        print(f"error: --initial-offset DYAW {args.initial_offset[2]:g} rad is beyond a full turn (degrees given for "
+              f"radians?)", file=sys.stderr)
         return 2
     disturbances = None
     if args.disturbances is not None:
