@@ -19,6 +19,7 @@ from rclpy.parameter import Parameter  # noqa: E402
 from mrnav_sim.ros import topics  # noqa: E402
 from mrnav_sim.model.kinematics import RobotParams, body_velocity, step  # noqa: E402
 from mrnav_controller.controller_node import ControllerNode  # noqa: E402
+from conftest import CONFIG  # noqa: E402
 
 P = RobotParams()
 T = 0.1
@@ -296,3 +297,18 @@ def test_node_process_exits_0_on_signal_without_traceback(rclpy_context, ros_env
             proc.communicate()
     assert proc.returncode == 0, err
     assert "Traceback" not in err
+
+
+def test_a_model_trained_for_another_sample_time_faults_with_the_way_out(harness, tmp_path):
+    # the shipped model (T = 0.1 s) on a scenario sampled every 0.05 s: the FAULT says how to go on
+    import yaml
+
+    doc = yaml.safe_load((CONFIG / "swap_two_robots.yaml").read_text())
+    doc["sample_time"] = 0.05
+    scenario = tmp_path / "fast.yaml"
+    scenario.write_text(yaml.safe_dump(doc))
+    h = harness(scenario=str(scenario))
+    assert h.spin_until(lambda: h.status and h.status[-1].state == ControllerStatus.FAULT)
+    message = h.status[-1].message
+    assert "trained for sample_time = 0.1 but the robot has 0.05" in message, message
+    assert "python -m mrnav_controller.train" in message and "--controller kanayama" in message, message

@@ -90,7 +90,10 @@ class ControllerNode(Node):
                 if cfg.controller == "mernn" and cfg.actuator_predictor:
                     controller = with_actuator_model(controller, params, dt, disturbances)
             except ModelError as exc:
-                fault = str(exc)
+                trained_for = any(q.startswith("trained for") for q in exc.problems)  # another robot or T
+                fault = str(exc) + (" (train a model for this robot and sample time: python -m "
+                                    "mrnav_controller.train, then bringup --model FILE; or bringup --controller "
+                                    "kanayama)" if trained_for else "")
         homing = HomingGains(max_speed=cfg.homing_speed)
         self.session = TrackingSession(params, dt, controller, goal_tolerance=cfg.goal_tolerance,
                                        retime_distance=cfg.retime_distance, homing=homing, fault_reason=fault,
