@@ -411,8 +411,9 @@ class Mission:
                     self.t_start_wall = time.monotonic()
                     self.started_sim = True
                     plans = "the plan" if len(names) == 1 else f"all {len(names)} plans"
-                    self._say(f"mrnav: {plans} received and controllers ready after "
-                              f"{time.monotonic() - t0:.1f} s; simulated time started")
+                    if not self.args.quiet:
+                        self._say(f"mrnav: {plans} received and controllers ready after "
+                                  f"{time.monotonic() - t0:.1f} s; simulated time started")
                     return True
             now = time.monotonic()
             if now - t0 > self.args.timeout:
@@ -505,8 +506,9 @@ class Mission:
                 last_print = now
                 line = self._progress_line(monitor, dead)
                 self._say(line) if not tty else print("\r" + line, end="", flush=True)
-        if tty and not self.args.quiet:
-            print()
+        if not self.args.quiet:  # the state it ended in, not the last half second's
+            line = self._progress_line(monitor, self._dead_robots(procs))
+            self._say(line) if not tty else print("\r" + line, flush=True)
         if self.stop.requested and "mission" not in self.failures:
             self.failures["mission"] = "interrupted (SIGINT/SIGTERM) before every robot reached its goal"
         self.t_end_wall = time.monotonic()
