@@ -56,6 +56,8 @@ def test_issue_example_section_parses_into_every_value(tmp_path):
     ("disturbances:\n", "it holds no disturbance"),
     ("disturbances: {}\n", "it holds no disturbance"),
     ("disturbances: {wheel_noise: 0.05}\nextra: 1\n", "unknown top-level key(s) extra beside 'disturbances'"),
+    ("name: s\nworkspace: {xmin: 0, ymin: 0, xmax: 5, ymax: 5}\nrobots: []\n",
+     "it is a scenario (workspace, robots) with no 'disturbances:' section"),
 ])
 def test_a_profile_file_that_asks_for_nothing_or_holds_more_is_refused(tmp_path, text, message):
     """``--disturbances FILE`` names a profile: an empty one ran silently without any disturbance, and a second

@@ -361,6 +361,9 @@ def load_disturbances(path: str) -> Disturbances:
             raise ValueError(f"invalid disturbances file {path}: unknown top-level key(s) {', '.join(others)} beside "
                              f"'disturbances' (the file holds the section alone, or its keys directly)")
         doc = doc["disturbances"]
+    elif isinstance(doc, dict) and {"workspace", "robots"} <= set(doc):  # a scenario without the section
+        raise ValueError(f"invalid disturbances file {path}: it is a scenario (workspace, robots) with no "
+                         f"'disturbances:' section; give a profile (config/disturbances/) or add the section")
     if doc is None or doc == {}:  # a profile asked for by name that asks for nothing is a mistake, not "none"
         raise ValueError(f"invalid disturbances file {path}: it holds no disturbance (an empty file or section); "
                          f"give at least one key (allowed: {', '.join(sorted(KEYS))}), or run without it")
