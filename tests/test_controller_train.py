@@ -10,7 +10,9 @@ import yaml
 from mrnav_controller.network.model_file import load_model
 from mrnav_controller.training.train import main as train_main
 from mrnav_controller.training.training_config import parse_settings
+from mrnav_sim.model.kinematics import RobotParams
 from figcheck import assert_plot
+from conftest import CONFIG
 
 TINY = {
     "seed": 3,
@@ -134,3 +136,14 @@ def test_train_refuses_before_training_what_it_could_not_write_or_run(tmp_path, 
     assert "a figure" in capsys.readouterr().err
     assert train_main(["--config", str(good), "--out", str(tmp_path / "f" / "m.json"), "--no-plots"]) == 0
     assert not (tmp_path / "s").exists() and not (tmp_path / "x").exists()
+
+
+def test_the_quick_config_trains_a_model_that_drives(tmp_path):
+    """config/training_quick.yaml (README: the pipeline checked in seconds) trains a model the loader takes for the
+    shipped robot and sample time, and its held-out closed-loop error is under a centimetre."""
+    out = tmp_path / "quick.json"
+    assert train_main(["--config", str(CONFIG / "training_quick.yaml"), "--out", str(out), "--no-plots"]) == 0
+    model = load_model(out)
+    model.check_robot(RobotParams(), 0.1, str(out))
+    clean = json.loads((tmp_path / "quick_report.json").read_text())["held_out_tracking"]["clean"]
+    assert max(clean["max_abs_error_x_m"], clean["max_abs_error_y_m"]) < 0.01, clean

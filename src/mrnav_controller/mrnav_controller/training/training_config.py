@@ -243,7 +243,11 @@ def load_settings(path: str | Path) -> TrainingSettings:
         doc = yaml.safe_load(text)
     except yaml.YAMLError as exc:
         raise ValueError(f"malformed YAML in {p}: {exc}") from None
-    return parse_settings(doc)
+    try:
+        return parse_settings(doc)
+    except ValueError as exc:  # every problem found, one a line, under the file's name
+        problems = str(exc).split("; ")
+        raise ValueError(f"invalid training config {p}:\n" + "\n".join(f"  - {q}" for q in problems)) from None
 
 
 def settings_document(settings: TrainingSettings) -> dict[str, Any]:
