@@ -151,11 +151,17 @@ def scale_case() -> str:
             f"{float(rss):.0f} MB (makespan {float(makespan):.0f} s)")
 
 
+def _matches(wanted: str, name: str, exact: bool) -> bool:
+    return wanted == name if exact else wanted in name
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--only", nargs="+", default=None, metavar="NAME",
                     help="instance names containing one of these (e.g. corridor, bay, room-25, circle-swap-8; "
                          "an unknown one lists the names)")
+    ap.add_argument("--exact", action="store_true",
+                    help="--only names whole instance names (circle-swap-4 without circle-swap-4-pillar)")
     ap.add_argument("--no-orca", action="store_true", help="leave the ORCA baseline out (it drives every instance)")
     ap.add_argument("--delays-up-to", type=int, default=30, metavar="N",
                     help="run the former start-delay planner only on instances of at most N robots "
@@ -167,10 +173,10 @@ def main(argv=None) -> int:
     cases = fleet_scenes.more_rooms() if args.more_rooms else fleet_scenes.families()
     if args.only is not None:
         names = [doc["name"] for _family, doc in cases]
-        unknown = [o for o in args.only if not any(o in n for n in names)]
+        unknown = [o for o in args.only if not any(_matches(o, n, args.exact) for n in names)]
         if unknown:
-            ap.error(f"--only {' '.join(unknown)}: no instance name contains {'it' if len(unknown) == 1 else 'them'}; "
-                     f"the names: {', '.join(names)}")
+            ap.error(f"--only {' '.join(unknown)}: no instance name {'is' if args.exact else 'contains'} "
+                     f"{'it' if len(unknown) == 1 else 'them'}; the names: {', '.join(names)}")
     from mrnav_sim.model.kinematics import RobotParams
 
     controller = make_controller("mernn", RobotParams(), sample_time=0.1)
@@ -179,7 +185,7 @@ def main(argv=None) -> int:
     t_all = time.perf_counter()
     print(f"load average at start: {os.getloadavg()[0]:.1f} (2 cores, shared)", flush=True)
     for family, doc in cases:
-        if args.only and not any(o in doc["name"] for o in args.only):
+        if args.only and not any(_matches(o, doc["name"], args.exact) for o in args.only):
             continue
         scn = parse_scenario(doc)
         try:

@@ -79,7 +79,8 @@ def first_difference(old: tuple, new: tuple) -> str:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--against", default="main", help="git revision to compare with (default main)")
-    ap.add_argument("--rooms", nargs="*", default=["10:1", "10:3", "25:1", "25:3", "50:1"], metavar="N:SEED")
+    ap.add_argument("--rooms", nargs="*", default=["10:1", "10:3", "25:1", "25:3", "50:1"], metavar="N:SEED",
+                    help="random rooms of bench/fleet_scenes.py as robots:seed (default 10:1 10:3 25:1 25:3 50:1)")
     ap.add_argument("--quick", action="store_true", help="no 50-robot room")
     args = ap.parse_args(argv)
     specs = [(f"config/{e}", ("file", str(ROOT / "config" / e))) for e in EXAMPLES]

@@ -2,11 +2,19 @@
 
 Families: antipodal circle swaps (open, or with a central pillar), rotations (each robot to the next
 one's start), corridors 0.8 to 1.2 m wide with or without a passing bay, four-way junctions, random
-10 m x 10 m rooms. Every document is validated by :func:`mrnav_sim.model.scenario.parse_scenario`.
+10 m x 10 m rooms (named ``room-<robots>-<obstacles>-<seed>``). Every document is validated by
+:func:`mrnav_sim.model.scenario.parse_scenario`.
+
+Run alone it lists the instances or writes one as a scenario file for ``plan`` and ``bringup``:
+``.venv/bin/python bench/fleet_scenes.py --list [--more-rooms]``,
+``.venv/bin/python bench/fleet_scenes.py --write junction-8 junction.yaml``.
 """
 from __future__ import annotations
 
+import argparse
 import math
+import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -129,3 +137,31 @@ def families() -> list:
         for s in seeds:
             out.append((f"room {n}", room(n, 5 + (s * 5) % 11, s)))
     return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description="List bench/fleet.py's instances, or write one as a scenario YAML file.")
+    ap.add_argument("--list", action="store_true", help="print every instance's name, family and robot count")
+    ap.add_argument("--write", nargs=2, metavar=("NAME", "FILE"), help="write the instance named NAME (exactly) to FILE")
+    ap.add_argument("--more-rooms", action="store_true", help="the instances of bench/fleet.py --more-rooms instead")
+    args = ap.parse_args(argv)
+    if not args.list and not args.write:
+        ap.error("give --list or --write NAME FILE")
+    cases = more_rooms() if args.more_rooms else families()
+    if args.list:
+        for family, doc in cases:
+            print(f"{doc['name']:24s} {family:24s} {len(doc['robots'])} robots")
+    if args.write:
+        name, out = args.write
+        docs = {doc["name"]: doc for _family, doc in cases}
+        if name not in docs:
+            ap.error(f"no instance {name!r}; one of: {', '.join(docs)}")
+        import yaml
+
+        Path(out).write_text(yaml.safe_dump(docs[name], sort_keys=False), encoding="utf-8")
+        print(f"wrote {out} ({name}, {len(docs[name]['robots'])} robots)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

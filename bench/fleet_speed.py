@@ -154,7 +154,8 @@ def _value(text: str):
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--against", default="main", help="git revision to compare with (default main)")
-    ap.add_argument("--rooms", nargs="*", default=["25:1", "25:3", "50:1"], metavar="N:SEED")
+    ap.add_argument("--rooms", nargs="*", default=["25:1", "25:3", "50:1"], metavar="N:SEED",
+                    help="random rooms of bench/fleet_scenes.py as robots:seed (default 25:1 25:3 50:1)")
     ap.add_argument("--repeat", type=int, default=1, help="runs of each instance and code (median kept)")
     ap.add_argument("--solo-workers", type=int, default=0, metavar="N",
                     help="also run this tree with N solo-path worker processes (solo_workers = N), as a third code")

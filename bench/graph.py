@@ -275,8 +275,10 @@ def disturbance_table(scenarios: list[Path], profile: Path, tmp: Path) -> list[s
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--robots", type=int, nargs="*", default=[10, 20])
-    ap.add_argument("--repeat", type=int, default=1)
+    ap.add_argument("--robots", type=int, nargs="*", default=[10, 20],
+                    help="robot counts of the executor comparison (the first table), default 10 20")
+    ap.add_argument("--repeat", type=int, default=1,
+                    help="runs of each configuration, side by side in turn (the tables keep the median), default 1")
     ap.add_argument("--executors", nargs="*", default=["events", "single_threaded"],
                     help="rclpy executors to compare side by side (MRNAV_EXECUTOR of every node)")
     ap.add_argument("--recording", nargs="*", default=["bag", "no-bag"], choices=["bag", "no-bag"],

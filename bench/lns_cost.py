@@ -35,14 +35,11 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
-import numpy as np  # noqa: E402
-
 import fleet_scenes  # noqa: E402
 from fleet_speed import parse_rooms  # noqa: E402
 from mrnav_sim.model.scenario import parse_scenario  # noqa: E402
 from mrnav_planner.fleet import neighbourhood  # noqa: E402
 from mrnav_planner.fleet.coordination import Placed  # noqa: E402
-from mrnav_planner.fleet.velocity_tuning import Tuned  # noqa: E402
 from mrnav_planner.config import PlannerConfig  # noqa: E402
 from mrnav_planner.planner import plan  # noqa: E402
 

@@ -177,15 +177,18 @@ def run_one(mode: str, bag: bool, scenario: Path, out: Path, args) -> dict:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--scenario", type=Path, default=REPO / "config" / "long_open_field.yaml")
+    ap.add_argument("--scenario", type=Path, default=REPO / "config" / "long_open_field.yaml",
+                    help="scenario to run (default config/long_open_field.yaml)")
     ap.add_argument("--lanes", type=int, default=0, help="N robots on parallel 40 m lanes instead of --scenario")
     ap.add_argument("--modes", nargs="+", default=["all", "none", "split"], choices=["all", "controllers", "none",
-                                                                                   "split"])
-    ap.add_argument("--bag", nargs="+", default=["bag", "no-bag"], choices=["bag", "no-bag"])
+                                                                                   "split"],
+                    help="--compose modes to run (split: two launchers, --only sim and --only controllers)")
+    ap.add_argument("--bag", nargs="+", default=["bag", "no-bag"], choices=["bag", "no-bag"],
+                    help="with and/or without the rosbag2 recording (default both)")
     ap.add_argument("--stall", type=float, default=0.0, help="[s] SIGSTOP the recording launcher this long")
     ap.add_argument("--stall-at", type=float, default=100.0, help="[s of simulated time] when to stall it")
     ap.add_argument("--segment", type=int, default=1000, help="steps per segment of the pace columns")
-    ap.add_argument("--timeout", type=float, default=900.0)
+    ap.add_argument("--timeout", type=float, default=900.0, help="[s] of wall time per run (default 900)")
     args = ap.parse_args()
     tmp = Path(tempfile.mkdtemp(prefix="mrnav-long-"))
     scenario = args.scenario

@@ -34,7 +34,7 @@ import time
 import numpy as np
 from scipy.spatial import cKDTree
 
-from mrnav_sim.model.geometry import Circle, Polygon
+from mrnav_sim.model.geometry import Circle
 from mrnav_sim.model.kinematics import RobotParams, step, wrap_angle
 
 EPS = 1e-5

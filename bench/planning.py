@@ -285,12 +285,12 @@ def maps(per_size: int, allow_straight: bool = False):
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--per-size", type=int, default=7, help="random maps per workspace size (default 7 -> 21)")
-    ap.add_argument("--budgets", default="0.1,1.0", help="OMPL time budgets [s]")
+    ap.add_argument("--budgets", default="0.1,1.0", help="OMPL time budgets [s], comma-separated (default 0.1,1.0)")
     ap.add_argument("--theta-step", type=float, default=0.02, help="Theta* grid step [m]")
     ap.add_argument("--allow-straight", action="store_true",
                     help="keep random maps whose straight start-goal line is already free (skipped by default)")
-    ap.add_argument("--no-ompl", action="store_true")
-    ap.add_argument("--no-theta", action="store_true")
+    ap.add_argument("--no-ompl", action="store_true", help="leave OMPL's planners out")
+    ap.add_argument("--no-theta", action="store_true", help="leave Lazy Theta* out (with --no-ompl: a run of seconds)")
     ap.add_argument("--markdown", default=None, help="also write the table as markdown here")
     ap.add_argument("--json", default=None, help="also write every row as JSON here")
     args = ap.parse_args(argv)

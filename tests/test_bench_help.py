@@ -16,7 +16,7 @@ from conftest import REPO
 # The benchmark commands the README and docs/benchmarks/ name (the other bench/ files are their helpers).
 COMMANDS = ("sim_step.py", "tracking.py", "graph.py", "planning.py", "fleet.py", "fleet_speed.py",
             "fleet_same_plans.py", "kernel_replay.py", "lns_cost.py", "dds_floor.py", "split_datagrams.py",
-            "bag_rows.py", "long_mission.py", "controller_step.py")
+            "bag_rows.py", "long_mission.py", "controller_step.py", "fleet_scenes.py")
 
 
 @pytest.mark.parametrize("script", COMMANDS)
@@ -26,3 +26,20 @@ def test_benchmark_help_prints_usage_and_runs_nothing(script):
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.startswith("usage:"), proc.stdout[:300]
     assert "benchmark wall time" not in proc.stdout and "|---" not in proc.stdout
+
+
+def test_fleet_scenes_writes_an_instance_as_a_scenario_file(tmp_path):
+    """``bench/fleet_scenes.py --write NAME FILE``: the benchmark's instance as a scenario ``plan`` and ``bringup``
+    read (the README's junction row had no file); an unknown name exits 2 with the names."""
+    from mrnav_sim.model.scenario import load_scenario
+
+    out = tmp_path / "j.yaml"
+    script = str(REPO / "bench" / "fleet_scenes.py")
+    proc = subprocess.run([sys.executable, script, "--write", "junction-8", str(out)], capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    scn = load_scenario(out)
+    assert scn.name == "junction-8" and len(scn.robots) == 8
+    bad = subprocess.run([sys.executable, script, "--write", "junction", str(out)], capture_output=True, text=True,
+                         timeout=120)
+    assert bad.returncode == 2 and "junction-4" in bad.stderr, bad.stderr

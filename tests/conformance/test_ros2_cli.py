@@ -7,7 +7,6 @@ on that domain is stopped at the end. Needs the ros2 CLI (``../shared/ros2-tools
 """
 from __future__ import annotations
 
-import os
 import re
 import signal
 import subprocess
