@@ -191,7 +191,7 @@ def test_live_fleet_serves_goals(tmp_path, python_exe, ros_env, ros_domain_id):
         _, res = goals.send(ex, "robot2", 1.2, 1.5)
         spin_until(ex, res.done, 60, "the rejection")
         r = res.result().result
-        assert r.code == NavigateToPose.Result.REJECTED and "inside an obstacle" in r.reason, r.reason
+        assert r.code == NavigateToPose.Result.REJECTED and "inside obstacles[5] (a circle)" in r.reason, r.reason
         spin_until(ex, lambda: obs.odom["robot2"][-1][0] > obs.odom["robot1"][-1][0] - 1e-9, 60, "robot2's odometry")
         assert np.allclose(_xy(obs, "robot2"), before, atol=1e-9)
 
@@ -418,7 +418,7 @@ def test_a_refused_last_task_leaves_its_robot_short_of_its_goal_and_the_run_ends
 
 @pytest.mark.parametrize("tasks, reason", [
     ([{"robot": "robot1", "goal": [3.0, 2.0]}, {"robot": "robot9", "goal": [3.0, 2.0]}], "task 1: robot 'robot9'"),
-    ([{"robot": "robot1", "goal": [1.2, 1.5]}], "task 0: goal (1.200, 1.500) is inside an obstacle"),
+    ([{"robot": "robot1", "goal": [1.2, 1.5]}], "task 0: goal (1.200, 1.500) is inside obstacles[5] (a circle)"),
     ([{"robot": "robot1", "goal": [3.0, 2.0], "at": -1}], "task 0: at must be"),
     ([{"robot": "robot1", "goal": [3.0]}], "task 0: goal must be [x, y] or [x, y, yaw]"),
 ])

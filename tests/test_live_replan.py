@@ -42,7 +42,7 @@ def test_goal_checks_name_the_reason(fleet):
     scn, table, _ = fleet
     parked = table.parked_at("robot1")
     assert goal_problem(scn, "robot1", (3.0, 2.0), parked) is None
-    assert "inside an obstacle" in goal_problem(scn, "robot1", (1.2, 1.5), parked)
+    assert "inside obstacles[5] (a circle)" in goal_problem(scn, "robot1", (1.2, 1.5), parked)
     assert "outside the workspace" in goal_problem(scn, "robot1", (7.5, 2.0), parked)
     assert "from a wall" in goal_problem(scn, "robot1", (0.1, 2.0), parked)
     gx, gy = table.tracks["robot2"].xy[-1]

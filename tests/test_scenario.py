@@ -257,16 +257,16 @@ def test_start_or_goal_inside_or_too_close_to_an_obstacle():
     doc["robots"][1]["goal"] = [5.0, 5.0]    # the circle's centre
     doc["robots"][1]["start"] = [6.5, 1.9]   # 0.1 m below the rectangle [6, 7] x [2, 3]
     assert problems_of(doc) == [
-        f"robot a: goal [5.0, 6.1] is 0.100 m from an obstacle, closer than {MARGIN}",
-        f"robot b: start [6.5, 1.9] is 0.100 m from an obstacle, closer than {MARGIN}",
-        f"robot b: goal [5.0, 5.0] is inside an obstacle, closer than {MARGIN}",
+        f"robot a: goal [5.0, 6.1] is 0.100 m from obstacles[0] (a circle), closer than {MARGIN}",
+        f"robot b: start [6.5, 1.9] is 0.100 m from obstacles[1] (a rectangle), closer than {MARGIN}",
+        f"robot b: goal [5.0, 5.0] is inside obstacles[0] (a circle), closer than {MARGIN}",
     ]
 
 
 def test_start_inside_a_polygon_obstacle():
     doc = valid_doc()
     doc["robots"][0]["start"] = [2.5, 6.5]   # inside the triangle (2, 6), (3, 6), (2.5, 7)
-    assert problems_of(doc) == [f"robot a: start [2.5, 6.5] is inside an obstacle, closer than {MARGIN}"]
+    assert problems_of(doc) == [f"robot a: start [2.5, 6.5] is inside obstacles[2] (a polygon), closer than {MARGIN}"]
 
 
 def test_clearance_and_radius_set_the_margin():

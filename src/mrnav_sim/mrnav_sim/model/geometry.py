@@ -9,7 +9,7 @@ Shapes: points (M, 2) [m]; segments as two (M, 2) arrays of end points [m].
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Union
+from typing import Optional, Union
 
 import numpy as np
 
@@ -187,6 +187,20 @@ def min_signed_distance(obstacles: list[Obstacle], points: np.ndarray) -> np.nda
     for obstacle in obstacles:
         out = np.minimum(out, obstacle.signed_distance(pts))
     return out
+
+
+def nearest_obstacle(obstacles: list[Obstacle], point: np.ndarray) -> tuple[int, float]:
+    """(index into ``obstacles``, signed distance [m]) of the obstacle nearest to ``point`` (1, 2) [m]."""
+    each = [float(ob.signed_distance(point)[0]) for ob in obstacles]
+    k = int(np.argmin(each))
+    return k, each[k]
+
+
+def obstacle_phrase(obstacles: list[Obstacle], k: int, d: float, file_index: Optional[int] = None) -> str:
+    """``inside obstacles[i] (a circle)`` or ``0.100 m from obstacles[i] (a circle)``, for the ``k``-th obstacle at
+    signed distance ``d`` [m]; ``i`` is its position in the scenario file (``file_index``, else ``k``)."""
+    which = f"obstacles[{k if file_index is None else file_index}] (a {type(obstacles[k]).__name__.lower()})"
+    return f"inside {which}" if d < 0 else f"{d:.3f} m from {which}"
 
 
 def min_segment_distance(obstacles: list[Obstacle], a: np.ndarray, b: np.ndarray) -> np.ndarray:

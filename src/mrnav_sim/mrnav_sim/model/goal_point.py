@@ -11,7 +11,7 @@ from typing import Optional
 
 import numpy as np
 
-from mrnav_sim.model.geometry import min_signed_distance, wall_distance
+from mrnav_sim.model.geometry import nearest_obstacle, obstacle_phrase, wall_distance
 
 
 def point_problem(scenario, point) -> Optional[str]:
@@ -32,10 +32,10 @@ def point_problem(scenario, point) -> Optional[str]:
         return (f"goal ({x:.3f}, {y:.3f}) is {wall:.3f} m from a wall, closer than radius + clearance "
                 f"= {margin:.3f} m")
     if scenario.obstacles:
-        d = float(min_signed_distance(list(scenario.obstacles), pt)[0])
-        if d < margin:
-            where = "inside an obstacle" if d < 0 else f"{d:.3f} m from an obstacle"
-            return f"goal ({x:.3f}, {y:.3f}) is {where}, closer than radius + clearance = {margin:.3f} m"
+        hit = nearest_obstacle(list(scenario.obstacles), pt)
+        if hit[1] < margin:
+            return f"goal ({x:.3f}, {y:.3f}) is {obstacle_phrase(scenario.obstacles, *hit)}, closer than radius + " \
+                   f"clearance = {margin:.3f} m"
     return None
 
 

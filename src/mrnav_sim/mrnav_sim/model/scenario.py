@@ -46,7 +46,8 @@ import numpy as np
 import yaml
 
 from mrnav_sim.sim.disturbances import NONE, Disturbances, parse_disturbances
-from mrnav_sim.model.geometry import Circle, Obstacle, Polygon, Rectangle, min_signed_distance, wall_distance
+from mrnav_sim.model.geometry import (Circle, Obstacle, Polygon, Rectangle, nearest_obstacle, obstacle_phrase,
+                                      wall_distance)
 from mrnav_sim.model.goal_point import yaw_problem
 from mrnav_sim.model.kinematics import RobotParams
 from mrnav_sim.model.text_file import read_text
@@ -384,11 +385,10 @@ def parse_scenario(doc: Any, source: str = "<memory>") -> Scenario:
                     chk.add(f"robot {tag}: {label} {list(p)} is {wall:.3f} m from a wall, closer than "
                             f"radius + clearance = {margin:.3f} m")
             if obstacles and margin is not None:
-                d = float(min_signed_distance(obstacles, pt)[0])
+                k, d = nearest_obstacle(obstacles, pt)
                 if d < margin:
-                    where = "inside an obstacle" if d < 0 else f"{d:.3f} m from an obstacle"
-                    chk.add(f"robot {tag}: {label} {list(p)} is {where}, closer than radius + clearance "
-                            f"= {margin:.3f} m")
+                    chk.add(f"robot {tag}: {label} {list(p)} is {obstacle_phrase(obstacles, k, d, obstacle_index[k])}, "
+                            f"closer than radius + clearance = {margin:.3f} m")
     if clearance is not None and clearance >= CLEARANCE_HINT_M and any("radius + clearance" in p for p in chk.problems):
         chk.add(f"clearance: {clearance:g} m, which the starts and goals above fail by, is a metre or more "
                 f"(lengths are in metres: centimetres given for metres?)")
