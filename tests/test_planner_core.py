@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -277,3 +278,18 @@ def test_every_robot_without_a_path_is_named(workers):
         plan(scn, config=PlannerConfig(solo_workers=workers, solo_workers_from=2))
     assert info.value.robot == "r1"
     assert "robot r2 has none either" in info.value.reason and "r3" not in info.value.reason
+
+
+def test_a_gap_too_narrow_says_the_width_it_needs():
+    # a 0.3 m gap between two blocks that span the room: no path, and the reason gives the width a robot needs
+    from mrnav_planner.planner import PlanningError, plan
+
+    scn = parse_scenario({"name": "narrow", "workspace": {"xmin": 0.0, "ymin": 0.0, "xmax": 7.0, "ymax": 3.0},
+                          "obstacles": [{"type": "rectangle", "min": [3.0, 0.0], "max": [4.0, 1.4]},
+                                        {"type": "rectangle", "min": [3.0, 1.7], "max": [4.0, 3.0]}],
+                          "robots": [{"name": "robot1", "start": [1.0, 1.5], "goal": [6.0, 1.5]}]})
+    with pytest.raises(PlanningError) as info:
+        plan(scn, seed=0)
+    need = 2.0 * (scn.robot.radius + scn.clearance)
+    got = re.search(r"needs more than 2 x \(radius \+ clearance \+ margin\) = ([0-9.]+) m", str(info.value))
+    assert got and need < float(got.group(1)) < need + 0.01, str(info.value)

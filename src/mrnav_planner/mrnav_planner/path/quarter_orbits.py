@@ -340,7 +340,9 @@ class GoalTree:
         k = int(np.argmin(cost))
         if not np.isfinite(cost[k]):
             raise NoPathError(f"the goal is not reachable from the start through free quarter-orbit cells "
-                              f"(orbit step {dr:g} m): it is enclosed or no corridor is wide enough")
+                              f"(orbit step {dr:g} m): it is enclosed or no corridor is wide enough (a gap between "
+                              f"obstacles, or an obstacle and a wall, needs more than 2 x (radius + clearance + margin) = "
+                              f"{2.0 * model.inflation:.3f} m)")
         chain = [int(near[k])]
         while chain[-1] != len(self.pos):
             chain.append(int(self.pred[chain[-1]]))
