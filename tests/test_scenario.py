@@ -443,3 +443,12 @@ def test_a_robot_written_in_centimetres_is_hinted():
     doc = valid_doc()
     doc["robot"] = {"radius": 1.2, "wheel_radius": 0.3, "wheel_base": 1.8, "max_wheel_speed": 3.0}  # a big robot
     assert not any(p.startswith("robot.") for p in problems_of(doc))
+
+
+def test_a_bad_robot_name_given_twice_is_reported_as_both():
+    doc = valid_doc()
+    for r in doc["robots"]:
+        r["name"] = "robot-1"
+    got = problems_of(doc)
+    assert sum("must be a ROS name" in p for p in got) == 2, got
+    assert any(p.startswith("robots[1].name: duplicate robot name 'robot-1'") for p in got), got

@@ -353,12 +353,14 @@ def parse_scenario(doc: Any, source: str = "<memory>") -> Scenario:
                     continue
                 rname = r.get("name")
                 if "name" in r:
+                    if isinstance(rname, str) and rname in seen:  # a bad name given twice is both
+                        chk.add(f"{where}.name: duplicate robot name {rname!r}")
                     if not isinstance(rname, str) or not ROBOT_NAME_RE.match(rname):
                         chk.add(f"{where}.name: must be a ROS name (letter, then letters, digits, '_'), "
                                 f"got {rname!r}")
+                        if isinstance(rname, str):
+                            seen.add(rname)
                         rname = None
-                    elif rname in seen:
-                        chk.add(f"{where}.name: duplicate robot name {rname!r}")
                     else:
                         seen.add(rname)
                 label = f"{where} ({rname})" if rname else where
