@@ -225,3 +225,14 @@ def test_the_command_prints_the_fleet_line_notes_and_files(tmp_path, capsys):
     assert f"planned makespan {max(ends):.1f} s" in fleet and f"sum of arrivals {sum(ends):.1f} s" in fleet, fleet
     assert [ln[len("note: "):] for ln in lines if ln.startswith("note: ")] == doc["notes"]
     assert lines[-1] == f"wrote {out}, {fig}" and fig.is_file()
+
+
+def test_every_bad_planner_parameter_is_named_at_once(tmp_path):
+    from mrnav_planner.plan import planner_config
+
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("turn_treshold: 1\nsmoothing: polynom\nmax_acceleration: -1\n")
+    with pytest.raises(ValueError) as info:
+        planner_config(str(bad))
+    text = str(info.value)
+    assert str(bad) in text and "turn_treshold" in text and "'smoothing'" in text and "'max_acceleration'" in text

@@ -75,9 +75,15 @@ def planner_config(path: str | None, solo_workers: int | None = None) -> Planner
             raise ValueError(f"{path}: a mapping of planner parameters expected (or a ROS 2 parameters file)")
         known = {f.name for f in dataclasses.fields(PlannerConfig)}
         unknown = sorted(set(map(str, doc)) - known)
-        if unknown:
-            raise ValueError(f"{path}: unknown planner parameter(s) {', '.join(unknown)} "
-                             f"(known: {', '.join(sorted(known))})")
+        problems = [f"unknown planner parameter(s) {', '.join(unknown)} (known: {', '.join(sorted(known))})"] \
+            if unknown else []
+        for key in sorted(set(map(str, doc)) & known):  # each value checked alone: every bad one named at once
+            try:
+                PlannerConfig(**{key: doc[key]})
+            except (TypeError, ValueError) as exc:
+                problems.append(str(exc))
+        if problems:
+            raise ValueError(f"{path}: " + "; ".join(problems))
         values = dict(doc)
     if solo_workers is not None:
         values["solo_workers"] = solo_workers
