@@ -93,7 +93,7 @@ def parse_args(argv: Optional[list[str]] = None) -> argparse.Namespace:
     p.add_argument("--pause-at", type=float, default=None, metavar="S",
                    help="pause simulated time once at S seconds until /mrnav/sim/start is called again "
                         "(to inject a fault or inspect the graph at a known step)")
-    p.add_argument("--quiet", action="store_true", help="no waiting nor progress lines: the first line and the summary")
+    p.add_argument("--quiet", action="store_true", help="no waiting nor progress lines: the first line, the start line and the summary")
     p.add_argument("--no-bag", action="store_true", help="do not record the run's topics into DIR/bag/ (rosbag2)")
     p.add_argument("--overwrite", action="store_true",
                    help="reuse an --out folder that holds a run: its run files are deleted first")

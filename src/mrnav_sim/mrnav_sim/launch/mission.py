@@ -411,9 +411,8 @@ class Mission:
                     self.t_start_wall = time.monotonic()
                     self.started_sim = True
                     plans = "the plan" if len(names) == 1 else f"all {len(names)} plans"
-                    if not self.args.quiet:
-                        self._say(f"mrnav: {plans} received and controllers ready after "
-                                  f"{time.monotonic() - t0:.1f} s; simulated time started")
+                    self._say(f"mrnav: {plans} received and controllers ready after "
+                              f"{time.monotonic() - t0:.1f} s; simulated time started")
                     return True
             now = time.monotonic()
             if now - t0 > self.args.timeout:
