@@ -167,3 +167,28 @@ def test_the_bag_is_found_from_a_run_folder_its_folder_or_a_file_in_it_and_a_mis
         find_bag(tmp_path / "loose.mcap")
     with pytest.raises(BagRunError, match="no rosbag2 here"):
         find_bag(tmp_path / "run" / "..")
+
+
+def test_report_never_clears_a_folder_holding_its_bag_or_another_run(tmp_path, capsys):
+    # report RUN --out RUN deleted the run, bag included, before reading it; --out OTHER_RUN deleted that run's bag
+    from mrnav_sim.record.report import main as report_main
+
+    def fake_run(folder):
+        (folder / "bag").mkdir(parents=True)
+        (folder / "bag" / "metadata.yaml").write_text("rosbag2_bagfile_information: {}\n")
+        (folder / "bag" / "bag.mcap").write_bytes(b"x")
+        (folder / "logs").mkdir()
+        (folder / "plan.json").write_text("{}")
+        (folder / "metrics.json").write_text("{}")
+        return sorted(p.relative_to(folder) for p in folder.rglob("*"))
+
+    run, other = tmp_path / "run", tmp_path / "other"
+    before, before_other = fake_run(run), fake_run(other)
+    for source, out, message in ((run, run, "holds the bag it reads"),
+                                 (run / "bag", run / "bag", "holds the bag it reads"),
+                                 (run, other, "holds a run of bringup (bag, logs, plan.json)")):
+        assert report_main([str(source), "--out", str(out), "--no-plots"]) == 2
+        err = capsys.readouterr().err
+        assert message in err, err
+    assert sorted(p.relative_to(run) for p in run.rglob("*")) == before
+    assert sorted(p.relative_to(other) for p in other.rglob("*")) == before_other

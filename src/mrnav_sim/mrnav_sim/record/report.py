@@ -7,7 +7,8 @@ exactly as the launcher computes it from what it received, so the two agree), ``
 and the figures (``--no-plots`` skips them). Old runs can be re-plotted this way, or a bag
 copied from another machine.
 
-Exit codes: 0 done; 2 no bag / not an mrnav bag / unwritable output.
+Exit codes: 0 done; 2 no bag / not an mrnav bag / unwritable output / an output folder holding the bag or a run
+(it is never cleared: only an earlier report there is replaced).
 """
 from __future__ import annotations
 
@@ -29,12 +30,29 @@ def parse_args(argv: Optional[list[str]] = None) -> argparse.Namespace:
     return p.parse_args(argv)
 
 
+RUN_ONLY = ("bag", "logs", "plan.json", "nodes.json")
+"""What a run of ``bringup`` holds and a report does not write: a folder holding one is never cleared for a report."""
+
+
+def _check_out(out: Path, bag: Path) -> None:
+    """Refuse an ``out`` folder whose clearing would delete the ``bag`` read or another run (OutputError)."""
+    o, b = out.resolve(), bag.resolve()
+    if o == b or o in b.parents:
+        raise OutputError(f"--out {out} holds the bag it reads ({bag}): it would be deleted; give another folder "
+                          f"(the default is RUN_DIR/report/)")
+    held = [name for name in RUN_ONLY if (out / name).exists()]
+    if held:
+        raise OutputError(f"--out {out} holds a run of bringup ({', '.join(held)}), which a report never replaces; "
+                          f"give another folder (the default is RUN_DIR/report/)")
+
+
 def main(argv: Optional[list[str]] = None) -> int:
     args = parse_args(argv)
     try:
         bag = find_bag(args.source)
         out = args.out or (bag.parent if bag.name == "bag" else bag) / "report"
-        prepare_output_dir(out, overwrite=True, what="--out")
+        _check_out(out, bag)
+        prepare_output_dir(out, overwrite=True, what="--out")  # an earlier report there is replaced
         print(f"report: reading {bag}", flush=True)
         run = read_run(bag)
     except (BagRunError, OutputError) as exc:
