@@ -312,3 +312,11 @@ def test_a_model_trained_for_another_sample_time_faults_with_the_way_out(harness
     message = h.status[-1].message
     assert "trained for sample_time = 0.1 but the robot has 0.05" in message, message
     assert "python -m mrnav_controller.train" in message and "--controller kanayama" in message, message
+
+
+def test_parameters_are_read_only_after_the_start(harness):
+    # read once into the config: a set at run time (ros2 param set) is refused, not answered "successful"
+    h = harness()
+    result = h.ctrl.set_parameters([Parameter("status_period", value=2.0)])[0]
+    assert not result.successful and "read-only" in result.reason, result
+    assert h.ctrl.get_parameter("status_period").value != 2.0

@@ -14,7 +14,8 @@ def declare_config(node: Node, cls: type[T]) -> T:
     """Declare every field of ``cls`` as a parameter of ``node`` and return the validated config.
 
     The parameter's type is the type of the field's default; its descriptor
-    carries the field's description and unit. ``use_sim_time`` is declared by
+    carries the field's description and unit and is read-only (the node reads its
+    parameters once, at start-up; a launch or ``--ros-args -p`` sets them). ``use_sim_time`` is declared by
     rclpy itself and is not part of the schema.
 
     Raises
@@ -31,7 +32,9 @@ def declare_config(node: Node, cls: type[T]) -> T:
         choices = meta.get("choices", ())
         if choices:
             text += f" (one of: {', '.join(choices)})"
-        descriptor = ParameterDescriptor(description=text)
+        # read once at start-up into the config: read-only, so that ros2 param set is refused rather than
+        # answered "successful" with no effect
+        descriptor = ParameterDescriptor(description=text, read_only=True)
         declared = node.declare_parameter(f.name, default, descriptor)
         value = declared.value
         if isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):

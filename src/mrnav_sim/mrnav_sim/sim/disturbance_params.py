@@ -54,7 +54,8 @@ def _names(doc: dict) -> list:
 
 
 def _declare(node: Node, name: str, default):
-    descriptor = ParameterDescriptor(description="see mrnav_sim.sim.disturbances (default: the scenario's value)")
+    descriptor = ParameterDescriptor(description="see mrnav_sim.sim.disturbances (default: the scenario's value)",
+                                     read_only=True)  # read once at start-up, as every parameter of the graph
     value = node.declare_parameter(name, default, descriptor).value
     if isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
         value = float(value)
