@@ -32,6 +32,8 @@ ros2-tools: $(VENV)/.stamp-packages
 	    echo "make setup: installing the ros2 CLI and launch_testing from $(MRNAV_ROS2_TOOLS)"; \
 	    $(PIP) install --no-index --find-links "$(MRNAV_ROS2_TOOLS)" $(ROS2_TOOL_PKGS) && echo "$$key" > $(VENV)/.stamp-ros2-tools; \
 	  fi; \
+	elif [ -f $(VENV)/.stamp-ros2-tools ]; then \
+	  echo "make setup: no ros2 CLI wheelhouse at $(MRNAV_ROS2_TOOLS); the one installed from $$(cut -d' ' -f1 $(VENV)/.stamp-ros2-tools) stays"; \
 	else \
 	  echo "make setup: no ros2 CLI wheelhouse at $(MRNAV_ROS2_TOOLS) (MRNAV_ROS2_TOOLS=DIR names one):"; \
 	  echo "            tests/conformance will be skipped"; \
