@@ -66,7 +66,11 @@ def _graph(context) -> list:
     from mrnav_sim.model.scenario import load_scenario
 
     value = {name: LaunchConfiguration(name).perform(context) for name in ARGUMENTS}
-    wrong = problems(value)
+    # a misspelt name (scenaro:=...) is no argument of this file: upstream launch keeps it unused, and the default
+    # mission would run in its place
+    wrong = [f"{name}:={context.launch_configurations[name]}: not an argument of mission.launch.py (its arguments: "
+             f"{', '.join(ARGUMENTS)})" for name in sorted(set(context.launch_configurations) - set(ARGUMENTS))]
+    wrong += problems(value)
     if wrong:  # said in the launch file's terms, not as the launcher's command-line usage
         raise RuntimeError("mission.launch.py: " + "; ".join(wrong))
     config = config_dir()

@@ -215,12 +215,14 @@ def test_ros2_launch_refuses_bad_arguments_in_their_own_terms(tmp_path):
     env["ROS_LOG_DIR"] = str(tmp_path / "roslog")
     (tmp_path / "afile").write_text("")
     done = ros2(env, "launch", str(REPO / "launch" / "mission.launch.py"), "controller:=foo", "seed:=-1",
-                "realtime:=maybe", f"scenario:={tmp_path / 'none.yaml'}", f"out:={tmp_path / 'afile' / 'run'}")
+                "realtime:=maybe", f"scenario:={tmp_path / 'none.yaml'}", f"out:={tmp_path / 'afile' / 'run'}",
+                "scenaro:=x.yaml")
     text = done.stdout + done.stderr
     assert done.returncode == 1, text
     for said in ("seed:=-1: must be an integer >= 0", "realtime:=maybe: must be true or false",
                  "controller:=foo: must be one of mernn, kanayama, feedforward",
-                 f"scenario:={tmp_path / 'none.yaml'}: file not found", "afile is a file, not a folder"):
+                 f"scenario:={tmp_path / 'none.yaml'}: file not found", "afile is a file, not a folder",
+                 "scenaro:=x.yaml: not an argument of mission.launch.py"):
         assert said in text, text
     assert "usage:" not in text and "process started" not in text
 
