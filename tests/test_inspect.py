@@ -478,3 +478,13 @@ def test_list_names_the_domain_and_says_when_none_is_set():
         {"ROS_DOMAIN_ID": "37", "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"})
     note = domain_note({})
     assert "ROS_DOMAIN_ID is not set" in note and "domain 0" in note and "export ROS_DOMAIN_ID=N" in note
+
+
+@pytest.mark.parametrize("domain", ["abc", "-1", "300"])
+def test_a_ros_domain_id_that_is_no_domain_exits_2_with_a_message(domain, monkeypatch, capsys):
+    # rclpy raised a traceback for 'abc'; Fast DDS printed port errors for 300
+    from mrnav_sim.inspect.cli import main
+
+    monkeypatch.setenv("ROS_DOMAIN_ID", domain)
+    assert main(["topic", "list"]) == 2
+    assert f"ROS_DOMAIN_ID={domain}: must be an integer in 0..232" in capsys.readouterr().err

@@ -44,7 +44,7 @@ Behaviour
 - Ctrl-C (SIGINT) or SIGTERM ends it cleanly with exit code 0.
 
 Exit codes: 0 success or interrupted; 1 unknown topic, unknown or ambiguous type, bad field,
-no message within ``--message-timeout``; 2 bad command line (argparse).
+no message within ``--message-timeout``; 2 bad command line (argparse) or a ``ROS_DOMAIN_ID`` that is no domain.
 """
 from __future__ import annotations
 
@@ -530,6 +530,11 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """Entry point of ``mrnav-topic`` / ``python -m mrnav_sim.inspect.cli``; returns the exit code."""
     args = build_parser().parse_args(argv)
+    domain = os.environ.get("ROS_DOMAIN_ID", "").strip()
+    if domain and not (domain.isdigit() and int(domain) <= 232):  # rclpy would raise, or Fast DDS print port errors
+        print(f"error: ROS_DOMAIN_ID={domain}: must be an integer in 0..232 (the domain an mrnav launcher printed)",
+              file=sys.stderr)
+        return 2
     stop = _Stop()
     previous = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
     session: Optional[_Session] = None
