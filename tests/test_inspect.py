@@ -401,6 +401,11 @@ def test_unknown_topic_and_bad_field_exit_1(graph, python_exe, ros_env):
     assert missing.returncode == 1
     assert "does not appear on the graph" in missing.stderr and "Traceback" not in missing.stderr
     assert missing.stdout == ""
+    # a misspelt name, given the time to discover the graph (a second may not be): the name it likely meant, and
+    # the graph is there
+    typo = _inspect(python_exe, ros_env, "echo", CHATTER[:-1], "--once", "--timeout", "5")
+    assert typo.returncode == 1 and f"did you mean '{CHATTER}'?" in typo.stderr, typo.stderr
+    assert "see `topic list`" in typo.stderr, typo.stderr
     bad = _inspect(python_exe, ros_env, "echo", CHATTER, "--field", "nope", "--timeout", "10")
     assert bad.returncode == 1
     assert "'nope' is not a field" in bad.stderr and "Traceback" not in bad.stderr

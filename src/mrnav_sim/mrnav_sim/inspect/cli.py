@@ -49,6 +49,7 @@ no message within ``--message-timeout``; 2 bad command line (argparse) or a ``RO
 from __future__ import annotations
 
 import argparse
+import difflib
 import importlib
 import math
 import os
@@ -285,10 +286,15 @@ class _Session:
             raise KeyboardInterrupt
         types = self.topic_types(name)
         if types is None:
+            others = [n for n in self.node.get_node_names() if n != self.node.get_name()]
+            near = difflib.get_close_matches(name, [t for t, _ in self.node.get_topic_names_and_types()], n=1)
             raise InspectError(
                 f"topic '{name}' does not appear on the graph within {timeout:g} s "
                 f"(ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '0')}); "
-                "see `topic list` for the topics there are"
+                + (f"did you mean '{near[0]}'? " if near else "")
+                + ("see `topic list` for the topics there are" if others else
+                   f"no other ROS node was seen there in {timeout:g} s: is the run on this domain (and discovery "
+                   "range)?")
             )
         if len(types) > 1:
             raise InspectError(f"topic '{name}' has more than one type: {', '.join(types)}")
