@@ -167,6 +167,12 @@ def test_the_bag_is_found_from_a_run_folder_its_folder_or_a_file_in_it_and_a_mis
         find_bag(tmp_path / "loose.mcap")
     with pytest.raises(BagRunError, match="no rosbag2 here"):
         find_bag(tmp_path / "run" / "..")
+    killed = tmp_path / "killed" / "bag"  # a launcher killed by SIGKILL leaves bag.mcap without metadata.yaml
+    killed.mkdir(parents=True)
+    (killed / "bag.mcap").write_bytes(b"\x89MCAP0\r\n")
+    for given in (killed.parent, killed, killed / "bag.mcap"):
+        with pytest.raises(BagRunError, match="a bag that was never closed"):
+            find_bag(given)
 
 
 def test_report_never_clears_a_folder_holding_its_bag_or_another_run(tmp_path, capsys):
