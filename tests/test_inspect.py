@@ -29,6 +29,8 @@ from mrnav_sim.inspect.msg_format import get_field, message_to_dict, message_to_
 PREFIX = "/inspect_test"
 PLAN = f"{PREFIX}/plan"
 CHATTER = f"{PREFIX}/chatter"
+SERVICE_TRIGGER = f"{PREFIX}/start"
+SERVICE_SET_BOOL = f"{PREFIX}/set_flag"
 ODOM = f"{PREFIX}/odom"
 BEST_EFFORT = f"{PREFIX}/clock"
 
@@ -320,6 +322,22 @@ def graph(rclpy_context):
         clock_pub.publish(clock)
 
     node.create_timer(0.05, tick)
+    from std_srvs.srv import SetBool, Trigger
+
+    calls = node.calls = []  # the service calls the tests make, in order
+
+    def trigger(_request, response):
+        calls.append("trigger")
+        response.success, response.message = True, "triggered"
+        return response
+
+    def set_bool(request, response):
+        calls.append(request.data)
+        response.success, response.message = bool(request.data), f"data {request.data}"
+        return response
+
+    node.create_service(Trigger, SERVICE_TRIGGER, trigger)
+    node.create_service(SetBool, SERVICE_SET_BOOL, set_bool)
     executor = SingleThreadedExecutor(context=rclpy_context)
     executor.add_node(node)
     thread = threading.Thread(target=executor.spin, daemon=True)
@@ -493,3 +511,30 @@ def test_a_ros_domain_id_that_is_no_domain_exits_2_with_a_message(domain, monkey
     monkeypatch.setenv("ROS_DOMAIN_ID", domain)
     assert main(["topic", "list"]) == 2
     assert f"ROS_DOMAIN_ID={domain}: must be an integer in 0..232" in capsys.readouterr().err
+
+
+def _service(python_exe, ros_env, *args):
+    return subprocess.run([python_exe, "-m", "mrnav_sim.inspect.cli", "service", *args], env=ros_env,
+                          capture_output=True, text=True, timeout=25.0)
+
+
+def test_service_list_and_call_of_std_srvs_services(graph, python_exe, ros_env):
+    """``service call``: a Trigger without argument, a SetBool with true or false (exit 1 when it answers
+    success: false), the graph's services listed; a missing service, a bad argument and a type it cannot call
+    exit 1 with a message, and nothing is called for them."""
+    listing = _service(python_exe, ros_env, "list", "-t", "--spin-time", "3")
+    assert f"{SERVICE_TRIGGER} [std_srvs/srv/Trigger]" in listing.stdout.splitlines(), listing.stdout
+    assert not any(ln.startswith("/_mrnav_topic_") for ln in listing.stdout.splitlines()), listing.stdout
+    done = _service(python_exe, ros_env, "call", SERVICE_TRIGGER)
+    assert done.returncode == 0 and "success=True, message='triggered'" in done.stdout, done.stdout + done.stderr
+    on = _service(python_exe, ros_env, "call", SERVICE_SET_BOOL, "true")
+    assert on.returncode == 0 and "message='data True'" in on.stdout, on.stdout + on.stderr
+    off = _service(python_exe, ros_env, "call", SERVICE_SET_BOOL, "false")
+    assert off.returncode == 1 and "success=False" in off.stdout, off.stdout + off.stderr
+    for args, said in (((SERVICE_SET_BOOL, "maybe"), "takes true or false, got 'maybe'"),
+                       ((SERVICE_TRIGGER, "true"), "takes no argument"),
+                       ((f"{PREFIX}/nope", "--timeout", "1"), "does not appear on the graph"),
+                       (("/inspect_test_publisher/get_parameters",), "calls std_srvs/srv/Trigger")):
+        bad = _service(python_exe, ros_env, "call", *args)
+        assert bad.returncode == 1 and said in bad.stderr and "Traceback" not in bad.stderr, bad.stderr
+    assert graph.calls == ["trigger", True, False]

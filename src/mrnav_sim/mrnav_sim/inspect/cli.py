@@ -59,6 +59,7 @@ import time
 from typing import Any, Callable, Optional, Sequence
 
 from mrnav_sim.inspect.msg_format import get_field, value_to_yaml
+from mrnav_sim.inspect.service_call import add_parser as add_service_parser
 from mrnav_sim.inspect.topic_rate import DEFAULT_WINDOW, RateMeter, RateStats  # noqa: F401 (re-exported)
 
 DEFAULT_TIMEOUT = 5.0
@@ -482,9 +483,10 @@ def build_parser() -> argparse.ArgumentParser:
     """The ``mrnav-topic`` command line (see the module docstring)."""
     parser = argparse.ArgumentParser(
         prog="mrnav-topic",
-        description="Inspect ROS 2 topics like `ros2 topic`, with rclpy only (no ros2cli).",
+        description="Inspect ROS 2 topics like `ros2 topic`, and list or call std_srvs services like "
+                    "`ros2 service`, with rclpy only (no ros2cli).",
     )
-    groups = parser.add_subparsers(dest="group", metavar="topic", required=True)
+    groups = parser.add_subparsers(dest="group", metavar="{topic,service}", required=True)
     topic = groups.add_parser("topic", help="topic verbs: list, echo, hz, info")
     verbs = topic.add_subparsers(dest="verb", metavar="VERB", required=True)
 
@@ -530,6 +532,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_wait(p)
     p.add_argument("-v", "--verbose", action="store_true", help="list every endpoint with its QoS")
     p.set_defaults(run=_cmd_info)
+    add_service_parser(groups, _non_negative_float)
     return parser
 
 
