@@ -1,1 +1,2 @@
-"""Topic inspection without ros2cli: ``python -m mrnav_sim.inspect topic list|echo|hz|info``."""
+"""Topic and service inspection without ros2cli: ``python -m mrnav_sim.inspect topic list|echo|hz|info``
+and ``service list|call``."""

@@ -1,4 +1,5 @@
-"""Inspect live topics without ros2cli: ``topic list | echo | hz | info``, printed like ``ros2 topic``.
+"""Inspect live topics without ros2cli: ``topic list | echo | hz | info``, printed like ``ros2 topic``
+(services: :mod:`.service_call`).
 
 ``ros2 topic echo`` and friends are not installable from PyPI, so this command gives the
 same views of a running mrnav graph with nothing but rclpy. On a machine with a full
