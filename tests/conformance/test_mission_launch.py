@@ -10,6 +10,8 @@ Needs launch_testing (the ``../shared/ros2-tools`` wheelhouse, installed by ``ma
 """
 from __future__ import annotations
 
+import atexit
+import shutil
 import tempfile
 import time
 import unittest
@@ -41,6 +43,7 @@ DOMAIN = pick_domain_id()  # this module's own domain, held while the process li
 @launch_testing.markers.keep_alive
 def generate_test_description():
     out = tempfile.mkdtemp(prefix="mrnav-launch-test-")
+    atexit.register(shutil.rmtree, out, ignore_errors=True)  # the launch's plan.json: nothing to keep after the test
     return launch.LaunchDescription([
         SetEnvironmentVariable("ROS_DOMAIN_ID", str(DOMAIN)),
         SetEnvironmentVariable("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST"),
