@@ -538,3 +538,15 @@ def test_service_list_and_call_of_std_srvs_services(graph, python_exe, ros_env):
         bad = _service(python_exe, ros_env, "call", *args)
         assert bad.returncode == 1 and said in bad.stderr and "Traceback" not in bad.stderr, bad.stderr
     assert graph.calls == ["trigger", True, False]
+
+
+def test_node_list_shows_the_graphs_nodes_not_its_own(graph, python_exe, ros_env):
+    done = subprocess.run([python_exe, "-m", "mrnav_sim.inspect.cli", "node", "list"], env=ros_env,
+                          capture_output=True, text=True, timeout=40.0)
+    assert done.returncode == 0, done.stderr
+    assert "/inspect_test_publisher" in done.stdout.splitlines(), done.stdout
+    assert not any(ln.startswith("/_mrnav_topic_") for ln in done.stdout.splitlines()), done.stdout
+    assert "note: nodes of ROS_DOMAIN_ID=" in done.stderr
+    count = subprocess.run([python_exe, "-m", "mrnav_sim.inspect.cli", "node", "list", "-c"], env=ros_env,
+                           capture_output=True, text=True, timeout=40.0)
+    assert count.returncode == 0 and int(count.stdout) == len(done.stdout.splitlines()), count.stdout

@@ -165,15 +165,15 @@ class Settle:
         return self.items is not None and now - self.since >= self.quiet
 
 
-def domain_note(environ: Optional[dict] = None) -> str:
-    """The line that says which ROS domain a listing looked at (from ``ROS_DOMAIN_ID``)."""
+def domain_note(environ: Optional[dict] = None, what: str = "topics") -> str:
+    """The line that says which ROS domain a listing (of ``what``) looked at (from ``ROS_DOMAIN_ID``)."""
     env = os.environ if environ is None else environ
     domain = env.get("ROS_DOMAIN_ID", "").strip()
     scope = env.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "").strip() or "SUBNET (the default)"
     if not domain:
         return ("note: ROS_DOMAIN_ID is not set: this is domain 0, the default. An mrnav run is on the domain its "
                 "launcher printed ('ROS_DOMAIN_ID=N'): export ROS_DOMAIN_ID=N ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST")
-    return f"note: topics of ROS_DOMAIN_ID={domain} (discovery range {scope})"
+    return f"note: {what} of ROS_DOMAIN_ID={domain} (discovery range {scope})"
 
 
 def choose_qos_settings(publishers: Sequence[tuple[bool, bool]]) -> tuple[bool, bool]:
@@ -343,11 +343,11 @@ def _out(text: str) -> None:
     sys.stdout.flush()
 
 
-def _cmd_list(session: _Session, args: argparse.Namespace) -> int:
-    from rclpy.topic_or_service_is_hidden import topic_or_service_is_hidden
-
-    print(domain_note(), file=sys.stderr)
-    session.spin_for(args.spin_time)
+def _discover(session: _Session, spin_time: float) -> bool:
+    """Spin ``spin_time`` [s], then until the graph's topics and nodes have been still for SETTLE_TIME (at most
+    MAX_SETTLE more), warning on stderr when no other node showed or the graph was still changing; False when
+    stopped (Ctrl-C)."""
+    session.spin_for(spin_time)
     # Discovery of a large graph trickles in: go on until the topics and nodes have been still for SETTLE_TIME.
     settle = Settle()
     end = time.monotonic() + MAX_SETTLE
@@ -365,13 +365,22 @@ def _cmd_list(session: _Session, args: argparse.Namespace) -> int:
     settled = session.spin_until(
         lambda: settle.update(graph(), time.monotonic(), others()) or time.monotonic() > end, None)
     if session.stop.requested:
-        return 0
+        return False
     if not seen[0]:
-        print(f"warning: no other ROS node found after {args.spin_time + MAX_SETTLE:g} s of discovery: is the run on "
+        print(f"warning: no other ROS node found after {spin_time + MAX_SETTLE:g} s of discovery: is the run on "
               "this domain (and discovery range)?", file=sys.stderr)
     elif settled and not settle.settled_at(time.monotonic()):
-        print(f"warning: the topics and nodes were still changing after {args.spin_time + MAX_SETTLE:g} s of discovery; "
+        print(f"warning: the topics and nodes were still changing after {spin_time + MAX_SETTLE:g} s of discovery; "
               "the list may be incomplete", file=sys.stderr)
+    return True
+
+
+def _cmd_list(session: _Session, args: argparse.Namespace) -> int:
+    from rclpy.topic_or_service_is_hidden import topic_or_service_is_hidden
+
+    print(domain_note(), file=sys.stderr)
+    if not _discover(session, args.spin_time):
+        return 0
     topics = sorted(session.node.get_topic_names_and_types())
     if not args.include_hidden_topics:
         topics = [(n, t) for n, t in topics if not topic_or_service_is_hidden(n)]
@@ -380,6 +389,22 @@ def _cmd_list(session: _Session, args: argparse.Namespace) -> int:
         return 0
     for name, types in topics:
         _out(f"{name} [{', '.join(types)}]\n" if args.show_types else f"{name}\n")
+    return 0
+
+
+def _cmd_node_list(session: _Session, args: argparse.Namespace) -> int:
+    """``node list``: the graph's nodes, fully qualified and sorted, as ``ros2 node list`` prints them."""
+    print(domain_note(what="nodes"), file=sys.stderr)
+    if not _discover(session, args.spin_time):
+        return 0
+    me = (session.node.get_name(), session.node.get_namespace())
+    nodes = sorted({(ns.rstrip("/") + "/" + name) for name, ns in session.node.get_node_names_and_namespaces()
+                    if (name, ns) != me})
+    if args.count_nodes:
+        _out(f"{len(nodes)}\n")
+        return 0
+    for name in nodes:
+        _out(f"{name}\n")
     return 0
 
 
@@ -487,7 +512,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Inspect ROS 2 topics like `ros2 topic`, and list or call std_srvs services like "
                     "`ros2 service`, with rclpy only (no ros2cli).",
     )
-    groups = parser.add_subparsers(dest="group", metavar="{topic,service}", required=True)
+    groups = parser.add_subparsers(dest="group", metavar="{topic,node,service}", required=True)
     topic = groups.add_parser("topic", help="topic verbs: list, echo, hz, info")
     verbs = topic.add_subparsers(dest="verb", metavar="VERB", required=True)
 
@@ -533,6 +558,13 @@ def build_parser() -> argparse.ArgumentParser:
     add_wait(p)
     p.add_argument("-v", "--verbose", action="store_true", help="list every endpoint with its QoS")
     p.set_defaults(run=_cmd_info)
+    node = groups.add_parser("node", help="node verbs: list")
+    node_verbs = node.add_subparsers(dest="verb", metavar="VERB", required=True)
+    p = node_verbs.add_parser("list", help="list the nodes on the graph")
+    p.add_argument("-c", "--count-nodes", action="store_true", help="print the number of nodes only")
+    p.add_argument("--spin-time", type=_non_negative_float, default=1.0, metavar="S",
+                   help="seconds of discovery before the graph is watched until still (default: 1)")
+    p.set_defaults(run=_cmd_node_list)
     add_service_parser(groups, _non_negative_float)
     return parser
 
