@@ -1,2 +1,2 @@
-"""Topic and service inspection without ros2cli: ``python -m mrnav_sim.inspect topic list|echo|hz|info``
+"""Topic and service inspection without ros2cli: ``python -m mrnav_sim.inspect topic list|echo|hz|info``,
 ``node list`` and ``service list|call``."""
