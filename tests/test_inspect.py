@@ -458,6 +458,38 @@ def test_sigint_ends_echo_cleanly(graph, python_exe, ros_env):
     assert "Traceback" not in proc.stderr.read()
 
 
+def test_hz_of_a_latched_topic_says_why_it_prints_no_rate(graph, python_exe, ros_env):
+    """ros2 topic hz prints nothing for a topic published once; ours says why on stderr, and still exits cleanly."""
+    proc = subprocess.Popen(
+        [python_exe, "-m", "mrnav_sim.inspect.cli", "topic", "hz", PLAN, "--timeout", "10"],
+        env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )
+    noted, err = threading.Event(), []
+
+    def watch():
+        for line in proc.stderr:
+            err.append(line)
+            if line.startswith("note: "):
+                noted.set()
+
+    reader = threading.Thread(target=watch, daemon=True)
+    reader.start()
+    try:
+        assert noted.wait(timeout=40.0), "".join(err)
+        proc.send_signal(signal.SIGINT)
+        rc = proc.wait(timeout=10.0)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    reader.join(timeout=5.0)
+    note = next(line for line in err if line.startswith("note: "))
+    assert f"on '{PLAN}' in 5 s, so no rate yet" in note and "latched" in note, note
+    assert note.startswith(("note: one message", "note: no message")), note
+    assert rc == 0 and proc.stdout.read() == ""
+    assert not any("Traceback" in line for line in err)
+
+
 def test_runs_as_plain_file_without_shadowing_stdlib(python_exe, ros_env):
     import mrnav_sim.inspect.cli as module
 

@@ -67,6 +67,8 @@ DEFAULT_TIMEOUT = 5.0
 """Default wait for a topic to appear on the graph [s]."""
 DEFAULT_TRUNCATE_LENGTH = 128
 """Strings and arrays longer than this are cut in ``echo`` unless ``--full-length``."""
+QUIET_NOTE_AFTER = 5.0
+"""``topic hz`` says on stderr why it prints nothing when at most one message came in this long [s]."""
 _POLL = 0.05  # graph polling / spin period [s]
 SETTLE_TIME = 2.0
 """``topic list`` waits until the sets of topics and nodes have not changed for this long [s] (at 1 s, 3 lists of 9
@@ -444,12 +446,19 @@ def _cmd_hz(session: _Session, args: argparse.Namespace) -> int:
         meter.add(time.monotonic())
 
     session.node.create_subscription(cls, name, on_message, session.adapted_qos(name))
+    started, noted = time.monotonic(), [False]
 
     def report_and_check() -> bool:
         stats = meter.report()
         if stats is not None:
             _out(stats.format() + "\n")
             reports[0] += 1
+        elif not noted[0] and meter.messages <= 1 and time.monotonic() - started >= QUIET_NOTE_AFTER:
+            # ros2 topic hz prints nothing at all here; say why there is no rate yet
+            noted[0] = True
+            got = "one message" if meter.messages else "no message"
+            print(f"note: {got} on '{name}' in {QUIET_NOTE_AFTER:g} s, so no rate yet (a latched topic such as a "
+                  f"plan is published once, and again only when it changes); still listening", file=sys.stderr)
         return args.count is not None and reports[0] >= args.count
 
     session.spin_until(report_and_check, None)
