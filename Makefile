@@ -59,8 +59,9 @@ $(VENV)/.stamp-msgs: $(VENV)/.stamp-deps $(MSG_SRC)
 	@echo "mrnav_msgs built and installed into $(VENV)"
 	touch $@
 
-$(VENV)/.stamp-packages: $(VENV)/.stamp-msgs $(foreach p,$(PY_PKGS),$(p)/setup.py)
+$(VENV)/.stamp-packages: $(VENV)/.stamp-msgs $(foreach p,$(PY_PKGS),$(p)/setup.py) tools/ament_register.py
 	$(PIP) install --no-deps --no-build-isolation $(foreach p,$(PY_PKGS),-e $(p))
+	$(PY) tools/ament_register.py $(VENV)
 	touch $@
 
 run: setup

@@ -206,6 +206,33 @@ def test_interface_show_shows_every_mrnav_msgs_type(graph):
         assert "std_msgs/Header header" in shown.stdout
 
 
+def test_ros2_pkg_and_run_find_the_packages_in_the_ament_index():
+    """``make setup`` registers the Python packages as colcon would (``tools/ament_register.py``): ``ros2 pkg``
+    lists them with their executables, ``ros2 run`` starts one, ``ros2 launch mrnav_sim`` shows the launch file."""
+    from importlib.metadata import distribution
+
+    from mrnav_sim.ros.domain import pick_domain_id, ros_environment
+
+    env = ros_environment(pick_domain_id())
+    env["AMENT_PREFIX_PATH"] = sys.prefix
+    listed = ros2(env, "pkg", "list")
+    assert listed.returncode == 0, listed.stderr
+    for package in ("mrnav_sim", "mrnav_planner", "mrnav_controller", "mrnav_msgs"):
+        assert package in listed.stdout.split(), listed.stdout
+    for package in ("mrnav_sim", "mrnav_planner", "mrnav_controller"):
+        scripts = sorted(ep.name for ep in distribution(package).entry_points if ep.group == "console_scripts")
+        shown = ros2(env, "pkg", "executables", package)
+        assert shown.returncode == 0, shown.stderr
+        assert sorted(shown.stdout.splitlines()) == [f"{package} {name}" for name in scripts], shown.stdout
+        xml = ros2(env, "pkg", "xml", package, "--tag", "name")
+        assert xml.returncode == 0 and xml.stdout.strip() == package, xml.stdout + xml.stderr
+    ran = ros2(env, "run", "mrnav_planner", "mrnav-goal", "--help")
+    assert ran.returncode == 0 and "--robot ROBOT" in ran.stdout, ran.stdout + ran.stderr
+    args = ros2(env, "launch", "mrnav_sim", "mission.launch.py", "--show-args")
+    assert args.returncode == 0, args.stderr
+    assert all(f"'{name}':" in args.stdout for name in ("scenario", "out", "seed", "realtime", "controller")), args.stdout
+
+
 def test_ros2_launch_refuses_bad_arguments_in_their_own_terms(tmp_path):
     """``ros2 launch launch/mission.launch.py controller:=foo seed:=-1``: exit 1 with every bad argument said in its
     ``name:=`` form, not the launcher's command-line usage; nothing started."""
@@ -236,10 +263,11 @@ def test_sigterm_to_ros2_launch_leaves_no_node_running(tmp_path):
 
     env = ros_environment(pick_domain_id())
     env["ROS_LOG_DIR"] = str(tmp_path / "roslog")
+    env["AMENT_PREFIX_PATH"] = sys.prefix  # launched by package name, as ROS users do: the ament index finds it
     log = tmp_path / "launch.log"
     with open(log, "w") as fh:
-        proc = subprocess.Popen([str(ROS2), "launch", str(REPO / "launch" / "mission.launch.py"),
-                                 f"out:={tmp_path / 'run'}"], env=env, stdout=fh, stderr=subprocess.STDOUT)
+        proc = subprocess.Popen([str(ROS2), "launch", "mrnav_sim", "mission.launch.py", f"out:={tmp_path / 'run'}"],
+                                env=env, stdout=fh, stderr=subprocess.STDOUT)
     try:
         expected = len(ROBOTS) + 3  # planner, simulator, a controller per robot, the start gate
         end = time.monotonic() + HANG_GUARD
