@@ -1,4 +1,5 @@
-"""The mrnav graph as a ROS 2 launch description: ``ros2 launch launch/mission.launch.py [ARG:=VALUE ...]``.
+"""The mrnav graph as a ROS 2 launch description: ``ros2 launch mrnav_sim mission.launch.py [ARG:=VALUE ...]``
+(``make setup`` installs it in the venv's ament index) or ``ros2 launch launch/mission.launch.py ...``.
 
 Starts the same node processes as ``python -m mrnav_sim.bringup``, with the same parameters
 (the node list comes from the launcher itself, :meth:`mrnav_sim.launch.mission.Mission._node_specs`):
