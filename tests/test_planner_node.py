@@ -149,3 +149,51 @@ def test_node_exits_nonzero_on_impossible_or_invalid_scenario(tmp_path, ros_env,
         assert proc.returncode == code, proc.stderr
         assert "Traceback" not in proc.stderr
         assert "published" not in proc.stderr
+
+
+def test_scenario_map_is_published_on_map_latched(tmp_path, ros_env, python_exe, rclpy_context):
+    """A scenario with a ``map`` (config/lab_map.yaml): the planner publishes it on /map, latched, as a
+    map_server would, for RViz's Map display; the obstacle markers are the map's blocked cells."""
+    from nav_msgs.msg import OccupancyGrid
+    from rclpy.executors import SingleThreadedExecutor
+    from visualization_msgs.msg import MarkerArray
+    import numpy as np
+    import rclpy
+
+    from mrnav_sim.model.scenario import load_scenario
+    from mrnav_sim.ros import topics
+
+    scenario_file = CONFIG / "lab_map.yaml"
+    proc = subprocess.Popen([python_exe, "-m", "mrnav_planner.planner_node", "--ros-args",
+                             "-p", f"scenario:={scenario_file}"],
+                            env=ros_env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    reader = _LineReader(proc.stderr)
+    try:
+        reader.wait_for("published 4 plan(s)", timeout=120.0)
+        node = rclpy.create_node("map_listener", context=rclpy_context)
+        grids, markers = [], []
+        node.create_subscription(OccupancyGrid, topics.MAP, grids.append, topics.LATCHED)
+        node.create_subscription(MarkerArray, topics.OBSTACLES, markers.append, topics.LATCHED)
+        ex = SingleThreadedExecutor(context=rclpy_context)
+        ex.add_node(node)
+        deadline = time.monotonic() + 30.0
+        while (not grids or not markers) and time.monotonic() < deadline:
+            ex.spin_once(timeout_sec=0.1)
+        scn = load_scenario(scenario_file)
+        assert grids and markers
+        grid = grids[0]
+        assert grid.header.frame_id == "map" and (grid.info.width, grid.info.height) == (120, 80)
+        assert np.array_equal(np.asarray(grid.data).reshape(80, 120), scn.occupancy.values)
+        assert len(markers[0].markers) == len(scn.obstacles) == 9
+        ex.shutdown()
+        node.destroy_node()
+    finally:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            raise
+        rest = reader.rest()
+    assert proc.returncode == 0
+    assert "Traceback" not in rest

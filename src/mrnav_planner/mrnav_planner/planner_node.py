@@ -30,7 +30,7 @@ from typing import Optional
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point, PoseStamped
-from nav_msgs.msg import Path
+from nav_msgs.msg import OccupancyGrid, Path
 from rclpy.node import Node
 from std_msgs.msg import String
 from visualization_msgs.msg import Marker, MarkerArray
@@ -81,6 +81,22 @@ def track_message(track, params, dt: float, frame: str = topics.MAP_FRAME, stamp
     yaw = track.yaw if track.yaw is not None else chord_headings(track.xy)
     return path_message(SimpleNamespace(reference=Reference(t=track.t, x=track.xy[:, 0], y=track.xy[:, 1], yaw=yaw)),
                         frame, stamp)
+
+
+def occupancy_grid(scenario: Scenario, frame: str = topics.MAP_FRAME) -> Optional[OccupancyGrid]:
+    """The scenario map as ``nav_msgs/OccupancyGrid`` (0 free, 100 occupied, -1 unknown; rows from the origin up),
+    as map_server publishes it on ``/map``; None without a map."""
+    occ = scenario.occupancy
+    if occ is None:
+        return None
+    msg = OccupancyGrid()
+    msg.header.frame_id = frame
+    msg.info.resolution = float(occ.resolution)
+    msg.info.height, msg.info.width = (int(v) for v in occ.values.shape)
+    msg.info.origin.position.x, msg.info.origin.position.y = (float(v) for v in occ.origin)
+    msg.info.origin.orientation.w = 1.0
+    msg.data = occ.values.ravel().tolist()
+    return msg
 
 
 def obstacle_markers(scenario: Scenario, frame: str = topics.MAP_FRAME) -> MarkerArray:
@@ -172,6 +188,12 @@ class PlannerNode(Node):
         obstacles_pub = self.create_publisher(MarkerArray, topics.OBSTACLES, topics.LATCHED)
         obstacles_pub.publish(obstacle_markers(scenario))
         self._latched.append(obstacles_pub)
+        grid = occupancy_grid(scenario)
+        if grid is not None:  # the scenario's map, for RViz's Map display (as a map_server would)
+            grid.header.stamp = self.get_clock().now().to_msg()
+            map_pub = self.create_publisher(OccupancyGrid, topics.MAP, topics.LATCHED)
+            map_pub.publish(grid)
+            self._latched.append(map_pub)
         if cfg.serve_goals:
             from .goal_server import GoalServer
 

@@ -174,9 +174,9 @@ def _with_disturbances(scenario, section, out: Path):
     """The scenario with the ``disturbances`` ``section`` (of ``--disturbances FILE``), written to ``out/scenario.yaml``."""
     import yaml
 
-    from mrnav_sim.model.scenario import load_scenario
+    from mrnav_sim.model.scenario import load_scenario, self_contained
 
-    doc = dict(scenario.raw)
+    doc = self_contained(scenario)  # its map written out: the copy in out/ reads without the map files
     doc["disturbances"] = section.as_dict()
     out.mkdir(parents=True, exist_ok=True)
     merged = (out / "scenario.yaml").resolve()

@@ -680,6 +680,12 @@ class Mission:
             scenario_text = self.scenario_path.read_text()
         except OSError:
             scenario_text = ""
+        if self.scenario.map_file is not None:  # the map written out: the bag reads back without the map files
+            import yaml
+
+            from mrnav_sim.model.scenario import self_contained
+
+            scenario_text = yaml.safe_dump(self_contained(self.scenario), sort_keys=False)
         # What the recorder received and has not yet taken (it lags the graph with many robots), then the check
         # that every recorded odometry sample has its controller's answers.
         if not self.recorder_thread.settle(BAG_QUIET_S, BAG_SETTLE_S):

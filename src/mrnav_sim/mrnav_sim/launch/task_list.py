@@ -21,7 +21,7 @@ from typing import Optional
 import numpy as np
 
 from mrnav_sim.model.goal_point import point_problem, yaw_problem
-from mrnav_sim.model.scenario import Scenario
+from mrnav_sim.model.scenario import Scenario, self_contained
 
 KEYS = {"robot", "goal", "at"}
 
@@ -116,7 +116,7 @@ def load_tasks(path, scenario: Scenario) -> list[Task]:
 
 def parked_scenario(scenario: Scenario) -> dict:
     """The scenario document of a task-list run: every robot's goal is its start (it stands parked there)."""
-    doc = dict(scenario.raw)
+    doc = self_contained(scenario)  # its map written out: the copy in the run folder reads without the map files
     robots = []
     for r, task in zip(doc.get("robots", []), scenario.robots):
         r = dict(r)

@@ -196,10 +196,17 @@ def nearest_obstacle(obstacles: list[Obstacle], point: np.ndarray) -> tuple[int,
     return k, each[k]
 
 
-def obstacle_phrase(obstacles: list[Obstacle], k: int, d: float, file_index: Optional[int] = None) -> str:
+def obstacle_phrase(obstacles: list[Obstacle], k: int, d: float, file_index: Optional[int] = None,
+                    map_from: Optional[int] = None) -> str:
     """``inside obstacles[i] (a circle)`` or ``0.100 m from obstacles[i] (a circle)``, for the ``k``-th obstacle at
-    signed distance ``d`` [m]; ``i`` is its position in the scenario file (``file_index``, else ``k``)."""
-    which = f"obstacles[{k if file_index is None else file_index}] (a {type(obstacles[k]).__name__.lower()})"
+    signed distance ``d`` [m]; ``i`` is its position in the scenario file (``file_index``, else ``k``). Obstacles
+    from ``map_from`` on are the scenario map's blocked cells (:mod:`mrnav_sim.model.occupancy_map`), named by
+    where they are."""
+    if map_from is not None and k >= map_from:
+        x0, y0, x1, y1 = obstacles[k].bounds()
+        which = f"the map's blocked cells (occupied or unknown) at x {x0:.2f}..{x1:.2f}, y {y0:.2f}..{y1:.2f} m"
+    else:
+        which = f"obstacles[{k if file_index is None else file_index}] (a {type(obstacles[k]).__name__.lower()})"
     return f"inside {which}" if d < 0 else f"{d:.3f} m from {which}"
 
 

@@ -34,7 +34,7 @@ def point_problem(scenario, point) -> Optional[str]:
     if scenario.obstacles:
         hit = nearest_obstacle(list(scenario.obstacles), pt)
         if hit[1] < margin:
-            return f"goal ({x:.3f}, {y:.3f}) is {obstacle_phrase(scenario.obstacles, *hit)}, closer than radius + " \
+            return f"goal ({x:.3f}, {y:.3f}) is {obstacle_phrase(scenario.obstacles, *hit, map_from=scenario.map_from)}, closer than radius + " \
                    f"clearance = {margin:.3f} m"
     return None
 

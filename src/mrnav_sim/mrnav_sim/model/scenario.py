@@ -16,8 +16,13 @@ A scenario is a YAML file in SI units and the REP 103 ``map`` frame
     robots:
       - {name: robot1, start: [0.5, 4.6], goal: [5.9, 1.1]}
     disturbances: {seed: 7, wheel_noise: 0.05}   # optional, see mrnav_sim.sim.disturbances
+    map: lab.yaml         # optional: a map_server map (YAML + PGM), relative to this file
 
-Required keys: ``name``, ``workspace``, ``robots``. Defaults: ``sample_time``
+Required keys: ``name``, ``workspace``, ``robots`` (``workspace`` defaults to the map's extent where a ``map`` is
+given). The ``map``'s blocked cells (occupied or unknown, :mod:`mrnav_sim.model.occupancy_map`) become rectangle
+obstacles after the file's own (``Scenario.map_from`` on), cut to the workspace.
+
+Defaults: ``sample_time``
 0.1 s, ``robot`` as in the paper (radius 0.15 m, wheel radius 0.075 m, wheel
 base 0.2 m, 1 m/s), ``clearance`` 0.05 m, ``nominal_speed`` 0.15 m/s, no
 obstacles. A robot's ``start`` may carry a third element, the initial yaw
@@ -50,6 +55,7 @@ from mrnav_sim.model.geometry import (Circle, Obstacle, Polygon, Rectangle, near
                                       wall_distance)
 from mrnav_sim.model.goal_point import yaw_problem
 from mrnav_sim.model.kinematics import RobotParams
+from mrnav_sim.model.occupancy_map import MapError, OccupancyMap, load_map
 from mrnav_sim.model.text_file import read_text
 
 ROBOT_NAME_RE = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
@@ -61,8 +67,8 @@ MAX_ROBOT_SIZE_M = 5.0  # [m] a radius, wheel radius or wheel base beyond it is 
 MAX_WHEEL_SPEED = 20.0  # [m/s] (72 km/h) a wheel-speed limit beyond it is given in cm/s
 CLEARANCE_HINT_M = 1.0  # [m] a clearance this large that makes starts or goals fail is hinted as centimetres
 TOP_KEYS = {"name", "workspace", "sample_time", "robot", "clearance", "nominal_speed", "obstacles", "robots",
-            "disturbances"}
-REQUIRED_TOP_KEYS = {"name", "workspace", "robots"}
+            "disturbances", "map"}
+REQUIRED_TOP_KEYS = {"name", "workspace", "robots"}  # with a ``map``, ``workspace`` defaults to the map's extent
 WORKSPACE_KEYS = ("xmin", "ymin", "xmax", "ymax")
 ROBOT_PARAM_KEYS = ("radius", "wheel_radius", "wheel_base", "max_wheel_speed")
 OBSTACLE_KEYS = {"circle": {"type", "center", "radius"}, "rectangle": {"type", "min", "max"},
@@ -127,6 +133,10 @@ class Scenario:
     disturbances: Disturbances = NONE
     source: str = "<memory>"
     raw: dict = field(default_factory=dict, compare=False, repr=False)
+    map_file: Optional[str] = None
+    """The ``map`` YAML's resolved path, or None; its blocked cells are ``obstacles[map_from:]``."""
+    map_from: Optional[int] = None
+    occupancy: Optional[OccupancyMap] = field(default=None, compare=False, repr=False)
 
     @property
     def robot_names(self) -> list[str]:
@@ -266,9 +276,11 @@ def parse_scenario(doc: Any, source: str = "<memory>") -> Scenario:
     chk = _Checker()
     if doc is None:
         raise ScenarioError(source, ["the file is empty"])
-    top = chk.mapping(doc, "scenario", TOP_KEYS, REQUIRED_TOP_KEYS)
+    required = REQUIRED_TOP_KEYS - ({"workspace"} if isinstance(doc, dict) and "map" in doc else set())
+    top = chk.mapping(doc, "scenario", TOP_KEYS, required)
     if top is None:
         raise ScenarioError(source, chk.problems)
+    occupancy, map_file = _load_map(chk, top, source)
 
     name = top.get("name")
     if "name" in top and (not isinstance(name, str) or not name.strip()):
@@ -285,6 +297,8 @@ def parse_scenario(doc: Any, source: str = "<memory>") -> Scenario:
                 chk.add(f"workspace: xmax > xmin and ymax > ymin required (non-positive size), got {ws_raw}")
             else:
                 ws = Workspace(xmin, ymin, xmax, ymax)
+    if "workspace" not in top and occupancy is not None:
+        ws = Workspace(*occupancy.bounds)
 
     sample_time = chk.number(top.get("sample_time", 0.1), "sample_time", positive=True)
     if sample_time is not None and sample_time > MAX_SAMPLE_TIME:
@@ -337,6 +351,12 @@ def parse_scenario(doc: Any, source: str = "<memory>") -> Scenario:
             if x1 < ws.xmin or x0 > ws.xmax or y1 < ws.ymin or y0 > ws.ymax:
                 chk.add(f"obstacles[{i}]: lies entirely outside the workspace {list(ws.bounds)} "
                         f"(all lengths are in metres)")
+    map_from = len(obstacles) if occupancy is not None else None
+    if occupancy is not None and ws is not None:  # the map's blocked cells, cut to the workspace
+        for (x0, y0), (x1, y1) in occupancy.rectangles():
+            lo, hi = (max(x0, ws.xmin), max(y0, ws.ymin)), (min(x1, ws.xmax), min(y1, ws.ymax))
+            if lo[0] < hi[0] and lo[1] < hi[1]:
+                obstacles.append(Rectangle.from_corners(lo, hi))
 
     robots: list[RobotTask] = []
     indices: list[int] = []  # each robot's index in the file's list (named in messages where names repeat)
@@ -389,7 +409,8 @@ def parse_scenario(doc: Any, source: str = "<memory>") -> Scenario:
             if obstacles and margin is not None:
                 k, d = nearest_obstacle(obstacles, pt)
                 if d < margin:
-                    chk.add(f"robot {tag}: {label} {list(p)} is {obstacle_phrase(obstacles, k, d, obstacle_index[k])}, "
+                    index = obstacle_index[k] if k < len(obstacle_index) else None
+                    chk.add(f"robot {tag}: {label} {list(p)} is {obstacle_phrase(obstacles, k, d, index, map_from)}, "
                             f"closer than radius + clearance = {margin:.3f} m")
     if clearance is not None and clearance >= CLEARANCE_HINT_M and any("radius + clearance" in p for p in chk.problems):
         chk.add(f"clearance: {clearance:g} m, which the starts and goals above fail by, is a metre or more "
@@ -415,7 +436,45 @@ def parse_scenario(doc: Any, source: str = "<memory>") -> Scenario:
         raise ScenarioError(source, chk.problems)
     return Scenario(name=name.strip(), workspace=ws, sample_time=sample_time, robot=robot, clearance=clearance,
                     nominal_speed=nominal_speed, obstacles=tuple(obstacles), robots=tuple(robots),
-                    disturbances=disturbances, source=source, raw=doc)
+                    disturbances=disturbances, source=source, raw=doc, map_file=map_file, map_from=map_from,
+                    occupancy=occupancy)
+
+
+def _load_map(chk: _Checker, top: dict, source: str) -> tuple:
+    """(OccupancyMap or None, its resolved path or None) of the scenario's ``map`` key (relative to the scenario
+    file's folder); problems go to ``chk``."""
+    if "map" not in top:
+        return None, None
+    value = top["map"]
+    if not isinstance(value, str) or not value.strip():
+        chk.add(f"map: must be the path of a map YAML (map_server format), got {value!r}")
+        return None, None
+    path = Path(value)
+    if not path.is_absolute() and source != "<memory>":
+        path = Path(source).parent / path
+    path = path.resolve()
+    try:
+        return load_map(path), str(path)
+    except MapError as exc:
+        for problem in exc.problems:
+            chk.add(f"map ({path}): {problem}")
+        return None, None
+
+
+def self_contained(scenario: Scenario) -> dict:
+    """The scenario's document with its ``map`` written out: the workspace and the map's blocked cells as
+    rectangle obstacles after the file's own, so that a copy (a run's ``scenario.yaml``, a bag) reads the same
+    scenario without the map files. Without a map, the document as read."""
+    doc = dict(scenario.raw)
+    if scenario.map_file is None:
+        return doc
+    doc.pop("map")
+    ws = scenario.workspace
+    doc["workspace"] = {"xmin": ws.xmin, "ymin": ws.ymin, "xmax": ws.xmax, "ymax": ws.ymax}
+    cells = [{"type": "rectangle", "min": [float(v) for v in ob.lo], "max": [float(v) for v in ob.hi]}
+             for ob in scenario.obstacles[scenario.map_from:]]
+    doc["obstacles"] = list(doc.get("obstacles") or []) + cells
+    return doc
 
 
 def load_scenario(path: str | Path) -> Scenario:

@@ -13,6 +13,7 @@ topic                      type                            QoS                  
 /<robot>/tracking_error    mrnav_msgs/TrackingError        reliable, volatile, 2000 (*) robot and map frame; m, rad
 /<robot>/controller_status mrnav_msgs/ControllerStatus     reliable, transient local, 1 -
 /mrnav/obstacles           visualization_msgs/MarkerArray  reliable, transient local, 1 map; m
+/map                       nav_msgs/OccupancyGrid          reliable, transient local, 1 map; m (a scenario with a map)
 /mrnav/sim_status          mrnav_msgs/SimStatus            reliable, volatile, 100      -
 /mrnav/fleet_step          mrnav_msgs/FleetStep            reliable, volatile, 2000     map; m, rad, m/s
 /mrnav/fleet_steps         mrnav_msgs/FleetStepBatch       reliable, volatile, 2000     as fleet_step, the records since the last status
@@ -48,6 +49,7 @@ SIM_PAUSE_SERVICE = "/mrnav/sim/pause"  # std_srvs/Trigger: pause at the start o
 GOAL_POSE = "goal_pose"  # geometry_msgs/PoseStamped, relative: a goal like the action's, no feedback
 NAVIGATE_ACTION = "navigate_to_pose"  # mrnav_msgs/action/NavigateToPose, relative
 MAP_FRAME = "map"
+MAP = "/map"  # nav_msgs/OccupancyGrid, latched: the scenario's map (only when it has one), as map_server's
 
 
 ROBOT_TOPICS = (PLAN, ODOM, WHEEL_CMD, TRACKING_ERROR, CONTROLLER_STATUS)

@@ -1,0 +1,189 @@
+"""Occupancy-grid maps (map_server YAML + PGM) as scenario obstacles: reading, thresholds, rectangles, the scenario's
+``map`` key, its messages, the written-out copy, planning through the shipped lab map, and the ``/map`` message."""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from mrnav_sim.model.geometry import min_signed_distance
+from mrnav_sim.model.occupancy_map import MapError, cell_rectangles, load_map, read_pgm
+from mrnav_sim.model.scenario import ScenarioError, load_scenario, parse_scenario, self_contained
+
+from conftest import REPO
+
+LAB = REPO / "config" / "lab_map.yaml"
+
+
+def write_pgm(path: Path, img: np.ndarray, plain: bool = False, maxval: int = 255, comment: bool = True) -> None:
+    h, w = img.shape
+    head = b"P2\n" if plain else b"P5\n"
+    head += b"# a comment\n" if comment else b""
+    head += b"%d %d\n%d\n" % (w, h, maxval)
+    if plain:
+        body = "\n".join(" ".join(str(int(v)) for v in row) for row in img).encode()
+    else:
+        body = img.astype(">u2" if maxval > 255 else "u1").tobytes()
+    path.write_bytes(head + body)
+
+
+def write_map(folder: Path, img: np.ndarray, **keys) -> Path:
+    write_pgm(folder / "m.pgm", img)
+    doc = {"image": "m.pgm", "resolution": 0.1, "origin": [1.0, -2.0, 0.0], "negate": 0,
+           "occupied_thresh": 0.65, "free_thresh": 0.196, **keys}
+    (folder / "m.yaml").write_text(yaml.safe_dump(doc))
+    return folder / "m.yaml"
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_rectangles_cover_exactly_the_blocked_cells_once(seed):
+    rng = np.random.default_rng(seed)
+    mask = rng.random((int(rng.integers(1, 30)), int(rng.integers(1, 30)))) < rng.uniform(0.1, 0.9)
+    if seed % 4 == 0:  # blocks and walls, as maps have them, not only noise
+        mask[2:9, 3:12] = True
+    cover = np.zeros(mask.shape, dtype=int)
+    for r0, r1, c0, c1 in cell_rectangles(mask):
+        assert r0 < r1 and c0 < c1
+        cover[r0:r1, c0:c1] += 1
+    assert np.array_equal(cover, mask.astype(int))  # every blocked cell once, no free cell
+
+
+def test_rectangles_merge_a_wall_into_one():
+    mask = np.zeros((50, 40), dtype=bool)
+    mask[:, 10:12] = True
+    assert cell_rectangles(mask) == [(0, 50, 10, 12)]
+
+
+@pytest.mark.parametrize("plain,maxval", [(False, 255), (True, 255), (False, 65535)])
+def test_pgm_binary_plain_and_16_bit(tmp_path, plain, maxval):
+    img = np.arange(12).reshape(3, 4) * (maxval // 11)
+    write_pgm(tmp_path / "a.pgm", img, plain=plain, maxval=maxval)
+    pixels, got_max = read_pgm(tmp_path / "a.pgm")
+    assert got_max == maxval and np.array_equal(pixels, img)
+
+
+def test_pgm_refuses_png_and_short_data(tmp_path):
+    (tmp_path / "a.png").write_bytes(b"\x89PNG\r\n\x1a\n" + b"\0" * 30)
+    with pytest.raises(ValueError, match="PNG image: only PGM images"):
+        read_pgm(tmp_path / "a.png")
+    (tmp_path / "b.pgm").write_bytes(b"P5\n4 4\n255\n" + b"\0" * 5)
+    with pytest.raises(ValueError, match="cut short"):
+        read_pgm(tmp_path / "b.pgm")
+
+
+def test_thresholds_as_map_server_reads_them(tmp_path):
+    # white free, black occupied, map_saver's grey 205 unknown (50/255 = 0.196 is not below free_thresh 0.196)
+    img = np.array([[254, 0, 205], [255, 50, 100]])
+    grid = load_map(write_map(tmp_path, img))
+    # bottom row first: the image's last row is row 0; 100 is 155/255 = 0.61 occupied, not above 0.65: unknown
+    assert grid.values.tolist() == [[0, 100, -1], [0, 100, -1]]
+    assert grid.bounds == pytest.approx((1.0, -2.0, 1.3, -1.8))
+    negated = load_map(write_map(tmp_path, img, negate=1))
+    assert negated.values.tolist() == [[100, -1, -1], [100, 0, 100]]
+
+
+def test_map_rectangles_in_metres(tmp_path):
+    img = np.full((4, 5), 254)
+    img[0, 1:3] = 0  # the top row: y from -2 + 3 * 0.1 to -2 + 4 * 0.1
+    img[3, 4] = 205
+    rects = load_map(write_map(tmp_path, img)).rectangles()
+    assert sorted(rects) == sorted([((1.1, -1.7), (1.3, -1.6)), ((1.4, -2.0), (1.5, -1.9))])
+
+
+def test_bad_map_files_are_refused_with_every_problem(tmp_path):
+    path = write_map(tmp_path, np.full((3, 3), 254), origin=[0, 0, 0.5], resolution=-1, frame="map",
+                     free_thresh=0.9)
+    with pytest.raises(MapError) as err:
+        load_map(path)
+    text = str(err.value)
+    for said in ("frame: unknown key", "resolution: must be > 0 m", "only maps with yaw 0",
+                 "0 <= free_thresh <= occupied_thresh <= 1"):
+        assert said in text, text
+    (tmp_path / "n.yaml").write_text("image: none.pgm\nresolution: 0.05\n")
+    with pytest.raises(MapError, match=r"origin: required.*none.pgm: file not found"):
+        load_map(tmp_path / "n.yaml")
+
+
+def test_scenario_map_gives_workspace_and_obstacles_after_the_files_own():
+    scn = load_scenario(LAB)
+    grid = load_map(REPO / "config" / "maps" / "lab.yaml")
+    assert scn.workspace.bounds == pytest.approx(grid.bounds)
+    assert grid.bounds == pytest.approx((0.0, 0.0, 6.0, 4.0))
+    assert scn.map_from == 0 and len(scn.obstacles) == len(grid.rectangles())
+    assert scn.map_file == str((REPO / "config" / "maps" / "lab.yaml").resolve())
+    # every blocked cell's centre is inside an obstacle, every free cell's centre outside all
+    j, c = np.mgrid[0:grid.values.shape[0], 0:grid.values.shape[1]]
+    centres = np.column_stack([(c.ravel() + 0.5) * 0.05, (j.ravel() + 0.5) * 0.05])
+    inside = min_signed_distance(list(scn.obstacles), centres) < 0
+    assert np.array_equal(inside, grid.blocked.ravel())
+    assert (grid.values == -1).sum() == 36  # the grey patch counts (unknown is blocked)
+
+
+def test_scenario_map_messages_name_the_map_and_its_cells(tmp_path):
+    doc = yaml.safe_load(LAB.read_text())
+    doc["map"] = str(REPO / "config" / "maps" / "lab.yaml")
+    doc["obstacles"] = [{"type": "circle", "center": [4.5, 3.0], "radius": 0.2}]
+    doc["robots"][0]["start"] = [1.5, 3.2]  # on the table
+    doc["robots"][1]["goal"] = [2.15, 0.35]  # in the unknown patch
+    doc["robots"][2]["goal"] = [4.5, 3.1]  # in the file's own circle
+    with pytest.raises(ScenarioError) as err:
+        parse_scenario(doc, str(tmp_path / "s.yaml"))
+    text = str(err.value)
+    assert "start [1.5, 3.2] is inside the map's blocked cells (occupied or unknown) at x 1.00..2.20, y 2.90..3.50 m" \
+        in text, text
+    assert "goal [2.15, 0.35] is inside the map's blocked cells (occupied or unknown) at x 2.00..2.30, y 0.20..0.50 m" \
+        in text, text
+    assert "goal [4.5, 3.1] is inside obstacles[0] (a circle)" in text, text
+    doc = yaml.safe_load(LAB.read_text())
+    doc["map"] = "nowhere.yaml"
+    with pytest.raises(ScenarioError, match=r"map \(.*nowhere.yaml\): cannot be read"):
+        parse_scenario(doc, str(tmp_path / "s.yaml"))  # relative to the scenario's folder
+    del doc["map"]
+    with pytest.raises(ScenarioError, match="workspace"):
+        parse_scenario(doc, str(tmp_path / "s.yaml"))  # without a map, the workspace is required again
+
+
+def test_written_out_scenario_reads_the_same_without_the_map(tmp_path):
+    scn = load_scenario(LAB)
+    doc = self_contained(scn)
+    assert "map" not in doc and "map" in scn.raw  # the document read is not changed
+    (tmp_path / "copy.yaml").write_text(yaml.safe_dump(doc, sort_keys=False))
+    again = load_scenario(tmp_path / "copy.yaml")  # no map files beside it
+    assert again.map_file is None and again.workspace == scn.workspace
+    assert again.obstacles == scn.obstacles and again.robots == scn.robots
+
+
+def test_planned_paths_keep_clear_of_the_map():
+    from mrnav_planner.planner import plan
+
+    scn = load_scenario(LAB)
+    result = plan(scn)
+    margin = scn.safety_radius
+    for r in result.robots:
+        xy = np.column_stack([r.reference.x, r.reference.y])
+        assert min_signed_distance(list(scn.obstacles), xy).min() >= margin - 1e-6, r.name
+        task = scn.task(r.name)
+        assert math.dist(xy[-1], task.goal) < 1e-9
+    # the robots swapping rooms go through the door (x 3.0..3.1, y 1.7..2.5 m)
+    for name in ("robot1", "robot2", "robot3"):
+        r = next(r for r in result.robots if r.name == name)
+        at_wall = np.abs(np.asarray(r.reference.x) - 3.05) < 0.05
+        assert at_wall.any() and np.all((np.asarray(r.reference.y)[at_wall] > 1.7 + margin - 1e-6)
+                                        & (np.asarray(r.reference.y)[at_wall] < 2.5 - margin + 1e-6)), name
+
+
+def test_occupancy_grid_message_matches_the_map():
+    from mrnav_planner.planner_node import occupancy_grid
+
+    scn = load_scenario(LAB)
+    msg = occupancy_grid(scn)
+    assert msg.header.frame_id == "map" and msg.info.resolution == pytest.approx(0.05)
+    assert (msg.info.width, msg.info.height) == (120, 80)
+    assert (msg.info.origin.position.x, msg.info.origin.position.y, msg.info.origin.orientation.w) == (0.0, 0.0, 1.0)
+    data = np.asarray(msg.data).reshape(80, 120)
+    assert np.array_equal(data, scn.occupancy.values)
+    assert data[0, 0] == 100 and data[40, 30] == 0 and data[5, 42] == -1  # wall, free, the unknown patch
+    assert occupancy_grid(load_scenario(REPO / "config" / "paper_three_robots.yaml")) is None
