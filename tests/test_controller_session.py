@@ -230,3 +230,21 @@ def test_the_reference_in_force_is_stitched_from_the_plans_and_a_track_drops_its
     tr = Track(np.arange(10) * 0.5, np.column_stack([np.arange(10.0), np.zeros(10)]))
     assert tr.since(2.2).t[0] == 2.0 and len(tr.since(2.2).t) == 6  # from the sample at or before 2.2 s
     assert tr.since(-1.0) is tr and tr.since(100.0).t.tolist() == [4.5]
+
+
+@pytest.mark.parametrize("yaw", [1.3, 2.5, -2.0])
+def test_a_robot_held_where_it_stands_keeps_its_heading(yaw):
+    """A plan that holds the start (start equals goal: two poses at one point, the start yaw): the reference keeps
+    that heading, so the robot does not move at all (it swung towards yaw 0 in one step, 0.46 rad, before)."""
+    from mrnav_controller.control.controllers import make_controller
+
+    for controller in (KanayamaController(P), make_controller("mernn", P, sample_time=T)):
+        s = TrackingSession(P, T, controller)
+        pose0 = np.array([3.0, 0.4, yaw])
+        s.set_plan(validate_plan("map", "map", np.array([0.0, T]), np.array([[3.0, 0.4], [3.0, 0.4]]),
+                                 np.array([yaw, yaw])))
+        assert s.ref_poses[:, 2] == pytest.approx([yaw, yaw])
+        pose, states, cmds, last = run(s, pose0, 0.0, 20)
+        assert np.abs(cmds).max() < 0.01, (type(controller).__name__, cmds[:3])
+        assert abs(pose[2] - yaw) < 0.005 and np.hypot(*(pose[:2] - pose0[:2])) < 0.001
+        assert states[-1] == State.GOAL_REACHED

@@ -235,7 +235,7 @@ def reference_wheel_speeds(xy: np.ndarray, dt: float, params: RobotParams,
     The heading of sample k (k >= 1) is the direction of the chord from
     sample k-1 to k, which is the heading Eqs. 1 and 2 need to land on sample
     k; sample 0 takes ``initial_yaw`` or, if None, the heading of the first
-    chord. Where two samples coincide (robot at rest) the previous heading is
+    chord (of a reference that never moves: ``turn_yaw[0]``, else 0). Where two samples coincide (robot at rest) the previous heading is
     kept, unless ``turn_yaw`` is given and changes between the two samples:
     then sample k takes ``turn_yaw[k]`` (a turn in place: zero speed, turn
     rate ``wrap(turn_yaw[k] - heading[k-1]) / dt``, wheels ``-+ omega l / 2``).
@@ -270,16 +270,18 @@ def reference_wheel_speeds(xy: np.ndarray, dt: float, params: RobotParams,
     chord = np.arctan2(d[:, 1], d[:, 0])
     moving = dist > 1e-12
     yaw = np.empty(pts.shape[0])
-    if initial_yaw is not None:
-        yaw[0] = initial_yaw
-    else:
-        yaw[0] = chord[np.argmax(moving)] if np.any(moving) else 0.0
     turns = np.zeros(pts.shape[0] - 1, dtype=bool)
     if turn_yaw is not None:
         turn_yaw = np.asarray(turn_yaw, dtype=float).reshape(-1)
         if turn_yaw.shape[0] != pts.shape[0] or not np.all(np.isfinite(turn_yaw)):
             raise ValueError(f"turn_yaw must be {pts.shape[0]} finite headings, got shape {turn_yaw.shape}")
         turns = ~moving & (np.abs(wrap_angle(np.diff(turn_yaw))) > 1e-9)  # turn_errors.TURN_EPS
+    if initial_yaw is not None:
+        yaw[0] = initial_yaw
+    elif np.any(moving):
+        yaw[0] = chord[np.argmax(moving)]
+    else:  # a reference that never moves (a robot held where it stands) keeps its own heading, not 0
+        yaw[0] = turn_yaw[0] if turn_yaw is not None else 0.0
     if not turns.any():  # each sample keeps the chord of the last move before it (yaw[0] before any)
         last = np.maximum.accumulate(np.where(moving, np.arange(1, pts.shape[0]), 0))
         yaw[1:] = np.where(last > 0, chord[np.maximum(last - 1, 0)], yaw[0])
