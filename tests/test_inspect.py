@@ -554,8 +554,11 @@ def test_service_list_and_call_of_std_srvs_services(graph, python_exe, ros_env):
     """``service call``: a Trigger without argument, a SetBool with true or false (exit 1 when it answers
     success: false), the graph's services listed; a missing service, a bad argument and a type it cannot call
     exit 1 with a message, and nothing is called for them."""
-    listing = _service(python_exe, ros_env, "list", "-t", "--spin-time", "3")
+    # the default --spin-time (1 s): the list waits for discovery to settle, as topic list does, and names the domain
+    listing = _service(python_exe, ros_env, "list", "-t")
     assert f"{SERVICE_TRIGGER} [std_srvs/srv/Trigger]" in listing.stdout.splitlines(), listing.stdout
+    assert f"{SERVICE_SET_BOOL} [std_srvs/srv/SetBool]" in listing.stdout.splitlines(), listing.stdout
+    assert f"note: services of ROS_DOMAIN_ID={ros_env['ROS_DOMAIN_ID']}" in listing.stderr, listing.stderr
     assert not any(ln.startswith("/_mrnav_topic_") for ln in listing.stdout.splitlines()), listing.stdout
     done = _service(python_exe, ros_env, "call", SERVICE_TRIGGER)
     assert done.returncode == 0 and "success=True, message='triggered'" in done.stdout, done.stdout + done.stderr

@@ -345,17 +345,18 @@ def _out(text: str) -> None:
     sys.stdout.flush()
 
 
-def _discover(session: _Session, spin_time: float) -> bool:
-    """Spin ``spin_time`` [s], then until the graph's topics and nodes have been still for SETTLE_TIME (at most
-    MAX_SETTLE more), warning on stderr when no other node showed or the graph was still changing; False when
-    stopped (Ctrl-C)."""
+def _discover(session: _Session, spin_time: float, services: bool = False) -> bool:
+    """Spin ``spin_time`` [s], then until the graph's topics and nodes (and its services, with ``services``) have
+    been still for SETTLE_TIME (at most MAX_SETTLE more), warning on stderr when no other node showed or the graph
+    was still changing; False when stopped (Ctrl-C)."""
     session.spin_for(spin_time)
     # Discovery of a large graph trickles in: go on until the topics and nodes have been still for SETTLE_TIME.
     settle = Settle()
     end = time.monotonic() + MAX_SETTLE
     names = lambda: {n for n, _ in session.node.get_topic_names_and_types()}  # noqa: E731
     # a participant's nodes can be seen before its topics: a new node starts the quiet time again as a new topic does
-    graph = lambda: names() | {("node",) + tuple(n) for n in session.node.get_node_names_and_namespaces()}  # noqa: E731
+    graph = lambda: names() | {("node",) + tuple(n) for n in session.node.get_node_names_and_namespaces()} | (  # noqa: E731
+        {("service", n) for n, _ in session.node.get_service_names_and_types()} if services else set())
     seen = [False]
 
     def others() -> bool:  # another node, or a topic no node of this tool publishes
@@ -372,7 +373,7 @@ def _discover(session: _Session, spin_time: float) -> bool:
         print(f"warning: no other ROS node found after {spin_time + MAX_SETTLE:g} s of discovery: is the run on "
               "this domain (and discovery range)?", file=sys.stderr)
     elif settled and not settle.settled_at(time.monotonic()):
-        print(f"warning: the topics and nodes were still changing after {spin_time + MAX_SETTLE:g} s of discovery; "
+        print(f"warning: the {'topics, nodes and services' if services else 'topics and nodes'} were still changing after {spin_time + MAX_SETTLE:g} s of discovery; "
               "the list may be incomplete", file=sys.stderr)
     return True
 
