@@ -301,6 +301,9 @@ def test_live_fleet_serves_goals(tmp_path, python_exe, ros_env, ros_domain_id):
         assert good.returncode == 0 and "result: reached" in good.stdout, good.stdout + good.stderr
         lines = [ln for ln in good.stdout.splitlines() if ln.startswith("feedback: robot1 at")]
         assert len(lines) >= 2, good.stdout
+        out = good.stdout.splitlines()  # accepted first (a feedback can come before the acceptance's answer)
+        assert out[0].startswith("accepted: robot1 to (3.000, 2.000)") and out[-1].startswith("result: reached"), \
+            good.stdout
         _wait_at(ex, obs, "robot1", (3.0, 2.0))
         wall_live = time.monotonic() - wall_live
         run.proc.send_signal(signal.SIGINT)

@@ -144,14 +144,18 @@ def _send(args: argparse.Namespace, executor, client, name: str, domain: int) ->
             return EXIT_NO_SERVER
         executor.spin_once(timeout_sec=0.05)
     heard = []  # feedback came: the goal was checked and planned (the server sends none before)
+    held: Optional[list] = []  # feedback lines that came before the acceptance was printed (None once it is)
 
     def feedback(msg) -> None:
         heard.append(True)
         f = msg.feedback
         p = f.current_pose.pose.position
-        print(f"feedback: {args.robot} at ({p.x:.3f}, {p.y:.3f}) m, {f.distance_remaining:.3f} m to go, "
-              f"about {f.estimated_time_remaining:.1f} s left (t = {f.navigation_time:.1f} s since accepted)",
-              flush=True)
+        line = (f"feedback: {args.robot} at ({p.x:.3f}, {p.y:.3f}) m, {f.distance_remaining:.3f} m to go, "
+                f"about {f.estimated_time_remaining:.1f} s left (t = {f.navigation_time:.1f} s since accepted)")
+        if held is None:
+            print(line, flush=True)
+        else:  # the acceptance's answer can come after the first feedback: printed after the "accepted" line
+            held.append(line)
 
     sent = client.send_goal_async(make_goal(args.x, args.y, args.yaw), feedback_callback=feedback)
     _spin_until(executor, sent)
@@ -161,6 +165,9 @@ def _send(args: argparse.Namespace, executor, client, name: str, domain: int) ->
         return EXIT_REJECTED
     print(f"accepted: {args.robot} to ({args.x:.3f}, {args.y:.3f})"
           + (f", yaw {args.yaw:.3f} rad" if args.yaw is not None else ""), flush=True)
+    for line in held:
+        print(line, flush=True)
+    held = None
     result_future = handle.get_result_async()
     try:
         if args.no_wait:  # until the server has checked the goal: planned (feedback) or refused (a result)
