@@ -137,4 +137,10 @@ def test_unit_slips_are_refused_with_a_hint(tmp_path, ref_csv, capsys):
     assert track_main(["--reference", str(deg), "--out", str(out)]) == 2
     err = capsys.readouterr().err
     assert "line 8: yaw 90 rad is beyond a full turn" in err and "degrees given for radians?" in err, err
+    # a heading in degrees from the first line, turning slowly, with one leap later: the first line beyond a turn
+    deg.write_text("t,x,y,yaw\n" + "".join(f"{0.1 * k:.1f},{0.01 * k:.3f},0.0,{-46.5 - k - (120 if k > 9 else 0)}\n"
+                                           for k in range(12)))
+    assert track_main(["--reference", str(deg), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "line 2: yaw -46.5 rad is beyond a full turn" in err, err
     assert not out.exists()

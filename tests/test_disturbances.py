@@ -82,6 +82,12 @@ def test_everything_is_off_by_default():
     ({"command_latency_steps": 1.5}, "disturbances.command_latency_steps: must be an integer in [0, 50]"),
     ({"command_latency_steps": 1000000000}, "disturbances.command_latency_steps: must be an integer in [0, 50]"),
     ({"command_drop_probability": 1.0}, "disturbances.command_drop_probability: must be in [0, 0.99], got 1"),
+    ({"wheel_noise": 5}, "disturbances.wheel_noise: must be in [0, 0.5], got 5 (percent given for a fraction? 5 % is "
+                         "0.05)"),
+    ({"command_drop_probability": 2}, "disturbances.command_drop_probability: must be in [0, 0.99], got 2 (percent "
+                                      "given for a fraction? 2 % is 0.02)"),
+    ({"wheel_slip_bias": [2, -2]}, "disturbances.wheel_slip_bias: fractions must lie in [-0.5, 0.5], got [2, -2] "
+                                   "(percent given for fractions? 2 % is 0.02)"),
     ({"wheel_slip_bias": [0.02]}, "disturbances.wheel_slip_bias: must be a list [left, right]"),
     ({"odom_drift": {"position_m_per_sqrt_s": -1}}, "disturbances.odom_drift.position_m_per_sqrt_s: must be >= 0"),
     ({"odom_noise": {"yaw": 0.1}}, "disturbances.odom_noise: unknown key 'yaw'"),

@@ -82,7 +82,7 @@ def read_reference(path: str | Path) -> tuple[np.ndarray, float, np.ndarray | No
     # sample: a column in degrees does both
     if arr.shape[1] == 4 and np.max(np.abs(arr[:, 3])) > 2.0 * math.pi \
             and np.max(np.abs(np.diff(arr[:, 3]))) > 0.5 * math.pi:
-        worst = int(np.argmax(np.abs(arr[:, 3])))
+        worst = int(np.argmax(np.abs(arr[:, 3]) > 2.0 * math.pi))  # the first such line
         raise ReferenceError(f"reference file {p}, line {worst + 2}: yaw {arr[worst, 3]:g} rad is beyond a full turn, "
                              f"with steps of more than a quarter turn a sample (yaw is in radians: degrees given for "
                              f"radians?)")

@@ -164,7 +164,10 @@ def parse_disturbances(doc: Any, where: str = "disturbances") -> tuple[Optional[
         x = float(value)
         if x < lo or (hi is not None and x > hi):
             bound = f">= {lo:g}" if hi is None else f"in [{lo:g}, {hi:g}]"
-            problems.append(f"{name}: must be {bound}, got {x:g}")
+            # a fraction's bound (hi <= 1) broken by a value a percentage would be: say so, with the fraction
+            hint = f" (percent given for a fraction? {x:g} % is {x / 100:g})" if hi is not None and hi <= 1 \
+                and 1 < x <= 100 else ""
+            problems.append(f"{name}: must be {bound}, got {x:g}{hint}")
             return None
         return x
 
@@ -211,7 +214,9 @@ def parse_disturbances(doc: Any, where: str = "disturbances") -> tuple[Optional[
                                 f"got {value!r}")
                 values[key] = None
             elif any(abs(float(v)) > 0.5 for v in value):
-                problems.append(f"{where}.wheel_slip_bias: fractions must lie in [-0.5, 0.5], got {list(value)}")
+                hint = " (percent given for fractions? 2 % is 0.02)" if all(abs(float(v)) <= 100 for v in value) \
+                    and any(abs(float(v)) > 1 for v in value) else ""
+                problems.append(f"{where}.wheel_slip_bias: fractions must lie in [-0.5, 0.5], got {list(value)}{hint}")
                 values[key] = None
             else:
                 values[key] = (float(value[0]), float(value[1]))
