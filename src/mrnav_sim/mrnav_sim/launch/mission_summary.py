@@ -27,21 +27,26 @@ def summary_lines(m: Mapping, delays: Mapping[str, Optional[float]], notes: Sequ
     """The end-of-mission summary of the metrics ``m`` (``metrics.json``'s content), with each robot's planned
     start delay [s] from ``delays`` (by name; None or missing: "-"), the launcher's ``notes`` and ``failures``
     (who: why), and where the results are (``out``; figures with ``plots``, the bag with ``bag``)."""
+    # the final heading error, where some goal has a yaw (a column added after the others: it reads the same)
+    yaw_goals = any(r.get("final_yaw_error_rad") is not None for r in m["robots"])
     rows = [("robot", "reached", "final err", "max|ex|", "max|ey|", "max|eyaw|", "length", "plan time",
-             "delay", "max wheel", "missed")]
+             "delay", "max wheel", "missed") + (("final yaw err",) if yaw_goals else ())]
     for r in m["robots"]:
+        yaw_err = r.get("final_yaw_error_rad")
         rows.append((r["name"], "yes" if r["reached_goal"] else "NO", _cm(r["final_position_error_m"]),
                      _cm(r["max_abs_error_x_m"]), _cm(r["max_abs_error_y_m"]),
                      "-" if r["max_abs_error_yaw_rad"] is None else f"{r['max_abs_error_yaw_rad']:.4f} rad",
                      "-" if r["path_length_m"] is None else f"{r['path_length_m']:.2f} m",
                      "-" if r["planning_time_s"] is None else f"{1000 * r['planning_time_s']:.0f} ms",
                      "-" if delays.get(r["name"]) is None else f"{delays[r['name']]:.1f} s",
-                     f"{r['max_abs_wheel_speed_mps']:.3f} m/s", str(r["missed_deadlines"])))
+                     f"{r['max_abs_wheel_speed_mps']:.3f} m/s", str(r["missed_deadlines"]))
+                    + (("-" if yaw_err is None else f"{yaw_err:.4f} rad",) if yaw_goals else ()))
     lines = table_lines(rows)
     if m.get("tasks"):
         rows = [("task", "robot", "goal", "result", "started", "arrival", "final err")]
         for t in m["tasks"]:
-            rows.append((str(t["index"]), t["robot"], f"({t['goal'][0]:.2f}, {t['goal'][1]:.2f})", t["result"],
+            yaw = f", {t['yaw']:.2f} rad" if t.get("yaw") is not None else ""
+            rows.append((str(t["index"]), t["robot"], f"({t['goal'][0]:.2f}, {t['goal'][1]:.2f}{yaw})", t["result"],
                          "-" if t["started_s"] is None else f"{t['started_s']:.1f} s",
                          "-" if t["arrival_s"] is None else f"{t['arrival_s']:.1f} s",
                          _cm(t["final_position_error_m"])))
