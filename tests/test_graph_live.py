@@ -322,6 +322,10 @@ def test_live_fleet_serves_goals(tmp_path, python_exe, ros_env, ros_domain_id):
         assert r["reached_goal"] and r["final_position_error_m"] <= GOAL_TOLERANCE, (robot, r)
         assert r["arrival_time_s"] is not None and r["arrival_time_s"] > t_live, (robot, r)
     assert metrics["makespan_s"] is not None
+    # how each robot's last goal through the action ended (robot3's came on goal_pose, robot2's earlier one was
+    # preempted: its last one reached)
+    assert by_name["robot1"]["served_goal_result"] == "succeeded" and by_name["robot2"]["served_goal_result"] == \
+        "succeeded", {n: r["served_goal_result"] for n, r in by_name.items()}
     assert code in (0, 1), run.stdout
 
 

@@ -70,3 +70,9 @@ def test_goals_with_a_yaw_add_the_final_heading_error_column_and_task_yaws():
     # no goal yaw anywhere: the table as before, without the column
     plain = summary_lines(_metrics(), {}, [], {}, Path("o"))
     assert "yaw err" not in plain[1]
+
+
+def test_a_robot_whose_last_goal_served_was_canceled_says_so():
+    robots = [dict(_robot("robot1"), served_goal_result="canceled"), dict(_robot("r2"), served_goal_result=None)]
+    lines = summary_lines(_metrics(robots=robots), {}, [], {}, Path("o"))
+    assert lines[3].split()[:2] == ["robot1", "canceled"] and lines[4].split()[:2] == ["r2", "yes"]

@@ -230,6 +230,15 @@ def _json_number(x: float) -> Optional[float]:
     return None if x is None or not math.isfinite(x) else float(x)
 
 
+def add_goal_results(metrics: dict, results: Optional[dict]) -> dict:
+    """Each robot's ``served_goal_result`` in ``metrics``: how the last goal sent to it at run time (``bringup
+    --serve``, the NavigateToPose action) ended, from ``results`` (robot -> "succeeded", "canceled", "aborted", ...;
+    the action's last status), or None where it was sent none (and in runs without ``--serve``)."""
+    for r in metrics["robots"]:
+        r["served_goal_result"] = (results or {}).get(r["name"])
+    return metrics
+
+
 def mission_metrics(scenario: Scenario, logs: list[RobotLog], reached: dict[str, bool], plan_report: dict,
                     missed: dict[str, int], sim_time: float, wall_time: float,
                     homing_steps: Optional[dict[str, int]] = None) -> dict[str, Any]:

@@ -19,7 +19,7 @@ from mrnav_sim.ros.domain import claim_domain_id, discovery_environment, domain_
 from mrnav_sim.ros.discovery_profile import discovery_profile, occupied_slots
 from mrnav_sim.launch.graph_layout import PARTS, compose, select
 from mrnav_sim.launch.graph_watch import absent_parts, foreign_publishers
-from mrnav_sim.launch.metrics import mission_metrics
+from mrnav_sim.launch.metrics import add_goal_results, mission_metrics
 from mrnav_sim.launch.mission_summary import summary_lines
 from mrnav_sim.launch.mission_monitor import STATE_NAMES, MissionMonitor, announced_robots, ready_ident
 from mrnav_sim.launch.progress_line import RobotProgress, progress_line, shown_state
@@ -70,6 +70,7 @@ class Mission:
         self.sim_time_end: Optional[float] = None  # simulated time when the mission ended (before --hold)
         self._plan_report: dict = {}
         self._scored: Optional[Scenario] = None  # the goals the results measure the robots against (see _report)
+        self._goal_results: dict = {}  # robot -> how its last goal served ended (--serve; see _report)
         self.recorder = None  # BagRecorder, unless --no-bag
         self.recorder_thread = None  # its RecorderThread (its own executor), with it
         self.refused: Optional[str] = None  # why the run was refused (exit 2)
@@ -177,7 +178,8 @@ class Mission:
         # of per step, on cores the lockstep round trip shares); with the bag its recorder takes each anyway.
         # MRNAV_STEP_RECORDS=each: one by one as on one host (to compare).
         batched = only != PARTS and self.args.no_bag and os.environ.get("MRNAV_STEP_RECORDS", "batched") != "each"
-        monitor = MissionMonitor(self.scenario, context=context, batched_steps=batched)
+        monitor = MissionMonitor(self.scenario, context=context, batched_steps=batched,
+                                 goal_results=bool(getattr(self.args, "serve", False)))
         executor = make_executor(context)
         executor.add_node(monitor)
         if self.tasks:
@@ -616,6 +618,12 @@ class Mission:
         self._scored = scored
         metrics = mission_metrics(scored, logs, reached, plan_report, monitor.missed(), sim_time,
                                   max(wall, 0.0), homing)
+        self._goal_results = dict(monitor.goal_results)
+        add_goal_results(metrics, self._goal_results)
+        for n, result in self._goal_results.items():  # measured against where it stopped: say so
+            if result in ("canceled", "aborted"):
+                self.notes.append(f"{n}: its last goal served was {result}; it is measured against where its last "
+                                  f"plan ends, where it stopped")
         if self.task_runner is not None:
             from mrnav_sim.launch.task_list import task_metrics
 
@@ -697,7 +705,7 @@ class Mission:
         if self.recorder_thread.error is not None:
             self.notes.append(f"bag: the recorder failed: {self.recorder_thread.error!r}")
         write_run_data(self.recorder.writer, scenario_text, plan_report, metrics, self.sim_time_end,
-                       self._scored)
+                       self._scored, self._goal_results)
         self.recorder.close()
         counts = self.recorder.writer.counts
         self.notes.append(f"bag: {sum(counts.values())} messages on {len(counts)} topics in {self.out / 'bag'}")

@@ -51,6 +51,10 @@ def announced_robots(idents) -> set[str]:
     return out
 
 
+GOAL_STATES = {1: "accepted", 2: "executing", 3: "canceling", 4: "succeeded", 5: "canceled", 6: "aborted"}
+"""action_msgs/msg/GoalStatus codes by name."""
+
+
 class MissionMonitor(Node):
     """Subscribes the mission's plans, controller status and step records and keeps them."""
 
@@ -71,7 +75,7 @@ class MissionMonitor(Node):
                        if info.node_name == name)
         return max(launchers - subscribed(topics.FLEET_STEP, topics.FLEET_STEPS), launchers - subscribed(topics.SIM_STATUS))
 
-    def __init__(self, scenario: Scenario, context=None, batched_steps: bool = False) -> None:
+    def __init__(self, scenario: Scenario, context=None, batched_steps: bool = False, goal_results: bool = False) -> None:
         super().__init__("mrnav_bringup", context=context,
                          parameter_overrides=[Parameter("use_sim_time", Parameter.Type.BOOL, False)])
         self.scenario = scenario
@@ -108,6 +112,13 @@ class MissionMonitor(Node):
         else:
             self.create_subscription(FleetStep, topics.FLEET_STEP, self._on_step, topics.RECORD)
         self.create_subscription(SimStatus, topics.SIM_STATUS, self._on_sim_status, topics.STREAM)
+        self.goal_results: dict[str, str] = {}  # robot -> how its latest goal served ended (goal_results only)
+        if goal_results:  # the goals served (--serve): each robot's action status, latched as action servers keep it
+            from action_msgs.msg import GoalStatusArray
+
+            for n in names:
+                self.create_subscription(GoalStatusArray, f"/{n}/{topics.NAVIGATE_ACTION}/_action/status",
+                                         lambda m, n=n: self._on_goal_status(n, m), topics.LATCHED)
         self.start_client = self.create_client(Trigger, topics.SIM_START_SERVICE)
         self.realtime_client = self.create_client(SetBool, "/mrnav/sim/set_realtime")
         self.pause_client = self.create_client(Trigger, topics.SIM_PAUSE_SERVICE)
@@ -138,6 +149,12 @@ class MissionMonitor(Node):
 
     def _on_planner_progress(self, msg: String) -> None:
         self.planner_progress = msg.data
+
+    def _on_goal_status(self, name: str, msg) -> None:
+        """The state of the latest goal (by acceptance time) of an action status array (action_msgs)."""
+        if msg.status_list:
+            latest = max(msg.status_list, key=lambda g: time_seconds(g.goal_info.stamp))
+            self.goal_results[name] = GOAL_STATES.get(int(latest.status), "unknown")
 
     def _on_status(self, name: str, msg: ControllerStatus) -> None:
         self.status[name] = msg

@@ -33,7 +33,11 @@ def summary_lines(m: Mapping, delays: Mapping[str, Optional[float]], notes: Sequ
              "delay", "max wheel", "missed") + (("final yaw err",) if yaw_goals else ())]
     for r in m["robots"]:
         yaw_err = r.get("final_yaw_error_rad")
-        rows.append((r["name"], "yes" if r["reached_goal"] else "NO", _cm(r["final_position_error_m"]),
+        # a robot whose last goal served was canceled stands where it stopped, which it "reached": say canceled
+        reached = "yes" if r["reached_goal"] else "NO"
+        if r.get("served_goal_result") == "canceled":
+            reached = "canceled"
+        rows.append((r["name"], reached, _cm(r["final_position_error_m"]),
                      _cm(r["max_abs_error_x_m"]), _cm(r["max_abs_error_y_m"]),
                      "-" if r["max_abs_error_yaw_rad"] is None else f"{r['max_abs_error_yaw_rad']:.4f} rad",
                      "-" if r["path_length_m"] is None else f"{r['path_length_m']:.2f} m",

@@ -36,7 +36,7 @@ import yaml
 from mrnav_sim.ros import topics
 from mrnav_sim.record.bag_file import BagWriter
 from mrnav_sim.launch.homing_time import HomingTimer
-from mrnav_sim.launch.metrics import mission_metrics
+from mrnav_sim.launch.metrics import add_goal_results, mission_metrics
 from mrnav_sim.launch.task_list import last_reached
 from mrnav_sim.ros.ros_conversions import path_arrays, time_seconds
 from mrnav_sim.launch.run_log import RobotLog, stitch_reference
@@ -53,7 +53,8 @@ class BagRunError(Exception):
 
 
 def write_run_data(writer: BagWriter, scenario_text: str, plan_report: dict, metrics: dict,
-                   mission_end_sim_time_s: Optional[float], scored: Optional[Scenario] = None) -> None:
+                   mission_end_sim_time_s: Optional[float], scored: Optional[Scenario] = None,
+                   goal_results: Optional[dict] = None) -> None:
     """Store the launcher's run data (see the module docstring) in an open bag; ``scored``: the scenario whose
     goals the metrics were measured against (default: the run's own)."""
     writer.set_custom_data("mrnav.scenario", scenario_text)
@@ -62,7 +63,7 @@ def write_run_data(writer: BagWriter, scenario_text: str, plan_report: dict, met
            "wall_time_s": metrics.get("wall_time_s"), **{k: metrics.get(k) for k in LAUNCHER_KEYS},
            "scored_goals": None if scored is None else {
                r.name: {"goal": [float(r.goal[0]), float(r.goal[1])], "goal_yaw": r.goal_yaw} for r in scored.robots},
-           "tasks": metrics.get("tasks")}
+           "tasks": metrics.get("tasks"), "goal_results": goal_results or None}
     writer.set_custom_data("mrnav.run", json.dumps(run))
 
 
@@ -221,4 +222,4 @@ def run_metrics(run: BagRun) -> dict[str, Any]:
     for key in LAUNCHER_KEYS:
         if run.run.get(key) is not None:
             metrics[key] = run.run[key]
-    return metrics
+    return add_goal_results(metrics, run.run.get("goal_results"))
