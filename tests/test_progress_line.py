@@ -45,3 +45,10 @@ def test_a_robot_that_reached_a_goal_with_its_next_plan_out_says_so():
     assert shown_state("goal reached", 30.2, None) == "goal reached"
     assert shown_state("goal reached", math.nan, 31.5) == "goal reached"
     assert shown_state("tracking", 30.2, 31.5) == "tracking"  # (a re-plan while it drives: its state as it says)
+
+
+def test_a_paused_run_says_so_first_and_how_to_resume():
+    robots = [RobotProgress("robot1", 0.12, 4.0, "tracking")]
+    line = progress_line(5.0, 1.2, robots, paused=True)
+    assert line.startswith("t =    5.0 s  x  1.2 real time | PAUSED (service call /mrnav/sim/start resumes) | robot1")
+    assert "PAUSED" not in progress_line(5.0, 1.2, robots)

@@ -555,7 +555,8 @@ class Mission:
             state = shown_state(STATE_NAMES.get(msg.state, "?"), monitor.status_stamp(n), monitor.plan_received(n)) \
                 if msg else "no status"
             robots.append(RobotProgress(n, monitor.progress(n), monitor.distance_to_goal(n, monitor.plan_end(n)), state))
-        return progress_line(monitor.sim_time, monitor.sim_time / wall if wall > 0 else 0.0, robots)
+        paused = self.started_sim and monitor.sim_status is not None and not monitor.sim_status.running
+        return progress_line(monitor.sim_time, monitor.sim_time / wall if wall > 0 else 0.0, robots, paused)
 
     def _hold(self, monitor: MissionMonitor, executor, procs: ProcessGroup) -> None:
         serving = getattr(self.args, "serve", False) and not self.args.hold

@@ -53,9 +53,12 @@ class RobotProgress:
     state: str                    # the controller state's name ("tracking", "goal reached", "no status", ...)
 
 
-def progress_line(sim_time: float, real_time_factor: float, robots: Sequence[RobotProgress]) -> str:
-    """``t = <sim_time> s  x<factor> real time | ...``: every robot, or a fleet's summary (see the module)."""
-    head = f"t = {sim_time:6.1f} s  x{real_time_factor:5.1f} real time | "
+def progress_line(sim_time: float, real_time_factor: float, robots: Sequence[RobotProgress], paused: bool = False
+                  ) -> str:
+    """``t = <sim_time> s  x<factor> real time | ...``: every robot, or a fleet's summary (see the module);
+    ``paused``: simulated time stands still after the start (``pause_at``, a pause for a re-plan), said first."""
+    head = f"t = {sim_time:6.1f} s  x{real_time_factor:5.1f} real time | " + (
+        "PAUSED (service call /mrnav/sim/start resumes) | " if paused else "")
     if len(robots) <= PER_ROBOT_UP_TO:
         return head + " | ".join(
             f"{r.name} {'  -' if r.progress is None else f'{100 * r.progress:3.0f}%'} {r.distance_to_goal:5.2f} m "
