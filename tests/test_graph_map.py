@@ -36,6 +36,7 @@ def test_map_scenario_runs_and_its_bag_needs_no_map_files(tmp_path, python_exe, 
     assert copy.map_file is None and copy.obstacles == scn.obstacles and copy.workspace == scn.workspace
     again = read_run(out)
     assert again.scenario.obstacles == scn.obstacles
+    assert again.counts.get("/map") == 1, again.counts  # the planner's latched /map, recorded as any topic
     remade = run_metrics(again)
     for key in ("all_reached", "collisions", "makespan_s", "sum_of_costs_s", "min_obstacle_clearance_m"):
         assert remade[key] == metrics[key], key
