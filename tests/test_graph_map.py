@@ -31,9 +31,10 @@ def test_map_scenario_runs_and_its_bag_needs_no_map_files(tmp_path, python_exe, 
     scn = load_scenario(work / "lab_map.yaml")
     assert metrics["min_obstacle_clearance_m"] > 0.0  # the map's cells are the obstacles measured
     shutil.rmtree(work)
-    # the run's scenario copy (with the disturbances) and the bag carry the map written out
+    # the run's scenario copy (with the disturbances) has the map copied beside it; the bag, the map written out
     copy = load_scenario(out / "scenario.yaml")
-    assert copy.map_file is None and copy.obstacles == scn.obstacles and copy.workspace == scn.workspace
+    assert copy.map_file == str((out / "map.yaml").resolve()), copy.map_file
+    assert copy.obstacles == scn.obstacles and copy.workspace == scn.workspace
     again = read_run(out)
     assert again.scenario.obstacles == scn.obstacles
     assert again.counts.get("/map") == 1, again.counts  # the planner's latched /map, recorded as any topic

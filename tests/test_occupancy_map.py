@@ -187,3 +187,26 @@ def test_occupancy_grid_message_matches_the_map():
     assert np.array_equal(data, scn.occupancy.values)
     assert data[0, 0] == 100 and data[40, 30] == 0 and data[5, 42] == -1  # wall, free, the unknown patch
     assert occupancy_grid(load_scenario(REPO / "config" / "paper_three_robots.yaml")) is None
+
+
+def test_a_run_folder_copy_carries_its_map(tmp_path):
+    import shutil
+
+    from mrnav_sim.model.scenario import with_map_in
+
+    src = tmp_path / "src"
+    shutil.copytree(REPO / "config" / "maps", src / "maps")
+    shutil.copy(LAB, src / "lab_map.yaml")
+    scn = load_scenario(src / "lab_map.yaml")
+    run = tmp_path / "run"
+    doc = with_map_in(scn, run)
+    (run / "scenario.yaml").write_text(yaml.safe_dump(doc, sort_keys=False))
+    shutil.rmtree(src)
+    again = load_scenario(run / "scenario.yaml")
+    assert doc["map"] == "map.yaml" and sorted(p.name for p in run.iterdir()) == ["lab.pgm", "map.yaml",
+                                                                                  "scenario.yaml"]
+    assert again.obstacles == scn.obstacles and again.workspace == scn.workspace
+    assert np.array_equal(again.occupancy.values, scn.occupancy.values)
+    # without a map: the document as read
+    plain = load_scenario(REPO / "config" / "paper_three_robots.yaml")
+    assert with_map_in(plain, tmp_path / "other") == plain.raw and not (tmp_path / "other").exists()

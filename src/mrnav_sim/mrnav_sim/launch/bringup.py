@@ -174,11 +174,11 @@ def _with_disturbances(scenario, section, out: Path):
     """The scenario with the ``disturbances`` ``section`` (of ``--disturbances FILE``), written to ``out/scenario.yaml``."""
     import yaml
 
-    from mrnav_sim.model.scenario import load_scenario, self_contained
+    from mrnav_sim.model.scenario import load_scenario, with_map_in
 
-    doc = self_contained(scenario)  # its map written out: the copy in out/ reads without the map files
-    doc["disturbances"] = section.as_dict()
     out.mkdir(parents=True, exist_ok=True)
+    doc = with_map_in(scenario, out)  # its map copied beside it: the copy in out/ needs nothing from outside
+    doc["disturbances"] = section.as_dict()
     merged = (out / "scenario.yaml").resolve()
     merged.write_text(yaml.safe_dump(doc, sort_keys=False), encoding="utf-8")
     return load_scenario(merged), merged
@@ -193,7 +193,7 @@ def _with_tasks(scenario, out: Path):
 
     out.mkdir(parents=True, exist_ok=True)
     parked = (out / "scenario.yaml").resolve()
-    parked.write_text(yaml.safe_dump(parked_scenario(scenario), sort_keys=False), encoding="utf-8")
+    parked.write_text(yaml.safe_dump(parked_scenario(scenario, out), sort_keys=False), encoding="utf-8")
     return load_scenario(parked), parked
 
 

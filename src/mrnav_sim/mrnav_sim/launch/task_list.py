@@ -21,7 +21,7 @@ from typing import Optional
 import numpy as np
 
 from mrnav_sim.model.goal_point import point_problem, yaw_problem
-from mrnav_sim.model.scenario import Scenario, self_contained
+from mrnav_sim.model.scenario import Scenario, with_map_in
 
 KEYS = {"robot", "goal", "at"}
 
@@ -114,9 +114,10 @@ def load_tasks(path, scenario: Scenario) -> list[Task]:
     return parse_tasks(doc, scenario, str(path))
 
 
-def parked_scenario(scenario: Scenario) -> dict:
-    """The scenario document of a task-list run: every robot's goal is its start (it stands parked there)."""
-    doc = self_contained(scenario)  # its map written out: the copy in the run folder reads without the map files
+def parked_scenario(scenario: Scenario, folder: Path) -> dict:
+    """The scenario document of a task-list run, written into ``folder``: every robot's goal is its start (it stands
+    parked there); its map, if any, copied into ``folder`` beside it."""
+    doc = with_map_in(scenario, folder)
     robots = []
     for r, task in zip(doc.get("robots", []), scenario.robots):
         r = dict(r)

@@ -157,6 +157,19 @@ def read_pgm(path: Path) -> tuple:
     return pixels.reshape(height, width), maxval
 
 
+def copy_map(source: Any, folder: Path) -> Path:
+    """Copy the map YAML ``source`` and its image into ``folder`` (as ``map.yaml`` and the image's own name);
+    returns the new YAML's path. For a run folder that reads without the original map files."""
+    source, folder = Path(source), Path(folder)
+    doc = yaml.safe_load(source.read_text(encoding="utf-8"))
+    image = Path(doc["image"]) if Path(doc["image"]).is_absolute() else source.parent / doc["image"]
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / image.name).write_bytes(image.read_bytes())
+    target = folder / "map.yaml"
+    target.write_text(yaml.safe_dump({**doc, "image": image.name}, sort_keys=False), encoding="utf-8")
+    return target
+
+
 def _number(doc: dict, key: str, problems: list, default: Optional[float] = None) -> Optional[float]:
     value = doc.get(key, default)
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):

@@ -461,6 +461,21 @@ def _load_map(chk: _Checker, top: dict, source: str) -> tuple:
         return None, None
 
 
+def with_map_in(scenario: Scenario, folder: Path) -> dict:
+    """The scenario's document for a copy written into ``folder`` (a run's ``scenario.yaml``): its map, if any, copied
+    beside it (``folder/map.yaml`` and its image) and named relatively, so that the nodes still read a map (and
+    publish ``/map``) and the run folder needs nothing from outside."""
+    doc = dict(scenario.raw)
+    if scenario.map_file is not None:
+        from mrnav_sim.model.occupancy_map import copy_map
+
+        doc["map"] = copy_map(scenario.map_file, Path(folder)).name
+        if "workspace" not in doc:  # the same workspace as read (the map's extent)
+            ws = scenario.workspace
+            doc["workspace"] = {"xmin": ws.xmin, "ymin": ws.ymin, "xmax": ws.xmax, "ymax": ws.ymax}
+    return doc
+
+
 def self_contained(scenario: Scenario) -> dict:
     """The scenario's document with its ``map`` written out: the workspace and the map's blocked cells as
     rectangle obstacles after the file's own, so that a copy (a run's ``scenario.yaml``, a bag) reads the same
