@@ -107,19 +107,46 @@ def test_bad_map_files_are_refused_with_every_problem(tmp_path):
         load_map(tmp_path / "n.yaml")
 
 
-def test_scenario_map_gives_workspace_and_obstacles_after_the_files_own():
+def _cell_centres_inside(scn, grid):
+    """(H, W) bool: which of the grid's cell centres lie inside the scenario's obstacles."""
+    j, c = np.mgrid[0:grid.values.shape[0], 0:grid.values.shape[1]]
+    x0, y0 = grid.origin
+    centres = np.column_stack([x0 + (c.ravel() + 0.5) * grid.resolution, y0 + (j.ravel() + 0.5) * grid.resolution])
+    return (min_signed_distance(list(scn.obstacles), centres) < 0).reshape(grid.values.shape)
+
+
+def test_scenario_map_gives_workspace_and_obstacles_after_the_files_own(tmp_path):
     scn = load_scenario(LAB)
     grid = load_map(REPO / "config" / "maps" / "lab.yaml")
     assert scn.workspace.bounds == pytest.approx(grid.bounds)
     assert grid.bounds == pytest.approx((0.0, 0.0, 6.0, 4.0))
-    assert scn.map_from == 0 and len(scn.obstacles) == len(grid.rectangles())
+    assert scn.map_from == 0 and len(scn.obstacles) == len(grid.rectangles(0.1))
     assert scn.map_file == str((REPO / "config" / "maps" / "lab.yaml").resolve())
-    # every blocked cell's centre is inside an obstacle, every free cell's centre outside all
-    j, c = np.mgrid[0:grid.values.shape[0], 0:grid.values.shape[1]]
-    centres = np.column_stack([(c.ravel() + 0.5) * 0.05, (j.ravel() + 0.5) * 0.05])
-    inside = min_signed_distance(list(scn.obstacles), centres) < 0
-    assert np.array_equal(inside, grid.blocked.ravel())
     assert (grid.values == -1).sum() == 36  # the grey patch counts (unknown is blocked)
+    # in blocks of 10 cm (the default map_block): every blocked cell inside, and nothing more than its 2 x 2 block
+    inside = _cell_centres_inside(scn, grid)
+    assert np.all(inside[grid.blocked])
+    blocks = grid.blocked.reshape(40, 2, 60, 2).any(axis=(1, 3)).repeat(2, axis=0).repeat(2, axis=1)
+    assert np.array_equal(inside, blocks) and inside.sum() > grid.blocked.sum()
+    # map_block 0: each cell as it is, exactly
+    doc = yaml.safe_load(LAB.read_text())
+    doc.update(map=str(REPO / "config" / "maps" / "lab.yaml"), map_block=0)
+    exact = parse_scenario(doc, str(tmp_path / "s.yaml"))
+    assert np.array_equal(_cell_centres_inside(exact, grid), grid.blocked)
+    doc.update(map_block=0.15)  # 3 cells a block: still covering every blocked cell
+    coarse = parse_scenario(doc, str(tmp_path / "s.yaml"))
+    assert np.all(_cell_centres_inside(coarse, grid)[grid.blocked])
+    assert all(ob.hi[0] <= 6.0 and ob.hi[1] <= 4.0 for ob in coarse.obstacles)  # not beyond the map's edge
+
+
+def test_blocks_cut_a_noisy_map_to_few_rectangles(tmp_path):
+    rng = np.random.default_rng(5)
+    img = np.full((200, 300), 254)
+    img[:, 146:154][rng.random((200, 8)) < 0.7] = 0  # a wall as a scan maps it: a band of ragged cells
+    grid = load_map(write_map(tmp_path, img))
+    fine, blocked = grid.rectangles(), grid.rectangles(0.4)
+    assert len(blocked) < len(fine) / 2, (len(blocked), len(fine))
+    assert grid.block_cells(0.4) == 4 and grid.block_cells(0.05) == 1 and grid.block_cells(0.39) == 3
 
 
 def test_scenario_map_messages_name_the_map_and_its_cells(tmp_path):

@@ -92,7 +92,7 @@ def test_null_obstacles_means_none():
 # --------------------------------------------------------------------------- unknown keys
 @pytest.mark.parametrize("where, edit, message", [
     ("top level", lambda d: d.update(extra=1),
-     "scenario: unknown key 'extra' (allowed: clearance, disturbances, map, name, nominal_speed, obstacles, robot, "
+     "scenario: unknown key 'extra' (allowed: clearance, disturbances, map, map_block, name, nominal_speed, obstacles, robot, "
      "robots, sample_time, workspace)"),
     ("workspace", lambda d: d["workspace"].update(zmax=3.0),
      "workspace: unknown key 'zmax' (allowed: xmax, xmin, ymax, ymin)"),
@@ -358,7 +358,7 @@ def test_several_problems_are_all_reported_in_one_error(tmp_path):
     doc["robots"][0]["start"] = [11.0, 1.0]
     doc["robots"][1]["name"] = "a"
     expected = [
-        "scenario: unknown key 'extra' (allowed: clearance, disturbances, map, name, nominal_speed, obstacles, robot, "
+        "scenario: unknown key 'extra' (allowed: clearance, disturbances, map, map_block, name, nominal_speed, obstacles, robot, "
         "robots, sample_time, workspace)",
         "sample_time: must be > 0, got 0",
         "robot: unknown key 'mass' (allowed: max_wheel_speed, radius, wheel_base, wheel_radius)",

@@ -79,14 +79,35 @@ class OccupancyMap:
         """(H, W) bool, bottom row first: occupied or unknown."""
         return self.values != 0
 
-    def rectangles(self) -> list:
-        """The blocked cells as rectangles ``((xmin, ymin), (xmax, ymax))`` [m], disjoint, covering them exactly."""
-        x0, y0 = self.origin
-        r = self.resolution
-        def at(origin: float, cells: int) -> float:  # rounded to 1 nm: 2.3, not 2.3000000000000003 (written out)
-            return round(origin + cells * r, 9)
+    def block_cells(self, block: float) -> int:
+        """Cells per side of the blocks of about ``block`` [m] (the most whole cells that fit, at least 1)."""
+        return max(1, int(math.floor(block / self.resolution + 1e-9)))
 
-        return [((at(x0, c0), at(y0, j0)), (at(x0, c1), at(y0, j1))) for j0, j1, c0, c1 in cell_rectangles(self.blocked)]
+    def rectangles(self, block: float = 0.0) -> list:
+        """The blocked cells as rectangles ``((xmin, ymin), (xmax, ymax))`` [m], disjoint.
+
+        ``block`` [m]: the cells are first taken in square blocks of :meth:`block_cells` cells a side (from the
+        origin), a block blocked when any of its cells is: the rectangles then cover every blocked cell and reach
+        at most a block less one cell beyond them (never beyond the map's edge). A SLAM map's ragged walls and
+        speckle cost one rectangle each at the map's own resolution (819 for a 20 m x 15 m map at 5 cm, 117 in
+        blocks of 10 cm), and the planner's time grows with them. 0: every cell as it is, exactly.
+        """
+        k = self.block_cells(block) if block > 0 else 1
+        mask = self.blocked
+        if k > 1:
+            h, w = mask.shape
+            padded = np.zeros((-(-h // k) * k, -(-w // k) * k), dtype=bool)
+            padded[:h, :w] = mask
+            mask = padded.reshape(padded.shape[0] // k, k, padded.shape[1] // k, k).any(axis=(1, 3))
+        x0, y0 = self.origin
+        r = self.resolution * k
+        x_end, y_end = self.bounds[2:]
+
+        def at(origin: float, cells: int, end: float) -> float:  # rounded to 1 nm: 2.3, not 2.3000000000000003
+            return round(min(origin + cells * r, end), 9)
+
+        return [((at(x0, c0, x_end), at(y0, j0, y_end)), (at(x0, c1, x_end), at(y0, j1, y_end)))
+                for j0, j1, c0, c1 in cell_rectangles(mask)]
 
 
 def cell_rectangles(mask: np.ndarray) -> list:

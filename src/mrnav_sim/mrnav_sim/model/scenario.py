@@ -17,10 +17,12 @@ A scenario is a YAML file in SI units and the REP 103 ``map`` frame
       - {name: robot1, start: [0.5, 4.6], goal: [5.9, 1.1]}
     disturbances: {seed: 7, wheel_noise: 0.05}   # optional, see mrnav_sim.sim.disturbances
     map: lab.yaml         # optional: a map_server map (YAML + PGM), relative to this file
+    map_block: 0.1        # optional [m]: its cells taken in blocks of about this size (0: each cell)
 
 Required keys: ``name``, ``workspace``, ``robots`` (``workspace`` defaults to the map's extent where a ``map`` is
 given). The ``map``'s blocked cells (occupied or unknown, :mod:`mrnav_sim.model.occupancy_map`) become rectangle
-obstacles after the file's own (``Scenario.map_from`` on), cut to the workspace.
+obstacles after the file's own (``Scenario.map_from`` on), cut to the workspace, in blocks of about ``map_block``
+(default 0.1 m; a block is blocked when any of its cells is, so obstacles only grow, by less than a block).
 
 Defaults: ``sample_time``
 0.1 s, ``robot`` as in the paper (radius 0.15 m, wheel radius 0.075 m, wheel
@@ -67,7 +69,9 @@ MAX_ROBOT_SIZE_M = 5.0  # [m] a radius, wheel radius or wheel base beyond it is 
 MAX_WHEEL_SPEED = 20.0  # [m/s] (72 km/h) a wheel-speed limit beyond it is given in cm/s
 CLEARANCE_HINT_M = 1.0  # [m] a clearance this large that makes starts or goals fail is hinted as centimetres
 TOP_KEYS = {"name", "workspace", "sample_time", "robot", "clearance", "nominal_speed", "obstacles", "robots",
-            "disturbances", "map"}
+            "disturbances", "map", "map_block"}
+DEFAULT_MAP_BLOCK = 0.1
+"""[m] a map's cells are taken in blocks of about this size for its obstacles (see occupancy_map.rectangles)."""
 REQUIRED_TOP_KEYS = {"name", "workspace", "robots"}  # with a ``map``, ``workspace`` defaults to the map's extent
 WORKSPACE_KEYS = ("xmin", "ymin", "xmax", "ymax")
 ROBOT_PARAM_KEYS = ("radius", "wheel_radius", "wheel_base", "max_wheel_speed")
@@ -352,8 +356,11 @@ def parse_scenario(doc: Any, source: str = "<memory>") -> Scenario:
                 chk.add(f"obstacles[{i}]: lies entirely outside the workspace {list(ws.bounds)} "
                         f"(all lengths are in metres)")
     map_from = len(obstacles) if occupancy is not None else None
-    if occupancy is not None and ws is not None:  # the map's blocked cells, cut to the workspace
-        for (x0, y0), (x1, y1) in occupancy.rectangles():
+    map_block = chk.number(top.get("map_block", DEFAULT_MAP_BLOCK), "map_block", non_negative=True)
+    if "map_block" in top and "map" not in top:
+        chk.add("map_block: given without a map")
+    if occupancy is not None and ws is not None and map_block is not None:  # its blocked cells, cut to the workspace
+        for (x0, y0), (x1, y1) in occupancy.rectangles(map_block):
             lo, hi = (max(x0, ws.xmin), max(y0, ws.ymin)), (min(x1, ws.xmax), min(y1, ws.ymax))
             if lo[0] < hi[0] and lo[1] < hi[1]:
                 obstacles.append(Rectangle.from_corners(lo, hi))
@@ -484,6 +491,7 @@ def self_contained(scenario: Scenario) -> dict:
     if scenario.map_file is None:
         return doc
     doc.pop("map")
+    doc.pop("map_block", None)
     ws = scenario.workspace
     doc["workspace"] = {"xmin": ws.xmin, "ymin": ws.ymin, "xmax": ws.xmax, "ymax": ws.ymax}
     cells = [{"type": "rectangle", "min": [float(v) for v in ob.lo], "max": [float(v) for v in ob.hi]}
