@@ -16,7 +16,7 @@ from conftest import REPO
 # The benchmark commands the README and docs/benchmarks/ name (the other bench/ files are their helpers).
 COMMANDS = ("sim_step.py", "tracking.py", "graph.py", "planning.py", "fleet.py", "fleet_speed.py",
             "fleet_same_plans.py", "kernel_replay.py", "lns_cost.py", "dds_floor.py", "split_datagrams.py",
-            "bag_rows.py", "long_mission.py", "controller_step.py", "fleet_scenes.py")
+            "bag_rows.py", "long_mission.py", "controller_step.py", "fleet_scenes.py", "map_blocks.py")
 
 
 @pytest.mark.parametrize("script", COMMANDS)
@@ -43,3 +43,19 @@ def test_fleet_scenes_writes_an_instance_as_a_scenario_file(tmp_path):
     bad = subprocess.run([sys.executable, script, "--write", "junction", str(out)], capture_output=True, text=True,
                          timeout=120)
     assert bad.returncode == 2 and "junction-4" in bad.stderr, bad.stderr
+
+
+def test_map_blocks_instance_is_a_valid_map_scenario(tmp_path):
+    """``bench/map_blocks.py``'s generated map loads as a scenario (every start and goal clear of it), and its
+    blocks of 10 cm give far fewer rectangles than its cells."""
+    sys.path.insert(0, str(REPO / "bench"))
+    try:
+        import map_blocks
+    finally:
+        sys.path.remove(str(REPO / "bench"))
+    from mrnav_sim.model.scenario import load_scenario
+
+    cells = load_scenario(map_blocks.write_case(tmp_path, 3, 0.0))
+    blocks = load_scenario(map_blocks.write_case(tmp_path, 3, 0.1))
+    assert cells.workspace == blocks.workspace and cells.workspace.size == (20.0, 15.0)
+    assert len(blocks.obstacles) * 3 < len(cells.obstacles), (len(blocks.obstacles), len(cells.obstacles))
