@@ -425,6 +425,10 @@ def test_killed_controller_stops_its_robot_and_fails_the_mission(paper_run, tmp_
     assert by_name["robot1"]["reached_goal"] and by_name["robot3"]["reached_goal"]
     assert metrics["all_reached"] is False
     assert "SIGKILL" in metrics["failures"]["robot2"]
+    # the --grace wait for a replacement (5 s of wall time) runs in realtime: a few simulated seconds past the last
+    # arrival, not the hundred and more lockstep made of it (its pace is 20 to 50 times real time)
+    last = max(by_name["robot1"]["arrival_time_s"], by_name["robot3"]["arrival_time_s"])
+    assert metrics["sim_time_s"] < last + 30.0, (metrics["sim_time_s"], last)
     # robot2 stops on robot1's path: the planner takes it for a static obstacle and re-plans robot1 around it
     # (before, robot1 drove into it). No contact; exit 1 because a controller died.
     assert metrics["collisions"] == []

@@ -493,10 +493,17 @@ class Mission:
                 # Robots whose controller died get --grace seconds for a replacement controller to take over.
                 if "orphan" not in states:
                     break
-                orphaned_since = orphaned_since or time.monotonic()
+                if orphaned_since is None:
+                    orphaned_since = time.monotonic()
+                    # the grace is wall time: in lockstep, 20 to 50 times faster, it ran a hundred seconds of parked
+                    # robots into the results; in realtime it is as many seconds simulated as waited
+                    if not self.args.realtime and self.runs_sim:
+                        monitor.realtime_client.call_async(SetBool.Request(data=True))
                 if time.monotonic() - orphaned_since > self.args.grace:
                     break
             else:
+                if orphaned_since is not None and not self.args.realtime and self.runs_sim:
+                    monitor.realtime_client.call_async(SetBool.Request(data=False))  # a controller took over
                 orphaned_since = None
             now = time.monotonic()
             if now - t0 > self.args.timeout:
