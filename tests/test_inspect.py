@@ -429,6 +429,19 @@ def test_unknown_topic_and_bad_field_exit_1(graph, python_exe, ros_env):
     assert "'nope' is not a field" in bad.stderr and "Traceback" not in bad.stderr
 
 
+def _interrupt_once(proc: subprocess.Popen, ready, why) -> int:
+    """Wait for ``ready()`` (AssertionError with ``why`` when it is False), then SIGINT the process; its exit code
+    (it is killed if it does not end within 10 s, or if the wait failed)."""
+    try:
+        assert ready(), "".join(why) if isinstance(why, list) else why
+        proc.send_signal(signal.SIGINT)
+        return proc.wait(timeout=10.0)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+
 def test_sigint_ends_echo_cleanly(graph, python_exe, ros_env):
     proc = subprocess.Popen(
         [python_exe, "-m", "mrnav_sim.inspect.cli", "topic", "echo", CHATTER, "--timeout", "10"],
@@ -446,14 +459,7 @@ def test_sigint_ends_echo_cleanly(graph, python_exe, ros_env):
 
     reader = threading.Thread(target=watch, daemon=True)
     reader.start()
-    try:
-        assert got_message.wait(timeout=20.0), "no message echoed"
-        proc.send_signal(signal.SIGINT)
-        rc = proc.wait(timeout=10.0)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
+    rc = _interrupt_once(proc, lambda: got_message.wait(timeout=20.0), "no message echoed")
     assert rc == 0
     assert "Traceback" not in proc.stderr.read()
 
@@ -474,14 +480,7 @@ def test_hz_of_a_latched_topic_says_why_it_prints_no_rate(graph, python_exe, ros
 
     reader = threading.Thread(target=watch, daemon=True)
     reader.start()
-    try:
-        assert noted.wait(timeout=40.0), "".join(err)
-        proc.send_signal(signal.SIGINT)
-        rc = proc.wait(timeout=10.0)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
+    rc = _interrupt_once(proc, lambda: noted.wait(timeout=40.0), err)
     reader.join(timeout=5.0)
     note = next(line for line in err if line.startswith("note: "))
     assert f"on '{PLAN}' in 5 s, so no rate yet" in note and "latched" in note, note

@@ -57,6 +57,17 @@ class _LineReader:
         return "".join(self.lines)
 
 
+def _interrupt(proc: subprocess.Popen, reader: _LineReader) -> str:
+    """SIGINT to the node's process, its exit awaited (killed after 20 s, then TimeoutExpired); all it printed."""
+    proc.send_signal(signal.SIGINT)
+    try:
+        proc.wait(timeout=20)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        raise
+    return reader.rest()
+
+
 def test_line_reader_times_out_on_a_silent_process(python_exe):
     # A process that prints nothing and lives on: the wait must end after its timeout, not hang.
     proc = subprocess.Popen([python_exe, "-c", "import time; time.sleep(60)"], stderr=subprocess.PIPE, text=True)
@@ -128,13 +139,7 @@ def test_late_subscriber_receives_latched_plans(tmp_path, ros_env, python_exe, r
         ex.shutdown()
         node.destroy_node()
     finally:
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout=20)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            raise
-        rest = reader.rest()
+        rest = _interrupt(proc, reader)
     assert proc.returncode == 0
     assert "Traceback" not in rest
 
@@ -188,12 +193,6 @@ def test_scenario_map_is_published_on_map_latched(tmp_path, ros_env, python_exe,
         ex.shutdown()
         node.destroy_node()
     finally:
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout=20)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            raise
-        rest = reader.rest()
+        rest = _interrupt(proc, reader)
     assert proc.returncode == 0
     assert "Traceback" not in rest
