@@ -58,13 +58,15 @@ def test_a_failed_mission_names_who_failed_and_its_tasks_get_a_table():
 
 
 def test_goals_with_a_yaw_add_the_final_heading_error_column_and_task_yaws():
-    robots = [dict(_robot("robot1"), final_yaw_error_rad=0.0123), dict(_robot("r2"), final_yaw_error_rad=None)]
+    robots = [dict(_robot("robot1"), final_yaw_error_rad=0.0123), dict(_robot("r2"), final_yaw_error_rad=None),
+              dict(_robot("r3"), final_yaw_error_rad=-0.00001)]
     tasks = [{"index": 0, "robot": "robot1", "goal": [6.2, 6.2], "yaw": 1.5708, "result": "reached",
               "started_s": 0.0, "arrival_s": 30.0, "final_position_error_m": 0.0001}]
     lines = summary_lines(_metrics(robots=robots, tasks=tasks), {}, [], {}, Path("o"))
     header, rule, row1, row2 = lines[1:5]
     assert header.split()[-3:] == ["final", "yaw", "err"] and len(rule) == len(header) == len(row1)
     assert row1.rstrip().endswith("0.0123 rad") and row2.split()[-1] == "-"
+    assert lines[5].rstrip().endswith(" 0.0000 rad"), lines[5]  # not -0.0000
     task_row = lines[next(i for i, line in enumerate(lines) if line.startswith("task")) + 2]
     assert "(6.20, 6.20, 1.57 rad)" in task_row
     # no goal yaw anywhere: the table as before, without the column

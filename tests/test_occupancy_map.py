@@ -237,3 +237,44 @@ def test_a_run_folder_copy_carries_its_map(tmp_path):
     # without a map: the document as read
     plain = load_scenario(REPO / "config" / "paper_three_robots.yaml")
     assert with_map_in(plain, tmp_path / "other") == plain.raw and not (tmp_path / "other").exists()
+
+
+def test_map_savers_unknown_grey_stays_unknown_at_nav2s_free_thresh(tmp_path):
+    # Nav2's map_saver_cli writes free_thresh 0.25; its unknown grey 205 (occupancy 0.196) is below it, and
+    # map_server reads it as free: here it stays unknown (blocked)
+    img = np.array([[254, 205, 0]])
+    assert load_map(write_map(tmp_path, img, free_thresh=0.25)).values.tolist() == [[0, -1, 100]]
+    assert load_map(write_map(tmp_path, np.array([[254, 210, 0]]), free_thresh=0.25)).values.tolist() == [[0, 0, 100]]
+
+
+def test_unit_slips_of_a_map_are_named(tmp_path):
+    path = write_map(tmp_path, np.full((4, 4), 254), resolution=5)
+    with pytest.raises(MapError, match=r"resolution: 5 m per cell is more than 1 m .*centimetres given for metres\?"):
+        load_map(path)
+    doc = yaml.safe_load(LAB.read_text())
+    doc.update(map=str(REPO / "config" / "maps" / "lab.yaml"), map_block=10)
+    with pytest.raises(ScenarioError) as err:
+        parse_scenario(doc, str(tmp_path / "s.yaml"))
+    assert err.value.problems == ["map_block: 10 m is more than 1 m (blocks of the map's cells, in metres, usually "
+                                  "0.1: centimetres given for metres?)"], err.value.problems
+
+
+def test_a_workspace_beyond_the_map_is_unknown_there(tmp_path):
+    doc = yaml.safe_load(LAB.read_text())
+    doc["map"] = str(REPO / "config" / "maps" / "lab.yaml")
+    doc["workspace"] = {"xmin": -2.0, "ymin": -1.0, "xmax": 8.0, "ymax": 4.0}
+    scn = parse_scenario(doc, str(tmp_path / "s.yaml"))
+    # every point of the workspace outside the map's 6 m x 4 m is inside an obstacle
+    outside = np.array([[-1.0, 2.0], [7.0, 0.5], [-1.9, -0.9], [7.9, 3.9], [3.0, -0.5]])
+    assert np.all(min_signed_distance(list(scn.obstacles), outside) < 0)
+    doc["robots"][0]["start"] = [-1.0, 2.0]
+    with pytest.raises(ScenarioError) as err:
+        parse_scenario(doc, str(tmp_path / "s.yaml"))
+    assert err.value.problems == ["robot robot1: start [-1.0, 2.0] is outside the map's extent [0.0, 0.0, 6.0, 4.0]: "
+                                  "unknown space, blocked"], err.value.problems
+    # the README's template workspace left in a map scenario: the message says what the map spans
+    doc["workspace"] = {"xmin": 0.0, "ymin": 0.0, "xmax": 3.0, "ymax": 3.0}
+    with pytest.raises(ScenarioError) as err:
+        parse_scenario(doc, str(tmp_path / "s.yaml"))
+    assert any("outside the workspace [0.0, 0.0, 3.0, 3.0] (the map spans [0.0, 0.0, 6.0, 4.0]; without a workspace "
+               "the map's extent is the workspace)" in p for p in err.value.problems), err.value.problems

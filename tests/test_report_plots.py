@@ -102,3 +102,32 @@ def test_many_robots_share_one_row_per_quantity(figures):
     figs = figures(12)
     assert len(figs["fig13_15_errors.png"].axes) == 3
     assert len(figs["fig16_wheel_speeds.png"].axes) == 2
+
+
+def test_a_map_scenario_draws_the_map_under_its_blocks():
+    """The scenario's map as an image (occupied dark, unknown light grey, free white) and the blocks the planner keeps
+    clear of outlined, not filled; the file's own obstacles filled as before."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import yaml
+
+    from conftest import REPO
+    from mrnav_sim.launch.report_plots import draw_workspace
+
+    doc = yaml.safe_load((REPO / "config" / "lab_map.yaml").read_text())
+    doc["map"] = str(REPO / "config" / "maps" / "lab.yaml")
+    doc["obstacles"] = [{"type": "circle", "center": [4.5, 3.0], "radius": 0.2}]
+    scn = parse_scenario(doc, str(REPO / "config" / "lab_map.yaml"))
+    fig, ax = plt.subplots()
+    try:
+        draw_workspace(ax, scn)
+        assert len(ax.images) == 1
+        shade = np.asarray(ax.images[0].get_array())
+        assert shade.shape == (80, 120) and set(np.unique(shade)) == {0.3, 0.8, 1.0}
+        outlined = [p for p in ax.patches if not p.get_fill()]
+        assert len(outlined) == len(scn.obstacles) - scn.map_from + 1  # the map's blocks and the circle's margin
+        assert sum(1 for p in ax.patches if p.get_fill()) == 1  # the file's own circle
+    finally:
+        plt.close(fig)

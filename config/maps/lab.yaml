@@ -5,4 +5,4 @@ resolution: 0.05
 origin: [0.0, 0.0, 0.0]
 negate: 0
 occupied_thresh: 0.65
-free_thresh: 0.196   # below 50/255: the grey 205 that map_saver writes for unknown cells stays unknown
+free_thresh: 0.25    # as Nav2's map_saver_cli writes it (map_saver's unknown grey 205 stays unknown here all the same)

@@ -62,7 +62,7 @@ def make_goal(x: float, y: float, yaw: Optional[float] = None) -> "NavigateToPos
 
 
 def parse_args(argv: Optional[list] = None) -> argparse.Namespace:
-    p = argparse.ArgumentParser(prog="python -m mrnav_planner.goal", description=DESCRIPTION, epilog=EPILOG)
+    p = argparse.ArgumentParser(prog="mrnav-goal", description=DESCRIPTION, epilog=EPILOG)  # (also python -m ...goal)
     p.add_argument("--robot", required=True, help="robot name (its namespace)")
     p.add_argument("x", type=float, help="goal x [m], frame map")
     p.add_argument("y", type=float, help="goal y [m], frame map")

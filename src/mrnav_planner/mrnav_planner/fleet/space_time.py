@@ -150,7 +150,8 @@ def _neighbourhood_search(coord: coordination.Coordinator, placed: list, order: 
         return placed, notes
     dt = coord.cfg.dt
     return lns.placed, list(notes) + [
-        f"{lns.kept} of {lns.rounds} neighbourhood rounds (a few robots placed again) shortened the plan: makespan "
+        f"{lns.kept} of the {lns.rounds} neighbourhood rounds run (of at most {cfg.neighbourhood_rounds}; each places a "
+        f"few robots again) shortened the plan: makespan "
         f"{lns.before[0] * dt:.1f} -> {lns.after[0] * dt:.1f} s, sum of arrivals {lns.before[1] * dt:.1f} -> "
         f"{lns.after[1] * dt:.1f} s"]
 

@@ -44,7 +44,7 @@ def summary_lines(m: Mapping, delays: Mapping[str, Optional[float]], notes: Sequ
                      "-" if r["planning_time_s"] is None else f"{1000 * r['planning_time_s']:.0f} ms",
                      "-" if delays.get(r["name"]) is None else f"{delays[r['name']]:.1f} s",
                      f"{r['max_abs_wheel_speed_mps']:.3f} m/s", str(r["missed_deadlines"]))
-                    + (("-" if yaw_err is None else f"{yaw_err:.4f} rad",) if yaw_goals else ()))
+                    + (("-" if yaw_err is None else f"{round(yaw_err, 4) + 0.0:.4f} rad",) if yaw_goals else ()))
     lines = table_lines(rows)
     if m.get("tasks"):
         rows = [("task", "robot", "goal", "result", "started", "arrival", "final err")]

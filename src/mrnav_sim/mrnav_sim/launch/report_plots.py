@@ -23,13 +23,23 @@ def _plt():
 
 
 def draw_workspace(ax, scenario: Scenario) -> None:
-    """Workspace frame, obstacles (filled) and their inflation by radius + clearance (dashed) on ``ax``."""
+    """Workspace frame, obstacles (filled) and their inflation by radius + clearance (dashed) on ``ax``; a scenario's
+    map as an image (occupied dark, unknown light grey) with the blocks the planner keeps clear of outlined."""
     from matplotlib.patches import Circle as CirclePatch, Polygon as PolygonPatch
 
     xmin, ymin, xmax, ymax = scenario.workspace.bounds
     ax.plot([xmin, xmax, xmax, xmin, xmin], [ymin, ymin, ymax, ymax, ymin], color="k", lw=1)
     margin = scenario.safety_radius
-    for ob in scenario.obstacles:
+    occ = scenario.occupancy
+    if occ is not None:  # the map itself under it all: occupied dark, unknown light grey, free white
+        shade = np.where(occ.values == 100, 0.3, np.where(occ.values == -1, 0.8, 1.0))
+        x0, y0, x1, y1 = occ.bounds
+        ax.imshow(shade, cmap="gray", vmin=0.0, vmax=1.0, origin="lower", extent=(x0, x1, y0, y1),
+                  interpolation="nearest", zorder=0)
+    for k, ob in enumerate(scenario.obstacles):
+        if scenario.map_from is not None and k >= scenario.map_from:  # the map's blocks: outlined over the map
+            ax.add_patch(PolygonPatch(ob.array, closed=True, fill=False, lw=0.5, edgecolor="0.45"))
+            continue
         if isinstance(ob, Circle):
             ax.add_patch(CirclePatch(ob.center, ob.radius, color="0.55"))
             ax.add_patch(CirclePatch(ob.center, ob.radius + margin, fill=False, ls="--", lw=0.6, color="0.4"))

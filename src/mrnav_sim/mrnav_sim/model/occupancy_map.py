@@ -11,8 +11,8 @@ A map YAML (``nav2_map_server`` / ``map_saver_cli`` format)::
     mode: trinary             # trinary or scale (thresholded the same here); raw is refused
 
 Each pixel's occupancy is ``(255 - value) / 255`` (``value / 255`` with ``negate: 1``; ``maxval`` of the PGM in
-place of 255), as map_server computes it; a cell is **blocked** when it is occupied or unknown (a planner must not
-drive into space nobody has seen). The image's first row is the top of the map (largest y). The blocked cells are
+place of 255), as map_server computes it, except that map_saver's unknown grey (205, :data:`UNKNOWN_PIXEL`) stays
+unknown; a cell is **blocked** when it is occupied or unknown (a planner must not drive into space nobody has seen). The image's first row is the top of the map (largest y). The blocked cells are
 merged into axis-aligned rectangles (runs of a row, stacked while the next row has the same run), which cover
 exactly the blocked cells and do not overlap.
 
@@ -32,6 +32,12 @@ MAP_KEYS = {"image", "resolution", "origin", "negate", "occupied_thresh", "free_
 REQUIRED_MAP_KEYS = {"image", "resolution", "origin"}
 DEFAULT_OCCUPIED_THRESH = 0.65
 DEFAULT_FREE_THRESH = 0.25
+UNKNOWN_PIXEL = 205
+"""The grey map_saver writes for unknown cells (ROS 1 and Nav2 alike). Its occupancy, 50/255 = 0.196, is below Nav2
+``map_saver_cli``'s default ``free_thresh`` of 0.25, so map_server reads Nav2's own maps' unknown space as free; here
+that pixel value is unknown whatever the thresholds (in a ``negate: 0`` 8-bit image, as map_saver writes them)."""
+MAX_RESOLUTION = 1.0
+"""[m] the coarsest cell read: a map's resolution is in metres per cell, and SLAM maps have 0.01 to 0.1."""
 MAX_CELLS = 25_000_000
 """Largest image (pixels) read: a 5000 x 5000 map, 250 m x 250 m at 5 cm."""
 
@@ -222,6 +228,9 @@ def load_map(path: Any) -> OccupancyMap:
     resolution = _number(doc, "resolution", problems) if "resolution" in doc else None
     if resolution is not None and resolution <= 0:
         problems.append(f"resolution: must be > 0 m, got {resolution:g}")
+    elif resolution is not None and resolution > MAX_RESOLUTION:
+        problems.append(f"resolution: {resolution:g} m per cell is more than {MAX_RESOLUTION:g} m (it is in metres per "
+                        f"cell, usually 0.01 to 0.1: centimetres given for metres?)")
     origin = doc.get("origin")
     if "origin" in doc:
         if (not isinstance(origin, list) or len(origin) not in (2, 3)
@@ -260,5 +269,7 @@ def load_map(path: Any) -> OccupancyMap:
     values = np.full(pixels.shape, -1, dtype=np.int8)
     values[occupancy > occupied] = 100
     values[occupancy < free] = 0
+    if not negate and maxval == 255:  # map_saver's unknown grey stays unknown (see UNKNOWN_PIXEL)
+        values[pixels == UNKNOWN_PIXEL] = -1
     return OccupancyMap(source=source, values=values[::-1].copy(), resolution=resolution,
                         origin=(float(origin[0]), float(origin[1])))

@@ -70,6 +70,7 @@ MAX_WHEEL_SPEED = 20.0  # [m/s] (72 km/h) a wheel-speed limit beyond it is given
 CLEARANCE_HINT_M = 1.0  # [m] a clearance this large that makes starts or goals fail is hinted as centimetres
 TOP_KEYS = {"name", "workspace", "sample_time", "robot", "clearance", "nominal_speed", "obstacles", "robots",
             "disturbances", "map", "map_block"}
+MAX_MAP_BLOCK = 1.0  # [m] blocks of a map's cells beyond it are centimetres given for metres
 DEFAULT_MAP_BLOCK = 0.1
 """[m] a map's cells are taken in blocks of about this size for its obstacles (see occupancy_map.rectangles)."""
 REQUIRED_TOP_KEYS = {"name", "workspace", "robots"}  # with a ``map``, ``workspace`` defaults to the map's extent
@@ -359,8 +360,12 @@ def parse_scenario(doc: Any, source: str = "<memory>") -> Scenario:
     map_block = chk.number(top.get("map_block", DEFAULT_MAP_BLOCK), "map_block", non_negative=True)
     if "map_block" in top and "map" not in top:
         chk.add("map_block: given without a map")
+    if map_block is not None and map_block > MAX_MAP_BLOCK:
+        chk.add(f"map_block: {map_block:g} m is more than {MAX_MAP_BLOCK:g} m (blocks of the map's cells, in metres, "
+                f"usually 0.1: centimetres given for metres?)")
+        map_block = None
     if occupancy is not None and ws is not None and map_block is not None:  # its blocked cells, cut to the workspace
-        for (x0, y0), (x1, y1) in occupancy.rectangles(map_block):
+        for (x0, y0), (x1, y1) in occupancy.rectangles(map_block) + _outside(occupancy.bounds, ws):
             lo, hi = (max(x0, ws.xmin), max(y0, ws.ymin)), (min(x1, ws.xmax), min(y1, ws.ymax))
             if lo[0] < hi[0] and lo[1] < hi[1]:
                 obstacles.append(Rectangle.from_corners(lo, hi))
@@ -409,10 +414,18 @@ def parse_scenario(doc: Any, source: str = "<memory>") -> Scenario:
             if ws is not None:
                 wall = float(wall_distance(ws.bounds, pt)[0])
                 if wall < 0.0:
-                    chk.add(f"robot {tag}: {label} {list(p)} is outside the workspace {list(ws.bounds)}")
+                    hint = f" (the map spans {[round(v, 3) for v in occupancy.bounds]}; without a workspace the map's " \
+                        f"extent is the workspace)" if occupancy is not None and "workspace" in top else ""
+                    chk.add(f"robot {tag}: {label} {list(p)} is outside the workspace {list(ws.bounds)}{hint}")
+                    if occupancy is not None:  # (not outside the map as well: one problem, one message)
+                        continue
                 elif margin is not None and wall < margin:
                     chk.add(f"robot {tag}: {label} {list(p)} is {wall:.3f} m from a wall, closer than "
                             f"radius + clearance = {margin:.3f} m")
+            if occupancy is not None and float(wall_distance(occupancy.bounds, pt)[0]) < 0.0:
+                chk.add(f"robot {tag}: {label} {list(p)} is outside the map's extent "
+                        f"{[round(v, 3) for v in occupancy.bounds]}: unknown space, blocked")
+                continue
             if obstacles and margin is not None:
                 k, d = nearest_obstacle(obstacles, pt)
                 if d < margin:
@@ -445,6 +458,14 @@ def parse_scenario(doc: Any, source: str = "<memory>") -> Scenario:
                     nominal_speed=nominal_speed, obstacles=tuple(obstacles), robots=tuple(robots),
                     disturbances=disturbances, source=source, raw=doc, map_file=map_file, map_from=map_from,
                     occupancy=occupancy)
+
+
+def _outside(inner: tuple, ws: Workspace) -> list:
+    """The parts of the workspace beyond the map's extent ``inner`` (xmin, ymin, xmax, ymax) [m], as rectangles
+    ``((x0, y0), (x1, y1))``: unknown space, blocked like the map's unknown cells."""
+    x0, y0, x1, y1 = inner
+    return [((ws.xmin, ws.ymin), (x0, ws.ymax)), ((x1, ws.ymin), (ws.xmax, ws.ymax)),
+            ((max(x0, ws.xmin), ws.ymin), (min(x1, ws.xmax), y0)), ((max(x0, ws.xmin), y1), (min(x1, ws.xmax), ws.ymax))]
 
 
 def _load_map(chk: _Checker, top: dict, source: str) -> tuple:
