@@ -34,6 +34,7 @@ READY_STATES = {1, 2, 3, 4}  # HOLDING, TRACKING, HOMING, GOAL_REACHED
 MOVING_STATES = (2, 3)  # TRACKING, HOMING
 BAG_TOPICS_WAIT = 5.0  # [s] longest wait, once the graph is ready, for the recorder to subscribe every documented topic
 PROCESS_CHECK_PERIOD = 0.02  # [s] longest time between two looks at the node processes during the mission
+PAUSED_PRINT_PERIOD = 5.0  # [s] between two progress lines on a log (not a terminal) while the simulation is paused
 LAST_RECORD_WAIT = 2.0  # [s] longest wait for the step record of the last robot's arrival
 BAG_QUIET_S = 0.2  # [s] with simulated time paused at the end, the recorder has taken everything once quiet this long
 BAG_DRAIN_S = 3.0  # [s] longest drain of the recorder at the end, before the nodes are stopped
@@ -510,7 +511,9 @@ class Mission:
                 self.failures["mission"] = f"timeout: {self.args.timeout:.0f} s of wall-clock time"
                 self._say(f"mrnav: {self.failures['mission']}")
                 break
-            if now - last_print >= 0.5 and not self.args.quiet:
+            # twice a second; while paused (nothing changes but the wall clock) every PAUSED_PRINT_PERIOD on a log
+            period = PAUSED_PRINT_PERIOD if not tty and self._paused(monitor) else 0.5
+            if now - last_print >= period and not self.args.quiet:
                 last_print = now
                 line = self._progress_line(monitor, dead)
                 self._say(line) if not tty else print("\r" + line, end="", flush=True)
@@ -562,8 +565,12 @@ class Mission:
             state = shown_state(STATE_NAMES.get(msg.state, "?"), monitor.status_stamp(n), monitor.plan_received(n)) \
                 if msg else "no status"
             robots.append(RobotProgress(n, monitor.progress(n), monitor.distance_to_goal(n, monitor.plan_end(n)), state))
-        paused = self.started_sim and monitor.sim_status is not None and not monitor.sim_status.running
-        return progress_line(monitor.sim_time, monitor.sim_time / wall if wall > 0 else 0.0, robots, paused)
+        return progress_line(monitor.sim_time, monitor.sim_time / wall if wall > 0 else 0.0, robots,
+                             self._paused(monitor))
+
+    def _paused(self, monitor: MissionMonitor) -> bool:
+        """Simulated time stands still after the start (a pause_at pause, a pause for a re-plan)."""
+        return self.started_sim and monitor.sim_status is not None and not monitor.sim_status.running
 
     def _hold(self, monitor: MissionMonitor, executor, procs: ProcessGroup) -> None:
         serving = getattr(self.args, "serve", False) and not self.args.hold
