@@ -140,3 +140,21 @@ def test_a_wide_workspace_gets_its_map_across_the_top_of_the_figure(tmp_path, mo
             assert map_box.width > 0.8 and all(o.y1 < map_box.y0 for o in others), name  # (b), (c) below it
         else:
             assert map_box.width < 0.5 and all(o.x0 > map_box.x1 for o in others), name  # (b), (c) beside it
+
+
+def test_a_stop_that_turns_in_place_is_labelled_a_turn():
+    assert fleet_plot.stop_label("robot5", 2.1, 0.0, "") == "robot5 waits 2.1 s"
+    assert fleet_plot.stop_label("robot5", 2.1, 2.0, "") == "robot5 turns in place 2.1 s"
+    assert fleet_plot.stop_label("robot5", 6.0, 2.0, " for robot1") == "robot5 turns 2.0 s, waits 4.0 s for robot1"
+    # the turn_in_place scenario: robot1 starts facing backwards and turns first; its label says so
+    from mrnav_sim.model.scenario import load_scenario
+    from conftest import REPO
+
+    scn = load_scenario(REPO / "config" / "turn_in_place.yaml")
+    p = plan(scn)
+    yaws = fleet_plot._yaws_from_t0(p, scn.sample_time)
+    motions = fleet_plot._from_t0(p, scn.sample_time)
+    first = next(i for i, r in enumerate(p.robots) if r.name == "robot1")
+    x, y, secs, k, j = fleet_plot._stops(motions[first], scn.sample_time)[0]
+    turning = float(np.count_nonzero(np.abs(np.diff(yaws[first][k:j + 1])) > 1e-6)) * scn.sample_time
+    assert k == 0 and turning > 1.0 and abs(yaws[first][j] - yaws[first][0]) > 2.5  # about pi, at the start

@@ -29,6 +29,25 @@ def _from_t0(plan: Plan, dt: float) -> list:
     return out
 
 
+def _yaws_from_t0(plan: Plan, dt: float) -> list:
+    """Each robot's reference headings (K,) [rad] from t = 0, as :func:`_from_t0` its positions (unwrapped)."""
+    out = []
+    for r in plan.robots:
+        k0 = int(round(r.reference.t[0] / dt))
+        yaw = np.unwrap(np.asarray(r.reference.yaw, dtype=float))
+        out.append(np.concatenate([np.repeat(yaw[:1], k0), yaw]))
+    return out
+
+
+def stop_label(name: str, secs: float, turning: float, reason: str) -> str:
+    """The label of a stop of ``secs`` [s] of which ``turning`` [s] turn in place: a wait, a turn, or both."""
+    if turning <= 0.0:
+        return f"{name} waits {secs:.1f} s{reason}"
+    if secs - turning < 0.5 and not reason:  # (a stop's shortest wait, see waits)
+        return f"{name} turns in place {secs:.1f} s"
+    return f"{name} turns {turning:.1f} s, waits {secs - turning:.1f} s{reason}"
+
+
 def waits(xy: np.ndarray, dt: float, min_wait: float = 0.5) -> list:
     """(x, y, seconds) of every stop of at least ``min_wait`` [s] before the last motion (start included)."""
     return [(x, y, secs) for x, y, secs, _k, _j in _stops(xy, dt, min_wait)]
@@ -126,6 +145,7 @@ def plot_fleet(scenario: Scenario, plan: Plan, path: str) -> None:
     dt = scenario.sample_time
     need = 2 * scenario.robot.radius + scenario.clearance
     motions = _from_t0(plan, dt)
+    yaws = _yaws_from_t0(plan, dt)
     x0, y0, x1, y1 = scenario.workspace.bounds
     # laid out at the dpi it is saved at: labels placed in pixels
     if x1 - x0 >= WIDE * (y1 - y0):  # a wide workspace (a corridor): its map across the top, (b) and (c) below
@@ -160,7 +180,8 @@ def plot_fleet(scenario: Scenario, plan: Plan, path: str) -> None:
                 other = waited_for(m, rest, k, j, need, lead=int(round(1.0 / dt)))
                 names = [o.name for q, o in enumerate(plan.robots) if q != i]
                 reason = f" for {names[other]}" if other is not None else ""
-                labels[labelled[(i, x, y)]] = (x, y, f"{r.name} waits {secs:.1f} s{reason}", c)
+                turning = float(np.count_nonzero(np.abs(np.diff(yaws[i][k:j + 1])) > 1e-6)) * dt
+                labels[labelled[(i, x, y)]] = (x, y, stop_label(r.name, secs, turning, reason), c)
         s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pos[:, i], axis=0).T))])
         bx.plot(t, s, color=c, lw=1.3)
         others = np.delete(pos, i, axis=1)
