@@ -159,10 +159,10 @@ def test_scenario_map_messages_name_the_map_and_its_cells(tmp_path):
     with pytest.raises(ScenarioError) as err:
         parse_scenario(doc, str(tmp_path / "s.yaml"))
     text = str(err.value)
-    assert "start [1.5, 3.2] is inside the map's blocked cells (occupied or unknown) at x 1.00..2.20, y 2.90..3.50 m" \
-        in text, text
-    assert "goal [2.15, 0.35] is inside the map's blocked cells (occupied or unknown) at x 2.00..2.30, y 0.20..0.50 m" \
-        in text, text
+    assert "start [1.5, 3.2] is inside the map's blocked cells (occupied or unknown) at x 1.00..2.20, y 2.90..3.50 m " \
+           "(an occupied cell)" in text, text
+    assert "goal [2.15, 0.35] is inside the map's blocked cells (occupied or unknown) at x 2.00..2.30, y 0.20..0.50 m " \
+           "(an unknown cell)" in text, text
     assert "goal [4.5, 3.1] is inside obstacles[0] (a circle)" in text, text
     doc = yaml.safe_load(LAB.read_text())
     doc["map"] = "nowhere.yaml"

@@ -85,6 +85,14 @@ class OccupancyMap:
         """(H, W) bool, bottom row first: occupied or unknown."""
         return self.values != 0
 
+    def value_at(self, x: float, y: float) -> Optional[int]:
+        """The cell value (0 free, 100 occupied, -1 unknown) at the map-frame point (x, y) [m]; None outside the map."""
+        c = int(math.floor((x - self.origin[0]) / self.resolution))
+        j = int(math.floor((y - self.origin[1]) / self.resolution))
+        if 0 <= j < self.values.shape[0] and 0 <= c < self.values.shape[1]:
+            return int(self.values[j, c])
+        return None
+
     def block_cells(self, block: float) -> int:
         """Cells per side of the blocks of about ``block`` [m] (the most whole cells that fit, at least 1)."""
         return max(1, int(math.floor(block / self.resolution + 1e-9)))

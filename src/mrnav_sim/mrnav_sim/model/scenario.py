@@ -430,8 +430,11 @@ def parse_scenario(doc: Any, source: str = "<memory>") -> Scenario:
                 k, d = nearest_obstacle(obstacles, pt)
                 if d < margin:
                     index = obstacle_index[k] if k < len(obstacle_index) else None
-                    chk.add(f"robot {tag}: {label} {list(p)} is {obstacle_phrase(obstacles, k, d, index, map_from)}, "
-                            f"closer than radius + clearance = {margin:.3f} m")
+                    cell = occupancy.value_at(*p) if index is None and occupancy is not None and d < 0 else None
+                    there = {100: " (an occupied cell)", -1: " (an unknown cell)", 0: " (a free cell in a block with "
+                             "blocked ones)"}.get(cell, "")
+                    chk.add(f"robot {tag}: {label} {list(p)} is {obstacle_phrase(obstacles, k, d, index, map_from)}"
+                            f"{there}, closer than radius + clearance = {margin:.3f} m")
     if clearance is not None and clearance >= CLEARANCE_HINT_M and any("radius + clearance" in p for p in chk.problems):
         chk.add(f"clearance: {clearance:g} m, which the starts and goals above fail by, is a metre or more "
                 f"(lengths are in metres: centimetres given for metres?)")
