@@ -77,6 +77,9 @@ def test_mernn_turns_back_onto_its_reference_from_a_yaw_offset(tmp_path, python_
     digest = hashlib.sha256(model.read_bytes()).hexdigest()[:16]
     assert (f"mernn controller for robot1, model {model.resolve()} (sha256 {digest}, layout ik_errors)"
             in node_log(tmp_path / "run", "controller_robot1"))
+    # the run folder says what was run: its scenario, as read (the nodes read the file given)
+    record, given = load_scenario(tmp_path / "run" / "scenario.yaml"), load_scenario(OFFSET)
+    assert record.robots == given.robots and record.obstacles == given.obstacles and record.name == given.name
 
 
 def test_feedforward_from_the_offset_drives_into_the_wall(tmp_path, python_exe, ros_env, ros_domain_id):

@@ -184,6 +184,17 @@ def _with_disturbances(scenario, section, out: Path):
     return load_scenario(merged), merged
 
 
+def _record_scenario(scenario, out: Path) -> None:
+    """Write the scenario run to ``out/scenario.yaml`` (its map, if any, copied beside it), so that a run folder,
+    with or without its bag, says what was run."""
+    import yaml
+
+    from mrnav_sim.model.scenario import with_map_in
+
+    doc = with_map_in(scenario, out)
+    (out / "scenario.yaml").write_text(yaml.safe_dump(doc, sort_keys=False), encoding="utf-8")
+
+
 def _with_tasks(scenario, out: Path):
     """(The parked scenario of a ``--tasks`` run, written to ``out/scenario.yaml``, its path)."""
     import yaml
@@ -245,9 +256,12 @@ def main(argv: Optional[list[str]] = None) -> int:
             scenario, scenario_path = _with_disturbances(scenario, section, out)
         if tasks is not None:
             scenario, scenario_path = _with_tasks(scenario, out)
+        if section is None and tasks is None and (out / "scenario.yaml").resolve() != scenario_path:
+            _record_scenario(scenario, out)  # the run's record: its scenario (the nodes read the file given)
     except (ValueError, OSError) as exc:
         print(f"bringup: {exc}", file=sys.stderr)
         return 2
+    before = {p.name for p in out.iterdir()}  # what the launcher wrote before the mission (the scenario, its map)
     stop = _Stop()
     previous = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
@@ -256,7 +270,7 @@ def main(argv: Optional[list[str]] = None) -> int:
     finally:
         for s, h in previous.items():
             signal.signal(s, h)
-        if made and out.is_dir() and not any(p.name != "scenario.yaml" for p in out.iterdir()):
+        if made and out.is_dir() and {p.name for p in out.iterdir()} <= before:
             shutil.rmtree(out)  # refused before it started (e.g. a held domain): no empty run folder is left
 
 

@@ -500,7 +500,8 @@ def with_map_in(scenario: Scenario, folder: Path) -> dict:
     if scenario.map_file is not None:
         from mrnav_sim.model.occupancy_map import copy_map
 
-        doc["map"] = copy_map(scenario.map_file, Path(folder)).name
+        here = Path(folder).resolve() / "map.yaml"  # (the map is there already: a run in the scenario's own folder)
+        doc["map"] = "map.yaml" if here == Path(scenario.map_file) else copy_map(scenario.map_file, Path(folder)).name
         if "workspace" not in doc:  # the same workspace as read (the map's extent)
             ws = scenario.workspace
             doc["workspace"] = {"xmin": ws.xmin, "ymin": ws.ymin, "xmax": ws.xmax, "ymax": ws.ymax}
