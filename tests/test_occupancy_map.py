@@ -230,7 +230,7 @@ def test_a_run_folder_copy_carries_its_map(tmp_path):
     (run / "scenario.yaml").write_text(yaml.safe_dump(doc, sort_keys=False))
     shutil.rmtree(src)
     again = load_scenario(run / "scenario.yaml")
-    assert doc["map"] == "map.yaml" and sorted(p.name for p in run.iterdir()) == ["lab.pgm", "map.yaml",
+    assert doc["map"] == "map.yaml" and sorted(p.name for p in run.iterdir()) == ["map.pgm", "map.yaml",
                                                                                   "scenario.yaml"]
     assert again.obstacles == scn.obstacles and again.workspace == scn.workspace
     assert np.array_equal(again.occupancy.values, scn.occupancy.values)

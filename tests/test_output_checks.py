@@ -12,6 +12,7 @@ import sys
 
 import numpy as np
 import pytest
+import yaml
 
 from mrnav_controller.evaluation.reference_csv import write_reference
 from mrnav_controller.evaluation.track import main as track_main
@@ -142,6 +143,42 @@ def test_overwrite_clears_only_the_run_files(tmp_path):
         prepare_output_dir(out, overwrite=False)
     prepare_output_dir(out, overwrite=True)
     assert sorted(p.name for p in out.iterdir()) == ["notes.txt"]  # the user's own file stays
+
+
+def test_overwrite_keeps_the_inputs_in_the_folder_and_clears_the_map_copy(tmp_path):
+    import shutil
+
+    from mrnav_sim.launch.bringup import _inputs, parse_args
+    from mrnav_sim.model.scenario import load_scenario, with_map_in
+
+    run = tmp_path / "run"  # a run of the lab map, whose scenario.yaml and map copy are run again into it
+    run.mkdir()
+    (run / "scenario.yaml").write_text(yaml.safe_dump(with_map_in(load_scenario(CONFIG / "lab_map.yaml"), run)))
+    for name in ("metrics.json", "robot1.csv"):
+        (run / name).write_text("old")
+    again = load_scenario(run / "scenario.yaml")
+    args = parse_args(["--scenario", str(run / "scenario.yaml"), "--out", str(run), "--overwrite"])
+    keep = _inputs(again, (run / "scenario.yaml").resolve(), args)
+    assert {p.resolve() for p in keep if p} >= {(run / n).resolve() for n in ("scenario.yaml", "map.yaml", "map.pgm")}
+    prepare_output_dir(run, overwrite=True, keep=keep)
+    assert sorted(p.name for p in run.iterdir()) == ["map.pgm", "map.yaml", "scenario.yaml"]
+    prepare_output_dir(run, overwrite=False, keep=keep)  # the inputs alone are no earlier run
+    other = tmp_path / "other"  # another scenario's run into the folder: the old map copy goes
+    shutil.copytree(run, other)
+    (other / "scenario.yaml").unlink()
+    prepare_output_dir(other, overwrite=True, keep=[PAPER])
+    assert list(other.iterdir()) == []
+
+
+def test_run_writing_its_scenario_over_its_input_is_refused(python_exe, ros_env, tmp_path):
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "scenario.yaml").write_text(PAPER.read_text())
+    proc = bringup(python_exe, ros_env, "--scenario", str(out / "scenario.yaml"), "--out", str(out), "--overwrite",
+                   "--disturbances", str(CONFIG / "disturbances" / "realistic.yaml"), timeout=60)
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    assert "holds the scenario this run reads" in proc.stderr and "--disturbances" in proc.stderr
+    assert (out / "scenario.yaml").read_text() == PAPER.read_text()
 
 
 def test_domain_held_by_another_run_is_refused_naming_it(python_exe, ros_env, tmp_path):

@@ -184,6 +184,15 @@ def _with_disturbances(scenario, section, out: Path):
     return load_scenario(merged), merged
 
 
+def _inputs(scenario, scenario_path: Path, args) -> list[Path]:
+    """The files a run reads (its scenario and map, ``--tasks``, ``--disturbances``): ``--overwrite`` keeps them
+    when they lie in the run folder (a run's ``scenario.yaml`` run again into its own folder)."""
+    from mrnav_sim.model.occupancy_map import map_files
+
+    files = [scenario_path, getattr(args, "tasks", None), args.disturbances]
+    return files + (list(map_files(scenario.map_file)) if scenario.map_file is not None else [])
+
+
 def _record_scenario(scenario, out: Path) -> None:
     """Write the scenario run to ``out/scenario.yaml`` (its map, if any, copied beside it), so that a run folder,
     with or without its bag, says what was run."""
@@ -243,14 +252,19 @@ def main(argv: Optional[list[str]] = None) -> int:
 
     out = Path(args.out or _default_out(scenario.name))
     made = not out.exists()
+    scenario_path = Path(args.scenario).resolve()
+    if (section is not None or tasks is not None) and (out / "scenario.yaml").resolve() == scenario_path:
+        flag = "--disturbances" if section is not None else "--tasks"
+        print(f"bringup: --out {out} holds the scenario this run reads ({out / 'scenario.yaml'}), and with {flag} the "
+              f"run writes its own scenario there; choose another --out", file=sys.stderr)
+        return 2
     try:
-        prepare_output_dir(out, overwrite=args.overwrite)
+        prepare_output_dir(out, overwrite=args.overwrite, keep=_inputs(scenario, scenario_path, args))
     except OutputError as exc:
         print(f"bringup: {exc}", file=sys.stderr)
         return 2
     from mrnav_sim.launch.mission import Mission
 
-    scenario_path = Path(args.scenario).resolve()
     try:
         if section is not None:
             scenario, scenario_path = _with_disturbances(scenario, section, out)

@@ -10,9 +10,9 @@ import shutil
 from pathlib import Path
 from typing import Optional
 
-RUN_FILES = ("metrics.json", "plan.json", "nodes.json", "scenario.yaml", "*.csv", "*.png")
-"""Files of a run in its output folder (``logs/`` and ``bag/`` are its folders, ``report/`` what
-``python -m mrnav_sim.report`` re-made from its bag by default)."""
+RUN_FILES = ("metrics.json", "plan.json", "nodes.json", "scenario.yaml", "map.yaml", "map.pgm", "*.csv", "*.png")
+"""Files of a run in its output folder (``map.yaml`` and ``map.pgm`` the copy of its scenario's map; ``logs/`` and
+``bag/`` are its folders, ``report/`` what ``python -m mrnav_sim.report`` re-made from its bag by default)."""
 RUN_FOLDERS = ("logs", "bag", "report")
 
 
@@ -20,15 +20,20 @@ class OutputError(Exception):
     """An output path that cannot be used (message for the user)."""
 
 
-def run_files(folder: Path) -> list[Path]:
-    """The files and folders of a run that ``folder`` holds."""
+def run_files(folder: Path, keep=()) -> list[Path]:
+    """The files and folders of a run that ``folder`` holds, but for the paths ``keep``."""
     folder = Path(folder)
+    kept = {Path(p).resolve() for p in keep if p is not None}
     found = [p for pattern in RUN_FILES for p in sorted(folder.glob(pattern)) if p.is_file()]
-    return found + [folder / d for d in RUN_FOLDERS if (folder / d).exists()]
+    found += [folder / d for d in RUN_FOLDERS if (folder / d).exists()]
+    return [p for p in found if p.resolve() not in kept]
 
 
-def prepare_output_dir(folder: Path, overwrite: bool, what: str = "--out") -> Path:
+def prepare_output_dir(folder: Path, overwrite: bool, what: str = "--out", keep=()) -> Path:
     """Create ``folder`` (with parents) for a run's results; clear an earlier run's files with ``overwrite``.
+
+    ``keep`` names the command's input files: one inside ``folder`` (a run's ``scenario.yaml`` run again into its
+    own folder, its ``map.yaml``) is neither a sign of an earlier run nor deleted.
 
     Raises
     ------
@@ -42,7 +47,7 @@ def prepare_output_dir(folder: Path, overwrite: bool, what: str = "--out") -> Pa
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise OutputError(f"{what} {folder}: cannot create the folder: {exc.strerror or exc}") from None
-    old = run_files(folder)
+    old = run_files(folder, keep)
     if old and not overwrite:
         names = ", ".join(p.name + ("/" if p.is_dir() else "") for p in old[:6]) + (", ..." if len(old) > 6 else "")
         raise OutputError(f"{what} {folder} already holds a run ({names}); choose another folder or pass "

@@ -192,16 +192,24 @@ def read_pgm(path: Path) -> tuple:
     return pixels.reshape(height, width), maxval
 
 
+def map_files(source: Any) -> tuple[Path, Path]:
+    """(The map YAML ``source``, the image it names), as paths; the YAML must be a readable map."""
+    source = Path(source)
+    image = yaml.safe_load(source.read_text(encoding="utf-8"))["image"]
+    return source, Path(image) if Path(image).is_absolute() else source.parent / image
+
+
 def copy_map(source: Any, folder: Path) -> Path:
-    """Copy the map YAML ``source`` and its image into ``folder`` (as ``map.yaml`` and the image's own name);
-    returns the new YAML's path. For a run folder that reads without the original map files."""
+    """Copy the map YAML ``source`` and its image into ``folder`` as ``map.yaml`` and ``map.pgm`` (fixed names: a
+    run folder's ``--overwrite`` clears them); returns the new YAML's path. For a run folder that reads without
+    the original map files."""
     source, folder = Path(source), Path(folder)
     doc = yaml.safe_load(source.read_text(encoding="utf-8"))
-    image = Path(doc["image"]) if Path(doc["image"]).is_absolute() else source.parent / doc["image"]
+    pixels = map_files(source)[1].read_bytes()
     folder.mkdir(parents=True, exist_ok=True)
-    (folder / image.name).write_bytes(image.read_bytes())
+    (folder / "map.pgm").write_bytes(pixels)
     target = folder / "map.yaml"
-    target.write_text(yaml.safe_dump({**doc, "image": image.name}, sort_keys=False), encoding="utf-8")
+    target.write_text(yaml.safe_dump({**doc, "image": "map.pgm"}, sort_keys=False), encoding="utf-8")
     return target
 
 
