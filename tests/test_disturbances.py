@@ -233,6 +233,22 @@ def test_white_odometry_noise_does_not_accumulate():
     assert np.std(est[:, 2]) == pytest.approx(0.003, rel=0.15)
 
 
+def test_pose_variance_is_the_spread_of_the_estimate_and_restarts_at_a_fix():
+    n, period = 4000, 2.0
+    odo = Odometry(n, T, drift_position=0.01, drift_yaw=0.02, noise_position=0.003, noise_yaw=0.004,
+                   correction_period=period, rng=np.random.default_rng(8))
+    for k in range(1, 35):  # 3.4 s: 14 steps after the fix at 2 s
+        est = odo.observe(np.zeros((n, 3)))
+        if k == 19:
+            before_fix = odo.pose_variance()
+    var = odo.pose_variance()
+    assert var.shape == (n, 3)
+    np.testing.assert_allclose(var[0], [0.003 ** 2 + 1.4 * 0.01 ** 2, 0.003 ** 2 + 1.4 * 0.01 ** 2,
+                                        0.004 ** 2 + 1.4 * 0.02 ** 2], rtol=1e-9)
+    np.testing.assert_allclose(np.var(est, axis=0), var[0], rtol=0.1)  # what the estimates' spread is
+    assert np.all(before_fix[0] > var[0])  # 1.9 s of walk then, 1.4 s now
+
+
 def test_fleet_keeps_the_true_pose_and_reports_the_estimate():
     d = Disturbances(seed=1, odom_drift=OdomDrift(0.01, 0.01))
     fleet = FleetSimulator(["a", "b"], np.zeros((2, 3)), P, T, disturbances=d)

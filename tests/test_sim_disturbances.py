@@ -37,6 +37,16 @@ def test_odometry_drifts_while_ground_truth_and_step_records_keep_the_true_pose(
                                                                      quaternion_yaw(p.orientation)])
 
     driver.create_subscription(Odometry, f"/rover/{topics.GROUND_TRUTH}", on_truth, topics.STREAM)
+    covariance: dict[int, np.ndarray] = {}  # the odometry's pose covariance (6 x 6) by step
+    truth_covariance = []
+
+    def on_odom(msg: Odometry) -> None:
+        covariance[round(time_seconds(msg.header.stamp) / T)] = np.array(msg.pose.covariance).reshape(6, 6)
+
+    driver.create_subscription(Odometry, f"/rover/{topics.ODOM}", on_odom, topics.STREAM)
+    driver.create_subscription(Odometry, f"/rover/{topics.GROUND_TRUTH}",
+                               lambda msg: truth_covariance.append(np.any(np.array(msg.pose.covariance))),
+                               topics.STREAM)
     driver.command = (0.3, 0.3)
     ex = make_executor(rclpy_context, driver)
     # The scenario sets the drift; a node parameter adds a slip bias (left wheel 2 % fast, right 2 % slow).
@@ -57,6 +67,15 @@ def test_odometry_drifts_while_ground_truth_and_step_records_keep_the_true_pose(
     drift = np.array([np.hypot(*(odom[k][:2] - truth[k][:2])) for k in common])
     assert np.max(drift) > 0.01  # 0.05 m/sqrt(s) over 5 s: centimetres
     assert np.all(np.diff(drift[:5]) != 0)  # a random walk, not a constant offset
+    # The odometry says how far it may be off: the random walk's variance, 0.05^2 m^2/s and 0.02^2 rad^2/s, times
+    # the time since the start (no fix here); the ground truth's covariance is 0.
+    stepped = sorted(k for k in covariance if k > 0)
+    assert len(stepped) >= 40 and truth_covariance and not any(truth_covariance)
+    for k in stepped:
+        expected = np.zeros((6, 6))
+        expected[0, 0] = expected[1, 1] = 0.05 ** 2 * k * T
+        expected[5, 5] = 0.02 ** 2 * k * T
+        np.testing.assert_allclose(covariance[k], expected, rtol=1e-9, atol=1e-15)
     # The step records carry both: true pose (collisions, metrics) and what the odometry reported.
     recs = {rec.step: rec for rec in driver.steps}
     checked = [k for k in common if k in recs]

@@ -3,7 +3,7 @@
 # simulator on one host, controllers on another) instead of one /<robot>/odom message per robot.
 # Published on /mrnav/bridge/odom (reliable, volatile, depth 100); the receiving bridge hands each row to
 # the robot's controller as the nav_msgs/Odometry the simulator published (frame "map", child
-# "<robot>/base_link", position z, orientation x and y, covariances and the other twist components 0).
+# "<robot>/base_link", position z, orientation x and y, the other twist components 0, the pose covariance 0 but for the variances below).
 # Array fields are indexed like robot_names.
 
 # header.stamp: the newest row's stamp; header.frame_id: "map".
@@ -21,3 +21,7 @@ float64[] qw
 # twist.twist.linear.x [m/s] and twist.twist.angular.z [rad/s], robot frame.
 float64[] v
 float64[] omega
+# pose.covariance's diagonal: x and y [m^2] (index 0 and 7), yaw [rad^2] (index 35); 0 for exact odometry.
+float64[] var_x
+float64[] var_y
+float64[] var_yaw

@@ -37,7 +37,7 @@ class OdometryCodec:
     batch_type = OdometryBatch
 
     class Rows:
-        __slots__ = ("robots", "sec", "nanosec", "x", "y", "qz", "qw", "v", "omega")
+        __slots__ = ("robots", "sec", "nanosec", "x", "y", "qz", "qw", "v", "omega", "var_x", "var_y", "var_yaw")
 
         def __init__(self) -> None:
             self.clear()
@@ -45,6 +45,7 @@ class OdometryCodec:
         def clear(self) -> None:
             self.robots, self.sec, self.nanosec = [], [], []
             self.x, self.y, self.qz, self.qw, self.v, self.omega = [], [], [], [], [], []
+            self.var_x, self.var_y, self.var_yaw = [], [], []
 
         def __len__(self) -> int:
             return len(self.robots)
@@ -60,6 +61,10 @@ class OdometryCodec:
             self.qw.append(pose.orientation.w)
             self.v.append(twist.linear.x)
             self.omega.append(twist.angular.z)
+            cov = msg.pose.covariance
+            self.var_x.append(float(cov[0]))
+            self.var_y.append(float(cov[7]))
+            self.var_yaw.append(float(cov[35]))
 
         def message(self) -> OdometryBatch:
             batch = OdometryBatch()
@@ -70,6 +75,7 @@ class OdometryCodec:
             batch.stamp_sec, batch.stamp_nanosec = self.sec, self.nanosec
             batch.x, batch.y, batch.qz, batch.qw, batch.v, batch.omega = (self.x, self.y, self.qz, self.qw,
                                                                             self.v, self.omega)
+            batch.var_x, batch.var_y, batch.var_yaw = self.var_x, self.var_y, self.var_yaw
             return batch
 
     @staticmethod
@@ -93,6 +99,8 @@ class OdometryCodec:
         pose.orientation.w = batch.qw[j]
         msg.twist.twist.linear.x = batch.v[j]
         msg.twist.twist.angular.z = batch.omega[j]
+        cov = msg.pose.covariance
+        cov[0], cov[7], cov[35] = batch.var_x[j], batch.var_y[j], batch.var_yaw[j]
         return msg
 
 

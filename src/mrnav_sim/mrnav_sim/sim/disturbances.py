@@ -338,6 +338,14 @@ class Odometry:
         return est
 
 
+    def pose_variance(self) -> np.ndarray:
+        """(N, 3) variance [m^2, m^2, rad^2] of the latest estimate's error along x, y and yaw, as the model makes
+        it: the white noise's plus the random walk's since the last fix (or the start). The covariance diagonal
+        the odometry message carries."""
+        steps = self.k % self.fix_every if self.fix_every else self.k
+        return self.white ** 2 + steps * self.walk ** 2
+
+
 def drift_of(estimate: np.ndarray, true_poses: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Position [m] and absolute yaw [rad] difference between estimated and true poses, (K,) each."""
     d = np.asarray(estimate, dtype=float) - np.asarray(true_poses, dtype=float)

@@ -143,6 +143,11 @@ class FleetSimulator:
         self.stopped = ~self.live()
         return StepReport(applied=applied, saturated=sat, missing=missing, watchdog_stopped=stale)
 
+    def pose_variance(self) -> Optional[np.ndarray]:
+        """(N, 3) variance [m^2, m^2, rad^2] of ``estimate`` along x, y and yaw (the odometry model's,
+        :meth:`mrnav_sim.sim.disturbances.Odometry.pose_variance`); None when the odometry is exact."""
+        return None if self.odometry is None else self.odometry.pose_variance()
+
     def set_yaw(self, i: int, yaw: float) -> None:
         """Set robot ``i``'s heading [rad] before the start (true pose and estimate)."""
         self.state[i, 2] = yaw

@@ -4,7 +4,9 @@ Per robot ``<r>`` it subscribes ``/<r>/wheel_cmd`` (mrnav_msgs/WheelVelocities)
 and publishes ``/<r>/odom`` (nav_msgs/Odometry, frame ``map``, child
 ``<r>/base_link``, pose and twist filled) and ``/<r>/ground_truth`` (the same
 with the true pose; the two differ only when the scenario's ``disturbances``
-make the odometry drift or add noise). It publishes ``/clock``
+make the odometry drift or add noise; then ``/<r>/odom``'s pose covariance
+holds the odometry model's variances of x, y and yaw, which grow with the
+drift since the last fix, and is 0 where the odometry is exact). It publishes ``/clock``
 (rosgraph_msgs/Clock) so every other node runs on simulated time
 (``use_sim_time``), ``/mrnav/sim_status`` (mrnav_msgs/SimStatus) and, after
 every step, ``/mrnav/fleet_step`` (mrnav_msgs/FleetStep: every robot's pose,
@@ -426,11 +428,15 @@ class SimNode(Node):
         if self.running:
             v, omega = fleet.velocities()
             v, omega, estimate = v.tolist(), omega.tolist(), fleet.estimate.tolist()
+            variance = fleet.pose_variance()  # None: exact odometry, the covariances stay 0
+            variance = None if variance is None else variance.tolist()
             for i, odom in enumerate(self._odom_msgs):
                 if only is not None and not only[i]:
                     continue
                 # One message object per robot, refilled each step (building an Odometry costs ~0.1 ms).
                 self._fill(odom, stamp, estimate[i], v[i], omega[i])
+                if variance is not None:
+                    self._fill_covariance(odom, variance[i])
                 self.odom_pubs[i].publish(odom)
                 if not republish and self._truth_listeners[i].count():
                     truth = self._fill(self._truth_msgs[i], stamp, fleet.state[i].tolist(), v[i], omega[i])
@@ -440,6 +446,13 @@ class SimNode(Node):
             self.resent = False
         if republish or fleet.k % self.config.status_every == 0:
             self._publish_status()
+
+    @staticmethod
+    def _fill_covariance(odom: Odometry, variance: list) -> None:
+        """Write the pose variances ``[x, y, yaw]`` [m^2, m^2, rad^2] of the odometry model into the diagonal of
+        ``pose.covariance`` (row-major 6 x 6 over x, y, z, roll, pitch, yaw; z, roll and pitch are exact, 0)."""
+        cov = odom.pose.covariance
+        cov[0], cov[7], cov[35] = variance
 
     @staticmethod
     def _fill(odom: Odometry, stamp, pose: list, v: float, omega: float) -> Odometry:
