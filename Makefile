@@ -9,6 +9,7 @@ PY := $(VENV)/bin/python
 PIP := $(PY) -m pip --disable-pip-version-check -q
 ROOT := $(CURDIR)
 MSG_SRC := $(wildcard src/mrnav_msgs/msg/*.msg) $(wildcard src/mrnav_msgs/action/*.action) src/mrnav_msgs/CMakeLists.txt src/mrnav_msgs/package.xml
+TF2_MSG_SRC := $(wildcard interfaces/tf2_msgs/msg/*.msg) interfaces/tf2_msgs/CMakeLists.txt interfaces/tf2_msgs/package.xml
 PY_PKGS := src/mrnav_sim src/mrnav_planner src/mrnav_controller
 RUN_ARGS ?=
 TEST_ARGS ?=
@@ -17,7 +18,7 @@ MRNAV_ROS2_TOOLS ?= ../shared/ros2-tools
 ROS2_TOOL_PKGS := ros2cli ros2topic ros2node ros2service ros2interface ros2pkg ros2param ros2run ros2action \
   ros2lifecycle rosidl_runtime_py launch launch_xml launch_yaml launch_testing launch_testing_ros ros2launch
 
-.PHONY: setup ros2-tools run test bench bench-planning lock clean
+.PHONY: setup ros2-tools build-tf2-msgs run test bench bench-planning lock clean
 
 setup: $(VENV)/.stamp-packages ros2-tools
 
@@ -46,20 +47,41 @@ $(VENV)/.stamp-deps: requirements.lock | $(PY)
 	$(PIP) install -r requirements.lock
 	touch $@
 
-$(VENV)/.stamp-msgs: $(VENV)/.stamp-deps $(MSG_SRC)
-	rm -rf build/mrnav_msgs
-	AMENT_PREFIX_PATH=$(ROOT)/$(VENV) PATH=$(ROOT)/$(VENV)/bin:$$PATH cmake -S src/mrnav_msgs -B build/mrnav_msgs \
+# $(call build_interfaces,NAME,SOURCE_DIR): build a rosidl interface package with cmake against the wheels and
+# install it into the venv (log: build-NAME.log).
+define build_interfaces
+	rm -rf build/$(1)
+	AMENT_PREFIX_PATH=$(ROOT)/$(VENV) PATH=$(ROOT)/$(VENV)/bin:$$PATH cmake -S $(2) -B build/$(1) \
 	  -DCMAKE_PREFIX_PATH=$(ROOT)/$(VENV) -DCMAKE_INSTALL_PREFIX=$(ROOT)/$(VENV) \
-	  -DPython3_EXECUTABLE=$(ROOT)/$(PY) -DBUILD_TESTING=OFF > build-mrnav_msgs.log 2>&1 \
-	  || { tail -30 build-mrnav_msgs.log; exit 1; }
-	AMENT_PREFIX_PATH=$(ROOT)/$(VENV) PATH=$(ROOT)/$(VENV)/bin:$$PATH cmake --build build/mrnav_msgs -j2 >> build-mrnav_msgs.log 2>&1 \
-	  || { tail -30 build-mrnav_msgs.log; exit 1; }
-	cmake --install build/mrnav_msgs >> build-mrnav_msgs.log 2>&1 || { tail -30 build-mrnav_msgs.log; exit 1; }
+	  -DPython3_EXECUTABLE=$(ROOT)/$(PY) -DBUILD_TESTING=OFF > build-$(1).log 2>&1 \
+	  || { tail -30 build-$(1).log; exit 1; }
+	AMENT_PREFIX_PATH=$(ROOT)/$(VENV) PATH=$(ROOT)/$(VENV)/bin:$$PATH cmake --build build/$(1) -j2 >> build-$(1).log 2>&1 \
+	  || { tail -30 build-$(1).log; exit 1; }
+	cmake --install build/$(1) >> build-$(1).log 2>&1 || { tail -30 build-$(1).log; exit 1; }
+endef
+
+$(VENV)/.stamp-msgs: $(VENV)/.stamp-deps $(MSG_SRC)
+	$(call build_interfaces,mrnav_msgs,src/mrnav_msgs)
 	$(PY) -c "import mrnav_msgs.msg, mrnav_msgs.action"
 	@echo "mrnav_msgs built and installed into $(VENV)"
 	touch $@
 
-$(VENV)/.stamp-packages: $(VENV)/.stamp-msgs $(foreach p,$(PY_PKGS),$(p)/setup.py) tools/ament_register.py
+# tf2_msgs (the /tf topic's TFMessage) is not on PyPI: built from interfaces/tf2_msgs unless a tf2_msgs that is not
+# this build is installed (a ROS 2 installation's, a later wheel's).
+$(VENV)/.stamp-tf2-msgs: $(VENV)/.stamp-deps $(TF2_MSG_SRC)
+	@if $(PY) -c "import tf2_msgs.msg" 2>/dev/null && ! grep -q "built by mrnav" $(VENV)/share/tf2_msgs/package.xml 2>/dev/null; then \
+	  echo "make setup: tf2_msgs is installed; interfaces/tf2_msgs is not built"; \
+	else \
+	  $(MAKE) --no-print-directory build-tf2-msgs; \
+	fi
+	touch $@
+
+build-tf2-msgs:
+	$(call build_interfaces,tf2_msgs,interfaces/tf2_msgs)
+	$(PY) -c "import tf2_msgs.msg"
+	@echo "tf2_msgs (TFMessage) built and installed into $(VENV)"
+
+$(VENV)/.stamp-packages: $(VENV)/.stamp-msgs $(VENV)/.stamp-tf2-msgs $(foreach p,$(PY_PKGS),$(p)/setup.py) tools/ament_register.py
 	$(PIP) install --no-deps --no-build-isolation $(foreach p,$(PY_PKGS),-e $(p))
 	$(PY) tools/ament_register.py $(VENV)
 	touch $@

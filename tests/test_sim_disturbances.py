@@ -8,6 +8,7 @@ import pytest
 import yaml
 
 from nav_msgs.msg import Odometry
+from tf2_msgs.msg import TFMessage
 
 from mrnav_sim.ros import topics
 from mrnav_sim.ros.ros_conversions import quaternion_yaw, time_seconds
@@ -44,6 +45,15 @@ def test_odometry_drifts_while_ground_truth_and_step_records_keep_the_true_pose(
         covariance[round(time_seconds(msg.header.stamp) / T)] = np.array(msg.pose.covariance).reshape(6, 6)
 
     driver.create_subscription(Odometry, f"/rover/{topics.ODOM}", on_odom, topics.STREAM)
+    tf_poses: dict[int, np.ndarray] = {}  # /tf's map -> rover/base_link by step
+
+    def on_tf(msg: TFMessage) -> None:
+        assert [(t.header.frame_id, t.child_frame_id) for t in msg.transforms] == [("map", "rover/base_link")]
+        t = msg.transforms[0]
+        tf_poses[round(time_seconds(t.header.stamp) / T)] = np.array(
+            [t.transform.translation.x, t.transform.translation.y, quaternion_yaw(t.transform.rotation)])
+
+    driver.create_subscription(TFMessage, topics.TF, on_tf, topics.TF_QOS)
     driver.create_subscription(Odometry, f"/rover/{topics.GROUND_TRUTH}",
                                lambda msg: truth_covariance.append(np.any(np.array(msg.pose.covariance))),
                                topics.STREAM)
@@ -76,6 +86,12 @@ def test_odometry_drifts_while_ground_truth_and_step_records_keep_the_true_pose(
         expected[0, 0] = expected[1, 1] = 0.05 ** 2 * k * T
         expected[5, 5] = 0.02 ** 2 * k * T
         np.testing.assert_allclose(covariance[k], expected, rtol=1e-9, atol=1e-15)
+    # /tf places the robot where its odometry says (the estimate a localisation would give), not at the truth.
+    on_both = sorted(set(tf_poses) & set(odom) & set(truth) - {0})
+    assert len(on_both) >= 40
+    for k in on_both:
+        np.testing.assert_allclose(tf_poses[k], odom[k], atol=1e-12)
+    assert max(np.hypot(*(tf_poses[k][:2] - truth[k][:2])) for k in on_both) > 0.01
     # The step records carry both: true pose (collisions, metrics) and what the odometry reported.
     recs = {rec.step: rec for rec in driver.steps}
     checked = [k for k in common if k in recs]
@@ -110,3 +126,23 @@ def test_a_misspelled_disturbance_parameter_is_refused_with_the_names_that_exist
         assert declare_disturbances(good, NONE).wheel_noise == 0.05
     finally:
         good.destroy_node()
+
+
+JAZZY_TF_MESSAGE_HASH = "RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087"
+"""The type hash of ROS 2 Jazzy's tf2_msgs/msg/TFMessage (``ros2 topic info -v /tf`` of a Jazzy node): RViz and
+tf2 listeners of a ROS 2 installation match /tf by it."""
+
+
+def test_tf_message_is_the_type_tf2_listeners_of_jazzy_read(rclpy_context):
+    """tf2_msgs is not on PyPI: make setup builds its TFMessage from interfaces/tf2_msgs. Its fields must give
+    Jazzy's own type hash, or a ROS 2 installation's RViz and tf2 would not read mrnav's /tf."""
+    from rclpy.node import Node
+
+    node = Node("tf_type_check", context=rclpy_context)
+    try:
+        node.create_publisher(TFMessage, topics.TF, topics.TF_QOS)
+        (info,) = node.get_publishers_info_by_topic(topics.TF)
+        assert info.topic_type == "tf2_msgs/msg/TFMessage"
+        assert str(info.topic_type_hash) == JAZZY_TF_MESSAGE_HASH
+    finally:
+        node.destroy_node()

@@ -48,6 +48,7 @@ SIM_START_SERVICE = "/mrnav/sim/start"
 SIM_PAUSE_SERVICE = "/mrnav/sim/pause"  # std_srvs/Trigger: pause at the start of the next step
 GOAL_POSE = "goal_pose"  # geometry_msgs/PoseStamped, relative: a goal like the action's, no feedback
 NAVIGATE_ACTION = "navigate_to_pose"  # mrnav_msgs/action/NavigateToPose, relative
+TF = "/tf"  # tf2_msgs/TFMessage: map -> <robot>/base_link of every robot, once a step, while anyone subscribes
 MAP_FRAME = "map"
 MAP = "/map"  # nav_msgs/OccupancyGrid, latched: the scenario's map (only when it has one), as map_server's
 
@@ -94,6 +95,14 @@ STREAM = QoSProfile(
 """Reliable + volatile, depth 100: the subscriptions of per-step data (odometry, commands, errors) and the
 simulator's status (one every ``status_every`` steps). Their publishers keep ``RECORD``: a reader's history holds
 what it has received and not yet taken, a writer's what some reader has not acknowledged yet."""
+
+TF_QOS = QoSProfile(
+    depth=100,
+    history=HistoryPolicy.KEEP_LAST,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+"""``/tf``'s: what tf2_ros's broadcasters and listeners use (``DynamicBroadcasterQoS``, ``DynamicListenerQoS``)."""
 
 RECORD = QoSProfile(
     depth=2000,

@@ -8,7 +8,9 @@ make the odometry drift or add noise; then ``/<r>/odom``'s pose covariance
 holds the odometry model's variances of x, y and yaw, which grow with the
 drift since the last fix, and is 0 where the odometry is exact). It publishes ``/clock``
 (rosgraph_msgs/Clock) so every other node runs on simulated time
-(``use_sim_time``), ``/mrnav/sim_status`` (mrnav_msgs/SimStatus) and, after
+(``use_sim_time``), ``/tf`` (tf2_msgs/TFMessage: map -> ``<r>/base_link`` of every
+robot, the pose ``/<r>/odom`` reports, one message a step while anyone subscribes),
+``/mrnav/sim_status`` (mrnav_msgs/SimStatus) and, after
 every step, ``/mrnav/fleet_step`` (mrnav_msgs/FleetStep: every robot's pose,
 commanded and applied wheel speeds; one message records the whole fleet), each
 while anyone subscribes it. ``/mrnav/fleet_steps`` (mrnav_msgs/FleetStepBatch)
@@ -76,8 +78,10 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
+from geometry_msgs.msg import TransformStamped
 from mrnav_msgs.msg import FleetStep, FleetStepBatch, SimStatus, WheelVelocities
 from nav_msgs.msg import Odometry, Path
+from tf2_msgs.msg import TFMessage
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_srvs.srv import SetBool, Trigger
 
@@ -158,6 +162,13 @@ class SimNode(Node):
                                          lambda msg, i=i: self._on_plan(i, msg), topics.LATCHED)
         # ground_truth goes out only while someone listens; asked every step for every robot, so cached.
         self._truth_listeners = [SubscriberCount(pub) for pub in self.truth_pubs]
+        # /tf: every robot's map -> <robot>/base_link (the pose /odom reports) in one message a step, while listened to
+        self.tf_pub = self.create_publisher(TFMessage, topics.TF, topics.TF_QOS)
+        self._tf_listeners = SubscriberCount(self.tf_pub)
+        self._tf_msg = TFMessage(transforms=[TransformStamped(child_frame_id=topics.base_frame(name))
+                                             for name in sc.robot_names])
+        for tf in self._tf_msg.transforms:
+            tf.header.frame_id = topics.MAP_FRAME
         self.create_service(Trigger, topics.SIM_START_SERVICE, self._on_start)
         self.create_service(SetBool, "/mrnav/sim/set_realtime", self._on_set_realtime)
         self.create_service(Trigger, topics.SIM_PAUSE_SERVICE, self._on_pause)
@@ -441,11 +452,25 @@ class SimNode(Node):
                 if not republish and self._truth_listeners[i].count():
                     truth = self._fill(self._truth_msgs[i], stamp, fleet.state[i].tolist(), v[i], omega[i])
                     self.truth_pubs[i].publish(truth)
+            if not republish and only is None and self._tf_listeners.count():
+                self.tf_pub.publish(self._transforms(stamp, estimate))
         if not republish:
             self.wait_started = time.monotonic()
             self.resent = False
         if republish or fleet.k % self.config.status_every == 0:
             self._publish_status()
+
+    def _transforms(self, stamp, poses: list) -> TFMessage:
+        """``/tf``'s message: map -> <robot>/base_link of every robot at ``poses`` ``[[x, y, yaw], ...]`` [m, m, rad]
+        (refilled in place)."""
+        for tf, (x, y, yaw) in zip(self._tf_msg.transforms, poses):
+            tf.header.stamp = stamp
+            tf.transform.translation.x = x
+            tf.transform.translation.y = y
+            q = tf.transform.rotation
+            q.z = math.sin(0.5 * yaw)
+            q.w = math.cos(0.5 * yaw)
+        return self._tf_msg
 
     @staticmethod
     def _fill_covariance(odom: Odometry, variance: list) -> None:
