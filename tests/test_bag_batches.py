@@ -234,6 +234,14 @@ def two_bags(request, tmp_path_factory, python_exe, ros_env, ros_domain_id):
                     and all(states.get(r) in (1, 2, 3, 4) for r in ROBOTS) and start.service_is_ready())
 
         spin_until(executor, ready, HANG_GUARD, "both recorders on every per-robot topic, controllers ready")
+        # cmd_vel (wheel_cmd again, as a Twist) is on the graph but never recorded: its controllers send it only
+        # while it is subscribed
+        cmd_vel = {f"/{r}/{topics.CMD_VEL}" for r in ROBOTS}
+        spin_until(executor, lambda: cmd_vel <= {name for name, _ in probe.get_topic_names_and_types()}, HANG_GUARD,
+                   "every controller's cmd_vel publisher discovered")
+        batched.discover()
+        direct.discover()
+        assert not cmd_vel & (batched.topics | direct.topics)
         calls = [start.call_async(Trigger.Request())]
 
         def started() -> bool:  # refused until the simulator has every plan (as the launcher, ask again)

@@ -320,3 +320,31 @@ def test_parameters_are_read_only_after_the_start(harness):
     result = h.ctrl.set_parameters([Parameter("status_period", value=2.0)])[0]
     assert not result.successful and "read-only" in result.reason, result
     assert h.ctrl.get_parameter("status_period").value != 2.0
+
+
+def test_cmd_vel_carries_each_wheel_command_as_body_velocities(harness):
+    from geometry_msgs.msg import Twist
+
+    h = harness()
+    twists: list[Twist] = []
+    h.node.create_subscription(Twist, "/robot1/cmd_vel", twists.append, topics.STREAM)
+    assert h.spin_until(lambda: h.ctrl.twist_pub.get_subscription_count() > 0)
+    n = 41  # a quarter circle of 1 m radius in 4 s: both wheels turning, at different speeds
+    stamps = T * np.arange(n)
+    a = 0.5 * math.pi * np.arange(n) / (n - 1)
+    h.send_plan(make_path(stamps, np.column_stack([np.sin(a), 1.0 - np.cos(a)])))
+    pose, speeds = np.zeros(3), np.zeros(2)
+    for k in range(30):
+        cmd = h.answer(k * T, pose, speeds)
+        speeds = np.array([cmd.left, cmd.right])
+        pose = step(pose, speeds, T, P)
+    assert h.spin_until(lambda: len(twists) >= 20)  # (the subscriber count is cached for a moment at the start)
+    body = [tuple(float(x) for x in body_velocity(np.array([c.left, c.right]), P)) for c in h.cmds]
+    got = [(t.linear.x, t.angular.z) for t in twists]
+    # the twists are the commands of one run of steps, in order, each right after its wheel command
+    starts = [j for j in range(len(body) - len(got) + 1)
+              if all(g == pytest.approx(b, abs=1e-12) for g, b in zip(got, body[j:j + len(got)]))]
+    assert starts, (got[:3], body[:3])
+    assert all(t.linear.y == t.linear.z == t.angular.x == t.angular.y == 0.0 for t in twists)
+    moving = sum(abs(c.right - c.left) > 1e-3 for c in h.cmds[starts[0]:starts[0] + len(got)])
+    assert moving >= 10

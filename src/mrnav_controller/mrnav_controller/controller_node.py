@@ -7,6 +7,9 @@ Topics (relative names, resolved in the robot's namespace; QoS from :mod:`mrnav_
 - for *every* odometry sample publishes ``wheel_cmd`` (mrnav_msgs/WheelVelocities, stamp = the
   odometry stamp, frame ``<robot>/base_link``) and, when there is a reference to compare with and the
   topic has a subscriber, ``tracking_error`` (mrnav_msgs/TrackingError, stamp = the odometry stamp, frame ``map``);
+- with each ``wheel_cmd``, while the topic has a subscriber, ``cmd_vel`` (geometry_msgs/Twist: the same command as
+  linear.x [m/s] and angular.z [rad/s] of the body, REP 103, what a ROS robot base or Nav2's velocity smoother
+  takes);
 - publishes ``controller_status`` (mrnav_msgs/ControllerStatus, LATCHED) on every state change and
   every ``status_period`` seconds of simulated (odometry) time, but not sooner than ``status_wall_period``
   seconds of wall time after the last status (:mod:`mrnav_controller.control.status_pacing`).
@@ -30,6 +33,7 @@ from typing import Optional
 import numpy as np
 from rclpy.node import Node
 
+from geometry_msgs.msg import Twist
 from mrnav_msgs.msg import ControllerStatus, TrackingError, WheelVelocities
 from nav_msgs.msg import Odometry, Path
 
@@ -112,6 +116,8 @@ class ControllerNode(Node):
         self.cmd_pub = self.create_publisher(WheelVelocities, topics.WHEEL_CMD, topics.RECORD)
         self.err_pub = self.create_publisher(TrackingError, topics.TRACKING_ERROR, topics.RECORD)
         self._err_listeners = SubscriberCount(self.err_pub)  # asked for every sample, so cached
+        self.twist_pub = self.create_publisher(Twist, topics.CMD_VEL, topics.STREAM)
+        self._twist_listeners = SubscriberCount(self.twist_pub)
         self.status_pub = self.create_publisher(ControllerStatus, topics.CONTROLLER_STATUS, topics.LATCHED)
         self.create_subscription(Path, topics.PLAN, self._on_plan, topics.LATCHED)
         self.create_subscription(Odometry, topics.ODOM, self._on_odom, topics.STREAM)
@@ -231,6 +237,8 @@ class ControllerNode(Node):
         cmd.right = float(out.wheel_speeds[1])
         self.cmd_pub.publish(cmd)
         self._last_stamp, self._last_cmd = stamp, cmd
+        if self._twist_listeners.count() > 0:
+            self.twist_pub.publish(self._twist(cmd.left, cmd.right))
         # Only when someone listens: with 100 robots in lockstep an unread message per robot and step is a
         # measurable share of the round trip (the launcher computes the errors from the fleet steps itself).
         if out.ref_pose is not None and self._err_listeners.count() > 0:
@@ -254,6 +262,14 @@ class ControllerNode(Node):
         if self._pacer.due(t, wall, changed):
             self._publish_status(out.state, out.message, msg.header.stamp, out.progress, out.distance_to_goal)
             self._pacer.published(t, wall)
+
+
+    def _twist(self, left: float, right: float) -> Twist:
+        """The wheel command ``left``, ``right`` [m/s] as the body's geometry_msgs/Twist [m/s, rad/s]."""
+        msg = Twist()
+        msg.linear.x = 0.5 * (left + right)
+        msg.angular.z = (right - left) / self.params.wheel_base
+        return msg
 
 
 def _error_message(stamp, values: tuple) -> TrackingError:

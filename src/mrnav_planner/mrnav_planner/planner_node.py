@@ -190,7 +190,7 @@ class PlannerNode(Node):
         self._latched.append(obstacles_pub)
         grid = occupancy_grid(scenario)
         if grid is not None:  # the scenario's map, for RViz's Map display (as a map_server would)
-            grid.header.stamp = self.get_clock().now().to_msg()
+            grid.header.stamp = grid.info.map_load_time = self.get_clock().now().to_msg()
             map_pub = self.create_publisher(OccupancyGrid, topics.MAP, topics.LATCHED)
             map_pub.publish(grid)
             self._latched.append(map_pub)

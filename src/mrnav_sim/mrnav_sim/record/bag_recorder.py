@@ -46,6 +46,9 @@ from mrnav_sim.ros.step_bridge import CODECS, LANE_TOPICS
 EXCLUDED = frozenset({"/parameter_events", *LANE_TOPICS.values(), topics.FLEET_STEPS})
 """Topics never recorded (the step bridge's batches repeat the per-robot topics, the batched step records
 ``/mrnav/fleet_step``; both of those are recorded)."""
+EXCLUDED_ROBOT_TOPICS = frozenset({topics.CMD_VEL})
+"""Per-robot topics (``/<robot>/<name>``) never recorded: ``cmd_vel`` repeats ``wheel_cmd`` as body velocities, and
+its controllers publish it only while subscribed (a recorder's subscription would make every controller send it)."""
 DEPTH = topics.RECORD.depth
 """History depth of the recording subscriptions: that of the per-step writers (2000). A reader's KEEP_LAST history
 drops its oldest sample not yet taken when it is full, so a shallower one than the writer's would throw away what
@@ -134,7 +137,7 @@ class BagRecorder:
         reconsider = not self.lane_traffic or nodes != self._nodes
         self._nodes = nodes
         for name, types in self.node.get_topic_names_and_types():
-            if name in self.exclude or name in self.skipped:
+            if name in self.exclude or name in self.skipped or name.rpartition("/")[2] in EXCLUDED_ROBOT_TOPICS:
                 continue
             lane = _lane_of(name, types) if self._batch_subs else None
             if name in self._subs or name in self.batched:

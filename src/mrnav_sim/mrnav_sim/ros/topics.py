@@ -31,6 +31,7 @@ PLAN = "plan"
 ODOM = "odom"
 GROUND_TRUTH = "ground_truth"
 WHEEL_CMD = "wheel_cmd"
+CMD_VEL = "cmd_vel"  # geometry_msgs/Twist: the wheel command as body velocities, while anyone subscribes
 TRACKING_ERROR = "tracking_error"
 CONTROLLER_STATUS = "controller_status"
 OBSTACLES = "/mrnav/obstacles"
