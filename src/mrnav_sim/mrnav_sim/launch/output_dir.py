@@ -12,8 +12,9 @@ from typing import Optional
 
 RUN_FILES = ("metrics.json", "plan.json", "nodes.json", "scenario.yaml", "map.yaml", "map.pgm", "*.csv", "*.png")
 """Files of a run in its output folder (``map.yaml`` and ``map.pgm`` the copy of its scenario's map; ``logs/`` and
-``bag/`` are its folders, ``report/`` what ``python -m mrnav_sim.report`` re-made from its bag by default)."""
-RUN_FOLDERS = ("logs", "bag", "report")
+``bag/`` are its folders, ``report/`` what ``python -m mrnav_sim.report`` re-made from its bag by default,
+``bag.unclosed/`` the bag ``report --recover`` recovered from)."""
+RUN_FOLDERS = ("logs", "bag", "report", "bag.unclosed", ".bag.recovering")
 
 
 class OutputError(Exception):

@@ -119,7 +119,8 @@ def find_bag(path: Path) -> Path:
                      and m.name == "bag.mcap"), None)  # the launcher's bag file
     if unclosed is not None:  # the launcher writes metadata.yaml when it closes the bag, after the mission
         raise BagRunError(f"{unclosed}: a bag that was never closed (no metadata.yaml beside it: the launcher was "
-                          f"killed, e.g. by SIGKILL, before the end of the run); its results cannot be re-made")
+                          f"killed, e.g. by SIGKILL, before the end of the run); python -m mrnav_sim.report RUN_DIR --recover "
+                          f"recovers its messages up to the kill and re-makes the results from them")
     if path.is_file():
         raise BagRunError(f"{path}: not a file of a rosbag2 (no metadata.yaml beside it); give a run folder, its bag/ "
                           f"folder, or the bag's metadata.yaml or bag.mcap")

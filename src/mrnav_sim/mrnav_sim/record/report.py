@@ -7,6 +7,10 @@ exactly as the launcher computes it from what it received, so the two agree), ``
 and the figures (``--no-plots`` skips them). Old runs can be re-plotted this way, or a bag
 copied from another machine.
 
+``--recover`` first makes a bag that was never closed (a launcher killed by SIGKILL or the OOM killer) whole again,
+from the records written before the kill and the run folder's ``scenario.yaml`` and ``plan.json``
+(:mod:`mrnav_sim.record.bag_recover`; the original stays in ``RUN_DIR/bag.unclosed/``).
+
 Exit codes: 0 done; 2 no bag / not an mrnav bag / unwritable output / an output folder holding the bag or a run
 (it is never cleared: only an earlier report there is replaced).
 """
@@ -27,6 +31,9 @@ def parse_args(argv: Optional[list[str]] = None) -> argparse.Namespace:
     p.add_argument("source", type=Path, help="a run folder of bringup (with bag/) or a bag folder")
     p.add_argument("--out", type=Path, default=None, help="output folder (default: RUN_DIR/report/)")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    p.add_argument("--recover", action="store_true",
+                   help="first recover RUN_DIR's bag that was never closed (the launcher was killed): its messages up "
+                        "to the kill go into a new RUN_DIR/bag/, the original is kept as RUN_DIR/bag.unclosed/")
     return p.parse_args(argv)
 
 
@@ -48,6 +55,18 @@ def _check_out(out: Path, bag: Path) -> None:
 
 def main(argv: Optional[list[str]] = None) -> int:
     args = parse_args(argv)
+    if args.recover:
+        from mrnav_sim.record.bag_recover import RecoverError, recover_run_bag
+
+        run_dir = args.source.parent if args.source.name == "bag" else args.source
+        try:
+            done = recover_run_bag(run_dir)
+        except (RecoverError, OSError) as exc:
+            print(f"report: --recover: {exc}", file=sys.stderr)
+            return 2
+        print(f"report: recovered {done.messages} messages on {done.topics} topics from {done.used_bytes} of the "
+              f"{done.total_bytes} bytes of the bag never closed ({done.stop or 'every record complete'}); the "
+              f"original is in {done.unclosed}/", flush=True)
     try:
         bag = find_bag(args.source)
         out = args.out or (bag.parent if bag.name == "bag" else bag) / "report"

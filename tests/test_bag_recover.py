@@ -1,0 +1,131 @@
+"""A bag never closed (the launcher killed by SIGKILL) recovered: the MCAP records read as rosbags reads them, a
+bag cut off anywhere gives back exactly the messages of its complete chunks, and ``report --recover`` re-makes the
+run's results up to the kill. The killed run is made from a whole run's bag cut short, and by killing a launcher."""
+from __future__ import annotations
+
+import csv
+import json
+import os
+import shutil
+import signal
+import subprocess
+import time
+from collections import Counter
+
+import pytest
+
+from conftest import REPO
+
+HANG_GUARD = 240.0  # [s] only bounds a hang
+
+
+@pytest.fixture(scope="module")
+def whole_run(tmp_path_factory, python_exe, ros_env, ros_domain_id):
+    out = tmp_path_factory.mktemp("recover") / "run"
+    proc = subprocess.run([python_exe, "-m", "mrnav_sim.bringup", "--out", str(out), "--domain-id",
+                           str(ros_domain_id), "--no-plots", "--quiet"], env=ros_env, cwd=REPO,
+                          capture_output=True, text=True, timeout=HANG_GUARD)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    return out
+
+
+def _rosbags_messages(bag) -> Counter:
+    from rosbags.highlevel import AnyReader
+
+    with AnyReader([bag]) as reader:
+        return Counter((c.topic, t, bytes(raw)) for c, t, raw in reader.messages())
+
+
+def _salvaged(salvage) -> Counter:
+    topics = {cid: ch[1] for cid, ch in salvage.channels.items()}
+    return Counter((topics[cid], t, data) for cid, t, data in salvage.messages)
+
+
+def _killed_copy(run, tmp_path, keep_fraction: float):
+    """The run folder as a SIGKILL at ``keep_fraction`` of its bag would leave it: no metadata.yaml, no summary,
+    the file cut mid-record, no results of the launcher."""
+    killed = tmp_path / "killed"
+    killed.mkdir()
+    for name in ("scenario.yaml", "plan.json", "nodes.json"):
+        shutil.copy(run / name, killed / name)
+    (killed / "bag").mkdir()
+    data = (run / "bag" / "bag.mcap").read_bytes()
+    (killed / "bag" / "bag.mcap").write_bytes(data[:int(len(data) * keep_fraction) + 3])  # +3: mid-record
+    return killed
+
+
+def test_every_record_of_a_closed_bag_is_read_as_rosbags_reads_it(whole_run):
+    from mrnav_sim.record.bag_recover import salvage_mcap
+
+    salvage = salvage_mcap(whole_run / "bag" / "bag.mcap")
+    assert salvage.stop == "" and salvage.messages
+    assert _salvaged(salvage) == _rosbags_messages(whole_run / "bag")
+    names = {ch[1]: salvage.schemas[ch[0]][0] for ch in salvage.channels.values()}
+    assert names["/robot1/odom"] == "nav_msgs/msg/Odometry" and names["/mrnav/fleet_step"] == "mrnav_msgs/msg/FleetStep"
+
+
+@pytest.mark.parametrize("keep", [0.35, 0.7])
+def test_a_cut_bag_gives_back_the_messages_of_its_complete_chunks_and_the_results_up_to_there(
+        whole_run, python_exe, tmp_path, keep):
+    from mrnav_sim.record.bag_recover import salvage_mcap
+
+    killed = _killed_copy(whole_run, tmp_path, keep)
+    cut = salvage_mcap(killed / "bag" / "bag.mcap")
+    everything = _rosbags_messages(whole_run / "bag")
+    got = _salvaged(cut)
+    assert cut.stop == "a record cut off" and 0 < sum(got.values()) < sum(everything.values())
+    assert not got - everything  # nothing made up: every message recovered is one of the run's, bytes and time
+    proc = subprocess.run([python_exe, "-m", "mrnav_sim.report", str(killed)], capture_output=True, text=True,
+                          timeout=HANG_GUARD, cwd=REPO)
+    assert proc.returncode == 2 and "--recover" in proc.stderr  # the way out is named
+    proc = subprocess.run([python_exe, "-m", "mrnav_sim.report", str(killed), "--recover", "--no-plots"],
+                          capture_output=True, text=True, timeout=HANG_GUARD, cwd=REPO)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert f"recovered {sum(got.values())} messages" in proc.stdout
+    assert (killed / "bag.unclosed" / "bag.mcap").read_bytes() == (whole_run / "bag" / "bag.mcap").read_bytes()[
+        :(killed / "bag.unclosed" / "bag.mcap").stat().st_size]  # the original kept as it was
+    assert _rosbags_messages(killed / "bag") == got  # the new bag: indexed, with metadata.yaml, the same messages
+    metrics = json.loads((killed / "report" / "metrics.json").read_text())
+    launcher = json.loads((whole_run / "metrics.json").read_text())
+    assert 0 < metrics["sim_time_s"] < launcher["sim_time_s"]
+    assert metrics["failures"] and "killed" in metrics["failures"][0]
+    for r in launcher["robots"]:  # every step recovered is the launcher's row, exactly
+        with open(killed / "report" / f"{r['name']}.csv") as f:
+            rows = list(csv.reader(f))
+        with open(whole_run / f"{r['name']}.csv") as f:
+            full = list(csv.reader(f))
+        assert 10 < len(rows) < len(full) and rows == full[:len(rows)], r["name"]
+
+
+def test_recover_refuses_a_closed_bag_and_a_second_recovery(whole_run, python_exe, tmp_path):
+    proc = subprocess.run([python_exe, "-m", "mrnav_sim.report", str(whole_run), "--recover", "--out",
+                           str(tmp_path / "r")], capture_output=True, text=True, timeout=HANG_GUARD, cwd=REPO)
+    assert proc.returncode == 2 and "nothing to recover" in proc.stderr
+    killed = _killed_copy(whole_run, tmp_path, 0.5)
+    (killed / "bag.unclosed").mkdir()
+    proc = subprocess.run([python_exe, "-m", "mrnav_sim.report", str(killed), "--recover"], capture_output=True,
+                          text=True, timeout=HANG_GUARD, cwd=REPO)
+    assert proc.returncode == 2 and "bag.unclosed exists" in proc.stderr
+    assert (killed / "bag" / "bag.mcap").is_file() and not (killed / "bag" / "metadata.yaml").exists()
+
+
+def test_a_launcher_killed_by_sigkill_leaves_a_bag_report_recovers(python_exe, ros_env, ros_domain_id, tmp_path):
+    out = tmp_path / "run"
+    proc = subprocess.Popen([python_exe, "-m", "mrnav_sim.bringup", "--out", str(out), "--domain-id",
+                             str(ros_domain_id), "--realtime", "--no-plots", "--quiet"], env=ros_env, cwd=REPO,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    try:
+        deadline = time.monotonic() + HANG_GUARD
+        mcap = out / "bag" / "bag.mcap"
+        while not (mcap.is_file() and mcap.stat().st_size > 1_200_000):  # a chunk (1 MB) is on disk
+            assert proc.poll() is None and time.monotonic() < deadline, "the run ended before its bag grew"
+            time.sleep(0.2)
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)  # the launcher and every node it started
+        proc.wait(timeout=30)
+    assert not (out / "bag" / "metadata.yaml").exists() and not (out / "metrics.json").exists()
+    rec = subprocess.run([python_exe, "-m", "mrnav_sim.report", str(out), "--recover", "--no-plots"],
+                         capture_output=True, text=True, timeout=HANG_GUARD, cwd=REPO)
+    assert rec.returncode == 0, rec.stdout + rec.stderr
+    metrics = json.loads((out / "report" / "metrics.json").read_text())
+    assert metrics["sim_time_s"] > 5.0 and len(metrics["robots"]) == 3
