@@ -14,7 +14,7 @@ import yaml
 
 from mrnav_sim.model.geometry import min_segment_distance, wall_distance
 from mrnav_sim.model.kinematics import RobotParams, reference_wheel_speeds
-from mrnav_sim.model.scenario import load_scenario, parse_scenario
+from mrnav_sim.model.scenario import load_scenario, parse_scenario, task_speed
 from mrnav_planner.path import smoothing
 from mrnav_planner.config import PlannerConfig
 from mrnav_planner.fleet.coordination import first_conflict
@@ -44,7 +44,7 @@ def check_fleet(scn, p, max_acceleration=PlannerConfig().max_acceleration):
         assert np.allclose(np.diff(r.reference.t), dt)
         assert math.isclose(r.reference.t[0], r.start_delay_s, abs_tol=1e-9)
         v = np.hypot(*np.diff(xy, axis=0).T) / dt
-        assert float(v.max()) <= scn.nominal_speed * (1 + 1e-6), r.name
+        assert float(v.max()) <= task_speed(scn, task) * (1 + 1e-6), r.name
         # one speed level per sample; chords across the polyline's bends differ from the arc by < 0.1 %
         assert float(np.max(np.abs(np.diff(v)))) / dt <= max_acceleration * 1.001, r.name
         _, wheels = reference_wheel_speeds(xy, dt, scn.robot, initial_yaw=float(r.reference.yaw[0]))
@@ -285,6 +285,22 @@ def test_generated_fleets_keep_every_property(seed):
     robots[1]["goal"] = list(robots[0]["start"])  # a queue: robot2 ends where robot1 starts
     scn = parse_scenario(doc)
     check_fleet(scn, plan(scn, seed=seed))
+
+
+def test_robots_of_their_own_speeds_drive_at_them_and_keep_every_property():
+    """A fleet of slow and fast robots (``robots[i].nominal_speed``): each reference cruises at its robot's speed
+    (0.1 to 0.4 m/s here), a re-plan of the same robot too, and the coordination keeps every pair apart."""
+    doc = random_document(3, size=7.0, robots=6, obstacles=4)
+    speeds = [0.1, 0.4, None, 0.25, 0.15, 0.3]
+    for r, v in zip(doc["robots"], speeds):
+        if v is not None:
+            r["nominal_speed"] = v
+    scn = parse_scenario(doc)
+    p = plan(scn, seed=3)
+    check_fleet(scn, p)
+    for r, v in zip(p.robots, speeds):
+        cruise = float(np.max(np.hypot(*np.diff(r.reference.xy, axis=0).T))) / scn.sample_time
+        assert cruise == pytest.approx(v or scn.nominal_speed, rel=0.02), r.name
 
 
 def _narrow_corridor(tmp_path, bay: bool) -> Path:

@@ -206,3 +206,17 @@ def test_a_robot_standing_inside_the_planners_inflation_is_still_planned(fleet):
     assert np.allclose(after[0], p) and np.allclose(after[-1], (3.0, 2.0))
     assert exact_clearance(after, scn.workspace.bounds, scn.obstacles) >= scn.safety_radius - 1e-9
     assert any("inside the planner's inflated obstacles" in n for n in got.notes)
+
+
+def test_a_replan_drives_at_the_robots_own_speed():
+    from dataclasses import replace
+
+    base = load_scenario(CONFIG / "paper_three_robots.yaml")
+    scn = replace(base, robots=tuple(replace(r, nominal_speed=0.3) if r.name == "robot1" else r for r in base.robots))
+    p = plan(scn, seed=0)
+    table = FleetTable({r.name: Track(r.reference.t, r.reference.xy) for r in p.robots})
+    live = LivePlanner(scn, PlannerConfig(), seed=0)
+    got = live.replan(table, "robot1", (3.0, 2.0), 8.0)
+    after = got.track.t >= 8.0 - 1e-9
+    assert float(np.max(_speeds(Track(got.track.t[after], got.track.xy[after])))) == pytest.approx(0.3, rel=0.02)
+    assert float(np.max(_speeds(table.tracks["robot2"]))) <= base.nominal_speed * (1 + 1e-6)  # the others' own

@@ -83,6 +83,20 @@ def test_optional_goal_yaw_is_read_beside_the_goal():
     assert sc.task("a").goal_yaw is None
 
 
+def test_a_robots_own_speed_is_read_and_checked_against_the_wheel_limit():
+    from mrnav_sim.model.scenario import task_speed
+
+    doc = valid_doc()
+    doc["robots"][1]["nominal_speed"] = 0.4
+    scn = parse_scenario(doc)
+    assert scn.task("a").nominal_speed is None and task_speed(scn, scn.task("a")) == 0.15  # the scenario's
+    assert task_speed(scn, scn.task("b")) == 0.4
+    doc["robots"][0]["nominal_speed"] = 1.5
+    doc["robots"][1]["nominal_speed"] = -0.1
+    assert problems_of(doc) == ["robots[0] (a).nominal_speed: 1.5 m/s exceeds robot.max_wheel_speed 1 m/s",
+                                "robots[1] (b).nominal_speed: must be > 0, got -0.1"]
+
+
 def test_null_obstacles_means_none():
     doc = valid_doc()
     doc["obstacles"] = None
@@ -101,7 +115,7 @@ def test_null_obstacles_means_none():
     ("obstacle", lambda d: d["obstacles"][0].update(color="red"),
      "obstacles[0]: unknown key 'color' (allowed: center, radius, type)"),
     ("robot entry", lambda d: d["robots"][1].update(speed=1.0),
-     "robots[1]: unknown key 'speed' (allowed: goal, name, start)"),
+     "robots[1]: unknown key 'speed' (allowed: goal, name, nominal_speed, start)"),
 ])
 def test_unknown_key_is_named(where, edit, message):
     doc = valid_doc()

@@ -196,7 +196,8 @@ class LivePlanner:
             obstacles += [Circle(center=(float(c[0]), float(c[1])), radius=r) for c in keep]
             notes.append(f"around {len(keep)} stopped robot(s)")
         task = RobotTask(name=robot, start=(float(p1[0]), float(p1[1])), goal=goal,
-                         start_yaw=float(stop.yaw[-1]) if stop.yaw is not None else heading, goal_yaw=goal_yaw)
+                         start_yaw=float(stop.yaw[-1]) if stop.yaw is not None else heading, goal_yaw=goal_yaw,
+                         nominal_speed=scn.task(robot).nominal_speed)  # the robot's own speed, if it has one
         local = replace(scn, robots=(task,), obstacles=tuple(obstacles))
         first = self._first_choice(local, task, model, obstacles, notes)
         # the fleet coordinator that gives velocity-tuned motions their turns in place back (as in fleet planning)

@@ -34,7 +34,7 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from mrnav_sim.model.scenario import RobotTask, Scenario
+from mrnav_sim.model.scenario import RobotTask, Scenario, task_speed
 
 from mrnav_planner.config import PlannerConfig
 from mrnav_planner.errors import PlanningError
@@ -127,11 +127,15 @@ def timed_reference(scn: Scenario, cfg: PlannerConfig, path: np.ndarray, obstacl
                    lambda: smoothing.polyline_curve(path)]
     first_kind = None
     last_reason = ""
+    speed = task_speed(scn, task)
+    # the raised-cosine ramps peak at pi v / (2 ramp): longer for a fast robot, within max_acceleration
+    ramp = max(cfg.ramp_time, math.pi * speed / (2.0 * cfg.max_acceleration)) if cfg.max_acceleration > 0 \
+        else cfg.ramp_time
     for k, make in enumerate(candidates):
         curve = make()
         first_kind = first_kind or curve.kind
         try:
-            timed = timing.time_curve(curve, scn.sample_time, scn.nominal_speed, scn.robot, cfg.ramp_time,
+            timed = timing.time_curve(curve, scn.sample_time, speed, scn.robot, ramp,
                                       max_wheel_step=cfg.max_wheel_acceleration * scn.sample_time)
         except timing.TimingError as exc:
             last_reason = str(exc)

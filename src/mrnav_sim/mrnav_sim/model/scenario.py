@@ -15,6 +15,7 @@ A scenario is a YAML file in SI units and the REP 103 ``map`` frame
       - {type: polygon, vertices: [[4.0, 1.0], [4.6, 1.2], [4.3, 1.9]]}
     robots:
       - {name: robot1, start: [0.5, 4.6], goal: [5.9, 1.1]}
+      - {name: robot2, start: [1.0, 1.0], goal: [6.0, 6.0], nominal_speed: 0.3}   # its own speed [m/s]
     disturbances: {seed: 7, wheel_noise: 0.05}   # optional, see mrnav_sim.sim.disturbances
     map: lab.yaml         # optional: a map_server map (YAML + PGM), relative to this file
     map_block: 0.1        # optional [m]: its cells taken in blocks of about this size (0: each cell)
@@ -30,7 +31,10 @@ base 0.2 m, 1 m/s), ``clearance`` 0.05 m, ``nominal_speed`` 0.15 m/s, no
 obstacles. A robot's ``start`` may carry a third element, the initial yaw
 [rad]; without it the robot is placed facing along its planned path. Its
 ``goal`` may carry one too, the goal yaw [rad]: the robot ends with a turn in
-place to it (without it the robot ends facing along the path's end).
+place to it (without it the robot ends facing along the path's end). Its
+optional ``nominal_speed`` [m/s] is the speed its references are timed at
+instead of the scenario's (a fleet of faster and slower robots; the size and
+the wheels stay the fleet's ``robot``).
 The optional ``disturbances`` section (wheel slip and noise, actuator lag,
 command latency and drops, odometry drift; all off by default) is
 validated by :func:`mrnav_sim.sim.disturbances.parse_disturbances`.
@@ -78,7 +82,8 @@ WORKSPACE_KEYS = ("xmin", "ymin", "xmax", "ymax")
 ROBOT_PARAM_KEYS = ("radius", "wheel_radius", "wheel_base", "max_wheel_speed")
 OBSTACLE_KEYS = {"circle": {"type", "center", "radius"}, "rectangle": {"type", "min", "max"},
                  "polygon": {"type", "vertices"}}
-ROBOT_KEYS = {"name", "start", "goal"}
+ROBOT_KEYS = {"name", "start", "goal", "nominal_speed"}
+REQUIRED_ROBOT_KEYS = {"name", "start", "goal"}
 
 
 class ScenarioError(ValueError):
@@ -121,6 +126,12 @@ class RobotTask:
     goal: tuple[float, float]
     start_yaw: Optional[float] = None
     goal_yaw: Optional[float] = None
+    nominal_speed: Optional[float] = None  # [m/s] this robot's references' speed; None: the scenario's
+
+
+def task_speed(scenario: "Scenario", task: Optional[RobotTask]) -> float:
+    """The speed [m/s] ``task``'s references are timed at: its own ``nominal_speed``, else the scenario's."""
+    return scenario.nominal_speed if task is None or task.nominal_speed is None else task.nominal_speed
 
 
 @dataclass(frozen=True)
@@ -380,7 +391,7 @@ def parse_scenario(doc: Any, source: str = "<memory>") -> Scenario:
             seen: set[str] = set()
             for i, item in enumerate(robots_raw):
                 where = f"robots[{i}]"
-                r = chk.mapping(item, where, ROBOT_KEYS, ROBOT_KEYS)
+                r = chk.mapping(item, where, ROBOT_KEYS, REQUIRED_ROBOT_KEYS)
                 if r is None:
                     continue
                 rname = r.get("name")
@@ -398,10 +409,17 @@ def parse_scenario(doc: Any, source: str = "<memory>") -> Scenario:
                 label = f"{where} ({rname})" if rname else where
                 start = chk.point(r["start"], f"{label}.start", allow_yaw=True) if "start" in r else None
                 goal = chk.point(r["goal"], f"{label}.goal", allow_yaw=True) if "goal" in r else None
+                speed = None
+                if "nominal_speed" in r:
+                    speed = chk.number(r["nominal_speed"], f"{label}.nominal_speed", positive=True)
+                    if speed is not None and speed > robot.max_wheel_speed:
+                        chk.add(f"{label}.nominal_speed: {speed:g} m/s exceeds robot.max_wheel_speed "
+                                f"{robot.max_wheel_speed:g} m/s")
+                        speed = None
                 if rname and start is not None and goal is not None:
                     robots.append(RobotTask(name=rname, start=(start[0], start[1]), goal=(goal[0], goal[1]),
                                             start_yaw=start[2] if len(start) == 3 else None,
-                                            goal_yaw=goal[2] if len(goal) == 3 else None))
+                                            goal_yaw=goal[2] if len(goal) == 3 else None, nominal_speed=speed))
                     indices.append(i)
 
     margin = robot.radius + clearance if clearance is not None else None
