@@ -15,18 +15,15 @@ from collections import Counter
 import pytest
 
 from conftest import REPO
+from test_bag import bag_run  # noqa: F401 (a fixture)
 
 HANG_GUARD = 240.0  # [s] only bounds a hang
 
 
 @pytest.fixture(scope="module")
-def whole_run(tmp_path_factory, python_exe, ros_env, ros_domain_id):
-    out = tmp_path_factory.mktemp("recover") / "run"
-    proc = subprocess.run([python_exe, "-m", "mrnav_sim.bringup", "--out", str(out), "--domain-id",
-                           str(ros_domain_id), "--no-plots", "--quiet"], env=ros_env, cwd=REPO,
-                          capture_output=True, text=True, timeout=HANG_GUARD)
-    assert proc.returncode == 0, proc.stdout + proc.stderr
-    return out
+def whole_run(bag_run):
+    """A whole run of the paper mission (test_bag's, made once for this module)."""
+    return bag_run[0]
 
 
 def _rosbags_messages(bag) -> Counter:
