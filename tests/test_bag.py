@@ -144,6 +144,34 @@ def test_report_remakes_a_task_lists_metrics_with_its_tasks_and_last_goals(pytho
         assert (report / f"{r}.csv").read_text() == (out / f"{r}.csv").read_text(), r
 
 
+def test_a_report_replaces_an_earlier_report_and_nothing_else_in_its_folder(bag_run, tmp_path, capsys):
+    # report --out DIR deleted every *.csv and *.png of DIR (a copy of docs/ lost its figures), even when it failed
+    from mrnav_sim.record.report import default_out, main as report_main
+
+    out, _ = bag_run
+    report = tmp_path / "mine"
+    report.mkdir()
+    for name in ("notes.csv", "photo.png", "scenario.yaml"):
+        (report / name).write_text("mine")
+    (report / "metrics.json").write_text(json.dumps({"robots": [{"name": "robot7"}]}))  # an earlier report
+    (report / "robot7.csv").write_text("old")
+    (report / "safety.png").write_text("old")
+    broken = tmp_path / "broken" / "bag"  # a bag that cannot be read: nothing is touched
+    broken.mkdir(parents=True)
+    (broken / "metadata.yaml").write_text((out / "bag" / "metadata.yaml").read_text())
+    (broken / "bag.mcap").write_bytes((out / "bag" / "bag.mcap").read_bytes()[:5000])
+    assert report_main([str(broken.parent), "--out", str(report), "--no-plots"]) == 2
+    assert "cannot read the bag" in capsys.readouterr().err
+    assert sorted(p.name for p in report.iterdir()) == ["metrics.json", "notes.csv", "photo.png", "robot7.csv",
+                                                       "safety.png", "scenario.yaml"]
+    assert report_main([str(out), "--out", str(report), "--no-plots"]) == 0
+    assert sorted(p.name for p in report.iterdir()) == ["metrics.json", "notes.csv", "photo.png", *(
+        f"{r}.csv" for r in ROBOTS), "scenario.yaml"]  # the earlier report's CSV and figure went, the rest stayed
+    assert all((report / n).read_text() == "mine" for n in ("notes.csv", "photo.png", "scenario.yaml"))
+    assert default_out(out / "bag") == out / "report"
+    assert default_out(tmp_path / "mybag") == tmp_path / "mybag-report"  # beside a bag given alone, not in it
+
+
 def test_report_refuses_a_folder_without_a_bag(python_exe, tmp_path):
     proc = subprocess.run([python_exe, "-m", "mrnav_sim.report", str(tmp_path)], capture_output=True, text=True,
                           timeout=60, cwd=REPO)

@@ -137,12 +137,15 @@ def test_overwrite_clears_only_the_run_files(tmp_path):
     (out / "logs").mkdir(parents=True)
     (out / "bag").mkdir()
     (out / "report").mkdir()  # re-made from the old run's bag: it would describe a run no longer there
-    for name in ("metrics.json", "plan.json", "nodes.json", "robot9.csv", "fig12_paths.png", "notes.txt"):
+    for name in ("plan.json", "nodes.json", "robot9.csv", "fig12_paths.png", "notes.txt", "results.csv", "photo.png"):
         (out / name).write_text("old")
+    (out / "metrics.json").write_text(json.dumps({"robots": [{"name": "robot9"}]}))
     with pytest.raises(OutputError, match="already holds a run"):
         prepare_output_dir(out, overwrite=False)
     prepare_output_dir(out, overwrite=True)
-    assert sorted(p.name for p in out.iterdir()) == ["notes.txt"]  # the user's own file stays
+    # the user's own files stay, CSVs and pictures too: only the old run's robots' CSVs and its figures go
+    assert sorted(p.name for p in out.iterdir()) == ["notes.txt", "photo.png", "results.csv"]
+    prepare_output_dir(out, overwrite=False)  # and they are no run
 
 
 def test_overwrite_keeps_the_inputs_in_the_folder_and_clears_the_map_copy(tmp_path):

@@ -10,24 +10,72 @@ import shutil
 from pathlib import Path
 from typing import Optional
 
-RUN_FILES = ("metrics.json", "plan.json", "nodes.json", "scenario.yaml", "map.yaml", "map.pgm", "*.csv", "*.png")
-"""Files of a run in its output folder (``map.yaml`` and ``map.pgm`` the copy of its scenario's map; ``logs/`` and
-``bag/`` are its folders, ``report/`` what ``python -m mrnav_sim.report`` re-made from its bag by default,
-``bag.unclosed/`` the bag ``report --recover`` recovered from)."""
+FIGURES = ("fig07_plan.png", "fig12_paths.png", "fig13_15_errors.png", "fig16_wheel_speeds.png", "safety.png")
+"""The figures of a run and of its report (:func:`mrnav_sim.launch.report_plots.write_figures`)."""
+REPORT_FILES = ("metrics.json", *FIGURES)
+"""Files of a report (``python -m mrnav_sim.report``), beside one ``<robot>.csv`` per robot of its metrics."""
+RUN_FILES = ("plan.json", "nodes.json", "scenario.yaml", "map.yaml", "map.pgm", *REPORT_FILES)
+"""Files of a run in its output folder, beside one ``<robot>.csv`` per robot (``map.yaml`` and ``map.pgm`` the copy
+of its scenario's map)."""
 RUN_FOLDERS = ("logs", "bag", "report", "bag.unclosed", ".bag.recovering")
+"""Folders of a run: ``logs/``, ``bag/``, ``report/`` (what ``python -m mrnav_sim.report`` re-made from its bag by
+default), ``bag.unclosed/`` (the bag ``report --recover`` recovered from)."""
 
 
 class OutputError(Exception):
     """An output path that cannot be used (message for the user)."""
 
 
-def run_files(folder: Path, keep=()) -> list[Path]:
-    """The files and folders of a run that ``folder`` holds, but for the paths ``keep``."""
+def robot_csvs(folder: Path) -> list[Path]:
+    """The ``<robot>.csv`` files of an earlier run or report in ``folder``: one per robot its ``metrics.json`` (else
+    its ``scenario.yaml``) names; no other CSV (a user's own) is one of them."""
+    import json
+
+    import yaml
+
+    names: list = []
+    try:
+        names = [r["name"] for r in json.loads((folder / "metrics.json").read_text())["robots"]]
+    except (OSError, ValueError, KeyError, TypeError):
+        try:
+            names = [r["name"] for r in yaml.safe_load((folder / "scenario.yaml").read_text())["robots"]]
+        except (OSError, yaml.YAMLError, KeyError, TypeError):
+            pass
+    return [folder / f"{n}.csv" for n in names if isinstance(n, str) and "/" not in n and (folder / f"{n}.csv").is_file()]
+
+
+def run_files(folder: Path, keep=(), files=RUN_FILES, folders=RUN_FOLDERS) -> list[Path]:
+    """The files and folders of an earlier run (of ``files`` and ``folders``, and its robots' CSVs) that ``folder``
+    holds, but for the paths ``keep``."""
     folder = Path(folder)
     kept = {Path(p).resolve() for p in keep if p is not None}
-    found = [p for pattern in RUN_FILES for p in sorted(folder.glob(pattern)) if p.is_file()]
-    found += [folder / d for d in RUN_FOLDERS if (folder / d).exists()]
+    found = [folder / name for name in files if (folder / name).is_file()] + robot_csvs(folder)
+    found += [folder / d for d in folders if (folder / d).exists()]
     return [p for p in found if p.resolve() not in kept]
+
+
+def clear_report(folder: Path) -> None:
+    """Delete an earlier report's files in ``folder`` (:data:`REPORT_FILES`, its robots' CSVs); nothing else."""
+    for p in run_files(folder, files=REPORT_FILES, folders=()):
+        p.unlink()
+
+
+def writable_dir(folder: Path, what: str = "--out") -> Path:
+    """Create ``folder`` (with parents) and make sure files can be written there (OutputError otherwise)."""
+    folder = Path(folder)
+    if folder.exists() and not folder.is_dir():
+        raise OutputError(f"{what} {folder} exists and is not a folder")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(f"{what} {folder}: cannot create the folder: {exc.strerror or exc}") from None
+    probe = folder / ".mrnav-write-probe"
+    try:
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        raise OutputError(f"{what} {folder}: cannot write there: {exc.strerror or exc}") from None
+    return folder
 
 
 def prepare_output_dir(folder: Path, overwrite: bool, what: str = "--out", keep=()) -> Path:
@@ -42,23 +90,12 @@ def prepare_output_dir(folder: Path, overwrite: bool, what: str = "--out", keep=
         The folder cannot be created or written, is a file, or holds a run and ``overwrite`` is False.
     """
     folder = Path(folder)
-    if folder.exists() and not folder.is_dir():
-        raise OutputError(f"{what} {folder} exists and is not a folder")
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise OutputError(f"{what} {folder}: cannot create the folder: {exc.strerror or exc}") from None
+    folder = writable_dir(folder, what)
     old = run_files(folder, keep)
     if old and not overwrite:
         names = ", ".join(p.name + ("/" if p.is_dir() else "") for p in old[:6]) + (", ..." if len(old) > 6 else "")
         raise OutputError(f"{what} {folder} already holds a run ({names}); choose another folder or pass "
                           f"--overwrite to replace it")
-    probe = folder / ".mrnav-write-probe"
-    try:
-        probe.write_text("")
-        probe.unlink()
-    except OSError as exc:
-        raise OutputError(f"{what} {folder}: cannot write there: {exc.strerror or exc}") from None
     for p in old:
         if p.is_dir():
             shutil.rmtree(p)

@@ -2,7 +2,8 @@
 
 Reads the bag that ``bringup`` wrote (``RUN_DIR/bag/``, or the bag folder itself) with the
 ``rosbags`` reader, decoding every message from the definitions stored in the bag, and writes
-into ``--out`` (default ``RUN_DIR/report/``): ``metrics.json`` (computed from the bag's messages
+into ``--out`` (default ``RUN_DIR/report/``, or ``<bag folder>-report/`` beside a bag folder given alone; an
+earlier report's files there are replaced, and nothing else in the folder is touched): ``metrics.json`` (computed from the bag's messages
 exactly as the launcher computes it from what it received, so the two agree), ``<robot>.csv``
 and the figures (``--no-plots`` skips them). Old runs can be re-plotted this way, or a bag
 copied from another machine.
@@ -23,13 +24,15 @@ from pathlib import Path
 from typing import Optional
 
 from mrnav_sim.record.bag_run import BagRunError, find_bag, read_run, run_metrics, scored_scenario
-from mrnav_sim.launch.output_dir import OutputError, prepare_output_dir
+from mrnav_sim.launch.output_dir import OutputError, clear_report, writable_dir
 
 
 def parse_args(argv: Optional[list[str]] = None) -> argparse.Namespace:
     p = argparse.ArgumentParser(prog="python -m mrnav_sim.report", description=__doc__.split("\n\n")[0])
     p.add_argument("source", type=Path, help="a run folder of bringup (with bag/) or a bag folder")
-    p.add_argument("--out", type=Path, default=None, help="output folder (default: RUN_DIR/report/)")
+    p.add_argument("--out", type=Path, default=None,
+                   help="output folder (default: RUN_DIR/report/; for a bag folder given alone, BAG-report/ beside "
+                        "it); an earlier report's files there are replaced, nothing else is touched")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     p.add_argument("--recover", action="store_true",
                    help="first recover RUN_DIR's bag that was never closed (the launcher was killed): its messages up "
@@ -39,6 +42,12 @@ def parse_args(argv: Optional[list[str]] = None) -> argparse.Namespace:
 
 RUN_ONLY = ("bag", "logs", "plan.json", "nodes.json")
 """What a run of ``bringup`` holds and a report does not write: a folder holding one is never cleared for a report."""
+
+
+def default_out(bag: Path) -> Path:
+    """Where a report of ``bag`` goes by default: ``RUN_DIR/report/`` for a run's ``RUN_DIR/bag/``, else a folder
+    beside the bag folder, ``<bag folder>-report/`` (not inside it, among the bag's files)."""
+    return bag.parent / "report" if bag.name == "bag" else bag.parent / f"{bag.name}-report"
 
 
 def _check_out(out: Path, bag: Path) -> None:
@@ -69,14 +78,21 @@ def main(argv: Optional[list[str]] = None) -> int:
               f"original is in {done.unclosed}/", flush=True)
     try:
         bag = find_bag(args.source)
-        out = args.out or (bag.parent if bag.name == "bag" else bag) / "report"
+        out = args.out or default_out(bag)
         _check_out(out, bag)
-        prepare_output_dir(out, overwrite=True, what="--out")  # an earlier report there is replaced
+        made = not out.exists()
+        writable_dir(out, what="--out")
         print(f"report: reading {bag}", flush=True)
-        run = read_run(bag)
+        try:
+            run = read_run(bag)
+        except BagRunError:
+            if made:
+                out.rmdir()  # (empty: nothing was written)
+            raise
     except (BagRunError, OutputError) as exc:
         print(f"report: {exc}", file=sys.stderr)
         return 2
+    clear_report(out)  # an earlier report there is replaced; nothing else in the folder is touched
     metrics = run_metrics(run)
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
     for log in run.logs:
