@@ -282,3 +282,30 @@ def test_active_keys_names_only_what_is_switched_on():
     assert active_keys(NONE.as_dict()) == []
     drift_only = Disturbances(seed=3, odom_drift=OdomDrift(yaw_rad_per_sqrt_s=0.001), wheel_slip_bias=(0.0, -0.01))
     assert active_keys(drift_only.as_dict()) == ["wheel_slip_bias", "odom_drift"]
+
+
+def test_a_fix_period_shorter_than_half_a_step_still_fixes_every_step():
+    # int(round(0.05 / 0.1)) was 0, "never": a more frequent fix turned the fix off and the drift grew unbounded
+    for period, every in ((0.05, 1), (0.1, 1), (0.15, 2), (0.2, 2), (5.0, 50)):
+        odo = Odometry(50, T, drift_position=0.05, correction_period=period, rng=np.random.default_rng(1))
+        assert odo.fix_every == every, period
+        for k in range(1, 2 * every + 1):
+            est = odo.observe(np.zeros((50, 3)))
+            if k % every == 0:
+                assert np.all(est == 0.0), (period, k)  # a fix put the estimate back on the true pose
+
+
+@pytest.mark.parametrize("section, message", [
+    ({"odom_noise": {"position_m": 2.0, "yaw_rad": 0.002}},
+     "disturbances.odom_noise.position_m: 2 m is more than 1 m for odometry (centimetres or millimetres given?)"),
+    ({"odom_noise": {"position_m": 0.002, "yaw_rad": 45}},
+     "disturbances.odom_noise.yaw_rad: 45 rad is more than 1 rad for odometry (degrees given?)"),
+    ({"odom_drift": {"position_m_per_sqrt_s": 0.002, "yaw_rad_per_sqrt_s": 3}},
+     "disturbances.odom_drift.yaw_rad_per_sqrt_s: 3 rad/sqrt(s) is more than 1 rad/sqrt(s) for odometry "
+     "(degrees given?)"),
+    ({"correction_period_s": 5000}, "disturbances.correction_period_s: 5000 s is more than 3600 s between two fixes"),
+    ({"wheel_accel_limit_mps2": 200}, "disturbances.wheel_accel_limit_mps2: 200 m/s^2 is more than 100 m/s^2"),
+])
+def test_odometry_and_fix_values_in_other_units_are_refused_with_a_hint(section, message):
+    parsed, problems = parse_disturbances(section)
+    assert parsed is None and len(problems) == 1 and problems[0].startswith(message), problems

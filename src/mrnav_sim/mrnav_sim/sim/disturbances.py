@@ -37,7 +37,9 @@ What happens in one step, per robot (:class:`Actuators`, then :class:`Odometry`)
    per axis and step, ``yaw_rad_per_sqrt_s * sqrt(dt) n`` in yaw), plus white
    noise (``position_m``, ``yaw_rad`` sigmas) drawn anew every step. With
    ``correction_period_s`` > 0 the drift is reset to zero at every multiple
-   of that period (a landmark or marker fix), so it stays bounded. The true
+   of that period (a landmark or marker fix), so it stays bounded; the period
+   is taken in whole steps, the nearest count but at least one (a period
+   shorter than T fixes every step). The true
    pose stays with the simulator (collisions, metrics, ``ground_truth``).
 
 Random draws come from two streams seeded by ``seed`` (actuators, odometry), so
@@ -59,6 +61,15 @@ KEYS = ("seed", "actuator_time_constant_s", "wheel_accel_limit_mps2", "wheel_noi
         "command_latency_steps", "command_drop_probability", "odom_drift", "odom_noise", "correction_period_s")
 MAX_TIME_CONSTANT_S = 5.0  # [s] the longest actuator lag a profile may ask for (beyond: milliseconds given for seconds)
 MAX_LATENCY_STEPS = 50  # [steps] the longest command latency a profile may ask for (5 s at T = 0.1 s)
+MAX_ODOM_POSITION_M = 1.0  # [m] (and m / sqrt(s)) an odometry noise or drift beyond it is centimetres given for metres
+MAX_ODOM_YAW_RAD = 1.0  # [rad] (and rad / sqrt(s)) an odometry yaw noise or drift beyond it is degrees given
+ODOM_UNITS = {"position_m": (MAX_ODOM_POSITION_M, "m", "centimetres or millimetres"),
+              "yaw_rad": (MAX_ODOM_YAW_RAD, "rad", "degrees"),
+              "position_m_per_sqrt_s": (MAX_ODOM_POSITION_M, "m/sqrt(s)", "centimetres or millimetres"),
+              "yaw_rad_per_sqrt_s": (MAX_ODOM_YAW_RAD, "rad/sqrt(s)", "degrees")}
+"""Per odometry key: (largest plausible value, unit, the unit slip a larger value suggests)."""
+MAX_WHEEL_ACCEL = 100.0  # [m/s^2] a wheel acceleration limit beyond it (10 g) is cm/s^2 given for m/s^2
+MAX_CORRECTION_PERIOD_S = 3600.0  # [s] a localisation fix rarer than hourly is milliseconds given for seconds
 DRIFT_KEYS = ("position_m_per_sqrt_s", "yaw_rad_per_sqrt_s")
 NOISE_KEYS = ("position_m", "yaw_rad")
 
@@ -186,6 +197,12 @@ def parse_disturbances(doc: Any, where: str = "disturbances") -> tuple[Optional[
             if k not in keys:
                 problems.append(f"{where}.{key}: unknown key {k!r} (allowed: {', '.join(keys)})")
         vals = {k: number(k, value[k], label=f"{key}.{k}") for k in keys if k in value}
+        for k, v in vals.items():  # a value in centimetres or degrees: the robot is lost within seconds
+            limit, unit, slip = ODOM_UNITS[k]
+            if v is not None and v > limit:
+                problems.append(f"{where}.{key}.{k}: {v:g} {unit} is more than {limit:g} {unit} for odometry "
+                                f"({slip} given?)")
+                vals[k] = None
         if any(v is None for v in vals.values()):
             return None
         return cls(**vals)
@@ -202,8 +219,18 @@ def parse_disturbances(doc: Any, where: str = "disturbances") -> tuple[Optional[
                 problems.append(f"{where}.{key}: {values[key]:g} s is more than {MAX_TIME_CONSTANT_S:g} s, not a "
                                 f"wheel actuator's lag (it is in seconds, usually 0.02 to 0.3: milliseconds given?)")
                 values[key] = None
-        elif key in ("wheel_accel_limit_mps2", "correction_period_s"):
+        elif key == "wheel_accel_limit_mps2":
             values[key] = number(key, value)
+            if values[key] is not None and values[key] > MAX_WHEEL_ACCEL:
+                problems.append(f"{where}.{key}: {values[key]:g} m/s^2 is more than {MAX_WHEEL_ACCEL:g} m/s^2, not a "
+                                f"wheel's acceleration (it is in m/s^2, usually 0.5 to 5: cm/s^2 given?)")
+                values[key] = None
+        elif key == "correction_period_s":
+            values[key] = number(key, value)
+            if values[key] is not None and values[key] > MAX_CORRECTION_PERIOD_S:
+                problems.append(f"{where}.{key}: {values[key]:g} s is more than {MAX_CORRECTION_PERIOD_S:g} s between "
+                                f"two fixes (it is in seconds, usually 1 to 60: milliseconds given?; 0: no fix)")
+                values[key] = None
         elif key == "wheel_noise":
             values[key] = number(key, value, 0.0, 0.5)
         elif key == "command_drop_probability":
@@ -316,7 +343,10 @@ class Odometry:
                                      _per_robot(drift_yaw, n) * sq])
         self.white = np.column_stack([_per_robot(noise_position, n), _per_robot(noise_position, n),
                                       _per_robot(noise_yaw, n)])
-        self.fix_every = int(round(correction_period / self.dt)) if correction_period > 0 else 0
+        # whole steps, the nearest count (0.15 s at T = 0.1 s is 1.4999... steps: 2) but at least one (a period
+        # under T/2 rounded to 0, "never", and turned the fix off)
+        self.fix_every = max(1, int(math.floor(correction_period / self.dt + 0.5 + 1e-9))) if correction_period > 0 \
+            else 0
         self.rng = rng if rng is not None else np.random.default_rng(0)
         self.drift = np.zeros((n, 3))
         self.k = 0
