@@ -6,6 +6,8 @@ import json
 import shutil
 import subprocess
 
+import pytest
+
 from mrnav_sim.model.scenario import load_scenario
 from mrnav_sim.record.bag_run import read_run, run_metrics
 
@@ -38,6 +40,10 @@ def test_map_scenario_runs_and_its_bag_needs_no_map_files(tmp_path, python_exe, 
     again = read_run(out)
     assert again.scenario.obstacles == scn.obstacles
     assert again.counts.get("/map") == 1, again.counts  # the planner's latched /map, recorded as any topic
+    # the report's figures draw the map from the bag's /map, with its blocks outlined, as the launcher's do
+    assert again.scenario.map_from == scn.map_from and again.scenario.occupancy is not None
+    assert (again.scenario.occupancy.values == scn.occupancy.values).all()
+    assert again.scenario.occupancy.bounds == pytest.approx(scn.occupancy.bounds, abs=1e-6)  # (float32 resolution)
     remade = run_metrics(again)
     for key in ("all_reached", "collisions", "makespan_s", "sum_of_costs_s", "min_obstacle_clearance_m"):
         assert remade[key] == metrics[key], key

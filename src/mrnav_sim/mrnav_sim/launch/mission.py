@@ -720,7 +720,7 @@ class Mission:
         if self.recorder_thread.error is not None:
             self.notes.append(f"bag: the recorder failed: {self.recorder_thread.error!r}")
         write_run_data(self.recorder.writer, scenario_text, plan_report, metrics, self.sim_time_end,
-                       self._scored, self._goal_results)
+                       self._scored, self._goal_results, self.scenario.map_from)
         self.recorder.close()
         counts = self.recorder.writer.counts
         self.notes.append(f"bag: {sum(counts.values())} messages on {len(counts)} topics in {self.out / 'bag'}")

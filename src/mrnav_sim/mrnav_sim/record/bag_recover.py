@@ -17,6 +17,7 @@ import struct
 import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Optional
 
 MAGIC = b"\x89MCAP0\r\n"
 OP_HEADER, OP_SCHEMA, OP_CHANNEL, OP_MESSAGE, OP_CHUNK, OP_DATA_END, OP_FOOTER = 0x01, 0x03, 0x04, 0x05, 0x06, 0x0F, 0x02
@@ -156,8 +157,9 @@ def _offered_qos(metadata: dict) -> list:
             for q in profiles]
 
 
-def _run_data(run_dir: Path) -> tuple[str, dict]:
-    """(The scenario's text for the bag, self-contained; the planner's report) from the run folder."""
+def _run_data(run_dir: Path) -> tuple[str, dict, Optional[int]]:
+    """(The scenario's text for the bag, self-contained; the planner's report; the index of its map's first block
+    among its obstacles) from the run folder."""
     import yaml
 
     from mrnav_sim.model.scenario import ScenarioError, load_scenario, self_contained
@@ -175,7 +177,7 @@ def _run_data(run_dir: Path) -> tuple[str, dict]:
         plan_report = json.loads(plan_file.read_text()) if plan_file.is_file() else {}
     except (OSError, ValueError):
         plan_report = {}  # the planner was killed while writing it: the report goes without the plan's figures
-    return yaml.safe_dump(self_contained(scenario), sort_keys=False), plan_report
+    return yaml.safe_dump(self_contained(scenario), sort_keys=False), plan_report, scenario.map_from
 
 
 @dataclass
@@ -213,7 +215,7 @@ def recover_run_bag(run_dir: Path) -> Recovered:
     kept = run_dir / UNCLOSED
     if kept.exists():
         raise RecoverError(f"{kept} exists (an earlier recovery?); move it away first")
-    scenario_text, plan_report = _run_data(run_dir)
+    scenario_text, plan_report, map_from = _run_data(run_dir)
     salvage = salvage_mcap(mcap)
     scratch = run_dir / ".bag.recovering"  # the new bag is built as scratch/bag (its file then is bag.mcap, as ever)
     if scratch.exists():
@@ -237,7 +239,7 @@ def recover_run_bag(run_dir: Path) -> Recovered:
             written += 1
     run = {"failures": [KILLED], "node_exits": None, "node_peak_rss_mb": None, "node_cpu_s": None,
            "wall_time_s": None}
-    write_run_data(writer, scenario_text, plan_report, run, None)
+    write_run_data(writer, scenario_text, plan_report, run, None, map_from=map_from)
     writer.close()
     bag.rename(kept)
     building.rename(bag)

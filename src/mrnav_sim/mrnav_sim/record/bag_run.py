@@ -16,8 +16,10 @@ the timed references, ``/<robot>/controller_status`` who reached the goal and wh
     saw of the processes, the goals it measured each robot against (``{robot: {"goal": [x, y], "goal_yaw":
     rad or null}}``: the scenario's, each robot's last task goal with ``--tasks``, where its last plan ends
     with ``--serve``) and, with ``--tasks``, ``metrics.json``'s ``tasks`` (what the launcher's task runner
-    saw: which goal it sent when and how each ended; null otherwise). Bags written before the last two keys
-    are read as before (scored against the scenario, no tasks).
+    saw: which goal it sent when and how each ended; null otherwise), and ``map_from``, the index of the first of
+    the scenario's obstacles that are its map's blocks (null without a map: the figures then draw the map of the
+    bag's ``/map`` with those blocks outlined). Bags written before these keys are read as before (scored
+    against the scenario, no tasks, the map's blocks drawn as obstacles).
 
 :func:`read_run` decodes the bag with the ``rosbags`` reader from the definitions stored in the
 bag itself (no ``mrnav_msgs`` needed) and rebuilds the robots' logs; :func:`run_metrics` makes
@@ -54,7 +56,7 @@ class BagRunError(Exception):
 
 def write_run_data(writer: BagWriter, scenario_text: str, plan_report: dict, metrics: dict,
                    mission_end_sim_time_s: Optional[float], scored: Optional[Scenario] = None,
-                   goal_results: Optional[dict] = None) -> None:
+                   goal_results: Optional[dict] = None, map_from: Optional[int] = None) -> None:
     """Store the launcher's run data (see the module docstring) in an open bag; ``scored``: the scenario whose
     goals the metrics were measured against (default: the run's own)."""
     writer.set_custom_data("mrnav.scenario", scenario_text)
@@ -63,7 +65,7 @@ def write_run_data(writer: BagWriter, scenario_text: str, plan_report: dict, met
            "wall_time_s": metrics.get("wall_time_s"), **{k: metrics.get(k) for k in LAUNCHER_KEYS},
            "scored_goals": None if scored is None else {
                r.name: {"goal": [float(r.goal[0]), float(r.goal[1])], "goal_yaw": r.goal_yaw} for r in scored.robots},
-           "tasks": metrics.get("tasks"), "goal_results": goal_results or None}
+           "tasks": metrics.get("tasks"), "goal_results": goal_results or None, "map_from": map_from}
     writer.set_custom_data("mrnav.run", json.dumps(run))
 
 
@@ -168,7 +170,8 @@ def _rebuild(reader, scenario: Scenario, plan_report: dict, run: dict) -> BagRun
     sim_status = None
     last_step = 0
     end = run.get("mission_end_sim_time_s")
-    wanted = {topics.FLEET_STEP, topics.SIM_STATUS, *(f"/{n}/{t}" for n in names
+    occupancy = None
+    wanted = {topics.FLEET_STEP, topics.SIM_STATUS, topics.MAP, *(f"/{n}/{t}" for n in names
                                                       for t in (topics.PLAN, topics.CONTROLLER_STATUS))}
     conns = [c for c in reader.connections if c.topic in wanted]
     for conn, _t, raw in reader.messages(connections=conns):
@@ -186,6 +189,8 @@ def _rebuild(reader, scenario: Scenario, plan_report: dict, run: dict) -> BagRun
         elif topic == topics.SIM_STATUS:
             sim_status = msg  # the launcher, too, takes the last one it received
             last_step = max(last_step, int(msg.step))
+        elif topic == topics.MAP:
+            occupancy = _occupancy(msg)
         else:
             name, kind = topic.strip("/").split("/", 1)
             if kind == topics.PLAN and msg.poses:
@@ -203,8 +208,20 @@ def _rebuild(reader, scenario: Scenario, plan_report: dict, run: dict) -> BagRun
     missed = {} if sim_status is None else {n: int(m) for n, m in zip(sim_status.robot_names,
                                                                        sim_status.missed_deadlines)}
     counts = {c.topic: c.msgcount for c in reader.connections}
+    if occupancy is not None and run.get("map_from") is not None:  # the figures draw the map, its blocks outlined
+        scenario = replace(scenario, occupancy=occupancy, map_from=int(run["map_from"]))
     return BagRun(scenario=scenario, plan_report=plan_report, run=run, logs=logs, reached=reached, missed=missed,
                   sim_time=sim_time, counts=counts, homing_steps={n: homing[n].steps(dt, sim_time) for n in names})
+
+
+def _occupancy(msg):
+    """The map of a ``nav_msgs/OccupancyGrid`` message (as the planner publishes a scenario's map on ``/map``)."""
+    from mrnav_sim.model.occupancy_map import OccupancyMap
+
+    info = msg.info
+    values = np.asarray(msg.data, dtype=np.int8).reshape(int(info.height), int(info.width))
+    return OccupancyMap(source=topics.MAP, values=values, resolution=float(info.resolution),
+                        origin=(float(info.origin.position.x), float(info.origin.position.y)))
 
 
 def run_metrics(run: BagRun) -> dict[str, Any]:
