@@ -198,6 +198,12 @@ def test_a_yaw_beyond_a_full_turn_is_refused_as_degrees_given_for_radians():
     doc["robots"][1]["goal"] = [9.0, 1.0, 3.5]
     sc = parse_scenario(doc)
     assert sc.robots[1].goal_yaw == 3.5
+    # a yaw in degrees no longer hides the same robot's start inside an obstacle until the next run
+    doc["robots"][0]["start"] = [5.0, 5.0]
+    doc["robots"][0]["goal"] = [9.0, 9.0, 90]
+    problems = problems_of(doc)
+    assert len(problems) == 2 and problems[0].startswith("robots[0] (a).goal: yaw 90 rad")
+    assert "robot a: start [5.0, 5.0] is inside obstacles[0]" in problems[1], problems
 
 
 def test_huge_integer_is_a_scenario_problem_not_a_crash():

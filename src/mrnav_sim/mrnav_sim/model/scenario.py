@@ -222,7 +222,7 @@ class _Checker:
             return None
         if len(value) == 3 and yaw_problem(value[2]):
             self.add(f"{where}: {yaw_problem(value[2])}")
-            return None
+            return tuple(float(v) for v in value[:2])  # the position is still checked (walls, obstacles, others)
         return tuple(float(v) for v in value)
 
 
