@@ -220,3 +220,24 @@ def test_a_replan_drives_at_the_robots_own_speed():
     after = got.track.t >= 8.0 - 1e-9
     assert float(np.max(_speeds(Track(got.track.t[after], got.track.xy[after])))) == pytest.approx(0.3, rel=0.02)
     assert float(np.max(_speeds(table.tracks["robot2"]))) <= base.nominal_speed * (1 + 1e-6)  # the others' own
+
+
+@pytest.mark.parametrize("y", [3.699, 3.7005])  # 0.1 mm farther than radius + clearance, 0.5 mm closer
+def test_a_robot_stopped_along_an_obstacle_is_replanned_at_full_speed_with_a_turn(fleet, y):
+    """robot2 stopped 0.2 m below the rectangle [2.0, 2.5] x [3.9, 4.9] (radius + clearance: inside the planner's
+    slightly larger model) and sent back the way it came: the path from the free point beside it began with a hop of
+    a few millimetres whose end was a cusp, driven at 0.012 m/s (arrival 279 s) or refused as unreachable."""
+    from mrnav_planner.path.clearance import exact_clearance
+
+    scn, table, live = fleet
+    where = (2.199, y)
+    tracks = FleetTable({**table.tracks, "robot2": parked_track(where, 5.0)})
+    got = live.replan(tracks, "robot2", (1.0, 6.3), 5.0, heading=0.015)
+    after = got.track.t >= 5.0 - 1e-9
+    xy = got.track.xy[after]
+    assert got.arrival_s < 45.0  # about 25 s of driving after a turn in place
+    assert float(np.max(_speeds(Track(got.track.t[after], xy)))) == pytest.approx(scn.nominal_speed, rel=0.02)
+    assert any("turns in place at the start" in n for n in got.notes)
+    start_clear = exact_clearance(np.asarray([where]), scn.workspace.bounds, list(scn.obstacles))
+    assert exact_clearance(xy, scn.workspace.bounds, list(scn.obstacles)) >= \
+        min(scn.safety_radius, start_clear) - 1e-9

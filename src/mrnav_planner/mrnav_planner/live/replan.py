@@ -41,7 +41,7 @@ from mrnav_sim.model.scenario import RobotTask, Scenario
 from mrnav_planner.config import PlannerConfig
 from mrnav_planner.errors import PlanningError
 from mrnav_planner.fleet import coordination
-from mrnav_planner.path.clearance import SafeModel
+from mrnav_planner.path.clearance import SafeModel, exact_clearance
 from mrnav_planner.fleet.coordinator_setup import (TurningCoordinator, as_option, coordination_settings, detour_builder,
                                                    smoother, tuned_with_turns)
 from mrnav_planner.path.solo import plan_single, timed_reference
@@ -49,6 +49,11 @@ from mrnav_planner.live.feasibility import wheel_speed_problem
 from mrnav_planner.live.fleet_table import FleetTable, Track
 from mrnav_planner.live.stopping import heading_at, stop_along
 from mrnav_planner.path.smoothing import polyline_curve
+
+
+CLOSE_START_M = 0.01
+"""[m] a robot re-planned from where it stopped may stand up to this much closer than radius + clearance to an
+obstacle or wall (its tracking error); its path then keeps at least what it has there."""
 
 
 @dataclass(frozen=True)
@@ -143,12 +148,29 @@ class LivePlanner:
         # from the free point next to it, then time and check exactly the path from where it stands
         single = plan_single(replace(local, robots=(replace(task, start=tuple(q)),)), self.cfg,
                               replace(task, start=tuple(q)), model, obstacles, rng)
-        path = np.vstack([start, single.waypoints])
+        # From where it stands straight on along the path, without the few millimetres' hop to the free point: the
+        # hop's direction is usually not the path's, and the cusp at its end (a reversal where the path leads back)
+        # had to be driven at a crawl (0.012 m/s: 280 s for a 30 s plan) or was refused as unreachable. The hop
+        # is kept only where the straight way does not pass the exact clearance check.
+        # A robot that stopped up to CLOSE_START_M closer than radius + clearance (its tracking error) cannot keep
+        # it at its first sample: its path keeps at least what it has where it stands.
+        here = exact_clearance(start[None], local.workspace.bounds, obstacles)
+        keep = here if local.safety_radius - CLOSE_START_M <= here < local.safety_radius - 1e-9 else None
+        if keep is not None:
+            notes.append(f"stopped {(local.safety_radius - here) * 1000:.1f} mm closer than radius + clearance to "
+                         f"an obstacle or wall: its path keeps at least {here:.4f} m")
         sub: list = []
-        try:
-            timed, kind, clear = timed_reference(local, self.cfg, path, obstacles, sub, task)
-        except ValueError as exc:
-            raise PlanningError(task.name, f"no safe reference from where it stops: {exc}") from None
+        for path in (np.vstack([start, single.waypoints[1:]]), np.vstack([start, single.waypoints])):
+            if len(path) < 2:
+                continue
+            sub = []
+            try:
+                timed, kind, clear = timed_reference(local, self.cfg, path, obstacles, sub, task, keep)
+                break
+            except ValueError as exc:
+                reason = str(exc)
+        else:
+            raise PlanningError(task.name, f"no safe reference from where it stops: {reason}")
         notes.extend(n for n in sub if "turn" in n)
         notes.append(f"starts {math.dist(start, q) * 100:.0f} cm inside the planner's inflated obstacles: planned "
                      "from the free point beside it")

@@ -110,11 +110,13 @@ def with_turns(scn: Scenario, cfg: PlannerConfig, timed: timing.Timed, task: Opt
 
 
 def timed_reference(scn: Scenario, cfg: PlannerConfig, path: np.ndarray, obstacles, notes: list,
-                    task: Optional[RobotTask] = None):
+                    task: Optional[RobotTask] = None, min_clearance: Optional[float] = None):
     """Smooth, time and exactly check a reference through ``path``; the first safe candidate wins.
 
-    With ``task``, the reference gets the turns in place of its start and goal yaw."""
-    r_safe = scn.safety_radius
+    With ``task``, the reference gets the turns in place of its start and goal yaw. A candidate is safe when it keeps
+    ``radius + clearance`` from every obstacle and wall, or ``min_clearance`` [m] where given (a robot that stopped
+    a little closer than that, re-planned from where it stands)."""
+    r_safe = scn.safety_radius if min_clearance is None else min(scn.safety_radius, min_clearance)
     bounds = scn.workspace.bounds
     candidates = []  # built when tried (the first one usually passes)
     if cfg.smoothing == "polynomial":
