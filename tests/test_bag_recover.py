@@ -85,7 +85,9 @@ def test_a_cut_bag_gives_back_the_messages_of_its_complete_chunks_and_the_result
     metrics = json.loads((killed / "report" / "metrics.json").read_text())
     launcher = json.loads((whole_run / "metrics.json").read_text())
     assert 0 < metrics["sim_time_s"] < launcher["sim_time_s"]
-    assert metrics["failures"] and "killed" in metrics["failures"][0]
+    assert "killed" in metrics["failures"]["mission"]  # a dict, part or robot -> message, as the launcher's
+    assert metrics["wall_time_s"] is None and metrics["real_time_factor"] is None  # not known, not 0
+    assert {r["name"] for r in metrics["robots"] if not r["reached_goal"]} <= set(metrics["failures"])
     for r in launcher["robots"]:  # every step recovered is the launcher's row, exactly
         with open(killed / "report" / f"{r['name']}.csv") as f:
             rows = list(csv.reader(f))
@@ -114,9 +116,11 @@ def test_a_launcher_killed_by_sigkill_leaves_a_bag_report_recovers(python_exe, r
     try:
         deadline = time.monotonic() + HANG_GUARD
         mcap = out / "bag" / "bag.mcap"
-        while not (mcap.is_file() and mcap.stat().st_size > 1_200_000):  # a chunk (1 MB) is on disk
+        sizes = {0}
+        while len(sizes) < 4:  # three flushes (2 s each, well before a chunk of 1 MB is full): the mission runs
             assert proc.poll() is None and time.monotonic() < deadline, "the run ended before its bag grew"
             time.sleep(0.2)
+            sizes.add(mcap.stat().st_size if mcap.is_file() else 0)
     finally:
         os.killpg(proc.pid, signal.SIGKILL)  # the launcher and every node it started
         proc.wait(timeout=30)
@@ -125,4 +129,26 @@ def test_a_launcher_killed_by_sigkill_leaves_a_bag_report_recovers(python_exe, r
                          capture_output=True, text=True, timeout=HANG_GUARD, cwd=REPO)
     assert rec.returncode == 0, rec.stdout + rec.stderr
     metrics = json.loads((out / "report" / "metrics.json").read_text())
-    assert metrics["sim_time_s"] > 5.0 and len(metrics["robots"]) == 3
+    assert metrics["sim_time_s"] > 0.0 and len(metrics["robots"]) == 3
+
+
+def test_what_was_written_is_on_disk_after_a_flush_before_any_chunk_is_full(tmp_path):
+    # the first chunk (1 MB) stayed in memory: a launcher killed in the first 15 s of a realtime run left 0 bytes
+    from mrnav_sim.record.bag_file import BagWriter
+    from mrnav_sim.record.bag_recover import salvage_mcap
+
+    writer = BagWriter(tmp_path / "bag")
+    writer.add_topic("/chatter", "std_msgs/msg/String")
+    data = bytes([0, 1, 0, 0, 4, 0, 0, 0]) + b"abc\x00"  # CDR of std_msgs/String "abc"
+    for k in range(100):
+        writer.write("/chatter", 1000 + k, data)
+    writer.flush()
+    first = salvage_mcap(tmp_path / "bag" / "bag.mcap")  # read while the writer is open, as after a kill
+    assert len(first.messages) == 100 and first.stop == ""
+    writer.write_many(["/chatter"] * 50, 5000, [data] * 50)
+    writer.flush()
+    writer.flush()  # nothing new: no empty chunk
+    again = salvage_mcap(tmp_path / "bag" / "bag.mcap")
+    assert [t for _, t, _ in again.messages] == [1000 + k for k in range(100)] + [5000] * 50
+    writer.close()
+    assert len(salvage_mcap(tmp_path / "bag" / "bag.mcap").messages) == 150  # and the closed file reads the same

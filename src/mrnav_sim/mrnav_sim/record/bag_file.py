@@ -156,6 +156,19 @@ class BagWriter:
         w.min_timestamp = min(ts, w.min_timestamp)
         w.max_timestamp = max(ts, w.max_timestamp)
 
+    def flush(self) -> None:
+        """Put what was written so far into the file: the open chunk, if it holds a message, closed as a complete
+        chunk, and the file flushed. A launcher killed later (SIGKILL, the OOM killer) leaves these records for
+        ``python -m mrnav_sim.report --recover``; without it the first chunk (1 MB, up to 15 s of a realtime run)
+        stayed in memory and a kill left an empty file."""
+        storage = getattr(self._writer, "storage", None)
+        if self.closed or storage is None or not hasattr(storage, "bio"):
+            return
+        chunk = getattr(storage, "chunk", None)
+        if chunk is not None and getattr(chunk, "msgs", None):
+            storage.close_chunk()
+        storage.bio.flush()
+
     def set_custom_data(self, key: str, value: str) -> None:
         """A string kept in ``metadata.yaml`` (``custom_data``); call before :meth:`close`."""
         self._writer.set_custom_data(key, value)

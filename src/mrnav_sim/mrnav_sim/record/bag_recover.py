@@ -1,8 +1,8 @@
 """A bag that was never closed (a launcher killed by SIGKILL, the OOM killer, a power cut), made whole again.
 
 ``bringup`` writes ``metadata.yaml`` and the MCAP summary when it closes the bag, after the mission; a launcher that
-is killed leaves ``bag/bag.mcap`` with the records written so far (the MCAP chunks flushed before the kill) and no
-end. :func:`salvage_mcap` reads the complete records of such a file (pure: the MCAP format, no ROS), stopping at the
+is killed leaves ``bag/bag.mcap`` with the records written so far (the MCAP chunks flushed before the kill: a chunk
+goes to disk when it is full, 1 MB, and at least every 2 s, ``recorder_thread.FLUSH_PERIOD_S``) and no end. :func:`salvage_mcap` reads the complete records of such a file (pure: the MCAP format, no ROS), stopping at the
 first record the kill cut off or whose chunk checksum fails. :func:`recover_run_bag` writes them into a new bag of
 the usual form (:class:`mrnav_sim.record.bag_file.BagWriter`: indexed MCAP, ``metadata.yaml``) with the run data a
 report needs (:mod:`mrnav_sim.record.bag_run`) taken from the run folder (``scenario.yaml``, ``plan.json``), keeps
@@ -24,6 +24,8 @@ OP_HEADER, OP_SCHEMA, OP_CHANNEL, OP_MESSAGE, OP_CHUNK, OP_DATA_END, OP_FOOTER =
 UNCLOSED = "bag.unclosed"
 """Where :func:`recover_run_bag` keeps the folder of the bag it recovered from (next to ``bag/``)."""
 KILLED = "the launcher was killed before the end of the run; its bag was recovered (python -m mrnav_sim.report --recover)"
+"""``metrics.json``'s ``failures["mission"]`` of a recovered run (``failures`` maps a part or robot to a message, as the
+launcher writes it; each robot not at its goal gets its own entry, see :func:`mrnav_sim.record.bag_run.run_metrics`)."""
 
 
 class RecoverError(Exception):
@@ -123,6 +125,9 @@ def salvage_mcap(path: Path) -> Salvage:
         For a file that is not an MCAP of the ros2 profile.
     """
     data = Path(path).read_bytes()
+    if not data:
+        raise RecoverError(f"{path} is empty: the launcher was killed before any of the bag reached the disk (its "
+                           f"records go there every 2 s); there is nothing to recover")
     if not data.startswith(MAGIC):
         raise RecoverError(f"{path}: not an MCAP file (no MCAP magic at its start)")
     buf = memoryview(data)
@@ -217,6 +222,9 @@ def recover_run_bag(run_dir: Path) -> Recovered:
         raise RecoverError(f"{kept} exists (an earlier recovery?); move it away first")
     scenario_text, plan_report, map_from = _run_data(run_dir)
     salvage = salvage_mcap(mcap)
+    if not salvage.messages:
+        raise RecoverError(f"{mcap}: no complete message record in its {salvage.total_bytes} bytes (the launcher was "
+                           f"killed within the first seconds of the bag); there is nothing to recover")
     scratch = run_dir / ".bag.recovering"  # the new bag is built as scratch/bag (its file then is bag.mcap, as ever)
     if scratch.exists():
         shutil.rmtree(scratch)  # a recovery that was itself cut off
@@ -237,8 +245,8 @@ def recover_run_bag(run_dir: Path) -> Recovered:
         if topic is not None:
             writer.write(topic, stamp, data)
             written += 1
-    run = {"failures": [KILLED], "node_exits": None, "node_peak_rss_mb": None, "node_cpu_s": None,
-           "wall_time_s": None}
+    run = {"failures": {"mission": KILLED}, "node_exits": None, "node_peak_rss_mb": None, "node_cpu_s": None,
+           "wall_time_s": None, "recovered": True}
     write_run_data(writer, scenario_text, plan_report, run, None, map_from=map_from)
     writer.close()
     bag.rename(kept)

@@ -19,7 +19,8 @@ the timed references, ``/<robot>/controller_status`` who reached the goal and wh
     saw: which goal it sent when and how each ended; null otherwise), and ``map_from``, the index of the first of
     the scenario's obstacles that are its map's blocks (null without a map: the figures then draw the map of the
     bag's ``/map`` with those blocks outlined). Bags written before these keys are read as before (scored
-    against the scenario, no tasks, the map's blocks drawn as obstacles).
+    against the scenario, no tasks, the map's blocks drawn as obstacles). ``recovered`` is true in a bag that
+``report --recover`` rebuilt after the launcher was killed (its wall time unknown, null).
 
 :func:`read_run` decodes the bag with the ``rosbags`` reader from the definitions stored in the
 bag itself (no ``mrnav_msgs`` needed) and rebuilds the robots' logs; :func:`run_metrics` makes
@@ -65,7 +66,8 @@ def write_run_data(writer: BagWriter, scenario_text: str, plan_report: dict, met
            "wall_time_s": metrics.get("wall_time_s"), **{k: metrics.get(k) for k in LAUNCHER_KEYS},
            "scored_goals": None if scored is None else {
                r.name: {"goal": [float(r.goal[0]), float(r.goal[1])], "goal_yaw": r.goal_yaw} for r in scored.robots},
-           "tasks": metrics.get("tasks"), "goal_results": goal_results or None, "map_from": map_from}
+           "tasks": metrics.get("tasks"), "goal_results": goal_results or None, "map_from": map_from,
+           "recovered": bool(metrics.get("recovered", False))}
     writer.set_custom_data("mrnav.run", json.dumps(run))
 
 
@@ -119,6 +121,9 @@ def find_bag(path: Path) -> Path:
             return candidate
     unclosed = next((m for m in (path, path / "bag.mcap", path / "bag" / "bag.mcap") if m.is_file()
                      and m.name == "bag.mcap"), None)  # the launcher's bag file
+    if unclosed is not None and unclosed.stat().st_size == 0:
+        raise BagRunError(f"{unclosed}: an empty bag that was never closed (the launcher was killed before any of it "
+                          f"reached the disk); its run cannot be re-made")
     if unclosed is not None:  # the launcher writes metadata.yaml when it closes the bag, after the mission
         raise BagRunError(f"{unclosed}: a bag that was never closed (no metadata.yaml beside it: the launcher was "
                           f"killed, e.g. by SIGKILL, before the end of the run); python -m mrnav_sim.report RUN_DIR --recover "
@@ -240,4 +245,10 @@ def run_metrics(run: BagRun) -> dict[str, Any]:
     for key in LAUNCHER_KEYS:
         if run.run.get(key) is not None:
             metrics[key] = run.run[key]
+    if run.run.get("recovered"):  # the launcher was killed (report --recover): no wall time, and who did not arrive
+        metrics["wall_time_s"] = metrics["real_time_factor"] = None
+        metrics["failures"] = dict(metrics.get("failures") or {})
+        for r in metrics["robots"]:
+            if not r["reached_goal"]:
+                metrics["failures"].setdefault(r["name"], "did not reach its goal before the launcher was killed")
     return add_goal_results(metrics, run.run.get("goal_results"))

@@ -34,6 +34,7 @@ from mrnav_sim.ros.node_main import make_executor
 
 SWITCH_INTERVAL_S = 0.0005  # [s] the launcher process's GIL switch interval while a recorder thread runs
 SPIN_S = 0.02  # [s] longest wait of one executor round on the thread (how soon it sees a request or a stop)
+FLUSH_PERIOD_S = 2.0  # [s] the bag's open chunk goes to disk at least this often (BagWriter.flush): a kill loses less
 
 
 class RecorderThread:
@@ -67,9 +68,12 @@ class RecorderThread:
         self._thread.start()
 
     def _run(self) -> None:
-        last = 0.0
+        last, flushed = 0.0, time.monotonic()
         try:
             while not self._stop.is_set():
+                if time.monotonic() - flushed >= FLUSH_PERIOD_S:  # what a kill must not take with it
+                    self.recorder.writer.flush()
+                    flushed = time.monotonic()
                 if not self.frozen and self.recorder.lane_traffic:
                     gc.freeze()  # see *The garbage collector* in the module docstring
                     self.frozen = True
