@@ -1,4 +1,4 @@
-"""The ``mrnav-goal`` result line (pure formatting, no graph)."""
+"""The ``mrnav-goal`` result line (pure formatting, no graph) and its output to a pipe that closes."""
 from __future__ import annotations
 
 import math
@@ -30,3 +30,16 @@ def test_a_goal_without_a_yaw_has_an_all_zero_orientation_and_one_with_a_yaw_its
     q = g.pose.pose.orientation
     assert math.isclose(2.0 * math.atan2(q.z, q.w), 1.2) and g.pose.header.frame_id == "map"
     assert (g.pose.pose.position.x, g.pose.pose.position.y) == (3.0, 2.0)
+
+
+def test_a_reader_that_goes_away_ends_the_output_not_the_command(python_exe):
+    # mrnav-goal ... | head -3 ended in a BrokenPipeError traceback, the goal left running and not waited for
+    import subprocess
+
+    code = ("import sys; from mrnav_planner.goal import _out\n"
+            "for k in range(20000): _out('feedback line %d' % k)\n"
+            "print('still here', file=sys.stderr); sys.exit(3)")
+    proc = subprocess.run(f"'{python_exe}' -c \"{code}\" | head -2", shell=True, capture_output=True, text=True,
+                          timeout=120)
+    assert proc.stdout.splitlines() == ["feedback line 0", "feedback line 1"]
+    assert "still here" in proc.stderr and "Traceback" not in proc.stderr and "BrokenPipe" not in proc.stderr

@@ -78,3 +78,6 @@ def test_a_robot_whose_last_goal_served_was_canceled_says_so():
     robots = [dict(_robot("robot1"), served_goal_result="canceled"), dict(_robot("r2"), served_goal_result=None)]
     lines = summary_lines(_metrics(robots=robots), {}, [], {}, Path("o"))
     assert lines[3].split()[:2] == ["robot1", "canceled"] and lines[4].split()[:2] == ["r2", "yes"]
+    # and the verdict does not say that every robot reached its goal (it ended "every robot reached its goal")
+    assert lines[-2] == ("MISSION COMPLETE: every robot reached the end of its last plan with no collision (the last "
+                         "goal served to robot1 was not reached: canceled or aborted)")

@@ -96,6 +96,17 @@ def _spin_until(executor, future, deadline: Optional[float] = None) -> bool:
     return True
 
 
+def _out(text: str) -> None:
+    """Print a line to stdout at once; once the reader has gone (``mrnav-goal ... | head -3``), print nothing more
+    and carry on: the goal is waited for and its exit code given as without the pipe."""
+    try:
+        print(text, flush=True)
+    except BrokenPipeError:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # (Python's own flush at exit would raise again)
+        os.close(devnull)
+
+
 def main(argv: Optional[list] = None) -> int:
     try:
         args = parse_args(argv)
@@ -153,7 +164,7 @@ def _send(args: argparse.Namespace, executor, client, name: str, domain: int) ->
         line = (f"feedback: {args.robot} at ({p.x:.3f}, {p.y:.3f}) m, {f.distance_remaining:.3f} m to go, "
                 f"about {f.estimated_time_remaining:.1f} s left (t = {f.navigation_time:.1f} s since accepted)")
         if held is None:
-            print(line, flush=True)
+            _out(line)
         else:  # the acceptance's answer can come after the first feedback: printed after the "accepted" line
             held.append(line)
 
@@ -163,10 +174,10 @@ def _send(args: argparse.Namespace, executor, client, name: str, domain: int) ->
     if not handle.accepted:
         print(f"mrnav-goal: goal for {args.robot} not accepted by the server", file=sys.stderr)
         return EXIT_REJECTED
-    print(f"accepted: {args.robot} to ({args.x:.3f}, {args.y:.3f})"
-          + (f", yaw {args.yaw:.3f} rad" if args.yaw is not None else ""), flush=True)
+    _out(f"accepted: {args.robot} to ({args.x:.3f}, {args.y:.3f})"
+         + (f", yaw {args.yaw:.3f} rad" if args.yaw is not None else ""))
     for line in held:
-        print(line, flush=True)
+        _out(line)
     held = None
     result_future = handle.get_result_async()
     try:
@@ -175,9 +186,9 @@ def _send(args: argparse.Namespace, executor, client, name: str, domain: int) ->
             while not heard and not result_future.done() and time.monotonic() < deadline:
                 executor.spin_once(timeout_sec=0.05)
             if not result_future.done():
-                print("planned: the robot drives to the goal" if heard else
-                      f"mrnav-goal: no feedback nor result within {args.timeout:g} s: the goal is accepted, "
-                      "not known to be planned", flush=True)
+                _out("planned: the robot drives to the goal" if heard else
+                     f"mrnav-goal: no feedback nor result within {args.timeout:g} s: the goal is accepted, "
+                     "not known to be planned")
                 return EXIT_REACHED
         _spin_until(executor, result_future)
     except KeyboardInterrupt:
@@ -185,12 +196,12 @@ def _send(args: argparse.Namespace, executor, client, name: str, domain: int) ->
         _spin_until(executor, cancel, time.monotonic() + 5.0)
         _spin_until(executor, result_future, time.monotonic() + 10.0)
         if not result_future.done():
-            print("mrnav-goal: canceled", flush=True)
+            _out("mrnav-goal: canceled")
             return EXIT_NOT_REACHED
     for _ in range(5):  # feedback sent just before the result may come just after it: print it first
         executor.spin_once(timeout_sec=0.01)
     res = result_future.result().result
-    print(result_line(res.code, res.reason, res.final_position_error), flush=True)
+    _out(result_line(res.code, res.reason, res.final_position_error))
     return {0: EXIT_REACHED, 1: EXIT_REJECTED}.get(int(res.code), EXIT_NOT_REACHED)
 
 

@@ -636,9 +636,13 @@ class Mission:
         self._goal_results = dict(monitor.goal_results)
         add_goal_results(metrics, self._goal_results)
         for n, result in self._goal_results.items():  # measured against where it stopped: say so
-            if result in ("canceled", "aborted"):
-                self.notes.append(f"{n}: its last goal served was {result}; it is measured against where its last "
+            if result == "canceled":
+                self.notes.append(f"{n}: its last goal served was canceled; it is measured against where its last "
                                   f"plan ends, where it stopped")
+            elif result == "aborted":
+                self.notes.append(f"{n}: its last goal served was aborted (refused, or given up on the way); it is "
+                                  f"measured against where its last plan ends: where it stopped, or where an earlier "
+                                  f"goal took it")
         if self.task_runner is not None:
             from mrnav_sim.launch.task_list import task_metrics
 

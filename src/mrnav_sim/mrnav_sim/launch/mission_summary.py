@@ -73,7 +73,12 @@ def summary_lines(m: Mapping, delays: Mapping[str, Optional[float]], notes: Sequ
         lines.append("MISSION FAILED:")
         lines += [f"  {who}: {why}" for who, why in failures.items()]
     else:
-        lines.append("MISSION COMPLETE: every robot reached its goal with no collision")
+        short = [r["name"] for r in m["robots"] if r.get("served_goal_result") in ("canceled", "aborted")]
+        if short:  # they stand where their last plan ends, not at the goal last sent to them
+            lines.append(f"MISSION COMPLETE: every robot reached the end of its last plan with no collision (the last "
+                         f"goal served to {', '.join(short)} was not reached: canceled or aborted)")
+        else:
+            lines.append("MISSION COMPLETE: every robot reached its goal with no collision")
     files = ["metrics.json", "<robot>.csv"] + (["figures"] if plots else []) + (["bag/"] if bag else [])
     lines.append(f"results in {out}/ ({', '.join(files + ['logs/'])})")
     return lines
