@@ -303,7 +303,8 @@ def test_a_fix_period_shorter_than_half_a_step_still_fixes_every_step():
     ({"odom_drift": {"position_m_per_sqrt_s": 0.002, "yaw_rad_per_sqrt_s": 3}},
      "disturbances.odom_drift.yaw_rad_per_sqrt_s: 3 rad/sqrt(s) is more than 1 rad/sqrt(s) for odometry "
      "(degrees given?)"),
-    ({"correction_period_s": 5000}, "disturbances.correction_period_s: 5000 s is more than 3600 s between two fixes"),
+    ({"correction_period_s": 5000}, "disturbances.correction_period_s: 5000 s is more than 3600 s, too long between two "
+     "fixes"),
     ({"wheel_accel_limit_mps2": 200}, "disturbances.wheel_accel_limit_mps2: 200 m/s^2 is more than 100 m/s^2"),
 ])
 def test_odometry_and_fix_values_in_other_units_are_refused_with_a_hint(section, message):

@@ -70,6 +70,15 @@ ODOM_UNITS = {"position_m": (MAX_ODOM_POSITION_M, "m", "centimetres or millimetr
 """Per odometry key: (largest plausible value, unit, the unit slip a larger value suggests)."""
 MAX_WHEEL_ACCEL = 100.0  # [m/s^2] a wheel acceleration limit beyond it (10 g) is cm/s^2 given for m/s^2
 MAX_CORRECTION_PERIOD_S = 3600.0  # [s] a localisation fix rarer than hourly is milliseconds given for seconds
+CAPPED = {
+    "actuator_time_constant_s": (MAX_TIME_CONSTANT_S, "s", "not a wheel actuator's lag (it is in seconds, usually 0.02 "
+                                 "to 0.3: milliseconds given?)"),
+    "wheel_accel_limit_mps2": (MAX_WHEEL_ACCEL, "m/s^2", "not a wheel's acceleration (it is in m/s^2, usually 0.5 to 5: "
+                               "cm/s^2 given?)"),
+    "correction_period_s": (MAX_CORRECTION_PERIOD_S, "s", "too long between two fixes (it is in seconds, usually 1 to "
+                            "60: milliseconds given?; 0: no fix)"),
+}
+"""Keys of non-negative numbers with a largest plausible value: (the cap, its unit, what a larger value means)."""
 DRIFT_KEYS = ("position_m_per_sqrt_s", "yaw_rad_per_sqrt_s")
 NOISE_KEYS = ("position_m", "yaw_rad")
 
@@ -213,23 +222,11 @@ def parse_disturbances(doc: Any, where: str = "disturbances") -> tuple[Optional[
             values[key] = integer(key, value)
         elif key == "command_latency_steps":  # (the controllers' predictor runs this many steps ahead every step)
             values[key] = integer(key, value, MAX_LATENCY_STEPS)
-        elif key == "actuator_time_constant_s":
+        elif key in CAPPED:  # a value beyond the cap is in another unit
+            limit, unit, what = CAPPED[key]
             values[key] = number(key, value)
-            if values[key] is not None and values[key] > MAX_TIME_CONSTANT_S:
-                problems.append(f"{where}.{key}: {values[key]:g} s is more than {MAX_TIME_CONSTANT_S:g} s, not a "
-                                f"wheel actuator's lag (it is in seconds, usually 0.02 to 0.3: milliseconds given?)")
-                values[key] = None
-        elif key == "wheel_accel_limit_mps2":
-            values[key] = number(key, value)
-            if values[key] is not None and values[key] > MAX_WHEEL_ACCEL:
-                problems.append(f"{where}.{key}: {values[key]:g} m/s^2 is more than {MAX_WHEEL_ACCEL:g} m/s^2, not a "
-                                f"wheel's acceleration (it is in m/s^2, usually 0.5 to 5: cm/s^2 given?)")
-                values[key] = None
-        elif key == "correction_period_s":
-            values[key] = number(key, value)
-            if values[key] is not None and values[key] > MAX_CORRECTION_PERIOD_S:
-                problems.append(f"{where}.{key}: {values[key]:g} s is more than {MAX_CORRECTION_PERIOD_S:g} s between "
-                                f"two fixes (it is in seconds, usually 1 to 60: milliseconds given?; 0: no fix)")
+            if values[key] is not None and values[key] > limit:
+                problems.append(f"{where}.{key}: {values[key]:g} {unit} is more than {limit:g} {unit}, {what}")
                 values[key] = None
         elif key == "wheel_noise":
             values[key] = number(key, value, 0.0, 0.5)
