@@ -39,3 +39,63 @@ def test_the_latest_goal_of_the_action_status_is_the_robots_result(rclpy_context
     assert metrics["robots"] == [{"name": "robot1", "served_goal_result": "canceled"},
                                  {"name": "robot3", "served_goal_result": None}]
     assert add_goal_results({"robots": [{"name": "a"}]}, None)["robots"][0]["served_goal_result"] is None
+
+
+def test_a_refused_goal_counts_as_rejected_one_given_up_as_aborted(rclpy_context):
+    """Both end in the action state ABORTED; the monitor asks the action for the result and tells them apart by
+    its code (REJECTED: refused after acceptance, the way mrnav's goal server refuses a goal in an obstacle)."""
+    import time
+
+    from rclpy.action import ActionClient, ActionServer
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+
+    from mrnav_msgs.action import NavigateToPose
+    from mrnav_sim.launch.mission_monitor import MissionMonitor
+
+    codes = {"robot1": NavigateToPose.Result.REJECTED, "robot2": NavigateToPose.Result.ABORTED,
+             "robot3": NavigateToPose.Result.REACHED}
+    server_node = Node("fake_goal_server", context=rclpy_context)
+
+    def execute(handle, code):
+        result = NavigateToPose.Result()
+        result.code = code
+        handle.succeed() if code == NavigateToPose.Result.REACHED else handle.abort()
+        return result
+
+    servers = [ActionServer(server_node, NavigateToPose, f"/{n}/navigate_to_pose",
+                            lambda h, c=c: execute(h, c)) for n, c in codes.items()]
+    monitor = MissionMonitor(load_scenario(REPO / "config" / "paper_three_robots.yaml"), context=rclpy_context,
+                             goal_results=True)
+    ex = SingleThreadedExecutor(context=rclpy_context)
+    ex.add_node(server_node)
+    ex.add_node(monitor)
+    clients = {n: ActionClient(server_node, NavigateToPose, f"/{n}/navigate_to_pose") for n in codes}
+    try:
+        deadline = time.monotonic() + 60.0  # a hang guard, not a timing assertion
+        while not all(c.server_is_ready() for c in clients.values()) and time.monotonic() < deadline:
+            ex.spin_once(timeout_sec=0.05)
+        for c in clients.values():
+            c.send_goal_async(NavigateToPose.Goal())
+        want = {"robot1": "rejected", "robot2": "aborted", "robot3": "succeeded"}
+        while monitor.goal_results != want and time.monotonic() < deadline:
+            ex.spin_once(timeout_sec=0.05)
+        assert monitor.goal_results == want
+        # the result is asked for once per goal: later status messages of the same goal keep the answer
+        monitor._on_goal_status("robot1", _status_of(monitor, "robot1", GoalStatus.STATUS_ABORTED))
+        assert monitor.goal_results["robot1"] == "rejected"
+    finally:
+        ex.shutdown()
+        for s in servers:
+            s.destroy()
+        for c in clients.values():
+            c.destroy()
+        monitor.destroy_node()
+        server_node.destroy_node()
+
+
+def _status_of(monitor, robot, code):
+    """A status array with the robot's latest goal (by its uuid) in state ``code``."""
+    msg = _status((1000, code))
+    msg.status_list[0].goal_info.goal_id.uuid = list(monitor._latest_goal[robot])
+    return msg

@@ -80,4 +80,9 @@ def test_a_robot_whose_last_goal_served_was_canceled_says_so():
     assert lines[3].split()[:2] == ["robot1", "canceled"] and lines[4].split()[:2] == ["r2", "yes"]
     # and the verdict does not say that every robot reached its goal (it ended "every robot reached its goal")
     assert lines[-2] == ("MISSION COMPLETE: every robot reached the end of its last plan with no collision (the last "
-                         "goal served to robot1 was not reached: canceled or aborted)")
+                         "goal served to robot1 was not reached: canceled)")
+    # a refused last goal (the robot stands at the end of its plan before it) and one given up: named, each way once
+    robots = [dict(_robot(n), served_goal_result=how) for n, how in
+              (("a", "rejected"), ("b", "succeeded"), ("c", "aborted"), ("d", "rejected"))]
+    lines = summary_lines(_metrics(robots=robots), {}, [], {}, Path("o"))
+    assert lines[-2].endswith("(the last goal served to a, c, d was not reached: rejected or aborted)"), lines[-2]

@@ -113,12 +113,19 @@ class MissionMonitor(Node):
             self.create_subscription(FleetStep, topics.FLEET_STEP, self._on_step, topics.RECORD)
         self.create_subscription(SimStatus, topics.SIM_STATUS, self._on_sim_status, topics.STREAM)
         self.goal_results: dict[str, str] = {}  # robot -> how its latest goal served ended (goal_results only)
+        self._latest_goal: dict[str, bytes] = {}  # robot -> uuid of its latest goal in the action status
+        self._refused: dict[bytes, bool] = {}  # goal uuid -> refused (result code REJECTED); absent: not known yet
+        self._result_clients: dict = {}
         if goal_results:  # the goals served (--serve): each robot's action status, latched as action servers keep it
             from action_msgs.msg import GoalStatusArray
+            from mrnav_msgs.action import NavigateToPose
 
             for n in names:
-                self.create_subscription(GoalStatusArray, f"/{n}/{topics.NAVIGATE_ACTION}/_action/status",
+                action = f"/{n}/{topics.NAVIGATE_ACTION}/_action"
+                self.create_subscription(GoalStatusArray, f"{action}/status",
                                          lambda m, n=n: self._on_goal_status(n, m), topics.LATCHED)
+                self._result_clients[n] = self.create_client(NavigateToPose.Impl.GetResultService,
+                                                             f"{action}/get_result")
         self.start_client = self.create_client(Trigger, topics.SIM_START_SERVICE)
         self.realtime_client = self.create_client(SetBool, "/mrnav/sim/set_realtime")
         self.pause_client = self.create_client(Trigger, topics.SIM_PAUSE_SERVICE)
@@ -151,10 +158,40 @@ class MissionMonitor(Node):
         self.planner_progress = msg.data
 
     def _on_goal_status(self, name: str, msg) -> None:
-        """The state of the latest goal (by acceptance time) of an action status array (action_msgs)."""
-        if msg.status_list:
-            latest = max(msg.status_list, key=lambda g: time_seconds(g.goal_info.stamp))
-            self.goal_results[name] = GOAL_STATES.get(int(latest.status), "unknown")
+        """The state of the latest goal (by acceptance time) of an action status array (action_msgs).
+
+        A goal the server refused after accepting it (outside the map, in an obstacle, unreachable: the result's
+        code REJECTED) ends in the action state ABORTED, like one given up on the way; its result, asked for once
+        from the action's ``get_result`` service, tells the two apart, and such a goal counts as ``rejected``."""
+        if not msg.status_list:
+            return
+        latest = max(msg.status_list, key=lambda g: time_seconds(g.goal_info.stamp))
+        uuid = bytes(latest.goal_info.goal_id.uuid)
+        self._latest_goal[name] = uuid
+        state = GOAL_STATES.get(int(latest.status), "unknown")
+        if state == "aborted":
+            if self._refused.get(uuid):
+                state = "rejected"
+            elif uuid not in self._refused and name in self._result_clients:
+                self._ask_result(name, latest.goal_info.goal_id)
+        self.goal_results[name] = state
+
+    def _ask_result(self, name: str, goal_id) -> None:
+        client = self._result_clients[name]
+        uuid = bytes(goal_id.uuid)
+        self._refused[uuid] = False  # asked once; stays "aborted" unless the answer says refused
+        request = client.srv_type.Request()
+        request.goal_id = goal_id
+
+        def answered(future, name=name, uuid=uuid) -> None:
+            response = future.result()
+            if response is None or int(response.result.code) != response.result.REJECTED:
+                return
+            self._refused[uuid] = True
+            if self._latest_goal.get(name) == uuid and self.goal_results.get(name) == "aborted":
+                self.goal_results[name] = "rejected"
+
+        client.call_async(request).add_done_callback(answered)
 
     def _on_status(self, name: str, msg: ControllerStatus) -> None:
         self.status[name] = msg

@@ -73,10 +73,12 @@ def summary_lines(m: Mapping, delays: Mapping[str, Optional[float]], notes: Sequ
         lines.append("MISSION FAILED:")
         lines += [f"  {who}: {why}" for who, why in failures.items()]
     else:
-        short = [r["name"] for r in m["robots"] if r.get("served_goal_result") in ("canceled", "aborted")]
+        ended = {r["name"]: r.get("served_goal_result") for r in m["robots"]}
+        short = [n for n, how in ended.items() if how in ("canceled", "aborted", "rejected")]
         if short:  # they stand where their last plan ends, not at the goal last sent to them
+            hows = " or ".join(dict.fromkeys(ended[n] for n in short))
             lines.append(f"MISSION COMPLETE: every robot reached the end of its last plan with no collision (the last "
-                         f"goal served to {', '.join(short)} was not reached: canceled or aborted)")
+                         f"goal served to {', '.join(short)} was not reached: {hows})")
         else:
             lines.append("MISSION COMPLETE: every robot reached its goal with no collision")
     files = ["metrics.json", "<robot>.csv"] + (["figures"] if plots else []) + (["bag/"] if bag else [])
