@@ -36,7 +36,8 @@ from conftest import CONFIG, REPO
 
 PAPER = CONFIG / "paper_three_robots.yaml"
 METRIC_KEYS = {"scenario", "all_reached", "collisions", "min_robot_separation_m", "min_obstacle_clearance_m",
-               "sim_time_s", "wall_time_s", "real_time_factor", "makespan_s", "sum_of_costs_s", "robots"}
+               "sim_time_s", "wall_time_s", "real_time_factor", "makespan_s", "sum_of_costs_s", "robots",
+               "paused_wall_time_s"}
 ROBOT_KEYS = {"name", "reached_goal", "final_position_error_m", "max_abs_error_x_m", "max_abs_error_y_m",
               "max_abs_error_yaw_rad", "path_length_m", "planning_time_s", "max_abs_wheel_speed_mps",
               "missed_deadlines", "homing_steps", "arrival_time_s", "max_wheel_command_step_mps"}
@@ -232,6 +233,7 @@ def test_paper_mission_completes(paper_run, paper_scenario):
     assert metrics["min_robot_separation_m"] >= min_sep - 0.02
     assert metrics["min_obstacle_clearance_m"] > 0.0
     assert metrics["sim_time_s"] > 10 and metrics["wall_time_s"] > 0
+    assert 0.0 <= metrics["paused_wall_time_s"] <= metrics["wall_time_s"]  # the pause at OBSERVE_AT, if seen
     for r in metrics["robots"]:
         assert ROBOT_KEYS <= set(r)
         assert r["reached_goal"] is True

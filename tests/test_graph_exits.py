@@ -115,6 +115,9 @@ def test_timeout_expiring_ends_the_mission_with_exit_1(tmp_path, python_exe, ros
     assert metrics["all_reached"] is False
     if paused:
         assert metrics["sim_time_s"] == pytest.approx(0.5)
+        # the wall time is nearly all pause (0.5 s of lockstep take milliseconds), and the metrics say so
+        assert 0.5 * metrics["wall_time_s"] < metrics["paused_wall_time_s"] <= metrics["wall_time_s"], metrics
+        assert f"(of it {metrics['paused_wall_time_s']:.1f} s paused)" in out, out
 
 
 def test_planner_failure_ends_the_mission_with_exit_1(tmp_path, python_exe, ros_env, ros_domain_id):

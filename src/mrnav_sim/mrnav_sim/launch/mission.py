@@ -66,6 +66,7 @@ class Mission:
         self.notes: list[str] = []
         self.output_closed = False  # the launcher's standard output was closed by its reader (see _say)
         self.t_start_wall: Optional[float] = None
+        self.paused_wall = 0.0  # [s] of wall time after the start with simulated time paused (pause_at, a re-plan)
         self.t_end_wall: Optional[float] = None
         self.started_sim = False
         self.sim_time_end: Optional[float] = None  # simulated time when the mission ended (before --hold)
@@ -470,6 +471,7 @@ class Mission:
         orphaned_since: Optional[float] = None
         tty = sys.stdout.isatty()
         last_check, seen = -math.inf, None
+        paused_since: Optional[float] = None
         if self.recorder_thread is not None:
             self.recorder_thread.period = 0.5  # topics that appear during the mission are recorded too
         while not self.stop.requested:
@@ -481,6 +483,7 @@ class Mission:
             if monitor.status_count == seen and now - last_check < PROCESS_CHECK_PERIOD:
                 continue
             seen, last_check = monitor.status_count, now
+            paused_since = self._count_pause(monitor, paused_since, now)
             if not self._check_processes(procs, monitor):
                 break
             dead = self._dead_robots(procs)
@@ -523,6 +526,8 @@ class Mission:
         if self.stop.requested and "mission" not in self.failures:
             self.failures["mission"] = "interrupted (SIGINT/SIGTERM) before every robot reached its goal"
         self.t_end_wall = time.monotonic()
+        if paused_since is not None:
+            self.paused_wall += self.t_end_wall - paused_since
         self.sim_time_end = monitor.sim_time
         if len(monitor.goal_time) == len(names) and not self.failures and not self.args.realtime:
             # Lockstep: the mission ends at the step the last robot arrived (its command there is zero, so the
@@ -567,6 +572,14 @@ class Mission:
             robots.append(RobotProgress(n, monitor.progress(n), monitor.distance_to_goal(n, monitor.plan_end(n)), state))
         return progress_line(monitor.sim_time, monitor.sim_time / wall if wall > 0 else 0.0, robots,
                              self._paused(monitor))
+
+    def _count_pause(self, monitor: MissionMonitor, since: Optional[float], now: float) -> Optional[float]:
+        """Add a pause that ended to :attr:`paused_wall`; the wall time [s] a pause still going on began, or None."""
+        if self._paused(monitor):
+            return now if since is None else since
+        if since is not None:
+            self.paused_wall += now - since
+        return None
 
     def _paused(self, monitor: MissionMonitor) -> bool:
         """Simulated time stands still after the start (a pause_at pause, a pause for a re-plan)."""
@@ -640,9 +653,11 @@ class Mission:
                 self.notes.append(f"{n}: its last goal served was canceled; it is measured against where its last "
                                   f"plan ends, where it stopped")
             elif result == "aborted":
-                self.notes.append(f"{n}: its last goal served was aborted (refused, or given up on the way); it is "
-                                  f"measured against where its last plan ends: where it stopped, or where an earlier "
-                                  f"goal took it")
+                self.notes.append(f"{n}: its last goal served was aborted (given up on the way); it is measured "
+                                  f"against where its last plan ends, where it stopped")
+            elif result == "rejected":
+                self.notes.append(f"{n}: its last goal served was refused; it is measured against where its last "
+                                  f"plan ends, where an earlier goal took it")
         if self.task_runner is not None:
             from mrnav_sim.launch.task_list import task_metrics
 
@@ -677,6 +692,7 @@ class Mission:
         for name, tail in tracebacks.items():
             self.notes.append(f"traceback in {name}:\n{tail}")
         metrics["failures"] = dict(self.failures)
+        metrics["paused_wall_time_s"] = round(self.paused_wall, 3)
         metrics["node_exits"] = exits
         metrics["node_peak_rss_mb"] = {k: round(v, 1) for k, v in procs.last_peak_rss_mb.items()}
         metrics["node_cpu_s"] = {k: round(v, 2) for k, v in procs.last_cpu_s.items()}

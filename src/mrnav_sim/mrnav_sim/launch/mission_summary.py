@@ -60,6 +60,7 @@ def summary_lines(m: Mapping, delays: Mapping[str, Optional[float]], notes: Sequ
     rtf = m["real_time_factor"]
     lines.append(f"\nsimulated {m['sim_time_s']:.1f} s in {m['wall_time_s']:.1f} s wall"
                  + (f" (x{rtf:.1f} real time)" if rtf else "")
+                 + (f" (of it {paused:.1f} s paused)" if (paused := m.get("paused_wall_time_s") or 0.0) >= 0.05 else "")
                  + f"; min robot separation {'-' if sep is None else f'{sep:.3f} m'}"
                  + f", min obstacle clearance {'-' if clear is None else f'{clear:.3f} m'}"
                  + f", collisions {len(m['collisions'])}")
