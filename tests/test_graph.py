@@ -600,6 +600,17 @@ def test_hold_keeps_graph_alive_until_sigint(tmp_path, python_exe, ros_env, ros_
         rate = re.search(r"^average rate: (\d+\.\d{3})$", hz.stdout, flags=re.M)
         assert hz.returncode == 0 and rate, hz.stdout + hz.stderr
         assert 2.0 < float(rate.group(1)) < 30.0, hz.stdout  # about 10 Hz (load slows or bunches it)
+        # what the launcher tells another shell to export finds the graph: with the domain alone (the default
+        # discovery range, SUBNET) the ros2 CLI listed none of its topics
+        exports = re.search(r"'export (ROS_DOMAIN_ID=\d+ ROS_AUTOMATIC_DISCOVERY_RANGE=\w+)'", run.log.read_text())
+        assert exports, run.log.read_text()
+        shell = {k: v for k, v in ros_env.items() if not k.startswith("ROS_")}
+        shell.update(kv.split("=", 1) for kv in exports.group(1).split())
+        ros2 = Path(python_exe).parent / "ros2"
+        cmd = [str(ros2), "topic", "list", "--no-daemon", "--spin-time", "3"] if ros2.exists() else \
+            [python_exe, "-m", "mrnav_sim.inspect.cli", "topic", "list"]
+        listed = subprocess.run(cmd, env=shell, capture_output=True, text=True, timeout=60)
+        assert "/robot1/odom" in listed.stdout.split(), listed.stdout + listed.stderr
         pids = [node["pid"] for node in run.nodes().values()]
         run.proc.send_signal(signal.SIGINT)
         code = run.wait(ex, timeout=30)

@@ -573,6 +573,13 @@ class Mission:
         return progress_line(monitor.sim_time, monitor.sim_time / wall if wall > 0 else 0.0, robots,
                              self._paused(monitor))
 
+    def _shell_env(self) -> str:
+        """What another shell exports to see this graph: its domain and, since a participant with the default
+        discovery range (SUBNET) does not find one kept to LOCALHOST (the ros2 CLI listed none of its topics),
+        its discovery range."""
+        return (f"ROS_DOMAIN_ID={self.domain} "
+                f"ROS_AUTOMATIC_DISCOVERY_RANGE={os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE') or 'SUBNET'}")
+
     def _count_pause(self, monitor: MissionMonitor, since: Optional[float], now: float) -> Optional[float]:
         """Add a pause that ended to :attr:`paused_wall`; the wall time [s] a pause still going on began, or None."""
         if self._paused(monitor):
@@ -589,14 +596,15 @@ class Mission:
         serving = getattr(self.args, "serve", False) and not self.args.hold
         if serving:
             self._say("mrnav: mission over; serving goals (mrnav-goal --robot NAME X Y, or /<robot>/goal_pose), "
-                      f"pacing unchanged (in lockstep: real time while every robot is parked), "
-                      f"ROS_DOMAIN_ID={self.domain}. Ctrl-C ends.")
+                      f"pacing unchanged (in lockstep: real time while every robot is parked); in another shell "
+                      f"'export {self._shell_env()}'. Ctrl-C ends.")
         else:
             self._call(monitor.realtime_client, SetBool.Request(data=True), executor, 2.0)
             tool = Path(sys.executable).parent / "mrnav-topic"
-            self._say("mrnav: mission over; graph held in realtime with the robots parked. Inspect it with "
-                      f"'ROS_DOMAIN_ID={self.domain} {tool} topic list' or 'ros2 topic echo' on that domain. "
-                      "Ctrl-C ends.")
+            ros2 = Path(sys.executable).parent / "ros2"
+            self._say("mrnav: mission over; graph held in realtime with the robots parked. Inspect it from another "
+                      f"shell after 'export {self._shell_env()}' with '{tool} topic list'"
+                      + (f" or '{ros2} topic echo /robot1/odom'" if ros2.exists() else "") + ". Ctrl-C ends.")
         last_print, was_moving = time.monotonic(), False
         while not self.stop.requested:
             executor.spin_once(timeout_sec=0.1)
