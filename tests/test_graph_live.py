@@ -347,6 +347,9 @@ def test_task_list_two_tasks_per_robot(tmp_path, python_exe, ros_env, ros_domain
     assert code == 0, run.stdout
     metrics = json.loads((run.out / "metrics.json").read_text())
     assert metrics["collisions"] == [] and metrics["all_reached"] is True
+    # the last progress line is at the time the results end (the last task's end), not at a later step
+    last = re.findall(r"^(?:mrnav: )?t = +(\d+\.\d) s", run.stdout, flags=re.M)[-1]
+    assert last == f"{metrics['sim_time_s']:.1f}", (last, run.stdout)
     got = metrics["tasks"]
     assert [t["index"] for t in got] == list(range(len(tasks)))
     for t, spec in zip(got, tasks):

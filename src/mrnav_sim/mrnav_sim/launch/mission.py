@@ -520,9 +520,6 @@ class Mission:
                 last_print = now
                 line = self._progress_line(monitor, dead)
                 self._say(line) if not tty else print("\r" + line, end="", flush=True)
-        if not self.args.quiet:  # the state it ended in, not the last half second's
-            line = self._progress_line(monitor, self._dead_robots(procs))
-            self._say(line) if not tty else print("\r" + line, flush=True)
         if self.stop.requested and "mission" not in self.failures:
             self.failures["mission"] = "interrupted (SIGINT/SIGTERM) before every robot reached its goal"
         self.t_end_wall = time.monotonic()
@@ -546,6 +543,9 @@ class Mission:
                 executor.spin_once(timeout_sec=0.01)
             last = max(monitor.last_moving_step(n) for n in names) + 1
             self.sim_time_end = min(max(last * self.scenario.sample_time, tasks_end or 0.0), monitor.logged_until)
+        if not self.args.quiet:  # the state it ended in, not the last half second's, at the time the results say
+            line = self._progress_line(monitor, self._dead_robots(procs), self.sim_time_end, self.t_end_wall)
+            self._say(line) if not tty else print("\r" + line, flush=True)
         for n in names:
             if monitor.state_of(n) == FAULT:
                 self.failures.setdefault(n, f"controller FAULT: {monitor.status[n].message}")
@@ -556,9 +556,13 @@ class Mission:
         return {r for p in procs.procs if p.returncode() is not None
                 for r in (p.spec.robots or ((p.spec.robot,) if p.spec.robot else ()))}
 
-    def _progress_line(self, monitor: MissionMonitor, dead: set = frozenset()) -> str:
-        """The progress line; ``dead``: robots whose controller's process has ended (their last status is stale)."""
-        wall = time.monotonic() - (self.t_start_wall or time.monotonic())
+    def _progress_line(self, monitor: MissionMonitor, dead: set = frozenset(), sim_time: Optional[float] = None,
+                       wall_now: Optional[float] = None) -> str:
+        """The progress line; ``dead``: robots whose controller's process has ended (their last status is stale);
+        ``sim_time`` [s] and ``wall_now`` (a time.monotonic() reading) in place of the latest (the mission's end)."""
+        now = time.monotonic() if wall_now is None else wall_now
+        wall = now - (self.t_start_wall or now)
+        sim_time = monitor.sim_time if sim_time is None else sim_time
         robots = []
         for n in self.scenario.robot_names:
             msg = monitor.status.get(n)
@@ -570,7 +574,7 @@ class Mission:
             state = shown_state(STATE_NAMES.get(msg.state, "?"), monitor.status_stamp(n), monitor.plan_received(n)) \
                 if msg else "no status"
             robots.append(RobotProgress(n, monitor.progress(n), monitor.distance_to_goal(n, monitor.plan_end(n)), state))
-        return progress_line(monitor.sim_time, monitor.sim_time / wall if wall > 0 else 0.0, robots,
+        return progress_line(sim_time, sim_time / wall if wall > 0 else 0.0, robots,
                              self._paused(monitor))
 
     def _shell_env(self) -> str:
