@@ -249,6 +249,25 @@ def test_pose_variance_is_the_spread_of_the_estimate_and_restarts_at_a_fix():
     assert np.all(before_fix[0] > var[0])  # 1.9 s of walk then, 1.4 s now
 
 
+def test_twist_variance_is_the_spread_of_the_encoders_twist_about_the_ground_motion():
+    n, sigma = 20000, 0.05
+    act = Actuators(n, T, noise=sigma, rng=np.random.default_rng(9))
+    cmds = np.tile([0.2, 0.4], (n, 1))
+    ground = act.apply(cmds)
+    v_enc, w_enc = (act.wheels.sum(axis=1) / 2, (act.wheels[:, 1] - act.wheels[:, 0]) / P.wheel_base)
+    v_gnd, w_gnd = (ground.sum(axis=1) / 2, (ground[:, 1] - ground[:, 0]) / P.wheel_base)
+    var = act.twist_variance(P.wheel_base)
+    assert var.shape == (n, 2)
+    np.testing.assert_allclose(var[0], [sigma ** 2 * 0.2 / 4, sigma ** 2 * 0.2 / P.wheel_base ** 2], rtol=1e-12)
+    np.testing.assert_allclose([np.var(v_gnd - v_enc), np.var(w_gnd - w_enc)], var[0], rtol=0.05)
+    # the fleet's: the same, and None where no wheel is noisy (the slip bias alone is no spread)
+    fleet = FleetSimulator(["a"], np.zeros((1, 3)), P, T, disturbances=Disturbances(seed=1, wheel_noise=sigma))
+    fleet.advance(np.array([[0.2, 0.4]]))
+    np.testing.assert_allclose(fleet.twist_variance(), var[:1], rtol=1e-12)
+    biased = FleetSimulator(["a"], np.zeros((1, 3)), P, T, disturbances=Disturbances(seed=1, wheel_slip_bias=(0.02, 0.0)))
+    assert biased.twist_variance() is None and FleetSimulator(["a"], np.zeros((1, 3)), P, T).twist_variance() is None
+
+
 def test_fleet_keeps_the_true_pose_and_reports_the_estimate():
     d = Disturbances(seed=1, odom_drift=OdomDrift(0.01, 0.01))
     fleet = FleetSimulator(["a", "b"], np.zeros((2, 3)), P, T, disturbances=d)

@@ -41,8 +41,11 @@ def test_odometry_drifts_while_ground_truth_and_step_records_keep_the_true_pose(
     covariance: dict[int, np.ndarray] = {}  # the odometry's pose covariance (6 x 6) by step
     truth_covariance = []
 
+    twist_covariance = []
+
     def on_odom(msg: Odometry) -> None:
         covariance[round(time_seconds(msg.header.stamp) / T)] = np.array(msg.pose.covariance).reshape(6, 6)
+        twist_covariance.append(np.any(np.array(msg.twist.covariance)))
 
     driver.create_subscription(Odometry, f"/rover/{topics.ODOM}", on_odom, topics.STREAM)
     tf_poses: dict[int, np.ndarray] = {}  # /tf's map -> rover/base_link by step
@@ -86,6 +89,7 @@ def test_odometry_drifts_while_ground_truth_and_step_records_keep_the_true_pose(
         expected[0, 0] = expected[1, 1] = 0.05 ** 2 * k * T
         expected[5, 5] = 0.02 ** 2 * k * T
         np.testing.assert_allclose(covariance[k], expected, rtol=1e-9, atol=1e-15)
+    assert twist_covariance and not any(twist_covariance)  # no wheel noise: the encoders' twist is the motion
     # /tf places the robot where its odometry says (the estimate a localisation would give), not at the truth.
     on_both = sorted(set(tf_poses) & set(odom) & set(truth) - {0})
     assert len(on_both) >= 40
@@ -146,3 +150,37 @@ def test_tf_message_is_the_type_tf2_listeners_of_jazzy_read(rclpy_context):
         assert str(info.topic_type_hash) == JAZZY_TF_MESSAGE_HASH
     finally:
         node.destroy_node()
+
+
+def test_odometry_twist_covariance_is_the_wheel_noises(rclpy_context, python_exe, ros_env, tmp_path):
+    """With wheel noise the encoders' twist (what /odom reports) is off the ground's motion by sigma w per wheel:
+    ``twist.covariance`` carries that variance, sigma^2 (w_l^2 + w_r^2) / 4 and / b^2, the rest 0."""
+    from mrnav_sim.model.scenario import load_scenario
+
+    sigma = 0.05
+    doc = {"name": "one-robot", "workspace": {"xmin": 0.0, "ymin": 0.0, "xmax": 10.0, "ymax": 10.0},
+           "sample_time": T, "robots": [{"name": "rover", "start": [2.0, 3.0, 0.5], "goal": [8.0, 8.0]}],
+           "disturbances": {"seed": 4, "wheel_noise": sigma}}
+    path = tmp_path / "noisy.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    base = load_scenario(path).robot.wheel_base
+    driver = Driver(rclpy_context)
+    twist: dict[int, np.ndarray] = {}
+    driver.create_subscription(Odometry, f"/rover/{topics.ODOM}", lambda msg: twist.__setitem__(
+        round(time_seconds(msg.header.stamp) / T), np.array(msg.twist.covariance).reshape(6, 6)), topics.STREAM)
+    driver.command = (0.2, 0.4)
+    ex = make_executor(rclpy_context, driver)
+    sim = start_sim(python_exe, ros_env, path, tmp_path, driver, ex, max_sim_time=1.0)
+    try:
+        spin_until(ex, lambda: driver.last_stamp() >= 1.0 - 1e-9 and max(twist, default=0) >= 10, 60,
+                   "1 s of odometry")
+    finally:
+        code = sim.stop()
+    assert code == 0, sim.output()
+    expected = np.zeros((6, 6))
+    expected[0, 0] = sigma ** 2 * (0.2 ** 2 + 0.4 ** 2) / 4
+    expected[5, 5] = sigma ** 2 * (0.2 ** 2 + 0.4 ** 2) / base ** 2
+    driven = [k for k in twist if k >= 3]  # the command of step k - 1 is on the wheels (no lag configured)
+    assert len(driven) >= 5
+    for k in driven:
+        np.testing.assert_allclose(twist[k], expected, rtol=1e-9, atol=1e-15)

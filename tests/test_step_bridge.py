@@ -56,19 +56,23 @@ def test_odometry_batch_carries_each_sample_exactly():
 
 def test_odometry_batch_carries_the_pose_variances_and_clears_a_reused_message():
     sent = [_odometry("robot1", 1.0, (1.0, 2.0, 0.5), 0.2, 0.1), _odometry("robot2", 1.0, (3.0, 4.0, -0.5), 0.0, 0.0)]
-    for msg, var in zip(sent, ([4e-6, 4e-6, 9e-6], [1e-6, 2e-6, 3e-6])):
+    for msg, var, twist in zip(sent, ([4e-6, 4e-6, 9e-6], [1e-6, 2e-6, 3e-6]), ([2e-5, 5e-4], [0.0, 0.0])):
         SimNode._fill_covariance(msg, var)
+        SimNode._fill_twist_covariance(msg, twist)
     rows = OdometryCodec.Rows()
     for msg in sent:
         rows.add(msg.child_frame_id.split("/")[0], msg)
     batch = _over_the_wire(rows.message())
-    assert list(batch.var_yaw) == [9e-6, 3e-6]
+    assert list(batch.var_yaw) == [9e-6, 3e-6] and list(batch.var_omega) == [5e-4, 0.0]
+    assert OdometryCodec.fill(OdometryCodec.new_message("robot1"), batch, 0) == sent[0]  # twist covariance too
     reused = OdometryCodec.new_message("robot2")
     assert OdometryCodec.fill(reused, batch, 1) == sent[1]  # the whole 6 x 6 covariance included
     rows.clear()
     rows.add("robot2", _odometry("robot2", 1.1, (3.0, 4.0, -0.5), 0.0, 0.0))  # exact odometry again
     exact = _over_the_wire(rows.message())
     assert all(v == 0.0 for v in OdometryCodec.fill(reused, exact, 0).pose.covariance)
+    assert all(v == 0.0 for v in OdometryCodec.fill(OdometryCodec.fill(OdometryCodec.new_message("robot1"), batch, 0),
+                                                    exact, 0).twist.covariance)
 
 
 def test_a_refilled_odometry_gets_a_new_stamp_object():

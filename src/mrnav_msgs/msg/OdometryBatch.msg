@@ -3,7 +3,7 @@
 # simulator on one host, controllers on another) instead of one /<robot>/odom message per robot.
 # Published on /mrnav/bridge/odom (reliable, volatile, depth 100); the receiving bridge hands each row to
 # the robot's controller as the nav_msgs/Odometry the simulator published (frame "map", child
-# "<robot>/base_link", position z, orientation x and y, the other twist components 0, the pose covariance 0 but for the variances below).
+# "<robot>/base_link", position z, orientation x and y, the other twist components 0, the pose and twist covariances 0 but for the variances below).
 # Array fields are indexed like robot_names.
 
 # header.stamp: the newest row's stamp; header.frame_id: "map".
@@ -25,3 +25,6 @@ float64[] omega
 float64[] var_x
 float64[] var_y
 float64[] var_yaw
+# twist.covariance's diagonal: linear x [(m/s)^2] (index 0), angular z [(rad/s)^2] (index 35); 0 without wheel noise.
+float64[] var_v
+float64[] var_omega

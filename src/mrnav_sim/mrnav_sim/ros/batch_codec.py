@@ -37,7 +37,8 @@ class OdometryCodec:
     batch_type = OdometryBatch
 
     class Rows:
-        __slots__ = ("robots", "sec", "nanosec", "x", "y", "qz", "qw", "v", "omega", "var_x", "var_y", "var_yaw")
+        __slots__ = ("robots", "sec", "nanosec", "x", "y", "qz", "qw", "v", "omega", "var_x", "var_y", "var_yaw", "var_v",
+                     "var_omega")
 
         def __init__(self) -> None:
             self.clear()
@@ -46,6 +47,7 @@ class OdometryCodec:
             self.robots, self.sec, self.nanosec = [], [], []
             self.x, self.y, self.qz, self.qw, self.v, self.omega = [], [], [], [], [], []
             self.var_x, self.var_y, self.var_yaw = [], [], []
+            self.var_v, self.var_omega = [], []
 
         def __len__(self) -> int:
             return len(self.robots)
@@ -65,6 +67,9 @@ class OdometryCodec:
             self.var_x.append(float(cov[0]))
             self.var_y.append(float(cov[7]))
             self.var_yaw.append(float(cov[35]))
+            cov = msg.twist.covariance
+            self.var_v.append(float(cov[0]))
+            self.var_omega.append(float(cov[35]))
 
         def message(self) -> OdometryBatch:
             batch = OdometryBatch()
@@ -76,6 +81,7 @@ class OdometryCodec:
             batch.x, batch.y, batch.qz, batch.qw, batch.v, batch.omega = (self.x, self.y, self.qz, self.qw,
                                                                             self.v, self.omega)
             batch.var_x, batch.var_y, batch.var_yaw = self.var_x, self.var_y, self.var_yaw
+            batch.var_v, batch.var_omega = self.var_v, self.var_omega
             return batch
 
     @staticmethod
@@ -101,6 +107,8 @@ class OdometryCodec:
         msg.twist.twist.angular.z = batch.omega[j]
         cov = msg.pose.covariance
         cov[0], cov[7], cov[35] = batch.var_x[j], batch.var_y[j], batch.var_yaw[j]
+        cov = msg.twist.covariance
+        cov[0], cov[35] = batch.var_v[j], batch.var_omega[j]
         return msg
 
 

@@ -319,6 +319,14 @@ class Actuators:
         slip = 1.0 + self.bias + self.noise[:, None] * self.rng.standard_normal((self.n, 2))
         return self.wheels * slip
 
+    def twist_variance(self, wheel_base: float) -> np.ndarray:
+        """(N, 2) variance [(m/s)^2, (rad/s)^2] of the encoders' linear speed and yaw rate (from :attr:`wheels`)
+        about the ground's, as the wheel noise makes it: ``sigma^2 (w_l^2 + w_r^2) / 4`` and
+        ``sigma^2 (w_l^2 + w_r^2) / b^2`` (b the wheel base [m]). The slip bias, a constant error a calibration
+        takes out, is not part of it."""
+        power = self.noise ** 2 * np.einsum("ij,ij->i", self.wheels, self.wheels)
+        return np.column_stack([0.25 * power, power / wheel_base ** 2])
+
 
 class Odometry:
     """Drifting, noisy pose estimate of N robots with optional periodic correction (step 5).

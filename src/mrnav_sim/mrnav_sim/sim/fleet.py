@@ -148,6 +148,13 @@ class FleetSimulator:
         :meth:`mrnav_sim.sim.disturbances.Odometry.pose_variance`); None when the odometry is exact."""
         return None if self.odometry is None else self.odometry.pose_variance()
 
+    def twist_variance(self) -> Optional[np.ndarray]:
+        """(N, 2) variance [(m/s)^2, (rad/s)^2] of :meth:`velocities` about the ground's motion (the wheel noise's,
+        :meth:`mrnav_sim.sim.disturbances.Actuators.twist_variance`); None without wheel noise."""
+        if self.actuators is None or not np.any(self.actuators.noise > 0):
+            return None
+        return self.actuators.twist_variance(self.params.wheel_base)
+
     def set_yaw(self, i: int, yaw: float) -> None:
         """Set robot ``i``'s heading [rad] before the start (true pose and estimate)."""
         self.state[i, 2] = yaw

@@ -441,6 +441,8 @@ class SimNode(Node):
             v, omega, estimate = v.tolist(), omega.tolist(), fleet.estimate.tolist()
             variance = fleet.pose_variance()  # None: exact odometry, the covariances stay 0
             variance = None if variance is None else variance.tolist()
+            twist_variance = fleet.twist_variance()  # None: no wheel noise, the encoders' twist is the motion
+            twist_variance = None if twist_variance is None else twist_variance.tolist()
             for i, odom in enumerate(self._odom_msgs):
                 if only is not None and not only[i]:
                     continue
@@ -448,6 +450,8 @@ class SimNode(Node):
                 self._fill(odom, stamp, estimate[i], v[i], omega[i])
                 if variance is not None:
                     self._fill_covariance(odom, variance[i])
+                if twist_variance is not None:
+                    self._fill_twist_covariance(odom, twist_variance[i])
                 self.odom_pubs[i].publish(odom)
                 if not republish and self._truth_listeners[i].count():
                     truth = self._fill(self._truth_msgs[i], stamp, fleet.state[i].tolist(), v[i], omega[i])
@@ -478,6 +482,13 @@ class SimNode(Node):
         ``pose.covariance`` (row-major 6 x 6 over x, y, z, roll, pitch, yaw; z, roll and pitch are exact, 0)."""
         cov = odom.pose.covariance
         cov[0], cov[7], cov[35] = variance
+
+    @staticmethod
+    def _fill_twist_covariance(odom: Odometry, variance: list) -> None:
+        """Write the variances ``[v, omega]`` [(m/s)^2, (rad/s)^2] of the encoders' twist into the diagonal of
+        ``twist.covariance`` (indices 0 and 35; the other components are exact for a differential drive, 0)."""
+        cov = odom.twist.covariance
+        cov[0], cov[35] = variance
 
     @staticmethod
     def _fill(odom: Odometry, stamp, pose: list, v: float, omega: float) -> Odometry:
