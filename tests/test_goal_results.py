@@ -99,3 +99,33 @@ def _status_of(monitor, robot, code):
     msg = _status((1000, code))
     msg.status_list[0].goal_info.goal_id.uuid = list(monitor._latest_goal[robot])
     return msg
+
+
+def test_a_plan_after_the_last_action_goal_ended_supersedes_its_result(rclpy_context):
+    """A goal through /<robot>/goal_pose has no action status: the plan it brings, after the action goal ended,
+    says the action's result is no longer how the robot's run ended (a refused goal, then a goal_pose that was
+    reached, read "aborted" and "not reached")."""
+    from nav_msgs.msg import Path
+
+    from mrnav_sim.launch.mission_monitor import MissionMonitor
+
+    monitor = MissionMonitor(load_scenario(REPO / "config" / "paper_three_robots.yaml"), context=rclpy_context,
+                             goal_results=True)
+    try:
+        # robot1: its goal's plan came while it drove (before the end): its result stands
+        monitor._on_goal_status("robot1", _status((5, GoalStatus.STATUS_EXECUTING)))
+        monitor._on_plan("robot1", Path())
+        monitor._on_goal_status("robot1", _status((5, GoalStatus.STATUS_SUCCEEDED)))
+        # robot2: its goal ended, then another plan came (a goal_pose goal)
+        monitor._on_goal_status("robot2", _status((5, GoalStatus.STATUS_ABORTED)))
+        monitor._on_plan("robot2", Path())
+        # robot3: a plan, then a newer action goal that ended: the newer goal's result stands
+        monitor._on_goal_status("robot3", _status((5, GoalStatus.STATUS_SUCCEEDED)))
+        monitor._on_plan("robot3", Path())
+        newer = _status((9, GoalStatus.STATUS_CANCELED))
+        newer.status_list[0].goal_info.goal_id.uuid = [7] * 16
+        monitor._on_goal_status("robot3", newer)
+        assert monitor.served_results() == {"robot1": "succeeded", "robot2": "superseded", "robot3": "canceled"}
+        assert monitor.goal_results["robot2"] == "aborted"  # what the action said is kept
+    finally:
+        monitor.destroy_node()

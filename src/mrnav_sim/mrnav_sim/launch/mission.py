@@ -658,7 +658,7 @@ class Mission:
         self._scored = scored
         metrics = mission_metrics(scored, logs, reached, plan_report, monitor.missed(), sim_time,
                                   max(wall, 0.0), homing)
-        self._goal_results = dict(monitor.goal_results)
+        self._goal_results = monitor.served_results()
         add_goal_results(metrics, self._goal_results)
         for n, result in self._goal_results.items():  # measured against where it stopped: say so
             if result == "canceled":

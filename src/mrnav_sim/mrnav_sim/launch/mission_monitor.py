@@ -53,6 +53,7 @@ def announced_robots(idents) -> set[str]:
 
 GOAL_STATES = {1: "accepted", 2: "executing", 3: "canceling", 4: "succeeded", 5: "canceled", 6: "aborted"}
 """action_msgs/msg/GoalStatus codes by name."""
+TERMINAL_STATES = ("succeeded", "canceled", "aborted")
 
 
 class MissionMonitor(Node):
@@ -116,6 +117,8 @@ class MissionMonitor(Node):
         self._latest_goal: dict[str, bytes] = {}  # robot -> uuid of its latest goal in the action status
         self._refused: dict[bytes, bool] = {}  # goal uuid -> refused (result code REJECTED); absent: not known yet
         self._result_clients: dict = {}
+        self._goal_ended: dict[str, tuple[bytes, float]] = {}  # robot -> (uuid, wall time) its latest goal ended
+        self.plan_received_wall: dict[str, float] = {}  # robot -> time.monotonic() its latest plan came
         if goal_results:  # the goals served (--serve): each robot's action status, latched as action servers keep it
             from action_msgs.msg import GoalStatusArray
             from mrnav_msgs.action import NavigateToPose
@@ -149,6 +152,7 @@ class MissionMonitor(Node):
     def _on_plan(self, name: str, msg: Path) -> None:
         self.plans[name] = msg
         self.plan_received_s[name] = self.sim_time
+        self.plan_received_wall[name] = time.monotonic()
         if msg.poses:
             _, t, xy, yaw = path_arrays(msg)
             self.plan_spans[name] = float(t[-1] - t[0])
@@ -169,12 +173,26 @@ class MissionMonitor(Node):
         uuid = bytes(latest.goal_info.goal_id.uuid)
         self._latest_goal[name] = uuid
         state = GOAL_STATES.get(int(latest.status), "unknown")
+        if state in TERMINAL_STATES and self._goal_ended.get(name, (None,))[0] != uuid:
+            self._goal_ended[name] = (uuid, time.monotonic())
         if state == "aborted":
             if self._refused.get(uuid):
                 state = "rejected"
             elif uuid not in self._refused and name in self._result_clients:
                 self._ask_result(name, latest.goal_info.goal_id)
         self.goal_results[name] = state
+
+    def served_results(self) -> dict[str, str]:
+        """:attr:`goal_results`, with ``superseded`` where a plan came after the robot's latest action goal ended: a
+        goal through ``/<robot>/goal_pose`` (which has no action status) or a re-plan took the robot on from there,
+        so the action's result is not how the robot's run ended."""
+        out = dict(self.goal_results)
+        for name in out:
+            ended = self._goal_ended.get(name)
+            if ended is not None and ended[0] == self._latest_goal.get(name) \
+                    and self.plan_received_wall.get(name, -math.inf) > ended[1]:
+                out[name] = "superseded"
+        return out
 
     def _ask_result(self, name: str, goal_id) -> None:
         client = self._result_clients[name]
