@@ -52,3 +52,7 @@ def test_a_paused_run_says_so_first_and_how_to_resume():
     line = progress_line(5.0, 1.2, robots, paused=True)
     assert line.startswith("t =    5.0 s  x  1.2 real time | PAUSED (service call /mrnav/sim/start resumes) | robot1")
     assert "PAUSED" not in progress_line(5.0, 1.2, robots)
+    # a pause of a moment (a live re-plan pauses and resumes by itself) does not tell the user to resume it
+    brief = progress_line(5.0, 1.2, robots, paused=True, paused_for=0.3)
+    assert "PAUSED" not in brief and "real time | paused | robot1" in brief
+    assert "PAUSED (service call" in progress_line(5.0, 1.2, robots, paused=True, paused_for=2.5)

@@ -67,6 +67,7 @@ class Mission:
         self.output_closed = False  # the launcher's standard output was closed by its reader (see _say)
         self.t_start_wall: Optional[float] = None
         self.paused_wall = 0.0  # [s] of wall time after the start with simulated time paused (pause_at, a re-plan)
+        self._pause_seen: Optional[float] = None  # time.monotonic() the progress line first saw the current pause
         self.t_end_wall: Optional[float] = None
         self.started_sim = False
         self.sim_time_end: Optional[float] = None  # simulated time when the mission ended (before --hold)
@@ -574,8 +575,13 @@ class Mission:
             state = shown_state(STATE_NAMES.get(msg.state, "?"), monitor.status_stamp(n), monitor.plan_received(n)) \
                 if msg else "no status"
             robots.append(RobotProgress(n, monitor.progress(n), monitor.distance_to_goal(n, monitor.plan_end(n)), state))
-        return progress_line(sim_time, sim_time / wall if wall > 0 else 0.0, robots,
-                             self._paused(monitor))
+        paused = self._paused(monitor)
+        if not paused:
+            self._pause_seen = None
+        elif self._pause_seen is None:
+            self._pause_seen = now
+        return progress_line(sim_time, sim_time / wall if wall > 0 else 0.0, robots, paused,
+                             now - (self._pause_seen or now))
 
     def _shell_env(self) -> str:
         """What another shell exports to see this graph: its domain and, since a participant with the default

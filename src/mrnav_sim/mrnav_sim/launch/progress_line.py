@@ -53,12 +53,22 @@ class RobotProgress:
     state: str                    # the controller state's name ("tracking", "goal reached", "no status", ...)
 
 
-def progress_line(sim_time: float, real_time_factor: float, robots: Sequence[RobotProgress], paused: bool = False
-                  ) -> str:
+PAUSE_HINT_AFTER_S = 2.0
+"""[s] of wall time paused after which the progress line says how to resume: a live re-plan pauses simulated time
+for as long as it plans (milliseconds to a second or so) and resumes it itself, a ``pause_at`` pause waits for the
+user."""
+
+
+def progress_line(sim_time: float, real_time_factor: float, robots: Sequence[RobotProgress], paused: bool = False,
+                  paused_for: float = math.inf) -> str:
     """``t = <sim_time> s  x<factor> real time | ...``: every robot, or a fleet's summary (see the module);
-    ``paused``: simulated time stands still after the start (``pause_at``, a pause for a re-plan), said first."""
-    head = f"t = {sim_time:6.1f} s  x{real_time_factor:5.1f} real time | " + (
-        "PAUSED (service call /mrnav/sim/start resumes) | " if paused else "")
+    ``paused``: simulated time stands still after the start (``pause_at``, a pause for a re-plan), said first, with
+    how to resume once it has lasted ``paused_for`` >= :data:`PAUSE_HINT_AFTER_S` seconds of wall time."""
+    pause = ""
+    if paused:
+        pause = "PAUSED (service call /mrnav/sim/start resumes) | " if paused_for >= PAUSE_HINT_AFTER_S else \
+            "paused | "
+    head = f"t = {sim_time:6.1f} s  x{real_time_factor:5.1f} real time | " + pause
     if len(robots) <= PER_ROBOT_UP_TO:
         return head + " | ".join(
             f"{r.name} {'  -' if r.progress is None else f'{100 * r.progress:3.0f}%'} {r.distance_to_goal:5.2f} m "
