@@ -13,10 +13,16 @@ def test_rejected_goal_shows_the_reason_without_a_final_error():
 
 def test_driven_goals_show_the_final_error_in_cm():
     assert result_line(0, "", 0.00004) == "result: reached (final position error 0.00 cm)"
-    assert result_line(2, "canceled by the client", 0.5) == \
-        "result: canceled: canceled by the client (final position error 50.00 cm)"
+    # a goal given up on the way left the robot where it stopped: how far from the goal, not a "final error"
+    assert result_line(2, "canceled by the client", 3.0664) == \
+        "result: canceled: canceled by the client (stopped 3.07 m from the goal)"
+    assert result_line(3, "robot stopped: watchdog", 0.5) == "result: aborted: robot stopped: watchdog (stopped 0.50 m " \
+        "from the goal)"
     assert result_line(3, "preempted by a newer goal", math.nan) == "result: aborted: preempted by a newer goal"
     assert result_line(7, "", 0.01) == "result: code 7 (final position error 1.00 cm)"
+    # a goal with a yaw, reached: its heading error too
+    assert result_line(0, "", 0.0002, -0.01234) == \
+        "result: reached (final position error 0.02 cm, heading error -0.0123 rad)"
 
 
 def test_a_goal_without_a_yaw_has_an_all_zero_orientation_and_one_with_a_yaw_its_heading():
@@ -43,3 +49,18 @@ def test_a_reader_that_goes_away_ends_the_output_not_the_command(python_exe):
                           timeout=120)
     assert proc.stdout.splitlines() == ["feedback line 0", "feedback line 1"]
     assert "still here" in proc.stderr and "Traceback" not in proc.stderr and "BrokenPipe" not in proc.stderr
+
+
+def test_feedback_lines_before_and_after_a_cancel():
+    """After Ctrl-C the server's time left is the stop's: the line says the robot stops, and how far from the goal
+    (it read "3.141 m to go, about 1.0 s left", two targets in one line)."""
+    from mrnav_msgs.action import NavigateToPose
+    from mrnav_planner.goal import feedback_line
+
+    f = NavigateToPose.Feedback()
+    f.current_pose.pose.position.x, f.current_pose.pose.position.y = 1.5, 2.25
+    f.distance_remaining, f.estimated_time_remaining, f.navigation_time = 3.1414, 1.04, 12.0
+    assert feedback_line("robot1", f) == ("feedback: robot1 at (1.500, 2.250) m, 3.141 m to go, about 1.0 s left "
+                                          "(t = 12.0 s since accepted)")
+    assert feedback_line("robot1", f, canceling=True) == (
+        "feedback: robot1 at (1.500, 2.250) m, stopping (canceled) 3.141 m from the goal, the stop over in about 1.0 s")

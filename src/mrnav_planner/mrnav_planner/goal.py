@@ -29,17 +29,35 @@ EPILOG = ("exit codes: 0 reached (with --no-wait: planned), 1 canceled or aborte
 CODE_NAMES = {0: "reached", 1: "rejected", 2: "canceled", 3: "aborted"}
 
 
-def result_line(code: int, reason: str, final_position_error: float) -> str:
+def result_line(code: int, reason: str, final_position_error: float, heading_error: Optional[float] = None) -> str:
     """The ``result: ...`` line of a finished goal.
 
-    ``final_position_error`` [m] is shown for a goal the robot drove to (reached, canceled, aborted);
-    a rejected goal never moved the robot, so its distance to the refused goal is left out.
+    ``final_position_error`` [m], the robot's distance to the goal at the end: a reached goal's final position
+    error [cm], and how far from the goal a canceled or aborted one left the robot [m] (it stopped on the way, so
+    it is no error of the tracking); a rejected goal never moved the robot, so its distance is left out.
+    ``heading_error`` [rad] (final heading minus the goal's yaw, for a goal with a yaw) is shown for a reached goal.
     """
     what = CODE_NAMES.get(int(code), f"code {code}")
     line = f"result: {what}" + (f": {reason}" if reason else "")
-    if int(code) != 1 and math.isfinite(final_position_error):
-        line += f" (final position error {100 * final_position_error:.2f} cm)"
+    if int(code) in (2, 3) and math.isfinite(final_position_error):
+        line += f" (stopped {final_position_error:.2f} m from the goal)"
+    elif int(code) != 1 and math.isfinite(final_position_error):
+        line += f" (final position error {100 * final_position_error:.2f} cm"
+        if int(code) == 0 and heading_error is not None and math.isfinite(heading_error):
+            line += f", heading error {heading_error:.4f} rad"
+        line += ")"
     return line
+
+
+def feedback_line(robot: str, f: "NavigateToPose.Feedback", canceling: bool = False) -> str:
+    """The ``feedback: ...`` line of a feedback message ``f``; ``canceling``: the cancel was sent, the robot stops
+    on the way, and the server's time left is then the stop's, not the way to the goal's."""
+    p = f.current_pose.pose.position
+    if canceling:
+        return (f"feedback: {robot} at ({p.x:.3f}, {p.y:.3f}) m, stopping (canceled) {f.distance_remaining:.3f} m "
+                f"from the goal, the stop over in about {max(f.estimated_time_remaining, 0.0):.1f} s")
+    return (f"feedback: {robot} at ({p.x:.3f}, {p.y:.3f}) m, {f.distance_remaining:.3f} m to go, "
+            f"about {f.estimated_time_remaining:.1f} s left (t = {f.navigation_time:.1f} s since accepted)")
 
 
 def make_goal(x: float, y: float, yaw: Optional[float] = None) -> "NavigateToPose.Goal":
@@ -156,13 +174,11 @@ def _send(args: argparse.Namespace, executor, client, name: str, domain: int) ->
         executor.spin_once(timeout_sec=0.05)
     heard = []  # feedback came: the goal was checked and planned (the server sends none before)
     held: Optional[list] = []  # feedback lines that came before the acceptance was printed (None once it is)
+    canceling = []  # Ctrl-C sent the cancel: the robot stops on the way, the time left is the stop's
 
     def feedback(msg) -> None:
         heard.append(True)
-        f = msg.feedback
-        p = f.current_pose.pose.position
-        line = (f"feedback: {args.robot} at ({p.x:.3f}, {p.y:.3f}) m, {f.distance_remaining:.3f} m to go, "
-                f"about {f.estimated_time_remaining:.1f} s left (t = {f.navigation_time:.1f} s since accepted)")
+        line = feedback_line(args.robot, msg.feedback, bool(canceling))
         if held is None:
             _out(line)
         else:  # the acceptance's answer can come after the first feedback: printed after the "accepted" line
@@ -192,6 +208,7 @@ def _send(args: argparse.Namespace, executor, client, name: str, domain: int) ->
                 return EXIT_REACHED
         _spin_until(executor, result_future)
     except KeyboardInterrupt:
+        canceling.append(True)
         cancel = handle.cancel_goal_async()
         _spin_until(executor, cancel, time.monotonic() + 5.0)
         _spin_until(executor, result_future, time.monotonic() + 10.0)
@@ -201,7 +218,12 @@ def _send(args: argparse.Namespace, executor, client, name: str, domain: int) ->
     for _ in range(5):  # feedback sent just before the result may come just after it: print it first
         executor.spin_once(timeout_sec=0.01)
     res = result_future.result().result
-    _out(result_line(res.code, res.reason, res.final_position_error))
+    heading_error = None
+    if args.yaw is not None:
+        q = res.final_pose.pose.orientation
+        if q.z or q.w:
+            heading_error = math.remainder(2.0 * math.atan2(q.z, q.w) - args.yaw, 2.0 * math.pi)
+    _out(result_line(res.code, res.reason, res.final_position_error, heading_error))
     return {0: EXIT_REACHED, 1: EXIT_REJECTED}.get(int(res.code), EXIT_NOT_REACHED)
 
 
