@@ -51,3 +51,21 @@ def test_a_task_lists_problems_are_listed_one_per_line_as_a_scenarios():
     with pytest.raises(TaskListError) as info:
         parse_tasks([{"robot": "robot9", "goal": [3, 2]}], scn, "t.yaml")
     assert str(info.value).startswith("task list t.yaml: task 0: robot 'robot9'")  # one: on the line
+
+
+def test_a_task_with_a_yaw_arrives_after_its_final_turn():
+    """As a robot's ``arrival_time_s``: a task with a yaw has arrived once the robot also rests at its heading (the
+    task table said 54.2 s where robot3's arrival, after its turn, was 56.2 s)."""
+    from mrnav_sim.launch.task_list import Schedule, Task, task_metrics
+
+    dt = 0.1
+    tasks = [Task(0, "r1", (1.0, 0.0), 1.57, 0.0), Task(1, "r2", (1.0, 0.0), None, 0.0)]
+    schedule = Schedule(tasks)
+    for task in tasks:
+        schedule.start(task, 0.0)
+        schedule.end(task, True, "reached", "", 3.0)
+    # both drive to (1, 0) in 10 steps, then turn in place from 0 to 1.57 rad over the next 10
+    track = {k: (min(k, 10) / 10, 0.0, 0.157 * min(max(k - 10, 0), 10)) for k in range(31)}
+    got = task_metrics(schedule, {"r1": track, "r2": track}, dt, 3.0)
+    assert got[0]["arrival_s"] == 2.0 and got[1]["arrival_s"] == 1.0
+    assert got[0]["final_position_error_m"] == 0.0

@@ -202,13 +202,21 @@ def arrival_time(log: RobotLog, goal: tuple[float, float], tolerance: float = AR
     """First logged time [s] from which the robot stays within ``tolerance`` [m] of ``goal`` (None if never) and,
     when the goal has a yaw (``goal_yaw`` not None), within ``yaw_tolerance`` [rad] of the last logged heading:
     the end of its final turn in place, which the goal's position alone would leave out."""
-    ok = np.all(np.isfinite(log.pose), axis=1) if goal_yaw is not None else np.all(np.isfinite(log.pose[:, :2]), axis=1)
+    return settle_time(log.t, log.pose, goal, goal_yaw, tolerance, yaw_tolerance)
+
+
+def settle_time(t: np.ndarray, pose: np.ndarray, goal: tuple[float, float], goal_yaw: Optional[float] = None,
+                tolerance: float = ARRIVAL_TOLERANCE, yaw_tolerance: float = ARRIVAL_YAW_TOLERANCE
+                ) -> Optional[float]:
+    """:func:`arrival_time` of times ``t`` (K,) [s] and poses ``pose`` (K, 3) [m, m, rad] (also a task's part of a
+    run: the heading it comes to rest at is the last of ``pose``)."""
+    ok = np.all(np.isfinite(pose), axis=1) if goal_yaw is not None else np.all(np.isfinite(pose[:, :2]), axis=1)
     if not np.any(ok):
         return None
-    t, xy = log.t[ok], log.pose[ok, :2]
+    t, xy = t[ok], pose[ok, :2]
     off = np.hypot(xy[:, 0] - goal[0], xy[:, 1] - goal[1]) > tolerance
     if goal_yaw is not None:
-        yaw = log.pose[ok, 2]
+        yaw = pose[ok, 2]
         off |= np.abs(wrap_angle(yaw - yaw[-1])) > yaw_tolerance
     away = np.flatnonzero(off)
     if len(away) == 0:

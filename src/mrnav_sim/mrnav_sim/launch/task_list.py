@@ -205,11 +205,14 @@ def last_reached(outcomes) -> dict[str, bool]:
 
 def task_metrics(schedule: Schedule, poses: dict, dt: float, end_s: float, tolerance: float = 0.02) -> list[dict]:
     """Per task: ``reached`` (the planner's result), ``arrival_s`` (first step from which the robot stays within
-    ``tolerance`` [m] of the goal until its next task starts or the run ends; None if never), and
-    ``final_position_error_m`` (distance to the goal at that moment, None without steps).
+    ``tolerance`` [m] of the goal, and for a task with a yaw within 0.02 rad of the heading it comes to rest at (after
+    its final turn, as a robot's ``arrival_time_s``), until its next task starts or the run ends; None if never),
+    and ``final_position_error_m`` (distance to the goal at that moment, None without steps).
 
     ``poses``: robot -> {step k: (x, y, yaw)} (the launcher's step records).
     """
+    from mrnav_sim.launch.metrics import settle_time
+
     out = []
     for t in schedule.tasks:
         start = schedule.started.get(t.index)
@@ -219,13 +222,11 @@ def task_metrics(schedule: Schedule, poses: dict, dt: float, end_s: float, toler
         steps = sorted(k for k in poses.get(t.robot, {}) if start is not None and start - 1e-9 <= k * dt <= until + 1e-9)
         arrival, err = None, None
         if steps:
-            xy = np.array([poses[t.robot][k][:2] for k in steps])
-            d = np.hypot(xy[:, 0] - t.goal[0], xy[:, 1] - t.goal[1])
-            err = float(d[-1])
-            outside = np.flatnonzero(d > tolerance)
-            first_in = 0 if not len(outside) else int(outside[-1]) + 1
-            if first_in < len(steps):
-                arrival = round(steps[first_in] * dt, 6)
+            pose = np.array([poses[t.robot][k][:3] for k in steps], dtype=float)
+            err = float(math.dist(pose[-1, :2], t.goal))
+            settled = settle_time(np.array(steps) * dt, pose, t.goal, t.yaw, tolerance)
+            if settled is not None:
+                arrival = round(settled, 6)
         reached, result, reason, _ = schedule.ended.get(t.index, (False, "not started" if start is None
                                                                   else "unfinished", "", None))
         out.append({"index": t.index, "robot": t.robot, "goal": list(t.goal), "yaw": t.yaw, "at_s": t.at,
