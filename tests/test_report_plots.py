@@ -131,3 +131,24 @@ def test_a_map_scenario_draws_the_map_under_its_blocks():
         assert sum(1 for p in ax.patches if p.get_fill()) == 1  # the file's own circle
     finally:
         plt.close(fig)
+
+
+def test_desired_paths_are_the_references_tracked_not_only_the_scenario_plan(monkeypatch, tmp_path):
+    """Fig. 12's dashed lines are the reference of every step (a task's or a served goal's legs too): drawn from
+    plan.json alone, the legs after the scenario plan had no dashed line."""
+    import matplotlib.pyplot as plt
+
+    kept = []
+    close = plt.close
+    monkeypatch.setattr(plt, "close", lambda fig=None: kept.append(fig))
+    scenario, logs, plan = _inputs(3)
+    # a second leg the scenario plan does not hold: back along y + 1 after it
+    log = logs[0]
+    leg = log.ref.copy()
+    leg[100:, 1] += 1.0
+    logs[0] = RobotLog(log.name, log.t, log.pose, log.cmd, leg, log.err_robot, log.err_map)
+    paths = write_figures(scenario, logs, plan, tmp_path)
+    fig = dict(zip((p.name for p in paths), kept))["fig12_paths.png"]
+    dashed = [line for line in fig.axes[0].lines if line.get_linestyle() == "--"]
+    assert any(np.array_equal(line.get_ydata(), leg[:, 1], equal_nan=True) for line in dashed)
+    close("all")

@@ -127,10 +127,14 @@ def write_figures(scenario: Scenario, logs: list[RobotLog], plan_report: dict, o
     fig, ax = plt.subplots(figsize=(9.5, 7.5))
     draw_workspace(ax, scenario)
     for c, log in zip(colors, logs):
-        entry = plans.get(log.name, {})
-        ref = entry.get("reference") or {}
-        if ref.get("x"):
-            ax.plot(ref["x"], ref["y"], "--", color=c, lw=1.5)
+        # the reference each step was tracked against: every plan in force over the run (a task list's, the goals
+        # served, re-plans), not only the scenario plan of plan.json
+        if np.any(np.isfinite(log.ref[:, 0])):
+            ax.plot(log.ref[:, 0], log.ref[:, 1], "--", color=c, lw=1.5)
+        else:
+            ref = plans.get(log.name, {}).get("reference") or {}
+            if ref.get("x"):
+                ax.plot(ref["x"], ref["y"], "--", color=c, lw=1.5)
         ax.plot(log.pose[:, 0], log.pose[:, 1], "-", color=c, lw=1, alpha=0.9)
         task = (scored or scenario).task(log.name)
         ax.plot(*task.start, "o", color=c, ms=6)
