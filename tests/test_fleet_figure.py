@@ -140,6 +140,13 @@ def test_a_wide_workspace_gets_its_map_across_the_top_of_the_figure(tmp_path, mo
             assert map_box.width > 0.8 and all(o.y1 < map_box.y0 for o in others), name  # (b), (c) below it
         else:
             assert map_box.width < 0.5 and all(o.x0 > map_box.x1 for o in others), name  # (b), (c) beside it
+        # the legend sits beside the map, off the starts and goals at its ends
+        fig.canvas.draw()
+        assert not ax.get_legend().get_window_extent().overlaps(ax.get_window_extent()), name
+        # a swap's two nearest-robot curves are the same: the first drawn wider, the second shows inside it
+        near = [a for a in fig.axes if "nearest other robot" in a.get_title()][0]
+        curves = [line for line in near.lines if len(line.get_xdata()) > 2]
+        assert len(curves) == 2 and curves[0].get_linewidth() > curves[1].get_linewidth() + 1.0, name
 
 
 def test_a_stop_that_turns_in_place_is_labelled_a_turn():

@@ -161,7 +161,13 @@ def plot_fleet(scenario: Scenario, plan: Plan, path: str) -> None:
         bx = fig.add_subplot(2, 2, 2)
         cx = fig.add_subplot(2, 2, 4, sharex=bx)
     draw_workspace(ax, scenario)
-    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    n = len(plan.robots)
+    # up to 10 robots the default cycle, up to 20 tab20's pairs (a colour repeated only beyond 20)
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"] if n <= 10 else \
+        [plt.get_cmap("tab20")(k) for k in range(20)]
+    # (b) and (c): the first robots' curves drawn widest, so that a curve another one covers (the two robots of a
+    # swap have the same nearest-robot distance, often the same progress) shows as a rim round it
+    widths = np.linspace(2.8, 1.0, n) if 1 < n <= 10 else np.full(n, 1.0)
     h = max(len(m) for m in motions)
     t = np.arange(h) * dt
     pos = np.stack([m[np.minimum(np.arange(h), len(m) - 1)] for m in motions], axis=1)  # (h, n, 2)
@@ -183,24 +189,23 @@ def plot_fleet(scenario: Scenario, plan: Plan, path: str) -> None:
                 turning = float(np.count_nonzero(np.abs(np.diff(yaws[i][k:j + 1])) > 1e-6)) * dt
                 labels[labelled[(i, x, y)]] = (x, y, stop_label(r.name, secs, turning, reason), c)
         s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pos[:, i], axis=0).T))])
-        bx.plot(t, s, color=c, lw=1.3)
+        bx.plot(t, s, color=c, lw=widths[i])
         others = np.delete(pos, i, axis=1)
         if others.shape[1]:
             near = np.min(np.hypot(*(others - pos[:, i:i + 1]).transpose(2, 0, 1)), axis=1)
-            cx.plot(t, near, color=c, lw=1.0)
+            cx.plot(t, near, color=c, lw=widths[i])
     cx.axhline(need, color="k", ls="--", lw=1, label=f"2 radii + clearance = {need:.2f} m")
     cx.axhline(2 * scenario.robot.radius, color="r", ls=":", lw=1, label="contact (2 radii)")
     more = f", the {LABELLED_WAITS} longest labelled" if len(every) > LABELLED_WAITS else ""
     ax.set_title(f"(a) {scenario.name}: paths (o start, x goal, squares: waits{more})", fontsize=10)
-    if len(plan.robots) <= 10:
-        ax.legend(fontsize=7, loc="best")
+    if n <= 40:  # beside the map, off the starts and goals (inside, it covered a corridor's end markers)
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, ncol=1 + (n - 1) // 20)
     bx.set_ylabel("distance along own path [m]")
     bx.set_title("(b) space-time view: flat = waiting", fontsize=10)
     top = max(3 * need, 1.0)
     cx.set_xlabel("time [s]")
     cx.set_ylabel("nearest other robot [m]")
-    cx.set_title(f"(c) distance to the nearest other robot (axis cut at {top:.2f} m: only the near passes show)",
-                 fontsize=10)
+    cx.set_title(f"(c) distance to the nearest other robot (cut at {top:.2f} m: the near passes)", fontsize=10)
     cx.set_ylim(0, top)
     cx.legend(fontsize=7, loc="lower right", framealpha=0.9)  # (the near passes are near the bottom line only)
     fig.tight_layout()

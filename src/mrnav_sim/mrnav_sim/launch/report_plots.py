@@ -101,8 +101,8 @@ def write_figures(scenario: Scenario, logs: list[RobotLog], plan_report: dict, o
         ref = entry.get("reference") or {}
         if ref.get("x"):
             ax.plot(ref["x"], ref["y"], "-", color=c, lw=2)
-        ax.plot(*task.start, "o", color=c)
         ax.plot(*task.goal, "*", color=c, ms=12)
+        ax.plot(*task.start, "o", mfc="none", mec=c, ms=10, mew=1.5, zorder=3)  # hollow: a goal on it shows
         hist = np.asarray(entry.get("cost_history") or [], dtype=float)
         if hist.size and hist[0] > 0:
             # Entry 0 is the initial swarm, entry i the best after iteration i: the x axis ends at the iteration
@@ -137,8 +137,9 @@ def write_figures(scenario: Scenario, logs: list[RobotLog], plan_report: dict, o
                 ax.plot(ref["x"], ref["y"], "--", color=c, lw=1.5)
         ax.plot(log.pose[:, 0], log.pose[:, 1], "-", color=c, lw=1, alpha=0.9)
         task = (scored or scenario).task(log.name)
-        ax.plot(*task.start, "o", color=c, ms=6)
         ax.plot(*task.goal, "*", color=c, ms=12)
+        # hollow, over the stars: a start that is another robot's goal (a swap, a rotation) shows round it
+        ax.plot(*task.start, "o", mfc="none", mec=c, ms=10, mew=1.5, zorder=3)
     worst = max((float(np.nanmax(np.hypot(log.err_map[:, 0], log.err_map[:, 1]))) for log in logs
                  if np.any(np.isfinite(log.err_map[:, 0]))), default=float("nan"))
     grown = "; dashed: circles grown by radius + clearance" if any(isinstance(o, Circle) for o in scenario.obstacles) \
