@@ -46,7 +46,7 @@ def test_goal_checks_name_the_reason(fleet):
     assert "outside the workspace" in goal_problem(scn, "robot1", (7.5, 2.0), parked)
     assert "from a wall" in goal_problem(scn, "robot1", (0.1, 2.0), parked)
     gx, gy = table.tracks["robot2"].xy[-1]
-    assert "robot robot2 stands or will stand parked" in goal_problem(scn, "robot1", (gx + 0.2, gy), parked)
+    assert "where robot robot2 stands parked or will park at the end of its plan" in goal_problem(scn, "robot1", (gx + 0.2, gy), parked)
     assert "no robot 'robot9'" in goal_problem(scn, "robot9", (3.0, 2.0), parked)
 
 

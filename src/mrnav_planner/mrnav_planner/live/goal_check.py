@@ -29,6 +29,7 @@ def goal_problem(scenario: Scenario, robot: str, goal, parked: Mapping[str, tupl
     apart = 2.0 * scenario.robot.radius + scenario.clearance
     for name, p in parked.items():
         if name != robot and math.dist(p[:2], (x, y)) < apart - 1e-9:
-            return (f"goal ({x:.3f}, {y:.3f}) is {math.dist(p[:2], (x, y)):.3f} m from where robot {name} stands "
-                    f"or will stand parked, its destination ({p[0]:.3f}, {p[1]:.3f}), closer than two radii + clearance = {apart:.3f} m")
+            return (f"goal ({x:.3f}, {y:.3f}) is {math.dist(p[:2], (x, y)):.3f} m from ({p[0]:.3f}, {p[1]:.3f}), "
+                    f"where robot {name} stands parked or will park at the end of its plan: closer than two radii + "
+                    f"clearance = {apart:.3f} m")
     return None

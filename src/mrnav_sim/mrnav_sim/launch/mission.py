@@ -429,7 +429,7 @@ class Mission:
             if now - last_print > (1.0 if planning else 2.0) and not self.args.quiet:
                 last_print = now
                 extra = f" (planner: {monitor.planner_progress})" if planning else ""
-                self._say(f"mrnav: waiting: plans {len(planned)}/{len(names)}{extra}, controllers ready "
+                self._say(f"mrnav: waiting: plans received {len(planned)}/{len(names)}{extra}, controllers ready "
                           f"{len(ready)}/{len(names)}")
             if split and not hinted and now - t0 > SPLIT_ALONE_HINT_S:
                 absent = absent_parts(monitor, self.scenario.robot_names, getattr(self.args, "only", PARTS))
@@ -605,8 +605,9 @@ class Mission:
     def _hold(self, monitor: MissionMonitor, executor, procs: ProcessGroup) -> None:
         serving = getattr(self.args, "serve", False) and not self.args.hold
         if serving:
+            pacing = "realtime" if self.args.realtime else "lockstep, at the realtime pace while every robot is parked"
             self._say("mrnav: mission over; serving goals (mrnav-goal --robot NAME X Y, or /<robot>/goal_pose), "
-                      f"pacing unchanged (in lockstep: real time while every robot is parked); in another shell "
+                      f"pacing unchanged ({pacing}); in another shell "
                       f"'export {self._shell_env()}'. Ctrl-C ends.")
         else:
             self._call(monitor.realtime_client, SetBool.Request(data=True), executor, 2.0)
