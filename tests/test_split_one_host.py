@@ -71,3 +71,36 @@ def test_two_launchers_on_one_host_run_the_mission(tmp_path, python_exe, ros_env
         n = min(len(rows["a"]), len(rows["b"]))
         assert n > 100 and abs(len(rows["a"]) - len(rows["b"])) <= 5
         assert rows["a"][:n] == rows["b"][:n], f"{robot}: the two launchers logged different rows"
+
+
+def test_launchers_of_other_mrnav_interfaces_refuse_to_start(tmp_path, python_exe, ros_env, ros_domain_id):
+    """Half a graph from another checkout, whose mrnav_msgs differ (a field more in one message), matched none of
+    those messages: the graph stood at t = 0.2 s with nothing said. The simulator's launcher now refuses the start,
+    naming the other launcher and both digests (exit 1)."""
+    import os
+
+    from mrnav_sim.ros.domain import release_domain_id
+    from mrnav_sim.ros.interface_digest import interface_digest
+
+    release_domain_id(ros_domain_id)
+    shim = tmp_path / "shim"  # the other checkout: its interfaces' digest differs
+    shim.mkdir()
+    (shim / "sitecustomize.py").write_text("import mrnav_sim.ros.interface_digest as d\n"
+                                          "d.interface_digest = lambda: '0123456789ab'\n")
+    other_env = dict(ros_env, PYTHONPATH=os.pathsep.join(filter(None, [str(shim), ros_env.get("PYTHONPATH")])))
+    parts = {"a": (("--only", "planner,sim", "--no-bag"), ros_env),
+             "b": (("--only", "controllers", "--no-bag"), other_env)}
+    logs = {side: open(tmp_path / f"{side}.log", "w") for side in parts}
+    procs = {side: subprocess.Popen([python_exe, "-m", "mrnav_sim.bringup", "--scenario", str(PAPER), "--out",
+                                     str(tmp_path / side), "--domain-id", str(ros_domain_id), "--no-plots", "--quiet",
+                                     "--timeout", "90", *part], env=env, cwd=REPO, stdout=logs[side],
+                                    stderr=subprocess.STDOUT)
+             for side, (part, env) in parts.items()}
+    codes = _finish(procs, logs)
+    out = {side: (tmp_path / f"{side}.log").read_text() for side in parts}
+    assert codes["a"] == 1 and codes["b"] != 0, out
+    metrics = json.loads((tmp_path / "a" / "metrics.json").read_text())
+    refusal = metrics["failures"]["mission"]
+    assert "(interfaces 0123456789ab) run other mrnav_msgs interfaces than this one" in refusal, out
+    assert f"(interfaces {interface_digest()})" in refusal and refusal in out["a"]
+    assert metrics["sim_time_s"] == 0.0  # simulated time never started

@@ -48,6 +48,9 @@ def test_observer_announces_ready_and_plans_come_again_to_a_new_reader(rclpy_con
         assert sim_side.ready_launchers == set()
         observer.announce_ready("host-b:42")
         spin_until(ex, lambda: sim_side.ready_launchers == {"host-b:42"}, 20, "the announcement")
+        sim_side.announce_ready("host-a:7")  # a simulator's launcher says so too; no one counts its own word
+        spin_until(ex, lambda: observer.ready_launchers == {"host-a:7"}, 20, "the other announcement")
+        assert sim_side.ready_launchers == {"host-b:42"}
 
         name = scn.robot_names[0]
         pub = planner.create_publisher(PathMsg, f"/{name}/{topics.PLAN}", topics.LATCHED)
@@ -73,3 +76,40 @@ def test_a_ready_launcher_names_the_robots_whose_controllers_it_runs():
     assert announced_robots([a]) == {"robot1"}
     assert announced_robots([a, b, c]) == {"robot1", "robot2", "robot3"}
     assert announced_robots([c, "host-d:4"]) == set()  # none, and an id of an earlier launcher without the part
+
+
+def test_launchers_of_other_interfaces_are_named():
+    """A host with another mrnav_msgs (a field added on one side) exchanges none of those messages: the graph
+    stood still at t = 0.2 s with nothing said. The ready words carry the interfaces' digest; the odd ones out are
+    named."""
+    from mrnav_sim.launch.mission_monitor import announced_robots, other_interfaces, ready_ident
+    from mrnav_sim.ros.interface_digest import interface_digest
+
+    mine = interface_digest()
+    assert len(mine) == 12 and int(mine, 16) >= 0
+    same, other = ready_ident("host-a:1", ["robot1"]), ready_ident("host-b:2", ["robot2"], interfaces="0123456789ab")
+    assert f"interfaces={mine}" in same and announced_robots([same, other]) == {"robot1", "robot2"}
+    assert other_interfaces([same], mine) == []
+    assert other_interfaces([other, same, "host-c:3 robots=robot3"], mine) == [
+        "host-b:2 (interfaces 0123456789ab)", "host-c:3 (interfaces of an mrnav without the digest)"]
+
+
+def test_the_digest_follows_the_fields_of_the_messages(monkeypatch):
+    from mrnav_sim.ros import interface_digest as digest
+
+    before = digest.interface_digest()
+    types = digest._types()
+
+    class Changed:  # one message with one field more, as an older or newer mrnav_msgs would have it
+        __module__, __name__ = types[0].__module__, types[0].__name__
+
+        @staticmethod
+        def get_fields_and_field_types():
+            return {**types[0].get_fields_and_field_types(), "extra": "double"}
+
+    monkeypatch.setattr(digest, "_types", lambda: [Changed, *types[1:]])
+    digest.interface_digest.cache_clear()
+    try:
+        assert digest.interface_digest() != before
+    finally:
+        digest.interface_digest.cache_clear()

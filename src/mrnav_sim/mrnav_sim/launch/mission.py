@@ -21,7 +21,8 @@ from mrnav_sim.launch.graph_layout import PARTS, compose, select
 from mrnav_sim.launch.graph_watch import absent_parts, foreign_publishers
 from mrnav_sim.launch.metrics import add_goal_results, mission_metrics
 from mrnav_sim.launch.mission_summary import summary_lines
-from mrnav_sim.launch.mission_monitor import STATE_NAMES, MissionMonitor, announced_robots, ready_ident
+from mrnav_sim.launch.mission_monitor import STATE_NAMES, MissionMonitor, announced_robots, other_interfaces, ready_ident
+from mrnav_sim.ros.interface_digest import interface_digest
 from mrnav_sim.launch.progress_line import RobotProgress, progress_line, shown_state
 from mrnav_sim.ros.node_main import make_executor
 from mrnav_sim.launch.processes import NodeSpec, ProcessGroup
@@ -390,8 +391,17 @@ class Mission:
                 if foreign:
                     self._refuse(foreign)
                     return False
-                if not self.runs_sim:  # the simulator runs on another host; its launcher starts the time
+                if split or not self.runs_sim:  # a launcher of a split graph says it is ready, with its interfaces
                     monitor.announce_ready(ready_ident(f"{socket.gethostname()}:{os.getpid()}", self._own_robots()))
+                    others = other_interfaces(monitor.ready_launchers, interface_digest())
+                    if others:  # their messages and ours would never match: the graph would stand still, silent
+                        self.failures["mission"] = (
+                            f"the launcher(s) {', '.join(others)} run other mrnav_msgs interfaces than this one "
+                            f"(interfaces {interface_digest()}): their messages never match; run the same mrnav "
+                            f"version (make setup after updating) on every host")
+                        self._say(f"mrnav: {self.failures['mission']}")
+                        return False
+                if not self.runs_sim:  # the simulator runs on another host; its launcher starts the time
                     if monitor.sim_status is not None and monitor.sim_status.running:
                         self.t_start_wall = time.monotonic()
                         self.started_sim = True

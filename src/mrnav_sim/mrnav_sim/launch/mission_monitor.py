@@ -34,10 +34,27 @@ STATE_NAMES = {ControllerStatus.WAITING_FOR_PLAN: "waiting for plan", Controller
                ControllerStatus.GOAL_REACHED: "goal reached", ControllerStatus.FAULT: "FAULT"}
 
 
-def ready_ident(launcher: str, robots) -> str:
-    """What a launcher says on ``/mrnav/launcher_ready``: its id (``host:pid``) and, after `` robots=``, the robots
-    whose controllers it runs, comma-separated (none: it runs no controllers)."""
-    return f"{launcher} robots={','.join(robots)}"
+def ready_ident(launcher: str, robots, interfaces: Optional[str] = None) -> str:
+    """What a launcher says on ``/mrnav/launcher_ready``: its id (``host:pid``), after `` interfaces=`` the digest
+    of its mrnav_msgs (:func:`mrnav_sim.ros.interface_digest.interface_digest`, this process's by default) and,
+    after `` robots=``, the robots whose controllers it runs, comma-separated (none: it runs no controllers)."""
+    if interfaces is None:
+        from mrnav_sim.ros.interface_digest import interface_digest
+
+        interfaces = interface_digest()
+    return f"{launcher} interfaces={interfaces} robots={','.join(robots)}"
+
+
+def other_interfaces(idents, mine: str) -> list[str]:
+    """The launchers of ``idents`` (:func:`ready_ident`) whose mrnav_msgs differ from ``mine`` (a digest), as
+    ``host:pid (interfaces DIGEST)``; one of an mrnav before the digest (no `` interfaces=``) counts as different."""
+    out = []
+    for ident in sorted(idents):
+        who, _, rest = ident.partition(" ")
+        theirs = rest.partition("interfaces=")[2].split(" ")[0] if "interfaces=" in rest else None
+        if theirs != mine:
+            out.append(f"{who} (interfaces {theirs or 'of an mrnav without the digest'})")
+    return out
 
 
 def announced_robots(idents) -> set[str]:
@@ -100,9 +117,9 @@ class MissionMonitor(Node):
         self.last_step = 0
         self.create_subscription(String, topics.PLANNER_PROGRESS, self._on_planner_progress, topics.LATCHED)
         self.ready_launchers: set[str] = set()  # ids of the other launchers that said they are ready (split graph)
-        self.create_subscription(String, topics.LAUNCHER_READY, lambda m: self.ready_launchers.add(m.data),
-                                 topics.LATCHED_EACH)
+        self.create_subscription(String, topics.LAUNCHER_READY, self._on_launcher_ready, topics.LATCHED_EACH)
         self._ready_pub = None
+        self._own_ident: Optional[str] = None
         self._plan_subs: dict = {}
         for n in names:
             self._subscribe_plan(n)
@@ -143,8 +160,13 @@ class MissionMonitor(Node):
             self.destroy_subscription(self._plan_subs.pop(n))
             self._subscribe_plan(n)
 
+    def _on_launcher_ready(self, msg: String) -> None:
+        if msg.data != self._own_ident:  # (this node hears its own announcement too)
+            self.ready_launchers.add(msg.data)
+
     def announce_ready(self, ident: str) -> None:
         """Say on ``/mrnav/launcher_ready`` (latched) that this launcher has every plan and its controllers ready."""
+        self._own_ident = ident
         if self._ready_pub is None:
             self._ready_pub = self.create_publisher(String, topics.LAUNCHER_READY, topics.LATCHED_EACH)
             self._ready_pub.publish(String(data=ident))
