@@ -40,9 +40,9 @@ from mrnav_planner.fleet.traffic import Traffic
 calls = []
 tune, first_conflict, init = co.tune, co.first_conflict, vt.Stations.__init__
 
-def stations_init(self, curve, speed, dt, levels):
-    self._args = (curve, speed, dt, levels)
-    init(self, curve, speed, dt, levels)
+def stations_init(self, *args, **kwargs):  # (since 8d4e6ff also a speed cap: cap, cap_length)
+    self._args = (args, kwargs)
+    init(self, *args, **kwargs)
 
 def answer(r):
     if isinstance(r, vt.Tuned):
@@ -90,7 +90,7 @@ differ = 0
 for c in calls:
     if c[0] == "tune":
         _, args, trajs, distance, max_samples, prefix, give_up, want = c
-        st, others = vt.Stations(*args), Traffic(trajs)
+        st, others = vt.Stations(*args[0], **args[1]), Traffic(trajs)
         t = time.process_time()
         got = answer(vt.tune(st, others, distance, max_samples, prefix=prefix, give_up=give_up))
         secs["tune"] += time.process_time() - t
@@ -119,12 +119,16 @@ def _child(src_root: Path, code: str) -> str:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--against", default="main", help="git revision that records the calls (default main)")
-    ap.add_argument("--rooms", nargs="*", default=["25:1", "25:3", "50:1"], metavar="N:SEED")
+    ap.add_argument("--rooms", nargs="*", default=["25:1", "25:3", "50:1"], metavar="N:SEED",
+                    help="rooms of bench/fleet_scenes.py: N robots, seed SEED (default 25:1 25:3 50:1)")
     args = ap.parse_args(argv)
     rooms = []
     for r in args.rooms:
         try:
-            rooms.append(tuple(int(v) for v in r.split(":")))
+            n, seed = (int(v) for v in r.split(":"))
+            if n < 1:
+                raise ValueError(r)
+            rooms.append((n, seed))
         except ValueError:
             print(f"error: --rooms wants N:SEED, got {r!r}", file=sys.stderr)
             return 2
