@@ -134,6 +134,11 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=5, help="runs per case and code, the fastest kept [5]")
     ap.add_argument("--rounds", type=int, default=2, help="rounds of all cases, alternating which code goes first [2]")
     args = ap.parse_args(argv)
+    from bench_args import at_least, refused
+
+    if refused([at_least("--steps", args.steps, 1), at_least("--repeat", args.repeat, 1),
+                at_least("--rounds", args.rounds, 1)]):
+        return 2
     sys.path.insert(0, str(ROOT / "src" / "mrnav_sim"))
     from mrnav_sim.ros.domain import pick_domain_id
 

@@ -170,6 +170,8 @@ def main(argv=None) -> int:
     ap.add_argument("--more-rooms", action="store_true",
                     help="instead of the families, more random rooms (fleet_scenes.MORE_ROOMS: 8 of 25 robots, 4 of 50)")
     args = ap.parse_args(argv)
+    if args.delays_up_to < 0:
+        ap.error(f"--delays-up-to must be a robot count >= 0 (0: never), got {args.delays_up_to}")
     cases = fleet_scenes.more_rooms() if args.more_rooms else fleet_scenes.families()
     if args.only is not None:
         names = [doc["name"] for _family, doc in cases]

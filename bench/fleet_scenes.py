@@ -155,7 +155,15 @@ def main(argv=None) -> int:
         name, out = args.write
         docs = {doc["name"]: doc for _family, doc in cases}
         if name not in docs:
-            ap.error(f"no instance {name!r}; one of: {', '.join(docs)}")
+            hint = "" if args.more_rooms or name not in {d["name"] for _f, d in more_rooms()} else \
+                " (it is one of --more-rooms: add that flag)"
+            ap.error(f"no instance {name!r}{hint}; one of: {', '.join(docs)}")
+        sys.path.insert(0, str(Path(__file__).resolve().parent))
+        from bench_args import writable_file
+
+        problem = writable_file("--write", out)
+        if problem:
+            ap.error(problem)
         import yaml
 
         Path(out).write_text(yaml.safe_dump(docs[name], sort_keys=False), encoding="utf-8")

@@ -20,6 +20,7 @@ forked and reaped (speculative searches, helpers building paths ahead).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import statistics
 import subprocess
@@ -158,11 +159,16 @@ def main(argv=None) -> int:
                     help="random rooms of bench/fleet_scenes.py as robots:seed (default 25:1 25:3 50:1)")
     ap.add_argument("--repeat", type=int, default=1, help="runs of each instance and code (median kept)")
     ap.add_argument("--solo-workers", type=int, default=0, metavar="N",
-                    help="also run this tree with N solo-path worker processes (solo_workers = N), as a third code")
+                    help="also run this tree with N solo-path worker processes (solo_workers = N), as a third code "
+                         "(default 0: no third code)")
     ap.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE",
                     help="planner parameters of this tree only (int, float or text values)")
     ap.add_argument("--set-both", action="store_true", help="--set the earlier revision's parameters too")
     args = ap.parse_args(argv)
+    from bench_args import at_least, refused
+
+    if refused([at_least("--repeat", args.repeat, 1), at_least("--solo-workers", args.solo_workers, 0)]):
+        return 2
     overrides = {}
     for item in args.set:
         key, eq, value = item.partition("=")
@@ -170,6 +176,12 @@ def main(argv=None) -> int:
             print(f"error: --set wants KEY=VALUE, got {item!r}", file=sys.stderr)
             return 2
         overrides[key] = _value(value)
+    from mrnav_planner.config import PlannerConfig
+
+    known = {f.name for f in dataclasses.fields(PlannerConfig)}
+    if refused([f"--set: no planner parameter {k!r} (this tree's: {', '.join(sorted(known))})"
+                for k in overrides if k not in known]):
+        return 2
     rooms = parse_rooms(args.rooms)
     if rooms is None:
         return 2

@@ -212,6 +212,10 @@ MODE_VARIANTS = {"all-dds": ("all", {"MRNAV_LOCAL_DELIVERY": "0"}),
                  "all-bag-each": ("all", {"MRNAV_BAG_BATCHES": "0"}),
                  "controllers-bag-each": ("controllers", {"MRNAV_BAG_BATCHES": "0"})}
 """Benchmark modes that are a --compose mode with other settings: (mode, environment)."""
+from mrnav_sim.launch.graph_layout import COMPOSE_MODES as LAUNCHER_MODES  # noqa: E402
+
+COMPOSE_MODES = (*LAUNCHER_MODES, *MODE_VARIANTS)
+"""What --modes takes: the launcher's --compose modes and the variants above."""
 
 
 DISTURBED_CONTROLLERS = {
@@ -280,7 +284,8 @@ def main() -> int:
     ap.add_argument("--repeat", type=int, default=1,
                     help="runs of each configuration, side by side in turn (the tables keep the median), default 1")
     ap.add_argument("--executors", nargs="*", default=["events", "single_threaded"],
-                    help="rclpy executors to compare side by side (MRNAV_EXECUTOR of every node)")
+                    help="rclpy executors to compare side by side (MRNAV_EXECUTOR of every node); the bare flag "
+                         "(none): skip the executor table")
     ap.add_argument("--recording", nargs="*", default=["bag", "no-bag"], choices=["bag", "no-bag"],
                     help="with and/or without the rosbag2 recording, side by side")
     ap.add_argument("--grid", type=int, nargs="*", default=[20, 50, 100], help="robot counts of the grid maps")
@@ -311,7 +316,8 @@ def main() -> int:
     ap.add_argument("--disturbances", type=Path, default=REPO / "config/disturbances/realistic.yaml",
                     help="disturbance profile of the disturbance table (a file with a 'disturbances:' section)")
     ap.add_argument("--disturbance-scenarios", type=Path, nargs="*",
-                    default=[REPO / "config/paper_three_robots.yaml", REPO / "config/crossing_four_robots.yaml"])
+                    default=[REPO / "config/paper_three_robots.yaml", REPO / "config/crossing_four_robots.yaml"],
+                    help="scenarios of the disturbance table (default the paper mission and the crossing robots)")
     ap.add_argument("--no-disturbances", action="store_true", help="skip the disturbance table")
     ap.add_argument("--only-disturbances", action="store_true", help="run only the disturbance table")
     ap.add_argument("--live", type=int, nargs="*", default=[3, 10, 25],
@@ -319,6 +325,16 @@ def main() -> int:
                          "(no count): skip it")
     ap.add_argument("--only-live", action="store_true", help="run only the live-fleet table (latency, task list)")
     args = ap.parse_args()
+    problems = [f"--modes: {m!r} is none of {', '.join(COMPOSE_MODES)}" for m in args.modes if m not in COMPOSE_MODES]
+    problems += [f"--{name}: {v} robots (at least 1)" for name in ("robots", "grid", "live")
+                 for v in getattr(args, name) or [] if v < 1]
+    problems += [f"--{name} must be at least 1, got {getattr(args, name)}" for name in ("repeat", "none_max")
+                 if getattr(args, name) < 1]
+    if args.timeout <= 0:
+        problems.append(f"--timeout must be > 0 s, got {args.timeout:g}")
+    if problems:  # before anything runs (a typo in --modes ran every case, to fail each)
+        print("\n".join(f"error: {p}" for p in problems), file=sys.stderr)
+        return 2
     if not args.no_disturbances:  # the table's inputs, checked before anything runs
         from mrnav_sim.model.scenario import ScenarioError, load_scenario
         from mrnav_sim.sim.disturbances import load_disturbances
@@ -464,6 +480,11 @@ def main() -> int:
             print("\n".join(median_lines(modes_rows)))
     print("\n".join(dist_lines))
     print("\n".join(live_lines))
+    failed = [f"{label} ({res.get('executor') or res.get('recording')})" for label, res in rows if res["code"] != 0]
+    failed += [f"{label}, {mode}, {res['recording']}" for label, mode, res in modes_rows if res["code"] != 0]
+    if failed:  # figures of failed runs are no figures: say so in the exit status too
+        print(f"\n{len(failed)} run(s) did not exit 0: " + "; ".join(failed), file=sys.stderr)
+        return 1
     return 0
 
 

@@ -142,7 +142,8 @@ SERIAL = PlannerConfig(search_workers=1)
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--rooms", nargs="*", default=["25:1", "25:3", "50:1"], metavar="N:SEED")
+    ap.add_argument("--rooms", nargs="*", default=["25:1", "25:3", "50:1"], metavar="N:SEED",
+                    help="rooms of bench/fleet_scenes.py: N robots, seed SEED (default 25:1 25:3 50:1)")
     args = ap.parse_args(argv)
     rooms = parse_rooms(args.rooms)
     if rooms is None:

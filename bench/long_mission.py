@@ -19,7 +19,8 @@ seconds, as a loaded machine does for shorter spells: what its bag then lacks is
 from their histories.
 
 Usage: ``.venv/bin/python bench/long_mission.py [--scenario FILE | --lanes N] [--modes all none split]
-[--bag bag no-bag] [--stall 0] [--stall-at 100] [--segment 1000] [--timeout 900]``
+[--bag bag no-bag] [--stall 0] [--stall-at 100] [--segment 1000] [--timeout 900] [--keep]`` (the runs' folders
+are removed at the end unless ``--keep``)
 """
 from __future__ import annotations
 
@@ -189,7 +190,17 @@ def main() -> int:
     ap.add_argument("--stall-at", type=float, default=100.0, help="[s of simulated time] when to stall it")
     ap.add_argument("--segment", type=int, default=1000, help="steps per segment of the pace columns")
     ap.add_argument("--timeout", type=float, default=900.0, help="[s] of wall time per run (default 900)")
+    ap.add_argument("--keep", action="store_true", help="keep the runs' folders (bags included) in /tmp; by "
+                    "default they are removed at the end")
     args = ap.parse_args()
+    from bench_args import at_least, refused
+
+    lanes_given = "--lanes" in sys.argv[1:] or any(a.startswith("--lanes=") for a in sys.argv[1:])
+    if refused([at_least("--lanes", args.lanes, 1) if lanes_given else None,
+                None if lanes_given or args.scenario.is_file() else f"--scenario: no scenario file {args.scenario}",
+                at_least("--segment", args.segment, 1),
+                None if args.timeout > 0 else f"--timeout must be > 0 s, got {args.timeout:g}"]):
+        return 2
     tmp = Path(tempfile.mkdtemp(prefix="mrnav-long-"))
     scenario = args.scenario
     if args.lanes:
@@ -214,6 +225,12 @@ def main() -> int:
                      f"{' '.join(f'{c} {n}' for c, n in sorted(r['dups'].items()) if n) or 'none'}\n"
                      if "missing" in r else ""), flush=True)
     print(f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    if args.keep:
+        print(f"runs kept in {tmp}")
+    else:  # (a run with the bag leaves tens of MB; --lanes 100 far more)
+        import shutil
+
+        shutil.rmtree(tmp, ignore_errors=True)
     lost_any = any(sum(r.get("missing", {}).values()) for r in rows)
     failed = any(any(c != 0 for c in r["codes"]) for r in rows)
     return 1 if lost_any or failed else 0

@@ -304,6 +304,11 @@ def main(argv=None) -> int:
         ap.error(f"--theta-step must be a finite grid step > 0 [m], got {args.theta_step:g}")
     if args.per_size < 1:
         ap.error(f"--per-size must be at least 1, got {args.per_size}")
+    from bench_args import writable_file
+
+    for problem in (writable_file("--markdown", args.markdown), writable_file("--json", args.json)):
+        if problem:  # before the run: found after it, the minutes of planning were lost
+            ap.error(problem)
     mods = None if args.no_ompl else ompl_planners()
     visgraph = visgraph_available()
     rows = []

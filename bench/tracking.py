@@ -346,8 +346,10 @@ def turn_table(ctrls: dict, plot: str | None = None) -> list[str]:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=None, help="also write the tables (markdown) to this file")
-    ap.add_argument("--paper-model", default=str(default_model_path().with_name("mernn_paper_layout.json")))
-    ap.add_argument("--clean-model", default=str(default_model_path().with_name("mernn_clean.json")))
+    ap.add_argument("--paper-model", default=str(default_model_path().with_name("mernn_paper_layout.json")),
+                    help="the MERNN with the paper's layout (default: the shipped mernn_paper_layout.json)")
+    ap.add_argument("--clean-model", default=str(default_model_path().with_name("mernn_clean.json")),
+                    help="the MERNN trained without domain randomisation (default: the shipped mernn_clean.json)")
     ap.add_argument("--random", type=int, default=50, help="number of unseen random references")
     ap.add_argument("--no-disturbances", action="store_true", help="skip the disturbance table")
     ap.add_argument("--no-oracle", action="store_true",
@@ -355,6 +357,13 @@ def main(argv=None) -> int:
     ap.add_argument("--turns-only", action="store_true", help="only the turn-in-place table")
     ap.add_argument("--turn-plot", default=None, help="draw the turn-in-place runs of robot1 to this PNG")
     args = ap.parse_args(argv)
+    from bench_args import at_least, refused, writable_file
+
+    if refused([at_least("--random", args.random, 1), writable_file("--out", args.out),
+                writable_file("--turn-plot", args.turn_plot)]
+               + [None if Path(m).is_file() else f"{opt}: no model file {m}"
+                  for opt, m in (("--paper-model", args.paper_model), ("--clean-model", args.clean_model))]):
+        return 2
     ctrls = controllers(Path(args.paper_model), Path(args.clean_model))
     if args.turns_only:
         text = "\n".join(turn_table(ctrls, args.turn_plot)) + "\n"

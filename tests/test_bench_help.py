@@ -59,3 +59,29 @@ def test_map_blocks_instance_is_a_valid_map_scenario(tmp_path):
     blocks = load_scenario(map_blocks.write_case(tmp_path, 3, 0.1))
     assert cells.workspace == blocks.workspace and cells.workspace.size == (20.0, 15.0)
     assert len(blocks.obstacles) * 3 < len(cells.obstacles), (len(blocks.obstacles), len(cells.obstacles))
+
+
+# A bad value is refused before anything runs, with the option named: before, these ran minutes of work (or all of
+# it) and ended in a traceback, or ran anyway.
+BAD_VALUES = [("graph.py", ["--modes", "foo", "--no-disturbances"], "--modes: 'foo' is none of"),
+              ("graph.py", ["--grid", "-5", "--no-disturbances"], "--grid: -5 robots"),
+              ("graph.py", ["--repeat", "0", "--no-disturbances"], "--repeat must be at least 1"),
+              ("tracking.py", ["--random", "0"], "--random must be at least 1"),
+              ("tracking.py", ["--out", "/nonexistent-mrnav/x.md"], "--out: no folder /nonexistent-mrnav"),
+              ("fleet_speed.py", ["--repeat", "0"], "--repeat must be at least 1"),
+              ("fleet_speed.py", ["--set", "nosuchkey=3"], "--set: no planner parameter 'nosuchkey'"),
+              ("controller_step.py", ["--steps", "0"], "--steps must be at least 1"),
+              ("kernel_replay.py", ["--rooms", "10"], "--rooms wants N:SEED, got '10'"),
+              ("long_mission.py", ["--lanes", "0"], "--lanes must be at least 1"),
+              ("long_mission.py", ["--scenario", "/nonexistent-mrnav.yaml"], "--scenario: no scenario file"),
+              ("fleet_scenes.py", ["--write", "junction-4", "/nonexistent-mrnav/x.yaml"], "--write: no folder"),
+              ("planning.py", ["--markdown", "/nonexistent-mrnav/x.md"], "--markdown: no folder"),
+              ("fleet.py", ["--delays-up-to", "-5"], "--delays-up-to must be a robot count >= 0")]
+
+
+@pytest.mark.parametrize("script,args,message", BAD_VALUES, ids=[f"{s} {' '.join(a)}" for s, a, _ in BAD_VALUES])
+def test_a_bad_value_is_refused_before_any_work(script, args, message):
+    proc = subprocess.run([sys.executable, str(REPO / "bench" / script), *args], cwd=REPO, capture_output=True,
+                          text=True, timeout=120)
+    assert proc.returncode == 2 and message in proc.stderr, proc.stdout[-500:] + proc.stderr[-1500:]
+    assert "Traceback" not in proc.stderr and "|---" not in proc.stdout
