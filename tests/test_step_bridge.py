@@ -70,6 +70,7 @@ def test_odometry_batch_carries_the_pose_variances_and_clears_a_reused_message()
     rows.clear()
     rows.add("robot2", _odometry("robot2", 1.1, (3.0, 4.0, -0.5), 0.0, 0.0))  # exact odometry again
     exact = _over_the_wire(rows.message())
+    assert len(exact.var_x) == len(exact.var_v) == 0  # all-zero covariances are not sent (16 bytes a robot less)
     assert all(v == 0.0 for v in OdometryCodec.fill(reused, exact, 0).pose.covariance)
     assert all(v == 0.0 for v in OdometryCodec.fill(OdometryCodec.fill(OdometryCodec.new_message("robot1"), batch, 0),
                                                     exact, 0).twist.covariance)

@@ -21,10 +21,12 @@ float64[] qw
 # twist.twist.linear.x [m/s] and twist.twist.angular.z [rad/s], robot frame.
 float64[] v
 float64[] omega
-# pose.covariance's diagonal: x and y [m^2] (index 0 and 7), yaw [rad^2] (index 35); 0 for exact odometry.
+# pose.covariance's diagonal: x and y [m^2] (index 0 and 7), yaw [rad^2] (index 35); all three empty when every
+# row's are 0 (exact odometry).
 float64[] var_x
 float64[] var_y
 float64[] var_yaw
-# twist.covariance's diagonal: linear x [(m/s)^2] (index 0), angular z [(rad/s)^2] (index 35); 0 without wheel noise.
+# twist.covariance's diagonal: linear x [(m/s)^2] (index 0), angular z [(rad/s)^2] (index 35); both empty when
+# every row's are 0 (no wheel noise).
 float64[] var_v
 float64[] var_omega

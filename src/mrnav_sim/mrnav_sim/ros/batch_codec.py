@@ -80,8 +80,11 @@ class OdometryCodec:
             batch.stamp_sec, batch.stamp_nanosec = self.sec, self.nanosec
             batch.x, batch.y, batch.qz, batch.qw, batch.v, batch.omega = (self.x, self.y, self.qz, self.qw,
                                                                             self.v, self.omega)
-            batch.var_x, batch.var_y, batch.var_yaw = self.var_x, self.var_y, self.var_yaw
-            batch.var_v, batch.var_omega = self.var_v, self.var_omega
+            # exact odometry (no disturbance, the default) has all-zero covariances: sent as empty arrays
+            if any(self.var_x) or any(self.var_y) or any(self.var_yaw):
+                batch.var_x, batch.var_y, batch.var_yaw = self.var_x, self.var_y, self.var_yaw
+            if any(self.var_v) or any(self.var_omega):
+                batch.var_v, batch.var_omega = self.var_v, self.var_omega
             return batch
 
     @staticmethod
@@ -106,9 +109,9 @@ class OdometryCodec:
         msg.twist.twist.linear.x = batch.v[j]
         msg.twist.twist.angular.z = batch.omega[j]
         cov = msg.pose.covariance
-        cov[0], cov[7], cov[35] = batch.var_x[j], batch.var_y[j], batch.var_yaw[j]
+        cov[0], cov[7], cov[35] = (batch.var_x[j], batch.var_y[j], batch.var_yaw[j]) if len(batch.var_x) else (0.0,) * 3
         cov = msg.twist.covariance
-        cov[0], cov[35] = batch.var_v[j], batch.var_omega[j]
+        cov[0], cov[35] = (batch.var_v[j], batch.var_omega[j]) if len(batch.var_v) else (0.0, 0.0)
         return msg
 
 
