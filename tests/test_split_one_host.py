@@ -104,3 +104,26 @@ def test_launchers_of_other_mrnav_interfaces_refuse_to_start(tmp_path, python_ex
     assert "(interfaces 0123456789ab) run other mrnav_msgs interfaces than this one" in refusal, out
     assert f"(interfaces {interface_digest()})" in refusal and refusal in out["a"]
     assert metrics["sim_time_s"] == 0.0  # simulated time never started
+
+
+def test_two_launchers_running_one_robots_controller_refuse_to_start(tmp_path, python_exe, ros_env, ros_domain_id):
+    """A third launcher with ``--robots robot1 --controller kanayama`` beside one that runs every controller: both
+    commanded robot1, the simulator took the first command of each step, and all three said MISSION COMPLETE."""
+    from mrnav_sim.ros.domain import release_domain_id
+
+    release_domain_id(ros_domain_id)
+    parts = {"a": ("--only", "planner,sim"), "b": ("--only", "controllers"),
+             "k": ("--only", "controllers", "--robots", "robot1", "--controller", "kanayama")}
+    logs = {side: open(tmp_path / f"{side}.log", "w") for side in parts}
+    procs = {side: subprocess.Popen([python_exe, "-m", "mrnav_sim.bringup", "--scenario", str(PAPER), "--out",
+                                     str(tmp_path / side), "--domain-id", str(ros_domain_id), "--no-plots", "--quiet",
+                                     "--no-bag", "--timeout", "90", *part], env=ros_env, cwd=REPO, stdout=logs[side],
+                                    stderr=subprocess.STDOUT)
+             for side, part in parts.items()}
+    codes = _finish(procs, logs)
+    out = {side: (tmp_path / f"{side}.log").read_text() for side in parts}
+    assert codes["a"] == 1, out
+    refusal = json.loads((tmp_path / "a" / "metrics.json").read_text())["failures"]["mission"]
+    assert refusal.startswith("two launchers run the controller of robot1 (") and "robot2" not in refusal, refusal
+    assert f":{procs['b'].pid}" in refusal and f":{procs['k'].pid}" in refusal, (refusal, out)
+    assert "MISSION COMPLETE" not in out["a"] + out["k"]

@@ -113,3 +113,17 @@ def test_the_digest_follows_the_fields_of_the_messages(monkeypatch):
         assert digest.interface_digest() != before
     finally:
         digest.interface_digest.cache_clear()
+
+
+def test_a_robot_whose_controller_two_launchers_run_is_named():
+    """A third launcher with --robots robot1 beside one that runs all three: both commanded robot1, the simulator
+    took the first command of each step, and the third launcher reported a run its controller never drove."""
+    from mrnav_sim.launch.mission_monitor import doubled_robots, ready_ident
+
+    all3 = ready_ident("host-b:2", ["robot1", "robot2", "robot3"], interfaces="x")
+    one = ready_ident("host-c:3", ["robot1"], interfaces="x")
+    sim = ready_ident("host-a:1", [], interfaces="x")
+    assert doubled_robots([all3, sim]) == {}
+    assert doubled_robots([all3], one) == {"robot1": ["host-b:2", "host-c:3"]}
+    assert doubled_robots([all3, one, sim], sim) == {"robot1": ["host-b:2", "host-c:3"]}
+    assert doubled_robots([one], one) == {}  # its own word, heard back, is one launcher

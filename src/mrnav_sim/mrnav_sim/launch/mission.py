@@ -21,7 +21,8 @@ from mrnav_sim.launch.graph_layout import PARTS, compose, select
 from mrnav_sim.launch.graph_watch import absent_parts, foreign_publishers
 from mrnav_sim.launch.metrics import add_goal_results, mission_metrics
 from mrnav_sim.launch.mission_summary import summary_lines
-from mrnav_sim.launch.mission_monitor import STATE_NAMES, MissionMonitor, announced_robots, other_interfaces, ready_ident
+from mrnav_sim.launch.mission_monitor import (STATE_NAMES, MissionMonitor, announced_robots, doubled_robots,
+                                              other_interfaces, ready_ident)
 from mrnav_sim.ros.interface_digest import interface_digest
 from mrnav_sim.launch.progress_line import RobotProgress, progress_line, shown_state
 from mrnav_sim.ros.node_main import make_executor
@@ -392,13 +393,20 @@ class Mission:
                     self._refuse(foreign)
                     return False
                 if split or not self.runs_sim:  # a launcher of a split graph says it is ready, with its interfaces
-                    monitor.announce_ready(ready_ident(f"{socket.gethostname()}:{os.getpid()}", self._own_robots()))
+                    own = ready_ident(f"{socket.gethostname()}:{os.getpid()}", self._own_robots())
+                    monitor.announce_ready(own)
                     others = other_interfaces(monitor.ready_launchers, interface_digest())
+                    doubled = doubled_robots(monitor.ready_launchers, own)
                     if others:  # their messages and ours would never match: the graph would stand still, silent
                         self.failures["mission"] = (
                             f"the launcher(s) {', '.join(others)} run other mrnav_msgs interfaces than this one "
                             f"(interfaces {interface_digest()}): their messages never match; run the same mrnav "
                             f"version (make setup after updating) on every host")
+                    elif doubled:  # both would command the robot; one's commands would be dropped unsaid
+                        self.failures["mission"] = "two launchers run the controller of " + "; ".join(
+                            f"{robot} ({', '.join(whos)})" for robot, whos in doubled.items()) + \
+                            ": give each robot's controller to one launcher (--only controllers --robots NAME,...)"
+                    if others or doubled:
                         self._say(f"mrnav: {self.failures['mission']}")
                         return False
                 if not self.runs_sim:  # the simulator runs on another host; its launcher starts the time

@@ -45,6 +45,18 @@ def ready_ident(launcher: str, robots, interfaces: Optional[str] = None) -> str:
     return f"{launcher} interfaces={interfaces} robots={','.join(robots)}"
 
 
+def doubled_robots(idents, own_ident: Optional[str] = None) -> dict[str, list[str]]:
+    """Robots whose controllers two or more launchers run (the launchers of ``idents`` and ``own_ident``,
+    :func:`ready_ident`): robot -> the launchers' ``host:pid``. Two controllers of one robot both command it, and
+    the simulator takes the first command of each step: the other one's run is not what it reports."""
+    runs: dict[str, list[str]] = {}
+    for ident in sorted(set(idents) | ({own_ident} if own_ident else set())):
+        who = ident.partition(" ")[0]
+        for robot in announced_robots([ident]):
+            runs.setdefault(robot, []).append(who)
+    return {robot: whos for robot, whos in sorted(runs.items()) if len(whos) > 1}
+
+
 def other_interfaces(idents, mine: str) -> list[str]:
     """The launchers of ``idents`` (:func:`ready_ident`) whose mrnav_msgs differ from ``mine`` (a digest), as
     ``host:pid (interfaces DIGEST)``; one of an mrnav before the digest (no `` interfaces=``) counts as different."""
