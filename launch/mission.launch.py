@@ -5,8 +5,10 @@ Starts the same node processes as ``python -m mrnav_sim.bringup``, with the same
 (the node list comes from the launcher itself, :meth:`mrnav_sim.launch.mission.Mission._node_specs`):
 ``planner_node``, ``sim_node`` and one ``controller_node`` per robot in the robot's namespace, plus
 ``start_gate``, which starts simulated time once every controller is ready and, when every robot
-has arrived, switches the simulator to realtime (as ``bringup --hold`` does) and exits 0. Nothing here records, reports or ends the mission: the graph runs until
-Ctrl-C, like any launch file (use ``bringup`` for results, figures and the bag).
+has arrived, switches the simulator to realtime (as ``bringup --hold`` does) and exits 0. Nothing here records or
+reports: the graph runs until Ctrl-C, like any launch file (use ``bringup`` for results, figures and the bag), unless
+a node exits with a non-zero code (the planner's 3 for a goal with no path): that stops the graph and the launch
+exits 1, naming the node.
 
 Launch arguments: ``scenario`` (YAML, default ``config/paper_three_robots.yaml``), ``out`` (folder of
 the planner's ``plan.json``, default ``runs/launch``), ``seed`` (planner, default 0), ``realtime``
@@ -25,7 +27,8 @@ import sys
 from pathlib import Path
 
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, ExecuteProcess, OpaqueFunction
+from launch.actions import DeclareLaunchArgument, ExecuteProcess, OpaqueFunction, RegisterEventHandler
+from launch.event_handlers import OnProcessExit
 from launch.substitutions import LaunchConfiguration
 
 ARGUMENTS = {
@@ -90,7 +93,16 @@ def _graph(context) -> list:
                               output="log", sigterm_timeout="5") for s in specs]
     actions.append(ExecuteProcess(cmd=[*guard, "mrnav_sim.launch.start_gate", "--ros-args", "-p",
                                        f"scenario:={scenario_path}"], name="start_gate", output="screen"))
-    return actions
+    # a node that fails (the planner's exit 3: no path) ends the launch with exit 1; before, the others ran on
+    # waiting for it until Ctrl-C
+    return actions + [RegisterEventHandler(OnProcessExit(target_action=a, on_exit=_failed)) for a in actions]
+
+
+def _failed(event, context) -> None:
+    """Fail the launch (exit 1, the node and its exit code said) when a node exits non-zero before a shutdown."""
+    if event.returncode not in (0, None) and not context.is_shutdown:
+        raise RuntimeError(f"mission.launch.py: {event.action.name} exited with code {event.returncode} (its log: "
+                           f"the launch log folder); the graph is stopped")
 
 
 def generate_launch_description() -> LaunchDescription:

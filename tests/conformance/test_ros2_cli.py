@@ -15,6 +15,7 @@ import time
 from pathlib import Path
 
 import pytest
+import yaml
 
 from conftest import REPO
 
@@ -252,6 +253,27 @@ def test_ros2_launch_refuses_bad_arguments_in_their_own_terms(tmp_path):
                  "scenaro:=x.yaml: not an argument of mission.launch.py"):
         assert said in text, text
     assert "usage:" not in text and "process started" not in text
+
+
+def test_ros2_launch_ends_with_exit_1_when_a_node_fails(tmp_path):
+    """The planner exits 3 for a goal boxed in by obstacles: the launch ends with exit 1, naming it (the simulator,
+    controller and start gate ran on, waiting, until Ctrl-C)."""
+    from mrnav_sim.ros.domain import pick_domain_id, ros_environment
+
+    env = ros_environment(pick_domain_id())
+    env["ROS_LOG_DIR"] = str(tmp_path / "roslog")
+    scenario = tmp_path / "enclosed.yaml"
+    scenario.write_text(yaml.safe_dump({
+        "name": "enclosed", "workspace": {"xmin": 0, "ymin": 0, "xmax": 7, "ymax": 7},
+        "robots": [{"name": "robot1", "start": [1, 1], "goal": [5, 5]}],
+        "obstacles": [{"type": "rectangle", "min": lo, "max": hi} for lo, hi in
+                      (([4.0, 4.0], [6.0, 4.3]), ([4.0, 5.7], [6.0, 6.0]), ([4.0, 4.0], [4.3, 6.0]),
+                       ([5.7, 4.0], [6.0, 6.0]))]}))
+    done = ros2(env, "launch", str(REPO / "launch" / "mission.launch.py"), f"scenario:={scenario}",
+                f"out:={tmp_path / 'run'}")
+    text = done.stdout + done.stderr
+    assert done.returncode == 1, text
+    assert "no path for robot robot1" in text and "planner-1 exited with code 3" in text, text
 
 
 def test_sigterm_to_ros2_launch_leaves_no_node_running(tmp_path):
