@@ -80,6 +80,21 @@ def test_unusable_model_exits_3(tmp_path, ref_csv, capsys):
     assert "top level must be a JSON object" in capsys.readouterr().err
 
 
+def test_a_model_of_another_robot_is_refused_with_where_it_runs(tmp_path, ref_csv, capsys):
+    """track drives the paper's robot; a model trained for a wheel base of 0.3 m was refused with no way on."""
+    import json
+
+    from mrnav_controller.network.model_file import default_model_path
+
+    doc = json.loads(default_model_path().read_text())
+    doc["robot"]["wheel_base"] = 0.3
+    other = tmp_path / "wb3.json"
+    other.write_text(json.dumps(doc))
+    assert track_main(["--reference", str(ref_csv), "--out", str(tmp_path / "r.json"), "--model", str(other)]) == 3
+    err = capsys.readouterr().err
+    assert "trained for wheel_base = 0.3 but the robot has 0.2" in err and "bringup --scenario FILE --model MODEL" in err
+
+
 def test_unusable_output_paths_exit_2_before_any_work_and_create_nothing(tmp_path, ref_csv, capsys):
     # the same checks as the plan command's: a figure format it cannot write, a file in the way (a missing
     # folder it creates, as train does)

@@ -216,6 +216,29 @@ def test_bringup_checks_its_task_list_and_disturbances_before_it_makes_the_run_f
         assert not out.exists(), flag
 
 
+def test_bringup_without_its_config_folder_says_to_set_mrnav_config(tmp_path, capsys, monkeypatch):
+    """Installed by colcon away from the repository, bringup looked for config/ under install/ and said only
+    "invalid scenario .../install/mrnav_sim/lib/config/paper_three_robots.yaml: file not found"."""
+    from mrnav_sim.launch.bringup import main as bringup_main
+
+    monkeypatch.setenv("MRNAV_CONFIG", str(tmp_path / "nowhere"))
+    assert bringup_main(["--out", str(tmp_path / "run")]) == 2
+    err = capsys.readouterr().err
+    assert f"no mrnav config folder at {tmp_path / 'nowhere'} ($MRNAV_CONFIG)" in err and "set MRNAV_CONFIG" in err
+    assert not (tmp_path / "run").exists()
+
+
+def test_bringup_warns_that_a_model_is_not_used_by_another_controller(tmp_path, capsys):
+    from mrnav_sim.launch.bringup import main as bringup_main
+
+    model = tmp_path / "m.json"
+    model.write_text("{}")
+    # (refused afterwards for its missing task list: nothing runs)
+    assert bringup_main(["--scenario", str(PAPER), "--out", str(tmp_path / "run"), "--controller", "kanayama",
+                         "--model", str(model), "--tasks", str(tmp_path / "none.yaml")]) == 2
+    assert "warning: --model is the MERNN's: not used with --controller kanayama" in capsys.readouterr().err
+
+
 def test_a_foreign_graph_on_the_domain_is_refused(python_exe, ros_env, ros_domain_id, rclpy_context, tmp_path):
     """Another graph's planner already publishes a latched plan on the domain: the run must not take it for its own."""
     import rclpy

@@ -9,7 +9,7 @@ find_package(geometry_msgs REQUIRED)
 find_package(action_msgs REQUIRED)
 
 # The PyPI wheels' Python generator targets name include directories that do not exist here (see the file).
-include(${CMAKE_CURRENT_SOURCE_DIR}/../../cmake/pypi_wheel_includes.cmake)
+include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/pypi_wheel_includes.cmake)
 mrnav_fix_wheel_python_includes(std_msgs builtin_interfaces geometry_msgs action_msgs unique_identifier_msgs service_msgs)
 
 rosidl_generate_interfaces(${PROJECT_NAME}

@@ -163,6 +163,10 @@ def main(argv=None) -> int:
             print(f"error: {args.reference} is sampled every {dt:g} s, but MERNN model {exc.source} was "
                   f"{next(p for p in exc.problems if p.startswith('trained for sample_time')).split(' but ')[0]} s "
                   f"(re-sample the reference, train a model for it, or use --controller kanayama)", file=sys.stderr)
+        elif any(p.startswith("trained for") for p in exc.problems):  # another robot than track's
+            print(f"error: {exc} (track drives the paper's robot: wheel base {params.wheel_base:g} m, wheel speeds "
+                  f"up to {params.max_wheel_speed:g} m/s; a model of another robot runs with a scenario of that "
+                  f"robot: bringup --scenario FILE --model MODEL)", file=sys.stderr)
         else:
             print(f"error: {exc}", file=sys.stderr)
         return 3

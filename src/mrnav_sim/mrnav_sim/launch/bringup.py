@@ -221,11 +221,19 @@ def main(argv: Optional[list[str]] = None) -> int:
     args = parse_args(argv)
     from mrnav_sim.model.scenario import ScenarioError, load_scenario
 
+    if not (config_dir() / "sim.yaml").is_file():  # the nodes' parameter files (and the default scenario) live there
+        where = "$MRNAV_CONFIG" if "MRNAV_CONFIG" in os.environ else "the repository's config/"
+        print(f"bringup: no mrnav config folder at {config_dir()} ({where}): this mrnav_sim runs away from its "
+              "repository (a colcon install); set MRNAV_CONFIG to the repository's config/ folder", file=sys.stderr)
+        return 2
+
     try:
         scenario = load_scenario(args.scenario)
     except ScenarioError as exc:
         print(f"bringup: {exc}", file=sys.stderr)
         return 2
+    if args.model and args.controller and args.controller != "mernn":  # as track says it
+        print(f"bringup: warning: --model is the MERNN's: not used with --controller {args.controller}", file=sys.stderr)
     unknown = [r for r in (args.robots or ()) if r not in scenario.robot_names]
     if unknown:
         print(f"bringup: --robots: {', '.join(unknown)} not in scenario {scenario.name!r} "

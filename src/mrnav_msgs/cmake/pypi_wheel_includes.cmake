@@ -1,5 +1,6 @@
 # Workaround for the ROS 2 Jazzy wheels from PyPI, shared by the interface packages this repository builds
-# (src/mrnav_msgs, interfaces/tf2_msgs): the wheels' exported <dep>::<dep>__rosidl_generator_py targets carry the
+# (src/mrnav_msgs, whose file this is, so that the package builds on its own in a colcon workspace; and
+# interfaces/tf2_msgs, which includes it from here): the wheels' exported <dep>::<dep>__rosidl_generator_py targets carry the
 # include directories of the image the wheels were built in, which do not exist here. Point them at this machine's
 # Python and NumPy headers. On a normal Jazzy install the targets' paths exist and nothing is changed.
 function(mrnav_fix_wheel_python_includes)
