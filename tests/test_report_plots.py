@@ -152,3 +152,13 @@ def test_desired_paths_are_the_references_tracked_not_only_the_scenario_plan(mon
     dashed = [line for line in fig.axes[0].lines if line.get_linestyle() == "--"]
     assert any(np.array_equal(line.get_ydata(), leg[:, 1], equal_nan=True) for line in dashed)
     close("all")
+
+
+def test_no_plan_figure_without_the_plan_report(tmp_path):
+    """A launcher of a split graph without the planner has no plan.json: its Fig. 7 showed the map with no path and
+    said "no PSO run", though the planner had run PSO."""
+    scenario, logs, plan = _inputs(3)
+    names = [p.name for p in write_figures(scenario, logs, {}, tmp_path)]
+    assert "fig07_plan.png" not in names and "fig12_paths.png" in names
+    assert not (tmp_path / "fig07_plan.png").exists()
+    assert "fig07_plan.png" in [p.name for p in write_figures(scenario, logs, plan, tmp_path)]

@@ -78,19 +78,8 @@ def _robot_handles(names, colors):
     return [Line2D([], [], color=c, lw=2, label=n) for n, c in zip(names, colors)]
 
 
-def write_figures(scenario: Scenario, logs: list[RobotLog], plan_report: dict, out: Path,
-                  scored: Optional[Scenario] = None) -> list[Path]:
-    """Write the run's figures into ``out``; returns their paths. Fig. 7 shows the plans of ``plan_report`` with
-    ``scenario``'s starts and goals; the driven paths (Fig. 12) are marked with the goals of ``scored``, the
-    scenario the run's metrics were measured against (a task list's last goals, the goals served; default
-    ``scenario``)."""
-    plt = _plt()
-    out = Path(out)
-    colors = _colors(len(logs))
-    plans = {r.get("name"): r for r in plan_report.get("robots", [])}
-    paths = []
-
-    # Fig. 7: planned paths (quarter-orbit path and final path) and PSO cost history.
+def _plan_figure(plt, scenario: Scenario, plans: dict, colors, out: Path) -> Path:
+    """Fig. 7 of ``plans`` (robot name -> plan report entry) to ``out/fig07_plan.png``; returns its path."""
     fig, (ax, axc) = plt.subplots(1, 2, figsize=(15, 6.5), gridspec_kw={"width_ratios": [1.2, 1]})
     draw_workspace(ax, scenario)
     for c, task in zip(colors, scenario.robots):
@@ -119,9 +108,28 @@ def write_figures(scenario: Scenario, logs: list[RobotLog], plan_report: dict, o
         axc.text(0.5, 0.5, "no PSO run: every first path was already straight", ha="center", va="center",
                  transform=axc.transAxes, fontsize=10, color="0.3")
     fig.tight_layout()
-    paths.append(out / "fig07_plan.png")
-    fig.savefig(paths[-1], dpi=110)
+    path = out / "fig07_plan.png"
+    fig.savefig(path, dpi=110)
     plt.close(fig)
+    return path
+
+
+def write_figures(scenario: Scenario, logs: list[RobotLog], plan_report: dict, out: Path,
+                  scored: Optional[Scenario] = None) -> list[Path]:
+    """Write the run's figures into ``out``; returns their paths. Fig. 7 shows the plans of ``plan_report`` with
+    ``scenario``'s starts and goals; the driven paths (Fig. 12) are marked with the goals of ``scored``, the
+    scenario the run's metrics were measured against (a task list's last goals, the goals served; default
+    ``scenario``)."""
+    plt = _plt()
+    out = Path(out)
+    colors = _colors(len(logs))
+    plans = {r.get("name"): r for r in plan_report.get("robots", [])}
+    paths = []
+
+    # Fig. 7: planned paths (quarter-orbit path and final path) and PSO cost history; only where the plan report
+    # is (a launcher of a split graph without the planner has none: it drew the map alone and "no PSO run")
+    if plans:
+        paths.append(_plan_figure(plt, scenario, plans, colors, out))
 
     # Fig. 12: desired versus actual paths.
     fig, ax = plt.subplots(figsize=(9.5, 7.5))
