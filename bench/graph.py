@@ -324,7 +324,20 @@ def main() -> int:
                     help="robot counts of the live-fleet latency table (goal accepted to new plan); the bare flag "
                          "(no count): skip it")
     ap.add_argument("--only-live", action="store_true", help="run only the live-fleet table (latency, task list)")
+    ap.add_argument("--write-grid", nargs=2, metavar=("N", "FILE"),
+                    help="only write the grid map of N robots as a scenario to FILE (for bringup), and exit")
     args = ap.parse_args()
+    if args.write_grid:
+        from bench_args import writable_file
+
+        n, out = args.write_grid
+        problem = None if n.isdigit() and int(n) >= 1 else f"--write-grid: {n!r} robots (a count >= 1)"
+        problem = problem or writable_file("--write-grid", out)
+        if problem:
+            ap.error(problem)
+        Path(out).write_text(yaml.safe_dump(grid_map(int(n)), sort_keys=False), encoding="utf-8")
+        print(f"wrote {out} (grid map, {n} robots)")
+        return 0
     problems = [f"--modes: {m!r} is none of {', '.join(COMPOSE_MODES)}" for m in args.modes if m not in COMPOSE_MODES]
     problems += [f"--{name}: {v} robots (at least 1)" for name in ("robots", "grid", "live")
                  for v in getattr(args, name) or [] if v < 1]

@@ -85,3 +85,16 @@ def test_a_bad_value_is_refused_before_any_work(script, args, message):
                           text=True, timeout=120)
     assert proc.returncode == 2 and message in proc.stderr, proc.stdout[-500:] + proc.stderr[-1500:]
     assert "Traceback" not in proc.stderr and "|---" not in proc.stdout
+
+
+def test_graph_writes_its_grid_map_as_a_scenario(tmp_path):
+    from mrnav_sim.model.scenario import load_scenario
+
+    out = tmp_path / "grid.yaml"
+    proc = subprocess.run([sys.executable, str(REPO / "bench" / "graph.py"), "--write-grid", "12", str(out)], cwd=REPO,
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0 and f"wrote {out}" in proc.stdout, proc.stderr
+    assert len(load_scenario(out).robots) == 12
+    bad = subprocess.run([sys.executable, str(REPO / "bench" / "graph.py"), "--write-grid", "0", str(out)], cwd=REPO,
+                         capture_output=True, text=True, timeout=120)
+    assert bad.returncode == 2 and "--write-grid: '0' robots" in bad.stderr
