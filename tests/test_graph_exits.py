@@ -74,6 +74,8 @@ def test_mernn_turns_back_onto_its_reference_from_a_yaw_offset(tmp_path, python_
     assert robot["final_position_error_m"] <= 0.005
     assert robot["max_abs_error_y_m"] <= 0.01
     assert errors_after(tmp_path / "run", "robot1", 5.0) <= 0.005
+    assert metrics["controller"] == {"name": "mernn", "model_file": str(model.resolve()),
+                                     "model_sha256": hashlib.sha256(model.read_bytes()).hexdigest()}
     digest = hashlib.sha256(model.read_bytes()).hexdigest()[:16]
     assert (f"mernn controller for robot1, model {model.resolve()} (sha256 {digest}, layout ik_errors)"
             in node_log(tmp_path / "run", "controller_robot1"))

@@ -85,6 +85,27 @@ class Mission:
         path = self.config / name
         return ["--params-file", str(path)] if path.exists() else []
 
+    def _controller_used(self) -> dict:
+        """``metrics.json``'s ``controller``: the controllers' ``name`` (``--controller``, else controller.yaml's),
+        their ``model_file`` (``--model``, else controller.yaml's; null: the shipped model) and its ``model_sha256``
+        (null for the shipped model, or when it cannot be read)."""
+        import hashlib
+
+        import yaml
+
+        try:
+            params = yaml.safe_load((self.config / "controller.yaml").read_text())["/**"]["ros__parameters"]
+        except (OSError, yaml.YAMLError, KeyError, TypeError):
+            params = {}
+        model = self.args.model or params.get("model_file") or None
+        model = None if model is None else str(Path(model).resolve())
+        try:
+            digest = hashlib.sha256(Path(model).read_bytes()).hexdigest() if model else None
+        except OSError:
+            digest = None
+        return {"name": self.args.controller or params.get("controller") or "mernn",
+                "model_file": model, "model_sha256": digest}
+
     def _node_specs(self) -> list[NodeSpec]:
         sc = str(self.scenario_path)
         mode = "realtime" if self.args.realtime else "lockstep"
@@ -730,6 +751,7 @@ class Mission:
             self.notes.append(f"traceback in {name}:\n{tail}")
         metrics["failures"] = dict(self.failures)
         metrics["paused_wall_time_s"] = round(self.paused_wall, 3)
+        metrics["controller"] = self._controller_used()
         metrics["node_exits"] = exits
         metrics["node_peak_rss_mb"] = {k: round(v, 1) for k, v in procs.last_peak_rss_mb.items()}
         metrics["node_cpu_s"] = {k: round(v, 2) for k, v in procs.last_cpu_s.items()}

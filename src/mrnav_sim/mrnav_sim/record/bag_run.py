@@ -47,7 +47,7 @@ from mrnav_sim.model.scenario import Scenario, parse_scenario
 
 RUN_FORMAT = 1
 HOMING, GOAL_REACHED = 3, 4  # mrnav_msgs/ControllerStatus states
-LAUNCHER_KEYS = ("failures", "node_exits", "node_peak_rss_mb", "node_cpu_s", "paused_wall_time_s")
+LAUNCHER_KEYS = ("failures", "node_exits", "node_peak_rss_mb", "node_cpu_s", "paused_wall_time_s", "controller")
 """Keys of ``metrics.json`` that come from the launcher's view of the processes, not from messages."""
 
 
