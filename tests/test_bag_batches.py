@@ -65,6 +65,25 @@ def test_odometry_rows_decode_to_the_published_messages():
     assert all(t.runs is not None for t in serializer._templates.values())  # no row fell back to rclpy
 
 
+def test_odometry_rows_with_and_without_covariances_decode_to_the_published_messages():
+    """Exact odometry's all-zero covariances travel as empty columns: both row paths read them as zeros; a batch
+    with covariances (disturbances on) carries them row by row."""
+    robots = ["robot1", "robot2"]
+    exact = [_odometry(r, 0.1, (1.0 + i, 2.0, 0.3), 0.2, 0.1) for i, r in enumerate(robots)]
+    noisy = [_odometry(r, 0.1, (1.0 + i, 2.0, 0.3), 0.2, 0.1) for i, r in enumerate(robots)]
+    for i, msg in enumerate(noisy):
+        SimNode._fill_covariance(msg, [1e-6 * (i + 1), 2e-6, 3e-6])
+        SimNode._fill_twist_covariance(msg, [4e-6, 5e-6 * (i + 1)])
+    for sent in (exact, noisy):
+        got, serializer = _decoded_rows(OdometryCodec, sent, robots)
+        assert [msg for _, msg in got] == sent
+        rows = OdometryCodec.Rows()
+        for robot, msg in zip(robots, sent):
+            rows.add(robot, msg)
+        batch = deserialize_message(serialize_message(rows.message()), OdometryCodec.batch_type)
+        assert [deserialize_message(data, Odometry) for _, data in serializer.row_by_row(batch)] == sent
+
+
 def test_command_and_error_rows_decode_to_the_published_messages():
     cmds = []
     for i, frame in enumerate(("robot1/base_link", "robot2/base_link", "robot3/base_link", "elsewhere")):

@@ -128,7 +128,8 @@ class RowSerializer:
             plan = self._plans[key] = self._plan(names, strings)
         out: list = [None] * len(names)
         if plan.groups:
-            columns = [np.asarray(getattr(batch, name)) for name in self.numeric]
+            columns = [np.asarray(column) if len(column) else np.zeros(len(names))
+                       for column in (getattr(batch, name) for name in self.numeric)]
             for group in plan.groups:
                 buf = group.base.copy()
                 index = group.index
@@ -164,9 +165,11 @@ class RowSerializer:
     def row_by_row(self, batch, robots: Optional[Container] = None,
                    only: Optional[int] = None) -> list[tuple[str, bytes]]:
         """What :meth:`rows` returns, made one row at a time with ``struct.pack_into`` (or row ``only``)."""
-        columns = [getattr(batch, name) for name in self.numeric]
-        strings = [getattr(batch, name) for name in self.strings]
         names = batch.robot_names
+        # an empty numeric column is all zeros (OdometryBatch's covariances of exact odometry)
+        columns = [column if len(column) else [0.0] * len(names)
+                   for column in (getattr(batch, name) for name in self.numeric)]
+        strings = [getattr(batch, name) for name in self.strings]
         out = []
         for j in (range(len(names)) if only is None else (only,)):
             robot = names[j]
