@@ -152,3 +152,29 @@ def test_what_was_written_is_on_disk_after_a_flush_before_any_chunk_is_full(tmp_
     assert [t for _, t, _ in again.messages] == [1000 + k for k in range(100)] + [5000] * 50
     writer.close()
     assert len(salvage_mcap(tmp_path / "bag" / "bag.mcap").messages) == 150  # and the closed file reads the same
+
+
+def test_a_recorder_that_fails_fails_the_run(tmp_path, python_exe, ros_env, ros_domain_id):
+    """The recorder stopped on an error (an IndexError of a batch's rows) and the bag lost every per-step topic,
+    yet the run said MISSION COMPLETE with exit 0 and a note: it is a failure now, in metrics.json too."""
+    import json
+    import os
+    import subprocess
+
+    from conftest import REPO
+
+    shim = tmp_path / "shim"  # the launcher's recorder breaks on its first batch of rows
+    shim.mkdir()
+    (shim / "sitecustomize.py").write_text(
+        "import mrnav_sim.record.batch_rows as b\n"
+        "def broken(self, batch, robots=None):\n"
+        "    raise IndexError('a test breaks the recorder')\n"
+        "b.RowSerializer.rows = broken\n")
+    env = dict(ros_env, PYTHONPATH=os.pathsep.join(filter(None, [str(shim), ros_env.get("PYTHONPATH")])))
+    out = tmp_path / "run"
+    proc = subprocess.run([python_exe, "-m", "mrnav_sim.bringup", "--out", str(out), "--domain-id", str(ros_domain_id),
+                           "--no-plots", "--quiet"], env=env, cwd=REPO, capture_output=True, text=True, timeout=240)
+    assert proc.returncode == 1, proc.stdout + proc.stderr
+    failures = json.loads((out / "metrics.json").read_text())["failures"]
+    assert failures["bag"].startswith("the recorder failed: IndexError('a test breaks the recorder')"), failures
+    assert "MISSION FAILED" in proc.stdout and "MISSION COMPLETE" not in proc.stdout

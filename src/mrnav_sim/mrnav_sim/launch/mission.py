@@ -796,8 +796,10 @@ class Mission:
         if late and "sim" in getattr(self.args, "only", PARTS) and not self.stop.requested:
             self.notes.append(f"bag: fewer messages than odometry samples: {', '.join(late)}")
         self.recorder_thread.stop()
-        if self.recorder_thread.error is not None:
-            self.notes.append(f"bag: the recorder failed: {self.recorder_thread.error!r}")
+        if self.recorder_thread.error is not None:  # the bag lacks what came after: a failed run, not a note
+            self.failures["bag"] = f"the recorder failed: {self.recorder_thread.error!r}; the bag lacks what came after"
+            metrics["failures"] = dict(self.failures)
+            (self.out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
         write_run_data(self.recorder.writer, scenario_text, plan_report, metrics, self.sim_time_end,
                        self._scored, self._goal_results, self.scenario.map_from)
         self.recorder.close()
