@@ -32,7 +32,7 @@ from launch.event_handlers import OnProcessExit
 from launch.substitutions import LaunchConfiguration
 
 ARGUMENTS = {
-    "scenario": ("", "scenario YAML (default: config/paper_three_robots.yaml)"),
+    "scenario": ("", "scenario YAML; empty: config/paper_three_robots.yaml"),
     "out": ("runs/launch", "folder of the planner's report plan.json"),
     "seed": ("0", "planner seed, >= 0"),
     "realtime": ("false", "true: wall-clock pacing; false: lockstep"),

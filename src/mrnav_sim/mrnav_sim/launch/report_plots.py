@@ -63,10 +63,16 @@ OVERLAY_FROM = 7
 row per robot (25 rows would be unreadable)."""
 
 
+LEGEND_UP_TO = 40
+"""Robots named in a figure's legend up to this many; beyond, the legend would be wider than the figure (100 robots:
+four columns cut off at its edge) and its 20 colours repeat anyway, so there is none."""
+
+
 def _legend_outside(ax, fontsize: int = 8, max_rows: int = 26) -> None:
-    """The legend to the right of the axes, never on the data; in columns of at most ``max_rows`` entries."""
+    """The legend to the right of the axes, never on the data; in columns of at most ``max_rows`` entries (none
+    beyond :data:`LEGEND_UP_TO` robots and a few reference lines)."""
     handles, labels = ax.get_legend_handles_labels()
-    if handles:
+    if handles and len(handles) <= LEGEND_UP_TO + 4:
         ax.legend(handles, labels, fontsize=fontsize, loc="upper left", bbox_to_anchor=(1.01, 1.0),
                   ncol=-(-len(handles) // max_rows), borderaxespad=0.0)
 
@@ -98,8 +104,9 @@ def _plan_figure(plt, scenario: Scenario, plans: dict, colors, out: Path) -> Pat
             # count the planner logs. Relative to each robot's start, so that short and long paths share a scale.
             axc.plot(np.arange(len(hist)), 100.0 * (hist / hist[0] - 1.0), color=c, label=task.name)
     ax.set_title("(a) QOPSO paths (solid) and quarter-orbit paths (dotted); o start, * goal", fontsize=10)
-    ax.legend(handles=_robot_handles(scenario.robot_names, colors), fontsize=7, loc="upper left",
-              bbox_to_anchor=(1.01, 1.0), ncol=1 + len(colors) // 26, borderaxespad=0.0)
+    if len(scenario.robot_names) <= LEGEND_UP_TO:
+        ax.legend(handles=_robot_handles(scenario.robot_names, colors), fontsize=7, loc="upper left",
+                  bbox_to_anchor=(1.01, 1.0), ncol=1 + len(colors) // 26, borderaxespad=0.0)
     axc.set_title("(b) best PSO cost per iteration, relative to the initial swarm's", fontsize=10)
     axc.set_xlabel("iteration (0: initial swarm)")
     axc.set_ylabel("cost change [%]")
@@ -154,8 +161,9 @@ def write_figures(scenario: Scenario, logs: list[RobotLog], plan_report: dict, o
         else ""
     ax.set_title(f"Desired (dashed) and actual paths; largest position error {100 * worst:.2f} cm\n"
                  f"o start, * goal{grown}", fontsize=10)
-    ax.legend(handles=_robot_handles([log.name for log in logs], colors), fontsize=8, loc="upper left",
-              bbox_to_anchor=(1.01, 1.0), ncol=1 + len(logs) // 26, borderaxespad=0.0)
+    if len(logs) <= LEGEND_UP_TO:
+        ax.legend(handles=_robot_handles([log.name for log in logs], colors), fontsize=8, loc="upper left",
+                  bbox_to_anchor=(1.01, 1.0), ncol=1 + len(logs) // 26, borderaxespad=0.0)
     fig.tight_layout()
     paths.append(out / "fig12_paths.png")
     fig.savefig(paths[-1], dpi=110)

@@ -198,9 +198,9 @@ def discovery_profile(domain_id: int, participants: int, occupied: int, env: Map
     if env.get(SWITCH) == "0":
         return {}, [f"mrnav: note: {SWITCH}=0: no local discovery peers beyond rmw's {RMW_LOCALHOST_RANGE} slots "
                     f"({slots} needed): participants of slots {RMW_LOCALHOST_RANGE} and up may never meet"]
-    why = (f"{participants} DDS participants, {occupied} slot(s) in use on domain {domain_id} before and "
-           f"{SPARE_SLOTS} spare for participants that join later need {slots} slots, more than the "
-           f"{RMW_LOCALHOST_RANGE} rmw_fastrtps announces to in LOCALHOST")
+    why = (f"{slots} discovery slots needed on domain {domain_id} ({participants} DDS participants of this run, "
+           f"{occupied} slot(s) already in use, {SPARE_SLOTS} spare for participants that join later): more than the "
+           f"{RMW_LOCALHOST_RANGE} that rmw_fastrtps announces to in LOCALHOST")
     fit = slots_below_port_limit(domain_id)
     if slots > fit:  # a high domain: the last slots' ports would be above 65535
         why += (f"; domain {domain_id} has only {fit} slots with ports below 65536, so only those are listed "
