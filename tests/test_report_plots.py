@@ -162,3 +162,14 @@ def test_no_plan_figure_without_the_plan_report(tmp_path):
     assert "fig07_plan.png" not in names and "fig12_paths.png" in names
     assert not (tmp_path / "fig07_plan.png").exists()
     assert "fig07_plan.png" in [p.name for p in write_figures(scenario, logs, plan, tmp_path)]
+
+
+def test_no_robot_legend_beyond_forty_robots(figures, tmp_path):
+    """100 robots' legend ran off the figure in four columns (their 20 colours repeat anyway): none beyond 40."""
+    from mrnav_sim.launch.report_plots import LEGEND_UP_TO
+
+    (tmp_path / f"n{LEGEND_UP_TO + 1}").mkdir()
+    many = figures(LEGEND_UP_TO + 1)
+    assert many["fig12_paths.png"].axes[0].get_legend() is None
+    assert many["fig07_plan.png"].axes[0].get_legend() is None
+    assert figures(12)["fig12_paths.png"].axes[0].get_legend() is not None
