@@ -656,11 +656,14 @@ class Mission:
                       f"shell after 'export {self._shell_env()}' with '{tool} topic list'"
                       + (f" or '{ros2} topic echo /robot1/odom'" if ros2.exists() else "") + ". Ctrl-C ends.")
         last_print, was_moving = time.monotonic(), False
+        paused_since: Optional[float] = None
         while not self.stop.requested:
             executor.spin_once(timeout_sec=0.1)
             if not self._check_processes(procs, monitor):
                 break
             now = time.monotonic()
+            if serving:  # the results cover the served goals: their re-plans' pauses too
+                paused_since = self._count_pause(monitor, paused_since, now)
             if serving and not self.args.quiet and now - last_print >= 0.5:
                 # the progress line while a served goal is driven, and once more when the last robot stops
                 moving = any(monitor.state_of(n) in MOVING_STATES for n in self.scenario.robot_names)
@@ -670,6 +673,8 @@ class Mission:
                 was_moving = moving
         if serving:
             self.t_end_wall = time.monotonic()  # the results cover the served goals: wall time as simulated time
+            if paused_since is not None:
+                self.paused_wall += self.t_end_wall - paused_since
 
     # ------------------------------------------------------------------ report
     def _report(self, monitor: MissionMonitor, procs: ProcessGroup, exits: dict[str, str]) -> int:
