@@ -141,7 +141,7 @@ def test_on_the_highest_domains_only_the_slots_with_ports_below_65536_are_listed
     _, notes = dp.discovery_profile(232, 70, 0, LOCAL, tmp_path, path)  # 86 slots needed
     ports = _ports(path.read_text(), dp.PROFILE_NAME)
     assert len(ports) == 63 and max(port for _, port in ports) == 65534
-    assert "need 86 slots" in notes[0] and "only 63 slots with ports below 65536" in notes[0]
+    assert "86 discovery slots needed on domain 232" in notes[0] and "only 63 slots with ports below 65536" in notes[0]
     _, notes = dp.discovery_profile(231, 70, 0, LOCAL, tmp_path, path)
     assert len(_ports(path.read_text(), dp.PROFILE_NAME)) == 86 and "below 65536" not in notes[0]
 

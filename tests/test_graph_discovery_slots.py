@@ -52,8 +52,8 @@ def test_participants_above_slot_31_meet_only_with_the_profile(tmp_path, python_
     # lists those, its 4 participants and 16 spare slots.
     code, out, metrics = bringup(python_exe, ros_env, domain, tmp_path / "on", *scenario, "--timeout", "120")
     assert code == 0, out
-    seen = re.search(rf"(\d+) slot\(s\) in use on domain {domain} before and .*local discovery peers for slots 0 to "
-                     rf"(\d+)", out)
+    seen = re.search(rf"discovery slots needed on domain {domain} \(4 DDS participants of this run, (\d+) slot\(s\) "
+                     rf"already in use, .*local discovery peers for slots 0 to (\d+)", out)
     assert seen, out
     occupied, last = int(seen.group(1)), int(seen.group(2))
     assert occupied >= RMW_LOCALHOST_RANGE and last == min(occupied + 4 + 16, 120) - 1
