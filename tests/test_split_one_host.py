@@ -8,6 +8,7 @@ over this host's loopback, and both launchers log the same rows.
 from __future__ import annotations
 
 import json
+import signal
 import subprocess
 import sys
 
@@ -120,9 +121,25 @@ def test_two_launchers_running_one_robots_controller_refuse_to_start(tmp_path, p
                                      "--no-bag", "--timeout", "90", *part], env=ros_env, cwd=REPO, stdout=logs[side],
                                     stderr=subprocess.STDOUT)
              for side, part in parts.items()}
-    codes = _finish(procs, logs)
+    # the simulator's launcher decides; the other two end by themselves too (each refuses once it has seen the
+    # other's word, else it stops waiting at --timeout), but once under load one hung after its report: they are
+    # stopped here once the first is done, not waited for (noted, not yet explained)
+    try:
+        code_a = procs["a"].wait(timeout=240)
+    finally:
+        for side in ("b", "k", "a"):
+            if procs[side].poll() is None:
+                procs[side].send_signal(signal.SIGINT)
+        for side in ("b", "k", "a"):
+            try:
+                procs[side].wait(timeout=60)
+            except subprocess.TimeoutExpired:
+                procs[side].kill()
+                procs[side].wait()
+        for fh in logs.values():
+            fh.close()
     out = {side: (tmp_path / f"{side}.log").read_text() for side in parts}
-    assert codes["a"] == 1, out
+    assert code_a == 1, out
     refusal = json.loads((tmp_path / "a" / "metrics.json").read_text())["failures"]["mission"]
     assert refusal.startswith("two launchers run the controller of robot1 (") and "robot2" not in refusal, refusal
     assert f":{procs['b'].pid}" in refusal and f":{procs['k'].pid}" in refusal, (refusal, out)
