@@ -277,10 +277,11 @@ def test_live_fleet_serves_goals(tmp_path, python_exe, ros_env, ros_domain_id):
         jump, where = _max_speed_step(obs, "robot2", switch - 0.2, switch + 6.0, scn.sample_time)
         assert jump <= _acceleration_limit() * scn.sample_time * (1.0 + 1e-3), (switch, where)
 
-        # 6. goal_pose: robot3 to (6.2, 6.2)
+        # 6. goal_pose: robot3 to (6.2, 6.2), heading pi/2 (a final turn in place)
         msg = PoseStamped()
         msg.header.frame_id = "map"
         msg.pose.position.x, msg.pose.position.y = 6.2, 6.2
+        msg.pose.orientation.z = msg.pose.orientation.w = math.sqrt(0.5)
         goals.pose_pubs["robot3"].publish(msg)
         spin_until(ex, lambda: math.dist(_xy(obs, "robot3"), (6.2, 6.2)) <= GOAL_TOLERANCE
                    and obs.state("robot3") == ControllerStatus.GOAL_REACHED, HANG_GUARD, "robot3 at the goal_pose")
@@ -322,6 +323,12 @@ def test_live_fleet_serves_goals(tmp_path, python_exe, ros_env, ros_domain_id):
         assert r["reached_goal"] and r["final_position_error_m"] <= GOAL_TOLERANCE, (robot, r)
         assert r["arrival_time_s"] is not None and r["arrival_time_s"] > t_live, (robot, r)
     assert metrics["makespan_s"] is not None
+    # robot3's served goal had a heading: it is scored against it (its plan's final turn tells the launcher), and
+    # the summary shows the column; the goals of mrnav-goal without --yaw have none
+    assert by_name["robot3"]["final_yaw_error_rad"] is not None and abs(by_name["robot3"]["final_yaw_error_rad"]) \
+        <= 0.05, by_name["robot3"]
+    assert by_name["robot1"]["final_yaw_error_rad"] is None, by_name["robot1"]
+    assert "final yaw err" in run.stdout, run.stdout
     # how each robot's last goal through the action ended (robot3's came on goal_pose, robot2's earlier one was
     # preempted: its last one reached)
     assert by_name["robot1"]["served_goal_result"] == "succeeded" and by_name["robot2"]["served_goal_result"] == \

@@ -24,6 +24,38 @@ def test_a_robot_sent_elsewhere_is_scored_against_its_plan_end_the_others_keep_t
     assert math.dist(scored.task(r1).goal, scn.task(r1).goal) > 1.0  # it did move: the test is not vacuous
 
 
+def test_a_robot_served_a_goal_with_a_heading_is_scored_against_its_plans_final_turn():
+    """A plan that ends in a turn in place went to a goal with a yaw: the launcher scores the robot against that
+    heading (``final_turn_heading`` of its plan); a plan that ends at its arrival heading gives no yaw."""
+    from geometry_msgs.msg import PoseStamped
+    from nav_msgs.msg import Path
+
+    from mrnav_sim.ros.ros_conversions import final_turn_heading, yaw_quaternion
+
+    def path(*poses):
+        msg = Path()
+        for x, y, yaw in poses:
+            p = PoseStamped()
+            p.pose.position.x, p.pose.position.y = x, y
+            p.pose.orientation = yaw_quaternion(yaw)
+            msg.poses.append(p)
+        return msg
+
+    turned = path((1.0, 1.0, 0.0), (2.0, 1.0, 0.0), (2.0, 1.0, 0.4), (2.0, 1.0, 0.8))
+    assert abs(final_turn_heading(turned) - 0.8) < 1e-12
+    assert final_turn_heading(path((1.0, 1.0, 0.0), (2.0, 1.0, 0.0))) is None  # ends where it arrives, as it arrives
+    assert final_turn_heading(path((1.0, 1.0, 0.0), (2.0, 1.0, 0.3))) is None  # heading changes while it moves
+    assert final_turn_heading(path((2.0, 1.0, 0.0), (2.0, 1.0, 0.0))) is None  # a wait, no turn
+    assert final_turn_heading(path((2.0, 1.0, 0.5))) is None and final_turn_heading(Path()) is None
+    scn = load_scenario(PAPER)
+    r1, r2, r3 = scn.robot_names
+    ends = {r1: (3.0, 2.0), r2: (4.5, 4.5), r3: None}
+    scored = served_goals(scn, ends, headings={r1: 0.8, r2: None, r3: 1.0})
+    assert scored.task(r1).goal == (3.0, 2.0) and scored.task(r1).goal_yaw == 0.8
+    assert scored.task(r2).goal == (4.5, 4.5) and scored.task(r2).goal_yaw is None
+    assert scored.task(r3) == scn.task(r3)  # no plan: its scenario goal and yaw, whatever the heading says
+
+
 def test_a_task_list_run_is_scored_against_each_robots_last_task_goal_and_yaw():
     scn = load_scenario(PAPER)
     r1, r2, r3 = scn.robot_names

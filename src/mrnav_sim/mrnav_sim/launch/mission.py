@@ -705,7 +705,9 @@ class Mission:
         elif getattr(self.args, "serve", False):  # ... against where each robot's last plan ends (its last goal)
             from mrnav_sim.launch.task_list import served_goals
 
-            scored = served_goals(self.scenario, {n: monitor.plan_end(n) for n in self.scenario.robot_names})
+            names = self.scenario.robot_names
+            scored = served_goals(self.scenario, {n: monitor.plan_end(n) for n in names},
+                                  headings={n: monitor.plan_end_heading(n) for n in names})
         self._scored = scored
         metrics = mission_metrics(scored, logs, reached, plan_report, monitor.missed(), sim_time,
                                   max(wall, 0.0), homing)

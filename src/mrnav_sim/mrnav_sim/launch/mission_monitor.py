@@ -25,7 +25,7 @@ from std_srvs.srv import SetBool, Trigger
 from mrnav_sim.ros import topics
 from mrnav_sim.launch.homing_time import HomingTimer
 from mrnav_sim.launch.progress_line import progress_now
-from mrnav_sim.ros.ros_conversions import path_arrays, time_seconds
+from mrnav_sim.ros.ros_conversions import final_turn_heading, path_arrays, time_seconds
 from mrnav_sim.launch.run_log import RobotLog, stitch_reference
 from mrnav_sim.model.scenario import Scenario
 
@@ -335,6 +335,12 @@ class MissionMonitor(Node):
             return None
         p = msg.poses[-1].pose.position
         return (float(p.x), float(p.y))
+
+    def plan_end_heading(self, name: str) -> Optional[float]:
+        """The final heading [rad] of robot ``name``'s latest plan where it ends in a turn in place, else None
+        (:func:`.ros_conversions.final_turn_heading`; None before any plan)."""
+        msg = self.plans.get(name)
+        return None if msg is None else final_turn_heading(msg)
 
     def distance_to_goal(self, name: str, goal: Optional[tuple] = None) -> float:
         """Distance [m] from robot ``name``'s last logged pose to ``goal`` (default: its scenario goal); NaN before

@@ -136,19 +136,23 @@ def final_goals(scenario: Scenario, tasks: list[Task]) -> Scenario:
         replace(r, goal=r.start, goal_yaw=None) for r in scenario.robots))
 
 
-def served_goals(scenario: Scenario, ends: dict, tolerance: float = 1e-3) -> Scenario:
+def served_goals(scenario: Scenario, ends: dict, tolerance: float = 1e-3,
+                 headings: Optional[dict] = None) -> Scenario:
     """The scenario whose goals are where each robot's last plan ends (``bringup --serve``: goals sent at run time).
 
     ``ends`` maps robot names to the (x, y) [m] of their last plan's last pose. A robot whose plan ends more
     than ``tolerance`` [m] from its scenario goal was sent elsewhere: its goal becomes that end and its goal
-    yaw None (the launcher does not know the served goal's yaw); the others, and robots without a plan, keep
+    yaw the plan's final heading [rad] from ``headings`` (by name; the launcher knows it where the plan ends in a
+    turn in place, which only a goal with a yaw gives), else None; the others, and robots without a plan, keep
     the scenario's goal and yaw.
     """
     robots = []
+    headings = headings or {}
     for r in scenario.robots:
         end = ends.get(r.name)
         if end is not None and math.dist(end, r.goal) > tolerance:
-            r = replace(r, goal=(float(end[0]), float(end[1])), goal_yaw=None)
+            yaw = headings.get(r.name)
+            r = replace(r, goal=(float(end[0]), float(end[1])), goal_yaw=None if yaw is None else float(yaw))
         robots.append(r)
     return replace(scenario, robots=tuple(robots))
 

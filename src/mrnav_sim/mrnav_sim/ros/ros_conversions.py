@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+from typing import Optional
 
 import numpy as np
 
@@ -52,6 +53,19 @@ def path_arrays(msg) -> tuple[str, np.ndarray, np.ndarray, np.ndarray]:
         xy[i, 1] = p.pose.position.y
         yaw[i] = quaternion_yaw(p.pose.orientation)
     return frame, stamps, xy, yaw
+
+
+def final_turn_heading(msg) -> Optional[float]:
+    """The last heading [rad] of a nav_msgs/Path that ends in a turn in place (its last two poses at one position,
+    their headings apart: a plan's turn to its goal's yaw), else None (fewer than two poses, or a path that ends
+    at its arrival heading: a goal without a yaw)."""
+    if len(msg.poses) < 2:
+        return None
+    a, b = (p.pose for p in msg.poses[-2:])
+    yaw_a, yaw_b = quaternion_yaw(a.orientation), quaternion_yaw(b.orientation)
+    if (a.position.x, a.position.y) != (b.position.x, b.position.y) or yaw_a == yaw_b:
+        return None
+    return yaw_b
 
 
 def odometry_values(msg) -> tuple[float, np.ndarray, np.ndarray]:
