@@ -149,3 +149,35 @@ def test_the_corridor_with_a_bay_steps_into_it_within_the_wheel_acceleration_lim
         motions.append(np.vstack([np.repeat(r.reference.xy[:1], k0, axis=0), r.reference.xy]))
     need = 2 * scn.robot.radius + scn.clearance
     assert first_conflict(motions[0], motions[1:], need - 1e-9) is None
+
+
+def test_a_robot_driven_at_its_wheel_limit_slows_down_on_its_curves_only():
+    """At a nominal speed equal to the wheel-speed limit every curve's outer wheel would run too fast: the curves are
+    driven slower, the straights at the nominal speed (the whole path slowed to 60 % took 34.7 s instead of about
+    24 s for a 17 m path with one bend)."""
+    path = np.array([[1.0, 1.6], [8.0, 1.6], [10.0, 1.0], [18.0, 1.0]])  # one gentle bend past a pillar
+    curve = smoothing.spline_curve(path, 0.25)
+    from mrnav_sim.model.kinematics import reference_wheel_speeds
+
+    timed = time_curve(curve, DT, ROBOT.max_wheel_speed, ROBOT, 3.0)  # the wheel-speed limit alone
+    _, wheels = reference_wheel_speeds(timed.xy, DT, ROBOT, initial_yaw=float(timed.yaw[0]))
+    assert np.abs(wheels).max() <= ROBOT.max_wheel_speed
+    speed = np.diff(timed.s) / DT
+    assert timed.speed == ROBOT.max_wheel_speed and speed.max() > 0.99 * ROBOT.max_wheel_speed
+    # the straights at the nominal speed: all of them but the 1.5 m of each ramp (around the bend, about 6 to
+    # 10.5 m, slower; 10.1 of the 17.1 m at full speed; none with the whole path slowed)
+    at_full = np.diff(timed.s)[speed > 0.99 * ROBOT.max_wheel_speed].sum()
+    assert at_full > 0.55 * curve.length, at_full
+    uniform = time_curve(curve, DT, 0.6 * ROBOT.max_wheel_speed, ROBOT, 3.0)
+    assert timed.duration < 0.8 * uniform.duration, (timed.duration, uniform.duration)
+    # the velocity tuning keeps the cap: the solo timing carries it
+    assert timed.speed_cap is not None and np.min(timed.speed_cap[1]) < 0.95 * ROBOT.max_wheel_speed
+    # with tight turns driven slower too (the planner's timing): the bend slower still, the wheels within the
+    # limit, the whole still far quicker than at 60 % of the speed
+    both = time_curve(curve, DT, ROBOT.max_wheel_speed, ROBOT, 3.0, max_wheel_step=STEP)
+    _, wheels = reference_wheel_speeds(both.xy, DT, ROBOT, initial_yaw=float(both.yaw[0]))
+    # (the steps within 10 % of the limit: slow_corners returns its best timing, here 0.052 m/s)
+    assert np.abs(wheels).max() <= ROBOT.max_wheel_speed and np.abs(np.diff(wheels, axis=0)).max() <= 1.1 * STEP
+    before = time_curve(curve, DT, 0.6 * ROBOT.max_wheel_speed, ROBOT, 3.0, max_wheel_step=STEP)  # the old timing
+    assert timed.duration <= both.duration < 0.85 * before.duration, (both.duration, before.duration)  # 25.3, 31.5 s
+    assert np.all(both.speed_cap[1] <= np.interp(both.speed_cap[0], *timed.speed_cap) + 1e-12)  # both caps kept

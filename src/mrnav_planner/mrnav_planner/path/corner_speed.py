@@ -118,3 +118,43 @@ def slow_corners(curve: Curve, s_k: np.ndarray, dt: float, robot: RobotParams, m
         if got <= max_step:
             break
     return best, best_peak, best_cap
+
+
+def within_wheel_limit(curve: Curve, s_k: np.ndarray, dt: float, robot: RobotParams, acceleration: float,
+                       initial_yaw: float, margin: float = 0.98) -> "tuple | None":
+    """The timing ``s_k`` (K+1,) [m] of ``curve`` slowed only where a wheel would run faster than
+    ``robot.max_wheel_speed`` (the outer wheel of a curve, ``v (1 + |kappa| l / 2)``): (arc lengths (K'+1,) [m]
+    every ``dt``, the speed cap it keeps (grid (G,) [m], speeds (G,) [m/s])), or None where capping does not bring
+    every wheel within the limit (then the whole path must be driven slower).
+
+    Where a step's wheel runs at ``w`` > the limit ``W``, the cap around it becomes ``margin W / w`` of that step's
+    speed; the cap is reached at ``acceleration`` [m/s^2] (:func:`reachable_cap`), so the straights keep the
+    nominal speed and the start and stop ramps their timing. ``initial_yaw`` [rad] is the heading at sample 0.
+    """
+    limit = robot.max_wheel_speed
+    if curve.length <= 0 or len(s_k) < 3:
+        return None
+    nominal = float(np.max(np.diff(s_k))) / dt
+    grid = np.linspace(0.0, curve.length, max(int(np.ceil(curve.length / GRID)) + 1, 2))
+    cap = np.full(len(grid), nominal)
+    s = s_k
+    for _ in range(ROUNDS):
+        _, wheels = reference_wheel_speeds(curve.position(s), dt, robot, initial_yaw=initial_yaw)
+        fastest = np.abs(wheels).max(axis=1)  # step k moves sample k to k + 1
+        over = np.flatnonzero(fastest > limit)
+        if not len(over):
+            return s, (grid, reachable_cap(grid, cap, acceleration))
+        speed = (s[over + 1] - s[over]) / dt
+        target = np.maximum(speed * margin * limit / fastest[over], FLOOR * nominal)
+        lo = np.searchsorted(grid, s[over] - PAD)
+        hi = np.searchsorted(grid, s[over + 1] + PAD, side="right")
+        lowered = False
+        for a, b, v in zip(lo, hi, target):
+            piece = cap[a:b]  # (a view: lowered in place)
+            if np.any(piece > v + 1e-12):
+                np.minimum(piece, v, out=piece)
+                lowered = True
+        if not lowered:  # at the floor where the wheels are too fast: slower here alone does not help
+            return None
+        s = retime(s_k, dt, grid, cap, acceleration)
+    return None

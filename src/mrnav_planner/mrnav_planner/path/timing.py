@@ -8,8 +8,9 @@ slowed very slightly so that it lasts an integer number of samples: sample 0
 is the start, the last sample is exactly the goal. Heading is the curve's
 tangent. Wheel speeds are checked with
 :func:`mrnav_sim.model.kinematics.reference_wheel_speeds` (the speeds that make the
-Eqs. 1-3 model pass exactly through the samples); when they exceed the
-limit, the speed is lowered and the curve retimed. Optionally tight turns are then
+Eqs. 1-3 model pass exactly through the samples); where they exceed the
+limit, the curve is driven slower there (or, where that does not suffice, the
+whole speed is lowered and the curve retimed). Optionally tight turns are then
 driven slower, where the wheel speeds would change too fast from one sample to the
 next (:mod:`.corner_speed`).
 """
@@ -23,7 +24,7 @@ import numpy as np
 
 from mrnav_sim.model.kinematics import RobotParams, reference_wheel_speeds
 
-from mrnav_planner.path.corner_speed import slow_corners
+from mrnav_planner.path.corner_speed import slow_corners, within_wheel_limit
 from mrnav_planner.path.smoothing import Curve
 
 
@@ -75,11 +76,14 @@ def arc_length_profile(length: float, dt: float, speed: float, ramp_time: float)
 
 def time_curve(curve: Curve, dt: float, speed: float, robot: RobotParams, ramp_time: float = 1.0,
                attempts: int = 6, max_wheel_step: float = 0.0) -> Timed:
-    """Sample ``curve`` every ``dt`` [s] at ``speed`` [m/s], lowering the speed until wheels are within limits.
+    """Sample ``curve`` every ``dt`` [s] at ``speed`` [m/s], keeping the wheels within their speed limit.
 
-    With ``max_wheel_step`` [m/s] > 0, tight turns are then driven slower where a wheel speed would change by
-    more than that from one sample to the next (:func:`.corner_speed.slow_corners`, slowing down and speeding up
-    no harder than the ramps, ``pi v / (2 ramp_time)``); the rest of the timing stays as it was.
+    Where a wheel would run faster than ``robot.max_wheel_speed`` (the outer wheel of a curve driven fast), the
+    curve is first driven slower there alone (:func:`.corner_speed.within_wheel_limit`: the straights keep
+    ``speed``); where that does not suffice, the whole path is driven slower (``speed`` times 0.6, up to
+    ``attempts`` times). With ``max_wheel_step`` [m/s] > 0, tight turns are then driven slower where a wheel speed
+    would change by more than that from one sample to the next (:func:`.corner_speed.slow_corners`, slowing down
+    and speeding up no harder than the ramps, ``pi v / (2 ramp_time)``); the rest of the timing stays as it was.
 
     Raises
     ------
@@ -88,14 +92,21 @@ def time_curve(curve: Curve, dt: float, speed: float, robot: RobotParams, ramp_t
     """
     v = speed
     peak = math.inf
-    for _ in range(attempts):
+    for attempt in range(attempts):
         s = arc_length_profile(curve.length, dt, v, ramp_time)
         xy = curve.position(s)
         yaw = curve.heading(s)
         _, wheels = reference_wheel_speeds(xy, dt, robot, initial_yaw=float(yaw[0]))
         peak = float(np.max(np.abs(wheels))) if len(wheels) else 0.0
+        cap = None
+        if peak > robot.max_wheel_speed and attempt == 0:  # too fast on some curve: slower there alone
+            got = within_wheel_limit(curve, s, dt, robot, math.pi * v / (2.0 * ramp_time), float(yaw[0]))
+            if got is not None:
+                s, cap = got
+                xy, yaw = curve.position(s), curve.heading(s)
+                _, wheels = reference_wheel_speeds(xy, dt, robot, initial_yaw=float(yaw[0]))
+                peak = float(np.max(np.abs(wheels)))
         if peak <= robot.max_wheel_speed:
-            cap = None
             if max_wheel_step > 0:
                 slowed, _, got = slow_corners(curve, s, dt, robot, max_wheel_step, math.pi * v / (2.0 * ramp_time),
                                               float(yaw[0]))
@@ -104,7 +115,8 @@ def time_curve(curve: Curve, dt: float, speed: float, robot: RobotParams, ramp_t
                     _, wheels = reference_wheel_speeds(xy2, dt, robot, initial_yaw=float(yaw2[0]))
                     peak2 = float(np.max(np.abs(wheels)))
                     if peak2 <= robot.max_wheel_speed:  # (slower: always, but checked)
-                        s, xy, yaw, peak, cap = slowed, xy2, yaw2, peak2, got
+                        s, xy, yaw, peak = slowed, xy2, yaw2, peak2
+                        cap = got if cap is None else (got[0], np.minimum(got[1], cap[1]))  # (the same grid)
             yaw = (yaw + math.pi) % (2 * math.pi) - math.pi
             return Timed(s=s, xy=xy, yaw=yaw, speed=v, peak_wheel_speed=peak, speed_cap=cap)
         v *= 0.6
