@@ -167,3 +167,21 @@ def test_robots_logged_over_different_steps_are_compared_on_common_steps_only():
     assert min_sep == pytest.approx(0.05)
     # separation 1.05 - 0.1 k: 0.35 at step 7, 0.25 at step 8: the chord 7 -> 8 is the first below 0.3 m
     assert [(e["kind"], e["t_s"]) for e in events] == [("robot-robot", pytest.approx(0.7))]
+
+
+def test_a_task_runs_robots_have_no_plan_figures_even_back_at_their_start():
+    """A task list's plans are the robots parked at their starts (length 0, a millisecond): a robot whose last task
+    brings it back to its start has a measured goal where that plan ends, yet those are not its tasks' figures
+    (the summary showed 0.00 m and 1 ms after 20 m of driving)."""
+    from dataclasses import replace
+
+    sc = _scenario(robots=1)
+    back = replace(sc, robots=(replace(sc.robots[0], goal=sc.robots[0].start),))  # there and back
+    parked = {"robots": [{"name": "r0", "length_m": 0.0, "planning_time_s": 0.001,
+                          "waypoints": [list(sc.robots[0].start), list(sc.robots[0].start)]}]}
+    log = _log("r0", [list(sc.robots[0].start)] * 3)
+    doc = mission_metrics(back, [log], {"r0": True}, parked, {}, 0.3, 0.1, task_run=True)
+    assert doc["robots"][0]["path_length_m"] is None and doc["robots"][0]["planning_time_s"] is None
+    # a scenario run whose plan ends at the measured goal keeps them (the rule that drops them is the task run)
+    doc = mission_metrics(back, [log], {"r0": True}, parked, {}, 0.3, 0.1)
+    assert doc["robots"][0]["path_length_m"] == 0.0 and doc["robots"][0]["planning_time_s"] == 0.001

@@ -249,11 +249,13 @@ def add_goal_results(metrics: dict, results: Optional[dict]) -> dict:
 
 def mission_metrics(scenario: Scenario, logs: list[RobotLog], reached: dict[str, bool], plan_report: dict,
                     missed: dict[str, int], sim_time: float, wall_time: float,
-                    homing_steps: Optional[dict[str, int]] = None) -> dict[str, Any]:
-    """The whole ``metrics.json`` document (a contract read by other tools)."""
+                    homing_steps: Optional[dict[str, int]] = None, task_run: bool = False) -> dict[str, Any]:
+    """The whole ``metrics.json`` document (a contract read by other tools). With ``task_run`` (a task list's run)
+    no robot has the planner report's ``path_length_m`` and ``planning_time_s``: its plans are those of the robots
+    parked at their starts, not of the tasks (also where a robot's last task brings it back to its start)."""
     homing_steps = homing_steps or {}
     events, min_sep, min_clear = contacts(scenario, logs)
-    plans = {r.get("name"): r for r in plan_report.get("robots", [])}
+    plans = {} if task_run else {r.get("name"): r for r in plan_report.get("robots", [])}
     robots = [robot_metrics(log, scenario.task(log.name).goal, reached.get(log.name, False),
                             plans.get(log.name, {}), missed.get(log.name, 0), homing_steps.get(log.name, 0))
               for log in logs]

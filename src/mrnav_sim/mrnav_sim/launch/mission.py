@@ -710,7 +710,7 @@ class Mission:
                                   headings={n: monitor.plan_end_heading(n) for n in names})
         self._scored = scored
         metrics = mission_metrics(scored, logs, reached, plan_report, monitor.missed(), sim_time,
-                                  max(wall, 0.0), homing)
+                                  max(wall, 0.0), homing, task_run=self.task_runner is not None)
         self._goal_results = monitor.served_results()
         add_goal_results(metrics, self._goal_results)
         for n, result in self._goal_results.items():  # measured against where it stopped: say so

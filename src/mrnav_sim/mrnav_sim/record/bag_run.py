@@ -238,7 +238,7 @@ def run_metrics(run: BagRun) -> dict[str, Any]:
         for name, ok in last_reached((t["robot"], t["reached"]) for t in run.run["tasks"]).items():
             reached[name] = reached.get(name, False) and ok
     metrics = mission_metrics(scored_scenario(run.scenario, run.run), run.logs, reached, run.plan_report,
-                              run.missed, run.sim_time, wall, run.homing_steps)
+                              run.missed, run.sim_time, wall, run.homing_steps, task_run=run.run.get("tasks") is not None)
     if run.run.get("tasks") is not None:  # as the launcher adds them (see launch/mission.py)
         metrics["tasks"] = run.run["tasks"]
         metrics["all_reached"] = bool(metrics["all_reached"] and all(t["reached"] for t in metrics["tasks"]))
