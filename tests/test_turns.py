@@ -138,6 +138,35 @@ def test_fleet_coordination_keeps_the_turns_and_the_separation():
     assert first_conflict(trajectories[0], trajectories[1:], 2 * scn.robot.radius + scn.clearance) is None
 
 
+def test_a_robot_on_a_detour_is_noted_for_the_turns_its_reference_holds_not_its_first_choices():
+    """Six robots docking with a yaw at every start and goal: d5's first choice needed a turn at the start, the
+    detour it drives (0.35 rad off its start heading, under the threshold) needs none, yet its note said it turned.
+    Every robot's turn notes must say what its reference does."""
+    from mrnav_sim.model.scenario import parse_scenario
+
+    start_note, goal_note = "turns in place at the start to face along its path", "turns in place at the goal to its goal yaw"
+
+    starts = [(1.0, 0.0), (2.2, 3.1416), (3.4, -1.5708), (4.6, 2.5), (5.8, -2.9), (7.0, 1.0)]
+    goals = [(7.0, 3.1416), (5.8, 1.5708), (4.6, 1.5708), (3.4, 1.5708), (2.2, 1.5708), (1.0, -1.5708)]
+    scn = parse_scenario({
+        "name": "docking", "workspace": {"xmin": 0, "ymin": 0, "xmax": 8, "ymax": 4.8}, "sample_time": 0.1,
+        "robot": {"radius": 0.15, "wheel_radius": 0.075, "wheel_base": 0.2, "max_wheel_speed": 1.0},
+        "clearance": 0.05, "nominal_speed": 0.15,
+        "obstacles": [{"type": "circle", "center": [4.0, 2.6], "radius": 0.4}],
+        "robots": [{"name": f"d{i + 1}", "start": [x, 1.0, a], "goal": [gx, 4.45, b]}
+                   for i, ((x, a), (gx, b)) in enumerate(zip(starts, goals))]})
+    result = plan(scn, seed=0)
+    detours = 0
+    for r in result.robots:
+        ref = r.reference
+        moving = np.flatnonzero(np.any(np.diff(ref.xy, axis=0) != 0.0, axis=1))
+        turned = np.abs(np.asarray(wrap_angle(np.diff(ref.yaw)))) > 0.0
+        assert (start_note in r.notes) == bool(turned[:moving[0]].any()), (r.name, r.notes)
+        assert (goal_note in r.notes) == bool(turned[moving[-1] + 1:].any()), (r.name, r.notes)
+        detours += any("instead of the first-choice path" in n for n in r.notes)
+    assert detours >= 1  # the case the test is about: a robot off its first choice
+
+
 # --------------------------------------------------------------------------- the reference's wheel speeds
 def test_reference_wheel_speeds_turn_on_the_spot_where_the_given_yaw_changes():
     xy = np.array([[1.0, 1.0], [1.0, 1.0], [1.0, 1.0], [1.05, 1.0]])

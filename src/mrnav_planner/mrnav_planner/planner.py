@@ -28,6 +28,7 @@ from mrnav_planner.errors import PlanningError
 from mrnav_planner.fleet import space_time
 from mrnav_planner.fleet import start_delays
 from mrnav_planner.path import solo
+from mrnav_planner.path import turns
 from mrnav_planner.path.clearance import SafeModel, polyline_length
 
 __all__ = ["PlanningError", "Plan", "RobotPlan", "Reference", "plan"]
@@ -185,7 +186,9 @@ def _timed_plan(scn: Scenario, singles: list, placed: list, notes: list, seconds
         ref = Reference(t=(k0 + k) * dt, x=xy[:, 0].copy(), y=xy[:, 1].copy(), yaw=yaw.copy())
         peak, step = _wheel_figures(xy, yaw, dt, scn.robot)
         notes_i = list(s.notes)
-        if p.option.label != "first choice":
+        if p.option.label != "first choice":  # the turns in place of the path it drives, not of its first choice's
+            notes_i = [n for n in notes_i if n not in (turns.START_TURN_NOTE, turns.GOAL_TURN_NOTE)] + \
+                turns.turn_notes(p.xy, p.yaw)
             notes_i.append(f"{p.option.label} instead of the first-choice path, to keep clear of other robots")
         if p.waited:
             notes_i.append(f"waits or slows down along its path ({p.waited * dt:.1f} s at rest) to let others pass")

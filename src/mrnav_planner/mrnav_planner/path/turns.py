@@ -45,6 +45,25 @@ class TurnLimits:
         return min(self.turn_rate, by_speed, by_accel)
 
 
+START_TURN_NOTE = "turns in place at the start to face along its path"
+GOAL_TURN_NOTE = "turns in place at the goal to its goal yaw"
+
+
+def turn_notes(xy: np.ndarray, yaw: np.ndarray) -> list:
+    """The notes of the turns in place a reference ``xy`` (K, 2) [m], ``yaw`` (K,) [rad] holds: at the start (its
+    heading changes before it first moves) and at the goal (after it last moves); as :func:`with_turns` words
+    them."""
+    moving = np.flatnonzero(np.any(np.diff(xy, axis=0) != 0.0, axis=1))
+    turning = np.abs(np.asarray(wrap_angle(np.diff(yaw)), dtype=float)) > 0.0
+    if not len(moving):
+        return [START_TURN_NOTE] if turning.any() else []
+    notes = []
+    if turning[:moving[0]].any():
+        notes.append(START_TURN_NOTE)
+    if turning[moving[-1] + 1:].any():
+        notes.append(GOAL_TURN_NOTE)
+    return notes
+
 def turn_profile(yaw_from: float, yaw_to: float, dt: float, limits: TurnLimits) -> np.ndarray:
     """Headings (R+1,) [rad] every ``dt`` [s] turning the short way from ``yaw_from`` to ``yaw_to``.
 
@@ -95,7 +114,7 @@ def add_turns(timed: Timed, dt: float, limits: TurnLimits, start_yaw: Optional[f
         yaw = np.concatenate([turn[:-1], yaw])
         s = np.concatenate([np.zeros(r), s])
         peak = max(peak, turn_peak_wheel_speed(turn, dt, limits.robot))
-        notes.append("turns in place at the start to face along its path")
+        notes.append(START_TURN_NOTE)
     if goal_yaw is not None and abs(float(wrap_angle(goal_yaw - yaw[-1]))) > 1e-6:
         turn = turn_profile(float(yaw[-1]), float(goal_yaw), dt, limits)
         r = len(turn) - 1
@@ -103,7 +122,7 @@ def add_turns(timed: Timed, dt: float, limits: TurnLimits, start_yaw: Optional[f
         yaw = np.concatenate([yaw, turn[1:]])
         s = np.concatenate([s, np.full(r, s[-1])])
         peak = max(peak, turn_peak_wheel_speed(turn, dt, limits.robot))
-        notes.append("turns in place at the goal to its goal yaw")
+        notes.append(GOAL_TURN_NOTE)
     if not notes:
         return timed, notes
     yaw = np.asarray(wrap_angle(yaw), dtype=float)
