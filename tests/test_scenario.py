@@ -198,6 +198,13 @@ def test_a_yaw_beyond_a_full_turn_is_refused_as_degrees_given_for_radians():
     doc["robots"][1]["goal"] = [9.0, 1.0, 3.5]
     sc = parse_scenario(doc)
     assert sc.robots[1].goal_yaw == 3.5
+    # a full turn rounded up (2 pi to four decimals) is a full turn, not degrees; a little more is refused
+    doc["robots"][1]["goal"] = [9.0, 1.0, 6.2832]
+    assert parse_scenario(doc).robots[1].goal_yaw == 6.2832
+    doc["robots"][1]["goal"] = [9.0, 1.0, -6.3]
+    assert problems_of(doc) == ["robots[1] (b).goal: yaw -6.3 rad is more than a full turn (the yaw is in radians, "
+                                "within [-2 pi, 2 pi]: degrees given for radians?)"]
+    doc["robots"][1]["goal"] = [9.0, 1.0, 3.5]
     # a yaw in degrees no longer hides the same robot's start inside an obstacle until the next run
     doc["robots"][0]["start"] = [5.0, 5.0]
     doc["robots"][0]["goal"] = [9.0, 9.0, 90]

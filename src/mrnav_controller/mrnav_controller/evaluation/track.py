@@ -51,6 +51,7 @@ from pathlib import Path
 
 import numpy as np
 
+from mrnav_sim.model.goal_point import FULL_TURN_SLACK
 from mrnav_sim.sim.disturbances import load_disturbances
 from mrnav_sim.model.kinematics import RobotParams, reference_wheel_speeds
 from mrnav_sim.model.turn_errors import initial_turn_yaw
@@ -127,7 +128,7 @@ def main(argv=None) -> int:
     if args.initial_offset is not None and not all(math.isfinite(v) for v in args.initial_offset):
         print("error: --initial-offset values must be finite", file=sys.stderr)
         return 2
-    if args.initial_offset is not None and abs(args.initial_offset[2]) > 2.0 * math.pi:
+    if args.initial_offset is not None and abs(args.initial_offset[2]) > 2.0 * math.pi + FULL_TURN_SLACK:
         print(f"error: --initial-offset DYAW {args.initial_offset[2]:g} rad is beyond a full turn (degrees given for "
               f"radians?)", file=sys.stderr)
         return 2

@@ -39,10 +39,15 @@ def point_problem(scenario, point) -> Optional[str]:
     return None
 
 
+# [rad] a yaw this far beyond a full turn is still taken for one: 2 pi written with four decimals, 6.2832, is 7e-6 over
+FULL_TURN_SLACK = 1e-3
+
+
 def yaw_problem(yaw: float) -> Optional[str]:
-    """Why ``yaw`` [rad] is not a heading to accept, or None: more than a full turn (|yaw| > 2 pi) is taken for
-    degrees given for radians (90 for a quarter turn), as a scenario's start and goal yaw are."""
-    if abs(float(yaw)) > 2.0 * math.pi + 1e-9:
+    """Why ``yaw`` [rad] is not a heading to accept, or None: more than a full turn (|yaw| > 2 pi, give or take
+    ``FULL_TURN_SLACK``, a rounded 2 pi) is taken for degrees given for radians (90 for a quarter turn), as a
+    scenario's start and goal yaw are."""
+    if abs(float(yaw)) > 2.0 * math.pi + FULL_TURN_SLACK:
         return (f"yaw {float(yaw):g} rad is more than a full turn (the yaw is in radians, within [-2 pi, 2 pi]: "
                 f"degrees given for radians?)")
     return None
