@@ -165,3 +165,31 @@ def test_a_stop_that_turns_in_place_is_labelled_a_turn():
     x, y, secs, k, j = fleet_plot._stops(motions[first], scn.sample_time)[0]
     turning = float(np.count_nonzero(np.abs(np.diff(yaws[first][k:j + 1])) > 1e-6)) * scn.sample_time
     assert k == 0 and turning > 1.0 and abs(yaws[first][j] - yaws[first][0]) > 2.5  # about pi, at the start
+
+
+def test_every_robot_of_a_forty_robot_fleet_has_its_own_colour_and_the_pillars_rings_are_named(tmp_path,
+                                                                                              monkeypatch):
+    """tab20 alone gave robots 1 and 21 one colour; the dashed ring round each pillar (radius + clearance) was in no
+    legend."""
+    from mrnav_sim.launch.report_plots import robot_colors
+    from mrnav_sim.model.scenario import parse_scenario
+
+    for n in (3, 10, 24, 40, 60):
+        colours = robot_colors(n)
+        assert len(colours) == n and len(set(colours)) == n, n
+    seen = []
+    real = fleet_plot._label_waits
+    monkeypatch.setattr(fleet_plot, "_label_waits", lambda fig, ax, labels, inside=None: (seen.append(ax),
+                                                                                         real(fig, ax, labels, inside)))
+    robots = [{"name": f"r{i:02d}", "start": [0.5 + 0.5 * (i % 20), 0.5 + 5.0 * (i // 20)],
+               "goal": [0.5 + 0.5 * (i % 20), 2.5 + 5.0 * (i // 20)]} for i in range(40)]
+    scn = parse_scenario({"name": "forty", "workspace": {"xmin": 0, "ymin": 0, "xmax": 10.5, "ymax": 8.5},
+                          "robot": {"radius": 0.15, "wheel_radius": 0.075, "wheel_base": 0.2, "max_wheel_speed": 1.0},
+                          "clearance": 0.05, "nominal_speed": 0.3, "robots": robots,
+                          "obstacles": [{"type": "circle", "center": [10.2, 4.2], "radius": 0.2}]})
+    fleet_plot.plot_fleet(scn, plan(scn), str(tmp_path / "fleet.png"))
+    ax = seen[-1]
+    paths = [line for line in ax.lines if line.get_label() in {r["name"] for r in robots}]
+    assert len(paths) == 40 and len({line.get_color() for line in paths}) == 40
+    names = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert names[:40] == [r["name"] for r in robots] and names[40:] == ["pillar + radius\n+ clearance"]

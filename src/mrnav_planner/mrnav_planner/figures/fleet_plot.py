@@ -14,7 +14,8 @@ import math
 
 import numpy as np
 
-from mrnav_sim.launch.report_plots import draw_workspace
+from mrnav_sim.launch.report_plots import draw_workspace, robot_colors
+from mrnav_sim.model.geometry import Circle
 from mrnav_sim.model.scenario import Scenario
 
 from mrnav_planner.fleet.wait_reasons import stops, waited_for
@@ -162,9 +163,8 @@ def plot_fleet(scenario: Scenario, plan: Plan, path: str) -> None:
         cx = fig.add_subplot(2, 2, 4, sharex=bx)
     draw_workspace(ax, scenario)
     n = len(plan.robots)
-    # up to 10 robots the default cycle, up to 20 tab20's pairs (a colour repeated only beyond 20)
-    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"] if n <= 10 else \
-        [plt.get_cmap("tab20")(k) for k in range(20)]
+    # up to 10 robots the default cycle, then tab20's pairs, tab20b's and tab20c's (a colour repeated only beyond 60)
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"] if n <= 10 else robot_colors(n)
     # (b) and (c): the first robots' curves drawn widest, so that a curve another one covers (the two robots of a
     # swap have the same nearest-robot distance, often the same progress) shows as a rim round it
     widths = np.linspace(2.8, 1.0, n) if 1 < n <= 10 else np.full(n, 1.0)
@@ -199,7 +199,14 @@ def plot_fleet(scenario: Scenario, plan: Plan, path: str) -> None:
     more = f", the {LABELLED_WAITS} longest labelled" if len(every) > LABELLED_WAITS else ""
     ax.set_title(f"(a) {scenario.name}: paths (o start, x goal, squares: waits{more})", fontsize=10)
     if n <= 40:  # beside the map, off the starts and goals (inside, it covered a corridor's end markers)
-        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, ncol=1 + (n - 1) // 20)
+        handles, names = ax.get_legend_handles_labels()
+        if any(isinstance(ob, Circle) for ob in scenario.obstacles[:scenario.map_from]):  # draw_workspace's rings
+            from matplotlib.lines import Line2D
+
+            handles.append(Line2D([], [], ls="--", lw=0.6, color="0.4"))
+            names.append("pillar + radius\n+ clearance")
+        ax.legend(handles, names, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0,
+                  ncol=1 + (n - 1) // 20)
     bx.set_ylabel("distance along own path [m]")
     bx.set_title("(b) space-time view: flat = waiting", fontsize=10)
     top = max(3 * need, 1.0)

@@ -52,10 +52,15 @@ def draw_workspace(ax, scenario: Scenario) -> None:
     ax.set_ylabel("y [m]")
 
 
-def _colors(n: int):
+def robot_colors(n: int) -> list:
+    """One colour per robot for ``n`` robots: tab10 up to 10, tab20's pairs up to 20, then tab20b's and tab20c's
+    (60 colours, none repeated up to 60 robots; beyond, they repeat)."""
     plt = _plt()
-    cmap = plt.get_cmap("tab10" if n <= 10 else "tab20")
-    return [cmap(i % cmap.N) for i in range(n)]
+    if n <= 10:
+        cmap = plt.get_cmap("tab10")
+        return [cmap(i) for i in range(n)]
+    palette = [plt.get_cmap(name)(k) for name in ("tab20", "tab20b", "tab20c") for k in range(20)]
+    return [palette[i % len(palette)] for i in range(n)]
 
 
 OVERLAY_FROM = 7
@@ -65,7 +70,7 @@ row per robot (25 rows would be unreadable)."""
 
 LEGEND_UP_TO = 40
 """Robots named in a figure's legend up to this many; beyond, the legend would be wider than the figure (100 robots:
-four columns cut off at its edge) and its 20 colours repeat anyway, so there is none."""
+four columns cut off at its edge) and its 60 colours repeat anyway, so there is none."""
 
 
 def _legend_outside(ax, fontsize: int = 8, max_rows: int = 26) -> None:
@@ -129,7 +134,7 @@ def write_figures(scenario: Scenario, logs: list[RobotLog], plan_report: dict, o
     ``scenario``)."""
     plt = _plt()
     out = Path(out)
-    colors = _colors(len(logs))
+    colors = robot_colors(len(logs))
     plans = {r.get("name"): r for r in plan_report.get("robots", [])}
     paths = []
 
