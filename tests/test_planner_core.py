@@ -293,3 +293,30 @@ def test_a_gap_too_narrow_says_the_width_it_needs():
     need = 2.0 * (scn.robot.radius + scn.clearance)
     got = re.search(r"needs more than 2 x \(radius \+ clearance \+ margin\) = ([0-9.]+) m", str(info.value))
     assert got and need < float(got.group(1)) < need + 0.01, str(info.value)
+
+
+def test_a_robot_slowed_down_without_ever_resting_is_noted():
+    """A motion later than its own timing yet never at rest (a detour driven slowly all along) had no note of it: the
+    note said nothing of the 45 s it lost."""
+    from mrnav_planner import planner
+    from mrnav_planner.fleet.coordination import Placed
+    from mrnav_planner.fleet.coordinator_setup import as_option
+    from mrnav_planner.path import solo
+
+    scn = load_scenario(CONFIG / "swap_two_robots.yaml")
+    cfg = PlannerConfig()
+    model = SafeModel.build(scn.workspace.bounds, scn.obstacles, scn.safety_radius + cfg.margin, cfg.polygon_sides)
+    singles = solo.solo_paths(scn, cfg, model, [1, 2], None)
+    placed = []
+    for k, s in enumerate(singles):
+        option = as_option(s.timed, s.waypoints, s.curve, s.clearance, "first choice")
+        xy = s.timed.xy
+        if k == 0:  # robot1 at 80 % of its timing's speed: every sample a little further on, none repeated
+            u = np.linspace(0.0, len(xy) - 1, int(1.25 * len(xy)))
+            xy = np.column_stack([np.interp(u, np.arange(len(xy)), xy[:, i]) for i in range(2)])
+        placed.append(Placed(xy, np.zeros(len(xy)), option, 0))
+    result = planner._timed_plan(scn, singles, placed, [], 0.0, 0)
+    late = (len(placed[0].xy) - len(singles[0].timed.xy)) * scn.sample_time
+    assert f"slows down along its path ({late:.1f} s later than at its own speed, never at rest) to let others " \
+           f"pass" in result.robots[0].notes, result.robots[0].notes
+    assert not any("slows down" in n for n in result.robots[1].notes), result.robots[1].notes

@@ -192,6 +192,9 @@ def _timed_plan(scn: Scenario, singles: list, placed: list, notes: list, seconds
             notes_i.append(f"{p.option.label} instead of the first-choice path, to keep clear of other robots")
         if p.waited:
             notes_i.append(f"waits or slows down along its path ({p.waited * dt:.1f} s at rest) to let others pass")
+        elif (late := len(p.xy) - len(p.option.solo_xy)) > 0:  # slower than its own timing, never at rest
+            notes_i.append(f"slows down along its path ({late * dt:.1f} s later than at its own speed, never at rest) "
+                           f"to let others pass")
         if k0:
             notes_i.append(f"start delayed by {k0 * dt:.1f} s to keep clear of other robots")
         robots.append(RobotPlan(name=s.name, qo_waypoints=s.qo, waypoints=p.option.waypoints, reference=ref,
