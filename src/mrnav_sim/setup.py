@@ -20,7 +20,7 @@ setup(
         "console_scripts": [
             "sim_node = mrnav_sim.sim.sim_node:main",
             "mrnav-topic = mrnav_sim.inspect.cli:main",
-            "mrnav-bringup = mrnav_sim.launch.bringup:main",
+            "mrnav-bringup = mrnav_sim.launch.bringup:cli",
         ],
     },
 )

@@ -1,7 +1,5 @@
 """``python -m mrnav_sim.bringup``, the documented command: it runs :mod:`mrnav_sim.launch.bringup`."""
-import sys
-
-from mrnav_sim.launch.bringup import main
+from mrnav_sim.launch.bringup import cli
 
 if __name__ == "__main__":
-    sys.exit(main())
+    cli()

@@ -296,5 +296,14 @@ def main(argv: Optional[list[str]] = None) -> int:
             shutil.rmtree(out)  # refused before it started (e.g. a held domain): no empty run folder is left
 
 
+def cli() -> None:
+    """The command (``python -m mrnav_sim.bringup``, ``mrnav-bringup``): :func:`main`, then the process ends with its
+    exit code as soon as its output is flushed, without the interpreter's finalization (see
+    :mod:`mrnav_sim.launch.exit_guard`: after the report, nothing of the middleware's teardown can hold it)."""
+    from mrnav_sim.launch.exit_guard import leave
+
+    leave(main())
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    cli()

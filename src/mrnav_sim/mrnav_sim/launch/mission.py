@@ -17,6 +17,7 @@ from std_srvs.srv import SetBool, Trigger
 from mrnav_sim.ros import topics
 from mrnav_sim.ros.domain import claim_domain_id, discovery_environment, domain_holder, pick_domain_id, record_holder, ros_environment
 from mrnav_sim.ros.discovery_profile import discovery_profile, occupied_slots
+from mrnav_sim.launch import exit_guard
 from mrnav_sim.launch.graph_layout import PARTS, compose, select
 from mrnav_sim.launch.graph_watch import absent_parts, foreign_publishers
 from mrnav_sim.launch.metrics import add_goal_results, mission_metrics
@@ -245,6 +246,8 @@ class Mission:
                 # still queued for the observer when the signal came (nothing lost).
                 self.sim_time_end = max(self.sim_time_end or 0.0, monitor.sim_time)
             code = self._report(monitor, procs, exits)
+            # The results are written: the teardown below runs in the middleware, where nothing else bounds it.
+            exit_guard.arm()
             executor.shutdown(timeout_sec=1.0)
             if self.recorder is not None:
                 self.recorder_thread.stop()  # (stopped already when the bag was closed)
@@ -252,6 +255,8 @@ class Mission:
             monitor.destroy_node()
             if context.ok():
                 rclpy.shutdown(context=context)
+            context.destroy()  # the DDS participant, here under the guard (else in the interpreter's finalization)
+            exit_guard.disarm()
         return 2 if self.refused else code
 
     def _drain_into_bag(self, monitor: MissionMonitor, executor) -> None:
