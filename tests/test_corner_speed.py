@@ -153,8 +153,8 @@ def test_the_corridor_with_a_bay_steps_into_it_within_the_wheel_acceleration_lim
 
 def test_a_robot_driven_at_its_wheel_limit_slows_down_on_its_curves_only():
     """At a nominal speed equal to the wheel-speed limit every curve's outer wheel would run too fast: the curves are
-    driven slower, the straights at the nominal speed (the whole path slowed to 60 % took 34.7 s instead of about
-    24 s for a 17 m path with one bend)."""
+    driven slower, the straights at the nominal speed (the whole path slowed to 60 % took 31.5 s for this 17 m path
+    with one bend, against 25.3 s now; with the planner's ramps a user's 17 m path took 34.7 s instead of 23.9 s)."""
     path = np.array([[1.0, 1.6], [8.0, 1.6], [10.0, 1.0], [18.0, 1.0]])  # one gentle bend past a pillar
     curve = smoothing.spline_curve(path, 0.25)
     from mrnav_sim.model.kinematics import reference_wheel_speeds

@@ -202,17 +202,18 @@ def test_a_fleet_the_first_attempt_cannot_place_is_placed_again(monkeypatch):
 
 
 def test_robots_on_each_others_paths_from_their_starts_are_placed_when_one_keeps_clear_of_the_others_start():
-    """A generated 12-robot room (7 m, seed 14) where each of two robots starts on the other's path: placing
-    either first blocks the other at its start, so priority changes alone fail (exit 3); with the robot placed
-    first keeping clear of the other's start (the planner's third attempt) the fleet is placed, every pair
-    apart at every instant and every robot from its start to its goal."""
+    """A generated 12-robot room (7 m, seed 78) where robots start on each other's paths: placing either first
+    blocks the other at its start, so priority changes alone fail (exit 3); with the robot placed first keeping
+    clear of the other's start (the planner's third attempt) the fleet is placed, every pair apart at every
+    instant and every robot from its start to its goal. (Seed 14's room was such a room until detours through a
+    tight corner were driven slower there alone instead of slower all along: its first attempt places it now.)"""
     from test_fleet_coordination import check_fleet
 
-    scn = parse_scenario(random_document(14, size=7.0, robots=12, obstacles=6))
+    scn = parse_scenario(random_document(78, size=7.0, robots=12, obstacles=6))
 
     with pytest.raises(PlanningError):
-        plan(scn, seed=14, config=PlannerConfig(search_late=0.0))
-    p = plan(scn, seed=14)
+        plan(scn, seed=78, config=PlannerConfig(search_late=0.0))
+    p = plan(scn, seed=78)
     assert any("placed on attempt 3" in n for n in p.notes)
     assert any("kept clear of the starts" in n for n in p.notes)
     check_fleet(scn, p)

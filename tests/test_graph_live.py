@@ -359,6 +359,9 @@ def test_task_list_two_tasks_per_robot(tmp_path, python_exe, ros_env, ros_domain
     assert last == f"{metrics['sim_time_s']:.1f}", (last, run.stdout)
     got = metrics["tasks"]
     assert [t["index"] for t in got] == list(range(len(tasks)))
+    # the line saying a task is sent gives its yaw as the task table does (robot3's last task has one)
+    assert "mrnav: task 5: robot3 to (6.20, 6.20, 1.57 rad) at t = " in run.stdout, run.stdout
+    assert "mrnav: task 0: robot1 to (3.00, 2.00) at t = " in run.stdout, run.stdout
     for t, spec in zip(got, tasks):
         assert t["robot"] == spec["robot"] and t["goal"] == spec["goal"][:2]
         assert t["reached"] is True and t["result"] == "reached"

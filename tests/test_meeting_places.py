@@ -49,9 +49,9 @@ def test_the_meeting_place_is_where_the_motion_without_its_longest_wait_first_me
     assert shifted is not None and shifted[0] < got[0]  # 5 samples later on the way: they meet further left
 
 
-def _option(*points):
+def _option(*points, speed=0.15):
     pts = np.array(points, dtype=float)
-    timed = time_curve(smoothing.polyline_curve(pts), DT, 0.15, RobotParams())
+    timed = time_curve(smoothing.polyline_curve(pts), DT, speed, RobotParams())
     return option_of(timed.xy, timed.yaw, timed.speed, waypoints=pts)
 
 
@@ -59,8 +59,10 @@ def test_with_meeting_the_coordinator_asks_for_detours_beside_the_meeting_place_
     # Robot 0 drives along y = 2 to the right. Robot 1 crosses its path early (its solo timing first meets
     # robot 1, near x = 2); robot 2 comes head-on along y = 2 from the right and leaves the line at x = 3:
     # robot 0 waits for it, and would meet it near x = 4.3 without that wait.
+    # (robot 2 at 0.09 m/s: its corner at (3, 2) is within the wheel-speed limit at that speed, so its whole
+    # timing is; at 0.15 m/s the corner alone would be driven slower and robot 2 would come 25 s sooner)
     first = [_option((0.5, 2.0), (7.0, 2.0)), _option((2.0, 3.9), (2.0, 0.3)),
-             _option((7.6, 2.0), (3.0, 2.0), (2.6, 3.0))]
+             _option((7.6, 2.0), (3.0, 2.0), (2.6, 3.0), speed=0.09)]
     asked: list = []
 
     def detour(i, via, discs, search=True):  # straight legs through the via point

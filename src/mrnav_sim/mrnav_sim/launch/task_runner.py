@@ -42,7 +42,8 @@ class TaskRunner:
             goal.pose.pose.orientation.w = math.cos(0.5 * task.yaw) if task.yaw is not None else 0.0
             goal.pose.pose.orientation.z = math.sin(0.5 * task.yaw) if task.yaw is not None else 0.0
             self.schedule.start(task, now)
-            self.say(f"mrnav: task {task.index}: {task.robot} to ({task.goal[0]:.2f}, {task.goal[1]:.2f}) at "
+            yaw = "" if task.yaw is None else f", {task.yaw:.2f} rad"  # as the task table shows it
+            self.say(f"mrnav: task {task.index}: {task.robot} to ({task.goal[0]:.2f}, {task.goal[1]:.2f}{yaw}) at "
                      f"t = {now:.1f} s")
             client.send_goal_async(goal).add_done_callback(lambda f, task=task: self._accepted(task, f))
 
