@@ -54,6 +54,7 @@ def test_the_figure_of_a_fleet_with_waits_labels_them_apart(tmp_path, monkeypatc
         return real_offsets(anchors, *args, **kwargs)
 
     def keep(fig, ax, labels, inside=None):
+        assert "squares: waits" in ax.get_title(), ax.get_title()
         out = real(fig, ax, labels, inside)
         fig.canvas.draw()  # as savefig draws it (the equal-aspect map's box is applied at a draw)
         renderer = fig.canvas.get_renderer()
@@ -140,6 +141,9 @@ def test_a_wide_workspace_gets_its_map_across_the_top_of_the_figure(tmp_path, mo
             assert map_box.width > 0.8 and all(o.y1 < map_box.y0 for o in others), name  # (b), (c) below it
         else:
             assert map_box.width < 0.5 and all(o.x0 > map_box.x1 for o in others), name  # (b), (c) beside it
+        # no square, so the title names none (robot2 ducks into the bay while robot1 passes; in the swap neither
+        # waits; the title of a fleet with waits is checked below)
+        assert ax.get_title().endswith("(o start, x goal, no waits of 0.5 s or more)"), ax.get_title()
         # the legend sits beside the map, off the starts and goals at its ends
         fig.canvas.draw()
         assert not ax.get_legend().get_window_extent().overlaps(ax.get_window_extent()), name

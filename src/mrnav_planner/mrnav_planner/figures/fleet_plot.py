@@ -197,7 +197,8 @@ def plot_fleet(scenario: Scenario, plan: Plan, path: str) -> None:
     cx.axhline(need, color="k", ls="--", lw=1, label=f"2 radii + clearance = {need:.2f} m")
     cx.axhline(2 * scenario.robot.radius, color="r", ls=":", lw=1, label="contact (2 radii)")
     more = f", the {LABELLED_WAITS} longest labelled" if len(every) > LABELLED_WAITS else ""
-    ax.set_title(f"(a) {scenario.name}: paths (o start, x goal, squares: waits{more})", fontsize=10)
+    squares = f", squares: waits{more}" if any(_stops(m, dt) for m in motions) else ", no waits of 0.5 s or more"
+    ax.set_title(f"(a) {scenario.name}: paths (o start, x goal{squares})", fontsize=10)
     if n <= 40:  # beside the map, off the starts and goals (inside, it covered a corridor's end markers)
         handles, names = ax.get_legend_handles_labels()
         if any(isinstance(ob, Circle) for ob in scenario.obstacles[:scenario.map_from]):  # draw_workspace's rings
