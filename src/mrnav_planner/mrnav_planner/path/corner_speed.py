@@ -74,6 +74,20 @@ def retime(s_k: np.ndarray, dt: float, grid: np.ndarray, cap: np.ndarray, accele
     return out
 
 
+def _lower(cap: np.ndarray, grid: np.ndarray, start: np.ndarray, end: np.ndarray, target: np.ndarray) -> bool:
+    """Lower the speed cap ``cap`` (G,) [m/s] on ``grid`` (G,) [m], in place, to ``target[j]`` [m/s] over each stretch
+    ``start[j] - PAD`` .. ``end[j] + PAD`` [m]; True when some of it was above its target (the cap went down)."""
+    lo = np.searchsorted(grid, start - PAD)
+    hi = np.searchsorted(grid, end + PAD, side="right")
+    lowered = False
+    for a, b, v in zip(lo, hi, target):
+        piece = cap[a:b]  # (a view: lowered in place)
+        if np.any(piece > v + 1e-12):
+            np.minimum(piece, v, out=piece)
+            lowered = True
+    return lowered
+
+
 def slow_corners(curve: Curve, s_k: np.ndarray, dt: float, robot: RobotParams, max_step: float,
                  acceleration: float, initial_yaw: float) -> tuple[np.ndarray, float, "tuple | None"]:
     """The timing ``s_k`` (K+1,) [m] of ``curve`` slowed where a wheel speed would change by more than ``max_step``
@@ -101,15 +115,7 @@ def slow_corners(curve: Curve, s_k: np.ndarray, dt: float, robot: RobotParams, m
         speed = (s[over + 1] - s[over - 1]) / (2.0 * dt)
         factor = np.clip(0.95 * np.sqrt(max_step / steps[over - 1]), 0.3, 0.95)
         target = np.maximum(speed * factor, FLOOR * nominal)
-        lo = np.searchsorted(grid, s[over - 1] - PAD)
-        hi = np.searchsorted(grid, s[over + 1] + PAD, side="right")
-        lowered = False
-        for a, b, v in zip(lo, hi, target):
-            piece = cap[a:b]  # (a view: lowered in place)
-            if np.any(piece > v + 1e-12):
-                np.minimum(piece, v, out=piece)
-                lowered = True
-        if not lowered:  # the cap is at its floor where the steps are: slower does not help
+        if not _lower(cap, grid, s[over - 1], s[over + 1], target):  # at its floor there: slower does not help
             break
         s = retime(s_k, dt, grid, np.minimum(cap, nominal), acceleration)
         steps, got = peak(s)
@@ -146,15 +152,7 @@ def within_wheel_limit(curve: Curve, s_k: np.ndarray, dt: float, robot: RobotPar
             return s, (grid, reachable_cap(grid, cap, acceleration))
         speed = (s[over + 1] - s[over]) / dt
         target = np.maximum(speed * margin * limit / fastest[over], FLOOR * nominal)
-        lo = np.searchsorted(grid, s[over] - PAD)
-        hi = np.searchsorted(grid, s[over + 1] + PAD, side="right")
-        lowered = False
-        for a, b, v in zip(lo, hi, target):
-            piece = cap[a:b]  # (a view: lowered in place)
-            if np.any(piece > v + 1e-12):
-                np.minimum(piece, v, out=piece)
-                lowered = True
-        if not lowered:  # at the floor where the wheels are too fast: slower here alone does not help
+        if not _lower(cap, grid, s[over], s[over + 1], target):  # at its floor there: slower here does not help
             return None
         s = retime(s_k, dt, grid, cap, acceleration)
     return None
