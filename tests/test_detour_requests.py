@@ -258,12 +258,12 @@ def test_revised_prioritised_planning_keeps_every_robot_clear_of_the_starts_of_t
     robot keeps clear of the starts of all robots placed after it (but those near its own goal). So of any two
     robots, one never comes near the other's start; the first attempt's plan of the same room has pairs that do.
     The plan keeps every property of a fleet plan. (The first three attempts are made to fail; no neighbourhood
-    search or further priority orders, which place robots against the others' motions only.)"""
+    search, further priority orders nor last pass, which place robots against the others' motions only.)"""
     from mrnav_planner.fleet import space_time
     from test_fleet_coordination import check_fleet
 
     scn = parse_scenario(random_document(3, size=7.0, robots=12, obstacles=6))
-    cfg = PlannerConfig(neighbourhood_rounds=0, order_rounds=0)
+    cfg = PlannerConfig(neighbourhood_rounds=0, order_rounds=0, one_by_one_rounds=0)
     plain = plan(scn, seed=3, config=cfg)
     near = _start_keeping(scn, plain)
     assert any((k, i) in near for i, k in near)  # both robots of a pair come near the other's start

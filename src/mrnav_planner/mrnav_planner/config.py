@@ -89,10 +89,16 @@ class PlannerConfig:
     neighbourhood_patience: int = field(default=16, metadata=param(
         "space_time: the neighbourhood search stops after this many rounds in a row that did not improve the "
         "plan; 0: only after neighbourhood_rounds"))
+    one_by_one_rounds: int = field(default=1, metadata=param(
+        "space_time: the fleet plan's last pass (fleet/one_by_one.py): up to this many placements per robot, each "
+        "robot that arrives after its solo duration placed again alone against all the others' final motions, "
+        "the latest first (quarter-orbit detour legs searched for one more than search_late late), kept only when "
+        "neither the makespan nor the sum of arrivals grows and one shrinks; 0: none"))
     search_late: float = field(default=10.0, metadata=param(
         "space_time: a fleet that cannot be placed is placed again, with quarter-orbit detour legs searched for "
         "every robot whose best timing arrives more than this after the earliest it could (otherwise only for a "
-        "robot with no timing at all), then also with robots keeping clear of the starts of robots placed after "
+        "robot with no timing at all; the last pass, one_by_one_rounds, searches them for a robot more than this "
+        "late too), then also with robots keeping clear of the starts of robots placed after "
         "them that they would block, then with every robot keeping clear of the starts of all robots placed after it "
         "(revised prioritised planning); 0: no further attempts", "s"))
     coordination_time_limit: float = field(default=120.0, metadata=param(
@@ -139,7 +145,8 @@ class PlannerConfig:
                              f"pi and 2 pi switches the start turns off)")
         if not isinstance(self.order_rounds, int) or isinstance(self.order_rounds, bool) or self.order_rounds < 0:
             raise ValueError(f"parameter 'order_rounds' must be an integer >= 0, got {self.order_rounds!r}")
-        for name, low in (("neighbourhood_rounds", 0), ("neighbourhood_size", 1), ("neighbourhood_patience", 0)):
+        for name, low in (("neighbourhood_rounds", 0), ("neighbourhood_size", 1), ("neighbourhood_patience", 0),
+                          ("one_by_one_rounds", 0)):
             value = getattr(self, name)
             if not isinstance(value, int) or isinstance(value, bool) or value < low:
                 raise ValueError(f"parameter {name!r} must be an integer >= {low}, got {value!r}")

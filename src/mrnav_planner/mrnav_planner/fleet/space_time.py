@@ -5,7 +5,8 @@ where they meet, waits, slow-downs, detours and priority changes (:mod:`.coordin
 (:mod:`.roundabout`); prioritised planning in two priority orders (robots that must get out of the way first,
 longest and shortest solo duration first among equals; the second one run ahead in a forked child,
 :mod:`.speculative`); the large neighbourhood search (:mod:`.neighbourhood`); more priority orders with the
-longest waiter first; lanes that keep right where robots queue head-on (:mod:`.lanes`). Each alternative is
+longest waiter first; lanes that keep right where robots queue head-on (:mod:`.lanes`); last, each late robot
+placed again alone against the others' final motions (:mod:`.one_by_one`). Each alternative is
 kept only when it beats the plan in hand (makespan, then sum of arrivals). A fleet that cannot be placed is
 placed again with searched detours, starts kept clear, then revised prioritised planning; where none places
 it, a :class:`~mrnav_planner.errors.PlanningError` names the robot, the one in its way and the place.
@@ -27,6 +28,7 @@ from mrnav_planner.errors import PlanningError
 from mrnav_planner.fleet import coordination
 from mrnav_planner.fleet import lanes
 from mrnav_planner.fleet import neighbourhood
+from mrnav_planner.fleet import one_by_one
 from mrnav_planner.fleet import roundabout
 from mrnav_planner.fleet import speculative
 from mrnav_planner.fleet.coordinator_setup import (TurningCoordinator, as_option, coordination_settings,
@@ -227,7 +229,7 @@ def _keep_right(first: list, build: Callable, settings: coordination.Settings, m
 def attempt(scn: Scenario, cfg: PlannerConfig, first: list, settings: coordination.Settings, build: Callable,
             smooth: Callable, seed: int, progress: Optional[Callable[[str], None]]) -> tuple:
     """The fleet plan (placed robots, notes) of the first choices ``first`` with ``settings``: the roundabout, the
-    priority orders, the neighbourhood search, the lanes (see :mod:`.coordination`); raises
+    priority orders, the neighbourhood search, the lanes, the last pass (see :mod:`.coordination`); raises
     :class:`.coordination.CoordinationError` when the fleet cannot be placed."""
 
     def make(options):  # every fleet alternative's coordinator gives tuned motions their turns back
@@ -268,7 +270,22 @@ def attempt(scn: Scenario, cfg: PlannerConfig, first: list, settings: coordinati
                 placed, notes = lane
     if placed is not searched:  # (again) on the plan that beat the searched one
         placed, notes = _neighbourhood_search(coord, placed, order, notes, cfg, seed)
-    return placed, notes
+    return _one_by_one(coord, placed, notes, cfg)
+
+
+def _one_by_one(coord: coordination.Coordinator, placed: list, notes: list, cfg: PlannerConfig) -> tuple:
+    """The last pass (:func:`.one_by_one.improve`, ``cfg.one_by_one_rounds`` placements per robot) on the fleet plan
+    ``placed``; returns the (placed, notes) it keeps."""
+    if not cfg.one_by_one_rounds:
+        return placed, notes
+    got = one_by_one.improve(coord, placed, cfg.one_by_one_rounds, cfg.search_late)
+    if not got.kept:
+        return placed, notes
+    dt = coord.cfg.dt
+    return got.placed, list(notes) + [
+        f"{got.kept} of the {got.placements} robots placed again alone against the others' final motions (the latest "
+        f"first) shortened the plan: makespan {got.before[0] * dt:.1f} -> {got.after[0] * dt:.1f} s, sum of arrivals "
+        f"{got.before[1] * dt:.1f} -> {got.after[1] * dt:.1f} s"]
 
 
 def coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: list, seed: int,
