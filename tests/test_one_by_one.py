@@ -125,3 +125,27 @@ def test_the_planner_keeps_the_last_pass_only_when_it_is_better_and_it_keeps_eve
     assert cost(passed)[0] <= cost(plain)[0] + 1e-9 and cost(passed)[1] <= cost(plain)[1] + 1e-9
     assert any("placed again alone" in n for n in passed.notes)
     assert not any("placed again alone" in n for n in plain.notes)
+
+
+def test_a_placement_asked_to_arrive_before_a_time_gives_an_earlier_motion_or_none():
+    # Coordinator.place(..., before=b), as the last pass asks it: a motion arriving before b, or Blocked; and
+    # at once (nothing tuned) when another robot comes near the goal at b or later.
+    first = _crossing()
+    tuned: list = []
+    cfg = Settings(distance=DISTANCE, dt=DT, max_acceleration=0.25, max_wait=600.0, detour_gain=1.0,
+                   detour_offsets=(0.4,), max_reorders=4)
+    coord = Coordinator(first, lambda i, via, discs, search=True: (None, False), cfg)
+    placed, _order, _ = coord.run([0, 1])
+    others = [placed[0].xy]
+    goals = np.array([placed[0].xy[-1]])
+    free = coord.place(1, others, goals)
+    arrival = len(free.xy) - 1
+    assert arrival > len(first[1].solo_xy) - 1  # it waits: the test shows something
+    assert np.array_equal(coord.place(1, others, goals, before=arrival + 1).xy, free.xy)
+    real = coord._tune
+    coord._tune = lambda *a, **k: tuned.append(1) or real(*a, **k)
+    assert not isinstance(coord.place(1, others, goals, before=arrival), Placed)  # none arrives earlier
+    tuned.clear()
+    parked = [np.vstack([placed[0].xy, np.repeat(first[1].solo_xy[-1:] + [0.0, 0.2], 400, axis=0)])]
+    assert not isinstance(coord.place(1, parked, np.array([parked[0][-1]]), before=arrival), Placed)
+    assert not tuned  # another robot is at its goal until after ``before``: nothing was tuned

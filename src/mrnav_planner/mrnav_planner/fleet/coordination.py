@@ -320,8 +320,15 @@ class Coordinator:
             return Blocked(tuple(res.xy[-1]), -1, res.arrival)  # pragma: no cover - margin covers it
         return res
 
-    def place(self, i: int, others: list, other_goals: np.ndarray) -> "Placed | Blocked":
-        """Best motion of robot ``i`` among the trajectories ``others`` (parked at ``other_goals`` (P, 2))."""
+    def place(self, i: int, others: list, other_goals: np.ndarray,
+              before: Optional[int] = None) -> "Placed | Blocked":
+        """Best motion of robot ``i`` among the trajectories ``others`` (parked at ``other_goals`` (P, 2)).
+
+        With ``before`` [samples], only a motion arriving before it is wanted (the last pass,
+        :mod:`.one_by_one`: the robot's arrival in the plan in hand): the search stops as soon as none can,
+        detours that cannot are not tuned, at most ``max_detours`` are tuned, and quarter-orbit detours (and
+        the path around the parked robots) are searched only when it is more than ``search_late`` late (the
+        robot has a motion, so never for want of one); a Blocked answer then may mean only that."""
         opt = self.first[i]
         self._looked, self._used_goals = [opt.solo_xy], False
         trajectories, boxes = list(others), self._boxes_of(others)
@@ -329,15 +336,17 @@ class Coordinator:
         if clash is None:
             return Placed(opt.solo_xy, opt.solo_yaw, opt, 0)
         others = Traffic(others)  # indexed once for every timing tried below
-        gain = int(round(self.cfg.detour_gain / self.cfg.dt))
-        limit = self.solo_samples(i) + max(int(round(self.cfg.max_wait / self.cfg.dt)), self.solo_samples(i))
-        res = self._tune(opt, others, limit)
-        best: "tuple[Tuned, Option] | None" = (res, opt) if isinstance(res, Tuned) else None
         # no path arrives before another robot last comes near the goal (every option ends there), nor
         # faster than the first choice alone: a timing within detour_gain of that is kept at once
         floor = max(self.solo_samples(i), others.last_time_near(opt.solo_xy[-1], self.cfg.distance + self.margin
                                                                 - 1e-6) + 1)
-        if best is not None and best[0].arrival <= floor + gain:
+        if before is not None and floor >= before:
+            return Blocked(tuple(opt.solo_xy[-1]), -1, floor)  # nothing can arrive before it
+        gain = int(round(self.cfg.detour_gain / self.cfg.dt))
+        limit = self.solo_samples(i) + max(int(round(self.cfg.max_wait / self.cfg.dt)), self.solo_samples(i))
+        res = self._tune(opt, others, limit)
+        best: "tuple[Tuned, Option] | None" = (res, opt) if isinstance(res, Tuned) else None
+        if best is not None and best[0].arrival <= floor + gain and (before is None or best[0].arrival < before):
             return Placed(res.xy, res.yaw, opt, res.waited)
         # Where to look for detours: where the solo timing meets another robot, and where the tuned
         # timing waits (or where the robot gets stuck).
@@ -366,14 +375,21 @@ class Coordinator:
         late = int(round(self.cfg.search_late / self.cfg.dt)) if self.cfg.search_late > 0 else -1
 
         def searching() -> bool:  # whether (costly) quarter-orbit detours are searched now
+            if before is not None:  # the robot has a motion already, arriving at ``before``: searched when late
+                return late >= 0 and min(before, best[0].arrival if best is not None else before) - floor > late
             return best is None or (late >= 0 and best[0].arrival - floor > late)
 
-        if best is None and len(other_goals):
+        if best is None and len(other_goals) and (before is None or searching()):
             plan_b.append((None, other_goals))
         searches = tuned_count = 0
+
+        def wanted() -> float:  # a detour must arrive before this [samples] to be kept
+            bar = best[0].arrival - gain if best is not None else math.inf
+            return bar if before is None else min(bar, before)
+
         for via, discs in plan_b:
-            if via is not None and best is not None:
-                if max((math.dist(a, via) + math.dist(via, b)) / step, floor) >= best[0].arrival - gain:
+            if via is not None and (best is not None or before is not None):
+                if max((math.dist(a, via) + math.dist(via, b)) / step, floor) >= wanted():
                     break
             # quarter-orbit searches (expensive) only while the robot has no timing at all
             search = searching() and (via is None or searches < self.cfg.max_searches)
@@ -382,13 +398,13 @@ class Coordinator:
             searches += bool(searched and via is not None)
             if alt is None:
                 continue
-            if best is not None and len(alt.solo_xy) - 1 >= best[0].arrival - gain:
-                continue  # cannot beat the best so far even without waiting
+            if len(alt.solo_xy) - 1 >= wanted():
+                continue  # cannot beat the best so far (or arrive before ``before``) even without waiting
             self._looked.append(alt.solo_xy)
             if first_conflict(alt.solo_xy, self._near(alt.solo_xy, trajectories, boxes), self.cfg.distance) is None:
                 r = Tuned(alt.solo_xy, alt.solo_yaw, len(alt.solo_xy) - 1, 0)
             else:
-                if best is not None and tuned_count >= self.cfg.max_detours:
+                if (best is not None or before is not None) and tuned_count >= self.cfg.max_detours:
                     break
                 tuned_count += 1
                 # decided on the polyline's vertices (the tuning curve's knots), the distance less the tuning curve's
@@ -399,12 +415,15 @@ class Coordinator:
                     continue  # no timing along it keeps clear of that robot (see parked_across)
                 # only a timing counts here (where a detour gets stuck is not used): stop once it cannot arrive
                 # in time to be kept (before best - gain, see below)
-                r = self._tune(alt, others, limit if best is None else best[0].arrival - gain - 1, give_up=True)
-            if isinstance(r, Tuned) and (best is None or r.arrival < best[0].arrival - gain):
+                bar = limit if best is None else best[0].arrival - gain - 1
+                r = self._tune(alt, others, bar if before is None else min(bar, before - 1), give_up=True)
+            if isinstance(r, Tuned) and r.arrival < wanted():
                 best = (r, alt)
         if best is None:
             return res
         tuned, chosen = best
+        if before is not None and tuned.arrival >= before:
+            return Blocked(tuple(tuned.xy[-1]), -1, tuned.arrival)
         return Placed(tuned.xy, tuned.yaw, chosen, tuned.waited)
 
     def _later_starts(self, i: int, later: Sequence[int]) -> list:

@@ -190,8 +190,8 @@ class TurningCoordinator(coordination.Coordinator):
         super().__init__(first, detour, settings, progress, smooth)
         self.turns_of = turns_of
 
-    def place(self, i: int, others: list, other_goals: np.ndarray):
-        got = super().place(i, others, other_goals)
+    def place(self, i: int, others: list, other_goals: np.ndarray, before=None):
+        got = super().place(i, others, other_goals, before)
         if not isinstance(got, coordination.Placed) or got.xy is got.option.solo_xy:
             return got  # the solo timing (of the first choice or a detour) has its turns already
         xy, yaw, delayed = self.turns_of(i, got.xy, got.yaw)

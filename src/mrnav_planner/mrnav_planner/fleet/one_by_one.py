@@ -89,7 +89,7 @@ def improve(coord: Coordinator, placed: Sequence[Placed], rounds: int, search_la
             # (placed afresh, not from the coordinator's memo: its placements were made with the base settings)
             coord.cfg = searched if (arrival[i] - solo[i]) * base.dt > search_late else base
             try:
-                got = coord.place(i, others, np.array([xy[-1] for xy in others]))
+                got = coord.place(i, others, np.array([xy[-1] for xy in others]), before=int(arrival[i]))
             finally:
                 coord.cfg = base
             coord._report(f"last pass: {count} robot(s) placed again alone, {kept} kept")
