@@ -283,7 +283,7 @@ def _one_by_one(coord: coordination.Coordinator, placed: list, notes: list, cfg:
         return placed, notes
     dt = coord.cfg.dt
     return got.placed, list(notes) + [
-        f"{got.kept} of the {got.placements} robots placed again alone against the others' final motions (the latest "
+        f"{got.kept} of {got.placements} late robots placed again alone against the others' final motions (the latest "
         f"first) shortened the plan: makespan {got.before[0] * dt:.1f} -> {got.after[0] * dt:.1f} s, sum of arrivals "
         f"{got.before[1] * dt:.1f} -> {got.after[1] * dt:.1f} s"]
 
