@@ -149,3 +149,44 @@ def test_a_placement_asked_to_arrive_before_a_time_gives_an_earlier_motion_or_no
     parked = [np.vstack([placed[0].xy, np.repeat(first[1].solo_xy[-1:] + [0.0, 0.2], 400, axis=0)])]
     assert not isinstance(coord.place(1, parked, np.array([parked[0][-1]]), before=arrival), Placed)
     assert not tuned  # another robot is at its goal until after ``before``: nothing was tuned
+
+
+def test_a_late_robot_gets_every_detour_tuned_until_one_arrives_in_time(monkeypatch):
+    # A 1.3 m corridor: robot park stops in its middle while two robots pass it and two come the other way. Its
+    # way past them is a via point above its goal, the 13th candidate its placement tunes: more than max_detours
+    # (8). Placed again alone by the last pass (asked to arrive before its present arrival), it must get that
+    # detour: the pass tunes every candidate until one arrives in time (it had stopped after 8: park then stood
+    # 0.13 m from its goal for 60 s, 23 s of them after every other robot had arrived).
+    from mrnav_sim.model.scenario import parse_scenario
+    from mrnav_planner.planner import plan
+    from test_fleet_coordination import check_fleet
+
+    walls = [{"type": "rectangle", "min": [1.5, 0.0], "max": [10.5, 1.0]},
+             {"type": "rectangle", "min": [1.5, 2.3], "max": [10.5, 3.3]}]
+    robots = [{"name": "park", "start": [0.6, 1.65], "goal": [6.0, 1.65]},
+              {"name": "pass1", "start": [0.6, 0.6], "goal": [11.4, 1.65]},
+              {"name": "pass2", "start": [0.6, 2.7], "goal": [11.4, 2.7]},
+              {"name": "oncoming1", "start": [11.4, 0.6], "goal": [0.6, 2.0]},
+              {"name": "oncoming2", "start": [11.4, 2.2], "goal": [0.6, 1.2]}]
+    scn = parse_scenario({"name": "corridor-park-middle", "workspace": {"xmin": 0, "ymin": 0, "xmax": 12, "ymax": 3.3},
+                          "sample_time": 0.1, "clearance": 0.05, "nominal_speed": 0.15, "obstacles": walls,
+                          "robots": robots,
+                          "robot": {"radius": 0.15, "wheel_radius": 0.075, "wheel_base": 0.2, "max_wheel_speed": 1.0}})
+    seen = {}
+    real = one_by_one.improve
+
+    def improve(coord, placed, rounds, search_late):
+        got = real(coord, placed, rounds, search_late)
+        seen.update(coord=coord, placed=got.placed)
+        return got
+
+    monkeypatch.setattr(one_by_one, "improve", improve)
+    p = plan(scn)
+    check_fleet(scn, p)
+    coord, placed = seen["coord"], seen["placed"]
+    others = [q.xy for q in placed[1:]]
+    alone = coord.place(0, others, np.array([xy[-1] for xy in others]))  # afresh, no bound, no cap
+    assert isinstance(alone, Placed)
+    assert len(placed[0].xy) - 1 <= len(alone.xy) - 1, "the pass left park later than placing it afresh"
+    ends = [r.reference.t[-1] for r in p.robots]
+    assert ends[0] < max(ends[1:]), "park still arrives after everyone has passed"
