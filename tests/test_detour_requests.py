@@ -1,6 +1,8 @@
 """The coordinator's detour requests: cheap rejects that give the answers of the full computation."""
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -187,13 +189,18 @@ def test_a_fleet_the_first_attempt_cannot_place_is_placed_again(monkeypatch):
     assert any("placed on attempt 4" in n and "revised prioritised planning" in n for n in p.notes)
     seen.clear()
     monkeypatch.setattr(space_time, "attempt", failing(4))
+    no_phases = PlannerConfig(step_aside=False)  # (the two robots start at each other's goals: see test_step_aside)
     with pytest.raises(PlanningError, match="made up for the test"):
-        plan(scn)
+        plan(scn, config=no_phases)
     assert len(seen) == 4
     seen.clear()
     with pytest.raises(PlanningError, match="made up for the test"):
-        plan(scn, config=PlannerConfig(search_late=0.0))
+        plan(scn, config=dataclasses.replace(no_phases, search_late=0.0))
     assert seen == [(0.0, False, False)]
+    seen.clear()
+    # after the four attempts, the swap is planned in two phases (each a fleet plan: the attempts that follow)
+    p = plan(scn)
+    assert len(seen) == 6 and any("placed in two phases" in n for n in p.notes), (seen, p.notes)
     seen.clear()
     monkeypatch.setattr(space_time, "attempt", failing(1, coordination.CoordinationTimeout))
     with pytest.raises(PlanningError, match="made up for the test"):

@@ -47,10 +47,10 @@ def check_fleet(scn, p, max_acceleration=PlannerConfig().max_acceleration):
         assert float(v.max()) <= task_speed(scn, task) * (1 + 1e-6), r.name
         # one speed level per sample; chords across the polyline's bends differ from the arc by < 0.1 %
         assert float(np.max(np.abs(np.diff(v)))) / dt <= max_acceleration * 1.001, r.name
-        _, wheels = reference_wheel_speeds(xy, dt, scn.robot, initial_yaw=float(r.reference.yaw[0]))
-        assert float(np.max(np.abs(wheels))) <= scn.robot.max_wheel_speed + 1e-9
+        # the wheel speeds that drive the reference, its turns in place (the plan's yaws where it stands) included
         _, wheels = reference_wheel_speeds(xy, dt, scn.robot, initial_yaw=float(r.reference.yaw[0]),
                                            turn_yaw=r.reference.yaw)
+        assert float(np.max(np.abs(wheels))) <= scn.robot.max_wheel_speed + 1e-9
         rest = np.zeros((1, 2))
         assert r.peak_wheel_step == pytest.approx(float(np.abs(np.diff(np.vstack([rest, wheels, rest]), axis=0)).max()))
         assert float(np.min(wall_distance(scn.workspace.bounds, xy))) >= scn.safety_radius - 1e-9

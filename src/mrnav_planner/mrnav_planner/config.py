@@ -101,6 +101,10 @@ class PlannerConfig:
         "late too), then also with robots keeping clear of the starts of robots placed after "
         "them that they would block, then with every robot keeping clear of the starts of all robots placed after it "
         "(revised prioritised planning); 0: no further attempts", "s"))
+    step_aside: bool = field(default=True, metadata=param(
+        "space_time: a fleet that no attempt places, where robots start at other robots' goals, is planned in two "
+        "phases: those robots first step aside to the nearest free places, then every robot drives to its goal "
+        "(fleet/step_aside.py); false: exit 3 at once"))
     coordination_time_limit: float = field(default=120.0, metadata=param(
         "space_time: give up (exit 3) when coordinating the fleet takes longer than this wall time; 0: no limit",
         "s"))

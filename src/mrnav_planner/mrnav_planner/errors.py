@@ -1,4 +1,5 @@
-"""The planner's error: a robot that has no acceptable path (raised by :func:`mrnav_planner.planner.plan`)."""
+"""The planner's errors: a robot that has no acceptable path (raised by :func:`mrnav_planner.planner.plan`), or a fleet
+whose coordination ran out of time."""
 from __future__ import annotations
 
 
@@ -12,3 +13,10 @@ class PlanningError(RuntimeError):
 
     def __reduce__(self):  # rebuilt from (robot, reason) when it comes back from a worker process
         return PlanningError, (self.robot, self.reason)
+
+
+class PlanningTimeout(PlanningError):
+    """The fleet's coordination took longer than ``coordination_time_limit``: nothing more is tried."""
+
+    def __reduce__(self):
+        return PlanningTimeout, (self.robot, self.reason)

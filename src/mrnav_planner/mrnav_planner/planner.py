@@ -15,6 +15,7 @@ No ROS; lengths in metres, times in seconds, angles in radians.
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Callable, Optional
 
@@ -24,9 +25,11 @@ from mrnav_sim.model.kinematics import reference_wheel_speeds
 from mrnav_sim.model.scenario import Scenario
 
 from mrnav_planner.config import PlannerConfig
-from mrnav_planner.errors import PlanningError
+from mrnav_planner.errors import PlanningError, PlanningTimeout
 from mrnav_planner.fleet import space_time
 from mrnav_planner.fleet import start_delays
+from mrnav_planner.fleet import step_aside
+from mrnav_planner.fleet.separation import first_conflict
 from mrnav_planner.path import solo
 from mrnav_planner.path import turns
 from mrnav_planner.path.clearance import SafeModel, polyline_length
@@ -144,7 +147,20 @@ def plan(scenario: Scenario, seed: int = 0, config: Optional[PlannerConfig] = No
     seeds = [rng.integers(2 ** 63) for _ in scn.robots]  # one per robot, drawn in scenario order
     singles = solo.solo_paths(scn, cfg, model, seeds, progress)
     if cfg.coordination == "space_time" and len(singles) > 1:
-        placed, notes, seconds = space_time.coordinate(scn, cfg, model, singles, seed, progress)
+        try:
+            placed, notes, seconds = space_time.coordinate(scn, cfg, model, singles, seed, progress)
+        except PlanningTimeout:
+            raise
+        except PlanningError as exc:
+            if not cfg.step_aside:
+                raise
+            staged, why = _in_two_phases(scn, cfg, model, seed, progress)
+            if staged is None:
+                if why is None:
+                    raise
+                raise PlanningError(exc.robot, f"{exc.reason}; nor in two phases, the robots whose starts are other "
+                                               f"robots' goals stepping aside first: {why}") from None
+            return staged
         return _timed_plan(scn, singles, placed, notes, seconds, seed)
     dt = scn.sample_time
     delays, notes = start_delays.plan_delays(scn, cfg, model, singles, seed)
@@ -203,3 +219,74 @@ def _timed_plan(scn: Scenario, singles: list, placed: list, notes: list, seconds
                                 curve=p.option.kind, clearance_m=p.option.clearance,
                                 peak_wheel_speed=peak, notes=tuple(notes_i), peak_wheel_step=step))
     return Plan(scenario=scn.name, seed=int(seed), robots=tuple(robots), notes=tuple(notes))
+
+
+def _in_two_phases(scn: Scenario, cfg: PlannerConfig, model: SafeModel, seed: int,
+                   progress: Optional[Callable[[str], None]]) -> tuple:
+    """(the plan, None) of a fleet that could not be placed, in two phases (:mod:`.fleet.step_aside`): the robots
+    whose starts are other robots' goals step aside to free places first, then every robot drives to its goal from
+    there; (None, None) when no robot's start is another's goal, (None, why) when some robot finds no free place or
+    a phase cannot be planned."""
+    distance = 2.0 * scn.robot.radius + scn.clearance
+    reach = distance + step_aside.REACH_EXTRA
+    movers = step_aside.blocking_starts(scn, reach)
+    if not movers:
+        return None, None
+    places = step_aside.free_places(scn, model, movers, reach)
+    if isinstance(places, str):
+        return None, f"no free place for robot {places} within {step_aside.RINGS[-1] * reach:.2f} m of its start"
+    names = ", ".join(scn.robots[i].name for i in movers)
+    if progress is not None:
+        progress(f"the fleet cannot be placed; again, in two phases: {names} step aside from starts that are "
+                 f"other robots' goals first")
+    # (each phase once: no further two-phase attempt inside; a robot stepping aside turns in place where it faces
+    # more than a few degrees off its next path, so the joined reference has no jump of heading)
+    inner = dataclasses.replace(cfg, step_aside=False)
+    try:
+        one = plan(step_aside.first_phase(scn, places), seed, inner, progress)
+        dt = scn.sample_time
+        ends = [step_aside.full_motion(int(round(r.reference.t[0] / dt)), r.reference.xy, r.reference.yaw)
+                for r in one.robots]
+        two = plan(step_aside.second_phase(scn, places, [float(e[1][-1]) for e in ends]), seed,
+                   dataclasses.replace(inner, turn_threshold=min(cfg.turn_threshold, step_aside.TURN_THRESHOLD)),
+                   progress)
+    except PlanningError as exc:
+        return None, str(exc)
+    at = max(len(e[0]) for e in ends) - 1  # the first phase's last arrival [samples]: the second starts then
+    motions = []
+    for e, r in zip(ends, two.robots):
+        got = step_aside.join(e, step_aside.full_motion(int(round(r.reference.t[0] / dt)), r.reference.xy,
+                                                        r.reference.yaw), at)
+        if got is None:  # pragma: no cover - each phase's robot starts where the one before left it
+            return None, f"robot {r.name}'s second phase does not start where its first ends"
+        motions.append(got)
+    if any(first_conflict(m[0], [o[0] for o in motions[i + 1:]], distance) is not None
+           for i, m in enumerate(motions[:-1])):
+        return None, "the joined motions come closer than 2 radii + clearance"  # pragma: no cover - at rest there
+    robots = []
+    for i, (a, b, (xy, yaw)) in enumerate(zip(one.robots, two.robots, motions)):
+        k0 = _first_move(xy, yaw)
+        xy, yaw = xy[k0:], yaw[k0:]
+        k = np.arange(len(xy))
+        peak, step = _wheel_figures(xy, yaw, dt, scn.robot)
+        notes_i = list(b.notes)
+        waypoints = b.waypoints
+        if i in places:
+            x, y = places[i]
+            notes_i = [f"steps aside to ({x:.2f}, {y:.2f}) first (its start is another robot's goal), then drives "
+                       f"to its goal from {at * dt:.1f} s"] + [f"stepping aside: {n}" for n in a.notes] + \
+                [("turns in place there to face along its path" if n == turns.START_TURN_NOTE else n) for n in notes_i]
+            waypoints = np.vstack([a.waypoints, b.waypoints[1:]])
+        robots.append(RobotPlan(name=b.name, qo_waypoints=np.vstack([a.qo_waypoints, b.qo_waypoints[1:]])
+                                if i in places else b.qo_waypoints, waypoints=waypoints,
+                                reference=Reference(t=(k0 + k) * dt, x=xy[:, 0].copy(), y=xy[:, 1].copy(),
+                                                    yaw=yaw.copy()),
+                                length_m=polyline_length(xy), planning_time_s=a.planning_time_s + b.planning_time_s,
+                                iterations=a.iterations + b.iterations, cost_history=b.cost_history,
+                                start_delay_s=k0 * dt, curve=b.curve, clearance_m=min(a.clearance_m, b.clearance_m),
+                                peak_wheel_speed=peak, notes=tuple(notes_i), peak_wheel_step=step))
+    notes = [f"placed in two phases: {names} first step aside from starts that are other robots' goals "
+             f"(done at {at * dt:.1f} s), then every robot drives to its goal (the fleet could not be placed in one)"]
+    notes += [f"stepping aside: {n}" for n in one.notes] + \
+        [f"driving to the goals (times from {at * dt:.1f} s): {n}" for n in two.notes]
+    return Plan(scenario=scn.name, seed=int(seed), robots=tuple(robots), notes=tuple(notes)), None

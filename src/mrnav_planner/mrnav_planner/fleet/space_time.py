@@ -16,6 +16,7 @@ No ROS; times in samples of T, lengths in metres.
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from typing import Callable, Optional
 
@@ -24,7 +25,7 @@ import numpy as np
 from mrnav_sim.model.scenario import Scenario
 
 from mrnav_planner.config import PlannerConfig
-from mrnav_planner.errors import PlanningError
+from mrnav_planner.errors import PlanningError, PlanningTimeout
 from mrnav_planner.fleet import coordination
 from mrnav_planner.fleet import lanes
 from mrnav_planner.fleet import neighbourhood
@@ -317,12 +318,14 @@ def coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: lis
         placed, notes = attempt(scn, cfg, first, settings, build, smooth, seed, progress)
     except coordination.CoordinationError as exc:
         placed = None
-        for k, (variant, how) in enumerate(again if not isinstance(exc, coordination.CoordinationTimeout) else []):
+        timed_out = isinstance(exc, coordination.CoordinationTimeout)
+        for k, (variant, how) in enumerate(again if not timed_out else []):
             if progress is not None:
                 progress(f"the fleet cannot be placed ({scn.robots[exc.robot].name}); again, {how}")
             try:
                 placed, notes = attempt(scn, cfg, first, variant, build, smooth, seed, progress)
             except coordination.CoordinationTimeout:
+                timed_out = True
                 break
             except coordination.CoordinationError:
                 continue
@@ -332,9 +335,15 @@ def coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: lis
         if placed is None:
             name = scn.robots[exc.robot].name
             x, y = exc.place
+            error = PlanningTimeout if timed_out else PlanningError
             if exc.blocker < 0:
-                raise PlanningError(name, f"{exc.reason}; robot {name} was next, at ({x:.2f}, {y:.2f}) m") from None
+                raise error(name, f"{exc.reason}; robot {name} was next, at ({x:.2f}, {y:.2f}) m") from None
             other = scn.robots[exc.blocker].name
-            raise PlanningError(name, f"cannot get past robot {other} near ({x:.2f}, {y:.2f}) m: {exc.reason}") \
-                from None
+            start = scn.robots[exc.robot].start
+            if math.dist(exc.place, start) < settings.distance and \
+                    math.dist(scn.robots[exc.blocker].goal, start) < settings.distance:
+                # the place named is its own start, where the other robot parks: it could not get away in time
+                raise error(name, f"cannot get away from its start ({start[0]:.2f}, {start[1]:.2f}) m, robot "
+                                          f"{other}'s goal, before {other} arrives there: {exc.reason}") from None
+            raise error(name, f"cannot get past robot {other} near ({x:.2f}, {y:.2f}) m: {exc.reason}") from None
     return placed, notes, time.perf_counter() - t0

@@ -1,0 +1,127 @@
+"""Fleets whose goals are other robots' starts, planned in two phases: step aside first, then drive.
+
+Prioritised planning, and revised prioritised planning too (complete only on well-formed instances,
+where every robot has a path that keeps clear of the others' starts and goals), can fail where robots
+must leave their starts before others can reach their goals there and the way out is shared: five
+pairs of robots swapping places through one doorway, a tight grid mirrored in place. Such a fleet can
+still be solved in two phases:
+
+1. every robot whose start lies within ``reach`` of another robot's goal (a *blocking* start) drives to
+   the nearest free place: at least ``reach`` from every goal, every start and every other place, clear
+   of obstacles and walls; the other robots stay where they are (each one's goal is its start);
+2. every robot drives to its goal from there: a fleet whose goals are all free at its start.
+
+Each phase is a whole fleet plan of the planner; the references are joined at the first phase's last
+arrival, every robot at rest then (:func:`join`). This module chooses the places, makes the two phases'
+scenarios and joins the motions; :func:`mrnav_planner.planner.plan` runs it when a fleet cannot be
+placed otherwise (parameter ``step_aside``).
+
+Plain numpy in, plain numpy out: no ROS. Lengths in metres, angles in radians, times in samples of T.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Optional, Sequence
+
+import numpy as np
+
+from mrnav_sim.model.scenario import Scenario
+
+from mrnav_planner.path.clearance import SafeModel
+
+# rings of candidate places round a blocking start, in multiples of the reach, and directions per ring
+RINGS = (1.0, 1.25, 1.5, 2.0, 2.5, 3.0, 4.0, 6.0)
+DIRECTIONS = 24
+REACH_EXTRA = 0.05  # [m] a blocking start, and a place's distance from goals and starts: 2 radii + clearance + this
+TURN_THRESHOLD = 0.05  # [rad] in the second phase, a robot facing more than this off its path turns in place first
+SLACK = 0.02  # [m] a place keeps this much more than the safety radius (and margin) from obstacles and walls
+
+
+def blocking_starts(scn: Scenario, reach: float) -> list:
+    """Robots (scenario indices) whose start lies within ``reach`` [m] of another robot's goal."""
+    goals = np.array([r.goal for r in scn.robots], dtype=float)
+    out = []
+    for i, r in enumerate(scn.robots):
+        d = np.hypot(*(goals - np.asarray(r.start, dtype=float)).T)
+        d[i] = math.inf
+        if (d < reach).any():
+            out.append(i)
+    return out
+
+
+def free_places(scn: Scenario, model: SafeModel, robots: Sequence[int], reach: float) -> "dict | str":
+    """A place (x, y) [m] for each robot of ``robots``, nearest to its start first: at least ``reach`` [m] from
+    every robot's goal (its own included: a robot whose goal is free drives there in the second phase anyway),
+    from every other robot's start and from the places already chosen, and inside the free space of ``model``
+    (the workspace shrunk and the obstacles grown by the safety radius and margin) with ``SLACK`` to spare.
+    Candidates lie on rings round the start (``RINGS`` x ``reach``, ``DIRECTIONS`` each); among those of one
+    ring, the one that lengthens the way start -> place -> goal least. The name of the first robot that has no
+    place instead, if one has none."""
+    starts = np.array([r.start for r in scn.robots], dtype=float)
+    goals = np.array([r.goal for r in scn.robots], dtype=float)
+    moving = set(robots)
+    taken = [starts[j] for j in range(len(starts)) if j not in moving]
+    ang = 2.0 * math.pi * np.arange(DIRECTIONS) / DIRECTIONS
+    unit = np.column_stack([np.cos(ang), np.sin(ang)])
+    out: dict = {}
+    for i in robots:
+        s, g = starts[i], goals[i]
+        fixed = np.array(list(goals) + taken + [starts[j] for j in moving if j != i] + list(out.values()))
+        for ring in RINGS:
+            cand = s + ring * reach * unit
+            ok = model.points_free(cand) & (model.clearance_bound(cand, SLACK + 1.0) >= SLACK)
+            if len(fixed):
+                d = np.hypot(cand[:, None, 0] - fixed[None, :, 0], cand[:, None, 1] - fixed[None, :, 1])
+                ok &= d.min(axis=1) >= reach
+            if ok.any():
+                extra = np.hypot(*(cand - s).T) + np.hypot(*(g - cand).T)
+                k = int(np.argmin(np.where(ok, extra, math.inf)))
+                out[i] = (float(cand[k, 0]), float(cand[k, 1]))
+                break
+        else:
+            return scn.robots[i].name
+    return out
+
+
+def first_phase(scn: Scenario, places: dict) -> Scenario:
+    """The first phase: each robot of ``places`` from its start to its place (no goal yaw), the others staying
+    at their starts (goal = start)."""
+    robots = []
+    for i, r in enumerate(scn.robots):
+        goal = places.get(i, r.start)
+        robots.append(dataclasses.replace(r, goal=tuple(goal), goal_yaw=None))
+    return dataclasses.replace(scn, name=f"{scn.name} (step aside)", robots=tuple(robots))
+
+
+def second_phase(scn: Scenario, places: dict, yaws: Sequence[float]) -> Scenario:
+    """The second phase: each robot of ``places`` from its place, facing ``yaws[i]`` [rad] (where the first phase
+    left it), to its goal; the others from their starts, as in ``scn``."""
+    robots = []
+    for i, r in enumerate(scn.robots):
+        if i in places:
+            r = dataclasses.replace(r, start=tuple(places[i]), start_yaw=float(yaws[i]))
+        robots.append(r)
+    return dataclasses.replace(scn, robots=tuple(robots))
+
+
+def full_motion(t0: int, xy: np.ndarray, yaw: np.ndarray) -> tuple:
+    """(xy (t0 + K, 2), yaw (t0 + K,)) of a reference that starts ``t0`` samples late (``xy`` (K, 2) [m], ``yaw``
+    (K,) [rad]): the robot stands at its first sample before."""
+    xy, yaw = np.asarray(xy, dtype=float), np.asarray(yaw, dtype=float)
+    return (np.vstack([np.repeat(xy[:1], t0, axis=0), xy]),
+            np.concatenate([np.repeat(yaw[:1], t0), yaw]))
+
+
+def join(first: tuple, second: tuple, at: int, tol: float = 1e-6) -> Optional[tuple]:
+    """One robot's motion (xy (K, 2) [m], yaw (K,) [rad]) from t = 0: ``first`` (xy, yaw) from t = 0, held at its
+    last sample up to sample ``at``, then ``second`` (xy, yaw) from sample ``at`` on (its sample 0 there).
+    None when the second does not start where the first ends (within ``tol`` [m])."""
+    xy1, yaw1 = first
+    xy2, yaw2 = second
+    if len(xy1) > at + 1 or math.dist(xy1[-1], xy2[0]) > tol:
+        return None
+    hold = at + 1 - len(xy1)
+    xy = np.vstack([xy1, np.repeat(xy1[-1:], hold, axis=0), xy2[1:]])
+    yaw = np.concatenate([yaw1, np.repeat(yaw1[-1:], hold), yaw2[1:]])
+    return xy, yaw

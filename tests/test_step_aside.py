@@ -1,0 +1,140 @@
+"""Fleets whose goals are other robots' starts, planned in two phases (mrnav_planner.fleet.step_aside).
+
+A 2 x 2 grid of robots 0.36 m apart (just over 2 radii + clearance) mirrored through its centre: each
+robot's goal is the start of the robot diagonally opposite. No attempt of the one-phase planner places
+it; stepping aside first, then driving, does.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from mrnav_sim.model.scenario import parse_scenario
+from mrnav_planner.config import PlannerConfig
+from mrnav_planner.fleet import step_aside
+from mrnav_planner.path.clearance import SafeModel
+from mrnav_planner.planner import PlanningError, plan
+
+ROBOT = {"radius": 0.15, "wheel_radius": 0.075, "wheel_base": 0.2, "max_wheel_speed": 1.0}
+DISTANCE = 2 * 0.15 + 0.05
+REACH = DISTANCE + step_aside.REACH_EXTRA
+
+
+def _doc(robots, size=4.0, obstacles=()):
+    return {"name": "step-aside", "workspace": {"xmin": 0.0, "ymin": 0.0, "xmax": size, "ymax": size},
+            "sample_time": 0.1, "robot": ROBOT, "clearance": 0.05, "nominal_speed": 0.15,
+            "obstacles": list(obstacles), "robots": robots}
+
+
+def _mirrored_grid(spacing=0.36, centre=2.0):
+    """Four robots on a square of side ``spacing`` round ``centre``, each to the opposite corner."""
+    h = spacing / 2
+    corners = [(centre - h, centre - h), (centre - h, centre + h), (centre + h, centre - h), (centre + h, centre + h)]
+    return [{"name": f"g{k}", "start": list(c), "goal": [2 * centre - c[0], 2 * centre - c[1]]}
+            for k, c in enumerate(corners)]
+
+
+def _model(scn, cfg=PlannerConfig()):
+    return SafeModel.build(scn.workspace.bounds, scn.obstacles, scn.safety_radius + cfg.margin, cfg.polygon_sides)
+
+
+def test_blocking_starts_are_the_robots_starting_at_other_robots_goals():
+    robots = [{"name": "a", "start": [1.0, 1.0], "goal": [3.0, 1.0]},
+              {"name": "b", "start": [3.0, 1.0], "goal": [1.0, 1.0]},  # a swap with a
+              {"name": "c", "start": [1.0, 3.0], "goal": [3.0, 3.0]},  # nobody's goal is its start
+              {"name": "d", "start": [2.0, 2.0], "goal": [1.0, 3.3]}]  # 0.3 m from c's start: within reach
+    scn = parse_scenario(_doc(robots))
+    assert step_aside.blocking_starts(scn, REACH) == [0, 1, 2]
+    assert step_aside.blocking_starts(scn, 0.29) == [0, 1]
+
+
+def test_free_places_keep_their_distance_from_goals_starts_each_other_and_obstacles():
+    wall = {"type": "rectangle", "min": [0.0, 2.4], "max": [4.0, 2.6]}  # just above the grid: no place there
+    scn = parse_scenario(_doc(_mirrored_grid(), obstacles=[wall]))
+    model = _model(scn)
+    places = step_aside.free_places(scn, model, [0, 1, 2, 3], REACH)
+    assert sorted(places) == [0, 1, 2, 3]
+    pts = np.array([places[i] for i in range(4)])
+    fixed = np.array([r.goal for r in scn.robots] + [r.start for r in scn.robots])
+    d = np.hypot(pts[:, None, 0] - fixed[None, :, 0], pts[:, None, 1] - fixed[None, :, 1])
+    assert d.min() >= REACH - 1e-12
+    between = np.hypot(pts[:, None, 0] - pts[None, :, 0], pts[:, None, 1] - pts[None, :, 1]) + 10 * np.eye(4)
+    assert between.min() >= REACH - 1e-12
+    assert model.points_free(pts).all()
+    assert (model.clearance_bound(pts, 1.0) >= step_aside.SLACK - 1e-12).all()
+    # short steps beside the grid (the nearest rings first), not across the room
+    steps = np.hypot(*(pts - np.array([r.start for r in scn.robots])).T)
+    assert steps.min() >= REACH - 1e-12 and steps.max() <= 2 * REACH + 1e-9, steps
+    # the robots below the wall's edge do not step up into it
+    assert (pts[:, 1] + scn.safety_radius <= 2.4 + 1e-9).all()
+
+
+def test_a_robot_with_no_free_place_is_named():
+    # a 1.2 m square room: no point is 0.4 m from all four corners of the grid and the walls' safety band
+    scn = parse_scenario(_doc(_mirrored_grid(centre=0.6), size=1.2))
+    assert step_aside.free_places(scn, _model(scn), [0, 1, 2, 3], REACH) == "g0"
+
+
+def test_join_holds_the_first_phase_and_starts_the_second_where_it_ended():
+    first = (np.array([[0.0, 0.0], [0.1, 0.0], [0.2, 0.0]]), np.zeros(3))
+    second = (np.array([[0.2, 0.0], [0.2, 0.1]]), np.array([0.0, 1.0]))
+    xy, yaw = step_aside.join(first, second, at=4)
+    assert np.allclose(xy, [[0, 0], [0.1, 0], [0.2, 0], [0.2, 0], [0.2, 0], [0.2, 0.1]])
+    assert np.allclose(yaw, [0, 0, 0, 0, 0, 1])
+    assert step_aside.join(first, (second[0] + 0.01, second[1]), at=4) is None  # not where the first ended
+    assert step_aside.join(first, second, at=1) is None  # the first phase is not over at its join
+    xy, yaw = step_aside.full_motion(2, *second)
+    assert np.allclose(xy, [[0.2, 0], [0.2, 0], [0.2, 0], [0.2, 0.1]]) and np.allclose(yaw, [0, 0, 0, 1])
+
+
+def test_a_tight_mirrored_grid_is_planned_in_two_phases_and_refused_without_them():
+    from test_fleet_coordination import check_fleet
+
+    scn = parse_scenario(_doc(_mirrored_grid()))
+    with pytest.raises(PlanningError) as info:
+        plan(scn, config=PlannerConfig(step_aside=False))
+    assert "near (" in str(info.value) or "get away from its start" in str(info.value)
+    p = plan(scn)
+    motions = check_fleet(scn, p)  # starts, goals, speeds, accelerations, exact separation of every pair
+    assert any("placed in two phases" in n for n in p.notes), p.notes
+    at = float(p.notes[0].split("(done at ")[1].split(" s)")[0])
+    for r, m, task in zip(p.robots, motions, scn.robots):
+        assert "steps aside to (" in r.notes[0], r.notes
+        x, y = map(float, r.notes[0].split("steps aside to (")[1].split(")")[0].split(","))
+        k = int(round(at / scn.sample_time))
+        assert math.dist(m[min(k, len(m) - 1)], (x, y)) < 0.008, "at its place (as the note rounds it) at the join"
+        assert min(math.dist((x, y), o.goal) for o in scn.robots) >= REACH - 1e-2  # (the note's rounding)
+        # the heading is continuous: no sample turns faster than a turn in place may
+        yaw = np.unwrap(r.reference.yaw)
+        assert float(np.abs(np.diff(yaw)).max()) <= PlannerConfig().turn_rate * scn.sample_time + 1e-9, r.name
+    again = plan(scn)  # the same scenario and seed give the same plan
+    assert again.notes == p.notes
+    for a, b in zip(p.robots, again.robots):
+        assert np.array_equal(a.reference.xy, b.reference.xy) and np.array_equal(a.reference.t, b.reference.t)
+
+
+def _strip(robots):
+    """A 0.6 m wide, 6 m long strip, one robot wide: robots going opposite ways cannot pass."""
+    doc = _doc(robots, size=6.0)
+    doc["workspace"]["ymax"] = 0.6
+    return parse_scenario(doc)
+
+
+def test_two_phases_are_tried_only_where_a_start_is_another_robots_goal_and_said_when_they_fail():
+    # opposite ways along the strip, no start at a goal: nothing to step aside from, the one-phase error stands
+    scn = _strip([{"name": "a", "start": [0.4, 0.3], "goal": [5.0, 0.3]},
+                  {"name": "b", "start": [5.6, 0.3], "goal": [1.0, 0.3]}])
+    assert step_aside.blocking_starts(scn, REACH) == []
+    with pytest.raises(PlanningError) as info:
+        plan(scn)
+    assert "near (" in str(info.value) and "two phases" not in str(info.value)
+    # a swap along it: both step aside (there is room along the strip), but the second phase cannot pass either
+    scn = _strip([{"name": "a", "start": [0.4, 0.3], "goal": [5.6, 0.3]},
+                  {"name": "b", "start": [5.6, 0.3], "goal": [0.4, 0.3]}])
+    assert step_aside.blocking_starts(scn, REACH) == [0, 1]
+    assert sorted(step_aside.free_places(scn, _model(scn), [0, 1], REACH)) == [0, 1]
+    with pytest.raises(PlanningError) as info:
+        plan(scn)
+    assert "nor in two phases" in str(info.value) and "robot" in str(info.value).split("nor in two phases")[1]
