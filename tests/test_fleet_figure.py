@@ -143,7 +143,7 @@ def test_a_wide_workspace_gets_its_map_across_the_top_of_the_figure(tmp_path, mo
             assert map_box.width < 0.5 and all(o.x0 > map_box.x1 for o in others), name  # (b), (c) beside it
         # no square, so the title names none (robot2 ducks into the bay while robot1 passes; in the swap neither
         # waits; the title of a fleet with waits is checked below)
-        assert ax.get_title().endswith("(o start, x goal, no waits of 0.5 s or more)"), ax.get_title()
+        assert ax.get_title().endswith("(o start, x goal, no waits or turns of 0.5 s or more)"), ax.get_title()
         # the legend sits beside the map, off the starts and goals at its ends
         fig.canvas.draw()
         assert not ax.get_legend().get_window_extent().overlaps(ax.get_window_extent()), name
@@ -197,3 +197,34 @@ def test_every_robot_of_a_forty_robot_fleet_has_its_own_colour_and_the_pillars_r
     assert len(paths) == 40 and len({line.get_color() for line in paths}) == 40
     names = [t.get_text() for t in ax.get_legend().get_texts()]
     assert names[:40] == [r["name"] for r in robots] and names[40:] == ["pillar + radius\n+ clearance"]
+
+
+def test_a_turn_in_place_at_the_goal_is_marked_and_labelled(tmp_path, monkeypatch):
+    # config/turn_in_place.yaml: robot1 ends with a turn to its goal yaw after its last motion (not a stop before
+    # its goal): the figure marks it, labels it "at its goal", and its title does not say "no waits"
+    from pathlib import Path
+
+    from mrnav_sim.model.scenario import load_scenario
+
+    scn = load_scenario(Path(__file__).resolve().parents[1] / "config" / "turn_in_place.yaml")
+    p = plan(scn)
+    dt = scn.sample_time
+    motions, yaws = fleet_plot._from_t0(p, dt), fleet_plot._yaws_from_t0(p, dt)
+    turns = [fleet_plot.goal_turn(m, y, dt) for m, y in zip(motions, yaws)]
+    assert turns[0] is not None, "robot1 turns at its goal"
+    x, y, secs, k, j = turns[0]
+    assert np.allclose((x, y), scn.robots[0].goal) and secs >= 0.5
+    assert not np.any(np.hypot(*np.diff(motions[0][k:], axis=0).T) > 1e-9)  # it no longer moves
+    assert abs(yaws[0][j] - yaws[0][-1]) < 1e-9 and abs(yaws[0][j - 1] - yaws[0][j]) > 1e-6  # the last change
+    seen = []
+    real = fleet_plot._label_waits
+
+    def keep(fig, ax, labels, inside=None):
+        seen.append((ax.get_title(), labels))
+        return real(fig, ax, labels, inside)
+
+    monkeypatch.setattr(fleet_plot, "_label_waits", keep)
+    fleet_plot.plot_fleet(scn, p, str(tmp_path / "fleet.png"))
+    ((title, labels),) = seen
+    assert "turns in place" in title and "no waits" not in title, title
+    assert any(text.startswith("robot1 turns in place") and text.endswith("at its goal") for *_xy, text, _c in labels)

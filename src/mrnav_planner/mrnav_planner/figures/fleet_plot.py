@@ -1,7 +1,7 @@
 """Figure of a coordinated fleet plan: who drives where, who waits where and for how long, and how close.
 
 Three panels: (a) the paths over the obstacles, with a marker where a robot stands still before its
-goal (size grows with the wait; the longest labelled with their seconds and the robot waited for,
+goal or turns in place at it (size grows with the wait; the longest labelled with their seconds and the robot waited for,
 :mod:`mrnav_planner.fleet.wait_reasons`); (b) the space-time view, distance travelled
 along its own path over time per robot (flat stretches are waits); (c) every robot's distance to
 its nearest neighbour over time, against the required 2 radii + clearance.
@@ -49,14 +49,30 @@ def stop_label(name: str, secs: float, turning: float, reason: str) -> str:
     return f"{name} turns {turning:.1f} s, waits {secs - turning:.1f} s{reason}"
 
 
-def waits(xy: np.ndarray, dt: float, min_wait: float = 0.5) -> list:
-    """(x, y, seconds) of every stop of at least ``min_wait`` [s] before the last motion (start included)."""
-    return [(x, y, secs) for x, y, secs, _k, _j in _stops(xy, dt, min_wait)]
-
-
 def _stops(xy: np.ndarray, dt: float, min_wait: float = 0.5) -> list:
-    """(x, y, seconds, first sample, last sample) of every stop of :func:`waits` (:func:`.wait_reasons.stops`)."""
+    """(x, y, seconds, first sample, last sample) of every stop of at least ``min_wait`` [s] before the last motion
+    (start included; :func:`.wait_reasons.stops`)."""
     return [(float(xy[k, 0]), float(xy[k, 1]), (j - k) * dt, k, j) for k, j in stops(xy, dt, min_wait)]
+
+
+def goal_turn(xy: np.ndarray, yaw: np.ndarray, dt: float, min_wait: float = 0.5) -> "tuple | None":
+    """(x, y, seconds, first sample, last sample) of the turn in place at the end of ``xy`` (K, 2) [m] (headings
+    ``yaw`` (K,) [rad]): from the last motion to the last change of heading, when it lasts ``min_wait`` [s] or more
+    (a goal yaw's final turn); None otherwise."""
+    moving = np.hypot(*np.diff(xy, axis=0).T) > 1e-9
+    k = int(np.flatnonzero(moving)[-1]) + 1 if moving.any() else 0
+    turning = np.flatnonzero(np.abs(np.diff(yaw[k:])) > 1e-6)
+    if not len(turning):
+        return None
+    j = k + int(turning[-1]) + 1
+    secs = (j - k) * dt
+    return (float(xy[k, 0]), float(xy[k, 1]), secs, k, j) if secs >= min_wait else None
+
+
+def _stops_and_turns(xy: np.ndarray, yaw: np.ndarray, dt: float, min_wait: float = 0.5) -> list:
+    """:func:`_stops` and the :func:`goal_turn` of one robot, in time order."""
+    turn = goal_turn(xy, yaw, dt, min_wait)
+    return _stops(xy, dt, min_wait) + ([turn] if turn is not None else [])
 
 
 LABELLED_WAITS = 10
@@ -171,7 +187,8 @@ def plot_fleet(scenario: Scenario, plan: Plan, path: str) -> None:
     h = max(len(m) for m in motions)
     t = np.arange(h) * dt
     pos = np.stack([m[np.minimum(np.arange(h), len(m) - 1)] for m in motions], axis=1)  # (h, n, 2)
-    every = sorted(((secs, i, x, y) for i, m in enumerate(motions) for x, y, secs in waits(m, dt)), reverse=True)
+    every = sorted(((secs, i, x, y) for i, m in enumerate(motions) for x, y, secs, _k, _j
+                    in _stops_and_turns(m, yaws[i], dt)), reverse=True)
     labelled = {(i, x, y): k for k, (secs, i, x, y) in enumerate(every[:LABELLED_WAITS])}  # the longest get a label
     labels: list = [None] * len(labelled)
     for i, (r, m) in enumerate(zip(plan.robots, motions)):
@@ -179,15 +196,17 @@ def plot_fleet(scenario: Scenario, plan: Plan, path: str) -> None:
         ax.plot(m[:, 0], m[:, 1], color=c, lw=1.6, label=r.name)
         ax.plot(*m[0], "o", mfc="none", mec=c, ms=9, mew=1.5)  # hollow: a goal on another's start shows inside
         ax.plot(*m[-1], "x", color=c, ms=7, mew=2)
-        for x, y, secs, k, j in _stops(m, dt):
+        for x, y, secs, k, j in _stops_and_turns(m, yaws[i], dt):
             ax.plot(x, y, "s", color=c, ms=6 + min(secs, 30) / 2, alpha=0.5)
             if (i, x, y) in labelled:
                 rest = [o for q, o in enumerate(motions) if q != i]
-                other = waited_for(m, rest, k, j, need, lead=int(round(1.0 / dt)))
+                at_goal = j >= len(m) - 1 or not np.any(np.hypot(*np.diff(m[k:], axis=0).T) > 1e-9)
+                other = None if at_goal else waited_for(m, rest, k, j, need, lead=int(round(1.0 / dt)))
                 names = [o.name for q, o in enumerate(plan.robots) if q != i]
                 reason = f" for {names[other]}" if other is not None else ""
                 turning = float(np.count_nonzero(np.abs(np.diff(yaws[i][k:j + 1])) > 1e-6)) * dt
-                labels[labelled[(i, x, y)]] = (x, y, stop_label(r.name, secs, turning, reason), c)
+                text = stop_label(r.name, secs, turning, reason) + (" at its goal" if at_goal else "")
+                labels[labelled[(i, x, y)]] = (x, y, text, c)
         s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pos[:, i], axis=0).T))])
         bx.plot(t, s, color=c, lw=widths[i])
         others = np.delete(pos, i, axis=1)
@@ -197,7 +216,12 @@ def plot_fleet(scenario: Scenario, plan: Plan, path: str) -> None:
     cx.axhline(need, color="k", ls="--", lw=1, label=f"2 radii + clearance = {need:.2f} m")
     cx.axhline(2 * scenario.robot.radius, color="r", ls=":", lw=1, label="contact (2 radii)")
     more = f", the {LABELLED_WAITS} longest labelled" if len(every) > LABELLED_WAITS else ""
-    squares = f", squares: waits{more}" if any(_stops(m, dt) for m in motions) else ", no waits of 0.5 s or more"
+    stood = [_stops_and_turns(m, yaws[i], dt) for i, m in enumerate(motions)]
+    turned = any(goal_turn(m, yaws[i], dt) is not None or any(
+        np.any(np.abs(np.diff(yaws[i][k:j + 1])) > 1e-6) for _x, _y, _s, k, j in _stops(m, dt))
+        for i, m in enumerate(motions))
+    what = "waits and turns in place" if turned else "waits"
+    squares = f", squares: {what}{more}" if any(stood) else ", no waits or turns of 0.5 s or more"
     ax.set_title(f"(a) {scenario.name}: paths (o start, x goal{squares})", fontsize=10)
     if n <= 40:  # beside the map, off the starts and goals (inside, it covered a corridor's end markers)
         handles, names = ax.get_legend_handles_labels()
