@@ -340,7 +340,7 @@ def test_duplicate_robot_names():
     doc["robots"][1]["goal"] = list(doc["robots"][0]["goal"])
     got = problems_of(doc)
     assert got[0] == "robots[1].name: duplicate robot name 'a'"
-    assert got[1].startswith("robots a (robots[0]) and a (robots[1]): goals are 0.000 m apart"), got
+    assert got[1].startswith("robots a (robots[0]) and a (robots[1]): the same goal ("), got
 
 
 # --------------------------------------------------------------------------- files
@@ -412,7 +412,7 @@ def test_robot_overlap_is_reported_even_when_the_workspace_is_invalid():
     assert problems_of(doc) == [
         "workspace: xmax > xmin and ymax > ymin required (non-positive size), got "
         "{'xmin': 0.0, 'ymin': 0.0, 'xmax': 0.0, 'ymax': 10.0}",
-        "robots a and b: starts are 0.000 m apart, closer than two radii + clearance = 0.350 m",
+        "robots a and b: the same start (1, 1); each robot needs its own, two radii + clearance = 0.350 m apart",
     ]
 
 

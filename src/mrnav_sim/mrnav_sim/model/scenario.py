@@ -465,7 +465,10 @@ def parse_scenario(doc: Any, source: str = "<memory>") -> Scenario:
             for label in ("start", "goal"):
                 pa, pb = getattr(a, label), getattr(b, label)
                 dist = math.dist(pa, pb)
-                if dist < apart - 1e-9:
+                if dist < 1e-9:  # (one place given twice: said so, not as a distance)
+                    chk.add(f"robots {tags[i]} and {tags[j]}: the same {label} ({pa[0]:g}, {pa[1]:g}); each robot "
+                            f"needs its own, two radii + clearance = {apart:.3f} m apart")
+                elif dist < apart - 1e-9:
                     chk.add(f"robots {tags[i]} and {tags[j]}: {label}s are {dist:.3f} m apart, closer than "
                             f"two radii + clearance = {apart:.3f} m")
 
