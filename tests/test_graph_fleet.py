@@ -44,3 +44,33 @@ def test_swap_runs_with_zero_contacts_and_reports_makespan(tmp_path, python_exe,
         topics = {c.topic for c in reader.connections}
     for name in scn.robot_names:
         assert {f"/{name}/navigate_to_pose/_action/feedback", f"/{name}/navigate_to_pose/_action/status"} <= topics
+
+
+def test_a_fleet_planned_in_two_phases_runs_with_zero_contacts(tmp_path, python_exe, ros_env, ros_domain_id):
+    """A 2 x 2 grid at 0.36 m mirrored in place (tests/test_step_aside.py): no attempt places it in one go, so
+    every robot steps aside first, turns in place where its next path starts (mid-reference: the controllers'
+    rotation law takes over there), then drives to its goal; the real graph drives it with zero contacts."""
+    import yaml
+
+    from test_step_aside import _doc, _mirrored_grid
+
+    path = tmp_path / "grid.yaml"
+    path.write_text(yaml.safe_dump(_doc(_mirrored_grid())))
+    scn = load_scenario(path)
+    run = launch(python_exe, ros_env, ros_domain_id, tmp_path / "out", "--no-plots", "--scenario", str(path))
+    try:
+        code = run.proc.wait(timeout=HANG_GUARD)
+    finally:
+        if run.proc.poll() is None:
+            run.proc.kill()
+    stdout = run.log.read_text()
+    assert code == 0, stdout
+    metrics = json.loads((run.out / "metrics.json").read_text())
+    plan = json.loads((run.out / "plan.json").read_text())
+    assert any("placed in two phases" in n for n in plan["notes"]), plan["notes"]
+    assert all(any("steps aside" in n for n in p["notes"]) for p in plan["robots"])
+    assert metrics["collisions"] == []
+    assert metrics["min_robot_separation_m"] >= 2 * scn.robot.radius + scn.clearance - 0.005
+    for r in metrics["robots"]:
+        assert r["reached_goal"] and r["final_position_error_m"] < 0.02, r
+        assert max(r["max_abs_error_x_m"], r["max_abs_error_y_m"]) < 0.02, r  # the turns tracked on the spot
