@@ -127,6 +127,23 @@ def test_crossing_robots_are_separated_by_a_start_delay():
     _check_apart(scn, p)
 
 
+def test_the_start_delay_planner_refuses_a_swap_rather_than_drive_the_robots_through_each_other():
+    # Each robot's goal is the other's start: start delays alone cannot keep them apart on the line between. The
+    # former planner lowered the distance it kept to just under that of the robots' parked places (here 0 m), so it
+    # returned a plan whose robots met head-on; it must say it cannot (the space-time planner swaps them).
+    from mrnav_planner.fleet.multirobot import required_separation
+
+    scn = load_scenario(Path(__file__).resolve().parents[1] / "config" / "swap_two_robots.yaml")
+    need = 2 * scn.robot.radius + scn.clearance
+    a, b = np.array([[0.0, 0.0], [1.0, 0.0]]), np.array([[1.0, 0.0], [0.0, 0.0]])
+    assert required_separation(a, b, need) == need  # one's start is the other's goal: the full distance
+    close = np.array([[0.0, 0.31], [1.0, 0.31]])  # starts and goals 0.31 m apart (a scenario built by hand)
+    assert required_separation(a, close, need) == pytest.approx(0.309)
+    with pytest.raises(PlanningError, match="cannot be kept"):
+        plan(scn, config=PlannerConfig(coordination="start_delays"))
+    _check_apart(scn, plan(scn))
+
+
 def test_crossing_robots_give_way_in_space_and_time():
     # The default coordination: one robot keeps its solo timing, the other gives way (waits, slows
     # down or detours) and is the only one to arrive later than alone.

@@ -36,12 +36,12 @@ def min_separation(xy_a: np.ndarray, delay_a: int, xy_b: np.ndarray, delay_b: in
 
 
 def required_separation(xy_a: np.ndarray, xy_b: np.ndarray, distance: float) -> float:
-    """``distance`` [m], lowered only when the parked positions themselves are closer (then 1 mm below them).
-
-    The scenario schema allows starts and goals 2 radii apart, less than 2 radii + clearance; a pair
-    parked closer than ``distance`` cannot be kept that far apart by any timing.
-    """
-    parked = min(np.hypot(*(p - q)) for p in (xy_a[0], xy_a[-1]) for q in (xy_b[0], xy_b[-1]))
+    """``distance`` [m], lowered only when the two starts, or the two goals, are closer (then 1 mm below them): a
+    pair standing there together cannot be kept farther apart by any timing (the schema keeps starts, and goals,
+    2 radii + clearance apart, so only a scenario built without it does). One robot's start and the other's goal
+    may coincide (a swap): they are not occupied at once unless the robots collide, so the full distance holds
+    there (lowering it to 1 mm below their distance let a swap's robots drive through each other)."""
+    parked = min(float(np.hypot(*(xy_a[0] - xy_b[0]))), float(np.hypot(*(xy_a[-1] - xy_b[-1]))))
     return min(distance, parked - 1e-3)
 
 
