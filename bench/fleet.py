@@ -1,6 +1,7 @@
 """Fleet coordination benchmark: the space-time planner, the former start-delay planner and ORCA, side by side.
 
-Run: ``.venv/bin/python bench/fleet.py [--only NAME ...] [--no-orca] [--scale] [--delays-up-to N] [--more-rooms]``
+Run: ``.venv/bin/python bench/fleet.py [--only NAME ...] [--no-orca] [--scale] [--delays-up-to N] [--more-rooms |
+--swaps]``
 
 Families (bench/fleet_scenes.py, fixed seeds): antipodal circle swaps of 4, 8, 16, 32 robots (open
 and with a central pillar), rotations, corridors 0.8 to 1.2 m wide with and without a bay,
@@ -22,6 +23,9 @@ For every instance and planner:
 
 ``--more-rooms`` runs, instead of the families, 12 more random rooms (8 of 25 robots, 4 of 50;
 ``fleet_scenes.MORE_ROOMS``): how the planners do beyond the table's few rooms per size.
+``--swaps`` runs, instead, fleets whose goals are other robots' starts and share their way out
+(``fleet_scenes.swaps``: 1, 3 and 5 pairs swapping through one doorway, mirrored grids): not well formed, so
+the space-time planner may need its two phases (``fleet/step_aside.py``).
 ``--scale`` adds the 100 m x 100 m map with 10 robots: planning time and peak memory (RSS of a
 child process that only plans). Figures are measured on this machine as it is (shared): the load
 average is printed with them.
@@ -169,10 +173,16 @@ def main(argv=None) -> int:
     ap.add_argument("--scale", action="store_true", help="also the 100 m map with 10 robots")
     ap.add_argument("--more-rooms", action="store_true",
                     help="instead of the families, more random rooms (fleet_scenes.MORE_ROOMS: 8 of 25 robots, 4 of 50)")
+    ap.add_argument("--swaps", action="store_true",
+                    help="instead of the families, fleets whose goals are other robots' starts (fleet_scenes.swaps: "
+                         "swaps through a doorway, mirrored grids)")
     args = ap.parse_args(argv)
     if args.delays_up_to < 0:
         ap.error(f"--delays-up-to must be a robot count >= 0 (0: never), got {args.delays_up_to}")
-    cases = fleet_scenes.more_rooms() if args.more_rooms else fleet_scenes.families()
+    if args.more_rooms and args.swaps:
+        ap.error("give --more-rooms or --swaps, not both")
+    cases = fleet_scenes.more_rooms() if args.more_rooms else fleet_scenes.swaps() if args.swaps else \
+        fleet_scenes.families()
     if args.only is not None:
         names = [doc["name"] for _family, doc in cases]
         unknown = [o for o in args.only if not any(_matches(o, n, args.exact) for n in names)]

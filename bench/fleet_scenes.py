@@ -6,7 +6,7 @@ one's start), corridors 0.8 to 1.2 m wide with or without a passing bay, four-wa
 :func:`mrnav_sim.model.scenario.parse_scenario`.
 
 Run alone it lists the instances or writes one as a scenario file for ``plan`` and ``bringup``:
-``.venv/bin/python bench/fleet_scenes.py --list [--more-rooms]``,
+``.venv/bin/python bench/fleet_scenes.py --list [--more-rooms | --swaps]``,
 ``.venv/bin/python bench/fleet_scenes.py --write junction-8 junction.yaml``.
 """
 from __future__ import annotations
@@ -104,6 +104,41 @@ def room(n: int, obstacles: int, seed: int) -> dict:
     return doc
 
 
+def doorway(pairs: int) -> dict:
+    """``pairs`` (at most 5) pairs of robots swapping places through one 0.8 m doorway in a wall across a 10 m x 6 m
+    room: w<k> starts west on row k (y = k m), e<k> east on it, and each goes to the start of the other side's robot
+    of row pairs + 1 - k (one pair: a plain swap; ``config/doorway_swaps.yaml`` is ``doorway(5)``)."""
+    west = [(1.0 if k % 2 else 2.0, float(k)) for k in range(1, pairs + 1)]
+    east = [(10.0 - x, y) for x, y in west]
+    robots = []
+    for k in range(pairs):
+        robots.append({"name": f"w{k + 1}", "start": list(west[k]), "goal": list(east[pairs - 1 - k])})
+        robots.append({"name": f"e{k + 1}", "start": list(east[k]), "goal": list(west[pairs - 1 - k])})
+    obs = [{"type": "rectangle", "min": [4.9, 0.0], "max": [5.1, 2.6]},
+           {"type": "rectangle", "min": [4.9, 3.4], "max": [5.1, 6.0]}]
+    return _doc(f"doorway-swaps-{pairs}", (10.0, 6.0), robots, obs)
+
+
+def mirrored_grid(side: int, spacing: float, centre: bool = True) -> dict:
+    """A ``side`` x ``side`` grid of robots ``spacing`` m apart in a 5 m x 5 m room, each to the point mirrored
+    through the grid's centre (the centre robot of an odd grid stays, or is left out with ``centre`` False)."""
+    c = 2.5
+    pts = [(c + spacing * (i - (side - 1) / 2), c + spacing * (j - (side - 1) / 2))
+           for i in range(side) for j in range(side)]
+    if not centre:
+        pts = [p for p in pts if math.dist(p, (c, c)) > 1e-9]
+    robots = [{"name": f"g{k + 1}", "start": _r(p), "goal": _r((2 * c - p[0], 2 * c - p[1]))} for k, p in enumerate(pts)]
+    return _doc(f"mirrored-grid-{side}x{side}-{spacing:g}{'' if centre else '-no-centre'}", (5.0, 5.0), robots, [])
+
+
+def swaps() -> list:
+    """(family, document) pairs of fleets whose goals are other robots' starts and share their way out, beyond the
+    families (not well formed: the planner may need its two phases, fleet/step_aside.py)."""
+    return [("doorway swaps", doorway(p)) for p in (1, 3, 5)] + \
+        [("mirrored grids", mirrored_grid(2, 0.36)), ("mirrored grids", mirrored_grid(3, 0.5, centre=False)),
+         ("mirrored grids", mirrored_grid(3, 0.8))]
+
+
 GROUPS = {"random rooms (10, 25 and 50 robots)": ("room 10", "room 25", "room 50")}
 """One family of the issue's list (#8: "random rooms of 10 x 10 m with 10, 25 and 50 robots"), as the circle swaps
 of 4 to 32 robots are one: the rows of its sizes, together (the table keeps a row per size too)."""
@@ -144,10 +179,11 @@ def main(argv=None) -> int:
     ap.add_argument("--list", action="store_true", help="print every instance's name, family and robot count")
     ap.add_argument("--write", nargs=2, metavar=("NAME", "FILE"), help="write the instance named NAME (exactly) to FILE")
     ap.add_argument("--more-rooms", action="store_true", help="the instances of bench/fleet.py --more-rooms instead")
+    ap.add_argument("--swaps", action="store_true", help="the instances of bench/fleet.py --swaps instead")
     args = ap.parse_args(argv)
     if not args.list and not args.write:
         ap.error("give --list or --write NAME FILE")
-    cases = more_rooms() if args.more_rooms else families()
+    cases = more_rooms() if args.more_rooms else swaps() if args.swaps else families()
     if args.list:
         for family, doc in cases:
             print(f"{doc['name']:24s} {family:24s} {len(doc['robots'])} robots")

@@ -45,6 +45,29 @@ def test_fleet_scenes_writes_an_instance_as_a_scenario_file(tmp_path):
     assert bad.returncode == 2 and "junction-4" in bad.stderr, bad.stderr
 
 
+def test_the_swaps_are_fleets_whose_goals_are_other_robots_starts():
+    """``bench/fleet.py --swaps``: every robot of every instance but the stay-at-home centre starts at another
+    robot's goal (what the two phases are for), and the five-pair doorway is the shipped example's fleet."""
+    sys.path.insert(0, str(REPO / "bench"))
+    try:
+        import fleet_scenes
+    finally:
+        sys.path.remove(str(REPO / "bench"))
+    from mrnav_sim.model.scenario import load_scenario, parse_scenario
+    from mrnav_planner.fleet import step_aside
+
+    for _family, doc in fleet_scenes.swaps():
+        scn = parse_scenario(doc)
+        reach = 2 * scn.robot.radius + scn.clearance + step_aside.REACH_EXTRA
+        moving = [i for i, r in enumerate(scn.robots) if r.goal != r.start]
+        assert step_aside.blocking_starts(scn, reach) == moving and len(moving) >= len(scn.robots) - 1, doc["name"]
+        assert sorted(tuple(r.goal) for r in scn.robots) == sorted(tuple(r.start) for r in scn.robots), doc["name"]
+    shipped = load_scenario(REPO / "config" / "doorway_swaps.yaml")
+    door = parse_scenario(fleet_scenes.doorway(5))
+    assert [(r.name, r.start, r.goal) for r in door.robots] == [(r.name, r.start, r.goal) for r in shipped.robots]
+    assert door.obstacles == shipped.obstacles
+
+
 def test_map_blocks_instance_is_a_valid_map_scenario(tmp_path):
     """``bench/map_blocks.py``'s generated map loads as a scenario (every start and goal clear of it), and its
     blocks of 10 cm give far fewer rectangles than its cells."""
@@ -76,7 +99,8 @@ BAD_VALUES = [("graph.py", ["--modes", "foo", "--no-disturbances"], "--modes: 'f
               ("long_mission.py", ["--scenario", "/nonexistent-mrnav.yaml"], "--scenario: no scenario file"),
               ("fleet_scenes.py", ["--write", "junction-4", "/nonexistent-mrnav/x.yaml"], "--write: no folder"),
               ("planning.py", ["--markdown", "/nonexistent-mrnav/x.md"], "--markdown: no folder"),
-              ("fleet.py", ["--delays-up-to", "-5"], "--delays-up-to must be a robot count >= 0")]
+              ("fleet.py", ["--delays-up-to", "-5"], "--delays-up-to must be a robot count >= 0"),
+              ("fleet.py", ["--more-rooms", "--swaps"], "give --more-rooms or --swaps, not both")]
 
 
 @pytest.mark.parametrize("script,args,message", BAD_VALUES, ids=[f"{s} {' '.join(a)}" for s, a, _ in BAD_VALUES])
