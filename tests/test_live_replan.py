@@ -241,3 +241,39 @@ def test_a_robot_stopped_along_an_obstacle_is_replanned_at_full_speed_with_a_tur
     start_clear = exact_clearance(np.asarray([where]), scn.workspace.bounds, list(scn.obstacles))
     assert exact_clearance(xy, scn.workspace.bounds, list(scn.obstacles)) >= \
         min(scn.safety_radius, start_clear) - 1e-9
+
+
+def test_a_robot_in_the_others_way_switches_later_along_its_current_plan():
+    # config/doorway_swaps.yaml, w5 sent to (6, 1) while it drives towards the door: stopped where it is asked, it
+    # would stand where the others are about to pass (no timing from there keeps clear of them). It keeps to its
+    # current plan a few seconds longer and switches then; the goal is not refused.
+    from mrnav_planner.live import replan as live_replan
+
+    scn = load_scenario(CONFIG / "doorway_swaps.yaml")
+    p = plan(scn)
+    table = FleetTable({r.name: Track(r.reference.t, r.reference.xy, r.reference.yaw) for r in p.robots})
+    live = LivePlanner(scn, PlannerConfig())
+    asked = None
+    for t_s in np.arange(40.0, 50.0, 1.0):  # (a switch from which nothing works: the test shows something)
+        try:
+            live._replan(table, "w5", (6.0, 1.0), float(t_s), None, None)
+        except live_replan._NoTiming:
+            asked = float(t_s)
+            break
+    assert asked is not None, "every switch time worked: nothing to switch later from"
+    got = live.replan(table, "w5", (6.0, 1.0), asked)
+    assert got.switch_s > asked and any("later than asked" in n for n in got.notes), got.notes
+    old, new = table.tracks["w5"], got.track
+    kept = new.t < got.switch_s - 1e-9
+    assert np.allclose(new.xy[kept], old.samples(float(new.t[0]), DT, int(kept.sum())))  # its plan up to the switch
+    assert np.allclose(new.xy[-1], (6.0, 1.0))
+    after = new.t >= asked - 1e-9
+    others = FleetTable(dict(table.tracks)).trajectories("w5", asked, DT, 5000)[1]
+    assert first_conflict(new.xy[after], others, live.separation) is None
+    # with no later switch allowed the goal is refused, saying so
+    live_replan.LATER_S, saved = (), live_replan.LATER_S
+    try:
+        with pytest.raises(PlanningError, match="nor from a later switch"):
+            live.replan(table, "w5", (6.0, 1.0), asked)
+    finally:
+        live_replan.LATER_S = saved

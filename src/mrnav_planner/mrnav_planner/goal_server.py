@@ -343,7 +343,7 @@ class GoalServer:
         self.planning_seconds.append(got.seconds)
         g.switch_s, g.arrival_s, g.planned_wall = got.switch_s, got.arrival_s, time.monotonic()
         self.active[name] = g
-        self._publish(name, got.track, f"goal ({g.xy[0]:.2f}, {g.xy[1]:.2f}) from {t_s:.2f} s, arrival "
+        self._publish(name, got.track, f"goal ({g.xy[0]:.2f}, {g.xy[1]:.2f}) from {got.switch_s:.2f} s, arrival "
                                        f"{got.arrival_s:.1f} s, planned in {1000 * got.seconds:.0f} ms"
                                        + (f" ({'; '.join(got.notes)})" if got.notes else ""))
         # the first feedback says "planned" at once (mrnav-goal --no-wait waits for it), not at the next pose
@@ -384,8 +384,8 @@ class GoalServer:
             self.planning_seconds.append(got.seconds)
             if other in self.active:
                 self.active[other].arrival_s = got.arrival_s
-            self._publish(other, got.track, f"re-planned around the stopped {name}, switch at {t_s:.2f} s, arrival "
-                                            f"{got.arrival_s:.1f} s ({1000 * got.seconds:.0f} ms)")
+            self._publish(other, got.track, f"re-planned around the stopped {name}, switch at {got.switch_s:.2f} s, "
+                                            f"arrival {got.arrival_s:.1f} s ({1000 * got.seconds:.0f} ms)")
 
     def _serve_released(self, item: tuple, t_s: float) -> None:
         _, name, why = item
@@ -414,7 +414,7 @@ class GoalServer:
             return
         self.planning_seconds.append(got.seconds)
         self._publish(name, got.track, f"resumed from its actual pose to ({goal[0]:.2f}, {goal[1]:.2f}) from "
-                                       f"{t_s:.2f} s, arrival {got.arrival_s:.1f} s ({1000 * got.seconds:.0f} ms)")
+                                       f"{got.switch_s:.2f} s, arrival {got.arrival_s:.1f} s ({1000 * got.seconds:.0f} ms)")
 
     def _finish(self, g: _Goal, code: int, reason: str) -> None:
         if g.future.done():

@@ -51,9 +51,18 @@ from mrnav_planner.live.stopping import heading_at, stop_along
 from mrnav_planner.path.smoothing import polyline_curve
 
 
+LATER_S = (1.0, 2.0, 4.0, 8.0, 16.0, 32.0)
+"""[s] later switch times tried after ``t_s`` when no motion from there keeps clear of the others (the robot stands
+where they are about to pass, e.g. in a doorway): it keeps to its current track meanwhile, which the others' plans
+already keep clear of, as long as that track keeps clear of the stopped robots too."""
+
 CLOSE_START_M = 0.01
 """[m] a robot re-planned from where it stopped may stand up to this much closer than radius + clearance to an
 obstacle or wall (its tracking error); its path then keeps at least what it has there."""
+
+
+class _NoTiming(PlanningError):
+    """A path, but no timing along it (nor detour) that keeps clear of the others from the switch asked."""
 
 
 @dataclass(frozen=True)
@@ -194,13 +203,45 @@ class LivePlanner:
         """A new track of ``robot`` to ``goal`` (x, y) [m], taking over at ``t_s`` [s]; ``heading`` [rad] is the
         robot's yaw, used only when its track has no headings and it stands still at ``t_s`` (otherwise the track's
         heading where it stops is the start heading);
-        ``goal_yaw`` [rad] or None the heading to end with (a final turn in place).
+        ``goal_yaw`` [rad] or None the heading to end with (a final turn in place). When no timing from ``t_s``
+        keeps it clear of the others, it switches later (``LATER_S``): it keeps to its current track up to then.
 
         Raises
         ------
         PlanningError
-            No path from where the robot stops to the goal, or no timing keeps it clear of the others.
+            No path from where the robot stops to the goal, or no timing keeps it clear of the others, from ``t_s``
+            nor from any later switch while its current track still moves.
         """
+        t_wall = time.perf_counter()
+        try:
+            return self._replan(table, robot, goal, t_s, heading, goal_yaw)
+        except _NoTiming as exc:
+            first = exc
+        dt = self.scn.sample_time
+        old = table.tracks[robot]
+        discs = [np.asarray(p, dtype=float)[:2] for n, p in table.stopped.items() if n != robot]
+        for later in LATER_S:
+            t = math.ceil((t_s + later) / dt - 1e-9) * dt
+            if t - dt >= old.end:  # it stands at the end of its track by then: waiting there is the placement's
+                break
+            # its current track up to the later switch and the stop after it keep clear of the stopped robots
+            stop = self._stop(old, t)
+            ahead = np.vstack([old.samples(t_s, dt, int(round((t - t_s) / dt)) + 1), stop.xy])
+            if discs and coordination.first_conflict(ahead, [c[None, :] for c in discs], self.separation) is not None:
+                break
+            try:
+                got = self._replan(table, robot, goal, t, heading, goal_yaw)
+            except _NoTiming:
+                continue
+            return replace(got, seconds=time.perf_counter() - t_wall, notes=got.notes + (
+                f"switches {t - t_s:.1f} s later than asked, at {t:.2f} s, keeping to its current plan until then (from "
+                f"{t_s:.2f} s no motion kept clear of the others)",))
+        raise PlanningError(robot, f"{first.reason}, nor from a later switch along its current plan (up to "
+                                   f"{max(LATER_S, default=0.0):g} s later)")
+
+    def _replan(self, table: FleetTable, robot: str, goal, t_s: float, heading: Optional[float],
+                goal_yaw: Optional[float]) -> Replanned:
+        """:meth:`replan` with the switch at ``t_s`` [s] only (raises :class:`_NoTiming` where no timing works)."""
         t_wall = time.perf_counter()
         scn, cfg, dt = self.scn, self.cfg, self.scn.sample_time
         old = table.tracks[robot]
@@ -244,8 +285,8 @@ class LivePlanner:
                 notes.append("its motion placed after its turn in place (waits and detours from the turn's end)")
         if not isinstance(placed, coordination.Placed):
             x, y = placed.station_xy
-            raise PlanningError(robot, f"no waiting, slowing down or detour keeps it clear of the other robots "
-                                       f"(stuck near ({x:.2f}, {y:.2f}) m)")
+            raise _NoTiming(robot, f"no waiting, slowing down or detour keeps it clear of the other robots "
+                                   f"(stuck near ({x:.2f}, {y:.2f}) m)")
         if placed.option.label != "first choice":
             notes.append(placed.option.label)
         if placed.waited:
