@@ -64,3 +64,6 @@ def test_feedback_lines_before_and_after_a_cancel():
                                           "(t = 12.0 s since accepted)")
     assert feedback_line("robot1", f, canceling=True) == (
         "feedback: robot1 at (1.500, 2.250) m, stopping (canceled) 3.141 m from the goal, the stop over in about 1.0 s")
+    # before the server has planned the stop it sends no time (-1): not the old plan's time to the goal (47.5 s)
+    f.estimated_time_remaining = -1.0
+    assert feedback_line("robot1", f, canceling=True).endswith("3.141 m from the goal, the stop being planned")

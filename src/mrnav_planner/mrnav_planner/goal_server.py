@@ -175,7 +175,10 @@ class GoalServer:
         fb = NavigateToPose.Feedback()
         fb.current_pose = self._pose_msg(g.robot)
         fb.distance_remaining = float(math.dist(self.pose[g.robot][:2], g.xy))
-        fb.estimated_time_remaining = float(max(g.arrival_s - t, 0.0)) if math.isfinite(g.arrival_s) else -1.0
+        # -1: not known (no plan yet, or a cancel asked whose stop is not planned yet: the old arrival is no answer)
+        stopping_unplanned = g.handle.is_cancel_requested and not math.isfinite(g.stop_end_s)
+        fb.estimated_time_remaining = float(max(g.arrival_s - t, 0.0)) \
+            if math.isfinite(g.arrival_s) and not stopping_unplanned else -1.0
         fb.navigation_time = float(max(t - g.accepted_sim, 0.0))
         fb.controller_state = int(self.state.get(g.robot, 0))
         g.handle.publish_feedback(fb)
