@@ -319,6 +319,8 @@ class Mission:
         alive = True
         for p in procs.newly_dead():
             why = p.describe_exit()
+            if p.popen.returncode == 0:  # a node exits 0 after SIGTERM or SIGINT: not a crash, but it stopped mid-way
+                why += " (a clean exit: stopped by a signal such as SIGTERM, mid-mission)"
             when = f"t = {monitor.sim_time:.1f} s"
             if p.spec.robots and not p.spec.critical:
                 for robot in p.spec.robots:
@@ -727,7 +729,7 @@ class Mission:
                                   f"against where its last plan ends, where it stopped")
             elif result == "rejected":
                 self.notes.append(f"{n}: its last goal served was refused; it is measured against where its last "
-                                  f"plan ends, where an earlier goal took it")
+                                  f"plan ends (its scenario goal, or an earlier goal's)")
         if self.task_runner is not None:
             from mrnav_sim.launch.task_list import task_metrics
 
