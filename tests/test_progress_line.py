@@ -45,6 +45,12 @@ def test_a_robot_that_reached_a_goal_with_its_next_plan_out_says_so():
     assert shown_state("goal reached", 30.2, None) == "goal reached"
     assert shown_state("goal reached", math.nan, 31.5) == "goal reached"
     assert shown_state("tracking", 30.2, 31.5) == "tracking"  # (a re-plan while it drives: its state as it says)
+    # held where a canceled or aborted served goal stopped it: not counted among the robots at a goal
+    assert shown_state("goal reached", 30.2, 0.0, "canceled") == "holding (canceled)"
+    assert shown_state("goal reached", 30.2, 0.0, "aborted") == "holding (aborted)"
+    for ended in ("succeeded", "superseded", "rejected", None):
+        assert shown_state("goal reached", 30.2, 0.0, ended) == "goal reached"
+    assert shown_state("tracking", 30.2, 0.0, "canceled") == "tracking"  # (still stopping)
 
 
 def test_a_paused_run_says_so_first_and_how_to_resume():

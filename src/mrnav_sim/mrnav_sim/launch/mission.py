@@ -611,6 +611,7 @@ class Mission:
         wall = now - (self.t_start_wall or now)
         sim_time = monitor.sim_time if sim_time is None else sim_time
         robots = []
+        served = monitor.served_results()  # a robot held where a canceled or aborted goal stopped it is not at a goal
         for n in self.scenario.robot_names:
             msg = monitor.status.get(n)
             if n in dead and time.monotonic() - monitor.status_wall.get(n, 0.0) > 3.0:  # (no other controller speaks)
@@ -618,8 +619,8 @@ class Mission:
                                             "controller gone"))
                 continue
             # the distance to where the robot's latest plan ends: its scenario goal, a task's, a goal served
-            state = shown_state(STATE_NAMES.get(msg.state, "?"), monitor.status_stamp(n), monitor.plan_received(n)) \
-                if msg else "no status"
+            state = shown_state(STATE_NAMES.get(msg.state, "?"), monitor.status_stamp(n), monitor.plan_received(n),
+                                served.get(n)) if msg else "no status"
             robots.append(RobotProgress(n, monitor.progress(n), monitor.distance_to_goal(n, monitor.plan_end(n)), state))
         paused = self._paused(monitor)
         if not paused:

@@ -32,14 +32,18 @@ def progress_now(progress: float, tracking: bool, stamp_s: float, now_s: float, 
     return float(min(1.0, progress + max(now_s - stamp_s, 0.0) / span_s))
 
 
-def shown_state(state: str, status_stamp_s: float, plan_received_s: Optional[float]) -> str:
+def shown_state(state: str, status_stamp_s: float, plan_received_s: Optional[float],
+                served: Optional[str] = None) -> str:
     """The state a robot's progress line shows: its controller's ``state`` name, except when the controller
     reached a goal (its status stamped ``status_stamp_s`` [s]) and a later plan was received (at simulated time
     ``plan_received_s`` [s]): "next plan since t = ... s" (the controller says "goal reached" until that plan starts
-    moving it, while the distance shown is already to the new plan's end)."""
+    moving it, while the distance shown is already to the new plan's end); or when the end it reached is where a
+    served goal ``served`` ("canceled", "aborted": its NavigateToPose result) stopped it: "holding (canceled)"."""
     if state == "goal reached" and plan_received_s is not None and math.isfinite(status_stamp_s) \
             and plan_received_s > status_stamp_s + 1e-9:
         return f"next plan since t = {plan_received_s:.1f} s"
+    if state == "goal reached" and served in ("canceled", "aborted"):
+        return f"holding ({served})"
     return state
 
 
