@@ -12,9 +12,9 @@ SWAP = CONFIG / "swap_two_robots.yaml"
 HANG_GUARD = 240.0  # [s] only bounds a hang; never a performance assertion
 
 
-def test_swap_runs_with_zero_contacts_and_reports_makespan(tmp_path, python_exe, ros_env, ros_domain_id):
-    scn = load_scenario(SWAP)
-    run = launch(python_exe, ros_env, ros_domain_id, tmp_path / "out", "--no-plots", "--scenario", str(SWAP))
+def _drive(tmp_path, python_exe, ros_env, ros_domain_id, scenario):
+    """The whole graph on ``scenario`` (lockstep, no figures), ended with exit 0: (run, stdout, metrics, plan)."""
+    run = launch(python_exe, ros_env, ros_domain_id, tmp_path / "out", "--no-plots", "--scenario", str(scenario))
     try:
         code = run.proc.wait(timeout=HANG_GUARD)
     finally:
@@ -22,8 +22,13 @@ def test_swap_runs_with_zero_contacts_and_reports_makespan(tmp_path, python_exe,
             run.proc.kill()
     stdout = run.log.read_text()
     assert code == 0, stdout
-    metrics = json.loads((run.out / "metrics.json").read_text())
-    plan = json.loads((run.out / "plan.json").read_text())
+    return (run, stdout, json.loads((run.out / "metrics.json").read_text()),
+            json.loads((run.out / "plan.json").read_text()))
+
+
+def test_swap_runs_with_zero_contacts_and_reports_makespan(tmp_path, python_exe, ros_env, ros_domain_id):
+    scn = load_scenario(SWAP)
+    run, stdout, metrics, plan = _drive(tmp_path, python_exe, ros_env, ros_domain_id, SWAP)
     assert metrics["collisions"] == []
     assert metrics["min_robot_separation_m"] >= 2 * scn.robot.radius + scn.clearance - 0.005
     assert all(r["reached_goal"] for r in metrics["robots"])
@@ -57,16 +62,7 @@ def test_a_fleet_planned_in_two_phases_runs_with_zero_contacts(tmp_path, python_
     path = tmp_path / "grid.yaml"
     path.write_text(yaml.safe_dump(_doc(_mirrored_grid())))
     scn = load_scenario(path)
-    run = launch(python_exe, ros_env, ros_domain_id, tmp_path / "out", "--no-plots", "--scenario", str(path))
-    try:
-        code = run.proc.wait(timeout=HANG_GUARD)
-    finally:
-        if run.proc.poll() is None:
-            run.proc.kill()
-    stdout = run.log.read_text()
-    assert code == 0, stdout
-    metrics = json.loads((run.out / "metrics.json").read_text())
-    plan = json.loads((run.out / "plan.json").read_text())
+    _run, _stdout, metrics, plan = _drive(tmp_path, python_exe, ros_env, ros_domain_id, path)
     assert any("placed in two phases" in n for n in plan["notes"]), plan["notes"]
     assert all(any("steps aside" in n for n in p["notes"]) for p in plan["robots"])
     assert metrics["collisions"] == []
