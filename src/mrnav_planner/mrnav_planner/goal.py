@@ -54,7 +54,8 @@ def feedback_line(robot: str, f: "NavigateToPose.Feedback", canceling: bool = Fa
     on the way, and the server's time left is then the stop's, not the way to the goal's."""
     p = f.current_pose.pose.position
     if canceling:
-        line = f"feedback: {robot} at ({p.x:.3f}, {p.y:.3f}) m, stopping (canceled) {f.distance_remaining:.3f} m from the goal"
+        line = (f"feedback: {robot} at ({p.x:.3f}, {p.y:.3f}) m, stopping (canceled) {f.distance_remaining:.3f} m "
+                f"from the goal")
         # (a negative time: the server has not planned the stop yet)
         return line + (f", the stop over in about {f.estimated_time_remaining:.1f} s"
                        if f.estimated_time_remaining >= 0.0 else ", the stop being planned")

@@ -6,7 +6,9 @@ reference, exactly checked against obstacles and walls). Several robots, ``coord
 QOPSO path and solo timing when they are clear of the robots planned before it, otherwise it waits or
 slows down along it (:mod:`.fleet.velocity_tuning`), or takes a detour when that arrives clearly
 earlier; a robot that cannot be placed moves up the priority order; a neighbourhood search and more
-priority orders improve the plan. ``coordination: start_delays`` is the former planner
+priority orders improve the plan; a fleet that no attempt places, where robots start at other robots' goals,
+is planned in two phases (:mod:`.fleet.step_aside`: those robots step aside first, then every robot drives).
+``coordination: start_delays`` is the former planner
 (:mod:`.fleet.start_delays`): start delays, re-planning around the other robots' starts and goals,
 priority permutations. Either way, when nothing works a :class:`PlanningError` names the robots (and,
 for space-time, the place).
@@ -225,7 +227,8 @@ def _in_two_phases(scn: Scenario, cfg: PlannerConfig, model: SafeModel, seed: in
                    progress: Optional[Callable[[str], None]]) -> tuple:
     """(the plan, None) of a fleet that could not be placed, in two phases (:mod:`.fleet.step_aside`): the robots
     whose starts are other robots' goals step aside to free places first, then every robot drives to its goal from
-    there; (None, None) when no robot's start is another's goal, (None, why) when some robot finds no free place or
+    there; (None, None) when no robot's start lies within reach (2 radii + clearance + ``REACH_EXTRA``) of another's
+    goal, (None, why) when some robot finds no free place or
     a phase cannot be planned."""
     distance = 2.0 * scn.robot.radius + scn.clearance
     reach = distance + step_aside.REACH_EXTRA

@@ -14,9 +14,11 @@ still be solved in two phases:
 Each phase is a whole fleet plan of the planner; the references are joined at the first phase's last
 arrival, every robot at rest then (:func:`join`). This module chooses the places, makes the two phases'
 scenarios and joins the motions; :func:`mrnav_planner.planner.plan` runs it when a fleet cannot be
-placed otherwise (parameter ``step_aside``).
+placed otherwise (parameter ``step_aside``). A robot with no free place within ``RINGS[-1]`` x ``reach`` of
+its start, or a phase that cannot be planned, leaves the fleet unplanned (exit 3, with both reasons).
 
-Plain numpy in, plain numpy out: no ROS. Lengths in metres, angles in radians, times in samples of T.
+No ROS: scenarios and the planner's obstacle model in, scenarios, places and numpy arrays out. Lengths in
+metres, angles in radians, times in samples of T.
 """
 from __future__ import annotations
 
@@ -51,9 +53,10 @@ def blocking_starts(scn: Scenario, reach: float) -> list:
 
 
 def free_places(scn: Scenario, model: SafeModel, robots: Sequence[int], reach: float) -> "dict | str":
-    """A place (x, y) [m] for each robot of ``robots``, nearest to its start first: at least ``reach`` [m] from
-    every robot's goal (its own included: a robot whose goal is free drives there in the second phase anyway),
-    from every other robot's start and from the places already chosen, and inside the free space of ``model``
+    """A place (x, y) [m] for each robot of ``robots`` (chosen in that order), the nearest free one to its start:
+    at least ``reach`` [m] from every robot's goal (its own included: a robot whose goal is free drives there in the
+    second phase anyway), from every other robot's start and from the places already chosen, and inside the free
+    space of ``model``
     (the workspace shrunk and the obstacles grown by the safety radius and margin) with ``SLACK`` to spare.
     Candidates lie on rings round the start (``RINGS`` x ``reach``, ``DIRECTIONS`` each); among those of one
     ring, the one that lengthens the way start -> place -> goal least. The name of the first robot that has no
@@ -116,7 +119,8 @@ def full_motion(t0: int, xy: np.ndarray, yaw: np.ndarray) -> tuple:
 def join(first: tuple, second: tuple, at: int, tol: float = 1e-6) -> Optional[tuple]:
     """One robot's motion (xy (K, 2) [m], yaw (K,) [rad]) from t = 0: ``first`` (xy, yaw) from t = 0, held at its
     last sample up to sample ``at``, then ``second`` (xy, yaw) from sample ``at`` on (its sample 0 there).
-    None when the second does not start where the first ends (within ``tol`` [m])."""
+    None when the second does not start where the first ends (within ``tol`` [m]) or the first is still moving
+    after sample ``at``."""
     xy1, yaw1 = first
     xy2, yaw2 = second
     if len(xy1) > at + 1 or math.dist(xy1[-1], xy2[0]) > tol:
