@@ -326,9 +326,9 @@ class Coordinator:
 
         With ``before`` [samples], only a motion arriving before it is wanted (the last pass,
         :mod:`.one_by_one`: the robot's arrival in the plan in hand): the search stops as soon as none can,
-        detours that cannot are not tuned (once it has a timing, its first choice's or a detour's, even one too
-        late, at most ``max_detours`` are; without any, every candidate is: a robot parked mid-corridor whose first
-        choice had no timing found its way past the others only at the 13th), and
+        detours that cannot are not tuned (once it has a motion arriving in time, at most ``max_detours`` are;
+        until then every candidate is: a robot parked mid-corridor found its way past the others only at the
+        13th), and
         quarter-orbit detours (and
         the path around the parked robots) are searched only when it is more than ``search_late`` late (the
         robot has a motion, so never for want of one); a Blocked answer then may mean only that."""
@@ -407,7 +407,8 @@ class Coordinator:
             if first_conflict(alt.solo_xy, self._near(alt.solo_xy, trajectories, boxes), self.cfg.distance) is None:
                 r = Tuned(alt.solo_xy, alt.solo_yaw, len(alt.solo_xy) - 1, 0)
             else:
-                if best is not None and tuned_count >= self.cfg.max_detours:
+                if best is not None and (before is None or best[0].arrival < before) \
+                        and tuned_count >= self.cfg.max_detours:
                     break
                 tuned_count += 1
                 # decided on the polyline's vertices (the tuning curve's knots), the distance less the tuning curve's
