@@ -23,14 +23,16 @@ def ros_domain_id():
     One domain per module: a node or process a module leaves behind (a leaked participant, a
     process still shutting down) cannot deliver messages to the next module's tests.
     """
-    from mrnav_sim.ros.domain import DOMAIN_MAX, DOMAIN_MIN, claim_domain_id, release_domain_id
+    from mrnav_sim.ros.domain import claim_domain_id, domain_range, release_domain_id
 
-    # Never the domain of the last few modules: their processes may still be on their way out.
-    ids = [d for d in range(DOMAIN_MIN, DOMAIN_MAX + 1) if d not in _RECENT_DOMAINS[-8:]]
+    # Never the domain of the last few modules: their processes may still be on their way out (unless the range,
+    # MRNAV_DOMAIN_IDS, holds no other).
+    lo, hi = domain_range()
+    ids = [d for d in range(lo, hi + 1) if d not in _RECENT_DOMAINS[-8:]] or list(range(lo, hi + 1))
     random.Random(os.getpid() * 7919 + len(_RECENT_DOMAINS)).shuffle(ids)
     domain_id = next((d for d in ids if claim_domain_id(d)), None)
     if domain_id is None:
-        raise RuntimeError("no free ROS_DOMAIN_ID: every one is held by another mrnav run")
+        raise RuntimeError(f"no free ROS_DOMAIN_ID in {lo}..{hi}: every one is held by another mrnav run")
     _RECENT_DOMAINS.append(domain_id)
     os.environ["ROS_DOMAIN_ID"] = str(domain_id)
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"

@@ -171,7 +171,11 @@ class Mission:
                       f"choose another --domain-id or leave it out to get a free one", file=sys.stderr)
                 return 2
         else:
-            domain = pick_domain_id()
+            try:
+                domain = pick_domain_id()
+            except ValueError as exc:  # a malformed MRNAV_DOMAIN_IDS
+                print(f"bringup: {exc}", file=sys.stderr)
+                return 2
         self.domain = domain
         record_holder(domain, out=str(self.out.resolve()))
         self.out.mkdir(parents=True, exist_ok=True)

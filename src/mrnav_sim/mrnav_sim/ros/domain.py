@@ -4,7 +4,9 @@ DDS discovers every participant on the same domain, so two test runs, or a
 test and a demo, on one machine would see each other's topics. Each run takes
 an exclusive ``flock`` on ``<tmp>/mrnav-ros-domain-<N>.lock`` for a domain N in
 1..101 (the safe range on Linux) and keeps it while it lives; the lock is
-released by the kernel when the process exits, even on ``kill -9``. The
+released by the kernel when the process exits, even on ``kill -9``. The environment variable
+``MRNAV_DOMAIN_IDS`` (``LO-HI`` or one id, within 0..232) narrows the range picked from, for a machine
+or network whose other ROS users hold some domains. The
 launchers of a graph split over hosts (``--only``) may also run on one host:
 they share the domain, so each takes a *shared* lock on it, which another split
 launcher can share and no whole run (nor :func:`pick_domain_id`) can take.
@@ -68,20 +70,53 @@ def domain_holder(domain_id: int) -> Optional[dict]:
     return doc if isinstance(doc, dict) else None
 
 
+RANGE_VARIABLE = "MRNAV_DOMAIN_IDS"
+HIGHEST = 232  # the largest ROS domain id (ROS 2 documents 0..232; 102..232 collide with ephemeral ports on Linux)
+
+
+def domain_range(env: Optional[dict] = None) -> tuple[int, int]:
+    """(lowest, highest) domain id that :func:`pick_domain_id` picks from: ``MRNAV_DOMAIN_IDS`` of ``env``
+    (default ``os.environ``), ``LO-HI`` or a single id, else [1, 101].
+
+    Raises
+    ------
+    ValueError
+        When the variable is set to anything else, or outside 0..232, or with LO above HI.
+    """
+    text = (os.environ if env is None else env).get(RANGE_VARIABLE, "").strip()
+    if not text:
+        return DOMAIN_MIN, DOMAIN_MAX
+    parts = text.split("-")
+    try:
+        lo, hi = (int(parts[0]), int(parts[-1])) if len(parts) <= 2 else (None, None)
+    except ValueError:
+        lo = hi = None
+    if lo is None or hi is None or not 0 <= lo <= hi <= HIGHEST:
+        raise ValueError(f"{RANGE_VARIABLE}={text!r}: give LO-HI or one domain id, 0 <= LO <= HI <= {HIGHEST} "
+                         f"(e.g. 201-216)")
+    return lo, hi
+
+
 def pick_domain_id(seed: Optional[int] = None) -> int:
-    """Claim and return a free ROS domain id in [1, 101].
+    """Claim and return a free ROS domain id in [1, 101], or in the range of ``MRNAV_DOMAIN_IDS``
+    (:func:`domain_range`).
 
     Raises
     ------
     RuntimeError
         When every domain id in the range is held by another mrnav process.
+    ValueError
+        When ``MRNAV_DOMAIN_IDS`` is malformed.
     """
-    ids = list(range(DOMAIN_MIN, DOMAIN_MAX + 1))
+    lo, hi = domain_range()
+    ids = list(range(lo, hi + 1))
     random.Random(seed if seed is not None else os.getpid()).shuffle(ids)
     for domain_id in ids:
         if claim_domain_id(domain_id):
             return domain_id
-    raise RuntimeError(f"no free ROS_DOMAIN_ID in {DOMAIN_MIN}..{DOMAIN_MAX}: all are held by other mrnav runs")
+    raise RuntimeError(f"no free ROS_DOMAIN_ID in {lo}..{hi}"
+                       f"{f' ({RANGE_VARIABLE})' if (lo, hi) != (DOMAIN_MIN, DOMAIN_MAX) else ''}: "
+                       f"all are held by other mrnav runs")
 
 
 def release_domain_id(domain_id: int) -> None:
