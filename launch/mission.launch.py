@@ -6,14 +6,16 @@ Starts the same node processes as ``python -m mrnav_sim.bringup``, with the same
 ``planner_node``, ``sim_node`` and one ``controller_node`` per robot in the robot's namespace, plus
 ``start_gate``, which starts simulated time once every controller is ready and, when every robot
 has arrived, switches the simulator to realtime (as ``bringup --hold`` does) and exits 0. Nothing here records or
-reports: the graph runs until Ctrl-C, like any launch file (use ``bringup`` for results, figures and the bag), unless
-a node exits with a non-zero code (the planner's 3 for a goal with no path): that stops the graph and the launch
-exits 1, naming the node.
+reports: the graph runs until Ctrl-C, like any launch file (use ``bringup`` for results, figures and the bag), or with
+``exit_when_done:=true`` until every robot has arrived (the launch then stops the graph and exits 0: for scripts),
+unless a node exits with a non-zero code (the planner's 3 for a goal with no path): that stops the graph and the
+launch exits 1, naming the node.
 
 Launch arguments: ``scenario`` (YAML, default ``config/paper_three_robots.yaml``), ``out`` (folder of
 the planner's ``plan.json``, default ``runs/launch``), ``seed`` (planner, default 0), ``realtime``
 (``true`` for wall-clock pacing, default ``false``: lockstep), ``controller`` (``mernn``,
-``kanayama`` or ``feedforward``; default from ``config/controller.yaml``).
+``kanayama`` or ``feedforward``; default from ``config/controller.yaml``), ``exit_when_done`` (``true``: stop the
+graph and exit 0 once every robot has arrived; default ``false``: it stays up, parked, until Ctrl-C).
 
 Nodes are started with ``launch.actions.ExecuteProcess`` (``launch_ros`` is not installable from
 PyPI), each through :mod:`mrnav_sim.launch.with_parent` so that it ends with ``ros2 launch`` even when
@@ -27,8 +29,9 @@ import sys
 from pathlib import Path
 
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, ExecuteProcess, OpaqueFunction, RegisterEventHandler
+from launch.actions import DeclareLaunchArgument, EmitEvent, ExecuteProcess, OpaqueFunction, RegisterEventHandler
 from launch.event_handlers import OnProcessExit
+from launch.events import Shutdown
 from launch.substitutions import LaunchConfiguration
 
 ARGUMENTS = {
@@ -37,6 +40,7 @@ ARGUMENTS = {
     "seed": ("0", "planner seed, >= 0"),
     "realtime": ("false", "true: wall-clock pacing; false: lockstep"),
     "controller": ("", "mernn | kanayama | feedforward (default: config/controller.yaml)"),
+    "exit_when_done": ("false", "true: stop the graph and exit 0 once every robot has arrived; false: stay up until Ctrl-C"),
 }
 
 
@@ -57,8 +61,9 @@ def problems(value: dict) -> list:
         out.append(f"out:={value['out']}: {above} is a file, not a folder")
     if not value["seed"].strip().isdigit():
         out.append(f"seed:={value['seed']}: must be an integer >= 0")
-    if value["realtime"].lower() not in ("true", "false"):
-        out.append(f"realtime:={value['realtime']}: must be true or false")
+    for name in ("realtime", "exit_when_done"):
+        if value[name].lower() not in ("true", "false"):
+            out.append(f"{name}:={value[name]}: must be true or false")
     if value["controller"] and value["controller"] not in CONTROLLERS:
         out.append(f"controller:={value['controller']}: must be one of {', '.join(CONTROLLERS)}")
     return out
@@ -91,11 +96,15 @@ def _graph(context) -> list:
     guard = [sys.executable, "-m", "mrnav_sim.launch.with_parent", str(os.getpid())]
     actions = [ExecuteProcess(cmd=[*guard, s.module, "--ros-args", *s.ros_args], name=s.name,
                               output="log", sigterm_timeout="5") for s in specs]
-    actions.append(ExecuteProcess(cmd=[*guard, "mrnav_sim.launch.start_gate", "--ros-args", "-p",
-                                       f"scenario:={scenario_path}"], name="start_gate", output="screen"))
+    gate = ExecuteProcess(cmd=[*guard, "mrnav_sim.launch.start_gate", "--ros-args", "-p",
+                               f"scenario:={scenario_path}"], name="start_gate", output="screen")
+    actions.append(gate)
     # a node that fails (the planner's exit 3: no path) ends the launch with exit 1; before, the others ran on
     # waiting for it until Ctrl-C
-    return actions + [RegisterEventHandler(OnProcessExit(target_action=a, on_exit=_failed)) for a in actions]
+    handlers = [RegisterEventHandler(OnProcessExit(target_action=a, on_exit=_failed)) for a in actions]
+    if value["exit_when_done"].lower() == "true":  # the gate exits 0 once every robot has arrived
+        handlers.append(RegisterEventHandler(OnProcessExit(target_action=gate, on_exit=_done)))
+    return actions + handlers
 
 
 def _failed(event, context) -> None:
@@ -103,6 +112,14 @@ def _failed(event, context) -> None:
     if event.returncode not in (0, None) and not context.is_shutdown:
         raise RuntimeError(f"mission.launch.py: {event.action.name} exited with code {event.returncode} (its log: "
                            f"the launch log folder); the graph is stopped")
+
+
+def _done(event, context) -> list:
+    """With ``exit_when_done:=true``: stop the graph (the launch then exits 0) once the start gate exits 0, every robot
+    having arrived; a gate that failed is :func:`_failed`'s."""
+    if event.returncode != 0 or context.is_shutdown:
+        return []
+    return [EmitEvent(event=Shutdown(reason="every robot reached its goal (exit_when_done:=true)"))]
 
 
 def generate_launch_description() -> LaunchDescription:

@@ -276,6 +276,25 @@ def test_ros2_launch_ends_with_exit_1_when_a_node_fails(tmp_path):
     assert "no path for robot robot1" in text and "planner-1 exited with code 3" in text, text
 
 
+def test_ros2_launch_with_exit_when_done_stops_the_graph_and_exits_0_once_every_robot_arrived(tmp_path):
+    """``exit_when_done:=true`` (for scripts): the paper mission runs, the start gate sees every robot arrive, the launch
+    stops every node (each ends cleanly) and exits 0; without it the graph stays up (the other tests here)."""
+    from mrnav_sim.ros.domain import pick_domain_id, ros_environment
+
+    env = ros_environment(pick_domain_id())
+    env["ROS_LOG_DIR"] = str(tmp_path / "roslog")
+    done = ros2(env, "launch", str(REPO / "launch" / "mission.launch.py"), "exit_when_done:=true",
+                f"out:={tmp_path / 'run'}", timeout=HANG_GUARD)
+    text = done.stdout + done.stderr
+    assert done.returncode == 0, text
+    assert "every robot reached its goal" in text, text
+    assert text.count("process has finished cleanly") == len(ROBOTS) + 3, text  # planner, sim, gate, controllers
+    assert (tmp_path / "run" / "plan.json").is_file()
+    bad = ros2(env, "launch", str(REPO / "launch" / "mission.launch.py"), "exit_when_done:=soon",
+               f"out:={tmp_path / 'run2'}")
+    assert bad.returncode == 1 and "exit_when_done:=soon: must be true or false" in bad.stdout + bad.stderr
+
+
 def test_sigterm_to_ros2_launch_leaves_no_node_running(tmp_path):
     """Upstream ``ros2 launch`` exits at once on SIGTERM and leaves its processes running ("using SIGTERM can result
     in orphaned processes"); mission.launch.py's nodes end with it all the same (``mrnav_sim.launch.with_parent``)."""
