@@ -616,6 +616,14 @@ def test_hold_keeps_graph_alive_until_sigint(tmp_path, python_exe, ros_env, ros_
             [python_exe, "-m", "mrnav_sim.inspect.cli", "topic", "list"]
         listed = subprocess.run(cmd, env=shell, capture_output=True, text=True, timeout=60)
         assert "/robot1/odom" in listed.stdout.split(), listed.stdout + listed.stderr
+        # a held graph serves no goals (--serve does): a goal finds no action server, and robot1 stays parked
+        sent = subprocess.run([python_exe, "-m", "mrnav_planner.goal", "--robot", "robot1", "2.0", "1.0",
+                               "--domain-id", str(ros_domain_id), "--timeout", "3"], env=ros_env, capture_output=True,
+                              text=True, timeout=60)
+        assert sent.returncode == 3 and "serves no goals" in sent.stderr, sent.stdout + sent.stderr
+        n = len(obs.odom["robot1"])
+        spin_until(ex, lambda: len(obs.odom["robot1"]) >= n + 5, 60, "odometry of robot1 after the goal")
+        assert math.dist(obs.odom["robot1"][-1][1:], goal) < 0.05
         pids = [node["pid"] for node in run.nodes().values()]
         run.proc.send_signal(signal.SIGINT)
         code = run.wait(ex, timeout=30)

@@ -1,7 +1,7 @@
 """The real upstream ``ros2`` command line against a running mrnav graph: topics, types, messages, rates, nodes.
 
-The graph is the launcher's (``bringup --hold --no-bag``: mission run, then held in realtime
-with the robots parked) on this module's own ROS domain. The ``ros2`` daemon this module starts
+The graph is the launcher's (``bringup --serve --no-bag``: mission run, then serving goals with
+the robots parked, its action servers up) on this module's own ROS domain. The ``ros2`` daemon this module starts
 on that domain is stopped at the end. Needs the ros2 CLI (``../shared/ros2-tools``, installed by
 ``make setup``); without it every test here is skipped with a message saying how to get it.
 """
@@ -57,7 +57,7 @@ def graph(tmp_path_factory, python_exe):
     log = out.parent / "launcher.log"
     with open(log, "w") as fh:
         proc = subprocess.Popen([python_exe, "-m", "mrnav_sim.bringup", "--out", str(out), "--domain-id", str(domain),
-                                 "--no-plots", "--no-bag", "--hold"], env=env, stdout=fh, stderr=subprocess.STDOUT,
+                                 "--no-plots", "--no-bag", "--serve"], env=env, stdout=fh, stderr=subprocess.STDOUT,
                                 cwd=REPO)
     daemon_started = False
     try:

@@ -172,7 +172,8 @@ def _send(args: argparse.Namespace, executor, client, name: str, domain: int) ->
     while not client.server_is_ready():
         if time.monotonic() > deadline:
             print(f"mrnav-goal: no action server {name} on ROS_DOMAIN_ID={domain} after {args.timeout:g} s "
-                  "(no such robot, or no mrnav graph on that domain)", file=sys.stderr)
+                  "(no such robot, no mrnav graph on that domain, or a graph that serves no goals: bringup --hold "
+                  "parks its robots, --serve serves goals)", file=sys.stderr)
             return EXIT_NO_SERVER
         executor.spin_once(timeout_sec=0.05)
     heard = []  # feedback came: the goal was checked and planned (the server sends none before)

@@ -114,7 +114,10 @@ class Mission:
             NodeSpec("planner", "mrnav_planner.planner_node",
                      [*self._params_file("planner.yaml"), "-p", f"scenario:={sc}", "-p",
                       f"report_file:={self.out.resolve() / 'plan.json'}", "-p", f"seed:={self.args.seed}",
-                      "-p", "use_sim_time:=true"]),
+                      "-p", "use_sim_time:=true",
+                      # --hold parks the robots: no goals served (the results stay the mission's); --serve serves
+                      *(["-p", "serve_goals:=false"] if self.args.hold and not getattr(self.args, "serve", False)
+                        else [])]),
             NodeSpec("sim", "mrnav_sim.sim.sim_node",
                      [*self._params_file("sim.yaml"), "-p", f"scenario:={sc}", "-p", "autostart:=false",
                       "-p", f"mode:={mode}",
