@@ -116,8 +116,9 @@ class Mission:
                       f"report_file:={self.out.resolve() / 'plan.json'}", "-p", f"seed:={self.args.seed}",
                       "-p", "use_sim_time:=true",
                       # --hold parks the robots: no goals served (the results stay the mission's); --serve serves
+                      # them, and a task list's mission sends its own
                       *(["-p", "serve_goals:=false"] if self.args.hold and not getattr(self.args, "serve", False)
-                        else [])]),
+                        and getattr(self.args, "tasks", None) is None else [])]),
             NodeSpec("sim", "mrnav_sim.sim.sim_node",
                      [*self._params_file("sim.yaml"), "-p", f"scenario:={sc}", "-p", "autostart:=false",
                       "-p", f"mode:={mode}",
