@@ -71,7 +71,7 @@ def domain_holder(domain_id: int) -> Optional[dict]:
 
 
 RANGE_VARIABLE = "MRNAV_DOMAIN_IDS"
-HIGHEST = 232  # the largest ROS domain id (ROS 2 documents 0..232; 102..232 collide with ephemeral ports on Linux)
+HIGHEST = 232  # the largest ROS domain id (ROS 2 documents 0..232; on Linux 102..232 may meet the ephemeral ports)
 
 
 def domain_range(env: Optional[dict] = None) -> tuple[int, int]:
