@@ -115,6 +115,25 @@ def test_a_tight_mirrored_grid_is_planned_in_two_phases_and_refused_without_them
         assert np.array_equal(a.reference.xy, b.reference.xy) and np.array_equal(a.reference.t, b.reference.t)
 
 
+def test_a_robot_that_stays_through_the_first_phase_sets_off_facing_along_its_path():
+    """A robot with no start yaw whose start is no other robot's goal stays through the first phase; it starts
+    facing along its path (the second phase's first heading held from the start), so its heading never jumps
+    when it sets off (before: the first phase held heading 0, then the reference jumped to its path's 1.5 rad in one
+    sample, and the wheel step was 1.5 m/s)."""
+    scn = parse_scenario(_doc(_mirrored_grid() + [{"name": "far", "start": [0.5, 0.5], "goal": [0.8, 3.5]}]))
+    p = plan(scn)
+    assert any("placed in two phases" in n for n in p.notes), p.notes
+    far = p.robot("far")
+    assert not any("steps aside" in n for n in far.notes), far.notes
+    yaw = np.unwrap(far.reference.yaw)
+    assert float(np.abs(np.diff(yaw)).max()) <= PlannerConfig().turn_rate * scn.sample_time + 1e-9
+    xy = far.reference.xy
+    moving = np.flatnonzero(np.hypot(*np.diff(xy, axis=0).T) > 1e-9)
+    d = xy[moving[0] + 1] - xy[moving[0]]
+    assert abs(math.remainder(float(yaw[0]) - math.atan2(d[1], d[0]), 2 * math.pi)) < 0.1  # faces its first move
+    assert far.peak_wheel_step <= 0.06, far.peak_wheel_step  # within max_wheel_acceleration's 0.05 m/s a sample
+
+
 def _strip(robots):
     """A 0.6 m wide, 6 m long strip, one robot wide: robots going opposite ways cannot pass."""
     doc = _doc(robots, size=6.0)

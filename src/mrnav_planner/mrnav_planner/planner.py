@@ -256,6 +256,11 @@ def _in_two_phases(scn: Scenario, cfg: PlannerConfig, model: SafeModel, seed: in
     except PlanningError as exc:
         return None, str(exc)
     at = max(len(e[0]) for e in ends) - 1  # the first phase's last arrival [samples]: the second starts then
+    for i, r in enumerate(two.robots):
+        if i not in places and scn.robots[i].start_yaw is None:
+            # a robot that stays through the first phase with no start yaw given starts facing along its path: the
+            # second phase's first heading, held from the start (else its heading would jump when it sets off)
+            ends[i] = (ends[i][0], np.full(len(ends[i][0]), float(r.reference.yaw[0])))
     motions = []
     for e, r in zip(ends, two.robots):
         got = step_aside.join(e, step_aside.full_motion(int(round(r.reference.t[0] / dt)), r.reference.xy,
