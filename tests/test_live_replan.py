@@ -277,3 +277,31 @@ def test_a_robot_in_the_others_way_switches_later_along_its_current_plan():
             live.replan(table, "w5", (6.0, 1.0), asked)
     finally:
         live_replan.LATER_S = saved
+
+
+def test_a_canceled_robot_that_holds_on_anothers_way_is_found_in_its_way_and_that_one_planned_around_it():
+    """A cancel stops a robot where it is and holds it there; the others were planned against its motion to its
+    goal. ``in_the_way`` finds the robots its stop now runs into (here the slow robot crossing its line later), and
+    that robot, planned again, keeps clear of the stop at every instant (before: the goal server re-planned no one,
+    and the crossing robot drove into the canceled one)."""
+    from mrnav_sim.model.scenario import parse_scenario
+
+    scn = parse_scenario({"name": "cancel-crossing", "workspace": {"xmin": 0.0, "ymin": 0.0, "xmax": 6.0, "ymax": 3.0},
+                          "nominal_speed": 0.2,
+                          "robots": [{"name": "ra", "start": [0.5, 1.5], "goal": [5.5, 1.5]},
+                                     {"name": "rb", "start": [3.0, 0.4], "goal": [3.0, 2.6], "nominal_speed": 0.05}]})
+    p = plan(scn, seed=0)
+    table = FleetTable({r.name: Track(r.reference.t, r.reference.xy, r.reference.yaw) for r in p.robots})
+    live = LivePlanner(scn, PlannerConfig(), seed=0)
+    ra = table.tracks["ra"]
+    t_s = float(ra.t[int(np.argmin(np.abs(ra.xy[:, 0] - 2.9)))])  # ra about to cross rb's line
+    assert live.in_the_way(table, "ra", t_s) == []  # the fleet plan keeps them apart
+    table.tracks["ra"] = live.stop(table, "ra", t_s)
+    assert abs(table.tracks["ra"].xy[-1][0] - 3.0) < 0.35  # it holds on rb's line
+    assert live.in_the_way(table, "ra", t_s) == ["rb"]
+    got = live.replan(table, "rb", tuple(p.robot("rb").reference.xy[-1]), t_s)
+    table.tracks["rb"] = got.track
+    assert live.in_the_way(table, "ra", t_s) == [] and live.in_the_way(table, "rb", t_s) == []
+    after = got.track.t >= t_s - 1e-9
+    held = table.trajectories("rb", t_s, DT, 5000)[1]
+    assert first_conflict(got.track.xy[after], held, live.separation) is None

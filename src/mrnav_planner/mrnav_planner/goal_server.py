@@ -360,6 +360,9 @@ class GoalServer:
         self._publish(name, stop, f"canceled: stopping smoothly from {t_s:.2f} s")
         # CANCELED once the stop is over (as Nav2 ends a canceled goal): its final_pose is where the robot holds
         g.stop_end_s = g.arrival_s = max(stop.end, t_s)
+        # the others were planned against its motion to the goal: those its stop (and where it holds) now runs
+        # into are planned again around it
+        self._replan_around(name, self.live.in_the_way(self.table, name, t_s), t_s, f"the canceled {name}")
 
     def _serve_stopped(self, item: tuple, t_s: float) -> None:
         _, name, why = item
@@ -373,21 +376,31 @@ class GoalServer:
         g = self.active.get(name)
         if g is not None:
             self._finish(g, ABORTED, f"robot stopped: {why}")
-        for other in self.live.affected(self.table, where, t_s):
+        self._replan_around(name, self.live.affected(self.table, where, t_s), t_s, f"the stopped {name}")
+
+    def _replan_around(self, name: str, others: list, t_s: float, what: str) -> None:
+        """Plan each robot of ``others`` again to its destination from ``t_s`` [s], around ``name``'s changed track
+        (``what`` names it in the log). One that no timing keeps clear stops smoothly instead; where that stop
+        runs into a moving robot, that one is planned again in turn (each robot stops at most once)."""
+        todo, halted = list(others), {name}
+        while todo:
+            other = todo.pop(0)
             goal = self.destination[other]
             try:
                 yaw = self.active[other].yaw if other in self.active else None
                 got = self.live.replan(self.table, other, goal, t_s, self._yaw(other), yaw)
             except PlanningError as exc:
                 self._publish(other, self.live.stop(self.table, other, t_s),
-                              f"stopping: no way around the stopped {name}: {exc.reason}")
+                              f"stopping: no way around {what}: {exc.reason}")
                 if other in self.active:
-                    self._finish(self.active[other], ABORTED, f"no way around the stopped robot {name}: {exc.reason}")
+                    self._finish(self.active[other], ABORTED, f"no way around {what}: {exc.reason}")
+                halted.add(other)
+                todo += [n for n in self.live.in_the_way(self.table, other, t_s) if n not in todo and n not in halted]
                 continue
             self.planning_seconds.append(got.seconds)
             if other in self.active:
                 self.active[other].arrival_s = got.arrival_s
-            self._publish(other, got.track, f"re-planned around the stopped {name}, switch at {got.switch_s:.2f} s, "
+            self._publish(other, got.track, f"re-planned around {what}, switch at {got.switch_s:.2f} s, "
                                             f"arrival {got.arrival_s:.1f} s ({1000 * got.seconds:.0f} ms)")
 
     def _serve_released(self, item: tuple, t_s: float) -> None:

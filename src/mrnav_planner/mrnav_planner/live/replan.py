@@ -312,6 +312,17 @@ class LivePlanner:
         return Replanned(track=old.then(new), switch_s=t_s, arrival_s=float(new.t[-1]),
                          seconds=time.perf_counter() - t_wall, notes=tuple(notes))
 
+    def in_the_way(self, table: FleetTable, robot: str, t0: float) -> list:
+        """The moving robots whose tracks from ``t0`` [s] come within the separation of ``robot``'s track from ``t0``
+        at some instant (exact between samples, each held at its track's end): those a changed track of ``robot``
+        (a cancel's stop, which holds where it ends) now runs into."""
+        dt = self.scn.sample_time
+        names, others = table.trajectories(robot, t0, dt, 10 ** 9)
+        tr = table.tracks[robot]
+        mine = tr.samples(t0, dt, max(int(math.ceil((tr.end - t0) / dt - 1e-9)) + 1, 1))
+        return [n for n, xy in zip(names, others) if n not in table.stopped
+                and coordination.first_conflict(mine, [xy], self.separation) is not None]
+
     def affected(self, table: FleetTable, point, t0: float) -> list:
         """The moving robots whose tracks from ``t0`` [s] come within the separation of ``point`` (x, y) [m]."""
         return [n for n in table.tracks if n not in table.stopped
