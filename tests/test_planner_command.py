@@ -214,8 +214,8 @@ def test_an_output_that_is_an_input_is_refused(tmp_path, capsys):
 
 
 def test_the_command_prints_the_fleet_line_notes_and_files(tmp_path, capsys):
-    """After the robots' lines: the planned makespan and sum of arrivals (the references' ends, as in the JSON),
-    the fleet's notes and the files written."""
+    """After the robots' lines: the planned makespan and sum of arrivals (the references' ends, as in the JSON) and
+    the planning time, the fleet's notes and the files written."""
     out, fig = tmp_path / "p.json", tmp_path / "f.png"
     assert main(["--scenario", str(CONFIG / "swap_two_robots.yaml"), "--out", str(out), "--fleet-plot", str(fig)]) == 0
     lines = capsys.readouterr().out.splitlines()
@@ -223,6 +223,8 @@ def test_the_command_prints_the_fleet_line_notes_and_files(tmp_path, capsys):
     ends = [r["reference"]["t"][-1] for r in doc["robots"]]
     fleet = next(ln for ln in lines if ln.startswith("fleet: "))
     assert f"planned makespan {max(ends):.1f} s" in fleet and f"sum of arrivals {sum(ends):.1f} s" in fleet, fleet
+    # the time the plan took: the robots' planning times, which share the coordination out, added up
+    assert f"planned in {sum(r['planning_time_s'] for r in doc['robots']):.2f} s" in fleet, fleet
     assert [ln[len("note: "):] for ln in lines if ln.startswith("note: ")] == doc["notes"]
     assert lines[-1] == f"wrote {out}, {fig}" and fig.is_file()
 
