@@ -40,6 +40,11 @@ def test_the_summary_gives_each_robot_a_row_the_run_figures_and_the_verdict():
     assert "simulated 45.5 s in 1.0 s wall (x45.2 real time); min robot separation 0.371 m, " \
            "min obstacle clearance -, collisions 0" in text
     assert "makespan 45.5 s (last arrival), sum of costs 94.4 s (sum of arrival times)" in text
+    assert "planned in" not in text  # r2's planning time is not known: no plan time of the fleet either
+    known = _metrics()
+    for r, s in zip(known["robots"], (0.04, 0.06)):
+        r["planning_time_s"] = s
+    assert "(sum of arrival times); planned in 0.10 s" in "\n".join(summary_lines(known, {}, [], {}, Path("runs/x")))
     assert "note: a note" in lines
     assert lines[-2] == "MISSION COMPLETE: every robot reached its goal with no collision"
     assert lines[-1] == "results in runs/x/ (metrics.json, <robot>.csv, figures, bag/, logs/)"

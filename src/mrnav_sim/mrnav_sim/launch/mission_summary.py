@@ -64,9 +64,12 @@ def summary_lines(m: Mapping, delays: Mapping[str, Optional[float]], notes: Sequ
                  + f"; min robot separation {'-' if sep is None else f'{sep:.3f} m'}"
                  + f", min obstacle clearance {'-' if clear is None else f'{clear:.3f} m'}"
                  + f", collisions {len(m['collisions'])}")
+    # the plan's time, where every robot was measured against the scenario plan (its planning times add up to it)
+    plan_s = [r.get("planning_time_s") for r in m["robots"]]
+    planned = f"; planned in {sum(plan_s):.2f} s" if plan_s and None not in plan_s else ""
     if m.get("makespan_s") is not None:
         lines.append(f"makespan {m['makespan_s']:.1f} s (last arrival), sum of costs {m['sum_of_costs_s']:.1f} s "
-                     f"(sum of arrival times)")
+                     f"(sum of arrival times){planned}")
     else:
         lines.append("makespan -, sum of costs -: not every robot arrived")
     lines += [f"note: {note}" for note in notes]
