@@ -23,12 +23,13 @@ def ros_domain_id():
     One domain per module: a node or process a module leaves behind (a leaked participant, a
     process still shutting down) cannot deliver messages to the next module's tests.
     """
-    from mrnav_sim.ros.domain import claim_domain_id, domain_range, release_domain_id
+    from mrnav_sim.ros.domain import claim_domain_id, domain_range, held_here, release_domain_id
 
     # Never the domain of the last few modules: their processes may still be on their way out (unless the range,
-    # MRNAV_DOMAIN_IDS, holds no other).
+    # MRNAV_DOMAIN_IDS, holds no other); never one this process holds for something else (a module's own pick)
     lo, hi = domain_range()
-    ids = [d for d in range(lo, hi + 1) if d not in _RECENT_DOMAINS[-8:]] or list(range(lo, hi + 1))
+    free = [d for d in range(lo, hi + 1) if d not in held_here()]
+    ids = [d for d in free if d not in _RECENT_DOMAINS[-8:]] or free
     random.Random(os.getpid() * 7919 + len(_RECENT_DOMAINS)).shuffle(ids)
     domain_id = next((d for d in ids if claim_domain_id(d)), None)
     if domain_id is None:

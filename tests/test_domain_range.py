@@ -29,16 +29,18 @@ def test_a_malformed_range_is_refused_with_the_variables_name(text):
         domain.domain_range({"MRNAV_DOMAIN_IDS": text})
 
 
-def test_pick_domain_id_claims_an_id_inside_the_range(monkeypatch):
+def test_pick_domain_id_claims_an_id_inside_the_range_and_never_one_this_process_holds(monkeypatch):
+    """Two picks of one process give two domains (the second used to be the first again: a claim of a domain the
+    process holds succeeds, and the shuffle of one seed tries the same order)."""
     monkeypatch.setenv("MRNAV_DOMAIN_IDS", "95-101")
     held = set(domain._held)
-    got = domain.pick_domain_id(seed=3)
+    got = [domain.pick_domain_id(seed=3), domain.pick_domain_id(seed=3)]
     try:
-        assert 95 <= got <= 101
-        assert got in domain._held
+        assert all(95 <= d <= 101 for d in got) and got[0] != got[1]
+        assert all(d in domain._held and d not in held for d in got)
     finally:
-        if got not in held:
-            domain.release_domain_id(got)
+        for d in got:
+            domain.release_domain_id(d)
 
 
 def test_bringup_refuses_a_malformed_range_with_exit_2(python_exe, tmp_path):

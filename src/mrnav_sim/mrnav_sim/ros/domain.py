@@ -49,6 +49,11 @@ def claim_domain_id(domain_id: int, shared: bool = False) -> bool:
     return True
 
 
+def held_here() -> set:
+    """The domain ids this process holds (claimed and not released)."""
+    return set(_held)
+
+
 def record_holder(domain_id: int, **info: str) -> None:
     """Write this process's pid and ``info`` (e.g. ``out=...``) into the lock file of a domain it holds."""
     handle = _held.get(domain_id)
@@ -99,7 +104,7 @@ def domain_range(env: Optional[dict] = None) -> tuple[int, int]:
 
 def pick_domain_id(seed: Optional[int] = None) -> int:
     """Claim and return a free ROS domain id in [1, 101], or in the range of ``MRNAV_DOMAIN_IDS``
-    (:func:`domain_range`).
+    (:func:`domain_range`): one that no mrnav process holds, this one included.
 
     Raises
     ------
@@ -112,7 +117,9 @@ def pick_domain_id(seed: Optional[int] = None) -> int:
     ids = list(range(lo, hi + 1))
     random.Random(seed if seed is not None else os.getpid()).shuffle(ids)
     for domain_id in ids:
-        if claim_domain_id(domain_id):
+        # never one this process holds already (a claim of it would succeed): a second graph of the same process
+        # on it would see the first one's topics (a launch's start gate took a held graph's robots for its own)
+        if domain_id not in _held and claim_domain_id(domain_id):
             return domain_id
     raise RuntimeError(f"no free ROS_DOMAIN_ID in {lo}..{hi}"
                        f"{f' ({RANGE_VARIABLE})' if (lo, hi) != (DOMAIN_MIN, DOMAIN_MAX) else ''}: "
