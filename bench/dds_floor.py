@@ -210,7 +210,7 @@ def main() -> int:
     from graph import _SameHost, run_bringup
 
     from mrnav_sim.launch.netns import TwoHosts, unavailable_reason
-    from mrnav_sim.ros.domain import pick_domain_id
+    from mrnav_sim.ros.domain import pick_domain_id, release_domain_id
 
     reason = unavailable_reason()
     if reason is not None:
@@ -239,6 +239,7 @@ def main() -> int:
                     with (TwoHosts() if namespaces else _SameHost()) as hosts:
                         res = ping_pong(hosts, domain, "SUBNET" if namespaces else "LOCALHOST", args.robots,
                                         args.rounds, args.warmup)
+                    release_domain_id(domain)  # (a fresh one each repeat: a process never picks one it holds)
                     results[label].append(res)
                     figure = f"median {res['median_us']:.0f} us, p90 {res['p90_us']:.0f} us over {res['n']} round trips"
                 loads.append(os.getloadavg()[0])

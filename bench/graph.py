@@ -181,7 +181,7 @@ def run_two_hosts(scenario: Path, out: Path, timeout: float, namespaces: bool = 
     (``batched``, the default, or ``each``: ``MRNAV_STEP_RECORDS``; only without the bag); ``own_cores``: each
     namespace on half of the machine's CPUs (:func:`mrnav_sim.launch.netns.core_split`), as two machines.
     """
-    from mrnav_sim.ros.domain import pick_domain_id
+    from mrnav_sim.ros.domain import pick_domain_id, release_domain_id
     from mrnav_sim.launch.netns import TwoHosts
 
     domain = pick_domain_id()
@@ -201,6 +201,7 @@ def run_two_hosts(scenario: Path, out: Path, timeout: float, namespaces: bool = 
                  for (side, only), record in zip((("a", "planner,sim"), ("b", "controllers")), bag)}
         outputs = {side: p.communicate()[0] for side, p in procs.items()}
     total = time.perf_counter() - t0
+    release_domain_id(domain)  # (each run takes a fresh one: this process never picks one it holds)
     res = _result(max(p.returncode for p in procs.values()), total, _children_cpu_s() - cpu0, out / "a",
                   outputs["a"])
     res["rss_mb"] += sum((json.loads((out / "b" / "metrics.json").read_text()).get("node_peak_rss_mb") or {})

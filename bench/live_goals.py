@@ -133,12 +133,14 @@ def task_run(doc: dict, tmp: Path, tasks_per_robot: int = 5, timeout: float = 60
 
 def live_table(open_map, sizes: list, tmp: Path, task_robots: int = 10, tasks_per_robot: int = 5) -> list:
     """The markdown lines of the live-fleet table (``open_map(n, seed)`` builds the scenarios)."""
-    from mrnav_sim.ros.domain import pick_domain_id
+    from mrnav_sim.ros.domain import pick_domain_id, release_domain_id
 
     lines = ["| case | robots | goals reached | goal-to-plan latency, median / max [ms] | "
              "planner's re-plan, median / max [ms] |", "|---|---|---|---|---|"]
     for n in sizes:
-        r = latency(open_map(n, seed=n), tmp, pick_domain_id())
+        domain = pick_domain_id()
+        r = latency(open_map(n, seed=n), tmp, domain)
+        release_domain_id(domain)  # (a fresh one each size: a process never picks one it holds)
         lat, pl = np.array(r["latency_ms"] or [np.nan]), np.array(r["planner_ms"] or [np.nan])
         lines.append(f"| served fleet, open map | {n} | {r['reached']}/{r['goals']} | {np.median(lat):.0f} / "
                      f"{np.max(lat):.0f} | {np.median(pl):.0f} / {np.max(pl):.0f} |")
