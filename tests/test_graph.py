@@ -6,6 +6,7 @@ conditions (with generous hang guards), never on fixed sleeps.
 """
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import os
@@ -235,7 +236,10 @@ def test_paper_mission_completes(paper_run, paper_scenario):
     assert metrics["sim_time_s"] > 10 and metrics["wall_time_s"] > 0
     assert 0.0 <= metrics["paused_wall_time_s"] <= metrics["wall_time_s"]  # the pause at OBSERVE_AT, if seen
     # which controller drove, and its model (the shipped one: no file named)
-    assert metrics["controller"] == {"name": "mernn", "model_file": None, "model_sha256": None}, metrics["controller"]
+    from mrnav_controller.network.model_file import default_model_path
+
+    shipped = hashlib.sha256(default_model_path().read_bytes()).hexdigest()
+    assert metrics["controller"] == {"name": "mernn", "model_file": None, "model_sha256": shipped}, metrics["controller"]
     # the last progress line is the state the run ended in, at the simulated time and pace the results give
     last = re.findall(r"^(?:mrnav: )?t = +(\d+\.\d) s +x +(\d+\.\d) real time", paper_run.stdout, flags=re.M)[-1]
     assert last == (f"{metrics['sim_time_s']:.1f}", f"{metrics['real_time_factor']:.1f}"), (last, paper_run.stdout)

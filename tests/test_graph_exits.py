@@ -128,6 +128,9 @@ def test_planner_failure_ends_the_mission_with_exit_1(tmp_path, python_exe, ros_
     assert code == 1, out
     assert "no path for robot robot1" in metrics["failures"]["planner"]
     assert node_exit(tmp_path / "run", metrics, "planner") == "exited with code 3"
+    # the planner's exit is said once: not again as that of the process it runs in (the composed graph)
+    said = [k for k, v in metrics["failures"].items() if "exited with code 3" in v]
+    assert said == ["planner"], metrics["failures"]
     assert metrics["all_reached"] is False and metrics["sim_time_s"] == 0.0
     assert "planner: no path for robot robot1" in out
 

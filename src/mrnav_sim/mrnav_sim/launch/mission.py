@@ -89,7 +89,7 @@ class Mission:
     def _controller_used(self) -> dict:
         """``metrics.json``'s ``controller``: the controllers' ``name`` (``--controller``, else controller.yaml's),
         their ``model_file`` (``--model``, else controller.yaml's; null: the shipped model) and its ``model_sha256``
-        (null for the shipped model, or when it cannot be read)."""
+        (the shipped model's too with the MERNN; null without a model, or when it cannot be read)."""
         import hashlib
 
         import yaml
@@ -100,12 +100,20 @@ class Mission:
             params = {}
         model = self.args.model or params.get("model_file") or None
         model = None if model is None else str(Path(model).resolve())
+        name = self.args.controller or params.get("controller") or "mernn"
+        read = model
+        if read is None and name == "mernn":  # the shipped model's digest: which one it was, revision to revision
+            try:
+                from mrnav_controller.network.model_file import default_model_path
+
+                read = str(default_model_path())
+            except (ImportError, OSError):
+                read = None
         try:
-            digest = hashlib.sha256(Path(model).read_bytes()).hexdigest() if model else None
+            digest = hashlib.sha256(Path(read).read_bytes()).hexdigest() if read else None
         except OSError:
             digest = None
-        return {"name": self.args.controller or params.get("controller") or "mernn",
-                "model_file": model, "model_sha256": digest}
+        return {"name": name, "model_file": model, "model_sha256": digest}
 
     def _node_specs(self) -> list[NodeSpec]:
         sc = str(self.scenario_path)
@@ -339,7 +347,9 @@ class Mission:
                 self.failures.setdefault(p.spec.robot, f"its controller {why} at {when}")
                 self._say(f"mrnav: controller of {p.spec.robot} {why} at {when}; the others go on")
             else:
-                self.failures.setdefault(p.spec.name, f"node {p.spec.name} {why} at {when}")
+                own = f"node {p.spec.name} {why} at {when}"
+                fresh = p.spec.name not in self.failures
+                self.failures.setdefault(p.spec.name, own)
                 self._say(f"mrnav: node {p.spec.name} {why} at {when}; ending the mission")
                 if p.spec.runs("planner"):
                     lines = p.log_path.read_text(errors="replace").strip().splitlines()
@@ -349,8 +359,11 @@ class Mission:
                     for line in (errors or lines[-6:]):
                         self._say(f"  planner: {line}")
                     if errors:
-                        self.failures.setdefault("planner", f"node planner {why} at {when}")
+                        inside = f" (in the process {p.spec.name})" if p.spec.name != "planner" else ""
+                        self.failures.setdefault("planner", f"node planner{inside} {why} at {when}")
                         self.failures["planner"] += ": " + " ".join(e.strip() for e in errors)
+                        if inside and fresh and self.failures.get(p.spec.name) == own:
+                            del self.failures[p.spec.name]  # the container's exit is the planner's: said once
                 alive = False
         return alive
 
