@@ -244,7 +244,7 @@ def test_a_robot_stopped_along_an_obstacle_is_replanned_at_full_speed_with_a_tur
 
 
 def test_a_robot_in_the_others_way_switches_later_along_its_current_plan():
-    # config/doorway_swaps.yaml, w5 sent to (6, 1) while it drives towards the door: stopped where it is asked, it
+    # config/doorway_swaps.yaml, w5 sent to (6, 1) while it drives towards the door (at 35 s): stopped where it is asked, it
     # would stand where the others are about to pass (no timing from there keeps clear of them). It keeps to its
     # current plan a few seconds longer and switches then; the goal is not refused.
     from mrnav_planner.live import replan as live_replan
@@ -254,7 +254,7 @@ def test_a_robot_in_the_others_way_switches_later_along_its_current_plan():
     table = FleetTable({r.name: Track(r.reference.t, r.reference.xy, r.reference.yaw) for r in p.robots})
     live = LivePlanner(scn, PlannerConfig())
     asked = None
-    for t_s in np.arange(40.0, 50.0, 1.0):  # (a switch from which nothing works: the test shows something)
+    for t_s in np.arange(30.0, 50.0, 1.0):  # (a switch from which nothing works: the test shows something)
         try:
             live._replan(table, "w5", (6.0, 1.0), float(t_s), None, None)
         except live_replan._NoTiming:

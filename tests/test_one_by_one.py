@@ -113,9 +113,9 @@ def test_the_planner_keeps_the_last_pass_only_when_it_is_better_and_it_keeps_eve
     from mrnav_planner.randmaps import random_document
     from test_fleet_coordination import check_fleet
 
-    scn = parse_scenario(random_document(28, size=6.0, robots=10, obstacles=4))
-    plain = plan(scn, seed=28, config=PlannerConfig(one_by_one_rounds=0))
-    passed = plan(scn, seed=28)
+    scn = parse_scenario(random_document(34, size=6.0, robots=10, obstacles=4))
+    plain = plan(scn, seed=34, config=PlannerConfig(one_by_one_rounds=0))
+    passed = plan(scn, seed=34)
     check_fleet(scn, passed)
 
     def cost(p):

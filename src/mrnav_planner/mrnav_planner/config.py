@@ -101,6 +101,13 @@ class PlannerConfig:
         "late too), then also with robots keeping clear of the starts of robots placed after "
         "them that they would block, then with every robot keeping clear of the starts of all robots placed after it "
         "(revised prioritised planning); 0: no further attempts", "s"))
+    lane_late: float = field(default=5.0, metadata=param(
+        "space_time: a robot whose best timing arrives more than this after the earliest it could, where it meets "
+        "or waits for another robot between walls (an obstacle or wall within three times 2 radius + clearance on "
+        "either side), also tries lanes beside its own path (a distance plus 5 cm, and half that, to the right and "
+        "the left, narrowed where walls come close), so that it passes a robot it meets head-on in an aisle instead "
+        "of waiting for it; 0: none",
+        "s"))
     step_aside: bool = field(default=True, metadata=param(
         "space_time: a fleet that no attempt places, where robots start at other robots' goals, is planned in two "
         "phases: those robots first step aside to the nearest free places, then every robot drives to its goal "

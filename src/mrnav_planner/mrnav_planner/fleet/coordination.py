@@ -50,7 +50,8 @@ class Option:
     ``clearance`` its exact distance to obstacles [m], ``speed`` the nominal speed it was timed at [m/s],
     ``label`` what it is (``first choice``, ``detour via (x, y)``, ...). ``speed_cap``: where its solo timing drives
     tight turns slower (:mod:`mrnav_planner.path.corner_speed`), that speed cap along ``curve`` (arc lengths (G,)
-    [m], speeds (G,) [m/s]), which every timing tuned along it keeps too; None: the nominal speed only.
+    [m], speeds (G,) [m/s]), which every timing tuned along it keeps too; None: the nominal speed only. ``lane``:
+    it is a lane beside the robot's first choice (:meth:`Coordinator._lanes_of`).
     """
 
     waypoints: np.ndarray
@@ -62,6 +63,7 @@ class Option:
     speed: float
     label: str
     speed_cap: Optional[tuple] = None
+    lane: bool = False
 
 
 @dataclass
@@ -119,6 +121,7 @@ class Settings:
     search_late: float = 0.0
     keep_starts_clear: bool = False
     avoid_later_starts: bool = False
+    lane_late: float = 0.0
 
 
 _RING = 0.02  # [m] radius of a kept-clear start's ring (see Coordinator._kept_clear)
@@ -166,6 +169,14 @@ def point_distances(points: np.ndarray, p: np.ndarray) -> np.ndarray:
     """Distances [m] (M,) from ``points`` (M, 2) to the point ``p`` (2,)."""
     d = points - p
     return np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])
+
+
+def _via_length(a: np.ndarray, via, b: np.ndarray) -> float:
+    """Length [m] of the straight legs from ``a`` through ``via`` (a point (2,) or a chain (M, 2)) to ``b``."""
+    if np.ndim(via) == 1:
+        return math.dist(a, via) + math.dist(via, b)
+    chain = np.vstack([a, via, b])
+    return float(np.hypot(*np.diff(chain, axis=0).T).sum())
 
 
 def _wait_place(tuned: Tuned) -> Optional[int]:
@@ -266,6 +277,7 @@ class Coordinator:
         # robot -> [(trajectories it was placed against {robot: xy}, Placed)], see :meth:`_reuse`
         self._memo: dict = {}
         self._rings: dict = {}  # robot -> the ring round its start (see _kept_clear)
+        self._lane_chains: dict = {}  # robot -> its lanes beside its first choice (see _lanes_of)
         self._looked: list = []  # the paths (solo_xy) the current :meth:`place` checked or tuned
         self._used_goals = False  # whether it built a path around the robots parked at their goals
         self.reused = 0  # placements kept by :meth:`_reuse` (for benchmarks and tests)
@@ -390,45 +402,103 @@ class Coordinator:
             bar = best[0].arrival - gain if best is not None else math.inf
             return bar if before is None else min(bar, before)
 
-        for via, discs in plan_b:
-            if via is not None and (best is not None or before is not None):
-                if max((math.dist(a, via) + math.dist(via, b)) / step, floor) >= wanted():
-                    break
-            # quarter-orbit searches (expensive) only while the robot has no timing at all
-            search = searching() and (via is None or searches < self.cfg.max_searches)
-            self._used_goals |= discs is not None
-            alt, searched = self.detour(i, via, discs if discs is not None else np.zeros((0, 2)), search)
-            searches += bool(searched and via is not None)
-            if alt is None:
-                continue
-            if len(alt.solo_xy) - 1 >= wanted():
-                continue  # cannot beat the best so far (or arrive before ``before``) even without waiting
-            self._looked.append(alt.solo_xy)
-            if first_conflict(alt.solo_xy, self._near(alt.solo_xy, trajectories, boxes), self.cfg.distance) is None:
-                r = Tuned(alt.solo_xy, alt.solo_yaw, len(alt.solo_xy) - 1, 0)
-            else:
-                if best is not None and (before is None or best[0].arrival < before) \
-                        and tuned_count >= self.cfg.max_detours:
-                    break
-                tuned_count += 1
-                # decided on the polyline's vertices (the tuning curve's knots), the distance less the tuning curve's
-                # deviation from the polyline: a robot parked across the polyline so is across the tuning curve too
-                if parked_across(alt.curve, alt.speed, self.cfg.dt, others,
-                                 self.cfg.distance - self._tuning(alt)[1]) >= 0:
-                    self.parked_skips += 1
-                    continue  # no timing along it keeps clear of that robot (see parked_across)
-                # only a timing counts here (where a detour gets stuck is not used): stop once it cannot arrive
-                # in time to be kept (before best - gain, see below)
-                bar = limit if best is None else best[0].arrival - gain - 1
-                r = self._tune(alt, others, bar if before is None else min(bar, before - 1), give_up=True)
-            if isinstance(r, Tuned) and r.arrival < wanted():
-                best = (r, alt)
+        def try_all(plan_b: list, lanes: bool = False) -> None:  # each candidate in turn; best: the earliest
+            nonlocal best, searches, tuned_count
+            for via, discs in plan_b:
+                if via is not None and (best is not None or before is not None):
+                    if max(_via_length(a, via, b) / step, floor) >= wanted():
+                        if lanes:
+                            continue
+                        return
+                # quarter-orbit searches (expensive) only while the robot has no timing at all
+                search = searching() and (via is None or searches < self.cfg.max_searches)
+                self._used_goals |= discs is not None
+                if lanes:  # (their legs checked, see lanes.clipped_lane)
+                    alt, searched = self.detour(i, via, np.zeros((0, 2)), search, True)
+                    if alt is not None:
+                        alt.label = next(label for v, label in self._lanes_of(i) if v is via)
+                        alt.lane = True
+                else:
+                    alt, searched = self.detour(i, via, discs if discs is not None else np.zeros((0, 2)), search)
+                searches += bool(searched and via is not None)
+                if alt is None:
+                    continue
+                if len(alt.solo_xy) - 1 >= wanted():
+                    continue  # cannot beat the best so far (or arrive before ``before``) even without waiting
+                self._looked.append(alt.solo_xy)
+                if first_conflict(alt.solo_xy, self._near(alt.solo_xy, trajectories, boxes), self.cfg.distance) is None:
+                    r = Tuned(alt.solo_xy, alt.solo_yaw, len(alt.solo_xy) - 1, 0)
+                else:
+                    if not lanes and best is not None and (before is None or best[0].arrival < before) \
+                            and tuned_count >= self.cfg.max_detours:
+                        return
+                    tuned_count += 1
+                    # decided on the polyline's vertices (the tuning curve's knots), the distance less the tuning
+                    # curve's deviation from the polyline: a robot parked across the polyline so is across the tuning
+                    # curve too
+                    if parked_across(alt.curve, alt.speed, self.cfg.dt, others,
+                                     self.cfg.distance - self._tuning(alt)[1]) >= 0:
+                        self.parked_skips += 1
+                        continue  # no timing along it keeps clear of that robot (see parked_across)
+                    # only a timing counts here (where a detour gets stuck is not used): stop once it cannot arrive
+                    # in time to be kept (before best - gain, see below)
+                    bar = limit if best is None else best[0].arrival - gain - 1
+                    r = self._tune(alt, others, bar if before is None else min(bar, before - 1), give_up=True)
+                if isinstance(r, Tuned) and r.arrival < wanted():
+                    best = (r, alt)
+
+        try_all(plan_b)
+        # still late (or no timing at all) where walls are close: lanes beside its own path (a robot met head-on in an
+        # aisle), each of them
+        lanes_late = int(round(self.cfg.lane_late / self.cfg.dt)) if self.cfg.lane_late > 0 else -1
+        arrival = None if best is None else best[0].arrival if before is None else min(best[0].arrival, before)
+        if lanes_late >= 0 and (arrival is None or arrival - floor > lanes_late) and self._walled_in(opt.solo_xy, places):
+            try_all([(v, None) for v, _ in self._lanes_of(i)], lanes=True)
         if best is None:
             return res
         tuned, chosen = best
         if before is not None and tuned.arrival >= before:
             return Blocked(tuple(tuned.xy[-1]), -1, tuned.arrival)
         return Placed(tuned.xy, tuned.yaw, chosen, tuned.waited)
+
+    def _walled_in(self, xy: np.ndarray, places: Sequence[int]) -> bool:
+        """Whether the path ``xy`` (K, 2) [m] runs between walls at one of the samples ``places``: an obstacle or wall
+        (the detour builder's safe model) within three distances on either side of it, as in an aisle or corridor.
+        Lanes are tried only there: in the open the via points' detours pass a robot met head-on."""
+        model = getattr(self.detour, "model", None)
+        if model is None:
+            return False
+        reach = 3.0 * self.cfg.distance
+        for k in places:
+            d = xy[min(k + 1, len(xy) - 1)] - xy[max(k - 1, 0)]
+            n = np.hypot(*d)
+            if n == 0.0:
+                continue
+            side = reach * np.array([-d[1], d[0]]) / n
+            p = np.vstack([xy[k], xy[k]])
+            if not model.segments_free(p, p + np.vstack([side, -side])).any():
+                return True
+        return False
+
+    def _lanes_of(self, i: int) -> list:
+        """Robot ``i``'s lanes beside its first choice, (via points (M, 2) [m], label) each: the first choice shifted
+        one distance plus 5 cm to its right and to its left, and half that, each narrowed where the walls come close
+        (:func:`.lanes.clipped_lane`, on the detour builder's safe model); none without a model."""
+        got = self._lane_chains.get(i)
+        if got is None:
+            from mrnav_planner.fleet import lanes
+
+            model = getattr(self.detour, "model", None)
+            xy, got = self.first[i].solo_xy, []
+            if model is not None:
+                full = self.cfg.distance + 0.05
+                for offset in (full, -full, 0.5 * full, -0.5 * full):
+                    v = lanes.clipped_lane(xy, offset, self.cfg.distance, model.points_free, model.segments_free)
+                    if v is not None:
+                        side = "right" if offset > 0 else "left"
+                        got.append((v, f"a lane {abs(offset):.2f} m to the {side} (narrower where walls are close)"))
+            self._lane_chains[i] = got
+        return got
 
     def _later_starts(self, i: int, later: Sequence[int]) -> list:
         """The robots of ``later`` whose starts robot ``i`` keeps clear of with :attr:`Settings.avoid_later_starts`:

@@ -68,25 +68,31 @@ def leg(cfg: PlannerConfig, model: SafeModel, a: np.ndarray, b: np.ndarray, sear
 
 
 def detour_builder(scn: Scenario, cfg: PlannerConfig, model: SafeModel):
-    """The coordinator's path alternatives: via a point, or around discs (robots parked at their goals)."""
+    """The coordinator's path alternatives: via a point, or around discs (robots parked at their goals).
+
+    ``build(i, via, discs, search=True, checked=False)``: robot ``i``'s path via the point ``via`` (2,), along the
+    chain of via points ``via`` (M, 2) (straight legs, each tested free, unless ``checked``: the caller tested
+    what it needs, e.g. a lane that keeps to the robot's own path where the walls are close, and only the exact
+    clearance check of the reference decides), or round the ``discs`` (D, 2) with ``via`` None; with ``search``
+    legs that are not straight are searched. Returns (option or None, whether a search was made)."""
     r = scn.robot.radius
     need = 2.0 * r + scn.clearance
     built: dict = {}  # the same request (robot, via, discs, search) builds the same path: built once
     stats: collections.Counter = collections.Counter()  # requests by outcome (for benchmarks and profiles)
 
-    def build(i: int, via, discs: np.ndarray, search: bool = True):
+    def build(i: int, via, discs: np.ndarray, search: bool = True, checked: bool = False):
         key = (i, None if via is None else np.asarray(via, dtype=float).tobytes(),
-               np.asarray(discs, dtype=float).tobytes(), bool(search))
+               np.asarray(discs, dtype=float).tobytes(), bool(search)) + ((True,) if checked else ())
         stats["requests"] += 1
         if key not in built:
-            built[key] = _build(i, via, discs, search)
+            built[key] = _build(i, via, discs, search, checked)
         else:
             stats["asked again"] += 1
         alt, searched = built[key]
         # a copy: callers relabel the options they keep
         return (None if alt is None else dataclasses.replace(alt)), searched
 
-    def _build(i: int, via, discs: np.ndarray, search: bool = True):
+    def _build(i: int, via, discs: np.ndarray, search: bool = True, checked: bool = False):
         task = scn.robots[i]
         start = np.asarray(task.start, dtype=float)
         goal = np.asarray(task.goal, dtype=float)
@@ -100,7 +106,7 @@ def detour_builder(scn: Scenario, cfg: PlannerConfig, model: SafeModel):
             obstacles += [Circle(center=(float(c[0]), float(c[1])), radius=r) for c in keep]
         if via is not None and np.ndim(via) == 2:  # a chain of via points (a roundabout): straight legs only
             chain = np.vstack([start, np.asarray(via, dtype=float), goal])
-            if not (m.points_free(chain[1:-1]).all() and m.segments_free(chain[:-1], chain[1:]).all()):
+            if not checked and not (m.points_free(chain[1:-1]).all() and m.segments_free(chain[:-1], chain[1:]).all()):
                 stats["no path: chain blocked"] += 1
                 return None, False
             path, straight = chain, True
@@ -141,6 +147,7 @@ def detour_builder(scn: Scenario, cfg: PlannerConfig, model: SafeModel):
         return as_option(timed, path, kind, clear, label), not straight
 
     build.stats = stats
+    build.model = model  # (the robots' safe model: lanes are clipped to it, see space_time._keep_right)
     build.built = built  # (a forked search's new builds come back into it, see fleet/speculative.py)
     return build
 
@@ -151,7 +158,8 @@ def coordination_settings(scn: Scenario, cfg: PlannerConfig) -> coordination.Set
     return coordination.Settings(distance=need, dt=scn.sample_time, max_acceleration=cfg.max_acceleration,
                                  max_wait=cfg.max_delay, detour_gain=cfg.detour_gain,
                                  detour_offsets=tuple(sorted({need, *(cfg.detour_offset * f for f in (0.5, 1.0, 2.0, 3.0, 4.5))})),
-                                 max_reorders=cfg.max_reorders, time_limit=cfg.coordination_time_limit)
+                                 max_reorders=cfg.max_reorders, time_limit=cfg.coordination_time_limit,
+                                 lane_late=cfg.lane_late)
 
 
 def tuned_with_turns(scn: Scenario, cfg: PlannerConfig, i: int, xy: np.ndarray, yaw: np.ndarray):

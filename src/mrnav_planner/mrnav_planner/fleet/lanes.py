@@ -10,12 +10,102 @@ Plain numpy: no ROS. Lengths in metres.
 """
 from __future__ import annotations
 
+import math
+from typing import Callable
+
 import numpy as np
 
 
 def right_lane(xy: np.ndarray, offset: float, taper: float, spacing: float = 0.25):
     """Via points (M, 2) [m] along ``xy`` (K, 2) shifted ``offset`` [m] to its right, from ``taper`` [m]
     after its start to ``taper`` before its goal, every ``spacing`` [m]; None when the path is too short."""
+    got = _along(xy, taper, spacing)
+    return None if got is None else got[0] + offset * got[1]
+
+
+def clipped_lane(xy: np.ndarray, offset: float, taper: float, points_free: Callable, segments_free: Callable,
+                 spacing: float = 0.25, ramp: float = 0.25, rounds: int = 12, max_turn: float = math.radians(30.0)):
+    """:func:`right_lane` where the walls allow: each via point shifted ``offset`` [m] to the right, or by the
+    largest part of it that is free (to 1 %), then evened out: the shift changes by at most ``ramp`` of the offset
+    from one via point to the next and is the smallest within two via points either side (a lane that follows a
+    wall it is clipped to does not zigzag); a via point whose legs are not free is shifted half as much, and so on
+    (``rounds`` times at most; ``points_free(P (n, 2)) -> (n,) bool``, ``segments_free(A, B) -> (n,) bool``: a
+    robot's safe model's). A via point shifted less than 5 % of the offset stays on the path, and there the lane is
+    the path ``xy`` (K, 2) [m] itself, sample for sample: a path that hugs a wall's corner keeps right along the rest
+    of it. A shifted via point where the lane would turn by more than 60 degrees (shifted into a tight turn of the
+    path) is left out. Via points (M, 2) [m] (the start and goal not among them), or None when the path is too short or no via
+    point is shifted at all. A negative ``offset`` keeps left."""
+    got = _along(xy, taper, spacing)
+    if got is None:
+        return None
+    base, right, at, s, dense = got
+    ends = np.vstack([dense[:1], base, dense[-1:]])
+    normal = np.vstack([[0.0, 0.0], right, [0.0, 0.0]]) * offset
+    lo, hi = np.zeros(len(ends)), np.ones(len(ends))  # the largest free part of the shift, by bisection
+    full = points_free(ends + normal)
+    lo[full] = 1.0
+    for _ in range(7):
+        mid = 0.5 * (lo + hi)
+        ok = points_free(ends + mid[:, None] * normal)
+        lo, hi = np.where(ok, mid, lo), np.where(ok, hi, mid)
+    part = lo
+    part[0] = part[-1] = 0.0
+    for _ in range(rounds):
+        for _ in range(len(part)):  # the ramp: at most ``ramp`` more than a neighbour
+            limited = np.minimum(part, np.minimum(np.roll(part, 1), np.roll(part, -1)) + ramp)
+            limited[0] = limited[-1] = 0.0
+            if np.array_equal(limited, part):
+                break
+            part = limited
+        window = np.vstack([np.roll(part, k) for k in (-2, -1, 0, 1, 2)])
+        part = window.min(axis=0) if len(part) > 4 else part
+        part[0] = part[-1] = 0.0
+        part[part < 0.05] = 0.0
+        moved = part > 0.0
+        chain = ends + part[:, None] * normal
+        worse = np.zeros(len(chain), dtype=bool)
+        worse[moved] = ~points_free(chain[moved])
+        legs = moved[:-1] | moved[1:]  # (legs between two points left on the path are the path's own)
+        blocked = np.zeros(len(chain) - 1, dtype=bool)
+        blocked[legs] = ~segments_free(chain[:-1][legs], chain[1:][legs])
+        worse[:-1] |= blocked
+        worse[1:] |= blocked
+        worse &= moved
+        if not worse.any():
+            break
+        part = np.where(worse, 0.5 * part, part)
+    else:
+        return None
+    if not np.any(part > 0.0):
+        return None
+    pts, shifted = [], []
+    for j in range(1, len(chain) - 1):  # a via point left on the path: the path's samples since the last one
+        if part[j] > 0.0:
+            pts.append(chain[j][None])
+            shifted.append([True])
+        elif part[j - 1] > 0.0:  # from a shifted via point back onto the path: a whole leg to it
+            pts.append(chain[j][None])
+            shifted.append([False])
+        else:
+            got = dense[(s > (at[j - 2] if j >= 2 else 0.0)) & (s <= at[j - 1])]
+            pts.append(got)
+            shifted.append([False] * len(got))
+    pts, shifted = np.vstack([dense[:1], *pts, dense[-1:]]), np.concatenate([[False], *shifted, [False]]).astype(bool)
+    while True:  # shifted via points where the lane turns by more than 60 degrees (into a tight turn): left out
+        d = np.diff(pts, axis=0)
+        n = np.maximum(np.hypot(*d.T), 1e-12)
+        cos = np.einsum("ij,ij->i", d[:-1], d[1:]) / (n[:-1] * n[1:])
+        sharp = np.concatenate([[False], cos < math.cos(max_turn), [False]]) & shifted
+        if not sharp.any():
+            break
+        pts, shifted = pts[~sharp], shifted[~sharp]
+    return pts[1:-1] if shifted.any() else None
+
+
+def _along(xy: np.ndarray, taper: float, spacing: float):
+    """Points (M, 2) [m] along ``xy`` every ``spacing`` [m] from ``taper`` after its start to ``taper`` before its
+    goal, the unit normals to their right (M, 2), their arc lengths (M,) [m], and the arc lengths (K',) [m] of the
+    samples of ``xy`` (K', 2) left after dropping repeated ones; None when the path is too short."""
     xy = np.asarray(xy, dtype=float)
     seg = np.hypot(*np.diff(xy, axis=0).T)
     s = np.concatenate([[0.0], np.cumsum(seg)])
@@ -31,7 +121,7 @@ def right_lane(xy: np.ndarray, offset: float, taper: float, spacing: float = 0.2
     dy = np.interp(at + h, s, xy[:, 1]) - np.interp(at - h, s, xy[:, 1])
     norm = np.maximum(np.hypot(dx, dy), 1e-12)
     right = np.column_stack([dy / norm, -dx / norm])
-    return np.column_stack([px, py]) + offset * right
+    return np.column_stack([px, py]), right, at, s, xy
 
 
 def lane_offset(distance: float, margin: float = 0.05) -> float:

@@ -162,15 +162,15 @@ def _neighbourhood_search(coord: coordination.Coordinator, placed: list, order: 
 def _alternative(first: list, build: Callable, make: Callable, chains: dict, label: str,
                  bound: Optional[tuple] = None):
     """Coordinate the fleet with robot i on the path through the via points ``chains[i]`` (a list of
-    candidate (M, 2) chains, first that builds wins; the others keep their first choice); the placed
+    candidate (M, 2) chains, each with whether its legs were checked already (see :func:`.detour_builder`), first that builds wins; the others keep their first choice); the placed
     robots and notes, or None when fewer than two such paths build or the fleet cannot be placed
     (or, given ``bound`` = :func:`_fleet_cost` of a plan in hand, cannot beat it: the run stops as
     soon as the robots placed plus the solo durations of the others reach it).
     ``make(options)`` returns the coordinator of the fleet with those first choices."""
     alt_first = list(first)
     for i, candidates in chains.items():
-        for vias in candidates:
-            alt, _ = build(i, vias, np.zeros((0, 2)), True)
+        for vias, checked in candidates:
+            alt, _ = build(i, vias, np.zeros((0, 2)), True, checked)
             if alt is not None:
                 alt.label = f"{label} ({alt.label})"
                 alt_first[i] = alt
@@ -200,7 +200,7 @@ def _roundabout(first: list, build: Callable, settings: coordination.Settings, m
     for i in hub.robots:
         rings = [roundabout.ring_vias(first[i].solo_xy[0], first[i].solo_xy[-1], hub, radius * f)
                  for f in (1.0, 1.25, 1.5, 2.0, 2.5, 3.0)]
-        chains[i] = [v for v in rings if v is not None]
+        chains[i] = [(v, False) for v in rings if v is not None]
     got = _alternative(first, build, make, chains,
                        f"roundabout round ({hub.centre[0]:.2f}, {hub.centre[1]:.2f})")
     if got is None:
@@ -216,10 +216,16 @@ def _keep_right(first: list, build: Callable, settings: coordination.Settings, m
     cannot beat ``bound``, see :func:`_alternative`)."""
     offset = lanes.lane_offset(settings.distance)
     chains = {}
+    model = getattr(build, "model", None)
     for i, o in enumerate(first):  # narrower lanes where walls are close (down to 8 mm to spare)
         tries = [lanes.right_lane(o.solo_xy, lanes.lane_offset(settings.distance, m), taper=2.0 * settings.distance)
                  for m in (0.05, 0.02, 0.008)]
-        chains[i] = [v for v in tries if v is not None]
+        chains[i] = [(v, False) for v in tries if v is not None]
+        if model is not None:  # else a lane that narrows where the walls come close (see lanes.clipped_lane)
+            clipped = lanes.clipped_lane(o.solo_xy, offset, 2.0 * settings.distance, model.points_free,
+                                         model.segments_free)
+            if clipped is not None:
+                chains[i].append((clipped, True))
     got = _alternative(first, build, make, chains, f"keeps {offset:.2f} m right", bound)
     if got is None:
         return None
@@ -265,9 +271,13 @@ def attempt(scn: Scenario, cfg: PlannerConfig, first: list, settings: coordinati
                 placed, notes = _neighbourhood_search(coord, placed, order, notes, cfg, seed)
                 searched = placed
                 placed, order, notes = _longest_waiter_first(coord, placed, order, notes, cfg.order_rounds)
-        if _fleet_cost(placed)[0] > 1.3 * solo_end:  # robots queue: try lanes (head-on meetings)
-            lane = _keep_right(first, build, settings, make, bound=_fleet_cost(placed))
-            if lane is not None and _fleet_cost(lane[0]) < _fleet_cost(placed):
+        # robots queue, or one passes another in a lane of its own: try lanes for every robot (head-on meetings);
+        # after a lane, kept only when neither the makespan nor the sum of arrivals grows
+        queue, mine = _fleet_cost(placed)[0] > 1.3 * solo_end, _fleet_cost(placed)
+        if queue or any(p.option.lane for p in placed):
+            lane = _keep_right(first, build, settings, make, bound=mine)
+            got = _fleet_cost(lane[0]) if lane is not None else None
+            if got is not None and got < mine and (queue or got[1] <= mine[1]):
                 placed, notes = lane
     if placed is not searched:  # (again) on the plan that beat the searched one
         placed, notes = _neighbourhood_search(coord, placed, order, notes, cfg, seed)

@@ -47,6 +47,7 @@ from mrnav_planner.path import turns
 from mrnav_planner.path.clearance import SafeModel, exact_clearance, polyline_length
 from mrnav_planner.path.tighten import tighten
 
+CAP_MARGIN = 0.98  # a fast robot's ramps and slow-downs keep this fraction of max_acceleration (see timed_reference)
 
 @dataclass
 class Single:
@@ -130,8 +131,10 @@ def timed_reference(scn: Scenario, cfg: PlannerConfig, path: np.ndarray, obstacl
     first_kind = None
     last_reason = ""
     speed = task_speed(scn, task)
-    # the raised-cosine ramps peak at pi v / (2 ramp): longer for a fast robot, within max_acceleration
-    ramp = max(cfg.ramp_time, math.pi * speed / (2.0 * cfg.max_acceleration)) if cfg.max_acceleration > 0 \
+    # the raised-cosine ramps peak at pi v / (2 ramp): longer for a fast robot, within max_acceleration. The speed
+    # cap's slow-downs (tight turns) change speed at that peak too, and their sampled speeds (chord over T) come out
+    # up to about 2 % above it: so a fast robot's ramp keeps 2 % below the limit (CAP_MARGIN)
+    ramp = max(cfg.ramp_time, math.pi * speed / (2.0 * CAP_MARGIN * cfg.max_acceleration)) if cfg.max_acceleration > 0 \
         else cfg.ramp_time
     for k, make in enumerate(candidates):
         curve = make()
