@@ -1,7 +1,9 @@
 # Five pairs of robots swap places through one 0.8 m doorway in a wall at x = 5 m: every robot's goal is the
-# start of a robot on the other side. No priority order places it in one go (the robot that must leave its start
-# meets, head-on, the robot coming to park there), so the planner plans it in two phases (fleet/step_aside.py):
-# every robot first steps aside from its start, then all drive to their goals through the door.
+# start of a robot on the other side. No priority order places it on the robots' own paths (the robot that must
+# leave its start meets, head-on, the robot coming to park there), so the planner places it from every robot
+# keeping right of its path (fleet/space_time.py, FALLBACK_REORDERS): robots that meet in the door pass each other
+# there (0.8 m holds two side by side with 4.6 cm to spare). Without that it plans it in two phases
+# (fleet/step_aside.py: every robot first steps aside from its start, then all drive through the door one at a time).
 name: doorway-swaps
 workspace: {xmin: 0.0, ymin: 0.0, xmax: 10.0, ymax: 6.0}
 sample_time: 0.1

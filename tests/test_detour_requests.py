@@ -152,9 +152,9 @@ def test_a_robot_that_would_arrive_late_gets_searched_detours_only_with_search_l
 
 def test_a_fleet_the_first_attempt_cannot_place_is_placed_again(monkeypatch):
     """The planner's further attempts: only after a failed first one, with ``search_late`` in the settings, then
-    also ``keep_starts_clear``, then ``avoid_later_starts`` (revised prioritised planning) with more priority changes;
-    none after a timeout (``coordination_time_limit``) or with ``search_late: 0``, where the first reason is
-    reported."""
+    also ``keep_starts_clear``, then ``avoid_later_starts`` (revised prioritised planning) with more priority changes,
+    then (with the first settings) every robot keeping right; none after a timeout (``coordination_time_limit``),
+    only the last with ``search_late: 0``; where none places it, the first reason is reported."""
     from pathlib import Path
 
     from mrnav_sim.model.scenario import load_scenario
@@ -189,18 +189,23 @@ def test_a_fleet_the_first_attempt_cannot_place_is_placed_again(monkeypatch):
     assert any("placed on attempt 4" in n and "revised prioritised planning" in n for n in p.notes)
     seen.clear()
     monkeypatch.setattr(space_time, "attempt", failing(4))
+    p = plan(scn)  # the fifth starts from every robot keeping right, with the first attempt's settings
+    assert seen[4:] == [(0.0, False, False)] and len(seen) == 5
+    assert any("placed keeping right after 4 attempt(s)" in n for n in p.notes), p.notes
+    seen.clear()
+    monkeypatch.setattr(space_time, "attempt", failing(5))
     no_phases = PlannerConfig(step_aside=False)  # (the two robots start at each other's goals: see test_step_aside)
     with pytest.raises(PlanningError, match="made up for the test"):
         plan(scn, config=no_phases)
-    assert len(seen) == 4
+    assert len(seen) == 5
     seen.clear()
     with pytest.raises(PlanningError, match="made up for the test"):
         plan(scn, config=dataclasses.replace(no_phases, search_late=0.0))
-    assert seen == [(0.0, False, False)]
+    assert seen == [(0.0, False, False)] * 2  # the first attempt and keeping right
     seen.clear()
-    # after the four attempts, the swap is planned in two phases (each a fleet plan: the attempts that follow)
+    # after the five, the swap is planned in two phases (each a fleet plan: the attempts that follow)
     p = plan(scn)
-    assert len(seen) == 6 and any("placed in two phases" in n for n in p.notes), (seen, p.notes)
+    assert len(seen) == 7 and any("placed in two phases" in n for n in p.notes), (seen, p.notes)
     seen.clear()
     monkeypatch.setattr(space_time, "attempt", failing(1, coordination.CoordinationTimeout))
     with pytest.raises(PlanningError, match="made up for the test"):
@@ -208,18 +213,21 @@ def test_a_fleet_the_first_attempt_cannot_place_is_placed_again(monkeypatch):
     assert seen == [(0.0, False, False)]
 
 
-def test_robots_on_each_others_paths_from_their_starts_are_placed_when_one_keeps_clear_of_the_others_start():
+def test_robots_on_each_others_paths_from_their_starts_are_placed_when_one_keeps_clear_of_the_others_start(monkeypatch):
     """A generated 12-robot room (7 m, seed 78) where robots start on each other's paths: placing either first
     blocks the other at its start, so priority changes alone fail (exit 3); with the robot placed first keeping
     clear of the other's start (the planner's third attempt) the fleet is placed, every pair apart at every
     instant and every robot from its start to its goal. (Seed 14's room was such a room until detours through a
     tight corner were driven slower there alone instead of slower all along: its first attempt places it now.)"""
     from test_fleet_coordination import check_fleet
+    from mrnav_planner.fleet import space_time
 
     scn = parse_scenario(random_document(78, size=7.0, robots=12, obstacles=6))
 
+    monkeypatch.setattr(space_time, "FALLBACK_REORDERS", None)  # (every robot keeping right places it too)
     with pytest.raises(PlanningError):
         plan(scn, seed=78, config=PlannerConfig(search_late=0.0))
+    monkeypatch.undo()
     p = plan(scn, seed=78)
     assert any("placed on attempt 3" in n for n in p.notes)
     assert any("kept clear of the starts" in n for n in p.notes)

@@ -107,3 +107,30 @@ def test_robots_meeting_in_a_corridor_pass_in_lanes_instead_of_queueing_at_its_e
     # 53 s of the longest robot alone); in lanes they pass each other in it
     longest = 15.0 / scn.nominal_speed
     assert makespan[0] < 1.5 * longest < makespan[1], makespan
+
+
+def test_swaps_through_a_doorway_that_no_priority_order_places_are_placed_keeping_right(monkeypatch):
+    """``config/doorway_swaps.yaml``: five pairs swap places through one 0.8 m doorway (room for two robots side by
+    side with 4.6 cm to spare). No attempt places the fleet on its first choices; the one that follows starts from
+    every robot keeping right of its path (``space_time.FALLBACK_REORDERS``), so robots meeting in the door pass
+    each other there instead of queueing: one phase, every pair apart, and ahead of the plan in two phases (every
+    robot stepping aside first) in both makespan and sum of arrivals."""
+    from pathlib import Path
+
+    from mrnav_sim.model.scenario import load_scenario
+    from mrnav_planner.fleet import space_time
+
+    scn = load_scenario(Path(__file__).resolve().parents[1] / "config" / "doorway_swaps.yaml")
+    kept = plan(scn)
+    check_fleet(scn, kept)
+    assert any(n.startswith("placed keeping right after") for n in kept.notes), kept.notes
+    assert not any("steps aside" in n for r in kept.robots for n in r.notes)
+    monkeypatch.setattr(space_time, "FALLBACK_REORDERS", None)
+    phases = plan(scn)
+    assert any("placed in two phases" in n for n in phases.notes), phases.notes
+
+    def cost(p):
+        ends = [float(r.reference.t[-1]) for r in p.robots]
+        return max(ends), sum(ends)
+
+    assert cost(kept)[0] < cost(phases)[0] and cost(kept)[1] < cost(phases)[1], (cost(kept), cost(phases))

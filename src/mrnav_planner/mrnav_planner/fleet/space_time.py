@@ -5,7 +5,8 @@ where they meet, waits, slow-downs, detours and priority changes (:mod:`.coordin
 (:mod:`.roundabout`); prioritised planning in two priority orders (robots that must get out of the way first,
 longest and shortest solo duration first among equals; the second one run ahead in a forked child,
 :mod:`.speculative`); the large neighbourhood search (:mod:`.neighbourhood`); more priority orders with the
-longest waiter first; lanes that keep right where robots queue head-on (:mod:`.lanes`); last, each late robot
+longest waiter first; lanes that keep right where robots queue head-on (:mod:`.lanes`; also where no priority
+order places the fleet, as robots swapping through a doorway); last, each late robot
 placed again alone against the others' final motions (:mod:`.one_by_one`). Each alternative is
 kept only when it beats the plan in hand (makespan, then sum of arrivals). A fleet that cannot be placed is
 placed again with searched detours, starts kept clear, then revised prioritised planning; where none places
@@ -60,6 +61,10 @@ _fleet_cost = neighbourhood.fleet_cost  # (makespan, sum of arrival times) of pl
 
 # a fleet plan whose sum of arrival times exceeds this many times the sum of solo durations gets more orders
 _ROUNDS_ABOVE = 1.15
+
+# where no attempt places the fleet, it is tried once more from every robot keeping right, with at most this many
+# priority changes (a cheap last look before two phases or exit 3; None: not tried)
+FALLBACK_REORDERS: Optional[int] = 2
 
 
 def _longest_waiter_first(coord: coordination.Coordinator, placed: list, order: list, notes: list,
@@ -160,12 +165,13 @@ def _neighbourhood_search(coord: coordination.Coordinator, placed: list, order: 
 
 
 def _alternative(first: list, build: Callable, make: Callable, chains: dict, label: str,
-                 bound: Optional[tuple] = None):
+                 bound: Optional[tuple] = None, reorders: Optional[int] = None):
     """Coordinate the fleet with robot i on the path through the via points ``chains[i]`` (a list of
     candidate (M, 2) chains, each with whether its legs were checked already (see :func:`.detour_builder`), first that builds wins; the others keep their first choice); the placed
     robots and notes, or None when fewer than two such paths build or the fleet cannot be placed
     (or, given ``bound`` = :func:`_fleet_cost` of a plan in hand, cannot beat it: the run stops as
-    soon as the robots placed plus the solo durations of the others reach it).
+    soon as the robots placed plus the solo durations of the others reach it; ``reorders`` caps its priority
+    changes, default the settings' ``max_reorders``).
     ``make(options)`` returns the coordinator of the fleet with those first choices."""
     alt_first = list(first)
     for i, candidates in chains.items():
@@ -181,7 +187,7 @@ def _alternative(first: list, build: Callable, make: Callable, chains: dict, lab
     try:
         floors = [min(len(a.solo_xy), len(b.solo_xy)) - 1 for a, b in zip(first, alt_first)]
         got, _order, notes = coord.run(sorted(range(len(first)), key=lambda i: -len(alt_first[i].solo_xy)),
-                                       bound=bound, floors=floors)
+                                       bound=bound, floors=floors, reorders=reorders)
     except coordination.CoordinationError:
         return None
     return got, notes
@@ -210,10 +216,10 @@ def _roundabout(first: list, build: Callable, settings: coordination.Settings, m
 
 
 def _keep_right(first: list, build: Callable, settings: coordination.Settings, make: Callable,
-                bound: Optional[tuple] = None):
+                bound: Optional[tuple] = None, reorders: Optional[int] = None):
     """The fleet alternative where every robot keeps right of its own path by half the required
     distance (:mod:`.lanes`), so robots meeting head-on pass; (placed, notes) or None (also when it
-    cannot beat ``bound``, see :func:`_alternative`)."""
+    cannot beat ``bound`` or needs more than ``reorders`` priority changes, see :func:`_alternative`)."""
     offset = lanes.lane_offset(settings.distance)
     chains = {}
     model = getattr(build, "model", None)
@@ -226,7 +232,7 @@ def _keep_right(first: list, build: Callable, settings: coordination.Settings, m
                                          model.segments_free)
             if clipped is not None:
                 chains[i].append((clipped, True))
-    got = _alternative(first, build, make, chains, f"keeps {offset:.2f} m right", bound)
+    got = _alternative(first, build, make, chains, f"keeps {offset:.2f} m right", bound, reorders)
     if got is None:
         return None
     return got[0], got[1] + [f"robots keep {offset:.2f} m right of their paths where the walls allow, to pass "
@@ -234,10 +240,14 @@ def _keep_right(first: list, build: Callable, settings: coordination.Settings, m
 
 
 def attempt(scn: Scenario, cfg: PlannerConfig, first: list, settings: coordination.Settings, build: Callable,
-            smooth: Callable, seed: int, progress: Optional[Callable[[str], None]]) -> tuple:
+            smooth: Callable, seed: int, progress: Optional[Callable[[str], None]], kept_right: bool = False) -> tuple:
     """The fleet plan (placed robots, notes) of the first choices ``first`` with ``settings``: the roundabout, the
     priority orders, the neighbourhood search, the lanes, the last pass (see :mod:`.coordination`); raises
-    :class:`.coordination.CoordinationError` when the fleet cannot be placed."""
+    :class:`.coordination.CoordinationError` when the fleet cannot be placed. With ``kept_right`` (the attempt after
+    the others failed) the fleet starts from every robot keeping right (:func:`_keep_right`, at most
+    :data:`FALLBACK_REORDERS` priority changes): robots swapping places through a doorway pass each other there."""
+    if kept_right:
+        return _kept_right_attempt(scn, cfg, first, settings, build, smooth, seed, progress)
 
     def make(options):  # every fleet alternative's coordinator gives tuned motions their turns back
         return TurningCoordinator(options, build, settings, progress,
@@ -281,6 +291,23 @@ def attempt(scn: Scenario, cfg: PlannerConfig, first: list, settings: coordinati
                 placed, notes = lane
     if placed is not searched:  # (again) on the plan that beat the searched one
         placed, notes = _neighbourhood_search(coord, placed, order, notes, cfg, seed)
+    return _one_by_one(coord, placed, notes, cfg)
+
+
+def _kept_right_attempt(scn: Scenario, cfg: PlannerConfig, first: list, settings: coordination.Settings,
+                        build: Callable, smooth: Callable, seed: int, progress: Optional[Callable[[str], None]]) -> tuple:
+    """:func:`attempt` from every robot keeping right of its first choice (see there); raises
+    :class:`.coordination.CoordinationError` where that cannot be placed either."""
+
+    def make(options):
+        return TurningCoordinator(options, build, settings, progress,
+                                   lambda i, xy, yaw: tuned_with_turns(scn, cfg, i, xy, yaw), smooth)
+
+    got = _keep_right(first, build, settings, make, reorders=FALLBACK_REORDERS)
+    if got is None:
+        raise coordination.CoordinationError(0, -1, tuple(first[0].solo_xy[0]), "keeping right does not place it")
+    coord = make(first)
+    placed, notes = _neighbourhood_search(coord, got[0], _priority_order(first, settings.distance), got[1], cfg, seed)
     return _one_by_one(coord, placed, notes, cfg)
 
 
@@ -342,6 +369,18 @@ def coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: lis
             notes = list(notes) + [f"placed on attempt {k + 2}, {how} (the first could not place "
                                    f"{scn.robots[exc.robot].name})"]
             break
+        if placed is None and not timed_out and FALLBACK_REORDERS is not None:
+            if progress is not None:
+                progress(f"the fleet cannot be placed ({scn.robots[exc.robot].name}); again, every robot keeping right")
+            try:
+                placed, notes = attempt(scn, cfg, first, settings, build, smooth, seed, progress, True)
+            except coordination.CoordinationTimeout:
+                timed_out = True
+            except coordination.CoordinationError:
+                pass
+            else:
+                notes = list(notes) + [f"placed keeping right after {len(again) + 1} attempt(s) (the first could not "
+                                       f"place {scn.robots[exc.robot].name})"]
         if placed is None:
             name = scn.robots[exc.robot].name
             x, y = exc.place
