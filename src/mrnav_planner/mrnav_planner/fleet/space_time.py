@@ -246,13 +246,9 @@ def attempt(scn: Scenario, cfg: PlannerConfig, first: list, settings: coordinati
     :class:`.coordination.CoordinationError` when the fleet cannot be placed. With ``kept_right`` (the attempt after
     the others failed) the fleet starts from every robot keeping right (:func:`_keep_right`, at most
     :data:`FALLBACK_REORDERS` priority changes): robots swapping places through a doorway pass each other there."""
+    make = _coordinators(scn, cfg, settings, build, smooth, progress)
     if kept_right:
-        return _kept_right_attempt(scn, cfg, first, settings, build, smooth, seed, progress)
-
-    def make(options):  # every fleet alternative's coordinator gives tuned motions their turns back
-        return TurningCoordinator(options, build, settings, progress,
-                                   lambda i, xy, yaw: tuned_with_turns(scn, cfg, i, xy, yaw), smooth)
-
+        return _kept_right_attempt(cfg, first, settings, build, make, seed)
     coord = make(first)
     order = _priority_order(first, settings.distance)
     searched = None  # the plan the neighbourhood search returned (see _neighbourhood_search)
@@ -294,15 +290,21 @@ def attempt(scn: Scenario, cfg: PlannerConfig, first: list, settings: coordinati
     return _one_by_one(coord, placed, notes, cfg)
 
 
-def _kept_right_attempt(scn: Scenario, cfg: PlannerConfig, first: list, settings: coordination.Settings,
-                        build: Callable, smooth: Callable, seed: int, progress: Optional[Callable[[str], None]]) -> tuple:
-    """:func:`attempt` from every robot keeping right of its first choice (see there); raises
-    :class:`.coordination.CoordinationError` where that cannot be placed either."""
+def _coordinators(scn: Scenario, cfg: PlannerConfig, settings: coordination.Settings, build: Callable,
+                  smooth: Callable, progress: Optional[Callable[[str], None]]) -> Callable:
+    """``make(options)``: the coordinator of the fleet with the first choices ``options``; every fleet alternative's
+    gives tuned motions their turns back (:class:`.TurningCoordinator`)."""
 
     def make(options):
         return TurningCoordinator(options, build, settings, progress,
                                    lambda i, xy, yaw: tuned_with_turns(scn, cfg, i, xy, yaw), smooth)
+    return make
 
+
+def _kept_right_attempt(cfg: PlannerConfig, first: list, settings: coordination.Settings, build: Callable,
+                        make: Callable, seed: int) -> tuple:
+    """:func:`attempt` from every robot keeping right of its first choice (see there; ``make`` as
+    :func:`_coordinators`'); raises :class:`.coordination.CoordinationError` where that cannot be placed either."""
     got = _keep_right(first, build, settings, make, reorders=FALLBACK_REORDERS)
     if got is None:
         raise coordination.CoordinationError(0, -1, tuple(first[0].solo_xy[0]), "keeping right does not place it")
