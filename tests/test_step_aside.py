@@ -157,3 +157,51 @@ def test_two_phases_are_tried_only_where_a_start_is_another_robots_goal_and_said
     with pytest.raises(PlanningError) as info:
         plan(scn)
     assert "nor in two phases" in str(info.value) and "robot" in str(info.value).split("nor in two phases")[1]
+
+
+def _corridor_rooms() -> dict:
+    """Two robots swap ends of a 6 m corridor 0.6 m wide with a 1 m x 3 m room at each end (no bay): each start is
+    the other's goal, at the room's middle in front of the corridor's mouth."""
+    walls = [{"type": "rectangle", "min": [1.0, 0.0], "max": [7.0, 1.2]},
+             {"type": "rectangle", "min": [1.0, 1.8], "max": [7.0, 3.0]}]
+    doc = _doc([{"name": "west", "start": [0.5, 1.5], "goal": [7.5, 1.5]},
+                {"name": "east", "start": [7.5, 1.5], "goal": [0.5, 1.5]}], obstacles=walls)
+    doc["workspace"] = {"xmin": 0.0, "ymin": 0.0, "xmax": 8.0, "ymax": 3.0}
+    return doc
+
+
+def test_places_out_of_the_other_robots_way_are_chosen_given_their_paths():
+    """The nearest place of a robot at a corridor's mouth is the mouth itself (the least way round), right in the way
+    of the robot coming through; given the robots' paths, ``free_places`` chooses one at least the reach from every
+    other robot's path, farther out in the room."""
+    scn = parse_scenario(_corridor_rooms())
+    model = _model(scn)
+    movers = step_aside.blocking_starts(scn, REACH)
+    assert movers == [0, 1]
+    near = step_aside.free_places(scn, model, movers, REACH)
+    line = np.column_stack([np.linspace(0.5, 7.5, 701), np.full(701, 1.5)])  # both robots' way, straight along y = 1.5
+    assert all(np.hypot(*(line - p).T).min() < REACH for p in near.values())  # in each other's way
+    paths = [line, line[::-1].copy()]
+    aside = step_aside.free_places(scn, model, movers, REACH, paths)
+    for i, p in aside.items():
+        assert np.hypot(*(paths[1 - i] - p).T).min() >= REACH - 1e-9
+        assert math.dist(p, scn.robots[i].start) <= step_aside.RINGS[-1] * REACH + 1e-9
+        assert min(math.dist(p, r.goal) for r in scn.robots) >= REACH - 1e-9
+
+
+def test_a_corridor_swap_whose_nearest_places_block_the_corridor_is_planned_from_places_out_of_the_way():
+    """The corridor swap of ``_corridor_rooms``: no attempt places it, and its two phases from the nearest places
+    fail (each robot steps into the corridor's mouth the other comes out of: exit 3 before); from places out of
+    the other's way the fleet is planned, every property of a coordinated plan kept, each robot stepping aside in
+    its room."""
+    from test_fleet_coordination import check_fleet
+
+    scn = parse_scenario(_corridor_rooms())
+    p = plan(scn)
+    check_fleet(scn, p)
+    assert any("placed in two phases" in n for n in p.notes), p.notes
+    line = np.column_stack([np.linspace(0.5, 7.5, 701), np.full(701, 1.5)])  # the corridor's line, start to start
+    for r in p.robots:
+        x, y = map(float, r.notes[0].split("steps aside to (")[1].split(")")[0].split(","))
+        assert x < 1.0 or x > 7.0, r.notes[0]  # in its room
+        assert np.hypot(*(line - (x, y)).T).min() >= REACH - 1e-2, r.notes[0]  # out of the other's way (note rounds)

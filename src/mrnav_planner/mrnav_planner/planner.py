@@ -156,7 +156,7 @@ def plan(scenario: Scenario, seed: int = 0, config: Optional[PlannerConfig] = No
         except PlanningError as exc:
             if not cfg.step_aside:
                 raise
-            staged, why = _in_two_phases(scn, cfg, model, seed, progress)
+            staged, why = _in_two_phases(scn, cfg, model, seed, progress, [s.timed.xy for s in singles])
             if staged is None:
                 if why is None:
                     raise
@@ -224,12 +224,15 @@ def _timed_plan(scn: Scenario, singles: list, placed: list, notes: list, seconds
 
 
 def _in_two_phases(scn: Scenario, cfg: PlannerConfig, model: SafeModel, seed: int,
-                   progress: Optional[Callable[[str], None]]) -> tuple:
+                   progress: Optional[Callable[[str], None]], paths: Optional[list] = None) -> tuple:
     """(the plan, None) of a fleet that could not be placed, in two phases (:mod:`.fleet.step_aside`): the robots
     whose starts are other robots' goals step aside to free places first, then every robot drives to its goal from
     there; (None, None) when no robot's start lies within reach (2 radii + clearance + ``REACH_EXTRA``) of another's
     goal, (None, why) when some robot finds no free place or
-    a phase cannot be planned."""
+    a phase cannot be planned. The places are the nearest free ones; where the phases fail from those and
+    ``paths`` (each robot's solo path, (K, 2) [m], scenario order) are given, they are tried once more from places
+    out of the other robots' ways (:func:`.fleet.step_aside.free_places`: a robot that stepped into the mouth of
+    the corridor the other robot comes through blocked it there)."""
     distance = 2.0 * scn.robot.radius + scn.clearance
     reach = distance + step_aside.REACH_EXTRA
     movers = step_aside.blocking_starts(scn, reach)
@@ -238,6 +241,23 @@ def _in_two_phases(scn: Scenario, cfg: PlannerConfig, model: SafeModel, seed: in
     places = step_aside.free_places(scn, model, movers, reach)
     if isinstance(places, str):
         return None, f"no free place for robot {places} within {step_aside.RINGS[-1] * reach:.2f} m of its start"
+    staged, why = _phases_from(scn, cfg, seed, progress, movers, places)
+    if staged is None and paths is not None:
+        aside = step_aside.free_places(scn, model, movers, reach, paths)
+        if not isinstance(aside, str) and aside != places:
+            if progress is not None:
+                progress(f"two phases failed ({why}); again, from places out of the other robots' ways")
+            again, _ = _phases_from(scn, cfg, seed, progress, movers, aside)
+            if again is not None:
+                return again, None
+    return staged, why
+
+
+def _phases_from(scn: Scenario, cfg: PlannerConfig, seed: int, progress: Optional[Callable[[str], None]],
+                 movers: list, places: dict) -> tuple:
+    """(the plan, None) of the fleet in two phases, the robots ``movers`` stepping aside to ``places`` first (see
+    :func:`_in_two_phases`), or (None, why)."""
+    distance = 2.0 * scn.robot.radius + scn.clearance
     names = ", ".join(scn.robots[i].name for i in movers)
     if progress is not None:
         progress(f"the fleet cannot be placed; again, in two phases: {names} step aside from starts that are "

@@ -8,7 +8,8 @@ still be solved in two phases:
 
 1. every robot whose start lies within ``reach`` of another robot's goal (a *blocking* start) drives to
    the nearest free place: at least ``reach`` from every goal, every start and every other place, clear
-   of obstacles and walls; the other robots stay where they are (each one's goal is its start);
+   of obstacles and walls (where the phases fail from those, one out of the other robots' ways too: see
+   :func:`free_places`); the other robots stay where they are (each one's goal is its start);
 2. every robot drives to its goal from there: a fleet whose goals are all free at its start.
 
 Each phase is a whole fleet plan of the planner; the references are joined at the first phase's last
@@ -52,15 +53,19 @@ def blocking_starts(scn: Scenario, reach: float) -> list:
     return out
 
 
-def free_places(scn: Scenario, model: SafeModel, robots: Sequence[int], reach: float) -> "dict | str":
+def free_places(scn: Scenario, model: SafeModel, robots: Sequence[int], reach: float,
+                paths: Optional[Sequence[np.ndarray]] = None) -> "dict | str":
     """A place (x, y) [m] for each robot of ``robots`` (chosen in that order), the nearest free one to its start:
     at least ``reach`` [m] from every robot's goal (its own included: a robot whose goal is free drives there in the
     second phase anyway), from every other robot's start and from the places already chosen, and inside the free
     space of ``model``
     (the workspace shrunk and the obstacles grown by the safety radius and margin) with ``SLACK`` to spare.
     Candidates lie on rings round the start (``RINGS`` x ``reach``, ``DIRECTIONS`` each); among those of one
-    ring, the one that lengthens the way start -> place -> goal least. The name of the first robot that has no
-    place instead, if one has none."""
+    ring, the one that lengthens the way start -> place -> goal least. With ``paths`` (each robot's solo path,
+    (K, 2) [m] in scenario order), a place at least ``reach`` from every other robot's path wins on any ring over
+    one on the nearest ring that lies in another robot's way (a robot stepping aside into the mouth of the
+    corridor the other robot comes through would block it there); only where no ring has one is the nearest
+    ring's kept. The name of the first robot that has no place instead, if one has none."""
     starts = np.array([r.start for r in scn.robots], dtype=float)
     goals = np.array([r.goal for r in scn.robots], dtype=float)
     moving = set(robots)
@@ -71,19 +76,32 @@ def free_places(scn: Scenario, model: SafeModel, robots: Sequence[int], reach: f
     for i in robots:
         s, g = starts[i], goals[i]
         fixed = np.array(list(goals) + taken + [starts[j] for j in moving if j != i] + list(out.values()))
+        ways = [] if paths is None else [np.asarray(p, dtype=float) for j, p in enumerate(paths) if j != i]
+        nearest = None  # the nearest ring's place (in another robot's way), kept where no ring has one out of it
         for ring in RINGS:
             cand = s + ring * reach * unit
             ok = model.points_free(cand) & (model.clearance_bound(cand, SLACK + 1.0) >= SLACK)
             if len(fixed):
                 d = np.hypot(cand[:, None, 0] - fixed[None, :, 0], cand[:, None, 1] - fixed[None, :, 1])
                 ok &= d.min(axis=1) >= reach
-            if ok.any():
-                extra = np.hypot(*(cand - s).T) + np.hypot(*(g - cand).T)
-                k = int(np.argmin(np.where(ok, extra, math.inf)))
+            if not ok.any():
+                continue
+            extra = np.where(ok, np.hypot(*(cand - s).T) + np.hypot(*(g - cand).T), math.inf)
+            clear = np.ones(len(cand), dtype=bool)
+            for w in ways:
+                clear &= np.hypot(cand[:, None, 0] - w[None, :, 0], cand[:, None, 1] - w[None, :, 1]).min(axis=1) \
+                    >= reach
+            if nearest is None:
+                nearest = int(np.argmin(extra)), cand
+            if (ok & clear).any():
+                k = int(np.argmin(np.where(clear, extra, math.inf)))
                 out[i] = (float(cand[k, 0]), float(cand[k, 1]))
                 break
         else:
-            return scn.robots[i].name
+            if nearest is None:
+                return scn.robots[i].name
+            k, cand = nearest
+            out[i] = (float(cand[k, 0]), float(cand[k, 1]))
     return out
 
 
