@@ -228,3 +228,32 @@ def test_a_turn_in_place_at_the_goal_is_marked_and_labelled(tmp_path, monkeypatc
     ((title, labels),) = seen
     assert "turns in place" in title and "no waits" not in title, title
     assert any(text.startswith("robot1 turns in place") and text.endswith("at its goal") for *_xy, text, _c in labels)
+
+
+def test_a_fleet_whose_robots_never_come_near_says_so_in_its_separation_panel(tmp_path, monkeypatch):
+    """Two robots far apart all along: every nearest-robot curve lies above panel (c)'s cut, which then says that no
+    two robots come within it and how near the nearest two do (an empty panel looked like missing data); a fleet
+    whose robots pass near each other has no such note."""
+    from mrnav_sim.model.scenario import parse_scenario
+
+    seen = []
+    real = fleet_plot._label_waits
+
+    def keep(fig, ax, labels, inside=None):
+        seen.append(fig)
+        return real(fig, ax, labels, inside)
+
+    monkeypatch.setattr(fleet_plot, "_label_waits", keep)
+    doc = {"name": "far-apart", "workspace": {"xmin": 0.0, "ymin": 0.0, "xmax": 6.0, "ymax": 6.0},
+           "robots": [{"name": "a", "start": [0.5, 0.5], "goal": [5.5, 0.5]},
+                      {"name": "b", "start": [0.5, 5.5], "goal": [5.5, 5.5]}]}
+    for robots, noted in ((doc["robots"], True), ([doc["robots"][0], {"name": "b", "start": [5.5, 1.0],
+                                                                        "goal": [0.5, 1.0]}], False)):
+        scn = parse_scenario(dict(doc, robots=robots))
+        fleet_plot.plot_fleet(scn, plan(scn), str(tmp_path / "fleet.png"))
+        near = [a for a in seen[-1].axes if "nearest other robot" in a.get_title()][0]
+        texts = [t.get_text() for t in near.texts]
+        if noted:
+            assert len(texts) == 1 and texts[0].startswith("no two robots come within") and "5.00 m apart" in texts[0]
+        else:
+            assert not texts, texts

@@ -191,6 +191,7 @@ def plot_fleet(scenario: Scenario, plan: Plan, path: str) -> None:
                     in _stops_and_turns(m, yaws[i], dt)), reverse=True)
     labelled = {(i, x, y): k for k, (secs, i, x, y) in enumerate(every[:LABELLED_WAITS])}  # the longest get a label
     labels: list = [None] * len(labelled)
+    closest = math.inf  # [m] the nearest two robots' distance, over the whole plan
     for i, (r, m) in enumerate(zip(plan.robots, motions)):
         c = colors[i % len(colors)]
         ax.plot(m[:, 0], m[:, 1], color=c, lw=1.6, label=r.name)
@@ -213,6 +214,7 @@ def plot_fleet(scenario: Scenario, plan: Plan, path: str) -> None:
         if others.shape[1]:
             near = np.min(np.hypot(*(others - pos[:, i:i + 1]).transpose(2, 0, 1)), axis=1)
             cx.plot(t, near, color=c, lw=widths[i])
+            closest = min(closest, float(near.min()))
     cx.axhline(need, color="k", ls="--", lw=1, label=f"2 radii + clearance = {need:.2f} m")
     cx.axhline(2 * scenario.robot.radius, color="r", ls=":", lw=1, label="contact (2 radii)")
     more = f", the {LABELLED_WAITS} longest labelled" if len(every) > LABELLED_WAITS else ""
@@ -239,6 +241,9 @@ def plot_fleet(scenario: Scenario, plan: Plan, path: str) -> None:
     cx.set_ylabel("nearest other robot [m]")
     cx.set_title(f"(c) distance to the nearest other robot (cut at {top:.2f} m: the near passes)", fontsize=10)
     cx.set_ylim(0, top)
+    if n > 1 and closest > top:  # every curve above the cut: say so, else the panel looks as if its data were missing
+        cx.text(0.5, 0.6, f"no two robots come within {top:.2f} m\n(the nearest two: {closest:.2f} m apart)",
+                transform=cx.transAxes, ha="center", va="center", fontsize=9, color="0.3")
     cx.legend(fontsize=7, loc="lower right", framealpha=0.9)  # (the near passes are near the bottom line only)
     fig.tight_layout()
     _label_waits(fig, ax, labels, tuple(scenario.workspace.bounds))  # on the final layout: placed in pixels
