@@ -205,3 +205,28 @@ def test_a_corridor_swap_whose_nearest_places_block_the_corridor_is_planned_from
         x, y = map(float, r.notes[0].split("steps aside to (")[1].split(")")[0].split(","))
         assert x < 1.0 or x > 7.0, r.notes[0]  # in its room
         assert np.hypot(*(line - (x, y)).T).min() >= REACH - 1e-2, r.notes[0]  # out of the other's way (note rounds)
+
+
+def test_no_detour_turns_back_on_the_spot_and_every_wheel_step_stays_within_the_limit():
+    """A user's scene: the corridor of ``config/corridor_passing_bay.yaml`` with its bay moved to x = 2 to 3 m, placed
+    in two phases. A detour via a point 0.35 m beside where robot1 stepped aside made its leg back turn about 146
+    degrees there: its own reference stepped a wheel by 0.16 m/s, and its tuning drove the corner at 0.025 m/s with
+    yaw rates up to 6.2 rad/s, a wheel command stepping 0.34 m/s where the limit is 0.05 m/s per step
+    (``max_wheel_acceleration`` x T). An alternative whose own reference steps a wheel beyond the limit is not built
+    (``coordinator_setup.WHEEL_STEP_MARGIN``); the plan keeps every wheel step within it."""
+    from test_fleet_coordination import check_fleet
+
+    walls = [{"type": "rectangle", "min": [1.2, 0.0], "max": [6.8, 1.2]},
+             {"type": "rectangle", "min": [1.2, 1.8], "max": [2.0, 3.0]},
+             {"type": "rectangle", "min": [3.0, 1.8], "max": [6.8, 3.0]},
+             {"type": "rectangle", "min": [2.0, 2.5], "max": [3.0, 3.0]}]
+    doc = _doc([{"name": "robot1", "start": [0.5, 1.5], "goal": [7.5, 1.5]},
+                {"name": "robot2", "start": [7.5, 1.5], "goal": [0.5, 1.5]}], obstacles=walls)
+    doc["workspace"] = {"xmin": 0.0, "ymin": 0.0, "xmax": 8.0, "ymax": 3.0}
+    scn = parse_scenario(doc)
+    p = plan(scn)
+    check_fleet(scn, p)
+    assert any("placed in two phases" in n for n in p.notes), p.notes
+    limit = PlannerConfig().max_wheel_acceleration * scn.sample_time
+    for r in p.robots:
+        assert r.peak_wheel_step <= limit + 1e-9, (r.name, r.peak_wheel_step, r.notes)

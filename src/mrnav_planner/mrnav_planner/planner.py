@@ -23,7 +23,6 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from mrnav_sim.model.kinematics import reference_wheel_speeds
 from mrnav_sim.model.scenario import Scenario
 
 from mrnav_planner.config import PlannerConfig
@@ -35,6 +34,7 @@ from mrnav_planner.fleet.separation import first_conflict
 from mrnav_planner.path import solo
 from mrnav_planner.path import turns
 from mrnav_planner.path.clearance import SafeModel, polyline_length
+from mrnav_planner.path.timing import wheel_figures
 
 __all__ = ["PlanningError", "Plan", "RobotPlan", "Reference", "plan"]
 
@@ -120,17 +120,6 @@ class Plan:
         raise KeyError(name)
 
 
-def _wheel_figures(xy: np.ndarray, yaw: np.ndarray, dt: float, robot) -> tuple[float, float]:
-    """(largest wheel rim speed [m/s], largest change of one from a sample to the next [m/s]) of the reference
-    ``xy`` (K, 2) [m], ``yaw`` (K,) [rad] every ``dt`` [s] (the wheel speeds that make the model pass through it),
-    the robot at rest before and after it."""
-    _, wheels = reference_wheel_speeds(xy, dt, robot, initial_yaw=float(yaw[0]), turn_yaw=yaw)
-    if not len(wheels):
-        return 0.0, 0.0
-    rest = np.zeros((1, 2))
-    return float(np.max(np.abs(wheels))), float(np.max(np.abs(np.diff(np.vstack([rest, wheels, rest]), axis=0))))
-
-
 def plan(scenario: Scenario, seed: int = 0, config: Optional[PlannerConfig] = None,
          progress: Optional[Callable[[str], None]] = None) -> Plan:
     """Plan every robot of ``scenario`` with QOPSO; same scenario, seed and config give the same plan.
@@ -176,7 +165,7 @@ def plan(scenario: Scenario, seed: int = 0, config: Optional[PlannerConfig] = No
                                 iterations=s.iterations, cost_history=s.history, start_delay_s=d * dt,
                                 curve=s.curve, clearance_m=s.clearance, peak_wheel_speed=s.timed.peak_wheel_speed,
                                 notes=tuple(s.notes),
-                                peak_wheel_step=_wheel_figures(s.timed.xy, s.timed.yaw, dt, scn.robot)[1]))
+                                peak_wheel_step=wheel_figures(s.timed.xy, s.timed.yaw, dt, scn.robot)[1]))
     return Plan(scenario=scn.name, seed=int(seed), robots=tuple(robots), notes=tuple(notes))
 
 
@@ -202,7 +191,7 @@ def _timed_plan(scn: Scenario, singles: list, placed: list, notes: list, seconds
             xy, yaw = np.vstack([xy, xy]), np.concatenate([yaw, yaw])
         k = np.arange(len(xy))
         ref = Reference(t=(k0 + k) * dt, x=xy[:, 0].copy(), y=xy[:, 1].copy(), yaw=yaw.copy())
-        peak, step = _wheel_figures(xy, yaw, dt, scn.robot)
+        peak, step = wheel_figures(xy, yaw, dt, scn.robot)
         notes_i = list(s.notes)
         if p.option.label != "first choice":  # the turns in place of the path it drives, not of its first choice's
             notes_i = [n for n in notes_i if n not in (turns.START_TURN_NOTE, turns.GOAL_TURN_NOTE)] + \
@@ -296,7 +285,7 @@ def _phases_from(scn: Scenario, cfg: PlannerConfig, seed: int, progress: Optiona
         k0 = _first_move(xy, yaw)
         xy, yaw = xy[k0:], yaw[k0:]
         k = np.arange(len(xy))
-        peak, step = _wheel_figures(xy, yaw, dt, scn.robot)
+        peak, step = wheel_figures(xy, yaw, dt, scn.robot)
         notes_i = list(b.notes)
         waypoints = b.waypoints
         if i in places:

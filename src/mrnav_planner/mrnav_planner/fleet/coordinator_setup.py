@@ -28,6 +28,11 @@ from mrnav_planner.path.clearance import SafeModel
 from mrnav_planner.path.solo import timed_reference, with_turns
 from mrnav_planner.path.tighten import tighten
 
+# an alternative whose own reference changes a wheel speed from one sample to the next by more than this many times
+# the limit (``max_wheel_acceleration`` x T) is not built: a detour via a point whose leg turns back on the spot
+# (146 degrees: 0.16 m/s, three times the limit, before its tuning drove it at 0.34 m/s); 2 % for the sampling
+WHEEL_STEP_MARGIN = 1.02
+
 
 def as_option(timed: timing.Timed, waypoints: np.ndarray, kind: str, clear: float, label: str) -> coordination.Option:
     """The coordinator's option of a timed reference ``timed`` through ``waypoints`` (M, 2) [m]: its polyline, solo
@@ -74,10 +79,13 @@ def detour_builder(scn: Scenario, cfg: PlannerConfig, model: SafeModel):
     chain of via points ``via`` (M, 2) (straight legs, each tested free, unless ``checked``: the caller tested
     what it needs, e.g. a lane that keeps to the robot's own path where the walls are close, and only the exact
     clearance check of the reference decides), or round the ``discs`` (D, 2) with ``via`` None; with ``search``
-    legs that are not straight are searched. Returns (option or None, whether a search was made)."""
+    legs that are not straight are searched. An alternative whose own reference steps a wheel speed beyond
+    ``WHEEL_STEP_MARGIN`` x ``max_wheel_acceleration`` x T is not built. Returns (option or None, whether a search
+    was made)."""
     r = scn.robot.radius
     need = 2.0 * r + scn.clearance
     built: dict = {}  # the same request (robot, via, discs, search) builds the same path: built once
+    step_limit = WHEEL_STEP_MARGIN * cfg.max_wheel_acceleration * scn.sample_time  # [m/s] per sample; 0: none
     stats: collections.Counter = collections.Counter()  # requests by outcome (for benchmarks and profiles)
 
     def build(i: int, via, discs: np.ndarray, search: bool = True, checked: bool = False):
@@ -142,6 +150,9 @@ def detour_builder(scn: Scenario, cfg: PlannerConfig, model: SafeModel):
             timed, kind, clear = timed_reference(scn, cfg, path, obstacles, [], task)
         except ValueError:
             stats["no path: no safe reference"] += 1
+            return None, not straight
+        if step_limit > 0 and timing.wheel_figures(timed.xy, timed.yaw, scn.sample_time, scn.robot)[1] > step_limit:
+            stats["no path: a wheel steps beyond the limit (turns back on the spot)"] += 1
             return None, not straight
         stats["built" if straight else "built (searched)"] += 1
         return as_option(timed, path, kind, clear, label), not straight

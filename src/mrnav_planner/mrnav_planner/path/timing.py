@@ -122,3 +122,14 @@ def time_curve(curve: Curve, dt: float, speed: float, robot: RobotParams, ramp_t
         v *= 0.6
     raise TimingError(f"wheel speeds reach {peak:.2f} m/s > limit {robot.max_wheel_speed:g} m/s even at "
                       f"{v / 0.6:.3f} m/s along the path")
+
+
+def wheel_figures(xy: np.ndarray, yaw: np.ndarray, dt: float, robot: RobotParams) -> tuple[float, float]:
+    """(largest wheel rim speed [m/s], largest change of one from a sample to the next [m/s]) of the reference
+    ``xy`` (K, 2) [m], ``yaw`` (K,) [rad] every ``dt`` [s] (the wheel speeds that make the model pass through it),
+    the robot at rest before and after it."""
+    _, wheels = reference_wheel_speeds(xy, dt, robot, initial_yaw=float(yaw[0]), turn_yaw=yaw)
+    if not len(wheels):
+        return 0.0, 0.0
+    rest = np.zeros((1, 2))
+    return float(np.max(np.abs(wheels))), float(np.max(np.abs(np.diff(np.vstack([rest, wheels, rest]), axis=0))))
