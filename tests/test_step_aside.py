@@ -230,3 +230,21 @@ def test_no_detour_turns_back_on_the_spot_and_every_wheel_step_stays_within_the_
     limit = PlannerConfig().max_wheel_acceleration * scn.sample_time
     for r in p.robots:
         assert r.peak_wheel_step <= limit + 1e-9, (r.name, r.peak_wheel_step, r.notes)
+
+
+def test_a_two_phase_plans_planning_times_add_up_to_the_whole_planning(monkeypatch):
+    """The robots' planning times of a plan in two phases add up to the whole planning (the solo paths and the
+    attempts that failed before the phases too), as those of a plan in one phase do: ``plan`` printed "planned in
+    0.35 s" for a corridor swap that took 3 s. The planner's clock is replaced by one that reads 0 s at the start
+    and 100 s from then on (the phases' own plans read it too)."""
+    import itertools
+    import types
+
+    from mrnav_planner import planner
+
+    reads = itertools.chain([0.0], itertools.repeat(100.0))
+    monkeypatch.setattr(planner, "time", types.SimpleNamespace(perf_counter=lambda: next(reads)))
+    p = plan(parse_scenario(_corridor_rooms()))
+    assert any("placed in two phases" in n for n in p.notes), p.notes
+    assert sum(r.planning_time_s for r in p.robots) == pytest.approx(100.0)
+    assert len({round(r.planning_time_s - p.robots[0].planning_time_s, 9) for r in p.robots}) <= 2  # an equal share

@@ -18,6 +18,7 @@ No ROS; lengths in metres, times in seconds, angles in radians.
 from __future__ import annotations
 
 import dataclasses
+import time
 from dataclasses import dataclass, field
 from typing import Callable, Optional
 
@@ -133,6 +134,7 @@ def plan(scenario: Scenario, seed: int = 0, config: Optional[PlannerConfig] = No
     """
     cfg = config or PlannerConfig()
     scn = scenario
+    t0 = time.perf_counter()
     model = SafeModel.build(scn.workspace.bounds, scn.obstacles, scn.safety_radius + cfg.margin, cfg.polygon_sides)
     rng = np.random.default_rng(seed)
     seeds = [rng.integers(2 ** 63) for _ in scn.robots]  # one per robot, drawn in scenario order
@@ -151,7 +153,7 @@ def plan(scenario: Scenario, seed: int = 0, config: Optional[PlannerConfig] = No
                     raise
                 raise PlanningError(exc.robot, f"{exc.reason}; nor in two phases, the robots whose starts are other "
                                                f"robots' goals stepping aside first: {why}") from None
-            return staged
+            return _with_whole_time(staged, time.perf_counter() - t0)
         return _timed_plan(scn, singles, placed, notes, seconds, seed)
     dt = scn.sample_time
     delays, notes = start_delays.plan_delays(scn, cfg, model, singles, seed)
@@ -167,6 +169,15 @@ def plan(scenario: Scenario, seed: int = 0, config: Optional[PlannerConfig] = No
                                 notes=tuple(s.notes),
                                 peak_wheel_step=wheel_figures(s.timed.xy, s.timed.yaw, dt, scn.robot)[1]))
     return Plan(scenario=scn.name, seed=int(seed), robots=tuple(robots), notes=tuple(notes))
+
+
+def _with_whole_time(staged: Plan, seconds: float) -> Plan:
+    """The two-phase plan ``staged`` with the ``seconds`` [s] the whole planning took (the solo paths and the
+    attempts that failed before the phases too, not only the phases' own) shared out among its robots' planning
+    times, so that they add up to it as a plan of one phase's do."""
+    extra = max(seconds - sum(r.planning_time_s for r in staged.robots), 0.0) / len(staged.robots)
+    return dataclasses.replace(staged, robots=tuple(dataclasses.replace(r, planning_time_s=r.planning_time_s + extra)
+                                                    for r in staged.robots))
 
 
 def _first_move(xy: np.ndarray, yaw: np.ndarray) -> int:
