@@ -94,6 +94,11 @@ class PlannerConfig:
         "robot that arrives after its solo duration placed again alone against all the others' final motions, "
         "the latest first (quarter-orbit detour legs searched for one more than search_late late), kept only when "
         "neither the makespan nor the sum of arrivals grows and one shrinks; 0: none"))
+    steady_window: float = field(default=4.0, metadata=param(
+        "space_time: once the plan is made, every slowed robot is tuned again along its path against the others' "
+        "final motions, its speed read back steady by looking this far ahead (fleet/steady_speeds.py): behind a "
+        "slower robot it holds about that robot's speed instead of speeding up and braking in turn; kept only when "
+        "it arrives no later and changes speed less; 0: off", "s"))
     search_late: float = field(default=10.0, metadata=param(
         "space_time: a fleet that cannot be placed is placed again, with quarter-orbit detour legs searched for "
         "every robot whose best timing arrives more than this after the earliest it could (otherwise only for a "
@@ -144,7 +149,8 @@ class PlannerConfig:
                     or value <= 0:
                 raise ValueError(f"parameter {name!r} must be a number > 0, got {value!r}")
         for name in ("pso_inertia", "pso_c1", "pso_c2", "pso_tolerance", "pso_penalty", "max_delay", "detour_gain",
-                     "coordination_time_limit", "turn_threshold", "max_wheel_acceleration", "search_late"):
+                     "coordination_time_limit", "turn_threshold", "max_wheel_acceleration", "search_late",
+                     "steady_window"):
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value) or value < 0:
                 raise ValueError(f"parameter {name!r} must be a number >= 0, got {value!r}")

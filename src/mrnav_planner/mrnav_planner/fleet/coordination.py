@@ -318,7 +318,7 @@ class Coordinator:
             self._curves[id(option.curve)] = got
         return got[1], got[2]
 
-    def _tune(self, option: Option, others: list, limit: int, give_up: bool = False):
+    def _tune(self, option: Option, others: list, limit: int, give_up: bool = False, hold: int = 0):
         key = (id(option.curve), option.speed)
         st = self._stations.get(key)
         if st is None or st[0] is not option.curve:  # one station profile per path, for every timing tried on it
@@ -327,7 +327,7 @@ class Coordinator:
                                          cap=option.speed_cap, cap_length=option.curve.length))
             self._stations[key] = st
         st = st[1]
-        res = tune(st, others, self.cfg.distance + self.margin, limit, give_up=give_up)
+        res = tune(st, others, self.cfg.distance + self.margin, limit, give_up=give_up, hold=hold)
         if isinstance(res, Tuned) and not clear_of(res.xy, others, self.cfg.distance):
             return Blocked(tuple(res.xy[-1]), -1, res.arrival)  # pragma: no cover - margin covers it
         return res

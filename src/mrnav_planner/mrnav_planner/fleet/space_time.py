@@ -33,6 +33,7 @@ from mrnav_planner.fleet import neighbourhood
 from mrnav_planner.fleet import one_by_one
 from mrnav_planner.fleet import roundabout
 from mrnav_planner.fleet import speculative
+from mrnav_planner.fleet import steady_speeds
 from mrnav_planner.fleet.coordinator_setup import (TurningCoordinator, as_option, coordination_settings,
                                                    detour_builder, smoother, tuned_with_turns)
 from mrnav_planner.path import parallel
@@ -287,7 +288,7 @@ def attempt(scn: Scenario, cfg: PlannerConfig, first: list, settings: coordinati
                 placed, notes = lane
     if placed is not searched:  # (again) on the plan that beat the searched one
         placed, notes = _neighbourhood_search(coord, placed, order, notes, cfg, seed)
-    return _one_by_one(coord, placed, notes, cfg)
+    return _finish(coord, placed, notes, cfg)
 
 
 def _coordinators(scn: Scenario, cfg: PlannerConfig, settings: coordination.Settings, build: Callable,
@@ -310,7 +311,25 @@ def _kept_right_attempt(cfg: PlannerConfig, first: list, settings: coordination.
         raise coordination.CoordinationError(0, -1, tuple(first[0].solo_xy[0]), "keeping right does not place it")
     coord = make(first)
     placed, notes = _neighbourhood_search(coord, got[0], _priority_order(first, settings.distance), got[1], cfg, seed)
-    return _one_by_one(coord, placed, notes, cfg)
+    return _finish(coord, placed, notes, cfg)
+
+
+def _finish(coord: coordination.Coordinator, placed: list, notes: list, cfg: PlannerConfig) -> tuple:
+    """The fleet plan ``placed`` after the last pass (:func:`_one_by_one`) and with its speeds held steady
+    (:func:`.steady_speeds.improve`, looking ``cfg.steady_window`` [s] ahead); returns (placed, notes)."""
+    placed, notes = _one_by_one(coord, placed, notes, cfg)
+    window = int(round(cfg.steady_window / coord.cfg.dt))
+    if window <= 0:
+        return placed, notes
+    got = steady_speeds.improve(coord, placed, window)
+    if not got.kept:
+        return placed, notes
+    dt = coord.cfg.dt
+    shorter = f"; makespan {got.before[0] * dt:.1f} -> {got.after[0] * dt:.1f} s, sum of arrivals " \
+              f"{got.before[1] * dt:.1f} -> {got.after[1] * dt:.1f} s" if got.after != got.before else ""
+    return got.placed, list(notes) + [
+        f"speeds held steady along {got.kept} of {got.tried} slowed robots' paths (the others' motions fixed): the "
+        f"fleet's speed changes {got.variation_before:.1f} -> {got.variation_after:.1f} m/s in all{shorter}"]
 
 
 def _one_by_one(coord: coordination.Coordinator, placed: list, notes: list, cfg: PlannerConfig) -> tuple:

@@ -254,7 +254,7 @@ def _samples_to_rest(m: int) -> list:
 
 
 def tune(stations: Stations, others: "Traffic | Sequence[np.ndarray]", distance: float, max_samples: int,
-         prefix: bool = True, give_up: bool = False) -> "Tuned | Blocked":
+         prefix: bool = True, give_up: bool = False, hold: int = 0) -> "Tuned | Blocked":
     """Earliest timing along ``stations`` keeping ``distance`` [m] from every trajectory of ``others``.
 
     Parameters
@@ -277,6 +277,11 @@ def tune(stations: Stations, others: "Traffic | Sequence[np.ndarray]", distance:
         rest (:func:`_samples_to_rest`), or at once when another robot comes near the
         goal at ``max_samples`` or later (for callers that only want a timing: the Blocked then tells
         where the robot was at that sample, not how far it would get).
+    hold : int
+        Read the timing back with speeds held steady (:func:`_steady`, looking this many samples ahead)
+        instead of as fast as allowed at every sample: the same arrival, every state as feasible, but a
+        robot following a slower one holds about its speed rather than speeding up and braking at the
+        acceleration limit in turn. 0: as fast as allowed.
 
     The sweep also ends, with the Blocked it would end with at ``max_samples``, once no other robot
     moves or parks any more and the reachable states repeat (a robot waiting for ever).
@@ -381,7 +386,7 @@ def tune(stations: Stations, others: "Traffic | Sequence[np.ndarray]", distance:
         if top > best_i:
             best_i, best_k = top, k
         if top == n - 1 and k > goal_last and (reach[0] | reach[1]) & goal_bit:
-            idx = _read_back(history, k - k0, n, m, l0)
+            idx = _read_back(history, k - k0, n, m, l0, hold)
             idx = np.concatenate([_fast_profile(m, k0)[:k0], p0 + idx]) if k0 else idx
             xy = stations.xy[idx]
             yaw = stations.yaw[idx]
@@ -437,10 +442,11 @@ def _steps(m: int) -> tuple:
     return space["forward"], space["backward"], space["capped"]
 
 
-def _read_back(history: list, k_end: int, n: int, m: int, l0: int) -> np.ndarray:
+def _read_back(history: list, k_end: int, n: int, m: int, l0: int, hold: int = 0) -> np.ndarray:
     """Stations (k_end + 1,) of one sequence from station 0 at level ``l0`` to the goal at sample ``k_end``
     (samples counted from the history's start): as fast as allowed, so the robot drives up to where it
-    must give way and waits there (not at its start).
+    must give way and waits there (not at its start); with ``hold`` > 0 that sequence then evened out
+    (:func:`_steady`, looking ``hold`` samples ahead).
 
     ``history[k][l]`` is the reachable set of level ``l`` at sample k as an integer bit set (bit i:
     station i). A backward sweep keeps the reachable states from which the goal is still reached at
@@ -470,5 +476,33 @@ def _read_back(history: list, k_end: int, n: int, m: int, l0: int) -> np.ndarray
                 break
         else:  # pragma: no cover
             raise RuntimeError("velocity tuning read-back lost its path")
+        idx[k] = i
+    return _steady(alive, idx, n, m, l0, hold) if hold > 0 else idx
+
+
+def _steady(alive: list, fast: np.ndarray, n: int, m: int, l0: int, window: int) -> np.ndarray:
+    """Stations (K + 1,) from station 0 at level ``l0`` to the goal at sample K, through the states of ``alive``
+    (``alive[k][l]``: the int bit set of the stations from which, at level ``l`` at sample k, the goal is still
+    reached at K) like the fastest sequence ``fast`` (K + 1,), but with its speed held steady: at every sample
+    the level (one up, the same, one down) nearest the mean speed that would bring the robot to where ``fast``
+    is ``window`` samples later, the same level on a tie. Every state taken is alive, so the sequence is as
+    feasible as ``fast`` and arrives with it; a robot behind a slower one then keeps about its speed (two
+    neighbouring levels in turn) where ``fast`` catches it up at full acceleration and brakes again."""
+    k_end = len(fast) - 1
+    idx = np.empty(k_end + 1, dtype=int)
+    lv, i = l0, 0
+    idx[0] = 0
+    for k in range(1, k_end + 1):
+        here = alive[k]
+        ahead = min(k - 1 + window, k_end)
+        want = (int(fast[ahead]) - i) / (ahead - k + 1)
+        best = -1
+        for cand in (lv, lv + 1, lv - 1):  # (the same level first: kept on a tie)
+            if 0 <= cand <= m and i + cand < n and (here[cand] >> (i + cand)) & 1 and \
+                    (best < 0 or abs(cand - want) < abs(best - want) - 1e-9):
+                best = cand
+        if best < 0:  # pragma: no cover - a state alive at k - 1 leads into one alive at k
+            raise RuntimeError("velocity tuning read-back lost its path")
+        lv, i = best, i + best
         idx[k] = i
     return idx

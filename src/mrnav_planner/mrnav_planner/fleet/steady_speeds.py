@@ -1,0 +1,98 @@
+"""The fleet plan's speeds held steady: each slowed robot's timing read back evened out, the others fixed.
+
+Velocity tuning (:mod:`.velocity_tuning`) reads its timing back as fast as allowed at every sample:
+the robot drives up to where it must give way and waits there. Behind a slower robot that is a
+saw-tooth: it catches the slower one up at full acceleration, brakes, and catches it up again (a
+robot of 0.5 m/s behind one of 0.08 m/s in a corridor swung between 0.025 and 0.125 m/s every
+2.5 s for 90 s). So once the plan is made, every robot whose motion came from a tuning is tuned
+again along the same path against every other robot's final motion (kept fixed), no later than it
+arrives now, and read back steady (:func:`.velocity_tuning._steady`: the level nearest the mean
+speed that keeps up with the fastest timing a few seconds ahead). The new motion is kept only when it
+arrives no later, passes the exact separation check against every other robot and changes speed
+less in all (:func:`speed_variation`). No other robot moves, so the plan's makespan and sum of
+arrivals never grow (they shrink where the robot now gets through earlier).
+
+Plain numpy in, plain numpy out: no ROS. Times in samples of T, lengths in metres.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from mrnav_planner.fleet.coordination import Coordinator, Placed, clear_of
+from mrnav_planner.fleet.neighbourhood import fleet_cost
+from mrnav_planner.fleet.velocity_tuning import Tuned
+
+GAIN = 1e-6
+"""[m/s] a steadier motion is kept only when it changes speed by at least this much less in all."""
+
+
+@dataclass(frozen=True)
+class Result:
+    """What :func:`improve` did: the plan (``placed`` per robot index), robots ``tried`` and ``kept`` (whose
+    motions are steadier now), the fleet costs (makespan, sum of arrivals) [samples] ``before`` and ``after``,
+    and the plan's summed :func:`speed_variation` [m/s] ``variation_before`` and ``variation_after``."""
+
+    placed: list
+    tried: int
+    kept: int
+    before: tuple
+    after: tuple
+    variation_before: float
+    variation_after: float
+
+
+def speed_variation(xy: np.ndarray, dt: float) -> float:
+    """Total variation [m/s] of the speed along a motion ``xy`` (K, 2) [m] sampled every ``dt`` [s]: the sum of
+    the changes of speed from one sample to the next, speeding up and slowing down alike."""
+    v = np.hypot(*np.diff(np.asarray(xy, dtype=float), axis=0).T) / dt
+    return float(np.abs(np.diff(v)).sum())
+
+
+def improve(coord: Coordinator, placed: Sequence[Placed], window: int) -> Result:
+    """Each robot of the fleet plan ``placed`` whose motion is a tuned one (not its option's solo timing), in
+    robot order, tuned again steady against all the others (see the module docstring).
+
+    Parameters
+    ----------
+    coord : Coordinator
+        The fleet's coordinator (its station profiles and settings; a :class:`.TurningCoordinator` gives the new
+        motion its turns in place back).
+    placed : sequence of Placed
+        A complete fleet plan that keeps the robots apart, one per robot index.
+    window : int
+        Samples the steady read-back looks ahead (0: the plan is returned as given).
+
+    Returns
+    -------
+    Result; its plan is never worse than ``placed`` by makespan or by sum of arrivals.
+    """
+    placed = list(placed)
+    dt = coord.cfg.dt
+    start = fleet_cost(placed)
+    variation = [speed_variation(p.xy, dt) for p in placed]
+    was = sum(variation)
+    turns_of = getattr(coord, "turns_of", None)
+    tried = kept = 0
+    for i, p in enumerate(placed):
+        if window <= 0 or p.xy is p.option.solo_xy or variation[i] <= GAIN:
+            continue
+        tried += 1
+        arrival = len(p.xy) - 1
+        others = [q.xy for j, q in enumerate(placed) if j != i]
+        res = coord._tune(p.option, others, arrival, give_up=True, hold=window)
+        if not isinstance(res, Tuned):
+            continue  # (its motion keeps the exact distance, not always the tuning's margin as well)
+        xy, yaw, delayed = turns_of(i, res.xy, res.yaw) if turns_of is not None else (res.xy, res.yaw, 0)
+        if len(xy) - 1 > arrival or (delayed and not clear_of(xy, others, coord.cfg.distance)):
+            continue
+        steadier = speed_variation(xy, dt)
+        if steadier > variation[i] - GAIN:
+            continue
+        placed[i] = Placed(xy, yaw, p.option, res.waited + delayed, p.notes)
+        variation[i] = steadier
+        kept += 1
+    return Result(placed=placed, tried=tried, kept=kept, before=start, after=fleet_cost(placed),
+                  variation_before=was, variation_after=sum(variation))

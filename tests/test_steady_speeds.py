@@ -1,0 +1,110 @@
+"""Speeds held steady: the steady read-back of a velocity tuning, and the fleet plan's pass that uses it.
+
+A robot behind a slower one used to catch it up at full acceleration, brake and catch it up again; the
+steady read-back keeps about the slower robot's speed along the same feasible states, arriving with
+the fastest timing (fleet/velocity_tuning.py ``_steady``, fleet/steady_speeds.py).
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mrnav_sim.model.scenario import parse_scenario
+from mrnav_planner.config import PlannerConfig
+from mrnav_planner.fleet.coordination import first_conflict
+from mrnav_planner.fleet.steady_speeds import speed_variation
+from mrnav_planner.fleet.velocity_tuning import Stations, Tuned, levels_for, tune
+from mrnav_planner.path import smoothing
+from mrnav_planner.planner import plan
+
+DT = 0.1
+DISTANCE = 0.36  # [m] the sweep's distance (2 radii + clearance and a margin)
+
+
+def _limits_kept(res: Tuned, speed: float, accel: float) -> None:
+    v = np.hypot(*np.diff(res.xy, axis=0).T) / DT
+    assert v.max() <= speed * (1 + 1e-9)
+    assert np.abs(np.diff(v)).max() / DT <= accel * (1 + 1e-6)  # one speed level per sample
+
+
+def _follower():
+    """A 6 m straight path at 0.5 m/s, and a robot of 0.08 m/s on it 0.45 m ahead that drives on beyond its end."""
+    curve = smoothing.spline_curve(np.array([[0.5, 1.0], [3.5, 1.0], [6.5, 1.0]]))
+    t = np.arange(1200) * DT
+    leader = np.column_stack([0.95 + 0.08 * t, np.full_like(t, 1.0)])
+    return curve, leader
+
+
+def test_behind_a_slow_robot_the_steady_read_back_holds_its_speed_and_arrives_with_the_fastest():
+    curve, leader = _follower()
+    speed, accel = 0.5, 0.25
+    st = Stations(curve, speed, DT, levels_for(speed, DT, accel))
+    fast = tune(st, [leader], DISTANCE, 3000)
+    steady = tune(st, [leader], DISTANCE, 3000, hold=40)
+    assert isinstance(fast, Tuned) and isinstance(steady, Tuned)
+    assert steady.arrival == fast.arrival
+    assert np.allclose(steady.xy[0], curve.xy[0]) and np.allclose(steady.xy[-1], curve.xy[-1])
+    assert first_conflict(steady.xy, [leader], DISTANCE - 0.01) is None
+    _limits_kept(steady, speed, accel)
+    # the fastest timing swings round the leader's speed at the acceleration limit; the steady one keeps near it
+    assert speed_variation(steady.xy, DT) < 0.5 * speed_variation(fast.xy, DT)
+    v = np.hypot(*np.diff(steady.xy, axis=0).T) / DT
+    following = v[200:600]  # behind the leader, well after catching it up
+    assert following.max() - following.min() <= 2 * speed / st.levels + 1e-9  # two neighbouring levels at most
+    fv = np.hypot(*np.diff(fast.xy, axis=0).T) / DT
+    assert fv[200:600].max() - fv[200:600].min() > 2 * speed / st.levels + 1e-9
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_the_steady_read_back_arrives_with_the_fastest_among_crossing_robots(seed):
+    rng = np.random.default_rng(seed)
+    curve = smoothing.spline_curve(np.array([[0.3, 0.3], [2.0, 0.5], [3.0, 2.0]]))
+    others = []
+    for _ in range(3):
+        a, b = rng.uniform([0.0, 0.0], [3.5, 2.5]), rng.uniform([0.0, 0.0], [3.5, 2.5])
+        t = np.linspace(0.0, 1.0, int(np.hypot(*(b - a)) / 0.015) + 1)[:, None]
+        others.append(np.vstack([np.repeat(a[None], int(rng.integers(0, 100)), axis=0), a + t * (b - a)]))
+    st = Stations(curve, 0.15, DT, levels_for(0.15, DT, 0.25))
+    fast = tune(st, others, DISTANCE, 800)
+    for hold in (1, 10, 40):
+        steady = tune(st, others, DISTANCE, 800, hold=hold)
+        assert type(steady) is type(fast)
+        if isinstance(fast, Tuned):
+            assert steady.arrival == fast.arrival
+            assert first_conflict(steady.xy, others, DISTANCE - 0.01) is None
+            _limits_kept(steady, 0.15, 0.25)
+            assert np.allclose(steady.xy[-1], curve.xy[-1])
+
+
+def _mixed_speeds() -> dict:
+    """A robot of 0.5 m/s behind one of 0.08 m/s through a 0.6 m corridor, a third coming the other way."""
+    return {"name": "mixed-speeds", "workspace": {"xmin": 0.0, "ymin": 0.0, "xmax": 10.0, "ymax": 4.0},
+            "obstacles": [{"type": "rectangle", "min": [2.0, 0.0], "max": [8.0, 1.7]},
+                          {"type": "rectangle", "min": [2.0, 2.3], "max": [8.0, 4.0]}],
+            "robots": [{"name": "slow", "start": [1.5, 2.0], "goal": [9.5, 2.0], "nominal_speed": 0.08},
+                       {"name": "fast", "start": [0.5, 2.0], "goal": [9.0, 3.5], "nominal_speed": 0.5},
+                       {"name": "mid", "start": [9.5, 0.5], "goal": [0.5, 0.5], "nominal_speed": 0.3}]}
+
+
+def test_the_fleet_plan_holds_a_fast_robot_near_the_slow_ones_speed_and_never_arrives_later():
+    from test_fleet_coordination import check_fleet
+
+    scn = parse_scenario(_mixed_speeds())
+    off = plan(scn, config=PlannerConfig(steady_window=0.0))
+    on = plan(scn)
+    check_fleet(scn, on)
+    for a, b in zip(off.robots, on.robots):
+        assert b.reference.t[-1] <= a.reference.t[-1] + 1e-9, b.name
+    assert not any("speeds held steady" in n for n in off.notes)
+    assert any("speeds held steady along" in n for n in on.notes)
+    fast_off, fast_on = (np.column_stack([p.robots[1].reference.x, p.robots[1].reference.y]) for p in (off, on))
+    assert speed_variation(fast_on, DT) < 0.5 * speed_variation(fast_off, DT)
+    # the slow robot drives at its own speed alone: untouched
+    assert np.array_equal(off.robots[0].reference.xy, on.robots[0].reference.xy)
+
+
+def test_speed_variation_counts_speeding_up_and_slowing_down():
+    xy = np.column_stack([np.cumsum([0.0, 0.01, 0.02, 0.02, 0.0, 0.01]), np.zeros(6)])  # speeds 0.1 .2 .2 0 .1
+    assert speed_variation(xy, DT) == pytest.approx(0.1 + 0.0 + 0.2 + 0.1)
+    with pytest.raises(ValueError):
+        PlannerConfig(steady_window=-1.0)
