@@ -98,6 +98,11 @@ def test_a_wait_names_the_robot_it_gives_way_to():
     assert waited_for(b, [far, a], 0, wait, 0.35) == 1
     assert waited_for(b, [far], 0, wait, 0.35) is None
     assert waited_for(b, [a], wait, wait, 0.35) is None  # no wait to leave earlier
+    # a wait 2.5 s longer than A needs: leaving 1 s earlier meets nobody, earlier still it meets A
+    late = b_leaving_at(wait + 25)
+    assert first_conflict(np.vstack([late[:wait + 25 - 10 + 1], late[wait + 26:]]), [a], 0.35) is None
+    assert waited_for(late, [far, a], 0, wait + 25, 0.35) == 1
+    assert waited_for(late, [far], 0, wait + 25, 0.35) is None
 
 
 def test_the_fleet_figures_labels_say_whom_a_robot_waits_for(tmp_path, monkeypatch):

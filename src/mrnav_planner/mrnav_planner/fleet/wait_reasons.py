@@ -41,18 +41,22 @@ def stops(xy: np.ndarray, dt: float, min_wait: float = 0.5) -> list:
 def waited_for(xy: np.ndarray, others: Sequence[np.ndarray], start: int, end: int, distance: float,
                lead: int = 10) -> Optional[int]:
     """Index into ``others`` of the robot that the robot of ``xy`` (K, 2) [m] waits for at samples ``start`` ..
-    ``end`` (it stands still there), or None when leaving ``lead`` samples earlier (at most the whole wait)
-    meets nobody.
+    ``end`` (it stands still there), or None when leaving even at the wait's start meets nobody.
+
+    It leaves ``lead`` samples earlier first, then twice, four times as early and so on, up to the whole wait:
+    the first robot met names the reason (a wait can end a little later than its reason alone needs: the
+    tuning keeps a margin above ``distance``, and a speed held steady leaves as late as its timing allows).
 
     ``others``: the other robots' motions (each (K_j, 2) [m], sampled every T from t = 0, parked at its end);
     ``distance`` [m]: the required centre distance (2 radii + clearance).
     """
-    lead = min(int(lead), end - start)
-    if lead <= 0:
-        return None
-    earlier = np.vstack([xy[:end - lead + 1], xy[end + 1:]])
-    k = first_conflict(earlier, others, distance)
-    if k is None:
-        return None
-    hits = [j for j, o in enumerate(others) if first_conflict(earlier, [o], distance) == k]
-    return hits[0] if hits else None
+    whole = end - start
+    lead = min(max(int(lead), 1), whole)
+    while lead > 0:
+        earlier = np.vstack([xy[:end - lead + 1], xy[end + 1:]])
+        k = first_conflict(earlier, others, distance)
+        if k is not None:
+            hits = [j for j, o in enumerate(others) if first_conflict(earlier, [o], distance) == k]
+            return hits[0] if hits else None
+        lead = 0 if lead == whole else min(2 * lead, whole)
+    return None
