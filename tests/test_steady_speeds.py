@@ -108,3 +108,21 @@ def test_speed_variation_counts_speeding_up_and_slowing_down():
     assert speed_variation(xy, DT) == pytest.approx(0.1 + 0.0 + 0.2 + 0.1)
     with pytest.raises(ValueError):
         PlannerConfig(steady_window=-1.0)
+
+
+def test_a_robot_sent_behind_a_slower_one_at_run_time_holds_its_speed_too():
+    from mrnav_planner.live.fleet_table import FleetTable, Track
+    from mrnav_planner.live.replan import LivePlanner
+
+    doc = _mixed_speeds()
+    doc["robots"] = doc["robots"][:1] + [dict(doc["robots"][1], goal=[0.5, 3.5])]  # fast first drives off north
+    scn = parse_scenario(doc)
+    p = plan(scn)
+    table = FleetTable({r.name: Track(r.reference.t, r.reference.xy) for r in p.robots})
+    got = {w: LivePlanner(scn, PlannerConfig(steady_window=w), seed=0).replan(table, "fast", (9.0, 3.5), 1.0)
+           for w in (0.0, 4.0)}
+    assert got[4.0].arrival_s <= got[0.0].arrival_s + 1e-9
+    after = [g.track.xy[g.track.t >= 1.0 - 1e-9] for g in (got[0.0], got[4.0])]
+    assert speed_variation(after[1], DT) < 0.5 * speed_variation(after[0], DT)
+    others = FleetTable(dict(table.tracks)).trajectories("fast", 1.0, DT, 5000)[1]
+    assert first_conflict(after[1], others, 2 * scn.robot.radius + scn.clearance) is None

@@ -17,7 +17,7 @@ Plain numpy in, plain numpy out: no ROS. Times in samples of T, lengths in metre
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Sequence
+from typing import Optional, Sequence
 
 import numpy as np
 
@@ -51,9 +51,33 @@ def speed_variation(xy: np.ndarray, dt: float) -> float:
     return float(np.abs(np.diff(v)).sum())
 
 
+def steadier(coord: Coordinator, i: int, placed: Placed, others: Sequence[np.ndarray], window: int) -> Optional[Placed]:
+    """Robot ``i``'s motion ``placed`` (a tuned one) tuned again along its path against ``others`` (each (K_j, 2) [m]
+    from t = 0, parked at its end) and read back steady, looking ``window`` samples ahead; None unless that
+    arrives no later, keeps ``coord.cfg.distance`` from every other robot (exact) and changes speed less in all
+    (:func:`speed_variation`, by ``GAIN`` at least). A :class:`.TurningCoordinator` gives it its turns in place back."""
+    if window <= 0 or placed.xy is placed.option.solo_xy:
+        return None
+    dt = coord.cfg.dt
+    was = speed_variation(placed.xy, dt)
+    if was <= GAIN:
+        return None
+    arrival = len(placed.xy) - 1
+    res = coord._tune(placed.option, list(others), arrival, give_up=True, hold=window)
+    if not isinstance(res, Tuned):
+        return None  # (its motion keeps the exact distance, not always the tuning's margin as well)
+    turns_of = getattr(coord, "turns_of", None)
+    xy, yaw, delayed = turns_of(i, res.xy, res.yaw) if turns_of is not None else (res.xy, res.yaw, 0)
+    if len(xy) - 1 > arrival or (delayed and not clear_of(xy, others, coord.cfg.distance)):
+        return None
+    if speed_variation(xy, dt) > was - GAIN:
+        return None
+    return Placed(xy, yaw, placed.option, res.waited + delayed, placed.notes)
+
+
 def improve(coord: Coordinator, placed: Sequence[Placed], window: int) -> Result:
     """Each robot of the fleet plan ``placed`` whose motion is a tuned one (not its option's solo timing), in
-    robot order, tuned again steady against all the others (see the module docstring).
+    robot order, made :func:`steadier` against all the others (see the module docstring).
 
     Parameters
     ----------
@@ -72,27 +96,15 @@ def improve(coord: Coordinator, placed: Sequence[Placed], window: int) -> Result
     placed = list(placed)
     dt = coord.cfg.dt
     start = fleet_cost(placed)
-    variation = [speed_variation(p.xy, dt) for p in placed]
-    was = sum(variation)
-    turns_of = getattr(coord, "turns_of", None)
+    was = sum(speed_variation(p.xy, dt) for p in placed)
     tried = kept = 0
     for i, p in enumerate(placed):
-        if window <= 0 or p.xy is p.option.solo_xy or variation[i] <= GAIN:
+        if window <= 0 or p.xy is p.option.solo_xy or speed_variation(p.xy, dt) <= GAIN:
             continue
         tried += 1
-        arrival = len(p.xy) - 1
-        others = [q.xy for j, q in enumerate(placed) if j != i]
-        res = coord._tune(p.option, others, arrival, give_up=True, hold=window)
-        if not isinstance(res, Tuned):
-            continue  # (its motion keeps the exact distance, not always the tuning's margin as well)
-        xy, yaw, delayed = turns_of(i, res.xy, res.yaw) if turns_of is not None else (res.xy, res.yaw, 0)
-        if len(xy) - 1 > arrival or (delayed and not clear_of(xy, others, coord.cfg.distance)):
-            continue
-        steadier = speed_variation(xy, dt)
-        if steadier > variation[i] - GAIN:
-            continue
-        placed[i] = Placed(xy, yaw, p.option, res.waited + delayed, p.notes)
-        variation[i] = steadier
-        kept += 1
+        got = steadier(coord, i, p, [q.xy for j, q in enumerate(placed) if j != i], window)
+        if got is not None:
+            placed[i] = got
+            kept += 1
     return Result(placed=placed, tried=tried, kept=kept, before=start, after=fleet_cost(placed),
-                  variation_before=was, variation_after=sum(variation))
+                  variation_before=was, variation_after=sum(speed_variation(p.xy, dt) for p in placed))

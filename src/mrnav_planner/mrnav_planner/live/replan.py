@@ -41,6 +41,7 @@ from mrnav_sim.model.scenario import RobotTask, Scenario
 from mrnav_planner.config import PlannerConfig
 from mrnav_planner.errors import PlanningError
 from mrnav_planner.fleet import coordination
+from mrnav_planner.fleet import steady_speeds
 from mrnav_planner.path.clearance import SafeModel, exact_clearance
 from mrnav_planner.fleet.coordinator_setup import (TurningCoordinator, as_option, coordination_settings, detour_builder,
                                                    smoother, tuned_with_turns)
@@ -275,6 +276,8 @@ class LivePlanner:
         others = others_at(t1, horizon)
         goals = np.array([o[-1] for o in others]) if others else np.zeros((0, 2))
         placed = coord.place(0, others, goals)
+        if isinstance(placed, coordination.Placed):  # behind a slower robot: about its speed, not catch up and brake
+            placed = steady_speeds.steadier(coord, 0, placed, others, int(round(cfg.steady_window / dt))) or placed
         if not isinstance(placed, coordination.Placed):
             # the restored start turn may delay the tuned motion into another robot: the turn first, then the
             # motion placed against the others from the turn's end on. Never without the turn: a robot that
