@@ -16,7 +16,8 @@ from conftest import REPO
 # The benchmark commands the README and docs/benchmarks/ name (the other bench/ files are their helpers).
 COMMANDS = ("sim_step.py", "tracking.py", "graph.py", "planning.py", "fleet.py", "fleet_speed.py",
             "fleet_same_plans.py", "kernel_replay.py", "lns_cost.py", "dds_floor.py", "split_datagrams.py",
-            "bag_rows.py", "long_mission.py", "controller_step.py", "fleet_scenes.py", "map_blocks.py")
+            "bag_rows.py", "long_mission.py", "controller_step.py", "fleet_scenes.py", "map_blocks.py",
+            "steady_speeds.py")
 
 
 @pytest.mark.parametrize("script", COMMANDS)

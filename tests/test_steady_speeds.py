@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import yaml
 
 from mrnav_sim.model.scenario import parse_scenario
 from mrnav_planner.config import PlannerConfig
@@ -16,6 +17,8 @@ from mrnav_planner.fleet.steady_speeds import speed_variation
 from mrnav_planner.fleet.velocity_tuning import Stations, Tuned, levels_for, tune
 from mrnav_planner.path import smoothing
 from mrnav_planner.planner import plan
+
+from conftest import CONFIG
 
 DT = 0.1
 DISTANCE = 0.36  # [m] the sweep's distance (2 radii + clearance and a margin)
@@ -78,12 +81,7 @@ def test_the_steady_read_back_arrives_with_the_fastest_among_crossing_robots(see
 
 def _mixed_speeds() -> dict:
     """A robot of 0.5 m/s behind one of 0.08 m/s through a 0.6 m corridor, a third coming the other way."""
-    return {"name": "mixed-speeds", "workspace": {"xmin": 0.0, "ymin": 0.0, "xmax": 10.0, "ymax": 4.0},
-            "obstacles": [{"type": "rectangle", "min": [2.0, 0.0], "max": [8.0, 1.7]},
-                          {"type": "rectangle", "min": [2.0, 2.3], "max": [8.0, 4.0]}],
-            "robots": [{"name": "slow", "start": [1.5, 2.0], "goal": [9.5, 2.0], "nominal_speed": 0.08},
-                       {"name": "fast", "start": [0.5, 2.0], "goal": [9.0, 3.5], "nominal_speed": 0.5},
-                       {"name": "mid", "start": [9.5, 0.5], "goal": [0.5, 0.5], "nominal_speed": 0.3}]}
+    return yaml.safe_load((CONFIG / "mixed_speeds.yaml").read_text())
 
 
 def test_the_fleet_plan_holds_a_fast_robot_near_the_slow_ones_speed_and_never_arrives_later():

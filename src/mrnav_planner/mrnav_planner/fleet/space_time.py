@@ -325,8 +325,8 @@ def _finish(coord: coordination.Coordinator, placed: list, notes: list, cfg: Pla
     if not got.kept:
         return placed, notes
     dt = coord.cfg.dt
-    shorter = f"; makespan {got.before[0] * dt:.1f} -> {got.after[0] * dt:.1f} s, sum of arrivals " \
-              f"{got.before[1] * dt:.1f} -> {got.after[1] * dt:.1f} s" if got.after != got.before else ""
+    shorter = "".join(f"; {what} {a * dt:.1f} -> {b * dt:.1f} s" for what, a, b in
+                      zip(("makespan", "sum of arrivals"), got.before, got.after) if a != b)
     return got.placed, list(notes) + [
         f"speeds held steady along {got.kept} of {got.tried} slowed robots' paths (the others' motions fixed): the "
         f"fleet's speed changes {got.variation_before:.1f} -> {got.variation_after:.1f} m/s in all{shorter}"]
