@@ -1,15 +1,17 @@
-"""Speeds held steady: each scene planned with the steady pass off (``steady_window: 0``) and on, side by side.
+"""The last re-timing: each scene planned with it off (``retime_sweeps: 0``) and on (the default), side by side.
 
 Run: ``.venv/bin/python bench/steady_speeds.py [--rooms 10:1 25:1 25:3 50:1] [--no-config]``
 
 For each scene (the shipped ``config/mixed_speeds.yaml``, a robot of 0.5 m/s behind one of 0.08 m/s
 through a corridor, ``config/dense_room.yaml`` and ``config/warehouse_aisles.yaml``, and the seeded rooms of
 ``bench/fleet_scenes.py``) the planner runs twice in this process, the same scenario and seed, once
-with ``steady_window: 0`` and once with the default, and this prints the planned makespan and sum of
-arrivals [s], the fleet's speed changes in all (the sum over robots of
+with ``retime_sweeps: 0`` (no slowed robot re-timed against the others' final motions) and once with
+the default (re-timed, speeds held steady), and this prints the planned makespan and sum of arrivals
+[s], the fleet's speed changes in all (the sum over robots of
 :func:`mrnav_planner.fleet.steady_speeds.speed_variation` [m/s]), the largest acceleration of any
-reference [m/s^2], the robots the pass made steadier and the planning wall time. The pass keeps a new
-motion only when it arrives no later, so neither cost may grow (the script exits 1 if one does). The
+reference [m/s^2], the re-timings kept (and of them those arriving earlier) and the planning wall
+time. The pass keeps a new motion only when it arrives no later, so neither cost may grow (the script
+exits 1 if one does). The
 machine is shared: the load average is printed at the start and the end; compare the two columns of one
 run, not seconds across runs.
 """
@@ -43,12 +45,12 @@ def figures(scn, p) -> dict:
     acc = max(float(np.abs(np.diff(np.hypot(*np.diff(m, axis=0).T))).max(initial=0.0)) for m in xy) / dt ** 2
     return {"makespan": max(r.reference.t[-1] for r in p.robots), "sum": sum(r.reference.t[-1] for r in p.robots),
             "changes": sum(speed_variation(m, dt) for m in xy), "acc": acc,
-            "kept": next((n.split(" along ")[1].split(" slowed")[0] for n in p.notes if n.startswith("speeds held steady")),
-                         "0")}
+            "kept": next((n.split(" re-timings")[0] + ", " + n.split(" kept, ")[1].split(" arriving")[0] + " earlier"
+                          for n in p.notes if " re-timings of slowed robots " in n), "0")}
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description="Speeds held steady: every scene planned with steady_window 0 and with the "
+    ap = argparse.ArgumentParser(description="The last re-timing: every scene planned with retime_sweeps 0 and with the "
                                              "default, side by side (see the module docstring).")
     ap.add_argument("--rooms", nargs="*", default=["10:1", "25:1", "25:3", "50:1"], metavar="ROBOTS:SEED",
                     help="seeded rooms of bench/fleet_scenes.py (default: 10:1 25:1 25:3 50:1)")
@@ -63,13 +65,13 @@ def main(argv=None) -> int:
     scenes += [(f"room {n}, seed {s}", parse_scenario(fleet_scenes.room(n, 5 + (s * 5) % 11, s))) for n, s in rooms]
     print(f"load average at start: {os.getloadavg()[0]:.1f}", flush=True)
     print("| scene | robots | makespan [s] off / on | sum of arrivals [s] off / on | speed changes [m/s] off / on "
-          "| largest acceleration [m/s^2] off / on | made steadier | planning [s] off / on |")
+          "| largest acceleration [m/s^2] off / on | re-timings kept | planning [s] off / on |")
     print("|---|---|---|---|---|---|---|---|")
     grew = False
     default = PlannerConfig()
     for name, scn in scenes:
         got, secs = [], []
-        for cfg in (PlannerConfig(steady_window=0.0), default):
+        for cfg in (PlannerConfig(retime_sweeps=0), default):
             t0 = time.perf_counter()
             p = plan(scn, config=cfg)
             secs.append(time.perf_counter() - t0)
@@ -81,7 +83,7 @@ def main(argv=None) -> int:
               f"{on['kept']} | {secs[0]:.2f} / {secs[1]:.2f} |", flush=True)
     print(f"load average at end: {os.getloadavg()[0]:.1f}")
     if grew:
-        print("error: a cost grew with the steady pass", file=sys.stderr)
+        print("error: a cost grew with the re-timing", file=sys.stderr)
     return 1 if grew else 0
 
 

@@ -1,8 +1,10 @@
-"""Speeds held steady: the steady read-back of a velocity tuning, and the fleet plan's pass that uses it.
+"""Speeds held steady: the steady read-back of a velocity tuning, and the fleet plan's last re-timing that uses it.
 
 A robot behind a slower one used to catch it up at full acceleration, brake and catch it up again; the
 steady read-back keeps about the slower robot's speed along the same feasible states, arriving with
-the fastest timing (fleet/velocity_tuning.py ``_steady``, fleet/steady_speeds.py).
+the fastest timing (fleet/velocity_tuning.py ``_steady``). Once the plan is made, every slowed robot is
+re-timed against the others' final motions (fleet/steady_speeds.py): earlier where a wait outlived its
+reason, steadier where it arrives as early.
 """
 from __future__ import annotations
 
@@ -12,7 +14,8 @@ import yaml
 
 from mrnav_sim.model.scenario import parse_scenario
 from mrnav_planner.config import PlannerConfig
-from mrnav_planner.fleet.coordination import first_conflict
+from mrnav_planner.fleet import steady_speeds
+from mrnav_planner.fleet.coordination import Placed, first_conflict
 from mrnav_planner.fleet.steady_speeds import speed_variation
 from mrnav_planner.fleet.velocity_tuning import Stations, Tuned, levels_for, tune
 from mrnav_planner.path import smoothing
@@ -84,17 +87,57 @@ def _mixed_speeds() -> dict:
     return yaml.safe_load((CONFIG / "mixed_speeds.yaml").read_text())
 
 
+@pytest.mark.parametrize("seed", [1, 2, 3, 5])
+def test_the_retiming_never_returns_a_worse_plan_and_keeps_every_pair_apart(seed):
+    from mrnav_planner.fleet import neighbourhood
+    from test_neighbourhood import _coordinator, _room, _separated_pairwise
+
+    first = _room(seed, 10)
+    coord = _coordinator(first)
+    placed, _order, _ = coord.run(list(range(len(first))))
+    res = steady_speeds.improve(coord, placed, 40)
+    assert res.before == neighbourhood.fleet_cost(placed) and res.after == neighbourhood.fleet_cost(res.placed)
+    assert res.after[0] <= res.before[0] and res.after[1] <= res.before[1], "a worse plan was returned"
+    assert res.variation_after <= res.variation_before + 1e-9
+    assert _separated_pairwise(res.placed)
+    for p, q, o in zip(res.placed, placed, first):
+        assert np.allclose(p.xy[0], o.solo_xy[0]) and np.allclose(p.xy[-1], o.solo_xy[-1])
+        assert len(p.xy) <= len(q.xy)
+        if q.xy is q.option.solo_xy:
+            assert p is q  # a robot at its option's own timing is not re-timed
+    assert steady_speeds.improve(coord, placed, 40, sweeps=0).kept == 0
+
+
+def test_a_wait_that_outlived_its_reason_is_cut_by_the_retiming():
+    # Robot 1 stands 3 s mid-path (as when the robot it waited for was placed again elsewhere): re-timed along the
+    # same path against the others' final motions it drives on at once and arrives about 3 s earlier.
+    from test_neighbourhood import _coordinator, _room, _separated_pairwise
+
+    first = _room(4, 3)
+    coord = _coordinator(first)
+    placed, _order, _ = coord.run([0, 1, 2])
+    xy, yaw, k = placed[1].xy, placed[1].yaw, len(placed[1].xy) // 2
+    waiting = Placed(np.vstack([xy[:k], np.repeat(xy[k:k + 1], 30, axis=0), xy[k:]]),
+                     np.concatenate([yaw[:k], np.repeat(yaw[k:k + 1], 30), yaw[k:]]), placed[1].option, 30)
+    plan_ = [placed[0], waiting, placed[2]]
+    assert _separated_pairwise(plan_)
+    res = steady_speeds.improve(coord, plan_, 40)
+    assert res.earlier >= 1 and res.after[1] <= res.before[1] - 25
+    assert len(res.placed[1].xy) <= len(waiting.xy) - 25
+    assert _separated_pairwise(res.placed)
+
+
 def test_the_fleet_plan_holds_a_fast_robot_near_the_slow_ones_speed_and_never_arrives_later():
     from test_fleet_coordination import check_fleet
 
     scn = parse_scenario(_mixed_speeds())
-    off = plan(scn, config=PlannerConfig(steady_window=0.0))
+    off = plan(scn, config=PlannerConfig(retime_sweeps=0))
     on = plan(scn)
     check_fleet(scn, on)
     for a, b in zip(off.robots, on.robots):
         assert b.reference.t[-1] <= a.reference.t[-1] + 1e-9, b.name
-    assert not any("speeds held steady" in n for n in off.notes)
-    assert any("speeds held steady along" in n for n in on.notes)
+    assert not any("re-timings" in n for n in off.notes)
+    assert any("re-timings of slowed robots" in n and "speeds read back steady" in n for n in on.notes)
     fast_off, fast_on = (np.column_stack([p.robots[1].reference.x, p.robots[1].reference.y]) for p in (off, on))
     assert speed_variation(fast_on, DT) < 0.5 * speed_variation(fast_off, DT)
     # the slow robot drives at its own speed alone: untouched
@@ -106,6 +149,8 @@ def test_speed_variation_counts_speeding_up_and_slowing_down():
     assert speed_variation(xy, DT) == pytest.approx(0.1 + 0.0 + 0.2 + 0.1)
     with pytest.raises(ValueError):
         PlannerConfig(steady_window=-1.0)
+    with pytest.raises(ValueError):
+        PlannerConfig(retime_sweeps=-1)
 
 
 def test_a_robot_sent_behind_a_slower_one_at_run_time_holds_its_speed_too():

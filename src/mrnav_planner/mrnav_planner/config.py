@@ -94,11 +94,15 @@ class PlannerConfig:
         "robot that arrives after its solo duration placed again alone against all the others' final motions, "
         "the latest first (quarter-orbit detour legs searched for one more than search_late late), kept only when "
         "neither the makespan nor the sum of arrivals grows and one shrinks; 0: none"))
+    retime_sweeps: int = field(default=2, metadata=param(
+        "space_time: once the plan is made, every slowed robot, the latest arrival first, is tuned again along its "
+        "path against the others' final motions (fleet/steady_speeds.py) and kept when it arrives earlier, or as "
+        "early with its speed held steadier (steady_window); another sweep follows one in which a robot arrived "
+        "earlier, up to this many; 0: none"))
     steady_window: float = field(default=4.0, metadata=param(
-        "space_time: once the plan is made, every slowed robot is tuned again along its path against the others' "
-        "final motions, its speed read back steady by looking this far ahead (fleet/steady_speeds.py): behind a "
-        "slower robot it holds about that robot's speed instead of speeding up and braking in turn; kept only when "
-        "it arrives no later and changes speed less; 0: off", "s"))
+        "space_time: a re-timed robot's speed (retime_sweeps, and a robot re-planned at run time) is read back "
+        "steady, looking this far ahead: behind a slower robot it holds about that robot's speed instead of speeding "
+        "up and braking in turn; 0: as fast as allowed at every sample", "s"))
     search_late: float = field(default=10.0, metadata=param(
         "space_time: a fleet that cannot be placed is placed again, with quarter-orbit detour legs searched for "
         "every robot whose best timing arrives more than this after the earliest it could (otherwise only for a "
@@ -163,7 +167,7 @@ class PlannerConfig:
         if not isinstance(self.order_rounds, int) or isinstance(self.order_rounds, bool) or self.order_rounds < 0:
             raise ValueError(f"parameter 'order_rounds' must be an integer >= 0, got {self.order_rounds!r}")
         for name, low in (("neighbourhood_rounds", 0), ("neighbourhood_size", 1), ("neighbourhood_patience", 0),
-                          ("one_by_one_rounds", 0)):
+                          ("one_by_one_rounds", 0), ("retime_sweeps", 0)):
             value = getattr(self, name)
             if not isinstance(value, int) or isinstance(value, bool) or value < low:
                 raise ValueError(f"parameter {name!r} must be an integer >= {low}, got {value!r}")

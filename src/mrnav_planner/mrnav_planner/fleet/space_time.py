@@ -315,21 +315,22 @@ def _kept_right_attempt(cfg: PlannerConfig, first: list, settings: coordination.
 
 
 def _finish(coord: coordination.Coordinator, placed: list, notes: list, cfg: PlannerConfig) -> tuple:
-    """The fleet plan ``placed`` after the last pass (:func:`_one_by_one`) and with its speeds held steady
-    (:func:`.steady_speeds.improve`, looking ``cfg.steady_window`` [s] ahead); returns (placed, notes)."""
+    """The fleet plan ``placed`` after the last pass (:func:`_one_by_one`) and its slowed robots re-timed against the
+    others' final motions, speeds held steady (:func:`.steady_speeds.improve`, ``cfg.retime_sweeps`` sweeps, looking
+    ``cfg.steady_window`` [s] ahead); returns (placed, notes)."""
     placed, notes = _one_by_one(coord, placed, notes, cfg)
-    window = int(round(cfg.steady_window / coord.cfg.dt))
-    if window <= 0:
-        return placed, notes
-    got = steady_speeds.improve(coord, placed, window)
-    if not got.kept:
+    if not cfg.retime_sweeps:
         return placed, notes
     dt = coord.cfg.dt
-    shorter = "".join(f"; {what} {a * dt:.1f} -> {b * dt:.1f} s" for what, a, b in
+    got = steady_speeds.improve(coord, placed, int(round(cfg.steady_window / dt)), cfg.retime_sweeps)
+    if not got.kept:
+        return placed, notes
+    changed = "".join(f"; {what} {a * dt:.1f} -> {b * dt:.1f} s" for what, a, b in
                       zip(("makespan", "sum of arrivals"), got.before, got.after) if a != b)
     return got.placed, list(notes) + [
-        f"speeds held steady along {got.kept} of {got.tried} slowed robots' paths (the others' motions fixed): the "
-        f"fleet's speed changes {got.variation_before:.1f} -> {got.variation_after:.1f} m/s in all{shorter}"]
+        f"{got.kept} of {got.tried} re-timings of slowed robots against the others' final motions (the latest first) "
+        f"kept, {got.earlier} arriving earlier (speeds read back steady): the fleet's speed changes "
+        f"{got.variation_before:.1f} -> {got.variation_after:.1f} m/s in all{changed}"]
 
 
 def _one_by_one(coord: coordination.Coordinator, placed: list, notes: list, cfg: PlannerConfig) -> tuple:

@@ -276,7 +276,8 @@ class LivePlanner:
         others = others_at(t1, horizon)
         goals = np.array([o[-1] for o in others]) if others else np.zeros((0, 2))
         placed = coord.place(0, others, goals)
-        if isinstance(placed, coordination.Placed):  # behind a slower robot: about its speed, not catch up and brake
+        if isinstance(placed, coordination.Placed) and cfg.steady_window > 0:  # behind a slower robot: about its
+            # speed, not catching it up and braking in turn
             placed = steady_speeds.steadier(coord, 0, placed, others, int(round(cfg.steady_window / dt))) or placed
         if not isinstance(placed, coordination.Placed):
             # the restored start turn may delay the tuned motion into another robot: the turn first, then the
