@@ -211,10 +211,9 @@ def _earliest_arrival(st, others, distance, horizon):
     return None
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2])  # seed 0: the start is cut off for ever (no timing)
-def test_velocity_tuning_arrives_when_a_plain_boolean_search_first_can(seed):
-    # The bit-set sweep (levels written out, intervals as int masks) against the same search on boolean
-    # arrays: the same earliest arrival, and a timing that only uses free stations, one level at a time.
+def random_crossers(seed: int) -> tuple:
+    """A short curved path and three robots crossing its area on straight lines, each after a random wait (seeded):
+    (curve, [(K_j, 2) trajectories every T])."""
     rng = np.random.default_rng(seed)
     curve = smoothing.spline_curve(np.array([[0.3, 0.3], [2.0, 0.5], [3.0, 2.0]]))
     others = []
@@ -222,6 +221,14 @@ def test_velocity_tuning_arrives_when_a_plain_boolean_search_first_can(seed):
         a, b = rng.uniform([0.0, 0.0], [3.5, 2.5]), rng.uniform([0.0, 0.0], [3.5, 2.5])
         t = np.linspace(0.0, 1.0, int(np.hypot(*(b - a)) / 0.015) + 1)[:, None]
         others.append(np.vstack([np.repeat(a[None], int(rng.integers(0, 100)), axis=0), a + t * (b - a)]))
+    return curve, others
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])  # seed 0: the start is cut off for ever (no timing)
+def test_velocity_tuning_arrives_when_a_plain_boolean_search_first_can(seed):
+    # The bit-set sweep (levels written out, intervals as int masks) against the same search on boolean
+    # arrays: the same earliest arrival, and a timing that only uses free stations, one level at a time.
+    curve, others = random_crossers(seed)
     others.append(np.repeat(curve.xy[-1:] + [0.0, 0.5], 2, axis=0))  # parked beside the goal
     st = Stations(curve, 0.15, DT, levels_for(0.15, DT, 0.25))
     res = tune(st, others, 0.36, 800, prefix=False)

@@ -63,13 +63,9 @@ def test_behind_a_slow_robot_the_steady_read_back_holds_its_speed_and_arrives_wi
 
 @pytest.mark.parametrize("seed", [0, 1, 2, 3])
 def test_the_steady_read_back_arrives_with_the_fastest_among_crossing_robots(seed):
-    rng = np.random.default_rng(seed)
-    curve = smoothing.spline_curve(np.array([[0.3, 0.3], [2.0, 0.5], [3.0, 2.0]]))
-    others = []
-    for _ in range(3):
-        a, b = rng.uniform([0.0, 0.0], [3.5, 2.5]), rng.uniform([0.0, 0.0], [3.5, 2.5])
-        t = np.linspace(0.0, 1.0, int(np.hypot(*(b - a)) / 0.015) + 1)[:, None]
-        others.append(np.vstack([np.repeat(a[None], int(rng.integers(0, 100)), axis=0), a + t * (b - a)]))
+    from test_fleet_coordination import random_crossers
+
+    curve, others = random_crossers(seed)
     st = Stations(curve, 0.15, DT, levels_for(0.15, DT, 0.25))
     fast = tune(st, others, DISTANCE, 800)
     for hold in (1, 10, 40):
