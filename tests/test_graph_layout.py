@@ -93,3 +93,13 @@ def test_parts_and_modes_parse():
     assert args.only == ("planner", "sim") and args.discovery == "subnet" and args.compose == "all"
     args = parse_args(["--only", "controllers", "--robots", "robot1, robot3", "--domain-id", "7"])
     assert args.robots == ("robot1", "robot3")
+
+
+def test_the_scenario_may_be_the_first_argument(capsys):
+    dense = CONFIG / "dense_room.yaml"
+    assert parse_args([str(dense), "--domain-id", "7"]).scenario == dense
+    assert parse_args(["--scenario", str(dense)]).scenario == dense
+    assert parse_args([]).scenario == CONFIG / "paper_three_robots.yaml"  # the default, with neither
+    with pytest.raises(SystemExit) as exc:
+        parse_args([str(dense), "--scenario", str(CONFIG / "swap_two_robots.yaml")])
+    assert exc.value.code == 2 and "two scenarios given" in capsys.readouterr().err

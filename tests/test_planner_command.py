@@ -238,3 +238,18 @@ def test_every_bad_planner_parameter_is_named_at_once(tmp_path):
         planner_config(str(bad))
     text = str(info.value)
     assert str(bad) in text and "turn_treshold" in text and "'smoothing'" in text and "'max_acceleration'" in text
+
+
+def test_the_scenario_may_be_the_first_argument(tmp_path, capsys):
+    """``plan config/x.yaml --out p.json`` reads as ``--scenario``; none, or two different ones, is a usage error."""
+    scenario = str(CONFIG / "swap_two_robots.yaml")
+    out = tmp_path / "p.json"
+    assert main([scenario, "--out", str(out)]) == 0
+    assert json.loads(out.read_text())["scenario"] == "swap-two-robots"
+    assert main([scenario, "--scenario", scenario, "--out", str(tmp_path / "q.json")]) == 0  # the same file twice
+    for argv, says in (([scenario, "--scenario", str(CONFIG / "dense_room.yaml")], "two scenarios given"),
+                       ([], "a scenario YAML file is needed")):
+        with pytest.raises(SystemExit) as exc:
+            main(argv + ["--out", str(tmp_path / "r.json")])
+        assert exc.value.code == 2 and says in capsys.readouterr().err
+    assert not (tmp_path / "r.json").exists()

@@ -19,6 +19,7 @@ import sys
 from pathlib import Path
 
 from mrnav_sim.launch.output_dir import FIGURE_SUFFIXES, OutputError, check_output_files, remove_new_folders
+from mrnav_sim.launch.scenario_arg import add_scenario_args, resolve_scenario
 from mrnav_sim.model.scenario import ScenarioError, load_scenario
 
 from .config import PlannerConfig
@@ -96,7 +97,7 @@ def planner_config(path: str | None, solo_workers: int | None = None) -> Planner
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m mrnav_planner.plan",
                                      description="Plan every robot of a scenario with QOPSO.")
-    parser.add_argument("--scenario", required=True, help="scenario YAML file")
+    add_scenario_args(parser, "scenario YAML file")
     parser.add_argument("--out", required=True, help="output JSON file")
     parser.add_argument("--seed", type=_seed, default=0, help="random seed of PSO, >= 0 (default 0)")
     parser.add_argument("--plot", default=None, help="write Fig. 7a/7b style figure (PNG) here")
@@ -110,6 +111,7 @@ def main(argv: list[str] | None = None) -> int:
                         help="planner parameters (e.g. config/planner.yaml: smoothing, coordination, the search's "
                              "counts); the rest keep their defaults")
     args = parser.parse_args(argv)
+    resolve_scenario(parser, args)
     try:
         config = planner_config(args.params, args.solo_workers)
     except ValueError as exc:

@@ -44,6 +44,7 @@ from datetime import datetime
 from pathlib import Path
 from typing import Optional
 
+from mrnav_sim.launch.scenario_arg import add_scenario_args, resolve_scenario
 from mrnav_sim.launch.graph_layout import COMPOSE_MODES, DEFAULT_COMPOSE, PARTS
 
 REPO_CONFIG = Path(__file__).resolve().parents[4] / "config"
@@ -62,8 +63,7 @@ def parse_args(argv: Optional[list[str]] = None) -> argparse.Namespace:
     cfg = config_dir()
     p = argparse.ArgumentParser(prog="python -m mrnav_sim.bringup", description=__doc__.split("\n\n")[0],
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--scenario", type=Path, default=cfg / "paper_three_robots.yaml",
-                   help="scenario YAML (default: config/paper_three_robots.yaml)")
+    add_scenario_args(p, "scenario YAML (default: config/paper_three_robots.yaml)", cfg / "paper_three_robots.yaml")
     p.add_argument("--out", type=Path, default=None, help="output folder (default: a new folder under runs/)")
     p.add_argument("--realtime", action="store_true", help="run at wall-clock speed instead of lockstep")
     p.add_argument("--hold", action="store_true",
@@ -111,6 +111,7 @@ def parse_args(argv: Optional[list[str]] = None) -> argparse.Namespace:
                         "this host, 'subnet' finds nodes on other hosts (default: $ROS_AUTOMATIC_DISCOVERY_RANGE, "
                         "else localhost); ROS_STATIC_PEERS from the environment is honoured")
     args = p.parse_args(argv)
+    resolve_scenario(p, args)
     parts = [x.strip() for x in args.only.split(",") if x.strip()]
     bad = [x for x in parts if x not in PARTS]
     if bad or not parts:
