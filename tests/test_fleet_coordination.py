@@ -333,10 +333,32 @@ def test_corridor_too_narrow_to_pass_exits_3_naming_robots_and_place(tmp_path, c
     err = capsys.readouterr().err
     assert "robot1" in err and "robot2" in err, err
     assert "near (" in err and ") m" in err
+    # in words: they meet head-on where the way is too narrow for two (0.6 m less 2 x 0.202 m: about 0.19 m)
+    assert "the two meet head-on where the way between (" in err and "is too narrow to pass: about 0.1" in err, err
     with pytest.raises(PlanningError) as info:
         plan(load_scenario(path))
     x, y = map(float, str(info.value).split("near (")[1].split(")")[0].split(","))
     assert 0.0 <= x <= 6.0 and 0.0 <= y <= 0.6, "the place lies in the corridor"
+
+
+def test_a_narrow_meeting_is_named_only_head_on_in_a_way_too_narrow_for_two():
+    from mrnav_planner.fleet.head_on import narrow_meeting, widths
+    from mrnav_planner.path.clearance import SafeModel
+
+    def model(height):  # a 6 m strip, inflated as the planner's (0.202 m)
+        return SafeModel.build((0.0, 0.0, 6.0, height), [], 0.202)
+
+    x = np.linspace(0.4, 5.6, 300)
+    east = np.column_stack([x, np.full_like(x, 0.3)])
+    west = east[::-1].copy()
+    assert widths(model(0.6), east[:3], np.zeros(3)) == pytest.approx(0.6 - 2 * 0.202, abs=0.021)
+    said = narrow_meeting(east, west, model(0.6), 0.35)
+    assert said is not None and "too narrow to pass" in said and "0.35 m (2 radii + clearance)" in said
+    assert narrow_meeting(east, east.copy(), model(0.6), 0.35) is None  # the same way round: a queue, not head-on
+    wide = np.column_stack([x, np.full_like(x, 0.6)])
+    assert narrow_meeting(wide, wide[::-1].copy(), model(1.2), 0.35) is None  # 1.2 m: room for two side by side
+    far = np.column_stack([x, np.full_like(x, 1.0)])
+    assert narrow_meeting(east, far[::-1].copy(), model(1.2), 0.35) is None  # paths 0.7 m apart never meet
 
 
 def test_the_same_corridor_with_a_bay_is_solved_by_stepping_into_it(tmp_path):

@@ -28,6 +28,7 @@ from mrnav_sim.model.scenario import Scenario
 from mrnav_planner.config import PlannerConfig
 from mrnav_planner.errors import PlanningError, PlanningTimeout
 from mrnav_planner.fleet import coordination
+from mrnav_planner.fleet import head_on
 from mrnav_planner.fleet import lanes
 from mrnav_planner.fleet import neighbourhood
 from mrnav_planner.fleet import one_by_one
@@ -411,10 +412,14 @@ def coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: lis
                 raise error(name, f"{exc.reason}; robot {name} was next, at ({x:.2f}, {y:.2f}) m") from None
             other = scn.robots[exc.blocker].name
             start = scn.robots[exc.robot].start
+            # the commonest reason, said in words: the two meet head-on where the way is too narrow for two
+            narrow = head_on.narrow_meeting(first[exc.robot].solo_xy, first[exc.blocker].solo_xy, model,
+                                            settings.distance)
+            why = exc.reason if narrow is None else f"{exc.reason}; {narrow}"
             if math.dist(exc.place, start) < settings.distance and \
                     math.dist(scn.robots[exc.blocker].goal, start) < settings.distance:
                 # the place named is its own start, where the other robot parks: it could not get away in time
                 raise error(name, f"cannot get away from its start ({start[0]:.2f}, {start[1]:.2f}) m, robot "
-                                          f"{other}'s goal, before {other} arrives there: {exc.reason}") from None
-            raise error(name, f"cannot get past robot {other} near ({x:.2f}, {y:.2f}) m: {exc.reason}") from None
+                                          f"{other}'s goal, before {other} arrives there: {why}") from None
+            raise error(name, f"cannot get past robot {other} near ({x:.2f}, {y:.2f}) m: {why}") from None
     return placed, notes, time.perf_counter() - t0

@@ -1,0 +1,64 @@
+"""Why two robots cannot get past each other: a way too narrow for two, met head-on (the words of exit 3).
+
+When no attempt places a fleet, the planner names the two robots and where one got stuck. Where the
+reason is the commonest one, two robots whose paths run along the same narrow way in opposite
+directions, :func:`narrow_meeting` says so, with the narrowest width and where the narrow stretch lies,
+so that a user sees at once what the scene lacks (a bay, a wider way).
+
+Plain numpy and the planner's safe model: no ROS. Lengths in metres.
+"""
+from __future__ import annotations
+
+import math
+from typing import Optional
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from mrnav_planner.path.clearance import SafeModel
+
+STEP = 0.01  # [m] resolution of the width across a path
+REACH = 1.0  # [m] widths are measured up to this far on either side
+SAMPLES = 400  # widths measured at this many points of the shared stretch at most (evenly spread)
+
+
+def widths(model: SafeModel, xy: np.ndarray, heading: np.ndarray) -> np.ndarray:
+    """Free width [m] (M,) for robot centres across the path at the points ``xy`` (M, 2) [m], heading ``heading``
+    (M,) [rad]: how far a centre can move to the left plus to the right, in ``STEP``s up to ``REACH``, inside the
+    free space of ``model`` (the workspace shrunk and the obstacles grown by the safety radius and margin)."""
+    n = np.column_stack([-np.sin(heading), np.cos(heading)])  # left normals (M, 2)
+    k = np.arange(1, int(round(REACH / STEP)) + 1) * STEP  # (S,)
+    out = np.zeros(len(xy))
+    for side in (1.0, -1.0):
+        pts = xy[:, None, :] + side * k[None, :, None] * n[:, None, :]  # (M, S, 2)
+        free = model.points_free(pts.reshape(-1, 2)).reshape(len(xy), len(k))
+        blocked = ~free
+        first = np.where(blocked.any(axis=1), blocked.argmax(axis=1), len(k))  # steps free before the first blocked
+        out += first * STEP
+    return out
+
+
+def narrow_meeting(a: np.ndarray, b: np.ndarray, model: SafeModel, distance: float) -> Optional[str]:
+    """Words for two robots whose solo paths ``a`` (K, 2) and ``b`` (L, 2) [m] run along the same way in opposite
+    directions where it is too narrow for their centres to pass ``distance`` [m] apart side by side, or None.
+
+    The shared stretch is the part of ``a`` within ``distance`` of ``b`` where the two head opposite ways; it is
+    narrow where the free width for centres across it (:func:`widths`) is below ``distance``."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    if len(a) < 2 or len(b) < 2:
+        return None
+    da, db = np.gradient(a, axis=0), np.gradient(b, axis=0)
+    near, j = cKDTree(b).query(a)
+    head_on = (near < distance) & (np.einsum("ij,ij->i", da, db[j]) < 0.0)
+    idx = np.flatnonzero(head_on)
+    if len(idx) < 2:
+        return None
+    idx = idx[np.unique(np.linspace(0, len(idx) - 1, min(len(idx), SAMPLES)).round().astype(int))]
+    w = widths(model, a[idx], np.arctan2(da[idx, 1], da[idx, 0]))
+    narrow = idx[w < distance]
+    if len(narrow) < 2 or math.dist(a[narrow[0]], a[narrow[-1]]) < distance:
+        return None
+    (x0, y0), (x1, y1) = a[narrow[0]], a[narrow[-1]]
+    return (f"the two meet head-on where the way between ({x0:.2f}, {y0:.2f}) and ({x1:.2f}, {y1:.2f}) m is too narrow "
+            f"to pass: about {float(w.min()):.2f} m wide for their centres, {distance:.2f} m (2 radii + clearance) needed "
+            f"side by side, and nowhere along it lets one wait aside")
