@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from mrnav_sim.model.scenario import parse_scenario
 from mrnav_planner.figures import fleet_plot
@@ -201,7 +202,7 @@ def test_every_robot_of_a_forty_robot_fleet_has_its_own_colour_and_the_pillars_r
     paths = [line for line in ax.lines if line.get_label() in {r["name"] for r in robots}]
     assert len(paths) == 40 and len({line.get_color() for line in paths}) == 40
     names = [t.get_text() for t in ax.get_legend().get_texts()]
-    assert names[:40] == [r["name"] for r in robots] and names[40:] == ["pillar + radius\n+ clearance"]
+    assert names[:40] == [r["name"] for r in robots] and names[40:] == ["obstacle + radius\n+ clearance"]
 
 
 def test_a_turn_in_place_at_the_goal_is_marked_and_labelled(tmp_path, monkeypatch):
@@ -262,3 +263,38 @@ def test_a_fleet_whose_robots_never_come_near_says_so_in_its_separation_panel(tm
             assert len(texts) == 1 and texts[0].startswith("no two robots come within") and "5.00 m apart" in texts[0]
         else:
             assert not texts, texts
+
+
+def test_rectangles_are_outlined_grown_by_radius_and_clearance_as_pillars_are(tmp_path):
+    """A robot's centre keeps radius + clearance from every obstacle: the figures dash that outline round a rectangle
+    too (it was drawn round circles only), rounded at its corners, and the legend names it."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from mrnav_sim.launch.report_plots import draw_workspace, grown_outline
+    from mrnav_sim.model.geometry import Rectangle
+
+    box = Rectangle.from_corners((2.0, 1.0), (4.0, 2.0))
+    x, y, d = grown_outline(box, 0.2)
+    row = d[int(np.argmin(np.abs(y - 1.5)))]  # along y = 1.5: crosses 0.2 m at x = 1.8 and x = 4.2
+    crossings = x[:-1][np.diff(np.sign(row - 0.2)) != 0]
+    step = x[1] - x[0]
+    assert len(crossings) == 2 and np.allclose(crossings, [1.8, 4.2], atol=step)
+    corner = d[int(np.argmin(np.abs(y - 2.1414))), int(np.argmin(np.abs(x - 4.1414)))]
+    assert corner == pytest.approx(0.2, abs=2 * step)  # rounded: the corner's disc, not a square corner
+    scn = parse_scenario({"name": "boxes", "workspace": {"xmin": 0, "ymin": 0, "xmax": 6, "ymax": 3},
+                          "obstacles": [{"type": "rectangle", "min": [2.0, 1.0], "max": [4.0, 2.0]}],
+                          "robots": [{"name": "a", "start": [0.5, 0.5], "goal": [5.5, 2.5]}]})
+    fig, ax = plt.subplots()
+    draw_workspace(ax, scn)
+    assert len(ax.collections) == 1  # the dashed contour
+    plt.close(fig)
+    seen = []
+    real = fleet_plot._label_waits
+    try:
+        fleet_plot._label_waits = lambda fig, ax, labels, inside=None: (seen.append(ax), real(fig, ax, labels, inside))
+        fleet_plot.plot_fleet(scn, plan(scn), str(tmp_path / "boxes.png"))
+    finally:
+        fleet_plot._label_waits = real
+    assert [t.get_text() for t in seen[-1].get_legend().get_texts()] == ["a", "obstacle + radius\n+ clearance"]

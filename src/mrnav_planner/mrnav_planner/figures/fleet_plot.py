@@ -15,7 +15,6 @@ import math
 import numpy as np
 
 from mrnav_sim.launch.report_plots import draw_workspace, robot_colors
-from mrnav_sim.model.geometry import Circle
 from mrnav_sim.model.scenario import Scenario
 
 from mrnav_planner.fleet.wait_reasons import stops, waited_for
@@ -227,11 +226,11 @@ def plot_fleet(scenario: Scenario, plan: Plan, path: str) -> None:
     ax.set_title(f"(a) {scenario.name}: paths (o start, x goal{squares})", fontsize=10)
     if n <= 40:  # beside the map, off the starts and goals (inside, it covered a corridor's end markers)
         handles, names = ax.get_legend_handles_labels()
-        if any(isinstance(ob, Circle) for ob in scenario.obstacles[:scenario.map_from]):  # draw_workspace's rings
+        if scenario.obstacles[:scenario.map_from]:  # draw_workspace's grown outlines
             from matplotlib.lines import Line2D
 
             handles.append(Line2D([], [], ls="--", lw=0.6, color="0.4"))
-            names.append("pillar + radius\n+ clearance")
+            names.append("obstacle + radius\n+ clearance")
         ax.legend(handles, names, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0,
                   ncol=1 + (n - 1) // 20)
     bx.set_ylabel("distance along own path [m]")

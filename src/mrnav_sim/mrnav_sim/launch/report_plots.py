@@ -45,11 +45,38 @@ def draw_workspace(ax, scenario: Scenario) -> None:
             ax.add_patch(CirclePatch(ob.center, ob.radius + margin, fill=False, ls="--", lw=0.6, color="0.4"))
         elif isinstance(ob, Polygon):
             ax.add_patch(PolygonPatch(ob.array, closed=True, color="0.55"))
+            _grown_outline(ax, ob, margin)
     ax.set_aspect("equal")
     ax.set_xlim(xmin - 0.1, xmax + 0.1)
     ax.set_ylim(ymin - 0.1, ymax + 0.1)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
+
+
+GROWN_SAMPLES = 240
+"""Grid points along the longer side of a polygon's box for its grown outline (:func:`_grown_outline`)."""
+
+
+def grown_outline(polygon: Polygon, margin: float) -> tuple:
+    """(x (N,), y (M,), signed distance (M, N) [m]) on a grid round ``polygon`` ``margin`` [m] and a little more
+    beyond it: the contour at ``margin`` is the polygon grown by ``margin`` (every point that far from it, rounded
+    at its corners), as the dashed circles round the pillars."""
+    x0, y0, x1, y1 = polygon.bounds()
+    pad = margin + 0.05
+    step = max(x1 - x0 + 2 * pad, y1 - y0 + 2 * pad) / GROWN_SAMPLES
+    x = np.arange(x0 - pad, x1 + pad + step, step)
+    y = np.arange(y0 - pad, y1 + pad + step, step)
+    gx, gy = np.meshgrid(x, y)
+    d = polygon.signed_distance(np.column_stack([gx.ravel(), gy.ravel()])).reshape(gx.shape)
+    return x, y, d
+
+
+def _grown_outline(ax, polygon: Polygon, margin: float) -> None:
+    """The polygon grown by ``margin`` [m] dashed on ``ax`` (where a robot's centre may not come)."""
+    if margin <= 0.0:
+        return
+    x, y, d = grown_outline(polygon, margin)
+    ax.contour(x, y, d, levels=[margin], colors="0.4", linewidths=0.6, linestyles="--")
 
 
 def robot_colors(n: int) -> list:
@@ -162,8 +189,7 @@ def write_figures(scenario: Scenario, logs: list[RobotLog], plan_report: dict, o
         ax.plot(*task.start, "o", mfc="none", mec=c, ms=10, mew=1.5, zorder=3)
     worst = max((float(np.nanmax(np.hypot(log.err_map[:, 0], log.err_map[:, 1]))) for log in logs
                  if np.any(np.isfinite(log.err_map[:, 0]))), default=float("nan"))
-    grown = "; dashed: circles grown by radius + clearance" if any(isinstance(o, Circle) for o in scenario.obstacles) \
-        else ""
+    grown = "; dashed: obstacles grown by radius + clearance" if scenario.obstacles[:scenario.map_from] else ""
     ax.set_title(f"Desired (dashed) and actual paths; largest position error {100 * worst:.2f} cm\n"
                  f"o start, * goal{grown}", fontsize=10)
     if len(logs) <= LEGEND_UP_TO:
