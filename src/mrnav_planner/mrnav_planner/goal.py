@@ -17,9 +17,12 @@ import math
 import os
 import sys
 import time
-from typing import Optional
+from typing import TYPE_CHECKING, Optional
 
 from mrnav_sim.model.goal_point import yaw_problem
+
+if TYPE_CHECKING:  # (imported where used: the message types need the built interfaces)
+    from mrnav_msgs.action import NavigateToPose
 
 EXIT_REACHED, EXIT_NOT_REACHED, EXIT_REJECTED, EXIT_NO_SERVER = 0, 1, 2, 3
 DESCRIPTION = ("Send one goal to /<robot>/navigate_to_pose of a running mrnav graph; print its feedback (about once "

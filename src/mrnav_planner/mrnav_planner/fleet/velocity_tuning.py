@@ -427,14 +427,14 @@ def _steps(m: int) -> tuple:
     pairs = [f"    p{lv} = r{lv} | r{lv + 1}" for lv in range(m)]
     mid = [f"(p{lv - 1} | p{lv})" for lv in range(1, m)]
     into = ["p0"] + mid + [f"p{m - 1}"]  # per level: from which levels one sample earlier
-    forward = "\n".join([f"def forward(reach, free):", f"    {', '.join(r)} = reach"] + pairs + [
+    forward = "\n".join(["def forward(reach, free):", f"    {', '.join(r)} = reach"] + pairs + [
         "    return [" + ", ".join(f"({src} << {lv}) & free" if lv else f"{src} & free"
                                for lv, src in enumerate(into)) + "]"])
     # with a speed cap: level l only onto the stations of allowed[l]
-    capped = "\n".join([f"def capped(reach, free, allowed):", f"    {', '.join(r)} = reach"] + pairs + [
+    capped = "\n".join(["def capped(reach, free, allowed):", f"    {', '.join(r)} = reach"] + pairs + [
         "    return [" + ", ".join(f"({src} << {lv}) & free & allowed[{lv}]" if lv else f"{src} & free"
                                for lv, src in enumerate(into)) + "]"])
-    backward = "\n".join([f"def backward(b, prev):", f"    {', '.join(f'b{lv}' for lv in range(m + 1))} = b",
+    backward = "\n".join(["def backward(b, prev):", f"    {', '.join(f'b{lv}' for lv in range(m + 1))} = b",
                           f"    {', '.join(r)} = {', '.join(f'b{lv} >> {lv}' for lv in range(m + 1))}"] + pairs + [
         "    return [" + ", ".join(f"{src} & prev[{lv}]" for lv, src in enumerate(into)) + "]"])
     space: dict = {}
