@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import copy
 import json
+import os
 import subprocess
 from pathlib import Path
 
@@ -187,11 +188,13 @@ def test_a_ros2_params_files_sections_merge_as_the_node_reads_them(tmp_path):
 
 def test_two_outputs_in_one_file_are_refused(tmp_path, capsys):
     scenario = str(CONFIG / "paper_three_robots.yaml")
-    for out, extra in ((tmp_path / "same.png", ["--plot", str(tmp_path / "same.png")]),
-                       (tmp_path / "p.json", ["--plot", str(tmp_path / "f.png"), "--fleet-plot", str(tmp_path / "f.png")])):
+    # (--out and --plot in one file: --out named like a figure, refused before; see test_out_named_like_a_figure)
+    for out, extra, says in ((tmp_path / "same.png", ["--plot", str(tmp_path / "same.png")], "written as JSON"),
+                             (tmp_path / "p.json", ["--plot", str(tmp_path / "f.png"), "--fleet-plot",
+                                                    str(tmp_path / "f.png")], "name the same file")):
         with pytest.raises(SystemExit) as exc:
             main(["--scenario", scenario, "--out", str(out), *extra])
-        assert exc.value.code == 2 and "name the same file" in capsys.readouterr().err
+        assert exc.value.code == 2 and says in capsys.readouterr().err
     assert not list(tmp_path.iterdir())
 
 
@@ -247,9 +250,56 @@ def test_the_scenario_may_be_the_first_argument(tmp_path, capsys):
     assert main([scenario, "--out", str(out)]) == 0
     assert json.loads(out.read_text())["scenario"] == "swap-two-robots"
     assert main([scenario, "--scenario", scenario, "--out", str(tmp_path / "q.json")]) == 0  # the same file twice
+    # the same file spelled two ways (a relative path through '..', a link to it)
+    link = tmp_path / "link.yaml"
+    link.symlink_to(scenario)
+    other = os.path.relpath(str(CONFIG / ".." / "config" / "swap_two_robots.yaml"))
+    assert main([str(link), "--scenario", other, "--out", str(tmp_path / "q2.json")]) == 0
     for argv, says in (([scenario, "--scenario", str(CONFIG / "dense_room.yaml")], "two scenarios given"),
                        ([], "a scenario YAML file is needed")):
         with pytest.raises(SystemExit) as exc:
             main(argv + ["--out", str(tmp_path / "r.json")])
         assert exc.value.code == 2 and says in capsys.readouterr().err
     assert not (tmp_path / "r.json").exists()
+
+
+def test_a_fleet_out_of_coordination_time_says_so(tmp_path, capsys):
+    """``coordination_time_limit`` reached: exit 3 saying the fleet had no plan in time, not that a robot has no
+    path (its path exists; the coordination stopped)."""
+    params = tmp_path / "p.yaml"
+    params.write_text("coordination_time_limit: 1.0e-9\n")
+    out = tmp_path / "o.json"
+    argv = [str(CONFIG / "swap_two_robots.yaml"), "--out", str(out), "--params", str(params)]
+    assert main(argv) == 3
+    err = capsys.readouterr().err
+    assert "error: no fleet plan within coordination_time_limit: gave up after 1e-09 s of coordination" in err, err
+    assert "no path for robot" not in err and not out.exists()
+
+
+def test_progress_lines_carry_the_time_since_the_start_and_the_stage():
+    """Long work reports about once a second; each line starts with the seconds since planning began (one clock for
+    every stage, never going back) and says which stage runs (a priority order, the search, the last pass, ...)."""
+    import re
+
+    from mrnav_sim.model.scenario import load_scenario
+    from mrnav_planner.planner import plan
+
+    lines = []
+    plan(load_scenario(CONFIG / "dense_room.yaml"), progress=lines.append)  # about 5 s
+    assert lines, "no progress on a plan of several seconds"
+    times = []
+    for line in lines:
+        m = re.match(r"\[(\d+\.\d) s\] (.+)$", line)
+        assert m, line
+        times.append(float(m.group(1)))
+        assert re.match(r"(solo paths|the first priority order|the second priority order|more priority orders|"
+                        r"the fleet alternative|neighbourhood search|last pass|the fleet cannot be placed)", m.group(2)), line
+    assert times == sorted(times) and times[-1] >= 1.0
+
+
+def test_out_named_like_a_figure_is_refused(tmp_path, capsys):
+    """``--out x.png`` would write the plan's JSON into a file named as a figure: a usage error, nothing written."""
+    with pytest.raises(SystemExit) as exc:
+        main([str(CONFIG / "swap_two_robots.yaml"), "--out", str(tmp_path / "paths.png")])
+    assert exc.value.code == 2 and "the plan is written as JSON" in capsys.readouterr().err
+    assert not (tmp_path / "paths.png").exists()

@@ -121,6 +121,8 @@ def main(argv: list[str] | None = None) -> int:
     except ScenarioError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_INVALID
+    if Path(args.out).suffix.lower() in FIGURE_SUFFIXES:  # the plan is JSON: a figure name there is a slip
+        parser.error(f"--out {args.out}: the plan is written as JSON; a figure goes to --plot or --fleet-plot")
     try:
         made = check_output_files((("--out", args.out, ()), ("--plot", args.plot, FIGURE_SUFFIXES),
                                    ("--fleet-plot", args.fleet_plot, FIGURE_SUFFIXES)),
@@ -131,7 +133,7 @@ def main(argv: list[str] | None = None) -> int:
         result = plan(scenario, seed=args.seed, config=config,
                       progress=lambda text: print(f"plan: {text}", flush=True))
     except PlanningError as exc:
-        print(f"error: no path for robot {exc.robot}: {exc.reason}", file=sys.stderr)
+        print(f"error: {exc.headline()}", file=sys.stderr)
         remove_new_folders(made)  # nothing written: no folder left behind either
         return EXIT_NO_PATH
     write_plan(result, args.out)

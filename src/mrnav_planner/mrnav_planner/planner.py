@@ -121,6 +121,15 @@ class Plan:
         raise KeyError(name)
 
 
+def _since(progress: Callable[[str], None], t0: float) -> Callable[[str], None]:
+    """``progress`` with each line prefixed by the seconds since ``t0`` (``perf_counter``): ``[12.3 s] ...``; marked
+    ``timed`` so that the plans of two phases (planned by :func:`plan` itself) keep the outer clock."""
+    def timed(text: str) -> None:
+        progress(f"[{time.perf_counter() - t0:.1f} s] {text}")
+    timed.timed = True
+    return timed
+
+
 def plan(scenario: Scenario, seed: int = 0, config: Optional[PlannerConfig] = None,
          progress: Optional[Callable[[str], None]] = None) -> Plan:
     """Plan every robot of ``scenario`` with QOPSO; same scenario, seed and config give the same plan.
@@ -135,6 +144,8 @@ def plan(scenario: Scenario, seed: int = 0, config: Optional[PlannerConfig] = No
     cfg = config or PlannerConfig()
     scn = scenario
     t0 = time.perf_counter()
+    if progress is not None and not getattr(progress, "timed", False):  # every line with the time since the start
+        progress = _since(progress, t0)
     model = SafeModel.build(scn.workspace.bounds, scn.obstacles, scn.safety_radius + cfg.margin, cfg.polygon_sides)
     rng = np.random.default_rng(seed)
     seeds = [rng.integers(2 ** 63) for _ in scn.robots]  # one per robot, drawn in scenario order

@@ -177,8 +177,8 @@ class PlannerNode(Node):
         try:
             result = plan(scenario, seed=cfg.seed, config=cfg.planner_config(), progress=self._progress)
         except PlanningError as exc:
-            self.get_logger().error(f"no path for robot {exc.robot}: {exc.reason}")
-            self._progress_pub.publish(String(data=f"failed: no path for robot {exc.robot}: {exc.reason}"))
+            self.get_logger().error(exc.headline())
+            self._progress_pub.publish(String(data=f"failed: {exc.headline()}"))
             self.failure = EXIT_NO_PATH
             return
         self._progress_pub.publish(String(data=f"done: {len(result.robots)} plan(s)"))

@@ -278,6 +278,7 @@ class Coordinator:
         self._memo: dict = {}
         self._rings: dict = {}  # robot -> the ring round its start (see _kept_clear)
         self._lane_chains: dict = {}  # robot -> its lanes beside its first choice (see _lanes_of)
+        self._bays: dict = {}  # robot -> via points in the bays along its first choice (see _bays_of)
         self._looked: list = []  # the paths (solo_xy) the current :meth:`place` checked or tuned
         self._used_goals = False  # whether it built a path around the robots parked at their goals
         self.reused = 0  # placements kept by :meth:`_reuse` (for benchmarks and tests)
@@ -402,7 +403,8 @@ class Coordinator:
             bar = best[0].arrival - gain if best is not None else math.inf
             return bar if before is None else min(bar, before)
 
-        def try_all(plan_b: list, lanes: bool = False) -> None:  # each candidate in turn; best: the earliest
+        def try_all(plan_b: list, lanes: bool = False, check: Optional[Callable] = None) -> None:
+            # each candidate in turn; best: the earliest (with ``check``, only a timing it accepts: xy, yaw -> bool)
             nonlocal best, searches, tuned_count
             for via, discs in plan_b:
                 if via is not None and (best is not None or before is not None):
@@ -444,15 +446,24 @@ class Coordinator:
                     # in time to be kept (before best - gain, see below)
                     bar = limit if best is None else best[0].arrival - gain - 1
                     r = self._tune(alt, others, bar if before is None else min(bar, before - 1), give_up=True)
-                if isinstance(r, Tuned) and r.arrival < wanted():
+                if isinstance(r, Tuned) and r.arrival < wanted() and (check is None or check(r.xy, r.yaw)):
                     best = (r, alt)
 
         try_all(plan_b)
-        # still late (or no timing at all) where walls are close: lanes beside its own path (a robot met head-on in an
-        # aisle), each of them
         lanes_late = int(round(self.cfg.lane_late / self.cfg.dt)) if self.cfg.lane_late > 0 else -1
-        arrival = None if best is None else best[0].arrival if before is None else min(best[0].arrival, before)
-        if lanes_late >= 0 and (arrival is None or arrival - floor > lanes_late) and self._walled_in(opt.solo_xy, places):
+
+        def still_late() -> bool:  # no timing at all, or one more than lane_late late
+            arrival = None if best is None else best[0].arrival if before is None else min(best[0].arrival, before)
+            return lanes_late >= 0 and (arrival is None or arrival - floor > lanes_late)
+
+        # still late in a narrow way: detours via the bays along its path, wherever they lie (the via points beside
+        # the meeting place miss a bay away from it), shortest first
+        if still_late() and self._bays_of(i):
+            searches = 0  # (their own budget of quarter-orbit legs: a bay is entered round a wall's corner)
+            try_all(sorted(((v, None) for v in self._bays_of(i)), key=lambda c: math.dist(a, c[0]) + math.dist(c[0], b)),
+                    check=getattr(self.detour, "wheel_steps_ok", None))
+        # still late where walls are close: lanes beside its own path (a robot met head-on in an aisle), each of them
+        if still_late() and self._walled_in(opt.solo_xy, places):
             try_all([(v, None) for v, _ in self._lanes_of(i)], lanes=True)
         if best is None:
             return res
@@ -479,6 +490,18 @@ class Coordinator:
             if not model.segments_free(p, p + np.vstack([side, -side])).any():
                 return True
         return False
+
+    def _bays_of(self, i: int) -> list:
+        """Via points (2,) [m] in the bays along robot ``i``'s first choice (:func:`.bays.bay_points`, on the detour
+        builder's safe model; none without one), found once per robot."""
+        got = self._bays.get(i)
+        if got is None:
+            from mrnav_planner.fleet import bays
+
+            model = getattr(self.detour, "model", None)
+            got = [] if model is None else bays.bay_points(model, self.first[i].solo_xy, self.cfg.distance)
+            self._bays[i] = got
+        return got
 
     def _lanes_of(self, i: int) -> list:
         """Robot ``i``'s lanes beside its first choice, (via points (M, 2) [m], label) each: the first choice shifted
@@ -596,10 +619,12 @@ class Coordinator:
         keep_latest(entries)
 
     def run(self, order: Sequence[int], bound: Optional[tuple] = None,
-            floors: Optional[Sequence[int]] = None, reorders: Optional[int] = None) -> tuple[list, list, list]:
+            floors: Optional[Sequence[int]] = None, reorders: Optional[int] = None,
+            stage: str = "coordination") -> tuple[list, list, list]:
         """Place every robot; returns (placed per robot index, final order, notes).
 
-        ``reorders`` (default ``settings.max_reorders``) caps the priority changes of this run.
+        ``reorders`` (default ``settings.max_reorders``) caps the priority changes of this run; ``stage`` names the
+        run in the progress lines (``<stage>: 12/24 robots placed``).
 
         With ``bound`` (makespan, sum of arrivals) [samples] of a fleet plan already in hand, the run
         stops (:class:`CoordinationError`) as soon as it can no longer beat it (lexicographically):
@@ -643,8 +668,8 @@ class Coordinator:
                     if not starts:
                         self._remember(i, ahead, got)
                 placed[i] = got
-                self._report(f"coordination: {rank + 1}/{n} robots placed (priority attempt {attempt + 1}), "
-                             f"{time.monotonic() - t0:.1f} s")
+                self._report(f"{stage}: {rank + 1}/{n} robots placed" +
+                             (f" (priority changed {attempt} time(s))" if attempt else ""))
             if failed is None:
                 kept = sum(len(v) for v in clear_of_starts.values())
                 if attempt - kept:

@@ -159,6 +159,10 @@ def detour_builder(scn: Scenario, cfg: PlannerConfig, model: SafeModel):
 
     build.stats = stats
     build.model = model  # (the robots' safe model: lanes are clipped to it, see space_time._keep_right)
+    # whether a timed motion ((K, 2) [m], (K,) [rad]) keeps every wheel step within the margin (a robot waiting in a
+    # bay must not brake into the tight turn there harder than its wheels may: Coordinator.place's bays)
+    build.wheel_steps_ok = (lambda xy, yaw: step_limit <= 0 or
+                            timing.wheel_figures(xy, yaw, scn.sample_time, scn.robot)[1] <= step_limit)
     build.built = built  # (a forked search's new builds come back into it, see fleet/speculative.py)
     return build
 

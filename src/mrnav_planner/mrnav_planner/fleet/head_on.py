@@ -22,20 +22,28 @@ REACH = 1.0  # [m] widths are measured up to this far on either side
 SAMPLES = 400  # widths measured at this many points of the shared stretch at most (evenly spread)
 
 
-def widths(model: SafeModel, xy: np.ndarray, heading: np.ndarray) -> np.ndarray:
-    """Free width [m] (M,) for robot centres across the path at the points ``xy`` (M, 2) [m], heading ``heading``
-    (M,) [rad]: how far a centre can move to the left plus to the right, in ``STEP``s up to ``REACH``, inside the
-    free space of ``model`` (the workspace shrunk and the obstacles grown by the safety radius and margin)."""
+def extents(model: SafeModel, xy: np.ndarray, heading: np.ndarray, reach: float = REACH,
+            step: float = STEP) -> np.ndarray:
+    """Free room [m] (M, 2) for robot centres to the left and to the right of the path at the points ``xy`` (M, 2)
+    [m], heading ``heading`` (M,) [rad]: how far a centre can move that way, in ``step``s [m] up to ``reach`` [m],
+    inside the free space of ``model`` (the workspace shrunk and the obstacles grown by the safety radius and
+    margin)."""
     n = np.column_stack([-np.sin(heading), np.cos(heading)])  # left normals (M, 2)
-    k = np.arange(1, int(round(REACH / STEP)) + 1) * STEP  # (S,)
-    out = np.zeros(len(xy))
-    for side in (1.0, -1.0):
+    k = np.arange(1, int(round(reach / step)) + 1) * step  # (S,)
+    out = np.zeros((len(xy), 2))
+    for col, side in enumerate((1.0, -1.0)):
         pts = xy[:, None, :] + side * k[None, :, None] * n[:, None, :]  # (M, S, 2)
         free = model.points_free(pts.reshape(-1, 2)).reshape(len(xy), len(k))
         blocked = ~free
         first = np.where(blocked.any(axis=1), blocked.argmax(axis=1), len(k))  # steps free before the first blocked
-        out += first * STEP
+        out[:, col] = first * step
     return out
+
+
+def widths(model: SafeModel, xy: np.ndarray, heading: np.ndarray) -> np.ndarray:
+    """Free width [m] (M,) for robot centres across the path at the points ``xy`` (M, 2) [m], heading ``heading``
+    (M,) [rad]: the room to the left plus the room to the right (:func:`extents`)."""
+    return extents(model, xy, heading).sum(axis=1)
 
 
 def narrow_meeting(a: np.ndarray, b: np.ndarray, model: SafeModel, distance: float) -> Optional[str]:
@@ -43,7 +51,9 @@ def narrow_meeting(a: np.ndarray, b: np.ndarray, model: SafeModel, distance: flo
     directions where it is too narrow for their centres to pass ``distance`` [m] apart side by side, or None.
 
     The shared stretch is the part of ``a`` within ``distance`` of ``b`` where the two head opposite ways; it is
-    narrow where the free width for centres across it (:func:`widths`) is below ``distance``."""
+    narrow where the free width for centres across it (:func:`widths`) is below ``distance``. Where a wider place
+    lies between its narrow parts (a bay, a junction), the words name that place too: one robot could wait aside
+    there, so the scene may be solvable, only not by the orders and detours the planner tried."""
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     if len(a) < 2 or len(b) < 2:
         return None
@@ -55,10 +65,20 @@ def narrow_meeting(a: np.ndarray, b: np.ndarray, model: SafeModel, distance: flo
         return None
     idx = idx[np.unique(np.linspace(0, len(idx) - 1, min(len(idx), SAMPLES)).round().astype(int))]
     w = widths(model, a[idx], np.arctan2(da[idx, 1], da[idx, 0]))
-    narrow = idx[w < distance]
+    is_narrow = w < distance
+    narrow = idx[is_narrow]
     if len(narrow) < 2 or math.dist(a[narrow[0]], a[narrow[-1]]) < distance:
         return None
     (x0, y0), (x1, y1) = a[narrow[0]], a[narrow[-1]]
-    return (f"the two meet head-on where the way between ({x0:.2f}, {y0:.2f}) and ({x1:.2f}, {y1:.2f}) m is too narrow "
-            f"to pass: about {float(w.min()):.2f} m wide for their centres, {distance:.2f} m (2 radii + clearance) needed "
-            f"side by side, and nowhere along it lets one wait aside")
+    first, last = np.flatnonzero(is_narrow)[[0, -1]]
+    between = np.arange(first, last + 1)
+    wide = between[~is_narrow[between]]  # places between the narrow parts with room for two across
+    said = (f"the two meet head-on where the way between ({x0:.2f}, {y0:.2f}) and ({x1:.2f}, {y1:.2f}) m is too "
+            f"narrow to pass: about {float(w[is_narrow].min()):.2f} m wide for their centres, {distance:.2f} m (2 radii "
+            f"+ clearance) needed side by side")
+    if not len(wide):
+        return said + ", and nowhere along it lets one wait aside"
+    k = int(wide[np.argmax(w[wide])])
+    xw, yw = a[idx[k]]
+    return (said + f", but for a wider place near ({xw:.2f}, {yw:.2f}) m (about {float(w[k]):.2f} m) where one could "
+            f"wait aside: the priority orders and detours tried found no timing that uses it")

@@ -89,7 +89,8 @@ def _longest_waiter_first(coord: coordination.Coordinator, placed: list, order: 
             break
         tried.append(new)
         try:
-            got, got_order, got_notes = coord.run(new, bound=_fleet_cost(placed), reorders=2)
+            got, got_order, got_notes = coord.run(new, bound=_fleet_cost(placed), reorders=2,
+                                                  stage="more priority orders, the longest waiter first")
         except coordination.CoordinationError:
             continue
         if _fleet_cost(got) < _fleet_cost(placed):
@@ -115,7 +116,7 @@ def _two_orders(coord: coordination.Coordinator, order: list, shortest: list, cf
         ahead = speculative.fork(coord, lambda: coord.run(shortest, reorders=0),
                                  speculative.coordinator_objects(coord, ()))
     try:
-        placed, order, notes = coord.run(order)
+        placed, order, notes = coord.run(order, stage="the first priority order, longest solo duration first")
         other = None
         if shortest != order:
             child, ahead = ahead, None
@@ -138,7 +139,7 @@ def _bounded_order(coord: coordination.Coordinator, order: list, bound: tuple,
         if got is not speculative.UNKNOWN:
             return got
     try:
-        return coord.run(order, bound=bound, reorders=2)
+        return coord.run(order, bound=bound, reorders=2, stage="the second priority order, shortest solo duration first")
     except coordination.CoordinationError:
         return None
 
@@ -189,7 +190,8 @@ def _alternative(first: list, build: Callable, make: Callable, chains: dict, lab
     try:
         floors = [min(len(a.solo_xy), len(b.solo_xy)) - 1 for a, b in zip(first, alt_first)]
         got, _order, notes = coord.run(sorted(range(len(first)), key=lambda i: -len(alt_first[i].solo_xy)),
-                                       bound=bound, floors=floors, reorders=reorders)
+                                       bound=bound, floors=floors, reorders=reorders,
+                                       stage=f"the fleet alternative ({label})")
     except coordination.CoordinationError:
         return None
     return got, notes

@@ -224,7 +224,7 @@ def solo_paths(scn: Scenario, cfg: PlannerConfig, model: SafeModel, seeds: list,
     workers = parallel.worker_count(cfg.solo_workers) if n >= cfg.solo_workers_from else 1
     if workers > 1:
         quarter_orbits.prepare_layout(model, cfg.qo_radius_step)  # once, before the workers fork
-    t0 = last = time.monotonic()
+    last = time.monotonic()
 
     def job(i: int):
         before = set(quarter_orbits.cached_trees(model))
@@ -241,7 +241,7 @@ def solo_paths(scn: Scenario, cfg: PlannerConfig, model: SafeModel, seeds: list,
         quarter_orbits.cached_trees(model).update(result[1])
         if progress is not None and time.monotonic() - last >= 1.0:
             last = time.monotonic()
-            progress(f"paths: {i + 1}/{n} robots planned alone, {last - t0:.1f} s"
+            progress(f"solo paths: {i + 1}/{n} robots planned alone"
                      + (f" ({workers} worker processes)" if workers > 1 else ""))
 
     singles = [single for single, _trees in parallel.ordered_map(job, n, workers, done)]

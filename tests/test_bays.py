@@ -1,0 +1,96 @@
+"""Bays: places beside a path in a narrow way where a robot can wait aside, found along the whole path, and the fleet
+planner's use of them (two robots that meet in a corridor one robot wide pass where a bay lies off their meeting
+place, in one phase), and the words of exit 3 when a wider place lies between the narrow parts.
+
+Core tests (no ROS). Every plan is checked with the exact between-samples separation test of
+``test_fleet_coordination.check_fleet``.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from mrnav_sim.model.geometry import Rectangle
+from mrnav_sim.model.scenario import parse_scenario
+from mrnav_planner.config import PlannerConfig
+from mrnav_planner.fleet.bays import bay_points
+from mrnav_planner.fleet.head_on import narrow_meeting
+from mrnav_planner.path.clearance import SafeModel
+from mrnav_planner.planner import plan
+
+from test_fleet_coordination import check_fleet
+
+INFLATION = 0.202  # [m] the planner's safety radius (0.15 m radius, 0.05 m clearance, its margin)
+DISTANCE = 0.35  # [m] 2 radii + clearance
+
+
+def _corridor(bay: "tuple[float, float] | None") -> list:
+    """A corridor 0.6 m wide (y 1.2 .. 1.8) across an 8 m x 3 m workspace, with a bay 0.7 m deep above x = bay."""
+    walls = [{"type": "rectangle", "min": [0.0, 0.0], "max": [8.0, 1.2]}]
+    if bay is None:
+        return walls + [{"type": "rectangle", "min": [0.0, 1.8], "max": [8.0, 3.0]}]
+    a, b = bay
+    return walls + [{"type": "rectangle", "min": [0.0, 1.8], "max": [a, 3.0]},
+                    {"type": "rectangle", "min": [b, 1.8], "max": [8.0, 3.0]},
+                    {"type": "rectangle", "min": [a, 2.5], "max": [b, 3.0]}]
+
+
+def _model(obstacles) -> SafeModel:
+    rects = [Rectangle.from_corners(tuple(o["min"]), tuple(o["max"])) for o in obstacles]
+    return SafeModel.build((0.0, 0.0, 8.0, 3.0), rects, INFLATION)
+
+
+EAST = np.column_stack([np.linspace(0.5, 7.5, 141), np.full(141, 1.5)])
+
+
+def test_bay_points_lie_in_the_bay_wherever_it_is_along_the_path_and_nowhere_else():
+    got = bay_points(_model(_corridor((5.5, 6.5))), EAST, DISTANCE)
+    assert len(got) == 2, got  # a 1 m bay holds two robots, 0.35 m apart along it
+    for p in got:
+        assert 5.5 + INFLATION <= p[0] <= 6.5 - INFLATION and p[1] >= 1.5 + DISTANCE, p
+    assert abs(got[0][0] - 6.0) < abs(got[1][0] - 6.0) + 1e-9  # the bay's middle first
+    assert np.hypot(*(got[0] - got[1])) >= DISTANCE - 1e-9
+    assert bay_points(_model(_corridor(None)), EAST, DISTANCE) == []  # no bay
+    # the open: no narrow way, no bay (a path past a lone block)
+    open_model = SafeModel.build((0.0, 0.0, 8.0, 3.0), [Rectangle.from_corners((3.0, 0.0), (4.0, 1.2))], INFLATION)
+    assert bay_points(open_model, EAST, DISTANCE) == []
+
+
+def _corridor_with_a_bay_near_one_end():
+    """The shipped corridor (config/corridor_passing_bay.yaml: 0.6 m wide, x 1.2 .. 6.8, open ends) with its bay moved
+    from the middle, where the two robots meet, to x 2.0 .. 3.0."""
+    return parse_scenario({
+        "name": "corridor-bay-near-one-end", "workspace": {"xmin": 0.0, "ymin": 0.0, "xmax": 8.0, "ymax": 3.0},
+        "obstacles": [{"type": "rectangle", "min": [1.2, 0.0], "max": [6.8, 1.2]},
+                      {"type": "rectangle", "min": [1.2, 1.8], "max": [2.0, 3.0]},
+                      {"type": "rectangle", "min": [3.0, 1.8], "max": [6.8, 3.0]},
+                      {"type": "rectangle", "min": [2.0, 2.5], "max": [3.0, 3.0]}],
+        "robots": [{"name": "robot1", "start": [0.5, 1.5], "goal": [7.5, 1.5]},
+                   {"name": "robot2", "start": [7.5, 1.5], "goal": [0.5, 1.5]}]})
+
+
+def test_robots_pass_where_a_bay_lies_off_their_meeting_place():
+    # they meet near x = 4, the bay is at x = 2 .. 3. No attempt places them on their own paths, so the fleet is
+    # planned in two phases (both robots stepping aside first). Without bay detours the second phase kept right
+    # (makespan 106.3 s, sum of arrivals 162.7 s); now one robot waits in the bay (75.3 s, 124.0 s), and braking into
+    # it keeps within the wheels' acceleration (a bay timing that would not is not used)
+    scn = _corridor_with_a_bay_near_one_end()
+    p = plan(scn)
+    motions = check_fleet(scn, p)
+    in_bay = [i for i, m in enumerate(motions) if np.any(m[:, 1] > 1.8)]
+    assert len(in_bay) == 1, "one robot waits in the bay"
+    m = motions[in_bay[0]]
+    still = np.flatnonzero(np.all(m[1:] == m[:-1], axis=1))
+    assert np.any(m[still, 1] > 1.8), "it waits there"
+    assert max(len(x) - 1 for x in motions) * scn.sample_time < 100.0
+    limit = PlannerConfig().max_wheel_acceleration * scn.sample_time
+    assert all(r.peak_wheel_step <= limit + 1e-9 for r in p.robots), [r.peak_wheel_step for r in p.robots]
+
+
+def test_exit_3_names_the_wider_place_between_the_narrow_parts():
+    west = EAST[::-1].copy()
+    said = narrow_meeting(EAST, west, _model(_corridor((3.5, 4.5))), DISTANCE)
+    assert said is not None and "too narrow to pass" in said and "nowhere along it" not in said, said
+    x, y = map(float, said.split("wider place near (")[1].split(")")[0].split(","))
+    assert 3.5 <= x <= 4.5 and y == 1.5, said
+    said = narrow_meeting(EAST, west, _model(_corridor(None)), DISTANCE)
+    assert said is not None and "nowhere along it lets one wait aside" in said and "wider place" not in said
