@@ -60,6 +60,12 @@ def test_a_failed_mission_names_who_failed_and_its_tasks_get_a_table():
     assert "makespan -, sum of costs -: not every robot arrived" in lines
     assert lines[-3:] == ["MISSION FAILED:", "  r2: did not reach its goal (1.20 m away)",
                           "results in o/ (metrics.json, <robot>.csv, logs/)"]
+    # robots that failed for the very same reason share a line; other reasons keep theirs, in the order given
+    same = "did not reach its goal (never moved: no simulation step ran; controller: WAITING_FOR_PLAN)"
+    lines = summary_lines(_metrics(makespan_s=None, sum_of_costs_s=None), {}, [],
+                          {"r1": same, "r2": "did not reach its goal (1.20 m away)", "r3": same}, Path("o"),
+                          plots=False, bag=False)
+    assert lines[-4:-1] == ["MISSION FAILED:", f"  r1, r3: {same}", "  r2: did not reach its goal (1.20 m away)"]
 
 
 def test_goals_with_a_yaw_add_the_final_heading_error_column_and_task_yaws():

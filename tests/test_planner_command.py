@@ -293,7 +293,8 @@ def test_progress_lines_carry_the_time_since_the_start_and_the_stage():
         assert m, line
         times.append(float(m.group(1)))
         assert re.match(r"(solo paths|the first priority order|the second priority order|more priority orders|"
-                        r"the fleet alternative|neighbourhood search|last pass|the fleet cannot be placed)", m.group(2)), line
+                        r"the fleet alternative|neighbourhood search|last pass|attempt \d+ of the fleet plan|no attempt places)",
+                        m.group(2)), line
     assert times == sorted(times) and times[-1] >= 1.0
 
 

@@ -271,8 +271,8 @@ def _phases_from(scn: Scenario, cfg: PlannerConfig, seed: int, progress: Optiona
     distance = 2.0 * scn.robot.radius + scn.clearance
     names = ", ".join(scn.robots[i].name for i in movers)
     if progress is not None:
-        progress(f"the fleet cannot be placed; again, in two phases: {names} step aside from starts that are "
-                 f"other robots' goals first")
+        progress(f"no attempt places the fleet in one phase: planning it in two, {names} stepping aside from starts "
+                 f"that are other robots' goals first")
     # (each phase once: no further two-phase attempt inside; a robot stepping aside turns in place where it faces
     # more than a few degrees off its next path, so the joined reference has no jump of heading)
     inner = dataclasses.replace(cfg, step_aside=False)

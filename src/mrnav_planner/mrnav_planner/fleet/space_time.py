@@ -382,8 +382,9 @@ def coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: lis
         placed = None
         timed_out = isinstance(exc, coordination.CoordinationTimeout)
         for k, (variant, how) in enumerate(again if not timed_out else []):
-            if progress is not None:
-                progress(f"the fleet cannot be placed ({scn.robots[exc.robot].name}); again, {how}")
+            if progress is not None:  # (a further attempt, not a failure: the plan goes on)
+                progress(f"attempt {k + 2} of the fleet plan (attempt 1 could not place {scn.robots[exc.robot].name}): "
+                         f"{how}")
             try:
                 placed, notes = attempt(scn, cfg, first, variant, build, smooth, seed, progress)
             except coordination.CoordinationTimeout:
@@ -396,7 +397,8 @@ def coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: lis
             break
         if placed is None and not timed_out and FALLBACK_REORDERS is not None:
             if progress is not None:
-                progress(f"the fleet cannot be placed ({scn.robots[exc.robot].name}); again, every robot keeping right")
+                progress(f"attempt {len(again) + 2} of the fleet plan (attempt 1 could not place "
+                         f"{scn.robots[exc.robot].name}): every robot keeping right")
             try:
                 placed, notes = attempt(scn, cfg, first, settings, build, smooth, seed, progress, True)
             except coordination.CoordinationTimeout:
