@@ -125,6 +125,32 @@ def test_a_velocity_tuned_timing_keeps_the_solo_timings_speed_cap():
     assert steps.max() < 0.5 * plain_steps.max()
 
 
+def test_the_last_re_timing_drives_a_capped_path_at_the_top_level_where_nothing_is_capped():
+    """The solo timing's cruise is a hair below the nominal speed (its samples fit the path's length), and the cap
+    holds it wherever nothing is slowed: tuned along it, the whole path runs a level lower (0.125 instead of
+    0.15 m/s). With ``cruise_top`` (the last re-timing, :mod:`mrnav_planner.fleet.steady_speeds`) the top level is
+    allowed there, as along a path without a cap, and the hairpin keeps its cap."""
+    curve = smoothing.spline_curve(HAIRPIN, 0.25)
+    solo = time_curve(curve, DT, 0.15, ROBOT, 1.0, max_wheel_step=STEP)
+    poly = smoothing.polyline_curve(solo.xy)
+    grid, speeds = solo.speed_cap
+    chord = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(solo.xy, axis=0).T))])
+    cap = (chord, np.interp(solo.s, grid, speeds))
+    assert 0.15 * 0.98 < speeds.max() < 0.15  # the cruise: just below the nominal speed
+    m = levels_for(0.15, DT, 0.25)
+    plain = Stations(poly, 0.15, DT, m, cap=cap)
+    top = Stations(poly, 0.15, DT, m, cap=cap, cruise_top=True)
+    assert np.all(plain.max_level < m), "a level lower everywhere"
+    assert np.mean(top.max_level == m) > 0.8, "the straights at the top level"
+    assert top.max_level.min() == plain.max_level.min() < m - 1  # the hairpin as slow as before
+    slow, fast = tune(plain, [], 0.36, 2000), tune(top, [], 0.36, 2000)
+    assert isinstance(slow, Tuned) and isinstance(fast, Tuned)
+    assert fast.arrival <= len(solo.xy) + 1 < slow.arrival  # as fast as the solo timing, not 1/6 slower
+    idx = np.array([int(np.argmin(np.hypot(*(top.xy - p).T))) for p in fast.xy])
+    speed = np.hypot(*np.diff(fast.xy, axis=0).T) / DT
+    assert np.all(speed <= top.max_level[idx[1:]] * top.ds / DT + 1e-6)  # within the cap where it binds
+
+
 def test_the_corridor_with_a_bay_steps_into_it_within_the_wheel_acceleration_limit():
     """The shipped corridor: robot2 steps into the bay through a via point; uncapped its wheel speeds change by
     0.079 m/s in one sample there, capped by at most ``max_wheel_acceleration`` x T, a little later."""

@@ -319,13 +319,14 @@ class Coordinator:
             self._curves[id(option.curve)] = got
         return got[1], got[2]
 
-    def _tune(self, option: Option, others: list, limit: int, give_up: bool = False, hold: int = 0):
-        key = (id(option.curve), option.speed)
+    def _tune(self, option: Option, others: list, limit: int, give_up: bool = False, hold: int = 0,
+              cruise_top: bool = False):
+        key = (id(option.curve), option.speed, cruise_top)
         st = self._stations.get(key)
         if st is None or st[0] is not option.curve:  # one station profile per path, for every timing tried on it
             st = (option.curve, Stations(self.tuning_curve(option), option.speed, self.cfg.dt,
                                          levels_for(option.speed, self.cfg.dt, self.cfg.max_acceleration),
-                                         cap=option.speed_cap, cap_length=option.curve.length))
+                                         cap=option.speed_cap, cap_length=option.curve.length, cruise_top=cruise_top))
             self._stations[key] = st
         st = st[1]
         res = tune(st, others, self.cfg.distance + self.margin, limit, give_up=give_up, hold=hold)

@@ -14,7 +14,10 @@ than it arrives now, and read back steady (:func:`.velocity_tuning._steady`: the
 mean speed that keeps up with the fastest timing a few seconds ahead). The new motion is kept when
 it passes the exact separation check against every other robot and arrives earlier, or as early and
 changes speed less in all (:func:`speed_variation`). No other robot moves, so the plan's makespan and
-sum of arrivals never grow. After a sweep in which some robot arrives earlier, the robots are swept
+sum of arrivals never grow. Here a detour slowed at a tight turn may drive at the top speed level wherever its cap
+holds only the solo timing's cruise (``cruise_top``, see :class:`.velocity_tuning.Stations`): elsewhere it runs a
+level lower along its whole length, and allowing the top level in the placements themselves moved the plans at
+random (the faster detours change which plan the search ends in). After a sweep in which some robot arrives earlier, the robots are swept
 once more (the room it left may let others through), up to a given number of sweeps.
 
 Plain numpy in, plain numpy out: no ROS. Times in samples of T, lengths in metres.
@@ -66,7 +69,7 @@ def steadier(coord: Coordinator, i: int, placed: Placed, others: Sequence[np.nda
         return None
     dt = coord.cfg.dt
     arrival = len(placed.xy) - 1
-    res = coord._tune(placed.option, list(others), arrival, give_up=True, hold=max(int(window), 0))
+    res = coord._tune(placed.option, list(others), arrival, give_up=True, hold=max(int(window), 0), cruise_top=True)
     if not isinstance(res, Tuned):
         return None  # (its motion keeps the exact distance, not always the tuning's margin as well)
     turns_of = getattr(coord, "turns_of", None)

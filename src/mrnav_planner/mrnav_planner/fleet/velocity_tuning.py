@@ -36,6 +36,9 @@ from mrnav_planner.fleet.station_blocks import StationBlocks
 from mrnav_planner.fleet.traffic import Traffic, as_traffic
 
 
+CRUISE_GAP = 0.02  # a cap whose largest speed is at most this much below the nominal is a cruise (Stations)
+
+
 @dataclass(frozen=True)
 class Tuned:
     """A timed path: ``xy`` (K+1, 2) [m] and ``yaw`` (K+1,) [rad] at samples 0..K (waits repeat samples).
@@ -64,11 +67,12 @@ class Stations:
     ``cap`` (arc lengths (G,) [m], speeds (G,) [m/s]), optional: a speed cap along the path (tight turns driven
     slower, :mod:`mrnav_planner.path.corner_speed`), its arc lengths measured on a curve ``cap_length`` [m] long
     (default: ``curve``'s; scaled to it). ``max_level`` (N,) int is then the fastest level at each station
-    (at least 1), or None where the cap never binds.
+    (at least 1), or None where the cap never binds. The cap holds the solo timing's cruise where it does not bind,
+    a hair below ``speed``, so below the top level; ``cruise_top``: the top level is allowed there.
     """
 
     def __init__(self, curve: Curve, speed: float, dt: float, levels: int, cap: Optional[tuple] = None,
-                 cap_length: Optional[float] = None):
+                 cap_length: Optional[float] = None, cruise_top: bool = False):
         self.levels = int(levels)
         ds = speed * dt / self.levels
         n = max(int(math.ceil(curve.length / ds - 1e-9)), 1) + 1
@@ -78,7 +82,15 @@ class Stations:
         self.max_level = None
         if cap is not None and curve.length > 0:
             along = np.arange(n) * self.ds * ((cap_length or curve.length) / curve.length)
-            fastest = np.floor(np.interp(along, cap[0], cap[1]) / (self.ds / dt) + 1e-9)
+            limit = np.interp(along, cap[0], cap[1])
+            top = float(np.max(cap[1]))
+            if cruise_top and speed * (1.0 - CRUISE_GAP) <= top < speed:
+                # the cap's largest speed is its timing's cruise, where nothing is capped: a hair below ``speed``
+                # (the solo timing's samples fit the path's length, path.timing.arc_length_profile), so below the
+                # top level. With ``cruise_top`` the top level is allowed there, as along a path without a cap;
+                # the capped stretches keep their cap
+                limit = np.where(limit >= top * (1.0 - 1e-9), speed, limit)
+            fastest = np.floor(limit / (self.ds / dt) + 1e-9)
             fastest = np.clip(fastest, 1, self.levels).astype(np.int64)
             if np.any(fastest < self.levels):
                 self.max_level = fastest
