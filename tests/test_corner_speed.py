@@ -96,14 +96,19 @@ def test_retime_without_a_binding_cap_keeps_the_samples():
     assert len(again) == len(plain.s) and np.allclose(again, plain.s, atol=1e-9)
 
 
-def test_a_velocity_tuned_timing_keeps_the_solo_timings_speed_cap():
-    """A robot that must wait for another passes the hairpin no faster than the solo timing's cap allows."""
+def _hairpin_cap():
+    """The hairpin's solo timing (0.15 m/s, slowed at its turn), the polyline of its samples and its speed cap along
+    that polyline (arc lengths at the samples' chord lengths [m], speeds [m/s]), as the coordinator builds it."""
     curve = smoothing.spline_curve(HAIRPIN, 0.25)
     solo = time_curve(curve, DT, 0.15, ROBOT, 1.0, max_wheel_step=STEP)
-    poly = smoothing.polyline_curve(solo.xy)
     grid, speeds = solo.speed_cap
     chord = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(solo.xy, axis=0).T))])
-    cap = (chord, np.interp(solo.s, grid, speeds))
+    return solo, smoothing.polyline_curve(solo.xy), (chord, np.interp(solo.s, grid, speeds))
+
+
+def test_a_velocity_tuned_timing_keeps_the_solo_timings_speed_cap():
+    """A robot that must wait for another passes the hairpin no faster than the solo timing's cap allows."""
+    solo, poly, cap = _hairpin_cap()
     m = levels_for(0.15, DT, 0.25)
     free = Stations(poly, 0.15, DT, m)
     capped = Stations(poly, 0.15, DT, m, cap=cap)
@@ -130,12 +135,8 @@ def test_the_last_re_timing_drives_a_capped_path_at_the_top_level_where_nothing_
     holds it wherever nothing is slowed: tuned along it, the whole path runs a level lower (0.125 instead of
     0.15 m/s). With ``cruise_top`` (the last re-timing, :mod:`mrnav_planner.fleet.steady_speeds`) the top level is
     allowed there, as along a path without a cap, and the hairpin keeps its cap."""
-    curve = smoothing.spline_curve(HAIRPIN, 0.25)
-    solo = time_curve(curve, DT, 0.15, ROBOT, 1.0, max_wheel_step=STEP)
-    poly = smoothing.polyline_curve(solo.xy)
-    grid, speeds = solo.speed_cap
-    chord = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(solo.xy, axis=0).T))])
-    cap = (chord, np.interp(solo.s, grid, speeds))
+    solo, poly, cap = _hairpin_cap()
+    speeds = solo.speed_cap[1]
     assert 0.15 * 0.98 < speeds.max() < 0.15  # the cruise: just below the nominal speed
     m = levels_for(0.15, DT, 0.25)
     plain = Stations(poly, 0.15, DT, m, cap=cap)
