@@ -5,7 +5,9 @@ Core tests (no ROS). Every plan is checked with the exact between-samples separa
 """
 from __future__ import annotations
 
+import json
 import math
+import pickle
 from pathlib import Path
 
 import numpy as np
@@ -339,6 +341,28 @@ def test_corridor_too_narrow_to_pass_exits_3_naming_robots_and_place(tmp_path, c
         plan(load_scenario(path))
     x, y = map(float, str(info.value).split("near (")[1].split(")")[0].split(","))
     assert 0.0 <= x <= 6.0 and 0.0 <= y <= 0.6, "the place lies in the corridor"
+    # where and between whom, for the figure: the place the words name, the other robot, both solo paths
+    exc = info.value
+    first_words = str(exc).split("; nor in two phases")[0]
+    assert f"({exc.place[0]:.2f}, {exc.place[1]:.2f}) m" in first_words, (exc.place, first_words)
+    assert {exc.robot, exc.blocker} == {"robot1", "robot2"}
+    scn = load_scenario(path)
+    for task in scn.robots:
+        xy = exc.paths[task.name]
+        assert xy.shape[1] == 2 and np.allclose(xy[0], task.start) and np.allclose(xy[-1], task.goal)
+    back = pickle.loads(pickle.dumps(exc))  # as it comes back from a worker process
+    assert (type(back), back.robot, back.reason, back.place, back.blocker) == \
+        (type(exc), exc.robot, exc.reason, exc.place, exc.blocker)
+    assert all(np.array_equal(back.paths[k], v) for k, v in exc.paths.items())
+    report = json.loads(json.dumps(exc.report()))  # as the planner node writes it for bringup's figure
+    assert (report["robot"], report["blocker"], report["headline"]) == (exc.robot, exc.blocker, exc.headline())
+    assert report["place"] == pytest.approx(list(exc.place), abs=1e-4) and report["timeout"] is False
+    assert np.allclose(report["paths"][exc.robot], exc.paths[exc.robot], atol=1e-4)
+    # and the plan command draws it where a figure was asked for (no plan written, the figure's folder kept)
+    fig = tmp_path / "figs" / "failed.png"
+    assert plan_main([str(path), "--out", str(tmp_path / "none" / "o.json"), "--fleet-plot", str(fig)]) == 3
+    assert fig.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and not (tmp_path / "none").exists()
+    assert f"wrote {fig} (where the plan failed)" in capsys.readouterr().out
 
 
 def test_a_narrow_meeting_is_named_only_head_on_in_a_way_too_narrow_for_two():

@@ -27,11 +27,12 @@ OFFSET = DATA / "yaw_offset_by_wall.yaml"
 HANG_GUARD = 240.0  # [s] only bounds a hang
 
 
-def bringup(python_exe, ros_env, domain, out: Path, *args) -> tuple[int, str, dict]:
-    """Run the launcher to its end; returns (exit code, its output, metrics.json or {})."""
+def bringup(python_exe, ros_env, domain, out: Path, *args, plots: bool = False) -> tuple[int, str, dict]:
+    """Run the launcher to its end (without figures unless ``plots``); returns (exit code, its output, metrics.json
+    or {})."""
     proc = subprocess.run([python_exe, "-m", "mrnav_sim.bringup", "--out", str(out), "--domain-id", str(domain),
-                           "--no-plots", "--quiet", *args], env=ros_env, cwd=REPO, capture_output=True, text=True,
-                          timeout=HANG_GUARD)
+                           *([] if plots else ["--no-plots"]), "--quiet", *args], env=ros_env, cwd=REPO,
+                          capture_output=True, text=True, timeout=HANG_GUARD)
     metrics_path = out / "metrics.json"
     metrics = json.loads(metrics_path.read_text()) if metrics_path.exists() else {}
     return proc.returncode, proc.stdout + proc.stderr, metrics
@@ -124,9 +125,15 @@ def test_timeout_expiring_ends_the_mission_with_exit_1(tmp_path, python_exe, ros
 
 def test_planner_failure_ends_the_mission_with_exit_1(tmp_path, python_exe, ros_env, ros_domain_id):
     code, out, metrics = bringup(python_exe, ros_env, ros_domain_id, tmp_path / "run", "--scenario",
-                                 str(DATA / "enclosed_goal.yaml"))
+                                 str(DATA / "enclosed_goal.yaml"), plots=True)
     assert code == 1, out
     assert "no path for robot robot1" in metrics["failures"]["planner"]
+    # the planner node's report of it, and the figure drawn from it
+    failure = json.loads((tmp_path / "run" / "plan_failure.json").read_text())
+    assert failure["robot"] == "robot1" and failure["headline"] in metrics["failures"]["planner"], failure
+    assert (failure["blocker"], failure["place"], failure["paths"], failure["timeout"]) == (None, None, {}, False)
+    assert (tmp_path / "run" / "plan_failure.png").read_bytes()[:4] == b"\x89PNG"
+    assert "figure: plan_failure.png (where the plan failed)" in out, out
     assert node_exit(tmp_path / "run", metrics, "planner") == "exited with code 3"
     # the planner's exit is said once: not again as that of the process it runs in (the composed graph)
     said = [k for k, v in metrics["failures"].items() if "exited with code 3" in v]

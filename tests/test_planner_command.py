@@ -83,7 +83,22 @@ def test_enclosed_goal_exits_3_naming_the_robot(tmp_path, capsys):
     argv = ["--scenario", str(DATA / "enclosed_goal.yaml"), "--out", str(new / "a" / "p.json"),
             "--plot", str(keep / "b" / "plot.png")]
     assert main(argv) == 3
-    assert not new.exists() and sorted(p.name for p in keep.iterdir()) == ["old"], "the folders it made are gone"
+    assert not new.exists(), "the --out folder it made is gone: no plan written"
+    # the figure asked for shows the failure: the robots without a path named, no path drawn (they have none)
+    assert sorted(p.name for p in keep.iterdir()) == ["b", "old"]
+    assert (keep / "b" / "plot.png").read_bytes()[:4] == b"\x89PNG"
+    from mrnav_sim.model.scenario import load_scenario
+    from mrnav_planner.planner import PlanningError, plan
+
+    with pytest.raises(PlanningError) as info:
+        plan(load_scenario(DATA / "enclosed_goal.yaml"))
+    assert info.value.paths is None and info.value.place is None and info.value.blocker is None
+    two = tmp_path / "two.yaml"  # a second robot whose goal is enclosed too: named with it
+    two.write_text((DATA / "enclosed_goal.yaml").read_text()
+                   + "  - {name: robot2, start: [1.0, 4.0], goal: [2.95, 3.55]}\n")
+    with pytest.raises(PlanningError) as info:
+        plan(load_scenario(two))
+    assert (info.value.robot, info.value.also) == ("robot1", ("robot2",))
 
 
 def test_success_writes_the_json_layout_and_a_plot(tmp_path):
@@ -304,3 +319,16 @@ def test_out_named_like_a_figure_is_refused(tmp_path, capsys):
         main([str(CONFIG / "swap_two_robots.yaml"), "--out", str(tmp_path / "paths.png")])
     assert exc.value.code == 2 and "the plan is written as JSON" in capsys.readouterr().err
     assert not (tmp_path / "paths.png").exists()
+
+
+def test_the_shipped_scene_without_a_solution_exits_3_and_draws_where(tmp_path, capsys):
+    """``config/corridor_too_narrow.yaml``: two robots swap ends of a corridor one robot wide, no bay, no room at
+    its ends. Exit 3 naming both and the narrow way; both figures asked for show the failure; no plan written."""
+    out, plot, fleet = tmp_path / "p.json", tmp_path / "plot.png", tmp_path / "fleet.svg"
+    argv = [str(CONFIG / "corridor_too_narrow.yaml"), "--out", str(out), "--plot", str(plot),
+            "--fleet-plot", str(fleet)]
+    assert main(argv) == 3
+    said = capsys.readouterr()
+    assert "robot1" in said.err and "robot2" in said.err and "too narrow to pass" in said.err, said.err
+    assert not out.exists() and plot.read_bytes()[:4] == b"\x89PNG" and b"<svg" in fleet.read_bytes()[:400]
+    assert f"wrote {plot}, {fleet} (where the plan failed)" in said.out

@@ -8,7 +8,8 @@ parameters it does not name keep their defaults.
 
 Exit codes: 0 success; 2 invalid scenario (every problem printed); 3 some robot
 has no path, or robots cannot get past each other (the message names them, the
-place and why). On long work a ``plan: ...`` progress line is printed about once
+place and why; ``--plot`` and ``--fleet-plot`` then show where and between whom,
+:mod:`mrnav_sim.launch.plan_failure`). On long work a ``plan: ...`` progress line is printed about once
 a second. The JSON layout is in
 :mod:`mrnav_planner.report`.
 """
@@ -134,7 +135,14 @@ def main(argv: list[str] | None = None) -> int:
                       progress=lambda text: print(f"plan: {text}", flush=True))
     except PlanningError as exc:
         print(f"error: {exc.headline()}", file=sys.stderr)
-        remove_new_folders(made)  # nothing written: no folder left behind either
+        figures = [f for f in (args.plot, args.fleet_plot) if f]
+        if figures:  # no plan to draw: the figures asked for show where and between whom it failed
+            from mrnav_sim.launch.plan_failure import plot_plan_failure
+
+            for figure in figures:
+                plot_plan_failure(scenario, exc.report(), figure)
+            print(f"wrote {', '.join(figures)} (where the plan failed)")
+        remove_new_folders(made)  # no plan written: no empty folder left behind either
         return EXIT_NO_PATH
     write_plan(result, args.out)
     for r in result.robots:

@@ -163,7 +163,8 @@ def plan(scenario: Scenario, seed: int = 0, config: Optional[PlannerConfig] = No
                 if why is None:
                     raise
                 raise PlanningError(exc.robot, f"{exc.reason}; nor in two phases, the robots whose starts are other "
-                                               f"robots' goals stepping aside first: {why}") from None
+                                               f"robots' goals stepping aside first: {why}", exc.place, exc.blocker,
+                                    exc.paths, exc.also) from None
             return _with_whole_time(staged, time.perf_counter() - t0)
         return _timed_plan(scn, singles, placed, notes, seconds, seed)
     dt = scn.sample_time

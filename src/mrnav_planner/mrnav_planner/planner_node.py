@@ -14,7 +14,8 @@ Publishes (all latched: reliable + transient local, depth 1, so late joiners get
 
 Planning runs in a one-shot timer, so the constructor never blocks. On an
 invalid scenario (exit code 2) or a failed plan (exit code 3) the node logs the
-reason, publishes nothing and exits. After publishing it stays alive (latched
+reason, publishes nothing and exits; a failed plan's report (where and between whom,
+:meth:`mrnav_planner.errors.PlanningError.report`) is written as ``plan_failure.json`` beside ``report_file``. After publishing it stays alive (latched
 topics need a live publisher) until SIGINT/SIGTERM, then exits 0.
 
 With ``serve_goals`` (default) it then serves goals at run time and re-plans around stopped robots:
@@ -23,7 +24,9 @@ Without goals and stopped robots it publishes nothing more: the mission is the s
 """
 from __future__ import annotations
 
+import json
 import math
+import pathlib
 import sys
 from types import SimpleNamespace
 from typing import Optional
@@ -35,6 +38,7 @@ from rclpy.node import Node
 from std_msgs.msg import String
 from visualization_msgs.msg import Marker, MarkerArray
 
+from mrnav_sim.launch.output_dir import FAILURE_FILE
 from mrnav_sim.ros import topics
 from mrnav_sim.model.geometry import Circle, Rectangle
 from mrnav_sim.ros.node_main import spin_node
@@ -179,6 +183,9 @@ class PlannerNode(Node):
         except PlanningError as exc:
             self.get_logger().error(exc.headline())
             self._progress_pub.publish(String(data=f"failed: {exc.headline()}"))
+            if cfg.report_file:  # where and between whom, for bringup's figure of it
+                failure_file = pathlib.Path(cfg.report_file).with_name(FAILURE_FILE)
+                failure_file.write_text(json.dumps(exc.report()) + "\n")
             self.failure = EXIT_NO_PATH
             return
         self._progress_pub.publish(String(data=f"done: {len(result.robots)} plan(s)"))

@@ -412,8 +412,10 @@ def coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: lis
             name = scn.robots[exc.robot].name
             x, y = exc.place
             error = PlanningTimeout if timed_out else PlanningError
+            paths = {r.name: f.solo_xy for r, f in zip(scn.robots, first)}  # drawn by the plan command's figure
             if exc.blocker < 0:
-                raise error(name, f"{exc.reason}; robot {name} was next, at ({x:.2f}, {y:.2f}) m") from None
+                raise error(name, f"{exc.reason}; robot {name} was next, at ({x:.2f}, {y:.2f}) m", exc.place,
+                            paths=paths) from None
             other = scn.robots[exc.blocker].name
             start = scn.robots[exc.robot].start
             # the commonest reason, said in words: the two meet head-on where the way is too narrow for two
@@ -424,6 +426,8 @@ def coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: lis
                     math.dist(scn.robots[exc.blocker].goal, start) < settings.distance:
                 # the place named is its own start, where the other robot parks: it could not get away in time
                 raise error(name, f"cannot get away from its start ({start[0]:.2f}, {start[1]:.2f}) m, robot "
-                                          f"{other}'s goal, before {other} arrives there: {why}") from None
-            raise error(name, f"cannot get past robot {other} near ({x:.2f}, {y:.2f}) m: {why}") from None
+                                  f"{other}'s goal, before {other} arrives there: {why}", exc.place, other,
+                            paths) from None
+            raise error(name, f"cannot get past robot {other} near ({x:.2f}, {y:.2f}) m: {why}", exc.place, other,
+                        paths) from None
     return placed, notes, time.perf_counter() - t0

@@ -249,5 +249,5 @@ def solo_paths(scn: Scenario, cfg: PlannerConfig, model: SafeModel, seeds: list,
     if failed:
         first, others = failed[0], failed[1:]
         raise PlanningError(first.robot, first.reason + "".join(
-            f"; robot {e.robot} has none either: {e.reason}" for e in others))
+            f"; robot {e.robot} has none either: {e.reason}" for e in others), also=tuple(e.robot for e in others))
     return singles

@@ -16,7 +16,8 @@ controller is ready, then runs as fast as the graph answers.
 Output folder (``--out``, default ``runs/<date>-<time>-<scenario>/``):
 ``metrics.json``, ``<robot>.csv`` (t, reference pose, pose, wheel commands,
 errors), ``plan.json`` (the planner's report), figures ``fig07_plan.png``,
-``fig12_paths.png``, ``fig13_15_errors.png``, ``fig16_wheel_speeds.png``, ``safety.png``,
+``fig12_paths.png``, ``fig13_15_errors.png``, ``fig16_wheel_speeds.png``, ``safety.png``
+(a failed plan: ``plan_failure.json`` and its figure ``plan_failure.png`` instead),
 ``nodes.json`` (pid and command of every node),
 ``logs/`` with every node's output and ``bag/``, a rosbag2 (MCAP) of every
 topic (``--no-bag`` leaves it out; ``python -m mrnav_sim.report DIR`` re-makes

@@ -21,6 +21,7 @@ from mrnav_sim.launch import exit_guard
 from mrnav_sim.launch.graph_layout import PARTS, compose, select
 from mrnav_sim.launch.graph_watch import absent_parts, foreign_publishers
 from mrnav_sim.launch.metrics import add_goal_results, mission_metrics
+from mrnav_sim.launch.output_dir import FAILURE_FIGURE, FAILURE_FILE
 from mrnav_sim.launch.mission_summary import summary_lines
 from mrnav_sim.launch.mission_monitor import (STATE_NAMES, MissionMonitor, announced_robots, doubled_robots,
                                               other_interfaces, ready_ident)
@@ -803,6 +804,16 @@ class Mission:
                 self.notes.append("figures: " + ", ".join(p.name for p in figures))
             except Exception as exc:  # noqa: BLE001 - figures never hide the metrics
                 self.notes.append(f"figures failed: {exc}")
+        failed_plan = self.out / FAILURE_FILE  # the planner node's report of a failed plan: where, between whom
+        if not self.args.no_plots and failed_plan.is_file():
+            try:
+                from mrnav_sim.launch.plan_failure import plot_plan_failure
+
+                plot_plan_failure(self.scenario, json.loads(failed_plan.read_text()), self.out / FAILURE_FIGURE)
+                figures.append(self.out / FAILURE_FIGURE)
+                self.notes.append(f"figure: {FAILURE_FIGURE} (where the plan failed)")
+            except Exception as exc:  # noqa: BLE001 - figures never hide the metrics
+                self.notes.append(f"the failed plan's figure failed: {exc}")
         delays = {r.get("name"): r.get("start_delay_s") for r in self._plan_report.get("robots", [])}
         for line in summary_lines(metrics, delays, self.notes, self.failures, self.out,
                                   plots=bool(figures), bag=not self.args.no_bag):

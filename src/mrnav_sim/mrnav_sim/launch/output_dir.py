@@ -14,7 +14,11 @@ FIGURES = ("fig07_plan.png", "fig12_paths.png", "fig13_15_errors.png", "fig16_wh
 """The figures of a run and of its report (:func:`mrnav_sim.launch.report_plots.write_figures`)."""
 REPORT_FILES = ("metrics.json", *FIGURES)
 """Files of a report (``python -m mrnav_sim.report``), beside one ``<robot>.csv`` per robot of its metrics."""
-RUN_FILES = ("plan.json", "nodes.json", "scenario.yaml", "map.yaml", "map.pgm", *REPORT_FILES)
+FAILURE_FILE, FAILURE_FIGURE = "plan_failure.json", "plan_failure.png"
+"""A failed plan's report, written by the planner node beside ``plan.json``, and ``bringup``'s figure of it
+(:mod:`mrnav_sim.launch.plan_failure`)."""
+RUN_FILES = ("plan.json", "nodes.json", "scenario.yaml", "map.yaml", "map.pgm", FAILURE_FILE, FAILURE_FIGURE,
+             *REPORT_FILES)
 """Files of a run in its output folder, beside one ``<robot>.csv`` per robot (``map.yaml`` and ``map.pgm`` the copy
 of its scenario's map)."""
 RUN_FOLDERS = ("logs", "bag", "report", "bag.unclosed", ".bag.recovering")
