@@ -94,3 +94,53 @@ def test_exit_3_names_the_wider_place_between_the_narrow_parts():
     assert 3.5 <= x <= 4.5 and y == 1.5, said
     said = narrow_meeting(EAST, west, _model(_corridor(None)), DISTANCE)
     assert said is not None and "nowhere along it lets one wait aside" in said and "wider place" not in said
+
+
+def test_three_robots_in_a_corridor_with_one_bay_one_waits_in_it_first():
+    """Three robots inside a corridor one robot wide with one bay: a goes east past b and c, who both go west, and c
+    must let b by as well (its goal lies between b and b's goal). The robot placed first never waits for those
+    placed after it, so no priority order of one phase places them (exit 3 before): in two phases, c first drives
+    into the bay, then every robot drives to its goal, passing there."""
+    scn = parse_scenario({
+        "name": "corridor-three-one-bay", "workspace": {"xmin": 0.0, "ymin": 0.0, "xmax": 8.0, "ymax": 3.0},
+        "obstacles": _corridor((3.5, 4.5)),
+        "robots": [{"name": "a", "start": [0.5, 1.5], "goal": [7.5, 1.5]},
+                   {"name": "b", "start": [7.5, 1.5], "goal": [0.5, 1.5]},
+                   {"name": "c", "start": [6.5, 1.5], "goal": [1.5, 1.5]}]})
+    p = plan(scn)
+    motions = check_fleet(scn, p)
+    assert any("waiting aside in a bay first" in n for n in p.notes), p.notes
+    waiter = [r for r in p.robots if r.notes and r.notes[0].startswith("waits aside in a bay at (")]
+    assert len(waiter) == 1, [r.notes for r in p.robots]
+    x, y = map(float, waiter[0].notes[0].split("bay at (")[1].split(")")[0].split(","))
+    assert 3.5 < x < 4.5 and y >= 1.5 + DISTANCE, (x, y)
+    k = [r.name for r in p.robots].index(waiter[0].name)
+    assert np.any(np.all(np.abs(motions[k] - (x, y)) <= 0.005 + 1e-9, axis=1)), "it stands at its bay place"
+
+
+def test_bay_places_try_the_named_robots_first_alone_then_together():
+    from mrnav_planner.fleet.step_aside import bay_places
+
+    obstacles = _corridor((3.5, 4.5))
+    scn = parse_scenario({
+        "name": "c", "workspace": {"xmin": 0.0, "ymin": 0.0, "xmax": 8.0, "ymax": 3.0}, "obstacles": obstacles,
+        "robots": [{"name": "a", "start": [0.5, 1.5], "goal": [7.5, 1.5]},
+                   {"name": "b", "start": [7.5, 1.5], "goal": [0.5, 1.5]},
+                   {"name": "c", "start": [6.5, 1.5], "goal": [1.5, 1.5]}]})
+    paths = [EAST, EAST[::-1].copy(), EAST[EAST[:, 0] <= 6.5][::-1].copy()]
+    paths[2] = paths[2][paths[2][:, 0] >= 1.5]
+    reach = DISTANCE + 0.05
+    tries = bay_places(scn, _model(obstacles), paths, [2, 0], reach, 10)
+    assert [m for m, _ in tries][:4] == [[2], [0], [2, 0], [1]], tries
+    for movers, places in tries:
+        assert sorted(places) == sorted(movers)
+        for i, (x, y) in places.items():
+            assert 3.5 + INFLATION <= x <= 4.5 - INFLATION and y >= 1.5 + DISTANCE, (i, x, y)
+        if len(places) == 2:
+            (p, q) = places.values()
+            assert np.hypot(p[0] - q[0], p[1] - q[1]) >= DISTANCE - 1e-9  # side by side in the bay
+    # the nearest bay place along each robot's path first: a (eastwards) the bay's west one, c (westwards) its east one
+    single = {m[0]: pl[m[0]] for m, pl in tries if len(m) == 1}
+    assert single[0][0] < single[2][0], single
+    assert bay_places(scn, _model(_corridor(None)), paths, [2, 0], reach, 10) == []  # no bay, nothing to try
+    assert len(bay_places(scn, _model(obstacles), paths, [2, 0], reach, 2)) == 2  # at most ``limit``

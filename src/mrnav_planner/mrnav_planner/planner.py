@@ -158,13 +158,20 @@ def plan(scenario: Scenario, seed: int = 0, config: Optional[PlannerConfig] = No
         except PlanningError as exc:
             if not cfg.step_aside:
                 raise
-            staged, why = _in_two_phases(scn, cfg, model, seed, progress, [s.timed.xy for s in singles])
+            paths = [s.timed.xy for s in singles]
+            staged, why = _in_two_phases(scn, cfg, model, seed, progress, paths)
             if staged is None:
-                if why is None:
+                named = [k for k, r in enumerate(scn.robots) if r.name in (exc.robot, exc.blocker)]
+                staged, tries = _in_bay_phases(scn, cfg, model, seed, progress, paths, named)
+            if staged is None:
+                if why is None and not tries:
                     raise
-                raise PlanningError(exc.robot, f"{exc.reason}; nor in two phases, the robots whose starts are other "
-                                               f"robots' goals stepping aside first: {why}", exc.place, exc.blocker,
-                                    exc.paths, exc.also) from None
+                said = "" if why is None else (f"; nor in two phases, the robots whose starts are other robots' goals "
+                                               f"stepping aside first: {why}")
+                if tries:
+                    said += f"; nor with one or two robots waiting in a bay first ({tries} tried)"
+                raise PlanningError(exc.robot, exc.reason + said, exc.place, exc.blocker, exc.paths,
+                                    exc.also) from None
             return _with_whole_time(staged, time.perf_counter() - t0)
         return _timed_plan(scn, singles, placed, notes, seconds, seed)
     dt = scn.sample_time
@@ -265,15 +272,36 @@ def _in_two_phases(scn: Scenario, cfg: PlannerConfig, model: SafeModel, seed: in
     return staged, why
 
 
+def _in_bay_phases(scn: Scenario, cfg: PlannerConfig, model: SafeModel, seed: int,
+                   progress: Optional[Callable[[str], None]], paths: list, named: list) -> tuple:
+    """(the plan, tries) of a fleet that could not be placed, in two phases where one or two robots first drive
+    into bays beside their solo paths ``paths`` ((K, 2) [m], scenario order) and wait there while the others pass
+    (:func:`.fleet.step_aside.bay_places`, the robots ``named`` by the failure first, at most ``BAY_TRIES``);
+    (None, tries) when none plans."""
+    reach = 2.0 * scn.robot.radius + scn.clearance + step_aside.REACH_EXTRA
+    tries = step_aside.bay_places(scn, model, paths, named, reach, BAY_TRIES)
+    for movers, places in tries:
+        staged, _why = _phases_from(scn, cfg, seed, progress, movers, places, BAY_ASIDE)
+        if staged is not None:
+            return staged, len(tries)
+    return None, len(tries)
+
+
+BAY_TRIES = 6  # at most this many choices of robots waiting in bays first (one alone, then two)
+BAY_ASIDE = ("waiting aside in a bay", "waits aside in a bay at ({x:.2f}, {y:.2f}) first while others pass")
+GOAL_ASIDE = ("stepping aside from starts that are other robots' goals",
+              "steps aside to ({x:.2f}, {y:.2f}) first (its start is another robot's goal)")
+
+
 def _phases_from(scn: Scenario, cfg: PlannerConfig, seed: int, progress: Optional[Callable[[str], None]],
-                 movers: list, places: dict) -> tuple:
+                 movers: list, places: dict, aside: tuple = GOAL_ASIDE) -> tuple:
     """(the plan, None) of the fleet in two phases, the robots ``movers`` stepping aside to ``places`` first (see
-    :func:`_in_two_phases`), or (None, why)."""
+    :func:`_in_two_phases`), or (None, why). ``aside``: what the movers do first, in the fleet's words and a
+    mover's (``GOAL_ASIDE``, ``BAY_ASIDE``)."""
     distance = 2.0 * scn.robot.radius + scn.clearance
     names = ", ".join(scn.robots[i].name for i in movers)
     if progress is not None:
-        progress(f"no attempt places the fleet in one phase: planning it in two, {names} stepping aside from starts "
-                 f"that are other robots' goals first")
+        progress(f"no attempt places the fleet in one phase: planning it in two, {names} {aside[0]} first")
     # (each phase once: no further two-phase attempt inside; a robot stepping aside turns in place where it faces
     # more than a few degrees off its next path, so the joined reference has no jump of heading)
     inner = dataclasses.replace(cfg, step_aside=False)
@@ -313,8 +341,7 @@ def _phases_from(scn: Scenario, cfg: PlannerConfig, seed: int, progress: Optiona
         waypoints = b.waypoints
         if i in places:
             x, y = places[i]
-            notes_i = [f"steps aside to ({x:.2f}, {y:.2f}) first (its start is another robot's goal), then drives "
-                       f"to its goal from {at * dt:.1f} s"] + [f"stepping aside: {n}" for n in a.notes] + \
+            notes_i = [aside[1].format(x=x, y=y) + f", then drives to its goal from {at * dt:.1f} s"] + [f"stepping aside: {n}" for n in a.notes] + \
                 [("turns in place there to face along its path" if n == turns.START_TURN_NOTE else n) for n in notes_i]
             waypoints = np.vstack([a.waypoints, b.waypoints[1:]])
         robots.append(RobotPlan(name=b.name, qo_waypoints=np.vstack([a.qo_waypoints, b.qo_waypoints[1:]])
@@ -325,8 +352,8 @@ def _phases_from(scn: Scenario, cfg: PlannerConfig, seed: int, progress: Optiona
                                 iterations=a.iterations + b.iterations, cost_history=b.cost_history,
                                 start_delay_s=k0 * dt, curve=b.curve, clearance_m=min(a.clearance_m, b.clearance_m),
                                 peak_wheel_speed=peak, notes=tuple(notes_i), peak_wheel_step=step))
-    notes = [f"placed in two phases: {names} first step aside from starts that are other robots' goals "
-             f"(done at {at * dt:.1f} s), then every robot drives to its goal (the fleet could not be placed in one)"]
+    notes = [f"placed in two phases: {names} {aside[0]} first (done at {at * dt:.1f} s), then every robot drives "
+             f"to its goal (the fleet could not be placed in one)"]
     notes += [f"stepping aside: {n}" for n in one.notes] + \
         [f"driving to the goals (times from {at * dt:.1f} s): {n}" for n in two.notes]
     return Plan(scenario=scn.name, seed=int(seed), robots=tuple(robots), notes=tuple(notes)), None

@@ -12,6 +12,11 @@ still be solved in two phases:
    :func:`free_places`); the other robots stay where they are (each one's goal is its start);
 2. every robot drives to its goal from there: a fleet whose goals are all free at its start.
 
+In a narrow way the first phase may instead send one or two robots into a *bay* (:mod:`.bays`) to wait there
+while the others pass in the second (:func:`bay_places`): a robot that must let several robots by (three robots
+in a corridor with one bay: one waits in it for two, or two wait in it side by side for the third), which no
+priority order of one phase places (the robot placed first never waits for those placed after it).
+
 Each phase is a whole fleet plan of the planner; the references are joined at the first phase's last
 arrival, every robot at rest then (:func:`join`). This module chooses the places, makes the two phases'
 scenarios and joins the motions; :func:`mrnav_planner.planner.plan` runs it when a fleet cannot be
@@ -102,6 +107,59 @@ def free_places(scn: Scenario, model: SafeModel, robots: Sequence[int], reach: f
                 return scn.robots[i].name
             k, cand = nearest
             out[i] = (float(cand[k, 0]), float(cand[k, 1]))
+    return out
+
+
+def bay_places(scn: Scenario, model: SafeModel, paths: Sequence[np.ndarray], first: Sequence[int], reach: float,
+               limit: int) -> list:
+    """Up to ``limit`` tries of robots waiting in bays first: ``(movers, places)`` pairs, ``places`` {index: (x, y)
+    [m]}, for one robot alone, then two together.
+
+    A robot's bay places are :func:`.bays.bay_points` beside its solo path ``paths[i]`` ((K, 2) [m], scenario
+    order), the nearest along its path first; a place is kept when it lies at least ``reach`` [m] from every
+    robot's goal and every other robot's start, and 2 radii + clearance (``reach`` - ``REACH_EXTRA``) from the
+    other mover's place (two robots may wait side by side in one bay). The robots ``first``
+    (those the failure named) are tried before the others, each alone, then together, then the others' singles
+    and pairs in scenario order."""
+    from mrnav_planner.fleet.bays import bay_points
+
+    distance = reach - REACH_EXTRA
+    starts = np.array([r.start for r in scn.robots], dtype=float)
+    goals = np.array([r.goal for r in scn.robots], dtype=float)
+    near: dict = {}  # each robot's bay places, nearest along its path first
+    for i, xy in enumerate(paths):
+        xy = np.asarray(xy, dtype=float)
+        pts = bay_points(model, xy, distance)
+        if not pts:
+            continue
+        s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))])
+        along = [s[int(np.argmin(np.hypot(*(xy - p).T)))] for p in pts]
+        near[i] = [np.asarray(pts[k], dtype=float) for k in np.argsort(along, kind="stable")]
+
+    def place_of(i: int, fixed: np.ndarray, movers: np.ndarray):
+        for p in near.get(i, ()):
+            if np.hypot(*(fixed - p).T).min() >= reach and \
+                    (not len(movers) or np.hypot(*(movers - p).T).min() >= distance - 1e-9):
+                return float(p[0]), float(p[1])
+        return None
+
+    named = [i for i in dict.fromkeys(first) if i in near]
+    rest = [i for i in range(len(scn.robots)) if i in near and i not in named]
+    order = [(i,) for i in named] + ([tuple(named[:2])] if len(named) >= 2 else []) + [(i,) for i in rest] + \
+        [(i, j) for k, i in enumerate(named + rest) for j in (named + rest)[k + 1:] if (i, j) != tuple(named[:2])]
+    out = []
+    for movers in order:
+        places: dict = {}
+        for i in movers:
+            others = [starts[j] for j in range(len(starts)) if j not in movers]
+            got = place_of(i, np.array(list(goals) + others), np.array(list(places.values())).reshape(-1, 2))
+            if got is None:
+                break
+            places[i] = got
+        else:
+            out.append((list(movers), places))
+            if len(out) >= limit:
+                break
     return out
 
 
