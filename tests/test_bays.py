@@ -116,6 +116,35 @@ def test_three_robots_in_a_corridor_with_one_bay_one_waits_in_it_first():
     assert 3.5 < x < 4.5 and y >= 1.5 + DISTANCE, (x, y)
     k = [r.name for r in p.robots].index(waiter[0].name)
     assert np.any(np.all(np.abs(motions[k] - (x, y)) <= 0.005 + 1e-9, axis=1)), "it stands at its bay place"
+    # the two others need not wait for it to reach the bay: they leave sooner than the first phase ends
+    ends = float(waiter[0].notes[0].split("then drives to its goal from ")[1].split(" s")[0])
+    assert all(r.start_delay_s < ends - 5.0 for r in p.robots if r is not waiter[0]), [r.start_delay_s for r in p.robots]
+    assert any("leave for their goals before the first phase ends" in n for n in p.notes), p.notes
+
+
+def test_leave_sooner_cuts_a_needless_wait_at_the_join_and_keeps_a_needed_one():
+    from mrnav_planner.fleet.separation import first_conflict
+    from mrnav_planner.fleet.step_aside import leave_sooner
+
+    def motion(x0, x1, rest, v):  # along y = 0: ``rest`` samples at x0, then to x1 at v [m per sample]
+        n = int(round(abs(x1 - x0) / v))
+        xy = np.vstack([np.tile([x0, 0.0], (rest, 1)), np.column_stack([np.linspace(x0, x1, n + 1), np.zeros(n + 1)])])
+        return xy, np.zeros(len(xy))
+
+    lead = motion(0.0, 4.0, 0, 0.02)  # drives from the start, parks at 4 m at sample 200: nothing to leave
+    away = motion(6.0, 8.0, 100, 0.02)  # waits at 6 m till the join (sample 100), then drives off ahead: needlessly
+    follow = motion(-1.0, 3.5, 100, 0.04)  # waits behind the lead, then follows it twice as fast to 3.5 m
+    got, leave = leave_sooner([lead, away, follow], 100, 0.35, 5)
+    assert leave[0] is None and np.array_equal(got[0][0], lead[0])
+    assert leave[1] == 0 and len(got[1][0]) == len(away[0]) - 100, "its way is clear from the start"
+    # the follower catches the lead up unless it leaves at sample 80 or later (gap 0.02 L - 1.25 m at its arrival)
+    assert 80 <= leave[2] < 100 and leave[2] % 5 == 0, leave
+    for i, (xy, yaw) in enumerate(got):
+        assert first_conflict(xy, [o[0] for q, o in enumerate(got) if q != i], 0.35) is None
+        assert np.array_equal(xy[-1], [lead, away, follow][i][0][-1]) and len(yaw) == len(xy)
+    # the motion after the rest is the same, only sooner
+    k = 100 - leave[2]
+    assert np.array_equal(got[2][0][leave[2]:], follow[0][leave[2] + k:])
 
 
 def test_bay_places_try_the_named_robots_first_alone_then_together():

@@ -287,6 +287,7 @@ def _in_bay_phases(scn: Scenario, cfg: PlannerConfig, model: SafeModel, seed: in
     return None, len(tries)
 
 
+LEAVE_STEP = 0.2  # [s] a robot's rest at the phases' join is cut in multiples of this (step_aside.leave_sooner)
 BAY_TRIES = 6  # at most this many choices of robots waiting in bays first (one alone, then two)
 BAY_ASIDE = ("waiting aside in a bay", "waits aside in a bay at ({x:.2f}, {y:.2f}) first while others pass")
 GOAL_ASIDE = ("stepping aside from starts that are other robots' goals",
@@ -331,6 +332,8 @@ def _phases_from(scn: Scenario, cfg: PlannerConfig, seed: int, progress: Optiona
     if any(first_conflict(m[0], [o[0] for o in motions[i + 1:]], distance) is not None
            for i, m in enumerate(motions[:-1])):
         return None, "the joined motions come closer than 2 radii + clearance"  # pragma: no cover - at rest there
+    # the robots need not all wait for the first phase's last arrival: each leaves its rest there when its way is clear
+    motions, leave = step_aside.leave_sooner(motions, at, distance, max(int(round(LEAVE_STEP / dt)), 1))
     robots = []
     for i, (a, b, (xy, yaw)) in enumerate(zip(one.robots, two.robots, motions)):
         k0 = _first_move(xy, yaw)
@@ -341,7 +344,8 @@ def _phases_from(scn: Scenario, cfg: PlannerConfig, seed: int, progress: Optiona
         waypoints = b.waypoints
         if i in places:
             x, y = places[i]
-            notes_i = [aside[1].format(x=x, y=y) + f", then drives to its goal from {at * dt:.1f} s"] + [f"stepping aside: {n}" for n in a.notes] + \
+            then = at if leave[i] is None else leave[i]
+            notes_i = [aside[1].format(x=x, y=y) + f", then drives to its goal from {then * dt:.1f} s"] + [f"stepping aside: {n}" for n in a.notes] + \
                 [("turns in place there to face along its path" if n == turns.START_TURN_NOTE else n) for n in notes_i]
             waypoints = np.vstack([a.waypoints, b.waypoints[1:]])
         robots.append(RobotPlan(name=b.name, qo_waypoints=np.vstack([a.qo_waypoints, b.qo_waypoints[1:]])
@@ -352,8 +356,11 @@ def _phases_from(scn: Scenario, cfg: PlannerConfig, seed: int, progress: Optiona
                                 iterations=a.iterations + b.iterations, cost_history=b.cost_history,
                                 start_delay_s=k0 * dt, curve=b.curve, clearance_m=min(a.clearance_m, b.clearance_m),
                                 peak_wheel_speed=peak, notes=tuple(notes_i), peak_wheel_step=step))
+    sooner = [at - k for k in leave if k is not None and k < at]
     notes = [f"placed in two phases: {names} {aside[0]} first (done at {at * dt:.1f} s), then every robot drives "
-             f"to its goal (the fleet could not be placed in one)"]
+             f"to its goal (the fleet could not be placed in one)"
+             + (f"; {len(sooner)} robot(s) leave for their goals before the first phase ends, up to "
+                f"{max(sooner) * dt:.1f} s sooner, where their way is clear" if sooner else "")]
     notes += [f"stepping aside: {n}" for n in one.notes] + \
         [f"driving to the goals (times from {at * dt:.1f} s): {n}" for n in two.notes]
     return Plan(scenario=scn.name, seed=int(seed), robots=tuple(robots), notes=tuple(notes)), None

@@ -205,3 +205,68 @@ def join(first: tuple, second: tuple, at: int, tol: float = 1e-6) -> Optional[tu
     xy = np.vstack([xy1, np.repeat(xy1[-1:], hold, axis=0), xy2[1:]])
     yaw = np.concatenate([yaw1, np.repeat(yaw1[-1:], hold), yaw2[1:]])
     return xy, yaw
+
+
+def _rest_around(xy: np.ndarray, yaw: np.ndarray, at: int) -> tuple:
+    """(first, last) samples of the rest of the motion ``xy`` (K, 2), ``yaw`` (K,) that holds sample ``at`` (at one
+    pose from ``first`` to ``last``); ``last`` is K - 1 when the robot stays there to its end, and first = last =
+    ``at`` when it moves there."""
+    at = min(int(at), len(xy) - 1)
+    same = np.all(xy[1:] == xy[:-1], axis=1) & (yaw[1:] == yaw[:-1])  # sample k + 1 at sample k's pose
+    first = last = at
+    while first > 0 and same[first - 1]:
+        first -= 1
+    while last < len(same) and same[last]:
+        last += 1
+    return first, last
+
+
+def _cut(motion: tuple, last: int, cut: int) -> tuple:
+    """``motion`` (xy, yaw) with the ``cut`` samples of rest that end at sample ``last`` taken out: what follows comes
+    ``cut`` samples sooner."""
+    keep = np.r_[0:last - cut + 1, last + 1:len(motion[0])]
+    return motion[0][keep], motion[1][keep]
+
+
+def leave_sooner(motions: Sequence[tuple], at: int, distance: float, step: int, sweeps: int = 2) -> tuple:
+    """The joined ``motions`` (each (xy (K, 2) [m], yaw (K,) [rad]) from t = 0) with the robots leaving the rest they
+    hold at sample ``at`` (the phases' join) as much sooner as the others' motions allow, and the sample each
+    robot leaves it at (None: it is not at rest there, or stays there to its end).
+
+    The robots wait for the first phase's last arrival, though most need not: robots that stayed at their starts
+    while another drove into a bay may go as soon as their way is clear. First all together: every robot whose
+    rest there is long enough has it cut by as many samples (the second phase's timing among them kept), the
+    largest multiple of ``step`` samples that keeps every pair ``distance`` [m] apart at every instant (exact,
+    :func:`.separation.first_conflict`). Then each robot alone, the latest first, ``sweeps`` times over (a robot
+    that left sooner frees the way for another), by the largest multiple of ``step`` that keeps it apart from the
+    others. The motion after a rest is the same, only sooner, so its speeds and accelerations are those checked
+    already."""
+    from mrnav_planner.fleet.separation import first_conflict
+
+    out = [(np.asarray(xy, dtype=float), np.asarray(yaw, dtype=float)) for xy, yaw in motions]
+    runs = [_rest_around(xy, yaw, at) for xy, yaw in out]  # each robot's rest: (first, last) samples
+    runs = [r if r[0] < r[1] < len(m[0]) - 1 else None for m, r in zip(out, runs)]  # None: moving, or there to the end
+    longest = max((r[1] - r[0] for r in runs if r is not None), default=0)
+    for cut in range(longest // step * step, 0, -step):
+        fits = [r is not None and r[1] - r[0] >= cut for r in runs]
+        cand = [_cut(m, r[1], cut) if f else m for m, r, f in zip(out, runs, fits)]
+        if all(first_conflict(m[0], [o[0] for o in cand[q + 1:]], distance) is None for q, m in enumerate(cand[:-1])):
+            out = cand
+            runs = [(r[0], r[1] - cut) if f else r for r, f in zip(runs, fits)]
+            break
+    for _ in range(max(int(sweeps), 1)):
+        changed = False
+        for i in sorted(range(len(out)), key=lambda q: -len(out[q][0])):
+            if runs[i] is None or runs[i][1] - runs[i][0] < step:
+                continue
+            first, last = runs[i]
+            others = [m[0] for q, m in enumerate(out) if q != i]
+            for cut in range((last - first) // step * step, 0, -step):
+                got = _cut(out[i], last, cut)
+                if first_conflict(got[0], others, distance) is None:
+                    out[i], runs[i], changed = got, (first, last - cut), True
+                    break
+        if not changed:
+            break
+    leave = [None if r is None else r[1] for r in runs]
+    return out, leave
