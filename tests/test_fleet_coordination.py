@@ -465,7 +465,12 @@ def test_open_circle_swap_streams_round_a_roundabout_instead_of_queueing():
     scn = parse_scenario(doc)
     p = plan(scn)
     check_fleet(scn, p)
-    assert any("roundabout" in note for note in p.notes)
+    # the note counts the robots that drive on the ring in the final plan (later passes may take some off it)
+    on_ring = [r.name for r in p.robots if any(n.startswith("roundabout round (") for n in r.notes)]
+    said = [n for n in p.notes if "(a roundabout)" in n]
+    assert on_ring and said == [f"{len(on_ring)} of the {n} robots whose straight lines cross at (2.20, 2.20) pass it "
+                                f"on the right, on a ring of radius {r:.2f} m or wider (a roundabout), instead of "
+                                f"queueing through it"], (said, on_ring)
     alone = 2 * radius / scn.nominal_speed + 2.0  # the diameter at the nominal speed, plus the two ramps
     assert max(r.reference.t[-1] for r in p.robots) <= 1.3 * alone
 

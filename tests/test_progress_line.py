@@ -36,6 +36,21 @@ def test_progress_runs_on_with_simulated_time_while_tracking_and_only_then():
         assert progress_now(*args) == args[0]  # holding, homing, reached; no reference span; no stamp
 
 
+def test_progress_is_shown_along_the_path_not_the_references_time():
+    import numpy as np
+
+    from mrnav_sim.launch.progress_line import path_fraction
+
+    # a goal served at run time: the new reference takes the parked robot's over from 75.4 s, rests till 286 s,
+    # then drives 5 m in 40 s; at 296 s (time fraction 0.87) it has driven a quarter of the way, not 87 %
+    t = np.array([75.4, 286.0, 326.0])
+    s = np.array([0.0, 0.0, 5.0])
+    assert math.isclose(path_fraction((296.0 - 75.4) / (326.0 - 75.4), t, s), 0.25)
+    assert path_fraction(0.5, t, s) == 0.0 and path_fraction(1.0, t, s) == 1.0
+    assert path_fraction(0.4, np.array([0.0, 5.0]), np.zeros(2)) == 0.4  # a turn in place only: its time fraction
+    assert path_fraction(0.4, np.array([3.0]), np.zeros(1)) == 0.4
+
+
 def test_a_robot_that_reached_a_goal_with_its_next_plan_out_says_so():
     from mrnav_sim.launch.progress_line import shown_state
 

@@ -161,8 +161,9 @@ def _neighbourhood_search(coord: coordination.Coordinator, placed: list, order: 
         return placed, notes
     dt = coord.cfg.dt
     return lns.placed, list(notes) + [
-        f"{lns.kept} of the {lns.rounds} neighbourhood rounds run (of at most {cfg.neighbourhood_rounds}; each places a "
-        f"few robots again) shortened the plan: makespan "
+        f"{lns.kept} of the {lns.rounds} neighbourhood rounds run"
+        + (f" (of at most {cfg.neighbourhood_rounds})" if lns.rounds < cfg.neighbourhood_rounds else "")
+        + f" kept (each places a few robots again; kept when neither figure grows and one shrinks): makespan "
         f"{lns.before[0] * dt:.1f} -> {lns.after[0] * dt:.1f} s, sum of arrivals {lns.before[1] * dt:.1f} -> "
         f"{lns.after[1] * dt:.1f} s"]
 
@@ -200,7 +201,8 @@ def _alternative(first: list, build: Callable, make: Callable, chains: dict, lab
 def _roundabout(first: list, build: Callable, settings: coordination.Settings, make: Callable):
     """The fleet alternative where the robots whose straight lines cross at one place pass it on the
     right, on a ring round it (:mod:`.roundabout`; wider rings when a pillar is in the way); (placed,
-    notes), or None without such a place or when it cannot be placed."""
+    notes, (hub centre (2,) [m], ring radius [m], robots crossing there)), or None without such a place or when it
+    cannot be placed."""
     hub = roundabout.find_hub([np.linspace(o.solo_xy[0], o.solo_xy[-1], 200) for o in first], settings.distance,
                               min_robots=max(4, (len(first) + 1) // 2))
     if hub is None:
@@ -211,12 +213,28 @@ def _roundabout(first: list, build: Callable, settings: coordination.Settings, m
         rings = [roundabout.ring_vias(first[i].solo_xy[0], first[i].solo_xy[-1], hub, radius * f)
                  for f in (1.0, 1.25, 1.5, 2.0, 2.5, 3.0)]
         chains[i] = [(v, False) for v in rings if v is not None]
-    got = _alternative(first, build, make, chains,
-                       f"roundabout round ({hub.centre[0]:.2f}, {hub.centre[1]:.2f})")
+    got = _alternative(first, build, make, chains, _ring_label(hub.centre))
     if got is None:
         return None
-    return got[0], got[1] + [f"{len(hub.robots)} robots pass ({hub.centre[0]:.2f}, {hub.centre[1]:.2f}) on the "
-                             f"right, on a ring of {radius:.2f} m or wider (a roundabout), instead of queueing through it"]
+    return got[0], got[1], (hub.centre, radius, len(hub.robots))
+
+
+def _ring_label(centre) -> str:
+    """The label of a roundabout's options (the start of it: each option's own follows)."""
+    return f"roundabout round ({centre[0]:.2f}, {centre[1]:.2f})"
+
+
+def _ring_note(placed: list, ring: Optional[tuple]) -> list:
+    """The note of the roundabout ``ring`` ((centre (2,) [m], ring radius [m], robots crossing there) or None) as the
+    final plan ``placed`` has it: how many robots still drive on the ring after the later passes (none: no note)."""
+    if ring is None:
+        return []
+    centre, radius, crossing = ring
+    on = sum(1 for p in placed if p.option.label.startswith(_ring_label(centre)))
+    if not on:
+        return []
+    return [f"{on} of the {crossing} robots whose straight lines cross at ({centre[0]:.2f}, {centre[1]:.2f}) pass it "
+            f"on the right, on a ring of radius {radius:.2f} m or wider (a roundabout), instead of queueing through it"]
 
 
 def _keep_right(first: list, build: Callable, settings: coordination.Settings, make: Callable,
@@ -258,9 +276,10 @@ def attempt(scn: Scenario, cfg: PlannerConfig, first: list, settings: coordinati
     searched = None  # the plan the neighbourhood search returned (see _neighbourhood_search)
     # robots crossing at one place: the roundabout first; kept at once within 1.3 x the longest solo duration
     ring = _roundabout(first, build, settings, make)
+    hub = None if ring is None else ring[2]  # its note is made from the final plan (later passes may leave the ring)
     solo_end = max(len(o.solo_xy) for o in first) - 1
     if ring is not None and _fleet_cost(ring[0])[0] <= 1.3 * solo_end:
-        placed, notes = ring
+        placed, notes = ring[:2]
     else:
         # and the other way round (shortest solo duration first), kept when it beats the first order
         shortest = _priority_order(first, settings.distance, longest_first=False)
@@ -269,14 +288,14 @@ def attempt(scn: Scenario, cfg: PlannerConfig, first: list, settings: coordinati
         except coordination.CoordinationError:
             if ring is None:
                 raise
-            placed, notes = ring
+            placed, notes = ring[:2]
         else:
             if shortest != order:
                 if other is not None and _fleet_cost(other[0]) < _fleet_cost(placed):
                     placed, order, notes = other[0], other[1], other[2] + [
                         "priority to robots with shorter solo durations (fewer waits than longest first)"]
             if ring is not None and _fleet_cost(ring[0]) < _fleet_cost(placed):
-                placed, notes = ring
+                placed, notes = ring[:2]
             else:
                 placed, notes = _neighbourhood_search(coord, placed, order, notes, cfg, seed)
                 searched = placed
@@ -291,7 +310,8 @@ def attempt(scn: Scenario, cfg: PlannerConfig, first: list, settings: coordinati
                 placed, notes = lane
     if placed is not searched:  # (again) on the plan that beat the searched one
         placed, notes = _neighbourhood_search(coord, placed, order, notes, cfg, seed)
-    return _finish(coord, placed, notes, cfg)
+    placed, notes = _finish(coord, placed, notes, cfg)
+    return placed, list(notes) + _ring_note(placed, hub)
 
 
 def _coordinators(scn: Scenario, cfg: PlannerConfig, settings: coordination.Settings, build: Callable,
@@ -347,7 +367,7 @@ def _one_by_one(coord: coordination.Coordinator, placed: list, notes: list, cfg:
     dt = coord.cfg.dt
     return got.placed, list(notes) + [
         f"{got.kept} of {got.placements} late robots placed again alone against the others' final motions (the latest "
-        f"first) shortened the plan: makespan {got.before[0] * dt:.1f} -> {got.after[0] * dt:.1f} s, sum of arrivals "
+        f"first) kept (neither figure grows, one shrinks): makespan {got.before[0] * dt:.1f} -> {got.after[0] * dt:.1f} s, sum of arrivals "
         f"{got.before[1] * dt:.1f} -> {got.after[1] * dt:.1f} s"]
 
 

@@ -24,7 +24,7 @@ from std_srvs.srv import SetBool, Trigger
 
 from mrnav_sim.ros import topics
 from mrnav_sim.launch.homing_time import HomingTimer
-from mrnav_sim.launch.progress_line import progress_now
+from mrnav_sim.launch.progress_line import path_fraction, progress_now
 from mrnav_sim.ros.ros_conversions import final_turn_heading, path_arrays, time_seconds
 from mrnav_sim.launch.run_log import RobotLog, stitch_reference
 from mrnav_sim.model.scenario import Scenario
@@ -114,6 +114,7 @@ class MissionMonitor(Node):
         self.plans: dict[str, Path] = {}
         self.references: dict[str, tuple[np.ndarray, np.ndarray]] = {}  # the reference in force over the run
         self.plan_spans: dict[str, float] = {}  # [s] from the latest plan's first stamp to its last
+        self.plan_lengths: dict[str, tuple] = {}  # the latest plan's stamps (M,) [s] and path length to each pose [m]
         self.plan_received_s: dict[str, float] = {}  # [s] simulated time at which the latest plan came
         self.status: dict[str, ControllerStatus] = {}
         self.status_wall: dict[str, float] = {}
@@ -190,6 +191,7 @@ class MissionMonitor(Node):
         if msg.poses:
             _, t, xy, yaw = path_arrays(msg)
             self.plan_spans[name] = float(t[-1] - t[0])
+            self.plan_lengths[name] = (t, np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))]))
             self.references[name] = stitch_reference(self.references.get(name), (t, np.column_stack([xy, yaw])))
 
     def _on_planner_progress(self, msg: String) -> None:
@@ -309,15 +311,19 @@ class MissionMonitor(Node):
         return self.homing[name].steps(self.dt, self.sim_time if t_end is None else t_end)
 
     def progress(self, name: str) -> Optional[float]:
-        """Fraction of robot ``name``'s reference passed at the simulated time reached: its controller's latest
-        status carried on to now while it tracks (:func:`~mrnav_sim.launch.progress_line.progress_now`); None
-        before any status."""
+        """Fraction of robot ``name``'s reference path passed at the simulated time reached: its controller's latest
+        status (the fraction of the reference's time) carried on to now while it tracks
+        (:func:`~mrnav_sim.launch.progress_line.progress_now`), as a fraction of the path's length
+        (:func:`~mrnav_sim.launch.progress_line.path_fraction`); None before any status."""
         msg = self.status.get(name)
         if msg is None:
             return None
         span = self.plan_spans.get(name, 0.0)  # (the latest plan's: the controller's progress is along it)
-        return progress_now(msg.progress, msg.state == ControllerStatus.TRACKING, time_seconds(msg.header.stamp),
-                            self.sim_time, span)
+        now = progress_now(msg.progress, msg.state == ControllerStatus.TRACKING, time_seconds(msg.header.stamp),
+                           self.sim_time, span)
+        if msg.state == ControllerStatus.GOAL_REACHED or name not in self.plan_lengths:
+            return now
+        return path_fraction(now, *self.plan_lengths[name])
 
     def plan_received(self, name: str) -> Optional[float]:
         """Simulated time [s] at which robot ``name``'s latest plan was received; None before any."""

@@ -13,6 +13,8 @@ from collections import Counter
 from dataclasses import dataclass
 from typing import Optional, Sequence
 
+import numpy as np
+
 PER_ROBOT_UP_TO = 8
 """Largest fleet whose progress line lists every robot."""
 FARTHEST = 3
@@ -30,6 +32,16 @@ def progress_now(progress: float, tracking: bool, stamp_s: float, now_s: float, 
     if not tracking or not span_s > 0 or not math.isfinite(stamp_s):
         return float(progress)
     return float(min(1.0, progress + max(now_s - stamp_s, 0.0) / span_s))
+
+
+def path_fraction(time_fraction: float, t: np.ndarray, s: np.ndarray) -> float:
+    """The fraction of a reference's path length passed when ``time_fraction`` (0 to 1) of its time has: ``t`` (M,)
+    [s] its poses' stamps, ``s`` (M,) [m] the path length up to each pose. A reference that waits long (a goal served
+    at run time takes the parked robot's reference over from its start) is not shown mostly done before the robot
+    moves; a reference that never moves (a turn in place only) keeps its time fraction."""
+    if len(t) < 2 or not s[-1] > 1e-9 or not t[-1] > t[0]:
+        return float(time_fraction)
+    return float(np.interp(t[0] + time_fraction * (t[-1] - t[0]), t, s) / s[-1])
 
 
 def shown_state(state: str, status_stamp_s: float, plan_received_s: Optional[float],
