@@ -385,6 +385,28 @@ def test_a_narrow_meeting_is_named_only_head_on_in_a_way_too_narrow_for_two():
     assert narrow_meeting(east, far[::-1].copy(), model(1.2), 0.35) is None  # paths 0.7 m apart never meet
 
 
+def test_a_queue_that_must_change_order_in_a_narrow_way_is_named_so():
+    from mrnav_planner.fleet.head_on import narrow_overtaking
+    from mrnav_planner.path.clearance import SafeModel
+
+    strip = SafeModel.build((0.0, 0.0, 6.0, 0.6), [], 0.202)  # 0.6 m wide: one robot
+
+    def east(x0, x1):
+        return np.column_stack([np.linspace(x0, x1, 200), np.full(200, 0.3)])
+
+    # the robot behind (from 0.4 m) goes beyond the one ahead (from 1.4 m to 4.0 m): one must overtake
+    said = narrow_overtaking(east(0.4, 5.6), east(1.4, 4.0), strip, 0.35)
+    assert said is not None and said.startswith("the two follow one another along the way between (") and \
+        "must change order along it" in said and "nowhere along it lets one wait aside" in said, said
+    other = narrow_overtaking(east(1.4, 4.0), east(0.4, 5.6), strip, 0.35)  # the other robot named first
+    assert other is not None and "must change order along it" in other, other
+    # a queue that keeps its order (the one ahead goes further), head-on robots, a way wide enough: none
+    assert narrow_overtaking(east(0.4, 4.0), east(1.4, 5.6), strip, 0.35) is None
+    assert narrow_overtaking(east(0.4, 5.6), east(5.6, 0.4), strip, 0.35) is None
+    wide = SafeModel.build((0.0, 0.0, 6.0, 1.2), [], 0.202)
+    assert narrow_overtaking(east(0.4, 5.6), east(1.4, 4.0), wide, 0.35) is None
+
+
 def test_the_same_corridor_with_a_bay_is_solved_by_stepping_into_it(tmp_path):
     scn = load_scenario(_narrow_corridor(tmp_path, bay=True))
     p = plan(scn)

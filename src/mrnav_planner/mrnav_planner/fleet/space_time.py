@@ -438,9 +438,10 @@ def coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: lis
                             paths=paths) from None
             other = scn.robots[exc.blocker].name
             start = scn.robots[exc.robot].start
-            # the commonest reason, said in words: the two meet head-on where the way is too narrow for two
-            narrow = head_on.narrow_meeting(first[exc.robot].solo_xy, first[exc.blocker].solo_xy, model,
-                                            settings.distance)
+            # the commonest reasons, said in words: the two meet head-on, or must change order, where the way is
+            # too narrow for two
+            pair = (first[exc.robot].solo_xy, first[exc.blocker].solo_xy, model, settings.distance)
+            narrow = head_on.narrow_meeting(*pair) or head_on.narrow_overtaking(*pair)
             why = exc.reason if narrow is None else f"{exc.reason}; {narrow}"
             if math.dist(exc.place, start) < settings.distance and \
                     math.dist(scn.robots[exc.blocker].goal, start) < settings.distance:

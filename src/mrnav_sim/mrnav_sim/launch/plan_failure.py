@@ -60,6 +60,7 @@ def plot_plan_failure(scenario: Scenario, failure: dict, path) -> None:
             ax.plot(paths[task.name][:, 0], paths[task.name][:, 1], color="0.65", lw=0.8, zorder=2)
         ax.plot(*task.start, "o", mfc="none", mec="0.45", ms=7, zorder=3)
         ax.plot(*task.goal, "x", color="0.45", ms=6, zorder=3)
+        _name(ax, task.name, task.start, "0.35", 8, (x0, x1), below=True)  # (the named robots' paths pass above)
     for task in scenario.robots:
         colour = named.get(task.name)
         if colour is None:
@@ -79,15 +80,17 @@ def plot_plan_failure(scenario: Scenario, failure: dict, path) -> None:
             ax.plot([], [], color=colour, lw=width, label=f"{task.name}: {role}")
         ax.plot(*task.start, "o", mfc="none", mec=colour, ms=10, mew=2, zorder=5)
         ax.plot(*task.goal, "x", color=colour, ms=9, mew=2.5, zorder=5)
-        ax.annotate(task.name, task.start, xytext=(6, 6), textcoords="offset points", color=colour, fontsize=9,
-                    zorder=6)
+        _name(ax, task.name, task.start, colour, 9, (x0, x1))
     if len(paths) > len(named):
         ax.plot([], [], color="0.65", lw=0.8, label="the other robots' solo paths")
     if place is not None:
         need = 2 * scenario.robot.radius + scenario.clearance
         ax.add_patch(Circle(tuple(place), need, fill=False, ec="k", lw=1.8, ls="--", zorder=6))
-        ax.plot(*place, "+", color="k", ms=12, mew=2, zorder=6,
+        ax.plot(*place, "+", color="k", ms=8, mew=1.2, zorder=3.5,  # under the starts and goals it may lie on
                 label=f"where it failed: ({place[0]:.2f}, {place[1]:.2f}) m, ring 2 radii + clearance")
+    pad = 0.02 * max(x1 - x0, y1 - y0)  # the workspace only: grown outlines beyond its frame are cut
+    ax.set_xlim(x0 - pad, x1 + pad)
+    ax.set_ylim(y0 - pad, y1 + pad)
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
@@ -101,3 +104,11 @@ def plot_plan_failure(scenario: Scenario, failure: dict, path) -> None:
     ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     fig.savefig(path, dpi=FIGURE_DPI)
     plt.close(fig)
+
+
+def _name(ax, name: str, at, colour, size: float, span: tuple, below: bool = False) -> None:
+    """``name`` beside the start ``at`` (x, y) [m]: above it (``below``: under it) to the right, or to the left in
+    the right tenth of the workspace's x ``span`` (x0, x1) [m] (it stays inside the map)."""
+    left = at[0] > span[1] - 0.1 * (span[1] - span[0])
+    ax.annotate(name, at, xytext=(-6 if left else 6, -6 if below else 6), textcoords="offset points", color=colour,
+                fontsize=size, ha="right" if left else "left", va="top" if below else "bottom", zorder=6)
