@@ -25,6 +25,10 @@ def test_a_large_fleet_gets_one_summary_naming_the_robots_farthest_from_their_go
     farthest = line.split("farthest from goal: ")[1].split(", ")
     assert len(farthest) == FARTHEST
     assert farthest[0] == "r040 9.50 m (holding)" and farthest[1].startswith(f"r{n - 1:03d} ")
+    # every robot arrived: no "farthest" robots (one at 0.00 m said nothing)
+    arrived = [RobotProgress(f"r{i:03d}", 1.0, 0.001 * i, "goal reached") for i in range(n)]
+    line = progress_line(40.0, 10.0, arrived)
+    assert f"{n} robots: {n} goal reached" in line and "farthest" not in line, line
 
 
 def test_progress_runs_on_with_simulated_time_while_tracking_and_only_then():

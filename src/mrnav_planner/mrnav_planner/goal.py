@@ -29,6 +29,7 @@ DESCRIPTION = ("Send one goal to /<robot>/navigate_to_pose of a running mrnav gr
                "per simulated second) and its result.")
 EPILOG = ("exit codes: 0 reached (with --no-wait: planned), 1 canceled or aborted (Ctrl-C cancels the goal), "
           "2 rejected or bad arguments, 3 no such robot or no action server on that domain within --timeout")
+LISTED = 12  # robots named at most where the robot asked for has no action server but others have
 CODE_NAMES = {0: "reached", 1: "rejected", 2: "canceled", 3: "aborted"}
 
 
@@ -154,7 +155,7 @@ def main(argv: Optional[list] = None) -> int:
         executor.add_node(node)
         name = f"/{args.robot.strip('/')}/{topics.NAVIGATE_ACTION}"
         client = ActionClient(node, NavigateToPose, name)
-        return _send(args, executor, client, name, domain)
+        return _send(args, executor, client, name, domain, node)
     except KeyboardInterrupt:  # before the goal was accepted (afterwards Ctrl-C cancels it, see _send)
         print("mrnav-goal: interrupted before the goal was accepted: nothing to cancel", file=sys.stderr)
         return EXIT_NOT_REACHED
@@ -169,11 +170,34 @@ def main(argv: Optional[list] = None) -> int:
             rclpy.shutdown(context=context)
 
 
-def _send(args: argparse.Namespace, executor, client, name: str, domain: int) -> int:
+def _served_robots(node) -> list:
+    """The robots whose ``/<robot>/navigate_to_pose`` action some node of the domain serves (its servers, not the
+    clients such as this command's own), sorted."""
+    from rclpy.action.graph import get_action_server_names_and_types_by_node
+
+    from mrnav_sim.ros import topics
+
+    suffix = f"/{topics.NAVIGATE_ACTION}"
+    names = set()
+    for remote, namespace in node.get_node_names_and_namespaces():
+        try:
+            names.update(n for n, _ in get_action_server_names_and_types_by_node(node, remote, namespace))
+        except Exception:  # noqa: BLE001 - a node gone meanwhile: its servers are not listed
+            continue
+    return sorted(n[1:-len(suffix)] for n in names if n.endswith(suffix) and n.count("/") == 2)
+
+
+def _send(args: argparse.Namespace, executor, client, name: str, domain: int, node=None) -> int:
     """Find the server, send the goal and follow it (see the module docstring); the exit code."""
     deadline = time.monotonic() + args.timeout
     while not client.server_is_ready():
         if time.monotonic() > deadline:
+            served = [] if node is None else _served_robots(node)
+            if served:
+                listed = ", ".join(served[:LISTED]) + (f" and {len(served) - LISTED} more" if len(served) > LISTED else "")
+                print(f"mrnav-goal: no action server {name} on ROS_DOMAIN_ID={domain} after {args.timeout:g} s: no "
+                      f"robot {args.robot.strip('/')!r} there; the graph serves goals for {listed}", file=sys.stderr)
+                return EXIT_NO_SERVER
             print(f"mrnav-goal: no action server {name} on ROS_DOMAIN_ID={domain} after {args.timeout:g} s "
                   "(no such robot, no mrnav graph on that domain, or a graph that serves no goals: bringup --hold "
                   "parks its robots, --serve serves goals)", file=sys.stderr)

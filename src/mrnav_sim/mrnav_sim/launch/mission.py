@@ -39,6 +39,7 @@ MOVING_STATES = (2, 3)  # TRACKING, HOMING
 BAG_TOPICS_WAIT = 5.0  # [s] longest wait, once the graph is ready, for the recorder to subscribe every documented topic
 PROCESS_CHECK_PERIOD = 0.02  # [s] longest time between two looks at the node processes during the mission
 PAUSED_PRINT_PERIOD = 5.0  # [s] between two progress lines on a log (not a terminal) while the simulation is paused
+WAITING_REPEAT_S = 10.0  # [s] an unchanged waiting line is printed again after this long (the graph still waits)
 LAST_RECORD_WAIT = 2.0  # [s] longest wait for the step record of the last robot's arrival
 BAG_QUIET_S = 0.2  # [s] with simulated time paused at the end, the recorder has taken everything once quiet this long
 BAG_DRAIN_S = 3.0  # [s] longest drain of the recorder at the end, before the nodes are stopped
@@ -380,7 +381,7 @@ class Mission:
 
     def _wait_ready(self, monitor: MissionMonitor, executor, procs: ProcessGroup, t0: float) -> bool:
         names = self.scenario.robot_names
-        last_print = 0.0
+        last_print, last_line = 0.0, ""
         last_discover = 0.0
         ready_since: Optional[float] = None
         expected = set(topics.graph_topics(names))
@@ -495,10 +496,12 @@ class Mission:
                 return False
             planning = len(planned) < len(names) and monitor.planner_progress
             if now - last_print > (1.0 if planning else 2.0) and not self.args.quiet:
-                last_print = now
                 extra = f" (planner: {monitor.planner_progress})" if planning else ""
-                self._say(f"mrnav: waiting: plans received {len(planned)}/{len(names)}{extra}, controllers ready "
-                          f"{len(ready)}/{len(names)}")
+                line = (f"mrnav: waiting: plans received {len(planned)}/{len(names)}{extra}, controllers ready "
+                        f"{len(ready)}/{len(names)}")
+                if line != last_line or now - last_print > WAITING_REPEAT_S:  # the same line again only now and then
+                    self._say(line)
+                    last_print, last_line = now, line
             if split and not hinted and now - t0 > SPLIT_ALONE_HINT_S:
                 absent = absent_parts(monitor, self.scenario.robot_names, getattr(self.args, "only", PARTS))
                 if absent:

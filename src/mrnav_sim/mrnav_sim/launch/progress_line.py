@@ -94,8 +94,8 @@ def progress_line(sim_time: float, real_time_factor: float, robots: Sequence[Rob
     done = [r.progress for r in robots if r.progress is not None]
     if done:
         parts.append(f"progress {100 * min(done):.0f}% least, {100 * statistics.median(done):.0f}% median")
-    known = [r for r in robots if math.isfinite(r.distance_to_goal)]
-    if known:
+    known = [r for r in robots if math.isfinite(r.distance_to_goal) and r.state != "goal reached"]
+    if known:  # (none once every robot has arrived: the states say it all)
         far = sorted(known, key=lambda r: -r.distance_to_goal)[:FARTHEST]
         parts.append("farthest from goal: " + ", ".join(f"{r.name} {r.distance_to_goal:.2f} m ({r.state})"
                                                         for r in far))
