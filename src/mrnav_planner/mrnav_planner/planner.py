@@ -228,7 +228,9 @@ def _timed_plan(scn: Scenario, singles: list, placed: list, notes: list, seconds
                 turns.turn_notes(p.xy, p.yaw)
             notes_i.append(f"{p.option.label} instead of the first-choice path, to keep clear of other robots")
         if p.waited:
-            notes_i.append(f"waits or slows down along its path ({p.waited * dt:.1f} s at rest) to let others pass")
+            late = len(p.xy) - len(p.option.solo_xy)  # [samples] after the path it drives at its own speed
+            notes_i.append(f"waits or slows down along its path ({p.waited * dt:.1f} s at rest, "
+                           f"{max(late, p.waited) * dt:.1f} s later than at its own speed) to let others pass")
         elif (late := len(p.xy) - len(p.option.solo_xy)) > 0:  # slower than its own timing, never at rest
             notes_i.append(f"slows down along its path ({late * dt:.1f} s later than at its own speed, never at rest) "
                            f"to let others pass")
