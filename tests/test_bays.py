@@ -119,7 +119,7 @@ def test_three_robots_in_a_corridor_with_one_bay_one_waits_in_it_first():
     # the two others need not wait for it to reach the bay: they leave sooner than the first phase ends
     ends = float(waiter[0].notes[0].split("then drives to its goal from ")[1].split(" s")[0])
     assert all(r.start_delay_s < ends - 5.0 for r in p.robots if r is not waiter[0]), [r.start_delay_s for r in p.robots]
-    assert any("leave for their goals before the first phase ends" in n for n in p.notes), p.notes
+    assert any("waits shortened where the others' motions allow" in n for n in p.notes), p.notes
 
 
 def test_leave_sooner_cuts_a_needless_wait_at_the_join_and_keeps_a_needed_one():
@@ -145,6 +145,31 @@ def test_leave_sooner_cuts_a_needless_wait_at_the_join_and_keeps_a_needed_one():
     # the motion after the rest is the same, only sooner
     k = 100 - leave[2]
     assert np.array_equal(got[2][0][leave[2]:], follow[0][leave[2] + k:])
+
+
+def test_shorter_waits_cut_a_wait_that_outlived_its_reason_and_keep_one_that_has_not():
+    from mrnav_planner.fleet.separation import first_conflict
+    from mrnav_planner.fleet.step_aside import shorter_waits
+
+    # robot 0 drives along y = 0 from x = 1 to 4 m (0.01 m per sample: past x = 2.35 m at sample 135); robot 1 drives
+    # down x = 2 from y = 1.5, waits at y = 0.6 from sample 25 to 225, then crosses y = 0 slowly (0.005 m per sample):
+    # most of the wait is needless (it may go once robot 0 is about past), not all of it
+    down = np.linspace(1.5, 0.6, 26)
+    across = np.linspace(0.6, -1.0, 321)
+    y1 = np.concatenate([down, np.full(200, 0.6), across[1:]])
+    one = np.column_stack([np.full(len(y1), 2.0), y1])
+    zero = np.column_stack([np.linspace(1.0, 4.0, 301), np.zeros(301)])
+    motions = [(zero, np.zeros(len(zero))), (one, np.zeros(len(one)))]
+    got = shorter_waits(motions, 0.35, 5)
+    assert np.array_equal(got[0][0], zero), "robot 0 never waits"
+    xy = got[1][0]
+    assert first_conflict(xy, [zero], 0.35) is None and first_conflict(one, [zero], 0.35) is None
+    rest = int(np.sum(np.all(xy[1:] == xy[:-1], axis=1)))
+    assert 0 < rest < 200 and len(xy) == len(one) - (200 - rest), rest  # shortened, not dropped
+    assert np.array_equal(xy[-1], one[-1]) and np.array_equal(xy[:26], one[:26])
+    # cut by one more step, it would meet robot 0: the largest cut was taken
+    k = 25 + rest
+    assert first_conflict(np.vstack([xy[:k - 5], xy[k:]]), [zero], 0.35) is not None
 
 
 def test_bay_places_try_the_named_robots_first_alone_then_together():

@@ -334,8 +334,11 @@ def _phases_from(scn: Scenario, cfg: PlannerConfig, seed: int, progress: Optiona
     if any(first_conflict(m[0], [o[0] for o in motions[i + 1:]], distance) is not None
            for i, m in enumerate(motions[:-1])):
         return None, "the joined motions come closer than 2 radii + clearance"  # pragma: no cover - at rest there
-    # the robots need not all wait for the first phase's last arrival: each leaves its rest there when its way is clear
-    motions, leave = step_aside.leave_sooner(motions, at, distance, max(int(round(LEAVE_STEP / dt)), 1))
+    # the robots need not all wait for the first phase's last arrival: each leaves its rest there when its way is
+    # clear, and then every wait is shortened that outlived its reason
+    joined = [len(m[0]) - 1 for m in motions]  # [samples] each robot's arrival, joined as planned
+    step = max(int(round(LEAVE_STEP / dt)), 1)
+    motions = step_aside.shorter_waits(step_aside.leave_sooner(motions, at, distance, step)[0], distance, step)
     robots = []
     for i, (a, b, (xy, yaw)) in enumerate(zip(one.robots, two.robots, motions)):
         k0 = _first_move(xy, yaw)
@@ -346,7 +349,8 @@ def _phases_from(scn: Scenario, cfg: PlannerConfig, seed: int, progress: Optiona
         waypoints = b.waypoints
         if i in places:
             x, y = places[i]
-            then = at if leave[i] is None else leave[i]
+            there = np.flatnonzero(np.all(np.abs(xy - (x, y)) <= 1e-9, axis=1))  # (xy: from its first move on)
+            then = k0 + (int(there[-1]) if len(there) else 0)  # [samples] it leaves its place
             notes_i = [aside[1].format(x=x, y=y) + f", then drives to its goal from {then * dt:.1f} s"] + [f"stepping aside: {n}" for n in a.notes] + \
                 [("turns in place there to face along its path" if n == turns.START_TURN_NOTE else n) for n in notes_i]
             waypoints = np.vstack([a.waypoints, b.waypoints[1:]])
@@ -358,11 +362,12 @@ def _phases_from(scn: Scenario, cfg: PlannerConfig, seed: int, progress: Optiona
                                 iterations=a.iterations + b.iterations, cost_history=b.cost_history,
                                 start_delay_s=k0 * dt, curve=b.curve, clearance_m=min(a.clearance_m, b.clearance_m),
                                 peak_wheel_speed=peak, notes=tuple(notes_i), peak_wheel_step=step))
-    sooner = [at - k for k in leave if k is not None and k < at]
+    ends = [len(m[0]) - 1 for m in motions]
     notes = [f"placed in two phases: {names} {aside[0]} first (done at {at * dt:.1f} s), then every robot drives "
              f"to its goal (the fleet could not be placed in one)"
-             + (f"; {len(sooner)} robot(s) leave for their goals before the first phase ends, up to "
-                f"{max(sooner) * dt:.1f} s sooner, where their way is clear" if sooner else "")]
+             + (f"; waits shortened where the others' motions allow (leaving before the first phase ends too): "
+                f"makespan {max(joined) * dt:.1f} -> {max(ends) * dt:.1f} s, sum of arrivals {sum(joined) * dt:.1f} -> "
+                f"{sum(ends) * dt:.1f} s" if ends != joined else "")]
     notes += [f"stepping aside: {n}" for n in one.notes] + \
         [f"driving to the goals (times from {at * dt:.1f} s): {n}" for n in two.notes]
     return Plan(scenario=scn.name, seed=int(seed), robots=tuple(robots), notes=tuple(notes)), None

@@ -270,3 +270,55 @@ def leave_sooner(motions: Sequence[tuple], at: int, distance: float, step: int, 
             break
     leave = [None if r is None else r[1] for r in runs]
     return out, leave
+
+
+def shorter_waits(motions: Sequence[tuple], distance: float, step: int, sweeps: int = 2) -> list:
+    """``motions`` (each (xy (K, 2) [m], yaw (K,) [rad]) from t = 0) with every wait shortened as much as the others'
+    motions allow: each rest of a robot before its last motion (a start delay too, not its parking at the goal),
+    the earliest first, cut by the largest multiple of ``step`` samples that keeps it ``distance`` [m] from every
+    other robot at every instant (exact, :func:`.separation.first_conflict`); the latest robot first, ``sweeps``
+    times over. A joined plan's second phase was timed for robots that all set off at the join: once some left
+    sooner (:func:`leave_sooner`), a robot waiting for them to pass (in a bay) waits longer than it needs."""
+    from mrnav_planner.fleet.separation import first_conflict
+
+    out = [(np.asarray(xy, dtype=float), np.asarray(yaw, dtype=float)) for xy, yaw in motions]
+    for _ in range(max(int(sweeps), 1)):
+        changed = False
+        for i in sorted(range(len(out)), key=lambda q: -len(out[q][0])):
+            others = [m[0] for q, m in enumerate(out) if q != i]
+            k = 0
+            while True:
+                xy, yaw = out[i]
+                run = _next_rest(xy, yaw, k, step)
+                if run is None:
+                    break
+                first, last = run
+                for cut in range((last - first) // step * step, 0, -step):
+                    got = _cut(out[i], last, cut)
+                    if first_conflict(got[0], others, distance) is None:
+                        out[i], changed, last = got, True, last - cut
+                        break
+                k = last + 1
+        if not changed:
+            break
+    return out
+
+
+def _next_rest(xy: np.ndarray, yaw: np.ndarray, k: int, step: int) -> Optional[tuple]:
+    """(first, last) samples of the first rest of at least ``step`` samples from sample ``k`` on that the motion
+    ``xy`` (K, 2), ``yaw`` (K,) leaves again (its parking at the end is none); None when there is none."""
+    same = np.all(xy[1:] == xy[:-1], axis=1) & (yaw[1:] == yaw[:-1])  # sample j + 1 at sample j's pose
+    moving = np.flatnonzero(~same)
+    if not len(moving):
+        return None
+    end = int(moving[-1])  # its last motion leaves sample end
+    j = k
+    while j < end:
+        if same[j]:
+            first = j
+            while j < end and same[j]:
+                j += 1
+            if j - first >= step:
+                return first, j
+        j += 1
+    return None
