@@ -332,3 +332,14 @@ def test_the_shipped_scene_without_a_solution_exits_3_and_draws_where(tmp_path, 
     assert "robot1" in said.err and "robot2" in said.err and "too narrow to pass" in said.err, said.err
     assert not out.exists() and plot.read_bytes()[:4] == b"\x89PNG" and b"<svg" in fleet.read_bytes()[:400]
     assert f"wrote {plot}, {fleet} (where the plan failed)" in said.out
+
+
+def test_a_figure_alone_needs_no_out_and_nothing_to_write_is_refused(tmp_path, capsys):
+    fig = tmp_path / "only.png"
+    assert main([str(CONFIG / "swap_two_robots.yaml"), "--fleet-plot", str(fig)]) == 0
+    said = capsys.readouterr().out
+    assert fig.read_bytes()[:4] == b"\x89PNG" and f"wrote {fig}\n" in said, said
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["only.png"], "no plan JSON written"
+    with pytest.raises(SystemExit) as exc:
+        main([str(CONFIG / "swap_two_robots.yaml")])
+    assert exc.value.code == 2 and "nothing to write: give --out FILE.json" in capsys.readouterr().err

@@ -1,5 +1,5 @@
 """Command: ``python -m mrnav_planner.plan --scenario FILE --out paths.json [--seed N] [--plot FIG.png]
-[--fleet-plot FIG.png] [--params planner.yaml]``.
+[--fleet-plot FIG.png] [--params planner.yaml]`` (``--out`` may be left out where a figure is asked for).
 
 ``--params`` reads planner parameters (those of ``planner_node``, :class:`.config.PlannerConfig`) from a ROS 2
 parameters file such as ``config/planner.yaml`` (its ``/**`` and ``planner_node`` sections' ``ros__parameters``,
@@ -99,7 +99,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m mrnav_planner.plan",
                                      description="Plan every robot of a scenario with QOPSO.")
     add_scenario_args(parser, "scenario YAML file")
-    parser.add_argument("--out", required=True, help="output JSON file")
+    parser.add_argument("--out", default=None,
+                        help="output JSON file (may be left out when --plot or --fleet-plot is given: a figure only)")
     parser.add_argument("--seed", type=_seed, default=0, help="random seed of PSO, >= 0 (default 0)")
     parser.add_argument("--plot", default=None, help="write Fig. 7a/7b style figure (PNG) here")
     parser.add_argument("--fleet-plot", default=None,
@@ -113,6 +114,8 @@ def main(argv: list[str] | None = None) -> int:
                              "counts); the rest keep their defaults")
     args = parser.parse_args(argv)
     resolve_scenario(parser, args)
+    if args.out is None and not (args.plot or args.fleet_plot):
+        parser.error("nothing to write: give --out FILE.json (the plan), --plot or --fleet-plot (a figure)")
     try:
         config = planner_config(args.params, args.solo_workers)
     except ValueError as exc:
@@ -122,7 +125,7 @@ def main(argv: list[str] | None = None) -> int:
     except ScenarioError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_INVALID
-    if Path(args.out).suffix.lower() in FIGURE_SUFFIXES:  # the plan is JSON: a figure name there is a slip
+    if args.out is not None and Path(args.out).suffix.lower() in FIGURE_SUFFIXES:  # a figure name there is a slip
         parser.error(f"--out {args.out}: the plan is written as JSON; a figure goes to --plot or --fleet-plot")
     try:
         made = check_output_files((("--out", args.out, ()), ("--plot", args.plot, FIGURE_SUFFIXES),
@@ -144,7 +147,8 @@ def main(argv: list[str] | None = None) -> int:
             print(f"wrote {', '.join(figures)} (where the plan failed)")
         remove_new_folders(made)  # no plan written: no empty folder left behind either
         return EXIT_NO_PATH
-    write_plan(result, args.out)
+    if args.out is not None:
+        write_plan(result, args.out)
     for r in result.robots:
         extra = f"; {'; '.join(r.notes)}" if r.notes else ""
         print(f"{r.name}: {r.length_m:.3f} m, {len(r.reference.t)} samples, start delay {r.start_delay_s:.1f} s, "
@@ -155,7 +159,7 @@ def main(argv: list[str] | None = None) -> int:
           f"{len(ends)} robot(s), planned in {sum(r.planning_time_s for r in result.robots):.2f} s")
     for note in result.notes:
         print(f"note: {note}")
-    wrote = [args.out]
+    wrote = [args.out] if args.out is not None else []
     if args.plot:
         from mrnav_planner.figures.plot import plot_plan
 
