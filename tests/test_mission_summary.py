@@ -68,6 +68,19 @@ def test_a_failed_mission_names_who_failed_and_its_tasks_get_a_table():
     assert lines[-4:-1] == ["MISSION FAILED:", f"  r1, r3: {same}", "  r2: did not reach its goal (1.20 m away)"]
 
 
+def test_a_mission_that_never_started_gets_no_table_of_dashes():
+    never = _metrics(robots=[_robot("r1", reached=False), _robot("r2", reached=False)], sim_time_s=0.0,
+                     makespan_s=None, sum_of_costs_s=None)
+    lines = summary_lines(never, {}, [], {"planner": "node planner exited with code 3: no path for robot r1"},
+                          Path("o"))
+    assert lines[0] == "\nno simulation step ran: none of the 2 robot(s) moved (why: MISSION FAILED below)"
+    assert not any(line.startswith("robot ") for line in lines) and "MISSION FAILED:" in lines
+    # ... but a mission that ran, or one without failures, keeps its table
+    assert any(line.startswith("robot ") for line in summary_lines(never, {}, [], {}, Path("o")))
+    ran = _metrics(robots=[_robot("r1", reached=False)], makespan_s=None, sum_of_costs_s=None)
+    assert any(line.startswith("robot ") for line in summary_lines(ran, {}, [], {"r1": "far"}, Path("o")))
+
+
 def test_goals_with_a_yaw_add_the_final_heading_error_column_and_task_yaws():
     robots = [dict(_robot("robot1"), final_yaw_error_rad=0.0123), dict(_robot("r2"), final_yaw_error_rad=None),
               dict(_robot("r3"), final_yaw_error_rad=-0.00001)]

@@ -45,7 +45,11 @@ def summary_lines(m: Mapping, delays: Mapping[str, Optional[float]], notes: Sequ
                      "-" if delays.get(r["name"]) is None else f"{delays[r['name']]:.1f} s",
                      f"{r['max_abs_wheel_speed_mps']:.3f} m/s", str(r["missed_deadlines"]))
                     + (("-" if yaw_err is None else f"{round(yaw_err, 4) + 0.0:.4f} rad",) if yaw_goals else ()))
-    lines = table_lines(rows)
+    if failures and not m["sim_time_s"] and not any(r["reached_goal"] for r in m["robots"]):
+        # the mission never started (a failed plan, a graph not ready): a table of dashes says nothing
+        lines = [f"\nno simulation step ran: none of the {len(m['robots'])} robot(s) moved (why: MISSION FAILED below)"]
+    else:
+        lines = table_lines(rows)
     if m.get("tasks"):
         rows = [("task", "robot", "goal", "result", "started", "arrival", "final err")]
         for t in m["tasks"]:
