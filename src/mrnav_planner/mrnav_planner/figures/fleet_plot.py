@@ -116,7 +116,7 @@ def label_offsets(anchors: np.ndarray, sizes: np.ndarray, bounds: tuple, gap: fl
     return out
 
 
-LABEL_PAD = 3.0  # [px] kept free around each wait label (so two labels never touch)
+LABEL_PAD = 7.0  # [px] kept free beside each wait label (so two labels never read as one line)
 WIDE = 2.0  # a workspace at least this many times wider than high gets its map across the top of the figure
 FIGURE_DPI = 110  # [dots per inch] of the saved figure (and of its layout, where the labels are placed)
 
@@ -146,6 +146,7 @@ def _label_waits(fig, ax, labels: list, inside: tuple = None) -> list:
         far = abs(oy) > 2 * h or ox < 0
         out.append(ax.annotate(text, (x, y), fontsize=7, xytext=(ox * 72.0 / fig.dpi, oy * 72.0 / fig.dpi),
                                textcoords="offset points", ha="left", va="bottom",
+                               bbox=dict(boxstyle="square,pad=0.1", fc="white", ec="none", alpha=0.7),
                                arrowprops=dict(arrowstyle="-", lw=0.6, color=c, shrinkA=0, shrinkB=2)
                                if far else None))
     return out
