@@ -71,7 +71,7 @@ def _corridor_with_a_bay_near_one_end():
 def test_robots_pass_where_a_bay_lies_off_their_meeting_place():
     # they meet near x = 4, the bay is at x = 2 .. 3. No attempt places them on their own paths, so the fleet is
     # planned in two phases (both robots stepping aside first). Without bay detours the second phase kept right
-    # (makespan 106.3 s, sum of arrivals 162.7 s); now one robot waits in the bay (75.3 s, 124.0 s), and braking into
+    # (makespan 106.3 s, sum of arrivals 162.7 s); now one robot waits in the bay (66.8 s, 115.5 s), and braking into
     # it keeps within the wheels' acceleration (a bay timing that would not is not used)
     scn = _corridor_with_a_bay_near_one_end()
     p = plan(scn)

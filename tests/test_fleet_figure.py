@@ -163,6 +163,8 @@ def test_a_stop_that_turns_in_place_is_labelled_a_turn():
     assert fleet_plot.stop_label("robot5", 2.1, 0.0, "") == "robot5 waits 2.1 s"
     assert fleet_plot.stop_label("robot5", 2.1, 2.0, "") == "robot5 turns in place 2.1 s"
     assert fleet_plot.stop_label("robot5", 6.0, 2.0, " for robot1") == "robot5 turns 2.0 s, waits 4.0 s for robot1"
+    # a turn with no wait beside it has no wait to give a reason for ("waits 0.0 s for robot1" said nothing)
+    assert fleet_plot.stop_label("robot5", 2.0, 2.0, " for robot1") == "robot5 turns in place 2.0 s"
     # the turn_in_place scenario: robot1 starts facing backwards and turns first; its label says so
     from mrnav_sim.model.scenario import load_scenario
     from conftest import REPO

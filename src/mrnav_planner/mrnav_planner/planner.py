@@ -199,6 +199,18 @@ def _with_whole_time(staged: Plan, seconds: float) -> Plan:
                                                     for r in staged.robots))
 
 
+_TIMING_NOTES = ("waits or slows down along its path (", "slows down along its path (", "start delayed by ")
+"""The starts of a phase's timing notes (its waits, slowing down, start delay): a plan of two phases says its own."""
+
+
+def _rest_samples(xy: np.ndarray, yaw: np.ndarray) -> int:
+    """Samples at rest (neither moving nor turning) of the motion ``xy`` (K, 2) [m], ``yaw`` (K,) [rad] between its
+    first and its last move."""
+    same = np.all(xy[1:] == xy[:-1], axis=1) & (yaw[1:] == yaw[:-1])
+    moving = np.flatnonzero(~same)
+    return int(np.count_nonzero(same[moving[0]:moving[-1]])) if len(moving) else 0
+
+
 def _first_move(xy: np.ndarray, yaw: np.ndarray) -> int:
     """Index of the last sample before the motion (xy (K, 2) [m], yaw (K,) [rad]) first moves or turns (0 if never)."""
     moving = np.flatnonzero(np.any(xy != xy[0], axis=1) | (yaw != yaw[0]))  # a turn in place moves too
@@ -337,23 +349,31 @@ def _phases_from(scn: Scenario, cfg: PlannerConfig, seed: int, progress: Optiona
     # the robots need not all wait for the first phase's last arrival: each leaves its rest there when its way is
     # clear, and then every wait is shortened that outlived its reason
     joined = [len(m[0]) - 1 for m in motions]  # [samples] each robot's arrival, joined as planned
-    step = max(int(round(LEAVE_STEP / dt)), 1)
-    motions = step_aside.shorter_waits(step_aside.leave_sooner(motions, at, distance, step)[0], distance, step)
+    cut = max(int(round(LEAVE_STEP / dt)), 1)
+    motions = step_aside.shorter_waits(step_aside.leave_sooner(motions, at, distance, cut)[0], distance, cut)
     robots = []
     for i, (a, b, (xy, yaw)) in enumerate(zip(one.robots, two.robots, motions)):
         k0 = _first_move(xy, yaw)
         xy, yaw = xy[k0:], yaw[k0:]
         k = np.arange(len(xy))
         peak, step = wheel_figures(xy, yaw, dt, scn.robot)
-        notes_i = list(b.notes)
+        notes_i = [n for n in b.notes if not n.startswith(_TIMING_NOTES)]  # (the phase's timing: said anew below)
         waypoints = b.waypoints
         if i in places:
             x, y = places[i]
             there = np.flatnonzero(np.all(np.abs(xy - (x, y)) <= 1e-9, axis=1))  # (xy: from its first move on)
             then = k0 + (int(there[-1]) if len(there) else 0)  # [samples] it leaves its place
-            notes_i = [aside[1].format(x=x, y=y) + f", then drives to its goal from {then * dt:.1f} s"] + [f"stepping aside: {n}" for n in a.notes] + \
+            notes_i = [aside[1].format(x=x, y=y) + f", then drives to its goal from {then * dt:.1f} s"] + \
+                [f"stepping aside: {n}" for n in a.notes if not n.startswith(_TIMING_NOTES)] + \
                 [("turns in place there to face along its path" if n == turns.START_TURN_NOTE else n) for n in notes_i]
             waypoints = np.vstack([a.waypoints, b.waypoints[1:]])
+        rest = _rest_samples(xy, yaw)
+        if rest:
+            notes_i.append(f"waits along its way ({rest * dt:.1f} s at rest in all, turns in place not counted) to "
+                           f"let others pass")
+        if k0:
+            notes_i.append(f"start delayed by {k0 * dt:.1f} s to keep clear of other robots")
+        notes_i = list(dict.fromkeys(notes_i))  # (a note of both phases once)
         robots.append(RobotPlan(name=b.name, qo_waypoints=np.vstack([a.qo_waypoints, b.qo_waypoints[1:]])
                                 if i in places else b.qo_waypoints, waypoints=waypoints,
                                 reference=Reference(t=(k0 + k) * dt, x=xy[:, 0].copy(), y=xy[:, 1].copy(),
@@ -369,5 +389,6 @@ def _phases_from(scn: Scenario, cfg: PlannerConfig, seed: int, progress: Optiona
                 f"makespan {max(joined) * dt:.1f} -> {max(ends) * dt:.1f} s, sum of arrivals {sum(joined) * dt:.1f} -> "
                 f"{sum(ends) * dt:.1f} s" if ends != joined else "")]
     notes += [f"stepping aside: {n}" for n in one.notes] + \
-        [f"driving to the goals (times from {at * dt:.1f} s): {n}" for n in two.notes]
+        [f"driving to the goals (the second phase as planned, its times from the join at {at * dt:.1f} s, before the "
+         f"waits were shortened): {n}" for n in two.notes]
     return Plan(scenario=scn.name, seed=int(seed), robots=tuple(robots), notes=tuple(notes)), None

@@ -43,8 +43,8 @@ def stop_label(name: str, secs: float, turning: float, reason: str) -> str:
     """The label of a stop of ``secs`` [s] of which ``turning`` [s] turn in place: a wait, a turn, or both."""
     if turning <= 0.0:
         return f"{name} waits {secs:.1f} s{reason}"
-    if secs - turning < 0.5 and not reason:  # (a stop's shortest wait, see _stops)
-        return f"{name} turns in place {secs:.1f} s"
+    if secs - turning < 0.05 or (secs - turning < 0.5 and not reason):  # (a stop's shortest wait, see _stops)
+        return f"{name} turns in place {secs:.1f} s"  # (no wait to give a reason for)
     return f"{name} turns {turning:.1f} s, waits {secs - turning:.1f} s{reason}"
 
 

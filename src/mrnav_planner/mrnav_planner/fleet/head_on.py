@@ -74,7 +74,8 @@ def _narrow_stretch(a: np.ndarray, b: np.ndarray, model: SafeModel, distance: fl
     # places between the narrow parts with room for a robot to stand a distance aside of the path (not a bend's
     # corner, which is wider across the path's heading but leaves no room aside)
     wide = between[~is_narrow[between] & (ext[between].max(axis=1) >= distance)]
-    way = (f"the way between ({x0:.2f}, {y0:.2f}) and ({x1:.2f}, {y1:.2f}) m", float(w[is_narrow].min()))
+    # (each side's room is counted in whole steps up to the first blocked one: the true width is up to two steps more)
+    way = (f"the way between ({x0:.2f}, {y0:.2f}) and ({x1:.2f}, {y1:.2f}) m", float(w[is_narrow].min()) + STEP)
     if not len(wide):
         return way + ("nowhere along it lets one wait aside",)
     k = int(wide[np.argmax(w[wide])])

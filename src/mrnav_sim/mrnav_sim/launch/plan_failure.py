@@ -56,8 +56,8 @@ def plot_plan_failure(scenario: Scenario, failure: dict, path) -> None:
     for task in scenario.robots:  # the others first, in grey: the named ones drawn over them
         if task.name in named:
             continue
-        if task.name in paths:
-            ax.plot(paths[task.name][:, 0], paths[task.name][:, 1], color="0.65", lw=0.8, zorder=2)
+        if task.name in paths:  # dashed, over the named robots' paths it may run along
+            ax.plot(paths[task.name][:, 0], paths[task.name][:, 1], color="0.45", lw=0.9, ls=(0, (3, 2)), zorder=4.8)
         ax.plot(*task.start, "o", mfc="none", mec="0.45", ms=7, zorder=3)
         ax.plot(*task.goal, "x", color="0.45", ms=6, zorder=3)
         _name(ax, task.name, task.start, "0.35", 8, (x0, x1), below=True)  # (the named robots' paths pass above)
@@ -82,7 +82,7 @@ def plot_plan_failure(scenario: Scenario, failure: dict, path) -> None:
         ax.plot(*task.goal, "x", color=colour, ms=9, mew=2.5, zorder=5)
         _name(ax, task.name, task.start, colour, 9, (x0, x1))
     if len(paths) > len(named):
-        ax.plot([], [], color="0.65", lw=0.8, label="the other robots' solo paths")
+        ax.plot([], [], color="0.45", lw=0.9, ls=(0, (3, 2)), label="the other robots' solo paths")
     if place is not None:
         need = 2 * scenario.robot.radius + scenario.clearance
         ax.add_patch(Circle(tuple(place), need, fill=False, ec="k", lw=1.8, ls="--", zorder=6))
@@ -94,8 +94,8 @@ def plot_plan_failure(scenario: Scenario, failure: dict, path) -> None:
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    if blocker is not None:
-        said = f"{robot} could not get past {blocker}"
+    if blocker is not None:  # (who could not get past whom, or away from its start before the other came: the words)
+        said = f"{robot} and {blocker} cannot get past each other"
     elif not paths:
         said = "no path for " + ", ".join((robot, *also))
     else:
