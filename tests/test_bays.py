@@ -198,3 +198,39 @@ def test_bay_places_try_the_named_robots_first_alone_then_together():
     assert single[0][0] < single[2][0], single
     assert bay_places(scn, _model(_corridor(None)), paths, [2, 0], reach, 10) == []  # no bay, nothing to try
     assert len(bay_places(scn, _model(obstacles), paths, [2, 0], reach, 2)) == 2  # at most ``limit``
+
+
+def test_bay_tries_stop_once_coordination_time_limit_is_spent(monkeypatch):
+    """The one wall-clock guard, ``coordination_time_limit``, bounds the bay tries of a failing fleet as a whole: no try
+    begins after it is spent (each try plans the fleet twice)."""
+    import types
+
+    from mrnav_planner import planner
+
+    scn = parse_scenario({
+        "name": "c", "workspace": {"xmin": 0.0, "ymin": 0.0, "xmax": 8.0, "ymax": 3.0},
+        "obstacles": _corridor((3.5, 4.5)),
+        "robots": [{"name": "a", "start": [0.5, 1.5], "goal": [7.5, 1.5]},
+                   {"name": "b", "start": [7.5, 1.5], "goal": [0.5, 1.5]},
+                   {"name": "c", "start": [6.5, 1.5], "goal": [1.5, 1.5]}]})
+    paths = [EAST, EAST[::-1].copy(), EAST[(EAST[:, 0] <= 6.5) & (EAST[:, 0] >= 1.5)][::-1].copy()]
+    clock = {"t": 0.0}
+    tried = []
+
+    def fails(scn, cfg, seed, progress, movers, places, aside):  # each try "takes" 50 s and fails
+        tried.append(list(movers))
+        clock["t"] += 50.0
+        return None, "no"
+
+    monkeypatch.setattr(planner, "_phases_from", fails)
+    monkeypatch.setattr(planner, "time", types.SimpleNamespace(perf_counter=lambda: clock["t"]))
+    cfg = PlannerConfig(coordination_time_limit=120.0)
+    staged, made = planner._in_bay_phases(scn, cfg, _model(_corridor((3.5, 4.5))), 0, None, paths, [2, 0])
+    assert staged is None and made == len(tried) == 3, tried  # begun at 0, 50 and 100 s; not at 150 s
+    clock["t"], tried[:] = 0.0, []  # a limit not reached: every try is made
+    from mrnav_planner.fleet.step_aside import bay_places
+
+    every = bay_places(scn, _model(_corridor((3.5, 4.5))), paths, [2, 0], DISTANCE + 0.05, planner.BAY_TRIES)
+    staged, made = planner._in_bay_phases(scn, PlannerConfig(coordination_time_limit=1e4),
+                                          _model(_corridor((3.5, 4.5))), 0, None, paths, [2, 0])
+    assert staged is None and made == len(tried) == len(every) > 3, (made, tried)

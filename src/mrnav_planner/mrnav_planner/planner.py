@@ -290,14 +290,17 @@ def _in_bay_phases(scn: Scenario, cfg: PlannerConfig, model: SafeModel, seed: in
                    progress: Optional[Callable[[str], None]], paths: list, named: list) -> tuple:
     """(the plan, tries) of a fleet that could not be placed, in two phases where one or two robots first drive
     into bays beside their solo paths ``paths`` ((K, 2) [m], scenario order) and wait there while the others pass
-    (:func:`.fleet.step_aside.bay_places`, the robots ``named`` by the failure first, at most ``BAY_TRIES``);
-    (None, tries) when none plans."""
+    (:func:`.fleet.step_aside.bay_places`, the robots ``named`` by the failure first, at most ``BAY_TRIES``, and
+    none begun after ``coordination_time_limit`` [s] of them); (None, tries made) when none plans."""
     reach = 2.0 * scn.robot.radius + scn.clearance + step_aside.REACH_EXTRA
     tries = step_aside.bay_places(scn, model, paths, named, reach, BAY_TRIES)
-    for movers, places in tries:
+    t0 = time.perf_counter()
+    for n, (movers, places) in enumerate(tries):
+        if time.perf_counter() - t0 > cfg.coordination_time_limit:  # the one wall-clock guard, over all the tries
+            return None, n
         staged, _why = _phases_from(scn, cfg, seed, progress, movers, places, BAY_ASIDE)
         if staged is not None:
-            return staged, len(tries)
+            return staged, n + 1
     return None, len(tries)
 
 
