@@ -96,17 +96,23 @@ def test_exit_3_names_the_wider_place_between_the_narrow_parts():
     assert said is not None and "nowhere along it lets one wait aside" in said and "wider place" not in said
 
 
-def test_three_robots_in_a_corridor_with_one_bay_one_waits_in_it_first():
-    """Three robots inside a corridor one robot wide with one bay: a goes east past b and c, who both go west, and c
-    must let b by as well (its goal lies between b and b's goal). The robot placed first never waits for those
-    placed after it, so no priority order of one phase places them (exit 3 before): in two phases, c first drives
-    into the bay, then every robot drives to its goal, passing there."""
-    scn = parse_scenario({
+def _three_in_one_bay():
+    """Three robots inside the corridor with a 1 m bay at x 3.5 .. 4.5 (``config/corridor_three_one_bay.yaml``'s
+    scene): a from the west end east, b from the east end west, c from 6.5 m west to 1.5 m."""
+    return parse_scenario({
         "name": "corridor-three-one-bay", "workspace": {"xmin": 0.0, "ymin": 0.0, "xmax": 8.0, "ymax": 3.0},
         "obstacles": _corridor((3.5, 4.5)),
         "robots": [{"name": "a", "start": [0.5, 1.5], "goal": [7.5, 1.5]},
                    {"name": "b", "start": [7.5, 1.5], "goal": [0.5, 1.5]},
                    {"name": "c", "start": [6.5, 1.5], "goal": [1.5, 1.5]}]})
+
+
+def test_three_robots_in_a_corridor_with_one_bay_one_waits_in_it_first():
+    """Three robots inside a corridor one robot wide with one bay: a goes east past b and c, who both go west, and c
+    must let b by as well (its goal lies between b and b's goal). The robot placed first never waits for those
+    placed after it, so no priority order of one phase places them (exit 3 before): in two phases, c first drives
+    into the bay, then every robot drives to its goal, passing there."""
+    scn = _three_in_one_bay()
     p = plan(scn)
     motions = check_fleet(scn, p)
     assert any("waiting aside in a bay first" in n for n in p.notes), p.notes
@@ -176,11 +182,7 @@ def test_bay_places_try_the_named_robots_first_alone_then_together():
     from mrnav_planner.fleet.step_aside import bay_places
 
     obstacles = _corridor((3.5, 4.5))
-    scn = parse_scenario({
-        "name": "c", "workspace": {"xmin": 0.0, "ymin": 0.0, "xmax": 8.0, "ymax": 3.0}, "obstacles": obstacles,
-        "robots": [{"name": "a", "start": [0.5, 1.5], "goal": [7.5, 1.5]},
-                   {"name": "b", "start": [7.5, 1.5], "goal": [0.5, 1.5]},
-                   {"name": "c", "start": [6.5, 1.5], "goal": [1.5, 1.5]}]})
+    scn = _three_in_one_bay()
     paths = [EAST, EAST[::-1].copy(), EAST[EAST[:, 0] <= 6.5][::-1].copy()]
     paths[2] = paths[2][paths[2][:, 0] >= 1.5]
     reach = DISTANCE + 0.05
@@ -207,12 +209,7 @@ def test_bay_tries_stop_once_coordination_time_limit_is_spent(monkeypatch):
 
     from mrnav_planner import planner
 
-    scn = parse_scenario({
-        "name": "c", "workspace": {"xmin": 0.0, "ymin": 0.0, "xmax": 8.0, "ymax": 3.0},
-        "obstacles": _corridor((3.5, 4.5)),
-        "robots": [{"name": "a", "start": [0.5, 1.5], "goal": [7.5, 1.5]},
-                   {"name": "b", "start": [7.5, 1.5], "goal": [0.5, 1.5]},
-                   {"name": "c", "start": [6.5, 1.5], "goal": [1.5, 1.5]}]})
+    scn = _three_in_one_bay()
     paths = [EAST, EAST[::-1].copy(), EAST[(EAST[:, 0] <= 6.5) & (EAST[:, 0] >= 1.5)][::-1].copy()]
     clock = {"t": 0.0}
     tried = []
