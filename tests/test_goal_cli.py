@@ -59,11 +59,18 @@ def test_feedback_lines_before_and_after_a_cancel():
 
     f = NavigateToPose.Feedback()
     f.current_pose.pose.position.x, f.current_pose.pose.position.y = 1.5, 2.25
+    f.current_pose.pose.orientation.z, f.current_pose.pose.orientation.w = math.sin(0.25), math.cos(0.25)
     f.distance_remaining, f.estimated_time_remaining, f.navigation_time = 3.1414, 1.04, 12.0
-    assert feedback_line("robot1", f) == ("feedback: robot1 at (1.500, 2.250) m, 3.141 m to go, about 1.0 s left "
-                                          "(t = 12.0 s since accepted)")
+    assert feedback_line("robot1", f) == ("feedback: robot1 at (1.500, 2.250) m heading 0.50 rad, 3.141 m to go, "
+                                          "about 1.0 s left (t = 12.0 s since accepted)")
     assert feedback_line("robot1", f, canceling=True) == (
-        "feedback: robot1 at (1.500, 2.250) m, stopping (canceled) 3.141 m from the goal, the stop over in about 1.0 s")
+        "feedback: robot1 at (1.500, 2.250) m heading 0.50 rad, stopping (canceled) 3.141 m from the goal, the stop "
+        "over in about 1.0 s")
+    # a robot turning in place: the same position, another heading (it looked stuck without it)
+    f.current_pose.pose.orientation.z, f.current_pose.pose.orientation.w = math.sin(-1.2), math.cos(-1.2)
+    assert "at (1.500, 2.250) m heading -2.40 rad, 3.141 m to go" in feedback_line("robot1", f)
+    f.current_pose.pose.orientation.z, f.current_pose.pose.orientation.w = math.sin(1.7), math.cos(1.7)  # w < 0
+    assert "heading -2.88 rad" in feedback_line("robot1", f)  # 3.4 rad, within (-pi, pi]
     # before the server has planned the stop it sends no time (-1): not the old plan's time to the goal (47.5 s)
     f.estimated_time_remaining = -1.0
     assert feedback_line("robot1", f, canceling=True).endswith("3.141 m from the goal, the stop being planned")
