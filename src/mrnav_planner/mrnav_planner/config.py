@@ -120,7 +120,8 @@ class PlannerConfig:
     step_aside: bool = field(default=True, metadata=param(
         "space_time: a fleet that no attempt places, where robots start at other robots' goals, is planned in two "
         "phases: those robots first step aside to the nearest free places, then every robot drives to its goal "
-        "(fleet/step_aside.py); false: exit 3 at once"))
+        "(fleet/step_aside.py), or with robots waiting in bays first; where those fail too, one robot at a time, in "
+        "an order of moves found on a roadmap (one_at_a_time.py, at most 16 robots); false: exit 3 at once"))
     coordination_time_limit: float = field(default=120.0, metadata=param(
         "space_time: give up (exit 3) when coordinating the fleet takes longer than this wall time; 0: no limit",
         "s"))

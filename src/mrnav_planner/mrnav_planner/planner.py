@@ -7,7 +7,8 @@ QOPSO path and solo timing when they are clear of the robots planned before it, 
 slows down along it (:mod:`.fleet.velocity_tuning`), or takes a detour when that arrives clearly
 earlier; a robot that cannot be placed moves up the priority order; a neighbourhood search and more
 priority orders improve the plan; a fleet that no attempt places, where robots start at other robots' goals,
-is planned in two phases (:mod:`.fleet.step_aside`: those robots step aside first, then every robot drives).
+is planned in two phases (:mod:`.fleet.step_aside`: those robots step aside first, then every robot drives), and
+one that two phases do not place either, one robot at a time (:mod:`.one_at_a_time`: moves found on a roadmap).
 ``coordination: start_delays`` is the former planner
 (:mod:`.fleet.start_delays`): start delays, re-planning around the other robots' starts and goals,
 priority permutations. Either way, when nothing works a :class:`PlanningError` names the robots (and,
@@ -26,6 +27,7 @@ import numpy as np
 
 from mrnav_sim.model.scenario import Scenario
 
+from mrnav_planner import one_at_a_time
 from mrnav_planner.config import PlannerConfig
 from mrnav_planner.errors import PlanningError, PlanningTimeout
 from mrnav_planner.fleet import space_time
@@ -160,16 +162,18 @@ def plan(scenario: Scenario, seed: int = 0, config: Optional[PlannerConfig] = No
                 raise
             paths = [s.timed.xy for s in singles]
             staged, why = _in_two_phases(scn, cfg, model, seed, progress, paths)
+            tries, moved = 0, None
             if staged is None:
                 named = [k for k, r in enumerate(scn.robots) if r.name in (exc.robot, exc.blocker)]
                 staged, tries = _in_bay_phases(scn, cfg, model, seed, progress, paths, named)
             if staged is None:
-                if why is None and not tries:
-                    raise
+                staged, moved = one_at_a_time.plan_moves(scn, cfg, model, seed, progress, paths)
+            if staged is None:
                 said = "" if why is None else (f"; nor in two phases, the robots whose starts are other robots' goals "
                                                f"stepping aside first: {why}")
                 if tries:
                     said += f"; nor with one or two robots waiting in a bay first ({tries} tried)"
+                said += f"; nor one robot at a time on a roadmap of the free space: {moved}"
                 raise PlanningError(exc.robot, exc.reason + said, exc.place, exc.blocker, exc.paths,
                                     exc.also) from None
             return _with_whole_time(staged, time.perf_counter() - t0)

@@ -1,0 +1,195 @@
+"""Fleets planned one robot at a time: the moves of :mod:`.fleet.pebbles`, each planned as a fleet plan, joined.
+
+The last resort of :func:`mrnav_planner.planner.plan`, for a fleet that neither one phase nor two place (a
+T-junction of corridors one robot wide, where the stem must be emptied before it is used to wait in): the
+roadmap search gives the order of moves, one robot driving at a time while the others stand still; each
+move is a fleet plan of its own (the mover round the standing robots, exactly checked), the moves are
+joined where the one before ends, and then every wait is shortened as far as the others' motions allow
+(:func:`.fleet.step_aside.shorter_waits`), so robots whose ways do not cross drive at the same time.
+
+No ROS. Lengths in metres, times in seconds (samples of T inside), angles in radians.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from typing import Callable, Optional
+
+import numpy as np
+
+from mrnav_sim.model.geometry import Circle
+from mrnav_sim.model.scenario import Scenario
+
+from mrnav_planner.config import PlannerConfig
+from mrnav_planner.errors import PlanningError, PlanningTimeout
+from mrnav_planner.fleet import pebbles
+from mrnav_planner.fleet import step_aside
+from mrnav_planner.fleet.bays import bay_points
+from mrnav_planner.fleet.separation import first_conflict
+from mrnav_planner.path.clearance import SafeModel, exact_clearance, polyline_length
+from mrnav_planner.path.timing import wheel_figures
+
+SWEEPS = 4  # sweeps of the waits' shortening over the joined moves (each robot, the latest first)
+COARSE = 5.0  # [s] long waits are shortened in multiples of this first, then of LEAVE_STEP (step_aside.shorter_waits)
+
+
+def _stage(scn: Scenario, poses: list, mover: int, goal: tuple, goal_yaw: Optional[float], k: int) -> Scenario:
+    """The scenario of move ``k`` (from 0): every robot from its pose ``poses[i]`` ((x, y) [m], yaw [rad] or None),
+    the ``mover`` to ``goal`` (facing ``goal_yaw``, or free), the others staying where they are."""
+    robots = []
+    for i, r in enumerate(scn.robots):
+        xy, yaw = poses[i]
+        if i == mover:
+            robots.append(dataclasses.replace(r, start=tuple(xy), start_yaw=yaw, goal=tuple(goal), goal_yaw=goal_yaw))
+        else:
+            robots.append(dataclasses.replace(r, start=tuple(xy), start_yaw=yaw, goal=tuple(xy), goal_yaw=None))
+    return dataclasses.replace(scn, name=f"{scn.name} (move {k + 1})", robots=tuple(robots))
+
+
+def _along_roadmap(stage: Scenario, cfg: PlannerConfig, i: int, path: np.ndarray):
+    """Robot ``i``'s plan (:class:`~mrnav_planner.planner.RobotPlan`) of the move of ``stage`` along the roadmap's
+    ``path`` ((K, 2) [m], its nodes from where it stands to its stop), for a move the planner finds no way for: the
+    reference through it (:func:`.path.solo.timed_reference`, smooth where that keeps clear, else the polyline, which
+    keeps 2 radii + clearance from the robots standing still as the roadmap's edges do) kept ``radius +
+    clearance`` from the obstacles and from each standing robot's disc. Raises ``ValueError`` when no candidate
+    does."""
+    from mrnav_planner.path import solo
+    from mrnav_planner.planner import Reference, RobotPlan
+
+    t0 = time.perf_counter()
+    task = stage.robots[i]
+    discs = tuple(Circle(center=tuple(r.start), radius=stage.robot.radius) for j, r in enumerate(stage.robots) if j != i)
+    notes = ["a move along the roadmap's path (the planner found none of its own clear of the robots standing still)"]
+    path = np.asarray(path, dtype=float)
+    timed, kind, _clear = solo.timed_reference(stage, cfg, path, tuple(stage.obstacles) + discs, notes, task)
+    xy, yaw = timed.xy, timed.yaw
+    ref = Reference(t=np.arange(len(xy)) * stage.sample_time, x=xy[:, 0].copy(), y=xy[:, 1].copy(), yaw=yaw.copy())
+    return RobotPlan(name=task.name, qo_waypoints=path, waypoints=path, reference=ref, length_m=polyline_length(xy),
+                     planning_time_s=time.perf_counter() - t0, iterations=0, cost_history=(), start_delay_s=0.0,
+                     curve=kind, clearance_m=exact_clearance(xy, stage.workspace.bounds, stage.obstacles),
+                     peak_wheel_speed=timed.peak_wheel_speed, notes=tuple(notes))
+
+
+def plan_moves(scn: Scenario, cfg: PlannerConfig, model: SafeModel, seed: int,
+               progress: Optional[Callable[[str], None]], paths: list) -> tuple:
+    """(the plan, None) of the fleet ``scn`` planned one robot at a time, ``paths`` each robot's solo path ((K, 2)
+    [m], scenario order) for the roadmap; (None, why) when the roadmap search finds no order of moves or a move
+    cannot be planned. The plan's references start at t = 0 as a plan of one phase's do."""
+    from mrnav_planner.planner import (_TIMING_NOTES, LEAVE_STEP, Plan, Reference, RobotPlan, _first_move,
+                                       _rest_samples, plan)
+
+    t0 = time.perf_counter()
+    n = len(scn.robots)
+    if n > pebbles.MAX_ROBOTS:
+        return None, f"not tried for more than {pebbles.MAX_ROBOTS} robots"
+    distance = 2.0 * scn.robot.radius + scn.clearance
+    reach = distance + step_aside.REACH_EXTRA
+    bays = [p for xy in paths for p in bay_points(model, np.asarray(xy, dtype=float), distance)]
+    rm = pebbles.roadmap(model, [r.start for r in scn.robots], [r.goal for r in scn.robots], paths, bays)
+    if len(rm.nodes) > pebbles.MAX_NODES:
+        return None, f"not tried: the roadmap of the free space has {len(rm.nodes)} places, more than {pebbles.MAX_NODES}"
+    budget = pebbles.SEARCH_TIME if cfg.coordination_time_limit <= 0 else min(pebbles.SEARCH_TIME,
+                                                                              cfg.coordination_time_limit)
+    got = pebbles.solve(rm, distance, reach, deadline=t0 + budget)
+    if isinstance(got, str):
+        return None, f"{got} ({len(rm.nodes)} places)"
+    moves = pebbles.simplify(rm, got, distance, reach)
+    if progress is not None:
+        progress(f"no attempt places the fleet in one phase or two: planning it one robot at a time, {len(moves)} moves "
+                 f"found on a roadmap of {len(rm.nodes)} places")
+    dt = scn.sample_time
+    inner = dataclasses.replace(cfg, step_aside=False, turn_threshold=min(cfg.turn_threshold, step_aside.TURN_THRESHOLD))
+    poses = [(tuple(r.start), r.start_yaw) for r in scn.robots]
+    tracks = [[np.asarray(r.start, dtype=float)[None]] for r in scn.robots]  # each robot's xy pieces from t = 0
+    yaws = [[np.full(1, math.nan if r.start_yaw is None else float(r.start_yaw))] for r in scn.robots]
+    last_move = {m.robot: k for k, m in enumerate(moves)}
+    parts: list = [[] for _ in scn.robots]  # each robot's own plans (RobotPlan) of its moves
+    stops: list = [[] for _ in scn.robots]  # each robot's stops before its goal (x, y) [m]
+    for k, m in enumerate(moves):
+        if cfg.coordination_time_limit > 0 and time.perf_counter() - t0 > cfg.coordination_time_limit:
+            raise PlanningTimeout(scn.robots[m.robot].name, f"coordinating the fleet one robot at a time took longer "
+                                  f"than coordination_time_limit = {cfg.coordination_time_limit:g} s")
+        i = m.robot
+        final = last_move[i] == k
+        r = scn.robots[i]
+        goal = tuple(r.goal) if final else tuple(float(c) for c in rm.nodes[m.path[-1]])
+        if progress is not None:
+            progress(f"one robot at a time: move {k + 1}/{len(moves)}, {r.name} to ({goal[0]:.2f}, {goal[1]:.2f})")
+        stage = _stage(scn, poses, i, goal, r.goal_yaw if final else None, k)
+        try:
+            own = plan(stage, seed, inner).robots[i]
+        except PlanningError as exc:
+            try:  # the roadmap's own way, straight along its nodes
+                own = _along_roadmap(stage, inner, i, rm.nodes[list(m.path)])
+            except ValueError as why:
+                return None, f"move {k + 1} of {len(moves)} ({r.name} to ({goal[0]:.2f}, {goal[1]:.2f}) m): {exc}; " \
+                             f"nor along the roadmap's path: {why}"
+        xy, yaw = step_aside.full_motion(int(round(own.reference.t[0] / dt)), own.reference.xy, own.reference.yaw)
+        if math.dist(xy[0], poses[i][0]) > 1e-6:  # pragma: no cover - a plan starts at its robot's start
+            return None, f"move {k + 1} of {len(moves)} does not start where {r.name} stands"
+        hold = len(xy) - 1
+        for j in range(n):
+            if j == i:
+                tracks[j].append(xy[1:])
+                yaws[j].append(yaw[1:])
+            else:
+                tracks[j].append(np.repeat(tracks[j][-1][-1:], hold, axis=0))
+                yaws[j].append(np.repeat(yaws[j][-1][-1:], hold))
+        poses[i] = (goal, float(yaw[-1]))
+        parts[i].append(own)
+        if not final:
+            stops[i].append(goal)
+    motions = []
+    for j in range(n):
+        xy, yaw = np.vstack(tracks[j]), np.concatenate(yaws[j])
+        known = np.flatnonzero(np.isfinite(yaw))
+        first = float(yaw[known[0]]) if len(known) else float(scn.robots[j].goal_yaw or 0.0)
+        yaw[:known[0] if len(known) else len(yaw)] = first  # (no start yaw given: it faces along its first move)
+        moving = np.flatnonzero(np.any(xy[1:] != xy[:-1], axis=1) | (yaw[1:] != yaw[:-1]))
+        end = int(moving[-1]) + 2 if len(moving) else 1
+        motions.append((xy[:end], yaw[:end]))  # (parked at its last sample after its end)
+    if any(first_conflict(mo[0], [o[0] for o in motions[q + 1:]], distance) is not None
+           for q, mo in enumerate(motions[:-1])):  # pragma: no cover - each move is checked against the others
+        return None, "the joined moves come closer than 2 radii + clearance"
+    joined = [len(mo[0]) - 1 for mo in motions]
+    cut = max(int(round(LEAVE_STEP / dt)), 1)
+    motions = step_aside.shorter_waits(motions, distance, cut, SWEEPS, max(int(round(COARSE / dt)) // cut, 1) * cut)
+    robots = []
+    for j, (xy, yaw) in enumerate(motions):
+        own = parts[j]
+        k0 = _first_move(xy, yaw)
+        xy, yaw = xy[k0:], yaw[k0:]
+        if len(xy) < 2:
+            xy, yaw = np.vstack([xy, xy]), np.concatenate([yaw, yaw])
+        k = np.arange(len(xy))
+        peak, step = wheel_figures(xy, yaw, dt, scn.robot)
+        notes_j = []
+        if stops[j]:
+            notes_j.append("moves in turn with the others, one robot at a time: stops at " +
+                           ", ".join(f"({x:.2f}, {y:.2f})" for x, y in stops[j]) + " m on its way, then drives to its goal")
+        notes_j += [note for p in own for note in p.notes if not note.startswith(_TIMING_NOTES)]
+        rest = _rest_samples(xy, yaw)
+        if rest:
+            notes_j.append(f"waits along its way ({rest * dt:.1f} s at rest in all, turns in place not counted) to "
+                           f"let others pass")
+        if k0:
+            notes_j.append(f"start delayed by {k0 * dt:.1f} s to keep clear of other robots")
+        last = own[-1] if own else None
+        start = np.asarray(scn.robots[j].start, dtype=float)[None]
+        robots.append(RobotPlan(
+            name=scn.robots[j].name,
+            qo_waypoints=np.vstack([own[0].qo_waypoints] + [p.qo_waypoints[1:] for p in own[1:]]) if own else start,
+            waypoints=np.vstack([own[0].waypoints] + [p.waypoints[1:] for p in own[1:]]) if own else start,
+            reference=Reference(t=(k0 + k) * dt, x=xy[:, 0].copy(), y=xy[:, 1].copy(), yaw=yaw.copy()),
+            length_m=polyline_length(xy), planning_time_s=sum(p.planning_time_s for p in own),
+            iterations=sum(p.iterations for p in own), cost_history=last.cost_history if last else (),
+            start_delay_s=k0 * dt, curve=last.curve if last else "polyline",
+            clearance_m=min((p.clearance_m for p in own), default=math.inf), peak_wheel_speed=peak,
+            notes=tuple(dict.fromkeys(notes_j)), peak_wheel_step=step))
+    ends = [len(mo[0]) - 1 for mo in motions]
+    notes = [f"placed one robot at a time (no attempt placed the fleet in one phase or two): {len(moves)} moves found "
+             f"on a roadmap of {len(rm.nodes)} places of the free space, each planned with the others standing still, "
+             f"then every wait shortened where the others' motions allow: makespan {max(joined) * dt:.1f} -> "
+             f"{max(ends) * dt:.1f} s, sum of arrivals {sum(joined) * dt:.1f} -> {sum(ends) * dt:.1f} s"]
+    return Plan(scenario=scn.name, seed=int(seed), robots=tuple(robots), notes=tuple(notes)), None

@@ -1,0 +1,175 @@
+"""Fleets planned one robot at a time on a roadmap (mrnav_planner.fleet.pebbles, mrnav_planner.one_at_a_time).
+
+A T-junction of corridors one robot wide: a and b swap the corridor's ends, c comes down from the stem's end to
+d's start, d goes up to c's. The stem is the only place to wait in, and it must be emptied before it is used:
+no priority order of one phase places the four, nor do two phases. One robot moving at a time, in the order the
+roadmap search finds, does.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from mrnav_sim.model.geometry import point_segment_distance
+from mrnav_sim.model.scenario import parse_scenario
+from mrnav_planner.config import PlannerConfig
+from mrnav_planner.fleet import pebbles, step_aside
+from mrnav_planner.path import solo
+from mrnav_planner.path.clearance import SafeModel
+from mrnav_planner.planner import PlanningError, plan
+
+ROBOT = {"radius": 0.15, "wheel_radius": 0.075, "wheel_base": 0.2, "max_wheel_speed": 1.0}
+DISTANCE = 2 * 0.15 + 0.05
+REACH = DISTANCE + step_aside.REACH_EXTRA
+TEE = [{"type": "rectangle", "min": [0.0, 0.0], "max": [8.0, 1.2]},   # below the corridor (y 1.2 .. 1.8)
+       {"type": "rectangle", "min": [0.0, 1.8], "max": [3.7, 5.0]},   # left of the stem (x 3.7 .. 4.3)
+       {"type": "rectangle", "min": [4.3, 1.8], "max": [8.0, 5.0]}]   # right of the stem
+TEE_ROBOTS = [{"name": "a", "start": [0.5, 1.5], "goal": [7.5, 1.5]},
+              {"name": "b", "start": [7.5, 1.5], "goal": [0.5, 1.5]},
+              {"name": "c", "start": [4.0, 4.5], "goal": [1.0, 1.5]},
+              {"name": "d", "start": [1.0, 1.5], "goal": [4.0, 4.5]}]
+
+
+def _scenario(robots, obstacles=TEE, size=(8.0, 5.0)):
+    return parse_scenario({"name": "tee", "workspace": {"xmin": 0.0, "ymin": 0.0, "xmax": size[0], "ymax": size[1]},
+                           "sample_time": 0.1, "robot": ROBOT, "clearance": 0.05, "nominal_speed": 0.15,
+                           "obstacles": list(obstacles), "robots": robots})
+
+
+def _roadmap(scn):
+    cfg = PlannerConfig()
+    model = SafeModel.build(scn.workspace.bounds, scn.obstacles, scn.safety_radius + cfg.margin, cfg.polygon_sides)
+    singles = solo.solo_paths(scn, cfg, model, [0] * len(scn.robots), None)
+    rm = pebbles.roadmap(model, [r.start for r in scn.robots], [r.goal for r in scn.robots],
+                         [s.timed.xy for s in singles])
+    return model, rm
+
+
+def _check_moves(scn, rm, moves):
+    """Every move keeps DISTANCE from the robots standing still, on its nodes and its segments; every stop is REACH
+    from the others (DISTANCE at a robot's goal); the last configuration is the goals. Measured here, not with the
+    search's own tables."""
+    pos = [np.asarray(r.start, dtype=float) for r in scn.robots]
+    edges = {tuple(e) for e in rm.edges.tolist()}
+    for m in moves:
+        assert math.dist(rm.nodes[m.path[0]], pos[m.robot]) < 1e-9, "a move starts where its robot stands"
+        others = np.array([p for j, p in enumerate(pos) if j != m.robot])
+        for a, b in zip(m.path[:-1], m.path[1:]):
+            assert (min(a, b), max(a, b)) in edges, "a move follows the roadmap's edges"
+            gap = point_segment_distance(others, np.repeat(rm.nodes[a][None], len(others), axis=0),
+                                         np.repeat(rm.nodes[b][None], len(others), axis=0))
+            assert gap.min() >= DISTANCE - 1e-9, (scn.robots[m.robot].name, rm.nodes[a], rm.nodes[b])
+        stop = rm.nodes[m.path[-1]]
+        at_goal = m.path[-1] == rm.goals[m.robot]
+        assert np.hypot(*(others - stop).T).min() >= (DISTANCE if at_goal else REACH) - 1e-9
+        pos[m.robot] = stop
+    assert all(math.dist(p, r.goal) < 1e-9 for p, r in zip(pos, scn.robots))
+
+
+def test_the_roadmap_holds_the_starts_and_goals_and_only_free_segments():
+    scn = _scenario(TEE_ROBOTS)
+    model, rm = _roadmap(scn)
+    for i, r in enumerate(scn.robots):
+        assert np.allclose(rm.nodes[rm.starts[i]], r.start) and np.allclose(rm.nodes[rm.goals[i]], r.goal)
+    assert rm.starts[2] == rm.goals[3] and rm.starts[3] == rm.goals[2], "a start at another's goal is one node"
+    assert model.points_free(rm.nodes).all()
+    assert model.segments_free(rm.nodes[rm.edges[:, 0]], rm.nodes[rm.edges[:, 1]]).all()
+    d = np.hypot(*(rm.nodes[:, None] - rm.nodes[None]).transpose(2, 0, 1))
+    d[np.diag_indices(len(d))] = np.inf
+    fixed = set(rm.starts) | set(rm.goals)
+    rest = [k for k in range(len(d)) if k not in fixed]
+    assert d[np.ix_(rest, range(len(d)))].min() >= pebbles.SPACING - 1e-9
+    assert (rm.nodes[:, 1] > 3.0).any(), "the stem is on the roadmap"
+
+
+def test_the_tee_junction_is_solved_one_robot_at_a_time_and_every_move_keeps_the_others_apart():
+    scn = _scenario(TEE_ROBOTS)
+    _model, rm = _roadmap(scn)
+    moves = pebbles.solve(rm, DISTANCE, REACH)
+    assert not isinstance(moves, str), moves
+    _check_moves(scn, rm, moves)
+    # somebody waits in the stem (above the corridor) while others pass below it
+    assert any(rm.nodes[m.path[-1]][1] > 1.8 and m.path[-1] != rm.goals[m.robot] for m in moves)
+    fewer = pebbles.simplify(rm, moves, DISTANCE, REACH)
+    _check_moves(scn, rm, fewer)
+    assert len(fewer) <= len(moves)
+    assert all(a.robot != b.robot for a, b in zip(fewer[:-1], fewer[1:])), "a robot's moves in a row are one"
+
+
+def test_simplify_drops_a_stop_nobody_needs():
+    scn = _scenario(TEE_ROBOTS)
+    _model, rm = _roadmap(scn)
+    moves = pebbles.simplify(rm, pebbles.solve(rm, DISTANCE, REACH), DISTANCE, REACH)
+    # first, b drives 1.5 m west and back for nothing
+    b = 1
+    near = int(np.argmin(np.where(np.abs(rm.nodes[:, 1] - 1.5) < 1e-6, np.abs(rm.nodes[:, 0] - 6.0), np.inf)))
+    out = pebbles.replay(rm, [pebbles.Move(b, (rm.starts[b], near)), pebbles.Move(b, (near, rm.starts[b]))] + moves,
+                         DISTANCE, REACH)
+    assert out is not None and len(out) == len(moves) + 2
+    _check_moves(scn, rm, out)
+    again = pebbles.simplify(rm, out, DISTANCE, REACH)
+    _check_moves(scn, rm, again)
+    assert len(again) <= len(moves)
+
+
+def test_a_corridor_without_a_place_to_wait_has_no_order_of_moves():
+    wall = [{"type": "rectangle", "min": [0.0, 0.0], "max": [8.0, 1.2]},
+            {"type": "rectangle", "min": [0.0, 1.8], "max": [8.0, 3.0]}]
+    scn = _scenario([TEE_ROBOTS[0], TEE_ROBOTS[1]], wall, (8.0, 3.0))
+    _model, rm = _roadmap(scn)
+    assert pebbles.solve(rm, DISTANCE, REACH) == "no order of moves exists on the roadmap"
+    with pytest.raises(PlanningError) as info:
+        plan(scn)
+    assert "nor one robot at a time on a roadmap of the free space: no order of moves exists" in str(info.value)
+
+
+def test_a_search_stopped_by_its_limit_says_so():
+    scn = _scenario(TEE_ROBOTS)
+    _model, rm = _roadmap(scn)
+    assert pebbles.solve(rm, DISTANCE, REACH, limit=3) == "no order of moves found within 3 configurations"
+
+
+def test_the_planner_drives_the_tee_junction_one_robot_at_a_time_within_every_limit():
+    from test_fleet_coordination import check_fleet
+
+    scn = _scenario(TEE_ROBOTS)
+    p = plan(scn)
+    motions = check_fleet(scn, p)  # starts, goals, speeds, accelerations, exact separation of every pair
+    assert any(n.startswith("placed one robot at a time") for n in p.notes), p.notes
+    note = next(n for n in p.notes if n.startswith("placed one robot at a time"))
+    before, after = note.split("makespan ")[1].split(" s,")[0].split(" -> ")
+    assert float(after) < float(before), "the waits were shortened"
+    assert max(len(m) for m in motions) * scn.sample_time == pytest.approx(float(after), abs=0.11)
+    stopped = [r for r in p.robots if any("one robot at a time: stops at (" in n for n in r.notes)]
+    assert stopped, [r.notes for r in p.robots]
+    for r in p.robots:  # the heading is continuous and each wheel's step within the limit
+        yaw = np.unwrap(r.reference.yaw)
+        assert float(np.abs(np.diff(yaw)).max()) <= PlannerConfig().turn_rate * scn.sample_time + 1e-9, r.name
+        assert r.peak_wheel_speed <= scn.robot.max_wheel_speed + 1e-9
+    k = [m for r, m in zip(p.robots, motions) if r.name == stopped[0].name][0]
+    x, y = map(float, next(n for n in stopped[0].notes if "stops at (" in n).split("stops at (")[1]
+               .split(")")[0].split(","))
+    assert np.hypot(*(k - (x, y)).T).min() < 0.008, "it passes its stop (as the note rounds it)"
+
+
+def test_shorter_waits_in_coarse_steps_keep_clear_and_cut_as_far_as_a_step_more_would_not():
+    from mrnav_planner.fleet.separation import first_conflict
+    from mrnav_planner.fleet.step_aside import shorter_waits
+
+    # robot 1 waits 200 samples at y = 0.6 above robot 0's way, most of it needlessly (see tests/test_bays.py)
+    down = np.linspace(1.5, 0.6, 26)
+    across = np.linspace(0.6, -1.0, 321)
+    y1 = np.concatenate([down, np.full(200, 0.6), across[1:]])
+    one = np.column_stack([np.full(len(y1), 2.0), y1])
+    zero = np.column_stack([np.linspace(1.0, 4.0, 301), np.zeros(301)])
+    motions = [(zero, np.zeros(len(zero))), (one, np.zeros(len(one)))]
+    fine = shorter_waits(motions, 0.35, 5)[1][0]
+    coarse = shorter_waits(motions, 0.35, 5, coarse=50)[1][0]
+    assert first_conflict(coarse, [zero], 0.35) is None
+    rest = int(np.sum(np.all(coarse[1:] == coarse[:-1], axis=1)))
+    assert 0 < rest < 200
+    k = 25 + rest
+    assert first_conflict(np.vstack([coarse[:k - 5], coarse[k:]]), [zero], 0.35) is not None, "one step more meets"
+    assert len(coarse) == len(fine), "here the coarse steps find the finest cut too"
