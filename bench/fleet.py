@@ -13,7 +13,8 @@ For every instance and planner:
 * **solved**: a plan (or for ORCA, every robot at its goal within the time limit) with no
   contact: in the plan check (exact, between samples: centres >= 2 radii + clearance) and when
   every reference is driven by the shipped MERNN controller in the kinematic model (Eqs. 1-3,
-  same as the simulator): centres >= 2 radii. ORCA is checked on its own driven trajectories.
+  same as the simulator; the reference's turns in place tracked as the controller node tracks them, since
+  2026-12-17: before, the headings were left out and a turn on the spot was driven as a tight arc): centres >= 2 radii. ORCA is checked on its own driven trajectories.
 * **makespan / solo** = last arrival over the longest solo duration, **SoC / solo** = sum of
   arrival times over the sum of solo durations; a robot's solo duration is the duration of its
   own QOPSO reference planned alone (its shortest collision-free path at the nominal speed).
@@ -24,8 +25,9 @@ For every instance and planner:
 ``--more-rooms`` runs, instead of the families, 12 more random rooms (8 of 25 robots, 4 of 50;
 ``fleet_scenes.MORE_ROOMS``): how the planners do beyond the table's few rooms per size.
 ``--swaps`` runs, instead, fleets whose goals are other robots' starts and share their way out
-(``fleet_scenes.swaps``: 1, 3 and 5 pairs swapping through one doorway, mirrored grids): not well formed, so
-the space-time planner may need its two phases (``fleet/step_aside.py``).
+(``fleet_scenes.swaps``: 1, 3 and 5 pairs swapping through one doorway, mirrored grids, T-junctions of corridors
+one robot wide): not well formed, so the space-time planner may need its two phases (``fleet/step_aside.py``) or
+to move one robot at a time (``one_at_a_time.py``).
 ``--scale`` adds the 100 m x 100 m map with 10 robots: planning time and peak memory (RSS of a
 child process that only plans). Figures are measured on this machine as it is (shared): the load
 average is printed with them.
@@ -61,10 +63,17 @@ PLANNERS = ("space-time", "start-delays", "ORCA")
 
 def motions_of(p, dt: float) -> list:
     """Every robot's reference positions every T from t = 0 (waiting at its start before it begins)."""
+    return [xy for xy, _yaw in poses_of(p, dt)]
+
+
+def poses_of(p, dt: float) -> list:
+    """Every robot's reference (positions (K, 2) [m], headings (K,) [rad]) every T from t = 0, held at its start
+    before it begins: the headings carry its turns in place, which the controller tracks as the node does."""
     out = []
     for r in p.robots:
         k0 = int(round(r.reference.t[0] / dt))
-        out.append(np.vstack([np.repeat(r.reference.xy[:1], k0, axis=0), r.reference.xy]))
+        out.append((np.vstack([np.repeat(r.reference.xy[:1], k0, axis=0), r.reference.xy]),
+                    np.concatenate([np.repeat(r.reference.yaw[:1], k0), r.reference.yaw])))
     return out
 
 
@@ -97,10 +106,11 @@ def run_planner(scn, mode: str, controller) -> dict:
         return {"solved": False, "time": time.perf_counter() - t0, "why": str(exc)[:90]}
     seconds = time.perf_counter() - t0
     dt = scn.sample_time
-    refs = motions_of(p, dt)
+    poses = poses_of(p, dt)
+    refs = [xy for xy, _yaw in poses]
     need = 2 * scn.robot.radius + scn.clearance
     plan_ok = all(first_conflict(refs[i], refs[i + 1:], need - 1e-9) is None for i in range(len(refs)))
-    driven = [simulate(xy, dt, scn.robot, controller).poses[:, :2] for xy in refs]
+    driven = [simulate(xy, dt, scn.robot, controller, turn_yaw=yaw).poses[:, :2] for xy, yaw in poses]
     sep = min_separation(driven) if len(driven) > 1 else math.inf
     arrivals = [float(r.reference.t[-1]) for r in p.robots]
     ok = plan_ok and sep >= 2 * scn.robot.radius
@@ -175,7 +185,7 @@ def main(argv=None) -> int:
                     help="instead of the families, more random rooms (fleet_scenes.MORE_ROOMS: 8 of 25 robots, 4 of 50)")
     ap.add_argument("--swaps", action="store_true",
                     help="instead of the families, fleets whose goals are other robots' starts (fleet_scenes.swaps: "
-                         "swaps through a doorway, mirrored grids)")
+                         "swaps through a doorway, mirrored grids, T-junctions)")
     args = ap.parse_args(argv)
     if args.delays_up_to < 0:
         ap.error(f"--delays-up-to must be a robot count >= 0 (0: never), got {args.delays_up_to}")

@@ -131,12 +131,27 @@ def mirrored_grid(side: int, spacing: float, centre: bool = True) -> dict:
     return _doc(f"mirrored-grid-{side}x{side}-{spacing:g}{'' if centre else '-no-centre'}", (5.0, 5.0), robots, [])
 
 
+def tee_junction(east: bool = False) -> dict:
+    """A T-junction of 0.6 m corridors (one robot wide, ``config/tee_junction.yaml``'s): a and b swap the ends of
+    the 8 m east-west corridor, c and d swap c's place at the end of the 3.2 m stem and d's in the corridor, 0.5 m
+    from the west end (``east``: from the east end)."""
+    obs = [{"type": "rectangle", "min": [0.0, 0.0], "max": [8.0, 1.2]},
+           {"type": "rectangle", "min": [0.0, 1.8], "max": [3.7, 5.0]},
+           {"type": "rectangle", "min": [4.3, 1.8], "max": [8.0, 5.0]}]
+    d = [6.5, 1.5] if east else [1.0, 1.5]
+    robots = [{"name": "a", "start": [0.5, 1.5], "goal": [7.5, 1.5]}, {"name": "b", "start": [7.5, 1.5], "goal": [0.5, 1.5]},
+              {"name": "c", "start": [4.0, 4.5], "goal": d}, {"name": "d", "start": d, "goal": [4.0, 4.5]}]
+    return _doc(f"tee-junction-{'east' if east else 'west'}", (8.0, 5.0), robots, obs)
+
+
 def swaps() -> list:
     """(family, document) pairs of fleets whose goals are other robots' starts and share their way out, beyond the
-    families (not well formed: the planner may need its two phases, fleet/step_aside.py)."""
+    families (not well formed: the planner may need its two phases, fleet/step_aside.py, or to move one robot at a
+    time, one_at_a_time.py)."""
     return [("doorway swaps", doorway(p)) for p in (1, 3, 5)] + \
         [("mirrored grids", mirrored_grid(2, 0.36)), ("mirrored grids", mirrored_grid(3, 0.5, centre=False)),
-         ("mirrored grids", mirrored_grid(3, 0.8))]
+         ("mirrored grids", mirrored_grid(3, 0.8)), ("mirrored grids", mirrored_grid(4, 0.36)),
+         ("T-junction", tee_junction()), ("T-junction", tee_junction(east=True))]
 
 
 GROUPS = {"random rooms (10, 25 and 50 robots)": ("room 10", "room 25", "room 50")}

@@ -48,7 +48,8 @@ def test_fleet_scenes_writes_an_instance_as_a_scenario_file(tmp_path):
 
 def test_the_swaps_are_fleets_whose_goals_are_other_robots_starts():
     """``bench/fleet.py --swaps``: every robot of every instance but the stay-at-home centre starts at another
-    robot's goal (what the two phases are for), and the five-pair doorway is the shipped example's fleet."""
+    robot's goal (what the two phases are for), and the five-pair doorway and the T-junction are the shipped
+    examples' fleets."""
     sys.path.insert(0, str(REPO / "bench"))
     try:
         import fleet_scenes
@@ -67,6 +68,10 @@ def test_the_swaps_are_fleets_whose_goals_are_other_robots_starts():
     door = parse_scenario(fleet_scenes.doorway(5))
     assert [(r.name, r.start, r.goal) for r in door.robots] == [(r.name, r.start, r.goal) for r in shipped.robots]
     assert door.obstacles == shipped.obstacles
+    shipped = load_scenario(REPO / "config" / "tee_junction.yaml")
+    tee = parse_scenario(fleet_scenes.tee_junction())
+    assert [(r.name, r.start, r.goal) for r in tee.robots] == [(r.name, r.start, r.goal) for r in shipped.robots]
+    assert tee.obstacles == shipped.obstacles
 
 
 def test_map_blocks_instance_is_a_valid_map_scenario(tmp_path):
