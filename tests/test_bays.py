@@ -153,19 +153,24 @@ def test_leave_sooner_cuts_a_needless_wait_at_the_join_and_keeps_a_needed_one():
     assert np.array_equal(got[2][0][leave[2]:], follow[0][leave[2] + k:])
 
 
-def test_shorter_waits_cut_a_wait_that_outlived_its_reason_and_keep_one_that_has_not():
-    from mrnav_planner.fleet.separation import first_conflict
-    from mrnav_planner.fleet.step_aside import shorter_waits
-
-    # robot 0 drives along y = 0 from x = 1 to 4 m (0.01 m per sample: past x = 2.35 m at sample 135); robot 1 drives
-    # down x = 2 from y = 1.5, waits at y = 0.6 from sample 25 to 225, then crosses y = 0 slowly (0.005 m per sample):
-    # most of the wait is needless (it may go once robot 0 is about past), not all of it
+def needless_wait() -> tuple:
+    """(zero, one, motions): robot 0 drives along y = 0 from x = 1 to 4 m (0.01 m per sample: past x = 2.35 m at
+    sample 135); robot 1 drives down x = 2 from y = 1.5, waits at y = 0.6 from sample 25 to 225, then crosses y = 0
+    slowly (0.005 m per sample): most of the wait is needless (it may go once robot 0 is about past), not all of it.
+    ``motions``: both as (xy, yaw) pairs."""
     down = np.linspace(1.5, 0.6, 26)
     across = np.linspace(0.6, -1.0, 321)
     y1 = np.concatenate([down, np.full(200, 0.6), across[1:]])
     one = np.column_stack([np.full(len(y1), 2.0), y1])
     zero = np.column_stack([np.linspace(1.0, 4.0, 301), np.zeros(301)])
-    motions = [(zero, np.zeros(len(zero))), (one, np.zeros(len(one)))]
+    return zero, one, [(zero, np.zeros(len(zero))), (one, np.zeros(len(one)))]
+
+
+def test_shorter_waits_cut_a_wait_that_outlived_its_reason_and_keep_one_that_has_not():
+    from mrnav_planner.fleet.separation import first_conflict
+    from mrnav_planner.fleet.step_aside import shorter_waits
+
+    zero, one, motions = needless_wait()
     got = shorter_waits(motions, 0.35, 5)
     assert np.array_equal(got[0][0], zero), "robot 0 never waits"
     xy = got[1][0]

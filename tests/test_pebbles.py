@@ -157,14 +157,9 @@ def test_the_planner_drives_the_tee_junction_one_robot_at_a_time_within_every_li
 def test_shorter_waits_in_coarse_steps_keep_clear_and_cut_as_far_as_a_step_more_would_not():
     from mrnav_planner.fleet.separation import first_conflict
     from mrnav_planner.fleet.step_aside import shorter_waits
+    from test_bays import needless_wait
 
-    # robot 1 waits 200 samples at y = 0.6 above robot 0's way, most of it needlessly (see tests/test_bays.py)
-    down = np.linspace(1.5, 0.6, 26)
-    across = np.linspace(0.6, -1.0, 321)
-    y1 = np.concatenate([down, np.full(200, 0.6), across[1:]])
-    one = np.column_stack([np.full(len(y1), 2.0), y1])
-    zero = np.column_stack([np.linspace(1.0, 4.0, 301), np.zeros(301)])
-    motions = [(zero, np.zeros(len(zero))), (one, np.zeros(len(one)))]
+    zero, _one, motions = needless_wait()  # robot 1 waits 200 samples above robot 0's way, most of it needlessly
     fine = shorter_waits(motions, 0.35, 5)[1][0]
     coarse = shorter_waits(motions, 0.35, 5, coarse=50)[1][0]
     assert first_conflict(coarse, [zero], 0.35) is None

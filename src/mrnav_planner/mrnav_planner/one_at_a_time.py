@@ -77,7 +77,7 @@ def plan_moves(scn: Scenario, cfg: PlannerConfig, model: SafeModel, seed: int,
     [m], scenario order) for the roadmap; (None, why) when the roadmap search finds no order of moves or a move
     cannot be planned. The plan's references start at t = 0 as a plan of one phase's do."""
     from mrnav_planner.planner import (_TIMING_NOTES, LEAVE_STEP, Plan, Reference, RobotPlan, _first_move,
-                                       _rest_samples, plan)
+                                       joined_timing_notes, plan)
 
     t0 = time.perf_counter()
     n = len(scn.robots)
@@ -169,12 +169,7 @@ def plan_moves(scn: Scenario, cfg: PlannerConfig, model: SafeModel, seed: int,
             notes_j.append("moves in turn with the others, one robot at a time: stops at " +
                            ", ".join(f"({x:.2f}, {y:.2f})" for x, y in stops[j]) + " m on its way, then drives to its goal")
         notes_j += [note for p in own for note in p.notes if not note.startswith(_TIMING_NOTES)]
-        rest = _rest_samples(xy, yaw)
-        if rest:
-            notes_j.append(f"waits along its way ({rest * dt:.1f} s at rest in all, turns in place not counted) to "
-                           f"let others pass")
-        if k0:
-            notes_j.append(f"start delayed by {k0 * dt:.1f} s to keep clear of other robots")
+        notes_j += joined_timing_notes(xy, yaw, k0, dt)
         last = own[-1] if own else None
         start = np.asarray(scn.robots[j].start, dtype=float)[None]
         robots.append(RobotPlan(

@@ -215,6 +215,20 @@ def _rest_samples(xy: np.ndarray, yaw: np.ndarray) -> int:
     return int(np.count_nonzero(same[moving[0]:moving[-1]])) if len(moving) else 0
 
 
+def joined_timing_notes(xy: np.ndarray, yaw: np.ndarray, k0: int, dt: float) -> list:
+    """The timing notes of a robot's motion joined from several plans (``xy`` (K, 2) [m], ``yaw`` (K,) [rad] from
+    its first move on, ``k0`` samples of T = ``dt`` [s] at its start before): its rest along the way, its start
+    delay."""
+    out = []
+    rest = _rest_samples(xy, yaw)
+    if rest:
+        out.append(f"waits along its way ({rest * dt:.1f} s at rest in all, turns in place not counted) to let others "
+                   f"pass")
+    if k0:
+        out.append(f"start delayed by {k0 * dt:.1f} s to keep clear of other robots")
+    return out
+
+
 def _first_move(xy: np.ndarray, yaw: np.ndarray) -> int:
     """Index of the last sample before the motion (xy (K, 2) [m], yaw (K,) [rad]) first moves or turns (0 if never)."""
     moving = np.flatnonzero(np.any(xy != xy[0], axis=1) | (yaw != yaw[0]))  # a turn in place moves too
@@ -374,12 +388,7 @@ def _phases_from(scn: Scenario, cfg: PlannerConfig, seed: int, progress: Optiona
                 [f"stepping aside: {n}" for n in a.notes if not n.startswith(_TIMING_NOTES)] + \
                 [("turns in place there to face along its path" if n == turns.START_TURN_NOTE else n) for n in notes_i]
             waypoints = np.vstack([a.waypoints, b.waypoints[1:]])
-        rest = _rest_samples(xy, yaw)
-        if rest:
-            notes_i.append(f"waits along its way ({rest * dt:.1f} s at rest in all, turns in place not counted) to "
-                           f"let others pass")
-        if k0:
-            notes_i.append(f"start delayed by {k0 * dt:.1f} s to keep clear of other robots")
+        notes_i += joined_timing_notes(xy, yaw, k0, dt)
         notes_i = list(dict.fromkeys(notes_i))  # (a note of both phases once)
         robots.append(RobotPlan(name=b.name, qo_waypoints=np.vstack([a.qo_waypoints, b.qo_waypoints[1:]])
                                 if i in places else b.qo_waypoints, waypoints=waypoints,
