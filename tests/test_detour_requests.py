@@ -225,8 +225,8 @@ def test_robots_on_each_others_paths_from_their_starts_are_placed_when_one_keeps
     scn = parse_scenario(random_document(78, size=7.0, robots=12, obstacles=6))
 
     monkeypatch.setattr(space_time, "FALLBACK_REORDERS", None)  # (every robot keeping right places it too)
-    with pytest.raises(PlanningError):
-        plan(scn, seed=78, config=PlannerConfig(search_late=0.0))
+    with pytest.raises(PlanningError):  # (step_aside off: moving one robot at a time places it too, much slower)
+        plan(scn, seed=78, config=PlannerConfig(search_late=0.0, step_aside=False))
     monkeypatch.undo()
     p = plan(scn, seed=78)
     assert any("placed on attempt 3" in n for n in p.notes)
