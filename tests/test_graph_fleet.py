@@ -1,4 +1,5 @@
-"""Whole graph on a two-robot swap: coordinated references driven by the real nodes with zero contacts."""
+"""Whole graph on fleets: a two-robot swap, a grid planned in two phases, a T-junction planned one robot at a time;
+coordinated references driven by the real nodes with zero contacts."""
 from __future__ import annotations
 
 import json
@@ -70,3 +71,21 @@ def test_a_fleet_planned_in_two_phases_runs_with_zero_contacts(tmp_path, python_
     for r in metrics["robots"]:
         assert r["reached_goal"] and r["final_position_error_m"] < 0.02, r
         assert max(r["max_abs_error_x_m"], r["max_abs_error_y_m"]) < 0.02, r  # the turns tracked on the spot
+
+
+def test_a_fleet_planned_one_robot_at_a_time_runs_with_zero_contacts(tmp_path, python_exe, ros_env, ros_domain_id):
+    """``config/tee_junction.yaml`` (tests/test_pebbles.py): neither one phase nor two place it, so it is planned one
+    robot at a time; robots stop mid-way (in the stem, in its mouth), reverse on the spot and go on, and the real
+    graph drives it with zero contacts, every robot at its goal and within centimetres of its reference."""
+    tee = CONFIG / "tee_junction.yaml"
+    scn = load_scenario(tee)
+    _run, stdout, metrics, plan = _drive(tmp_path, python_exe, ros_env, ros_domain_id, tee)
+    assert any(n.startswith("placed one robot at a time") for n in plan["notes"]), plan["notes"]
+    assert any(any("one robot at a time: stops at" in n for n in p["notes"]) for p in plan["robots"])
+    assert metrics["collisions"] == []
+    assert metrics["min_robot_separation_m"] >= 2 * scn.robot.radius + scn.clearance - 0.005
+    for r, p in zip(metrics["robots"], plan["robots"]):
+        assert r["reached_goal"] and r["final_position_error_m"] < 0.02, r
+        assert max(r["max_abs_error_x_m"], r["max_abs_error_y_m"]) < 0.02, r
+        assert abs(r["arrival_time_s"] - p["reference"]["t"][-1]) < 3.0, (r, p["reference"]["t"][-1])
+    assert "MISSION COMPLETE" in stdout
