@@ -290,7 +290,7 @@ def test_live_fleet_serves_goals(tmp_path, python_exe, ros_env, ros_domain_id):
         bad = _goal_command(ex, python_exe, ros_env, ros_domain_id, "robot1", 1.2, 1.5)
         assert bad.returncode == 2 and "result: rejected" in bad.stdout, bad.stdout + bad.stderr
         # a robot the graph does not have: exit 3, naming the robots it serves goals for
-        nobody = _goal_command(ex, python_exe, ros_env, ros_domain_id, "nobody", 1.0, 1.0, "--timeout", "3")
+        nobody = _goal_command(ex, python_exe, ros_env, ros_domain_id, "nobody", 1.0, 1.0, "--timeout", "5")
         assert nobody.returncode == 3 and "no robot 'nobody' there; the graph serves goals for robot1, robot2, " \
             "robot3" in nobody.stderr, nobody.stdout + nobody.stderr
         assert "final position error" not in bad.stdout, bad.stdout  # the robot never drove to a refused goal

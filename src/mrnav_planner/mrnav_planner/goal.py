@@ -7,7 +7,8 @@ mrnav graph, prints a feedback line about once per simulated second and the resu
 Exit codes: 0 reached (or, with ``--no-wait``, planned: the server checked the goal and the robot
 drives to it), 1 canceled or aborted (also Ctrl-C before the goal was accepted: nothing to cancel),
 2 rejected or bad arguments, 3 no such robot or no action server on that domain (``--timeout``
-seconds to find it). Ctrl-C while waiting cancels the goal (the robot stops smoothly and holds) and
+seconds to find it; where none of the domain's robots is seen by then, up to ``DISCOVERY_GRACE`` more
+to tell the two apart). Ctrl-C while waiting cancels the goal (the robot stops smoothly and holds) and
 exits 1.
 """
 from __future__ import annotations
@@ -30,6 +31,8 @@ DESCRIPTION = ("Send one goal to /<robot>/navigate_to_pose of a running mrnav gr
 EPILOG = ("exit codes: 0 reached (with --no-wait: planned), 1 canceled or aborted (Ctrl-C cancels the goal), "
           "2 rejected or bad arguments, 3 no such robot or no action server on that domain within --timeout")
 LISTED = 12  # robots named at most where the robot asked for has no action server but others have
+DISCOVERY_GRACE = 3.0  # [s] more discovery, past --timeout, before saying the domain serves no goals at all (on a busy
+#                       machine a large graph's endpoints take seconds to be discovered)
 CODE_NAMES = {0: "reached", 1: "rejected", 2: "canceled", 3: "aborted"}
 
 
@@ -188,12 +191,22 @@ def _served_robots(node) -> list:
     return sorted(n[1:-len(suffix)] for n in names if n.endswith(suffix) and n.count("/") == 2)
 
 
+def _served_robots_within(node, executor, grace: float) -> list:
+    """:func:`_served_robots`, discovering for up to ``grace`` [s] more while it finds none."""
+    until = time.monotonic() + grace
+    while True:
+        served = _served_robots(node)
+        if served or time.monotonic() > until:
+            return served
+        executor.spin_once(timeout_sec=0.25)
+
+
 def _send(args: argparse.Namespace, executor, client, name: str, domain: int, node=None) -> int:
     """Find the server, send the goal and follow it (see the module docstring); the exit code."""
     deadline = time.monotonic() + args.timeout
     while not client.server_is_ready():
         if time.monotonic() > deadline:
-            served = [] if node is None else _served_robots(node)
+            served = [] if node is None else _served_robots_within(node, executor, DISCOVERY_GRACE)
             if served:
                 listed = ", ".join(served[:LISTED]) + (f" and {len(served) - LISTED} more" if len(served) > LISTED else "")
                 print(f"mrnav-goal: no action server {name} on ROS_DOMAIN_ID={domain} after {args.timeout:g} s: no "
