@@ -152,19 +152,3 @@ def test_the_planner_drives_the_tee_junction_one_robot_at_a_time_within_every_li
     x, y = map(float, next(n for n in stopped[0].notes if "stops at (" in n).split("stops at (")[1]
                .split(")")[0].split(","))
     assert np.hypot(*(k - (x, y)).T).min() < 0.008, "it passes its stop (as the note rounds it)"
-
-
-def test_shorter_waits_in_coarse_steps_keep_clear_and_cut_as_far_as_a_step_more_would_not():
-    from mrnav_planner.fleet.separation import first_conflict
-    from mrnav_planner.fleet.step_aside import shorter_waits
-    from test_bays import needless_wait
-
-    zero, _one, motions = needless_wait()  # robot 1 waits 200 samples above robot 0's way, most of it needlessly
-    fine = shorter_waits(motions, 0.35, 5)[1][0]
-    coarse = shorter_waits(motions, 0.35, 5, coarse=50)[1][0]
-    assert first_conflict(coarse, [zero], 0.35) is None
-    rest = int(np.sum(np.all(coarse[1:] == coarse[:-1], axis=1)))
-    assert 0 < rest < 200
-    k = 25 + rest
-    assert first_conflict(np.vstack([coarse[:k - 5], coarse[k:]]), [zero], 0.35) is not None, "one step more meets"
-    assert len(coarse) == len(fine), "here the coarse steps find the finest cut too"

@@ -1,11 +1,12 @@
-"""Fleets planned one robot at a time: the moves of :mod:`.fleet.pebbles`, each planned as a fleet plan, joined.
+"""Fleets planned one robot at a time: the moves of :mod:`.fleet.pebbles`, each planned alone, then scheduled.
 
 The last resort of :func:`mrnav_planner.planner.plan`, for a fleet that neither one phase nor two place (a
 T-junction of corridors one robot wide, where the stem must be emptied before it is used to wait in): the
 roadmap search gives the order of moves, one robot driving at a time while the others stand still; each
-move is a fleet plan of its own (the mover round the standing robots, exactly checked), the moves are
-joined where the one before ends, and then every wait is shortened as far as the others' motions allow
-(:func:`.fleet.step_aside.shorter_waits`), so robots whose ways do not cross drive at the same time.
+move is planned for its robot alone among the standing robots' discs, or along the roadmap's own path where
+that arrives sooner (the fleet plan of the move where neither can be had), and then each move starts as early
+as the moves before it allow (:func:`.fleet.move_schedule.schedule`, exactly checked), so robots whose ways do
+not cross drive at the same time.
 
 No ROS. Lengths in metres, times in seconds (samples of T inside), angles in radians.
 """
@@ -23,15 +24,13 @@ from mrnav_sim.model.scenario import Scenario
 
 from mrnav_planner.config import PlannerConfig
 from mrnav_planner.errors import PlanningError, PlanningTimeout
-from mrnav_planner.fleet import pebbles
+from mrnav_planner.fleet import move_schedule, pebbles
 from mrnav_planner.fleet import step_aside
 from mrnav_planner.fleet.bays import bay_points
 from mrnav_planner.fleet.separation import first_conflict
 from mrnav_planner.path.clearance import SafeModel, exact_clearance, polyline_length
 from mrnav_planner.path.timing import wheel_figures
 
-SWEEPS = 4  # sweeps of the waits' shortening over the joined moves (each robot, the latest first)
-COARSE = 5.0  # [s] long waits are shortened in multiples of this first, then of LEAVE_STEP (step_aside.shorter_waits)
 
 
 def _stage(scn: Scenario, poses: list, mover: int, goal: tuple, goal_yaw: Optional[float], k: int) -> Scenario:
@@ -47,6 +46,23 @@ def _stage(scn: Scenario, poses: list, mover: int, goal: tuple, goal_yaw: Option
     return dataclasses.replace(scn, name=f"{scn.name} (move {k + 1})", robots=tuple(robots))
 
 
+def _discs(stage: Scenario, i: int) -> tuple:
+    """The robots standing still in move ``stage`` (all but the mover ``i``) as discs of the robot's radius: a path
+    kept ``radius + clearance`` from them keeps 2 radii + clearance from their centres."""
+    return tuple(Circle(center=tuple(r.start), radius=stage.robot.radius) for j, r in enumerate(stage.robots) if j != i)
+
+
+def _alone(stage: Scenario, cfg: PlannerConfig, i: int, seed: int):
+    """Robot ``i``'s plan (:class:`~mrnav_planner.planner.RobotPlan`) of the move of ``stage``, planned as one robot
+    among the others' discs (:func:`_discs`: they stand still all through the move, so that is exact, and it spares
+    the fleet coordination's waits and detours round robots that never move). Raises
+    :class:`~mrnav_planner.errors.PlanningError` where it finds no path."""
+    from mrnav_planner.planner import plan
+
+    alone = dataclasses.replace(stage, robots=(stage.robots[i],), obstacles=tuple(stage.obstacles) + _discs(stage, i))
+    return plan(alone, seed, cfg).robots[0]
+
+
 def _along_roadmap(stage: Scenario, cfg: PlannerConfig, i: int, path: np.ndarray):
     """Robot ``i``'s plan (:class:`~mrnav_planner.planner.RobotPlan`) of the move of ``stage`` along the roadmap's
     ``path`` ((K, 2) [m], its nodes from where it stands to its stop), for a move the planner finds no way for: the
@@ -59,7 +75,7 @@ def _along_roadmap(stage: Scenario, cfg: PlannerConfig, i: int, path: np.ndarray
 
     t0 = time.perf_counter()
     task = stage.robots[i]
-    discs = tuple(Circle(center=tuple(r.start), radius=stage.robot.radius) for j, r in enumerate(stage.robots) if j != i)
+    discs = _discs(stage, i)
     notes = ["a move along the roadmap's path (the planner found none of its own clear of the robots standing still)"]
     path = np.asarray(path, dtype=float)
     timed, kind, _clear = solo.timed_reference(stage, cfg, path, tuple(stage.obstacles) + discs, notes, task)
@@ -71,13 +87,36 @@ def _along_roadmap(stage: Scenario, cfg: PlannerConfig, i: int, path: np.ndarray
                      peak_wheel_speed=timed.peak_wheel_speed, notes=tuple(notes))
 
 
+def _move(stage: Scenario, cfg: PlannerConfig, i: int, seed: int, path: np.ndarray) -> tuple:
+    """(robot ``i``'s plan of the move of ``stage``, None), or (None, why none): the earlier arrival of the one
+    planned alone among the standing robots (:func:`_alone`) and the one along the roadmap's ``path`` ((K, 2) [m],
+    :func:`_along_roadmap`: through a gap 1 cm wider than two robots, which the planner's margin and polygons miss,
+    it is the shorter), else the stage's fleet plan."""
+    from mrnav_planner.planner import plan
+
+    found, whys = [], []
+    try:
+        found.append(_alone(stage, cfg, i, seed))
+    except PlanningError as exc:
+        whys.append(f"alone among the robots standing still: {exc}")
+    try:
+        found.append(_along_roadmap(stage, cfg, i, path))
+    except ValueError as exc:
+        whys.append(f"along the roadmap's path: {exc}")
+    if found:
+        return min(found, key=lambda p: p.reference.t[-1] - p.reference.t[0]), None
+    try:
+        return plan(stage, seed, cfg).robots[i], None
+    except PlanningError as exc:
+        return None, "; ".join([str(exc)] + whys)
+
+
 def plan_moves(scn: Scenario, cfg: PlannerConfig, model: SafeModel, seed: int,
                progress: Optional[Callable[[str], None]], paths: list) -> tuple:
     """(the plan, None) of the fleet ``scn`` planned one robot at a time, ``paths`` each robot's solo path ((K, 2)
     [m], scenario order) for the roadmap; (None, why) when the roadmap search finds no order of moves or a move
     cannot be planned. The plan's references start at t = 0 as a plan of one phase's do."""
-    from mrnav_planner.planner import (_TIMING_NOTES, LEAVE_STEP, Plan, Reference, RobotPlan, _first_move,
-                                       joined_timing_notes, plan)
+    from mrnav_planner.planner import _TIMING_NOTES, Plan, Reference, RobotPlan, _first_move, joined_timing_notes
 
     t0 = time.perf_counter()
     n = len(scn.robots)
@@ -101,8 +140,8 @@ def plan_moves(scn: Scenario, cfg: PlannerConfig, model: SafeModel, seed: int,
     dt = scn.sample_time
     inner = dataclasses.replace(cfg, step_aside=False, turn_threshold=min(cfg.turn_threshold, step_aside.TURN_THRESHOLD))
     poses = [(tuple(r.start), r.start_yaw) for r in scn.robots]
-    tracks = [[np.asarray(r.start, dtype=float)[None]] for r in scn.robots]  # each robot's xy pieces from t = 0
-    yaws = [[np.full(1, math.nan if r.start_yaw is None else float(r.start_yaw))] for r in scn.robots]
+    driven = []  # the moves' motions: (robot, xy (L + 1, 2) [m], yaw (L + 1,) [rad]), in the roadmap's order
+    sequential = [0] * n  # [samples] each robot's arrival with the moves run one after the other
     last_move = {m.robot: k for k, m in enumerate(moves)}
     parts: list = [[] for _ in scn.robots]  # each robot's own plans (RobotPlan) of its moves
     stops: list = [[] for _ in scn.robots]  # each robot's stops before its goal (x, y) [m]
@@ -117,32 +156,25 @@ def plan_moves(scn: Scenario, cfg: PlannerConfig, model: SafeModel, seed: int,
         if progress is not None:
             progress(f"one robot at a time: move {k + 1}/{len(moves)}, {r.name} to ({goal[0]:.2f}, {goal[1]:.2f})")
         stage = _stage(scn, poses, i, goal, r.goal_yaw if final else None, k)
-        try:
-            own = plan(stage, seed, inner).robots[i]
-        except PlanningError as exc:
-            try:  # the roadmap's own way, straight along its nodes
-                own = _along_roadmap(stage, inner, i, rm.nodes[list(m.path)])
-            except ValueError as why:
-                return None, f"move {k + 1} of {len(moves)} ({r.name} to ({goal[0]:.2f}, {goal[1]:.2f}) m): {exc}; " \
-                             f"nor along the roadmap's path: {why}"
+        own, why = _move(stage, inner, i, seed, rm.nodes[list(m.path)])
+        if own is None:
+            return None, f"move {k + 1} of {len(moves)} ({r.name} to ({goal[0]:.2f}, {goal[1]:.2f}) m): {why}"
         xy, yaw = step_aside.full_motion(int(round(own.reference.t[0] / dt)), own.reference.xy, own.reference.yaw)
         if math.dist(xy[0], poses[i][0]) > 1e-6:  # pragma: no cover - a plan starts at its robot's start
             return None, f"move {k + 1} of {len(moves)} does not start where {r.name} stands"
-        hold = len(xy) - 1
-        for j in range(n):
-            if j == i:
-                tracks[j].append(xy[1:])
-                yaws[j].append(yaw[1:])
-            else:
-                tracks[j].append(np.repeat(tracks[j][-1][-1:], hold, axis=0))
-                yaws[j].append(np.repeat(yaws[j][-1][-1:], hold))
+        driven.append((i, xy, yaw))
+        sequential[i] = sum(len(d[1]) - 1 for d in driven)
         poses[i] = (goal, float(yaw[-1]))
         parts[i].append(own)
         if not final:
             stops[i].append(goal)
+    # each move as early as the moves before it allow (one after the other, they keep clear: so do these)
+    scheduled = move_schedule.schedule([(r.start, math.nan if r.start_yaw is None else r.start_yaw)
+                                        for r in scn.robots], driven, distance)
+    if scheduled is None:  # pragma: no cover - the moves one after the other keep clear
+        return None, "the moves, each planned with the others standing still, come closer than 2 radii + clearance"
     motions = []
-    for j in range(n):
-        xy, yaw = np.vstack(tracks[j]), np.concatenate(yaws[j])
+    for j, (xy, yaw) in enumerate(scheduled):
         known = np.flatnonzero(np.isfinite(yaw))
         first = float(yaw[known[0]]) if len(known) else float(scn.robots[j].goal_yaw or 0.0)
         yaw[:known[0] if len(known) else len(yaw)] = first  # (no start yaw given: it faces along its first move)
@@ -151,10 +183,7 @@ def plan_moves(scn: Scenario, cfg: PlannerConfig, model: SafeModel, seed: int,
         motions.append((xy[:end], yaw[:end]))  # (parked at its last sample after its end)
     if any(first_conflict(mo[0], [o[0] for o in motions[q + 1:]], distance) is not None
            for q, mo in enumerate(motions[:-1])):  # pragma: no cover - each move is checked against the others
-        return None, "the joined moves come closer than 2 radii + clearance"
-    joined = [len(mo[0]) - 1 for mo in motions]
-    cut = max(int(round(LEAVE_STEP / dt)), 1)
-    motions = step_aside.shorter_waits(motions, distance, cut, SWEEPS, max(int(round(COARSE / dt)) // cut, 1) * cut)
+        return None, "the scheduled moves come closer than 2 radii + clearance"
     robots = []
     for j, (xy, yaw) in enumerate(motions):
         own = parts[j]
@@ -185,6 +214,7 @@ def plan_moves(scn: Scenario, cfg: PlannerConfig, model: SafeModel, seed: int,
     ends = [len(mo[0]) - 1 for mo in motions]
     notes = [f"placed one robot at a time (no attempt placed the fleet in one phase or two): {len(moves)} moves found "
              f"on a roadmap of {len(rm.nodes)} places of the free space, each planned with the others standing still, "
-             f"then every wait shortened where the others' motions allow: makespan {max(joined) * dt:.1f} -> "
-             f"{max(ends) * dt:.1f} s, sum of arrivals {sum(joined) * dt:.1f} -> {sum(ends) * dt:.1f} s"]
+             f"then each move started as early as the moves before it allow: makespan {max(sequential) * dt:.1f} -> "
+             f"{max(ends) * dt:.1f} s, sum of arrivals {sum(sequential) * dt:.1f} -> {sum(ends) * dt:.1f} s (the "
+             f"moves one after the other -> the plan)"]
     return Plan(scenario=scn.name, seed=int(seed), robots=tuple(robots), notes=tuple(notes)), None

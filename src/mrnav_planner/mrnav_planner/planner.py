@@ -341,6 +341,11 @@ def _phases_from(scn: Scenario, cfg: PlannerConfig, seed: int, progress: Optiona
     # (each phase once: no further two-phase attempt inside; a robot stepping aside turns in place where it faces
     # more than a few degrees off its next path, so the joined reference has no jump of heading)
     inner = dataclasses.replace(cfg, step_aside=False)
+    if aside is BAY_ASIDE:
+        # a bay's phases without the further attempts of searched detours and kept-clear starts (the keeping-right one
+        # stays; the last pass searches no detour legs either): up to BAY_TRIES choices of waiters are tried, and
+        # each failing phase spent about a second on those attempts (config/tee_junction.yaml 13.4 -> 9.4 s)
+        inner = dataclasses.replace(inner, search_late=0.0)
     try:
         one = plan(step_aside.first_phase(scn, places), seed, inner, progress)
         dt = scn.sample_time

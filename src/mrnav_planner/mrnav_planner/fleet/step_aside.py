@@ -272,18 +272,13 @@ def leave_sooner(motions: Sequence[tuple], at: int, distance: float, step: int, 
     return out, leave
 
 
-def shorter_waits(motions: Sequence[tuple], distance: float, step: int, sweeps: int = 2,
-                  coarse: Optional[int] = None) -> list:
+def shorter_waits(motions: Sequence[tuple], distance: float, step: int, sweeps: int = 2) -> list:
     """``motions`` (each (xy (K, 2) [m], yaw (K,) [rad]) from t = 0) with every wait shortened as much as the others'
     motions allow: each rest of a robot before its last motion (a start delay too, not its parking at the goal),
     the earliest first, cut by the largest multiple of ``step`` samples that keeps it ``distance`` [m] from every
     other robot at every instant (exact, :func:`.separation.first_conflict`); the latest robot first, ``sweeps``
     times over. A joined plan's second phase was timed for robots that all set off at the join: once some left
-    sooner (:func:`leave_sooner`), a robot waiting for them to pass (in a bay) waits longer than it needs.
-
-    With ``coarse`` (a multiple of ``step`` [samples]), a rest is cut by the largest multiple of ``coarse`` that keeps
-    clear and then by as many more ``step`` as keep clear in a row (long rests: a few dozen separation checks
-    instead of one per ``step``; not always the very largest cut)."""
+    sooner (:func:`leave_sooner`), a robot waiting for them to pass (in a bay) waits longer than it needs."""
     from mrnav_planner.fleet.separation import first_conflict
 
     out = [(np.asarray(xy, dtype=float), np.asarray(yaw, dtype=float)) for xy, yaw in motions]
@@ -298,19 +293,9 @@ def shorter_waits(motions: Sequence[tuple], distance: float, step: int, sweeps: 
                 if run is None:
                     break
                 first, last = run
-                if coarse is None or last - first < 2 * coarse:
-                    tries = range((last - first) // step * step, 0, -step)
-                else:
-                    tries = range((last - first) // coarse * coarse, 0, -coarse)
-                for cut in tries:
+                for cut in range((last - first) // step * step, 0, -step):
                     got = _cut(out[i], last, cut)
                     if first_conflict(got[0], others, distance) is None:
-                        if coarse is not None and tries.step == -coarse:
-                            while cut + step <= last - first:  # (then finer, as long as it keeps clear)
-                                more = _cut(out[i], last, cut + step)
-                                if first_conflict(more[0], others, distance) is not None:
-                                    break
-                                got, cut = more, cut + step
                         out[i], changed, last = got, True, last - cut
                         break
                 k = last + 1
