@@ -36,6 +36,15 @@ def _mirrored_grid(spacing=0.36, centre=2.0):
             for k, c in enumerate(corners)]
 
 
+@pytest.fixture
+def phases_only(monkeypatch):
+    """The plans in two phases as they come: the planner keeps a plan one robot at a time instead where that is
+    better (tested by the last test here), so here it makes none."""
+    from mrnav_planner import one_at_a_time
+
+    monkeypatch.setattr(one_at_a_time, "plan_moves", lambda *args, **kwargs: (None, "not made in this test"))
+
+
 def _model(scn, cfg=PlannerConfig()):
     return SafeModel.build(scn.workspace.bounds, scn.obstacles, scn.safety_radius + cfg.margin, cfg.polygon_sides)
 
@@ -89,7 +98,7 @@ def test_join_holds_the_first_phase_and_starts_the_second_where_it_ended():
     assert np.allclose(xy, [[0.2, 0], [0.2, 0], [0.2, 0], [0.2, 0.1]]) and np.allclose(yaw, [0, 0, 0, 1])
 
 
-def test_a_tight_mirrored_grid_is_planned_in_two_phases_and_refused_without_them():
+def test_a_tight_mirrored_grid_is_planned_in_two_phases_and_refused_without_them(phases_only):
     from test_fleet_coordination import check_fleet
 
     scn = parse_scenario(_doc(_mirrored_grid()))
@@ -115,7 +124,7 @@ def test_a_tight_mirrored_grid_is_planned_in_two_phases_and_refused_without_them
         assert np.array_equal(a.reference.xy, b.reference.xy) and np.array_equal(a.reference.t, b.reference.t)
 
 
-def test_a_robot_that_stays_through_the_first_phase_sets_off_facing_along_its_path():
+def test_a_robot_that_stays_through_the_first_phase_sets_off_facing_along_its_path(phases_only):
     """A robot with no start yaw whose start is no other robot's goal stays through the first phase; it starts
     facing along its path (the second phase's first heading held from the start), so its heading never jumps
     when it sets off (before: the first phase held heading 0, then the reference jumped to its path's 1.5 rad in one
@@ -189,7 +198,7 @@ def test_places_out_of_the_other_robots_way_are_chosen_given_their_paths():
         assert min(math.dist(p, r.goal) for r in scn.robots) >= REACH - 1e-9
 
 
-def test_a_corridor_swap_whose_nearest_places_block_the_corridor_is_planned_from_places_out_of_the_way():
+def test_a_corridor_swap_whose_nearest_places_block_the_corridor_is_planned_from_places_out_of_the_way(phases_only):
     """The corridor swap of ``_corridor_rooms``: no attempt places it, and its two phases from the nearest places
     fail (each robot steps into the corridor's mouth the other comes out of: exit 3 before); from places out of
     the other's way the fleet is planned, every property of a coordinated plan kept, each robot stepping aside in
@@ -207,7 +216,7 @@ def test_a_corridor_swap_whose_nearest_places_block_the_corridor_is_planned_from
         assert np.hypot(*(line - (x, y)).T).min() >= REACH - 1e-2, r.notes[0]  # out of the other's way (note rounds)
 
 
-def test_no_detour_turns_back_on_the_spot_and_every_wheel_step_stays_within_the_limit():
+def test_no_detour_turns_back_on_the_spot_and_every_wheel_step_stays_within_the_limit(phases_only):
     """A user's scene: the corridor of ``config/corridor_passing_bay.yaml`` with its bay moved to x = 2 to 3 m, placed
     in two phases. A detour via a point 0.35 m beside where robot1 stepped aside made its leg back turn about 146
     degrees there: its own reference stepped a wheel by 0.16 m/s, and its tuning drove the corner at 0.025 m/s with
@@ -232,7 +241,7 @@ def test_no_detour_turns_back_on_the_spot_and_every_wheel_step_stays_within_the_
         assert r.peak_wheel_step <= limit + 1e-9, (r.name, r.peak_wheel_step, r.notes)
 
 
-def test_a_two_phase_plans_planning_times_add_up_to_the_whole_planning(monkeypatch):
+def test_a_two_phase_plans_planning_times_add_up_to_the_whole_planning(monkeypatch, phases_only):
     """The robots' planning times of a plan in two phases add up to the whole planning (the solo paths and the
     attempts that failed before the phases too), as those of a plan in one phase do: ``plan`` printed "planned in
     0.35 s" for a corridor swap that took 3 s. The planner's clock is replaced by one that reads 0 s at the start
@@ -248,3 +257,28 @@ def test_a_two_phase_plans_planning_times_add_up_to_the_whole_planning(monkeypat
     assert any("placed in two phases" in n for n in p.notes), p.notes
     assert sum(r.planning_time_s for r in p.robots) == pytest.approx(100.0)
     assert len({round(r.planning_time_s - p.robots[0].planning_time_s, 9) for r in p.robots}) <= 2  # an equal share
+
+
+def test_a_plan_one_robot_at_a_time_is_kept_instead_of_the_phases_where_it_is_better(monkeypatch):
+    """The tight mirrored grid: the planner makes both plans and keeps the one robot at a time (17.6 s / 54.5 s
+    against the phases' 22.8 s / 76.4 s when written), saying so with the phases' figures; those are the figures of
+    the plan in phases, and the kept plan keeps every limit."""
+    from mrnav_planner import one_at_a_time
+    from test_fleet_coordination import check_fleet
+
+    scn = parse_scenario(_doc(_mirrored_grid()))
+    p = plan(scn)
+    check_fleet(scn, p)
+    assert p.notes[0].startswith("placed one robot at a time (no attempt placed the fleet in one phase, and this "
+                                 "beats the plan in phases)"), p.notes
+    note = next(n for n in p.notes if n.startswith("kept instead of the plan in phases"))
+    phases = [float(v) for v in note.split("(makespan ")[1].split(" s one robot")[0].replace(" s, sum of arrivals ", " ")
+              .replace(" s, against ", " ").replace(" s and ", " ").split()]
+    ends = [float(r.reference.t[-1]) for r in p.robots]
+    assert phases[2:] == pytest.approx([round(max(ends), 1), round(sum(ends), 1)], abs=1e-9)
+    assert max(ends) < phases[0] and sum(ends) < phases[1]
+    monkeypatch.setattr(one_at_a_time, "plan_moves", lambda *args, **kwargs: (None, "not made"))
+    staged = plan(scn)
+    assert any("placed in two phases" in n for n in staged.notes), staged.notes
+    ends = [float(r.reference.t[-1]) for r in staged.robots]
+    assert phases[:2] == pytest.approx([round(max(ends), 1), round(sum(ends), 1)], abs=1e-9)

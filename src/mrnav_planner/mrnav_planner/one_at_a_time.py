@@ -112,10 +112,12 @@ def _move(stage: Scenario, cfg: PlannerConfig, i: int, seed: int, path: np.ndarr
 
 
 def plan_moves(scn: Scenario, cfg: PlannerConfig, model: SafeModel, seed: int,
-               progress: Optional[Callable[[str], None]], paths: list) -> tuple:
+               progress: Optional[Callable[[str], None]], paths: list, search_time: float = pebbles.SEARCH_TIME,
+               why: str = "no attempt placed the fleet in one phase or two") -> tuple:
     """(the plan, None) of the fleet ``scn`` planned one robot at a time, ``paths`` each robot's solo path ((K, 2)
-    [m], scenario order) for the roadmap; (None, why) when the roadmap search finds no order of moves or a move
-    cannot be planned. The plan's references start at t = 0 as a plan of one phase's do."""
+    [m], scenario order) for the roadmap; (None, why) when the roadmap search finds no order of moves within
+    ``search_time`` [s] (and ``coordination_time_limit``) or a move cannot be planned. The plan's references start
+    at t = 0 as a plan of one phase's do; its note says ``why`` it was planned so."""
     from mrnav_planner.planner import _TIMING_NOTES, Plan, Reference, RobotPlan, _first_move, joined_timing_notes
 
     t0 = time.perf_counter()
@@ -128,8 +130,7 @@ def plan_moves(scn: Scenario, cfg: PlannerConfig, model: SafeModel, seed: int,
     rm = pebbles.roadmap(model, [r.start for r in scn.robots], [r.goal for r in scn.robots], paths, bays)
     if len(rm.nodes) > pebbles.MAX_NODES:
         return None, f"not tried: the roadmap of the free space has {len(rm.nodes)} places, more than {pebbles.MAX_NODES}"
-    budget = pebbles.SEARCH_TIME if cfg.coordination_time_limit <= 0 else min(pebbles.SEARCH_TIME,
-                                                                              cfg.coordination_time_limit)
+    budget = search_time if cfg.coordination_time_limit <= 0 else min(search_time, cfg.coordination_time_limit)
     got = pebbles.solve(rm, distance, reach, deadline=t0 + budget)
     if isinstance(got, str):
         return None, f"{got} ({len(rm.nodes)} places)"
@@ -156,9 +157,9 @@ def plan_moves(scn: Scenario, cfg: PlannerConfig, model: SafeModel, seed: int,
         if progress is not None:
             progress(f"one robot at a time: move {k + 1}/{len(moves)}, {r.name} to ({goal[0]:.2f}, {goal[1]:.2f})")
         stage = _stage(scn, poses, i, goal, r.goal_yaw if final else None, k)
-        own, why = _move(stage, inner, i, seed, rm.nodes[list(m.path)])
+        own, failed = _move(stage, inner, i, seed, rm.nodes[list(m.path)])
         if own is None:
-            return None, f"move {k + 1} of {len(moves)} ({r.name} to ({goal[0]:.2f}, {goal[1]:.2f}) m): {why}"
+            return None, f"move {k + 1} of {len(moves)} ({r.name} to ({goal[0]:.2f}, {goal[1]:.2f}) m): {failed}"
         xy, yaw = step_aside.full_motion(int(round(own.reference.t[0] / dt)), own.reference.xy, own.reference.yaw)
         if math.dist(xy[0], poses[i][0]) > 1e-6:  # pragma: no cover - a plan starts at its robot's start
             return None, f"move {k + 1} of {len(moves)} does not start where {r.name} stands"
@@ -212,7 +213,7 @@ def plan_moves(scn: Scenario, cfg: PlannerConfig, model: SafeModel, seed: int,
             clearance_m=min((p.clearance_m for p in own), default=math.inf), peak_wheel_speed=peak,
             notes=tuple(dict.fromkeys(notes_j)), peak_wheel_step=step))
     ends = [len(mo[0]) - 1 for mo in motions]
-    notes = [f"placed one robot at a time (no attempt placed the fleet in one phase or two): {len(moves)} moves found "
+    notes = [f"placed one robot at a time ({why}): {len(moves)} moves found "
              f"on a roadmap of {len(rm.nodes)} places of the free space, each planned with the others standing still, "
              f"then each move started as early as the moves before it allow: makespan {max(sequential) * dt:.1f} -> "
              f"{max(ends) * dt:.1f} s, sum of arrivals {sum(sequential) * dt:.1f} -> {sum(ends) * dt:.1f} s (the "

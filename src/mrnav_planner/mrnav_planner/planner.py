@@ -168,6 +168,10 @@ def plan(scenario: Scenario, seed: int = 0, config: Optional[PlannerConfig] = No
                 staged, tries = _in_bay_phases(scn, cfg, model, seed, progress, paths, named)
             if staged is None:
                 staged, moved = one_at_a_time.plan_moves(scn, cfg, model, seed, progress, paths)
+            else:  # one robot at a time may do better (tight grids mirrored in place): the better of the two
+                staged = _better_of(staged, one_at_a_time.plan_moves(
+                    scn, cfg, model, seed, None, paths, ALTERNATIVE_SEARCH,
+                    "no attempt placed the fleet in one phase, and this beats the plan in phases")[0])
             if staged is None:
                 said = "" if why is None else (f"; nor in two phases, the robots whose starts are other robots' goals "
                                                f"stepping aside first: {why}")
@@ -192,6 +196,26 @@ def plan(scenario: Scenario, seed: int = 0, config: Optional[PlannerConfig] = No
                                 notes=tuple(s.notes),
                                 peak_wheel_step=wheel_figures(s.timed.xy, s.timed.yaw, dt, scn.robot)[1]))
     return Plan(scenario=scn.name, seed=int(seed), robots=tuple(robots), notes=tuple(notes))
+
+
+ALTERNATIVE_SEARCH = 2.0  # [s] the roadmap search's time for a fleet the phases placed (their plan in hand)
+
+
+def _fleet_figures(p: Plan) -> tuple:
+    """(makespan, sum of arrivals) [s] of the plan ``p``: the last and the sum of its references' ends."""
+    ends = [float(r.reference.t[-1]) for r in p.robots]
+    return max(ends), sum(ends)
+
+
+def _better_of(staged: Plan, moved: Optional[Plan]) -> Plan:
+    """The plan in phases ``staged``, or the plan one robot at a time ``moved`` where that is better (the smaller
+    makespan, then the smaller sum of arrivals, by more than a sample's rounding), with a note saying against what."""
+    if moved is None or _fleet_figures(moved) >= tuple(f - 1e-6 for f in _fleet_figures(staged)):
+        return staged
+    (m0, s0), (m1, s1) = _fleet_figures(staged), _fleet_figures(moved)
+    return dataclasses.replace(moved, notes=moved.notes + (
+        f"kept instead of the plan in phases (makespan {m0:.1f} s, sum of arrivals {s0:.1f} s, against {m1:.1f} s and "
+        f"{s1:.1f} s one robot at a time)",))
 
 
 def _with_whole_time(staged: Plan, seconds: float) -> Plan:
