@@ -140,7 +140,7 @@ def test_the_planner_drives_the_tee_junction_one_robot_at_a_time_within_every_li
     assert any(n.startswith("placed one robot at a time") for n in p.notes), p.notes
     note = next(n for n in p.notes if n.startswith("placed one robot at a time"))
     before, after = note.split("makespan ")[1].split(" s,")[0].split(" -> ")
-    assert float(after) < float(before), "the waits were shortened"
+    assert float(after) < float(before), "the moves scheduled sooner than one after another"
     assert max(len(m) for m in motions) * scn.sample_time == pytest.approx(float(after), abs=0.11)
     stopped = [r for r in p.robots if any("one robot at a time: stops at (" in n for n in r.notes)]
     assert stopped, [r.notes for r in p.robots]
