@@ -152,3 +152,35 @@ def test_the_planner_drives_the_tee_junction_one_robot_at_a_time_within_every_li
     x, y = map(float, next(n for n in stopped[0].notes if "stops at (" in n).split("stops at (")[1]
                .split(")")[0].split(","))
     assert np.hypot(*(k - (x, y)).T).min() < 0.008, "it passes its stop (as the note rounds it)"
+
+
+def test_a_move_along_the_roadmap_from_corner_to_corner_turns_in_place_and_keeps_clear_of_the_standing_robots():
+    """Where the smoothed roadmap path would turn faster than a turn in place, the move drives straight legs between
+    the corners it keeps (round the standing robots' discs) and turns in place at each: every heading change within
+    turn_rate x T, every sample radius + clearance from the standing robot's disc and the walls, at rest at each
+    corner, and the legs through as few corners as keep clear."""
+    from mrnav_planner.one_at_a_time import _stopping_at_corners, _turns_within
+    from mrnav_planner.path.clearance import exact_clearance
+    from mrnav_sim.model.geometry import Circle
+
+    # a robot at (0.5, 0.5) round one standing at (1.0, 1.0) to (1.5, 1.5), through the roadmap's L of 0.25 m steps
+    scn = _scenario([{"name": "m", "start": [0.5, 0.5], "goal": [1.5, 1.5]},
+                     {"name": "s", "start": [1.0, 1.0], "goal": [1.0, 1.0]}], obstacles=(), size=(2.0, 2.0))
+    path = np.array([[0.5, 0.5], [0.75, 0.5], [1.0, 0.5], [1.25, 0.5], [1.5, 0.5], [1.5, 0.75], [1.5, 1.0],
+                     [1.5, 1.25], [1.5, 1.5]])
+    cfg = PlannerConfig()
+    got = _stopping_at_corners(scn, cfg, 0, path)
+    xy, yaw = got.reference.xy, got.reference.yaw
+    assert np.allclose(xy[0], (0.5, 0.5)) and np.allclose(xy[-1], (1.5, 1.5))
+    assert _turns_within(got, cfg, scn.sample_time)
+    disc = Circle(center=(1.0, 1.0), radius=scn.robot.radius)
+    assert exact_clearance(xy, scn.workspace.bounds, [disc]) >= scn.safety_radius - 1e-9
+    # the straight way (0.5, 0.5) -> (1.5, 1.5) passes through the disc; from the start the farthest node seen 0.35 m
+    # clear of its centre is (1.5, 0.75) (0.364 m), and from there the goal
+    assert got.waypoints.tolist() == [[0.5, 0.5], [1.5, 0.75], [1.5, 1.5]], got.waypoints.tolist()
+    at = np.flatnonzero(np.all(np.abs(xy - (1.5, 0.75)) < 1e-9, axis=1))
+    assert len(at) > 3, "it stops there"
+    first = math.atan2(0.25, 1.0)
+    assert math.remainder(float(yaw[0]) - first, 2 * math.pi) == pytest.approx(0.0, abs=1e-9), "facing its first leg"
+    turned = math.remainder(float(yaw[at[-1]] - yaw[at[0]]), 2 * math.pi)
+    assert turned == pytest.approx(math.pi / 2 - first, abs=1e-6), "turning in place to the second leg"

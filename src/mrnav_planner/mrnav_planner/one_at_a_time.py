@@ -20,7 +20,7 @@ from typing import Callable, Optional
 import numpy as np
 
 from mrnav_sim.model.geometry import Circle
-from mrnav_sim.model.scenario import Scenario
+from mrnav_sim.model.scenario import Scenario, task_speed
 
 from mrnav_planner.config import PlannerConfig
 from mrnav_planner.errors import PlanningError, PlanningTimeout
@@ -63,51 +63,124 @@ def _alone(stage: Scenario, cfg: PlannerConfig, i: int, seed: int):
     return plan(alone, seed, cfg).robots[0]
 
 
-def _along_roadmap(stage: Scenario, cfg: PlannerConfig, i: int, path: np.ndarray):
+def _roadmap_plan(stage: Scenario, i: int, path: np.ndarray, xy: np.ndarray, yaw: np.ndarray, kind: str, peak: float,
+                  notes: list, t0: float):
     """Robot ``i``'s plan (:class:`~mrnav_planner.planner.RobotPlan`) of the move of ``stage`` along the roadmap's
-    ``path`` ((K, 2) [m], its nodes from where it stands to its stop), for a move the planner finds no way for: the
-    reference through it (:func:`.path.solo.timed_reference`, smooth where that keeps clear, else the polyline, which
-    keeps 2 radii + clearance from the robots standing still as the roadmap's edges do) kept ``radius +
-    clearance`` from the obstacles and from each standing robot's disc. Raises ``ValueError`` when no candidate
-    does."""
-    from mrnav_planner.path import solo
+    ``path`` with the reference ``xy`` (K, 2) [m], ``yaw`` (K,) [rad] from t = 0 (``kind`` of curve, ``peak`` wheel
+    speed [m/s]), begun at ``t0`` (:func:`time.perf_counter`)."""
     from mrnav_planner.planner import Reference, RobotPlan
 
-    t0 = time.perf_counter()
-    task = stage.robots[i]
-    discs = _discs(stage, i)
-    notes = ["a move along the roadmap's path (the planner found none of its own clear of the robots standing still)"]
-    path = np.asarray(path, dtype=float)
-    timed, kind, _clear = solo.timed_reference(stage, cfg, path, tuple(stage.obstacles) + discs, notes, task)
-    xy, yaw = timed.xy, timed.yaw
     ref = Reference(t=np.arange(len(xy)) * stage.sample_time, x=xy[:, 0].copy(), y=xy[:, 1].copy(), yaw=yaw.copy())
-    return RobotPlan(name=task.name, qo_waypoints=path, waypoints=path, reference=ref, length_m=polyline_length(xy),
-                     planning_time_s=time.perf_counter() - t0, iterations=0, cost_history=(), start_delay_s=0.0,
-                     curve=kind, clearance_m=exact_clearance(xy, stage.workspace.bounds, stage.obstacles),
-                     peak_wheel_speed=timed.peak_wheel_speed, notes=tuple(notes))
+    return RobotPlan(name=stage.robots[i].name, qo_waypoints=path, waypoints=path, reference=ref,
+                     length_m=polyline_length(xy), planning_time_s=time.perf_counter() - t0, iterations=0,
+                     cost_history=(), start_delay_s=0.0, curve=kind,
+                     clearance_m=exact_clearance(xy, stage.workspace.bounds, stage.obstacles), peak_wheel_speed=peak,
+                     notes=tuple(notes))
+
+
+ROADMAP_NOTE = "a move along the roadmap's path"
+
+
+def _along_roadmap(stage: Scenario, cfg: PlannerConfig, i: int, path: np.ndarray):
+    """Robot ``i``'s plan of the move of ``stage`` along the roadmap's ``path`` ((K, 2) [m], its nodes from where it
+    stands to its stop; see :func:`_roadmap_plan`): the reference through it (:func:`.path.solo.timed_reference`,
+    smooth where that keeps clear, else the polyline, which keeps 2 radii + clearance from the robots standing still
+    as the roadmap's edges do) kept ``radius + clearance`` from the obstacles and from each standing robot's disc.
+    Raises ``ValueError`` when no candidate does."""
+    from mrnav_planner.path import solo
+
+    t0 = time.perf_counter()
+    notes = [ROADMAP_NOTE]
+    path = np.asarray(path, dtype=float)
+    timed, kind, _clear = solo.timed_reference(stage, cfg, path, tuple(stage.obstacles) + _discs(stage, i), notes,
+                                               stage.robots[i])
+    return _roadmap_plan(stage, i, path, timed.xy, timed.yaw, kind, timed.peak_wheel_speed, notes, t0)
+
+
+def _corners(path: np.ndarray, bounds, obstacles, keep: float) -> np.ndarray:
+    """The nodes of ``path`` (K, 2) [m] kept where straight segments between them stay ``keep`` [m] from every
+    obstacle and wall (exactly): from each kept node, the farthest later node it sees so (the next at least)."""
+    out, k = [0], 0
+    while k < len(path) - 1:
+        j = len(path) - 1
+        while j > k + 1 and exact_clearance(path[[k, j]], bounds, obstacles) < keep - 1e-9:
+            j -= 1
+        out.append(j)
+        k = j
+    return path[out]
+
+
+def _stopping_at_corners(stage: Scenario, cfg: PlannerConfig, i: int, path: np.ndarray):
+    """Robot ``i``'s plan of the move of ``stage`` along the roadmap's ``path`` (see :func:`_along_roadmap`) driven
+    straight from corner to corner (:func:`_corners`, round the obstacles and the standing robots' discs), stopping
+    at each and turning in place to the next leg: where the smoothed path would turn faster than a turn in place,
+    through a gap 1 cm wider than two robots. Raises ``ValueError`` where a leg cannot be timed."""
+    from mrnav_planner.path import solo, smoothing, timing, turns
+
+    t0 = time.perf_counter()
+    task, dt = stage.robots[i], stage.sample_time
+    obstacles = tuple(stage.obstacles) + _discs(stage, i)
+    path = _corners(np.asarray(path, dtype=float), stage.workspace.bounds, obstacles, stage.safety_radius)
+    speed = task_speed(stage, task)
+    ramp, limits = solo.ramp_time(cfg, speed), solo.turn_limits(stage, cfg)
+    xy, yaw = [path[:1]], [np.array([math.nan if task.start_yaw is None else float(task.start_yaw)])]
+    peak = 0.0
+    for k in range(len(path) - 1):
+        try:
+            leg = timing.time_curve(smoothing.polyline_curve(path[k:k + 2]), dt, speed, stage.robot, ramp,
+                                    max_wheel_step=cfg.max_wheel_acceleration * dt)
+        except timing.TimingError as exc:
+            raise ValueError(f"leg {k + 1} of the roadmap's path: {exc}") from None
+        before = None if not math.isfinite(yaw[-1][-1]) else float(yaw[-1][-1])
+        leg, _ = turns.add_turns(leg, dt, limits, before, task.goal_yaw if k == len(path) - 2 else None, 0.0)
+        xy.append(leg.xy[1:])
+        yaw.append(np.asarray(leg.yaw, dtype=float)[1:])
+        if not math.isfinite(yaw[0][0]):
+            yaw[0][0] = float(leg.yaw[0])  # (no start yaw given: it faces along its first leg)
+        peak = max(peak, leg.peak_wheel_speed)
+    notes = [ROADMAP_NOTE + ", straight from corner to corner, turning in place at each"]
+    return _roadmap_plan(stage, i, path, np.vstack(xy), np.concatenate(yaw), "polyline", peak, notes, t0)
+
+
+def _turns_within(robot_plan, cfg: PlannerConfig, dt: float) -> bool:
+    """Whether the reference of ``robot_plan`` turns no faster than ``cfg.turn_rate`` [rad/s] in any sample of
+    ``dt`` [s] (as a turn in place may: the roadmap's polyline, smoothed into a tight corner, can turn faster)."""
+    yaw = np.unwrap(robot_plan.reference.yaw)
+    return len(yaw) < 2 or float(np.abs(np.diff(yaw)).max()) <= cfg.turn_rate * dt * (1.0 + 1e-6) + 1e-9
 
 
 def _move(stage: Scenario, cfg: PlannerConfig, i: int, seed: int, path: np.ndarray) -> tuple:
     """(robot ``i``'s plan of the move of ``stage``, None), or (None, why none): the earlier arrival of the one
     planned alone among the standing robots (:func:`_alone`) and the one along the roadmap's ``path`` ((K, 2) [m],
     :func:`_along_roadmap`: through a gap 1 cm wider than two robots, which the planner's margin and polygons miss,
-    it is the shorter), else the stage's fleet plan."""
+    it is the shorter) where that turns no faster than a turn in place; else the stage's fleet plan; else the one
+    along the roadmap however fast it turns."""
     from mrnav_planner.planner import plan
 
-    found, whys = [], []
+    found, whys, roadmap = [], [], None
     try:
         found.append(_alone(stage, cfg, i, seed))
     except PlanningError as exc:
         whys.append(f"alone among the robots standing still: {exc}")
     try:
-        found.append(_along_roadmap(stage, cfg, i, path))
+        roadmap = _along_roadmap(stage, cfg, i, path)
     except ValueError as exc:
         whys.append(f"along the roadmap's path: {exc}")
+    else:
+        if _turns_within(roadmap, cfg, stage.sample_time):
+            found.append(roadmap)
+        else:  # (a tight corner: straight legs and turns in place instead)
+            try:
+                found.append(_stopping_at_corners(stage, cfg, i, path))
+            except ValueError as exc:
+                whys.append(f"along the roadmap's path from corner to corner: {exc}")
     if found:
         return min(found, key=lambda p: p.reference.t[-1] - p.reference.t[0]), None
     try:
         return plan(stage, seed, cfg).robots[i], None
     except PlanningError as exc:
+        if roadmap is not None:
+            return roadmap, None
         return None, "; ".join([str(exc)] + whys)
 
 

@@ -110,6 +110,17 @@ def with_turns(scn: Scenario, cfg: PlannerConfig, timed: timing.Timed, task: Opt
     return timed
 
 
+def ramp_time(cfg: PlannerConfig, speed: float) -> float:
+    """[s] the raised-cosine speed ramps of a robot of nominal ``speed`` [m/s].
+
+    They peak at pi v / (2 ramp): longer for a fast robot, within max_acceleration. The speed cap's slow-downs
+    (tight turns) change speed at that peak too, and their sampled speeds (chord over T) come out up to about 2 %
+    above it: so a fast robot's ramp keeps 2 % below the limit (CAP_MARGIN)."""
+    if cfg.max_acceleration <= 0:
+        return cfg.ramp_time
+    return max(cfg.ramp_time, math.pi * speed / (2.0 * CAP_MARGIN * cfg.max_acceleration))
+
+
 def timed_reference(scn: Scenario, cfg: PlannerConfig, path: np.ndarray, obstacles, notes: list,
                     task: Optional[RobotTask] = None, min_clearance: Optional[float] = None):
     """Smooth, time and exactly check a reference through ``path``; the first safe candidate wins.
@@ -131,11 +142,7 @@ def timed_reference(scn: Scenario, cfg: PlannerConfig, path: np.ndarray, obstacl
     first_kind = None
     last_reason = ""
     speed = task_speed(scn, task)
-    # the raised-cosine ramps peak at pi v / (2 ramp): longer for a fast robot, within max_acceleration. The speed
-    # cap's slow-downs (tight turns) change speed at that peak too, and their sampled speeds (chord over T) come out
-    # up to about 2 % above it: so a fast robot's ramp keeps 2 % below the limit (CAP_MARGIN)
-    ramp = max(cfg.ramp_time, math.pi * speed / (2.0 * CAP_MARGIN * cfg.max_acceleration)) if cfg.max_acceleration > 0 \
-        else cfg.ramp_time
+    ramp = ramp_time(cfg, speed)
     for k, make in enumerate(candidates):
         curve = make()
         first_kind = first_kind or curve.kind
