@@ -107,4 +107,4 @@ lock:
 	/tmp/mrnav-lock-venv/bin/python tools/freeze_lock.py > requirements.lock
 
 clean:
-	rm -rf $(VENV) build build-mrnav_msgs.log
+	rm -rf $(VENV) build build-*.log

@@ -65,7 +65,7 @@ def test_a_failed_mission_names_who_failed_and_its_tasks_get_a_table():
     lines = summary_lines(_metrics(makespan_s=None, sum_of_costs_s=None), {}, [],
                           {"r1": same, "r2": "did not reach its goal (1.20 m away)", "r3": same}, Path("o"),
                           plots=False, bag=False)
-    assert lines[-4:-1] == ["MISSION FAILED:", f"  r1, r3: {same}", "  r2: did not reach its goal (1.20 m away)"]
+    assert lines[-4:-1] == ["MISSION FAILED:", f"  r1, r3 (each): {same}", "  r2: did not reach its goal (1.20 m away)"]
 
 
 def test_a_mission_that_never_started_gets_no_table_of_dashes():

@@ -370,14 +370,23 @@ def _phases_from(scn: Scenario, cfg: PlannerConfig, seed: int, progress: Optiona
         # stays; the last pass searches no detour legs either): up to BAY_TRIES choices of waiters are tried, and
         # each failing phase spent about a second on those attempts (config/tee_junction.yaml 13.4 -> 9.4 s)
         inner = dataclasses.replace(inner, search_late=0.0)
+    def phase(k: int) -> Optional[Callable[[str], None]]:  # (a phase's own lines, its attempts numbered afresh)
+        if progress is None:
+            return None
+
+        def said(text: str) -> None:
+            progress(f"phase {k} of 2 ({names} {aside[0]} first): {text}")
+        said.timed = getattr(progress, "timed", False)  # (the time since the whole plan's start, not the phase's)
+        return said
+
     try:
-        one = plan(step_aside.first_phase(scn, places), seed, inner, progress)
+        one = plan(step_aside.first_phase(scn, places), seed, inner, phase(1))
         dt = scn.sample_time
         ends = [step_aside.full_motion(int(round(r.reference.t[0] / dt)), r.reference.xy, r.reference.yaw)
                 for r in one.robots]
         two = plan(step_aside.second_phase(scn, places, [float(e[1][-1]) for e in ends]), seed,
                    dataclasses.replace(inner, turn_threshold=min(cfg.turn_threshold, step_aside.TURN_THRESHOLD)),
-                   progress)
+                   phase(2))
     except PlanningError as exc:
         return None, str(exc)
     at = max(len(e[0]) for e in ends) - 1  # the first phase's last arrival [samples]: the second starts then

@@ -200,8 +200,11 @@ class Mission:
         if getattr(self.args, "only", PARTS) != PARTS:  # a split graph: batch the per-step messages between hosts
             env.setdefault("MRNAV_STEP_BRIDGE", "1")
         n = len(self.scenario.robots)
+        exported = os.environ.get("ROS_DOMAIN_ID", "").strip()
+        unused = (f" (not the exported ROS_DOMAIN_ID={exported}: each run picks a free one, --domain-id {exported} "
+                  f"takes that)") if self.args.domain_id is None and exported and exported != str(domain) else ""
         self._say(f"mrnav: scenario '{self.scenario.name}' ({n} robot{'s' if n != 1 else ''}), "
-                  f"ROS_DOMAIN_ID={domain}, output {self.out}")
+                  f"ROS_DOMAIN_ID={domain}{unused}, output {self.out}")
         only = getattr(self.args, "only", PARTS)
         if only != PARTS or getattr(self.args, "robots", None) or env["ROS_AUTOMATIC_DISCOVERY_RANGE"] != "LOCALHOST":
             here = ", ".join(only) + (f" (robots {', '.join(self.args.robots)})" if self.args.robots else "")
@@ -687,7 +690,8 @@ class Mission:
             ros2 = Path(sys.executable).parent / "ros2"
             self._say("mrnav: mission over; graph held in realtime with the robots parked. Inspect it from another "
                       f"shell after 'export {self._shell_env()}' with '{tool} topic list'"
-                      + (f" or '{ros2} topic echo /robot1/odom'" if ros2.exists() else "") + ". Ctrl-C ends.")
+                      + (f" or '{ros2} topic echo /robot1/odom' (that starts a ros2 daemon, which outlives this run: "
+                         f"'{ros2} daemon stop' ends it)" if ros2.exists() else "") + ". Ctrl-C ends.")
         last_print, was_moving = time.monotonic(), False
         paused_since: Optional[float] = None
         while not self.stop.requested:

@@ -82,7 +82,7 @@ def summary_lines(m: Mapping, delays: Mapping[str, Optional[float]], notes: Sequ
         by_reason: dict = {}  # robots that failed for the very same reason share one line (a fleet that never started)
         for who, why in failures.items():
             by_reason.setdefault(why, []).append(who)
-        lines += [f"  {', '.join(who)}: {why}" for why, who in by_reason.items()]
+        lines += [f"  {', '.join(who)}{' (each)' if len(who) > 1 else ''}: {why}" for why, who in by_reason.items()]
     else:
         ended = {r["name"]: r.get("served_goal_result") for r in m["robots"]}
         short = [n for n, how in ended.items() if how in ("canceled", "aborted", "rejected")]
