@@ -4,7 +4,8 @@ Three panels: (a) the paths over the obstacles, with a marker where a robot stan
 goal or turns in place at it (size grows with the wait; the longest labelled with their seconds and the robot waited for,
 :mod:`mrnav_planner.fleet.wait_reasons`); (b) the space-time view, distance travelled
 along its own path over time per robot (flat stretches are waits); (c) every robot's distance to
-its nearest neighbour over time, against the required 2 radii + clearance.
+its nearest neighbour over time, against the required 2 radii + clearance (beyond CROWD robots thin and grey, the
+fleet's nearest two in black), the closest pass marked.
 
 matplotlib is imported lazily with the Agg backend; no core module imports this one.
 """
@@ -119,6 +120,7 @@ def label_offsets(anchors: np.ndarray, sizes: np.ndarray, bounds: tuple, gap: fl
 LABEL_PAD = 7.0  # [px] kept free beside each wait label (so two labels never read as one line)
 WIDE = 2.0  # a workspace at least this many times wider than high gets its map across the top of the figure
 FIGURE_DPI = 110  # [dots per inch] of the saved figure (and of its layout, where the labels are placed)
+CROWD = 10  # robots: beyond this many, panel (c) draws each robot's curve thin and grey, the fleet's nearest two in black
 
 
 def _label_waits(fig, ax, labels: list, inside: tuple = None) -> list:
@@ -192,6 +194,9 @@ def plot_fleet(scenario: Scenario, plan: Plan, path: str) -> None:
     labelled = {(i, x, y): k for k, (secs, i, x, y) in enumerate(every[:LABELLED_WAITS])}  # the longest get a label
     labels: list = [None] * len(labelled)
     closest = math.inf  # [m] the nearest two robots' distance, over the whole plan
+    crowd = n > CROWD  # (c): each robot's curve thin and grey, the fleet's nearest two in black over them
+    nearest = np.full(h, math.inf)  # [m] at each sample, the nearest two robots' distance
+    pair = np.zeros((h, 2), dtype=int)  # and which two
     for i, (r, m) in enumerate(zip(plan.robots, motions)):
         c = colors[i % len(colors)]
         ax.plot(m[:, 0], m[:, 1], color=c, lw=1.6, label=r.name)
@@ -212,9 +217,21 @@ def plot_fleet(scenario: Scenario, plan: Plan, path: str) -> None:
         bx.plot(t, s, color=c, lw=widths[i])
         others = np.delete(pos, i, axis=1)
         if others.shape[1]:
-            near = np.min(np.hypot(*(others - pos[:, i:i + 1]).transpose(2, 0, 1)), axis=1)
-            cx.plot(t, near, color=c, lw=widths[i])
+            gaps = np.hypot(*(others - pos[:, i:i + 1]).transpose(2, 0, 1))  # (h, n - 1)
+            near = np.min(gaps, axis=1)
+            cx.plot(t, near, color="0.78" if crowd else c, lw=0.6 if crowd else widths[i])
             closest = min(closest, float(near.min()))
+            nearer = near < nearest
+            nearest[nearer] = near[nearer]
+            j = np.argmin(gaps, axis=1)
+            pair[nearer] = np.stack([np.full(h, i), j + (j >= i)], axis=1)[nearer]
+    if n > 1:
+        if crowd:
+            cx.plot(t, nearest, color="k", lw=1.4, label="the fleet's nearest two robots (grey: each robot)")
+        k = int(np.argmin(nearest))
+        a, b = (plan.robots[q].name for q in pair[k])
+        cx.plot(t[k], nearest[k], "v", color="C3", ms=7, label=f"closest: {a} and {b}, {nearest[k]:.3f} m at "
+                                                               f"{t[k]:.1f} s")
     cx.axhline(need, color="k", ls="--", lw=1, label=f"2 radii + clearance = {need:.2f} m")
     cx.axhline(2 * scenario.robot.radius, color="r", ls=":", lw=1, label="contact (2 radii)")
     more = f", the {LABELLED_WAITS} longest labelled" if len(every) > LABELLED_WAITS else ""
