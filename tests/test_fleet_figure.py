@@ -300,3 +300,43 @@ def test_rectangles_are_outlined_grown_by_radius_and_clearance_as_pillars_are(tm
     finally:
         fleet_plot._label_waits = real
     assert [t.get_text() for t in seen[-1].get_legend().get_texts()] == ["a", "obstacle + radius\n+ clearance"]
+
+
+def test_a_crowds_separation_panel_draws_the_fleets_nearest_two_over_grey_curves_and_names_the_closest_pass(
+        tmp_path, monkeypatch):
+    """Beyond CROWD robots the per-robot curves of panel (c) are thin and grey and the fleet's nearest two robots'
+    distance is drawn in black over them (24 coloured curves were a tangle); in every fleet the closest pass is
+    marked, naming the two robots, their distance (the least of every sample's) and when."""
+    seen = []
+    real = fleet_plot._label_waits
+    monkeypatch.setattr(fleet_plot, "_label_waits", lambda fig, ax, labels, inside=None: (seen.append(fig),
+                                                                                         real(fig, ax, labels, inside)))
+    n = fleet_plot.CROWD + 2
+    # robots in two facing rows swap rows; r00 and r01 start nearest (0.5 m apart in a row)
+    robots = [{"name": f"r{i:02d}", "start": [0.5 + 0.6 * (i // 2), 0.5 + 2.5 * (i % 2)],
+               "goal": [0.5 + 0.6 * (i // 2), 3.0 - 2.5 * (i % 2)]} for i in range(n)]
+    scn = parse_scenario({"name": "crowd", "workspace": {"xmin": 0, "ymin": 0, "xmax": 4.5, "ymax": 3.5},
+                          "robot": {"radius": 0.15, "wheel_radius": 0.075, "wheel_base": 0.2, "max_wheel_speed": 1.0},
+                          "clearance": 0.05, "nominal_speed": 0.3, "robots": robots})
+    p = plan(scn)
+    fleet_plot.plot_fleet(scn, p, str(tmp_path / "fleet.png"))
+    near = [a for a in seen[-1].axes if "nearest other robot" in a.get_title()][0]
+    curves = [line for line in near.lines if len(line.get_xdata()) > 2]
+    assert len(curves) == n + 1
+    assert all(c.get_color() == "0.78" for c in curves[:n]), "each robot's curve grey"
+    black = curves[-1]
+    assert black.get_color() == "k" and black.get_label().startswith("the fleet's nearest two robots")
+    assert np.allclose(black.get_ydata(), np.min(np.vstack([c.get_ydata() for c in curves[:n]]), axis=0))
+    mark = [line for line in near.lines if line.get_label().startswith("closest: ")]
+    assert len(mark) == 1
+    d = float(black.get_ydata().min())
+    assert float(mark[0].get_ydata()[0]) == pytest.approx(d) and f"{d:.3f} m at " in mark[0].get_label()
+    # the two named are that far apart at that time, in the plan's own references
+    a, b = mark[0].get_label().split("closest: ")[1].split(",")[0].split(" and ")
+    k = int(round(float(mark[0].get_xdata()[0]) / scn.sample_time))
+
+    def at(name):
+        r = p.robot(name)
+        k0 = int(round(r.reference.t[0] / scn.sample_time))
+        return r.reference.xy[min(max(k - k0, 0), len(r.reference.xy) - 1)]
+    assert np.linalg.norm(at(a) - at(b)) == pytest.approx(d, abs=1e-9)
