@@ -467,6 +467,8 @@ def test_a_robot_written_in_centimetres_is_hinted():
         assert any(p.startswith(f"robot.{key}: ") and "centimetres given for metres?" in p for p in got), got
     assert any(p.startswith("robot.max_wheel_speed: 100 m/s is more than 20 m/s") and "cm/s given" in p
                for p in got), got
+    # and nothing else: the starts and goals are not measured against a robot of 15 m (each failed by its size)
+    assert all(p.startswith("robot.") for p in got), got
     doc = valid_doc()
     doc["robot"] = {"radius": 1.2, "wheel_radius": 0.3, "wheel_base": 1.8, "max_wheel_speed": 3.0}  # a big robot
     assert not any(p.startswith("robot.") for p in problems_of(doc))

@@ -422,7 +422,10 @@ def parse_scenario(doc: Any, source: str = "<memory>") -> Scenario:
                                             goal_yaw=goal[2] if len(goal) == 3 else None, nominal_speed=speed))
                     indices.append(i)
 
-    margin = robot.radius + clearance if clearance is not None else None
+    # a robot whose size was refused above (centimetres given for metres) is not measured against walls, obstacles and
+    # the other robots: each place would fail by its size, one knock-on message per start and goal
+    sized = all(getattr(robot, key) <= MAX_ROBOT_SIZE_M for key in ("radius", "wheel_radius", "wheel_base"))
+    margin = robot.radius + clearance if clearance is not None and sized else None
     names = [r.name for r in robots]
     # a robot as the messages below name it: by its name, with its index where another robot has the same name
     tags = [n if names.count(n) == 1 else f"{n} (robots[{k}])" for n, k in zip(names, indices)]
@@ -458,7 +461,7 @@ def parse_scenario(doc: Any, source: str = "<memory>") -> Scenario:
                 f"(lengths are in metres: centimetres given for metres?)")
     # Starts pairwise, and goals pairwise, keep two radii + clearance (the robots stand there together).
     # A goal may coincide with another robot's start (swaps, rotations, queues): the planner times them.
-    apart = 2.0 * robot.radius + (clearance if clearance is not None else 0.0)
+    apart = 2.0 * robot.radius + (clearance if clearance is not None else 0.0) if sized else 0.0
     for i in range(len(robots)):
         for j in range(i + 1, len(robots)):
             a, b = robots[i], robots[j]
