@@ -1,5 +1,5 @@
-"""Whole graph on fleets: a two-robot swap, a grid planned in two phases, a T-junction planned one robot at a time;
-coordinated references driven by the real nodes with zero contacts."""
+"""Whole graph on fleets: a two-robot swap, a corridor with a bay planned in two phases, a T-junction planned one
+robot at a time; coordinated references driven by the real nodes with zero contacts."""
 from __future__ import annotations
 
 import json
@@ -53,19 +53,17 @@ def test_swap_runs_with_zero_contacts_and_reports_makespan(tmp_path, python_exe,
 
 
 def test_a_fleet_planned_in_two_phases_runs_with_zero_contacts(tmp_path, python_exe, ros_env, ros_domain_id):
-    """A 2 x 2 grid at 0.36 m mirrored in place (tests/test_step_aside.py): no attempt places it in one go, so
-    every robot steps aside first, turns in place where its next path starts (mid-reference: the controllers'
-    rotation law takes over there), then drives to its goal; the real graph drives it with zero contacts."""
-    import yaml
-
-    from test_step_aside import _doc, _mirrored_grid
-
-    path = tmp_path / "grid.yaml"
-    path.write_text(yaml.safe_dump(_doc(_mirrored_grid())))
-    scn = load_scenario(path)
-    _run, _stdout, metrics, plan = _drive(tmp_path, python_exe, ros_env, ros_domain_id, path)
+    """``config/corridor_three_one_bay.yaml`` (tests/test_bays.py): no attempt places it in one go, so c first drives
+    into the bay and turns in place there where its next path starts (mid-reference: the controllers' rotation law
+    takes over there), then every robot drives to its goal; the real graph drives it with zero contacts. (The 2 x 2
+    grid mirrored in place that this test drove before is now planned one robot at a time, which beats its two
+    phases: tests/test_step_aside.py.)"""
+    bay = CONFIG / "corridor_three_one_bay.yaml"
+    scn = load_scenario(bay)
+    _run, _stdout, metrics, plan = _drive(tmp_path, python_exe, ros_env, ros_domain_id, bay)
     assert any("placed in two phases" in n for n in plan["notes"]), plan["notes"]
-    assert all(any("steps aside" in n for n in p["notes"]) for p in plan["robots"])
+    waiter = [p for p in plan["robots"] if any(n.startswith("waits aside in a bay at (") for n in p["notes"])]
+    assert len(waiter) == 1 and any("turns in place there" in n for n in waiter[0]["notes"]), plan["robots"]
     assert metrics["collisions"] == []
     assert metrics["min_robot_separation_m"] >= 2 * scn.robot.radius + scn.clearance - 0.005
     for r in metrics["robots"]:
