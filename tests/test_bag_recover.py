@@ -38,16 +38,57 @@ def _salvaged(salvage) -> Counter:
     return Counter((topics[cid], t, data) for cid, t, data in salvage.messages)
 
 
-def _killed_copy(run, tmp_path, keep_fraction: float):
-    """The run folder as a SIGKILL at ``keep_fraction`` of its bag would leave it: no metadata.yaml, no summary,
-    the file cut mid-record, no results of the launcher."""
+def _chunks(bag) -> list:
+    """(start, end) byte offsets of the top-level chunk records of the MCAP file ``bag``, in file order."""
+    import struct
+
+    from mrnav_sim.record.bag_recover import MAGIC, OP_CHUNK, OP_DATA_END
+
+    data = bag.read_bytes()
+    at, out = len(MAGIC), []
+    while at + 9 <= len(data):
+        op = data[at]
+        (length,) = struct.unpack_from("<Q", data, at + 1)
+        if op == OP_CHUNK:
+            out.append((at, at + 9 + length))
+        if op == OP_DATA_END:
+            break
+        at += 9 + length
+    return out
+
+
+def _odometry_before(data: bytes, end: int, tmp_path) -> int:
+    """How many /robot1/odom messages the bag ``data`` holds in its complete records before byte ``end``."""
+    from mrnav_sim.record.bag_recover import salvage_mcap
+
+    part = tmp_path / "part.mcap"
+    part.write_bytes(data[:end])
+    return sum(1 for topic, _t, _d in _salvaged(salvage_mcap(part)) if topic == "/robot1/odom")
+
+
+def _killed_copy(run, tmp_path, keep: "float | str"):
+    """The run folder as a SIGKILL would leave it: no metadata.yaml, no summary, the file cut mid-record, no
+    results of the launcher. ``keep``: the fraction of the bag's bytes kept, or "early" / "last" to cut it in the
+    middle of the chunk after the first one by whose end more than 12 odometry samples of robot1 are complete, or
+    in the middle of its last chunk (chunks close by size or every 2 s of wall time: a fraction of the file lands before or after a chunk's
+    end by how fast the machine ran the mission)."""
     killed = tmp_path / "killed"
     killed.mkdir()
     for name in ("scenario.yaml", "plan.json", "nodes.json"):
         shutil.copy(run / name, killed / name)
     (killed / "bag").mkdir()
     data = (run / "bag" / "bag.mcap").read_bytes()
-    (killed / "bag" / "bag.mcap").write_bytes(data[:int(len(data) * keep_fraction) + 3])  # +3: mid-record
+    if isinstance(keep, str):
+        chunks = _chunks(run / "bag" / "bag.mcap")
+        assert len(chunks) >= 2, chunks  # (the paper mission's bag: about 3 MB in chunks of about 1 MB)
+        k = len(chunks) - 1
+        if keep == "early":  # the chunk after the first one by whose end robot1 has more than 12 odometry samples
+            k = next(q + 1 for q in range(len(chunks) - 1) if _odometry_before(data, chunks[q][1], tmp_path) > 12)
+        start, end = chunks[k]
+        cut = (start + end) // 2
+    else:
+        cut = int(len(data) * keep) + 3  # +3: mid-record
+    (killed / "bag" / "bag.mcap").write_bytes(data[:cut])
     return killed
 
 
@@ -61,7 +102,7 @@ def test_every_record_of_a_closed_bag_is_read_as_rosbags_reads_it(whole_run):
     assert names["/robot1/odom"] == "nav_msgs/msg/Odometry" and names["/mrnav/fleet_step"] == "mrnav_msgs/msg/FleetStep"
 
 
-@pytest.mark.parametrize("keep", [0.35, 0.7])
+@pytest.mark.parametrize("keep", ["early", "last"])
 def test_a_cut_bag_gives_back_the_messages_of_its_complete_chunks_and_the_results_up_to_there(
         whole_run, python_exe, tmp_path, keep):
     from mrnav_sim.record.bag_recover import salvage_mcap
