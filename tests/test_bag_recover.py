@@ -68,10 +68,11 @@ def _odometry_before(data: bytes, end: int, tmp_path) -> int:
 
 def _killed_copy(run, tmp_path, keep: "float | str"):
     """The run folder as a SIGKILL would leave it: no metadata.yaml, no summary, the file cut mid-record, no
-    results of the launcher. ``keep``: the fraction of the bag's bytes kept, or "early" / "last" to cut it in the
-    middle of the chunk after the first one by whose end more than 12 odometry samples of robot1 are complete, or
-    in the middle of its last chunk (chunks close by size or every 2 s of wall time: a fraction of the file lands before or after a chunk's
-    end by how fast the machine ran the mission)."""
+    results of the launcher. ``keep``: the fraction of the bag's bytes kept, or "early" / "late" to cut it in the
+    middle of a chunk: the first cut that gives back more than 12 odometry samples of robot1, or the last that
+    loses at least 40 of them. (Chunks close by size or every 2 s of wall time: a fraction of the file lands
+    before or after a chunk's end by how fast the machine ran the mission, and the bag records past the
+    mission's end.)"""
     killed = tmp_path / "killed"
     killed.mkdir()
     for name in ("scenario.yaml", "plan.json", "nodes.json"):
@@ -81,9 +82,13 @@ def _killed_copy(run, tmp_path, keep: "float | str"):
     if isinstance(keep, str):
         chunks = _chunks(run / "bag" / "bag.mcap")
         assert len(chunks) >= 2, chunks  # (the paper mission's bag: about 3 MB in chunks of about 1 MB)
-        k = len(chunks) - 1
-        if keep == "early":  # the chunk after the first one by whose end robot1 has more than 12 odometry samples
-            k = next(q + 1 for q in range(len(chunks) - 1) if _odometry_before(data, chunks[q][1], tmp_path) > 12)
+        # cut in chunk k: chunks 0 .. k - 1 complete, with kept[k - 1] of robot1's odometry samples
+        kept = [_odometry_before(data, c[1], tmp_path) for c in chunks[:-1]]
+        whole = _odometry_before(data, len(data), tmp_path)
+        if keep == "early":  # the first cut after which more than 12 samples are back
+            k = next(q + 1 for q, n in enumerate(kept) if n > 12)
+        else:  # the last cut that loses at least 4 s of them (the bag records past the mission's end too)
+            k = max(q + 1 for q, n in enumerate(kept) if n <= whole - 40)
         start, end = chunks[k]
         cut = (start + end) // 2
     else:
@@ -102,7 +107,7 @@ def test_every_record_of_a_closed_bag_is_read_as_rosbags_reads_it(whole_run):
     assert names["/robot1/odom"] == "nav_msgs/msg/Odometry" and names["/mrnav/fleet_step"] == "mrnav_msgs/msg/FleetStep"
 
 
-@pytest.mark.parametrize("keep", ["early", "last"])
+@pytest.mark.parametrize("keep", ["early", "late"])
 def test_a_cut_bag_gives_back_the_messages_of_its_complete_chunks_and_the_results_up_to_there(
         whole_run, python_exe, tmp_path, keep):
     from mrnav_sim.record.bag_recover import salvage_mcap
