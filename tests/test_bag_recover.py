@@ -69,8 +69,8 @@ def _odometry_before(data: bytes, end: int, tmp_path) -> int:
 def _killed_copy(run, tmp_path, keep: "float | str"):
     """The run folder as a SIGKILL would leave it: no metadata.yaml, no summary, the file cut mid-record, no
     results of the launcher. ``keep``: the fraction of the bag's bytes kept, or "early" / "late" to cut it in the
-    middle of a chunk: the first cut that gives back more than 12 odometry samples of robot1, or the last that
-    loses at least 40 of them. (Chunks close by size or every 2 s of wall time: a fraction of the file lands
+    middle of a chunk: the first or the last cut that gives back more than 12 odometry samples of robot1 and loses
+    at least 40 of them. (Chunks close by size or every 2 s of wall time: a fraction of the file lands
     before or after a chunk's end by how fast the machine ran the mission, and the bag records past the
     mission's end.)"""
     killed = tmp_path / "killed"
@@ -85,10 +85,11 @@ def _killed_copy(run, tmp_path, keep: "float | str"):
         # cut in chunk k: chunks 0 .. k - 1 complete, with kept[k - 1] of robot1's odometry samples
         kept = [_odometry_before(data, c[1], tmp_path) for c in chunks[:-1]]
         whole = _odometry_before(data, len(data), tmp_path)
-        if keep == "early":  # the first cut after which more than 12 samples are back
-            k = next(q + 1 for q, n in enumerate(kept) if n > 12)
-        else:  # the last cut that loses at least 4 s of them (the bag records past the mission's end too)
-            k = max(q + 1 for q, n in enumerate(kept) if n <= whole - 40)
+        # the cuts that give back more than 12 samples and lose at least 4 s of them (the bag records past the
+        # mission's end too): a chunk holds at most 1 MB, a third of the bag, so there are some
+        cuts = [q + 1 for q, n in enumerate(kept) if 12 < n <= whole - 40]
+        assert cuts, (kept, whole)
+        k = cuts[0] if keep == "early" else cuts[-1]
         start, end = chunks[k]
         cut = (start + end) // 2
     else:
