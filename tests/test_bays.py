@@ -212,7 +212,7 @@ def test_bay_tries_stop_once_coordination_time_limit_is_spent(monkeypatch):
     begins after it is spent (each try plans the fleet twice)."""
     import types
 
-    from mrnav_planner import planner
+    from mrnav_planner import phases
 
     scn = _three_in_one_bay()
     paths = [EAST, EAST[::-1].copy(), EAST[(EAST[:, 0] <= 6.5) & (EAST[:, 0] >= 1.5)][::-1].copy()]
@@ -224,15 +224,15 @@ def test_bay_tries_stop_once_coordination_time_limit_is_spent(monkeypatch):
         clock["t"] += 50.0
         return None, "no"
 
-    monkeypatch.setattr(planner, "_phases_from", fails)
-    monkeypatch.setattr(planner, "time", types.SimpleNamespace(perf_counter=lambda: clock["t"]))
+    monkeypatch.setattr(phases, "phases_from", fails)
+    monkeypatch.setattr(phases, "time", types.SimpleNamespace(perf_counter=lambda: clock["t"]))
     cfg = PlannerConfig(coordination_time_limit=120.0)
-    staged, made = planner._in_bay_phases(scn, cfg, _model(_corridor((3.5, 4.5))), 0, None, paths, [2, 0])
+    staged, made = phases.in_bay_phases(scn, cfg, _model(_corridor((3.5, 4.5))), 0, None, paths, [2, 0])
     assert staged is None and made == len(tried) == 3, tried  # begun at 0, 50 and 100 s; not at 150 s
     clock["t"], tried[:] = 0.0, []  # a limit not reached: every try is made
     from mrnav_planner.fleet.step_aside import bay_places
 
-    every = bay_places(scn, _model(_corridor((3.5, 4.5))), paths, [2, 0], DISTANCE + 0.05, planner.BAY_TRIES)
-    staged, made = planner._in_bay_phases(scn, PlannerConfig(coordination_time_limit=1e4),
-                                          _model(_corridor((3.5, 4.5))), 0, None, paths, [2, 0])
+    every = bay_places(scn, _model(_corridor((3.5, 4.5))), paths, [2, 0], DISTANCE + 0.05, phases.BAY_TRIES)
+    staged, made = phases.in_bay_phases(scn, PlannerConfig(coordination_time_limit=1e4),
+                                         _model(_corridor((3.5, 4.5))), 0, None, paths, [2, 0])
     assert staged is None and made == len(tried) == len(every) > 3, (made, tried)

@@ -28,8 +28,10 @@ from mrnav_planner.fleet import move_schedule, pebbles
 from mrnav_planner.fleet import step_aside
 from mrnav_planner.fleet.bays import bay_points
 from mrnav_planner.fleet.separation import first_conflict
+from mrnav_planner.joined_motions import TIMING_NOTES, first_move, joined_timing_notes
 from mrnav_planner.path.clearance import SafeModel, exact_clearance, polyline_length
 from mrnav_planner.path.timing import wheel_figures
+from mrnav_planner.result import Plan, Reference, RobotPlan
 
 
 
@@ -68,8 +70,6 @@ def _roadmap_plan(stage: Scenario, i: int, path: np.ndarray, xy: np.ndarray, yaw
     """Robot ``i``'s plan (:class:`~mrnav_planner.planner.RobotPlan`) of the move of ``stage`` along the roadmap's
     ``path`` with the reference ``xy`` (K, 2) [m], ``yaw`` (K,) [rad] from t = 0 (``kind`` of curve, ``peak`` wheel
     speed [m/s]), begun at ``t0`` (:func:`time.perf_counter`)."""
-    from mrnav_planner.planner import Reference, RobotPlan
-
     ref = Reference(t=np.arange(len(xy)) * stage.sample_time, x=xy[:, 0].copy(), y=xy[:, 1].copy(), yaw=yaw.copy())
     return RobotPlan(name=stage.robots[i].name, qo_waypoints=path, waypoints=path, reference=ref,
                      length_m=polyline_length(xy), planning_time_s=time.perf_counter() - t0, iterations=0,
@@ -191,7 +191,6 @@ def plan_moves(scn: Scenario, cfg: PlannerConfig, model: SafeModel, seed: int,
     [m], scenario order) for the roadmap; (None, why) when the roadmap search finds no order of moves within
     ``search_time`` [s] (and ``coordination_time_limit``) or a move cannot be planned. The plan's references start
     at t = 0 as a plan of one phase's do; its note says ``why`` it was planned so."""
-    from mrnav_planner.planner import _TIMING_NOTES, Plan, Reference, RobotPlan, _first_move, joined_timing_notes
 
     t0 = time.perf_counter()
     n = len(scn.robots)
@@ -261,7 +260,7 @@ def plan_moves(scn: Scenario, cfg: PlannerConfig, model: SafeModel, seed: int,
     robots = []
     for j, (xy, yaw) in enumerate(motions):
         own = parts[j]
-        k0 = _first_move(xy, yaw)
+        k0 = first_move(xy, yaw)
         xy, yaw = xy[k0:], yaw[k0:]
         if len(xy) < 2:
             xy, yaw = np.vstack([xy, xy]), np.concatenate([yaw, yaw])
@@ -271,7 +270,7 @@ def plan_moves(scn: Scenario, cfg: PlannerConfig, model: SafeModel, seed: int,
         if stops[j]:
             notes_j.append("moves in turn with the others, one robot at a time: stops at " +
                            ", ".join(f"({x:.2f}, {y:.2f})" for x, y in stops[j]) + " m on its way, then drives to its goal")
-        notes_j += [note for p in own for note in p.notes if not note.startswith(_TIMING_NOTES)]
+        notes_j += [note for p in own for note in p.notes if not note.startswith(TIMING_NOTES)]
         notes_j += joined_timing_notes(xy, yaw, k0, dt)
         last = own[-1] if own else None
         start = np.asarray(scn.robots[j].start, dtype=float)[None]
