@@ -31,7 +31,8 @@ def test_benchmark_help_prints_usage_and_runs_nothing(script):
 
 def test_fleet_scenes_writes_an_instance_as_a_scenario_file(tmp_path):
     """``bench/fleet_scenes.py --write NAME FILE``: the benchmark's instance as a scenario ``plan`` and ``bringup``
-    read (the README's junction row had no file); an unknown name exits 2 with the names."""
+    read (the junction row of the fleet examples' table, docs/planning.md, had no file); an unknown name exits 2 with
+    the names."""
     from mrnav_sim.model.scenario import load_scenario
 
     out = tmp_path / "j.yaml"

@@ -94,7 +94,8 @@ def test_shipped_model_loads_and_tracks_unseen_line_and_arc():
         assert m["max_position_error_after_5s_m"] <= 0.0012
 
 
-# The shipped model on the paper's Eqs. 14 to 18 (never seen in training), as the README's tracking table.
+# The shipped model on the paper's Eqs. 14 to 18 (never seen in training), as the tracking table of
+# docs/benchmarks/tracking.md.
 # Bounds are about 3x what the shipped (domain-randomised) model measures (measured maxima over the five: clean
 # 0.015 cm and 0.0014 rad, 0.207 cm 5 s after the offset, 0.361 cm with 5 % wheel noise); they depend on the model.
 @pytest.mark.parametrize("eq", list(EQUATIONS))

@@ -139,8 +139,8 @@ def test_train_refuses_before_training_what_it_could_not_write_or_run(tmp_path, 
 
 
 def test_the_quick_config_trains_a_model_that_drives(tmp_path):
-    """config/training_quick.yaml (README: the pipeline checked in seconds) trains a model the loader takes for the
-    shipped robot and sample time, and its held-out closed-loop error is under a centimetre."""
+    """config/training_quick.yaml (docs/tracking.md: the pipeline checked in seconds) trains a model the loader takes
+    for the shipped robot and sample time, and its held-out closed-loop error is under a centimetre."""
     out = tmp_path / "quick.json"
     assert train_main(["--config", str(CONFIG / "training_quick.yaml"), "--out", str(out), "--no-plots"]) == 0
     model = load_model(out)

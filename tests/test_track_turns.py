@@ -82,7 +82,8 @@ def test_the_yaw_column_makes_the_robot_turn_where_the_plan_does(tmp_path, turni
 
 def test_with_the_yaw_column_the_yaw_error_is_taken_against_it_as_the_graph_takes_it(tmp_path):
     """Kanayama lands exactly on the paper plan's samples, so its chord headings are the only yaw difference: the
-    column's tangent headings differ from them on the tight arcs (README, Differences from the paper: Yaw error)."""
+    column's tangent headings differ from them on the tight arcs (docs/paper.md, Differences from the paper: Yaw
+    error)."""
     scn = load_scenario(CONFIG / "paper_three_robots.yaml")
     ref = plan(scn, seed=0).robots[0].reference
     got = {}

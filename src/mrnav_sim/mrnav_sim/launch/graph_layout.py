@@ -21,7 +21,7 @@ from mrnav_sim.launch.processes import NodeSpec
 
 PARTS = ("planner", "sim", "controllers")
 COMPOSE_MODES = ("none", "controllers", "all")
-DEFAULT_COMPOSE = "all"  # fastest and smallest measured at every robot count (README, bench/graph.py)
+DEFAULT_COMPOSE = "all"  # fastest and smallest measured at every robot count (docs/scale.md, bench/graph.py)
 CONTAINER_MODULE = "mrnav_sim.ros.container"
 _KIND_OF_MODULE = {module: kind for kind, module in NODE_MODULES.items()}
 

@@ -8,7 +8,7 @@ slot (the first free pair of UDP ports ``7410 + 250 domain + 2 slot`` and ``+ 1`
 therefore find each other only if at least one of them sits in a slot below 32 (the one above announces
 to it, it answers): with ``--compose none`` and 50 robots (53 processes) the participants of slots 32 and
 up never met, and the controllers among them never received the plan of a planner that had started last
-(slot 52). Measured, not read: see the README, "Where the time goes with many robots".
+(slot 52). Measured, not read: see docs/scale.md, "Where the time goes with many robots".
 
 The fix: an XML profile, passed to the processes as ``FASTRTPS_DEFAULT_PROFILES_FILE`` (the name Fast
 DDS 2.14, the Jazzy wheels' version, reads), whose default participant profile lists ``127.0.0.1`` with
