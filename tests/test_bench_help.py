@@ -1,7 +1,7 @@
 """Every benchmark command answers ``--help`` with its usage and exit 0, and runs nothing.
 
-The README tells a newcomer to check the benchmark commands with ``--help`` before a run of
-minutes; a script that ignored the flag started its whole benchmark instead. Only the argument
+A newcomer asks a benchmark command for ``--help`` before starting a run of minutes; a script that ignored
+the flag started its whole benchmark instead. Only the argument
 parsing runs here (each benchmark's ``main`` parses its arguments before any work), so this is fast.
 """
 from __future__ import annotations
