@@ -111,13 +111,19 @@ def phases_from(scn: Scenario, cfg: PlannerConfig, seed: int, progress: Optional
         return said
 
     try:
+        t0 = time.perf_counter()
         one = planner.plan(step_aside.first_phase(scn, places), seed, inner, phase(1))
+        if inner.coordination_time_limit > 0:  # the second phase gets what the first left of the limit
+            rest = inner.coordination_time_limit - (time.perf_counter() - t0)
+            if rest <= 0:
+                return None, f"coordination_time_limit spent in the first phase ({names} {aside[0]})"
+            inner = dataclasses.replace(inner, coordination_time_limit=rest)
         dt = scn.sample_time
         ends = [step_aside.full_motion(int(round(r.reference.t[0] / dt)), r.reference.xy, r.reference.yaw)
                 for r in one.robots]
         two = planner.plan(step_aside.second_phase(scn, places, [float(e[1][-1]) for e in ends]), seed,
-                   dataclasses.replace(inner, turn_threshold=min(cfg.turn_threshold, step_aside.TURN_THRESHOLD)),
-                   phase(2))
+                           dataclasses.replace(inner, turn_threshold=min(cfg.turn_threshold, step_aside.TURN_THRESHOLD)),
+                           phase(2))
     except PlanningError as exc:
         return None, str(exc)
     at = max(len(e[0]) for e in ends) - 1  # the first phase's last arrival [samples]: the second starts then

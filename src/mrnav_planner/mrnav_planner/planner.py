@@ -74,6 +74,7 @@ def plan(scenario: Scenario, seed: int = 0, config: Optional[PlannerConfig] = No
     seeds = [rng.integers(2 ** 63) for _ in scn.robots]  # one per robot, drawn in scenario order
     singles = solo.solo_paths(scn, cfg, model, seeds, progress)
     if cfg.coordination == "space_time" and len(singles) > 1:
+        since = time.perf_counter()  # the coordination's start: coordination_time_limit counts from here
         try:
             placed, notes, seconds = space_time.coordinate(scn, cfg, model, singles, seed, progress)
         except PlanningTimeout:
@@ -81,17 +82,19 @@ def plan(scenario: Scenario, seed: int = 0, config: Optional[PlannerConfig] = No
         except PlanningError as exc:
             if not cfg.step_aside:
                 raise
+            left = _time_left(cfg, since, exc)
             paths = [s.timed.xy for s in singles]
-            staged, why = phases.in_two_phases(scn, cfg, model, seed, progress, paths)
+            staged, why = phases.in_two_phases(scn, left(), model, seed, progress, paths)
             tries, moved = 0, None
             if staged is None:
                 named = [k for k, r in enumerate(scn.robots) if r.name in (exc.robot, exc.blocker)]
-                staged, tries = phases.in_bay_phases(scn, cfg, model, seed, progress, paths, named)
+                staged, tries = phases.in_bay_phases(scn, left(), model, seed, progress, paths, named)
             if staged is None:
-                staged, moved = one_at_a_time.plan_moves(scn, cfg, model, seed, progress, paths)
-            else:  # one robot at a time may do better (tight grids mirrored in place): the better of the two
+                staged, moved = one_at_a_time.plan_moves(scn, left(), model, seed, progress, paths)
+            elif left(give_up=False) is not None:  # one robot at a time may do better (tight grids mirrored in
+                # place): the better of the two
                 staged = _better_of(staged, one_at_a_time.plan_moves(
-                    scn, cfg, model, seed, None, paths, ALTERNATIVE_SEARCH,
+                    scn, left(), model, seed, None, paths, ALTERNATIVE_SEARCH,
                     "no attempt placed the fleet in one phase, and this beats the plan in phases")[0])
             if staged is None:
                 said = "" if why is None else (f"; nor in two phases, the robots whose starts are other robots' goals "
@@ -120,6 +123,25 @@ def plan(scenario: Scenario, seed: int = 0, config: Optional[PlannerConfig] = No
 
 
 ALTERNATIVE_SEARCH = 2.0  # [s] the roadmap search's time for a fleet the phases placed (their plan in hand)
+
+
+def _time_left(cfg: PlannerConfig, since: float, exc: PlanningError) -> Callable:
+    """``left(give_up=True)``: ``cfg`` with its ``coordination_time_limit`` cut to what is left of it since ``since``
+    (:func:`time.perf_counter`), for the stages after the one-phase attempts failed with ``exc`` (two phases, bays, one
+    robot at a time: each is given only the rest); where nothing is left, a :class:`PlanningTimeout` saying so is
+    raised (with ``give_up=False``: None is returned). ``cfg`` itself where there is no limit."""
+    def left(give_up: bool = True) -> Optional[PlannerConfig]:
+        if cfg.coordination_time_limit <= 0:
+            return cfg
+        rest = cfg.coordination_time_limit - (time.perf_counter() - since)
+        if rest > 0:
+            return dataclasses.replace(cfg, coordination_time_limit=rest)
+        if not give_up:
+            return None
+        raise PlanningTimeout(exc.robot, f"gave up after {cfg.coordination_time_limit:g} s of coordination (no "
+                                         f"attempt placed the fleet in one phase: {exc.reason})", exc.place,
+                              exc.blocker, exc.paths, exc.also)
+    return left
 
 
 def _fleet_figures(p: Plan) -> tuple:

@@ -95,7 +95,10 @@ class Settings:
     ``max_wait`` [s] beyond the solo duration (at least the solo duration
     itself: on a long path a robot may have to let another one through a long shared stretch), ``detour_gain`` [s], ``detour_offsets`` [m], ``max_reorders``,
     ``max_searches`` quarter-orbit detour searches and ``max_detours`` timed detours per robot (once it has a
-    timing), ``time_limit`` [s] for the whole coordination (0: none). Quarter-orbit detour legs are searched for
+    timing), ``time_limit`` [s] for a run of the coordinator (0: none) and ``deadline`` (a :func:`time.monotonic`
+    reading, 0: none) for the whole fleet plan: the planner's :func:`.space_time.coordinate` sets it from
+    ``time_limit``, so that a run gives up once it is past, wherever the plan's attempts, orders and searches have
+    spent the time before (each run measured alone, a 200-robot fleet ran 400 s past a 120 s limit). Quarter-orbit detour legs are searched for
     a robot with no timing at all, and with ``search_late`` [s] > 0 also for one whose best timing arrives more
     than that after the earliest it could (:meth:`Coordinator.place`'s floor; the planner's second attempt at a
     fleet the first could not place). With ``keep_starts_clear``, a robot blocked at its start by a robot placed
@@ -118,6 +121,7 @@ class Settings:
     max_searches: int = 6
     max_detours: int = 8
     time_limit: float = 0.0
+    deadline: float = 0.0
     search_late: float = 0.0
     keep_starts_clear: bool = False
     avoid_later_starts: bool = False
@@ -619,6 +623,10 @@ class Coordinator:
                         "goals": self._used_goals, "meeting": self.meeting})
         keep_latest(entries)
 
+    def past_deadline(self) -> bool:
+        """Whether the whole fleet plan's :attr:`Settings.deadline` (if any) has passed."""
+        return bool(self.cfg.deadline) and time.monotonic() > self.cfg.deadline
+
     def run(self, order: Sequence[int], bound: Optional[tuple] = None,
             floors: Optional[Sequence[int]] = None, reorders: Optional[int] = None,
             stage: str = "coordination") -> tuple[list, list, list]:
@@ -651,7 +659,8 @@ class Coordinator:
                     if (max(done + rest), sum(done) + sum(rest)) >= tuple(bound):
                         raise CoordinationError(i, -1, tuple(self.first[i].solo_xy[0]),
                                                 f"cannot beat the fleet plan in hand ({rank}/{n} robots placed)")
-                if self.cfg.time_limit > 0 and time.monotonic() - t0 > self.cfg.time_limit:
+                if self.past_deadline() or (not self.cfg.deadline and self.cfg.time_limit > 0
+                                            and time.monotonic() - t0 > self.cfg.time_limit):
                     raise CoordinationTimeout(i, -1, tuple(self.first[i].solo_xy[0]),
                                               f"gave up after {self.cfg.time_limit:g} s of coordination "
                                             f"(priority attempt {attempt + 1}, {rank}/{n} robots placed)")

@@ -19,7 +19,8 @@ A robot whose neighbourhood did not improve the plan is tried once more with its
 random order (a generator seeded with ``seed``), then left out (``tries``) until some round improves
 the plan; the search stops after ``rounds`` rounds, or ``patience`` rounds in a row without
 improvement, or when no robot is left. So the result depends on the plan, the seed and these counts
-only, never on wall time. A try stops as soon as it can no longer beat the plan in hand (the robots
+only, never on wall time (but that a fleet plan past its ``coordination_time_limit`` stops searching, and keeps
+the plan in hand). A try stops as soon as it can no longer beat the plan in hand (the robots
 not yet placed again counted at their solo durations). A robot placed again among the very robots a
 remembered placement of it was planned against (or robots that never come near it) gets that
 placement back (:meth:`.coordination.Coordinator._reuse`: the same motion as placing it afresh).
@@ -243,7 +244,7 @@ def improve(coord: Coordinator, placed: Sequence[Placed], rounds: int, size: int
     rank = {i: k for k, i in enumerate(range(n) if order is None else order)}
     kept = done = idle = 0
     r, last = 0, math.inf  # last: wall time [s] of the last round run here
-    while r < rounds:
+    while r < rounds and not coord.past_deadline():  # (past coordination_time_limit: the plan in hand is kept)
         chosen = _setup(coord, placed, failures, idle, r, rng, size, tries, patience, rank)
         if chosen is None:
             break

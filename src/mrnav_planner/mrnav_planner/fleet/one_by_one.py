@@ -77,7 +77,7 @@ def improve(coord: Coordinator, placed: Sequence[Placed], rounds: int, search_la
     count = kept = 0
     meeting, coord.meeting = coord.meeting, True  # detours beside where a waiting robot would meet another
     try:
-        while count < rounds * n:
+        while count < rounds * n and not coord.past_deadline():
             arrival = np.array([len(p.xy) - 1 for p in placed])
             waiting = [int(i) for i in np.argsort(-arrival, kind="stable") if arrival[i] > solo[i] and int(i) not in tried]
             if not waiting:

@@ -385,6 +385,8 @@ def coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: lis
     places it wins, the same detour cache serving all. Where none does, the first attempt's reason is raised."""
     first = [as_option(s.timed, s.waypoints, s.curve, s.clearance, "first choice") for s in singles]
     settings = coordination_settings(scn, cfg)
+    if settings.time_limit > 0:  # one deadline for every run of every attempt, order and search below
+        settings = dataclasses.replace(settings, deadline=time.monotonic() + settings.time_limit)
     t0 = time.perf_counter()
     build = detour_builder(scn, cfg, model)
     smooth = smoother(scn)

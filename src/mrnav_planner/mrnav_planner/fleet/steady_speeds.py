@@ -111,7 +111,7 @@ def improve(coord: Coordinator, placed: Sequence[Placed], window: int, sweeps: i
         sooner = False
         for i in sorted(range(len(placed)), key=lambda j: -len(placed[j].xy)):  # (stable: robot order on a tie)
             p = placed[i]
-            if p.xy is p.option.solo_xy:
+            if p.xy is p.option.solo_xy or coord.past_deadline():  # (past coordination_time_limit: kept as it is)
                 continue
             tried += 1
             got = steadier(coord, i, p, [q.xy for j, q in enumerate(placed) if j != i], window)
