@@ -87,3 +87,21 @@ def test_the_stages_after_the_one_phase_attempts_get_only_what_is_left_of_the_li
     with pytest.raises(planner.PlanningError, match="made up for the test"):
         plan(load_scenario(SWAP), config=PlannerConfig(coordination_time_limit=120.0))
     assert given == [90.0]
+
+
+def test_a_velocity_tuning_too_large_for_memory_ends_the_plan_with_its_figures(monkeypatch):
+    """A sample time far finer than the paper's made one tuning's states grow past 16 GB (the kernel's OOM killer
+    ended the plan). The sweep now gives up at ``MAX_SWEEP_BYTES`` (made small here: the swap's tunings at T = 0.1 s
+    need more than 1 kB), and the planner stops at once, naming the robot and what to change, without trying the
+    further attempts or the two phases."""
+    from mrnav_planner.errors import PlanningTooLarge
+    from mrnav_planner.fleet import velocity_tuning
+
+    monkeypatch.setattr(velocity_tuning, "MAX_SWEEP_BYTES", 1000)
+    tried = []
+    monkeypatch.setattr(phases, "in_two_phases", lambda *args: tried.append(args) or (None, "not made"))
+    with pytest.raises(PlanningTooLarge, match=r"robot robot\d: the fleet coordination's velocity tuning outgrew "
+                                               r"9.31e-07 GiB after \d+ of up to \d+ samples \(\d+ speed levels, "
+                                               r"\d+ stations .* coarser sample_time"):
+        plan(load_scenario(SWAP))
+    assert tried == []

@@ -52,3 +52,8 @@ class PlanningTimeout(PlanningError):
 
     def headline(self) -> str:
         return f"no fleet plan within coordination_time_limit: {self.reason}"
+
+
+class PlanningTooLarge(PlanningError):
+    """A robot's velocity tuning in the fleet's coordination would need more memory than it may take (a sample time
+    too fine for its path's length): nothing more is tried."""

@@ -17,7 +17,7 @@ import numpy as np
 from mrnav_sim.model.scenario import Scenario
 
 from mrnav_planner.config import PlannerConfig
-from mrnav_planner.errors import PlanningError
+from mrnav_planner.errors import PlanningError, PlanningTooLarge
 from mrnav_planner.fleet import step_aside
 from mrnav_planner.fleet.separation import first_conflict
 from mrnav_planner.joined_motions import TIMING_NOTES, first_move, joined_timing_notes
@@ -124,6 +124,8 @@ def phases_from(scn: Scenario, cfg: PlannerConfig, seed: int, progress: Optional
         two = planner.plan(step_aside.second_phase(scn, places, [float(e[1][-1]) for e in ends]), seed,
                            dataclasses.replace(inner, turn_threshold=min(cfg.turn_threshold, step_aside.TURN_THRESHOLD)),
                            phase(2))
+    except PlanningTooLarge:
+        raise
     except PlanningError as exc:
         return None, str(exc)
     at = max(len(e[0]) for e in ends) - 1  # the first phase's last arrival [samples]: the second starts then

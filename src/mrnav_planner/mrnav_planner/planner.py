@@ -29,7 +29,7 @@ from mrnav_sim.model.scenario import Scenario
 from mrnav_planner import one_at_a_time
 from mrnav_planner import phases
 from mrnav_planner.config import PlannerConfig
-from mrnav_planner.errors import PlanningError, PlanningTimeout
+from mrnav_planner.errors import PlanningError, PlanningTimeout, PlanningTooLarge
 from mrnav_planner.fleet import space_time
 from mrnav_planner.fleet import start_delays
 from mrnav_planner.path import solo
@@ -77,7 +77,7 @@ def plan(scenario: Scenario, seed: int = 0, config: Optional[PlannerConfig] = No
         since = time.perf_counter()  # the coordination's start: coordination_time_limit counts from here
         try:
             placed, notes, seconds = space_time.coordinate(scn, cfg, model, singles, seed, progress)
-        except PlanningTimeout:
+        except (PlanningTimeout, PlanningTooLarge):
             raise
         except PlanningError as exc:
             if not cfg.step_aside:

@@ -39,7 +39,7 @@ import numpy as np
 from mrnav_planner.path.smoothing import Curve
 from mrnav_planner.fleet.separation import first_conflict  # the exact separation check (used here, re-exported)
 from mrnav_planner.fleet.traffic import Traffic
-from mrnav_planner.fleet.velocity_tuning import Blocked, Stations, Tuned, levels_for, tune
+from mrnav_planner.fleet.velocity_tuning import Blocked, Stations, SweepTooLarge, Tuned, levels_for, tune
 
 
 @dataclass
@@ -87,6 +87,11 @@ class CoordinationError(RuntimeError):
 
 class CoordinationTimeout(CoordinationError):
     """The coordination took longer than :attr:`Settings.time_limit`."""
+
+
+class CoordinationTooLarge(CoordinationError):
+    """A robot's velocity tuning outgrew :data:`.velocity_tuning.MAX_SWEEP_BYTES` (a sample time too fine for its
+    path): like a timeout, nothing more is tried."""
 
 
 @dataclass(frozen=True)
@@ -340,6 +345,15 @@ class Coordinator:
 
     def place(self, i: int, others: list, other_goals: np.ndarray,
               before: Optional[int] = None) -> "Placed | Blocked":
+        """:meth:`_place`; a velocity tuning too large for memory raises :class:`CoordinationTooLarge` naming the
+        robot."""
+        try:
+            return self._place(i, others, other_goals, before)
+        except SweepTooLarge as exc:
+            raise CoordinationTooLarge(i, -1, tuple(self.first[i].solo_xy[0]), str(exc)) from None
+
+    def _place(self, i: int, others: list, other_goals: np.ndarray,
+               before: Optional[int] = None) -> "Placed | Blocked":
         """Best motion of robot ``i`` among the trajectories ``others`` (parked at ``other_goals`` (P, 2)).
 
         With ``before`` [samples], only a motion arriving before it is wanted (the last pass,

@@ -26,7 +26,7 @@ import numpy as np
 from mrnav_sim.model.scenario import Scenario
 
 from mrnav_planner.config import PlannerConfig
-from mrnav_planner.errors import PlanningError, PlanningTimeout
+from mrnav_planner.errors import PlanningError, PlanningTimeout, PlanningTooLarge
 from mrnav_planner.fleet import coordination
 from mrnav_planner.fleet import head_on
 from mrnav_planner.fleet import lanes
@@ -371,6 +371,13 @@ def _one_by_one(coord: coordination.Coordinator, placed: list, notes: list, cfg:
         f"{got.before[1] * dt:.1f} -> {got.after[1] * dt:.1f} s"]
 
 
+def _if_too_large(scn: Scenario, exc: coordination.CoordinationError) -> None:
+    """Raise :class:`PlanningTooLarge` naming the robot where ``exc`` is a :class:`.coordination.CoordinationTooLarge`
+    (no further attempt could do with less memory)."""
+    if isinstance(exc, coordination.CoordinationTooLarge):
+        raise PlanningTooLarge(scn.robots[exc.robot].name, exc.reason, exc.place) from None
+
+
 def coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: list, seed: int,
                progress: Optional[Callable[[str], None]]) -> tuple:
     """Space-time coordination of the single-robot plans ``singles`` (:class:`.path.solo.Single`, scenario order):
@@ -401,6 +408,7 @@ def coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: lis
     try:
         placed, notes = attempt(scn, cfg, first, settings, build, smooth, seed, progress)
     except coordination.CoordinationError as exc:
+        _if_too_large(scn, exc)
         placed = None
         timed_out = isinstance(exc, coordination.CoordinationTimeout)
         for k, (variant, how) in enumerate(again if not timed_out else []):
@@ -412,6 +420,8 @@ def coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: lis
             except coordination.CoordinationTimeout:
                 timed_out = True
                 break
+            except coordination.CoordinationTooLarge as big:
+                _if_too_large(scn, big)
             except coordination.CoordinationError:
                 continue
             notes = list(notes) + [f"placed on attempt {k + 2}, {how} (the first could not place "
@@ -425,6 +435,8 @@ def coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: lis
                 placed, notes = attempt(scn, cfg, first, settings, build, smooth, seed, progress, True)
             except coordination.CoordinationTimeout:
                 timed_out = True
+            except coordination.CoordinationTooLarge as big:
+                _if_too_large(scn, big)
             except coordination.CoordinationError:
                 pass
             else:

@@ -114,6 +114,17 @@ class Stations:
         return len(self.xy)
 
 
+MAX_SWEEP_BYTES = 1 << 30
+"""Most memory [bytes] one sweep's states may take (about: ``levels + 1`` bit sets a sample, each as long as the
+stations reached so far) before it gives up with :class:`SweepTooLarge`. The states grow as 1/T^3 with the sample
+time T (more samples, more stations a sample, more speed levels); the 100 m benchmark map's 117 m paths at T =
+0.1 s take about a third of it, a swap at T = 0.005 s took more than 16 GB before this limit."""
+
+
+class SweepTooLarge(RuntimeError):
+    """A sweep's states outgrew :data:`MAX_SWEEP_BYTES`; the message says its figures and what to change."""
+
+
 def levels_for(speed: float, dt: float, max_acceleration: float) -> int:
     """Speed levels ``m`` so that one level change per sample stays within ``max_acceleration`` [m/s^2]."""
     return max(1, int(math.ceil(speed / (max_acceleration * dt) - 1e-9)))
@@ -359,6 +370,7 @@ def tune(stations: Stations, others: "Traffic | Sequence[np.ndarray]", distance:
         to_rest = _samples_to_rest(m)
         ramp = len(to_rest) - 1
     next_park = parked[0][0] if parked else horizon  # when the next robot parks at its goal
+    stored = 0  # [bytes] about, the states kept for the read-back (see MAX_SWEEP_BYTES)
     for k in range(k0 + 1, horizon):
         if k >= next_park:
             while p_next < len(parked) and parked[p_next][0] <= k:
@@ -395,6 +407,13 @@ def tune(stations: Stations, others: "Traffic | Sequence[np.ndarray]", distance:
         steady = k > settled and p_next == len(parked) and nxt == reach
         reach = nxt
         history.append(reach)
+        stored += (m + 1) * (36 + (top + 1) // 7) + 64  # (a CPython int: 28 bytes and 4 per 30 bits; the list)
+        if stored > MAX_SWEEP_BYTES:
+            raise SweepTooLarge(
+                f"the fleet coordination's velocity tuning outgrew {MAX_SWEEP_BYTES / 2 ** 30:.3g} GiB after "
+                f"{k - k0} of up to {horizon} samples ({m} speed levels, {n} stations {1000 * stations.ds:.3g} mm "
+                f"apart along {(n - 1) * stations.ds:.1f} m); its memory grows as 1/T^3 with the sample time T: plan "
+                f"at a coarser sample_time (the paper's 0.1 s) or with a larger max_acceleration (fewer speed levels)")
         if top > best_i:
             best_i, best_k = top, k
         if top == n - 1 and k > goal_last and (reach[0] | reach[1]) & goal_bit:
