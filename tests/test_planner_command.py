@@ -165,7 +165,9 @@ def test_params_file_sets_planner_parameters_and_bad_ones_exit_2(tmp_path, capsy
     for text, message in (("smoothin: polynomial\n", "unknown planner parameter(s) smoothin"),
                           ("smoothing: wavy\n", "parameter 'smoothing' must be one of"),
                           ("[1, 2]\n", "a mapping of planner parameters expected"),
-                          ("turn_threshold: 30\n", "degrees given for radians?")):
+                          ("turn_threshold: 30\n", "degrees given for radians?"),
+                          ("step_aside: maybe\n", "parameter 'step_aside' must be true or false, got 'maybe'"),
+                          ('step_aside: "false"\n', "parameter 'step_aside' must be true or false, got 'false'")):
         bad = tmp_path / "bad.yaml"
         bad.write_text(text)
         with pytest.raises(SystemExit) as exc:

@@ -21,6 +21,7 @@ from pathlib import Path
 
 from mrnav_sim.launch.output_dir import FIGURE_SUFFIXES, OutputError, check_output_files, remove_new_folders
 from mrnav_sim.launch.scenario_arg import add_scenario_args, resolve_scenario
+from mrnav_sim.launch.whole_file import written_whole
 from mrnav_sim.model.scenario import ScenarioError, load_scenario
 
 from .config import PlannerConfig
@@ -95,6 +96,22 @@ def planner_config(path: str | None, solo_workers: int | None = None) -> Planner
         raise ValueError(f"{path}: {exc}") from None
 
 
+def _written(path: str, write, whole: bool = True) -> bool:
+    """``write(target)`` of the output ``path``: True when done; else False, the error said on stderr (a full disk,
+    a folder gone). With ``whole`` the target is a temporary file renamed onto ``path`` when complete, so that no
+    truncated output is left (:func:`mrnav_sim.launch.whole_file.written_whole`); without, ``write`` sees to it."""
+    try:
+        if whole:
+            with written_whole(path) as tmp:
+                write(tmp)
+        else:
+            write(path)
+    except OSError as exc:
+        print(f"error: cannot write {path}: {exc.strerror or exc}", file=sys.stderr)
+        return False
+    return True
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m mrnav_planner.plan",
                                      description="Plan every robot of a scenario with QOPSO.")
@@ -142,13 +159,14 @@ def main(argv: list[str] | None = None) -> int:
         if figures:  # no plan to draw: the figures asked for show where and between whom it failed
             from mrnav_sim.launch.plan_failure import plot_plan_failure
 
-            for figure in figures:
-                plot_plan_failure(scenario, exc.report(), figure)
-            print(f"wrote {', '.join(figures)} (where the plan failed)")
+            report = exc.report()
+            drawn = [f for f in figures if _written(f, lambda tmp: plot_plan_failure(scenario, report, tmp))]
+            if drawn:
+                print(f"wrote {', '.join(drawn)} (where the plan failed)")
         remove_new_folders(made)  # no plan written: no empty folder left behind either
         return EXIT_NO_PATH
-    if args.out is not None:
-        write_plan(result, args.out)
+    if args.out is not None and not _written(args.out, lambda tmp: write_plan(result, tmp), whole=False):
+        return EXIT_INVALID
     for r in result.robots:
         extra = f"; {'; '.join(r.notes)}" if r.notes else ""
         print(f"{r.name}: {r.length_m:.3f} m, {len(r.reference.t)} samples, start delay {r.start_delay_s:.1f} s, "
@@ -163,12 +181,14 @@ def main(argv: list[str] | None = None) -> int:
     if args.plot:
         from mrnav_planner.figures.plot import plot_plan
 
-        plot_plan(scenario, result, args.plot)
+        if not _written(args.plot, lambda tmp: plot_plan(scenario, result, tmp)):
+            return EXIT_INVALID
         wrote.append(args.plot)
     if args.fleet_plot:
         from mrnav_planner.figures.fleet_plot import plot_fleet
 
-        plot_fleet(scenario, result, args.fleet_plot)
+        if not _written(args.fleet_plot, lambda tmp: plot_fleet(scenario, result, tmp)):
+            return EXIT_INVALID
         wrote.append(args.fleet_plot)
     print(f"wrote {', '.join(wrote)}")
     return EXIT_OK

@@ -25,6 +25,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from mrnav_sim.launch.whole_file import write_text_whole
+
 from .planner import Plan
 
 
@@ -61,7 +63,8 @@ def plan_to_dict(plan: Plan) -> dict:
 
 
 def write_plan(plan: Plan, path: str | Path) -> None:
-    """Write the plan's JSON to ``path`` (parent folders created)."""
+    """Write the plan's JSON to ``path`` (parent folders created), whole or not at all (a full disk leaves no
+    truncated file: :func:`mrnav_sim.launch.whole_file.written_whole`); raises OSError where it cannot."""
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
-    p.write_text(json.dumps(plan_to_dict(plan), indent=1) + "\n", encoding="utf-8")
+    write_text_whole(p, json.dumps(plan_to_dict(plan), indent=1) + "\n")

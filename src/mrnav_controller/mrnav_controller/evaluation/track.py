@@ -51,6 +51,7 @@ from pathlib import Path
 
 import numpy as np
 
+from mrnav_sim.launch.whole_file import write_text_whole, written_whole
 from mrnav_sim.model.goal_point import FULL_TURN_SLACK
 from mrnav_sim.sim.disturbances import load_disturbances
 from mrnav_sim.model.kinematics import RobotParams, reference_wheel_speeds
@@ -191,14 +192,19 @@ def main(argv=None) -> int:
     out = Path(args.out)
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
-        out.write_text(json.dumps(result, indent=2, allow_nan=False) + "\n", encoding="utf-8")
+        write_text_whole(out, json.dumps(result, indent=2, allow_nan=False) + "\n")
     except OSError as exc:
         print(f"error: cannot write {out}: {exc}", file=sys.stderr)
         return 2
     if args.plot:
         from mrnav_controller.plot import plot_tracking
 
-        plot_tracking(run, Path(args.plot), title=f"{args.controller} on {Path(args.reference).name}")
+        try:
+            with written_whole(args.plot) as tmp:
+                plot_tracking(run, tmp, title=f"{args.controller} on {Path(args.reference).name}")
+        except OSError as exc:
+            print(f"error: cannot write {args.plot}: {exc}", file=sys.stderr)
+            return 2
     print(json.dumps(result, allow_nan=False))
     return 0
 

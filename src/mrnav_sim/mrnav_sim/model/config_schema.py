@@ -32,8 +32,11 @@ def describe(cls: type) -> list[tuple[str, Any, str, str]]:
 
 
 def check_choices(instance: Any) -> None:
-    """Raise ValueError for any field whose value is not among its declared ``choices``."""
+    """Raise ValueError for any field whose value is not among its declared ``choices``, or for a field declared
+    ``bool`` given anything but true or false (a word such as "false" or "maybe" would be taken for true)."""
     for f in dataclasses.fields(instance):
+        if f.type in (bool, "bool") and not isinstance(getattr(instance, f.name), bool):
+            raise ValueError(f"parameter {f.name!r} must be true or false, got {getattr(instance, f.name)!r}")
         choices = (f.metadata or {}).get("choices", ())
         if choices and getattr(instance, f.name) not in choices:
             raise ValueError(f"parameter {f.name!r} must be one of {', '.join(choices)}, "
