@@ -68,6 +68,9 @@ def test_missing_unparsable_and_mismatched_files(tmp_path):
     (tmp_path / "junk.json").write_text("{ not json")
     with pytest.raises(ModelError, match="corrupt JSON at line 1"):
         load_model(tmp_path / "junk.json")
+    (tmp_path / "deep.json").write_text('{"a": ' * 100000 + "1" + "}" * 100000)  # (a RecursionError escaped)
+    with pytest.raises(ModelError, match="corrupt JSON: nested too deeply"):
+        load_model(tmp_path / "deep.json")
     save_model(small_model(), tmp_path / "m.json")
     with pytest.raises(ModelError, match="trained for wheel_base = 0.2 but the robot has 0.3"):
         load_model(tmp_path / "m.json", RobotParams(wheel_base=0.3), 0.1)

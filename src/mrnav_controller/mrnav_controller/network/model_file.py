@@ -253,6 +253,8 @@ def load_model(path: str | Path | None = None, params: RobotParams | None = None
         doc = json.loads(text)
     except json.JSONDecodeError as exc:
         raise ModelError(source, [f"corrupt JSON at line {exc.lineno}, column {exc.colno}: {exc.msg}"]) from None
+    except RecursionError:  # (thousands of nested objects: no model file looks like that)
+        raise ModelError(source, ["corrupt JSON: nested too deeply"]) from None
     model = parse_model(doc, source)
     if params is not None and sample_time is not None:
         model.check_robot(params, sample_time, source)
