@@ -100,6 +100,8 @@ def test_unusable_output_paths_exit_2_before_any_work_and_create_nothing(tmp_pat
     # folder it creates, as train does)
     out = tmp_path / "o.json"
     assert track_main(["--reference", str(ref_csv), "--out", str(out), "--plot", str(tmp_path / "p.txt")]) == 2
+    assert track_main(["--reference", str(ref_csv), "--out", str(tmp_path / "o.png")]) == 2  # JSON in a .png
+    assert not (tmp_path / "o.png").exists()
     assert "unknown figure format '.txt'" in capsys.readouterr().err and not out.exists()
     (tmp_path / "afile").write_text("")
     assert track_main(["--reference", str(ref_csv), "--out", str(tmp_path / "afile" / "o.json")]) == 2

@@ -174,6 +174,9 @@ def main(argv=None) -> int:
         return 3
     if args.controller == "mernn" and not args.no_predictor:
         controller = with_actuator_model(controller, params, dt, disturbances)
+    if Path(args.out).suffix.lower() in FIGURE_SUFFIXES:  # (a figure name there is a slip, as for plan)
+        print(f"error: --out {args.out}: the result is written as JSON; a figure goes to --plot", file=sys.stderr)
+        return 2
     try:
         check_output_files((("--out", args.out, ()), ("--plot", args.plot, FIGURE_SUFFIXES)),
                            inputs=(("--reference", args.reference), ("--model", args.model),
