@@ -15,6 +15,7 @@ from typing import Any
 import yaml
 
 from mrnav_sim.model.kinematics import RobotParams
+from mrnav_sim.model.yaml_file import load_yaml, text_number_hint
 
 from mrnav_controller.training.dataset import DatasetConfig
 from mrnav_controller.network.features import LAYOUTS
@@ -159,14 +160,21 @@ def _check_counts(settings: TrainingSettings) -> None:
 
 
 def _is_number(value: Any) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+    try:
+        return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+    except OverflowError:  # an integer too large for a float
+        return False
 
 
 def _type_problems(settings: TrainingSettings) -> list[str]:
     """Values of another type than their default's (``section.key must be ..., got ...``)."""
     out: list[str] = []
+    def typed(name: str, value: Any, what: str) -> str:  # a number written as text is said so
+        hint = text_number_hint(value)
+        return f"{name}: {hint}" if hint else f"{name} must be {what}, got {value!r}"
+
     if not _is_number(settings.sample_time):
-        out.append(f"sample_time must be a finite number, got {settings.sample_time!r}")
+        out.append(typed("sample_time", settings.sample_time, "a finite number"))
     for section in _SECTIONS:
         obj, ref = getattr(settings, section), _SECTIONS[section]()
         for f in fields(obj):
@@ -176,10 +184,10 @@ def _type_problems(settings: TrainingSettings) -> list[str]:
                     out.append(f"{name} must be true or false, got {value!r}")
             elif isinstance(default, int):
                 if isinstance(value, bool) or not isinstance(value, int):
-                    out.append(f"{name} must be an integer, got {value!r}")
+                    out.append(typed(name, value, "an integer"))
             elif isinstance(default, float):
                 if not _is_number(value):
-                    out.append(f"{name} must be a finite number, got {value!r}")
+                    out.append(typed(name, value, "a finite number"))
             elif isinstance(default, tuple):
                 if not (isinstance(value, tuple) and len(value) == len(default) and all(map(_is_number, value))):
                     shown = list(value) if isinstance(value, tuple) else value
@@ -240,7 +248,7 @@ def load_settings(path: str | Path) -> TrainingSettings:
     except OSError as exc:
         raise ValueError(f"cannot read training config {p}: {exc.strerror or exc}") from None
     try:
-        doc = yaml.safe_load(text)
+        doc = load_yaml(text)
     except yaml.YAMLError as exc:
         raise ValueError(f"malformed YAML in {p}: {exc}") from None
     try:

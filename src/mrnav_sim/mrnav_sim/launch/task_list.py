@@ -22,6 +22,7 @@ import numpy as np
 
 from mrnav_sim.model.goal_point import point_problem, yaw_problem
 from mrnav_sim.model.scenario import Scenario, with_map_in
+from mrnav_sim.model.yaml_file import text_number_hint
 
 KEYS = {"robot", "goal", "at"}
 
@@ -49,7 +50,16 @@ class Task:
 
 
 def _number(v) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+    try:
+        return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+    except OverflowError:  # an integer too large for a float
+        return False
+
+
+def _hint(values) -> str:
+    """`` (... is read as text ...)`` for the numbers written as text among ``values``, else empty."""
+    hints = [h for h in map(text_number_hint, values) if h]
+    return f" ({'; '.join(hints)})" if hints else ""
 
 
 def parse_tasks(doc, scenario: Scenario, source: str = "<memory>") -> list[Task]:
@@ -74,14 +84,15 @@ def parse_tasks(doc, scenario: Scenario, source: str = "<memory>") -> list[Task]
                             f"(robots: {', '.join(scenario.robot_names)})")
         goal = item.get("goal")
         if "goal" in item and not (isinstance(goal, list) and len(goal) in (2, 3) and all(_number(v) for v in goal)):
-            problems.append(f"task {i}: goal must be [x, y] or [x, y, yaw] of finite numbers, got {goal!r}")
+            problems.append(f"task {i}: goal must be [x, y] or [x, y, yaw] of finite numbers, got {goal!r}"
+                            f"{_hint(goal if isinstance(goal, list) else [])}")
             goal = None
         elif goal is not None and len(goal) == 3 and yaw_problem(goal[2]):
             problems.append(f"task {i}: {yaw_problem(goal[2])}")
             goal = None
         at = item.get("at", 0.0)
         if not (_number(at) and at >= 0):
-            problems.append(f"task {i}: at must be a number of simulated seconds >= 0, got {at!r}")
+            problems.append(f"task {i}: at must be a number of simulated seconds >= 0, got {at!r}{_hint([at])}")
             at = 0.0
         if goal is not None:
             why = point_problem(scenario, goal[:2])
@@ -107,9 +118,11 @@ def load_tasks(path, scenario: Scenario) -> list[Task]:
     """Read and check a task list file (:class:`TaskListError` for every problem, including unreadable YAML)."""
     import yaml
 
+    from mrnav_sim.model.yaml_file import load_yaml
+
     try:
-        doc = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
-    except (OSError, yaml.YAMLError) as exc:
+        doc = load_yaml(Path(path).read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
         raise TaskListError(str(path), [f"cannot be read: {exc}"]) from None
     return parse_tasks(doc, scenario, str(path))
 

@@ -56,6 +56,7 @@ import yaml
 
 from mrnav_sim.model.kinematics import wrap_angle
 from mrnav_sim.model.text_file import read_text
+from mrnav_sim.model.yaml_file import load_yaml, number_message
 
 KEYS = ("seed", "actuator_time_constant_s", "wheel_accel_limit_mps2", "wheel_noise", "wheel_slip_bias",
         "command_latency_steps", "command_drop_probability", "odom_drift", "odom_noise", "correction_period_s")
@@ -179,7 +180,7 @@ def parse_disturbances(doc: Any, where: str = "disturbances") -> tuple[Optional[
                ) -> Optional[float]:
         name = f"{where}.{label or key}"
         if not _is_number(value):
-            problems.append(f"{name}: must be a finite number, got {value!r}")
+            problems.append(f"{name}: {number_message(value)}")
             return None
         x = float(value)
         if x < lo or (hi is not None and x > hi):
@@ -400,7 +401,7 @@ def load_disturbances(path: str) -> Disturbances:
     if problem:
         raise ValueError(f"invalid disturbances file {path}: {problem}")
     try:
-        doc = yaml.safe_load(text)
+        doc = load_yaml(text)
     except yaml.YAMLError as exc:
         raise ValueError(f"invalid disturbances file {path}: malformed YAML: {exc}") from None
     if isinstance(doc, dict) and "disturbances" in doc:
