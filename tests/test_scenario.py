@@ -139,7 +139,9 @@ def test_missing_required_keys_are_named():
     (lambda d: d.update(sample_time="fast"), "sample_time: must be a finite number, got 'fast'"),
     (lambda d: d.update(clearance=True), "clearance: must be a finite number, got True"),
     (lambda d: d.update(nominal_speed=float("nan")), "nominal_speed: must be a finite number, got nan"),
-    (lambda d: d["workspace"].update(xmin="0"), "workspace.xmin: must be a finite number, got '0'"),
+    (lambda d: d["workspace"].update(xmin="0"),
+     "workspace.xmin: '0' is read as text, not a number: write it as 0, unquoted"),
+    (lambda d: d["workspace"].update(xmin="zero"), "workspace.xmin: must be a finite number, got 'zero'"),
     (lambda d: d.update(workspace=[0, 0, 10, 10]), "workspace: must be a mapping, got list"),
     (lambda d: d.update(robot=[0.15]), "robot: must be a mapping, got list"),
     (lambda d: d.update(robot={"wheel_base": "wide"}), "robot.wheel_base: must be a finite number, got 'wide'"),
@@ -481,3 +483,110 @@ def test_a_bad_robot_name_given_twice_is_reported_as_both():
     got = problems_of(doc)
     assert sum("must be a ROS name" in p for p in got) == 2, got
     assert any(p.startswith("robots[1].name: duplicate robot name 'robot-1'") for p in got), got
+
+
+# --------------------------------------------------------------------------- bad input found by fuzzing (F1, F2, F9, F10)
+SCENARIO_TEXT = """\
+name: t
+workspace: {xmin: 0.0, ymin: 0.0, xmax: 5.0, ymax: 4.0}
+sample_time: 0.1
+nominal_speed: 0.15
+robots:
+  - {name: robot1, start: [0.5, 0.5], goal: [4.5, 3.5]}
+"""
+
+
+def bringup_refusal(path: Path, capsys) -> str:
+    """The one-line-per-problem refusal of ``bringup`` (exit 2, before any ROS) of the scenario ``path``."""
+    from mrnav_sim.launch.bringup import main as bringup_main
+
+    assert bringup_main([str(path), "--domain-id", "7", "--no-plots"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"bringup: invalid scenario {path}:"), err
+    return err
+
+
+def test_a_robot_name_longer_than_64_characters_is_refused(tmp_path, capsys):
+    doc = valid_doc()
+    doc["robots"][0]["name"] = "r" * 64
+    assert parse_scenario(doc).robots[0].name == "r" * 64
+    doc["robots"][0]["name"] = "r" * 65
+    got = problems_of(doc)
+    assert got == ["robots[0].name: 65 characters (rrrrrrrrrrrrrrrrrrrr...), more than 64: the name prefixes every "
+                   "topic, action and node name of the robot, and the longest, /<name>/navigate_to_pose/_action/"
+                   "feedback, must stay within ROS's name limit (247 characters)"], got
+    path = tmp_path / "s.yaml"
+    path.write_text(SCENARIO_TEXT.replace("name: robot1", "name: " + "r" * 250))
+    assert "robots[0].name: 250 characters" in bringup_refusal(path, capsys)
+
+
+def test_a_reference_of_more_than_a_million_samples_is_refused(tmp_path, capsys):
+    doc = valid_doc()
+    doc["sample_time"] = 1e-9
+    got = problems_of(doc)
+    assert len(got) == 2 and got[0] == (
+        "robot a: the straight line from start to goal, 11.314 m at nominal_speed 0.15 m/s with sample_time T = "
+        "1e-09 s, already needs 7.54e+10 reference samples, more than 1,000,000 (T is in seconds, usually 0.01 to "
+        "0.2, and speeds in m/s: raise T or the speed)"), got
+    doc = valid_doc()
+    doc["robots"][1]["nominal_speed"] = 1e-6  # the robot's own speed counts
+    got = problems_of(doc)
+    assert len(got) == 1 and got[0].startswith("robot b: the straight line from start to goal, 11.314 m at its "
+                                               "nominal_speed 1e-06 m/s with sample_time T = 0.1 s, already needs "
+                                               "1.13e+08 reference samples"), got
+    doc = valid_doc()
+    doc["sample_time"] = 0.001  # 75 000 samples: a fine T, not refused here
+    parse_scenario(doc)
+    path = tmp_path / "s.yaml"
+    path.write_text(SCENARIO_TEXT.replace("sample_time: 0.1", "sample_time: 1.0e-9"))
+    assert "robot robot1: the straight line from start to goal, 5.000 m" in bringup_refusal(path, capsys)
+
+
+def test_the_repositorys_scenarios_are_far_from_the_sample_limit():
+    from mrnav_sim.model.scenario import MAX_REFERENCE_SAMPLES
+
+    for path in sorted((REPO / "config").glob("*.yaml")):
+        text = path.read_text()
+        if "robots:" not in text or "tasks" in path.name:
+            continue
+        sc = load_scenario(path)
+        worst = max(abs(complex(*r.start) - complex(*r.goal)) / ((r.nominal_speed or sc.nominal_speed) * sc.sample_time)
+                    for r in sc.robots)
+        assert worst < MAX_REFERENCE_SAMPLES / 100, (path, worst)
+
+
+def test_a_key_given_twice_is_refused_with_both_lines(tmp_path, capsys):
+    path = tmp_path / "s.yaml"
+    path.write_text(SCENARIO_TEXT.replace("start: [0.5, 0.5],", "start: [0.5, 0.5], start: [4.5, 0.5],"))
+    assert file_problems(path) == ["malformed YAML: robots[0]: key 'start' given twice (line 6, columns 20 and 39)"]
+    path.write_text(SCENARIO_TEXT + "sample_time: 0.2\n")
+    assert file_problems(path) == ["malformed YAML: key 'sample_time' given twice (lines 3 and 7)"]
+    assert "key 'sample_time' given twice (lines 3 and 7)" in bringup_refusal(path, capsys)
+
+
+def test_numbers_are_read_the_yaml_1_2_way(tmp_path):
+    path = tmp_path / "s.yaml"
+    path.write_text(SCENARIO_TEXT.replace("xmax: 5.0", "xmax: 5e0").replace("ymax: 4.0", "ymax: 04")
+                    .replace("sample_time: 0.1", "sample_time: 5e-2"))
+    sc = load_scenario(path)
+    assert sc.workspace.bounds == (0.0, 0.0, 5.0, 4.0) and sc.sample_time == 0.05
+    path.write_text(SCENARIO_TEXT.replace("xmax: 5.0", "xmax: 010"))
+    assert load_scenario(path).workspace.xmax == 10.0  # not octal 8
+    path.write_text(SCENARIO_TEXT.replace("xmax: 5.0", "xmax: 5:00"))
+    assert file_problems(path) == ["workspace.xmax: must be a finite number, got '5:00'"]  # not base-60 300
+    path.write_text(SCENARIO_TEXT.replace("sample_time: 0.1", "sample_time: '1e-6'"))
+    assert file_problems(path) == ["sample_time: '1e-6' is read as text, not a number: write it as 1.0e-6, unquoted"]
+    path.write_text(SCENARIO_TEXT.replace("[4.5, 3.5]", "[4.5, '3.5']"))
+    assert file_problems(path) == ["robots[0] (robot1).goal: must be a list [x, y] or [x, y, yaw] of finite numbers, "
+                                   "got [4.5, '3.5'] ([1] '3.5' is read as text, not a number: write it as 3.5, "
+                                   "unquoted)"]
+
+
+@pytest.mark.parametrize("opening, closing", [("[", "]"), ("{a: ", "}")])
+def test_yaml_nested_thousands_deep_is_refused_in_words(tmp_path, capsys, opening, closing):
+    path = tmp_path / "s.yaml"
+    path.write_text(SCENARIO_TEXT.replace("robots:\n", "obstacles: " + opening * 5000 + closing * 5000 + "\nrobots:\n"))
+    got = file_problems(path)
+    assert len(got) == 1 and got[0].startswith("malformed YAML at line 5, column ") \
+        and got[0].endswith(": nested too deeply (more than 100 levels of mappings and lists)"), got
+    assert "nested too deeply" in bringup_refusal(path, capsys)

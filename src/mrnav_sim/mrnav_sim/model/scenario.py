@@ -63,8 +63,18 @@ from mrnav_sim.model.goal_point import yaw_problem
 from mrnav_sim.model.kinematics import RobotParams
 from mrnav_sim.model.occupancy_map import MapError, OccupancyMap, load_map
 from mrnav_sim.model.text_file import read_text
+from mrnav_sim.model.yaml_file import load_yaml, number_message, text_number_hint
 
 ROBOT_NAME_RE = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
+MAX_ROBOT_NAME = 64
+"""Longest robot name [characters]. The name prefixes every topic, action and node name of the robot, and ROS
+refuses a topic name beyond 247 characters (255 less the DDS prefix): the longest, the action topics
+``/<name>/navigate_to_pose/_action/feedback`` and ``.../status`` (and their DDS service names, longer still), must stay
+well within it."""
+MAX_REFERENCE_SAMPLES = 1_000_000
+"""Most samples a robot's reference may need on the straight line from its start to its goal (distance / (speed T)):
+beyond it the sample time or the speed is a slip (a reference of a million samples is 28 h at T = 0.1 s), and the
+planner's arrays would take gigabytes (T = 1e-9 s asked numpy for 256 GiB)."""
 
 MAX_SAMPLE_TIME = 1.0
 """Longest sample time T [s] a scenario may have: a control period beyond it is a unit slip, not a robot."""
@@ -203,7 +213,7 @@ class _Checker:
 
     def number(self, value: Any, where: str, positive: bool = False, non_negative: bool = False) -> Optional[float]:
         if not _is_number(value):
-            self.add(f"{where}: must be a finite number, got {value!r}")
+            self.add(f"{where}: {number_message(value)}")
             return None
         x = float(value)
         if positive and x <= 0.0:
@@ -218,7 +228,10 @@ class _Checker:
         sizes = (2, 3) if allow_yaw else (2,)
         if not isinstance(value, (list, tuple)) or len(value) not in sizes or not all(_is_number(v) for v in value):
             shape = "[x, y] or [x, y, yaw]" if allow_yaw else "[x, y]"
-            self.add(f"{where}: must be a list {shape} of finite numbers, got {value!r}")
+            hints = [f"[{i}] {text_number_hint(v)}" for i, v in enumerate(value) if text_number_hint(v)] \
+                if isinstance(value, (list, tuple)) else []
+            self.add(f"{where}: must be a list {shape} of finite numbers, got {value!r}"
+                     + (f" ({'; '.join(hints)})" if hints else ""))
             return None
         if len(value) == 3 and yaw_problem(value[2]):
             self.add(f"{where}: {yaw_problem(value[2])}")
@@ -404,6 +417,13 @@ def parse_scenario(doc: Any, source: str = "<memory>") -> Scenario:
                         if isinstance(rname, str):
                             seen.add(rname)
                         rname = None
+                    elif len(rname) > MAX_ROBOT_NAME:
+                        chk.add(f"{where}.name: {len(rname)} characters ({rname[:20]}...), more than "
+                                f"{MAX_ROBOT_NAME}: the name prefixes every topic, action and node name of the robot, "
+                                f"and the longest, /<name>/navigate_to_pose/_action/feedback, must stay within ROS's "
+                                f"name limit (247 characters)")
+                        seen.add(rname)
+                        rname = None
                     else:
                         seen.add(rname)
                 label = f"{where} ({rname})" if rname else where
@@ -456,6 +476,19 @@ def parse_scenario(doc: Any, source: str = "<memory>") -> Scenario:
                              "blocked ones)"}.get(cell, "")
                     chk.add(f"robot {tag}: {label} {list(p)} is {obstacle_phrase(obstacles, k, d, index, map_from)}"
                             f"{there}, closer than radius + clearance = {margin:.3f} m")
+    if sample_time is not None:  # a reference too long to sample (F1: a unit slip in T or a speed)
+        for r, tag in zip(robots, tags):
+            speed = r.nominal_speed if r.nominal_speed is not None else nominal_speed
+            if speed is None:
+                continue
+            distance = math.dist(r.start, r.goal)
+            samples = distance / (speed * sample_time)
+            if samples > MAX_REFERENCE_SAMPLES:
+                own = "its nominal_speed" if r.nominal_speed is not None else "nominal_speed"
+                chk.add(f"robot {tag}: the straight line from start to goal, {distance:.3f} m at {own} {speed:g} m/s "
+                        f"with sample_time T = {sample_time:g} s, already needs {samples:.3g} reference samples, more "
+                        f"than {MAX_REFERENCE_SAMPLES:,} (T is in seconds, usually 0.01 to 0.2, and speeds in m/s: "
+                        f"raise T or the speed)")
     if clearance is not None and clearance >= CLEARANCE_HINT_M and any("radius + clearance" in p for p in chk.problems):
         chk.add(f"clearance: {clearance:g} m, which the starts and goals above fail by, is a metre or more "
                 f"(lengths are in metres: centimetres given for metres?)")
@@ -572,7 +605,7 @@ def _parse_text(source: str, text: str) -> Scenario:
     """Parse and validate a scenario text (cached: every node of a composed process reads the same file;
     a 100-robot scenario parsed 100 times took most of the container's start)."""
     try:
-        doc = yaml.safe_load(text)
+        doc = load_yaml(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
