@@ -278,3 +278,70 @@ def test_a_workspace_beyond_the_map_is_unknown_there(tmp_path):
         parse_scenario(doc, str(tmp_path / "s.yaml"))
     assert any("outside the workspace [0.0, 0.0, 3.0, 3.0] (the map spans [0.0, 0.0, 6.0, 4.0]; without a workspace "
                "the map's extent is the workspace)" in p for p in err.value.problems), err.value.problems
+
+
+# --------------------------------------------------------------------------- bad input found by fuzzing (F3, F12, F17)
+@pytest.mark.parametrize("origin, said", [
+    ([float("nan"), 0.0, 0.0], "origin: must be finite numbers [x, y, yaw], got [nan, 0.0, 0.0]"),
+    ([float("inf"), 0.0, 0.0], "origin: must be finite numbers [x, y, yaw], got [inf, 0.0, 0.0]"),
+    ([0.0, 0.0, float("nan")], "origin: must be finite numbers [x, y, yaw], got [0.0, 0.0, nan]"),  # not "yaw 0"
+    ([0.0, 0.0], "origin: must be three numbers [x, y, yaw] in m, m, rad, got [0.0, 0.0]"),
+    ([0.0, 0.0, 0.0, 1.0], "origin: must be three numbers [x, y, yaw] in m, m, rad, got [0.0, 0.0, 0.0, 1.0]"),
+    (["-1.5", 0.0, 0.0], "origin: must be three numbers [x, y, yaw] in m, m, rad, got ['-1.5', 0.0, 0.0] "
+                         "([0] '-1.5' is read as text, not a number: write it as -1.5, unquoted)"),
+])
+def test_a_map_origin_must_be_three_finite_numbers(tmp_path, capsys, origin, said):
+    path = write_map(tmp_path, np.full((30, 40), 254), origin=origin)
+    with pytest.raises(MapError) as err:
+        load_map(path)
+    assert err.value.problems == [said]
+    scenario = tmp_path / "s.yaml"
+    scenario.write_text("name: m\nmap: m.yaml\nrobots:\n  - {name: robot1, start: [2.0, -1.0], goal: [3.0, -0.5]}\n")
+    from mrnav_sim.launch.bringup import main as bringup_main
+
+    assert bringup_main([str(scenario), "--domain-id", "7", "--no-plots"]) == 2
+    assert capsys.readouterr().err == f"bringup: invalid scenario {scenario}:\n  - map ({path}): {said}\n"
+
+
+def test_map_yaml_numbers_and_keys_are_read_strictly(tmp_path):
+    write_map(tmp_path, np.full((30, 40), 254))
+    path = tmp_path / "m.yaml"
+    text = path.read_text()
+    path.write_text(text.replace("resolution: 0.1", "resolution: 1e-1"))
+    assert load_map(path).resolution == 0.1  # a float in YAML 1.2
+    path.write_text(text + "resolution: 0.05\n")
+    with pytest.raises(MapError) as err:
+        load_map(path)
+    assert len(err.value.problems) == 1 and err.value.problems[0].startswith(
+        "malformed YAML: key 'resolution' given twice (lines "), err.value.problems
+
+
+def test_pgm_values_beyond_maxval_or_not_whole_numbers_are_refused(tmp_path):
+    img = np.full((3, 4), 200)
+    path = tmp_path / "m.pgm"
+    write_pgm(path, img, plain=True)
+    for token, said in (("999", "PGM value 999 at image row 2, column 3 is above the header's maxval 255"),
+                        ("-3", "PGM value 7 (image row 2, column 3) is '-3', not a whole number from 0 to 255"),
+                        ("2.5", "PGM value 7 (image row 2, column 3) is '2.5', not a whole number from 0 to 255"),
+                        ("xyz", "PGM value 7 (image row 2, column 3) is 'xyz', not a whole number from 0 to 255")):
+        bad = img.astype(object)
+        bad[1, 2] = token
+        path.write_bytes(b"P2\n4 3\n255\n" + "\n".join(" ".join(map(str, row)) for row in bad).encode())
+        with pytest.raises(ValueError) as err:
+            read_pgm(path)
+        assert str(err.value) == f"{path}: {said}"
+    write_pgm(path, np.full((3, 4), 100), maxval=99)  # a binary one too
+    with pytest.raises(ValueError, match="PGM value 100 at image row 1, column 1 is above the header's maxval 99"):
+        read_pgm(path)
+
+
+def test_bytes_after_a_binary_pgms_pixels_are_refused(tmp_path):
+    path = tmp_path / "m.pgm"
+    write_pgm(path, np.full((3, 4), 200))
+    path.write_bytes(path.read_bytes() + b"\n")  # a line end after the pixels is no harm
+    assert read_pgm(path)[0].shape == (3, 4)
+    path.write_bytes(path.read_bytes() + b"garbage")
+    with pytest.raises(ValueError) as err:
+        read_pgm(path)
+    assert str(err.value) == f"{path}: 8 byte(s) after the 4 x 3 pixels the header gives (a wrong size in the header, " \
+                             f"or a damaged file)"

@@ -28,6 +28,8 @@ from typing import Any, Optional
 import numpy as np
 import yaml
 
+from mrnav_sim.model.yaml_file import dump_yaml, load_yaml, number_message, text_number_hint
+
 MAP_KEYS = {"image", "resolution", "origin", "negate", "occupied_thresh", "free_thresh", "mode"}
 REQUIRED_MAP_KEYS = {"image", "resolution", "origin"}
 DEFAULT_OCCUPIED_THRESH = 0.65
@@ -188,14 +190,28 @@ def read_pgm(path: Path) -> tuple:
         values = data[pos:].split()
         if len(values) < width * height:
             raise ValueError(f"{path}: PGM data is cut short ({len(values)} of {width * height} values)")
-        pixels = np.array([int(v) for v in values[:width * height]], dtype=np.int64)
+        values = values[:width * height]
+        bad = next((k for k, token in enumerate(values) if not token.isdigit() or len(token) > 18), None)
+        if bad is not None:  # (a sign, a dot, a letter; or too many digits for a number)
+            row, col = divmod(bad, width)
+            raise ValueError(f"{path}: PGM value {bad + 1} (image row {row + 1}, column {col + 1}) is "
+                             f"{values[bad].decode('latin-1')!r}, not a whole number from 0 to {maxval}")
+        pixels = np.array([int(v) for v in values], dtype=np.int64)
+    if magic == b"P5" and data[pos + need:].strip():  # (a line end after the pixels is no harm)
+        raise ValueError(f"{path}: {len(data) - pos - need} byte(s) after the {width} x {height} pixels the header "
+                         f"gives (a wrong size in the header, or a damaged file)")
+    if pixels.size and int(pixels.max()) > maxval:
+        k = int(np.argmax(pixels > maxval))
+        row, col = divmod(k, width)
+        raise ValueError(f"{path}: PGM value {int(pixels[k])} at image row {row + 1}, column {col + 1} is above the "
+                         f"header's maxval {maxval}")
     return pixels.reshape(height, width), maxval
 
 
 def map_files(source: Any) -> tuple[Path, Path]:
     """(The map YAML ``source``, the image it names), as paths; the YAML must be a readable map."""
     source = Path(source)
-    image = yaml.safe_load(source.read_text(encoding="utf-8"))["image"]
+    image = load_yaml(source.read_text(encoding="utf-8"))["image"]
     return source, Path(image) if Path(image).is_absolute() else source.parent / image
 
 
@@ -204,19 +220,19 @@ def copy_map(source: Any, folder: Path) -> Path:
     run folder's ``--overwrite`` clears them); returns the new YAML's path. For a run folder that reads without
     the original map files."""
     source, folder = Path(source), Path(folder)
-    doc = yaml.safe_load(source.read_text(encoding="utf-8"))
+    doc = load_yaml(source.read_text(encoding="utf-8"))
     pixels = map_files(source)[1].read_bytes()
     folder.mkdir(parents=True, exist_ok=True)
     (folder / "map.pgm").write_bytes(pixels)
     target = folder / "map.yaml"
-    target.write_text(yaml.safe_dump({**doc, "image": "map.pgm"}, sort_keys=False), encoding="utf-8")
+    target.write_text(dump_yaml({**doc, "image": "map.pgm"}, sort_keys=False), encoding="utf-8")
     return target
 
 
 def _number(doc: dict, key: str, problems: list, default: Optional[float] = None) -> Optional[float]:
     value = doc.get(key, default)
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        problems.append(f"{key}: must be a number, got {value!r}")
+        problems.append(f"{key}: {number_message(value, 'a number')}")
         return None
     return float(value)
 
@@ -232,7 +248,7 @@ def load_map(path: Any) -> OccupancyMap:
     path = Path(path)
     source = str(path)
     try:
-        doc = yaml.safe_load(path.read_text(encoding="utf-8"))
+        doc = load_yaml(path.read_text(encoding="utf-8"))
     except OSError as exc:
         raise MapError(source, [f"cannot be read: {exc.strerror or exc}"]) from None
     except yaml.YAMLError as exc:
@@ -249,11 +265,17 @@ def load_map(path: Any) -> OccupancyMap:
                         f"cell, usually 0.01 to 0.1: centimetres given for metres?)")
     origin = doc.get("origin")
     if "origin" in doc:
-        if (not isinstance(origin, list) or len(origin) not in (2, 3)
+        if (not isinstance(origin, list) or len(origin) != 3
                 or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in origin)):
-            problems.append(f"origin: must be [x, y, yaw] in m, m, rad, got {origin!r}")
+            hints = [f"[{i}] {text_number_hint(v)}" for i, v in enumerate(origin) if text_number_hint(v)] \
+                if isinstance(origin, list) else []
+            problems.append(f"origin: must be three numbers [x, y, yaw] in m, m, rad, got {origin!r}"
+                            + (f" ({'; '.join(hints)})" if hints else ""))
             origin = None
-        elif len(origin) == 3 and abs(float(origin[2])) > 1e-9:
+        elif not all(math.isfinite(float(v)) for v in origin):
+            problems.append(f"origin: must be finite numbers [x, y, yaw], got {[float(v) for v in origin]}")
+            origin = None
+        elif not abs(float(origin[2])) <= 1e-9:
             problems.append(f"origin: yaw {origin[2]!r} rad: only maps with yaw 0 are supported (re-save it unrotated)")
     negate = doc.get("negate", 0)
     if negate not in (0, 1, True, False):
