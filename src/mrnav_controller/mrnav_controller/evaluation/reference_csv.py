@@ -44,6 +44,7 @@ def read_reference(path: str | Path) -> tuple[np.ndarray, float, np.ndarray | No
         raise ReferenceError(f"reference file {p} not found") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise ReferenceError(f"cannot read reference file {p}: {exc}") from None
+    text = text.removeprefix("\ufeff")  # a byte-order mark (Excel's "CSV UTF-8") is not part of the header
     rows = [r for r in csv.reader(text.splitlines()) if any(c.strip() for c in r)]
     if not rows:
         raise ReferenceError(f"reference file {p} is empty (expected a header 't,x,y' and rows)")
