@@ -37,11 +37,9 @@ from __future__ import annotations
 import argparse
 import math
 import os
-import re
 import shutil
 import signal
 import sys
-from datetime import datetime
 from pathlib import Path
 from typing import Optional
 
@@ -150,18 +148,11 @@ def parse_args(argv: Optional[list[str]] = None) -> argparse.Namespace:
 
 
 def _default_out(scenario_name: str) -> Path:
-    """``runs/<date>-<time>-<scenario>``, with ``-2``, ``-3``... when two runs start in the same second.
+    """``runs/<date>-<time>-<scenario>`` (:func:`mrnav_sim.launch.output_dir.default_run_folder`: the name made a plain
+    folder name, a long one cut), with ``-2``, ``-3``... when two runs start in the same second."""
+    from mrnav_sim.launch.output_dir import default_run_folder
 
-    In the folder's name every character of the scenario name but letters, digits, ``.``, ``_`` and ``-`` becomes
-    ``_`` (a space or a ``/`` in a scenario's name made an awkward or a nested folder).
-    """
-    safe = re.sub(r"[^A-Za-z0-9._-]", "_", scenario_name).strip(".") or "scenario"
-    base = Path("runs") / f"{datetime.now():%Y%m%d-%H%M%S}-{safe}"
-    out, n = base, 1
-    while out.exists():
-        n += 1
-        out = base.with_name(f"{base.name}-{n}")
-    return out
+    return default_run_folder(scenario_name)
 
 
 class _Stop:
@@ -261,7 +252,8 @@ def main(argv: Optional[list[str]] = None) -> int:
     from mrnav_sim.launch.output_dir import OutputError, prepare_output_dir
 
     out = Path(args.out or _default_out(scenario.name))
-    made = not out.exists()
+    made = not os.path.exists(out)  # (os.path: a name too long is no traceback on Python 3.11)
+    new_folders = [q for q in (out, *out.parents) if not os.path.exists(q)]  # (removed again, empty, when refused)
     scenario_path = Path(args.scenario).resolve()
     if (section is not None or tasks is not None) and (out / "scenario.yaml").resolve() == scenario_path:
         flag = "--disturbances" if section is not None else "--tasks"
@@ -269,8 +261,12 @@ def main(argv: Optional[list[str]] = None) -> int:
               f"run writes its own scenario there; choose another --out", file=sys.stderr)
         return 2
     try:
-        prepare_output_dir(out, overwrite=args.overwrite, keep=_inputs(scenario, scenario_path, args))
+        prepare_output_dir(out, overwrite=args.overwrite, keep=_inputs(scenario, scenario_path, args),
+                           what="--out" if args.out else "the run folder")
     except OutputError as exc:
+        for q in new_folders:  # deepest first: no empty runs/ is left behind
+            if os.path.isdir(q) and not any(q.iterdir()):
+                q.rmdir()
         print(f"bringup: {exc}", file=sys.stderr)
         return 2
     from mrnav_sim.launch.mission import Mission

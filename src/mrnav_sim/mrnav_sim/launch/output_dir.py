@@ -5,7 +5,10 @@ Every command that writes results calls these first, so that a bad path ends wit
 """
 from __future__ import annotations
 
+from datetime import datetime
+import hashlib
 import os
+import re
 import shutil
 from pathlib import Path
 from typing import Optional
@@ -28,6 +31,32 @@ default), ``bag.unclosed/`` (the bag ``report --recover`` recovered from)."""
 
 class OutputError(Exception):
     """An output path that cannot be used (message for the user)."""
+
+
+RUN_NAME_MAX = 60
+"""Most characters of the scenario's name in a default run folder's name (``runs/<date>-<time>-<name>``): a longer
+name is cut, with a digest of the whole, so that the folder's name stays far within the 255 bytes a file name may
+have."""
+
+
+def default_run_folder(scenario_name: str, root: Path = Path("runs"), now: Optional[datetime] = None) -> Path:
+    """``runs/<date>-<time>-<scenario>``, with ``-2``, ``-3``... when two runs start in the same second.
+
+    In the folder's name every character of the scenario name but letters, digits, ``.``, ``_`` and ``-`` becomes
+    ``_`` (a space or a ``/`` in a scenario's name made an awkward or a nested folder); a name longer than
+    :data:`RUN_NAME_MAX` is cut to its first characters and 6 hex digits of its SHA-1 (two long names alike at the
+    start still make two names).
+    """
+    safe = re.sub(r"[^A-Za-z0-9._-]", "_", scenario_name).strip(".") or "scenario"
+    if len(safe) > RUN_NAME_MAX:
+        digest = hashlib.sha1(scenario_name.encode("utf-8", "surrogatepass")).hexdigest()[:6]
+        safe = f"{safe[:RUN_NAME_MAX - 7].rstrip('.')}-{digest}"
+    base = Path(root) / f"{(now or datetime.now()):%Y%m%d-%H%M%S}-{safe}"
+    out, n = base, 1
+    while os.path.exists(out):
+        n += 1
+        out = base.with_name(f"{base.name}-{n}")
+    return out
 
 
 def robot_csvs(folder: Path) -> list[Path]:
@@ -67,7 +96,7 @@ def clear_report(folder: Path) -> None:
 def writable_dir(folder: Path, what: str = "--out") -> Path:
     """Create ``folder`` (with parents) and make sure files can be written there (OutputError otherwise)."""
     folder = Path(folder)
-    if folder.exists() and not folder.is_dir():
+    if os.path.exists(folder) and not folder.is_dir():  # (os.path: a name too long is no traceback on Python 3.11)
         raise OutputError(f"{what} {folder} exists and is not a folder")
     try:
         folder.mkdir(parents=True, exist_ok=True)
