@@ -19,14 +19,17 @@ Two different things live here, on purpose side by side:
 from __future__ import annotations
 
 from dataclasses import dataclass
+import itertools
 import math
 from typing import Sequence
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from mrnav_sim.model.geometry import Circle, Obstacle, Polygon, wall_distance
 
 _TOL = 1e-9
+_PAIRS_AT_ONCE = 4_000_000  # (point or segment, polygon [, edge]) pairs a segment or point test takes at once
 _DISCS_KEPT = 4096  # discs whose polygon a model keeps for :meth:`SafeModel.with_discs` (about 2 kB each)
 
 
@@ -191,8 +194,12 @@ class SafeModel:
             owner = np.concatenate([np.full(len(p), i) for i, p in enumerate(polys)])
             keep = model.in_box(allv)
             # a vertex can be inside only the polygons whose bounding circle holds it: only those pairs
-            gap = _distances(allv, model._centres)
-            vi, pi = np.nonzero((gap <= model._radii[None] + 1e-6) & (owner[:, None] != np.arange(n_p)[None]))
+            # (the pairs from a k-d tree: a dense (V, P) array of 3000 circles took 2 GB)
+            near = cKDTree(allv).query_ball_point(model._centres, model._radii + 1e-6)
+            pi = np.repeat(np.arange(n_p), [len(v) for v in near])
+            vi = np.fromiter(itertools.chain.from_iterable(near), dtype=np.int64, count=len(pi))
+            other = owner[vi] != pi
+            vi, pi = vi[other], pi[other]
             n = model.normals[pi]
             depth = np.min(model.offsets[pi] - (allv[vi, 0, None] * n[..., 0] + allv[vi, 1, None] * n[..., 1]), axis=1)
             keep[vi[depth > _TOL]] = False
@@ -280,6 +287,9 @@ class SafeModel:
     def points_free(self, points: np.ndarray) -> np.ndarray:
         """True for points (M, 2) inside the box and not strictly inside any polygon."""
         p = np.atleast_2d(points)
+        rows = max(_PAIRS_AT_ONCE // max(self.normals.size // 2, 1), 1) if self.polygons else len(p)
+        if len(p) > rows:  # (M, P, E) a block of points at a time
+            return np.concatenate([self.points_free(p[s:s + rows]) for s in range(0, len(p), rows)])
         ok = self.in_box(p)
         if self.polygons:
             ok &= np.all(self.penetration(p) <= _TOL, axis=1)
@@ -296,6 +306,9 @@ class SafeModel:
         """
         a = np.atleast_2d(np.asarray(a, dtype=float))
         b = np.atleast_2d(np.asarray(b, dtype=float))
+        rows = max(_PAIRS_AT_ONCE // max(len(self._centres), 1), 1)
+        if len(a) > rows:  # (M, P) pairs a block of segments at a time: bounded memory with many obstacles
+            return np.concatenate([self.segments_free(a[s:s + rows], b[s:s + rows]) for s in range(0, len(a), rows)])
         ok = self.in_box(a) & self.in_box(b)
         if not self.polygons or not len(a):
             return ok
