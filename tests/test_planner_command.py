@@ -233,6 +233,40 @@ def test_an_output_that_is_an_input_is_refused(tmp_path, capsys):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["my.yaml", "params.yaml"]
 
 
+def test_an_output_on_the_scenarios_map_files_or_a_hard_link_to_an_input_is_refused(tmp_path, capsys):
+    """The map YAML and image a scenario reads are inputs too (``--out`` there replaced the map with plan JSON), and
+    a hard link to an input is that input (compared by device and inode, not by name)."""
+    import shutil
+
+    for name in ("lab.yaml", "lab.pgm"):
+        shutil.copy(CONFIG / "maps" / name, tmp_path / name)
+    scenario = tmp_path / "s.yaml"
+    scenario.write_text("name: m\nmap: lab.yaml\nrobots:\n  - {name: robot1, start: [0.5, 0.5], goal: [5.5, 3.5]}\n")
+    os.link(scenario, tmp_path / "link.json")
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    for out, what in (("lab.yaml", "the scenario's map file"), ("lab.pgm", "the scenario's map image file"),
+                      ("link.json", "the --scenario file")):
+        with pytest.raises(SystemExit) as exc:
+            main([str(scenario), "--out", str(tmp_path / out)])
+        err = capsys.readouterr().err
+        assert exc.value.code == 2 and f"--out {tmp_path / out} is {what}: it would be overwritten" in err, err
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
+
+
+def test_out_paths_that_are_not_file_names_are_refused(tmp_path, capsys, monkeypatch):
+    """``-`` wrote a file named '-' (not standard output), ``dir/`` a file named ``dir``, and an empty name was
+    called a directory."""
+    monkeypatch.chdir(tmp_path)
+    scenario = str(CONFIG / "swap_two_robots.yaml")
+    for out, said in (("-", "'-' is not standard output here; give a file name"),
+                      (str(tmp_path / "new") + "/", "ends with '/', a folder; give a file name"),
+                      ("", "is empty; give a file name")):
+        with pytest.raises(SystemExit) as exc:
+            main([scenario, "--out", out])
+        assert exc.value.code == 2 and said in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_the_command_prints_the_fleet_line_notes_and_files(tmp_path, capsys):
     """After the robots' lines: the planned makespan and sum of arrivals (the references' ends, as in the JSON) and
     the planning time, the fleet's notes and the files written."""

@@ -96,6 +96,17 @@ def planner_config(path: str | None, solo_workers: int | None = None) -> Planner
         raise ValueError(f"{path}: {exc}") from None
 
 
+def _map_inputs(scenario) -> tuple:
+    """The (what, path) of the map YAML and image the scenario reads (none without a map): an output there would
+    overwrite them."""
+    if scenario.map_file is None:
+        return ()
+    from mrnav_sim.model.occupancy_map import map_files
+
+    yaml_file, image = map_files(scenario.map_file)
+    return (("scenario's map", str(yaml_file)), ("scenario's map image", str(image)))
+
+
 def _written(path: str, write, whole: bool = True) -> bool:
     """``write(target)`` of the output ``path``: True when done; else False, the error said on stderr (a full disk,
     a folder gone). With ``whole`` the target is a temporary file renamed onto ``path`` when complete, so that no
@@ -147,7 +158,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         made = check_output_files((("--out", args.out, ()), ("--plot", args.plot, FIGURE_SUFFIXES),
                                    ("--fleet-plot", args.fleet_plot, FIGURE_SUFFIXES)),
-                                  inputs=(("--scenario", args.scenario), ("--params", args.params)))
+                                  inputs=(("--scenario", args.scenario), ("--params", args.params),
+                                          *_map_inputs(scenario)))
     except OutputError as exc:
         parser.error(str(exc))
     try:

@@ -147,6 +147,12 @@ def output_file_problem(path, suffixes: tuple = ()) -> Optional[str]:
     no problem: the commands create them (:func:`check_output_file`)."""
     if path is None:
         return None
+    if str(path) == "":
+        return "is empty; give a file name"
+    if str(path) == "-":  # (written as a file named '-', not to standard output)
+        return "'-' is not standard output here; give a file name"
+    if str(path).endswith(("/", os.sep)):  # (Path drops the slash: a file of the folder's name was written)
+        return "ends with '/', a folder; give a file name"
     p = Path(path)
     if p.is_dir():
         return "is a directory; give a file name"
@@ -157,6 +163,15 @@ def output_file_problem(path, suffixes: tuple = ()) -> Optional[str]:
         kind = "figure format" if set(suffixes) <= set(FIGURE_SUFFIXES) else "file format"
         return f"unknown {kind} {p.suffix or '(none)'!r}; use one of {', '.join(suffixes)}"
     return None
+
+
+def _file_id(path) -> tuple:
+    """(device, inode) of the existing file ``path``, () when there is none."""
+    try:
+        st = os.stat(path)
+    except (OSError, ValueError):
+        return ()
+    return (st.st_dev, st.st_ino)
 
 
 def check_output_files(outputs, inputs=()) -> list:
@@ -181,9 +196,11 @@ def check_output_files(outputs, inputs=()) -> list:
     """
     outputs = [(flag, path, suffixes) for flag, path, suffixes in outputs if path is not None]
     read = {os.path.realpath(path): flag for flag, path in inputs if path is not None}
+    same = {_file_id(path): flag for flag, path in inputs if path is not None and _file_id(path)}  # hard links too
     for flag, path, _ in outputs:
-        if os.path.realpath(path) in read:
-            raise OutputError(f"{flag} {path} is the {read[os.path.realpath(path)]} file: it would be overwritten")
+        what = read.get(os.path.realpath(path)) or same.get(_file_id(path))
+        if what:
+            raise OutputError(f"{flag} {path} is the {what} file: it would be overwritten")
     for flag, path, suffixes in outputs:
         problem = output_file_problem(path, suffixes)
         if problem:
