@@ -52,10 +52,12 @@ def planner_config(path: str | None, solo_workers: int | None = None) -> Planner
 
     import yaml
 
+    from mrnav_sim.model.yaml_file import load_yaml
+
     values: dict = {}
     if path is not None:
-        try:
-            doc = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
+        try:  # (as the scenario: a key given twice refused, YAML 1.2 numbers)
+            doc = load_yaml(Path(path).read_text(encoding="utf-8"))
         except OSError as exc:
             raise ValueError(f"cannot read {path}: {exc.strerror or exc}") from None
         except yaml.YAMLError as exc:
