@@ -165,15 +165,14 @@ class _Stop:
 
 def _with_disturbances(scenario, section, out: Path):
     """The scenario with the ``disturbances`` ``section`` (of ``--disturbances FILE``), written to ``out/scenario.yaml``."""
-    import yaml
-
     from mrnav_sim.model.scenario import load_scenario, with_map_in
+    from mrnav_sim.model.yaml_file import dump_yaml
 
     out.mkdir(parents=True, exist_ok=True)
     doc = with_map_in(scenario, out)  # its map copied beside it: the copy in out/ needs nothing from outside
     doc["disturbances"] = section.as_dict()
     merged = (out / "scenario.yaml").resolve()
-    merged.write_text(yaml.safe_dump(doc, sort_keys=False), encoding="utf-8")
+    merged.write_text(dump_yaml(doc, sort_keys=False), encoding="utf-8")
     return load_scenario(merged), merged
 
 
@@ -189,24 +188,22 @@ def _inputs(scenario, scenario_path: Path, args) -> list[Path]:
 def _record_scenario(scenario, out: Path) -> None:
     """Write the scenario run to ``out/scenario.yaml`` (its map, if any, copied beside it), so that a run folder,
     with or without its bag, says what was run."""
-    import yaml
-
     from mrnav_sim.model.scenario import with_map_in
+    from mrnav_sim.model.yaml_file import dump_yaml
 
     doc = with_map_in(scenario, out)
-    (out / "scenario.yaml").write_text(yaml.safe_dump(doc, sort_keys=False), encoding="utf-8")
+    (out / "scenario.yaml").write_text(dump_yaml(doc, sort_keys=False), encoding="utf-8")
 
 
 def _with_tasks(scenario, out: Path):
     """(The parked scenario of a ``--tasks`` run, written to ``out/scenario.yaml``, its path)."""
-    import yaml
-
     from mrnav_sim.launch.task_list import parked_scenario
     from mrnav_sim.model.scenario import load_scenario
+    from mrnav_sim.model.yaml_file import dump_yaml
 
     out.mkdir(parents=True, exist_ok=True)
     parked = (out / "scenario.yaml").resolve()
-    parked.write_text(yaml.safe_dump(parked_scenario(scenario, out), sort_keys=False), encoding="utf-8")
+    parked.write_text(dump_yaml(parked_scenario(scenario, out), sort_keys=False), encoding="utf-8")
     return load_scenario(parked), parked
 
 

@@ -30,6 +30,7 @@ from mrnav_sim.launch.progress_line import RobotProgress, progress_line, shown_s
 from mrnav_sim.ros.node_main import make_executor
 from mrnav_sim.launch.processes import NodeSpec, ProcessGroup
 from mrnav_sim.model.scenario import Scenario
+from mrnav_sim.model.yaml_file import dump_yaml
 from mrnav_sim.sim.disturbances import active_keys
 
 GOAL_REACHED = 4
@@ -837,11 +838,9 @@ class Mission:
         except OSError:
             scenario_text = ""
         if self.scenario.map_file is not None:  # the map written out: the bag reads back without the map files
-            import yaml
-
             from mrnav_sim.model.scenario import self_contained
 
-            scenario_text = yaml.safe_dump(self_contained(self.scenario), sort_keys=False)
+            scenario_text = dump_yaml(self_contained(self.scenario), sort_keys=False)
         # What the recorder received and has not yet taken (it lags the graph with many robots), then the check
         # that every recorded odometry sample has its controller's answers.
         if not self.recorder_thread.settle(BAG_QUIET_S, BAG_SETTLE_S):

@@ -44,6 +44,7 @@ from mrnav_sim.launch.task_list import last_reached
 from mrnav_sim.ros.ros_conversions import path_arrays, time_seconds
 from mrnav_sim.launch.run_log import RobotLog, stitch_reference
 from mrnav_sim.model.scenario import Scenario, parse_scenario
+from mrnav_sim.model.yaml_file import load_yaml
 
 RUN_FORMAT = 1
 HOMING, GOAL_REACHED = 3, 4  # mrnav_msgs/ControllerStatus states
@@ -157,7 +158,7 @@ def read_run(path: Path) -> BagRun:
             raise BagRunError(f"{bag}: not a bag of an mrnav run (no mrnav.run / mrnav.scenario custom data)")
         run = json.loads(custom["mrnav.run"])
         plan_report = json.loads(custom.get("mrnav.plan_report") or "{}")
-        scenario = parse_scenario(yaml.safe_load(custom["mrnav.scenario"]), f"{bag} (mrnav.scenario)")
+        scenario = parse_scenario(load_yaml(custom["mrnav.scenario"]), f"{bag} (mrnav.scenario)")  # (as written)
         return _rebuild(reader, scenario, plan_report, run)
     finally:
         reader.close()
