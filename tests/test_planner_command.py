@@ -380,3 +380,19 @@ def test_a_figure_alone_needs_no_out_and_nothing_to_write_is_refused(tmp_path, c
     with pytest.raises(SystemExit) as exc:
         main([str(CONFIG / "swap_two_robots.yaml")])
     assert exc.value.code == 2 and "nothing to write: give --out FILE.json" in capsys.readouterr().err
+
+
+def test_a_start_within_the_planners_margin_says_so(tmp_path, capsys):
+    """The scenario's check keeps radius + clearance from the walls; the planner 2 mm more (``margin``). A start
+    between the two passed the check and then exited 3 as 'enclosed: no free quarter-orbit cell near it'."""
+    doc = yaml.safe_load((CONFIG / "swap_two_robots.yaml").read_text())
+    reach = doc["robot"]["radius"] + doc["clearance"]
+    y = doc["robots"][0]["start"][1]
+    doc["robots"] = [{"name": "robot1", "start": [doc["workspace"]["xmin"] + reach + 0.001, y],
+                      "goal": doc["robots"][0]["goal"]}]
+    scenario = tmp_path / "s.yaml"
+    scenario.write_text(yaml.safe_dump(doc))
+    assert main([str(scenario), "--out", str(tmp_path / "o.json")]) == 3
+    err = capsys.readouterr().err
+    assert "the start (" in err and "lies within the planner's safety distance of an obstacle or wall" in err, err
+    assert "enclosed" not in err

@@ -259,6 +259,11 @@ def search(model: SafeModel, start: np.ndarray, goal: np.ndarray, radius_step: f
     """
     start = np.asarray(start, dtype=float)
     goal = np.asarray(goal, dtype=float)
+    for what, point in (("start", start), ("goal", goal)):  # (the scenario's check leaves out the planner's margin)
+        if not model.points_free(point[None])[0]:
+            raise NoPathError(f"the {what} ({point[0]:.4f}, {point[1]:.4f}) m lies within the planner's safety "
+                              f"distance of an obstacle or wall (radius + clearance + its margin, planner parameter "
+                              f"'margin', 2 mm by default): move it a few millimetres further away")
     if not straight_blocked and model.segments_free(start[None], goal[None])[0]:
         return QOResult(np.array([start, goal]), radius_step, 0)
     steps = []
