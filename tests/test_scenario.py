@@ -367,6 +367,7 @@ def test_missing_file(tmp_path):
     assert file_problems(path) == ["file not found"]
     with pytest.raises(ScenarioError, match=r"invalid scenario .*nope\.yaml:\n  - file not found"):
         load_scenario(path)
+    assert file_problems("") == ["is an empty path; give a file name"]  # (was: 'is a directory, not a file')
 
 
 def test_valid_file_round_trips_through_yaml(tmp_path):
@@ -431,6 +432,16 @@ def test_bow_tie_polygon_is_reported_as_crossing_edges():
     doc["obstacles"] = [{"type": "polygon", "vertices": [[4.0, 4.0], [6.0, 6.0], [6.0, 4.0], [4.0, 6.0]]}]
     assert problems_of(doc) == ["obstacles[0]: polygon edges cross each other (vertices must trace a simple "
                                 "polygon)"]
+
+
+def test_a_closed_ring_or_a_repeated_vertex_is_named_as_such():
+    """GeoJSON and shapely close a polygon's ring by repeating its first vertex; that read as 'edges cross'."""
+    doc = valid_doc()
+    doc["obstacles"] = [{"type": "polygon", "vertices": [[4.0, 4.0], [6.0, 4.0], [5.0, 6.0], [4.0, 4.0]]}]
+    assert problems_of(doc) == ["obstacles[0].vertices[3]: repeats vertices[0] [4.0, 4.0]; give each vertex once "
+                                "(the ring closes by itself: leave the last one out)"]
+    doc["obstacles"] = [{"type": "polygon", "vertices": [[4.0, 4.0], [6.0, 4.0], [6.0, 4.0], [5.0, 6.0]]}]
+    assert problems_of(doc) == ["obstacles[0].vertices[2]: repeats vertices[1] [6.0, 4.0]; give each vertex once"]
 
 
 def test_lengths_in_centimetres_are_hinted():

@@ -270,6 +270,13 @@ def _parse_obstacle(chk: _Checker, item: Any, where: str) -> Optional[Obstacle]:
     verts = [chk.point(v, f"{where}.vertices[{i}]") for i, v in enumerate(verts_raw)]
     if any(v is None for v in verts):
         return None
+    seen_at: dict = {}
+    for i, v in enumerate(verts):  # (a closed ring, as GeoJSON and shapely write one, repeats its first vertex)
+        j = seen_at.setdefault((float(v[0]), float(v[1])), i)
+        if j != i:
+            ring = " (the ring closes by itself: leave the last one out)" if j == 0 and i == len(verts) - 1 else ""
+            chk.add(f"{where}.vertices[{i}]: repeats vertices[{j}] {list(v)}; give each vertex once{ring}")
+            return None
     poly = Polygon(vertices=tuple((v[0], v[1]) for v in verts))
     if _self_intersecting(poly):
         chk.add(f"{where}: polygon edges cross each other (vertices must trace a simple polygon)")

@@ -7,6 +7,8 @@ from typing import Optional
 
 def read_text(path: Path) -> tuple[Optional[str], Optional[str]]:
     """``(text, None)`` for a readable UTF-8 file, ``(None, problem)`` otherwise (missing, unreadable, binary)."""
+    if str(path) in ("", "."):  # (Path('') is '.', the current folder: said as what it is)
+        return None, "is an empty path; give a file name"
     try:
         return Path(path).read_text(encoding="utf-8"), None
     except FileNotFoundError:
