@@ -367,7 +367,8 @@ def test_missing_file(tmp_path):
     assert file_problems(path) == ["file not found"]
     with pytest.raises(ScenarioError, match=r"invalid scenario .*nope\.yaml:\n  - file not found"):
         load_scenario(path)
-    assert file_problems("") == ["is an empty path; give a file name"]  # (was: 'is a directory, not a file')
+    with pytest.raises(ScenarioError, match=r"  - is an empty path; give a file name"):  # (was: 'a directory')
+        load_scenario("")
 
 
 def test_valid_file_round_trips_through_yaml(tmp_path):
