@@ -168,7 +168,8 @@ def test_params_file_sets_planner_parameters_and_bad_ones_exit_2(tmp_path, capsy
                           ("turn_threshold: 30\n", "degrees given for radians?"),
                           ("step_aside: maybe\n", "parameter 'step_aside' must be true or false, got 'maybe'"),
                           ('step_aside: "false"\n', "parameter 'step_aside' must be true or false, got 'false'"),
-                          ("ramp_time: 1.0\nramp_time: 2.0\n", "key 'ramp_time' given twice (lines 1 and 2)")):
+                          ("ramp_time: 1.0\nramp_time: 2.0\n", "key 'ramp_time' given twice (lines 1 and 2)"),
+                          ("polynomial_degree: 500\n", "'polynomial_degree' must be at most 30, got 500")):
         bad = tmp_path / "bad.yaml"
         bad.write_text(text)
         with pytest.raises(SystemExit) as exc:

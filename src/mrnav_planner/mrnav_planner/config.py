@@ -12,6 +12,9 @@ import math
 from mrnav_sim.model.config_schema import check_choices, param
 
 
+MAX_POLYNOMIAL_DEGREE = 30  # a polynomial_degree above it is refused (degree 60: numpy's RankWarning)
+
+
 @dataclass(frozen=True)
 class PlannerConfig:
     """QOPSO planner parameters. Lengths in metres, times in seconds."""
@@ -181,6 +184,9 @@ class PlannerConfig:
                 raise ValueError(f"parameter {name!r} must be an integer >= {low}, got {value!r}")
         if self.qo_refinements < 0 or self.pso_patience < 1:
             raise ValueError("qo_refinements must be >= 0 and pso_patience >= 1")
+        if self.polynomial_degree > MAX_POLYNOMIAL_DEGREE:  # (numpy's fit turns ill-conditioned and warns)
+            raise ValueError(f"parameter 'polynomial_degree' must be at most {MAX_POLYNOMIAL_DEGREE}, got "
+                             f"{self.polynomial_degree} (a fit of a higher degree is ill-conditioned)")
         if self.polygon_sides < 8:
             raise ValueError(f"polygon_sides must be >= 8, got {self.polygon_sides}")
 

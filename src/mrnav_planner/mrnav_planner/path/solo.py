@@ -228,7 +228,8 @@ def solo_paths(scn: Scenario, cfg: PlannerConfig, model: SafeModel, seeds: list,
     coordination's detour legs read them. Progress lines (about one a second) come from this process.
     """
     n = len(scn.robots)
-    workers = parallel.worker_count(cfg.solo_workers) if n >= cfg.solo_workers_from else 1
+    # (a pool of n at most: the progress line says how many work)
+    workers = min(parallel.worker_count(cfg.solo_workers), n) if n >= cfg.solo_workers_from else 1
     if workers > 1:
         quarter_orbits.prepare_layout(model, cfg.qo_radius_step)  # once, before the workers fork
     last = time.monotonic()
