@@ -370,6 +370,11 @@ def test_the_shipped_scene_without_a_solution_exits_3_and_draws_where(tmp_path, 
     assert "robot1" in said.err and "robot2" in said.err and "too narrow to pass" in said.err, said.err
     assert not out.exists() and plot.read_bytes()[:4] == b"\x89PNG" and b"<svg" in fleet.read_bytes()[:400]
     assert f"wrote {plot}, {fleet} (where the plan failed)" in said.out
+    assert "earlier file" not in said.err
+    out.write_text("an earlier plan")  # (a script reading it after exit 3 would take it for this one: said so)
+    assert main(argv) == 3
+    assert f"note: {out} is an earlier file, left as it was: no plan was written" in capsys.readouterr().err
+    assert out.read_text() == "an earlier plan"
 
 
 def test_a_figure_alone_needs_no_out_and_nothing_to_write_is_refused(tmp_path, capsys):

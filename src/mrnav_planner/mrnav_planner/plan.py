@@ -178,6 +178,8 @@ def main(argv: list[str] | None = None) -> int:
             if drawn:
                 print(f"wrote {', '.join(drawn)} (where the plan failed)")
         remove_new_folders(made)  # no plan written: no empty folder left behind either
+        if args.out is not None and Path(args.out).exists():  # (a script reading it would take it for this plan)
+            print(f"note: {args.out} is an earlier file, left as it was: no plan was written", file=sys.stderr)
         return EXIT_NO_PATH
     if args.out is not None and not _written(args.out, lambda tmp: write_plan(result, tmp), whole=False):
         return EXIT_INVALID
