@@ -31,7 +31,7 @@ import numpy as np
 
 from mrnav_planner.fleet.coordination import Coordinator, Placed, clear_of
 from mrnav_planner.fleet.neighbourhood import fleet_cost
-from mrnav_planner.fleet.velocity_tuning import Tuned
+from mrnav_planner.fleet.velocity_tuning import SweepTooLarge, Tuned
 
 GAIN = 1e-6
 """[m/s] a motion arriving as early is kept only when it changes speed by at least this much less in all."""
@@ -69,7 +69,11 @@ def steadier(coord: Coordinator, i: int, placed: Placed, others: Sequence[np.nda
         return None
     dt = coord.cfg.dt
     arrival = len(placed.xy) - 1
-    res = coord._tune(placed.option, list(others), arrival, give_up=True, hold=max(int(window), 0), cruise_top=True)
+    try:
+        res = coord._tune(placed.option, list(others), arrival, give_up=True, hold=max(int(window), 0),
+                          cruise_top=True)
+    except SweepTooLarge:  # (too large for memory: the motion in hand is kept)
+        return None
     if not isinstance(res, Tuned):
         return None  # (its motion keeps the exact distance, not always the tuning's margin as well)
     turns_of = getattr(coord, "turns_of", None)

@@ -125,9 +125,18 @@ class SweepTooLarge(RuntimeError):
     """A sweep's states outgrew :data:`MAX_SWEEP_BYTES`; the message says its figures and what to change."""
 
 
+MAX_SPEED_LEVELS = 1000  # more speed levels than this are refused (SweepTooLarge): the sweep's code has a line each
+
+
 def levels_for(speed: float, dt: float, max_acceleration: float) -> int:
-    """Speed levels ``m`` so that one level change per sample stays within ``max_acceleration`` [m/s^2]."""
-    return max(1, int(math.ceil(speed / (max_acceleration * dt) - 1e-9)))
+    """Speed levels ``m`` so that one level change per sample stays within ``max_acceleration`` [m/s^2]; raises
+    :class:`SweepTooLarge` for more than :data:`MAX_SPEED_LEVELS`."""
+    m = max(1, int(math.ceil(speed / (max_acceleration * dt) - 1e-9)))
+    if m > MAX_SPEED_LEVELS:
+        raise SweepTooLarge(f"the fleet coordination's velocity tuning would need {m} speed levels (speed {speed:g} m/s "
+                            f"/ (max_acceleration {max_acceleration:g} m/s^2 x sample time {dt:g} s)), more than "
+                            f"{MAX_SPEED_LEVELS}: plan with a larger max_acceleration or a coarser sample_time")
+    return m
 
 
 class Conflicts:

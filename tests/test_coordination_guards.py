@@ -1,4 +1,5 @@
-"""``coordination_time_limit`` bounds a fleet's whole coordination, not each run of the coordinator alone.
+"""The fleet coordination's guards: ``coordination_time_limit`` bounds the whole coordination, not each run of the
+coordinator alone; a velocity tuning too large for memory ends the plan in words.
 
 A 200-robot room ran 400 s past the documented 120 s: every run of the coordinator measured its own time from its
 own start, and the attempts, priority orders, searches and phases after one another each stayed under the limit.
@@ -105,3 +106,12 @@ def test_a_velocity_tuning_too_large_for_memory_ends_the_plan_with_its_figures(m
                                                r"\d+ stations .* coarser sample_time"):
         plan(load_scenario(SWAP))
     assert tried == []
+
+
+def test_too_many_speed_levels_are_refused_in_words():
+    """``max_acceleration: 1e-6`` asked for 1 500 000 speed levels (numpy: 'Unable to allocate 3.73 GiB')."""
+    from mrnav_planner.errors import PlanningTooLarge
+
+    with pytest.raises(PlanningTooLarge, match=r"would need 1500000 speed levels \(speed 0.15 m/s / \(max_acceleration "
+                                               r"1e-06 m/s\^2 x sample time 0.1 s\)\), more than 1000"):
+        plan(load_scenario(SWAP), config=PlannerConfig(max_acceleration=1e-6))
