@@ -103,7 +103,7 @@ def test_a_velocity_tuning_too_large_for_memory_ends_the_plan_with_its_figures(m
     monkeypatch.setattr(phases, "in_two_phases", lambda *args: tried.append(args) or (None, "not made"))
     with pytest.raises(PlanningTooLarge, match=r"robot robot\d: the fleet coordination's velocity tuning outgrew "
                                                r"9.31e-07 GiB after \d+ of up to \d+ samples \(\d+ speed levels, "
-                                               r"\d+ stations .* coarser sample_time"):
+                                               r"\d+ stations .* apart along [\d.]+ m\); plan with a larger max_acceleration"):
         plan(load_scenario(SWAP))
     assert tried == []
 

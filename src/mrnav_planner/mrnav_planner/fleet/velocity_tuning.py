@@ -74,6 +74,7 @@ class Stations:
     def __init__(self, curve: Curve, speed: float, dt: float, levels: int, cap: Optional[tuple] = None,
                  cap_length: Optional[float] = None, cruise_top: bool = False):
         self.levels = int(levels)
+        self.speed, self.dt = float(speed), float(dt)  # [m/s], [s] (what the stations were cut for)
         ds = speed * dt / self.levels
         n = max(int(math.ceil(curve.length / ds - 1e-9)), 1) + 1
         self.ds = curve.length / (n - 1) if curve.length > 0 else ds
@@ -418,11 +419,7 @@ def tune(stations: Stations, others: "Traffic | Sequence[np.ndarray]", distance:
         history.append(reach)
         stored += (m + 1) * (36 + (top + 1) // 7) + 64  # (a CPython int: 28 bytes and 4 per 30 bits; the list)
         if stored > MAX_SWEEP_BYTES:
-            raise SweepTooLarge(
-                f"the fleet coordination's velocity tuning outgrew {MAX_SWEEP_BYTES / 2 ** 30:.3g} GiB after "
-                f"{k - k0} of up to {horizon} samples ({m} speed levels, {n} stations {1000 * stations.ds:.3g} mm "
-                f"apart along {(n - 1) * stations.ds:.1f} m); its memory grows as 1/T^3 with the sample time T: plan "
-                f"at a coarser sample_time (the paper's 0.1 s) or with a larger max_acceleration (fewer speed levels)")
+            raise SweepTooLarge(_too_large(stations, m, n, k - k0, horizon))
         if top > best_i:
             best_i, best_k = top, k
         if top == n - 1 and k > goal_last and (reach[0] | reach[1]) & goal_bit:
@@ -444,6 +441,21 @@ def tune(stations: Stations, others: "Traffic | Sequence[np.ndarray]", distance:
         else:
             blocker = parked[0][2]
     return Blocked(tuple(stations.xy[p0 + best_i]), blocker, best_k)
+
+
+def _too_large(stations: Stations, m: int, n: int, swept: int, horizon: int) -> str:
+    """What :class:`SweepTooLarge` says: the sweep's figures and what would make it smaller (its states grow as
+    (length x levels / (speed x T))^2: with the square of the path's length and of the speed levels, and as 1/T^2 and
+    more with the sample time T)."""
+    length, dt = (n - 1) * stations.ds, stations.dt
+    ways = ["a larger max_acceleration (fewer speed levels: the memory falls with their square)"]
+    if dt < 0.1 - 1e-9:
+        ways.append(f"a coarser sample_time than {dt:g} s (the paper's is 0.1 s)")
+    if length > 100.0:
+        ways.append("intermediate goals (a task list: the memory grows with the square of the path's length)")
+    return (f"the fleet coordination's velocity tuning outgrew {MAX_SWEEP_BYTES / 2 ** 30:.3g} GiB after {swept} of up "
+            f"to {horizon} samples ({m} speed levels, {n} stations {1000 * stations.ds:.3g} mm apart along {length:.1f} "
+            f"m); plan with " + ", or ".join(ways))
 
 
 def _bits(idx: np.ndarray, n: int) -> int:
