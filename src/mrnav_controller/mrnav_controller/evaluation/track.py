@@ -73,7 +73,8 @@ def reference_speed_problem(xy: np.ndarray, dt: float, params: RobotParams,
     if len(xy) < 2:
         return None
     limit = params.max_wheel_speed
-    centre = np.hypot(*np.diff(xy, axis=0).T) / dt
+    with np.errstate(over="ignore", invalid="ignore"):  # (a 1e308 coordinate: inf, refused below in words)
+        centre = np.hypot(*np.diff(xy, axis=0).T) / dt
     k = int(np.argmax(centre))
     if centre[k] > limit + 1e-9:
         return "error", (f"the reference moves {centre[k] * dt:.3f} m in one step at t = {k * dt:.2f} s, "
