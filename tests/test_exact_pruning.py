@@ -7,6 +7,7 @@ computation on seeded random inputs, so a pruning that drops a pair that matters
 from __future__ import annotations
 
 import copy
+import re
 
 import numpy as np
 import pytest
@@ -57,7 +58,7 @@ def test_cached_goal_trees_give_the_paths_of_a_fresh_search_and_they_are_free(se
         try:
             cached = quarter_orbits.search(model, start, goal, 0.1)
         except quarter_orbits.NoPathError as exc:
-            with pytest.raises(quarter_orbits.NoPathError, match=str(exc)[:30]):
+            with pytest.raises(quarter_orbits.NoPathError, match=re.escape(str(exc))):  # (the same words)
                 quarter_orbits.search(_model(scn), start, goal, 0.1)
             continue
         fresh = quarter_orbits.search(_model(scn), start, goal, 0.1)  # a new model: no cached tree
