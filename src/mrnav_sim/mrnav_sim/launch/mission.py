@@ -51,6 +51,7 @@ BAG_SETTLE_S = 60.0  # [s] longest wait, before the bag is closed, for the recor
 OBSERVERS_WAIT = 5.0  # [s] longest wait, in a split graph, for the other launchers to subscribe the step records
 OBSERVERS_READY_WAIT = 30.0  # [s] longest wait, in a split graph, for the other launchers to say they have every plan
 FOREIGN_WATCH_S = 1.0  # [s] shortest look for another graph's publishers on the domain before simulated time starts
+FAULT_WATCH_S = 6.0  # [s] after a controller was seen in FAULT before the start: look this long for a foreign publisher
 SPLIT_ALONE_HINT_S = 10.0  # [s] a split run's launcher that sees nothing of the other launchers' parts this long says so
 PLAN_RESUBSCRIBE_S = 2.0  # [s] a launcher whose controllers are ready but that lacks plans this long subscribes them anew
 
@@ -413,10 +414,13 @@ class Mission:
                 continue  # another graph's messages may have caused it: refused at the next check
             if faults:
                 fault_since = fault_since or time.monotonic()
-                if time.monotonic() - fault_since < FOREIGN_WATCH_S:
-                    # A controller can get another graph's message (a latched plan) before this launcher has
-                    # discovered its publisher: a fault so caused is refused (exit 2) once that is seen.
-                    continue
+            if fault_since is not None and time.monotonic() - fault_since < FAULT_WATCH_S:
+                # A controller can get another graph's message (a latched plan) before this launcher has discovered
+                # its publisher (over 1.8 s once, on a loaded machine), and recover when this run's plan replaces
+                # it: a fault, even one since cleared, holds the start until that publisher is seen (refused,
+                # exit 2) or FAULT_WATCH_S has passed (a fault of this run's own: reported, exit 1).
+                continue
+            if faults:
                 self._say(f"mrnav: controller fault: {'; '.join(self.failures[n] for n in faults)}")
                 return False
             if split and not self.runs_sim and len(ready) == len(names) and len(planned) < len(names):
