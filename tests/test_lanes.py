@@ -134,3 +134,28 @@ def test_swaps_through_a_doorway_that_no_priority_order_places_are_placed_keepin
         return max(ends), sum(ends)
 
     assert cost(kept)[0] < cost(phases)[0] and cost(kept)[1] < cost(phases)[1], (cost(kept), cost(phases))
+
+
+def test_a_lane_round_tight_turns_has_no_leg_the_walls_were_not_asked_about():
+    """A 100 m map's path (``random_scenario(5, 100.0, 10, 40)``'s robot2) that turns tightly round obstacle corners:
+    shifted via points where the lane would turn sharply go back onto the path, and every leg that is not the path's
+    own (between two of its samples) is free. (Before, they were dropped one after another: a 21 m leg through the
+    obstacles, from near the start to 35 m along, and no reference could be built along it.)"""
+    from mrnav_planner.path.solo import plan_single
+    from mrnav_planner.randmaps import random_scenario
+
+    scn = random_scenario(5, 100.0, 10, 40)
+    cfg = PlannerConfig()
+    model = SafeModel.build(scn.workspace.bounds, scn.obstacles, scn.safety_radius + cfg.margin, cfg.polygon_sides)
+    xy = plan_single(scn, cfg, scn.robots[1], model, scn.obstacles, np.random.default_rng(0)).timed.xy
+    need = 2 * scn.robot.radius + scn.clearance
+    own = {tuple(p) for p in xy}
+    for offset in (need + 0.05, -(need + 0.05), 0.5 * (need + 0.05), -0.5 * (need + 0.05)):
+        lane = clipped_lane(xy, offset, need, model.points_free, model.segments_free)
+        assert lane is not None
+        chain = np.vstack([xy[:1], lane, xy[-1:]])
+        assert np.hypot(*np.diff(chain, axis=0).T).max() < 4 * 0.25, "a leg skips a stretch of the path"
+        theirs = np.array([not (tuple(a) in own and tuple(b) in own) for a, b in zip(chain[:-1], chain[1:])])
+        assert theirs.sum() > 10 and model.segments_free(chain[:-1][theirs], chain[1:][theirs]).all()
+        shifted = np.array([tuple(p) not in own for p in chain[1:-1]])
+        assert _turns(chain)[shifted].max() <= np.pi / 6 + 1e-6  # (the path's own samples may turn more)

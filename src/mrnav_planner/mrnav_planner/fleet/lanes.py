@@ -32,9 +32,12 @@ def clipped_lane(xy: np.ndarray, offset: float, taper: float, points_free: Calla
     (``rounds`` times at most; ``points_free(P (n, 2)) -> (n,) bool``, ``segments_free(A, B) -> (n,) bool``: a
     robot's safe model's). A via point shifted less than 5 % of the offset stays on the path, and there the lane is
     the path ``xy`` (K, 2) [m] itself, sample for sample: a path that hugs a wall's corner keeps right along the rest
-    of it. A shifted via point where the lane would turn by more than 60 degrees (shifted into a tight turn of the
-    path) is left out. Via points (M, 2) [m] (the start and goal not among them), or None when the path is too short or no via
-    point is shifted at all. A negative ``offset`` keeps left."""
+    of it. A shifted via point where the lane would turn by more than ``max_turn`` [rad] (shifted into a tight turn
+    of the path) is put back on the path, and more of its neighbours each round, the shifts beside them evened out again
+    (their legs checked again), until the lane turns by no more than that at a shifted via point (``rounds`` times
+    at most). Via points (M, 2) [m] (the
+    start and goal not among them), or None when the path is too short or no via point is shifted at all. A negative
+    ``offset`` keeps left."""
     got = _along(xy, taper, spacing)
     if got is None:
         return None
@@ -48,7 +51,28 @@ def clipped_lane(xy: np.ndarray, offset: float, taper: float, points_free: Calla
         mid = 0.5 * (lo + hi)
         ok = points_free(ends + mid[:, None] * normal)
         lo, hi = np.where(ok, mid, lo), np.where(ok, hi, mid)
-    part = lo
+    on_path = np.zeros(len(lo), dtype=bool)  # via points put back on the path (sharp turns)
+    for k in range(rounds):
+        part = _evened(np.where(on_path, 0.0, lo), ends, normal, ramp, rounds, points_free, segments_free)
+        if part is None or not np.any(part > 0.0):
+            return None
+        pts, shifted, source = _lane_points(ends + part[:, None] * normal, part, at, s, dense)
+        sharp = source[_sharp_turns(pts, max_turn) & shifted]
+        if not len(sharp):
+            return pts[1:-1]
+        # back on the path, with k more via points either side each round (the ramp evens out the shifts beside
+        # them: a tight turn is left a little wider each time)
+        near = (sharp[:, None] + np.arange(-k, k + 1)[None, :]).ravel()
+        on_path[np.clip(near, 0, len(part) - 1)] = True
+    return None
+
+
+def _evened(part: np.ndarray, ends: np.ndarray, normal: np.ndarray, ramp: float, rounds: int, points_free: Callable,
+            segments_free: Callable):
+    """The shifts ``part`` (fractions (N,) of the offset ``normal`` (N, 2) [m] at the via points ``ends`` (N, 2) [m],
+    the path's start and goal first and last) evened out and halved where a point or leg is not free (see
+    :func:`clipped_lane`); None when ``rounds`` halvings do not free it."""
+    part = part.copy()
     part[0] = part[-1] = 0.0
     for _ in range(rounds):
         for _ in range(len(part)):  # the ramp: at most ``ramp`` more than a neighbour
@@ -72,34 +96,45 @@ def clipped_lane(xy: np.ndarray, offset: float, taper: float, points_free: Calla
         worse[1:] |= blocked
         worse &= moved
         if not worse.any():
-            break
+            return part
         part = np.where(worse, 0.5 * part, part)
-    else:
-        return None
-    if not np.any(part > 0.0):
-        return None
-    pts, shifted = [], []
-    for j in range(1, len(chain) - 1):  # a via point left on the path: the path's samples since the last one
+    return None
+
+
+def _lane_points(chain: np.ndarray, part: np.ndarray, at: np.ndarray, s: np.ndarray, dense: np.ndarray) -> tuple:
+    """The lane through the via points ``chain`` (N, 2) [m] shifted by ``part`` (N,) (0: on the path): the points
+    (P, 2) [m] from the path's start to its goal, where a via point left on the path brings the path's samples
+    ``dense`` (K, 2) [m] (arc lengths ``s`` (K,) [m]) since the last via point (the via points' arc lengths ``at``
+    (N - 2,) [m]); whether each is a shifted via point (P,) bool, and its index into ``chain`` (P,) int (-1 for the
+    path's samples)."""
+    pts, shifted, source = [dense[:1]], [False], [-1]
+    for j in range(1, len(chain) - 1):
         if part[j] > 0.0:
             pts.append(chain[j][None])
-            shifted.append([True])
+            shifted.append(True)
+            source.append(j)
         elif part[j - 1] > 0.0:  # from a shifted via point back onto the path: a whole leg to it
             pts.append(chain[j][None])
-            shifted.append([False])
-        else:
+            shifted.append(False)
+            source.append(-1)
+        else:  # a via point left on the path: the path's samples since the last one
             got = dense[(s > (at[j - 2] if j >= 2 else 0.0)) & (s <= at[j - 1])]
             pts.append(got)
-            shifted.append([False] * len(got))
-    pts, shifted = np.vstack([dense[:1], *pts, dense[-1:]]), np.concatenate([[False], *shifted, [False]]).astype(bool)
-    while True:  # shifted via points where the lane turns by more than 60 degrees (into a tight turn): left out
-        d = np.diff(pts, axis=0)
-        n = np.maximum(np.hypot(*d.T), 1e-12)
-        cos = np.einsum("ij,ij->i", d[:-1], d[1:]) / (n[:-1] * n[1:])
-        sharp = np.concatenate([[False], cos < math.cos(max_turn), [False]]) & shifted
-        if not sharp.any():
-            break
-        pts, shifted = pts[~sharp], shifted[~sharp]
-    return pts[1:-1] if shifted.any() else None
+            shifted += [False] * len(got)
+            source += [-1] * len(got)
+    pts.append(dense[-1:])
+    shifted.append(False)
+    source.append(-1)
+    return np.vstack(pts), np.array(shifted, dtype=bool), np.array(source, dtype=np.int64)
+
+
+def _sharp_turns(pts: np.ndarray, max_turn: float) -> np.ndarray:
+    """(P,) bool: the points of the polyline ``pts`` (P, 2) [m] where it turns by more than ``max_turn`` [rad] (not
+    its ends)."""
+    d = np.diff(pts, axis=0)
+    n = np.maximum(np.hypot(*d.T), 1e-12)
+    cos = np.einsum("ij,ij->i", d[:-1], d[1:]) / (n[:-1] * n[1:])
+    return np.concatenate([[False], cos < math.cos(max_turn), [False]])
 
 
 def _along(xy: np.ndarray, taper: float, spacing: float):
