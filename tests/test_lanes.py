@@ -136,11 +136,12 @@ def test_swaps_through_a_doorway_that_no_priority_order_places_are_placed_keepin
     assert cost(kept)[0] < cost(phases)[0] and cost(kept)[1] < cost(phases)[1], (cost(kept), cost(phases))
 
 
-def test_a_lane_round_tight_turns_has_no_leg_the_walls_were_not_asked_about():
+def test_a_lane_rejoining_the_path_at_tight_turns_has_no_leg_the_walls_were_not_asked_about():
     """A 100 m map's path (``random_scenario(5, 100.0, 10, 40)``'s robot2) that turns tightly round obstacle corners:
-    shifted via points where the lane would turn sharply go back onto the path, and every leg that is not the path's
-    own (between two of its samples) is free. (Before, they were dropped one after another: a 21 m leg through the
-    obstacles, from near the start to 35 m along, and no reference could be built along it.)"""
+    with ``rejoin``, shifted via points where the lane would turn sharply go back onto the path, and every leg that
+    is not the path's own (between two of its samples) is free. (Left out one after another, as without it, they
+    leave a 21 m leg through the obstacles, from near the start to 35 m along, and no reference can be built along
+    that lane.)"""
     from mrnav_planner.path.solo import plan_single
     from mrnav_planner.randmaps import random_scenario
 
@@ -151,7 +152,7 @@ def test_a_lane_round_tight_turns_has_no_leg_the_walls_were_not_asked_about():
     need = 2 * scn.robot.radius + scn.clearance
     own = {tuple(p) for p in xy}
     for offset in (need + 0.05, -(need + 0.05), 0.5 * (need + 0.05), -0.5 * (need + 0.05)):
-        lane = clipped_lane(xy, offset, need, model.points_free, model.segments_free)
+        lane = clipped_lane(xy, offset, need, model.points_free, model.segments_free, rejoin=True)
         assert lane is not None
         chain = np.vstack([xy[:1], lane, xy[-1:]])
         assert np.hypot(*np.diff(chain, axis=0).T).max() < 4 * 0.25, "a leg skips a stretch of the path"

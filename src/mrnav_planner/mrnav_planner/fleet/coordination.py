@@ -434,11 +434,8 @@ class Coordinator:
                 # quarter-orbit searches (expensive) only while the robot has no timing at all
                 search = searching() and (via is None or searches < self.cfg.max_searches)
                 self._used_goals |= discs is not None
-                if lanes:  # (their legs checked, see lanes.clipped_lane)
-                    alt, searched = self.detour(i, via, np.zeros((0, 2)), search, True)
-                    if alt is not None:
-                        alt.label = next(label for v, label in self._lanes_of(i) if v is via)
-                        alt.lane = True
+                if lanes:
+                    alt, searched = self._lane(i, via, search, rejoin=before is not None)
                 else:
                     alt, searched = self.detour(i, via, discs if discs is not None else np.zeros((0, 2)), search)
                 searches += bool(searched and via is not None)
@@ -483,7 +480,7 @@ class Coordinator:
                     check=getattr(self.detour, "wheel_steps_ok", None))
         # still late where walls are close: lanes beside its own path (a robot met head-on in an aisle), each of them
         if still_late() and self._walled_in(opt.solo_xy, places):
-            try_all([(v, None) for v, _ in self._lanes_of(i)], lanes=True)
+            try_all([(v, None) for v, _label, _offset in self._lanes_of(i)], lanes=True)
         if best is None:
             return res
         tuned, chosen = best
@@ -523,9 +520,10 @@ class Coordinator:
         return got
 
     def _lanes_of(self, i: int) -> list:
-        """Robot ``i``'s lanes beside its first choice, (via points (M, 2) [m], label) each: the first choice shifted
-        one distance plus 5 cm to its right and to its left, and half that, each narrowed where the walls come close
-        (:func:`.lanes.clipped_lane`, on the detour builder's safe model); none without a model."""
+        """Robot ``i``'s lanes beside its first choice, (via points (M, 2) [m], label, offset [m]) each: the first
+        choice shifted ``offset``, one distance plus 5 cm to its right and to its left, and half that, each narrowed
+        where the walls come close (:func:`.lanes.clipped_lane`, on the detour builder's safe model); none without a
+        model."""
         got = self._lane_chains.get(i)
         if got is None:
             from mrnav_planner.fleet import lanes
@@ -538,9 +536,35 @@ class Coordinator:
                     v = lanes.clipped_lane(xy, offset, self.cfg.distance, model.points_free, model.segments_free)
                     if v is not None:
                         side = "right" if offset > 0 else "left"
-                        got.append((v, f"a lane {abs(offset):.2f} m to the {side} (narrower where walls are close)"))
+                        got.append((v, f"a lane {abs(offset):.2f} m to the {side} (narrower where walls are close)",
+                                    offset))
             self._lane_chains[i] = got
         return got
+
+    def _lane(self, i: int, via: np.ndarray, search: bool, rejoin: bool) -> tuple:
+        """(option or None, whether a search was made) of robot ``i``'s lane ``via`` (one of :meth:`_lanes_of`),
+        labelled and marked a lane. With ``rejoin``, where no reference can be built along it, the same lane
+        rejoining the path at its tight turns (:func:`.lanes.clipped_lane` with ``rejoin``: the via points left out
+        there can leave a leg through a wall) is built instead, when it differs. (Only in the last pass,
+        :mod:`.one_by_one`, where a motion is kept only when the plan gets better: placing the fleet with them makes
+        a first attempt succeed that failed, and so ends the search before the attempt that did better, as a user's
+        warehouse did, sum of arrivals 555.3 -> 596.2 s.)"""
+        from mrnav_planner.fleet import lanes
+
+        label, offset = next((label, offset) for v, label, offset in self._lanes_of(i) if v is via)
+        none = np.zeros((0, 2))
+        alt, searched = self.detour(i, via, none, search, True)  # (its legs checked, see lanes.clipped_lane)
+        if alt is None and rejoin:
+            model = self.detour.model
+            rejoined = lanes.clipped_lane(self.first[i].solo_xy, offset, self.cfg.distance, model.points_free,
+                                          model.segments_free, rejoin=True)
+            if rejoined is not None and (rejoined.shape != via.shape or not np.array_equal(rejoined, via)):
+                alt, also = self.detour(i, rejoined, none, search, True)
+                searched |= also
+                label = label[:-1] + ", on the path at tight turns)"
+        if alt is not None:
+            alt.label, alt.lane = label, True
+        return alt, searched
 
     def _later_starts(self, i: int, later: Sequence[int]) -> list:
         """The robots of ``later`` whose starts robot ``i`` keeps clear of with :attr:`Settings.avoid_later_starts`:

@@ -24,7 +24,8 @@ def right_lane(xy: np.ndarray, offset: float, taper: float, spacing: float = 0.2
 
 
 def clipped_lane(xy: np.ndarray, offset: float, taper: float, points_free: Callable, segments_free: Callable,
-                 spacing: float = 0.25, ramp: float = 0.25, rounds: int = 12, max_turn: float = math.radians(30.0)):
+                 spacing: float = 0.25, ramp: float = 0.25, rounds: int = 12, max_turn: float = math.radians(30.0),
+                 rejoin: bool = False):
     """:func:`right_lane` where the walls allow: each via point shifted ``offset`` [m] to the right, or by the
     largest part of it that is free (to 1 %), then evened out: the shift changes by at most ``ramp`` of the offset
     from one via point to the next and is the smallest within two via points either side (a lane that follows a
@@ -33,11 +34,13 @@ def clipped_lane(xy: np.ndarray, offset: float, taper: float, points_free: Calla
     robot's safe model's). A via point shifted less than 5 % of the offset stays on the path, and there the lane is
     the path ``xy`` (K, 2) [m] itself, sample for sample: a path that hugs a wall's corner keeps right along the rest
     of it. A shifted via point where the lane would turn by more than ``max_turn`` [rad] (shifted into a tight turn
-    of the path) is put back on the path, and more of its neighbours each round, the shifts beside them evened out again
-    (their legs checked again), until the lane turns by no more than that at a shifted via point (``rounds`` times
-    at most). Via points (M, 2) [m] (the
-    start and goal not among them), or None when the path is too short or no via point is shifted at all. A negative
-    ``offset`` keeps left."""
+    of the path) is left out, and so is the next one that then turns so, and so on. Its legs are not checked
+    again: the reference's exact check decides (a leg along a wall within the safe model's margin passes it; a run
+    of via points left out across a tight bend can leave a leg through an obstacle: a 100 m map's lane once had a
+    21 m one). With ``rejoin``, such via points are put back on the path instead, and more of their neighbours each
+    round, the shifts beside them evened out again and their legs checked again, until no shifted via point turns
+    by more than ``max_turn`` (``rounds`` times at most). Via points (M, 2) [m] (the start and goal not among them),
+    or None when the path is too short or no via point is shifted at all. A negative ``offset`` keeps left."""
     got = _along(xy, taper, spacing)
     if got is None:
         return None
@@ -57,6 +60,9 @@ def clipped_lane(xy: np.ndarray, offset: float, taper: float, points_free: Calla
         if part is None or not np.any(part > 0.0):
             return None
         pts, shifted, source = _lane_points(ends + part[:, None] * normal, part, at, s, dense)
+        if not rejoin:  # the sharp ones left out
+            keep = _without_sharp_turns(pts, shifted, max_turn)
+            return pts[keep][1:-1] if shifted[keep].any() else None
         sharp = source[_sharp_turns(pts, max_turn) & shifted]
         if not len(sharp):
             return pts[1:-1]
@@ -126,6 +132,18 @@ def _lane_points(chain: np.ndarray, part: np.ndarray, at: np.ndarray, s: np.ndar
     shifted.append(False)
     source.append(-1)
     return np.vstack(pts), np.array(shifted, dtype=bool), np.array(source, dtype=np.int64)
+
+
+def _without_sharp_turns(pts: np.ndarray, shifted: np.ndarray, max_turn: float) -> np.ndarray:
+    """(P,) bool: the points of the lane ``pts`` (P, 2) [m] kept when its ``shifted`` (P,) points where it turns by
+    more than ``max_turn`` [rad] are left out, one round after another until none is left."""
+    keep = np.ones(len(pts), dtype=bool)
+    while True:
+        idx = np.flatnonzero(keep)
+        sharp = _sharp_turns(pts[idx], max_turn) & shifted[idx]
+        if not sharp.any():
+            return keep
+        keep[idx[sharp]] = False
 
 
 def _sharp_turns(pts: np.ndarray, max_turn: float) -> np.ndarray:
