@@ -85,6 +85,19 @@ def test_a_task_lists_problems_are_listed_one_per_line_as_a_scenarios():
     assert str(info.value).startswith("task list t.yaml: task 0: robot 'robot9'")  # one: on the line
 
 
+def test_a_task_with_a_key_that_is_no_word_is_refused_naming_it_not_a_type_error():
+    """YAML reads ``1: 2`` and ``null: 3`` as keys 1 and None: beside a word key they were sorted as they came, and
+    the launcher printed a TypeError's traceback ('<' not supported between 'int' and 'str') instead of exit 2."""
+    import pytest
+
+    from mrnav_sim.launch.task_list import TaskListError
+
+    scn = load_scenario(PAPER)
+    with pytest.raises(TaskListError) as info:
+        parse_tasks([{"robot": "robot1", "goal": [3.0, 2.0], 1: 2, None: 3, "x": 4}], scn, "t.yaml")
+    assert str(info.value) == "task list t.yaml: task 0: unknown key(s) 1, None, x (known: robot, goal, at)"
+
+
 def test_a_task_with_a_yaw_arrives_after_its_final_turn():
     """As a robot's ``arrival_time_s``: a task with a yaw has arrived once the robot also rests at its heading (the
     task table said 54.2 s where robot3's arrival, after its turn, was 56.2 s)."""

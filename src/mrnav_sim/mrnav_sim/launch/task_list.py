@@ -72,9 +72,9 @@ def parse_tasks(doc, scenario: Scenario, source: str = "<memory>") -> list[Task]
         if not isinstance(item, dict):
             problems.append(f"task {i}: expected a mapping with robot, goal and at, got {item!r}")
             continue
-        unknown = sorted(set(item) - KEYS)
+        unknown = sorted(map(str, set(item) - KEYS))  # (as text: a key 1 or null beside a word sorts too)
         if unknown:
-            problems.append(f"task {i}: unknown key(s) {', '.join(map(str, unknown))} (known: robot, goal, at)")
+            problems.append(f"task {i}: unknown key(s) {', '.join(unknown)} (known: robot, goal, at)")
         missing = [k for k in ("robot", "goal") if k not in item]
         if missing:
             problems.append(f"task {i}: missing key(s) {', '.join(missing)} (a task is {{robot, goal, at}})")
