@@ -74,3 +74,22 @@ def test_feedback_lines_before_and_after_a_cancel():
     # before the server has planned the stop it sends no time (-1): not the old plan's time to the goal (47.5 s)
     f.estimated_time_remaining = -1.0
     assert feedback_line("robot1", f, canceling=True).endswith("3.141 m from the goal, the stop being planned")
+
+
+def test_a_robot_name_rclpy_cannot_take_and_a_bad_ros_domain_id_are_bad_arguments(monkeypatch, capsys):
+    """Exit 2 with the value named, before any ROS: ``--robot ''``, ``'robot 1'`` and ``1robot`` made rclpy raise on
+    the action's name (a ValueError traceback, exit 1), ``ROS_DOMAIN_ID=abc`` int()'s traceback, and
+    ``ROS_DOMAIN_ID=300`` Fast DDS's port errors and exit 1."""
+    from mrnav_planner.goal import main
+
+    for name in ("", "robot 1", "1robot", "a-b"):
+        assert main(["--robot", name, "1", "2", "--domain-id", "201"]) == 2
+        assert f"--robot {name!r} is not a robot name" in capsys.readouterr().err
+    for value in ("abc", "300", "-1"):
+        monkeypatch.setenv("ROS_DOMAIN_ID", value)
+        assert main(["--robot", "robot1", "1", "2"]) == 2
+        assert f"ROS_DOMAIN_ID={value}: must be an integer in 0..232" in capsys.readouterr().err
+    # --domain-id wins over the environment's value, as before
+    from mrnav_planner.goal import parse_args
+
+    assert parse_args(["--robot", "/robot1/", "1", "2", "--domain-id", "201"]).domain_id == 201

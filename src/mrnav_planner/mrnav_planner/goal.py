@@ -21,6 +21,7 @@ import time
 from typing import TYPE_CHECKING, Optional
 
 from mrnav_sim.model.goal_point import yaw_problem
+from mrnav_sim.model.scenario import ROBOT_NAME_RE
 
 if TYPE_CHECKING:  # (imported where used: the message types need the built interfaces)
     from mrnav_msgs.action import NavigateToPose
@@ -114,7 +115,21 @@ def parse_args(argv: Optional[list] = None) -> argparse.Namespace:
         p.error(yaw_problem(args.yaw))
     if args.domain_id is not None and not 0 <= args.domain_id <= 232:
         p.error("--domain-id must be in 0..232")
+    if not ROBOT_NAME_RE.match(args.robot.strip("/")):  # rclpy would raise on the action's name: a traceback
+        p.error(f"--robot {args.robot!r} is not a robot name (a letter, then letters, digits or _, as a scenario's)")
+    if args.domain_id is None and env_domain_problem(os.environ.get("ROS_DOMAIN_ID", "")):
+        p.error(env_domain_problem(os.environ.get("ROS_DOMAIN_ID", "")))
     return args
+
+
+def env_domain_problem(text: str) -> Optional[str]:
+    """Why ``text``, the value of ``ROS_DOMAIN_ID``, names no domain to use, or None (unset or empty: domain 0):
+    rclpy raises on a word, and Fast DDS prints port errors on a domain beyond 232 and the command exited 1."""
+    domain = text.strip()
+    if domain and not (domain.isdigit() and int(domain) <= 232):
+        return (f"ROS_DOMAIN_ID={domain}: must be an integer in 0..232 (the domain an mrnav launcher printed), "
+                "or give --domain-id")
+    return None
 
 
 def _spin_until(executor, future, deadline: Optional[float] = None) -> bool:
