@@ -6,8 +6,8 @@ tracks into ``/<robot>/plan`` messages.
 Per robot (fully qualified names):
 
 * action server ``/<robot>/navigate_to_pose`` (mrnav_msgs/action/NavigateToPose): every goal is
-  accepted, then checked (frame ``map``, :func:`mrnav_planner.live.goal_check.goal_problem`, a path
-  exists); a refused one ends at once with code REJECTED and the reason, and nothing moves. A goal
+  accepted, then checked (frame ``map``, a finite orientation, :func:`mrnav_planner.live.goal_check.goal_problem`,
+  a path exists); a refused one ends at once with code REJECTED and the reason, and nothing moves. A goal
   for a busy robot ends the older one (ABORTED, "preempted by a newer goal"). Feedback as soon as
   the goal is planned, then once per simulated second; REACHED once the controller reports GOAL_REACHED on the new plan; a cancel
   publishes a smooth stop where the robot is (it then holds there) and ends with CANCELED once the stop is
@@ -47,11 +47,11 @@ from mrnav_msgs.msg import ControllerStatus, FleetStep, SimStatus
 
 from mrnav_sim.model.scenario import Scenario
 from mrnav_sim.ros import topics
-from mrnav_sim.ros.ros_conversions import quaternion_yaw, time_msg, time_seconds
+from mrnav_sim.ros.ros_conversions import time_msg, time_seconds
 
 from mrnav_planner.config import PlannerConfig
 from mrnav_planner.live.fleet_table import FleetTable, Track, parked_track
-from mrnav_planner.live.goal_check import goal_problem
+from mrnav_planner.live.goal_check import goal_problem, goal_yaw, orientation_problem
 from mrnav_planner.live.replan import LivePlanner, switch_time
 from mrnav_planner.planner import PlanningError, Plan
 
@@ -89,10 +89,9 @@ class _Goal:
 
 
 def _yaw_of(pose) -> Optional[float]:
+    """The goal heading [rad] of a pose's orientation, None for all zero (:func:`goal_yaw`)."""
     q = pose.orientation
-    if abs(q.x) + abs(q.y) + abs(q.z) + abs(q.w) == 0.0:
-        return None
-    return float(quaternion_yaw(q))
+    return goal_yaw(q.x, q.y, q.z, q.w)
 
 
 class GoalServer:
@@ -235,7 +234,7 @@ class GoalServer:
 
     def _on_goal_pose(self, name: str, msg: PoseStamped) -> None:
         g = _Goal(name, (msg.pose.position.x, msg.pose.position.y), _yaw_of(msg.pose), accepted_sim=self.now)
-        problem = self._check(name, msg.header.frame_id, g.xy)
+        problem = self._check(name, msg.header.frame_id, g.xy, msg.pose.orientation)
         if problem:
             self.node.get_logger().warning(f"{name}: goal_pose refused: {problem}")
             return
@@ -251,7 +250,7 @@ class GoalServer:
         pose = handle.request.pose
         g = _Goal(name, (pose.pose.position.x, pose.pose.position.y), _yaw_of(pose.pose), handle=handle,
                   accepted_sim=self.now)
-        problem = self._check(name, pose.header.frame_id, g.xy)
+        problem = self._check(name, pose.header.frame_id, g.xy, pose.pose.orientation)
         if problem:
             self._finish(g, REJECTED, problem)
         else:
@@ -265,9 +264,14 @@ class GoalServer:
             handle.abort()
         return result
 
-    def _check(self, name: str, frame: str, xy) -> Optional[str]:
+    def _check(self, name: str, frame: str, xy, orientation=None) -> Optional[str]:
+        """Why robot ``name`` cannot take a goal at ``xy`` [m] in ``frame`` with ``orientation`` (a quaternion
+        message; not checked when None), or None."""
         if frame and frame != topics.MAP_FRAME:
             return f"goal frame is {frame!r}, expected {topics.MAP_FRAME!r}"
+        q = orientation
+        if q is not None and orientation_problem(q.x, q.y, q.z, q.w):
+            return orientation_problem(q.x, q.y, q.z, q.w)
         if name in self.table.stopped:
             return f"robot {name} is stopped ({self.stopped_why.get(name, '')}): it cannot take goals"
         return goal_problem(self.scn, name, xy, self.table.parked_at(name))
