@@ -20,7 +20,7 @@ import sys
 import time
 from typing import TYPE_CHECKING, Optional
 
-from mrnav_sim.model.goal_point import yaw_problem
+from mrnav_sim.model.goal_point import point_text, yaw_problem
 from mrnav_sim.model.scenario import ROBOT_NAME_RE
 
 if TYPE_CHECKING:  # (imported where used: the message types need the built interfaces)
@@ -250,7 +250,7 @@ def _send(args: argparse.Namespace, executor, client, name: str, domain: int, no
     if not handle.accepted:
         print(f"mrnav-goal: goal for {args.robot} not accepted by the server", file=sys.stderr)
         return EXIT_REJECTED
-    _out(f"accepted: {args.robot} to ({args.x:.3f}, {args.y:.3f})"
+    _out(f"accepted: {args.robot} to {point_text(args.x, args.y)}"
          + (f", yaw {args.yaw:.3f} rad" if args.yaw is not None else ""))
     for line in held:
         _out(line)

@@ -45,6 +45,7 @@ from std_srvs.srv import Trigger
 from mrnav_msgs.action import NavigateToPose
 from mrnav_msgs.msg import ControllerStatus, FleetStep, SimStatus
 
+from mrnav_sim.model.goal_point import point_text
 from mrnav_sim.model.scenario import Scenario
 from mrnav_sim.ros import topics
 from mrnav_sim.ros.ros_conversions import time_msg, time_seconds
@@ -449,7 +450,8 @@ class GoalServer:
             res.final_position_error = float(math.dist(self.pose[g.robot][:2], g.xy))
         else:
             res.final_position_error = float("nan")
-        text = (f"{g.robot}: goal ({g.xy[0]:.2f}, {g.xy[1]:.2f}) {['reached', 'rejected', 'canceled', 'aborted'][code]}"
+        what = ['reached', 'rejected', 'canceled', 'aborted'][code]
+        text = (f"{g.robot}: goal {point_text(*g.xy, decimals=2)} {what}"
                 + (f": {reason}" if reason else ""))
         # one call site per severity: rclpy refuses a call site whose severity changes
         if code in (REACHED, CANCELED):

@@ -14,6 +14,20 @@ import numpy as np
 from mrnav_sim.model.geometry import nearest_obstacle, obstacle_phrase, wall_distance
 
 
+LONG_COORDINATE = 1e6
+"""[m] a coordinate this large or larger is written in exponent notation in messages (1e300 with three decimals was
+a 304-digit number in the refusal, the planner's log and ``mrnav-goal``'s lines)."""
+
+
+def point_text(x: float, y: float, decimals: int = 3) -> str:
+    """``(x, y)`` [m] for a message: ``decimals`` decimals, or 4 significant digits in exponent notation for a
+    coordinate of ``LONG_COORDINATE`` or more (``(1e+300, 2.000)``)."""
+    def one(v: float) -> str:
+        return f"{v:.4g}" if abs(v) >= LONG_COORDINATE else f"{v:.{decimals}f}"
+
+    return f"({one(float(x))}, {one(float(y))})"
+
+
 def point_problem(scenario, point) -> Optional[str]:
     """Why a robot of ``scenario`` cannot stand at ``point`` (x, y) [m], or None when it can.
 
@@ -27,7 +41,7 @@ def point_problem(scenario, point) -> Optional[str]:
     margin = scenario.safety_radius
     wall = float(wall_distance(scenario.workspace.bounds, pt)[0])
     if wall < 0.0:
-        return f"goal ({x:.3f}, {y:.3f}) is outside the workspace {list(scenario.workspace.bounds)}"
+        return f"goal {point_text(x, y)} is outside the workspace {list(scenario.workspace.bounds)}"
     if wall < margin:
         return (f"goal ({x:.3f}, {y:.3f}) is {wall:.3f} m from a wall, closer than radius + clearance "
                 f"= {margin:.3f} m")
