@@ -93,3 +93,57 @@ def test_a_robot_name_rclpy_cannot_take_and_a_bad_ros_domain_id_are_bad_argument
     from mrnav_planner.goal import parse_args
 
     assert parse_args(["--robot", "/robot1/", "1", "2", "--domain-id", "201"]).domain_id == 201
+
+
+def test_a_second_ctrl_c_while_the_robot_stops_says_the_cancel_was_sent(capsys):
+    """Ctrl-C sends the cancel and waits for the stop; a second Ctrl-C then reached main's handler, which said
+    "interrupted before the goal was accepted: nothing to cancel" of a goal accepted and canceled."""
+    import argparse
+
+    from mrnav_planner.goal import EXIT_NOT_REACHED, _send
+
+    class Pending:  # a future that never completes
+        def done(self):
+            return False
+
+    class Done:
+        def __init__(self, value):
+            self.value = value
+
+        def done(self):
+            return True
+
+        def result(self):
+            return self.value
+
+    class Handle:
+        accepted = True
+        canceled = 0
+
+        def get_result_async(self):
+            return Pending()
+
+        def cancel_goal_async(self):
+            Handle.canceled += 1
+            return Pending()
+
+    class Client:
+        def server_is_ready(self):
+            return True
+
+        def send_goal_async(self, goal, feedback_callback=None):
+            return Done(Handle())
+
+    class CtrlC:  # every wait is interrupted: Ctrl-C while following the goal, again while it stops
+        def spin_once(self, timeout_sec=None):
+            raise KeyboardInterrupt
+
+    args = argparse.Namespace(robot="robot1", x=1.0, y=6.0, yaw=None, no_wait=False, timeout=1.0)
+    try:
+        code = _send(args, CtrlC(), Client(), "/robot1/navigate_to_pose", 201)
+    except KeyboardInterrupt:  # (not raised on: pytest would take it for the user's Ctrl-C and stop the session)
+        code = "KeyboardInterrupt escaped to main"
+    assert code == EXIT_NOT_REACHED, code
+    assert Handle.canceled == 1
+    err = capsys.readouterr().err
+    assert "interrupted again: the cancel of robot1's goal was sent" in err and "nothing to cancel" not in err, err

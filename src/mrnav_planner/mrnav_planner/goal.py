@@ -269,9 +269,14 @@ def _send(args: argparse.Namespace, executor, client, name: str, domain: int, no
         _spin_until(executor, result_future)
     except KeyboardInterrupt:
         canceling.append(True)
-        cancel = handle.cancel_goal_async()
-        _spin_until(executor, cancel, time.monotonic() + 5.0)
-        _spin_until(executor, result_future, time.monotonic() + 10.0)
+        cancel = handle.cancel_goal_async()  # (the request is sent here)
+        try:
+            _spin_until(executor, cancel, time.monotonic() + 5.0)
+            _spin_until(executor, result_future, time.monotonic() + 10.0)
+        except KeyboardInterrupt:  # a second Ctrl-C while the robot stops: main's "before accepted" would be wrong
+            print(f"mrnav-goal: interrupted again: the cancel of {args.robot}'s goal was sent, its end not waited for",
+                  file=sys.stderr)
+            return EXIT_NOT_REACHED
         if not result_future.done():
             _out("mrnav-goal: canceled")
             return EXIT_NOT_REACHED
