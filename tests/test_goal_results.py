@@ -129,3 +129,45 @@ def test_a_plan_after_the_last_action_goal_ended_supersedes_its_result(rclpy_con
         assert monitor.goal_results["robot2"] == "aborted"  # what the action said is kept
     finally:
         monitor.destroy_node()
+
+
+def test_a_goal_whose_planning_raises_ends_aborted_naming_the_error():
+    """The goal server logs an unexpected error of a request and goes on serving; the goal was left pending, and its
+    client (``mrnav-goal``, which waits for the result without a limit) waited for ever."""
+    import math
+
+    from mrnav_msgs.action import NavigateToPose
+    from mrnav_planner.goal_server import GoalServer, _Goal
+
+    class Logger:
+        def __init__(self):
+            self.lines = []
+
+        def error(self, text):
+            self.lines.append(text)
+
+        info = warning = error
+
+    class Node:
+        logger = Logger()
+
+        def get_logger(self):
+            return self.logger
+
+    server = GoalServer.__new__(GoalServer)  # its request loop only: no ROS entities
+    server.node, server.sim, server.active, server.pose = Node(), None, {}, {}
+    server.queue, server._in_tick, server._we_paused, server._pause_asked = [], False, False, None
+    server.planning_seconds, server.odom_t = [], {}
+    server.dt = 0.1
+
+    def boom(item, t_s):
+        raise ValueError("a NaN in the coordinator")
+
+    server._serve_goal = boom
+    g = _Goal("robot1", (3.0, 2.0), None)
+    server._request(("goal", "robot1", g))
+    assert g.future.done(), "the goal was left pending"
+    res = g.future.result()
+    assert res.code == NavigateToPose.Result.ABORTED and math.isnan(res.final_position_error)
+    assert res.reason == "planning the goal failed: ValueError('a NaN in the coordinator')", res.reason
+    assert "goal request for robot1 failed: ValueError('a NaN in the coordinator')" in Node.logger.lines[0]

@@ -321,6 +321,8 @@ class GoalServer:
                 getattr(self, f"_serve_{item[0]}")(item, t_s)
             except Exception as exc:  # noqa: BLE001 - a request never brings the planner down
                 self.node.get_logger().error(f"{item[0]} request for {item[1]} failed: {exc!r}")
+                if item[0] == "goal":  # ended, not left pending: its client (mrnav-goal) would wait for ever
+                    self._finish(item[2], ABORTED, f"planning the goal failed: {exc!r}")
         if self._we_paused:
             self._we_paused = False
             self.start_client.call_async(Trigger.Request())
