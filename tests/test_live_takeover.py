@@ -177,3 +177,30 @@ def test_replan_refuses_a_reference_the_robot_cannot_follow(fleet, monkeypatch):
     monkeypatch.setattr(replan_module, "stop_along", jumping_stop)
     with pytest.raises(PlanningError, match="beyond the 1 m/s wheel-speed limit"):
         live.replan(table, "robot2", (4.5, 4.5), t0 + 2.0)
+
+
+def test_a_stop_of_a_track_already_stopping_ends_where_it_rests_not_round_its_next_corner():
+    """A goal preempting a goal 0.1 s old (``bringup --serve --tasks``: a task sent just after a goal of mrnav-goal):
+    the robot was in the smooth stop of the first re-plan, which rests and then turns in place onto a leg in
+    another direction. The second stop's ramp ran on past that rest, round the corner at speed: a heading jump of
+    0.56 rad in one sample (0.67 m/s at a wheel, the robot spun), or the goal refused for 1.007 m/s."""
+    from dataclasses import replace
+
+    scn = load_scenario(CONFIG / "paper_three_robots.yaml")
+    parked = replace(scn, robots=tuple(replace(r, goal=r.start) for r in scn.robots))
+    p = plan(parked, seed=0)
+    table = FleetTable({r.name: Track(np.asarray(r.reference.t, float), r.reference.xy,
+                                      np.asarray(r.reference.yaw, float)) for r in p.robots})
+    live = LivePlanner(scn, PlannerConfig(), seed=0)
+    dt, robot = scn.sample_time, scn.robot
+    for goal, t_s in (((3.0, 2.0), 0.7), ((1.5, 3.0), 13.1)):
+        table.tracks["robot1"] = live.replan(table, "robot1", goal, t_s, heading_at(table.tracks["robot1"], t_s)).track
+    first_stop = table.tracks["robot1"]
+    stop = live.stop(table, "robot1", 13.2)  # (the preempting goal's start, and a cancel's)
+    rest = stop.xy[-1]
+    assert np.allclose(rest, first_stop.position(stop.end), atol=1e-9)  # where the first stop rests
+    _, speeds = _controller_reference(stop, 13.0, dt, robot)
+    assert np.max(np.abs(speeds)) <= 0.16, np.max(np.abs(speeds))  # 0.15 m/s on a straight line, no spin
+    got = live.replan(table, "robot1", (6.0, 1.0), 13.2, heading_at(first_stop, 13.2))
+    poses, speeds = _controller_reference(got.track, 13.0, dt, robot)
+    assert np.max(np.abs(speeds)) <= 0.25, np.max(np.abs(speeds))  # the plan's own 0.24 m/s on its curves

@@ -17,6 +17,11 @@ Two details keep the wheel speeds of the stop as smooth as the track's own:
   including the step into the stop (at most to ``MAX_RAMP_FACTOR`` times the ramp time: where the
   path's own curvature changes the wheel speeds faster, the best ramp tried is kept).
 
+A track that comes to rest on its own sooner than the ramp would stop the robot (it was already stopping: a cancel
+or a re-plan just before, a wait, its arrival) is its own stop, up to where it rests: the ramp ran on past that
+point, onto the leg after it, and took the corner at speed (a heading jump of 0.56 rad in one sample, 0.67 m/s at
+a wheel, where a goal preempted a goal 0.1 s old; or a re-plan refused for a wheel speed beyond the limit).
+
 A robot in the middle of a turn in place at ``t_s`` (the track stands still and its heading
 changes) ends the turn the same way: its turn rate ``w0`` falls with the raised cosine, and it
 turns on by ``w0 t_r / 2`` before it stands still.
@@ -84,6 +89,24 @@ def wheel_steps(before: np.ndarray, xy: np.ndarray, yaw: np.ndarray, dt: float, 
     return np.max(np.abs(np.diff(speeds[1:], axis=0)), axis=1) if len(speeds) > 2 else np.zeros(0)
 
 
+def _own_stop(track: Track, t_s: float, dt: float, v0: float, ramp_time: float, rest_speed: float) -> Optional[Track]:
+    """The samples every ``dt`` [s] of ``track`` from ``t_s`` [s] to the first one from which it stands still
+    (moves less than ``rest_speed`` [m/s] in a step, or ends), when that rest is nearer along it than the shortest
+    ramp from ``v0`` [m/s] (``ramp_time`` [s]) would stop; None otherwise. Headings: the track's own."""
+    n, frac = _ramp(ramp_time, dt)
+    count = min(int(math.ceil(max(track.end - t_s, 0.0) / dt)) + 2, 4 * int(math.ceil(MAX_RAMP_FACTOR * n)) + 2)
+    pts = track.samples(t_s, dt, count)
+    steps = np.hypot(*np.diff(pts, axis=0).T)
+    still = np.flatnonzero(steps < rest_speed * dt)
+    if not len(still) or still[0] == 0 or float(np.sum(steps[: still[0]])) >= v0 * frac[-1]:
+        return None
+    k = int(still[0])
+    t = t_s + np.arange(k + 1) * dt
+    yaw = (np.array([heading_at(track, float(ti)) for ti in t]) if track.yaw is not None
+           else chord_headings(pts[: k + 1], heading_at(track, t_s)))
+    return Track(t, pts[: k + 1].copy(), yaw)
+
+
 def stop_along(track: Track, t_s: float, dt: float, ramp_time: float, rest_speed: float = 1e-4,
                max_acceleration: Optional[float] = None, robot: Optional[RobotParams] = None) -> Track:
     """The samples every ``dt`` [s] from ``t_s`` [s] of a smooth stop along ``track`` (at least one sample).
@@ -122,6 +145,9 @@ def stop_along(track: Track, t_s: float, dt: float, ramp_time: float, rest_speed
             t_r = max(t_r, math.pi * abs(w0) * 0.5 * robot.wheel_base / (2.0 * max_acceleration))
         n, frac = _ramp(t_r, dt)
         return Track(t_s + np.arange(n + 1) * dt, np.repeat(p0[None], n + 1, axis=0), yaw0 + w0 * frac)
+    own = _own_stop(track, t_s, dt, v0, ramp_time, rest_speed)
+    if own is not None:  # already stopping, sooner than the ramp would: the ramp would run past its rest
+        return own
     dense = _smooth_ahead(track, t_s, dt)
     s_path = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(dense, axis=0).T))])
     before = np.array([track.position(t_s - 2.0 * dt), track.position(t_s - dt)])
