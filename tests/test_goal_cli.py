@@ -147,3 +147,55 @@ def test_a_second_ctrl_c_while_the_robot_stops_says_the_cancel_was_sent(capsys):
     assert Handle.canceled == 1
     err = capsys.readouterr().err
     assert "interrupted again: the cancel of robot1's goal was sent" in err and "nothing to cancel" not in err, err
+
+
+def test_a_goal_whose_action_server_goes_away_ends_the_command_with_exit_1(monkeypatch, capsys):
+    """The graph ended (Ctrl-C, its --timeout) while the command waited for the goal's result: it waited for ever."""
+    import argparse
+
+    import mrnav_planner.goal as goal_module
+
+    monkeypatch.setattr(goal_module, "SERVER_GONE_S", 0.0)
+
+    class Pending:
+        def done(self):
+            return False
+
+    class Done:
+        def __init__(self, value):
+            self.value = value
+
+        def done(self):
+            return True
+
+        def result(self):
+            return self.value
+
+    class Handle:
+        accepted = True
+
+        def get_result_async(self):
+            return Pending()
+
+    class Client:  # found, the goal accepted, then gone from the graph
+        calls = 0
+
+        def server_is_ready(self):
+            Client.calls += 1
+            return Client.calls == 1
+
+        def send_goal_async(self, goal, feedback_callback=None):
+            return Done(Handle())
+
+    class Executor:
+        spins = 0
+
+        def spin_once(self, timeout_sec=None):
+            Executor.spins += 1
+            if Executor.spins > 1000:
+                raise RuntimeError("still waiting for the result of a goal whose server is gone")
+
+    args = argparse.Namespace(robot="robot1", x=1.0, y=6.0, yaw=None, no_wait=False, timeout=1.0)
+    assert goal_module._send(args, Executor(), Client(), "/robot1/navigate_to_pose", 201) == goal_module.EXIT_NOT_REACHED
+    err = capsys.readouterr().err
+    assert "the action server /robot1/navigate_to_pose went away before robot1's goal ended" in err, err

@@ -5,11 +5,11 @@ Sends one goal to ``/<robot>/navigate_to_pose`` (mrnav_msgs/action/NavigateToPos
 mrnav graph, prints a feedback line about once per simulated second and the result.
 
 Exit codes: 0 reached (or, with ``--no-wait``, planned: the server checked the goal and the robot
-drives to it), 1 canceled or aborted (also Ctrl-C before the goal was accepted: nothing to cancel),
-2 rejected or bad arguments, 3 no such robot or no action server on that domain (``--timeout``
-seconds to find it; where none of the domain's robots is seen by then, up to ``DISCOVERY_GRACE`` more
-to tell the two apart). Ctrl-C while waiting cancels the goal (the robot stops smoothly and holds) and
-exits 1.
+drives to it), 1 canceled or aborted (also Ctrl-C before the goal was accepted: nothing to cancel, and an
+action server gone from the graph for ``SERVER_GONE_S`` before the goal ended: the graph stopped), 2 rejected or
+bad arguments, 3 no such robot or no action server on that domain (``--timeout`` seconds to find it; where none of
+the domain's robots is seen by then, up to ``DISCOVERY_GRACE`` more to tell the two apart). Ctrl-C while waiting
+cancels the goal (the robot stops smoothly and holds) and exits 1.
 """
 from __future__ import annotations
 
@@ -35,6 +35,8 @@ LISTED = 12  # robots named at most where the robot asked for has no action serv
 DISCOVERY_GRACE = 3.0  # [s] more discovery, past --timeout, before saying the domain serves no goals at all (on a busy
 #                       machine a large graph's endpoints take seconds to be discovered)
 CODE_NAMES = {0: "reached", 1: "rejected", 2: "canceled", 3: "aborted"}
+SERVER_GONE_S = 5.0  # [s] of wall clock the action server may be missing from the graph while a goal runs before the
+#                     command stops waiting for its result (the graph ended: the result would never come)
 
 
 def result_line(code: int, reason: str, final_position_error: float, heading_error: Optional[float] = None) -> str:
@@ -130,6 +132,21 @@ def env_domain_problem(text: str) -> Optional[str]:
         return (f"ROS_DOMAIN_ID={domain}: must be an integer in 0..232 (the domain an mrnav launcher printed), "
                 "or give --domain-id")
     return None
+
+
+def _wait_result(executor, client, future) -> bool:
+    """Spin until the goal's result ``future`` is done (True), or the action server has been gone from the graph
+    for ``SERVER_GONE_S`` (False: a graph that ended never sends the result; the command waited for ever)."""
+    gone_since = None
+    while not future.done():
+        if client.server_is_ready():
+            gone_since = None
+        elif gone_since is None:
+            gone_since = time.monotonic()
+        elif time.monotonic() - gone_since >= SERVER_GONE_S:
+            return False
+        executor.spin_once(timeout_sec=0.05)
+    return True
 
 
 def _spin_until(executor, future, deadline: Optional[float] = None) -> bool:
@@ -266,7 +283,10 @@ def _send(args: argparse.Namespace, executor, client, name: str, domain: int, no
                      f"mrnav-goal: no feedback nor result within {args.timeout:g} s: the goal is accepted, "
                      "not known to be planned")
                 return EXIT_REACHED
-        _spin_until(executor, result_future)
+        if not _wait_result(executor, client, result_future):
+            print(f"mrnav-goal: the action server {name} went away before {args.robot}'s goal ended (the graph "
+                  f"stopped?): no result", file=sys.stderr)
+            return EXIT_NOT_REACHED
     except KeyboardInterrupt:
         canceling.append(True)
         cancel = handle.cancel_goal_async()  # (the request is sent here)
