@@ -199,3 +199,9 @@ def test_a_goal_whose_action_server_goes_away_ends_the_command_with_exit_1(monke
     assert goal_module._send(args, Executor(), Client(), "/robot1/navigate_to_pose", 201) == goal_module.EXIT_NOT_REACHED
     err = capsys.readouterr().err
     assert "the action server /robot1/navigate_to_pose went away before robot1's goal ended" in err, err
+
+    # gone before it answered the goal: no such server any more, exit 3
+    Client.calls, Executor.spins = 0, 0
+    Client.send_goal_async = lambda self, goal, feedback_callback=None: Pending()
+    assert goal_module._send(args, Executor(), Client(), "/robot1/navigate_to_pose", 201) == goal_module.EXIT_NO_SERVER
+    assert "went away before it answered robot1's goal" in capsys.readouterr().err

@@ -8,7 +8,8 @@ Exit codes: 0 reached (or, with ``--no-wait``, planned: the server checked the g
 drives to it), 1 canceled or aborted (also Ctrl-C before the goal was accepted: nothing to cancel, and an
 action server gone from the graph for ``SERVER_GONE_S`` before the goal ended: the graph stopped), 2 rejected or
 bad arguments, 3 no such robot or no action server on that domain (``--timeout`` seconds to find it; where none of
-the domain's robots is seen by then, up to ``DISCOVERY_GRACE`` more to tell the two apart). Ctrl-C while waiting
+the domain's robots is seen by then, up to ``DISCOVERY_GRACE`` more to tell the two apart; or gone, as above, before
+it answered the goal). Ctrl-C while waiting
 cancels the goal (the robot stops smoothly and holds) and exits 1.
 """
 from __future__ import annotations
@@ -135,8 +136,8 @@ def env_domain_problem(text: str) -> Optional[str]:
 
 
 def _wait_result(executor, client, future) -> bool:
-    """Spin until the goal's result ``future`` is done (True), or the action server has been gone from the graph
-    for ``SERVER_GONE_S`` (False: a graph that ended never sends the result; the command waited for ever)."""
+    """Spin until ``future`` (the goal's acceptance or result) is done (True), or the action server has been gone
+    from the graph for ``SERVER_GONE_S`` (False: a graph that ended never answers; the command waited for ever)."""
     gone_since = None
     while not future.done():
         if client.server_is_ready():
@@ -262,7 +263,10 @@ def _send(args: argparse.Namespace, executor, client, name: str, domain: int, no
             held.append(line)
 
     sent = client.send_goal_async(make_goal(args.x, args.y, args.yaw), feedback_callback=feedback)
-    _spin_until(executor, sent)
+    if not _wait_result(executor, client, sent):  # (the acceptance: gone between finding it and the answer)
+        print(f"mrnav-goal: the action server {name} went away before it answered {args.robot}'s goal (the graph "
+              f"stopped?)", file=sys.stderr)
+        return EXIT_NO_SERVER
     handle = sent.result()
     if not handle.accepted:
         print(f"mrnav-goal: goal for {args.robot} not accepted by the server", file=sys.stderr)
