@@ -171,3 +171,44 @@ def test_a_goal_whose_planning_raises_ends_aborted_naming_the_error():
     assert res.code == NavigateToPose.Result.ABORTED and math.isnan(res.final_position_error)
     assert res.reason == "planning the goal failed: ValueError('a NaN in the coordinator')", res.reason
     assert "goal request for robot1 failed: ValueError('a NaN in the coordinator')" in Node.logger.lines[0]
+
+
+def test_the_same_goal_sent_again_keeps_the_robots_plan():
+    """A goal sent twice (a second click in RViz, a fleet manager's resend) ended the first as preempted and planned
+    again from a smooth stop: the robot slowed from 0.15 to 0.008 m/s and drove on. Now the plan stays; the first
+    goal still ends as preempted, and the second has its arrival. A goal elsewhere, or with another yaw, is planned."""
+    from mrnav_msgs.action import NavigateToPose
+    from mrnav_planner.goal_server import GoalServer, _Goal
+
+    class Node:
+        def get_logger(self):
+            return self
+
+        def info(self, text):
+            pass
+
+        warning = info
+
+    class Live:
+        calls = []
+
+        def replan(self, table, name, goal, t_s, heading, goal_yaw):
+            Live.calls.append(goal)
+            raise RuntimeError("planned again")
+
+    server = GoalServer.__new__(GoalServer)
+    server.node, server.sim, server.pose, server.odom_t, server.live, server.table = Node(), None, {}, {}, Live(), None
+    server._check = lambda name, frame, xy, orientation=None: None
+    old = _Goal("robot1", (1.0, 6.0), None, switch_s=101.7, arrival_s=134.9)
+    server.active = {"robot1": old}
+    again = _Goal("robot1", (1.0, 6.0), None)
+    server._serve_goal(("goal", "robot1", again), 108.3)
+    assert Live.calls == [] and server.active["robot1"] is again and again.arrival_s == 134.9
+    assert old.future.result().code == NavigateToPose.Result.ABORTED
+    assert old.future.result().reason == "preempted by a newer goal"
+    for other in (_Goal("robot1", (1.0, 6.01), None), _Goal("robot1", (1.0, 6.0), 1.57)):
+        try:
+            server._serve_goal(("goal", "robot1", other), 109.0)
+        except RuntimeError:
+            pass
+    assert Live.calls == [(1.0, 6.01), (1.0, 6.0)]

@@ -89,6 +89,17 @@ class _Goal:
     stop_end_s: float = math.inf  # canceled: when its smooth stop ends [s of simulated time] (then CANCELED)
 
 
+def _same_goal(old: Optional[_Goal], new: _Goal) -> bool:
+    """Whether ``new`` is the goal ``old`` is driving to, exactly (the same point [m] and yaw [rad], or both without
+    one), and ``old`` is neither canceled nor stopping: then the robot's plan stays as it is (a re-plan would start
+    with a smooth stop along it: a goal sent twice stopped the robot for about a second and drove it on)."""
+    if old is None or math.isfinite(old.stop_end_s) or (old.handle is not None and old.handle.is_cancel_requested):
+        return False
+    if math.dist(old.xy, new.xy) > 1e-9 or (old.yaw is None) != (new.yaw is None):
+        return False
+    return old.yaw is None or abs(math.remainder(old.yaw - new.yaw, 2.0 * math.pi)) <= 1e-9
+
+
 def _yaw_of(pose) -> Optional[float]:
     """The goal heading [rad] of a pose's orientation, None for all zero (:func:`goal_yaw`)."""
     q = pose.orientation
@@ -341,6 +352,15 @@ class GoalServer:
         problem = self._check(name, topics.MAP_FRAME, g.xy)
         if problem:
             self._finish(g, REJECTED, problem)
+            return
+        old = self.active.get(name)
+        if _same_goal(old, g):  # sent again (a second click, a fleet manager's resend): the robot drives on
+            self._finish(old, ABORTED, "preempted by a newer goal")
+            g.switch_s, g.arrival_s, g.planned_wall = old.switch_s, old.arrival_s, time.monotonic()
+            self.active[name] = g
+            self.node.get_logger().info(f"{name}: the same goal {point_text(*g.xy, decimals=2)} again: its plan "
+                                        f"kept, arrival {g.arrival_s:.1f} s")
+            self._feedback(g)
             return
         try:
             got = self.live.replan(self.table, name, g.xy, t_s, self._yaw(name), g.yaw)
