@@ -19,6 +19,11 @@ def test_driven_goals_show_the_final_error_in_cm():
     assert result_line(3, "robot stopped: watchdog", 0.5) == "result: aborted: robot stopped: watchdog (stopped 0.50 m " \
         "from the goal)"
     assert result_line(3, "preempted by a newer goal", math.nan) == "result: aborted: preempted by a newer goal"
+    # the robot drove on to the newer goal: it did not stop there
+    assert result_line(3, "preempted by a newer goal", 1.234) == \
+        "result: aborted: preempted by a newer goal (1.23 m from the goal when the newer one came)"
+    assert result_line(2, "canceled by the client; a newer goal came before its stop began", 0.5).endswith(
+        "(0.50 m from the goal when the newer one came)")
     assert result_line(7, "", 0.01) == "result: code 7 (final position error 1.00 cm)"
     # a goal with a yaw, reached: its heading error too
     assert result_line(0, "", 0.0002, -0.01234) == \

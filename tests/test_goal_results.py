@@ -212,3 +212,43 @@ def test_the_same_goal_sent_again_keeps_the_robots_plan():
         except RuntimeError:
             pass
     assert Live.calls == [(1.0, 6.01), (1.0, 6.0)]
+
+
+def test_a_goal_canceled_then_replaced_at_once_ends_canceled():
+    """A cancel and, at once, a newer goal for the same robot: the cancel is queued when the queue is next served,
+    behind the newer goal, which ended the canceled goal as ABORTED ("preempted"). Its client asked to cancel it: it
+    ends CANCELED; a goal replaced without a cancel still ends ABORTED."""
+    from types import SimpleNamespace
+
+    from mrnav_msgs.action import NavigateToPose
+    from mrnav_planner.goal_server import GoalServer, _Goal
+
+    class Node:
+        def get_logger(self):
+            return self
+
+        def info(self, text):
+            pass
+
+        warning = info
+
+    class Live:
+        def replan(self, table, name, goal, t_s, heading, goal_yaw):
+            return SimpleNamespace(switch_s=t_s, arrival_s=t_s + 20.0, seconds=0.01, track=None, notes=[])
+
+    server = GoalServer.__new__(GoalServer)
+    server.node, server.sim, server.pose, server.odom_t, server.live, server.table = Node(), None, {}, {}, Live(), None
+    server.planning_seconds, server._yaw = [], lambda name: 0.0
+    server._check = lambda name, frame, xy, orientation=None: None
+    server._publish = server._feedback = lambda *a: None
+    canceled = _Goal("robot1", (1.0, 6.0), None, handle=SimpleNamespace(is_cancel_requested=True))
+    server.active = {"robot1": canceled}
+    newer = _Goal("robot1", (3.0, 2.0), None)
+    server._serve_goal(("goal", "robot1", newer), 10.0)
+    assert server.active["robot1"] is newer
+    res = canceled.future.result()
+    assert res.code == NavigateToPose.Result.CANCELED, res.reason
+    assert res.reason == "canceled by the client; a newer goal came before its stop began"
+    server._serve_goal(("goal", "robot1", _Goal("robot1", (4.0, 2.0), None)), 11.0)
+    assert newer.future.result().code == NavigateToPose.Result.ABORTED
+    assert newer.future.result().reason == "preempted by a newer goal"

@@ -45,12 +45,15 @@ def result_line(code: int, reason: str, final_position_error: float, heading_err
 
     ``final_position_error`` [m], the robot's distance to the goal at the end: a reached goal's final position
     error [cm], and how far from the goal a canceled or aborted one left the robot [m] (it stopped on the way, so
-    it is no error of the tracking); a rejected goal never moved the robot, so its distance is left out.
+    it is no error of the tracking; a goal preempted by a newer one did not stop the robot: its distance when the
+    newer goal came); a rejected goal never moved the robot, so its distance is left out.
     ``heading_error`` [rad] (final heading minus the goal's yaw, for a goal with a yaw) is shown for a reached goal.
     """
     what = CODE_NAMES.get(int(code), f"code {code}")
     line = f"result: {what}" + (f": {reason}" if reason else "")
-    if int(code) in (2, 3) and math.isfinite(final_position_error):
+    if int(code) in (2, 3) and "a newer goal" in reason and math.isfinite(final_position_error):
+        line += f" ({final_position_error:.2f} m from the goal when the newer one came)"
+    elif int(code) in (2, 3) and math.isfinite(final_position_error):
         line += f" (stopped {final_position_error:.2f} m from the goal)"
     elif int(code) != 1 and math.isfinite(final_position_error):
         line += f" (final position error {100 * final_position_error:.2f} cm"

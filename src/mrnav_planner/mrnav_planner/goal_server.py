@@ -355,7 +355,7 @@ class GoalServer:
             return
         old = self.active.get(name)
         if _same_goal(old, g):  # sent again (a second click, a fleet manager's resend): the robot drives on
-            self._finish(old, ABORTED, "preempted by a newer goal")
+            self._end_preempted(old)
             g.switch_s, g.arrival_s, g.planned_wall = old.switch_s, old.arrival_s, time.monotonic()
             self.active[name] = g
             self.node.get_logger().info(f"{name}: the same goal {point_text(*g.xy, decimals=2)} again: its plan "
@@ -369,7 +369,7 @@ class GoalServer:
             return
         old = self.active.get(name)
         if old is not None:
-            self._finish(old, ABORTED, "preempted by a newer goal")
+            self._end_preempted(old)
         self.planning_seconds.append(got.seconds)
         g.switch_s, g.arrival_s, g.planned_wall = got.switch_s, got.arrival_s, time.monotonic()
         self.active[name] = g
@@ -378,6 +378,15 @@ class GoalServer:
                                        + (f" ({'; '.join(got.notes)})" if got.notes else ""))
         # the first feedback says "planned" at once (mrnav-goal --no-wait waits for it), not at the next pose
         self._feedback(g)
+
+    def _end_preempted(self, old: _Goal) -> None:
+        """End ``old``, replaced by a newer goal for its robot: CANCELED where its client had asked to cancel it
+        (that cancel, queued when the queue was next served, came behind the newer goal), else ABORTED
+        ("preempted by a newer goal")."""
+        if old.handle is not None and old.handle.is_cancel_requested:
+            self._finish(old, CANCELED, "canceled by the client; a newer goal came before its stop began")
+        else:
+            self._finish(old, ABORTED, "preempted by a newer goal")
 
     def _serve_cancel(self, item: tuple, t_s: float) -> None:
         _, name, g = item
