@@ -114,3 +114,16 @@ def test_a_task_with_a_yaw_arrives_after_its_final_turn():
     got = task_metrics(schedule, {"r1": track, "r2": track}, dt, 3.0)
     assert got[0]["arrival_s"] == 2.0 and got[1]["arrival_s"] == 1.0
     assert got[0]["final_position_error_m"] == 0.0
+
+
+def test_a_task_whose_at_is_after_the_run_says_so():
+    """A task never started because its ``at`` lies beyond the run's end says that as its reason (the failure said
+    only "not started"); one not started behind its robot's earlier task has no reason to give."""
+    from mrnav_sim.launch.task_list import Schedule, Task, task_metrics
+
+    tasks = [Task(0, "r1", (1.0, 0.0), None, 0.0), Task(1, "r1", (2.0, 0.0), None, 1e9), Task(2, "r2", (1.0, 0.0), None, 0.0)]
+    schedule = Schedule(tasks)
+    schedule.start(tasks[0], 0.0)
+    got = task_metrics(schedule, {}, 0.1, 25.0)
+    assert [(t["result"], t["reason"]) for t in got] == [
+        ("unfinished", ""), ("not started", "its at (1e+09 s) was after the run ended (25.0 s)"), ("not started", "")]

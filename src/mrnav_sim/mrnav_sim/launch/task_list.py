@@ -220,6 +220,14 @@ def last_reached(outcomes) -> dict[str, bool]:
     return out
 
 
+def _why_unended(task: Task, start: Optional[float], end_s: float) -> str:
+    """The reason of a task the run ended before it did: one not started whose ``at`` [s] lies beyond the run's end
+    ``end_s`` [s] waited for it ("" otherwise: its robot's earlier task had not ended)."""
+    if start is None and task.at > end_s:
+        return f"its at ({task.at:g} s) was after the run ended ({end_s:.1f} s)"
+    return ""
+
+
 def task_metrics(schedule: Schedule, poses: dict, dt: float, end_s: float, tolerance: float = 0.02) -> list[dict]:
     """Per task: ``reached`` (the planner's result), ``arrival_s`` (first step from which the robot stays within
     ``tolerance`` [m] of the goal, and for a task with a yaw within 0.02 rad of the heading it comes to rest at (after
@@ -245,7 +253,8 @@ def task_metrics(schedule: Schedule, poses: dict, dt: float, end_s: float, toler
             if settled is not None:
                 arrival = round(settled, 6)
         reached, result, reason, _ = schedule.ended.get(t.index, (False, "not started" if start is None
-                                                                  else "unfinished", "", None))
+                                                                  else "unfinished", _why_unended(t, start, end_s),
+                                                                  None))
         out.append({"index": t.index, "robot": t.robot, "goal": list(t.goal), "yaw": t.yaw, "at_s": t.at,
                     "started_s": None if start is None else round(start, 6), "reached": bool(reached),
                     "result": result, "reason": reason,
