@@ -296,3 +296,15 @@ def test_the_default_run_folder_is_one_plain_folder_under_runs(name, expected, t
     monkeypatch.chdir(tmp_path)
     out = _default_out(name)
     assert out.parent.as_posix() == "runs" and out.name.endswith("-" + expected), out
+
+
+def test_bringup_refuses_hold_and_serve_together(tmp_path, capsys):
+    """--hold (robots parked, no goals) and --serve (goals served) both keep the graph after the mission: the
+    planner served goals while the launcher said the robots were held. One of them must be given."""
+    from mrnav_sim.launch.bringup import main as bringup_main
+
+    with pytest.raises(SystemExit) as exc:
+        bringup_main(["--scenario", str(PAPER), "--out", str(tmp_path / "run"), "--hold", "--serve"])
+    assert exc.value.code == 2
+    assert "--hold and --serve both keep the graph after the mission: give one" in capsys.readouterr().err
+    assert not (tmp_path / "run").exists()

@@ -140,6 +140,9 @@ def parse_args(argv: Optional[list[str]] = None) -> argparse.Namespace:
         p.error("--pause-at must be > 0")
     if args.seed < 0:
         p.error("--seed must be >= 0")
+    if args.hold and getattr(args, "serve", False):
+        p.error("--hold and --serve both keep the graph after the mission: give one (--serve serves goals, its robots "
+                "parked between them; --hold keeps the robots parked and serves none)")
     if args.model is not None:
         if not args.model.is_file():
             p.error(f"--model {args.model}: file not found")
