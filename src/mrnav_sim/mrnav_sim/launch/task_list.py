@@ -238,13 +238,23 @@ def task_metrics(schedule: Schedule, poses: dict, dt: float, end_s: float, toler
     """
     from mrnav_sim.launch.metrics import settle_time
 
+    keys = {r: np.array(sorted(p), dtype=np.int64) for r, p in poses.items()}  # each robot's steps, once
+    times = {r: k * dt for r, k in keys.items()}  # [s]
+    # the earliest start of a later task of the same robot, per task (one pass from the last task: thousands of tasks
+    # took seconds each way when each looked at all the others and all the steps)
+    until_of, earliest = {}, {}
+    for t in sorted(schedule.tasks, key=lambda u: u.index, reverse=True):
+        until_of[t.index] = earliest.get(t.robot, end_s)
+        if t.index in schedule.started:
+            earliest[t.robot] = min(earliest.get(t.robot, math.inf), schedule.started[t.index])
     out = []
     for t in schedule.tasks:
         start = schedule.started.get(t.index)
-        later = [schedule.started[u.index] for u in schedule.tasks
-                 if u.robot == t.robot and u.index > t.index and u.index in schedule.started]
-        until = min(later) if later else end_s
-        steps = sorted(k for k in poses.get(t.robot, {}) if start is not None and start - 1e-9 <= k * dt <= until + 1e-9)
+        steps = []
+        if start is not None and t.robot in keys:
+            a = int(np.searchsorted(times[t.robot], start - 1e-9, side="left"))
+            b = int(np.searchsorted(times[t.robot], until_of[t.index] + 1e-9, side="right"))
+            steps = keys[t.robot][a:b].tolist()
         arrival, err = None, None
         if steps:
             pose = np.array([poses[t.robot][k][:3] for k in steps], dtype=float)
