@@ -127,3 +127,20 @@ def test_a_task_whose_at_is_after_the_run_says_so():
     got = task_metrics(schedule, {}, 0.1, 25.0)
     assert [(t["result"], t["reason"]) for t in got] == [
         ("unfinished", ""), ("not started", "its at (1e+09 s) was after the run ended (25.0 s)"), ("not started", "")]
+
+
+def test_a_task_list_with_thousands_of_problems_shows_the_first_twenty():
+    """Every problem is kept (``problems``) and the message lists the first twenty, then how many more (a list of
+    10 000 tasks with one bad goal in four printed 2500 lines)."""
+    import pytest
+
+    from mrnav_sim.launch.task_list import SHOWN_PROBLEMS, TaskListError
+
+    scn = load_scenario(PAPER)
+    doc = [{"robot": "robot1", "goal": [5.9, 1.1] if i % 4 else [30.0, 1.0]} for i in range(400)]
+    with pytest.raises(TaskListError) as exc:
+        parse_tasks(doc, scn)
+    assert len(exc.value.problems) == 100 and SHOWN_PROBLEMS == 20
+    lines = str(exc.value).splitlines()
+    assert len(lines) == 1 + 20 + 1 and lines[-1] == "  - ... and 80 more problem(s)"
+    assert lines[1].startswith("  - task 0: goal (30.000, 1.000) is outside the workspace")

@@ -27,14 +27,22 @@ from mrnav_sim.model.yaml_file import text_number_hint
 KEYS = {"robot", "goal", "at"}
 
 
+SHOWN_PROBLEMS = 20  # a task list's message lists at most this many problems, then how many more there are
+
+
 class TaskListError(ValueError):
-    """A task list that cannot be used; ``problems`` lists one message per problem (with the task index)."""
+    """A task list that cannot be used; ``problems`` lists one message per problem (with the task index); the message
+    shows the first :data:`SHOWN_PROBLEMS` of them (a list of 10 000 tasks with one bad goal in four printed 2500
+    lines)."""
 
     def __init__(self, source: str, problems: list[str]):
         self.problems = problems
         # one problem on the line, several one per line (as a scenario's); task N is the list's entry N, from 0, as
         # metrics.json's tasks[].index
-        text = f" {problems[0]}" if len(problems) == 1 else "\n" + "\n".join(f"  - {p}" for p in problems)
+        shown = [f"  - {p}" for p in problems[:SHOWN_PROBLEMS]]
+        if len(problems) > SHOWN_PROBLEMS:
+            shown.append(f"  - ... and {len(problems) - SHOWN_PROBLEMS} more problem(s)")
+        text = f" {problems[0]}" if len(problems) == 1 else "\n" + "\n".join(shown)
         super().__init__(f"task list {source}:{text}")
 
 
@@ -68,6 +76,7 @@ def parse_tasks(doc, scenario: Scenario, source: str = "<memory>") -> list[Task]
         raise TaskListError(source, ["expected a non-empty YAML list of tasks {robot, goal, at}"])
     problems: list[str] = []
     tasks: list[Task] = []
+    checked: dict = {}  # goal (x, y) -> point_problem's answer (a fleet's tasks come back to a few places)
     for i, item in enumerate(doc):
         if not isinstance(item, dict):
             problems.append(f"task {i}: expected a mapping with robot, goal and at, got {item!r}")
@@ -95,7 +104,8 @@ def parse_tasks(doc, scenario: Scenario, source: str = "<memory>") -> list[Task]
             problems.append(f"task {i}: at must be a number of simulated seconds >= 0, got {at!r}{_hint([at])}")
             at = 0.0
         if goal is not None:
-            why = point_problem(scenario, goal[:2])
+            key = (float(goal[0]), float(goal[1]))
+            why = checked[key] if key in checked else checked.setdefault(key, point_problem(scenario, key))
             if why:
                 problems.append(f"task {i}: {why}")
         if goal is not None and robot in scenario.robot_names:
