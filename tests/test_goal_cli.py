@@ -107,37 +107,23 @@ def test_a_second_ctrl_c_while_the_robot_stops_says_the_cancel_was_sent(capsys):
 
     from mrnav_planner.goal import EXIT_NOT_REACHED, _send
 
-    class Pending:  # a future that never completes
-        def done(self):
-            return False
-
-    class Done:
-        def __init__(self, value):
-            self.value = value
-
-        def done(self):
-            return True
-
-        def result(self):
-            return self.value
-
     class Handle:
         accepted = True
         canceled = 0
 
         def get_result_async(self):
-            return Pending()
+            return _Pending()
 
         def cancel_goal_async(self):
             Handle.canceled += 1
-            return Pending()
+            return _Pending()
 
     class Client:
         def server_is_ready(self):
             return True
 
         def send_goal_async(self, goal, feedback_callback=None):
-            return Done(Handle())
+            return _Done(Handle())
 
     class CtrlC:  # every wait is interrupted: Ctrl-C while following the goal, again while it stops
         def spin_once(self, timeout_sec=None):
@@ -162,25 +148,11 @@ def test_a_goal_whose_action_server_goes_away_ends_the_command_with_exit_1(monke
 
     monkeypatch.setattr(goal_module, "SERVER_GONE_S", 0.0)
 
-    class Pending:
-        def done(self):
-            return False
-
-    class Done:
-        def __init__(self, value):
-            self.value = value
-
-        def done(self):
-            return True
-
-        def result(self):
-            return self.value
-
     class Handle:
         accepted = True
 
         def get_result_async(self):
-            return Pending()
+            return _Pending()
 
     class Client:  # found, the goal accepted, then gone from the graph
         calls = 0
@@ -190,7 +162,7 @@ def test_a_goal_whose_action_server_goes_away_ends_the_command_with_exit_1(monke
             return Client.calls == 1
 
         def send_goal_async(self, goal, feedback_callback=None):
-            return Done(Handle())
+            return _Done(Handle())
 
     class Executor:
         spins = 0
@@ -207,6 +179,26 @@ def test_a_goal_whose_action_server_goes_away_ends_the_command_with_exit_1(monke
 
     # gone before it answered the goal: no such server any more, exit 3
     Client.calls, Executor.spins = 0, 0
-    Client.send_goal_async = lambda self, goal, feedback_callback=None: Pending()
+    Client.send_goal_async = lambda self, goal, feedback_callback=None: _Pending()
     assert goal_module._send(args, Executor(), Client(), "/robot1/navigate_to_pose", 201) == goal_module.EXIT_NO_SERVER
     assert "went away before it answered robot1's goal" in capsys.readouterr().err
+
+
+class _Pending:
+    """A future that never completes."""
+
+    def done(self):
+        return False
+
+
+class _Done:
+    """A future completed with ``value``."""
+
+    def __init__(self, value):
+        self.value = value
+
+    def done(self):
+        return True
+
+    def result(self):
+        return self.value

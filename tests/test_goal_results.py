@@ -180,15 +180,6 @@ def test_the_same_goal_sent_again_keeps_the_robots_plan():
     from mrnav_msgs.action import NavigateToPose
     from mrnav_planner.goal_server import GoalServer, _Goal
 
-    class Node:
-        def get_logger(self):
-            return self
-
-        def info(self, text):
-            pass
-
-        warning = info
-
     class Live:
         calls = []
 
@@ -197,7 +188,7 @@ def test_the_same_goal_sent_again_keeps_the_robots_plan():
             raise RuntimeError("planned again")
 
     server = GoalServer.__new__(GoalServer)
-    server.node, server.sim, server.pose, server.odom_t, server.live, server.table = Node(), None, {}, {}, Live(), None
+    server.node, server.sim, server.pose, server.odom_t, server.live, server.table = _QuietNode(), None, {}, {}, Live(), None
     server._check = lambda name, frame, xy, orientation=None: None
     old = _Goal("robot1", (1.0, 6.0), None, switch_s=101.7, arrival_s=134.9)
     server.active = {"robot1": old}
@@ -223,21 +214,12 @@ def test_a_goal_canceled_then_replaced_at_once_ends_canceled():
     from mrnav_msgs.action import NavigateToPose
     from mrnav_planner.goal_server import GoalServer, _Goal
 
-    class Node:
-        def get_logger(self):
-            return self
-
-        def info(self, text):
-            pass
-
-        warning = info
-
     class Live:
         def replan(self, table, name, goal, t_s, heading, goal_yaw):
             return SimpleNamespace(switch_s=t_s, arrival_s=t_s + 20.0, seconds=0.01, track=None, notes=[])
 
     server = GoalServer.__new__(GoalServer)
-    server.node, server.sim, server.pose, server.odom_t, server.live, server.table = Node(), None, {}, {}, Live(), None
+    server.node, server.sim, server.pose, server.odom_t, server.live, server.table = _QuietNode(), None, {}, {}, Live(), None
     server.planning_seconds, server._yaw = [], lambda name: 0.0
     server._check = lambda name, frame, xy, orientation=None: None
     server._publish = server._feedback = lambda *a: None
@@ -252,3 +234,15 @@ def test_a_goal_canceled_then_replaced_at_once_ends_canceled():
     server._serve_goal(("goal", "robot1", _Goal("robot1", (4.0, 2.0), None)), 11.0)
     assert newer.future.result().code == NavigateToPose.Result.ABORTED
     assert newer.future.result().reason == "preempted by a newer goal"
+
+
+class _QuietNode:
+    """A goal server's node that logs nothing (its request handling only)."""
+
+    def get_logger(self):
+        return self
+
+    def info(self, text):
+        pass
+
+    warning = info
