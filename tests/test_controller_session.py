@@ -217,6 +217,34 @@ def test_a_re_plan_carrying_only_the_recent_past_is_taken_over():
         assert Spy.resets == 1
 
 
+def test_a_taken_over_plans_logged_peak_wheel_speed_leaves_out_the_past_it_carries():
+    """A re-plan carries the recent past, driven under the previous plan: the log's peak reference wheel speed (and its
+    saturation warning) is that of what is still to drive. Driven at 0.2 m/s up to 2 s, then at 0.05 m/s; the re-plan
+    from 1 s on (the same up to its switch at 3.5 s, 0.02 m/s after it): the log said 0.200 m/s."""
+    stamps = T * np.arange(101)
+
+    def profile(speeds_until):  # [(until [s], speed [m/s]), ...] -> x [m] at every stamp
+        v = np.select([stamps < u - 1e-9 for u, _ in speeds_until], [sp for _, sp in speeds_until], 0.0)
+        return np.concatenate([[0.0], np.cumsum(v[:-1] * T)])
+
+    def plan(x, t_from=0.0):
+        keep = stamps >= t_from - 1e-9
+        return validate_plan("map", "map", stamps[keep], np.column_stack([x, np.zeros_like(x)])[keep],
+                             np.zeros(keep.sum()))
+
+    s = TrackingSession(P, T, KanayamaController(P))
+    logs = s.set_plan(plan(profile([(2.0, 0.2), (99.0, 0.05)])))
+    assert any("peak reference wheel speed 0.200 m/s" in text for _, text in logs), logs
+    run(s, np.zeros(3), 0.0, 31)  # tracked up to t = 3.0 s
+    logs = s.set_plan(plan(profile([(2.0, 0.2), (3.5, 0.05), (99.0, 0.02)]), t_from=1.0))
+    assert any("taken over" in text for _, text in logs)
+    line = next(text for _, text in logs if "peak reference wheel speed" in text)
+    assert "peak reference wheel speed 0.050 m/s from 3.00 s on" in line, line
+    fresh = TrackingSession(P, T, KanayamaController(P))  # the whole plan to drive: its whole peak
+    logs = fresh.set_plan(plan(profile([(2.0, 0.2), (3.5, 0.05), (99.0, 0.02)]), t_from=1.0))
+    assert any(text.endswith("peak reference wheel speed 0.200 m/s") for _, text in logs), logs
+
+
 def test_the_reference_in_force_is_stitched_from_the_plans_and_a_track_drops_its_past():
     from mrnav_planner.live.fleet_table import Track
     from mrnav_sim.launch.run_log import stitch_reference

@@ -265,13 +265,21 @@ class TrackingSession:
         if takeover:
             logs.append(("info", f"plan taken over at {self.last_t:.2f} s: the same reference up to now, the new "
                                  "one from its switch time on (controller state kept)"))
-        peak = float(np.max(np.abs(self.ref_speeds))) if self.ref_speeds.size else 0.0
+        # the peak of what is still to drive: a taken-over plan carries the recent past (the goal server's plan
+        # history), whose speeds were driven under the previous plan
+        ahead = self.ref_speeds[self._sample_at(self.last_t):] if takeover else self.ref_speeds
+        peak = float(np.max(np.abs(ahead))) if ahead.size else 0.0
         logs.append(("info", f"new plan: {plan.stamps.size} poses from {self.t0:.2f} s to {t_end:.2f} s, "
-                             f"{n} reference samples, peak reference wheel speed {peak:.3f} m/s"))
+                             f"{n} reference samples, peak reference wheel speed {peak:.3f} m/s"
+                             + (f" from {self.last_t:.2f} s on" if takeover else "")))
         if peak > self.params.max_wheel_speed:
             logs.append(("warn", f"the plan needs {peak:.3f} m/s, above the {self.params.max_wheel_speed:g} m/s "
                                  "wheel limit: commands will be saturated"))
         return logs
+
+    def _sample_at(self, t: float) -> int:
+        """Index of the reference interval [k, k + 1] that holds time ``t`` [s] (0 before the plan's start)."""
+        return max(int(math.floor((t - self.t0) / self.dt + 1e-9)), 0)
 
     def _continues(self, old_plan: Optional[Plan], old_t0: float, old_poses: Optional[np.ndarray]) -> bool:
         """True when the new reference equals the previous one on the samples both have, from the new one's start
