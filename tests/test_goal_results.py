@@ -2,6 +2,8 @@
 (action_msgs/GoalStatusArray, the latest accepted goal counts), and ``metrics.json`` carries it per robot."""
 from __future__ import annotations
 
+import math
+
 from action_msgs.msg import GoalStatus, GoalStatusArray
 
 from mrnav_sim.launch.metrics import add_goal_results
@@ -234,6 +236,57 @@ def test_a_goal_canceled_then_replaced_at_once_ends_canceled():
     server._serve_goal(("goal", "robot1", _Goal("robot1", (4.0, 2.0), None)), 11.0)
     assert newer.future.result().code == NavigateToPose.Result.ABORTED
     assert newer.future.result().reason == "preempted by a newer goal"
+
+
+def test_a_goal_sent_just_after_another_robots_cancel_is_checked_against_where_that_one_stops():
+    """robot3's goal at (5, 5) is canceled, and at once robot2 is sent to (5, 5): its goal was checked on arrival,
+    before the cancel was served at the next tick, and refused "where robot robot3 ... will park". Now the cancel
+    is served first and the goal checked against where robot3 stops; a goal at that stop is still refused."""
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from mrnav_msgs.action import NavigateToPose
+    from mrnav_planner.goal_server import GoalServer, _Goal
+    from mrnav_planner.live.fleet_table import FleetTable, Track, parked_track
+
+    stop_at = (3.0, 5.0)
+
+    class Live:
+        def stop(self, table, name, t_s):
+            return Track(np.array([t_s, t_s + 2.0]), np.array([[2.0, 5.0], stop_at]))
+
+        def in_the_way(self, table, name, t_s):
+            return []
+
+        def replan(self, table, name, goal, t_s, heading, goal_yaw):
+            return SimpleNamespace(switch_s=t_s, arrival_s=t_s + 20.0, seconds=0.01, track=None, notes=[])
+
+    def served(goal_xy):
+        server = GoalServer.__new__(GoalServer)
+        server.node, server.sim, server.pose, server.odom_t = _QuietNode(), None, {}, {}
+        server.scn = load_scenario(REPO / "config" / "paper_three_robots.yaml")
+        server.dt, server.live, server.stopped_why, server.planning_seconds = 0.1, Live(), {}, []
+        server.queue, server._in_tick, server._we_paused, server._pause_asked = [], False, False, None
+        server.table = FleetTable({"robot1": parked_track((0.5, 0.5), 0.0), "robot2": parked_track((1.0, 3.0), 0.0),
+                                   "robot3": Track(np.array([0.0, 30.0]), np.array([[1.0, 5.0], [5.0, 5.0]]))})
+        server._yaw = lambda name: 0.0
+        server._feedback = lambda *a: None
+        server._publish = lambda name, track, note: server.table.tracks.__setitem__(name, track)
+        canceled = _Goal("robot3", (5.0, 5.0), None, handle=SimpleNamespace(is_cancel_requested=True))
+        server.active = {"robot3": canceled}
+        g = _Goal("robot2", goal_xy, None)
+        problem = server._check("robot2", "map", g.xy)  # on arrival (the action's execute)
+        if problem is None:
+            server._request(("goal", "robot2", g))
+        return problem, g, canceled
+
+    problem, g, canceled = served((5.0, 5.0))
+    assert problem is None and not g.future.done(), problem or g.future.result().reason
+    assert math.isfinite(canceled.stop_end_s)  # the cancel was served, and first
+    problem, g, _ = served(stop_at)  # where robot3 stops: refused once its stop is planned
+    assert problem is None and g.future.result().code == NavigateToPose.Result.REJECTED
+    assert "where robot robot3 stands parked or will park" in g.future.result().reason
 
 
 class _QuietNode:

@@ -286,7 +286,16 @@ class GoalServer:
             return orientation_problem(q.x, q.y, q.z, q.w)
         if name in self.table.stopped:
             return f"robot {name} is stopped ({self.stopped_why.get(name, '')}): it cannot take goals"
-        return goal_problem(self.scn, name, xy, self.table.parked_at(name))
+        # a robot whose goal's cancel is not served yet will stop short of its destination: checked against where it
+        # stops once the cancel is served (cancels are served before goals), not against where it was going
+        canceling = self._cancels_pending()
+        parked = {n: p for n, p in self.table.parked_at(name).items() if n not in canceling}
+        return goal_problem(self.scn, name, xy, parked)
+
+    def _cancels_pending(self) -> set:
+        """The robots whose active goal's client asked to cancel it, the cancel not yet served (no stop planned)."""
+        return {g.robot for g in self.active.values()
+                if g.handle is not None and g.handle.is_cancel_requested and not math.isfinite(g.stop_end_s)}
 
     def _request(self, item: tuple) -> None:
         """Queue a request and serve it at once if it can be (a timer tick also waits behind a busy executor)."""
@@ -307,10 +316,11 @@ class GoalServer:
             self._in_tick = False
 
     def _serve_queue(self) -> None:
-        for g in list(self.active.values()):
-            if (g.handle is not None and g.handle.is_cancel_requested and not math.isfinite(g.stop_end_s)
-                    and not self._queued("cancel", g.robot)):
-                self._request(("cancel", g.robot, g))
+        # cancels first, before the goals queued with them: a goal sent just after another robot's cancel is checked
+        # against where that robot stops, not refused against its old destination
+        cancels = [("cancel", name, self.active[name]) for name in sorted(self._cancels_pending())
+                   if not self._queued("cancel", name)]
+        self.queue[:0] = cancels
         if not self.queue:
             return
         if self._lockstep_running():
@@ -384,7 +394,8 @@ class GoalServer:
         (that cancel, queued when the queue was next served, came behind the newer goal), else ABORTED
         ("preempted by a newer goal")."""
         if old.handle is not None and old.handle.is_cancel_requested:
-            self._finish(old, CANCELED, "canceled by the client; a newer goal came before its stop began")
+            self._finish(old, CANCELED, "canceled by the client; a newer goal came "
+                         + ("during its stop" if math.isfinite(old.stop_end_s) else "before its stop began"))
         else:
             self._finish(old, ABORTED, "preempted by a newer goal")
 
