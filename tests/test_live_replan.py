@@ -305,3 +305,28 @@ def test_a_canceled_robot_that_holds_on_anothers_way_is_found_in_its_way_and_tha
     after = got.track.t >= t_s - 1e-9
     held = table.trajectories("rb", t_s, DT, 5000)[1]
     assert first_conflict(got.track.xy[after], held, live.separation) is None
+
+
+@pytest.mark.parametrize("gap", [1e-8, 5e-4])
+def test_a_goal_a_hair_from_where_the_robot_stops_holds_it_there_without_a_turn(fleet, gap):
+    """A goal 10 nm (or half a millimetre) from where the robot stops: it turned in place for about 4 s to face a path
+    of that length. Now it holds where it stops (heading kept), and turns only to a goal yaw it is given."""
+    scn, table, live = fleet
+    t_s = 8.0
+    tr = table.tracks["robot1"]
+    chords = np.arctan2(*np.diff(tr.xy, axis=0).T[::-1])
+    table = FleetTable({**table.tracks, "robot1": Track(tr.t, tr.xy, np.append(chords, chords[-1]))})
+    stop = stop_along(table.tracks["robot1"], t_s, DT, live.cfg.ramp_time,
+                      max_acceleration=live.cfg.max_acceleration, robot=scn.robot)
+    here, heading = stop.xy[-1], float(stop.yaw[-1])
+    side = heading + 0.5 * math.pi  # across its heading: facing the goal would need a quarter turn
+    goal = (float(here[0] + gap * math.cos(side)), float(here[1] + gap * math.sin(side)))
+    got = live.replan(table, "robot1", goal, t_s)
+    after = got.track.t >= stop.t[-1] - 1e-9
+    assert np.allclose(got.track.xy[after], here, atol=1e-12)
+    assert np.allclose(got.track.yaw[after], heading)
+    assert got.arrival_s <= stop.t[-1] + DT + 1e-9
+    turned = live.replan(table, "robot1", goal, t_s, goal_yaw=heading + 1.0)  # with a goal yaw: the turn to it
+    yaw = turned.track.yaw[turned.track.t >= stop.t[-1] - 1e-9]
+    assert abs(math.remainder(yaw[-1] - heading - 1.0, 2 * math.pi)) < 1e-6
+    assert np.allclose(turned.track.xy[turned.track.t >= stop.t[-1] - 1e-9], here, atol=1e-12)

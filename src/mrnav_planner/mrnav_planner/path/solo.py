@@ -163,6 +163,11 @@ def timed_reference(scn: Scenario, cfg: PlannerConfig, path: np.ndarray, obstacl
     raise ValueError(last_reason or "no reference candidate")
 
 
+SAME_PLACE_M = 1e-3
+"""[m] a start closer than this to its goal is there already: the reference holds the start (and turns to the goal
+yaw, if one is given). A goal sent 1 nm from a robot's stop made it turn for about 4 s to face a path of 1 nm."""
+
+
 def plan_single(scn: Scenario, cfg: PlannerConfig, task: RobotTask, model: SafeModel, obstacles,
                 rng: np.random.Generator) -> Single:
     """``task``'s robot alone in ``model`` (the inflated obstacles; ``obstacles`` the true ones, for the exact
@@ -171,11 +176,14 @@ def plan_single(scn: Scenario, cfg: PlannerConfig, task: RobotTask, model: SafeM
     notes: list = []
     start = np.asarray(task.start, dtype=float)
     goal = np.asarray(task.goal, dtype=float)
-    if math.dist(task.start, task.goal) < 1e-9:  # already there: hold the start for one sample
+    gap = math.dist(task.start, task.goal)
+    if gap < SAME_PLACE_M:  # already there: hold the start for one sample
         yaw0 = float(task.start_yaw or 0.0)
         timed = timing.Timed(s=np.zeros(2), xy=np.array([start, start]), yaw=np.full(2, yaw0), speed=0.0,
                              peak_wheel_speed=0.0)
-        notes = ["start equals goal: the reference holds the start"]
+        notes = ["start equals goal: the reference holds the start" if gap < 1e-9 else
+                 f"start {gap * 1000:.3g} mm from the goal (under {SAME_PLACE_M * 1000:g} mm): the reference holds the "
+                 "start"]
         timed = with_turns(scn, cfg, timed, task, notes)
         return Single(task.name, np.array([start, goal]), np.array([start, goal]), timed, "polyline",
                        exact_clearance(timed.xy, scn.workspace.bounds, obstacles), 0, (0.0,),
