@@ -62,6 +62,33 @@ def test_nesting_too_deep_is_refused_in_words_and_anchors_cost_nothing():
     assert time.perf_counter() - started < 5.0
 
 
+def test_the_c_parser_reads_the_same_documents_and_keeps_the_rules():
+    """load_yaml reads with libyaml's C parser (FastLoader, five times faster on a task list of 10 000 tasks) and
+    falls back to PyYAML's own parser: the same documents, the same types, the same refusals and messages."""
+    from mrnav_sim.model.yaml_file import FastLoader, StrictLoader, _read
+
+    assert FastLoader is not None, "PyYAML's wheels carry libyaml"
+    texts = ["a: 1e-6\nb: 5e0\nc: 1.0e9\nd: 010\ne: 5:00\nf: 0o10\ng: 0x1F\nh: .inf\ni: -.5\nj: +3\n"
+             "k: 1_000\nl: 2.\nm: yes\nn: 'x'\no: ~\np: 2026-12-17\nq: !!str 5\n",
+             "x: &a {k: 1, j: 2}\ny: {<<: *a, k: 3}\nz: *a\n", "1: a\n'1': b\n", "",
+             *(path.read_text() for path in sorted(CONFIG.rglob("*.yaml")))]
+    for text in texts:
+        fast, strict = _read(FastLoader(text)), _read(StrictLoader(text))
+        assert fast == strict and repr(fast) == repr(strict), text[:80]  # (repr: 1 and 1.0, True and 1 differ)
+    for text in ("a: 1\nb:\n  c: 2\n  c: 3\n", "[" * (MAX_DEPTH + 1) + "]" * (MAX_DEPTH + 1)):
+        with pytest.raises(YamlFileError) as fast:
+            _read(FastLoader(text))  # the duplicate walk applies the nesting limit the C composer does not
+        with pytest.raises(YamlFileError) as strict:
+            _read(StrictLoader(text))
+        assert fast.value.problem == strict.value.problem
+    for bad in ("a: b: c\n", "a: [1, 2\n", "a:\n\t- 1\n"):  # libyaml's words differ: PyYAML's message is given
+        with pytest.raises(yaml.YAMLError) as strict:
+            _read(StrictLoader(bad))
+        with pytest.raises(yaml.YAMLError) as got:
+            load_yaml(bad)
+        assert str(got.value) == str(strict.value)
+
+
 def test_a_number_written_as_text_is_said_so():
     assert number_message("1e-6") == "'1e-6' is read as text, not a number: write it as 1.0e-6, unquoted"
     assert number_message("30") == "'30' is read as text, not a number: write it as 30, unquoted"
