@@ -185,7 +185,7 @@ def test_the_same_goal_sent_again_keeps_the_robots_plan():
     class Live:
         calls = []
 
-        def replan(self, table, name, goal, t_s, heading, goal_yaw):
+        def replan(self, table, name, goal, t_s, heading, goal_yaw, keep_moving=False):
             Live.calls.append(goal)
             raise RuntimeError("planned again")
 
@@ -217,7 +217,7 @@ def test_a_goal_canceled_then_replaced_at_once_ends_canceled():
     from mrnav_planner.goal_server import GoalServer, _Goal
 
     class Live:
-        def replan(self, table, name, goal, t_s, heading, goal_yaw):
+        def replan(self, table, name, goal, t_s, heading, goal_yaw, keep_moving=False):
             return SimpleNamespace(switch_s=t_s, arrival_s=t_s + 20.0, seconds=0.01, track=None, notes=[])
 
     server = GoalServer.__new__(GoalServer)
@@ -259,7 +259,7 @@ def test_a_goal_sent_just_after_another_robots_cancel_is_checked_against_where_t
         def in_the_way(self, table, name, t_s):
             return []
 
-        def replan(self, table, name, goal, t_s, heading, goal_yaw):
+        def replan(self, table, name, goal, t_s, heading, goal_yaw, keep_moving=False):
             return SimpleNamespace(switch_s=t_s, arrival_s=t_s + 20.0, seconds=0.01, track=None, notes=[])
 
     def served(goal_xy):
@@ -287,6 +287,31 @@ def test_a_goal_sent_just_after_another_robots_cancel_is_checked_against_where_t
     problem, g, _ = served(stop_at)  # where robot3 stops: refused once its stop is planned
     assert problem is None and g.future.result().code == NavigateToPose.Result.REJECTED
     assert "where robot robot3 stands parked or will park" in g.future.result().reason
+
+
+def test_a_goal_soon_after_the_robots_last_one_is_planned_to_keep_it_moving():
+    """Goals streamed (accepted within STREAMED_S of simulated time of the robot's previous one) are planned with
+    keep_moving: the robot drives on along its plan rather than stopping at every goal; a goal after a pause, or a
+    robot's first, is planned from a smooth stop where that arrives sooner."""
+    from types import SimpleNamespace
+
+    from mrnav_planner.goal_server import STREAMED_S, GoalServer, _Goal
+
+    class Live:
+        calls = []
+
+        def replan(self, table, name, goal, t_s, heading, goal_yaw, keep_moving=False):
+            Live.calls.append(keep_moving)
+            return SimpleNamespace(switch_s=t_s, arrival_s=t_s + 20.0, seconds=0.01, track=None, notes=[])
+
+    server = GoalServer.__new__(GoalServer)
+    server.node, server.sim, server.pose, server.odom_t, server.live, server.table = _QuietNode(), None, {}, {}, Live(), None
+    server.planning_seconds, server._yaw, server.active = [], lambda name: 0.0, {}
+    server._check = lambda name, frame, xy, orientation=None: None
+    server._publish = server._feedback = lambda *a: None
+    for k, at in enumerate((10.0, 10.5, 11.0, 11.0 + STREAMED_S + 0.1)):
+        server._serve_goal(("goal", "robot1", _Goal("robot1", (1.0 + k, 2.0), None, accepted_sim=at)), at + 0.3)
+    assert Live.calls == [False, True, True, False]
 
 
 class _QuietNode:

@@ -330,3 +330,44 @@ def test_a_goal_a_hair_from_where_the_robot_stops_holds_it_there_without_a_turn(
     yaw = turned.track.yaw[turned.track.t >= stop.t[-1] - 1e-9]
     assert abs(math.remainder(yaw[-1] - heading - 1.0, 2 * math.pi)) < 1e-6
     assert np.allclose(turned.track.xy[turned.track.t >= stop.t[-1] - 1e-9], here, atol=1e-12)
+
+
+def test_streamed_goals_keep_the_robot_driving_on_along_its_plan(fleet):
+    """Goals every half second, each 1 cm on from the last (a followed target): every re-plan started with a smooth
+    stop, and the robot hardly moved (0.25 m in 20 s). With ``keep_moving`` it drives on along its plan to where it
+    rests near the goal and on from there: as far as with the first goal alone, and each later goal is planned from
+    that same rest (the 1 cm legs do not pile up)."""
+    scn, table, live = fleet
+    tr = table.tracks["robot1"]
+    chords = np.arctan2(*np.diff(tr.xy, axis=0).T[::-1])
+    start = FleetTable({**table.tracks, "robot1": Track(tr.t, tr.xy, np.append(chords, chords[-1]))})
+
+    def streamed(keep_moving, goals=12):
+        tab = FleetTable(dict(start.tracks))
+        goal, now, driven, notes = np.array([5.0, 0.6]), 5.0, [], []
+        for k in range(goals):
+            got = live.replan(tab, "robot1", tuple(goal), switch_time(now, DT, 0.3), keep_moving=keep_moving and k > 0)
+            tab.tracks["robot1"] = got.track
+            driven.extend(got.track.position(t) for t in now + DT * np.arange(5))
+            notes.append(got.notes)
+            now, goal = now + 0.5, goal + [0.01, 0.0]
+        return got, np.sum(np.hypot(*np.diff(np.array(driven), axis=0).T)), notes
+
+    alone, alone_m, _ = streamed(False, goals=1)
+    alone_m = float(np.sum(np.hypot(*np.diff([alone.track.position(t) for t in np.arange(5.0, 11.0, DT)], axis=0).T)))
+    stopping, stopping_m, _ = streamed(False)
+    moving, moving_m, notes = streamed(True)
+    assert stopping_m < 0.5 * alone_m, (stopping_m, alone_m)
+    assert moving_m == pytest.approx(alone_m, abs=0.01), (moving_m, alone_m)
+    assert np.allclose(moving.track.xy[-1], (5.11, 0.6)) and moving.arrival_s < stopping.arrival_s
+    assert all(n and n[0].startswith("drives on to where its plan rests, (5.00, 0.60) m") for n in notes[1:]), notes
+    first = FleetTable(dict(start.tracks))
+    first.tracks["robot1"] = alone.track  # a single goal 0.3 m off: driving on (and turning there) arrives later
+    got = live.replan(first, "robot1", (5.0, 0.9), switch_time(5.5, DT, 0.3))
+    assert not any(n.startswith("drives on") for n in got.notes), got.notes
+    on = live.replan(first, "robot1", (5.0, 0.9), switch_time(5.5, DT, 0.3), keep_moving=True)
+    assert on.notes[0].startswith("drives on") and on.arrival_s > got.arrival_s
+    blocked = FleetTable(dict(first.tracks), {"robot2": (4.6, 0.75)})  # a robot stopped beside the rest
+    blocked.tracks["robot2"] = parked_track((4.6, 0.75), 0.0)
+    got = live.replan(blocked, "robot1", (5.0, 0.9), switch_time(5.5, DT, 0.3), keep_moving=True)
+    assert not any(n.startswith("drives on") for n in got.notes), got.notes

@@ -66,6 +66,9 @@ REACHED_DISTANCE = 0.05  # [m] the controller's GOAL_REACHED counts for a goal t
 # [s] of simulated time before the plan that holds a replacement controller's robot starts: until then the controller
 # reports HOLDING (not GOAL_REACHED, which the launcher would count as the robot's arrival); it is replaced by the
 # robot's new plan as soon as the controller reports it taken
+STREAMED_S = 2.0
+"""[s] of simulated time: a goal accepted this soon after the robot's previous one counts as streamed (a followed
+target): it is planned to keep the robot moving (:meth:`LivePlanner.replan`'s ``keep_moving``)."""
 PLAN_HISTORY_S = 5.0
 """[s] of simulated time before now that a re-plan still carries (the reference the robot just drove)."""
 REPLACEMENT_HOLD_S = 3600.0
@@ -372,8 +375,11 @@ class GoalServer:
                                         f"kept, arrival {g.arrival_s:.1f} s")
             self._feedback(g)
             return
+        # a goal that comes soon after the robot's last one (a followed target): every re-plan from a smooth stop kept
+        # the robot standing, so it drives on along its plan where it can
+        streamed = old is not None and g.accepted_sim - old.accepted_sim < STREAMED_S
         try:
-            got = self.live.replan(self.table, name, g.xy, t_s, self._yaw(name), g.yaw)
+            got = self.live.replan(self.table, name, g.xy, t_s, self._yaw(name), g.yaw, keep_moving=streamed)
         except PlanningError as exc:
             self._finish(g, REJECTED, f"unreachable: {exc.reason}")
             return

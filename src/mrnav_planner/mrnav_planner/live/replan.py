@@ -6,7 +6,8 @@ reference is
 
 1. the current track up to ``t_s`` (unchanged: the controller keeps following it until ``t_s``),
 2. a smooth stop along the current track (:mod:`.stopping`; a turn in place in progress ends
-   smoothly too; nothing when the robot stands still),
+   smoothly too; nothing when the robot stands still), or, for a goal near where the current track comes to rest
+   (``DRIVE_ON_M``), the current track on to there, no stop (when that arrives no later, or goals are streamed),
 3. from the stopping point, the QOPSO path to the new goal (quarter orbits, PSO, smoothing and
    timing of :mod:`mrnav_planner.path.solo`, with a turn in place first when the heading where it stops
    (the current track's, which the controller follows up to there) is off the path by more than
@@ -47,7 +48,7 @@ from mrnav_planner.fleet.coordinator_setup import (TurningCoordinator, as_option
                                                    smoother, tuned_with_turns)
 from mrnav_planner.path.solo import plan_single, timed_reference
 from mrnav_planner.live.feasibility import wheel_speed_problem
-from mrnav_planner.live.fleet_table import FleetTable, Track
+from mrnav_planner.live.fleet_table import FleetTable, Track, chord_headings
 from mrnav_planner.live.stopping import heading_at, stop_along
 from mrnav_planner.path.smoothing import polyline_curve
 
@@ -56,6 +57,11 @@ LATER_S = (1.0, 2.0, 4.0, 8.0, 16.0, 32.0)
 """[s] later switch times tried after ``t_s`` when no motion from there keeps clear of the others (the robot stands
 where they are about to pass, e.g. in a doorway): it keeps to its current track meanwhile, which the others' plans
 already keep clear of, as long as that track keeps clear of the stopped robots too."""
+
+DRIVE_ON_M = 1.0
+"""[m] a new goal this close to where the robot's current plan comes to rest (its destination, or a wait on the way)
+is also planned from there, the robot driving on along its plan without a stop (:meth:`LivePlanner.replan`): goals
+streamed every half second (a followed target) kept a robot standing, every re-plan starting with a stop."""
 
 CLOSE_START_M = 0.01
 """[m] a robot re-planned from where it stopped may stand up to this much closer than radius + clearance to an
@@ -200,12 +206,16 @@ class LivePlanner:
         return None
 
     def replan(self, table: FleetTable, robot: str, goal, t_s: float, heading: Optional[float] = None,
-               goal_yaw: Optional[float] = None) -> Replanned:
+               goal_yaw: Optional[float] = None, keep_moving: bool = False) -> Replanned:
         """A new track of ``robot`` to ``goal`` (x, y) [m], taking over at ``t_s`` [s]; ``heading`` [rad] is the
         robot's yaw, used only when its track has no headings and it stands still at ``t_s`` (otherwise the track's
         heading where it stops is the start heading);
         ``goal_yaw`` [rad] or None the heading to end with (a final turn in place). When no timing from ``t_s``
         keeps it clear of the others, it switches later (``LATER_S``): it keeps to its current track up to then.
+        Where its current track comes to rest within ``DRIVE_ON_M`` of the goal, it may also drive on to there and be
+        planned on from there without a stop: that plan is kept when it arrives no later than the one from a smooth
+        stop, or whenever it can be placed with ``keep_moving`` (goals streamed faster than a robot stops and starts:
+        each re-plan's stop would keep it standing).
 
         Raises
         ------
@@ -214,10 +224,18 @@ class LivePlanner:
             nor from any later switch while its current track still moves.
         """
         t_wall = time.perf_counter()
+        on = self._drive_on(table, robot, goal, t_s, heading, goal_yaw)
         try:
-            return self._replan(table, robot, goal, t_s, heading, goal_yaw)
-        except _NoTiming as exc:
+            got = self._replan(table, robot, goal, t_s, heading, goal_yaw)
+        except PlanningError as exc:
+            if on is not None:
+                return replace(on, seconds=time.perf_counter() - t_wall)
+            if not isinstance(exc, _NoTiming):
+                raise
             first = exc
+        else:
+            best = on if on is not None and (keep_moving or on.arrival_s <= got.arrival_s + 1e-9) else got
+            return replace(best, seconds=time.perf_counter() - t_wall)
         dt = self.scn.sample_time
         old = table.tracks[robot]
         discs = [np.asarray(p, dtype=float)[:2] for n, p in table.stopped.items() if n != robot]
@@ -240,13 +258,51 @@ class LivePlanner:
         raise PlanningError(robot, f"{first.reason}, nor from a later switch along its current plan (up to "
                                    f"{max(LATER_S, default=0.0):g} s later)")
 
+    def _drive_on(self, table: FleetTable, robot: str, goal, t_s: float, heading: Optional[float],
+                  goal_yaw: Optional[float]) -> Optional[Replanned]:
+        """The robot drives on along its current track to where it comes to rest (its destination, or a wait) within
+        ``DRIVE_ON_M`` of the new ``goal``, and is planned on from there: no smooth stop first. None when its track
+        has no such rest after ``t_s`` [s], the way there meets a robot (moving, or stopped), or nothing places the
+        motion on from there."""
+        old, dt = table.tracks[robot], self.scn.sample_time
+        i0 = int(np.searchsorted(old.t, t_s - 1e-9))
+        if i0 >= len(old.t) - 1 or abs(old.t[i0] - t_s) > 1e-6:  # standing at its end (or off the sample grid)
+            return None
+        still = np.all(old.xy[1:] == old.xy[:-1], axis=1)  # sample k and k + 1 at one place (a wait, a turn)
+        rests = [k for k in range(i0 + 1, len(old.t)) if (k == len(old.t) - 1 or still[k]) and not still[k - 1]]
+        near = [k for k in rests if math.dist(old.xy[k], goal) <= DRIVE_ON_M]
+        if not near:
+            return None
+        k = near[0]
+        yaw = old.yaw if old.yaw is not None else chord_headings(old.xy)
+        # up to the rest, held there one sample: the new motion starts from rest, and a later goal finds the rest here
+        # again (a repeated sample) rather than at the end of the new leg (legs streamed goals made piled up)
+        idx = np.append(np.arange(i0, k + 1), k)
+        lead = Track(np.append(old.t[i0:k + 1], old.t[k] + dt), old.xy[idx].copy(), np.asarray(yaw, dtype=float)[idx])
+        # the way there was planned against the others; it must still keep clear of them (one may have been
+        # planned again since) and of the stopped robots
+        moving = FleetTable({n: tr for n, tr in table.tracks.items() if n not in table.stopped}, {})
+        _, others = moving.trajectories(robot, t_s, dt, len(lead.t))
+        discs = [np.asarray(p, dtype=float)[None, :2] for n, p in table.stopped.items() if n != robot]
+        if coordination.first_conflict(lead.xy, others + discs, self.separation) is not None:
+            return None
+        try:
+            got = self._replan(table, robot, goal, t_s, heading, goal_yaw, lead=lead)
+        except PlanningError:
+            return None
+        x, y = lead.xy[-1]
+        return replace(got, notes=(f"drives on to where its plan rests, ({x:.2f}, {y:.2f}) m, {math.dist(lead.xy[-1], goal):.2f} m "
+                                   "from the new goal, and on from there (no stop to re-plan)",) + got.notes)
+
     def _replan(self, table: FleetTable, robot: str, goal, t_s: float, heading: Optional[float],
-                goal_yaw: Optional[float]) -> Replanned:
-        """:meth:`replan` with the switch at ``t_s`` [s] only (raises :class:`_NoTiming` where no timing works)."""
+                goal_yaw: Optional[float], lead: Optional[Track] = None) -> Replanned:
+        """:meth:`replan` with the switch at ``t_s`` [s] only (raises :class:`_NoTiming` where no timing works);
+        ``lead`` is the track from ``t_s`` to where the robot stands still before the new motion (default: a smooth
+        stop along its current track)."""
         t_wall = time.perf_counter()
         scn, cfg, dt = self.scn, self.cfg, self.scn.sample_time
         old = table.tracks[robot]
-        stop = self._stop(old, t_s)
+        stop = lead if lead is not None else self._stop(old, t_s)
         p1, t1 = stop.xy[-1], float(stop.t[-1])
         goal = (float(goal[0]), float(goal[1]))
         notes: list = []
