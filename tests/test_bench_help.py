@@ -17,7 +17,7 @@ from conftest import REPO
 COMMANDS = ("sim_step.py", "tracking.py", "graph.py", "planning.py", "fleet.py", "fleet_speed.py",
             "fleet_same_plans.py", "kernel_replay.py", "lns_cost.py", "dds_floor.py", "split_datagrams.py",
             "bag_rows.py", "long_mission.py", "controller_step.py", "fleet_scenes.py", "map_blocks.py",
-            "steady_speeds.py")
+            "steady_speeds.py", "streamed_goals.py")
 
 
 @pytest.mark.parametrize("script", COMMANDS)
@@ -107,7 +107,8 @@ BAD_VALUES = [("graph.py", ["--modes", "foo", "--no-disturbances"], "--modes: 'f
               ("fleet_scenes.py", ["--write", "junction-4", "/nonexistent-mrnav/x.yaml"], "--write: no folder"),
               ("planning.py", ["--markdown", "/nonexistent-mrnav/x.md"], "--markdown: no folder"),
               ("fleet.py", ["--delays-up-to", "-5"], "--delays-up-to must be a robot count >= 0"),
-              ("fleet.py", ["--more-rooms", "--swaps"], "give --more-rooms or --swaps, not both")]
+              ("fleet.py", ["--more-rooms", "--swaps"], "give --more-rooms or --swaps, not both"),
+              ("streamed_goals.py", ["--goals", "1"], "--goals must be at least 2")]
 
 
 @pytest.mark.parametrize("script,args,message", BAD_VALUES, ids=[f"{s} {' '.join(a)}" for s, a, _ in BAD_VALUES])
