@@ -68,6 +68,24 @@ def test_a_failed_mission_names_who_failed_and_its_tasks_get_a_table():
     assert lines[-4:-1] == ["MISSION FAILED:", f"  r1, r3 (each): {same}", "  r2: did not reach its goal (1.20 m away)"]
 
 
+def test_many_failures_for_one_reason_are_named_in_ranges_on_a_short_line():
+    """A task list of 10 000 tasks that timed out printed "task 383, task 384, ... task 9999 (each): robot1: not
+    started" on one line of 105 kB: runs of consecutive numbers are ranges now, and at most SHOWN_NAMES items are
+    listed before how many more there are."""
+    from mrnav_sim.launch.mission_summary import SHOWN_NAMES, names_text
+
+    why = "robot1: not started"
+    failures = {f"task {i}": why for i in range(383, 10000)} | {"task 12": "robot2: aborted"}
+    lines = summary_lines(_metrics(makespan_s=None, sum_of_costs_s=None), {}, [], failures, Path("o"),
+                          plots=False, bag=False)
+    assert f"  task 383 to task 9999 (each): {why}" in lines and "  task 12: robot2: aborted" in lines
+    assert max(len(line) for line in lines) < 200
+    assert names_text(["r1", "r2", "r4", "r5", "r6", "w"]) == "r1, r2, r4 to r6, w"
+    scattered = [f"task {i}" for i in range(0, 200, 2)]
+    text = names_text(scattered)
+    assert text.startswith("task 0, task 2, ") and text.endswith(f" ... and {100 - SHOWN_NAMES} more"), text
+
+
 def test_a_mission_that_never_started_gets_no_table_of_dashes():
     never = _metrics(robots=[_robot("r1", reached=False), _robot("r2", reached=False)], sim_time_s=0.0,
                      makespan_s=None, sum_of_costs_s=None)

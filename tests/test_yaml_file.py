@@ -81,6 +81,17 @@ def test_the_c_parser_reads_the_same_documents_and_keeps_the_rules():
         with pytest.raises(YamlFileError) as strict:
             _read(StrictLoader(text))
         assert fast.value.problem == strict.value.problem
+    import mrnav_sim.model.yaml_file as yaml_file
+
+    class NotRead(yaml_file.StrictLoader):
+        def __init__(self, stream):
+            raise AssertionError("read a second time by PyYAML's parser")
+
+    original, yaml_file.StrictLoader = yaml_file.StrictLoader, NotRead
+    try:  # a key given twice is our own message: not read again (a big task list took four times as long)
+        assert refusal("a: 1\nb:\n  c: 2\n  c: 3\n") == "b: key 'c' given twice (lines 3 and 4)"
+    finally:
+        yaml_file.StrictLoader = original
     for bad in ("a: b: c\n", "a: [1, 2\n", "a:\n\t- 1\n"):  # libyaml's words differ: PyYAML's message is given
         with pytest.raises(yaml.YAMLError) as strict:
             _read(StrictLoader(bad))

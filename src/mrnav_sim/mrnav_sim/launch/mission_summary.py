@@ -2,6 +2,7 @@
 notes and its verdict, as lines of text from ``metrics.json``'s dictionary (:mod:`.metrics`). Pure: no ROS."""
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Mapping, Optional, Sequence
 
@@ -82,7 +83,7 @@ def summary_lines(m: Mapping, delays: Mapping[str, Optional[float]], notes: Sequ
         by_reason: dict = {}  # robots that failed for the very same reason share one line (a fleet that never started)
         for who, why in failures.items():
             by_reason.setdefault(why, []).append(who)
-        lines += [f"  {', '.join(who)}{' (each)' if len(who) > 1 else ''}: {why}" for why, who in by_reason.items()]
+        lines += [f"  {names_text(who)}{' (each)' if len(who) > 1 else ''}: {why}" for why, who in by_reason.items()]
     else:
         ended = {r["name"]: r.get("served_goal_result") for r in m["robots"]}
         short = [n for n, how in ended.items() if how in ("canceled", "aborted", "rejected")]
@@ -95,3 +96,30 @@ def summary_lines(m: Mapping, delays: Mapping[str, Optional[float]], notes: Sequ
     files = ["metrics.json", "<robot>.csv"] + (["figures"] if plots else []) + (["bag/"] if bag else [])
     lines.append(f"results in {out}/ ({', '.join(files + ['logs/'])})")
     return lines
+
+
+SHOWN_NAMES = 12
+"""Names (or runs of numbered names) a summary line lists before "... and N more"."""
+_NUMBERED = re.compile(r"^(.*?)(\d+)$")
+
+
+def names_text(names: list) -> str:
+    """``names`` joined by commas, runs of consecutive numbers of one prefix as ranges ("task 383 to task 9999", not
+    9617 names on one line of 105 kB), at most :data:`SHOWN_NAMES` items, then how many more names there are."""
+    items: list = []  # [prefix, first, last, text of first, text of last] or a plain name
+    for name in names:
+        m = _NUMBERED.match(str(name))
+        last = items[-1] if items and isinstance(items[-1], list) else None
+        if m and last is not None and last[0] == m.group(1) and int(m.group(2)) == last[2] + 1:
+            last[2], last[4] = int(m.group(2)), str(name)
+        elif m:
+            items.append([m.group(1), int(m.group(2)), int(m.group(2)), str(name), str(name)])
+        else:
+            items.append(str(name))
+    texts = [it if isinstance(it, str) else it[3] if it[1] == it[2] else f"{it[3]}, {it[4]}" if it[2] == it[1] + 1
+             else f"{it[3]} to {it[4]}" for it in items]
+    if len(texts) <= SHOWN_NAMES:
+        return ", ".join(texts)
+    shown = items[:SHOWN_NAMES]
+    count = sum(1 if isinstance(it, str) else it[2] - it[1] + 1 for it in shown)
+    return f"{', '.join(texts[:SHOWN_NAMES])} ... and {len(names) - count} more"

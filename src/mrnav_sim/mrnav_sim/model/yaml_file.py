@@ -123,6 +123,9 @@ def load_yaml(text: str) -> Any:
     if FastLoader is not None:
         try:
             return _read(FastLoader(text))
+        except YamlFileError as exc:
+            if exc.problem_mark is None:  # a key given twice: our own words, the same from either parser (a file
+                raise                     # of 10 000 tasks was otherwise read a second time, four times slower)
         except (yaml.YAMLError, RecursionError):
             pass  # libyaml's words (or a nesting too deep): read again by PyYAML's parser for its message
     return _read(StrictLoader(text))
