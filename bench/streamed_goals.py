@@ -50,21 +50,22 @@ def _driven(track: Track, t0: float, t1: float, dt: float) -> float:
     return float(np.sum(np.hypot(*np.diff(xy, axis=0).T)))
 
 
-def stream(scn, fleet, goals: int, period: float, step: float, lead: float, keep_moving: bool) -> dict:
-    """One variant: ``goals`` goals ``period`` [s] apart, ``step`` [m] apart, each planned from ``lead`` [s] on."""
+def stream(scn, fleet, goals: int, period: float, step, lead: float, keep_moving: bool) -> dict:
+    """One variant: ``goals`` goals ``period`` [s] apart, ``step`` (2,) [m] apart, each planned from ``lead`` [s] on."""
     table, live, dt = _table(fleet), LivePlanner(scn, PlannerConfig(), seed=0), scn.sample_time
-    goal, now = np.array(FIRST_GOAL), T_FIRST
-    driven, seconds, drove_on = 0.0, [], 0
+    goal, now, step = np.array(FIRST_GOAL), T_FIRST, np.asarray(step, dtype=float)
+    driven, seconds, drove_on, through = 0.0, [], 0, 0
     for k in range(goals):
         got = live.replan(table, ROBOT, tuple(goal), switch_time(now, dt, lead), keep_moving=keep_moving and k > 0)
         seconds.append(got.seconds)
         drove_on += any(n.startswith("drives on") for n in got.notes)
+        through += any(n.startswith("drives on") and "without stopping" in n for n in got.notes)
         table.tracks[ROBOT] = got.track
         if k < goals - 1:  # followed until the next goal comes
             driven += _driven(got.track, now, now + period, dt)
-        now, goal = now + period, goal + [step, 0.0]
+        now, goal = now + period, goal + step
     last = table.tracks[ROBOT]
-    return {"driven": driven, "where": last.position(now - period), "arrival": last.end, "drove_on": drove_on,
+    return {"driven": driven, "where": last.position(now - period), "arrival": last.end, "drove_on": drove_on, "through": through,
             "ms": [1000.0 * s for s in seconds], "track": last}
 
 
@@ -74,29 +75,39 @@ def main(argv=None) -> int:
     ap.add_argument("--period", type=float, default=0.5, help="[s] of simulated time between goals (default 0.5)")
     ap.add_argument("--step", type=float, default=0.01, help="[m] from one goal to the next (default 0.01)")
     ap.add_argument("--lead", type=float, default=0.3, help="[s] from a goal to its switch (default 0.3)")
+    ap.add_argument("--direction", default="heading",
+                    help="the target's way [rad], or 'heading': the robot's heading where it arrives at the first goal "
+                         "(a target moving on ahead of it; the default)")
     args = ap.parse_args(argv)
     for problem in (at_least("--goals", args.goals, 2), at_least("--period", args.period, 0.1),
                     at_least("--lead", args.lead, 0.1)):
         if problem:
             ap.error(problem)
+    if args.direction != "heading":
+        try:
+            float(args.direction)
+        except ValueError:
+            ap.error(f"--direction: {args.direction!r} is neither an angle [rad] nor 'heading'")
     scn = load_scenario(CONFIG / "paper_three_robots.yaml")
     fleet = plan(scn, seed=0)
     span = (args.goals - 1) * args.period
+    one = stream(scn, fleet, 1, args.period, (0.0, 0.0), args.lead, False)
+    way = float(one["track"].yaw[-1]) if args.direction == "heading" else float(args.direction)
+    step = args.step * np.array([np.cos(way), np.sin(way)])
     print(f"robot1 of {scn.name}: {args.goals} goals {args.period:g} s apart from {T_FIRST:g} s, each {args.step:g} m "
-          f"on along +x from {FIRST_GOAL} m; {span:g} s of streaming")
-    one = stream(scn, fleet, 1, args.period, args.step, args.lead, False)
+          f"on from {FIRST_GOAL} m towards {way:.2f} rad; {span:g} s of streaming")
     one["driven"] = _driven(one["track"], T_FIRST, T_FIRST + span, scn.sample_time)  # followed all the while
     one["where"] = one["track"].position(T_FIRST + span)
     rows = [("first goal alone", one),
-            ("from a stop each time", stream(scn, fleet, args.goals, args.period, args.step, args.lead, False)),
-            ("keep_moving (streamed goals)", stream(scn, fleet, args.goals, args.period, args.step, args.lead, True))]
+            ("from a stop each time", stream(scn, fleet, args.goals, args.period, step, args.lead, False)),
+            ("keep_moving (streamed goals)", stream(scn, fleet, args.goals, args.period, step, args.lead, True))]
     print(f"{'variant':<30} {'driven [m]':>10} {'where at the last goal [m]':>27} {'arrival [s]':>11} "
-          f"{'drove on':>8} {'plan ms (median / max)':>23}")
+          f"{'drove on (through)':>18} {'plan ms (median / max)':>23}")
     for name, r in rows:
         x, y = r["where"]
         ms = f"{statistics.median(r['ms']):.0f} / {max(r['ms']):.0f}"
-        print(f"{name:<30} {r['driven']:>10.2f} {f'({x:.2f}, {y:.2f})':>27} {r['arrival']:>11.1f} {r['drove_on']:>8} "
-              f"{ms:>23}")
+        on = f"{r['drove_on']} ({r['through']})"
+        print(f"{name:<30} {r['driven']:>10.2f} {f'({x:.2f}, {y:.2f})':>27} {r['arrival']:>11.1f} {on:>18} {ms:>23}")
     return 0
 
 

@@ -342,7 +342,7 @@ def test_streamed_goals_keep_the_robot_driving_on_along_its_plan(fleet):
     chords = np.arctan2(*np.diff(tr.xy, axis=0).T[::-1])
     start = FleetTable({**table.tracks, "robot1": Track(tr.t, tr.xy, np.append(chords, chords[-1]))})
 
-    def streamed(keep_moving, goals=12):
+    def streamed(keep_moving, goals=12, step=np.array([0.01, 0.0])):
         tab = FleetTable(dict(start.tracks))
         goal, now, driven, notes = np.array([5.0, 0.6]), 5.0, [], []
         for k in range(goals):
@@ -350,7 +350,7 @@ def test_streamed_goals_keep_the_robot_driving_on_along_its_plan(fleet):
             tab.tracks["robot1"] = got.track
             driven.extend(got.track.position(t) for t in now + DT * np.arange(5))
             notes.append(got.notes)
-            now, goal = now + 0.5, goal + [0.01, 0.0]
+            now, goal = now + 0.5, goal + step
         return got, np.sum(np.hypot(*np.diff(np.array(driven), axis=0).T)), notes
 
     alone, alone_m, _ = streamed(False, goals=1)
@@ -361,6 +361,14 @@ def test_streamed_goals_keep_the_robot_driving_on_along_its_plan(fleet):
     assert moving_m == pytest.approx(alone_m, abs=0.01), (moving_m, alone_m)
     assert np.allclose(moving.track.xy[-1], (5.11, 0.6)) and moving.arrival_s < stopping.arrival_s
     assert all(n and n[0].startswith("drives on to where its plan rests, (5.00, 0.60) m") for n in notes[1:]), notes
+    # a target moving on ahead of it (along its heading where it arrives): driven through that rest at speed
+    way = float(alone.track.yaw[-1])
+    ahead, _, notes = streamed(True, step=0.01 * np.array([math.cos(way), math.sin(way)]))
+    assert all("through it without stopping" in n[0] for n in notes[2:]), notes
+    tail = ahead.track.t >= alone.arrival_s - 5.0
+    v = np.hypot(*np.diff(ahead.track.xy[tail], axis=0).T) / DT
+    slow = int(np.argmax(v < 0.1))  # from the first slow sample on it only slows down to the goal: no rest and restart
+    assert slow > 0 and np.all(np.diff(v[slow:]) <= 1e-9), v
     first = FleetTable(dict(start.tracks))
     first.tracks["robot1"] = alone.track  # a single goal 0.3 m off: driving on (and turning there) arrives later
     got = live.replan(first, "robot1", (5.0, 0.9), switch_time(5.5, DT, 0.3))

@@ -46,10 +46,11 @@ from mrnav_planner.fleet import steady_speeds
 from mrnav_planner.path.clearance import SafeModel, exact_clearance
 from mrnav_planner.fleet.coordinator_setup import (TurningCoordinator, as_option, coordination_settings, detour_builder,
                                                    smoother, tuned_with_turns)
-from mrnav_planner.path.solo import plan_single, timed_reference
+from mrnav_planner.path.solo import plan_single, ramp_time, timed_reference
 from mrnav_planner.live.feasibility import wheel_speed_problem
 from mrnav_planner.live.fleet_table import FleetTable, Track, chord_headings
-from mrnav_planner.live.stopping import heading_at, stop_along
+from mrnav_planner.live import blend
+from mrnav_planner.live.stopping import MAX_RAMP_FACTOR, heading_at, stop_along
 from mrnav_planner.path.smoothing import polyline_curve
 
 
@@ -103,6 +104,8 @@ class LivePlanner:
                                      scenario.safety_radius + config.margin, config.polygon_sides)
         self.settings = coordination_settings(scenario, config)
         self.rng = np.random.default_rng(seed)
+        # per robot, its latest track driven through a rest, the track before that and when the two part [s]
+        self._blends: dict = {}
 
     @property
     def separation(self) -> float:
@@ -265,6 +268,9 @@ class LivePlanner:
         has no such rest after ``t_s`` [s], the way there meets a robot (moving, or stopped), or nothing places the
         motion on from there."""
         old, dt = table.tracks[robot], self.scn.sample_time
+        source = self._before_blend(robot, old, t_s)
+        if source is not old:  # driven through a rest by an earlier goal, not there yet: found again where it was
+            table, old = FleetTable({**table.tracks, robot: source}, dict(table.stopped)), source
         i0 = int(np.searchsorted(old.t, t_s - 1e-9))
         if i0 >= len(old.t) - 1 or abs(old.t[i0] - t_s) > 1e-6:  # standing at its end (or off the sample grid)
             return None
@@ -291,8 +297,53 @@ class LivePlanner:
         except PlanningError:
             return None
         x, y = lead.xy[-1]
-        return replace(got, notes=(f"drives on to where its plan rests, ({x:.2f}, {y:.2f}) m, {math.dist(lead.xy[-1], goal):.2f} m "
-                                   "from the new goal, and on from there (no stop to re-plan)",) + got.notes)
+        smooth = self._through_rest(robot, got, old, len(lead.t) - 2, t_s, others, discs)
+        how = "through it without stopping" if smooth is not None else "on from there, coming to rest there"
+        return replace(smooth or got, notes=(f"drives on to where its plan rests, ({x:.2f}, {y:.2f}) m, "
+                                             f"{math.dist(lead.xy[-1], goal):.2f} m from the new goal, and {how} "
+                                             "(no stop to re-plan)",) + got.notes)
+
+    def _before_blend(self, name: str, track: Track, t_s: float) -> Track:
+        """``track`` as it was before :meth:`_through_rest` drove it through a rest, where it is that blended track (or
+        its tail) and ``t_s`` [s] comes before the blend starts (the two are the same up to there); else ``track``."""
+        memo = self._blends.get(name)
+        if memo is None:
+            return track
+        blended, unblended, t_a = memo
+        n = len(track.t)
+        if (t_s >= t_a - 1e-9 or n > len(blended.t) or track.t[-1] != blended.t[-1]
+                or not np.array_equal(track.xy, blended.xy[-n:])):
+            return track
+        return unblended.since(float(track.t[0]))
+
+    def _through_rest(self, name: str, got: Replanned, old: Track, rest: int, t_s: float, others: list,
+                      discs: list) -> Optional[Replanned]:
+        """``got`` (planned on from the rest at sample ``rest`` after ``t_s`` [s]) driven through that rest without
+        stopping (:mod:`.blend`), where that keeps clear of the ``others`` (trajectories from ``t_s``) and the
+        stopped robots' ``discs`` and within the wheel-speed and acceleration limits; None otherwise."""
+        dt, cfg, robot = self.scn.sample_time, self.cfg, self.scn.robot
+        new = got.track.since(t_s)
+        if new.yaw is None or abs(new.t[0] - t_s) > 1e-6:
+            return None
+        before = heading_at(old, t_s - dt)
+        start = old.position(t_s - dt)
+
+        def accept(xy: np.ndarray, yaw: np.ndarray) -> bool:
+            far = [np.vstack([o, np.repeat(o[-1:], max(len(xy) - len(o), 0), axis=0)]) for o in others]
+            if coordination.first_conflict(xy, far + discs, self.separation) is not None:
+                return False
+            return wheel_speed_problem(np.vstack([start, xy]), np.concatenate([[yaw[0] if before is None else before],
+                                                                                yaw]), t_s - dt, dt, robot) is None
+
+        speed = self.scn.task(name).nominal_speed or self.scn.nominal_speed  # [m/s] the robot's own, if it has one
+        reach = int(math.ceil(MAX_RAMP_FACTOR * ramp_time(cfg, speed) / dt))  # its ramps' samples, at most
+        done = blend.through_rest(new.xy, new.yaw, rest, reach, dt, robot, cfg.max_wheel_acceleration * dt, accept)
+        if done is None:
+            return None
+        xy, yaw, a = done
+        track = old.then(Track(t_s + np.arange(len(xy)) * dt, xy, yaw))
+        self._blends[name] = (track, got.track, t_s + a * dt)
+        return replace(got, track=track, arrival_s=float(track.t[-1]))
 
     def _replan(self, table: FleetTable, robot: str, goal, t_s: float, heading: Optional[float],
                 goal_yaw: Optional[float], lead: Optional[Track] = None) -> Replanned:
