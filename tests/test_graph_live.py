@@ -310,6 +310,29 @@ def test_live_fleet_serves_goals(tmp_path, python_exe, ros_env, ros_domain_id):
         assert out[0].startswith("accepted: robot1 to (3.000, 2.000)") and out[-1].startswith("result: reached"), \
             good.stdout
         _wait_at(ex, obs, "robot1", (3.0, 2.0))
+
+        # 8. streamed goals (a followed target): 20 goals half a second of simulated time apart, each 1 cm on from
+        # the last, in real time. Every re-plan started with a smooth stop, and robot1 hardly moved (0.25 m in 20 s
+        # on the paper scene); now it drives on along its plan (the planner's log says so) and reaches the last one
+        _set_realtime(ex, obs, True)
+        streamed = [(2.2 - 0.01 * k, 2.2) for k in range(20)]
+        t0, start, results = obs.odom["robot1"][-1][0], _xy(obs, "robot1"), []
+        for k, goal in enumerate(streamed):
+            spin_until(ex, lambda k=k: obs.odom["robot1"][-1][0] >= t0 + 0.5 * k, 60, f"the time of goal {k}")
+            results.append(goals.send(ex, "robot1", *goal)[1])
+        t_last = obs.odom["robot1"][-1][0]
+        moved = float(np.sum(np.linalg.norm(np.diff([o[1:] for o in obs.odom["robot1"] if t0 <= o[0] <= t_last],
+                                                    axis=0), axis=1)))
+        spin_until(ex, results[-1].done, HANG_GUARD, "the last streamed goal")
+        _set_realtime(ex, obs, False)
+        assert results[-1].result().result.code == NavigateToPose.Result.REACHED, results[-1].result().result.reason
+        _wait_at(ex, obs, "robot1", streamed[-1])
+        log = "".join(p.read_text() for p in (run.out / "logs").glob("*.log"))
+        drove_on = len(re.findall(r"robot1: new plan, goal \([0-9.]+, 2\.20\) [^\n]*drives on to where its plan rests",
+                                  log))
+        assert drove_on >= 15, log[-3000:]
+        # about 0.6 m at 0.15 m/s after its turn towards the goals; from a stop each time a few centimetres
+        assert moved > 0.3 and math.dist(start, _xy(obs, "robot1")) > 0.7, (moved, t_last - t0)
         wall_live = time.monotonic() - wall_live
         run.proc.send_signal(signal.SIGINT)
         code = run.wait(ex)
@@ -322,7 +345,7 @@ def test_live_fleet_serves_goals(tmp_path, python_exe, ros_env, ros_domain_id):
     assert metrics["min_robot_separation_m"] >= 2 * scn.robot.radius + scn.clearance - 1e-3
     # each robot is scored against its last served goal, not its scenario goal (it was 3 m off for robot1)
     by_name = {r["name"]: r for r in metrics["robots"]}
-    for robot, goal in (("robot1", (3.0, 2.0)), ("robot2", (4.5, 4.5)), ("robot3", (6.2, 6.2))):
+    for robot, goal in (("robot1", (2.01, 2.2)), ("robot2", (4.5, 4.5)), ("robot3", (6.2, 6.2))):
         r = by_name[robot]
         assert r["reached_goal"] and r["final_position_error_m"] <= GOAL_TOLERANCE, (robot, r)
         assert r["arrival_time_s"] is not None and r["arrival_time_s"] > t_live, (robot, r)
