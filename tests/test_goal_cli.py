@@ -58,7 +58,9 @@ def test_a_reader_that_goes_away_ends_the_output_not_the_command(python_exe):
 
 def test_feedback_lines_before_and_after_a_cancel():
     """After Ctrl-C the server's time left is the stop's: the line says the robot stops, and how far from the goal
-    (it read "3.141 m to go, about 1.0 s left", two targets in one line)."""
+    (it read "3.141 m to go, about 1.0 s left", two targets in one line). A feedback the server sent before it took
+    the cancel still has the way to the goal's time: it was printed as the stop's ("the stop over in about 23.2 s",
+    then "about 0.8 s"); the server's ``stopping`` tells them apart."""
     from mrnav_msgs.action import NavigateToPose
     from mrnav_planner.goal import feedback_line
 
@@ -66,18 +68,23 @@ def test_feedback_lines_before_and_after_a_cancel():
     f.current_pose.pose.position.x, f.current_pose.pose.position.y = 1.5, 2.25
     f.current_pose.pose.orientation.z, f.current_pose.pose.orientation.w = math.sin(0.25), math.cos(0.25)
     f.distance_remaining, f.estimated_time_remaining, f.navigation_time = 3.1414, 1.04, 12.0
-    assert feedback_line("robot1", f) == ("feedback: robot1 at (1.500, 2.250) m heading 0.50 rad, 3.141 m to go, "
-                                          "about 1.0 s left (t = 12.0 s since accepted)")
-    assert feedback_line("robot1", f, canceling=True) == (
+    going = ("feedback: robot1 at (1.500, 2.250) m heading 0.50 rad, 3.141 m to go, "
+             "about 1.0 s left (t = 12.0 s since accepted)")
+    assert feedback_line("robot1", f) == going
+    # the cancel sent, this feedback sent before the server took it: the way to the goal's, marked so
+    assert feedback_line("robot1", f, canceling=True) == going + " (sent before the server took the cancel)"
+    f.stopping = True
+    assert feedback_line("robot1", f, canceling=True) == feedback_line("robot1", f) == (
         "feedback: robot1 at (1.500, 2.250) m heading 0.50 rad, stopping (canceled) 3.141 m from the goal, the stop "
         "over in about 1.0 s")
+    f.stopping = False
     # a robot turning in place: the same position, another heading (it looked stuck without it)
     f.current_pose.pose.orientation.z, f.current_pose.pose.orientation.w = math.sin(-1.2), math.cos(-1.2)
     assert "at (1.500, 2.250) m heading -2.40 rad, 3.141 m to go" in feedback_line("robot1", f)
     f.current_pose.pose.orientation.z, f.current_pose.pose.orientation.w = math.sin(1.7), math.cos(1.7)  # w < 0
     assert "heading -2.88 rad" in feedback_line("robot1", f)  # 3.4 rad, within (-pi, pi]
     # before the server has planned the stop it sends no time (-1): not the old plan's time to the goal (47.5 s)
-    f.estimated_time_remaining = -1.0
+    f.estimated_time_remaining, f.stopping = -1.0, True
     assert feedback_line("robot1", f, canceling=True).endswith("3.141 m from the goal, the stop being planned")
 
 

@@ -234,9 +234,15 @@ def test_live_fleet_serves_goals(tmp_path, python_exe, ros_env, ros_domain_id):
         spin_until(ex, lambda: np.linalg.norm(_xy(obs, "robot2") - start) > 0.3 or res2.done(), HANG_GUARD,
                    "robot2 to move")
         assert not res2.done(), res2.result().result.reason
+        before_cancel = len(goals.feedback["robot2"])
         cancel = h2.cancel_goal_async()
         spin_until(ex, lambda: cancel.done() and res2.done(), 60, "the cancel")
         assert res2.result().result.code == NavigateToPose.Result.CANCELED
+        # the feedback says when the time left is the stop's: never before the cancel was sent
+        fb2 = goals.feedback["robot2"]
+        assert before_cancel >= 1 and not any(f.stopping for f in fb2[:before_cancel])
+        after = [bool(f.stopping) for f in fb2[before_cancel:]]  # (one or two may come before the server took it)
+        assert after == sorted(after), after
         # it stops and holds: still (within 5 mm) over 3 s of simulated time, waiting on the odometry
         def still():
             rec = [o for o in obs.odom["robot2"] if o[0] >= obs.odom["robot2"][-1][0] - 3.0]

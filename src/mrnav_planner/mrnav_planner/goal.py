@@ -64,18 +64,20 @@ def result_line(code: int, reason: str, final_position_error: float, heading_err
 
 
 def feedback_line(robot: str, f: "NavigateToPose.Feedback", canceling: bool = False) -> str:
-    """The ``feedback: ...`` line of a feedback message ``f``; ``canceling``: the cancel was sent, the robot stops
-    on the way, and the server's time left is then the stop's, not the way to the goal's."""
+    """The ``feedback: ...`` line of a feedback message ``f``. Once the server serves the cancel (``f.stopping``) the
+    robot stops on the way and the time left is the stop's; ``canceling``: the cancel was sent, so a feedback the
+    server sent before it took the cancel (the time left still the way to the goal's) is marked as such."""
     p, q = f.current_pose.pose.position, f.current_pose.pose.orientation
     yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))  # [rad] in (-pi, pi]
     at = f"({p.x:.3f}, {p.y:.3f}) m heading {yaw:.2f} rad"  # (a turn in place shows here)
-    if canceling:
+    if f.stopping:
         line = f"feedback: {robot} at {at}, stopping (canceled) {f.distance_remaining:.3f} m from the goal"
         # (a negative time: the server has not planned the stop yet)
         return line + (f", the stop over in about {f.estimated_time_remaining:.1f} s"
                        if f.estimated_time_remaining >= 0.0 else ", the stop being planned")
-    return (f"feedback: {robot} at {at}, {f.distance_remaining:.3f} m to go, "
+    line = (f"feedback: {robot} at {at}, {f.distance_remaining:.3f} m to go, "
             f"about {f.estimated_time_remaining:.1f} s left (t = {f.navigation_time:.1f} s since accepted)")
+    return line + (" (sent before the server took the cancel)" if canceling else "")
 
 
 def make_goal(x: float, y: float, yaw: Optional[float] = None) -> "NavigateToPose.Goal":

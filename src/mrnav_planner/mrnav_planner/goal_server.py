@@ -195,6 +195,7 @@ class GoalServer:
             if math.isfinite(g.arrival_s) and not stopping_unplanned else -1.0
         fb.navigation_time = float(max(t - g.accepted_sim, 0.0))
         fb.controller_state = int(self.state.get(g.robot, 0))
+        fb.stopping = bool(g.handle.is_cancel_requested or math.isfinite(g.stop_end_s))
         g.handle.publish_feedback(fb)
 
     def _on_status(self, name: str, msg: ControllerStatus) -> None:
