@@ -123,6 +123,38 @@ def test_unknown_key_is_named(where, edit, message):
     assert problems_of(doc) == [message]
 
 
+def test_a_misspelt_key_is_named_with_its_likely_meaning_and_not_said_missing_too():
+    """A user's ``clearence`` and a robot's ``goall`` listed the allowed keys but suggested none; the robot's also said
+    ``missing required key 'goal'``, a second message for one typo. A key far from every allowed one gets no guess."""
+    doc = valid_doc()
+    doc["clearence"] = doc.pop("clearance", 0.05)
+    doc["robots"][0]["goall"] = doc["robots"][0].pop("goal")
+    doc["robots"][1]["colour"] = "red"
+    assert problems_of(doc) == [
+        "scenario: unknown key 'clearence' (did you mean 'clearance'? allowed: clearance, disturbances, map, map_block, "
+        "name, nominal_speed, obstacles, robot, robots, sample_time, workspace)",
+        "robots[0]: unknown key 'goall' (did you mean 'goal'? allowed: goal, name, nominal_speed, start)",
+        "robots[1]: unknown key 'colour' (allowed: goal, name, nominal_speed, start)",
+    ]
+    # a key given right is never guessed for a typo (both start and strat: the typo has no guess)
+    doc = valid_doc()
+    doc["robots"][0]["strat"] = [1.0, 1.0]
+    assert problems_of(doc) == ["robots[0]: unknown key 'strat' (allowed: goal, name, nominal_speed, start)"]
+
+
+def test_a_refused_radius_is_not_measured_with_the_default_one():
+    """``radius: -0.15`` was refused, and a goal in an obstacle was then said to be "closer than radius + clearance =
+    0.200 m", the default radius's figure. Only a start or goal inside an obstacle is named then, without a figure."""
+    doc = valid_doc()
+    doc["robot"] = {"radius": -0.15}
+    c = doc["obstacles"][0]
+    doc["robots"][0]["goal"] = list(c["center"])  # inside it
+    doc["robots"][1]["goal"] = [c["center"][0] + c["radius"] + 0.05, c["center"][1]]  # 5 cm off it: no radius to judge
+    got = problems_of(doc)
+    assert got[0] == "robot.radius: must be > 0, got -0.15"
+    assert len(got) == 2 and "goal" in got[1] and "inside obstacles[0]" in got[1] and "radius + clearance" not in got[1]
+
+
 def test_missing_required_keys_are_named():
     assert problems_of({"name": "x"}) == ["scenario: missing required key 'robots'",
                                           "scenario: missing required key 'workspace'"]

@@ -46,6 +46,8 @@ single :class:`ScenarioError` listing them.
 """
 from __future__ import annotations
 
+import difflib
+
 from dataclasses import dataclass, field
 import functools
 import math
@@ -203,11 +205,15 @@ class _Checker:
         if not isinstance(value, dict):
             self.add(f"{where}: must be a mapping, got {type(value).__name__}")
             return None
+        meant = set()  # keys an unknown one is a likely typo of ('goall': 'goal'), not said missing as well
         for key in value:
             if key not in allowed:
-                self.add(f"{where}: unknown key {key!r} (allowed: {', '.join(sorted(allowed))})")
+                close = difflib.get_close_matches(str(key), sorted(set(allowed) - set(value)), n=1, cutoff=0.75)
+                hint = f"did you mean {close[0]!r}? " if close else ""
+                meant.update(close)
+                self.add(f"{where}: unknown key {key!r} ({hint}allowed: {', '.join(sorted(allowed))})")
         for key in sorted(required):
-            if key not in value:
+            if key not in value and key not in meant:
                 self.add(f"{where}: missing required key {key!r}")
         return value
 
@@ -344,6 +350,7 @@ def parse_scenario(doc: Any, source: str = "<memory>") -> Scenario:
     nominal_speed = chk.number(top.get("nominal_speed", 0.15), "nominal_speed", positive=True)
 
     robot = RobotParams()
+    refused_sizes = set()  # the robot's lengths given but refused (the defaults stand in for them)
     if "robot" in top:
         rp = chk.mapping(top["robot"], "robot", set(ROBOT_PARAM_KEYS))
         if rp is not None:
@@ -353,6 +360,8 @@ def parse_scenario(doc: Any, source: str = "<memory>") -> Scenario:
                     v = chk.number(rp[key], f"robot.{key}", positive=True)
                     if v is not None:
                         values[key] = v
+                    else:
+                        refused_sizes.add(key)
             robot = RobotParams(**{**robot.__dict__, **values})
     for key in ("radius", "wheel_radius", "wheel_base"):  # each one alone: a robot written in centimetres
         if getattr(robot, key) > MAX_ROBOT_SIZE_M:
@@ -453,6 +462,12 @@ def parse_scenario(doc: Any, source: str = "<memory>") -> Scenario:
     # the other robots: each place would fail by its size, one knock-on message per start and goal
     sized = all(getattr(robot, key) <= MAX_ROBOT_SIZE_M for key in ("radius", "wheel_radius", "wheel_base"))
     margin = robot.radius + clearance if clearance is not None and sized else None
+    # a radius refused above (-0.15) is not measured with the default's: only a start or goal inside an obstacle is
+    # named then (it read "closer than radius + clearance = 0.200 m", a radius the file does not have)
+    unsized = "radius" in refused_sizes
+    if unsized and margin is not None:
+        margin = 0.0
+    too_close = "" if unsized else ", closer than radius + clearance = {:.3f} m"
     names = [r.name for r in robots]
     # a robot as the messages below name it: by its name, with its index where another robot has the same name
     tags = [n if names.count(n) == 1 else f"{n} (robots[{k}])" for n, k in zip(names, indices)]
@@ -469,7 +484,7 @@ def parse_scenario(doc: Any, source: str = "<memory>") -> Scenario:
                         continue
                 elif margin is not None and wall < margin:
                     chk.add(f"robot {tag}: {label} {list(p)} is {wall:.3f} m from a wall, closer than "
-                            f"radius + clearance = {margin:.3f} m")
+                            f"radius + clearance = {margin:.3f} m")  # (never with margin 0: wall < 0 is outside)
             if occupancy is not None and float(wall_distance(occupancy.bounds, pt)[0]) < 0.0:
                 chk.add(f"robot {tag}: {label} {list(p)} is outside the map's extent "
                         f"{[round(v, 3) for v in occupancy.bounds]}: unknown space, blocked")
@@ -482,7 +497,7 @@ def parse_scenario(doc: Any, source: str = "<memory>") -> Scenario:
                     there = {100: " (an occupied cell)", -1: " (an unknown cell)", 0: " (a free cell in a block with "
                              "blocked ones)"}.get(cell, "")
                     chk.add(f"robot {tag}: {label} {list(p)} is {obstacle_phrase(obstacles, k, d, index, map_from)}"
-                            f"{there}, closer than radius + clearance = {margin:.3f} m")
+                            f"{there}{too_close.format(margin)}")
     if sample_time is not None:  # a reference too long to sample (F1: a unit slip in T or a speed)
         for r, tag in zip(robots, tags):
             speed = r.nominal_speed if r.nominal_speed is not None else nominal_speed
@@ -501,7 +516,7 @@ def parse_scenario(doc: Any, source: str = "<memory>") -> Scenario:
                 f"(lengths are in metres: centimetres given for metres?)")
     # Starts pairwise, and goals pairwise, keep two radii + clearance (the robots stand there together).
     # A goal may coincide with another robot's start (swaps, rotations, queues): the planner times them.
-    apart = 2.0 * robot.radius + (clearance if clearance is not None else 0.0) if sized else 0.0
+    apart = 2.0 * robot.radius + (clearance if clearance is not None else 0.0) if sized and not unsized else 0.0
     for i in range(len(robots)):
         for j in range(i + 1, len(robots)):
             a, b = robots[i], robots[j]
