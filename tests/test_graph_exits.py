@@ -151,6 +151,14 @@ def test_unusable_model_is_a_controller_fault_before_the_start(tmp_path, python_
     for robot in ("robot1", "robot2", "robot3"):  # every robot's reason, not only the first fault seen
         assert metrics["failures"][robot].startswith("controller FAULT before the start:"), metrics["failures"]
         assert "corrupt JSON" in metrics["failures"][robot]
+    # said before the plan is made (the launcher checks the model as the controllers will), not only after it
+    lines = out.splitlines()
+    warned = [k for k, x in enumerate(lines) if x.startswith("mrnav: warning: the controllers will refuse their model")]
+    assert warned and "corrupt JSON" in lines[warned[0]], out
+    assert warned[0] < min(k for k, x in enumerate(lines) if x.startswith("mrnav: controller fault: ")), out
+    # the progress line names the robots, one reason said once (it was the same message three times, unnamed)
+    line = next(x for x in out.splitlines() if x.startswith("mrnav: controller fault: "))
+    assert line.count("controller FAULT before the start") == 1 and "robot" in line.split(": controller FAULT")[0], line
     assert metrics["sim_time_s"] == 0.0 and metrics["all_reached"] is False
     # The controllers and the simulator end cleanly (the planner may be stopped before its handlers are set).
     assert node_exit(tmp_path / "run", metrics, "controller_robot1") == "exited with code 0"

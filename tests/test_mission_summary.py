@@ -128,3 +128,14 @@ def test_a_robot_whose_last_goal_served_was_canceled_says_so():
               (("a", "rejected"), ("b", "succeeded"), ("c", "aborted"), ("d", "rejected"))]
     lines = summary_lines(_metrics(robots=robots), {}, [], {}, Path("o"))
     assert lines[-2].endswith("(the last goal served to a, c, d was not reached: rejected or aborted)"), lines[-2]
+
+
+def test_failures_by_reason_name_the_robots_that_share_one():
+    """The progress line of a fleet whose controllers refused the model said one long message twice, unnamed."""
+    from mrnav_sim.launch.mission_summary import by_reason
+
+    same = "controller FAULT before the start: cannot use MERNN model m.json: trained for sample_time = 0.1"
+    assert by_reason({"dock1": same, "dock2": same}) == [f"dock1, dock2 (each): {same}"]
+    assert by_reason({"r1": same, "planner": "exited with code 3", "r2": same}) == [
+        f"r1, r2 (each): {same}", "planner: exited with code 3"]
+    assert by_reason({}) == []

@@ -22,7 +22,7 @@ from mrnav_sim.launch.graph_layout import PARTS, compose, select
 from mrnav_sim.launch.graph_watch import absent_parts, foreign_publishers
 from mrnav_sim.launch.metrics import add_goal_results, mission_metrics
 from mrnav_sim.launch.output_dir import FAILURE_FIGURE, FAILURE_FILE
-from mrnav_sim.launch.mission_summary import summary_lines
+from mrnav_sim.launch.mission_summary import by_reason, summary_lines
 from mrnav_sim.launch.mission_monitor import (STATE_NAMES, MissionMonitor, announced_robots, doubled_robots,
                                               other_interfaces, ready_ident)
 from mrnav_sim.ros.interface_digest import interface_digest
@@ -90,12 +90,9 @@ class Mission:
         path = self.config / name
         return ["--params-file", str(path)] if path.exists() else []
 
-    def _controller_used(self) -> dict:
-        """``metrics.json``'s ``controller``: the controllers' ``name`` (``--controller``, else controller.yaml's),
-        their ``model_file`` (``--model``, else controller.yaml's; null: the shipped model) and its ``model_sha256``
-        (the shipped model's too with the MERNN; null without a model, or when it cannot be read)."""
-        import hashlib
-
+    def _controller_choice(self) -> tuple:
+        """(the controllers' name, their model file or None: the shipped one): ``--controller`` and ``--model``, else
+        controller.yaml's."""
         import yaml
 
         try:
@@ -104,7 +101,32 @@ class Mission:
             params = {}
         model = self.args.model or params.get("model_file") or None
         model = None if model is None else str(Path(model).resolve())
-        name = self.args.controller or params.get("controller") or "mernn"
+        return self.args.controller or params.get("controller") or "mernn", model
+
+    def _model_problem(self) -> Optional[str]:
+        """Why the MERNN controllers will refuse their model for this scenario's robot and sample time (the check each
+        controller makes at its start, made here before the plan), or None (another controller, a usable model, or
+        no mrnav_controller installed here to check with)."""
+        name, model = self._controller_choice()
+        if name != "mernn":
+            return None
+        try:
+            from mrnav_controller.network.model_file import ModelError, load_model
+        except ImportError:
+            return None
+        try:
+            load_model(model, self.scenario.robot, self.scenario.sample_time)
+        except ModelError as exc:
+            return str(exc)
+        return None
+
+    def _controller_used(self) -> dict:
+        """``metrics.json``'s ``controller``: the controllers' ``name`` (``--controller``, else controller.yaml's),
+        their ``model_file`` (``--model``, else controller.yaml's; null: the shipped model) and its ``model_sha256``
+        (the shipped model's too with the MERNN; null without a model, or when it cannot be read)."""
+        import hashlib
+
+        name, model = self._controller_choice()
         read = model
         if read is None and name == "mernn":  # the shipped model's digest: which one it was, revision to revision
             try:
@@ -213,6 +235,10 @@ class Mission:
             peers = env.get("ROS_STATIC_PEERS", "")
             self._say(f"mrnav: this host runs {here}; discovery {env['ROS_AUTOMATIC_DISCOVERY_RANGE']}"
                       + (f", static peers {peers}" if peers else ""))
+        problem = self._model_problem() if "controllers" in only else None
+        if problem:  # said before the plan is made, not only once the controllers start after it
+            self._say(f"mrnav: warning: the controllers will refuse their model (controller FAULT before the start, "
+                      f"exit 1): {problem}")
         specs = self._process_specs()
         # LOCALHOST discovery reaches 32 participant slots only: list every slot this run needs (see discovery_profile).
         updates, notes = discovery_profile(domain, 1 + len(specs), occupied_slots(domain), env, Path.cwd(),
@@ -421,7 +447,8 @@ class Mission:
                 # exit 2) or FAULT_WATCH_S has passed (a fault of this run's own: reported, exit 1).
                 continue
             if faults:
-                self._say(f"mrnav: controller fault: {'; '.join(self.failures[n] for n in faults)}")
+                # (named, the robots with one reason together: the fleet's one message twice, unnamed, on one line)
+                self._say(f"mrnav: controller fault: {'; '.join(by_reason({n: self.failures[n] for n in faults}))}")
                 return False
             if split and not self.runs_sim and len(ready) == len(names) and len(planned) < len(names):
                 # The controllers have their plans but this launcher's participant has not been given them (seen in

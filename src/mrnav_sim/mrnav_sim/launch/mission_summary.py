@@ -80,10 +80,7 @@ def summary_lines(m: Mapping, delays: Mapping[str, Optional[float]], notes: Sequ
     lines += [f"note: {note}" for note in notes]
     if failures:
         lines.append("MISSION FAILED:")
-        by_reason: dict = {}  # robots that failed for the very same reason share one line (a fleet that never started)
-        for who, why in failures.items():
-            by_reason.setdefault(why, []).append(who)
-        lines += [f"  {names_text(who)}{' (each)' if len(who) > 1 else ''}: {why}" for why, who in by_reason.items()]
+        lines += [f"  {item}" for item in by_reason(failures)]
     else:
         ended = {r["name"]: r.get("served_goal_result") for r in m["robots"]}
         short = [n for n, how in ended.items() if how in ("canceled", "aborted", "rejected")]
@@ -101,6 +98,15 @@ def summary_lines(m: Mapping, delays: Mapping[str, Optional[float]], notes: Sequ
 SHOWN_NAMES = 12
 """Names (or runs of numbered names) a summary line lists before "... and N more"."""
 _NUMBERED = re.compile(r"^(.*?)(\d+)$")
+
+
+def by_reason(failures: dict) -> list:
+    """``failures`` ({robot or node: reason}) as ``"names: reason"`` items, the robots that failed for the very same
+    reason in one item (``"dock1, dock2 (each): ..."``: a fleet that never started, not one reason per robot)."""
+    grouped: dict = {}
+    for who, why in failures.items():
+        grouped.setdefault(why, []).append(who)
+    return [f"{names_text(who)}{' (each)' if len(who) > 1 else ''}: {why}" for why, who in grouped.items()]
 
 
 def names_text(names: list) -> str:
