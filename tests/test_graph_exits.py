@@ -138,6 +138,9 @@ def test_planner_failure_ends_the_mission_with_exit_1(tmp_path, python_exe, ros_
     # the planner's exit is said once: not again as that of the process it runs in (the composed graph)
     said = [k for k, v in metrics["failures"].items() if "exited with code 3" in v]
     assert said == ["planner"], metrics["failures"]
+    # the progress line names the process with its nodes ("node graph exited with code 3" read as the whole graph)
+    assert any(x.startswith("mrnav: the process graph (nodes planner, sim, ") and "exited with code 3" in x
+               for x in out.splitlines()), out
     assert metrics["all_reached"] is False and metrics["sim_time_s"] == 0.0
     assert "planner: no path for robot robot1" in out
 

@@ -56,6 +56,13 @@ SPLIT_ALONE_HINT_S = 10.0  # [s] a split run's launcher that sees nothing of the
 PLAN_RESUBSCRIBE_S = 2.0  # [s] a launcher whose controllers are ready but that lacks plans this long subscribes them anew
 
 
+def _members_text(members: tuple) -> list:
+    """A container's node names for a progress line: the controllers as one item beyond three of them."""
+    controllers = [m for m in members if m.startswith("controller_")]
+    rest = [m for m in members if not m.startswith("controller_")]
+    return rest + (controllers if len(controllers) <= 3 else [f"{len(controllers)} controllers"])
+
+
 class Mission:
     """The launcher's run: see :mod:`mrnav_sim.bringup` for the user-facing description."""
 
@@ -383,7 +390,10 @@ class Mission:
                 own = f"node {p.spec.name} {why} at {when}"
                 fresh = p.spec.name not in self.failures
                 self.failures.setdefault(p.spec.name, own)
-                self._say(f"mrnav: node {p.spec.name} {why} at {when}; ending the mission")
+                # a container is named as one ("node graph exited" read as the whole node graph gone)
+                what = (f"the process {p.spec.name} (nodes {', '.join(_members_text(p.spec.members))})"
+                        if p.spec.members else f"node {p.spec.name}")
+                self._say(f"mrnav: {what} {why} at {when}; ending the mission")
                 if p.spec.runs("planner"):
                     lines = p.log_path.read_text(errors="replace").strip().splitlines()
                     if p.spec.members:  # a container: only the planner's own lines
