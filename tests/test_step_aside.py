@@ -282,3 +282,29 @@ def test_a_plan_one_robot_at_a_time_is_kept_instead_of_the_phases_where_it_is_be
     assert any("placed in two phases" in n for n in staged.notes), staged.notes
     ends = [float(r.reference.t[-1]) for r in staged.robots]
     assert phases[:2] == pytest.approx([round(max(ends), 1), round(sum(ends), 1)], abs=1e-9)
+
+
+def test_a_second_phase_notes_fleet_figures_count_from_the_start():
+    """A user's two-phase plan said "makespan 15.1 -> 14.8 s" in one note and "makespan 13.5 -> 11.4 s" in the second
+    phase's (counted from the join at 3.7 s): its figures are now counted from the start, as the headline's are."""
+    from mrnav_planner.phases import from_join
+
+    note = ("1 of 2 re-timings kept: the fleet's speed changes 0.9 -> 0.9 m/s in all; makespan 13.5 -> 11.4 s; sum of "
+            "arrivals 30.5 -> 28.4 s")
+    assert from_join(note, 3.7, 3) == ("1 of 2 re-timings kept: the fleet's speed changes 0.9 -> 0.9 m/s in all; "
+                                       "makespan 17.2 -> 15.1 s; sum of arrivals 41.6 -> 39.5 s")
+    assert from_join("placed on attempt 3 (waits 2.0 s)", 3.7, 3) == "placed on attempt 3 (waits 2.0 s)"
+    # in the user's plan (three robots shifting along a strip 0.85 m wide): the second phase's last makespan is the
+    # joined plan's before the waits were shortened, the first note's
+    scn = parse_scenario({"name": "tight-rotation-line", "workspace": {"xmin": 0.0, "ymin": 0.0, "xmax": 2.2,
+                                                                        "ymax": 0.85},
+                          "robots": [{"name": "a", "start": [0.4, 0.42], "goal": [1.8, 0.42]},
+                                     {"name": "b", "start": [1.1, 0.42], "goal": [0.4, 0.42]},
+                                     {"name": "c", "start": [1.8, 0.42], "goal": [1.1, 0.42]}]})
+    p = plan(scn)
+    assert "placed in two phases" in p.notes[0] and "makespan " in p.notes[0], p.notes
+    before = float(p.notes[0].split("makespan ")[1].split(" -> ")[0])
+    second = [n for n in p.notes if n.startswith("driving to the goals") and "makespan " in n]
+    assert second, p.notes
+    after = float(second[-1].split("makespan ")[1].split(" -> ")[1].split(" s")[0])
+    assert after == pytest.approx(before, abs=0.051), (second[-1], p.notes[0])

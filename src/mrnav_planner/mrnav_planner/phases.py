@@ -9,6 +9,7 @@ No ROS; lengths in metres, times in seconds, angles in radians.
 from __future__ import annotations
 
 import dataclasses
+import re
 import time
 from typing import Callable, Optional
 
@@ -32,6 +33,21 @@ BAY_TRIES = 6  # at most this many choices of robots waiting in bays first (one 
 BAY_ASIDE = ("waiting aside in a bay", "waits aside in a bay at ({x:.2f}, {y:.2f}) first while others pass")
 GOAL_ASIDE = ("stepping aside from starts that are other robots' goals",
               "steps aside to ({x:.2f}, {y:.2f}) first (its start is another robot's goal)")
+
+
+_FLEET_FIGURES = re.compile(r"(makespan|sum of arrivals) (\d+(?:\.\d+)?) -> (\d+(?:\.\d+)?) s")
+
+
+def from_join(note: str, join_s: float, robots: int) -> str:
+    """A second phase's ``note`` with its fleet figures ("makespan A -> B s", "sum of arrivals A -> B s", counted
+    from the join at ``join_s`` [s], as that phase was planned) counted from the start, as the plan's headline is:
+    the makespan ``join_s`` later, a sum of arrivals ``robots`` x ``join_s`` more. (A note's "makespan 13.5 -> 11.4
+    s" stood beside a headline of 14.8 s.)"""
+    def shifted(m: "re.Match") -> str:
+        add = join_s if m.group(1) == "makespan" else robots * join_s
+        return f"{m.group(1)} {float(m.group(2)) + add:.1f} -> {float(m.group(3)) + add:.1f} s"
+
+    return _FLEET_FIGURES.sub(shifted, note)
 
 
 def in_two_phases(scn: Scenario, cfg: PlannerConfig, model: SafeModel, seed: int,
@@ -182,6 +198,7 @@ def phases_from(scn: Scenario, cfg: PlannerConfig, seed: int, progress: Optional
                 f"makespan {max(joined) * dt:.1f} -> {max(ends) * dt:.1f} s, sum of arrivals {sum(joined) * dt:.1f} -> "
                 f"{sum(ends) * dt:.1f} s" if ends != joined else "")]
     notes += [f"stepping aside: {n}" for n in one.notes] + \
-        [f"driving to the goals (the second phase as planned, its times from the join at {at * dt:.1f} s, before the "
-         f"waits were shortened): {n}" for n in two.notes]
+        [f"driving to the goals (the second phase from the join at {at * dt:.1f} s, as planned before the waits were "
+         f"shortened; its makespans and sums of arrivals counted from the start): "
+         f"{from_join(n, at * dt, len(two.robots))}" for n in two.notes]
     return Plan(scenario=scn.name, seed=int(seed), robots=tuple(robots), notes=tuple(notes)), None
