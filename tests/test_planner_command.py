@@ -121,6 +121,20 @@ def test_success_writes_the_json_layout_and_a_plot(tmp_path):
     assert_plot(fig, min_width=900)
 
 
+def test_the_pso_corner_fallback_is_kept_in_the_json_but_not_printed(tmp_path, capsys):
+    """Most robots of a map with obstacles printed "PSO global best cuts an obstacle corner: best collision-free
+    particle used", an internal fallback a user cannot act on: the JSON keeps it, the console line leaves it out."""
+    from mrnav_planner.path.solo import PSO_CORNER_NOTE, shown_notes
+
+    assert shown_notes([PSO_CORNER_NOTE, "waits 2 s"]) == ["waits 2 s"]
+    out = tmp_path / "paths.json"
+    assert main(["--scenario", str(CONFIG / "paper_three_robots.yaml"), "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    kept = [r["name"] for r in json.loads(out.read_text())["robots"] if PSO_CORNER_NOTE in r["notes"]]
+    assert kept, "the paper mission's plan has the fallback for some robot (else this test shows nothing)"
+    assert "cuts an obstacle corner" not in printed and all(f"{n}: " in printed for n in kept), printed
+
+
 def test_module_entry_point_exit_codes(tmp_path, python_exe):
     """The real ``python -m mrnav_planner.plan`` process returns the documented codes."""
     bad = tmp_path / "bad.yaml"

@@ -27,6 +27,7 @@ from mrnav_sim.model.scenario import ScenarioError, load_scenario
 from .config import PlannerConfig
 from .planner import PlanningError, plan
 from .report import write_plan
+from .path.solo import shown_notes
 
 EXIT_OK, EXIT_INVALID, EXIT_NO_PATH = 0, 2, 3
 
@@ -184,7 +185,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.out is not None and not _written(args.out, lambda tmp: write_plan(result, tmp), whole=False):
         return EXIT_INVALID
     for r in result.robots:
-        extra = f"; {'; '.join(r.notes)}" if r.notes else ""
+        shown = shown_notes(r.notes)  # (the PSO's corner fallback stays in the JSON only)
+        extra = f"; {'; '.join(shown)}" if shown else ""
         print(f"{r.name}: {r.length_m:.3f} m, {len(r.reference.t)} samples, start delay {r.start_delay_s:.1f} s, "
               f"{r.iterations} PSO iterations, {1000 * r.planning_time_s:.0f} ms{extra}")
     ends = [float(r.reference.t[-1]) for r in result.robots]

@@ -46,6 +46,7 @@ from mrnav_sim.ros.ros_params import declare_config
 from mrnav_sim.model.scenario import Scenario, ScenarioError, load_scenario
 
 from mrnav_planner.path.clearance import triangulate
+from mrnav_planner.path.solo import shown_notes
 from .config import PlannerNodeConfig
 from .planner import Plan, PlanningError, Reference, plan
 from .report import write_plan
@@ -214,7 +215,7 @@ class PlannerNode(Node):
             self.get_logger().info(
                 f"{r.name}: {r.length_m:.3f} m, {len(r.reference.t)} poses every {scenario.sample_time:g} s, "
                 f"start delay {r.start_delay_s:.1f} s, {r.iterations} PSO iterations, "
-                f"{1000 * r.planning_time_s:.0f} ms" + (f" ({'; '.join(r.notes)})" if r.notes else ""))
+                f"{1000 * r.planning_time_s:.0f} ms" + (f" ({'; '.join(shown_notes(r.notes))})" if shown_notes(r.notes) else ""))
         self.get_logger().info(f"published {len(result.robots)} plan(s) for scenario {scenario.name!r} "
                                f"(seed {cfg.seed})" + (f", report {cfg.report_file}" if cfg.report_file else ""))
 

@@ -163,6 +163,17 @@ def timed_reference(scn: Scenario, cfg: PlannerConfig, path: np.ndarray, obstacl
     raise ValueError(last_reason or "no reference candidate")
 
 
+PSO_CORNER_NOTE = "PSO global best cuts an obstacle corner: best collision-free particle used"
+"""A robot note kept in the plan's JSON but not printed (the plan command, the planner node's log): the PSO's
+fitness samples its segments, so its best can graze a corner the exact test refuses; the best particle that passes
+is taken. Most robots of a map with obstacles had it: noise on a user's console, not something to act on."""
+
+
+def shown_notes(notes) -> list:
+    """The robot ``notes`` a console line shows: all but :data:`PSO_CORNER_NOTE`."""
+    return [n for n in notes if n != PSO_CORNER_NOTE]
+
+
 SAME_PLACE_M = 1e-3
 """[m] a start closer than this to its goal is there already: the reference holds the start (and turns to the goal
 yaw, if one is given). A goal sent 1 nm from a robot's stop made it turn for about 4 s to face a path of 1 nm."""
@@ -209,7 +220,7 @@ def plan_single(scn: Scenario, cfg: PlannerConfig, task: RobotTask, model: SafeM
             candidate = np.vstack([start, res.personal[k].reshape(-1, 2), goal])
             if res.personal_cost[k] <= history[0] and model.path_free(candidate):
                 if k != int(np.argmin(res.personal_cost)):
-                    notes.append("PSO global best cuts an obstacle corner: best collision-free particle used")
+                    notes.append(PSO_CORNER_NOTE)
                 path = candidate
                 break
         else:
