@@ -139,3 +139,28 @@ def test_failures_by_reason_name_the_robots_that_share_one():
     assert by_reason({"r1": same, "planner": "exited with code 3", "r2": same}) == [
         f"r1, r2 (each): {same}", "planner: exited with code 3"]
     assert by_reason({}) == []
+
+
+def test_robots_that_reached_their_goals_on_a_drifting_odometry_only_are_named():
+    """Under heavy odometry drift a run said "makespan -, sum of costs -: not every robot arrived", then "MISSION
+    COMPLETE: every robot reached its goal": the controllers judge their goals on the odometry, the arrival times
+    are measured on the true pose. The summary now names the robots and says why."""
+    m = _metrics(makespan_s=None, sum_of_costs_s=None)
+    m["robots"] = [_robot("r1"), _robot("r3"), _robot("r4")]
+    m["robots"][0]["arrival_time_s"] = 40.0
+    for r, err in zip(m["robots"][1:], (0.0261, 0.0364)):
+        r.update(arrival_time_s=None, final_position_error_m=err, max_odom_drift_m=0.045)
+    lines = summary_lines(m, {}, [], {}, Path("o"))
+    assert [x.split()[:3] for x in lines[3:6]] == [["r1", "yes", "0.04"], ["r3", "yes", "(odom)"],
+                                                    ["r4", "yes", "(odom)"]]
+    assert "makespan -, sum of costs -: not every robot arrived (within 2 cm of its goal, true pose)" in lines
+    assert ("note: r3, r4 reported their goals reached on the odometry, but end 2.61 cm, 3.64 cm from them in the "
+            "true pose, beyond the 2 cm the arrival times are measured at (odometry drift, up to 4.50 cm)") in lines
+    assert lines[-2] == ("MISSION COMPLETE: every robot reached its goal with no collision, as its odometry saw it "
+                         "(r3, r4: beyond 2 cm in the true pose, see the note above)")
+    # every robot arrived: the plain verdict
+    for r in m["robots"]:
+        r["arrival_time_s"] = 40.0
+    lines = summary_lines(m, {}, [], {}, Path("o"))
+    assert lines[-2] == "MISSION COMPLETE: every robot reached its goal with no collision"
+    assert not any("on the odometry" in x for x in lines)

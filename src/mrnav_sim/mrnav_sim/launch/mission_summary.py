@@ -6,6 +6,8 @@ import re
 from pathlib import Path
 from typing import Mapping, Optional, Sequence
 
+from mrnav_sim.launch.metrics import ARRIVAL_TOLERANCE
+
 
 def table_lines(rows: Sequence[Sequence[str]]) -> list[str]:
     """``rows`` (the first one the header) as lines with columns padded to their widest cell, a rule under the
@@ -32,10 +34,15 @@ def summary_lines(m: Mapping, delays: Mapping[str, Optional[float]], notes: Sequ
     yaw_goals = any(r.get("final_yaw_error_rad") is not None for r in m["robots"])
     rows = [("robot", "reached", "final err", "max|ex|", "max|ey|", "max|eyaw|", "length", "plan time",
              "delay", "max wheel", "missed") + (("final yaw err",) if yaw_goals else ())]
+    # robots whose controllers reported the goal reached (on the odometry) whose true pose never settled within the
+    # arrival tolerance of it (a drifting odometry): said so, not a bare "not every robot arrived" beside
+    # "MISSION COMPLETE"
+    believed = [r for r in m["robots"] if r["reached_goal"] and "arrival_time_s" in r and r["arrival_time_s"] is None
+                and r.get("served_goal_result") != "canceled"]
     for r in m["robots"]:
         yaw_err = r.get("final_yaw_error_rad")
         # a robot whose last goal served was canceled stands where it stopped, which it "reached": say canceled
-        reached = "yes" if r["reached_goal"] else "NO"
+        reached = ("yes (odom)" if r in believed else "yes") if r["reached_goal"] else "NO"
         if r.get("served_goal_result") == "canceled":
             reached = "canceled"
         rows.append((r["name"], reached, _cm(r["final_position_error_m"]),
@@ -76,7 +83,16 @@ def summary_lines(m: Mapping, delays: Mapping[str, Optional[float]], notes: Sequ
         lines.append(f"makespan {m['makespan_s']:.1f} s (last arrival), sum of costs {m['sum_of_costs_s']:.1f} s "
                      f"(sum of arrival times){planned}")
     else:
-        lines.append("makespan -, sum of costs -: not every robot arrived")
+        lines.append("makespan -, sum of costs -: not every robot arrived"
+                     + (f" (within {100 * ARRIVAL_TOLERANCE:g} cm of its goal, true pose)" if believed else ""))
+    if believed:  # the controllers judge their goals on the odometry, the arrival times on the true pose
+        one = len(believed) == 1
+        errs = ", ".join(_cm(r["final_position_error_m"]) for r in believed)
+        drift = max((r.get("max_odom_drift_m") or 0.0) for r in believed)
+        lines.append(f"note: {names_text([r['name'] for r in believed])} reported {'its goal' if one else 'their goals'} "
+                     f"reached on the odometry, but {'ends' if one else 'end'} {errs} from {'it' if one else 'them'} "
+                     f"in the true pose, beyond the {100 * ARRIVAL_TOLERANCE:g} cm the arrival times are measured at"
+                     + (f" (odometry drift, up to {_cm(drift)})" if drift > 0 else ""))
     lines += [f"note: {note}" for note in notes]
     if failures:
         lines.append("MISSION FAILED:")
@@ -88,6 +104,10 @@ def summary_lines(m: Mapping, delays: Mapping[str, Optional[float]], notes: Sequ
             hows = " or ".join(dict.fromkeys(ended[n] for n in short))
             lines.append(f"MISSION COMPLETE: every robot reached the end of its last plan with no collision (the last "
                          f"goal served to {', '.join(short)} was not reached: {hows})")
+        elif believed:
+            lines.append("MISSION COMPLETE: every robot reached its goal with no collision, as its odometry saw it "
+                         f"({names_text([r['name'] for r in believed])}: beyond {100 * ARRIVAL_TOLERANCE:g} cm in the "
+                         "true pose, see the note above)")
         else:
             lines.append("MISSION COMPLETE: every robot reached its goal with no collision")
     files = ["metrics.json", "<robot>.csv"] + (["figures"] if plots else []) + (["bag/"] if bag else [])
