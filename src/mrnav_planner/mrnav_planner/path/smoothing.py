@@ -17,6 +17,8 @@ dense timed reference exactly and falls back to a closer-fitting curve.
 """
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass
 from typing import Optional
 
@@ -83,15 +85,22 @@ def polyline_curve(path: np.ndarray) -> Curve:
     return _from_points(np.asarray(path, dtype=float), "polyline")
 
 
-def spline_curve(path: np.ndarray, knot_spacing: float = 0.25, fine: float = 0.002) -> Curve:
-    """Natural cubic spline through the vertices of ``path`` (N, 2), sampled every ``fine`` metres."""
+def spline_curve(path: np.ndarray, knot_spacing: float = 0.25, fine: float = 0.002,
+                 start_heading: Optional[float] = None) -> Curve:
+    """Natural cubic spline through the vertices of ``path`` (N, 2), sampled every ``fine`` metres; with
+    ``start_heading`` [rad] it leaves the start along that heading (its first derivative there the unit vector of
+    it, the knots parametrised by chord length) instead of with no curvature."""
     p = densify(path, knot_spacing)
     u = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(p, axis=0).T))])
     keep = np.concatenate([[True], np.diff(u) > 1e-9])
     p, u = p[keep], u[keep]
-    if len(p) < 3:
+    if len(p) < 3 and start_heading is None:
         return polyline_curve(p)
-    spline = CubicSpline(u, p, bc_type="natural", axis=0)
+    if len(p) < 2:
+        return polyline_curve(p)
+    bc = "natural" if start_heading is None else \
+        ((1, np.array([math.cos(start_heading), math.sin(start_heading)])), (2, np.zeros(2)))
+    spline = CubicSpline(u, p, bc_type=bc, axis=0)
     uu = np.linspace(0.0, u[-1], max(int(np.ceil(u[-1] / fine)) + 1, 3))
     return _from_points(spline(uu), "spline")
 

@@ -34,6 +34,7 @@ from typing import Callable, Optional
 
 import numpy as np
 
+from mrnav_sim.model.kinematics import wrap_angle
 from mrnav_sim.model.scenario import RobotTask, Scenario, task_speed
 
 from mrnav_planner.config import PlannerConfig
@@ -121,6 +122,32 @@ def ramp_time(cfg: PlannerConfig, speed: float) -> float:
     return max(cfg.ramp_time, math.pi * speed / (2.0 * CAP_MARGIN * cfg.max_acceleration))
 
 
+LEAVES_ALONG_NOTE = "leaves its start along its heading"
+"""A robot whose heading is off its path's first direction by less than ``turn_threshold`` (no turn in place) is
+given a start that leaves along its heading and bends onto the path (:func:`_along_heading`): the reference's
+heading then starts at the robot's, where it stepped to the path's at once and the controller closed the step
+from rest (0.28 m/s on one wheel in one step, about six times ``max_wheel_acceleration`` x T)."""
+
+ALONG_MIN_RAD = 1e-3
+"""[rad] a heading closer than this to the path's first direction needs no bend."""
+
+
+def path_heading(path: np.ndarray) -> float:
+    """[rad] the first direction of the polyline ``path`` (N, 2) (0 when it has no length)."""
+    d = next((q - path[0] for q in path[1:] if np.hypot(*(q - path[0])) > 1e-9), np.array([1.0, 0.0]))
+    return math.atan2(d[1], d[0])
+
+
+def _along_heading(cfg: PlannerConfig, path: np.ndarray, task: Optional[RobotTask]) -> Optional[float]:
+    """The start heading [rad] a reference through ``path`` should leave along: ``task``'s start yaw where it is off
+    the path's first direction by more than :data:`ALONG_MIN_RAD` and at most ``turn_threshold`` (beyond it the
+    robot turns in place first); None otherwise."""
+    if task is None or task.start_yaw is None or len(path) < 2:
+        return None
+    off = abs(float(wrap_angle(path_heading(np.asarray(path, dtype=float)) - task.start_yaw)))
+    return float(task.start_yaw) if ALONG_MIN_RAD < off <= cfg.turn_threshold else None
+
+
 def timed_reference(scn: Scenario, cfg: PlannerConfig, path: np.ndarray, obstacles, notes: list,
                     task: Optional[RobotTask] = None, min_clearance: Optional[float] = None):
     """Smooth, time and exactly check a reference through ``path``; the first safe candidate wins.
@@ -130,22 +157,29 @@ def timed_reference(scn: Scenario, cfg: PlannerConfig, path: np.ndarray, obstacl
     a little closer than that, re-planned from where it stands)."""
     r_safe = scn.safety_radius if min_clearance is None else min(scn.safety_radius, min_clearance)
     bounds = scn.workspace.bounds
-    candidates = []  # built when tried (the first one usually passes)
+    candidates = []  # (make, bent) built when tried (the first one usually passes); bent: leaves along the heading
     if cfg.smoothing == "polynomial":
         poly = smoothing.polynomial_curve(path, cfg.polynomial_degree)
         if poly is not None:
-            candidates.append(lambda: poly)
+            candidates.append((lambda: poly, False))
         else:
             notes.append("polynomial y(x) not possible (x not monotone along the path): spline used")
-    candidates += [lambda: smoothing.spline_curve(path, 0.25), lambda: smoothing.spline_curve(path, 0.05),
-                   lambda: smoothing.polyline_curve(path)]
-    first_kind = None
+    along = _along_heading(cfg, path, task)
+    if along is not None:  # then: leaving along the robot's heading, no heading step at the start
+        candidates += [(lambda: smoothing.spline_curve(path, 0.25, start_heading=along), True),
+                       (lambda: smoothing.spline_curve(path, 0.05, start_heading=along), True)]
+    candidates += [(lambda: smoothing.spline_curve(path, 0.25), False),
+                   (lambda: smoothing.spline_curve(path, 0.05), False), (lambda: smoothing.polyline_curve(path), False)]
+    first_kind = None  # of the first candidate that does not bend the start
+    plain = -1  # the candidate's place among those
     last_reason = ""
     speed = task_speed(scn, task)
     ramp = ramp_time(cfg, speed)
-    for k, make in enumerate(candidates):
+    for make, bent in candidates:
         curve = make()
-        first_kind = first_kind or curve.kind
+        if not bent:
+            plain += 1
+            first_kind = first_kind or curve.kind
         try:
             timed = timing.time_curve(curve, scn.sample_time, speed, scn.robot, ramp,
                                       max_wheel_step=cfg.max_wheel_acceleration * scn.sample_time)
@@ -154,9 +188,12 @@ def timed_reference(scn: Scenario, cfg: PlannerConfig, path: np.ndarray, obstacl
             continue
         clear = exact_clearance(timed.xy, bounds, obstacles)
         if clear >= r_safe - 1e-9:
-            if k > 0 and curve.kind != first_kind:
+            if bent:
+                notes.append(f"{LEAVES_ALONG_NOTE} ({abs(float(wrap_angle(path_heading(path) - along))):.2f} rad "
+                             "off its path's first direction, under turn_threshold)")
+            elif plain > 0 and curve.kind != first_kind:
                 notes.append(f"{first_kind} reference would violate clearance: {curve.kind} used")
-            elif k > 0:
+            elif plain > 0:
                 notes.append("spline with denser knots used to keep clearance")
             return with_turns(scn, cfg, timed, task, notes), curve.kind, clear
         last_reason = f"{curve.kind} reference comes {clear:.4f} m from an obstacle or wall (< {r_safe:.3f} m)"
