@@ -159,7 +159,9 @@ def read_pgm(path: Path) -> tuple:
     if magic not in (b"P5", b"P2"):
         kind = "PNG" if data[:8] == b"\x89PNG\r\n\x1a\n" else "JPEG" if data[:2] == b"\xff\xd8" else None
         raise ValueError(f"{path}: {kind + ' image: ' if kind else ''}only PGM images (P5 or P2, as map_saver writes "
-                         f"them) are read; convert it, e.g. `convert map.png map.pgm`")
+                         f"them) are read; convert it, e.g. with ImageMagick `convert map.png map.pgm` or with "
+                         f"Pillow `python3 -c \"from PIL import Image; Image.open('map.png').convert('L')"
+                         f".save('map.pgm')\"`")
     fields, pos = [], 2
     while len(fields) < 3:  # width, height, maxval, with comments and any whitespace between
         while pos < len(data) and data[pos:pos + 1].isspace():
