@@ -12,6 +12,7 @@
     ramp_time: 1.0            # [s] raised-cosine speed ramps at start and stop
     max_wheel_acceleration: 0.5  # [m/s^2] tight turns driven slower where a wheel would accelerate faster (0: no limit)
     turn_threshold: 0.5       # [rad] turn in place first when the start yaw is this far off the path
+    start_along_heading: true # under turn_threshold: leave along the robot's heading, bending onto the path
     turn_rate: 1.0            # [rad/s] peak turn rate of a turn in place (start and goal yaw)
     delay_step: 0.5           # [s] start-delay increment when timed paths conflict
     solo_workers: 1           # forked processes for the robots' solo paths (0: os.cpu_count()); 1 in the node

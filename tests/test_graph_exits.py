@@ -38,6 +38,17 @@ def bringup(python_exe, ros_env, domain, out: Path, *args, plots: bool = False) 
     return proc.returncode, proc.stdout + proc.stderr, metrics
 
 
+def _straight_start(tmp_path: Path, ros_env: dict) -> dict:
+    """``ros_env`` with a config folder whose planner starts references along the path, not along the robot's
+    heading (``start_along_heading: false``): the robot then starts off its reference by its start yaw's offset,
+    which only a feedback controller corrects (with the default the reference leaves along the heading)."""
+    config = tmp_path / "config"
+    shutil.copytree(REPO / "config", config)
+    with open(config / "planner.yaml", "a") as fh:
+        fh.write("/planner_node:\n  ros__parameters:\n    start_along_heading: false\n")
+    return {**ros_env, "MRNAV_CONFIG": str(config)}
+
+
 def node_log(out: Path, node: str) -> str:
     """The log of the process that ran ``node`` (its own, or its container's with the other nodes' lines)."""
     return Path(process_of(out, node)[1]["log"]).read_text()
@@ -62,8 +73,8 @@ def test_mernn_turns_back_onto_its_reference_from_a_yaw_offset(tmp_path, python_
     # controller's log must name the copy, so the model that ran is the one asked for.
     model = tmp_path / "my_model.json"
     shutil.copyfile(default_model_path(), model)
-    code, out, metrics = bringup(python_exe, ros_env, ros_domain_id, tmp_path / "run", "--scenario", str(OFFSET),
-                                 "--model", str(model))
+    code, out, metrics = bringup(python_exe, _straight_start(tmp_path, ros_env), ros_domain_id, tmp_path / "run",
+                                 "--scenario", str(OFFSET), "--model", str(model))
     assert code == 0, out
     assert metrics["failures"] == {} and metrics["collisions"] == []
     (robot,) = metrics["robots"]
@@ -89,8 +100,8 @@ def test_feedforward_from_the_offset_drives_into_the_wall(tmp_path, python_exe, 
     # The same start with --controller feedforward: the 0.35 rad heading error is never corrected, the robot
     # crosses the wall 0.5 m away (contact: exit 1, in metrics.json and the summary) and, once fault_distance (1 m)
     # off its path, is stopped as lost (FAULT, zero speed) instead of homing blindly through the wall again.
-    code, out, metrics = bringup(python_exe, ros_env, ros_domain_id, tmp_path / "run", "--scenario", str(OFFSET),
-                                 "--controller", "feedforward")
+    code, out, metrics = bringup(python_exe, _straight_start(tmp_path, ros_env), ros_domain_id, tmp_path / "run",
+                                 "--scenario", str(OFFSET), "--controller", "feedforward")
     assert code == 1, out
     assert [(c["kind"], c["robots"]) for c in metrics["collisions"]] == [("robot-wall", ["robot1"])]
     contact = metrics["collisions"][0]

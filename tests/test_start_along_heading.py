@@ -60,6 +60,10 @@ def test_no_bend_without_an_offset_or_where_it_would_not_keep_the_clearance():
     r = plan(scn).robots[0]
     assert not any(n.startswith(LEAVES_ALONG_NOTE) for n in r.notes), r.notes
     assert float(r.reference.y.min()) >= scn.safety_radius - 1e-9
+    # asked not to (start_along_heading false): the reference starts along the path, the heading offset stays
+    r = plan(_scenario((1.0, 1.0, 0.0), (4.0, 2.3)), config=PlannerConfig(start_along_heading=False)).robots[0]
+    assert not any(n.startswith(LEAVES_ALONG_NOTE) for n in r.notes)
+    assert abs(float(r.reference.yaw[0]) - math.atan2(1.3, 3.0)) < 0.01
     # beyond turn_threshold a turn in place as before
     r = plan(_scenario((1.0, 1.0, 1.5), (4.0, 2.3))).robots[0]
     assert not any(n.startswith(LEAVES_ALONG_NOTE) for n in r.notes)

@@ -57,6 +57,11 @@ class PlannerConfig:
     turn_threshold: float = field(default=0.5, metadata=param(
         "a robot whose start yaw differs from its path's first direction by more than this turns in place "
         "first (a goal yaw is always reached by a final turn in place)", "rad"))
+    start_along_heading: bool = field(default=True, metadata=param(
+        "a robot whose start yaw is off its path's first direction by at most turn_threshold leaves along its heading "
+        "and bends onto the path (a spline clamped to the start heading, kept where it keeps the clearance): no "
+        "heading step at the start; false: the reference starts along the path and the controller closes the offset "
+        "on the move (a step of the wheel commands from rest)"))
     turn_rate: float = field(default=1.0, metadata=param(
         "peak turn rate of a turn in place (lowered to keep the wheels within max_wheel_speed and "
         "max_acceleration), with raised-cosine ramps of ramp_time", "rad/s"))

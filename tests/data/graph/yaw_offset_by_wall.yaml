@@ -1,6 +1,7 @@
 # One robot started 0.35 rad off its straight reference, 0.5 m from a wall it is turned towards.
 # A feedback controller (the MERNN) turns back onto the reference; open-loop feedforward drives into the
-# wall (tests/test_graph_exits.py: a run that must end in a contact).
+# wall (tests/test_graph_exits.py: a run that must end in a contact). The tests plan it with the planner's
+# start_along_heading false: by default the reference would leave along the robot's heading, no offset at all.
 name: yaw-offset-by-wall
 workspace: {xmin: 0.0, ymin: 0.0, xmax: 5.0, ymax: 2.0}
 sample_time: 0.1

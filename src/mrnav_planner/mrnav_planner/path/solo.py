@@ -142,7 +142,7 @@ def _along_heading(cfg: PlannerConfig, path: np.ndarray, task: Optional[RobotTas
     """The start heading [rad] a reference through ``path`` should leave along: ``task``'s start yaw where it is off
     the path's first direction by more than :data:`ALONG_MIN_RAD` and at most ``turn_threshold`` (beyond it the
     robot turns in place first); None otherwise."""
-    if task is None or task.start_yaw is None or len(path) < 2:
+    if not cfg.start_along_heading or task is None or task.start_yaw is None or len(path) < 2:
         return None
     off = abs(float(wrap_angle(path_heading(np.asarray(path, dtype=float)) - task.start_yaw)))
     return float(task.start_yaw) if ALONG_MIN_RAD < off <= cfg.turn_threshold else None
