@@ -72,7 +72,7 @@ from mrnav_controller.control.controllers import (FeedforwardController, Kanayam
                                                   with_actuator_model)
 from mrnav_sim.model.kinematics import reference_wheel_speeds
 from mrnav_controller.training.dataset import DatasetConfig, random_references
-from mrnav_controller.network.model_file import default_model_path, load_model
+from mrnav_controller.network.model_file import ModelError, default_model_path, load_model
 from mrnav_controller.evaluation.paper_references import EQUATIONS, reference
 from mrnav_controller.evaluation.oracle import OracleConfig, actuator_draws, simulate_oracle, start_floor
 from mrnav_controller.evaluation.tracking import metrics, simulate
@@ -364,7 +364,11 @@ def main(argv=None) -> int:
                + [None if Path(m).is_file() else f"{opt}: no model file {m}"
                   for opt, m in (("--paper-model", args.paper_model), ("--clean-model", args.clean_model))]):
         return 2
-    ctrls = controllers(Path(args.paper_model), Path(args.clean_model))
+    try:
+        ctrls = controllers(Path(args.paper_model), Path(args.clean_model))
+    except ModelError as exc:  # (another robot's model, a corrupt or foreign file: refused before any work)
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     if args.turns_only:
         text = "\n".join(turn_table(ctrls, args.turn_plot)) + "\n"
         print(text)

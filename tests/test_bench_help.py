@@ -98,6 +98,8 @@ BAD_VALUES = [("graph.py", ["--modes", "foo", "--no-disturbances"], "--modes: 'f
               ("graph.py", ["--repeat", "0", "--no-disturbances"], "--repeat must be at least 1"),
               ("tracking.py", ["--random", "0"], "--random must be at least 1"),
               ("tracking.py", ["--out", "/nonexistent-mrnav/x.md"], "--out: no folder /nonexistent-mrnav"),
+              ("tracking.py", ["--clean-model", "config/planner.yaml"], "cannot use MERNN model config/planner.yaml"),
+              ("tracking.py", ["--paper-model", "README.md"], "cannot use MERNN model README.md"),
               ("fleet_speed.py", ["--repeat", "0"], "--repeat must be at least 1"),
               ("fleet_speed.py", ["--set", "nosuchkey=3"], "--set: no planner parameter 'nosuchkey'"),
               ("controller_step.py", ["--steps", "0"], "--steps must be at least 1"),

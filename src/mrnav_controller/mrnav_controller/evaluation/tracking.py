@@ -55,8 +55,10 @@ class TrackingRun:
     ref_poses : (K, 3) reference poses [m, m, rad]
     poses : (K, 3) true robot poses [m, m, rad]
     commands : (K-1, 2) commanded wheel speeds [m/s] (after the controller's clamp)
-    applied : (K-1, 2) wheel speeds actually applied (with noise) [m/s]
-    saturated : (K-1,) bool, the controller's request exceeded the limit
+    applied : (K-1, 2) wheel speeds actually applied (with noise, limited by the robot to ``max_wheel_speed``) [m/s];
+        the controller measures these
+    saturated : (K-1,) bool, the controller's request exceeded the limit (its own clamp said so, or the robot limited
+        the command)
     step_times : (K-1,) wall-clock seconds spent in the controller per step
     estimates : (K, 3) poses the controller saw (odometry estimate; ``poses`` without disturbances)
     ref_yaw : (K,) the reference's own headings [rad] the yaw errors are taken against (a ``t,x,y,yaw``
@@ -129,7 +131,8 @@ def simulate(xy: np.ndarray, dt: float, params: RobotParams, controller: Trackin
         cmd, sat = turns.command(k, estimates[k], ref_poses, ref_speeds, measured)
         step_times[k] = clock() - t0
         commands[k] = cmd
-        saturated[k] = sat
+        limited, over = saturate(np.asarray(cmd, dtype=float), params.max_wheel_speed)
+        saturated[k] = bool(sat) or bool(over)  # (a controller that does not limit its own commands: the robot does)
         if disturbed:
             ground = actuators.apply(np.asarray(cmd, dtype=float)[None, :])
             actual = actuators.wheels[0]
@@ -139,7 +142,7 @@ def simulate(xy: np.ndarray, dt: float, params: RobotParams, controller: Trackin
             if wheel_noise > 0:
                 actual, _ = saturate(cmd * (1.0 + wheel_noise * rng.standard_normal(2)), params.max_wheel_speed)
             else:
-                actual = np.asarray(cmd, dtype=float)
+                actual = limited
             poses[k + 1] = step(poses[k], actual, dt, params)
         applied[k] = actual
         measured = actual
