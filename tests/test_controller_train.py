@@ -70,7 +70,11 @@ def test_config_schema_refuses_unknown_keys_and_bad_values(tmp_path, capsys):
                          ({"evaluation": {"paths": 0}}, "evaluation.paths must be an integer >= 1, got 0"),
                          ({"evaluation": {"offset": [0.1]}}, "evaluation.offset must be a list of 3 finite numbers"),
                          ({"dataset": {"offset_fractions": [0.5, 0.1, 0.1]}}, "offset_fractions must be three"),
-                         ({"randomisation": {"fraction": "abc"}}, "randomisation: a value of the wrong type")):
+                         ({"randomisation": {"fraction": "abc"}}, "randomisation: a value of the wrong type"),
+                         # a robot no scenario accepts (units slipped) trained a useless model with exit 0:
+                         ({"robot": {"wheel_base": 20}}, r"robot.wheel_base: 20 m is more than 5 m .*centimetres"),
+                         ({"robot": {"max_wheel_speed": 100}}, r"robot.max_wheel_speed: 100 m/s .*cm/s given"),
+                         ({"robot": {"radius": 3.0}}, r"robot.radius: 3 m is more than 10 times the wheel_base")):
         with pytest.raises(ValueError, match=message):
             parse_settings(doc)
     parse_settings({"dagger": {"rounds": 0, "epochs": 0}})  # no rounds: their epochs are not used

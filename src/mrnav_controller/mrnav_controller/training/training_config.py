@@ -15,6 +15,7 @@ from typing import Any
 import yaml
 
 from mrnav_sim.model.kinematics import RobotParams
+from mrnav_sim.model.scenario import robot_unit_problems
 from mrnav_sim.model.yaml_file import load_yaml, text_number_hint
 
 from mrnav_controller.training.dataset import DatasetConfig
@@ -234,6 +235,7 @@ def _range_problems(settings: TrainingSettings) -> list[str]:
                          ("dataset.stop_speed_factor", *ds.stop_speed_factor)):
         if lo > hi or lo < 0:
             out.append(f"{name} must be 0 <= low <= high, got [{lo!r}, {hi!r}]")
+    out += robot_unit_problems(settings.robot)  # (as the scenario refuses them: no scenario could use the model)
     if any(f < 0 for f in ds.offset_fractions) or abs(sum(ds.offset_fractions) - 1.0) > 1e-9:
         out.append(f"dataset.offset_fractions must be three fractions >= 0 that sum to 1, "
                    f"got {list(ds.offset_fractions)}")

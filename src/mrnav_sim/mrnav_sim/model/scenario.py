@@ -307,6 +307,23 @@ def _self_intersecting(poly: Polygon) -> bool:
     return False
 
 
+def robot_unit_problems(robot: RobotParams) -> list[str]:
+    """What in ``robot`` is no differential-drive robot in SI units (a length in centimetres, a speed in cm/s), one
+    message each (``robot.<key>: ...``); empty when it is one. The scenario and the training config both refuse these."""
+    out = []
+    for key in ("radius", "wheel_radius", "wheel_base"):  # each one alone: a robot written in centimetres
+        if getattr(robot, key) > MAX_ROBOT_SIZE_M:
+            out.append(f"robot.{key}: {getattr(robot, key):g} m is more than {MAX_ROBOT_SIZE_M:g} m for a "
+                       f"differential-drive robot (lengths are in metres: centimetres given for metres?)")
+    if robot.max_wheel_speed > MAX_WHEEL_SPEED:
+        out.append(f"robot.max_wheel_speed: {robot.max_wheel_speed:g} m/s is more than {MAX_WHEEL_SPEED:g} m/s "
+                   f"(speeds are in m/s: cm/s given for m/s?)")
+    if robot.radius > MAX_RADIUS_PER_WHEEL_BASE * robot.wheel_base:
+        out.append(f"robot.radius: {robot.radius:g} m is more than {MAX_RADIUS_PER_WHEEL_BASE:g} times the wheel_base "
+                   f"{robot.wheel_base:g} m (lengths are in metres: centimetres given for metres?)")
+    return out
+
+
 def parse_scenario(doc: Any, source: str = "<memory>") -> Scenario:
     """Validate a parsed YAML document and return a :class:`Scenario`.
 
@@ -363,16 +380,8 @@ def parse_scenario(doc: Any, source: str = "<memory>") -> Scenario:
                     else:
                         refused_sizes.add(key)
             robot = RobotParams(**{**robot.__dict__, **values})
-    for key in ("radius", "wheel_radius", "wheel_base"):  # each one alone: a robot written in centimetres
-        if getattr(robot, key) > MAX_ROBOT_SIZE_M:
-            chk.add(f"robot.{key}: {getattr(robot, key):g} m is more than {MAX_ROBOT_SIZE_M:g} m for a "
-                    f"differential-drive robot (lengths are in metres: centimetres given for metres?)")
-    if robot.max_wheel_speed > MAX_WHEEL_SPEED:
-        chk.add(f"robot.max_wheel_speed: {robot.max_wheel_speed:g} m/s is more than {MAX_WHEEL_SPEED:g} m/s "
-                f"(speeds are in m/s: cm/s given for m/s?)")
-    if robot.radius > MAX_RADIUS_PER_WHEEL_BASE * robot.wheel_base:
-        chk.add(f"robot.radius: {robot.radius:g} m is more than {MAX_RADIUS_PER_WHEEL_BASE:g} times the wheel_base "
-                f"{robot.wheel_base:g} m (lengths are in metres: centimetres given for metres?)")
+    for problem in robot_unit_problems(robot):
+        chk.add(problem)
     if nominal_speed is not None and nominal_speed > robot.max_wheel_speed:
         chk.add(f"nominal_speed: {nominal_speed:g} m/s exceeds robot.max_wheel_speed {robot.max_wheel_speed:g} m/s")
 
