@@ -189,10 +189,9 @@ def main(argv: list[str] | None = None) -> int:
         extra = f"; {'; '.join(shown)}" if shown else ""
         print(f"{r.name}: {r.length_m:.3f} m, {len(r.reference.t)} samples, start delay {r.start_delay_s:.1f} s, "
               f"{r.iterations} PSO iterations, {1000 * r.planning_time_s:.0f} ms{extra}")
-    ends = [float(r.reference.t[-1]) for r in result.robots]
     # (each robot's planning time is its solo path's plus an equal share of the fleet's coordination: they add up)
-    print(f"fleet: planned makespan {max(ends):.1f} s (last planned arrival), sum of arrivals {sum(ends):.1f} s, "
-          f"{len(ends)} robot(s), planned in {sum(r.planning_time_s for r in result.robots):.2f} s")
+    print(f"fleet: planned makespan {result.makespan_s:.1f} s (last planned arrival), sum of arrivals "
+          f"{result.sum_of_costs_s:.1f} s, {len(result.robots)} robot(s), planned in {result.planning_time_s:.2f} s")
     for note in result.notes:
         print(f"note: {note}")
     wrote = [args.out] if args.out is not None else []

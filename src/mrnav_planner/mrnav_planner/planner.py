@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from pathlib import Path
 from typing import Callable, Optional
 
 import numpy as np
@@ -64,6 +65,7 @@ def plan(scenario: Scenario, seed: int = 0, config: Optional[PlannerConfig] = No
     PlanningError
         Naming the robot (or robots) and the reason when some robot has no acceptable path.
     """
+    _check_arguments(scenario, seed, config)
     cfg = config or PlannerConfig()
     scn = scenario
     t0 = time.perf_counter()
@@ -144,10 +146,24 @@ def _time_left(cfg: PlannerConfig, since: float, exc: PlanningError) -> Callable
     return left
 
 
+def _check_arguments(scenario, seed, config) -> None:
+    """TypeError naming what ``plan`` was given instead of a Scenario, an integer seed and a PlannerConfig (a dict, a
+    file name: read them first)."""
+    if not isinstance(scenario, Scenario):
+        hint = " (read it first: mrnav_sim.model.scenario.load_scenario(path) or parse_scenario(mapping))" \
+            if isinstance(scenario, (dict, str, Path)) else ""
+        raise TypeError(f"plan() wants a Scenario, got {type(scenario).__name__}{hint}")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise TypeError(f"plan() wants an integer seed >= 0, got {seed!r}")
+    if config is not None and not isinstance(config, PlannerConfig):
+        hint = " (PlannerConfig(**mapping), or mrnav_planner.plan.planner_config(path) for a parameters file)" if isinstance(config, dict) \
+            else ""
+        raise TypeError(f"plan() wants a PlannerConfig for config, got {type(config).__name__}{hint}")
+
+
 def _fleet_figures(p: Plan) -> tuple:
     """(makespan, sum of arrivals) [s] of the plan ``p``: the last and the sum of its references' ends."""
-    ends = [float(r.reference.t[-1]) for r in p.robots]
-    return max(ends), sum(ends)
+    return p.makespan_s, p.sum_of_costs_s
 
 
 def _better_of(staged: Plan, moved: Optional[Plan]) -> Plan:

@@ -18,7 +18,10 @@
                  "peak_wheel_speed": float,    # [m/s]
                  "peak_wheel_step": float,     # largest change of a wheel speed from one sample to the next [m/s]
                  "notes": [str, ...]}, ...],
-     "notes": [str, ...]}
+     "notes": [str, ...],
+     "makespan_s": float,              # the last planned arrival (a reference's end) from the plan's start [s]
+     "sum_of_costs_s": float,          # the sum of the planned arrivals [s]
+     "planning_time_s": float}         # wall-clock time of the whole plan [s] (the robots' times add up to it)
 """
 from __future__ import annotations
 
@@ -59,7 +62,9 @@ def plan_to_dict(plan: Plan) -> dict:
             "peak_wheel_step": round(r.peak_wheel_step, 6),
             "notes": list(r.notes),
         })
-    return {"scenario": plan.scenario, "seed": plan.seed, "robots": robots, "notes": list(plan.notes)}
+    return {"scenario": plan.scenario, "seed": plan.seed, "robots": robots, "notes": list(plan.notes),
+            "makespan_s": round(plan.makespan_s, 6), "sum_of_costs_s": round(plan.sum_of_costs_s, 6),
+            "planning_time_s": round(plan.planning_time_s, 6)}
 
 
 def write_plan(plan: Plan, path: str | Path) -> None:

@@ -86,6 +86,31 @@ class Plan:
     robots: tuple
     notes: tuple = field(default=())
 
+    @property
+    def makespan_s(self) -> float:
+        """The last planned arrival [s] from the plan's start: the latest end of a reference (start delays included)."""
+        return max((float(r.reference.t[-1]) for r in self.robots), default=0.0)
+
+    @property
+    def sum_of_costs_s(self) -> float:
+        """The sum of the planned arrivals [s] (each reference's end, from the plan's start)."""
+        return float(sum(float(r.reference.t[-1]) for r in self.robots))
+
+    @property
+    def planning_time_s(self) -> float:
+        """Wall-clock time the plan took [s]: the robots' planning times add up to it (each robot's is its solo
+        path's plus an equal share of the fleet's coordination)."""
+        return float(sum(r.planning_time_s for r in self.robots))
+
+    def positions(self, times) -> np.ndarray:
+        """Every robot's planned position (R, K, 2) [m] at ``times`` (K,) [s] from the plan's start, robots in
+        scenario order: linear between the reference's samples, at its start before its first sample (a start
+        delay) and at its goal after its last (parked)."""
+        times = np.atleast_1d(np.asarray(times, dtype=float))
+        return np.stack([np.column_stack([np.interp(times, r.reference.t, r.reference.x),
+                                          np.interp(times, r.reference.t, r.reference.y)]) for r in self.robots]) \
+            if self.robots else np.zeros((0, len(times), 2))
+
     def robot(self, name: str) -> RobotPlan:
         for r in self.robots:
             if r.name == name:

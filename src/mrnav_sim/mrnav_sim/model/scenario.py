@@ -232,6 +232,8 @@ class _Checker:
 
     def point(self, value: Any, where: str, allow_yaw: bool = False) -> Optional[tuple[float, ...]]:
         sizes = (2, 3) if allow_yaw else (2,)
+        if isinstance(value, np.ndarray) and value.ndim == 1:  # (a scenario built in Python: as a list)
+            value = value.tolist()
         if not isinstance(value, (list, tuple)) or len(value) not in sizes or not all(_is_number(v) for v in value):
             shape = "[x, y] or [x, y, yaw]" if allow_yaw else "[x, y]"
             hints = [f"[{i}] {text_number_hint(v)}" for i, v in enumerate(value) if text_number_hint(v)] \
