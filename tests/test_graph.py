@@ -293,6 +293,15 @@ def test_each_controller_says_which_controller_and_model_ran(paper_run, paper_sc
         assert f"mernn controller for {name}, model {shipped} (sha256 {digest}, layout ik_errors)" in log, log
 
 
+def test_every_process_keeps_its_ros_log_in_the_run_folder(paper_run):
+    """rcl's log file of every process of the run (``python_<pid>_<time>.log``) is in ``logs/ros``, the launcher's
+    too: before, they went to ``~/.ros/log`` (thousands of files on a shared machine)."""
+    kept = {int(p.name.split("_")[1]) for p in (paper_run.out / "logs" / "ros").glob("python_*.log")}
+    for name, info in paper_run.nodes().items():
+        assert info["pid"] in kept, (name, info["pid"], sorted(kept))
+    assert paper_run.proc.pid in kept, (paper_run.proc.pid, sorted(kept))
+
+
 def test_lockstep_runs_are_identical(paper_run, paper_scenario, tmp_path, python_exe, ros_env, ros_domain_id):
     # Lockstep promises the same result whatever the machine's load, and composition changes nothing but the
     # processes: a second run, in the other mode, must log the same numbers.

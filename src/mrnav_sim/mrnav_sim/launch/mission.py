@@ -228,6 +228,9 @@ class Mission:
         # The launcher's own participant (the observer) discovers as its children do.
         os.environ.update(discovery_environment(getattr(self.args, "discovery", None)))
         env = ros_environment(domain)
+        # every process's ROS 2 log files (rcl's python_<pid>_<time>.log) in the run folder, not ~/.ros/log, unless
+        # the user chose a place
+        env.setdefault("ROS_LOG_DIR", str((self.out / "logs" / "ros").resolve()))
         if getattr(self.args, "only", PARTS) != PARTS:  # a split graph: batch the per-step messages between hosts
             env.setdefault("MRNAV_STEP_BRIDGE", "1")
         n = len(self.scenario.robots)
@@ -256,7 +259,14 @@ class Mission:
             self._say(line)
         procs = ProcessGroup(env, self.out / "logs")
         context = Context()
-        rclpy.init(context=context, domain_id=domain, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+        own = "ROS_LOG_DIR" not in os.environ  # (the launcher's own log file too: rcl reads it at its first init)
+        if own:
+            os.environ["ROS_LOG_DIR"] = env["ROS_LOG_DIR"]
+        try:
+            rclpy.init(context=context, domain_id=domain, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+        finally:
+            if own:
+                del os.environ["ROS_LOG_DIR"]
         # A split graph's launcher without a bag takes the step records in batches (one wake-up per status instead
         # of per step, on cores the lockstep round trip shares); with the bag its recorder takes each anyway.
         # MRNAV_STEP_RECORDS=each: one by one as on one host (to compare).
