@@ -73,3 +73,11 @@ def test_a_scenario_built_in_python_may_give_its_points_as_numpy_arrays():
     assert scn.robots[0].start[:2] == (0.5, 1.5) and scn.robots[0].goal[:2] == (3.5, 1.5)
     with pytest.raises(ValueError, match=r"must be a list \[x, y\] or \[x, y, yaw\]"):
         parse_scenario({**doc, "robots": [{**doc["robots"][0], "start": np.zeros((2, 2))}]})
+
+
+def test_a_start_just_under_a_millimetre_from_its_goal_is_said_under_it():
+    """The note read "start 1 mm from the goal (under 1 mm)" for 0.9996 mm: as many digits as show it under."""
+    doc = {"name": "nearly-there", "workspace": {"xmin": 0, "ymin": 0, "xmax": 4, "ymax": 3},
+           "robots": [{"name": "a", "start": [1.0, 1.5], "goal": [1.0 + 0.9996e-3, 1.5]}]}
+    notes = plan(parse_scenario(doc)).robots[0].notes
+    assert any(n.startswith("start 0.9996 mm from the goal (under 1 mm)") for n in notes), notes

@@ -138,6 +138,16 @@ def path_heading(path: np.ndarray) -> float:
     return math.atan2(d[1], d[0])
 
 
+def _under(value: float, limit: float) -> str:
+    """``value`` (< ``limit``) with as few significant digits, 3 at least, as show it under ``limit``: 0.9996 mm reads
+    "0.9996", not "1" beside "under 1 mm"."""
+    for digits in range(3, 10):
+        text = f"{value:.{digits}g}"
+        if float(text) < limit:
+            return text
+    return f"{value:.10g}"
+
+
 def _along_heading(cfg: PlannerConfig, path: np.ndarray, task: Optional[RobotTask]) -> Optional[float]:
     """The start heading [rad] a reference through ``path`` should leave along: ``task``'s start yaw where it is off
     the path's first direction by more than :data:`ALONG_MIN_RAD` and at most ``turn_threshold`` (beyond it the
@@ -230,7 +240,8 @@ def plan_single(scn: Scenario, cfg: PlannerConfig, task: RobotTask, model: SafeM
         timed = timing.Timed(s=np.zeros(2), xy=np.array([start, start]), yaw=np.full(2, yaw0), speed=0.0,
                              peak_wheel_speed=0.0)
         notes = ["start equals goal: the reference holds the start" if gap < 1e-9 else
-                 f"start {gap * 1000:.3g} mm from the goal (under {SAME_PLACE_M * 1000:g} mm): the reference holds the "
+                 f"start {_under(gap * 1000, SAME_PLACE_M * 1000)} mm from the goal (under {SAME_PLACE_M * 1000:g} mm): "
+                 "the reference holds the "
                  "start"]
         timed = with_turns(scn, cfg, timed, task, notes)
         return Single(task.name, np.array([start, goal]), np.array([start, goal]), timed, "polyline",
