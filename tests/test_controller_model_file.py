@@ -11,6 +11,7 @@ from mrnav_sim.model.kinematics import RobotParams
 from mrnav_controller.control.controllers import FeedforwardController, MernnController
 from mrnav_controller.network.features import feature_scales
 from mrnav_controller.network.mernn import init_weights
+from mrnav_controller.control.controllers import make_controller
 from mrnav_controller.network.model_file import MernnModel, ModelError, default_model_path, load_model, save_model
 from mrnav_controller.evaluation.paper_references import EQUATIONS, reference
 from mrnav_controller.evaluation.tracking import metrics, simulate
@@ -76,6 +77,12 @@ def test_missing_unparsable_and_mismatched_files(tmp_path):
         load_model(tmp_path / "m.json", RobotParams(wheel_base=0.3), 0.1)
     with pytest.raises(ModelError, match="trained for sample_time = 0.1 but the robot has 0.05"):
         load_model(tmp_path / "m.json", P, 0.05)
+    # the robot is checked without a sample time too (a model given to make_controller was not checked at all)
+    with pytest.raises(ModelError, match="trained for max_wheel_speed = 1 but the robot has 0.6"):
+        load_model(tmp_path / "m.json", RobotParams(max_wheel_speed=0.6))
+    with pytest.raises(ModelError, match="trained for wheel_base = 0.2 but the robot has 0.35"):
+        make_controller("mernn", RobotParams(wheel_base=0.35), model=load_model(tmp_path / "m.json"))
+    make_controller("mernn", P, model=load_model(tmp_path / "m.json"))  # (the robot it was trained for)
 
 
 def test_shipped_model_loads_and_tracks_unseen_line_and_arc():

@@ -215,7 +215,8 @@ def make_controller(name: str, params: RobotParams, model: Optional[MernnModel] 
     """Build a controller by name (``mernn``, ``kanayama`` or ``feedforward``).
 
     For ``mernn`` the model is ``model`` or loaded from ``model_path`` (None:
-    the shipped default) and checked against ``params`` and ``sample_time``.
+    the shipped default) and checked against ``params`` (wheel base, speed limit) and, when given,
+    ``sample_time`` [s].
 
     Raises
     ------
@@ -227,7 +228,7 @@ def make_controller(name: str, params: RobotParams, model: Optional[MernnModel] 
     if name == "mernn":
         if model is None:
             model = load_model(model_path, params, sample_time)
-        elif sample_time is not None:
+        else:  # (the robot always; the sample time where it is given)
             model.check_robot(params, sample_time)
         return MernnController(model)
     if name == "kanayama":

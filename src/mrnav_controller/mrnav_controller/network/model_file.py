@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 import json
 import math
 from pathlib import Path
-from typing import Any
+from typing import Any, Optional
 
 import numpy as np
 
@@ -105,12 +105,15 @@ class MernnModel:
         """The policy object of this model."""
         return MernnPolicy(self.weights, self.input_scale, self.input_clip, self.max_wheel_speed)
 
-    def check_robot(self, params: RobotParams, sample_time: float, source: str = "<model>") -> None:
-        """Raise :class:`ModelError` unless the model was trained for these robot parameters and sample time."""
+    def check_robot(self, params: RobotParams, sample_time: Optional[float] = None, source: str = "<model>") -> None:
+        """Raise :class:`ModelError` unless the model was trained for these robot parameters (and this sample time
+        [s], when given)."""
         problems = []
-        for name, have, want in (("wheel_base", self.wheel_base, params.wheel_base),
-                                 ("max_wheel_speed", self.max_wheel_speed, params.max_wheel_speed),
-                                 ("sample_time", self.sample_time, sample_time)):
+        wanted = [("wheel_base", self.wheel_base, params.wheel_base),
+                  ("max_wheel_speed", self.max_wheel_speed, params.max_wheel_speed)]
+        if sample_time is not None:
+            wanted.append(("sample_time", self.sample_time, sample_time))
+        for name, have, want in wanted:
             if not math.isclose(have, want, rel_tol=1e-6, abs_tol=1e-12):
                 problems.append(f"trained for {name} = {have:g} but the robot has {want:g}")
         if problems:
@@ -236,8 +239,8 @@ def load_model(path: str | Path | None = None, params: RobotParams | None = None
     path : path or None
         Model file; None or "" is the shipped default model.
     params, sample_time : optional
-        When given (both), the model must have been trained for this wheel
-        base, speed limit and sample time [m, m/s, s].
+        When given, the model must have been trained for this wheel base and
+        speed limit [m, m/s] (``params``) and this sample time [s].
 
     Raises
     ------
@@ -256,6 +259,6 @@ def load_model(path: str | Path | None = None, params: RobotParams | None = None
     except RecursionError:  # (thousands of nested objects: no model file looks like that)
         raise ModelError(source, ["corrupt JSON: nested too deeply"]) from None
     model = parse_model(doc, source)
-    if params is not None and sample_time is not None:
+    if params is not None:
         model.check_robot(params, sample_time, source)
     return model
