@@ -92,7 +92,30 @@ def test_a_model_of_another_robot_is_refused_with_where_it_runs(tmp_path, ref_cs
     other.write_text(json.dumps(doc))
     assert track_main(["--reference", str(ref_csv), "--out", str(tmp_path / "r.json"), "--model", str(other)]) == 3
     err = capsys.readouterr().err
-    assert "trained for wheel_base = 0.3 but the robot has 0.2" in err and "bringup --scenario FILE --model MODEL" in err
+    assert "trained for wheel_base = 0.3 but the robot has 0.2" in err and "runs with --robot FILE" in err
+    # the robot of a scenario or training config of its own: driven with that robot
+    robot = tmp_path / "robot.yaml"
+    robot.write_text("robot: {wheel_base: 0.3}\n")
+    assert track_main(["--reference", str(ref_csv), "--out", str(tmp_path / "r.json"), "--model", str(other),
+                       "--robot", str(robot)]) == 0
+    assert json.loads((tmp_path / "r.json").read_text())["steps"] == 100
+    # and the shipped model is refused on that robot, naming the file
+    assert track_main(["--reference", str(ref_csv), "--out", str(tmp_path / "s.json"), "--robot", str(robot)]) == 3
+    assert f"track drives the robot of {robot}: wheel base 0.3 m" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("text,message", [
+    ("robot: {wheel_base: 20}\n", "robot.wheel_base: 20 m is more than 5 m"),
+    ("robot: {wheel_bas: 0.3}\n", "unknown key 'wheel_bas'"),
+    ("robot: {max_wheel_speed: -1}\n", "robot.max_wheel_speed: must be > 0"),
+    ("name: x\n", "no 'robot:' mapping"),
+])
+def test_a_bad_robot_file_is_refused_before_any_work(tmp_path, ref_csv, capsys, text, message):
+    robot = tmp_path / "robot.yaml"
+    robot.write_text(text)
+    out = tmp_path / "r.json"
+    assert track_main(["--reference", str(ref_csv), "--out", str(out), "--robot", str(robot)]) == 2
+    assert message in capsys.readouterr().err and not out.exists()
 
 
 def test_unusable_output_paths_exit_2_before_any_work_and_create_nothing(tmp_path, ref_csv, capsys):

@@ -2,7 +2,7 @@
 
 Usage::
 
-    python -m mrnav_controller.track --reference REF.csv --out result.json [--model FILE]
+    python -m mrnav_controller.track --reference REF.csv --out result.json [--model FILE] [--robot FILE]
         [--controller mernn|kanayama|feedforward] [--initial-offset DX DY DYAW]
         [--wheel-noise FRACTION] [--seed N] [--disturbances FILE] [--no-predictor] [--plot FIG.png]
 
@@ -11,7 +11,8 @@ reference's own headings, e.g. a plan's, whose turns in place are then tracked a
 turns by the in-place rotation law, as in the graph) and a uniform sample time, taken
 from ``t``. The simulation protocol is that of
 :mod:`mrnav_controller.evaluation.tracking` with the paper's robot (wheel base 0.2 m,
-1 m/s). result.json holds ``steps``, ``max_abs_error_x_m``,
+1 m/s), or with ``--robot FILE`` the robot of that YAML file's ``robot:`` section (a scenario's or a training
+config's). result.json holds ``steps``, ``max_abs_error_x_m``,
 ``max_abs_error_y_m``, ``max_abs_error_yaw_rad`` (map frame, reference minus
 robot, over all samples), ``rms_error_position_m``,
 ``final_position_error_m``, ``max_abs_wheel_speed_mps``,
@@ -55,6 +56,7 @@ from mrnav_sim.launch.whole_file import write_text_whole, written_whole
 from mrnav_sim.model.goal_point import FULL_TURN_SLACK
 from mrnav_sim.sim.disturbances import load_disturbances
 from mrnav_sim.model.kinematics import RobotParams, reference_wheel_speeds
+from mrnav_sim.model.scenario import read_robot
 from mrnav_sim.model.turn_errors import initial_turn_yaw
 from mrnav_sim.launch.output_dir import FIGURE_SUFFIXES, OutputError, check_output_files
 
@@ -99,6 +101,9 @@ def main(argv=None) -> int:
                     help="reference CSV with header t,x,y [s, m, m] or t,x,y,yaw [.., rad] (turns in place kept)")
     ap.add_argument("--out", required=True, help="result JSON to write")
     ap.add_argument("--model", default=None, help="MERNN model file (default: the shipped model)")
+    ap.add_argument("--robot", default=None, metavar="FILE",
+                    help="drive the robot of this YAML file's 'robot:' section (a scenario or a training config; "
+                         "default: the paper's robot, wheel base 0.2 m, 1 m/s)")
     ap.add_argument("--controller", default="mernn", choices=CONTROLLERS)
     ap.add_argument("--initial-offset", nargs=3, type=float, metavar=("DX", "DY", "DYAW"), default=None,
                     help="start pose offset from the first reference pose [m, m, rad]")
@@ -151,6 +156,12 @@ def main(argv=None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     params = RobotParams()
+    if args.robot is not None:
+        try:
+            params = read_robot(args.robot)
+        except ValueError as exc:
+            print(f"error: --robot {exc}", file=sys.stderr)
+            return 2
     problem = reference_speed_problem(xy, dt, params, yaw)
     if problem:
         severity, text = problem
@@ -167,9 +178,10 @@ def main(argv=None) -> int:
                   f"{next(p for p in exc.problems if p.startswith('trained for sample_time')).split(' but ')[0]} s "
                   f"(re-sample the reference, train a model for it, or use --controller kanayama)", file=sys.stderr)
         elif any(p.startswith("trained for") for p in exc.problems):  # another robot than track's
-            print(f"error: {exc} (track drives the paper's robot: wheel base {params.wheel_base:g} m, wheel speeds "
-                  f"up to {params.max_wheel_speed:g} m/s; a model of another robot runs with a scenario of that "
-                  f"robot: bringup --scenario FILE --model MODEL)", file=sys.stderr)
+            driven = f"the robot of {args.robot}" if args.robot else "the paper's robot"
+            print(f"error: {exc} (track drives {driven}: wheel base {params.wheel_base:g} m, wheel speeds "
+                  f"up to {params.max_wheel_speed:g} m/s; a model of another robot runs with --robot FILE, a scenario "
+                  f"or training config of that robot)", file=sys.stderr)
         else:
             print(f"error: {exc}", file=sys.stderr)
         return 3

@@ -615,6 +615,36 @@ def self_contained(scenario: Scenario) -> dict:
     return doc
 
 
+def read_robot(path: str | Path) -> RobotParams:
+    """The ``robot:`` section of the YAML file ``path`` (a scenario's or a training config's: ``radius``,
+    ``wheel_radius``, ``wheel_base``, ``max_wheel_speed`` [m, m/s], the missing ones the paper robot's), checked as a
+    scenario checks it. Raises ValueError naming every problem (no file, no section, a bad or unit-slipped value)."""
+    p = Path(path)
+    try:
+        doc = load_yaml(p.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ValueError(f"{path}: cannot read it: {exc.strerror or exc}") from None
+    except yaml.YAMLError as exc:
+        raise ValueError(f"{path}: malformed YAML: {exc}") from None
+    section = doc.get("robot") if isinstance(doc, dict) else None
+    if not isinstance(section, dict):
+        raise ValueError(f"{path}: no 'robot:' mapping (a scenario's or a training config's robot section: "
+                         f"{', '.join(ROBOT_PARAM_KEYS)})")
+    chk = _Checker()
+    chk.mapping(section, "robot", set(ROBOT_PARAM_KEYS))
+    values = {}
+    for key in ROBOT_PARAM_KEYS:
+        if key in section:
+            v = chk.number(section[key], f"robot.{key}", positive=True)
+            if v is not None:
+                values[key] = v
+    robot = RobotParams(**{**RobotParams().__dict__, **values})
+    problems = chk.problems + robot_unit_problems(robot)
+    if problems:
+        raise ValueError(f"{path}: " + "; ".join(problems))
+    return robot
+
+
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario YAML file.
 
