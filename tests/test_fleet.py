@@ -41,6 +41,18 @@ def test_watchdog_stops_stale_robot_and_releases_on_command():
     assert fleet.state[1, 0] > x_before
 
 
+def test_a_command_stamped_ahead_does_not_keep_its_robot_fresh():
+    """One command stamped 100 s ahead (a controller on its own clock) kept the robot fresh for 100 s: when its
+    controller then went silent, the watchdog never stopped it, and the lockstep waited for it at every step."""
+    fleet = make(timeout=0.5)
+    cmd = np.array([[0.5, 0.5], [0.5, 0.5]])
+    fleet.note_command(0, fleet.time)
+    fleet.note_command(1, fleet.time + 100.0)
+    for _ in range(10):  # then neither robot commands again
+        fleet.advance(cmd)
+    assert list(fleet.live()) == [False, False]
+
+
 def test_saturation_is_counted_per_robot():
     fleet = make()
     fleet.advance(np.array([[1.5, 1.5], [0.2, 0.2]]))

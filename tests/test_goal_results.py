@@ -14,9 +14,11 @@ from conftest import REPO
 
 def _status(*goals):
     msg = GoalStatusArray()
-    for sec, code in goals:
+    for goal in goals:
+        sec, code, uuid = goal if len(goal) == 3 else (*goal, len(msg.status_list) + 100 * goal[0])
         g = GoalStatus()
         g.goal_info.stamp.sec = sec
+        g.goal_info.goal_id.uuid = [uuid % 256] + [0] * 15
         g.status = code
         msg.status_list.append(g)
     return msg
@@ -33,6 +35,16 @@ def test_the_latest_goal_of_the_action_status_is_the_robots_result(rclpy_context
         monitor._on_goal_status("robot2", _status((5, GoalStatus.STATUS_ABORTED), (9, GoalStatus.STATUS_SUCCEEDED)))
         monitor._on_goal_status("robot3", _status())  # no goal yet: nothing known
         assert monitor.goal_results == {"robot1": "canceled", "robot2": "succeeded"}
+        # two goals accepted while simulated time stood still share a stamp: the one seen first is the older (the
+        # first preempted, the second reached read "aborted"), also when the second is first seen beside it
+        monitor._on_goal_status("robot3", _status((7, GoalStatus.STATUS_EXECUTING, 1)))
+        monitor._on_goal_status("robot3", _status((7, GoalStatus.STATUS_SUCCEEDED, 2),
+                                                  (7, GoalStatus.STATUS_ABORTED, 1)))
+        assert monitor.goal_results["robot3"] == "succeeded"
+        monitor._on_goal_status("robot2", _status((20, GoalStatus.STATUS_ABORTED, 3),
+                                                  (20, GoalStatus.STATUS_SUCCEEDED, 4)))
+        assert monitor.goal_results["robot2"] == "succeeded"
+        del monitor.goal_results["robot3"]
         subscribed = {sub.topic_name for sub in monitor.subscriptions}
         assert {f"/robot{i}/navigate_to_pose/_action/status" for i in (1, 2, 3)} <= subscribed, subscribed
     finally:

@@ -145,6 +145,7 @@ class MissionMonitor(Node):
         self.create_subscription(SimStatus, topics.SIM_STATUS, self._on_sim_status, topics.STREAM)
         self.goal_results: dict[str, str] = {}  # robot -> how its latest goal served ended (goal_results only)
         self._latest_goal: dict[str, bytes] = {}  # robot -> uuid of its latest goal in the action status
+        self._goal_seen: dict[str, dict] = {}  # robot -> {uuid: the order this monitor first saw it in}
         self._refused: dict[bytes, bool] = {}  # goal uuid -> refused (result code REJECTED); absent: not known yet
         self._result_clients: dict = {}
         self._goal_ended: dict[str, tuple[bytes, float]] = {}  # robot -> (uuid, wall time) its latest goal ended
@@ -205,7 +206,14 @@ class MissionMonitor(Node):
         from the action's ``get_result`` service, tells the two apart, and such a goal counts as ``rejected``."""
         if not msg.status_list:
             return
-        latest = max(msg.status_list, key=lambda g: time_seconds(g.goal_info.stamp))
+        # (two goals accepted while simulated time stands still share a stamp: on a tie the one this monitor saw
+        # first is the older, and of two first seen together the later in the list, the server's acceptance order
+        # as it keeps it; max by stamp alone took the older)
+        seen = self._goal_seen.setdefault(name, {})
+        for g in msg.status_list:
+            seen.setdefault(bytes(g.goal_info.goal_id.uuid), len(seen))
+        latest = max(enumerate(msg.status_list), key=lambda ig: (time_seconds(ig[1].goal_info.stamp),
+                                                                 seen[bytes(ig[1].goal_info.goal_id.uuid)], ig[0]))[1]
         uuid = bytes(latest.goal_info.goal_id.uuid)
         self._latest_goal[name] = uuid
         state = GOAL_STATES.get(int(latest.status), "unknown")

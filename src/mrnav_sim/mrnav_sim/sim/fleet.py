@@ -103,8 +103,11 @@ class FleetSimulator:
         return None
 
     def note_command(self, i: int, stamp_s: float) -> bool:
-        """Record a valid command of robot ``i`` answering time ``stamp_s``; True if it revived a stale robot."""
-        self.last_command_time[i] = max(self.last_command_time[i], stamp_s)
+        """Record a valid command of robot ``i`` answering time ``stamp_s``; True if it revived a stale robot.
+
+        A stamp ahead of the simulated time (a controller stamping with its own clock) counts as now: taken as it is,
+        it kept the robot fresh until that time came, and the watchdog never stopped it when it then went silent."""
+        self.last_command_time[i] = max(self.last_command_time[i], min(stamp_s, self.time))
         was_stopped = bool(self.stopped[i])
         self.stopped[i] = self.is_stale(i)
         return was_stopped and not self.stopped[i]
