@@ -1,5 +1,6 @@
 # ROS parameters of mrnav_controller's controller_node (one node per robot, run in the robot's
-# namespace, e.g. `controller_node --ros-args -r __ns:=/robot1 --params-file config/controller.yaml`).
+# namespace, e.g. `controller_node --ros-args -r __ns:=/robot1 --params-file config/controller.yaml
+# -p use_sim_time:=true`; by hand: docs/graph.md, "Running the nodes by hand").
 # Schema, units and validation: mrnav_controller.controller_config.ControllerConfig.
 /**:
   ros__parameters:

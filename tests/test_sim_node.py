@@ -336,6 +336,33 @@ def test_autostart_false_waits_for_start_service(rclpy_context, python_exe, ros_
     assert code == 0
 
 
+def test_a_controller_that_matches_after_the_start_gets_the_step_it_is_waited_for(rclpy_context, python_exe, ros_env,
+                                                                                   scenario_file, tmp_path):
+    """Simulated time started (autostart) with the robot's command publisher on the graph but its odometry reader not
+    yet matched: the step's odometry went out at once and again after 0.1 s only, so the lockstep waited for the
+    controller up to ``lockstep_wait_limit`` (30 s in the launcher) for a step it never received. Past the deadline
+    the step is sent again once a second while the controller is waited for: it answers step 0 and time goes on."""
+    from rclpy.executors import SingleThreadedExecutor
+
+    early = Node("early_wheel_cmd", context=rclpy_context)
+    early.create_publisher(WheelVelocities, "/rover/wheel_cmd", topics.STREAM)  # the controller is on the graph
+    ex0 = SingleThreadedExecutor(context=rclpy_context)
+    ex0.add_node(early)
+    sim = start_sim(python_exe, ros_env, scenario_file, tmp_path, lockstep_wait_limit=120.0)
+    try:
+        spin_until(ex0, lambda: "waiting" in sim.output(), 60, "the lockstep waiting for the controller")
+        driver = Driver(rclpy_context)  # its odometry reader matches only now, steps after the start
+        driver.command = (0.2, 0.2)
+        ex = make_executor(rclpy_context, driver)
+        spin_until(ex, lambda: driver.odom, 60, "the waited-for step's odometry")
+        assert driver.odom[0][0] == 0.0, driver.odom[0]  # step 0, the one it is waited for
+        spin_until(ex, lambda: driver.last_stamp() >= 1.0, 60, "simulated time going on")
+    finally:
+        code = sim.stop()
+        early.destroy_node()
+    assert code == 0
+
+
 def test_invalid_scenario_exits_2_with_message(python_exe, ros_env, tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text("name: x\nworkspace: {xmin: 0, ymin: 0, xmax: -1, ymax: 5}\nrobots: []\n")

@@ -96,6 +96,10 @@ from mrnav_sim.ros.ros_params import declare_config
 from mrnav_sim.model.scenario import Scenario, ScenarioError, load_scenario
 from mrnav_sim.sim.sim_config import SimConfig
 
+RESEND_PERIOD = 1.0
+"""[s] of wall time between re-sends of a step's odometry to the robots the lockstep still waits for past
+``command_deadline`` (``lockstep_wait_limit``): a controller that matched after the step went out gets it."""
+
 
 class SimNode(Node):
     """Thin ROS adapter around :class:`mrnav_sim.sim.fleet.FleetSimulator` (see module docstring)."""
@@ -131,6 +135,7 @@ class SimNode(Node):
         self.realtime = self.config.mode == "realtime"
         self.wait_started = time.monotonic()
         self.resent = False
+        self._resent_at = 0.0  # [s] time.monotonic() of the last re-send of a step's odometry
         self.finished = False
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
         self._last_warn: dict[tuple, float] = {}
@@ -398,10 +403,14 @@ class SimNode(Node):
             waited = time.monotonic() - self.wait_started
             if waited > self.config.command_deadline and not self._still_waiting_for_live_controllers(waited):
                 self._advance()
-            elif waited > 0.2 * self.config.command_deadline and not self.resent:
+            elif (not self.resent and waited > 0.2 * self.config.command_deadline) or \
+                    (waited > self.config.command_deadline and time.monotonic() - self._resent_at >= RESEND_PERIOD):
                 # Send the step's odometry once more to the robots that have not answered (a sample lost
-                # to a just-matched connection); controllers answer a repeated stamp with the same command.
+                # to a just-matched connection); controllers answer a repeated stamp with the same command. Past
+                # the deadline, while a silent robot's controller is waited for, once a RESEND_PERIOD: a controller
+                # that matched after the first re-send (started a moment after simulated time) gets the step too
                 self.resent = True
+                self._resent_at = time.monotonic()
                 waiting = ~np.all(np.isfinite(self.pending), axis=1) & self.fleet.live()
                 if np.any(waiting):
                     self._publish_state(republish=True, only=waiting)
