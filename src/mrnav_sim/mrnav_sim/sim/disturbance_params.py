@@ -12,6 +12,7 @@ from __future__ import annotations
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 
+from mrnav_sim.ros.ros_params import declare_number_tolerant
 from mrnav_sim.sim.disturbances import DRIFT_KEYS, NOISE_KEYS, Disturbances, parse_disturbances
 
 PREFIX = "disturbances"
@@ -56,7 +57,7 @@ def _names(doc: dict) -> list:
 def _declare(node: Node, name: str, default):
     descriptor = ParameterDescriptor(description="see mrnav_sim.sim.disturbances (default: the scenario's value)",
                                      read_only=True)  # read once at start-up, as every parameter of the graph
-    value = node.declare_parameter(name, default, descriptor).value
+    value = declare_number_tolerant(node, name, default, descriptor)
     if isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
         value = float(value)
     if isinstance(default, list):
