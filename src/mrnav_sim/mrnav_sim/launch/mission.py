@@ -439,6 +439,7 @@ class Mission:
         plans_missing_since: Optional[float] = None
         split = self._split()
         hinted = False  # (a split run: told once that nothing of the other launchers' parts is seen)
+        said_launchers = False  # (a split run: told once that the other launchers' word is waited for)
         fault_since: Optional[float] = None  # when a controller was first seen in FAULT
         planned, ready = [], []
         while not self.stop.requested:
@@ -535,6 +536,13 @@ class Mission:
                     # not mean it has matched the planner's writers (discovery goes each way on its own). Until the
                     # launchers that say so run every robot's controllers: their controllers can be seen ready before
                     # the launcher itself is (then counted as none), and that launcher would never see the mission
+                    if not said_launchers and not self.args.quiet:  # (the waiting line above says 0/N, long stale)
+                        said_launchers = True
+                        unseen = sorted(set(names) - set(self._own_robots()) - announced_robots(monitor.ready_launchers))
+                        self._say(f"mrnav: every plan received and controllers ready; waiting up to "
+                                  f"{OBSERVERS_READY_WAIT:.0f} s for the launcher(s) of "
+                                  f"{', '.join(unseen) if unseen else 'the other hosts'} to say so too (with controllers no "
+                                  f"launcher started, the mission starts once that wait is over)")
                     continue
                 elif self._call(monitor.start_client, Trigger.Request(), executor, 2.0):
                     self.t_start_wall = time.monotonic()
