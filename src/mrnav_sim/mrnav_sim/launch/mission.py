@@ -386,7 +386,7 @@ class Mission:
         for p in procs.newly_dead():
             why = p.describe_exit()
             if p.popen.returncode == 0:  # a node exits 0 after SIGTERM or SIGINT: not a crash, but it stopped mid-way
-                why += " (a clean exit: stopped by a signal such as SIGTERM, mid-mission)"
+                why += " (a clean exit: stopped by a signal such as SIGTERM while the graph ran)"
             when = f"t = {monitor.sim_time:.1f} s"
             if p.spec.robots and not p.spec.critical:
                 for robot in p.spec.robots:
