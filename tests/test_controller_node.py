@@ -253,6 +253,24 @@ def test_nan_odometry_logs_and_commands_zero(harness):
     assert h.spin_until(lambda: h.status[-1].state == ControllerStatus.FAULT and "NaN" in h.status[-1].message)
 
 
+def test_odometry_in_other_frames_is_said_once_and_still_tracked(harness):
+    """An odometry source of one's own in its own frames (``odom``, ``base_link``) was taken without a word."""
+    h = harness()
+    n = 31
+    h.send_plan(make_path(T * np.arange(n), np.column_stack([0.01 * np.arange(n), np.zeros(n)])))
+    for k in range(3):
+        msg = make_odom(k * T, np.array([0.01 * k, 0.0, 0.0]))
+        msg.header.frame_id, msg.child_frame_id = "odom", "base_link"
+        before = len(h.cmds)
+        h.odom_pub.publish(msg)
+        assert h.spin_until(lambda: len(h.cmds) > before)
+        assert h.cmds[-1].left > 0.0  # still tracked
+    said = "odometry in frame 'odom' for 'base_link': expected 'map' for 'robot1/base_link'"
+    assert h.spin_until(lambda: any(said in m for m in h.logs))
+    h.spin_until(lambda: False, max_spins=10)
+    assert sum(said in m for m in h.logs) == 1
+
+
 def test_a_model_that_fails_to_load_is_a_fault_with_zero_command(harness, tmp_path):
     bad = tmp_path / "broken.json"
     bad.write_text("{ not json", encoding="utf-8")

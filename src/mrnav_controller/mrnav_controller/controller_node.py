@@ -108,6 +108,7 @@ class ControllerNode(Node):
         self._last_odom_t: Optional[float] = None
         self._last_log = ""
         self._last_stamp: Optional[tuple[int, int]] = None  # stamp of the last odometry sample answered
+        self._frames_said = False  # an odometry in other frames than map / <robot>/base_link was said (once)
         self._last_cmd: Optional[WheelVelocities] = None
         # A node that has not driven yet drives only on a plan that starts where its robot is (_stale_first_plan)
         self._plan_checked = False
@@ -223,6 +224,12 @@ class ControllerNode(Node):
             # same command, without stepping the recurrent state twice.
             self.cmd_pub.publish(self._last_cmd)
             return
+        if not self._frames_said and (msg.header.frame_id not in ("", topics.MAP_FRAME)
+                                      or msg.child_frame_id not in ("", self.base_frame)):
+            self._frames_said = True  # (said once: an odometry source of one's own in other frames is still tracked)
+            self._quick_log.warning(f"odometry in frame '{msg.header.frame_id}' for '{msg.child_frame_id}': expected "
+                                    f"'{topics.MAP_FRAME}' for '{self.base_frame}' (the plan's frame; its pose is "
+                                    f"taken as given there)")
         t, pose, body = odometry_values(msg)
         if 0.0 <= self.cfg.inject_fault_at <= t:
             raise RuntimeError(f"fault injected at t = {t:.1f} s (parameter inject_fault_at)")
