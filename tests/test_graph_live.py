@@ -144,20 +144,28 @@ def test_goal_command_without_server_exits_3_and_bad_arguments_2(python_exe, ros
     rclpy.init(context=ctx, domain_id=ros_domain_id)
     node = rclpy.create_node("goal_watcher", context=ctx)
     ex = make_executor(ctx, node)
-    waiting = subprocess.Popen([*base, "--robot", "robot1", "1", "2", "--domain-id", str(ros_domain_id), "--timeout",
-                                "60"], env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        spin_until(ex, lambda: "mrnav_goal" in node.get_node_names(), HANG_GUARD, "mrnav-goal's node on the domain")
-        waiting.send_signal(signal.SIGINT)
-        out, err = waiting.communicate(timeout=120)
+        # SIGTERM (timeout, kill, a supervisor) as Ctrl-C: before, it ended the command where it stood, and a goal
+        # accepted drove on
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            waiting = subprocess.Popen([*base, "--robot", "robot1", "1", "2", "--domain-id", str(ros_domain_id),
+                                        "--timeout", "60"], env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                       text=True)
+            try:
+                spin_until(ex, lambda: "mrnav_goal" in node.get_node_names(), HANG_GUARD,
+                           "mrnav-goal's node on the domain")
+                waiting.send_signal(sig)
+                out, err = waiting.communicate(timeout=120)
+            finally:
+                if waiting.poll() is None:
+                    waiting.kill()
+            assert waiting.returncode == 1 and "interrupted before the goal was accepted" in err, (sig, out + err)
+            assert "Traceback" not in err, err
+            spin_until(ex, lambda: "mrnav_goal" not in node.get_node_names(), HANG_GUARD, "mrnav-goal's node gone")
     finally:
-        if waiting.poll() is None:
-            waiting.kill()
         ex.shutdown()
         node.destroy_node()
         rclpy.shutdown(context=ctx)
-    assert waiting.returncode == 1 and "interrupted before the goal was accepted" in err, out + err
-    assert "Traceback" not in err, err
 
 
 def test_live_fleet_serves_goals(tmp_path, python_exe, ros_env, ros_domain_id):

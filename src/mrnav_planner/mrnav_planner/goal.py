@@ -190,6 +190,7 @@ def main(argv: Optional[list] = None) -> int:
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     context = Context()
     node = executor = client = None
+    _term_as_interrupt()
     try:
         rclpy.init(context=context, domain_id=domain)
         node = rclpy.create_node("mrnav_goal", context=context, start_parameter_services=False)
@@ -210,6 +211,17 @@ def main(argv: Optional[list] = None) -> int:
             node.destroy_node()
         if context.ok():
             rclpy.shutdown(context=context)
+
+
+def _term_as_interrupt() -> None:
+    """SIGTERM (``timeout``, ``kill``, a supervisor stopping the command) as Ctrl-C: a goal accepted is canceled, the
+    robot stops (it drove on to the goal before)."""
+    import signal
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, interrupt)
 
 
 def _served_robots(node) -> list:
