@@ -309,6 +309,21 @@ def _self_intersecting(poly: Polygon) -> bool:
     return False
 
 
+def _parse_robot(chk: _Checker, value: Any) -> tuple[RobotParams, set]:
+    """The ``robot:`` section ``value`` as RobotParams (the paper robot's values where a key is missing or refused)
+    and the keys given but refused; its problems go to ``chk``."""
+    rp = chk.mapping(value, "robot", set(ROBOT_PARAM_KEYS))
+    values, refused = {}, set()
+    for key in ROBOT_PARAM_KEYS:
+        if rp is not None and key in rp:
+            v = chk.number(rp[key], f"robot.{key}", positive=True)
+            if v is not None:
+                values[key] = v
+            else:
+                refused.add(key)
+    return RobotParams(**{**RobotParams().__dict__, **values}), refused
+
+
 def robot_unit_problems(robot: RobotParams) -> list[str]:
     """What in ``robot`` is no differential-drive robot in SI units (a length in centimetres, a speed in cm/s), one
     message each (``robot.<key>: ...``); empty when it is one. The scenario and the training config both refuse these."""
@@ -368,20 +383,8 @@ def parse_scenario(doc: Any, source: str = "<memory>") -> Scenario:
     clearance = chk.number(top.get("clearance", 0.05), "clearance", non_negative=True)
     nominal_speed = chk.number(top.get("nominal_speed", 0.15), "nominal_speed", positive=True)
 
-    robot = RobotParams()
-    refused_sizes = set()  # the robot's lengths given but refused (the defaults stand in for them)
-    if "robot" in top:
-        rp = chk.mapping(top["robot"], "robot", set(ROBOT_PARAM_KEYS))
-        if rp is not None:
-            values = {}
-            for key in ROBOT_PARAM_KEYS:
-                if key in rp:
-                    v = chk.number(rp[key], f"robot.{key}", positive=True)
-                    if v is not None:
-                        values[key] = v
-                    else:
-                        refused_sizes.add(key)
-            robot = RobotParams(**{**robot.__dict__, **values})
+    # (refused_sizes: the robot's lengths given but refused, the defaults stand in for them)
+    robot, refused_sizes = _parse_robot(chk, top["robot"]) if "robot" in top else (RobotParams(), set())
     for problem in robot_unit_problems(robot):
         chk.add(problem)
     if nominal_speed is not None and nominal_speed > robot.max_wheel_speed:
@@ -631,14 +634,7 @@ def read_robot(path: str | Path) -> RobotParams:
         raise ValueError(f"{path}: no 'robot:' mapping (a scenario's or a training config's robot section: "
                          f"{', '.join(ROBOT_PARAM_KEYS)})")
     chk = _Checker()
-    chk.mapping(section, "robot", set(ROBOT_PARAM_KEYS))
-    values = {}
-    for key in ROBOT_PARAM_KEYS:
-        if key in section:
-            v = chk.number(section[key], f"robot.{key}", positive=True)
-            if v is not None:
-                values[key] = v
-    robot = RobotParams(**{**RobotParams().__dict__, **values})
+    robot, _ = _parse_robot(chk, section)
     problems = chk.problems + robot_unit_problems(robot)
     if problems:
         raise ValueError(f"{path}: " + "; ".join(problems))
