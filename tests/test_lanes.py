@@ -160,3 +160,17 @@ def test_a_lane_rejoining_the_path_at_tight_turns_has_no_leg_the_walls_were_not_
         assert theirs.sum() > 10 and model.segments_free(chain[:-1][theirs], chain[1:][theirs]).all()
         shifted = np.array([tuple(p) not in own for p in chain[1:-1]])
         assert _turns(chain)[shifted].max() <= np.pi / 6 + 1e-6  # (the path's own samples may turn more)
+
+
+def test_the_lanes_are_bounded_by_the_plan_the_neighbourhood_search_started_from():
+    """A bound stops the lanes' run before the priority changes that make lanes pay, so a search that shortened the
+    plan in hand a little must not tighten it: in the 25-robot room of seed 10 (``bench/fleet_scenes.room(25, 6,
+    10)``) the search took the plan from (121.3 s, 1832.0 s) to (117.2 s, 1820.7 s), and the lanes' run bounded by
+    the latter stopped, while bounded by the former it placed (110.4 s, 1650.3 s): 1522 s of arrivals in the end,
+    not 1756 (24 s to plan, too long for the suite; the rule is asserted here)."""
+    from mrnav_planner.fleet.space_time import _lanes_bound
+
+    searched, before = (1172, 18207), (1213, 18320)  # (makespan, sum of arrivals) [samples]
+    assert _lanes_bound(searched, before) == before
+    assert _lanes_bound(searched, None) == searched, "no search (or a plan that beat it): the plan in hand"
+    assert _lanes_bound(before, searched) == before, "never tighter than the plan in hand"

@@ -190,3 +190,34 @@ def test_a_late_robot_gets_every_detour_tuned_until_one_arrives_in_time(monkeypa
     assert len(placed[0].xy) - 1 <= len(alone.xy) - 1, "the pass left park later than placing it afresh"
     ends = [r.reference.t[-1] for r in p.robots]
     assert ends[0] < max(ends[1:]), "park still arrives after everyone has passed"
+
+
+def test_a_plan_whose_time_limit_runs_out_while_it_is_improved_is_kept_and_says_so(monkeypatch):
+    # coordination_time_limit is a wall-clock guard: past it the passes still to run stop and the plan in hand is
+    # kept, so a loaded machine can give another plan; the plan's notes must say so. The clock jumps past the limit
+    # as the last pass begins (the same room as above, whose last pass shortens the plan).
+    import time
+
+    from mrnav_sim.model.scenario import parse_scenario
+    from mrnav_planner.fleet import space_time
+    from mrnav_planner.planner import plan
+    from mrnav_planner.randmaps import random_document
+    from test_fleet_coordination import check_fleet
+
+    scn = parse_scenario(random_document(34, size=6.0, robots=10, obstacles=4))
+    on_time = plan(scn, seed=34)
+    assert not any("coordination_time_limit" in n for n in on_time.notes), on_time.notes
+    real, jump = time.monotonic, [0.0]
+    monkeypatch.setattr(time, "monotonic", lambda: real() + jump[0])
+    finish = space_time._finish
+
+    def late_finish(coord, placed, notes, cfg):
+        jump[0] = 1e6  # [s] past any deadline
+        return finish(coord, placed, notes, cfg)
+
+    monkeypatch.setattr(space_time, "_finish", late_finish)
+    cut = plan(scn, seed=34)
+    check_fleet(scn, cut)
+    assert any(n.startswith("coordination_time_limit reached while the plan was being improved") for n in cut.notes)
+    assert not any("placed again alone" in n for n in cut.notes), "the last pass ran past the limit"
+    assert any("placed again alone" in n for n in on_time.notes)

@@ -201,7 +201,9 @@ class PlannerNodeConfig(PlannerConfig):
     """Parameters of ``planner_node``: what to plan and where to report, plus every planner parameter."""
 
     scenario: str = field(default="", metadata=param("scenario YAML file to plan (required)"))
-    seed: int = field(default=0, metadata=param("random seed of PSO; same scenario and seed give the same plan"))
+    seed: int = field(default=0, metadata=param(
+        "random seed of PSO; same scenario and seed give the same plan (unless coordination_time_limit cuts a search "
+        "short, which the plan's notes say)"))
     report_file: str = field(default="", metadata=param(
         "when non-empty, write the plan JSON (same layout as the plan command) to this file"))
     serve_goals: bool = field(default=True, metadata=param(

@@ -237,6 +237,17 @@ def _ring_note(placed: list, ring: Optional[tuple]) -> list:
             f"on the right, on a ring of radius {radius:.2f} m or wider (a roundabout), instead of queueing through it"]
 
 
+def _lanes_bound(mine: tuple, unsearched: Optional[tuple]) -> tuple:
+    """The bound (makespan, sum of arrivals) [samples] of the lanes' run (:func:`_keep_right`), on which the queue is
+    judged too, for the plan in hand of cost ``mine``: the cost ``unsearched`` of the plan the neighbourhood search
+    started from where the plan in hand is the searched one (else None), otherwise ``mine``.
+
+    A bound stops a run as soon as an order cannot beat it, before the priority changes that make the lanes pay (a
+    queue's order turned round); the search's few seconds of gain would stop lanes that beat the searched plan by far
+    (a room of 25 robots: 1756 -> 1522 s of arrivals in all). The lanes are kept only where they beat ``mine``."""
+    return mine if unsearched is None else max(mine, tuple(unsearched))
+
+
 def _keep_right(first: list, build: Callable, settings: coordination.Settings, make: Callable,
                 bound: Optional[tuple] = None, reorders: Optional[int] = None):
     """The fleet alternative where every robot keeps right of its own path by half the required
@@ -278,6 +289,7 @@ def attempt(scn: Scenario, cfg: PlannerConfig, first: list, settings: coordinati
     ring = _roundabout(first, build, settings, make)
     hub = None if ring is None else ring[2]  # its note is made from the final plan (later passes may leave the ring)
     solo_end = max(len(o.solo_xy) for o in first) - 1
+    unsearched = None  # the cost of the plan the neighbourhood search started from (the lanes' bound, see below)
     if ring is not None and _fleet_cost(ring[0])[0] <= 1.3 * solo_end:
         placed, notes = ring[:2]
     else:
@@ -297,14 +309,17 @@ def attempt(scn: Scenario, cfg: PlannerConfig, first: list, settings: coordinati
             if ring is not None and _fleet_cost(ring[0]) < _fleet_cost(placed):
                 placed, notes = ring[:2]
             else:
+                unsearched = _fleet_cost(placed)
                 placed, notes = _neighbourhood_search(coord, placed, order, notes, cfg, seed)
                 searched = placed
                 placed, order, notes = _longest_waiter_first(coord, placed, order, notes, cfg.order_rounds)
         # robots queue, or one passes another in a lane of its own: try lanes for every robot (head-on meetings);
         # after a lane, kept only when neither the makespan nor the sum of arrivals grows
-        queue, mine = _fleet_cost(placed)[0] > 1.3 * solo_end, _fleet_cost(placed)
+        mine = _fleet_cost(placed)
+        bound = _lanes_bound(mine, unsearched if placed is searched else None)
+        queue = bound[0] > 1.3 * solo_end
         if queue or any(p.option.lane for p in placed):
-            lane = _keep_right(first, build, settings, make, bound=mine)
+            lane = _keep_right(first, build, settings, make, bound=bound)
             got = _fleet_cost(lane[0]) if lane is not None else None
             if got is not None and got < mine and (queue or got[1] <= mine[1]):
                 placed, notes = lane
@@ -465,4 +480,8 @@ def coordinate(scn: Scenario, cfg: PlannerConfig, model: SafeModel, singles: lis
                             paths) from None
             raise error(name, f"cannot get past robot {other} near ({x:.2f}, {y:.2f}) m: {why}", exc.place, other,
                         paths) from None
+    if settings.deadline and time.monotonic() > settings.deadline:  # the searches stopped there, keeping the plan
+        notes = list(notes) + [
+            "coordination_time_limit reached while the plan was being improved: the passes still to run were cut "
+            "short and this plan kept, so a faster or less loaded machine (or a higher limit) may give a better one"]
     return placed, notes, time.perf_counter() - t0
