@@ -271,6 +271,27 @@ def test_odometry_in_other_frames_is_said_once_and_still_tracked(harness):
     assert sum(said in m for m in h.logs) == 1
 
 
+def test_odometry_with_no_rotation_or_stamped_out_of_order_is_said_once_and_still_tracked(harness):
+    """An orientation of all zeros (not a rotation: heading read as 0) and a stamp older than the newest were taken
+    without a word (an integrator's odometry source of its own)."""
+    h = harness()
+    n = 31
+    h.send_plan(make_path(T * np.arange(n), np.column_stack([0.01 * np.arange(n), np.zeros(n)])))
+    for k in (0, 1, 2, 4, 3, 5):  # sample 3 comes after sample 4
+        msg = make_odom(k * T, np.array([0.01 * k, 0.0, 0.0]))
+        if k >= 1:
+            msg.pose.pose.orientation.z = msg.pose.pose.orientation.w = 0.0
+        before = len(h.cmds)
+        h.odom_pub.publish(msg)
+        assert h.spin_until(lambda: len(h.cmds) > before)
+        assert math.isfinite(h.cmds[-1].left) and math.isfinite(h.cmds[-1].right)  # still tracked
+    zero = "odometry orientation (x, y, z, w) = (0, 0, 0, 0) is not a rotation"
+    back = "odometry stamped 0.300 s after one stamped 0.400 s: out of order"
+    assert h.spin_until(lambda: any(zero in m for m in h.logs) and any(back in m for m in h.logs)), h.logs
+    h.spin_until(lambda: False, max_spins=10)
+    assert sum(zero in m for m in h.logs) == 1 and sum(back in m for m in h.logs) == 1
+
+
 def test_a_model_that_fails_to_load_is_a_fault_with_zero_command(harness, tmp_path):
     bad = tmp_path / "broken.json"
     bad.write_text("{ not json", encoding="utf-8")

@@ -109,6 +109,9 @@ class ControllerNode(Node):
         self._last_log = ""
         self._last_stamp: Optional[tuple[int, int]] = None  # stamp of the last odometry sample answered
         self._frames_said = False  # an odometry in other frames than map / <robot>/base_link was said (once)
+        self._zero_orientation_said = False  # an odometry orientation of all zeros was said (once)
+        self._newest_stamp: Optional[tuple[int, int]] = None  # newest odometry stamp seen (kept across plans)
+        self._backwards_said = False  # an odometry stamp older than the newest was said (once)
         self._last_cmd: Optional[WheelVelocities] = None
         # A node that has not driven yet drives only on a plan that starts where its robot is (_stale_first_plan)
         self._plan_checked = False
@@ -217,6 +220,29 @@ class ControllerNode(Node):
         return StepOutput(np.zeros(2), State.WAITING_FOR_PLAN, message,
                           logs=[] if self._last_state == State.WAITING_FOR_PLAN else [("warn", message)])
 
+    def _say_odometry_oddities(self, msg: Odometry, stamp: tuple[int, int]) -> None:
+        """Warn, once each, of an odometry sample in other frames than the plan's, with an orientation of all zeros (no
+        rotation: its heading reads as 0 rad), or stamped before the newest sample seen (an odometry source of one's
+        own out of order, or a clock gone back). The sample is tracked all the same."""
+        if not self._frames_said and (msg.header.frame_id not in ("", topics.MAP_FRAME)
+                                      or msg.child_frame_id not in ("", self.base_frame)):
+            self._frames_said = True
+            self._quick_log.warning(f"odometry in frame '{msg.header.frame_id}' for '{msg.child_frame_id}': expected "
+                                    f"'{topics.MAP_FRAME}' for '{self.base_frame}' (the plan's frame; its pose is "
+                                    f"taken as given there)")
+        q = msg.pose.pose.orientation
+        if not self._zero_orientation_said and q.x == 0.0 and q.y == 0.0 and q.z == 0.0 and q.w == 0.0:
+            self._zero_orientation_said = True
+            self._quick_log.warning("odometry orientation (x, y, z, w) = (0, 0, 0, 0) is not a rotation: its heading "
+                                    "is read as 0 rad (the identity is w = 1)")
+        if self._newest_stamp is not None and stamp < self._newest_stamp and not self._backwards_said:
+            self._backwards_said = True
+            self._quick_log.warning(f"odometry stamped {stamp[0] + stamp[1] * 1e-9:.3f} s after one stamped "
+                                    f"{self._newest_stamp[0] + self._newest_stamp[1] * 1e-9:.3f} s: out of order, or "
+                                    "the clock went back (tracked as it comes)")
+        if self._newest_stamp is None or stamp > self._newest_stamp:
+            self._newest_stamp = stamp
+
     def _on_odom(self, msg: Odometry) -> None:
         stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
         if stamp == self._last_stamp and self._last_cmd is not None:
@@ -224,12 +250,7 @@ class ControllerNode(Node):
             # same command, without stepping the recurrent state twice.
             self.cmd_pub.publish(self._last_cmd)
             return
-        if not self._frames_said and (msg.header.frame_id not in ("", topics.MAP_FRAME)
-                                      or msg.child_frame_id not in ("", self.base_frame)):
-            self._frames_said = True  # (said once: an odometry source of one's own in other frames is still tracked)
-            self._quick_log.warning(f"odometry in frame '{msg.header.frame_id}' for '{msg.child_frame_id}': expected "
-                                    f"'{topics.MAP_FRAME}' for '{self.base_frame}' (the plan's frame; its pose is "
-                                    f"taken as given there)")
+        self._say_odometry_oddities(msg, stamp)
         t, pose, body = odometry_values(msg)
         if 0.0 <= self.cfg.inject_fault_at <= t:
             raise RuntimeError(f"fault injected at t = {t:.1f} s (parameter inject_fault_at)")
