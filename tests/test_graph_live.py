@@ -297,6 +297,8 @@ def test_live_fleet_serves_goals(tmp_path, python_exe, ros_env, ros_domain_id):
         msg.pose.position.x, msg.pose.position.y = 6.2, 6.2
         msg.pose.orientation.z = msg.pose.orientation.w = math.sqrt(0.5)
         goals.pose_pubs["robot3"].publish(msg)
+        nobody_pub = obs.create_publisher(PoseStamped, "/nobody/goal_pose", 10)  # a robot the graph does not have
+        nobody_pub.publish(msg)
         spin_until(ex, lambda: math.dist(_xy(obs, "robot3"), (6.2, 6.2)) <= GOAL_TOLERANCE
                    and obs.state("robot3") == ControllerStatus.GOAL_REACHED, HANG_GUARD, "robot3 at the goal_pose")
 
@@ -342,6 +344,10 @@ def test_live_fleet_serves_goals(tmp_path, python_exe, ros_env, ros_domain_id):
         assert results[-1].result().result.code == NavigateToPose.Result.REACHED, results[-1].result().result.reason
         _wait_at(ex, obs, "robot1", streamed[-1])
         log = "".join(p.read_text() for p in (run.out / "logs").glob("*.log"))
+        # the goal_pose publisher of no robot (step 6) is said once in the planner's log: its goals go nowhere
+        nobody = "a publisher on /nobody/goal_pose: no robot 'nobody' in scenario"
+        assert log.count(nobody) == 1, log[-3000:]
+        obs.destroy_publisher(nobody_pub)
         drove_on = len(re.findall(r"robot1: new plan, goal \([0-9.]+, 2\.20\) [^\n]*drives on to where its plan rests",
                                   log))
         assert drove_on >= 15, log[-3000:]

@@ -13,7 +13,8 @@ Per robot (fully qualified names):
   publishes a smooth stop where the robot is (it then holds there) and ends with CANCELED once the stop is
   over (its final pose is where the robot holds).
 * subscription ``/<robot>/goal_pose`` (geometry_msgs/PoseStamped, RViz "2D Goal Pose"): the same goal
-  without feedback or result.
+  without feedback or result. A publisher on ``/<name>/goal_pose`` for a name that is no robot of the scenario
+  is said once in the log (its goals would go nowhere without a word: no result comes back on a topic).
 * subscriptions ``/mrnav/fleet_step`` (where every robot is, one message per step),
   ``/<robot>/controller_status`` and ``/mrnav/sim_status``: a robot whose controller is in FAULT or that the simulator's watchdog holds
   is *stopped*: its goal is aborted, it becomes a static obstacle where it stands, and every robot
@@ -63,15 +64,16 @@ LOCKSTEP_LEAD = 0.3  # [s] of simulated time from the paused step to the switch 
 REALTIME_LEAD = 0.5  # [s] in realtime, plus the measured planning time
 FEEDBACK_PERIOD = 1.0  # [s] of simulated time
 REACHED_DISTANCE = 0.05  # [m] the controller's GOAL_REACHED counts for a goal this close to the robot
-# [s] of simulated time before the plan that holds a replacement controller's robot starts: until then the controller
-# reports HOLDING (not GOAL_REACHED, which the launcher would count as the robot's arrival); it is replaced by the
-# robot's new plan as soon as the controller reports it taken
 STREAMED_S = 2.0
 """[s] of simulated time: a goal accepted this soon after the robot's previous one counts as streamed (a followed
 target): it is planned to keep the robot moving (:meth:`LivePlanner.replan`'s ``keep_moving``)."""
 PLAN_HISTORY_S = 5.0
 """[s] of simulated time before now that a re-plan still carries (the reference the robot just drove)."""
+# [s] of simulated time before the plan that holds a replacement controller's robot starts: until then the controller
+# reports HOLDING (not GOAL_REACHED, which the launcher would count as the robot's arrival); it is replaced by the
+# robot's new plan as soon as the controller reports it taken
 REPLACEMENT_HOLD_S = 3600.0
+NOBODY_CHECK_PERIOD = 2.0  # [s] of wall time between two looks for goal_pose publishers of no robot
 
 
 @dataclass
@@ -152,6 +154,22 @@ class GoalServer:
         self.pause_client = self.node.create_client(Trigger, topics.SIM_PAUSE_SERVICE)
         self.start_client = self.node.create_client(Trigger, topics.SIM_START_SERVICE)
         self.timer = self.node.create_timer(0.01, self._tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self._nobody_said: set = set()  # goal_pose topics of no robot whose publisher was said
+        self.nobody_timer = self.node.create_timer(NOBODY_CHECK_PERIOD, self._say_goals_to_nobody,
+                                                   clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _say_goals_to_nobody(self) -> None:
+        """Warn once per topic of a publisher on ``/<name>/goal_pose`` where ``name`` is no robot of the scenario."""
+        robots = set(self.scn.robot_names)
+        for topic, _types in self.node.get_topic_names_and_types():
+            parts = topic.split("/")
+            if len(parts) != 3 or parts[0] or parts[2] != topics.GOAL_POSE or parts[1] in robots \
+                    or topic in self._nobody_said or not self.node.count_publishers(topic):
+                continue
+            self._nobody_said.add(topic)
+            self.node.get_logger().warning(
+                f"a publisher on {topic}: no robot {parts[1]!r} in scenario {self.scn.name!r}, so its goals go nowhere "
+                f"(robots: {', '.join(self.scn.robot_names)})")
 
     def add_publisher(self, name: str, pub) -> None:
         self.plan_pubs[name] = pub
