@@ -10,7 +10,8 @@ Printed per instance and code: planning wall time [s], its CPU time [s] (the chi
 sensitive to the other sessions' load than the wall time; workers not counted), the part of it spent
 on the robots' solo paths (the stage ``path.solo.solo_paths``, wall time in the child, its workers included), the solo paths
 planned again in the same child (warm, the faster of two runs, per robot [ms]), makespan and sum of arrival times [s] (the same
-plan gives the same figures), and the load average. The machine is shared, so the ratio old / new of
+plan gives the same figures) and both as ratios to the solo bound (the largest and the sum of the robots' solo
+durations, each robot planned alone, as in ``bench/fleet.py``: the issue's quality goals), and the load average. The machine is shared, so the ratio old / new of
 one run is the telling figure, not the seconds alone. ``--set`` changes a planner parameter of this
 tree only (e.g. ``--set order_rounds=0``: the new code without the extra priority orders), printed
 with its rows; with ``--set-both`` of the earlier revision too (e.g. ``--set neighbourhood_rounds=0
@@ -21,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 import os
 import statistics
 import subprocess
@@ -142,6 +144,27 @@ and reaped) of planning one room with the code
             cpu[0] if cpu else -1.0, kids[0] if kids else -1.0)
 
 
+def solo_bound(n: int, seed: int) -> tuple:
+    """(largest, sum) [s] of the solo durations of the room's robots (each planned alone, this tree: the bound the
+    issue's ratios are taken to, as in ``bench/fleet.py``); (nan, nan) where a robot has no solo path."""
+    import fleet
+    import fleet_scenes
+    from mrnav_planner.errors import PlanningError
+    from mrnav_sim.model.scenario import parse_scenario
+
+    doc = fleet_scenes.room(n, 5 + (seed * 5) % 11, seed)
+    try:
+        solo = fleet.solo_durations(parse_scenario(doc), doc)
+    except PlanningError:
+        return math.nan, math.nan
+    return max(solo), sum(solo)
+
+
+def ratio(value: float, bound: float) -> str:
+    """``value`` / ``bound`` to 3 decimals, "-" without a bound."""
+    return "-" if not bound > 0 else f"{value / bound:.3f}"
+
+
 def _value(text: str):
     """``text`` as an int, else a float, else itself."""
     for kind in (int, float):
@@ -190,9 +213,11 @@ def main(argv=None) -> int:
         if old_root is None:
             return 2
         print("| room (robots placed) | code | time [s] (median) | CPU [s] (median) | children's CPU [s] (median) | "
-              "of it solo paths [s] | solo, warm [ms/robot] | makespan [s] | sum of arrivals [s] |")
-        print("|---|---|---|---|---|---|---|---|---|")
+              "of it solo paths [s] | solo, warm [ms/robot] | makespan [s] | sum of arrivals [s] | makespan / solo "
+              "| SoC / solo |")
+        print("|---|---|---|---|---|---|---|---|---|---|---|")
         for n, s in rooms:
+            bound = solo_bound(n, s)
             codes = [("old", old_root, 0), ("new", ROOT, 0)]
             if args.solo_workers > 0:
                 codes.append(("workers", ROOT, args.solo_workers))
@@ -223,7 +248,8 @@ def main(argv=None) -> int:
                 label += "".join(f", {a}" for a in args.set) if name != "old" or args.set_both else ""
                 print(f"| {n} robots, seed {s} ({robots}) | {label} | {statistics.median(times[name]):.2f} | "
                       f"{statistics.median(cpus[name]):.2f} | {statistics.median(kids[name]):.2f} | "
-                      f"{solo_text} | {warm_text} | {makespan:.1f} | {soc:.1f} |", flush=True)
+                      f"{solo_text} | {warm_text} | {makespan:.1f} | {soc:.1f} | {ratio(makespan, bound[0])} | "
+                      f"{ratio(soc, bound[1])} |", flush=True)
             print(f"load average now: {os.getloadavg()[0]:.1f}", flush=True)
     return 0
 
