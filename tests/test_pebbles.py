@@ -184,3 +184,50 @@ def test_a_move_along_the_roadmap_from_corner_to_corner_turns_in_place_and_keeps
     assert math.remainder(float(yaw[0]) - first, 2 * math.pi) == pytest.approx(0.0, abs=1e-9), "facing its first leg"
     turned = math.remainder(float(yaw[at[-1]] - yaw[at[0]]), 2 * math.pi)
     assert turned == pytest.approx(math.pi / 2 - first, abs=1e-6), "turning in place to the second leg"
+
+
+CROSS = [{"type": "rectangle", "min": [0.0, 0.0], "max": [4.5, 4.5]},     # a corridor 1 m wide along y = 5,
+         {"type": "rectangle", "min": [5.5, 0.0], "max": [10.0, 4.5]},    # crossed by another along x = 5
+         {"type": "rectangle", "min": [0.0, 5.5], "max": [4.5, 10.0]},
+         {"type": "rectangle", "min": [5.5, 5.5], "max": [10.0, 10.0]}]
+# two pairs in file at the corridor's dead ends swap ends, each pair in the reverse order: the one behind drives to
+# the far end (the front one's goal is on its way), so each pair must change places where the corridors cross
+OVERTAKE_ROBOTS = [{"name": "e_back", "start": [9.5, 5.0], "goal": [0.5, 5.0]},
+                   {"name": "e_front", "start": [8.9, 5.0], "goal": [1.1, 5.0]},
+                   {"name": "w_back", "start": [0.5, 5.0], "goal": [9.5, 5.0]},
+                   {"name": "w_front", "start": [1.1, 5.0], "goal": [8.9, 5.0]}]
+
+
+def test_the_searchs_own_distances_are_the_sparse_dijkstras_exactly():
+    """The search's plain Dijkstra (:meth:`pebbles._Search.distances`) gives the very values of scipy's on the same
+    open edges (:meth:`pebbles._Search.reachable`), unreachable nodes included, for random configurations."""
+    rng = np.random.default_rng(3)
+    for robots, obstacles, size in ((TEE_ROBOTS, TEE, (8.0, 5.0)), (OVERTAKE_ROBOTS, CROSS, (10.0, 10.0))):
+        _model, rm = _roadmap(_scenario(robots, obstacles, size))
+        search = pebbles._Search(rm, DISTANCE, REACH)
+        unreachable = 0
+        for _ in range(150):
+            config = tuple(int(k) for k in rng.choice(len(rm.nodes), size=len(robots), replace=False))
+            i = int(rng.integers(len(robots)))
+            got, want = search.distances(config, i), search.reachable(config, i)[0]
+            assert np.array_equal(got, want), (config, i)
+            unreachable += int(np.isinf(got).any())
+        assert unreachable > 0, "some configurations cut the roadmap (the comparison covers unreachable nodes)"
+
+
+def test_pairs_that_must_change_places_in_a_crossed_corridor_are_planned_one_robot_at_a_time():
+    """The corridor is 1 m wide: a robot on its middle cannot be passed (the room beside it is 0.30 m, under the
+    0.35 m apart), so no priority order nor two phases place the four; on the roadmap the front robots wait in
+    the crossing corridor while the ones behind pass. That search needs more configurations than
+    :data:`pebbles.MAX_EXPANSIONS` (about 7000): a fleet this small is given more (:func:`pebbles.expansion_limit`)."""
+    from test_fleet_coordination import check_fleet
+
+    assert pebbles.expansion_limit(4) > pebbles.MAX_EXPANSIONS
+    assert pebbles.expansion_limit(16) == pebbles.MAX_EXPANSIONS
+    scn = _scenario(OVERTAKE_ROBOTS, CROSS, (10.0, 10.0))
+    p = plan(scn)
+    check_fleet(scn, p)  # starts, goals, speeds, accelerations, exact separation of every pair
+    assert any(n.startswith("placed one robot at a time") for n in p.notes), p.notes
+    # a front robot waits aside in the crossing corridor (|y - 5| beyond the 0.35 m a robot on the middle needs)
+    waits = [r for r in p.robots if r.name.endswith("front") and any("stops at (5.00," in n for n in r.notes)]
+    assert waits, [r.notes for r in p.robots]

@@ -50,7 +50,9 @@ MOVE_COST = 0.5  # [m] added to each move's length (fewer moves: fewer plans to 
 STOPS = 8  # candidate stops of one robot in one configuration (besides its goal and its nearest to the goal)
 MAX_ROBOTS = 16
 MAX_NODES = 900
-MAX_EXPANSIONS = 5000  # (each holds up to (STOPS + 2) x robots configurations more: memory stays in the tens of MB)
+MAX_EXPANSIONS = 5000  # configurations expanded at least before the search gives up (each adds up to (STOPS + 2) x
+# robots configurations)
+MAX_CONFIGURATIONS = 400_000  # about the most configurations a search adds: a small fleet gets more expansions
 SEARCH_TIME = 20.0  # [s] the search gives up after this long (its caller may give it less)
 
 
@@ -157,6 +159,11 @@ class _Search:
         self.u, self.v = u, v
         self.w = self.d[u, v]
         self.graph = csr_matrix((self.w, (u, v)), shape=(n, n))
+        # per node: (neighbour, edge length [m], edge index), for the search's own Dijkstra (:meth:`distances`)
+        self.adj: list = [[] for _ in range(n)]
+        for e, (a, b, w) in enumerate(zip(u.tolist(), v.tolist(), self.w.tolist())):
+            self.adj[a].append((b, w, e))
+            self.adj[b].append((a, w, e))
         self.distance, self.reach = distance, reach
         self.near = self.d < distance  # (N, N): a robot at one node is in the way of one at the other
         # (N, E): a robot at node w is in the way of a robot driving along edge e
@@ -174,16 +181,44 @@ class _Search:
                     k = int(self.pred[j, k])
                     seen += 1
 
-    def reachable(self, config: tuple, i: int) -> tuple:
-        """(distances (N,) [m], predecessors (N,)) of robot ``i``'s moves in ``config``: the others stand still."""
+    def _open_edges(self, config: tuple, i: int) -> np.ndarray:
+        """(E,) bool: the edges robot ``i`` may drive along in ``config`` (the others standing still): clear of
+        them by ``distance``, between nodes that are too."""
         others = [config[j] for j in range(len(config)) if j != i]
         blocked_node = self.near[others].any(axis=0) if others else np.zeros(self.n, dtype=bool)
         blocked_node[config[i]] = False
         ok = ~(self.edge_near[others].any(axis=0) if others else np.zeros(len(self.u), dtype=bool))
         ok &= ~blocked_node[self.u] & ~blocked_node[self.v]
+        return ok
+
+    def reachable(self, config: tuple, i: int) -> tuple:
+        """(distances (N,) [m], predecessors (N,)) of robot ``i``'s moves in ``config``: the others stand still."""
+        ok = self._open_edges(config, i)
         g = csr_matrix((self.w[ok], (self.u[ok], self.v[ok])), shape=(self.n, self.n))
         dist, pred = dijkstra(g, directed=False, indices=config[i], return_predecessors=True)
         return dist, pred
+
+    def distances(self, config: tuple, i: int) -> np.ndarray:
+        """The distances (N,) [m] of :meth:`reachable`, without its predecessors: a plain Dijkstra over the node
+        lists (the roadmaps are small; building a sparse matrix per call cost ten times more). The same values:
+        each is the least of ``dist[u] + w`` over the edges into the node, added in the same order."""
+        ok = self._open_edges(config, i).tolist()
+        dist = [math.inf] * self.n
+        src = config[i]
+        dist[src] = 0.0
+        heap = [(0.0, src)]
+        adj = self.adj
+        while heap:
+            d, a = heapq.heappop(heap)
+            if d > dist[a]:
+                continue
+            for b, w, e in adj[a]:
+                if ok[e]:
+                    nd = d + w
+                    if nd < dist[b]:
+                        dist[b] = nd
+                        heapq.heappush(heap, (nd, b))
+        return np.array(dist)
 
     def stops(self, config: tuple, i: int, dist: np.ndarray) -> list:
         """Robot ``i``'s candidate stops in ``config`` (node indices): its goal, the node nearest its goal, then up
@@ -208,24 +243,23 @@ class _Search:
             out.append(best)
         ways = sum(self.way_near[j, config[j]][cand].astype(int) for j in range(len(config)) if j != i) \
             if others else np.zeros(len(cand), dtype=int)
-        order = np.lexsort((dist[cand], ways))
+        ranked = cand[np.lexsort((dist[cand], ways))]
+        # the first in that order each time that is 2 reach from every stop chosen before it (and not one of ``out``)
+        left = ~np.isin(ranked, out)
         chosen: list = []
-        for k in order:
-            c = int(cand[k])
-            if c in out:
-                continue
-            if all(self.d[c, q] >= 2.0 * self.reach for q in chosen):
-                chosen.append(c)
-                if len(chosen) >= STOPS:
-                    break
+        while len(chosen) < STOPS and left.any():
+            c = int(ranked[np.argmax(left)])
+            chosen.append(c)
+            left &= self.d[c, ranked] >= 2.0 * self.reach
         return out + chosen
 
     def h(self, config: tuple) -> float:
         """Every robot's roadmap distance to its goal [m], plus ``BLOCKING`` for each robot standing in another's
         way to its goal."""
         c = list(config)
-        ways = sum(int(self.way_near[i, ci][c].sum()) - 1 for i, ci in enumerate(c))  # (each way holds its robot)
-        return float(self.to_goal[np.arange(len(c)), c].sum()) + BLOCKING * ways
+        robots = np.arange(len(c))
+        ways = int(self.way_near[robots, c][:, c].sum()) - len(c)  # (each way holds its robot)
+        return float(self.to_goal[robots, c].sum()) + BLOCKING * ways
 
 
 def _path_to(pred: np.ndarray, start: int, stop: int) -> tuple:
@@ -235,13 +269,22 @@ def _path_to(pred: np.ndarray, start: int, stop: int) -> tuple:
     return tuple(reversed(out))
 
 
-def solve(rm: Roadmap, distance: float, reach: float, limit: int = MAX_EXPANSIONS,
+def expansion_limit(robots: int) -> int:
+    """Configurations a search of ``robots`` robots expands at most: :data:`MAX_EXPANSIONS`, more for a fleet so small
+    that :data:`MAX_CONFIGURATIONS` allows it (4 robots: 10 000; two pairs that swap the ends of a corridor crossed by
+    another, each pair in file, needed about 7000)."""
+    return max(MAX_EXPANSIONS, MAX_CONFIGURATIONS // ((STOPS + 2) * max(int(robots), 1)))
+
+
+def solve(rm: Roadmap, distance: float, reach: float, limit: Optional[int] = None,
           deadline: Optional[float] = None) -> "list | str":
     """The moves (:class:`Move`, in order) that take every robot from its start node to its goal node, one robot
     at a time, each keeping ``distance`` [m] from the others on its way and stopping ``reach`` [m] from them; a
-    reason (str) when none is found within ``limit`` configurations expanded, by ``deadline`` (a
-    ``time.perf_counter()`` value) or at all (then none exists on this roadmap), or a goal is not on the start's
-    part of the roadmap. Consecutive moves of one robot are one move."""
+    reason (str) when none is found within ``limit`` configurations expanded (default :func:`expansion_limit`), by
+    ``deadline`` (a ``time.perf_counter()`` value) or at all (then none exists on this roadmap), or a goal is not
+    on the start's part of the roadmap. Consecutive moves of one robot are one move."""
+    if limit is None:
+        limit = expansion_limit(len(rm.starts))
     search = _Search.shared(rm, distance, reach)
     start, goal = tuple(rm.starts), tuple(rm.goals)
     if not np.all(np.isfinite(search.to_goal[np.arange(len(start)), list(start)])):
@@ -266,7 +309,7 @@ def solve(rm: Roadmap, distance: float, reach: float, limit: int = MAX_EXPANSION
         for i in range(len(config)):
             if i == last:  # (its moves are one: it went as far as it goes from there)
                 continue
-            dist, _pred = search.reachable(config, i)
+            dist = search.distances(config, i)
             for stop in search.stops(config, i, dist):
                 nxt = config[:i] + (stop,) + config[i + 1:]
                 cost = g + float(dist[stop]) + MOVE_COST
