@@ -341,7 +341,7 @@ class Coordinator:
         res = tune(st, others, self.cfg.distance + self.margin, limit, give_up=give_up, hold=hold)
         if isinstance(res, Tuned) and not clear_of(res.xy, others, self.cfg.distance):
             return Blocked(tuple(res.xy[-1]), -1, res.arrival)  # pragma: no cover - margin covers it
-        return res
+        return with_start_heading(res, option) if isinstance(res, Tuned) else res
 
     def place(self, i: int, others: list, other_goals: np.ndarray,
               before: Optional[int] = None) -> "Placed | Blocked":
@@ -743,6 +743,25 @@ class Coordinator:
             blocker = before[-1]
         raise CoordinationError(i, blocker, blocked.station_xy, "no waiting, slowing down, detour or "
                                 "priority change keeps the robots apart")
+
+
+def with_start_heading(tuned: Tuned, option: Option) -> Tuned:
+    """``tuned`` (a timing along ``option``'s tuning curve) with the heading ``option``'s own reference leaves its
+    start along [rad] (its yaw at its last sample before it moves: after a turn in place, if it has one) at the
+    samples it stands at the start before it moves. The tuning curve's heading there is its first chord's (or its
+    smooth curve's), a few mrad off the start yaw a reference that leaves along it has: a robot given a start yaw
+    then began with that heading error. (A turn in place is added to the tuned motion afterwards, as to the solo
+    reference.)"""
+    xy, solo = tuned.xy, option.solo_xy
+    if not len(xy) or not np.array_equal(xy[0], solo[0]):
+        return tuned
+    leaves = np.flatnonzero(np.any(solo != solo[0], axis=1))
+    moved = np.flatnonzero(np.any(xy != xy[0], axis=1))
+    if not len(leaves) or not len(moved):
+        return tuned
+    yaw = np.array(tuned.yaw, dtype=float)
+    yaw[:int(moved[0])] = float(option.solo_yaw[int(leaves[0]) - 1])
+    return Tuned(xy=xy, yaw=yaw, arrival=tuned.arrival, waited=tuned.waited)
 
 
 def option_of(xy: np.ndarray, yaw: np.ndarray, speed: float, waypoints: Optional[np.ndarray] = None,

@@ -50,10 +50,12 @@ class Curve:
 
     def _fine_headings(self) -> np.ndarray:
         """Unwrapped tangent heading (F,) [rad] at the fine samples, computed once per curve (a timing that
-        lowers its speed asks again)."""
+        lowers its speed asks again). At the ends one-sided differences of second order: of first order, a curve
+        that leaves its start along a given heading and bends at once (``start_heading``) began 7 mrad off it."""
         ang = self.__dict__.get("_headings")
         if ang is None:
-            d = np.gradient(self.xy, self.s, axis=0) if len(self.s) > 2 else np.diff(self.xy, axis=0).repeat(2, 0)
+            d = np.gradient(self.xy, self.s, axis=0, edge_order=2) if len(self.s) > 2 else \
+                np.diff(self.xy, axis=0).repeat(2, 0)
             ang = np.unwrap(np.arctan2(d[:, 1], d[:, 0]))
             object.__setattr__(self, "_headings", ang)  # a cache, not a field (the curve is frozen)
         return ang
