@@ -231,3 +231,36 @@ def test_pairs_that_must_change_places_in_a_crossed_corridor_are_planned_one_rob
     # a front robot waits aside in the crossing corridor (|y - 5| beyond the 0.35 m a robot on the middle needs)
     waits = [r for r in p.robots if r.name.endswith("front") and any("stops at (5.00," in n for n in r.notes)]
     assert waits, [r.notes for r in p.robots]
+
+
+DEAD_END = [{"type": "rectangle", "min": [1.5, 0.0], "max": [9.5, 1.7]},   # a corridor 0.6 m wide (y 1.7 .. 2.3)
+            {"type": "rectangle", "min": [1.5, 2.3], "max": [5.0, 4.0]},   # with a bay (x 5 .. 6, up to y 2.9)
+            {"type": "rectangle", "min": [6.0, 2.3], "max": [9.5, 4.0]},
+            {"type": "rectangle", "min": [5.0, 2.9], "max": [6.0, 4.0]},
+            {"type": "rectangle", "min": [9.5, 0.0], "max": [11.0, 4.0]}]  # closed at its east end
+
+
+def test_a_corridor_between_the_grids_rows_has_nodes_and_a_dead_ends_swap_uses_a_bay_away_from_the_paths():
+    """The corridor's band of robot centres (y 1.92 .. 2.08 with the nodes' slack) lies between two rows of the
+    0.4 m grid, and the two robots' paths (0.7 m, in the dead end) pass nowhere near the bay: before grid points
+    were moved into the free space, the corridor had no node but on those paths and the planner said "no order
+    of moves exists" (a fuzz trial). Now the corridor has nodes within an edge's reach of each other, and the swap is planned one robot at
+    a time with every property of a coordinated plan, one robot waiting in the bay."""
+    from test_fleet_coordination import check_fleet
+
+    scn = _scenario([{"name": "a", "start": [9.0, 2.0], "goal": [8.3, 2.0]},
+                     {"name": "b", "start": [8.3, 2.0], "goal": [9.0, 2.0]}], DEAD_END, (12.5, 4.0))
+    model, rm = _roadmap(scn)
+    assert model.points_free(rm.nodes).all()
+    corridor = rm.nodes[(rm.nodes[:, 0] > 1.8) & (rm.nodes[:, 0] < 8.2) & (np.abs(rm.nodes[:, 1] - 2.0) < 0.08)]
+    assert len(corridor) >= 14 and np.diff(np.sort(corridor[:, 0])).max() < pebbles.LINK * pebbles.SPACING, corridor
+    assert ((rm.nodes[:, 1] > 2.35) & (np.abs(rm.nodes[:, 0] - 5.5) < 0.3)).any(), "a node in the bay"
+    moves = pebbles.solve(rm, DISTANCE, REACH)
+    assert not isinstance(moves, str), moves
+    _check_moves(scn, rm, moves)
+    p = plan(scn)
+    check_fleet(scn, p)
+    assert any(n.startswith("placed one robot at a time") for n in p.notes), p.notes
+    waited = [r for r in p.robots for n in r.notes if "stops at (" in n
+              and float(n.split("stops at (")[1].split(",")[1].split(")")[0]) > 2.3]
+    assert waited, [r.notes for r in p.robots]

@@ -98,6 +98,38 @@ def _spread(model: SafeModel, xy: np.ndarray, step: float) -> np.ndarray:
     return pts
 
 
+def _node_ok(model: SafeModel, points: np.ndarray) -> np.ndarray:
+    """(M,) bool: which ``points`` (M, 2) [m] may be roadmap nodes: free, ``SLACK`` clear of the grown obstacles."""
+    return model.points_free(points) & (model.clearance_bound(points, SLACK + 1.0) >= SLACK)
+
+
+SNAP_STEPS = 4  # a grid point off the free space looks for a node this many steps each way (SPACING / SNAP_STEPS)
+MAX_SNAPPED = 5000  # grid points at most that look (a larger grid gives a roadmap beyond MAX_NODES anyway)
+
+
+def _snapped(model: SafeModel, grid: np.ndarray) -> np.ndarray:
+    """For each point of ``grid`` (G, 2) [m] that cannot be a node (:func:`_node_ok`), the point of its square of
+    half-side ``SPACING`` that can and is farthest from the grown obstacles and walls (looked at every
+    ``SPACING / SNAP_STEPS``): (S, 2) [m], S <= G. A corridor or bay narrower than the grid's step between two of
+    its rows or columns (a corridor 0.6 m wide leaves a band 0.16 m wide for the nodes, the grid's step is 0.4 m)
+    then has nodes along it, not only where a robot's own path runs (a dead end two robots swap places in, with
+    a bay away from their paths, had none: "no order of moves exists")."""
+    off = grid[~_node_ok(model, grid)] if len(grid) <= MAX_SNAPPED else np.zeros((0, 2))
+    if not len(off):
+        return np.zeros((0, 2))
+    k = np.arange(-SNAP_STEPS, SNAP_STEPS + 1) * (SPACING / SNAP_STEPS)
+    shifts = np.array([(dx, dy) for dy in k for dx in k if dx or dy])
+    cand = (off[:, None, :] + shifts[None]).reshape(-1, 2)
+    ok = _node_ok(model, cand)
+    box = model.box
+    wall = np.min(np.column_stack([cand[:, 0] - box[0], box[2] - cand[:, 0], cand[:, 1] - box[1],
+                                   box[3] - cand[:, 1]]), axis=1)
+    room = np.where(ok, np.minimum(model.clearance_bound(cand, 1.0), wall), -np.inf).reshape(len(off), len(shifts))
+    best = np.argmax(room, axis=1)
+    found = np.isfinite(room[np.arange(len(off)), best])
+    return cand.reshape(len(off), len(shifts), 2)[np.flatnonzero(found), best[found]]
+
+
 def roadmap(model: SafeModel, starts: np.ndarray, goals: np.ndarray, paths: Sequence[np.ndarray],
             extra: Sequence = ()) -> Roadmap:
     """The roadmap of ``model``'s free space (robot centres): the ``starts`` and ``goals`` (R, 2) [m] first, then
@@ -111,9 +143,9 @@ def roadmap(model: SafeModel, starts: np.ndarray, goals: np.ndarray, paths: Sequ
     grid = np.array([(x, y) for y in gy for x in gx]).reshape(-1, 2)
     along = [_spread(model, p, SPACING) for p in paths if len(p)]
     candidates = []
-    for cand in [np.asarray(extra, dtype=float).reshape(-1, 2)] + along + [grid]:
+    for cand in [np.asarray(extra, dtype=float).reshape(-1, 2)] + along + [grid, _snapped(model, grid)]:
         if len(cand):
-            candidates.append(cand[model.points_free(cand) & (model.clearance_bound(cand, SLACK + 1.0) >= SLACK)])
+            candidates.append(cand[_node_ok(model, cand)])
     kept: list = []
     starts_idx, goals_idx = [], []
     for p in list(starts) + list(goals):
