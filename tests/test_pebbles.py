@@ -43,7 +43,7 @@ def _roadmap(scn):
     model = SafeModel.build(scn.workspace.bounds, scn.obstacles, scn.safety_radius + cfg.margin, cfg.polygon_sides)
     singles = solo.solo_paths(scn, cfg, model, [0] * len(scn.robots), None)
     rm = pebbles.roadmap(model, [r.start for r in scn.robots], [r.goal for r in scn.robots],
-                         [s.timed.xy for s in singles])
+                         [s.timed.xy for s in singles], lanes=pebbles.lane_offset(REACH))
     return model, rm
 
 

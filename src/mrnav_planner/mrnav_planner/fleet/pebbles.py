@@ -98,6 +98,20 @@ def _spread(model: SafeModel, xy: np.ndarray, step: float) -> np.ndarray:
     return pts
 
 
+def _beside(xy: np.ndarray, step: float, offset: float) -> np.ndarray:
+    """Points every ``step`` [m] along the polyline ``xy`` (K, 2) [m], each shifted ``offset`` [m] to its left and to
+    its right: (2 P, 2) [m] (not checked against the obstacles here)."""
+    xy = np.asarray(xy, dtype=float)
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))])
+    if len(xy) < 2 or s[-1] <= 0.0:
+        return np.zeros((0, 2))
+    at = np.append(np.arange(0.0, s[-1], step), s[-1])
+    pts = np.column_stack([np.interp(at, s, xy[:, 0]), np.interp(at, s, xy[:, 1])])
+    head = np.gradient(pts, axis=0)
+    normal = np.column_stack([-head[:, 1], head[:, 0]]) / np.maximum(np.hypot(*head.T), 1e-12)[:, None]
+    return np.vstack([pts + offset * normal, pts - offset * normal])
+
+
 def _node_ok(model: SafeModel, points: np.ndarray) -> np.ndarray:
     """(M,) bool: which ``points`` (M, 2) [m] may be roadmap nodes: free, ``SLACK`` clear of the grown obstacles."""
     return model.points_free(points) & (model.clearance_bound(points, SLACK + 1.0) >= SLACK)
@@ -131,17 +145,21 @@ def _snapped(model: SafeModel, grid: np.ndarray) -> np.ndarray:
 
 
 def roadmap(model: SafeModel, starts: np.ndarray, goals: np.ndarray, paths: Sequence[np.ndarray],
-            extra: Sequence = ()) -> Roadmap:
+            extra: Sequence = (), lanes: float = 0.0) -> Roadmap:
     """The roadmap of ``model``'s free space (robot centres): the ``starts`` and ``goals`` (R, 2) [m] first, then
-    ``extra`` points (bays), points every ``SPACING`` along each robot's solo path ``paths[i]`` ((K, 2) [m]) and a
-    grid of step 2 ``SPACING``, each with ``SLACK`` to spare and kept only ``SPACING`` from those before it (starts
-    and goals closer than 1 mm are one node); edges between nodes within ``LINK`` x ``SPACING`` whose segment is free."""
+    ``extra`` points (bays), points every ``SPACING`` along each robot's solo path ``paths[i]`` ((K, 2) [m]), with
+    ``lanes`` > 0 the same points shifted ``lanes`` [m] to either side of the path (where two robots may pass
+    abreast: :func:`lane_offset`), and a grid of step 2 ``SPACING`` (its points off the free space moved into it,
+    :func:`_snapped`), each with ``SLACK`` to spare and kept only ``SPACING`` from those before it (starts and goals
+    closer than 1 mm are one node); edges between nodes within ``LINK`` x ``SPACING`` whose segment is free."""
     starts, goals = np.asarray(starts, dtype=float), np.asarray(goals, dtype=float)
     box = model.box
     gx = np.arange(box[0], box[2] + 1e-9, 2.0 * SPACING)
     gy = np.arange(box[1], box[3] + 1e-9, 2.0 * SPACING)
     grid = np.array([(x, y) for y in gy for x in gx]).reshape(-1, 2)
     along = [_spread(model, p, SPACING) for p in paths if len(p)]
+    if lanes > 0.0:
+        along += [_beside(p, SPACING, lanes) for p in paths if len(p)]
     candidates = []
     for cand in [np.asarray(extra, dtype=float).reshape(-1, 2)] + along + [grid, _snapped(model, grid)]:
         if len(cand):
@@ -166,6 +184,12 @@ def roadmap(model: SafeModel, starts: np.ndarray, goals: np.ndarray, paths: Sequ
     free = model.segments_free(pts[u], pts[v]) if len(u) else np.zeros(0, dtype=bool)
     edges = np.column_stack([u[free], v[free]]).astype(int)
     return Roadmap(nodes=pts, edges=edges, starts=tuple(starts_idx), goals=tuple(goals_idx))
+
+
+def lane_offset(reach: float) -> float:
+    """[m] how far beside a path :func:`roadmap`'s lanes run: half ``reach`` and 1 mm, so that robots stopped on the
+    two lanes are ``reach`` apart (a narrower corridor, whose lanes are not free, has none)."""
+    return 0.5 * reach + 1e-3
 
 
 class _Search:
