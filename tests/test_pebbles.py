@@ -264,3 +264,28 @@ def test_a_corridor_between_the_grids_rows_has_nodes_and_a_dead_ends_swap_uses_a
     waited = [r for r in p.robots for n in r.notes if "stops at (" in n
               and float(n.split("stops at (")[1].split(",")[1].split(")")[0]) > 2.3]
     assert waited, [r.notes for r in p.robots]
+
+
+def test_a_junction_of_1_m_arms_with_two_robots_queued_in_each_arm_reversing_their_order_is_planned():
+    """Eight robots, two in file at the end of each arm of a junction of corridors 1 m wide (a robot on an arm's
+    middle cannot be passed), each to the opposite arm, the one behind to the far end: no priority order, two
+    phases nor bays place them; one robot at a time they do, on a roadmap with lanes beside the paths (robots
+    stopped on the two lanes are reach apart). Without the lanes this roadmap has 76 places, one lane per arm, and
+    the search gave up after 5000 configurations (a fuzz trial)."""
+    from test_fleet_coordination import check_fleet
+
+    c, size = 5.5, 11.0  # (the arms' middles between the grid's rows: the grid gives them no lanes of its own)
+    robots = []
+    for k, d in enumerate(((1, 0), (0, 1), (-1, 0), (0, -1))):
+        for j, out in enumerate((c - 0.5, c - 1.1)):
+            robots.append({"name": f"r{k}{j}", "start": [c + d[0] * out, c + d[1] * out],
+                           "goal": [c - d[0] * out, c - d[1] * out]})
+    lo, hi = c - 0.5, c + 0.5
+    arms = [{"type": "rectangle", "min": [0.0, 0.0], "max": [lo, lo]},
+            {"type": "rectangle", "min": [hi, 0.0], "max": [size, lo]},
+            {"type": "rectangle", "min": [0.0, hi], "max": [lo, size]},
+            {"type": "rectangle", "min": [hi, hi], "max": [size, size]}]
+    scn = _scenario(robots, arms, (size, size))
+    p = plan(scn)
+    check_fleet(scn, p)  # starts, goals, speeds, accelerations, exact separation of every pair
+    assert any(n.startswith("placed one robot at a time") for n in p.notes), p.notes
