@@ -144,6 +144,9 @@ def test_the_planner_drives_the_tee_junction_one_robot_at_a_time_within_every_li
     assert max(len(m) for m in motions) * scn.sample_time == pytest.approx(float(after), abs=0.11)
     stopped = [r for r in p.robots if any("one robot at a time: stops at (" in n for n in r.notes)]
     assert stopped, [r.notes for r in p.robots]
+    from mrnav_planner.path.clearance import exact_clearance
+    for r in p.robots:  # the distance to the obstacles and walls, not to the discs of the robots standing by
+        assert r.clearance_m == pytest.approx(exact_clearance(r.reference.xy, scn.workspace.bounds, scn.obstacles))
     for r in p.robots:  # the heading is continuous and each wheel's step within the limit
         yaw = np.unwrap(r.reference.yaw)
         assert float(np.abs(np.diff(yaw)).max()) <= PlannerConfig().turn_rate * scn.sample_time + 1e-9, r.name
@@ -289,3 +292,17 @@ def test_a_junction_of_1_m_arms_with_two_robots_queued_in_each_arm_reversing_the
     p = plan(scn)
     check_fleet(scn, p)  # starts, goals, speeds, accelerations, exact separation of every pair
     assert any(n.startswith("placed one robot at a time") for n in p.notes), p.notes
+
+
+def test_a_plan_made_one_robot_at_a_time_reports_its_clearance_to_the_walls_not_to_the_other_robots():
+    """Two robots 0.36 m apart swap places in an empty room, one robot at a time: each move was planned round the
+    other's disc, and its clearance (0.203 m) was reported as the reference's distance to the obstacles and walls
+    (a fuzz trial). Every sample is 1 m or more from the walls."""
+    scn = _scenario([{"name": "s1", "start": [1.0, 2.0], "goal": [1.36, 2.0]},
+                     {"name": "s2", "start": [1.36, 2.0], "goal": [1.0, 2.0]}], (), (5.0, 4.0))
+    p = plan(scn)
+    assert any(n.startswith("placed one robot at a time") for n in p.notes), p.notes
+    for r in p.robots:
+        xy = r.reference.xy
+        walls = float(np.min([xy[:, 0], 5.0 - xy[:, 0], xy[:, 1], 4.0 - xy[:, 1]]))
+        assert walls >= 0.6 and r.clearance_m == pytest.approx(walls), (r.name, r.clearance_m, walls)

@@ -35,7 +35,7 @@ from mrnav_planner.fleet import space_time
 from mrnav_planner.fleet import start_delays
 from mrnav_planner.path import solo
 from mrnav_planner.path import turns
-from mrnav_planner.path.clearance import SafeModel, polyline_length
+from mrnav_planner.path.clearance import SafeModel, exact_clearance, polyline_length
 from mrnav_planner.joined_motions import first_move
 from mrnav_planner.path.timing import wheel_figures
 from mrnav_planner.result import Plan, Reference, RobotPlan
@@ -106,7 +106,7 @@ def plan(scenario: Scenario, seed: int = 0, config: Optional[PlannerConfig] = No
                 said += f"; nor one robot at a time on a roadmap of the free space: {moved}"
                 raise PlanningError(exc.robot, exc.reason + said, exc.place, exc.blocker, exc.paths,
                                     exc.also) from None
-            return _with_whole_time(staged, time.perf_counter() - t0)
+            return _with_whole_time(_with_own_clearance(staged, scn), time.perf_counter() - t0)
         return _timed_plan(scn, singles, placed, notes, seconds, seed)
     dt = scn.sample_time
     delays, notes = start_delays.plan_delays(scn, cfg, model, singles, seed)
@@ -177,6 +177,16 @@ def _better_of(staged: Plan, moved: Optional[Plan]) -> Plan:
         f"{s1:.1f} s one robot at a time)",))
 
 
+def _with_own_clearance(staged: Plan, scn: Scenario) -> Plan:
+    """``staged`` (planned in phases or one robot at a time, each part round the other robots' discs) with each robot's
+    ``clearance_m`` its reference's exact distance to the scenario's obstacles and walls, as the field says: the parts'
+    own figures counted the standing robots' discs (0.203 m reported for a robot 0.602 m from every wall)."""
+    bounds = scn.workspace.bounds
+    return dataclasses.replace(staged, robots=tuple(
+        dataclasses.replace(r, clearance_m=float(exact_clearance(r.reference.xy, bounds, scn.obstacles)))
+        for r in staged.robots))
+
+
 def _with_whole_time(staged: Plan, seconds: float) -> Plan:
     """The two-phase plan ``staged`` with the ``seconds`` [s] the whole planning took (the solo paths and the
     attempts that failed before the phases too, not only the phases' own) shared out among its robots' planning
@@ -222,6 +232,7 @@ def _timed_plan(scn: Scenario, singles: list, placed: list, notes: list, seconds
         robots.append(RobotPlan(name=s.name, qo_waypoints=s.qo, waypoints=p.option.waypoints, reference=ref,
                                 length_m=polyline_length(xy), planning_time_s=s.seconds + share,
                                 iterations=s.iterations, cost_history=s.history, start_delay_s=k0 * dt,
-                                curve=p.option.kind, clearance_m=p.option.clearance,
+                                curve=p.option.kind, clearance_m=p.option.clearance if p.option.label == "first choice"
+                                else float(exact_clearance(xy, scn.workspace.bounds, scn.obstacles)),
                                 peak_wheel_speed=peak, notes=tuple(notes_i), peak_wheel_step=step))
     return Plan(scenario=scn.name, seed=int(seed), robots=tuple(robots), notes=tuple(notes))
