@@ -416,3 +416,25 @@ def test_a_start_within_the_planners_margin_says_so(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "the start (" in err and "lies within the planner's safety distance of an obstacle or wall" in err, err
     assert "enclosed" not in err
+
+
+def test_a_start_near_a_large_circle_is_told_how_the_circle_is_grown(tmp_path, capsys):
+    """A circle is modelled as a polygon round it: towards its corners it reaches up to 0.48 % of the grown radius
+    beyond it (18 mm for a circle of 3.5 m). A start 15 mm outside radius + clearance towards a corner was refused
+    under a message that spoke of a 2 mm margin only; the message now says how circles are grown (a fuzz trial)."""
+    import math
+
+    reach = 0.15 + 0.05
+    angle = math.pi / 32  # towards a corner of the 32-gon (its edges' middles are at 0, 2 pi / 32, ...)
+    start = [5.0 + (3.5 + reach + 0.015) * math.cos(angle), 5.0 + (3.5 + reach + 0.015) * math.sin(angle)]
+    doc = {"name": "big_circle", "workspace": {"xmin": 0.0, "ymin": 0.0, "xmax": 10.0, "ymax": 10.0},
+           "obstacles": [{"type": "circle", "center": [5.0, 5.0], "radius": 3.5}],
+           "robots": [{"name": "a", "start": start, "goal": [9.5, 9.5]}]}
+    scenario = tmp_path / "s.yaml"
+    scenario.write_text(yaml.safe_dump(doc))
+    assert main([str(scenario), "--out", str(tmp_path / "o.json")]) == 3
+    err = capsys.readouterr().err
+    assert "lies within the planner's safety distance" in err and "'polygon_sides'" in err, err
+    doc["robots"][0]["start"] = [5.0 + 3.5 + reach + 0.015, 5.0]  # the same 15 mm towards an edge's middle: planned
+    scenario.write_text(yaml.safe_dump(doc))
+    assert main([str(scenario), "--out", str(tmp_path / "o.json")]) == 0

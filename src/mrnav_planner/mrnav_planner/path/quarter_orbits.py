@@ -240,6 +240,14 @@ def _free_edges(model: SafeModel, pos: np.ndarray, clear_lb: np.ndarray, e: np.n
     return ok, length
 
 
+CIRCLES_GROWN = ("a circle is a polygon of planner parameter 'polygon_sides' (32 by default) sides round it, grown up to 0.5 % of "
+                 "its radius + the safety distance more towards the polygon's corners, 18 mm for a circle of 3.5 m")
+"""What the planner's safety distance is round a circle obstacle (its errors say it): the safe model's polygons are
+circumscribed (:meth:`.clearance.SafeModel.build`), up to 1 / cos(pi / n) - 1 = 0.48 % beyond the grown radius with
+n = 32 sides (a start 15 mm outside radius + clearance of a circle of 3.5 m was refused in one direction and
+accepted in another, under a message that spoke of 2 mm)."""
+
+
 def search(model: SafeModel, start: np.ndarray, goal: np.ndarray, radius_step: float,
            refinements: int = 1, max_cells: int = 0, straight_blocked: bool = False) -> QOResult:
     """Quarter-orbit path from ``start`` to ``goal`` (both (2,) [m]).
@@ -263,7 +271,7 @@ def search(model: SafeModel, start: np.ndarray, goal: np.ndarray, radius_step: f
         if not model.points_free(point[None])[0]:
             raise NoPathError(f"the {what} ({point[0]:.4f}, {point[1]:.4f}) m lies within the planner's safety "
                               f"distance of an obstacle or wall (radius + clearance + its margin, planner parameter "
-                              f"'margin', 2 mm by default): move it a few millimetres further away")
+                              f"'margin', 2 mm by default; {CIRCLES_GROWN}): move it a few millimetres further away")
     if not straight_blocked and model.segments_free(start[None], goal[None])[0]:
         return QOResult(np.array([start, goal]), radius_step, 0)
     steps = []
@@ -347,7 +355,7 @@ class GoalTree:
             raise NoPathError(f"the goal is not reachable from the start through free quarter-orbit cells "
                               f"(orbit step {dr:g} m): it is enclosed or no corridor is wide enough (a gap between "
                               f"obstacles, or an obstacle and a wall, needs more than 2 x (radius + clearance + margin) = "
-                              f"{2.0 * model.inflation:.3f} m)")
+                              f"{2.0 * model.inflation:.3f} m; {CIRCLES_GROWN})")
         chain = [int(near[k])]
         while chain[-1] != len(self.pos):
             chain.append(int(self.pred[chain[-1]]))
