@@ -7,7 +7,9 @@ robot placed first never waits for those placed after it, and two phases (step a
 not enough when the stem must be emptied before it is used.
 
 This module finds such an order as *pebble motion* on a roadmap of the free space: nodes along the
-robots' solo paths, in bays beside them and on a grid, edges where the straight segment between two
+robots' solo paths and on lanes beside them (robots pass abreast where a corridor allows), in bays beside
+them and on a grid (its points that fall on obstacles moved into the free space, so narrow corridors have
+nodes too), edges where the straight segment between two
 nodes is free. A *move* takes one robot along the roadmap to another node while every other robot
 stands still, keeping ``distance`` from each of them on the way (node and segment); robots stand at
 least ``reach`` apart where they stop (at their starts and goals, ``distance``). A weighted A* over
