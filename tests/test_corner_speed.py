@@ -70,6 +70,21 @@ def test_a_hairpin_is_driven_slower_until_no_wheel_speed_steps_beyond_the_limit(
     assert np.allclose(_arrival_times(slowed.s, head), _arrival_times(plain.s, head), atol=0.05)
 
 
+@pytest.mark.parametrize("dt", [0.1, 0.05, 0.02])
+def test_a_slowed_hairpin_changes_speed_no_faster_than_its_ramps_at_any_sample_time(dt):
+    """The slow-downs change speed at constant acceleration within each 5 mm piece of the cap's grid: at a few cm/s
+    a piece lasts several samples, and a constant speed per piece put each step into one sample (0.255 m/s^2 at
+    T = 0.05 s, 0.468 at 0.02, against ramps of pi v / (2 ramp_time) = 0.236)."""
+    curve = smoothing.spline_curve(HAIRPIN, 0.25)
+    ramp = math.pi * 0.15 / 2.0
+    slowed = time_curve(curve, dt, 0.15, ROBOT, 1.0, max_wheel_step=PlannerConfig().max_wheel_acceleration * dt)
+    assert slowed.speed_cap is not None
+    v = np.diff(slowed.s) / dt
+    assert v[5:-5].min() < 0.4 * 0.15  # the hairpin is driven at a few cm/s
+    assert np.max(np.abs(np.diff(v))) / dt <= ramp * 1.001
+    assert slowed.s[0] == 0.0 and slowed.s[-1] == pytest.approx(curve.length) and np.all(np.diff(slowed.s) >= 0)
+
+
 def test_a_gentle_curve_keeps_its_timing_exactly():
     arc = np.column_stack([np.cos(np.linspace(0, 1.5, 40)), np.sin(np.linspace(0, 1.5, 40))]) * 2.0
     curve = smoothing.spline_curve(arc, 0.25)

@@ -54,22 +54,44 @@ def reachable_cap(s: np.ndarray, cap: np.ndarray, acceleration: float) -> np.nda
 def retime(s_k: np.ndarray, dt: float, grid: np.ndarray, cap: np.ndarray, acceleration: float) -> np.ndarray:
     """Arc lengths (K'+1,) [m] every ``dt`` [s] of the timing ``s_k`` (K+1,) [m] slowed to the speed cap ``cap`` on
     ``grid`` [m/s, m] (reachable at ``acceleration`` [m/s^2]): where the old speed is below the cap the old timing
-    is kept, and the whole is stretched very slightly to last an integer number of samples."""
+    is kept, and the whole is stretched very slightly to last an integer number of samples.
+
+    The arc is cut at the grid points and the old samples; a piece the cap slows is driven at constant
+    acceleration between the speeds ``min(v_old, v_cap)`` at its two ends (``v_cap^2`` linear in s between grid
+    points, so no piece changes speed harder than ``acceleration``), an untouched piece at its old, constant
+    speed. (A constant speed per piece would step the speed at every piece's end: at a few cm/s a 5 mm piece
+    lasts several samples, and each step of the ramp lands in one sample, up to twice the limit at T = 0.02 s.)
+    """
     v_fb = reachable_cap(grid, cap, acceleration)
     pts = np.union1d(grid, s_k)
+    ds = np.diff(pts)
     t_old = np.interp(pts, s_k, np.arange(len(s_k)) * dt)
     mid = 0.5 * (pts[1:] + pts[:-1])
     # the old speed on each piece: constant between two samples
     j = np.clip(np.searchsorted(s_k, mid, side="right") - 1, 0, len(s_k) - 2)
     v_old = (s_k[j + 1] - s_k[j]) / dt
-    v_new = np.interp(mid, grid, v_fb)
-    slower = v_new < v_old
-    extra = np.zeros(len(mid))
-    extra[slower] = np.diff(pts)[slower] * (1.0 / v_new[slower] - 1.0 / v_old[slower])
+    v_cap = np.sqrt(np.interp(pts, grid, v_fb * v_fb))
+    u0 = np.minimum(v_cap[:-1], v_old)
+    u1 = np.minimum(v_cap[1:], v_old)
+    slower = (u0 < v_old) | (u1 < v_old)
+    u0 = np.where(slower, u0, v_old)
+    u1 = np.where(slower, u1, v_old)
+    span = np.diff(t_old)
+    extra = np.zeros(len(ds))
+    extra[slower] = 2.0 * ds[slower] / (u0[slower] + u1[slower]) - span[slower]
     t_new = t_old + np.concatenate([[0.0], np.cumsum(extra)])
+    span = span + extra
     total = float(t_new[-1])
     k = max(int(np.ceil(total / dt - 1e-9)), 2)
-    out = np.interp(np.arange(k + 1) * (total / k), t_new, pts)
+    at = np.arange(k + 1) * (total / k)
+    out = np.interp(at, t_new, pts)  # exact on the untouched pieces (constant speed)
+    i = np.clip(np.searchsorted(t_new, at, side="right") - 1, 0, len(ds) - 1)
+    ramp = slower[i] & (span[i] > 0)
+    i = i[ramp]
+    tau = np.clip(at[ramp] - t_new[i], 0.0, span[i])
+    rate = (u1[i] - u0[i]) / span[i]
+    out[ramp] = np.minimum(pts[i] + u0[i] * tau + 0.5 * rate * tau * tau, pts[i + 1])
+    out = np.maximum.accumulate(out)
     out[0], out[-1] = 0.0, s_k[-1]
     return out
 
