@@ -43,7 +43,7 @@ def _roadmap(scn):
     model = SafeModel.build(scn.workspace.bounds, scn.obstacles, scn.safety_radius + cfg.margin, cfg.polygon_sides)
     singles = solo.solo_paths(scn, cfg, model, [0] * len(scn.robots), None)
     rm = pebbles.roadmap(model, [r.start for r in scn.robots], [r.goal for r in scn.robots],
-                         [s.timed.xy for s in singles], lanes=pebbles.lane_offset(REACH))
+                         [s.timed.xy for s in singles], lanes=pebbles.lane_offsets(DISTANCE, REACH))
     return model, rm
 
 
@@ -306,3 +306,30 @@ def test_a_plan_made_one_robot_at_a_time_reports_its_clearance_to_the_walls_not_
         xy = r.reference.xy
         walls = float(np.min([xy[:, 0], 5.0 - xy[:, 0], xy[:, 1], 4.0 - xy[:, 1]]))
         assert walls >= 0.6 and r.clearance_m == pytest.approx(walls), (r.name, r.clearance_m, walls)
+
+
+def test_a_robot_overtakes_another_in_a_corridor_0_80_m_wide_on_the_narrow_lanes():
+    """a drives from behind b to beyond b's goal in a corridor 0.80 m wide without a bay: lanes half ``REACH`` off
+    the middle (0.201 m) are not free (they need 0.84 m), lanes half ``DISTANCE`` off (0.176 m) are, and a passes b
+    standing on the other one. Before those lanes the roadmap had the middle alone: "no order of moves exists"."""
+    from test_fleet_coordination import check_fleet
+
+    wide, narrow = pebbles.lane_offsets(DISTANCE, REACH)
+    assert wide > 0.2 > narrow > DISTANCE / 2
+    walls = [{"type": "rectangle", "min": [0.0, 0.0], "max": [8.0, 1.6]},
+             {"type": "rectangle", "min": [0.0, 2.4], "max": [8.0, 4.0]}]
+    scn = _scenario([{"name": "a", "start": [1.0, 2.0], "goal": [7.0, 2.0]},
+                     {"name": "b", "start": [1.6, 2.0], "goal": [6.4, 2.0]}], walls, (8.0, 4.0))
+    _model, rm = _roadmap(scn)
+    offsets = np.round(np.abs(rm.nodes[:, 1] - 2.0), 3)
+    assert set(offsets[offsets > 0.01].tolist()) == {round(narrow, 3)}, "the narrow lanes on both sides, no wide one"
+    moves = pebbles.solve(rm, DISTANCE, REACH)
+    assert not isinstance(moves, str), moves
+    _check_moves(scn, rm, moves)
+    p = plan(scn)
+    motions = check_fleet(scn, p)  # starts, goals, speeds, accelerations, exact separation of every pair
+    assert any(n.startswith("placed one robot at a time") for n in p.notes), p.notes
+    a, b = (motions[[r.name for r in p.robots].index(n)] for n in "ab")
+    k = min(len(a), len(b))
+    level = np.flatnonzero(np.abs(a[:k, 0] - b[:k, 0]) < 0.05)  # a abreast of b: on opposite lanes
+    assert len(level) and np.all(np.abs(a[level, 1] - b[level, 1]) >= DISTANCE - 1e-6)

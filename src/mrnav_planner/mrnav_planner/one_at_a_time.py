@@ -200,7 +200,7 @@ def plan_moves(scn: Scenario, cfg: PlannerConfig, model: SafeModel, seed: int,
     reach = distance + step_aside.REACH_EXTRA
     bays = [p for xy in paths for p in bay_points(model, np.asarray(xy, dtype=float), distance)]
     rm = pebbles.roadmap(model, [r.start for r in scn.robots], [r.goal for r in scn.robots], paths, bays,
-                         pebbles.lane_offset(reach))
+                         pebbles.lane_offsets(distance, reach))
     if len(rm.nodes) > pebbles.MAX_NODES:
         return None, f"not tried: the roadmap of the free space has {len(rm.nodes)} places, more than {pebbles.MAX_NODES}"
     budget = search_time if cfg.coordination_time_limit <= 0 else min(search_time, cfg.coordination_time_limit)

@@ -146,12 +146,32 @@ def _snapped(model: SafeModel, grid: np.ndarray) -> np.ndarray:
     return cand.reshape(len(off), len(shifts), 2)[np.flatnonzero(found), best[found]]
 
 
+def _lanes(model: SafeModel, paths: Sequence[np.ndarray], lanes: Sequence[float]) -> list:
+    """The lane points beside ``paths`` ((K, 2) [m] each) as (points (M, 2) [m], the spacing [m] they keep from the
+    nodes before them): at each of :func:`_beside`'s points, the first offset of ``lanes`` [m] (widest first) whose
+    point may be a node. Points of the widest offset keep ``SPACING``; those of a narrower one (in a corridor too
+    narrow for the widest, where two robots pass but do not stop abreast) keep a hair less than that offset, or
+    the path's own points, nearer than ``SPACING``, would drop them."""
+    out = []
+    for p in paths:
+        if not len(p) or not len(lanes):
+            continue
+        left = np.ones(len(_beside(p, SPACING, lanes[0])), dtype=bool)
+        for k, offset in enumerate(lanes):
+            pts = _beside(p, SPACING, offset)
+            ok = left & _node_ok(model, pts)
+            if ok.any():
+                out.append((pts[ok], SPACING if k == 0 else min(SPACING, offset * (1.0 - 1e-6))))
+            left &= ~ok
+    return out
+
+
 def roadmap(model: SafeModel, starts: np.ndarray, goals: np.ndarray, paths: Sequence[np.ndarray],
-            extra: Sequence = (), lanes: float = 0.0) -> Roadmap:
+            extra: Sequence = (), lanes: Sequence[float] = ()) -> Roadmap:
     """The roadmap of ``model``'s free space (robot centres): the ``starts`` and ``goals`` (R, 2) [m] first, then
-    ``extra`` points (bays), points every ``SPACING`` along each robot's solo path ``paths[i]`` ((K, 2) [m]), with
-    ``lanes`` > 0 the same points shifted ``lanes`` [m] to either side of the path (where two robots may pass
-    abreast: :func:`lane_offset`), and a grid of step 2 ``SPACING`` (its points off the free space moved into it,
+    ``extra`` points (bays), points every ``SPACING`` along each robot's solo path ``paths[i]`` ((K, 2) [m]), the
+    same points shifted to either side of the path by the first offset of ``lanes`` [m] that is free there (where
+    two robots may pass abreast: :func:`lane_offsets`, :func:`_lanes`), and a grid of step 2 ``SPACING`` (its points off the free space moved into it,
     :func:`_snapped`), each with ``SLACK`` to spare and kept only ``SPACING`` from those before it (starts and goals
     closer than 1 mm are one node); edges between nodes within ``LINK`` x ``SPACING`` whose segment is free."""
     starts, goals = np.asarray(starts, dtype=float), np.asarray(goals, dtype=float)
@@ -159,13 +179,12 @@ def roadmap(model: SafeModel, starts: np.ndarray, goals: np.ndarray, paths: Sequ
     gx = np.arange(box[0], box[2] + 1e-9, 2.0 * SPACING)
     gy = np.arange(box[1], box[3] + 1e-9, 2.0 * SPACING)
     grid = np.array([(x, y) for y in gy for x in gx]).reshape(-1, 2)
-    along = [_spread(model, p, SPACING) for p in paths if len(p)]
-    if lanes > 0.0:
-        along += [_beside(p, SPACING, lanes) for p in paths if len(p)]
-    candidates = []
-    for cand in [np.asarray(extra, dtype=float).reshape(-1, 2)] + along + [grid, _snapped(model, grid)]:
+    along = [(_spread(model, p, SPACING), SPACING) for p in paths if len(p)] + _lanes(model, paths, lanes)
+    candidates = []  # (points, the spacing they keep from the nodes before them)
+    for cand, spacing in [(np.asarray(extra, dtype=float).reshape(-1, 2), SPACING)] + along + \
+            [(grid, SPACING), (_snapped(model, grid), SPACING)]:
         if len(cand):
-            candidates.append(cand[_node_ok(model, cand)])
+            candidates.append((cand[_node_ok(model, cand)], spacing))
     kept: list = []
     starts_idx, goals_idx = [], []
     for p in list(starts) + list(goals):
@@ -177,9 +196,9 @@ def roadmap(model: SafeModel, starts: np.ndarray, goals: np.ndarray, paths: Sequ
             kept.append(np.asarray(p, dtype=float))
         (starts_idx if len(starts_idx) < len(starts) else goals_idx).append(k)
     pts = np.vstack(kept)
-    for cand in candidates:
+    for cand, spacing in candidates:
         for p in cand:
-            if np.hypot(*(pts - p).T).min() >= SPACING:
+            if np.hypot(*(pts - p).T).min() >= spacing:
                 pts = np.vstack([pts, p])
     d = np.hypot(pts[:, None, 0] - pts[None, :, 0], pts[:, None, 1] - pts[None, :, 1])
     u, v = np.nonzero(np.triu(d <= LINK * SPACING, k=1))
@@ -188,10 +207,12 @@ def roadmap(model: SafeModel, starts: np.ndarray, goals: np.ndarray, paths: Sequ
     return Roadmap(nodes=pts, edges=edges, starts=tuple(starts_idx), goals=tuple(goals_idx))
 
 
-def lane_offset(reach: float) -> float:
-    """[m] how far beside a path :func:`roadmap`'s lanes run: half ``reach`` and 1 mm, so that robots stopped on the
-    two lanes are ``reach`` apart (a narrower corridor, whose lanes are not free, has none)."""
-    return 0.5 * reach + 1e-3
+def lane_offsets(distance: float, reach: float) -> tuple:
+    """[m] how far beside a path :func:`roadmap`'s lanes run, widest first: half ``reach`` and 1 mm, so that robots
+    stopped on the two lanes are ``reach`` apart; where that is not free, half ``distance`` and 1 mm, so that a
+    robot passes another standing on the other lane (overtaking in a corridor 0.80 m wide, for robots of radius
+    0.15 m and clearance 0.05 m; lanes 0.201 m off its middle need 0.84 m). A corridor narrower still has none."""
+    return 0.5 * reach + 1e-3, 0.5 * distance + 1e-3
 
 
 class _Search:
