@@ -269,15 +269,18 @@ def test_a_corridor_between_the_grids_rows_has_nodes_and_a_dead_ends_swap_uses_a
     assert waited, [r.notes for r in p.robots]
 
 
-def test_a_junction_of_1_m_arms_with_two_robots_queued_in_each_arm_reversing_their_order_is_planned():
+@pytest.mark.parametrize("c, size", [(5.5, 11.0), (4.0, 8.0)])
+def test_a_junction_of_1_m_arms_with_two_robots_queued_in_each_arm_reversing_their_order_is_planned(c, size):
     """Eight robots, two in file at the end of each arm of a junction of corridors 1 m wide (a robot on an arm's
     middle cannot be passed), each to the opposite arm, the one behind to the far end: no priority order, two
-    phases nor bays place them; one robot at a time they do, on a roadmap with lanes beside the paths (robots
-    stopped on the two lanes are reach apart). Without the lanes this roadmap has 76 places, one lane per arm, and
-    the search gave up after 5000 configurations (a fuzz trial)."""
+    phases nor bays place them; one robot at a time they do. Centred at 5.5 m (the arms' middles between the
+    grid's rows: the grid gives them no lanes of its own) on a roadmap with lanes beside the paths (robots stopped
+    on the two lanes are reach apart): without them it has 76 places, one lane per arm, and the search gave up
+    after 5000 configurations. Centred at 4 m, on the roadmap without the lanes: with them the search lost its way
+    (no order within 5000 configurations; 92 s to find one within 60 000) where without them it finds one at once
+    (both from a fuzz trial; :func:`mrnav_planner.one_at_a_time._search` searches both)."""
     from test_fleet_coordination import check_fleet
 
-    c, size = 5.5, 11.0  # (the arms' middles between the grid's rows: the grid gives them no lanes of its own)
     robots = []
     for k, d in enumerate(((1, 0), (0, 1), (-1, 0), (0, -1))):
         for j, out in enumerate((c - 0.5, c - 1.1)):

@@ -184,6 +184,42 @@ def _move(stage: Scenario, cfg: PlannerConfig, i: int, seed: int, path: np.ndarr
         return None, "; ".join([str(exc)] + whys)
 
 
+QUICK = 4  # a quick search expands this fraction (1 / QUICK) of the configurations a full one does
+
+
+def _search(scn: Scenario, model: SafeModel, paths: list, distance: float, reach: float, deadline: float) -> tuple:
+    """(the roadmap, the moves found on it (:func:`.pebbles.solve`)), or (None, why none, with the roadmap's size).
+
+    Lanes beside the paths (:func:`.pebbles.lane_offsets`) let robots pass abreast, and some fleets need them, but
+    they enlarge the search, and it can then lose its way where the roadmap without them is solved at once (eight
+    robots reversing their order through a junction of 1 m arms: 15 moves in 0.1 s without the lanes, 28 in 92 s
+    with them, 60 000 configurations allowed). Every order found in the fuzz trial's scenes was found within a few
+    hundred configurations, so each roadmap is first searched quickly (1 / ``QUICK`` of the configurations), the
+    one with lanes first; then the one with lanes to the end of the search's limits (``deadline``, a
+    :func:`time.perf_counter` value). A roadmap whose lanes are nowhere free is searched once."""
+    starts, goals = [r.start for r in scn.robots], [r.goal for r in scn.robots]
+    bays = [p for xy in paths for p in bay_points(model, np.asarray(xy, dtype=float), distance)]
+    lanes = pebbles.roadmap(model, starts, goals, paths, bays, pebbles.lane_offsets(distance, reach))
+    plain = pebbles.roadmap(model, starts, goals, paths, bays)
+    quick = max(pebbles.expansion_limit(len(scn.robots)) // QUICK, 1)
+    tries = [(lanes, quick), (plain, quick), (lanes, None)]
+    if len(plain.nodes) == len(lanes.nodes):  # (the same roadmap)
+        tries = [(lanes, None)]
+    tries = [(rm, limit) for rm, limit in tries if len(rm.nodes) <= pebbles.MAX_NODES]
+    if not tries:
+        size = min(len(plain.nodes), len(lanes.nodes))
+        return None, f"not tried: the roadmap of the free space has {size} places, more than {pebbles.MAX_NODES}"
+    why = ""
+    for rm, limit in tries:
+        got = pebbles.solve(rm, distance, reach, limit=limit, deadline=deadline)
+        if not isinstance(got, str):
+            return rm, got
+        why = f"{got} ({len(rm.nodes)} places)"
+        if (rm is lanes and got == pebbles.NONE_EXISTS) or time.perf_counter() > deadline:
+            break
+    return None, why
+
+
 def plan_moves(scn: Scenario, cfg: PlannerConfig, model: SafeModel, seed: int,
                progress: Optional[Callable[[str], None]], paths: list, search_time: float = pebbles.SEARCH_TIME,
                why: str = "no attempt placed the fleet in one phase or two") -> tuple:
@@ -198,15 +234,10 @@ def plan_moves(scn: Scenario, cfg: PlannerConfig, model: SafeModel, seed: int,
         return None, f"not tried for more than {pebbles.MAX_ROBOTS} robots"
     distance = 2.0 * scn.robot.radius + scn.clearance
     reach = distance + step_aside.REACH_EXTRA
-    bays = [p for xy in paths for p in bay_points(model, np.asarray(xy, dtype=float), distance)]
-    rm = pebbles.roadmap(model, [r.start for r in scn.robots], [r.goal for r in scn.robots], paths, bays,
-                         pebbles.lane_offsets(distance, reach))
-    if len(rm.nodes) > pebbles.MAX_NODES:
-        return None, f"not tried: the roadmap of the free space has {len(rm.nodes)} places, more than {pebbles.MAX_NODES}"
     budget = search_time if cfg.coordination_time_limit <= 0 else min(search_time, cfg.coordination_time_limit)
-    got = pebbles.solve(rm, distance, reach, deadline=t0 + budget)
+    rm, got = _search(scn, model, paths, distance, reach, t0 + budget)
     if isinstance(got, str):
-        return None, f"{got} ({len(rm.nodes)} places)"
+        return None, got
     moves = pebbles.simplify(rm, got, distance, reach)
     if progress is not None:
         progress(f"no attempt places the fleet in one phase or two: planning it one robot at a time, {len(moves)} moves "

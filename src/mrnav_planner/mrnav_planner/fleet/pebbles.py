@@ -56,6 +56,7 @@ MAX_EXPANSIONS = 5000  # configurations expanded at least before the search give
 # robots configurations)
 MAX_CONFIGURATIONS = 400_000  # about the most configurations a search adds: a small fleet gets more expansions
 SEARCH_TIME = 20.0  # [s] the search gives up after this long (its caller may give it less)
+NONE_EXISTS = "no order of moves exists on the roadmap"  # :func:`solve`'s answer when it has tried every order
 
 
 @dataclasses.dataclass(frozen=True)
@@ -397,7 +398,7 @@ def solve(rm: Roadmap, distance: float, reach: float, limit: Optional[int] = Non
                     came[nxt] = (config, i)
                     heapq.heappush(heap, (cost + WEIGHT * search.h(nxt), cost, tick, nxt))
                     tick += 1
-    return "no order of moves exists on the roadmap"
+    return NONE_EXISTS
 
 
 def _moves(search: "_Search", came: dict, config: tuple) -> list:
