@@ -8,6 +8,7 @@ roadmap search finds, does.
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 import pytest
@@ -336,3 +337,39 @@ def test_a_robot_overtakes_another_in_a_corridor_0_80_m_wide_on_the_narrow_lanes
     k = min(len(a), len(b))
     level = np.flatnonzero(np.abs(a[:k, 0] - b[:k, 0]) < 0.05)  # a abreast of b: on opposite lanes
     assert len(level) and np.all(np.abs(a[level, 1] - b[level, 1]) >= DISTANCE - 1e-6)
+
+
+def test_both_roadmaps_orders_are_planned_and_the_better_plan_is_kept():
+    """Four robots crossing a junction of 1 m arms, each to the far end of the opposite arm: the roadmap with lanes
+    and the one without both give an order of moves at once, and the shorter search's order is not the better plan
+    (in a fuzz trial, 117.1 s of makespan with the lanes against 105.7 s without; a 4 x 4 grid mirrored in place had
+    99.2 s against 77.2 s). Planning the fleet one robot at a time, the planner plans both and keeps the one with
+    the smaller makespan. (The planner itself places this fleet in one phase, round a roundabout.)"""
+    from mrnav_planner import one_at_a_time
+
+    c, size = 5.0, 10.0
+    arms = [{"type": "rectangle", "min": [0.0, 0.0], "max": [c - 0.5, c - 0.5]},
+            {"type": "rectangle", "min": [c + 0.5, 0.0], "max": [size, c - 0.5]},
+            {"type": "rectangle", "min": [0.0, c + 0.5], "max": [c - 0.5, size]},
+            {"type": "rectangle", "min": [c + 0.5, c + 0.5], "max": [size, size]}]
+    robots = [{"name": "robot1", "start": [9.5, c], "goal": [0.5, c]},
+              {"name": "robot2", "start": [c, 9.5], "goal": [c, 0.5]},
+              {"name": "robot3", "start": [0.5, c], "goal": [9.5, c]},
+              {"name": "robot4", "start": [c, 0.5], "goal": [c, 9.5]}]
+    scn = _scenario(robots, arms, (size, size))
+    cfg = PlannerConfig()
+    model, _rm = _roadmap(scn)
+    paths = [s.timed.xy for s in solo.solo_paths(scn, cfg, model, [0] * len(scn.robots), None)]
+    found = one_at_a_time._search(scn, model, paths, DISTANCE, REACH, math.inf)
+    assert not isinstance(found, str) and len(found) == 2, found
+    (lanes, _), (plain, _) = found
+    assert len(lanes.nodes) > len(plain.nodes)
+    figures = []
+    for rm, got in found:
+        driven, why = one_at_a_time._drive(scn, cfg, 0, None, rm, got, "test", time.perf_counter())
+        assert driven is not None, why
+        figures.append(one_at_a_time._figures(driven))
+    assert abs(figures[0][0] - figures[1][0]) > 1.0, figures  # (two different plans)
+    p, why = one_at_a_time.plan_moves(scn, cfg, model, 0, None, paths)
+    assert p is not None, why
+    assert one_at_a_time._figures(p) == pytest.approx(min(figures), abs=1e-6)

@@ -187,37 +187,41 @@ def _move(stage: Scenario, cfg: PlannerConfig, i: int, seed: int, path: np.ndarr
 QUICK = 4  # a quick search expands this fraction (1 / QUICK) of the configurations a full one does
 
 
-def _search(scn: Scenario, model: SafeModel, paths: list, distance: float, reach: float, deadline: float) -> tuple:
-    """(the roadmap, the moves found on it (:func:`.pebbles.solve`)), or (None, why none, with the roadmap's size).
+def _search(scn: Scenario, model: SafeModel, paths: list, distance: float, reach: float,
+            deadline: float) -> "list | str":
+    """[(a roadmap, the moves found on it (:func:`.pebbles.solve`)), ...], one or two, or why none was found (with
+    the roadmap's size).
 
     Lanes beside the paths (:func:`.pebbles.lane_offsets`) let robots pass abreast, and some fleets need them, but
     they enlarge the search, and it can then lose its way where the roadmap without them is solved at once (eight
     robots reversing their order through a junction of 1 m arms: 15 moves in 0.1 s without the lanes, 28 in 92 s
     with them, 60 000 configurations allowed). Every order found in the fuzz trial's scenes was found within a few
     hundred configurations, so each roadmap is first searched quickly (1 / ``QUICK`` of the configurations), the
-    one with lanes first; then the one with lanes to the end of the search's limits (``deadline``, a
-    :func:`time.perf_counter` value). A roadmap whose lanes are nowhere free is searched once."""
+    one with lanes first; where neither finds an order, the one with lanes to the end of the search's limits
+    (``deadline``, a :func:`time.perf_counter` value). A roadmap whose lanes are nowhere free is searched once."""
     starts, goals = [r.start for r in scn.robots], [r.goal for r in scn.robots]
     bays = [p for xy in paths for p in bay_points(model, np.asarray(xy, dtype=float), distance)]
     lanes = pebbles.roadmap(model, starts, goals, paths, bays, pebbles.lane_offsets(distance, reach))
     plain = pebbles.roadmap(model, starts, goals, paths, bays)
     quick = max(pebbles.expansion_limit(len(scn.robots)) // QUICK, 1)
+    usable = [rm for rm in (lanes, plain) if len(rm.nodes) <= pebbles.MAX_NODES]
+    if not usable:
+        return f"not tried: the roadmap of the free space has {len(plain.nodes)} places, more than {pebbles.MAX_NODES}"
     tries = [(lanes, quick), (plain, quick), (lanes, None)]
-    if len(plain.nodes) == len(lanes.nodes):  # (the same roadmap)
-        tries = [(lanes, None)]
-    tries = [(rm, limit) for rm, limit in tries if len(rm.nodes) <= pebbles.MAX_NODES]
-    if not tries:
-        size = min(len(plain.nodes), len(lanes.nodes))
-        return None, f"not tried: the roadmap of the free space has {size} places, more than {pebbles.MAX_NODES}"
-    why = ""
+    if len(usable) < 2 or len(plain.nodes) == len(lanes.nodes):  # (one roadmap to search, or the same one twice)
+        tries = [(usable[0], None)]
+    why, found = "", []
     for rm, limit in tries:
+        if found and limit is None:  # (a quick search found one: no full one)
+            break
         got = pebbles.solve(rm, distance, reach, limit=limit, deadline=deadline)
         if not isinstance(got, str):
-            return rm, got
+            found.append((rm, got))
+            continue
         why = f"{got} ({len(rm.nodes)} places)"
         if (rm is lanes and got == pebbles.NONE_EXISTS) or time.perf_counter() > deadline:
             break
-    return None, why
+    return found or why
 
 
 def plan_moves(scn: Scenario, cfg: PlannerConfig, model: SafeModel, seed: int,
@@ -226,18 +230,43 @@ def plan_moves(scn: Scenario, cfg: PlannerConfig, model: SafeModel, seed: int,
     """(the plan, None) of the fleet ``scn`` planned one robot at a time, ``paths`` each robot's solo path ((K, 2)
     [m], scenario order) for the roadmap; (None, why) when the roadmap search finds no order of moves within
     ``search_time`` [s] (and ``coordination_time_limit``) or a move cannot be planned. The plan's references start
-    at t = 0 as a plan of one phase's do; its note says ``why`` it was planned so."""
+    at t = 0 as a plan of one phase's do; its note says ``why`` it was planned so. Where both roadmaps give an order
+    of moves (:func:`_search`), both are planned and the better plan is kept (the smaller makespan, then sum of
+    arrivals): the shorter order is not always the better plan (a 4 x 4 grid mirrored in place: moves of 68.3 m
+    with the lanes, of 77.0 m without, and makespans of 99.2 s and 77.2 s)."""
 
     t0 = time.perf_counter()
     n = len(scn.robots)
     if n > pebbles.MAX_ROBOTS:
         return None, f"not tried for more than {pebbles.MAX_ROBOTS} robots"
     distance = 2.0 * scn.robot.radius + scn.clearance
-    reach = distance + step_aside.REACH_EXTRA
     budget = search_time if cfg.coordination_time_limit <= 0 else min(search_time, cfg.coordination_time_limit)
-    rm, got = _search(scn, model, paths, distance, reach, t0 + budget)
-    if isinstance(got, str):
-        return None, got
+    found = _search(scn, model, paths, distance, distance + step_aside.REACH_EXTRA, t0 + budget)
+    if isinstance(found, str):
+        return None, found
+    best, failed = None, ""
+    for rm, got in found:
+        got_plan, failed = _drive(scn, cfg, seed, progress, rm, got, why, t0)
+        if got_plan is not None and (best is None or _figures(got_plan) < tuple(f - 1e-6 for f in _figures(best))):
+            best = got_plan
+    return (best, None) if best is not None else (None, failed)
+
+
+def _figures(p: Plan) -> tuple:
+    """(makespan, sum of arrivals) [s] of the plan ``p`` (its references' last stamps)."""
+    ends = [float(r.reference.t[-1]) for r in p.robots]
+    return max(ends), sum(ends)
+
+
+def _drive(scn: Scenario, cfg: PlannerConfig, seed: int, progress: Optional[Callable[[str], None]],
+           rm: "pebbles.Roadmap", got: list, why: str, t0: float) -> tuple:
+    """(the plan, None) of the fleet ``scn`` driven by the moves ``got`` found on the roadmap ``rm`` (each move
+    planned with the others standing still, then scheduled as early as the moves before it allow); (None, why) when
+    a move cannot be planned. ``t0`` is when the planning began (:func:`time.perf_counter`), for
+    ``coordination_time_limit``; ``why`` goes into the plan's note."""
+    n = len(scn.robots)
+    distance = 2.0 * scn.robot.radius + scn.clearance
+    reach = distance + step_aside.REACH_EXTRA
     moves = pebbles.simplify(rm, got, distance, reach)
     if progress is not None:
         progress(f"no attempt places the fleet in one phase or two: planning it one robot at a time, {len(moves)} moves "
