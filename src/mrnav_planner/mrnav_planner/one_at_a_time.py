@@ -245,7 +245,10 @@ def plan_moves(scn: Scenario, cfg: PlannerConfig, model: SafeModel, seed: int,
     if isinstance(found, str):
         return None, found
     best, failed = None, ""
-    for rm, got in found:
+    for k, (rm, got) in enumerate(found):
+        if progress is not None and len(found) > 1:
+            progress(f"one robot at a time: the order of moves on roadmap {k + 1} of {len(found)} "
+                     f"({'with' if k == 0 else 'without'} lanes beside the paths), the better plan kept")
         got_plan, failed = _drive(scn, cfg, seed, progress, rm, got, why, t0)
         if got_plan is not None and (best is None or _figures(got_plan) < tuple(f - 1e-6 for f in _figures(best))):
             best = got_plan
